@@ -1,0 +1,1 @@
+# Controller firmware: portable core + ports. (Filled by the firmware work.)

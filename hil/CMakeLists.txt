@@ -1,0 +1,1 @@
+# ogm-sim: the HIL harness. (Filled by the HIL work.)

@@ -1,0 +1,16 @@
+# ogm: the host program. C11; C++17 only inside the libcamera and OpenCV
+# adapters, each behind a small C header.
+find_package(PkgConfig REQUIRED)
+
+configure_file(version.h.in ${CMAKE_CURRENT_BINARY_DIR}/version.h @ONLY)
+
+# Everything but main.c is a static library, so tests link the real code.
+add_library(ogm_host STATIC
+	log.c
+)
+target_include_directories(ogm_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
+	${CMAKE_CURRENT_BINARY_DIR})
+target_link_libraries(ogm_host PUBLIC ogm_protocol m)
+
+add_executable(ogm main.c)
+target_link_libraries(ogm PRIVATE ogm_host)

@@ -1,0 +1,72 @@
+/* main.c - `ogm`, the OGM rig's host program: command dispatch
+ *
+ * Global options come before the command: ogm [-v]... COMMAND [ARGS].
+ * Every command answers --help itself.
+ */
+#include <stdio.h>
+#include <string.h>
+
+#include "commands.h"
+#include "log.h"
+#include "version.h"
+
+/* The only list of commands; see commands.h for the contract. */
+static const struct ogm_command commands[] = {
+        {NULL, NULL, NULL},
+};
+
+static void usage(FILE *f)
+{
+	fprintf(f, "Usage: ogm [-v]... COMMAND [OPTIONS] [ARGS]\n"
+	           "Operate the OGM goniometric reflectance rig and process "
+	           "its measurements.\n\n"
+	           "Commands:\n");
+	for (const struct ogm_command *c = commands; c->name; c++)
+		fprintf(f, "  %-11s %s\n", c->name, c->summary);
+	fprintf(f, "\nGlobal options:\n"
+	           "  -v, --verbose  more log output (repeat for more)\n"
+	           "  -q, --quiet    errors only\n"
+	           "  -V, --version  print the version and exit\n"
+	           "  -h, --help     this help\n\n"
+	           "Run `ogm COMMAND --help` for a command's options.\n"
+	           "Without hardware, `ogm demo` runs everything against the "
+	           "simulated rig.\n");
+}
+
+int main(int argc, char **argv)
+{
+	int i, level = LOG_INFO;
+
+	for (i = 1; i < argc && argv[i][0] == '-'; i++) {
+		const char *a = argv[i];
+		if (!strcmp(a, "-h") || !strcmp(a, "--help")) {
+			usage(stdout);
+			return 0;
+		} else if (!strcmp(a, "-V") || !strcmp(a, "--version")) {
+			printf("ogm %s (protocol %d, build %s)\n", OGM_VERSION,
+			       OGM_VERSION_PROTO, OGM_VERSION_BUILD);
+			return 0;
+		} else if (!strcmp(a, "-q") || !strcmp(a, "--quiet")) {
+			level = LOG_ERROR;
+		} else if (a[1] == 'v' && strspn(a + 1, "v") == strlen(a + 1)) {
+			level += (int)strlen(a + 1);
+		} else if (!strcmp(a, "--verbose")) {
+			level++;
+		} else {
+			fprintf(stderr, "ogm: unknown option '%s'\n", a);
+			usage(stderr);
+			return 2;
+		}
+	}
+	log_set_level(level);
+	if (i >= argc) {
+		usage(stderr);
+		return 2;
+	}
+	for (const struct ogm_command *c = commands; c->name; c++)
+		if (!strcmp(argv[i], c->name))
+			return c->run(argc - i, argv + i);
+	fprintf(stderr, "ogm: unknown command '%s' (see ogm --help)\n",
+	        argv[i]);
+	return 2;
+}

@@ -1,0 +1,77 @@
+/* ogm_frame.h - framing of the OGM wire protocol
+ *
+ * A frame on the byte stream:
+ *
+ *   offset  size  field
+ *   0       1     LEN   total frame length, OGM_FRAME_MIN..OGM_FRAME_MAX
+ *   1       1     SEQ   sender's sequence number of this frame
+ *   2       1     ACK   next sequence number the sender expects from its peer
+ *   3       1     TYPE  OGM_FRAME_DATA, OGM_FRAME_ACK or OGM_FRAME_NAK
+ *   4       n     payload (an encoded message, see ogm_msg.h); empty for ACK/NAK
+ *   LEN-3   2     CRC   CRC-16/CCITT-FALSE over bytes 0..LEN-4, big-endian
+ *   LEN-1   1     SYNC  0x7e
+ *
+ * No byte stuffing: the decoder checks LEN, CRC and SYNC, and on any error
+ * throws bytes away up to the next SYNC byte and starts again after it, so
+ * one corrupted byte costs one frame, not the link (as Klipper does).
+ */
+#ifndef OGM_FRAME_H
+#define OGM_FRAME_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#define OGM_FRAME_SYNC 0x7e
+#define OGM_FRAME_HEADER 4
+#define OGM_FRAME_TRAILER 3
+#define OGM_FRAME_MIN (OGM_FRAME_HEADER + OGM_FRAME_TRAILER)
+#define OGM_FRAME_MAX 96
+#define OGM_FRAME_PAYLOAD_MAX (OGM_FRAME_MAX - OGM_FRAME_MIN)
+
+enum ogm_frame_type {
+	OGM_FRAME_DATA = 0, /* carries a message */
+	OGM_FRAME_ACK = 1,  /* acknowledges everything before ACK */
+	OGM_FRAME_NAK = 2,  /* out of order: resend from ACK */
+};
+
+/* A decoded frame; payload points into the decoder's buffer and is valid
+ * until the next call to ogm_frame_decode() on the same decoder. */
+struct ogm_frame {
+	uint8_t seq;
+	uint8_t ack;
+	uint8_t type;
+	uint8_t len; /* payload length */
+	const uint8_t *payload;
+};
+
+struct ogm_frame_stats {
+	uint32_t frames;      /* good frames decoded */
+	uint32_t crc_errors;  /* frames dropped for a bad CRC */
+	uint32_t len_errors;  /* bad LEN or TYPE */
+	uint32_t sync_errors; /* bad SYNC byte at the end of a frame */
+	uint32_t discarded;   /* bytes thrown away while resynchronising */
+};
+
+/* Decoder state; caller-allocated (no heap), init before use. */
+struct ogm_frame_decoder {
+	uint8_t buf[OGM_FRAME_MAX];
+	uint8_t have;    /* bytes in buf */
+	uint8_t hunting; /* 1: discarding up to the next SYNC */
+	struct ogm_frame_stats stats;
+};
+
+uint16_t ogm_crc16(const uint8_t *buf, size_t len); /* CRC-16/CCITT-FALSE */
+uint32_t ogm_crc32(const uint8_t *buf, size_t len); /* CRC-32 (IEEE, as zlib) */
+
+void ogm_frame_decoder_init(struct ogm_frame_decoder *d);
+/* Consume bytes from in[0..n) until one frame is complete or the input is
+ * used up. Returns the number of bytes consumed; *got is 1 when *out holds a
+ * frame (then call again with the rest of the input). */
+size_t ogm_frame_decode(struct ogm_frame_decoder *d, const uint8_t *in,
+                        size_t n, struct ogm_frame *out, int *got);
+/* Write one frame into out (cap >= len + OGM_FRAME_MIN). Returns the frame
+ * length, or OGM_ERR_OVERFLOW / OGM_ERR_RANGE (payload too long). */
+int ogm_frame_encode(uint8_t *out, size_t cap, uint8_t seq, uint8_t ack,
+                     uint8_t type, const uint8_t *payload, size_t len);
+
+#endif /* OGM_FRAME_H */

@@ -1,0 +1,55 @@
+#!/usr/bin/env bash
+# The one list of Debian packages the project needs, and the one place that installs them.
+# Sourced by scripts/demo.sh and scripts/test.sh; safe to run again (installs only what is missing).
+# Usage: scripts/deps.sh [build|test]   (test adds the tools only the test run needs)
+set -euo pipefail
+
+# Needed to build and run the demo.
+OGM_PKGS_BUILD=(
+  build-essential cmake ninja-build pkg-config
+  libusb-1.0-0-dev      # controller link over USB (host)
+  libopenexr-dev        # EXR output (host); OpenEXR 3.1 C API
+  libjansson-dev        # manifest.json, summary.json
+  libyaml-dev           # plan files (keeps line numbers for error messages)
+  libcairo2-dev         # report figures and PNG output
+  libcamera-dev         # libcamera backend (Debian 12: 0.0.3)
+  libopencv-core-dev libopencv-imgproc-dev libopencv-photo-dev  # MergeDebevec comparison
+  gcc-arm-none-eabi libnewlib-arm-none-eabi binutils-arm-none-eabi  # STM32F4 firmware
+)
+# libgpiod v2 API (bench HIL pin backend): only in bookworm-backports.
+OGM_PKGS_BACKPORTS=(libgpiod-dev)
+# Needed only by the test run.
+OGM_PKGS_TEST=(
+  clang libclang-rt-14-dev clang-format   # libFuzzer targets, format check
+  chromium                                 # report screenshot test
+  qemu-system-x86 busybox-static cpio kmod # VM tier (tests/vm)
+)
+
+want=("${OGM_PKGS_BUILD[@]}")
+[ "${1:-build}" = test ] && want+=("${OGM_PKGS_TEST[@]}")
+
+missing=()
+for p in "${want[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed' || missing+=("$p")
+done
+# libgpiod-dev must be the v2 one (>= 2.0) from backports.
+gpiod_ok=0
+if dpkg-query -W -f='${Version}' libgpiod-dev 2>/dev/null | grep -q '^2\.'; then gpiod_ok=1; fi
+
+if [ ${#missing[@]} -eq 0 ] && [ $gpiod_ok = 1 ]; then exit 0; fi
+
+SUDO=""; [ "$(id -u)" = 0 ] || SUDO=sudo
+export DEBIAN_FRONTEND=noninteractive
+bp=/etc/apt/sources.list.d/bookworm-backports.list
+if [ ! -f $bp ]; then
+  echo "deb http://deb.debian.org/debian bookworm-backports main" | $SUDO tee $bp >/dev/null
+fi
+$SUDO apt-get update -qq
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "deps: installing ${missing[*]}"
+  $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+fi
+if [ $gpiod_ok = 0 ]; then
+  echo "deps: installing libgpiod-dev (v2) from bookworm-backports"
+  $SUDO apt-get install -y -qq --no-install-recommends -t bookworm-backports "${OGM_PKGS_BACKPORTS[@]}" >/dev/null
+fi
