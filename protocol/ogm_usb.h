@@ -28,11 +28,10 @@
 
 #define OGM_USB_EP0_SIZE 64 /* control endpoint max packet size */
 
-/* The one configuration. */
+/* The one configuration; bus-powered logic (the motors have their own
+ * supply), so the draw is the MCU board's. */
 #define OGM_USB_CONFIG_VALUE 1
-#define OGM_USB_MAX_POWER_MA                                                   \
-	100 /* bus draw of the logic; motors have their
-				    own supply */
+#define OGM_USB_MAX_POWER_MA 100
 
 /* The vendor-specific interface with the byte stream. */
 #define OGM_USB_INTERFACE 0
