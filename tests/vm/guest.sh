@@ -1,0 +1,24 @@
+#!/bin/bash
+# Runs inside the VM (chroot into the host's read-only root): loads the
+# kernel's virtual drivers and runs the VM tests against them.
+# Args: REPO BUILD KROOT. Prints one PASS/FAIL line per test and a summary.
+set -u
+repo=$1 build=$2 kroot=$3
+kver=$(ls "$kroot/lib/modules")
+export PATH=/usr/sbin:/usr/bin:/sbin:/bin HOME=/tmp
+pass=0 fail=0
+load() { modprobe -d "$kroot" -S "$kver" "$@"; }
+check() { # name, command...
+	local name=$1; shift
+	echo "--- vm test: $name"
+	if "$@"; then pass=$((pass + 1)); echo "PASS $name"; else fail=$((fail + 1)); echo "FAIL $name"; fi
+}
+echo "guest: kernel $(uname -r)"
+load vivid n_devs=1 && ls /dev/video*
+load dummy_hcd && load libcomposite && load usb_f_fs
+mount -t configfs none /sys/kernel/config 2>/dev/null
+ls /sys/class/udc
+check vivid_present test -e /dev/video0
+check udc_present test -e /sys/class/udc/dummy_udc.0
+echo "vm tests: $pass passed, $fail failed"
+[ $fail -eq 0 ]

@@ -1,0 +1,92 @@
+#!/usr/bin/env bash
+# The VM tier: boots Debian's own kernel under QEMU (TCG) with the host's root
+# filesystem shared read-only over 9p, so the guest runs the freshly built
+# binaries against real kernel drivers (vivid for V4L2; dummy_hcd +
+# configfs/FunctionFS for USB). tests/vm/guest.sh runs inside the guest and
+# its log and exit code come back through a second, writable 9p share.
+#
+#   tests/vm/run.sh [BUILD_DIR]     default: build (the native preset)
+#   OGM_VM_TIMEOUT=SECONDS          whole-VM timeout, default 600
+#
+# A hang is a failure after the timeout, never a stuck CI. The kernel package
+# is downloaded once with apt-get into build-vm/ (Debian's archive only).
+set -euo pipefail
+repo=$(cd "$(dirname "$0")/../.." && pwd)
+build=$(cd "${1:-$repo/build}" && pwd)
+cache=$repo/build-vm
+timeout_s=${OGM_VM_TIMEOUT:-600}
+mkdir -p "$cache"
+cd "$cache"
+
+# 1. Debian's kernel, unpacked, with modules.dep (the package ships none).
+kpkg=$(apt-cache depends linux-image-amd64 | awk '/Depends: linux-image-/{print $2; exit}')
+[ -n "$kpkg" ] || { echo "vm: cannot resolve linux-image-amd64 (apt-get update?)"; exit 1; }
+if [ ! -d "kroot-$kpkg" ]; then
+	rm -f ./*.deb
+	apt-get download "$kpkg" >/dev/null 2>&1 || { echo "vm: apt-get download $kpkg failed"; exit 1; }
+	rm -rf kroot.tmp && dpkg -x ./"$kpkg"_*.deb kroot.tmp && mv kroot.tmp "kroot-$kpkg"
+	rm -f ./*.deb
+fi
+kroot=$cache/kroot-$kpkg
+kver=$(ls "$kroot/lib/modules")
+[ -f "$kroot/lib/modules/$kver/modules.dep" ] || depmod -b "$kroot" "$kver"
+
+# 2. initramfs: busybox + the modules needed to reach the 9p share. Everything
+# else is loaded by guest.sh from the shared tree with the host's modprobe.
+ird=$cache/initramfs
+rm -rf "$ird" && mkdir -p "$ird"/{bin,dev,proc,sys,mnt/host,mnt/out,lib/mod}
+cp /bin/busybox "$ird/bin/busybox"
+for m in virtio_pci 9pnet_virtio 9p; do
+	modprobe -d "$kroot" -S "$kver" --show-depends "$m" | awk '/^insmod/{print $2}'
+done | awk '!seen[$0]++' >"$cache/initmods"
+: >"$ird/lib/mod/order"
+while read -r ko; do
+	cp "$ko" "$ird/lib/mod/"
+	echo "$(basename "$ko")" >>"$ird/lib/mod/order"
+done <"$cache/initmods"
+cat >"$ird/init" <<INIT
+#!/bin/busybox sh
+/bin/busybox --install -s /bin
+export PATH=/bin
+mount -t proc proc /proc; mount -t sysfs sys /sys; mount -t devtmpfs dev /dev
+for m in \$(cat /lib/mod/order); do insmod /lib/mod/\$m || echo "vm-init: insmod \$m failed"; done
+mount -t 9p -o trans=virtio,version=9p2000.L,ro hostroot /mnt/host || echo "vm-init: no host root"
+mount -t 9p -o trans=virtio,version=9p2000.L out /mnt/out || echo "vm-init: no results share"
+h=/mnt/host
+mount --bind /dev \$h/dev; mount --bind /proc \$h/proc; mount --bind /sys \$h/sys
+mount -t tmpfs tmp \$h/tmp; mount -t tmpfs run \$h/run
+mkdir -p \$h/tmp/out; mount --bind /mnt/out \$h/tmp/out
+echo "vm-init: running guest.sh"
+chroot \$h /bin/bash "$repo/tests/vm/guest.sh" "$repo" "$build" "$kroot" >/mnt/out/log 2>&1
+echo \$? >/mnt/out/rc
+sync
+poweroff -f
+INIT
+chmod +x "$ird/init"
+(cd "$ird" && find . | cpio -o -H newc 2>/dev/null | gzip -1) >"$cache/initrd.gz"
+
+# 3. Boot. TCG only: KVM hangs on these machines (shared/docs/vm-notes.md).
+out=$cache/out
+rm -rf "$out" && mkdir -p "$out"
+echo "vm: booting $kver under qemu (tcg), timeout ${timeout_s}s"
+t0=$SECONDS
+set +e
+timeout --kill-after=10 "$timeout_s" qemu-system-x86_64 -accel tcg -m 1024 -smp 1 \
+	-nographic -no-reboot -kernel "$kroot/boot/vmlinuz-$kver" -initrd "$cache/initrd.gz" \
+	-append "console=ttyS0 quiet panic=-1" \
+	-virtfs local,path=/,mount_tag=hostroot,security_model=none,readonly=on \
+	-virtfs local,path="$out",mount_tag=out,security_model=none \
+	</dev/null >"$cache/console.log" 2>&1
+qrc=$?
+set -e
+echo "vm: qemu exited $qrc after $((SECONDS - t0)) s"
+[ -f "$out/log" ] && cat "$out/log"
+if [ $qrc -eq 124 ] || [ $qrc -eq 137 ]; then
+	echo "vm: TIMEOUT after ${timeout_s}s; console tail:"; tail -20 "$cache/console.log"; exit 1
+fi
+if [ ! -f "$out/rc" ]; then
+	echo "vm: guest produced no result; console tail:"; tail -30 "$cache/console.log"; exit 1
+fi
+rc=$(cat "$out/rc")
+echo "vm: guest exit code $rc"
+exit "$rc"
