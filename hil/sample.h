@@ -1,0 +1,92 @@
+/* sample.h - procedural samples with known four-component truth
+ *
+ * Every sample is defined by the four components of the generalized
+ * dichromatic model (docs: ../shared/docs/method.md, docs/hil.md "Samples"):
+ * light-colour diffuse and specular (grey, one value per pixel) and
+ * body-colour diffuse and specular (RGB). All values are reflectance
+ * factors: the ratio of the sample's radiance to that of a perfect
+ * Lambertian reflector under the same light, so a light-coloured component
+ * has R = G = B and the white plate reads SAMPLE_WHITE_REFLECTANCE. The
+ * diffuse components do not depend on the light or camera direction; the
+ * specular components do.
+ *
+ * Pure functions, no I/O. A struct sample caches the per-pixel texture of
+ * the last (size, stage angle, camera elevation) it was evaluated for, so
+ * it is not thread-safe: use one per thread.
+ */
+#ifndef HIL_SAMPLE_H
+#define HIL_SAMPLE_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+/* The white reference plate's flat, spectrally neutral reflectance factor.
+ * White normalization multiplies sample/white by this value. */
+#define SAMPLE_WHITE_REFLECTANCE 0.95
+
+enum sample_material {
+	SAMPLE_WHITE,   /* Lambertian reference plate */
+	SAMPLE_SILK,    /* satin of long filaments, strongly anisotropic */
+	SAMPLE_COTTON,  /* short fibres in random orientation */
+	SAMPLE_PLASTIC, /* textured dichromatic plastic */
+};
+
+struct sample_info {
+	const char *name;              /* e.g. "silk-red"; static storage */
+	enum sample_material material; /* which model */
+	double body_color[3];     /* body colour S(λ) per RGB channel (0..1) */
+	double white_reflectance; /* the plate's reflectance (white), else 0 */
+	double thread_px;         /* thread (silk) / fibre cell (cotton) / bump
+	                     (plastic) size in sample pixels */
+};
+
+/* Light and camera geometry, angles in degrees in the rig frame: elevation
+ * from the sample normal, azimuth about it; the stage rotates the sample
+ * (and its threads) about the normal by stage_deg. */
+struct sample_geometry {
+	double theta_i_deg; /* light elevation */
+	double phi_i_deg;   /* light azimuth */
+	double theta_c_deg; /* camera elevation (rig: 15) */
+	double phi_c_deg;   /* camera azimuth (rig: 0) */
+	double stage_deg;   /* stage rotation */
+};
+
+/* Per-pixel truth for one geometry: planes of width * height floats, row
+ * major, pixel (x, y) at index y * width + x. */
+struct sample_truth {
+	int width, height;
+	float *light_diffuse;    /* grey, direction-independent */
+	float *light_specular;   /* grey */
+	float *body_diffuse[3];  /* R, G, B planes, direction-independent */
+	float *body_specular[3]; /* R, G, B planes */
+};
+
+/* The names sample_new() accepts, in a fixed order; static storage. */
+const char *const *sample_names(size_t *count);
+
+/* Create a sample by name ("white", "silk-red", "silk-blue", "silk-orange",
+ * "cotton-red", ..., "plastic-orange"); seed selects the procedural texture
+ * (same seed, same sample). NULL for an unknown name (sample_lookup() says
+ * which) or out of memory. Free with sample_free(). */
+struct sample *sample_new(const char *name, uint64_t seed);
+void sample_free(struct sample *s);
+
+/* OGM_OK if name is a known sample, OGM_ERR_NOT_FOUND if not. */
+int sample_lookup(const char *name);
+
+void sample_get_info(const struct sample *s, struct sample_info *info);
+
+/* Allocate (zeroed) / release the planes of a truth image. */
+int sample_truth_init(struct sample_truth *t, int width, int height);
+void sample_truth_clear(struct sample_truth *t);
+
+/* Evaluate the four components of every pixel of t (t->width x
+ * t->height, the camera's view of the stage centre, 1 sample pixel = 1
+ * camera pixel along the axis perpendicular to the camera's azimuth) for
+ * geometry g. OGM_ERR_INVAL for bad arguments, OGM_ERR_NOMEM. Light below
+ * the horizon gives zero specular (the diffuse planes stay filled: they
+ * are properties of the material, not of the geometry). */
+int sample_eval(struct sample *s, const struct sample_geometry *g,
+                struct sample_truth *t);
+
+#endif /* HIL_SAMPLE_H */

@@ -1,0 +1,70 @@
+/* sensor.h - the simulated camera's image sensor and ADC
+ *
+ * Per pixel and channel, for an exposure of t seconds with the light
+ * shutter open for a fraction f of it:
+ *
+ *   signal  = rate * t * f + dark_e_per_s * t          (electrons, mean)
+ *   n       ~ Poisson(signal), clipped at full_well_e  (shot noise, full well)
+ *   v       = n + N(0, read_noise_e^2)                 (read noise)
+ *   DN      = round(v / gain_e_per_dn + black_level_dn), clamped to
+ *             [0, 2^adc_bits - 1]                      (ADC saturation)
+ *
+ * With response_8bit set, the linear DN goes through the camera's
+ * non-linear 8-bit response instead (sensor_response()): out =
+ * round(255 * x^(1/response_gamma)), x = (DN - black) / (max - black)
+ * clamped to [0, 1]; the frame's bit depth is then 8 and its black 0.
+ *
+ * Poisson draws are exact below 30 electrons (inversion) and normal with
+ * variance = mean above (the error in the variance is zero, in the
+ * skewness < 0.2). Noise is deterministic for a given (seed, frame_seq):
+ * the same pair renders the same frame bit for bit.
+ */
+#ifndef HIL_SENSOR_H
+#define HIL_SENSOR_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+struct sensor_model {
+	double gain_e_per_dn;  /* conversion gain, electrons per DN */
+	double full_well_e;    /* pixel saturation, electrons */
+	double read_noise_e;   /* rms read noise, electrons */
+	double dark_e_per_s;   /* dark current, electrons per second */
+	double black_level_dn; /* offset added before quantisation, DN */
+	int adc_bits;          /* 12, 14 or 16 */
+	int response_8bit;     /* 1: 8-bit non-linear output (see above) */
+	double response_gamma; /* exponent of the 8-bit response (2.2) */
+};
+
+/* Defaults for an ADC of 12, 14 or 16 bits (anything else: 14): full well
+ * 20000 e-, read noise 2.5 e-, dark 1 e-/s, gain and black level such that
+ * full well saturates just before the ADC does (12: 5 e-/DN, black 64;
+ * 14: 1.25 e-/DN, black 256; 16: 0.3125 e-/DN, black 1024); linear. */
+void sensor_model_default(struct sensor_model *m, int adc_bits);
+
+/* OGM_OK, or OGM_ERR_INVAL for a model the simulator cannot run. */
+int sensor_model_check(const struct sensor_model *m);
+
+/* Bit depth of the output frame (adc_bits, or 8 with response_8bit). */
+int sensor_output_bits(const struct sensor_model *m);
+/* Largest output value (2^output_bits - 1). */
+unsigned sensor_max_dn(const struct sensor_model *m);
+/* Black level of the output frame, DN (0 with response_8bit). */
+double sensor_output_black(const struct sensor_model *m);
+
+/* The 8-bit response: linear fraction x in [0, 1] -> 0..255 (unrounded). */
+double sensor_response(const struct sensor_model *m, double x);
+
+/* Expected linear DN (before clipping and rounding) for a mean of e
+ * electrons, and its variance in DN^2 (shot + read; no quantisation). */
+double sensor_mean_dn(const struct sensor_model *m, double e);
+double sensor_var_dn(const struct sensor_model *m, double e);
+
+/* Expose npix pixels: rate[c][i] is channel c's photo-electron rate of
+ * pixel i (electrons per second, e.g. simcam_render()); writes npix * 3
+ * interleaved RGB values to rgb. OGM_OK or OGM_ERR_INVAL. */
+int sensor_expose(const struct sensor_model *m, const float *const rate[3],
+                  size_t npix, double exposure_s, double open_fraction,
+                  uint64_t seed, uint64_t frame_seq, uint16_t *rgb);
+
+#endif /* HIL_SENSOR_H */
