@@ -7,10 +7,14 @@ configure_file(version.h.in ${CMAKE_CURRENT_BINARY_DIR}/version.h @ONLY)
 # Everything but main.c is a static library, so tests link the real code.
 add_library(ogm_host STATIC
 	log.c
+	exr.c
 )
 target_include_directories(ogm_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
 	${CMAKE_CURRENT_BINARY_DIR})
 target_link_libraries(ogm_host PUBLIC ogm_protocol m)
+# EXR I/O (exr.c): OpenEXR 3.1 core C API.
+pkg_check_modules(OPENEXR REQUIRED IMPORTED_TARGET OpenEXR)
+target_link_libraries(ogm_host PUBLIC PkgConfig::OPENEXR)
 
 add_executable(ogm main.c)
 target_link_libraries(ogm PRIVATE ogm_host)

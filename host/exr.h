@@ -1,0 +1,163 @@
+/* exr.h - float32 OpenEXR images: read, write, attributes
+ *
+ * The one place the project touches OpenEXR (the 3.1 core C API). An image
+ * is an opaque handle holding W x H float32 planes, one per named channel
+ * ("R", "G", "B", "Y", "mask", ...), plus a list of header attributes
+ * (string, float, int, v2f, float vector, chromaticities).
+ *
+ * Measurement data is never written lossy: the compression is ZIP by
+ * default and only the lossless codecs (none, RLE, ZIPS, ZIP, PIZ) can be
+ * chosen. Files are always written as float32 scanline images.
+ *
+ * Writes are atomic: the file is written under a temporary name in the
+ * same directory, fsync'ed, then renamed over PATH, so a reader never sees
+ * a half-written file and a crash leaves the old file (or none).
+ *
+ * Errors: every function returning int returns OGM_OK (0) or a negative
+ * enum ogm_err; ogm_exr_errmsg() then gives a one-line message naming the
+ * file and the cause (thread-local: valid until the same thread's next
+ * ogm_exr_* call that fails). The codes are:
+ *   OGM_ERR_NOT_FOUND  file does not exist
+ *   OGM_ERR_IO         cannot open/read/write (permission, disk full, ...)
+ *   OGM_ERR_FORMAT     not an EXR, corrupt or truncated, unsupported layout
+ *                      (tiled, deep, multi-part, subsampled), wrong size or
+ *                      missing channel (ogm_exr_check_layout)
+ *   OGM_ERR_RANGE      a NaN or infinite pixel (ogm_exr_check_finite)
+ *   OGM_ERR_INVAL      bad argument (unknown channel, lossy compression)
+ *   OGM_ERR_NOMEM      out of memory
+ *
+ * Thread safety: distinct handles may be used from distinct threads at
+ * once (the reader pool of `ogm separate` does this); one handle is not
+ * locked.
+ */
+#ifndef OGM_EXR_H
+#define OGM_EXR_H
+
+#include <stddef.h>
+
+struct ogm_exr;
+
+/* Lossless codecs only; values are OpenEXR's. */
+enum ogm_exr_compression {
+	OGM_EXR_NONE = 0,
+	OGM_EXR_RLE = 1,
+	OGM_EXR_ZIPS = 2,
+	OGM_EXR_ZIP = 3, /* default */
+	OGM_EXR_PIZ = 4,
+};
+
+/* Attribute kinds an image carries (others in a file are skipped). */
+enum ogm_exr_attr_type {
+	OGM_EXR_TYPE_STRING,
+	OGM_EXR_TYPE_FLOAT,
+	OGM_EXR_TYPE_INT,
+	OGM_EXR_TYPE_V2F,
+	OGM_EXR_TYPE_FLOATVEC,
+	OGM_EXR_TYPE_CHROMA,
+};
+
+/* CIE xy of the primaries and white point (the "chromaticities" attr). */
+struct ogm_exr_chroma {
+	float red_x, red_y;     /* red primary */
+	float green_x, green_y; /* green primary */
+	float blue_x, blue_y;   /* blue primary */
+	float white_x, white_y; /* white point */
+};
+
+/* ITU-R BT.709 / sRGB primaries with D65 white: what the rig's cameras
+ * are assumed to deliver after the camera's colour matrix. */
+extern const struct ogm_exr_chroma ogm_exr_chroma_rec709;
+
+/* Standard attribute names used across the project (docs/formats.md). */
+#define OGM_EXR_ATTR_LIGHT_DIR "ogm:lightDirection" /* v2f (theta,phi) deg */
+#define OGM_EXR_ATTR_EXPOSURES "ogm:exposures"      /* floatvector, s */
+#define OGM_EXR_ATTR_UNITS "ogm:units"              /* string */
+#define OGM_EXR_ATTR_QUANTITY "ogm:quantity"        /* string */
+#define OGM_EXR_ATTR_SOFTWARE "ogm:software"        /* string */
+#define OGM_EXR_ATTR_CHROMA "chromaticities"        /* chromaticities */
+
+/* A new image with all-zero planes for the given channels (n names, each
+ * 1..255 bytes, no duplicates), ZIP compression and no attributes; NULL if
+ * out of memory or an argument is bad (see ogm_exr_errmsg). Free with
+ * ogm_exr_free. */
+struct ogm_exr *ogm_exr_new(int width, int height, const char *const *names,
+                            int n);
+/* Convenience: ogm_exr_new with channels R, G, B. */
+struct ogm_exr *ogm_exr_new_rgb(int width, int height);
+/* Frees the image, its planes and attributes; NULL is a no-op. */
+void ogm_exr_free(struct ogm_exr *img);
+
+int ogm_exr_width(const struct ogm_exr *img);
+int ogm_exr_height(const struct ogm_exr *img);
+int ogm_exr_channel_count(const struct ogm_exr *img);
+/* Channel i's name (0 <= i < count), owned by the image. In a read image
+ * the order is the file's (alphabetical); in a new one the given order. */
+const char *ogm_exr_channel_name(const struct ogm_exr *img, int i);
+/* The plane of a channel: width*height floats, row-major, owned by the
+ * image and valid until ogm_exr_free; NULL if there is no such channel or
+ * the image was opened header-only. */
+float *ogm_exr_plane(struct ogm_exr *img, const char *name);
+const float *ogm_exr_plane_const(const struct ogm_exr *img, const char *name);
+/* Adds a zero-filled channel; OGM_ERR_EXISTS if it exists. */
+int ogm_exr_add_channel(struct ogm_exr *img, const char *name);
+
+/* Compression used by ogm_exr_write; OGM_ERR_INVAL for anything lossy. */
+int ogm_exr_set_compression(struct ogm_exr *img, enum ogm_exr_compression c);
+
+/* Attributes: setting an existing name replaces it. Names must not be one
+ * of EXR's required header attributes (channels, compression, dataWindow,
+ * displayWindow, lineOrder, pixelAspectRatio, screenWindowCenter,
+ * screenWindowWidth) -> OGM_ERR_INVAL. Strings are copied. */
+int ogm_exr_set_string(struct ogm_exr *img, const char *name,
+                       const char *value);
+int ogm_exr_set_float(struct ogm_exr *img, const char *name, float value);
+int ogm_exr_set_int(struct ogm_exr *img, const char *name, int value);
+int ogm_exr_set_v2f(struct ogm_exr *img, const char *name, float x, float y);
+int ogm_exr_set_floatvec(struct ogm_exr *img, const char *name, const float *v,
+                         int n);
+int ogm_exr_set_chroma(struct ogm_exr *img, const struct ogm_exr_chroma *c);
+/* Sets the project's standard attributes in one go: light direction,
+ * units (e.g. "reflectance factor"), the Rec.709 chromaticities and the
+ * software version string. */
+int ogm_exr_set_standard(struct ogm_exr *img, double theta_deg, double phi_deg,
+                         const char *units);
+
+/* Getters: OGM_ERR_NOT_FOUND if absent, OGM_ERR_FORMAT if present with
+ * another type. Returned pointers are owned by the image. */
+int ogm_exr_get_string(const struct ogm_exr *img, const char *name,
+                       const char **value);
+int ogm_exr_get_float(const struct ogm_exr *img, const char *name,
+                      float *value);
+int ogm_exr_get_int(const struct ogm_exr *img, const char *name, int *value);
+int ogm_exr_get_v2f(const struct ogm_exr *img, const char *name, float *x,
+                    float *y);
+int ogm_exr_get_floatvec(const struct ogm_exr *img, const char *name,
+                         const float **v, int *n);
+int ogm_exr_get_chroma(const struct ogm_exr *img, struct ogm_exr_chroma *c);
+int ogm_exr_attr_count(const struct ogm_exr *img);
+/* Name and type of attribute i (0 <= i < count); OGM_ERR_RANGE past it. */
+int ogm_exr_attr_info(const struct ogm_exr *img, int i, const char **name,
+                      enum ogm_exr_attr_type *type);
+
+/* Reads PATH (a single-part scanline EXR; half, float and uint channels
+ * are converted to float32) into a new image in *out (caller frees). */
+int ogm_exr_read(const char *path, struct ogm_exr **out);
+/* Reads only the header (size, channel names, attributes): the planes are
+ * NULL. Cheap; used to validate a whole dataset before any work. */
+int ogm_exr_read_header(const char *path, struct ogm_exr **out);
+/* Writes the image atomically to PATH as float32 (see top). */
+int ogm_exr_write(const struct ogm_exr *img, const char *path);
+
+/* OGM_ERR_FORMAT unless the image is width x height (either <= 0 means
+ * "any") and has every channel in names[0..n-1]; the message says what
+ * differs. WHAT names the file in the message. */
+int ogm_exr_check_layout(const struct ogm_exr *img, const char *what, int width,
+                         int height, const char *const *names, int n);
+/* OGM_ERR_RANGE at the first NaN or infinite value (the message gives the
+ * channel and pixel x, y). WHAT names the file in the message. */
+int ogm_exr_check_finite(const struct ogm_exr *img, const char *what);
+
+/* The last failure's message in this thread ("" if none). */
+const char *ogm_exr_errmsg(void);
+
+#endif /* OGM_EXR_H */

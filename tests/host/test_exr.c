@@ -1,0 +1,296 @@
+/* test_exr.c - host/exr: round trip, attributes, atomic write, bad input */
+#include <errno.h>
+#include <fcntl.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+#include <dirent.h>
+
+#include "exr.h"
+#include "ogm_err.h"
+
+static int failures;
+
+#define CHECK(cond)                                                            \
+	do {                                                                   \
+		if (!(cond)) {                                                 \
+			fprintf(stderr, "%s:%d: CHECK(%s) failed (%s)\n",      \
+			        __FILE__, __LINE__, #cond, ogm_exr_errmsg());  \
+			failures++;                                            \
+		}                                                              \
+	} while (0)
+#define CHECK_EQ(a, b)                                                         \
+	do {                                                                   \
+		long long a_ = (long long)(a), b_ = (long long)(b);            \
+		if (a_ != b_) {                                                \
+			fprintf(stderr,                                        \
+			        "%s:%d: %s = %lld, expected %lld (%s)\n",      \
+			        __FILE__, __LINE__, #a, a_, b_,                \
+			        ogm_exr_errmsg());                             \
+			failures++;                                            \
+		}                                                              \
+	} while (0)
+
+static char dir[256];
+
+static const char *path_in(const char *name)
+{
+	static char p[512];
+	snprintf(p, sizeof(p), "%s/%s", dir, name);
+	return p;
+}
+
+static int count_files(void)
+{
+	DIR *d = opendir(dir);
+	struct dirent *e;
+	int n = 0;
+
+	while ((e = readdir(d)))
+		if (e->d_name[0] != '.')
+			n++;
+	closedir(d);
+	return n;
+}
+
+static void fill(struct ogm_exr *img, unsigned seed)
+{
+	int np = ogm_exr_width(img) * ogm_exr_height(img);
+	for (int c = 0; c < ogm_exr_channel_count(img); c++) {
+		float *p = ogm_exr_plane(img, ogm_exr_channel_name(img, c));
+		for (int i = 0; i < np; i++) {
+			seed = seed * 1103515245u + 12345u;
+			/* spread over many magnitudes, incl. negatives */
+			p[i] = ((float)(seed >> 8) / 16777216.0f - 0.25f) *
+			       powf(10.0f, (float)(int)(seed % 7) - 3.0f);
+		}
+	}
+}
+
+/* Pixels and attributes survive a write + read bit-exactly, for every
+ * lossless codec and a size that is not a multiple of the chunk height. */
+static void test_round_trip(void)
+{
+	static const char *const names[] = {"R", "G", "B", "mask"};
+	static const enum ogm_exr_compression codecs[] = {
+	        OGM_EXR_NONE, OGM_EXR_RLE, OGM_EXR_ZIPS, OGM_EXR_ZIP,
+	        OGM_EXR_PIZ};
+	const float exps[3] = {0.0025f, 0.02f, 0.125f};
+
+	for (size_t k = 0; k < sizeof(codecs) / sizeof(*codecs); k++) {
+		struct ogm_exr *img = ogm_exr_new(37, 21, names, 4), *back;
+		const char *s;
+		float x, y, f;
+		const float *v;
+		int n, iv;
+		struct ogm_exr_chroma ch;
+
+		CHECK(img != NULL);
+		fill(img, (unsigned)k + 1);
+		CHECK_EQ(ogm_exr_set_compression(img, codecs[k]), OGM_OK);
+		CHECK_EQ(ogm_exr_set_standard(img, 15, 180,
+		                              "reflectance factor"),
+		         OGM_OK);
+		CHECK_EQ(ogm_exr_set_floatvec(img, OGM_EXR_ATTR_EXPOSURES, exps,
+		                              3),
+		         OGM_OK);
+		CHECK_EQ(ogm_exr_set_float(img, "ogm:gain", 1.5f), OGM_OK);
+		CHECK_EQ(ogm_exr_set_int(img, "ogm:index", 42), OGM_OK);
+		CHECK_EQ(ogm_exr_set_string(img, "ogm:pass", "crossed"),
+		         OGM_OK);
+		CHECK_EQ(ogm_exr_set_string(img, "ogm:pass", "parallel"),
+		         OGM_OK); /* replaces */
+		CHECK_EQ(ogm_exr_write(img, path_in("rt.exr")), OGM_OK);
+
+		CHECK_EQ(ogm_exr_read(path_in("rt.exr"), &back), OGM_OK);
+		if (!back) {
+			ogm_exr_free(img);
+			continue;
+		}
+		CHECK_EQ(ogm_exr_width(back), 37);
+		CHECK_EQ(ogm_exr_height(back), 21);
+		CHECK_EQ(ogm_exr_channel_count(back), 4);
+		for (int c = 0; c < 4; c++) {
+			const float *a = ogm_exr_plane(img, names[c]);
+			const float *b = ogm_exr_plane(back, names[c]);
+			CHECK(b != NULL);
+			if (b)
+				CHECK(memcmp(a, b, 37 * 21 * sizeof(float)) ==
+				      0);
+		}
+		CHECK_EQ(ogm_exr_get_v2f(back, OGM_EXR_ATTR_LIGHT_DIR, &x, &y),
+		         OGM_OK);
+		CHECK(x == 15.0f && y == 180.0f);
+		CHECK_EQ(ogm_exr_get_string(back, OGM_EXR_ATTR_UNITS, &s),
+		         OGM_OK);
+		CHECK(!strcmp(s, "reflectance factor"));
+		CHECK_EQ(ogm_exr_get_string(back, "ogm:pass", &s), OGM_OK);
+		CHECK(!strcmp(s, "parallel"));
+		CHECK_EQ(ogm_exr_get_floatvec(back, OGM_EXR_ATTR_EXPOSURES, &v,
+		                              &n),
+		         OGM_OK);
+		CHECK(n == 3 && v[0] == exps[0] && v[2] == exps[2]);
+		CHECK_EQ(ogm_exr_get_float(back, "ogm:gain", &f), OGM_OK);
+		CHECK(f == 1.5f);
+		CHECK_EQ(ogm_exr_get_int(back, "ogm:index", &iv), OGM_OK);
+		CHECK_EQ(iv, 42);
+		CHECK_EQ(ogm_exr_get_chroma(back, &ch), OGM_OK);
+		CHECK(ch.white_x == ogm_exr_chroma_rec709.white_x &&
+		      ch.red_y == ogm_exr_chroma_rec709.red_y);
+		CHECK_EQ(ogm_exr_get_float(back, "ogm:pass", &f),
+		         OGM_ERR_FORMAT);
+		CHECK_EQ(ogm_exr_get_float(back, "nope", &f),
+		         OGM_ERR_NOT_FOUND);
+		ogm_exr_free(back);
+		ogm_exr_free(img);
+	}
+	CHECK_EQ(count_files(), 1); /* no temp files left behind */
+}
+
+static void test_header_and_checks(void)
+{
+	static const char *const rgb[] = {"R", "G", "B"};
+	static const char *const y[] = {"Y"};
+	struct ogm_exr *img = ogm_exr_new_rgb(8, 4), *h;
+
+	CHECK_EQ(ogm_exr_write(img, path_in("h.exr")), OGM_OK);
+	CHECK_EQ(ogm_exr_read_header(path_in("h.exr"), &h), OGM_OK);
+	CHECK_EQ(ogm_exr_width(h), 8);
+	CHECK(ogm_exr_plane(h, "R") == NULL); /* header only */
+	CHECK_EQ(ogm_exr_check_layout(h, "h", 8, 4, rgb, 3), OGM_OK);
+	CHECK_EQ(ogm_exr_check_layout(h, "h", 8, 5, rgb, 3), OGM_ERR_FORMAT);
+	CHECK(strstr(ogm_exr_errmsg(), "8x4") != NULL);
+	CHECK_EQ(ogm_exr_check_layout(h, "h", 0, 0, y, 1), OGM_ERR_FORMAT);
+	CHECK(strstr(ogm_exr_errmsg(), "'Y'") != NULL);
+	CHECK_EQ(ogm_exr_write(h, path_in("h2.exr")), OGM_ERR_INVAL);
+	ogm_exr_free(h);
+
+	/* NaN and Inf are found, with their position */
+	CHECK_EQ(ogm_exr_check_finite(img, "img"), OGM_OK);
+	ogm_exr_plane(img, "G")[2 * 8 + 5] = NAN;
+	CHECK_EQ(ogm_exr_check_finite(img, "img"), OGM_ERR_RANGE);
+	CHECK(strstr(ogm_exr_errmsg(), "x=5 y=2") != NULL);
+	ogm_exr_plane(img, "G")[2 * 8 + 5] = 0;
+	ogm_exr_plane(img, "B")[0] = -INFINITY;
+	CHECK_EQ(ogm_exr_check_finite(img, "img"), OGM_ERR_RANGE);
+	/* ...and survive the file (the check is on read data) */
+	CHECK_EQ(ogm_exr_write(img, path_in("inf.exr")), OGM_OK);
+	CHECK_EQ(ogm_exr_read(path_in("inf.exr"), &h), OGM_OK);
+	CHECK_EQ(ogm_exr_check_finite(h, "inf.exr"), OGM_ERR_RANGE);
+	ogm_exr_free(h);
+
+	/* arguments */
+	CHECK_EQ(ogm_exr_set_compression(img, (enum ogm_exr_compression)8),
+	         OGM_ERR_INVAL); /* DWAA: lossy */
+	CHECK_EQ(ogm_exr_set_string(img, "dataWindow", "x"), OGM_ERR_INVAL);
+	CHECK_EQ(ogm_exr_add_channel(img, "R"), OGM_ERR_EXISTS);
+	CHECK_EQ(ogm_exr_add_channel(img, "A"), OGM_OK);
+	CHECK(ogm_exr_new(0, 4, rgb, 3) == NULL);
+	ogm_exr_free(img);
+}
+
+static void write_bytes(const char *p, const void *b, size_t n)
+{
+	FILE *f = fopen(p, "wb");
+	fwrite(b, 1, n, f);
+	fclose(f);
+}
+
+static void test_bad_files(void)
+{
+	struct ogm_exr *img = NULL, *big = ogm_exr_new_rgb(64, 64);
+	char *buf;
+	long n;
+	FILE *f;
+
+	CHECK_EQ(ogm_exr_read(path_in("missing.exr"), &img), OGM_ERR_NOT_FOUND);
+	CHECK(img == NULL);
+	CHECK(strstr(ogm_exr_errmsg(), "missing.exr") != NULL);
+	write_bytes(path_in("text.exr"), "theta_deg,phi_deg\n", 18);
+	CHECK_EQ(ogm_exr_read(path_in("text.exr"), &img), OGM_ERR_FORMAT);
+	CHECK_EQ(ogm_exr_read(dir, &img), OGM_ERR_IO); /* a directory */
+
+	/* truncated: header intact, pixel data cut */
+	fill(big, 7);
+	CHECK_EQ(ogm_exr_write(big, path_in("full.exr")), OGM_OK);
+	f = fopen(path_in("full.exr"), "rb");
+	fseek(f, 0, SEEK_END);
+	n = ftell(f);
+	fseek(f, 0, SEEK_SET);
+	buf = malloc((size_t)n);
+	CHECK(fread(buf, 1, (size_t)n, f) == (size_t)n);
+	fclose(f);
+	write_bytes(path_in("cut.exr"), buf, (size_t)n - 200);
+	CHECK_EQ(ogm_exr_read_header(path_in("cut.exr"), &img), OGM_OK);
+	ogm_exr_free(img);
+	img = NULL;
+	CHECK_EQ(ogm_exr_read(path_in("cut.exr"), &img), OGM_ERR_FORMAT);
+	CHECK(img == NULL);
+	free(buf);
+	/* corrupted compressed data in the middle. EXR has no checksum:
+	 * incompressible chunks are stored raw and their corruption cannot
+	 * be seen, so this uses smooth (compressible) data, where zlib's
+	 * own check fails. */
+	for (int i = 0; i < 64 * 64; i++)
+		ogm_exr_plane(big, "G")[i] = (float)(i % 64) * 0.01f;
+	memset(ogm_exr_plane(big, "R"), 0, 64 * 64 * sizeof(float));
+	memset(ogm_exr_plane(big, "B"), 0, 64 * 64 * sizeof(float));
+	CHECK_EQ(ogm_exr_write(big, path_in("smooth.exr")), OGM_OK);
+	f = fopen(path_in("smooth.exr"), "rb");
+	fseek(f, 0, SEEK_END);
+	n = ftell(f);
+	fseek(f, 0, SEEK_SET);
+	buf = malloc((size_t)n);
+	CHECK(fread(buf, 1, (size_t)n, f) == (size_t)n);
+	fclose(f);
+	memset(buf + n * 3 / 4, 0x5a, 16);
+	write_bytes(path_in("bad.exr"), buf, (size_t)n);
+	CHECK_EQ(ogm_exr_read(path_in("bad.exr"), &img), OGM_ERR_FORMAT);
+	free(buf);
+
+	/* unwritable destination: error, nothing created */
+	CHECK_EQ(ogm_exr_write(big, path_in("nodir/x.exr")), OGM_ERR_NOT_FOUND);
+	ogm_exr_free(big);
+}
+
+/* An existing file is replaced only when the new one is complete: a write
+ * that fails leaves the old content. */
+static void test_atomic(void)
+{
+	struct ogm_exr *a = ogm_exr_new_rgb(4, 4), *back;
+	int before;
+
+	ogm_exr_plane(a, "R")[0] = 1.25f;
+	CHECK_EQ(ogm_exr_write(a, path_in("atomic.exr")), OGM_OK);
+	before = count_files();
+	ogm_exr_plane(a, "R")[0] = 2.5f;
+	CHECK_EQ(ogm_exr_write(a, path_in("atomic.exr")), OGM_OK);
+	CHECK_EQ(count_files(), before);
+	CHECK_EQ(ogm_exr_read(path_in("atomic.exr"), &back), OGM_OK);
+	CHECK(ogm_exr_plane(back, "R")[0] == 2.5f);
+	ogm_exr_free(back);
+	ogm_exr_free(a);
+}
+
+int main(void)
+{
+	snprintf(dir, sizeof(dir), "/tmp/test_exr.XXXXXX");
+	if (!mkdtemp(dir))
+		return 1;
+	test_round_trip();
+	test_header_and_checks();
+	test_bad_files();
+	test_atomic();
+	if (!failures) {
+		char cmd[300];
+		snprintf(cmd, sizeof(cmd), "rm -rf '%s'", dir);
+		if (system(cmd) != 0)
+			return 1;
+	}
+	printf("test_exr: %s (%d failures)\n", failures ? "FAIL" : "ok",
+	       failures);
+	return failures ? 1 : 0;
+}
