@@ -7,6 +7,8 @@ configure_file(version.h.in ${CMAKE_CURRENT_BINARY_DIR}/version.h @ONLY)
 # Everything but main.c is a static library, so tests link the real code.
 add_library(ogm_host STATIC
 	log.c
+	clock.c simlink.c transport.c transport_serial.c transport_sock.c
+	transport_usb.c
 	exr.c
 )
 target_include_directories(ogm_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
@@ -18,3 +20,9 @@ target_link_libraries(ogm_host PUBLIC PkgConfig::OPENEXR)
 
 add_executable(ogm main.c)
 target_link_libraries(ogm PRIVATE ogm_host)
+# Controller link (E): libusb for the vendor bulk interface; rig config and
+# plan files via libyaml; hil/sim_endpoint.h included as "hil/...".
+pkg_check_modules(LIBUSB REQUIRED IMPORTED_TARGET libusb-1.0)
+pkg_check_modules(YAML REQUIRED IMPORTED_TARGET yaml-0.1)
+target_link_libraries(ogm_host PUBLIC PkgConfig::LIBUSB PkgConfig::YAML)
+target_include_directories(ogm_host PUBLIC ${CMAKE_SOURCE_DIR})
