@@ -11,9 +11,24 @@
  *   LEN-3   2     CRC   CRC-16/CCITT-FALSE over bytes 0..LEN-4, big-endian
  *   LEN-1   1     SYNC  0x7e
  *
- * No byte stuffing: the decoder checks LEN, CRC and SYNC, and on any error
- * throws bytes away up to the next SYNC byte and starts again after it, so
- * one corrupted byte costs one frame, not the link (as Klipper does).
+ * No byte stuffing: the decoder checks LEN, TYPE, CRC and SYNC, and on any
+ * error throws bytes away up to the next SYNC byte and starts again after it,
+ * so one corrupted byte costs one frame, not the link (as Klipper does).
+ * Resynchronisation rules, in the order they are checked:
+ *  - a SYNC byte where a frame would start is skipped (idle fill; a sender
+ *    may send one SYNC before its first frame to end a peer's partial
+ *    frame). It can never be a LEN because OGM_FRAME_MAX < OGM_FRAME_SYNC.
+ *  - bad LEN, bad TYPE (or an ACK/NAK with a payload), or a CRC mismatch:
+ *    the frame's start is wrong, so the decoder searches the bytes it has
+ *    buffered after the LEN byte for a SYNC and restarts after the first one
+ *    (re-examining the buffered bytes; a LEN corrupted to a larger value
+ *    must not swallow the next frame), else discards input up to the next
+ *    SYNC.
+ *  - good CRC but the last byte is not SYNC: the CRC vouches for LEN, so the
+ *    frame is dropped and decoding restarts right after it (a corrupted
+ *    SYNC costs that frame only).
+ * Every single-byte corruption is caught (CRC-16 detects all bursts of
+ * 16 bits or fewer) and costs exactly the frame it hit.
  */
 #ifndef OGM_FRAME_H
 #define OGM_FRAME_H
@@ -57,6 +72,8 @@ struct ogm_frame_decoder {
 	uint8_t buf[OGM_FRAME_MAX];
 	uint8_t have;    /* bytes in buf */
 	uint8_t hunting; /* 1: discarding up to the next SYNC */
+	uint8_t drop;    /* length of the frame returned last, removed from
+	                    buf at the next call */
 	struct ogm_frame_stats stats;
 };
 
@@ -66,11 +83,16 @@ uint32_t ogm_crc32(const uint8_t *buf, size_t len); /* CRC-32 (IEEE, as zlib) */
 void ogm_frame_decoder_init(struct ogm_frame_decoder *d);
 /* Consume bytes from in[0..n) until one frame is complete or the input is
  * used up. Returns the number of bytes consumed; *got is 1 when *out holds a
- * frame (then call again with the rest of the input). */
+ * frame (then call again with the rest of the input). After a resync the
+ * buffer may hold more than one frame, so keep calling while *got is 1,
+ * even with n == 0:
+ *     do { k = ogm_frame_decode(d, p, n, &f, &got); p += k; n -= k;
+ *          if (got) handle(&f); } while (got || n); */
 size_t ogm_frame_decode(struct ogm_frame_decoder *d, const uint8_t *in,
                         size_t n, struct ogm_frame *out, int *got);
 /* Write one frame into out (cap >= len + OGM_FRAME_MIN). Returns the frame
- * length, or OGM_ERR_OVERFLOW / OGM_ERR_RANGE (payload too long). */
+ * length, or OGM_ERR_OVERFLOW / OGM_ERR_RANGE (payload too long; an ACK or
+ * NAK with a payload) / OGM_ERR_INVAL (type is not an enum ogm_frame_type). */
 int ogm_frame_encode(uint8_t *out, size_t cap, uint8_t seq, uint8_t ack,
                      uint8_t type, const uint8_t *payload, size_t len);
 

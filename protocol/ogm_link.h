@@ -13,8 +13,35 @@
  * Every controller frame's ACK field acknowledges host frames, so events
  * carry acks for free.
  *
+ * Resynchronisation (the sequence numbers of the two ends are not agreed
+ * in advance):
+ *  - Controller reset: after boot (ogm_link_ctrl_init) the controller is
+ *    unsynced and adopts the SEQ of the first good DATA frame it sees as
+ *    its expected SEQ (and executes it). From then on the rules above hold.
+ *  - Host start or ogm_link_host_reset(): the host is unsynced and keeps at
+ *    most ONE frame in flight until that frame is acknowledged. If the
+ *    controller answers it with an ACK or NAK frame whose ACK is not
+ *    SEQ + 1 (a synced controller refused it as a duplicate or as a frame
+ *    from the future, so it did not run it), the host renumbers the frame
+ *    to that ACK value and sends it again at once; the controller then
+ *    executes it. Events' ACK fields are not used for this (they may be
+ *    stale). After the first acknowledgement the full window is used.
+ *  - Both unsynced (both just started): the controller adopts the host's
+ *    first frame.
+ *  Limits: exactly-once holds within one controller boot. If the
+ *  controller resets while host frames are in flight, it adopts whichever
+ *  arrives first and the earlier ones are acknowledged without being run;
+ *  the host learns of the reset from the controller (its event SEQ restarts
+ *  and its identify_reply reports the reset) and must call
+ *  ogm_link_host_reset() and re-identify. A stale ACK/NAK from before a
+ *  host restart can make the host's first frame run twice: the first
+ *  frame after a (re)start is `identify`, which is idempotent.
+ *
  * No heap, no clock: the caller passes the time and a write callback. All
  * structs are caller-allocated so the firmware can place them statically.
+ * Callbacks must not call back into the same link's _rx function; a host
+ * deliver() may call ogm_link_host_send(), a controller deliver() may call
+ * ogm_link_ctrl_send() (the event then carries the ACK of the command).
  */
 #ifndef OGM_LINK_H
 #define OGM_LINK_H
@@ -52,6 +79,7 @@ struct ogm_link_stats {
 struct ogm_link_ctrl {
 	struct ogm_frame_decoder dec;
 	uint8_t rx_expect; /* next host SEQ to execute */
+	uint8_t rx_synced; /* 0 until the first frame accepted since boot */
 	uint8_t tx_seq;    /* SEQ of the next event */
 	ogm_link_write_fn write;
 	void *write_ctx;
@@ -62,7 +90,9 @@ void ogm_link_ctrl_init(struct ogm_link_ctrl *l, ogm_link_write_fn write,
                         void *write_ctx);
 /* Feed received bytes: acks/naks are written at once, and deliver() is called
  * once per new in-order command. Returns 1 if any good frame arrived
- * (the dead-man timer's "host is alive"), else 0. */
+ * (the dead-man timer's "host is alive"), else 0. A command that makes
+ * deliver() send an event is acknowledged by that event, else by an ACK
+ * frame written after deliver() returns. */
 int ogm_link_ctrl_rx(struct ogm_link_ctrl *l, const uint8_t *buf, size_t n,
                      ogm_link_deliver_fn deliver, void *deliver_ctx);
 /* Send one event. Returns OGM_OK or OGM_ERR_RANGE (payload too long). */
@@ -84,6 +114,8 @@ struct ogm_link_host {
 	uint8_t next;      /* SEQ of the next new frame */
 	uint8_t ev_expect; /* next event SEQ */
 	uint8_t ev_synced; /* 0 until the first event sets ev_expect */
+	uint8_t synced;    /* 0 until a frame is acknowledged since init/reset:
+	                      one frame in flight, renumbered on a refusal */
 	uint32_t srtt_us, rttvar_us, rto_us;
 	uint64_t timer_us; /* when the oldest frame times out; 0 none */
 	ogm_link_write_fn write;
@@ -97,12 +129,22 @@ void ogm_link_host_init(struct ogm_link_host *l, ogm_link_write_fn write,
  * ogm_link_host_rx/poll until there is room), OGM_ERR_RANGE if too long. */
 int ogm_link_host_send(struct ogm_link_host *l, const uint8_t *payload,
                        size_t len, uint64_t now_us);
-/* Feed received bytes; deliver() gets each event payload. */
+/* Feed received bytes; deliver() gets each event payload, once, in SEQ
+ * order: an event older than the newest one seen (reordered or duplicated)
+ * is dropped, and missing SEQs are counted in stats.event_gaps. A NAK makes
+ * the host resend the window at once, except when the NAKed frame was sent
+ * less than srtt/2 ago (then the NAK answers an older copy and the resend
+ * is already on its way: one go-back per round trip, not one per NAK). */
 void ogm_link_host_rx(struct ogm_link_host *l, const uint8_t *buf, size_t n,
                       uint64_t now_us, ogm_link_deliver_fn deliver,
                       void *deliver_ctx);
-/* Retransmit if the oldest frame timed out. Call at least at the time
- * ogm_link_host_deadline() returns. */
+/* Retransmit if the oldest frame timed out: every frame in flight is sent
+ * again (go-back-N) and the RTO doubles, up to OGM_LINK_RTO_MAX_US, until an
+ * RTT sample from a frame sent only once recomputes it (Karn). Call at
+ * least at the time ogm_link_host_deadline() returns.
+ * RTO = SRTT + 4 RTTVAR (RFC 6298 gains 1/8 and 1/4), clamped to
+ * OGM_LINK_RTO_MIN_US..OGM_LINK_RTO_MAX_US; OGM_LINK_RTO_INIT_US before
+ * the first sample. */
 void ogm_link_host_poll(struct ogm_link_host *l, uint64_t now_us);
 /* Time of the next retransmission, or 0 if nothing is in flight. */
 uint64_t ogm_link_host_deadline(const struct ogm_link_host *l);

@@ -249,11 +249,17 @@ struct ogm_msg {
 	80 /* largest encoded message (id + fields), checked by tests */
 
 /* Encode m into buf (id byte first). Returns the length, or a negative
- * ogm_err: OGM_ERR_UNKNOWN_MSG, OGM_ERR_OVERFLOW, OGM_ERR_RANGE (string too long). */
+ * ogm_err: OGM_ERR_UNKNOWN_MSG, OGM_ERR_OVERFLOW, OGM_ERR_RANGE (string too long).
+ * The first error in field order wins; nothing past cap is written. */
 int ogm_msg_encode(const struct ogm_msg *m, uint8_t *buf, size_t cap);
-/* Decode exactly len bytes into m. Returns OGM_OK, OGM_ERR_UNKNOWN_MSG, or
- * OGM_ERR_FRAME (short, long, or a string longer than its max). */
+/* Decode exactly len bytes into m (zeroed first). Returns OGM_OK,
+ * OGM_ERR_UNKNOWN_MSG, or OGM_ERR_FRAME (empty, short, long, or a string
+ * longer than its max or containing a NUL byte: a decoded message always
+ * re-encodes to the same bytes). */
 int ogm_msg_decode(struct ogm_msg *m, const uint8_t *buf, size_t len);
+/* Largest encoded length of message id (strings at their max), 0 if the id
+ * is unknown. Every value is <= OGM_MSG_MAX (checked at compile time). */
+size_t ogm_msg_max_len(int id);
 /* "move", "status"...; NULL for an unknown id. Static storage. */
 const char *ogm_msg_name(int id);
 /* OGM_H2C, OGM_C2H, or -1 for an unknown id. */
