@@ -15,10 +15,11 @@ check() { # name, command...
 }
 echo "guest: kernel $(uname -r)"
 load vivid n_devs=1 && ls /dev/video*
-load dummy_hcd && load libcomposite && load usb_f_fs
+load dummy_hcd is_high_speed=0 && load libcomposite && load usb_f_fs
 mount -t configfs none /sys/kernel/config 2>/dev/null
 ls /sys/class/udc
 check vivid_present test -e /dev/video0
 check udc_present test -e /sys/class/udc/dummy_udc.0
+check usb_loopback "${OGM_VM_BIN:-$build/bin}/vm_usb_loopback" dummy_udc.0
 echo "vm tests: $pass passed, $fail failed"
 [ $fail -eq 0 ]

@@ -1,0 +1,10 @@
+# Programs the VM tier (tests/vm/run.sh) runs inside the guest against real
+# kernel drivers. Built natively with everything else, never run by ctest on
+# the host (they need vivid / dummy_hcd, which only the VM has).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIBUSB REQUIRED IMPORTED_TARGET libusb-1.0)
+find_package(Threads REQUIRED)
+
+add_executable(vm_usb_loopback usb_loopback.c ${CMAKE_SOURCE_DIR}/hil/usb_gadget.c)
+target_include_directories(vm_usb_loopback PRIVATE ${CMAKE_SOURCE_DIR}/hil ${CMAKE_SOURCE_DIR}/protocol)
+target_link_libraries(vm_usb_loopback PRIVATE PkgConfig::LIBUSB Threads::Threads)
