@@ -9,7 +9,7 @@ add_library(ogm_host STATIC
 	log.c
 	clock.c simlink.c transport.c transport_serial.c transport_sock.c
 	transport_usb.c
-	exr.c
+	exr.c manifest.c
 )
 target_include_directories(ogm_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
 	${CMAKE_CURRENT_BINARY_DIR})
@@ -17,6 +17,10 @@ target_link_libraries(ogm_host PUBLIC ogm_protocol m)
 # EXR I/O (exr.c): OpenEXR 3.1 core C API.
 pkg_check_modules(OPENEXR REQUIRED IMPORTED_TARGET OpenEXR)
 target_link_libraries(ogm_host PUBLIC PkgConfig::OPENEXR)
+# manifest.json / summary.json (manifest.c): jansson; SHA-256: OpenSSL.
+pkg_check_modules(JANSSON REQUIRED IMPORTED_TARGET jansson)
+pkg_check_modules(LIBCRYPTO REQUIRED IMPORTED_TARGET libcrypto)
+target_link_libraries(ogm_host PUBLIC PkgConfig::JANSSON PkgConfig::LIBCRYPTO)
 
 add_executable(ogm main.c)
 target_link_libraries(ogm PRIVATE ogm_host)

@@ -10,6 +10,7 @@ OGM_PKGS_BUILD=(
   libusb-1.0-0-dev      # controller link over USB (host)
   libopenexr-dev        # EXR output (host); OpenEXR 3.1 C API
   libjansson-dev        # manifest.json, summary.json
+  libssl-dev            # SHA-256 file checksums in manifest.json (libcrypto)
   libyaml-dev           # plan files (keeps line numbers for error messages)
   libcairo2-dev         # report figures and PNG output
   libcamera-dev         # libcamera backend (Debian 12: 0.0.3)
