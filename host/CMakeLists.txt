@@ -8,7 +8,7 @@ configure_file(version.h.in ${CMAKE_CURRENT_BINARY_DIR}/version.h @ONLY)
 add_library(ogm_host STATIC
 	log.c
 	clock.c simlink.c transport.c transport_serial.c transport_sock.c
-	transport_usb.c
+	transport_usb.c yamldoc.c rig.c ctrl.c session.c rigcmd.c
 	exr.c manifest.c
 )
 target_include_directories(ogm_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}

@@ -8,10 +8,16 @@
 
 #include "commands.h"
 #include "log.h"
+#include "rigcmd.h"
 #include "version.h"
 
 /* The only list of commands; see commands.h for the contract. */
 static const struct ogm_command commands[] = {
+        {"status", cmd_status, "show the controller's state and positions"},
+        {"home", cmd_home, "home every axis"},
+        {"move", cmd_move, "move axes to angles (degrees)"},
+        {"shutter", cmd_shutter, "open or close the light shutter"},
+        {"polarizer", cmd_polarizer, "rotate the light's polarizer"},
         {NULL, NULL, NULL},
 };
 

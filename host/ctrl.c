@@ -1,0 +1,736 @@
+/* ctrl.c - controller handle: link, identify, configuration, commands */
+#include "ctrl.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "clock.h"
+#include "log.h"
+#include "ogm_err.h"
+#include "ogm_link.h"
+#include "rig.h"
+#include "transport.h"
+
+#define EVQ_MAX 64     /* queued events; the host reads them promptly */
+#define PENDING_MAX 16 /* commands awaiting their result */
+#define STATS_PERIOD_US 60000000u /* retransmit check every rig minute */
+#define RETRANSMIT_WARN 5 /* retransmits per period that earn a warning */
+
+struct pending {
+	uint8_t cmd; /* message id */
+	uint8_t done;
+	uint8_t wanted; /* 0: a heartbeat nobody waits for */
+	uint32_t id;    /* ctrl_command's handle on it */
+	struct ogm_msg_result res;
+};
+
+struct ctrl {
+	struct transport *t;
+	struct ogm_link_host link;
+	const struct rig *rig;
+	struct clock *clk;
+	struct ctrl_info info;
+	int down; /* transport lost */
+	/* Commands in order; results arrive in the same order. */
+	struct pending pend[PENDING_MAX];
+	unsigned npend;
+	uint32_t next_id;
+	/* Events other than results. */
+	struct ogm_msg evq[EVQ_MAX];
+	unsigned nev;
+	unsigned ev_dropped;
+	struct ogm_msg fault;     /* last fault event, id 0 none */
+	int fault_new;            /* a fault arrived since the last wait */
+	uint64_t last_tx_us;      /* for the heartbeat */
+	uint64_t move_timeout_us; /* of the last move */
+	uint64_t stats_at_us;
+	uint32_t stats_retransmits, stats_crc;
+};
+
+static void link_write(void *ctx, const uint8_t *buf, size_t len)
+{
+	struct ctrl *c = ctx;
+	ssize_t n;
+
+	if (c->down)
+		return;
+	n = transport_write(c->t, buf, len);
+	if (n == OGM_ERR_DISCONNECTED) {
+		log_warn("controller link lost (%s)", transport_describe(c->t));
+		c->down = 1;
+	} else if (n < 0) {
+		/* A lost frame: the link layer retransmits it. */
+		log_debug("controller link write: %s", ogm_strerror((int)n));
+	}
+}
+
+static void deliver(void *ctx, const uint8_t *payload, size_t len)
+{
+	struct ctrl *c = ctx;
+	struct ogm_msg m;
+	int err = ogm_msg_decode(&m, payload, len);
+
+	if (err) {
+		log_warn("controller sent an undecodable message (id 0x%02x, "
+		         "%zu bytes): %s",
+		         len ? payload[0] : 0, len, ogm_strerror(err));
+		return;
+	}
+	log_trace("<- %s", ogm_msg_name(m.id));
+	if (m.id == OGM_MSG_ID_result) {
+		/* Results answer commands in order: the oldest not done. */
+		for (unsigned i = 0; i < c->npend; i++) {
+			struct pending *p = &c->pend[i];
+			if (p->done)
+				continue;
+			if (p->cmd != m.u.result.cmd)
+				log_warn("result for %s while %s was expected",
+				         ogm_msg_name(m.u.result.cmd),
+				         ogm_msg_name(p->cmd));
+			p->res = m.u.result;
+			p->done = 1;
+			if (!p->wanted && m.u.result.err)
+				log_warn("controller refused %s: %s",
+				         ogm_msg_name(p->cmd),
+				         ogm_strerror(m.u.result.err));
+			break;
+		}
+		/* Drop finished heartbeats from the front. */
+		while (c->npend && c->pend[0].done && !c->pend[0].wanted) {
+			memmove(c->pend, c->pend + 1,
+			        --c->npend * sizeof c->pend[0]);
+		}
+		return;
+	}
+	if (m.id == OGM_MSG_ID_fault) {
+		c->fault = m;
+		c->fault_new = 1;
+		log_error("controller fault: %s%s%s (axis %d)",
+		          ogm_fault_name(m.u.fault.reason),
+		          m.u.fault.text[0] ? ": " : "", m.u.fault.text,
+		          m.u.fault.axis == 0xff ? -1 : m.u.fault.axis);
+	}
+	if (c->nev == EVQ_MAX) {
+		/* Oldest first out: a stale event matters least. */
+		memmove(c->evq, c->evq + 1, --c->nev * sizeof c->evq[0]);
+		c->ev_dropped++;
+	}
+	c->evq[c->nev++] = m;
+}
+
+static void check_stats(struct ctrl *c, uint64_t now)
+{
+	const struct ogm_link_stats *s = &c->link.stats;
+
+	if (now < c->stats_at_us + STATS_PERIOD_US)
+		return;
+	uint32_t re = s->retransmits - c->stats_retransmits;
+	uint32_t crc = s->frame.crc_errors - c->stats_crc;
+	if (re >= RETRANSMIT_WARN)
+		log_warn("controller link: %u retransmits and %u CRC errors "
+		         "in the last minute (check the cable)",
+		         re, crc);
+	else if (re || crc)
+		log_debug("controller link: %u retransmits, %u CRC errors in "
+		          "the last minute",
+		          re, crc);
+	c->stats_retransmits = s->retransmits;
+	c->stats_crc = s->frame.crc_errors;
+	c->stats_at_us = now;
+}
+
+static int send_msg(struct ctrl *c, const struct ogm_msg *m, int wanted);
+
+int ctrl_service(struct ctrl *c)
+{
+	uint8_t buf[4096];
+	uint64_t now = clock_now_us(c->clk);
+
+	if (c->down)
+		return OGM_ERR_DISCONNECTED;
+	for (;;) {
+		ssize_t n = transport_read(c->t, buf, sizeof buf);
+		if (n == OGM_ERR_DISCONNECTED) {
+			log_warn("controller link lost (%s)",
+			         transport_describe(c->t));
+			c->down = 1;
+			return OGM_ERR_DISCONNECTED;
+		}
+		if (n <= 0)
+			break;
+		ogm_link_host_rx(&c->link, buf, (size_t)n, now, deliver, c);
+	}
+	ogm_link_host_poll(&c->link, now);
+	if (c->down)
+		return OGM_ERR_DISCONNECTED;
+	/* The heartbeat keeps the dead-man timer quiet while we wait. */
+	if (c->rig->deadman_ms && c->npend < PENDING_MAX / 2 &&
+	    now >= c->last_tx_us + c->rig->heartbeat_ms * 1000ull) {
+		struct ogm_msg hb = {.id = OGM_MSG_ID_heartbeat};
+		hb.u.heartbeat.host_ms = (uint32_t)(now / 1000);
+		send_msg(c, &hb, 0);
+	}
+	check_stats(c, now);
+	return OGM_OK;
+}
+
+/* Block until something may have happened, at most until until_us. */
+static int wait_io(struct ctrl *c, uint64_t until_us)
+{
+	struct pollfd fds[16];
+	int n = transport_pollfds(c->t, fds, 16);
+	uint64_t t = until_us, d = ogm_link_host_deadline(&c->link);
+	uint64_t hb = c->last_tx_us + c->rig->heartbeat_ms * 1000ull;
+	int r;
+
+	if (n < 0)
+		n = 0;
+	if (transport_pending(c->t))
+		return OGM_OK;
+	if (d && d < t)
+		t = d;
+	if (c->rig->deadman_ms && hb < t)
+		t = hb;
+	r = clock_wait(c->clk, fds, (unsigned)n, t);
+	return r < 0 ? r : OGM_OK;
+}
+
+static int send_msg(struct ctrl *c, const struct ogm_msg *m, int wanted)
+{
+	uint8_t buf[OGM_MSG_MAX];
+	int len = ogm_msg_encode(m, buf, sizeof buf);
+	int err;
+
+	if (len < 0)
+		return len;
+	if (c->npend == PENDING_MAX)
+		return OGM_ERR_BUSY;
+	while ((err = ogm_link_host_send(&c->link, buf, (size_t)len,
+	                                 clock_now_us(c->clk))) ==
+	       OGM_ERR_BUSY) {
+		/* Window full: let acks come in. */
+		int e = wait_io(c, clock_now_us(c->clk) + 100000);
+		if (!e)
+			e = ctrl_service(c);
+		if (e)
+			return e;
+	}
+	if (err)
+		return err;
+	if (c->down)
+		return OGM_ERR_DISCONNECTED;
+	log_trace("-> %s", ogm_msg_name(m->id));
+	c->pend[c->npend++] = (struct pending){
+	        .cmd = m->id, .wanted = wanted, .id = c->next_id++};
+	c->last_tx_us = clock_now_us(c->clk);
+	return OGM_OK;
+}
+
+int ctrl_command(struct ctrl *c, const struct ogm_msg *cmd,
+                 struct ogm_msg_result *res)
+{
+	uint64_t until =
+	        clock_now_us(c->clk) + c->rig->command_timeout_ms * 1000ull;
+	int err = send_msg(c, cmd, 1);
+	uint32_t id = c->next_id - 1;
+
+	if (err)
+		return err;
+	for (;;) {
+		for (unsigned i = 0; i < c->npend; i++) {
+			struct pending *p = &c->pend[i];
+			if (p->id != id || !p->done)
+				continue;
+			struct ogm_msg_result r = p->res;
+			memmove(p, p + 1, (--c->npend - i) * sizeof *p);
+			if (res)
+				*res = r;
+			return r.err;
+		}
+		if (clock_now_us(c->clk) >= until) {
+			log_warn("controller did not answer %s within %u ms",
+			         ogm_msg_name(cmd->id),
+			         c->rig->command_timeout_ms);
+			c->npend = 0; /* the link is out of step: reconnect */
+			return OGM_ERR_TIMEOUT;
+		}
+		err = wait_io(c, until);
+		if (!err)
+			err = ctrl_service(c);
+		if (err) {
+			c->npend = 0;
+			return err;
+		}
+	}
+}
+
+int ctrl_wait_event(struct ctrl *c, int id, struct ogm_msg *out,
+                    uint64_t until_us)
+{
+	for (;;) {
+		for (unsigned i = 0; i < c->nev; i++) {
+			if (c->evq[i].id != id)
+				continue;
+			*out = c->evq[i];
+			memmove(c->evq + i, c->evq + i + 1,
+			        (--c->nev - i) * sizeof c->evq[0]);
+			return OGM_OK;
+		}
+		if (c->fault_new && id != OGM_MSG_ID_fault) {
+			c->fault_new = 0;
+			return OGM_ERR_FAULT;
+		}
+		if (clock_now_us(c->clk) >= until_us)
+			return OGM_ERR_TIMEOUT;
+		int err = wait_io(c, until_us);
+		if (!err)
+			err = ctrl_service(c);
+		if (err)
+			return err;
+	}
+}
+
+const struct ogm_msg *ctrl_last_fault(const struct ctrl *c)
+{
+	return &c->fault;
+}
+
+void ctrl_flush_events(struct ctrl *c)
+{
+	c->nev = 0;
+	c->fault_new = 0;
+}
+
+/* Command + its data event (sent before the result). */
+static int query(struct ctrl *c, struct ogm_msg *cmd, int answer_id,
+                 struct ogm_msg *answer)
+{
+	int err = ctrl_command(c, cmd, NULL);
+
+	if (err)
+		return err;
+	return ctrl_wait_event(c, answer_id, answer, clock_now_us(c->clk));
+}
+
+static int identify(struct ctrl *c)
+{
+	struct ogm_msg m = {.id = OGM_MSG_ID_identify}, r;
+	uint32_t hash = ogm_msg_dict_hash();
+	int err;
+
+	m.u.identify.proto_version = OGM_PROTO_VERSION;
+	err = query(c, &m, OGM_MSG_ID_identify_reply, &r);
+	if (err == OGM_ERR_VERSION ||
+	    (err == OGM_OK &&
+	     (r.u.identify_reply.proto_version != OGM_PROTO_VERSION ||
+	      r.u.identify_reply.dict_hash != hash))) {
+		if (err == OGM_OK)
+			log_error("controller %s speaks protocol %u with "
+			          "dictionary %08x (firmware %s); this ogm "
+			          "speaks protocol %d with dictionary %08x: "
+			          "flash a matching firmware or use a "
+			          "matching ogm",
+			          transport_describe(c->t),
+			          r.u.identify_reply.proto_version,
+			          (unsigned)r.u.identify_reply.dict_hash,
+			          r.u.identify_reply.fw_version,
+			          OGM_PROTO_VERSION, (unsigned)hash);
+		else
+			log_error("controller %s refused protocol %d "
+			          "(dictionary %08x): its version differs; "
+			          "flash a matching firmware",
+			          transport_describe(c->t), OGM_PROTO_VERSION,
+			          (unsigned)hash);
+		return OGM_ERR_VERSION;
+	}
+	if (err) {
+		log_error("controller %s does not identify: %s",
+		          transport_describe(c->t), ogm_strerror(err));
+		return err;
+	}
+	c->info.proto_version = r.u.identify_reply.proto_version;
+	c->info.dict_hash = r.u.identify_reply.dict_hash;
+	c->info.build_id = r.u.identify_reply.build_id;
+	c->info.naxes = r.u.identify_reply.naxes;
+	c->info.reset_cause = r.u.identify_reply.reset_cause;
+	snprintf(c->info.fw_version, sizeof c->info.fw_version, "%s",
+	         r.u.identify_reply.fw_version);
+	log_info("controller %s: firmware %s (build %08x), protocol %u",
+	         transport_describe(c->t), c->info.fw_version,
+	         (unsigned)c->info.build_id, c->info.proto_version);
+	if (c->info.reset_cause)
+		log_warn("controller reports a reset: %s",
+		         ogm_fault_name(c->info.reset_cause));
+	return OGM_OK;
+}
+
+static int configure(struct ctrl *c)
+{
+	const struct rig *r = c->rig;
+	struct ogm_msg m;
+	int err;
+
+	for (int i = 0; i < OGM_NAXES; i++) {
+		const struct rig_axis *a = &r->axis[i];
+		struct ogm_msg_config_axis *ca = &m.u.config_axis;
+		memset(&m, 0, sizeof m);
+		m.id = OGM_MSG_ID_config_axis;
+		ca->axis = (uint8_t)i;
+		ca->flags = (a->enabled ? OGM_AXIS_F_ENABLED : 0) |
+		            (a->continuous ? OGM_AXIS_F_CONTINUOUS : 0);
+		ca->steps_per_rev = a->steps_per_rev;
+		ca->min_pos = rig_deg_to_steps(r, i, a->min_deg);
+		ca->max_pos = rig_deg_to_steps(r, i, a->max_deg);
+		ca->max_speed = a->max_speed;
+		ca->max_accel = a->max_accel;
+		ca->home_dir = (int8_t)a->home_dir;
+		ca->home_offset = rig_deg_to_steps(r, i, a->home_offset_deg);
+		ca->home_travel =
+		        (uint32_t)rig_deg_to_steps(r, i, a->home_travel_deg);
+		ca->home_fast = a->home_fast;
+		ca->home_slow = a->home_slow;
+		ca->home_backoff =
+		        (uint32_t)rig_deg_to_steps(r, i, a->home_backoff_deg);
+		err = ctrl_command(c, &m, NULL);
+		if (err) {
+			log_error("controller refused the configuration of "
+			          "axis %s: %s",
+			          a->name, ogm_strerror(err));
+			return err;
+		}
+	}
+	memset(&m, 0, sizeof m);
+	m.id = OGM_MSG_ID_config_safety;
+	m.u.config_safety.collision_mdeg =
+	        (uint32_t)lround(r->collision_deg * 1000);
+	m.u.config_safety.deadman_ms = r->deadman_ms;
+	m.u.config_safety.settle_us = r->settle_ms * 1000;
+	m.u.config_safety.shutter_timeout_ms = r->shutter_timeout_ms;
+	err = ctrl_command(c, &m, NULL);
+	if (err)
+		log_error("controller refused the safety configuration: %s",
+		          ogm_strerror(err));
+	return err;
+}
+
+int ctrl_open(const char *spec, const struct rig *rig, struct clock *clk,
+              struct ctrl **out)
+{
+	struct ctrl *c;
+	int err;
+
+	*out = NULL;
+	if (!spec || !*spec)
+		spec = rig->controller[0] ? rig->controller : "usb";
+	c = calloc(1, sizeof *c);
+	if (!c)
+		return OGM_ERR_NOMEM;
+	c->rig = rig;
+	c->clk = clk;
+	err = transport_open(spec, &c->t);
+	if (err) {
+		if (err == OGM_ERR_INVAL)
+			log_error("'%s' is not a controller (use usb, "
+			          "usb:VID:PID[:SERIAL], serial:/dev/ttyACM0 "
+			          "or sim:PATH)",
+			          spec);
+		else
+			log_error("no controller at %s: %s", spec,
+			          ogm_strerror(err));
+		free(c);
+		return err;
+	}
+	ogm_link_host_init(&c->link, link_write, c);
+	c->stats_at_us = clock_now_us(clk);
+	err = identify(c);
+	if (!err)
+		err = configure(c);
+	if (err) {
+		ctrl_free(c);
+		return err;
+	}
+	*out = c;
+	return OGM_OK;
+}
+
+void ctrl_free(struct ctrl *c)
+{
+	if (!c)
+		return;
+	if (!c->down)
+		ctrl_service(c);
+	ctrl_log_stats(c);
+	transport_free(c->t);
+	free(c);
+}
+
+const struct ctrl_info *ctrl_get_info(const struct ctrl *c)
+{
+	return &c->info;
+}
+
+const char *ctrl_describe(const struct ctrl *c)
+{
+	return transport_describe(c->t);
+}
+
+int ctrl_reconnect(struct ctrl *c, uint64_t timeout_us, int *was_reset)
+{
+	uint64_t until = clock_now_us(c->clk) + timeout_us;
+	struct ogm_msg_status st;
+	int err;
+
+	if (was_reset)
+		*was_reset = 0;
+	for (;;) {
+		err = transport_reopen(c->t);
+		if (!err)
+			break;
+		if (clock_now_us(c->clk) >= until) {
+			log_error("controller %s did not come back: %s",
+			          transport_describe(c->t), ogm_strerror(err));
+			return err;
+		}
+		err = clock_sleep_us(c->clk, 200000);
+		if (err)
+			return err;
+	}
+	c->down = 0;
+	c->npend = 0;
+	ctrl_flush_events(c);
+	ogm_link_host_reset(&c->link);
+	log_info("controller link back (%s)", transport_describe(c->t));
+	err = identify(c);
+	if (!err)
+		err = ctrl_status(c, &st);
+	if (err)
+		return err;
+	if (st.state == OGM_STATE_FAULT || st.state == OGM_STATE_ESTOP) {
+		log_warn("controller is in state '%s' (%s)",
+		         ogm_state_name(st.state), ogm_fault_name(st.fault));
+		if (st.state == OGM_STATE_FAULT) {
+			err = ctrl_clear_fault(c);
+			if (err)
+				return err;
+			err = ctrl_status(c, &st);
+			if (err)
+				return err;
+		}
+	}
+	if (st.homed != 0x1f && was_reset)
+		*was_reset = 1;
+	/* Configuration is accepted while idle or unhomed; a controller
+	 * that kept its homing kept its configuration too. */
+	if (st.homed != 0x1f)
+		err = configure(c);
+	return err;
+}
+
+int ctrl_status(struct ctrl *c, struct ogm_msg_status *st)
+{
+	struct ogm_msg m = {.id = OGM_MSG_ID_get_status}, r;
+	int err = query(c, &m, OGM_MSG_ID_status, &r);
+
+	if (!err)
+		*st = r.u.status;
+	return err;
+}
+
+/* Upper bound for homing every axis in mask one after the other. */
+static uint64_t home_timeout_us(const struct ctrl *c, uint8_t mask)
+{
+	double s = 5;
+
+	for (int i = 0; i < OGM_NAXES; i++) {
+		const struct rig_axis *a = &c->rig->axis[i];
+		if (!(mask & (1u << i)))
+			continue;
+		double travel = rig_deg_to_steps(c->rig, i, a->home_travel_deg);
+		double back = rig_deg_to_steps(c->rig, i, a->home_backoff_deg);
+		s += travel / a->home_fast + 4 * back / a->home_slow + 1;
+		/* ...and the way back to 0 after homing. */
+		s += rig_move_time_s(c->rig, i, travel);
+	}
+	return (uint64_t)(s * 1e6);
+}
+
+int ctrl_home(struct ctrl *c, uint8_t mask)
+{
+	struct ogm_msg m = {.id = OGM_MSG_ID_home}, r;
+	int err;
+
+	m.u.home.mask = mask;
+	ctrl_flush_events(c);
+	err = ctrl_command(c, &m, NULL);
+	if (err)
+		return err;
+	err = ctrl_wait_event(c, OGM_MSG_ID_homed, &r,
+	                      clock_now_us(c->clk) + home_timeout_us(c, mask));
+	if (err == OGM_ERR_TIMEOUT)
+		log_error("homing did not finish in time");
+	return err;
+}
+
+int ctrl_move(struct ctrl *c, uint8_t mask, const int32_t pos[OGM_NAXES],
+              struct ogm_msg_result *res)
+{
+	struct ogm_msg m = {.id = OGM_MSG_ID_move};
+	struct ogm_msg_status st;
+	double t = 0;
+	int err;
+
+	/* The timeout needs the distance: ask where we are. */
+	err = ctrl_status(c, &st);
+	if (err)
+		return err;
+	for (int i = 0; i < OGM_NAXES; i++) {
+		if (!(mask & (1u << i)))
+			continue;
+		double d =
+		        rig_move_time_s(c->rig, i, (double)pos[i] - st.pos[i]);
+		t = d > t ? d : t;
+	}
+	c->move_timeout_us =
+	        (uint64_t)((t * 1.5 + 2) * 1e6) + c->rig->settle_ms * 1000ull;
+	m.u.move.mask = mask;
+	memcpy(m.u.move.pos, pos, sizeof m.u.move.pos);
+	/* Stale move_done events must not satisfy the next wait. */
+	for (unsigned i = 0; i < c->nev;) {
+		if (c->evq[i].id == OGM_MSG_ID_move_done)
+			memmove(c->evq + i, c->evq + i + 1,
+			        (--c->nev - i) * sizeof c->evq[0]);
+		else
+			i++;
+	}
+	return ctrl_command(c, &m, res);
+}
+
+int ctrl_wait_move(struct ctrl *c, struct ogm_msg_move_done *done)
+{
+	struct ogm_msg r;
+	int err = ctrl_wait_event(c, OGM_MSG_ID_move_done, &r,
+	                          clock_now_us(c->clk) + c->move_timeout_us);
+
+	if (!err && done)
+		*done = r.u.move_done;
+	if (err == OGM_ERR_TIMEOUT)
+		log_error("move did not finish within %.1f s",
+		          c->move_timeout_us / 1e6);
+	return err;
+}
+
+int ctrl_stop(struct ctrl *c, uint8_t mask)
+{
+	struct ogm_msg m = {.id = OGM_MSG_ID_stop};
+
+	m.u.stop.mask = mask;
+	return ctrl_command(c, &m, NULL);
+}
+
+int ctrl_estop(struct ctrl *c)
+{
+	struct ogm_msg m = {.id = OGM_MSG_ID_estop};
+
+	return ctrl_command(c, &m, NULL);
+}
+
+int ctrl_clear_fault(struct ctrl *c)
+{
+	struct ogm_msg m = {.id = OGM_MSG_ID_clear_fault};
+
+	c->fault_new = 0;
+	return ctrl_command(c, &m, NULL);
+}
+
+int ctrl_shutter(struct ctrl *c, int open)
+{
+	struct ogm_msg m = {.id = OGM_MSG_ID_set_shutter};
+
+	m.u.set_shutter.open = open ? 1 : 0;
+	return ctrl_command(c, &m, NULL);
+}
+
+int ctrl_polarizer(struct ctrl *c, int32_t angle_mdeg)
+{
+	struct ogm_msg m = {.id = OGM_MSG_ID_set_polarizer};
+	struct ogm_msg_status st;
+	uint64_t until;
+	int err;
+
+	m.u.set_polarizer.angle_mdeg = angle_mdeg;
+	err = ctrl_command(c, &m, NULL);
+	if (err)
+		return err;
+	/* Poll until the polarizer axis stops: at most a half turn. */
+	until = clock_now_us(c->clk) +
+	        (uint64_t)((rig_move_time_s(c->rig, OGM_AXIS_POLARIZER,
+	                                    c->rig->axis[OGM_AXIS_POLARIZER]
+	                                            .steps_per_rev) +
+	                    2) *
+	                   1e6);
+	for (;;) {
+		err = ctrl_status(c, &st);
+		if (err)
+			return err;
+		if (!(st.moving & (1u << OGM_AXIS_POLARIZER)))
+			return OGM_OK;
+		if (clock_now_us(c->clk) >= until)
+			return OGM_ERR_TIMEOUT;
+		err = clock_sleep_us(c->clk, 20000);
+		if (err)
+			return err;
+	}
+}
+
+int ctrl_trigger(struct ctrl *c, uint32_t token, uint8_t mode,
+                 uint32_t exposure_us, int dark)
+{
+	struct ogm_msg m = {.id = OGM_MSG_ID_trigger};
+
+	m.u.trigger.token = token;
+	m.u.trigger.mode = mode;
+	m.u.trigger.exposure_us = exposure_us;
+	m.u.trigger.dark = dark ? 1 : 0;
+	return ctrl_command(c, &m, NULL);
+}
+
+int ctrl_clock_sync(struct ctrl *c, int64_t *offset_us, uint64_t *rtt_us)
+{
+	struct ogm_msg m = {.id = OGM_MSG_ID_clock_sync}, r;
+	uint64_t t0 = clock_now_us(c->clk), t1;
+	int err;
+
+	m.u.clock_sync.host_us = t0;
+	err = query(c, &m, OGM_MSG_ID_clock, &r);
+	if (err)
+		return err;
+	t1 = clock_now_us(c->clk);
+	/* The controller read its clock about half way through. */
+	if (offset_us)
+		*offset_us = (int64_t)r.u.clock.ctrl_us -
+		             (int64_t)(r.u.clock.host_us + (t1 - t0) / 2);
+	if (rtt_us)
+		*rtt_us = t1 - t0;
+	return OGM_OK;
+}
+
+void ctrl_get_stats(const struct ctrl *c, struct ogm_link_stats *st)
+{
+	*st = c->link.stats;
+}
+
+void ctrl_log_stats(struct ctrl *c)
+{
+	const struct ogm_link_stats *s = &c->link.stats;
+
+	log_msg(s->retransmits || s->frame.crc_errors ? LOG_INFO : LOG_DEBUG,
+	        "controller link: %u frames sent, %u retransmits, %u "
+	        "timeouts, %u received, %u CRC errors, %u event gaps",
+	        s->tx_frames, s->retransmits, s->timeouts, s->rx_frames,
+	        s->frame.crc_errors, s->event_gaps);
+	if (c->ev_dropped)
+		log_warn("controller link: %u events dropped (queue full)",
+		         c->ev_dropped);
+}
