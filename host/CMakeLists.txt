@@ -9,7 +9,7 @@ add_library(ogm_host STATIC
 	log.c
 	clock.c simlink.c transport.c transport_serial.c transport_sock.c
 	transport_usb.c yamldoc.c rig.c ctrl.c session.c rigcmd.c
-	exr.c manifest.c
+	exr.c manifest.c dataset.c
 )
 target_include_directories(ogm_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
 	${CMAKE_CURRENT_BINARY_DIR})

@@ -1,0 +1,178 @@
+/* test_dataset.c - host/dataset: directions.csv rules and line numbers */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#include "dataset.h"
+#include "ogm_err.h"
+
+static int failures;
+
+#define CHECK(cond)                                                            \
+	do {                                                                   \
+		if (!(cond)) {                                                 \
+			fprintf(stderr, "%s:%d: CHECK(%s) failed (%s)\n",      \
+			        __FILE__, __LINE__, #cond,                     \
+			        ogm_dataset_errmsg());                         \
+			failures++;                                            \
+		}                                                              \
+	} while (0)
+#define CHECK_EQ(a, b)                                                         \
+	do {                                                                   \
+		long long a_ = (long long)(a), b_ = (long long)(b);            \
+		if (a_ != b_) {                                                \
+			fprintf(stderr,                                        \
+			        "%s:%d: %s = %lld, expected %lld (%s)\n",      \
+			        __FILE__, __LINE__, #a, a_, b_,                \
+			        ogm_dataset_errmsg());                         \
+			failures++;                                            \
+		}                                                              \
+	} while (0)
+
+#define HDR "theta_deg,phi_deg,file\n"
+
+static int parse(const char *text)
+{
+	struct ogm_dataset *ds = NULL;
+	int err = ogm_dataset_parse_csv(text, strlen(text), "d", &ds);
+	if (err)
+		CHECK(ds == NULL);
+	ogm_dataset_free(ds);
+	return err;
+}
+
+/* The error is a parse error and its message names LINE. */
+static void bad_at(const char *text, int line, const char *what)
+{
+	char want[64];
+
+	CHECK_EQ(parse(text), OGM_ERR_PARSE);
+	snprintf(want, sizeof(want), "directions.csv:%d:", line);
+	if (!strstr(ogm_dataset_errmsg(), want) ||
+	    (what && !strstr(ogm_dataset_errmsg(), what))) {
+		fprintf(stderr, "expected '%s' ... '%s' in '%s'\n", want,
+		        what ? what : "", ogm_dataset_errmsg());
+		failures++;
+	}
+}
+
+static void test_good(void)
+{
+	struct ogm_dataset *ds = NULL;
+	const char *text = "\xef\xbb\xbf" HDR "0,0,t000_p000.exr\r\n"
+	                   "\n"
+	                   " 15 , 180 , sub/t015_p180.exr \r\n"
+	                   "80,-45,\"odd, name.exr\"\n"
+	                   "1.5e1,90,\"q\"\"uote.exr\"";
+	const struct ogm_direction *r;
+	char name[32];
+
+	CHECK_EQ(ogm_dataset_parse_csv(text, strlen(text), "/data/x", &ds),
+	         OGM_OK);
+	if (!ds)
+		return;
+	CHECK_EQ(ogm_dataset_count(ds), 4);
+	r = ogm_dataset_at(ds, 1);
+	CHECK(r->theta_deg == 15 && r->phi_deg == 180);
+	CHECK(!strcmp(r->file, "sub/t015_p180.exr"));
+	CHECK(!strcmp(r->base, "t015_p180.exr"));
+	CHECK(!strcmp(r->path, "/data/x/sub/t015_p180.exr"));
+	CHECK_EQ(r->line, 4);
+	CHECK(!strcmp(ogm_dataset_at(ds, 2)->file, "odd, name.exr"));
+	CHECK(!strcmp(ogm_dataset_at(ds, 3)->file, "q\"uote.exr"));
+	CHECK_EQ(ogm_dataset_find(ds, 80, 315), 2); /* phi modulo 360 */
+	CHECK_EQ(ogm_dataset_find(ds, 0, 123), 0);  /* the pole */
+	CHECK_EQ(ogm_dataset_find(ds, 15, 0), -1);
+	CHECK_EQ(ogm_dataset_find_base(ds, "t015_p180.exr"), 1);
+	ogm_dataset_free(ds);
+
+	ogm_dataset_filename(name, sizeof(name), 15, 180);
+	CHECK(!strcmp(name, "t015_p180.exr"));
+	ogm_dataset_filename(name, sizeof(name), 80.4, -45);
+	CHECK(!strcmp(name, "t080_p315.exr"));
+	ogm_dataset_filename(name, sizeof(name), 0, 359.7);
+	CHECK(!strcmp(name, "t000_p000.exr"));
+}
+
+static void test_bad(void)
+{
+	bad_at("", 1, "empty");
+	bad_at("theta,phi,file\n0,0,a.exr\n", 1, "header");
+	bad_at(HDR "0,0,a.exr,extra\n", 2, "fields");
+	bad_at(HDR "0,0,a.exr\n5,0\n", 3, "2 fields");
+	bad_at(HDR "\n\n0,x,a.exr\n", 4, "phi_deg");
+	bad_at(HDR "91,0,a.exr\n", 2, "theta_deg");
+	bad_at(HDR "-1,0,a.exr\n", 2, "theta_deg");
+	bad_at(HDR "nan,0,a.exr\n", 2, "theta_deg");
+	bad_at(HDR "0x10,0,a.exr\n", 2, "theta_deg");
+	bad_at(HDR "1,361,a.exr\n", 2, "phi_deg");
+	bad_at(HDR "1,,a.exr\n", 2, "phi_deg");
+	bad_at(HDR "1,2,\n", 2, "file");
+	bad_at(HDR "1,2,/etc/passwd\n", 2, "relative");
+	bad_at(HDR "1,2,../a.exr\n", 2, "relative");
+	bad_at(HDR "1,2,a//b.exr\n", 2, "relative");
+	bad_at(HDR "1,2,\"a.exr\n", 2, "unterminated");
+	bad_at(HDR "1,2,\"a\"x.exr\n", 2, "quoted");
+	bad_at(HDR "1,2,a\"b.exr\n", 2, "quote");
+	bad_at(HDR "1,2,a.exr\n3,4,sub/a.exr\n", 3, "line 2");
+	bad_at(HDR "1,2,a.exr\n1,362,b.exr\n", 3, "phi_deg");
+	bad_at(HDR "1,2,a.exr\n1,-358,b.exr\n", 3, "already at line 2");
+	bad_at(HDR, 1, "no directions");
+	{
+		static const char nul[] = HDR "1,2,a\0.exr\n";
+		struct ogm_dataset *ds = NULL;
+		CHECK_EQ(ogm_dataset_parse_csv(nul, sizeof(nul) - 1, "", &ds),
+		         OGM_ERR_PARSE);
+		CHECK(strstr(ogm_dataset_errmsg(), ":2: NUL") != NULL);
+	}
+}
+
+static void test_dirs(void)
+{
+	char dir[] = "/tmp/test_dataset.XXXXXX", p[300], cmd[320];
+	struct ogm_dataset *ds = NULL;
+	const double th[2] = {15, 0.25}, ph[2] = {180, 1.0 / 3.0};
+	const char *const files[2] = {"t015_p180.exr", "a,b.exr"};
+
+	CHECK(mkdtemp(dir) != NULL);
+	CHECK_EQ(ogm_dataset_open(dir, NULL, &ds), OGM_ERR_NOT_FOUND);
+	CHECK(strstr(ogm_dataset_errmsg(), "reflectance/sample") != NULL);
+	/* capture layout */
+	snprintf(p, sizeof(p), "%s/reflectance", dir);
+	mkdir(p, 0755);
+	snprintf(p, sizeof(p), "%s/reflectance/crossed", dir);
+	mkdir(p, 0755);
+	CHECK_EQ(ogm_dataset_write_csv(p, th, ph, files, 2), OGM_OK);
+	CHECK_EQ(ogm_dataset_open(dir, NULL, &ds), OGM_ERR_NOT_FOUND);
+	CHECK_EQ(ogm_dataset_open(dir, "crossed", &ds), OGM_OK);
+	if (ds) {
+		CHECK_EQ(ogm_dataset_kind(ds), OGM_DATASET_CAPTURE);
+		CHECK_EQ(ogm_dataset_count(ds), 2);
+		CHECK(ogm_dataset_at(ds, 1)->phi_deg == 1.0 / 3.0);
+		CHECK(!strcmp(ogm_dataset_at(ds, 1)->file, "a,b.exr"));
+		CHECK(!strcmp(ogm_dataset_dir(ds), p));
+		ogm_dataset_free(ds);
+	}
+	/* import layout = the pass directory itself */
+	CHECK_EQ(ogm_dataset_open(p, NULL, &ds), OGM_OK);
+	CHECK(ds && ogm_dataset_kind(ds) == OGM_DATASET_IMPORT);
+	ogm_dataset_free(ds);
+	CHECK_EQ(ogm_dataset_open("/nonexistent", NULL, &ds),
+	         OGM_ERR_NOT_FOUND);
+	CHECK_EQ(ogm_dataset_write_csv(p, th, ph,
+	                               (const char *const[]){"../x", "y"}, 2),
+	         OGM_ERR_INVAL);
+	snprintf(cmd, sizeof(cmd), "rm -rf '%s'", dir);
+	CHECK(system(cmd) == 0);
+}
+
+int main(void)
+{
+	test_good();
+	test_bad();
+	test_dirs();
+	printf("test_dataset: %s (%d failures)\n", failures ? "FAIL" : "ok",
+	       failures);
+	return failures ? 1 : 0;
+}
