@@ -733,14 +733,19 @@ static int header_to_image(exr_context_t ctx, const char *path,
 	return OGM_OK;
 }
 
-/* Decodes every scanline chunk of part 0 into the image's planes. */
+/* Decodes the rows [y0, y0 + img->height) (relative to the data window) of
+ * part 0 into the image's planes. Chunks wholly inside the window decode
+ * straight into the planes; the (at most two) chunks cut by its edges go
+ * through a scratch buffer. */
 static int decode_pixels(exr_context_t ctx, const char *path,
-                         const struct stream *s, struct ogm_exr *img)
+                         const struct stream *s, struct ogm_exr *img, int y0)
 {
 	exr_decode_pipeline_t dec = EXR_DECODE_PIPELINE_INITIALIZER;
 	exr_attr_box2i_t dw;
 	int32_t spc = 0;
 	int inited = 0, err = OGM_OK;
+	float *scratch = NULL;
+	size_t w = (size_t)img->width;
 	exr_result_t rv;
 
 	exr_get_data_window(ctx, 0, &dw);
@@ -748,8 +753,11 @@ static int decode_pixels(exr_context_t ctx, const char *path,
 	            EXR_ERR_SUCCESS ||
 	    spc <= 0)
 		return lib_fail(path, s, rv, "cannot read chunk layout");
-	for (int64_t y = dw.min.y; y <= dw.max.y; y += spc) {
+	/* first chunk touching row y0: chunks start at dw.min.y + k*spc */
+	for (int64_t y = dw.min.y + (int64_t)(y0 / spc) * spc;
+	     y < (int64_t)dw.min.y + y0 + img->height; y += spc) {
 		exr_chunk_info_t ci;
+		int64_t row, direct;
 		rv = exr_read_scanline_chunk_info(ctx, 0, (int)y, &ci);
 		if (rv != EXR_ERR_SUCCESS) {
 			err = lib_fail(path, s, rv, "corrupt or truncated");
@@ -762,20 +770,32 @@ static int decode_pixels(exr_context_t ctx, const char *path,
 			break;
 		}
 		inited = 1;
+		row = ci.start_y - dw.min.y - y0; /* chunk's first row in img */
+		direct = row >= 0 && row + ci.height <= img->height;
+		if (!direct && !scratch) {
+			scratch = malloc((size_t)img->nch * (size_t)spc * w *
+			                 sizeof(float));
+			if (!scratch) {
+				err = fail(OGM_ERR_NOMEM, "%s: out of memory",
+				           path);
+				break;
+			}
+		}
 		for (int c = 0; c < dec.channel_count; c++) {
 			exr_coding_channel_info_t *ch = &dec.channels[c];
 			int k = find_channel(img, ch->channel_name);
-			int64_t row = ci.start_y - dw.min.y;
-			if (k < 0 || row < 0 || row + ci.height > img->height) {
+			if (k < 0 || ci.height > spc) {
 				ch->decode_to_ptr = NULL;
 				continue;
 			}
 			ch->decode_to_ptr =
-			        (uint8_t *)(img->planes[k] +
-			                    (size_t)row * (size_t)img->width);
+			        direct ? (uint8_t *)(img->planes[k] +
+			                             (size_t)row * w)
+			               : (uint8_t *)(scratch +
+			                             (size_t)k * (size_t)spc *
+			                                     w);
 			ch->user_pixel_stride = (int32_t)sizeof(float);
-			ch->user_line_stride =
-			        (int32_t)sizeof(float) * img->width;
+			ch->user_line_stride = (int32_t)(sizeof(float) * w);
 			ch->user_bytes_per_element = (int16_t)sizeof(float);
 			ch->user_data_type = EXR_PIXEL_FLOAT;
 		}
@@ -786,13 +806,29 @@ static int decode_pixels(exr_context_t ctx, const char *path,
 			err = lib_fail(path, s, rv, "corrupt or truncated");
 			break;
 		}
+		if (!direct) {
+			for (int64_t r = 0; r < ci.height; r++) {
+				int64_t dst = row + r;
+				if (dst < 0 || dst >= img->height)
+					continue;
+				for (int k = 0; k < img->nch; k++)
+					memcpy(img->planes[k] + (size_t)dst * w,
+					       scratch + ((size_t)k *
+					                          (size_t)spc +
+					                  (size_t)r) *
+					                         w,
+					       w * sizeof(float));
+			}
+		}
 	}
+	free(scratch);
 	if (inited)
 		exr_decoding_destroy(ctx, &dec);
 	return err;
 }
 
-static int read_common(const char *path, struct ogm_exr **out, int pixels)
+static int read_common(const char *path, struct ogm_exr **out, int pixels,
+                       int y0, int y1)
 {
 	exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
 	struct stream s = {.fd = -1};
@@ -826,6 +862,18 @@ static int read_common(const char *path, struct ogm_exr **out, int pixels)
 	err = header_to_image(ctx, path, &img);
 	if (err || !pixels)
 		goto out;
+	if (y1 >= 0) {
+		if (y0 < 0 || y1 <= y0 || y1 > img->height) {
+			err = fail(OGM_ERR_RANGE,
+			           "%s: rows %d..%d outside the image (height "
+			           "%d)",
+			           path, y0, y1, img->height);
+			goto out;
+		}
+		img->height = y1 - y0;
+	} else {
+		y0 = 0;
+	}
 	for (int i = 0; i < img->nch; i++) {
 		img->planes[i] =
 		        calloc((size_t)img->width * (size_t)img->height,
@@ -835,7 +883,7 @@ static int read_common(const char *path, struct ogm_exr **out, int pixels)
 			goto out;
 		}
 	}
-	err = decode_pixels(ctx, path, &s, img);
+	err = decode_pixels(ctx, path, &s, img, y0);
 out:
 	if (ctx)
 		exr_finish(&ctx);
@@ -850,12 +898,19 @@ out:
 
 int ogm_exr_read(const char *path, struct ogm_exr **out)
 {
-	return read_common(path, out, 1);
+	return read_common(path, out, 1, 0, -1);
+}
+
+int ogm_exr_read_rows(const char *path, int y0, int y1, struct ogm_exr **out)
+{
+	if (y1 < 0)
+		return fail(OGM_ERR_RANGE, "%s: bad row range", path);
+	return read_common(path, out, 1, y0, y1);
 }
 
 int ogm_exr_read_header(const char *path, struct ogm_exr **out)
 {
-	return read_common(path, out, 0);
+	return read_common(path, out, 0, 0, -1);
 }
 
 /* ---- writing ---- */

@@ -142,6 +142,10 @@ int ogm_exr_attr_info(const struct ogm_exr *img, int i, const char **name,
 /* Reads PATH (a single-part scanline EXR; half, float and uint channels
  * are converted to float32) into a new image in *out (caller frees). */
 int ogm_exr_read(const char *path, struct ogm_exr **out);
+/* Reads only the rows y0 <= y < y1 (0 = the data window's top): decodes
+ * just the chunks holding them. The image is width x (y1 - y0); its row 0
+ * is file row y0. OGM_ERR_RANGE if the range is empty or outside. */
+int ogm_exr_read_rows(const char *path, int y0, int y1, struct ogm_exr **out);
 /* Reads only the header (size, channel names, attributes): the planes are
  * NULL. Cheap; used to validate a whole dataset before any work. */
 int ogm_exr_read_header(const char *path, struct ogm_exr **out);

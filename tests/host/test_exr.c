@@ -275,6 +275,47 @@ static void test_atomic(void)
 	ogm_exr_free(a);
 }
 
+/* Reading a band of rows gives exactly those rows, for windows cut at
+ * chunk edges or not, and for codecs with 1, 16 and 32 rows per chunk. */
+static void test_rows(void)
+{
+	static const enum ogm_exr_compression codecs[] = {
+	        OGM_EXR_NONE, OGM_EXR_ZIP, OGM_EXR_PIZ};
+	static const int win[][2] = {{5, 40},  {16, 32}, {0, 1},
+	                             {52, 53}, {0, 53},  {31, 33}};
+	struct ogm_exr *img = ogm_exr_new_rgb(37, 53), *part = NULL;
+
+	fill(img, 99);
+	for (size_t k = 0; k < sizeof(codecs) / sizeof(*codecs); k++) {
+		ogm_exr_set_compression(img, codecs[k]);
+		CHECK_EQ(ogm_exr_write(img, path_in("rows.exr")), OGM_OK);
+		for (size_t w = 0; w < sizeof(win) / sizeof(*win); w++) {
+			int y0 = win[w][0], y1 = win[w][1];
+			CHECK_EQ(ogm_exr_read_rows(path_in("rows.exr"), y0, y1,
+			                           &part),
+			         OGM_OK);
+			if (!part)
+				continue;
+			CHECK_EQ(ogm_exr_height(part), y1 - y0);
+			for (int c = 0; c < 3; c++) {
+				const char *n = ogm_exr_channel_name(img, c);
+				CHECK(!memcmp(ogm_exr_plane(part, n),
+				              ogm_exr_plane(img, n) + y0 * 37,
+				              (size_t)(y1 - y0) * 37 *
+				                      sizeof(float)));
+			}
+			ogm_exr_free(part);
+			part = NULL;
+		}
+	}
+	CHECK_EQ(ogm_exr_read_rows(path_in("rows.exr"), 50, 54, &part),
+	         OGM_ERR_RANGE);
+	CHECK_EQ(ogm_exr_read_rows(path_in("rows.exr"), 5, 5, &part),
+	         OGM_ERR_RANGE);
+	CHECK(part == NULL);
+	ogm_exr_free(img);
+}
+
 int main(void)
 {
 	snprintf(dir, sizeof(dir), "/tmp/test_exr.XXXXXX");
@@ -284,6 +325,7 @@ int main(void)
 	test_header_and_checks();
 	test_bad_files();
 	test_atomic();
+	test_rows();
 	if (!failures) {
 		char cmd[300];
 		snprintf(cmd, sizeof(cmd), "rm -rf '%s'", dir);
