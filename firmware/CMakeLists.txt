@@ -1,12 +1,12 @@
 # Controller firmware: a portable core (the flat files here) plus one folder
-# per port implementing board/*.h. Every port compiles OGM_FW_CORE_SOURCES
+# per port implementing board/ headers. Every port compiles OGM_FW_CORE_SOURCES
 # unchanged, adds its own sources, and links ogm_protocol.
 #
 #   sim/       native simulator port (library ogm_fw_sim), used by hil/ and tests
 #   stm32f4/   the MCU port (ogm-fw-stm32f4.elf), built by the firmware-stm32f4 preset
 #   template/  a skeleton port for new chips; compiled natively as a check
 
-set(OGM_FW_CORE_MODULES fw sched stepper motion homing machine limits safety
+set(OGM_FW_CORE_MODULES fw sched stepper motion homing machine bounds safety config
 			shutter trigger command events)
 set(OGM_FW_CORE_SOURCES "")
 foreach(m ${OGM_FW_CORE_MODULES})

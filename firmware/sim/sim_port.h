@@ -1,7 +1,7 @@
 /* sim_port.h - the simulator port: the firmware core on a PC, driven by a
  * harness (hil/ogm-sim, tests/firmware) in virtual time
  *
- * The sim port implements board/*.h: the clock is virtual and moves only
+ * The sim port implements board/ headers: the clock is virtual and moves only
  * when the harness advances it, the timer is a stored compare value, pins
  * are a table with an edge log, the transport is two byte queues, and the
  * watchdog resets the core when the (simulated) main loop stops kicking it.
@@ -26,7 +26,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#include "board/pins.h" // enum board_pin
+#include "../board/pins.h" // enum board_pin (relative: the core dir stays private)
 
 #define SIM_NO_EVENT UINT64_MAX
 

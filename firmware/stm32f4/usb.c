@@ -1,0 +1,650 @@
+/* usb.c - USB OTG FS device: enumeration and the two bulk endpoints
+ *
+ * Written from RM0383 chapter 22 (OTG_FS, "device programming model") and
+ * USB 2.0 chapter 9. Slave mode (the FS core has no DMA): the interrupt
+ * handler pops the shared RX FIFO and pushes the per-endpoint TX FIFOs.
+ *
+ *   EP0       control: the standard requests of chapter 9; every
+ *             class/vendor request and every unknown one stalls
+ *   EP1 OUT   bulk, host -> controller: packets land in rx[]; the
+ *             endpoint is armed for one packet only while rx[] has room
+ *             for it, so a slow main loop NAKs the host instead of
+ *             losing bytes
+ *   EP1 IN    bulk, controller -> host: usb_write() queues into tx[],
+ *             one 64-byte packet in flight; a full packet followed by
+ *             an empty queue gets a zero-length packet (ogm_usb.h)
+ *
+ * The main loop (usb_read/usb_write) and the interrupt share rx[]/tx[]
+ * as single-producer/single-consumer rings; whatever touches the
+ * endpoint registers from the main loop masks the OTG interrupt (only
+ * that one: the step timer is never delayed by USB).
+ *
+ * FIFO RAM (320 words): RX 128, EP0 TX 32, EP1 TX 64 words.
+ */
+#include <stddef.h>
+#include <stdint.h>
+
+#include "internal.h" // usb_*, tim5_delay_us, nvic_enable
+#include "ogm_usb.h"
+#include "stm32f4.h"
+#include "usb_desc.h" // usb_desc_get
+
+#define RX_FIFO_WORDS 128
+#define TX0_FIFO_WORDS 32
+#define TX1_FIFO_WORDS 64
+_Static_assert(RX_FIFO_WORDS + TX0_FIFO_WORDS + TX1_FIFO_WORDS <=
+                       OTG_FIFO_WORDS,
+               "OTG FIFO RAM");
+_Static_assert(OGM_USB_PACKET / 4 <= TX1_FIFO_WORDS, "EP1 TX FIFO");
+
+#define BULK_EP (OGM_USB_EP_OUT & 0x0f)
+_Static_assert((OGM_USB_EP_IN & 0x0f) == BULK_EP && BULK_EP < OTG_NUM_EPS,
+               "bulk endpoints share one number");
+
+#define RX_SIZE 256u /* power of two, >= 2 packets */
+#define TX_SIZE 512u
+_Static_assert((RX_SIZE & (RX_SIZE - 1)) == 0 && RX_SIZE >= 2 * 64, "rx");
+_Static_assert((TX_SIZE & (TX_SIZE - 1)) == 0, "tx size");
+
+/* USB 2.0 table 9-4 */
+#define REQ_GET_STATUS 0
+#define REQ_CLEAR_FEATURE 1
+#define REQ_SET_FEATURE 3
+#define REQ_SET_ADDRESS 5
+#define REQ_GET_DESCRIPTOR 6
+#define REQ_GET_CONFIGURATION 8
+#define REQ_SET_CONFIGURATION 9
+#define REQ_GET_INTERFACE 10
+#define REQ_SET_INTERFACE 11
+#define FEATURE_ENDPOINT_HALT 0
+#define RT_DIR_IN 0x80
+#define RT_TYPE_MASK 0x60
+#define RT_TYPE_STANDARD 0x00
+#define RT_RECIP_MASK 0x1f
+#define RT_RECIP_DEVICE 0
+#define RT_RECIP_INTERFACE 1
+#define RT_RECIP_ENDPOINT 2
+
+struct setup {
+	uint8_t bm_request_type;
+	uint8_t b_request;
+	uint16_t w_value;
+	uint16_t w_index;
+	uint16_t w_length;
+};
+
+static struct {
+	uint32_t setup_raw[2];                /* last SETUP packet as popped */
+	uint8_t ep0_buf[USB_DESC_STRING_MAX]; /* replies built on the fly */
+	const uint8_t *ep0_data;              /* IN data stage still to send */
+	uint16_t ep0_left;                    /* bytes of it */
+	uint8_t ep0_zlp;    /* end the IN data stage with a ZLP */
+	uint8_t configured; /* SET_CONFIGURATION value, 0 or 1 */
+	uint8_t out_armed;  /* EP1 OUT enabled for one packet */
+	uint8_t in_busy;    /* EP1 IN packet in flight */
+	uint8_t in_zlp;     /* last EP1 IN packet was full size */
+	uint8_t rx[RX_SIZE];
+	uint8_t tx[TX_SIZE];
+	volatile uint16_t rx_head, rx_tail; /* ISR writes head, main tail */
+	volatile uint16_t tx_head, tx_tail; /* main writes head, ISR tail */
+} usb;
+
+#define barrier() __asm volatile("" ::: "memory")
+
+static uint16_t rx_used(void)
+{
+	return (uint16_t)(usb.rx_head - usb.rx_tail);
+}
+
+static uint16_t tx_used(void)
+{
+	return (uint16_t)(usb.tx_head - usb.tx_tail);
+}
+
+static void otg_irq_mask(void)
+{
+	NVIC->icer[IRQ_OTG_FS >> 5] = 1u << (IRQ_OTG_FS & 31);
+	__asm volatile("dsb\n\tisb" ::: "memory");
+}
+
+static void otg_irq_unmask(void)
+{
+	NVIC->iser[IRQ_OTG_FS >> 5] = 1u << (IRQ_OTG_FS & 31);
+}
+
+/* ---- FIFO access ------------------------------------------------------ */
+
+static void fifo_write(unsigned ep, const uint8_t *p, unsigned n)
+{
+	for (unsigned i = 0; i < n; i += 4) {
+		uint32_t w = 0;
+		for (unsigned b = 0; b < 4 && i + b < n; b++)
+			w |= (uint32_t)p[i + b] << (8 * b);
+		OTG_FIFO(ep) = w;
+	}
+}
+
+/* Pushes n bytes of tx[] from tx_tail on, across the ring's end. */
+static void fifo_write_tx(unsigned n)
+{
+	uint16_t t = usb.tx_tail;
+	for (unsigned i = 0; i < n; i += 4) {
+		uint32_t w = 0;
+		for (unsigned b = 0; b < 4 && i + b < n; b++)
+			w |= (uint32_t)usb.tx[(t + i + b) & (TX_SIZE - 1)]
+			     << (8 * b);
+		OTG_FIFO(BULK_EP) = w;
+	}
+	barrier();
+	usb.tx_tail = (uint16_t)(t + n);
+}
+
+/* Pops n bytes; keeps them in rx[] when to_rx, else drops them. */
+static void fifo_read(unsigned n, int to_rx)
+{
+	uint16_t h = usb.rx_head;
+	for (unsigned i = 0; i < n; i += 4) {
+		uint32_t w = OTG_FIFO(0);
+		for (unsigned b = 0; b < 4 && i + b < n; b++)
+			if (to_rx)
+				usb.rx[(h + i + b) & (RX_SIZE - 1)] =
+				        (uint8_t)(w >> (8 * b));
+	}
+	if (to_rx) {
+		barrier();
+		usb.rx_head = (uint16_t)(h + n);
+	}
+}
+
+/* ---- bulk endpoints ----------------------------------------------------- */
+
+/* Enables EP1 OUT for one packet if rx[] can take a whole one. ISR or
+ * OTG interrupt masked. */
+static void out_arm(void)
+{
+	if (!usb.configured || usb.out_armed ||
+	    RX_SIZE - rx_used() < OGM_USB_PACKET)
+		return;
+	OTG_OUT_EP(BULK_EP)->tsiz =
+	        OTG_TSIZ_PKTCNT(1) | OTG_TSIZ_XFRSIZ(OGM_USB_PACKET);
+	OTG_OUT_EP(BULK_EP)->ctl |= OTG_EPCTL_EPENA | OTG_EPCTL_CNAK;
+	usb.out_armed = 1;
+}
+
+/* Starts the next EP1 IN packet if none is in flight. ISR or OTG
+ * interrupt masked. */
+static void in_kick(void)
+{
+	if (!usb.configured || usb.in_busy)
+		return;
+	unsigned n = tx_used();
+	if (n == 0 && !usb.in_zlp)
+		return;
+	if (n > OGM_USB_PACKET)
+		n = OGM_USB_PACKET;
+	OTG_IN_EP(BULK_EP)->tsiz = OTG_TSIZ_PKTCNT(1) | OTG_TSIZ_XFRSIZ(n);
+	OTG_IN_EP(BULK_EP)->ctl |= OTG_EPCTL_EPENA | OTG_EPCTL_CNAK;
+	fifo_write_tx(n);
+	usb.in_busy = 1;
+	usb.in_zlp = n == OGM_USB_PACKET;
+}
+
+size_t usb_read(uint8_t *buf, size_t cap)
+{
+	uint16_t t = usb.rx_tail;
+	size_t n = (uint16_t)(usb.rx_head - t);
+	if (n > cap)
+		n = cap;
+	barrier();
+	for (size_t i = 0; i < n; i++)
+		buf[i] = usb.rx[(t + i) & (RX_SIZE - 1)];
+	barrier();
+	usb.rx_tail = (uint16_t)(t + n);
+	if (n) {
+		otg_irq_mask();
+		out_arm(); /* room again: stop NAKing the host */
+		otg_irq_unmask();
+	}
+	return n;
+}
+
+size_t usb_write(const uint8_t *buf, size_t len)
+{
+	uint16_t h = usb.tx_head;
+	size_t room = TX_SIZE - (uint16_t)(h - usb.tx_tail);
+	size_t n = len < room ? len : room;
+	for (size_t i = 0; i < n; i++)
+		usb.tx[(h + i) & (TX_SIZE - 1)] = buf[i];
+	barrier();
+	usb.tx_head = (uint16_t)(h + n);
+	otg_irq_mask();
+	in_kick();
+	otg_irq_unmask();
+	return n;
+}
+
+static void bulk_configure(void)
+{
+	OTG_IN_EP(BULK_EP)->ctl = OTG_EPCTL_USBAEP | OTG_EPCTL_EPTYP_BULK |
+	                          OTG_EPCTL_TXFNUM(BULK_EP) |
+	                          OTG_EPCTL_MPSIZ(OGM_USB_PACKET) |
+	                          OTG_EPCTL_SD0PID | OTG_EPCTL_SNAK;
+	OTG_OUT_EP(BULK_EP)->ctl = OTG_EPCTL_USBAEP | OTG_EPCTL_EPTYP_BULK |
+	                           OTG_EPCTL_MPSIZ(OGM_USB_PACKET) |
+	                           OTG_EPCTL_SD0PID | OTG_EPCTL_SNAK;
+	OTG_DEV->daintmsk |= (1u << BULK_EP) | (1u << (16 + BULK_EP));
+	usb.configured = 1;
+	out_arm();
+	in_kick();
+}
+
+static void bulk_deconfigure(void)
+{
+	usb.configured = 0;
+	usb.out_armed = 0;
+	usb.in_busy = 0;
+	usb.in_zlp = 0;
+	OTG_DEV->daintmsk &= ~((1u << BULK_EP) | (1u << (16 + BULK_EP)));
+	for (unsigned i = 1; i < OTG_NUM_EPS; i++) {
+		if (OTG_IN_EP(i)->ctl & OTG_EPCTL_EPENA)
+			OTG_IN_EP(i)->ctl |= OTG_EPCTL_EPDIS | OTG_EPCTL_SNAK;
+		OTG_IN_EP(i)->ctl &= ~OTG_EPCTL_USBAEP;
+		if (OTG_OUT_EP(i)->ctl & OTG_EPCTL_EPENA)
+			OTG_OUT_EP(i)->ctl |= OTG_EPCTL_EPDIS | OTG_EPCTL_SNAK;
+		OTG_OUT_EP(i)->ctl &= ~OTG_EPCTL_USBAEP;
+	}
+	/* A half-sent stream is worthless to a new host session. */
+	OTG->grstctl = OTG_GRSTCTL_TXFFLSH | (BULK_EP << 6);
+	while (OTG->grstctl & OTG_GRSTCTL_TXFFLSH)
+		;
+	usb.tx_tail = usb.tx_head;
+}
+
+/* ---- EP0 control transfers --------------------------------------------- */
+
+static void ep0_out_arm(void)
+{
+	OTG_OUT_EP(0)->tsiz = OTG_DOEPTSIZ0_STUPCNT(3) | OTG_TSIZ_PKTCNT(1) |
+	                      OTG_TSIZ_XFRSIZ(OGM_USB_EP0_SIZE);
+	OTG_OUT_EP(0)->ctl |= OTG_EPCTL_EPENA | OTG_EPCTL_CNAK;
+}
+
+static void ep0_stall(void)
+{
+	OTG_IN_EP(0)->ctl |= OTG_EPCTL_STALL;
+	OTG_OUT_EP(0)->ctl |= OTG_EPCTL_STALL;
+	usb.ep0_left = 0;
+	usb.ep0_zlp = 0;
+}
+
+/* Sends the next packet of the IN data stage (or its final ZLP). */
+static void ep0_in_next(void)
+{
+	unsigned n = usb.ep0_left;
+	if (n > OGM_USB_EP0_SIZE)
+		n = OGM_USB_EP0_SIZE;
+	OTG_IN_EP(0)->tsiz = OTG_TSIZ_PKTCNT(1) | OTG_TSIZ_XFRSIZ(n);
+	OTG_IN_EP(0)->ctl |= OTG_EPCTL_EPENA | OTG_EPCTL_CNAK;
+	fifo_write(0, usb.ep0_data, n);
+	usb.ep0_data += n;
+	usb.ep0_left = (uint16_t)(usb.ep0_left - n);
+	if (n < OGM_USB_EP0_SIZE)
+		usb.ep0_zlp = 0; /* a short packet ends the stage */
+}
+
+/* Starts an IN data stage of data[0..len), cut to what the host asked. */
+static void ep0_reply(const uint8_t *data, size_t len, uint16_t w_length)
+{
+	if (len > w_length)
+		len = w_length;
+	usb.ep0_data = data;
+	usb.ep0_left = (uint16_t)len;
+	/* A reply shorter than asked that ends on a packet boundary must be
+	 * terminated by a ZLP (USB 2.0 8.5.3.2). */
+	usb.ep0_zlp = len < w_length && len % OGM_USB_EP0_SIZE == 0;
+	ep0_in_next();
+}
+
+/* The status stage of a request without data: a ZLP IN. */
+static void ep0_ack(void)
+{
+	usb.ep0_left = 0;
+	usb.ep0_zlp = 0;
+	OTG_IN_EP(0)->tsiz = OTG_TSIZ_PKTCNT(1) | OTG_TSIZ_XFRSIZ(0);
+	OTG_IN_EP(0)->ctl |= OTG_EPCTL_EPENA | OTG_EPCTL_CNAK;
+}
+
+/* The bulk endpoint a wIndex names, or -1 (EP0 answers too). */
+static int ep_of(uint16_t w_index, int *is_in)
+{
+	unsigned num = w_index & 0x0f;
+	*is_in = (w_index & 0x80) != 0;
+	if (num == 0)
+		return 0;
+	if (num == BULK_EP && usb.configured)
+		return (int)num;
+	return -1;
+}
+
+static volatile uint32_t *ep_ctl(int ep, int is_in)
+{
+	return is_in ? &OTG_IN_EP(ep)->ctl : &OTG_OUT_EP(ep)->ctl;
+}
+
+/* Returns 0 if handled (reply or ack started), -1 to stall. */
+static int handle_standard(const struct setup *s)
+{
+	uint8_t recip = s->bm_request_type & RT_RECIP_MASK;
+	int is_in, ep;
+
+	switch (s->b_request) {
+	case REQ_GET_STATUS:
+		usb.ep0_buf[0] = 0; /* bus powered, no remote wakeup */
+		usb.ep0_buf[1] = 0;
+		if (recip == RT_RECIP_ENDPOINT) {
+			if ((ep = ep_of(s->w_index, &is_in)) < 0)
+				return -1;
+			usb.ep0_buf[0] =
+			        (*ep_ctl(ep, is_in) & OTG_EPCTL_STALL) ? 1 : 0;
+		} else if (recip == RT_RECIP_INTERFACE) {
+			if (!usb.configured || s->w_index != OGM_USB_INTERFACE)
+				return -1;
+		} else if (recip != RT_RECIP_DEVICE) {
+			return -1;
+		}
+		ep0_reply(usb.ep0_buf, 2, s->w_length);
+		return 0;
+	case REQ_CLEAR_FEATURE:
+	case REQ_SET_FEATURE:
+		/* Only ENDPOINT_HALT: no remote wakeup, no test modes. */
+		if (recip != RT_RECIP_ENDPOINT ||
+		    s->w_value != FEATURE_ENDPOINT_HALT ||
+		    (ep = ep_of(s->w_index, &is_in)) < 0)
+			return -1;
+		if (ep != 0) {
+			volatile uint32_t *ctl = ep_ctl(ep, is_in);
+			if (s->b_request == REQ_SET_FEATURE) {
+				*ctl |= OTG_EPCTL_STALL;
+			} else {
+				/* Clearing a halt resets the toggle to DATA0
+				 * (USB 2.0 9.4.5). */
+				*ctl = (*ctl & ~OTG_EPCTL_STALL) |
+				       OTG_EPCTL_SD0PID;
+			}
+		}
+		ep0_ack();
+		return 0;
+	case REQ_SET_ADDRESS:
+		if (recip != RT_RECIP_DEVICE || s->w_value > 127)
+			return -1;
+		/* The OTG core answers the status stage still at address 0
+		 * although DAD changes now (RM0383 22.17.6). */
+		OTG_DEV->dcfg = (OTG_DEV->dcfg & ~OTG_DCFG_DAD_MASK) |
+		                OTG_DCFG_DAD(s->w_value);
+		ep0_ack();
+		return 0;
+	case REQ_GET_DESCRIPTOR: {
+		size_t len;
+		const uint8_t *d = usb_desc_get((uint8_t)(s->w_value >> 8),
+		                                (uint8_t)s->w_value, s->w_index,
+		                                usb.ep0_buf, &len);
+		if (!d)
+			return -1;
+		ep0_reply(d, len, s->w_length);
+		return 0;
+	}
+	case REQ_GET_CONFIGURATION:
+		usb.ep0_buf[0] = usb.configured;
+		ep0_reply(usb.ep0_buf, 1, s->w_length);
+		return 0;
+	case REQ_SET_CONFIGURATION:
+		if (s->w_value == 0) {
+			bulk_deconfigure();
+		} else if (s->w_value == OGM_USB_CONFIG_VALUE) {
+			bulk_deconfigure(); /* again: toggles back to DATA0 */
+			bulk_configure();
+		} else {
+			return -1;
+		}
+		ep0_ack();
+		return 0;
+	case REQ_GET_INTERFACE:
+		if (!usb.configured || s->w_index != OGM_USB_INTERFACE)
+			return -1;
+		usb.ep0_buf[0] = 0; /* the only alternate setting */
+		ep0_reply(usb.ep0_buf, 1, s->w_length);
+		return 0;
+	case REQ_SET_INTERFACE:
+		if (!usb.configured || s->w_index != OGM_USB_INTERFACE ||
+		    s->w_value != 0)
+			return -1;
+		bulk_deconfigure();
+		bulk_configure();
+		ep0_ack();
+		return 0;
+	default:
+		return -1;
+	}
+}
+
+static void handle_setup(void)
+{
+	const uint8_t *r = (const uint8_t *)usb.setup_raw;
+	struct setup s = {
+	        .bm_request_type = r[0],
+	        .b_request = r[1],
+	        .w_value = (uint16_t)(r[2] | r[3] << 8),
+	        .w_index = (uint16_t)(r[4] | r[5] << 8),
+	        .w_length = (uint16_t)(r[6] | r[7] << 8),
+	};
+	usb.ep0_left = 0;
+	usb.ep0_zlp = 0;
+	/* No request of ours has an OUT data stage; those that would are
+	 * class/vendor requests and stall like every non-standard one. */
+	int rc = -1;
+	if ((s.bm_request_type & RT_TYPE_MASK) == RT_TYPE_STANDARD &&
+	    ((s.bm_request_type & RT_DIR_IN) || s.w_length == 0))
+		rc = handle_standard(&s);
+	if (rc)
+		ep0_stall();
+	ep0_out_arm(); /* for the status OUT stage and the next SETUP */
+}
+
+/* ---- interrupt handling ------------------------------------------------- */
+
+static void fifo_flush_all(void)
+{
+	OTG->grstctl = OTG_GRSTCTL_TXFFLSH | OTG_GRSTCTL_TXFNUM_ALL;
+	while (OTG->grstctl & OTG_GRSTCTL_TXFFLSH)
+		;
+	OTG->grstctl = OTG_GRSTCTL_RXFFLSH;
+	while (OTG->grstctl & OTG_GRSTCTL_RXFFLSH)
+		;
+}
+
+/* Bus reset: back to the default state at address 0 (RM0383 22.17.5,
+ * "endpoint initialization on USB reset"). */
+static void bus_reset(void)
+{
+	bulk_deconfigure();
+	for (unsigned i = 0; i < OTG_NUM_EPS; i++) {
+		OTG_OUT_EP(i)->ctl |= OTG_EPCTL_SNAK;
+		OTG_IN_EP(i)->intr = 0xffu;
+		OTG_OUT_EP(i)->intr = 0xffu;
+	}
+	OTG_DEV->dcfg &= ~OTG_DCFG_DAD_MASK;
+	OTG_DEV->daintmsk = (1u << 0) | (1u << 16);
+	OTG_DEV->doepmsk = OTG_EPINT_XFRC | OTG_DOEPINT_STUP;
+	OTG_DEV->diepmsk = OTG_EPINT_XFRC;
+	OTG->grxfsiz = RX_FIFO_WORDS;
+	OTG->dieptxf0 = (uint32_t)TX0_FIFO_WORDS << 16 | RX_FIFO_WORDS;
+	OTG->dieptxf[BULK_EP - 1] = (uint32_t)TX1_FIFO_WORDS << 16 |
+	                            (RX_FIFO_WORDS + TX0_FIFO_WORDS);
+	fifo_flush_all();
+	usb.ep0_left = 0;
+	usb.ep0_zlp = 0;
+	ep0_out_arm();
+}
+
+static void rx_fifo_level(void)
+{
+	while (OTG->gintsts & OTG_GINT_RXFLVL) {
+		uint32_t st = OTG->grxstsp;
+		unsigned ep = OTG_GRXSTS_EPNUM(st);
+		unsigned n = OTG_GRXSTS_BCNT(st);
+		switch (OTG_GRXSTS_PKTSTS(st)) {
+		case OTG_PKTSTS_SETUP_DATA:
+			if (n == 8) {
+				usb.setup_raw[0] = OTG_FIFO(0);
+				usb.setup_raw[1] = OTG_FIFO(0);
+			} else {
+				fifo_read(n, 0);
+			}
+			break;
+		case OTG_PKTSTS_OUT_DATA:
+			/* out_arm() guaranteed rx[] room for a full packet;
+			 * EP0 OUT data (status ZLPs) carries nothing we keep. */
+			fifo_read(n, ep == BULK_EP && n <= OGM_USB_PACKET);
+			break;
+		default: /* SETUP done, OUT done, global OUT NAK: no data */
+			break;
+		}
+	}
+}
+
+static void out_ep_irq(uint32_t daint)
+{
+	if (daint & (1u << 16)) {
+		uint32_t i = OTG_OUT_EP(0)->intr;
+		OTG_OUT_EP(0)->intr = i;
+		if (i & OTG_EPINT_XFRC)
+			ep0_out_arm();
+		if (i & OTG_DOEPINT_STUP)
+			handle_setup();
+	}
+	if (daint & (1u << (16 + BULK_EP))) {
+		uint32_t i = OTG_OUT_EP(BULK_EP)->intr;
+		OTG_OUT_EP(BULK_EP)->intr = i;
+		if (i & OTG_EPINT_XFRC) {
+			usb.out_armed = 0;
+			out_arm();
+		}
+	}
+}
+
+static void in_ep_irq(uint32_t daint)
+{
+	if (daint & (1u << 0)) {
+		uint32_t i = OTG_IN_EP(0)->intr;
+		OTG_IN_EP(0)->intr = i;
+		if ((i & OTG_EPINT_XFRC) && (usb.ep0_left || usb.ep0_zlp))
+			ep0_in_next();
+	}
+	if (daint & (1u << BULK_EP)) {
+		uint32_t i = OTG_IN_EP(BULK_EP)->intr;
+		OTG_IN_EP(BULK_EP)->intr = i;
+		if (i & OTG_EPINT_XFRC) {
+			usb.in_busy = 0;
+			in_kick();
+		}
+	}
+}
+
+void usb_isr(void)
+{
+	uint32_t sts = OTG->gintsts & OTG->gintmsk;
+
+	if (sts & OTG_GINT_USBRST) {
+		OTG->gintsts = OTG_GINT_USBRST;
+		bus_reset();
+	}
+	if (sts & OTG_GINT_ENUMDNE) {
+		OTG->gintsts = OTG_GINT_ENUMDNE;
+		/* Full speed is the only speed of this PHY; EP0 is 64 bytes
+		 * (MPSIZ 0). */
+		OTG_IN_EP(0)->ctl &= ~3u;
+		OTG_DEV->dctl |= OTG_DCTL_CGINAK;
+	}
+	/* RX before the endpoint interrupts: a SETUP's STUP interrupt comes
+	 * after its data has been popped. */
+	if (sts & OTG_GINT_RXFLVL)
+		rx_fifo_level();
+	uint32_t daint = OTG_DEV->daint & OTG_DEV->daintmsk;
+	if (sts & OTG_GINT_OEPINT)
+		out_ep_irq(daint);
+	if (sts & OTG_GINT_IEPINT)
+		in_ep_irq(daint);
+	if (sts & OTG_GINT_OTGINT)
+		OTG->gotgint = OTG->gotgint; /* rc_w1: clear what is set */
+	/* Suspend/resume need no action: the logic stays powered by the
+	 * board, and the rig must not stop because a laptop sleeps. */
+	OTG->gintsts = sts & (OTG_GINT_USBSUSP | OTG_GINT_WKUPINT |
+	                      OTG_GINT_SRQINT | OTG_GINT_MMIS);
+}
+
+/* ---- initialisation ------------------------------------------------------ */
+
+void usb_init(void)
+{
+	/* PA11 = DM, PA12 = DP: alternate function 10, very high speed. */
+	RCC->ahb1enr |= RCC_AHB1ENR_GPIOAEN;
+	(void)RCC->ahb1enr;
+	volatile struct gpio_regs *ga = GPIO_PORT(0);
+	for (unsigned pin = 11; pin <= 12; pin++) {
+		unsigned sh = 2u * pin, ash = 4u * (pin - 8);
+		ga->afr[1] = (ga->afr[1] & ~(0xfu << ash)) | GPIO_AF_OTG_FS
+		                                                     << ash;
+		ga->ospeedr |= GPIO_SPEED_VERY_HIGH << sh;
+		ga->pupdr &= ~(3u << sh);
+		ga->moder = (ga->moder & ~(3u << sh)) | GPIO_MODE_AF << sh;
+	}
+
+	RCC->ahb2enr |= RCC_AHB2ENR_OTGFSEN;
+	(void)RCC->ahb2enr;
+	RCC->ahb2rstr |= RCC_AHB2RSTR_OTGFSRST;
+	RCC->ahb2rstr &= ~RCC_AHB2RSTR_OTGFSRST;
+
+	/* Core soft reset once the AHB master is idle (RM0383 22.16.4). */
+	while (!(OTG->grstctl & OTG_GRSTCTL_AHBIDL))
+		;
+	OTG->grstctl |= OTG_GRSTCTL_CSRST;
+	while (OTG->grstctl & OTG_GRSTCTL_CSRST)
+		;
+	tim5_delay_us(3);
+
+	/* Device only, full-speed PHY; turnaround 6 for AHB >= 32 MHz
+	 * (RM0383 table 133). Forcing the mode takes 25 ms to settle. */
+	OTG->gusbcfg =
+	        OTG_GUSBCFG_FDMOD | OTG_GUSBCFG_PHYSEL | OTG_GUSBCFG_TRDT(6);
+	tim5_delay_us(25000);
+
+	/* The Black Pill does not wire VBUS to PA9: no sensing, the
+	 * device is "connected" whenever it runs. */
+	OTG->gccfg = OTG_GCCFG_PWRDWN | OTG_GCCFG_NOVBUSSENS;
+	OTG_PCGCCTL = 0;
+	OTG_DEV->dcfg = OTG_DCFG_DSPD_FS;
+	OTG_DEV->dctl |= OTG_DCTL_SDIS; /* stay off the bus until ready */
+
+	fifo_flush_all();
+	OTG_DEV->diepmsk = 0;
+	OTG_DEV->doepmsk = 0;
+	OTG_DEV->daintmsk = 0;
+	for (unsigned i = 0; i < OTG_NUM_EPS; i++) {
+		OTG_IN_EP(i)->ctl = (i == 0) ? 0 : OTG_EPCTL_SNAK;
+		OTG_IN_EP(i)->tsiz = 0;
+		OTG_IN_EP(i)->intr = 0xffu;
+		OTG_OUT_EP(i)->ctl = (i == 0) ? 0 : OTG_EPCTL_SNAK;
+		OTG_OUT_EP(i)->tsiz = 0;
+		OTG_OUT_EP(i)->intr = 0xffu;
+	}
+
+	OTG->gintsts = 0xffffffffu;
+	OTG->gintmsk = OTG_GINT_USBRST | OTG_GINT_ENUMDNE | OTG_GINT_RXFLVL |
+	               OTG_GINT_IEPINT | OTG_GINT_OEPINT | OTG_GINT_USBSUSP |
+	               OTG_GINT_WKUPINT | OTG_GINT_OTGINT | OTG_GINT_SRQINT |
+	               OTG_GINT_MMIS;
+	OTG->gahbcfg = OTG_GAHBCFG_GINTMSK;
+	nvic_enable(IRQ_OTG_FS, IRQ_PRIO_OTG_FS);
+
+	OTG_DEV->dctl &= ~OTG_DCTL_SDIS; /* D+ pull-up on: the host sees us */
+}

@@ -1,0 +1,31 @@
+/* trigger.h - the camera trigger, gated on settled axes and the shutter
+ *
+ * A trigger fires only when
+ *   - no axis moves and none is homing (else OGM_ERR_NOT_SETTLED at once),
+ *   - settle_us have passed since the last step (a trigger asked earlier is
+ *     held and fires exactly at last step + settle_us),
+ *   - the shutter is sensed open, or for a dark frame (dark = 1) it is
+ *     commanded and sensed closed (else OGM_ERR_SHUTTER), checked when
+ *     asked and again when it fires.
+ * The command's `result` is sent when the trigger fires (OGM_OK) or is
+ * refused; `trigger_done` follows when the pulse or level ends, with the
+ * controller times of assertion and release. Pulse mode holds the output
+ * for exposure_us as the pulse length; level mode for the exposure.
+ * Shutdown releases the trigger (no trigger_done: the fault event tells).
+ */
+#ifndef TRIGGER_H
+#define TRIGGER_H
+
+#include <stdint.h>
+
+struct ogm_msg_trigger;
+
+void trigger_init(void);
+/* Handle the trigger command: sends its result now (refusal) or later. */
+void trigger_request(const struct ogm_msg_trigger *t);
+/* Main loop: send the results and trigger_done the interrupt produced. */
+void trigger_poll(void);
+/* 1 while a trigger is pending or asserted (moves are refused). */
+int trigger_busy(void);
+
+#endif /* TRIGGER_H */
