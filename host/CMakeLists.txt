@@ -10,6 +10,7 @@ add_library(ogm_host STATIC
 	clock.c simlink.c transport.c transport_serial.c transport_sock.c
 	transport_usb.c yamldoc.c rig.c ctrl.c session.c rigcmd.c
 	exr.c manifest.c dataset.c
+	camera.c camera_v4l2.c camera_sim.c camera_libcamera.cpp hdr.c normalize.c
 )
 target_include_directories(ogm_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
 	${CMAKE_CURRENT_BINARY_DIR})
@@ -30,3 +31,16 @@ pkg_check_modules(LIBUSB REQUIRED IMPORTED_TARGET libusb-1.0)
 pkg_check_modules(YAML REQUIRED IMPORTED_TARGET yaml-0.1)
 target_link_libraries(ogm_host PUBLIC PkgConfig::LIBUSB PkgConfig::YAML)
 target_include_directories(ogm_host PUBLIC ${CMAKE_SOURCE_DIR})
+# Cameras and HDR (F): libcamera behind camera_libcamera.h. OpenCV only
+# in ogm_cvmerge (MergeDebevec, the comparison for tests and bench/);
+# Debian ships no opencv4.pc without libopencv-dev, so find it directly.
+pkg_check_modules(LIBCAMERA REQUIRED IMPORTED_TARGET libcamera)
+target_link_libraries(ogm_host PUBLIC PkgConfig::LIBCAMERA)
+find_path(OPENCV_INCLUDE opencv2/photo.hpp PATH_SUFFIXES opencv4 REQUIRED)
+find_library(OPENCV_CORE opencv_core REQUIRED)
+find_library(OPENCV_IMGPROC opencv_imgproc REQUIRED)
+find_library(OPENCV_PHOTO opencv_photo REQUIRED)
+add_library(ogm_cvmerge STATIC cv_merge.cpp)
+target_include_directories(ogm_cvmerge PRIVATE ${OPENCV_INCLUDE})
+target_link_libraries(ogm_cvmerge PUBLIC ogm_host ${OPENCV_PHOTO}
+	${OPENCV_IMGPROC} ${OPENCV_CORE})

@@ -115,7 +115,7 @@ struct camera_open_opts {
 };
 
 /* Arm for one hardware-triggered (or, with NONE, the next) frame. */
-struct camera_arm {
+struct camera_arming {
 	uint32_t seq;         /* caller's tag, echoed in the frame */
 	uint32_t exposure_us; /* exposure to use */
 	enum camera_trigger mode;
@@ -191,7 +191,7 @@ int camera_set_exposure(struct camera *cam, uint32_t exposure_us,
 /* Arm for a frame (see the file comment). Re-arming replaces the previous
  * arm. OGM_ERR_NOT_SUPPORTED for PULSE/LEVEL on a camera without a
  * hardware trigger input (generic V4L2 and libcamera have none). */
-int camera_arm(struct camera *cam, const struct camera_arm *arm);
+int camera_arm(struct camera *cam, const struct camera_arming *arm);
 /* Wait up to timeout_us (host clock) for the armed frame. OGM_ERR_TIMEOUT
  * when none came; OGM_ERR_DROPPED if the driver reported the frame lost
  * (the caller retakes). */

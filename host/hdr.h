@@ -27,6 +27,9 @@
 
 #include "camera.h" // struct camera_sensor
 
+/* The most frames one bracket may have (the paper uses 6). */
+#define HDR_MAX_FRAMES 32
+
 /* Merge parameters; hdr_params_default() fills sensible values. */
 struct hdr_params {
 	struct camera_sensor sensor; /* noise model, black and white level */
@@ -76,7 +79,7 @@ void hdr_params_default(struct hdr_params *p, const struct camera_sensor *s);
  * float, DN per second with the dark subtracted: multiply by an exposure
  * to get DN) and mask (width*height bytes, may be NULL). stats may be
  * NULL. OGM_ERR_INVAL for bad sizes/params (n == 0, exposure <= 0,
- * white <= black, gain <= 0). radiance must not alias the inputs. */
+ * white <= black, gain <= 0), OGM_ERR_RANGE for n > HDR_MAX_FRAMES. radiance must not alias the inputs. */
 int hdr_merge(const struct hdr_params *p, const struct hdr_frame *frames,
               size_t n, uint32_t width, uint32_t height, uint32_t channels,
               float *radiance, uint8_t *mask, struct hdr_stats *stats);

@@ -7,3 +7,12 @@ foreach(t exr manifest dataset)
   target_link_libraries(test_${t} PRIVATE ogm_host)
   add_test(NAME host.${t} COMMAND test_${t})
 endforeach()
+
+# F: cameras, HDR merge, response recovery, white normalization.
+add_library(hdr_synth STATIC hdr_synth.c)
+target_link_libraries(hdr_synth PUBLIC ogm_host)
+add_executable(test_hdr test_hdr.c)
+target_link_libraries(test_hdr PRIVATE hdr_synth ogm_cvmerge)
+foreach(sub accuracy saturation snr args opencv)
+  add_test(NAME host.hdr_${sub} COMMAND test_hdr ${sub})
+endforeach()
