@@ -14,7 +14,12 @@ set(OGM_MCU_FLAGS "-mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16")
 # -flto on every object (core, protocol, port): the link inlines across
 # modules and drops what is unused; the flags are repeated at link time
 # because CMake passes CMAKE_C_FLAGS to the link of C executables.
-set(CMAKE_C_FLAGS_INIT "${OGM_MCU_FLAGS} -ffunction-sections -fdata-sections -ffreestanding -flto")
+# Not -ffreestanding: it implies -fno-builtin, which turns fabsf/sqrtf into
+# library calls and stops memcpy/memset from being inlined. The code is
+# freestanding by construction (no stdio, no heap: the image check fails
+# on malloc/printf). -fno-math-errno lets sqrtf be the VSQRT instruction;
+# nothing in the firmware reads errno.
+set(CMAKE_C_FLAGS_INIT "${OGM_MCU_FLAGS} -ffunction-sections -fdata-sections -fno-math-errno -flto")
 set(CMAKE_ASM_FLAGS_INIT "${OGM_MCU_FLAGS}")
 set(CMAKE_EXE_LINKER_FLAGS_INIT "${OGM_MCU_FLAGS} -nostartfiles -Wl,--gc-sections --specs=nano.specs --specs=nosys.specs")
 set(CMAKE_FIND_ROOT_PATH_MODE_PROGRAM NEVER)

@@ -10,3 +10,5 @@ flash=$((text + data)); ram=$((data + bss))
 echo "firmware size: text=$text data=$data bss=$bss -> flash=$flash B (max 65536), static RAM=$ram B (max 24576)"
 [ $flash -le 65536 ] || { echo "firmware-size: flash budget exceeded"; exit 1; }
 [ $ram -le 24576 ] || { echo "firmware-size: static RAM budget exceeded"; exit 1; }
+# Boot-critical layout: vector table, sections, no heap (firmware.stm32f4_image).
+bash "$(dirname "$0")/../firmware/stm32f4/check-image.sh" "$elf"

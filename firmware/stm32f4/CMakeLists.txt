@@ -30,7 +30,8 @@ function(ogm_stm32f4_image name)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
 			     ${OGM_FW_INCLUDE_DIR})
   target_compile_definitions(${name} PRIVATE ${OGM_FW_DEFINITIONS} ${chip_defs})
-  target_link_libraries(${name} PRIVATE ogm_protocol)
+  # libm: the core's trajectory and collision maths (sinf, acosf, ...).
+  target_link_libraries(${name} PRIVATE ogm_protocol m)
   target_link_options(${name} PRIVATE
 		      -L${CMAKE_CURRENT_SOURCE_DIR} -T${ld_script}
 		      -Wl,--gc-sections -Wl,-Map=${fw_out}/${name}.map

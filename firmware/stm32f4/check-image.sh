@@ -3,7 +3,8 @@
 # boot, with arm-none-eabi-readelf/nm/objcopy:
 #   - .isr_vector at 0x08000000, 16 + 86 words (Cortex-M4 + F411 IRQs)
 #   - word 0 (initial SP) = _estack = end of RAM, 8-byte aligned
-#   - word 1 = reset_handler with the Thumb bit = the ELF entry point
+#   - word 1 = reset_handler with the Thumb bit = the ELF entry point, and
+#     reset_handler free of FP instructions (they fault before CPACR is set)
 #   - every used vector odd (Thumb) and inside .text, the reserved ones 0,
 #     TIM5 -> tim5_isr, OTG_FS -> usb_isr, the other IRQs -> unused_handler
 #   - .data runs from RAM start and loads from flash at _sidata; .bss in RAM
@@ -71,6 +72,14 @@ entry=$(arm-none-eabi-readelf -h "$elf" | awk '/Entry point/ { print $4 }')
 check "reset vector $(hex "${vec[1]}") = reset_handler ${reset:-?} | 1 = entry $entry" \
 	"$( [ -n "$reset" ] && [ $((vec[1])) = $((reset | 1)) ] &&
 	    [ $((vec[1])) = $((entry)) ] && echo 0 || echo 1)"
+
+# The FPU is off until reset_handler sets CPACR: no FP instruction (or FP
+# register save) may come before that, i.e. anywhere in reset_handler.
+arm-none-eabi-objdump -d "$elf" >"$tmp/disasm"
+fp=$(awk -F'\t' '/<reset_handler>:/ { on = 1; next } on && /^$/ { exit }
+	  on && $3 ~ /^v/ { print $3 }' "$tmp/disasm" | sort -u | tr '\n' ' ')
+check "reset_handler uses no FP instruction (found: ${fp:-none})" \
+	"$(is "$fp" "")"
 
 text_lo=$(($(section .text 2)))
 text_hi=$((text_lo + $(section .text 3)))

@@ -44,6 +44,7 @@ void watchdog_init(void);
 void usb_init(void);
 void usb_isr(void);
 size_t usb_read(uint8_t *buf, size_t cap);
+size_t usb_write_room(void);
 size_t usb_write(const uint8_t *buf, size_t len);
 
 /* Interrupt priorities (upper nibble used): the step timer preempts USB. */

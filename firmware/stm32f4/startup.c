@@ -55,19 +55,15 @@ static void unused_handler(void)
 	fault_halt();
 }
 
-/* Global: the linker script's ENTRY and the image check name it. */
-void reset_handler(void);
-
-/* Loops the compiler would turn into memcpy/memset calls are kept as
- * loops: nothing but this function runs before .data and .bss exist. */
-void __attribute__((noreturn, used,
-                    optimize("no-tree-loop-distribute-patterns")))
-reset_handler(void)
+/* Everything after the FPU is on: .data, .bss, fault setup, main().
+ * noinline keeps all of it (main() and the whole core inline here under
+ * LTO) out of reset_handler, so no FP instruction or FP register save can
+ * be scheduled before CPACR enables the FPU. The loops stay loops, not
+ * memcpy/memset calls, though it hardly matters after that point. */
+static void __attribute__((noreturn, noinline,
+                           optimize("no-tree-loop-distribute-patterns")))
+start_c(void)
 {
-	/* CP10/CP11 full access before any floating-point instruction. */
-	SCB->cpacr |= SCB_CPACR_CP10_CP11_FULL;
-	__asm volatile("dsb\n\tisb" ::: "memory");
-
 	const uint32_t *src = _sidata;
 	for (uint32_t *dst = _sdata; dst < _edata;)
 		*dst++ = *src++;
@@ -83,6 +79,17 @@ reset_handler(void)
 
 	main();
 	fault_halt(); /* main() never returns */
+}
+
+/* Global: the linker script's ENTRY and the image check name it. */
+void reset_handler(void);
+
+void __attribute__((noreturn, used)) reset_handler(void)
+{
+	/* CP10/CP11 full access before any floating-point instruction. */
+	SCB->cpacr |= SCB_CPACR_CP10_CP11_FULL;
+	__asm volatile("dsb\n\tisb" ::: "memory");
+	start_c();
 }
 
 /* An unused vector points at unused_handler: a stray interrupt is a bug

@@ -208,10 +208,21 @@ size_t usb_read(uint8_t *buf, size_t cap)
 	return n;
 }
 
+/* Nothing is taken before the host has configured the device: the core
+ * then keeps its events queued (a boot-time fault event included) and
+ * sends them once somebody listens, instead of into a ring that
+ * SET_CONFIGURATION would flush. */
+size_t usb_write_room(void)
+{
+	if (!usb.configured)
+		return 0;
+	return TX_SIZE - (uint16_t)(usb.tx_head - usb.tx_tail);
+}
+
 size_t usb_write(const uint8_t *buf, size_t len)
 {
 	uint16_t h = usb.tx_head;
-	size_t room = TX_SIZE - (uint16_t)(h - usb.tx_tail);
+	size_t room = usb_write_room();
 	size_t n = len < room ? len : room;
 	for (size_t i = 0; i < n; i++)
 		usb.tx[(h + i) & (TX_SIZE - 1)] = buf[i];
