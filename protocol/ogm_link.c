@@ -183,6 +183,18 @@ static void host_resend(struct ogm_link_host *l, uint64_t now_us)
 	host_arm_timer(l, now_us);
 }
 
+/* RTO from the estimates, without backoff. */
+static void host_rto_update(struct ogm_link_host *l)
+{
+	uint64_t rto = (uint64_t)l->srtt_us + 4ull * l->rttvar_us;
+
+	if (rto < OGM_LINK_RTO_MIN_US)
+		rto = OGM_LINK_RTO_MIN_US;
+	if (rto > OGM_LINK_RTO_MAX_US)
+		rto = OGM_LINK_RTO_MAX_US;
+	l->rto_us = (uint32_t)rto;
+}
+
 /* Jacobson/Karels (RFC 6298) with integer arithmetic. */
 static void host_rtt_sample(struct ogm_link_host *l, uint64_t rtt)
 {
@@ -200,12 +212,7 @@ static void host_rtt_sample(struct ogm_link_host *l, uint64_t rtt)
 		l->rttvar_us = (3 * l->rttvar_us + delta) / 4;
 		l->srtt_us = (7 * l->srtt_us + r) / 8;
 	}
-	uint64_t rto = (uint64_t)l->srtt_us + 4ull * l->rttvar_us;
-	if (rto < OGM_LINK_RTO_MIN_US)
-		rto = OGM_LINK_RTO_MIN_US;
-	if (rto > OGM_LINK_RTO_MAX_US)
-		rto = OGM_LINK_RTO_MAX_US;
-	l->rto_us = (uint32_t)rto;
+	host_rto_update(l);
 }
 
 /* Process the cumulative ACK field of any controller frame; 1 if it
@@ -219,6 +226,8 @@ static int host_ack(struct ogm_link_host *l, uint8_t ack, uint64_t now_us)
 	struct ogm_link_host_slot *newest = slot_of(l, (uint8_t)(ack - 1));
 	if (!newest->retransmitted)
 		host_rtt_sample(l, now_us - newest->sent_us);
+	else if (l->srtt_us || l->rttvar_us)
+		host_rto_update(l); /* progress: drop the timeout backoff */
 	l->base = ack;
 	l->synced = 1;
 	host_arm_timer(l, now_us);

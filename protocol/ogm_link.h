@@ -140,7 +140,9 @@ void ogm_link_host_rx(struct ogm_link_host *l, const uint8_t *buf, size_t n,
                       void *deliver_ctx);
 /* Retransmit if the oldest frame timed out: every frame in flight is sent
  * again (go-back-N) and the RTO doubles, up to OGM_LINK_RTO_MAX_US, until an
- * RTT sample from a frame sent only once recomputes it (Karn). Call at
+ * ACK of new data shows the link works again (then the RTO is recomputed
+ * from SRTT/RTTVAR; before the first RTT sample the backed-off value is
+ * kept). RTT samples come only from frames sent once (Karn). Call at
  * least at the time ogm_link_host_deadline() returns.
  * RTO = SRTT + 4 RTTVAR (RFC 6298 gains 1/8 and 1/4), clamped to
  * OGM_LINK_RTO_MIN_US..OGM_LINK_RTO_MAX_US; OGM_LINK_RTO_INIT_US before
