@@ -19,6 +19,7 @@
 #include <cmath>
 #include <condition_variable>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <deque>
 #include <memory>
@@ -58,8 +59,12 @@ int manager_get()
 {
 	if (manager_users++ > 0)
 		return 0;
+	/* libcamera's own INFO/WARN lines (missing IPA modules on a PC,
+	 * its version banner) would drown ours; -vv shows them. The
+	 * variable is read once, when libcamera's logger starts, and a
+	 * user's own setting wins. */
 	if (log_get_level() < LOG_DEBUG)
-		logSetLevel("*", "ERROR");
+		setenv("LIBCAMERA_LOG_LEVELS", "*:ERROR", 0);
 	manager = std::make_unique<CameraManager>();
 	int r = manager->start();
 	if (r < 0) {
