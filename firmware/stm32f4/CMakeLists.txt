@@ -47,17 +47,7 @@ function(ogm_stm32f4_image name)
 		     COMMENT "objcopy ${name}.bin")
 endfunction()
 
-# The rig firmware.
-set(core_missing "")
-foreach(f ${OGM_FW_CORE_SOURCES})
-  if(NOT EXISTS ${f})
-    list(APPEND core_missing ${f})
-  endif()
-endforeach()
-if(core_missing)
-  message(WARNING "stm32f4: core not complete yet, ogm-fw-stm32f4 skipped: ${core_missing}")
-else()
-  ogm_stm32f4_image(ogm-fw-stm32f4 main.c ${port_sources} ${OGM_FW_CORE_SOURCES})
-endif()
+# The rig firmware: the core exactly as firmware/CMakeLists.txt lists it.
+ogm_stm32f4_image(ogm-fw-stm32f4 main.c ${port_sources} ${OGM_FW_CORE_SOURCES})
 # Board bring-up image: LED blink + USB echo, no core (bringup.c).
 ogm_stm32f4_image(ogm-fw-stm32f4-bringup main.c bringup.c ${port_sources})

@@ -11,10 +11,13 @@
 #   - every allocated section inside the chip's flash or RAM
 #   - no heap (malloc, _sbrk) and no stdio (printf) linked in
 #   - the .bin next to the ELF is exactly the flash image
-# Usage: check-image.sh ELF [RAM_KIB]   (RAM_KIB: 128 for F411, 64 for F401)
+# Usage: check-image.sh ELF [RAM_KIB]   (RAM_KIB: 128 for F411, 64 for F401;
+# default: from OGM_STM32_CHIP in the build's CMakeCache.txt, else 128)
 set -euo pipefail
 elf=$1
-ram_kib=${2:-128}
+cache=$(dirname "$elf")/../CMakeCache.txt
+chip=$( [ -f "$cache" ] && sed -n 's/^OGM_STM32_CHIP:STRING=//p' "$cache" || true)
+ram_kib=${2:-$( [ "$chip" = F401 ] && echo 64 || echo 128)}
 bin=${elf%.elf}.bin
 name=firmware.stm32f4_image
 fails=0
