@@ -9,8 +9,8 @@ add_library(ogm_host STATIC
 	log.c
 	clock.c simlink.c transport.c transport_serial.c transport_sock.c
 	transport_usb.c yamldoc.c rig.c ctrl.c session.c rigcmd.c
-	exr.c manifest.c dataset.c
-	camera.c camera_v4l2.c camera_sim.c camera_libcamera.cpp hdr.c normalize.c
+	exr.c manifest.c dataset.c readpool.c separate.c
+	camera.c camera_v4l2.c camera_sim.c camera_libcamera.cpp hdr.c normalize.c response.c
 )
 target_include_directories(ogm_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
 	${CMAKE_CURRENT_BINARY_DIR})
@@ -22,6 +22,9 @@ target_link_libraries(ogm_host PUBLIC PkgConfig::OPENEXR)
 pkg_check_modules(JANSSON REQUIRED IMPORTED_TARGET jansson)
 pkg_check_modules(LIBCRYPTO REQUIRED IMPORTED_TARGET libcrypto)
 target_link_libraries(ogm_host PUBLIC PkgConfig::JANSSON PkgConfig::LIBCRYPTO)
+# readpool.c, separate.c: decoder and writer threads.
+find_package(Threads REQUIRED)
+target_link_libraries(ogm_host PUBLIC Threads::Threads)
 
 add_executable(ogm main.c)
 target_link_libraries(ogm PRIVATE ogm_host)

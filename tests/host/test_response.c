@@ -1,0 +1,203 @@
+/* test_response.c - Debevec & Malik recovery of a known response curve,
+ * merge through it, the response file, and bad input */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "hdr.h"
+#include "hdr_synth.h"
+#include "ogm_err.h"
+#include "response.h"
+
+#define W 64
+#define H 64
+#define C 3
+#define COUNT (W * H * C)
+#define NEXP 6
+
+static int failures;
+
+#define CHECK(cond, ...)                                                       \
+	do {                                                                   \
+		if (!(cond)) {                                                 \
+			fprintf(stderr, "FAIL %s:%d: %s: ", __FILE__,          \
+			        __LINE__, #cond);                              \
+			fprintf(stderr, __VA_ARGS__);                          \
+			fputc('\n', stderr);                                   \
+			failures++;                                            \
+		}                                                              \
+	} while (0)
+
+static const double exposures[NEXP] = {1.0 / 400, 1.0 / 50, 1.0 / 8,
+                                       0.8,       5.0,      15.0};
+/* The camera's curve, per channel: code = 255 (X / S)^(1/gamma), X = E t,
+ * clipped; different gammas per channel so a mix-up shows. */
+static const double gam[C] = {2.2, 1.8, 2.6};
+#define S 1000.0
+
+static unsigned encode(double x, int c, double dither)
+{
+	double z = 255.0 * pow(x / S, 1.0 / gam[c]) + dither;
+	z = floor(z + 0.5);
+	return z < 0 ? 0 : z > 255 ? 255 : (unsigned)z;
+}
+
+/* True g(z) - g(128): ln of the exposure at the code's centre. */
+static double true_g(unsigned z, int c)
+{
+	return gam[c] * (log(z / 255.0) - log(128 / 255.0));
+}
+
+static float E[COUNT];
+static uint16_t frames[NEXP][COUNT];
+static struct response_frame rf[NEXP];
+
+static void make(void)
+{
+	struct synth_rng r = {17};
+
+	/* 5 decades, so every code is hit by some exposure */
+	synth_radiance(&r, E, COUNT, 0.1, 2e4);
+	for (int i = 0; i < NEXP; i++) {
+		for (size_t k = 0; k < COUNT; k++)
+			frames[i][k] = (uint16_t)encode(
+			        E[k] * exposures[i], (int)(k % C),
+			        synth_uniform(&r) - 0.5);
+		rf[i] = (struct response_frame){frames[i], exposures[i]};
+	}
+}
+
+static void test_recover(void)
+{
+	struct response_params p;
+	struct response resp;
+	double maxerr = 0;
+
+	make();
+	response_params_default(&p);
+	CHECK(response_recover(&p, rf, NEXP, W, H, C, &resp) == OGM_OK,
+	      "recover");
+	CHECK(resp.channels == C, "channels");
+	for (int c = 0; c < C; c++) {
+		CHECK(fabs(resp.g[c][128]) < 0.05, "gauge %g", resp.g[c][128]);
+		for (unsigned z = 16; z <= 250; z++) {
+			double e = fabs((resp.g[c][z] - resp.g[c][128]) -
+			                true_g(z, c));
+			if (e > maxerr)
+				maxerr = e;
+		}
+	}
+	/* ln units: 0.03 = 3% in exposure over codes 16..250 */
+	printf("max |g error| over codes 16..250: %.4f (ln units)\n", maxerr);
+	CHECK(maxerr < 0.03, "max error %g", maxerr);
+	/* monotonic where the data is */
+	for (int c = 0; c < C; c++)
+		for (unsigned z = 5; z < 255; z++)
+			CHECK(resp.g[c][z] > resp.g[c][z - 1],
+			      "monotonic %d %u", c, z);
+}
+
+static void test_merge(void)
+{
+	struct response_params p;
+	struct response resp, back;
+	static float rad[COUNT];
+	static uint8_t mask[W * H];
+	double sum = 0, sum2 = 0;
+	size_t n = 0;
+	char path[] = "/tmp/ogm-test-response-XXXXXX";
+	int fd = mkstemp(path);
+
+	make();
+	response_params_default(&p);
+	CHECK(response_recover(&p, rf, NEXP, W, H, C, &resp) == OGM_OK, "rec");
+	CHECK(response_merge(&resp, rf, NEXP, W, H, C, rad, mask) == OGM_OK,
+	      "merge");
+	/* relative radiance: ln(rad/E) constant up to the curve's error */
+	for (size_t k = 0; k < COUNT; k++) {
+		double d;
+		CHECK(mask[k / C] == 0, "mask %zu", k / C);
+		int good = 0;
+		if (k % C)
+			continue; /* one channel: the gauge differs per channel */
+		/* 8-bit quantisation dominates where no frame has a code of
+		 * at least 64 (a 1/64 step is 3% at gamma 2.2): judge the
+		 * curve where one frame is well exposed */
+		for (int i = 0; i < NEXP; i++)
+			good |= frames[i][k] >= 64 && frames[i][k] <= 250;
+		if (!good)
+			continue;
+		d = log(rad[k] / E[k]);
+		sum += d;
+		sum2 += d * d;
+		n++;
+	}
+	{
+		double mean = sum / n, sd = sqrt(sum2 / n - mean * mean);
+		printf("merged ln(radiance/true): sd %.4f over %zu pixels\n",
+		       sd, n);
+		CHECK(n > W * H / 2, "%zu well-exposed pixels", n);
+		CHECK(sd < 0.02, "sd %g", sd);
+	}
+	/* all-255 pixel: saturated flag */
+	for (int i = 0; i < NEXP; i++)
+		frames[i][0] = 255;
+	CHECK(response_merge(&resp, rf, NEXP, W, H, C, rad, mask) == OGM_OK,
+	      "merge2");
+	CHECK(mask[0] == HDR_MASK_SATURATED, "sat %u", mask[0]);
+	for (int i = 0; i < NEXP; i++)
+		frames[i][3] = 0;
+	CHECK(response_merge(&resp, rf, NEXP, W, H, C, rad, mask) == OGM_OK,
+	      "merge3");
+	CHECK(mask[1] == HDR_MASK_LOW_SNR, "dark %u", mask[1]);
+
+	/* file round trip, exact */
+	close(fd);
+	CHECK(response_save(&resp, path) == OGM_OK, "save");
+	CHECK(response_load(path, &back) == OGM_OK, "load");
+	CHECK(back.channels == C &&
+	              !memcmp(back.g, resp.g, sizeof(double) * 3 * 256),
+	      "round trip");
+	{
+		FILE *f = fopen(path, "w");
+		fputs("ogm-response 1\nchannels 3\n1 2 3\n", f);
+		fclose(f);
+	}
+	CHECK(response_load(path, &back) == OGM_ERR_FORMAT, "truncated");
+	remove(path);
+	CHECK(response_load(path, &back) == OGM_ERR_NOT_FOUND, "missing");
+}
+
+static void test_bad(void)
+{
+	struct response_params p;
+	struct response resp;
+	static uint16_t flat[COUNT];
+
+	response_params_default(&p);
+	make();
+	CHECK(response_recover(&p, rf, 1, W, H, C, &resp) == OGM_ERR_INVAL,
+	      "one frame");
+	frames[2][5] = 256;
+	CHECK(response_recover(&p, rf, NEXP, W, H, C, &resp) == OGM_ERR_INVAL,
+	      "not 8-bit");
+	/* everything saturated: nothing constrains the curve */
+	for (size_t k = 0; k < COUNT; k++)
+		flat[k] = 255;
+	for (int i = 0; i < NEXP; i++)
+		rf[i].data = flat;
+	CHECK(response_recover(&p, rf, NEXP, W, H, C, &resp) == OGM_ERR_RANGE,
+	      "saturated");
+}
+
+int main(void)
+{
+	test_recover();
+	test_merge();
+	test_bad();
+	if (failures)
+		fprintf(stderr, "%d failures\n", failures);
+	return failures ? 1 : 0;
+}
