@@ -14,7 +14,9 @@ int motion_plan(struct motion_plan *p, const uint32_t n[OGM_NAXES],
                 const uint32_t vmax[OGM_NAXES], const uint32_t amax[OGM_NAXES])
 {
 	memset(p, 0, sizeof(*p));
-	float vs = 0.0f, as = 0.0f; /* profile limits of s, 1/s and 1/s^2 */
+	/* Planned once per move, so double (software on the M4F) is
+	 * affordable: in float a 100 s cruise would be off by 8 us. */
+	double vs = 0.0, as = 0.0; /* limits of ds/dt, 1/s and 1/s^2 */
 	int any = 0;
 	for (uint8_t i = 0; i < OGM_NAXES; i++) {
 		if (!n[i])
@@ -23,8 +25,8 @@ int motion_plan(struct motion_plan *p, const uint32_t n[OGM_NAXES],
 			return OGM_ERR_RANGE;
 		if (!vmax[i] || !amax[i])
 			return OGM_ERR_INVAL;
-		float v = (float)vmax[i] / (float)n[i];
-		float a = (float)amax[i] / (float)n[i];
+		double v = (double)vmax[i] / n[i];
+		double a = (double)amax[i] / n[i];
 		if (!any || v < vs)
 			vs = v;
 		if (!any || a < as)
@@ -33,17 +35,17 @@ int motion_plan(struct motion_plan *p, const uint32_t n[OGM_NAXES],
 	}
 	if (!any)
 		return OGM_OK;
-	float ta = vs / as, tc;
-	if (vs * ta >= 1.0f) { /* never reaches vs: triangle */
-		ta = sqrtf(1.0f / as);
-		tc = 0.0f;
+	double ta = vs / as, tc;
+	if (vs * ta >= 1.0) { /* never reaches vs: triangle */
+		ta = sqrt(1.0 / as);
+		tc = 0.0;
 	} else {
-		tc = 1.0f / vs - ta;
+		tc = 1.0 / vs - ta;
 	}
-	float ta_us = ceilf(ta * 1e6f), tc_us = ceilf(tc * 1e6f);
-	if (ta_us < 1.0f)
-		ta_us = 1.0f;
-	if (2.0f * ta_us + tc_us > (float)FW_MAX_MOVE_US)
+	double ta_us = ceil(ta * 1e6), tc_us = ceil(tc * 1e6);
+	if (ta_us < 1.0)
+		ta_us = 1.0;
+	if (2.0 * ta_us + tc_us > (double)FW_MAX_MOVE_US)
 		return OGM_ERR_RANGE;
 	p->ta0 = (uint32_t)ta_us;
 	p->tc0 = (uint32_t)tc_us;
@@ -54,9 +56,9 @@ int motion_plan(struct motion_plan *p, const uint32_t n[OGM_NAXES],
 		p->n[i] = p->count[i] = n[i];
 		if (!n[i])
 			continue;
-		float tot = (float)p->ta0 + (float)p->tc0;
-		p->c[i] = 2.0f * (float)p->ta0 * tot / (float)n[i];
-		p->x1[i] = 0.5f * (float)n[i] * (float)p->ta0 / tot;
+		double tot = (double)p->ta0 + p->tc0;
+		p->c[i] = (float)(2.0 * p->ta0 * tot / n[i]);
+		p->x1[i] = (float)(0.5 * n[i] * p->ta0 / tot);
 		p->x2[i] = (float)n[i] - p->x1[i];
 		p->xend[i] = (float)n[i];
 	}

@@ -8,7 +8,6 @@
 #include <stdint.h>
 
 #include "ogm_usb.h"
-#include "stm32f4.h" // UID_BASE
 #include "usb_desc.h"
 
 #define LO(x) ((uint8_t)((x)&0xff))
@@ -89,19 +88,18 @@ static size_t ascii_string(uint8_t *buf, const char *s)
 	return n;
 }
 
-/* The 96-bit unique id, its 12 bytes in address order, as upper-case
- * hex: one fixed serial per chip. */
-static size_t serial_string(uint8_t *buf)
+static char serial[OGM_USB_SERIAL_LEN + 1]; /* set by usb_desc_set_serial */
+
+void usb_desc_set_serial(const uint8_t *uid, size_t uid_len)
 {
 	static const char hex[] = "0123456789ABCDEF";
-	char text[OGM_USB_SERIAL_LEN + 1];
-	const volatile uint8_t *uid = (const volatile uint8_t *)UID_BASE;
-	for (int i = 0; i < OGM_USB_SERIAL_LEN / 2; i++) {
-		text[2 * i] = hex[uid[i] >> 4];
-		text[2 * i + 1] = hex[uid[i] & 0xf];
+	if (uid_len > OGM_USB_SERIAL_LEN / 2)
+		uid_len = OGM_USB_SERIAL_LEN / 2;
+	for (size_t i = 0; i < uid_len; i++) {
+		serial[2 * i] = hex[uid[i] >> 4];
+		serial[2 * i + 1] = hex[uid[i] & 0xf];
 	}
-	text[OGM_USB_SERIAL_LEN] = 0;
-	return ascii_string(buf, text);
+	serial[2 * uid_len] = 0;
 }
 
 const uint8_t *usb_desc_get(uint8_t type, uint8_t index, uint16_t langid,
@@ -134,8 +132,8 @@ const uint8_t *usb_desc_get(uint8_t type, uint8_t index, uint16_t langid,
 			*len = ascii_string(buf, OGM_USB_MANUFACTURER);
 		else if (index == OGM_USB_STR_PRODUCT)
 			*len = ascii_string(buf, OGM_USB_PRODUCT);
-		else if (index == OGM_USB_STR_SERIAL)
-			*len = serial_string(buf);
+		else if (index == OGM_USB_STR_SERIAL && serial[0])
+			*len = ascii_string(buf, serial);
 		else
 			return NULL;
 		return buf;
