@@ -49,6 +49,12 @@ static int check_collision(uint8_t mask, const int32_t to[OGM_NAXES],
 			most_axis = ax[i];
 		}
 	}
+	/* A pose already inside the zone (after homing, or a limit changed)
+	 * may move, but never closer than it is: the threshold is the
+	 * smaller of the limit and the start angle (less 1 mdeg). */
+	float a0 = angle_between(from[0], from[1], from[2]);
+	if (a0 < limit)
+		limit = a0 - 0.001f;
 	/* march from s = 0 to s = 1; s = 1 is always examined */
 	float s = 0.0f, minang = 360.0f;
 	const float eps = 0.001f; /* 1 mdeg: grazing counts as a hit */

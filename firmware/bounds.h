@@ -12,6 +12,9 @@
  * L * ds over the next ds (L = |d theta_c| + |d theta_i| + |d phi_i| of
  * the whole move, in degrees), so a step of (angle - limit) / L cannot
  * skip over a violation. Angles are float (the Cortex-M4F FPU).
+ * A move that starts inside the zone (right after homing, or after the
+ * limit was raised) is allowed if it never comes closer than its start:
+ * the only way out must not be refused.
  */
 #ifndef BOUNDS_H
 #define BOUNDS_H
@@ -23,8 +26,8 @@
 /* Check a move of the axes in mask from the current positions to target.
  * Returns OGM_OK, or OGM_ERR_SOFT_LIMIT (*axis the axis, *detail the
  * limit it would break, min_pos or max_pos), or OGM_ERR_COLLISION (*axis
- * the light or camera axis that moves most, *detail the smallest angle
- * on the path, mdeg), or OGM_ERR_AXIS (*axis not enabled). */
+ * the light or camera axis that moves most, *detail the angle where
+ * the path first breaks the rule, mdeg: just under the limit), or OGM_ERR_AXIS (*axis not enabled). */
 int bounds_check_move(uint8_t mask, const int32_t target[OGM_NAXES],
                       uint8_t *axis, int32_t *detail);
 /* Angle between the light and camera directions at these axis positions

@@ -21,7 +21,7 @@ else()
 endif()
 
 set(port_sources startup.c rcc.c irq.c tim5.c gpio.c watchdog.c usb.c
-		 usb_desc.c transport.c)
+		 usb_std.c usb_desc.c transport.c)
 set(fw_out ${CMAKE_BINARY_DIR}/firmware)
 
 # One firmware image: sources, linker script, map file and .bin.

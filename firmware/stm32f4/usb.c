@@ -4,7 +4,8 @@
  * USB 2.0 chapter 9. Slave mode (the FS core has no DMA): the interrupt
  * handler pops the shared RX FIFO and pushes the per-endpoint TX FIFOs.
  *
- *   EP0       control: the standard requests of chapter 9; every
+ *   EP0       control: the standard requests of chapter 9, decided by
+ *             usb_std.c (hardware-free, tested natively); every
  *             class/vendor request and every unknown one stalls
  *   EP1 OUT   bulk, host -> controller: packets land in rx[]; the
  *             endpoint is armed for one packet only while rx[] has room
@@ -27,7 +28,8 @@
 #include "internal.h" // usb_*, tim5_delay_us, nvic_enable
 #include "ogm_usb.h"
 #include "stm32f4.h"
-#include "usb_desc.h" // usb_desc_get
+#include "usb_desc.h" // usb_desc_set_serial
+#include "usb_std.h"  // usb_std_request
 
 #define RX_FIFO_WORDS 128
 #define TX0_FIFO_WORDS 32
@@ -46,43 +48,17 @@ _Static_assert((OGM_USB_EP_IN & 0x0f) == BULK_EP && BULK_EP < OTG_NUM_EPS,
 _Static_assert((RX_SIZE & (RX_SIZE - 1)) == 0 && RX_SIZE >= 2 * 64, "rx");
 _Static_assert((TX_SIZE & (TX_SIZE - 1)) == 0, "tx size");
 
-/* USB 2.0 table 9-4 */
-#define REQ_GET_STATUS 0
-#define REQ_CLEAR_FEATURE 1
-#define REQ_SET_FEATURE 3
-#define REQ_SET_ADDRESS 5
-#define REQ_GET_DESCRIPTOR 6
-#define REQ_GET_CONFIGURATION 8
-#define REQ_SET_CONFIGURATION 9
-#define REQ_GET_INTERFACE 10
-#define REQ_SET_INTERFACE 11
-#define FEATURE_ENDPOINT_HALT 0
-#define RT_DIR_IN 0x80
-#define RT_TYPE_MASK 0x60
-#define RT_TYPE_STANDARD 0x00
-#define RT_RECIP_MASK 0x1f
-#define RT_RECIP_DEVICE 0
-#define RT_RECIP_INTERFACE 1
-#define RT_RECIP_ENDPOINT 2
-
-struct setup {
-	uint8_t bm_request_type;
-	uint8_t b_request;
-	uint16_t w_value;
-	uint16_t w_index;
-	uint16_t w_length;
-};
-
 static struct {
-	uint32_t setup_raw[2];                /* last SETUP packet as popped */
-	uint8_t ep0_buf[USB_DESC_STRING_MAX]; /* replies built on the fly */
-	const uint8_t *ep0_data;              /* IN data stage still to send */
-	uint16_t ep0_left;                    /* bytes of it */
-	uint8_t ep0_zlp;    /* end the IN data stage with a ZLP */
-	uint8_t configured; /* SET_CONFIGURATION value, 0 or 1 */
-	uint8_t out_armed;  /* EP1 OUT enabled for one packet */
-	uint8_t in_busy;    /* EP1 IN packet in flight */
-	uint8_t in_zlp;     /* last EP1 IN packet was full size */
+	uint32_t setup_raw[2];        /* last SETUP packet as popped */
+	uint8_t ep0_buf[USB_STD_BUF]; /* replies built on the fly */
+	struct usb_std_state std;     /* configuration, endpoint halts */
+	const uint8_t *ep0_data;      /* IN data stage still to send */
+	uint16_t ep0_left;            /* bytes of it */
+	uint8_t ep0_zlp;              /* end the IN data stage with a ZLP */
+	uint8_t configured;           /* bulk endpoints enabled */
+	uint8_t out_armed;            /* EP1 OUT enabled for one packet */
+	uint8_t in_busy;              /* EP1 IN packet in flight */
+	uint8_t in_zlp;               /* last EP1 IN packet was full size */
 	uint8_t rx[RX_SIZE];
 	uint8_t tx[TX_SIZE];
 	volatile uint16_t rx_head, rx_tail; /* ISR writes head, main tail */
@@ -303,161 +279,55 @@ static void ep0_in_next(void)
 		usb.ep0_zlp = 0; /* a short packet ends the stage */
 }
 
-/* Starts an IN data stage of data[0..len), cut to what the host asked. */
-static void ep0_reply(const uint8_t *data, size_t len, uint16_t w_length)
+/* Halting sets STALL; clearing a halt also resets the data toggle to
+ * DATA0 (USB 2.0 9.4.5). */
+static void set_halt(volatile uint32_t *ctl, uint8_t halt)
 {
-	if (len > w_length)
-		len = w_length;
-	usb.ep0_data = data;
-	usb.ep0_left = (uint16_t)len;
-	/* A reply shorter than asked that ends on a packet boundary must be
-	 * terminated by a ZLP (USB 2.0 8.5.3.2). */
-	usb.ep0_zlp = len < w_length && len % OGM_USB_EP0_SIZE == 0;
-	ep0_in_next();
+	if (halt)
+		*ctl |= OTG_EPCTL_STALL;
+	else
+		*ctl = (*ctl & ~OTG_EPCTL_STALL) | OTG_EPCTL_SD0PID;
 }
 
-/* The status stage of a request without data: a ZLP IN. */
-static void ep0_ack(void)
-{
-	usb.ep0_left = 0;
-	usb.ep0_zlp = 0;
-	OTG_IN_EP(0)->tsiz = OTG_TSIZ_PKTCNT(1) | OTG_TSIZ_XFRSIZ(0);
-	OTG_IN_EP(0)->ctl |= OTG_EPCTL_EPENA | OTG_EPCTL_CNAK;
-}
-
-/* The bulk endpoint a wIndex names, or -1 (EP0 answers too). */
-static int ep_of(uint16_t w_index, int *is_in)
-{
-	unsigned num = w_index & 0x0f;
-	*is_in = (w_index & 0x80) != 0;
-	if (num == 0)
-		return 0;
-	if (num == BULK_EP && usb.configured)
-		return (int)num;
-	return -1;
-}
-
-static volatile uint32_t *ep_ctl(int ep, int is_in)
-{
-	return is_in ? &OTG_IN_EP(ep)->ctl : &OTG_OUT_EP(ep)->ctl;
-}
-
-/* Returns 0 if handled (reply or ack started), -1 to stall. */
-static int handle_standard(const struct setup *s)
-{
-	uint8_t recip = s->bm_request_type & RT_RECIP_MASK;
-	int is_in, ep;
-
-	switch (s->b_request) {
-	case REQ_GET_STATUS:
-		usb.ep0_buf[0] = 0; /* bus powered, no remote wakeup */
-		usb.ep0_buf[1] = 0;
-		if (recip == RT_RECIP_ENDPOINT) {
-			if ((ep = ep_of(s->w_index, &is_in)) < 0)
-				return -1;
-			usb.ep0_buf[0] =
-			        (*ep_ctl(ep, is_in) & OTG_EPCTL_STALL) ? 1 : 0;
-		} else if (recip == RT_RECIP_INTERFACE) {
-			if (!usb.configured || s->w_index != OGM_USB_INTERFACE)
-				return -1;
-		} else if (recip != RT_RECIP_DEVICE) {
-			return -1;
-		}
-		ep0_reply(usb.ep0_buf, 2, s->w_length);
-		return 0;
-	case REQ_CLEAR_FEATURE:
-	case REQ_SET_FEATURE:
-		/* Only ENDPOINT_HALT: no remote wakeup, no test modes. */
-		if (recip != RT_RECIP_ENDPOINT ||
-		    s->w_value != FEATURE_ENDPOINT_HALT ||
-		    (ep = ep_of(s->w_index, &is_in)) < 0)
-			return -1;
-		if (ep != 0) {
-			volatile uint32_t *ctl = ep_ctl(ep, is_in);
-			if (s->b_request == REQ_SET_FEATURE) {
-				*ctl |= OTG_EPCTL_STALL;
-			} else {
-				/* Clearing a halt resets the toggle to DATA0
-				 * (USB 2.0 9.4.5). */
-				*ctl = (*ctl & ~OTG_EPCTL_STALL) |
-				       OTG_EPCTL_SD0PID;
-			}
-		}
-		ep0_ack();
-		return 0;
-	case REQ_SET_ADDRESS:
-		if (recip != RT_RECIP_DEVICE || s->w_value > 127)
-			return -1;
-		/* The OTG core answers the status stage still at address 0
-		 * although DAD changes now (RM0383 22.17.6). */
-		OTG_DEV->dcfg = (OTG_DEV->dcfg & ~OTG_DCFG_DAD_MASK) |
-		                OTG_DCFG_DAD(s->w_value);
-		ep0_ack();
-		return 0;
-	case REQ_GET_DESCRIPTOR: {
-		size_t len;
-		const uint8_t *d = usb_desc_get((uint8_t)(s->w_value >> 8),
-		                                (uint8_t)s->w_value, s->w_index,
-		                                usb.ep0_buf, &len);
-		if (!d)
-			return -1;
-		ep0_reply(d, len, s->w_length);
-		return 0;
-	}
-	case REQ_GET_CONFIGURATION:
-		usb.ep0_buf[0] = usb.configured;
-		ep0_reply(usb.ep0_buf, 1, s->w_length);
-		return 0;
-	case REQ_SET_CONFIGURATION:
-		if (s->w_value == 0) {
-			bulk_deconfigure();
-		} else if (s->w_value == OGM_USB_CONFIG_VALUE) {
-			bulk_deconfigure(); /* again: toggles back to DATA0 */
-			bulk_configure();
-		} else {
-			return -1;
-		}
-		ep0_ack();
-		return 0;
-	case REQ_GET_INTERFACE:
-		if (!usb.configured || s->w_index != OGM_USB_INTERFACE)
-			return -1;
-		usb.ep0_buf[0] = 0; /* the only alternate setting */
-		ep0_reply(usb.ep0_buf, 1, s->w_length);
-		return 0;
-	case REQ_SET_INTERFACE:
-		if (!usb.configured || s->w_index != OGM_USB_INTERFACE ||
-		    s->w_value != 0)
-			return -1;
-		bulk_deconfigure();
-		bulk_configure();
-		ep0_ack();
-		return 0;
-	default:
-		return -1;
-	}
-}
-
+/* Carries out what usb_std_request() decided. */
 static void handle_setup(void)
 {
-	const uint8_t *r = (const uint8_t *)usb.setup_raw;
-	struct setup s = {
-	        .bm_request_type = r[0],
-	        .b_request = r[1],
-	        .w_value = (uint16_t)(r[2] | r[3] << 8),
-	        .w_index = (uint16_t)(r[4] | r[5] << 8),
-	        .w_length = (uint16_t)(r[6] | r[7] << 8),
-	};
+	struct usb_setup s;
+	struct usb_std_result r;
+	usb_std_parse(&s, (const uint8_t *)usb.setup_raw);
+	usb_std_request(&usb.std, &s, usb.ep0_buf, &r);
+
 	usb.ep0_left = 0;
 	usb.ep0_zlp = 0;
-	/* No request of ours has an OUT data stage; those that would are
-	 * class/vendor requests and stall like every non-standard one. */
-	int rc = -1;
-	if ((s.bm_request_type & RT_TYPE_MASK) == RT_TYPE_STANDARD &&
-	    ((s.bm_request_type & RT_DIR_IN) || s.w_length == 0))
-		rc = handle_standard(&s);
-	if (rc)
+	if (r.set_address) /* the OTG core still answers the status stage at
+	                      address 0 (RM0383 22.17.6: set DAD at once) */
+		OTG_DEV->dcfg = (OTG_DEV->dcfg & ~OTG_DCFG_DAD_MASK) |
+		                OTG_DCFG_DAD(r.address);
+	if (r.reconfigure) {
+		bulk_deconfigure();
+		if (usb.std.configured)
+			bulk_configure();
+	}
+	if (r.halt_changed & USB_STD_HALT_OUT)
+		set_halt(&OTG_OUT_EP(BULK_EP)->ctl, usb.std.halt_out);
+	if (r.halt_changed & USB_STD_HALT_IN)
+		set_halt(&OTG_IN_EP(BULK_EP)->ctl, usb.std.halt_in);
+
+	switch (r.action) {
+	case USB_STD_REPLY:
+		usb.ep0_data = r.data;
+		usb.ep0_left = r.len;
+		usb.ep0_zlp = r.zlp;
+		ep0_in_next();
+		break;
+	case USB_STD_ACK: /* status stage: a ZLP IN */
+		OTG_IN_EP(0)->tsiz = OTG_TSIZ_PKTCNT(1) | OTG_TSIZ_XFRSIZ(0);
+		OTG_IN_EP(0)->ctl |= OTG_EPCTL_EPENA | OTG_EPCTL_CNAK;
+		break;
+	default:
 		ep0_stall();
+		break;
+	}
 	ep0_out_arm(); /* for the status OUT stage and the next SETUP */
 }
 
@@ -492,6 +362,7 @@ static void bus_reset(void)
 	OTG->dieptxf[BULK_EP - 1] = (uint32_t)TX1_FIFO_WORDS << 16 |
 	                            (RX_FIFO_WORDS + TX0_FIFO_WORDS);
 	fifo_flush_all();
+	usb_std_reset(&usb.std);
 	usb.ep0_left = 0;
 	usb.ep0_zlp = 0;
 	ep0_out_arm();
@@ -597,6 +468,8 @@ void usb_isr(void)
 
 void usb_init(void)
 {
+	usb_desc_set_serial((const uint8_t *)UID_BASE, 12);
+
 	/* PA11 = DM, PA12 = DP: alternate function 10, very high speed. */
 	RCC->ahb1enr |= RCC_AHB1ENR_GPIOAEN;
 	(void)RCC->ahb1enr;

@@ -13,6 +13,8 @@
 #include "usb_desc.h" // usb_desc_get
 #include "usb_std.h"
 
+_Static_assert(USB_STD_BUF >= USB_DESC_STRING_MAX, "reply buffer");
+
 #define REQ_GET_STATUS 0
 #define REQ_CLEAR_FEATURE 1
 #define REQ_SET_FEATURE 3
@@ -60,8 +62,7 @@ static void reply(struct usb_std_result *r, const uint8_t *data, size_t len,
 	r->action = USB_STD_REPLY;
 	r->data = data;
 	r->len = (uint16_t)len;
-	r->zlp = (uint8_t)usb_std_needs_zlp(r->len, w_length,
-	                                    OGM_USB_EP0_SIZE);
+	r->zlp = (uint8_t)usb_std_needs_zlp(r->len, w_length, OGM_USB_EP0_SIZE);
 }
 
 /* The halt flag of the endpoint wIndex names: NULL for EP0 (never halted
@@ -144,8 +145,8 @@ static void standard(struct usb_std_state *st, const struct usb_setup *s,
 	case REQ_GET_DESCRIPTOR: {
 		size_t len;
 		const uint8_t *d = usb_desc_get((uint8_t)(s->w_value >> 8),
-		                                (uint8_t)s->w_value,
-		                                s->w_index, buf, &len);
+		                                (uint8_t)s->w_value, s->w_index,
+		                                buf, &len);
 		if (d)
 			reply(r, d, len, s->w_length);
 		return;

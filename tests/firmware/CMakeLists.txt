@@ -6,7 +6,7 @@ target_link_libraries(ogm_fwtest PUBLIC ogm_fw_sim)
 target_include_directories(ogm_fwtest PUBLIC
 			   ${CMAKE_SOURCE_DIR}/tests/protocol
 			   ${CMAKE_CURRENT_SOURCE_DIR})
-foreach(t motion profile homing refusal safety trigger reset)
+foreach(t motion bounds profile homing refusal safety trigger reset)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_${t}.c)
     add_executable(test_firmware_${t} test_${t}.c)
     target_link_libraries(test_firmware_${t} PRIVATE ogm_fwtest)
@@ -14,3 +14,7 @@ foreach(t motion profile homing refusal safety trigger reset)
     add_test(NAME firmware.${t} COMMAND test_firmware_${t})
   endif()
 endforeach()
+# The STM32F4 port's hardware-free parts (USB requests, descriptors).
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/stm32f4/CMakeLists.txt)
+  add_subdirectory(stm32f4)
+endif()

@@ -1,0 +1,11 @@
+# Native tests of the STM32F4 port's hardware-free parts: the standard
+# request logic (usb_std.c) and the descriptors (usb_desc.c) exactly as the
+# firmware compiles them. The register-level driver (usb.c) cannot run
+# here: QEMU has no OTG FS model.
+set(port ${CMAKE_SOURCE_DIR}/firmware/stm32f4)
+add_executable(test_firmware_stm32f4_usb_std test_usb_std.c
+	       ${port}/usb_std.c ${port}/usb_desc.c)
+target_include_directories(test_firmware_stm32f4_usb_std PRIVATE
+			   ${port} ${CMAKE_SOURCE_DIR}/protocol
+			   ${CMAKE_SOURCE_DIR}/tests/protocol)
+add_test(NAME firmware.stm32f4_usb_std COMMAND test_firmware_stm32f4_usb_std)
