@@ -4,7 +4,23 @@
 # pure functions, no sockets; truth.c writes EXR through host/exr.h.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(JANSSON REQUIRED IMPORTED_TARGET jansson)
-add_library(ogm_simcam STATIC sample.c sensor.c simcam.c truth.c)
-target_include_directories(ogm_simcam PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(ogm_simcam PUBLIC ogm_protocol m
+# ogm_simcam_core needs no host code; ogm_simcam adds the truth writer.
+add_library(ogm_simcam_core STATIC sample.c sensor.c simcam.c)
+target_include_directories(ogm_simcam_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(ogm_simcam_core PUBLIC ogm_protocol m)
+add_library(ogm_simcam STATIC truth.c)
+target_link_libraries(ogm_simcam PUBLIC ogm_simcam_core
 	PRIVATE ogm_host PkgConfig::JANSSON)
+
+# The harness (D1): plant, camera device, fault injection, trace, the rig
+# in one process (simrig), its socket server, the in-process host and the
+# scenario runner. The firmware core comes in unchanged as ogm_fw_sim.
+add_library(ogm_hil STATIC plant.c vcd.c faultscript.c camctl.c simrig.c
+	serve.c simhost.c scenario.c)
+target_include_directories(ogm_hil PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
+	${OGM_FW_INCLUDE_DIR})
+target_link_libraries(ogm_hil PUBLIC ogm_fw_sim ogm_simcam ogm_protocol
+	ogm_host m)
+
+add_executable(ogm-sim main.c)
+target_link_libraries(ogm-sim PRIVATE ogm_hil)

@@ -1,0 +1,202 @@
+/* main.c - `ogm-sim`, the simulated OGM rig: command dispatch and options */
+#include <errno.h>
+#include <getopt.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "ogm_msg.h" // OGM_PROTO_VERSION
+#include "scenario.h"
+#include "serve.h"
+#include "sim_endpoint.h"
+#include "truth.h"
+#include "version.h"
+
+static void usage(FILE *f)
+{
+	fprintf(f,
+	        "Usage: ogm-sim COMMAND [OPTIONS]\n"
+	        "The OGM rig without the hardware: the real controller "
+	        "firmware (sim port)\nagainst a model of the axes, switches, "
+	        "shutter, polarizer and camera.\n\n"
+	        "Commands:\n"
+	        "  serve      run the rig behind a link socket and an "
+	        "endpoint socket\n"
+	        "  scenario   run a scripted regression scenario headless\n"
+	        "  truth      write exact ground-truth component images\n\n"
+	        "Options:\n"
+	        "  -V, --version  print the version and exit\n"
+	        "  -h, --help     this help\n\n"
+	        "Run `ogm-sim COMMAND --help` for a command's options; "
+	        "docs/hil.md has the details.\n");
+}
+
+static const char serve_help[] =
+        "Usage: ogm-sim serve --link PATH --socket PATH [OPTIONS]\n"
+        "Run the simulated rig. The host connects its controller "
+        "transport to the\nlink socket and its clock and camera to the "
+        "endpoint socket (docs/hil.md).\n\n"
+        "  -l, --link PATH     controller link socket (raw wire bytes)\n"
+        "  -s, --socket PATH   sim endpoint socket (clock, camera, "
+        "control)\n"
+        "  -p, --pty           also offer the link on a pseudo-terminal "
+        "(path printed)\n"
+        "  -S, --sample NAME   sample in front of the camera (default "
+        "white)\n"
+        "  -W, --width N       sensor width  (default 512)\n"
+        "  -H, --height N      sensor height (default 512)\n"
+        "      --bits N        ADC bits 12, 14 or 16 (default 14)\n"
+        "      --8bit          non-linear 8-bit camera response\n"
+        "  -r, --seed N        noise, texture and fault randomness "
+        "(default 1)\n"
+        "  -R, --realtime      rig time = wall clock (for manual use)\n"
+        "  -t, --vcd FILE      write a VCD trace of the controller's "
+        "pins\n"
+        "  -f, --faults FILE   fault-injection script (docs/hil.md)\n"
+        "  -v, --verbose       log connections (twice: every message)\n"
+        "  -h, --help          this help\n";
+
+static int parse_int(const char *s, long lo, long hi, long *out)
+{
+	char *end;
+	errno = 0;
+	long v = strtol(s, &end, 0);
+	if (end == s || *end || errno || v < lo || v > hi)
+		return -1;
+	*out = v;
+	return 0;
+}
+
+static int cmd_serve(int argc, char **argv)
+{
+	static const struct option lo[] = {
+	        {"link", required_argument, 0, 'l'},
+	        {"socket", required_argument, 0, 's'},
+	        {"pty", no_argument, 0, 'p'},
+	        {"sample", required_argument, 0, 'S'},
+	        {"width", required_argument, 0, 'W'},
+	        {"height", required_argument, 0, 'H'},
+	        {"bits", required_argument, 0, 'b'},
+	        {"8bit", no_argument, 0, '8'},
+	        {"seed", required_argument, 0, 'r'},
+	        {"realtime", no_argument, 0, 'R'},
+	        {"vcd", required_argument, 0, 't'},
+	        {"faults", required_argument, 0, 'f'},
+	        {"verbose", no_argument, 0, 'v'},
+	        {"help", no_argument, 0, 'h'},
+	        {0, 0, 0, 0}};
+	struct serve_opts o;
+	long v;
+	int c, bits = 14, eight = 0;
+	memset(&o, 0, sizeof(o));
+	simrig_opts_default(&o.rig);
+	optind = 1;
+	while ((c = getopt_long(argc, argv, "l:s:pS:W:H:r:Rt:f:vh", lo,
+	                        NULL)) != -1) {
+		switch (c) {
+		case 'l':
+			o.link_path = optarg;
+			break;
+		case 's':
+			o.socket_path = optarg;
+			break;
+		case 'p':
+			o.pty = 1;
+			break;
+		case 'S':
+			o.rig.sample = optarg;
+			break;
+		case 'W':
+		case 'H':
+			if (parse_int(optarg, 1, SIM_ENDPOINT_FRAME_DIM_MAX,
+			              &v)) {
+				fprintf(stderr,
+				        "ogm-sim serve: bad size '%s' "
+				        "(1..%d)\n",
+				        optarg, SIM_ENDPOINT_FRAME_DIM_MAX);
+				return 2;
+			}
+			if (c == 'W')
+				o.rig.cam.max_width = (int)v;
+			else
+				o.rig.cam.max_height = (int)v;
+			break;
+		case 'b':
+			if (parse_int(optarg, 12, 16, &v) ||
+			    (v != 12 && v != 14 && v != 16)) {
+				fprintf(stderr, "ogm-sim serve: --bits is 12, "
+				                "14 or 16\n");
+				return 2;
+			}
+			bits = (int)v;
+			break;
+		case '8':
+			eight = 1;
+			break;
+		case 'r':
+			if (parse_int(optarg, 0, 0x7fffffffL, &v)) {
+				fprintf(stderr,
+				        "ogm-sim serve: bad seed '%s'\n",
+				        optarg);
+				return 2;
+			}
+			o.rig.seed = (uint64_t)v;
+			o.rig.cam.seed = (uint64_t)v;
+			break;
+		case 'R':
+			o.rig.realtime = 1;
+			break;
+		case 't':
+			o.rig.vcd = optarg;
+			break;
+		case 'f':
+			o.faults = optarg;
+			break;
+		case 'v':
+			o.verbose++;
+			break;
+		case 'h':
+			fputs(serve_help, stdout);
+			return 0;
+		default:
+			fputs(serve_help, stderr);
+			return 2;
+		}
+	}
+	if (optind < argc) {
+		fprintf(stderr, "ogm-sim serve: unexpected argument '%s'\n",
+		        argv[optind]);
+		return 2;
+	}
+	sensor_model_default(&o.rig.cam.sensor, bits);
+	o.rig.cam.sensor.response_8bit = eight;
+	return serve_run(&o);
+}
+
+int main(int argc, char **argv)
+{
+	if (argc < 2) {
+		usage(stderr);
+		return 2;
+	}
+	const char *cmd = argv[1];
+	if (!strcmp(cmd, "-h") || !strcmp(cmd, "--help")) {
+		usage(stdout);
+		return 0;
+	}
+	if (!strcmp(cmd, "-V") || !strcmp(cmd, "--version")) {
+		printf("ogm-sim %s (protocol %d, endpoint %d, build %s)\n",
+		       OGM_VERSION, OGM_PROTO_VERSION, SIM_ENDPOINT_VERSION,
+		       OGM_VERSION_BUILD);
+		return 0;
+	}
+	if (!strcmp(cmd, "serve"))
+		return cmd_serve(argc - 1, argv + 1);
+	if (!strcmp(cmd, "scenario"))
+		return scenario_main(argc - 1, argv + 1);
+	if (!strcmp(cmd, "truth"))
+		return truth_main(argc - 1, argv + 1);
+	fprintf(stderr, "ogm-sim: unknown command '%s'\n", cmd);
+	usage(stderr);
+	return 2;
+}

@@ -1,0 +1,455 @@
+/* serve.c - sockets and the poll loop around simrig
+ *
+ * Virtual mode: a WAIT runs simrig synchronously (it is compute-bound and
+ * fast), so a request cannot arrive "during" it; the NOW is queued only
+ * after every controller byte produced so far has been written to the link
+ * client (the endpoint's ordering rule). Realtime mode: rig time follows
+ * CLOCK_MONOTONIC; the loop sleeps in poll() until the next rig event, and
+ * a WAIT ends at its time, on output for the host, or on a new request.
+ */
+#include <errno.h>
+#include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <termios.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "ogm_err.h"
+#include "serve.h"
+
+static volatile sig_atomic_t stop_flag;
+
+static void on_signal(int sig)
+{
+	(void)sig;
+	stop_flag = 1;
+}
+
+struct server {
+	const struct serve_opts *o;
+	struct simrig *rig;
+	int link_l, ep_l; /* listening sockets */
+	int link_c, ep_c; /* clients, -1 none */
+	int pty_m, pty_s; /* pty master and our slave handle, -1 none */
+	unsigned epoch;   /* simrig link epoch seen */
+	uint8_t *in;      /* endpoint input (one message at most) */
+	size_t in_len, in_cap;
+	struct simrig_buf ep_out;
+	int waiting;         /* a WAIT is pending */
+	uint64_t until_us;   /* its time */
+	uint32_t wait_flags; /* gathered while it runs */
+	uint64_t t0_ns;      /* realtime: wall clock at rig time 0 */
+};
+
+static uint64_t mono_ns(void)
+{
+	struct timespec ts;
+	clock_gettime(CLOCK_MONOTONIC, &ts);
+	return (uint64_t)ts.tv_sec * 1000000000ull + (uint64_t)ts.tv_nsec;
+}
+
+static uint64_t wall_us(const struct server *s)
+{
+	return (mono_ns() - s->t0_ns) / 1000;
+}
+
+static int listen_unix(const char *path)
+{
+	struct sockaddr_un a;
+	if (strlen(path) >= sizeof(a.sun_path)) {
+		fprintf(stderr, "ogm-sim: socket path too long: %s\n", path);
+		return -1;
+	}
+	int fd = socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
+	if (fd < 0)
+		return -1;
+	memset(&a, 0, sizeof(a));
+	a.sun_family = AF_UNIX;
+	strcpy(a.sun_path, path);
+	unlink(path); /* a stale socket from an earlier run */
+	if (bind(fd, (struct sockaddr *)&a, sizeof(a)) || listen(fd, 4)) {
+		fprintf(stderr, "ogm-sim: %s: %s\n", path, strerror(errno));
+		close(fd);
+		return -1;
+	}
+	fcntl(fd, F_SETFL, O_NONBLOCK);
+	return fd;
+}
+
+static int open_pty(struct server *s)
+{
+	s->pty_m = posix_openpt(O_RDWR | O_NOCTTY | O_CLOEXEC);
+	if (s->pty_m < 0 || grantpt(s->pty_m) || unlockpt(s->pty_m))
+		return -1;
+	const char *name = ptsname(s->pty_m);
+	if (!name)
+		return -1;
+	/* Keep a slave handle open so the master never sees a hang-up when
+	 * the user's program closes it, and make it raw (binary frames). */
+	s->pty_s = open(name, O_RDWR | O_NOCTTY | O_CLOEXEC);
+	if (s->pty_s < 0)
+		return -1;
+	struct termios t;
+	if (tcgetattr(s->pty_s, &t) == 0) {
+		cfmakeraw(&t);
+		tcsetattr(s->pty_s, TCSANOW, &t);
+	}
+	fcntl(s->pty_m, F_SETFL, O_NONBLOCK);
+	fprintf(stderr, "ogm-sim: link pty %s\n", name);
+	return 0;
+}
+
+static void close_fd(int *fd)
+{
+	if (*fd >= 0)
+		close(*fd);
+	*fd = -1;
+}
+
+/* Write as much of b as the fd takes now. -1 when the peer is gone. */
+static int flush(int fd, struct simrig_buf *b)
+{
+	while (b->len) {
+		ssize_t k = write(fd, b->data, b->len);
+		if (k < 0 && errno == EINTR)
+			continue;
+		if (k < 0 && (errno == EAGAIN || errno == EWOULDBLOCK))
+			return 0;
+		if (k <= 0)
+			return -1;
+		simrig_buf_consume(b, (size_t)k);
+	}
+	return 0;
+}
+
+/* Controller bytes go to the link client (and the pty). With nobody
+ * connected they are lost, as on an unplugged cable. */
+static void flush_link(struct server *s)
+{
+	struct simrig_buf *b = simrig_link_out(s->rig);
+	if (!b->len)
+		return;
+	if (s->pty_m >= 0) {
+		/* the pty is best effort: a full pty drops bytes */
+		ssize_t k = write(s->pty_m, b->data, b->len);
+		(void)k;
+	}
+	if (s->link_c < 0) {
+		b->len = 0;
+		return;
+	}
+	if (flush(s->link_c, b) < 0) {
+		close_fd(&s->link_c);
+		b->len = 0;
+	}
+}
+
+/* Read every byte the host already wrote to the link (WAIT rule). */
+static void read_link(struct server *s, int fd)
+{
+	uint8_t buf[4096];
+	for (;;) {
+		ssize_t k = read(fd, buf, sizeof(buf));
+		if (k > 0) {
+			simrig_link_write(s->rig, buf, (size_t)k);
+			continue;
+		}
+		if (k < 0 && errno == EINTR)
+			continue;
+		if (k < 0 && (errno == EAGAIN || errno == EWOULDBLOCK))
+			return;
+		if (fd == s->link_c) /* EOF or error: the host left */
+			close_fd(&s->link_c);
+		return;
+	}
+}
+
+static void end_wait(struct server *s, uint32_t flags)
+{
+	struct simrig_buf *fr = simrig_frames_out(s->rig);
+	simrig_buf_put(&s->ep_out, fr->data, fr->len);
+	fr->len = 0;
+	simrig_now(s->rig, s->wait_flags | flags, &s->ep_out);
+	s->waiting = 0;
+	s->wait_flags = 0;
+}
+
+/* Drive a pending WAIT as far as possible without blocking. */
+static void progress_wait(struct server *s)
+{
+	if (!s->waiting)
+		return;
+	if (!s->o->rig.realtime) {
+		s->wait_flags |= simrig_run(s->rig, s->until_us, 1);
+	} else {
+		uint64_t now = wall_us(s);
+		s->wait_flags |= simrig_run(
+		        s->rig, now < s->until_us ? now : s->until_us, 1);
+		if (simrig_now_us(s->rig) >= s->until_us)
+			s->wait_flags |= SIM_ENDPOINT_NOW_TIME;
+	}
+	flush_link(s);
+	int out =
+	        simrig_link_out(s->rig)->len || simrig_frames_out(s->rig)->len;
+	uint32_t why = s->wait_flags &
+	               (SIM_ENDPOINT_NOW_TIME | SIM_ENDPOINT_NOW_LINK |
+	                SIM_ENDPOINT_NOW_FRAME | SIM_ENDPOINT_NOW_RESET |
+	                SIM_ENDPOINT_NOW_LINK_DOWN);
+	/* NOW only once the link bytes are out of our hands */
+	if ((why || out) && !simrig_link_out(s->rig)->len)
+		end_wait(s, 0);
+}
+
+/* Handle one complete endpoint message in s->in. */
+static void dispatch(struct server *s, uint32_t type, const uint8_t *p,
+                     size_t n)
+{
+	if (s->o->verbose > 1)
+		fprintf(stderr, "ogm-sim: endpoint %s (%zu bytes)\n",
+		        sim_endpoint_type_name(type), n);
+	if (s->waiting) /* a request ends the pending WAIT first */
+		end_wait(s, SIM_ENDPOINT_NOW_REQUEST);
+	if (type == SIM_ENDPOINT_WAIT) {
+		uint64_t until;
+		if (sim_endpoint_dec_wait(&until, p, n)) {
+			simrig_request(s->rig, 0xffffffffu, p, 0, &s->ep_out);
+			return;
+		}
+		if (s->link_c >= 0)
+			read_link(s, s->link_c);
+		if (s->pty_m >= 0)
+			read_link(s, s->pty_m);
+		s->waiting = 1;
+		s->until_us = until;
+		s->wait_flags = 0;
+		progress_wait(s);
+		return;
+	}
+	simrig_request(s->rig, type, p, n, &s->ep_out);
+}
+
+/* Parse what arrived on the endpoint socket. Returns -1 to drop the
+ * client (it left, or sent a header we cannot skip). */
+static int read_endpoint(struct server *s)
+{
+	for (;;) {
+		if (s->waiting)
+			return 0; /* one request at a time (virtual mode) */
+		size_t need = SIM_ENDPOINT_HEADER;
+		if (s->in_len >= SIM_ENDPOINT_HEADER) {
+			uint32_t type = sim_endpoint_get_u32(s->in);
+			uint32_t len = sim_endpoint_get_u32(s->in + 4);
+			if (len > sim_endpoint_payload_max(type) ||
+			    type == SIM_ENDPOINT_FRAME) {
+				fprintf(stderr,
+				        "ogm-sim: endpoint: bad header "
+				        "(type 0x%x, len %u), closing\n",
+				        type, len);
+				return -1;
+			}
+			need += len;
+			if (s->in_len >= need) {
+				dispatch(s, type, s->in + SIM_ENDPOINT_HEADER,
+				         len);
+				memmove(s->in, s->in + need, s->in_len - need);
+				s->in_len -= need;
+				continue;
+			}
+		}
+		if (need > s->in_cap) {
+			uint8_t *b = realloc(s->in, need);
+			if (!b)
+				return -1;
+			s->in = b;
+			s->in_cap = need;
+		}
+		ssize_t k = read(s->ep_c, s->in + s->in_len, need - s->in_len);
+		if (k > 0) {
+			s->in_len += (size_t)k;
+			continue;
+		}
+		if (k < 0 && errno == EINTR)
+			continue;
+		if (k < 0 && (errno == EAGAIN || errno == EWOULDBLOCK))
+			return 0;
+		return -1;
+	}
+}
+
+static void accept_client(struct server *s, int l, int *c, const char *what)
+{
+	int fd = accept4(l, NULL, NULL, SOCK_NONBLOCK | SOCK_CLOEXEC);
+	if (fd < 0)
+		return;
+	if (*c >= 0 || (l == s->link_l && simrig_link_down(s->rig))) {
+		/* busy, or the cable is "unplugged": refuse */
+		close(fd);
+		return;
+	}
+	*c = fd;
+	if (s->o->verbose)
+		fprintf(stderr, "ogm-sim: %s client connected\n", what);
+}
+
+static void drop_endpoint(struct server *s)
+{
+	close_fd(&s->ep_c);
+	s->in_len = 0;
+	s->ep_out.len = 0;
+	s->waiting = 0;
+	/* frames for a client that left are lost with it */
+	simrig_frames_out(s->rig)->len = 0;
+	if (s->o->verbose)
+		fprintf(stderr, "ogm-sim: endpoint client left\n");
+}
+
+static int poll_timeout_ms(struct server *s)
+{
+	if (!s->o->rig.realtime)
+		return s->waiting ? 0 : -1;
+	uint64_t next = simrig_next_event_us(s->rig);
+	if (s->waiting && s->until_us < next)
+		next = s->until_us;
+	uint64_t now = wall_us(s);
+	if (next <= now)
+		return 0;
+	uint64_t ms = (next - now + 999) / 1000;
+	return ms > 100 ? 100 : (int)ms;
+}
+
+static int loop(struct server *s)
+{
+	while (!stop_flag) {
+		if (simrig_link_epoch(s->rig) != s->epoch) {
+			s->epoch = simrig_link_epoch(s->rig);
+			close_fd(&s->link_c); /* link drop fault */
+		}
+		if (s->o->rig.realtime && !s->waiting) {
+			simrig_run(s->rig, wall_us(s), 0);
+		}
+		progress_wait(s);
+		flush_link(s);
+		if (s->ep_c >= 0 && flush(s->ep_c, &s->ep_out) < 0)
+			drop_endpoint(s);
+
+		struct pollfd pf[5];
+		int n = 0, il = -1, ie = -1, ic = -1, iq = -1, ip = -1;
+		pf[il = n++] = (struct pollfd){s->link_l, POLLIN, 0};
+		pf[ie = n++] = (struct pollfd){s->ep_l, POLLIN, 0};
+		if (s->link_c >= 0)
+			pf[ic = n++] = (struct pollfd){
+			        s->link_c,
+			        (short)(POLLIN |
+			                (simrig_link_out(s->rig)->len ? POLLOUT
+			                                              : 0)),
+			        0};
+		if (s->ep_c >= 0)
+			pf[iq = n++] = (struct pollfd){
+			        s->ep_c,
+			        (short)((s->waiting ? 0 : POLLIN) |
+			                (s->ep_out.len ? POLLOUT : 0)),
+			        0};
+		if (s->pty_m >= 0)
+			pf[ip = n++] = (struct pollfd){s->pty_m, POLLIN, 0};
+		int t = poll_timeout_ms(s);
+		if (s->waiting && simrig_link_out(s->rig)->len)
+			t = -1; /* blocked on the host reading its link */
+		int k = poll(pf, (nfds_t)n, t);
+		if (k < 0 && errno != EINTR) {
+			perror("ogm-sim: poll");
+			return 1;
+		}
+		if (k <= 0)
+			continue;
+		if (pf[il].revents & POLLIN)
+			accept_client(s, s->link_l, &s->link_c, "link");
+		if (pf[ie].revents & POLLIN)
+			accept_client(s, s->ep_l, &s->ep_c, "endpoint");
+		if (ic >= 0 && pf[ic].revents & (POLLIN | POLLHUP | POLLERR))
+			read_link(s, pf[ic].fd);
+		if (ip >= 0 && pf[ip].revents & POLLIN)
+			read_link(s, s->pty_m);
+		if (iq >= 0 && s->ep_c >= 0 &&
+		    pf[iq].revents & (POLLIN | POLLHUP | POLLERR) &&
+		    read_endpoint(s) < 0)
+			drop_endpoint(s);
+	}
+	return 0;
+}
+
+int serve_run(const struct serve_opts *o)
+{
+	struct server s = {.o = o,
+	                   .link_l = -1,
+	                   .ep_l = -1,
+	                   .link_c = -1,
+	                   .ep_c = -1,
+	                   .pty_m = -1,
+	                   .pty_s = -1};
+	char err[300];
+	int rc = 1;
+	if (!o->link_path || !o->socket_path) {
+		fprintf(stderr, "ogm-sim serve: --link and --socket are "
+		                "required\n");
+		return 2;
+	}
+	if (simrig_new(&o->rig, &s.rig, err, sizeof(err))) {
+		fprintf(stderr, "ogm-sim: %s\n", err);
+		return 1;
+	}
+	if (o->faults &&
+	    simrig_fault_file(s.rig, o->faults, err, sizeof(err))) {
+		fprintf(stderr, "ogm-sim: %s\n", err);
+		simrig_free(s.rig);
+		return 2;
+	}
+	struct sigaction sa;
+	memset(&sa, 0, sizeof(sa));
+	sa.sa_handler = on_signal;
+	sigaction(SIGINT, &sa, NULL);
+	sigaction(SIGTERM, &sa, NULL);
+	signal(SIGPIPE, SIG_IGN);
+	s.t0_ns = mono_ns();
+	s.link_l = listen_unix(o->link_path);
+	s.ep_l = listen_unix(o->socket_path);
+	if (s.link_l < 0 || s.ep_l < 0)
+		goto out;
+	if (o->pty && open_pty(&s)) {
+		perror("ogm-sim: pty");
+		goto out;
+	}
+	if (o->pty && !o->rig.realtime)
+		fprintf(stderr, "ogm-sim: note: without --realtime the rig's "
+		                "clock only moves on endpoint WAITs\n");
+	fprintf(stderr, "ogm-sim: serving link %s, endpoint %s%s\n",
+	        o->link_path, o->socket_path,
+	        o->rig.realtime ? " (realtime)" : "");
+	rc = loop(&s);
+	if (simrig_close_trace(s.rig)) {
+		fprintf(stderr, "ogm-sim: writing the VCD trace failed\n");
+		rc = 1;
+	}
+out:
+	close_fd(&s.link_c);
+	close_fd(&s.ep_c);
+	close_fd(&s.pty_m);
+	close_fd(&s.pty_s);
+	if (s.link_l >= 0) {
+		close(s.link_l);
+		unlink(o->link_path);
+	}
+	if (s.ep_l >= 0) {
+		close(s.ep_l);
+		unlink(o->socket_path);
+	}
+	free(s.in);
+	simrig_buf_free(&s.ep_out);
+	simrig_free(s.rig);
+	return rc;
+}

@@ -1,0 +1,26 @@
+/* serve.h - `ogm-sim serve`: the simulated rig behind two Unix sockets
+ *
+ * The link socket carries the controller's raw wire bytes; the endpoint
+ * socket carries sim_endpoint.h messages (docs/hil.md). One client per
+ * socket at a time; a new client is accepted after the old one left.
+ * Single-threaded: one poll() loop.
+ */
+#ifndef HIL_SERVE_H
+#define HIL_SERVE_H
+
+#include "simrig.h" // struct simrig_opts
+
+struct serve_opts {
+	const char *link_path;   /* --link */
+	const char *socket_path; /* --socket */
+	int pty;                 /* --pty: also offer the link on a pty */
+	const char *faults;      /* --faults FILE, or NULL */
+	int verbose;             /* -v count */
+	struct simrig_opts rig;  /* realtime, seed, sample, vcd, sizes */
+};
+
+/* Run until SIGINT/SIGTERM. Returns the process exit status (0, or 1 with
+ * a message on stderr). */
+int serve_run(const struct serve_opts *o);
+
+#endif /* HIL_SERVE_H */
