@@ -9,6 +9,7 @@ add_library(ogm_host STATIC
 	log.c
 	clock.c simlink.c transport.c transport_serial.c transport_sock.c
 	transport_usb.c yamldoc.c rig.c ctrl.c session.c rigcmd.c
+	plan.c capture.c demo.c
 	exr.c manifest.c dataset.c readpool.c separate.c
 	camera.c camera_v4l2.c camera_sim.c camera_libcamera.cpp hdr.c normalize.c response.c
 )

@@ -292,6 +292,18 @@ int ctrl_wait_event(struct ctrl *c, int id, struct ogm_msg *out,
 	}
 }
 
+/* Forget queued events with this id (stale completions). */
+static void drop_events(struct ctrl *c, int id)
+{
+	for (unsigned i = 0; i < c->nev;) {
+		if (c->evq[i].id == id)
+			memmove(c->evq + i, c->evq + i + 1,
+			        (--c->nev - i) * sizeof c->evq[0]);
+		else
+			i++;
+	}
+}
+
 const struct ogm_msg *ctrl_last_fault(const struct ctrl *c)
 {
 	return &c->fault;
@@ -597,13 +609,7 @@ int ctrl_move(struct ctrl *c, uint8_t mask, const int32_t pos[OGM_NAXES],
 	m.u.move.mask = mask;
 	memcpy(m.u.move.pos, pos, sizeof m.u.move.pos);
 	/* Stale move_done events must not satisfy the next wait. */
-	for (unsigned i = 0; i < c->nev;) {
-		if (c->evq[i].id == OGM_MSG_ID_move_done)
-			memmove(c->evq + i, c->evq + i + 1,
-			        (--c->nev - i) * sizeof c->evq[0]);
-		else
-			i++;
-	}
+	drop_events(c, OGM_MSG_ID_move_done);
 	return ctrl_command(c, &m, res);
 }
 
@@ -656,32 +662,27 @@ int ctrl_polarizer(struct ctrl *c, int32_t angle_mdeg)
 {
 	struct ogm_msg m = {.id = OGM_MSG_ID_set_polarizer};
 	struct ogm_msg_status st;
-	uint64_t until;
-	int err;
+	const struct rig *r = c->rig;
+	int err = ctrl_status(c, &st);
+	double steps;
 
-	m.u.set_polarizer.angle_mdeg = angle_mdeg;
-	err = ctrl_command(c, &m, NULL);
 	if (err)
 		return err;
-	/* Poll until the polarizer axis stops: at most a half turn. */
-	until = clock_now_us(c->clk) +
-	        (uint64_t)((rig_move_time_s(c->rig, OGM_AXIS_POLARIZER,
-	                                    c->rig->axis[OGM_AXIS_POLARIZER]
-	                                            .steps_per_rev) +
+	/* The firmware runs it as a move of axis 4: result, then move_done. */
+	steps = angle_mdeg / 360000.0 *
+	                r->axis[OGM_AXIS_POLARIZER].steps_per_rev -
+	        st.pos[OGM_AXIS_POLARIZER];
+	c->move_timeout_us =
+	        (uint64_t)((rig_move_time_s(r, OGM_AXIS_POLARIZER, steps) *
+	                            1.5 +
 	                    2) *
 	                   1e6);
-	for (;;) {
-		err = ctrl_status(c, &st);
-		if (err)
-			return err;
-		if (!(st.moving & (1u << OGM_AXIS_POLARIZER)))
-			return OGM_OK;
-		if (clock_now_us(c->clk) >= until)
-			return OGM_ERR_TIMEOUT;
-		err = clock_sleep_us(c->clk, 20000);
-		if (err)
-			return err;
-	}
+	drop_events(c, OGM_MSG_ID_move_done);
+	m.u.set_polarizer.angle_mdeg = angle_mdeg;
+	err = ctrl_command(c, &m, NULL);
+	if (!err)
+		err = ctrl_wait_move(c, NULL);
+	return err;
 }
 
 int ctrl_trigger(struct ctrl *c, uint32_t token, uint8_t mode,

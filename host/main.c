@@ -6,18 +6,26 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "capture.h"
 #include "commands.h"
+#include "demo.h"
 #include "log.h"
 #include "rigcmd.h"
+#include "separate.h" // cmd_separate
 #include "version.h"
 
 /* The only list of commands; see commands.h for the contract. */
 static const struct ogm_command commands[] = {
+        {"demo", cmd_demo, "the whole pipeline on the simulated rig"},
+        {"list", cmd_list, "list controllers and cameras"},
         {"status", cmd_status, "show the controller's state and positions"},
         {"home", cmd_home, "home every axis"},
         {"move", cmd_move, "move axes to angles (degrees)"},
         {"shutter", cmd_shutter, "open or close the light shutter"},
         {"polarizer", cmd_polarizer, "rotate the light's polarizer"},
+        {"capture", cmd_capture, "run a measurement plan into a dataset"},
+        {"separate", cmd_separate,
+         "split reflectance images into the four components"},
         {NULL, NULL, NULL},
 };
 

@@ -46,6 +46,48 @@ static int parse_common(int argc, char **argv, struct session_opts *o,
 	return optind;
 }
 
+static void print_found(void *ctx, const struct transport_found *f)
+{
+	(void)ctx;
+	printf("  %-40s %s\n", f->spec, f->detail);
+}
+
+int cmd_list(int argc, char **argv)
+{
+	static const char usage[] =
+	        "Usage: ogm list\n"
+	        "List rig controllers (USB %04x:%04x via libusb, serial "
+	        "/dev/ttyACM*) and cameras (V4L2, libcamera).\n";
+	static struct option opts[] = {{"help", no_argument, 0, 'h'},
+	                               {0, 0, 0, 0}};
+	struct camera_info cams[32];
+	size_t ncam = 0;
+	int c, n;
+
+	optind = 0;
+	while ((c = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
+		printf(usage, OGM_USB_VID, OGM_USB_PID);
+		return c == 'h' ? 0 : 2;
+	}
+	printf("Controllers:\n");
+	n = transport_list(OGM_USB_VID, OGM_USB_PID, print_found, NULL);
+	if (n < 0)
+		printf("  (USB could not be enumerated: %s)\n",
+		       ogm_strerror(n));
+	else if (n == 0)
+		printf("  none found (USB %04x:%04x, /dev/ttyACM*)\n",
+		       OGM_USB_VID, OGM_USB_PID);
+	printf("Cameras:\n");
+	if (camera_list(cams, 32, &ncam) != OGM_OK || ncam == 0)
+		printf("  none found\n");
+	for (size_t i = 0; i < ncam && i < 32; i++)
+		printf("  %-40s %s (%s)%s\n", cams[i].uri, cams[i].name,
+		       cams[i].driver,
+		       cams[i].has_exposure_control ? ""
+		                                    : ", no exposure control");
+	return 0;
+}
+
 int cmd_status(int argc, char **argv)
 {
 	struct session_opts o = {0};

@@ -19,6 +19,7 @@ int rigcmd_home_all(struct session *s);
 int rigcmd_goto(struct session *s, double theta_i, double phi_i,
                 double stage_deg);
 
+int cmd_list(int argc, char **argv);
 int cmd_status(int argc, char **argv);
 int cmd_home(int argc, char **argv);
 int cmd_move(int argc, char **argv);

@@ -25,3 +25,19 @@ add_test(NAME host.camera_v4l2 COMMAND test_camera_v4l2)
 add_executable(test_response test_response.c)
 target_link_libraries(test_response PRIVATE hdr_synth)
 add_test(NAME host.response COMMAND test_response)
+# HDR merge micro-benchmark (bench_hdr [SIZE [RUNS]]); the test runs it
+# small so it cannot rot.
+add_executable(bench_hdr bench_hdr.c)
+target_link_libraries(bench_hdr PRIVATE hdr_synth ogm_cvmerge)
+add_test(NAME host.hdr_bench COMMAND bench_hdr 128 3)
+# G: `ogm separate` vs an in-test reference, edge cases, bad input.
+add_executable(test_separate test_separate.c)
+target_link_libraries(test_separate PRIVATE ogm_host)
+add_test(NAME host.separate_reference COMMAND test_separate reference)
+add_test(NAME host.separate_edge COMMAND test_separate edge)
+add_test(NAME host.separate_bad COMMAND test_separate bad $<TARGET_FILE:ogm>)
+
+# E: plan files, rig geometry and ordering (pure functions).
+add_executable(test_plan test_plan.c)
+target_link_libraries(test_plan PRIVATE ogm_host)
+add_test(NAME host.plan COMMAND test_plan)

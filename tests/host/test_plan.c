@@ -1,0 +1,346 @@
+/* test_plan.c - plan files: defaults, every error path with file:line,
+ * direction checks against the rig, ordering, save/load round trip. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "log.h"
+#include "ogm_err.h"
+#include "plan.h"
+#include "rig.h"
+
+static int failures;
+static char tmpdir[] = "/tmp/test_plan_XXXXXX";
+static char logbuf[8192];
+
+#define CHECK(cond)                                                            \
+	do {                                                                   \
+		if (!(cond)) {                                                 \
+			fprintf(stdout, "%s:%d: CHECK(%s) failed\n", __FILE__, \
+			        __LINE__, #cond);                              \
+			failures++;                                            \
+		}                                                              \
+	} while (0)
+
+/* Write text to tmpdir/name; returns the path (static). */
+static const char *write_file(const char *name, const char *text)
+{
+	static char path[512];
+	FILE *f;
+
+	snprintf(path, sizeof path, "%s/%s", tmpdir, name);
+	f = fopen(path, "w");
+	fputs(text, f);
+	fclose(f);
+	return path;
+}
+
+/* Run plan_load (+ plan_check with rig r if not NULL) with stderr
+ * captured into logbuf. */
+static int load_captured(struct plan *p, const char *path, const struct rig *r)
+{
+	char lp[512];
+	int saved = dup(2), err;
+	FILE *f;
+	size_t n;
+
+	snprintf(lp, sizeof lp, "%s/log", tmpdir);
+	fflush(stderr);
+	f = freopen(lp, "w", stderr);
+	(void)f;
+	err = plan_load(p, path);
+	if (!err && r)
+		err = plan_check(p, r, 0, 0);
+	fflush(stderr);
+	dup2(saved, 2);
+	close(saved);
+	f = fopen(lp, "r");
+	n = fread(logbuf, 1, sizeof logbuf - 1, f);
+	logbuf[n] = 0;
+	fclose(f);
+	return err;
+}
+
+/* The plan at text must fail with err and a message naming line. */
+static void expect_error(const char *name, const char *text, int want, int line,
+                         const char *words, const struct rig *r)
+{
+	struct plan p;
+	char where[600];
+	const char *path = write_file(name, text);
+	int err = load_captured(&p, path, r);
+
+	snprintf(where, sizeof where, "%s:%d:", path, line);
+	if (err != want || !strstr(logbuf, where) ||
+	    (words && !strstr(logbuf, words))) {
+		printf("%s: got %s, want %s at %s with '%s'; log:\n%s\n", name,
+		       ogm_errname(err), ogm_errname(want), where,
+		       words ? words : "", logbuf);
+		failures++;
+	}
+	plan_clear(&p);
+}
+
+static void test_defaults(void)
+{
+	struct plan p;
+	struct rig r;
+
+	CHECK(plan_defaults(&p) == OGM_OK);
+	rig_defaults(&r);
+	CHECK(p.ndirs == 648);
+	CHECK(p.nexposures == 6);
+	CHECK(p.exposure_us[0] == 2500 && p.exposure_us[5] == 15000000);
+	CHECK(fabs(plan_bracket_s(&p) - 20.9475) < 1e-9);
+	CHECK(p.roi_w == 512 && p.roi_h == 512);
+	CHECK(p.dirs[0].theta_deg == 0 && p.dirs[0].phi_deg == 0);
+	CHECK(p.dirs[647].theta_deg == 80 && p.dirs[647].phi_deg == 315);
+	CHECK(plan_passes_effective(p.passes) ==
+	      (1u << PLAN_PASS_DARK | 1u << PLAN_PASS_SAMPLE |
+	       1u << PLAN_PASS_WHITE));
+	/* The default rig (collision off) accepts the paper's plan. */
+	CHECK(plan_check(&p, &r, 0, 0) == OGM_OK);
+	CHECK(p.ndirs == 648);
+	plan_clear(&p);
+}
+
+static void test_file(void)
+{
+	struct plan p;
+	const char *path =
+	        write_file("good.yaml",
+	                   "sample: cotton-blue\n"
+	                   "camera: {uri: sim, roi: [64, 32], trigger: pulse}\n"
+	                   "directions:\n"
+	                   "  theta: {from: 10, to: 30, step: 10}\n"
+	                   "  phi: {from: 0, to: 90, step: 90}\n"
+	                   "exposures: [1/400, 0.5, 2]\n"
+	                   "passes: [dark, sample, crossed]\n"
+	                   "polarizer: {crossed_deg: 85}\n"
+	                   "stage_deg: 12.5\n");
+
+	CHECK(load_captured(&p, path, NULL) == OGM_OK);
+	CHECK(!strcmp(p.sample, "cotton-blue"));
+	CHECK(p.roi_w == 64 && p.roi_h == 32 && p.trigger_level == 0);
+	CHECK(p.ndirs == 6);
+	CHECK(p.dirs[1].theta_deg == 10 && p.dirs[1].phi_deg == 90);
+	CHECK(p.dirs[5].theta_deg == 30 && p.dirs[5].phi_deg == 90);
+	CHECK(p.nexposures == 3 && p.exposure_us[0] == 2500 &&
+	      p.exposure_us[1] == 500000 && p.exposure_us[2] == 2000000);
+	CHECK(p.crossed_deg == 85 && p.stage_deg == 12.5);
+	CHECK(plan_passes_effective(p.passes) ==
+	      (1u << PLAN_PASS_DARK | 1u << PLAN_PASS_SAMPLE |
+	       1u << PLAN_PASS_WHITE | 1u << PLAN_PASS_CROSSED |
+	       1u << PLAN_PASS_WHITE_CROSSED));
+	/* Save and load back: the same plan. */
+	{
+		struct plan q;
+		char sp[512];
+		snprintf(sp, sizeof sp, "%s/saved.yaml", tmpdir);
+		CHECK(plan_save(&p, sp) == OGM_OK);
+		CHECK(load_captured(&q, sp, NULL) == OGM_OK);
+		CHECK(q.ndirs == p.ndirs && q.nexposures == p.nexposures);
+		CHECK(!memcmp(q.exposure_us, p.exposure_us,
+		              sizeof p.exposure_us));
+		for (size_t i = 0; i < p.ndirs && i < q.ndirs; i++)
+			CHECK(q.dirs[i].theta_deg == p.dirs[i].theta_deg &&
+			      q.dirs[i].phi_deg == p.dirs[i].phi_deg);
+		CHECK(q.passes == p.passes && q.roi_w == 64 &&
+		      q.trigger_level == 0 && q.crossed_deg == 85 &&
+		      !strcmp(q.sample, p.sample) && q.stage_deg == 12.5);
+		plan_clear(&q);
+	}
+	plan_clear(&p);
+	/* An empty file is the default plan. */
+	CHECK(load_captured(&p, write_file("empty.yaml", ""), NULL) == OGM_OK);
+	CHECK(p.ndirs == 648);
+	plan_clear(&p);
+}
+
+static void test_errors(void)
+{
+	struct rig r;
+
+	{
+		struct plan p;
+		CHECK(load_captured(&p, "/nonexistent/plan.yaml", NULL) ==
+		      OGM_ERR_NOT_FOUND);
+		CHECK(strstr(logbuf, "/nonexistent/plan.yaml") != NULL);
+		plan_clear(&p);
+	}
+	expect_error("malformed.yaml", "sample: a\ncamera: {uri: sim\n",
+	             OGM_ERR_PARSE, 3, "malformed YAML", NULL);
+	expect_error("tab.yaml", "sample: a\n\tstage_deg: 3\n", OGM_ERR_PARSE,
+	             2, "malformed YAML", NULL);
+	expect_error("unknown.yaml", "sample: a\nexposure: [1]\n",
+	             OGM_ERR_PARSE, 2, "unknown key 'exposure'", NULL);
+	expect_error("unknown2.yaml", "camera:\n  uri: sim\n  rio: [1, 2]\n",
+	             OGM_ERR_PARSE, 3, "unknown key 'rio' in camera", NULL);
+	expect_error("notmap.yaml", "- a\n- b\n", OGM_ERR_PARSE, 1,
+	             "must be a mapping", NULL);
+	expect_error("type.yaml", "stage_deg: left\n", OGM_ERR_PARSE, 1,
+	             "stage_deg must be a number", NULL);
+	expect_error("quoted.yaml", "stage_deg: \"12\"\n", OGM_ERR_PARSE, 1,
+	             "stage_deg must be a number", NULL);
+	expect_error("range.yaml", "\n\nstage_deg: 400\n", OGM_ERR_RANGE, 3,
+	             "outside", NULL);
+	expect_error("roi.yaml", "camera: {roi: [64]}\n", OGM_ERR_PARSE, 1,
+	             "roi is [width, height]", NULL);
+	expect_error("roi0.yaml", "camera:\n  roi: [0, 64]\n", OGM_ERR_RANGE, 2,
+	             "roi width", NULL);
+	expect_error("trig.yaml", "camera: {trigger: soft}\n", OGM_ERR_PARSE, 1,
+	             "level or pulse", NULL);
+	expect_error("exp.yaml", "exposures: [1/400, -1]\n", OGM_ERR_RANGE, 1,
+	             "exposure", NULL);
+	expect_error("exp2.yaml", "exposures: [1/0]\n", OGM_ERR_RANGE, 1,
+	             "must be > 0", NULL);
+	expect_error("exp3.yaml", "exposures: []\n", OGM_ERR_PARSE, 1,
+	             "exposures must be a list", NULL);
+	expect_error("exp4.yaml", "exposures:\n  - 0.5\n  - 1/2\n",
+	             OGM_ERR_PARSE, 3, "twice", NULL);
+	expect_error("pass.yaml", "passes: [dark, sampel]\n", OGM_ERR_PARSE, 1,
+	             "unknown pass 'sampel'", NULL);
+	expect_error("pass2.yaml", "passes:\n  - sample\n", OGM_ERR_PARSE, 2,
+	             "dark is required", NULL);
+	expect_error("pass3.yaml", "passes: [dark, sample, sample]\n",
+	             OGM_ERR_PARSE, 1, "twice", NULL);
+	expect_error("dirs.yaml", "directions:\n  - [10, 0]\n  - [10]\n",
+	             OGM_ERR_PARSE, 3, "[theta, phi]", NULL);
+	expect_error("dirs2.yaml", "directions:\n  - [10, 0]\n  - [10, 0]\n",
+	             OGM_ERR_PARSE, 3, "already on line 2", NULL);
+	expect_error("dirs3.yaml", "directions:\n  - [95, 0]\n", OGM_ERR_RANGE,
+	             2, "theta", NULL);
+	expect_error("dirs4.yaml", "directions:\n  theta: {from: 20, to: 10}\n",
+	             OGM_ERR_RANGE, 2, "below from", NULL);
+	expect_error("dirs5.yaml", "directions:\n  theta: {from: 0, step: 1}\n",
+	             OGM_ERR_PARSE, 2, "needs from and to", NULL);
+	expect_error("dirs6.yaml",
+	             "directions:\n  theta: {from: 0, to: 1, stp: 1}\n",
+	             OGM_ERR_PARSE, 2, "unknown key 'stp'", NULL);
+	expect_error("bool.yaml", "adaptive: {enabled: maybe}\n", OGM_ERR_PARSE,
+	             1, "true or false", NULL);
+	/* Against the rig: unreachable and colliding directions. */
+	rig_defaults(&r);
+	expect_error("reach.yaml", "directions:\n  - [10, 0]\n  - [86, 90]\n",
+	             OGM_ERR_SOFT_LIMIT, 3, "unreachable", &r);
+	expect_error("reach2.yaml",
+	             "directions:\n  - [10, 0]\n  - [10, 0]\n"
+	             "  - [20, 355]\n",
+	             OGM_ERR_PARSE, 3, "already", &r);
+	expect_error("reach3.yaml", "directions:\n\n  - [20, 355]\n",
+	             OGM_ERR_SOFT_LIMIT, 3, "azimuth", &r);
+	r.collision_deg = 5;
+	expect_error("collide.yaml", "directions:\n  - [40, 0]\n  - [14, 2]\n",
+	             OGM_ERR_COLLISION, 3, "collides with the camera", &r);
+	expect_error("collide_grid.yaml",
+	             "sample: x\ndirections:\n  theta: {from: 0, to: 80}\n",
+	             OGM_ERR_COLLISION, 3, "collides", &r);
+	{
+		/* skip_colliding leaves them out, counted exactly. */
+		struct plan p;
+		const char *path = write_file(
+		        "skip.yaml", "directions:\n  theta: {from: 0, to: 80}\n"
+		                     "  skip_colliding: true\n");
+		CHECK(load_captured(&p, path, &r) == OGM_OK);
+		/* Count the survivors from the geometry independently. */
+		size_t want = 0;
+		for (int t = 0; t <= 80; t++)
+			for (int ph = 0; ph <= 315; ph += 45)
+				want += rig_light_camera_angle(&r, t, ph, 15) >=
+				        5 - 1e-9; /* the limit itself is allowed */
+		if (p.ndirs != want)
+			printf("skip: %zu kept, %zu expected\n", p.ndirs, want);
+		CHECK(p.ndirs == want);
+		CHECK(want < 648 && want > 600);
+		CHECK(strstr(logbuf, "left out") != NULL);
+		plan_clear(&p);
+	}
+}
+
+static void test_geometry(void)
+{
+	struct rig r;
+	double where;
+
+	rig_defaults(&r);
+	CHECK(fabs(rig_light_camera_angle(&r, 15, 0, 15)) < 1e-6);
+	CHECK(fabs(rig_light_camera_angle(&r, 15, 180, 15) - 30) < 1e-9);
+	CHECK(fabs(rig_light_camera_angle(&r, 0, 77, 15) - 15) < 1e-9);
+	CHECK(rig_deg_to_steps(&r, OGM_AXIS_LIGHT_EL, 1) == 44);
+	CHECK(rig_deg_to_steps(&r, OGM_AXIS_LIGHT_EL, 90) == 4000);
+	CHECK(rig_check_limit(&r, OGM_AXIS_LIGHT_EL, 85) == OGM_OK);
+	CHECK(rig_check_limit(&r, OGM_AXIS_LIGHT_EL, 85.1) ==
+	      OGM_ERR_SOFT_LIMIT);
+	/* Collision off: every path is fine. */
+	CHECK(rig_check_path(&r, 10, 0, 15, 20, 0, 15, NULL) == OGM_OK);
+	r.collision_deg = 5;
+	/* Passing through the camera's direction. */
+	CHECK(rig_check_path(&r, 10, 0, 15, 20, 0, 15, &where) ==
+	      OGM_ERR_COLLISION);
+	CHECK(where < 0.2);
+	/* Along phi 180, far from the camera. */
+	CHECK(rig_check_path(&r, 10, 180, 15, 20, 180, 15, &where) == OGM_OK);
+	CHECK(fabs(where - 25) < 1e-6);
+	/* Trapezoid: 4000 steps at 4000 steps/s, 8000 steps/s^2: 1.5 s. */
+	CHECK(fabs(rig_move_time_s(&r, OGM_AXIS_LIGHT_EL, 4000) - 1.5) < 1e-9);
+	/* Triangle: 200 steps: 2 * sqrt(200 / 8000). */
+	CHECK(fabs(rig_move_time_s(&r, OGM_AXIS_LIGHT_EL, -200) -
+	           2 * sqrt(0.025)) < 1e-9);
+}
+
+static void test_order(void)
+{
+	struct plan p;
+	struct rig r;
+	size_t *o;
+	double cost, naive, check = 0;
+	struct plan_dir at = {0, 0, 0};
+	unsigned char *seen;
+
+	rig_defaults(&r);
+	CHECK(plan_defaults(&p) == OGM_OK);
+	o = malloc(p.ndirs * sizeof *o);
+	seen = calloc(p.ndirs, 1);
+	CHECK(plan_order(&p, &r, o, &cost, &naive) == OGM_OK);
+	/* A permutation. */
+	for (size_t i = 0; i < p.ndirs; i++) {
+		CHECK(o[i] < p.ndirs && !seen[o[i]]);
+		seen[o[i]] = 1;
+		check += plan_travel_s(&r, &at, &p.dirs[o[i]]);
+		at = p.dirs[o[i]];
+	}
+	CHECK(fabs(check - cost) < 1e-6);
+	/* The theta-major plan order swings phi 315 deg per theta step: the
+	 * serpentine needs 647 short steps and 7 phi steps. */
+	CHECK(naive > 3 * cost);
+	/* Lower bound: 648 - 8 one-degree theta steps + 7 45-degree phi
+	 * steps (each a triangle move). */
+	double lb = 640 * rig_move_time_s(&r, OGM_AXIS_LIGHT_EL, 44.44) +
+	            7 * rig_move_time_s(&r, OGM_AXIS_LIGHT_AZ, 2000);
+	CHECK(cost <= lb * 1.02);
+	printf("order: %.1f s travel (plan order %.1f s, bound %.1f s)\n", cost,
+	       naive, lb);
+	free(o);
+	free(seen);
+	plan_clear(&p);
+}
+
+int main(void)
+{
+	if (!mkdtemp(tmpdir))
+		return 1;
+	log_set_level(LOG_INFO);
+	test_defaults();
+	test_file();
+	test_errors();
+	test_geometry();
+	test_order();
+	char cmd[600];
+	snprintf(cmd, sizeof cmd, "rm -rf %s", tmpdir);
+	if (system(cmd) != 0)
+		failures++;
+	printf("%s: %d failures\n", failures ? "FAIL" : "ok", failures);
+	return failures ? 1 : 0;
+}
