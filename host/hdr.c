@@ -23,6 +23,7 @@
  * instead of 1.02x in host.hdr_accuracy, for no measurable bias gain.)
  */
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "hdr.h"
@@ -133,6 +134,112 @@ static void sort_by_exposure(const struct frame_k *k, size_t n, unsigned *order)
 	}
 }
 
+/* Samples per block. The merge runs over a block of consecutive samples
+ * frame by frame, so every inner loop is a branch-free loop over the block
+ * that the compiler vectorises; per-block scratch lives on the stack. A
+ * multiple of 3 and 4 keeps whole pixels of 1-4 channels in a block. */
+#define BLOCK 240
+
+struct block {
+	float x[HDR_MAX_FRAMES][BLOCK];  /* per-frame estimate, DN/s */
+	float hr[HDR_MAX_FRAMES][BLOCK]; /* headroom: threshold - dark, DN */
+	float ok[HDR_MAX_FRAMES][BLOCK]; /* 1: observed below saturation */
+	float e[BLOCK], sw[BLOCK], swx[BLOCK], seen[BLOCK];
+};
+
+/* max without fmaxf's NaN rules, so the loops vectorise (maxps). */
+static inline float maxf(float a, float b)
+{
+	return a > b ? a : b;
+}
+
+static void merge_block(const struct frame_k *k, const unsigned *order,
+                        size_t n, size_t base, size_t len, float thr,
+                        float g_inv, unsigned iters, float *radiance,
+                        float *inv_var, uint8_t *sat, struct block *b)
+{
+	/* restrict: the block's arrays never overlap, which the compiler
+	 * cannot see through one struct pointer (it would not vectorise). */
+	float *restrict e = b->e, *restrict sw = b->sw, *restrict swx = b->swx,
+	                *restrict seen = b->seen;
+
+	/* Per-frame estimates, saturation, headroom; shortest first. */
+	for (size_t j = 0; j < n; j++) {
+		const struct frame_k *f = &k[order[j]];
+		const uint16_t *restrict d = f->data + base;
+		float *restrict x = b->x[j], *restrict hr = b->hr[j],
+		                *restrict ok = b->ok[j];
+		const float inv_t = f->inv_t;
+		if (f->dark) {
+			const float *restrict dk = f->dark + base;
+			for (size_t i = 0; i < len; i++) {
+				float v = (float)d[i];
+				x[i] = (v - dk[i]) * inv_t;
+				hr[i] = thr - dk[i];
+				ok[i] = v < thr ? 1.f : 0.f;
+			}
+		} else {
+			const float black = f->black;
+			for (size_t i = 0; i < len; i++) {
+				float v = (float)d[i];
+				x[i] = (v - black) * inv_t;
+				hr[i] = thr - black;
+				ok[i] = v < thr ? 1.f : 0.f;
+			}
+		}
+	}
+	/* Initial estimate: weights from the observed signal (clamped at 0
+	 * so a negative noise excursion cannot make a variance negative). */
+	for (size_t i = 0; i < len; i++)
+		sw[i] = swx[i] = 0;
+	for (size_t j = 0; j < n; j++) {
+		const struct frame_k *f = &k[order[j]];
+		const float *restrict x = b->x[j], *restrict ok = b->ok[j];
+		const float t = f->t, t2 = f->t2, c = f->c;
+		for (size_t i = 0; i < len; i++) {
+			float sig = maxf(x[i] * t, 0.f);
+			float w = ok[i] * t2 / (sig * g_inv + c);
+			sw[i] += w;
+			swx[i] += w * x[i];
+		}
+	}
+	for (size_t i = 0; i < len; i++)
+		e[i] = sw[i] > 0 ? swx[i] / sw[i] : 0.f;
+
+	/* Re-weight at the predicted signal; a frame predicted to saturate
+	 * is dropped (file comment) unless it is the shortest usable. */
+	for (unsigned it = 0; it < iters; it++) {
+		for (size_t i = 0; i < len; i++)
+			sw[i] = swx[i] = seen[i] = 0;
+		for (size_t j = 0; j < n; j++) {
+			const struct frame_k *f = &k[order[j]];
+			const float *restrict x = b->x[j],
+			                      *restrict ok = b->ok[j],
+			                      *restrict hr = b->hr[j];
+			const float t = f->t, t2 = f->t2, c = f->c,
+			            tog = f->t_over_g;
+			for (size_t i = 0; i < len; i++) {
+				float ep = maxf(e[i], 0.f);
+				float fits = ep * t < hr[i] ? 1.f : 0.f;
+				float keep = ok[i] * maxf(fits, 1.f - seen[i]);
+				float w = keep * t2 / (ep * tog + c);
+				sw[i] += w;
+				swx[i] += w * x[i];
+				seen[i] = maxf(seen[i], ok[i]);
+			}
+		}
+		for (size_t i = 0; i < len; i++)
+			e[i] = sw[i] > 0 ? swx[i] / sw[i] : 0.f;
+	}
+	/* Saturated in every frame: the shortest exposure, flagged. */
+	for (size_t i = 0; i < len; i++) {
+		int all = !(sw[i] > 0);
+		radiance[base + i] = all ? b->x[0][i] : e[i];
+		inv_var[i] = sw[i];
+		sat[i] = (uint8_t)all;
+	}
+}
+
 /* The merge proper; `predicted` selects the iterated weights. */
 static int merge(const struct hdr_params *p, const struct hdr_frame *frames,
                  size_t n, uint32_t width, uint32_t height, uint32_t channels,
@@ -141,98 +248,56 @@ static int merge(const struct hdr_params *p, const struct hdr_frame *frames,
 {
 	struct frame_k k[HDR_MAX_FRAMES];
 	unsigned order[HDR_MAX_FRAMES];
-	float x[HDR_MAX_FRAMES];      /* per-frame estimate, DN/s */
-	unsigned use[HDR_MAX_FRAMES]; /* indices of unsaturated frames */
+	struct block *b;
 	const struct camera_sensor *s = &p->sensor;
 	float thr, g_inv = (float)(1.0 / s->gain_e_per_dn);
-	size_t npix = (size_t)width * height, sat_count = 0, low_count = 0;
+	size_t npix = (size_t)width * height, count, sat_count = 0,
+	       low_count = 0;
+	size_t block = BLOCK - BLOCK % channels; /* whole pixels */
 	unsigned iters = predicted ? p->iterations : 0;
 	float min_snr2 = (float)(p->min_snr * p->min_snr);
+	float inv_var[BLOCK];
+	uint8_t sat[BLOCK];
 	int err;
 
 	err = check_args(p, frames, n, width, height, channels, radiance);
 	if (err)
 		return err;
+	/* One allocation per merge (the scratch is too big for a thread's
+	 * stack), none per pixel. */
+	b = malloc(sizeof(*b));
+	if (!b)
+		return OGM_ERR_NOMEM;
 	prepare(p, frames, n, k);
 	sort_by_exposure(k, n, order);
 	thr = (float)(s->white_level_dn -
 	              p->saturation_margin *
 	                      (s->white_level_dn - s->black_level_dn));
+	count = npix * channels;
 
-	for (size_t px = 0; px < npix; px++) {
-		uint8_t m = 0;
+	for (size_t base = 0; base < count; base += block) {
+		size_t len = count - base < block ? count - base : block;
 
-		for (uint32_t ch = 0; ch < channels; ch++) {
-			size_t idx = px * channels + ch;
-			unsigned nu = 0;
-			float e, sw, swx;
-
-			/* Collect the unsaturated frames, shortest first. */
-			for (size_t j = 0; j < n; j++) {
-				const struct frame_k *f = &k[order[j]];
-				float d = (float)f->data[idx];
-				float dk = f->dark ? f->dark[idx] : f->black;
-
-				x[j] = (d - dk) * f->inv_t;
-				if (d < thr)
-					use[nu++] = (unsigned)j;
+		merge_block(k, order, n, base, len, thr, g_inv, iters, radiance,
+		            inv_var, sat, b);
+		for (size_t i = 0; i < len; i += channels) {
+			uint8_t m = 0;
+			for (uint32_t c = 0; c < channels; c++) {
+				float e = radiance[base + i + c];
+				if (sat[i + c])
+					m |= HDR_MASK_SATURATED;
+				/* inv_var = 1/Var(E) for the weights used */
+				else if (min_snr2 > 0 &&
+				         e * e * inv_var[i + c] < min_snr2)
+					m |= HDR_MASK_LOW_SNR;
 			}
-			if (nu == 0) {
-				/* Saturated everywhere: the shortest exposure
-				 * is the best lower bound we have. */
-				radiance[idx] = x[0];
-				m |= HDR_MASK_SATURATED;
-				continue;
-			}
-
-			/* Initial estimate: weights from the observed
-			 * signal (clamped at 0 so a negative noise excursion
-			 * cannot make a variance negative). */
-			sw = swx = 0;
-			for (unsigned u = 0; u < nu; u++) {
-				const struct frame_k *f = &k[order[use[u]]];
-				float sig = x[use[u]] * f->t;
-				float w = f->t2 /
-				          (fmaxf(sig, 0.f) * g_inv + f->c);
-				sw += w;
-				swx += w * x[use[u]];
-			}
-			e = swx / sw;
-
-			/* Re-weight at the predicted signal. */
-			for (unsigned it = 0; it < iters; it++) {
-				float ep = fmaxf(e, 0.f);
-
-				sw = swx = 0;
-				for (unsigned u = 0; u < nu; u++) {
-					const struct frame_k *f =
-					        &k[order[use[u]]];
-					float var = ep * f->t_over_g + f->c;
-					float dk = f->dark ? f->dark[idx]
-					                   : f->black;
-					float w;
-
-					/* Predicted to saturate: drop (see
-					 * the file comment), but never the
-					 * shortest usable frame. */
-					if (u > 0 && ep * f->t + dk >= thr)
-						continue;
-					w = f->t2 / var;
-					sw += w;
-					swx += w * x[use[u]];
-				}
-				e = swx / sw;
-			}
-			radiance[idx] = e;
-			/* sw = 1/Var(E) for the weights used. */
-			if (min_snr2 > 0 && e * e * sw < min_snr2)
-				m |= HDR_MASK_LOW_SNR;
+			if (mask)
+				mask[(base + i) / channels] = m;
+			sat_count += (m & HDR_MASK_SATURATED) != 0;
+			low_count += (m & HDR_MASK_LOW_SNR) != 0;
 		}
-		if (mask)
-			mask[px] = m;
-		sat_count += (m & HDR_MASK_SATURATED) != 0;
-		low_count += (m & HDR_MASK_LOW_SNR) != 0;
 	}
+	free(b);
 	if (stats) {
 		stats->pixels = npix;
 		stats->saturated = sat_count;
