@@ -1,0 +1,45 @@
+# libFuzzer targets (OGM_FUZZ=ON, clang: the `fuzz` preset). Every target is
+# <build>/bin/fuzz_<name>; tests/fuzz/run.sh BUILD_DIR SECONDS runs them all
+# with their seed corpus tests/fuzz/corpus/fuzz_<name>/.
+#
+# To add a target:  ogm_add_fuzzer(fuzz_x SOURCES fuzz_x.c [LIBS lib...])
+# Code under test must be compiled with OGM_FUZZ_LIB_FLAGS (coverage
+# instrumentation + sanitizers) to be fuzzed effectively; the protocol
+# library is provided that way as ogm_protocol_fuzz.
+if(NOT CMAKE_C_COMPILER_ID MATCHES "Clang")
+  message(FATAL_ERROR "OGM_FUZZ needs clang (use the fuzz preset)")
+endif()
+
+set(OGM_FUZZ_SAN -fsanitize=address,undefined -fno-sanitize-recover=all
+		 -fno-omit-frame-pointer)
+set(OGM_FUZZ_LIB_FLAGS -fsanitize=fuzzer-no-link ${OGM_FUZZ_SAN})
+
+add_library(ogm_protocol_fuzz STATIC
+	    ${PROJECT_SOURCE_DIR}/protocol/ogm_err.c
+	    ${PROJECT_SOURCE_DIR}/protocol/ogm_frame.c
+	    ${PROJECT_SOURCE_DIR}/protocol/ogm_msg.c
+	    ${PROJECT_SOURCE_DIR}/protocol/ogm_link.c)
+target_include_directories(ogm_protocol_fuzz PUBLIC ${PROJECT_SOURCE_DIR}/protocol)
+target_compile_options(ogm_protocol_fuzz PRIVATE ${OGM_FUZZ_LIB_FLAGS})
+
+function(ogm_add_fuzzer name)
+  cmake_parse_arguments(F "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${F_SOURCES})
+  target_compile_options(${name} PRIVATE -fsanitize=fuzzer ${OGM_FUZZ_SAN})
+  target_link_options(${name} PRIVATE -fsanitize=fuzzer ${OGM_FUZZ_SAN})
+  target_link_libraries(${name} PRIVATE ${F_LIBS})
+endfunction()
+
+ogm_add_fuzzer(fuzz_frame SOURCES fuzz_frame.c LIBS ogm_protocol_fuzz)
+ogm_add_fuzzer(fuzz_msg SOURCES fuzz_msg.c LIBS ogm_protocol_fuzz)
+ogm_add_fuzzer(fuzz_link SOURCES fuzz_link.c LIBS ogm_protocol_fuzz)
+
+# The seed corpus of the protocol targets is committed (corpus/fuzz_*/);
+# `cmake --build build-fuzz --target fuzz-corpus` regenerates it.
+add_executable(fuzz_mkcorpus_protocol mkcorpus.c)
+target_link_libraries(fuzz_mkcorpus_protocol PRIVATE ogm_protocol)
+set_target_properties(fuzz_mkcorpus_protocol PROPERTIES
+		      RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+add_custom_target(fuzz-corpus
+		  COMMAND fuzz_mkcorpus_protocol ${CMAKE_CURRENT_SOURCE_DIR}/corpus
+		  COMMENT "Regenerating the protocol fuzz seed corpus")
