@@ -23,7 +23,7 @@
  * all three (where min-RGB fails and a dichromatic split is needed). */
 static const double color_red[3] = {0.90, 0.12, 0.004};
 static const double color_blue[3] = {0.004, 0.18, 0.90};
-static const double color_orange[3] = {0.95, 0.50, 0.15};
+static const double color_orange[3] = {0.85, 0.45, 0.12};
 static const double color_white[3] = {1.0, 1.0, 1.0};
 
 /* Parameters of one material; angles in radians. See docs/hil.md. */
@@ -38,6 +38,9 @@ struct material {
 	double bs_amp;        /* body-colour specular lobe peak */
 	double bs_width;      /* its longitudinal width */
 	double bs_shift;      /* its longitudinal shift */
+	double ls_az;         /* fibre: azimuthal spread of the visible
+	                         facet normals about the bundle's up (R) */
+	double bs_az;         /* the same for the body-colour lobe */
 	double f0;            /* Fresnel reflectance at normal incidence */
 	double amp_var;       /* relative per-filament amplitude variation */
 	double tilt;          /* silk: max float tilt; cotton: rms fibre
@@ -48,39 +51,43 @@ struct material {
 };
 
 static const struct material mat_silk = {
-        .light_diffuse = 0.015,
-        .body_diffuse = 0.13,
+        .light_diffuse = 0.01,
+        .body_diffuse = 0.08,
         .diffuse_var = 0.15,
-        .ls_amp = 2.0,
-        .ls_width = 4.0 * DEG,
+        .ls_amp = 1.159,
+        .ls_width = 3.5 * DEG,
         .ls_shift = -1.0 * DEG,
-        .bs_amp = 7.6,
-        .bs_width = 9.0 * DEG,
+        .bs_amp = 6.328,
+        .bs_width = 4.5 * DEG,
         .bs_shift = 2.0 * DEG,
         .f0 = 0.046, /* n = 1.54 (fibroin) */
-        .amp_var = 0.25,
-        .tilt = 12.0 * DEG,
+        .amp_var = 0.1,
+        .tilt = 6.0 * DEG,
         .jitter = 1.5 * DEG,
-        .roll = 55.0 * DEG,
+        .roll = 20.0 * DEG,
         .size_px = 16.0,
+        .ls_az = 8.0 * DEG,
+        .bs_az = 13.0 * DEG,
 };
 
 static const struct material mat_cotton = {
         .light_diffuse = 0.03,
         .body_diffuse = 0.30,
         .diffuse_var = 0.2,
-        .ls_amp = 0.198,
-        .ls_width = 12.0 * DEG,
+        .ls_amp = 0.7675,
+        .ls_width = 6.0 * DEG,
         .ls_shift = -2.0 * DEG,
-        .bs_amp = 0.41,
-        .bs_width = 20.0 * DEG,
+        .bs_amp = 1.416,
+        .bs_width = 9.0 * DEG,
         .bs_shift = 3.0 * DEG,
         .f0 = 0.043, /* n = 1.52 (cellulose) */
-        .amp_var = 0.3,
+        .amp_var = 0.2,
         .tilt = 25.0 * DEG,
         .jitter = 4.0 * DEG,
         .roll = 0.0,
         .size_px = 6.0,
+        .ls_az = 15.0 * DEG,
+        .bs_az = 20.0 * DEG,
 };
 
 static const struct material mat_plastic = {
@@ -537,12 +544,17 @@ static double schlick(double f0, double cosv)
  * the tangent t: sin(theta_i) = l.t, sin(theta_o) = v.t, half angle
  * theta_h = (theta_i + theta_o)/2, difference theta_d = (theta_o -
  * theta_i)/2. In the normal plane, the mirror facet's normal is the
- * bisector n_f of the projections of l and v, at relative azimuth phi.
- *   ls = A_R amp F(cos(phi/2) cos theta_d)/F0 cos(phi/2) vis
- *        * exp(-(theta_h - alpha_R)^2 / 2 beta_R^2) / cos^2 theta_d
- *   bs = A_B amp S (1 + vis)/2
- *        * exp(-(theta_h - alpha_B)^2 / 2 beta_B^2) / cos^2 theta_d
- * vis = max(0, n_f . u): facets facing down into the bundle are hidden. */
+ * bisector n_f of the projections of l and v; a = angle(n_f, u) is how far
+ * it is from the bundle's up u. The filaments of a flattened thread show
+ * facet normals only within a few tens of degrees of u (the rest face
+ * into the bundle or are shadowed by the neighbours), so
+ *   ls = A_R amp F(cos(phi/2) cos theta_d)/F0
+ *        * exp(-(theta_h - alpha_R)^2 / 2 beta_R^2) exp(-a^2 / 2 g_R^2)
+ *        / cos^2 theta_d
+ *   bs = A_B amp S
+ *        * exp(-(theta_h - alpha_B)^2 / 2 beta_B^2) exp(-a^2 / 2 g_B^2)
+ *        / cos^2 theta_d
+ * (phi: the angle between the projections; cos^2 theta_d clamped at 0.5). */
 static void eval_fibres(const struct sample *s, const double l[3],
                         const double v[3], struct sample_truth *out)
 {
@@ -554,6 +566,8 @@ static void eval_fibres(const struct sample *s, const double l[3],
 	const float *amp = t->plane[6];
 	double ir = 1.0 / (2.0 * m->ls_width * m->ls_width);
 	double ib = 1.0 / (2.0 * m->bs_width * m->bs_width);
+	double iar = 1.0 / (2.0 * m->ls_az * m->ls_az);
+	double iab = 1.0 / (2.0 * m->bs_az * m->bs_az);
 	const double *col = s->entry->color;
 	for (size_t i = 0; i < n; i++) {
 		double si = clamp1(l[0] * tx[i] + l[1] * ty[i] + l[2] * tz[i]);
@@ -561,7 +575,7 @@ static void eval_fibres(const struct sample *s, const double l[3],
 		double ai = asin(si), ao = asin(so);
 		double th = 0.5 * (ai + ao), td = 0.5 * (ao - ai);
 		double cd = cos(td);
-		double cd2 = cd * cd < 0.2 ? 0.2 : cd * cd;
+		double cd2 = cd * cd < 0.5 ? 0.5 : cd * cd;
 		double lp[3] = {l[0] - si * tx[i], l[1] - si * ty[i],
 		                l[2] - si * tz[i]};
 		double vp[3] = {v[0] - so * tx[i], v[1] - so * ty[i],
@@ -578,19 +592,19 @@ static void eval_fibres(const struct sample *s, const double l[3],
 			nfn = sqrt(nfn);
 			/* |l^ + v^| = 2 cos(phi/2) */
 			double chalf = 0.5 * nfn;
-			double vis = 0.0;
 			if (nfn > 1e-9) {
-				vis = (nf[0] * ux[i] + nf[1] * uy[i] +
-				       nf[2] * uz[i]) /
-				      nfn;
-				vis = vis > 0.0 ? vis : 0.0;
+				double ca = (nf[0] * ux[i] + nf[1] * uy[i] +
+				             nf[2] * uz[i]) /
+				            nfn;
+				double a = acos(clamp1(ca)), a2 = a * a;
+				double dr = th - m->ls_shift,
+				       db = th - m->bs_shift;
+				double fr = schlick(m->f0, chalf * cd) / m->f0;
+				ls = m->ls_amp * amp[i] * fr *
+				     exp(-dr * dr * ir - a2 * iar) / cd2;
+				bsf = m->bs_amp * amp[i] *
+				      exp(-db * db * ib - a2 * iab) / cd2;
 			}
-			double dr = th - m->ls_shift, db = th - m->bs_shift;
-			double fr = schlick(m->f0, chalf * cd) / m->f0;
-			ls = m->ls_amp * amp[i] * fr * chalf * vis *
-			     exp(-dr * dr * ir) / cd2;
-			bsf = m->bs_amp * amp[i] * 0.5 * (1.0 + vis) *
-			      exp(-db * db * ib) / cd2;
 		}
 		out->light_specular[i] = (float)ls;
 		for (int c = 0; c < 3; c++)
@@ -637,6 +651,47 @@ static void eval_plastic(const struct sample *s, const double l[3],
 	}
 	for (int c = 0; c < 3; c++)
 		memset(out->body_specular[c], 0, n * sizeof(float));
+}
+
+static double plane_mean(const float *p, size_t n)
+{
+	double sum = 0.0;
+	for (size_t i = 0; i < n; i++)
+		sum += p[i];
+	return n ? sum / (double)n : 0.0;
+}
+
+int sample_shares(struct sample *s, const struct sample_geometry *g, int width,
+                  int height, double *light_spec, double *body_spec,
+                  double *diffuse)
+{
+	if (!s || !g || !light_spec || !body_spec || !diffuse)
+		return OGM_ERR_INVAL;
+	struct sample_truth t;
+	int err = sample_truth_init(&t, width, height);
+	if (err)
+		return err;
+	err = sample_eval(s, g, &t);
+	if (!err) {
+		size_t n = (size_t)width * (size_t)height;
+		double ls = 3.0 * plane_mean(t.light_specular, n);
+		double ld = 3.0 * plane_mean(t.light_diffuse, n);
+		double bs = 0.0, bd = 0.0;
+		for (int c = 0; c < 3; c++) {
+			bs += plane_mean(t.body_specular[c], n);
+			bd += plane_mean(t.body_diffuse[c], n);
+		}
+		double tot = ls + ld + bs + bd;
+		if (tot > 0.0) {
+			*light_spec = ls / tot;
+			*body_spec = bs / tot;
+			*diffuse = (ld + bd) / tot;
+		} else {
+			err = OGM_ERR_RANGE;
+		}
+	}
+	sample_truth_clear(&t);
+	return err;
 }
 
 int sample_eval(struct sample *s, const struct sample_geometry *g,

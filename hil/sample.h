@@ -89,4 +89,12 @@ void sample_truth_clear(struct sample_truth *t);
 int sample_eval(struct sample *s, const struct sample_geometry *g,
                 struct sample_truth *t);
 
+/* Table 2 from truth: at geometry g, the shares of light-colour and
+ * body-colour specular in the total reflectance, as ratios of the
+ * all-pixel means of the channel sums (a grey component counts 3 times).
+ * Also the diffuse share (1 - the two). OGM_OK or an error. */
+int sample_shares(struct sample *s, const struct sample_geometry *g, int width,
+                  int height, double *light_spec, double *body_spec,
+                  double *diffuse);
+
 #endif /* HIL_SAMPLE_H */

@@ -193,10 +193,11 @@ static double plane_mean(const float *p, size_t n)
 	return n ? s / (double)n : 0.0;
 }
 
-/* Write planes (1 = Y, 3 = RGB) of a truth image to path. */
+/* Write planes (1 = Y, 3 = RGB) of a truth image to path; a direction
+ * (theta >= 0) for the specular files, none for the diffuse ones. */
 static int write_planes(const char *path, int w, int h, const float *const *p,
-                        int nch, double theta, double phi, char *msg,
-                        size_t len)
+                        int nch, double theta, double phi, const char *quantity,
+                        char *msg, size_t len)
 {
 	static const char *const rgb[] = {"R", "G", "B"};
 	static const char *const y[] = {"Y"};
@@ -208,9 +209,23 @@ static int write_planes(const char *path, int w, int h, const float *const *p,
 	for (int c = 0; c < nch; c++)
 		memcpy(ogm_exr_plane(img, nch == 3 ? rgb[c] : y[0]), p[c],
 		       n * sizeof(float));
-	int err = ogm_exr_set_standard(img, theta, phi, "reflectance factor");
+	int err;
+	if (theta >= 0.0) {
+		err = ogm_exr_set_standard(img, theta, phi,
+		                           "reflectance factor");
+	} else {
+		err = ogm_exr_set_string(img, OGM_EXR_ATTR_UNITS,
+		                         "reflectance factor");
+		if (!err)
+			err = ogm_exr_set_chroma(img, &ogm_exr_chroma_rec709);
+		if (!err)
+			err = ogm_exr_set_string(img, OGM_EXR_ATTR_SOFTWARE,
+			                         "ogm " OGM_VERSION
+			                         " (build " OGM_VERSION_BUILD
+			                         ")");
+	}
 	if (!err)
-		err = ogm_exr_set_string(img, "ogmTruth", "exact");
+		err = ogm_exr_set_string(img, OGM_EXR_ATTR_QUANTITY, quantity);
 	if (!err)
 		err = ogm_exr_write(img, path);
 	if (err)
@@ -295,14 +310,17 @@ int truth_write(const struct truth_opts *o, char *msg, size_t len)
 		err = join(path, sizeof(path), o->out, "body_specular",
 		           dirs[d].file);
 		if (!err)
-			err = write_planes(path, w, h, bs, 3, g.theta_i_deg,
-			                   g.phi_i_deg, msg, len);
+			err = write_planes(
+			        path, w, h, bs, 3, g.theta_i_deg, g.phi_i_deg,
+			        "ground truth: body-colour specular", msg, len);
 		if (!err)
 			err = join(path, sizeof(path), o->out, "light_specular",
 			           dirs[d].file);
 		if (!err)
-			err = write_planes(path, w, h, ls, 1, g.theta_i_deg,
-			                   g.phi_i_deg, msg, len);
+			err = write_planes(
+			        path, w, h, ls, 1, g.theta_i_deg, g.phi_i_deg,
+			        "ground truth: light-colour specular", msg,
+			        len);
 		if (err)
 			goto out;
 		for (int c = 0; c < 3; c++)
@@ -317,12 +335,16 @@ int truth_write(const struct truth_opts *o, char *msg, size_t len)
 	const float *ld[1] = {t.light_diffuse};
 	err = join(path, sizeof(path), o->out, "body_diffuse.exr", NULL);
 	if (!err)
-		err = write_planes(path, w, h, bd, 3, NAN, NAN, msg, len);
+		err = write_planes(path, w, h, bd, 3, -1.0, 0.0,
+		                   "ground truth: body-colour diffuse", msg,
+		                   len);
 	if (!err)
 		err = join(path, sizeof(path), o->out, "light_diffuse.exr",
 		           NULL);
 	if (!err)
-		err = write_planes(path, w, h, ld, 1, NAN, NAN, msg, len);
+		err = write_planes(path, w, h, ld, 1, -1.0, 0.0,
+		                   "ground truth: light-colour diffuse", msg,
+		                   len);
 	if (err)
 		goto out;
 
@@ -361,39 +383,6 @@ out:
 	sample_truth_clear(&t);
 	sample_free(s);
 	dirs_free(dirs, ndirs);
-	return err;
-}
-
-int truth_shares(struct sample *s, const struct sample_geometry *g, int width,
-                 int height, double *light_spec, double *body_spec,
-                 double *diffuse)
-{
-	if (!s || !g || !light_spec || !body_spec || !diffuse)
-		return OGM_ERR_INVAL;
-	struct sample_truth t;
-	int err = sample_truth_init(&t, width, height);
-	if (err)
-		return err;
-	err = sample_eval(s, g, &t);
-	if (!err) {
-		size_t n = (size_t)width * (size_t)height;
-		double ls = 3.0 * plane_mean(t.light_specular, n);
-		double ld = 3.0 * plane_mean(t.light_diffuse, n);
-		double bs = 0.0, bd = 0.0;
-		for (int c = 0; c < 3; c++) {
-			bs += plane_mean(t.body_specular[c], n);
-			bd += plane_mean(t.body_diffuse[c], n);
-		}
-		double tot = ls + ld + bs + bd;
-		if (tot > 0.0) {
-			*light_spec = ls / tot;
-			*body_spec = bs / tot;
-			*diffuse = (ld + bd) / tot;
-		} else {
-			err = OGM_ERR_RANGE;
-		}
-	}
-	sample_truth_clear(&t);
 	return err;
 }
 
@@ -436,7 +425,7 @@ static int print_shares(const char *name, const struct truth_opts *o, double lt,
 	struct sample_geometry g = {lt, lp, o->theta_c_deg, o->phi_c_deg,
 	                            o->stage_deg};
 	double ls, bs, df;
-	int err = truth_shares(s, &g, o->width, o->height, &ls, &bs, &df);
+	int err = sample_shares(s, &g, o->width, o->height, &ls, &bs, &df);
 	sample_free(s);
 	if (err) {
 		fprintf(stderr, "ogm-sim truth: %s: %s\n", name,

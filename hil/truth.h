@@ -37,14 +37,6 @@ void truth_opts_default(struct truth_opts *o);
  * NULL) receives a one-line reason. */
 int truth_write(const struct truth_opts *o, char *errmsg, size_t errlen);
 
-/* Table 2 from truth: at geometry g, the shares of light-colour and
- * body-colour specular in the total reflectance, as ratios of the
- * all-pixel means of the channel sums (a grey component counts 3 times).
- * Also the diffuse share (1 - the two). OGM_OK or an error. */
-int truth_shares(struct sample *s, const struct sample_geometry *g, int width,
-                 int height, double *light_spec, double *body_spec,
-                 double *diffuse);
-
 /* `ogm-sim truth ...` (argv[0] = "truth"): see truth_usage text; prints
  * Table 2 shares with --shares. Returns a process exit status. */
 int truth_main(int argc, char **argv);

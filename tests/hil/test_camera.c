@@ -318,21 +318,22 @@ static void test_stage(void)
 			differ++;
 	/* texel boundaries may round differently: allow a few pixels */
 	CHECK(differ < N / 200);
-	/* at (50, 90) the warp's fibre cone passes through the camera at
-	 * stage 0 and misses it by ~25 deg at stage 90 */
-	struct sample_geometry g2 = {50, 90, 15, 0, 0};
-	struct sample_geometry g3 = {50, 90, 15, 0, 90};
+	/* at (50, 180), in the plane of the camera, the fibre cone of
+	 * threads across that plane (the warp at stage 90) reaches the
+	 * camera; the warp at stage 0 runs in the plane and does not */
+	struct sample_geometry g2 = {50, 180, 15, 0, 0};
+	struct sample_geometry g3 = {50, 180, 15, 0, 90};
 	CHECK_EQ(sample_eval(silk, &g2, &a), OGM_OK);
 	CHECK_EQ(sample_eval(silk, &g3, &b), OGM_OK);
 	double la = mean_plane(a.light_specular),
 	       lb = mean_plane(b.light_specular);
 	double ba = mean_plane(a.body_specular[2]),
 	       bb = mean_plane(b.body_specular[2]);
-	printf("  silk at (50,90): ls stage 0 %.4f, stage 90 %.4f; bs %.4f, "
-	       "%.4f\n",
+	printf("  silk at (50,180): ls stage 0 %.4f, stage 90 %.4f; bs "
+	       "%.4f, %.4f\n",
 	       la, lb, ba, bb);
-	CHECK(la > 5.0 * lb);
-	CHECK(ba > 2.0 * bb);
+	CHECK(lb > 5.0 * la);
+	CHECK(bb > 3.0 * ba);
 	/* the white plate does not care */
 	struct sample *white = sample_new("white", 4);
 	CHECK_EQ(sample_eval(white, &g3, &b), OGM_OK);
