@@ -1,0 +1,857 @@
+/* test_separate.c - `ogm separate` against an independent in-memory
+ * reference, edge cases and bad input.
+ *
+ *   test_separate reference   random data, several sizes and N, all options
+ *   test_separate edge        N = 1, constant (sd = 0) and all-zero pixels
+ *   test_separate bad [OGM]   every bad input: exact code, nothing written;
+ *                             with the ogm binary: its exit statuses
+ *
+ * The reference below is written from method.md / docs/separation.md
+ * without the library's code: whole arrays per pixel, two-pass mean and
+ * sd, qsort medians, and a brute-force enumeration of the nonnegative
+ * two-colour least-squares candidates.
+ */
+#include <dirent.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <jansson.h>
+
+#include "dataset.h"
+#include "exr.h"
+#include "ogm_err.h"
+#include "separate.h"
+
+static int failures;
+
+#define CHECK(cond)                                                            \
+	do {                                                                   \
+		if (!(cond)) {                                                 \
+			fprintf(stderr, "%s:%d: CHECK(%s) failed\n", __FILE__, \
+			        __LINE__, #cond);                              \
+			failures++;                                            \
+		}                                                              \
+	} while (0)
+#define CHECK_EQ(a, b)                                                         \
+	do {                                                                   \
+		long long a_ = (long long)(a), b_ = (long long)(b);            \
+		if (a_ != b_) {                                                \
+			fprintf(stderr, "%s:%d: %s = %lld, expected %lld\n",   \
+			        __FILE__, __LINE__, #a, a_, b_);               \
+			failures++;                                            \
+		}                                                              \
+	} while (0)
+
+static char root[256];
+static unsigned long long rng = 88172645463325252ULL;
+
+static double urand(void)
+{
+	rng ^= rng << 13;
+	rng ^= rng >> 7;
+	rng ^= rng << 17;
+	return (double)(rng >> 11) / 9007199254740992.0;
+}
+
+/* ---- building an import dataset in memory and on disk ---- */
+
+struct set {
+	int w, h, n;
+	float *v; /* n * w * h * 3: v[((d * h + y) * w + x) * 3 + c] */
+	double *theta, *phi;
+};
+
+static float *px(struct set *s, int d, size_t i)
+{
+	return s->v + ((size_t)d * (size_t)s->w * (size_t)s->h + i) * 3;
+}
+
+static void set_init(struct set *s, int w, int h, int n)
+{
+	s->w = w;
+	s->h = h;
+	s->n = n;
+	s->v = calloc((size_t)n * (size_t)w * (size_t)h * 3, sizeof(float));
+	s->theta = calloc((size_t)n, sizeof(double));
+	s->phi = calloc((size_t)n, sizeof(double));
+	for (int d = 0; d < n; d++) {
+		s->theta[d] = d % 81;
+		s->phi[d] = 45.0 * (d / 81);
+	}
+}
+
+static void set_free(struct set *s)
+{
+	free(s->v);
+	free(s->theta);
+	free(s->phi);
+}
+
+/* Reflectance-like data: per pixel a body colour and diffuse level, a
+ * grey diffuse part, specular spikes in some directions (grey and
+ * coloured), and noise. */
+static void fill_random(struct set *s)
+{
+	size_t np = (size_t)s->w * (size_t)s->h;
+	for (size_t i = 0; i < np; i++) {
+		double col[3] = {urand(), urand(), urand()};
+		double bd = 0.3 * urand(), ld = 0.05 * urand();
+		for (int d = 0; d < s->n; d++) {
+			float *p = px(s, d, i);
+			double ls = urand() < 0.2 ? 2.0 * urand() : 0;
+			double bs = urand() < 0.2 ? 3.0 * urand() : 0;
+			for (int c = 0; c < 3; c++)
+				p[c] = (float)(ld + ls + (bd + bs) * col[c] +
+				               0.02 * (urand() - 0.5));
+		}
+	}
+}
+
+static void mkpath(char *buf, size_t len, const char *a, const char *b)
+{
+	snprintf(buf, len, "%s/%s", a, b);
+}
+
+static int write_set(const struct set *s, const char *dir)
+{
+	char p[512];
+	const char **files = calloc((size_t)s->n, sizeof(*files));
+	char(*names)[32] = calloc((size_t)s->n, 32);
+	size_t np = (size_t)s->w * (size_t)s->h;
+	int err = OGM_OK;
+
+	mkdir(dir, 0755);
+	for (int d = 0; d < s->n && !err; d++) {
+		struct ogm_exr *img = ogm_exr_new_rgb(s->w, s->h);
+		ogm_dataset_filename(names[d], 32, s->theta[d], s->phi[d]);
+		files[d] = names[d];
+		for (size_t i = 0; i < np; i++)
+			for (int c = 0; c < 3; c++)
+				ogm_exr_plane(img, c == 0   ? "R"
+				                   : c == 1 ? "G"
+				                            : "B")[i] =
+				        s->v[((size_t)d * np + i) * 3 + c];
+		mkpath(p, sizeof(p), dir, names[d]);
+		err = ogm_exr_write(img, p);
+		ogm_exr_free(img);
+	}
+	if (!err)
+		err = ogm_dataset_write_csv(dir, s->theta, s->phi, files, s->n);
+	free(files);
+	free(names);
+	return err;
+}
+
+/* ---- the reference ---- */
+
+struct ref {
+	float *ld, *bd; /* np, np*3 */
+	float *ls, *bs; /* n*np, n*np*3 */
+	double mean[4]; /* ld, bd mean over RGB, ls, bs mean over RGB */
+};
+
+static int cmp_double(const void *a, const void *b)
+{
+	double x = *(const double *)a, y = *(const double *)b;
+	return x < y ? -1 : x > y;
+}
+
+static double ref_median(const double *s, int n)
+{
+	double *t = malloc((size_t)n * sizeof(double)), m;
+	memcpy(t, s, (size_t)n * sizeof(double));
+	qsort(t, (size_t)n, sizeof(double), cmp_double);
+	m = n % 2 ? t[n / 2] : 0.5 * (t[n / 2 - 1] + t[n / 2]);
+	free(t);
+	return m;
+}
+
+static double ref_threshold(const struct ogm_separate_opts *o, const double *s,
+                            int n)
+{
+	if (o->threshold == OGM_SEPARATE_MEDIAN_MAD) {
+		double m = ref_median(s, n), *dev = malloc((size_t)n * 8), mad;
+		for (int d = 0; d < n; d++)
+			dev[d] = fabs(s[d] - m);
+		mad = ref_median(dev, n);
+		free(dev);
+		return m + o->k * 1.482602218505602 * mad;
+	}
+	double mu = 0, var = 0;
+	for (int d = 0; d < n; d++)
+		mu += s[d];
+	mu /= n;
+	for (int d = 0; d < n; d++)
+		var += (s[d] - mu) * (s[d] - mu);
+	return mu + o->k * sqrt(var / n);
+}
+
+/* Nonnegative fit v ~ a (1,1,1) + b c by enumerating the candidates. */
+static void ref_dichromatic(const double c[3], const double v[3], double *a,
+                            double *b)
+{
+	double best = INFINITY, cand[4][2];
+	double s11 = 3, s12 = c[0] + c[1] + c[2];
+	double s22 = c[0] * c[0] + c[1] * c[1] + c[2] * c[2];
+	double r1 = v[0] + v[1] + v[2];
+	double r2 = c[0] * v[0] + c[1] * v[1] + c[2] * v[2];
+	double det = s11 * s22 - s12 * s12;
+	int nc = 0;
+
+	if (c[0] == 0 && c[1] == 0 && c[2] == 0) {
+		*a = r1 / 3;
+		*b = 0;
+		return;
+	}
+	if (det > 0) {
+		cand[nc][0] = (s22 * r1 - s12 * r2) / det;
+		cand[nc][1] = (s11 * r2 - s12 * r1) / det;
+		nc++;
+	}
+	cand[nc][0] = r1 / 3 > 0 ? r1 / 3 : 0;
+	cand[nc++][1] = 0;
+	cand[nc][0] = 0;
+	cand[nc++][1] = r2 / s22 > 0 ? r2 / s22 : 0;
+	for (int k = 0; k < nc; k++) {
+		double e = 0;
+		if (cand[k][0] < 0 || cand[k][1] < 0)
+			continue;
+		for (int i = 0; i < 3; i++) {
+			double r = v[i] - cand[k][0] - cand[k][1] * c[i];
+			e += r * r;
+		}
+		if (k == 0 && det > 0) {
+			/* the interior optimum, when feasible, is the answer */
+			*a = cand[k][0];
+			*b = cand[k][1];
+			return;
+		}
+		if (e < best) {
+			best = e;
+			*a = cand[k][0];
+			*b = cand[k][1];
+		}
+	}
+}
+
+static void ref_split(const struct ogm_separate_opts *o, const double c[3],
+                      const double v[3], double *g, double b[3])
+{
+	if (o->split == OGM_SEPARATE_DICHROMATIC) {
+		double a = 0, w = 0;
+		ref_dichromatic(c, v, &a, &w);
+		*g = a;
+		for (int i = 0; i < 3; i++)
+			b[i] = w * c[i];
+	} else {
+		*g = fmin(v[0], fmin(v[1], v[2]));
+		for (int i = 0; i < 3; i++)
+			b[i] = v[i] - *g;
+	}
+}
+
+static void ref_run(const struct ogm_separate_opts *o, struct set *s,
+                    struct ref *r)
+{
+	size_t np = (size_t)s->w * (size_t)s->h;
+	int n = s->n;
+	double *sl = malloc((size_t)n * 8), *sb = malloc((size_t)n * 8);
+	double *g = malloc((size_t)n * 8), *b = malloc((size_t)n * 24);
+
+	r->ld = calloc(np, sizeof(float));
+	r->bd = calloc(np * 3, sizeof(float));
+	r->ls = calloc(np * (size_t)n, sizeof(float));
+	r->bs = calloc(np * 3 * (size_t)n, sizeof(float));
+	memset(r->mean, 0, sizeof(r->mean));
+	for (size_t i = 0; i < np; i++) {
+		double c[3] = {0, 0, 0}, tl, tb, dl = 0, db[3] = {0, 0, 0};
+		int nl = 0, nb = 0;
+		if (o->split == OGM_SEPARATE_DICHROMATIC) {
+			double m[3] = {0, 0, 0}, t, sum = 0, dot, cc = 0;
+			int nd = 0;
+			for (int d = 0; d < n; d++) {
+				float *p = px(s, d, i);
+				sl[d] = (double)p[0] + p[1] + p[2];
+			}
+			t = ref_threshold(o, sl, n);
+			for (int d = 0; d < n; d++)
+				if (sl[d] < t)
+					nd++;
+			for (int d = 0; d < n; d++) {
+				float *p = px(s, d, i);
+				if (nd && !(sl[d] < t))
+					continue;
+				for (int k = 0; k < 3; k++)
+					m[k] += p[k];
+			}
+			for (int k = 0; k < 3; k++) {
+				m[k] = m[k] > 0 ? m[k] : 0;
+				sum += m[k];
+			}
+			if (sum > 0) {
+				for (int k = 0; k < 3; k++) {
+					c[k] = m[k] / sum;
+					cc += c[k] * c[k];
+				}
+				dot = c[0] + c[1] + c[2];
+				if (1 - dot * dot / (3 * cc) < o->grey_tol)
+					c[0] = c[1] = c[2] = 0;
+			}
+		}
+		for (int d = 0; d < n; d++) {
+			float *p = px(s, d, i);
+			double v[3] = {p[0], p[1], p[2]};
+			ref_split(o, c, v, &g[d], &b[3 * d]);
+			sl[d] = 3 * g[d];
+			sb[d] = b[3 * d] + b[3 * d + 1] + b[3 * d + 2];
+		}
+		tl = ref_threshold(o, sl, n);
+		tb = ref_threshold(o, sb, n);
+		for (int d = 0; d < n; d++) {
+			if (sl[d] < tl) {
+				dl += g[d];
+				nl++;
+			}
+			if (sb[d] < tb) {
+				for (int k = 0; k < 3; k++)
+					db[k] += b[3 * d + k];
+				nb++;
+			}
+		}
+		int all_l = !nl, all_b = !nb;
+		if (all_l) /* D empty -> all */
+			for (int d = 0; d < n; d++, nl++)
+				dl += g[d];
+		if (all_b)
+			for (int d = 0; d < n; d++, nb++)
+				for (int k = 0; k < 3; k++)
+					db[k] += b[3 * d + k];
+		dl /= nl;
+		r->ld[i] = (float)dl;
+		r->mean[0] += (float)dl;
+		for (int k = 0; k < 3; k++) {
+			db[k] /= nb;
+			r->bd[3 * i + k] = (float)db[k];
+			r->mean[1] += (float)db[k] / 3.0;
+		}
+		for (int d = 0; d < n; d++) {
+			size_t j = (size_t)d * np + i;
+			/* specular only for d not in D */
+			if (!all_l && !(sl[d] < tl))
+				r->ls[j] = (float)fmax(0, g[d] - (float)dl);
+			if (!all_b && !(sb[d] < tb))
+				for (int k = 0; k < 3; k++)
+					r->bs[3 * j + k] = (float)fmax(
+					        0, b[3 * d + k] - (float)db[k]);
+			r->mean[2] += r->ls[j];
+			for (int k = 0; k < 3; k++)
+				r->mean[3] += r->bs[3 * j + k] / 3.0;
+		}
+	}
+	r->mean[0] /= (double)np;
+	r->mean[1] /= (double)np;
+	r->mean[2] /= (double)np * n;
+	r->mean[3] /= (double)np * n;
+	free(sl);
+	free(sb);
+	free(g);
+	free(b);
+}
+
+static void ref_free(struct ref *r)
+{
+	free(r->ld);
+	free(r->bd);
+	free(r->ls);
+	free(r->bs);
+}
+
+/* ---- comparing ---- */
+
+static double worst;
+
+static int close_rel(double a, double b)
+{
+	double d = fabs(a - b), m = fmax(fabs(a), fabs(b));
+	double rel = m > 1e-6 ? d / m : d / 1e-6;
+	if (rel > worst)
+		worst = rel;
+	return rel <= 1e-6;
+}
+
+/* Compares one output EXR with reference planes (interleaved nch). */
+static int compare_exr(const char *path, const float *want, int nch, size_t np)
+{
+	static const char *const rgb[] = {"R", "G", "B"};
+	struct ogm_exr *img = NULL;
+	int bad = 0;
+
+	if (ogm_exr_read(path, &img)) {
+		fprintf(stderr, "cannot read %s: %s\n", path, ogm_exr_errmsg());
+		return 1;
+	}
+	for (int c = 0; c < nch; c++) {
+		const float *p = ogm_exr_plane(img, nch == 1 ? "Y" : rgb[c]);
+		if (!p) {
+			bad++;
+			break;
+		}
+		for (size_t i = 0; i < np; i++)
+			if (!close_rel(p[i],
+			               want[i * (size_t)nch + (size_t)c])) {
+				if (bad < 3)
+					fprintf(stderr,
+					        "%s: %s[%zu] = %.9g, reference "
+					        "%.9g\n",
+					        path, nch == 1 ? "Y" : rgb[c],
+					        i, p[i],
+					        want[i * (size_t)nch +
+					             (size_t)c]);
+				bad++;
+			}
+	}
+	ogm_exr_free(img);
+	return bad;
+}
+
+static void compare_all(const struct set *s, const struct ref *r,
+                        const char *out)
+{
+	size_t np = (size_t)s->w * (size_t)s->h;
+	char p[512], name[32];
+	json_t *sum;
+	json_error_t je;
+
+	mkpath(p, sizeof(p), out, "light_diffuse.exr");
+	CHECK_EQ(compare_exr(p, r->ld, 1, np), 0);
+	mkpath(p, sizeof(p), out, "body_diffuse.exr");
+	CHECK_EQ(compare_exr(p, r->bd, 3, np), 0);
+	for (int d = 0; d < s->n; d++) {
+		ogm_dataset_filename(name, sizeof(name), s->theta[d],
+		                     s->phi[d]);
+		snprintf(p, sizeof(p), "%s/light_specular/%s", out, name);
+		CHECK_EQ(compare_exr(p, r->ls + (size_t)d * np, 1, np), 0);
+		snprintf(p, sizeof(p), "%s/body_specular/%s", out, name);
+		CHECK_EQ(compare_exr(p, r->bs + (size_t)d * np * 3, 3, np), 0);
+	}
+	mkpath(p, sizeof(p), out, "summary.json");
+	sum = json_load_file(p, 0, &je);
+	CHECK(sum != NULL);
+	if (sum) {
+		json_t *m = json_object_get(sum, "mean");
+		double bd = 0, bs = 0;
+		for (int k = 0; k < 3; k++) {
+			bd += json_real_value(json_array_get(
+			              json_object_get(m, "body_diffuse"), k)) /
+			      3;
+			bs += json_real_value(json_array_get(
+			              json_object_get(m, "body_specular"), k)) /
+			      3;
+		}
+		CHECK(fabs(json_real_value(
+		                   json_object_get(m, "light_diffuse")) -
+		           r->mean[0]) <= 1e-6 * (fabs(r->mean[0]) + 1e-9));
+		CHECK(fabs(bd - r->mean[1]) <=
+		      1e-6 * (fabs(r->mean[1]) + 1e-9));
+		CHECK(fabs(json_real_value(
+		                   json_object_get(m, "light_specular")) -
+		           r->mean[2]) <= 1e-6 * (fabs(r->mean[2]) + 1e-9));
+		CHECK(fabs(bs - r->mean[3]) <=
+		      1e-6 * (fabs(r->mean[3]) + 1e-9));
+		CHECK_EQ(json_integer_value(json_object_get(
+		                 json_object_get(sum, "input"), "directions")),
+		         s->n);
+		CHECK(json_string_value(json_object_get(
+		              json_object_get(sum, "software"), "version")) !=
+		      NULL);
+		json_decref(sum);
+	}
+}
+
+static void rm_rf(const char *p)
+{
+	char cmd[600];
+	snprintf(cmd, sizeof(cmd), "rm -rf '%s'", p);
+	if (system(cmd) != 0)
+		failures++;
+}
+
+static int run(const struct ogm_separate_opts *o, const char *in,
+               const char *out)
+{
+	char msg[1024];
+	int err = ogm_separate_run(in, out, o, msg, sizeof(msg));
+	if (err)
+		fprintf(stderr, "  (separate: %s [%s])\n", msg,
+		        ogm_errname(err));
+	return err;
+}
+
+static void check_case(const char *label, struct set *s,
+                       const struct ogm_separate_opts *o)
+{
+	char in[300], out[300];
+	struct ref r;
+
+	snprintf(in, sizeof(in), "%s/in-%s", root, label);
+	snprintf(out, sizeof(out), "%s/out-%s", root, label);
+	CHECK_EQ(write_set(s, in), OGM_OK);
+	worst = 0;
+	CHECK_EQ(run(o, in, out), OGM_OK);
+	ref_run(o, s, &r);
+	compare_all(s, &r, out);
+	printf("  %-28s %3dx%-3d N=%-3d worst rel diff %.2g\n", label, s->w,
+	       s->h, s->n, worst);
+	ref_free(&r);
+	rm_rf(in);
+	rm_rf(out);
+}
+
+static void test_reference(void)
+{
+	static const int sizes[][3] = {
+	        {1, 1, 2}, {7, 5, 3}, {16, 9, 20}, {33, 17, 64}, {20, 40, 7}};
+	struct ogm_separate_opts o;
+
+	for (size_t k = 0; k < sizeof(sizes) / sizeof(*sizes); k++) {
+		struct set s;
+		char label[64];
+		set_init(&s, sizes[k][0], sizes[k][1], sizes[k][2]);
+		fill_random(&s);
+		for (int variant = 0; variant < 5; variant++) {
+			ogm_separate_opts_default(&o);
+			o.threads = 1 + (int)(k % 3);
+			if (variant == 1)
+				o.split = OGM_SEPARATE_DICHROMATIC;
+			if (variant == 2) {
+				o.threshold = OGM_SEPARATE_MEDIAN_MAD;
+				o.k = 3;
+				o.mem_budget = 1; /* one row per band */
+			}
+			if (variant == 3) {
+				o.split = OGM_SEPARATE_DICHROMATIC;
+				o.threshold = OGM_SEPARATE_MEDIAN_MAD;
+				o.k = 2;
+			}
+			if (variant == 4)
+				o.k = 0.5;
+			snprintf(label, sizeof(label), "%s/%s/k%g-%zu",
+			         ogm_separate_split_name(o.split),
+			         ogm_separate_threshold_name(o.threshold), o.k,
+			         k);
+			for (char *c = label; *c; c++)
+				if (*c == '/')
+					*c = '_';
+			check_case(label, &s, &o);
+		}
+		set_free(&s);
+	}
+}
+
+/* ---- edge cases ---- */
+
+static float read_px(const char *path, const char *ch, size_t i)
+{
+	struct ogm_exr *img = NULL;
+	float v = NAN;
+	if (ogm_exr_read(path, &img) == OGM_OK && ogm_exr_plane(img, ch))
+		v = ogm_exr_plane(img, ch)[i];
+	ogm_exr_free(img);
+	return v;
+}
+
+static void test_edge(void)
+{
+	struct ogm_separate_opts o;
+	struct set s;
+	char in[300], out[300], p[400];
+
+	/* one direction: sd = 0, D empty -> all: diffuse = the sample */
+	set_init(&s, 4, 3, 1);
+	fill_random(&s);
+	for (int split = 0; split < 2; split++) {
+		ogm_separate_opts_default(&o);
+		o.split =
+		        split ? OGM_SEPARATE_DICHROMATIC : OGM_SEPARATE_MINRGB;
+		check_case(split ? "one-direction-dichromatic"
+		                 : "one-direction",
+		           &s, &o);
+	}
+	snprintf(in, sizeof(in), "%s/in-one", root);
+	snprintf(out, sizeof(out), "%s/out-one", root);
+	write_set(&s, in);
+	ogm_separate_opts_default(&o);
+	CHECK_EQ(run(&o, in, out), OGM_OK);
+	snprintf(p, sizeof(p), "%s/light_diffuse.exr", out);
+	{
+		float *v = px(&s, 0, 5);
+		float m = fminf(v[0], fminf(v[1], v[2]));
+		CHECK(read_px(p, "Y", 5) == m);
+		snprintf(p, sizeof(p), "%s/body_diffuse.exr", out);
+		CHECK(read_px(p, "G", 5) == (float)((double)v[1] - m));
+		snprintf(p, sizeof(p), "%s/light_specular/t000_p000.exr", out);
+		CHECK(read_px(p, "Y", 5) == 0.0f);
+	}
+	rm_rf(in);
+	rm_rf(out);
+	set_free(&s);
+
+	/* a constant pixel (sd = 0) and an all-zero pixel among others */
+	set_init(&s, 5, 4, 12);
+	fill_random(&s);
+	for (int d = 0; d < s.n; d++) {
+		float *c = px(&s, d, 7), *z = px(&s, d, 13);
+		c[0] = 0.7f;
+		c[1] = 0.35f;
+		c[2] = 0.1f;
+		z[0] = z[1] = z[2] = 0;
+	}
+	for (int variant = 0; variant < 3; variant++) {
+		ogm_separate_opts_default(&o);
+		if (variant == 1)
+			o.split = OGM_SEPARATE_DICHROMATIC;
+		if (variant == 2)
+			o.threshold = OGM_SEPARATE_MEDIAN_MAD;
+		check_case(variant == 0   ? "constant+zero"
+		           : variant == 1 ? "constant+zero-dichromatic"
+		                          : "constant+zero-median",
+		           &s, &o);
+	}
+	snprintf(in, sizeof(in), "%s/in-const", root);
+	snprintf(out, sizeof(out), "%s/out-const", root);
+	write_set(&s, in);
+	ogm_separate_opts_default(&o);
+	CHECK_EQ(run(&o, in, out), OGM_OK);
+	snprintf(p, sizeof(p), "%s/light_diffuse.exr", out);
+	CHECK(read_px(p, "Y", 7) == 0.1f);
+	CHECK(read_px(p, "Y", 13) == 0.0f);
+	snprintf(p, sizeof(p), "%s/body_diffuse.exr", out);
+	CHECK(read_px(p, "R", 7) == (float)(0.7f - 0.1f));
+	CHECK(read_px(p, "B", 7) == 0.0f);
+	CHECK(read_px(p, "G", 13) == 0.0f);
+	for (int d = 0; d < s.n; d++) {
+		char name[32];
+		ogm_dataset_filename(name, sizeof(name), s.theta[d], s.phi[d]);
+		snprintf(p, sizeof(p), "%s/body_specular/%s", out, name);
+		CHECK(read_px(p, "R", 7) == 0.0f &&
+		      read_px(p, "R", 13) == 0.0f);
+		snprintf(p, sizeof(p), "%s/light_specular/%s", out, name);
+		CHECK(read_px(p, "Y", 7) == 0.0f &&
+		      read_px(p, "Y", 13) == 0.0f);
+	}
+	/* dichromatic on the constant pixel: body colour = its colour, so
+	 * it is all body colour */
+	rm_rf(out);
+	o.split = OGM_SEPARATE_DICHROMATIC;
+	CHECK_EQ(run(&o, in, out), OGM_OK);
+	snprintf(p, sizeof(p), "%s/light_diffuse.exr", out);
+	CHECK(fabsf(read_px(p, "Y", 7)) < 1e-7f);
+	snprintf(p, sizeof(p), "%s/body_diffuse.exr", out);
+	CHECK(fabsf(read_px(p, "B", 7) - 0.1f) < 1e-6f);
+	rm_rf(in);
+	rm_rf(out);
+	set_free(&s);
+}
+
+/* ---- bad input ---- */
+
+static int count_entries(const char *dir)
+{
+	DIR *d = opendir(dir);
+	struct dirent *e;
+	int n = 0;
+	if (!d)
+		return -1;
+	while ((e = readdir(d)))
+		if (e->d_name[0] != '.')
+			n++;
+	closedir(d);
+	return n;
+}
+
+/* Runs separate on IN, expecting ERR and no output at all. */
+static void expect_fail(const char *label, const char *in, int err,
+                        const char *needle)
+{
+	struct ogm_separate_opts o;
+	char out[300], msg[1024];
+	int before = count_entries(root), got;
+
+	ogm_separate_opts_default(&o);
+	snprintf(out, sizeof(out), "%s/out-bad", root);
+	got = ogm_separate_run(in, out, &o, msg, sizeof(msg));
+	if (got != err || (needle && !strstr(msg, needle))) {
+		fprintf(stderr, "%s: got %s '%s', expected %s with '%s'\n",
+		        label, ogm_errname(got), msg, ogm_errname(err),
+		        needle ? needle : "");
+		failures++;
+	} else {
+		printf("  %-22s -> %s: %s\n", label, ogm_errname(got), msg);
+	}
+	CHECK(access(out, F_OK) != 0);         /* nothing at OUT */
+	CHECK_EQ(count_entries(root), before); /* no temp dir left */
+}
+
+static void write_csv_text(const char *dir, const char *text)
+{
+	char p[400];
+	FILE *f;
+	snprintf(p, sizeof(p), "%s/directions.csv", dir);
+	f = fopen(p, "w");
+	fputs(text, f);
+	fclose(f);
+}
+
+static void test_bad(const char *ogm)
+{
+	struct set s;
+	char in[300], p[400], out[300];
+	struct ogm_exr *img;
+
+	set_init(&s, 6, 5, 4);
+	fill_random(&s);
+	snprintf(in, sizeof(in), "%s/in-bad", root);
+
+	/* missing file */
+	write_set(&s, in);
+	snprintf(p, sizeof(p), "%s/t002_p000.exr", in);
+	unlink(p);
+	expect_fail("missing file", in, OGM_ERR_NOT_FOUND, "line 4");
+	/* unreadable: a directory where a file should be */
+	mkdir(p, 0755);
+	expect_fail("unreadable file", in, OGM_ERR_IO, "t002_p000.exr");
+	rmdir(p);
+	/* not an EXR */
+	write_csv_text(in, "theta_deg,phi_deg,file\n0,0,t000_p000.exr\n"
+	                   "1,0,directions.csv\n");
+	expect_fail("not an EXR", in, OGM_ERR_FORMAT, "directions.csv");
+	rm_rf(in);
+
+	/* size mismatch */
+	write_set(&s, in);
+	img = ogm_exr_new_rgb(6, 4);
+	snprintf(p, sizeof(p), "%s/t003_p000.exr", in);
+	ogm_exr_write(img, p);
+	ogm_exr_free(img);
+	expect_fail("size mismatch", in, OGM_ERR_FORMAT, "6x4");
+	/* a channel missing */
+	img = ogm_exr_new(6, 5, (const char *const[]){"Y"}, 1);
+	ogm_exr_write(img, p);
+	ogm_exr_free(img);
+	expect_fail("no RGB", in, OGM_ERR_FORMAT, "'R'");
+	/* NaN in the last file: found in the first pass, before output */
+	img = ogm_exr_new_rgb(6, 5);
+	ogm_exr_plane(img, "G")[17] = NAN;
+	ogm_exr_write(img, p);
+	expect_fail("NaN pixel", in, OGM_ERR_RANGE, "x=5 y=2");
+	ogm_exr_plane(img, "G")[17] = INFINITY;
+	ogm_exr_write(img, p);
+	expect_fail("Inf pixel", in, OGM_ERR_RANGE, "infinite");
+	ogm_exr_free(img);
+	rm_rf(in);
+
+	/* truncated pixel data (header fine): found while decoding */
+	write_set(&s, in);
+	snprintf(p, sizeof(p), "%s/t003_p000.exr", in);
+	{
+		struct stat st;
+		stat(p, &st);
+		CHECK(truncate(p, st.st_size - 40) == 0);
+	}
+	expect_fail("truncated file", in, OGM_ERR_FORMAT, "t003_p000.exr");
+	rm_rf(in);
+
+	/* malformed CSV, with its line number */
+	write_set(&s, in);
+	write_csv_text(in, "theta_deg,phi_deg,file\n0,0,t000_p000.exr\n"
+	                   "1,zero,t001_p000.exr\n");
+	expect_fail("bad CSV number", in, OGM_ERR_PARSE, "directions.csv:3:");
+	write_csv_text(in, "theta,phi,file\n");
+	expect_fail("bad CSV header", in, OGM_ERR_PARSE, "directions.csv:1:");
+	write_csv_text(in, "theta_deg,phi_deg,file\n0,0,t000_p000.exr\n"
+	                   "0,0,t001_p000.exr\n");
+	expect_fail("duplicate direction", in, OGM_ERR_PARSE,
+	            "directions.csv:3:");
+	snprintf(p, sizeof(p), "%s/directions.csv", in);
+	unlink(p);
+	expect_fail("no directions.csv", in, OGM_ERR_NOT_FOUND, NULL);
+	expect_fail("no such IN", "/nonexistent/in", OGM_ERR_NOT_FOUND, NULL);
+	rm_rf(in);
+
+	/* OUT exists and is not empty: refused, left untouched */
+	write_set(&s, in);
+	snprintf(out, sizeof(out), "%s/out-full", root);
+	mkdir(out, 0755);
+	snprintf(p, sizeof(p), "%s/keep.txt", out);
+	write_csv_text(out, "x");
+	{
+		struct ogm_separate_opts o;
+		char msg[512];
+		ogm_separate_opts_default(&o);
+		CHECK_EQ(ogm_separate_run(in, out, &o, msg, sizeof(msg)),
+		         OGM_ERR_EXISTS);
+		CHECK_EQ(count_entries(out), 1);
+		/* an empty OUT is fine, --force replaces a full one */
+		o.overwrite = 1;
+		CHECK_EQ(ogm_separate_run(in, out, &o, msg, sizeof(msg)),
+		         OGM_OK);
+		CHECK_EQ(count_entries(out), 5);
+		rm_rf(out);
+		mkdir(out, 0755);
+		o.overwrite = 0;
+		CHECK_EQ(ogm_separate_run(in, out, &o, msg, sizeof(msg)),
+		         OGM_OK);
+		CHECK_EQ(count_entries(out), 5);
+		rm_rf(out);
+	}
+
+	/* the command line: exit statuses and the message */
+	if (ogm) {
+		char cmd[1200];
+		snprintf(cmd, sizeof(cmd),
+		         "%s separate --k x %s %s 2>/dev/null", ogm, in, out);
+		CHECK_EQ(WEXITSTATUS(system(cmd)), 2);
+		snprintf(cmd, sizeof(cmd), "%s separate %s 2>/dev/null", ogm,
+		         in);
+		CHECK_EQ(WEXITSTATUS(system(cmd)), 2);
+		snprintf(cmd, sizeof(cmd), "%s separate %s/nope %s 2>/dev/null",
+		         ogm, in, out);
+		CHECK_EQ(WEXITSTATUS(system(cmd)), 1);
+		CHECK(access(out, F_OK) != 0);
+		snprintf(cmd, sizeof(cmd),
+		         "%s -q separate --color-split dichromatic %s %s", ogm,
+		         in, out);
+		CHECK_EQ(WEXITSTATUS(system(cmd)), 0);
+		snprintf(p, sizeof(p), "%s/body_color.exr", out);
+		CHECK(access(p, F_OK) == 0);
+		rm_rf(out);
+	}
+	rm_rf(in);
+	set_free(&s);
+}
+
+int main(int argc, char **argv)
+{
+	const char *mode = argc > 1 ? argv[1] : "reference";
+
+	snprintf(root, sizeof(root), "/tmp/test_separate.XXXXXX");
+	if (!mkdtemp(root))
+		return 1;
+	if (!strcmp(mode, "reference"))
+		test_reference();
+	else if (!strcmp(mode, "edge"))
+		test_edge();
+	else if (!strcmp(mode, "bad"))
+		test_bad(argc > 2 ? argv[2] : NULL);
+	else
+		return 2;
+	if (!failures)
+		rm_rf(root);
+	printf("test_separate %s: %s (%d failures)\n", mode,
+	       failures ? "FAIL" : "ok", failures);
+	return failures ? 1 : 0;
+}
