@@ -229,8 +229,9 @@ static uint64_t timer_event(void)
 {
 	if (!armed)
 		return SIM_NO_EVENT;
-	uint64_t t = timer_at < now ? now : timer_at;
-	return t + late_next;
+	/* a timer armed in the past fires at once (as on the MCU) */
+	uint64_t t = timer_at + late_next;
+	return t < now ? now : t;
 }
 
 static uint64_t watchdog_event(void)

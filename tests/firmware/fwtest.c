@@ -81,6 +81,13 @@ static void plant_hook(void *ctx, enum board_pin pin, int level, uint64_t t)
 		fwt.ax[pin - BOARD_PIN_DIR0].dir_change = t;
 		return;
 	}
+	if (pin == BOARD_PIN_TRIGGER) {
+		fwt.trigger_t[level ? 0 : 1] = t;
+		fwt.triggers += level ? 1 : 0;
+		return;
+	}
+	if (pin == BOARD_PIN_SHUTTER)
+		fwt.shutter_out_t = t;
 	if (pin == BOARD_PIN_SHUTTER && !fwt.shutter_broken) {
 		fwt.shutter_target = level;
 		fwt.shutter_due = t + fwt.shutter_delay_us;
@@ -118,6 +125,11 @@ void fwt_init(void)
 		sim_pin_set(BOARD_PIN_HOME(i), switch_closed(&fwt.ax[i]));
 	ogm_link_host_init(&host, host_write, 0);
 	pump();
+}
+
+void fwt_reconnect(void)
+{
+	ogm_link_host_reset(&host);
 }
 
 size_t fwt_mark(void)

@@ -39,7 +39,10 @@ struct fwt {
 	int shutter_broken;        /* 1: sense never changes */
 	uint64_t shutter_due;      /* rig time the sense changes, 0 none */
 	int shutter_target;
-	uint64_t heartbeat_us; /* > 0: send a heartbeat this often */
+	uint64_t shutter_out_t; /* rig time of the last SHUTTER output edge */
+	uint64_t trigger_t[2];  /* rig time of the last TRIGGER rise, fall */
+	uint32_t triggers;      /* TRIGGER rising edges */
+	uint64_t heartbeat_us;  /* > 0: send a heartbeat this often */
 	uint64_t next_heartbeat;
 	struct ogm_msg ev[FWT_MAX_EVENTS]; /* events received, in order */
 	size_t nev;
@@ -80,6 +83,8 @@ void fwt_run_until(uint64_t t);
 /* Wait up to timeout_us for an event of this id received at index >=
  * *from; returns it (and *from after it) or NULL. */
 const struct ogm_msg *fwt_wait(uint8_t id, size_t *from, uint64_t timeout_us);
+/* The controller was reset: forget the link's sequence state. */
+void fwt_reconnect(void);
 /* Latest status (get_status). */
 struct ogm_msg_status fwt_status(void);
 /* Index of the next event to arrive. */

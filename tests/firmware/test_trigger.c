@@ -1,0 +1,167 @@
+/* test_trigger.c - camera trigger gating: never while moving, never before
+ * settle_us after the last step (held and fired exactly then), never with
+ * the shutter not sensed open; dark frames need it closed; pulse and level
+ * timing and the trigger_done timestamps */
+#include <string.h>
+
+#include "check.h"
+#include "fwtest.h"
+
+#define SETTLE 100000
+
+static int trigger(uint32_t token, uint8_t mode, uint32_t exp, uint8_t dark,
+                   struct ogm_msg_result *r)
+{
+	struct ogm_msg m;
+	memset(&m, 0, sizeof(m));
+	m.id = OGM_MSG_ID_trigger;
+	m.u.trigger.token = token;
+	m.u.trigger.mode = mode;
+	m.u.trigger.exposure_us = exp;
+	m.u.trigger.dark = dark;
+	return fwt_cmd(&m, r);
+}
+
+static void shutter(int open)
+{
+	struct ogm_msg m;
+	memset(&m, 0, sizeof(m));
+	m.id = OGM_MSG_ID_set_shutter;
+	m.u.set_shutter.open = (uint8_t)open;
+	CHECK_EQ(fwt_cmd(&m, NULL), OGM_OK);
+}
+
+static uint64_t last_step(void)
+{
+	uint64_t t = 0;
+	for (int i = 0; i < OGM_NAXES; i++)
+		if (fwt.ax[i].n && fwt.ax[i].t[fwt.ax[i].n - 1] > t)
+			t = fwt.ax[i].t[fwt.ax[i].n - 1];
+	return t;
+}
+
+static void test_gating(void)
+{
+	fwt_init();
+	fwt_configure(0, 0, SETTLE);
+	CHECK_EQ(fwt_home_all(), OGM_OK);
+	for (int i = 0; i < OGM_NAXES; i++)
+		fwt.ax[i].record = 1;
+	struct ogm_msg_result r;
+	/* bad arguments */
+	CHECK_EQ(trigger(1, 7, 1000, 0, &r), OGM_ERR_INVAL);
+	CHECK_EQ(trigger(1, OGM_TRIG_PULSE, 0, 0, &r), OGM_ERR_RANGE);
+	/* shutter closed */
+	CHECK_EQ(trigger(1, OGM_TRIG_PULSE, 1000, 0, &r), OGM_ERR_SHUTTER);
+	CHECK_EQ(r.detail, 0); /* sensed state */
+	/* commanded open but not sensed open yet (20 ms mechanics) */
+	shutter(1);
+	CHECK_EQ(trigger(1, OGM_TRIG_PULSE, 1000, 0, &r), OGM_ERR_SHUTTER);
+	fwt_run_until(sim_now_us() + 30000);
+	CHECK_EQ(fwt.triggers, 0);
+
+	/* a move: refused while moving */
+	int32_t pos[OGM_NAXES] = {2000, 0, 0, 0, 0};
+	size_t from = fwt_mark();
+	CHECK_EQ(fwt_move(0x01, pos, NULL), OGM_OK);
+	fwt_run_until(sim_now_us() + 100000);
+	CHECK_EQ(trigger(2, OGM_TRIG_PULSE, 1000, 0, &r), OGM_ERR_NOT_SETTLED);
+	CHECK(fwt_wait(OGM_MSG_ID_move_done, &from, 10e6) != NULL);
+	CHECK_EQ(fwt.triggers, 0);
+	/* asked right after the last step: held until settle_us later */
+	uint64_t t_last = last_step();
+	uint64_t t_ask = sim_now_us();
+	CHECK(t_ask < t_last + SETTLE);
+	from = fwt_mark();
+	CHECK_EQ(trigger(3, OGM_TRIG_PULSE, 1000, 0, &r), OGM_OK);
+	/* the result comes when it fires */
+	CHECK_EQ(fwt.triggers, 1);
+	CHECK_EQ(fwt.trigger_t[0], t_last + SETTLE);
+	/* busy until done: a move and another trigger are refused */
+	CHECK_EQ(fwt_move(0x01, pos, &r), OGM_ERR_BUSY);
+	CHECK_EQ(trigger(4, OGM_TRIG_PULSE, 1000, 0, &r), OGM_ERR_BUSY);
+	const struct ogm_msg *d = fwt_wait(OGM_MSG_ID_trigger_done, &from, 1e6);
+	CHECK(d != NULL);
+	if (d) {
+		CHECK_EQ(d->u.trigger_done.token, 3);
+		CHECK_EQ(d->u.trigger_done.dark, 0);
+		CHECK_EQ(d->u.trigger_done.start_us,
+		         sim_ctrl_time_us(fwt.trigger_t[0]));
+		CHECK_EQ(d->u.trigger_done.end_us,
+		         sim_ctrl_time_us(fwt.trigger_t[1]));
+		CHECK_EQ(fwt.trigger_t[1] - fwt.trigger_t[0], 1000);
+	}
+	/* settled and open: fires at once; level mode holds the exposure */
+	fwt_run_until(sim_now_us() + 200000);
+	uint64_t t_now = sim_now_us();
+	from = fwt_mark();
+	CHECK_EQ(trigger(5, OGM_TRIG_LEVEL, 250000, 0, &r), OGM_OK);
+	CHECK_EQ(fwt.trigger_t[0], t_now);
+	d = fwt_wait(OGM_MSG_ID_trigger_done, &from, 1e6);
+	CHECK(d && d->u.trigger_done.token == 5);
+	CHECK_EQ(fwt.trigger_t[1] - fwt.trigger_t[0], 250000);
+	CHECK_EQ(fwt.triggers, 2);
+
+	/* dark frames: refused with the shutter open ... */
+	CHECK_EQ(trigger(6, OGM_TRIG_PULSE, 1000, 1, &r), OGM_ERR_SHUTTER);
+	CHECK_EQ(r.detail, 1);
+	/* ... and while it is still closing */
+	shutter(0);
+	CHECK_EQ(trigger(6, OGM_TRIG_PULSE, 1000, 1, &r), OGM_ERR_SHUTTER);
+	fwt_run_until(sim_now_us() + 30000);
+	from = fwt_mark();
+	CHECK_EQ(trigger(7, OGM_TRIG_PULSE, 1000, 1, &r), OGM_OK);
+	d = fwt_wait(OGM_MSG_ID_trigger_done, &from, 1e6);
+	CHECK(d && d->u.trigger_done.dark == 1);
+	CHECK_EQ(fwt.triggers, 3);
+
+	/* the shutter closes while a trigger waits for the settle time: the
+	 * trigger is refused when it would fire */
+	shutter(1);
+	fwt_run_until(sim_now_us() + 30000);
+	pos[0] = 100;
+	from = fwt_mark();
+	CHECK_EQ(fwt_move(0x01, pos, NULL), OGM_OK);
+	CHECK(fwt_wait(OGM_MSG_ID_move_done, &from, 10e6) != NULL);
+	struct ogm_msg m;
+	memset(&m, 0, sizeof(m));
+	m.id = OGM_MSG_ID_trigger;
+	m.u.trigger.token = 8;
+	m.u.trigger.exposure_us = 1000;
+	from = fwt_mark();
+	fwt_send(&m);
+	shutter(0);
+	const struct ogm_msg *res = NULL;
+	while ((res = fwt_wait(OGM_MSG_ID_result, &from, 1e6)) &&
+	       res->u.result.cmd != OGM_MSG_ID_trigger)
+		;
+	CHECK(res && res->u.result.err == OGM_ERR_SHUTTER);
+	CHECK_EQ(fwt.triggers, 3);
+
+	/* latched states */
+	CHECK_EQ(fwt_simple(OGM_MSG_ID_estop, NULL), OGM_OK);
+	CHECK_EQ(trigger(9, OGM_TRIG_PULSE, 1000, 1, &r), OGM_ERR_ESTOP);
+	CHECK_EQ(fwt.triggers, 3);
+}
+
+static void test_shutdown_releases(void)
+{
+	fwt_init();
+	fwt_configure(0, 0, 0);
+	CHECK_EQ(fwt_home_all(), OGM_OK);
+	shutter(1);
+	fwt_run_until(sim_now_us() + 30000);
+	CHECK_EQ(trigger(1, OGM_TRIG_LEVEL, 1000000, 0, NULL), OGM_OK);
+	CHECK_EQ(sim_pin_get(BOARD_PIN_TRIGGER), 1);
+	fwt_run_until(sim_now_us() + 10000);
+	sim_pin_set(BOARD_PIN_ESTOP, 1);
+	CHECK_EQ(sim_pin_get(BOARD_PIN_TRIGGER), 0);
+	CHECK_EQ(sim_pin_get(BOARD_PIN_SHUTTER), 0);
+}
+
+int main(void)
+{
+	test_gating();
+	test_shutdown_releases();
+	return check_report();
+}
