@@ -50,6 +50,20 @@ static int wait_set(volatile uint32_t *reg, uint32_t mask, uint32_t want)
 
 int rcc_init(void)
 {
+	/* Start from the reset clock tree even if something ran before us
+	 * (the ROM DFU bootloader's "leave" jumps here with its own PLL
+	 * running): SYSCLK back to HSI, PLL off, as PLLCFGR may only be
+	 * written while the PLL is off. */
+	RCC->cr |= RCC_CR_HSION;
+	if (wait_set(&RCC->cr, RCC_CR_HSIRDY, RCC_CR_HSIRDY))
+		return -1;
+	RCC->cfgr = 0; /* SW = HSI, all prescalers 1 */
+	if (wait_set(&RCC->cfgr, RCC_CFGR_SWS_MASK, 0))
+		return -1;
+	RCC->cr &= ~RCC_CR_PLLON;
+	if (wait_set(&RCC->cr, RCC_CR_PLLRDY, 0))
+		return -1;
+
 	RCC->apb1enr |= RCC_APB1ENR_PWREN;
 	(void)RCC->apb1enr; /* the enable takes effect before PWR is used */
 #ifndef OGM_STM32F401

@@ -31,6 +31,8 @@ struct vector_table {
 	isr_fn irq[IRQ_COUNT];
 };
 
+extern const struct vector_table vector_table;
+
 /* Never returns; see the file comment. */
 static void __attribute__((noreturn)) fault_halt(void)
 {
@@ -77,6 +79,14 @@ start_c(void)
 	              SCB_SHCSR_USGFAULTENA;
 	SCB->ccr |= SCB_CCR_DIV_0_TRP;
 
+	/* Whatever ran before (a bootloader) may have left interrupts
+	 * enabled, pending or globally masked: start clean. */
+	for (unsigned i = 0; i < 8; i++) {
+		NVIC->icer[i] = 0xffffffffu;
+		NVIC->icpr[i] = 0xffffffffu;
+	}
+	__asm volatile("cpsie i" ::: "memory");
+
 	main();
 	fault_halt(); /* main() never returns */
 }
@@ -88,6 +98,9 @@ void __attribute__((noreturn, used)) reset_handler(void)
 {
 	/* CP10/CP11 full access before any floating-point instruction. */
 	SCB->cpacr |= SCB_CPACR_CP10_CP11_FULL;
+	/* Our table, also when entered from the ROM bootloader with BOOT0
+	 * high (address 0 then aliases system memory, not this flash). */
+	SCB->vtor = (uint32_t)(uintptr_t)&vector_table;
 	__asm volatile("dsb\n\tisb" ::: "memory");
 	start_c();
 }

@@ -502,12 +502,12 @@ void usb_init(void)
 	        OTG_GUSBCFG_FDMOD | OTG_GUSBCFG_PHYSEL | OTG_GUSBCFG_TRDT(6);
 	tim5_delay_us(25000);
 
+	OTG_DEV->dctl |= OTG_DCTL_SDIS; /* stay off the bus until ready */
+	OTG_DEV->dcfg = OTG_DCFG_DSPD_FS;
+	OTG_PCGCCTL = 0;
 	/* The Black Pill does not wire VBUS to PA9: no sensing, the
 	 * device is "connected" whenever it runs. */
 	OTG->gccfg = OTG_GCCFG_PWRDWN | OTG_GCCFG_NOVBUSSENS;
-	OTG_PCGCCTL = 0;
-	OTG_DEV->dcfg = OTG_DCFG_DSPD_FS;
-	OTG_DEV->dctl |= OTG_DCTL_SDIS; /* stay off the bus until ready */
 
 	fifo_flush_all();
 	OTG_DEV->diepmsk = 0;
