@@ -71,9 +71,12 @@ for t in "${targets[@]}"; do
 	name=$(basename "$t")
 	dir=$tmp/$name
 	rc=$(cat "$dir/rc" 2>/dev/null || echo missing)
-	execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$dir/log" | tail -1)
-	rate=$(sed -n 's/^stat::average_exec_per_sec: *//p' "$dir/log" | tail -1)
-	seeds=$(find "$here/corpus/$name" -type f 2>/dev/null | wc -l)
+	execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$dir/log" | tail -n 1)
+	rate=$(sed -n 's/^stat::average_exec_per_sec: *//p' "$dir/log" | tail -n 1)
+	seeds=0
+	if [ -d "$here/corpus/$name" ]; then
+		seeds=$(find "$here/corpus/$name" -type f | wc -l)
+	fi
 	corpus=$(find "$dir/corpus" -type f | wc -l)
 	artifacts=$(find "$dir/artifacts" -type f | wc -l)
 	bad=0
@@ -92,7 +95,8 @@ for t in "${targets[@]}"; do
 		cp "$dir/log" "$build/fuzz-artifacts/$name/log"
 		printf '%-22s FAIL  exit %s after %s execs; log and reproducer in %s\n' \
 			"$name" "$rc" "${execs:-?}" "$build/fuzz-artifacts/$name/"
-		grep -E 'ERROR|runtime error|SUMMARY|Test unit written' "$dir/log" | head -10 | sed 's/^/    /'
+		grep -E 'ERROR|runtime error|SUMMARY|Test unit written' "$dir/log" |
+			head -n 10 | sed 's/^/    /' || true
 	fi
 done
 exit "$fail"
