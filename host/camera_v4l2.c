@@ -997,7 +997,7 @@ static int v4l2_wait(struct camera *cam, int64_t timeout_us,
 			return r;
 		}
 		frame->seq = v->arm.seq;
-		frame->driver_seq = b.sequence;
+		frame->driver_seq = v->last_seq; /* b was rewritten by QBUF */
 		frame->exposure_us = v->exposure_us;
 		frame->exposure_reported = 0; /* V4L2 has no per-frame
 		                                 exposure metadata */
