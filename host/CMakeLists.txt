@@ -11,7 +11,7 @@ add_library(ogm_host STATIC
 	transport_usb.c yamldoc.c rig.c ctrl.c session.c rigcmd.c
 	plan.c capture.c demo.c
 	exr.c manifest.c dataset.c readpool.c separate.c
-	camera.c camera_v4l2.c camera_sim.c camera_libcamera.cpp hdr.c normalize.c response.c
+	camera.c camera_v4l2.c camera_sim.c camera_libcamera.cpp hdr.c normalize.c response.c hdrcmd.c
 )
 target_include_directories(ogm_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
 	${CMAKE_CURRENT_BINARY_DIR})

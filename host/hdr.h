@@ -93,7 +93,4 @@ int hdr_merge_observed(const struct hdr_params *p,
                        uint32_t height, uint32_t channels, float *radiance,
                        uint8_t *mask, struct hdr_stats *stats);
 
-/* `ogm merge`: merge a bracket of frames from files into an EXR. */
-int cmd_merge(int argc, char **argv);
-
 #endif /* OGM_HDR_H */

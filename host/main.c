@@ -9,6 +9,7 @@
 #include "capture.h"
 #include "commands.h"
 #include "demo.h"
+#include "hdrcmd.h" // cmd_merge, cmd_normalize, cmd_calibrate
 #include "log.h"
 #include "rigcmd.h"
 #include "separate.h" // cmd_separate
@@ -26,6 +27,11 @@ static const struct ogm_command commands[] = {
         {"capture", cmd_capture, "run a measurement plan into a dataset"},
         {"separate", cmd_separate,
          "split reflectance images into the four components"},
+        {"merge", cmd_merge, "merge an exposure bracket into an HDR image"},
+        {"normalize", cmd_normalize,
+         "HDR sample / white plate -> reflectance factor"},
+        {"calibrate", cmd_calibrate,
+         "recover an 8-bit camera's response curve"},
         {NULL, NULL, NULL},
 };
 

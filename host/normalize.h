@@ -50,7 +50,4 @@ int normalize_reflectance(const struct normalize_params *p, const float *sample,
                           size_t pixels, unsigned channels, float *out,
                           uint8_t *out_mask, struct normalize_stats *stats);
 
-/* `ogm normalize`: sample EXR + white EXR -> reflectance EXR. */
-int cmd_normalize(int argc, char **argv);
-
 #endif /* OGM_NORMALIZE_H */

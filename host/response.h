@@ -56,7 +56,4 @@ int response_merge(const struct response *r,
 int response_save(const struct response *r, const char *path);
 int response_load(const char *path, struct response *r);
 
-/* `ogm calibrate`: recover a camera's response from a bracket. */
-int cmd_calibrate(int argc, char **argv);
-
 #endif /* OGM_RESPONSE_H */
