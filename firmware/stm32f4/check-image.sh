@@ -36,14 +36,19 @@ hex() { printf '0x%08x' "$1"; }
 [ -f "$elf" ] || { echo "$name: $elf not built"; exit 1; }
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
+# A tool failing is a failed check too, never a silent exit.
+trap 'echo "$name: FAIL: command at line $LINENO failed ($elf)"' ERR
 
 flash_lo=$((0x08000000))
 flash_hi=$((flash_lo + (ram_kib == 64 ? 256 : 512) * 1024))
 ram_lo=$((0x20000000))
 ram_hi=$((ram_lo + ram_kib * 1024))
 
+# Tool output goes to files first: awk's early exit must not SIGPIPE a
+# producer under pipefail.
+arm-none-eabi-nm "$elf" >"$tmp/nm"
 sym() { # value of a symbol, or empty
-	arm-none-eabi-nm "$elf" | awk -v s="$1" '$3 == s { print "0x" $1; exit }'
+	awk -v s="$1" '$3 == s { print "0x" $1; exit }' "$tmp/nm"
 }
 # name addr size flags of every section
 arm-none-eabi-readelf -W -S "$elf" |
@@ -150,7 +155,7 @@ check "allocated sections inside flash/RAM (outside:${outside:- none})" \
 	"$(is "$outside" "")"
 
 # No heap and no stdio in the firmware.
-banned=$(arm-none-eabi-nm "$elf" | awk '$3 ~ /^(malloc|_malloc_r|_sbrk|_sbrk_r|printf|_printf_r|free)$/ { print $3 }' | tr '\n' ' ')
+banned=$(awk '$3 ~ /^(malloc|_malloc_r|_sbrk|_sbrk_r|printf|_printf_r|free)$/ { print $3 }' "$tmp/nm" | tr '\n' ' ')
 check "no heap or stdio symbols (found: ${banned:-none})" "$(is "$banned" "")"
 
 # The .bin is the flash image: vectors up to the end of .data's load image.

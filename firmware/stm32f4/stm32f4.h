@@ -342,7 +342,7 @@ _Static_assert(sizeof(struct otg_out_ep_regs) == 0x20, "out ep stride");
 #define OTG_GRSTCTL_CSRST (1u << 0)
 #define OTG_GRSTCTL_RXFFLSH (1u << 4)
 #define OTG_GRSTCTL_TXFFLSH (1u << 5)
-#define OTG_GRSTCTL_TXFNUM_ALL (0x10u << 6)
+#define OTG_GRSTCTL_TXFNUM(n) ((uint32_t)(n) << 6) /* 0x10: all FIFOs */
 #define OTG_GRSTCTL_AHBIDL (1u << 31)
 #define OTG_GCCFG_PWRDWN (1u << 16) /* 1: transceiver powered */
 #define OTG_GCCFG_VBUSASEN (1u << 18)
@@ -354,6 +354,7 @@ _Static_assert(sizeof(struct otg_out_ep_regs) == 0x20, "out ep stride");
 #define OTG_GINT_OTGINT (1u << 2)
 #define OTG_GINT_SOF (1u << 3)
 #define OTG_GINT_RXFLVL (1u << 4)
+#define OTG_GINT_GONAKEFF (1u << 7)
 #define OTG_GINT_USBSUSP (1u << 11)
 #define OTG_GINT_USBRST (1u << 12)
 #define OTG_GINT_ENUMDNE (1u << 13)
@@ -377,6 +378,7 @@ _Static_assert(sizeof(struct otg_out_ep_regs) == 0x20, "out ep stride");
 #define OTG_DCFG_DAD_MASK (0x7fu << 4)
 #define OTG_DCTL_SDIS (1u << 1) /* soft disconnect: D+ pull-up off */
 #define OTG_DCTL_CGINAK (1u << 8)
+#define OTG_DCTL_SGONAK (1u << 9)
 #define OTG_DCTL_CGONAK (1u << 10)
 
 /* DIEPCTLn / DOEPCTLn */
@@ -396,6 +398,7 @@ _Static_assert(sizeof(struct otg_out_ep_regs) == 0x20, "out ep stride");
 #define OTG_EPINT_XFRC (1u << 0)
 #define OTG_EPINT_EPDISD (1u << 1)
 #define OTG_DIEPINT_TOC (1u << 3)
+#define OTG_DIEPINT_INEPNE (1u << 6) /* IN endpoint NAK effective */
 #define OTG_DOEPINT_STUP (1u << 3)
 #define OTG_DOEPINT_OTEPDIS (1u << 4)
 #define OTG_DOEPINT_B2BSTUP (1u << 6)

@@ -225,6 +225,58 @@ static void bulk_configure(void)
 	in_kick();
 }
 
+/* Bounded register waits: an endpoint disable completes within a few
+ * microseconds; 10000 polls (about 1 ms) only guard against a core that
+ * never answers, e.g. during a bus reset. */
+#define DISABLE_POLLS 10000u
+
+static void rx_fifo_level(void);
+
+/* RM0383 22.17.6 "Disabling an IN endpoint": NAK it, disable it, flush
+ * its TX FIFO. */
+static void in_ep_disable(unsigned ep)
+{
+	volatile struct otg_in_ep_regs *e = OTG_IN_EP(ep);
+	if (e->ctl & OTG_EPCTL_EPENA) {
+		e->ctl |= OTG_EPCTL_SNAK;
+		for (unsigned i = 0;
+		     i < DISABLE_POLLS && !(e->intr & OTG_DIEPINT_INEPNE); i++)
+			;
+		e->ctl |= OTG_EPCTL_EPDIS | OTG_EPCTL_SNAK;
+		for (unsigned i = 0;
+		     i < DISABLE_POLLS && !(e->intr & OTG_EPINT_EPDISD); i++)
+			;
+		e->intr = OTG_DIEPINT_INEPNE | OTG_EPINT_EPDISD;
+	}
+	e->ctl &= ~OTG_EPCTL_USBAEP;
+	OTG->grstctl = OTG_GRSTCTL_TXFFLSH | OTG_GRSTCTL_TXFNUM(ep);
+	for (unsigned i = 0;
+	     i < DISABLE_POLLS && (OTG->grstctl & OTG_GRSTCTL_TXFFLSH); i++)
+		;
+}
+
+/* RM0383 22.17.6 "Disabling an OUT endpoint": an OUT endpoint can only be
+ * disabled under the global OUT NAK, whose "effective" status arrives
+ * through the RX FIFO, so the FIFO is drained while waiting. */
+static void out_ep_disable(unsigned ep)
+{
+	volatile struct otg_out_ep_regs *e = OTG_OUT_EP(ep);
+	if (e->ctl & OTG_EPCTL_EPENA) {
+		OTG_DEV->dctl |= OTG_DCTL_SGONAK;
+		for (unsigned i = 0;
+		     i < DISABLE_POLLS && !(OTG->gintsts & OTG_GINT_GONAKEFF);
+		     i++)
+			rx_fifo_level();
+		e->ctl |= OTG_EPCTL_EPDIS | OTG_EPCTL_SNAK;
+		for (unsigned i = 0;
+		     i < DISABLE_POLLS && !(e->intr & OTG_EPINT_EPDISD); i++)
+			;
+		e->intr = OTG_EPINT_EPDISD;
+		OTG_DEV->dctl |= OTG_DCTL_CGONAK;
+	}
+	e->ctl &= ~OTG_EPCTL_USBAEP;
+}
+
 static void bulk_deconfigure(void)
 {
 	usb.configured = 0;
@@ -232,18 +284,9 @@ static void bulk_deconfigure(void)
 	usb.in_busy = 0;
 	usb.in_zlp = 0;
 	OTG_DEV->daintmsk &= ~((1u << BULK_EP) | (1u << (16 + BULK_EP)));
-	for (unsigned i = 1; i < OTG_NUM_EPS; i++) {
-		if (OTG_IN_EP(i)->ctl & OTG_EPCTL_EPENA)
-			OTG_IN_EP(i)->ctl |= OTG_EPCTL_EPDIS | OTG_EPCTL_SNAK;
-		OTG_IN_EP(i)->ctl &= ~OTG_EPCTL_USBAEP;
-		if (OTG_OUT_EP(i)->ctl & OTG_EPCTL_EPENA)
-			OTG_OUT_EP(i)->ctl |= OTG_EPCTL_EPDIS | OTG_EPCTL_SNAK;
-		OTG_OUT_EP(i)->ctl &= ~OTG_EPCTL_USBAEP;
-	}
+	in_ep_disable(BULK_EP);
+	out_ep_disable(BULK_EP);
 	/* A half-sent stream is worthless to a new host session. */
-	OTG->grstctl = OTG_GRSTCTL_TXFFLSH | (BULK_EP << 6);
-	while (OTG->grstctl & OTG_GRSTCTL_TXFFLSH)
-		;
 	usb.tx_tail = usb.tx_head;
 }
 
@@ -335,7 +378,7 @@ static void handle_setup(void)
 
 static void fifo_flush_all(void)
 {
-	OTG->grstctl = OTG_GRSTCTL_TXFFLSH | OTG_GRSTCTL_TXFNUM_ALL;
+	OTG->grstctl = OTG_GRSTCTL_TXFFLSH | OTG_GRSTCTL_TXFNUM(0x10);
 	while (OTG->grstctl & OTG_GRSTCTL_TXFFLSH)
 		;
 	OTG->grstctl = OTG_GRSTCTL_RXFFLSH;
