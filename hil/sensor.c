@@ -105,18 +105,24 @@ struct gauss {
 	int has_spare;
 };
 
-/* Standard normal by Box-Muller, both outputs used. */
+/* Standard normal by Marsaglia's polar method (no trigonometry), both
+ * outputs used. */
 static double gauss_next(struct gauss *g)
 {
 	if (g->has_spare) {
 		g->has_spare = 0;
 		return g->spare;
 	}
-	double u1 = uniform(&g->state), u2 = uniform(&g->state);
-	double r = sqrt(-2.0 * log(u1));
-	g->spare = r * sin(2.0 * M_PI * u2);
+	double x, y, r;
+	do {
+		x = 2.0 * uniform(&g->state) - 1.0;
+		y = 2.0 * uniform(&g->state) - 1.0;
+		r = x * x + y * y;
+	} while (r >= 1.0);
+	double f = sqrt(-2.0 * log(r) / r);
+	g->spare = y * f;
 	g->has_spare = 1;
-	return r * cos(2.0 * M_PI * u2);
+	return x * f;
 }
 
 /* Poisson(lambda): exact by inversion for small means, normal above. */
@@ -160,15 +166,25 @@ int sensor_expose(const struct sensor_model *m, const float *const rate[3],
 	double inv_gain = 1.0 / m->gain_e_per_dn;
 	double adc_max = (double)((1u << m->adc_bits) - 1u);
 	double span = adc_max - m->black_level_dn;
+	double read_var = m->read_noise_e * m->read_noise_e;
 
 	for (size_t i = 0; i < npix; i++) {
 		for (int c = 0; c < 3; c++) {
 			double r = rate[c][i];
 			double lambda = (r > 0.0 ? r : 0.0) * light_t + dark;
-			double n = poisson(&g, lambda);
-			if (n > m->full_well_e)
-				n = m->full_well_e;
-			double v = n + m->read_noise_e * gauss_next(&g);
+			double v;
+			if (lambda >= 30.0 &&
+			    lambda + 10.0 * sqrt(lambda) < m->full_well_e) {
+				/* normal shot + normal read noise in one
+				 * draw; the full well is 10 sigma away */
+				v = lambda +
+				    sqrt(lambda + read_var) * gauss_next(&g);
+			} else {
+				double n = poisson(&g, lambda);
+				if (n > m->full_well_e)
+					n = m->full_well_e;
+				v = n + m->read_noise_e * gauss_next(&g);
+			}
 			double dn =
 			        floor(v * inv_gain + m->black_level_dn + 0.5);
 			if (dn < 0.0)

@@ -349,11 +349,12 @@ static void test_stage(void)
 static double now_s(void)
 {
 	struct timespec ts;
-	clock_gettime(CLOCK_MONOTONIC, &ts);
+	clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
 	return ts.tv_sec + ts.tv_nsec * 1e-9;
 }
 
-/* 512 x 512 frames: texture prepared once per view, then each frame
+/* 512 x 512 frames (CPU time, so a loaded machine does not fail it):
+ * texture prepared once per view, then each frame
  * (render + sensor) must be fast (< 100 ms natively). */
 static void test_speed(void)
 {
