@@ -8,3 +8,6 @@ find_package(Threads REQUIRED)
 add_executable(vm_usb_loopback usb_loopback.c ${CMAKE_SOURCE_DIR}/hil/usb_gadget.c)
 target_include_directories(vm_usb_loopback PRIVATE ${CMAKE_SOURCE_DIR}/hil ${CMAKE_SOURCE_DIR}/protocol)
 target_link_libraries(vm_usb_loopback PRIVATE PkgConfig::LIBUSB Threads::Threads)
+
+add_executable(vm_v4l2_vivid v4l2_vivid.c)
+target_link_libraries(vm_v4l2_vivid PRIVATE ogm_host)

@@ -20,6 +20,8 @@ mount -t configfs none /sys/kernel/config 2>/dev/null
 ls /sys/class/udc
 check vivid_present test -e /dev/video0
 check udc_present test -e /sys/class/udc/dummy_udc.0
+check ogm_list_libcamera bash -c "\"${OGM_VM_BIN:-$build/bin}/ogm\" list 2>&1 | tee /tmp/list.out; grep -q 'libcamera.*no cameras' /tmp/list.out && grep -q vivid /tmp/list.out"
+check v4l2_vivid "${OGM_VM_BIN:-$build/bin}/vm_v4l2_vivid" /dev/video0
 check usb_loopback "${OGM_VM_BIN:-$build/bin}/vm_usb_loopback" dummy_udc.0
 echo "vm tests: $pass passed, $fail failed"
 [ $fail -eq 0 ]
