@@ -26,6 +26,7 @@
 struct usb_state {
 	libusb_context *ctx;
 	libusb_device_handle *h;
+	uint8_t ep_in, ep_out; /* bulk pair, from the interface descriptor */
 	struct libusb_transfer *in;
 	int in_active; /* the IN transfer is submitted */
 	int gone;      /* device disappeared */
@@ -60,7 +61,7 @@ static void LIBUSB_CALL in_done(struct libusb_transfer *tr)
 		break;
 	case LIBUSB_TRANSFER_STALL:
 		/* Clear the halt and carry on; the link layer resends. */
-		libusb_clear_halt(tr->dev_handle, OGM_USB_EP_IN);
+		libusb_clear_halt(tr->dev_handle, tr->endpoint);
 		if (libusb_submit_transfer(tr) == 0)
 			s->in_active = 1;
 		else
@@ -108,6 +109,34 @@ static void usb_close(struct transport *t)
 		libusb_exit(s->ctx);
 	free(s);
 	t->priv = NULL;
+}
+
+/* The bulk IN/OUT pair of the vendor interface. The addresses come from
+ * the descriptor, not from ogm_usb.h: a UDC may assign others (Linux's
+ * FunctionFS gadget on dummy_hcd gives OUT 0x02). */
+static int find_bulk_pair(libusb_device_handle *h, uint8_t *in, uint8_t *out)
+{
+	struct libusb_config_descriptor *cfg;
+	const struct libusb_interface_descriptor *alt;
+
+	*in = *out = 0;
+	if (libusb_get_active_config_descriptor(libusb_get_device(h), &cfg))
+		return OGM_ERR_IO;
+	if (cfg->bNumInterfaces > OGM_USB_INTERFACE) {
+		alt = &cfg->interface[OGM_USB_INTERFACE].altsetting[0];
+		for (int i = 0; i < alt->bNumEndpoints; i++) {
+			const struct libusb_endpoint_descriptor *e =
+			        &alt->endpoint[i];
+			if ((e->bmAttributes & 3) != LIBUSB_TRANSFER_TYPE_BULK)
+				continue;
+			if (e->bEndpointAddress & LIBUSB_ENDPOINT_IN)
+				*in = e->bEndpointAddress;
+			else
+				*out = e->bEndpointAddress;
+		}
+	}
+	libusb_free_config_descriptor(cfg);
+	return *in && *out ? OGM_OK : OGM_ERR_NOT_FOUND;
 }
 
 static int usb_open(struct transport *t)
@@ -161,6 +190,12 @@ static int usb_open(struct transport *t)
 		usb_close(t);
 		return err;
 	}
+	if (find_bulk_pair(s->h, &s->ep_in, &s->ep_out)) {
+		log_error("%s: no bulk IN/OUT pair on interface %d",
+		          t->describe, OGM_USB_INTERFACE);
+		usb_close(t);
+		return OGM_ERR_NOT_SUPPORTED;
+	}
 	libusb_set_auto_detach_kernel_driver(s->h, 1);
 	r = libusb_claim_interface(s->h, OGM_USB_INTERFACE);
 	if (r != 0) {
@@ -174,7 +209,7 @@ static int usb_open(struct transport *t)
 		usb_close(t);
 		return OGM_ERR_NOMEM;
 	}
-	libusb_fill_bulk_transfer(s->in, s->h, OGM_USB_EP_IN, s->inbuf,
+	libusb_fill_bulk_transfer(s->in, s->h, s->ep_in, s->inbuf,
 	                          sizeof s->inbuf, in_done, s, 0);
 	if (libusb_submit_transfer(s->in) != 0) {
 		usb_close(t);
@@ -213,7 +248,7 @@ static ssize_t usb_write(struct transport *t, const uint8_t *buf, size_t len)
 
 	if (s->gone)
 		return OGM_ERR_DISCONNECTED;
-	r = libusb_bulk_transfer(s->h, OGM_USB_EP_OUT, (unsigned char *)buf,
+	r = libusb_bulk_transfer(s->h, s->ep_out, (unsigned char *)buf,
 	                         (int)len, &done, 1000);
 	if (r == LIBUSB_ERROR_NO_DEVICE || r == LIBUSB_ERROR_IO) {
 		s->gone = 1;
@@ -222,7 +257,7 @@ static ssize_t usb_write(struct transport *t, const uint8_t *buf, size_t len)
 	if (r == LIBUSB_ERROR_TIMEOUT)
 		return OGM_ERR_TIMEOUT;
 	if (r == LIBUSB_ERROR_PIPE) {
-		libusb_clear_halt(s->h, OGM_USB_EP_OUT);
+		libusb_clear_halt(s->h, s->ep_out);
 		return OGM_ERR_IO;
 	}
 	return r == 0 ? done : OGM_ERR_IO;
