@@ -35,6 +35,9 @@ _Static_assert(RCC_HSE_HZ / PLL_M * PLL_N / PLL_P == RCC_SYSCLK_HZ,
 _Static_assert(RCC_HSE_HZ / PLL_M * PLL_N / PLL_Q == 48000000u,
                "PLL Q output is not the 48 MHz the OTG FS needs");
 _Static_assert(RCC_APB1_HZ <= 50000000u, "APB1 above its maximum");
+_Static_assert((RCC_PLLCFGR_M(63) | RCC_PLLCFGR_N(511) | RCC_PLLCFGR_P(8) |
+                RCC_PLLCFGR_SRC_HSE | RCC_PLLCFGR_Q(15)) == RCC_PLLCFGR_FIELDS,
+               "PLLCFGR field mask");
 
 /* Polls with a bound: the HSE crystal starts in about 2 ms, the PLL locks
  * in well under 1 ms; 500000 polls at 16 MHz HSI are far beyond both. */
@@ -76,7 +79,9 @@ int rcc_init(void)
 	if (wait_set(&RCC->cr, RCC_CR_HSERDY, RCC_CR_HSERDY))
 		return -1;
 
-	RCC->pllcfgr = RCC_PLLCFGR_SRC_HSE | RCC_PLLCFGR_M(PLL_M) |
+	/* Reserved bits keep their reset value (RM0383 6.3.2). */
+	RCC->pllcfgr = (RCC->pllcfgr & ~RCC_PLLCFGR_FIELDS) |
+	               RCC_PLLCFGR_SRC_HSE | RCC_PLLCFGR_M(PLL_M) |
 	               RCC_PLLCFGR_N(PLL_N) | RCC_PLLCFGR_P(PLL_P) |
 	               RCC_PLLCFGR_Q(PLL_Q);
 	RCC->cr |= RCC_CR_PLLON;

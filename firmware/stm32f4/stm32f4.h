@@ -128,6 +128,7 @@ CHECK_OFFSET(rcc_regs, dckcfgr, 0x8c);
 #define RCC_PLLCFGR_P(p) ((uint32_t)((p) / 2 - 1) << 16) /* 2,4,6,8 */
 #define RCC_PLLCFGR_SRC_HSE (1u << 22)
 #define RCC_PLLCFGR_Q(q) ((uint32_t)(q) << 24) /* 2..15 */
+#define RCC_PLLCFGR_FIELDS 0x0f437fffu         /* M, N, P, SRC, Q */
 
 #define RCC_CFGR_SW_MASK (3u << 0)
 #define RCC_CFGR_SW_PLL (2u << 0)
