@@ -231,8 +231,8 @@ static int bad_rel(const char *p)
 		    (len == 2 && c[0] == '.' && c[1] == '.'))
 			return 1;
 		c += len;
-		if (*c == '/')
-			c++;
+		if (*c == '/' && !*++c)
+			return 1; /* trailing slash: a directory */
 	}
 	return 0;
 }

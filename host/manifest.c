@@ -158,8 +158,8 @@ static int is_safe_rel(const char *p)
 		    (len == 1 && *c == '.'))
 			return 0;
 		c += len;
-		if (*c == '/')
-			c++;
+		if (*c == '/' && !*++c)
+			return 0; /* trailing slash: a directory */
 	}
 	return 1;
 }
@@ -626,31 +626,50 @@ int ogm_manifest_json_write(const json_t *root, const char *path)
 	return err;
 }
 
-int ogm_manifest_write(const struct ogm_manifest *m, const char *path)
+/* The whole manifest as a new JSON object, or NULL (out of memory). */
+static json_t *to_json(const struct ogm_manifest *m)
 {
 	json_t *root = json_deep_copy(m->sections), *caps = json_array();
-	int err;
 
-	if (!root || !caps) {
-		json_decref(root);
-		json_decref(caps);
-		return fail(OGM_ERR_NOMEM, "manifest: out of memory");
-	}
+	if (!root || !caps)
+		goto nomem;
 	json_object_set_new(root, "format", json_string(OGM_MANIFEST_FORMAT));
 	json_object_set_new(root, "format_version",
 	                    json_integer(OGM_MANIFEST_VERSION));
 	for (int i = 0; i < m->n; i++) {
 		json_t *e = entry_to_json(&m->entries[i]);
-		if (!e || json_array_append_new(caps, e)) {
-			json_decref(root);
-			json_decref(caps);
-			return fail(OGM_ERR_NOMEM, "manifest: out of memory");
-		}
+		if (!e || json_array_append_new(caps, e))
+			goto nomem;
 	}
 	json_object_set_new(root, "captures", caps);
+	return root;
+nomem:
+	json_decref(root);
+	json_decref(caps);
+	return NULL;
+}
+
+int ogm_manifest_write(const struct ogm_manifest *m, const char *path)
+{
+	json_t *root = to_json(m);
+	int err;
+
+	if (!root)
+		return fail(OGM_ERR_NOMEM, "manifest: out of memory");
 	err = ogm_manifest_json_write(root, path);
 	json_decref(root);
 	return err;
+}
+
+char *ogm_manifest_dumps(const struct ogm_manifest *m)
+{
+	json_t *root = to_json(m);
+	char *s = root ? json_dumps(root, JSON_INDENT(2) | JSON_SORT_KEYS |
+	                                          JSON_REAL_PRECISION(17))
+	               : NULL;
+
+	json_decref(root);
+	return s;
 }
 
 /* ---- checksums ---- */

@@ -75,6 +75,9 @@ int ogm_manifest_parse(const char *buf, size_t len, struct ogm_manifest **out);
 int ogm_manifest_read(const char *path, struct ogm_manifest **out);
 /* Writes atomically (temp + fsync + rename), keys sorted, 2-space indent. */
 int ogm_manifest_write(const struct ogm_manifest *m, const char *path);
+/* The text ogm_manifest_write would write (malloc'ed, caller frees), or
+ * NULL if out of memory. */
+char *ogm_manifest_dumps(const struct ogm_manifest *m);
 
 /* Free-form top-level sections ("rig", "camera", "plan", ...). set steals
  * the reference to VALUE (also on failure); get returns a borrowed

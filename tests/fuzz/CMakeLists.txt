@@ -43,3 +43,20 @@ set_target_properties(fuzz_mkcorpus_protocol PROPERTIES
 add_custom_target(fuzz-corpus
 		  COMMAND fuzz_mkcorpus_protocol ${CMAKE_CURRENT_SOURCE_DIR}/corpus
 		  COMMENT "Regenerating the protocol fuzz seed corpus")
+
+# G: the directions.csv and manifest.json readers (host/dataset.c,
+# host/manifest.c), instrumented like the protocol library.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(FUZZ_JANSSON REQUIRED IMPORTED_TARGET jansson)
+pkg_check_modules(FUZZ_LIBCRYPTO REQUIRED IMPORTED_TARGET libcrypto)
+add_library(ogm_formats_fuzz STATIC
+	    ${PROJECT_SOURCE_DIR}/protocol/ogm_err.c
+	    ${PROJECT_SOURCE_DIR}/host/dataset.c
+	    ${PROJECT_SOURCE_DIR}/host/manifest.c)
+target_include_directories(ogm_formats_fuzz PUBLIC ${PROJECT_SOURCE_DIR}/host
+			   ${PROJECT_BINARY_DIR}/host ${PROJECT_SOURCE_DIR}/protocol)
+target_compile_options(ogm_formats_fuzz PRIVATE ${OGM_FUZZ_LIB_FLAGS})
+target_link_libraries(ogm_formats_fuzz PUBLIC PkgConfig::FUZZ_JANSSON
+		      PkgConfig::FUZZ_LIBCRYPTO m)
+ogm_add_fuzzer(fuzz_csv SOURCES fuzz_csv.c LIBS ogm_formats_fuzz)
+ogm_add_fuzzer(fuzz_manifest SOURCES fuzz_manifest.c LIBS ogm_formats_fuzz)

@@ -112,6 +112,7 @@ static void test_bad(void)
 	bad_at(HDR "1,2,/etc/passwd\n", 2, "relative");
 	bad_at(HDR "1,2,../a.exr\n", 2, "relative");
 	bad_at(HDR "1,2,a//b.exr\n", 2, "relative");
+	bad_at(HDR "1,2,sub/\n", 2, "relative"); /* fuzz_csv found this */
 	bad_at(HDR "1,2,\"a.exr\n", 2, "unterminated");
 	bad_at(HDR "1,2,\"a\"x.exr\n", 2, "quoted");
 	bad_at(HDR "1,2,a\"b.exr\n", 2, "quote");
