@@ -254,6 +254,9 @@ static void do_set_shutter(const struct ogm_msg_set_shutter *c)
 	if (c->open && st == OGM_STATE_ESTOP)
 		return events_result(OGM_MSG_ID_set_shutter, OGM_ERR_ESTOP,
 		                     NO_AXIS, st);
+	if (trigger_busy())
+		return events_result(OGM_MSG_ID_set_shutter, OGM_ERR_BUSY,
+		                     NO_AXIS, 0);
 	shutter_set(c->open);
 	events_result(OGM_MSG_ID_set_shutter, OGM_OK, NO_AXIS, 0);
 }

@@ -4,10 +4,10 @@
  * duplicates); each new in-order command is decoded and executed, and
  * answered by exactly one `result` event, queued after the command's data
  * event if it has one (identify_reply, axis_config, status, clock). For
- * commands that start something (home, move, set_polarizer, stop) the
+ * commands that start something (home, move, set_polarizer, trigger) the
  * result says whether it was accepted; the completion comes later as its
- * own event (homed, move_done) or as a `fault`. trigger's result is sent
- * when the trigger fires or is refused (trigger.h).
+ * own event (homed, move_done, trigger_done) or as a `fault`. So results
+ * always come in command order, each right after its command.
  */
 #ifndef COMMAND_H
 #define COMMAND_H

@@ -24,9 +24,7 @@ static uint8_t phase;
 static struct ogm_msg_trigger req;
 static uint64_t start_us;
 static struct sched_timer timer;
-static uint8_t fire_pending;   /* the ISR asserted it: send the result */
-static uint8_t done_pending;   /* the ISR released it: send trigger_done */
-static uint8_t refuse_pending; /* shutter changed while waiting */
+static uint8_t done_pending; /* the ISR released it: send trigger_done */
 static uint64_t end_us;
 
 static int shutter_ok(uint8_t dark)
@@ -41,14 +39,16 @@ static uint8_t trigger_event(struct sched_timer *t)
 	uint64_t now = t->when;
 	if (phase == TR_WAIT) {
 		if (!shutter_ok(req.dark)) {
+			/* set_shutter is refused while a trigger waits, so the
+			 * blade moved by itself: a broken shutter */
 			phase = TR_IDLE;
-			refuse_pending = 1;
+			safety_shutdown(OGM_FAULT_SHUTTER, 0xff,
+			                "shutter moved before trigger");
 			return SCHED_DONE;
 		}
 		gpio_write(BOARD_PIN_TRIGGER, 1);
 		phase = TR_ON;
 		start_us = now;
-		fire_pending = 1;
 		t->when = now + req.exposure_us;
 		return SCHED_RESCHEDULE;
 	}
@@ -65,7 +65,7 @@ static void trigger_shutdown(void)
 {
 	gpio_write(BOARD_PIN_TRIGGER, 0);
 	phase = TR_IDLE;
-	fire_pending = done_pending = refuse_pending = 0;
+	done_pending = 0;
 }
 
 void trigger_init(void)
@@ -74,15 +74,14 @@ void trigger_init(void)
 	memset(&req, 0, sizeof(req));
 	memset(&timer, 0, sizeof(timer));
 	timer.func = trigger_event;
-	fire_pending = done_pending = refuse_pending = 0;
+	done_pending = 0;
 	gpio_write(BOARD_PIN_TRIGGER, 0);
 	safety_register(trigger_shutdown);
 }
 
 int trigger_busy(void)
 {
-	return phase != TR_IDLE || fire_pending || done_pending ||
-	       refuse_pending;
+	return phase != TR_IDLE || done_pending;
 }
 
 static void refuse(int err, int32_t detail)
@@ -117,27 +116,20 @@ void trigger_request(const struct ogm_msg_trigger *t)
 	phase = TR_WAIT;
 	timer.when = settled > now ? settled : now;
 	sched_add(&timer);
+	events_result(OGM_MSG_ID_trigger, OGM_OK, 0xff, 0);
 }
 
 void trigger_poll(void)
 {
-	if (refuse_pending) {
-		refuse_pending = 0;
-		refuse(OGM_ERR_SHUTTER, shutter_sensed_open());
-	}
-	if (fire_pending) {
-		fire_pending = 0;
-		events_result(OGM_MSG_ID_trigger, OGM_OK, 0xff, 0);
-	}
-	if (done_pending) {
-		done_pending = 0;
-		struct ogm_msg m;
-		memset(&m, 0, sizeof(m));
-		m.id = OGM_MSG_ID_trigger_done;
-		m.u.trigger_done.token = req.token;
-		m.u.trigger_done.start_us = start_us;
-		m.u.trigger_done.end_us = end_us;
-		m.u.trigger_done.dark = req.dark;
-		events_push(&m);
-	}
+	if (!done_pending)
+		return;
+	done_pending = 0;
+	struct ogm_msg m;
+	memset(&m, 0, sizeof(m));
+	m.id = OGM_MSG_ID_trigger_done;
+	m.u.trigger_done.token = req.token;
+	m.u.trigger_done.start_us = start_us;
+	m.u.trigger_done.end_us = end_us;
+	m.u.trigger_done.dark = req.dark;
+	events_push(&m);
 }

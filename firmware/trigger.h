@@ -4,13 +4,16 @@
  *   - no axis moves and none is homing (else OGM_ERR_NOT_SETTLED at once),
  *   - settle_us have passed since the last step (a trigger asked earlier is
  *     held and fires exactly at last step + settle_us),
- *   - the shutter is sensed open, or for a dark frame (dark = 1) it is
- *     commanded and sensed closed (else OGM_ERR_SHUTTER), checked when
- *     asked and again when it fires.
- * The command's `result` is sent when the trigger fires (OGM_OK) or is
- * refused; `trigger_done` follows when the pulse or level ends, with the
- * controller times of assertion and release. Pulse mode holds the output
- * for exposure_us as the pulse length; level mode for the exposure.
+ *   - the shutter is commanded and sensed open, or for a dark frame
+ *     (dark = 1) commanded and sensed closed (else OGM_ERR_SHUTTER).
+ * The `result` comes at once (accepted or refused, so results stay in
+ * command order); `trigger_done` follows when the pulse or level ends,
+ * with the controller times of assertion and release. Pulse mode holds
+ * the output for exposure_us as the pulse length; level mode for the
+ * exposure. While a trigger waits or is asserted, moves, homing and
+ * set_shutter are refused (OGM_ERR_BUSY), so the shutter cannot change
+ * under it; if it is nevertheless sensed in the wrong state when the
+ * trigger is due, the shutter is broken: shutdown OGM_FAULT_SHUTTER.
  * Shutdown releases the trigger (no trigger_done: the fault event tells).
  */
 #ifndef TRIGGER_H

@@ -264,8 +264,58 @@ static void test_states(void)
 	CHECK_EQ(fwt_status().state, OGM_STATE_HOMING_REQUIRED);
 }
 
+/* Every host->controller message gets exactly one result, after its data
+ * event if it has one, and results come in command order. */
+static void test_one_result_each(void)
+{
+	fwt_init();
+	fwt_configure(0, 0, 0);
+	CHECK_EQ(fwt_home_all(), OGM_OK);
+	size_t start = fwt_mark();
+	int sent = 0;
+	for (int id = 0; id < 256; id++) {
+		if (ogm_msg_dir(id) != OGM_H2C)
+			continue;
+		struct ogm_msg m;
+		memset(&m, 0, sizeof(m));
+		m.id = (uint8_t)id;
+		size_t from = fwt_mark();
+		fwt_send(&m);
+		sent++;
+		fwt_run_until(sim_now_us() + 1000);
+		int results = 0;
+		size_t data_at = 0, result_at = 0;
+		for (size_t i = from; i < fwt.nev; i++) {
+			if (fwt.ev[i].id == OGM_MSG_ID_result) {
+				CHECK_EQ(fwt.ev[i].u.result.cmd, id);
+				results++;
+				result_at = i;
+			} else if (fwt.ev[i].id == OGM_MSG_ID_identify_reply ||
+			           fwt.ev[i].id == OGM_MSG_ID_axis_config ||
+			           fwt.ev[i].id == OGM_MSG_ID_status ||
+			           fwt.ev[i].id == OGM_MSG_ID_clock) {
+				data_at = i + 1;
+			}
+		}
+		CHECK_EQ(results, 1);
+		if (id == OGM_MSG_ID_identify || id == OGM_MSG_ID_get_axis ||
+		    id == OGM_MSG_ID_get_status || id == OGM_MSG_ID_clock_sync)
+			CHECK(data_at && data_at - 1 < result_at);
+		else
+			CHECK_EQ(data_at, 0);
+	}
+	CHECK_EQ(sent, 15);
+	/* nothing late: still one result per command a while later */
+	fwt_run_until(sim_now_us() + 5000000);
+	int results = 0;
+	for (size_t i = start; i < fwt.nev; i++)
+		results += fwt.ev[i].id == OGM_MSG_ID_result;
+	CHECK_EQ(results, sent);
+}
+
 int main(void)
 {
+	test_one_result_each();
 	test_not_homed_and_args();
 	test_soft_limits();
 	test_collision();

@@ -74,13 +74,22 @@ static void test_gating(void)
 	CHECK(t_ask < t_last + SETTLE);
 	from = fwt_mark();
 	CHECK_EQ(trigger(3, OGM_TRIG_PULSE, 1000, 0, &r), OGM_OK);
-	/* the result comes when it fires */
-	CHECK_EQ(fwt.triggers, 1);
-	CHECK_EQ(fwt.trigger_t[0], t_last + SETTLE);
-	/* busy until done: a move and another trigger are refused */
+	CHECK_EQ(fwt.triggers, 0); /* accepted, not fired yet */
+	/* busy until done: a move, another trigger, homing and the shutter
+	 * are refused */
 	CHECK_EQ(fwt_move(0x01, pos, &r), OGM_ERR_BUSY);
 	CHECK_EQ(trigger(4, OGM_TRIG_PULSE, 1000, 0, &r), OGM_ERR_BUSY);
+	struct ogm_msg sh;
+	memset(&sh, 0, sizeof(sh));
+	sh.id = OGM_MSG_ID_set_shutter;
+	CHECK_EQ(fwt_cmd(&sh, &r), OGM_ERR_BUSY);
+	sh.id = OGM_MSG_ID_home;
+	sh.u.home.mask = 1;
+	CHECK_EQ(fwt_cmd(&sh, &r), OGM_ERR_BUSY);
 	const struct ogm_msg *d = fwt_wait(OGM_MSG_ID_trigger_done, &from, 1e6);
+	/* fired exactly settle_us after the last step */
+	CHECK_EQ(fwt.triggers, 1);
+	CHECK_EQ(fwt.trigger_t[0], t_last + SETTLE);
 	CHECK(d != NULL);
 	if (d) {
 		CHECK_EQ(d->u.trigger_done.token, 3);
@@ -96,6 +105,7 @@ static void test_gating(void)
 	uint64_t t_now = sim_now_us();
 	from = fwt_mark();
 	CHECK_EQ(trigger(5, OGM_TRIG_LEVEL, 250000, 0, &r), OGM_OK);
+	fwt_run_until(t_now); /* its timer is due now */
 	CHECK_EQ(fwt.trigger_t[0], t_now);
 	d = fwt_wait(OGM_MSG_ID_trigger_done, &from, 1e6);
 	CHECK(d && d->u.trigger_done.token == 5);
@@ -115,28 +125,25 @@ static void test_gating(void)
 	CHECK(d && d->u.trigger_done.dark == 1);
 	CHECK_EQ(fwt.triggers, 3);
 
-	/* the shutter closes while a trigger waits for the settle time: the
-	 * trigger is refused when it would fire */
+	/* the shutter closes by itself while a trigger waits for the settle
+	 * time: a broken shutter, found when the trigger is due */
 	shutter(1);
 	fwt_run_until(sim_now_us() + 30000);
 	pos[0] = 100;
 	from = fwt_mark();
 	CHECK_EQ(fwt_move(0x01, pos, NULL), OGM_OK);
 	CHECK(fwt_wait(OGM_MSG_ID_move_done, &from, 10e6) != NULL);
-	struct ogm_msg m;
-	memset(&m, 0, sizeof(m));
-	m.id = OGM_MSG_ID_trigger;
-	m.u.trigger.token = 8;
-	m.u.trigger.exposure_us = 1000;
+	t_last = last_step();
 	from = fwt_mark();
-	fwt_send(&m);
-	shutter(0);
-	const struct ogm_msg *res = NULL;
-	while ((res = fwt_wait(OGM_MSG_ID_result, &from, 1e6)) &&
-	       res->u.result.cmd != OGM_MSG_ID_trigger)
-		;
-	CHECK(res && res->u.result.err == OGM_ERR_SHUTTER);
+	CHECK_EQ(trigger(8, OGM_TRIG_PULSE, 1000, 0, &r), OGM_OK);
+	fwt.shutter_broken = 1;
+	sim_pin_set(BOARD_PIN_SHUTTER_SENSE, 0);
+	const struct ogm_msg *f = fwt_wait(OGM_MSG_ID_fault, &from, 1e6);
+	CHECK(f && f->u.fault.reason == OGM_FAULT_SHUTTER);
+	if (f)
+		CHECK_EQ(f->u.fault.time_us, sim_ctrl_time_us(t_last + SETTLE));
 	CHECK_EQ(fwt.triggers, 3);
+	CHECK_EQ(fwt_simple(OGM_MSG_ID_clear_fault, NULL), OGM_OK);
 
 	/* latched states */
 	CHECK_EQ(fwt_simple(OGM_MSG_ID_estop, NULL), OGM_OK);
@@ -152,6 +159,7 @@ static void test_shutdown_releases(void)
 	shutter(1);
 	fwt_run_until(sim_now_us() + 30000);
 	CHECK_EQ(trigger(1, OGM_TRIG_LEVEL, 1000000, 0, NULL), OGM_OK);
+	fwt_run_until(sim_now_us());
 	CHECK_EQ(sim_pin_get(BOARD_PIN_TRIGGER), 1);
 	fwt_run_until(sim_now_us() + 10000);
 	sim_pin_set(BOARD_PIN_ESTOP, 1);
