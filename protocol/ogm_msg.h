@@ -4,7 +4,7 @@
  * ogm_msg.c generates the encoder, the decoder (with bounds checks), the
  * message names and the dictionary string whose CRC-32 is the dictionary
  * hash the host compares at connect. docs/protocol.md is checked against
- * this table by tests/protocol/test_doc.c.
+ * this table by tests/protocol/protodoc.c (ctest protocol.doc).
  *
  * Positions are in motor steps; angles in millidegrees (mdeg); times in
  * microseconds (us) of the controller's clock unless named otherwise.
