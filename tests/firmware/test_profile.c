@@ -182,6 +182,13 @@ static void test_random_moves(void)
 		}
 	}
 	CHECK_EQ(moves, 60);
+	uint64_t steps = 0;
+	for (int i = 0; i < OGM_NAXES; i++)
+		steps += fwt.ax[i].steps;
+	printf("random moves: %d moves, %llu steps, %.1f s of rig time, %llu "
+	       "timer interrupts\n",
+	       moves, (unsigned long long)steps, sim_now_us() / 1e6,
+	       (unsigned long long)sim_timer_irqs());
 	CHECK_EQ(fwt_status().state, OGM_STATE_IDLE);
 }
 
