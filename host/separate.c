@@ -21,7 +21,6 @@
  */
 #include <errno.h>
 #include <fcntl.h>
-#include <ftw.h>
 #include <getopt.h>
 #include <limits.h>
 #include <math.h>
@@ -41,6 +40,7 @@
 #include "exr.h"      // ogm_exr_*
 #include "log.h"      // log_info
 #include "manifest.h" // ogm_manifest_json_write
+#include "outdir.h"   // ogm_outdir_*
 #include "ogm_err.h"
 #include "readpool.h" // ogm_readpool_*
 #include "separate.h"
@@ -335,7 +335,8 @@ struct ctx {
 	float *diff[4];          /* final diffuse: light, body R, G, B */
 	struct dir_stat *dirs;   /* n */
 	long long empty_d[2];    /* pixels whose D was empty */
-	char tmp[PATH_MAX];      /* the temporary output directory */
+	struct ogm_outdir od;    /* the output directory */
+	const char *tmp;         /* its temporary path (od.tmp) */
 	double seconds[6];       /* per pass wall time */
 	char *msg;
 	size_t len;
@@ -1015,71 +1016,6 @@ static int write_summary(struct ctx *c, const char *in, double total_s)
 	return err;
 }
 
-static int rm_entry(const char *path, const struct stat *st, int flag,
-                    struct FTW *ftw)
-{
-	(void)st;
-	(void)flag;
-	(void)ftw;
-	return remove(path);
-}
-
-static void rm_tree(const char *path)
-{
-	nftw(path, rm_entry, 16, FTW_DEPTH | FTW_PHYS);
-}
-
-/* OGM_OK if OUT may be written: absent, an empty directory, or (with
- * overwrite) a directory. */
-static int check_out(struct ctx *c, const char *out, int overwrite, int *exists)
-{
-	struct stat st;
-
-	*exists = 0;
-	if (stat(out, &st) != 0) {
-		if (errno == ENOENT)
-			return OGM_OK;
-		return cfail(c, OGM_ERR_IO, "%s: %s", out, strerror(errno));
-	}
-	if (!S_ISDIR(st.st_mode))
-		return cfail(c, OGM_ERR_EXISTS,
-		             "%s exists and is not a directory", out);
-	*exists = 1;
-	if (!overwrite && rmdir(out) != 0)
-		return cfail(c, OGM_ERR_EXISTS,
-		             "%s exists and is not empty (use --force to "
-		             "replace it)",
-		             out);
-	if (!overwrite)
-		*exists = 0; /* was empty, now removed; recreated by rename */
-	return OGM_OK;
-}
-
-static int make_tmp(struct ctx *c, const char *out)
-{
-	char sub[PATH_MAX + 32];
-
-	if (snprintf(c->tmp, sizeof(c->tmp), "%s.tmp-XXXXXX", out) >=
-	    (int)sizeof(c->tmp))
-		return cfail(c, OGM_ERR_INVAL, "%s: path too long", out);
-	if (!mkdtemp(c->tmp)) {
-		int e = errno;
-		c->tmp[0] = 0;
-		return cfail(c, e == ENOENT ? OGM_ERR_NOT_FOUND : OGM_ERR_IO,
-		             "cannot create the output next to %s: %s", out,
-		             strerror(e));
-	}
-	chmod(c->tmp, 0755);
-	for (int k = 0; k < 2; k++) {
-		snprintf(sub, sizeof(sub), "%s/%s", c->tmp,
-		         k ? "light_specular" : "body_specular");
-		if (mkdir(sub, 0755) != 0)
-			return cfail(c, OGM_ERR_IO, "%s: %s", sub,
-			             strerror(errno));
-	}
-	return OGM_OK;
-}
-
 static int alloc_ctx(struct ctx *c)
 {
 	size_t np = c->np;
@@ -1158,15 +1094,20 @@ static int validate_inputs(struct ctx *c, const char *in)
 int ogm_separate_run(const char *in, const char *out,
                      const struct ogm_separate_opts *o, char *msg, size_t len)
 {
-	struct ctx c = {.o = o, .msg = msg, .len = len};
+	static const char *const subdirs[] = {"body_specular", "light_specular",
+	                                      NULL};
+	char dummy[8];
+	struct ctx c = {.o = o,
+	                .msg = msg ? msg : dummy,
+	                .len = msg ? len : sizeof(dummy)};
 	double t0 = now_s();
-	int err, exists = 0;
+	int err;
 
-	if (msg && len)
-		msg[0] = 0;
+	c.msg[0] = 0;
+	c.tmp = c.od.tmp;
 	if (!(o->k >= -10 && o->k <= 100) || !(o->grey_tol >= 0))
 		return cfail(&c, OGM_ERR_INVAL, "bad threshold parameters");
-	if ((err = check_out(&c, out, o->overwrite, &exists)) ||
+	if ((err = ogm_outdir_check(&c.od, out, o->overwrite, c.msg, c.len)) ||
 	    (err = validate_inputs(&c, in)) || (err = alloc_ctx(&c)))
 		goto out;
 	if (o->threshold == OGM_SEPARATE_MEDIAN_MAD)
@@ -1176,40 +1117,15 @@ int ogm_separate_run(const char *in, const char *out,
 	if (err)
 		goto out;
 	/* every input has now been fully decoded and checked */
-	if ((err = make_tmp(&c, out)) || (err = pass_specular(&c)) ||
-	    (err = write_diffuse(&c)) ||
-	    (err = write_summary(&c, in, now_s() - t0)))
+	if ((err = ogm_outdir_create(&c.od, subdirs, c.msg, c.len)) ||
+	    (err = pass_specular(&c)) || (err = write_diffuse(&c)) ||
+	    (err = write_summary(&c, in, now_s() - t0)) ||
+	    (err = ogm_outdir_commit(&c.od, c.msg, c.len)))
 		goto out;
-	if (exists) {
-		/* --force: move the old one aside, then delete it */
-		char old[PATH_MAX + 16];
-		snprintf(old, sizeof(old), "%s.old-%ld", out, (long)getpid());
-		if (rename(out, old) != 0) {
-			err = cfail(&c, OGM_ERR_IO, "%s: %s", out,
-			            strerror(errno));
-			goto out;
-		}
-		if (rename(c.tmp, out) != 0) {
-			err = cfail(&c, OGM_ERR_IO, "%s: %s", out,
-			            strerror(errno));
-			rename(old, out);
-			goto out;
-		}
-		rm_tree(old);
-	} else if (rename(c.tmp, out) != 0) {
-		err = cfail(&c,
-		            errno == ENOTEMPTY || errno == EEXIST
-		                    ? OGM_ERR_EXISTS
-		                    : OGM_ERR_IO,
-		            "%s: %s", out, strerror(errno));
-		goto out;
-	}
-	c.tmp[0] = 0;
 	log_info("separate: wrote %s (%d directions, %dx%d) in %.2f s", out,
 	         c.n, c.w, c.h, now_s() - t0);
 out:
-	if (c.tmp[0])
-		rm_tree(c.tmp);
+	ogm_outdir_abort(&c.od);
 	free_ctx(&c);
 	return err;
 }
