@@ -44,3 +44,7 @@ add_test(NAME host.plan COMMAND test_plan)
 add_executable(test_hdrcmd test_hdrcmd.c)
 target_link_libraries(test_hdrcmd PRIVATE hdr_synth)
 add_test(NAME host.hdr_cli COMMAND test_hdrcmd)
+# The sim camera against a real `ogm-sim serve`.
+add_executable(test_camera_sim test_camera_sim.c)
+target_link_libraries(test_camera_sim PRIVATE ogm_host)
+add_test(NAME host.camera_sim COMMAND test_camera_sim $<TARGET_FILE:ogm-sim>)

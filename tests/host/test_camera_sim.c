@@ -1,0 +1,249 @@
+/* test_camera_sim.c - the sim camera backend against a real `ogm-sim
+ * serve`: CAMERA_INFO -> sensor model, ARM + controller trigger -> FRAME
+ * matched by seq with trigger timestamps, ROI (centred and cut), stale
+ * frames discarded, an exposure the camera did not use dropped (fault
+ * "camera stale"), a lost frame timing out in virtual time (fault
+ * "camera drop") and counted by its frame_no gap.
+ *
+ *   test_camera_sim PATH-TO-OGM-SIM
+ */
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "camera.h"
+#include "clock.h"
+#include "ctrl.h"
+#include "ogm_err.h"
+#include "ogm_msg.h"
+#include "rig.h"
+#include "simlink.h"
+
+static int failures;
+
+#define CHECK(cond, ...)                                                       \
+	do {                                                                   \
+		if (!(cond)) {                                                 \
+			fprintf(stderr, "FAIL %s:%d: %s: ", __FILE__,          \
+			        __LINE__, #cond);                              \
+			fprintf(stderr, __VA_ARGS__);                          \
+			fputc('\n', stderr);                                   \
+			failures++;                                            \
+		}                                                              \
+	} while (0)
+
+struct env {
+	struct simlink *sl;
+	struct clock *clk;
+	struct ctrl *ct;
+	struct camera *cam;
+	struct rig rig;
+};
+
+/* Arm, have the controller fire, wait for trigger_done and the frame. */
+static int shot(struct env *e, uint32_t seq, uint32_t exp_us, int dark,
+                struct camera_frame *f)
+{
+	struct camera_arming arm = {seq, exp_us, CAMERA_TRIGGER_PULSE};
+	struct ogm_msg done;
+	int err = camera_arm(e->cam, &arm);
+
+	if (err)
+		return err;
+	err = ctrl_trigger(e->ct, seq, OGM_TRIG_PULSE, exp_us, dark);
+	if (err)
+		return err;
+	do
+		err = ctrl_wait_event(e->ct, OGM_MSG_ID_trigger_done, &done,
+		                      clock_now_us(e->clk) + exp_us + 5000000);
+	while (!err && done.u.trigger_done.token != seq);
+	if (err)
+		return err;
+	return camera_wait_frame(e->cam,
+	                         camera_frame_timeout_us(e->cam, exp_us), f);
+}
+
+static double mean(const struct camera_frame *f)
+{
+	double s = 0;
+	size_t n = (size_t)f->width * f->height * f->channels;
+	for (size_t i = 0; i < n; i++)
+		s += f->data[i];
+	return s / n;
+}
+
+static void run(struct env *e)
+{
+	struct camera_info in;
+	struct camera_frame f = {0};
+	struct camera_stats st;
+	struct camera_arming none = {1, 1000, CAMERA_TRIGGER_NONE};
+	char text[256];
+	double dark_mean;
+	int err;
+
+	CHECK(camera_get_info(e->cam, &in) == OGM_OK, "info");
+	CHECK(!strcmp(in.uri, "sim") && in.has_hw_trigger &&
+	              in.has_exposure_control && in.has_raw,
+	      "caps");
+	CHECK(in.max_width == 64 && in.max_height == 48, "size %ux%u",
+	      in.max_width, in.max_height);
+	/* 12-bit defaults (docs/hil.md): 5 e-/DN, 2.5 e- read noise, black
+	 * 64, full well 20000 e- = 4000 DN + black */
+	CHECK(in.sensor.measured && in.sensor.bit_depth == 12, "sensor");
+	CHECK(in.sensor.gain_e_per_dn == 5 && in.sensor.black_level_dn == 64,
+	      "gain %g black %g", in.sensor.gain_e_per_dn,
+	      in.sensor.black_level_dn);
+	CHECK(in.sensor.read_noise_dn == 0.5, "read noise %g DN",
+	      in.sensor.read_noise_dn);
+	CHECK(in.sensor.white_level_dn == 4064, "white %g",
+	      in.sensor.white_level_dn);
+
+	CHECK(camera_arm(e->cam, &none) == OGM_ERR_NOT_SUPPORTED, "no sw");
+	CHECK(camera_wait_frame(e->cam, 1000, &f) == OGM_ERR_STATE, "no arm");
+
+	/* centred ROI, shutter closed: a dark frame near the black level */
+	CHECK(camera_set_roi(e->cam, UINT32_MAX, UINT32_MAX, 32, 24) == OGM_OK,
+	      "roi");
+	err = shot(e, 7, 20000, 1, &f);
+	CHECK(err == OGM_OK, "shot: %s", ogm_strerror(err));
+	if (!err) {
+		CHECK(f.seq == 7 && f.width == 32 && f.height == 24 &&
+		              f.channels == 3 && f.bit_depth == 12,
+		      "frame %u %ux%ux%u %u", f.seq, f.width, f.height,
+		      f.channels, f.bit_depth);
+		CHECK(f.exposure_us == 20000 && f.exposure_reported, "exp %u",
+		      f.exposure_us);
+		CHECK(f.trigger_start_us >= 0 &&
+		              f.trigger_end_us - f.trigger_start_us == 20000,
+		      "trigger %lld..%lld", (long long)f.trigger_start_us,
+		      (long long)f.trigger_end_us);
+		dark_mean = mean(&f);
+		CHECK(dark_mean > 63 && dark_mean < 66, "dark mean %g",
+		      dark_mean);
+	}
+	camera_frame_clear(&f);
+
+	/* shutter open: light on the white plate (and open from here on) */
+	CHECK(ctrl_shutter(e->ct, 1) == OGM_OK, "shutter");
+	err = shot(e, 8, 20000, 0, &f);
+	CHECK(err == OGM_OK && mean(&f) > 200, "lit: %s %g", ogm_strerror(err),
+	      f.data ? mean(&f) : 0);
+	camera_frame_clear(&f);
+
+	/* off-centre ROI: cut from the full frame */
+	CHECK(camera_set_roi(e->cam, 0, 0, 16, 8) == OGM_OK, "roi2");
+	err = shot(e, 9, 1000, 0, &f);
+	CHECK(err == OGM_OK && f.width == 16 && f.height == 8, "cut %ux%u",
+	      f.width, f.height);
+	camera_frame_clear(&f);
+	CHECK(camera_set_roi(e->cam, 60, 0, 16, 8) == OGM_ERR_RANGE, "out");
+
+	/* the camera keeps the previous exposure: dropped, for a retake */
+	camera_get_stats(e->cam, &st);
+	CHECK(simlink_fault(e->sl, "camera stale 1", text, sizeof(text)) ==
+	              OGM_OK,
+	      "fault: %s", text);
+	err = shot(e, 10, 50000, 0, &f);
+	CHECK(err == OGM_ERR_DROPPED, "stale: %s", ogm_strerror(err));
+	{
+		struct camera_stats st2;
+		camera_get_stats(e->cam, &st2);
+		CHECK(st2.discarded == st.discarded + 1, "discarded %llu",
+		      (unsigned long long)st2.discarded);
+	}
+	err = shot(e, 11, 50000, 0, &f);
+	CHECK(err == OGM_OK && f.exposure_us == 50000, "retake: %s",
+	      ogm_strerror(err));
+	camera_frame_clear(&f);
+
+	/* a frame that never comes: timeout in virtual time, then the next
+	 * frame's frame_no shows the gap */
+	CHECK(simlink_fault(e->sl, "camera drop 1", text, sizeof(text)) ==
+	              OGM_OK,
+	      "fault: %s", text);
+	{
+		time_t t0 = time(NULL);
+		uint64_t v0 = clock_now_us(e->clk);
+		err = shot(e, 12, 1000, 0, &f);
+		CHECK(err == OGM_ERR_TIMEOUT, "drop: %s", ogm_strerror(err));
+		CHECK(clock_now_us(e->clk) - v0 >=
+		              (uint64_t)camera_frame_timeout_us(e->cam, 1000),
+		      "virtual timeout");
+		CHECK(time(NULL) - t0 < 5, "not in wall time");
+	}
+	camera_get_stats(e->cam, &st);
+	err = shot(e, 13, 1000, 0, &f);
+	CHECK(err == OGM_OK && f.seq == 13, "after drop: %s",
+	      ogm_strerror(err));
+	camera_frame_clear(&f);
+	{
+		struct camera_stats st2;
+		camera_get_stats(e->cam, &st2);
+		CHECK(st2.drops == st.drops + 1 && st2.timeouts >= 1,
+		      "drops %llu timeouts %llu", (unsigned long long)st2.drops,
+		      (unsigned long long)st2.timeouts);
+	}
+}
+
+int main(int argc, char **argv)
+{
+	char dir[] = "/tmp/ogm-test-camsim-XXXXXX", link[128], ep[128],
+	     spec[140];
+	struct camera_open_opts co = {0};
+	struct env e = {0};
+	pid_t pid;
+	int status, err;
+
+	if (argc != 2 || !mkdtemp(dir))
+		return 2;
+	snprintf(link, sizeof(link), "%s/link", dir);
+	snprintf(ep, sizeof(ep), "%s/ep", dir);
+	pid = fork();
+	if (pid == 0) {
+		execl(argv[1], argv[1], "serve", "--link", link, "--socket", ep,
+		      "-W", "64", "-H", "48", "--bits", "12", (char *)NULL);
+		_exit(127);
+	}
+	for (int i = 0; i < 500; i++) { /* up to 5 s for the sockets */
+		struct stat sb;
+		if (!stat(ep, &sb) && !stat(link, &sb))
+			break;
+		usleep(10000);
+	}
+	err = simlink_open(ep, &e.sl);
+	CHECK(err == OGM_OK, "simlink: %s", ogm_strerror(err));
+	if (!err)
+		e.clk = clock_new_sim(e.sl);
+	rig_defaults(&e.rig);
+	snprintf(spec, sizeof(spec), "sim:%s", link);
+	if (e.clk) {
+		err = ctrl_open(spec, &e.rig, e.clk, &e.ct);
+		CHECK(err == OGM_OK, "ctrl: %s", ogm_strerror(err));
+	}
+	co.clock = e.clk;
+	co.sim = e.sl;
+	if (e.ct) {
+		err = camera_open("sim", &co, &e.cam);
+		CHECK(err == OGM_OK, "camera: %s", ogm_strerror(err));
+	}
+	if (e.cam)
+		run(&e);
+	camera_free(e.cam);
+	ctrl_free(e.ct);
+	clock_free(e.clk);
+	simlink_free(e.sl);
+	kill(pid, SIGTERM);
+	waitpid(pid, &status, 0);
+	unlink(link);
+	unlink(ep);
+	rmdir(dir);
+	if (failures)
+		fprintf(stderr, "%d failures\n", failures);
+	return failures ? 1 : 0;
+}
