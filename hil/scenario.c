@@ -434,6 +434,39 @@ static int step_plant(struct ctx *c, char **tok, int n)
 	return OGM_OK;
 }
 
+static int step_linkstats(struct ctx *c, char **tok, int n)
+{
+	const struct ogm_link_stats *s = simhost_link_stats(c->host);
+	long long v, want;
+	int ok;
+	if (n != 4 || parse_value(tok[3], &want))
+		return fail(c, OGM_ERR_PARSE, "linkstats KEY OP VALUE");
+	const char *k = tok[1];
+	if (!strcmp(k, "retransmits"))
+		v = s->retransmits;
+	else if (!strcmp(k, "timeouts"))
+		v = s->timeouts;
+	else if (!strcmp(k, "naks"))
+		v = s->naks_received;
+	else if (!strcmp(k, "event_gaps"))
+		v = s->event_gaps;
+	else if (!strcmp(k, "crc_errors"))
+		v = s->frame.crc_errors;
+	else if (!strcmp(k, "discarded"))
+		v = s->frame.discarded;
+	else if (!strcmp(k, "rx_frames"))
+		v = s->rx_frames;
+	else
+		return fail(c, OGM_ERR_PARSE, "unknown link statistic '%s'", k);
+	if (compare(v, tok[2], want, &ok))
+		return fail(c, OGM_ERR_PARSE, "bad operator '%s'", tok[2]);
+	if (!ok)
+		return fail(c, OGM_ERR_STATE,
+		            "linkstats %s is %lld, not %s %lld", k, v, tok[2],
+		            want);
+	return OGM_OK;
+}
+
 static int endpoint_ok(struct ctx *c, const uint8_t *req, size_t len)
 {
 	uint8_t ans[SIM_ENDPOINT_HEADER + SIM_ENDPOINT_PAYLOAD_MAX];
@@ -528,6 +561,20 @@ static int run_line(struct ctx *c, char *line)
 		return step_plant(c, tok, n);
 	if (!strcmp(w, "frame"))
 		return step_frame(c, tok, n);
+	if (!strcmp(w, "noframe")) {
+		uint64_t us;
+		struct sim_endpoint_frame f;
+		if ((e = within(c, tok, &n, &us)))
+			return e;
+		if (n != 1)
+			return fail(c, OGM_ERR_PARSE, "noframe [within TIME]");
+		if (simhost_wait_frame(c->host, us, &f) == OGM_OK)
+			return fail(c, OGM_ERR_STATE, "unexpected frame seq %u",
+			            f.seq);
+		return OGM_OK;
+	}
+	if (!strcmp(w, "linkstats"))
+		return step_linkstats(c, tok, n);
 	if (!strcmp(w, "wait")) {
 		uint64_t us;
 		if (n != 2)

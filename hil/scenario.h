@@ -18,6 +18,12 @@
  *   sample NAME / analyzer in|out MDEG
  *   arm SEQ EXPOSURE_US [pulse|level]   arm the camera
  *   frame [F=V ...] [within TIME]   wait for a FRAME, match its metadata
+ *                                   (seq, exposure_us, width, height,
+ *                                   frame_no)
+ *   noframe [within TIME]           assert no FRAME comes
+ *   linkstats KEY OP VALUE          the host link's counters (retransmits,
+ *                                   timeouts, naks, event_gaps,
+ *                                   crc_errors, discarded, rx_frames)
  *   plant KEY [AXIS] OP VALUE       assert the rig's ground truth (OP is
  *                                   == != < <= > >=)
  *   heartbeat MS                    heartbeat period (0 off)

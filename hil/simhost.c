@@ -199,10 +199,13 @@ int simhost_identify(struct simhost *h, struct ogm_msg_identify_reply *r)
 	struct ogm_msg m = {.id = OGM_MSG_ID_identify}, ans;
 	m.u.identify.proto_version = OGM_PROTO_VERSION;
 	simhost_link_reset(h);
-	int e = simhost_send(h, &m);
-	if (!e)
-		e = simhost_wait_id(h, OGM_MSG_ID_identify_reply, 2000000,
-		                    &ans);
+	int e = OGM_ERR_TIMEOUT;
+	for (int i = 0; i < 5 && e == OGM_ERR_TIMEOUT; i++) {
+		e = simhost_send(h, &m);
+		if (!e)
+			e = simhost_wait_id(h, OGM_MSG_ID_identify_reply,
+			                    500000, &ans);
+	}
 	if (!e && r)
 		*r = ans.u.identify_reply;
 	return e;
@@ -211,9 +214,13 @@ int simhost_identify(struct simhost *h, struct ogm_msg_identify_reply *r)
 int simhost_status(struct simhost *h, struct ogm_msg_status *st)
 {
 	struct ogm_msg m = {.id = OGM_MSG_ID_get_status}, ans;
-	int e = simhost_send(h, &m);
-	if (!e)
-		e = simhost_wait_id(h, OGM_MSG_ID_status, 2000000, &ans);
+	int e = OGM_ERR_TIMEOUT;
+	/* the status event is not retransmitted: ask again, as a host must */
+	for (int i = 0; i < 5 && e == OGM_ERR_TIMEOUT; i++) {
+		e = simhost_send(h, &m);
+		if (!e)
+			e = simhost_wait_id(h, OGM_MSG_ID_status, 500000, &ans);
+	}
 	if (!e && st)
 		*st = ans.u.status;
 	return e;

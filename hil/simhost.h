@@ -46,9 +46,10 @@ int simhost_wait_id(struct simhost *h, int id, uint64_t timeout_us,
  * OGM_ERR_TIMEOUT when no result came. *res may be NULL. */
 int simhost_command(struct simhost *h, const struct ogm_msg *m,
                     uint64_t timeout_us, struct ogm_msg_result *res);
-/* identify (after forgetting the link state, as after a reconnect). */
+/* identify (after forgetting the link state, as after a reconnect) and
+ * get_status; each asks up to 5 times, 0.5 s apart, since the answering
+ * event is not retransmitted when lost. */
 int simhost_identify(struct simhost *h, struct ogm_msg_identify_reply *r);
-/* get_status. */
 int simhost_status(struct simhost *h, struct ogm_msg_status *st);
 /* Send the default rig configuration (simrig_axis_config, safety). */
 int simhost_configure(struct simhost *h);

@@ -30,3 +30,27 @@ foreach(c count dir_setup stall_rate stall_accel hard_stop backlash switch
 	  index_flag shutter polarizer)
   add_test(NAME hil.plant_${c} COMMAND test_hil_plant ${c})
 endforeach()
+foreach(c parse errors schedule)
+  add_test(NAME hil.faultscript_${c} COMMAND test_hil_faultscript ${c})
+endforeach()
+foreach(c home moves stall vcd)
+  add_test(NAME hil.rig_${c} COMMAND test_hil_rig ${c})
+endforeach()
+# A reduced measurement pass (36 directions x 6 exposures) in the suite;
+# the full 648 x 6 pass: `test_hil_rig pass 648 64` (docs/hil.md).
+add_test(NAME hil.rig_pass COMMAND test_hil_rig pass 36 32)
+# Regression scenarios through `ogm-sim scenario` (one ctest each).
+file(GLOB hil_scenarios ${CMAKE_CURRENT_SOURCE_DIR}/scenarios/*.scn)
+foreach(f ${hil_scenarios})
+  get_filename_component(n ${f} NAME_WE)
+  add_test(NAME hil.scenario_${n} COMMAND ogm-sim scenario -q ${f})
+endforeach()
+# The runner itself: failures are reported with file, line and reason.
+add_test(NAME hil.scenario_reports_failure
+	 COMMAND ogm-sim scenario -q ${CMAKE_CURRENT_SOURCE_DIR}/scenarios/bad/wrong_state.scn)
+set_tests_properties(hil.scenario_reports_failure PROPERTIES
+	PASS_REGULAR_EXPRESSION "wrong_state.scn:3: status: state homing required")
+add_test(NAME hil.scenario_reports_parse_error
+	 COMMAND ogm-sim scenario -q ${CMAKE_CURRENT_SOURCE_DIR}/scenarios/bad/syntax.scn)
+set_tests_properties(hil.scenario_reports_parse_error PROPERTIES
+	PASS_REGULAR_EXPRESSION "syntax.scn:3: fault: line 1: bad time unit 'parsec'")
