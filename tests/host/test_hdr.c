@@ -13,6 +13,7 @@
 #include "hdr.h"
 #include "hdr_synth.h"
 #include "ogm_err.h"
+#include "hil/sensor.h" // the simulator's sensor model
 
 #define W 64
 #define H 64
@@ -351,6 +352,91 @@ static void test_args(void)
 	CHECK(out[0] < 0, "negative kept: %g", out[0]);
 }
 
+/* The simulator's own sensor (hil/sensor.c, what `ogm-sim serve` renders
+ * with: Poisson shot noise, read noise, dark current, full-well clip, ADC)
+ * instead of hdr_synth's: the merge against the sim's true radiance. */
+static void test_sim_sensor(void)
+{
+	struct sensor_model m;
+	struct hdr_params p;
+	struct bracket b;
+	float *rate[3], *zero[3], *est = malloc(COUNT * sizeof(float));
+	float *cv = malloc(COUNT * sizeof(float));
+	uint8_t *mask = malloc(NPIX);
+	struct synth_rng r = {31};
+	struct errstats e, ec;
+	struct hdr_stats st;
+	const unsigned ndark = 4;
+
+	sensor_model_default(&m, 12);
+	memset(&b, 0, sizeof(b));
+	camera_sensor_default(&b.sensor, 12);
+	b.sensor.gain_e_per_dn = m.gain_e_per_dn;
+	b.sensor.read_noise_dn = m.read_noise_e / m.gain_e_per_dn;
+	b.sensor.black_level_dn = m.black_level_dn;
+	b.sensor.white_level_dn =
+	        m.full_well_e / m.gain_e_per_dn + m.black_level_dn;
+	b.sensor.dark_current_e_s = m.dark_e_per_s;
+	b.sensor.full_well_e = m.full_well_e;
+	b.E = malloc(COUNT * sizeof(float));
+	/* 10 .. 5e6 e-/s: the darkest collect 150 e- in 15 s, the brightest
+	 * fill the well in 4 ms (only the 1/400 s frame is unsaturated) */
+	for (int c = 0; c < 3; c++) {
+		rate[c] = malloc(NPIX * sizeof(float));
+		zero[c] = calloc(NPIX, sizeof(float));
+		synth_radiance(&r, rate[c], NPIX, 10, 5e6);
+		for (size_t px = 0; px < NPIX; px++)
+			b.E[px * C + c] =
+			        (float)(rate[c][px] / m.gain_e_per_dn);
+	}
+	for (int i = 0; i < NEXP; i++) {
+		uint16_t *tmp = malloc(COUNT * sizeof(uint16_t));
+		b.raw[i] = malloc(COUNT * sizeof(uint16_t));
+		b.dark[i] = calloc(COUNT, sizeof(float));
+		CHECK(sensor_expose(&m, (const float *const *)rate, NPIX,
+		                    exposures[i], 1.0, 5, (uint64_t)i,
+		                    b.raw[i]) == 0,
+		      "expose");
+		for (unsigned d = 0; d < ndark; d++) {
+			CHECK(sensor_expose(&m, (const float *const *)zero,
+			                    NPIX, exposures[i], 0.0, 5,
+			                    100u + i * ndark + d, tmp) == 0,
+			      "dark");
+			for (size_t k = 0; k < COUNT; k++)
+				b.dark[i][k] += tmp[k] / (float)ndark;
+		}
+		free(tmp);
+		b.frames[i] = (struct hdr_frame){b.raw[i], b.dark[i], ndark,
+		                                 exposures[i]};
+	}
+	hdr_params_default(&p, &b.sensor);
+	CHECK(hdr_merge(&p, b.frames, NEXP, W, H, C, est, mask, &st) == OGM_OK,
+	      "merge");
+	CHECK(st.saturated == 0, "saturated %zu", st.saturated);
+	CHECK(cv_merge_debevec(&p, b.frames, NEXP, W, H, C, cv) == OGM_OK,
+	      "opencv");
+	e = errors(&b, est, mask, &p);
+	ec = errors(&b, cv, NULL, &p);
+	printf("sim sensor: ogm rel RMSE %.5f (MSE/CRB %.3f, bias/sigma "
+	       "%+.4f), OpenCV %.5f\n",
+	       e.rel_rmse, e.z2, e.zbias, ec.rel_rmse);
+	CHECK(e.n == COUNT, "valid %zu", e.n);
+	/* the CRB here leaves out dark-current shot noise (1 e-/s: at most
+	 * 15 e- against >= 150 e- of signal), hence a little slack */
+	CHECK(e.z2 < 1.15, "efficiency %.3f", e.z2);
+	CHECK(fabs(e.zbias) < 0.04, "bias %.4f", e.zbias);
+	CHECK(ec.rel_rmse > 5 * e.rel_rmse, "opencv %.5f ours %.5f",
+	      ec.rel_rmse, e.rel_rmse);
+	for (int c = 0; c < 3; c++) {
+		free(rate[c]);
+		free(zero[c]);
+	}
+	bracket_free(&b);
+	free(est);
+	free(cv);
+	free(mask);
+}
+
 int main(int argc, char **argv)
 {
 	const char *which = argc > 1 ? argv[1] : "all";
@@ -364,6 +450,8 @@ int main(int argc, char **argv)
 		test_saturation(), ran++;
 	if (all || !strcmp(which, "snr"))
 		test_snr(), ran++;
+	if (all || !strcmp(which, "sim_sensor"))
+		test_sim_sensor(), ran++;
 	if (all || !strcmp(which, "args"))
 		test_args(), ran++;
 	if (!ran) {
