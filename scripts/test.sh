@@ -44,7 +44,7 @@ stage_firmware() {
 		bash scripts/firmware-size.sh build-stm32f4
 }
 stage_fuzz() {
-	cmake --preset fuzz >/dev/null && cmake --build --preset fuzz -j "$jobs" &&
+	cmake --preset fuzz >/dev/null && cmake --build --preset fuzz -j "$jobs" --target fuzz-all &&
 		bash tests/fuzz/run.sh build-fuzz "${OGM_FUZZ_SECONDS:-60}"
 }
 stage_vm() { bash tests/vm/run.sh; }

@@ -22,9 +22,14 @@ add_library(ogm_protocol_fuzz STATIC
 target_include_directories(ogm_protocol_fuzz PUBLIC ${PROJECT_SOURCE_DIR}/protocol)
 target_compile_options(ogm_protocol_fuzz PRIVATE ${OGM_FUZZ_LIB_FLAGS})
 
+# `fuzz-all` builds every target and only them, so the fuzz stage does not
+# depend on the rest of the tree compiling under clang.
+add_custom_target(fuzz-all)
+
 function(ogm_add_fuzzer name)
   cmake_parse_arguments(F "" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${F_SOURCES})
+  add_dependencies(fuzz-all ${name})
   target_compile_options(${name} PRIVATE -fsanitize=fuzzer ${OGM_FUZZ_SAN})
   target_link_options(${name} PRIVATE -fsanitize=fuzzer ${OGM_FUZZ_SAN})
   target_link_libraries(${name} PRIVATE ${F_LIBS})
