@@ -78,23 +78,31 @@ static void bounds_of(uint32_t vmax[OGM_NAXES], uint32_t amax[OGM_NAXES])
 /* Checks and starts a move of mask to target; sends the result. */
 static void do_move(uint8_t cmd, uint8_t mask, const int32_t *target)
 {
-	if (mask & ~ALL_AXES)
-		return events_result(cmd, OGM_ERR_AXIS,
-		                     first_bit(mask & ~ALL_AXES), mask);
-	if (!mask)
-		return events_result(cmd, OGM_ERR_INVAL, NO_AXIS, 0);
+	if (mask & ~ALL_AXES) {
+		events_result(cmd, OGM_ERR_AXIS, first_bit(mask & ~ALL_AXES),
+		              mask);
+		return;
+	}
+	if (!mask) {
+		events_result(cmd, OGM_ERR_INVAL, NO_AXIS, 0);
+		return;
+	}
 	if (refuse_state(cmd, mask))
 		return;
 	uint8_t axis;
 	int32_t detail;
 	int err = bounds_check_move(mask, target, &axis, &detail);
-	if (err)
-		return events_result(cmd, err, axis, detail);
+	if (err) {
+		events_result(cmd, err, axis, detail);
+		return;
+	}
 	uint32_t vmax[OGM_NAXES], amax[OGM_NAXES];
 	bounds_of(vmax, amax);
 	err = motion_start(mask, target, vmax, amax, 0);
-	if (err)
-		return events_result(cmd, err, NO_AXIS, 0);
+	if (err) {
+		events_result(cmd, err, NO_AXIS, 0);
+		return;
+	}
 	machine_set_state(OGM_STATE_MOVING);
 	events_result(cmd, OGM_OK, NO_AXIS, 0);
 }
@@ -120,9 +128,10 @@ static void do_identify(const struct ogm_msg_identify *c)
 
 static void do_get_axis(const struct ogm_msg_get_axis *c)
 {
-	if (c->axis >= OGM_NAXES)
-		return events_result(OGM_MSG_ID_get_axis, OGM_ERR_AXIS, c->axis,
-		                     0);
+	if (c->axis >= OGM_NAXES) {
+		events_result(OGM_MSG_ID_get_axis, OGM_ERR_AXIS, c->axis, 0);
+		return;
+	}
 	struct ogm_msg m;
 	memset(&m, 0, sizeof(m));
 	m.id = OGM_MSG_ID_axis_config;
@@ -134,15 +143,18 @@ static void do_get_axis(const struct ogm_msg_get_axis *c)
 static void do_config_axis(const struct ogm_msg_config_axis *c)
 {
 	uint8_t st = machine_state();
-	if (st == OGM_STATE_MOVING || st == OGM_STATE_HOMING || motion_active())
-		return events_result(OGM_MSG_ID_config_axis, OGM_ERR_BUSY,
-		                     c->axis, 0);
+	if (st == OGM_STATE_MOVING || st == OGM_STATE_HOMING ||
+	    motion_active()) {
+		events_result(OGM_MSG_ID_config_axis, OGM_ERR_BUSY, c->axis, 0);
+		return;
+	}
 	int32_t detail;
 	int changed;
 	int err = config_set_axis(c, &detail, &changed);
-	if (err)
-		return events_result(OGM_MSG_ID_config_axis, err, c->axis,
-		                     detail);
+	if (err) {
+		events_result(OGM_MSG_ID_config_axis, err, c->axis, detail);
+		return;
+	}
 	if (changed) {
 		/* geometry or switch changed: the old position means nothing */
 		machine_set_homed(machine_homed() & (uint8_t) ~(1u << c->axis));
@@ -164,24 +176,38 @@ static void do_home(const struct ogm_msg_home *c)
 {
 	const uint8_t cmd = OGM_MSG_ID_home;
 	uint8_t st = machine_state();
-	if (c->mask & ~ALL_AXES)
-		return events_result(cmd, OGM_ERR_AXIS,
-		                     first_bit(c->mask & ~ALL_AXES), c->mask);
-	if (!c->mask)
-		return events_result(cmd, OGM_ERR_INVAL, NO_AXIS, 0);
-	if (st == OGM_STATE_FAULT)
-		return events_result(cmd, OGM_ERR_FAULT, NO_AXIS, st);
-	if (st == OGM_STATE_ESTOP)
-		return events_result(cmd, OGM_ERR_ESTOP, NO_AXIS, st);
+	if (c->mask & ~ALL_AXES) {
+		events_result(cmd, OGM_ERR_AXIS, first_bit(c->mask & ~ALL_AXES),
+		              c->mask);
+		return;
+	}
+	if (!c->mask) {
+		events_result(cmd, OGM_ERR_INVAL, NO_AXIS, 0);
+		return;
+	}
+	if (st == OGM_STATE_FAULT) {
+		events_result(cmd, OGM_ERR_FAULT, NO_AXIS, st);
+		return;
+	}
+	if (st == OGM_STATE_ESTOP) {
+		events_result(cmd, OGM_ERR_ESTOP, NO_AXIS, st);
+		return;
+	}
 	if (st == OGM_STATE_HOMING || st == OGM_STATE_MOVING ||
-	    motion_active() || trigger_busy())
-		return events_result(cmd, OGM_ERR_BUSY, NO_AXIS, st);
-	if (st != OGM_STATE_IDLE && st != OGM_STATE_HOMING_REQUIRED)
-		return events_result(cmd, OGM_ERR_STATE, NO_AXIS, st);
+	    motion_active() || trigger_busy()) {
+		events_result(cmd, OGM_ERR_BUSY, NO_AXIS, st);
+		return;
+	}
+	if (st != OGM_STATE_IDLE && st != OGM_STATE_HOMING_REQUIRED) {
+		events_result(cmd, OGM_ERR_STATE, NO_AXIS, st);
+		return;
+	}
 	for (uint8_t a = 0; a < OGM_NAXES; a++)
 		if ((c->mask & (1u << a)) &&
-		    !(config_axis(a)->flags & OGM_AXIS_F_ENABLED))
-			return events_result(cmd, OGM_ERR_AXIS, a, 0);
+		    !(config_axis(a)->flags & OGM_AXIS_F_ENABLED)) {
+			events_result(cmd, OGM_ERR_AXIS, a, 0);
+			return;
+		}
 	machine_set_state(OGM_STATE_HOMING);
 	homing_start(c->mask);
 	events_result(cmd, OGM_OK, NO_AXIS, 0);
@@ -203,9 +229,11 @@ static void do_clear_fault(void)
 {
 	uint8_t st = machine_state();
 	if (st == OGM_STATE_FAULT || st == OGM_STATE_ESTOP) {
-		if (gpio_read(BOARD_PIN_ESTOP))
-			return events_result(OGM_MSG_ID_clear_fault,
-			                     OGM_ERR_ESTOP, NO_AXIS, 0);
+		if (gpio_read(BOARD_PIN_ESTOP)) {
+			events_result(OGM_MSG_ID_clear_fault, OGM_ERR_ESTOP,
+			              NO_AXIS, 0);
+			return;
+		}
 		machine_clear();
 		safety_clear();
 		reset_cause = 0;
@@ -245,18 +273,25 @@ static void do_get_status(void)
 static void do_set_shutter(const struct ogm_msg_set_shutter *c)
 {
 	uint8_t st = machine_state();
-	if (c->open > 1)
-		return events_result(OGM_MSG_ID_set_shutter, OGM_ERR_INVAL,
-		                     NO_AXIS, c->open);
-	if (c->open && st == OGM_STATE_FAULT)
-		return events_result(OGM_MSG_ID_set_shutter, OGM_ERR_FAULT,
-		                     NO_AXIS, st);
-	if (c->open && st == OGM_STATE_ESTOP)
-		return events_result(OGM_MSG_ID_set_shutter, OGM_ERR_ESTOP,
-		                     NO_AXIS, st);
-	if (trigger_busy())
-		return events_result(OGM_MSG_ID_set_shutter, OGM_ERR_BUSY,
-		                     NO_AXIS, 0);
+	if (c->open > 1) {
+		events_result(OGM_MSG_ID_set_shutter, OGM_ERR_INVAL, NO_AXIS,
+		              c->open);
+		return;
+	}
+	if (c->open && st == OGM_STATE_FAULT) {
+		events_result(OGM_MSG_ID_set_shutter, OGM_ERR_FAULT, NO_AXIS,
+		              st);
+		return;
+	}
+	if (c->open && st == OGM_STATE_ESTOP) {
+		events_result(OGM_MSG_ID_set_shutter, OGM_ERR_ESTOP, NO_AXIS,
+		              st);
+		return;
+	}
+	if (trigger_busy()) {
+		events_result(OGM_MSG_ID_set_shutter, OGM_ERR_BUSY, NO_AXIS, 0);
+		return;
+	}
 	shutter_set(c->open);
 	events_result(OGM_MSG_ID_set_shutter, OGM_OK, NO_AXIS, 0);
 }
@@ -264,9 +299,10 @@ static void do_set_shutter(const struct ogm_msg_set_shutter *c)
 static void do_set_polarizer(const struct ogm_msg_set_polarizer *c)
 {
 	const uint8_t ax = OGM_AXIS_POLARIZER;
-	if (!(config_axis(ax)->flags & OGM_AXIS_F_ENABLED))
-		return events_result(OGM_MSG_ID_set_polarizer, OGM_ERR_AXIS, ax,
-		                     0);
+	if (!(config_axis(ax)->flags & OGM_AXIS_F_ENABLED)) {
+		events_result(OGM_MSG_ID_set_polarizer, OGM_ERR_AXIS, ax, 0);
+		return;
+	}
 	int32_t target[OGM_NAXES] = {0};
 	target[ax] = config_mdeg_to_steps(ax, c->angle_mdeg);
 	do_move(OGM_MSG_ID_set_polarizer, (uint8_t)(1u << ax), target);
@@ -287,39 +323,55 @@ static void dispatch(const struct ogm_msg *m)
 {
 	switch (m->id) {
 	case OGM_MSG_ID_identify:
-		return do_identify(&m->u.identify);
+		do_identify(&m->u.identify);
+		break;
 	case OGM_MSG_ID_get_axis:
-		return do_get_axis(&m->u.get_axis);
+		do_get_axis(&m->u.get_axis);
+		break;
 	case OGM_MSG_ID_config_axis:
-		return do_config_axis(&m->u.config_axis);
+		do_config_axis(&m->u.config_axis);
+		break;
 	case OGM_MSG_ID_config_safety:
-		return do_config_safety(&m->u.config_safety);
+		do_config_safety(&m->u.config_safety);
+		break;
 	case OGM_MSG_ID_home:
-		return do_home(&m->u.home);
+		do_home(&m->u.home);
+		break;
 	case OGM_MSG_ID_move:
-		return do_move(OGM_MSG_ID_move, m->u.move.mask, m->u.move.pos);
+		do_move(OGM_MSG_ID_move, m->u.move.mask, m->u.move.pos);
+		break;
 	case OGM_MSG_ID_stop:
-		return do_stop(&m->u.stop);
+		do_stop(&m->u.stop);
+		break;
 	case OGM_MSG_ID_estop:
 		safety_shutdown(OGM_FAULT_ESTOP_CMD, NO_AXIS, "estop command");
-		return events_result(OGM_MSG_ID_estop, OGM_OK, NO_AXIS, 0);
+		events_result(OGM_MSG_ID_estop, OGM_OK, NO_AXIS, 0);
+		break;
 	case OGM_MSG_ID_clear_fault:
-		return do_clear_fault();
+		do_clear_fault();
+		break;
 	case OGM_MSG_ID_get_status:
-		return do_get_status();
+		do_get_status();
+		break;
 	case OGM_MSG_ID_set_shutter:
-		return do_set_shutter(&m->u.set_shutter);
+		do_set_shutter(&m->u.set_shutter);
+		break;
 	case OGM_MSG_ID_set_polarizer:
-		return do_set_polarizer(&m->u.set_polarizer);
+		do_set_polarizer(&m->u.set_polarizer);
+		break;
 	case OGM_MSG_ID_trigger:
-		return trigger_request(&m->u.trigger);
+		trigger_request(&m->u.trigger);
+		break;
 	case OGM_MSG_ID_heartbeat:
-		return events_result(OGM_MSG_ID_heartbeat, OGM_OK, NO_AXIS, 0);
+		events_result(OGM_MSG_ID_heartbeat, OGM_OK, NO_AXIS, 0);
+		break;
 	case OGM_MSG_ID_clock_sync:
-		return do_clock_sync(&m->u.clock_sync);
+		do_clock_sync(&m->u.clock_sync);
+		break;
 	default:
 		/* a controller->host message sent to us */
-		return events_result(m->id, OGM_ERR_UNKNOWN_MSG, NO_AXIS, 0);
+		events_result(m->id, OGM_ERR_UNKNOWN_MSG, NO_AXIS, 0);
+		break;
 	}
 }
 

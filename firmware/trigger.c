@@ -84,39 +84,53 @@ int trigger_busy(void)
 	return phase != TR_IDLE || done_pending;
 }
 
-static void refuse(int err, int32_t detail)
+/* Why t cannot be accepted now (OGM_OK if it can); *detail for the result. */
+static int check(const struct ogm_msg_trigger *t, int32_t *detail)
 {
-	events_result(OGM_MSG_ID_trigger, err, 0xff, detail);
+	uint8_t st = machine_state();
+	*detail = 0;
+	if (st == OGM_STATE_FAULT)
+		return OGM_ERR_FAULT;
+	if (st == OGM_STATE_ESTOP)
+		return OGM_ERR_ESTOP;
+	if (trigger_busy())
+		return OGM_ERR_BUSY;
+	if (t->mode != OGM_TRIG_PULSE && t->mode != OGM_TRIG_LEVEL) {
+		*detail = t->mode;
+		return OGM_ERR_INVAL;
+	}
+	if (t->dark > 1) {
+		*detail = t->dark;
+		return OGM_ERR_INVAL;
+	}
+	if (t->exposure_us == 0 || t->exposure_us > FW_MAX_EXPOSURE_US) {
+		*detail = (int32_t)t->exposure_us;
+		return OGM_ERR_RANGE;
+	}
+	if (st == OGM_STATE_MOVING || st == OGM_STATE_HOMING ||
+	    motion_active() || homing_active())
+		return OGM_ERR_NOT_SETTLED;
+	if (!shutter_ok(t->dark)) {
+		*detail = shutter_sensed_open();
+		return OGM_ERR_SHUTTER;
+	}
+	return OGM_OK;
 }
 
 void trigger_request(const struct ogm_msg_trigger *t)
 {
-	uint8_t st = machine_state();
-	if (st == OGM_STATE_FAULT)
-		return refuse(OGM_ERR_FAULT, 0);
-	if (st == OGM_STATE_ESTOP)
-		return refuse(OGM_ERR_ESTOP, 0);
-	if (trigger_busy())
-		return refuse(OGM_ERR_BUSY, 0);
-	if (t->mode != OGM_TRIG_PULSE && t->mode != OGM_TRIG_LEVEL)
-		return refuse(OGM_ERR_INVAL, t->mode);
-	if (t->dark > 1)
-		return refuse(OGM_ERR_INVAL, t->dark);
-	if (t->exposure_us == 0 || t->exposure_us > FW_MAX_EXPOSURE_US)
-		return refuse(OGM_ERR_RANGE, (int32_t)t->exposure_us);
-	if (st == OGM_STATE_MOVING || st == OGM_STATE_HOMING ||
-	    motion_active() || homing_active())
-		return refuse(OGM_ERR_NOT_SETTLED, 0);
-	if (!shutter_ok(t->dark))
-		return refuse(OGM_ERR_SHUTTER, shutter_sensed_open());
-	uint64_t now = clock_now_us();
-	uint64_t last = stepper_last_step_us();
-	uint64_t settled = last ? last + config_safety()->settle_us : 0;
-	req = *t;
-	phase = TR_WAIT;
-	timer.when = settled > now ? settled : now;
-	sched_add(&timer);
-	events_result(OGM_MSG_ID_trigger, OGM_OK, 0xff, 0);
+	int32_t detail;
+	int err = check(t, &detail);
+	if (err == OGM_OK) {
+		uint64_t now = clock_now_us();
+		uint64_t last = stepper_last_step_us();
+		uint64_t settled = last ? last + config_safety()->settle_us : 0;
+		req = *t;
+		phase = TR_WAIT;
+		timer.when = settled > now ? settled : now;
+		sched_add(&timer);
+	}
+	events_result(OGM_MSG_ID_trigger, err, 0xff, detail);
 }
 
 void trigger_poll(void)

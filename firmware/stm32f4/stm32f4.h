@@ -12,7 +12,17 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#ifdef STM32F4_MODEL
+/* Native test build (tests/firmware/stm32f4/otg_model.c): every register
+ * block lives in the model's memory, and the FIFO windows, whose reads and
+ * writes have side effects, are functions. */
+volatile void *model_reg(uintptr_t addr);
+#define REG_AT(type, addr) ((volatile struct type *)model_reg(addr))
+#define REG_WORD(addr) ((volatile uint32_t *)model_reg(addr))
+#else
 #define REG_AT(type, addr) ((volatile struct type *)(uintptr_t)(addr))
+#define REG_WORD(addr) ((volatile uint32_t *)(uintptr_t)(addr))
+#endif
 #define CHECK_OFFSET(type, field, off)                                         \
 	_Static_assert(offsetof(struct type, field) == (off),                  \
 	               #type "." #field " offset")
@@ -328,10 +338,33 @@ _Static_assert(sizeof(struct otg_out_ep_regs) == 0x20, "out ep stride");
 #define OTG_DEV REG_AT(otg_device_regs, OTG_FS_BASE + 0x800)
 #define OTG_IN_EP(n) REG_AT(otg_in_ep_regs, OTG_FS_BASE + 0x900 + 0x20 * (n))
 #define OTG_OUT_EP(n) REG_AT(otg_out_ep_regs, OTG_FS_BASE + 0xb00 + 0x20 * (n))
-#define OTG_PCGCCTL (*(volatile uint32_t *)(uintptr_t)(OTG_FS_BASE + 0xe00))
-/* Push (IN) / pop (OUT) window of endpoint n's FIFO; word access only. */
-#define OTG_FIFO(n)                                                            \
-	(*(volatile uint32_t *)(uintptr_t)(OTG_FS_BASE + 0x1000 * ((n) + 1)))
+#define OTG_PCGCCTL (*REG_WORD(OTG_FS_BASE + 0xe00))
+/* The FIFO windows: a word write to endpoint n's window pushes onto its
+ * TX FIFO; a word read from any window pops the shared RX FIFO; reading
+ * GRXSTSP pops the RX status queue. Word access only. */
+#ifdef STM32F4_MODEL
+#define ARM_DSB_ISB() __asm volatile("" ::: "memory")
+void otg_fifo_push(unsigned ep, uint32_t w);
+uint32_t otg_fifo_pop(void);
+uint32_t otg_rxsts_pop(void);
+#else
+/* Complete memory accesses and refetch: after an NVIC mask change. */
+#define ARM_DSB_ISB() __asm volatile("dsb\n\tisb" ::: "memory")
+static inline void otg_fifo_push(unsigned ep, uint32_t w)
+{
+	*REG_WORD(OTG_FS_BASE + 0x1000 * (ep + 1)) = w;
+}
+
+static inline uint32_t otg_fifo_pop(void)
+{
+	return *REG_WORD(OTG_FS_BASE + 0x1000);
+}
+
+static inline uint32_t otg_rxsts_pop(void)
+{
+	return REG_AT(otg_global_regs, OTG_FS_BASE)->grxstsp;
+}
+#endif
 #define OTG_FIFO_WORDS 320 /* 1.25 KiB shared FIFO RAM on F401/F411 */
 #define OTG_NUM_EPS 4      /* EP0..EP3 in each direction */
 

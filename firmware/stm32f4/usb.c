@@ -21,6 +21,10 @@
  * that one: the step timer is never delayed by USB).
  *
  * FIFO RAM (320 words): RX 128, EP0 TX 32, EP1 TX 64 words.
+ *
+ * tests/firmware/stm32f4/test_usb.c runs this file natively against a
+ * register model (STM32F4_MODEL), which is why the FIFO windows are
+ * reached through otg_fifo_push/pop and every wait is bounded.
  */
 #include <stddef.h>
 #include <stdint.h>
@@ -67,6 +71,20 @@ static struct {
 
 #define barrier() __asm volatile("" ::: "memory")
 
+/* Bounded register waits: resets, flushes and endpoint disables finish
+ * within microseconds; 10000 polls (about 1 ms) only guard against a core
+ * that never answers (a bus reset mid-sequence), so no wait can hang the
+ * interrupt handler. Returns 0 when (*reg & mask) == want. */
+#define WAIT_POLLS 10000u
+
+static int wait_reg(volatile uint32_t *reg, uint32_t mask, uint32_t want)
+{
+	for (unsigned i = 0; i < WAIT_POLLS; i++)
+		if ((*reg & mask) == want)
+			return 0;
+	return -1;
+}
+
 static uint16_t rx_used(void)
 {
 	return (uint16_t)(usb.rx_head - usb.rx_tail);
@@ -80,7 +98,7 @@ static uint16_t tx_used(void)
 static void otg_irq_mask(void)
 {
 	NVIC->icer[IRQ_OTG_FS >> 5] = 1u << (IRQ_OTG_FS & 31);
-	__asm volatile("dsb\n\tisb" ::: "memory");
+	ARM_DSB_ISB();
 }
 
 static void otg_irq_unmask(void)
@@ -96,7 +114,7 @@ static void fifo_write(unsigned ep, const uint8_t *p, unsigned n)
 		uint32_t w = 0;
 		for (unsigned b = 0; b < 4 && i + b < n; b++)
 			w |= (uint32_t)p[i + b] << (8 * b);
-		OTG_FIFO(ep) = w;
+		otg_fifo_push(ep, w);
 	}
 }
 
@@ -109,7 +127,7 @@ static void fifo_write_tx(unsigned n)
 		for (unsigned b = 0; b < 4 && i + b < n; b++)
 			w |= (uint32_t)usb.tx[(t + i + b) & (TX_SIZE - 1)]
 			     << (8 * b);
-		OTG_FIFO(BULK_EP) = w;
+		otg_fifo_push(BULK_EP, w);
 	}
 	barrier();
 	usb.tx_tail = (uint16_t)(t + n);
@@ -120,7 +138,7 @@ static void fifo_read(unsigned n, int to_rx)
 {
 	uint16_t h = usb.rx_head;
 	for (unsigned i = 0; i < n; i += 4) {
-		uint32_t w = OTG_FIFO(0);
+		uint32_t w = otg_fifo_pop();
 		for (unsigned b = 0; b < 4 && i + b < n; b++)
 			if (to_rx)
 				usb.rx[(h + i + b) & (RX_SIZE - 1)] =
@@ -225,11 +243,6 @@ static void bulk_configure(void)
 	in_kick();
 }
 
-/* Bounded register waits: an endpoint disable completes within a few
- * microseconds; 10000 polls (about 1 ms) only guard against a core that
- * never answers, e.g. during a bus reset. */
-#define DISABLE_POLLS 10000u
-
 static void rx_fifo_level(void);
 
 /* RM0383 22.17.6 "Disabling an IN endpoint": NAK it, disable it, flush
@@ -239,20 +252,14 @@ static void in_ep_disable(unsigned ep)
 	volatile struct otg_in_ep_regs *e = OTG_IN_EP(ep);
 	if (e->ctl & OTG_EPCTL_EPENA) {
 		e->ctl |= OTG_EPCTL_SNAK;
-		for (unsigned i = 0;
-		     i < DISABLE_POLLS && !(e->intr & OTG_DIEPINT_INEPNE); i++)
-			;
+		wait_reg(&e->intr, OTG_DIEPINT_INEPNE, OTG_DIEPINT_INEPNE);
 		e->ctl |= OTG_EPCTL_EPDIS | OTG_EPCTL_SNAK;
-		for (unsigned i = 0;
-		     i < DISABLE_POLLS && !(e->intr & OTG_EPINT_EPDISD); i++)
-			;
+		wait_reg(&e->intr, OTG_EPINT_EPDISD, OTG_EPINT_EPDISD);
 		e->intr = OTG_DIEPINT_INEPNE | OTG_EPINT_EPDISD;
 	}
 	e->ctl &= ~OTG_EPCTL_USBAEP;
 	OTG->grstctl = OTG_GRSTCTL_TXFFLSH | OTG_GRSTCTL_TXFNUM(ep);
-	for (unsigned i = 0;
-	     i < DISABLE_POLLS && (OTG->grstctl & OTG_GRSTCTL_TXFFLSH); i++)
-		;
+	wait_reg(&OTG->grstctl, OTG_GRSTCTL_TXFFLSH, 0);
 }
 
 /* RM0383 22.17.6 "Disabling an OUT endpoint": an OUT endpoint can only be
@@ -264,13 +271,10 @@ static void out_ep_disable(unsigned ep)
 	if (e->ctl & OTG_EPCTL_EPENA) {
 		OTG_DEV->dctl |= OTG_DCTL_SGONAK;
 		for (unsigned i = 0;
-		     i < DISABLE_POLLS && !(OTG->gintsts & OTG_GINT_GONAKEFF);
-		     i++)
+		     i < WAIT_POLLS && !(OTG->gintsts & OTG_GINT_GONAKEFF); i++)
 			rx_fifo_level();
 		e->ctl |= OTG_EPCTL_EPDIS | OTG_EPCTL_SNAK;
-		for (unsigned i = 0;
-		     i < DISABLE_POLLS && !(e->intr & OTG_EPINT_EPDISD); i++)
-			;
+		wait_reg(&e->intr, OTG_EPINT_EPDISD, OTG_EPINT_EPDISD);
 		e->intr = OTG_EPINT_EPDISD;
 		OTG_DEV->dctl |= OTG_DCTL_CGONAK;
 	}
@@ -379,11 +383,9 @@ static void handle_setup(void)
 static void fifo_flush_all(void)
 {
 	OTG->grstctl = OTG_GRSTCTL_TXFFLSH | OTG_GRSTCTL_TXFNUM(0x10);
-	while (OTG->grstctl & OTG_GRSTCTL_TXFFLSH)
-		;
+	wait_reg(&OTG->grstctl, OTG_GRSTCTL_TXFFLSH, 0);
 	OTG->grstctl = OTG_GRSTCTL_RXFFLSH;
-	while (OTG->grstctl & OTG_GRSTCTL_RXFFLSH)
-		;
+	wait_reg(&OTG->grstctl, OTG_GRSTCTL_RXFFLSH, 0);
 }
 
 /* Bus reset: back to the default state at address 0 (RM0383 22.17.5,
@@ -414,14 +416,14 @@ static void bus_reset(void)
 static void rx_fifo_level(void)
 {
 	while (OTG->gintsts & OTG_GINT_RXFLVL) {
-		uint32_t st = OTG->grxstsp;
+		uint32_t st = otg_rxsts_pop();
 		unsigned ep = OTG_GRXSTS_EPNUM(st);
 		unsigned n = OTG_GRXSTS_BCNT(st);
 		switch (OTG_GRXSTS_PKTSTS(st)) {
 		case OTG_PKTSTS_SETUP_DATA:
 			if (n == 8) {
-				usb.setup_raw[0] = OTG_FIFO(0);
-				usb.setup_raw[1] = OTG_FIFO(0);
+				usb.setup_raw[0] = otg_fifo_pop();
+				usb.setup_raw[1] = otg_fifo_pop();
 			} else {
 				fifo_read(n, 0);
 			}
@@ -511,7 +513,7 @@ void usb_isr(void)
 
 void usb_init(void)
 {
-	usb_desc_set_serial((const uint8_t *)UID_BASE, 12);
+	usb_desc_set_serial((const uint8_t *)REG_WORD(UID_BASE), 12);
 
 	/* PA11 = DM, PA12 = DP: alternate function 10, very high speed. */
 	RCC->ahb1enr |= RCC_AHB1ENR_GPIOAEN;
@@ -532,11 +534,9 @@ void usb_init(void)
 	RCC->ahb2rstr &= ~RCC_AHB2RSTR_OTGFSRST;
 
 	/* Core soft reset once the AHB master is idle (RM0383 22.16.4). */
-	while (!(OTG->grstctl & OTG_GRSTCTL_AHBIDL))
-		;
+	wait_reg(&OTG->grstctl, OTG_GRSTCTL_AHBIDL, OTG_GRSTCTL_AHBIDL);
 	OTG->grstctl |= OTG_GRSTCTL_CSRST;
-	while (OTG->grstctl & OTG_GRSTCTL_CSRST)
-		;
+	wait_reg(&OTG->grstctl, OTG_GRSTCTL_CSRST, 0);
 	tim5_delay_us(3);
 
 	/* Device only, full-speed PHY; turnaround 6 for AHB >= 32 MHz
