@@ -9,3 +9,13 @@ target_include_directories(test_firmware_stm32f4_usb_std PRIVATE
 			   ${port} ${CMAKE_SOURCE_DIR}/protocol
 			   ${CMAKE_SOURCE_DIR}/tests/protocol)
 add_test(NAME firmware.stm32f4_usb_std COMMAND test_firmware_stm32f4_usb_std)
+
+# The OTG FS driver itself against a register model (otg_model.c): usb.c
+# built natively with STM32F4_MODEL, the test playing the USB core.
+add_executable(test_firmware_stm32f4_usb test_usb.c otg_model.c
+	       ${port}/usb.c ${port}/usb_std.c ${port}/usb_desc.c)
+target_compile_definitions(test_firmware_stm32f4_usb PRIVATE STM32F4_MODEL)
+target_include_directories(test_firmware_stm32f4_usb PRIVATE
+			   ${port} ${CMAKE_SOURCE_DIR}/protocol
+			   ${CMAKE_SOURCE_DIR}/tests/protocol)
+add_test(NAME firmware.stm32f4_usb COMMAND test_firmware_stm32f4_usb)
