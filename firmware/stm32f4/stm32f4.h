@@ -12,6 +12,16 @@
 #include <stddef.h>
 #include <stdint.h>
 
+/* Clear flags of an rc_w0 status register (TIMx_SR): writing 0 clears a
+ * bit, writing 1 leaves it, so one store clears exactly `bits` without a
+ * read-modify-write race against the hardware setting others. The model
+ * (plain memory) gets the equivalent RMW. */
+#ifdef STM32F4_MODEL
+#define RC_W0_CLEAR(reg, bits) ((reg) &= ~(uint32_t)(bits))
+#else
+#define RC_W0_CLEAR(reg, bits) ((reg) = ~(uint32_t)(bits))
+#endif
+
 #ifdef STM32F4_MODEL
 /* Native test build (tests/firmware/stm32f4/otg_model.c): every register
  * block lives in the model's memory, and the FIFO windows, whose reads and
@@ -242,7 +252,8 @@ struct tim_regs {
 CHECK_OFFSET(tim_regs, cnt, 0x24);
 CHECK_OFFSET(tim_regs, ccr, 0x34);
 CHECK_OFFSET(tim_regs, or_, 0x50);
-#define TIM5 REG_AT(tim_regs, 0x40000c00)
+#define TIM5_BASE 0x40000c00u
+#define TIM5 REG_AT(tim_regs, TIM5_BASE)
 #define TIM_CR1_CEN (1u << 0)
 #define TIM_CR1_URS (1u << 2) /* only overflow sets UIF, not EGR.UG */
 #define TIM_DIER_UIE (1u << 0)

@@ -82,7 +82,7 @@ void timer_arm(uint64_t when_us)
 	armed_when = when_us;
 	armed = 1;
 	TIM5->ccr[0] = (uint32_t)when_us;
-	TIM5->sr = ~TIM_SR_CC1IF;
+	RC_W0_CLEAR(TIM5->sr, TIM_SR_CC1IF);
 	TIM5->dier |= TIM_DIER_CC1IE;
 	/* The compare fires when CNT becomes equal to CCR1. If CNT had
 	 * already reached when_us as CCR1 was written, the match is missed
@@ -98,7 +98,7 @@ void timer_disarm(void)
 	irqstatus_t f = irq_save();
 	armed = 0;
 	TIM5->dier &= ~TIM_DIER_CC1IE;
-	TIM5->sr = ~TIM_SR_CC1IF;
+	RC_W0_CLEAR(TIM5->sr, TIM_SR_CC1IF);
 	irq_restore(f);
 }
 
@@ -108,15 +108,15 @@ void tim5_isr(void)
 	if (sr & TIM_SR_UIF) {
 		/* Clear first, then count: clock_now_us() in this ISR then
 		 * sees either the pending flag or the new clock_hi. */
-		TIM5->sr = ~TIM_SR_UIF;
+		RC_W0_CLEAR(TIM5->sr, TIM_SR_UIF);
 		clock_hi = clock_hi + 1;
 	}
 	if (sr & TIM_SR_CC2IF) {
-		TIM5->sr = ~TIM_SR_CC2IF;
+		RC_W0_CLEAR(TIM5->sr, TIM_SR_CC2IF);
 		TIM5->ccr[1] += HEARTBEAT_US;
 	}
 	if ((sr & TIM_SR_CC1IF) && (TIM5->dier & TIM_DIER_CC1IE)) {
-		TIM5->sr = ~TIM_SR_CC1IF;
+		RC_W0_CLEAR(TIM5->sr, TIM_SR_CC1IF);
 		/* A match of the low 32 bits only: more than one wrap ahead,
 		 * keep waiting for the right wrap. */
 		if (armed && clock_now_us() >= armed_when) {

@@ -10,12 +10,21 @@ target_include_directories(test_firmware_stm32f4_usb_std PRIVATE
 			   ${CMAKE_SOURCE_DIR}/tests/protocol)
 add_test(NAME firmware.stm32f4_usb_std COMMAND test_firmware_stm32f4_usb_std)
 
-# The OTG FS driver itself against a register model (otg_model.c): usb.c
+# The OTG FS driver itself against a register model (regmodel.c): usb.c
 # built natively with STM32F4_MODEL, the test playing the USB core.
-add_executable(test_firmware_stm32f4_usb test_usb.c otg_model.c
+add_executable(test_firmware_stm32f4_usb test_usb.c regmodel.c
 	       ${port}/usb.c ${port}/usb_std.c ${port}/usb_desc.c)
 target_compile_definitions(test_firmware_stm32f4_usb PRIVATE STM32F4_MODEL)
 target_include_directories(test_firmware_stm32f4_usb PRIVATE
 			   ${port} ${CMAKE_SOURCE_DIR}/protocol
 			   ${CMAKE_SOURCE_DIR}/tests/protocol)
 add_test(NAME firmware.stm32f4_usb COMMAND test_firmware_stm32f4_usb)
+
+# The TIM5 clock/step timer (tim5.c) against the same register model.
+add_executable(test_firmware_stm32f4_tim5 test_tim5.c regmodel.c ${port}/tim5.c)
+target_compile_definitions(test_firmware_stm32f4_tim5 PRIVATE STM32F4_MODEL)
+target_include_directories(test_firmware_stm32f4_tim5 PRIVATE
+			   ${port} ${CMAKE_SOURCE_DIR}/firmware
+			   ${CMAKE_SOURCE_DIR}/protocol
+			   ${CMAKE_SOURCE_DIR}/tests/protocol)
+add_test(NAME firmware.stm32f4_tim5 COMMAND test_firmware_stm32f4_tim5)

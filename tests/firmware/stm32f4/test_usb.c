@@ -1,7 +1,7 @@
 /* test_usb.c - the STM32F4 OTG FS driver (usb.c) against a register model
  *
  * usb.c is compiled natively with STM32F4_MODEL: its registers are memory
- * (otg_model.c) and this test plays the OTG core. It drives enumeration
+ * (regmodel.c) and this test plays the OTG core. It drives enumeration
  * through the driver's own interrupt handler (bus reset, SETUP packets
  * through the RX FIFO, transfer-complete interrupts) and checks what the
  * driver programs: FIFO sizes, EP0 transfer sizes and data, the device
@@ -16,7 +16,7 @@
 #include "check.h"
 #include "internal.h"
 #include "ogm_usb.h"
-#include "otg_model.h"
+#include "regmodel.h"
 #include "stm32f4.h"
 #include "usb_desc.h"
 

@@ -1,9 +1,9 @@
-/* otg_model.c - register memory and FIFO behaviour for test_usb.c */
+/* regmodel.c - register memory and OTG FIFO behaviour for the port tests */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
-#include "otg_model.h"
+#include "regmodel.h"
 #include "stm32f4.h"
 
 struct region {
@@ -13,7 +13,8 @@ struct region {
 };
 
 static uint32_t otg_mem[0x1000 / 4], nvic_mem[0x400 / 4], rcc_mem[0x100 / 4],
-        gpioa_mem[0x400 / 4], uid_mem[4];
+        gpioa_mem[0x400 / 4], uid_mem[4], tim5_mem[0x400 / 4],
+        dbgmcu_mem[0x10 / 4];
 
 static const struct region regions[] = {
         {OTG_FS_BASE, sizeof(otg_mem), (uint8_t *)otg_mem},
@@ -21,6 +22,8 @@ static const struct region regions[] = {
         {0x40023800u, sizeof(rcc_mem), (uint8_t *)rcc_mem},
         {GPIO_BASE, sizeof(gpioa_mem), (uint8_t *)gpioa_mem},
         {UID_BASE, sizeof(uid_mem), (uint8_t *)uid_mem},
+        {TIM5_BASE, sizeof(tim5_mem), (uint8_t *)tim5_mem},
+        {0xe0042000u, sizeof(dbgmcu_mem), (uint8_t *)dbgmcu_mem},
 };
 
 volatile void *model_reg(uintptr_t addr)
@@ -29,7 +32,7 @@ volatile void *model_reg(uintptr_t addr)
 		if (addr >= regions[i].base &&
 		    addr < regions[i].base + regions[i].size)
 			return regions[i].mem + (addr - regions[i].base);
-	fprintf(stderr, "otg_model: access to unmodelled address %#lx\n",
+	fprintf(stderr, "regmodel: access to unmodelled address %#lx\n",
 	        (unsigned long)addr);
 	abort();
 }
@@ -56,6 +59,8 @@ void model_reset(void)
 	memset(nvic_mem, 0, sizeof(nvic_mem));
 	memset(rcc_mem, 0, sizeof(rcc_mem));
 	memset(gpioa_mem, 0, sizeof(gpioa_mem));
+	memset(tim5_mem, 0, sizeof(tim5_mem));
+	memset(dbgmcu_mem, 0, sizeof(dbgmcu_mem));
 	sts_head = sts_tail = data_head = data_tail = 0;
 	memset(tx_len, 0, sizeof(tx_len));
 	OTG->grstctl = OTG_GRSTCTL_AHBIDL;
@@ -99,7 +104,7 @@ unsigned model_rx_pending(void)
 uint32_t otg_rxsts_pop(void)
 {
 	if (sts_head == sts_tail) {
-		fprintf(stderr, "otg_model: GRXSTSP read with RX FIFO empty\n");
+		fprintf(stderr, "regmodel: GRXSTSP read with RX FIFO empty\n");
 		abort();
 	}
 	uint32_t v = rx_sts[sts_tail++ % RXQ];
@@ -110,7 +115,7 @@ uint32_t otg_rxsts_pop(void)
 uint32_t otg_fifo_pop(void)
 {
 	if (data_head == data_tail) {
-		fprintf(stderr, "otg_model: RX FIFO read past its data\n");
+		fprintf(stderr, "regmodel: RX FIFO read past its data\n");
 		abort();
 	}
 	return rx_data[data_tail++ % RXQ];
@@ -119,8 +124,7 @@ uint32_t otg_fifo_pop(void)
 void otg_fifo_push(unsigned ep, uint32_t w)
 {
 	if (ep >= OTG_NUM_EPS || tx_len[ep] + 4 > TXCAP) {
-		fprintf(stderr, "otg_model: TX FIFO %u push out of range\n",
-		        ep);
+		fprintf(stderr, "regmodel: TX FIFO %u push out of range\n", ep);
 		abort();
 	}
 	for (int b = 0; b < 4; b++)

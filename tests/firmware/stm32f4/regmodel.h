@@ -1,5 +1,6 @@
-/* otg_model.h - a memory-backed stand-in for the STM32F4 registers that
- * usb.c touches, for the native driver test (test_usb.c)
+/* regmodel.h - a memory-backed stand-in for the STM32F4 registers that
+ * usb.c and tim5.c touch, for the native driver tests (test_usb.c,
+ * test_tim5.c)
  *
  * Registers are plain memory (stm32f4.h maps them here when built with
  * STM32F4_MODEL); the test plays the hardware: it queues what the OTG core
@@ -8,13 +9,13 @@
  * checks the driver's logic against RM0383's programming model as this
  * project reads it; it cannot show that the silicon agrees.
  */
-#ifndef OTG_MODEL_H
-#define OTG_MODEL_H
+#ifndef REGMODEL_H
+#define REGMODEL_H
 
 #include <stddef.h>
 #include <stdint.h>
 
-/* Zero every register and FIFO; AHBIDL reads 1 (an idle core). */
+/* Zero every register and FIFO; OTG AHBIDL reads 1 (an idle core). */
 void model_reset(void);
 /* What the core queues for one SETUP: a SETUP-data entry with its 8
  * bytes, then SETUP-done; sets GINTSTS.RXFLVL. */
@@ -28,4 +29,4 @@ unsigned model_rx_pending(void);
  * count is a multiple of 4, padding included). */
 size_t model_tx_take(unsigned ep, uint8_t *buf, size_t cap);
 
-#endif /* OTG_MODEL_H */
+#endif /* REGMODEL_H */
