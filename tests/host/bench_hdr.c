@@ -69,13 +69,17 @@ static void floor_pass(const struct hdr_frame *f, size_t count)
 	for (int i = 0; i < NEXP; i++) {
 		const uint16_t *d = f[i].data;
 		const float *dk = f[i].dark;
-		uint64_t acc = 0;
-		float facc = 0;
+		uint64_t acc = 0, acc2 = 0;
 		for (size_t k = 0; k < count; k++)
 			acc += d[k];
-		for (size_t k = 0; k < count; k++)
-			facc += dk[k];
-		s += (double)acc + facc;
+		/* the dark's bits as integers: a float sum would not
+		 * vectorise (strict FP order) and measure the adder */
+		for (size_t k = 0; k < count; k++) {
+			uint32_t u;
+			memcpy(&u, &dk[k], sizeof(u));
+			acc2 += u;
+		}
+		s += (double)acc + (double)acc2;
 	}
 	sink = s;
 }
