@@ -6,7 +6,7 @@ target_link_libraries(ogm_fwtest PUBLIC ogm_fw_sim)
 target_include_directories(ogm_fwtest PUBLIC
 			   ${CMAKE_SOURCE_DIR}/tests/protocol
 			   ${CMAKE_CURRENT_SOURCE_DIR})
-foreach(t motion bounds profile homing refusal safety trigger reset)
+foreach(t motion bounds profile homing refusal safety trigger reset link)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_${t}.c)
     add_executable(test_firmware_${t} test_${t}.c)
     target_link_libraries(test_firmware_${t} PRIVATE ogm_fwtest)

@@ -13,7 +13,12 @@ static struct ogm_link_host host;
 static void host_write(void *ctx, const uint8_t *buf, size_t len)
 {
 	(void)ctx;
+	fwt.writes++;
+	if (fwt.drop_every && fwt.writes % fwt.drop_every == 0)
+		return; /* lost on the wire: the link must resend it */
 	sim_link_rx(buf, len);
+	if (fwt.dup_every && fwt.writes % fwt.dup_every == 0)
+		sim_link_rx(buf, len);
 }
 
 static void host_deliver(void *ctx, const uint8_t *payload, size_t len)

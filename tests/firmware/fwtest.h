@@ -42,7 +42,10 @@ struct fwt {
 	uint64_t shutter_out_t; /* rig time of the last SHUTTER output edge */
 	uint64_t trigger_t[2];  /* rig time of the last TRIGGER rise, fall */
 	uint32_t triggers;      /* TRIGGER rising edges */
-	uint64_t heartbeat_us;  /* > 0: send a heartbeat this often */
+	uint32_t drop_every;   /* > 0: lose every n-th host->controller write */
+	uint32_t dup_every;    /* > 0: deliver every n-th write twice */
+	uint32_t writes;       /* host->controller writes so far */
+	uint64_t heartbeat_us; /* > 0: send a heartbeat this often */
 	uint64_t next_heartbeat;
 	struct ogm_msg ev[FWT_MAX_EVENTS]; /* events received, in order */
 	size_t nev;

@@ -28,3 +28,13 @@ target_include_directories(test_firmware_stm32f4_tim5 PRIVATE
 			   ${CMAKE_SOURCE_DIR}/protocol
 			   ${CMAKE_SOURCE_DIR}/tests/protocol)
 add_test(NAME firmware.stm32f4_tim5 COMMAND test_firmware_stm32f4_tim5)
+
+# The pin map (gpio.c) against the register model and docs/stm32f4.md.
+add_executable(test_firmware_stm32f4_gpio test_gpio.c regmodel.c ${port}/gpio.c)
+target_compile_definitions(test_firmware_stm32f4_gpio PRIVATE STM32F4_MODEL)
+target_include_directories(test_firmware_stm32f4_gpio PRIVATE
+			   ${port} ${CMAKE_SOURCE_DIR}/firmware
+			   ${CMAKE_SOURCE_DIR}/protocol
+			   ${CMAKE_SOURCE_DIR}/tests/protocol)
+add_test(NAME firmware.stm32f4_gpio
+	 COMMAND test_firmware_stm32f4_gpio ${CMAKE_SOURCE_DIR}/docs/stm32f4.md)
