@@ -16,7 +16,8 @@
  *
  * Poisson draws are exact below 30 electrons (inversion) and normal with
  * variance = mean above (the error in the variance is zero, in the
- * skewness < 0.2). Noise is deterministic for a given (seed, frame_seq):
+ * skewness < 0.2); when the full well is more than 10 sigma away, shot
+ * and read noise are drawn as one normal of variance mean + read^2. Noise is deterministic for a given (seed, frame_seq):
  * the same pair renders the same frame bit for bit.
  */
 #ifndef HIL_SENSOR_H
