@@ -1,6 +1,7 @@
 /* camera.c - camera handle and dispatch to the V4L2, libcamera and sim
  * backends (camera_internal.h)
  */
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
@@ -102,6 +103,8 @@ int camera_open(const char *uri, const struct camera_open_opts *opts,
 		free(cam);
 		return err;
 	}
+	cam->base = cam->info.sensor;
+	cam->gain = 1.0;
 	*out = cam;
 	return OGM_OK;
 }
@@ -148,18 +151,43 @@ int camera_set_roi(struct camera *cam, uint32_t x, uint32_t y, uint32_t w,
 	return cam->ops->set_roi(cam, x, y, w, h);
 }
 
+/* The noise model at analogue gain g: fewer electrons per DN, and the
+ * read noise (referred to the sensor input, where most of it arises) more
+ * DN. Black and white levels are ADC properties and stay. */
+static void apply_gain(struct camera *cam)
+{
+	cam->info.sensor = cam->base;
+	cam->info.sensor.gain_e_per_dn = cam->base.gain_e_per_dn / cam->gain;
+	cam->info.sensor.read_noise_dn = cam->base.read_noise_dn * cam->gain;
+}
+
 int camera_set_format(struct camera *cam, enum camera_pixfmt fmt)
 {
+	int err;
+
 	if (!cam || fmt < CAMERA_FMT_AUTO || fmt > CAMERA_FMT_YUYV)
 		return OGM_ERR_INVAL;
-	return cam->ops->set_format(cam, fmt);
+	err = cam->ops->set_format(cam, fmt);
+	if (err)
+		return err;
+	/* a new format may have another bit depth and sensor model */
+	cam->base = cam->info.sensor;
+	apply_gain(cam);
+	return OGM_OK;
 }
 
 int camera_set_gain(struct camera *cam, double gain)
 {
-	if (!cam || !(gain > 0))
+	int err;
+
+	if (!cam || !(gain > 0) || !isfinite(gain))
 		return OGM_ERR_INVAL;
-	return cam->ops->set_gain(cam, gain);
+	err = cam->ops->set_gain(cam, gain);
+	if (err)
+		return err;
+	cam->gain = gain;
+	apply_gain(cam);
+	return OGM_OK;
 }
 
 int camera_set_exposure(struct camera *cam, uint32_t exposure_us,

@@ -171,9 +171,11 @@ void camera_free(struct camera *cam);
 /* Static info of the opened camera (incl. the sensor noise model). */
 int camera_get_info(const struct camera *cam, struct camera_info *info);
 
-/* Region of interest in sensor pixels. w,h 0 = full size; x,y UINT32_MAX
- * = centred. Applies from the next frame. OGM_ERR_RANGE if it does not
- * fit. Backends without cropping crop in software after capture. */
+/* Region of interest in frame pixels (for raw Bayer, 2x2 superpixels:
+ * info.max_width/max_height are already in those). w,h 0 = full size;
+ * x,y UINT32_MAX = centred. Applies from the next arm. OGM_ERR_RANGE if it
+ * does not fit. The ROI is cut in software (the sim cuts a centred ROI
+ * itself). */
 int camera_set_roi(struct camera *cam, uint32_t x, uint32_t y, uint32_t w,
                    uint32_t h);
 /* Negotiate a pixel format; OGM_ERR_NOT_SUPPORTED if the device has none
@@ -193,8 +195,10 @@ int camera_set_exposure(struct camera *cam, uint32_t exposure_us,
  * hardware trigger input (generic V4L2 and libcamera have none). */
 int camera_arm(struct camera *cam, const struct camera_arming *arm);
 /* Wait up to timeout_us (host clock) for the armed frame. OGM_ERR_TIMEOUT
- * when none came; OGM_ERR_DROPPED if the driver reported the frame lost
- * (the caller retakes). */
+ * when none came; OGM_ERR_DROPPED when the frame came but is unusable: the
+ * device reported another exposure than armed (sim; libcamera after its
+ * retakes) — the caller retakes. OGM_ERR_DISCONNECTED when the device
+ * went away (V4L2 ENODEV). The arm is consumed by a frame or DROPPED. */
 int camera_wait_frame(struct camera *cam, int64_t timeout_us,
                       struct camera_frame *frame);
 /* Software capture with the current exposure: arm(NONE) + wait, with the

@@ -37,8 +37,10 @@ struct camera {
 	struct camera_open_opts opts; /* copy of the open options */
 	struct camera_info info;
 	struct camera_stats stats;
-	uint32_t exposure_us; /* current software exposure */
-	uint32_t next_seq;    /* seq for software captures */
+	struct camera_sensor base; /* sensor model at unity gain */
+	double gain;               /* analogue gain set (1 = unity) */
+	uint32_t exposure_us;      /* current software exposure */
+	uint32_t next_seq;         /* seq for software captures */
 };
 
 extern const struct camera_ops camera_v4l2_ops;

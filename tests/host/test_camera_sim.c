@@ -104,6 +104,17 @@ static void run(struct env *e)
 	CHECK(in.sensor.white_level_dn == 4064, "white %g",
 	      in.sensor.white_level_dn);
 
+	/* fixed gain: refused, the sensor model untouched */
+	CHECK(camera_set_gain(e->cam, 2.0) == OGM_ERR_NOT_SUPPORTED, "gain");
+	CHECK(camera_set_gain(e->cam, 1.0) == OGM_OK, "unity gain");
+	CHECK(camera_set_gain(e->cam, -1) == OGM_ERR_INVAL, "bad gain");
+	{
+		struct camera_info in2;
+		camera_get_info(e->cam, &in2);
+		CHECK(in2.sensor.gain_e_per_dn == 5 &&
+		              in2.sensor.read_noise_dn == 0.5,
+		      "model kept");
+	}
 	CHECK(camera_arm(e->cam, &none) == OGM_ERR_NOT_SUPPORTED, "no sw");
 	CHECK(camera_wait_frame(e->cam, 1000, &f) == OGM_ERR_STATE, "no arm");
 
