@@ -72,10 +72,16 @@ static uint32_t safe_bsrr(const struct pin_map *m)
 	return (m->flags & ACTIVE_LOW) ? bit : bit << 16;
 }
 
+/* One BSRR store per port: every output of a port reaches its safe
+ * level in the same cycle. */
 void gpio_force_safe(void)
 {
+	uint32_t bsrr[PC + 1] = {0};
 	for (int p = 0; p < (int)BOARD_PIN_HOME0; p++)
-		GPIO_PORT(pin_map[p].port)->bsrr = safe_bsrr(&pin_map[p]);
+		bsrr[pin_map[p].port] |= safe_bsrr(&pin_map[p]);
+	for (int port = PA; port <= PC; port++)
+		if (bsrr[port])
+			GPIO_PORT(port)->bsrr = bsrr[port];
 }
 
 void gpio_init(void)
