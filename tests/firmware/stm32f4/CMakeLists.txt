@@ -38,3 +38,13 @@ target_include_directories(test_firmware_stm32f4_gpio PRIVATE
 			   ${CMAKE_SOURCE_DIR}/tests/protocol)
 add_test(NAME firmware.stm32f4_gpio
 	 COMMAND test_firmware_stm32f4_gpio ${CMAKE_SOURCE_DIR}/docs/stm32f4.md)
+
+# The IWDG setup and reset cause (watchdog.c) against the register model.
+add_executable(test_firmware_stm32f4_watchdog test_watchdog.c regmodel.c
+	       ${port}/watchdog.c)
+target_compile_definitions(test_firmware_stm32f4_watchdog PRIVATE STM32F4_MODEL)
+target_include_directories(test_firmware_stm32f4_watchdog PRIVATE
+			   ${port} ${CMAKE_SOURCE_DIR}/firmware
+			   ${CMAKE_SOURCE_DIR}/protocol
+			   ${CMAKE_SOURCE_DIR}/tests/protocol)
+add_test(NAME firmware.stm32f4_watchdog COMMAND test_firmware_stm32f4_watchdog)

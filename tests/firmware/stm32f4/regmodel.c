@@ -14,7 +14,8 @@ struct region {
 
 static uint32_t otg_mem[0x1000 / 4], nvic_mem[0x400 / 4], rcc_mem[0x100 / 4],
         gpioa_mem[0x400 / 4], gpiob_mem[0x400 / 4], gpioc_mem[0x400 / 4],
-        uid_mem[4], tim5_mem[0x400 / 4], dbgmcu_mem[0x10 / 4];
+        uid_mem[4], tim5_mem[0x400 / 4], iwdg_mem[0x10 / 4],
+        dbgmcu_mem[0x10 / 4];
 
 static const struct region regions[] = {
         {OTG_FS_BASE, sizeof(otg_mem), (uint8_t *)otg_mem},
@@ -25,6 +26,7 @@ static const struct region regions[] = {
         {GPIO_BASE + 2 * GPIO_STRIDE, sizeof(gpioc_mem), (uint8_t *)gpioc_mem},
         {UID_BASE, sizeof(uid_mem), (uint8_t *)uid_mem},
         {TIM5_BASE, sizeof(tim5_mem), (uint8_t *)tim5_mem},
+        {0x40003000u, sizeof(iwdg_mem), (uint8_t *)iwdg_mem},
         {0xe0042000u, sizeof(dbgmcu_mem), (uint8_t *)dbgmcu_mem},
 };
 
@@ -64,6 +66,7 @@ void model_reset(void)
 	memset(gpiob_mem, 0, sizeof(gpiob_mem));
 	memset(gpioc_mem, 0, sizeof(gpioc_mem));
 	memset(tim5_mem, 0, sizeof(tim5_mem));
+	memset(iwdg_mem, 0, sizeof(iwdg_mem));
 	memset(dbgmcu_mem, 0, sizeof(dbgmcu_mem));
 	sts_head = sts_tail = data_head = data_tail = 0;
 	memset(tx_len, 0, sizeof(tx_len));

@@ -1,6 +1,6 @@
 /* regmodel.h - a memory-backed stand-in for the STM32F4 registers that
- * usb.c, tim5.c and gpio.c touch, for the native port tests (test_usb.c,
- * test_tim5.c, test_gpio.c)
+ * usb.c, tim5.c, gpio.c and watchdog.c touch, for the native port tests
+ * (test_usb.c, test_tim5.c, test_gpio.c, test_watchdog.c)
  *
  * Registers are plain memory (stm32f4.h maps them here when built with
  * STM32F4_MODEL); the test plays the hardware: it queues what the OTG core
