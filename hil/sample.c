@@ -146,6 +146,7 @@ struct sample {
 	const struct material *mat;
 	uint64_t seed;
 	struct texture tex;
+	struct sample_truth scratch;        /* sample_combine()'s buffer */
 	double bump_k[6][2], bump_phase[6]; /* plastic height field */
 };
 
@@ -246,6 +247,7 @@ void sample_free(struct sample *s)
 	if (!s)
 		return;
 	texture_clear(&s->tex);
+	sample_truth_clear(&s->scratch);
 	free(s);
 }
 
@@ -744,5 +746,33 @@ int sample_eval(struct sample *s, const struct sample_geometry *g,
 		eval_plastic(s, l, v, out);
 	else
 		eval_fibres(s, l, v, out);
+	return OGM_OK;
+}
+
+int sample_combine(struct sample *s, const struct sample_geometry *g, int width,
+                   int height, const double kd[3], const double ks[3],
+                   float *const out[3])
+{
+	if (!s || !g || !kd || !ks || !out || !out[0] || !out[1] || !out[2])
+		return OGM_ERR_INVAL;
+	struct sample_truth *t = &s->scratch;
+	if (!t->light_diffuse || t->width != width || t->height != height) {
+		sample_truth_clear(t);
+		int err = sample_truth_init(t, width, height);
+		if (err)
+			return err;
+	}
+	int err = sample_eval(s, g, t);
+	if (err)
+		return err;
+	size_t n = (size_t)width * (size_t)height;
+	for (int c = 0; c < 3; c++) {
+		float fd = (float)kd[c], fs = (float)ks[c];
+		const float *ld = t->light_diffuse, *ls = t->light_specular;
+		const float *bd = t->body_diffuse[c], *bs = t->body_specular[c];
+		float *r = out[c];
+		for (size_t i = 0; i < n; i++)
+			r[i] = fd * (ld[i] + bd[i]) + fs * (ls[i] + bs[i]);
+	}
 	return OGM_OK;
 }

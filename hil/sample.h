@@ -89,6 +89,15 @@ void sample_truth_clear(struct sample_truth *t);
 int sample_eval(struct sample *s, const struct sample_geometry *g,
                 struct sample_truth *t);
 
+/* The combination the camera renders, without a truth image per call:
+ * out[c][i] = kd[c] (ld + bd_c) + ks[c] (ls + bs_c) for every pixel of a
+ * width x height view (planes of width * height floats). The components
+ * are evaluated into a scratch image the sample keeps (reused while the
+ * size stays). OGM_ERR_INVAL, OGM_ERR_NOMEM. */
+int sample_combine(struct sample *s, const struct sample_geometry *g, int width,
+                   int height, const double kd[3], const double ks[3],
+                   float *const out[3]);
+
 /* Table 2 from truth: at geometry g, the shares of light-colour and
  * body-colour specular in the total reflectance, as ratios of the
  * all-pixel means of the channel sums (a grey component counts 3 times).

@@ -69,10 +69,8 @@ int simcam_render(struct sample *s, const struct simcam_optics *o,
 	if (!s || !o || !rate || !rate[0] || !rate[1] || !rate[2] ||
 	    scene_check(sc) != OGM_OK)
 		return OGM_ERR_INVAL;
-	struct sample_truth t;
-	int err = sample_truth_init(&t, width, height);
-	if (err)
-		return err;
+	if (width <= 0 || height <= 0)
+		return OGM_ERR_INVAL;
 	struct sample_geometry g = {
 	        .theta_i_deg = sc->theta_i_deg,
 	        .phi_i_deg = sc->phi_i_deg,
@@ -80,29 +78,18 @@ int simcam_render(struct sample *s, const struct simcam_optics *o,
 	        .phi_c_deg = sc->phi_c_deg,
 	        .stage_deg = sc->stage_deg,
 	};
-	err = sample_eval(s, &g, &t);
-	if (err) {
-		sample_truth_clear(&t);
-		return err;
-	}
 	double pd, ps;
 	simcam_pol_factors(o, sc, &pd, &ps);
 	/* Irradiance on the sample plane: cos(theta_i), none from below. */
 	double ci = cos(sc->theta_i_deg * DEG);
 	if (ci < 0.0)
 		ci = 0.0;
-	size_t n = (size_t)width * (size_t)height;
+	double kd[3], ks[3];
 	for (int c = 0; c < 3; c++) {
-		float kd = (float)(o->light_e_per_s[c] * ci * pd);
-		float ks = (float)(o->light_e_per_s[c] * ci * ps);
-		const float *ld = t.light_diffuse, *ls = t.light_specular;
-		const float *bd = t.body_diffuse[c], *bs = t.body_specular[c];
-		float *r = rate[c];
-		for (size_t i = 0; i < n; i++)
-			r[i] = kd * (ld[i] + bd[i]) + ks * (ls[i] + bs[i]);
+		kd[c] = o->light_e_per_s[c] * ci * pd;
+		ks[c] = o->light_e_per_s[c] * ci * ps;
 	}
-	sample_truth_clear(&t);
-	return OGM_OK;
+	return sample_combine(s, &g, width, height, kd, ks, rate);
 }
 
 int simcam_capture(struct sample *s, const struct simcam_optics *o,
