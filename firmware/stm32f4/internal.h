@@ -1,7 +1,7 @@
 /* internal.h - what the STM32F4 port's modules share, never the core
  *
- * The core sees only the firmware/board headers; these are the port's own entry
- * points (init order in main.c) and its clock constants.
+ * The core sees only the firmware/board headers; these are the port's
+ * own entry points (init order in main.c) and its clock constants.
  */
 #ifndef STM32F4_INTERNAL_H
 #define STM32F4_INTERNAL_H

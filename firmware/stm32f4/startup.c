@@ -126,7 +126,7 @@ const struct vector_table vector_table = {
                         unused_handler,     /* 12 DebugMonitor */
                         0,                  /* 13 reserved */
                         unused_handler,     /* 14 PendSV */
-                        unused_handler, /* 15 SysTick (not used: TIM5 is the clock) */
+                        unused_handler,     /* 15 SysTick (unused) */
                 },
         .irq =
                 {
