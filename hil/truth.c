@@ -29,7 +29,8 @@ void truth_opts_default(struct truth_opts *o)
 	o->stage_deg = 0.0;
 }
 
-static int fail(char *msg, size_t len, int err, const char *fmt, ...)
+__attribute__((format(printf, 4, 5))) static int
+fail(char *msg, size_t len, int err, const char *fmt, ...)
 {
 	if (msg && len) {
 		va_list ap;
