@@ -14,7 +14,7 @@ endforeach()
 foreach(c white_flat truth_sum polarization stage speed args)
   add_test(NAME hil.camera_${c} COMMAND test_hil_camera ${c})
 endforeach()
-foreach(c names white components seed energy table2)
+foreach(c names white components seed energy table2 paper_method)
   add_test(NAME hil.sample_${c} COMMAND test_hil_sample ${c})
 endforeach()
 

@@ -290,13 +290,135 @@ static void test_table2(void)
 	sample_free(s);
 }
 
+/* The paper's method (method.md: min-RGB colour split, per-pixel mu +
+ * sigma over the 648 directions, classification on the channel sum) as a
+ * plain loop on the noise-free truth totals of a 32 x 32 region: the
+ * samples must show the paper's findings in shape (silk-like body-colour
+ * share > light-colour share at 15 deg, plastic light-colour > 90 %), and
+ * orange must be where min-RGB fails (its light-colour share is off by
+ * far more than red's). */
+enum { PW = 32, PN = PW * PW, PD = 648 };
+
+static void paper_shares(const char *name, double *ls_sep, double *bs_sep,
+                         double *ls_true, double *bs_true)
+{
+	static float tot[PD][3][PN];
+	struct sample *s = sample_new(name, 1);
+	struct sample_truth t;
+	CHECK_EQ(sample_truth_init(&t, PW, PW), OGM_OK);
+	int peak = -1;
+	double tl = 0, tb = 0, tt = 0;
+	for (int d = 0; d < PD; d++) {
+		int th = d % 81, ph = (d / 81) * 45;
+		struct sample_geometry g = {th, ph, 15, 0, 0};
+		CHECK_EQ(sample_eval(s, &g, &t), OGM_OK);
+		for (int c = 0; c < 3; c++)
+			for (int i = 0; i < PN; i++)
+				tot[d][c][i] = t.light_diffuse[i] +
+				               t.light_specular[i] +
+				               t.body_diffuse[c][i] +
+				               t.body_specular[c][i];
+		if (th == 15 && ph == 180) {
+			peak = d;
+			for (int i = 0; i < PN; i++) {
+				tl += 3.0 * t.light_specular[i];
+				for (int c = 0; c < 3; c++) {
+					tb += t.body_specular[c][i];
+					tt += tot[d][c][i];
+				}
+			}
+		}
+	}
+	CHECK(peak >= 0);
+	double ls = 0, bs = 0;
+	static double m[PD], b[PD][3], sv[PD];
+	for (int i = 0; i < PN; i++) {
+		for (int d = 0; d < PD; d++) {
+			m[d] = fmin(tot[d][0][i],
+			            fmin(tot[d][1][i], tot[d][2][i]));
+			sv[d] = 0;
+			for (int c = 0; c < 3; c++) {
+				b[d][c] = tot[d][c][i] - m[d];
+				sv[d] += b[d][c];
+			}
+		}
+		/* light-colour part: s_d = 3 m_d */
+		double mu = 0, var = 0;
+		for (int d = 0; d < PD; d++)
+			mu += 3 * m[d] / PD;
+		for (int d = 0; d < PD; d++)
+			var += (3 * m[d] - mu) * (3 * m[d] - mu) / PD;
+		double thr = mu + sqrt(var), dif = 0;
+		int nd = 0;
+		for (int d = 0; d < PD; d++)
+			if (3 * m[d] < thr) {
+				dif += m[d];
+				nd++;
+			}
+		dif = nd ? dif / nd : 0;
+		if (3 * m[peak] >= thr)
+			ls += 3 * fmax(0, m[peak] - dif);
+		/* body-colour part */
+		mu = var = 0;
+		for (int d = 0; d < PD; d++)
+			mu += sv[d] / PD;
+		for (int d = 0; d < PD; d++)
+			var += (sv[d] - mu) * (sv[d] - mu) / PD;
+		thr = mu + sqrt(var);
+		double bd[3] = {0};
+		nd = 0;
+		for (int d = 0; d < PD; d++)
+			if (sv[d] < thr) {
+				for (int c = 0; c < 3; c++)
+					bd[c] += b[d][c];
+				nd++;
+			}
+		if (sv[peak] >= thr)
+			for (int c = 0; c < 3; c++)
+				bs += fmax(0,
+				           b[peak][c] - (nd ? bd[c] / nd : 0));
+	}
+	*ls_sep = ls / tt;
+	*bs_sep = bs / tt;
+	*ls_true = tl / tt;
+	*bs_true = tb / tt;
+	sample_truth_clear(&t);
+	sample_free(s);
+}
+
+static void test_paper_method(void)
+{
+	const char *names[] = {"silk-red", "plastic-red", "silk-orange",
+	                       "plastic-orange"};
+	double r[4][4];
+	for (int k = 0; k < 4; k++) {
+		paper_shares(names[k], &r[k][0], &r[k][1], &r[k][2], &r[k][3]);
+		printf("  %-15s paper's method: light %5.1f %% body %5.1f %%; "
+		       "truth %5.1f %% / %5.1f %%\n",
+		       names[k], 100 * r[k][0], 100 * r[k][1], 100 * r[k][2],
+		       100 * r[k][3]);
+	}
+	CHECK(r[0][1] > r[0][0]); /* silk: body > light */
+	CHECK(r[1][0] > 0.90);    /* plastic: light > 90 % */
+	CHECK(r[1][1] < 0.02);
+	/* min-RGB counts orange's blue channel as light colour */
+	double err_red = fabs(r[0][0] - r[0][2]);
+	double err_orange = fabs(r[2][0] - r[2][2]);
+	CHECK(err_orange > 2.0 * err_red);
+	CHECK(r[3][0] > 0.90); /* a sharp lobe survives min-RGB */
+}
+
 static const struct {
 	const char *name;
 	void (*fn)(void);
 } cases[] = {
-        {"names", test_names},           {"white", test_white},
-        {"components", test_components}, {"seed", test_seed},
-        {"energy", test_energy},         {"table2", test_table2},
+        {"names", test_names},
+        {"white", test_white},
+        {"components", test_components},
+        {"seed", test_seed},
+        {"energy", test_energy},
+        {"table2", test_table2},
+        {"paper_method", test_paper_method},
 };
 
 int main(int argc, char **argv)
