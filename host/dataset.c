@@ -101,8 +101,11 @@ static int same_dir(double t1, double p1, double t2, double p2)
 	double dp = fabs(wrap360(p1) - wrap360(p2));
 	if (dp > 180)
 		dp = 360 - dp;
-	/* at the pole every azimuth is the same direction */
-	return fabs(t1 - t2) < 1e-6 && (dp < 1e-6 || fabs(t1) < 1e-9);
+	/* At the pole every azimuth gives the same light direction, but not
+	 * the same measurement: the light arm (and its polarizer) is turned,
+	 * and the paper's 648-direction grid has all eight. So (theta, phi)
+	 * pairs are keys as they are. */
+	return fabs(t1 - t2) < 1e-6 && dp < 1e-6;
 }
 
 int ogm_dataset_find(const struct ogm_dataset *ds, double theta_deg,

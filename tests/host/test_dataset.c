@@ -82,7 +82,7 @@ static void test_good(void)
 	CHECK(!strcmp(ogm_dataset_at(ds, 2)->file, "odd, name.exr"));
 	CHECK(!strcmp(ogm_dataset_at(ds, 3)->file, "q\"uote.exr"));
 	CHECK_EQ(ogm_dataset_find(ds, 80, 315), 2); /* phi modulo 360 */
-	CHECK_EQ(ogm_dataset_find(ds, 0, 123), 0);  /* the pole */
+	CHECK_EQ(ogm_dataset_find(ds, 0, 123), -1); /* pole: per azimuth */
 	CHECK_EQ(ogm_dataset_find(ds, 15, 0), -1);
 	CHECK_EQ(ogm_dataset_find_base(ds, "t015_p180.exr"), 1);
 	ogm_dataset_free(ds);
@@ -97,6 +97,8 @@ static void test_good(void)
 
 static void test_bad(void)
 {
+	/* The paper's grid measures the pole at every azimuth. */
+	CHECK_EQ(parse(HDR "0,0,a.exr\n0,45,b.exr\n0,315,c.exr\n"), OGM_OK);
 	bad_at("", 1, "empty");
 	bad_at("theta,phi,file\n0,0,a.exr\n", 1, "header");
 	bad_at(HDR "0,0,a.exr,extra\n", 2, "fields");
