@@ -272,7 +272,7 @@ static int within(struct ctx *c, char **tok, int *n, uint64_t *us)
 
 static int step_command(struct ctx *c, char **tok, int n, int wait)
 {
-	struct pattern p;
+	struct pattern p = {0};
 	struct ogm_msg m;
 	long long want = OGM_OK;
 	int e;
@@ -576,7 +576,7 @@ static int run_line(struct ctx *c, char *line)
 	if (!strcmp(w, "linkstats"))
 		return step_linkstats(c, tok, n);
 	if (!strcmp(w, "wait")) {
-		uint64_t us;
+		uint64_t us = 0;
 		if (n != 2)
 			return fail(c, OGM_ERR_PARSE, "wait TIME");
 		if ((e = parse_time(c, tok[1], &us)))
