@@ -32,6 +32,7 @@
 #define RETAKES_MAX 3  /* per exposure, for dropped or wrong frames */
 #define ATTEMPTS_MAX 4 /* per direction, for link and controller faults */
 #define RECONNECT_US 30000000ull /* rig time a link may stay down */
+#define MANIFEST_EVERY 64        /* directions between manifest writes */
 
 /* Physical configuration the operator sets by hand. */
 enum plate { PLATE_UNKNOWN, PLATE_SAMPLE, PLATE_WHITE };
@@ -61,6 +62,7 @@ struct cap {
 	uint64_t t0_us;
 	int bar;
 	int pass_now;
+	unsigned since_manifest; /* directions since manifest.json */
 };
 
 static volatile sig_atomic_t interrupted;
@@ -140,6 +142,81 @@ static int dir_index(const struct plan *p, double t, double ph)
 	return -1;
 }
 
+/* A finished direction as one journal line: everything its manifest entry
+ * holds, so the journal alone rebuilds the manifest after kill -9. */
+static int journal_entry(struct cap *c, const struct ogm_manifest_entry *e)
+{
+	char ex[PLAN_MAX_EXPOSURES * 24] = "";
+	size_t n = 0;
+
+	for (int i = 0; i < e->nexposures; i++)
+		n += (size_t)snprintf(ex + n, sizeof ex - n, " %.9g",
+		                      e->exposure_s[i]);
+	return journal(
+	        c,
+	        "done %s %.6f %.6f %d %d %d %d %d %lld %lld %s %.6f %d "
+	        "%.6f %s %s %d%s",
+	        e->pass, e->theta_deg, e->phi_deg, (int)e->position_steps[0],
+	        (int)e->position_steps[1], (int)e->position_steps[2],
+	        (int)e->position_steps[3], (int)e->position_steps[4],
+	        (long long)e->rig_time_us_start, (long long)e->rig_time_us_end,
+	        e->utc, e->light_polarizer_deg, e->analyzer_in, e->analyzer_deg,
+	        e->files[0].path, e->files[0].sha256, e->nexposures, ex);
+}
+
+/* Back from a journal line; the file must still have its checksum. */
+static int entry_parse(const struct cap *c, const char *line,
+                       struct ogm_manifest_entry *e)
+{
+	int pos[5], off = 0, nexp;
+	long long t0, t1;
+	char path[OGM_MANIFEST_PATH_LEN], sha[80], full[1400], hex[65];
+	const char *p;
+
+	ogm_manifest_entry_init(e);
+	if (sscanf(line,
+	           "done %31s %lf %lf %d %d %d %d %d %lld %lld %31s %lf %d %lf "
+	           "%255s %79s %d%n",
+	           e->pass, &e->theta_deg, &e->phi_deg, &pos[0], &pos[1],
+	           &pos[2], &pos[3], &pos[4], &t0, &t1, e->utc,
+	           &e->light_polarizer_deg, &e->analyzer_in, &e->analyzer_deg,
+	           path, sha, &nexp, &off) != 17 ||
+	    nexp < 1 || nexp > (int)c->p->nexposures || strlen(sha) != 64)
+		return OGM_ERR_FORMAT;
+	p = line + off;
+	for (int i = 0; i < nexp; i++) {
+		int k;
+		if (sscanf(p, " %lf%n", &e->exposure_s[i], &k) != 1)
+			return OGM_ERR_FORMAT;
+		p += k;
+	}
+	e->nexposures = nexp;
+	e->has_positions = 1;
+	for (int i = 0; i < 5; i++)
+		e->position_steps[i] = pos[i];
+	e->rig_time_us_start = t0;
+	e->rig_time_us_end = t1;
+	e->nfiles = 1;
+	snprintf(e->files[0].path, sizeof e->files[0].path, "%s", path);
+	memcpy(e->files[0].sha256, sha, 65);
+	snprintf(full, sizeof full, "%s/%s", c->dir, path);
+	if (ogm_manifest_sha256_file(full, hex) || strcmp(hex, sha))
+		return OGM_ERR_CRC;
+	return OGM_OK;
+}
+
+static int write_manifest(struct cap *c)
+{
+	char path[1100];
+	int err;
+
+	snprintf(path, sizeof path, "%s/manifest.json", c->dir);
+	err = ogm_manifest_write(c->man, path);
+	if (err)
+		log_error("manifest: %s", ogm_manifest_errmsg());
+	return err;
+}
+
 /* Read the journal of a dataset being resumed. Unknown or torn lines (the
  * last line may be cut by kill -9) are ignored: what they would have
  * recorded is simply redone. */
@@ -170,9 +247,14 @@ static int journal_read(struct cap *c)
 			break; /* torn last line */
 		if (sscanf(line, "done %31s %lf %lf", pass, &t, &ph) == 3) {
 			int k = pass_index(pass), i = dir_index(c->p, t, ph);
-			if (k >= 0 && i >= 0)
-				c->done[(size_t)k * c->p->ndirs + (size_t)i] =
-				        1;
+			struct ogm_manifest_entry me;
+			if (k < 0 || i < 0 || entry_parse(c, line, &me))
+				continue; /* not ours or damaged: redo it */
+			c->done[(size_t)k * c->p->ndirs + (size_t)i] = 1;
+			if (ogm_manifest_put(c->man, &me))
+				log_warn("journal entry for %s %g %g is "
+				         "invalid: %s",
+				         pass, t, ph, ogm_manifest_errmsg());
 		} else if (sscanf(line, "dark %u", &e) == 1) {
 			for (unsigned j = 0; j < c->p->nexposures; j++)
 				if (c->p->exposure_us[j] == e)
@@ -253,10 +335,20 @@ static int manual_step(struct cap *c, enum plate plate, int analyzer)
 		}
 		fprintf(stderr, "ogm: %s, then press Enter (Ctrl-C stops) ",
 		        text);
-		int ch;
-		while ((ch = getchar()) != '\n' && ch != EOF && !interrupted)
-			;
-		if (interrupted || ch == EOF)
+		/* Wait with the link alive: the dead-man timer must not
+		 * fire while the operator works. */
+		for (;;) {
+			err = ctrl_wait_fd(c->s->ctrl, STDIN_FILENO,
+			                   clock_now_us(c->s->clk) + 1000000);
+			if (err == 1)
+				break;
+			if (err < 0 && err != OGM_ERR_INTERRUPTED)
+				return err;
+			if (interrupted)
+				return OGM_ERR_INTERRUPTED;
+		}
+		char line[256];
+		if (!fgets(line, sizeof line, stdin))
 			return OGM_ERR_INTERRUPTED;
 	}
 	if (c->s->sim) {
@@ -734,16 +826,18 @@ static int store_direction(struct cap *c, int pass, const struct plan_dir *d,
 	err = ogm_manifest_entry_add_file(&e, c->dir, rel);
 	if (!err)
 		err = ogm_manifest_put(c->man, &e);
-	if (!err) {
-		snprintf(path, sizeof path, "%s/manifest.json", c->dir);
-		err = ogm_manifest_write(c->man, path);
-	}
 	if (err) {
 		log_error("manifest: %s", ogm_manifest_errmsg());
 		return err;
 	}
-	return journal(c, "done %s %.6f %.6f", plan_pass_name(pass),
-	               d->theta_deg, d->phi_deg);
+	/* The journal line is the durable record; manifest.json grows with
+	 * the capture, so it is rewritten now and then and at pass ends. */
+	err = journal_entry(c, &e);
+	if (!err && ++c->since_manifest >= MANIFEST_EVERY) {
+		c->since_manifest = 0;
+		err = write_manifest(c);
+	}
+	return err;
 }
 
 /* Move to a direction after the host's checks (no wait). */
@@ -786,7 +880,7 @@ static int run_pass(struct cap *c, int pass, const size_t *order)
 		       c->done[(size_t)pass * p->ndirs + order[k]])
 			k++;
 		if (k == p->ndirs)
-			return OGM_OK;
+			return write_manifest(c);
 		const struct plan_dir *d = &p->dirs[order[k]];
 		char what[64];
 		snprintf(what, sizeof what, "%s t%03.0f p%03.0f",
@@ -891,7 +985,7 @@ static int normalize_pass(struct cap *c, int pass, int white_pass)
 	double *ph = calloc(p->ndirs, sizeof *ph);
 	char **files = calloc(p->ndirs, sizeof *files);
 	char dir[1200];
-	int err = OGM_OK;
+	int err = OGM_OK, nrows = 0, pole = 0, pole_dups = 0;
 
 	snprintf(dir, sizeof dir, "%s/reflectance/%s", c->dir, pname);
 	if (!s || !w || !out || !sm || !wm || !om || !th || !ph || !files)
@@ -940,16 +1034,30 @@ static int normalize_pass(struct cap *c, int pass, int white_pass)
 			if (!err)
 				err = ogm_manifest_put(c->man, &e);
 		}
-		th[i] = d->theta_deg;
-		ph[i] = d->phi_deg;
-		files[i] = strdup(name);
-		if (!files[i] && !err)
+		/* At the pole every azimuth is the same light direction: the
+		 * paper's plan has 8 of them. All are kept as files; the
+		 * import format lists a direction once, so the first. */
+		if (fabs(d->theta_deg) < 1e-9) {
+			if (pole) {
+				pole_dups++;
+				continue;
+			}
+			pole = 1;
+		}
+		th[nrows] = d->theta_deg;
+		ph[nrows] = d->phi_deg;
+		files[nrows] = strdup(name);
+		if (!files[nrows++] && !err)
 			err = OGM_ERR_NOMEM;
 	}
+	if (pole_dups)
+		log_info("reflectance/%s/directions.csv lists theta 0 once; "
+		         "the %d other azimuths at the pole stay as files",
+		         pname, pole_dups);
 	if (!err)
-		err = ogm_dataset_write_csv(
-		        dir, th, ph, (const char *const *)files, (int)p->ndirs);
-	for (size_t i = 0; files && i < p->ndirs; i++)
+		err = ogm_dataset_write_csv(dir, th, ph,
+		                            (const char *const *)files, nrows);
+	for (int i = 0; files && i < nrows; i++)
 		free(files[i]);
 	free(files);
 	free(th);
@@ -969,7 +1077,6 @@ static int normalize_all(struct cap *c)
 	        {PLAN_PASS_SAMPLE, PLAN_PASS_WHITE},
 	        {PLAN_PASS_CROSSED, PLAN_PASS_WHITE_CROSSED},
 	        {PLAN_PASS_PARALLEL, PLAN_PASS_WHITE_PARALLEL}};
-	char path[1100];
 	int err = OGM_OK;
 
 	for (size_t i = 0; i < 3 && !err; i++)
@@ -979,12 +1086,8 @@ static int normalize_all(struct cap *c)
 			         plan_pass_name(pairs[i][1]));
 			err = normalize_pass(c, pairs[i][0], pairs[i][1]);
 		}
-	if (!err) {
-		snprintf(path, sizeof path, "%s/manifest.json", c->dir);
-		err = ogm_manifest_write(c->man, path);
-		if (err)
-			log_error("manifest: %s", ogm_manifest_errmsg());
-	}
+	if (!err)
+		err = write_manifest(c);
 	if (!err)
 		err = journal(c, "normalized");
 	return err;
@@ -1195,7 +1298,9 @@ static int run(struct cap *c)
 					c->total++;
 			}
 	c->t0_us = clock_now_us(c->s->clk);
-	err = rigcmd_home_all(c->s);
+	err = ctrl_prepare(c->s->ctrl, NULL);
+	if (!err)
+		err = rigcmd_home_all(c->s);
 	/* Darks: shutter closed. */
 	if (!err)
 		err = prepare_pass(c, PLAN_PASS_DARK);
@@ -1273,25 +1378,22 @@ int capture_run(struct session *s, struct plan *plan,
 	sigemptyset(&sa.sa_mask);
 	sigaction(SIGINT, &sa, &old_int);
 	sigaction(SIGTERM, &sa, &old_term);
-	if (o->resume)
-		err = journal_read(&c);
-	else
-		err = create_dataset(&c);
+	snprintf(path, sizeof path, "%s/manifest.json", c.dir);
+	if (o->resume && access(path, F_OK) == 0) {
+		err = ogm_manifest_read(path, &c.man);
+		if (err)
+			log_error("%s", ogm_manifest_errmsg());
+	} else {
+		c.man = ogm_manifest_new();
+		err = c.man ? OGM_OK : OGM_ERR_NOMEM;
+	}
+	if (!err)
+		err = o->resume ? journal_read(&c) : create_dataset(&c);
 	if (!err) {
 		snprintf(path, sizeof path, "%s/journal", c.dir);
 		c.journal = fopen(path, "a");
 		if (!c.journal)
 			err = OGM_ERR_IO;
-	}
-	snprintf(path, sizeof path, "%s/manifest.json", c.dir);
-	if (!err && o->resume && access(path, F_OK) == 0) {
-		err = ogm_manifest_read(path, &c.man);
-		if (err)
-			log_error("%s", ogm_manifest_errmsg());
-	} else if (!err) {
-		c.man = ogm_manifest_new();
-		if (!c.man)
-			err = OGM_ERR_NOMEM;
 	}
 	if (!err)
 		err = open_camera(&c);

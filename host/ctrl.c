@@ -349,6 +349,18 @@ static int identify(struct ctrl *c)
 			          (unsigned)r.u.identify_reply.dict_hash,
 			          r.u.identify_reply.fw_version,
 			          OGM_PROTO_VERSION, (unsigned)hash);
+		else if (ctrl_wait_event(c, OGM_MSG_ID_identify_reply, &r,
+		                         clock_now_us(c->clk)) == OGM_OK)
+			log_error(
+			        "controller %s speaks protocol %u (dictionary "
+			        "%08x, firmware %s) and refused this ogm's "
+			        "protocol %d (dictionary %08x): flash a "
+			        "matching firmware or use a matching ogm",
+			        transport_describe(c->t),
+			        r.u.identify_reply.proto_version,
+			        (unsigned)r.u.identify_reply.dict_hash,
+			        r.u.identify_reply.fw_version,
+			        OGM_PROTO_VERSION, (unsigned)hash);
 		else
 			log_error("controller %s refused protocol %d "
 			          "(dictionary %08x): its version differs; "
@@ -457,8 +469,19 @@ int ctrl_open(const char *spec, const struct rig *rig, struct clock *clk,
 	ogm_link_host_init(&c->link, link_write, c);
 	c->stats_at_us = clock_now_us(clk);
 	err = identify(c);
-	if (!err)
-		err = configure(c);
+	if (!err) {
+		struct ogm_msg_status st;
+		err = ctrl_status(c, &st);
+		/* A running or faulted controller is left as it is (so
+		 * `ogm status` shows it); ctrl_prepare() takes it over. */
+		if (!err && st.state != OGM_STATE_MOVING &&
+		    st.state != OGM_STATE_HOMING && !st.moving)
+			err = configure(c);
+		else if (!err)
+			log_info("controller is busy (%s): configuration "
+			         "deferred",
+			         ogm_state_name(st.state));
+	}
 	if (err) {
 		ctrl_free(c);
 		return err;
@@ -488,17 +511,63 @@ const char *ctrl_describe(const struct ctrl *c)
 	return transport_describe(c->t);
 }
 
-int ctrl_reconnect(struct ctrl *c, uint64_t timeout_us, int *was_reset)
+int ctrl_prepare(struct ctrl *c, int *was_reset)
 {
-	uint64_t until = clock_now_us(c->clk) + timeout_us;
 	struct ogm_msg_status st;
-	int err;
+	uint64_t until = clock_now_us(c->clk) + 60000000ull;
+	int err = ctrl_status(c, &st);
 
 	if (was_reset)
 		*was_reset = 0;
+	/* A move or homing left running (the host was killed mid-move):
+	 * stop it; configuration is refused while axes run. */
+	while (!err && (st.state == OGM_STATE_MOVING ||
+	                st.state == OGM_STATE_HOMING || st.moving)) {
+		if (clock_now_us(c->clk) >= until)
+			return OGM_ERR_TIMEOUT;
+		err = ctrl_stop(c, 0x1f);
+		if (!err)
+			err = ctrl_idle(c, clock_now_us(c->clk) + 100000);
+		if (!err)
+			err = ctrl_status(c, &st);
+	}
+	if (!err && st.state == OGM_STATE_FAULT) {
+		log_warn("controller fault latched: %s; clearing it",
+		         ogm_fault_name(st.fault));
+		err = ctrl_clear_fault(c);
+		if (!err)
+			err = ctrl_status(c, &st);
+	}
+	if (!err && st.state == OGM_STATE_ESTOP) {
+		log_error("the emergency stop is pressed: release it first");
+		return OGM_ERR_ESTOP;
+	}
+	if (err)
+		return err;
+	if (st.homed != 0x1f && was_reset)
+		*was_reset = 1;
+	return configure(c);
+}
+
+int ctrl_reconnect(struct ctrl *c, uint64_t timeout_us, int *was_reset)
+{
+	uint64_t until = clock_now_us(c->clk) + timeout_us;
+	int err;
+
 	for (;;) {
 		err = transport_reopen(c->t);
-		if (!err)
+		if (!err) {
+			c->down = 0;
+			c->npend = 0;
+			ctrl_flush_events(c);
+			ogm_link_host_reset(&c->link);
+			err = identify(c);
+		}
+		/* The peer may accept and drop us again while it is still
+		 * unplugged: keep trying until the deadline. */
+		if (!err ||
+		    (err != OGM_ERR_NODEV && err != OGM_ERR_IO &&
+		     err != OGM_ERR_DISCONNECTED && err != OGM_ERR_TIMEOUT))
 			break;
 		if (clock_now_us(c->clk) >= until) {
 			log_error("controller %s did not come back: %s",
@@ -509,35 +578,48 @@ int ctrl_reconnect(struct ctrl *c, uint64_t timeout_us, int *was_reset)
 		if (err)
 			return err;
 	}
-	c->down = 0;
-	c->npend = 0;
-	ctrl_flush_events(c);
-	ogm_link_host_reset(&c->link);
-	log_info("controller link back (%s)", transport_describe(c->t));
-	err = identify(c);
-	if (!err)
-		err = ctrl_status(c, &st);
 	if (err)
 		return err;
-	if (st.state == OGM_STATE_FAULT || st.state == OGM_STATE_ESTOP) {
-		log_warn("controller is in state '%s' (%s)",
-		         ogm_state_name(st.state), ogm_fault_name(st.fault));
-		if (st.state == OGM_STATE_FAULT) {
-			err = ctrl_clear_fault(c);
-			if (err)
-				return err;
-			err = ctrl_status(c, &st);
-			if (err)
-				return err;
+	log_info("controller link back (%s)", transport_describe(c->t));
+	return ctrl_prepare(c, was_reset);
+}
+
+int ctrl_idle(struct ctrl *c, uint64_t until_us)
+{
+	return ctrl_wait_fd(c, -1, until_us);
+}
+
+int ctrl_wait_fd(struct ctrl *c, int fd, uint64_t until_us)
+{
+	for (;;) {
+		struct pollfd fds[17];
+		int n = transport_pollfds(c->t, fds, 16), r;
+		uint64_t t = until_us, d = ogm_link_host_deadline(&c->link);
+		uint64_t hb = c->last_tx_us + c->rig->heartbeat_ms * 1000ull;
+		if (n < 0)
+			n = 0;
+		if (fd >= 0) {
+			fds[n].fd = fd;
+			fds[n].events = POLLIN;
+			n++;
 		}
+		if (d && d < t)
+			t = d;
+		if (c->rig->deadman_ms && hb < t)
+			t = hb;
+		r = transport_pending(c->t)
+		            ? 0
+		            : clock_wait(c->clk, fds, (unsigned)n, t);
+		if (r < 0)
+			return r;
+		if (fd >= 0 && (fds[n - 1].revents & (POLLIN | POLLHUP)))
+			return 1;
+		r = ctrl_service(c);
+		if (r)
+			return r;
+		if (clock_now_us(c->clk) >= until_us)
+			return 0;
 	}
-	if (st.homed != 0x1f && was_reset)
-		*was_reset = 1;
-	/* Configuration is accepted while idle or unhomed; a controller
-	 * that kept its homing kept its configuration too. */
-	if (st.homed != 0x1f)
-		err = configure(c);
-	return err;
 }
 
 int ctrl_status(struct ctrl *c, struct ogm_msg_status *st)
@@ -653,9 +735,36 @@ int ctrl_clear_fault(struct ctrl *c)
 int ctrl_shutter(struct ctrl *c, int open)
 {
 	struct ogm_msg m = {.id = OGM_MSG_ID_set_shutter};
+	struct ogm_msg_status st;
+	uint64_t until;
+	int err;
 
 	m.u.set_shutter.open = open ? 1 : 0;
-	return ctrl_command(c, &m, NULL);
+	err = ctrl_command(c, &m, NULL);
+	if (err)
+		return err;
+	/* The command returns at once; the blade takes its time. Wait for
+	 * the sense input, so a trigger right after finds it in place. */
+	until = clock_now_us(c->clk) + c->rig->shutter_timeout_ms * 1000ull +
+	        100000;
+	for (;;) {
+		err = ctrl_status(c, &st);
+		if (err)
+			return err;
+		if (!!(st.inputs & OGM_IN_SHUTTER_OPEN) == !!open)
+			return OGM_OK;
+		if (st.state == OGM_STATE_FAULT)
+			return OGM_ERR_FAULT;
+		if (clock_now_us(c->clk) >= until) {
+			log_error("shutter did not %s within %u ms",
+			          open ? "open" : "close",
+			          c->rig->shutter_timeout_ms);
+			return OGM_ERR_SHUTTER;
+		}
+		err = clock_sleep_us(c->clk, 5000);
+		if (err)
+			return err;
+	}
 }
 
 int ctrl_polarizer(struct ctrl *c, int32_t angle_mdeg)

@@ -57,6 +57,17 @@ const char *ctrl_describe(const struct ctrl *c);
  * must re-home). */
 int ctrl_reconnect(struct ctrl *c, uint64_t timeout_us, int *was_reset);
 
+/* Take over a controller for work: stop axes left running, clear a
+ * latched fault, refuse an e-stop (OGM_ERR_ESTOP), configure. *was_reset
+ * (may be NULL) = 1 when not every axis is homed. */
+int ctrl_prepare(struct ctrl *c, int *was_reset);
+
+/* Keep the link alive (heartbeat, retransmits) until until_us. */
+int ctrl_idle(struct ctrl *c, uint64_t until_us);
+/* The same, returning 1 as soon as fd is readable (an operator's Enter);
+ * 0 at until_us; negative errors. */
+int ctrl_wait_fd(struct ctrl *c, int fd, uint64_t until_us);
+
 /* Send one command and wait for its result. Returns the result's err
  * (OGM_OK or the controller's refusal; *res gets the whole result if not
  * NULL) or a link error. */

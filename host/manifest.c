@@ -609,10 +609,23 @@ int ogm_manifest_json_write(const json_t *root, const char *path)
 		return fail(errno == ENOENT ? OGM_ERR_NOT_FOUND : OGM_ERR_IO,
 		            "%s: cannot create: %s", path, strerror(errno));
 	fchmod(fd, 0644);
-	if (json_dumpfd(root, fd,
-	                JSON_INDENT(2) | JSON_SORT_KEYS |
-	                        JSON_REAL_PRECISION(17)) ||
-	    write(fd, "\n", 1) != 1)
+	/* One buffer, one write: json_dumpfd writes token by token (tens
+	 * of thousands of syscalls for a capture's manifest). */
+	char *text = json_dumps(root, JSON_INDENT(2) | JSON_SORT_KEYS |
+	                                      JSON_REAL_PRECISION(17));
+	size_t len = text ? strlen(text) : 0, done = 0;
+	if (text)
+		text[len] = '\n'; /* replaces the NUL; len + 1 bytes */
+	while (text && done < len + 1) {
+		ssize_t w = write(fd, text + done, len + 1 - done);
+		if (w < 0 && errno == EINTR)
+			continue;
+		if (w <= 0)
+			break;
+		done += (size_t)w;
+	}
+	free(text);
+	if (done != len + 1 || !len)
 		err = fail(OGM_ERR_IO, "%s: write failed: %s", path,
 		           strerror(errno));
 	if (!err && fsync(fd))
