@@ -48,3 +48,20 @@ add_test(NAME host.hdr_cli COMMAND test_hdrcmd)
 add_executable(test_camera_sim test_camera_sim.c)
 target_link_libraries(test_camera_sim PRIVATE ogm_host)
 add_test(NAME host.camera_sim COMMAND test_camera_sim $<TARGET_FILE:ogm-sim>)
+# G: the pipeline on the simulator's samples with known truth
+# (hil/sample.h, ogm-sim truth): errors, the paper's findings, dichromatic
+# vs min-RGB, evaluate, analyze, and the report in headless Chromium.
+add_executable(test_pipeline test_pipeline.c)
+target_link_libraries(test_pipeline PRIVATE ogm_host ogm_simcam)
+add_test(NAME host.separate_sim COMMAND test_pipeline sim)
+add_test(NAME host.evaluate COMMAND test_pipeline evaluate)
+add_test(NAME host.analyze COMMAND test_pipeline analyze)
+find_program(OGM_CHROMIUM chromium)
+if(OGM_CHROMIUM)
+  add_test(NAME host.report_chromium
+           COMMAND test_pipeline report ${OGM_CHROMIUM} $<TARGET_FILE:ogm>)
+endif()
+# E: the controller handle against a fake controller and ogm-sim.
+add_executable(test_ctrl test_ctrl.c)
+target_link_libraries(test_ctrl PRIVATE ogm_host)
+add_test(NAME host.ctrl COMMAND test_ctrl $<TARGET_FILE:ogm-sim>)
