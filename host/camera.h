@@ -179,7 +179,8 @@ int camera_get_info(const struct camera *cam, struct camera_info *info);
 int camera_set_roi(struct camera *cam, uint32_t x, uint32_t y, uint32_t w,
                    uint32_t h);
 /* Negotiate a pixel format; OGM_ERR_NOT_SUPPORTED if the device has none
- * of that family. */
+ * of that family. Resets the ROI to the full frame and the sensor model to
+ * the new format's (set the ROI afterwards). */
 int camera_set_format(struct camera *cam, enum camera_pixfmt fmt);
 /* Analogue gain as a multiplier (1.0 = unity); the sensor model's
  * gain_e_per_dn is divided by it. OGM_ERR_NOT_SUPPORTED/RANGE. */

@@ -182,10 +182,14 @@ int camera_lc::configure(enum camera_pixfmt want, struct camera_info *info)
 	/* The raw role first: that is the linear sensor data. */
 	bool raw = want == CAMERA_FMT_AUTO || want == CAMERA_FMT_BAYER ||
 	           want == CAMERA_FMT_GREY;
-	config = cam->generateConfiguration(
-	        {raw ? StreamRole::Raw : StreamRole::StillCapture});
+	/* a vector converts to both the old StreamRoles and the newer
+	 * Span<const StreamRole> parameter */
+	std::vector<StreamRole> roles{raw ? StreamRole::Raw
+	                                  : StreamRole::StillCapture};
+	config = cam->generateConfiguration(roles);
 	if (!config || config->empty()) {
-		config = cam->generateConfiguration({StreamRole::StillCapture});
+		roles = {StreamRole::StillCapture};
+		config = cam->generateConfiguration(roles);
 		raw = false;
 	}
 	if (!config || config->empty())
