@@ -33,9 +33,8 @@ stage_native() {
 		ctest --preset native
 }
 stage_asan() {
+	# Sanitizer options live in the asan test preset (CMakePresets.json).
 	cmake --preset asan >/dev/null && cmake --build --preset asan -j "$jobs" &&
-		ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
-		UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
 		ctest --preset asan
 }
 stage_firmware() {
