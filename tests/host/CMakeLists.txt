@@ -46,8 +46,9 @@ target_link_libraries(test_hdrcmd PRIVATE hdr_synth)
 add_test(NAME host.hdr_cli COMMAND test_hdrcmd)
 # The sim camera against a real `ogm-sim serve`.
 add_executable(test_camera_sim test_camera_sim.c)
-target_link_libraries(test_camera_sim PRIVATE ogm_host)
+target_link_libraries(test_camera_sim PRIVATE ogm_cvmerge ogm_simcam_core)
 add_test(NAME host.camera_sim COMMAND test_camera_sim $<TARGET_FILE:ogm-sim>)
+add_test(NAME host.hdr_sim COMMAND test_camera_sim $<TARGET_FILE:ogm-sim> hdr)
 # G: the pipeline on the simulator's samples with known truth
 # (hil/sample.h, ogm-sim truth): errors, the paper's findings, dichromatic
 # vs min-RGB, evaluate, analyze, and the report in headless Chromium.
@@ -65,3 +66,11 @@ endif()
 add_executable(test_ctrl test_ctrl.c)
 target_link_libraries(test_ctrl PRIVATE ogm_host)
 add_test(NAME host.ctrl COMMAND test_ctrl $<TARGET_FILE:ogm-sim>)
+# E: `ogm capture` end to end against ogm-sim: the default plan in virtual
+# time, resume after kill -9, every injected fault, bad input.
+add_executable(test_capture test_capture.c)
+target_link_libraries(test_capture PRIVATE ogm_host)
+foreach(mode default resume faults bad)
+  add_test(NAME host.capture_${mode}
+           COMMAND test_capture ${mode} $<TARGET_FILE:ogm-sim> $<TARGET_FILE:ogm>)
+endforeach()

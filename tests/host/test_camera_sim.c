@@ -5,8 +5,14 @@
  * "camera stale"), a lost frame timing out in virtual time (fault
  * "camera drop") and counted by its frame_no gap.
  *
- *   test_camera_sim PATH-TO-OGM-SIM
+ * With "hdr": a full bracket of the white plate through the same path,
+ * merged by hdr_merge() and compared with the simulator's true radiance
+ * (its optics and the plate's reflectance: light at the zenith, no
+ * analyzer), and OpenCV's MergeDebevec on the same frames.
+ *
+ *   test_camera_sim PATH-TO-OGM-SIM [hdr]
  */
+#include <math.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -19,6 +25,10 @@
 #include "camera.h"
 #include "clock.h"
 #include "ctrl.h"
+#include "cv_merge.h"
+#include "hdr.h"
+#include "hil/sample.h" // SAMPLE_WHITE_REFLECTANCE
+#include "hil/simcam.h" // simcam_optics_default
 #include "ogm_err.h"
 #include "ogm_msg.h"
 #include "rig.h"
@@ -202,6 +212,125 @@ static void run(struct env *e)
 	}
 }
 
+#define NEXP 6
+#define NDARK 2
+
+/* The paper's bracket through the sim camera; darks with the shutter
+ * closed, NDARK per exposure, averaged. */
+static void run_hdr(struct env *e)
+{
+	static const uint32_t exp_us[NEXP] = {2500,   20000,   125000,
+	                                      800000, 5000000, 15000000};
+	struct camera_frame fr[NEXP];
+	struct hdr_frame hf[NEXP];
+	float *dark[NEXP], *rad, *cv;
+	uint8_t *mask;
+	struct camera_info in;
+	struct hdr_params p;
+	struct hdr_stats st;
+	struct simcam_optics o;
+	struct sim_endpoint_plant plant;
+	size_t npix, count;
+	uint32_t seq = 100;
+	double theta_i;
+	int err = OGM_OK;
+
+	memset(fr, 0, sizeof(fr));
+	CHECK(camera_get_info(e->cam, &in) == OGM_OK, "info");
+	CHECK(simlink_plant(e->sl, &plant) == OGM_OK, "plant");
+	/* where the light really is (the plant's truth, unhomed at power-on
+	 * as a real rig): the white plate is Lambertian, so only
+	 * cos(theta_i) matters */
+	CHECK(plant.analyzer_in == 0, "analyzer out");
+	theta_i = rig_steps_to_deg(&e->rig, OGM_AXIS_LIGHT_EL, plant.pos[2]);
+	printf("light elevation %.3f deg (%d steps)\n", theta_i, plant.pos[2]);
+	npix = (size_t)in.max_width * in.max_height;
+	count = npix * 3;
+	rad = malloc(count * sizeof(float));
+	cv = malloc(count * sizeof(float));
+	mask = malloc(npix);
+	for (int i = 0; i < NEXP; i++) {
+		dark[i] = calloc(count, sizeof(float));
+		for (int d = 0; d < NDARK && !err; d++) {
+			struct camera_frame f = {0};
+			err = shot(e, seq++, exp_us[i], 1, &f);
+			CHECK(err == OGM_OK, "dark %d: %s", i,
+			      ogm_strerror(err));
+			for (size_t k = 0; !err && k < count; k++)
+				dark[i][k] += f.data[k] / (float)NDARK;
+			camera_frame_clear(&f);
+		}
+	}
+	CHECK(ctrl_shutter(e->ct, 1) == OGM_OK, "shutter");
+	for (int i = 0; i < NEXP && !err; i++) {
+		err = shot(e, seq++, exp_us[i], 0, &fr[i]);
+		CHECK(err == OGM_OK, "frame %d: %s", i, ogm_strerror(err));
+		hf[i] = (struct hdr_frame){fr[i].data, dark[i], NDARK,
+		                           fr[i].exposure_us / 1e6};
+	}
+	if (!err) {
+		double sum[3] = {0}, sum2[3] = {0};
+		hdr_params_default(&p, &in.sensor);
+		CHECK(hdr_merge(&p, hf, NEXP, in.max_width, in.max_height, 3,
+		                rad, mask, &st) == OGM_OK,
+		      "merge");
+		CHECK(st.saturated == 0 && st.low_snr == 0, "mask %zu %zu",
+		      st.saturated, st.low_snr);
+		CHECK(cv_merge_debevec(&p, hf, NEXP, in.max_width,
+		                       in.max_height, 3, cv) == OGM_OK,
+		      "opencv");
+		simcam_optics_default(&o);
+		for (int c = 0; c < 3; c++) {
+			double truth = o.light_e_per_s[c] *
+			               SAMPLE_WHITE_REFLECTANCE *
+			               cos(theta_i * M_PI / 180) /
+			               in.sensor.gain_e_per_dn;
+			double cvs = 0, m, sd, want_sd, fisher = 0;
+			double r2 = in.sensor.read_noise_dn *
+			            in.sensor.read_noise_dn;
+			for (size_t px = 0; px < npix; px++) {
+				double v = rad[px * 3 + c] / truth - 1;
+				double w = cv[px * 3 + c] / truth - 1;
+				sum[c] += v;
+				sum2[c] += v * v;
+				cvs += w * w;
+			}
+			m = sum[c] / npix;
+			sd = sqrt(sum2[c] / npix - m * m);
+			/* the Cramer-Rao bound from the unsaturated frames */
+			for (int i = 0; i < NEXP; i++) {
+				double t = exp_us[i] / 1e6, sig = truth * t;
+				if (sig + in.sensor.black_level_dn >=
+				    0.98 * in.sensor.white_level_dn)
+					continue;
+				fisher += t * t /
+				          (sig / in.sensor.gain_e_per_dn +
+				           r2 * (1 + 1.0 / NDARK));
+			}
+			want_sd = sqrt(1 / fisher) / truth;
+			printf("channel %d: truth %.0f DN/s, ogm mean error "
+			       "%+.5f, sd %.5f (CRB %.5f); OpenCV rel RMSE "
+			       "%.5f\n",
+			       c, truth, m, sd, want_sd, sqrt(cvs / npix));
+			/* unbiased to 4 standard errors of the mean, and
+			 * within 15% of the bound per pixel */
+			CHECK(fabs(m) < 4 * want_sd / sqrt((double)npix) + 1e-4,
+			      "bias %g", m);
+			CHECK(sd < 1.15 * want_sd && sd > 0.85 * want_sd,
+			      "sd %g vs %g", sd, want_sd);
+			CHECK(sqrt(cvs / npix) > 3 * sqrt(sum2[c] / npix),
+			      "OpenCV not worse");
+		}
+	}
+	for (int i = 0; i < NEXP; i++) {
+		camera_frame_clear(&fr[i]);
+		free(dark[i]);
+	}
+	free(rad);
+	free(cv);
+	free(mask);
+}
+
 int main(int argc, char **argv)
 {
 	char dir[] = "/tmp/ogm-test-camsim-XXXXXX", link[128], ep[128],
@@ -211,7 +340,7 @@ int main(int argc, char **argv)
 	pid_t pid;
 	int status, err;
 
-	if (argc != 2 || !mkdtemp(dir))
+	if (argc < 2 || argc > 3 || !mkdtemp(dir))
 		return 2;
 	snprintf(link, sizeof(link), "%s/link", dir);
 	snprintf(ep, sizeof(ep), "%s/ep", dir);
@@ -243,7 +372,9 @@ int main(int argc, char **argv)
 		err = camera_open("sim", &co, &e.cam);
 		CHECK(err == OGM_OK, "camera: %s", ogm_strerror(err));
 	}
-	if (e.cam)
+	if (e.cam && argc == 3 && !strcmp(argv[2], "hdr"))
+		run_hdr(&e);
+	else if (e.cam)
 		run(&e);
 	camera_free(e.cam);
 	ctrl_free(e.ct);
