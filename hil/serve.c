@@ -42,6 +42,7 @@ struct server {
 	size_t in_len, in_cap;
 	struct simrig_buf ep_out;
 	int waiting;         /* a WAIT is pending */
+	int link_unseen;     /* link bytes written while no WAIT was pending */
 	uint64_t until_us;   /* its time */
 	uint32_t wait_flags; /* gathered while it runs */
 	uint64_t t0_ns;      /* realtime: wall clock at rig time 0 */
@@ -144,9 +145,12 @@ static void flush_link(struct server *s)
 		b->len = 0;
 		return;
 	}
+	size_t before = b->len;
 	if (flush(s->link_c, b) < 0) {
 		close_fd(&s->link_c);
 		b->len = 0;
+	} else if (b->len < before && !s->waiting) {
+		s->link_unseen = 1; /* the next WAIT must not sleep past it */
 	}
 }
 
@@ -178,6 +182,7 @@ static void end_wait(struct server *s, uint32_t flags)
 	simrig_now(s->rig, s->wait_flags | flags, &s->ep_out);
 	s->waiting = 0;
 	s->wait_flags = 0;
+	s->link_unseen = 0;
 }
 
 /* Drive a pending WAIT as far as possible without blocking. */
@@ -185,12 +190,19 @@ static void progress_wait(struct server *s)
 {
 	if (!s->waiting)
 		return;
+	if (s->wait_flags && !simrig_link_out(s->rig)->len) {
+		end_wait(s, 0); /* news already (unseen link bytes) */
+		return;
+	}
 	if (!s->o->rig.realtime) {
 		s->wait_flags |= simrig_run(s->rig, s->until_us, 1);
 	} else {
 		uint64_t now = wall_us(s);
-		s->wait_flags |= simrig_run(
-		        s->rig, now < s->until_us ? now : s->until_us, 1);
+		/* simrig's TIME means "reached now", not the WAIT's time */
+		s->wait_flags |=
+		        simrig_run(s->rig,
+		                   now < s->until_us ? now : s->until_us, 1) &
+		        ~SIM_ENDPOINT_NOW_TIME;
 		if (simrig_now_us(s->rig) >= s->until_us)
 			s->wait_flags |= SIM_ENDPOINT_NOW_TIME;
 	}
@@ -218,7 +230,7 @@ static void dispatch(struct server *s, uint32_t type, const uint8_t *p,
 	if (type == SIM_ENDPOINT_WAIT) {
 		uint64_t until;
 		if (sim_endpoint_dec_wait(&until, p, n)) {
-			simrig_request(s->rig, 0xffffffffu, p, 0, &s->ep_out);
+			simrig_request(s->rig, type, p, n, &s->ep_out);
 			return;
 		}
 		if (s->link_c >= 0)
@@ -227,7 +239,9 @@ static void dispatch(struct server *s, uint32_t type, const uint8_t *p,
 			read_link(s, s->pty_m);
 		s->waiting = 1;
 		s->until_us = until;
-		s->wait_flags = 0;
+		/* controller bytes the host got before this WAIT are news it
+		 * may not have read yet: answer at once */
+		s->wait_flags = s->link_unseen ? SIM_ENDPOINT_NOW_LINK : 0;
 		progress_wait(s);
 		return;
 	}

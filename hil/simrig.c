@@ -774,6 +774,12 @@ void simrig_request(struct simrig *r, uint32_t type, const uint8_t *payload,
 			answer_ok(out, type);
 		return;
 	}
+	case SIM_ENDPOINT_WAIT:
+		if (len != 8)
+			break;
+		answer_err(out, type, OGM_ERR_STATE,
+		           "WAIT is answered by the server loop");
+		return;
 	case SIM_ENDPOINT_PLANT_GET: {
 		struct sim_endpoint_plant p;
 		if (len)

@@ -54,3 +54,6 @@ add_test(NAME hil.scenario_reports_parse_error
 	 COMMAND ogm-sim scenario -q ${CMAKE_CURRENT_SOURCE_DIR}/scenarios/bad/syntax.scn)
 set_tests_properties(hil.scenario_reports_parse_error PROPERTIES
 	PASS_REGULAR_EXPRESSION "syntax.scn:3: fault: line 1: bad time unit 'parsec'")
+foreach(c clock frame realtime)
+  add_test(NAME hil.endpoint_${c} COMMAND test_hil_endpoint ${c})
+endforeach()
