@@ -11,6 +11,7 @@ add_library(ogm_host STATIC
 	transport_usb.c yamldoc.c rig.c ctrl.c session.c rigcmd.c
 	plan.c capture.c demo.c
 	exr.c manifest.c dataset.c readpool.c separate.c outdir.c
+	evaluate.c analyze.c plot.c report.c
 	camera.c camera_v4l2.c camera_sim.c camera_libcamera.cpp hdr.c normalize.c response.c hdrcmd.c
 )
 target_include_directories(ogm_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
@@ -26,6 +27,9 @@ target_link_libraries(ogm_host PUBLIC PkgConfig::JANSSON PkgConfig::LIBCRYPTO)
 # readpool.c, separate.c: decoder and writer threads.
 find_package(Threads REQUIRED)
 target_link_libraries(ogm_host PUBLIC Threads::Threads)
+# plot.c: figures and PNG output with Cairo.
+pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
+target_link_libraries(ogm_host PUBLIC PkgConfig::CAIRO)
 
 add_executable(ogm main.c)
 target_link_libraries(ogm PRIVATE ogm_host)

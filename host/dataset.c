@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include "dataset.h"
+#include "exr.h" // ogm_exr_durable
 #include "ogm_err.h"
 
 struct ogm_dataset {
@@ -551,7 +552,7 @@ int ogm_dataset_write_csv(const char *dir, const double *theta_deg,
 			fprintf(fp, "%.17g,%.17g,%s\n", theta_deg[i],
 			        phi_deg[i], files[i]);
 	}
-	if (fflush(fp) || fsync(fileno(fp)))
+	if (fflush(fp) || (ogm_exr_durable() && fsync(fileno(fp))))
 		err = fail(OGM_ERR_IO, "%s: %s", path, strerror(errno));
 	if (fclose(fp) && !err)
 		err = fail(OGM_ERR_IO, "%s: %s", path, strerror(errno));

@@ -951,11 +951,40 @@ static exr_result_t write_attrs(exr_context_t ctx, const struct ogm_exr *img)
 	return rv;
 }
 
+/* OpenEXR's ZIP/ZIPS encoder (core library up to at least 3.4.7, upstream
+ * issue #2306) writes the zlib stream when it is exactly as long as the raw
+ * data; a reader then takes it for raw data and decodes garbage (NaNs in
+ * our tests). The format rule is: if compression does not make a chunk
+ * smaller, store it raw. We wrap the chosen compressor and enforce that
+ * rule for every codec. */
+struct compress_guard {
+	exr_result_t (*orig)(exr_encode_pipeline_t *enc);
+};
+
+static exr_result_t guarded_compress(exr_encode_pipeline_t *enc)
+{
+	const struct compress_guard *g = enc->encoding_user_data;
+	exr_result_t rv = g->orig(enc);
+
+	if (rv != EXR_ERR_SUCCESS || enc->compressed_bytes < enc->packed_bytes)
+		return rv;
+	if (enc->compressed_buffer != enc->packed_buffer) {
+		if (!enc->compressed_buffer ||
+		    enc->compressed_alloc_size < enc->packed_bytes)
+			return EXR_ERR_CORRUPT_CHUNK; /* refuse, never corrupt */
+		memcpy(enc->compressed_buffer, enc->packed_buffer,
+		       enc->packed_bytes);
+	}
+	enc->compressed_bytes = enc->packed_bytes;
+	return EXR_ERR_SUCCESS;
+}
+
 /* Encodes the image into an opened write context. */
 static int encode_image(exr_context_t ctx, const char *path,
                         const struct stream *s, const struct ogm_exr *img)
 {
 	exr_encode_pipeline_t enc = {0};
+	struct compress_guard guard = {NULL};
 	int32_t spc = 0;
 	int inited = 0, err = OGM_OK;
 	exr_result_t rv;
@@ -1004,6 +1033,12 @@ static int encode_image(exr_context_t ctx, const char *path,
 			ch->user_data_type = EXR_PIXEL_FLOAT;
 		}
 		rv = exr_encoding_choose_default_routines(ctx, 0, &enc);
+		if (rv == EXR_ERR_SUCCESS && enc.compress_fn &&
+		    enc.compress_fn != guarded_compress) {
+			guard.orig = enc.compress_fn;
+			enc.compress_fn = guarded_compress;
+			enc.encoding_user_data = &guard;
+		}
 		if (rv == EXR_ERR_SUCCESS)
 			rv = exr_encoding_run(ctx, 0, &enc);
 		if (rv != EXR_ERR_SUCCESS) {
@@ -1014,6 +1049,16 @@ static int encode_image(exr_context_t ctx, const char *path,
 	if (inited)
 		exr_encoding_destroy(ctx, &enc);
 	return err;
+}
+
+int ogm_exr_durable(void)
+{
+	static int cached = -1;
+	if (cached < 0) {
+		const char *e = getenv("OGM_NO_FSYNC");
+		cached = !(e && *e && strcmp(e, "0"));
+	}
+	return cached;
 }
 
 /* fsync of the directory holding PATH, so the rename itself is durable. */
@@ -1029,6 +1074,8 @@ static void sync_dir(const char *path)
 		snprintf(dir, sizeof(dir), "/");
 	else
 		snprintf(dir, sizeof(dir), "%.*s", (int)(slash - path), path);
+	if (!ogm_exr_durable())
+		return;
 	fd = open(dir, O_RDONLY | O_DIRECTORY | O_CLOEXEC);
 	if (fd >= 0) {
 		fsync(fd);
@@ -1078,7 +1125,7 @@ int ogm_exr_write(const struct ogm_exr *img, const char *path)
 	if (!err && s.io_errno)
 		err = fail(errno_to_err(s.io_errno), "%s: %s", path,
 		           strerror(s.io_errno));
-	if (!err && fsync(s.fd) != 0)
+	if (!err && ogm_exr_durable() && fsync(s.fd) != 0)
 		err = fail(errno_to_err(errno), "%s: fsync: %s", path,
 		           strerror(errno));
 	if (close(s.fd) != 0 && !err)

@@ -13,6 +13,9 @@
 #include "log.h"
 #include "rigcmd.h"
 #include "separate.h" // cmd_separate
+#include "evaluate.h" // cmd_evaluate
+#include "analyze.h"  // cmd_analyze
+#include "report.h"   // cmd_report
 #include "version.h"
 
 /* The only list of commands; see commands.h for the contract. */
@@ -27,6 +30,11 @@ static const struct ogm_command commands[] = {
         {"capture", cmd_capture, "run a measurement plan into a dataset"},
         {"separate", cmd_separate,
          "split reflectance images into the four components"},
+        {"evaluate", cmd_evaluate,
+         "compare a separation with the polarization method and truth"},
+        {"analyze", cmd_analyze,
+         "the paper's Table 2 and Fig. 3, 6, 7 as data and PNG"},
+        {"report", cmd_report, "write a self-contained HTML report"},
         {"merge", cmd_merge, "merge an exposure bracket into an HDR image"},
         {"normalize", cmd_normalize,
          "HDR sample / white plate -> reflectance factor"},

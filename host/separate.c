@@ -58,6 +58,7 @@ void ogm_separate_opts_default(struct ogm_separate_opts *o)
 	o->threshold = OGM_SEPARATE_MEAN_SD;
 	o->k = 1.0;
 	o->grey_tol = 1e-4;
+	o->chroma_k = 0.0;
 }
 
 const char *ogm_separate_split_name(enum ogm_separate_split s)
@@ -241,7 +242,7 @@ void ogm_separate_pixel(const struct ogm_separate_opts *o, const float *rgb,
 		for (int d = 0; d < n; d++) {
 			for (int i = 0; i < 3; i++)
 				ma[i] += rgb[3 * d + i];
-			if (sl[d] < c + o->k * sp) {
+			if (sl[d] < c + o->chroma_k * sp) {
 				for (int i = 0; i < 3; i++)
 					m[i] += rgb[3 * d + i];
 				nd++;
@@ -493,12 +494,12 @@ static int run_pass(struct ctx *c, const char *name, pass_fn fn, int slot)
 }
 
 /* mean + k sd from the Welford accumulators, into thr[part]. */
-static void thresholds_from_welford(struct ctx *c, int parts)
+static void thresholds_from_welford(struct ctx *c, int parts, double k)
 {
 	for (int p = 0; p < parts; p++)
 		for (size_t i = 0; i < c->np; i++)
-			c->thr[p][i] = c->mean[p][i] +
-			               c->o->k * sqrt(c->m2[p][i] / c->n);
+			c->thr[p][i] =
+			        c->mean[p][i] + k * sqrt(c->m2[p][i] / c->n);
 }
 
 static void reset(struct ctx *c)
@@ -539,7 +540,7 @@ static int streaming(struct ctx *c)
 		if ((err = run_pass(c, "T1 (total statistics)",
 		                    pass_total_stats, 0)))
 			return err;
-		thresholds_from_welford(c, 1);
+		thresholds_from_welford(c, 1, c->o->chroma_k);
 		if ((err = run_pass(c, "T2 (body colour)", pass_chroma, 1)))
 			return err;
 		for (size_t i = 0; i < c->np; i++) {
@@ -554,7 +555,7 @@ static int streaming(struct ctx *c)
 	}
 	if ((err = run_pass(c, "P1 (statistics)", pass_part_stats, 2)))
 		return err;
-	thresholds_from_welford(c, 2);
+	thresholds_from_welford(c, 2, c->o->k);
 	if ((err = run_pass(c, "P2 (diffuse)", pass_diffuse, 3)))
 		return err;
 	finish_diffuse(c);
@@ -1009,6 +1010,8 @@ static int write_summary(struct ctx *c, const char *in, double total_s)
 	        (double)ogm_readpool_threads(c->o->threads));
 	if (!root)
 		return cfail(c, OGM_ERR_NOMEM, "cannot build summary.json");
+	json_object_set_new(json_object_get(root, "parameters"), "chroma_k",
+	                    json_real(c->o->chroma_k));
 	err = join_path(c, path, sizeof(path), c->tmp, "summary.json", NULL);
 	if (!err && (err = ogm_manifest_json_write(root, path)))
 		cfail(c, err, "%s", ogm_manifest_errmsg());
@@ -1162,6 +1165,10 @@ static void usage(FILE *f)
 	        "  --grey-tol X         dichromatic: body colours closer to "
 	        "grey than sin^2 X\n"
 	        "                       count as grey (default 1e-4)\n"
+	        "  --chroma-k K         dichromatic: body colour = mean of the "
+	        "samples below\n"
+	        "                       centre + K spread of R+G+B (default "
+	        "0)\n"
 	        "  --pass NAME          pass of a capture dataset (default "
 	        "sample)\n"
 	        "  --threads N          decoder/writer threads (default: one "
@@ -1189,6 +1196,7 @@ int cmd_separate(int argc, char **argv)
 	        {"threshold", required_argument, NULL, 't'},
 	        {"k", required_argument, NULL, 'k'},
 	        {"grey-tol", required_argument, NULL, 'g'},
+	        {"chroma-k", required_argument, NULL, 'C'},
 	        {"pass", required_argument, NULL, 'p'},
 	        {"threads", required_argument, NULL, 'j'},
 	        {"mem-mb", required_argument, NULL, 'm'},
@@ -1243,6 +1251,15 @@ int cmd_separate(int argc, char **argv)
 			    o.grey_tol < 0 || o.grey_tol > 1) {
 				fprintf(stderr,
 				        "ogm separate: bad --grey-tol '%s'\n",
+				        optarg);
+				return 2;
+			}
+			break;
+		case 'C':
+			if (parse_double(optarg, &o.chroma_k) ||
+			    o.chroma_k < -10 || o.chroma_k > 100) {
+				fprintf(stderr,
+				        "ogm separate: bad --chroma-k '%s'\n",
 				        optarg);
 				return 2;
 			}

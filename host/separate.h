@@ -39,6 +39,9 @@ struct ogm_separate_opts {
 	double k;          /* threshold multiplier (default 1; see above) */
 	double grey_tol;   /* dichromatic: a body colour with sin^2 of its
 	                       angle to grey below this is grey (1e-4) */
+	double chroma_k;   /* dichromatic: the body colour is the mean of
+	                      the samples with s < center + chroma_k spread
+	                      (default 0: below the mean / median) */
 	const char *pass;  /* capture dataset pass (NULL: "sample") */
 	int threads;       /* decoder/writer threads (0: one per CPU) */
 	size_t mem_budget; /* median-mad: bytes for a band (0: 512 MiB) */

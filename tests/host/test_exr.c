@@ -316,6 +316,57 @@ static void test_rows(void)
 	ogm_exr_free(img);
 }
 
+/* Regression: OpenEXR's ZIP encoder stores the zlib stream when it is
+ * exactly as long as the raw chunk, which readers take for raw data
+ * (upstream issue #2306; exr.c works around it). Thousands of one-line
+ * ZIPS chunks of graded compressibility hit that size many times; every
+ * pixel must survive bit-exactly. */
+static void test_zip_equal_size(void)
+{
+	static const enum ogm_exr_compression codecs[] = {OGM_EXR_ZIPS,
+	                                                  OGM_EXR_ZIP};
+	const int w = 16, h = 3000;
+	struct ogm_exr *img = ogm_exr_new_rgb(w, h), *back = NULL;
+	unsigned seed = 12345;
+
+	for (int c = 0; c < 3; c++) {
+		unsigned char *b = (unsigned char *)ogm_exr_plane(
+		        img, ogm_exr_channel_name(img, c));
+		for (int y = 0; y < h; y++) {
+			/* fraction of random bytes in this row: 0.3 .. 1 */
+			unsigned keep = 77 + (unsigned)(y % 180);
+			for (int i = 0; i < w * 4; i++) {
+				seed = seed * 1103515245u + 12345u;
+				b[y * w * 4 + i] =
+				        ((seed >> 16) & 255) < keep
+				                ? (unsigned char)(seed >> 24)
+				                : 0;
+			}
+		}
+	}
+	/* no NaN bit patterns in the source: exponent bits never all 1 */
+	for (int c = 0; c < 3; c++) {
+		float *p = ogm_exr_plane(img, ogm_exr_channel_name(img, c));
+		for (int i = 0; i < w * h; i++)
+			if (!isfinite(p[i]))
+				p[i] = 0.5f;
+	}
+	for (size_t k = 0; k < sizeof(codecs) / sizeof(*codecs); k++) {
+		ogm_exr_set_compression(img, codecs[k]);
+		CHECK_EQ(ogm_exr_write(img, path_in("zipeq.exr")), OGM_OK);
+		CHECK_EQ(ogm_exr_read(path_in("zipeq.exr"), &back), OGM_OK);
+		for (int c = 0; back && c < 3; c++) {
+			const char *n = ogm_exr_channel_name(img, c);
+			CHECK(!memcmp(ogm_exr_plane(img, n),
+			              ogm_exr_plane(back, n),
+			              (size_t)w * h * sizeof(float)));
+		}
+		ogm_exr_free(back);
+		back = NULL;
+	}
+	ogm_exr_free(img);
+}
+
 int main(void)
 {
 	snprintf(dir, sizeof(dir), "/tmp/test_exr.XXXXXX");
@@ -326,6 +377,7 @@ int main(void)
 	test_bad_files();
 	test_atomic();
 	test_rows();
+	test_zip_equal_size();
 	if (!failures) {
 		char cmd[300];
 		snprintf(cmd, sizeof(cmd), "rm -rf '%s'", dir);

@@ -277,7 +277,11 @@ static void ref_run(const struct ogm_separate_opts *o, struct set *s,
 				float *p = px(s, d, i);
 				sl[d] = (double)p[0] + p[1] + p[2];
 			}
-			t = ref_threshold(o, sl, n);
+			{
+				struct ogm_separate_opts oc = *o;
+				oc.k = o->chroma_k;
+				t = ref_threshold(&oc, sl, n);
+			}
 			for (int d = 0; d < n; d++)
 				if (sl[d] < t)
 					nd++;
@@ -838,6 +842,7 @@ int main(int argc, char **argv)
 {
 	const char *mode = argc > 1 ? argv[1] : "reference";
 
+	setenv("OGM_NO_FSYNC", "1", 1); /* many small files */
 	snprintf(root, sizeof(root), "/tmp/test_separate.XXXXXX");
 	if (!mkdtemp(root))
 		return 1;
