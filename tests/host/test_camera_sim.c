@@ -74,8 +74,21 @@ static int shot(struct env *e, uint32_t seq, uint32_t exp_us, int dark,
 	while (!err && done.u.trigger_done.token != seq);
 	if (err)
 		return err;
-	return camera_wait_frame(e->cam,
-	                         camera_frame_timeout_us(e->cam, exp_us), f);
+	err = camera_wait_frame(e->cam, camera_frame_timeout_us(e->cam, exp_us),
+	                        f);
+	/* the frame carries the trigger's controller timestamps: what the
+	 * capture matches it to the controller's trigger_done by */
+	if (!err)
+		CHECK(f->trigger_start_us ==
+		                      (int64_t)done.u.trigger_done.start_us &&
+		              f->trigger_end_us ==
+		                      (int64_t)done.u.trigger_done.end_us,
+		      "frame %u: trigger %lld..%lld, trigger_done %llu..%llu",
+		      f->seq, (long long)f->trigger_start_us,
+		      (long long)f->trigger_end_us,
+		      (unsigned long long)done.u.trigger_done.start_us,
+		      (unsigned long long)done.u.trigger_done.end_us);
+	return err;
 }
 
 static double mean(const struct camera_frame *f)
