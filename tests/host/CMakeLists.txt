@@ -21,6 +21,8 @@ target_link_libraries(test_normalize PRIVATE ogm_host)
 add_test(NAME host.normalize COMMAND test_normalize)
 add_executable(test_camera_v4l2 test_camera_v4l2.c)
 target_link_libraries(test_camera_v4l2 PRIVATE ogm_host)
+target_compile_definitions(test_camera_v4l2 PRIVATE
+	LIBCAMERA_VERSION_STR="${LIBCAMERA_VERSION}")
 add_test(NAME host.camera_v4l2 COMMAND test_camera_v4l2)
 add_executable(test_response test_response.c)
 target_link_libraries(test_response PRIVATE hdr_synth)
@@ -74,3 +76,10 @@ foreach(mode default resume faults bad)
   add_test(NAME host.capture_${mode}
            COMMAND test_capture ${mode} $<TARGET_FILE:ogm-sim> $<TARGET_FILE:ogm>)
 endforeach()
+# G: separate vs pure decode benchmark (tests/host/bench_separate.sh runs
+# the full 648 x 256 x 256 case); the test runs it tiny so it cannot rot.
+add_executable(bench_separate bench_separate.c)
+target_link_libraries(bench_separate PRIVATE ogm_host)
+add_test(NAME host.separate_bench
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/bench_separate.sh
+                 ${CMAKE_BINARY_DIR} 32 16 20)

@@ -9,6 +9,7 @@
 #include <linux/videodev2.h>
 
 #include "camera.h"
+#include "camera_libcamera.h" // camera_lc_version
 #include "camera_v4l2.h"
 #include "ogm_err.h"
 
@@ -314,6 +315,14 @@ static void test_dispatch(void)
 	CHECK(camera_open("sim", &o, &cam) == OGM_ERR_NODEV, "sim w/o link");
 	CHECK(camera_open("sim:x", &o, &cam) == OGM_ERR_INVAL, "sim path");
 	CHECK(camera_open(NULL, &o, &cam) == OGM_ERR_INVAL, "NULL");
+	/* libcamera without cameras (this machine, the VM): a clear
+	 * NODEV, not a crash */
+	CHECK(camera_open("libcamera:", &o, &cam) == OGM_ERR_NODEV,
+	      "libcamera first");
+	CHECK(camera_open("libcamera:/base/nothing", &o, &cam) == OGM_ERR_NODEV,
+	      "libcamera id");
+	CHECK(!strcmp(camera_lc_version(), LIBCAMERA_VERSION_STR),
+	      "built against %s", camera_lc_version());
 	/* listing must work (and say so) with no cameras at all */
 	CHECK(camera_list(info, 8, &n) == OGM_OK, "list");
 	CHECK(n < 99, "count set: %zu", n);
