@@ -970,6 +970,12 @@ static int v4l2_wait(struct camera *cam, int64_t timeout_us,
 		v->frames_since_change++;
 		ts = (int64_t)b.timestamp.tv_sec * 1000000 +
 		     b.timestamp.tv_usec;
+		/* Drivers stamp the end of the frame, or (uvcvideo and
+		 * others) its start of exposure: make it the end, which
+		 * the stale rule and frame->timestamp_us mean. */
+		if ((b.flags & V4L2_BUF_FLAG_TSTAMP_SRC_MASK) ==
+		    V4L2_BUF_FLAG_TSTAMP_SRC_SOE)
+			ts += v->exposure_us;
 		if ((b.flags & V4L2_BUF_FLAG_ERROR) ||
 		    camera_v4l2_may_be_stale(
 		            ts, v->change_us, v->frames_since_change,
