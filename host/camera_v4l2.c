@@ -972,9 +972,15 @@ static int v4l2_wait(struct camera *cam, int64_t timeout_us,
 		     b.timestamp.tv_usec;
 		/* Drivers stamp the end of the frame, or (uvcvideo and
 		 * others) its start of exposure: make it the end, which
-		 * the stale rule and frame->timestamp_us mean. */
-		if ((b.flags & V4L2_BUF_FLAG_TSTAMP_SRC_MASK) ==
-		    V4L2_BUF_FLAG_TSTAMP_SRC_SOE)
+		 * the stale rule and frame->timestamp_us mean. A stamp
+		 * not from CLOCK_MONOTONIC cannot be compared with the
+		 * change time: the dequeue time is the safe stand-in (it
+		 * is never earlier than the frame's end). */
+		if ((b.flags & V4L2_BUF_FLAG_TIMESTAMP_MASK) !=
+		    V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC)
+			ts = camera_monotonic_us();
+		else if ((b.flags & V4L2_BUF_FLAG_TSTAMP_SRC_MASK) ==
+		         V4L2_BUF_FLAG_TSTAMP_SRC_SOE)
 			ts += v->exposure_us;
 		if ((b.flags & V4L2_BUF_FLAG_ERROR) ||
 		    camera_v4l2_may_be_stale(
