@@ -934,6 +934,7 @@ static int v4l2_wait(struct camera *cam, int64_t timeout_us,
 	for (;;) {
 		struct pollfd pfd = {.fd = v->fd, .events = POLLIN};
 		struct v4l2_buffer b;
+		unsigned min_frames;
 		int64_t ts;
 		int r, err;
 
@@ -974,18 +975,24 @@ static int v4l2_wait(struct camera *cam, int64_t timeout_us,
 		 * others) its start of exposure: make it the end, which
 		 * the stale rule and frame->timestamp_us mean. A stamp
 		 * not from CLOCK_MONOTONIC cannot be compared with the
-		 * change time: the dequeue time is the safe stand-in (it
-		 * is never earlier than the frame's end). */
+		 * change time, and the dequeue time would make a frame
+		 * that waited in the queue look new: then every buffer
+		 * that may have been filled before the change, and the
+		 * frames in the sensor's pipeline, are let pass by count. */
+		min_frames = 1;
 		if ((b.flags & V4L2_BUF_FLAG_TIMESTAMP_MASK) !=
-		    V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC)
+		    V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC) {
 			ts = camera_monotonic_us();
-		else if ((b.flags & V4L2_BUF_FLAG_TSTAMP_SRC_MASK) ==
-		         V4L2_BUF_FLAG_TSTAMP_SRC_SOE)
+			min_frames = v->nbuf + v->pipeline + 1;
+		} else if ((b.flags & V4L2_BUF_FLAG_TSTAMP_SRC_MASK) ==
+		           V4L2_BUF_FLAG_TSTAMP_SRC_SOE) {
 			ts += v->exposure_us;
+		}
 		if ((b.flags & V4L2_BUF_FLAG_ERROR) ||
-		    camera_v4l2_may_be_stale(
-		            ts, v->change_us, v->frames_since_change,
-		            v->exposure_us, v->period_us, v->pipeline, 1)) {
+		    camera_v4l2_may_be_stale(ts, v->change_us,
+		                             v->frames_since_change,
+		                             v->exposure_us, v->period_us,
+		                             v->pipeline, min_frames)) {
 			cam->stats.discarded++;
 			err = requeue(v, &b);
 			if (err)
