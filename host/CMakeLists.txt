@@ -28,7 +28,7 @@ target_link_libraries(ogm_host PUBLIC PkgConfig::JANSSON PkgConfig::LIBCRYPTO)
 find_package(Threads REQUIRED)
 target_link_libraries(ogm_host PUBLIC Threads::Threads)
 # plot.c: figures and PNG output with Cairo.
-pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
+pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo fontconfig)
 target_link_libraries(ogm_host PUBLIC PkgConfig::CAIRO)
 
 add_executable(ogm main.c)

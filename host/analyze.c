@@ -762,6 +762,7 @@ out:
 	ogm_outdir_abort(&od);
 	json_decref(c.root);
 	ogm_dataset_free(c.ds);
+	ogm_plot_cleanup();
 	return err;
 }
 

@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include <cairo.h>
+#include <fontconfig/fontconfig.h>
 
 #include "ogm_err.h"
 #include "plot.h"
@@ -397,4 +398,11 @@ double ogm_plot_quantile(const float *const *planes, int nplanes, long n,
 	r = v[(long)fmin((double)(m - 1), floor(q * (double)m))];
 	free(v);
 	return r;
+}
+
+void ogm_plot_cleanup(void)
+{
+	/* cairo's font cache holds fontconfig patterns: drop it first */
+	cairo_debug_reset_static_data();
+	FcFini();
 }

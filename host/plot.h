@@ -54,4 +54,10 @@ int ogm_plot_image(const char *png, const float *r, const float *g,
 double ogm_plot_quantile(const float *const *planes, int nplanes, long n,
                          double q);
 
+/* Releases Cairo's and fontconfig's process-wide caches (they would show
+ * as leaks under LeakSanitizer). Call when no drawing is in progress;
+ * both libraries re-initialize on the next use. analyze and report call
+ * it when they finish. */
+void ogm_plot_cleanup(void);
+
 #endif /* OGM_PLOT_H */

@@ -551,6 +551,7 @@ out:
 	json_decref(c.summary);
 	json_decref(c.analysis);
 	json_decref(c.evaluation);
+	ogm_plot_cleanup();
 	return err;
 }
 
