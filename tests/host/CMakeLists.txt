@@ -51,6 +51,8 @@ add_executable(test_camera_sim test_camera_sim.c)
 target_link_libraries(test_camera_sim PRIVATE ogm_cvmerge ogm_simcam_core)
 add_test(NAME host.camera_sim COMMAND test_camera_sim $<TARGET_FILE:ogm-sim>)
 add_test(NAME host.hdr_sim COMMAND test_camera_sim $<TARGET_FILE:ogm-sim> hdr)
+add_test(NAME host.response_sim
+	COMMAND test_camera_sim $<TARGET_FILE:ogm-sim> response)
 # G: the pipeline on the simulator's samples with known truth
 # (hil/sample.h, ogm-sim truth): errors, the paper's findings, dichromatic
 # vs min-RGB, evaluate, analyze, and the report in headless Chromium.

@@ -10,7 +10,11 @@
  * (its optics and the plate's reflectance: light at the zenith, no
  * analyzer), and OpenCV's MergeDebevec on the same frames.
  *
- *   test_camera_sim PATH-TO-OGM-SIM [hdr]
+ * With "response": the sim's 8-bit non-linear camera (--8bit, gamma 2.2
+ * on the ADC value) and a textured sample; response_recover() on a
+ * bracket must find the sim's curve.
+ *
+ *   test_camera_sim PATH-TO-OGM-SIM [hdr|response]
  */
 #include <math.h>
 #include <signal.h>
@@ -31,6 +35,7 @@
 #include "hil/simcam.h" // simcam_optics_default
 #include "ogm_err.h"
 #include "ogm_msg.h"
+#include "response.h"
 #include "rig.h"
 #include "simlink.h"
 
@@ -344,6 +349,71 @@ static void run_hdr(struct env *e)
 	free(mask);
 }
 
+#define NRESP 12
+
+/* 0.5 ms .. 1 s in factors of 2 of silk-red, 8-bit camera. */
+static void run_response(struct env *e)
+{
+	struct camera_frame fr[NRESP];
+	struct response_frame rf[NRESP];
+	struct response_params rp;
+	struct response resp;
+	struct camera_info in;
+	double maxerr = 0;
+	int err = OGM_OK;
+
+	memset(fr, 0, sizeof(fr));
+	CHECK(camera_get_info(e->cam, &in) == OGM_OK, "info");
+	CHECK(!in.has_raw && in.sensor.bit_depth == 8, "8-bit camera");
+	CHECK(ctrl_shutter(e->ct, 1) == OGM_OK, "shutter");
+	for (int i = 0; i < NRESP && !err; i++) {
+		err = shot(e, 200 + i, 500u << i, 0, &fr[i]);
+		CHECK(err == OGM_OK, "frame %d: %s", i, ogm_strerror(err));
+		CHECK(err || (fr[i].encoding == CAMERA_ENC_NONLINEAR &&
+		              fr[i].bit_depth == 8),
+		      "encoding");
+		rf[i] = (struct response_frame){fr[i].data,
+		                                fr[i].exposure_us / 1e6};
+	}
+	if (!err) {
+		response_params_default(&rp);
+		err = response_recover(&rp, rf, NRESP, in.max_width,
+		                       in.max_height, 3, &resp);
+		CHECK(err == OGM_OK, "recover: %s", ogm_strerror(err));
+	}
+	if (!err) {
+		/* the sim: code = 255 x^(1/2.2), x linear in the light.
+		 * Judged over the codes the bracket really produced (the
+		 * curve beyond them is the smoothness term's
+		 * extrapolation), which must reach 230 in every channel. */
+		for (int c = 0; c < 3; c++) {
+			unsigned top = 0, hi;
+			for (int i = 0; i < NRESP; i++)
+				for (size_t k = (size_t)c;
+				     k <
+				     (size_t)in.max_width * in.max_height * 3;
+				     k += 3)
+					if (fr[i].data[k] < 255 &&
+					    fr[i].data[k] > top)
+						top = fr[i].data[k];
+			CHECK(top >= 230, "channel %d reaches only %u", c, top);
+			hi = top - 10 < 240 ? top - 10 : 240;
+			for (unsigned z = 40; z <= hi; z++) {
+				double want = 2.2 * log(z / 128.0);
+				double got = resp.g[c][z] - resp.g[c][128];
+				if (fabs(got - want) > maxerr)
+					maxerr = fabs(got - want);
+			}
+		}
+		printf("sim 8-bit camera: recovered curve within %.4f (ln "
+		       "units) of gamma 2.2 over codes 40..240\n",
+		       maxerr);
+		CHECK(maxerr < 0.04, "max error %g", maxerr);
+	}
+	for (int i = 0; i < NRESP; i++)
+		camera_frame_clear(&fr[i]);
+}
+
 int main(int argc, char **argv)
 {
 	char dir[] = "/tmp/ogm-test-camsim-XXXXXX", link[128], ep[128],
@@ -359,8 +429,14 @@ int main(int argc, char **argv)
 	snprintf(ep, sizeof(ep), "%s/ep", dir);
 	pid = fork();
 	if (pid == 0) {
-		execl(argv[1], argv[1], "serve", "--link", link, "--socket", ep,
-		      "-W", "64", "-H", "48", "--bits", "12", (char *)NULL);
+		if (argc == 3 && !strcmp(argv[2], "response"))
+			execl(argv[1], argv[1], "serve", "--link", link,
+			      "--socket", ep, "-W", "64", "-H", "48", "--8bit",
+			      "-S", "silk-red", (char *)NULL);
+		else
+			execl(argv[1], argv[1], "serve", "--link", link,
+			      "--socket", ep, "-W", "64", "-H", "48", "--bits",
+			      "12", (char *)NULL);
 		_exit(127);
 	}
 	for (int i = 0; i < 500; i++) { /* up to 5 s for the sockets */
@@ -387,6 +463,8 @@ int main(int argc, char **argv)
 	}
 	if (e.cam && argc == 3 && !strcmp(argv[2], "hdr"))
 		run_hdr(&e);
+	else if (e.cam && argc == 3 && !strcmp(argv[2], "response"))
+		run_response(&e);
 	else if (e.cam)
 		run(&e);
 	camera_free(e.cam);
