@@ -83,6 +83,14 @@ static int sim_info(struct camera *cam, struct simcam_host *h)
 		s->white_level_dn =
 		        ci.full_well_e / ci.gain_e_per_dn + ci.black_level_dn;
 	s->measured = 1;
+	if (ci.response != SIM_ENDPOINT_RESPONSE_LINEAR) {
+		/* An 8-bit non-linear camera: the gain and read noise are
+		 * the ADC's, behind the tone curve, so they say nothing
+		 * about the codes; only the code range is known. Its frames
+		 * go through a response curve (response.h), not hdr_merge. */
+		camera_sensor_default(s, 8);
+		s->measured = 0;
+	}
 	h->readout_us = ci.readout_us;
 	log_debug("camera sim: %s, %ux%u, %u bits, %.3g e-/DN, read noise "
 	          "%.3g DN, black %g, white %g",

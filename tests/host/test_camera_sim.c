@@ -364,7 +364,9 @@ static void run_response(struct env *e)
 
 	memset(fr, 0, sizeof(fr));
 	CHECK(camera_get_info(e->cam, &in) == OGM_OK, "info");
-	CHECK(!in.has_raw && in.sensor.bit_depth == 8, "8-bit camera");
+	CHECK(!in.has_raw && in.sensor.bit_depth == 8 &&
+	              in.sensor.white_level_dn == 255 && !in.sensor.measured,
+	      "8-bit camera");
 	CHECK(ctrl_shutter(e->ct, 1) == OGM_OK, "shutter");
 	for (int i = 0; i < NRESP && !err; i++) {
 		err = shot(e, 200 + i, 500u << i, 0, &fr[i]);
