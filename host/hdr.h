@@ -13,9 +13,11 @@
  *  - where a channel is saturated in every exposure the shortest exposure
  *    is kept (a lower bound) and the pixel is flagged,
  *  - a per-pixel validity mask.
- * One pass over the bracket pixel by pixel (all frames read as parallel
- * streams), no allocation inside the loop: the 512x512x6 bracket of the
- * paper merges in a few milliseconds (bench: tests/host/bench_hdr).
+ * One pass over the bracket in blocks of samples (all frames read as
+ * parallel streams, vectorised inner loops), one allocation per merge and
+ * none per pixel: a 512x512x3 bracket of the paper's 6 exposures takes
+ * 13-46 ms on one core of the CI machine, 15x faster than OpenCV's
+ * MergeDebevec (tests/host/bench_hdr, docs/hdr.md).
  *
  * Non-linear 8-bit cameras go through response.h instead.
  */
