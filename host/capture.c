@@ -54,9 +54,9 @@ struct cap {
 	int normalized;
 	float *dark[PLAN_MAX_EXPOSURES]; /* mean dark frame, DN */
 	enum plate plate;
-	int analyzer; /* -1 unknown, 0 out, 1 in */
-	uint32_t token;
-	size_t npix; /* roi_w * roi_h */
+	int analyzer;   /* -1 unknown, 0 out, 1 in */
+	size_t dir_now; /* index into plan dirs being measured */
+	size_t npix;    /* roi_w * roi_h */
 	/* progress */
 	unsigned total, finished;
 	uint64_t t0_us;
@@ -450,9 +450,23 @@ static int recover(struct cap *c, int err, int pass)
 
 /* ---- exposures ----------------------------------------------------------- */
 
+/* The camera sequence number of an exposure is a function of what it is
+ * (pass, direction or dark frame index, exposure index; the metering shot
+ * is index PLAN_MAX_EXPOSURES) and of the retake, never of how the run
+ * went: a resumed capture asks for the same frames as an uninterrupted
+ * one, and a simulator that seeds its noise by sequence number renders
+ * them identically. */
+static uint32_t exposure_slot(int pass, size_t dir, unsigned exp)
+{
+	return ((uint32_t)pass * (uint32_t)PLAN_MAX_DIRECTIONS +
+	        (uint32_t)dir) *
+	               (PLAN_MAX_EXPOSURES + 1) +
+	       exp;
+}
+
 /* One triggered exposure; frames that are lost, late or wrong are
  * retaken. OGM_ERR_DROPPED after RETAKES_MAX; controller errors as is. */
-static int expose(struct cap *c, uint32_t exp_us, int dark,
+static int expose(struct cap *c, uint32_t exp_us, int dark, uint32_t slot,
                   struct camera_frame *fr)
 {
 	struct ctrl *ct = c->s->ctrl;
@@ -460,7 +474,7 @@ static int expose(struct cap *c, uint32_t exp_us, int dark,
 
 	for (int take = 0; take <= RETAKES_MAX; take++) {
 		struct camera_arming arm = {
-		        .seq = ++c->token,
+		        .seq = slot * (RETAKES_MAX + 1) + (uint32_t)take + 1,
 		        .exposure_us = exp_us,
 		        .mode = c->p->trigger_level ? CAMERA_TRIGGER_LEVEL
 		                                    : CAMERA_TRIGGER_PULSE};
@@ -620,7 +634,7 @@ static int take_dark(struct cap *c, unsigned j)
 	for (unsigned k = 0; k < c->p->dark_frames && !err; k++) {
 		struct camera_frame fr = {0};
 		for (int attempt = 1;; attempt++) {
-			err = expose(c, e, 1, &fr);
+			err = expose(c, e, 1, exposure_slot(0, k, j), &fr);
 			if (!err || attempt == ATTEMPTS_MAX)
 				break;
 			err = recover(c, err, PLAN_PASS_DARK);
@@ -682,7 +696,10 @@ static int choose_exposures(struct cap *c, unsigned *use)
 	double lim = black + (white - black) * 0.9, g = se->gain_e_per_dn;
 	double rn = se->read_noise_dn;
 	unsigned n = c->p->nexposures, shortest = 0;
-	int err = expose(c, c->p->metering_us, 0, &fr);
+	int err = expose(
+	        c, c->p->metering_us, 0,
+	        exposure_slot(c->pass_now, c->dir_now, PLAN_MAX_EXPOSURES),
+	        &fr);
 
 	if (err)
 		return err;
@@ -751,7 +768,9 @@ static int take_bracket(struct cap *c, struct bracket *b)
 		c->st->exposure_fixed_s += c->p->exposure_us[j] / 1e6;
 		if (!use[j])
 			continue;
-		err = expose(c, c->p->exposure_us[j], 0, &b->fr[b->n]);
+		err = expose(c, c->p->exposure_us[j], 0,
+		             exposure_slot(c->pass_now, c->dir_now, j),
+		             &b->fr[b->n]);
 		if (err)
 			return err;
 		b->idx[b->n++] = j;
@@ -883,6 +902,7 @@ static int run_pass(struct cap *c, int pass, const size_t *order)
 			return write_manifest(c);
 		const struct plan_dir *d = &p->dirs[order[k]];
 		char what[64];
+		c->dir_now = order[k];
 		snprintf(what, sizeof what, "%s t%03.0f p%03.0f",
 		         plan_pass_name(pass), d->theta_deg, d->phi_deg);
 		progress(c, what);
@@ -1264,6 +1284,10 @@ static void safe_stop(struct cap *c)
 	if (ctrl_shutter(c->s->ctrl, 0) != OGM_OK)
 		log_error("could not confirm the shutter closed: check the "
 		          "rig");
+	/* The sense input drops as the blade starts to move: give it the
+	 * rest of its travel before we let go of the rig. */
+	ctrl_idle(c->s->ctrl, clock_now_us(c->s->clk) +
+	                              c->s->rig.shutter_timeout_ms * 1000ull);
 }
 
 static int run(struct cap *c)
@@ -1349,6 +1373,11 @@ static int run(struct cap *c)
 	if (!err && c->s->ctrl) {
 		/* Done with light: close it before the long computation. */
 		err = ctrl_shutter(c->s->ctrl, 0);
+		if (!err)
+			err = ctrl_idle(c->s->ctrl,
+			                clock_now_us(c->s->clk) +
+			                        c->s->rig.shutter_timeout_ms *
+			                                1000ull);
 	}
 	if (!err && !c->normalized)
 		err = normalize_all(c);

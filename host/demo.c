@@ -17,6 +17,9 @@
 #include "log.h"
 #include "ogm_err.h"
 #include "plan.h"
+#include "analyze.h"  // cmd_analyze
+#include "evaluate.h" // cmd_evaluate
+#include "report.h"   // cmd_report
 #include "separate.h" // cmd_separate
 #include "session.h"
 
@@ -135,19 +138,24 @@ int cmd_demo(int argc, char **argv)
 	        "  --roi N            image size N x N (default 64; the "
 	        "paper's is 512)\n"
 	        "  --full             same as --roi 512\n"
+	        "  --polarized        add the crossed and parallel passes "
+	        "and the\n"
+	        "                     polarization comparison (Table 3)\n"
 	        "  --sim PATH         ogm-sim binary (default: next to ogm)\n";
-	enum { O_SAMPLE = 256, O_ROI, O_FULL, O_SIMBIN };
+	enum { O_SAMPLE = 256, O_ROI, O_FULL, O_SIMBIN, O_POL };
 	static struct option opts[] = {
 	        {"output", required_argument, 0, 'o'},
 	        {"sample", required_argument, 0, O_SAMPLE},
 	        {"roi", required_argument, 0, O_ROI},
 	        {"full", no_argument, 0, O_FULL},
+	        {"polarized", no_argument, 0, O_POL},
 	        {"sim", required_argument, 0, O_SIMBIN},
 	        {"help", no_argument, 0, 'h'},
 	        {0, 0, 0, 0}};
 	char simbin[PATH_MAX] = "", out[1024] = "", dataset[1100], sep[1100];
 	const char *sample = "silk-red";
 	unsigned roi = 64;
+	int polarized = 0;
 	struct demo_sim sim;
 	struct session_opts so = {0};
 	struct capture_opts co = {.yes = 1, .progress = -1};
@@ -174,6 +182,9 @@ int cmd_demo(int argc, char **argv)
 			break;
 		case O_FULL:
 			roi = 512;
+			break;
+		case O_POL:
+			polarized = 1;
 			break;
 		case O_SIMBIN:
 			snprintf(simbin, sizeof simbin, "%s", optarg);
@@ -213,6 +224,9 @@ int cmd_demo(int argc, char **argv)
 	if (err)
 		return 1;
 	plan.roi_w = plan.roi_h = roi;
+	if (polarized)
+		plan.passes |=
+		        1u << PLAN_PASS_CROSSED | 1u << PLAN_PASS_PARALLEL;
 	snprintf(plan.sample, sizeof plan.sample, "%s", sample);
 	log_info("starting %s", simbin);
 	const char *extra[] = {"--sample", sample, NULL};
@@ -244,12 +258,44 @@ int cmd_demo(int argc, char **argv)
 	printf("capture: %u directions, %u frames, %.2f h of rig time in "
 	       "%.1f s\n",
 	       st.directions_done, st.frames, st.rig_us / 3.6e9, st.wall_s);
+	/* The processing commands, exactly as a user would run them. */
 	{
-		char *sargv[] = {"separate", dataset, sep, NULL};
-		log_info("separating into %s", sep);
-		if (cmd_separate(3, sargv) != 0)
+		char ana[1100], rep[1100], eva[1100];
+		snprintf(ana, sizeof ana, "%s/analysis", out);
+		snprintf(rep, sizeof rep, "%s/report", out);
+		snprintf(eva, sizeof eva, "%s/evaluation", out);
+		char *sargv[] = {"separate", "--force", dataset, sep, NULL};
+		char *aargv[] = {"analyze", dataset, sep, ana, NULL};
+		char *eargv[] = {"evaluate", "--dataset", dataset,
+		                 sep,        eva,         NULL};
+		char *rargv[] = {"report",     "--separated", sep,
+		                 "--analysis", ana,           "--input",
+		                 dataset,      "--force",     "--evaluation",
+		                 eva,          rep,           NULL};
+		int nr = 11;
+		log_info("ogm separate %s %s", dataset, sep);
+		if (cmd_separate(4, sargv) != 0)
 			return 1;
+		log_info("ogm analyze %s %s %s", dataset, sep, ana);
+		if (cmd_analyze(4, aargv) != 0)
+			return 1;
+		if (polarized) {
+			log_info("ogm evaluate --dataset %s %s %s", dataset,
+			         sep, eva);
+			if (cmd_evaluate(5, eargv) != 0)
+				return 1;
+		} else {
+			/* no polarized passes: no Table 3 */
+			rargv[8] = rep;
+			rargv[9] = NULL;
+			nr = 9;
+		}
+		log_info("ogm report ... %s", rep);
+		if (cmd_report(nr, rargv) != 0)
+			return 1;
+		printf("dataset:   %s\nseparated: %s\nanalysis:  %s\n"
+		       "report:    %s/index.html\n",
+		       dataset, sep, ana, rep);
 	}
-	printf("dataset:   %s\nseparated: %s\n", dataset, sep);
 	return 0;
 }

@@ -1,0 +1,623 @@
+/* test_capture.c - `ogm capture` end to end against ogm-sim
+ *
+ *   test_capture MODE OGM_SIM OGM
+ *
+ * MODE default: the paper's default plan (648 directions x 6 exposures,
+ *               dark + white + sample) at a 16 x 16 ROI, in virtual time.
+ * MODE resume:  kill -9 at random moments, --resume until done; the
+ *               dataset must equal an uninterrupted run's.
+ * MODE faults:  each injected HIL fault ends as promised (recovered, or
+ *               stopped with the shutter closed and a clear message).
+ * MODE bad:     bad plans, existing output, missing camera, Ctrl-C: a
+ *               clear message, a non-zero exit, nothing moved/overwritten.
+ */
+#include <errno.h>
+#include <fcntl.h>
+#include <math.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "demo.h"
+#include "exr.h"
+#include "log.h"
+#include "manifest.h"
+#include "ogm_err.h"
+#include "simlink.h"
+
+static int failures;
+static const char *simbin, *ogmbin;
+static char tmp[] = "/tmp/test_capture_XXXXXX";
+static char out_text[65536]; /* stdout + stderr of the last run */
+
+#define CHECK(cond)                                                            \
+	do {                                                                   \
+		if (!(cond)) {                                                 \
+			printf("%s:%d: CHECK(%s) failed\n", __FILE__,          \
+			       __LINE__, #cond);                               \
+			failures++;                                            \
+		}                                                              \
+	} while (0)
+#define CHECK_EQ(a, b)                                                         \
+	do {                                                                   \
+		long long a_ = (a), b_ = (b);                                  \
+		if (a_ != b_) {                                                \
+			printf("%s:%d: %s = %lld, want %lld\n", __FILE__,      \
+			       __LINE__, #a, a_, b_);                          \
+			failures++;                                            \
+		}                                                              \
+	} while (0)
+#define CHECK_HAS(text)                                                        \
+	do {                                                                   \
+		if (!strstr(out_text, text)) {                                 \
+			printf("%s:%d: output lacks '%s':\n%s\n", __FILE__,    \
+			       __LINE__, text, out_text);                      \
+			failures++;                                            \
+		}                                                              \
+	} while (0)
+
+/* ---- running ogm ----------------------------------------------------- */
+
+/* Start ogm with args (NULL-terminated after the fixed ones), output to
+ * tmp/out. */
+static pid_t spawn(const struct demo_sim *d, const char *const *args)
+{
+	char spec[400], outp[600];
+	const char *argv[64];
+	int n = 0;
+	pid_t pid;
+
+	snprintf(spec, sizeof spec, "sim:%s", d ? d->link : "/nonexistent");
+	snprintf(outp, sizeof outp, "%s/out", tmp);
+	argv[n++] = ogmbin;
+	argv[n++] = args[0];
+	if (d) {
+		argv[n++] = "--controller";
+		argv[n++] = spec;
+		argv[n++] = "--sim";
+		argv[n++] = d->socket;
+	}
+	for (int i = 1; args[i] && n < 63; i++)
+		argv[n++] = args[i];
+	argv[n] = NULL;
+	fflush(stdout);
+	pid = fork();
+	if (pid == 0) {
+		int fd = open(outp, O_WRONLY | O_CREAT | O_TRUNC, 0644);
+		int nul = open("/dev/null", O_RDONLY);
+		dup2(fd, 1);
+		dup2(fd, 2);
+		dup2(nul, 0); /* never a terminal: no prompts */
+		execv(ogmbin, (char *const *)argv);
+		_exit(127);
+	}
+	return pid;
+}
+
+static void read_out(void)
+{
+	char outp[600];
+	FILE *f;
+	size_t n = 0;
+
+	snprintf(outp, sizeof outp, "%s/out", tmp);
+	f = fopen(outp, "r");
+	if (f) {
+		n = fread(out_text, 1, sizeof out_text - 1, f);
+		fclose(f);
+	}
+	out_text[n] = 0;
+}
+
+/* Run to the end; the exit status (or 128 + signal). */
+static int run(const struct demo_sim *d, const char *const *args)
+{
+	int st;
+	pid_t pid = spawn(d, args);
+
+	waitpid(pid, &st, 0);
+	read_out();
+	return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+}
+
+static unsigned stat_value(const char *key)
+{
+	const char *p = strstr(out_text, key);
+	return p ? (unsigned)strtoul(p + strlen(key), NULL, 10) : 0;
+}
+
+static int start_sim(struct demo_sim *d)
+{
+	const char *extra[] = {"-W", "32", "-H", "32", NULL};
+	int err = demo_sim_start(d, simbin, extra);
+
+	CHECK_EQ(err, OGM_OK);
+	return err;
+}
+
+/* The simulated rig's true state, once ogm has let go of the endpoint. */
+static int plant(const struct demo_sim *d, struct sim_endpoint_plant *p)
+{
+	struct simlink *sl;
+	int err = simlink_open(d->socket, &sl);
+
+	if (err)
+		return err;
+	err = simlink_plant(sl, p);
+	simlink_free(sl);
+	return err;
+}
+
+/* Write tmp/name; the returned path stays valid for 32 more calls. */
+static const char *write_file(const char *name, const char *text)
+{
+	static char paths[32][600];
+	static int k;
+	char *path = paths[k++ % 32];
+	FILE *f;
+
+	snprintf(path, 600, "%s/%s", tmp, name);
+	f = fopen(path, "w");
+	fputs(text, f);
+	fclose(f);
+	return path;
+}
+
+/* ---- datasets ----------------------------------------------------------- */
+
+static int count_lines(const char *path)
+{
+	FILE *f = fopen(path, "r");
+	int n = 0, c;
+
+	if (!f)
+		return -1;
+	while ((c = fgetc(f)) != EOF)
+		n += c == '\n';
+	fclose(f);
+	return n;
+}
+
+/* Mean of channel R of an EXR; NAN if unreadable or non-finite. */
+static double exr_mean(const char *path, int *w)
+{
+	struct ogm_exr *img;
+	double s = 0;
+	int n;
+
+	if (ogm_exr_read(path, &img))
+		return NAN;
+	n = ogm_exr_width(img) * ogm_exr_height(img);
+	*w = ogm_exr_width(img);
+	const float *r = ogm_exr_plane_const(img, "R");
+	for (int i = 0; i < n; i++)
+		s += r[i];
+	if (ogm_exr_check_finite(img, path))
+		s = NAN;
+	ogm_exr_free(img);
+	return s / n;
+}
+
+/* Two runs' datasets: same entries, same reached positions and
+ * exposures, files present and matching their checksums, pixels equal
+ * within the sensor noise (the simulator seeds noise per frame). Returns
+ * the largest relative difference of the per-file means. */
+static double compare_datasets(const char *a, const char *b)
+{
+	char pa[700], pb[700];
+	struct ogm_manifest *ma = NULL, *mb = NULL;
+	double worst = 0;
+
+	snprintf(pa, sizeof pa, "%s/manifest.json", a);
+	snprintf(pb, sizeof pb, "%s/manifest.json", b);
+	CHECK_EQ(ogm_manifest_read(pa, &ma), OGM_OK);
+	CHECK_EQ(ogm_manifest_read(pb, &mb), OGM_OK);
+	if (!ma || !mb) {
+		ogm_manifest_free(ma);
+		ogm_manifest_free(mb);
+		return 1e9;
+	}
+	CHECK_EQ(ogm_manifest_verify(ma, a), OGM_OK);
+	CHECK_EQ(ogm_manifest_verify(mb, b), OGM_OK);
+	CHECK_EQ(ogm_manifest_count(ma), ogm_manifest_count(mb));
+	for (int i = 0; i < ogm_manifest_count(ma); i++) {
+		const struct ogm_manifest_entry *ea = ogm_manifest_at(ma, i);
+		const struct ogm_manifest_entry *eb = ogm_manifest_find(
+		        mb, ea->pass, ea->theta_deg, ea->phi_deg);
+		CHECK(eb != NULL);
+		if (!eb)
+			continue;
+		CHECK_EQ(ea->nexposures, eb->nexposures);
+		CHECK_EQ(ea->nfiles, eb->nfiles);
+		CHECK(!memcmp(ea->position_steps, eb->position_steps,
+		              sizeof ea->position_steps));
+		for (int k = 0; k < ea->nexposures; k++)
+			CHECK(ea->exposure_s[k] == eb->exposure_s[k]);
+		for (int k = 0; k < ea->nfiles && k < eb->nfiles; k++) {
+			int w1 = 0, w2 = 0;
+			CHECK(!strcmp(ea->files[k].path, eb->files[k].path));
+			snprintf(pa, sizeof pa, "%s/%s", a, ea->files[k].path);
+			snprintf(pb, sizeof pb, "%s/%s", b, eb->files[k].path);
+			double x = exr_mean(pa, &w1), y = exr_mean(pb, &w2);
+			CHECK(isfinite(x) && isfinite(y) && w1 == w2);
+			double rel = fabs(x - y) / fmax(fabs(x), 1e-30);
+			if (!(rel <= worst))
+				worst = rel;
+		}
+	}
+	ogm_manifest_free(ma);
+	ogm_manifest_free(mb);
+	return worst;
+}
+
+/* ---- modes -------------------------------------------------------------- */
+
+static void mode_default(void)
+{
+	struct demo_sim d;
+	char dir[600], path[700];
+	const char *args[] = {"capture", "-y",    "--no-progress",
+	                      "--roi",   "16x16", "-o",
+	                      dir,       NULL};
+
+	snprintf(dir, sizeof dir, "%s/default", tmp);
+	if (start_sim(&d))
+		return;
+	struct timespec t0, t1;
+	clock_gettime(CLOCK_MONOTONIC, &t0);
+	CHECK_EQ(run(&d, args), 0);
+	clock_gettime(CLOCK_MONOTONIC, &t1);
+	CHECK_HAS("directions measured: 1296 (already done before: 0)");
+	/* 648 x 2 passes x 6 + 6 darks, nothing retaken. */
+	CHECK_EQ(stat_value("frames: "), 648 * 2 * 6 + 6);
+	CHECK_EQ(stat_value("retaken: "), 0);
+	/* Rig time: the exposures alone are 2 x 648 x 20.9475 s + darks. */
+	{
+		const char *p = strstr(out_text, "rig time ");
+		double rig = p ? strtod(p + 9, NULL) : 0;
+		double expo = (2 * 648 + 1) * 20.9475;
+		CHECK(rig >= expo && rig < expo * 1.2);
+		printf("default plan at 16x16: %.2f h rig time in %.1f s "
+		       "wall\n",
+		       rig / 3600,
+		       (double)(t1.tv_sec - t0.tv_sec) +
+		               (t1.tv_nsec - t0.tv_nsec) / 1e9);
+	}
+	snprintf(path, sizeof path, "%s/reflectance/sample/directions.csv",
+	         dir);
+	/* header + 641 distinct directions (the 8 at the pole listed once) */
+	CHECK_EQ(count_lines(path), 1 + 641);
+	snprintf(path, sizeof path, "%s/journal", dir);
+	/* header, 6 darks, 1296 directions, normalized, complete */
+	CHECK_EQ(count_lines(path), 1 + 6 + 1296 + 2);
+	{
+		struct ogm_manifest *m = NULL;
+		snprintf(path, sizeof path, "%s/manifest.json", dir);
+		CHECK_EQ(ogm_manifest_read(path, &m), OGM_OK);
+		if (m) {
+			CHECK_EQ(ogm_manifest_count(m), 1296);
+			CHECK_EQ(ogm_manifest_verify(m, dir), OGM_OK);
+			const struct ogm_manifest_entry *e =
+			        ogm_manifest_find(m, "sample", 15, 180);
+			CHECK(e && e->nfiles == 2 && e->nexposures == 6);
+			/* reached: light_el 15 deg = 667 steps */
+			CHECK(e && e->position_steps[2] == 667 &&
+			      e->position_steps[3] == 8000);
+			ogm_manifest_free(m);
+		}
+	}
+	/* White plate normalized by itself would be ~0.99; the sample's
+	 * reflectance is finite and in a plausible range. */
+	{
+		int w = 0;
+		snprintf(path, sizeof path,
+		         "%s/reflectance/sample/t015_p180.exr", dir);
+		double r = exr_mean(path, &w);
+		CHECK(w == 16 && r > 0.005 && r < 2);
+	}
+	/* The shutter is closed and nothing moves at the end. */
+	{
+		struct sim_endpoint_plant p;
+		CHECK_EQ(plant(&d, &p), OGM_OK);
+		CHECK_EQ(p.shutter_open_ppm, 0);
+		CHECK_EQ(p.resets, 0);
+	}
+	demo_sim_stop(&d);
+}
+
+static const char small_plan[] = "sample: silk-red\n"
+                                 "camera: {roi: [16, 16]}\n"
+                                 "directions:\n"
+                                 "  theta: {from: 10, to: 13}\n"
+                                 "  phi: {from: 0, to: 270, step: 90}\n"
+                                 "exposures: [1/400, 1/50, 0.8]\n";
+
+static void mode_resume(void)
+{
+	struct demo_sim d;
+	char ref[600], dir[600];
+	const char *plan = write_file("small.yaml", small_plan);
+	const char *args_ref[] = {"capture", "-y", "--no-progress", "-o", ref,
+	                          plan,      NULL};
+	const char *args[] = {"capture", "-y", "--no-progress", "-o", dir,
+	                      plan,      NULL};
+	const char *resume[] = {"capture",  "-y", "--no-progress",
+	                        "--resume", dir,  NULL};
+	unsigned seed = (unsigned)time(NULL);
+	int kills = 0, runs = 0, rc = -1;
+
+	snprintf(ref, sizeof ref, "%s/ref", tmp);
+	snprintf(dir, sizeof dir, "%s/killed", tmp);
+	if (start_sim(&d))
+		return;
+	CHECK_EQ(run(&d, args_ref), 0);
+	demo_sim_stop(&d);
+	printf("resume: kill -9 seed %u\n", seed);
+	srand(seed);
+	if (start_sim(&d))
+		return;
+	/* kill -9 at random wall times, then resume, until it finishes. */
+	for (runs = 0; runs < 40; runs++) {
+		int st;
+		pid_t pid = spawn(&d, runs ? resume : args);
+		useconds_t delay = (useconds_t)(20000 + rand() % 250000);
+		usleep(delay);
+		if (waitpid(pid, &st, WNOHANG) == pid) {
+			read_out();
+			rc = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+			if (rc == 0)
+				break;
+			printf("run %d ended with %d:\n%s\n", runs, rc,
+			       out_text);
+			continue;
+		}
+		if (kills >= 6) { /* enough kills: let it finish */
+			waitpid(pid, &st, 0);
+			read_out();
+			rc = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+			break;
+		}
+		kill(pid, SIGKILL);
+		waitpid(pid, &st, 0);
+		kills++;
+	}
+	CHECK_EQ(rc, 0);
+	CHECK(kills >= 3);
+	printf("resume: %d kills in %d runs\n", kills, runs + 1);
+	double worst = compare_datasets(ref, dir);
+	printf("resume: largest relative difference of image means %.4f\n",
+	       worst);
+	CHECK(worst < 0.02);
+	/* A finished dataset resumes to nothing more. */
+	CHECK_EQ(run(&d, resume), 0);
+	CHECK_HAS("directions measured: 0 (already done before: 32)");
+	demo_sim_stop(&d);
+}
+
+/* One fault: the run's exit status and the counters it reports. */
+static void one_fault(const char *fault, int want_rc, const char *counter,
+                      const char *message)
+{
+	struct demo_sim d;
+	char dir[600];
+	static int k;
+	const char *plan = write_file("fault.yaml", small_plan);
+	const char *args[] = {"capture", "-y", "--no-progress",
+	                      "-o",      dir,  "--sim-fault",
+	                      fault,     plan, NULL};
+	int rc;
+
+	snprintf(dir, sizeof dir, "%s/fault%d", tmp, k++);
+	if (start_sim(&d))
+		return;
+	rc = run(&d, args);
+	if (rc != want_rc)
+		printf("fault '%s': exit %d, want %d:\n%s\n", fault, rc,
+		       want_rc, out_text);
+	CHECK_EQ(rc, want_rc);
+	if (counter && stat_value(counter) < 1) {
+		printf("fault '%s': %s 0:\n%s\n", fault, counter, out_text);
+		failures++;
+	}
+	if (message)
+		CHECK_HAS(message);
+	if (want_rc == 0) {
+		CHECK_HAS("directions measured: 32");
+	} else {
+		/* Stopped: shutter closed, and what was done is resumable. */
+		struct sim_endpoint_plant p;
+		CHECK_HAS("shutter closed");
+		CHECK_HAS("--resume");
+		CHECK_EQ(plant(&d, &p), OGM_OK);
+		CHECK_EQ(p.shutter_open_ppm, 0);
+	}
+	demo_sim_stop(&d);
+}
+
+static void mode_faults(void)
+{
+	one_fault("on cmd trigger 20 link drop for 2s", 0,
+	          "link reconnects: ", "reconnecting");
+	one_fault("on cmd trigger 20 reset", 0, "re-homings: ", "homing again");
+	one_fault("on cmd trigger 20 camera drop", 0,
+	          "retaken: ", "never came");
+	one_fault("on cmd trigger 20 camera stale", 0,
+	          "retaken: ", "instead of");
+	one_fault("on cmd trigger 20 camera late 30s", 0, "retaken: ", NULL);
+	one_fault("on cmd trigger 20 host silent for 8s", 0,
+	          "re-homings: ", "host silent");
+	one_fault("link corrupt 0.01 both", 0, NULL, "retransmits");
+	one_fault("on cmd trigger 20 shutter jam", 1, NULL, "shutter");
+	one_fault("on cmd trigger 20 estop", 1, NULL, "emergency stop");
+}
+
+static void mode_bad(void)
+{
+	struct demo_sim d;
+	struct sim_endpoint_plant p0, p1;
+	char dir[600], path[700];
+	const char *bad = write_file("bad.yaml", "sample: x\n"
+	                                         "camera: {uri: sim}\n"
+	                                         "exposures: [1/400]\n"
+	                                         "exposure_time: 3\n");
+	const char *good = write_file("good.yaml", small_plan);
+
+	snprintf(dir, sizeof dir, "%s/bad", tmp);
+	if (start_sim(&d))
+		return;
+	CHECK_EQ(plant(&d, &p0), OGM_OK);
+	/* Unknown key: file:line, exit 1, nothing moved. */
+	{
+		const char *a[] = {"capture", "-y", "-o", dir, bad, NULL};
+		char want[700];
+		CHECK_EQ(run(&d, a), 1);
+		snprintf(want, sizeof want, "%s:4: unknown key 'exposure_time'",
+		         bad);
+		CHECK_HAS(want);
+		CHECK(access(dir, F_OK) != 0);
+	}
+	/* --check with the same bad plan, and a good one. */
+	{
+		const char *a[] = {"capture", "--check", bad, NULL};
+		const char *g[] = {"capture", "--check", "-o", dir, good, NULL};
+		CHECK_EQ(run(NULL, a), 1);
+		CHECK_EQ(run(NULL, g), 0);
+		CHECK_HAS("plan ok: 16 directions x 3 exposures");
+		CHECK(access(dir, F_OK) != 0);
+	}
+	/* Unreachable direction (file:line), collision needs a rig file. */
+	{
+		const char *pl =
+		        write_file("far.yaml", "directions:\n  - [10, 0]\n"
+		                               "  - [88, 0]\n");
+		const char *a[] = {"capture", "--check", pl, NULL};
+		char want[700];
+		CHECK_EQ(run(NULL, a), 1);
+		snprintf(want, sizeof want, "%s:3: direction theta 88", pl);
+		CHECK_HAS(want);
+		const char *rig = write_file("rig.yaml", "collision_deg: 5\n");
+		const char *pl2 =
+		        write_file("near.yaml", "directions:\n  - [40, 0]\n"
+		                                "  - [15, 0]\n");
+		const char *b[] = {"capture", "--check", "--rig",
+		                   rig,       pl2,       NULL};
+		CHECK_EQ(run(NULL, b), 1);
+		snprintf(want, sizeof want,
+		         "%s:3: direction theta 15 phi 0: collides", pl2);
+		CHECK_HAS(want);
+		const char *r2 = write_file("badrig.yaml", "collision_deg: 5\n"
+		                                           "axes:\n"
+		                                           "  light_el: "
+		                                           "{max_dg: 3}\n");
+		const char *c[] = {"capture", "--check", "--rig",
+		                   r2,        good,      NULL};
+		CHECK_EQ(run(NULL, c), 1);
+		snprintf(want, sizeof want, "%s:3: unknown key 'max_dg'", r2);
+		CHECK_HAS(want);
+	}
+	/* A missing camera: refused before anything moves. */
+	{
+		const char *pl = write_file(
+		        "nocam.yaml", "camera: {uri: \"v4l2:/dev/video77\", "
+		                      "roi: [16, 16]}\n"
+		                      "directions: [[10, 0]]\n");
+		const char *a[] = {"capture", "-y", "-o", dir, pl, NULL};
+		CHECK_EQ(run(&d, a), 1);
+		CHECK_HAS("cannot open camera v4l2:/dev/video77");
+	}
+	CHECK_EQ(plant(&d, &p1), OGM_OK);
+	for (int i = 0; i < 5; i++)
+		CHECK_EQ(p1.step_edges[i], p0.step_edges[i]);
+	/* Ctrl-C mid-capture: stops safely, resumable; an existing dataset
+	 * is never overwritten. */
+	{
+		char dir2[600];
+		snprintf(dir2, sizeof dir2, "%s/intr", tmp);
+		const char *a[] = {"capture", "-y", "--no-progress", "-o", dir2,
+		                   good,      NULL};
+		int st;
+		pid_t pid = spawn(&d, a);
+		/* Wait for the first finished direction, then SIGINT. */
+		snprintf(path, sizeof path, "%s/journal", dir2);
+		for (int i = 0; i < 3000 && count_lines(path) < 6; i++)
+			usleep(2000);
+		kill(pid, SIGINT);
+		waitpid(pid, &st, 0);
+		read_out();
+		CHECK(WIFEXITED(st) && WEXITSTATUS(st) == 130);
+		CHECK_HAS("axes stopped, shutter closed, journal flushed");
+		CHECK_EQ(plant(&d, &p1), OGM_OK);
+		if (p1.shutter_open_ppm)
+			printf("after Ctrl-C:\n%s\n", out_text);
+		CHECK_EQ(p1.shutter_open_ppm, 0);
+		/* Not overwritten: */
+		int before = count_lines(path);
+		CHECK_EQ(run(&d, a), 1);
+		CHECK_HAS("already a capture dataset");
+		CHECK_EQ(count_lines(path), before);
+		/* A damaged file is measured again on resume. */
+		const char *r[] = {"capture",  "-y", "--no-progress",
+		                   "--resume", dir2, NULL};
+		CHECK_EQ(run(&d, r), 0);
+		CHECK_HAS("directions measured: ");
+		snprintf(path, sizeof path, "%s/hdr/sample/t010_p000.exr",
+		         dir2);
+		CHECK_EQ(truncate(path, 100), 0);
+		/* Unfinish it: drop "normalized"/"complete" so resume works. */
+		snprintf(path, sizeof path, "%s/journal", dir2);
+		char cmd[1600];
+		snprintf(cmd, sizeof cmd, "sed -i '$d' %s && sed -i '$d' %s",
+		         path, path);
+		CHECK_EQ(system(cmd), 0);
+		CHECK_EQ(run(&d, r), 0);
+		CHECK_HAS("directions measured: 1 (already done before: 31)");
+		struct ogm_manifest *m = NULL;
+		snprintf(path, sizeof path, "%s/manifest.json", dir2);
+		CHECK_EQ(ogm_manifest_read(path, &m), OGM_OK);
+		if (m)
+			CHECK_EQ(ogm_manifest_verify(m, dir2), OGM_OK);
+		ogm_manifest_free(m);
+	}
+	/* --resume of something that is no dataset. */
+	{
+		const char *a[] = {"capture", "--resume", tmp, NULL};
+		CHECK_EQ(run(&d, a), 1);
+	}
+	demo_sim_stop(&d);
+}
+
+int main(int argc, char **argv)
+{
+	char cmd[700];
+
+	if (argc != 4) {
+		fprintf(stderr, "usage: test_capture MODE OGM_SIM OGM\n");
+		return 2;
+	}
+	simbin = argv[2];
+	ogmbin = argv[3];
+	if (!mkdtemp(tmp))
+		return 1;
+	signal(SIGPIPE, SIG_IGN);
+	log_set_level(LOG_WARN);
+	if (!strcmp(argv[1], "default"))
+		mode_default();
+	else if (!strcmp(argv[1], "resume"))
+		mode_resume();
+	else if (!strcmp(argv[1], "faults"))
+		mode_faults();
+	else if (!strcmp(argv[1], "bad"))
+		mode_bad();
+	else
+		return 2;
+	snprintf(cmd, sizeof cmd, "rm -rf %s", tmp);
+	if (!failures && system(cmd) != 0)
+		failures++;
+	printf("%s: %d failures\n", failures ? "FAIL" : "ok", failures);
+	return failures ? 1 : 0;
+}
