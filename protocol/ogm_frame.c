@@ -47,9 +47,11 @@ uint32_t ogm_crc32(const uint8_t *buf, size_t len)
 int ogm_frame_encode(uint8_t *out, size_t cap, uint8_t seq, uint8_t ack,
                      uint8_t type, const uint8_t *payload, size_t len)
 {
-	if (type > OGM_FRAME_NAK)
+	uint8_t base = type & OGM_FRAME_TYPE_MASK;
+
+	if (base > OGM_FRAME_NAK)
 		return OGM_ERR_INVAL;
-	if (len > OGM_FRAME_PAYLOAD_MAX || (type != OGM_FRAME_DATA && len))
+	if (len > OGM_FRAME_PAYLOAD_MAX || (base != OGM_FRAME_DATA && len))
 		return OGM_ERR_RANGE;
 	if (cap < len + OGM_FRAME_MIN)
 		return OGM_ERR_OVERFLOW;
@@ -117,9 +119,12 @@ static int scan(struct ogm_frame_decoder *d, struct ogm_frame *out)
 			resync(d);
 			continue;
 		}
+		/* the flag bits are free; the type bits must be a type */
+		uint8_t type = d->have > 3 ? d->buf[3] & OGM_FRAME_TYPE_MASK
+		                           : OGM_FRAME_DATA;
 		if (d->have > 3 &&
-		    (d->buf[3] > OGM_FRAME_NAK ||
-		     (d->buf[3] != OGM_FRAME_DATA && len != OGM_FRAME_MIN))) {
+		    (type > OGM_FRAME_NAK ||
+		     (type != OGM_FRAME_DATA && len != OGM_FRAME_MIN))) {
 			d->stats.len_errors++;
 			resync(d);
 			continue;
@@ -142,7 +147,8 @@ static int scan(struct ogm_frame_decoder *d, struct ogm_frame *out)
 		d->stats.frames++;
 		out->seq = d->buf[1];
 		out->ack = d->buf[2];
-		out->type = d->buf[3];
+		out->type = d->buf[3] & OGM_FRAME_TYPE_MASK;
+		out->flags = d->buf[3] & OGM_FRAME_FLAGS;
 		out->len = (uint8_t)(len - OGM_FRAME_MIN);
 		out->payload = d->buf + OGM_FRAME_HEADER;
 		d->drop = len;

@@ -6,7 +6,8 @@
  *   0       1     LEN   total frame length, OGM_FRAME_MIN..OGM_FRAME_MAX
  *   1       1     SEQ   sender's sequence number of this frame
  *   2       1     ACK   next sequence number the sender expects from its peer
- *   3       1     TYPE  OGM_FRAME_DATA, OGM_FRAME_ACK or OGM_FRAME_NAK
+ *   3       1     TYPE  bits 0..5: OGM_FRAME_DATA, OGM_FRAME_ACK or
+ *                         OGM_FRAME_NAK; bits 6, 7: OGM_FRAME_F_* flags
  *   4       n     payload (an encoded message, see ogm_msg.h); empty for ACK/NAK
  *   LEN-3   2     CRC   CRC-16/CCITT-FALSE over bytes 0..LEN-4, big-endian
  *   LEN-1   1     SYNC  0x7e
@@ -18,7 +19,9 @@
  *  - a SYNC byte where a frame would start is skipped (idle fill; a sender
  *    may send one SYNC before its first frame to end a peer's partial
  *    frame). It can never be a LEN because OGM_FRAME_MAX < OGM_FRAME_SYNC.
- *  - bad LEN, bad TYPE (or an ACK/NAK with a payload), or a CRC mismatch:
+ *  - bad LEN, bad TYPE (the type bits are not an enum ogm_frame_type, or
+ *    an ACK/NAK has a payload; the flag bits are never wrong), or a CRC
+ *    mismatch:
  *    the frame's start is wrong, so the decoder searches the bytes it has
  *    buffered after the LEN byte for a SYNC and restarts after the first one
  *    (re-examining the buffered bytes; a LEN corrupted to a larger value
@@ -49,14 +52,24 @@ enum ogm_frame_type {
 	OGM_FRAME_NAK = 2,  /* out of order: resend from ACK */
 };
 
+/* Flag bits of the TYPE byte, meaning defined by the link (ogm_link.h):
+ * from the controller, BOOT = "I booted and have not yet heard that you
+ * know" and NOACK = "my ACK field means nothing: I have not adopted your
+ * numbering yet"; from the host, BOOT = "I have seen your BOOT frames". */
+#define OGM_FRAME_TYPE_MASK 0x3f
+#define OGM_FRAME_F_NOACK 0x40
+#define OGM_FRAME_F_BOOT 0x80
+#define OGM_FRAME_FLAGS (OGM_FRAME_F_BOOT | OGM_FRAME_F_NOACK)
+
 /* A decoded frame; payload points into the decoder's buffer and is valid
  * until the next call to ogm_frame_decode() on the same decoder. */
 struct ogm_frame {
 	uint8_t seq;
 	uint8_t ack;
-	uint8_t type;
-	uint8_t len; /* payload length */
+	uint8_t type; /* enum ogm_frame_type, without the flag bits */
+	uint8_t len;  /* payload length */
 	const uint8_t *payload;
+	uint8_t flags; /* OGM_FRAME_F_* bits of the TYPE byte */
 };
 
 struct ogm_frame_stats {
@@ -90,9 +103,11 @@ void ogm_frame_decoder_init(struct ogm_frame_decoder *d);
  *          if (got) handle(&f); } while (got || n); */
 size_t ogm_frame_decode(struct ogm_frame_decoder *d, const uint8_t *in,
                         size_t n, struct ogm_frame *out, int *got);
-/* Write one frame into out (cap >= len + OGM_FRAME_MIN). Returns the frame
- * length, or OGM_ERR_OVERFLOW / OGM_ERR_RANGE (payload too long; an ACK or
- * NAK with a payload) / OGM_ERR_INVAL (type is not an enum ogm_frame_type). */
+/* Write one frame into out (cap >= len + OGM_FRAME_MIN). type is an enum
+ * ogm_frame_type OR'ed with any OGM_FRAME_F_* flags, written as the TYPE
+ * byte. Returns the frame length, or OGM_ERR_OVERFLOW / OGM_ERR_RANGE
+ * (payload too long; an ACK or NAK with a payload) / OGM_ERR_INVAL (the
+ * type bits are not an enum ogm_frame_type). */
 int ogm_frame_encode(uint8_t *out, size_t cap, uint8_t seq, uint8_t ack,
                      uint8_t type, const uint8_t *payload, size_t len);
 

@@ -38,15 +38,23 @@ void ogm_link_ctrl_init(struct ogm_link_ctrl *l, ogm_link_write_fn write,
 {
 	memset(l, 0, sizeof(*l));
 	ogm_frame_decoder_init(&l->dec);
+	l->boot = 1;
 	l->write = write;
 	l->write_ctx = write_ctx;
+}
+
+/* The flag bits of every controller frame (see the header). */
+static uint8_t ctrl_flags(const struct ogm_link_ctrl *l)
+{
+	return (uint8_t)((l->boot ? OGM_FRAME_F_BOOT : 0) |
+	                 (l->rx_synced ? 0 : OGM_FRAME_F_NOACK));
 }
 
 static void ctrl_answer(struct ogm_link_ctrl *l, uint8_t type)
 {
 	uint8_t buf[OGM_FRAME_MIN];
 	int n = ogm_frame_encode(buf, sizeof(buf), l->tx_seq, l->rx_expect,
-	                         type, NULL, 0);
+	                         type | ctrl_flags(l), NULL, 0);
 
 	if (n > 0)
 		l->write(l->write_ctx, buf, (size_t)n);
@@ -58,6 +66,8 @@ static void ctrl_frame(struct ogm_link_ctrl *l, const struct ogm_frame *f,
 	l->stats.rx_frames++;
 	if (f->type != OGM_FRAME_DATA)
 		return; /* the host acknowledges nothing: events are not resent */
+	if (f->flags & OGM_FRAME_F_BOOT)
+		l->boot = 0; /* the host has seen our BOOT frames */
 	if (!l->rx_synced) {
 		/* first frame since boot: adopt the host's numbering */
 		l->rx_expect = f->seq;
@@ -100,7 +110,7 @@ int ogm_link_ctrl_send(struct ogm_link_ctrl *l, const uint8_t *payload,
 {
 	uint8_t buf[OGM_FRAME_MAX];
 	int n = ogm_frame_encode(buf, sizeof(buf), l->tx_seq, l->rx_expect,
-	                         OGM_FRAME_DATA, payload, len);
+	                         OGM_FRAME_DATA | ctrl_flags(l), payload, len);
 
 	if (n < 0)
 		return n;
@@ -129,6 +139,9 @@ static void host_start(struct ogm_link_host *l)
 	l->ev_expect = 0;
 	l->ev_synced = 0;
 	l->synced = 0;
+	l->contact = 0;
+	l->peer_boot = 0;
+	l->peer_reset = 0;
 	l->srtt_us = 0;
 	l->rttvar_us = 0;
 	l->rto_us = OGM_LINK_RTO_INIT_US;
@@ -154,6 +167,20 @@ void ogm_link_host_reset(struct ogm_link_host *l)
 	ogm_frame_decoder_init(&l->dec);
 	l->dec.stats = fs;
 	host_start(l);
+}
+
+int ogm_link_host_peer_reset(struct ogm_link_host *l)
+{
+	int r = l->peer_reset;
+
+	l->peer_reset = 0;
+	return r;
+}
+
+/* The flag bits of a host DATA frame encoded now. */
+static uint8_t host_flags(const struct ogm_link_host *l)
+{
+	return l->peer_boot ? OGM_FRAME_F_BOOT : 0;
 }
 
 uint64_t ogm_link_host_deadline(const struct ogm_link_host *l)
@@ -245,7 +272,7 @@ static void host_renumber(struct ogm_link_host *l, uint8_t seq, uint64_t now_us)
 	memcpy(payload, old->frame + OGM_FRAME_HEADER, len);
 	struct ogm_link_host_slot *s = slot_of(l, seq);
 	int n = ogm_frame_encode(s->frame, sizeof(s->frame), seq, l->ev_expect,
-	                         OGM_FRAME_DATA, payload, len);
+	                         OGM_FRAME_DATA | host_flags(l), payload, len);
 	if (n < 0)
 		return; /* cannot happen: it was encoded before */
 	s->len = (uint8_t)n;
@@ -254,19 +281,69 @@ static void host_renumber(struct ogm_link_host *l, uint8_t seq, uint64_t now_us)
 	host_resend(l, now_us);
 }
 
+/* The controller rebooted (see the header): forget the window, restart
+ * unsynced half the SEQ space away from it, resynchronise the events. */
+static void host_peer_reset(struct ogm_link_host *l, const struct ogm_frame *f)
+{
+	uint8_t start = (uint8_t)(l->base + 128);
+
+	l->base = start;
+	l->next = start;
+	l->synced = 0;
+	l->timer_us = 0;
+	memset(l->slot, 0, sizeof(l->slot));
+	if (l->srtt_us || l->rttvar_us)
+		host_rto_update(l); /* same wire: keep the RTT, drop backoff */
+	else
+		l->rto_us = OGM_LINK_RTO_INIT_US;
+	/* an event is delivered as the first one; an ACK/NAK's SEQ is the
+	 * next event's */
+	l->ev_synced = f->type != OGM_FRAME_DATA;
+	l->ev_expect = f->seq;
+	l->contact = 0;
+	l->peer_reset = 1;
+	l->stats.peer_resets++;
+}
+
 static void host_frame(struct ogm_link_host *l, const struct ogm_frame *f,
                        uint64_t now_us, ogm_link_deliver_fn deliver,
                        void *deliver_ctx)
 {
+	int ack_valid = !(f->flags & OGM_FRAME_F_NOACK);
+
 	l->stats.rx_frames++;
-	int acked = host_ack(l, f->ack, now_us);
+	if (f->flags & OGM_FRAME_F_BOOT) {
+		if (l->contact) {
+			uint8_t a = (uint8_t)(f->ack - l->base);
+			if (ack_valid &&
+			    (a == 0 || a > ogm_link_host_in_flight(l))) {
+				l->stats.duplicates++; /* stale handshake copy */
+				return;
+			}
+			host_peer_reset(l, f);
+			/* it acknowledges the forgotten window */
+			ack_valid = 0;
+		}
+		l->peer_boot = 1;
+	} else {
+		l->contact = 1;
+		l->peer_boot = 0;
+	}
+	int acked = ack_valid && host_ack(l, f->ack, now_us);
 
 	if (f->type != OGM_FRAME_DATA) {
 		if (f->type == OGM_FRAME_NAK)
 			l->stats.naks_received++;
-		if (acked || !ogm_link_host_in_flight(l))
+		if (!ack_valid || acked || !ogm_link_host_in_flight(l))
 			return;
 		if (!l->synced && f->ack != l->base) {
+			/* Our frame with BOOT ends the controller's BOOT, so a
+			 * BOOT answer is to an older frame (after a peer reset:
+			 * one of the forgotten window) and says nothing about
+			 * where ours stands. */
+			if ((f->flags & OGM_FRAME_F_BOOT) &&
+			    (slot_of(l, l->base)->frame[3] & OGM_FRAME_F_BOOT))
+				return;
 			host_renumber(l, f->ack, now_us);
 			return;
 		}
@@ -314,7 +391,8 @@ int ogm_link_host_send(struct ogm_link_host *l, const uint8_t *payload,
 
 	struct ogm_link_host_slot *s = slot_of(l, l->next);
 	int n = ogm_frame_encode(s->frame, sizeof(s->frame), l->next,
-	                         l->ev_expect, OGM_FRAME_DATA, payload, len);
+	                         l->ev_expect, OGM_FRAME_DATA | host_flags(l),
+	                         payload, len);
 	if (n < 0)
 		return n;
 	s->len = (uint8_t)n;

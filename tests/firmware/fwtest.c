@@ -132,9 +132,9 @@ void fwt_init(void)
 	pump();
 }
 
-void fwt_reconnect(void)
+int fwt_peer_reset(void)
 {
-	ogm_link_host_reset(&host);
+	return ogm_link_host_peer_reset(&host);
 }
 
 size_t fwt_mark(void)

@@ -86,8 +86,9 @@ void fwt_run_until(uint64_t t);
 /* Wait up to timeout_us for an event of this id received at index >=
  * *from; returns it (and *from after it) or NULL. */
 const struct ogm_msg *fwt_wait(uint8_t id, size_t *from, uint64_t timeout_us);
-/* The controller was reset: forget the link's sequence state. */
-void fwt_reconnect(void);
+/* 1 if the host link saw the controller reboot since the last call
+ * (ogm_link_host_peer_reset: the BOOT flag), else 0. */
+int fwt_peer_reset(void);
 /* Latest status (get_status). */
 struct ogm_msg_status fwt_status(void);
 /* Index of the next event to arrive. */

@@ -23,12 +23,15 @@ static void test_power_loss(void)
 	fwt_init();
 	fwt_configure(0, 0, 1000);
 	CHECK_EQ(fwt_home_all(), OGM_OK);
+	CHECK_EQ(fwt_peer_reset(), 0); /* the first contact is no reboot */
 	int32_t pos[OGM_NAXES] = {7000, 15000, 3000, 9000, 20000};
 	CHECK_EQ(fwt_move(0x1f, pos, NULL), OGM_OK);
 	fwt_run_until(sim_now_us() + 1500000);
 	CHECK_EQ(fwt_status().state, OGM_STATE_MOVING);
+	CHECK_EQ(fwt_peer_reset(), 0);
 	sim_reset();
-	fwt_reconnect();
+	/* no link reset on the host side: the answer to the next command
+	 * carries the BOOT flag, and the host link sees the reboot itself */
 	/* outputs fell with the supply */
 	CHECK_EQ(sim_pin_get(BOARD_PIN_ENABLE), 0);
 	for (int i = 0; i < OGM_NAXES; i++)
@@ -46,6 +49,8 @@ static void test_power_loss(void)
 		CHECK(plant[i] != pos[i]); /* and the axes are not there */
 	}
 	CHECK(st.time_us < 100000); /* the controller clock restarted */
+	CHECK_EQ(fwt_peer_reset(), 1);
+	CHECK_EQ(fwt_peer_reset(), 0);
 	const struct ogm_msg *id = identify();
 	CHECK(id && id->u.identify_reply.reset_cause == 0);
 	/* the configuration is gone too: nothing moves until reconfigured */
@@ -70,6 +75,7 @@ static void test_power_loss(void)
 	CHECK_EQ(st.state, OGM_STATE_IDLE);
 	for (int i = 0; i < OGM_NAXES; i++)
 		CHECK_EQ(fwt.ax[i].pos, st.pos[i]);
+	CHECK_EQ(fwt_peer_reset(), 0); /* one reboot, reported once */
 }
 
 static void test_watchdog(void)
@@ -87,13 +93,12 @@ static void test_watchdog(void)
 	CHECK_EQ(sim_watchdog_resets(), 0);
 	/* the step interrupt still ran while the main loop was stuck */
 	CHECK(fwt.ax[0].pos > FWT_HOMED(0) + 1000);
-	/* advance the sim alone: the host notices the reset before it reads
-	 * the new boot's events (its link would otherwise take the restarted
-	 * event numbers for old duplicates) */
-	sim_advance_to(t_hang + WATCHDOG_TIMEOUT_MS * 1000);
+	CHECK_EQ(fwt_peer_reset(), 0);
+	/* the host keeps reading through the reset: the boot's events carry
+	 * the BOOT flag, so their restarted SEQs are not taken for old ones */
+	fwt_run_until(t_hang + WATCHDOG_TIMEOUT_MS * 1000);
 	CHECK_EQ(sim_watchdog_resets(), 1);
-	fwt_reconnect();
-	fwt_run_until(sim_now_us());
+	CHECK_EQ(fwt_peer_reset(), 1);
 	CHECK_EQ(sim_resets(), 1);
 	CHECK_EQ(sim_pin_get(BOARD_PIN_ENABLE), 0);
 	/* the boot's fault event reached the host */
@@ -115,6 +120,7 @@ static void test_watchdog(void)
 	fwt.heartbeat_us = 1000000;
 	fwt_run_until(sim_now_us() + 3600ull * 1000000);
 	CHECK_EQ(sim_watchdog_resets(), 1);
+	CHECK_EQ(fwt_peer_reset(), 0);
 }
 
 int main(void)

@@ -17,7 +17,7 @@
 
 struct frames {
 	size_t n, bytes;
-	uint8_t hdr[MAXF][4];
+	uint8_t hdr[MAXF][5];
 	uint32_t sum[MAXF]; /* FNV-1a of the payload, to compare cheaply */
 };
 
@@ -33,9 +33,11 @@ static void one_frame(const struct ogm_frame *f, struct frames *fs)
 
 	check(f->len <= OGM_FRAME_PAYLOAD_MAX);
 	check(f->type <= OGM_FRAME_NAK);
+	check((f->flags & ~OGM_FRAME_FLAGS) == 0);
 	check(f->type == OGM_FRAME_DATA || f->len == 0);
-	int n = ogm_frame_encode(enc, sizeof(enc), f->seq, f->ack, f->type,
-	                         f->payload, f->len);
+	int n = ogm_frame_encode(enc, sizeof(enc), f->seq, f->ack,
+	                         (uint8_t)(f->type | f->flags), f->payload,
+	                         f->len);
 	check(n == f->len + OGM_FRAME_MIN);
 
 	struct ogm_frame_decoder d;
@@ -44,12 +46,14 @@ static void one_frame(const struct ogm_frame *f, struct frames *fs)
 	ogm_frame_decoder_init(&d);
 	check(ogm_frame_decode(&d, enc, (size_t)n, &g, &got) == (size_t)n);
 	check(got && g.seq == f->seq && g.ack == f->ack && g.type == f->type &&
-	      g.len == f->len && !memcmp(g.payload, f->payload, f->len));
+	      g.flags == f->flags && g.len == f->len &&
+	      !memcmp(g.payload, f->payload, f->len));
 	check(d.stats.frames == 1 && d.stats.discarded == 0);
 
 	if (fs->n < MAXF) {
 		memcpy(fs->hdr[fs->n],
-		       (uint8_t[4]){f->seq, f->ack, f->type, f->len}, 4);
+		       (uint8_t[5]){f->seq, f->ack, f->type, f->flags, f->len},
+		       5);
 		uint32_t h = 2166136261u;
 		for (size_t i = 0; i < f->len; i++)
 			h = (h ^ f->payload[i]) * 16777619u;
@@ -98,7 +102,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 	decode(data + 1, size - 1, (size_t)data[0] % 17 + 1, &split, &d2);
 	check(whole.n == split.n);
 	size_t n = whole.n < MAXF ? whole.n : MAXF;
-	check(!memcmp(whole.hdr, split.hdr, n * 4));
+	check(!memcmp(whole.hdr, split.hdr, n * 5));
 	check(!memcmp(whole.sum, split.sum, n * sizeof(whole.sum[0])));
 	check(!memcmp(&d1.stats, &d2.stats, sizeof(d1.stats)));
 	return 0;

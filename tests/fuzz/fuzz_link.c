@@ -7,7 +7,10 @@
  * sends an event, either end restarts. Checked: every write is exactly one
  * well-formed frame; the window, timer and RTO stay within their limits;
  * delivered payloads fit a frame; commands carried only over the captured
- * channel (nothing forged) run in the order they were sent. */
+ * channel (nothing forged) run in the order they were sent; the host is
+ * never both in the BOOT handshake and in contact; and it reports no peer
+ * reset unless the controller restarted or bytes not from the controller
+ * (forged or corrupted) reached the host. */
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
@@ -44,7 +47,8 @@ static void wire_write(void *ctx, const uint8_t *b, size_t len)
 struct run {
 	uint32_t next_cmd; /* value of the next command the host sends */
 	uint32_t last_exec;
-	int forged; /* bytes not from the other end were injected */
+	int forged;       /* bytes not from the other end were injected */
+	int host_tainted; /* ... into the host, or the controller restarted */
 	int executed;
 };
 
@@ -78,6 +82,9 @@ static void invariants(const struct ogm_link_host *h)
 	check((ogm_link_host_deadline(h) != 0) == (inf != 0));
 	check(h->rto_us >= OGM_LINK_RTO_MIN_US &&
 	      h->rto_us <= OGM_LINK_RTO_MAX_US);
+	/* in the BOOT handshake, or in contact, never both */
+	check(!(h->contact && h->peer_boot));
+	check(h->stats.peer_resets >= h->peer_reset);
 }
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
@@ -107,6 +114,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 			i += k;
 			break;
 		case 2: /* forged bytes into the host */
+			r.host_tainted = 1;
 			ogm_link_host_rx(&h, data + i + 1, k, now, host_deliver,
 			                 NULL);
 			i += k;
@@ -118,8 +126,10 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 			hw.n = 0;
 			break;
 		case 4: /* carry controller -> host, arg 1: corrupt a byte */
-			if (arg == 1 && cw.n)
+			if (arg == 1 && cw.n) {
 				cw.buf[cw.n / 2] ^= 0x40;
+				r.host_tainted = 1;
+			}
 			ogm_link_host_rx(&h, cw.buf, cw.n, now, host_deliver,
 			                 NULL);
 			cw.n = 0;
@@ -140,10 +150,12 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 			} else {
 				ogm_link_ctrl_init(&c, wire_write, &cw);
 				r.forged = 1; /* a reboot forgets what ran */
+				r.host_tainted = 1;
 			}
 			break;
 		}
 		invariants(&h);
+		check(r.host_tainted || h.stats.peer_resets == 0);
 	}
 	return 0;
 }

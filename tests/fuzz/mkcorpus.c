@@ -121,6 +121,19 @@ int main(int argc, char **argv)
 	k += (size_t)ogm_frame_encode(fr + k, sizeof(fr) - k, 9, 0,
 	                              OGM_FRAME_DATA, (const uint8_t *)"h", 1);
 	save("fuzz_frame", "corrupted_middle", fr, k);
+	/* the link's flag bits in the TYPE byte (BOOT handshake) */
+	k = 1;
+	k += (size_t)ogm_frame_encode(fr + k, sizeof(fr) - k, 0, 0,
+	                              OGM_FRAME_DATA | OGM_FRAME_F_BOOT |
+	                                      OGM_FRAME_F_NOACK,
+	                              (const uint8_t *)"boot", 4);
+	k += (size_t)ogm_frame_encode(fr + k, sizeof(fr) - k, 1, 5,
+	                              OGM_FRAME_ACK | OGM_FRAME_F_BOOT, NULL,
+	                              0);
+	k += (size_t)ogm_frame_encode(fr + k, sizeof(fr) - k, 5, 1,
+	                              OGM_FRAME_DATA | OGM_FRAME_F_BOOT,
+	                              (const uint8_t *)"seen", 4);
+	save("fuzz_frame", "boot_flags", fr, k);
 
 	/* fuzz_link scripts (ops: 0 send, 3 carry h->c, 4 carry c->h,
 	 * 5 time, 6 event): a clean exchange, then one with a lost frame */
@@ -131,5 +144,10 @@ int main(int argc, char **argv)
 	        0, 3,           4, 0, 0, 3 | 1 << 3,  0, 3,
 	        4, 5 | 10 << 3, 3, 4, 4, 5 | 31 << 3, 3, 4};
 	save("fuzz_link", "lossy", lossy, sizeof(lossy));
+	/* a clean exchange, a controller restart (7), its boot event, then
+	 * the host's next commands through the BOOT handshake */
+	static const uint8_t reboot[] = {0, 3, 4, 0, 0, 3, 4, 7, 6 | 3 << 3,
+	                                 4, 0, 3, 4, 0, 0, 3, 4, 5 | 2 << 3};
+	save("fuzz_link", "reboot", reboot, sizeof(reboot));
 	return failed;
 }

@@ -13,7 +13,7 @@ static unsigned long long rng = 0x6f676d2d6672ull;
 struct got {
 	int n;
 	struct {
-		uint8_t seq, ack, type, len;
+		uint8_t seq, ack, type, flags, len;
 		uint8_t payload[OGM_FRAME_PAYLOAD_MAX];
 	} f[64];
 };
@@ -39,6 +39,7 @@ static void feed(struct ogm_frame_decoder *d, const uint8_t *in, size_t n,
 				g->f[g->n].seq = f.seq;
 				g->f[g->n].ack = f.ack;
 				g->f[g->n].type = f.type;
+				g->f[g->n].flags = f.flags;
 				g->f[g->n].len = f.len;
 				memcpy(g->f[g->n].payload, f.payload, f.len);
 				g->n++;
@@ -90,6 +91,78 @@ static void test_encode(void)
 	CHECK_EQ(out[4], crc >> 8);
 	CHECK_EQ(out[5], crc & 0xff);
 	CHECK_EQ(out[6], OGM_FRAME_SYNC);
+
+	/* flags travel in the TYPE byte; the type bits must still be a type */
+	CHECK_EQ(ogm_frame_encode(out, sizeof(out), 1, 2,
+	                          OGM_FRAME_NAK | OGM_FRAME_F_BOOT, NULL, 0),
+	         7);
+	CHECK_EQ(out[3], 0x82);
+	CHECK_EQ(ogm_frame_encode(out, sizeof(out), 1, 2,
+	                          OGM_FRAME_F_BOOT | OGM_FRAME_F_NOACK |
+	                                  OGM_FRAME_DATA,
+	                          pl, 3),
+	         10);
+	CHECK_EQ(out[3], 0xc0);
+	CHECK_EQ(ogm_frame_encode(out, sizeof(out), 1, 2, OGM_FRAME_F_BOOT | 3,
+	                          NULL, 0),
+	         OGM_ERR_INVAL);
+	CHECK_EQ(ogm_frame_encode(out, sizeof(out), 1, 2, 0x20, NULL, 0),
+	         OGM_ERR_INVAL);
+	CHECK_EQ(ogm_frame_encode(out, sizeof(out), 1, 2,
+	                          OGM_FRAME_F_NOACK | OGM_FRAME_ACK, pl, 1),
+	         OGM_ERR_RANGE);
+}
+
+/* Every combination of flags with every type decodes to the same type and
+ * flags; a TYPE byte whose type bits are not a type is a TYPE error
+ * whatever the flags. */
+static void test_flags(void)
+{
+	static const uint8_t flags[] = {0, OGM_FRAME_F_BOOT, OGM_FRAME_F_NOACK,
+	                                OGM_FRAME_F_BOOT | OGM_FRAME_F_NOACK};
+	uint8_t s[12 * OGM_FRAME_MAX];
+	size_t off = 0;
+
+	for (int t = OGM_FRAME_DATA; t <= OGM_FRAME_NAK; t++)
+		for (int k = 0; k < 4; k++)
+			off += (size_t)ogm_frame_encode(
+			        s + off, sizeof(s) - off, (uint8_t)(4 * t + k),
+			        (uint8_t)k, (uint8_t)(t | flags[k]),
+			        (const uint8_t *)"flag", t ? 0 : 4);
+	for (size_t chunk = 0; chunk <= 1; chunk++) {
+		struct ogm_frame_decoder d;
+		struct got g = {0};
+		ogm_frame_decoder_init(&d);
+		feed(&d, s, off, chunk, &g);
+		CHECK_EQ(g.n, 12);
+		for (int i = 0; i < g.n; i++) {
+			CHECK_EQ(g.f[i].seq, i);
+			CHECK_EQ(g.f[i].type, i / 4);
+			CHECK_EQ(g.f[i].flags, flags[i % 4]);
+			CHECK_EQ(g.f[i].len, i < 4 ? 4 : 0);
+		}
+		CHECK_EQ(d.stats.frames, 12);
+		CHECK_EQ(d.stats.crc_errors + d.stats.len_errors +
+		                 d.stats.sync_errors + d.stats.discarded,
+		         0);
+	}
+	/* type bits 3 and 0x3f with the BOOT flag: TYPE errors, with a valid
+	 * CRC (so it is the TYPE check that refuses them) */
+	for (int v = 0; v < 2; v++) {
+		uint8_t b[OGM_FRAME_MIN];
+		struct ogm_frame_decoder d;
+		struct got g = {0};
+		ogm_frame_encode(b, sizeof(b), 5, 6, OGM_FRAME_ACK, NULL, 0);
+		b[3] = (uint8_t)(OGM_FRAME_F_BOOT | (v ? 0x3f : 3));
+		uint16_t crc = ogm_crc16(b, 4);
+		b[4] = (uint8_t)(crc >> 8);
+		b[5] = (uint8_t)crc;
+		ogm_frame_decoder_init(&d);
+		feed(&d, b, sizeof(b), 0, &g);
+		CHECK_EQ(g.n, 0);
+		CHECK_EQ(d.stats.len_errors, 1);
+		CHECK_EQ(d.stats.crc_errors, 0);
+	}
 }
 
 /* Every payload length and type round-trips, fed whole and byte by byte. */
@@ -116,6 +189,7 @@ static void test_round_trip(void)
 			CHECK_EQ(g.f[0].seq, len);
 			CHECK_EQ(g.f[0].ack, (uint8_t)~len);
 			CHECK_EQ(g.f[0].type, OGM_FRAME_DATA);
+			CHECK_EQ(g.f[0].flags, 0);
 			CHECK_EQ(g.f[0].len, len);
 			CHECK(!memcmp(g.f[0].payload, pl, len));
 			CHECK_EQ(g.f[1].type, OGM_FRAME_NAK);
@@ -453,6 +527,7 @@ int main(void)
 {
 	test_crc();
 	test_encode();
+	test_flags();
 	test_round_trip();
 	test_one_byte_costs_one_frame();
 	test_counters();

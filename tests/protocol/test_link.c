@@ -386,6 +386,9 @@ static void test_resync(void)
 	CHECK_EQ(p.exec.v[37], 37);
 	CHECK_EQ(p.c.rx_expect, 38);
 	CHECK_EQ(ogm_link_host_in_flight(&p.h), 0);
+	/* its ACK had BOOT and acknowledged the frame in flight */
+	CHECK_EQ(p.h.stats.peer_resets, 1);
+	CHECK_EQ(ogm_link_host_peer_reset(&p.h), 1);
 
 	/* host restart, controller expects 38: SEQ 0 is 218 behind, so the
 	 * controller calls it a duplicate and re-ACKs 38 */
@@ -429,6 +432,278 @@ static void test_resync(void)
 		CHECK_EQ(send_u32(&p, 901 + i, 300300), OGM_OK);
 	/* stats survive a reset */
 	CHECK(p.h.stats.tx_frames > 200);
+	CHECK_EQ(p.h.stats.peer_resets, 1);
+	CHECK_EQ(ogm_link_host_peer_reset(&p.h), 0);
+}
+
+/* Carry every frame not carried yet, both ways, until none is left; *h and
+ * *c are the indices of the first uncarried frame of each end. */
+static void carry(struct pair *p, int *h, int *c, uint64_t now)
+{
+	while (*h < p->hw.n || *c < p->cw.n) {
+		while (*h < p->hw.n)
+			to_ctrl(p, (*h)++);
+		while (*c < p->cw.n)
+			to_host(p, (*c)++, now);
+	}
+}
+
+/* The BOOT handshake of a fresh pair: flags on each frame, and neither the
+ * first contact nor a stale copy of a BOOT frame is a peer reset. */
+static void test_boot_handshake(void)
+{
+	static struct pair p;
+	uint32_t v = 7;
+
+	pair_init(&p);
+	CHECK_EQ(p.c.boot, 1);
+	/* an event before any command (e.g. the watchdog fault at boot):
+	 * BOOT, and NOACK since no host SEQ is adopted yet */
+	CHECK_EQ(ogm_link_ctrl_send(&p.c, (const uint8_t *)&v, 4), OGM_OK);
+	struct ogm_frame f = peek(&p.cw, 0);
+	CHECK_EQ(f.type, OGM_FRAME_DATA);
+	CHECK_EQ(f.flags, OGM_FRAME_F_BOOT | OGM_FRAME_F_NOACK);
+	to_host(&p, 0, 10);
+	CHECK_EQ(p.evts.n, 1);
+	CHECK_EQ(p.evts.v[0], 7);
+	CHECK_EQ(p.h.stats.peer_resets, 0);
+	CHECK_EQ(ogm_link_host_peer_reset(&p.h), 0);
+	CHECK_EQ(p.h.peer_boot, 1);
+	CHECK_EQ(p.h.contact, 0);
+	/* the host's command says it has seen BOOT, which ends the
+	 * controller's BOOT at once: the ACK has no flags */
+	CHECK_EQ(send_u32(&p, 100, 20), OGM_OK);
+	CHECK_EQ(peek(&p.hw, 0).flags, OGM_FRAME_F_BOOT);
+	to_ctrl(&p, 0);
+	CHECK_EQ(p.exec.n, 1);
+	CHECK_EQ(p.c.boot, 0);
+	CHECK_EQ(peek(&p.cw, 1).type, OGM_FRAME_ACK);
+	CHECK_EQ(peek(&p.cw, 1).flags, 0);
+	to_host(&p, 1, 30);
+	CHECK_EQ(p.h.contact, 1);
+	CHECK_EQ(p.h.peer_boot, 0);
+	CHECK_EQ(ogm_link_host_in_flight(&p.h), 0);
+	CHECK_EQ(send_u32(&p, 101, 40), OGM_OK);
+	CHECK_EQ(peek(&p.hw, 1).flags, 0);
+
+	/* a silent boot: the command that is adopted is answered with BOOT
+	 * (not NOACK), the next command carries BOOT back */
+	pair_init(&p);
+	CHECK_EQ(send_u32(&p, 200, 0), OGM_OK);
+	CHECK_EQ(peek(&p.hw, 0).flags, 0);
+	to_ctrl(&p, 0);
+	f = peek(&p.cw, 0);
+	CHECK_EQ(f.flags, OGM_FRAME_F_BOOT);
+	CHECK_EQ(f.ack, 1);
+	to_host(&p, 0, 100);
+	CHECK_EQ(ogm_link_host_in_flight(&p.h), 0);
+	CHECK(p.h.synced);
+	CHECK_EQ(p.c.boot, 1);
+	for (uint32_t i = 0; i < 3; i++)
+		CHECK_EQ(send_u32(&p, 201 + i, 200), OGM_OK);
+	for (int i = 1; i <= 3; i++)
+		CHECK_EQ(peek(&p.hw, i).flags, OGM_FRAME_F_BOOT);
+	to_ctrl(&p, 1);
+	CHECK_EQ(p.c.boot, 0);
+	CHECK_EQ(peek(&p.cw, 1).flags, 0);
+	to_host(&p, 1, 300);
+	CHECK_EQ(p.h.contact, 1);
+	/* the BOOT ACK again (a duplicate on the wire) after contact: a
+	 * stale copy, dropped; the window is untouched */
+	int h = p.hw.n;
+	uint32_t dups = p.h.stats.duplicates;
+	to_host(&p, 0, 310);
+	CHECK_EQ(p.h.stats.peer_resets, 0);
+	CHECK_EQ(p.h.stats.duplicates, dups + 1);
+	CHECK_EQ(ogm_link_host_in_flight(&p.h), 2);
+	CHECK_EQ(p.hw.n, h);
+	CHECK_EQ(p.h.peer_boot, 0);
+	to_ctrl(&p, 2);
+	to_ctrl(&p, 3);
+	to_host(&p, 2, 320);
+	to_host(&p, 3, 320);
+	CHECK_EQ(ogm_link_host_in_flight(&p.h), 0);
+	CHECK_EQ(p.exec.n, 4);
+	for (int i = 0; i < 4; i++)
+		CHECK_EQ(p.exec.v[i], 200 + (uint32_t)i);
+	CHECK_EQ(p.h.stats.peer_resets, 0);
+}
+
+/* The controller resets mid-stream, with host frames in flight and events
+ * on the wire, and its new boot sends an event before any command: that
+ * event is delivered, one peer reset is reported, and then commands run
+ * exactly once and in order. */
+static void test_peer_reset_event(void)
+{
+	static struct pair p;
+	uint64_t t = 0;
+
+	pair_init(&p);
+	p.exec.reply = &p.c; /* each command is echoed by an event */
+	for (uint32_t v = 0; v < 30; v++, t += 1000)
+		handshake(&p, v, t, t + 100);
+	CHECK_EQ(p.evts.n, 30);
+	CHECK_EQ(p.h.contact, 1);
+	/* three in flight; the controller runs two, their events are still
+	 * on the wire when it resets */
+	int h = p.hw.n, c = p.cw.n;
+	for (uint32_t v = 100; v < 103; v++)
+		CHECK_EQ(send_u32(&p, v, t), OGM_OK);
+	to_ctrl(&p, h);
+	to_ctrl(&p, h + 1);
+	CHECK_EQ(p.exec.n, 32);
+	ogm_link_ctrl_init(&p.c, wire_write, &p.cw);
+	uint32_t boot_ev = 999;
+	CHECK_EQ(ogm_link_ctrl_send(&p.c, (const uint8_t *)&boot_ev, 4),
+	         OGM_OK);
+	/* the old boot's events arrive first (the wire keeps order) */
+	to_host(&p, c, t + 200);
+	to_host(&p, c + 1, t + 200);
+	CHECK_EQ(p.evts.n, 32);
+	CHECK_EQ(ogm_link_host_in_flight(&p.h), 1);
+	CHECK_EQ(p.h.stats.peer_resets, 0);
+	/* the new boot's event restarts at SEQ 0: delivered, not dropped */
+	CHECK_EQ(peek(&p.cw, c + 2).seq, 0);
+	uint8_t old_base = p.h.base;
+	to_host(&p, c + 2, t + 300);
+	CHECK_EQ(p.evts.n, 33);
+	CHECK_EQ(p.evts.v[32], 999);
+	CHECK_EQ(p.h.stats.peer_resets, 1);
+	CHECK_EQ(ogm_link_host_peer_reset(&p.h), 1);
+	CHECK_EQ(ogm_link_host_peer_reset(&p.h), 0);
+	CHECK_EQ(ogm_link_host_in_flight(&p.h), 0);
+	CHECK_EQ(ogm_link_host_deadline(&p.h), 0);
+	CHECK(!p.h.synced);
+	/* 40 commands after it, carried as they come */
+	h = p.hw.n;
+	c = p.cw.n;
+	for (uint32_t v = 200; v < 240; v++) {
+		t += 1000;
+		CHECK_EQ(send_u32(&p, v, t), OGM_OK);
+		if (v == 200) {
+			CHECK_EQ(peek(&p.hw, h).seq, (uint8_t)(old_base + 128));
+			CHECK_EQ(peek(&p.hw, h).flags, OGM_FRAME_F_BOOT);
+		}
+		carry(&p, &h, &c, t + 100);
+		CHECK_EQ(ogm_link_host_in_flight(&p.h), 0);
+	}
+	CHECK_EQ(p.exec.n, 32 + 40);
+	for (int i = 0; i < 40; i++)
+		CHECK_EQ(p.exec.v[32 + i], 200 + (uint32_t)i);
+	CHECK_EQ(p.evts.n, 33 + 40);
+	for (int i = 0; i < 40; i++)
+		CHECK_EQ(p.evts.v[33 + i], 200 + (uint32_t)i);
+	CHECK_EQ(p.h.stats.event_gaps, 0);
+	CHECK_EQ(p.h.stats.peer_resets, 1);
+	CHECK_EQ(ogm_link_host_peer_reset(&p.h), 0);
+	CHECK_EQ(p.c.boot, 0);
+	CHECK_EQ(p.h.contact, 1);
+	CHECK_EQ(p.h.stats.retransmits, 0);
+}
+
+/* The controller resets silently with frames in flight; the host's resend
+ * reaches the new boot, which adopts and runs them: the ACK of the first
+ * says BOOT and acknowledges a frame in flight, so it is the peer reset.
+ * The host's next command, numbered half the SEQ space away, is refused
+ * with a NAK and renumbered, and runs once, after them. */
+static void test_peer_reset_ack(void)
+{
+	static struct pair p;
+	uint64_t t = 0;
+
+	pair_init(&p);
+	for (uint32_t v = 0; v < 20; v++, t += 1000)
+		handshake(&p, v, t, t + 100);
+	int h = p.hw.n, c = p.cw.n;
+	for (uint32_t v = 300; v < 303; v++)
+		CHECK_EQ(send_u32(&p, v, t), OGM_OK); /* all lost */
+	ogm_link_ctrl_init(&p.c, wire_write, &p.cw);
+	ogm_link_host_poll(&p.h, ogm_link_host_deadline(&p.h));
+	CHECK_EQ(p.hw.n, h + 6);
+	for (int i = h + 3; i < h + 6; i++)
+		to_ctrl(&p, i);
+	CHECK_EQ(p.exec.n, 23); /* the in-flight ones ran on the new boot */
+	CHECK_EQ(p.c.rx_expect, 23);
+	for (int i = c; i < c + 3; i++)
+		CHECK_EQ(peek(&p.cw, i).flags, OGM_FRAME_F_BOOT);
+	/* the first ACK: the peer reset */
+	to_host(&p, c, t + 50000);
+	CHECK_EQ(p.h.stats.peer_resets, 1);
+	CHECK_EQ(ogm_link_host_peer_reset(&p.h), 1);
+	CHECK_EQ(ogm_link_host_in_flight(&p.h), 0);
+	CHECK_EQ(p.h.peer_boot, 1);
+	/* the caller's next command goes out before the other two ACKs
+	 * arrive; they answer the forgotten frames, not it: no renumbering
+	 * to their stale ACKs (which would make the controller take it for a
+	 * duplicate and its re-ACK look like it ran) */
+	h = p.hw.n;
+	CHECK_EQ(send_u32(&p, 400, t + 50010), OGM_OK);
+	CHECK_EQ(peek(&p.hw, h).seq, (uint8_t)(20 + 128));
+	CHECK_EQ(peek(&p.hw, h).flags, OGM_FRAME_F_BOOT);
+	to_host(&p, c + 1, t + 50020);
+	to_host(&p, c + 2, t + 50020);
+	CHECK_EQ(p.hw.n, h + 1);
+	CHECK_EQ(p.h.stats.peer_resets, 1);
+	c += 3;
+	to_ctrl(&p, h);
+	CHECK_EQ(p.exec.n, 23); /* from the future: not run */
+	CHECK_EQ(peek(&p.cw, c).type, OGM_FRAME_NAK);
+	CHECK_EQ(peek(&p.cw, c).flags, 0); /* the host saw BOOT: it ended */
+	to_host(&p, c, t + 60100);
+	CHECK_EQ(p.hw.n, h + 2);
+	CHECK_EQ(peek(&p.hw, h + 1).seq, 23);
+	CHECK_EQ(peek(&p.hw, h + 1).flags, 0);
+	h++;
+	c++;
+	carry(&p, &h, &c, t + 60200);
+	CHECK(p.h.synced);
+	for (uint32_t v = 401; v < 420; v++) {
+		CHECK_EQ(send_u32(&p, v, t + 70000 + 100 * v), OGM_OK);
+		carry(&p, &h, &c, t + 70000 + 100 * v + 50);
+	}
+	CHECK_EQ(p.exec.n, 20 + 3 + 20);
+	for (int i = 0; i < 20; i++)
+		CHECK_EQ(p.exec.v[i], (uint32_t)i);
+	for (int i = 0; i < 3; i++)
+		CHECK_EQ(p.exec.v[20 + i], 300 + (uint32_t)i);
+	for (int i = 0; i < 20; i++)
+		CHECK_EQ(p.exec.v[23 + i], 400 + (uint32_t)i);
+	CHECK_EQ(ogm_link_host_in_flight(&p.h), 0);
+	CHECK_EQ(p.h.stats.peer_resets, 1);
+}
+
+/* The documented late case: the new boot runs a resent frame that the old
+ * boot had run and acknowledged, so its BOOT ACK acknowledges nothing in
+ * flight and looks like a stale copy; the answer to the next command
+ * acknowledges it and reports the peer reset. */
+static void test_peer_reset_late(void)
+{
+	static struct pair p;
+
+	pair_init(&p);
+	for (uint32_t v = 0; v < 5; v++)
+		handshake(&p, v, 1000 * v, 1000 * v + 100);
+	int h = p.hw.n, c = p.cw.n;
+	CHECK_EQ(send_u32(&p, 5, 10000), OGM_OK);
+	to_ctrl(&p, h); /* old boot runs it; its ACK is on the wire */
+	ogm_link_host_poll(&p.h, ogm_link_host_deadline(&p.h));
+	ogm_link_ctrl_init(&p.c, wire_write, &p.cw);
+	to_ctrl(&p, h + 1); /* the resend: the new boot runs it again */
+	CHECK_EQ(p.exec.n, 7);
+	to_host(&p, c, 200000);     /* old ACK */
+	to_host(&p, c + 1, 200000); /* BOOT ACK of the same frame */
+	CHECK_EQ(p.h.stats.peer_resets, 0);
+	CHECK_EQ(ogm_link_host_in_flight(&p.h), 0);
+	h = p.hw.n;
+	c = p.cw.n;
+	CHECK_EQ(send_u32(&p, 6, 210000), OGM_OK);
+	to_ctrl(&p, h);
+	CHECK_EQ(peek(&p.cw, c).flags, OGM_FRAME_F_BOOT);
+	to_host(&p, c, 210100);
+	CHECK_EQ(p.h.stats.peer_resets, 1);
+	CHECK_EQ(ogm_link_host_peer_reset(&p.h), 1);
+	CHECK_EQ(p.exec.n, 8);
+	CHECK_EQ(p.exec.v[7], 6);
 }
 
 int main(void)
@@ -440,5 +715,9 @@ int main(void)
 	test_piggyback();
 	test_seq_wrap();
 	test_resync();
+	test_boot_handshake();
+	test_peer_reset_event();
+	test_peer_reset_ack();
+	test_peer_reset_late();
 	return check_report();
 }

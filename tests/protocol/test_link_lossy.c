@@ -318,14 +318,26 @@ int main(int argc, char **argv)
 	       w.executed, cs->duplicates, cs->naks_sent, cs->frame.crc_errors,
 	       cs->frame.len_errors, cs->frame.sync_errors);
 	printf("events: sent %u, received %u, gaps %u, lost before the "
-	       "first %u\n",
-	       w.events_sent, w.events_got, hs->event_gaps, w.first_event);
+	       "first %u; peer resets %u\n",
+	       w.events_sent, w.events_got, hs->event_gaps, w.first_event,
+	       hs->peer_resets);
 
 	/* exactly once, in order */
 	CHECK_EQ(w.executed, total);
 	CHECK_EQ(w.out_of_order, 0);
 	CHECK_EQ(hs->tx_frames, total);
 	CHECK_EQ(ogm_link_host_in_flight(&w.host), 0);
+	/* the controller never rebooted: stale, duplicated and reordered
+	 * copies of its BOOT handshake must not look like a reboot, and the
+	 * handshake ended with the second command (the first one's ACK is
+	 * a BOOT frame, so the second carries BOOT back) */
+	CHECK_EQ(hs->peer_resets, 0);
+	CHECK_EQ(ogm_link_host_peer_reset(&w.host), 0);
+	if (total >= 2) {
+		CHECK_EQ(w.ctrl.boot, 0);
+		CHECK_EQ(w.host.peer_boot, 0);
+		CHECK_EQ(w.host.contact, 1);
+	}
 	/* every event delivered or counted missing */
 	CHECK_EQ(w.first_event + w.events_got + hs->event_gaps, w.events_sent);
 	/* go-back-N resends up to a window per loss; these bounds are about
