@@ -1,2 +1,8 @@
-# Benchmark tools (bench/) and the smoke test that runs bench/run --quick.
+# Benchmark tools (bench/) and the smoke test that runs bench/run --quick
+# on this build's tools, so the benchmark cannot rot (issue 7).
 add_subdirectory(${CMAKE_SOURCE_DIR}/bench ${CMAKE_BINARY_DIR}/bench-tools)
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+add_test(NAME bench.smoke
+	COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/smoke.py
+		${CMAKE_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/smoke)
+set_tests_properties(bench.smoke PROPERTIES TIMEOUT 300)
