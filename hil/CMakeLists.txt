@@ -15,12 +15,14 @@ target_link_libraries(ogm_simcam PUBLIC ogm_simcam_core
 # The harness (D1): plant, camera device, fault injection, trace, the rig
 # in one process (simrig), its socket server, the in-process host and the
 # scenario runner. The firmware core comes in unchanged as ogm_fw_sim.
+# benchpins.c is the same plant on real GPIO lines (libgpiod v2).
+pkg_check_modules(GPIOD REQUIRED IMPORTED_TARGET libgpiod>=2)
 add_library(ogm_hil STATIC plant.c vcd.c faultscript.c camctl.c simrig.c
-	serve.c simhost.c scenario.c)
+	serve.c simhost.c scenario.c benchpins.c)
 target_include_directories(ogm_hil PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
 	${OGM_FW_INCLUDE_DIR})
 target_link_libraries(ogm_hil PUBLIC ogm_fw_sim ogm_simcam ogm_protocol
-	ogm_host m)
+	ogm_host m PRIVATE PkgConfig::GPIOD)
 
 add_executable(ogm-sim main.c)
 target_link_libraries(ogm-sim PRIVATE ogm_hil)

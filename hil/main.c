@@ -5,6 +5,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "benchpins.h"
 #include "ogm_msg.h" // OGM_PROTO_VERSION
 #include "scenario.h"
 #include "serve.h"
@@ -23,7 +24,9 @@ static void usage(FILE *f)
 	        "  serve      run the rig behind a link socket and an "
 	        "endpoint socket\n"
 	        "  scenario   run a scripted regression scenario headless\n"
-	        "  truth      write exact ground-truth component images\n\n"
+	        "  truth      write exact ground-truth component images\n"
+	        "  bench      the plant against a real controller's GPIO "
+	        "lines (libgpiod)\n\n"
 	        "Options:\n"
 	        "  -V, --version  print the version and exit\n"
 	        "  -h, --help     this help\n\n"
@@ -194,6 +197,8 @@ int main(int argc, char **argv)
 		return cmd_serve(argc - 1, argv + 1);
 	if (!strcmp(cmd, "scenario"))
 		return scenario_main(argc - 1, argv + 1);
+	if (!strcmp(cmd, "bench"))
+		return benchpins_main(argc - 1, argv + 1);
 	if (!strcmp(cmd, "truth"))
 		return truth_main(argc - 1, argv + 1);
 	fprintf(stderr, "ogm-sim: unknown command '%s'\n", cmd);

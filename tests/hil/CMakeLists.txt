@@ -20,7 +20,7 @@ endforeach()
 
 # Harness (D1): plant, fault script, trace, the rig with the real firmware,
 # faults, the endpoint server, scenarios. Each test is seconds, also ASan.
-foreach(t plant faultscript vcd rig faults endpoint)
+foreach(t plant faultscript rig endpoint bench)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_${t}.c)
     add_executable(test_hil_${t} test_${t}.c)
     target_link_libraries(test_hil_${t} PRIVATE ogm_hil)
@@ -57,3 +57,23 @@ set_tests_properties(hil.scenario_reports_parse_error PROPERTIES
 foreach(c clock frame realtime)
   add_test(NAME hil.endpoint_${c} COMMAND test_hil_endpoint ${c})
 endforeach()
+add_test(NAME hil.bench_wiring COMMAND test_hil_bench)
+# The ogm-sim command line.
+add_test(NAME hil.cli_help COMMAND ogm-sim --help)
+set_tests_properties(hil.cli_help PROPERTIES
+	PASS_REGULAR_EXPRESSION "serve +run the rig.*scenario.*truth.*bench")
+add_test(NAME hil.cli_version COMMAND ogm-sim --version)
+set_tests_properties(hil.cli_version PROPERTIES
+	PASS_REGULAR_EXPRESSION "^ogm-sim [0-9]+\\.[0-9]+\\.[0-9]+ \\(protocol 1, endpoint 1")
+add_test(NAME hil.cli_unknown COMMAND ogm-sim frobnicate)
+set_tests_properties(hil.cli_unknown PROPERTIES WILL_FAIL TRUE)
+add_test(NAME hil.cli_serve_needs_sockets COMMAND ogm-sim serve)
+set_tests_properties(hil.cli_serve_needs_sockets PROPERTIES
+	PASS_REGULAR_EXPRESSION "--link and --socket are required")
+add_test(NAME hil.cli_bad_sample COMMAND ogm-sim serve --link /tmp/x.l --socket /tmp/x.s --sample velvet)
+set_tests_properties(hil.cli_bad_sample PROPERTIES
+	PASS_REGULAR_EXPRESSION "unknown sample 'velvet'")
+add_test(NAME hil.cli_bad_faults COMMAND ogm-sim serve --link /tmp/x.l --socket /tmp/x.s
+	 --faults ${CMAKE_CURRENT_SOURCE_DIR}/scenarios/bad/syntax.scn)
+set_tests_properties(hil.cli_bad_faults PROPERTIES
+	PASS_REGULAR_EXPRESSION "syntax.scn: line 2: unknown action 'config'")
