@@ -1,6 +1,7 @@
 /* test_link.c - the link's rules one at a time, frames carried by hand:
  * in-order execution, NAK, duplicates, window, RTT/RTO arithmetic, Karn,
- * backoff, event gaps, piggy-backed ACKs, SEQ wrap and resynchronisation. */
+ * backoff, event gaps, piggy-backed ACKs, SEQ wrap, resynchronisation, and
+ * the BOOT handshake by which the host sees a controller reboot. */
 #include <stdint.h>
 #include <string.h>
 
@@ -672,6 +673,47 @@ static void test_peer_reset_ack(void)
 	CHECK_EQ(p.h.stats.peer_resets, 1);
 }
 
+/* BOOT is repeated until the host has seen it: the new boot's event and
+ * its first ACK are lost, the re-ACK of the resend still says BOOT. */
+static void test_peer_reset_lossy(void)
+{
+	static struct pair p;
+
+	pair_init(&p);
+	for (uint32_t v = 0; v < 10; v++)
+		handshake(&p, v, 1000 * v, 1000 * v + 100);
+	int h = p.hw.n, c = p.cw.n;
+	CHECK_EQ(send_u32(&p, 10, 20000), OGM_OK);
+	ogm_link_ctrl_init(&p.c, wire_write, &p.cw);
+	uint32_t boot_ev = 999;
+	ogm_link_ctrl_send(&p.c, (const uint8_t *)&boot_ev, 4); /* lost */
+	to_ctrl(&p, h); /* adopted and run; its BOOT ACK is lost */
+	CHECK_EQ(p.exec.n, 11);
+	ogm_link_host_poll(&p.h, ogm_link_host_deadline(&p.h));
+	to_ctrl(&p, h + 1); /* the resend: a duplicate, re-ACKed */
+	CHECK_EQ(p.exec.n, 11);
+	CHECK_EQ(p.cw.n, c + 3);
+	CHECK_EQ(peek(&p.cw, c + 2).flags, OGM_FRAME_F_BOOT);
+	CHECK_EQ(p.h.stats.peer_resets, 0);
+	to_host(&p, c + 2, 300000);
+	CHECK_EQ(p.h.stats.peer_resets, 1);
+	CHECK_EQ(ogm_link_host_peer_reset(&p.h), 1);
+	CHECK_EQ(p.evts.n, 0); /* no event was delivered, none is missing */
+	/* then the handshake and 20 commands, each once, in order */
+	h = p.hw.n;
+	c = p.cw.n;
+	for (uint32_t v = 11; v < 31; v++) {
+		CHECK_EQ(send_u32(&p, v, 400000 + 1000 * v), OGM_OK);
+		carry(&p, &h, &c, 400000 + 1000 * v + 100);
+	}
+	CHECK_EQ(p.exec.n, 31);
+	for (int i = 0; i < 31; i++)
+		CHECK_EQ(p.exec.v[i], (uint32_t)i);
+	CHECK_EQ(p.c.boot, 0);
+	CHECK_EQ(p.h.contact, 1);
+	CHECK_EQ(p.h.stats.peer_resets, 1);
+}
+
 /* The documented late case: the new boot runs a resent frame that the old
  * boot had run and acknowledged, so its BOOT ACK acknowledges nothing in
  * flight and looks like a stale copy; the answer to the next command
@@ -718,6 +760,7 @@ int main(void)
 	test_boot_handshake();
 	test_peer_reset_event();
 	test_peer_reset_ack();
+	test_peer_reset_lossy();
 	test_peer_reset_late();
 	return check_report();
 }
