@@ -405,12 +405,13 @@ static int prepare_pass(struct cap *c, int pass)
 /* After a fault: get the rig back to a known state, or say why not. */
 static int recover(struct cap *c, int err, int pass)
 {
-	int reset = 0;
 	const struct ogm_msg *f = ctrl_last_fault(c->s->ctrl);
+	int reset = 0;
 
-	if (err == OGM_ERR_INTERRUPTED)
+	switch (err) {
+	case OGM_ERR_INTERRUPTED:
 		return err;
-	if (err == OGM_ERR_FAULT) {
+	case OGM_ERR_FAULT: {
 		int r = f->id ? f->u.fault.reason : OGM_FAULT_NONE;
 		if (r != OGM_FAULT_DEADMAN && r != OGM_FAULT_WATCHDOG &&
 		    r != OGM_FAULT_LIMIT && r != OGM_FAULT_TIMER_PAST) {
@@ -422,17 +423,32 @@ static int recover(struct cap *c, int err, int pass)
 		log_warn("controller fault '%s': clearing it, homing again "
 		         "and redoing the direction",
 		         ogm_fault_name(r));
-		err = ctrl_clear_fault(c->s->ctrl);
-		reset = 1;
-	} else if (err == OGM_ERR_DISCONNECTED || err == OGM_ERR_TIMEOUT ||
-	           err == OGM_ERR_NOT_HOMED || err == OGM_ERR_STATE ||
-	           err == OGM_ERR_SEQ) {
+		err = ctrl_prepare(c->s->ctrl, &reset);
+		break;
+	}
+	case OGM_ERR_DISCONNECTED:
+	case OGM_ERR_TIMEOUT:
 		log_warn("controller link problem (%s): reconnecting and "
 		         "redoing the direction",
 		         ogm_strerror(err));
 		err = ctrl_reconnect(c->s->ctrl, RECONNECT_US, &reset);
 		c->st->reconnects++;
-	} else {
+		break;
+	case OGM_ERR_NOT_HOMED:
+	case OGM_ERR_STATE:
+	case OGM_ERR_SHUTTER:
+	case OGM_ERR_NOT_SETTLED:
+	case OGM_ERR_BUSY:
+	case OGM_ERR_DROPPED:
+		/* The controller is not where we left it: a reset (shutter
+		 * closed, homing lost) shows up like this. Look and repair;
+		 * a shutter that really fails shows in prepare_pass. */
+		log_warn("controller refused (%s): checking it and redoing "
+		         "the direction",
+		         ogm_strerror(err));
+		err = ctrl_prepare(c->s->ctrl, &reset);
+		break;
+	default:
 		return err;
 	}
 	if (err)
@@ -489,20 +505,22 @@ static int expose(struct cap *c, uint32_t exp_us, int dark, uint32_t slot,
 			return err;
 		}
 		err = ctrl_trigger(ct, arm.seq, mode, exp_us, dark);
-		if (err)
+		/* A lost result (noisy link) is no refusal: trigger_done or
+		 * the frame will tell. */
+		if (err && err != OGM_ERR_TIMEOUT && err != OGM_ERR_DROPPED)
 			return err;
-		/* trigger_done comes exp_us after the trigger fired. */
-		until = clock_now_us(c->s->clk) + exp_us + 5000000ull;
+		/* trigger_done comes exp_us after the trigger fired. It is an
+		 * event, not retransmitted: if it is lost, the frame (which
+		 * carries the trigger times too) still settles the matter. */
+		until = clock_now_us(c->s->clk) + exp_us + 2000000ull;
 		do {
 			err = ctrl_wait_event(ct, OGM_MSG_ID_trigger_done,
 			                      &done, until);
 		} while (!err && done.u.trigger_done.token != arm.seq);
-		if (err) {
-			if (err == OGM_ERR_TIMEOUT)
-				log_warn("no trigger_done for exposure %u",
-				         arm.seq);
+		if (err == OGM_ERR_TIMEOUT)
+			log_debug("no trigger_done for exposure %u", arm.seq);
+		else if (err)
 			return err;
-		}
 		/* The frame: older ones (late deliveries) are thrown away. */
 		until = clock_now_us(c->s->clk) +
 		        (uint64_t)camera_frame_timeout_us(c->cam, 0);
@@ -926,6 +944,15 @@ static int run_pass(struct cap *c, int pass, const size_t *order)
 				return err;
 			}
 			err = recover(c, err, pass);
+			/* A recovery that itself hit the noise is another
+			 * attempt; a fault that needs the operator stops. */
+			while (err && attempt + 1 < ATTEMPTS_MAX &&
+			       (err == OGM_ERR_TIMEOUT ||
+			        err == OGM_ERR_DROPPED || err == OGM_ERR_BUSY ||
+			        err == OGM_ERR_DISCONNECTED)) {
+				attempt++;
+				err = recover(c, err, pass);
+			}
 			if (err)
 				return err;
 		}

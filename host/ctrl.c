@@ -17,12 +17,14 @@
 #define PENDING_MAX 16 /* commands awaiting their result */
 #define STATS_PERIOD_US 60000000u /* retransmit check every rig minute */
 #define RETRANSMIT_WARN 5 /* retransmits per period that earn a warning */
+#define MIN_WAIT_US 100   /* shortest wait, so time always advances */
 
 struct pending {
 	uint8_t cmd; /* message id */
 	uint8_t done;
 	uint8_t wanted; /* 0: a heartbeat nobody waits for */
 	uint32_t id;    /* ctrl_command's handle on it */
+	uint64_t sent_us;
 	struct ogm_msg_result res;
 };
 
@@ -80,27 +82,48 @@ static void deliver(void *ctx, const uint8_t *payload, size_t len)
 	}
 	log_trace("<- %s", ogm_msg_name(m.id));
 	if (m.id == OGM_MSG_ID_result) {
-		/* Results answer commands in order: the oldest not done. */
-		for (unsigned i = 0; i < c->npend; i++) {
+		/* Results come in command order, but as events they are not
+		 * retransmitted: one lost on a noisy link leaves its command
+		 * pending. The result's cmd field says which command it
+		 * answers; everything pending before that one lost its
+		 * result. ctrl_command is synchronous, so at most one wanted
+		 * command is pending and the match is unambiguous. */
+		unsigned k;
+		for (k = 0; k < c->npend; k++)
+			if (!c->pend[k].done &&
+			    c->pend[k].cmd == m.u.result.cmd)
+				break;
+		if (k == c->npend) {
+			log_debug("result for %s that nothing waits for",
+			          ogm_msg_name(m.u.result.cmd));
+			return;
+		}
+		for (unsigned i = 0; i < k; i++) {
 			struct pending *p = &c->pend[i];
 			if (p->done)
 				continue;
-			if (p->cmd != m.u.result.cmd)
-				log_warn("result for %s while %s was expected",
-				         ogm_msg_name(m.u.result.cmd),
-				         ogm_msg_name(p->cmd));
-			p->res = m.u.result;
 			p->done = 1;
-			if (!p->wanted && m.u.result.err)
-				log_warn("controller refused %s: %s",
-				         ogm_msg_name(p->cmd),
-				         ogm_strerror(m.u.result.err));
-			break;
+			p->res = (struct ogm_msg_result){.cmd = p->cmd,
+			                                 .err = OGM_ERR_DROPPED,
+			                                 .axis = 0xff};
+			if (p->wanted)
+				log_warn(
+				        "the result of %s was lost on the link",
+				        ogm_msg_name(p->cmd));
 		}
-		/* Drop finished heartbeats from the front. */
-		while (c->npend && c->pend[0].done && !c->pend[0].wanted) {
-			memmove(c->pend, c->pend + 1,
-			        --c->npend * sizeof c->pend[0]);
+		c->pend[k].res = m.u.result;
+		c->pend[k].done = 1;
+		if (!c->pend[k].wanted && m.u.result.err)
+			log_warn("controller refused %s: %s",
+			         ogm_msg_name(c->pend[k].cmd),
+			         ogm_strerror(m.u.result.err));
+		/* Finished heartbeats leave the list. */
+		for (unsigned i = 0; i < c->npend;) {
+			if (c->pend[i].done && !c->pend[i].wanted)
+				memmove(c->pend + i, c->pend + i + 1,
+				        (--c->npend - i) * sizeof c->pend[0]);
+			else
+				i++;
 		}
 		return;
 	}
@@ -165,8 +188,22 @@ int ctrl_service(struct ctrl *c)
 	ogm_link_host_poll(&c->link, now);
 	if (c->down)
 		return OGM_ERR_DISCONNECTED;
+	/* Heartbeats whose result was lost (events are not resent) must not
+	 * pile up and stop the heartbeat. */
+	for (unsigned i = 0; i < c->npend;) {
+		if (!c->pend[i].wanted &&
+		    now > c->pend[i].sent_us +
+		                    4 * c->rig->heartbeat_ms * 1000ull)
+			memmove(c->pend + i, c->pend + i + 1,
+			        (--c->npend - i) * sizeof c->pend[0]);
+		else
+			i++;
+	}
 	/* The heartbeat keeps the dead-man timer quiet while we wait. */
+	/* Only when the window has room: a heartbeat never waits (and
+	 * never recurses into this function through send_msg). */
 	if (c->rig->deadman_ms && c->npend < PENDING_MAX / 2 &&
+	    ogm_link_host_in_flight(&c->link) + 1 < OGM_LINK_WINDOW &&
 	    now >= c->last_tx_us + c->rig->heartbeat_ms * 1000ull) {
 		struct ogm_msg hb = {.id = OGM_MSG_ID_heartbeat};
 		hb.u.heartbeat.host_ms = (uint32_t)(now / 1000);
@@ -191,8 +228,15 @@ static int wait_io(struct ctrl *c, uint64_t until_us)
 		return OGM_OK;
 	if (d && d < t)
 		t = d;
-	if (c->rig->deadman_ms && hb < t)
+	/* Only when the window has room: a heartbeat never waits (and
+	 * never recurses into this function through send_msg). */
+	if (c->rig->deadman_ms && c->npend < PENDING_MAX / 2 &&
+	    ogm_link_host_in_flight(&c->link) + 1 < OGM_LINK_WINDOW && hb < t)
 		t = hb;
+	/* Never a zero wait: a deadline that passed and is not moved on
+	 * (nothing to send yet) must not spin without time advancing. */
+	if (t < clock_now_us(c->clk) + MIN_WAIT_US)
+		t = clock_now_us(c->clk) + MIN_WAIT_US;
 	r = clock_wait(c->clk, fds, (unsigned)n, t);
 	return r < 0 ? r : OGM_OK;
 }
@@ -210,7 +254,10 @@ static int send_msg(struct ctrl *c, const struct ogm_msg *m, int wanted)
 	while ((err = ogm_link_host_send(&c->link, buf, (size_t)len,
 	                                 clock_now_us(c->clk))) ==
 	       OGM_ERR_BUSY) {
-		/* Window full: let acks come in. */
+		/* Window full: let acks come in. A heartbeat does not wait
+		 * (it is sent from ctrl_service, which this calls). */
+		if (!wanted)
+			return OGM_ERR_BUSY;
 		int e = wait_io(c, clock_now_us(c->clk) + 100000);
 		if (!e)
 			e = ctrl_service(c);
@@ -222,14 +269,55 @@ static int send_msg(struct ctrl *c, const struct ogm_msg *m, int wanted)
 	if (c->down)
 		return OGM_ERR_DISCONNECTED;
 	log_trace("-> %s", ogm_msg_name(m->id));
-	c->pend[c->npend++] = (struct pending){
-	        .cmd = m->id, .wanted = wanted, .id = c->next_id++};
+	c->pend[c->npend++] = (struct pending){.cmd = m->id,
+	                                       .wanted = wanted,
+	                                       .id = c->next_id++,
+	                                       .sent_us = clock_now_us(c->clk)};
 	c->last_tx_us = clock_now_us(c->clk);
 	return OGM_OK;
 }
 
+static int command_once(struct ctrl *c, const struct ogm_msg *cmd,
+                        struct ogm_msg_result *res);
+
+/* Commands that may run twice with the same effect. */
+static int idempotent(int id)
+{
+	switch (id) {
+	case OGM_MSG_ID_identify:
+	case OGM_MSG_ID_get_axis:
+	case OGM_MSG_ID_config_axis:
+	case OGM_MSG_ID_config_safety:
+	case OGM_MSG_ID_get_status:
+	case OGM_MSG_ID_set_shutter:
+	case OGM_MSG_ID_stop:
+	case OGM_MSG_ID_clear_fault:
+	case OGM_MSG_ID_clock_sync:
+		return 1;
+	default:
+		return 0;
+	}
+}
+
 int ctrl_command(struct ctrl *c, const struct ogm_msg *cmd,
                  struct ogm_msg_result *res)
+{
+	int err = OGM_ERR_DROPPED;
+
+	/* The link delivers every command exactly once, but results are
+	 * events and may be lost on a noisy link; where running a command
+	 * again is harmless, ask again. */
+	for (int i = 0; i < (idempotent(cmd->id) ? 3 : 1); i++) {
+		err = command_once(c, cmd, res);
+		if ((err != OGM_ERR_DROPPED && err != OGM_ERR_TIMEOUT) ||
+		    c->down)
+			break;
+	}
+	return err;
+}
+
+static int command_once(struct ctrl *c, const struct ogm_msg *cmd,
+                        struct ogm_msg_result *res)
 {
 	uint64_t until =
 	        clock_now_us(c->clk) + c->rig->command_timeout_ms * 1000ull;
@@ -319,11 +407,21 @@ void ctrl_flush_events(struct ctrl *c)
 static int query(struct ctrl *c, struct ogm_msg *cmd, int answer_id,
                  struct ogm_msg *answer)
 {
-	int err = ctrl_command(c, cmd, NULL);
+	int err = OGM_ERR_DROPPED;
 
-	if (err)
-		return err;
-	return ctrl_wait_event(c, answer_id, answer, clock_now_us(c->clk));
+	/* Queries change nothing, so a reply or result lost on the link
+	 * (events are not retransmitted) is simply asked for again. */
+	for (int i = 0; i < 4; i++) {
+		err = ctrl_command(c, cmd, NULL);
+		if (!err)
+			err = ctrl_wait_event(c, answer_id, answer,
+			                      clock_now_us(c->clk));
+		if (err != OGM_ERR_DROPPED && err != OGM_ERR_TIMEOUT)
+			break;
+		if (c->down)
+			return OGM_ERR_DISCONNECTED;
+	}
+	return err;
 }
 
 static int identify(struct ctrl *c)
@@ -546,7 +644,14 @@ int ctrl_prepare(struct ctrl *c, int *was_reset)
 		return err;
 	if (st.homed != 0x1f && was_reset)
 		*was_reset = 1;
-	return configure(c);
+	/* A move accepted although its result was lost may still run. */
+	for (int i = 0;; i++) {
+		err = configure(c);
+		if (err != OGM_ERR_BUSY || i == 3)
+			return err;
+		ctrl_stop(c, 0x1f);
+		ctrl_idle(c, clock_now_us(c->clk) + 500000);
+	}
 }
 
 int ctrl_reconnect(struct ctrl *c, uint64_t timeout_us, int *was_reset)
@@ -605,8 +710,14 @@ int ctrl_wait_fd(struct ctrl *c, int fd, uint64_t until_us)
 		}
 		if (d && d < t)
 			t = d;
-		if (c->rig->deadman_ms && hb < t)
+		/* Only when the window has room: a heartbeat never waits (and
+	 * never recurses into this function through send_msg). */
+		if (c->rig->deadman_ms && c->npend < PENDING_MAX / 2 &&
+		    ogm_link_host_in_flight(&c->link) + 1 < OGM_LINK_WINDOW &&
+		    hb < t)
 			t = hb;
+		if (t < clock_now_us(c->clk) + MIN_WAIT_US)
+			t = clock_now_us(c->clk) + MIN_WAIT_US;
 		r = transport_pending(c->t)
 		            ? 0
 		            : clock_wait(c->clk, fds, (unsigned)n, t);
@@ -650,6 +761,51 @@ static uint64_t home_timeout_us(const struct ctrl *c, uint8_t mask)
 	return (uint64_t)(s * 1e6);
 }
 
+/* Wait for a completion event (homed or move_done). Events are not
+ * retransmitted, so one lost on a noisy link must not cost the whole
+ * timeout: every rig second without it, the status says whether the
+ * controller has finished anyway (then the event is rebuilt from it). */
+static int wait_done(struct ctrl *c, int id, struct ogm_msg *out,
+                     uint64_t until_us, uint8_t home_mask)
+{
+	for (;;) {
+		uint64_t now = clock_now_us(c->clk), step = now + 1000000;
+		struct ogm_msg_status st;
+		int err = ctrl_wait_event(c, id, out,
+		                          step < until_us ? step : until_us);
+		if (err != OGM_ERR_TIMEOUT || clock_now_us(c->clk) >= until_us)
+			return err;
+		err = ctrl_status(c, &st);
+		if (err == OGM_ERR_DISCONNECTED || err == OGM_ERR_INTERRUPTED)
+			return err;
+		if (err)
+			continue; /* try again next second */
+		if (st.state == OGM_STATE_FAULT || st.state == OGM_STATE_ESTOP)
+			return OGM_ERR_FAULT;
+		if (st.state == OGM_STATE_MOVING ||
+		    st.state == OGM_STATE_HOMING || st.moving)
+			continue;
+		if (id == OGM_MSG_ID_homed &&
+		    (st.homed & home_mask) != home_mask)
+			return OGM_ERR_STATE; /* homing ended without success */
+		/* Finished; the event was lost. */
+		if (ctrl_wait_event(c, id, out, clock_now_us(c->clk)) == OGM_OK)
+			return OGM_OK;
+		log_debug("%s lost on the link; status says done",
+		          ogm_msg_name(id));
+		memset(out, 0, sizeof *out);
+		out->id = (uint8_t)id;
+		if (id == OGM_MSG_ID_move_done) {
+			memcpy(out->u.move_done.pos, st.pos, sizeof st.pos);
+			out->u.move_done.time_us = st.time_us;
+		} else {
+			out->u.homed.mask = home_mask;
+			memcpy(out->u.homed.pos, st.pos, sizeof st.pos);
+		}
+		return OGM_OK;
+	}
+}
+
 int ctrl_home(struct ctrl *c, uint8_t mask)
 {
 	struct ogm_msg m = {.id = OGM_MSG_ID_home}, r;
@@ -660,8 +816,8 @@ int ctrl_home(struct ctrl *c, uint8_t mask)
 	err = ctrl_command(c, &m, NULL);
 	if (err)
 		return err;
-	err = ctrl_wait_event(c, OGM_MSG_ID_homed, &r,
-	                      clock_now_us(c->clk) + home_timeout_us(c, mask));
+	err = wait_done(c, OGM_MSG_ID_homed, &r,
+	                clock_now_us(c->clk) + home_timeout_us(c, mask), mask);
 	if (err == OGM_ERR_TIMEOUT)
 		log_error("homing did not finish in time");
 	return err;
@@ -692,14 +848,29 @@ int ctrl_move(struct ctrl *c, uint8_t mask, const int32_t pos[OGM_NAXES],
 	memcpy(m.u.move.pos, pos, sizeof m.u.move.pos);
 	/* Stale move_done events must not satisfy the next wait. */
 	drop_events(c, OGM_MSG_ID_move_done);
-	return ctrl_command(c, &m, res);
+	err = ctrl_command(c, &m, res);
+	if (err == OGM_ERR_TIMEOUT || err == OGM_ERR_DROPPED) {
+		/* The link delivered the move but its result was lost: the
+		 * controller's state says whether it was accepted. */
+		struct ogm_msg_status now;
+		int e2 = ctrl_status(c, &now);
+		int there = 1;
+		for (int i = 0; i < OGM_NAXES; i++)
+			if ((mask & (1u << i)) && now.pos[i] != pos[i])
+				there = 0;
+		if (!e2 && (now.state == OGM_STATE_MOVING || there)) {
+			log_debug("move result lost; the controller took it");
+			err = OGM_OK;
+		}
+	}
+	return err;
 }
 
 int ctrl_wait_move(struct ctrl *c, struct ogm_msg_move_done *done)
 {
 	struct ogm_msg r;
-	int err = ctrl_wait_event(c, OGM_MSG_ID_move_done, &r,
-	                          clock_now_us(c->clk) + c->move_timeout_us);
+	int err = wait_done(c, OGM_MSG_ID_move_done, &r,
+	                    clock_now_us(c->clk) + c->move_timeout_us, 0);
 
 	if (!err && done)
 		*done = r.u.move_done;
@@ -745,8 +916,9 @@ int ctrl_shutter(struct ctrl *c, int open)
 		return err;
 	/* The command returns at once; the blade takes its time. Wait for
 	 * the sense input, so a trigger right after finds it in place. */
+	/* (plus room for status queries lost on a noisy link) */
 	until = clock_now_us(c->clk) + c->rig->shutter_timeout_ms * 1000ull +
-	        100000;
+	        100000 + 2 * c->rig->command_timeout_ms * 1000ull;
 	for (;;) {
 		err = ctrl_status(c, &st);
 		if (err)

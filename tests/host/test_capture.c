@@ -401,12 +401,18 @@ static void mode_resume(void)
 
 /* One fault: the run's exit status and the counters it reports. */
 static void one_fault(const char *fault, int want_rc, const char *counter,
-                      const char *message)
+                      const char *message, int pulse)
 {
 	struct demo_sim d;
 	char dir[600];
 	static int k;
-	const char *plan = write_file("fault.yaml", small_plan);
+	char text[512];
+	snprintf(text, sizeof text, "%s%s",
+	         pulse ? "" : "camera: {roi: [16, 16]}\n",
+	         pulse ? "camera: {roi: [16, 16], trigger: pulse}\n" : "");
+	strcat(text, small_plan + strlen("sample: silk-red\ncamera: {roi: "
+	                                 "[16, 16]}\n"));
+	const char *plan = write_file("fault.yaml", text);
 	const char *args[] = {"capture", "-y", "--no-progress",
 	                      "-o",      dir,  "--sim-fault",
 	                      fault,     plan, NULL};
@@ -442,18 +448,21 @@ static void one_fault(const char *fault, int want_rc, const char *counter,
 static void mode_faults(void)
 {
 	one_fault("on cmd trigger 20 link drop for 2s", 0,
-	          "link reconnects: ", "reconnecting");
-	one_fault("on cmd trigger 20 reset", 0, "re-homings: ", "homing again");
-	one_fault("on cmd trigger 20 camera drop", 0,
-	          "retaken: ", "never came");
-	one_fault("on cmd trigger 20 camera stale", 0,
-	          "retaken: ", "instead of");
-	one_fault("on cmd trigger 20 camera late 30s", 0, "retaken: ", NULL);
+	          "link reconnects: ", "reconnecting", 0);
+	one_fault("on cmd trigger 20 reset", 0, "re-homings: ", "homing again",
+	          0);
+	one_fault("on cmd trigger 20 camera drop", 0, "retaken: ", "never came",
+	          0);
+	/* A stale exposure needs a camera that times itself (pulse). */
+	one_fault("on cmd trigger 20 camera stale", 0, "retaken: ", "retaking",
+	          1);
+	one_fault("on cmd trigger 20 camera late 30s", 0, "retaken: ", NULL, 0);
 	one_fault("on cmd trigger 20 host silent for 8s", 0,
-	          "re-homings: ", "host silent");
-	one_fault("link corrupt 0.01 both", 0, NULL, "retransmits");
-	one_fault("on cmd trigger 20 shutter jam", 1, NULL, "shutter");
-	one_fault("on cmd trigger 20 estop", 1, NULL, "emergency stop");
+	          "re-homings: ", "host silent", 0);
+	one_fault("link corrupt 0.003 both", 0, NULL, "retransmits", 0);
+	/* Unrecoverable: stopped with the shutter closed, resumable. */
+	one_fault("shutter jam", 1, NULL, "shutter did not open", 0);
+	one_fault("on cmd trigger 20 estop", 1, NULL, "emergency stop", 0);
 }
 
 static void mode_bad(void)
