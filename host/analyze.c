@@ -825,7 +825,7 @@ int cmd_analyze(int argc, char **argv)
 	double *dst;
 
 	ogm_analyze_opts_default(&o);
-	optind = 1;
+	optind = 0; /* glibc: full reinit, commands may run in-process (demo) */
 	while ((ch = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
 		switch (ch) {
 		case 'T':

@@ -405,7 +405,7 @@ static int write_map(struct ectx *c, const char *tmp, const char *name,
 	if (!err)
 		err = ogm_exr_set_chroma(img, &ogm_exr_chroma_rec709);
 	if (!err)
-		err = ogm_exr_write(img, p);
+		err = ogm_exr_write_unsynced(img, p);
 	if (err)
 		efail(c, err, "%s", ogm_exr_errmsg());
 	ogm_exr_free(img);
@@ -653,7 +653,7 @@ int cmd_evaluate(int argc, char **argv)
 	int ch, err;
 
 	ogm_evaluate_opts_default(&o);
-	optind = 1;
+	optind = 0; /* glibc: full reinit, commands may run in-process (demo) */
 	while ((ch = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
 		switch (ch) {
 		case 'd':

@@ -1083,7 +1083,19 @@ static void sync_dir(const char *path)
 	}
 }
 
+static int write_impl(const struct ogm_exr *img, const char *path, int sync);
+
 int ogm_exr_write(const struct ogm_exr *img, const char *path)
+{
+	return write_impl(img, path, ogm_exr_durable());
+}
+
+int ogm_exr_write_unsynced(const struct ogm_exr *img, const char *path)
+{
+	return write_impl(img, path, 0);
+}
+
+static int write_impl(const struct ogm_exr *img, const char *path, int sync)
 {
 	exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
 	struct stream s = {.fd = -1};
@@ -1125,7 +1137,7 @@ int ogm_exr_write(const struct ogm_exr *img, const char *path)
 	if (!err && s.io_errno)
 		err = fail(errno_to_err(s.io_errno), "%s: %s", path,
 		           strerror(s.io_errno));
-	if (!err && ogm_exr_durable() && fsync(s.fd) != 0)
+	if (!err && sync && fsync(s.fd) != 0)
 		err = fail(errno_to_err(errno), "%s: fsync: %s", path,
 		           strerror(errno));
 	if (close(s.fd) != 0 && !err)
@@ -1138,7 +1150,8 @@ int ogm_exr_write(const struct ogm_exr *img, const char *path)
 		unlink(tmp);
 		return err;
 	}
-	sync_dir(path);
+	if (sync)
+		sync_dir(path);
 	return OGM_OK;
 }
 

@@ -151,6 +151,10 @@ int ogm_exr_read_rows(const char *path, int y0, int y1, struct ogm_exr **out);
 int ogm_exr_read_header(const char *path, struct ogm_exr **out);
 /* Writes the image atomically to PATH as float32 (see top). */
 int ogm_exr_write(const struct ogm_exr *img, const char *path);
+/* The same without the fsyncs (still temp + rename): for files inside a
+ * directory that is itself synced and renamed into place afterwards
+ * (ogm_outdir_commit), where one syncfs replaces thousands of fsyncs. */
+int ogm_exr_write_unsynced(const struct ogm_exr *img, const char *path);
 
 /* OGM_ERR_FORMAT unless the image is width x height (either <= 0 means
  * "any") and has every channel in names[0..n-1]; the message says what

@@ -1,5 +1,6 @@
 /* outdir.c - temporary output directory + rename (see outdir.h) */
 #include <errno.h>
+#include <fcntl.h>
 #include <ftw.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -7,6 +8,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "exr.h" // ogm_exr_durable
 #include "ogm_err.h"
 #include "outdir.h"
 
@@ -87,8 +89,54 @@ int ogm_outdir_create(struct ogm_outdir *d, const char *const *subdirs,
 	return OGM_OK;
 }
 
+/* Makes everything written under the temporary directory durable before
+ * it becomes visible as OUT: one syncfs for the filesystem instead of an
+ * fsync per file (files inside may be written unsynced). */
+static int sync_tree(const char *dir, char *msg, size_t len)
+{
+	int fd;
+
+	if (!ogm_exr_durable())
+		return OGM_OK;
+	fd = open(dir, O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+	if (fd < 0 || syncfs(fd) != 0) {
+		snprintf(msg, len, "%s: sync: %s", dir, strerror(errno));
+		if (fd >= 0)
+			close(fd);
+		return OGM_ERR_IO;
+	}
+	close(fd);
+	return OGM_OK;
+}
+
+/* fsync of OUT's parent, so the rename itself is durable. */
+static void sync_parent(const char *out)
+{
+	char dir[PATH_MAX];
+	const char *slash = strrchr(out, '/');
+	int fd;
+
+	if (!ogm_exr_durable())
+		return;
+	if (!slash)
+		snprintf(dir, sizeof(dir), ".");
+	else if (slash == out)
+		snprintf(dir, sizeof(dir), "/");
+	else
+		snprintf(dir, sizeof(dir), "%.*s", (int)(slash - out), out);
+	fd = open(dir, O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+	if (fd >= 0) {
+		fsync(fd);
+		close(fd);
+	}
+}
+
 int ogm_outdir_commit(struct ogm_outdir *d, char *msg, size_t len)
 {
+	int err = sync_tree(d->tmp, msg, len);
+
+	if (err)
+		return err;
 	if (d->replace) {
 		char old[PATH_MAX + 32];
 		snprintf(old, sizeof(old), "%s.old-%ld", d->out,
@@ -110,6 +158,7 @@ int ogm_outdir_commit(struct ogm_outdir *d, char *msg, size_t len)
 		                                       : OGM_ERR_IO;
 	}
 	d->tmp[0] = 0;
+	sync_parent(d->out);
 	return OGM_OK;
 }
 

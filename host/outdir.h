@@ -27,7 +27,9 @@ int ogm_outdir_check(struct ogm_outdir *d, const char *out, int replace,
  * subdirectories in it. */
 int ogm_outdir_create(struct ogm_outdir *d, const char *const *subdirs,
                       char *msg, size_t len);
-/* Moves the temporary directory to OUT. */
+/* Syncs the filesystem holding the temporary directory (syncfs: files in
+ * it may have been written unsynced), moves it to OUT, fsyncs OUT's
+ * parent. */
 int ogm_outdir_commit(struct ogm_outdir *d, char *msg, size_t len);
 /* Removes the temporary directory if it still exists; safe to call after
  * commit and more than once. */

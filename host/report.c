@@ -591,7 +591,7 @@ int cmd_report(int argc, char **argv)
 	int ch, err, have_t = 0, have_p = 0;
 
 	ogm_report_opts_default(&o);
-	optind = 1;
+	optind = 0; /* glibc: full reinit, commands may run in-process (demo) */
 	while ((ch = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
 		switch (ch) {
 		case 's':

@@ -449,11 +449,12 @@ static void pass_diffuse(struct ctx *c, const float *const p[3])
 	}
 }
 
-/* Checks what the header check promised still holds for decoded data. */
-static int check_image(struct ctx *c, struct ogm_exr *img, int d)
+/* Checks what the header check promised still holds for decoded data
+ * (ROWS: the expected height, a band's for median-mad). */
+static int check_image(struct ctx *c, struct ogm_exr *img, int d, int rows)
 {
 	const char *path = c->paths[d];
-	int err = ogm_exr_check_layout(img, path, c->w, 0, rgb_names, 3);
+	int err = ogm_exr_check_layout(img, path, c->w, rows, rgb_names, 3);
 
 	if (!err)
 		err = ogm_exr_check_finite(img, path);
@@ -478,7 +479,7 @@ static int run_pass(struct ctx *c, const char *name, pass_fn fn, int slot)
 		struct ogm_exr *img;
 		err = ogm_readpool_next(pool, &img, c->msg, c->len);
 		if (!err)
-			err = check_image(c, img, d);
+			err = check_image(c, img, d, c->h);
 		if (!err) {
 			const float *p[3];
 			for (int k = 0; k < 3; k++)
@@ -659,7 +660,7 @@ static int banded(struct ctx *c)
 		for (int d = 0; d < c->n && !err; d++) {
 			err = ogm_readpool_next(pool, &imgs[d], c->msg, c->len);
 			if (!err)
-				err = check_image(c, imgs[d], d);
+				err = check_image(c, imgs[d], d, y1 - y0);
 		}
 		ogm_readpool_free(pool);
 		if (!err) {
@@ -817,10 +818,10 @@ static int write_specular(struct ctx *c, int d, char *msg, size_t len)
 	}
 	if (snprintf(path, sizeof(path), "%s/body_specular/%s", c->tmp,
 	             dir->base) >= (int)sizeof(path) ||
-	    (err = ogm_exr_write(bs, path)) ||
+	    (err = ogm_exr_write_unsynced(bs, path)) ||
 	    snprintf(path, sizeof(path), "%s/light_specular/%s", c->tmp,
 	             dir->base) >= (int)sizeof(path) ||
-	    (err = ogm_exr_write(ls, path))) {
+	    (err = ogm_exr_write_unsynced(ls, path))) {
 		if (!err)
 			err = OGM_ERR_INVAL;
 		snprintf(msg, len, "%s", ogm_exr_errmsg());
@@ -901,10 +902,10 @@ static int write_diffuse(struct ctx *c)
 	    (err = set_attrs(ld, c, "light_diffuse", NULL)) ||
 	    (err = join_path(c, path, sizeof(path), c->tmp, "body_diffuse.exr",
 	                     NULL)) ||
-	    (err = ogm_exr_write(bd, path)) ||
+	    (err = ogm_exr_write_unsynced(bd, path)) ||
 	    (err = join_path(c, path, sizeof(path), c->tmp, "light_diffuse.exr",
 	                     NULL)) ||
-	    (err = ogm_exr_write(ld, path)))
+	    (err = ogm_exr_write_unsynced(ld, path)))
 		goto fail;
 	if (c->o->split == OGM_SEPARATE_DICHROMATIC) {
 		/* the estimated body colour, for inspection */
@@ -921,7 +922,7 @@ static int write_diffuse(struct ctx *c)
 		if ((err = set_attrs(bc, c, "body_color", NULL)) ||
 		    (err = join_path(c, path, sizeof(path), c->tmp,
 		                     "body_color.exr", NULL)) ||
-		    (err = ogm_exr_write(bc, path)))
+		    (err = ogm_exr_write_unsynced(bc, path)))
 			goto fail;
 	}
 	goto out;
@@ -1210,7 +1211,7 @@ int cmd_separate(int argc, char **argv)
 	double x;
 
 	ogm_separate_opts_default(&o);
-	optind = 1;
+	optind = 0; /* glibc: full reinit, commands may run in-process (demo) */
 	while ((ch = getopt_long(argc, argv, "hj:", opts, NULL)) != -1) {
 		switch (ch) {
 		case 'c':

@@ -490,6 +490,35 @@ static void test_evaluate(void)
 	       jnum(a, "table3.polarized.specular"),
 	       jnum(a, "truth.table3.diffuse"),
 	       jnum(a, "truth.table3.specular"));
+	/* the same through a capture dataset's layout (--dataset):
+	 * DATASET/reflectance/<pass>/, parallel pass preferred */
+	{
+		char cap[340], refl[360], link[400], target[400], ev3[340];
+		struct ogm_evaluate_opts o3;
+		char m3[512];
+		json_t *c3;
+		static const char *const passes[] = {"sample", "crossed",
+		                                     "parallel"};
+		fmt(cap, sizeof(cap), "%s/capture", dir);
+		fmt(refl, sizeof(refl), "%s/reflectance", cap);
+		mkdir(cap, 0755);
+		mkdir(refl, 0755);
+		for (int k = 0; k < 3; k++) {
+			fmt(link, sizeof(link), "%s/%s", refl, passes[k]);
+			fmt(target, sizeof(target), "%s/%s", dir, passes[k]);
+			CHECK(symlink(target, link) == 0);
+		}
+		ogm_evaluate_opts_default(&o3);
+		o3.separated = sep;
+		o3.dataset = cap;
+		fmt(ev3, sizeof(ev3), "%s/ev-cap", dir);
+		CHECK_EQ(ogm_evaluate_run(&o3, ev3, m3, sizeof(m3)), OGM_OK);
+		c3 = load(ev3, "evaluation.json");
+		CHECK(jnum(c3, "table3.polarized.specular") ==
+		      jnum(a, "table3.polarized.specular"));
+		CHECK(jnum(c3, "specular.rmse") == jnum(a, "specular.rmse"));
+		json_decref(c3);
+	}
 	json_decref(a);
 	json_decref(b);
 	/* maps */
@@ -743,7 +772,7 @@ int main(int argc, char **argv)
 		test_report(argv[2], argv[3]);
 	else
 		return 2;
-	if (!failures)
+	if (!failures && !getenv("OGM_TEST_KEEP"))
 		rm_rf(root);
 	else
 		fprintf(stderr, "kept %s for inspection\n", root);
