@@ -77,7 +77,10 @@ target_link_libraries(test_capture PRIVATE ogm_host)
 foreach(mode default resume faults bad)
   add_test(NAME host.capture_${mode}
            COMMAND test_capture ${mode} $<TARGET_FILE:ogm-sim> $<TARGET_FILE:ogm>)
+  # a hang is a failure, not a stuck run
+  set_tests_properties(host.capture_${mode} PROPERTIES TIMEOUT 600)
 endforeach()
+set_tests_properties(host.ctrl PROPERTIES TIMEOUT 120)
 # G: separate vs pure decode benchmark (tests/host/bench_separate.sh runs
 # the full 648 x 256 x 256 case); the test runs it tiny so it cannot rot.
 add_executable(bench_separate bench_separate.c)

@@ -108,6 +108,13 @@ static void read_out(void)
 	snprintf(outp, sizeof outp, "%s/out", tmp);
 	f = fopen(outp, "r");
 	if (f) {
+		/* The end matters (the summary): keep the last part. */
+		fseek(f, 0, SEEK_END);
+		long size = ftell(f);
+		if (size > (long)sizeof out_text - 1)
+			fseek(f, size - (long)sizeof out_text + 1, SEEK_SET);
+		else
+			rewind(f);
 		n = fread(out_text, 1, sizeof out_text - 1, f);
 		fclose(f);
 	}
@@ -311,14 +318,23 @@ static void mode_default(void)
 			ogm_manifest_free(m);
 		}
 	}
-	/* White plate normalized by itself would be ~0.99; the sample's
-	 * reflectance is finite and in a plausible range. */
+	/* Reflectance factors: finite; the red silk's specular peak at the
+	 * mirror direction of the camera (15, 180) stands far above an
+	 * off-specular direction, which is below the white plate's 0.99. */
 	{
-		int w = 0;
+		int w = 0, w2 = 0;
 		snprintf(path, sizeof path,
 		         "%s/reflectance/sample/t015_p180.exr", dir);
-		double r = exr_mean(path, &w);
-		CHECK(w == 16 && r > 0.005 && r < 2);
+		double peak = exr_mean(path, &w);
+		snprintf(path, sizeof path,
+		         "%s/reflectance/sample/t045_p090.exr", dir);
+		double off = exr_mean(path, &w2);
+		printf("reflectance factor R: %.4f at (15, 180), %.4f at (45, "
+		       "90)\n",
+		       peak, off);
+		CHECK(w == 16 && w2 == 16);
+		CHECK(off > 0.005 && off < 0.99);
+		CHECK(peak > 3 * off);
 	}
 	/* The shutter is closed and nothing moves at the end. */
 	{
@@ -364,7 +380,10 @@ static void mode_resume(void)
 	/* kill -9 at random wall times, then resume, until it finishes. */
 	for (runs = 0; runs < 40; runs++) {
 		int st;
-		pid_t pid = spawn(&d, runs ? resume : args);
+		/* Killed before the dataset existed: start afresh. */
+		char jp[700];
+		snprintf(jp, sizeof jp, "%s/journal", dir);
+		pid_t pid = spawn(&d, access(jp, F_OK) == 0 ? resume : args);
 		useconds_t delay = (useconds_t)(20000 + rand() % 250000);
 		usleep(delay);
 		if (waitpid(pid, &st, WNOHANG) == pid) {
