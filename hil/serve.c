@@ -354,8 +354,13 @@ static int loop(struct server *s)
 
 		struct pollfd pf[5];
 		int n = 0, il = -1, ie = -1, ic = -1, iq = -1, ip = -1;
-		pf[il = n++] = (struct pollfd){s->link_l, POLLIN, 0};
-		pf[ie = n++] = (struct pollfd){s->ep_l, POLLIN, 0};
+		/* A second client waits in the listen backlog until the
+		 * first has left (so a quick reconnect is never refused);
+		 * during a link drop the link listener accepts and closes. */
+		if (s->link_c < 0 || simrig_link_down(s->rig))
+			pf[il = n++] = (struct pollfd){s->link_l, POLLIN, 0};
+		if (s->ep_c < 0)
+			pf[ie = n++] = (struct pollfd){s->ep_l, POLLIN, 0};
 		if (s->link_c >= 0)
 			pf[ic = n++] = (struct pollfd){
 			        s->link_c,
@@ -381,9 +386,9 @@ static int loop(struct server *s)
 		}
 		if (k <= 0)
 			continue;
-		if (pf[il].revents & POLLIN)
+		if (il >= 0 && pf[il].revents & POLLIN)
 			accept_client(s, s->link_l, &s->link_c, "link");
-		if (pf[ie].revents & POLLIN)
+		if (ie >= 0 && pf[ie].revents & POLLIN)
 			accept_client(s, s->ep_l, &s->ep_c, "endpoint");
 		if (ic >= 0 && pf[ic].revents & (POLLIN | POLLHUP | POLLERR))
 			read_link(s, pf[ic].fd);

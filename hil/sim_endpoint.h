@@ -93,11 +93,11 @@ enum sim_endpoint_type {
 };
 
 /* NOW.flags: why the WAIT ended (any combination). */
-#define SIM_ENDPOINT_NOW_TIME (1u << 0)      /* until_us reached */
-#define SIM_ENDPOINT_NOW_LINK (1u << 1)      /* controller bytes on the link */
-#define SIM_ENDPOINT_NOW_FRAME (1u << 2)     /* FRAME(s) sent before this NOW */
-#define SIM_ENDPOINT_NOW_REQUEST (1u << 3)   /* ended by the host's request */
-#define SIM_ENDPOINT_NOW_RESET (1u << 4)     /* the controller reset (power) */
+#define SIM_ENDPOINT_NOW_TIME (1u << 0)    /* until_us reached */
+#define SIM_ENDPOINT_NOW_LINK (1u << 1)    /* controller bytes on the link */
+#define SIM_ENDPOINT_NOW_FRAME (1u << 2)   /* FRAME(s) sent before this NOW */
+#define SIM_ENDPOINT_NOW_REQUEST (1u << 3) /* ended by the host's request */
+#define SIM_ENDPOINT_NOW_RESET (1u << 4) /* controller reset: power, watchdog */
 #define SIM_ENDPOINT_NOW_LINK_DOWN (1u << 5) /* link socket was dropped */
 
 /* ARM.mode = the controller's trigger mode (ogm_msg.h OGM_TRIG_*). */

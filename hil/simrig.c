@@ -39,12 +39,15 @@ struct simrig {
 	/* counters */
 	uint64_t rx_bytes, tx_bytes;
 	uint32_t frames;
+	uint32_t resets_seen; /* sim_resets() at the last check */
 };
 
 /* --- byte queues ------------------------------------------------------ */
 
 int simrig_buf_put(struct simrig_buf *b, const void *data, size_t n)
 {
+	if (!n)
+		return OGM_OK; /* data may be NULL then (an empty queue's) */
 	if (b->len + n > b->cap) {
 		size_t cap = b->cap ? b->cap : 4096;
 		while (cap < b->len + n)
@@ -594,8 +597,15 @@ uint32_t simrig_run(struct simrig *r, uint64_t until_us, int stop_early)
 	r->flags = 0;
 	settle_now(r);
 	for (;;) {
+		if (sim_resets() != r->resets_seen) {
+			r->resets_seen =
+			        sim_resets(); /* power loss, watchdog */
+			r->flags |= SIM_ENDPOINT_NOW_RESET;
+		}
 		if (stop_early &&
-		    (r->link_out.len || r->frames_out.len > frames0))
+		    (r->link_out.len || r->frames_out.len > frames0 ||
+		     (r->flags &
+		      (SIM_ENDPOINT_NOW_RESET | SIM_ENDPOINT_NOW_LINK_DOWN))))
 			break;
 		uint64_t now = sim_now_us();
 		if (now >= until_us) {
