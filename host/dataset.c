@@ -11,7 +11,7 @@
 #include <unistd.h>
 
 #include "dataset.h"
-#include "exr.h" // ogm_exr_durable
+#include "outdir.h" // ogm_outdir_durable
 #include "ogm_err.h"
 
 struct ogm_dataset {
@@ -552,7 +552,7 @@ int ogm_dataset_write_csv(const char *dir, const double *theta_deg,
 			fprintf(fp, "%.17g,%.17g,%s\n", theta_deg[i],
 			        phi_deg[i], files[i]);
 	}
-	if (fflush(fp) || (ogm_exr_durable() && fsync(fileno(fp))))
+	if (fflush(fp) || (ogm_outdir_durable() && fsync(fileno(fp))))
 		err = fail(OGM_ERR_IO, "%s: %s", path, strerror(errno));
 	if (fclose(fp) && !err)
 		err = fail(OGM_ERR_IO, "%s: %s", path, strerror(errno));

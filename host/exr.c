@@ -21,6 +21,7 @@
 
 #include "exr.h"
 #include "ogm_err.h"
+#include "outdir.h"  // ogm_outdir_durable
 #include "version.h" // OGM_VERSION, OGM_VERSION_BUILD
 
 #define MAX_NAME 255 /* EXR long names */
@@ -1051,16 +1052,6 @@ static int encode_image(exr_context_t ctx, const char *path,
 	return err;
 }
 
-int ogm_exr_durable(void)
-{
-	static int cached = -1;
-	if (cached < 0) {
-		const char *e = getenv("OGM_NO_FSYNC");
-		cached = !(e && *e && strcmp(e, "0"));
-	}
-	return cached;
-}
-
 /* fsync of the directory holding PATH, so the rename itself is durable. */
 static void sync_dir(const char *path)
 {
@@ -1074,7 +1065,7 @@ static void sync_dir(const char *path)
 		snprintf(dir, sizeof(dir), "/");
 	else
 		snprintf(dir, sizeof(dir), "%.*s", (int)(slash - path), path);
-	if (!ogm_exr_durable())
+	if (!ogm_outdir_durable())
 		return;
 	fd = open(dir, O_RDONLY | O_DIRECTORY | O_CLOEXEC);
 	if (fd >= 0) {
@@ -1087,7 +1078,7 @@ static int write_impl(const struct ogm_exr *img, const char *path, int sync);
 
 int ogm_exr_write(const struct ogm_exr *img, const char *path)
 {
-	return write_impl(img, path, ogm_exr_durable());
+	return write_impl(img, path, ogm_outdir_durable());
 }
 
 int ogm_exr_write_unsynced(const struct ogm_exr *img, const char *path)

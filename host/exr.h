@@ -165,11 +165,6 @@ int ogm_exr_check_layout(const struct ogm_exr *img, const char *what, int width,
  * channel and pixel x, y). WHAT names the file in the message. */
 int ogm_exr_check_finite(const struct ogm_exr *img, const char *what);
 
-/* 1 unless the environment has OGM_NO_FSYNC set (not "0"): then writes
- * stay atomic (rename) but skip fsync, which the test suite sets because
- * thousands of fsyncs dominate its run time. Never set it for data. */
-int ogm_exr_durable(void);
-
 /* The last failure's message in this thread ("" if none). */
 const char *ogm_exr_errmsg(void);
 

@@ -13,7 +13,7 @@
 
 #include <openssl/evp.h>
 
-#include "exr.h" // ogm_exr_durable
+#include "outdir.h" // ogm_outdir_durable
 #include "manifest.h"
 #include "ogm_err.h"
 #include "version.h" // OGM_VERSION, OGM_VERSION_BUILD
@@ -629,7 +629,7 @@ int ogm_manifest_json_write(const json_t *root, const char *path)
 	if (done != len + 1 || !len)
 		err = fail(OGM_ERR_IO, "%s: write failed: %s", path,
 		           strerror(errno));
-	if (!err && ogm_exr_durable() && fsync(fd))
+	if (!err && ogm_outdir_durable() && fsync(fd))
 		err = fail(OGM_ERR_IO, "%s: fsync: %s", path, strerror(errno));
 	if (close(fd) && !err)
 		err = fail(OGM_ERR_IO, "%s: close: %s", path, strerror(errno));

@@ -8,9 +8,18 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include "exr.h" // ogm_exr_durable
 #include "ogm_err.h"
 #include "outdir.h"
+
+int ogm_outdir_durable(void)
+{
+	static int cached = -1;
+	if (cached < 0) {
+		const char *e = getenv("OGM_NO_FSYNC");
+		cached = !(e && *e && strcmp(e, "0"));
+	}
+	return cached;
+}
 
 static int rm_entry(const char *path, const struct stat *st, int flag,
                     struct FTW *ftw)
@@ -96,7 +105,7 @@ static int sync_tree(const char *dir, char *msg, size_t len)
 {
 	int fd;
 
-	if (!ogm_exr_durable())
+	if (!ogm_outdir_durable())
 		return OGM_OK;
 	fd = open(dir, O_RDONLY | O_DIRECTORY | O_CLOEXEC);
 	if (fd < 0 || syncfs(fd) != 0) {
@@ -116,7 +125,7 @@ static void sync_parent(const char *out)
 	const char *slash = strrchr(out, '/');
 	int fd;
 
-	if (!ogm_exr_durable())
+	if (!ogm_outdir_durable())
 		return;
 	if (!slash)
 		snprintf(dir, sizeof(dir), ".");

@@ -35,4 +35,9 @@ int ogm_outdir_commit(struct ogm_outdir *d, char *msg, size_t len);
  * commit and more than once. */
 void ogm_outdir_abort(struct ogm_outdir *d);
 
+/* 1 unless the environment has OGM_NO_FSYNC set (not "0"): then writes
+ * stay atomic (rename) but skip fsync, which the test suite sets because
+ * thousands of fsyncs dominate its run time. Never set it for data. */
+int ogm_outdir_durable(void);
+
 #endif /* OGM_OUTDIR_H */
