@@ -10,8 +10,9 @@
 #include "ogm_err.h"
 #include "yamldoc.h"
 
-static const char *const axis_names[OGM_NAXES] = {"camera", "stage", "light_el",
-                                                  "light_az", "polarizer"};
+/* NULL-terminated: also the key list of the rig file's axes mapping. */
+static const char *const axis_names[OGM_NAXES + 1] = {
+        "camera", "stage", "light_el", "light_az", "polarizer", NULL};
 /* The paper's symbols, accepted as synonyms on the command line. */
 static const char *const axis_alias[OGM_NAXES] = {"theta_c", "rotation",
                                                   "theta_i", "phi_i", "pol"};
