@@ -33,7 +33,7 @@ endforeach()
 foreach(c parse errors schedule)
   add_test(NAME hil.faultscript_${c} COMMAND test_hil_faultscript ${c})
 endforeach()
-foreach(c home moves stall vcd)
+foreach(c home moves stall stall_fault vcd)
   add_test(NAME hil.rig_${c} COMMAND test_hil_rig ${c})
 endforeach()
 # A reduced measurement pass (36 directions x 6 exposures) in the suite;

@@ -162,6 +162,48 @@ static void test_stall(void)
 	rigtest_down(&t);
 }
 
+/* The "stall AXIS for T" fault during a move: the motor is blocked for
+ * 200 ms, every step the controller issues meanwhile is lost, and nothing
+ * else. The firmware, open loop, reports the target; the plant's
+ * position plus its lost steps is exactly that target, and the lost steps
+ * are exactly the step edges seen during the window. */
+static void test_stall_fault(void)
+{
+	struct rigtest t;
+	char err[200];
+	rigtest_up(&t, NULL, 1);
+	struct plant *pl = simrig_get_plant(t.rig);
+	struct ogm_msg_status st = rigtest_status(&t);
+	int32_t pos[OGM_NAXES];
+	memcpy(pos, st.pos, sizeof(pos));
+	pos[OGM_AXIS_LIGHT_AZ] = 12000;
+	uint64_t t0 = simrig_now_us(t.rig);
+	CHECK_EQ(simrig_fault(t.rig, "at +1s stall light_az for 200ms", err,
+	                      sizeof(err)),
+	         OGM_OK);
+	struct ogm_msg m = {.id = OGM_MSG_ID_move}, ev;
+	m.u.move.mask = 1u << OGM_AXIS_LIGHT_AZ;
+	memcpy(m.u.move.pos, pos, sizeof(pos));
+	CHECK_EQ(simhost_command(t.host, &m, S_US, NULL), OGM_OK);
+	struct plant_axis_stats a, b;
+	simhost_run_until(t.host, t0 + S_US);
+	plant_axis_stats(pl, OGM_AXIS_LIGHT_AZ, &a);
+	simhost_run_until(t.host, t0 + S_US + 200000);
+	plant_axis_stats(pl, OGM_AXIS_LIGHT_AZ, &b);
+	CHECK_EQ(simhost_wait_id(t.host, OGM_MSG_ID_move_done, 20 * S_US, &ev),
+	         OGM_OK);
+	CHECK_EQ(ev.u.move_done.pos[OGM_AXIS_LIGHT_AZ], 12000);
+	struct plant_axis_stats c;
+	plant_axis_stats(pl, OGM_AXIS_LIGHT_AZ, &c);
+	CHECK_EQ(a.lost, 0);
+	CHECK(b.step_edges - a.step_edges > 500); /* it was moving fast */
+	CHECK_EQ(c.lost, (int64_t)(b.step_edges - a.step_edges));
+	CHECK_EQ(plant_pos(pl, OGM_AXIS_LIGHT_AZ) + c.lost, 12000);
+	CHECK_EQ(c.stalls, 0); /* blocked, not a lost-sync stall */
+	printf("stall fault: %lld steps lost in 200 ms\n", (long long)c.lost);
+	rigtest_down(&t);
+}
+
 /* The trace of a homing run: header, declarations, monotonic times, only
  * declared ids, and as many step0 rising edges as the plant counted. */
 static void test_vcd(void)
@@ -328,6 +370,8 @@ int main(int argc, char **argv)
 		test_moves();
 	if (!*w || !strcmp(w, "stall"))
 		test_stall();
+	if (!*w || !strcmp(w, "stall_fault"))
+		test_stall_fault();
 	if (!*w || !strcmp(w, "vcd"))
 		test_vcd();
 	if (!strcmp(w, "pass"))
