@@ -78,6 +78,7 @@ int cmd_list(int argc, char **argv)
 		printf("  none found (USB %04x:%04x, /dev/ttyACM*)\n",
 		       OGM_USB_VID, OGM_USB_PID);
 	printf("Cameras:\n");
+	fflush(stdout); /* the backends log to stderr while listing */
 	if (camera_list(cams, 32, &ncam) != OGM_OK || ncam == 0)
 		printf("  none found\n");
 	for (size_t i = 0; i < ncam && i < 32; i++)

@@ -74,7 +74,7 @@ add_test(NAME host.ctrl COMMAND test_ctrl $<TARGET_FILE:ogm-sim>)
 # time, resume after kill -9, every injected fault, bad input.
 add_executable(test_capture test_capture.c)
 target_link_libraries(test_capture PRIVATE ogm_host)
-foreach(mode default resume faults bad)
+foreach(mode default resume faults bad adaptive)
   add_test(NAME host.capture_${mode}
            COMMAND test_capture ${mode} $<TARGET_FILE:ogm-sim> $<TARGET_FILE:ogm>)
   # a hang is a failure, not a stuck run
@@ -88,3 +88,7 @@ target_link_libraries(bench_separate PRIVATE ogm_host)
 add_test(NAME host.separate_bench
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/bench_separate.sh
                  ${CMAKE_BINARY_DIR} 32 16 20)
+# E: `ogm demo`, the README's first command, end to end at a small size.
+add_test(NAME host.demo COMMAND ogm demo --roi 16 -o ${CMAKE_CURRENT_BINARY_DIR}/demo-test
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(host.demo PROPERTIES TIMEOUT 900)

@@ -484,6 +484,63 @@ static void mode_faults(void)
 	one_fault("on cmd trigger 20 estop", 1, NULL, "emergency stop", 0);
 }
 
+/* Adaptive bracketing: fewer exposures, the same reflectance. */
+static void mode_adaptive(void)
+{
+	struct demo_sim d;
+	char fixed[600], adapt[600];
+	char text[600];
+	snprintf(text, sizeof text,
+	         "%sadaptive: {enabled: true, target_snr: "
+	         "50}\n",
+	         small_plan);
+	const char *pf = write_file("fixed.yaml", small_plan);
+	const char *pa = write_file("adaptive.yaml", text);
+	const char *af[] = {"capture", "-y", "--no-progress", "-o", fixed,
+	                    pf,        NULL};
+	const char *aa[] = {"capture", "-y", "--no-progress", "-o", adapt,
+	                    pa,        NULL};
+	double worst = 0;
+
+	snprintf(fixed, sizeof fixed, "%s/fixed", tmp);
+	snprintf(adapt, sizeof adapt, "%s/adaptive", tmp);
+	if (start_sim(&d))
+		return;
+	CHECK_EQ(run(&d, af), 0);
+	unsigned frames_fixed = stat_value("frames: ");
+	CHECK_EQ(run(&d, aa), 0);
+	unsigned frames_adapt = stat_value("frames: ");
+	const char *p = strstr(out_text, "adaptive saved ");
+	double saved = p ? strtod(p + 15, NULL) : 0;
+	printf("adaptive: %u frames (fixed %u), %.1f %% exposure time "
+	       "saved\n",
+	       frames_adapt, frames_fixed, saved);
+	CHECK(saved > 20);
+	/* 32 metering shots are extra, and still fewer frames. */
+	CHECK(frames_adapt < frames_fixed);
+	for (int t = 10; t <= 13; t++)
+		for (int ph = 0; ph <= 270; ph += 90) {
+			char a[800], b[800];
+			int w1, w2;
+			snprintf(a, sizeof a,
+			         "%s/reflectance/sample/t%03d_p%03d.exr", fixed,
+			         t, ph);
+			snprintf(b, sizeof b,
+			         "%s/reflectance/sample/t%03d_p%03d.exr", adapt,
+			         t, ph);
+			double x = exr_mean(a, &w1), y = exr_mean(b, &w2);
+			double rel = fabs(x - y) / fabs(x);
+			CHECK(isfinite(rel));
+			if (!(rel <= worst))
+				worst = rel;
+		}
+	printf("adaptive: largest relative difference of reflectance means "
+	       "%.4f\n",
+	       worst);
+	CHECK(worst < 0.03);
+	demo_sim_stop(&d);
+}
+
 static void mode_bad(void)
 {
 	struct demo_sim d;
@@ -641,6 +698,8 @@ int main(int argc, char **argv)
 		mode_faults();
 	else if (!strcmp(argv[1], "bad"))
 		mode_bad();
+	else if (!strcmp(argv[1], "adaptive"))
+		mode_adaptive();
 	else
 		return 2;
 	snprintf(cmd, sizeof cmd, "rm -rf %s", tmp);
