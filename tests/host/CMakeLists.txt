@@ -89,6 +89,9 @@ add_test(NAME host.separate_bench
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/bench_separate.sh
                  ${CMAKE_BINARY_DIR} 32 16 20)
 # E: `ogm demo`, the README's first command, end to end at a small size.
-add_test(NAME host.demo COMMAND ogm demo --roi 16 -o ${CMAKE_CURRENT_BINARY_DIR}/demo-test
+# (a fresh output directory each run: the demo never overwrites a dataset)
+add_test(NAME host.demo
+         COMMAND sh -c "rm -rf demo-test && exec \"$0\" demo --roi 16 -o demo-test"
+                 $<TARGET_FILE:ogm>
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(host.demo PROPERTIES TIMEOUT 900)
