@@ -567,6 +567,7 @@ static int streaming(struct ctx *c)
 struct band_job {
 	struct ctx *c;
 	struct ogm_exr **imgs; /* n band images */
+	const float **planes;  /* 3n: plane k of image d at [3 d + k] */
 	int y0, rows;
 	int next;           /* next row claimed (under lock) */
 	long long empty[2]; /* pixels with an empty D (under lock) */
@@ -600,8 +601,8 @@ static void *band_worker(void *arg)
 			struct ogm_separate_pixel px;
 			for (int d = 0; d < c->n; d++)
 				for (int k = 0; k < 3; k++)
-					rgb[3 * d + k] = ogm_exr_plane(
-					        j->imgs[d], rgb_names[k])[bi];
+					rgb[3 * d + k] =
+					        j->planes[3 * d + k][bi];
 			ogm_separate_pixel(c->o, rgb, c->n, work, &px);
 			memcpy(c->chroma + 3 * i, px.chroma, sizeof(px.chroma));
 			c->thr[0][i] = px.thr[0];
@@ -631,11 +632,15 @@ static int banded(struct ctx *c)
 	int rows = (int)(budget / per_row),
 	    nth = ogm_readpool_threads(c->o->threads);
 	struct ogm_exr **imgs = calloc((size_t)c->n, sizeof(*imgs));
+	const float **planes = calloc((size_t)c->n * 3, sizeof(*planes));
 	double t0 = now_s();
 	int err = OGM_OK;
 
-	if (!imgs)
+	if (!imgs || !planes) {
+		free(imgs);
+		free(planes);
 		return cfail(c, OGM_ERR_NOMEM, "out of memory");
+	}
 	if (rows < 1)
 		rows = 1;
 	if (rows > 32)
@@ -655,14 +660,22 @@ static int banded(struct ctx *c)
 
 		err = ogm_readpool_new(c->paths, c->n, y0, y1, c->o->threads, 0,
 		                       &pool);
-		if (err)
-			return cfail(c, err, "cannot start decoder threads");
+		if (err) {
+			cfail(c, err, "cannot start decoder threads");
+			break;
+		}
 		for (int d = 0; d < c->n && !err; d++) {
 			err = ogm_readpool_next(pool, &imgs[d], c->msg, c->len);
 			if (!err)
 				err = check_image(c, imgs[d], d, y1 - y0);
 		}
 		ogm_readpool_free(pool);
+		/* plane lookups by name once per band, not per pixel */
+		for (int d = 0; !err && d < c->n; d++)
+			for (int k = 0; k < 3; k++)
+				planes[3 * d + k] =
+				        ogm_exr_plane(imgs[d], rgb_names[k]);
+		job.planes = planes;
 		if (!err) {
 			pthread_mutex_init(&job.lock, NULL);
 			for (; started < nth && started < 64; started++)
@@ -688,6 +701,7 @@ static int banded(struct ctx *c)
 		}
 	}
 	free(imgs);
+	free(planes);
 	c->seconds[2] += now_s() - t0;
 	return err;
 }
