@@ -1447,9 +1447,18 @@ int capture_run(struct session *s, struct plan *plan,
 		err = o->resume ? journal_read(&c) : create_dataset(&c);
 	if (!err) {
 		snprintf(path, sizeof path, "%s/journal", c.dir);
-		c.journal = fopen(path, "a");
+		c.journal = fopen(path, "a+");
 		if (!c.journal)
 			err = OGM_ERR_IO;
+		/* kill -9 may have torn the last line: end it, so the next
+		 * record starts on a line of its own. */
+		if (!err && fseek(c.journal, -1, SEEK_END) == 0 &&
+		    fgetc(c.journal) != '\n') {
+			fseek(c.journal, 0, SEEK_END);
+			journal(&c, "torn");
+		}
+		if (!err)
+			fseek(c.journal, 0, SEEK_END); /* read -> write */
 	}
 	if (!err)
 		err = open_camera(&c);
