@@ -58,7 +58,8 @@ struct lex {
 	size_t errlen;
 };
 
-static int fail(struct lex *l, const char *fmt, ...)
+__attribute__((format(printf, 2, 3))) static int fail(struct lex *l,
+                                                      const char *fmt, ...)
 {
 	if (l->err && l->errlen) {
 		int k = snprintf(l->err, l->errlen, "line %d: ", l->line);

@@ -24,7 +24,8 @@ struct ctx {
 	FILE *log;
 };
 
-static int fail(struct ctx *c, int code, const char *fmt, ...)
+__attribute__((format(printf, 3, 4))) static int fail(struct ctx *c, int code,
+                                                      const char *fmt, ...)
 {
 	int k = snprintf(c->err, c->errlen, "%s:%d: ", c->name, c->line);
 	va_list ap;

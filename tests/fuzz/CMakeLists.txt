@@ -66,3 +66,10 @@ target_link_libraries(ogm_formats_fuzz PUBLIC PkgConfig::FUZZ_JANSSON
 		      PkgConfig::FUZZ_LIBCRYPTO m)
 ogm_add_fuzzer(fuzz_csv SOURCES fuzz_csv.c LIBS ogm_formats_fuzz)
 ogm_add_fuzzer(fuzz_manifest SOURCES fuzz_manifest.c LIBS ogm_formats_fuzz)
+
+# D1: ogm-sim's endpoint decoders (header-only) and fault-script parser.
+add_library(ogm_simep_fuzz STATIC ${PROJECT_SOURCE_DIR}/hil/faultscript.c)
+target_include_directories(ogm_simep_fuzz PUBLIC ${PROJECT_SOURCE_DIR}/hil)
+target_compile_options(ogm_simep_fuzz PRIVATE ${OGM_FUZZ_LIB_FLAGS})
+target_link_libraries(ogm_simep_fuzz PUBLIC ogm_protocol_fuzz m)
+ogm_add_fuzzer(fuzz_simep SOURCES fuzz_simep.c LIBS ogm_simep_fuzz)
