@@ -50,6 +50,9 @@ static const char serve_help[] =
         "  -H, --height N      sensor height (default 512)\n"
         "      --bits N        ADC bits 12, 14 or 16 (default 14)\n"
         "      --8bit          non-linear 8-bit camera response\n"
+        "      --backlash N    every axis lags N steps after a reversal\n"
+        "      --bounce US[:N] every home switch bounces N times (3) over "
+        "US\n"
         "  -r, --seed N        noise, texture and fault randomness "
         "(default 1)\n"
         "  -R, --realtime      rig time = wall clock (for manual use)\n"
@@ -81,6 +84,8 @@ static int cmd_serve(int argc, char **argv)
 	        {"height", required_argument, 0, 'H'},
 	        {"bits", required_argument, 0, 'b'},
 	        {"8bit", no_argument, 0, '8'},
+	        {"backlash", required_argument, 0, 'B'},
+	        {"bounce", required_argument, 0, 'O'},
 	        {"seed", required_argument, 0, 'r'},
 	        {"realtime", no_argument, 0, 'R'},
 	        {"vcd", required_argument, 0, 't'},
@@ -135,6 +140,20 @@ static int cmd_serve(int argc, char **argv)
 			break;
 		case '8':
 			eight = 1;
+			break;
+		case 'B':
+		case 'O':
+			if (simrig_plant_option(&o.rig.plant, c == 'B',
+			                        optarg)) {
+				fprintf(stderr,
+				        "ogm-sim serve: bad --%s '%s' (%s)\n",
+				        c == 'B' ? "backlash" : "bounce",
+				        optarg,
+				        c == 'B' ? "steps 0..1000"
+				                 : "US[:COUNT], 1..1000000 us, "
+				                   "1..100");
+				return 2;
+			}
 			break;
 		case 'r':
 			if (parse_int(optarg, 0, 0x7fffffffL, &v)) {

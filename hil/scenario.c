@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "ogm_err.h"
+#include "plant.h" // plant_motor_pos
 #include "scenario.h"
 #include "faultscript.h" // faultscript_parse_line: time syntax
 #include "simhost.h"
@@ -392,7 +393,7 @@ static int step_plant(struct ctx *c, char **tok, int n)
 		return fail(c, OGM_ERR_PARSE, "plant KEY [AXIS] OP VALUE");
 	const char *key = tok[1];
 	int per_axis = !strcmp(key, "pos") || !strcmp(key, "lost") ||
-	               !strcmp(key, "edges");
+	               !strcmp(key, "edges") || !strcmp(key, "motor_pos");
 	if (per_axis) {
 		if (n != 5 || tok[2][0] < '0' || tok[2][0] > '4' || tok[2][1])
 			return fail(c, OGM_ERR_PARSE,
@@ -408,7 +409,10 @@ static int step_plant(struct ctx *c, char **tok, int n)
 	if (per_axis)
 		v = !strcmp(key, "pos")    ? (long long)p.pos[axis]
 		    : !strcmp(key, "lost") ? (long long)p.lost[axis]
-		                           : (long long)p.step_edges[axis];
+		    : !strcmp(key, "motor_pos")
+		            ? (long long)plant_motor_pos(
+		                      simrig_get_plant(c->rig), axis)
+		            : (long long)p.step_edges[axis];
 	else if (!strcmp(key, "switches"))
 		v = p.switches;
 	else if (!strcmp(key, "estop"))
@@ -691,6 +695,8 @@ static const char scenario_help[] =
         "  -W, --size N        camera frame size N x N (default 64)\n"
         "  -r, --seed N        randomness seed (default 1)\n"
         "  -t, --vcd FILE      VCD trace of the (last) scenario\n"
+        "      --backlash N    every axis lags N steps after a reversal\n"
+        "      --bounce US[:N] every home switch bounces N times over US\n"
         "  -q, --quiet         no step log\n"
         "  -h, --help          this help\n";
 
@@ -701,6 +707,8 @@ int scenario_main(int argc, char **argv)
 	        {"size", required_argument, 0, 'W'},
 	        {"seed", required_argument, 0, 'r'},
 	        {"vcd", required_argument, 0, 't'},
+	        {"backlash", required_argument, 0, 'B'},
+	        {"bounce", required_argument, 0, 'O'},
 	        {"quiet", no_argument, 0, 'q'},
 	        {"help", no_argument, 0, 'h'},
 	        {0, 0, 0, 0}};
@@ -725,6 +733,16 @@ int scenario_main(int argc, char **argv)
 			break;
 		case 'q':
 			quiet = 1;
+			break;
+		case 'B':
+		case 'O':
+			if (simrig_plant_option(&o.plant, c == 'B', optarg)) {
+				fprintf(stderr,
+				        "ogm-sim scenario: bad --%s '%s'\n",
+				        c == 'B' ? "backlash" : "bounce",
+				        optarg);
+				return 2;
+			}
 			break;
 		case 'h':
 			fputs(scenario_help, stdout);

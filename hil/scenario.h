@@ -24,8 +24,11 @@
  *   linkstats KEY OP VALUE          the host link's counters (retransmits,
  *                                   timeouts, naks, event_gaps,
  *                                   crc_errors, discarded, rx_frames)
- *   plant KEY [AXIS] OP VALUE       assert the rig's ground truth (OP is
- *                                   == != < <= > >=)
+ *   plant KEY [AXIS] OP VALUE       assert the rig's ground truth: pos,
+ *                                   motor_pos, lost, edges (per axis),
+ *                                   switches, estop, resets, frames,
+ *                                   dropped, shutter_ppm, polarizer_mdeg
+ *                                   (OP is == != < <= > >=)
  *   heartbeat MS                    heartbeat period (0 off)
  *
  * F=V matches a message field by its ogm_msg.h name; V is an integer,

@@ -122,6 +122,36 @@ void simrig_axis_config(int axis, struct ogm_msg_config_axis *c)
 	c->home_backoff = (uint32_t)lround(spr / 360.0);
 }
 
+int simrig_plant_option(struct plant_params *p, int backlash, const char *arg)
+{
+	char *end;
+	unsigned long v = strtoul(arg, &end, 10), n = 3;
+	if (end == arg || arg[0] == '-')
+		return OGM_ERR_INVAL;
+	if (backlash) {
+		if (*end || v > 1000)
+			return OGM_ERR_INVAL;
+	} else {
+		if (*end == ':') {
+			const char *c = end + 1;
+			n = strtoul(c, &end, 10);
+			if (end == c || n < 1 || n > 100)
+				return OGM_ERR_INVAL;
+		}
+		if (*end || v < 1 || v > 1000000)
+			return OGM_ERR_INVAL;
+	}
+	for (int a = 0; a < PLANT_NAXES; a++) {
+		if (backlash) {
+			p->axis[a].backlash = (int32_t)v;
+		} else {
+			p->axis[a].bounce_us = (uint32_t)v;
+			p->axis[a].bounce_count = (uint32_t)n;
+		}
+	}
+	return OGM_OK;
+}
+
 void simrig_safety_config(struct ogm_msg_config_safety *c)
 {
 	memset(c, 0, sizeof(*c));

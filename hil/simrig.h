@@ -44,6 +44,11 @@ void simrig_opts_default(struct simrig_opts *o);
 void simrig_axis_config(int axis, struct ogm_msg_config_axis *c);
 void simrig_safety_config(struct ogm_msg_config_safety *c);
 
+/* Command-line plant options: backlash (steps, all axes) when backlash is
+ * 1, else switch bounce "US[:COUNT]" on every axis. OGM_OK or
+ * OGM_ERR_INVAL. */
+int simrig_plant_option(struct plant_params *p, int backlash, const char *arg);
+
 /* Powers the controller on at rig time 0. OGM_OK and *out, or an error
  * (OGM_ERR_NOT_FOUND sample, OGM_ERR_IO vcd, OGM_ERR_INVAL, NOMEM) with a
  * message in err. */

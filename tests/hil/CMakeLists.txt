@@ -77,3 +77,10 @@ add_test(NAME hil.cli_bad_faults COMMAND ogm-sim serve --link /tmp/x.l --socket 
 	 --faults ${CMAKE_CURRENT_SOURCE_DIR}/scenarios/bad/syntax.scn)
 set_tests_properties(hil.cli_bad_faults PROPERTIES
 	PASS_REGULAR_EXPRESSION "syntax.scn: line 2: unknown action 'config'")
+# Backlash (a plant option, not a fault): what the firmware does not see.
+add_test(NAME hil.scenario_backlash_homing
+	 COMMAND ogm-sim scenario -q --backlash 20
+		 ${CMAKE_CURRENT_SOURCE_DIR}/scenarios/backlash/homing.scn)
+add_test(NAME hil.scenario_bounce_option
+	 COMMAND ogm-sim scenario -q --bounce 2000:4
+		 ${CMAKE_CURRENT_SOURCE_DIR}/scenarios/home_move.scn)
