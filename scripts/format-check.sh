@@ -3,13 +3,13 @@
 # Fix with: git ls-files '*.[ch]' '*.cpp' '*.hpp' | xargs clang-format -i
 set -euo pipefail
 cd "$(dirname "$0")/.."
-files=$(git ls-files '*.c' '*.h' '*.cpp' '*.hpp')
-[ -n "$files" ] || { echo "format: no sources"; exit 1; }
-bad=0
-for f in $files; do
-	if ! clang-format --dry-run --Werror "$f" >/dev/null 2>&1; then
-		echo "format: $f is not clang-formatted"; bad=1
-	fi
-done
-[ $bad = 0 ] && echo "format: $(echo "$files" | wc -l) files clean"
-exit $bad
+mapfile -t files < <(git ls-files '*.c' '*.h' '*.cpp' '*.hpp')
+[ ${#files[@]} -gt 0 ] || { echo "format: no sources"; exit 1; }
+# One clang-format run over all files; it names every offending line.
+if ! out=$(clang-format --dry-run --Werror "${files[@]}" 2>&1); then
+	echo "$out" | grep -E '^[^ ].*: (error|warning):' | cut -d: -f1 | sort -u |
+		sed 's/^/format: not clang-formatted: /'
+	echo "$out" | head -40
+	exit 1
+fi
+echo "format: ${#files[@]} files clean"
