@@ -314,7 +314,9 @@ static int fig67(struct actx *c, const char *tmp)
 		const struct ogm_direction *dir = ogm_dataset_at(c->ds, d);
 		double dp = fabs(wrap360(dir->phi_deg) -
 		                 wrap360(c->o->fig_phi_deg));
-		if (dp < 1e-6 || fabs(dp - 360) < 1e-6 || dir->theta_deg == 0) {
+		/* the pole too only at this azimuth: the paper's grid
+		 * measures it at every one */
+		if (dp < 1e-6 || fabs(dp - 360) < 1e-6) {
 			pts[m].d = d;
 			pts[m++].theta = dir->theta_deg;
 		}

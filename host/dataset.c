@@ -97,16 +97,28 @@ static double wrap360(double phi)
 	return p < 0 ? p + 360.0 : p;
 }
 
+/* A direction's identity: the angles in micro-degrees, phi modulo 360.
+ * At the pole every azimuth gives the same light direction, but not the
+ * same measurement: the light arm (and its polarizer) is turned, and the
+ * paper's 648-direction grid has all eight. So (theta, phi) pairs are
+ * keys as they are. Integer keys make the duplicate check a sort. */
+struct dir_key {
+	long long t, p;
+	int row;
+};
+
+static void dir_key(double theta, double phi, struct dir_key *k)
+{
+	k->t = llround(theta * 1e6);
+	k->p = llround(wrap360(phi) * 1e6) % 360000000LL;
+}
+
 static int same_dir(double t1, double p1, double t2, double p2)
 {
-	double dp = fabs(wrap360(p1) - wrap360(p2));
-	if (dp > 180)
-		dp = 360 - dp;
-	/* At the pole every azimuth gives the same light direction, but not
-	 * the same measurement: the light arm (and its polarizer) is turned,
-	 * and the paper's 648-direction grid has all eight. So (theta, phi)
-	 * pairs are keys as they are. */
-	return fabs(t1 - t2) < 1e-6 && dp < 1e-6;
+	struct dir_key a, b;
+	dir_key(t1, p1, &a);
+	dir_key(t2, p2, &b);
+	return a.t == b.t && a.p == b.p;
 }
 
 int ogm_dataset_find(const struct ogm_dataset *ds, double theta_deg,
@@ -278,6 +290,89 @@ static int add_row(struct ogm_dataset *ds, double t, double p, const char *file,
 	return OGM_OK;
 }
 
+static int cmp_key(const void *a, const void *b)
+{
+	const struct dir_key *x = a, *y = b;
+	if (x->t != y->t)
+		return x->t < y->t ? -1 : 1;
+	if (x->p != y->p)
+		return x->p < y->p ? -1 : 1;
+	return x->row - y->row;
+}
+
+static int cmp_base(const void *a, const void *b, void *arg)
+{
+	const struct ogm_dataset *ds = arg;
+	int x = *(const int *)a, y = *(const int *)b;
+	int c = strcmp(ds->rows[x].base, ds->rows[y].base);
+	return c ? c : x - y;
+}
+
+/* Duplicate directions and base names, in O(N log N): both lists are
+ * sorted, equal neighbours are duplicates; the error names the earliest
+ * line that repeats an earlier one, as a reader going down the file would
+ * find it. */
+static int check_duplicates(const struct ogm_dataset *ds, const char *name)
+{
+	struct dir_key *k = malloc((size_t)ds->n * sizeof(*k));
+	int *ix = malloc((size_t)ds->n * sizeof(*ix));
+	int bad_line = 0, first = -1, again = -1, kind = 0;
+
+	if (!k || !ix) {
+		free(k);
+		free(ix);
+		return fail(OGM_ERR_NOMEM, "out of memory");
+	}
+	for (int i = 0; i < ds->n; i++) {
+		dir_key(ds->rows[i].theta_deg, ds->rows[i].phi_deg, &k[i]);
+		k[i].row = i;
+		ix[i] = i;
+	}
+	qsort(k, (size_t)ds->n, sizeof(*k), cmp_key);
+	for (int i = 1; i < ds->n; i++)
+		if (k[i].t == k[i - 1].t && k[i].p == k[i - 1].p) {
+			/* k[i - 1] is the earliest row of this group */
+			int j = i - 1;
+			while (j > 0 && k[j - 1].t == k[i].t &&
+			       k[j - 1].p == k[i].p)
+				j--;
+			if (!bad_line || ds->rows[k[i].row].line < bad_line) {
+				bad_line = ds->rows[k[i].row].line;
+				first = k[j].row;
+				again = k[i].row;
+				kind = 1;
+			}
+		}
+	qsort_r(ix, (size_t)ds->n, sizeof(*ix), cmp_base, (void *)ds);
+	for (int i = 1; i < ds->n; i++)
+		if (!strcmp(ds->rows[ix[i]].base, ds->rows[ix[i - 1]].base)) {
+			int j = i - 1;
+			while (j > 0 && !strcmp(ds->rows[ix[j - 1]].base,
+			                        ds->rows[ix[i]].base))
+				j--;
+			/* at the same line a repeated name is reported first */
+			if (!bad_line || ds->rows[ix[i]].line <= bad_line) {
+				bad_line = ds->rows[ix[i]].line;
+				first = ix[j];
+				again = ix[i];
+				kind = 2;
+			}
+		}
+	free(k);
+	free(ix);
+	if (kind == 2)
+		return fail(OGM_ERR_PARSE,
+		            "%s:%d: file name \"%s\" already used at line %d",
+		            name, bad_line, ds->rows[again].base,
+		            ds->rows[first].line);
+	if (kind == 1)
+		return fail(OGM_ERR_PARSE,
+		            "%s:%d: direction (%g, %g) already at line %d",
+		            name, bad_line, ds->rows[again].theta_deg,
+		            ds->rows[again].phi_deg, ds->rows[first].line);
+	return OGM_OK;
+}
+
 int ogm_dataset_parse_csv(const char *buf, size_t len, const char *dir,
                           struct ogm_dataset **out)
 {
@@ -367,28 +462,6 @@ int ogm_dataset_parse_csv(const char *buf, size_t len, const char *dir,
 			           name, line, fields[2]);
 			break;
 		}
-		{
-			const char *b = strrchr(fields[2], '/');
-			b = b ? b + 1 : fields[2];
-			int k = ogm_dataset_find_base(ds, b);
-			if (k >= 0) {
-				err = fail(
-				        OGM_ERR_PARSE,
-				        "%s:%d: file name \"%s\" already used "
-				        "at line %d",
-				        name, line, b, ds->rows[k].line);
-				break;
-			}
-			k = ogm_dataset_find(ds, t, p);
-			if (k >= 0) {
-				err = fail(
-				        OGM_ERR_PARSE,
-				        "%s:%d: direction (%g, %g) already at "
-				        "line %d",
-				        name, line, t, p, ds->rows[k].line);
-				break;
-			}
-		}
 		if (ds->n >= OGM_DATASET_MAX_DIRECTIONS) {
 			err = fail(OGM_ERR_PARSE, "%s:%d: more than %d rows",
 			           name, line, OGM_DATASET_MAX_DIRECTIONS);
@@ -403,6 +476,8 @@ int ogm_dataset_parse_csv(const char *buf, size_t len, const char *dir,
 	else if (!err && ds->n == 0)
 		err = fail(OGM_ERR_PARSE,
 		           "%s:%d: no directions after the header", name, line);
+	if (!err)
+		err = check_duplicates(ds, name);
 	if (err) {
 		ogm_dataset_free(ds);
 		return err;

@@ -170,11 +170,40 @@ static void test_dirs(void)
 	CHECK(system(cmd) == 0);
 }
 
+/* A 1-degree hemisphere grid (32760 rows) parses, and a repeat at its
+ * end is found with both line numbers (the check is a sort, not N^2). */
+static void test_big(void)
+{
+	size_t cap = 40u << 20, len = 0;
+	char *b = malloc(cap);
+	struct ogm_dataset *ds = NULL;
+
+	len += (size_t)snprintf(b + len, cap - len, HDR);
+	for (int t = 0; t <= 90; t++)
+		for (int p = 0; p < 360; p++)
+			len += (size_t)snprintf(b + len, cap - len,
+			                        "%d,%d,t%03d_p%03d.exr\n", t, p,
+			                        t, p);
+	CHECK_EQ(ogm_dataset_parse_csv(b, len, "", &ds), OGM_OK);
+	CHECK(ds && ogm_dataset_count(ds) == 91 * 360);
+	CHECK(ds && ogm_dataset_find(ds, 45, 359) == 45 * 360 + 359);
+	ogm_dataset_free(ds);
+	ds = NULL;
+	/* line 2 + 5*360 + 7 holds (5, 7); -353 is 7 modulo 360; the repeat
+	 * is line 1 + 91*360 + 1 */
+	len += (size_t)snprintf(b + len, cap - len, "5,-353,again.exr\n");
+	CHECK_EQ(ogm_dataset_parse_csv(b, len, "", &ds), OGM_ERR_PARSE);
+	CHECK(strstr(ogm_dataset_errmsg(), ":32762: direction (5, -353) "
+	                                   "already at line 1809") != NULL);
+	free(b);
+}
+
 int main(void)
 {
 	test_good();
 	test_bad();
 	test_dirs();
+	test_big();
 	printf("test_dataset: %s (%d failures)\n", failures ? "FAIL" : "ok",
 	       failures);
 	return failures ? 1 : 0;

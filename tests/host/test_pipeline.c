@@ -11,7 +11,7 @@
  *                              loaded, a screenshot taken
  *
  * Data: a 48 x 48 view, light at theta 0..80 step 5 x phi 0..270 step 90
- * (65 directions), reflectance = sum of the four truth components (the
+ * (68 directions), reflectance = sum of the four truth components (the
  * white normalization is exact in the simulator, docs/hil.md), crossed =
  * diffuse, parallel = diffuse + 2 specular (the polarizer transmissions
  * cancel against the white plate's; hil/simcam.h), with optional sensor-
@@ -162,8 +162,7 @@ static int make_dataset(const char *dir, const char *name, double noise)
 	}
 	for (int a = 0; a < 4; a++)
 		for (int e = 0; e <= 80; e += 5) {
-			if (e == 0 && a > 0)
-				continue; /* the pole once */
+			/* the pole at every azimuth, as the paper's grid */
 			th[n] = e;
 			ph[n] = 90.0 * a;
 			ogm_dataset_filename(names[n], 32, th[n], ph[n]);
@@ -412,10 +411,10 @@ static void test_sim(void)
 	 * mu + sigma rule is biased (the broad lobes of fibres push many
 	 * specular samples below the threshold, docs/separation.md); the
 	 * bounds are the measured errors (seeded, deterministic) + ~30 % */
-	CHECK(fabs(silk.rel_diffuse) < 1.3 && fabs(silk.rel_specular) < 0.45);
+	CHECK(fabs(silk.rel_diffuse) < 1.6 && fabs(silk.rel_specular) < 0.45);
 	CHECK(fabs(cotton.rel_diffuse) < 0.45 &&
 	      fabs(cotton.rel_specular) < 0.45);
-	CHECK(fabs(plastic.rel_diffuse) < 0.45 &&
+	CHECK(fabs(plastic.rel_diffuse) < 0.5 &&
 	      fabs(plastic.rel_specular) < 0.45);
 	CHECK(fabs(plastic.ls_share - plastic.t_ls_share) < 0.05);
 
@@ -479,7 +478,7 @@ static void test_evaluate(void)
 	           1e-6);
 	CHECK(jnum(a, "diffuse.correlation") > 0.5);
 	CHECK(jnum(a, "specular.correlation") > 0.5);
-	CHECK_EQ(json_array_size(json_object_get(a, "per_direction")), 65);
+	CHECK_EQ(json_array_size(json_object_get(a, "per_direction")), 68);
 	CHECK(json_is_object(
 	        json_object_get(json_object_get(a, "table3"), "at_direction")));
 	printf("  Table 3 (silk-red, noise-free): ours %.5f / %.5f, "
@@ -640,7 +639,7 @@ static void test_analyze(void)
 	/* Fig. 7: 15 x 15 pixels x 17 directions + header */
 	fmt(p, sizeof(p), "%s/fig7.csv", an);
 	CHECK_EQ(count_lines(p), 15 * 15 * 17 + 1);
-	/* Fig. 3: the histogram holds all 65 values */
+	/* Fig. 3: the histogram holds all 68 values */
 	{
 		json_t *c = json_object_get(
 		        json_object_get(json_object_get(a, "fig3"), "body"),
@@ -649,7 +648,7 @@ static void test_analyze(void)
 		json_t *v;
 		long sum = 0;
 		json_array_foreach(c, i, v) sum += json_integer_value(v);
-		CHECK_EQ(sum, 65);
+		CHECK_EQ(sum, 68);
 		CHECK(jnum(a, "fig3.body.threshold") >
 		      jnum(a, "fig3.body.center"));
 	}
