@@ -44,6 +44,10 @@ static const char serve_help[] =
         "control)\n"
         "  -p, --pty           also offer the link on a pseudo-terminal "
         "(path printed)\n"
+        "      --usb-gadget UDC  also present the link as the controller's "
+        "USB device\n"
+        "                      (configfs + FunctionFS; root; e.g. "
+        "dummy_udc.0)\n"
         "  -S, --sample NAME   sample in front of the camera (default "
         "white)\n"
         "  -W, --width N       sensor width  (default 512)\n"
@@ -79,6 +83,7 @@ static int cmd_serve(int argc, char **argv)
 	        {"link", required_argument, 0, 'l'},
 	        {"socket", required_argument, 0, 's'},
 	        {"pty", no_argument, 0, 'p'},
+	        {"usb-gadget", required_argument, 0, 'U'},
 	        {"sample", required_argument, 0, 'S'},
 	        {"width", required_argument, 0, 'W'},
 	        {"height", required_argument, 0, 'H'},
@@ -110,6 +115,9 @@ static int cmd_serve(int argc, char **argv)
 			break;
 		case 'p':
 			o.pty = 1;
+			break;
+		case 'U':
+			o.usb_udc = optarg;
 			break;
 		case 'S':
 			o.rig.sample = optarg;

@@ -22,6 +22,7 @@
 
 #include "ogm_err.h"
 #include "serve.h"
+#include "usb_gadget.h" // the link as a real USB device
 
 static volatile sig_atomic_t stop_flag;
 
@@ -34,11 +35,13 @@ static void on_signal(int sig)
 struct server {
 	const struct serve_opts *o;
 	struct simrig *rig;
-	int link_l, ep_l; /* listening sockets */
-	int link_c, ep_c; /* clients, -1 none */
-	int pty_m, pty_s; /* pty master and our slave handle, -1 none */
-	unsigned epoch;   /* simrig link epoch seen */
-	uint8_t *in;      /* endpoint input (one message at most) */
+	int link_l, ep_l;       /* listening sockets */
+	int link_c, ep_c;       /* clients, -1 none */
+	int pty_m, pty_s;       /* pty master and our slave handle, -1 none */
+	struct usb_gadget *usb; /* --usb-gadget, or NULL */
+	int usb_fd;             /* its stream socket, -1 none */
+	unsigned epoch;         /* simrig link epoch seen */
+	uint8_t *in;            /* endpoint input (one message at most) */
 	size_t in_len, in_cap;
 	struct simrig_buf ep_out;
 	int waiting;         /* a WAIT is pending */
@@ -141,6 +144,12 @@ static void flush_link(struct server *s)
 		ssize_t k = write(s->pty_m, b->data, b->len);
 		(void)k;
 	}
+	if (s->usb_fd >= 0) {
+		/* like a cable: what does not fit now is lost, the protocol's
+		 * retransmission recovers */
+		ssize_t k = send(s->usb_fd, b->data, b->len, MSG_DONTWAIT);
+		(void)k;
+	}
 	if (s->link_c < 0) {
 		b->len = 0;
 		return;
@@ -170,6 +179,10 @@ static void read_link(struct server *s, int fd)
 			return;
 		if (fd == s->link_c) /* EOF or error: the host left */
 			close_fd(&s->link_c);
+		if (fd == s->usb_fd) {
+			fprintf(stderr, "ogm-sim: USB gadget link closed\n");
+			s->usb_fd = -1;
+		}
 		return;
 	}
 }
@@ -237,6 +250,8 @@ static void dispatch(struct server *s, uint32_t type, const uint8_t *p,
 			read_link(s, s->link_c);
 		if (s->pty_m >= 0)
 			read_link(s, s->pty_m);
+		if (s->usb_fd >= 0)
+			read_link(s, s->usb_fd);
 		s->waiting = 1;
 		s->until_us = until;
 		/* controller bytes the host got before this WAIT are news it
@@ -352,8 +367,8 @@ static int loop(struct server *s)
 		if (s->ep_c >= 0 && flush(s->ep_c, &s->ep_out) < 0)
 			drop_endpoint(s);
 
-		struct pollfd pf[5];
-		int n = 0, il = -1, ie = -1, ic = -1, iq = -1, ip = -1;
+		struct pollfd pf[6];
+		int n = 0, il = -1, ie = -1, ic = -1, iq = -1, ip = -1, iu = -1;
 		/* A second client waits in the listen backlog until the
 		 * first has left (so a quick reconnect is never refused);
 		 * during a link drop the link listener accepts and closes. */
@@ -376,6 +391,8 @@ static int loop(struct server *s)
 			        0};
 		if (s->pty_m >= 0)
 			pf[ip = n++] = (struct pollfd){s->pty_m, POLLIN, 0};
+		if (s->usb_fd >= 0)
+			pf[iu = n++] = (struct pollfd){s->usb_fd, POLLIN, 0};
 		int t = poll_timeout_ms(s);
 		if (s->waiting && simrig_link_out(s->rig)->len)
 			t = -1; /* blocked on the host reading its link */
@@ -394,6 +411,9 @@ static int loop(struct server *s)
 			read_link(s, pf[ic].fd);
 		if (ip >= 0 && pf[ip].revents & POLLIN)
 			read_link(s, s->pty_m);
+		if (iu >= 0 && s->usb_fd >= 0 &&
+		    pf[iu].revents & (POLLIN | POLLHUP | POLLERR))
+			read_link(s, s->usb_fd);
 		if (iq >= 0 && s->ep_c >= 0 &&
 		    pf[iq].revents & (POLLIN | POLLHUP | POLLERR) &&
 		    read_endpoint(s) < 0)
@@ -410,7 +430,8 @@ int serve_run(const struct serve_opts *o)
 	                   .link_c = -1,
 	                   .ep_c = -1,
 	                   .pty_m = -1,
-	                   .pty_s = -1};
+	                   .pty_s = -1,
+	                   .usb_fd = -1};
 	char err[300];
 	int rc = 1;
 	if (!o->link_path || !o->socket_path) {
@@ -443,7 +464,19 @@ int serve_run(const struct serve_opts *o)
 		perror("ogm-sim: pty");
 		goto out;
 	}
-	if (o->pty && !o->rig.realtime)
+	if (o->usb_udc) {
+		if (usb_gadget_new(&s.usb, "ogm-sim", o->usb_udc, "SIM0001")) {
+			fprintf(stderr,
+			        "ogm-sim: USB gadget on %s failed (needs "
+			        "root, configfs and usb_f_fs)\n",
+			        o->usb_udc);
+			goto out;
+		}
+		s.usb_fd = usb_gadget_fd(s.usb);
+		fprintf(stderr, "ogm-sim: link also as USB device on %s\n",
+		        o->usb_udc);
+	}
+	if ((o->pty || o->usb_udc) && !o->rig.realtime)
 		fprintf(stderr, "ogm-sim: note: without --realtime the rig's "
 		                "clock only moves on endpoint WAITs\n");
 	fprintf(stderr, "ogm-sim: serving link %s, endpoint %s%s\n",
@@ -459,6 +492,7 @@ out:
 	close_fd(&s.ep_c);
 	close_fd(&s.pty_m);
 	close_fd(&s.pty_s);
+	usb_gadget_free(s.usb); /* owns usb_fd */
 	if (s.link_l >= 0) {
 		close(s.link_l);
 		unlink(o->link_path);

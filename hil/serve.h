@@ -14,6 +14,7 @@ struct serve_opts {
 	const char *link_path;   /* --link */
 	const char *socket_path; /* --socket */
 	int pty;                 /* --pty: also offer the link on a pty */
+	const char *usb_udc;     /* --usb-gadget UDC: also as a USB device */
 	const char *faults;      /* --faults FILE, or NULL */
 	int verbose;             /* -v count */
 	struct simrig_opts rig;  /* realtime, seed, sample, vcd, sizes */
