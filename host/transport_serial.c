@@ -81,9 +81,10 @@ ssize_t transport_fd_write(struct transport *t, const uint8_t *buf, size_t len)
 			continue;
 		if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) {
 			/* The peer is not draining: wait a little (wall
-			 * time; this is kernel buffering, not rig time). */
+			 * time; this is kernel buffering, not rig time),
+			 * then give the frame up: the link layer resends. */
 			struct pollfd p = {.fd = t->fd, .events = POLLOUT};
-			if (poll(&p, 1, 1000) == 0)
+			if (poll(&p, 1, 20) == 0)
 				return OGM_ERR_TIMEOUT;
 			continue;
 		}

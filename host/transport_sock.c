@@ -62,8 +62,8 @@ static ssize_t sock_write(struct transport *t, const uint8_t *buf, size_t len)
 			continue;
 		if (n < 0 && errno == EAGAIN) {
 			struct pollfd p = {.fd = t->fd, .events = POLLOUT};
-			if (poll(&p, 1, 1000) == 0)
-				return OGM_ERR_TIMEOUT;
+			if (poll(&p, 1, 20) == 0)
+				return OGM_ERR_TIMEOUT; /* frame lost: resent */
 			continue;
 		}
 		if (n < 0 && (errno == EPIPE || errno == ECONNRESET))

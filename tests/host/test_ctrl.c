@@ -5,7 +5,9 @@
  *
  *   test_ctrl OGM_SIM_BINARY
  */
+#include <fcntl.h>
 #include <math.h>
+#include <termios.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -77,6 +79,7 @@ struct fake {
 	struct ogm_link_ctrl link;
 	int fd;
 	int proto, hash_delta;
+	int seen_status; /* a get_status arrived */
 };
 
 static void fake_write(void *ctx, const uint8_t *b, size_t n)
@@ -105,6 +108,14 @@ static void fake_deliver(void *ctx, const uint8_t *p, size_t n)
 		strcpy(r.u.identify_reply.fw_version, "fake-9.9");
 		len = ogm_msg_encode(&r, buf, sizeof buf);
 		ogm_link_ctrl_send(&f->link, buf, (size_t)len);
+	}
+	if (m.id == OGM_MSG_ID_get_status && f->seen_status++ == 0) {
+		/* the first (ctrl_open's) gets a status; the second none */
+		r.id = OGM_MSG_ID_status;
+		r.u.status.state = OGM_STATE_HOMING_REQUIRED;
+		len = ogm_msg_encode(&r, buf, sizeof buf);
+		ogm_link_ctrl_send(&f->link, buf, (size_t)len);
+		memset(&r, 0, sizeof r);
 	}
 	memset(&r, 0, sizeof r);
 	r.id = OGM_MSG_ID_result;
@@ -198,6 +209,72 @@ static void test_identify_mismatch(void)
 	end_log();
 	CHECK_EQ(err, OGM_ERR_NODEV);
 	CHECK_EQ(ctrl_open("bogus:x", &r, clk, &c), OGM_ERR_INVAL);
+	clock_free(clk);
+}
+
+/* The serial transport on a real tty: a pty whose master side is a fake
+ * controller that speaks our dictionary. Then the master closes: an
+ * unplug, seen as a disconnect. */
+static void test_serial_pty(void)
+{
+	int master = posix_openpt(O_RDWR | O_NOCTTY);
+	char spec[128];
+	struct rig r;
+	struct clock *clk = clock_new_real();
+	struct ctrl *c = NULL;
+	struct ogm_msg_status st;
+	pid_t pid;
+	int err, status;
+
+	if (master < 0 || grantpt(master) || unlockpt(master)) {
+		printf("no pty here: serial test skipped\n");
+		clock_free(clk);
+		return;
+	}
+	snprintf(spec, sizeof spec, "serial:%s", ptsname(master));
+	pid = fork();
+	if (pid == 0) {
+		struct fake f = {.proto = OGM_PROTO_VERSION, .fd = master};
+		uint8_t buf[256];
+		ssize_t n;
+		struct termios tio;
+		tcgetattr(master, &tio);
+		cfmakeraw(&tio);
+		tcsetattr(master, TCSANOW, &tio);
+		ogm_link_ctrl_init(&f.link, fake_write, &f);
+		/* Serve until the host sends get_status, then hang up. */
+		while ((n = read(master, buf, sizeof buf)) > 0) {
+			ogm_link_ctrl_rx(&f.link, buf, (size_t)n, fake_deliver,
+			                 &f);
+			if (f.seen_status == 2) /* ctrl_open's, then ours */
+				break;
+		}
+		usleep(100000);
+		_exit(0);
+	}
+	rig_defaults(&r);
+	capture_log();
+	err = ctrl_open(spec, &r, clk, &c);
+	end_log();
+	CHECK_EQ(err, OGM_OK);
+	close(master); /* the child's copy is the controller's end */
+	if (!err) {
+		CHECK(!strcmp(ctrl_get_info(c)->fw_version, "fake-9.9"));
+		CHECK(strstr(ctrl_describe(c), "serial /dev/pts/") != NULL);
+		/* The fake answers get_status with a result only, then
+		 * closes: the query fails, and the tty reports the hangup. */
+		err = ctrl_status(c, &st);
+		CHECK(err == OGM_ERR_DISCONNECTED || err == OGM_ERR_TIMEOUT);
+		waitpid(pid, &status, 0);
+		capture_log();
+		err = ctrl_status(c, &st);
+		end_log();
+		CHECK_EQ(err, OGM_ERR_DISCONNECTED);
+	} else {
+		kill(pid, SIGTERM);
+		waitpid(pid, &status, 0);
+	}
+	ctrl_free(c);
 	clock_free(clk);
 }
 
@@ -372,6 +449,7 @@ int main(int argc, char **argv)
 	signal(SIGPIPE, SIG_IGN);
 	log_set_level(LOG_INFO);
 	test_identify_mismatch();
+	test_serial_pty();
 	test_sim(argv[1]);
 	unlink(logpath);
 	printf("%s: %d failures\n", failures ? "FAIL" : "ok", failures);
