@@ -30,7 +30,10 @@ static int serial_open(struct transport *t)
 		cfsetispeed(&tio, B115200);
 		cfsetospeed(&tio, B115200);
 		tio.c_cflag |= CLOCAL | CREAD;
-		tio.c_cc[VMIN] = 0;
+		/* VMIN 1: with O_NONBLOCK an empty read is EAGAIN, so a
+		 * read of 0 bytes really is a hangup (VMIN 0 would return
+		 * 0 whenever there is no data). */
+		tio.c_cc[VMIN] = 1;
 		tio.c_cc[VTIME] = 0;
 		if (tcsetattr(fd, TCSANOW, &tio) != 0) {
 			close(fd);

@@ -238,6 +238,10 @@ static void test_serial_pty(void)
 		uint8_t buf[256];
 		ssize_t n;
 		struct termios tio;
+		/* Hold the slave open too: reading a master whose slave was
+		 * never opened fails with EIO (a race with the host). */
+		int keep = open(ptsname(master), O_RDWR | O_NOCTTY);
+		(void)keep;
 		tcgetattr(master, &tio);
 		cfmakeraw(&tio);
 		tcsetattr(master, TCSANOW, &tio);
