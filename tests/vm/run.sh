@@ -54,7 +54,13 @@ mount -t 9p -o trans=virtio,version=9p2000.L,ro hostroot /mnt/host || echo "vm-i
 mount -t 9p -o trans=virtio,version=9p2000.L out /mnt/out || echo "vm-init: no results share"
 h=/mnt/host
 mount --bind /dev \$h/dev; mount --bind /proc \$h/proc; mount --bind /sys \$h/sys
+# A writable /tmp for the tests; a checkout or build under the host's /tmp
+# (CI clones may live there) is bound back into it so the guest sees it.
+mkdir -p /mnt/hosttmp; mount --bind \$h/tmp /mnt/hosttmp
 mount -t tmpfs tmp \$h/tmp; mount -t tmpfs run \$h/run
+for d in "$repo" "$build"; do
+	case "\$d" in /tmp/*) mkdir -p "\$h\$d"; mount --bind "/mnt/hosttmp\${d#/tmp}" "\$h\$d" ;; esac
+done
 mkdir -p \$h/tmp/out; mount --bind /mnt/out \$h/tmp/out
 echo "vm-init: running guest.sh"
 chroot \$h /bin/bash "$repo/tests/vm/guest.sh" "$repo" "$build" "$kroot" >/mnt/out/log 2>&1
