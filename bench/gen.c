@@ -5,10 +5,9 @@
  * Writes an import-format directory (docs/formats.md): DIR/directions.csv
  * and one RGB float EXR (ZIP, the project's writer) per light direction
  * phi = j * 360 / PHI_COUNT (j < PHI_COUNT) x theta = 0, THETA_STEP, ...
- * <= 80 deg for j = 0 and one step further (THETA_STEP ... <= 80 +
- * THETA_STEP) for j > 0, named t%03d_p%03d.exr: theta = 0 is a single
- * direction whatever phi (the import format rejects it twice), so every
- * azimuth has the same number of directions, 81 at a 1-degree step. Each holds the white-normalized reflectance factor of
+ * <= 80 deg, named t%03d_p%03d.exr: the paper's grid at THETA_STEP 1,
+ * PHI_COUNT 8 (648 directions, the pole once per azimuth as the rig
+ * measures it). Each holds the white-normalized reflectance factor of
  * SAMPLE (default silk-red; texture SEED, default 1) as the simulator's
  * camera model defines it: the sum of the four components of
  * sample_eval() at that geometry (camera at the rig's 15, 0) — which is
@@ -106,9 +105,8 @@ int main(int argc, char **argv)
 	}
 	for (int pj = 0; pj < phin; pj++)
 		for (int ti = 0; ti < nth; ti++, n++) {
-			struct sample_geometry g = {(ti + (pj > 0)) * tstep,
-			                            pj * 360.0 / phin, 15, 0,
-			                            0};
+			struct sample_geometry g = {
+			        ti * tstep, pj * 360.0 / phin, 15, 0, 0};
 			struct ogm_exr *img = ogm_exr_new_rgb(size, size);
 			char path[4096];
 			size_t np = (size_t)size * size;

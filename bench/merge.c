@@ -3,7 +3,7 @@
  *   bench_merge SIZE THETA_STEP PHI_COUNT RUNS [SAMPLE]
  *
  * For each light direction of the grid (bench_gen's: PHI_COUNT azimuths x
- * theta from 0, or one THETA_STEP for the azimuths after the first) the simulator's camera model renders
+ * theta 0..80 step THETA_STEP) the simulator's camera model renders
  * SAMPLE (default silk-red) at the rig's default optics (simcam_render:
  * the true photo-electron rate per pixel and channel), and its sensor
  * model (14-bit, the ogm-sim camera's default) exposes the paper's
@@ -150,7 +150,7 @@ int main(int argc, char **argv)
 		for (int ti = 0; ti < nth; ti++, nb++) {
 			struct simcam_scene sc;
 			simcam_scene_default(&sc);
-			sc.theta_i_deg = (ti + (pj > 0)) * tstep;
+			sc.theta_i_deg = ti * tstep;
 			sc.phi_i_deg = pj * 360.0 / phin;
 			if (simcam_render(s, &opt, &sc, size, size, rate))
 				return 1;
