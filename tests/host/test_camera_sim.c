@@ -38,19 +38,7 @@
 #include "response.h"
 #include "rig.h"
 #include "simlink.h"
-
-static int failures;
-
-#define CHECK(cond, ...)                                                       \
-	do {                                                                   \
-		if (!(cond)) {                                                 \
-			fprintf(stderr, "FAIL %s:%d: %s: ", __FILE__,          \
-			        __LINE__, #cond);                              \
-			fprintf(stderr, __VA_ARGS__);                          \
-			fputc('\n', stderr);                                   \
-			failures++;                                            \
-		}                                                              \
-	} while (0)
+#include "../check.h"
 
 struct env {
 	struct simlink *sl;
@@ -418,15 +406,16 @@ static void run_response(struct env *e)
 
 int main(int argc, char **argv)
 {
-	char dir[] = "/tmp/ogm-test-camsim-XXXXXX", link[128], ep[128],
-	     spec[140];
+	char dir[64], link[128], ep[128], spec[140];
 	struct camera_open_opts co = {0};
 	struct env e = {0};
 	pid_t pid;
 	int status, err;
 
-	if (argc < 2 || argc > 3 || !mkdtemp(dir))
+	if (argc < 2 || argc > 3)
 		return 2;
+	if (check_tmpdir(dir, sizeof(dir), "ogm-test-camsim"))
+		return check_report();
 	snprintf(link, sizeof(link), "%s/link", dir);
 	snprintf(ep, sizeof(ep), "%s/ep", dir);
 	pid = fork();
@@ -475,10 +464,6 @@ int main(int argc, char **argv)
 	simlink_free(e.sl);
 	kill(pid, SIGTERM);
 	waitpid(pid, &status, 0);
-	unlink(link);
-	unlink(ep);
-	rmdir(dir);
-	if (failures)
-		fprintf(stderr, "%d failures\n", failures);
-	return failures ? 1 : 0;
+	check_rmtree(dir);
+	return check_report();
 }

@@ -12,19 +12,7 @@
 #include "camera_libcamera.h" // camera_lc_version
 #include "camera_v4l2.h"
 #include "ogm_err.h"
-
-static int failures;
-
-#define CHECK(cond, ...)                                                       \
-	do {                                                                   \
-		if (!(cond)) {                                                 \
-			fprintf(stderr, "FAIL %s:%d: %s: ", __FILE__,          \
-			        __LINE__, #cond);                              \
-			fprintf(stderr, __VA_ARGS__);                          \
-			fputc('\n', stderr);                                   \
-			failures++;                                            \
-		}                                                              \
-	} while (0)
+#include "../check.h"
 
 static void put16(uint8_t *p, unsigned v)
 {
@@ -343,7 +331,5 @@ int main(void)
 	test_policy();
 	test_rules();
 	test_dispatch();
-	if (failures)
-		fprintf(stderr, "%d failures\n", failures);
-	return failures ? 1 : 0;
+	return check_report();
 }

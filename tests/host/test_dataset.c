@@ -7,28 +7,8 @@
 #include "dataset.h"
 #include "ogm_err.h"
 
-static int failures;
-
-#define CHECK(cond)                                                            \
-	do {                                                                   \
-		if (!(cond)) {                                                 \
-			fprintf(stderr, "%s:%d: CHECK(%s) failed (%s)\n",      \
-			        __FILE__, __LINE__, #cond,                     \
-			        ogm_dataset_errmsg());                         \
-			failures++;                                            \
-		}                                                              \
-	} while (0)
-#define CHECK_EQ(a, b)                                                         \
-	do {                                                                   \
-		long long a_ = (long long)(a), b_ = (long long)(b);            \
-		if (a_ != b_) {                                                \
-			fprintf(stderr,                                        \
-			        "%s:%d: %s = %lld, expected %lld (%s)\n",      \
-			        __FILE__, __LINE__, #a, a_, b_,                \
-			        ogm_dataset_errmsg());                         \
-			failures++;                                            \
-		}                                                              \
-	} while (0)
+#define CHECK_DETAIL ogm_dataset_errmsg()
+#include "../check.h"
 
 #define HDR "theta_deg,phi_deg,file\n"
 
@@ -53,7 +33,7 @@ static void bad_at(const char *text, int line, const char *what)
 	    (what && !strstr(ogm_dataset_errmsg(), what))) {
 		fprintf(stderr, "expected '%s' ... '%s' in '%s'\n", want,
 		        what ? what : "", ogm_dataset_errmsg());
-		failures++;
+		check_failures++;
 	}
 }
 
@@ -133,12 +113,13 @@ static void test_bad(void)
 
 static void test_dirs(void)
 {
-	char dir[] = "/tmp/test_dataset.XXXXXX", p[300], cmd[320];
+	char dir[64], p[300];
 	struct ogm_dataset *ds = NULL;
 	const double th[2] = {15, 0.25}, ph[2] = {180, 1.0 / 3.0};
 	const char *const files[2] = {"t015_p180.exr", "a,b.exr"};
 
-	CHECK(mkdtemp(dir) != NULL);
+	if (check_tmpdir(dir, sizeof(dir), "test_dataset"))
+		return;
 	CHECK_EQ(ogm_dataset_open(dir, NULL, &ds), OGM_ERR_NOT_FOUND);
 	CHECK(strstr(ogm_dataset_errmsg(), "reflectance/sample") != NULL);
 	/* capture layout */
@@ -166,8 +147,7 @@ static void test_dirs(void)
 	CHECK_EQ(ogm_dataset_write_csv(p, th, ph,
 	                               (const char *const[]){"../x", "y"}, 2),
 	         OGM_ERR_INVAL);
-	snprintf(cmd, sizeof(cmd), "rm -rf '%s'", dir);
-	CHECK(system(cmd) == 0);
+	check_rmtree(dir);
 }
 
 /* A 1-degree hemisphere grid (32760 rows) parses, and a repeat at its
@@ -204,7 +184,5 @@ int main(void)
 	test_bad();
 	test_dirs();
 	test_big();
-	printf("test_dataset: %s (%d failures)\n", failures ? "FAIL" : "ok",
-	       failures);
-	return failures ? 1 : 0;
+	return check_report();
 }

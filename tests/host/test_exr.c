@@ -12,27 +12,8 @@
 #include "exr.h"
 #include "ogm_err.h"
 
-static int failures;
-
-#define CHECK(cond)                                                            \
-	do {                                                                   \
-		if (!(cond)) {                                                 \
-			fprintf(stderr, "%s:%d: CHECK(%s) failed (%s)\n",      \
-			        __FILE__, __LINE__, #cond, ogm_exr_errmsg());  \
-			failures++;                                            \
-		}                                                              \
-	} while (0)
-#define CHECK_EQ(a, b)                                                         \
-	do {                                                                   \
-		long long a_ = (long long)(a), b_ = (long long)(b);            \
-		if (a_ != b_) {                                                \
-			fprintf(stderr,                                        \
-			        "%s:%d: %s = %lld, expected %lld (%s)\n",      \
-			        __FILE__, __LINE__, #a, a_, b_,                \
-			        ogm_exr_errmsg());                             \
-			failures++;                                            \
-		}                                                              \
-	} while (0)
+#define CHECK_DETAIL ogm_exr_errmsg()
+#include "../check.h"
 
 static char dir[256];
 
@@ -369,22 +350,15 @@ static void test_zip_equal_size(void)
 
 int main(void)
 {
-	snprintf(dir, sizeof(dir), "/tmp/test_exr.XXXXXX");
-	if (!mkdtemp(dir))
-		return 1;
+	if (check_tmpdir(dir, sizeof(dir), "test_exr"))
+		return check_report();
 	test_round_trip();
 	test_header_and_checks();
 	test_bad_files();
 	test_atomic();
 	test_rows();
 	test_zip_equal_size();
-	if (!failures) {
-		char cmd[300];
-		snprintf(cmd, sizeof(cmd), "rm -rf '%s'", dir);
-		if (system(cmd) != 0)
-			return 1;
-	}
-	printf("test_exr: %s (%d failures)\n", failures ? "FAIL" : "ok",
-	       failures);
-	return failures ? 1 : 0;
+	if (!check_failures)
+		check_rmtree(dir);
+	return check_report();
 }

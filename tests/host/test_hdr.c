@@ -14,6 +14,7 @@
 #include "hdr_synth.h"
 #include "ogm_err.h"
 #include "hil/sensor.h" // the simulator's sensor model
+#include "../check.h"
 
 #define W 64
 #define H 64
@@ -24,19 +25,6 @@
 
 static const double exposures[NEXP] = {1.0 / 400, 1.0 / 50, 1.0 / 8,
                                        0.8,       5.0,      15.0};
-
-static int failures;
-
-#define CHECK(cond, ...)                                                       \
-	do {                                                                   \
-		if (!(cond)) {                                                 \
-			fprintf(stderr, "FAIL %s:%d: %s: ", __FILE__,          \
-			        __LINE__, #cond);                              \
-			fprintf(stderr, __VA_ARGS__);                          \
-			fputc('\n', stderr);                                   \
-			failures++;                                            \
-		}                                                              \
-	} while (0)
 
 struct bracket {
 	struct camera_sensor sensor;
@@ -458,7 +446,5 @@ int main(int argc, char **argv)
 		fprintf(stderr, "unknown subtest %s\n", which);
 		return 2;
 	}
-	if (failures)
-		fprintf(stderr, "%d failures\n", failures);
-	return failures ? 1 : 0;
+	return check_report();
 }

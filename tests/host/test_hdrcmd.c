@@ -14,6 +14,7 @@
 #include "hdrcmd.h"
 #include "ogm_err.h"
 #include "response.h"
+#include "../check.h"
 
 #define W 16
 #define H 12
@@ -21,19 +22,7 @@
 #define COUNT (W * H * C)
 #define NEXP 4
 
-static int failures;
-static char dir[] = "/tmp/ogm-test-hdrcmd-XXXXXX";
-
-#define CHECK(cond, ...)                                                       \
-	do {                                                                   \
-		if (!(cond)) {                                                 \
-			fprintf(stderr, "FAIL %s:%d: %s: ", __FILE__,          \
-			        __LINE__, #cond);                              \
-			fprintf(stderr, __VA_ARGS__);                          \
-			fputc('\n', stderr);                                   \
-			failures++;                                            \
-		}                                                              \
-	} while (0)
+static char dir[64];
 
 static int run(int (*cmd)(int, char **), const char *name, ...)
 {
@@ -240,17 +229,11 @@ static void test_calibrate(void)
 
 int main(void)
 {
-	char cmd[300];
-
-	if (!mkdtemp(dir))
-		return 1;
+	if (check_tmpdir(dir, sizeof(dir), "ogm-test-hdrcmd"))
+		return check_report();
 	test_merge();
 	test_normalize();
 	test_calibrate();
-	snprintf(cmd, sizeof(cmd), "rm -rf '%s'", dir);
-	if (system(cmd) != 0)
-		failures++;
-	if (failures)
-		fprintf(stderr, "%d failures\n", failures);
-	return failures ? 1 : 0;
+	check_rmtree(dir);
+	return check_report();
 }

@@ -9,28 +9,8 @@
 #include "manifest.h"
 #include "ogm_err.h"
 
-static int failures;
-
-#define CHECK(cond)                                                            \
-	do {                                                                   \
-		if (!(cond)) {                                                 \
-			fprintf(stderr, "%s:%d: CHECK(%s) failed (%s)\n",      \
-			        __FILE__, __LINE__, #cond,                     \
-			        ogm_manifest_errmsg());                        \
-			failures++;                                            \
-		}                                                              \
-	} while (0)
-#define CHECK_EQ(a, b)                                                         \
-	do {                                                                   \
-		long long a_ = (long long)(a), b_ = (long long)(b);            \
-		if (a_ != b_) {                                                \
-			fprintf(stderr,                                        \
-			        "%s:%d: %s = %lld, expected %lld (%s)\n",      \
-			        __FILE__, __LINE__, #a, a_, b_,                \
-			        ogm_manifest_errmsg());                        \
-			failures++;                                            \
-		}                                                              \
-	} while (0)
+#define CHECK_DETAIL ogm_manifest_errmsg()
+#include "../check.h"
 
 static char dir[256];
 
@@ -203,18 +183,11 @@ static void test_bad(void)
 
 int main(void)
 {
-	snprintf(dir, sizeof(dir), "/tmp/test_manifest.XXXXXX");
-	if (!mkdtemp(dir))
-		return 1;
+	if (check_tmpdir(dir, sizeof(dir), "test_manifest"))
+		return check_report();
 	test_round_trip();
 	test_bad();
-	if (!failures) {
-		char cmd[300];
-		snprintf(cmd, sizeof(cmd), "rm -rf '%s'", dir);
-		if (system(cmd) != 0)
-			return 1;
-	}
-	printf("test_manifest: %s (%d failures)\n", failures ? "FAIL" : "ok",
-	       failures);
-	return failures ? 1 : 0;
+	if (!check_failures)
+		check_rmtree(dir);
+	return check_report();
 }

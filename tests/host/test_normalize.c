@@ -7,22 +7,10 @@
 
 #include "normalize.h"
 #include "ogm_err.h"
+#include "../check.h"
 
 #define NPIX 1000
 #define C 3
-
-static int failures;
-
-#define CHECK(cond, ...)                                                       \
-	do {                                                                   \
-		if (!(cond)) {                                                 \
-			fprintf(stderr, "FAIL %s:%d: %s: ", __FILE__,          \
-			        __LINE__, #cond);                              \
-			fprintf(stderr, __VA_ARGS__);                          \
-			fputc('\n', stderr);                                   \
-			failures++;                                            \
-		}                                                              \
-	} while (0)
 
 static float sample[NPIX * C], white[NPIX * C], dark[NPIX * C], truth[NPIX * C],
         out[NPIX * C];
@@ -176,7 +164,5 @@ int main(void)
 	test_exact();
 	test_masks();
 	test_errors();
-	if (failures)
-		fprintf(stderr, "%d failures\n", failures);
-	return failures ? 1 : 0;
+	return check_report();
 }

@@ -38,38 +38,7 @@
 #include "sample.h"
 #include "separate.h"
 #include "truth.h"
-
-static int failures;
-
-#define CHECK(cond)                                                            \
-	do {                                                                   \
-		if (!(cond)) {                                                 \
-			fprintf(stderr, "%s:%d: CHECK(%s) failed\n", __FILE__, \
-			        __LINE__, #cond);                              \
-			failures++;                                            \
-		}                                                              \
-	} while (0)
-#define CHECK_EQ(a, b)                                                         \
-	do {                                                                   \
-		long long a_ = (long long)(a), b_ = (long long)(b);            \
-		if (a_ != b_) {                                                \
-			fprintf(stderr, "%s:%d: %s = %lld, expected %lld\n",   \
-			        __FILE__, __LINE__, #a, a_, b_);               \
-			failures++;                                            \
-		}                                                              \
-	} while (0)
-/* |a - b| <= tol, printing both */
-#define CHECK_NEAR(a, b, tol)                                                  \
-	do {                                                                   \
-		double a_ = (a), b_ = (b);                                     \
-		if (!(fabs(a_ - b_) <= (tol))) {                               \
-			fprintf(stderr,                                        \
-			        "%s:%d: %s = %.6g, expected %.6g +- %g\n",     \
-			        __FILE__, __LINE__, #a, a_, b_,                \
-			        (double)(tol));                                \
-			failures++;                                            \
-		}                                                              \
-	} while (0)
+#include "../check.h"
 
 #define W 48
 #define H 48
@@ -90,21 +59,13 @@ static void fmt(char *buf, size_t len, const char *f, ...)
 	va_end(ap);
 	if (n < 0 || (size_t)n >= len) {
 		fprintf(stderr, "path too long: %s\n", buf);
-		failures++;
+		check_failures++;
 	}
 }
 
 static void path(char *buf, size_t len, const char *a, const char *b)
 {
 	fmt(buf, len, "%s/%s", a, b);
-}
-
-static void rm_rf(const char *p)
-{
-	char cmd[600];
-	fmt(cmd, sizeof(cmd), "rm -rf '%s'", p);
-	if (system(cmd) != 0)
-		failures++;
 }
 
 static unsigned long long rng = 0x9e3779b97f4a7c15ULL;
@@ -758,9 +719,8 @@ int main(int argc, char **argv)
 
 	/* thousands of small files: skip fsync (renames stay atomic) */
 	setenv("OGM_NO_FSYNC", "1", 1);
-	fmt(root, sizeof(root), "/tmp/test_pipeline.XXXXXX");
-	if (!mkdtemp(root))
-		return 1;
+	if (check_tmpdir(root, sizeof(root), "test_pipeline"))
+		return check_report();
 	if (!strcmp(mode, "sim"))
 		test_sim();
 	else if (!strcmp(mode, "evaluate"))
@@ -771,11 +731,9 @@ int main(int argc, char **argv)
 		test_report(argv[2], argv[3]);
 	else
 		return 2;
-	if (!failures && !getenv("OGM_TEST_KEEP"))
-		rm_rf(root);
+	if (!check_failures && !getenv("OGM_TEST_KEEP"))
+		check_rmtree(root);
 	else
 		fprintf(stderr, "kept %s for inspection\n", root);
-	printf("test_pipeline %s: %s (%d failures)\n", mode,
-	       failures ? "FAIL" : "ok", failures);
-	return failures ? 1 : 0;
+	return check_report();
 }

@@ -10,25 +10,13 @@
 #include "hdr_synth.h"
 #include "ogm_err.h"
 #include "response.h"
+#include "../check.h"
 
 #define W 64
 #define H 64
 #define C 3
 #define COUNT (W * H * C)
 #define NEXP 6
-
-static int failures;
-
-#define CHECK(cond, ...)                                                       \
-	do {                                                                   \
-		if (!(cond)) {                                                 \
-			fprintf(stderr, "FAIL %s:%d: %s: ", __FILE__,          \
-			        __LINE__, #cond);                              \
-			fprintf(stderr, __VA_ARGS__);                          \
-			fputc('\n', stderr);                                   \
-			failures++;                                            \
-		}                                                              \
-	} while (0)
 
 static const double exposures[NEXP] = {1.0 / 400, 1.0 / 50, 1.0 / 8,
                                        0.8,       5.0,      15.0};
@@ -197,7 +185,5 @@ int main(void)
 	test_recover();
 	test_merge();
 	test_bad();
-	if (failures)
-		fprintf(stderr, "%d failures\n", failures);
-	return failures ? 1 : 0;
+	return check_report();
 }

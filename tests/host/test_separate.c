@@ -25,26 +25,7 @@
 #include "exr.h"
 #include "ogm_err.h"
 #include "separate.h"
-
-static int failures;
-
-#define CHECK(cond)                                                            \
-	do {                                                                   \
-		if (!(cond)) {                                                 \
-			fprintf(stderr, "%s:%d: CHECK(%s) failed\n", __FILE__, \
-			        __LINE__, #cond);                              \
-			failures++;                                            \
-		}                                                              \
-	} while (0)
-#define CHECK_EQ(a, b)                                                         \
-	do {                                                                   \
-		long long a_ = (long long)(a), b_ = (long long)(b);            \
-		if (a_ != b_) {                                                \
-			fprintf(stderr, "%s:%d: %s = %lld, expected %lld\n",   \
-			        __FILE__, __LINE__, #a, a_, b_);               \
-			failures++;                                            \
-		}                                                              \
-	} while (0)
+#include "../check.h"
 
 static char root[256];
 static unsigned long long rng = 88172645463325252ULL;
@@ -476,14 +457,6 @@ static void compare_all(const struct set *s, const struct ref *r,
 	}
 }
 
-static void rm_rf(const char *p)
-{
-	char cmd[600];
-	snprintf(cmd, sizeof(cmd), "rm -rf '%s'", p);
-	if (system(cmd) != 0)
-		failures++;
-}
-
 static int run(const struct ogm_separate_opts *o, const char *in,
                const char *out)
 {
@@ -511,8 +484,8 @@ static void check_case(const char *label, struct set *s,
 	printf("  %-28s %3dx%-3d N=%-3d worst rel diff %.2g\n", label, s->w,
 	       s->h, s->n, worst);
 	ref_free(&r);
-	rm_rf(in);
-	rm_rf(out);
+	check_rmtree(in);
+	check_rmtree(out);
 }
 
 static void test_reference(void)
@@ -600,8 +573,8 @@ static void test_edge(void)
 		snprintf(p, sizeof(p), "%s/light_specular/t000_p000.exr", out);
 		CHECK(read_px(p, "Y", 5) == 0.0f);
 	}
-	rm_rf(in);
-	rm_rf(out);
+	check_rmtree(in);
+	check_rmtree(out);
 	set_free(&s);
 
 	/* a constant pixel (sd = 0) and an all-zero pixel among others */
@@ -649,15 +622,15 @@ static void test_edge(void)
 	}
 	/* dichromatic on the constant pixel: body colour = its colour, so
 	 * it is all body colour */
-	rm_rf(out);
+	check_rmtree(out);
 	o.split = OGM_SEPARATE_DICHROMATIC;
 	CHECK_EQ(run(&o, in, out), OGM_OK);
 	snprintf(p, sizeof(p), "%s/light_diffuse.exr", out);
 	CHECK(fabsf(read_px(p, "Y", 7)) < 1e-7f);
 	snprintf(p, sizeof(p), "%s/body_diffuse.exr", out);
 	CHECK(fabsf(read_px(p, "B", 7) - 0.1f) < 1e-6f);
-	rm_rf(in);
-	rm_rf(out);
+	check_rmtree(in);
+	check_rmtree(out);
 	set_free(&s);
 }
 
@@ -692,7 +665,7 @@ static void expect_fail(const char *label, const char *in, int err,
 		fprintf(stderr, "%s: got %s '%s', expected %s with '%s'\n",
 		        label, ogm_errname(got), msg, ogm_errname(err),
 		        needle ? needle : "");
-		failures++;
+		check_failures++;
 	} else {
 		printf("  %-22s -> %s: %s\n", label, ogm_errname(got), msg);
 	}
@@ -733,7 +706,7 @@ static void test_bad(const char *ogm)
 	write_csv_text(in, "theta_deg,phi_deg,file\n0,0,t000_p000.exr\n"
 	                   "1,0,directions.csv\n");
 	expect_fail("not an EXR", in, OGM_ERR_FORMAT, "directions.csv");
-	rm_rf(in);
+	check_rmtree(in);
 
 	/* size mismatch */
 	write_set(&s, in);
@@ -756,7 +729,7 @@ static void test_bad(const char *ogm)
 	ogm_exr_write(img, p);
 	expect_fail("Inf pixel", in, OGM_ERR_RANGE, "infinite");
 	ogm_exr_free(img);
-	rm_rf(in);
+	check_rmtree(in);
 
 	/* truncated pixel data (header fine): found while decoding */
 	write_set(&s, in);
@@ -767,7 +740,7 @@ static void test_bad(const char *ogm)
 		CHECK(truncate(p, st.st_size - 40) == 0);
 	}
 	expect_fail("truncated file", in, OGM_ERR_FORMAT, "t003_p000.exr");
-	rm_rf(in);
+	check_rmtree(in);
 
 	/* malformed CSV, with its line number */
 	write_set(&s, in);
@@ -784,7 +757,7 @@ static void test_bad(const char *ogm)
 	unlink(p);
 	expect_fail("no directions.csv", in, OGM_ERR_NOT_FOUND, NULL);
 	expect_fail("no such IN", "/nonexistent/in", OGM_ERR_NOT_FOUND, NULL);
-	rm_rf(in);
+	check_rmtree(in);
 
 	/* OUT exists and is not empty: refused, left untouched */
 	write_set(&s, in);
@@ -804,13 +777,13 @@ static void test_bad(const char *ogm)
 		CHECK_EQ(ogm_separate_run(in, out, &o, msg, sizeof(msg)),
 		         OGM_OK);
 		CHECK_EQ(count_entries(out), 5);
-		rm_rf(out);
+		check_rmtree(out);
 		mkdir(out, 0755);
 		o.overwrite = 0;
 		CHECK_EQ(ogm_separate_run(in, out, &o, msg, sizeof(msg)),
 		         OGM_OK);
 		CHECK_EQ(count_entries(out), 5);
-		rm_rf(out);
+		check_rmtree(out);
 	}
 
 	/* the command line: exit statuses and the message */
@@ -832,9 +805,9 @@ static void test_bad(const char *ogm)
 		CHECK_EQ(WEXITSTATUS(system(cmd)), 0);
 		snprintf(p, sizeof(p), "%s/body_color.exr", out);
 		CHECK(access(p, F_OK) == 0);
-		rm_rf(out);
+		check_rmtree(out);
 	}
-	rm_rf(in);
+	check_rmtree(in);
 	set_free(&s);
 }
 
@@ -843,9 +816,8 @@ int main(int argc, char **argv)
 	const char *mode = argc > 1 ? argv[1] : "reference";
 
 	setenv("OGM_NO_FSYNC", "1", 1); /* many small files */
-	snprintf(root, sizeof(root), "/tmp/test_separate.XXXXXX");
-	if (!mkdtemp(root))
-		return 1;
+	if (check_tmpdir(root, sizeof(root), "test_separate"))
+		return check_report();
 	if (!strcmp(mode, "reference"))
 		test_reference();
 	else if (!strcmp(mode, "edge"))
@@ -854,9 +826,7 @@ int main(int argc, char **argv)
 		test_bad(argc > 2 ? argv[2] : NULL);
 	else
 		return 2;
-	if (!failures)
-		rm_rf(root);
-	printf("test_separate %s: %s (%d failures)\n", mode,
-	       failures ? "FAIL" : "ok", failures);
-	return failures ? 1 : 0;
+	if (!check_failures)
+		check_rmtree(root);
+	return check_report();
 }

@@ -12,7 +12,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "check.h"
+#include "../check.h"
 #include "ogm_err.h"
 #include "ogm_link.h"
 #include "ogm_msg.h"

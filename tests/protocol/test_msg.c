@@ -3,7 +3,7 @@
 #include <stdint.h>
 #include <string.h>
 
-#include "check.h"
+#include "../check.h"
 #include "ogm_err.h"
 #include "ogm_frame.h"
 #include "ogm_msg.h"

@@ -21,20 +21,9 @@
 #include "ogm_usb.h"
 #include "usb_gadget.h"
 
-#define TOTAL (64 * 1024)
+#include "../check.h"
 
-static int failures;
-#define CHECK(cond, ...)                                                       \
-	do {                                                                   \
-		if (!(cond)) {                                                 \
-			fprintf(stderr,                                        \
-			        "usb_loopback: FAIL %s:%d: ", __FILE__,        \
-			        __LINE__);                                     \
-			fprintf(stderr, __VA_ARGS__);                          \
-			fputc('\n', stderr);                                   \
-			failures++;                                            \
-		}                                                              \
-	} while (0)
+#define TOTAL (64 * 1024)
 
 struct echo_args {
 	struct usb_gadget *g;
@@ -190,7 +179,7 @@ int main(int argc, char **argv)
 
 		/* Unplug: the open handle must report the device gone. */
 		if (write(ctl[1], "u", 1) != 1)
-			failures++;
+			check_failures++;
 		usleep(300000);
 		uint8_t b = 0;
 		int m, r = libusb_bulk_transfer(d.h, d.ep_out, &b, 1, &m, 500);
@@ -201,7 +190,7 @@ int main(int argc, char **argv)
 
 		/* Replug: found again by VID:PID and works. */
 		if (write(ctl[1], "b", 1) != 1)
-			failures++;
+			check_failures++;
 		CHECK(open_dev(&ctx, &d, 5000) == 0, "not found after rebind");
 		if (d.h) {
 			n = echo(&d, 4096, 2);
@@ -213,9 +202,9 @@ int main(int argc, char **argv)
 	if (ctx)
 		libusb_exit(ctx);
 	if (write(ctl[1], "q", 1) != 1)
-		failures++;
+		check_failures++;
 	pthread_join(device, NULL);
 	usb_gadget_free(g);
-	printf("usb_loopback: %s\n", failures ? "FAILED" : "ok");
-	return failures ? 1 : 0;
+	printf("usb_loopback: %s\n", check_failures ? "FAILED" : "ok");
+	return check_report();
 }

@@ -18,19 +18,9 @@
 #include "camera.h"
 #include "ogm_err.h"
 
-#define FRAMES 12
+#include "../check.h"
 
-static int failures;
-#define CHECK(cond, ...)                                                       \
-	do {                                                                   \
-		if (!(cond)) {                                                 \
-			fprintf(stderr, "v4l2_vivid: FAIL %s:%d: ", __FILE__,  \
-			        __LINE__);                                     \
-			fprintf(stderr, __VA_ARGS__);                          \
-			fputc('\n', stderr);                                   \
-			failures++;                                            \
-		}                                                              \
-	} while (0)
+#define FRAMES 12
 
 /* Presses vivid's "Disconnect" button control: the driver then behaves
  * as an unplugged device (every ioctl and dequeue fails with ENODEV). */
@@ -158,6 +148,6 @@ int main(int argc, char **argv)
 	camera_frame_clear(&f);
 	camera_free(cam);
 
-	printf("v4l2_vivid: %s\n", failures ? "FAILED" : "ok");
-	return failures ? 1 : 0;
+	printf("v4l2_vivid: %s\n", check_failures ? "FAILED" : "ok");
+	return check_report();
 }
