@@ -87,12 +87,21 @@ static void speed_descs(struct ffs_speed_descs *d, uint16_t packet)
 	d->in.bEndpointAddress = OGM_USB_EP_IN;
 }
 
+/* dir/sub into buf; OGM_ERR_RANGE if it does not fit. */
+static int join(char *buf, size_t len, const char *dir, const char *sub)
+{
+	int n = snprintf(buf, len, "%s/%s", dir, sub);
+
+	return n < 0 || (size_t)n >= len ? OGM_ERR_RANGE : OGM_OK;
+}
+
 static int write_attr(const char *dir, const char *attr, const char *val)
 {
-	char path[512];
+	char path[1024];
 	int fd, n;
 
-	snprintf(path, sizeof(path), "%s/%s", dir, attr);
+	if (join(path, sizeof(path), dir, attr))
+		return OGM_ERR_RANGE;
 	fd = open(path, O_WRONLY);
 	if (fd < 0) {
 		fprintf(stderr, "ogm-sim: usb: %s: %s\n", path,
@@ -111,9 +120,10 @@ static int write_attr(const char *dir, const char *attr, const char *val)
 
 static int mkdirs(const char *base, const char *sub)
 {
-	char path[512];
+	char path[1024];
 
-	snprintf(path, sizeof(path), "%s/%s", base, sub);
+	if (join(path, sizeof(path), base, sub))
+		return OGM_ERR_RANGE;
 	if (mkdir(path, 0755) && errno != EEXIST) {
 		fprintf(stderr, "ogm-sim: usb: mkdir %s: %s\n", path,
 		        strerror(errno));
@@ -125,7 +135,7 @@ static int mkdirs(const char *base, const char *sub)
 /* The gadget's device-level identity in configfs. */
 static int make_configfs(struct usb_gadget *g, const char *serial)
 {
-	char v[64], path[512], target[512];
+	char v[64], path[1024], target[1024];
 	int err = OGM_OK;
 
 	if (mkdir(g->dir, 0755) && errno != EEXIST) {
@@ -171,7 +181,7 @@ static int make_functionfs(struct usb_gadget *g)
 {
 	struct ffs_descs d = {0};
 	struct ffs_strings s = {0};
-	char path[512];
+	char path[1024];
 
 	snprintf(g->mount, sizeof(g->mount), "/tmp/ogm-ffs-%s", g->name);
 	if (mkdir(g->mount, 0755) && errno != EEXIST)
@@ -381,17 +391,19 @@ int usb_gadget_enabled(const struct usb_gadget *g)
 
 static void unlink_attr(const char *dir, const char *sub)
 {
-	char path[512];
+	char path[1024];
 
-	snprintf(path, sizeof(path), "%s/%s", dir, sub);
+	if (join(path, sizeof(path), dir, sub))
+		return;
 	unlink(path);
 }
 
 static void rmdir_attr(const char *dir, const char *sub)
 {
-	char path[512];
+	char path[1024];
 
-	snprintf(path, sizeof(path), "%s/%s", dir, sub);
+	if (join(path, sizeof(path), dir, sub))
+		return;
 	rmdir(path);
 }
 

@@ -3,6 +3,7 @@
  * Global options come before the command: ogm [-v]... COMMAND [ARGS].
  * Every command answers --help itself.
  */
+#include <malloc.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -64,6 +65,15 @@ static void usage(FILE *f)
 int main(int argc, char **argv)
 {
 	int i, level = LOG_INFO;
+
+	/* Image planes of megabytes are allocated and freed for every input
+	 * EXR. By default glibc returns each to the kernel (munmap/madvise)
+	 * and faults it in again, zeroed, for the next image: about 40 % of
+	 * `ogm separate`'s CPU time (docs/performance.md). Keep them in the
+	 * heap for reuse instead; the footprint stays bounded by the live
+	 * images, which is what the streaming design bounds. */
+	mallopt(M_MMAP_THRESHOLD, 1 << 30);
+	mallopt(M_TRIM_THRESHOLD, 1 << 30);
 
 	for (i = 1; i < argc && argv[i][0] == '-'; i++) {
 		const char *a = argv[i];

@@ -22,6 +22,7 @@ OGM_PKGS_BACKPORTS=(libgpiod-dev)
 # Needed only by the test run.
 OGM_PKGS_TEST=(
   clang libclang-rt-14-dev clang-format   # libFuzzer targets, format check
+  python3                                  # bench/run (bench.smoke)
   chromium                                 # report screenshot test
   qemu-system-x86 busybox-static cpio kmod # VM tier (tests/vm)
 )
