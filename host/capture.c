@@ -1339,6 +1339,11 @@ static int run(struct cap *c)
 	log_info("direction order: %.0f s of travel per pass (the plan's "
 	         "own order: %.0f s)",
 	         c->st->travel_s, c->st->travel_naive_s);
+	err = plan_check_paths(p, &c->s->rig, order);
+	if (err) {
+		free(order);
+		return err;
+	}
 	c->total = 0;
 	for (int i = 1; i < PLAN_PASS_COUNT; i++)
 		if (passes & (1u << i))
@@ -1679,7 +1684,13 @@ int cmd_capture(int argc, char **argv)
 		unsigned np = 0, passes = plan_passes_effective(plan.passes);
 		if (order)
 			plan_order(&plan, &s.rig, order, &cost, &naive);
+		err = order ? plan_check_paths(&plan, &s.rig, order)
+		            : OGM_ERR_NOMEM;
 		free(order);
+		if (err) {
+			plan_clear(&plan);
+			return 1;
+		}
 		for (int i = 1; i < PLAN_PASS_COUNT; i++)
 			np += !!(passes & (1u << i));
 		printf("plan ok: %zu directions x %u exposures (%.2f s per "

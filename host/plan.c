@@ -13,6 +13,8 @@
 #include "rig.h"
 #include "yamldoc.h"
 
+#define PARK_LINE 0xffffffffu /* marks the park position in orderings */
+
 static const char *const pass_names[PLAN_PASS_COUNT] = {
         "dark",           "sample",        "crossed", "parallel",
         "white_parallel", "white_crossed", "white"};
@@ -558,14 +560,32 @@ double plan_travel_s(const struct rig *r, const struct plan_dir *a,
 	            rig_move_time_s(r, OGM_AXIS_LIGHT_AZ, dp));
 }
 
-static double path_cost(const struct plan *p, const struct rig *r,
-                        const size_t *order)
+#define COLLISION_PENALTY_S 1e5 /* makes the optimiser route around */
+
+/* Travel time, with a prohibitive cost for a move that would pass the
+ * camera (collision checking on; the first move from park is exempt). */
+static double edge_cost(const struct rig *r, const struct plan_dir *a,
+                        const struct plan_dir *b)
 {
-	struct plan_dir at = {0, 0, 0};
+	double t = plan_travel_s(r, a, b);
+
+	if (r->collision_deg > 0 && a->line != PARK_LINE &&
+	    rig_check_path(r, a->theta_deg, a->phi_deg, r->camera_theta_deg,
+	                   b->theta_deg, b->phi_deg, r->camera_theta_deg,
+	                   NULL) != OGM_OK)
+		t += COLLISION_PENALTY_S;
+	return t;
+}
+
+static double path_cost(const struct plan *p, const struct rig *r,
+                        const size_t *order, int penalised)
+{
+	struct plan_dir at = {0, 0, PARK_LINE};
 	double s = 0;
 
 	for (size_t i = 0; i < p->ndirs; i++) {
-		s += plan_travel_s(r, &at, &p->dirs[order[i]]);
+		s += penalised ? edge_cost(r, &at, &p->dirs[order[i]])
+		               : plan_travel_s(r, &at, &p->dirs[order[i]]);
 		at = p->dirs[order[i]];
 	}
 	return s;
@@ -625,7 +645,7 @@ static void serpentine(const struct plan *p, size_t *o, int phi_major)
  * that shortens it; bounded work for big plans. */
 static void two_opt(const struct plan *p, const struct rig *r, size_t *o)
 {
-	const struct plan_dir park = {0, 0, 0};
+	const struct plan_dir park = {0, 0, PARK_LINE};
 	size_t n = p->ndirs;
 	long budget = 4000000; /* cost evaluations */
 
@@ -635,16 +655,15 @@ static void two_opt(const struct plan *p, const struct rig *r, size_t *o)
 			const struct plan_dir *a =
 			        i ? &p->dirs[o[i - 1]] : &park;
 			const struct plan_dir *b = &p->dirs[o[i]];
-			double ab = plan_travel_s(r, a, b);
+			double ab = edge_cost(r, a, b);
 			for (size_t j = i + 1; j < n; j++, budget -= 4) {
 				const struct plan_dir *c = &p->dirs[o[j]];
 				const struct plan_dir *dd =
 				        j + 1 < n ? &p->dirs[o[j + 1]] : NULL;
 				double before =
-				        ab + (dd ? plan_travel_s(r, c, dd) : 0);
-				double after =
-				        plan_travel_s(r, a, c) +
-				        (dd ? plan_travel_s(r, b, dd) : 0);
+				        ab + (dd ? edge_cost(r, c, dd) : 0);
+				double after = edge_cost(r, a, c) +
+				               (dd ? edge_cost(r, b, dd) : 0);
 				if (after + 1e-9 < before) {
 					for (size_t x = i, y = j; x < y;
 					     x++, y--) {
@@ -654,7 +673,7 @@ static void two_opt(const struct plan *p, const struct rig *r, size_t *o)
 					}
 					improved = 1;
 					b = &p->dirs[o[i]];
-					ab = plan_travel_s(r, a, b);
+					ab = edge_cost(r, a, b);
 				}
 			}
 		}
@@ -672,17 +691,17 @@ int plan_order(const struct plan *p, const struct rig *r, size_t *order,
 	for (size_t i = 0; i < p->ndirs; i++)
 		tmp[i] = i;
 	if (naive_s)
-		*naive_s = path_cost(p, r, tmp);
+		*naive_s = path_cost(p, r, tmp, 0);
 	serpentine(p, order, 1);
-	best = path_cost(p, r, order);
+	best = path_cost(p, r, order, 1);
 	serpentine(p, tmp, 0);
-	c = path_cost(p, r, tmp);
+	c = path_cost(p, r, tmp, 1);
 	if (c < best) {
 		memcpy(order, tmp, p->ndirs * sizeof *tmp);
 		best = c;
 	}
 	two_opt(p, r, order);
-	best = path_cost(p, r, order);
+	best = path_cost(p, r, order, 0);
 	if (cost_s)
 		*cost_s = best;
 	free(tmp);
@@ -746,4 +765,34 @@ int plan_save(const struct plan *p, const char *path)
 		return OGM_ERR_IO;
 	}
 	return OGM_OK;
+}
+
+int plan_check_paths(const struct plan *p, const struct rig *r,
+                     const size_t *order)
+{
+	const struct plan_dir park = {0, 0, 0};
+	const struct plan_dir *at = &park;
+	double tc = r->camera_theta_deg, closest;
+	int err = OGM_OK;
+
+	if (r->collision_deg <= 0)
+		return OGM_OK;
+	for (size_t i = 0; i < p->ndirs; i++) {
+		const struct plan_dir *d = &p->dirs[order[i]];
+		if (rig_check_path(r, at->theta_deg, at->phi_deg, tc,
+		                   d->theta_deg, d->phi_deg, tc,
+		                   &closest) != OGM_OK &&
+		    at != &park) {
+			log_error("%s:%u: the move from theta %g phi %g to "
+			          "theta %g phi %g passes %.2f deg from the "
+			          "camera (minimum %g deg)",
+			          p->source[0] ? p->source : "(default plan)",
+			          d->line, at->theta_deg, at->phi_deg,
+			          d->theta_deg, d->phi_deg, closest,
+			          r->collision_deg);
+			err = err ? err : OGM_ERR_COLLISION;
+		}
+		at = d;
+	}
+	return err;
 }

@@ -108,6 +108,13 @@ unsigned plan_passes_effective(unsigned passes);
  * of the plan's own order. OGM_ERR_NOMEM. */
 int plan_order(const struct plan *p, const struct rig *r, size_t *order,
                double *cost_s, double *naive_s);
+/* With collision checking on, every move of the order (straight in
+ * steps, camera holding) must stay clear of the camera; each one that
+ * does not is logged with file:line. OGM_OK or OGM_ERR_COLLISION. The
+ * first move, from the park position after homing, is exempt (the
+ * controller's escape rule lets a pose inside the zone move out). */
+int plan_check_paths(const struct plan *p, const struct rig *r,
+                     const size_t *order);
 /* Travel time between two directions (coordinated move: the slowest axis;
  * phi in the light azimuth axis's range as given). */
 double plan_travel_s(const struct rig *r, const struct plan_dir *a,

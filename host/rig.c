@@ -121,29 +121,41 @@ double rig_light_camera_angle(const struct rig *r, double ti, double pi,
 int rig_check_path(const struct rig *r, double ti0, double pi0, double tc0,
                    double ti1, double pi1, double tc1, double *where_deg)
 {
-	double span =
-	        fmax(fabs(ti1 - ti0), fmax(fabs(pi1 - pi0), fabs(tc1 - tc0)));
-	/* Sample the path every 0.1 deg of the longest axis: the angle
-	 * changes at most that much between samples. */
-	int n = (int)ceil(span / 0.1);
-	double best = 1e9;
+	/* The light-camera angle changes at most as fast as the arms move
+	 * (in degrees along the path), so stepping by the margin left over
+	 * the path's length never steps over a closer point: exact like a
+	 * fine sampling, but a few samples for paths far from the camera. */
+	double len = fabs(ti1 - ti0) + fabs(pi1 - pi0) + fabs(tc1 - tc0);
+	double limit = r->collision_deg, best = 1e9, f = 0;
+	int hit = 0;
 
-	if (r->collision_deg <= 0) {
+	if (limit <= 0) {
 		if (where_deg)
 			*where_deg = 0;
 		return OGM_OK;
 	}
-	for (int i = 0; i <= n; i++) {
-		double f = n ? (double)i / n : 1;
+	for (;;) {
 		double a = rig_light_camera_angle(r, ti0 + f * (ti1 - ti0),
 		                                  pi0 + f * (pi1 - pi0),
 		                                  tc0 + f * (tc1 - tc0));
 		if (a < best)
 			best = a;
+		if (a + 1e-9 < limit) {
+			if (!where_deg)
+				return OGM_ERR_COLLISION;
+			hit = 1; /* go on finely: report the closest approach */
+		}
+		if (f >= 1 || len <= 0)
+			break;
+		/* at least 1e-4 of the path, and 0.1 deg near the limit */
+		double step =
+		        hit ? 0.1 / len
+		            : fmax((a - limit) / len, fmin(1e-4, 0.1 / len));
+		f = f + step > 1 ? 1 : f + step;
 	}
 	if (where_deg)
 		*where_deg = best;
-	return best + 1e-9 < r->collision_deg ? OGM_ERR_COLLISION : OGM_OK;
+	return hit ? OGM_ERR_COLLISION : OGM_OK;
 }
 
 double rig_move_time_s(const struct rig *r, int axis, double steps)

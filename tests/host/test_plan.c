@@ -255,6 +255,26 @@ static void test_errors(void)
 		CHECK(p.ndirs == want);
 		CHECK(want < 648 && want > 600);
 		CHECK(strstr(logbuf, "left out") != NULL);
+		/* The order routes around the camera: no move passes it
+		 * (the serpentine alone would cross it at phi 0), for a few
+		 * seconds more travel than without the rule. */
+		size_t *o = malloc(p.ndirs * sizeof *o);
+		double cost, naive;
+		CHECK(plan_order(&p, &r, o, &cost, &naive) == OGM_OK);
+		CHECK(plan_check_paths(&p, &r, o) == OGM_OK);
+		CHECK(cost < 102.4 * 1.1);
+		free(o);
+		plan_clear(&p);
+	}
+	{
+		/* An explicit list whose own order crosses the camera. */
+		struct plan p;
+		size_t o[3] = {0, 1, 2};
+		const char *path =
+		        write_file("cross.yaml", "directions:\n  - [10, 0]\n  "
+		                                 "- [20, 0]\n  - [30, 90]\n");
+		CHECK(load_captured(&p, path, &r) == OGM_OK);
+		CHECK(plan_check_paths(&p, &r, o) == OGM_ERR_COLLISION);
 		plan_clear(&p);
 	}
 }
