@@ -10,7 +10,7 @@ add_library(ogm_host STATIC
 	clock.c simlink.c transport.c transport_serial.c transport_sock.c
 	transport_usb.c yamldoc.c rig.c ctrl.c session.c rigcmd.c
 	plan.c capture.c demo.c
-	exr.c manifest.c dataset.c readpool.c separate.c outdir.c
+	exr.c manifest.c dataset.c readpool.c separate.c outdir.c errmsg.c path.c
 	evaluate.c analyze.c plot.c report.c
 	camera.c camera_v4l2.c camera_sim.c camera_libcamera.cpp hdr.c normalize.c response.c hdrcmd.c
 )

@@ -8,7 +8,6 @@
 #include <getopt.h>
 #include <limits.h>
 #include <math.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -17,11 +16,13 @@
 
 #include "analyze.h"
 #include "dataset.h"  // ogm_dataset_*
+#include "errmsg.h"   // ogm_errmsg_set
 #include "exr.h"      // ogm_exr_*
 #include "log.h"      // log_info
 #include "manifest.h" // ogm_manifest_json_write
 #include "ogm_err.h"
 #include "outdir.h"   // ogm_outdir_*
+#include "path.h"     // ogm_path_join
 #include "plot.h"     // ogm_plot_*
 #include "readpool.h" // ogm_readpool_*
 #include "separate.h" // ogm_separate_pixel, opts
@@ -41,18 +42,9 @@ struct actx {
 	json_t *root;
 };
 
-static int afail(struct actx *c, int err, const char *fmt, ...)
-        __attribute__((format(printf, 3, 4)));
-
-static int afail(struct actx *c, int err, const char *fmt, ...)
-{
-	va_list ap;
-
-	va_start(ap, fmt);
-	vsnprintf(c->msg, c->len, fmt, ap);
-	va_end(ap);
-	return err;
-}
+/* The message into the caller's buffer; returns err. */
+#define afail(c, err, ...)                                                     \
+	ogm_errmsg_set((c)->msg, (c)->len, (err), __VA_ARGS__)
 
 void ogm_analyze_opts_default(struct ogm_analyze_opts *o)
 {
@@ -64,17 +56,6 @@ void ogm_analyze_opts_default(struct ogm_analyze_opts *o)
 	o->bins = 40;
 }
 
-/* Paths are bounded by PATH_MAX; a longer one is cut (and then fails to
- * open with a clear message naming it). */
-static void join(char *buf, size_t len, const char *a, const char *b,
-                 const char *c)
-{
-	int n = c ? snprintf(buf, len, "%s/%s/%s", a, b, c)
-	          : snprintf(buf, len, "%s/%s", a, b);
-	if (n < 0 || (size_t)n >= len)
-		buf[len - 1] = 0;
-}
-
 /* Rows [y0, y1) of DIR/SUB/NAME (SUB may be NULL), channels checked. */
 static int read_band(struct actx *c, const char *dir, const char *sub,
                      const char *name, int y0, int y1, int grey,
@@ -84,9 +65,9 @@ static int read_band(struct actx *c, const char *dir, const char *sub,
 	int err;
 
 	if (sub)
-		join(p, sizeof(p), dir, sub, name);
+		ogm_path_join(p, sizeof(p), dir, sub, name);
 	else
-		join(p, sizeof(p), dir, name, NULL);
+		ogm_path_join(p, sizeof(p), dir, name, NULL);
 	err = ogm_exr_read_rows(p, y0, y1, img);
 	if (!err)
 		err = ogm_exr_check_layout(*img, p, c->w, 0,
@@ -111,7 +92,7 @@ static int read_params(struct actx *c)
 	json_t *root, *par;
 	const char *split, *thr;
 
-	join(p, sizeof(p), c->o->separated, "summary.json", NULL);
+	ogm_path_join(p, sizeof(p), c->o->separated, "summary.json", NULL);
 	root = json_load_file(p, 0, &je);
 	if (!root)
 		return afail(
@@ -246,7 +227,7 @@ static int table2(struct actx *c, const char *tmp)
 		                              "light_diffuse", t_ld / t_tot,
 		                              "body_diffuse", t_bd / t_tot));
 	json_object_set_new(c->root, "table2", t);
-	join(p, sizeof(p), tmp, "table2.csv", NULL);
+	ogm_path_join(p, sizeof(p), tmp, "table2.csv", NULL);
 	f = fopen(p, "w");
 	if (!f) {
 		err = afail(c, OGM_ERR_IO, "%s: %s", p, strerror(errno));
@@ -387,9 +368,9 @@ static int fig67(struct actx *c, const char *tmp)
 	if (err)
 		goto out;
 	/* data */
-	join(p, sizeof(p), tmp, "fig6.csv", NULL);
+	ogm_path_join(p, sizeof(p), tmp, "fig6.csv", NULL);
 	f6 = fopen(p, "w");
-	join(p, sizeof(p), tmp, "fig7.csv", NULL);
+	ogm_path_join(p, sizeof(p), tmp, "fig7.csv", NULL);
 	f7 = fopen(p, "w");
 	if (!f6 || !f7) {
 		err = afail(c, OGM_ERR_IO, "%s: %s", p, strerror(errno));
@@ -462,7 +443,7 @@ static int fig67(struct actx *c, const char *tmp)
 		         "Fig. 6: specular vs θi at φi = %g°, %dx%d region at "
 		         "(%d, %d)",
 		         c->o->fig_phi_deg, r->w, r->h, r->x, r->y);
-		join(p, sizeof(p), tmp, "fig6.png", NULL);
+		ogm_path_join(p, sizeof(p), tmp, "fig6.png", NULL);
 		if ((err = ogm_plot_lines(p, &ax, s, c->o->truth ? 4 : 2)))
 			goto plotfail;
 	}
@@ -504,7 +485,7 @@ static int fig67(struct actx *c, const char *tmp)
 		snprintf(title, sizeof(title),
 		         "Fig. 7: per pixel of the %dx%d region, φi = %g°",
 		         r->w, r->h, c->o->fig_phi_deg);
-		join(p, sizeof(p), tmp, "fig7.png", NULL);
+		ogm_path_join(p, sizeof(p), tmp, "fig7.png", NULL);
 		err = ogm_plot_lines(p, &ax, s, ns);
 		free(s);
 		free(ys);
@@ -589,7 +570,7 @@ static int fig3(struct actx *c, const char *tmp)
 		sv[0][d] = 3 * g;
 		sv[1][d] = b[0] + b[1] + b[2];
 	}
-	join(p, sizeof(p), tmp, "fig3.csv", NULL);
+	ogm_path_join(p, sizeof(p), tmp, "fig3.csv", NULL);
 	f = fopen(p, "w");
 	if (!f) {
 		err = afail(c, OGM_ERR_IO, "%s: %s", p, strerror(errno));
@@ -672,8 +653,8 @@ static int fig3(struct actx *c, const char *tmp)
 		         "Fig. 3: the %d values of pixel (%d, %d), %s-colour "
 		         "part",
 		         n, c->px, c->py, part ? "body" : "light");
-		join(p, sizeof(p), tmp,
-		     part ? "fig3_body.png" : "fig3_light.png", NULL);
+		ogm_path_join(p, sizeof(p), tmp,
+		              part ? "fig3_body.png" : "fig3_light.png", NULL);
 		err = ogm_plot_histogram(p, &ax, edges, counts, nb,
 		                         (double[4]){0.5, 0.55, 0.7, 1}, mk, 2);
 		if (err)
@@ -715,7 +696,7 @@ int ogm_analyze_run(const struct ogm_analyze_opts *o, const char *out,
 	}
 	if ((err = read_params(&c)))
 		goto out;
-	join(p, sizeof(p), o->separated, "body_diffuse.exr", NULL);
+	ogm_path_join(p, sizeof(p), o->separated, "body_diffuse.exr", NULL);
 	if ((err = ogm_exr_read_header(p, &h))) {
 		afail(&c, err, "%s", ogm_exr_errmsg());
 		goto out;
@@ -754,7 +735,7 @@ int ogm_analyze_run(const struct ogm_analyze_opts *o, const char *out,
 	    (err = table2(&c, od.tmp)) || (err = fig67(&c, od.tmp)) ||
 	    (err = fig3(&c, od.tmp)))
 		goto out;
-	join(p, sizeof(p), od.tmp, "analysis.json", NULL);
+	ogm_path_join(p, sizeof(p), od.tmp, "analysis.json", NULL);
 	if ((err = ogm_manifest_json_write(c.root, p))) {
 		afail(&c, err, "%s", ogm_manifest_errmsg());
 		goto out;

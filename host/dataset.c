@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include "dataset.h"
+#include "errmsg.h" // ogm_errmsg_set
 #include "outdir.h" // ogm_outdir_durable
 #include "ogm_err.h"
 
@@ -23,18 +24,9 @@ struct ogm_dataset {
 
 static _Thread_local char errmsg[512];
 
-static int fail(int err, const char *fmt, ...)
-        __attribute__((format(printf, 2, 3)));
-
-static int fail(int err, const char *fmt, ...)
-{
-	va_list ap;
-
-	va_start(ap, fmt);
-	vsnprintf(errmsg, sizeof(errmsg), fmt, ap);
-	va_end(ap);
-	return err;
-}
+/* Records the message for the errmsg accessor and returns err. */
+#define fail(err, ...)                                                         \
+	ogm_errmsg_set(errmsg, sizeof(errmsg), (err), __VA_ARGS__)
 
 /* snprintf that reports truncation (paths too long are an error). */
 static int fmt_path(char *buf, size_t len, const char *fmt, ...)

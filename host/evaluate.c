@@ -10,7 +10,6 @@
 #include <getopt.h>
 #include <limits.h>
 #include <math.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -19,6 +18,7 @@
 
 #include "dataset.h" // ogm_dataset_*
 #include "evaluate.h"
+#include "errmsg.h"   // ogm_errmsg_set
 #include "exr.h"      // ogm_exr_*
 #include "log.h"      // log_info
 #include "manifest.h" // ogm_manifest_json_write
@@ -97,18 +97,9 @@ static const char *const t_names[] = {"body_diffuse",  "light_diffuse",
                                       "body_specular", "light_specular",
                                       "diffuse",       "specular"};
 
-static int efail(struct ectx *c, int err, const char *fmt, ...)
-        __attribute__((format(printf, 3, 4)));
-
-static int efail(struct ectx *c, int err, const char *fmt, ...)
-{
-	va_list ap;
-
-	va_start(ap, fmt);
-	vsnprintf(c->msg, c->len, fmt, ap);
-	va_end(ap);
-	return err;
-}
+/* The message into the caller's buffer; returns err. */
+#define efail(c, err, ...)                                                     \
+	ogm_errmsg_set((c)->msg, (c)->len, (err), __VA_ARGS__)
 
 void ogm_evaluate_opts_default(struct ogm_evaluate_opts *o)
 {

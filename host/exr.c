@@ -9,7 +9,6 @@
 #include <fcntl.h>
 #include <limits.h>
 #include <math.h>
-#include <stdarg.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -20,6 +19,7 @@
 #include <openexr.h>
 
 #include "exr.h"
+#include "errmsg.h" // ogm_errmsg_set
 #include "ogm_err.h"
 #include "outdir.h"  // ogm_outdir_durable
 #include "version.h" // OGM_VERSION, OGM_VERSION_BUILD
@@ -58,19 +58,9 @@ const struct ogm_exr_chroma ogm_exr_chroma_rec709 = {
 
 static _Thread_local char errmsg[512];
 
-static int fail(int err, const char *fmt, ...)
-        __attribute__((format(printf, 2, 3)));
-
-/* Records the message for ogm_exr_errmsg and returns err. */
-static int fail(int err, const char *fmt, ...)
-{
-	va_list ap;
-
-	va_start(ap, fmt);
-	vsnprintf(errmsg, sizeof(errmsg), fmt, ap);
-	va_end(ap);
-	return err;
-}
+/* Records the message for the errmsg accessor and returns err. */
+#define fail(err, ...)                                                         \
+	ogm_errmsg_set(errmsg, sizeof(errmsg), (err), __VA_ARGS__)
 
 const char *ogm_exr_errmsg(void)
 {

@@ -3,7 +3,6 @@
 #include <fcntl.h>
 #include <limits.h>
 #include <math.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -15,6 +14,7 @@
 
 #include "outdir.h" // ogm_outdir_durable
 #include "manifest.h"
+#include "errmsg.h" // ogm_errmsg_set
 #include "ogm_err.h"
 #include "version.h" // OGM_VERSION, OGM_VERSION_BUILD
 
@@ -26,18 +26,9 @@ struct ogm_manifest {
 
 static _Thread_local char errmsg[512];
 
-static int fail(int err, const char *fmt, ...)
-        __attribute__((format(printf, 2, 3)));
-
-static int fail(int err, const char *fmt, ...)
-{
-	va_list ap;
-
-	va_start(ap, fmt);
-	vsnprintf(errmsg, sizeof(errmsg), fmt, ap);
-	va_end(ap);
-	return err;
-}
+/* Records the message for the errmsg accessor and returns err. */
+#define fail(err, ...)                                                         \
+	ogm_errmsg_set(errmsg, sizeof(errmsg), (err), __VA_ARGS__)
 
 const char *ogm_manifest_errmsg(void)
 {

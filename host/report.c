@@ -4,7 +4,6 @@
 #include <getopt.h>
 #include <limits.h>
 #include <math.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -13,10 +12,12 @@
 #include <jansson.h>
 
 #include "dataset.h" // ogm_dataset_*
+#include "errmsg.h"  // ogm_errmsg_set
 #include "exr.h"     // ogm_exr_*
 #include "log.h"     // log_info
 #include "ogm_err.h"
 #include "outdir.h" // ogm_outdir_*
+#include "path.h"   // ogm_path_join
 #include "plot.h"   // ogm_plot_image, ogm_plot_quantile
 #include "report.h"
 #include "version.h" // OGM_VERSION
@@ -32,31 +33,13 @@ struct rctx {
 	char base[64]; /* the direction's file name */
 };
 
-static int rfail(struct rctx *c, int err, const char *fmt, ...)
-        __attribute__((format(printf, 3, 4)));
-
-static int rfail(struct rctx *c, int err, const char *fmt, ...)
-{
-	va_list ap;
-
-	va_start(ap, fmt);
-	vsnprintf(c->msg, c->len, fmt, ap);
-	va_end(ap);
-	return err;
-}
+/* The message into the caller's buffer; returns err. */
+#define rfail(c, err, ...)                                                     \
+	ogm_errmsg_set((c)->msg, (c)->len, (err), __VA_ARGS__)
 
 void ogm_report_opts_default(struct ogm_report_opts *o)
 {
 	memset(o, 0, sizeof(*o));
-}
-
-static void join(char *buf, size_t len, const char *a, const char *b,
-                 const char *d)
-{
-	int n = d ? snprintf(buf, len, "%s/%s/%s", a, b, d)
-	          : snprintf(buf, len, "%s/%s", a, b);
-	if (n < 0 || (size_t)n >= len)
-		buf[len - 1] = 0;
 }
 
 /* HTML-escaped text. */
@@ -89,7 +72,7 @@ static json_t *load_json(struct rctx *c, const char *dir, const char *name,
 	json_error_t je;
 	json_t *j;
 
-	join(p, sizeof(p), dir, name, NULL);
+	ogm_path_join(p, sizeof(p), dir, name, NULL);
 	j = json_load_file(p, 0, &je);
 	if (!j)
 		*err = rfail(
@@ -155,7 +138,7 @@ static int panel(struct rctx *c, const char *exr, const char *name,
 	if (!(scale > 0))
 		scale = 1;
 	snprintf(rel, sizeof(rel), "img/%s.png", name);
-	join(png, sizeof(png), c->tmp, rel, NULL);
+	ogm_path_join(png, sizeof(png), c->tmp, rel, NULL);
 	err = ogm_plot_image(png, pl[0], pl[1], pl[2], w, h, scale);
 	ogm_exr_free(img);
 	if (err)
@@ -200,20 +183,20 @@ static int panels(struct rctx *c)
 		if (err)
 			return err;
 	}
-	join(p, sizeof(p), c->o->separated, "body_diffuse.exr", NULL);
+	ogm_path_join(p, sizeof(p), c->o->separated, "body_diffuse.exr", NULL);
 	if ((err = panel(c, p, "body_diffuse", "body-colour diffuse")))
 		return err;
-	join(p, sizeof(p), c->o->separated, "light_diffuse.exr", NULL);
+	ogm_path_join(p, sizeof(p), c->o->separated, "light_diffuse.exr", NULL);
 	if ((err = panel(c, p, "light_diffuse", "light-colour diffuse")))
 		return err;
-	join(p, sizeof(p), c->o->separated, "body_specular", c->base);
+	ogm_path_join(p, sizeof(p), c->o->separated, "body_specular", c->base);
 	snprintf(cap, sizeof(cap), "body-colour specular");
 	if ((err = panel(c, p, "body_specular", cap)))
 		return err;
-	join(p, sizeof(p), c->o->separated, "light_specular", c->base);
+	ogm_path_join(p, sizeof(p), c->o->separated, "light_specular", c->base);
 	if ((err = panel(c, p, "light_specular", "light-colour specular")))
 		return err;
-	join(p, sizeof(p), c->o->separated, "body_color.exr", NULL);
+	ogm_path_join(p, sizeof(p), c->o->separated, "body_color.exr", NULL);
 	if (access(p, F_OK) == 0 &&
 	    (err = panel(c, p, "body_color",
 	                 "estimated body colour (dichromatic split)")))
@@ -295,7 +278,8 @@ static int figures(struct rctx *c)
 	fprintf(c->html, "</table>\n<h2>Figures</h2>\n<div class=\"figs\">\n");
 	for (size_t i = 0; i < sizeof(figs) / sizeof(*figs); i++) {
 		snprintf(to, sizeof(to), "%s/img/%s", c->tmp, figs[i][0]);
-		join(from, sizeof(from), c->o->analysis, figs[i][0], NULL);
+		ogm_path_join(from, sizeof(from), c->o->analysis, figs[i][0],
+		              NULL);
 		if ((err = copy_file(c, from, to)))
 			return err;
 		fprintf(c->html,
@@ -439,7 +423,7 @@ static int write_page(struct rctx *c)
 	char p[PATH_MAX + 32];
 	int err;
 
-	join(p, sizeof(p), c->tmp, "index.html", NULL);
+	ogm_path_join(p, sizeof(p), c->tmp, "index.html", NULL);
 	c->html = fopen(p, "w");
 	if (!c->html)
 		return rfail(c, OGM_ERR_IO, "%s: %s", p, strerror(errno));

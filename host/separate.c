@@ -25,7 +25,6 @@
 #include <limits.h>
 #include <math.h>
 #include <pthread.h>
-#include <stdarg.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -37,10 +36,12 @@
 #include <jansson.h>
 
 #include "dataset.h"  // ogm_dataset_open, ogm_dataset_at
+#include "errmsg.h"   // ogm_errmsg_set
 #include "exr.h"      // ogm_exr_*
 #include "log.h"      // log_info
 #include "manifest.h" // ogm_manifest_json_write
 #include "outdir.h"   // ogm_outdir_*
+#include "path.h"     // ogm_path_join
 #include "ogm_err.h"
 #include "readpool.h" // ogm_readpool_*
 #include "separate.h"
@@ -343,20 +344,9 @@ struct ctx {
 	size_t len;
 };
 
-static int cfail(struct ctx *c, int err, const char *fmt, ...)
-        __attribute__((format(printf, 3, 4)));
-
-static int cfail(struct ctx *c, int err, const char *fmt, ...)
-{
-	va_list ap;
-
-	if (c->msg && c->len) {
-		va_start(ap, fmt);
-		vsnprintf(c->msg, c->len, fmt, ap);
-		va_end(ap);
-	}
-	return err;
-}
+/* The message into the caller's buffer; returns err. */
+#define cfail(c, err, ...)                                                     \
+	ogm_errmsg_set((c)->msg, (c)->len, (err), __VA_ARGS__)
 
 static double now_s(void)
 {
@@ -711,9 +701,7 @@ static int banded(struct ctx *c)
 static int join_path(struct ctx *c, char *buf, size_t len, const char *a,
                      const char *b, const char *d)
 {
-	int n = d ? snprintf(buf, len, "%s/%s/%s", a, b, d)
-	          : snprintf(buf, len, "%s/%s", a, b);
-	if (n < 0 || (size_t)n >= len)
+	if (ogm_path_join(buf, len, a, b, d))
 		return cfail(c, OGM_ERR_INVAL, "path too long: %s/%s", a, b);
 	return OGM_OK;
 }

@@ -58,7 +58,8 @@ add_library(ogm_formats_fuzz STATIC
 	    ${PROJECT_SOURCE_DIR}/protocol/ogm_err.c
 	    ${PROJECT_SOURCE_DIR}/host/dataset.c
 	    ${PROJECT_SOURCE_DIR}/host/manifest.c
-	    ${PROJECT_SOURCE_DIR}/host/outdir.c)
+	    ${PROJECT_SOURCE_DIR}/host/outdir.c
+	    ${PROJECT_SOURCE_DIR}/host/errmsg.c)
 target_include_directories(ogm_formats_fuzz PUBLIC ${PROJECT_SOURCE_DIR}/host
 			   ${PROJECT_BINARY_DIR}/host ${PROJECT_SOURCE_DIR}/protocol)
 target_compile_options(ogm_formats_fuzz PRIVATE ${OGM_FUZZ_LIB_FLAGS})

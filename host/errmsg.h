@@ -1,0 +1,18 @@
+/* errmsg.h - the message that goes with a returned error code
+ *
+ * Host modules return an `enum ogm_err` and leave the reason as text,
+ * either in the caller's buffer (the `msg, len` of ogm_separate_run and
+ * the other commands) or in a module's own last-error buffer (the
+ * ogm_exr_errmsg() kind). Both record it the same way, with this. */
+#ifndef OGM_ERRMSG_H
+#define OGM_ERRMSG_H
+
+#include <stddef.h>
+
+/* Formats the message into buf (len bytes; nothing is written when buf is
+ * NULL or len is 0, a long message is cut) and returns err, so a failure
+ * is one statement: `return ogm_errmsg_set(msg, len, OGM_ERR_IO, ...)`. */
+int ogm_errmsg_set(char *buf, size_t len, int err, const char *fmt, ...)
+        __attribute__((format(printf, 4, 5)));
+
+#endif /* OGM_ERRMSG_H */
