@@ -482,11 +482,59 @@ static uint32_t exposure_slot(int pass, size_t dir, unsigned exp)
 
 /* One triggered exposure; frames that are lost, late or wrong are
  * retaken. OGM_ERR_DROPPED after RETAKES_MAX; controller errors as is. */
+/* A camera without a trigger input (generic V4L2, libcamera): the host
+ * sets the exposure and captures; the controller only has to hold the
+ * axes still (the move was waited for) and the shutter where it is. */
+static int expose_software(struct cap *c, uint32_t exp_us,
+                           struct camera_frame *fr)
+{
+	for (int take = 0; take <= RETAKES_MAX; take++) {
+		uint32_t actual = exp_us;
+		int err = camera_set_exposure(c->cam, exp_us, &actual);
+		if (err) {
+			log_error("camera: exposure %u us: %s", exp_us,
+			          ogm_strerror(err));
+			return err;
+		}
+		/* Keep the dead-man quiet while the camera works. */
+		err = ctrl_service(c->s->ctrl);
+		if (err)
+			return err;
+		err = camera_capture(c->cam, fr);
+		if (err == OGM_ERR_INTERRUPTED)
+			return err;
+		if (err) {
+			log_warn("frame (%.4g s) %s: retaking", exp_us / 1e6,
+			         ogm_strerror(err));
+			c->st->retakes++;
+			continue;
+		}
+		if (fr->width != c->p->roi_w || fr->height != c->p->roi_h ||
+		    fr->channels != 3) {
+			log_warn("frame is %ux%ux%u, not %ux%ux3: retaking",
+			         fr->width, fr->height, fr->channels,
+			         c->p->roi_w, c->p->roi_h);
+			camera_frame_clear(fr);
+			c->st->retakes++;
+			continue;
+		}
+		c->st->frames++;
+		c->st->exposure_s += fr->exposure_us / 1e6;
+		return OGM_OK;
+	}
+	log_error("camera: %d frames in a row lost or wrong at %.4g s",
+	          RETAKES_MAX + 1, exp_us / 1e6);
+	return OGM_ERR_DROPPED;
+}
+
 static int expose(struct cap *c, uint32_t exp_us, int dark, uint32_t slot,
                   struct camera_frame *fr)
 {
 	struct ctrl *ct = c->s->ctrl;
 	uint8_t mode = c->p->trigger_level ? OGM_TRIG_LEVEL : OGM_TRIG_PULSE;
+
+	if (!c->ci.has_hw_trigger)
+		return expose_software(c, exp_us, fr);
 
 	for (int take = 0; take <= RETAKES_MAX; take++) {
 		struct camera_arming arm = {
