@@ -473,6 +473,12 @@ int serve_run(const struct serve_opts *o)
 			goto out;
 		}
 		s.usb_fd = usb_gadget_fd(s.usb);
+		/* read_link() drains until EAGAIN, like the link socket */
+		if (fcntl(s.usb_fd, F_SETFL,
+		          fcntl(s.usb_fd, F_GETFL) | O_NONBLOCK)) {
+			perror("ogm-sim: usb");
+			goto out;
+		}
 		fprintf(stderr, "ogm-sim: link also as USB device on %s\n",
 		        o->usb_udc);
 	}
