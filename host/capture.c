@@ -1080,7 +1080,7 @@ static int normalize_pass(struct cap *c, int pass, int white_pass)
 	double *ph = calloc(p->ndirs, sizeof *ph);
 	char **files = calloc(p->ndirs, sizeof *files);
 	char dir[1200];
-	int err = OGM_OK, nrows = 0, pole = 0, pole_dups = 0;
+	int err = OGM_OK, nrows = 0;
 
 	snprintf(dir, sizeof dir, "%s/reflectance/%s", c->dir, pname);
 	if (!s || !w || !out || !sm || !wm || !om || !th || !ph || !files)
@@ -1129,26 +1129,12 @@ static int normalize_pass(struct cap *c, int pass, int white_pass)
 			if (!err)
 				err = ogm_manifest_put(c->man, &e);
 		}
-		/* At the pole every azimuth is the same light direction: the
-		 * paper's plan has 8 of them. All are kept as files; the
-		 * import format lists a direction once, so the first. */
-		if (fabs(d->theta_deg) < 1e-9) {
-			if (pole) {
-				pole_dups++;
-				continue;
-			}
-			pole = 1;
-		}
 		th[nrows] = d->theta_deg;
 		ph[nrows] = d->phi_deg;
 		files[nrows] = strdup(name);
 		if (!files[nrows++] && !err)
 			err = OGM_ERR_NOMEM;
 	}
-	if (pole_dups)
-		log_info("reflectance/%s/directions.csv lists theta 0 once; "
-		         "the %d other azimuths at the pole stay as files",
-		         pname, pole_dups);
 	if (!err)
 		err = ogm_dataset_write_csv(dir, th, ph,
 		                            (const char *const *)files, nrows);

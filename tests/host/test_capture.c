@@ -297,8 +297,8 @@ static void mode_default(void)
 	}
 	snprintf(path, sizeof path, "%s/reflectance/sample/directions.csv",
 	         dir);
-	/* header + 641 distinct directions (the 8 at the pole listed once) */
-	CHECK_EQ(count_lines(path), 1 + 641);
+	/* header + 648 rows: the pole is measured at each of the 8 azimuths */
+	CHECK_EQ(count_lines(path), 1 + 648);
 	snprintf(path, sizeof path, "%s/journal", dir);
 	/* header, 6 darks, 1296 directions, normalized, complete */
 	CHECK_EQ(count_lines(path), 1 + 6 + 1296 + 2);
