@@ -34,7 +34,8 @@ struct ctrl {
 	const struct rig *rig;
 	struct clock *clk;
 	struct ctrl_info info;
-	int down; /* transport lost */
+	int down;     /* transport lost */
+	int rebooted; /* the controller restarted under an open link */
 	/* Commands in order; results arrive in the same order. */
 	struct pending pend[PENDING_MAX];
 	unsigned npend;
@@ -68,11 +69,32 @@ static void link_write(void *ctx, const uint8_t *buf, size_t len)
 	}
 }
 
+/* The link saw the controller boot again (power loss, watchdog) while the
+ * transport stayed open (serial, sim socket): its configuration and homing
+ * are gone and the commands in flight may or may not have run, so nothing
+ * pending can be trusted. Callers see OGM_ERR_DISCONNECTED and recover
+ * through ctrl_reconnect(). */
+static void check_peer_reset(struct ctrl *c)
+{
+	if (!ogm_link_host_peer_reset(&c->link))
+		return;
+	log_warn("controller rebooted (%s): configuration and homing lost",
+	         transport_describe(c->t));
+	c->rebooted = 1;
+	c->npend = 0;
+	ctrl_flush_events(c);
+}
+
 static void deliver(void *ctx, const uint8_t *payload, size_t len)
 {
 	struct ctrl *c = ctx;
 	struct ogm_msg m;
-	int err = ogm_msg_decode(&m, payload, len);
+	int err;
+
+	/* Before the event: the new boot's first one (e.g. the watchdog
+	 * fault) must survive the flush. */
+	check_peer_reset(c);
+	err = ogm_msg_decode(&m, payload, len);
 
 	if (err) {
 		log_warn("controller sent an undecodable message (id 0x%02x, "
@@ -185,6 +207,10 @@ int ctrl_service(struct ctrl *c)
 			break;
 		ogm_link_host_rx(&c->link, buf, (size_t)n, now, deliver, c);
 	}
+	/* A reset seen from an ACK delivers no event. */
+	check_peer_reset(c);
+	if (c->rebooted)
+		return OGM_ERR_DISCONNECTED;
 	ogm_link_host_poll(&c->link, now);
 	if (c->down)
 		return OGM_ERR_DISCONNECTED;
@@ -659,10 +685,26 @@ int ctrl_reconnect(struct ctrl *c, uint64_t timeout_us, int *was_reset)
 	uint64_t until = clock_now_us(c->clk) + timeout_us;
 	int err;
 
+	if (c->rebooted && !c->down) {
+		/* The link has already resynchronised with the new boot; a
+		 * link reset (SEQ 0) would bring back the ambiguity the
+		 * protocol's peer-reset rule avoids. Identify, reconfigure;
+		 * the axes need homing. */
+		c->rebooted = 0;
+		err = identify(c);
+		if (err)
+			return err;
+		if (was_reset)
+			*was_reset = 1;
+		log_info("controller back after a reboot (%s)",
+		         transport_describe(c->t));
+		return ctrl_prepare(c, was_reset);
+	}
 	for (;;) {
 		err = transport_reopen(c->t);
 		if (!err) {
 			c->down = 0;
+			c->rebooted = 0;
 			c->npend = 0;
 			ctrl_flush_events(c);
 			ogm_link_host_reset(&c->link);

@@ -425,14 +425,17 @@ static void test_sim(const char *simbin)
 		int reset = -1;
 		CHECK_EQ(simlink_fault(s.sim, "reset", t, sizeof t), OGM_OK);
 		capture_log();
+		/* The socket stays open (as a serial line would): the link's
+		 * BOOT flag tells the host, and the command in flight is not
+		 * trusted. */
 		err = ctrl_status(s.ctrl, &st);
-		if (err || st.homed != 0)
-			err = ctrl_reconnect(s.ctrl, 10000000, &reset);
-		else /* the link survived; the homing did not */
-			err = ctrl_prepare(s.ctrl, &reset);
+		CHECK_EQ(err, OGM_ERR_DISCONNECTED);
+		err = ctrl_reconnect(s.ctrl, 10000000, &reset);
 		end_log();
 		CHECK_EQ(err, OGM_OK);
 		CHECK_EQ(reset, 1);
+		CHECK(strstr(logbuf, "controller rebooted") != NULL);
+		CHECK(strstr(logbuf, "back after a reboot") != NULL);
 		CHECK_EQ(ctrl_status(s.ctrl, &st), OGM_OK);
 		CHECK_EQ(st.homed, 0);
 		CHECK_EQ(ctrl_home(s.ctrl, 0x1f), OGM_OK);
