@@ -875,10 +875,5 @@ int cmd_analyze(int argc, char **argv)
 	o.input = argv[optind];
 	o.separated = argv[optind + 1];
 	err = ogm_analyze_run(&o, argv[optind + 2], msg, sizeof(msg));
-	if (err) {
-		fprintf(stderr, "ogm analyze: %s [%s]\n", msg,
-		        ogm_errname(err));
-		return 1;
-	}
-	return 0;
+	return ogm_errmsg_status("analyze", err, msg);
 }

@@ -4,6 +4,7 @@
 #include <stdio.h>
 
 #include "errmsg.h"
+#include "ogm_err.h" // ogm_errname
 
 int ogm_errmsg_set(char *buf, size_t len, int err, const char *fmt, ...)
 {
@@ -15,4 +16,12 @@ int ogm_errmsg_set(char *buf, size_t len, int err, const char *fmt, ...)
 		va_end(ap);
 	}
 	return err;
+}
+
+int ogm_errmsg_status(const char *cmd, int err, const char *msg)
+{
+	if (!err)
+		return 0;
+	fprintf(stderr, "ogm %s: %s [%s]\n", cmd, msg, ogm_errname(err));
+	return 1;
 }

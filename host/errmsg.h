@@ -15,4 +15,8 @@
 int ogm_errmsg_set(char *buf, size_t len, int err, const char *fmt, ...)
         __attribute__((format(printf, 4, 5)));
 
+/* A command's exit status for the result of its run: 0 for OGM_OK, else 1
+ * after printing "ogm CMD: MSG [ERRNAME]" to stderr (commands.h). */
+int ogm_errmsg_status(const char *cmd, int err, const char *msg);
+
 #endif /* OGM_ERRMSG_H */

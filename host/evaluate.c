@@ -701,10 +701,5 @@ int cmd_evaluate(int argc, char **argv)
 	}
 	o.separated = argv[optind];
 	err = ogm_evaluate_run(&o, argv[optind + 1], msg, sizeof(msg));
-	if (err) {
-		fprintf(stderr, "ogm evaluate: %s [%s]\n", msg,
-		        ogm_errname(err));
-		return 1;
-	}
-	return 0;
+	return ogm_errmsg_status("evaluate", err, msg);
 }

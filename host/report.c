@@ -623,9 +623,5 @@ int cmd_report(int argc, char **argv)
 	}
 	o.have_direction = have_t;
 	err = ogm_report_run(&o, argv[optind], msg, sizeof(msg));
-	if (err) {
-		fprintf(stderr, "ogm report: %s [%s]\n", msg, ogm_errname(err));
-		return 1;
-	}
-	return 0;
+	return ogm_errmsg_status("report", err, msg);
 }

@@ -1308,10 +1308,5 @@ int cmd_separate(int argc, char **argv)
 		o.k = 3.0;
 	err = ogm_separate_run(argv[optind], argv[optind + 1], &o, msg,
 	                       sizeof(msg));
-	if (err) {
-		fprintf(stderr, "ogm separate: %s [%s]\n", msg,
-		        ogm_errname(err));
-		return 1;
-	}
-	return 0;
+	return ogm_errmsg_status("separate", err, msg);
 }
