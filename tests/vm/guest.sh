@@ -10,6 +10,8 @@ pass=0 fail=0
 load() { modprobe -d "$kroot" -S "$kver" "$@"; }
 check() { # name, command...
 	local name=$1; shift
+	# OGM_VM_ONLY=REGEX (run.sh passes it on): run only the matching checks.
+	[[ -z ${OGM_VM_ONLY:-} || $name =~ $OGM_VM_ONLY ]] || return 0
 	echo "--- vm test: $name"
 	if "$@"; then pass=$((pass + 1)); echo "PASS $name"; else fail=$((fail + 1)); echo "FAIL $name"; fi
 }
@@ -23,5 +25,15 @@ check udc_present test -e /sys/class/udc/dummy_udc.0
 check ogm_list_libcamera bash -c "\"${OGM_VM_BIN:-$build/bin}/ogm\" list 2>&1 | tee /tmp/list.out; grep -q 'libcamera.*no cameras' /tmp/list.out && grep -q vivid /tmp/list.out"
 check v4l2_vivid "${OGM_VM_BIN:-$build/bin}/vm_v4l2_vivid" /dev/video0
 check usb_loopback "${OGM_VM_BIN:-$build/bin}/vm_usb_loopback" dummy_udc.0
+# The controller over USB: ogm-sim's gadget, ogm's libusb transport.
+bin=${OGM_VM_BIN:-$build/bin}
+. "$repo/tests/vm/usb_ctrl.sh"
+check usb_sim_gadget usb_sim_start
+check usb_descriptors usb_descriptors
+check usb_ogm_list usb_list
+check usb_status_home_move usb_rig
+check usb_capture usb_capture
+check usb_unplug_capture usb_unplug
+check usb_sim_exit usb_sim_stop
 echo "vm tests: $pass passed, $fail failed"
 [ $fail -eq 0 ]

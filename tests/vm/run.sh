@@ -7,6 +7,7 @@
 #
 #   tests/vm/run.sh [BUILD_DIR]     default: build (the native preset)
 #   OGM_VM_TIMEOUT=SECONDS          whole-VM timeout, default 600
+#   OGM_VM_ONLY=REGEX               run only the checks whose name matches
 #
 # A hang is a failure after the timeout, never a stuck CI. The kernel package
 # is downloaded once with apt-get into build-vm/ (Debian's archive only).
@@ -79,7 +80,7 @@ t0=$SECONDS
 set +e
 timeout --kill-after=10 "$timeout_s" qemu-system-x86_64 -accel tcg -m 1024 -smp 1 \
 	-nographic -no-reboot -kernel "$kroot/boot/vmlinuz-$kver" -initrd "$cache/initrd.gz" \
-	-append "console=ttyS0 quiet panic=-1" \
+	-append "console=ttyS0 quiet panic=-1${OGM_VM_ONLY:+ OGM_VM_ONLY=$OGM_VM_ONLY}${OGM_VM_DEBUG:+ OGM_VM_DEBUG=1}" \
 	-virtfs local,path=/,mount_tag=hostroot,security_model=none,readonly=on \
 	-virtfs local,path="$out",mount_tag=out,security_model=none \
 	</dev/null >"$cache/console.log" 2>&1
