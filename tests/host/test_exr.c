@@ -223,6 +223,8 @@ static void test_bad_files(void)
 	f = fopen(path_in("smooth.exr"), "rb");
 	fseek(f, 0, SEEK_END);
 	n = ftell(f);
+	/* Lossless, but compressed: a fraction of the 48 KiB of floats. */
+	CHECK(n < 64 * 64 * 3 * 4 / 4, "smooth 64x64 RGB took %ld bytes", n);
 	fseek(f, 0, SEEK_SET);
 	buf = malloc((size_t)n);
 	CHECK(fread(buf, 1, (size_t)n, f) == (size_t)n);
