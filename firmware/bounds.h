@@ -9,12 +9,14 @@
  * every point of the path, not only at its ends: a move from one legal
  * pose to another can sweep the light arm through the camera. The check
  * marches along the path; at each point the angle can fall at most by
- * L * ds over the next ds (L = |d theta_c| + |d theta_i| + |d phi_i| of
- * the whole move, in degrees), so a step of (angle - limit) / L cannot
- * skip over a violation. Angles are float (the Cortex-M4F FPU).
+ * L * ds over the next ds (L = |d theta_c| + |d theta_i| +
+ * |d phi_i| * min(1, |sin theta_i(0)| + |d theta_i|) of the whole move, in
+ * degrees), so a step of (angle - limit) / L cannot skip over a
+ * violation. Angles are float (the Cortex-M4F FPU), computed as
+ * atan2(|c x l|, c . l), accurate near 0 deg (acos is not).
  * A move that starts inside the zone (right after homing, or after the
- * limit was raised) is allowed if it never comes closer than its start:
- * the only way out must not be refused.
+ * limit was raised) is allowed if it never comes closer than its start
+ * less 1 mdeg: the only way out must not be refused.
  */
 #ifndef BOUNDS_H
 #define BOUNDS_H

@@ -2,6 +2,7 @@
  * detail in the `result`, and no step issued by a refused move */
 #include <string.h>
 
+#include "bounds.h"
 #include "check.h"
 #include "fwtest.h"
 
@@ -165,6 +166,62 @@ static void test_collision(void)
 	CHECK_EQ(move_wait(0x02, pos), OGM_OK);
 }
 
+/* Sets the collision angle alone (the axes stay configured and homed). */
+static void set_collision(uint32_t mdeg)
+{
+	struct ogm_msg m;
+	memset(&m, 0, sizeof(m));
+	m.id = OGM_MSG_ID_config_safety;
+	m.u.config_safety.collision_mdeg = mdeg;
+	m.u.config_safety.shutter_timeout_ms = 500;
+	CHECK_EQ(fwt_cmd(&m, NULL), OGM_OK);
+}
+
+/* Light and camera pointing the same way (angle 0, as both arms at the
+ * zenith after homing), inside the zone: the way out must be accepted,
+ * float noise of the angle near 0 must not read as "closer than the
+ * start"; a move deeper in or through the camera is still refused. */
+static void test_collision_escape(void)
+{
+	fwt_init();
+	fwt_configure(0, 0, 0); /* no rule yet: reach the pose */
+	CHECK_EQ(fwt_home_all(), OGM_OK);
+	int32_t pos[OGM_NAXES] = {0};
+	pos[OGM_AXIS_CAMERA] = FWT_HOMED(OGM_AXIS_CAMERA);
+	pos[OGM_AXIS_LIGHT_EL] = FWT_HOMED(OGM_AXIS_CAMERA);
+	pos[OGM_AXIS_LIGHT_AZ] = 0; /* same azimuth as the camera */
+	CHECK_EQ(move_wait(0x0d, pos), OGM_OK);
+	set_collision(5000); /* 5 degrees: now deep inside */
+	/* light arm down to theta_i = 30 deg: out of the zone */
+	pos[OGM_AXIS_LIGHT_EL] = DEG(30);
+	CHECK_EQ(move_wait(0x04, pos), OGM_OK);
+	CHECK_EQ(fwt.ax[OGM_AXIS_LIGHT_EL].pos, DEG(30));
+	/* back up next to the camera: refused where it crosses 5 deg */
+	pos[OGM_AXIS_LIGHT_EL] = DEG(2);
+	refused(0x04, pos, OGM_ERR_COLLISION, OGM_AXIS_LIGHT_EL, 0, 0);
+	struct ogm_msg_result r;
+	CHECK_EQ(fwt_move(0x04, pos, &r), OGM_ERR_COLLISION);
+	CHECK(r.detail >= 4999 && r.detail < 5000);
+	/* from 1 deg apart inside the zone: farther (2 deg) is accepted,
+	 * closer (0.5 deg) refused just under the start angle */
+	set_collision(0);
+	pos[OGM_AXIS_LIGHT_EL] = pos[OGM_AXIS_CAMERA] + DEG(1);
+	CHECK_EQ(move_wait(0x04, pos), OGM_OK);
+	set_collision(5000);
+	float a0 = bounds_light_camera_deg(pos[0], pos[2], pos[3]);
+	pos[OGM_AXIS_LIGHT_EL] = FWT_HOMED(OGM_AXIS_CAMERA) + DEG(0.5);
+	CHECK_EQ(fwt_move(0x04, pos, &r), OGM_ERR_COLLISION);
+	CHECK_EQ(r.axis, OGM_AXIS_LIGHT_EL);
+	int32_t a0m = (int32_t)(a0 * 1000.0f);
+	CHECK(r.detail >= a0m - 3 && r.detail <= a0m - 1);
+	pos[OGM_AXIS_LIGHT_EL] = FWT_HOMED(OGM_AXIS_CAMERA) + DEG(2);
+	CHECK_EQ(move_wait(0x04, pos), OGM_OK);
+	/* the camera arm sweeping across the light (2 deg on one side to
+	 * 2 deg on the other) passes 0 deg: refused */
+	pos[OGM_AXIS_CAMERA] = pos[OGM_AXIS_LIGHT_EL] + DEG(2);
+	refused(0x01, pos, OGM_ERR_COLLISION, OGM_AXIS_CAMERA, 0, 0);
+}
+
 static void test_states(void)
 {
 	fwt_init();
@@ -319,6 +376,7 @@ int main(void)
 	test_not_homed_and_args();
 	test_soft_limits();
 	test_collision();
+	test_collision_escape();
 	test_states();
 	return check_report();
 }
