@@ -46,7 +46,7 @@ usb_wait_dev() {
 usb_sim_start() {
 	rm -rf "$usb_dir" && mkdir -p "$usb_dir"
 	# Killed by usb_sim_stop; the timeout is the backstop if guest.sh dies.
-	timeout 240 "$bin/ogm-sim" serve ${OGM_VM_DEBUG:+-vv} --realtime --usb-gadget dummy_udc.0 \
+	timeout 300 "$bin/ogm-sim" serve ${OGM_VM_DEBUG:+-vv} --realtime --usb-gadget dummy_udc.0 \
 		--link "$usb_dir/l.sock" --socket "$usb_dir/e.sock" -W 64 -H 64 -S white \
 		>"$usb_dir/sim.log" 2>&1 &
 	usb_sim_pid=$!
@@ -124,10 +124,10 @@ usb_rig() {
 	grep -q '^controller  usb' "$s" && grep -q '^firmware    0.1.0' "$s" &&
 		grep -q 'firmware 0.1.0 (build .*), protocol 1' "$s" ||
 		{ echo "no identify over USB"; return 1; }
-	OGM_RIG=$usb_dir/rig.yaml usb_ogm 60 home >"$usb_dir/home.out" 2>&1 || { cat "$usb_dir/home.out"; echo "home failed"; return 1; }
+	OGM_RIG=$usb_dir/rig.yaml usb_ogm 45 home >"$usb_dir/home.out" 2>&1 || { cat "$usb_dir/home.out"; echo "home failed"; return 1; }
 	cat "$usb_dir/home.out"
 	grep -q '^homed' "$usb_dir/home.out" || return 1
-	OGM_RIG=$usb_dir/rig.yaml usb_ogm 60 move camera=15 light_el=30 light_az=90 >"$usb_dir/move.out" 2>&1 ||
+	OGM_RIG=$usb_dir/rig.yaml usb_ogm 30 move camera=15 light_el=30 light_az=90 >"$usb_dir/move.out" 2>&1 ||
 		{ cat "$usb_dir/move.out"; echo "move failed"; return 1; }
 	OGM_RIG=$usb_dir/rig.yaml usb_ogm 30 status >"$s" 2>&1 || { cat "$s"; return 1; }
 	cat "$s"
@@ -179,7 +179,7 @@ usb_dataset_ok() { # dir
 # A small plan captured over USB + the sim camera endpoint.
 usb_capture() {
 	usb_plan
-	usb_ogm 150 capture --yes --no-progress -o "$usb_dir/ds1" "$usb_dir/plan.yaml" \
+	usb_ogm 90 capture --yes --no-progress -o "$usb_dir/ds1" "$usb_dir/plan.yaml" \
 		>"$usb_dir/cap1.out" 2>&1
 	local rc=$?
 	cat "$usb_dir/cap1.out"
@@ -196,7 +196,7 @@ usb_capture() {
 usb_unplug() {
 	local ds=$usb_dir/ds2 out=$usb_dir/cap2.out i cap
 	usb_plan
-	usb_ogm 180 capture --yes --no-progress -o "$ds" "$usb_dir/plan.yaml" >"$out" 2>&1 &
+	usb_ogm 120 capture --yes --no-progress -o "$ds" "$usb_dir/plan.yaml" >"$out" 2>&1 &
 	cap=$!
 	# Wait for the first sample direction's file: the run is mid-pass.
 	for i in $(seq 900); do
