@@ -224,11 +224,16 @@ static void deliver(struct camctl *c, unsigned i)
 	memmove(c->pend + i, c->pend + i + 1,
 	        (c->npend - i - 1) * sizeof(c->pend[0]));
 	c->npend--;
+	/* The noise is seeded by the ARM's seq, not by frame_no: the host
+	 * numbers an exposure by what it is (pass, direction, exposure,
+	 * retake), so a capture killed and resumed any number of times gets
+	 * the same pixels as an uninterrupted one, although this camera's
+	 * frame counter also counted the frames of the killed runs. */
 	int r = c->sample
 	                ? simcam_capture(c->sample, &c->par.optics,
 	                                 &c->par.sensor, &p.scene,
 	                                 (int)p.meta.width, (int)p.meta.height,
-	                                 c->par.seed, p.meta.frame_no, c->rgb)
+	                                 c->par.seed, p.meta.seq, c->rgb)
 	                : OGM_ERR_INVAL;
 	if (r != OGM_OK) {
 		c->st.render_errors++;

@@ -14,6 +14,9 @@
  * - The scene (geometry, polarizers) is taken at exposure start; the
  *   shutter's open fraction is averaged over the exposure exactly.
  * - The frame is ready readout_us after the exposure ended.
+ * - The sensor noise is a function of (seed, the ARM's seq) only, not of
+ *   how many frames were taken before: the same ARM renders the same
+ *   pixels whatever happened earlier (a killed and resumed capture).
  * Faults: drop (exposed, never delivered), late (delivered later), stale
  * (keeps the previous exposure time, as a camera that missed the update).
  */
@@ -30,7 +33,7 @@ struct sample;
 
 struct camctl_params {
 	int max_width, max_height;  /* full sensor; default ROI */
-	uint64_t seed;              /* noise seed */
+	uint64_t seed;              /* noise seed, with the ARM's seq */
 	uint32_t readout_us;        /* exposure end -> frame ready */
 	struct sensor_model sensor; /* sensor.h */
 	struct simcam_optics optics;

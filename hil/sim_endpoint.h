@@ -149,7 +149,9 @@ struct sim_endpoint_now {
 
 /*
  * ARM, 20 bytes:
- *   0  u32 seq          host's frame id, echoed in FRAME
+ *   0  u32 seq          host's frame id, echoed in FRAME; with the sim's
+ *                       seed it alone seeds the frame's sensor noise, so
+ *                       the same seq and scene give the same pixels
  *   4  u32 exposure_us  requested exposure
  *   8  u32 mode         SIM_ENDPOINT_TRIG_*
  *   12 u32 width        ROI, centred on the sensor; 0 = full sensor

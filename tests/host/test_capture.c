@@ -5,7 +5,8 @@
  * MODE default: the paper's default plan (648 directions x 6 exposures,
  *               dark + white + sample) at a 16 x 16 ROI, in virtual time.
  * MODE resume:  kill -9 at random moments, --resume until done; the
- *               dataset must equal an uninterrupted run's.
+ *               dataset must equal an uninterrupted run's bit for bit
+ *               (unless a frame was retaken).
  * MODE faults:  each injected HIL fault ends as promised (recovered, or
  *               stopped with the shutter closed and a clear message).
  * MODE bad:     bad plans, existing output, missing camera, Ctrl-C: a
@@ -190,6 +191,16 @@ static int count_lines(const char *path)
 	return n;
 }
 
+/* Frames the last run retook (its log's "retaking" lines). */
+static int count_retakes(void)
+{
+	int n = 0;
+
+	for (const char *p = out_text; (p = strstr(p, ": retaking")); p++)
+		n++;
+	return n;
+}
+
 /* Mean of channel R of an EXR; NAN if unreadable or non-finite. */
 static double exr_mean(const char *path, int *w)
 {
@@ -210,11 +221,48 @@ static double exr_mean(const char *path, int *w)
 	return s / n;
 }
 
+/* Two EXRs' float data bit for bit: same size, same channels in the same
+ * order, every value's bits equal (memcmp: a NaN equals itself, -0 is not
+ * +0). Returns the number of differing values, -1 if unreadable or the
+ * layouts differ. */
+static long exr_diff_bits(const char *pa, const char *pb)
+{
+	struct ogm_exr *x = NULL, *y = NULL;
+	long diff = -1;
+
+	if (ogm_exr_read(pa, &x) || ogm_exr_read(pb, &y))
+		goto out;
+	int n = ogm_exr_width(x) * ogm_exr_height(x);
+	int nc = ogm_exr_channel_count(x);
+	if (ogm_exr_width(x) != ogm_exr_width(y) ||
+	    ogm_exr_height(x) != ogm_exr_height(y) ||
+	    nc != ogm_exr_channel_count(y))
+		goto out;
+	diff = 0;
+	for (int c = 0; c < nc; c++) {
+		const char *name = ogm_exr_channel_name(x, c);
+		if (strcmp(name, ogm_exr_channel_name(y, c))) {
+			diff = -1;
+			goto out;
+		}
+		const float *px = ogm_exr_plane_const(x, name);
+		const float *py = ogm_exr_plane_const(y, name);
+		for (int i = 0; i < n; i++)
+			diff += memcmp(&px[i], &py[i], sizeof px[i]) != 0;
+	}
+out:
+	ogm_exr_free(x);
+	ogm_exr_free(y);
+	return diff;
+}
+
 /* Two runs' datasets: same entries, same reached positions and
- * exposures, files present and matching their checksums, pixels equal
- * within the sensor noise (the simulator seeds noise per frame). Returns
- * the largest relative difference of the per-file means. */
-static double compare_datasets(const char *a, const char *b)
+ * exposures, files present and matching their checksums. With exact,
+ * every image file (HDR and reflectance) has the same checksum and the
+ * same float data bit for bit; *differing counts the files that do not.
+ * Returns the largest relative difference of the per-file means. */
+static double compare_datasets(const char *a, const char *b, int exact,
+                               int *differing)
 {
 	char pa[700], pb[700];
 	struct ogm_manifest *ma = NULL, *mb = NULL;
@@ -255,6 +303,19 @@ static double compare_datasets(const char *a, const char *b)
 			double rel = fabs(x - y) / fmax(fabs(x), 1e-30);
 			if (!(rel <= worst))
 				worst = rel;
+			if (exact) {
+				long bits = exr_diff_bits(pa, pb);
+				int same = !strcmp(ea->files[k].sha256,
+				                   eb->files[k].sha256);
+				if (bits || !same) {
+					printf("%s: %ld values differ, "
+					       "checksums "
+					       "%s\n",
+					       ea->files[k].path, bits,
+					       same ? "equal" : "differ");
+					++*differing;
+				}
+			}
 		}
 	}
 	ogm_manifest_free(ma);
@@ -365,29 +426,47 @@ static void mode_resume(void)
 	const char *resume[] = {"capture",  "-y", "--no-progress",
 	                        "--resume", dir,  NULL};
 	unsigned seed = (unsigned)time(NULL);
-	int kills = 0, runs = 0, rc = -1;
+	int kills = 0, runs = 0, rc = -1, retakes, differing = 0;
+	char jp[700];
 
 	snprintf(ref, sizeof ref, "%s/ref", tmp);
 	snprintf(dir, sizeof dir, "%s/killed", tmp);
 	if (start_sim(&d))
 		return;
 	CHECK_EQ(run(&d, args_ref), 0);
+	retakes = count_retakes();
+	snprintf(jp, sizeof jp, "%s/journal", ref);
+	int total = count_lines(jp); /* a finished journal's lines */
 	demo_sim_stop(&d);
 	printf("resume: kill -9 seed %u\n", seed);
 	srand(seed);
 	if (start_sim(&d))
 		return;
-	/* kill -9 at random wall times, then resume, until it finishes. */
+	snprintf(jp, sizeof jp, "%s/journal", dir);
+	/* kill -9 at random points, then resume, until it finishes. A
+	 * point is a random journal length (up to a third of what is left,
+	 * so each run makes progress on any machine) plus a random 0-20 ms,
+	 * so kills land between steps, inside them and at startup. */
 	for (runs = 0; runs < 40; runs++) {
-		int st;
+		int st, now = count_lines(jp);
+		if (now < 0)
+			now = 0;
+		int target = now + rand() % ((total - now) / 3 + 1);
 		/* Killed before the dataset existed: start afresh. */
-		char jp[700];
-		snprintf(jp, sizeof jp, "%s/journal", dir);
 		pid_t pid = spawn(&d, access(jp, F_OK) == 0 ? resume : args);
-		useconds_t delay = (useconds_t)(20000 + rand() % 250000);
-		usleep(delay);
-		if (waitpid(pid, &st, WNOHANG) == pid) {
+		pid_t ended = 0;
+		while (!ended && count_lines(jp) < target) {
+			ended = waitpid(pid, &st, WNOHANG);
+			if (!ended)
+				usleep(1000);
+		}
+		if (!ended) {
+			usleep((useconds_t)(rand() % 20000));
+			ended = waitpid(pid, &st, WNOHANG);
+		}
+		if (ended == pid) {
 			read_out();
+			retakes += count_retakes();
 			rc = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
 			if (rc == 0)
 				break;
@@ -398,20 +477,34 @@ static void mode_resume(void)
 		if (kills >= 6) { /* enough kills: let it finish */
 			waitpid(pid, &st, 0);
 			read_out();
+			retakes += count_retakes();
 			rc = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
 			break;
 		}
 		kill(pid, SIGKILL);
 		waitpid(pid, &st, 0);
+		read_out(); /* the log is on unbuffered stderr: complete */
+		retakes += count_retakes();
 		kills++;
 	}
 	CHECK_EQ(rc, 0);
 	CHECK(kills >= 3);
 	printf("resume: %d kills in %d runs\n", kills, runs + 1);
-	double worst = compare_datasets(ref, dir);
-	printf("resume: largest relative difference of image means %.4f\n",
-	       worst);
+	/* ogm numbers each exposure by (pass, direction, exposure, retake)
+	 * and ogm-sim seeds its noise by that number alone, so a resumed
+	 * dataset is bit-identical to the uninterrupted one. A retake (a
+	 * frame lost, late or stale, in any of the runs) legitimately
+	 * changes that frame's number and so its noise: exactness is
+	 * required of series without retakes only, the others are held to
+	 * image means within 2 %. */
+	double worst = compare_datasets(ref, dir, retakes == 0, &differing);
+	printf("resume: %d retakes; largest relative difference of image "
+	       "means %.4f; %s\n",
+	       retakes, worst,
+	       retakes ? "not compared bit for bit"
+	               : "every HDR and reflectance file compared bit for bit");
 	CHECK(worst < 0.02);
+	CHECK_EQ(differing, 0);
 	/* A finished dataset resumes to nothing more. */
 	CHECK_EQ(run(&d, resume), 0);
 	CHECK_HAS("directions measured: 0 (already done before: 32)");
