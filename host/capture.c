@@ -749,19 +749,86 @@ static void bracket_clear(struct bracket *b)
 	b->n = 0;
 }
 
-/* Which exposures a direction needs (adaptive bracketing): from a fast
- * metering shot, each pixel gets the shortest exposure reaching the target
- * SNR, or else the longest one that does not saturate; the bracket is the
- * union. Exposures only fully saturated or dominated by a longer one drop
- * out. */
+/* Which exposures a direction needs (adaptive bracketing), from a fast
+ * metering shot. What the measurement needs is each pixel's colour to the
+ * target SNR, not each channel's: the paper's samples are primary-coloured
+ * (red: 0.90, 0.12, 0.004), and asking the near-black blue of a red sample
+ * for SNR 100 on its own signal needs 200x the red's exposure and keeps
+ * the 15 s shot in every direction. So channel c of a pixel is good
+ * enough at an exposure when it does not saturate and its noise (shot +
+ * read, in DN/s) is
+ *     sigma_c <= max(rate_c, floor * rate_max) / target_snr,
+ * rate_max the pixel's brightest channel, floor the plan's
+ * adaptive.floor (default 1: every channel known to 1/target_snr of the
+ * pixel's brightness; 0: each channel on its own signal, the strict
+ * rule). The floor is relative to the pixel and not to the white plate
+ * because the white passes run after the sample's (one plate swap), so
+ * the white is not known when the sample is metered.
+ *
+ * Each channel of each pixel accepts the exposures from the shortest one
+ * that is good enough to the longest one that does not saturate (noise
+ * falls with the exposure time, so that is an interval of the sorted
+ * list); where none is good enough only the longest unsaturated, where
+ * even the metering shot saturates only the shortest. The bracket is the
+ * subset of least total time holding one exposure of every interval
+ * (weighted interval stabbing, a DP over the sorted list): exposures
+ * that are only saturated or dominated by a longer one never enter it. */
+static void stab_intervals(const unsigned char iv[][PLAN_MAX_EXPOSURES],
+                           const double *t, unsigned n, unsigned *pick)
+{
+	double f[PLAN_MAX_EXPOSURES];
+	int from[PLAN_MAX_EXPOSURES], end = -1;
+	double best = INFINITY;
+
+	/* f[i]: least time of a set whose longest member is i and that
+	 * stabs every interval ending before i; from[i] its previous member
+	 * (-1: none). k can precede i when no interval lies strictly
+	 * between them. */
+	for (unsigned i = 0; i < n; i++) {
+		f[i] = INFINITY;
+		from[i] = -1;
+		for (int k = (int)i - 1; k >= -1; k--) {
+			int gap = 0;
+			for (unsigned lo = (unsigned)(k + 1); lo < i && !gap;
+			     lo++)
+				for (unsigned hi = lo; hi < i && !gap; hi++)
+					gap = iv[lo][hi];
+			if (gap)
+				break; /* and for every smaller k too */
+			double v = (k < 0 ? 0 : f[k]) + t[i];
+			if (v < f[i]) {
+				f[i] = v;
+				from[i] = k;
+			}
+		}
+	}
+	for (unsigned i = 0; i < n; i++) {
+		int gap = 0;
+		for (unsigned lo = i + 1; lo < n && !gap; lo++)
+			for (unsigned hi = lo; hi < n && !gap; hi++)
+				gap = iv[lo][hi];
+		if (!gap && f[i] < best) {
+			best = f[i];
+			end = (int)i;
+		}
+	}
+	for (unsigned i = 0; i < n; i++)
+		pick[i] = 0;
+	for (int i = end; i >= 0; i = from[i])
+		pick[i] = 1;
+}
+
 static int choose_exposures(struct cap *c, unsigned *use)
 {
 	const struct camera_sensor *se = &c->hp.sensor;
 	struct camera_frame fr = {0};
 	double white = se->white_level_dn, black = se->black_level_dn;
 	double lim = black + (white - black) * 0.9, g = se->gain_e_per_dn;
-	double rn = se->read_noise_dn;
-	unsigned n = c->p->nexposures, shortest = 0;
+	double rn = se->read_noise_dn, tm = c->p->metering_us / 1e6;
+	unsigned n = c->p->nexposures, ord[PLAN_MAX_EXPOSURES];
+	unsigned pick[PLAN_MAX_EXPOSURES];
+	double t[PLAN_MAX_EXPOSURES];
+	unsigned char iv[PLAN_MAX_EXPOSURES][PLAN_MAX_EXPOSURES] = {{0}};
 	int err = expose(
 	        c, c->p->metering_us, 0,
 	        exposure_slot(c->pass_now, c->dir_now, PLAN_MAX_EXPOSURES),
@@ -769,47 +836,57 @@ static int choose_exposures(struct cap *c, unsigned *use)
 
 	if (err)
 		return err;
+	/* ord: the plan's exposures by time (insertion sort, n <= 16). */
 	for (unsigned j = 0; j < n; j++) {
-		use[j] = 0;
-		if (c->p->exposure_us[j] < c->p->exposure_us[shortest])
-			shortest = j;
+		unsigned i = j;
+		for (; i > 0 &&
+		       c->p->exposure_us[ord[i - 1]] > c->p->exposure_us[j];
+		     i--)
+			ord[i] = ord[i - 1];
+		ord[i] = j;
 	}
-	for (size_t i = 0; i < c->npix * 3; i++) {
-		double d = fr.data[i];
-		double rate = (d - black) / (c->p->metering_us / 1e6);
-		int best = -1;
-		if (d >= lim) {
-			use[shortest] = 1; /* brighter than we can meter */
-			continue;
+	for (unsigned i = 0; i < n; i++)
+		t[i] = c->p->exposure_us[ord[i]] / 1e6;
+	for (size_t px = 0; px < c->npix; px++) {
+		double rmax = 0;
+		/* A channel saturated in the metering shot is at least this
+		 * bright: a lower bound keeps the floor conservative. */
+		for (int k = 0; k < 3; k++) {
+			double r = (fr.data[px * 3 + (size_t)k] - black) / tm;
+			if (r > rmax)
+				rmax = r;
 		}
-		if (rate < 0)
-			rate = 0;
-		for (unsigned j = 0; j < n; j++) {
-			double t = c->p->exposure_us[j] / 1e6, s = rate * t;
-			if (black + s >= lim)
-				continue; /* would saturate */
-			double snr =
-			        s * g / sqrt(s * g + rn * rn * g * g + 1e-30);
-			/* enough: the shortest exposure that reaches it */
-			if (snr >= c->p->target_snr &&
-			    (best < 0 ||
-			     c->p->exposure_us[j] < c->p->exposure_us[best]))
-				best = (int)j;
-		}
-		if (best <
-		    0) /* target not reachable: the longest unsaturated */
-			for (unsigned j = 0; j < n; j++) {
-				double t = c->p->exposure_us[j] / 1e6;
-				if (black + rate * t < lim &&
-				    (best < 0 ||
-				     c->p->exposure_us[j] >
-				             c->p->exposure_us[best]))
-					best = (int)j;
+		for (int k = 0; k < 3; k++) {
+			double d = fr.data[px * 3 + (size_t)k];
+			double rate = fmax((d - black) / tm, 0);
+			double need = fmax(rate, c->p->adaptive_floor * rmax);
+			int lo = -1, hi = -1;
+			if (d >= lim) { /* brighter than we can meter */
+				iv[0][0] = 1;
+				continue;
 			}
-		if (best >= 0)
-			use[best] = 1;
+			for (unsigned i = 0; i < n; i++) {
+				double s = rate * t[i];
+				if (black + s >= lim)
+					break; /* this and longer saturate */
+				hi = (int)i;
+				/* noise of the rate estimate, DN/s */
+				double sig = sqrt(s / g + rn * rn) / t[i];
+				if (lo < 0 && sig * c->p->target_snr <= need)
+					lo = (int)i;
+			}
+			if (hi < 0)
+				lo = hi = 0; /* saturates everywhere */
+			else if (lo < 0)
+				lo = hi; /* target out of reach */
+			iv[lo][hi] = 1;
+		}
 	}
 	camera_frame_clear(&fr);
+	stab_intervals((const unsigned char(*)[PLAN_MAX_EXPOSURES])iv, t, n,
+	               pick);
+	for (unsigned i = 0; i < n; i++)
+		use[ord[i]] = pick[i];
 	return OGM_OK;
 }
 

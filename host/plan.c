@@ -73,6 +73,7 @@ int plan_defaults(struct plan *p)
 	memcpy(p->exposure_us, paper, sizeof paper);
 	p->nexposures = 6;
 	p->target_snr = 100;
+	p->adaptive_floor = 1;
 	p->metering_us = 20000;
 	p->passes = 1u << PLAN_PASS_DARK | 1u << PLAN_PASS_WHITE |
 	            1u << PLAN_PASS_SAMPLE;
@@ -344,7 +345,7 @@ static int load_root(struct plan *p, struct yamldoc *d, yaml_node_t *root)
 	        "passes",    "dark_frames", "stage_deg",         "settle_ms",
 	        "polarizer", NULL};
 	static const char *const adaptive_keys[] = {"enabled", "target_snr",
-	                                            "metering", NULL};
+	                                            "metering", "floor", NULL};
 	static const char *const pol_keys[] = {"crossed_deg", "parallel_deg",
 	                                       "analyzer_deg", NULL};
 	yaml_node_t *v;
@@ -403,6 +404,9 @@ static int load_root(struct plan *p, struct yamldoc *d, yaml_node_t *root)
 			err = yamldoc_seconds(d, w, "metering", &s);
 			p->metering_us = (uint32_t)llround(s * 1e6);
 		}
+		if (!err && (w = yamldoc_get(d, v, "floor")))
+			err = yamldoc_double(d, w, "floor", 0, 1,
+			                     &p->adaptive_floor);
 	}
 	if (!err && (v = yamldoc_get(d, root, "passes")))
 		err = load_passes(p, d, v);
@@ -740,9 +744,9 @@ int plan_save(const struct plan *p, const char *path)
 		fprintf(f, "%s%.6f", i ? ", " : "", p->exposure_us[i] / 1e6);
 	fprintf(f,
 	        "]\nadaptive: {enabled: %s, target_snr: %.17g, "
-	        "metering: %.6f}\n",
+	        "metering: %.6f, floor: %.17g}\n",
 	        p->adaptive ? "true" : "false", p->target_snr,
-	        p->metering_us / 1e6);
+	        p->metering_us / 1e6, p->adaptive_floor);
 	fprintf(f, "passes: [");
 	for (int i = 0, n = 0; i < PLAN_PASS_COUNT; i++)
 		if (p->passes & (1u << i))

@@ -19,7 +19,7 @@
  *                skip_colliding: false}
  *   # or directions: [[15, 180], [30, 0]]   (theta, phi in degrees)
  *   exposures: [1/400, 1/50, 1/8, 0.8, 5, 15]
- *   adaptive: {enabled: false, target_snr: 100, metering: 1/50}
+ *   adaptive: {enabled: false, target_snr: 100, metering: 1/50, floor: 1}
  *   passes: [dark, white, sample, crossed, parallel]
  *   dark_frames: 1            # dark frames averaged per exposure time
  *   stage_deg: 0
@@ -72,6 +72,11 @@ struct plan {
 	unsigned nexposures;
 	int adaptive;
 	double target_snr;
+	/* adaptive: a channel's noise may be up to
+	 * max(own signal, floor x the pixel's brightest channel) / target_snr
+	 * (docs/capture.md, "Adaptive bracketing"); 0 = every channel on its
+	 * own signal */
+	double adaptive_floor;
 	uint32_t metering_us;
 	unsigned passes; /* bit per enum plan_pass */
 	unsigned dark_frames;

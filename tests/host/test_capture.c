@@ -577,23 +577,101 @@ static void mode_faults(void)
 	one_fault("on cmd trigger 20 estop", 1, NULL, "emergency stop", 0);
 }
 
-/* Adaptive bracketing: fewer exposures, the same reflectance. */
+/* Sum of the used exposures of one pass's manifest entries, seconds. */
+static double pass_exposure_s(const char *dir, const char *pass)
+{
+	char path[700];
+	struct ogm_manifest *m = NULL;
+	double s = 0;
+
+	snprintf(path, sizeof path, "%s/manifest.json", dir);
+	if (ogm_manifest_read(path, &m))
+		return NAN;
+	for (int i = 0; i < ogm_manifest_count(m); i++) {
+		const struct ogm_manifest_entry *e = ogm_manifest_at(m, i);
+		if (!strcmp(e->pass, pass))
+			for (int k = 0; k < e->nexposures; k++)
+				s += e->exposure_s[k];
+	}
+	ogm_manifest_free(m);
+	return s;
+}
+
+/* The largest |R_adaptive - R_fixed| / sigma over every pixel and
+ * channel of one direction, sigma the reflectance noise the rule allows
+ * one run (docs/capture.md): sqrt((rate_max / (snr W_c) rho)^2 +
+ * (R_c / snr)^2) (the sample's channel to floor = 1 of the pixel's
+ * brightest, plus the white's own 1/snr), times sqrt(2) for two runs.
+ * rate_max and W_c come from the fixed run's HDR images. NAN if a file
+ * is unreadable or a pixel valid in one run is not in the other. */
+static double adaptive_worst_sigma(const char *fixed, const char *adapt,
+                                   const char *name, double snr)
+{
+	static const char *const ch[] = {"R", "G", "B"};
+	char p[5][800];
+	struct ogm_exr *x[5] = {NULL};
+	double worst = NAN;
+
+	snprintf(p[0], sizeof p[0], "%s/reflectance/sample/%s", fixed, name);
+	snprintf(p[1], sizeof p[1], "%s/reflectance/sample/%s", adapt, name);
+	snprintf(p[2], sizeof p[2], "%s/hdr/sample/%s", fixed, name);
+	snprintf(p[3], sizeof p[3], "%s/hdr/white/%s", fixed, name);
+	snprintf(p[4], sizeof p[4], "%s/hdr/sample/%s", adapt, name);
+	for (int i = 0; i < 5; i++)
+		if (ogm_exr_read(p[i], &x[i]))
+			goto out;
+	int n = ogm_exr_width(x[0]) * ogm_exr_height(x[0]);
+	const float *ma = ogm_exr_plane_const(x[2], "mask");
+	const float *mb = ogm_exr_plane_const(x[4], "mask");
+	worst = 0;
+	for (int i = 0; i < n; i++) {
+		double rmax = 0;
+		for (int c = 0; c < 3; c++)
+			rmax = fmax(rmax, ogm_exr_plane_const(x[2], ch[c])[i]);
+		if (!ma || !mb || ma[i] != mb[i]) {
+			worst = NAN;
+			goto out;
+		}
+		for (int c = 0; c < 3; c++) {
+			double rf = ogm_exr_plane_const(x[0], ch[c])[i];
+			double ra = ogm_exr_plane_const(x[1], ch[c])[i];
+			double w = ogm_exr_plane_const(x[3], ch[c])[i];
+			double sig = sqrt(2) *
+			             hypot(rmax / (snr * w) * 0.99, rf / snr);
+			double z = fabs(ra - rf) / sig;
+			if (!(z <= worst))
+				worst = z; /* NaN propagates */
+		}
+	}
+out:
+	for (int i = 0; i < 5; i++)
+		ogm_exr_free(x[i]);
+	return worst;
+}
+
+/* Adaptive bracketing on silk-red with the paper's six exposures and
+ * SNR 100: at most half the fixed bracket's exposure time in the sample
+ * pass, fewer frames, and every pixel's reflectance within the noise the
+ * SNR target allows of the fixed bracket's. */
 static void mode_adaptive(void)
 {
+	static const char plan[] = "sample: silk-red\n"
+	                           "camera: {roi: [16, 16]}\n"
+	                           "directions:\n"
+	                           "  theta: {from: 10, to: 70, step: 20}\n"
+	                           "  phi: {from: 0, to: 270, step: 90}\n";
 	struct demo_sim d;
 	char fixed[600], adapt[600];
 	char text[600];
 	snprintf(text, sizeof text,
-	         "%sadaptive: {enabled: true, target_snr: "
-	         "50}\n",
-	         small_plan);
-	const char *pf = write_file("fixed.yaml", small_plan);
+	         "%sadaptive: {enabled: true, target_snr: 100}\n", plan);
+	const char *pf = write_file("fixed.yaml", plan);
 	const char *pa = write_file("adaptive.yaml", text);
 	const char *af[] = {"capture", "-y", "--no-progress", "-o", fixed,
 	                    pf,        NULL};
 	const char *aa[] = {"capture", "-y", "--no-progress", "-o", adapt,
 	                    pa,        NULL};
-	double worst = 0;
+	double worst = 0, worst_z = 0;
 
 	snprintf(fixed, sizeof fixed, "%s/fixed", tmp);
 	snprintf(adapt, sizeof adapt, "%s/adaptive", tmp);
@@ -603,34 +681,42 @@ static void mode_adaptive(void)
 	unsigned frames_fixed = stat_value("frames: ");
 	CHECK_EQ(run(&d, aa), 0);
 	unsigned frames_adapt = stat_value("frames: ");
-	const char *p = strstr(out_text, "adaptive saved ");
-	double saved = p ? strtod(p + 15, NULL) : 0;
-	printf("adaptive: %u frames (fixed %u), %.1f %% exposure time "
-	       "saved\n",
-	       frames_adapt, frames_fixed, saved);
-	CHECK(saved > 20);
+	double ef = pass_exposure_s(fixed, "sample");
+	double ea = pass_exposure_s(adapt, "sample");
+	printf("adaptive: %u frames (fixed %u); sample pass exposure "
+	       "%.2f s (fixed %.2f s): ratio %.3f\n",
+	       frames_adapt, frames_fixed, ea, ef, ea / ef);
+	/* 16 directions x the paper's bracket (20.9475 s) */
+	CHECK(fabs(ef - 16 * 20.9475) < 1e-3);
+	CHECK(ea <= 0.5 * ef);
 	/* 32 metering shots are extra, and still fewer frames. */
 	CHECK(frames_adapt < frames_fixed);
-	for (int t = 10; t <= 13; t++)
+	for (int t = 10; t <= 70; t += 20)
 		for (int ph = 0; ph <= 270; ph += 90) {
-			char a[800], b[800];
+			char a[800], b[800], name[64];
 			int w1, w2;
-			snprintf(a, sizeof a,
-			         "%s/reflectance/sample/t%03d_p%03d.exr", fixed,
-			         t, ph);
-			snprintf(b, sizeof b,
-			         "%s/reflectance/sample/t%03d_p%03d.exr", adapt,
-			         t, ph);
+			snprintf(name, sizeof name, "t%03d_p%03d.exr", t, ph);
+			snprintf(a, sizeof a, "%s/reflectance/sample/%s", fixed,
+			         name);
+			snprintf(b, sizeof b, "%s/reflectance/sample/%s", adapt,
+			         name);
 			double x = exr_mean(a, &w1), y = exr_mean(b, &w2);
 			double rel = fabs(x - y) / fabs(x);
 			CHECK(isfinite(rel));
 			if (!(rel <= worst))
 				worst = rel;
+			double z =
+			        adaptive_worst_sigma(fixed, adapt, name, 100);
+			CHECK(isfinite(z));
+			if (!(z <= worst_z))
+				worst_z = z;
 		}
 	printf("adaptive: largest relative difference of reflectance means "
-	       "%.4f\n",
-	       worst);
-	CHECK(worst < 0.03);
+	       "%.4f; largest per-pixel difference %.2f sigma of the "
+	       "target's noise\n",
+	       worst, worst_z);
+	CHECK(worst < 0.01);
+	CHECK(worst_z < 5);
 	demo_sim_stop(&d);
 }
 

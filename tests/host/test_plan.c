@@ -94,6 +94,7 @@ static void test_defaults(void)
 	CHECK(p.nexposures == 6);
 	CHECK(p.exposure_us[0] == 2500 && p.exposure_us[5] == 15000000);
 	CHECK(fabs(plan_bracket_s(&p) - 20.9475) < 1e-9);
+	CHECK(!p.adaptive && p.target_snr == 100 && p.adaptive_floor == 1);
 	CHECK(p.roi_w == 512 && p.roi_h == 512);
 	CHECK(p.dirs[0].theta_deg == 0 && p.dirs[0].phi_deg == 0);
 	CHECK(p.dirs[647].theta_deg == 80 && p.dirs[647].phi_deg == 315);
@@ -119,7 +120,8 @@ static void test_file(void)
 	                   "exposures: [1/400, 0.5, 2]\n"
 	                   "passes: [dark, sample, crossed]\n"
 	                   "polarizer: {crossed_deg: 85}\n"
-	                   "stage_deg: 12.5\n");
+	                   "stage_deg: 12.5\n"
+	                   "adaptive: {enabled: true, floor: 0.25}\n");
 
 	CHECK(load_captured(&p, path, NULL) == OGM_OK);
 	CHECK(!strcmp(p.sample, "cotton-blue"));
@@ -130,6 +132,7 @@ static void test_file(void)
 	CHECK(p.nexposures == 3 && p.exposure_us[0] == 2500 &&
 	      p.exposure_us[1] == 500000 && p.exposure_us[2] == 2000000);
 	CHECK(p.crossed_deg == 85 && p.stage_deg == 12.5);
+	CHECK(p.adaptive && p.adaptive_floor == 0.25);
 	CHECK(plan_passes_effective(p.passes) ==
 	      (1u << PLAN_PASS_DARK | 1u << PLAN_PASS_SAMPLE |
 	       1u << PLAN_PASS_WHITE | 1u << PLAN_PASS_CROSSED |
@@ -150,6 +153,8 @@ static void test_file(void)
 		CHECK(q.passes == p.passes && q.roi_w == 64 &&
 		      q.trigger_level == 0 && q.crossed_deg == 85 &&
 		      !strcmp(q.sample, p.sample) && q.stage_deg == 12.5);
+		CHECK(q.adaptive && q.adaptive_floor == 0.25 &&
+		      q.target_snr == 100);
 		plan_clear(&q);
 	}
 	plan_clear(&p);
@@ -186,6 +191,8 @@ static void test_errors(void)
 	             "stage_deg must be a number", NULL);
 	expect_error("range.yaml", "\n\nstage_deg: 400\n", OGM_ERR_RANGE, 3,
 	             "outside", NULL);
+	expect_error("floor.yaml", "adaptive:\n  floor: 1.5\n", OGM_ERR_RANGE,
+	             2, "floor", NULL);
 	expect_error("roi.yaml", "camera: {roi: [64]}\n", OGM_ERR_PARSE, 1,
 	             "roi is [width, height]", NULL);
 	expect_error("roi0.yaml", "camera:\n  roi: [0, 64]\n", OGM_ERR_RANGE, 2,
