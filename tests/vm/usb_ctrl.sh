@@ -208,15 +208,17 @@ usb_unplug() {
 		wait $cap; cat "$out"; echo "capture never reached the sample pass"; return 1
 	fi
 	echo "unplug: unbinding the UDC after $(ls "$ds"/hdr/sample | wc -l) sample file(s)"
+	local plug=ok
 	echo >"$usb_gadget/UDC"
-	usb_wait_dev 5 gone || { echo "device still enumerated after unbind"; }
+	usb_wait_dev 5 gone || plug="device still enumerated after unbind"
 	sleep 1
 	echo dummy_udc.0 >"$usb_gadget/UDC"
-	usb_wait_dev 10 || echo "device not enumerated again after bind"
+	usb_wait_dev 10 || plug="device not enumerated again after bind"
 	echo "replug: bound again to $(cat $usb_gadget/UDC)"
 	wait $cap
 	local rc=$?
 	cat "$out"
+	[ "$plug" = ok ] || { echo "$plug"; return 1; }
 	[ $rc -eq 0 ] || { echo "capture exited $rc"; return 1; }
 	grep -q 'controller link lost (usb' "$out" &&
 		grep -q 'controller link problem .*reconnecting and redoing the direction' "$out" ||
