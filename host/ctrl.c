@@ -514,6 +514,20 @@ static int identify(struct ctrl *c)
 	return OGM_OK;
 }
 
+/* The rig's safety limits, with the dead-man time given. */
+static int send_safety(struct ctrl *c, uint32_t deadman_ms)
+{
+	const struct rig *r = c->rig;
+	struct ogm_msg m = {.id = OGM_MSG_ID_config_safety};
+
+	m.u.config_safety.collision_mdeg =
+	        (uint32_t)lround(r->collision_deg * 1000);
+	m.u.config_safety.deadman_ms = deadman_ms;
+	m.u.config_safety.settle_us = r->settle_ms * 1000;
+	m.u.config_safety.shutter_timeout_ms = r->shutter_timeout_ms;
+	return ctrl_command(c, &m, NULL);
+}
+
 static int configure(struct ctrl *c)
 {
 	const struct rig *r = c->rig;
@@ -549,14 +563,7 @@ static int configure(struct ctrl *c)
 			return err;
 		}
 	}
-	memset(&m, 0, sizeof m);
-	m.id = OGM_MSG_ID_config_safety;
-	m.u.config_safety.collision_mdeg =
-	        (uint32_t)lround(r->collision_deg * 1000);
-	m.u.config_safety.deadman_ms = r->deadman_ms;
-	m.u.config_safety.settle_us = r->settle_ms * 1000;
-	m.u.config_safety.shutter_timeout_ms = r->shutter_timeout_ms;
-	err = ctrl_command(c, &m, NULL);
+	err = send_safety(c, r->deadman_ms);
 	if (err)
 		log_error("controller refused the safety configuration: %s",
 		          ogm_strerror(err));
@@ -618,6 +625,14 @@ void ctrl_free(struct ctrl *c)
 {
 	if (!c)
 		return;
+	/* A host that leaves on purpose hands the rig over: without this,
+	 * the dead-man would latch a fault a few seconds after every `ogm`
+	 * command, and the next one (`ogm status`, then `ogm home`) would
+	 * find the rig faulted. A host that dies never gets here, so the
+	 * dead-man still stops a rig whose host crashed mid-run. */
+	if (!c->down && c->rig->deadman_ms && c->info.naxes &&
+	    send_safety(c, 0))
+		log_debug("controller kept its dead-man timer at exit");
 	if (!c->down)
 		ctrl_service(c);
 	ctrl_log_stats(c);

@@ -114,22 +114,21 @@ usb_steps() { awk -v a="$1" '$1 == "axis" && $2 == a {print $6}' "$2"; }
 # status (identify handshake over USB), home, move, exact positions after.
 usb_rig() {
 	local s=$usb_dir/status.out
-	# Each ogm process leaves the controller's dead-man timer (5 s) armed;
-	# loading ogm's libraries over 9p under TCG can take longer than that,
-	# and `ogm home` does not clear a latched dead-man fault (capture does).
-	# So these three commands run with a 60 s dead-man.
-	printf 'deadman_ms: 60000\nheartbeat_ms: 1000\n' >"$usb_dir/rig.yaml"
-	OGM_RIG=$usb_dir/rig.yaml usb_ogm 30 status >"$s" 2>&1 || { cat "$s"; echo "status failed"; return 1; }
+	# Separate processes, as an operator runs them, with the rig's default
+	# 5 s dead-man: loading ogm over 9p under TCG takes seconds between
+	# them, so this also checks that a cleanly exiting ogm hands the rig
+	# over instead of leaving the dead-man to latch a fault.
+	usb_ogm 30 status >"$s" 2>&1 || { cat "$s"; echo "status failed"; return 1; }
 	cat "$s"
 	grep -q '^controller  usb' "$s" && grep -q '^firmware    0.1.0' "$s" &&
 		grep -q 'firmware 0.1.0 (build .*), protocol 1' "$s" ||
 		{ echo "no identify over USB"; return 1; }
-	OGM_RIG=$usb_dir/rig.yaml usb_ogm 45 home >"$usb_dir/home.out" 2>&1 || { cat "$usb_dir/home.out"; echo "home failed"; return 1; }
+	usb_ogm 45 home >"$usb_dir/home.out" 2>&1 || { cat "$usb_dir/home.out"; echo "home failed"; return 1; }
 	cat "$usb_dir/home.out"
 	grep -q '^homed' "$usb_dir/home.out" || return 1
-	OGM_RIG=$usb_dir/rig.yaml usb_ogm 30 move camera=15 light_el=30 light_az=90 >"$usb_dir/move.out" 2>&1 ||
+	usb_ogm 30 move camera=15 light_el=30 light_az=90 >"$usb_dir/move.out" 2>&1 ||
 		{ cat "$usb_dir/move.out"; echo "move failed"; return 1; }
-	OGM_RIG=$usb_dir/rig.yaml usb_ogm 30 status >"$s" 2>&1 || { cat "$s"; return 1; }
+	usb_ogm 30 status >"$s" 2>&1 || { cat "$s"; return 1; }
 	cat "$s"
 	# 16000 steps/rev: 15 deg -> 666.7 -> 667, 30 deg -> 1333, 90 deg -> 4000.
 	grep -q '^state       idle' "$s" &&
