@@ -30,35 +30,18 @@
 #include "manifest.h"
 #include "ogm_err.h"
 #include "simlink.h"
+#include "../check.h"
 
-static int failures;
 static const char *simbin, *ogmbin;
 static char tmp[] = "/tmp/test_capture_XXXXXX";
 static char out_text[65536]; /* stdout + stderr of the last run */
 
-#define CHECK(cond)                                                            \
-	do {                                                                   \
-		if (!(cond)) {                                                 \
-			printf("%s:%d: CHECK(%s) failed\n", __FILE__,          \
-			       __LINE__, #cond);                               \
-			failures++;                                            \
-		}                                                              \
-	} while (0)
-#define CHECK_EQ(a, b)                                                         \
-	do {                                                                   \
-		long long a_ = (a), b_ = (b);                                  \
-		if (a_ != b_) {                                                \
-			printf("%s:%d: %s = %lld, want %lld\n", __FILE__,      \
-			       __LINE__, #a, a_, b_);                          \
-			failures++;                                            \
-		}                                                              \
-	} while (0)
 #define CHECK_HAS(text)                                                        \
 	do {                                                                   \
 		if (!strstr(out_text, text)) {                                 \
 			printf("%s:%d: output lacks '%s':\n%s\n", __FILE__,    \
 			       __LINE__, text, out_text);                      \
-			failures++;                                            \
+			check_failures++;                                      \
 		}                                                              \
 	} while (0)
 
@@ -540,7 +523,7 @@ static void one_fault(const char *fault, int want_rc, const char *counter,
 	CHECK_EQ(rc, want_rc);
 	if (counter && stat_value(counter) < 1) {
 		printf("fault '%s': %s 0:\n%s\n", fault, counter, out_text);
-		failures++;
+		check_failures++;
 	}
 	if (message)
 		CHECK_HAS(message);
@@ -882,8 +865,7 @@ int main(int argc, char **argv)
 	else
 		return 2;
 	snprintf(cmd, sizeof cmd, "rm -rf %s", tmp);
-	if (!failures && system(cmd) != 0)
-		failures++;
-	printf("%s: %d failures\n", failures ? "FAIL" : "ok", failures);
-	return failures ? 1 : 0;
+	if (!check_failures && system(cmd) != 0)
+		check_failures++;
+	return check_report();
 }

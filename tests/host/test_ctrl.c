@@ -26,29 +26,11 @@
 #include "rig.h"
 #include "session.h"
 #include "simlink.h"
+#include "../check.h"
 
-static int failures;
 static char logbuf[16384];
 static int saved_fd = -1;
 static char logpath[] = "/tmp/test_ctrl_log_XXXXXX";
-
-#define CHECK(cond)                                                            \
-	do {                                                                   \
-		if (!(cond)) {                                                 \
-			printf("%s:%d: CHECK(%s) failed\n", __FILE__,          \
-			       __LINE__, #cond);                               \
-			failures++;                                            \
-		}                                                              \
-	} while (0)
-#define CHECK_EQ(a, b)                                                         \
-	do {                                                                   \
-		long long a_ = (a), b_ = (b);                                  \
-		if (a_ != b_) {                                                \
-			printf("%s:%d: %s = %lld, want %lld\n", __FILE__,      \
-			       __LINE__, #a, a_, b_);                          \
-			failures++;                                            \
-		}                                                              \
-	} while (0)
 
 /* stderr into logpath while a step runs, then into logbuf. */
 static void capture_log(void)
@@ -459,6 +441,5 @@ int main(int argc, char **argv)
 	test_serial_pty();
 	test_sim(argv[1]);
 	unlink(logpath);
-	printf("%s: %d failures\n", failures ? "FAIL" : "ok", failures);
-	return failures ? 1 : 0;
+	return check_report();
 }

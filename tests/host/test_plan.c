@@ -10,19 +10,10 @@
 #include "ogm_err.h"
 #include "plan.h"
 #include "rig.h"
+#include "../check.h"
 
-static int failures;
 static char tmpdir[] = "/tmp/test_plan_XXXXXX";
 static char logbuf[8192];
-
-#define CHECK(cond)                                                            \
-	do {                                                                   \
-		if (!(cond)) {                                                 \
-			fprintf(stdout, "%s:%d: CHECK(%s) failed\n", __FILE__, \
-			        __LINE__, #cond);                              \
-			failures++;                                            \
-		}                                                              \
-	} while (0)
 
 /* Write text to tmpdir/name; returns the path (static). */
 static const char *write_file(const char *name, const char *text)
@@ -78,7 +69,7 @@ static void expect_error(const char *name, const char *text, int want, int line,
 		printf("%s: got %s, want %s at %s with '%s'; log:\n%s\n", name,
 		       ogm_errname(err), ogm_errname(want), where,
 		       words ? words : "", logbuf);
-		failures++;
+		check_failures++;
 	}
 	plan_clear(&p);
 }
@@ -367,7 +358,6 @@ int main(void)
 	char cmd[600];
 	snprintf(cmd, sizeof cmd, "rm -rf %s", tmpdir);
 	if (system(cmd) != 0)
-		failures++;
-	printf("%s: %d failures\n", failures ? "FAIL" : "ok", failures);
-	return failures ? 1 : 0;
+		check_failures++;
+	return check_report();
 }
