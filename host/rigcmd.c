@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "camera.h"
+#include "clock.h" // clock_now_us
 #include "ctrl.h"
 #include "log.h"
 #include "ogm_err.h"
@@ -151,7 +152,20 @@ int rigcmd_home_all(struct session *s)
 		if (s->rig.axis[i].enabled)
 			mask |= (uint8_t)(1u << i);
 	log_info("homing axes (mask 0x%02x)", mask);
-	err = ctrl_home(s->ctrl, mask);
+	for (int attempt = 0;; attempt++) {
+		err = ctrl_home(s->ctrl, mask);
+		if ((err != OGM_ERR_BUSY && err != OGM_ERR_STATE) ||
+		    attempt == 2)
+			break;
+		/* A run killed while homing or moving leaves the controller
+		 * at it (it only stops on its dead-man): stop it, then home
+		 * from where it stands. */
+		log_warn("controller busy (%s), as after a killed run: "
+		         "stopping the axes and homing again",
+		         ogm_strerror(err));
+		ctrl_stop(s->ctrl, mask);
+		ctrl_idle(s->ctrl, clock_now_us(s->clk) + 1000000);
+	}
 	if (err) {
 		log_error("homing failed: %s", ogm_strerror(err));
 		return err;

@@ -409,7 +409,8 @@ static void mode_resume(void)
 	const char *resume[] = {"capture",  "-y", "--no-progress",
 	                        "--resume", dir,  NULL};
 	unsigned seed = (unsigned)time(NULL);
-	int kills = 0, runs = 0, rc = -1, retakes, differing = 0;
+	int kills = 0, runs = 0, rc = -1, retakes, differing = 0,
+	    failed_runs = 0;
 	char jp[700];
 
 	snprintf(ref, sizeof ref, "%s/ref", tmp);
@@ -453,8 +454,11 @@ static void mode_resume(void)
 			rc = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
 			if (rc == 0)
 				break;
+			/* kill -9 at any moment, then --resume continues:
+			 * a run that fails on its own breaks that promise. */
 			printf("run %d ended with %d:\n%s\n", runs, rc,
 			       out_text);
+			failed_runs++;
 			continue;
 		}
 		if (kills >= 6) { /* enough kills: let it finish */
@@ -471,6 +475,7 @@ static void mode_resume(void)
 		kills++;
 	}
 	CHECK_EQ(rc, 0);
+	CHECK_EQ(failed_runs, 0);
 	CHECK(kills >= 3);
 	printf("resume: %d kills in %d runs\n", kills, runs + 1);
 	/* ogm numbers each exposure by (pass, direction, exposure, retake)
