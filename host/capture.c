@@ -482,6 +482,23 @@ static uint32_t exposure_slot(int pass, size_t dir, unsigned exp)
 
 /* One triggered exposure; frames that are lost, late or wrong are
  * retaken. OGM_ERR_DROPPED after RETAKES_MAX; controller errors as is. */
+/* The HDR merge needs linear sensor data (hdr.h). A camera that delivers
+ * processed codes (RGB24/YUYV, the sim's 8-bit mode) would be merged as if
+ * linear and give wrong radiance without a word: refuse it instead. */
+static int check_linear(struct cap *c, struct camera_frame *fr)
+{
+	if (fr->encoding == CAMERA_ENC_LINEAR)
+		return OGM_OK;
+	log_error("camera %s delivers non-linear %u-bit codes, but the "
+	          "capture's HDR merge needs linear raw data: choose a raw "
+	          "format, or record the brackets with `ogm merge --response` "
+	          "after `ogm calibrate` (capture does not merge through a "
+	          "response curve)",
+	          c->p->camera, fr->bit_depth);
+	camera_frame_clear(fr);
+	return OGM_ERR_NOT_SUPPORTED;
+}
+
 /* A camera without a trigger input (generic V4L2, libcamera): the host
  * sets the exposure and captures; the controller only has to hold the
  * axes still (the move was waited for) and the shutter where it is. */
@@ -509,6 +526,8 @@ static int expose_software(struct cap *c, uint32_t exp_us,
 			c->st->retakes++;
 			continue;
 		}
+		if (check_linear(c, fr))
+			return OGM_ERR_NOT_SUPPORTED;
 		if (fr->width != c->p->roi_w || fr->height != c->p->roi_h ||
 		    fr->channels != 3) {
 			log_warn("frame is %ux%ux%u, not %ux%ux3: retaking",
@@ -592,6 +611,8 @@ static int expose(struct cap *c, uint32_t exp_us, int dark, uint32_t slot,
 			c->st->retakes++;
 			continue;
 		}
+		if (check_linear(c, fr))
+			return OGM_ERR_NOT_SUPPORTED;
 		if (fr->width != c->p->roi_w || fr->height != c->p->roi_h ||
 		    fr->channels != 3) {
 			log_warn("frame %u is %ux%ux%u, not %ux%ux3: retaking",

@@ -840,6 +840,19 @@ static void mode_bad(void)
 		const char *a[] = {"capture", "--resume", tmp, NULL};
 		CHECK_EQ(run(&d, a), 1);
 	}
+	/* A camera with non-linear (8-bit processed) output: refused with a
+	 * clear message, not merged as if linear. */
+	{
+		struct demo_sim d8;
+		const char *extra[] = {"-W", "32", "-H", "32", "--8bit", NULL};
+		char dir8[600];
+		snprintf(dir8, sizeof dir8, "%s/nonlinear", tmp);
+		CHECK_EQ(demo_sim_start(&d8, simbin, extra), OGM_OK);
+		const char *a[] = {"capture", "-y", "-o", dir8, good, NULL};
+		CHECK_EQ(run(&d8, a), 1);
+		CHECK_HAS("delivers non-linear 8-bit codes");
+		demo_sim_stop(&d8);
+	}
 	demo_sim_stop(&d);
 }
 
