@@ -286,11 +286,12 @@ static void progress(struct cap *c, const char *what)
 	         (unsigned)fmod(eta / 60, 60), (unsigned)fmod(eta, 60));
 	if (c->bar) {
 		int w = 30, k = total ? (int)((double)n * w / total) : w;
-		fprintf(stderr,
-		        "\r[%.*s%*s] %u/%u %-24s ETA %s (rig time)\033[K", k,
-		        "##############################", w - k, "", n, total,
-		        what, eta_s);
-		fflush(stderr);
+		char line[200];
+		snprintf(line, sizeof line,
+		         "[%.*s%*s] %u/%u %-24s ETA %s (rig time)", k,
+		         "##############################", w - k, "", n, total,
+		         what, eta_s);
+		log_status(line);
 	} else {
 		log_info("%u/%u %s, ETA %s rig time", n, total, what, eta_s);
 	}
@@ -299,7 +300,7 @@ static void progress(struct cap *c, const char *what)
 static void progress_end(struct cap *c)
 {
 	if (c->bar)
-		fputc('\n', stderr);
+		log_status(NULL);
 }
 
 /* ---- rig state --------------------------------------------------------- */

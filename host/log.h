@@ -14,6 +14,11 @@ int log_get_level(void);
 void log_msg(int level, const char *fmt, ...)
         __attribute__((format(printf, 2, 3)));
 
+/* A status line (the capture's progress bar) kept as the last line of a
+ * terminal: log messages are printed above it and it is redrawn after
+ * each. NULL ends it, leaving its last state on screen. */
+void log_status(const char *line);
+
 #define log_error(...) log_msg(LOG_ERROR, __VA_ARGS__)
 #define log_warn(...) log_msg(LOG_WARN, __VA_ARGS__)
 #define log_info(...) log_msg(LOG_INFO, __VA_ARGS__)
