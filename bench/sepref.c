@@ -56,7 +56,11 @@ static int write_planes(const char *path, const char *const *names, int nch,
 	for (int c = 0; c < nch; c++)
 		memcpy(ogm_exr_plane(img, names[c]), planes[c],
 		       (size_t)w * h * sizeof(float));
-	err = ogm_exr_write(img, path);
+	/* the codec ogm separate writes by default, so the write times
+	 * compare like with like */
+	err = ogm_exr_set_compression(img, OGM_EXR_RLE);
+	if (!err)
+		err = ogm_exr_write(img, path);
 	if (err)
 		fprintf(stderr, "bench_sepref: %s\n", ogm_exr_errmsg());
 	ogm_exr_free(img);

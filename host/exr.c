@@ -233,6 +233,30 @@ int ogm_exr_add_channel(struct ogm_exr *img, const char *name)
 	return push_channel(img, name, 1);
 }
 
+static const char *const codec_names[] = {"none", "rle", "zips", "zip",
+                                          "piz"};
+
+const char *ogm_exr_compression_name(enum ogm_exr_compression c)
+{
+	return (unsigned)c < sizeof(codec_names) / sizeof(codec_names[0])
+	               ? codec_names[c]
+	               : "?";
+}
+
+int ogm_exr_compression_parse(const char *name, enum ogm_exr_compression *c)
+{
+	for (unsigned i = 0; i < sizeof(codec_names) / sizeof(codec_names[0]);
+	     i++)
+		if (!strcmp(name, codec_names[i])) {
+			*c = (enum ogm_exr_compression)i;
+			return OGM_OK;
+		}
+	return fail(OGM_ERR_INVAL,
+	            "unknown compression '%s' (lossless codecs: none, rle, "
+	            "zips, zip, piz)",
+	            name);
+}
+
 int ogm_exr_set_compression(struct ogm_exr *img, enum ogm_exr_compression c)
 {
 	switch (c) {
@@ -535,6 +559,12 @@ int ogm_exr_attr_info(const struct ogm_exr *img, int i, const char **name,
 struct stream {
 	int fd;
 	int io_errno; /* errno of a failed pread/pwrite, 0 if none */
+	/* Writes are gathered here and reach the file in one write at the
+	 * end: the library writes every chunk (one scanline uncompressed, 16
+	 * for ZIP) and the offset table separately, and a system call per
+	 * chunk cost more than the encoding in ogm separate's output pass. */
+	char *buf;
+	size_t len, cap;
 };
 
 /* The library reports through this; we keep the first message of the
@@ -589,22 +619,52 @@ static int64_t stream_write(exr_const_context_t ctxt, void *user,
                             exr_stream_error_func_ptr_t error_cb)
 {
 	struct stream *s = user;
-	uint64_t done = 0;
+	size_t end;
 
 	(void)ctxt;
 	(void)error_cb;
-	while (done < sz) {
-		ssize_t w = pwrite(s->fd, (const char *)buf + done, sz - done,
-		                   (off_t)(off + done));
+	if (off > SIZE_MAX - sz) {
+		s->io_errno = EFBIG;
+		return -1;
+	}
+	end = (size_t)(off + sz);
+	if (end > s->cap) {
+		size_t cap = s->cap ? s->cap : 1 << 16;
+		char *nb;
+		while (cap < end)
+			cap = cap > SIZE_MAX / 2 ? end : 2 * cap;
+		nb = realloc(s->buf, cap);
+		if (!nb) {
+			s->io_errno = ENOMEM;
+			return -1;
+		}
+		s->buf = nb;
+		s->cap = cap;
+	}
+	if (off > s->len) /* a hole: never made by the library, but defined */
+		memset(s->buf + s->len, 0, (size_t)off - s->len);
+	memcpy(s->buf + off, buf, (size_t)sz);
+	if (end > s->len)
+		s->len = end;
+	return (int64_t)sz;
+}
+
+/* The gathered bytes to the file, in as few writes as the kernel takes. */
+static int stream_flush(struct stream *s)
+{
+	size_t done = 0;
+
+	while (done < s->len) {
+		ssize_t w = write(s->fd, s->buf + done, s->len - done);
 		if (w < 0) {
 			if (errno == EINTR)
 				continue;
 			s->io_errno = errno;
 			return -1;
 		}
-		done += (uint64_t)w;
+		done += (size_t)w;
 	}
-	return (int64_t)done;
+	return 0;
 }
 
 /* Maps a library failure to our code and message. */
@@ -1115,6 +1175,9 @@ static int write_impl(const struct ogm_exr *img, const char *path, int sync)
 		if (!err && rv != EXR_ERR_SUCCESS)
 			err = lib_fail(path, &s, rv, "cannot finish");
 	}
+	if (!err && !s.io_errno)
+		stream_flush(&s);
+	free(s.buf);
 	if (!err && s.io_errno)
 		err = fail(errno_to_err(s.io_errno), "%s: %s", path,
 		           strerror(s.io_errno));

@@ -104,6 +104,11 @@ int ogm_exr_add_channel(struct ogm_exr *img, const char *name);
 /* Compression used by ogm_exr_write; OGM_ERR_INVAL for anything lossy. */
 int ogm_exr_set_compression(struct ogm_exr *img, enum ogm_exr_compression c);
 
+/* "none", "rle", "zips", "zip", "piz" <-> the codec; parse fails with
+ * OGM_ERR_INVAL (message in ogm_exr_errmsg) for any other name. */
+const char *ogm_exr_compression_name(enum ogm_exr_compression c);
+int ogm_exr_compression_parse(const char *name, enum ogm_exr_compression *c);
+
 /* Attributes: setting an existing name replaces it. Names must not be one
  * of EXR's required header attributes (channels, compression, dataWindow,
  * displayWindow, lineOrder, pixelAspectRatio, screenWindowCenter,

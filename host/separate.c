@@ -60,6 +60,12 @@ void ogm_separate_opts_default(struct ogm_separate_opts *o)
 	o->k = 1.0;
 	o->grey_tol = 1e-4;
 	o->chroma_k = 0.0;
+	/* The 2N specular images are zero wherever a sample is diffuse: RLE
+	 * stores them about as small as ZIP (24 against 20 MB for the bench's
+	 * 162 x 256^2) at a third of ZIP's encoding time (docs/performance.md:
+	 * that encoding was most of separation's time above its decode
+	 * floor). */
+	o->compression = OGM_EXR_RLE;
 }
 
 const char *ogm_separate_split_name(enum ogm_separate_split s)
@@ -706,11 +712,15 @@ static int join_path(struct ctx *c, char *buf, size_t len, const char *a,
 	return OGM_OK;
 }
 
+/* Attributes and compression of an output image. */
 static int set_attrs(struct ogm_exr *img, const struct ctx *c,
                      const char *component, const struct ogm_direction *dir)
 {
 	char desc[160];
-	int err;
+	int err = ogm_exr_set_compression(img, c->o->compression);
+
+	if (err)
+		return err;
 
 	snprintf(desc, sizeof(desc), "color-split=%s threshold=%s k=%g",
 	         ogm_separate_split_name(c->o->split),
@@ -1015,6 +1025,9 @@ static int write_summary(struct ctx *c, const char *in, double total_s)
 		return cfail(c, OGM_ERR_NOMEM, "cannot build summary.json");
 	json_object_set_new(json_object_get(root, "parameters"), "chroma_k",
 	                    json_real(c->o->chroma_k));
+	json_object_set_new(
+	        root, "output_compression",
+	        json_string(ogm_exr_compression_name(c->o->compression)));
 	err = join_path(c, path, sizeof(path), c->tmp, "summary.json", NULL);
 	if (!err && (err = ogm_manifest_json_write(root, path)))
 		cfail(c, err, "%s", ogm_manifest_errmsg());
@@ -1178,6 +1191,12 @@ static void usage(FILE *f)
 	        "per CPU, max 8)\n"
 	        "  --mem-mb MB          median-mad: memory for a band of rows "
 	        "(default 512)\n"
+	        "  --compression C      lossless codec of the output EXRs: "
+	        "none, rle (default:\n"
+	        "                       fast, and the specular images are "
+	        "mostly zero), zips,\n"
+	        "                       zip (a little smaller, ~3x slower to "
+	        "write) or piz\n"
 	        "  --force              replace an existing, non-empty OUT\n"
 	        "  -h, --help           this help\n\n"
 	        "Exit status: 0 done, 1 bad input or failure (nothing "
@@ -1203,6 +1222,7 @@ int cmd_separate(int argc, char **argv)
 	        {"pass", required_argument, NULL, 'p'},
 	        {"threads", required_argument, NULL, 'j'},
 	        {"mem-mb", required_argument, NULL, 'm'},
+	        {"compression", required_argument, NULL, 'z'},
 	        {"force", no_argument, NULL, 'f'},
 	        {"help", no_argument, NULL, 'h'},
 	        {NULL, 0, NULL, 0},
@@ -1288,6 +1308,13 @@ int cmd_separate(int argc, char **argv)
 				return 2;
 			}
 			o.mem_budget = (size_t)(x * 1048576.0);
+			break;
+		case 'z':
+			if (ogm_exr_compression_parse(optarg, &o.compression)) {
+				fprintf(stderr, "ogm separate: --compression: %s\n",
+				        ogm_exr_errmsg());
+				return 2;
+			}
 			break;
 		case 'f':
 			o.overwrite = 1;

@@ -23,6 +23,8 @@
 
 #include <stddef.h>
 
+#include "exr.h" // enum ogm_exr_compression
+
 enum ogm_separate_split {
 	OGM_SEPARATE_MINRGB,      /* paper: light part = min(R, G, B) */
 	OGM_SEPARATE_DICHROMATIC, /* per-pixel body colour + 2-colour LSQ */
@@ -46,6 +48,7 @@ struct ogm_separate_opts {
 	int threads;       /* decoder/writer threads (0: one per CPU) */
 	size_t mem_budget; /* median-mad: bytes for a band (0: 512 MiB) */
 	int overwrite;     /* allow a non-empty OUT (replaced at the end) */
+	enum ogm_exr_compression compression; /* of the outputs (RLE) */
 };
 
 /* Per-pixel result of the separation: what a pixel's N samples give. */

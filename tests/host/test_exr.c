@@ -258,6 +258,49 @@ static void test_atomic(void)
 	ogm_exr_free(a);
 }
 
+/* Codec names round-trip; anything else is refused with the name. A file
+ * much larger than the write buffer's first allocation (4 MB raw, one
+ * write at the end) comes back exactly, and its size is the library's
+ * layout: header + offset table + chunks, no gaps or tail. */
+static void test_codec_names_and_big(void)
+{
+	static const enum ogm_exr_compression all[] = {
+	        OGM_EXR_NONE, OGM_EXR_RLE, OGM_EXR_ZIPS, OGM_EXR_ZIP,
+	        OGM_EXR_PIZ};
+	enum ogm_exr_compression c;
+	struct ogm_exr *img, *back;
+	struct stat st;
+	size_t np = 700 * 501;
+
+	for (size_t k = 0; k < sizeof(all) / sizeof(*all); k++) {
+		c = (enum ogm_exr_compression)99;
+		CHECK_EQ(ogm_exr_compression_parse(
+		                 ogm_exr_compression_name(all[k]), &c),
+		         OGM_OK);
+		CHECK_EQ(c, all[k]);
+	}
+	CHECK_EQ(ogm_exr_compression_parse("ZIP", &c), OGM_ERR_INVAL);
+	CHECK(strstr(ogm_exr_errmsg(), "'ZIP'") != NULL);
+	CHECK_EQ(ogm_exr_compression_parse("", &c), OGM_ERR_INVAL);
+
+	img = ogm_exr_new_rgb(700, 501);
+	fill(img, 7);
+	CHECK_EQ(ogm_exr_set_compression(img, OGM_EXR_NONE), OGM_OK);
+	CHECK_EQ(ogm_exr_write(img, path_in("big.exr")), OGM_OK);
+	CHECK_EQ(stat(path_in("big.exr"), &st), 0);
+	/* 501 one-line chunks: 8-byte offset + 8-byte chunk header each */
+	CHECK(st.st_size > (off_t)(np * 12 + 501 * 16));
+	CHECK(st.st_size < (off_t)(np * 12 + 501 * 16 + 1024));
+	CHECK_EQ(ogm_exr_read(path_in("big.exr"), &back), OGM_OK);
+	for (int k = 0; k < 3; k++) {
+		const char *n = ogm_exr_channel_name(img, k);
+		CHECK(!memcmp(ogm_exr_plane(img, n), ogm_exr_plane(back, n),
+		              np * sizeof(float)));
+	}
+	ogm_exr_free(back);
+	ogm_exr_free(img);
+}
+
 /* Reading a band of rows gives exactly those rows, for windows cut at
  * chunk edges or not, and for codecs with 1, 16 and 32 rows per chunk. */
 static void test_rows(void)
@@ -358,6 +401,7 @@ int main(void)
 	test_header_and_checks();
 	test_bad_files();
 	test_atomic();
+	test_codec_names_and_big();
 	test_rows();
 	test_zip_equal_size();
 	if (!check_failures)

@@ -457,6 +457,51 @@ static void compare_all(const struct set *s, const struct ref *r,
 	}
 }
 
+/* The compression byte of an EXR file's header (-1 if none found): the
+ * attribute is "compression\0compression\0" + int32 size 1 + the value. */
+static int file_compression(const char *path)
+{
+	static const char key[] = "compression\0compression\0\1\0\0\0";
+	unsigned char buf[4096];
+	FILE *f = fopen(path, "rb");
+	size_t n = f ? fread(buf, 1, sizeof(buf), f) : 0;
+
+	if (f)
+		fclose(f);
+	for (size_t i = 0; i + sizeof(key) < n; i++)
+		if (!memcmp(buf + i, key, sizeof(key) - 1))
+			return buf[i + sizeof(key) - 1];
+	return -1;
+}
+
+/* PATH = the first regular entry of directory DIR (empty if none). */
+static void first_in(const char *d, char *path, size_t len)
+{
+	DIR *dp = opendir(d);
+	struct dirent *e;
+
+	path[0] = 0;
+	while (dp && (e = readdir(dp)))
+		if (e->d_name[0] != '.') {
+			snprintf(path, len, "%s/%s", d, e->d_name);
+			break;
+		}
+	if (dp)
+		closedir(dp);
+}
+
+static int file_has(const char *path, const char *text)
+{
+	char buf[1 << 16];
+	FILE *f = fopen(path, "rb");
+	size_t n = f ? fread(buf, 1, sizeof(buf) - 1, f) : 0;
+
+	if (f)
+		fclose(f);
+	buf[n] = 0;
+	return strstr(buf, text) != NULL;
+}
+
 static int run(const struct ogm_separate_opts *o, const char *in,
                const char *out)
 {
@@ -479,6 +524,14 @@ static void check_case(const char *label, struct set *s,
 	CHECK_EQ(write_set(s, in), OGM_OK);
 	worst = 0;
 	CHECK_EQ(run(o, in, out), OGM_OK);
+	{
+		char p[400], d[350];
+		snprintf(d, sizeof(d), "%s/body_specular", out);
+		first_in(d, p, sizeof(p));
+		CHECK_EQ(file_compression(p), (int)o->compression);
+		snprintf(p, sizeof(p), "%s/light_diffuse.exr", out);
+		CHECK_EQ(file_compression(p), (int)o->compression);
+	}
 	ref_run(o, s, &r);
 	compare_all(s, &r, out);
 	printf("  %-28s %3dx%-3d N=%-3d worst rel diff %.2g\n", label, s->w,
@@ -516,6 +569,11 @@ static void test_reference(void)
 			}
 			if (variant == 4)
 				o.k = 0.5;
+			/* values do not depend on the output codec */
+			if (variant == 2)
+				o.compression = OGM_EXR_NONE;
+			if (variant == 4)
+				o.compression = OGM_EXR_ZIP;
 			snprintf(label, sizeof(label), "%s/%s/k%g-%zu",
 			         ogm_separate_split_name(o.split),
 			         ogm_separate_threshold_name(o.threshold), o.k,
@@ -805,6 +863,27 @@ static void test_bad(const char *ogm)
 		CHECK_EQ(WEXITSTATUS(system(cmd)), 0);
 		snprintf(p, sizeof(p), "%s/body_color.exr", out);
 		CHECK(access(p, F_OK) == 0);
+		check_rmtree(out);
+		/* the output codec: named in the header, summary and error */
+		snprintf(cmd, sizeof(cmd),
+		         "%s separate --compression dwaa %s %s 2>%s/err.txt",
+		         ogm, in, out, root);
+		CHECK_EQ(WEXITSTATUS(system(cmd)), 2);
+		snprintf(p, sizeof(p), "%s/err.txt", root);
+		CHECK(file_has(p, "unknown compression 'dwaa'"));
+		CHECK(access(out, F_OK) != 0);
+		snprintf(cmd, sizeof(cmd),
+		         "%s -q separate --compression zip %s %s", ogm, in,
+		         out);
+		CHECK_EQ(WEXITSTATUS(system(cmd)), 0);
+		{
+			char d[350];
+			snprintf(d, sizeof(d), "%s/light_specular", out);
+			first_in(d, p, sizeof(p));
+			CHECK_EQ(file_compression(p), OGM_EXR_ZIP);
+		}
+		snprintf(p, sizeof(p), "%s/summary.json", out);
+		CHECK(file_has(p, "\"output_compression\": \"zip\""));
 		check_rmtree(out);
 	}
 	check_rmtree(in);
