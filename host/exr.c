@@ -233,8 +233,7 @@ int ogm_exr_add_channel(struct ogm_exr *img, const char *name)
 	return push_channel(img, name, 1);
 }
 
-static const char *const codec_names[] = {"none", "rle", "zips", "zip",
-                                          "piz"};
+static const char *const codec_names[] = {"none", "rle", "zips", "zip", "piz"};
 
 const char *ogm_exr_compression_name(enum ogm_exr_compression c)
 {

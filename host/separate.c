@@ -1311,7 +1311,8 @@ int cmd_separate(int argc, char **argv)
 			break;
 		case 'z':
 			if (ogm_exr_compression_parse(optarg, &o.compression)) {
-				fprintf(stderr, "ogm separate: --compression: %s\n",
+				fprintf(stderr,
+				        "ogm separate: --compression: %s\n",
 				        ogm_exr_errmsg());
 				return 2;
 			}
