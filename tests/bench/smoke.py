@@ -42,8 +42,15 @@ def check_sep_point(p, where):
               "floor_rss_mb", "ogm_s", "ogm_rss_mb", "ogm_vs_floor", "ref_s",
               "ref_rss_mb", "ogm_vs_ref", "ogm_passes_s.P1_or_bands",
               "ogm_passes_s.P2", "ogm_passes_s.P3", "ref_parts_s.load_s",
-              "ref_parts_s.compute_s", "ref_parts_s.write_s"):
+              "ref_parts_s.compute_s", "ref_parts_s.write_s", "encode_s",
+              "output_mb", "floor_plus_encode_s", "ogm_vs_floor_plus_encode",
+              "encode_vs_floor"):
         pos(p, k)
+    if p.get("output_compression") != "rle":
+        fail("%s: outputs written with %r, ogm separate's default is rle" %
+             (where, p.get("output_compression")))
+    if abs(p["floor_plus_encode_s"] - p["floor_s"] - p["encode_s"]) > 1e-9:
+        fail("%s: floor + encode is not their sum" % where)
     a = p.get("agreement")
     if not isinstance(a, dict):
         fail("%s: no agreement check" % where)
