@@ -1,9 +1,10 @@
 /* exr.c - float32 OpenEXR images on the OpenEXR 3.1 core C API
  *
- * We do our own file I/O (pread/pwrite callbacks on a descriptor we own)
- * so that errno reaches the caller as a precise error, and so the write
- * can be made atomic (temp file + fsync + rename), which the library's
- * own temp-file mode does not fsync.
+ * We do our own file I/O (callbacks on a descriptor we own: pread, and
+ * writes gathered in memory then written at once) so that errno reaches
+ * the caller as a precise error, and so the write can be made atomic (temp
+ * file + fsync + rename), which the library's own temp-file mode does not
+ * fsync.
  */
 #include <errno.h>
 #include <fcntl.h>
@@ -557,7 +558,7 @@ int ogm_exr_attr_info(const struct ogm_exr *img, int i, const char **name,
 
 struct stream {
 	int fd;
-	int io_errno; /* errno of a failed pread/pwrite, 0 if none */
+	int io_errno; /* errno of a failed read/write (or ENOMEM), 0 if none */
 	/* Writes are gathered here and reach the file in one write at the
 	 * end: the library writes every chunk (one scanline uncompressed, 16
 	 * for ZIP) and the offset table separately, and a system call per
@@ -648,8 +649,9 @@ static int64_t stream_write(exr_const_context_t ctxt, void *user,
 	return (int64_t)sz;
 }
 
-/* The gathered bytes to the file, in as few writes as the kernel takes. */
-static int stream_flush(struct stream *s)
+/* The gathered bytes to the file, in as few writes as the kernel takes;
+ * a failure is left in s->io_errno. */
+static void stream_flush(struct stream *s)
 {
 	size_t done = 0;
 
@@ -659,11 +661,10 @@ static int stream_flush(struct stream *s)
 			if (errno == EINTR)
 				continue;
 			s->io_errno = errno;
-			return -1;
+			return;
 		}
 		done += (size_t)w;
 	}
-	return 0;
 }
 
 /* Maps a library failure to our code and message. */
