@@ -12,13 +12,15 @@
  * that produces these files with this library needs to encode and write
  * them; with bench_decode's floor it gives the least time of the whole
  * separation, arithmetic and durability (syncfs) aside. Prints one JSON
- * object: wall seconds (the timed writes only), files, raw MB.
+ * object: wall seconds (the timed writes only), files, raw and written
+ * MB.
  */
 #include <dirent.h>
 #include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -106,7 +108,7 @@ int main(int argc, char **argv)
 	enum ogm_exr_compression codec;
 	char **files = NULL;
 	int nth, nfiles = 0, rc = 0;
-	double timed = 0, raw = 0;
+	double timed = 0, raw = 0, written = 0;
 
 	if (argc != 5 || (nth = atoi(argv[2])) < 1 || nth > 64 ||
 	    ogm_exr_compression_parse(argv[3], &codec)) {
@@ -157,7 +159,10 @@ int main(int argc, char **argv)
 		rc = rc || j.err;
 		for (int k = 0; k < j.n; k++) {
 			char path[4200];
+			struct stat st;
 			snprintf(path, sizeof(path), "%s/%d.exr", argv[4], k);
+			if (!rc && !j.err && stat(path, &st) == 0)
+				written += (double)st.st_size;
 			unlink(path);
 			ogm_exr_free(imgs[k]);
 		}
@@ -168,7 +173,7 @@ int main(int argc, char **argv)
 	if (rc)
 		return 1;
 	printf("{\"wall_s\": %.6f, \"files\": %d, \"threads\": %d, "
-	       "\"codec\": \"%s\", \"raw_mb\": %.3f}\n",
-	       timed, nfiles, nth, argv[3], raw / 1e6);
+	       "\"codec\": \"%s\", \"raw_mb\": %.3f, \"written_mb\": %.6f}\n",
+	       timed, nfiles, nth, argv[3], raw / 1e6, written / 1e6);
 	return 0;
 }

@@ -410,9 +410,41 @@ static inline void split_at(const struct ctx *c, size_t i, const double v[3],
 		split_minrgb(v, g, b);
 }
 
+/* P1 for the min-RGB split, the default: the same arithmetic as the
+ * general loop below, over restrict-qualified planes and without the
+ * per-pixel split choice, so that the compiler vectorises it (the general
+ * loop stays scalar; 1.6 % of a paper-size separation, docs/performance.md).
+ * P2's loop, with its two conditional sums, did not vectorise this way. */
+static void part_stats_minrgb(size_t np, const float *restrict r,
+                              const float *restrict gr,
+                              const float *restrict bl, double *restrict m0,
+                              double *restrict q0, double *restrict m1,
+                              double *restrict q1, double k)
+{
+	for (size_t i = 0; i < np; i++) {
+		double v0 = r[i], v1 = gr[i], v2 = bl[i];
+		double m = v0 < v1 ? v0 : v1;
+		double x0, x1, d0, d1;
+		m = m < v2 ? m : v2;
+		x0 = 3.0 * m;
+		x1 = (v0 - m) + (v1 - m) + (v2 - m);
+		d0 = x0 - m0[i];
+		m0[i] += d0 / k;
+		q0[i] += d0 * (x0 - m0[i]);
+		d1 = x1 - m1[i];
+		m1[i] += d1 / k;
+		q1[i] += d1 * (x1 - m1[i]);
+	}
+}
+
 /* P1: statistics of each colour part's channel sum. */
 static void pass_part_stats(struct ctx *c, const float *const p[3])
 {
+	if (c->o->split == OGM_SEPARATE_MINRGB) {
+		part_stats_minrgb(c->np, p[0], p[1], p[2], c->mean[0], c->m2[0],
+		                  c->mean[1], c->m2[1], (double)c->seen);
+		return;
+	}
 	for (size_t i = 0; i < c->np; i++) {
 		double v[3], g, b[3];
 		load(p, i, v);

@@ -49,6 +49,12 @@ def check_sep_point(p, where):
     if p.get("output_compression") != "rle":
         fail("%s: outputs written with %r, ogm separate's default is rle" %
              (where, p.get("output_compression")))
+    # OUT holds the 2N images bench_encode wrote again with the same codec
+    # (the same bytes), plus the two diffuse images and summary.json
+    enc = pos(p, "encode_written_mb")
+    if not enc <= p["output_mb"] <= enc + 1.0:
+        fail("%s: OUT is %r MB, its 2N images re-encoded %r MB" %
+             (where, p["output_mb"], enc))
     if abs(p["floor_plus_encode_s"] - p["floor_s"] - p["encode_s"]) > 1e-9:
         fail("%s: floor + encode is not their sum" % where)
     a = p.get("agreement")
