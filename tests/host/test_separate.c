@@ -483,7 +483,9 @@ static void first_in(const char *d, char *path, size_t len)
 	path[0] = 0;
 	while (dp && (e = readdir(dp)))
 		if (e->d_name[0] != '.') {
-			snprintf(path, len, "%s/%s", d, e->d_name);
+			if (snprintf(path, len, "%s/%s", d, e->d_name) >=
+			    (int)len)
+				path[0] = 0; /* too long: no file */
 			break;
 		}
 	if (dp)
