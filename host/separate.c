@@ -61,10 +61,9 @@ void ogm_separate_opts_default(struct ogm_separate_opts *o)
 	o->grey_tol = 1e-4;
 	o->chroma_k = 0.0;
 	/* The 2N specular images are zero wherever a sample is diffuse: RLE
-	 * stores them about as small as ZIP (24 against 20 MB for the bench's
-	 * 162 x 256^2) at a third of ZIP's encoding time (docs/performance.md:
-	 * that encoding was most of separation's time above its decode
-	 * floor). */
+	 * stores them at 1.23x ZIP's size in a quarter of ZIP's encoding time
+	 * (648 x 512^2: 278 MB in 2.8 s against 226 MB in 11.7 s; ZIP's
+	 * encoding alone was 1.25x the decode floor, docs/performance.md). */
 	o->compression = OGM_EXR_RLE;
 }
 
@@ -1227,8 +1226,8 @@ static void usage(FILE *f)
 	        "none, rle (default:\n"
 	        "                       fast, and the specular images are "
 	        "mostly zero), zips,\n"
-	        "                       zip (a little smaller, ~3x slower to "
-	        "write) or piz\n"
+	        "                       zip (smallest, ~4x slower to encode) "
+	        "or piz\n"
 	        "  --force              replace an existing, non-empty OUT\n"
 	        "  -h, --help           this help\n\n"
 	        "Exit status: 0 done, 1 bad input or failure (nothing "
