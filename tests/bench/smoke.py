@@ -103,7 +103,7 @@ def main():
         fail("direction series %r" % dirs)
     pos(s, "rss_spread_over_directions")
     m = r.get("merge") or fail("no merge section")
-    for p in [m["main"]] + m["scaling_size"]:
+    for p in [m["main"]] + m["scaling_size"] + m["scaling_directions"]:
         for k in ("size", "brackets", "valid_fraction", "process_rss_mb",
                   "ogm_vs_opencv_speed", "opencv_vs_ogm_rmse"):
             pos(p, k)
@@ -112,6 +112,9 @@ def main():
                 pos(p, meth + "." + k)
     if len(m["scaling_size"]) != 3:
         fail("merge size series")
+    br = [p["brackets"] for p in m["scaling_directions"]]
+    if br != [9, 18, 36]:
+        fail("merge direction series %r, want [9, 18, 36]" % br)
     a = r.get("acquisition") or fail("no acquisition section")
     for k in ("directions", "exposures", "exposure_s", "readout_s",
               "motion_floor_s", "travel_s", "travel_naive_s", "settle_s",
