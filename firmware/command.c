@@ -288,10 +288,12 @@ static void do_set_shutter(const struct ogm_msg_set_shutter *c)
 		              st);
 		return;
 	}
-	if (trigger_busy()) {
+	if (c->open && trigger_busy()) {
 		events_result(OGM_MSG_ID_set_shutter, OGM_ERR_BUSY, NO_AXIS, 0);
 		return;
 	}
+	if (!c->open)
+		trigger_abort(); /* closing is always allowed: a safe stop */
 	shutter_set(c->open);
 	events_result(OGM_MSG_ID_set_shutter, OGM_OK, NO_AXIS, 0);
 }

@@ -5,6 +5,7 @@
 
 #include "board/clock.h" // clock_now_us
 #include "board/gpio.h"  // gpio_write
+#include "board/irq.h"   // irq_save
 #include "config.h"      // config_safety
 #include "events.h"      // events_result
 #include "fwconfig.h"    // FW_MAX_EXPOSURE_US
@@ -77,6 +78,17 @@ void trigger_init(void)
 	done_pending = 0;
 	gpio_write(BOARD_PIN_TRIGGER, 0);
 	safety_register(trigger_shutdown);
+}
+
+void trigger_abort(void)
+{
+	irqstatus_t f = irq_save();
+	if (phase != TR_IDLE) {
+		sched_del(&timer);
+		gpio_write(BOARD_PIN_TRIGGER, 0);
+		phase = TR_IDLE;
+	}
+	irq_restore(f);
 }
 
 int trigger_busy(void)

@@ -11,9 +11,11 @@
  * with the controller times of assertion and release. Pulse mode holds
  * the output for exposure_us as the pulse length; level mode for the
  * exposure. While a trigger waits or is asserted, moves, homing and
- * set_shutter are refused (OGM_ERR_BUSY), so the shutter cannot change
- * under it; if it is nevertheless sensed in the wrong state when the
- * trigger is due, the shutter is broken: shutdown OGM_FAULT_SHUTTER.
+ * opening the shutter are refused (OGM_ERR_BUSY), so the shutter cannot
+ * change under it; if it is nevertheless sensed in the wrong state when
+ * the trigger is due, the shutter is broken: shutdown OGM_FAULT_SHUTTER.
+ * Closing the shutter is never refused (it is how a host stops safely):
+ * it aborts a waiting or asserted trigger first, without trigger_done.
  * Shutdown releases the trigger (no trigger_done: the fault event tells).
  */
 #ifndef TRIGGER_H
@@ -30,5 +32,8 @@ void trigger_request(const struct ogm_msg_trigger *t);
 void trigger_poll(void);
 /* 1 while a trigger is pending or asserted (moves are refused). */
 int trigger_busy(void);
+/* Release a waiting or asserted trigger now, no trigger_done (a completed
+ * one still reports). For a shutter close; IRQ-safe. */
+void trigger_abort(void);
 
 #endif /* TRIGGER_H */

@@ -1434,20 +1434,26 @@ static int create_dataset(struct cap *c)
 	return OGM_OK;
 }
 
-/* Stop safely: axes stopped, shutter closed. Errors are only logged: this
- * runs when something already went wrong. */
-static void safe_stop(struct cap *c)
+/* Stop safely: axes stopped, shutter closed (the controller accepts the
+ * close even mid-exposure and aborts the trigger). Errors are only logged:
+ * this runs when something already went wrong. 1 if the shutter was
+ * confirmed closed. */
+static int safe_stop(struct cap *c)
 {
+	int closed;
+
 	if (!c->s->ctrl)
-		return;
+		return 0;
 	ctrl_stop(c->s->ctrl, 0x1f);
-	if (ctrl_shutter(c->s->ctrl, 0) != OGM_OK)
+	closed = ctrl_shutter(c->s->ctrl, 0) == OGM_OK;
+	if (!closed)
 		log_error("could not confirm the shutter closed: check the "
 		          "rig");
 	/* The sense input drops as the blade starts to move: give it the
 	 * rest of its travel before we let go of the rig. */
 	ctrl_idle(c->s->ctrl, clock_now_us(c->s->clk) +
 	                              c->s->rig.shutter_timeout_ms * 1000ull);
+	return closed;
 }
 
 static int run(struct cap *c)
@@ -1557,7 +1563,7 @@ int capture_run(struct session *s, struct plan *plan,
 	struct sigaction sa = {.sa_handler = on_sigint}, old_int, old_term;
 	struct timespec w0, w1;
 	char path[1100];
-	int err;
+	int err, closed = 0;
 
 	memset(st, 0, sizeof *st);
 	clock_gettime(CLOCK_MONOTONIC, &w0);
@@ -1617,19 +1623,24 @@ int capture_run(struct session *s, struct plan *plan,
 	if (!err)
 		err = run(&c);
 	if (err)
-		safe_stop(&c);
+		closed = safe_stop(&c);
 	st->rig_us = clock_now_us(s->clk) - c.t0_us;
 	clock_gettime(CLOCK_MONOTONIC, &w1);
 	st->wall_s = (double)(w1.tv_sec - w0.tv_sec) +
 	             (w1.tv_nsec - w0.tv_nsec) / 1e9;
 	if (err == OGM_ERR_INTERRUPTED)
-		log_warn("stopped: axes stopped, shutter closed, journal "
-		         "flushed; continue with: ogm capture --resume %s",
+		log_warn("stopped: axes stopped, %s, journal flushed; "
+		         "continue with: ogm capture --resume %s",
+		         closed ? "shutter closed"
+		                : "shutter NOT confirmed closed",
 		         c.dir);
 	else if (err)
-		log_error("capture stopped (%s); shutter closed. What is done "
-		          "is kept: ogm capture --resume %s",
-		          ogm_strerror(err), c.dir);
+		log_error("capture stopped (%s); %s. What is done is kept: ogm "
+		          "capture --resume %s",
+		          ogm_strerror(err),
+		          closed ? "shutter closed"
+		                 : "shutter NOT confirmed closed",
+		          c.dir);
 	else
 		journal(&c, "complete");
 	if (c.journal)

@@ -75,13 +75,14 @@ static void test_gating(void)
 	from = fwt_mark();
 	CHECK_EQ(trigger(3, OGM_TRIG_PULSE, 1000, 0, &r), OGM_OK);
 	CHECK_EQ(fwt.triggers, 0); /* accepted, not fired yet */
-	/* busy until done: a move, another trigger, homing and the shutter
-	 * are refused */
+	/* busy until done: a move, another trigger, homing and opening the
+	 * shutter are refused (closing aborts: test_close_aborts) */
 	CHECK_EQ(fwt_move(0x01, pos, &r), OGM_ERR_BUSY);
 	CHECK_EQ(trigger(4, OGM_TRIG_PULSE, 1000, 0, &r), OGM_ERR_BUSY);
 	struct ogm_msg sh;
 	memset(&sh, 0, sizeof(sh));
 	sh.id = OGM_MSG_ID_set_shutter;
+	sh.u.set_shutter.open = 1;
 	CHECK_EQ(fwt_cmd(&sh, &r), OGM_ERR_BUSY);
 	sh.id = OGM_MSG_ID_home;
 	sh.u.home.mask = 1;
@@ -167,9 +168,57 @@ static void test_shutdown_releases(void)
 	CHECK_EQ(sim_pin_get(BOARD_PIN_SHUTTER), 0);
 }
 
+/* Closing the shutter is never refused: a host stopping safely mid-exposure
+ * (ogm capture on Ctrl-C) must get the light off. It releases an asserted
+ * trigger at once and cancels a waiting one, neither reports trigger_done,
+ * and the controller takes the next trigger normally. */
+static void test_close_aborts(void)
+{
+	struct ogm_msg_result r;
+	size_t from;
+
+	fwt_init();
+	fwt_configure(0, 0, SETTLE);
+	CHECK_EQ(fwt_home_all(), OGM_OK);
+	shutter(1);
+	fwt_run_until(sim_now_us() + 2 * SETTLE); /* open and settled */
+	/* asserted: a 1 s level exposure, closed 10 ms into it */
+	from = fwt_mark();
+	CHECK_EQ(trigger(1, OGM_TRIG_LEVEL, 1000000, 0, &r), OGM_OK);
+	fwt_run_until(sim_now_us() + 10000);
+	CHECK_EQ(sim_pin_get(BOARD_PIN_TRIGGER), 1);
+	shutter(0);
+	CHECK_EQ(sim_pin_get(BOARD_PIN_TRIGGER), 0);
+	CHECK_EQ(sim_pin_get(BOARD_PIN_SHUTTER), 0);
+	fwt_run_until(sim_now_us() + 2000000);
+	CHECK(fwt_wait(OGM_MSG_ID_trigger_done, &from, 1) == NULL);
+	CHECK_EQ(fwt.triggers, 1);
+	/* waiting for the settle time after a move: cancelled, never fires */
+	shutter(1);
+	fwt_run_until(sim_now_us() + 30000);
+	int32_t pos[OGM_NAXES] = {500, 0, 0, 0, 0};
+	from = fwt_mark();
+	CHECK_EQ(fwt_move(0x01, pos, NULL), OGM_OK);
+	CHECK(fwt_wait(OGM_MSG_ID_move_done, &from, 10e6) != NULL);
+	from = fwt_mark();
+	CHECK_EQ(trigger(2, OGM_TRIG_PULSE, 1000, 0, &r), OGM_OK);
+	shutter(0);
+	fwt_run_until(sim_now_us() + 2 * SETTLE);
+	CHECK_EQ(fwt.triggers, 1);
+	CHECK(fwt_wait(OGM_MSG_ID_trigger_done, &from, 1) == NULL);
+	/* and the next trigger works as ever (a dark one: shutter closed) */
+	fwt_run_until(sim_now_us() + 30000);
+	from = fwt_mark();
+	CHECK_EQ(trigger(3, OGM_TRIG_PULSE, 1000, 1, &r), OGM_OK);
+	const struct ogm_msg *d = fwt_wait(OGM_MSG_ID_trigger_done, &from, 1e6);
+	CHECK(d && d->u.trigger_done.token == 3);
+	CHECK_EQ(fwt.triggers, 2);
+}
+
 int main(void)
 {
 	test_gating();
 	test_shutdown_releases();
+	test_close_aborts();
 	return check_report();
 }
