@@ -34,6 +34,7 @@
 #include "dataset.h" // ogm_dataset_read_dir
 #include "exr.h"     // ogm_exr_*
 #include "ogm_err.h"
+#include "separate.h" // ogm_separate_opts_default
 
 static const char *const rgb[] = {"R", "G", "B"};
 static const char *const yname[] = {"Y"};
@@ -49,6 +50,7 @@ static int write_planes(const char *path, const char *const *names, int nch,
                         int w, int h, float *const *planes)
 {
 	struct ogm_exr *img = ogm_exr_new(w, h, names, nch);
+	struct ogm_separate_opts o;
 	int err;
 
 	if (!img)
@@ -58,7 +60,8 @@ static int write_planes(const char *path, const char *const *names, int nch,
 		       (size_t)w * h * sizeof(float));
 	/* the codec ogm separate writes by default, so the write times
 	 * compare like with like */
-	err = ogm_exr_set_compression(img, OGM_EXR_RLE);
+	ogm_separate_opts_default(&o);
+	err = ogm_exr_set_compression(img, o.compression);
 	if (!err)
 		err = ogm_exr_write(img, path);
 	if (err)
