@@ -2,6 +2,7 @@
 #
 #   protocol/   wire protocol library, used unchanged by the three parts below
 #   firmware/   controller core + ports (stm32f4/ on the MCU, sim/ on a PC)
+#   common/     ogm_common: EXR I/O, messages, output dirs, sim endpoint format
 #   hil/        ogm-sim: the firmware core (sim port) against a simulated rig
 #   host/       ogm: the lab program (rig control, capture, HDR, separation)
 #   tests/      mirrors the tree; fuzz targets under tests/fuzz
@@ -55,6 +56,7 @@ endif()
 enable_testing()
 add_subdirectory(protocol)
 add_subdirectory(firmware)
+add_subdirectory(common)
 add_subdirectory(hil)
 add_subdirectory(host)
 add_subdirectory(tests)

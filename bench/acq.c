@@ -25,8 +25,8 @@
 #include <stdlib.h>
 
 #include "ogm_err.h"
-#include "plan.h" // plan_order, plan_travel_s
-#include "rig.h"  // rig_defaults
+#include "rig/plan.h" // plan_order, plan_travel_s
+#include "rig/rig.h"  // rig_defaults
 
 int main(int argc, char **argv)
 {

@@ -18,7 +18,7 @@
 #include <string.h>
 #include <time.h>
 
-#include "dataset.h" // ogm_dataset_read_dir
+#include "files/dataset.h" // ogm_dataset_read_dir
 #include "ogm_err.h"
 
 struct job {

@@ -24,7 +24,7 @@
 #include <time.h>
 #include <unistd.h>
 
-#include "exr.h" // ogm_exr_*
+#include "common/exr.h" // ogm_exr_*
 #include "ogm_err.h"
 
 #define GROUP 32

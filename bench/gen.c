@@ -25,8 +25,8 @@
 #include <string.h>
 #include <sys/stat.h>
 
-#include "dataset.h" // ogm_dataset_filename, ogm_dataset_write_csv
-#include "exr.h"     // ogm_exr_*
+#include "files/dataset.h" // ogm_dataset_filename, ogm_dataset_write_csv
+#include "common/exr.h"    // ogm_exr_*
 #include "ogm_err.h"
 #include "sample.h" // sample_new, sample_eval
 

@@ -27,9 +27,9 @@
 #include <string.h>
 #include <time.h>
 
-#include "camera.h"   // camera_sensor_default
-#include "cv_merge.h" // cv_merge_debevec
-#include "hdr.h"      // hdr_merge
+#include "camera/camera.h"       // camera_sensor_default
+#include "radiometry/cv_merge.h" // cv_merge_debevec
+#include "radiometry/hdr.h"      // hdr_merge
 #include "ogm_err.h"
 #include "sample.h" // sample_new
 #include "sensor.h" // sensor_expose

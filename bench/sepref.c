@@ -31,10 +31,10 @@
 #include <sys/stat.h>
 #include <time.h>
 
-#include "dataset.h" // ogm_dataset_read_dir
-#include "exr.h"     // ogm_exr_*
+#include "files/dataset.h" // ogm_dataset_read_dir
+#include "common/exr.h"    // ogm_exr_*
 #include "ogm_err.h"
-#include "separate.h" // ogm_separate_opts_default
+#include "process/separate.h" // ogm_separate_opts_default
 
 static const char *const rgb[] = {"R", "G", "B"};
 static const char *const yname[] = {"Y"};

@@ -1,7 +1,8 @@
-# ogm-sim: the HIL harness. (Filled by the HIL work.)
+# ogm-sim: the HIL harness. It links protocol/, common/ and the firmware
+# core, never ogm_host (tests/hil checks the binary with ldd).
 
-# Camera model, samples with known truth, sensor, `ogm-sim truth` (D2):
-# pure functions, no sockets; truth.c writes EXR through host/exr.h.
+# Camera model, samples with known truth, sensor, `ogm-sim truth`:
+# pure functions, no sockets; truth.c writes EXR through common/exr.h.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(JANSSON REQUIRED IMPORTED_TARGET jansson)
 # ogm_simcam_core needs no host code; ogm_simcam adds the truth writer.
@@ -10,9 +11,9 @@ target_include_directories(ogm_simcam_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ogm_simcam_core PUBLIC ogm_protocol m)
 add_library(ogm_simcam STATIC truth.c)
 target_link_libraries(ogm_simcam PUBLIC ogm_simcam_core
-	PRIVATE ogm_host PkgConfig::JANSSON)
+	PRIVATE ogm_common PkgConfig::JANSSON)
 
-# The harness (D1): plant, camera device, fault injection, trace, the rig
+# The harness: plant, camera device, fault injection, trace, the rig
 # in one process (simrig), its socket server, the in-process host and the
 # scenario runner. The firmware core comes in unchanged as ogm_fw_sim.
 # benchpins.c is the same plant on real GPIO lines (libgpiod v2).
@@ -25,7 +26,7 @@ add_library(ogm_hil STATIC plant.c vcd.c faultscript.c camctl.c simrig.c
 target_include_directories(ogm_hil PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(ogm_hil PUBLIC -iquote ${OGM_FW_INCLUDE_DIR})
 target_link_libraries(ogm_hil PUBLIC ogm_fw_sim ogm_simcam ogm_protocol
-	ogm_host m PRIVATE PkgConfig::GPIOD Threads::Threads)
+	ogm_common m PRIVATE PkgConfig::GPIOD Threads::Threads)
 
 add_executable(ogm-sim main.c)
 target_link_libraries(ogm-sim PRIVATE ogm_hil)

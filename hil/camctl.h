@@ -25,9 +25,9 @@
 
 #include <stdint.h>
 
-#include "sim_endpoint.h" // struct sim_endpoint_arm, _frame, _camera_info
-#include "simcam.h"       // struct simcam_scene, simcam_optics
-#include "sensor.h"       // struct sensor_model
+#include "common/sim_endpoint.h" // struct sim_endpoint_arm, _frame, _camera_info
+#include "simcam.h"              // struct simcam_scene, simcam_optics
+#include "sensor.h"              // struct sensor_model
 
 struct sample;
 

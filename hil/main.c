@@ -9,9 +9,9 @@
 #include "ogm_msg.h" // OGM_PROTO_VERSION
 #include "scenario.h"
 #include "serve.h"
-#include "sim_endpoint.h"
+#include "common/sim_endpoint.h"
 #include "truth.h"
-#include "version.h"
+#include "common/version.h"
 
 static void usage(FILE *f)
 {

@@ -66,7 +66,7 @@ struct plant {
 	int estop;  /* e-stop pressed */
 };
 
-/* Degrees to steps as the host's rig config does (host/rig.c). */
+/* Degrees to steps as the host's rig config does (host/rig/rig.c). */
 static int32_t deg(double d, int32_t spr)
 {
 	return (int32_t)lround(d * spr / 360.0);
@@ -74,7 +74,7 @@ static int32_t deg(double d, int32_t spr)
 
 void plant_params_default(struct plant_params *p)
 {
-	/* The host's default rig (host/rig.c rig_defaults): 16000 steps/rev
+	/* The host's default rig (host/rig/rig.c rig_defaults): 16000 steps/rev
 	 * (polarizer 3200), every switch approached going negative, arms'
 	 * and light azimuth's switch at -2 degrees, index flags at 0. */
 	static const double init_deg[PLANT_NAXES] = {30, 90, 40, 100, 45};

@@ -98,7 +98,7 @@ typedef void (*plant_input_fn)(void *ctx, enum board_pin pin, int level,
 struct plant;
 
 /* The OGM rig's defaults, matching the host's default rig config
- * (host/rig.c) and docs/hil.md "Rig defaults". */
+ * (host/rig/rig.c) and docs/hil.md "Rig defaults". */
 void plant_params_default(struct plant_params *p);
 
 /* NULL on out of memory. input (may be NULL) gets every input change,

@@ -1,7 +1,7 @@
 /* simcam.h - the simulated rig camera: scene -> radiance -> raw frame
  *
  * (Named simcam, not camera, because the host's camera module owns the
- * camera_ prefix and host/camera.h; ogm-sim links both.)
+ * camera_ prefix and host/camera/camera.h; ogm-sim links both.)
  *
  * The camera looks at the stage centre from (theta_c, phi_c) with a macro
  * lens; light and view are both distant (orthographic), so per pixel only

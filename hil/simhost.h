@@ -12,9 +12,9 @@
 
 #include <stdint.h>
 
-#include "ogm_link.h"     // struct ogm_link_stats
-#include "ogm_msg.h"      // struct ogm_msg
-#include "sim_endpoint.h" // struct sim_endpoint_frame
+#include "ogm_link.h"            // struct ogm_link_stats
+#include "ogm_msg.h"             // struct ogm_msg
+#include "common/sim_endpoint.h" // struct sim_endpoint_frame
 #include "simrig.h"
 
 #define SIMHOST_QUEUE 512 /* events kept; older ones are dropped */

@@ -11,7 +11,7 @@
 #include "sim_port.h"
 #include "simrig.h"
 #include "vcd.h"
-#include "version.h" // OGM_VERSION
+#include "common/version.h" // OGM_VERSION
 
 struct simrig {
 	struct simrig_opts o;
@@ -101,7 +101,7 @@ void simrig_axis_config(int axis, struct ogm_msg_config_axis *c)
 	c->flags = OGM_AXIS_F_ENABLED |
 	           (x->continuous ? OGM_AXIS_F_CONTINUOUS : 0);
 	c->steps_per_rev = (uint32_t)spr;
-	/* host/rig.c: arms -1..90 / 85 deg, azimuth -1..350, others +-360 */
+	/* host/rig/rig.c: arms -1..90 / 85 deg, azimuth -1..350, others +-360 */
 	double lo = -1, hi = axis == OGM_AXIS_CAMERA     ? 90
 	                     : axis == OGM_AXIS_LIGHT_EL ? 85
 	                     : axis == OGM_AXIS_LIGHT_AZ ? 350

@@ -16,10 +16,10 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#include "camctl.h"       // struct camctl_params
-#include "ogm_msg.h"      // struct ogm_msg_config_axis
-#include "plant.h"        // struct plant_params
-#include "sim_endpoint.h" // struct sim_endpoint_plant
+#include "camctl.h"              // struct camctl_params
+#include "ogm_msg.h"             // struct ogm_msg_config_axis
+#include "plant.h"               // struct plant_params
+#include "common/sim_endpoint.h" // struct sim_endpoint_plant
 
 struct simrig_opts {
 	struct plant_params plant;
@@ -40,7 +40,7 @@ struct simrig;
 
 void simrig_opts_default(struct simrig_opts *o);
 /* The firmware configuration that matches the default plant (the host's
- * default rig, host/rig.c), for scenarios and tests. */
+ * default rig, host/rig/rig.c), for scenarios and tests. */
 void simrig_axis_config(int axis, struct ogm_msg_config_axis *c);
 void simrig_safety_config(struct ogm_msg_config_safety *c);
 

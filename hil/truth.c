@@ -12,9 +12,9 @@
 #include <string.h>
 #include <sys/stat.h>
 
-#include "exr.h"     // ogm_exr_new, ogm_exr_write
-#include "ogm_err.h" // enum ogm_err
-#include "version.h" // OGM_VERSION
+#include "common/exr.h"     // ogm_exr_new, ogm_exr_write
+#include "ogm_err.h"        // enum ogm_err
+#include "common/version.h" // OGM_VERSION
 
 #define TRUTH_MAX_DIRS 100000
 

@@ -5,7 +5,7 @@
 
 #include "ogm_err.h"
 #include "vcd.h"
-#include "version.h" // OGM_VERSION
+#include "common/version.h" // OGM_VERSION
 
 struct vcd {
 	FILE *f;

@@ -49,28 +49,30 @@ add_custom_target(fuzz-corpus
 		  COMMAND fuzz_mkcorpus_protocol ${CMAKE_CURRENT_SOURCE_DIR}/corpus
 		  COMMENT "Regenerating the protocol fuzz seed corpus")
 
-# G: the directions.csv and manifest.json readers (host/dataset.c,
-# host/manifest.c), instrumented like the protocol library.
+# The directions.csv and manifest.json readers (host/files/dataset.c,
+# host/files/manifest.c), instrumented like the protocol library.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(FUZZ_JANSSON REQUIRED IMPORTED_TARGET jansson)
 pkg_check_modules(FUZZ_LIBCRYPTO REQUIRED IMPORTED_TARGET libcrypto)
 add_library(ogm_formats_fuzz STATIC
 	    ${PROJECT_SOURCE_DIR}/protocol/ogm_err.c
-	    ${PROJECT_SOURCE_DIR}/host/dataset.c
-	    ${PROJECT_SOURCE_DIR}/host/manifest.c
-	    ${PROJECT_SOURCE_DIR}/host/outdir.c
-	    ${PROJECT_SOURCE_DIR}/host/errmsg.c)
+	    ${PROJECT_SOURCE_DIR}/host/files/dataset.c
+	    ${PROJECT_SOURCE_DIR}/host/files/manifest.c
+	    ${PROJECT_SOURCE_DIR}/common/outdir.c
+	    ${PROJECT_SOURCE_DIR}/common/errmsg.c)
 target_include_directories(ogm_formats_fuzz PUBLIC ${PROJECT_SOURCE_DIR}/host
-			   ${PROJECT_BINARY_DIR}/host ${PROJECT_SOURCE_DIR}/protocol)
+			   ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}
+			   ${PROJECT_SOURCE_DIR}/protocol)
 target_compile_options(ogm_formats_fuzz PRIVATE ${OGM_FUZZ_LIB_FLAGS})
 target_link_libraries(ogm_formats_fuzz PUBLIC PkgConfig::FUZZ_JANSSON
 		      PkgConfig::FUZZ_LIBCRYPTO m)
 ogm_add_fuzzer(fuzz_csv SOURCES fuzz_csv.c LIBS ogm_formats_fuzz)
 ogm_add_fuzzer(fuzz_manifest SOURCES fuzz_manifest.c LIBS ogm_formats_fuzz)
 
-# D1: ogm-sim's endpoint decoders (header-only) and fault-script parser.
+# ogm-sim's endpoint decoders (header-only) and fault-script parser.
 add_library(ogm_simep_fuzz STATIC ${PROJECT_SOURCE_DIR}/hil/faultscript.c)
-target_include_directories(ogm_simep_fuzz PUBLIC ${PROJECT_SOURCE_DIR}/hil)
+target_include_directories(ogm_simep_fuzz PUBLIC ${PROJECT_SOURCE_DIR}/hil
+			   ${PROJECT_SOURCE_DIR})
 target_compile_options(ogm_simep_fuzz PRIVATE ${OGM_FUZZ_LIB_FLAGS})
 target_link_libraries(ogm_simep_fuzz PUBLIC ogm_protocol_fuzz m)
 ogm_add_fuzzer(fuzz_simep SOURCES fuzz_simep.c LIBS ogm_simep_fuzz)

@@ -9,7 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "dataset.h"
+#include "files/dataset.h"
 #include "ogm_err.h"
 
 static void check(int ok)

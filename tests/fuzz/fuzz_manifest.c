@@ -8,7 +8,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "manifest.h"
+#include "files/manifest.h"
 #include "ogm_err.h"
 
 static void check(int ok)

@@ -1,5 +1,5 @@
 /* fuzz_simep.c - ogm-sim's two parsers of outside input: the sim endpoint
- * message decoders (hil/sim_endpoint.h, bytes from the host's socket) and
+ * message decoders (common/sim_endpoint.h, bytes from the host's socket) and
  * the fault-script line parser (hil/faultscript.c, FAULT messages and
  * script files).
  *
@@ -16,7 +16,7 @@
 
 #include "faultscript.h"
 #include "ogm_err.h"
-#include "sim_endpoint.h"
+#include "common/sim_endpoint.h"
 
 static void check(int ok)
 {

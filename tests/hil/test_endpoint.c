@@ -22,7 +22,7 @@
 #include "ogm_link.h"
 #include "ogm_msg.h"
 #include "serve.h"
-#include "sim_endpoint.h"
+#include "common/sim_endpoint.h"
 
 static char dir[64], link_path[96], ep_path[96];
 static pid_t child;

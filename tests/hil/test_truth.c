@@ -8,7 +8,7 @@
 #include <unistd.h>
 
 #include "../protocol/check.h"
-#include "exr.h"
+#include "common/exr.h"
 #include "ogm_err.h"
 #include "sample.h"
 #include "truth.h"

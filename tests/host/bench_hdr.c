@@ -19,8 +19,8 @@
 #include <string.h>
 #include <time.h>
 
-#include "cv_merge.h"
-#include "hdr.h"
+#include "radiometry/cv_merge.h"
+#include "radiometry/hdr.h"
 #include "hdr_synth.h"
 #include "ogm_err.h"
 

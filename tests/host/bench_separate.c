@@ -19,10 +19,10 @@
 #include <sys/stat.h>
 #include <time.h>
 
-#include "dataset.h"
-#include "exr.h"
+#include "files/dataset.h"
+#include "common/exr.h"
 #include "ogm_err.h"
-#include "readpool.h"
+#include "files/readpool.h"
 
 static double now_s(void)
 {

@@ -10,7 +10,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#include "hdr.h"
+#include "radiometry/hdr.h"
 
 struct synth_rng {
 	uint64_t s;

@@ -26,18 +26,18 @@
 #include <time.h>
 #include <unistd.h>
 
-#include "camera.h"
-#include "clock.h"
-#include "ctrl.h"
-#include "cv_merge.h"
-#include "hdr.h"
+#include "camera/camera.h"
+#include "link/clock.h"
+#include "link/ctrl.h"
+#include "radiometry/cv_merge.h"
+#include "radiometry/hdr.h"
 #include "hil/sample.h" // SAMPLE_WHITE_REFLECTANCE
 #include "hil/simcam.h" // simcam_optics_default
 #include "ogm_err.h"
 #include "ogm_msg.h"
-#include "response.h"
-#include "rig.h"
-#include "simlink.h"
+#include "radiometry/response.h"
+#include "rig/rig.h"
+#include "link/simlink.h"
 #include "../check.h"
 
 struct env {

@@ -8,9 +8,9 @@
 
 #include <linux/videodev2.h>
 
-#include "camera.h"
-#include "camera_libcamera.h" // camera_lc_version
-#include "camera_v4l2.h"
+#include "camera/camera.h"
+#include "camera/camera_libcamera.h" // camera_lc_version
+#include "camera/camera_v4l2.h"
 #include "ogm_err.h"
 #include "../check.h"
 

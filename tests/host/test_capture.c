@@ -24,12 +24,12 @@
 #include <time.h>
 #include <unistd.h>
 
-#include "demo.h"
-#include "exr.h"
-#include "log.h"
-#include "manifest.h"
+#include "cli/demo.h"
+#include "common/exr.h"
+#include "util/log.h"
+#include "files/manifest.h"
 #include "ogm_err.h"
-#include "simlink.h"
+#include "link/simlink.h"
 #include "../check.h"
 
 static const char *simbin, *ogmbin;

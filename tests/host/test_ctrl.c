@@ -17,15 +17,15 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include "clock.h"
-#include "ctrl.h"
-#include "demo.h"
-#include "log.h"
+#include "link/clock.h"
+#include "link/ctrl.h"
+#include "cli/demo.h"
+#include "util/log.h"
 #include "ogm_err.h"
 #include "ogm_link.h"
-#include "rig.h"
-#include "session.h"
-#include "simlink.h"
+#include "rig/rig.h"
+#include "link/session.h"
+#include "link/simlink.h"
 #include "../check.h"
 
 static char logbuf[16384];

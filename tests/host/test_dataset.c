@@ -4,7 +4,7 @@
 #include <string.h>
 #include <sys/stat.h>
 
-#include "dataset.h"
+#include "files/dataset.h"
 #include "ogm_err.h"
 
 #define CHECK_DETAIL ogm_dataset_errmsg()

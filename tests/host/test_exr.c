@@ -9,7 +9,7 @@
 #include <unistd.h>
 #include <dirent.h>
 
-#include "exr.h"
+#include "common/exr.h"
 #include "ogm_err.h"
 
 #define CHECK_DETAIL ogm_exr_errmsg()

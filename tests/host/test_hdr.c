@@ -9,8 +9,8 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "cv_merge.h"
-#include "hdr.h"
+#include "radiometry/cv_merge.h"
+#include "radiometry/hdr.h"
 #include "hdr_synth.h"
 #include "ogm_err.h"
 #include "hil/sensor.h" // the simulator's sensor model

@@ -8,12 +8,12 @@
 #include <string.h>
 #include <unistd.h>
 
-#include "exr.h"
-#include "hdr.h"
+#include "common/exr.h"
+#include "radiometry/hdr.h"
 #include "hdr_synth.h"
-#include "hdrcmd.h"
+#include "cli/hdrcmd.h"
 #include "ogm_err.h"
-#include "response.h"
+#include "radiometry/response.h"
 #include "../check.h"
 
 #define W 16

@@ -4,7 +4,7 @@
 #include <unistd.h>
 
 #include "../check.h"
-#include "log.h"
+#include "util/log.h"
 
 /* Everything log.c wrote to stderr while fn ran. */
 static size_t grab(void (*fn)(void), char *buf, size_t cap)

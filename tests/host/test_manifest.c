@@ -6,7 +6,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include "manifest.h"
+#include "files/manifest.h"
 #include "ogm_err.h"
 
 #define CHECK_DETAIL ogm_manifest_errmsg()

@@ -5,7 +5,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "normalize.h"
+#include "radiometry/normalize.h"
 #include "ogm_err.h"
 #include "../check.h"
 

@@ -29,14 +29,14 @@
 #include <cairo.h>
 #include <jansson.h>
 
-#include "analyze.h"
-#include "dataset.h"
-#include "evaluate.h"
-#include "exr.h"
+#include "process/analyze.h"
+#include "files/dataset.h"
+#include "process/evaluate.h"
+#include "common/exr.h"
 #include "ogm_err.h"
-#include "report.h"
+#include "process/report.h"
 #include "sample.h"
-#include "separate.h"
+#include "process/separate.h"
 #include "truth.h"
 #include "../check.h"
 

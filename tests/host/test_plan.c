@@ -6,10 +6,10 @@
 #include <string.h>
 #include <unistd.h>
 
-#include "log.h"
+#include "util/log.h"
 #include "ogm_err.h"
-#include "plan.h"
-#include "rig.h"
+#include "rig/plan.h"
+#include "rig/rig.h"
 #include "../check.h"
 
 static char tmpdir[] = "/tmp/test_plan_XXXXXX";

@@ -6,10 +6,10 @@
 #include <string.h>
 #include <unistd.h>
 
-#include "hdr.h"
+#include "radiometry/hdr.h"
 #include "hdr_synth.h"
 #include "ogm_err.h"
-#include "response.h"
+#include "radiometry/response.h"
 #include "../check.h"
 
 #define W 64

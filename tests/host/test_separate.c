@@ -21,10 +21,10 @@
 
 #include <jansson.h>
 
-#include "dataset.h"
-#include "exr.h"
+#include "files/dataset.h"
+#include "common/exr.h"
 #include "ogm_err.h"
-#include "separate.h"
+#include "process/separate.h"
 #include "../check.h"
 
 static char root[256];

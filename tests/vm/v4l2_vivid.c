@@ -15,7 +15,7 @@
 #include <sys/ioctl.h>
 #include <unistd.h>
 
-#include "camera.h"
+#include "camera/camera.h"
 #include "ogm_err.h"
 
 #include "../check.h"

@@ -1,0 +1,53 @@
+/* camera_internal.h - what camera.c shares with its backends
+ *
+ * Library-internal (never installed): the backend operations table and
+ * the handle's common part. Each backend (camera_v4l2.c, camera_sim.c,
+ * camera.c's libcamera glue over camera_libcamera.h) fills a struct
+ * camera_ops; camera.c checks arguments, keeps the statistics and does
+ * what is common (software ROI, timeouts), then calls the backend.
+ */
+#ifndef OGM_CAMERA_INTERNAL_H
+#define OGM_CAMERA_INTERNAL_H
+
+#include "camera/camera.h"
+
+struct camera_ops {
+	const char *scheme; /* URI prefix before ':' ("v4l2", ...) */
+	/* Append found cameras (see camera_list); may be NULL. */
+	int (*list)(struct camera_info *out, size_t max, size_t *count);
+	/* Open `path` (the URI after "scheme:"); fill cam->info and
+	 * cam->priv. On error the backend has freed what it allocated. */
+	int (*open)(struct camera *cam, const char *path);
+	void (*close)(struct camera *cam);
+	int (*set_roi)(struct camera *cam, uint32_t x, uint32_t y, uint32_t w,
+	               uint32_t h);
+	int (*set_format)(struct camera *cam, enum camera_pixfmt fmt);
+	int (*set_gain)(struct camera *cam, double gain);
+	int (*set_exposure)(struct camera *cam, uint32_t us, uint32_t *actual);
+	int (*arm)(struct camera *cam, const struct camera_arming *arm);
+	int (*wait)(struct camera *cam, int64_t timeout_us,
+	            struct camera_frame *frame);
+	/* Readout + per-frame overhead estimate, us (timeouts). */
+	int64_t (*overhead_us)(const struct camera *cam, uint32_t exposure_us);
+};
+
+struct camera {
+	const struct camera_ops *ops;
+	void *priv;                   /* the backend's state */
+	struct camera_open_opts opts; /* copy of the open options */
+	struct camera_info info;
+	struct camera_stats stats;
+	struct camera_sensor base; /* sensor model at unity gain */
+	double gain;               /* analogue gain set (1 = unity) */
+	uint32_t exposure_us;      /* current software exposure */
+	uint32_t next_seq;         /* seq for software captures */
+};
+
+extern const struct camera_ops camera_v4l2_ops;
+extern const struct camera_ops camera_sim_ops;
+extern const struct camera_ops camera_libcamera_ops;
+
+/* Host monotonic time in us (CLOCK_MONOTONIC), for real cameras. */
+int64_t camera_monotonic_us(void);
+
+#endif /* OGM_CAMERA_INTERNAL_H */

@@ -1,0 +1,1104 @@
+/* camera_v4l2.c - V4L2 capture backend (mmap streaming)
+ *
+ * Manual exposure the way UVC and sensor drivers expect it: switch
+ * V4L2_CID_EXPOSURE_AUTO to V4L2_EXPOSURE_MANUAL first (an absolute value
+ * written while auto is on is ignored or overwritten), then write
+ * V4L2_CID_EXPOSURE_ABSOLUTE in 100 us units; controls are addressed by
+ * their numeric ids. The frame interval is lengthened so the exposure fits
+ * (VIDIOC_S_PARM) where the driver allows it. After an exposure change, or
+ * an arm, frames that may still carry the old exposure or have started
+ * before the arm are discarded (camera_v4l2_may_be_stale); gaps in the
+ * driver's sequence numbers are counted as drops.
+ *
+ * Caveat on formats: raw Bayer/grey 8..16 bit are linear sensor data. RGB24
+ * and YUYV come out of the camera's own processing (tone curve, maybe
+ * auto white balance): they are converted to RGB codes (YUYV with BT.601
+ * limited range) and marked CAMERA_ENC_NONLINEAR; merge them only through
+ * a response curve from `ogm calibrate`. Packed raw formats (SRGGB10P
+ * etc.) are not supported. The ROI is cut in software from the full frame.
+ *
+ * Generic V4L2 has no hardware trigger control (it is vendor-specific), so
+ * camera_arm() supports only CAMERA_TRIGGER_NONE.
+ */
+#include <errno.h>
+#include <fcntl.h>
+#include <glob.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/ioctl.h>
+#include <sys/mman.h>
+#include <unistd.h>
+
+#include <linux/videodev2.h>
+
+#include "camera/camera_internal.h"
+#include "camera/camera_v4l2.h"
+#include "link/clock.h" // clock_wait, clock_now_us
+#include "util/log.h"
+#include "ogm_err.h"
+
+/* ---- device-free parts (camera_v4l2.h) ------------------------------ */
+
+static const struct camera_v4l2_fmt formats[] = {
+        {V4L2_PIX_FMT_SRGGB16, CAMERA_FMT_BAYER, 16, 2, 0, CAMERA_ENC_LINEAR,
+         40},
+        {V4L2_PIX_FMT_SGRBG16, CAMERA_FMT_BAYER, 16, 2, 1, CAMERA_ENC_LINEAR,
+         40},
+        {V4L2_PIX_FMT_SGBRG16, CAMERA_FMT_BAYER, 16, 2, 2, CAMERA_ENC_LINEAR,
+         40},
+        {V4L2_PIX_FMT_SBGGR16, CAMERA_FMT_BAYER, 16, 2, 3, CAMERA_ENC_LINEAR,
+         40},
+        {V4L2_PIX_FMT_SRGGB12, CAMERA_FMT_BAYER, 12, 2, 0, CAMERA_ENC_LINEAR,
+         30},
+        {V4L2_PIX_FMT_SGRBG12, CAMERA_FMT_BAYER, 12, 2, 1, CAMERA_ENC_LINEAR,
+         30},
+        {V4L2_PIX_FMT_SGBRG12, CAMERA_FMT_BAYER, 12, 2, 2, CAMERA_ENC_LINEAR,
+         30},
+        {V4L2_PIX_FMT_SBGGR12, CAMERA_FMT_BAYER, 12, 2, 3, CAMERA_ENC_LINEAR,
+         30},
+        {V4L2_PIX_FMT_SRGGB10, CAMERA_FMT_BAYER, 10, 2, 0, CAMERA_ENC_LINEAR,
+         20},
+        {V4L2_PIX_FMT_SGRBG10, CAMERA_FMT_BAYER, 10, 2, 1, CAMERA_ENC_LINEAR,
+         20},
+        {V4L2_PIX_FMT_SGBRG10, CAMERA_FMT_BAYER, 10, 2, 2, CAMERA_ENC_LINEAR,
+         20},
+        {V4L2_PIX_FMT_SBGGR10, CAMERA_FMT_BAYER, 10, 2, 3, CAMERA_ENC_LINEAR,
+         20},
+        {V4L2_PIX_FMT_SRGGB8, CAMERA_FMT_BAYER, 8, 1, 0, CAMERA_ENC_LINEAR, 10},
+        {V4L2_PIX_FMT_SGRBG8, CAMERA_FMT_BAYER, 8, 1, 1, CAMERA_ENC_LINEAR, 10},
+        {V4L2_PIX_FMT_SGBRG8, CAMERA_FMT_BAYER, 8, 1, 2, CAMERA_ENC_LINEAR, 10},
+        {V4L2_PIX_FMT_SBGGR8, CAMERA_FMT_BAYER, 8, 1, 3, CAMERA_ENC_LINEAR, 10},
+        {V4L2_PIX_FMT_Y16, CAMERA_FMT_GREY, 16, 2, 0, CAMERA_ENC_LINEAR, 39},
+        {V4L2_PIX_FMT_Y12, CAMERA_FMT_GREY, 12, 2, 0, CAMERA_ENC_LINEAR, 29},
+        {V4L2_PIX_FMT_Y10, CAMERA_FMT_GREY, 10, 2, 0, CAMERA_ENC_LINEAR, 19},
+        {V4L2_PIX_FMT_GREY, CAMERA_FMT_GREY, 8, 1, 0, CAMERA_ENC_LINEAR, 9},
+        {V4L2_PIX_FMT_RGB24, CAMERA_FMT_RGB, 8, 1, 0, CAMERA_ENC_NONLINEAR, 2},
+        {V4L2_PIX_FMT_YUYV, CAMERA_FMT_YUYV, 8, 1, 0, CAMERA_ENC_NONLINEAR, 1},
+};
+
+const struct camera_v4l2_fmt *camera_v4l2_fmt_find(uint32_t fourcc)
+{
+	for (size_t i = 0; i < sizeof(formats) / sizeof(formats[0]); i++)
+		if (formats[i].fourcc == fourcc)
+			return &formats[i];
+	return NULL;
+}
+
+void camera_v4l2_out_size(const struct camera_v4l2_fmt *f, uint32_t w,
+                          uint32_t h, uint32_t *ow, uint32_t *oh,
+                          uint32_t *channels)
+{
+	if (f->family == CAMERA_FMT_BAYER) {
+		*ow = w / 2;
+		*oh = h / 2;
+	} else {
+		*ow = w;
+		*oh = h;
+	}
+	*channels = f->family == CAMERA_FMT_GREY ? 1 : 3;
+}
+
+static inline uint32_t sample_at(const uint8_t *row, size_t i, unsigned bps)
+{
+	return bps == 1 ? row[i] : (uint32_t)row[2 * i] | row[2 * i + 1] << 8;
+}
+
+static inline uint16_t clamp8(double v)
+{
+	return (uint16_t)(v < 0 ? 0 : v > 255 ? 255 : (int)(v + 0.5));
+}
+
+/* Round (a + b) / 2 half to even, so the mean of the two greens is not
+ * biased upwards by rounding. */
+static inline uint32_t mean2(uint32_t a, uint32_t b)
+{
+	uint32_t s = a + b;
+	return (s >> 1) + ((s & 1) & ((s >> 1) & 1));
+}
+
+int camera_v4l2_convert(const struct camera_v4l2_fmt *f, const uint8_t *src,
+                        size_t bytesused, uint32_t width, uint32_t height,
+                        uint32_t bytesperline, uint32_t cx, uint32_t cy,
+                        uint32_t cw, uint32_t ch, struct camera_frame *frame)
+{
+	uint32_t ow, oh, nc, limit = 1u << f->bits;
+	size_t row_bytes, need;
+	uint16_t *out;
+	int bad = 0;
+
+	if (!f || !src || !frame || !width || !height)
+		return OGM_ERR_INVAL;
+	row_bytes = (size_t)width * f->bytes_per_sample *
+	            (f->family == CAMERA_FMT_RGB    ? 3
+	             : f->family == CAMERA_FMT_YUYV ? 2
+	                                            : 1);
+	if (!bytesperline)
+		bytesperline = (uint32_t)row_bytes;
+	if (bytesperline < row_bytes ||
+	    (f->family == CAMERA_FMT_YUYV && (width & 1)) ||
+	    (f->family == CAMERA_FMT_BAYER && ((width | height) & 1)))
+		return OGM_ERR_FORMAT;
+	need = (size_t)bytesperline * (height - 1) + row_bytes;
+	if (bytesused < need) {
+		log_warn("v4l2: short buffer: %zu bytes, need %zu", bytesused,
+		         need);
+		return OGM_ERR_FORMAT;
+	}
+	camera_v4l2_out_size(f, width, height, &ow, &oh, &nc);
+	if (!cw) {
+		cx = cy = 0;
+		cw = ow;
+		ch = oh;
+	}
+	if ((uint64_t)cx + cw > ow || (uint64_t)cy + ch > oh || !ch)
+		return OGM_ERR_RANGE;
+	out = malloc((size_t)cw * ch * nc * sizeof(uint16_t));
+	if (!out)
+		return OGM_ERR_NOMEM;
+
+	for (uint32_t y = 0; y < ch; y++) {
+		uint16_t *o = out + (size_t)y * cw * nc;
+		uint32_t sy = y + cy;
+
+		switch (f->family) {
+		case CAMERA_FMT_GREY: {
+			const uint8_t *r = src + (size_t)sy * bytesperline;
+			for (uint32_t x = 0; x < cw; x++) {
+				uint32_t v = sample_at(r, x + cx,
+				                       f->bytes_per_sample);
+				bad |= v >= limit;
+				o[x] = (uint16_t)v;
+			}
+			break;
+		}
+		case CAMERA_FMT_BAYER: {
+			/* 2x2 superpixel: colour of (0,0) row0 col0. */
+			const uint8_t *r0 =
+			        src + (size_t)(2 * sy) * bytesperline;
+			const uint8_t *r1 = r0 + bytesperline;
+			unsigned bps = f->bytes_per_sample;
+			for (uint32_t x = 0; x < cw; x++) {
+				size_t i = 2 * (size_t)(x + cx);
+				uint32_t a = sample_at(r0, i, bps);
+				uint32_t b = sample_at(r0, i + 1, bps);
+				uint32_t c = sample_at(r1, i, bps);
+				uint32_t d = sample_at(r1, i + 1, bps);
+				uint32_t R, G, B;
+				switch (f->bayer) {
+				case 0: /* RGGB */
+					R = a, G = mean2(b, c), B = d;
+					break;
+				case 1: /* GRBG */
+					R = b, G = mean2(a, d), B = c;
+					break;
+				case 2: /* GBRG */
+					R = c, G = mean2(a, d), B = b;
+					break;
+				default: /* BGGR */
+					R = d, G = mean2(b, c), B = a;
+					break;
+				}
+				bad |= (a | b | c | d) >= limit;
+				o[3 * x] = (uint16_t)R;
+				o[3 * x + 1] = (uint16_t)G;
+				o[3 * x + 2] = (uint16_t)B;
+			}
+			break;
+		}
+		case CAMERA_FMT_RGB: {
+			const uint8_t *r = src + (size_t)sy * bytesperline +
+			                   (size_t)cx * 3;
+			for (uint32_t x = 0; x < cw * 3; x++)
+				o[x] = r[x];
+			break;
+		}
+		case CAMERA_FMT_YUYV: {
+			/* Y0 U Y1 V per two pixels; BT.601 limited range. */
+			const uint8_t *r = src + (size_t)sy * bytesperline;
+			for (uint32_t x = 0; x < cw; x++) {
+				uint32_t sx = x + cx;
+				const uint8_t *q = r + (size_t)(sx & ~1u) * 2;
+				double Y = 1.164 * (q[(sx & 1) ? 2 : 0] - 16);
+				double U = q[1] - 128.0, V = q[3] - 128.0;
+				o[3 * x] = clamp8(Y + 1.596 * V);
+				o[3 * x + 1] =
+				        clamp8(Y - 0.392 * U - 0.813 * V);
+				o[3 * x + 2] = clamp8(Y + 2.017 * U);
+			}
+			break;
+		}
+		default:
+			free(out);
+			return OGM_ERR_NOT_SUPPORTED;
+		}
+	}
+	if (bad) {
+		free(out);
+		log_warn("v4l2: sample above %u bits: wrong format?", f->bits);
+		return OGM_ERR_FORMAT;
+	}
+	frame->data = out;
+	frame->width = cw;
+	frame->height = ch;
+	frame->channels = nc;
+	frame->bit_depth = f->bits;
+	frame->encoding = f->encoding;
+	return OGM_OK;
+}
+
+int32_t camera_v4l2_exposure_value(uint32_t exposure_us, int32_t min,
+                                   int32_t max, int32_t step,
+                                   uint32_t *actual_us)
+{
+	int64_t v = ((int64_t)exposure_us + 50) / 100;
+
+	if (step < 1)
+		step = 1;
+	if (v < min)
+		v = min;
+	if (v > max)
+		v = max;
+	v = min + ((v - min + step / 2) / step) * step;
+	if (v > max)
+		v -= step;
+	if (actual_us)
+		*actual_us = (uint32_t)(v * 100);
+	return (int32_t)v;
+}
+
+int camera_v4l2_exposure_policy(const struct camera_v4l2_expctl *c,
+                                const char *device, int allow, char *msg,
+                                size_t cap)
+{
+	const char *why = NULL;
+
+	if (!c->has_absolute)
+		why = "has no V4L2_CID_EXPOSURE_ABSOLUTE control";
+	else if (c->has_auto && !c->auto_has_manual)
+		why = "cannot switch V4L2_CID_EXPOSURE_AUTO to manual";
+	if (!why) {
+		if (cap)
+			msg[0] = 0;
+		return OGM_OK;
+	}
+	if (allow) {
+		snprintf(msg, cap,
+		         "%s %s: its exposure cannot be set, so frames are "
+		         "taken at whatever the device does and the bracket's "
+		         "exposure times are nominal only (the plan allows "
+		         "this)",
+		         device, why);
+		return OGM_OK;
+	}
+	snprintf(msg, cap,
+	         "%s %s: its exposure cannot be set manually, so an exposure "
+	         "bracket (and the HDR merge) would be meaningless; refused. "
+	         "Use a camera with manual exposure, or allow it in the plan "
+	         "(camera: allow_no_exposure_control: true) for tests",
+	         device, why);
+	return OGM_ERR_NOT_SUPPORTED;
+}
+
+uint32_t camera_v4l2_seq_gap(uint32_t prev, uint32_t cur)
+{
+	return cur - prev - 1;
+}
+
+int camera_v4l2_may_be_stale(int64_t ts_us, int64_t change_us,
+                             uint32_t frames_since_change, uint32_t exposure_us,
+                             uint32_t period_us, unsigned pipeline,
+                             unsigned min_frames)
+{
+	if (frames_since_change < min_frames)
+		return 1;
+	return ts_us <
+	       change_us + (int64_t)exposure_us + (int64_t)pipeline * period_us;
+}
+
+uint32_t camera_v4l2_period_us(uint32_t exposure_us, uint32_t readout_us,
+                               uint32_t min_period_us)
+{
+	uint64_t p = (uint64_t)exposure_us + readout_us;
+
+	if (p < min_period_us)
+		p = min_period_us;
+	return p > UINT32_MAX ? UINT32_MAX : (uint32_t)p;
+}
+
+/* ---- the device ------------------------------------------------------ */
+
+#define V4L2_MAX_BUFFERS 8
+
+struct v4l2cam {
+	int fd;
+	char path[128];
+	const struct camera_v4l2_fmt *fmt;
+	uint32_t width, height, bytesperline, sizeimage; /* capture size */
+	struct {
+		void *p;
+		size_t len;
+	} buf[V4L2_MAX_BUFFERS];
+	unsigned nbuf;
+	int streaming;
+	struct camera_v4l2_expctl expctl;
+	int32_t exp_min, exp_max, exp_step;
+	uint32_t gain_id; /* V4L2_CID_ANALOGUE_GAIN or V4L2_CID_GAIN, 0 none */
+	int32_t gain_min, gain_max, gain_unity;
+	int timeperframe;     /* driver supports V4L2_CAP_TIMEPERFRAME */
+	uint32_t period_us;   /* current frame period */
+	uint32_t exposure_us; /* exposure applied to the device */
+	int64_t change_us;    /* when exposure/arm last changed */
+	unsigned pipeline;    /* frame periods to wait after change_us */
+	uint32_t frames_since_change;
+	int have_seq;
+	uint32_t last_seq;
+	uint32_t roi_x, roi_y, roi_w, roi_h; /* output pixels; w 0 = full */
+	int armed;
+	struct camera_arming arm;
+	int warned_nominal;
+};
+
+static int xioctl(int fd, unsigned long req, void *arg)
+{
+	int r;
+
+	do
+		r = ioctl(fd, req, arg);
+	while (r < 0 && errno == EINTR);
+	return r;
+}
+
+static int errno_to_ogm(int e)
+{
+	switch (e) {
+	case ENODEV:
+	case ENXIO:
+		return OGM_ERR_DISCONNECTED;
+	case ENOENT:
+		return OGM_ERR_NODEV;
+	case EBUSY:
+		return OGM_ERR_BUSY;
+	case EINVAL:
+		return OGM_ERR_NOT_SUPPORTED;
+	case ENOMEM:
+		return OGM_ERR_NOMEM;
+	default:
+		return OGM_ERR_IO;
+	}
+}
+
+static int query_ctrl(int fd, uint32_t id, struct v4l2_queryctrl *q)
+{
+	memset(q, 0, sizeof(*q));
+	q->id = id;
+	if (xioctl(fd, VIDIOC_QUERYCTRL, q) < 0)
+		return 0;
+	return !(q->flags &
+	         (V4L2_CTRL_FLAG_DISABLED | V4L2_CTRL_FLAG_READ_ONLY));
+}
+
+static int set_ctrl(int fd, uint32_t id, int32_t value)
+{
+	struct v4l2_control c = {.id = id, .value = value};
+	return xioctl(fd, VIDIOC_S_CTRL, &c) < 0 ? errno_to_ogm(errno) : OGM_OK;
+}
+
+static void probe_exposure(int fd, struct v4l2cam *v)
+{
+	struct v4l2_queryctrl q;
+
+	memset(&v->expctl, 0, sizeof(v->expctl));
+	if (query_ctrl(fd, V4L2_CID_EXPOSURE_AUTO, &q)) {
+		struct v4l2_querymenu m = {.id = V4L2_CID_EXPOSURE_AUTO,
+		                           .index = V4L2_EXPOSURE_MANUAL};
+		v->expctl.has_auto = 1;
+		v->expctl.auto_has_manual =
+		        q.type == V4L2_CTRL_TYPE_MENU
+		                ? xioctl(fd, VIDIOC_QUERYMENU, &m) == 0
+		                : (q.minimum <= V4L2_EXPOSURE_MANUAL &&
+		                   q.maximum >= V4L2_EXPOSURE_MANUAL);
+	}
+	if (query_ctrl(fd, V4L2_CID_EXPOSURE_ABSOLUTE, &q)) {
+		v->expctl.has_absolute = 1;
+		v->exp_min = q.minimum;
+		v->exp_max = q.maximum;
+		v->exp_step = q.step;
+	}
+	v->gain_id = 0;
+	if (query_ctrl(fd, V4L2_CID_ANALOGUE_GAIN, &q) ||
+	    query_ctrl(fd, V4L2_CID_GAIN, &q)) {
+		v->gain_id = q.id;
+		v->gain_min = q.minimum;
+		v->gain_max = q.maximum;
+		/* The unit of these controls is driver-defined; take the
+		 * default value as unity, the usual convention. */
+		v->gain_unity = q.default_value > 0 ? q.default_value : 1;
+	}
+}
+
+/* Best format of the wanted family the device can give, or NULL. */
+static const struct camera_v4l2_fmt *choose_format(int fd,
+                                                   enum camera_pixfmt want)
+{
+	const struct camera_v4l2_fmt *best = NULL;
+	struct v4l2_fmtdesc d;
+
+	for (uint32_t i = 0;; i++) {
+		const struct camera_v4l2_fmt *f;
+		memset(&d, 0, sizeof(d));
+		d.index = i;
+		d.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+		if (xioctl(fd, VIDIOC_ENUM_FMT, &d) < 0)
+			break;
+		f = camera_v4l2_fmt_find(d.pixelformat);
+		if (!f || (want != CAMERA_FMT_AUTO && f->family != want))
+			continue;
+		if (!best || f->rank > best->rank)
+			best = f;
+	}
+	return best;
+}
+
+/* Largest frame size for the format (discrete or stepwise). */
+static void max_size(int fd, uint32_t fourcc, uint32_t *w, uint32_t *h)
+{
+	struct v4l2_frmsizeenum s;
+
+	*w = *h = 0;
+	for (uint32_t i = 0;; i++) {
+		memset(&s, 0, sizeof(s));
+		s.index = i;
+		s.pixel_format = fourcc;
+		if (xioctl(fd, VIDIOC_ENUM_FRAMESIZES, &s) < 0)
+			break;
+		if (s.type == V4L2_FRMSIZE_TYPE_DISCRETE) {
+			if ((uint64_t)s.discrete.width * s.discrete.height >
+			    (uint64_t)*w * *h) {
+				*w = s.discrete.width;
+				*h = s.discrete.height;
+			}
+		} else {
+			*w = s.stepwise.max_width;
+			*h = s.stepwise.max_height;
+			break;
+		}
+	}
+}
+
+static void stop_streaming(struct v4l2cam *v)
+{
+	enum v4l2_buf_type t = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+	struct v4l2_requestbuffers rb;
+
+	if (v->streaming)
+		xioctl(v->fd, VIDIOC_STREAMOFF, &t);
+	v->streaming = 0;
+	for (unsigned i = 0; i < v->nbuf; i++)
+		if (v->buf[i].p)
+			munmap(v->buf[i].p, v->buf[i].len);
+	if (v->nbuf) {
+		memset(&rb, 0, sizeof(rb));
+		rb.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+		rb.memory = V4L2_MEMORY_MMAP;
+		xioctl(v->fd, VIDIOC_REQBUFS, &rb);
+	}
+	memset(v->buf, 0, sizeof(v->buf));
+	v->nbuf = 0;
+	v->have_seq = 0;
+}
+
+static int set_format(struct camera *cam, struct v4l2cam *v,
+                      const struct camera_v4l2_fmt *f)
+{
+	struct v4l2_format fmt;
+	uint32_t w, h, ow, oh, nc;
+
+	max_size(v->fd, f->fourcc, &w, &h);
+	memset(&fmt, 0, sizeof(fmt));
+	fmt.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+	if (xioctl(v->fd, VIDIOC_G_FMT, &fmt) < 0)
+		return errno_to_ogm(errno);
+	fmt.fmt.pix.pixelformat = f->fourcc;
+	if (w && h) {
+		fmt.fmt.pix.width = w;
+		fmt.fmt.pix.height = h;
+	}
+	fmt.fmt.pix.field = V4L2_FIELD_NONE;
+	fmt.fmt.pix.bytesperline = 0;
+	if (xioctl(v->fd, VIDIOC_S_FMT, &fmt) < 0) {
+		log_error("v4l2: %s: VIDIOC_S_FMT: %s", v->path,
+		          strerror(errno));
+		return errno_to_ogm(errno);
+	}
+	if (fmt.fmt.pix.pixelformat != f->fourcc) {
+		log_error("v4l2: %s: driver replaced the pixel format",
+		          v->path);
+		return OGM_ERR_NOT_SUPPORTED;
+	}
+	v->fmt = f;
+	v->width = fmt.fmt.pix.width;
+	v->height = fmt.fmt.pix.height;
+	v->bytesperline = fmt.fmt.pix.bytesperline;
+	v->sizeimage = fmt.fmt.pix.sizeimage;
+	camera_v4l2_out_size(f, v->width, v->height, &ow, &oh, &nc);
+	cam->info.max_width = ow;
+	cam->info.max_height = oh;
+	cam->info.has_raw = f->encoding == CAMERA_ENC_LINEAR;
+	camera_sensor_default(&cam->info.sensor, f->bits);
+	v->roi_x = v->roi_y = v->roi_w = v->roi_h = 0;
+	log_debug("v4l2: %s: %.4s %ux%u (%u bytes/line), %u-bit", v->path,
+	          (const char *)&f->fourcc, v->width, v->height,
+	          v->bytesperline, f->bits);
+	return OGM_OK;
+}
+
+static int start_streaming(struct camera *cam, struct v4l2cam *v)
+{
+	struct v4l2_requestbuffers rb;
+	enum v4l2_buf_type t = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+
+	memset(&rb, 0, sizeof(rb));
+	rb.count = cam->opts.buffers > V4L2_MAX_BUFFERS ? V4L2_MAX_BUFFERS
+	                                                : cam->opts.buffers;
+	rb.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+	rb.memory = V4L2_MEMORY_MMAP;
+	if (xioctl(v->fd, VIDIOC_REQBUFS, &rb) < 0) {
+		log_error("v4l2: %s: VIDIOC_REQBUFS: %s", v->path,
+		          strerror(errno));
+		return errno_to_ogm(errno);
+	}
+	if (rb.count < 2 || rb.count > V4L2_MAX_BUFFERS) {
+		log_error("v4l2: %s: driver gave %u buffers", v->path,
+		          rb.count);
+		v->nbuf = rb.count > V4L2_MAX_BUFFERS ? 0 : rb.count;
+		stop_streaming(v);
+		return OGM_ERR_CAMERA;
+	}
+	v->nbuf = rb.count;
+	for (unsigned i = 0; i < v->nbuf; i++) {
+		struct v4l2_buffer b;
+		memset(&b, 0, sizeof(b));
+		b.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+		b.memory = V4L2_MEMORY_MMAP;
+		b.index = i;
+		if (xioctl(v->fd, VIDIOC_QUERYBUF, &b) < 0)
+			goto fail;
+		v->buf[i].p = mmap(NULL, b.length, PROT_READ | PROT_WRITE,
+		                   MAP_SHARED, v->fd, b.m.offset);
+		if (v->buf[i].p == MAP_FAILED) {
+			v->buf[i].p = NULL;
+			goto fail;
+		}
+		v->buf[i].len = b.length;
+		if (xioctl(v->fd, VIDIOC_QBUF, &b) < 0)
+			goto fail;
+	}
+	if (xioctl(v->fd, VIDIOC_STREAMON, &t) < 0)
+		goto fail;
+	v->streaming = 1;
+	v->have_seq = 0;
+	return OGM_OK;
+fail : {
+	int e = errno;
+	log_error("v4l2: %s: starting the stream: %s", v->path, strerror(e));
+	stop_streaming(v);
+	return errno_to_ogm(e);
+}
+}
+
+/* Read the frame period back, or estimate it (30 fps) if unknown. */
+static void read_period(struct v4l2cam *v)
+{
+	struct v4l2_streamparm p;
+
+	memset(&p, 0, sizeof(p));
+	p.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+	v->period_us = 33333;
+	v->timeperframe = 0;
+	if (xioctl(v->fd, VIDIOC_G_PARM, &p) == 0) {
+		struct v4l2_fract *f = &p.parm.capture.timeperframe;
+		v->timeperframe =
+		        !!(p.parm.capture.capability & V4L2_CAP_TIMEPERFRAME);
+		if (f->denominator && f->numerator)
+			v->period_us = (uint32_t)((uint64_t)f->numerator *
+			                          1000000 / f->denominator);
+	}
+}
+
+/* Lengthen the frame interval so exposure_us fits. */
+static void fit_period(struct v4l2cam *v, uint32_t exposure_us)
+{
+	struct v4l2_streamparm p;
+	uint32_t want;
+
+	if (!v->timeperframe || v->period_us >= exposure_us)
+		return;
+	want = camera_v4l2_period_us(exposure_us, 0, v->period_us);
+	memset(&p, 0, sizeof(p));
+	p.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+	p.parm.capture.timeperframe.numerator = want;
+	p.parm.capture.timeperframe.denominator = 1000000;
+	if (xioctl(v->fd, VIDIOC_S_PARM, &p) < 0)
+		log_warn("v4l2: %s: cannot lengthen the frame interval to "
+		         "%u us: %s",
+		         v->path, want, strerror(errno));
+	read_period(v);
+	if (v->period_us < exposure_us)
+		log_warn("v4l2: %s: frame interval %u us is shorter than the "
+		         "exposure %u us (the driver limits it)",
+		         v->path, v->period_us, exposure_us);
+}
+
+static int fill_info(struct camera *cam, struct v4l2cam *v,
+                     const struct v4l2_capability *cap)
+{
+	struct camera_info *in = &cam->info;
+
+	snprintf(in->uri, sizeof(in->uri), "v4l2:%s", v->path);
+	snprintf(in->name, sizeof(in->name), "%s", (const char *)cap->card);
+	snprintf(in->driver, sizeof(in->driver), "v4l2:%.26s",
+	         (const char *)cap->driver);
+	in->has_exposure_control =
+	        v->expctl.has_absolute &&
+	        (!v->expctl.has_auto || v->expctl.auto_has_manual);
+	in->has_hw_trigger = 0;
+	in->min_exposure_us =
+	        v->expctl.has_absolute
+	                ? (uint32_t)(v->exp_min > 0 ? v->exp_min : 1) * 100
+	                : 0;
+	in->max_exposure_us =
+	        v->expctl.has_absolute ? (uint32_t)v->exp_max * 100 : 0;
+	return OGM_OK;
+}
+
+/* Open the node and check it is a streaming capture device. */
+static int open_node(const char *path, int *fdp, struct v4l2_capability *cap)
+{
+	int fd = open(path, O_RDWR | O_NONBLOCK | O_CLOEXEC);
+	uint32_t caps;
+
+	if (fd < 0) {
+		int e = errno;
+		log_error("v4l2: %s: %s", path, strerror(e));
+		return e == ENOENT || e == ENODEV || e == ENXIO ? OGM_ERR_NODEV
+		                                                : OGM_ERR_IO;
+	}
+	memset(cap, 0, sizeof(*cap));
+	if (xioctl(fd, VIDIOC_QUERYCAP, cap) < 0) {
+		log_error("v4l2: %s: not a V4L2 device", path);
+		close(fd);
+		return OGM_ERR_NODEV;
+	}
+	caps = cap->capabilities & V4L2_CAP_DEVICE_CAPS ? cap->device_caps
+	                                                : cap->capabilities;
+	if (!(caps & V4L2_CAP_VIDEO_CAPTURE) || !(caps & V4L2_CAP_STREAMING)) {
+		log_debug("v4l2: %s: no streaming video capture", path);
+		close(fd);
+		return OGM_ERR_NOT_SUPPORTED;
+	}
+	*fdp = fd;
+	return OGM_OK;
+}
+
+static int v4l2_open(struct camera *cam, const char *path)
+{
+	struct v4l2_capability cap;
+	struct v4l2cam *v;
+	const struct camera_v4l2_fmt *f;
+	char msg[400];
+	int err, fd;
+
+	if (!path[0]) {
+		log_error("v4l2: need a device, e.g. v4l2:/dev/video0");
+		return OGM_ERR_INVAL;
+	}
+	err = open_node(path, &fd, &cap);
+	if (err) {
+		if (err == OGM_ERR_NOT_SUPPORTED)
+			log_error("v4l2: %s is not a streaming capture device",
+			          path);
+		return err;
+	}
+	v = calloc(1, sizeof(*v));
+	if (!v) {
+		close(fd);
+		return OGM_ERR_NOMEM;
+	}
+	v->fd = fd;
+	snprintf(v->path, sizeof(v->path), "%s", path);
+	probe_exposure(fd, v);
+	err = camera_v4l2_exposure_policy(&v->expctl, path,
+	                                  cam->opts.allow_no_exposure_control,
+	                                  msg, sizeof(msg));
+	if (err) {
+		log_error("v4l2: %s", msg);
+		goto fail;
+	}
+	if (msg[0])
+		log_warn("v4l2: %s", msg);
+	if (v->expctl.has_auto && v->expctl.auto_has_manual) {
+		err = set_ctrl(fd, V4L2_CID_EXPOSURE_AUTO,
+		               V4L2_EXPOSURE_MANUAL);
+		if (err) {
+			log_error("v4l2: %s: setting manual exposure: %s", path,
+			          ogm_strerror(err));
+			goto fail;
+		}
+		/* Keep the frame rate fixed while exposing (UVC). */
+		set_ctrl(fd, V4L2_CID_EXPOSURE_AUTO_PRIORITY, 0);
+	}
+	f = choose_format(fd, CAMERA_FMT_AUTO);
+	if (!f) {
+		log_error("v4l2: %s offers no format we can convert (raw "
+		          "Bayer/grey 8-16 bit unpacked, RGB24 or YUYV)",
+		          path);
+		err = OGM_ERR_NOT_SUPPORTED;
+		goto fail;
+	}
+	cam->priv = v;
+	fill_info(cam, v, &cap);
+	err = set_format(cam, v, f);
+	if (err)
+		goto fail;
+	read_period(v);
+	return OGM_OK;
+fail:
+	cam->priv = NULL;
+	close(fd);
+	free(v);
+	return err;
+}
+
+static void v4l2_close(struct camera *cam)
+{
+	struct v4l2cam *v = cam->priv;
+
+	if (!v)
+		return;
+	stop_streaming(v);
+	close(v->fd);
+	free(v);
+}
+
+static int v4l2_set_roi(struct camera *cam, uint32_t x, uint32_t y, uint32_t w,
+                        uint32_t h)
+{
+	struct v4l2cam *v = cam->priv;
+
+	v->roi_x = x;
+	v->roi_y = y;
+	v->roi_w = w;
+	v->roi_h = h;
+	return OGM_OK;
+}
+
+static int v4l2_set_format(struct camera *cam, enum camera_pixfmt want)
+{
+	struct v4l2cam *v = cam->priv;
+	const struct camera_v4l2_fmt *f = choose_format(v->fd, want);
+
+	if (!f) {
+		log_error("v4l2: %s has no format of that kind", v->path);
+		return OGM_ERR_NOT_SUPPORTED;
+	}
+	stop_streaming(v);
+	return set_format(cam, v, f);
+}
+
+static int v4l2_set_gain(struct camera *cam, double gain)
+{
+	struct v4l2cam *v = cam->priv;
+	double val;
+	int err;
+
+	if (!v->gain_id) {
+		if (gain == 1.0)
+			return OGM_OK;
+		log_error("v4l2: %s has no gain control", v->path);
+		return OGM_ERR_NOT_SUPPORTED;
+	}
+	val = gain * v->gain_unity;
+	if (val < v->gain_min || val > v->gain_max) {
+		log_error("v4l2: gain %g outside %g..%g", gain,
+		          (double)v->gain_min / v->gain_unity,
+		          (double)v->gain_max / v->gain_unity);
+		return OGM_ERR_RANGE;
+	}
+	err = set_ctrl(v->fd, v->gain_id, (int32_t)(val + 0.5));
+	if (err)
+		return err;
+	v->change_us = camera_monotonic_us();
+	v->frames_since_change = 0;
+	v->pipeline = 2;
+	return OGM_OK;
+}
+
+static int apply_exposure(struct camera *cam, struct v4l2cam *v, uint32_t us,
+                          uint32_t *actual)
+{
+	struct v4l2_control c;
+	int32_t val;
+	int err;
+
+	if (!cam->info.has_exposure_control) {
+		if (!v->warned_nominal)
+			log_warn("v4l2: %s: exposure %u us is nominal only "
+			         "(no exposure control)",
+			         v->path, us);
+		v->warned_nominal = 1;
+		*actual = us;
+		v->exposure_us = us;
+		return OGM_OK;
+	}
+	val = camera_v4l2_exposure_value(us, v->exp_min, v->exp_max,
+	                                 v->exp_step, actual);
+	err = set_ctrl(v->fd, V4L2_CID_EXPOSURE_ABSOLUTE, val);
+	if (err) {
+		log_error("v4l2: %s: setting exposure %u us: %s", v->path, us,
+		          ogm_strerror(err));
+		return err;
+	}
+	memset(&c, 0, sizeof(c));
+	c.id = V4L2_CID_EXPOSURE_ABSOLUTE;
+	if (xioctl(v->fd, VIDIOC_G_CTRL, &c) == 0)
+		*actual = (uint32_t)c.value * 100;
+	if (*actual != us)
+		log_debug("v4l2: exposure %u us -> %u us (100 us units)", us,
+		          *actual);
+	fit_period(v, *actual);
+	v->exposure_us = *actual;
+	v->change_us = camera_monotonic_us();
+	v->frames_since_change = 0;
+	v->pipeline = 2;
+	return OGM_OK;
+}
+
+static int v4l2_set_exposure(struct camera *cam, uint32_t us, uint32_t *actual)
+{
+	return apply_exposure(cam, cam->priv, us, actual);
+}
+
+static int v4l2_arm(struct camera *cam, const struct camera_arming *arm)
+{
+	struct v4l2cam *v = cam->priv;
+	uint32_t actual;
+	int err;
+
+	if (arm->mode != CAMERA_TRIGGER_NONE) {
+		log_error("v4l2: %s: generic V4L2 has no hardware trigger "
+		          "input; use software capture (trigger: none)",
+		          v->path);
+		return OGM_ERR_NOT_SUPPORTED;
+	}
+	if (!v->streaming) {
+		err = start_streaming(cam, v);
+		if (err)
+			return err;
+	}
+	if (arm->exposure_us != v->exposure_us) {
+		err = apply_exposure(cam, v, arm->exposure_us, &actual);
+		if (err)
+			return err;
+	} else {
+		/* Same exposure: only frames started after the arm count. */
+		v->change_us = camera_monotonic_us();
+		v->frames_since_change = 0;
+		v->pipeline = 1;
+	}
+	v->arm = *arm;
+	v->armed = 1;
+	return OGM_OK;
+}
+
+static int requeue(struct v4l2cam *v, struct v4l2_buffer *b)
+{
+	if (xioctl(v->fd, VIDIOC_QBUF, b) < 0) {
+		int e = errno;
+		log_error("v4l2: %s: VIDIOC_QBUF: %s", v->path, strerror(e));
+		return errno_to_ogm(e);
+	}
+	return OGM_OK;
+}
+
+static int v4l2_wait(struct camera *cam, int64_t timeout_us,
+                     struct camera_frame *frame)
+{
+	struct v4l2cam *v = cam->priv;
+	uint64_t deadline = clock_now_us(cam->opts.clock) + timeout_us;
+
+	if (!v->armed || !v->streaming) {
+		log_error("v4l2: wait without an arm");
+		return OGM_ERR_STATE;
+	}
+	for (;;) {
+		struct pollfd pfd = {.fd = v->fd, .events = POLLIN};
+		struct v4l2_buffer b;
+		unsigned min_frames;
+		int64_t ts;
+		int r, err;
+
+		memset(&b, 0, sizeof(b));
+		b.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+		b.memory = V4L2_MEMORY_MMAP;
+		if (xioctl(v->fd, VIDIOC_DQBUF, &b) < 0) {
+			int e = errno;
+			if (e != EAGAIN) {
+				log_error("v4l2: %s: VIDIOC_DQBUF: %s", v->path,
+				          strerror(e));
+				return errno_to_ogm(e);
+			}
+			if (clock_now_us(cam->opts.clock) >= deadline)
+				break;
+			r = clock_wait(cam->opts.clock, &pfd, 1, deadline);
+			if (r < 0)
+				return r;
+			if (r > 0 && (pfd.revents & (POLLERR | POLLHUP)) &&
+			    !(pfd.revents & POLLIN)) {
+				log_error("v4l2: %s: device error or gone",
+				          v->path);
+				return OGM_ERR_DISCONNECTED;
+			}
+			continue;
+		}
+		if (b.index >= v->nbuf)
+			return OGM_ERR_CAMERA;
+		if (v->have_seq)
+			cam->stats.drops +=
+			        camera_v4l2_seq_gap(v->last_seq, b.sequence);
+		v->have_seq = 1;
+		v->last_seq = b.sequence;
+		v->frames_since_change++;
+		ts = (int64_t)b.timestamp.tv_sec * 1000000 +
+		     b.timestamp.tv_usec;
+		/* Drivers stamp the end of the frame, or (uvcvideo and
+		 * others) its start of exposure: make it the end, which
+		 * the stale rule and frame->timestamp_us mean. A stamp
+		 * not from CLOCK_MONOTONIC cannot be compared with the
+		 * change time, and the dequeue time would make a frame
+		 * that waited in the queue look new: then every buffer
+		 * that may have been filled before the change, and the
+		 * frames in the sensor's pipeline, are let pass by count. */
+		min_frames = 1;
+		if ((b.flags & V4L2_BUF_FLAG_TIMESTAMP_MASK) !=
+		    V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC) {
+			ts = camera_monotonic_us();
+			min_frames = v->nbuf + v->pipeline + 1;
+		} else if ((b.flags & V4L2_BUF_FLAG_TSTAMP_SRC_MASK) ==
+		           V4L2_BUF_FLAG_TSTAMP_SRC_SOE) {
+			ts += v->exposure_us;
+		}
+		if ((b.flags & V4L2_BUF_FLAG_ERROR) ||
+		    camera_v4l2_may_be_stale(ts, v->change_us,
+		                             v->frames_since_change,
+		                             v->exposure_us, v->period_us,
+		                             v->pipeline, min_frames)) {
+			cam->stats.discarded++;
+			err = requeue(v, &b);
+			if (err)
+				return err;
+			continue;
+		}
+		err = camera_v4l2_convert(v->fmt, v->buf[b.index].p,
+		                          b.bytesused, v->width, v->height,
+		                          v->bytesperline, v->roi_x, v->roi_y,
+		                          v->roi_w, v->roi_h, frame);
+		r = requeue(v, &b);
+		if (err) {
+			cam->stats.discarded++;
+			camera_frame_clear(frame);
+			if (err == OGM_ERR_FORMAT)
+				continue;
+			return err;
+		}
+		if (r) {
+			camera_frame_clear(frame);
+			return r;
+		}
+		frame->seq = v->arm.seq;
+		frame->driver_seq = v->last_seq; /* b was rewritten by QBUF */
+		frame->exposure_us = v->exposure_us;
+		frame->exposure_reported = 0; /* V4L2 has no per-frame
+		                                 exposure metadata */
+		frame->timestamp_us = ts;
+		v->armed = 0;
+		return OGM_OK;
+	}
+	log_warn("v4l2: %s: no frame within %lld us", v->path,
+	         (long long)timeout_us);
+	return OGM_ERR_TIMEOUT;
+}
+
+static int64_t v4l2_overhead(const struct camera *cam, uint32_t exposure_us)
+{
+	const struct v4l2cam *v = cam->priv;
+	(void)exposure_us;
+	/* Up to `pipeline` frames to let pass after a change, plus one to
+	 * read out. */
+	return (int64_t)(v->period_us ? v->period_us : 33333) * 3;
+}
+
+static int v4l2_list(struct camera_info *out, size_t max, size_t *count)
+{
+	glob_t g;
+	size_t n = 0;
+
+	*count = 0;
+	if (glob("/dev/video*", 0, NULL, &g) != 0) {
+		log_info("v4l2: no /dev/video* devices");
+		return OGM_OK;
+	}
+	for (size_t i = 0; i < g.gl_pathc; i++) {
+		struct v4l2_capability cap;
+		struct v4l2cam v;
+		struct camera cam;
+		int fd;
+
+		if (open_node(g.gl_pathv[i], &fd, &cap))
+			continue;
+		memset(&v, 0, sizeof(v));
+		memset(&cam, 0, sizeof(cam));
+		v.fd = fd;
+		snprintf(v.path, sizeof(v.path), "%s", g.gl_pathv[i]);
+		probe_exposure(fd, &v);
+		fill_info(&cam, &v, &cap);
+		{
+			const struct camera_v4l2_fmt *f =
+			        choose_format(fd, CAMERA_FMT_AUTO);
+			if (f) {
+				uint32_t w, h, nc;
+				max_size(fd, f->fourcc, &w, &h);
+				camera_v4l2_out_size(f, w, h,
+				                     &cam.info.max_width,
+				                     &cam.info.max_height, &nc);
+				cam.info.has_raw =
+				        f->encoding == CAMERA_ENC_LINEAR;
+				camera_sensor_default(&cam.info.sensor,
+				                      f->bits);
+			}
+		}
+		close(fd);
+		if (n < max)
+			out[n] = cam.info;
+		n++;
+	}
+	globfree(&g);
+	if (!n)
+		log_info("v4l2: no video capture devices");
+	*count = n;
+	return OGM_OK;
+}
+
+const struct camera_ops camera_v4l2_ops = {
+        .scheme = "v4l2",
+        .list = v4l2_list,
+        .open = v4l2_open,
+        .close = v4l2_close,
+        .set_roi = v4l2_set_roi,
+        .set_format = v4l2_set_format,
+        .set_gain = v4l2_set_gain,
+        .set_exposure = v4l2_set_exposure,
+        .arm = v4l2_arm,
+        .wait = v4l2_wait,
+        .overhead_us = v4l2_overhead,
+};

@@ -1,0 +1,110 @@
+/* main.c - `ogm`, the OGM rig's host program: command dispatch
+ *
+ * Global options come before the command: ogm [-v]... COMMAND [ARGS].
+ * Every command answers --help itself.
+ */
+#include <malloc.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "acquire/capture.h"
+#include "cli/commands.h"
+#include "cli/demo.h"
+#include "cli/hdrcmd.h" // cmd_merge, cmd_normalize, cmd_calibrate
+#include "util/log.h"
+#include "cli/rigcmd.h"
+#include "process/separate.h" // cmd_separate
+#include "process/evaluate.h" // cmd_evaluate
+#include "process/analyze.h"  // cmd_analyze
+#include "process/report.h"   // cmd_report
+#include "common/version.h"
+
+/* The only list of commands; see commands.h for the contract. */
+static const struct ogm_command commands[] = {
+        {"demo", cmd_demo, "the whole pipeline on the simulated rig"},
+        {"list", cmd_list, "list controllers and cameras"},
+        {"status", cmd_status, "show the controller's state and positions"},
+        {"home", cmd_home, "home every axis"},
+        {"move", cmd_move, "move axes to angles (degrees)"},
+        {"shutter", cmd_shutter, "open or close the light shutter"},
+        {"polarizer", cmd_polarizer, "rotate the light's polarizer"},
+        {"capture", cmd_capture, "run a measurement plan into a dataset"},
+        {"separate", cmd_separate,
+         "split reflectance images into the four components"},
+        {"evaluate", cmd_evaluate,
+         "compare a separation with the polarization method and truth"},
+        {"analyze", cmd_analyze,
+         "the paper's Table 2 and Fig. 3, 6, 7 as data and PNG"},
+        {"report", cmd_report, "write a self-contained HTML report"},
+        {"merge", cmd_merge, "merge an exposure bracket into an HDR image"},
+        {"normalize", cmd_normalize,
+         "HDR sample / white plate -> reflectance factor"},
+        {"calibrate", cmd_calibrate,
+         "recover an 8-bit camera's response curve"},
+        {NULL, NULL, NULL},
+};
+
+static void usage(FILE *f)
+{
+	fprintf(f, "Usage: ogm [-v]... COMMAND [OPTIONS] [ARGS]\n"
+	           "Operate the OGM goniometric reflectance rig and process "
+	           "its measurements.\n\n"
+	           "Commands:\n");
+	for (const struct ogm_command *c = commands; c->name; c++)
+		fprintf(f, "  %-11s %s\n", c->name, c->summary);
+	fprintf(f, "\nGlobal options:\n"
+	           "  -v, --verbose  more log output (repeat for more)\n"
+	           "  -q, --quiet    errors only\n"
+	           "  -V, --version  print the version and exit\n"
+	           "  -h, --help     this help\n\n"
+	           "Run `ogm COMMAND --help` for a command's options.\n"
+	           "Without hardware, `ogm demo` runs everything against the "
+	           "simulated rig.\n");
+}
+
+int main(int argc, char **argv)
+{
+	int i, level = LOG_INFO;
+
+	/* Image planes of megabytes are allocated and freed for every input
+	 * EXR. By default glibc returns each to the kernel (munmap/madvise)
+	 * and faults it in again, zeroed, for the next image: about 40 % of
+	 * `ogm separate`'s CPU time (docs/performance.md). Keep them in the
+	 * heap for reuse instead; the footprint stays bounded by the live
+	 * images, which is what the streaming design bounds. */
+	mallopt(M_MMAP_THRESHOLD, 1 << 30);
+	mallopt(M_TRIM_THRESHOLD, 1 << 30);
+
+	for (i = 1; i < argc && argv[i][0] == '-'; i++) {
+		const char *a = argv[i];
+		if (!strcmp(a, "-h") || !strcmp(a, "--help")) {
+			usage(stdout);
+			return 0;
+		} else if (!strcmp(a, "-V") || !strcmp(a, "--version")) {
+			printf("ogm %s (protocol %d, build %s)\n", OGM_VERSION,
+			       OGM_VERSION_PROTO, OGM_VERSION_BUILD);
+			return 0;
+		} else if (!strcmp(a, "-q") || !strcmp(a, "--quiet")) {
+			level = LOG_ERROR;
+		} else if (a[1] == 'v' && strspn(a + 1, "v") == strlen(a + 1)) {
+			level += (int)strlen(a + 1);
+		} else if (!strcmp(a, "--verbose")) {
+			level++;
+		} else {
+			fprintf(stderr, "ogm: unknown option '%s'\n", a);
+			usage(stderr);
+			return 2;
+		}
+	}
+	log_set_level(level);
+	if (i >= argc) {
+		usage(stderr);
+		return 2;
+	}
+	for (const struct ogm_command *c = commands; c->name; c++)
+		if (!strcmp(argv[i], c->name))
+			return c->run(argc - i, argv + i);
+	fprintf(stderr, "ogm: unknown command '%s' (see ogm --help)\n",
+	        argv[i]);
+	return 2;
+}

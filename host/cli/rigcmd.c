@@ -1,0 +1,400 @@
+/* rigcmd.c - `ogm list|status|home|move|shutter|polarizer` */
+#include "cli/rigcmd.h"
+
+#include <getopt.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "camera/camera.h"
+#include "link/clock.h" // clock_now_us
+#include "link/ctrl.h"
+#include "util/log.h"
+#include "ogm_err.h"
+#include "ogm_usb.h"
+#include "link/session.h"
+#include "link/transport.h"
+
+/* Parse the common options plus --help; returns optind, -1 to exit 0,
+ * -2 for a usage error. */
+static int parse_common(int argc, char **argv, struct session_opts *o,
+                        const char *usage, int *flag, const char *flagname)
+{
+	struct option opts[] = {SESSION_LONGOPTS,
+	                        {"help", no_argument, 0, 'h'},
+	                        {flagname, no_argument, 0, 'F'},
+	                        {0, 0, 0, 0}};
+	int c;
+
+	if (!flagname)
+		opts[4] = opts[5]; /* no extra flag: end the table there */
+	optind = 0;
+	while ((c = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
+		if (session_getopt(o, c, optarg))
+			continue;
+		if (c == 'F' && flag) {
+			*flag = 1;
+			continue;
+		}
+		if (c == 'h') {
+			printf("%s" SESSION_HELP, usage);
+			return -1;
+		}
+		fprintf(stderr, "%s", usage);
+		return -2;
+	}
+	return optind;
+}
+
+static void print_found(void *ctx, const struct transport_found *f)
+{
+	(void)ctx;
+	printf("  %-40s %s\n", f->spec, f->detail);
+}
+
+int cmd_list(int argc, char **argv)
+{
+	static const char usage[] =
+	        "Usage: ogm list\n"
+	        "List rig controllers (USB %04x:%04x via libusb, serial "
+	        "/dev/ttyACM*) and cameras (V4L2, libcamera).\n";
+	static struct option opts[] = {{"help", no_argument, 0, 'h'},
+	                               {0, 0, 0, 0}};
+	struct camera_info cams[32];
+	size_t ncam = 0;
+	int c, n;
+
+	optind = 0;
+	while ((c = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
+		printf(usage, OGM_USB_VID, OGM_USB_PID);
+		return c == 'h' ? 0 : 2;
+	}
+	printf("Controllers:\n");
+	n = transport_list(OGM_USB_VID, OGM_USB_PID, print_found, NULL);
+	if (n < 0)
+		printf("  (USB could not be enumerated: %s)\n",
+		       ogm_strerror(n));
+	else if (n == 0)
+		printf("  none found (USB %04x:%04x, /dev/ttyACM*)\n",
+		       OGM_USB_VID, OGM_USB_PID);
+	printf("Cameras:\n");
+	fflush(stdout); /* the backends log to stderr while listing */
+	if (camera_list(cams, 32, &ncam) != OGM_OK || ncam == 0)
+		printf("  none found\n");
+	for (size_t i = 0; i < ncam && i < 32; i++)
+		printf("  %-40s %s (%s)%s\n", cams[i].uri, cams[i].name,
+		       cams[i].driver,
+		       cams[i].has_exposure_control ? ""
+		                                    : ", no exposure control");
+	return 0;
+}
+
+int cmd_status(int argc, char **argv)
+{
+	struct session_opts o = {0};
+	struct session s;
+	struct ogm_msg_status st;
+	struct ogm_link_stats ls;
+	int r = parse_common(argc, argv, &o,
+	                     "Usage: ogm status [OPTIONS]\n"
+	                     "Show the controller's state, positions and "
+	                     "inputs.\n",
+	                     NULL, NULL);
+	int err;
+
+	if (r < 0)
+		return r == -1 ? 0 : 2;
+	err = session_open(&s, &o, 1);
+	if (!err)
+		err = ctrl_status(s.ctrl, &st);
+	if (err) {
+		log_error("status: %s", ogm_strerror(err));
+		session_close(&s);
+		return 1;
+	}
+	const struct ctrl_info *in = ctrl_get_info(s.ctrl);
+	printf("controller  %s\nfirmware    %s (build %08x, protocol %u)\n",
+	       ctrl_describe(s.ctrl), in->fw_version, (unsigned)in->build_id,
+	       in->proto_version);
+	printf("state       %s", ogm_state_name(st.state));
+	if (st.fault)
+		printf(" (fault: %s)", ogm_fault_name(st.fault));
+	printf("\n");
+	for (int i = 0; i < OGM_NAXES; i++)
+		printf("axis %d %-10s %9.3f deg %8d steps%s%s%s\n", i,
+		       s.rig.axis[i].name,
+		       rig_steps_to_deg(&s.rig, i, st.pos[i]), (int)st.pos[i],
+		       st.homed & (1u << i) ? "" : "  not homed",
+		       st.moving & (1u << i) ? "  moving" : "",
+		       st.switches & (1u << i) ? "  switch closed" : "");
+	printf("shutter     %s (commanded %s)\n",
+	       st.inputs & OGM_IN_SHUTTER_OPEN ? "open" : "closed",
+	       st.inputs & OGM_IN_SHUTTER_CMD ? "open" : "closed");
+	printf("polarizer   %.3f deg\n", st.polarizer_mdeg / 1000.0);
+	printf("e-stop      %s\n",
+	       st.inputs & OGM_IN_ESTOP ? "ASSERTED" : "released");
+	printf("time        %.6f s (controller)\n", st.time_us / 1e6);
+	ctrl_get_stats(s.ctrl, &ls);
+	printf("link        %u sent, %u retransmits, %u CRC errors\n",
+	       ls.tx_frames, ls.retransmits, ls.frame.crc_errors);
+	session_close(&s);
+	return 0;
+}
+
+int rigcmd_home_all(struct session *s)
+{
+	uint8_t mask = 0;
+	int32_t pos[OGM_NAXES] = {0};
+	int err;
+
+	for (int i = 0; i < OGM_NAXES; i++)
+		if (s->rig.axis[i].enabled)
+			mask |= (uint8_t)(1u << i);
+	log_info("homing axes (mask 0x%02x)", mask);
+	for (int attempt = 0;; attempt++) {
+		err = ctrl_home(s->ctrl, mask);
+		if ((err != OGM_ERR_BUSY && err != OGM_ERR_STATE) ||
+		    attempt == 2)
+			break;
+		/* A run killed while homing or moving leaves the controller
+		 * at it (it only stops on its dead-man): stop it, then home
+		 * from where it stands. */
+		log_warn("controller busy (%s), as after a killed run: "
+		         "stopping the axes and homing again",
+		         ogm_strerror(err));
+		ctrl_stop(s->ctrl, mask);
+		ctrl_idle(s->ctrl, clock_now_us(s->clk) + 1000000);
+	}
+	if (err) {
+		log_error("homing failed: %s", ogm_strerror(err));
+		return err;
+	}
+	/* Park: camera at its measuring position, the rest at home_deg. */
+	for (int i = 0; i < OGM_NAXES; i++)
+		pos[i] = rig_deg_to_steps(&s->rig, i, s->rig.axis[i].home_deg);
+	pos[OGM_AXIS_CAMERA] = rig_deg_to_steps(&s->rig, OGM_AXIS_CAMERA,
+	                                        s->rig.camera_theta_deg);
+	err = ctrl_move(s->ctrl, mask, pos, NULL);
+	if (!err)
+		err = ctrl_wait_move(s->ctrl, NULL);
+	if (err)
+		log_error("moving to the park position failed: %s",
+		          ogm_strerror(err));
+	return err;
+}
+
+int cmd_home(int argc, char **argv)
+{
+	struct session_opts o = {0};
+	struct session s;
+	int r = parse_common(argc, argv, &o,
+	                     "Usage: ogm home [OPTIONS]\n"
+	                     "Home every axis on its switch, then put the "
+	                     "camera arm at its measuring position.\n",
+	                     NULL, NULL);
+	int err;
+
+	if (r < 0)
+		return r == -1 ? 0 : 2;
+	err = session_open(&s, &o, 1);
+	if (!err)
+		err = rigcmd_home_all(&s);
+	session_close(&s);
+	if (!err)
+		printf("homed\n");
+	return err ? 1 : 0;
+}
+
+/* Explain a refusal from the result's axis/detail. */
+static void report_refusal(const struct session *s,
+                           const struct ogm_msg_result *res, int err)
+{
+	if (res->axis < OGM_NAXES)
+		log_error("controller refused the move: %s (axis %s, limit "
+		          "%d steps = %.3f deg)",
+		          ogm_strerror(err), s->rig.axis[res->axis].name,
+		          (int)res->detail,
+		          rig_steps_to_deg(&s->rig, res->axis, res->detail));
+	else
+		log_error("controller refused the move: %s", ogm_strerror(err));
+}
+
+/* Move to target positions (degrees) for the axes in mask, after the host's
+ * own checks; the current position comes from a status query. */
+static int checked_move(struct session *s, uint8_t mask,
+                        const double deg[OGM_NAXES], int wait)
+{
+	struct ogm_msg_status st;
+	struct ogm_msg_result res = {0};
+	int32_t pos[OGM_NAXES];
+	double cur[OGM_NAXES], to[OGM_NAXES], closest;
+	int err = ctrl_status(s->ctrl, &st);
+
+	if (err)
+		return err;
+	for (int i = 0; i < OGM_NAXES; i++) {
+		cur[i] = rig_steps_to_deg(&s->rig, i, st.pos[i]);
+		to[i] = mask & (1u << i) ? deg[i] : cur[i];
+		pos[i] = rig_deg_to_steps(&s->rig, i, to[i]);
+		if (!(mask & (1u << i)))
+			continue;
+		err = rig_check_limit(&s->rig, i, to[i]);
+		if (err == OGM_ERR_AXIS) {
+			log_error("axis %s is not enabled in the rig "
+			          "configuration",
+			          s->rig.axis[i].name);
+			return err;
+		}
+		if (err) {
+			log_error("%s = %.3f deg is outside its limits %.3f.."
+			          "%.3f deg: not sent",
+			          s->rig.axis[i].name, to[i],
+			          s->rig.axis[i].min_deg,
+			          s->rig.axis[i].max_deg);
+			return err;
+		}
+	}
+	err = rig_check_path(&s->rig, cur[OGM_AXIS_LIGHT_EL],
+	                     cur[OGM_AXIS_LIGHT_AZ], cur[OGM_AXIS_CAMERA],
+	                     to[OGM_AXIS_LIGHT_EL], to[OGM_AXIS_LIGHT_AZ],
+	                     to[OGM_AXIS_CAMERA], &closest);
+	if (err) {
+		log_error("the light would pass %.2f deg from the camera "
+		          "(minimum %.2f deg): not sent",
+		          closest, s->rig.collision_deg);
+		return err;
+	}
+	err = ctrl_move(s->ctrl, mask, pos, &res);
+	if (err) {
+		report_refusal(s, &res, err);
+		return err;
+	}
+	if (wait)
+		err = ctrl_wait_move(s->ctrl, NULL);
+	return err;
+}
+
+int rigcmd_goto(struct session *s, double theta_i, double phi_i,
+                double stage_deg)
+{
+	double deg[OGM_NAXES] = {0};
+
+	deg[OGM_AXIS_CAMERA] = s->rig.camera_theta_deg;
+	deg[OGM_AXIS_STAGE] = stage_deg;
+	deg[OGM_AXIS_LIGHT_EL] = theta_i;
+	deg[OGM_AXIS_LIGHT_AZ] = phi_i;
+	return checked_move(s, 0x0f, deg, 1);
+}
+
+int cmd_move(int argc, char **argv)
+{
+	static const char usage[] =
+	        "Usage: ogm move [OPTIONS] AXIS=DEG...\n"
+	        "Move axes (camera, stage, light_el, light_az, polarizer, or "
+	        "theta_c, rotation, theta_i, phi_i) to absolute angles in "
+	        "degrees;\nthe axes arrive together. Refused before anything "
+	        "moves if outside the limits or colliding.\n"
+	        "  --no-wait          return once the controller accepted\n";
+	struct session_opts o = {0};
+	struct session s;
+	double deg[OGM_NAXES] = {0};
+	uint8_t mask = 0;
+	int no_wait = 0;
+	int r = parse_common(argc, argv, &o, usage, &no_wait, "no-wait");
+	int err;
+
+	if (r < 0)
+		return r == -1 ? 0 : 2;
+	if (r >= argc) {
+		fprintf(stderr, "%s", usage);
+		return 2;
+	}
+	for (int i = r; i < argc; i++) {
+		char name[32], *end;
+		const char *eq = strchr(argv[i], '=');
+		int ax;
+		if (!eq || (size_t)(eq - argv[i]) >= sizeof name) {
+			fprintf(stderr, "ogm move: '%s' is not AXIS=DEG\n",
+			        argv[i]);
+			return 2;
+		}
+		memcpy(name, argv[i], (size_t)(eq - argv[i]));
+		name[eq - argv[i]] = 0;
+		ax = rig_axis_index(name);
+		double v = strtod(eq + 1, &end);
+		if (ax < 0 || *end || end == eq + 1 || !isfinite(v)) {
+			fprintf(stderr,
+			        "ogm move: '%s': unknown axis or bad "
+			        "angle\n",
+			        argv[i]);
+			return 2;
+		}
+		deg[ax] = v;
+		mask |= (uint8_t)(1u << ax);
+	}
+	err = session_open(&s, &o, 1);
+	if (!err)
+		err = checked_move(&s, mask, deg, !no_wait);
+	session_close(&s);
+	return err ? 1 : 0;
+}
+
+int cmd_shutter(int argc, char **argv)
+{
+	static const char usage[] = "Usage: ogm shutter [OPTIONS] open|close\n"
+	                            "Open or close the light shutter.\n";
+	struct session_opts o = {0};
+	struct session s;
+	int r = parse_common(argc, argv, &o, usage, NULL, NULL), open, err;
+
+	if (r < 0)
+		return r == -1 ? 0 : 2;
+	if (r != argc - 1 ||
+	    (strcmp(argv[r], "open") && strcmp(argv[r], "close"))) {
+		fprintf(stderr, "%s", usage);
+		return 2;
+	}
+	open = !strcmp(argv[r], "open");
+	err = session_open(&s, &o, 1);
+	if (!err)
+		err = ctrl_shutter(s.ctrl, open);
+	if (err)
+		log_error("shutter: %s", ogm_strerror(err));
+	session_close(&s);
+	return err ? 1 : 0;
+}
+
+int cmd_polarizer(int argc, char **argv)
+{
+	static const char usage[] =
+	        "Usage: ogm polarizer [OPTIONS] DEG\n"
+	        "Rotate the light's polarizer to an angle in degrees.\n";
+	struct session_opts o = {0};
+	struct session s;
+	int r = parse_common(argc, argv, &o, usage, NULL, NULL), err;
+	char *end;
+	double v;
+
+	if (r < 0)
+		return r == -1 ? 0 : 2;
+	if (r != argc - 1) {
+		fprintf(stderr, "%s", usage);
+		return 2;
+	}
+	v = strtod(argv[r], &end);
+	if (*end || end == argv[r] || !isfinite(v) || fabs(v) > 360) {
+		fprintf(stderr,
+		        "ogm polarizer: '%s' is not an angle "
+		        "(-360..360)\n",
+		        argv[r]);
+		return 2;
+	}
+	err = session_open(&s, &o, 1);
+	if (!err)
+		err = ctrl_polarizer(s.ctrl, (int32_t)lround(v * 1000));
+	if (err)
+		log_error("polarizer: %s", ogm_strerror(err));
+	session_close(&s);
+	return err ? 1 : 0;
+}

@@ -1,0 +1,759 @@
+/* manifest.c - manifest.json read/write on jansson, SHA-256 on OpenSSL */
+#include <errno.h>
+#include <fcntl.h>
+#include <limits.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <openssl/evp.h>
+
+#include "common/outdir.h" // ogm_outdir_durable
+#include "files/manifest.h"
+#include "common/errmsg.h" // ogm_errmsg_set
+#include "ogm_err.h"
+#include "common/version.h" // OGM_VERSION, OGM_VERSION_BUILD
+
+struct ogm_manifest {
+	json_t *sections; /* object: every top-level key but captures */
+	int n, cap;
+	struct ogm_manifest_entry *entries;
+};
+
+static _Thread_local char errmsg[512];
+
+/* Records the message for the errmsg accessor and returns err. */
+#define fail(err, ...)                                                         \
+	ogm_errmsg_set(errmsg, sizeof(errmsg), (err), __VA_ARGS__)
+
+const char *ogm_manifest_errmsg(void)
+{
+	return errmsg;
+}
+
+static const char *const reserved[] = {"format", "format_version", "software",
+                                       "captures"};
+
+static int is_reserved(const char *name)
+{
+	for (size_t i = 0; i < sizeof(reserved) / sizeof(*reserved); i++)
+		if (!strcmp(name, reserved[i]))
+			return 1;
+	return 0;
+}
+
+static void utc_now(char *buf, size_t len)
+{
+	time_t t = time(NULL);
+	struct tm tm;
+
+	gmtime_r(&t, &tm);
+	strftime(buf, len, "%Y-%m-%dT%H:%M:%SZ", &tm);
+}
+
+struct ogm_manifest *ogm_manifest_new(void)
+{
+	struct ogm_manifest *m = calloc(1, sizeof(*m));
+	char now[32];
+	json_t *sw;
+
+	if (!m)
+		return NULL;
+	utc_now(now, sizeof(now));
+	m->sections = json_object();
+	sw = json_pack("{s:s, s:s, s:s}", "name", "ogm", "version", OGM_VERSION,
+	               "build", OGM_VERSION_BUILD);
+	if (!m->sections || !sw ||
+	    json_object_set_new(m->sections, "software", sw) ||
+	    json_object_set_new(m->sections, "created", json_string(now))) {
+		ogm_manifest_free(m);
+		return NULL;
+	}
+	return m;
+}
+
+void ogm_manifest_free(struct ogm_manifest *m)
+{
+	if (!m)
+		return;
+	json_decref(m->sections);
+	free(m->entries);
+	free(m);
+}
+
+int ogm_manifest_set(struct ogm_manifest *m, const char *name, json_t *value)
+{
+	if (!name || !*name || is_reserved(name) || !value) {
+		json_decref(value);
+		return fail(OGM_ERR_INVAL,
+		            "manifest: section name '%s' reserved",
+		            name ? name : "(null)");
+	}
+	if (json_object_set_new(m->sections, name, value))
+		return fail(OGM_ERR_NOMEM, "manifest: out of memory");
+	return OGM_OK;
+}
+
+json_t *ogm_manifest_get(const struct ogm_manifest *m, const char *name)
+{
+	if (is_reserved(name) && strcmp(name, "software"))
+		return NULL;
+	return json_object_get(m->sections, name);
+}
+
+const char *ogm_manifest_software(const struct ogm_manifest *m)
+{
+	static _Thread_local char buf[96];
+	json_t *sw = json_object_get(m->sections, "software");
+	const char *v = json_string_value(json_object_get(sw, "version"));
+	const char *b = json_string_value(json_object_get(sw, "build"));
+
+	snprintf(buf, sizeof(buf), "%s (build %s)", v ? v : "?", b ? b : "?");
+	return buf;
+}
+
+/* ---- entries ---- */
+
+void ogm_manifest_entry_init(struct ogm_manifest_entry *e)
+{
+	memset(e, 0, sizeof(*e));
+	e->light_polarizer_deg = NAN;
+}
+
+static int is_hex64(const char *s)
+{
+	size_t n = strlen(s);
+	if (n != 64)
+		return 0;
+	for (size_t i = 0; i < n; i++)
+		if (!((s[i] >= '0' && s[i] <= '9') ||
+		      (s[i] >= 'a' && s[i] <= 'f')))
+			return 0;
+	return 1;
+}
+
+/* A path inside the dataset: relative, no "..", no empty components. */
+static int is_safe_rel(const char *p)
+{
+	const char *c = p;
+
+	if (!*p || *p == '/')
+		return 0;
+	while (*c) {
+		const char *slash = strchr(c, '/');
+		size_t len = slash ? (size_t)(slash - c) : strlen(c);
+		if (len == 0 || (len == 2 && !strncmp(c, "..", 2)) ||
+		    (len == 1 && *c == '.'))
+			return 0;
+		c += len;
+		if (*c == '/' && !*++c)
+			return 0; /* trailing slash: a directory */
+	}
+	return 1;
+}
+
+static int validate(const struct ogm_manifest_entry *e, const char *where)
+{
+	if (!e->pass[0] || memchr(e->pass, 0, sizeof(e->pass)) == NULL)
+		return fail(OGM_ERR_FORMAT, "%s: pass name missing", where);
+	if (!isfinite(e->theta_deg) || !isfinite(e->phi_deg) ||
+	    e->theta_deg < 0 || e->theta_deg > 90 || e->phi_deg < -360 ||
+	    e->phi_deg > 360)
+		return fail(OGM_ERR_FORMAT, "%s: light direction out of range",
+		            where);
+	if (e->nexposures < 0 || e->nexposures > OGM_MANIFEST_MAX_EXPOSURES)
+		return fail(OGM_ERR_FORMAT, "%s: %d exposures (max %d)", where,
+		            e->nexposures, OGM_MANIFEST_MAX_EXPOSURES);
+	for (int i = 0; i < e->nexposures; i++)
+		if (!isfinite(e->exposure_s[i]) || e->exposure_s[i] <= 0)
+			return fail(OGM_ERR_FORMAT, "%s: exposure %d not > 0",
+			            where, i);
+	if (e->nfiles < 0 || e->nfiles > OGM_MANIFEST_MAX_FILES)
+		return fail(OGM_ERR_FORMAT, "%s: %d files (max %d)", where,
+		            e->nfiles, OGM_MANIFEST_MAX_FILES);
+	for (int i = 0; i < e->nfiles; i++) {
+		const struct ogm_manifest_file *f = &e->files[i];
+		if (!memchr(f->path, 0, sizeof(f->path)) ||
+		    !is_safe_rel(f->path))
+			return fail(OGM_ERR_FORMAT,
+			            "%s: file %d: path must be relative and "
+			            "inside the dataset",
+			            where, i);
+		if (!memchr(f->sha256, 0, sizeof(f->sha256)) ||
+		    !is_hex64(f->sha256))
+			return fail(
+			        OGM_ERR_FORMAT,
+			        "%s: file %d: sha256 must be 64 lowercase hex "
+			        "digits",
+			        where, i);
+	}
+	return OGM_OK;
+}
+
+static int same_key(const struct ogm_manifest_entry *a, const char *pass,
+                    double theta, double phi)
+{
+	return !strcmp(a->pass, pass) && fabs(a->theta_deg - theta) < 1e-6 &&
+	       fabs(a->phi_deg - phi) < 1e-6;
+}
+
+const struct ogm_manifest_entry *ogm_manifest_find(const struct ogm_manifest *m,
+                                                   const char *pass,
+                                                   double theta_deg,
+                                                   double phi_deg)
+{
+	for (int i = 0; i < m->n; i++)
+		if (same_key(&m->entries[i], pass, theta_deg, phi_deg))
+			return &m->entries[i];
+	return NULL;
+}
+
+int ogm_manifest_put(struct ogm_manifest *m, const struct ogm_manifest_entry *e)
+{
+	int err = validate(e, "manifest entry");
+
+	if (err)
+		return err;
+	for (int i = 0; i < m->n; i++) {
+		if (same_key(&m->entries[i], e->pass, e->theta_deg,
+		             e->phi_deg)) {
+			m->entries[i] = *e;
+			return OGM_OK;
+		}
+	}
+	if (m->n == m->cap) {
+		int cap = m->cap ? 2 * m->cap : 64;
+		struct ogm_manifest_entry *n =
+		        realloc(m->entries, (size_t)cap * sizeof(*n));
+		if (!n)
+			return fail(OGM_ERR_NOMEM, "manifest: out of memory");
+		m->entries = n;
+		m->cap = cap;
+	}
+	m->entries[m->n++] = *e;
+	return OGM_OK;
+}
+
+int ogm_manifest_count(const struct ogm_manifest *m)
+{
+	return m->n;
+}
+
+const struct ogm_manifest_entry *ogm_manifest_at(const struct ogm_manifest *m,
+                                                 int i)
+{
+	return (i >= 0 && i < m->n) ? &m->entries[i] : NULL;
+}
+
+/* ---- JSON <-> entry ---- */
+
+static json_t *entry_to_json(const struct ogm_manifest_entry *e)
+{
+	json_t *o = json_object(), *ex = json_array(), *files = json_array();
+	json_t *pol;
+
+	if (!o || !ex || !files)
+		goto nomem;
+	json_object_set_new(o, "pass", json_string(e->pass));
+	json_object_set_new(o, "theta_deg", json_real(e->theta_deg));
+	json_object_set_new(o, "phi_deg", json_real(e->phi_deg));
+	if (e->has_positions) {
+		json_t *p = json_array();
+		for (int i = 0; p && i < OGM_MANIFEST_AXES; i++)
+			json_array_append_new(
+			        p, json_integer(e->position_steps[i]));
+		json_object_set_new(o, "position_steps", p);
+	}
+	for (int i = 0; i < e->nexposures; i++)
+		json_array_append_new(ex, json_real(e->exposure_s[i]));
+	json_object_set_new(o, "exposures_s", ex);
+	ex = NULL;
+	json_object_set_new(o, "rig_time_us",
+	                    json_pack("[I,I]", (json_int_t)e->rig_time_us_start,
+	                              (json_int_t)e->rig_time_us_end));
+	if (e->utc[0])
+		json_object_set_new(o, "utc", json_string(e->utc));
+	pol = json_pack("{s:o, s:s, s:f}", "light_deg",
+	                isfinite(e->light_polarizer_deg)
+	                        ? json_real(e->light_polarizer_deg)
+	                        : json_null(),
+	                "analyzer", e->analyzer_in ? "in" : "out",
+	                "analyzer_deg", e->analyzer_deg);
+	json_object_set_new(o, "polarizer", pol);
+	for (int i = 0; i < e->nfiles; i++)
+		json_array_append_new(
+		        files, json_pack("{s:s, s:s}", "path", e->files[i].path,
+		                         "sha256", e->files[i].sha256));
+	json_object_set_new(o, "files", files);
+	return o;
+nomem:
+	json_decref(o);
+	json_decref(ex);
+	json_decref(files);
+	return NULL;
+}
+
+static int get_number(json_t *o, const char *key, double *out, int required,
+                      const char *where)
+{
+	json_t *v = json_object_get(o, key);
+
+	if (!v) {
+		if (required)
+			return fail(OGM_ERR_FORMAT, "%s: missing \"%s\"", where,
+			            key);
+		return OGM_OK;
+	}
+	if (!json_is_number(v))
+		return fail(OGM_ERR_FORMAT, "%s: \"%s\" must be a number",
+		            where, key);
+	*out = json_number_value(v);
+	return OGM_OK;
+}
+
+static int get_str(json_t *o, const char *key, char *out, size_t len,
+                   int required, const char *where)
+{
+	json_t *v = json_object_get(o, key);
+	const char *s;
+
+	if (!v) {
+		if (required)
+			return fail(OGM_ERR_FORMAT, "%s: missing \"%s\"", where,
+			            key);
+		return OGM_OK;
+	}
+	s = json_string_value(v);
+	if (!s)
+		return fail(OGM_ERR_FORMAT, "%s: \"%s\" must be a string",
+		            where, key);
+	if (strlen(s) >= len)
+		return fail(OGM_ERR_FORMAT, "%s: \"%s\" too long (max %zu)",
+		            where, key, len - 1);
+	memcpy(out, s, strlen(s) + 1);
+	return OGM_OK;
+}
+
+static int entry_from_json(json_t *o, struct ogm_manifest_entry *e,
+                           const char *where)
+{
+	json_t *v, *x;
+	size_t i;
+	int err;
+
+	ogm_manifest_entry_init(e);
+	if (!json_is_object(o))
+		return fail(OGM_ERR_FORMAT, "%s: not an object", where);
+	if ((err = get_str(o, "pass", e->pass, sizeof(e->pass), 1, where)) ||
+	    (err = get_number(o, "theta_deg", &e->theta_deg, 1, where)) ||
+	    (err = get_number(o, "phi_deg", &e->phi_deg, 1, where)) ||
+	    (err = get_str(o, "utc", e->utc, sizeof(e->utc), 0, where)))
+		return err;
+	v = json_object_get(o, "position_steps");
+	if (v) {
+		if (!json_is_array(v) ||
+		    json_array_size(v) != OGM_MANIFEST_AXES)
+			return fail(
+			        OGM_ERR_FORMAT,
+			        "%s: \"position_steps\" must be %d integers",
+			        where, OGM_MANIFEST_AXES);
+		json_array_foreach(v, i, x)
+		{
+			json_int_t s = json_integer_value(x);
+			if (!json_is_integer(x) || s < INT32_MIN ||
+			    s > INT32_MAX)
+				return fail(OGM_ERR_FORMAT,
+				            "%s: \"position_steps\"[%zu] not a "
+				            "32-bit integer",
+				            where, i);
+			e->position_steps[i] = (int32_t)s;
+		}
+		e->has_positions = 1;
+	}
+	v = json_object_get(o, "exposures_s");
+	if (v) {
+		if (!json_is_array(v) ||
+		    json_array_size(v) > OGM_MANIFEST_MAX_EXPOSURES)
+			return fail(
+			        OGM_ERR_FORMAT,
+			        "%s: \"exposures_s\" must be an array of at "
+			        "most %d numbers",
+			        where, OGM_MANIFEST_MAX_EXPOSURES);
+		json_array_foreach(v, i, x)
+		{
+			if (!json_is_number(x))
+				return fail(OGM_ERR_FORMAT,
+				            "%s: \"exposures_s\"[%zu] not a "
+				            "number",
+				            where, i);
+			e->exposure_s[i] = json_number_value(x);
+		}
+		e->nexposures = (int)json_array_size(v);
+	}
+	v = json_object_get(o, "rig_time_us");
+	if (v) {
+		json_t *a = json_array_get(v, 0), *b = json_array_get(v, 1);
+		if (!json_is_array(v) || json_array_size(v) != 2 ||
+		    !json_is_integer(a) || !json_is_integer(b))
+			return fail(OGM_ERR_FORMAT,
+			            "%s: \"rig_time_us\" must be [start, end] "
+			            "integers",
+			            where);
+		e->rig_time_us_start = json_integer_value(a);
+		e->rig_time_us_end = json_integer_value(b);
+	}
+	v = json_object_get(o, "polarizer");
+	if (v) {
+		const char *an;
+		char w2[160];
+		snprintf(w2, sizeof(w2), "%s.polarizer", where);
+		if (!json_is_object(v))
+			return fail(OGM_ERR_FORMAT, "%s: not an object", w2);
+		x = json_object_get(v, "light_deg");
+		if (x && !json_is_null(x) &&
+		    (err = get_number(v, "light_deg", &e->light_polarizer_deg,
+		                      0, w2)))
+			return err;
+		x = json_object_get(v, "analyzer");
+		an = json_string_value(x);
+		if (x && (!an || (strcmp(an, "in") && strcmp(an, "out"))))
+			return fail(
+			        OGM_ERR_FORMAT,
+			        "%s: \"analyzer\" must be \"in\" or \"out\"",
+			        w2);
+		e->analyzer_in = an && !strcmp(an, "in");
+		if ((err = get_number(v, "analyzer_deg", &e->analyzer_deg, 0,
+		                      w2)))
+			return err;
+	}
+	v = json_object_get(o, "files");
+	if (v) {
+		if (!json_is_array(v) ||
+		    json_array_size(v) > OGM_MANIFEST_MAX_FILES)
+			return fail(
+			        OGM_ERR_FORMAT,
+			        "%s: \"files\" must be an array of at most %d",
+			        where, OGM_MANIFEST_MAX_FILES);
+		json_array_foreach(v, i, x)
+		{
+			char w2[160];
+			snprintf(w2, sizeof(w2), "%s.files[%zu]", where, i);
+			if (!json_is_object(x))
+				return fail(OGM_ERR_FORMAT, "%s: not an object",
+				            w2);
+			if ((err = get_str(x, "path", e->files[i].path,
+			                   sizeof(e->files[i].path), 1, w2)) ||
+			    (err = get_str(x, "sha256", e->files[i].sha256,
+			                   sizeof(e->files[i].sha256), 1, w2)))
+				return err;
+		}
+		e->nfiles = (int)json_array_size(v);
+	}
+	return validate(e, where);
+}
+
+int ogm_manifest_parse(const char *buf, size_t len, struct ogm_manifest **out)
+{
+	json_error_t jerr;
+	json_t *root, *caps, *v;
+	struct ogm_manifest *m;
+	const char *key;
+	size_t i;
+	int err = OGM_OK;
+
+	*out = NULL;
+	root = json_loadb(buf, len, JSON_REJECT_DUPLICATES, &jerr);
+	if (!root)
+		return fail(OGM_ERR_PARSE, "manifest: line %d column %d: %s",
+		            jerr.line, jerr.column, jerr.text);
+	if (!json_is_object(root)) {
+		json_decref(root);
+		return fail(OGM_ERR_FORMAT, "manifest: top level must be an "
+		                            "object");
+	}
+	v = json_object_get(root, "format");
+	if (!json_is_string(v) ||
+	    strcmp(json_string_value(v), OGM_MANIFEST_FORMAT)) {
+		json_decref(root);
+		return fail(OGM_ERR_FORMAT,
+		            "manifest: \"format\" must be \"%s\"",
+		            OGM_MANIFEST_FORMAT);
+	}
+	v = json_object_get(root, "format_version");
+	if (!json_is_integer(v) ||
+	    json_integer_value(v) != OGM_MANIFEST_VERSION) {
+		json_decref(root);
+		return fail(OGM_ERR_VERSION,
+		            "manifest: \"format_version\" must be %d",
+		            OGM_MANIFEST_VERSION);
+	}
+	m = calloc(1, sizeof(*m));
+	if (!m || !(m->sections = json_object())) {
+		free(m);
+		json_decref(root);
+		return fail(OGM_ERR_NOMEM, "manifest: out of memory");
+	}
+	json_object_foreach(root, key, v)
+	{
+		if (!strcmp(key, "format") || !strcmp(key, "format_version") ||
+		    !strcmp(key, "captures"))
+			continue;
+		if (!strcmp(key, "software") && !json_is_object(v)) {
+			err = fail(OGM_ERR_FORMAT,
+			           "manifest: \"software\" must be an object");
+			break;
+		}
+		json_object_set(m->sections, key, v);
+	}
+	caps = json_object_get(root, "captures");
+	if (!err && caps && !json_is_array(caps))
+		err = fail(OGM_ERR_FORMAT,
+		           "manifest: \"captures\" must be an array");
+	if (!err && caps) {
+		json_array_foreach(caps, i, v)
+		{
+			struct ogm_manifest_entry e;
+			char where[64];
+			snprintf(where, sizeof(where),
+			         "manifest: captures[%zu]", i);
+			if ((err = entry_from_json(v, &e, where)))
+				break;
+			if (ogm_manifest_find(m, e.pass, e.theta_deg,
+			                      e.phi_deg)) {
+				err = fail(OGM_ERR_FORMAT,
+				           "%s: duplicate of an earlier entry",
+				           where);
+				break;
+			}
+			if ((err = ogm_manifest_put(m, &e)))
+				break;
+		}
+	}
+	json_decref(root);
+	if (err) {
+		ogm_manifest_free(m);
+		return err;
+	}
+	*out = m;
+	return OGM_OK;
+}
+
+int ogm_manifest_read(const char *path, struct ogm_manifest **out)
+{
+	FILE *f = fopen(path, "rb");
+	char *buf = NULL;
+	size_t len = 0, cap = 0;
+	int err;
+
+	*out = NULL;
+	if (!f)
+		return fail(errno == ENOENT ? OGM_ERR_NOT_FOUND : OGM_ERR_IO,
+		            "%s: %s", path, strerror(errno));
+	for (;;) {
+		size_t r;
+		if (len == cap) {
+			char *n = realloc(buf, cap ? 2 * cap : 65536);
+			if (!n) {
+				free(buf);
+				fclose(f);
+				return fail(OGM_ERR_NOMEM, "%s: out of memory",
+				            path);
+			}
+			buf = n;
+			cap = cap ? 2 * cap : 65536;
+		}
+		r = fread(buf + len, 1, cap - len, f);
+		len += r;
+		if (r == 0)
+			break;
+	}
+	if (ferror(f)) {
+		free(buf);
+		fclose(f);
+		return fail(OGM_ERR_IO, "%s: read error", path);
+	}
+	fclose(f);
+	err = ogm_manifest_parse(buf, len, out);
+	free(buf);
+	if (err) {
+		char tmp[sizeof(errmsg)];
+		snprintf(tmp, sizeof(tmp), "%s", errmsg);
+		return fail(err, "%s: %s", path, tmp);
+	}
+	return OGM_OK;
+}
+
+/* Writes any JSON value atomically; shared with summary.json writers. */
+int ogm_manifest_json_write(const json_t *root, const char *path)
+{
+	char tmp[PATH_MAX];
+	int fd, err = OGM_OK;
+
+	if (snprintf(tmp, sizeof(tmp), "%s.tmp.XXXXXX", path) >=
+	    (int)sizeof(tmp))
+		return fail(OGM_ERR_INVAL, "%s: path too long", path);
+	fd = mkostemp(tmp, O_CLOEXEC);
+	if (fd < 0)
+		return fail(errno == ENOENT ? OGM_ERR_NOT_FOUND : OGM_ERR_IO,
+		            "%s: cannot create: %s", path, strerror(errno));
+	fchmod(fd, 0644);
+	/* One buffer, one write: json_dumpfd writes token by token (tens
+	 * of thousands of syscalls for a capture's manifest). */
+	char *text = json_dumps(root, JSON_INDENT(2) | JSON_SORT_KEYS |
+	                                      JSON_REAL_PRECISION(17));
+	size_t len = text ? strlen(text) : 0, done = 0;
+	if (text)
+		text[len] = '\n'; /* replaces the NUL; len + 1 bytes */
+	while (text && done < len + 1) {
+		ssize_t w = write(fd, text + done, len + 1 - done);
+		if (w < 0 && errno == EINTR)
+			continue;
+		if (w <= 0)
+			break;
+		done += (size_t)w;
+	}
+	free(text);
+	if (done != len + 1 || !len)
+		err = fail(OGM_ERR_IO, "%s: write failed: %s", path,
+		           strerror(errno));
+	if (!err && ogm_outdir_durable() && fsync(fd))
+		err = fail(OGM_ERR_IO, "%s: fsync: %s", path, strerror(errno));
+	if (close(fd) && !err)
+		err = fail(OGM_ERR_IO, "%s: close: %s", path, strerror(errno));
+	if (!err && rename(tmp, path))
+		err = fail(OGM_ERR_IO, "%s: rename: %s", path, strerror(errno));
+	if (err)
+		unlink(tmp);
+	return err;
+}
+
+/* The whole manifest as a new JSON object, or NULL (out of memory). */
+static json_t *to_json(const struct ogm_manifest *m)
+{
+	json_t *root = json_deep_copy(m->sections), *caps = json_array();
+
+	if (!root || !caps)
+		goto nomem;
+	json_object_set_new(root, "format", json_string(OGM_MANIFEST_FORMAT));
+	json_object_set_new(root, "format_version",
+	                    json_integer(OGM_MANIFEST_VERSION));
+	for (int i = 0; i < m->n; i++) {
+		json_t *e = entry_to_json(&m->entries[i]);
+		if (!e || json_array_append_new(caps, e))
+			goto nomem;
+	}
+	json_object_set_new(root, "captures", caps);
+	return root;
+nomem:
+	json_decref(root);
+	json_decref(caps);
+	return NULL;
+}
+
+int ogm_manifest_write(const struct ogm_manifest *m, const char *path)
+{
+	json_t *root = to_json(m);
+	int err;
+
+	if (!root)
+		return fail(OGM_ERR_NOMEM, "manifest: out of memory");
+	err = ogm_manifest_json_write(root, path);
+	json_decref(root);
+	return err;
+}
+
+char *ogm_manifest_dumps(const struct ogm_manifest *m)
+{
+	json_t *root = to_json(m);
+	char *s = root ? json_dumps(root, JSON_INDENT(2) | JSON_SORT_KEYS |
+	                                          JSON_REAL_PRECISION(17))
+	               : NULL;
+
+	json_decref(root);
+	return s;
+}
+
+/* ---- checksums ---- */
+
+int ogm_manifest_sha256_file(const char *path, char hex[65])
+{
+	unsigned char md[EVP_MAX_MD_SIZE], buf[1 << 16];
+	unsigned int mdlen = 0;
+	EVP_MD_CTX *ctx;
+	int fd, err = OGM_OK;
+	ssize_t r;
+
+	fd = open(path, O_RDONLY | O_CLOEXEC);
+	if (fd < 0)
+		return fail(errno == ENOENT ? OGM_ERR_NOT_FOUND : OGM_ERR_IO,
+		            "%s: %s", path, strerror(errno));
+	ctx = EVP_MD_CTX_new();
+	if (!ctx || !EVP_DigestInit_ex(ctx, EVP_sha256(), NULL)) {
+		err = fail(OGM_ERR_NOMEM, "sha256: cannot initialize");
+		goto out;
+	}
+	while ((r = read(fd, buf, sizeof(buf))) != 0) {
+		if (r < 0) {
+			if (errno == EINTR)
+				continue;
+			err = fail(OGM_ERR_IO, "%s: %s", path, strerror(errno));
+			goto out;
+		}
+		EVP_DigestUpdate(ctx, buf, (size_t)r);
+	}
+	EVP_DigestFinal_ex(ctx, md, &mdlen);
+	for (unsigned int i = 0; i < mdlen && i < 32; i++)
+		snprintf(hex + 2 * i, 3, "%02x", md[i]);
+	hex[64] = 0;
+out:
+	EVP_MD_CTX_free(ctx);
+	close(fd);
+	return err;
+}
+
+int ogm_manifest_entry_add_file(struct ogm_manifest_entry *e, const char *dir,
+                                const char *rel)
+{
+	char path[PATH_MAX];
+	struct ogm_manifest_file *f;
+	int err;
+
+	if (e->nfiles >= OGM_MANIFEST_MAX_FILES)
+		return fail(OGM_ERR_OVERFLOW, "manifest: too many files");
+	if (!is_safe_rel(rel) || strlen(rel) >= sizeof(f->path))
+		return fail(OGM_ERR_INVAL, "manifest: bad relative path '%s'",
+		            rel);
+	snprintf(path, sizeof(path), "%s/%s", dir, rel);
+	f = &e->files[e->nfiles];
+	if ((err = ogm_manifest_sha256_file(path, f->sha256)))
+		return err;
+	snprintf(f->path, sizeof(f->path), "%s", rel);
+	e->nfiles++;
+	return OGM_OK;
+}
+
+int ogm_manifest_verify(const struct ogm_manifest *m, const char *dir)
+{
+	for (int i = 0; i < m->n; i++) {
+		const struct ogm_manifest_entry *e = &m->entries[i];
+		for (int k = 0; k < e->nfiles; k++) {
+			char path[PATH_MAX], hex[65];
+			int err;
+			snprintf(path, sizeof(path), "%s/%s", dir,
+			         e->files[k].path);
+			if ((err = ogm_manifest_sha256_file(path, hex)))
+				return err;
+			if (strcmp(hex, e->files[k].sha256))
+				return fail(
+				        OGM_ERR_CRC,
+				        "%s: SHA-256 differs from the manifest "
+				        "(file changed or corrupt)",
+				        path);
+		}
+	}
+	return OGM_OK;
+}

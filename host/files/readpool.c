@@ -1,0 +1,184 @@
+/* readpool.c - parallel in-order EXR decoding (pthreads)
+ *
+ * Workers claim the next file index under the lock, but only while it is
+ * less than delivered + depth, so slot index % depth is always free when
+ * claimed. The consumer waits for its slot to be filled.
+ */
+#include <pthread.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "common/exr.h"
+#include "ogm_err.h"
+#include "files/readpool.h"
+
+struct slot {
+	int index; /* file index held, -1 if empty */
+	int err;
+	struct ogm_exr *img;
+	char msg[512];
+};
+
+struct ogm_readpool {
+	const char *const *paths;
+	int n, y0, y1, depth, nthreads;
+	pthread_mutex_t lock;
+	pthread_cond_t space; /* a slot was freed / stop */
+	pthread_cond_t ready; /* a slot was filled */
+	int next;             /* next index to claim */
+	int delivered;        /* images handed to the consumer */
+	int stop;             /* workers must quit */
+	int done;             /* consumer saw an error or the end */
+	struct slot *slots;
+	pthread_t *threads;
+};
+
+int ogm_readpool_threads(int threads)
+{
+	long cpus;
+
+	if (threads > 0)
+		return threads > 64 ? 64 : threads;
+	cpus = sysconf(_SC_NPROCESSORS_ONLN);
+	if (cpus < 1)
+		cpus = 1;
+	return cpus > 8 ? 8 : (int)cpus;
+}
+
+static void *worker(void *arg)
+{
+	struct ogm_readpool *p = arg;
+
+	for (;;) {
+		struct ogm_exr *img = NULL;
+		int i, err;
+		char msg[512] = "";
+
+		pthread_mutex_lock(&p->lock);
+		while (!p->stop && p->next < p->n &&
+		       p->next >= p->delivered + p->depth)
+			pthread_cond_wait(&p->space, &p->lock);
+		if (p->stop || p->next >= p->n) {
+			pthread_mutex_unlock(&p->lock);
+			return NULL;
+		}
+		i = p->next++;
+		pthread_mutex_unlock(&p->lock);
+
+		if (p->y1 >= 0)
+			err = ogm_exr_read_rows(p->paths[i], p->y0, p->y1,
+			                        &img);
+		else
+			err = ogm_exr_read(p->paths[i], &img);
+		if (err)
+			snprintf(msg, sizeof(msg), "%s", ogm_exr_errmsg());
+
+		pthread_mutex_lock(&p->lock);
+		struct slot *s = &p->slots[i % p->depth];
+		s->index = i;
+		s->err = err;
+		s->img = img;
+		memcpy(s->msg, msg, sizeof(msg));
+		pthread_cond_broadcast(&p->ready);
+		pthread_mutex_unlock(&p->lock);
+	}
+}
+
+int ogm_readpool_new(const char *const *paths, int n, int y0, int y1,
+                     int threads, int depth, struct ogm_readpool **out)
+{
+	struct ogm_readpool *p = calloc(1, sizeof(*p));
+	int started = 0;
+
+	*out = NULL;
+	if (!p)
+		return OGM_ERR_NOMEM;
+	p->paths = paths;
+	p->n = n;
+	p->y0 = y0;
+	p->y1 = y1;
+	p->nthreads = ogm_readpool_threads(threads);
+	if (p->nthreads > n)
+		p->nthreads = n > 0 ? n : 1;
+	p->depth = depth > 0 ? depth : 2 * p->nthreads;
+	p->slots = calloc((size_t)p->depth, sizeof(*p->slots));
+	p->threads = calloc((size_t)p->nthreads, sizeof(*p->threads));
+	if (!p->slots || !p->threads) {
+		free(p->slots);
+		free(p->threads);
+		free(p);
+		return OGM_ERR_NOMEM;
+	}
+	for (int i = 0; i < p->depth; i++)
+		p->slots[i].index = -1;
+	pthread_mutex_init(&p->lock, NULL);
+	pthread_cond_init(&p->space, NULL);
+	pthread_cond_init(&p->ready, NULL);
+	for (; started < p->nthreads; started++)
+		if (pthread_create(&p->threads[started], NULL, worker, p))
+			break;
+	p->nthreads = started;
+	if (!started) {
+		ogm_readpool_free(p);
+		return OGM_ERR_NOMEM;
+	}
+	*out = p;
+	return OGM_OK;
+}
+
+int ogm_readpool_next(struct ogm_readpool *p, struct ogm_exr **img, char *msg,
+                      size_t len)
+{
+	struct slot *s;
+	int i, err;
+
+	*img = NULL;
+	pthread_mutex_lock(&p->lock);
+	if (p->done || p->delivered >= p->n) {
+		p->done = 1;
+		pthread_mutex_unlock(&p->lock);
+		if (msg && len)
+			snprintf(msg, len, "no more images");
+		return OGM_ERR_STATE;
+	}
+	i = p->delivered;
+	s = &p->slots[i % p->depth];
+	while (s->index != i)
+		pthread_cond_wait(&p->ready, &p->lock);
+	err = s->err;
+	*img = s->img;
+	if (err && msg && len)
+		snprintf(msg, len, "%s", s->msg);
+	s->index = -1;
+	s->img = NULL;
+	p->delivered++;
+	if (err) {
+		p->done = 1;
+		p->stop = 1;
+	}
+	pthread_cond_broadcast(&p->space);
+	pthread_mutex_unlock(&p->lock);
+	return err;
+}
+
+void ogm_readpool_free(struct ogm_readpool *p)
+{
+	if (!p)
+		return;
+	pthread_mutex_lock(&p->lock);
+	p->stop = 1;
+	pthread_cond_broadcast(&p->space);
+	pthread_mutex_unlock(&p->lock);
+	for (int i = 0; i < p->nthreads; i++)
+		pthread_join(p->threads[i], NULL);
+	for (int i = 0; i < p->depth; i++)
+		ogm_exr_free(p->slots[i].img);
+	pthread_cond_destroy(&p->space);
+	pthread_cond_destroy(&p->ready);
+	pthread_mutex_destroy(&p->lock);
+	free(p->slots);
+	free(p->threads);
+	free(p);
+}

@@ -1,0 +1,879 @@
+/* analyze.c - Table 2, Fig. 3, 6, 7 (see analyze.h)
+ *
+ * Reads only what each figure needs: the rows of the regions (ogm_exr_
+ * read_rows decodes just their chunks) and, for Fig. 3, one row of every
+ * input, decoded in parallel by a readpool.
+ */
+#include <errno.h>
+#include <getopt.h>
+#include <limits.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <jansson.h>
+
+#include "process/analyze.h"
+#include "files/dataset.h"  // ogm_dataset_*
+#include "common/errmsg.h"  // ogm_errmsg_set
+#include "common/exr.h"     // ogm_exr_*
+#include "util/log.h"       // log_info
+#include "files/manifest.h" // ogm_manifest_json_write
+#include "ogm_err.h"
+#include "common/outdir.h"    // ogm_outdir_*
+#include "util/path.h"        // ogm_path_join
+#include "process/plot.h"     // ogm_plot_*
+#include "files/readpool.h"   // ogm_readpool_*
+#include "process/separate.h" // ogm_separate_pixel, opts
+#include "common/version.h"   // OGM_VERSION
+
+static const char *const rgb_names[] = {"R", "G", "B"};
+
+struct actx {
+	const struct ogm_analyze_opts *o;
+	struct ogm_dataset *ds;
+	struct ogm_separate_opts sep; /* the separation that was run */
+	int w, h;
+	struct ogm_analyze_region t2, fr;
+	int px, py;
+	char *msg;
+	size_t len;
+	json_t *root;
+};
+
+/* The message into the caller's buffer; returns err. */
+#define afail(c, err, ...)                                                     \
+	ogm_errmsg_set((c)->msg, (c)->len, (err), __VA_ARGS__)
+
+void ogm_analyze_opts_default(struct ogm_analyze_opts *o)
+{
+	memset(o, 0, sizeof(*o));
+	o->theta_deg = 15;
+	o->phi_deg = 180;
+	o->fig_phi_deg = 180;
+	o->pixel_x = o->pixel_y = -1;
+	o->bins = 40;
+}
+
+/* Rows [y0, y1) of DIR/SUB/NAME (SUB may be NULL), channels checked. */
+static int read_band(struct actx *c, const char *dir, const char *sub,
+                     const char *name, int y0, int y1, int grey,
+                     struct ogm_exr **img)
+{
+	char p[PATH_MAX];
+	int err;
+
+	if (sub)
+		ogm_path_join(p, sizeof(p), dir, sub, name);
+	else
+		ogm_path_join(p, sizeof(p), dir, name, NULL);
+	err = ogm_exr_read_rows(p, y0, y1, img);
+	if (!err)
+		err = ogm_exr_check_layout(*img, p, c->w, 0,
+		                           grey ? (const char *const[]){"Y"}
+		                                : rgb_names,
+		                           grey ? 1 : 3);
+	if (!err)
+		err = ogm_exr_check_finite(*img, p);
+	if (err) {
+		ogm_exr_free(*img);
+		*img = NULL;
+		return afail(c, err, "%s", ogm_exr_errmsg());
+	}
+	return OGM_OK;
+}
+
+/* The separation's parameters from SEPARATED/summary.json. */
+static int read_params(struct actx *c)
+{
+	char p[PATH_MAX];
+	json_error_t je;
+	json_t *root, *par;
+	const char *split, *thr;
+
+	ogm_path_join(p, sizeof(p), c->o->separated, "summary.json", NULL);
+	root = json_load_file(p, 0, &je);
+	if (!root)
+		return afail(
+		        c, errno == ENOENT ? OGM_ERR_NOT_FOUND : OGM_ERR_PARSE,
+		        "%s: %s", p, je.text);
+	ogm_separate_opts_default(&c->sep);
+	par = json_object_get(root, "parameters");
+	split = json_string_value(json_object_get(par, "color_split"));
+	thr = json_string_value(json_object_get(par, "threshold"));
+	if (!split || !thr || !json_is_number(json_object_get(par, "k"))) {
+		json_decref(root);
+		return afail(c, OGM_ERR_FORMAT,
+		             "%s: no \"parameters\" of a separation", p);
+	}
+	c->sep.split = strcmp(split, "dichromatic") ? OGM_SEPARATE_MINRGB
+	                                            : OGM_SEPARATE_DICHROMATIC;
+	c->sep.threshold = strcmp(thr, "median-mad") ? OGM_SEPARATE_MEAN_SD
+	                                             : OGM_SEPARATE_MEDIAN_MAD;
+	c->sep.k = json_number_value(json_object_get(par, "k"));
+	if (json_is_number(json_object_get(par, "chroma_k")))
+		c->sep.chroma_k =
+		        json_number_value(json_object_get(par, "chroma_k"));
+	if (json_is_number(json_object_get(par, "grey_tolerance")))
+		c->sep.grey_tol = json_number_value(
+		        json_object_get(par, "grey_tolerance"));
+	json_decref(root);
+	return OGM_OK;
+}
+
+static int region_ok(const struct ogm_analyze_region *r, int w, int h)
+{
+	return r->x >= 0 && r->y >= 0 && r->w > 0 && r->h > 0 &&
+	       r->x + r->w <= w && r->y + r->h <= h;
+}
+
+/* ---- Table 2 ---- */
+
+static int table2(struct actx *c, const char *tmp)
+{
+	const struct ogm_analyze_region *r = &c->t2;
+	int d = ogm_dataset_find(c->ds, c->o->theta_deg, c->o->phi_deg);
+	struct ogm_exr *in = NULL, *bs = NULL, *ls = NULL, *bd = NULL,
+	               *ld = NULL;
+	struct ogm_exr *tb[4] = {0}; /* truth bs, ls, bd, ld */
+	double tot = 0, s_ls = 0, s_bs = 0, s_ld = 0, s_bd = 0;
+	double t_tot = 0, t_ls = 0, t_bs = 0, t_ld = 0, t_bd = 0;
+	const struct ogm_direction *dir;
+	char p[PATH_MAX];
+	json_t *t;
+	FILE *f;
+	int err;
+
+	if (d < 0)
+		return afail(c, OGM_ERR_NOT_FOUND,
+		             "Table 2: direction (%g, %g) is not in the input",
+		             c->o->theta_deg, c->o->phi_deg);
+	dir = ogm_dataset_at(c->ds, d);
+	err = ogm_exr_read_rows(dir->path, r->y, r->y + r->h, &in);
+	if (err)
+		return afail(c, err, "%s", ogm_exr_errmsg());
+	if ((err = ogm_exr_check_layout(in, dir->path, c->w, 0, rgb_names,
+	                                3)) ||
+	    (err = ogm_exr_check_finite(in, dir->path))) {
+		afail(c, err, "%s", ogm_exr_errmsg());
+		goto out;
+	}
+	if ((err = read_band(c, c->o->separated, "body_specular", dir->base,
+	                     r->y, r->y + r->h, 0, &bs)) ||
+	    (err = read_band(c, c->o->separated, "light_specular", dir->base,
+	                     r->y, r->y + r->h, 1, &ls)) ||
+	    (err = read_band(c, c->o->separated, NULL, "body_diffuse.exr", r->y,
+	                     r->y + r->h, 0, &bd)) ||
+	    (err = read_band(c, c->o->separated, NULL, "light_diffuse.exr",
+	                     r->y, r->y + r->h, 1, &ld)))
+		goto out;
+	if (c->o->truth &&
+	    ((err = read_band(c, c->o->truth, "body_specular", dir->base, r->y,
+	                      r->y + r->h, 0, &tb[0])) ||
+	     (err = read_band(c, c->o->truth, "light_specular", dir->base, r->y,
+	                      r->y + r->h, 1, &tb[1])) ||
+	     (err = read_band(c, c->o->truth, NULL, "body_diffuse.exr", r->y,
+	                      r->y + r->h, 0, &tb[2])) ||
+	     (err = read_band(c, c->o->truth, NULL, "light_diffuse.exr", r->y,
+	                      r->y + r->h, 1, &tb[3]))))
+		goto out;
+	for (int y = 0; y < r->h; y++)
+		for (int x = r->x; x < r->x + r->w; x++) {
+			size_t i = (size_t)y * (size_t)c->w + (size_t)x;
+			for (int k = 0; k < 3; k++) {
+				tot += ogm_exr_plane(in, rgb_names[k])[i];
+				s_bs += ogm_exr_plane(bs, rgb_names[k])[i];
+				s_bd += ogm_exr_plane(bd, rgb_names[k])[i];
+				if (tb[0]) {
+					t_bs += ogm_exr_plane(tb[0],
+					                      rgb_names[k])[i];
+					t_bd += ogm_exr_plane(tb[2],
+					                      rgb_names[k])[i];
+				}
+			}
+			s_ls += 3.0 * ogm_exr_plane(ls, "Y")[i];
+			s_ld += 3.0 * ogm_exr_plane(ld, "Y")[i];
+			if (tb[0]) {
+				t_ls += 3.0 * ogm_exr_plane(tb[1], "Y")[i];
+				t_ld += 3.0 * ogm_exr_plane(tb[3], "Y")[i];
+			}
+		}
+	t_tot = t_ls + t_bs + t_ld + t_bd;
+	if (!(tot > 0)) {
+		err = afail(c, OGM_ERR_RANGE,
+		            "Table 2: the region's total reflectance is %g",
+		            tot);
+		goto out;
+	}
+	t = json_pack(
+	        "{s:f, s:f, s:{s:i, s:i, s:i, s:i}, s:s, s:{s:f, s:f, "
+	        "s:f, s:f, s:f}}",
+	        "theta_deg", dir->theta_deg, "phi_deg", dir->phi_deg, "region",
+	        "x", r->x, "y", r->y, "w", r->w, "h", r->h, "definition",
+	        "region sums of channel sums over the input's total", "ours",
+	        "light_specular", s_ls / tot, "body_specular", s_bs / tot,
+	        "light_diffuse", s_ld / tot, "body_diffuse", s_bd / tot,
+	        "total_reflectance_mean", tot / (3.0 * r->w * r->h));
+	/* the method need not conserve energy: what the four components
+	 * leave of the observed total (docs/separation.md) */
+	json_object_set_new(json_object_get(t, "ours"), "residual",
+	                    json_real(1.0 - (s_ls + s_bs + s_ld + s_bd) / tot));
+	if (tb[0] && t_tot > 0)
+		json_object_set_new(t, "truth",
+		                    json_pack("{s:f, s:f, s:f, s:f}",
+		                              "light_specular", t_ls / t_tot,
+		                              "body_specular", t_bs / t_tot,
+		                              "light_diffuse", t_ld / t_tot,
+		                              "body_diffuse", t_bd / t_tot));
+	json_object_set_new(c->root, "table2", t);
+	ogm_path_join(p, sizeof(p), tmp, "table2.csv", NULL);
+	f = fopen(p, "w");
+	if (!f) {
+		err = afail(c, OGM_ERR_IO, "%s: %s", p, strerror(errno));
+		goto out;
+	}
+	fprintf(f, "source,theta_deg,phi_deg,light_specular,body_specular,"
+	           "light_diffuse,body_diffuse,residual\n");
+	fprintf(f, "ours,%g,%g,%.6f,%.6f,%.6f,%.6f,%.6f\n", dir->theta_deg,
+	        dir->phi_deg, s_ls / tot, s_bs / tot, s_ld / tot, s_bd / tot,
+	        1.0 - (s_ls + s_bs + s_ld + s_bd) / tot);
+	if (tb[0] && t_tot > 0)
+		fprintf(f, "truth,%g,%g,%.6f,%.6f,%.6f,%.6f,0\n",
+		        dir->theta_deg, dir->phi_deg, t_ls / t_tot,
+		        t_bs / t_tot, t_ld / t_tot, t_bd / t_tot);
+	if (fclose(f))
+		err = afail(c, OGM_ERR_IO, "%s: write error", p);
+	log_info("analyze: Table 2 at (%g, %g): light-colour specular %.1f %%, "
+	         "body-colour specular %.1f %%",
+	         dir->theta_deg, dir->phi_deg, 100 * s_ls / tot,
+	         100 * s_bs / tot);
+out:
+	ogm_exr_free(in);
+	ogm_exr_free(bs);
+	ogm_exr_free(ls);
+	ogm_exr_free(bd);
+	ogm_exr_free(ld);
+	for (int k = 0; k < 4; k++)
+		ogm_exr_free(tb[k]);
+	return err;
+}
+
+/* ---- Fig. 6 and 7 ---- */
+
+static double wrap360(double p)
+{
+	p = fmod(p, 360);
+	return p < 0 ? p + 360 : p;
+}
+
+struct curve_pt {
+	int d;
+	double theta;
+};
+
+static int cmp_theta(const void *a, const void *b)
+{
+	const struct curve_pt *x = a, *y = b;
+	return x->theta < y->theta ? -1 : x->theta > y->theta;
+}
+
+static int fig67(struct actx *c, const char *tmp)
+{
+	const struct ogm_analyze_region *r = &c->fr;
+	int n = ogm_dataset_count(c->ds), m = 0, npx = r->w * r->h, err = 0;
+	struct curve_pt *pts = calloc((size_t)n, sizeof(*pts));
+	double *th = NULL, *mls = NULL, *mbs = NULL, *tls = NULL, *tbs = NULL;
+	float *pls = NULL, *pbs = NULL; /* per pixel: npx x m */
+	char p[PATH_MAX];
+	FILE *f6 = NULL, *f7 = NULL;
+	json_t *arr;
+
+	if (!pts)
+		return afail(c, OGM_ERR_NOMEM, "out of memory");
+	for (int d = 0; d < n; d++) {
+		const struct ogm_direction *dir = ogm_dataset_at(c->ds, d);
+		double dp = fabs(wrap360(dir->phi_deg) -
+		                 wrap360(c->o->fig_phi_deg));
+		/* the pole too only at this azimuth: the paper's grid
+		 * measures it at every one */
+		if (dp < 1e-6 || fabs(dp - 360) < 1e-6) {
+			pts[m].d = d;
+			pts[m++].theta = dir->theta_deg;
+		}
+	}
+	if (m == 0) {
+		free(pts);
+		return afail(c, OGM_ERR_NOT_FOUND,
+		             "Fig. 6: no input direction has phi = %g",
+		             c->o->fig_phi_deg);
+	}
+	qsort(pts, (size_t)m, sizeof(*pts), cmp_theta);
+	th = calloc((size_t)m, sizeof(double));
+	mls = calloc((size_t)m, sizeof(double));
+	mbs = calloc((size_t)m, sizeof(double));
+	tls = calloc((size_t)m, sizeof(double));
+	tbs = calloc((size_t)m, sizeof(double));
+	pls = calloc((size_t)m * (size_t)npx, sizeof(float));
+	pbs = calloc((size_t)m * (size_t)npx, sizeof(float));
+	if (!th || !mls || !mbs || !tls || !tbs || !pls || !pbs) {
+		err = afail(c, OGM_ERR_NOMEM, "out of memory");
+		goto out;
+	}
+	for (int j = 0; j < m && !err; j++) {
+		const struct ogm_direction *dir =
+		        ogm_dataset_at(c->ds, pts[j].d);
+		for (int src = 0; src < 1 + (c->o->truth != NULL) && !err;
+		     src++) {
+			const char *base = src ? c->o->truth : c->o->separated;
+			struct ogm_exr *bs = NULL, *ls = NULL;
+			double sl = 0, sb = 0;
+			if ((err = read_band(c, base, "body_specular",
+			                     dir->base, r->y, r->y + r->h, 0,
+			                     &bs)) ||
+			    (err = read_band(c, base, "light_specular",
+			                     dir->base, r->y, r->y + r->h, 1,
+			                     &ls))) {
+				ogm_exr_free(bs);
+				break;
+			}
+			for (int y = 0; y < r->h; y++)
+				for (int x = 0; x < r->w; x++) {
+					size_t i = (size_t)y * (size_t)c->w +
+					           (size_t)(r->x + x);
+					double vl = ogm_exr_plane(ls, "Y")[i];
+					double vb = 0;
+					for (int k = 0; k < 3; k++)
+						vb += ogm_exr_plane(
+						        bs, rgb_names[k])[i];
+					vb /= 3;
+					sl += vl;
+					sb += vb;
+					if (!src) {
+						size_t q =
+						        (size_t)(y * r->w + x) *
+						                (size_t)m +
+						        (size_t)j;
+						pls[q] = (float)vl;
+						pbs[q] = (float)vb;
+					}
+				}
+			(src ? tls : mls)[j] = sl / npx;
+			(src ? tbs : mbs)[j] = sb / npx;
+			th[j] = dir->theta_deg;
+			ogm_exr_free(bs);
+			ogm_exr_free(ls);
+		}
+	}
+	if (err)
+		goto out;
+	/* data */
+	ogm_path_join(p, sizeof(p), tmp, "fig6.csv", NULL);
+	f6 = fopen(p, "w");
+	ogm_path_join(p, sizeof(p), tmp, "fig7.csv", NULL);
+	f7 = fopen(p, "w");
+	if (!f6 || !f7) {
+		err = afail(c, OGM_ERR_IO, "%s: %s", p, strerror(errno));
+		goto out;
+	}
+	fprintf(f6, "theta_deg,light_specular,body_specular%s\n",
+	        c->o->truth ? ",light_specular_true,body_specular_true" : "");
+	arr = json_array();
+	for (int j = 0; j < m; j++) {
+		fprintf(f6, "%g,%.9g,%.9g", th[j], mls[j], mbs[j]);
+		if (c->o->truth)
+			fprintf(f6, ",%.9g,%.9g", tls[j], tbs[j]);
+		fprintf(f6, "\n");
+		json_array_append_new(
+		        arr, json_pack("[f,f,f]", th[j], mls[j], mbs[j]));
+	}
+	json_object_set_new(
+	        c->root, "fig6",
+	        json_pack("{s:f, s:{s:i, s:i, s:i, s:i}, s:s, s:o}", "phi_deg",
+	                  c->o->fig_phi_deg, "region", "x", r->x, "y", r->y,
+	                  "w", r->w, "h", r->h, "columns",
+	                  "theta_deg, light_specular, body_specular (R+G+B)/3",
+	                  "rows", arr));
+	fprintf(f7, "x,y,theta_deg,light_specular,body_specular\n");
+	for (int q = 0; q < npx; q++)
+		for (int j = 0; j < m; j++)
+			fprintf(f7, "%d,%d,%g,%.9g,%.9g\n", r->x + q % r->w,
+			        r->y + q / r->w, th[j],
+			        pls[(size_t)q * (size_t)m + (size_t)j],
+			        pbs[(size_t)q * (size_t)m + (size_t)j]);
+	if (fclose(f6) | fclose(f7)) {
+		f6 = f7 = NULL;
+		err = afail(c, OGM_ERR_IO, "fig6/fig7.csv: write error");
+		goto out;
+	}
+	f6 = f7 = NULL;
+	/* figures */
+	{
+		char title[128];
+		struct ogm_plot_series s[4] = {
+		        {.x = th,
+		         .y = mls,
+		         .n = m,
+		         .rgba = {0.1, 0.3, 0.9, 1},
+		         .label = "light-colour specular",
+		         .markers = 1},
+		        {.x = th,
+		         .y = mbs,
+		         .n = m,
+		         .rgba = {0.9, 0.3, 0.1, 1},
+		         .label = "body-colour specular",
+		         .markers = 1},
+		        {.x = th,
+		         .y = tls,
+		         .n = m,
+		         .rgba = {0.1, 0.3, 0.9, 1},
+		         .label = "light-colour (truth)",
+		         .dashed = 1},
+		        {.x = th,
+		         .y = tbs,
+		         .n = m,
+		         .rgba = {0.9, 0.3, 0.1, 1},
+		         .label = "body-colour (truth)",
+		         .dashed = 1},
+		};
+		struct ogm_plot_axes ax = {.title = title,
+		                           .xlabel = "light elevation θi (deg)",
+		                           .ylabel = "reflectance factor"};
+		snprintf(title, sizeof(title),
+		         "Fig. 6: specular vs θi at φi = %g°, %dx%d region at "
+		         "(%d, %d)",
+		         c->o->fig_phi_deg, r->w, r->h, r->x, r->y);
+		ogm_path_join(p, sizeof(p), tmp, "fig6.png", NULL);
+		if ((err = ogm_plot_lines(p, &ax, s, c->o->truth ? 4 : 2)))
+			goto plotfail;
+	}
+	{
+		int ns = 2 * npx;
+		struct ogm_plot_series *s = calloc((size_t)ns, sizeof(*s));
+		double *ys = calloc((size_t)ns * (size_t)m, sizeof(double));
+		char title[128];
+		struct ogm_plot_axes ax = {.title = title,
+		                           .xlabel = "light elevation θi (deg)",
+		                           .ylabel = "reflectance factor"};
+		if (!s || !ys) {
+			free(s);
+			free(ys);
+			err = afail(c, OGM_ERR_NOMEM, "out of memory");
+			goto out;
+		}
+		for (int q = 0; q < npx; q++)
+			for (int k = 0; k < 2; k++) {
+				struct ogm_plot_series *z = &s[2 * q + k];
+				double *y =
+				        ys + (size_t)(2 * q + k) * (size_t)m;
+				for (int j = 0; j < m; j++)
+					y[j] = (k ? pbs
+					          : pls)[(size_t)q * (size_t)m +
+					                 (size_t)j];
+				z->x = th;
+				z->y = y;
+				z->n = m;
+				z->width = 1;
+				z->rgba[0] = k ? 0.9 : 0.1;
+				z->rgba[1] = 0.3;
+				z->rgba[2] = k ? 0.1 : 0.9;
+				z->rgba[3] = npx > 50 ? 0.25 : 0.6;
+				if (q == 0)
+					z->label = k ? "body-colour specular"
+					             : "light-colour specular";
+			}
+		snprintf(title, sizeof(title),
+		         "Fig. 7: per pixel of the %dx%d region, φi = %g°",
+		         r->w, r->h, c->o->fig_phi_deg);
+		ogm_path_join(p, sizeof(p), tmp, "fig7.png", NULL);
+		err = ogm_plot_lines(p, &ax, s, ns);
+		free(s);
+		free(ys);
+		if (err)
+			goto plotfail;
+	}
+	goto out;
+plotfail:
+	afail(c, err, "%s: cannot draw", p);
+out:
+	if (f6)
+		fclose(f6);
+	if (f7)
+		fclose(f7);
+	free(pts);
+	free(th);
+	free(mls);
+	free(mbs);
+	free(tls);
+	free(tbs);
+	free(pls);
+	free(pbs);
+	return err;
+}
+
+/* ---- Fig. 3 ---- */
+
+static int fig3(struct actx *c, const char *tmp)
+{
+	int n = ogm_dataset_count(c->ds), err = OGM_OK, nb = c->o->bins;
+	const char **paths = calloc((size_t)n, sizeof(*paths));
+	float *rgb = calloc((size_t)n * 3, sizeof(float));
+	double *work = calloc((size_t)n * 3, sizeof(double));
+	double *sv[2] = {calloc((size_t)n, sizeof(double)),
+	                 calloc((size_t)n, sizeof(double))};
+	double *edges = calloc((size_t)nb + 1, sizeof(double));
+	int *counts = calloc((size_t)nb, sizeof(int));
+	struct ogm_readpool *pool = NULL;
+	struct ogm_separate_pixel px;
+	char p[PATH_MAX];
+	FILE *f;
+	json_t *j3;
+
+	if (!paths || !rgb || !work || !sv[0] || !sv[1] || !edges || !counts) {
+		err = afail(c, OGM_ERR_NOMEM, "out of memory");
+		goto out;
+	}
+	for (int d = 0; d < n; d++)
+		paths[d] = ogm_dataset_at(c->ds, d)->path;
+	err = ogm_readpool_new(paths, n, c->py, c->py + 1, c->o->threads, 0,
+	                       &pool);
+	if (err) {
+		afail(c, err, "cannot start decoder threads");
+		goto out;
+	}
+	for (int d = 0; d < n && !err; d++) {
+		struct ogm_exr *img = NULL;
+		err = ogm_readpool_next(pool, &img, c->msg, c->len);
+		if (!err && (err = ogm_exr_check_layout(img, paths[d], c->w, 0,
+		                                        rgb_names, 3)))
+			afail(c, err, "%s", ogm_exr_errmsg());
+		for (int k = 0; !err && k < 3; k++)
+			rgb[3 * d + k] =
+			        ogm_exr_plane(img, rgb_names[k])[c->px];
+		ogm_exr_free(img);
+	}
+	ogm_readpool_free(pool);
+	if (err)
+		goto out;
+	for (int i = 0; i < 3 * n; i++)
+		if (!isfinite(rgb[i])) {
+			err = afail(c, OGM_ERR_RANGE,
+			            "%s: NaN/Inf at pixel (%d, %d)",
+			            paths[i / 3], c->px, c->py);
+			goto out;
+		}
+	ogm_separate_pixel(&c->sep, rgb, n, work, &px);
+	for (int d = 0; d < n; d++) {
+		double v[3] = {rgb[3 * d], rgb[3 * d + 1], rgb[3 * d + 2]}, g,
+		       b[3];
+		ogm_separate_split(&c->sep, px.chroma, v, &g, b);
+		sv[0][d] = 3 * g;
+		sv[1][d] = b[0] + b[1] + b[2];
+	}
+	ogm_path_join(p, sizeof(p), tmp, "fig3.csv", NULL);
+	f = fopen(p, "w");
+	if (!f) {
+		err = afail(c, OGM_ERR_IO, "%s: %s", p, strerror(errno));
+		goto out;
+	}
+	fprintf(f, "theta_deg,phi_deg,R,G,B,s_light,s_body,light_specular,"
+	           "body_specular\n");
+	for (int d = 0; d < n; d++) {
+		const struct ogm_direction *dir = ogm_dataset_at(c->ds, d);
+		fprintf(f, "%g,%g,%.9g,%.9g,%.9g,%.9g,%.9g,%d,%d\n",
+		        dir->theta_deg, dir->phi_deg, rgb[3 * d],
+		        rgb[3 * d + 1], rgb[3 * d + 2], sv[0][d], sv[1][d],
+		        !px.empty[0] && sv[0][d] >= px.thr[0],
+		        !px.empty[1] && sv[1][d] >= px.thr[1]);
+	}
+	if (fclose(f)) {
+		err = afail(c, OGM_ERR_IO, "%s: write error", p);
+		goto out;
+	}
+	j3 = json_pack("{s:i, s:i, s:s, s:s, s:f}", "x", c->px, "y", c->py,
+	               "color_split", ogm_separate_split_name(c->sep.split),
+	               "threshold",
+	               ogm_separate_threshold_name(c->sep.threshold), "k",
+	               c->sep.k);
+	for (int part = 0; part < 2 && !err; part++) {
+		double lo = INFINITY, hi = -INFINITY;
+		char title[160], lc[64], lt[64];
+		json_t *jc = json_array();
+		for (int d = 0; d < n; d++) {
+			lo = fmin(lo, sv[part][d]);
+			hi = fmax(hi, sv[part][d]);
+		}
+		if (!(hi > lo))
+			hi = lo + (fabs(lo) > 0 ? 1e-3 * fabs(lo) : 1e-3);
+		memset(counts, 0, (size_t)nb * sizeof(int));
+		for (int b = 0; b <= nb; b++)
+			edges[b] = lo + (hi - lo) * b / nb;
+		for (int d = 0; d < n; d++) {
+			int b = (int)((sv[part][d] - lo) / (hi - lo) * nb);
+			counts[b < 0 ? 0 : b >= nb ? nb - 1 : b]++;
+		}
+		for (int b = 0; b < nb; b++)
+			json_array_append_new(jc, json_integer(counts[b]));
+		json_object_set_new(
+		        j3, part ? "body" : "light",
+		        json_pack("{s:f, s:f, s:f, s:f, s:i, s:f, s:f, s:o}",
+		                  "center", px.center[part], "spread",
+		                  px.spread[part], "threshold", px.thr[part],
+		                  "diffuse",
+		                  part ? (px.diffuse_b[0] + px.diffuse_b[1] +
+		                          px.diffuse_b[2])
+		                       : 3 * px.diffuse_l,
+		                  "n_diffuse", px.ndiffuse[part], "bin_lo", lo,
+		                  "bin_hi", hi, "counts", jc));
+		{
+			const int mean_sd =
+			        c->sep.threshold == OGM_SEPARATE_MEAN_SD;
+			snprintf(lc, sizeof(lc), "%s = %.4g",
+			         mean_sd ? "µ" : "median", px.center[part]);
+			snprintf(lt, sizeof(lt), "%s = %.4g",
+			         mean_sd ? (c->sep.k == 1 ? "µ + σ" : "µ + kσ")
+			                 : "median + k MAD",
+			         px.thr[part]);
+		}
+		struct ogm_plot_marker mk[2] = {
+		        {.x = px.center[part],
+		         .rgba = {0.1, 0.6, 0.1, 1},
+		         .label = lc},
+		        {.x = px.thr[part],
+		         .rgba = {0.85, 0.1, 0.1, 1},
+		         .label = lt},
+		};
+		struct ogm_plot_axes ax = {
+		        .title = title,
+		        .xlabel = part ? "body part: R+G+B (reflectance factor)"
+		                       : "light part: 3 x grey (reflectance "
+		                         "factor)",
+		        .ylabel = "directions"};
+		snprintf(title, sizeof(title),
+		         "Fig. 3: the %d values of pixel (%d, %d), %s-colour "
+		         "part",
+		         n, c->px, c->py, part ? "body" : "light");
+		ogm_path_join(p, sizeof(p), tmp,
+		              part ? "fig3_body.png" : "fig3_light.png", NULL);
+		err = ogm_plot_histogram(p, &ax, edges, counts, nb,
+		                         (double[4]){0.5, 0.55, 0.7, 1}, mk, 2);
+		if (err)
+			afail(c, err, "%s: cannot draw", p);
+	}
+	json_object_set_new(c->root, "fig3", j3);
+out:
+	free(paths);
+	free(rgb);
+	free(work);
+	free(sv[0]);
+	free(sv[1]);
+	free(edges);
+	free(counts);
+	return err;
+}
+
+int ogm_analyze_run(const struct ogm_analyze_opts *o, const char *out,
+                    char *msg, size_t len)
+{
+	char dummy[8], p[PATH_MAX];
+	struct actx c = {.o = o,
+	                 .msg = msg ? msg : dummy,
+	                 .len = msg ? len : sizeof(dummy)};
+	struct ogm_outdir od;
+	struct ogm_exr *h = NULL;
+	int err;
+
+	c.msg[0] = 0;
+	if (!o->input || !o->separated)
+		return afail(&c, OGM_ERR_INVAL, "need IN and SEPARATED");
+	if (o->bins < 2 || o->bins > 1000)
+		return afail(&c, OGM_ERR_INVAL, "bad bin count %d", o->bins);
+	if ((err = ogm_outdir_check(&od, out, o->overwrite, c.msg, c.len)))
+		return err;
+	if ((err = ogm_dataset_open(o->input, o->pass, &c.ds))) {
+		afail(&c, err, "%s", ogm_dataset_errmsg());
+		goto out;
+	}
+	if ((err = read_params(&c)))
+		goto out;
+	ogm_path_join(p, sizeof(p), o->separated, "body_diffuse.exr", NULL);
+	if ((err = ogm_exr_read_header(p, &h))) {
+		afail(&c, err, "%s", ogm_exr_errmsg());
+		goto out;
+	}
+	c.w = ogm_exr_width(h);
+	c.h = ogm_exr_height(h);
+	ogm_exr_free(h);
+	c.t2 = o->region;
+	if (!c.t2.w)
+		c.t2 = (struct ogm_analyze_region){0, 0, c.w, c.h};
+	c.fr = o->fig_region;
+	if (!c.fr.w) {
+		int s = c.w < 15 || c.h < 15 ? (c.w < c.h ? c.w : c.h) : 15;
+		c.fr = (struct ogm_analyze_region){(c.w - s) / 2, (c.h - s) / 2,
+		                                   s, s};
+	}
+	c.px = o->pixel_x >= 0 ? o->pixel_x : c.fr.x + c.fr.w / 2;
+	c.py = o->pixel_y >= 0 ? o->pixel_y : c.fr.y + c.fr.h / 2;
+	if (!region_ok(&c.t2, c.w, c.h) || !region_ok(&c.fr, c.w, c.h) ||
+	    c.px >= c.w || c.py >= c.h) {
+		err = afail(
+		        &c, OGM_ERR_RANGE,
+		        "a region or the pixel lies outside the %dx%d image",
+		        c.w, c.h);
+		goto out;
+	}
+	c.root = json_pack("{s:s, s:{s:s, s:s, s:s}, s:s, s:s}", "generator",
+	                   "ogm analyze", "software", "name", "ogm", "version",
+	                   OGM_VERSION, "build", OGM_VERSION_BUILD, "input",
+	                   o->input, "separated", o->separated);
+	if (!c.root) {
+		err = afail(&c, OGM_ERR_NOMEM, "out of memory");
+		goto out;
+	}
+	if ((err = ogm_outdir_create(&od, NULL, c.msg, c.len)) ||
+	    (err = table2(&c, od.tmp)) || (err = fig67(&c, od.tmp)) ||
+	    (err = fig3(&c, od.tmp)))
+		goto out;
+	ogm_path_join(p, sizeof(p), od.tmp, "analysis.json", NULL);
+	if ((err = ogm_manifest_json_write(c.root, p))) {
+		afail(&c, err, "%s", ogm_manifest_errmsg());
+		goto out;
+	}
+	err = ogm_outdir_commit(&od, c.msg, c.len);
+out:
+	ogm_outdir_abort(&od);
+	json_decref(c.root);
+	ogm_dataset_free(c.ds);
+	ogm_plot_cleanup();
+	return err;
+}
+
+static int parse_region(const char *s, struct ogm_analyze_region *r)
+{
+	char tail;
+	return sscanf(s, "%d,%d,%d,%d%c", &r->x, &r->y, &r->w, &r->h, &tail) ==
+	                               4 &&
+	                       r->w > 0 && r->h > 0
+	               ? 0
+	               : -1;
+}
+
+static void usage(FILE *f)
+{
+	fprintf(f,
+	        "Usage: ogm analyze [OPTIONS] IN SEPARATED OUT\n"
+	        "The paper's Table 2 and Fig. 3, 6, 7 as CSV/JSON and PNG, "
+	        "from the input IN\n"
+	        "(import dir or capture dataset) and its separation "
+	        "SEPARATED.\n\n"
+	        "  --theta T --phi P     Table 2 direction (default 15, "
+	        "180)\n"
+	        "  --region X,Y,W,H      Table 2 region (default: the whole "
+	        "image)\n"
+	        "  --fig-phi P           Fig. 6/7 light azimuth (default "
+	        "180)\n"
+	        "  --fig-region X,Y,W,H  Fig. 6/7 region (default 15x15 at "
+	        "the centre)\n"
+	        "  --pixel X,Y           Fig. 3 pixel (default: the region's "
+	        "centre)\n"
+	        "  --bins N              Fig. 3 histogram bins (default 40)\n"
+	        "  --truth DIR           add the ground truth (ogm-sim "
+	        "truth)\n"
+	        "  --pass NAME           capture dataset pass (default "
+	        "sample)\n"
+	        "  --threads N, --force\n");
+}
+
+int cmd_analyze(int argc, char **argv)
+{
+	static const struct option opts[] = {
+	        {"theta", required_argument, NULL, 'T'},
+	        {"phi", required_argument, NULL, 'P'},
+	        {"region", required_argument, NULL, 'r'},
+	        {"fig-phi", required_argument, NULL, 'F'},
+	        {"fig-region", required_argument, NULL, 'R'},
+	        {"pixel", required_argument, NULL, 'x'},
+	        {"bins", required_argument, NULL, 'b'},
+	        {"truth", required_argument, NULL, 't'},
+	        {"pass", required_argument, NULL, 'p'},
+	        {"threads", required_argument, NULL, 'j'},
+	        {"force", no_argument, NULL, 'f'},
+	        {"help", no_argument, NULL, 'h'},
+	        {NULL, 0, NULL, 0},
+	};
+	struct ogm_analyze_opts o;
+	char msg[1024], *end, tail;
+	int ch, err;
+	double *dst;
+
+	ogm_analyze_opts_default(&o);
+	optind = 0; /* glibc: full reinit, commands may run in-process (demo) */
+	while ((ch = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
+		switch (ch) {
+		case 'T':
+		case 'P':
+		case 'F':
+			dst = ch == 'T'   ? &o.theta_deg
+			      : ch == 'P' ? &o.phi_deg
+			                  : &o.fig_phi_deg;
+			errno = 0;
+			*dst = strtod(optarg, &end);
+			if (!*optarg || *end || errno) {
+				fprintf(stderr, "ogm analyze: bad angle '%s'\n",
+				        optarg);
+				return 2;
+			}
+			break;
+		case 'r':
+		case 'R':
+			if (parse_region(optarg, ch == 'r' ? &o.region
+			                                   : &o.fig_region)) {
+				fprintf(stderr,
+				        "ogm analyze: bad region '%s' "
+				        "(X,Y,W,H)\n",
+				        optarg);
+				return 2;
+			}
+			break;
+		case 'x':
+			if (sscanf(optarg, "%d,%d%c", &o.pixel_x, &o.pixel_y,
+			           &tail) != 2 ||
+			    o.pixel_x < 0 || o.pixel_y < 0) {
+				fprintf(stderr, "ogm analyze: bad pixel '%s'\n",
+				        optarg);
+				return 2;
+			}
+			break;
+		case 'b':
+			o.bins = atoi(optarg);
+			break;
+		case 't':
+			o.truth = optarg;
+			break;
+		case 'p':
+			o.pass = optarg;
+			break;
+		case 'j':
+			o.threads = atoi(optarg);
+			break;
+		case 'f':
+			o.overwrite = 1;
+			break;
+		case 'h':
+			usage(stdout);
+			return 0;
+		default:
+			usage(stderr);
+			return 2;
+		}
+	}
+	if (argc - optind != 3) {
+		usage(stderr);
+		return 2;
+	}
+	o.input = argv[optind];
+	o.separated = argv[optind + 1];
+	err = ogm_analyze_run(&o, argv[optind + 2], msg, sizeof(msg));
+	return ogm_errmsg_status("analyze", err, msg);
+}

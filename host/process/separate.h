@@ -1,0 +1,97 @@
+/* separate.h - `ogm separate IN OUT`: the four-component separation
+ *
+ * Implements ../shared/docs/method.md step 3-4 exactly by default (min-RGB
+ * colour split; per pixel and colour part, mean + population standard
+ * deviation of the channel sum over all directions as the threshold;
+ * diffuse = mean over the directions below it; specular = max(0, v -
+ * diffuse) above it), and the options of docs/separation.md (dichromatic
+ * colour split, mean + k sd, median + k MAD). The math of every option
+ * is in docs/separation.md; this header is the API.
+ *
+ * Memory: the default (mean-sd) runs as streaming passes over the inputs
+ * with per-pixel accumulators: O(W x H) memory, independent of the number
+ * of directions N. median-mad needs every value of a pixel at once; it
+ * processes bands of rows sized to a memory budget (O(budget)).
+ *
+ * Nothing is written before every input has been validated (CSV, headers
+ * and sizes of all files, then NaN/Inf in the first pass). Output goes to
+ * a temporary directory next to OUT that is renamed to OUT at the end, so
+ * OUT is either complete or absent. OUT must not exist or be empty.
+ */
+#ifndef OGM_SEPARATE_H
+#define OGM_SEPARATE_H
+
+#include <stddef.h>
+
+#include "common/exr.h" // enum ogm_exr_compression
+
+enum ogm_separate_split {
+	OGM_SEPARATE_MINRGB,      /* paper: light part = min(R, G, B) */
+	OGM_SEPARATE_DICHROMATIC, /* per-pixel body colour + 2-colour LSQ */
+};
+
+enum ogm_separate_threshold {
+	OGM_SEPARATE_MEAN_SD,    /* mean + k * population sd (paper: k=1) */
+	OGM_SEPARATE_MEDIAN_MAD, /* median + k * 1.4826 * MAD */
+};
+
+struct ogm_separate_opts {
+	enum ogm_separate_split split;
+	enum ogm_separate_threshold threshold;
+	double k;          /* threshold multiplier (default 1; see above) */
+	double grey_tol;   /* dichromatic: a body colour with sin^2 of its
+	                       angle to grey below this is grey (1e-4) */
+	double chroma_k;   /* dichromatic: the body colour is the mean of
+	                      the samples with s < center + chroma_k spread
+	                      (default 0: below the mean / median) */
+	const char *pass;  /* capture dataset pass (NULL: "sample") */
+	int threads;       /* decoder/writer threads (0: one per CPU) */
+	size_t mem_budget; /* median-mad: bytes for a band (0: 512 MiB) */
+	int overwrite;     /* allow a non-empty OUT (replaced at the end) */
+	enum ogm_exr_compression compression; /* of the outputs (RLE) */
+};
+
+/* Per-pixel result of the separation: what a pixel's N samples give. */
+struct ogm_separate_pixel {
+	double chroma[3];    /* dichromatic body colour, unit sum (0: grey) */
+	double center[2];    /* light, body: mean (mean-sd) or median */
+	double spread[2];    /* population sd, or 1.4826 MAD */
+	double thr[2];       /* classification threshold per part */
+	double diffuse_l;    /* light diffuse (grey, per channel) */
+	double diffuse_b[3]; /* body diffuse RGB */
+	int ndiffuse[2];     /* |D| per part (N when D was empty) */
+	int empty[2];        /* D was empty (so D = all) */
+};
+
+/* Fills o with the paper's method (min-RGB, mean-sd, k = 1). */
+void ogm_separate_opts_default(struct ogm_separate_opts *o);
+
+/* Runs the separation. OGM_OK or an enum ogm_err; msg (may be NULL) gets
+ * a one-line reason naming the file (and CSV line) at fault. */
+int ogm_separate_run(const char *in, const char *out,
+                     const struct ogm_separate_opts *o, char *msg, size_t len);
+
+/* Colour split of one sample v (RGB) with body colour c (unit sum, or all
+ * zero = grey; ignored by min-RGB): grey part *g (per channel) and body
+ * part b[3]. */
+void ogm_separate_split(const struct ogm_separate_opts *o, const double c[3],
+                        const double v[3], double *g, double b[3]);
+/* The whole per-pixel algorithm on all N samples of one pixel (rgb: N x 3
+ * interleaved); work: 3N doubles of scratch. Used by the median-mad band
+ * pass, `ogm analyze` (Fig. 3) and as the definition the streaming passes
+ * reproduce. */
+void ogm_separate_pixel(const struct ogm_separate_opts *o, const float *rgb,
+                        int n, double *work, struct ogm_separate_pixel *r);
+/* Specular parts of sample v given the pixel's result: light *ls, body
+ * bs[3] (0 for a sample classified diffuse). */
+void ogm_separate_specular(const struct ogm_separate_opts *o,
+                           const struct ogm_separate_pixel *r,
+                           const double v[3], double *ls, double bs[3]);
+
+/* Option names as used on the command line and in summary.json. */
+const char *ogm_separate_split_name(enum ogm_separate_split s);
+const char *ogm_separate_threshold_name(enum ogm_separate_threshold t);
+
+int cmd_separate(int argc, char **argv);
+
+#endif /* OGM_SEPARATE_H */

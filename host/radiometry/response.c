@@ -1,0 +1,358 @@
+/* response.c - Debevec & Malik response recovery and merge (response.h)
+ *
+ * The least-squares system per channel has 256 + N unknowns (g(0..255) and
+ * ln E of the N sample pixels) and N*P + 255 rows. It is solved through
+ * its normal equations with a hand-written Cholesky factorisation: the
+ * matrix is small (about 400 x 400, a few ms), dense, symmetric positive
+ * definite once g(128) = 0 fixes the gauge and every sample pixel has at
+ * least one well-exposed code, and well scaled (ln units, weights <= 128
+ * lambda), so double precision loses nothing that matters here (the test
+ * recovers a known curve to better than 1%). That keeps OpenCV out of
+ * `ogm`'s own code path; cv_merge.cpp uses OpenCV only as the comparison.
+ */
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "radiometry/hdr.h" // HDR_MASK_*
+#include "util/log.h"
+#include "ogm_err.h"
+#include "radiometry/response.h"
+
+#define ZMID 128
+
+/* Debevec's hat: trust mid-range codes, not the clipped ends. */
+static double hat(unsigned z)
+{
+	return z <= 127 ? (double)z : (double)(255 - z);
+}
+
+void response_params_default(struct response_params *p)
+{
+	p->lambda = 50;
+	p->samples = 150;
+}
+
+/* Cholesky A = L L^T in place (lower triangle), then solve A x = b into
+ * b. Returns 0, or -1 if A is not positive definite. */
+static int cholesky_solve(double *a, double *b, size_t m)
+{
+	for (size_t j = 0; j < m; j++) {
+		double d = a[j * m + j];
+		for (size_t k = 0; k < j; k++)
+			d -= a[j * m + k] * a[j * m + k];
+		if (!(d > 0))
+			return -1;
+		d = sqrt(d);
+		a[j * m + j] = d;
+		for (size_t i = j + 1; i < m; i++) {
+			double s = a[i * m + j];
+			for (size_t k = 0; k < j; k++)
+				s -= a[i * m + k] * a[j * m + k];
+			a[i * m + j] = s / d;
+		}
+	}
+	for (size_t i = 0; i < m; i++) { /* L y = b */
+		double s = b[i];
+		for (size_t k = 0; k < i; k++)
+			s -= a[i * m + k] * b[k];
+		b[i] = s / a[i * m + i];
+	}
+	for (size_t i = m; i-- > 0;) { /* L^T x = y */
+		double s = b[i];
+		for (size_t k = i + 1; k < m; k++)
+			s -= a[k * m + i] * b[k];
+		b[i] = s / a[i * m + i];
+	}
+	return 0;
+}
+
+/* Pick up to `want` pixels whose codes in the middle frame spread evenly
+ * over 0..255 and that are well exposed in at least one frame. */
+static size_t pick_samples(const struct response_frame *frames, size_t n,
+                           size_t mid, size_t npix, uint32_t channels,
+                           uint32_t ch, size_t want, size_t *pick)
+{
+	size_t got = 0;
+	size_t *bin = malloc(want * sizeof(size_t));
+
+	if (!bin)
+		return 0;
+	for (size_t b = 0; b < want; b++)
+		bin[b] = SIZE_MAX;
+	for (size_t px = 0; px < npix; px++) {
+		unsigned z = frames[mid].data[px * channels + ch];
+		size_t b = (size_t)z * want / 256;
+		double w = 0;
+		if (bin[b] != SIZE_MAX)
+			continue;
+		for (size_t i = 0; i < n; i++)
+			w += hat(frames[i].data[px * channels + ch]);
+		if (w > 0)
+			bin[b] = px;
+	}
+	for (size_t b = 0; b < want; b++)
+		if (bin[b] != SIZE_MAX)
+			pick[got++] = bin[b];
+	free(bin);
+	return got;
+}
+
+static int recover_channel(const struct response_params *p,
+                           const struct response_frame *frames, size_t n,
+                           size_t npix, uint32_t channels, uint32_t ch,
+                           size_t mid, double *g)
+{
+	size_t want = p->samples, m, ns, rows = 0;
+	size_t *pick = malloc(want * sizeof(size_t));
+	double *a = NULL, *b = NULL;
+	int err = OGM_OK;
+
+	if (!pick)
+		return OGM_ERR_NOMEM;
+	ns = pick_samples(frames, n, mid, npix, channels, ch, want, pick);
+	m = RESPONSE_LEVELS + ns;
+	a = calloc(m * m, sizeof(double));
+	b = calloc(m, sizeof(double));
+	if (!a || !b) {
+		err = OGM_ERR_NOMEM;
+		goto out;
+	}
+	/* data: w(z) (g(z) - ln E_j) = w(z) ln t_i */
+	for (size_t j = 0; j < ns; j++) {
+		size_t e = RESPONSE_LEVELS + j;
+		for (size_t i = 0; i < n; i++) {
+			unsigned z = frames[i].data[pick[j] * channels + ch];
+			double w = hat(z), w2 = w * w;
+			double lt = log(frames[i].exposure_s);
+			if (w == 0)
+				continue;
+			a[z * m + z] += w2;
+			a[z * m + e] -= w2;
+			a[e * m + z] -= w2;
+			a[e * m + e] += w2;
+			b[z] += w2 * lt;
+			b[e] -= w2 * lt;
+			rows++;
+		}
+	}
+	if (rows + 255 <= RESPONSE_LEVELS + ns || ns < 2) {
+		log_error(
+		        "response: channel %u: %zu usable observations of %zu "
+		        "pixels do not constrain the curve (more frames, or "
+		        "a scene with more contrast)",
+		        ch, rows, ns);
+		err = OGM_ERR_RANGE;
+		goto out;
+	}
+	/* gauge: g(128) = 0 */
+	a[ZMID * m + ZMID] += 1.0;
+	/* smoothness: lambda w(z) (g(z-1) - 2 g(z) + g(z+1)) = 0 */
+	for (unsigned z = 1; z < RESPONSE_LEVELS - 1; z++) {
+		double c[3], l = p->lambda * hat(z);
+		c[0] = l;
+		c[1] = -2 * l;
+		c[2] = l;
+		for (int u = 0; u < 3; u++)
+			for (int v = 0; v < 3; v++)
+				a[(z - 1 + u) * m + (z - 1 + v)] += c[u] * c[v];
+	}
+	if (cholesky_solve(a, b, m)) {
+		log_error("response: channel %u: singular system", ch);
+		err = OGM_ERR_RANGE;
+		goto out;
+	}
+	memcpy(g, b, RESPONSE_LEVELS * sizeof(double));
+out:
+	free(pick);
+	free(a);
+	free(b);
+	return err;
+}
+
+static int check_frames(const struct response_frame *frames, size_t n,
+                        uint32_t width, uint32_t height, uint32_t channels)
+{
+	size_t count = (size_t)width * height * channels;
+
+	if (!frames || !n || !width || !height ||
+	    (channels != 1 && channels != 3))
+		return OGM_ERR_INVAL;
+	for (size_t i = 0; i < n; i++) {
+		if (!frames[i].data || !(frames[i].exposure_s > 0) ||
+		    !isfinite(frames[i].exposure_s))
+			return OGM_ERR_INVAL;
+		for (size_t k = 0; k < count; k++)
+			if (frames[i].data[k] > 255) {
+				log_error("response: frame %zu has code %u: "
+				          "not 8-bit data",
+				          i, frames[i].data[k]);
+				return OGM_ERR_INVAL;
+			}
+	}
+	return OGM_OK;
+}
+
+int response_recover(const struct response_params *p,
+                     const struct response_frame *frames, size_t n,
+                     uint32_t width, uint32_t height, uint32_t channels,
+                     struct response *out)
+{
+	size_t mid = 0, order_mid;
+	double *ts;
+	int err;
+
+	if (!p || !out || n < 2 || !(p->lambda >= 0) || p->samples < 2)
+		return OGM_ERR_INVAL;
+	err = check_frames(frames, n, width, height, channels);
+	if (err)
+		return err;
+	/* the middle exposure spreads the scene over the codes best */
+	ts = malloc(n * sizeof(double));
+	if (!ts)
+		return OGM_ERR_NOMEM;
+	for (size_t i = 0; i < n; i++)
+		ts[i] = frames[i].exposure_s;
+	order_mid = n / 2;
+	for (size_t i = 0; i < n; i++) {
+		size_t below = 0;
+		for (size_t j = 0; j < n; j++)
+			below += ts[j] < ts[i];
+		if (below == order_mid)
+			mid = i;
+	}
+	free(ts);
+	memset(out, 0, sizeof(*out));
+	out->channels = channels;
+	for (uint32_t c = 0; c < channels; c++) {
+		err = recover_channel(p, frames, n, (size_t)width * height,
+		                      channels, c, mid, out->g[c]);
+		if (err)
+			return err;
+	}
+	return OGM_OK;
+}
+
+int response_merge(const struct response *r,
+                   const struct response_frame *frames, size_t n,
+                   uint32_t width, uint32_t height, uint32_t channels,
+                   float *radiance, uint8_t *mask)
+{
+	size_t npix = (size_t)width * height, shortest = 0, longest = 0;
+	double lt[HDR_MAX_FRAMES];
+	int err;
+
+	if (!r || !radiance || r->channels != channels || n > HDR_MAX_FRAMES)
+		return OGM_ERR_INVAL;
+	err = check_frames(frames, n, width, height, channels);
+	if (err)
+		return err;
+	for (size_t i = 0; i < n; i++) {
+		lt[i] = log(frames[i].exposure_s);
+		if (frames[i].exposure_s < frames[shortest].exposure_s)
+			shortest = i;
+		if (frames[i].exposure_s > frames[longest].exposure_s)
+			longest = i;
+	}
+	for (size_t px = 0; px < npix; px++) {
+		uint8_t m = 0;
+		for (uint32_t c = 0; c < channels; c++) {
+			size_t k = px * channels + c;
+			double sw = 0, s = 0;
+			int sat = 0;
+			for (size_t i = 0; i < n; i++) {
+				unsigned z = frames[i].data[k];
+				double w = hat(z);
+				sat |= z == 255;
+				sw += w;
+				s += w * (r->g[c][z] - lt[i]);
+			}
+			if (sw > 0) {
+				radiance[k] = (float)exp(s / sw);
+			} else if (sat) {
+				unsigned z = frames[shortest].data[k];
+				radiance[k] =
+				        (float)exp(r->g[c][z] - lt[shortest]);
+				m |= HDR_MASK_SATURATED;
+			} else {
+				unsigned z = frames[longest].data[k];
+				radiance[k] =
+				        (float)exp(r->g[c][z] - lt[longest]);
+				m |= HDR_MASK_LOW_SNR;
+			}
+		}
+		if (mask)
+			mask[px] = m;
+	}
+	return OGM_OK;
+}
+
+int response_save(const struct response *r, const char *path)
+{
+	char tmp[4096];
+	FILE *f;
+	int ok;
+
+	if (!r || !path || (r->channels != 1 && r->channels != 3))
+		return OGM_ERR_INVAL;
+	/* temporary name + rename: never a half-written curve */
+	if (snprintf(tmp, sizeof(tmp), "%s.tmp", path) >= (int)sizeof(tmp))
+		return OGM_ERR_INVAL;
+	f = fopen(tmp, "w");
+	if (!f) {
+		log_error("response: %s: %s", tmp, strerror(errno));
+		return OGM_ERR_IO;
+	}
+	fprintf(f, "ogm-response 1\nchannels %u\n", r->channels);
+	for (unsigned z = 0; z < RESPONSE_LEVELS; z++)
+		for (unsigned c = 0; c < r->channels; c++)
+			fprintf(f, "%.17g%c", r->g[c][z],
+			        c + 1 == r->channels ? '\n' : ' ');
+	ok = !ferror(f);
+	ok &= fflush(f) == 0;
+	ok &= fclose(f) == 0;
+	if (!ok || rename(tmp, path) != 0) {
+		log_error("response: writing %s: %s", path, strerror(errno));
+		remove(tmp);
+		return OGM_ERR_IO;
+	}
+	return OGM_OK;
+}
+
+int response_load(const char *path, struct response *r)
+{
+	FILE *f;
+	unsigned version = 0, channels = 0;
+	int err = OGM_OK;
+
+	if (!path || !r)
+		return OGM_ERR_INVAL;
+	f = fopen(path, "r");
+	if (!f) {
+		log_error("response: %s: %s", path, strerror(errno));
+		return errno == ENOENT ? OGM_ERR_NOT_FOUND : OGM_ERR_IO;
+	}
+	memset(r, 0, sizeof(*r));
+	if (fscanf(f, "ogm-response %u channels %u", &version, &channels) !=
+	            2 ||
+	    version != 1 || (channels != 1 && channels != 3)) {
+		log_error("response: %s: not an ogm response file", path);
+		err = OGM_ERR_FORMAT;
+		goto out;
+	}
+	r->channels = channels;
+	for (unsigned z = 0; z < RESPONSE_LEVELS && !err; z++)
+		for (unsigned c = 0; c < channels; c++)
+			if (fscanf(f, "%lf", &r->g[c][z]) != 1 ||
+			    !isfinite(r->g[c][z])) {
+				log_error("response: %s: bad value at code %u",
+				          path, z);
+				err = OGM_ERR_FORMAT;
+				break;
+			}
+out:
+	fclose(f);
+	return err;
+}
