@@ -1,4 +1,4 @@
-# bench/: the benchmark tools bench/run drives (issue 7; docs/performance.md).
+# bench/: the benchmark tools bench/run drives (docs/performance.md).
 # Added from tests/bench/CMakeLists.txt, so every build that has the tests
 # has the tools and the bench.smoke test can run them.
 add_executable(bench_gen gen.c)

@@ -3,9 +3,9 @@
  *   bench_sepref IN OUT            separate IN (import format) into OUT
  *   bench_sepref --compare A B     compare two separate-OUT directories
  *
- * The comparison implementation of issue 7: every input is loaded into
+ * The comparison implementation of the benchmark: every input is loaded into
  * one N x 3 x W x H float array, then a plain loop per pixel applies
- * ../shared/docs/method.md steps 3-4 literally (min-RGB split; two-pass
+ * docs/method.md steps 3-4 literally (min-RGB split; two-pass
  * mean and population sd of the channel sum; D = {s < mu + sd}, all if
  * empty; diffuse = mean over D; specular = max(0, v - diffuse) outside
  * D), single-threaded, and the same OUT layout is written with the

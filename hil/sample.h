@@ -1,7 +1,7 @@
 /* sample.h - procedural samples with known four-component truth
  *
  * Every sample is defined by the four components of the generalized
- * dichromatic model (docs: ../shared/docs/method.md, docs/hil.md "Samples"):
+ * dichromatic model (docs/method.md, docs/hil.md "Samples"):
  * light-colour diffuse and specular (grey, one value per pixel) and
  * body-colour diffuse and specular (RGB). All values are reflectance
  * factors: the ratio of the sample's radiance to that of a perfect

@@ -1,7 +1,7 @@
 /* truth.h - `ogm-sim truth`: exact component images for a set of directions
  *
  * Writes, for one sample, the ground-truth components in the layout
- * `ogm separate` writes (issue 6, docs/formats.md):
+ * `ogm separate` writes (docs/formats.md):
  *
  *   OUT/body_diffuse.exr         RGB  body-colour diffuse (direction-free)
  *   OUT/light_diffuse.exr        Y    light-colour diffuse (direction-free)

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Prints the STM32F4 firmware's size (text/data/bss) and fails when flash use
-# exceeds 64 KiB or static RAM exceeds 24 KiB (issue 3's budget).
+# exceeds 64 KiB or static RAM exceeds 24 KiB (the controller's budget, docs/firmware.md).
 set -euo pipefail
 elf=${1:-build-stm32f4}/firmware/ogm-fw-stm32f4.elf
 [ -f "$elf" ] || { echo "firmware-size: $elf not built"; exit 1; }

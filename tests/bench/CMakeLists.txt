@@ -1,5 +1,5 @@
 # Benchmark tools (bench/) and the smoke test that runs bench/run --quick
-# on this build's tools, so the benchmark cannot rot (issue 7).
+# on this build's tools, so the benchmark cannot rot.
 add_subdirectory(${CMAKE_SOURCE_DIR}/bench ${CMAKE_BINARY_DIR}/bench-tools)
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 add_test(NAME bench.smoke

@@ -1,6 +1,6 @@
 # HIL tests: plant, harness, camera model, samples, truth.
 
-# Camera model, samples, sensor, truth (D2).
+# Camera model, samples, sensor, truth.
 foreach(t camera sample sensor)
   add_executable(test_hil_${t} test_${t}.c)
   target_link_libraries(test_hil_${t} PRIVATE ogm_simcam_core)
@@ -18,7 +18,7 @@ foreach(c names white components seed energy table2 paper_method)
   add_test(NAME hil.sample_${c} COMMAND test_hil_sample ${c})
 endforeach()
 
-# Harness (D1): plant, fault script, trace, the rig with the real firmware,
+# Harness: plant, fault script, trace, the rig with the real firmware,
 # faults, the endpoint server, scenarios. Each test is seconds, also ASan.
 foreach(t plant faultscript rig endpoint bench)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_${t}.c)
