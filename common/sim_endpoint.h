@@ -63,6 +63,12 @@
 #define SIM_ENDPOINT_TEXT_MAX 255       /* FAULT line, ERROR text chars */
 #define SIM_ENDPOINT_FRAME_DIM_MAX 4096 /* max frame width and height */
 #define SIM_ENDPOINT_FRAME_META 48      /* FRAME bytes before the pixels */
+/* Virtual time never passes this (2^53 us, 285 years). The simulator uses
+ * UINT64_MAX as "never" for events not pending, and adds delays to times;
+ * bounding the time domain far below it keeps both exact (and exact as a
+ * double, which fault scripts use). A WAIT beyond it is refused with
+ * OGM_ERR_RANGE. */
+#define SIM_ENDPOINT_TIME_MAX (UINT64_C(1) << 53)
 #define SIM_ENDPOINT_FRAME_MAX                                                 \
 	(SIM_ENDPOINT_FRAME_META + (size_t)SIM_ENDPOINT_FRAME_DIM_MAX *        \
 	                                   SIM_ENDPOINT_FRAME_DIM_MAX * 3 * 2)
@@ -134,7 +140,8 @@ struct sim_endpoint_error {
 	char text[SIM_ENDPOINT_TEXT_MAX + 1]; /* NUL-terminated */
 };
 
-/* WAIT, 8 bytes: 0 u64 until_us (sim virtual time) */
+/* WAIT, 8 bytes: 0 u64 until_us (sim virtual time, <= SIM_ENDPOINT_TIME_MAX;
+ * beyond it the decoder returns OGM_ERR_RANGE and the sim answers ERROR) */
 /*
  * NOW, 20 bytes:
  *   0  u64 now_us   sim virtual time (monotonic, us since sim start)
@@ -572,7 +579,7 @@ static inline int sim_endpoint_dec_wait(uint64_t *until_us, const uint8_t *p,
 	if (n != 8)
 		return OGM_ERR_FRAME;
 	*until_us = sim_endpoint_get_u64(p);
-	return OGM_OK;
+	return *until_us > SIM_ENDPOINT_TIME_MAX ? OGM_ERR_RANGE : OGM_OK;
 }
 
 static inline int sim_endpoint_dec_now(struct sim_endpoint_now *m,

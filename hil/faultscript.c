@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "faultscript.h"
+#include "common/sim_endpoint.h" // SIM_ENDPOINT_TIME_MAX
 #include "ogm_err.h"
 #include "ogm_msg.h" // ogm_msg_name, ogm_msg_dir
 
@@ -126,8 +127,9 @@ static int parse_time(struct lex *l, const char *t, uint64_t *us)
 		            "min or h",
 		            end, t);
 	double r = v * scale;
-	if (r > 1e18)
-		return fail(l, "time '%s' too large", t);
+	if (r > (double)SIM_ENDPOINT_TIME_MAX)
+		return fail(l, "time '%s' is beyond the simulator's time limit",
+		            t);
 	*us = (uint64_t)llround(r);
 	return OGM_OK;
 }

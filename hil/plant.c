@@ -167,7 +167,9 @@ static void sw_update(struct plant *p, int a, uint64_t t)
 static void sw_advance(struct plant *p, int a, uint64_t t)
 {
 	struct sw *s = &p->ax[a].sw;
-	while (s->next_t <= t) {
+	/* toggles, not next_t == UINT64_MAX, says whether one is pending: t
+	 * itself may be any time */
+	while (s->toggles && s->next_t <= t) {
 		uint64_t now = s->next_t;
 		sw_drive(p, a, !s->level, now);
 		s->toggles--;

@@ -1,5 +1,6 @@
 /* simrig.c - firmware core + plant + camera + faults, in virtual time */
 #include <math.h>
+#include <inttypes.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -814,12 +815,23 @@ void simrig_request(struct simrig *r, uint32_t type, const uint8_t *payload,
 			answer_ok(out, type);
 		return;
 	}
-	case SIM_ENDPOINT_WAIT:
-		if (len != 8)
+	case SIM_ENDPOINT_WAIT: {
+		uint64_t until;
+		int we = sim_endpoint_dec_wait(&until, payload, len);
+		if (we == OGM_ERR_FRAME)
 			break;
-		answer_err(out, type, OGM_ERR_STATE,
-		           "WAIT is answered by the server loop");
+		if (we == OGM_ERR_RANGE) {
+			char t[SIM_ENDPOINT_TEXT_MAX + 1];
+			snprintf(t, sizeof t,
+			         "WAIT until %" PRIu64 " us is beyond the "
+			         "simulator's time limit (%" PRIu64 " us)",
+			         until, SIM_ENDPOINT_TIME_MAX);
+			answer_err(out, type, we, t);
+		} else
+			answer_err(out, type, OGM_ERR_STATE,
+			           "WAIT is answered by the server loop");
 		return;
+	}
 	case SIM_ENDPOINT_PLANT_GET: {
 		struct sim_endpoint_plant p;
 		if (len)

@@ -57,9 +57,12 @@ static void fuzz_endpoint(const uint8_t *p, size_t n)
 		check(!memcmp(buf + 8, p, n));
 	}
 	if ((e = sim_endpoint_dec_wait(&u, p, n)) == OGM_OK) {
+		check(u <= SIM_ENDPOINT_TIME_MAX);
 		check(sim_endpoint_enc_wait(buf, u) == 8 + n);
 		check(!memcmp(buf + 8, p, n));
 	}
+	check(e == OGM_OK || e == OGM_ERR_FRAME ||
+	      (e == OGM_ERR_RANGE && u > SIM_ENDPOINT_TIME_MAX));
 	if ((e = sim_endpoint_dec_ok(&r, p, n)) == OGM_OK)
 		check(n == 4);
 	if ((e = sim_endpoint_dec_camera_info(&ci, p, n)) == OGM_OK) {

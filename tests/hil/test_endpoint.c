@@ -343,6 +343,28 @@ static void test_clock(void)
 	request(&c, b, sim_endpoint_enc_empty(b, SIM_ENDPOINT_PLANT_GET), &len);
 	CHECK_EQ(sim_endpoint_dec_plant(&p1, c.msg, len), OGM_OK);
 	CHECK_EQ(p1.now_us, 1000000);
+
+	/* WAIT at the limits of its u64: beyond the simulator's time limit
+	 * it is refused (UINT64_MAX, the simulator's "never", once killed
+	 * it with SIGFPE); at the limit itself the rig runs there and lives */
+	const uint64_t limits[] = {UINT64_MAX, UINT64_MAX - 1,
+	                           (uint64_t)1 << 63,
+	                           SIM_ENDPOINT_TIME_MAX + 1};
+	for (size_t i = 0; i < sizeof limits / sizeof *limits; i++) {
+		CHECK_EQ(request(&c, b, sim_endpoint_enc_wait(b, limits[i]),
+		                 &len),
+		         SIM_ENDPOINT_ERROR);
+		CHECK_EQ(sim_endpoint_dec_error(&er, c.msg, len), OGM_OK);
+		CHECK_EQ(er.err, OGM_ERR_RANGE);
+		CHECK_EQ(er.request, SIM_ENDPOINT_WAIT);
+		CHECK(strstr(er.text, "beyond the simulator's time limit"));
+	}
+	fl = wait_until(&c, SIM_ENDPOINT_TIME_MAX, NULL, NULL);
+	CHECK_EQ(c.now, SIM_ENDPOINT_TIME_MAX);
+	CHECK(fl & SIM_ENDPOINT_NOW_TIME);
+	request(&c, b, sim_endpoint_enc_empty(b, SIM_ENDPOINT_PLANT_GET), &len);
+	CHECK_EQ(sim_endpoint_dec_plant(&p1, c.msg, len), OGM_OK);
+	CHECK_EQ(p1.now_us, SIM_ENDPOINT_TIME_MAX);
 	cli_close(&c);
 	stop();
 }
