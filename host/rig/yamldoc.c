@@ -4,6 +4,7 @@
 #include <errno.h>
 #include <math.h>
 #include <stdarg.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -15,6 +16,205 @@ struct yamldoc {
 	char path[1024];
 	yaml_document_t doc;
 };
+
+/* Deeper than this is not a plan or a rig file but an attack or an
+ * accident; refused while streaming, so the check is linear in the file. */
+#define MAX_DEPTH 32
+
+/* The keys of one open mapping, to find duplicates when it closes. */
+struct keys {
+	char **key;
+	size_t *line;
+	size_t n, cap;
+	int want_key; /* the next node of this mapping is a key */
+};
+
+/* Indices into one mapping's keys (ctx), by key, then by position, so the
+ * first of equal keys is the earliest. */
+static int key_cmp(const void *a, const void *b, void *ctx)
+{
+	char *const *key = ctx;
+	size_t i = *(const size_t *)a, j = *(const size_t *)b;
+	int c = strcmp(key[i], key[j]);
+	return c ? c : (i > j) - (i < j);
+}
+
+/* The mapping closed: report the earliest repetition of a key, naming the
+ * line of its first occurrence. O(n log n) in the mapping's size. */
+static int keys_close(const char *path, struct keys *k)
+{
+	int err = OGM_OK;
+	size_t *idx = malloc((k->n ? k->n : 1) * sizeof *idx);
+	size_t dup = SIZE_MAX, first = 0;
+
+	if (!idx) {
+		err = OGM_ERR_NOMEM;
+	} else {
+		for (size_t i = 0; i < k->n; i++)
+			idx[i] = i;
+		qsort_r(idx, k->n, sizeof *idx, key_cmp, k->key);
+		for (size_t i = 1, g = 0; i < k->n; i++) {
+			if (strcmp(k->key[idx[i]], k->key[idx[g]])) {
+				g = i; /* a new group of equal keys */
+				continue;
+			}
+			if (idx[i] < dup) {
+				dup = idx[i];
+				first = idx[g];
+			}
+		}
+		if (dup != SIZE_MAX) {
+			log_error("%s:%zu: duplicate key '%s' (first at line "
+			          "%zu)",
+			          path, k->line[dup], k->key[dup],
+			          k->line[first]);
+			err = OGM_ERR_PARSE;
+		}
+	}
+	free(idx);
+	for (size_t i = 0; i < k->n; i++)
+		free(k->key[i]);
+	free(k->key);
+	free(k->line);
+	memset(k, 0, sizeof *k);
+	return err;
+}
+
+static int keys_add(struct keys *k, const char *s, size_t line)
+{
+	if (k->n == k->cap) {
+		size_t cap = k->cap ? 2 * k->cap : 16;
+		char **nk = realloc(k->key, cap * sizeof *nk);
+		if (!nk)
+			return OGM_ERR_NOMEM;
+		k->key = nk;
+		size_t *nl = realloc(k->line, cap * sizeof *nl);
+		if (!nl)
+			return OGM_ERR_NOMEM;
+		k->line = nl;
+		k->cap = cap;
+	}
+	if (!(k->key[k->n] = strdup(s)))
+		return OGM_ERR_NOMEM;
+	k->line[k->n++] = line;
+	return OGM_OK;
+}
+
+/* A node starts (scalar, mapping or sequence) inside the innermost
+ * container: a mapping alternates key, value. Keys must be plain
+ * scalars. */
+static int node_start(const char *path, struct keys *stack, int depth,
+                      const yaml_event_t *ev)
+{
+	struct keys *k = depth > 0 ? &stack[depth - 1] : NULL;
+	size_t line = ev->start_mark.line + 1;
+
+	if (!k || k->want_key < 0)
+		return OGM_OK; /* a document root or a sequence item */
+	if (!k->want_key) {
+		k->want_key = 1;
+		return OGM_OK;
+	}
+	k->want_key = 0;
+	if (ev->type != YAML_SCALAR_EVENT) {
+		log_error("%s:%zu: a key must be a plain word, not a %s", path,
+		          line,
+		          ev->type == YAML_MAPPING_START_EVENT ? "mapping"
+		                                               : "list");
+		return OGM_ERR_PARSE;
+	}
+	return keys_add(k, (const char *)ev->data.scalar.value, line);
+}
+
+/* What libyaml accepts but a plan or rig file must not contain: a second
+ * document, tags, anchors and aliases, duplicate keys, complex keys and
+ * nesting deeper than MAX_DEPTH. One streaming pass over the events, each
+ * problem logged with its line. */
+static int strict_pass(const char *path, FILE *f)
+{
+	yaml_parser_t parser;
+	yaml_event_t ev;
+	struct keys stack[MAX_DEPTH + 1];
+	int depth = 0, docs = 0, err = OGM_OK, done = 0;
+
+	memset(stack, 0, sizeof stack);
+	yaml_parser_initialize(&parser);
+	yaml_parser_set_input_file(&parser, f);
+	while (!done && err == OGM_OK) {
+		if (!yaml_parser_parse(&parser, &ev))
+			break; /* the loader reports malformed YAML */
+		size_t line = ev.start_mark.line + 1;
+		const yaml_char_t *tag = NULL, *anchor = NULL;
+		switch (ev.type) {
+		case YAML_DOCUMENT_START_EVENT:
+			if (++docs > 1) {
+				log_error("%s:%zu: a second YAML document "
+				          "('---'): the file must hold one",
+				          path, line);
+				err = OGM_ERR_PARSE;
+			}
+			break;
+		case YAML_ALIAS_EVENT:
+			log_error(
+			        "%s:%zu: aliases ('*%s') are not allowed here",
+			        path, line, (const char *)ev.data.alias.anchor);
+			err = OGM_ERR_PARSE;
+			break;
+		case YAML_SCALAR_EVENT:
+			tag = ev.data.scalar.tag;
+			anchor = ev.data.scalar.anchor;
+			err = node_start(path, stack, depth, &ev);
+			break;
+		case YAML_SEQUENCE_START_EVENT:
+		case YAML_MAPPING_START_EVENT:
+			tag = ev.type == YAML_MAPPING_START_EVENT
+			              ? ev.data.mapping_start.tag
+			              : ev.data.sequence_start.tag;
+			anchor = ev.type == YAML_MAPPING_START_EVENT
+			                 ? ev.data.mapping_start.anchor
+			                 : ev.data.sequence_start.anchor;
+			err = node_start(path, stack, depth, &ev);
+			if (err == OGM_OK && depth == MAX_DEPTH) {
+				log_error(
+				        "%s:%zu: nested deeper than %d levels",
+				        path, line, MAX_DEPTH);
+				err = OGM_ERR_PARSE;
+				break;
+			}
+			if (err == OGM_OK)
+				stack[depth++].want_key =
+				        ev.type == YAML_MAPPING_START_EVENT
+				                ? 1
+				                : -1;
+			break;
+		case YAML_SEQUENCE_END_EVENT:
+		case YAML_MAPPING_END_EVENT:
+			err = keys_close(path, &stack[--depth]);
+			break;
+		case YAML_STREAM_END_EVENT:
+			done = 1;
+			break;
+		default:
+			break;
+		}
+		if (err == OGM_OK && tag) {
+			log_error("%s:%zu: tags ('%s') are not allowed here",
+			          path, line, (const char *)tag);
+			err = OGM_ERR_PARSE;
+		}
+		if (err == OGM_OK && anchor) {
+			log_error(
+			        "%s:%zu: anchors ('&%s') are not allowed here",
+			        path, line, (const char *)anchor);
+			err = OGM_ERR_PARSE;
+		}
+		yaml_event_delete(&ev);
+	}
+	while (depth > 0)
+		keys_close(path, &stack[--depth]);
+	yaml_parser_delete(&parser);
+	return err;
+}
 
 int yamldoc_load(const char *path, struct yamldoc **out)
 {
@@ -34,6 +234,11 @@ int yamldoc_load(const char *path, struct yamldoc **out)
 		return OGM_ERR_NOMEM;
 	}
 	snprintf(d->path, sizeof d->path, "%s", path);
+	if ((ok = strict_pass(path, f)) != OGM_OK || fseek(f, 0, SEEK_SET)) {
+		free(d);
+		fclose(f);
+		return ok != OGM_OK ? ok : OGM_ERR_IO;
+	}
 	yaml_parser_initialize(&parser);
 	yaml_parser_set_input_file(&parser, f);
 	ok = yaml_parser_load(&parser, &d->doc);

@@ -4,6 +4,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 #include <unistd.h>
 
 #include "util/log.h"
@@ -219,6 +220,52 @@ static void test_errors(void)
 	             OGM_ERR_PARSE, 2, "unknown key 'stp'", NULL);
 	expect_error("bool.yaml", "adaptive: {enabled: maybe}\n", OGM_ERR_PARSE,
 	             1, "true or false", NULL);
+	/* Strict YAML: what libyaml accepts but a plan must not hold. The
+	 * first three were accepted before (the first key won). */
+	expect_error("dup.yaml", "sample: a\nstage_deg: 3\nsample: b\n",
+	             OGM_ERR_PARSE, 3,
+	             "duplicate key 'sample' (first at line 1)", NULL);
+	expect_error("dup2.yaml",
+	             "camera:\n  uri: sim\n  roi: [8, 8]\n  uri: x\n",
+	             OGM_ERR_PARSE, 4, "duplicate key 'uri' (first at line 2)",
+	             NULL);
+	expect_error("dup3.yaml", "adaptive: {enabled: true, enabled: false}\n",
+	             OGM_ERR_PARSE, 1, "duplicate key 'enabled'", NULL);
+	expect_error("multi.yaml", "sample: a\n---\nsample: b\n", OGM_ERR_PARSE,
+	             2, "second YAML document", NULL);
+	expect_error("multi2.yaml", "---\nsample: a\n...\n---\n", OGM_ERR_PARSE,
+	             4, "second YAML document", NULL);
+	expect_error("tag.yaml", "sample: !!str a\n", OGM_ERR_PARSE, 1,
+	             "tags ('tag:yaml.org,2002:str')", NULL);
+	expect_error("tag2.yaml", "camera: !cam {uri: sim}\n", OGM_ERR_PARSE, 1,
+	             "tags ('!cam')", NULL);
+	expect_error("anchor.yaml", "camera: &c {uri: sim}\nwhite: *c\n",
+	             OGM_ERR_PARSE, 1, "anchors ('&c')", NULL);
+	expect_error("complexkey.yaml", "? [a, b]\n: 1\n", OGM_ERR_PARSE, 1,
+	             "a key must be a plain word, not a list", NULL);
+	expect_error("deep.yaml",
+	             "camera: {a: {b: {c: {d: {e: {f: {g: {h: {i: {j: {k: "
+	             "[[[[[[[[[[[[[[[[[[[[[[[[1]]]]]]]]]]]]]]]]]]]]]]]}}}}}}}}}"
+	             "}}}\n",
+	             OGM_ERR_PARSE, 1, "nested deeper than 32 levels", NULL);
+	{
+		/* A million open brackets: refused at level 33, at once. */
+		size_t n = 1000000;
+		char *deep = malloc(n + 2);
+		CHECK(deep != NULL);
+		memset(deep, '[', n);
+		deep[n] = '\n';
+		deep[n + 1] = 0;
+		struct timespec t0, t1;
+		clock_gettime(CLOCK_MONOTONIC, &t0);
+		expect_error("deep2.yaml", deep, OGM_ERR_PARSE, 1,
+		             "nested deeper than 32 levels", NULL);
+		clock_gettime(CLOCK_MONOTONIC, &t1);
+		double s = (double)(t1.tv_sec - t0.tv_sec) +
+		           (double)(t1.tv_nsec - t0.tv_nsec) * 1e-9;
+		CHECK(s < 2.0);
+		free(deep);
+	}
 	/* Against the rig: unreachable and colliding directions. */
 	rig_defaults(&r);
 	expect_error("reach.yaml", "directions:\n  - [10, 0]\n  - [86, 90]\n",
