@@ -6,7 +6,7 @@
 #   stm32f4/   the MCU port (ogm-fw-stm32f4.elf), built by the firmware-stm32f4 preset
 #   template/  a skeleton port for new chips; compiled natively as a check
 
-set(OGM_FW_CORE_MODULES fw sched stepper motion homing machine bounds safety config
+set(OGM_FW_CORE_MODULES fw sched profile stepper motion homing machine bounds safety config
 			shutter trigger command events)
 set(OGM_FW_CORE_SOURCES "")
 foreach(m ${OGM_FW_CORE_MODULES})

@@ -6,14 +6,14 @@
 #include "board/gpio.h" // gpio_write
 #include "board/irq.h"  // irq_save
 #include "fwconfig.h"   // FW_STEP_PULSE_US
-#include "motion.h"     // motion_step_time
 #include "ogm_msg.h"    // OGM_NAXES
+#include "profile.h"    // profile_step_time
 #include "safety.h"     // safety_register
 #include "sched.h"      // sched_add
 
 struct stepper {
 	struct sched_timer timer; /* first member: container from timer */
-	const struct motion_plan *plan;
+	const struct profile *plan;
 	int32_t pos;      /* steps issued, signed */
 	uint32_t k;       /* steps issued in this move */
 	uint64_t last_us; /* time of this axis's last step */
@@ -32,10 +32,10 @@ static uint64_t last_step_us;
 /* Next step time of s, or 0 when its move is complete. */
 static uint64_t next_step(struct stepper *s)
 {
-	const struct motion_plan *p = s->plan;
+	const struct profile *p = s->plan;
 	if (s->k >= p->count[s->axis])
 		return 0;
-	uint64_t t = p->start_us + motion_step_time(p, s->axis, s->k + 1);
+	uint64_t t = p->start_us + profile_step_time(p, s->axis, s->k + 1);
 	if (s->k && t < s->last_us + s->min_iv)
 		t = s->last_us + s->min_iv;
 	if (t <= s->last_us + FW_STEP_PULSE_US)
@@ -113,7 +113,7 @@ void stepper_set_position(uint8_t axis, int32_t pos)
 	irq_restore(f);
 }
 
-void stepper_start(uint8_t axis, const struct motion_plan *plan, int dir,
+void stepper_start(uint8_t axis, const struct profile *plan, int dir,
                    int stop_on_switch, uint32_t min_iv_us)
 {
 	struct stepper *s = &steppers[axis];

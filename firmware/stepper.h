@@ -1,6 +1,6 @@
 /* stepper.h - step/dir pulse generation, one sched timer per axis
  *
- * The step times come from the active motion_plan; each axis's timer
+ * The step times come from the move's profile (profile.h); each axis's timer
  * raises STEP at the step's time and lowers it FW_STEP_PULSE_US later,
  * then computes the next step. All of it runs in the timer interrupt.
  * Positions count issued steps, so they are exact by construction.
@@ -10,7 +10,7 @@
 
 #include <stdint.h>
 
-struct motion_plan;
+struct profile;
 
 void stepper_init(void);
 /* Commanded position (steps issued), IRQ-safe. */
@@ -21,9 +21,9 @@ void stepper_set_position(uint8_t axis, int32_t pos);
  * stop_on_switch: stop right after the step that finds the home switch
  * closed. min_iv_us: no two steps closer than this (the 1 us timer
  * resolution must never add speed). Call with IRQs disabled. */
-void stepper_start(uint8_t axis, const struct motion_plan *plan, int dir,
+void stepper_start(uint8_t axis, const struct profile *plan, int dir,
                    int stop_on_switch, uint32_t min_iv_us);
-/* The plan's count/timing for axis changed (motion_plan_stop): recompute
+/* The plan's count/timing for axis changed (profile_stop): recompute
  * the pending step. IRQs disabled. */
 void stepper_replan(uint8_t axis);
 /* Bit per axis still issuing steps. */

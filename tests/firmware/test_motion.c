@@ -1,4 +1,4 @@
-/* test_motion.c - the profile math of motion.c, exhaustively per step:
+/* test_motion.c - the profile math of profile.c, exhaustively per step:
  * exact step counts, every axis's last step at the same instant, step times
  * within 2 us of the exact (double precision) trapezoid, no interval shorter
  * than max speed allows, no step earlier than max acceleration allows, a
@@ -8,11 +8,11 @@
 #include <string.h>
 
 #include "check.h"
-#include "motion.h"
 #include "ogm_err.h"
+#include "profile.h"
 
 /* Exact time (us) of step k of axis i for the plan's phase durations. */
-static double exact_time(const struct motion_plan *p, int i, double k)
+static double exact_time(const struct profile *p, int i, double k)
 {
 	double ta = p->ta0, tc = p->tc0, n = p->n[i];
 	double tot = ta + tc;
@@ -45,7 +45,7 @@ static double ideal_duration(const uint32_t n[], const uint32_t v[],
 static unsigned long long seed = 12345;
 static unsigned worst_err_us10; /* worst |t - exact| seen, 0.1 us units */
 
-static void check_plan(const struct motion_plan *p, const uint32_t v[],
+static void check_plan(const struct profile *p, const uint32_t v[],
                        const uint32_t a[], int stopped)
 {
 	for (int i = 0; i < OGM_NAXES; i++) {
@@ -57,7 +57,7 @@ static void check_plan(const struct motion_plan *p, const uint32_t v[],
 		double min_iv = 1e6 / v[i];
 		uint32_t prev = 0;
 		for (uint32_t k = 1; k <= c; k++) {
-			uint32_t t = motion_step_time(p, (uint8_t)i, k);
+			uint32_t t = profile_step_time(p, (uint8_t)i, k);
 			if (k > 1) {
 				CHECK(t > prev);
 				/* rounding to whole us may cost < 1 us, the
@@ -91,10 +91,10 @@ static void check_plan(const struct motion_plan *p, const uint32_t v[],
 		if (!stopped) {
 			CHECK_EQ(c, p->n[i]);
 			/* every axis's last step is the end of the profile */
-			CHECK_EQ(motion_step_time(p, (uint8_t)i, c), p->t3);
+			CHECK_EQ(profile_step_time(p, (uint8_t)i, c), p->t3);
 		} else {
 			CHECK(c <= p->n[i]);
-			CHECK(motion_step_time(p, (uint8_t)i, c) <= p->t3);
+			CHECK(profile_step_time(p, (uint8_t)i, c) <= p->t3);
 		}
 	}
 }
@@ -111,8 +111,8 @@ static void test_random(void)
 			v[i] = (uint32_t)(100 + check_rand(&seed) % 20000);
 			a[i] = (uint32_t)(500 + check_rand(&seed) % 100000);
 		}
-		struct motion_plan p;
-		CHECK_EQ(motion_plan(&p, n, v, a), OGM_OK);
+		struct profile p;
+		CHECK_EQ(profile_plan(&p, n, v, a), OGM_OK);
 		int any = 0;
 		for (int i = 0; i < OGM_NAXES; i++)
 			any |= n[i] != 0;
@@ -138,8 +138,8 @@ static void test_random(void)
 		check_plan(&p, v, a, 0);
 		/* stop somewhere: accel, cruise or decel */
 		uint32_t ts = (uint32_t)(check_rand(&seed) % (p.t3 + 1));
-		struct motion_plan q = p;
-		motion_plan_stop(&q, ts);
+		struct profile q = p;
+		profile_stop(&q, ts);
 		check_plan(&q, v, a, 1);
 		if (ts >= p.t2) {
 			CHECK(!memcmp(&q, &p, sizeof(p)));
@@ -169,38 +169,39 @@ static void test_cases(void)
 	 * cruise -> 2.5 s */
 	uint32_t n[OGM_NAXES] = {8000}, v[OGM_NAXES] = {4000, 1, 1, 1, 1},
 	         a[OGM_NAXES] = {8000, 1, 1, 1, 1};
-	struct motion_plan p;
-	CHECK_EQ(motion_plan(&p, n, v, a), OGM_OK);
+	struct profile p;
+	CHECK_EQ(profile_plan(&p, n, v, a), OGM_OK);
 	CHECK_EQ(p.ta0, 500000);
 	CHECK_EQ(p.tc0, 1500000);
 	CHECK_EQ(p.t3, 2500000);
 	/* cruise steps exactly 250 us apart */
-	CHECK_EQ(motion_step_time(&p, 0, 4001) - motion_step_time(&p, 0, 4000),
+	CHECK_EQ(profile_step_time(&p, 0, 4001) -
+	                 profile_step_time(&p, 0, 4000),
 	         250);
 	/* short move: triangle, 2 x sqrt(1/(8000/100)) s */
 	n[0] = 100;
-	CHECK_EQ(motion_plan(&p, n, v, a), OGM_OK);
+	CHECK_EQ(profile_plan(&p, n, v, a), OGM_OK);
 	CHECK_EQ(p.tc0, 0);
 	CHECK_EQ(p.ta0, 111804); /* ceil(1e6 * sqrt(100/8000)) */
 	/* a single step: at the end of its triangle */
 	n[0] = 1;
-	CHECK_EQ(motion_plan(&p, n, v, a), OGM_OK);
+	CHECK_EQ(profile_plan(&p, n, v, a), OGM_OK);
 	CHECK_EQ(p.count[0], 1);
-	CHECK_EQ(motion_step_time(&p, 0, 1), p.t3);
+	CHECK_EQ(profile_step_time(&p, 0, 1), p.t3);
 	/* limits */
 	n[0] = (1u << 24) + 1;
-	CHECK_EQ(motion_plan(&p, n, v, a), OGM_ERR_RANGE);
+	CHECK_EQ(profile_plan(&p, n, v, a), OGM_ERR_RANGE);
 	n[0] = 10;
 	a[0] = 0;
-	CHECK_EQ(motion_plan(&p, n, v, a), OGM_ERR_INVAL);
+	CHECK_EQ(profile_plan(&p, n, v, a), OGM_ERR_INVAL);
 	/* 16M steps at 1 step/s: far beyond the longest move */
 	n[0] = 1u << 24;
 	v[0] = 1;
 	a[0] = 1;
-	CHECK_EQ(motion_plan(&p, n, v, a), OGM_ERR_RANGE);
+	CHECK_EQ(profile_plan(&p, n, v, a), OGM_ERR_RANGE);
 	/* nothing to move */
 	memset(n, 0, sizeof(n));
-	CHECK_EQ(motion_plan(&p, n, v, a), OGM_OK);
+	CHECK_EQ(profile_plan(&p, n, v, a), OGM_OK);
 	CHECK_EQ(p.t3, 0);
 }
 
