@@ -6,8 +6,8 @@
 #   stm32f4/   the MCU port (ogm-fw-stm32f4.elf), built by the firmware-stm32f4 preset
 #   template/  a skeleton port for new chips; compiled natively as a check
 
-set(OGM_FW_CORE_MODULES fw sched profile stepper motion homing machine bounds safety config
-			shutter trigger command events)
+set(OGM_FW_CORE_MODULES fw shutdown sched profile stepper motion homing machine
+			bounds safety config shutter trigger command events)
 set(OGM_FW_CORE_SOURCES "")
 foreach(m ${OGM_FW_CORE_MODULES})
   list(APPEND OGM_FW_CORE_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/${m}.c)

@@ -16,7 +16,8 @@
 #include "ogm_err.h"         // OGM_ERR_*
 #include "ogm_link.h"        // ogm_link_ctrl
 #include "ogm_msg.h"         // struct ogm_msg
-#include "safety.h"          // safety_shutdown
+#include "safety.h"          // safety_host_alive
+#include "shutdown.h"        // shutdown_enter
 #include "shutter.h"         // shutter_set
 #include "stepper.h"         // stepper_position
 #include "trigger.h"         // trigger_request
@@ -235,7 +236,8 @@ static void do_clear_fault(void)
 			return;
 		}
 		machine_clear();
-		safety_clear();
+		shutdown_clear();
+		safety_rearm();
 		reset_cause = 0;
 	}
 	events_result(OGM_MSG_ID_clear_fault, OGM_OK, NO_AXIS, 0);
@@ -248,7 +250,7 @@ static void do_get_status(void)
 	m.id = OGM_MSG_ID_status;
 	struct ogm_msg_status *s = &m.u.status;
 	s->state = machine_state();
-	s->fault = safety_reason();
+	s->fault = shutdown_reason();
 	s->homed = machine_homed();
 	s->moving = stepper_active_mask();
 	for (uint8_t a = 0; a < OGM_NAXES; a++) {
@@ -346,7 +348,7 @@ static void dispatch(const struct ogm_msg *m)
 		do_stop(&m->u.stop);
 		break;
 	case OGM_MSG_ID_estop:
-		safety_shutdown(OGM_FAULT_ESTOP_CMD, NO_AXIS, "estop command");
+		shutdown_enter(OGM_FAULT_ESTOP_CMD, NO_AXIS, "estop command");
 		events_result(OGM_MSG_ID_estop, OGM_OK, NO_AXIS, 0);
 		break;
 	case OGM_MSG_ID_clear_fault:

@@ -11,8 +11,9 @@
 #include "machine.h"         // machine_init
 #include "motion.h"          // motion_init
 #include "ogm_msg.h"         // OGM_FAULT_WATCHDOG
-#include "safety.h"          // safety_init
+#include "safety.h"          // safety_poll
 #include "sched.h"           // sched_dispatch
+#include "shutdown.h"        // shutdown_init
 #include "shutter.h"         // shutter_init
 #include "stepper.h"         // stepper_init
 #include "trigger.h"         // trigger_init
@@ -22,7 +23,8 @@ void fw_init(void)
 	irqstatus_t f = irq_save();
 	machine_init();
 	config_init();
-	safety_init(); /* before the modules that register handlers */
+	shutdown_init(); /* before the modules that register handlers */
+	safety_init();
 	sched_init();
 	events_init();
 	stepper_init();
@@ -36,7 +38,7 @@ void fw_init(void)
 	machine_set_state(OGM_STATE_HOMING_REQUIRED);
 	if (watchdog_caused_reset()) {
 		command_set_reset_cause(OGM_FAULT_WATCHDOG);
-		safety_shutdown(OGM_FAULT_WATCHDOG, 0xff, "watchdog reset");
+		shutdown_enter(OGM_FAULT_WATCHDOG, 0xff, "watchdog reset");
 	}
 }
 

@@ -10,7 +10,8 @@
 #include "motion.h"     // motion_start
 #include "ogm_err.h"    // OGM_OK
 #include "ogm_msg.h"    // OGM_FAULT_HOME_*
-#include "safety.h"     // safety_shutdown
+#include "safety.h"     // safety_set_switch_ignore
+#include "shutdown.h"   // shutdown_enter
 #include "stepper.h"    // stepper_position
 
 enum stage {
@@ -52,7 +53,7 @@ static void fail(uint8_t reason, const char *text)
 	active = 0;
 	stage = ST_IDLE;
 	safety_set_switch_ignore(0);
-	safety_shutdown(reason, axis, text);
+	shutdown_enter(reason, axis, text);
 }
 
 /* Begin stage st of the current axis. */

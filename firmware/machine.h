@@ -3,7 +3,7 @@
  *   boot -> homing required -> homing -> idle <-> moving
  *                  ^                        |
  *                  +---- clear_fault <-- fault / e-stop (latched; from any
- *                                        state, by safety_shutdown)
+ *                                        state, by shutdown_enter)
  *
  * boot lasts while fw_init() runs; after a watchdog reset it ends in fault.
  * homing required: some enabled axis is not homed (also after any change
@@ -28,7 +28,7 @@ uint8_t machine_unhomed(void);
  * homed (and at least one is enabled), else homing required. Only from
  * homing required, homing or idle. */
 void machine_update_homed(void);
-/* From safety_shutdown (any context): enter fault or e-stop. */
+/* From shutdown_enter (any context): enter fault or e-stop. */
 void machine_latch(uint8_t reason);
 /* clear_fault: leave fault/e-stop for homing required. */
 void machine_clear(void);

@@ -1,38 +1,19 @@
-/* safety.h - shutdown and the conditions that trigger it
+/* safety.h - the watched conditions that shut the machine down
  *
- * Klipper-style: any module that finds the machine unsafe calls
- * safety_shutdown(reason, axis, text). It runs every registered handler
- * once (stepper: stop pulses, drivers off; shutter: close; trigger:
- * release), latches the machine in fault (or e-stop), and queues the
- * `fault` event. It may be called from the timer interrupt. Further calls
- * are ignored until safety_clear(): the first reason is the one reported.
- *
- * Conditions watched here: the e-stop input, a home switch closing outside
- * homing (an "unexpected limit"), and host silence longer than the
- * dead-man time. Others call safety_shutdown directly: sched (timer in the
- * past), homing (switch not found / stuck), shutter (timeout), fw (a
- * watchdog reset at boot).
+ * The e-stop input, a home switch closing outside homing (an "unexpected
+ * limit"), and host silence longer than the dead-man time. Each calls
+ * shutdown_enter() (shutdown.h), which does the rest; the other modules
+ * that detect a fault of their own call it directly.
  */
 #ifndef SAFETY_H
 #define SAFETY_H
 
 #include <stdint.h>
 
-typedef void (*safety_handler_fn)(void);
-
 void safety_init(void);
-/* Register a handler run at shutdown, in registration order (at most
- * FW_SHUTDOWN_HANDLERS; called from module init functions). */
-void safety_register(safety_handler_fn fn);
-/* Shut down: see above. reason is an enum ogm_fault, axis 0xff for none,
- * text at most OGM_FAULT_TEXT_MAX chars. */
-void safety_shutdown(uint8_t reason, uint8_t axis, const char *text);
-/* 1 once shut down, until safety_clear(). */
-int safety_is_shutdown(void);
-/* Latched reason, OGM_FAULT_NONE if none. */
-uint8_t safety_reason(void);
-/* Leave the shutdown latch (clear_fault); the caller checked the e-stop. */
-void safety_clear(void);
+/* After shutdown_clear(): every switch must be seen open again before its
+ * closing counts, and the dead-man countdown restarts. */
+void safety_rearm(void);
 
 /* The link saw a good frame: restart the dead-man countdown. */
 void safety_host_alive(void);

@@ -6,7 +6,7 @@
 #include "board/timer.h" // timer_arm
 #include "fwconfig.h"    // FW_SCHED_MAX_LATE_US
 #include "ogm_msg.h"     // OGM_FAULT_TIMER_PAST
-#include "safety.h"      // safety_shutdown
+#include "shutdown.h"    // shutdown_enter
 
 static struct sched_timer *head;
 static uint8_t cleared; /* sched_clear() ran during the current dispatch */
@@ -60,8 +60,8 @@ void sched_add(struct sched_timer *t)
 	uint64_t now = clock_now_us();
 	if (t->when + FW_SCHED_MAX_LATE_US < now) {
 		irq_restore(f);
-		safety_shutdown(OGM_FAULT_TIMER_PAST, 0xff,
-		                "timer added in the past");
+		shutdown_enter(OGM_FAULT_TIMER_PAST, 0xff,
+		               "timer added in the past");
 		return;
 	}
 	insert(t);
@@ -121,8 +121,8 @@ void sched_dispatch(void)
 		if (now - t->when > FW_SCHED_MAX_LATE_US) {
 			in_dispatch = 0;
 			irq_restore(f);
-			safety_shutdown(OGM_FAULT_TIMER_PAST, 0xff,
-			                "timer ran late");
+			shutdown_enter(OGM_FAULT_TIMER_PAST, 0xff,
+			               "timer ran late");
 			return;
 		}
 		uint64_t was = t->when;
@@ -136,9 +136,8 @@ void sched_dispatch(void)
 				/* a timer that does not advance would spin */
 				in_dispatch = 0;
 				irq_restore(f);
-				safety_shutdown(
-				        OGM_FAULT_TIMER_PAST, 0xff,
-				        "timer rescheduled to the past");
+				shutdown_enter(OGM_FAULT_TIMER_PAST, 0xff,
+				               "timer rescheduled to the past");
 				return;
 			}
 			insert(t);

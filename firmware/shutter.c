@@ -7,8 +7,8 @@
 #include "board/gpio.h"  // gpio_write
 #include "config.h"      // config_safety
 #include "ogm_msg.h"     // OGM_FAULT_SHUTTER
-#include "safety.h"      // safety_shutdown
 #include "sched.h"       // sched_mod
+#include "shutdown.h"    // shutdown_enter
 
 static uint8_t cmd_open;
 static struct sched_timer deadline;
@@ -17,9 +17,9 @@ static uint8_t deadline_event(struct sched_timer *t)
 {
 	(void)t;
 	if (shutter_sensed_open() != cmd_open)
-		safety_shutdown(OGM_FAULT_SHUTTER, 0xff,
-		                cmd_open ? "shutter did not open"
-		                         : "shutter did not close");
+		shutdown_enter(OGM_FAULT_SHUTTER, 0xff,
+		               cmd_open ? "shutter did not open"
+		                        : "shutter did not close");
 	return SCHED_DONE;
 }
 
@@ -35,7 +35,7 @@ void shutter_init(void)
 	memset(&deadline, 0, sizeof(deadline));
 	deadline.func = deadline_event;
 	gpio_write(BOARD_PIN_SHUTTER, 0);
-	safety_register(shutter_shutdown);
+	shutdown_register(shutter_shutdown);
 }
 
 void shutter_set(int open)

@@ -8,8 +8,8 @@
 #include "fwconfig.h"   // FW_STEP_PULSE_US
 #include "ogm_msg.h"    // OGM_NAXES
 #include "profile.h"    // profile_step_time
-#include "safety.h"     // safety_register
 #include "sched.h"      // sched_add
+#include "shutdown.h"   // shutdown_register
 
 struct stepper {
 	struct sched_timer timer; /* first member: container from timer */
@@ -95,7 +95,7 @@ void stepper_init(void)
 	}
 	last_step_us = 0;
 	gpio_write(BOARD_PIN_ENABLE, 0);
-	safety_register(stepper_shutdown);
+	shutdown_register(stepper_shutdown);
 }
 
 int32_t stepper_position(uint8_t axis)

@@ -14,8 +14,8 @@
 #include "motion.h"      // motion_active
 #include "ogm_err.h"     // OGM_ERR_*
 #include "ogm_msg.h"     // struct ogm_msg_trigger
-#include "safety.h"      // safety_register
 #include "sched.h"       // sched_add
+#include "shutdown.h"    // shutdown_register
 #include "shutter.h"     // shutter_sensed_open
 #include "stepper.h"     // stepper_last_step_us
 
@@ -43,8 +43,8 @@ static uint8_t trigger_event(struct sched_timer *t)
 			/* set_shutter is refused while a trigger waits, so the
 			 * blade moved by itself: a broken shutter */
 			phase = TR_IDLE;
-			safety_shutdown(OGM_FAULT_SHUTTER, 0xff,
-			                "shutter moved before trigger");
+			shutdown_enter(OGM_FAULT_SHUTTER, 0xff,
+			               "shutter moved before trigger");
 			return SCHED_DONE;
 		}
 		gpio_write(BOARD_PIN_TRIGGER, 1);
@@ -77,7 +77,7 @@ void trigger_init(void)
 	timer.func = trigger_event;
 	done_pending = 0;
 	gpio_write(BOARD_PIN_TRIGGER, 0);
-	safety_register(trigger_shutdown);
+	shutdown_register(trigger_shutdown);
 }
 
 void trigger_abort(void)
