@@ -25,7 +25,7 @@ void fw_init(void)
 	config_init();
 	shutdown_init(); /* before the modules that register handlers */
 	safety_init();
-	sched_init();
+	sched_init(); /* its handler runs first: see sched_init */
 	events_init();
 	stepper_init();
 	motion_init();

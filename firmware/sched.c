@@ -18,6 +18,11 @@ void sched_init(void)
 	cleared = 0;
 	in_dispatch = 0;
 	timer_disarm();
+	/* Registered first (fw_init runs sched_init before the other
+	 * modules that register): every timer goes, the dead-man's
+	 * included, before the other handlers drive their outputs safe.
+	 * Nothing is left to time. */
+	shutdown_register(sched_clear);
 }
 
 /* Insert sorted; equal times keep insertion order. IRQs disabled. */

@@ -34,8 +34,9 @@ void sched_del(struct sched_timer *t);
 void sched_mod(struct sched_timer *t, uint64_t when);
 /* Timer interrupt body: run every due timer, re-arm the hardware timer. */
 void sched_dispatch(void);
-/* Drop every timer (shutdown). A timer function running right now that
- * asks to be rescheduled is dropped too. */
+/* Drop every timer (the shutdown handler registered by sched_init). A
+ * timer function running right now that asks to be rescheduled is dropped
+ * too. */
 void sched_clear(void);
 /* Time of the earliest queued timer, or UINT64_MAX. */
 uint64_t sched_next(void);

@@ -9,7 +9,6 @@
 #include "fwconfig.h"    // FW_SHUTDOWN_HANDLERS
 #include "machine.h"     // machine_latch
 #include "ogm_msg.h"     // struct ogm_msg
-#include "sched.h"       // sched_clear
 
 static shutdown_handler_fn handlers[FW_SHUTDOWN_HANDLERS];
 static uint8_t nhandlers;
@@ -38,8 +37,6 @@ void shutdown_enter(uint8_t why, uint8_t axis, const char *text)
 	}
 	shut = 1;
 	reason = why;
-	/* Every timer goes, the dead-man's included: nothing left to time. */
-	sched_clear();
 	for (uint8_t i = 0; i < nhandlers; i++)
 		handlers[i]();
 	machine_latch(why);

@@ -2,16 +2,18 @@
  *
  * Klipper-style: any module that finds the machine unsafe calls
  * shutdown_enter(reason, axis, text). It runs every registered handler
- * once after dropping every sched timer (stepper: stop pulses, drivers
- * off; shutter: close; trigger: release), latches the machine in fault
- * (or e-stop), and queues the `fault` event. It may be called from the
- * timer interrupt. Further calls are ignored until shutdown_clear(): the
- * first reason is the one reported.
+ * once (sched: drop every timer; stepper: stop pulses, drivers off;
+ * shutter: close; trigger: release), latches the machine in fault (or
+ * e-stop), and queues the `fault` event. It may be called from the timer
+ * interrupt. Further calls are ignored until shutdown_clear(): the first
+ * reason is the one reported.
  *
  * Callers: safety (e-stop input, unexpected limit, dead-man), sched (timer
  * in the past), homing (switch not found / stuck), shutter (timeout),
  * trigger (shutter moved by itself), command (estop), fw (a watchdog reset
- * at boot).
+ * at boot). shutdown itself calls only machine (the latch) and events:
+ * what the modules above it must do at shutdown is a handler they
+ * register, so no call goes back up to them.
  */
 #ifndef SHUTDOWN_H
 #define SHUTDOWN_H

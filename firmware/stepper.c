@@ -75,7 +75,8 @@ static uint8_t step_event(struct sched_timer *t)
 
 static void stepper_shutdown(void)
 {
-	/* sched_clear() already dropped the timers: drive the pins safe */
+	/* sched_clear(), the first handler, already dropped the timers:
+	 * drive the pins safe */
 	for (uint8_t a = 0; a < OGM_NAXES; a++) {
 		steppers[a].active = 0;
 		steppers[a].high = 0;
