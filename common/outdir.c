@@ -1,5 +1,7 @@
 /* outdir.c - temporary output directory + rename (see outdir.h) */
+#include <dirent.h>
 #include <errno.h>
+#include <signal.h>
 #include <fcntl.h>
 #include <ftw.h>
 #include <stdio.h>
@@ -8,8 +10,9 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include "ogm_err.h"
+#include "common/errmsg.h" // ogm_errmsg_set
 #include "common/outdir.h"
+#include "ogm_err.h"
 
 int ogm_outdir_durable(void)
 {
@@ -35,36 +38,202 @@ static void rm_tree(const char *path)
 	nftw(path, rm_entry, 16, FTW_DEPTH | FTW_PHYS);
 }
 
-int ogm_outdir_check(struct ogm_outdir *d, const char *out, int replace,
+/* The resolved form of path (symlinks and `..` resolved): realpath() of
+ * the path, or of its parent + its last component when it does not exist
+ * yet. 0 when nothing of it can be resolved. */
+static int resolve(const char *path, char *out)
+{
+	char parent[PATH_MAX], rp[PATH_MAX];
+	const char *base;
+
+	if (realpath(path, out))
+		return 1;
+	if (errno != ENOENT ||
+	    snprintf(parent, sizeof parent, "%s", path) >= (int)sizeof parent)
+		return 0;
+	for (size_t n = strlen(parent); n > 1 && parent[n - 1] == '/'; n--)
+		parent[n - 1] = 0; /* "out/" names "out" */
+	char *slash = strrchr(parent, '/');
+	if (!slash) {
+		base = parent;
+		if (!realpath(".", rp))
+			return 0;
+	} else {
+		*slash = 0;
+		base = slash + 1;
+		if (!realpath(slash == parent ? "/" : parent, rp))
+			return 0;
+	}
+	if (!strcmp(base, ".") || !strcmp(base, ".."))
+		return 0; /* resolvable only if it exists, and it did not */
+	return snprintf(out, PATH_MAX, "%s/%s", strcmp(rp, "/") ? rp : "",
+	                base) < PATH_MAX;
+}
+
+/* 1 when b is a or lies inside a (both resolved). */
+static int inside(const char *a, const char *b)
+{
+	size_t n = strlen(a);
+	if (n == 1 && a[0] == '/')
+		return 1;
+	return !strncmp(a, b, n) && (b[n] == 0 || b[n] == '/');
+}
+
+int ogm_outdir_overlaps(const char *a, const char *b)
+{
+	char ra[PATH_MAX], rb[PATH_MAX];
+
+	if (!resolve(a, ra) || !resolve(b, rb))
+		return 0;
+	return inside(ra, rb) || inside(rb, ra);
+}
+
+/* The command and pid in dir's marker: 1 if it names `ogm command`. */
+static int marker_is(const char *dir, const char *command, long *pid)
+{
+	char path[PATH_MAX + 32], line[96], want[64];
+	FILE *f;
+	int ok = 0;
+
+	snprintf(path, sizeof path, "%s/" OGM_OUTDIR_MARKER, dir);
+	snprintf(want, sizeof want, "ogm %s\n", command);
+	*pid = 0;
+	if (!(f = fopen(path, "r")))
+		return 0;
+	if (fgets(line, sizeof line, f) && !strcmp(line, want))
+		ok = 1;
+	if (ok &&
+	    (!fgets(line, sizeof line, f) || sscanf(line, "pid %ld", pid) != 1))
+		*pid = 0;
+	fclose(f);
+	return ok;
+}
+
+static int write_marker(const char *dir, const char *command)
+{
+	char path[PATH_MAX + 32];
+	FILE *f;
+
+	snprintf(path, sizeof path, "%s/" OGM_OUTDIR_MARKER, dir);
+	if (!(f = fopen(path, "wx")))
+		return OGM_ERR_IO;
+	fprintf(f, "ogm %s\npid %ld\n", command, (long)getpid());
+	return fclose(f) ? OGM_ERR_IO : OGM_OK;
+}
+
+static int pid_dead(long pid)
+{
+	return pid > 0 && kill((pid_t)pid, 0) != 0 && errno == ESRCH;
+}
+
+/* A killed run of the same command on OUT may have left OUT.tmp-XXXXXX
+ * (its unfinished output) and OUT.old-PID (the previous OUT, moved aside
+ * for a replace). Remove the first; remove the second if OUT is in place,
+ * else put it back: it is the last complete output. Only directories
+ * carrying this command's marker of a process that is gone are touched. */
+static void clean_leftovers(const struct ogm_outdir *d)
+{
+	char parent[PATH_MAX], path[PATH_MAX * 2];
+	const char *slash = strrchr(d->out, '/'), *base;
+	struct dirent *e;
+	DIR *dir;
+	long pid;
+
+	if (slash && slash[1] == 0)
+		return; /* "x/": no name to derive leftovers from */
+	base = slash ? slash + 1 : d->out;
+	if (!slash)
+		snprintf(parent, sizeof parent, ".");
+	else
+		snprintf(parent, sizeof parent, "%.*s",
+		         slash == d->out ? 1 : (int)(slash - d->out), d->out);
+	if (!(dir = opendir(parent)))
+		return;
+	size_t n = strlen(base);
+	while ((e = readdir(dir))) {
+		const char *rest = e->d_name + n;
+		int tmp = !strncmp(rest, ".tmp-", 5),
+		    old = !strncmp(rest, ".old-", 5);
+		if (strncmp(e->d_name, base, n) || !(tmp || old))
+			continue;
+		snprintf(path, sizeof path, "%s/%s", parent, e->d_name);
+		if (!marker_is(path, d->command, &pid))
+			continue;
+		if (old)
+			pid = strtol(rest + 5, NULL,
+			             10); /* the replacing run */
+		if (!pid_dead(pid))
+			continue;
+		if (old && access(d->out, F_OK) != 0)
+			rename(path, d->out);
+		else
+			rm_tree(path);
+	}
+	closedir(dir);
+}
+
+static int empty_dir(const char *path)
+{
+	DIR *dir = opendir(path);
+	struct dirent *e;
+	int empty = 1;
+
+	if (!dir)
+		return 0;
+	while (empty && (e = readdir(dir)))
+		empty = !strcmp(e->d_name, ".") || !strcmp(e->d_name, "..");
+	closedir(dir);
+	return empty;
+}
+
+int ogm_outdir_check(struct ogm_outdir *d, const char *command, const char *out,
+                     const char *const *inputs, size_t ninputs, int replace,
                      char *msg, size_t len)
 {
 	struct stat st;
+	long pid;
 
 	memset(d, 0, sizeof(*d));
 	if (snprintf(d->out, sizeof(d->out), "%s", out) >=
-	    (int)sizeof(d->out)) {
-		snprintf(msg, len, "%s: path too long", out);
-		return OGM_ERR_INVAL;
-	}
+	            (int)sizeof(d->out) ||
+	    snprintf(d->command, sizeof d->command, "%s", command) >=
+	            (int)sizeof d->command)
+		return ogm_errmsg_set(msg, len, OGM_ERR_INVAL,
+		                      "%s: path too long", out);
+	for (size_t i = 0; i < ninputs; i++)
+		if (inputs[i] && ogm_outdir_overlaps(inputs[i], out))
+			return ogm_errmsg_set(
+			        msg, len, OGM_ERR_INVAL,
+			        "output %s and input %s overlap (the same "
+			        "directory, or one inside the other): choose "
+			        "an "
+			        "output outside the input",
+			        out, inputs[i]);
+	clean_leftovers(d);
 	if (stat(out, &st) != 0) {
 		if (errno == ENOENT)
 			return OGM_OK;
-		snprintf(msg, len, "%s: %s", out, strerror(errno));
-		return OGM_ERR_IO;
+		return ogm_errmsg_set(msg, len, OGM_ERR_IO, "%s: %s", out,
+		                      strerror(errno));
 	}
-	if (!S_ISDIR(st.st_mode)) {
-		snprintf(msg, len, "%s exists and is not a directory", out);
-		return OGM_ERR_EXISTS;
-	}
-	if (rmdir(out) == 0)
-		return OGM_OK; /* was empty */
-	if (!replace) {
-		snprintf(msg, len,
-		         "%s exists and is not empty (use --force to replace "
-		         "it)",
-		         out);
-		return OGM_ERR_EXISTS;
-	}
+	if (!S_ISDIR(st.st_mode))
+		return ogm_errmsg_set(msg, len, OGM_ERR_EXISTS,
+		                      "%s exists and is not a directory", out);
+	if (empty_dir(out))
+		return OGM_OK; /* rename() replaces an empty directory */
+	if (!replace)
+		return ogm_errmsg_set(msg, len, OGM_ERR_EXISTS,
+		                      "%s exists and is not empty (use --force "
+		                      "to replace it)",
+		                      out);
+	if (!marker_is(out, command, &pid))
+		return ogm_errmsg_set(
+		        msg, len, OGM_ERR_EXISTS,
+		        "%s was not written by `ogm %s` (no " OGM_OUTDIR_MARKER
+		        " of it): --force replaces only an earlier output of "
+		        "the same command; remove it yourself or choose "
+		        "another output",
+		        out, command);
 	d->replace = 1;
 	return OGM_OK;
 }
@@ -88,6 +257,9 @@ int ogm_outdir_create(struct ogm_outdir *d, const char *const *subdirs,
 		return e == ENOENT ? OGM_ERR_NOT_FOUND : OGM_ERR_IO;
 	}
 	chmod(d->tmp, 0755);
+	if (write_marker(d->tmp, d->command[0] ? d->command : "?") != OGM_OK)
+		return ogm_errmsg_set(msg, len, OGM_ERR_IO, "%s: %s", d->tmp,
+		                      strerror(errno));
 	for (int i = 0; subdirs && subdirs[i]; i++) {
 		snprintf(sub, sizeof(sub), "%s/%s", d->tmp, subdirs[i]);
 		if (mkdir(sub, 0755) != 0) {

@@ -3,9 +3,19 @@
  * Commands that write a directory of results (`ogm separate`, `evaluate`,
  * `analyze`, `report`) write into OUT.tmp-XXXXXX next to OUT and rename it
  * to OUT at the end; on any failure the temporary directory is removed, so
- * OUT is never half-written. OUT must not exist or be an empty directory,
- * unless `replace` is set (then the old OUT is moved aside and deleted
- * only after the new one is in place).
+ * OUT is never half-written.
+ *
+ * Data is never lost to an output path (docs/formats.md "Guarantees"):
+ * - OUT that equals, contains or lies inside any input is refused before
+ *   anything is read, with or without `replace`; paths are compared after
+ *   resolving symlinks and `..`.
+ * - OUT must not exist or be an empty directory, unless `replace` is set;
+ *   then it must be a directory the same command wrote (its marker file
+ *   OGM_OUTDIR_MARKER names the command), and the old OUT is moved aside
+ *   and deleted only after the new one is in place.
+ * - What a killed run left next to OUT (a temporary directory of the same
+ *   command, or the old OUT moved aside) is cleaned up, or put back, by the
+ *   next run on that OUT.
  */
 #ifndef OGM_OUTDIR_H
 #define OGM_OUTDIR_H
@@ -13,16 +23,28 @@
 #include <limits.h>
 #include <stddef.h>
 
+/* In every directory an outdir writes: "ogm COMMAND\npid PID\n". */
+#define OGM_OUTDIR_MARKER ".ogm-output"
+
 struct ogm_outdir {
-	char out[PATH_MAX]; /* the final path */
+	char out[PATH_MAX]; /* the final path, as given */
 	char tmp[PATH_MAX]; /* the temporary directory ("" until created) */
+	char command[32];   /* the command writing it, for the marker */
 	int replace;        /* OUT exists and will be replaced */
 };
 
-/* Checks that OUT may be written (nothing is created yet): OGM_ERR_EXISTS
- * if it exists and is not an empty directory and !replace. */
-int ogm_outdir_check(struct ogm_outdir *d, const char *out, int replace,
+/* Checks that `ogm COMMAND` may write OUT (nothing is created yet):
+ * OGM_ERR_INVAL when OUT overlaps one of the ninputs inputs (NULL entries,
+ * and inputs that do not exist, are skipped: their reader reports them),
+ * OGM_ERR_EXISTS when OUT exists and is not an empty directory, unless replace is set and
+ * OUT carries this command's marker. Cleans up leftovers of killed runs on
+ * OUT first. */
+int ogm_outdir_check(struct ogm_outdir *d, const char *command, const char *out,
+                     const char *const *inputs, size_t ninputs, int replace,
                      char *msg, size_t len);
+/* 1 when a and b, resolved (symlinks, `..`; b may not exist yet), are the
+ * same path or one lies inside the other. */
+int ogm_outdir_overlaps(const char *a, const char *b);
 /* Creates the temporary directory and the NULL-terminated list of
  * subdirectories in it. */
 int ogm_outdir_create(struct ogm_outdir *d, const char *const *subdirs,

@@ -688,7 +688,9 @@ int ogm_analyze_run(const struct ogm_analyze_opts *o, const char *out,
 		return afail(&c, OGM_ERR_INVAL, "need IN and SEPARATED");
 	if (o->bins < 2 || o->bins > 1000)
 		return afail(&c, OGM_ERR_INVAL, "bad bin count %d", o->bins);
-	if ((err = ogm_outdir_check(&od, out, o->overwrite, c.msg, c.len)))
+	const char *const inputs[] = {o->input, o->separated, o->truth};
+	if ((err = ogm_outdir_check(&od, "analyze", out, inputs, 3,
+	                            o->overwrite, c.msg, c.len)))
 		return err;
 	if ((err = ogm_dataset_open(o->input, o->pass, &c.ds))) {
 		afail(&c, err, "%s", ogm_dataset_errmsg());

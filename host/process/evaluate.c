@@ -586,7 +586,10 @@ int ogm_evaluate_run(const struct ogm_evaluate_opts *o, const char *out,
 		return efail(&c, OGM_ERR_INVAL,
 		             "need the separated output and a dataset or "
 		             "--crossed");
-	if ((err = ogm_outdir_check(&od, out, o->overwrite, c.msg, c.len)))
+	const char *const inputs[] = {o->separated, o->dataset, o->crossed,
+	                              o->parallel,  o->sample,  o->truth};
+	if ((err = ogm_outdir_check(&od, "evaluate", out, inputs, 6,
+	                            o->overwrite, c.msg, c.len)))
 		return err;
 	if (!(err = setup(&c)) && !(err = stream(&c)) &&
 	    !(err = ogm_outdir_create(&od, subdirs, c.msg, c.len)) &&

@@ -478,7 +478,10 @@ int ogm_report_run(const struct ogm_report_opts *o, const char *out, char *msg,
 	if (!o->separated || !o->analysis)
 		return rfail(&c, OGM_ERR_INVAL,
 		             "need --separated and --analysis");
-	if ((err = ogm_outdir_check(&od, out, o->overwrite, c.msg, c.len)))
+	const char *const inputs[] = {o->separated, o->analysis, o->evaluation,
+	                              o->input};
+	if ((err = ogm_outdir_check(&od, "report", out, inputs, 4, o->overwrite,
+	                            c.msg, c.len)))
 		return err;
 	if (!(c.summary = load_json(&c, o->separated, "summary.json", &err)) ||
 	    !(c.analysis = load_json(&c, o->analysis, "analysis.json", &err)) ||

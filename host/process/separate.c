@@ -1157,7 +1157,8 @@ int ogm_separate_run(const char *in, const char *out,
 	c.tmp = c.od.tmp;
 	if (!(o->k >= -10 && o->k <= 100) || !(o->grey_tol >= 0))
 		return cfail(&c, OGM_ERR_INVAL, "bad threshold parameters");
-	if ((err = ogm_outdir_check(&c.od, out, o->overwrite, c.msg, c.len)) ||
+	if ((err = ogm_outdir_check(&c.od, "separate", out, &in, 1,
+	                            o->overwrite, c.msg, c.len)) ||
 	    (err = validate_inputs(&c, in)) || (err = alloc_ctx(&c)))
 		goto out;
 	if (o->threshold == OGM_SEPARATE_MEDIAN_MAD)

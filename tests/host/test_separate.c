@@ -23,6 +23,7 @@
 
 #include "files/dataset.h"
 #include "common/exr.h"
+#include "common/outdir.h" // OGM_OUTDIR_MARKER
 #include "ogm_err.h"
 #include "process/separate.h"
 #include "../check.h"
@@ -832,14 +833,23 @@ static void test_bad(const char *ogm)
 		CHECK_EQ(ogm_separate_run(in, out, &o, msg, sizeof(msg)),
 		         OGM_ERR_EXISTS);
 		CHECK_EQ(count_entries(out), 1);
-		/* an empty OUT is fine, --force replaces a full one */
+		/* --force replaces only an earlier output of separate (its
+		 * marker), never a directory it did not write */
 		o.overwrite = 1;
 		CHECK_EQ(ogm_separate_run(in, out, &o, msg, sizeof(msg)),
-		         OGM_OK);
-		CHECK_EQ(count_entries(out), 5);
+		         OGM_ERR_EXISTS);
+		CHECK(strstr(msg, "was not written by `ogm separate`") != NULL);
+		CHECK_EQ(count_entries(out), 1);
+		/* an empty OUT is fine (4 outputs and summary.json) */
 		check_rmtree(out);
 		mkdir(out, 0755);
 		o.overwrite = 0;
+		CHECK_EQ(ogm_separate_run(in, out, &o, msg, sizeof(msg)),
+		         OGM_OK);
+		CHECK_EQ(count_entries(out), 5);
+		snprintf(p, sizeof(p), "%s/" OGM_OUTDIR_MARKER, out);
+		CHECK_EQ(access(p, F_OK), 0);
+		o.overwrite = 1;
 		CHECK_EQ(ogm_separate_run(in, out, &o, msg, sizeof(msg)),
 		         OGM_OK);
 		CHECK_EQ(count_entries(out), 5);
