@@ -436,9 +436,19 @@ static int query(struct ctrl *c, struct ogm_msg *cmd, int answer_id,
 	int err = OGM_ERR_DROPPED;
 
 	/* Queries change nothing, so a reply or result lost on the link
-	 * (events are not retransmitted) is simply asked for again. */
-	for (int i = 0; i < 4; i++) {
-		err = ctrl_command(c, cmd, NULL);
+	 * (events are not retransmitted) is simply asked for again: 12
+	 * sends at most, the 4 x 3 of this loop and ctrl_command's before.
+	 * The answer taken must be this send's. When a result is lost its
+	 * answer stays queued while the command is sent again; taking the
+	 * oldest queued answer then returns that one, and from then on every
+	 * query returns the answer of the query before it (wait_done took a
+	 * status from before the move for where the move ended). So each
+	 * send first forgets the queued answers: the controller sends a
+	 * command's answer just before its result, so the answer queued
+	 * when the result is in is this send's. */
+	for (int i = 0; i < 12; i++) {
+		drop_events(c, answer_id);
+		err = command_once(c, cmd, NULL);
 		if (!err)
 			err = ctrl_wait_event(c, answer_id, answer,
 			                      clock_now_us(c->clk));
