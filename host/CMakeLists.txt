@@ -13,7 +13,7 @@ add_library(ogm_host STATIC
 	camera/camera.c camera/camera_v4l2.c camera/camera_sim.c
 	camera/camera_libcamera.cpp
 	radiometry/hdr.c radiometry/normalize.c radiometry/response.c
-	files/manifest.c files/dataset.c files/readpool.c
+	files/manifest.c files/dataset.c files/readpool.c files/lock.c
 	acquire/capture.c
 	process/separate.c process/evaluate.c process/analyze.c process/plot.c
 	process/report.c

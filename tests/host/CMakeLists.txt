@@ -3,7 +3,7 @@
 
 # G: EXR I/O, dataset formats, separation, evaluation, analysis, report;
 # and log.c (messages above the progress bar).
-foreach(t exr manifest dataset log)
+foreach(t exr manifest dataset log lock)
   add_executable(test_${t} test_${t}.c)
   target_link_libraries(test_${t} PRIVATE ogm_host)
   add_test(NAME host.${t} COMMAND test_${t})
