@@ -1,13 +1,13 @@
 # ogm_common: the one library both programs link (ogm and ogm-sim), besides
-# protocol/. EXR I/O, the error-message helper, output directories, the
-# version header and the sim endpoint's wire format (header only). Nothing
-# here includes host/ or hil/ headers.
+# protocol/. EXR I/O, the error-message helper, output directories, text
+# encoding (terminal, HTML, JSON), the version header and the sim endpoint's
+# wire format (header only). Nothing here includes host/ or hil/ headers.
 find_package(PkgConfig REQUIRED)
 
 # "common/version.h", from the build tree.
 configure_file(version.h.in ${CMAKE_BINARY_DIR}/common/version.h @ONLY)
 
-add_library(ogm_common STATIC exr.c errmsg.c outdir.c)
+add_library(ogm_common STATIC exr.c errmsg.c outdir.c text.c)
 # Included as "common/NAME.h" from the source root.
 target_include_directories(ogm_common PUBLIC ${CMAKE_SOURCE_DIR}
 	${CMAKE_BINARY_DIR})

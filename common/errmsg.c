@@ -4,7 +4,8 @@
 #include <stdio.h>
 
 #include "common/errmsg.h"
-#include "ogm_err.h" // ogm_errname
+#include "common/text.h" // ogm_text_put_terminal
+#include "ogm_err.h"     // ogm_errname
 
 int ogm_errmsg_set(char *buf, size_t len, int err, const char *fmt, ...)
 {
@@ -22,6 +23,8 @@ int ogm_errmsg_status(const char *cmd, int err, const char *msg)
 {
 	if (!err)
 		return 0;
-	fprintf(stderr, "ogm %s: %s [%s]\n", cmd, msg, ogm_errname(err));
+	fprintf(stderr, "ogm %s: ", cmd);
+	ogm_text_put_terminal(stderr, msg); /* names from users: encoded */
+	fprintf(stderr, " [%s]\n", ogm_errname(err));
 	return 1;
 }

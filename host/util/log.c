@@ -3,6 +3,9 @@
 
 #include <stdarg.h>
 #include <stdio.h>
+#include <stdlib.h>
+
+#include "common/text.h" // ogm_text_put_terminal
 
 static int level = LOG_INFO;
 static char status[256]; /* the status line, when status_on */
@@ -23,6 +26,7 @@ void log_msg(int l, const char *fmt, ...)
 	static const char *const prefix[] = {"error: ", "warning: ", "", "",
 	                                     ""};
 	va_list ap;
+	char *text;
 
 	if (l > level)
 		return;
@@ -30,7 +34,11 @@ void log_msg(int l, const char *fmt, ...)
 		fputs("\r\033[K", stderr); /* the message goes above it */
 	fprintf(stderr, "ogm: %s", prefix[l]);
 	va_start(ap, fmt);
-	vfprintf(stderr, fmt, ap);
+	if (vasprintf(&text, fmt, ap) >= 0) {
+		/* messages carry names from users: encoded for the terminal */
+		ogm_text_put_terminal(stderr, text);
+		free(text);
+	}
 	va_end(ap);
 	fputc('\n', stderr);
 	if (status_on) {
@@ -47,7 +55,7 @@ void log_status(const char *line)
 		status_on = 0;
 		return;
 	}
-	snprintf(status, sizeof(status), "%s", line);
+	ogm_text_terminal(status, sizeof(status), line);
 	status_on = 1;
 	fprintf(stderr, "\r%s\033[K", status);
 	fflush(stderr);
