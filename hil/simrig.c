@@ -625,6 +625,10 @@ static void settle_now(struct simrig *r)
 uint32_t simrig_run(struct simrig *r, uint64_t until_us, int stop_early)
 {
 	size_t frames0 = r->frames_out.len;
+	/* virtual time's domain ends there (sim_endpoint.h): never run into
+	 * the UINT64_MAX "never" of the events not pending */
+	if (until_us > SIM_ENDPOINT_TIME_MAX)
+		until_us = SIM_ENDPOINT_TIME_MAX;
 	r->flags = 0;
 	settle_now(r);
 	for (;;) {

@@ -68,7 +68,8 @@ int simrig_link_down(const struct simrig *r);
 
 /* Run virtual time up to until_us. If stop_early, return as soon as there
  * are controller bytes in simrig_link_out() or a new FRAME (after running
- * everything due at that instant). Returns SIM_ENDPOINT_NOW_* flags. */
+ * everything due at that instant). until_us beyond SIM_ENDPOINT_TIME_MAX
+ * runs to that limit. Returns SIM_ENDPOINT_NOW_* flags. */
 uint32_t simrig_run(struct simrig *r, uint64_t until_us, int stop_early);
 uint64_t simrig_now_us(const struct simrig *r);
 uint64_t simrig_ctrl_us(const struct simrig *r);

@@ -76,3 +76,24 @@ target_include_directories(ogm_simep_fuzz PUBLIC ${PROJECT_SOURCE_DIR}/hil
 target_compile_options(ogm_simep_fuzz PRIVATE ${OGM_FUZZ_LIB_FLAGS})
 target_link_libraries(ogm_simep_fuzz PUBLIC ogm_protocol_fuzz m)
 ogm_add_fuzzer(fuzz_simep SOURCES fuzz_simep.c LIBS ogm_simep_fuzz)
+
+# The plan and rig-file parser (host/rig/), instrumented, with libyaml.
+pkg_check_modules(FUZZ_YAML REQUIRED IMPORTED_TARGET yaml-0.1)
+add_library(ogm_plan_fuzz STATIC
+	    ${PROJECT_SOURCE_DIR}/host/rig/yamldoc.c
+	    ${PROJECT_SOURCE_DIR}/host/rig/plan.c
+	    ${PROJECT_SOURCE_DIR}/host/rig/rig.c
+	    ${PROJECT_SOURCE_DIR}/host/util/log.c
+	    ${PROJECT_SOURCE_DIR}/common/text.c)
+target_include_directories(ogm_plan_fuzz PUBLIC ${PROJECT_SOURCE_DIR}/host
+			   ${PROJECT_SOURCE_DIR})
+target_compile_options(ogm_plan_fuzz PRIVATE ${OGM_FUZZ_LIB_FLAGS})
+target_link_libraries(ogm_plan_fuzz PUBLIC ogm_protocol_fuzz PkgConfig::FUZZ_YAML m)
+ogm_add_fuzzer(fuzz_plan SOURCES fuzz_plan.c LIBS ogm_plan_fuzz)
+
+# ogm-sim's rig behind its endpoint (the firmware core on its sim port, the
+# plant, the camera, the fault script), instrumented in this build only.
+foreach(lib ogm_hil ogm_fw_sim ogm_simcam_core ogm_simcam ogm_common)
+  target_compile_options(${lib} PRIVATE ${OGM_FUZZ_LIB_FLAGS})
+endforeach()
+ogm_add_fuzzer(fuzz_simrig SOURCES fuzz_simrig.c LIBS ogm_hil)
