@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Build and run every test: format check, native ctest, asan ctest, the
+# Build and run every test: format, include-layer and naming checks, native ctest, asan ctest, the
 # STM32F4 cross-build with its size limits, the fuzz smoke runs and the VM
 # tier. Installs the Debian packages it needs first. Any failing stage fails
 # the run; the summary at the end names each stage.
@@ -27,7 +27,10 @@ run_stage() { # name, command...
 	fi
 }
 
-stage_format() { bash scripts/format-check.sh; }
+stage_format() {
+	bash scripts/format-check.sh && python3 scripts/check-layers.py &&
+		python3 scripts/check-names.py
+}
 stage_native() {
 	cmake --preset native >/dev/null && cmake --build --preset native -j "$jobs" &&
 		ctest --preset native
