@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# Build and run every test: format, include-layer and naming checks, native ctest, asan ctest, the
-# STM32F4 cross-build with its size limits, the fuzz smoke runs and the VM
-# tier. Installs the Debian packages it needs first. Any failing stage fails
+# Build and run every test: format, include-layer and naming checks, native
+# ctest, asan ctest, the STM32F4 cross-build with its size limits, the fuzz
+# smoke runs and the VM tier. Installs the Debian packages it needs first. Any failing stage fails
 # the run; the summary at the end names each stage.
 #
 #   scripts/test.sh            everything
