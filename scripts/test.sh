@@ -29,7 +29,7 @@ run_stage() { # name, command...
 
 stage_format() {
 	bash scripts/format-check.sh && python3 scripts/check-layers.py &&
-		python3 scripts/check-names.py
+		python3 scripts/check-source.py
 }
 stage_native() {
 	cmake --preset native >/dev/null && cmake --build --preset native -j "$jobs" &&

@@ -11,7 +11,7 @@ src=$1
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 (cd "$src" && git ls-files -z | xargs -0 cp --parents -t "$tmp") || exit 1
-names="python3 $src/scripts/check-names.py $tmp"
+names="python3 $src/scripts/check-source.py $tmp"
 layers="python3 $src/scripts/check-layers.py $tmp"
 fail=0
 expect() { # description, expected rc, grep pattern, command...
@@ -23,7 +23,7 @@ expect() { # description, expected rc, grep pattern, command...
 		echo "ok: $what"
 	fi
 }
-expect "names pass on the real tree" 0 "follow the naming rules" $names
+expect "names pass on the real tree" 0 "follow the naming, header and length rules" $names
 expect "layers pass on the real tree" 0 "keep to the include rules" $layers
 
 # An exported function with another module's prefix.
@@ -36,6 +36,11 @@ expect "names: header comment" 1 "host/rig/plan.c:1: no header comment" $names
 # common/ exports need the ogm_ prefix.
 printf '\nint outdir_x(void)\n{\n\treturn 0;\n}\n' >>"$tmp/common/outdir.c"
 expect "names: common prefix" 1 "exported 'outdir_x' does not start with 'ogm_outdir_'" $names
+
+# A function of 121 lines.
+{ printf '\nstatic int long_one(void)\n{\n'; for i in $(seq 119); do printf '\t;\n'; done; printf '}\n'; } >>"$tmp/host/util/log.c"
+line=$(grep -n '^static int long_one' "$tmp/host/util/log.c" | cut -d: -f1)
+expect "source: function length" 1 "host/util/log.c:$((line + 1)): function 'long_one' is 121 lines" $names
 
 # hil/ including a host header, firmware core including its sim port.
 echo '#include "util/log.h"' >>"$tmp/hil/vcd.c"

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
-"""check-names.py - the naming and file-header rules of host/ and common/
+"""check-source.py - the naming and file-header rules of host/ and common/
 
-    scripts/check-names.py [ROOT]      (ROOT: the source tree, default ..)
+    scripts/check-source.py [ROOT]      (ROOT: the source tree, default ..)
 
 The rules (docs/architecture.md, "Names"), in the spirit of curl's checksrc:
   1. Every C/C++ source and header starts with a header comment
@@ -13,6 +13,10 @@ The rules (docs/architecture.md, "Names"), in the spirit of curl's checksrc:
      both programs link, with `ogm_NAME_`. Commands are host/cli/cmd_X.c and
      export cmd_X...; host/cli/main.c exports only main.
   3. A folder's internal.h is included only by files of that folder.
+  4. No function is longer than MAX_FUNCTION_LINES lines (its body, from
+     the line of its opening brace to the closing one), so that a function
+     fits a screen or two and is split along its real seams. Data tables
+     are not functions and have no limit.
 
 Prints one line per violation, `FILE:LINE: message`, and exits 1 if there
 is any. It reads sources only (the format stage runs before any build), so
@@ -29,6 +33,8 @@ ROOT = os.path.abspath(sys.argv[1] if len(sys.argv) > 1 else
 CHECKED = ("host", "common")
 SOURCES = (".c", ".cpp")
 HEADERS = (".h", ".hpp", ".h.in")
+
+MAX_FUNCTION_LINES = 120
 
 problems = []
 
@@ -110,6 +116,30 @@ def exported_symbols(path):
     return found
 
 
+FN_START = re.compile(r"^(?:static\s+)?(?:inline\s+)?[A-Za-z_][\w\s\*,]*?"
+                      r"\b([A-Za-z_]\w*)\s*\(")
+
+
+def check_lengths(path):
+    """Every function body (a `{` at column 0 after a declarator at column
+    0) up to its `}` at column 0."""
+    text = strip_comments_and_strings(open(path, encoding="utf-8").read())
+    lines = text.split("\n")
+    name, start = None, 0
+    for no, line in enumerate(lines, 1):
+        m = FN_START.match(line)
+        if m and not line.rstrip().endswith(";"):
+            name = m.group(1)
+        elif line.startswith("{") and name:
+            start = no
+        elif line.startswith("}") and start:
+            if no - start + 1 > MAX_FUNCTION_LINES:
+                report(path, start, f"function '{name}' is {no - start + 1}"
+                       f" lines (at most {MAX_FUNCTION_LINES}): split it "
+                       "along its seams")
+            name, start = None, 0
+
+
 def check_header_comment(path):
     name = os.path.basename(path)
     if name.endswith(".in"):
@@ -163,12 +193,13 @@ def main():
                     check_internal_includes(path)
                 if f.endswith(SOURCES):
                     check_exports(path, top, os.path.splitext(f)[0])
+                    check_lengths(path)
     for p in problems:
-        print("names:", p)
+        print("source:", p)
     if problems:
-        print(f"names: {len(problems)} problem(s)")
+        print(f"source: {len(problems)} problem(s)")
         return 1
-    print("names: host/ and common/ follow the naming rules")
+    print("source: host/ and common/ follow the naming, header and length rules")
     return 0
 
 
