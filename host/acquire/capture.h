@@ -21,6 +21,7 @@
 #ifndef OGM_CAPTURE_H
 #define OGM_CAPTURE_H
 
+#include <stddef.h>
 #include <stdint.h>
 
 #include "rig/plan.h"
@@ -36,6 +37,10 @@ struct capture_opts {
 	int progress;          /* -1 auto (a tty), 0 log lines, 1 bar */
 	const char *faults[8]; /* sim fault-script lines to inject (tests) */
 	unsigned nfaults;
+	/* Shows the operator a manual step (text: what to do) before the
+	 * run waits for Enter (without --yes); NULL: only the log's
+	 * "manual step:" line tells. */
+	void (*prompt)(const char *text);
 };
 
 /* Counters of one run, for the report and tests. */
@@ -55,10 +60,14 @@ struct capture_stats {
 
 /* Run plan (already loaded; for resume it is re-read from dir) on the
  * session's rig. Returns OGM_OK, OGM_ERR_INTERRUPTED (Ctrl-C: stopped
- * safely, resumable), or the error that stopped it (logged). */
+ * safely, resumable), or the error that stopped it; for both the message
+ * (msg, len bytes; "" on OGM_OK) says why and how the rig was left and
+ * how to resume. Progress and survived faults go to the log. */
 int capture_run(struct session *s, struct plan *plan,
-                const struct capture_opts *o, struct capture_stats *st);
+                const struct capture_opts *o, struct capture_stats *st,
+                char *msg, size_t len);
 
+/* The command line (host/cli/cmd_capture.c). */
 int cmd_capture(int argc, char **argv);
 
 #endif /* OGM_CAPTURE_H */

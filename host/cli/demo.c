@@ -248,7 +248,12 @@ int cmd_demo(int argc, char **argv)
 		         "%ux%u into %s",
 		         plan.ndirs, plan.nexposures, sample, roi, roi,
 		         dataset);
-		err = capture_run(&s, &plan, &co, &st);
+		char cmsg[1400];
+		err = capture_run(&s, &plan, &co, &st, cmsg, sizeof cmsg);
+		if (err)
+			log_msg(err == OGM_ERR_INTERRUPTED ? LOG_WARN
+			                                   : LOG_ERROR,
+			        "%s", cmsg);
 	}
 	session_close(&s);
 	demo_sim_stop(&sim);

@@ -1,0 +1,104 @@
+/* dark.c - the mean dark frame of every exposure time, shutter closed
+ *
+ * Taken once per dataset (dark/e<us>.exr, journalled "dark <us>") and
+ * loaded again on --resume; the HDR merge subtracts them.
+ */
+#include <stdlib.h>
+
+#include "acquire/internal.h"
+#include "common/exr.h"
+#include "ogm_err.h"
+
+static int load_dark(struct cap *c, unsigned j)
+{
+	char path[1100];
+	struct ogm_exr *img = NULL;
+	static const char *const rgb[] = {"R", "G", "B"};
+	int err;
+
+	snprintf(path, sizeof path, "%s/dark/e%u.exr", c->dir,
+	         c->p->exposure_us[j]);
+	err = ogm_exr_read(path, &img);
+	if (!err)
+		err = ogm_exr_check_layout(img, path, (int)c->p->roi_w,
+		                           (int)c->p->roi_h, rgb, 3);
+	if (err) {
+		cap_fail(c, err, "%s", ogm_exr_errmsg());
+		ogm_exr_free(img); /* the layout was wrong */
+		return err;
+	}
+	c->dark[j] = malloc(c->npix * 3 * sizeof(float));
+	if (!c->dark[j]) {
+		ogm_exr_free(img);
+		return OGM_ERR_NOMEM;
+	}
+	for (unsigned ch = 0; ch < 3; ch++) {
+		const float *pl = ogm_exr_plane_const(img, rgb[ch]);
+		for (size_t i = 0; i < c->npix; i++)
+			c->dark[j][i * 3 + ch] = pl[i];
+	}
+	ogm_exr_free(img);
+	return OGM_OK;
+}
+
+static int take_dark(struct cap *c, unsigned j)
+{
+	uint32_t e = c->p->exposure_us[j];
+	char path[1100];
+	double *acc = calloc(c->npix * 3, sizeof *acc);
+	int err = OGM_OK;
+
+	if (!acc)
+		return OGM_ERR_NOMEM;
+	for (unsigned k = 0; k < c->p->dark_frames && !err; k++) {
+		struct camera_frame fr = {0};
+		for (int attempt = 1;; attempt++) {
+			err = expose_frame(c, e, 1, expose_slot(0, k, j), &fr);
+			if (!err || attempt == ATTEMPTS_MAX)
+				break;
+			err = expose_recover(c, err, PLAN_PASS_DARK);
+			if (err)
+				break;
+		}
+		if (err)
+			break;
+		for (size_t i = 0; i < c->npix * 3; i++)
+			acc[i] += fr.data[i];
+		camera_frame_clear(&fr);
+	}
+	if (!err) {
+		c->dark[j] = malloc(c->npix * 3 * sizeof(float));
+		if (!c->dark[j])
+			err = OGM_ERR_NOMEM;
+	}
+	if (!err) {
+		for (size_t i = 0; i < c->npix * 3; i++)
+			c->dark[j][i] = (float)(acc[i] / c->p->dark_frames);
+		snprintf(path, sizeof path, "%s/dark/e%u.exr", c->dir, e);
+		err = store_planes(path, c->dark[j], 3, c->p->roi_w,
+		                   c->p->roi_h, NULL, 0, 0, "DN", NULL, c->why,
+		                   sizeof c->why);
+	}
+	free(acc);
+	if (!err)
+		err = journal_record(c, "dark %u", e);
+	return err;
+}
+
+int dark_all(struct cap *c)
+{
+	int err = expose_prepare(c, PLAN_PASS_DARK);
+
+	for (unsigned j = 0; !err && j < c->p->nexposures; j++) {
+		if (*c->stop) {
+			err = OGM_ERR_INTERRUPTED;
+		} else if (c->dark_done[j]) {
+			err = load_dark(c, j);
+		} else {
+			log_info("dark frames at %.4g s",
+			         c->p->exposure_us[j] / 1e6);
+			err = take_dark(c, j);
+		}
+	}
+	return err;
+}

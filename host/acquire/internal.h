@@ -1,0 +1,168 @@
+/* internal.h - what the files of acquire/ share: the session state
+ *
+ * Never included from outside host/acquire/. Calls go one way, from the
+ * session down, never back up (so no file needs another's internals and
+ * each can be read on its own):
+ *
+ *   capture.c      the session: run, passes, manual steps, safe stop
+ *     dark.c       dark frames per exposure (taken or loaded)
+ *     bracket.c    a direction's bracket (adaptive choice), its merge
+ *     reflectance.c  white normalization into reflectance/
+ *       expose.c   one frame (hardware or software trigger), retakes,
+ *                  recovery from controller faults
+ *       journal.c  journal, manifest.json, resuming from them
+ *         store.c  directories and EXR images of the dataset
+ *
+ * A lower file gets what it needs in struct cap or as arguments. The
+ * reason of a failure goes into cap.why (cap_fail) and capture_run makes
+ * the caller's message of it; a failure that is survived (a recovered
+ * fault, a move that is retried) is logged as a warning instead
+ * (cap_warn_why), so its text is neither lost nor mistaken for the
+ * reason of a later stop.
+ */
+#ifndef OGM_ACQUIRE_INTERNAL_H
+#define OGM_ACQUIRE_INTERNAL_H
+
+#include <signal.h>
+#include <stdint.h>
+#include <stdio.h>
+
+#include "acquire/capture.h"
+#include "camera/camera.h"
+#include "common/errmsg.h" // ogm_errmsg_set
+#include "ogm_msg.h"       // struct ogm_msg_move_done
+#include "radiometry/hdr.h"
+#include "rig/plan.h"
+#include "util/log.h"
+
+struct ogm_exr;
+struct ogm_manifest;
+struct ogm_manifest_entry;
+
+#define ATTEMPTS_MAX 4 /* per direction, for link and controller faults */
+
+/* Physical configuration the operator sets by hand. */
+enum plate { PLATE_UNKNOWN, PLATE_SAMPLE, PLATE_WHITE };
+
+/* One capture run. */
+struct cap {
+	struct session *s;
+	struct plan *p;
+	const struct capture_opts *o;
+	struct capture_stats *st;
+	const volatile sig_atomic_t *stop; /* set by Ctrl-C / SIGTERM */
+	char why[512];                     /* reason of the pending failure */
+	struct camera *cam;
+	struct camera_info ci;
+	struct hdr_params hp;
+	char dir[1024];
+	struct ogm_manifest *man;
+	FILE *journal;
+	/* journal contents (what is done) */
+	unsigned char *done; /* [pass * ndirs + i] */
+	int dark_done[PLAN_MAX_EXPOSURES];
+	int normalized;
+	float *dark[PLAN_MAX_EXPOSURES]; /* mean dark frame, DN */
+	enum plate plate;
+	int analyzer;   /* -1 unknown, 0 out, 1 in */
+	size_t dir_now; /* index into plan dirs being measured */
+	size_t npix;    /* roi_w * roi_h */
+	/* progress */
+	unsigned total, finished;
+	uint64_t t0_us;
+	int bar;
+	int pass_now;
+	unsigned since_manifest; /* directions since manifest.json */
+};
+
+/* The reason of a failure into c->why; returns err. */
+#define cap_fail(c, err, ...)                                                  \
+	ogm_errmsg_set((c)->why, sizeof((c)->why), (err), __VA_ARGS__)
+
+/* A failure that is survived: its reason, if any, becomes a warning. */
+static inline void cap_warn_why(struct cap *c)
+{
+	if (c->why[0])
+		log_warn("%s", c->why);
+	c->why[0] = 0;
+}
+
+/* One direction's frames, from the move's end to the last exposure. */
+struct bracket {
+	struct camera_frame fr[PLAN_MAX_EXPOSURES];
+	unsigned n;
+	unsigned idx[PLAN_MAX_EXPOSURES]; /* exposure index of each frame */
+	struct ogm_msg_move_done pos;
+	uint64_t t_start, t_end;
+	char utc[32];
+};
+
+/* ---- store.c: files of the dataset ---- */
+
+/* mkdir -p. */
+int store_mkdir(const char *path, char *msg, size_t len);
+/* Interleaved nch-channel floats (nch 1 or 3) as an R, G, B (+ mask)
+ * EXR with the standard attributes. With keep the image is handed back
+ * unwritten (the caller adds attributes, writes and frees it). */
+int store_planes(const char *path, const float *inter, unsigned nch, uint32_t w,
+                 uint32_t h, const uint8_t *mask, double theta, double phi,
+                 const char *units, struct ogm_exr **keep, char *msg,
+                 size_t len);
+
+/* ---- journal.c: journal and manifest ---- */
+
+/* Open the dataset of c->dir: create it (journal header, plan.yaml,
+ * folders), or for a resume read what its journal says is done; then
+ * open the journal for appending and c->man for the entries. */
+int journal_open(struct cap *c);
+/* Append one record and make it durable. */
+int journal_record(struct cap *c, const char *fmt, ...)
+        __attribute__((format(printf, 2, 3)));
+/* A finished direction, with all its manifest entry holds. */
+int journal_entry(struct cap *c, const struct ogm_manifest_entry *e);
+/* manifest.json from c->man. */
+int journal_write_manifest(struct cap *c);
+/* The manifest's rig, camera, plan and sample sections (camera open). */
+void journal_manifest_sections(struct cap *c);
+/* Close the journal, free the manifest. */
+void journal_close(struct cap *c);
+
+/* ---- expose.c: frames and rig faults ---- */
+
+/* The camera sequence slot of an exposure (exp PLAN_MAX_EXPOSURES: the
+ * metering shot). */
+uint32_t expose_slot(int pass, size_t dir, unsigned exp);
+/* One exposure of exp_us (dark: shutter stays closed) into fr. */
+int expose_frame(struct cap *c, uint32_t exp_us, int dark, uint32_t slot,
+                 struct camera_frame *fr);
+/* The light polarizer's angle in a pass, millidegrees. */
+int expose_polarizer_mdeg(const struct cap *c, int pass);
+/* Polarizer and shutter for the pass. */
+int expose_prepare(struct cap *c, int pass);
+/* After error err in pass: the rig back in a known state (OGM_OK: redo
+ * what failed), or the error that needs the operator. */
+int expose_recover(struct cap *c, int err, int pass);
+
+/* ---- dark.c ---- */
+
+/* Shutter closed; each exposure's mean dark frame into c->dark, taken
+ * (and written, journalled) or loaded when the journal has it. */
+int dark_all(struct cap *c);
+
+/* ---- bracket.c ---- */
+
+void bracket_clear(struct bracket *b);
+/* The exposures of direction c->dir_now in pass c->pass_now (after the
+ * move; b->pos is the caller's). */
+int bracket_take(struct cap *c, struct bracket *b);
+/* Merge and write one direction's HDR image; journal and manifest it. */
+int bracket_store(struct cap *c, int pass, const struct plan_dir *d,
+                  struct bracket *b);
+
+/* ---- reflectance.c ---- */
+
+/* Each measured pass over its white pass into reflectance/; journals
+ * "normalized". */
+int reflectance_all(struct cap *c);
+
+#endif /* OGM_ACQUIRE_INTERNAL_H */

@@ -1,0 +1,270 @@
+/* cmd_capture.c - `ogm capture`: options, --check, and the run's report
+ *
+ * The command line of acquire/capture.h: it loads and checks the plan,
+ * opens the session, runs capture_run() and prints its statistics or its
+ * message. The only part of the capture that prints to the terminal
+ * (besides the log and the progress bar of util/log.h).
+ */
+#include <getopt.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <time.h>
+
+#include "acquire/capture.h"
+#include "common/errmsg.h" // ogm_errmsg_status
+#include "link/session.h"
+#include "ogm_err.h"
+#include "rig/plan.h"
+
+static const char usage[] =
+        "Usage: ogm capture [OPTIONS] [PLAN]\n"
+        "       ogm capture --resume DIR [OPTIONS]\n"
+        "Run a measurement plan (YAML, see docs/capture.md; without "
+        "PLAN the paper's default plan)\ninto a dataset directory.\n"
+        "  -o, --output DIR   dataset directory (default: the plan's "
+        "output, else SAMPLE-DATE)\n"
+        "  --check            validate plan, rig and output; move "
+        "nothing\n"
+        "  --resume DIR       continue an interrupted capture\n"
+        "  -y, --yes          unattended: do not wait for Enter at "
+        "manual steps\n"
+        "  --roi WxH          override the plan's region of interest\n"
+        "  --sample NAME      override the plan's sample\n"
+        "  --no-progress      log lines instead of a progress bar\n"
+        "  --sim-fault LINE   inject a fault (ogm-sim script line; "
+        "repeatable)\n";
+
+/* What the command line asks for. */
+struct args {
+	struct session_opts so;
+	struct capture_opts co;
+	const char *out;    /* -o or --resume DIR; NULL: the default */
+	const char *plan;   /* the PLAN file; NULL: the default plan */
+	const char *sample; /* --sample */
+	unsigned roi_w, roi_h;
+	char dirbuf[1100]; /* the default output's name */
+};
+
+/* The options into a; -1 to go on, else the exit status. */
+static int parse(int argc, char **argv, struct args *a)
+{
+	enum { O_CHECK = 256, O_RESUME, O_ROI, O_SAMPLE, O_NOPROG, O_FAULT };
+	static struct option opts[] = {
+	        SESSION_LONGOPTS,
+	        {"output", required_argument, 0, 'o'},
+	        {"check", no_argument, 0, O_CHECK},
+	        {"resume", required_argument, 0, O_RESUME},
+	        {"yes", no_argument, 0, 'y'},
+	        {"roi", required_argument, 0, O_ROI},
+	        {"sample", required_argument, 0, O_SAMPLE},
+	        {"no-progress", no_argument, 0, O_NOPROG},
+	        {"sim-fault", required_argument, 0, O_FAULT},
+	        {"help", no_argument, 0, 'h'},
+	        {0, 0, 0, 0}};
+	struct capture_opts *co = &a->co;
+	int c;
+
+	optind = 0;
+	while ((c = getopt_long(argc, argv, "o:yh", opts, NULL)) != -1) {
+		if (session_getopt(&a->so, c, optarg))
+			continue;
+		switch (c) {
+		case 'o':
+			a->out = optarg;
+			break;
+		case O_CHECK:
+			co->check_only = 1;
+			break;
+		case O_RESUME:
+			co->resume = 1;
+			a->out = optarg;
+			break;
+		case 'y':
+			co->yes = 1;
+			break;
+		case O_ROI: {
+			char x;
+			if (sscanf(optarg, "%ux%u%c", &a->roi_w, &a->roi_h,
+			           &x) != 2 ||
+			    !a->roi_w || !a->roi_h || a->roi_w > 8192 ||
+			    a->roi_h > 8192) {
+				fprintf(stderr, "ogm capture: --roi WxH, e.g. "
+				                "64x64\n");
+				return 2;
+			}
+			break;
+		}
+		case O_SAMPLE:
+			a->sample = optarg;
+			break;
+		case O_NOPROG:
+			co->progress = 0;
+			break;
+		case O_FAULT:
+			if (co->nfaults == 8) {
+				fprintf(stderr, "ogm capture: at most 8 "
+				                "--sim-fault\n");
+				return 2;
+			}
+			co->faults[co->nfaults++] = optarg;
+			break;
+		case 'h':
+			printf("%s" SESSION_HELP, usage);
+			return 0;
+		default:
+			fprintf(stderr, "%s", usage);
+			return 2;
+		}
+	}
+	if (optind < argc - 1 || (co->resume && optind < argc)) {
+		fprintf(stderr, "%s", usage);
+		return 2;
+	}
+	a->plan = optind < argc ? argv[optind] : NULL;
+	return -1;
+}
+
+/* The plan (from --resume's dataset, the file, or the default, with the
+ * overrides), checked against the rig; a->out decided and not yet a
+ * dataset unless resumed. The loaders print their own errors. */
+static int load(struct args *a, struct plan *plan, struct session *s)
+{
+	char path[1200], msg[1400];
+	struct stat sb;
+	int err;
+
+	if (a->co.resume) {
+		snprintf(path, sizeof path, "%s/plan.yaml", a->out);
+		err = plan_load(plan, path);
+	} else if (a->plan) {
+		err = plan_load(plan, a->plan);
+	} else {
+		err = plan_defaults(plan);
+	}
+	if (!err && !a->co.resume) {
+		if (a->roi_w) {
+			plan->roi_w = a->roi_w;
+			plan->roi_h = a->roi_h;
+		}
+		if (a->sample)
+			snprintf(plan->sample, sizeof plan->sample, "%s",
+			         a->sample);
+	}
+	memset(s, 0, sizeof *s);
+	if (!err)
+		err = rig_load_default(&s->rig, a->so.rig_path);
+	if (!err)
+		err = plan_check(plan, &s->rig, 0, 0);
+	if (err)
+		return err;
+	if (!a->out && plan->output[0]) {
+		a->out = plan->output;
+	} else if (!a->out) {
+		time_t now = time(NULL);
+		struct tm tm;
+		char date[32];
+		localtime_r(&now, &tm);
+		strftime(date, sizeof date, "%Y%m%d-%H%M%S", &tm);
+		snprintf(a->dirbuf, sizeof a->dirbuf, "%s-%s", plan->sample,
+		         date);
+		a->out = a->dirbuf;
+	}
+	snprintf(path, sizeof path, "%s/journal", a->out);
+	if (!a->co.resume && stat(path, &sb) == 0) {
+		err = ogm_errmsg_set(msg, sizeof msg, OGM_ERR_EXISTS,
+		                     "%s is already a capture dataset: use "
+		                     "--resume %s, or another directory",
+		                     a->out, a->out);
+		ogm_errmsg_status("capture", err, msg);
+		return err;
+	}
+	return OGM_OK;
+}
+
+/* --check: the directions' order and paths too; moves nothing. */
+static int check_only(const struct plan *plan, const struct session *s,
+                      const char *out)
+{
+	size_t *order = malloc(plan->ndirs * sizeof *order);
+	double cost = 0, naive = 0;
+	unsigned np = 0, passes = plan_passes_effective(plan->passes);
+	int err;
+
+	if (order)
+		plan_order(plan, &s->rig, order, &cost, &naive);
+	err = order ? plan_check_paths(plan, &s->rig, order) : OGM_ERR_NOMEM;
+	free(order);
+	if (err)
+		return 1;
+	for (int i = 1; i < PLAN_PASS_COUNT; i++)
+		np += !!(passes & (1u << i));
+	printf("plan ok: %zu directions x %u exposures (%.2f s per "
+	       "bracket), %u light passes + dark\n"
+	       "exposure time %.2f h per pass; travel %.0f s per pass "
+	       "ordered (plan order: %.0f s)\n"
+	       "output %s\n",
+	       plan->ndirs, plan->nexposures, plan_bracket_s(plan), np,
+	       plan_bracket_s(plan) * (double)plan->ndirs / 3600, cost, naive,
+	       out);
+	return 0;
+}
+
+static void print_stats(const struct capture_stats *st)
+{
+	printf("directions measured: %u (already done before: %u)\n"
+	       "frames: %u, retaken: %u, link reconnects: %u, re-homings: "
+	       "%u\n"
+	       "travel per pass: %.0f s ordered vs %.0f s in the plan's "
+	       "order\n"
+	       "exposure: %.1f s",
+	       st->directions_done, st->directions_skipped, st->frames,
+	       st->retakes, st->reconnects, st->rehomes, st->travel_s,
+	       st->travel_naive_s, st->exposure_s);
+	if (st->exposure_fixed_s > st->exposure_s + 1e-9)
+		printf(" (fixed bracket: %.1f s, adaptive saved %.1f %%)",
+		       st->exposure_fixed_s,
+		       100 * (1 - st->exposure_s / st->exposure_fixed_s));
+	printf("\nrig time %.1f s, wall time %.1f s\n", st->rig_us / 1e6,
+	       st->wall_s);
+}
+
+/* A manual step: the operator does it, then presses Enter. */
+static void prompt(const char *text)
+{
+	fprintf(stderr, "ogm: %s, then press Enter (Ctrl-C stops) ", text);
+}
+
+int cmd_capture(int argc, char **argv)
+{
+	struct args a = {.co = {.progress = -1, .prompt = prompt}};
+	struct capture_stats st;
+	struct session s;
+	struct plan plan;
+	char msg[1400];
+	int rc = parse(argc, argv, &a), err;
+
+	if (rc >= 0)
+		return rc;
+	err = load(&a, &plan, &s);
+	if (!err && a.co.check_only)
+		rc = check_only(&plan, &s, a.out);
+	if (err || a.co.check_only) {
+		plan_clear(&plan);
+		return err ? 1 : rc;
+	}
+	a.co.dir = a.out;
+	err = session_open(&s, &a.so, 1);
+	if (!err) {
+		err = capture_run(&s, &plan, &a.co, &st, msg, sizeof msg);
+		ogm_errmsg_status("capture", err, msg);
+	}
+	session_close(&s);
+	plan_clear(&plan);
+	if (!err) {
+		print_stats(&st);
+		printf("dataset: %s\n", a.out);
+	}
+	return err == OGM_ERR_INTERRUPTED ? 130 : err ? 1 : 0;
+}
