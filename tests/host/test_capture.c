@@ -10,7 +10,9 @@
  * MODE faults:  each injected HIL fault ends as promised (recovered, or
  *               stopped with the shutter closed and a clear message).
  * MODE bad:     bad plans, existing output, missing camera, Ctrl-C: a
- *               clear message, a non-zero exit, nothing moved/overwritten.
+ *               clear message, a non-zero exit, nothing moved/overwritten;
+ *               and capture_run() itself: its error codes and the message
+ *               it leaves in the caller's buffer.
  */
 #include <errno.h>
 #include <fcntl.h>
@@ -24,12 +26,15 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "acquire/capture.h"
 #include "cli/demo.h"
 #include "common/exr.h"
 #include "util/log.h"
 #include "files/manifest.h"
 #include "ogm_err.h"
+#include "link/session.h"
 #include "link/simlink.h"
+#include "rig/plan.h"
 #include "../check.h"
 
 static const char *simbin, *ogmbin;
@@ -708,6 +713,87 @@ static void mode_adaptive(void)
 	demo_sim_stop(&d);
 }
 
+/* capture_run() on a session of its own: code, and message (in full). */
+static int direct_run(const struct demo_sim *d, struct plan *plan,
+                      const struct capture_opts *o, char *msg, size_t len)
+{
+	struct session_opts so = {0};
+	struct capture_stats st;
+	struct session s;
+	char spec[400];
+	int err;
+
+	snprintf(spec, sizeof spec, "sim:%s", d->link);
+	so.controller = spec;
+	so.sim_endpoint = d->socket;
+	memset(&s, 0, sizeof s);
+	snprintf(msg, len, "(not set)");
+	err = session_open(&s, &so, 1);
+	CHECK_EQ(err, OGM_OK);
+	if (!err)
+		err = plan_check(plan, &s.rig, 0, 0);
+	if (!err)
+		err = capture_run(&s, plan, o, &st, msg, len);
+	session_close(&s);
+	return err;
+}
+
+#define CHECK_MSG(msg, text)                                                   \
+	do {                                                                   \
+		if (!strstr(msg, text)) {                                      \
+			printf("%s:%d: message lacks '%s': '%s'\n", __FILE__,  \
+			       __LINE__, text, msg);                           \
+			check_failures++;                                      \
+		}                                                              \
+	} while (0)
+
+/* The message channel of capture_run: why it stopped, how the rig was
+ * left, how to resume; empty after a complete run. */
+static void mode_bad_direct(void)
+{
+	struct demo_sim d;
+	struct plan plan;
+	char dir[600], msg[1400], want[800];
+	struct capture_opts o = {.yes = 1, .progress = 0, .dir = dir};
+
+	if (start_sim(&d))
+		return;
+	CHECK_EQ(plan_defaults(&plan), OGM_OK);
+	plan.roi_w = plan.roi_h = 16;
+	plan.ndirs = 2; /* the first two of the default grid */
+	plan.nexposures = 2;
+	/* A camera that is not there. */
+	snprintf(dir, sizeof dir, "%s/direct-nocam", tmp);
+	snprintf(plan.camera, sizeof plan.camera, "v4l2:/dev/video77");
+	CHECK_EQ(direct_run(&d, &plan, &o, msg, sizeof msg), OGM_ERR_NODEV);
+	CHECK_MSG(msg, "capture stopped: cannot open camera v4l2:/dev/video77");
+	CHECK_MSG(msg, "; shutter closed.");
+	snprintf(want, sizeof want, "ogm capture --resume %s", dir);
+	CHECK_MSG(msg, want);
+	/* A resume of what is no dataset. */
+	snprintf(plan.camera, sizeof plan.camera, "sim");
+	o.resume = 1;
+	o.dir = tmp;
+	CHECK_EQ(direct_run(&d, &plan, &o, msg, sizeof msg), OGM_ERR_NOT_FOUND);
+	CHECK_MSG(msg, "/journal: No such file or directory (not a capture "
+	               "dataset?)");
+	/* A fault the simulator does not know. */
+	o.resume = 0;
+	o.dir = dir;
+	o.faults[0] = "no such fault";
+	o.nfaults = 1;
+	snprintf(dir, sizeof dir, "%s/direct-fault", tmp);
+	CHECK(direct_run(&d, &plan, &o, msg, sizeof msg) != OGM_OK);
+	CHECK_MSG(msg, "capture stopped: fault 'no such fault' refused: ");
+	/* Complete: OGM_OK and no message. */
+	o.nfaults = 0;
+	snprintf(dir, sizeof dir, "%s/direct-ok", tmp);
+	CHECK_EQ(direct_run(&d, &plan, &o, msg, sizeof msg), OGM_OK);
+	CHECK_EQ(msg[0], 0);
+	plan_clear(&plan);
+	demo_sim_stop(&d);
+}
+
 static void mode_bad(void)
 {
 	struct demo_sim d;
@@ -854,6 +940,7 @@ static void mode_bad(void)
 		demo_sim_stop(&d8);
 	}
 	demo_sim_stop(&d);
+	mode_bad_direct();
 }
 
 int main(int argc, char **argv)
