@@ -209,6 +209,18 @@ void camctl_trigger(struct camctl *c, int level, uint64_t t_us)
 		end_exposure(c, t_us);
 }
 
+int camctl_exposure(const struct camctl *c, struct sim_endpoint_arm *arm,
+                    uint32_t *exposure_us, uint64_t *start_us)
+{
+	if (!c->exposing)
+		return 0;
+	*arm = c->cur;
+	*exposure_us =
+	        c->cur.mode == SIM_ENDPOINT_TRIG_PULSE ? c->cur_exposure_us : 0;
+	*start_us = c->start_us;
+	return 1;
+}
+
 uint64_t camctl_next_event_us(const struct camctl *c)
 {
 	uint64_t t = c->exposing ? c->end_us : UINT64_MAX;

@@ -89,6 +89,12 @@ unsigned camctl_armed(const struct camctl *c);
 
 /* The controller's trigger pin changed at t_us. */
 void camctl_trigger(struct camctl *c, int level, uint64_t t_us);
+/* The exposure in progress: 1 with the ARM it took, the exposure time the
+ * camera applies (pulse mode: the ARM's, or the old one under the stale
+ * fault; level mode: 0, the trigger decides) and its start; 0 when the
+ * camera is not exposing. For the trigger log (simrig.h). */
+int camctl_exposure(const struct camctl *c, struct sim_endpoint_arm *arm,
+                    uint32_t *exposure_us, uint64_t *start_us);
 /* Next exposure end or frame-ready time, or UINT64_MAX. */
 uint64_t camctl_next_event_us(const struct camctl *c);
 /* Run exposure ends and deliver ready frames up to t_us. */

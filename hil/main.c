@@ -62,6 +62,10 @@ static const char serve_help[] =
         "  -R, --realtime      rig time = wall clock (for manual use)\n"
         "  -t, --vcd FILE      write a VCD trace of the controller's "
         "pins\n"
+        "      --trigger-log FILE  a CSV line per camera trigger: times, "
+        "true axis\n"
+        "                      positions, polarizer, sample, analyzer, "
+        "exposure\n"
         "  -f, --faults FILE   fault-injection script (docs/hil.md)\n"
         "  -v, --verbose       log connections (twice: every message)\n"
         "  -h, --help          this help\n";
@@ -94,6 +98,7 @@ static int cmd_serve(int argc, char **argv)
 	        {"seed", required_argument, 0, 'r'},
 	        {"realtime", no_argument, 0, 'R'},
 	        {"vcd", required_argument, 0, 't'},
+	        {"trigger-log", required_argument, 0, 'L'},
 	        {"faults", required_argument, 0, 'f'},
 	        {"verbose", no_argument, 0, 'v'},
 	        {"help", no_argument, 0, 'h'},
@@ -178,6 +183,9 @@ static int cmd_serve(int argc, char **argv)
 			break;
 		case 't':
 			o.rig.vcd = optarg;
+			break;
+		case 'L':
+			o.rig.trigger_log = optarg;
 			break;
 		case 'f':
 			o.faults = optarg;

@@ -493,6 +493,11 @@ int serve_run(const struct serve_opts *o)
 		fprintf(stderr, "ogm-sim: writing the VCD trace failed\n");
 		rc = 1;
 	}
+	if (simrig_close_trigger_log(s.rig)) {
+		fprintf(stderr, "ogm-sim: writing the trigger log %s failed\n",
+		        o->rig.trigger_log);
+		rc = 1;
+	}
 out:
 	close_fd(&s.link_c);
 	close_fd(&s.ep_c);

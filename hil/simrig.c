@@ -1,4 +1,5 @@
 /* simrig.c - firmware core + plant + camera + faults, in virtual time */
+#include <errno.h>
 #include <math.h>
 #include <inttypes.h>
 #include <stdio.h>
@@ -14,6 +15,22 @@
 #include "vcd.h"
 #include "common/version.h" // OGM_VERSION
 
+/* The rig at a camera trigger's rising edge; the trigger log writes it
+ * with the falling edge. */
+struct trigger_rec {
+	int high;
+	uint64_t t_on, ctrl_on;
+	int32_t pos[PLANT_NAXES];
+	int32_t polarizer_mdeg;
+	uint32_t shutter_ppm;
+	char sample[SIM_ENDPOINT_NAME_MAX + 1];
+	int analyzer_in;
+	int32_t analyzer_mdeg;
+	uint32_t seq;         /* the ARM the camera took, 0 none */
+	uint32_t mode;        /* its SIM_ENDPOINT_TRIG_* */
+	uint32_t exposure_us; /* the camera's own (pulse mode) */
+};
+
 struct simrig {
 	struct simrig_opts o;
 	struct plant *plant;
@@ -21,6 +38,9 @@ struct simrig {
 	struct faultscript *fs;
 	struct vcd *vcd;
 	int vcd_id[BOARD_PIN_COUNT];
+	FILE *tlog; /* trigger log, or NULL */
+	int tlog_err;
+	struct trigger_rec trig;
 	struct sample *sample;
 	char sample_name[SIM_ENDPOINT_NAME_MAX + 1];
 	int analyzer_in;
@@ -192,14 +212,106 @@ static void trace(struct simrig *r, int pin, int level, uint64_t t)
 		vcd_change(r->vcd, r->vcd_id[pin], level, t);
 }
 
+/* --- trigger log ----------------------------------------------------- */
+
+static const char trigger_log_header[] =
+        "t_on_us,t_off_us,ctrl_on_us,ctrl_off_us,length_us,pos0,pos1,pos2,"
+        "pos3,pos4,polarizer_mdeg,shutter_ppm,sample,analyzer_in,"
+        "analyzer_mdeg,seq,exposure_us\n";
+
+/* Taken after the camera saw the edge, so it tells whether the camera
+ * started an exposure on it. */
+static void trigger_rise(struct simrig *r, uint64_t t)
+{
+	struct trigger_rec *x = &r->trig;
+	struct sim_endpoint_arm arm;
+	uint64_t start;
+	uint32_t e;
+
+	memset(x, 0, sizeof(*x));
+	x->high = 1;
+	x->t_on = t;
+	x->ctrl_on = sim_ctrl_time_us(t);
+	for (int a = 0; a < PLANT_NAXES; a++)
+		x->pos[a] = plant_pos(r->plant, a);
+	x->polarizer_mdeg = plant_polarizer_mdeg(r->plant);
+	x->shutter_ppm = (uint32_t)lround(plant_shutter_open(r->plant) * 1e6);
+	snprintf(x->sample, sizeof(x->sample), "%s", r->sample_name);
+	x->analyzer_in = r->analyzer_in;
+	x->analyzer_mdeg = r->analyzer_mdeg;
+	if (camctl_exposure(r->cam, &arm, &e, &start) && start == t) {
+		x->seq = arm.seq;
+		x->mode = arm.mode;
+		x->exposure_us = e;
+	}
+}
+
+/* A reset drops the pin too (sim_port.c), before the controller's clock
+ * restarts: both edges are in the same boot's clock. */
+static void trigger_fall(struct simrig *r, uint64_t t)
+{
+	struct trigger_rec *x = &r->trig;
+	uint64_t len, e;
+
+	if (!x->high)
+		return; /* the log was opened while the pin was high */
+	x->high = 0;
+	len = t - x->t_on;
+	/* level mode: the camera exposes while the pin is high */
+	e = !x->seq                              ? 0
+	    : x->mode == SIM_ENDPOINT_TRIG_LEVEL ? len
+	                                         : x->exposure_us;
+	if (fprintf(r->tlog,
+	            "%" PRIu64 ",%" PRIu64 ",%" PRIu64 ",%" PRIu64 ",%" PRIu64
+	            ",%" PRId32 ",%" PRId32 ",%" PRId32 ",%" PRId32 ",%" PRId32
+	            ",%" PRId32 ",%" PRIu32 ",%s,%d,%" PRId32 ",%" PRIu32
+	            ",%" PRIu64 "\n",
+	            x->t_on, t, x->ctrl_on, sim_ctrl_time_us(t), len, x->pos[0],
+	            x->pos[1], x->pos[2], x->pos[3], x->pos[4],
+	            x->polarizer_mdeg, x->shutter_ppm, x->sample,
+	            x->analyzer_in, x->analyzer_mdeg, x->seq, e) < 0)
+		r->tlog_err = 1;
+}
+
+static int trigger_log_open(struct simrig *r, const char *path, char *err,
+                            size_t errlen)
+{
+	r->tlog = fopen(path, "w");
+	if (!r->tlog) {
+		snprintf(err, errlen, "%s: cannot create the trigger log: %s",
+		         path, strerror(errno));
+		return OGM_ERR_IO;
+	}
+	/* a line per trigger, readable while the sim runs */
+	setvbuf(r->tlog, NULL, _IOLBF, 0);
+	if (fputs(trigger_log_header, r->tlog) < 0)
+		r->tlog_err = 1;
+	return OGM_OK;
+}
+
+int simrig_close_trigger_log(struct simrig *r)
+{
+	int e = r->tlog_err;
+	if (r->tlog && fclose(r->tlog))
+		e = 1;
+	r->tlog = NULL;
+	r->tlog_err = 0;
+	return e ? OGM_ERR_IO : OGM_OK;
+}
+
 static void on_output(void *ctx, enum board_pin pin, int level, uint64_t t)
 {
 	struct simrig *r = ctx;
 	trace(r, pin, level, t);
-	if (pin == BOARD_PIN_TRIGGER)
-		camctl_trigger(r->cam, level, t);
-	else
+	if (pin != BOARD_PIN_TRIGGER) {
 		plant_output(r->plant, pin, level, t);
+		return;
+	}
+	camctl_trigger(r->cam, level, t);
+	if (r->tlog && level)
+		trigger_rise(r, t);
+	else if (r->tlog)
+		trigger_fall(r, t);
 }
 
 static void on_input(void *ctx, enum board_pin pin, int level, uint64_t t)
@@ -549,6 +661,11 @@ int simrig_new(const struct simrig_opts *o, struct simrig **out, char *err,
 			        r->vcd, pin_name(pin, name, sizeof(name)), lvl);
 		}
 	}
+	if (o->trigger_log &&
+	    (e = trigger_log_open(r, o->trigger_log, err, errlen))) {
+		simrig_free(r);
+		return e;
+	}
 	sim_init();
 	sim_set_pin_hook(on_output, r);
 	plant_sync_inputs(r->plant, 0);
@@ -563,6 +680,7 @@ void simrig_free(struct simrig *r)
 		return;
 	sim_set_pin_hook(NULL, NULL);
 	vcd_close(r->vcd);
+	simrig_close_trigger_log(r);
 	camctl_free(r->cam);
 	plant_free(r->plant);
 	faultscript_free(r->fs);

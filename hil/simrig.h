@@ -28,6 +28,9 @@ struct simrig_opts {
 	uint64_t seed;      /* link-fault randomness and textures */
 	const char *vcd;    /* trace file or NULL */
 	int realtime;       /* reported in HELLO */
+	/* a CSV line per camera trigger (docs/hil.md, "Trigger log"), or
+	 * NULL */
+	const char *trigger_log;
 };
 
 /* A growable byte queue (the sim's output towards the host). */
@@ -50,8 +53,8 @@ void simrig_safety_config(struct ogm_msg_config_safety *c);
 int simrig_plant_option(struct plant_params *p, int backlash, const char *arg);
 
 /* Powers the controller on at rig time 0. OGM_OK and *out, or an error
- * (OGM_ERR_NOT_FOUND sample, OGM_ERR_IO vcd, OGM_ERR_INVAL, NOMEM) with a
- * message in err. */
+ * (OGM_ERR_NOT_FOUND sample, OGM_ERR_IO vcd or trigger log, OGM_ERR_INVAL,
+ * NOMEM) with a message in err. */
 int simrig_new(const struct simrig_opts *o, struct simrig **out, char *err,
                size_t errlen);
 void simrig_free(struct simrig *r);
@@ -94,6 +97,9 @@ struct plant *simrig_get_plant(struct simrig *r);
 struct camctl *simrig_get_camera(struct simrig *r);
 /* Flush the trace; OGM_OK or OGM_ERR_IO. */
 int simrig_close_trace(struct simrig *r);
+/* Close the trigger log (a trigger still high is not written); OGM_OK or
+ * OGM_ERR_IO when a line could not be written. */
+int simrig_close_trigger_log(struct simrig *r);
 
 /* Byte queue helpers. */
 int simrig_buf_put(struct simrig_buf *b, const void *data, size_t n);
