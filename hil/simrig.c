@@ -53,7 +53,7 @@ struct simrig {
 	int host_silent;
 	int link_down;
 	unsigned link_epoch;
-	uint64_t rng;
+	uint64_t rng[2]; /* per direction, like the probabilities */
 	/* host command counting for "on cmd" faults */
 	struct ogm_frame_decoder cmd_dec;
 	int last_cmd_seq;
@@ -387,18 +387,19 @@ static uint64_t cam_ctrl_time(void *ctx, uint64_t t)
 
 /* --- link faults -------------------------------------------------------- */
 
-static uint64_t rnd(struct simrig *r)
+static uint64_t rnd(struct simrig *r, int d)
 {
 	/* xorshift64*: deterministic per seed, good enough for fault odds */
-	r->rng ^= r->rng >> 12;
-	r->rng ^= r->rng << 25;
-	r->rng ^= r->rng >> 27;
-	return r->rng * 2685821657736338717ull;
+	uint64_t *x = &r->rng[d];
+	*x ^= *x >> 12;
+	*x ^= *x << 25;
+	*x ^= *x >> 27;
+	return *x * 2685821657736338717ull;
 }
 
-static int chance(struct simrig *r, double p)
+static int chance(struct simrig *r, int d, double p)
 {
-	return p > 0 && (double)(rnd(r) >> 11) / 9007199254740992.0 < p;
+	return p > 0 && (double)(rnd(r, d) >> 11) / 9007199254740992.0 < p;
 }
 
 /* Apply loss, corruption and duplication of direction d to buf[0..n),
@@ -409,12 +410,12 @@ static size_t mangle(struct simrig *r, int d, const uint8_t *buf, size_t n,
 	size_t k = 0;
 	for (size_t i = 0; i < n; i++) {
 		uint8_t b = buf[i];
-		if (chance(r, r->p_loss[d]))
+		if (chance(r, d, r->p_loss[d]))
 			continue;
-		if (chance(r, r->p_corrupt[d]))
-			b ^= (uint8_t)(1u << (rnd(r) % 8));
+		if (chance(r, d, r->p_corrupt[d]))
+			b ^= (uint8_t)(1u << (rnd(r, d) % 8));
 		out[k++] = b;
-		if (chance(r, r->p_dup[d]))
+		if (chance(r, d, r->p_dup[d]))
 			out[k++] = b;
 	}
 	return k;
@@ -618,7 +619,8 @@ int simrig_new(const struct simrig_opts *o, struct simrig **out, char *err,
 	if (!r)
 		return OGM_ERR_NOMEM;
 	r->o = *o;
-	r->rng = o->seed * 0x9e3779b97f4a7c15ull + 1;
+	r->rng[0] = o->seed * 0x9e3779b97f4a7c15ull + 1;
+	r->rng[1] = r->rng[0] ^ 0xd1b54a32d192ed03ull;
 	r->last_cmd_seq = -1;
 	ogm_frame_decoder_init(&r->cmd_dec);
 	static const struct camctl_ops ops = {
