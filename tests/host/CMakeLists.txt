@@ -96,3 +96,13 @@ add_test(NAME host.demo
                  $<TARGET_FILE:ogm>
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(host.demo PROPERTIES TIMEOUT 900)
+# Metadata is exact under every link fault ogm-sim injects: small captures
+# under loss, corruption, duplication, controller resets, host silence and
+# link drops at two rates and three seeds each, resumed until complete;
+# every manifest entry against the plan and ogm-sim's --trigger-log.
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+add_test(NAME host.capture_metadata
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/capture_metadata.py
+                 $<TARGET_FILE:ogm-sim> $<TARGET_FILE:ogm>)
+set_tests_properties(host.capture_metadata PROPERTIES LABELS adversarial
+                     TIMEOUT 300)
