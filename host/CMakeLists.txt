@@ -10,7 +10,7 @@ add_library(ogm_host STATIC
 	link/clock.c link/simlink.c link/transport.c link/transport_serial.c
 	link/transport_sock.c link/transport_usb.c link/ctrl.c link/session.c
 	rig/yamldoc.c rig/rig.c rig/plan.c
-	camera/camera.c camera/camera_v4l2.c camera/camera_sim.c
+	camera/camera.c camera/pixfmt.c camera/camera_v4l2.c camera/camera_sim.c
 	camera/camera_libcamera.cpp
 	radiometry/hdr.c radiometry/normalize.c radiometry/response.c
 	files/manifest.c files/dataset.c files/readpool.c

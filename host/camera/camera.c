@@ -1,13 +1,16 @@
-/* camera.c - camera handle and dispatch to the V4L2, libcamera and sim
- * backends (camera_internal.h)
+/* camera.c - the camera handle: picks a backend by the URI's scheme and
+ * forwards to its operations (internal.h)
+ *
+ * What is common to every backend is done here once: argument checks,
+ * the centred-ROI arithmetic, the gain's effect on the noise model,
+ * software capture as arm + wait, timeouts and the statistics.
  */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
-#include "camera/camera_internal.h"
-#include "camera/camera_libcamera.h" // camera_lc_*
+#include "camera/internal.h"
+#include "camera/pixfmt.h" // pixfmt_sensor_default
 #include "util/log.h"
 #include "ogm_err.h"
 
@@ -19,25 +22,9 @@ static const struct camera_ops *const backends[] = {
 
 #define N_BACKENDS (sizeof(backends) / sizeof(backends[0]))
 
-int64_t camera_monotonic_us(void)
-{
-	struct timespec ts;
-
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
-}
-
 void camera_sensor_default(struct camera_sensor *s, unsigned bit_depth)
 {
-	memset(s, 0, sizeof(*s));
-	if (bit_depth < 8 || bit_depth > 16)
-		bit_depth = 16;
-	s->bit_depth = bit_depth;
-	s->white_level_dn = (double)((1u << bit_depth) - 1);
-	s->black_level_dn = 0;
-	s->read_noise_dn = 1.0;
-	s->gain_e_per_dn = 1.0;
-	s->measured = 0;
+	pixfmt_sensor_default(s, bit_depth);
 }
 
 int camera_list(struct camera_info *out, size_t max, size_t *count)
@@ -284,138 +271,3 @@ void camera_frame_clear(struct camera_frame *frame)
 	free(frame->data);
 	memset(frame, 0, sizeof(*frame));
 }
-
-/* ---- libcamera backend: glue over camera_libcamera.h ---------------- */
-
-struct lc_state {
-	struct camera_lc *lc;
-	uint32_t roi[4]; /* x, y, w, h; w 0 = full */
-	double gain;
-	int armed;
-	struct camera_arming arm;
-};
-
-static int lc_open(struct camera *cam, const char *path)
-{
-	struct lc_state *s = calloc(1, sizeof(*s));
-	int err;
-
-	if (!s)
-		return OGM_ERR_NOMEM;
-	err = camera_lc_open(path, cam->opts.buffers,
-	                     cam->opts.allow_no_exposure_control, &s->lc,
-	                     &cam->info);
-	if (err) {
-		free(s);
-		return err;
-	}
-	s->gain = 1.0;
-	cam->priv = s;
-	return OGM_OK;
-}
-
-static void lc_close(struct camera *cam)
-{
-	struct lc_state *s = cam->priv;
-
-	if (!s)
-		return;
-	camera_lc_free(s->lc);
-	free(s);
-}
-
-static int lc_set_roi(struct camera *cam, uint32_t x, uint32_t y, uint32_t w,
-                      uint32_t h)
-{
-	struct lc_state *s = cam->priv;
-
-	s->roi[0] = x;
-	s->roi[1] = y;
-	s->roi[2] = w;
-	s->roi[3] = h;
-	return OGM_OK;
-}
-
-static int lc_set_format(struct camera *cam, enum camera_pixfmt fmt)
-{
-	struct lc_state *s = cam->priv;
-
-	memset(s->roi, 0, sizeof(s->roi));
-	return camera_lc_set_format(s->lc, fmt, &cam->info);
-}
-
-static int lc_set_gain(struct camera *cam, double gain)
-{
-	((struct lc_state *)cam->priv)->gain = gain;
-	return OGM_OK;
-}
-
-static int lc_set_exposure(struct camera *cam, uint32_t us, uint32_t *actual)
-{
-	if ((cam->info.min_exposure_us && us < cam->info.min_exposure_us) ||
-	    (cam->info.max_exposure_us && us > cam->info.max_exposure_us)) {
-		log_error("libcamera: exposure %u us outside %u..%u us", us,
-		          cam->info.min_exposure_us, cam->info.max_exposure_us);
-		return OGM_ERR_RANGE;
-	}
-	*actual = us;
-	return OGM_OK;
-}
-
-static int lc_arm(struct camera *cam, const struct camera_arming *arm)
-{
-	struct lc_state *s = cam->priv;
-
-	if (arm->mode != CAMERA_TRIGGER_NONE) {
-		log_error("libcamera: no hardware trigger input; use software "
-		          "capture (trigger: none)");
-		return OGM_ERR_NOT_SUPPORTED;
-	}
-	s->arm = *arm;
-	s->armed = 1;
-	return OGM_OK;
-}
-
-/* Frames a capture may take before the pipeline applies new controls. */
-#define LC_MAX_RETAKES 8
-
-static int lc_wait(struct camera *cam, int64_t timeout_us,
-                   struct camera_frame *frame)
-{
-	struct lc_state *s = cam->priv;
-	int err;
-
-	if (!s->armed) {
-		log_error("libcamera: wait without an arm");
-		return OGM_ERR_STATE;
-	}
-	s->armed = 0;
-	err = camera_lc_capture(s->lc, s->arm.exposure_us, s->gain, s->roi,
-	                        timeout_us, LC_MAX_RETAKES, frame, &cam->stats);
-	if (err)
-		return err;
-	frame->seq = s->arm.seq;
-	frame->timestamp_us = camera_monotonic_us();
-	return OGM_OK;
-}
-
-static int64_t lc_overhead(const struct camera *cam, uint32_t exposure_us)
-{
-	(void)cam;
-	/* Retakes while the pipeline catches up: a few more exposures. */
-	return 3 * (int64_t)exposure_us + 200000;
-}
-
-const struct camera_ops camera_libcamera_ops = {
-        .scheme = "libcamera",
-        .list = camera_lc_list,
-        .open = lc_open,
-        .close = lc_close,
-        .set_roi = lc_set_roi,
-        .set_format = lc_set_format,
-        .set_gain = lc_set_gain,
-        .set_exposure = lc_set_exposure,
-        .arm = lc_arm,
-        .wait = lc_wait,
-        .overhead_us = lc_overhead,
-};

@@ -1,4 +1,4 @@
-/* camera_libcamera.cpp - libcamera backend (C++ behind camera_libcamera.h)
+/* camera_libcamera.cpp - libcamera backend (camera_libcamera_ops)
  *
  * Manual exposure: before libcamera 0.5 the AGC is turned off with
  * AeEnable = false; from 0.5 on, ExposureTimeMode/AnalogueGainMode =
@@ -10,10 +10,12 @@
  * the controls the pipeline actually applied in its metadata. Pipelines
  * apply controls a few frames late, so the first frames after a change
  * usually report the old exposure: those are dropped and the request is
- * queued again, until the metadata matches or max_retakes is used up.
+ * queued again, until the metadata matches or LC_MAX_RETAKES is used up.
  *
- * Pixels are converted by the V4L2 backend's converter (libcamera's
- * unpacked raw formats have the same layout as V4L2's).
+ * Pixels are converted by pixfmt.c (libcamera's unpacked raw formats have
+ * the same layout as V4L2's). The C++ stays in the anonymous namespace;
+ * what camera.c sees is the operations table at the end, whose functions
+ * have C linkage and catch every exception.
  */
 #include <chrono>
 #include <cmath>
@@ -35,9 +37,11 @@
 #include <libcamera/version.h>
 
 #include "camera/camera_libcamera.h"
+#include "camera/internal.h"
+#include "camera/pixfmt.h" // pixfmt_find, pixfmt_convert
 
 extern "C" {
-#include "camera/camera_v4l2.h" // camera_v4l2_convert, camera_v4l2_fmt_find
+#include "link/clock.h" // clock_now_us
 #include "util/log.h"
 #include "ogm_err.h"
 }
@@ -45,6 +49,9 @@ extern "C" {
 #define OGM_LC_VERSION                                                         \
 	(LIBCAMERA_VERSION_MAJOR * 10000 + LIBCAMERA_VERSION_MINOR * 100 +     \
 	 LIBCAMERA_VERSION_PATCH)
+
+/* Frames a capture may take before the pipeline applies new controls. */
+#define LC_MAX_RETAKES 8
 
 using namespace libcamera;
 
@@ -85,7 +92,7 @@ void manager_put()
 }
 
 /* libcamera format name -> the V4L2 fourcc with the same memory layout. */
-const struct camera_v4l2_fmt *lc_fmt(const PixelFormat &pf)
+const struct pixfmt *lc_fmt(const PixelFormat &pf)
 {
 	static const struct {
 		const char *name;
@@ -118,7 +125,7 @@ const struct camera_v4l2_fmt *lc_fmt(const PixelFormat &pf)
 	std::string n = pf.toString();
 	for (const auto &m : map)
 		if (n == m.name)
-			return camera_v4l2_fmt_find(m.fourcc);
+			return pixfmt_find(m.fourcc);
 	return nullptr;
 }
 
@@ -130,19 +137,23 @@ bool matches(uint32_t want_us, int32_t got_us)
 	return d <= 100.0 || d <= 0.01 * want_us;
 }
 
-} // namespace
-
-struct camera_lc {
+/* One acquired libcamera camera: the backend's cam->priv. */
+struct lc_camera {
 	std::shared_ptr<Camera> cam;
 	std::unique_ptr<CameraConfiguration> config;
 	std::unique_ptr<FrameBufferAllocator> alloc;
 	Stream *stream = nullptr;
-	const struct camera_v4l2_fmt *fmt = nullptr;
+	const struct pixfmt *fmt = nullptr;
 	std::vector<std::unique_ptr<Request>> requests;
 	std::vector<std::pair<void *, size_t>> maps; /* per buffer */
 	std::vector<size_t> offsets;
 	bool acquired = false, started = false, manual = false;
 	unsigned buffers = 4;
+
+	uint32_t roi[4] = {0, 0, 0, 0}; /* x, y, w, h; w 0 = full */
+	double gain = 1.0;
+	bool armed = false;
+	struct camera_arming arm = {};
 
 	std::mutex mu;
 	std::condition_variable cv;
@@ -156,9 +167,14 @@ struct camera_lc {
 	}
 	void teardown();
 	int configure(enum camera_pixfmt want, struct camera_info *info);
+	int map_buffers();
+	int take(uint32_t exposure_us, int64_t timeout_us,
+	         struct camera_frame *frame, struct camera_stats *st);
+	int check(Request *r, uint32_t exposure_us, bool retake,
+	          struct camera_frame *frame, struct camera_stats *st);
 };
 
-void camera_lc::teardown()
+void lc_camera::teardown()
 {
 	if (started)
 		cam->stop();
@@ -176,7 +192,31 @@ void camera_lc::teardown()
 	done.clear();
 }
 
-int camera_lc::configure(enum camera_pixfmt want, struct camera_info *info)
+/* Allocate, map and wrap in a request every buffer of the stream. */
+int lc_camera::map_buffers()
+{
+	alloc = std::make_unique<FrameBufferAllocator>(cam);
+	if (alloc->allocate(stream) < 0)
+		return OGM_ERR_NOMEM;
+	for (const auto &fb : alloc->buffers(stream)) {
+		const FrameBuffer::Plane &p = fb->planes()[0];
+		size_t len = p.offset + p.length;
+		void *m = mmap(nullptr, len, PROT_READ, MAP_SHARED, p.fd.get(),
+		               0);
+		if (m == MAP_FAILED)
+			return OGM_ERR_NOMEM;
+		maps.emplace_back(m, len);
+		offsets.push_back(p.offset);
+		std::unique_ptr<Request> r =
+		        cam->createRequest(maps.size() - 1);
+		if (!r || r->addBuffer(stream, fb.get()) < 0)
+			return OGM_ERR_CAMERA;
+		requests.push_back(std::move(r));
+	}
+	return OGM_OK;
+}
+
+int lc_camera::configure(enum camera_pixfmt want, struct camera_info *info)
 {
 	teardown();
 	/* The raw role first: that is the linear sensor data. */
@@ -196,10 +236,10 @@ int camera_lc::configure(enum camera_pixfmt want, struct camera_info *info)
 		return OGM_ERR_NOT_SUPPORTED;
 	StreamConfiguration &sc = config->at(0);
 	/* Prefer an unpacked format we can convert, best rank first. */
-	const struct camera_v4l2_fmt *best = nullptr;
+	const struct pixfmt *best = nullptr;
 	PixelFormat best_pf;
 	for (const PixelFormat &pf : sc.formats().pixelformats()) {
-		const struct camera_v4l2_fmt *f = lc_fmt(pf);
+		const struct pixfmt *f = lc_fmt(pf);
 		if (!f || (want != CAMERA_FMT_AUTO && f->family != want))
 			continue;
 		if (!best || f->rank > best->rank) {
@@ -225,44 +265,118 @@ int camera_lc::configure(enum camera_pixfmt want, struct camera_info *info)
 		return OGM_ERR_CAMERA;
 	fmt = best;
 	stream = sc.stream();
-	alloc = std::make_unique<FrameBufferAllocator>(cam);
-	if (alloc->allocate(stream) < 0)
-		return OGM_ERR_NOMEM;
-	for (const auto &fb : alloc->buffers(stream)) {
-		const FrameBuffer::Plane &p = fb->planes()[0];
-		size_t len = p.offset + p.length;
-		void *m = mmap(nullptr, len, PROT_READ, MAP_SHARED, p.fd.get(),
-		               0);
-		if (m == MAP_FAILED)
-			return OGM_ERR_NOMEM;
-		maps.emplace_back(m, len);
-		offsets.push_back(p.offset);
-		std::unique_ptr<Request> r =
-		        cam->createRequest(maps.size() - 1);
-		if (!r || r->addBuffer(stream, fb.get()) < 0)
-			return OGM_ERR_CAMERA;
-		requests.push_back(std::move(r));
-	}
+	int err = map_buffers();
+	if (err)
+		return err;
 	uint32_t ow, oh, nc;
-	camera_v4l2_out_size(fmt, sc.size.width, sc.size.height, &ow, &oh, &nc);
+	pixfmt_out_size(fmt, sc.size.width, sc.size.height, &ow, &oh, &nc);
 	info->max_width = ow;
 	info->max_height = oh;
 	info->has_raw = fmt->encoding == CAMERA_ENC_LINEAR;
-	camera_sensor_default(&info->sensor, fmt->bits);
+	pixfmt_sensor_default(&info->sensor, fmt->bits);
 	log_debug("libcamera: %s: %s", cam->id().c_str(),
 	          sc.toString().c_str());
 	return OGM_OK;
 }
 
-extern "C" const char *camera_lc_version(void)
+/* A completed request: 1 to retake (wrong exposure, failed), else the
+ * result of converting its buffer into frame. */
+int lc_camera::check(Request *r, uint32_t exposure_us, bool retake,
+                     struct camera_frame *frame, struct camera_stats *st)
 {
-	static char v[24];
-	std::snprintf(v, sizeof(v), "%d.%d.%d", LIBCAMERA_VERSION_MAJOR,
-	              LIBCAMERA_VERSION_MINOR, LIBCAMERA_VERSION_PATCH);
-	return v;
+	if (r->status() != Request::RequestComplete) {
+		st->discarded++;
+		return 1;
+	}
+	const ControlList &md = r->metadata();
+	auto et = md.get(controls::ExposureTime);
+	auto ag = md.get(controls::AnalogueGain);
+	bool ok = !manual || (et && matches(exposure_us, *et) &&
+	                      (!ag || std::fabs(*ag - gain) <= 0.02 * gain));
+	FrameBuffer *fb = r->buffers().begin()->second;
+	const FrameMetadata &fm = fb->metadata();
+	if (fm.status != FrameMetadata::FrameSuccess || !ok) {
+		if (!ok)
+			log_debug("libcamera: frame %u exposed "
+			          "%d "
+			          "us, requested %u: retake",
+			          fm.sequence, et ? *et : -1, exposure_us);
+		st->discarded++;
+		if (retake)
+			st->retakes++;
+		return 1;
+	}
+	size_t idx = (size_t)r->cookie();
+	const uint8_t *px = (const uint8_t *)maps[idx].first + offsets[idx];
+	const StreamConfiguration &sc = config->at(0);
+	int err = pixfmt_convert(fmt, px, fm.planes()[0].bytesused,
+	                         sc.size.width, sc.size.height, sc.stride,
+	                         roi[0], roi[1], roi[2], roi[3], frame);
+	if (err)
+		return err;
+	frame->driver_seq = fm.sequence;
+	frame->exposure_us = et ? (uint32_t)*et : exposure_us;
+	frame->exposure_reported = et ? 1 : 0;
+	return OGM_OK;
 }
 
-static void describe(const std::shared_ptr<Camera> &cam, struct camera_info *in)
+/* Take one frame with manual exposure_us and the gain set: each
+ * completed request's metadata is checked, and a frame whose ExposureTime
+ * (or AnalogueGain) differs from the request is dropped and retaken, up to
+ * LC_MAX_RETAKES times. The ROI is cut in software. OGM_ERR_TIMEOUT,
+ * OGM_ERR_DROPPED (still wrong after the retakes), OGM_ERR_CAMERA. */
+int lc_camera::take(uint32_t exposure_us, int64_t timeout_us,
+                    struct camera_frame *frame, struct camera_stats *st)
+{
+	if (!started) {
+		if (cam->start() < 0)
+			return OGM_ERR_CAMERA;
+		started = true;
+	}
+	auto deadline = std::chrono::steady_clock::now() +
+	                std::chrono::microseconds(timeout_us);
+	Request *req = requests[0].get();
+	for (unsigned attempt = 0; attempt <= LC_MAX_RETAKES; attempt++) {
+		req->reuse(Request::ReuseBuffers);
+		ControlList &cl = req->controls();
+		if (manual) {
+#if OGM_LC_VERSION >= 500
+			cl.set(controls::ExposureTimeMode,
+			       controls::ExposureTimeModeManual);
+			cl.set(controls::AnalogueGainMode,
+			       controls::AnalogueGainModeManual);
+#else
+			cl.set(controls::AeEnable, false);
+#endif
+			cl.set(controls::ExposureTime, (int32_t)exposure_us);
+			cl.set(controls::AnalogueGain, (float)gain);
+		}
+		if (cam->queueRequest(req) < 0)
+			return OGM_ERR_CAMERA;
+		std::unique_lock<std::mutex> lk(mu);
+		if (!cv.wait_until(lk, deadline,
+		                   [this] { return !done.empty(); })) {
+			lk.unlock();
+			/* stop() cancels the request we still own */
+			cam->stop();
+			started = false;
+			done.clear();
+			return OGM_ERR_TIMEOUT;
+		}
+		Request *r = done.front();
+		done.pop_front();
+		lk.unlock();
+		int err = check(r, exposure_us, attempt > 0, frame, st);
+		if (err <= 0)
+			return err;
+	}
+	log_warn("libcamera: %s: exposure still not %u us after %u "
+	         "retakes",
+	         cam->id().c_str(), exposure_us, LC_MAX_RETAKES);
+	return OGM_ERR_DROPPED;
+}
+
+void describe(const std::shared_ptr<Camera> &cam, struct camera_info *in)
 {
 	std::memset(in, 0, sizeof(*in));
 	std::snprintf(in->uri, sizeof(in->uri), "libcamera:%s",
@@ -284,45 +398,34 @@ static void describe(const std::shared_ptr<Camera> &cam, struct camera_info *in)
 		in->max_exposure_us = (uint32_t)e->second.max().get<int32_t>();
 	}
 	in->has_hw_trigger = 0;
-	camera_sensor_default(&in->sensor, 16);
+	pixfmt_sensor_default(&in->sensor, 16);
 }
 
-extern "C" int camera_lc_list(struct camera_info *out, size_t max,
-                              size_t *count)
+void lc_free(lc_camera *c)
 {
-	*count = 0;
-	try {
-		int r = manager_get();
-		if (r < 0) {
-			log_info("libcamera %s: camera manager did not start: "
-			         "%s",
-			         camera_lc_version(), std::strerror(-r));
-			return OGM_OK;
-		}
-		auto cams = manager->cameras();
-		if (cams.empty())
-			log_info("libcamera %s: no cameras found",
-			         camera_lc_version());
-		size_t n = 0;
-		for (const auto &c : cams) {
-			if (n < max)
-				describe(c, &out[n]);
-			n++;
-		}
-		*count = n;
-		manager_put();
-	} catch (const std::exception &e) {
-		log_error("libcamera: %s", e.what());
-		return OGM_ERR_CAMERA;
+	if (!c)
+		return;
+	c->teardown();
+	if (c->cam) {
+		c->cam->requestCompleted.disconnect(c);
+		if (c->acquired)
+			c->cam->release();
 	}
-	return OGM_OK;
+	c->config.reset();
+	c->cam.reset();
+	delete c;
+	manager_put();
 }
 
-extern "C" int camera_lc_open(const char *id, unsigned buffers,
-                              int allow_no_exposure_control,
-                              struct camera_lc **out, struct camera_info *info)
+/* Acquire camera `id` ("" = the first), configure its raw stream where it
+ * has one (else a still-capture RGB/YUYV stream, marked non-linear) and
+ * fill *info. OGM_ERR_NODEV if there is no such camera, OGM_ERR_BUSY if
+ * another process holds it, OGM_ERR_NOT_SUPPORTED if it has no manual
+ * exposure (unless allow_no_exposure_control) or no convertible format. */
+int lc_acquire(const char *id, unsigned buffers, int allow_no_exposure_control,
+               lc_camera **out, struct camera_info *info)
 {
-	camera_lc *c = nullptr;
+	lc_camera *c = nullptr;
 	int err = OGM_OK;
 
 	try {
@@ -332,14 +435,15 @@ extern "C" int camera_lc_open(const char *id, unsigned buffers,
 			          std::strerror(-r));
 			return OGM_ERR_NODEV;
 		}
-		c = new camera_lc;
+		c = new lc_camera;
 		c->buffers = buffers ? buffers : 4;
 		if (id[0])
 			c->cam = manager->get(id);
 		else if (!manager->cameras().empty())
 			c->cam = manager->cameras()[0];
 		if (!c->cam) {
-			log_error("libcamera %s: %s", camera_lc_version(),
+			log_error("libcamera %s: %s",
+			          camera_libcamera_version(),
 			          id[0] ? "no camera with that id"
 			                : "no cameras found");
 			err = OGM_ERR_NODEV;
@@ -364,7 +468,7 @@ extern "C" int camera_lc_open(const char *id, unsigned buffers,
 			err = OGM_ERR_NOT_SUPPORTED;
 			goto fail;
 		}
-		c->cam->requestCompleted.connect(c, &camera_lc::completed);
+		c->cam->requestCompleted.connect(c, &lc_camera::completed);
 		err = c->configure(CAMERA_FMT_AUTO, info);
 		if (err)
 			goto fail;
@@ -377,135 +481,181 @@ extern "C" int camera_lc_open(const char *id, unsigned buffers,
 		err = OGM_ERR_CAMERA;
 	}
 fail:
-	camera_lc_free(c);
+	lc_free(c);
 	if (!c)
 		manager_put();
 	return err;
 }
 
-extern "C" void camera_lc_free(struct camera_lc *c)
+} // namespace
+
+extern "C" const char *camera_libcamera_version(void)
 {
-	if (!c)
-		return;
-	c->teardown();
-	if (c->cam) {
-		c->cam->requestCompleted.disconnect(c);
-		if (c->acquired)
-			c->cam->release();
-	}
-	c->config.reset();
-	c->cam.reset();
-	delete c;
-	manager_put();
+	static char v[24];
+	std::snprintf(v, sizeof(v), "%d.%d.%d", LIBCAMERA_VERSION_MAJOR,
+	              LIBCAMERA_VERSION_MINOR, LIBCAMERA_VERSION_PATCH);
+	return v;
 }
 
-extern "C" int camera_lc_set_format(struct camera_lc *c, enum camera_pixfmt fmt,
-                                    struct camera_info *info)
+/* ---- the operations (internal.h), with C linkage --------------------- */
+
+extern "C" {
+
+/* Cameras libcamera finds. With none, logs that and returns OGM_OK with
+ * *count 0; if the camera manager cannot start, logs why and returns
+ * OGM_OK too (listing must not fail for it). */
+static int lc_list(struct camera_info *out, size_t max, size_t *count)
 {
+	*count = 0;
 	try {
-		return c->configure(fmt, info);
+		int r = manager_get();
+		if (r < 0) {
+			log_info("libcamera %s: camera manager did not start: "
+			         "%s",
+			         camera_libcamera_version(), std::strerror(-r));
+			return OGM_OK;
+		}
+		auto cams = manager->cameras();
+		if (cams.empty())
+			log_info("libcamera %s: no cameras found",
+			         camera_libcamera_version());
+		size_t n = 0;
+		for (const auto &c : cams) {
+			if (n < max)
+				describe(c, &out[n]);
+			n++;
+		}
+		*count = n;
+		manager_put();
+	} catch (const std::exception &e) {
+		log_error("libcamera: %s", e.what());
+		return OGM_ERR_CAMERA;
+	}
+	return OGM_OK;
+}
+
+static int lc_open(struct camera *cam, const char *path)
+{
+	lc_camera *c = nullptr;
+	int err =
+	        lc_acquire(path, cam->opts.buffers,
+	                   cam->opts.allow_no_exposure_control, &c, &cam->info);
+
+	if (err)
+		return err;
+	cam->priv = c;
+	return OGM_OK;
+}
+
+static void lc_close(struct camera *cam)
+{
+	lc_free(static_cast<lc_camera *>(cam->priv));
+}
+
+static int lc_set_roi(struct camera *cam, uint32_t x, uint32_t y, uint32_t w,
+                      uint32_t h)
+{
+	lc_camera *c = static_cast<lc_camera *>(cam->priv);
+
+	c->roi[0] = x;
+	c->roi[1] = y;
+	c->roi[2] = w;
+	c->roi[3] = h;
+	return OGM_OK;
+}
+
+static int lc_set_format(struct camera *cam, enum camera_pixfmt fmt)
+{
+	lc_camera *c = static_cast<lc_camera *>(cam->priv);
+
+	std::memset(c->roi, 0, sizeof(c->roi));
+	try {
+		return c->configure(fmt, &cam->info);
 	} catch (const std::exception &e) {
 		log_error("libcamera: %s", e.what());
 		return OGM_ERR_CAMERA;
 	}
 }
 
-extern "C" int camera_lc_capture(struct camera_lc *c, uint32_t exposure_us,
-                                 double gain, const uint32_t roi[4],
-                                 int64_t timeout_us, unsigned max_retakes,
-                                 struct camera_frame *frame,
-                                 struct camera_stats *st)
+static int lc_set_gain(struct camera *cam, double gain)
 {
+	static_cast<lc_camera *>(cam->priv)->gain = gain;
+	return OGM_OK;
+}
+
+static int lc_set_exposure(struct camera *cam, uint32_t us, uint32_t *actual)
+{
+	if ((cam->info.min_exposure_us && us < cam->info.min_exposure_us) ||
+	    (cam->info.max_exposure_us && us > cam->info.max_exposure_us)) {
+		log_error("libcamera: exposure %u us outside %u..%u us", us,
+		          cam->info.min_exposure_us, cam->info.max_exposure_us);
+		return OGM_ERR_RANGE;
+	}
+	*actual = us;
+	return OGM_OK;
+}
+
+static int lc_arm(struct camera *cam, const struct camera_arming *arm)
+{
+	lc_camera *c = static_cast<lc_camera *>(cam->priv);
+
+	if (arm->mode != CAMERA_TRIGGER_NONE) {
+		log_error("libcamera: no hardware trigger input; use software "
+		          "capture (trigger: none)");
+		return OGM_ERR_NOT_SUPPORTED;
+	}
+	c->arm = *arm;
+	c->armed = true;
+	return OGM_OK;
+}
+
+static int lc_wait(struct camera *cam, int64_t timeout_us,
+                   struct camera_frame *frame)
+{
+	lc_camera *c = static_cast<lc_camera *>(cam->priv);
+	int err;
+
+	if (!c->armed) {
+		log_error("libcamera: wait without an arm");
+		return OGM_ERR_STATE;
+	}
+	c->armed = false;
 	try {
-		if (!c->started) {
-			if (c->cam->start() < 0)
-				return OGM_ERR_CAMERA;
-			c->started = true;
-		}
-		auto deadline = std::chrono::steady_clock::now() +
-		                std::chrono::microseconds(timeout_us);
-		Request *req = c->requests[0].get();
-		for (unsigned attempt = 0; attempt <= max_retakes; attempt++) {
-			req->reuse(Request::ReuseBuffers);
-			ControlList &cl = req->controls();
-			if (c->manual) {
-#if OGM_LC_VERSION >= 500
-				cl.set(controls::ExposureTimeMode,
-				       controls::ExposureTimeModeManual);
-				cl.set(controls::AnalogueGainMode,
-				       controls::AnalogueGainModeManual);
-#else
-				cl.set(controls::AeEnable, false);
-#endif
-				cl.set(controls::ExposureTime,
-				       (int32_t)exposure_us);
-				cl.set(controls::AnalogueGain, (float)gain);
-			}
-			if (c->cam->queueRequest(req) < 0)
-				return OGM_ERR_CAMERA;
-			std::unique_lock<std::mutex> lk(c->mu);
-			if (!c->cv.wait_until(lk, deadline, [c] {
-				    return !c->done.empty();
-			    })) {
-				lk.unlock();
-				/* stop() cancels the request we still own */
-				c->cam->stop();
-				c->started = false;
-				c->done.clear();
-				return OGM_ERR_TIMEOUT;
-			}
-			Request *r = c->done.front();
-			c->done.pop_front();
-			lk.unlock();
-			if (r->status() != Request::RequestComplete) {
-				st->discarded++;
-				continue;
-			}
-			const ControlList &md = r->metadata();
-			auto et = md.get(controls::ExposureTime);
-			auto ag = md.get(controls::AnalogueGain);
-			bool ok =
-			        !c->manual ||
-			        (et && matches(exposure_us, *et) &&
-			         (!ag || std::fabs(*ag - gain) <= 0.02 * gain));
-			FrameBuffer *fb = r->buffers().begin()->second;
-			const FrameMetadata &fm = fb->metadata();
-			if (fm.status != FrameMetadata::FrameSuccess || !ok) {
-				if (!ok)
-					log_debug("libcamera: frame %u exposed "
-					          "%d "
-					          "us, requested %u: retake",
-					          fm.sequence, et ? *et : -1,
-					          exposure_us);
-				st->discarded++;
-				if (attempt > 0)
-					st->retakes++;
-				continue;
-			}
-			size_t idx = (size_t)r->cookie();
-			const uint8_t *px =
-			        (const uint8_t *)c->maps[idx].first +
-			        c->offsets[idx];
-			const StreamConfiguration &sc = c->config->at(0);
-			int err = camera_v4l2_convert(
-			        c->fmt, px, fm.planes()[0].bytesused,
-			        sc.size.width, sc.size.height, sc.stride,
-			        roi[0], roi[1], roi[2], roi[3], frame);
-			if (err)
-				return err;
-			frame->driver_seq = fm.sequence;
-			frame->exposure_us = et ? (uint32_t)*et : exposure_us;
-			frame->exposure_reported = et ? 1 : 0;
-			return OGM_OK;
-		}
-		log_warn("libcamera: %s: exposure still not %u us after %u "
-		         "retakes",
-		         c->cam->id().c_str(), exposure_us, max_retakes);
-		return OGM_ERR_DROPPED;
+		err = c->take(c->arm.exposure_us, timeout_us, frame,
+		              &cam->stats);
 	} catch (const std::bad_alloc &) {
 		return OGM_ERR_NOMEM;
 	} catch (const std::exception &e) {
 		log_error("libcamera: %s", e.what());
 		return OGM_ERR_CAMERA;
 	}
+	if (err)
+		return err;
+	frame->seq = c->arm.seq;
+	frame->timestamp_us = (int64_t)clock_now_us(NULL); /* monotonic */
+	return OGM_OK;
 }
+
+static int64_t lc_overhead(const struct camera *cam, uint32_t exposure_us)
+{
+	(void)cam;
+	/* Retakes while the pipeline catches up: a few more exposures. */
+	return 3 * (int64_t)exposure_us + 200000;
+}
+
+/* C++17 has no designated initialisers: in struct camera_ops order. */
+const struct camera_ops camera_libcamera_ops = {
+        "libcamera",     /* scheme */
+        lc_list,         /* list */
+        lc_open,         /* open */
+        lc_close,        /* close */
+        lc_set_roi,      /* set_roi */
+        lc_set_format,   /* set_format */
+        lc_set_gain,     /* set_gain */
+        lc_set_exposure, /* set_exposure */
+        lc_arm,          /* arm */
+        lc_wait,         /* wait */
+        lc_overhead,     /* overhead_us */
+};
+
+} /* extern "C" */

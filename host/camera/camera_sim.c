@@ -14,9 +14,10 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "camera/camera_internal.h"
-#include "link/clock.h"   // clock_now_us, clock_wait
-#include "link/simlink.h" // simlink_request, simlink_take_frame
+#include "camera/internal.h"
+#include "camera/pixfmt.h" // pixfmt_sensor_default
+#include "link/clock.h"    // clock_now_us, clock_wait
+#include "link/simlink.h"  // simlink_request, simlink_take_frame
 #include "util/log.h"
 #include "ogm_err.h"
 
@@ -70,7 +71,7 @@ static int sim_info(struct camera *cam, struct simcam_host *h)
 	cam->info.has_raw = ci.response == SIM_ENDPOINT_RESPONSE_LINEAR;
 	cam->info.min_exposure_us = ci.min_exposure_us;
 	cam->info.max_exposure_us = ci.max_exposure_us;
-	camera_sensor_default(s, ci.bit_depth);
+	pixfmt_sensor_default(s, ci.bit_depth);
 	s->gain_e_per_dn = ci.gain_e_per_dn;
 	s->read_noise_dn = ci.read_noise_e / ci.gain_e_per_dn;
 	s->black_level_dn = ci.black_level_dn;
@@ -88,7 +89,7 @@ static int sim_info(struct camera *cam, struct simcam_host *h)
 		 * the ADC's, behind the tone curve, so they say nothing
 		 * about the codes; only the code range is known. Its frames
 		 * go through a response curve (response.h), not hdr_merge. */
-		camera_sensor_default(s, 8);
+		pixfmt_sensor_default(s, 8);
 		s->measured = 0;
 	}
 	h->readout_us = ci.readout_us;

@@ -15,7 +15,8 @@
  * auto white balance): they are converted to RGB codes (YUYV with BT.601
  * limited range) and marked CAMERA_ENC_NONLINEAR; merge them only through
  * a response curve from `ogm calibrate`. Packed raw formats (SRGGB10P
- * etc.) are not supported. The ROI is cut in software from the full frame.
+ * etc.) are not supported. The conversion is pixfmt.c's, shared with the
+ * libcamera backend. The ROI is cut in software from the full frame.
  *
  * Generic V4L2 has no hardware trigger control (it is vendor-specific), so
  * camera_arm() supports only CAMERA_TRIGGER_NONE.
@@ -32,220 +33,14 @@
 
 #include <linux/videodev2.h>
 
-#include "camera/camera_internal.h"
 #include "camera/camera_v4l2.h"
-#include "link/clock.h" // clock_wait, clock_now_us
+#include "camera/internal.h"
+#include "camera/pixfmt.h" // pixfmt_find, pixfmt_convert
+#include "link/clock.h"    // clock_wait, clock_now_us
 #include "util/log.h"
 #include "ogm_err.h"
 
 /* ---- device-free parts (camera_v4l2.h) ------------------------------ */
-
-static const struct camera_v4l2_fmt formats[] = {
-        {V4L2_PIX_FMT_SRGGB16, CAMERA_FMT_BAYER, 16, 2, 0, CAMERA_ENC_LINEAR,
-         40},
-        {V4L2_PIX_FMT_SGRBG16, CAMERA_FMT_BAYER, 16, 2, 1, CAMERA_ENC_LINEAR,
-         40},
-        {V4L2_PIX_FMT_SGBRG16, CAMERA_FMT_BAYER, 16, 2, 2, CAMERA_ENC_LINEAR,
-         40},
-        {V4L2_PIX_FMT_SBGGR16, CAMERA_FMT_BAYER, 16, 2, 3, CAMERA_ENC_LINEAR,
-         40},
-        {V4L2_PIX_FMT_SRGGB12, CAMERA_FMT_BAYER, 12, 2, 0, CAMERA_ENC_LINEAR,
-         30},
-        {V4L2_PIX_FMT_SGRBG12, CAMERA_FMT_BAYER, 12, 2, 1, CAMERA_ENC_LINEAR,
-         30},
-        {V4L2_PIX_FMT_SGBRG12, CAMERA_FMT_BAYER, 12, 2, 2, CAMERA_ENC_LINEAR,
-         30},
-        {V4L2_PIX_FMT_SBGGR12, CAMERA_FMT_BAYER, 12, 2, 3, CAMERA_ENC_LINEAR,
-         30},
-        {V4L2_PIX_FMT_SRGGB10, CAMERA_FMT_BAYER, 10, 2, 0, CAMERA_ENC_LINEAR,
-         20},
-        {V4L2_PIX_FMT_SGRBG10, CAMERA_FMT_BAYER, 10, 2, 1, CAMERA_ENC_LINEAR,
-         20},
-        {V4L2_PIX_FMT_SGBRG10, CAMERA_FMT_BAYER, 10, 2, 2, CAMERA_ENC_LINEAR,
-         20},
-        {V4L2_PIX_FMT_SBGGR10, CAMERA_FMT_BAYER, 10, 2, 3, CAMERA_ENC_LINEAR,
-         20},
-        {V4L2_PIX_FMT_SRGGB8, CAMERA_FMT_BAYER, 8, 1, 0, CAMERA_ENC_LINEAR, 10},
-        {V4L2_PIX_FMT_SGRBG8, CAMERA_FMT_BAYER, 8, 1, 1, CAMERA_ENC_LINEAR, 10},
-        {V4L2_PIX_FMT_SGBRG8, CAMERA_FMT_BAYER, 8, 1, 2, CAMERA_ENC_LINEAR, 10},
-        {V4L2_PIX_FMT_SBGGR8, CAMERA_FMT_BAYER, 8, 1, 3, CAMERA_ENC_LINEAR, 10},
-        {V4L2_PIX_FMT_Y16, CAMERA_FMT_GREY, 16, 2, 0, CAMERA_ENC_LINEAR, 39},
-        {V4L2_PIX_FMT_Y12, CAMERA_FMT_GREY, 12, 2, 0, CAMERA_ENC_LINEAR, 29},
-        {V4L2_PIX_FMT_Y10, CAMERA_FMT_GREY, 10, 2, 0, CAMERA_ENC_LINEAR, 19},
-        {V4L2_PIX_FMT_GREY, CAMERA_FMT_GREY, 8, 1, 0, CAMERA_ENC_LINEAR, 9},
-        {V4L2_PIX_FMT_RGB24, CAMERA_FMT_RGB, 8, 1, 0, CAMERA_ENC_NONLINEAR, 2},
-        {V4L2_PIX_FMT_YUYV, CAMERA_FMT_YUYV, 8, 1, 0, CAMERA_ENC_NONLINEAR, 1},
-};
-
-const struct camera_v4l2_fmt *camera_v4l2_fmt_find(uint32_t fourcc)
-{
-	for (size_t i = 0; i < sizeof(formats) / sizeof(formats[0]); i++)
-		if (formats[i].fourcc == fourcc)
-			return &formats[i];
-	return NULL;
-}
-
-void camera_v4l2_out_size(const struct camera_v4l2_fmt *f, uint32_t w,
-                          uint32_t h, uint32_t *ow, uint32_t *oh,
-                          uint32_t *channels)
-{
-	if (f->family == CAMERA_FMT_BAYER) {
-		*ow = w / 2;
-		*oh = h / 2;
-	} else {
-		*ow = w;
-		*oh = h;
-	}
-	*channels = f->family == CAMERA_FMT_GREY ? 1 : 3;
-}
-
-static inline uint32_t sample_at(const uint8_t *row, size_t i, unsigned bps)
-{
-	return bps == 1 ? row[i] : (uint32_t)row[2 * i] | row[2 * i + 1] << 8;
-}
-
-static inline uint16_t clamp8(double v)
-{
-	return (uint16_t)(v < 0 ? 0 : v > 255 ? 255 : (int)(v + 0.5));
-}
-
-/* Round (a + b) / 2 half to even, so the mean of the two greens is not
- * biased upwards by rounding. */
-static inline uint32_t mean2(uint32_t a, uint32_t b)
-{
-	uint32_t s = a + b;
-	return (s >> 1) + ((s & 1) & ((s >> 1) & 1));
-}
-
-int camera_v4l2_convert(const struct camera_v4l2_fmt *f, const uint8_t *src,
-                        size_t bytesused, uint32_t width, uint32_t height,
-                        uint32_t bytesperline, uint32_t cx, uint32_t cy,
-                        uint32_t cw, uint32_t ch, struct camera_frame *frame)
-{
-	uint32_t ow, oh, nc, limit = 1u << f->bits;
-	size_t row_bytes, need;
-	uint16_t *out;
-	int bad = 0;
-
-	if (!f || !src || !frame || !width || !height)
-		return OGM_ERR_INVAL;
-	row_bytes = (size_t)width * f->bytes_per_sample *
-	            (f->family == CAMERA_FMT_RGB    ? 3
-	             : f->family == CAMERA_FMT_YUYV ? 2
-	                                            : 1);
-	if (!bytesperline)
-		bytesperline = (uint32_t)row_bytes;
-	if (bytesperline < row_bytes ||
-	    (f->family == CAMERA_FMT_YUYV && (width & 1)) ||
-	    (f->family == CAMERA_FMT_BAYER && ((width | height) & 1)))
-		return OGM_ERR_FORMAT;
-	need = (size_t)bytesperline * (height - 1) + row_bytes;
-	if (bytesused < need) {
-		log_warn("v4l2: short buffer: %zu bytes, need %zu", bytesused,
-		         need);
-		return OGM_ERR_FORMAT;
-	}
-	camera_v4l2_out_size(f, width, height, &ow, &oh, &nc);
-	if (!cw) {
-		cx = cy = 0;
-		cw = ow;
-		ch = oh;
-	}
-	if ((uint64_t)cx + cw > ow || (uint64_t)cy + ch > oh || !ch)
-		return OGM_ERR_RANGE;
-	out = malloc((size_t)cw * ch * nc * sizeof(uint16_t));
-	if (!out)
-		return OGM_ERR_NOMEM;
-
-	for (uint32_t y = 0; y < ch; y++) {
-		uint16_t *o = out + (size_t)y * cw * nc;
-		uint32_t sy = y + cy;
-
-		switch (f->family) {
-		case CAMERA_FMT_GREY: {
-			const uint8_t *r = src + (size_t)sy * bytesperline;
-			for (uint32_t x = 0; x < cw; x++) {
-				uint32_t v = sample_at(r, x + cx,
-				                       f->bytes_per_sample);
-				bad |= v >= limit;
-				o[x] = (uint16_t)v;
-			}
-			break;
-		}
-		case CAMERA_FMT_BAYER: {
-			/* 2x2 superpixel: colour of (0,0) row0 col0. */
-			const uint8_t *r0 =
-			        src + (size_t)(2 * sy) * bytesperline;
-			const uint8_t *r1 = r0 + bytesperline;
-			unsigned bps = f->bytes_per_sample;
-			for (uint32_t x = 0; x < cw; x++) {
-				size_t i = 2 * (size_t)(x + cx);
-				uint32_t a = sample_at(r0, i, bps);
-				uint32_t b = sample_at(r0, i + 1, bps);
-				uint32_t c = sample_at(r1, i, bps);
-				uint32_t d = sample_at(r1, i + 1, bps);
-				uint32_t R, G, B;
-				switch (f->bayer) {
-				case 0: /* RGGB */
-					R = a, G = mean2(b, c), B = d;
-					break;
-				case 1: /* GRBG */
-					R = b, G = mean2(a, d), B = c;
-					break;
-				case 2: /* GBRG */
-					R = c, G = mean2(a, d), B = b;
-					break;
-				default: /* BGGR */
-					R = d, G = mean2(b, c), B = a;
-					break;
-				}
-				bad |= (a | b | c | d) >= limit;
-				o[3 * x] = (uint16_t)R;
-				o[3 * x + 1] = (uint16_t)G;
-				o[3 * x + 2] = (uint16_t)B;
-			}
-			break;
-		}
-		case CAMERA_FMT_RGB: {
-			const uint8_t *r = src + (size_t)sy * bytesperline +
-			                   (size_t)cx * 3;
-			for (uint32_t x = 0; x < cw * 3; x++)
-				o[x] = r[x];
-			break;
-		}
-		case CAMERA_FMT_YUYV: {
-			/* Y0 U Y1 V per two pixels; BT.601 limited range. */
-			const uint8_t *r = src + (size_t)sy * bytesperline;
-			for (uint32_t x = 0; x < cw; x++) {
-				uint32_t sx = x + cx;
-				const uint8_t *q = r + (size_t)(sx & ~1u) * 2;
-				double Y = 1.164 * (q[(sx & 1) ? 2 : 0] - 16);
-				double U = q[1] - 128.0, V = q[3] - 128.0;
-				o[3 * x] = clamp8(Y + 1.596 * V);
-				o[3 * x + 1] =
-				        clamp8(Y - 0.392 * U - 0.813 * V);
-				o[3 * x + 2] = clamp8(Y + 2.017 * U);
-			}
-			break;
-		}
-		default:
-			free(out);
-			return OGM_ERR_NOT_SUPPORTED;
-		}
-	}
-	if (bad) {
-		free(out);
-		log_warn("v4l2: sample above %u bits: wrong format?", f->bits);
-		return OGM_ERR_FORMAT;
-	}
-	frame->data = out;
-	frame->width = cw;
-	frame->height = ch;
-	frame->channels = nc;
-	frame->bit_depth = f->bits;
-	frame->encoding = f->encoding;
-	return OGM_OK;
-}
 
 int32_t camera_v4l2_exposure_value(uint32_t exposure_us, int32_t min,
                                    int32_t max, int32_t step,
@@ -333,7 +128,7 @@ uint32_t camera_v4l2_period_us(uint32_t exposure_us, uint32_t readout_us,
 struct v4l2cam {
 	int fd;
 	char path[128];
-	const struct camera_v4l2_fmt *fmt;
+	const struct pixfmt *fmt;
 	uint32_t width, height, bytesperline, sizeimage; /* capture size */
 	struct {
 		void *p;
@@ -358,6 +153,13 @@ struct v4l2cam {
 	struct camera_arming arm;
 	int warned_nominal;
 };
+
+/* V4L2 stamps buffers with CLOCK_MONOTONIC: exposure changes are timed on
+ * it too, whatever clock the caller waits on. */
+static int64_t mono_us(void)
+{
+	return (int64_t)clock_now_us(NULL);
+}
 
 static int xioctl(int fd, unsigned long req, void *arg)
 {
@@ -438,20 +240,19 @@ static void probe_exposure(int fd, struct v4l2cam *v)
 }
 
 /* Best format of the wanted family the device can give, or NULL. */
-static const struct camera_v4l2_fmt *choose_format(int fd,
-                                                   enum camera_pixfmt want)
+static const struct pixfmt *choose_format(int fd, enum camera_pixfmt want)
 {
-	const struct camera_v4l2_fmt *best = NULL;
+	const struct pixfmt *best = NULL;
 	struct v4l2_fmtdesc d;
 
 	for (uint32_t i = 0;; i++) {
-		const struct camera_v4l2_fmt *f;
+		const struct pixfmt *f;
 		memset(&d, 0, sizeof(d));
 		d.index = i;
 		d.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
 		if (xioctl(fd, VIDIOC_ENUM_FMT, &d) < 0)
 			break;
-		f = camera_v4l2_fmt_find(d.pixelformat);
+		f = pixfmt_find(d.pixelformat);
 		if (!f || (want != CAMERA_FMT_AUTO && f->family != want))
 			continue;
 		if (!best || f->rank > best->rank)
@@ -509,7 +310,7 @@ static void stop_streaming(struct v4l2cam *v)
 }
 
 static int set_format(struct camera *cam, struct v4l2cam *v,
-                      const struct camera_v4l2_fmt *f)
+                      const struct pixfmt *f)
 {
 	struct v4l2_format fmt;
 	uint32_t w, h, ow, oh, nc;
@@ -541,11 +342,11 @@ static int set_format(struct camera *cam, struct v4l2cam *v,
 	v->height = fmt.fmt.pix.height;
 	v->bytesperline = fmt.fmt.pix.bytesperline;
 	v->sizeimage = fmt.fmt.pix.sizeimage;
-	camera_v4l2_out_size(f, v->width, v->height, &ow, &oh, &nc);
+	pixfmt_out_size(f, v->width, v->height, &ow, &oh, &nc);
 	cam->info.max_width = ow;
 	cam->info.max_height = oh;
 	cam->info.has_raw = f->encoding == CAMERA_ENC_LINEAR;
-	camera_sensor_default(&cam->info.sensor, f->bits);
+	pixfmt_sensor_default(&cam->info.sensor, f->bits);
 	v->roi_x = v->roi_y = v->roi_w = v->roi_h = 0;
 	log_debug("v4l2: %s: %.4s %ux%u (%u bytes/line), %u-bit", v->path,
 	          (const char *)&f->fourcc, v->width, v->height,
@@ -705,7 +506,7 @@ static int v4l2_open(struct camera *cam, const char *path)
 {
 	struct v4l2_capability cap;
 	struct v4l2cam *v;
-	const struct camera_v4l2_fmt *f;
+	const struct pixfmt *f;
 	char msg[400];
 	int err, fd;
 
@@ -796,7 +597,7 @@ static int v4l2_set_roi(struct camera *cam, uint32_t x, uint32_t y, uint32_t w,
 static int v4l2_set_format(struct camera *cam, enum camera_pixfmt want)
 {
 	struct v4l2cam *v = cam->priv;
-	const struct camera_v4l2_fmt *f = choose_format(v->fd, want);
+	const struct pixfmt *f = choose_format(v->fd, want);
 
 	if (!f) {
 		log_error("v4l2: %s has no format of that kind", v->path);
@@ -828,7 +629,7 @@ static int v4l2_set_gain(struct camera *cam, double gain)
 	err = set_ctrl(v->fd, v->gain_id, (int32_t)(val + 0.5));
 	if (err)
 		return err;
-	v->change_us = camera_monotonic_us();
+	v->change_us = mono_us();
 	v->frames_since_change = 0;
 	v->pipeline = 2;
 	return OGM_OK;
@@ -868,7 +669,7 @@ static int apply_exposure(struct camera *cam, struct v4l2cam *v, uint32_t us,
 		          *actual);
 	fit_period(v, *actual);
 	v->exposure_us = *actual;
-	v->change_us = camera_monotonic_us();
+	v->change_us = mono_us();
 	v->frames_since_change = 0;
 	v->pipeline = 2;
 	return OGM_OK;
@@ -902,7 +703,7 @@ static int v4l2_arm(struct camera *cam, const struct camera_arming *arm)
 			return err;
 	} else {
 		/* Same exposure: only frames started after the arm count. */
-		v->change_us = camera_monotonic_us();
+		v->change_us = mono_us();
 		v->frames_since_change = 0;
 		v->pipeline = 1;
 	}
@@ -982,7 +783,7 @@ static int v4l2_wait(struct camera *cam, int64_t timeout_us,
 		min_frames = 1;
 		if ((b.flags & V4L2_BUF_FLAG_TIMESTAMP_MASK) !=
 		    V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC) {
-			ts = camera_monotonic_us();
+			ts = mono_us();
 			min_frames = v->nbuf + v->pipeline + 1;
 		} else if ((b.flags & V4L2_BUF_FLAG_TSTAMP_SRC_MASK) ==
 		           V4L2_BUF_FLAG_TSTAMP_SRC_SOE) {
@@ -999,22 +800,21 @@ static int v4l2_wait(struct camera *cam, int64_t timeout_us,
 				return err;
 			continue;
 		}
-		err = camera_v4l2_convert(v->fmt, v->buf[b.index].p,
-		                          b.bytesused, v->width, v->height,
-		                          v->bytesperline, v->roi_x, v->roi_y,
-		                          v->roi_w, v->roi_h, frame);
+		err = pixfmt_convert(v->fmt, v->buf[b.index].p, b.bytesused,
+		                     v->width, v->height, v->bytesperline,
+		                     v->roi_x, v->roi_y, v->roi_w, v->roi_h,
+		                     frame);
 		r = requeue(v, &b);
+		/* On error the converter left frame untouched, and
+		 * camera_wait_frame() releases a converted one. */
 		if (err) {
 			cam->stats.discarded++;
-			camera_frame_clear(frame);
 			if (err == OGM_ERR_FORMAT)
 				continue;
 			return err;
 		}
-		if (r) {
-			camera_frame_clear(frame);
+		if (r)
 			return r;
-		}
 		frame->seq = v->arm.seq;
 		frame->driver_seq = v->last_seq; /* b was rewritten by QBUF */
 		frame->exposure_us = v->exposure_us;
@@ -1063,17 +863,16 @@ static int v4l2_list(struct camera_info *out, size_t max, size_t *count)
 		probe_exposure(fd, &v);
 		fill_info(&cam, &v, &cap);
 		{
-			const struct camera_v4l2_fmt *f =
+			const struct pixfmt *f =
 			        choose_format(fd, CAMERA_FMT_AUTO);
 			if (f) {
 				uint32_t w, h, nc;
 				max_size(fd, f->fourcc, &w, &h);
-				camera_v4l2_out_size(f, w, h,
-				                     &cam.info.max_width,
-				                     &cam.info.max_height, &nc);
+				pixfmt_out_size(f, w, h, &cam.info.max_width,
+				                &cam.info.max_height, &nc);
 				cam.info.has_raw =
 				        f->encoding == CAMERA_ENC_LINEAR;
-				camera_sensor_default(&cam.info.sensor,
+				pixfmt_sensor_default(&cam.info.sensor,
 				                      f->bits);
 			}
 		}

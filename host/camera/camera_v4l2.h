@@ -1,46 +1,16 @@
 /* camera_v4l2.h - the V4L2 backend's device-free parts, for unit tests
  *
- * Library-internal (like camera_internal.h): pixel format conversion,
- * exposure unit conversion, the exposure-control policy and the
- * discard/drop rules, as pure functions so tests run without a device.
- * The device code in camera_v4l2.c calls exactly these.
+ * Library-internal (like internal.h): exposure unit conversion, the
+ * exposure-control policy and the discard/drop rules, as pure functions
+ * so tests run without a device. The device code in camera_v4l2.c calls
+ * exactly these; its pixel formats are pixfmt.h's. The backend itself is
+ * camera_v4l2_ops (internal.h).
  */
 #ifndef OGM_CAMERA_V4L2_H
 #define OGM_CAMERA_V4L2_H
 
 #include <stddef.h>
 #include <stdint.h>
-
-#include "camera/camera.h"
-
-/* What a V4L2 fourcc gives us; NULL for formats we cannot convert. */
-struct camera_v4l2_fmt {
-	uint32_t fourcc;
-	enum camera_pixfmt family;     /* GREY, BAYER, RGB, YUYV */
-	unsigned bits;                 /* significant bits per sample */
-	unsigned bytes_per_sample;     /* 1 or 2 (little-endian container) */
-	unsigned bayer;                /* BAYER: 0 RGGB, 1 GRBG, 2 GBRG,
-	                                  3 BGGR (colour at (0,0),(1,0)) */
-	enum camera_encoding encoding; /* raw = linear, processed = not */
-	int rank;                      /* CAMERA_FMT_AUTO preference, higher
-	                                  is better */
-};
-const struct camera_v4l2_fmt *camera_v4l2_fmt_find(uint32_t fourcc);
-
-/* Output size of a w x h capture: Bayer halves both (2x2 superpixels). */
-void camera_v4l2_out_size(const struct camera_v4l2_fmt *f, uint32_t w,
-                          uint32_t h, uint32_t *ow, uint32_t *oh,
-                          uint32_t *channels);
-
-/* Convert one captured buffer (bytesused bytes, stride bytesperline) into
- * frame->data (allocated) and width/height/channels/bit_depth/encoding.
- * Crops the output to (cx, cy, cw, ch) in OUTPUT pixels when cw != 0.
- * OGM_ERR_FORMAT if the buffer is shorter than the format needs, or a
- * sample exceeds its bit depth (a format mix-up, not light). */
-int camera_v4l2_convert(const struct camera_v4l2_fmt *f, const uint8_t *src,
-                        size_t bytesused, uint32_t width, uint32_t height,
-                        uint32_t bytesperline, uint32_t cx, uint32_t cy,
-                        uint32_t cw, uint32_t ch, struct camera_frame *frame);
 
 /* V4L2_CID_EXPOSURE_ABSOLUTE is in 100 us units: the control value for
  * exposure_us, rounded to nearest, clamped to [min, max] and snapped to

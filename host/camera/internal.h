@@ -1,13 +1,19 @@
-/* camera_internal.h - what camera.c shares with its backends
+/* internal.h - what camera.c shares with its backends
  *
- * Library-internal (never installed): the backend operations table and
- * the handle's common part. Each backend (camera_v4l2.c, camera_sim.c,
- * camera.c's libcamera glue over camera_libcamera.h) fills a struct
- * camera_ops; camera.c checks arguments, keeps the statistics and does
- * what is common (software ROI, timeouts), then calls the backend.
+ * Library-internal to camera/ (never included from outside it): the
+ * backend operations table and the handle's common part. Each backend
+ * file defines one struct camera_ops (camera_v4l2.c, camera_libcamera.cpp,
+ * camera_sim.c); camera.c picks one by the URI's scheme, checks
+ * arguments, keeps the statistics and does what is common (software ROI,
+ * timeouts), then calls it. Backends never call camera.c: what they
+ * share is in pixfmt.h.
  */
 #ifndef OGM_CAMERA_INTERNAL_H
 #define OGM_CAMERA_INTERNAL_H
+
+#ifdef __cplusplus
+extern "C" {
+#endif
 
 #include "camera/camera.h"
 
@@ -25,6 +31,8 @@ struct camera_ops {
 	int (*set_gain)(struct camera *cam, double gain);
 	int (*set_exposure)(struct camera *cam, uint32_t us, uint32_t *actual);
 	int (*arm)(struct camera *cam, const struct camera_arming *arm);
+	/* Fill frame (zeroed, trigger times -1) with the armed frame; on
+	 * error camera.c releases whatever frame->data holds. */
 	int (*wait)(struct camera *cam, int64_t timeout_us,
 	            struct camera_frame *frame);
 	/* Readout + per-frame overhead estimate, us (timeouts). */
@@ -43,11 +51,12 @@ struct camera {
 	uint32_t next_seq;         /* seq for software captures */
 };
 
-extern const struct camera_ops camera_v4l2_ops;
-extern const struct camera_ops camera_sim_ops;
-extern const struct camera_ops camera_libcamera_ops;
+extern const struct camera_ops camera_v4l2_ops;      /* camera_v4l2.c */
+extern const struct camera_ops camera_libcamera_ops; /* ...libcamera.cpp */
+extern const struct camera_ops camera_sim_ops;       /* camera_sim.c */
 
-/* Host monotonic time in us (CLOCK_MONOTONIC), for real cameras. */
-int64_t camera_monotonic_us(void);
+#ifdef __cplusplus
+}
+#endif
 
 #endif /* OGM_CAMERA_INTERNAL_H */
