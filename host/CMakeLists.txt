@@ -7,8 +7,9 @@ find_package(PkgConfig REQUIRED)
 # Everything but cli/main.c is a static library, so tests link the real code.
 add_library(ogm_host STATIC
 	util/log.c util/path.c
-	link/clock.c link/simlink.c link/transport.c link/transport_serial.c
-	link/transport_sock.c link/transport_usb.c link/ctrl.c link/session.c
+	link/clock.c link/simlink.c link/transport.c link/transport_fd.c
+	link/transport_serial.c link/transport_sock.c link/transport_usb.c
+	link/ctrl.c link/session.c
 	rig/yamldoc.c rig/rig.c rig/plan.c
 	camera/camera.c camera/pixfmt.c camera/camera_v4l2.c camera/camera_sim.c
 	camera/camera_libcamera.cpp

@@ -1,13 +1,13 @@
-/* transport.c - transport specs, dispatch and the listing of controllers */
-#include "link/transport_internal.h"
+/* transport.c - transport specs, dispatch and the listing of controllers
+ *
+ * Picks the transport by the spec's kind and forwards through its
+ * operations (internal.h); the transports never call back here.
+ */
+#include "link/internal.h"
 
-#include <errno.h>
-#include <glob.h>
-#include <poll.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <unistd.h>
 
 #include "ogm_err.h"
 #include "ogm_usb.h" // OGM_USB_VID, OGM_USB_PID
@@ -146,24 +146,25 @@ const char *transport_describe(const struct transport *t)
 	return t->describe[0] ? t->describe : t->spec;
 }
 
+/* Every kind, in the order transport_list() reports them. */
+static const struct transport_ops *const kinds[] = {
+        &transport_usb_ops,
+        &transport_serial_ops,
+        &transport_sock_ops,
+};
+
 int transport_list(uint16_t vid, uint16_t pid, transport_found_fn fn, void *ctx)
 {
-	int n = transport_usb_list(vid, pid, fn, ctx), nt = 0;
-	glob_t g;
+	int total = 0, err = 0;
 
-	/* CDC-ACM ttys: a controller flashed with a serial firmware, or a
-	 * USB-serial bridge. We cannot tell which are ours without opening
-	 * them, so they are listed as candidates. */
-	if (glob("/dev/ttyACM*", 0, NULL, &g) == 0) {
-		for (size_t i = 0; i < g.gl_pathc; i++) {
-			struct transport_found f;
-			snprintf(f.spec, sizeof f.spec, "serial:%s",
-			         g.gl_pathv[i]);
-			snprintf(f.detail, sizeof f.detail, "CDC-ACM tty");
-			fn(ctx, &f);
-			nt++;
-		}
-		globfree(&g);
+	for (size_t k = 0; k < sizeof kinds / sizeof kinds[0]; k++) {
+		int n = kinds[k]->list ? kinds[k]->list(vid, pid, fn, ctx) : 0;
+		if (n >= 0)
+			total += n;
+		else if (!err)
+			err = n;
 	}
-	return n < 0 ? (nt ? nt : n) : n + nt;
+	/* A kind that could not be enumerated is an error only when
+	 * nothing was found at all. */
+	return total ? total : err;
 }

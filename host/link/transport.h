@@ -54,13 +54,10 @@ struct transport_found {
 	char detail[128]; /* product / serial text */
 };
 typedef void (*transport_found_fn)(void *ctx, const struct transport_found *f);
-/* Enumerate USB devices with vid:pid and serial ttys (/dev/ttyACM*).
+/* Enumerate USB devices with vid:pid, then serial ttys (/dev/ttyACM*).
  * Returns the number found, or a negative ogm_err if USB could not be
- * enumerated at all (ttys are still listed). */
+ * enumerated and nothing was found (ttys are still listed). */
 int transport_list(uint16_t vid, uint16_t pid, transport_found_fn fn,
                    void *ctx);
-/* USB part of transport_list (transport_usb.c). */
-int transport_usb_list(uint16_t vid, uint16_t pid, transport_found_fn fn,
-                       void *ctx);
 
 #endif /* OGM_TRANSPORT_H */

@@ -3,12 +3,14 @@
  * Raw termios, non-blocking. The baud rate is irrelevant for CDC-ACM but
  * set anyway for a USB-serial bridge. An unplugged CDC-ACM device reads
  * as EOF or EIO, which we report as a disconnect so the caller reopens.
+ * Reading and writing are transport_fd.c's; listing offers every
+ * /dev/ttyACM* as a candidate.
  */
-#include "link/transport_internal.h"
+#include "link/internal.h"
 
 #include <errno.h>
 #include <fcntl.h>
-#include <poll.h>
+#include <glob.h>
 #include <stdio.h>
 #include <string.h>
 #include <termios.h>
@@ -47,73 +49,35 @@ static int serial_open(struct transport *t)
 	return OGM_OK;
 }
 
-static void serial_close(struct transport *t)
+/* CDC-ACM ttys: a controller flashed with a serial firmware, or a
+ * USB-serial bridge. We cannot tell which are ours without opening them,
+ * so they are listed as candidates, whatever vid:pid. */
+static int serial_list(uint16_t vid, uint16_t pid, transport_found_fn fn,
+                       void *ctx)
 {
-	if (t->fd >= 0)
-		close(t->fd);
-	t->fd = -1;
-}
+	glob_t g;
+	int n = 0;
 
-ssize_t transport_fd_read(struct transport *t, uint8_t *buf, size_t cap)
-{
-	ssize_t n = read(t->fd, buf, cap);
-
-	if (n > 0)
-		return n;
-	if (n == 0)
-		return OGM_ERR_DISCONNECTED;
-	if (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR)
+	(void)vid;
+	(void)pid;
+	if (glob("/dev/ttyACM*", 0, NULL, &g) != 0)
 		return 0;
-	if (errno == EIO || errno == ENODEV || errno == ECONNRESET ||
-	    errno == ENXIO)
-		return OGM_ERR_DISCONNECTED;
-	return OGM_ERR_IO;
-}
-
-ssize_t transport_fd_write(struct transport *t, const uint8_t *buf, size_t len)
-{
-	size_t done = 0;
-
-	while (done < len) {
-		ssize_t n = write(t->fd, buf + done, len - done);
-		if (n > 0) {
-			done += (size_t)n;
-			continue;
-		}
-		if (n < 0 && errno == EINTR)
-			continue;
-		if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) {
-			/* The peer is not draining: wait a little (wall
-			 * time; this is kernel buffering, not rig time),
-			 * then give the frame up: the link layer resends. */
-			struct pollfd p = {.fd = t->fd, .events = POLLOUT};
-			if (poll(&p, 1, 20) == 0)
-				return OGM_ERR_TIMEOUT;
-			continue;
-		}
-		if (n < 0 &&
-		    (errno == EPIPE || errno == EIO || errno == ENODEV ||
-		     errno == ECONNRESET || errno == ENXIO))
-			return OGM_ERR_DISCONNECTED;
-		return OGM_ERR_IO;
+	for (size_t i = 0; i < g.gl_pathc; i++) {
+		struct transport_found f;
+		snprintf(f.spec, sizeof f.spec, "serial:%s", g.gl_pathv[i]);
+		snprintf(f.detail, sizeof f.detail, "CDC-ACM tty");
+		fn(ctx, &f);
+		n++;
 	}
-	return (ssize_t)done;
-}
-
-int transport_fd_pollfds(struct transport *t, struct pollfd *fds, int max)
-{
-	if (max < 1 || t->fd < 0)
-		return 0;
-	fds[0].fd = t->fd;
-	fds[0].events = POLLIN;
-	fds[0].revents = 0;
-	return 1;
+	globfree(&g);
+	return n;
 }
 
 const struct transport_ops transport_serial_ops = {
         .kind = "serial",
+        .list = serial_list,
         .open = serial_open,
-        .close = serial_close,
+        .close = transport_fd_close,
         .read = transport_fd_read,
         .write = transport_fd_write,
         .pollfds = transport_fd_pollfds,

@@ -4,7 +4,7 @@
  * simulator closing it is a link drop (fault injection uses that), which
  * the caller survives by transport_reopen().
  */
-#include "link/transport_internal.h"
+#include "link/internal.h"
 
 #include <errno.h>
 #include <fcntl.h>
@@ -40,13 +40,6 @@ static int sock_open(struct transport *t)
 	return OGM_OK;
 }
 
-static void sock_close(struct transport *t)
-{
-	if (t->fd >= 0)
-		close(t->fd);
-	t->fd = -1;
-}
-
 static ssize_t sock_write(struct transport *t, const uint8_t *buf, size_t len)
 {
 	/* send() with MSG_NOSIGNAL: a closed peer is EPIPE, not SIGPIPE. */
@@ -75,8 +68,9 @@ static ssize_t sock_write(struct transport *t, const uint8_t *buf, size_t len)
 
 const struct transport_ops transport_sock_ops = {
         .kind = "sim",
+        .list = NULL, /* a path the user gives, not discoverable */
         .open = sock_open,
-        .close = sock_close,
+        .close = transport_fd_close,
         .read = transport_fd_read,
         .write = sock_write,
         .pollfds = transport_fd_pollfds,

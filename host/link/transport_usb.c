@@ -9,7 +9,7 @@
  * LIBUSB_ERROR_NO_DEVICE and is reported as OGM_ERR_DISCONNECTED; reopening
  * finds the device again by VID:PID (and serial if one was asked for).
  */
-#include "link/transport_internal.h"
+#include "link/internal.h"
 
 #include <libusb.h>
 #include <stdio.h>
@@ -285,18 +285,9 @@ static int usb_pending(struct transport *t)
 	return s->rx_len > 0 || s->gone;
 }
 
-const struct transport_ops transport_usb_ops = {
-        .kind = "usb",
-        .open = usb_open,
-        .close = usb_close,
-        .read = usb_read,
-        .write = usb_write,
-        .pollfds = usb_pollfds,
-        .pending = usb_pending,
-};
-
-int transport_usb_list(uint16_t vid, uint16_t pid, transport_found_fn fn,
-                       void *ctx)
+/* Devices with vid:pid, by serial number where they have one. */
+static int usb_list(uint16_t vid, uint16_t pid, transport_found_fn fn,
+                    void *ctx)
 {
 	libusb_context *c;
 	libusb_device **list;
@@ -344,3 +335,14 @@ int transport_usb_list(uint16_t vid, uint16_t pid, transport_found_fn fn,
 	libusb_exit(c);
 	return found;
 }
+
+const struct transport_ops transport_usb_ops = {
+        .kind = "usb",
+        .list = usb_list,
+        .open = usb_open,
+        .close = usb_close,
+        .read = usb_read,
+        .write = usb_write,
+        .pollfds = usb_pollfds,
+        .pending = usb_pending,
+};
