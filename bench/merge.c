@@ -62,12 +62,14 @@ static int run_method(int k, const struct hdr_params *p,
 {
 	switch (k) {
 	case 0:
-		return hdr_merge(p, f, NEXP, size, size, 3, out, mask, NULL);
+		return hdr_merge(p, f, NEXP, size, size, 3, out, mask, NULL,
+		                 NULL, 0);
 	case 1:
 		return hdr_merge_observed(p, f, NEXP, size, size, 3, out, NULL,
-		                          NULL);
+		                          NULL, NULL, 0);
 	default:
-		return cv_merge_debevec(p, f, NEXP, size, size, 3, out);
+		return cv_merge_debevec(p, f, NEXP, size, size, 3, out, NULL,
+		                        0);
 	}
 }
 

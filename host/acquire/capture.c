@@ -950,7 +950,7 @@ static int store_direction(struct cap *c, int pass, const struct plan_dir *d,
 {
 	struct hdr_frame hf[PLAN_MAX_EXPOSURES];
 	struct ogm_manifest_entry e;
-	char name[64], rel[300], path[1400];
+	char name[64], rel[300], path[1400], msg[256];
 	float *rad = malloc(c->npix * 3 * sizeof(float));
 	uint8_t *mask = malloc(c->npix);
 	struct ogm_exr *img = NULL;
@@ -970,7 +970,9 @@ static int store_direction(struct cap *c, int pass, const struct plan_dir *d,
 		ex[i] = (float)hf[i].exposure_s;
 	}
 	err = hdr_merge(&c->hp, hf, b->n, c->p->roi_w, c->p->roi_h, 3, rad,
-	                mask, NULL);
+	                mask, NULL, msg, sizeof msg);
+	if (err && msg[0])
+		log_error("%s", msg);
 	dir_file(name, sizeof name, d);
 	snprintf(rel, sizeof rel, "hdr/%s/%s", plan_pass_name(pass), name);
 	snprintf(path, sizeof path, "%s/%s", c->dir, rel);
@@ -1193,7 +1195,7 @@ static int normalize_pass(struct cap *c, int pass, int white_pass)
 	for (size_t i = 0; i < p->ndirs && !err; i++) {
 		const struct plan_dir *d = &p->dirs[i];
 		struct ogm_exr *si = NULL, *wi = NULL;
-		char name[64], path[1400], rel[300];
+		char name[64], path[1400], rel[300], msg[256];
 		err = read_hdr(c, pass, d, &si);
 		if (!err)
 			err = read_hdr(c, white_pass, d, &wi);
@@ -1201,7 +1203,10 @@ static int normalize_pass(struct cap *c, int pass, int white_pass)
 			interleave(si, s, sm, c->npix);
 			interleave(wi, w, wm, c->npix);
 			err = normalize_reflectance(&np, s, w, NULL, sm, wm,
-			                            c->npix, 3, out, om, NULL);
+			                            c->npix, 3, out, om, NULL,
+			                            msg, sizeof msg);
+			if (err && msg[0])
+				log_error("%s", msg);
 			if (err)
 				log_error("white normalization of %s at theta "
 				          "%g phi %g failed: %s",

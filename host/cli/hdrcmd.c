@@ -231,6 +231,7 @@ int cmd_merge(int argc, char **argv)
 	float *rad = NULL, fexp[HDR_MAX_FRAMES];
 	uint8_t *mask = NULL;
 	double margin = 0.02, min_snr = 0;
+	char msg[512];
 	int err;
 
 	memset(raw, 0, sizeof(raw));
@@ -345,11 +346,14 @@ int cmd_merge(int argc, char **argv)
 	}
 	if (resp_path) {
 		struct response r;
-		if (response_load(resp_path, &r))
+		if (response_load(resp_path, &r, msg, sizeof msg)) {
+			if (msg[0])
+				log_error("%s", msg);
 			goto out;
+		}
 		err = response_merge(&r, rf, (size_t)nf, (uint32_t)raw[0].width,
 		                     (uint32_t)raw[0].height, raw[0].channels,
-		                     rad, mask);
+		                     rad, mask, msg, sizeof msg);
 	} else {
 		camera_sensor_default(&cs, 16);
 		cs.gain_e_per_dn = sensor[0];
@@ -362,9 +366,11 @@ int cmd_merge(int argc, char **argv)
 		err = (baseline ? hdr_merge_observed : hdr_merge)(
 		        &p, hf, (size_t)nf, (uint32_t)raw[0].width,
 		        (uint32_t)raw[0].height, raw[0].channels, rad, mask,
-		        NULL);
+		        NULL, msg, sizeof msg);
 	}
 	if (err) {
+		if (msg[0])
+			log_error("%s", msg);
 		fprintf(stderr, "ogm merge: %s\n", ogm_strerror(err));
 		goto out;
 	}
@@ -461,6 +467,7 @@ int cmd_normalize(int argc, char **argv)
 	float *s = NULL, *w = NULL, *o = NULL;
 	uint8_t *sm = NULL, *wm = NULL, *om = NULL;
 	unsigned sch = 0, wch = 0;
+	char msg[512];
 	int opt, rc = 1, err;
 	double plate[3];
 
@@ -520,9 +527,11 @@ int cmd_normalize(int argc, char **argv)
 		if (!o || !om)
 			goto out;
 		err = normalize_reflectance(&np, s, w, NULL, sm, wm, npix, sch,
-		                            o, om, &st);
+		                            o, om, &st, msg, sizeof msg);
 	}
 	if (err) {
+		if (msg[0])
+			log_error("%s", msg);
 		fprintf(stderr, "ogm normalize: %s: nothing written\n",
 		        ogm_strerror(err));
 		goto out;
@@ -590,6 +599,7 @@ int cmd_calibrate(int argc, char **argv)
 	double exps[HDR_MAX_FRAMES];
 	int nexp = 0, nf = 0, opt, rc = 1, err;
 	uint32_t w = 0, h = 0, ch = 0;
+	char msg[512];
 
 	memset(raw, 0, sizeof(raw));
 	memset(cf, 0, sizeof(cf));
@@ -691,13 +701,19 @@ int cmd_calibrate(int argc, char **argv)
 		h = (uint32_t)raw[0].height;
 		ch = raw[0].channels;
 	}
-	err = response_recover(&rp, rf, (size_t)nf, w, h, ch, &resp);
+	err = response_recover(&rp, rf, (size_t)nf, w, h, ch, &resp, msg,
+	                       sizeof msg);
 	if (err) {
+		if (msg[0])
+			log_error("%s", msg);
 		fprintf(stderr, "ogm calibrate: %s\n", ogm_strerror(err));
 		goto out;
 	}
-	if (response_save(&resp, out))
+	if (response_save(&resp, out, msg, sizeof msg)) {
+		if (msg[0])
+			log_error("%s", msg);
 		goto out;
+	}
 	log_info("calibrate: response of %d frames written to %s", nf, out);
 	rc = 0;
 out:

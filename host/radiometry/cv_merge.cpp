@@ -9,15 +9,17 @@
 #include "radiometry/cv_merge.h"
 
 extern "C" {
-#include "util/log.h"
+#include "common/errmsg.h" // ogm_errmsg_set
 #include "ogm_err.h"
 }
 
 extern "C" int cv_merge_debevec(const struct hdr_params *p,
                                 const struct hdr_frame *frames, size_t n,
                                 uint32_t width, uint32_t height,
-                                uint32_t channels, float *radiance)
+                                uint32_t channels, float *radiance, char *msg,
+                                size_t len)
 {
+	ogm_errmsg_set(msg, len, OGM_OK, "%s", "");
 	if (!p || !frames || !n || !radiance || !width || !height ||
 	    (channels != 1 && channels != 3))
 		return OGM_ERR_INVAL;
@@ -65,8 +67,8 @@ extern "C" int cv_merge_debevec(const struct hdr_params *p,
 	} catch (const std::bad_alloc &) {
 		return OGM_ERR_NOMEM;
 	} catch (const std::exception &e) {
-		log_error("cv_merge: OpenCV: %s", e.what());
-		return OGM_ERR_FORMAT;
+		return ogm_errmsg_set(msg, len, OGM_ERR_FORMAT,
+		                      "cv_merge: OpenCV: %s", e.what());
 	}
 	return OGM_OK;
 }

@@ -21,10 +21,10 @@ extern "C" {
 
 /* Same arguments and output units as hdr_merge() (no mask). channels 1
  * or 3. OGM_ERR_INVAL for bad arguments, OGM_ERR_NOMEM, OGM_ERR_FORMAT
- * if OpenCV throws (the log has its message). */
+ * if OpenCV throws (msg, len bytes, may be NULL, has its message). */
 int cv_merge_debevec(const struct hdr_params *p, const struct hdr_frame *frames,
                      size_t n, uint32_t width, uint32_t height,
-                     uint32_t channels, float *radiance);
+                     uint32_t channels, float *radiance, char *msg, size_t len);
 
 #ifdef __cplusplus
 }

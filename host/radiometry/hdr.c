@@ -26,8 +26,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "common/errmsg.h" // ogm_errmsg_set
 #include "radiometry/hdr.h"
-#include "util/log.h"
 #include "ogm_err.h"
 
 /* Frame-constant terms, computed once per merge. */
@@ -56,36 +56,36 @@ void hdr_params_default(struct hdr_params *p, const struct camera_sensor *s)
 
 static int check_args(const struct hdr_params *p,
                       const struct hdr_frame *frames, size_t n, uint32_t width,
-                      uint32_t height, uint32_t channels, const float *radiance)
+                      uint32_t height, uint32_t channels, const float *radiance,
+                      char *msg, size_t msg_len)
 {
 	const struct camera_sensor *s;
 
 	if (!p || !frames || !radiance || n == 0 || !width || !height ||
 	    channels < 1 || channels > 4)
 		return OGM_ERR_INVAL;
-	if (n > HDR_MAX_FRAMES) {
-		log_error("hdr: %zu frames in a bracket, at most %d", n,
-		          HDR_MAX_FRAMES);
-		return OGM_ERR_RANGE;
-	}
+	if (n > HDR_MAX_FRAMES)
+		return ogm_errmsg_set(
+		        msg, msg_len, OGM_ERR_RANGE,
+		        "hdr: %zu frames in a bracket, at most %d", n,
+		        HDR_MAX_FRAMES);
 	s = &p->sensor;
 	if (!(s->gain_e_per_dn > 0) || !(s->read_noise_dn >= 0) ||
 	    !(s->white_level_dn > s->black_level_dn) ||
-	    !(p->saturation_margin >= 0 && p->saturation_margin < 1)) {
-		log_error("hdr: bad sensor model (gain %g e-/DN, read noise %g "
-		          "DN, black %g, white %g, margin %g)",
-		          s->gain_e_per_dn, s->read_noise_dn, s->black_level_dn,
-		          s->white_level_dn, p->saturation_margin);
-		return OGM_ERR_INVAL;
-	}
-	for (size_t i = 0; i < n; i++) {
+	    !(p->saturation_margin >= 0 && p->saturation_margin < 1))
+		return ogm_errmsg_set(
+		        msg, msg_len, OGM_ERR_INVAL,
+		        "hdr: bad sensor model (gain %g e-/DN, read "
+		        "noise %g DN, black %g, white %g, margin %g)",
+		        s->gain_e_per_dn, s->read_noise_dn, s->black_level_dn,
+		        s->white_level_dn, p->saturation_margin);
+	for (size_t i = 0; i < n; i++)
 		if (!frames[i].data || !(frames[i].exposure_s > 0) ||
-		    !isfinite(frames[i].exposure_s)) {
-			log_error("hdr: frame %zu has no data or exposure %g s",
-			          i, frames[i].exposure_s);
-			return OGM_ERR_INVAL;
-		}
-	}
+		    !isfinite(frames[i].exposure_s))
+			return ogm_errmsg_set(msg, msg_len, OGM_ERR_INVAL,
+			                      "hdr: frame %zu has no data or "
+			                      "exposure %g s",
+			                      i, frames[i].exposure_s);
 	return OGM_OK;
 }
 
@@ -244,7 +244,7 @@ static void merge_block(const struct frame_k *k, const unsigned *order,
 static int merge(const struct hdr_params *p, const struct hdr_frame *frames,
                  size_t n, uint32_t width, uint32_t height, uint32_t channels,
                  float *radiance, uint8_t *mask, struct hdr_stats *stats,
-                 int predicted)
+                 int predicted, char *msg, size_t msg_len)
 {
 	struct frame_k k[HDR_MAX_FRAMES];
 	unsigned order[HDR_MAX_FRAMES];
@@ -260,7 +260,9 @@ static int merge(const struct hdr_params *p, const struct hdr_frame *frames,
 	uint8_t sat[BLOCK];
 	int err;
 
-	err = check_args(p, frames, n, width, height, channels, radiance);
+	ogm_errmsg_set(msg, msg_len, OGM_OK, "%s", "");
+	err = check_args(p, frames, n, width, height, channels, radiance, msg,
+	                 msg_len);
 	if (err)
 		return err;
 	/* One allocation per merge (the scratch is too big for a thread's
@@ -308,17 +310,19 @@ static int merge(const struct hdr_params *p, const struct hdr_frame *frames,
 
 int hdr_merge(const struct hdr_params *p, const struct hdr_frame *frames,
               size_t n, uint32_t width, uint32_t height, uint32_t channels,
-              float *radiance, uint8_t *mask, struct hdr_stats *stats)
+              float *radiance, uint8_t *mask, struct hdr_stats *stats,
+              char *msg, size_t msg_len)
 {
 	return merge(p, frames, n, width, height, channels, radiance, mask,
-	             stats, 1);
+	             stats, 1, msg, msg_len);
 }
 
 int hdr_merge_observed(const struct hdr_params *p,
                        const struct hdr_frame *frames, size_t n, uint32_t width,
                        uint32_t height, uint32_t channels, float *radiance,
-                       uint8_t *mask, struct hdr_stats *stats)
+                       uint8_t *mask, struct hdr_stats *stats, char *msg,
+                       size_t msg_len)
 {
 	return merge(p, frames, n, width, height, channels, radiance, mask,
-	             stats, 0);
+	             stats, 0, msg, msg_len);
 }

@@ -81,10 +81,14 @@ void hdr_params_default(struct hdr_params *p, const struct camera_sensor *s);
  * float, DN per second with the dark subtracted: multiply by an exposure
  * to get DN) and mask (width*height bytes, may be NULL). stats may be
  * NULL. OGM_ERR_INVAL for bad sizes/params (n == 0, exposure <= 0,
- * white <= black, gain <= 0), OGM_ERR_RANGE for n > HDR_MAX_FRAMES. radiance must not alias the inputs. */
+ * white <= black, gain <= 0), OGM_ERR_RANGE for n > HDR_MAX_FRAMES,
+ * OGM_ERR_NOMEM. radiance must not alias the inputs. On error msg (msg_len
+ * bytes, may be NULL) holds the reason where there is more to say than
+ * the code ("" otherwise: a NULL or empty input). */
 int hdr_merge(const struct hdr_params *p, const struct hdr_frame *frames,
               size_t n, uint32_t width, uint32_t height, uint32_t channels,
-              float *radiance, uint8_t *mask, struct hdr_stats *stats);
+              float *radiance, uint8_t *mask, struct hdr_stats *stats,
+              char *msg, size_t msg_len);
 
 /* The simple baseline the benchmark compares against and the tests use
  * as a reference: the same dark subtraction and saturation masking, but
@@ -93,6 +97,7 @@ int hdr_merge(const struct hdr_params *p, const struct hdr_frame *frames,
 int hdr_merge_observed(const struct hdr_params *p,
                        const struct hdr_frame *frames, size_t n, uint32_t width,
                        uint32_t height, uint32_t channels, float *radiance,
-                       uint8_t *mask, struct hdr_stats *stats);
+                       uint8_t *mask, struct hdr_stats *stats, char *msg,
+                       size_t msg_len);
 
 #endif /* OGM_HDR_H */

@@ -2,7 +2,7 @@
 #include <math.h>
 #include <string.h>
 
-#include "util/log.h"
+#include "common/errmsg.h" // ogm_errmsg_set
 #include "radiometry/normalize.h"
 #include "ogm_err.h"
 
@@ -19,30 +19,31 @@ int normalize_reflectance(const struct normalize_params *p, const float *sample,
                           const float *white, const float *dark,
                           const uint8_t *sample_mask, const uint8_t *white_mask,
                           size_t pixels, unsigned channels, float *out,
-                          uint8_t *out_mask, struct normalize_stats *stats)
+                          uint8_t *out_mask, struct normalize_stats *stats,
+                          char *msg, size_t len)
 {
 	size_t n_dark = 0, n_masked = 0;
 	float plate[3];
 
+	ogm_errmsg_set(msg, len, OGM_OK, "%s", "");
 	if (!p || !out || channels < 1 || channels > 3 || !pixels)
 		return OGM_ERR_INVAL;
-	if (!sample) {
-		log_error("normalize: the sample image is missing");
-		return OGM_ERR_INVAL;
-	}
-	if (!white) {
-		log_error("normalize: the white reference pass is missing "
-		          "(capture the white plate in the same polarizer "
-		          "configuration)");
-		return OGM_ERR_INVAL;
-	}
+	if (!sample)
+		return ogm_errmsg_set(msg, len, OGM_ERR_INVAL,
+		                      "normalize: the sample image is missing");
+	if (!white)
+		return ogm_errmsg_set(msg, len, OGM_ERR_INVAL,
+		                      "normalize: the white reference pass is "
+		                      "missing (capture the white plate in the "
+		                      "same polarizer configuration)");
 	for (unsigned c = 0; c < channels; c++) {
 		if (!(p->plate_reflectance[c] > 0) ||
 		    !isfinite(p->plate_reflectance[c])) {
-			log_error("normalize: plate reflectance %g in channel "
-			          "%u must be > 0",
-			          p->plate_reflectance[c], c);
-			return OGM_ERR_INVAL;
+			return ogm_errmsg_set(
+			        msg, len, OGM_ERR_INVAL,
+			        "normalize: plate reflectance %g in "
+			        "channel %u must be > 0",
+			        p->plate_reflectance[c], c);
 		}
 		plate[c] = (float)p->plate_reflectance[c];
 	}
@@ -80,11 +81,12 @@ int normalize_reflectance(const struct normalize_params *p, const float *sample,
 		stats->masked = n_masked;
 	}
 	if ((double)n_dark > p->max_dark_fraction * (double)pixels) {
-		log_error("normalize: the white reference is too dark in %zu "
-		          "of %zu pixels (at or below %g): plate missing, "
-		          "shutter closed or light off?",
-		          n_dark, pixels, p->min_white);
-		return OGM_ERR_RANGE;
+		return ogm_errmsg_set(msg, len, OGM_ERR_RANGE,
+		                      "normalize: the white reference is too "
+		                      "dark in %zu of %zu pixels (at or below "
+		                      "%g): plate missing, shutter closed or "
+		                      "light off?",
+		                      n_dark, pixels, p->min_white);
 	}
 	return OGM_OK;
 }

@@ -43,11 +43,13 @@ void normalize_params_default(struct normalize_params *p);
  * out_mask and stats may be NULL. Errors: OGM_ERR_INVAL (NULL sample or
  * white: "white pass missing"; channels not 1..3; plate <= 0),
  * OGM_ERR_RANGE (white too dark over more than max_dark_fraction of the
- * image; out is still written). The log names the reason. */
+ * image; out is still written). msg (len bytes, may be NULL) names the
+ * reason ("" where the code says it all: NULL output, bad sizes). */
 int normalize_reflectance(const struct normalize_params *p, const float *sample,
                           const float *white, const float *dark,
                           const uint8_t *sample_mask, const uint8_t *white_mask,
                           size_t pixels, unsigned channels, float *out,
-                          uint8_t *out_mask, struct normalize_stats *stats);
+                          uint8_t *out_mask, struct normalize_stats *stats,
+                          char *msg, size_t len);
 
 #endif /* OGM_NORMALIZE_H */

@@ -16,8 +16,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "common/errmsg.h"  // ogm_errmsg_set
 #include "radiometry/hdr.h" // HDR_MASK_*
-#include "util/log.h"
 #include "ogm_err.h"
 #include "radiometry/response.h"
 
@@ -103,7 +103,7 @@ static size_t pick_samples(const struct response_frame *frames, size_t n,
 static int recover_channel(const struct response_params *p,
                            const struct response_frame *frames, size_t n,
                            size_t npix, uint32_t channels, uint32_t ch,
-                           size_t mid, double *g)
+                           size_t mid, double *g, char *msg, size_t len)
 {
 	size_t want = p->samples, m, ns, rows = 0;
 	size_t *pick = malloc(want * sizeof(size_t));
@@ -139,12 +139,12 @@ static int recover_channel(const struct response_params *p,
 		}
 	}
 	if (rows + 255 <= RESPONSE_LEVELS + ns || ns < 2) {
-		log_error(
-		        "response: channel %u: %zu usable observations of %zu "
-		        "pixels do not constrain the curve (more frames, or "
-		        "a scene with more contrast)",
-		        ch, rows, ns);
-		err = OGM_ERR_RANGE;
+		err = ogm_errmsg_set(msg, len, OGM_ERR_RANGE,
+		                     "response: channel %u: %zu usable "
+		                     "observations of %zu pixels do not "
+		                     "constrain the curve (more frames, or a "
+		                     "scene with more contrast)",
+		                     ch, rows, ns);
 		goto out;
 	}
 	/* gauge: g(128) = 0 */
@@ -160,8 +160,9 @@ static int recover_channel(const struct response_params *p,
 				a[(z - 1 + u) * m + (z - 1 + v)] += c[u] * c[v];
 	}
 	if (cholesky_solve(a, b, m)) {
-		log_error("response: channel %u: singular system", ch);
-		err = OGM_ERR_RANGE;
+		err = ogm_errmsg_set(msg, len, OGM_ERR_RANGE,
+		                     "response: channel %u: singular system",
+		                     ch);
 		goto out;
 	}
 	memcpy(g, b, RESPONSE_LEVELS * sizeof(double));
@@ -173,7 +174,8 @@ out:
 }
 
 static int check_frames(const struct response_frame *frames, size_t n,
-                        uint32_t width, uint32_t height, uint32_t channels)
+                        uint32_t width, uint32_t height, uint32_t channels,
+                        char *msg, size_t len)
 {
 	size_t count = (size_t)width * height * channels;
 
@@ -185,12 +187,11 @@ static int check_frames(const struct response_frame *frames, size_t n,
 		    !isfinite(frames[i].exposure_s))
 			return OGM_ERR_INVAL;
 		for (size_t k = 0; k < count; k++)
-			if (frames[i].data[k] > 255) {
-				log_error("response: frame %zu has code %u: "
-				          "not 8-bit data",
-				          i, frames[i].data[k]);
-				return OGM_ERR_INVAL;
-			}
+			if (frames[i].data[k] > 255)
+				return ogm_errmsg_set(msg, len, OGM_ERR_INVAL,
+				                      "response: frame %zu has "
+				                      "code %u: not 8-bit data",
+				                      i, frames[i].data[k]);
 	}
 	return OGM_OK;
 }
@@ -198,15 +199,16 @@ static int check_frames(const struct response_frame *frames, size_t n,
 int response_recover(const struct response_params *p,
                      const struct response_frame *frames, size_t n,
                      uint32_t width, uint32_t height, uint32_t channels,
-                     struct response *out)
+                     struct response *out, char *msg, size_t len)
 {
 	size_t mid = 0, order_mid;
 	double *ts;
 	int err;
 
+	ogm_errmsg_set(msg, len, OGM_OK, "%s", "");
 	if (!p || !out || n < 2 || !(p->lambda >= 0) || p->samples < 2)
 		return OGM_ERR_INVAL;
-	err = check_frames(frames, n, width, height, channels);
+	err = check_frames(frames, n, width, height, channels, msg, len);
 	if (err)
 		return err;
 	/* the middle exposure spreads the scene over the codes best */
@@ -228,7 +230,7 @@ int response_recover(const struct response_params *p,
 	out->channels = channels;
 	for (uint32_t c = 0; c < channels; c++) {
 		err = recover_channel(p, frames, n, (size_t)width * height,
-		                      channels, c, mid, out->g[c]);
+		                      channels, c, mid, out->g[c], msg, len);
 		if (err)
 			return err;
 	}
@@ -238,15 +240,16 @@ int response_recover(const struct response_params *p,
 int response_merge(const struct response *r,
                    const struct response_frame *frames, size_t n,
                    uint32_t width, uint32_t height, uint32_t channels,
-                   float *radiance, uint8_t *mask)
+                   float *radiance, uint8_t *mask, char *msg, size_t len)
 {
 	size_t npix = (size_t)width * height, shortest = 0, longest = 0;
 	double lt[HDR_MAX_FRAMES];
 	int err;
 
+	ogm_errmsg_set(msg, len, OGM_OK, "%s", "");
 	if (!r || !radiance || r->channels != channels || n > HDR_MAX_FRAMES)
 		return OGM_ERR_INVAL;
-	err = check_frames(frames, n, width, height, channels);
+	err = check_frames(frames, n, width, height, channels, msg, len);
 	if (err)
 		return err;
 	for (size_t i = 0; i < n; i++) {
@@ -289,22 +292,23 @@ int response_merge(const struct response *r,
 	return OGM_OK;
 }
 
-int response_save(const struct response *r, const char *path)
+int response_save(const struct response *r, const char *path, char *msg,
+                  size_t len)
 {
 	char tmp[4096];
 	FILE *f;
 	int ok;
 
+	ogm_errmsg_set(msg, len, OGM_OK, "%s", "");
 	if (!r || !path || (r->channels != 1 && r->channels != 3))
 		return OGM_ERR_INVAL;
 	/* temporary name + rename: never a half-written curve */
 	if (snprintf(tmp, sizeof(tmp), "%s.tmp", path) >= (int)sizeof(tmp))
 		return OGM_ERR_INVAL;
 	f = fopen(tmp, "w");
-	if (!f) {
-		log_error("response: %s: %s", tmp, strerror(errno));
-		return OGM_ERR_IO;
-	}
+	if (!f)
+		return ogm_errmsg_set(msg, len, OGM_ERR_IO, "response: %s: %s",
+		                      tmp, strerror(errno));
 	fprintf(f, "ogm-response 1\nchannels %u\n", r->channels);
 	for (unsigned z = 0; z < RESPONSE_LEVELS; z++)
 		for (unsigned c = 0; c < r->channels; c++)
@@ -314,32 +318,37 @@ int response_save(const struct response *r, const char *path)
 	ok &= fflush(f) == 0;
 	ok &= fclose(f) == 0;
 	if (!ok || rename(tmp, path) != 0) {
-		log_error("response: writing %s: %s", path, strerror(errno));
+		ogm_errmsg_set(msg, len, OGM_ERR_IO, "response: writing %s: %s",
+		               path, strerror(errno));
 		remove(tmp);
 		return OGM_ERR_IO;
 	}
 	return OGM_OK;
 }
 
-int response_load(const char *path, struct response *r)
+int response_load(const char *path, struct response *r, char *msg, size_t len)
 {
 	FILE *f;
 	unsigned version = 0, channels = 0;
 	int err = OGM_OK;
 
+	ogm_errmsg_set(msg, len, OGM_OK, "%s", "");
 	if (!path || !r)
 		return OGM_ERR_INVAL;
 	f = fopen(path, "r");
 	if (!f) {
-		log_error("response: %s: %s", path, strerror(errno));
-		return errno == ENOENT ? OGM_ERR_NOT_FOUND : OGM_ERR_IO;
+		int e = errno;
+		return ogm_errmsg_set(
+		        msg, len, e == ENOENT ? OGM_ERR_NOT_FOUND : OGM_ERR_IO,
+		        "response: %s: %s", path, strerror(e));
 	}
 	memset(r, 0, sizeof(*r));
 	if (fscanf(f, "ogm-response %u channels %u", &version, &channels) !=
 	            2 ||
 	    version != 1 || (channels != 1 && channels != 3)) {
-		log_error("response: %s: not an ogm response file", path);
-		err = OGM_ERR_FORMAT;
+		err = ogm_errmsg_set(msg, len, OGM_ERR_FORMAT,
+		                     "response: %s: not an ogm response file",
+		                     path);
 		goto out;
 	}
 	r->channels = channels;
@@ -347,9 +356,11 @@ int response_load(const char *path, struct response *r)
 		for (unsigned c = 0; c < channels; c++)
 			if (fscanf(f, "%lf", &r->g[c][z]) != 1 ||
 			    !isfinite(r->g[c][z])) {
-				log_error("response: %s: bad value at code %u",
-				          path, z);
-				err = OGM_ERR_FORMAT;
+				err = ogm_errmsg_set(
+				        msg, len, OGM_ERR_FORMAT,
+				        "response: %s: bad value at "
+				        "code %u",
+				        path, z);
 				break;
 			}
 out:

@@ -34,6 +34,11 @@ struct response_params {
 
 void response_params_default(struct response_params *p);
 
+/* Every function below returns OGM_OK or an enum ogm_err and, on error,
+ * leaves the reason in msg (len bytes, may be NULL) where there is more to
+ * say than the code ("" otherwise: NULL arguments, bad sizes, no memory).
+ */
+
 /* Recover the response from n >= 2 frames of width x height x channels.
  * OGM_ERR_INVAL for bad arguments or codes > 255, OGM_ERR_RANGE when the
  * bracket does not constrain the curve (too few distinct pixels, all
@@ -41,7 +46,7 @@ void response_params_default(struct response_params *p);
 int response_recover(const struct response_params *p,
                      const struct response_frame *frames, size_t n,
                      uint32_t width, uint32_t height, uint32_t channels,
-                     struct response *out);
+                     struct response *out, char *msg, size_t len);
 
 /* Merge through a response: radiance (relative units: exp(g) per second)
  * and a per-pixel mask with HDR_MASK_SATURATED where a channel is 255 (or
@@ -50,10 +55,13 @@ int response_recover(const struct response_params *p,
 int response_merge(const struct response *r,
                    const struct response_frame *frames, size_t n,
                    uint32_t width, uint32_t height, uint32_t channels,
-                   float *radiance, uint8_t *mask);
+                   float *radiance, uint8_t *mask, char *msg, size_t len);
 
-/* Text file: "ogm-response 1", "channels N", then 256 lines of N values. */
-int response_save(const struct response *r, const char *path);
-int response_load(const char *path, struct response *r);
+/* Text file: "ogm-response 1", "channels N", then 256 lines of N values,
+ * written to a temporary name and renamed. Loading: OGM_ERR_NOT_FOUND,
+ * OGM_ERR_IO, OGM_ERR_FORMAT. */
+int response_save(const struct response *r, const char *path, char *msg,
+                  size_t len);
+int response_load(const char *path, struct response *r, char *msg, size_t len);
 
 #endif /* OGM_RESPONSE_H */

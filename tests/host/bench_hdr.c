@@ -24,6 +24,9 @@
 #include "hdr_synth.h"
 #include "ogm_err.h"
 
+/* The reason of a library error (common/errmsg.h), shown by CHECK. */
+static char msg[256];
+
 #define NEXP 6
 #define MAX_RUNS 15
 
@@ -136,17 +139,19 @@ int main(int argc, char **argv)
 		t_floor[k] = now_s() - t0;
 		t0 = now_s();
 		if (hdr_merge_observed(&p, frames, NEXP, size, size, 3, out,
-		                       NULL, NULL))
+		                       NULL, NULL, msg, sizeof msg))
 			return 1;
 		t_obs[k] = now_s() - t0;
 		e_obs = rel_rmse(out, E, count);
 		t0 = now_s();
-		if (hdr_merge(&p, frames, NEXP, size, size, 3, out, NULL, NULL))
+		if (hdr_merge(&p, frames, NEXP, size, size, 3, out, NULL, NULL,
+		              msg, sizeof msg))
 			return 1;
 		t_ogm[k] = now_s() - t0;
 		e_ogm = rel_rmse(out, E, count);
 		t0 = now_s();
-		if (cv_merge_debevec(&p, frames, NEXP, size, size, 3, out))
+		if (cv_merge_debevec(&p, frames, NEXP, size, size, 3, out, msg,
+		                     sizeof msg))
 			return 1;
 		t_cv[k] = now_s() - t0;
 		e_cv = rel_rmse(out, E, count);

@@ -40,6 +40,9 @@
 #include "link/simlink.h"
 #include "../check.h"
 
+/* The reason of a library error (common/errmsg.h), shown by CHECK. */
+static char msg[256];
+
 struct env {
 	struct simlink *sl;
 	struct clock *clk;
@@ -278,12 +281,13 @@ static void run_hdr(struct env *e)
 		double sum[3] = {0}, sum2[3] = {0};
 		hdr_params_default(&p, &in.sensor);
 		CHECK(hdr_merge(&p, hf, NEXP, in.max_width, in.max_height, 3,
-		                rad, mask, &st) == OGM_OK,
+		                rad, mask, &st, msg, sizeof msg) == OGM_OK,
 		      "merge");
 		CHECK(st.saturated == 0 && st.low_snr == 0, "mask %zu %zu",
 		      st.saturated, st.low_snr);
 		CHECK(cv_merge_debevec(&p, hf, NEXP, in.max_width,
-		                       in.max_height, 3, cv) == OGM_OK,
+		                       in.max_height, 3, cv, msg,
+		                       sizeof msg) == OGM_OK,
 		      "opencv");
 		simcam_optics_default(&o);
 		for (int c = 0; c < 3; c++) {
@@ -368,7 +372,8 @@ static void run_response(struct env *e)
 	if (!err) {
 		response_params_default(&rp);
 		err = response_recover(&rp, rf, NRESP, in.max_width,
-		                       in.max_height, 3, &resp);
+		                       in.max_height, 3, &resp, msg,
+		                       sizeof msg);
 		CHECK(err == OGM_OK, "recover: %s", ogm_strerror(err));
 	}
 	if (!err) {

@@ -16,6 +16,9 @@
 #include "hil/sensor.h" // the simulator's sensor model
 #include "../check.h"
 
+/* The reason of a library error (common/errmsg.h), shown by CHECK. */
+static char msg[256];
+
 #define W 64
 #define H 64
 #define C 3
@@ -129,14 +132,15 @@ static void test_accuracy(void)
 	 * brightest are saturated in all but the 1/400 s frame. */
 	bracket_make(&b, 42, 2.0, 1e6, 4);
 	hdr_params_default(&p, &b.sensor);
-	CHECK(hdr_merge(&p, b.frames, NEXP, W, H, C, est, mask, &st) == OGM_OK,
+	CHECK(hdr_merge(&p, b.frames, NEXP, W, H, C, est, mask, &st, msg,
+	                sizeof msg) == OGM_OK,
 	      "merge");
 	CHECK(st.pixels == NPIX && st.saturated == 0 && st.low_snr == 0,
 	      "stats %zu %zu %zu", st.pixels, st.saturated, st.low_snr);
 	e = errors(&b, est, mask, &p);
 	CHECK(e.n == COUNT, "all samples valid: %zu", e.n);
-	CHECK(hdr_merge_observed(&p, b.frames, NEXP, W, H, C, obs, NULL,
-	                         NULL) == OGM_OK,
+	CHECK(hdr_merge_observed(&p, b.frames, NEXP, W, H, C, obs, NULL, NULL,
+	                         msg, sizeof msg) == OGM_OK,
 	      "observed merge");
 	eo = errors(&b, obs, NULL, &p);
 	printf("predicted weights: rel RMSE %.5f, MSE/CRB %.3f, bias/sigma "
@@ -175,9 +179,11 @@ static void opencv_range(double lo, double hi, double min_ratio)
 
 	bracket_make(&b, 7, lo, hi, 4);
 	hdr_params_default(&p, &b.sensor);
-	CHECK(hdr_merge(&p, b.frames, NEXP, W, H, C, est, NULL, NULL) == OGM_OK,
+	CHECK(hdr_merge(&p, b.frames, NEXP, W, H, C, est, NULL, NULL, msg,
+	                sizeof msg) == OGM_OK,
 	      "merge");
-	CHECK(cv_merge_debevec(&p, b.frames, NEXP, W, H, C, cv) == OGM_OK,
+	CHECK(cv_merge_debevec(&p, b.frames, NEXP, W, H, C, cv, msg,
+	                       sizeof msg) == OGM_OK,
 	      "opencv");
 	e = errors(&b, est, NULL, &p);
 	ec = errors(&b, cv, NULL, &p);
@@ -228,7 +234,8 @@ static void test_saturation(void)
 			             b.raw[i]);
 	}
 	hdr_params_default(&p, &b.sensor);
-	CHECK(hdr_merge(&p, b.frames, NEXP, W, H, C, est, mask, &st) == OGM_OK,
+	CHECK(hdr_merge(&p, b.frames, NEXP, W, H, C, est, mask, &st, msg,
+	                sizeof msg) == OGM_OK,
 	      "merge");
 	CHECK(st.saturated == expect_sat, "saturated %zu, expected %zu",
 	      st.saturated, expect_sat);
@@ -286,7 +293,8 @@ static void test_snr(void)
 	}
 	hdr_params_default(&p, &b.sensor);
 	p.min_snr = 5;
-	CHECK(hdr_merge(&p, b.frames, NEXP, W, H, C, est, mask, &st) == OGM_OK,
+	CHECK(hdr_merge(&p, b.frames, NEXP, W, H, C, est, mask, &st, msg,
+	                sizeof msg) == OGM_OK,
 	      "merge");
 	CHECK(st.low_snr == expect && st.saturated == 0, "low snr %zu of %zu",
 	      st.low_snr, expect);
@@ -310,31 +318,43 @@ static void test_args(void)
 	hdr_params_default(&p, &s);
 	for (int i = 0; i <= HDR_MAX_FRAMES; i++)
 		f[i] = (struct hdr_frame){raw, NULL, 0, 0.01 * (i + 1)};
-	CHECK(hdr_merge(&p, f, 0, 2, 2, 3, out, NULL, NULL) == OGM_ERR_INVAL,
+	CHECK(hdr_merge(&p, f, 0, 2, 2, 3, out, NULL, NULL, msg, sizeof msg) ==
+	              OGM_ERR_INVAL,
 	      "n=0");
-	CHECK(hdr_merge(&p, f, HDR_MAX_FRAMES + 1, 2, 2, 3, out, NULL, NULL) ==
-	              OGM_ERR_RANGE,
+	CHECK(hdr_merge(&p, f, HDR_MAX_FRAMES + 1, 2, 2, 3, out, NULL, NULL,
+	                msg, sizeof msg) == OGM_ERR_RANGE,
 	      "too many frames");
-	CHECK(hdr_merge(&p, f, 2, 0, 2, 3, out, NULL, NULL) == OGM_ERR_INVAL,
+	CHECK(!strcmp(msg, "hdr: 33 frames in a bracket, at most 32"),
+	      "too many frames: %s", msg);
+	CHECK(hdr_merge(&p, f, 2, 0, 2, 3, out, NULL, NULL, msg, sizeof msg) ==
+	              OGM_ERR_INVAL,
 	      "width 0");
-	CHECK(hdr_merge(&p, f, 2, 2, 2, 3, NULL, NULL, NULL) == OGM_ERR_INVAL,
+	CHECK(hdr_merge(&p, f, 2, 2, 2, 3, NULL, NULL, NULL, msg, sizeof msg) ==
+	              OGM_ERR_INVAL,
 	      "no output");
 	f[1].exposure_s = 0;
-	CHECK(hdr_merge(&p, f, 2, 2, 2, 3, out, NULL, NULL) == OGM_ERR_INVAL,
+	CHECK(hdr_merge(&p, f, 2, 2, 2, 3, out, NULL, NULL, msg, sizeof msg) ==
+	              OGM_ERR_INVAL,
 	      "exposure 0");
 	f[1].exposure_s = NAN;
-	CHECK(hdr_merge(&p, f, 2, 2, 2, 3, out, NULL, NULL) == OGM_ERR_INVAL,
+	CHECK(hdr_merge(&p, f, 2, 2, 2, 3, out, NULL, NULL, msg, sizeof msg) ==
+	              OGM_ERR_INVAL,
 	      "exposure NaN");
 	f[1].exposure_s = 0.02;
 	p.sensor.white_level_dn = p.sensor.black_level_dn;
-	CHECK(hdr_merge(&p, f, 2, 2, 2, 3, out, NULL, NULL) == OGM_ERR_INVAL,
+	CHECK(hdr_merge(&p, f, 2, 2, 2, 3, out, NULL, NULL, msg, sizeof msg) ==
+	              OGM_ERR_INVAL,
 	      "white <= black");
+	CHECK(!strncmp(msg, "hdr: bad sensor model (", 23), "model: %s", msg);
 	hdr_params_default(&p, &s);
 	p.sensor.gain_e_per_dn = 0;
-	CHECK(hdr_merge(&p, f, 2, 2, 2, 3, out, NULL, NULL) == OGM_ERR_INVAL,
+	CHECK(hdr_merge(&p, f, 2, 2, 2, 3, out, NULL, NULL, msg, sizeof msg) ==
+	              OGM_ERR_INVAL,
 	      "gain 0");
 	hdr_params_default(&p, &s);
-	CHECK(hdr_merge(&p, f, 2, 2, 2, 3, out, NULL, NULL) == OGM_OK, "ok");
+	CHECK(hdr_merge(&p, f, 2, 2, 2, 3, out, NULL, NULL, msg, sizeof msg) ==
+	              OGM_OK,
+	      "ok");
 	/* raw 0 is below the black level 64: negative radiance is kept,
 	 * not clamped (clamping would bias dark pixels) */
 	CHECK(out[0] < 0, "negative kept: %g", out[0]);
@@ -398,10 +418,12 @@ static void test_sim_sensor(void)
 		                                 exposures[i]};
 	}
 	hdr_params_default(&p, &b.sensor);
-	CHECK(hdr_merge(&p, b.frames, NEXP, W, H, C, est, mask, &st) == OGM_OK,
+	CHECK(hdr_merge(&p, b.frames, NEXP, W, H, C, est, mask, &st, msg,
+	                sizeof msg) == OGM_OK,
 	      "merge");
 	CHECK(st.saturated == 0, "saturated %zu", st.saturated);
-	CHECK(cv_merge_debevec(&p, b.frames, NEXP, W, H, C, cv) == OGM_OK,
+	CHECK(cv_merge_debevec(&p, b.frames, NEXP, W, H, C, cv, msg,
+	                       sizeof msg) == OGM_OK,
 	      "opencv");
 	e = errors(&b, est, mask, &p);
 	ec = errors(&b, cv, NULL, &p);

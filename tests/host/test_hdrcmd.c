@@ -16,6 +16,9 @@
 #include "radiometry/response.h"
 #include "../check.h"
 
+/* The reason of a library error (common/errmsg.h), shown by CHECK. */
+static char msg[256];
+
 #define W 16
 #define H 12
 #define C 3
@@ -90,7 +93,8 @@ static void test_merge(void)
 		hf[i] = (struct hdr_frame){raw[i], NULL, 0, exps[i]};
 	}
 	hdr_params_default(&p, &sensor);
-	CHECK(hdr_merge(&p, hf, NEXP, W, H, C, want, wmask, NULL) == OGM_OK,
+	CHECK(hdr_merge(&p, hf, NEXP, W, H, C, want, wmask, NULL, msg,
+	                sizeof msg) == OGM_OK,
 	      "lib");
 	CHECK(run(cmd_merge, "merge", "-s", "1.5,2.5,64,4095", "-o",
 	          path("hdr.exr"), path("f0.exr"), path("f1.exr"),
@@ -211,7 +215,8 @@ static void test_calibrate(void)
 	          path("resp.txt"), path("c0.exr"), path("c1.exr"),
 	          path("c2.exr"), NULL) == 0,
 	      "calibrate");
-	CHECK(response_load(path("resp.txt"), &resp) == OGM_OK &&
+	CHECK(response_load(path("resp.txt"), &resp, msg, sizeof msg) ==
+	                      OGM_OK &&
 	              resp.channels == 3,
 	      "load");
 	/* g rises by ln 8 per exposure step, about 2.2 ln(2) per code

@@ -9,6 +9,9 @@
 #include "ogm_err.h"
 #include "../check.h"
 
+/* The reason of a library error (common/errmsg.h), shown by CHECK. */
+static char msg[256];
+
 #define NPIX 1000
 #define C 3
 
@@ -47,7 +50,8 @@ static void test_exact(void)
 	p.plate_reflectance[1] = 0.98;
 	p.plate_reflectance[2] = 0.97;
 	CHECK(normalize_reflectance(&p, sample, white, dark, NULL, NULL, NPIX,
-	                            C, out, omask, &st) == OGM_OK,
+	                            C, out, omask, &st, msg,
+	                            sizeof msg) == OGM_OK,
 	      "normalize");
 	for (size_t k = 0; k < NPIX * C; k++) {
 		double e = fabs(out[k] - truth[k]);
@@ -67,7 +71,8 @@ static void test_exact(void)
 		white[k] -= dark[k];
 	}
 	CHECK(normalize_reflectance(&p, sample, white, NULL, NULL, NULL, NPIX,
-	                            C, out, NULL, NULL) == OGM_OK,
+	                            C, out, NULL, NULL, msg,
+	                            sizeof msg) == OGM_OK,
 	      "no dark");
 	maxerr = 0;
 	for (size_t k = 0; k < NPIX * C; k++)
@@ -100,7 +105,8 @@ static void test_masks(void)
 		expect_masked += d || m;
 	}
 	CHECK(normalize_reflectance(&p, sample, white, dark, smask, wmask, NPIX,
-	                            C, out, omask, &st) == OGM_OK,
+	                            C, out, omask, &st, msg,
+	                            sizeof msg) == OGM_OK,
 	      "normalize");
 	CHECK(st.white_dark == expect_dark && st.masked == expect_masked,
 	      "stats %zu/%zu %zu/%zu", st.white_dark, expect_dark, st.masked,
@@ -124,23 +130,30 @@ static void test_errors(void)
 	make();
 	normalize_params_default(&p);
 	CHECK(normalize_reflectance(&p, sample, NULL, dark, NULL, NULL, NPIX, C,
-	                            out, NULL, NULL) == OGM_ERR_INVAL,
+	                            out, NULL, NULL, msg,
+	                            sizeof msg) == OGM_ERR_INVAL,
 	      "white missing");
+	CHECK(strstr(msg, "white reference pass is missing") != NULL,
+	      "white missing: %s", msg);
 	CHECK(normalize_reflectance(&p, NULL, white, dark, NULL, NULL, NPIX, C,
-	                            out, NULL, NULL) == OGM_ERR_INVAL,
+	                            out, NULL, NULL, msg,
+	                            sizeof msg) == OGM_ERR_INVAL,
 	      "sample missing");
 	CHECK(normalize_reflectance(&p, sample, white, dark, NULL, NULL, NPIX,
-	                            4, out, NULL, NULL) == OGM_ERR_INVAL,
+	                            4, out, NULL, NULL, msg,
+	                            sizeof msg) == OGM_ERR_INVAL,
 	      "4 channels");
 	p.plate_reflectance[1] = 0;
 	CHECK(normalize_reflectance(&p, sample, white, dark, NULL, NULL, NPIX,
-	                            C, out, NULL, NULL) == OGM_ERR_INVAL,
+	                            C, out, NULL, NULL, msg,
+	                            sizeof msg) == OGM_ERR_INVAL,
 	      "plate 0");
 	normalize_params_default(&p);
 	/* white pass taken with the shutter closed: white == dark */
 	memcpy(white, dark, sizeof(white));
 	CHECK(normalize_reflectance(&p, sample, white, dark, NULL, NULL, NPIX,
-	                            C, out, omask, &st) == OGM_ERR_RANGE,
+	                            C, out, omask, &st, msg,
+	                            sizeof msg) == OGM_ERR_RANGE,
 	      "too dark");
 	CHECK(st.white_dark == NPIX, "all dark: %zu", st.white_dark);
 	/* 40% too dark: usable (masked), 60%: refused */
@@ -148,13 +161,15 @@ static void test_errors(void)
 	for (size_t i = 0; i < NPIX * 4 / 10; i++)
 		white[i * C] = dark[i * C] - 1;
 	CHECK(normalize_reflectance(&p, sample, white, dark, NULL, NULL, NPIX,
-	                            C, out, omask, &st) == OGM_OK,
+	                            C, out, omask, &st, msg,
+	                            sizeof msg) == OGM_OK,
 	      "40%% dark");
 	CHECK(st.white_dark == NPIX * 4 / 10, "%zu", st.white_dark);
 	for (size_t i = 0; i < NPIX * 6 / 10; i++)
 		white[i * C + 1] = NAN;
 	CHECK(normalize_reflectance(&p, sample, white, dark, NULL, NULL, NPIX,
-	                            C, out, omask, &st) == OGM_ERR_RANGE,
+	                            C, out, omask, &st, msg,
+	                            sizeof msg) == OGM_ERR_RANGE,
 	      "60%% dark/NaN");
 	CHECK(st.white_dark == NPIX * 6 / 10, "%zu", st.white_dark);
 }

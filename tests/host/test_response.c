@@ -12,6 +12,9 @@
 #include "radiometry/response.h"
 #include "../check.h"
 
+/* The reason of a library error (common/errmsg.h), shown by CHECK. */
+static char msg[256];
+
 #define W 64
 #define H 64
 #define C 3
@@ -65,7 +68,8 @@ static void test_recover(void)
 
 	make();
 	response_params_default(&p);
-	CHECK(response_recover(&p, rf, NEXP, W, H, C, &resp) == OGM_OK,
+	CHECK(response_recover(&p, rf, NEXP, W, H, C, &resp, msg, sizeof msg) ==
+	              OGM_OK,
 	      "recover");
 	CHECK(resp.channels == C, "channels");
 	for (int c = 0; c < C; c++) {
@@ -100,8 +104,11 @@ static void test_merge(void)
 
 	make();
 	response_params_default(&p);
-	CHECK(response_recover(&p, rf, NEXP, W, H, C, &resp) == OGM_OK, "rec");
-	CHECK(response_merge(&resp, rf, NEXP, W, H, C, rad, mask) == OGM_OK,
+	CHECK(response_recover(&p, rf, NEXP, W, H, C, &resp, msg, sizeof msg) ==
+	              OGM_OK,
+	      "rec");
+	CHECK(response_merge(&resp, rf, NEXP, W, H, C, rad, mask, msg,
+	                     sizeof msg) == OGM_OK,
 	      "merge");
 	/* relative radiance: ln(rad/E) constant up to the curve's error */
 	for (size_t k = 0; k < COUNT; k++) {
@@ -132,19 +139,21 @@ static void test_merge(void)
 	/* all-255 pixel: saturated flag */
 	for (int i = 0; i < NEXP; i++)
 		frames[i][0] = 255;
-	CHECK(response_merge(&resp, rf, NEXP, W, H, C, rad, mask) == OGM_OK,
+	CHECK(response_merge(&resp, rf, NEXP, W, H, C, rad, mask, msg,
+	                     sizeof msg) == OGM_OK,
 	      "merge2");
 	CHECK(mask[0] == HDR_MASK_SATURATED, "sat %u", mask[0]);
 	for (int i = 0; i < NEXP; i++)
 		frames[i][3] = 0;
-	CHECK(response_merge(&resp, rf, NEXP, W, H, C, rad, mask) == OGM_OK,
+	CHECK(response_merge(&resp, rf, NEXP, W, H, C, rad, mask, msg,
+	                     sizeof msg) == OGM_OK,
 	      "merge3");
 	CHECK(mask[1] == HDR_MASK_LOW_SNR, "dark %u", mask[1]);
 
 	/* file round trip, exact */
 	close(fd);
-	CHECK(response_save(&resp, path) == OGM_OK, "save");
-	CHECK(response_load(path, &back) == OGM_OK, "load");
+	CHECK(response_save(&resp, path, msg, sizeof msg) == OGM_OK, "save");
+	CHECK(response_load(path, &back, msg, sizeof msg) == OGM_OK, "load");
 	CHECK(back.channels == C &&
 	              !memcmp(back.g, resp.g, sizeof(double) * 3 * 256),
 	      "round trip");
@@ -153,9 +162,12 @@ static void test_merge(void)
 		fputs("ogm-response 1\nchannels 3\n1 2 3\n", f);
 		fclose(f);
 	}
-	CHECK(response_load(path, &back) == OGM_ERR_FORMAT, "truncated");
+	CHECK(response_load(path, &back, msg, sizeof msg) == OGM_ERR_FORMAT,
+	      "truncated");
 	remove(path);
-	CHECK(response_load(path, &back) == OGM_ERR_NOT_FOUND, "missing");
+	CHECK(response_load(path, &back, msg, sizeof msg) == OGM_ERR_NOT_FOUND,
+	      "missing");
+	CHECK(strstr(msg, "No such file") != NULL, "missing: %s", msg);
 }
 
 static void test_bad(void)
@@ -166,17 +178,20 @@ static void test_bad(void)
 
 	response_params_default(&p);
 	make();
-	CHECK(response_recover(&p, rf, 1, W, H, C, &resp) == OGM_ERR_INVAL,
+	CHECK(response_recover(&p, rf, 1, W, H, C, &resp, msg, sizeof msg) ==
+	              OGM_ERR_INVAL,
 	      "one frame");
 	frames[2][5] = 256;
-	CHECK(response_recover(&p, rf, NEXP, W, H, C, &resp) == OGM_ERR_INVAL,
+	CHECK(response_recover(&p, rf, NEXP, W, H, C, &resp, msg, sizeof msg) ==
+	              OGM_ERR_INVAL,
 	      "not 8-bit");
 	/* everything saturated: nothing constrains the curve */
 	for (size_t k = 0; k < COUNT; k++)
 		flat[k] = 255;
 	for (int i = 0; i < NEXP; i++)
 		rf[i].data = flat;
-	CHECK(response_recover(&p, rf, NEXP, W, H, C, &resp) == OGM_ERR_RANGE,
+	CHECK(response_recover(&p, rf, NEXP, W, H, C, &resp, msg, sizeof msg) ==
+	              OGM_ERR_RANGE,
 	      "saturated");
 }
 
