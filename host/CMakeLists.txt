@@ -14,11 +14,13 @@ add_library(ogm_host STATIC
 	camera/camera.c camera/pixfmt.c camera/camera_v4l2.c camera/camera_sim.c
 	camera/camera_libcamera.cpp
 	radiometry/hdr.c radiometry/normalize.c radiometry/response.c
+	radiometry/rawfile.c radiometry/hdrfile.c
 	files/manifest.c files/dataset.c files/readpool.c
 	acquire/capture.c
 	process/separate.c process/evaluate.c process/analyze.c process/plot.c
 	process/report.c
-	cli/rigcmd.c cli/hdrcmd.c cli/demo.c
+	cli/rigcmd.c cli/cmd_args.c cli/cmd_merge.c cli/cmd_normalize.c
+	cli/cmd_calibrate.c cli/demo.c
 )
 target_include_directories(ogm_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ogm_host PUBLIC ogm_common ogm_protocol m)

@@ -10,7 +10,9 @@
 #include "acquire/capture.h"
 #include "cli/commands.h"
 #include "cli/demo.h"
-#include "cli/hdrcmd.h" // cmd_merge, cmd_normalize, cmd_calibrate
+#include "cli/cmd_calibrate.h"
+#include "cli/cmd_merge.h"
+#include "cli/cmd_normalize.h"
 #include "util/log.h"
 #include "cli/rigcmd.h"
 #include "process/separate.h" // cmd_separate

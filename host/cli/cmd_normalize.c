@@ -1,0 +1,162 @@
+/* cmd_normalize.c - `ogm normalize`: an HDR image of the sample divided by
+ * the white plate's, for one light direction
+ *
+ * Reading and writing the images is hdrfile.h's, the division
+ * normalize.h's; this file parses the options and prints what went wrong.
+ */
+#include "cli/cmd_normalize.h"
+
+#include <getopt.h>
+#include <stdio.h>
+#include <stdlib.h>
+
+#include "cli/cmd_args.h" // cmd_args_list
+#include "common/exr.h"
+#include "radiometry/hdrfile.h"
+#include "radiometry/normalize.h"
+#include "util/log.h"
+#include "ogm_err.h"
+
+static void normalize_usage(FILE *f)
+{
+	fprintf(f,
+	        "Usage: ogm normalize [OPTIONS] SAMPLE.exr WHITE.exr OUT.exr\n"
+	        "Reflectance factor = sample / white x the plate's known "
+	        "reflectance, per\nchannel and pixel, for HDR images of one "
+	        "light direction (dark already\nsubtracted, as `ogm merge` "
+	        "writes them). An optional 'mask' channel in either\ninput "
+	        "is carried into the output's mask (bit 0 input masked, "
+	        "bit 1 white too dark).\n\n"
+	        "  -p, --plate R,G,B    the plate's reflectance (0.99 each)\n"
+	        "  -w, --min-white X    white values at or below X are too "
+	        "dark (default 0)\n"
+	        "      --max-dark F     refuse when more than this fraction "
+	        "is too dark (0.5)\n"
+	        "  -h, --help           this help\n");
+}
+
+/* Fill np from the options; -1 to go on (the three files at
+ * argv[optind]), else the exit status. */
+static int parse_args(int argc, char **argv, struct normalize_params *np)
+{
+	static const struct option opts[] = {
+	        {"plate", required_argument, NULL, 'p'},
+	        {"min-white", required_argument, NULL, 'w'},
+	        {"max-dark", required_argument, NULL, 'x'},
+	        {"help", no_argument, NULL, 'h'},
+	        {NULL, 0, NULL, 0}};
+	double plate[3];
+	int opt;
+
+	normalize_params_default(np);
+	optind = 1;
+	while ((opt = getopt_long(argc, argv, "p:w:h", opts, NULL)) != -1) {
+		switch (opt) {
+		case 'p': {
+			int n = cmd_args_list(optarg, plate, 3);
+			if (n != 1 && n != 3) {
+				fprintf(stderr, "ogm normalize: bad --plate\n");
+				return 2;
+			}
+			for (int c = 0; c < 3; c++)
+				np->plate_reflectance[c] =
+				        plate[n == 1 ? 0 : c];
+			break;
+		}
+		case 'w':
+			np->min_white = atof(optarg);
+			break;
+		case 'x':
+			np->max_dark_fraction = atof(optarg);
+			break;
+		case 'h':
+			normalize_usage(stdout);
+			return 0;
+		default:
+			normalize_usage(stderr);
+			return 2;
+		}
+	}
+	if (argc - optind != 3) {
+		normalize_usage(stderr);
+		return 2;
+	}
+	return -1;
+}
+
+int cmd_normalize(int argc, char **argv)
+{
+	struct normalize_params np;
+	struct normalize_stats st;
+	struct ogm_exr *si = NULL, *wi = NULL;
+	float *s = NULL, *w = NULL, *o = NULL;
+	uint8_t *sm = NULL, *wm = NULL, *om = NULL;
+	unsigned sch = 0, wch = 0;
+	size_t npix;
+	char msg[512];
+	int rc = parse_args(argc, argv, &np), err;
+	char **files;
+
+	if (rc >= 0)
+		return rc;
+	files = argv + optind; /* SAMPLE WHITE OUT */
+	rc = 1;
+	if (hdrfile_read(files[0], 0, 0, &si, &s, &sm, &sch, msg, sizeof msg)) {
+		if (msg[0])
+			fprintf(stderr, "ogm normalize: %s\n", msg);
+		goto out;
+	}
+	if (hdrfile_read(files[1], ogm_exr_width(si), ogm_exr_height(si), &wi,
+	                 &w, &wm, &wch, msg, sizeof msg)) {
+		if (msg[0])
+			fprintf(stderr, "ogm normalize: %s\n", msg);
+		fprintf(stderr,
+		        "ogm normalize: the white reference %s is "
+		        "missing or does not match the sample\n",
+		        files[1]);
+		goto out;
+	}
+	if (sch != wch) {
+		fprintf(stderr,
+		        "ogm normalize: sample has %u channels, white "
+		        "%u\n",
+		        sch, wch);
+		goto out;
+	}
+	npix = (size_t)ogm_exr_width(si) * ogm_exr_height(si);
+	o = malloc(npix * sch * sizeof(float));
+	om = malloc(npix);
+	if (!o || !om)
+		goto out;
+	err = normalize_reflectance(&np, s, w, NULL, sm, wm, npix, sch, o, om,
+	                            &st, msg, sizeof msg);
+	if (err) {
+		if (msg[0])
+			log_error("%s", msg);
+		fprintf(stderr, "ogm normalize: %s: nothing written\n",
+		        ogm_strerror(err));
+		goto out;
+	}
+	if (st.white_dark)
+		log_warn("normalize: %zu of %zu pixels have a too dark white "
+		         "(masked)",
+		         st.white_dark, st.pixels);
+	if (hdrfile_write(files[2], o, om, ogm_exr_width(si),
+	                  ogm_exr_height(si), sch, "reflectance factor", NULL,
+	                  0, si, msg, sizeof msg)) {
+		if (msg[0])
+			fprintf(stderr, "ogm: %s\n", msg);
+		goto out;
+	}
+	rc = 0;
+out:
+	ogm_exr_free(si);
+	ogm_exr_free(wi);
+	free(s);
+	free(w);
+	free(o);
+	free(sm);
+	free(wm);
+	free(om);
+	return rc;
+}

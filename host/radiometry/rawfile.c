@@ -1,0 +1,123 @@
+/* rawfile.c - raw frame files and merging a bracket of them (rawfile.h) */
+#include "radiometry/rawfile.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "common/errmsg.h" // ogm_errmsg_set
+#include "common/exr.h"
+#include "radiometry/response.h" // response_merge
+#include "ogm_err.h"
+
+static const char *const rgb_names[] = {"R", "G", "B"};
+static const char *const y_names[] = {"Y"};
+
+void rawfile_clear(struct rawfile *r)
+{
+	free(r->data);
+	free(r->dark);
+	memset(r, 0, sizeof(*r));
+}
+
+/* Copy the planes into r, checking that they are raw DN. */
+static int take_values(const struct ogm_exr *img, const char *path, int as_dark,
+                       struct rawfile *r, char *msg, size_t len)
+{
+	size_t npix = (size_t)r->width * r->height;
+	const float *pl[3];
+
+	for (unsigned c = 0; c < r->channels; c++)
+		pl[c] = ogm_exr_plane_const(img, r->channels == 3 ? rgb_names[c]
+		                                                  : y_names[0]);
+	if (as_dark)
+		r->dark = malloc(npix * r->channels * sizeof(float));
+	else
+		r->data = malloc(npix * r->channels * sizeof(uint16_t));
+	if (!r->dark && !r->data)
+		return OGM_ERR_NOMEM;
+	for (size_t i = 0; i < npix; i++)
+		for (unsigned c = 0; c < r->channels; c++) {
+			float v = pl[c][i];
+			size_t k = i * r->channels + c;
+			if (!(v >= 0 && v <= 65535) ||
+			    (!as_dark && v != floorf(v)))
+				return ogm_errmsg_set(
+				        msg, len, OGM_ERR_FORMAT,
+				        "%s: pixel %zu = %g is not "
+				        "raw DN (an integer "
+				        "0..65535)",
+				        path, i, v);
+			if (as_dark)
+				r->dark[k] = v;
+			else
+				r->data[k] = (uint16_t)v;
+		}
+	return OGM_OK;
+}
+
+int rawfile_read(const char *path, int as_dark, struct rawfile *r, char *msg,
+                 size_t len)
+{
+	struct ogm_exr *img = NULL;
+	float e;
+	int err;
+
+	memset(r, 0, sizeof(*r));
+	ogm_errmsg_set(msg, len, OGM_OK, "%s", "");
+	err = ogm_exr_read(path, &img);
+	if (err)
+		return ogm_errmsg_set(msg, len, err, "%s", ogm_exr_errmsg());
+	r->width = ogm_exr_width(img);
+	r->height = ogm_exr_height(img);
+	if (!ogm_exr_check_layout(img, path, 0, 0, rgb_names, 3))
+		r->channels = 3;
+	else if (!ogm_exr_check_layout(img, path, 0, 0, y_names, 1))
+		r->channels = 1;
+	else {
+		ogm_exr_free(img);
+		return ogm_errmsg_set(msg, len, OGM_ERR_FORMAT,
+		                      "%s: needs channels R, G, B or Y", path);
+	}
+	if (!ogm_exr_get_float(img, "ogm:exposure", &e))
+		r->exposure_s = e;
+	err = take_values(img, path, as_dark, r, msg, len);
+	ogm_exr_free(img);
+	if (err)
+		rawfile_clear(r);
+	return err;
+}
+
+int rawfile_merge(const struct rawfile_merge_opts *o,
+                  const struct rawfile *frames, const struct rawfile *darks,
+                  size_t n, float *radiance, uint8_t *mask, char *msg,
+                  size_t len)
+{
+	struct hdr_frame hf[HDR_MAX_FRAMES];
+	struct response_frame rf[HDR_MAX_FRAMES];
+	uint32_t w, h, ch;
+
+	ogm_errmsg_set(msg, len, OGM_OK, "%s", "");
+	if (!o || !frames || !n)
+		return OGM_ERR_INVAL;
+	if (n > HDR_MAX_FRAMES)
+		return ogm_errmsg_set(
+		        msg, len, OGM_ERR_RANGE,
+		        "hdr: %zu frames in a bracket, at most %d", n,
+		        HDR_MAX_FRAMES);
+	w = (uint32_t)frames[0].width;
+	h = (uint32_t)frames[0].height;
+	ch = frames[0].channels;
+	for (size_t i = 0; i < n; i++) {
+		hf[i] = (struct hdr_frame){
+		        frames[i].data, darks ? darks[i].dark : NULL,
+		        o->dark_frames, frames[i].exposure_s};
+		rf[i] = (struct response_frame){frames[i].data,
+		                                frames[i].exposure_s};
+	}
+	if (o->response)
+		return response_merge(o->response, rf, n, w, h, ch, radiance,
+		                      mask, msg, len);
+	return (o->observed ? hdr_merge_observed : hdr_merge)(
+	        &o->hdr, hf, n, w, h, ch, radiance, mask, NULL, msg, len);
+}
