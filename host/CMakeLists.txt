@@ -9,7 +9,7 @@ add_library(ogm_host STATIC
 	util/log.c util/path.c
 	link/clock.c link/simlink.c link/transport.c link/transport_fd.c
 	link/transport_serial.c link/transport_sock.c link/transport_usb.c
-	link/ctrl.c link/session.c
+	link/ctrl.c link/session.c link/rigmove.c
 	rig/yamldoc.c rig/rig.c rig/plan.c
 	camera/camera.c camera/pixfmt.c camera/camera_v4l2.c camera/camera_sim.c
 	camera/camera_libcamera.cpp
@@ -19,7 +19,7 @@ add_library(ogm_host STATIC
 	acquire/capture.c
 	process/separate.c process/evaluate.c process/analyze.c process/plot.c
 	process/report.c
-	cli/rigcmd.c cli/cmd_args.c cli/cmd_merge.c cli/cmd_normalize.c
+	cli/cmd_rig.c cli/cmd_args.c cli/cmd_merge.c cli/cmd_normalize.c
 	cli/cmd_calibrate.c cli/demo.c
 )
 target_include_directories(ogm_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -24,7 +24,7 @@
 #include "files/manifest.h"
 #include "radiometry/normalize.h"
 #include "ogm_err.h"
-#include "cli/rigcmd.h" // rigcmd_home_all, rigcmd_goto
+#include "link/rigmove.h" // rigmove_home_all
 #include "link/session.h"
 #include "link/simlink.h"
 #include "common/version.h"
@@ -457,7 +457,10 @@ static int recover(struct cap *c, int err, int pass)
 	if (reset) {
 		log_warn("the controller lost its homing (reset or fault): "
 		         "homing again");
-		err = rigcmd_home_all(c->s);
+		char msg[256];
+		err = rigmove_home_all(c->s, msg, sizeof msg);
+		if (err && msg[0])
+			log_error("%s", msg);
 		c->st->rehomes++;
 		if (err)
 			return err;
@@ -1499,8 +1502,12 @@ static int run(struct cap *c)
 			}
 	c->t0_us = clock_now_us(c->s->clk);
 	err = ctrl_prepare(c->s->ctrl, NULL);
-	if (!err)
-		err = rigcmd_home_all(c->s);
+	if (!err) {
+		char msg[256];
+		err = rigmove_home_all(c->s, msg, sizeof msg);
+		if (err && msg[0])
+			log_error("%s", msg);
+	}
 	/* Darks: shutter closed. */
 	if (!err)
 		err = prepare_pass(c, PLAN_PASS_DARK);

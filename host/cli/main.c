@@ -14,7 +14,7 @@
 #include "cli/cmd_merge.h"
 #include "cli/cmd_normalize.h"
 #include "util/log.h"
-#include "cli/rigcmd.h"
+#include "cli/cmd_rig.h"
 #include "process/separate.h" // cmd_separate
 #include "process/evaluate.h" // cmd_evaluate
 #include "process/analyze.h"  // cmd_analyze
@@ -24,12 +24,12 @@
 /* The only list of commands; see commands.h for the contract. */
 static const struct ogm_command commands[] = {
         {"demo", cmd_demo, "the whole pipeline on the simulated rig"},
-        {"list", cmd_list, "list controllers and cameras"},
-        {"status", cmd_status, "show the controller's state and positions"},
-        {"home", cmd_home, "home every axis"},
-        {"move", cmd_move, "move axes to angles (degrees)"},
-        {"shutter", cmd_shutter, "open or close the light shutter"},
-        {"polarizer", cmd_polarizer, "rotate the light's polarizer"},
+        {"list", cmd_rig_list, "list controllers and cameras"},
+        {"status", cmd_rig_status, "show the controller's state and positions"},
+        {"home", cmd_rig_home, "home every axis"},
+        {"move", cmd_rig_move, "move axes to angles (degrees)"},
+        {"shutter", cmd_rig_shutter, "open or close the light shutter"},
+        {"polarizer", cmd_rig_polarizer, "rotate the light's polarizer"},
         {"capture", cmd_capture, "run a measurement plan into a dataset"},
         {"separate", cmd_separate,
          "split reflectance images into the four components"},

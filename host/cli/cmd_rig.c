@@ -1,5 +1,10 @@
-/* rigcmd.c - `ogm list|status|home|move|shutter|polarizer` */
-#include "cli/rigcmd.h"
+/* cmd_rig.c - `ogm list|status|home|move|shutter|polarizer`: the
+ * interactive rig commands
+ *
+ * Each a thin command-line layer over ctrl.h and rigmove.h, with the
+ * common options of session.h; this file parses and prints.
+ */
+#include "cli/cmd_rig.h"
 
 #include <getopt.h>
 #include <math.h>
@@ -7,14 +12,14 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "camera/camera.h"
-#include "link/clock.h" // clock_now_us
+#include "camera/camera.h" // camera_list
 #include "link/ctrl.h"
+#include "link/rigmove.h" // rigmove_home_all, rigmove_axes
+#include "link/session.h"
+#include "link/transport.h" // transport_list
 #include "util/log.h"
 #include "ogm_err.h"
 #include "ogm_usb.h"
-#include "link/session.h"
-#include "link/transport.h"
 
 /* Parse the common options plus --help; returns optind, -1 to exit 0,
  * -2 for a usage error. */
@@ -53,7 +58,7 @@ static void print_found(void *ctx, const struct transport_found *f)
 	printf("  %-40s %s\n", f->spec, f->detail);
 }
 
-int cmd_list(int argc, char **argv)
+int cmd_rig_list(int argc, char **argv)
 {
 	static const char usage[] =
 	        "Usage: ogm list\n"
@@ -90,7 +95,7 @@ int cmd_list(int argc, char **argv)
 	return 0;
 }
 
-int cmd_status(int argc, char **argv)
+int cmd_rig_status(int argc, char **argv)
 {
 	struct session_opts o = {0};
 	struct session s;
@@ -142,49 +147,7 @@ int cmd_status(int argc, char **argv)
 	return 0;
 }
 
-int rigcmd_home_all(struct session *s)
-{
-	uint8_t mask = 0;
-	int32_t pos[OGM_NAXES] = {0};
-	int err;
-
-	for (int i = 0; i < OGM_NAXES; i++)
-		if (s->rig.axis[i].enabled)
-			mask |= (uint8_t)(1u << i);
-	log_info("homing axes (mask 0x%02x)", mask);
-	for (int attempt = 0;; attempt++) {
-		err = ctrl_home(s->ctrl, mask);
-		if ((err != OGM_ERR_BUSY && err != OGM_ERR_STATE) ||
-		    attempt == 2)
-			break;
-		/* A run killed while homing or moving leaves the controller
-		 * at it (it only stops on its dead-man): stop it, then home
-		 * from where it stands. */
-		log_warn("controller busy (%s), as after a killed run: "
-		         "stopping the axes and homing again",
-		         ogm_strerror(err));
-		ctrl_stop(s->ctrl, mask);
-		ctrl_idle(s->ctrl, clock_now_us(s->clk) + 1000000);
-	}
-	if (err) {
-		log_error("homing failed: %s", ogm_strerror(err));
-		return err;
-	}
-	/* Park: camera at its measuring position, the rest at home_deg. */
-	for (int i = 0; i < OGM_NAXES; i++)
-		pos[i] = rig_deg_to_steps(&s->rig, i, s->rig.axis[i].home_deg);
-	pos[OGM_AXIS_CAMERA] = rig_deg_to_steps(&s->rig, OGM_AXIS_CAMERA,
-	                                        s->rig.camera_theta_deg);
-	err = ctrl_move(s->ctrl, mask, pos, NULL);
-	if (!err)
-		err = ctrl_wait_move(s->ctrl, NULL);
-	if (err)
-		log_error("moving to the park position failed: %s",
-		          ogm_strerror(err));
-	return err;
-}
-
-int cmd_home(int argc, char **argv)
+int cmd_rig_home(int argc, char **argv)
 {
 	struct session_opts o = {0};
 	struct session s;
@@ -193,101 +156,24 @@ int cmd_home(int argc, char **argv)
 	                     "Home every axis on its switch, then put the "
 	                     "camera arm at its measuring position.\n",
 	                     NULL, NULL);
+	char msg[256];
 	int err;
 
 	if (r < 0)
 		return r == -1 ? 0 : 2;
 	err = session_open(&s, &o, 1);
-	if (!err)
-		err = rigcmd_home_all(&s);
+	if (!err) {
+		err = rigmove_home_all(&s, msg, sizeof msg);
+		if (err && msg[0])
+			log_error("%s", msg);
+	}
 	session_close(&s);
 	if (!err)
 		printf("homed\n");
 	return err ? 1 : 0;
 }
 
-/* Explain a refusal from the result's axis/detail. */
-static void report_refusal(const struct session *s,
-                           const struct ogm_msg_result *res, int err)
-{
-	if (res->axis < OGM_NAXES)
-		log_error("controller refused the move: %s (axis %s, limit "
-		          "%d steps = %.3f deg)",
-		          ogm_strerror(err), s->rig.axis[res->axis].name,
-		          (int)res->detail,
-		          rig_steps_to_deg(&s->rig, res->axis, res->detail));
-	else
-		log_error("controller refused the move: %s", ogm_strerror(err));
-}
-
-/* Move to target positions (degrees) for the axes in mask, after the host's
- * own checks; the current position comes from a status query. */
-static int checked_move(struct session *s, uint8_t mask,
-                        const double deg[OGM_NAXES], int wait)
-{
-	struct ogm_msg_status st;
-	struct ogm_msg_result res = {0};
-	int32_t pos[OGM_NAXES];
-	double cur[OGM_NAXES], to[OGM_NAXES], closest;
-	int err = ctrl_status(s->ctrl, &st);
-
-	if (err)
-		return err;
-	for (int i = 0; i < OGM_NAXES; i++) {
-		cur[i] = rig_steps_to_deg(&s->rig, i, st.pos[i]);
-		to[i] = mask & (1u << i) ? deg[i] : cur[i];
-		pos[i] = rig_deg_to_steps(&s->rig, i, to[i]);
-		if (!(mask & (1u << i)))
-			continue;
-		err = rig_check_limit(&s->rig, i, to[i]);
-		if (err == OGM_ERR_AXIS) {
-			log_error("axis %s is not enabled in the rig "
-			          "configuration",
-			          s->rig.axis[i].name);
-			return err;
-		}
-		if (err) {
-			log_error("%s = %.3f deg is outside its limits %.3f.."
-			          "%.3f deg: not sent",
-			          s->rig.axis[i].name, to[i],
-			          s->rig.axis[i].min_deg,
-			          s->rig.axis[i].max_deg);
-			return err;
-		}
-	}
-	err = rig_check_path(&s->rig, cur[OGM_AXIS_LIGHT_EL],
-	                     cur[OGM_AXIS_LIGHT_AZ], cur[OGM_AXIS_CAMERA],
-	                     to[OGM_AXIS_LIGHT_EL], to[OGM_AXIS_LIGHT_AZ],
-	                     to[OGM_AXIS_CAMERA], &closest);
-	if (err) {
-		log_error("the light would pass %.2f deg from the camera "
-		          "(minimum %.2f deg): not sent",
-		          closest, s->rig.collision_deg);
-		return err;
-	}
-	err = ctrl_move(s->ctrl, mask, pos, &res);
-	if (err) {
-		report_refusal(s, &res, err);
-		return err;
-	}
-	if (wait)
-		err = ctrl_wait_move(s->ctrl, NULL);
-	return err;
-}
-
-int rigcmd_goto(struct session *s, double theta_i, double phi_i,
-                double stage_deg)
-{
-	double deg[OGM_NAXES] = {0};
-
-	deg[OGM_AXIS_CAMERA] = s->rig.camera_theta_deg;
-	deg[OGM_AXIS_STAGE] = stage_deg;
-	deg[OGM_AXIS_LIGHT_EL] = theta_i;
-	deg[OGM_AXIS_LIGHT_AZ] = phi_i;
-	return checked_move(s, 0x0f, deg, 1);
-}
-
-int cmd_move(int argc, char **argv)
+int cmd_rig_move(int argc, char **argv)
 {
 	static const char usage[] =
 	        "Usage: ogm move [OPTIONS] AXIS=DEG...\n"
@@ -302,6 +188,7 @@ int cmd_move(int argc, char **argv)
 	uint8_t mask = 0;
 	int no_wait = 0;
 	int r = parse_common(argc, argv, &o, usage, &no_wait, "no-wait");
+	char msg[256];
 	int err;
 
 	if (r < 0)
@@ -334,13 +221,16 @@ int cmd_move(int argc, char **argv)
 		mask |= (uint8_t)(1u << ax);
 	}
 	err = session_open(&s, &o, 1);
-	if (!err)
-		err = checked_move(&s, mask, deg, !no_wait);
+	if (!err) {
+		err = rigmove_axes(&s, mask, deg, !no_wait, msg, sizeof msg);
+		if (err && msg[0])
+			log_error("%s", msg);
+	}
 	session_close(&s);
 	return err ? 1 : 0;
 }
 
-int cmd_shutter(int argc, char **argv)
+int cmd_rig_shutter(int argc, char **argv)
 {
 	static const char usage[] = "Usage: ogm shutter [OPTIONS] open|close\n"
 	                            "Open or close the light shutter.\n";
@@ -365,7 +255,7 @@ int cmd_shutter(int argc, char **argv)
 	return err ? 1 : 0;
 }
 
-int cmd_polarizer(int argc, char **argv)
+int cmd_rig_polarizer(int argc, char **argv)
 {
 	static const char usage[] =
 	        "Usage: ogm polarizer [OPTIONS] DEG\n"
