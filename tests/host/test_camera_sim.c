@@ -96,15 +96,12 @@ static double mean(const struct camera_frame *f)
 	return s / n;
 }
 
-static void run(struct env *e)
+/* The sim camera's info and sensor model, and what it refuses. */
+static void check_info(struct env *e)
 {
 	struct camera_info in;
 	struct camera_frame f = {0};
-	struct camera_stats st;
 	struct camera_arming none = {1, 1000, CAMERA_TRIGGER_NONE};
-	char text[256];
-	double dark_mean;
-	int err;
 
 	CHECK(camera_get_info(e->cam, &in) == OGM_OK, "info");
 	CHECK(!strcmp(in.uri, "sim") && in.has_hw_trigger &&
@@ -136,43 +133,16 @@ static void run(struct env *e)
 	}
 	CHECK(camera_arm(e->cam, &none) == OGM_ERR_NOT_SUPPORTED, "no sw");
 	CHECK(camera_wait_frame(e->cam, 1000, &f) == OGM_ERR_STATE, "no arm");
+}
 
-	/* centred ROI, shutter closed: a dark frame near the black level */
-	CHECK(camera_set_roi(e->cam, UINT32_MAX, UINT32_MAX, 32, 24) == OGM_OK,
-	      "roi");
-	err = shot(e, 7, 20000, 1, &f);
-	CHECK(err == OGM_OK, "shot: %s", ogm_strerror(err));
-	if (!err) {
-		CHECK(f.seq == 7 && f.width == 32 && f.height == 24 &&
-		              f.channels == 3 && f.bit_depth == 12,
-		      "frame %u %ux%ux%u %u", f.seq, f.width, f.height,
-		      f.channels, f.bit_depth);
-		CHECK(f.exposure_us == 20000 && f.exposure_reported, "exp %u",
-		      f.exposure_us);
-		CHECK(f.trigger_start_us >= 0 &&
-		              f.trigger_end_us - f.trigger_start_us == 20000,
-		      "trigger %lld..%lld", (long long)f.trigger_start_us,
-		      (long long)f.trigger_end_us);
-		dark_mean = mean(&f);
-		CHECK(dark_mean > 63 && dark_mean < 66, "dark mean %g",
-		      dark_mean);
-	}
-	camera_frame_clear(&f);
-
-	/* shutter open: light on the white plate (and open from here on) */
-	CHECK(ctrl_shutter(e->ct, 1) == OGM_OK, "shutter");
-	err = shot(e, 8, 20000, 0, &f);
-	CHECK(err == OGM_OK && mean(&f) > 200, "lit: %s %g", ogm_strerror(err),
-	      f.data ? mean(&f) : 0);
-	camera_frame_clear(&f);
-
-	/* off-centre ROI: cut from the full frame */
-	CHECK(camera_set_roi(e->cam, 0, 0, 16, 8) == OGM_OK, "roi2");
-	err = shot(e, 9, 1000, 0, &f);
-	CHECK(err == OGM_OK && f.width == 16 && f.height == 8, "cut %ux%u",
-	      f.width, f.height);
-	camera_frame_clear(&f);
-	CHECK(camera_set_roi(e->cam, 60, 0, 16, 8) == OGM_ERR_RANGE, "out");
+/* Injected camera faults: a stale exposure (dropped, retaken) and a lost
+ * frame (a timeout in virtual time, then a counted gap). */
+static void check_faults(struct env *e)
+{
+	struct camera_frame f = {0};
+	struct camera_stats st;
+	char text[256];
+	int err;
 
 	/* the camera keeps the previous exposure: dropped, for a retake */
 	camera_get_stats(e->cam, &st);
@@ -219,6 +189,52 @@ static void run(struct env *e)
 		      "drops %llu timeouts %llu", (unsigned long long)st2.drops,
 		      (unsigned long long)st2.timeouts);
 	}
+}
+
+static void run(struct env *e)
+{
+	struct camera_frame f = {0};
+	double dark_mean;
+	int err;
+
+	check_info(e);
+	/* centred ROI, shutter closed: a dark frame near the black level */
+	CHECK(camera_set_roi(e->cam, UINT32_MAX, UINT32_MAX, 32, 24) == OGM_OK,
+	      "roi");
+	err = shot(e, 7, 20000, 1, &f);
+	CHECK(err == OGM_OK, "shot: %s", ogm_strerror(err));
+	if (!err) {
+		CHECK(f.seq == 7 && f.width == 32 && f.height == 24 &&
+		              f.channels == 3 && f.bit_depth == 12,
+		      "frame %u %ux%ux%u %u", f.seq, f.width, f.height,
+		      f.channels, f.bit_depth);
+		CHECK(f.exposure_us == 20000 && f.exposure_reported, "exp %u",
+		      f.exposure_us);
+		CHECK(f.trigger_start_us >= 0 &&
+		              f.trigger_end_us - f.trigger_start_us == 20000,
+		      "trigger %lld..%lld", (long long)f.trigger_start_us,
+		      (long long)f.trigger_end_us);
+		dark_mean = mean(&f);
+		CHECK(dark_mean > 63 && dark_mean < 66, "dark mean %g",
+		      dark_mean);
+	}
+	camera_frame_clear(&f);
+
+	/* shutter open: light on the white plate (and open from here on) */
+	CHECK(ctrl_shutter(e->ct, 1) == OGM_OK, "shutter");
+	err = shot(e, 8, 20000, 0, &f);
+	CHECK(err == OGM_OK && mean(&f) > 200, "lit: %s %g", ogm_strerror(err),
+	      f.data ? mean(&f) : 0);
+	camera_frame_clear(&f);
+
+	/* off-centre ROI: cut from the full frame */
+	CHECK(camera_set_roi(e->cam, 0, 0, 16, 8) == OGM_OK, "roi2");
+	err = shot(e, 9, 1000, 0, &f);
+	CHECK(err == OGM_OK && f.width == 16 && f.height == 8, "cut %ux%u",
+	      f.width, f.height);
+	camera_frame_clear(&f);
+	CHECK(camera_set_roi(e->cam, 60, 0, 16, 8) == OGM_ERR_RANGE, "out");
+	check_faults(e);
 }
 
 #define NEXP 6

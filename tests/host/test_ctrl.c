@@ -286,6 +286,87 @@ static int open_sim(struct demo_sim *d, struct session *s, const char *simbin,
 	return ctrl_open(spec, &s->rig, s->clk, &s->ctrl);
 }
 
+/* Shutter, polarizer and clock sync on a homed simulated controller. */
+static void sim_outputs(struct session *s)
+{
+	struct ogm_msg_status st;
+	struct sim_endpoint_plant pl;
+
+	/* Shutter: the sense input follows. */
+	CHECK_EQ(ctrl_shutter(s->ctrl, 1), OGM_OK);
+	CHECK_EQ(ctrl_status(s->ctrl, &st), OGM_OK);
+	CHECK(st.inputs & OGM_IN_SHUTTER_OPEN);
+	CHECK_EQ(ctrl_shutter(s->ctrl, 0), OGM_OK);
+	CHECK_EQ(ctrl_status(s->ctrl, &st), OGM_OK);
+	CHECK(!(st.inputs & OGM_IN_SHUTTER_OPEN));
+	/* Polarizer to 90 deg. */
+	CHECK_EQ(ctrl_polarizer(s->ctrl, 90000), OGM_OK);
+	CHECK_EQ(simlink_plant(s->sim, &pl), OGM_OK);
+	CHECK_EQ(pl.polarizer_mdeg, 90000);
+	/* Clock sync: the controller clock runs with the virtual clock, so
+	 * the offset is stable to the microsecond over a rig minute. */
+	{
+		int64_t o1, o2;
+		uint64_t rtt;
+		CHECK_EQ(ctrl_clock_sync(s->ctrl, &o1, &rtt), OGM_OK);
+		CHECK_EQ(ctrl_idle(s->ctrl, clock_now_us(s->clk) + 60000000),
+		         OGM_OK);
+		CHECK_EQ(ctrl_clock_sync(s->ctrl, &o2, &rtt), OGM_OK);
+		CHECK(llabs(o2 - o1) <= (long long)rtt + 2);
+	}
+	/* The heartbeat kept the dead-man (5 s) quiet for that minute. */
+	CHECK_EQ(ctrl_status(s->ctrl, &st), OGM_OK);
+	CHECK_EQ(st.state, OGM_STATE_IDLE);
+}
+
+/* A link drop and a controller reset, both survived by ctrl_reconnect. */
+static void sim_faults(struct session *s)
+{
+	struct ogm_msg_status st;
+	int err;
+
+	/* Link drop: the next command fails, reconnect, still homed. */
+	{
+		char t[256];
+		int reset = -1;
+		CHECK_EQ(simlink_fault(s->sim, "link drop for 2s", t, sizeof t),
+		         OGM_OK);
+		err = ctrl_status(s->ctrl, &st);
+		if (err == OGM_OK) /* the drop takes effect in rig time */
+			err = clock_sleep_us(s->clk, 100000),
+			err = ctrl_status(s->ctrl, &st);
+		CHECK(err == OGM_ERR_DISCONNECTED || err == OGM_ERR_TIMEOUT);
+		capture_log();
+		err = ctrl_reconnect(s->ctrl, 10000000, &reset);
+		end_log();
+		CHECK_EQ(err, OGM_OK);
+		CHECK_EQ(reset, 0);
+		CHECK_EQ(ctrl_status(s->ctrl, &st), OGM_OK);
+		CHECK_EQ(st.homed, 0x1f);
+	}
+	/* Controller reset (power loss): homing is lost, reconnect says so. */
+	{
+		char t[256];
+		int reset = -1;
+		CHECK_EQ(simlink_fault(s->sim, "reset", t, sizeof t), OGM_OK);
+		capture_log();
+		/* The socket stays open (as a serial line would): the link's
+		 * BOOT flag tells the host, and the command in flight is not
+		 * trusted. */
+		err = ctrl_status(s->ctrl, &st);
+		CHECK_EQ(err, OGM_ERR_DISCONNECTED);
+		err = ctrl_reconnect(s->ctrl, 10000000, &reset);
+		end_log();
+		CHECK_EQ(err, OGM_OK);
+		CHECK_EQ(reset, 1);
+		CHECK(strstr(logbuf, "controller rebooted") != NULL);
+		CHECK(strstr(logbuf, "back after a reboot") != NULL);
+		CHECK_EQ(ctrl_status(s->ctrl, &st), OGM_OK);
+		CHECK_EQ(st.homed, 0);
+		CHECK_EQ(ctrl_home(s->ctrl, 0x1f), OGM_OK);
+	}
+}
+
 static void test_sim(const char *simbin)
 {
 	struct demo_sim d;
@@ -357,71 +438,8 @@ static void test_sim(const char *simbin)
 		for (int a = 0; a < OGM_NAXES; a++)
 			CHECK_EQ(p2.step_edges[a], pl.step_edges[a]);
 	}
-	/* Shutter: the sense input follows. */
-	CHECK_EQ(ctrl_shutter(s.ctrl, 1), OGM_OK);
-	CHECK_EQ(ctrl_status(s.ctrl, &st), OGM_OK);
-	CHECK(st.inputs & OGM_IN_SHUTTER_OPEN);
-	CHECK_EQ(ctrl_shutter(s.ctrl, 0), OGM_OK);
-	CHECK_EQ(ctrl_status(s.ctrl, &st), OGM_OK);
-	CHECK(!(st.inputs & OGM_IN_SHUTTER_OPEN));
-	/* Polarizer to 90 deg. */
-	CHECK_EQ(ctrl_polarizer(s.ctrl, 90000), OGM_OK);
-	CHECK_EQ(simlink_plant(s.sim, &pl), OGM_OK);
-	CHECK_EQ(pl.polarizer_mdeg, 90000);
-	/* Clock sync: the controller clock runs with the virtual clock, so
-	 * the offset is stable to the microsecond over a rig minute. */
-	{
-		int64_t o1, o2;
-		uint64_t rtt;
-		CHECK_EQ(ctrl_clock_sync(s.ctrl, &o1, &rtt), OGM_OK);
-		CHECK_EQ(ctrl_idle(s.ctrl, clock_now_us(s.clk) + 60000000),
-		         OGM_OK);
-		CHECK_EQ(ctrl_clock_sync(s.ctrl, &o2, &rtt), OGM_OK);
-		CHECK(llabs(o2 - o1) <= (long long)rtt + 2);
-	}
-	/* The heartbeat kept the dead-man (5 s) quiet for that minute. */
-	CHECK_EQ(ctrl_status(s.ctrl, &st), OGM_OK);
-	CHECK_EQ(st.state, OGM_STATE_IDLE);
-	/* Link drop: the next command fails, reconnect, still homed. */
-	{
-		char t[256];
-		int reset = -1;
-		CHECK_EQ(simlink_fault(s.sim, "link drop for 2s", t, sizeof t),
-		         OGM_OK);
-		err = ctrl_status(s.ctrl, &st);
-		if (err == OGM_OK) /* the drop takes effect in rig time */
-			err = clock_sleep_us(s.clk, 100000),
-			err = ctrl_status(s.ctrl, &st);
-		CHECK(err == OGM_ERR_DISCONNECTED || err == OGM_ERR_TIMEOUT);
-		capture_log();
-		err = ctrl_reconnect(s.ctrl, 10000000, &reset);
-		end_log();
-		CHECK_EQ(err, OGM_OK);
-		CHECK_EQ(reset, 0);
-		CHECK_EQ(ctrl_status(s.ctrl, &st), OGM_OK);
-		CHECK_EQ(st.homed, 0x1f);
-	}
-	/* Controller reset (power loss): homing is lost, reconnect says so. */
-	{
-		char t[256];
-		int reset = -1;
-		CHECK_EQ(simlink_fault(s.sim, "reset", t, sizeof t), OGM_OK);
-		capture_log();
-		/* The socket stays open (as a serial line would): the link's
-		 * BOOT flag tells the host, and the command in flight is not
-		 * trusted. */
-		err = ctrl_status(s.ctrl, &st);
-		CHECK_EQ(err, OGM_ERR_DISCONNECTED);
-		err = ctrl_reconnect(s.ctrl, 10000000, &reset);
-		end_log();
-		CHECK_EQ(err, OGM_OK);
-		CHECK_EQ(reset, 1);
-		CHECK(strstr(logbuf, "controller rebooted") != NULL);
-		CHECK(strstr(logbuf, "back after a reboot") != NULL);
-		CHECK_EQ(ctrl_status(s.ctrl, &st), OGM_OK);
-		CHECK_EQ(st.homed, 0);
-		CHECK_EQ(ctrl_home(s.ctrl, 0x1f), OGM_OK);
-	}
+	sim_outputs(&s);
+	sim_faults(&s);
 	session_close(&s);
 	demo_sim_stop(&d);
 }
