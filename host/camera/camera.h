@@ -32,8 +32,8 @@
 #include <stdint.h>
 
 struct camera;  /* opaque; camera_open() / camera_free() */
-struct clock;   /* clock.h (E): the host timebase */
-struct simlink; /* simlink.h (E): the ogm-sim endpoint connection */
+struct clock;   /* link/clock.h: the host timebase */
+struct simlink; /* link/simlink.h: the ogm-sim endpoint connection */
 
 /* Pixel formats a backend can be asked for. Whatever the sensor delivers,
  * frames reach the caller as interleaved uint16 samples (struct

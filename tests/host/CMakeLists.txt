@@ -9,7 +9,7 @@ foreach(t exr manifest dataset log)
   add_test(NAME host.${t} COMMAND test_${t})
 endforeach()
 
-# F: cameras, HDR merge, response recovery, white normalization.
+# Cameras, HDR merge, response recovery, white normalization.
 add_library(hdr_synth STATIC hdr_synth.c)
 target_link_libraries(hdr_synth PUBLIC ogm_host)
 add_executable(test_hdr test_hdr.c)
@@ -70,7 +70,7 @@ if(OGM_CHROMIUM)
   add_test(NAME host.report_chromium
            COMMAND test_pipeline report ${OGM_CHROMIUM} $<TARGET_FILE:ogm>)
 endif()
-# E: the controller handle against a fake controller and ogm-sim.
+# The controller handle against a fake controller and ogm-sim.
 add_executable(test_ctrl test_ctrl.c)
 target_link_libraries(test_ctrl PRIVATE ogm_host)
 add_test(NAME host.ctrl COMMAND test_ctrl $<TARGET_FILE:ogm-sim>)
