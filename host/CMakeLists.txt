@@ -7,18 +7,21 @@ find_package(PkgConfig REQUIRED)
 # Everything but cli/main.c is a static library, so tests link the real code.
 add_library(ogm_host STATIC
 	util/log.c util/path.c
-	link/clock.c link/simlink.c link/transport.c link/transport_serial.c
-	link/transport_sock.c link/transport_usb.c link/ctrl.c link/session.c
+	link/clock.c link/simlink.c link/transport.c link/transport_fd.c
+	link/transport_serial.c link/transport_sock.c link/transport_usb.c
+	link/ctrl.c link/session.c link/rigmove.c
 	rig/yamldoc.c rig/rig.c rig/plan.c
-	camera/camera.c camera/camera_v4l2.c camera/camera_sim.c
+	camera/camera.c camera/pixfmt.c camera/camera_v4l2.c camera/camera_sim.c
 	camera/camera_libcamera.cpp
 	radiometry/hdr.c radiometry/normalize.c radiometry/response.c
+	radiometry/rawfile.c radiometry/hdrfile.c
 	files/manifest.c files/dataset.c files/readpool.c files/lock.c
 	acquire/capture.c acquire/dark.c acquire/bracket.c acquire/reflectance.c
 	acquire/expose.c acquire/journal.c acquire/store.c cli/cmd_capture.c
 	process/separate.c process/evaluate.c process/analyze.c process/plot.c
 	process/report.c
-	cli/rigcmd.c cli/hdrcmd.c cli/demo.c
+	cli/cmd_rig.c cli/cmd_args.c cli/cmd_merge.c cli/cmd_normalize.c
+	cli/cmd_calibrate.c cli/demo.c
 )
 target_include_directories(ogm_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ogm_host PUBLIC ogm_common ogm_protocol m)

@@ -234,7 +234,7 @@ static int write_hdr(struct cap *c, int pass, const struct plan_dir *d,
 		ex[i] = (float)hf[i].exposure_s;
 	}
 	err = hdr_merge(&c->hp, hf, b->n, c->p->roi_w, c->p->roi_h, 3, rad,
-	                mask, NULL);
+	                mask, NULL, c->why, sizeof c->why);
 	snprintf(path, sizeof path, "%s/%s", c->dir, rel);
 	if (!err)
 		err = store_planes(path, rad, 3, c->p->roi_w, c->p->roi_h, mask,

@@ -14,7 +14,7 @@
 #include <unistd.h>
 
 #include "acquire/internal.h"
-#include "cli/rigcmd.h" // rigcmd_home_all
+#include "link/rigmove.h" // rigmove_home_all
 #include "link/clock.h"
 #include "link/ctrl.h"
 #include "link/session.h"
@@ -414,7 +414,7 @@ static int run(struct cap *c)
 	c->t0_us = clock_now_us(c->s->clk);
 	err = ctrl_prepare(c->s->ctrl, NULL);
 	if (!err)
-		err = rigcmd_home_all(c->s);
+		err = rigmove_home_all(c->s, c->why, sizeof c->why);
 	if (!err)
 		err = dark_all(c);
 	if (!err)

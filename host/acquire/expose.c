@@ -8,7 +8,7 @@
 #include <math.h>
 
 #include "acquire/internal.h"
-#include "cli/rigcmd.h" // rigcmd_home_all
+#include "link/rigmove.h" // rigmove_home_all
 #include "link/clock.h"
 #include "link/ctrl.h"
 #include "link/session.h"
@@ -292,7 +292,7 @@ int expose_recover(struct cap *c, int err, int pass)
 	if (reset) {
 		log_warn("the controller lost its homing (reset or fault): "
 		         "homing again");
-		err = rigcmd_home_all(c->s);
+		err = rigmove_home_all(c->s, c->why, sizeof c->why);
 		c->st->rehomes++;
 		if (err)
 			return err;

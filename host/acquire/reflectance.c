@@ -71,15 +71,16 @@ static int normalize_dir(struct cap *c, const struct normalize_params *np,
 	if (!err) {
 		interleave(si, im->s, im->sm, c->npix);
 		interleave(wi, im->w, im->wm, c->npix);
+		char m[256] = "";
 		err = normalize_reflectance(np, im->s, im->w, NULL, im->sm,
 		                            im->wm, c->npix, 3, im->out, im->om,
-		                            NULL);
+		                            NULL, m, sizeof m);
 		if (err)
 			cap_fail(c, err,
 			         "white normalization of %s at theta %g phi %g "
 			         "failed: %s",
 			         plan_pass_name(pass), d->theta_deg, d->phi_deg,
-			         ogm_strerror(err));
+			         m[0] ? m : ogm_strerror(err));
 	}
 	ogm_exr_free(si);
 	ogm_exr_free(wi);

@@ -9,7 +9,7 @@ foreach(t exr manifest dataset log lock)
   add_test(NAME host.${t} COMMAND test_${t})
 endforeach()
 
-# F: cameras, HDR merge, response recovery, white normalization.
+# Cameras, HDR merge, response recovery, white normalization.
 add_library(hdr_synth STATIC hdr_synth.c)
 target_link_libraries(hdr_synth PUBLIC ogm_host)
 add_executable(test_hdr test_hdr.c)
@@ -25,6 +25,9 @@ target_link_libraries(test_camera_v4l2 PRIVATE ogm_host)
 target_compile_definitions(test_camera_v4l2 PRIVATE
 	LIBCAMERA_VERSION_STR="${LIBCAMERA_VERSION}")
 add_test(NAME host.camera_v4l2 COMMAND test_camera_v4l2)
+add_executable(test_camera_pixfmt test_camera_pixfmt.c)
+target_link_libraries(test_camera_pixfmt PRIVATE ogm_host)
+add_test(NAME host.camera_pixfmt COMMAND test_camera_pixfmt)
 add_executable(test_response test_response.c)
 target_link_libraries(test_response PRIVATE hdr_synth)
 add_test(NAME host.response COMMAND test_response)
@@ -67,7 +70,7 @@ if(OGM_CHROMIUM)
   add_test(NAME host.report_chromium
            COMMAND test_pipeline report ${OGM_CHROMIUM} $<TARGET_FILE:ogm>)
 endif()
-# E: the controller handle against a fake controller and ogm-sim.
+# The controller handle against a fake controller and ogm-sim.
 add_executable(test_ctrl test_ctrl.c)
 target_link_libraries(test_ctrl PRIVATE ogm_host)
 add_test(NAME host.ctrl COMMAND test_ctrl $<TARGET_FILE:ogm-sim>)
