@@ -1,9 +1,11 @@
 /* commands.h - the `ogm` subcommands
  *
- * Each command lives in the module named after what it does and has the
- * signature of ogm_cmd_fn: it parses its own options (getopt_long, with a
- * --help that answers the user's questions), returns the process exit
- * status (0 ok, 1 failure, 2 usage error), and prints its own errors.
+ * Each command has the signature of ogm_cmd_fn: it parses its own options
+ * (getopt_long, with a --help that answers the user's questions), returns
+ * the process exit status (0 ok, 1 failure, 2 usage error), and prints its
+ * own errors. A command in cli/cmd_NAME.c only parses and prints: the work
+ * is done by an engine that takes an options struct and reports failure
+ * as an enum ogm_err with a message (process/separate.h and the others).
  * main.c's table is the only list of commands.
  */
 #ifndef OGM_COMMANDS_H
@@ -16,5 +18,14 @@ struct ogm_command {
 	ogm_cmd_fn run;
 	const char *summary; /* one line for `ogm --help` */
 };
+
+/* cmd_separate.c: reflectance images -> the four components. */
+int cmd_separate(int argc, char **argv);
+/* cmd_evaluate.c: a separation against polarization (and truth). */
+int cmd_evaluate(int argc, char **argv);
+/* cmd_analyze.c: the paper's Table 2 and Fig. 3, 6, 7. */
+int cmd_analyze(int argc, char **argv);
+/* cmd_report.c: the self-contained HTML report. */
+int cmd_report(int argc, char **argv);
 
 #endif /* OGM_COMMANDS_H */

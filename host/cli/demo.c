@@ -17,10 +17,7 @@
 #include "util/log.h"
 #include "ogm_err.h"
 #include "rig/plan.h"
-#include "process/analyze.h"  // cmd_analyze
-#include "process/evaluate.h" // cmd_evaluate
-#include "process/report.h"   // cmd_report
-#include "process/separate.h" // cmd_separate
+#include "cli/commands.h" // cmd_separate, cmd_analyze, cmd_evaluate, cmd_report
 #include "link/session.h"
 
 int demo_find_sim(char *buf, size_t cap)

@@ -8,15 +8,11 @@
 #include <string.h>
 
 #include "acquire/capture.h"
-#include "cli/commands.h"
-#include "cli/demo.h"
-#include "cli/hdrcmd.h" // cmd_merge, cmd_normalize, cmd_calibrate
+#include "cli/commands.h" // cmd_separate, cmd_evaluate, ...
+#include "cli/demo.h"     // cmd_demo
+#include "cli/hdrcmd.h"   // cmd_merge, cmd_normalize, cmd_calibrate
 #include "util/log.h"
 #include "cli/rigcmd.h"
-#include "process/separate.h" // cmd_separate
-#include "process/evaluate.h" // cmd_evaluate
-#include "process/analyze.h"  // cmd_analyze
-#include "process/report.h"   // cmd_report
 #include "common/version.h"
 
 /* The only list of commands; see commands.h for the contract. */

@@ -46,6 +46,4 @@ void ogm_analyze_opts_default(struct ogm_analyze_opts *o);
 int ogm_analyze_run(const struct ogm_analyze_opts *o, const char *out,
                     char *msg, size_t len);
 
-int cmd_analyze(int argc, char **argv);
-
 #endif /* OGM_ANALYZE_H */

@@ -7,7 +7,6 @@
  * bit. Memory: O(W x H) maps, independent of the number of directions.
  */
 #include <errno.h>
-#include <getopt.h>
 #include <limits.h>
 #include <math.h>
 #include <stdio.h>
@@ -595,111 +594,4 @@ int ogm_evaluate_run(const struct ogm_evaluate_opts *o, const char *out,
 	ogm_outdir_abort(&od);
 	free_ectx(&c);
 	return err;
-}
-
-static void usage(FILE *f)
-{
-	fprintf(f,
-	        "Usage: ogm evaluate [OPTIONS] SEPARATED OUT\n"
-	        "Compare a separation (the OUT of `ogm separate`) with the "
-	        "polarization method,\n"
-	        "and with ground truth for data from ogm-sim.\n\n"
-	        "  --dataset DIR    capture dataset with reflectance/crossed "
-	        "and reflectance/parallel\n"
-	        "                   (or reflectance/sample when there is no "
-	        "parallel pass)\n"
-	        "  --crossed DIR    import dir of the crossed pass (instead of "
-	        "--dataset)\n"
-	        "  --parallel DIR   import dir of the parallel pass: S = "
-	        "(parallel - crossed) / 2\n"
-	        "  --sample DIR     import dir of the unpolarized pass: S = "
-	        "sample - crossed\n"
-	        "  --truth DIR      `ogm-sim truth` output: score both methods "
-	        "against it\n"
-	        "  --theta T --phi P  Table 3 also at this light direction "
-	        "(default 15, 180)\n"
-	        "  --threads N      decoder threads\n"
-	        "  --force          replace an existing OUT\n\n"
-	        "OUT receives evaluation.json, table3.csv and maps/ (error "
-	        "images).\n");
-}
-
-int cmd_evaluate(int argc, char **argv)
-{
-	static const struct option opts[] = {
-	        {"dataset", required_argument, NULL, 'd'},
-	        {"crossed", required_argument, NULL, 'c'},
-	        {"parallel", required_argument, NULL, 'p'},
-	        {"sample", required_argument, NULL, 's'},
-	        {"truth", required_argument, NULL, 't'},
-	        {"theta", required_argument, NULL, 'T'},
-	        {"phi", required_argument, NULL, 'P'},
-	        {"threads", required_argument, NULL, 'j'},
-	        {"force", no_argument, NULL, 'f'},
-	        {"help", no_argument, NULL, 'h'},
-	        {NULL, 0, NULL, 0},
-	};
-	struct ogm_evaluate_opts o;
-	char msg[1024], *end;
-	int ch, err;
-
-	ogm_evaluate_opts_default(&o);
-	optind = 0; /* glibc: full reinit, commands may run in-process (demo) */
-	while ((ch = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
-		switch (ch) {
-		case 'd':
-			o.dataset = optarg;
-			break;
-		case 'c':
-			o.crossed = optarg;
-			break;
-		case 'p':
-			o.parallel = optarg;
-			break;
-		case 's':
-			o.sample = optarg;
-			break;
-		case 't':
-			o.truth = optarg;
-			break;
-		case 'T':
-		case 'P':
-			errno = 0;
-			(ch == 'T' ? &o.theta_deg : &o.phi_deg)[0] =
-			        strtod(optarg, &end);
-			if (*end || errno || !*optarg) {
-				fprintf(stderr,
-				        "ogm evaluate: bad angle '%s'\n",
-				        optarg);
-				return 2;
-			}
-			break;
-		case 'j':
-			o.threads = atoi(optarg);
-			if (o.threads < 1 || o.threads > 64) {
-				fprintf(stderr,
-				        "ogm evaluate: bad --threads '%s'\n",
-				        optarg);
-				return 2;
-			}
-			break;
-		case 'f':
-			o.overwrite = 1;
-			break;
-		case 'h':
-			usage(stdout);
-			return 0;
-		default:
-			usage(stderr);
-			return 2;
-		}
-	}
-	if (argc - optind != 2 || (!o.dataset && !o.crossed) ||
-	    (o.dataset && o.crossed)) {
-		usage(stderr);
-		return 2;
-	}
-	o.separated = argv[optind];
-	err = ogm_evaluate_run(&o, argv[optind + 1], msg, sizeof(msg));
-	return ogm_errmsg_status("evaluate", err, msg);
 }

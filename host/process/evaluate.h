@@ -42,6 +42,4 @@ void ogm_evaluate_opts_default(struct ogm_evaluate_opts *o);
 int ogm_evaluate_run(const struct ogm_evaluate_opts *o, const char *out,
                      char *msg, size_t len);
 
-int cmd_evaluate(int argc, char **argv);
-
 #endif /* OGM_EVALUATE_H */

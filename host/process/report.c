@@ -1,7 +1,5 @@
 /* report.c - the HTML report (see report.h) */
 #include <errno.h>
-#include <fcntl.h>
-#include <getopt.h>
 #include <limits.h>
 #include <math.h>
 #include <stdio.h>
@@ -537,91 +535,4 @@ out:
 	json_decref(c.evaluation);
 	ogm_plot_cleanup();
 	return err;
-}
-
-static void usage(FILE *f)
-{
-	fprintf(f, "Usage: ogm report --separated DIR --analysis DIR [OPTIONS] "
-	           "OUT\n"
-	           "Write a self-contained HTML report (OUT/index.html + "
-	           "OUT/img/).\n\n"
-	           "  --separated DIR   output of `ogm separate`\n"
-	           "  --analysis DIR    output of `ogm analyze`\n"
-	           "  --evaluation DIR  output of `ogm evaluate` (Table 3)\n"
-	           "  --input DIR       the separated input, for its image "
-	           "panel\n"
-	           "  --pass NAME       its pass, for a capture dataset\n"
-	           "  --theta T --phi P direction of the component panels "
-	           "(default: Table 2's)\n"
-	           "  --force           replace an existing OUT\n");
-}
-
-int cmd_report(int argc, char **argv)
-{
-	static const struct option opts[] = {
-	        {"separated", required_argument, NULL, 's'},
-	        {"analysis", required_argument, NULL, 'a'},
-	        {"evaluation", required_argument, NULL, 'e'},
-	        {"input", required_argument, NULL, 'i'},
-	        {"pass", required_argument, NULL, 'p'},
-	        {"theta", required_argument, NULL, 'T'},
-	        {"phi", required_argument, NULL, 'P'},
-	        {"force", no_argument, NULL, 'f'},
-	        {"help", no_argument, NULL, 'h'},
-	        {NULL, 0, NULL, 0},
-	};
-	struct ogm_report_opts o;
-	char msg[1024], *end;
-	int ch, err, have_t = 0, have_p = 0;
-
-	ogm_report_opts_default(&o);
-	optind = 0; /* glibc: full reinit, commands may run in-process (demo) */
-	while ((ch = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
-		switch (ch) {
-		case 's':
-			o.separated = optarg;
-			break;
-		case 'a':
-			o.analysis = optarg;
-			break;
-		case 'e':
-			o.evaluation = optarg;
-			break;
-		case 'i':
-			o.input = optarg;
-			break;
-		case 'p':
-			o.pass = optarg;
-			break;
-		case 'T':
-		case 'P':
-			errno = 0;
-			*(ch == 'T' ? &o.theta_deg : &o.phi_deg) =
-			        strtod(optarg, &end);
-			if (!*optarg || *end || errno) {
-				fprintf(stderr, "ogm report: bad angle '%s'\n",
-				        optarg);
-				return 2;
-			}
-			*(ch == 'T' ? &have_t : &have_p) = 1;
-			break;
-		case 'f':
-			o.overwrite = 1;
-			break;
-		case 'h':
-			usage(stdout);
-			return 0;
-		default:
-			usage(stderr);
-			return 2;
-		}
-	}
-	if (argc - optind != 1 || !o.separated || !o.analysis ||
-	    have_t != have_p) {
-		usage(stderr);
-		return 2;
-	}
-	o.have_direction = have_t;
-	err = ogm_report_run(&o, argv[optind], msg, sizeof(msg));
-	return ogm_errmsg_status("report", err, msg);
 }

@@ -33,6 +33,4 @@ void ogm_report_opts_default(struct ogm_report_opts *o);
 int ogm_report_run(const struct ogm_report_opts *o, const char *out, char *msg,
                    size_t len);
 
-int cmd_report(int argc, char **argv);
-
 #endif /* OGM_REPORT_H */

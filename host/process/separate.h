@@ -92,6 +92,4 @@ void ogm_separate_specular(const struct ogm_separate_opts *o,
 const char *ogm_separate_split_name(enum ogm_separate_split s);
 const char *ogm_separate_threshold_name(enum ogm_separate_threshold t);
 
-int cmd_separate(int argc, char **argv);
-
 #endif /* OGM_SEPARATE_H */

@@ -1,0 +1,139 @@
+/* cmd_analyze.c - `ogm analyze IN SEPARATED OUT`: options and usage of the
+ * analysis engine (process/analyze.h) */
+#include <errno.h>
+#include <getopt.h>
+#include <stdio.h>
+#include <stdlib.h>
+
+#include "cli/commands.h"
+#include "common/errmsg.h" // ogm_errmsg_status
+#include "process/analyze.h"
+
+static int parse_region(const char *s, struct ogm_analyze_region *r)
+{
+	char tail;
+	return sscanf(s, "%d,%d,%d,%d%c", &r->x, &r->y, &r->w, &r->h, &tail) ==
+	                               4 &&
+	                       r->w > 0 && r->h > 0
+	               ? 0
+	               : -1;
+}
+
+static void usage(FILE *f)
+{
+	fprintf(f,
+	        "Usage: ogm analyze [OPTIONS] IN SEPARATED OUT\n"
+	        "The paper's Table 2 and Fig. 3, 6, 7 as CSV/JSON and PNG, "
+	        "from the input IN\n"
+	        "(import dir or capture dataset) and its separation "
+	        "SEPARATED.\n\n"
+	        "  --theta T --phi P     Table 2 direction (default 15, "
+	        "180)\n"
+	        "  --region X,Y,W,H      Table 2 region (default: the whole "
+	        "image)\n"
+	        "  --fig-phi P           Fig. 6/7 light azimuth (default "
+	        "180)\n"
+	        "  --fig-region X,Y,W,H  Fig. 6/7 region (default 15x15 at "
+	        "the centre)\n"
+	        "  --pixel X,Y           Fig. 3 pixel (default: the region's "
+	        "centre)\n"
+	        "  --bins N              Fig. 3 histogram bins (default 40)\n"
+	        "  --truth DIR           add the ground truth (ogm-sim "
+	        "truth)\n"
+	        "  --pass NAME           capture dataset pass (default "
+	        "sample)\n"
+	        "  --threads N, --force\n");
+}
+
+int cmd_analyze(int argc, char **argv)
+{
+	static const struct option opts[] = {
+	        {"theta", required_argument, NULL, 'T'},
+	        {"phi", required_argument, NULL, 'P'},
+	        {"region", required_argument, NULL, 'r'},
+	        {"fig-phi", required_argument, NULL, 'F'},
+	        {"fig-region", required_argument, NULL, 'R'},
+	        {"pixel", required_argument, NULL, 'x'},
+	        {"bins", required_argument, NULL, 'b'},
+	        {"truth", required_argument, NULL, 't'},
+	        {"pass", required_argument, NULL, 'p'},
+	        {"threads", required_argument, NULL, 'j'},
+	        {"force", no_argument, NULL, 'f'},
+	        {"help", no_argument, NULL, 'h'},
+	        {NULL, 0, NULL, 0},
+	};
+	struct ogm_analyze_opts o;
+	char msg[1024], *end, tail;
+	int ch, err;
+	double *dst;
+
+	ogm_analyze_opts_default(&o);
+	optind = 0; /* glibc: full reinit, a command may run more than once */
+	while ((ch = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
+		switch (ch) {
+		case 'T':
+		case 'P':
+		case 'F':
+			dst = ch == 'T'   ? &o.theta_deg
+			      : ch == 'P' ? &o.phi_deg
+			                  : &o.fig_phi_deg;
+			errno = 0;
+			*dst = strtod(optarg, &end);
+			if (!*optarg || *end || errno) {
+				fprintf(stderr, "ogm analyze: bad angle '%s'\n",
+				        optarg);
+				return 2;
+			}
+			break;
+		case 'r':
+		case 'R':
+			if (parse_region(optarg, ch == 'r' ? &o.region
+			                                   : &o.fig_region)) {
+				fprintf(stderr,
+				        "ogm analyze: bad region '%s' "
+				        "(X,Y,W,H)\n",
+				        optarg);
+				return 2;
+			}
+			break;
+		case 'x':
+			if (sscanf(optarg, "%d,%d%c", &o.pixel_x, &o.pixel_y,
+			           &tail) != 2 ||
+			    o.pixel_x < 0 || o.pixel_y < 0) {
+				fprintf(stderr, "ogm analyze: bad pixel '%s'\n",
+				        optarg);
+				return 2;
+			}
+			break;
+		case 'b':
+			o.bins = atoi(optarg);
+			break;
+		case 't':
+			o.truth = optarg;
+			break;
+		case 'p':
+			o.pass = optarg;
+			break;
+		case 'j':
+			o.threads = atoi(optarg);
+			break;
+		case 'f':
+			o.overwrite = 1;
+			break;
+		case 'h':
+			usage(stdout);
+			return 0;
+		default:
+			usage(stderr);
+			return 2;
+		}
+	}
+	if (argc - optind != 3) {
+		usage(stderr);
+		return 2;
+	}
+	o.input = argv[optind];
+	o.separated = argv[optind + 1];
+	err = ogm_analyze_run(&o, argv[optind + 2], msg, sizeof(msg));
+	return ogm_errmsg_status("analyze", err, msg);
+}

@@ -1,0 +1,204 @@
+/* cmd_separate.c - `ogm separate IN OUT`: options and usage of the
+ * separation engine (process/separate.h) */
+#include <errno.h>
+#include <getopt.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "cli/commands.h"
+#include "common/errmsg.h" // ogm_errmsg_status
+#include "common/exr.h"    // ogm_exr_compression_parse, ogm_exr_errmsg
+#include "process/separate.h"
+
+static void usage(FILE *f)
+{
+	fprintf(f,
+	        "Usage: ogm separate [OPTIONS] IN OUT\n"
+	        "Split white-normalized reflectance images into the four "
+	        "components of the\n"
+	        "generalized dichromatic model (light/body colour x "
+	        "diffuse/specular).\n\n"
+	        "IN is an import directory (directions.csv + one RGB float "
+	        "EXR per light\n"
+	        "direction) or a dataset written by `ogm capture` (its "
+	        "reflectance/PASS/).\n"
+	        "OUT (must not exist, or be empty) receives body_diffuse.exr, "
+	        "light_diffuse.exr,\n"
+	        "body_specular/, light_specular/ (one EXR per direction) and "
+	        "summary.json.\n\n"
+	        "The default is the paper's method exactly (docs/separation.md "
+	        "has the math):\n"
+	        "  --color-split min-rgb|dichromatic  colour split (default "
+	        "min-rgb; dichromatic\n"
+	        "                       estimates each pixel's body colour and "
+	        "works for any hue)\n"
+	        "  --threshold mean-sd|median-mad     per-pixel specular "
+	        "threshold (default mean-sd)\n"
+	        "  --k K                multiplier: mean + K sd (default 1) or "
+	        "median + K 1.4826 MAD\n"
+	        "                       (default 3)\n"
+	        "  --grey-tol X         dichromatic: body colours closer to "
+	        "grey than sin^2 X\n"
+	        "                       count as grey (default 1e-4)\n"
+	        "  --chroma-k K         dichromatic: body colour = mean of the "
+	        "samples below\n"
+	        "                       centre + K spread of R+G+B (default "
+	        "0)\n"
+	        "  --pass NAME          pass of a capture dataset (default "
+	        "sample)\n"
+	        "  --threads N          decoder/writer threads (default: one "
+	        "per CPU, max 8)\n"
+	        "  --mem-mb MB          median-mad: memory for a band of rows "
+	        "(default 512)\n"
+	        "  --compression C      lossless codec of the output EXRs: "
+	        "none, rle (default:\n"
+	        "                       fast, and the specular images are "
+	        "mostly zero), zips,\n"
+	        "                       zip (smallest, ~4x slower to encode) "
+	        "or piz\n"
+	        "  --force              replace an existing, non-empty OUT\n"
+	        "  -h, --help           this help\n\n"
+	        "Exit status: 0 done, 1 bad input or failure (nothing "
+	        "written), 2 usage.\n");
+}
+
+static int parse_double(const char *s, double *out)
+{
+	char *end;
+	errno = 0;
+	*out = strtod(s, &end);
+	return (*s && !*end && errno == 0 && isfinite(*out)) ? 0 : -1;
+}
+
+/* A number option's value, or 2 after saying which option was bad. */
+static int number(const char *name, const char *arg, double lo, double hi,
+                  double *v)
+{
+	if (parse_double(arg, v) || *v < lo || *v > hi) {
+		fprintf(stderr, "ogm separate: bad --%s '%s'\n", name, arg);
+		return 2;
+	}
+	return 0;
+}
+
+/* The value of one option with an argument into o: 0, or 2 after the
+ * message (usage error). */
+static int set_option(struct ogm_separate_opts *o, int ch, const char *arg)
+{
+	double x;
+
+	switch (ch) {
+	case 'c':
+		if (!strcmp(arg, "min-rgb"))
+			o->split = OGM_SEPARATE_MINRGB;
+		else if (!strcmp(arg, "dichromatic"))
+			o->split = OGM_SEPARATE_DICHROMATIC;
+		else {
+			fprintf(stderr, "ogm separate: --color-split must be "
+			                "min-rgb or dichromatic\n");
+			return 2;
+		}
+		return 0;
+	case 't':
+		if (!strcmp(arg, "mean-sd"))
+			o->threshold = OGM_SEPARATE_MEAN_SD;
+		else if (!strcmp(arg, "median-mad"))
+			o->threshold = OGM_SEPARATE_MEDIAN_MAD;
+		else {
+			fprintf(stderr, "ogm separate: --threshold must be "
+			                "mean-sd or median-mad\n");
+			return 2;
+		}
+		return 0;
+	case 'k':
+		return number("k", arg, -10, 100, &o->k);
+	case 'g':
+		return number("grey-tol", arg, 0, 1, &o->grey_tol);
+	case 'C':
+		return number("chroma-k", arg, -10, 100, &o->chroma_k);
+	case 'j':
+		if (parse_double(arg, &x) || x < 1 || x > 64 || x != floor(x)) {
+			fprintf(stderr, "ogm separate: bad --threads '%s'\n",
+			        arg);
+			return 2;
+		}
+		o->threads = (int)x;
+		return 0;
+	case 'm':
+		if (number("mem-mb", arg, 1, 1e6, &x))
+			return 2;
+		o->mem_budget = (size_t)(x * 1048576.0);
+		return 0;
+	case 'z':
+		if (ogm_exr_compression_parse(arg, &o->compression)) {
+			fprintf(stderr, "ogm separate: --compression: %s\n",
+			        ogm_exr_errmsg());
+			return 2;
+		}
+		return 0;
+	}
+	return 2;
+}
+
+int cmd_separate(int argc, char **argv)
+{
+	static const struct option opts[] = {
+	        {"color-split", required_argument, NULL, 'c'},
+	        {"threshold", required_argument, NULL, 't'},
+	        {"k", required_argument, NULL, 'k'},
+	        {"grey-tol", required_argument, NULL, 'g'},
+	        {"chroma-k", required_argument, NULL, 'C'},
+	        {"pass", required_argument, NULL, 'p'},
+	        {"threads", required_argument, NULL, 'j'},
+	        {"mem-mb", required_argument, NULL, 'm'},
+	        {"compression", required_argument, NULL, 'z'},
+	        {"force", no_argument, NULL, 'f'},
+	        {"help", no_argument, NULL, 'h'},
+	        {NULL, 0, NULL, 0},
+	};
+	struct ogm_separate_opts o;
+	char msg[1024];
+	int ch, have_k = 0, err;
+
+	ogm_separate_opts_default(&o);
+	optind = 0; /* glibc: full reinit, a command may run more than once */
+	while ((ch = getopt_long(argc, argv, "hj:", opts, NULL)) != -1) {
+		switch (ch) {
+		case 'p':
+			o.pass = optarg;
+			break;
+		case 'f':
+			o.overwrite = 1;
+			break;
+		case 'h':
+			usage(stdout);
+			return 0;
+		case 'c':
+		case 't':
+		case 'k':
+		case 'g':
+		case 'C':
+		case 'j':
+		case 'm':
+		case 'z':
+			if (set_option(&o, ch, optarg))
+				return 2;
+			have_k |= ch == 'k';
+			break;
+		default:
+			usage(stderr);
+			return 2;
+		}
+	}
+	if (argc - optind != 2) {
+		usage(stderr);
+		return 2;
+	}
+	if (!have_k && o.threshold == OGM_SEPARATE_MEDIAN_MAD)
+		o.k = 3.0;
+	err = ogm_separate_run(argv[optind], argv[optind + 1], &o, msg,
+	                       sizeof(msg));
+	return ogm_errmsg_status("separate", err, msg);
+}
