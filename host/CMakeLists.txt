@@ -17,7 +17,7 @@ add_library(ogm_host STATIC
 	acquire/capture.c
 	process/separate.c process/evaluate.c process/analyze.c process/plot.c
 	process/report.c
-	cli/rigcmd.c cli/hdrcmd.c cli/demo.c cli/cmd_separate.c
+	cli/rigcmd.c cli/hdrcmd.c cli/demo.c cli/cmd_demo.c cli/cmd_separate.c
 	cli/cmd_evaluate.c cli/cmd_analyze.c cli/cmd_report.c
 )
 target_include_directories(ogm_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

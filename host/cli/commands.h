@@ -19,6 +19,8 @@ struct ogm_command {
 	const char *summary; /* one line for `ogm --help` */
 };
 
+/* cmd_demo.c: the whole pipeline against the simulated rig. */
+int cmd_demo(int argc, char **argv);
 /* cmd_separate.c: reflectance images -> the four components. */
 int cmd_separate(int argc, char **argv);
 /* cmd_evaluate.c: a separation against polarization (and truth). */

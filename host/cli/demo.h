@@ -1,15 +1,19 @@
-/* demo.h - `ogm demo`: the whole pipeline against the simulated rig
+/* demo.h - a simulated rig: ogm-sim serve as a child process, and the
+ * capture of `ogm demo` on it
  *
- * Starts build/bin/ogm-sim serve as a child with sockets in a fresh
- * temporary directory, captures the default plan (the paper's 648
- * directions x 6 exposures, dark + white + sample) on the simulated
- * "silk-red" sample at a small ROI in virtual time, then runs
- * `ogm separate` and `ogm report` on it and prints where the report is.
+ * demo_sim_start() runs build/bin/ogm-sim serve as a child with sockets
+ * in a fresh temporary directory (the tests use it too); demo_capture()
+ * captures the default plan (the paper's 648 directions x 6 exposures,
+ * dark + white + sample) of a simulated sample at a small ROI in virtual
+ * time on one. `ogm demo` (cmd_demo.c) then processes that dataset.
  */
 #ifndef OGM_DEMO_H
 #define OGM_DEMO_H
 
+#include <stddef.h>
 #include <sys/types.h>
+
+struct capture_stats;
 
 /* A running ogm-sim serve child with its sockets (also used by tests). */
 struct demo_sim {
@@ -29,6 +33,19 @@ void demo_sim_stop(struct demo_sim *d);
 /* Path of ogm-sim next to the running ogm (buf of cap bytes). */
 int demo_find_sim(char *buf, size_t cap);
 
-int cmd_demo(int argc, char **argv);
+/* What `ogm demo` captures. */
+struct demo_capture_opts {
+	const char *simbin;  /* the ogm-sim binary */
+	const char *sample;  /* simulated sample ("silk-red") */
+	unsigned roi;        /* images of roi x roi pixels */
+	int polarized;       /* add the crossed and parallel passes */
+	const char *dataset; /* the capture dataset to write */
+};
+
+/* Starts ogm-sim with the sample, captures the default plan into
+ * o->dataset and stops ogm-sim. OGM_OK with *stats filled, or the error
+ * that stopped it (logged); OGM_ERR_INTERRUPTED after Ctrl-C. */
+int demo_capture(const struct demo_capture_opts *o,
+                 struct capture_stats *stats);
 
 #endif /* OGM_DEMO_H */

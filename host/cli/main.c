@@ -8,8 +8,7 @@
 #include <string.h>
 
 #include "acquire/capture.h"
-#include "cli/commands.h" // cmd_separate, cmd_evaluate, ...
-#include "cli/demo.h"     // cmd_demo
+#include "cli/commands.h" // cmd_demo, cmd_separate, cmd_evaluate, ...
 #include "cli/hdrcmd.h"   // cmd_merge, cmd_normalize, cmd_calibrate
 #include "util/log.h"
 #include "cli/rigcmd.h"

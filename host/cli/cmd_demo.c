@@ -1,0 +1,214 @@
+/* cmd_demo.c - `ogm demo`: capture on ogm-sim, separate, analyze,
+ * evaluate, report
+ *
+ * The capture runs on a simulated rig (demo.h); the processing stages are
+ * the engines with the options a user would give the commands
+ * (`ogm separate --force`, `ogm analyze`, `ogm evaluate --dataset`,
+ * `ogm report --force`), and a failing stage is reported as that command
+ * reports it.
+ */
+#include <errno.h>
+#include <getopt.h>
+#include <limits.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <time.h>
+
+#include "acquire/capture.h" // struct capture_stats
+#include "cli/commands.h"
+#include "cli/demo.h"      // demo_capture, demo_find_sim
+#include "common/errmsg.h" // ogm_errmsg_status
+#include "ogm_err.h"
+#include "process/analyze.h"  // ogm_analyze_run
+#include "process/evaluate.h" // ogm_evaluate_run
+#include "process/report.h"   // ogm_report_run
+#include "process/separate.h" // ogm_separate_run
+#include "util/log.h"
+
+static const char usage[] =
+        "Usage: ogm demo [OPTIONS]\n"
+        "Run the whole pipeline with no hardware: start ogm-sim, "
+        "capture the default plan\n(648 directions x 6 exposures, "
+        "dark + white + sample) of a simulated sample in\nvirtual "
+        "time, separate it into the four components and write the "
+        "report.\n"
+        "  -o, --output DIR   where to put everything (default "
+        "ogm-demo-DATE)\n"
+        "  --sample NAME      simulated sample (default silk-red)\n"
+        "  --roi N            image size N x N (default 64; the "
+        "paper's is 512)\n"
+        "  --full             same as --roi 512\n"
+        "  --polarized        add the crossed and parallel passes "
+        "and the\n"
+        "                     polarization comparison (Table 3)\n"
+        "  --sim PATH         ogm-sim binary (default: next to ogm)\n";
+
+/* The command line of `ogm demo`. */
+struct args {
+	char simbin[PATH_MAX]; /* "": next to ogm */
+	char out[1024];        /* "": ogm-demo-DATE */
+	const char *sample;
+	unsigned roi;
+	int polarized;
+};
+
+/* Options into a: -1 to go on, else the exit status (--help, usage). */
+static int parse_args(int argc, char **argv, struct args *a)
+{
+	enum { O_SAMPLE = 256, O_ROI, O_FULL, O_SIMBIN, O_POL };
+	static struct option opts[] = {
+	        {"output", required_argument, 0, 'o'},
+	        {"sample", required_argument, 0, O_SAMPLE},
+	        {"roi", required_argument, 0, O_ROI},
+	        {"full", no_argument, 0, O_FULL},
+	        {"polarized", no_argument, 0, O_POL},
+	        {"sim", required_argument, 0, O_SIMBIN},
+	        {"help", no_argument, 0, 'h'},
+	        {0, 0, 0, 0}};
+	int c;
+
+	memset(a, 0, sizeof *a);
+	a->sample = "silk-red";
+	a->roi = 64;
+	optind = 0;
+	while ((c = getopt_long(argc, argv, "o:h", opts, NULL)) != -1) {
+		switch (c) {
+		case 'o':
+			snprintf(a->out, sizeof a->out, "%s", optarg);
+			break;
+		case O_SAMPLE:
+			a->sample = optarg;
+			break;
+		case O_ROI:
+			a->roi = (unsigned)strtoul(optarg, NULL, 10);
+			if (a->roi < 8 || a->roi > 4096) {
+				fprintf(stderr, "ogm demo: --roi 8..4096\n");
+				return 2;
+			}
+			break;
+		case O_FULL:
+			a->roi = 512;
+			break;
+		case O_POL:
+			a->polarized = 1;
+			break;
+		case O_SIMBIN:
+			snprintf(a->simbin, sizeof a->simbin, "%s", optarg);
+			break;
+		case 'h':
+			printf("%s", usage);
+			return 0;
+		default:
+			fprintf(stderr, "%s", usage);
+			return 2;
+		}
+	}
+	if (optind != argc) {
+		fprintf(stderr, "%s", usage);
+		return 2;
+	}
+	return -1;
+}
+
+/* The processing of the captured dataset, each stage's output in OUT;
+ * without the polarized passes there is no Table 3, so no evaluation. */
+static int process(const char *out, const char *dataset, const char *sep,
+                   int polarized)
+{
+	char ana[1100], rep[1100], eva[1100], msg[1024];
+	struct ogm_separate_opts so;
+	struct ogm_analyze_opts ao;
+	struct ogm_evaluate_opts eo;
+	struct ogm_report_opts ro;
+	int err;
+
+	snprintf(ana, sizeof ana, "%s/analysis", out);
+	snprintf(rep, sizeof rep, "%s/report", out);
+	snprintf(eva, sizeof eva, "%s/evaluation", out);
+
+	log_info("ogm separate %s %s", dataset, sep);
+	ogm_separate_opts_default(&so);
+	so.overwrite = 1;
+	err = ogm_separate_run(dataset, sep, &so, msg, sizeof msg);
+	if (err)
+		return ogm_errmsg_status("separate", err, msg);
+
+	log_info("ogm analyze %s %s %s", dataset, sep, ana);
+	ogm_analyze_opts_default(&ao);
+	ao.input = dataset;
+	ao.separated = sep;
+	err = ogm_analyze_run(&ao, ana, msg, sizeof msg);
+	if (err)
+		return ogm_errmsg_status("analyze", err, msg);
+
+	if (polarized) {
+		log_info("ogm evaluate --dataset %s %s %s", dataset, sep, eva);
+		ogm_evaluate_opts_default(&eo);
+		eo.dataset = dataset;
+		eo.separated = sep;
+		err = ogm_evaluate_run(&eo, eva, msg, sizeof msg);
+		if (err)
+			return ogm_errmsg_status("evaluate", err, msg);
+	}
+
+	log_info("ogm report ... %s", rep);
+	ogm_report_opts_default(&ro);
+	ro.separated = sep;
+	ro.analysis = ana;
+	ro.input = dataset;
+	ro.evaluation = polarized ? eva : NULL;
+	ro.overwrite = 1;
+	err = ogm_report_run(&ro, rep, msg, sizeof msg);
+	if (err)
+		return ogm_errmsg_status("report", err, msg);
+
+	printf("dataset:   %s\nseparated: %s\nanalysis:  %s\n"
+	       "report:    %s/index.html\n",
+	       dataset, sep, ana, rep);
+	return 0;
+}
+
+int cmd_demo(int argc, char **argv)
+{
+	struct args a;
+	struct demo_capture_opts co;
+	struct capture_stats st;
+	char dataset[1100], sep[1100];
+	int err = parse_args(argc, argv, &a);
+
+	if (err >= 0)
+		return err;
+	if (!a.simbin[0] && demo_find_sim(a.simbin, sizeof a.simbin)) {
+		log_error("ogm-sim not found next to ogm (build the ogm-sim "
+		          "target, or give --sim PATH)");
+		return 1;
+	}
+	if (!a.out[0]) {
+		time_t now = time(NULL);
+		struct tm tm;
+		char date[32];
+		localtime_r(&now, &tm);
+		strftime(date, sizeof date, "%Y%m%d-%H%M%S", &tm);
+		snprintf(a.out, sizeof a.out, "ogm-demo-%s", date);
+	}
+	snprintf(dataset, sizeof dataset, "%s/dataset", a.out);
+	snprintf(sep, sizeof sep, "%s/separated", a.out);
+	if (mkdir(a.out, 0777) != 0 && errno != EEXIST) {
+		log_error("cannot create %s: %s", a.out, strerror(errno));
+		return 1;
+	}
+	co = (struct demo_capture_opts){.simbin = a.simbin,
+	                                .sample = a.sample,
+	                                .roi = a.roi,
+	                                .polarized = a.polarized,
+	                                .dataset = dataset};
+	err = demo_capture(&co, &st);
+	if (err)
+		return err == OGM_ERR_INTERRUPTED ? 130 : 1;
+	printf("capture: %u directions, %u frames, %.2f h of rig time in "
+	       "%.1f s\n",
+	       st.directions_done, st.frames, st.rig_us / 3.6e9, st.wall_s);
+	return process(a.out, dataset, sep, a.polarized);
+}
