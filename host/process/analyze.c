@@ -129,19 +129,133 @@ static int region_ok(const struct ogm_analyze_region *r, int w, int h)
 
 /* ---- Table 2 ---- */
 
+/* Region sums of channel sums of the four components (a grey component
+ * counts 3 times). */
+struct shares {
+	double ls, bs, ld, bd;
+};
+
+/* Rows [y0, y1) of the four components in DIR (a separation or the
+ * truth) at the direction file BASE: body and light specular, body and
+ * light diffuse. */
+static int read_components(struct actx *c, const char *dir, const char *base,
+                           int y0, int y1, struct ogm_exr *img[4])
+{
+	int err;
+
+	if ((err = read_band(c, dir, "body_specular", base, y0, y1, 0,
+	                     &img[0])) ||
+	    (err = read_band(c, dir, "light_specular", base, y0, y1, 1,
+	                     &img[1])) ||
+	    (err = read_band(c, dir, NULL, "body_diffuse.exr", y0, y1, 0,
+	                     &img[2])) ||
+	    (err = read_band(c, dir, NULL, "light_diffuse.exr", y0, y1, 1,
+	                     &img[3])))
+		return err;
+	return OGM_OK;
+}
+
+/* Sum over the Table 2 region of the input's R+G+B (in: the region's
+ * rows). */
+static double region_total(const struct actx *c, const struct ogm_exr *in)
+{
+	const struct ogm_analyze_region *r = &c->t2;
+	double tot = 0;
+
+	for (int y = 0; y < r->h; y++)
+		for (int x = r->x; x < r->x + r->w; x++) {
+			size_t i = (size_t)y * (size_t)c->w + (size_t)x;
+			for (int k = 0; k < 3; k++)
+				tot += ogm_exr_plane_const(in, rgb_names[k])[i];
+		}
+	return tot;
+}
+
+/* The shares' sums over the Table 2 region of the components of
+ * read_components(). */
+static void region_sums(const struct actx *c, struct ogm_exr *const img[4],
+                        struct shares *s)
+{
+	const struct ogm_analyze_region *r = &c->t2;
+
+	memset(s, 0, sizeof(*s));
+	for (int y = 0; y < r->h; y++)
+		for (int x = r->x; x < r->x + r->w; x++) {
+			size_t i = (size_t)y * (size_t)c->w + (size_t)x;
+			for (int k = 0; k < 3; k++) {
+				s->bs += ogm_exr_plane(img[0], rgb_names[k])[i];
+				s->bd += ogm_exr_plane(img[2], rgb_names[k])[i];
+			}
+			s->ls += 3.0 * ogm_exr_plane(img[1], "Y")[i];
+			s->ld += 3.0 * ogm_exr_plane(img[3], "Y")[i];
+		}
+}
+
+/* Table 2 into analysis.json and table2.csv: our shares s of the input's
+ * total tot and, when given, the truth's t of its own total. */
+static int table2_write(struct actx *c, const char *tmp,
+                        const struct ogm_direction *dir, double tot,
+                        const struct shares *s, const struct shares *t)
+{
+	const struct ogm_analyze_region *r = &c->t2;
+	double t_tot = t ? t->ls + t->bs + t->ld + t->bd : 0;
+	/* the method need not conserve energy: what the four components
+	 * leave of the observed total (docs/separation.md) */
+	double residual = 1.0 - (s->ls + s->bs + s->ld + s->bd) / tot;
+	char p[PATH_MAX];
+	json_t *j;
+	FILE *f;
+	int err = OGM_OK;
+
+	j = json_pack(
+	        "{s:f, s:f, s:{s:i, s:i, s:i, s:i}, s:s, s:{s:f, s:f, "
+	        "s:f, s:f, s:f}}",
+	        "theta_deg", dir->theta_deg, "phi_deg", dir->phi_deg, "region",
+	        "x", r->x, "y", r->y, "w", r->w, "h", r->h, "definition",
+	        "region sums of channel sums over the input's total", "ours",
+	        "light_specular", s->ls / tot, "body_specular", s->bs / tot,
+	        "light_diffuse", s->ld / tot, "body_diffuse", s->bd / tot,
+	        "total_reflectance_mean", tot / (3.0 * r->w * r->h));
+	json_object_set_new(json_object_get(j, "ours"), "residual",
+	                    json_real(residual));
+	if (t && t_tot > 0)
+		json_object_set_new(j, "truth",
+		                    json_pack("{s:f, s:f, s:f, s:f}",
+		                              "light_specular", t->ls / t_tot,
+		                              "body_specular", t->bs / t_tot,
+		                              "light_diffuse", t->ld / t_tot,
+		                              "body_diffuse", t->bd / t_tot));
+	json_object_set_new(c->root, "table2", j);
+	ogm_path_join(p, sizeof(p), tmp, "table2.csv", NULL);
+	f = fopen(p, "w");
+	if (!f)
+		return afail(c, OGM_ERR_IO, "%s: %s", p, strerror(errno));
+	fprintf(f, "source,theta_deg,phi_deg,light_specular,body_specular,"
+	           "light_diffuse,body_diffuse,residual\n");
+	fprintf(f, "ours,%g,%g,%.6f,%.6f,%.6f,%.6f,%.6f\n", dir->theta_deg,
+	        dir->phi_deg, s->ls / tot, s->bs / tot, s->ld / tot,
+	        s->bd / tot, residual);
+	if (t && t_tot > 0)
+		fprintf(f, "truth,%g,%g,%.6f,%.6f,%.6f,%.6f,0\n",
+		        dir->theta_deg, dir->phi_deg, t->ls / t_tot,
+		        t->bs / t_tot, t->ld / t_tot, t->bd / t_tot);
+	if (fclose(f))
+		err = afail(c, OGM_ERR_IO, "%s: write error", p);
+	log_info("analyze: Table 2 at (%g, %g): light-colour specular %.1f %%, "
+	         "body-colour specular %.1f %%",
+	         dir->theta_deg, dir->phi_deg, 100 * s->ls / tot,
+	         100 * s->bs / tot);
+	return err;
+}
+
 static int table2(struct actx *c, const char *tmp)
 {
 	const struct ogm_analyze_region *r = &c->t2;
 	int d = ogm_dataset_find(c->ds, c->o->theta_deg, c->o->phi_deg);
-	struct ogm_exr *in = NULL, *bs = NULL, *ls = NULL, *bd = NULL,
-	               *ld = NULL;
-	struct ogm_exr *tb[4] = {0}; /* truth bs, ls, bd, ld */
-	double tot = 0, s_ls = 0, s_bs = 0, s_ld = 0, s_bd = 0;
-	double t_tot = 0, t_ls = 0, t_bs = 0, t_ld = 0, t_bd = 0;
+	struct ogm_exr *in = NULL, *ours[4] = {0}, *truth[4] = {0};
+	struct shares s, t;
 	const struct ogm_direction *dir;
-	char p[PATH_MAX];
-	json_t *t;
-	FILE *f;
+	double tot;
 	int err;
 
 	if (d < 0)
@@ -158,103 +272,28 @@ static int table2(struct actx *c, const char *tmp)
 		afail(c, err, "%s", ogm_exr_errmsg());
 		goto out;
 	}
-	if ((err = read_band(c, c->o->separated, "body_specular", dir->base,
-	                     r->y, r->y + r->h, 0, &bs)) ||
-	    (err = read_band(c, c->o->separated, "light_specular", dir->base,
-	                     r->y, r->y + r->h, 1, &ls)) ||
-	    (err = read_band(c, c->o->separated, NULL, "body_diffuse.exr", r->y,
-	                     r->y + r->h, 0, &bd)) ||
-	    (err = read_band(c, c->o->separated, NULL, "light_diffuse.exr",
-	                     r->y, r->y + r->h, 1, &ld)))
+	if ((err = read_components(c, c->o->separated, dir->base, r->y,
+	                           r->y + r->h, ours)) ||
+	    (c->o->truth && (err = read_components(c, c->o->truth, dir->base,
+	                                           r->y, r->y + r->h, truth))))
 		goto out;
-	if (c->o->truth &&
-	    ((err = read_band(c, c->o->truth, "body_specular", dir->base, r->y,
-	                      r->y + r->h, 0, &tb[0])) ||
-	     (err = read_band(c, c->o->truth, "light_specular", dir->base, r->y,
-	                      r->y + r->h, 1, &tb[1])) ||
-	     (err = read_band(c, c->o->truth, NULL, "body_diffuse.exr", r->y,
-	                      r->y + r->h, 0, &tb[2])) ||
-	     (err = read_band(c, c->o->truth, NULL, "light_diffuse.exr", r->y,
-	                      r->y + r->h, 1, &tb[3]))))
-		goto out;
-	for (int y = 0; y < r->h; y++)
-		for (int x = r->x; x < r->x + r->w; x++) {
-			size_t i = (size_t)y * (size_t)c->w + (size_t)x;
-			for (int k = 0; k < 3; k++) {
-				tot += ogm_exr_plane(in, rgb_names[k])[i];
-				s_bs += ogm_exr_plane(bs, rgb_names[k])[i];
-				s_bd += ogm_exr_plane(bd, rgb_names[k])[i];
-				if (tb[0]) {
-					t_bs += ogm_exr_plane(tb[0],
-					                      rgb_names[k])[i];
-					t_bd += ogm_exr_plane(tb[2],
-					                      rgb_names[k])[i];
-				}
-			}
-			s_ls += 3.0 * ogm_exr_plane(ls, "Y")[i];
-			s_ld += 3.0 * ogm_exr_plane(ld, "Y")[i];
-			if (tb[0]) {
-				t_ls += 3.0 * ogm_exr_plane(tb[1], "Y")[i];
-				t_ld += 3.0 * ogm_exr_plane(tb[3], "Y")[i];
-			}
-		}
-	t_tot = t_ls + t_bs + t_ld + t_bd;
+	tot = region_total(c, in);
+	region_sums(c, ours, &s);
+	if (truth[0])
+		region_sums(c, truth, &t);
 	if (!(tot > 0)) {
 		err = afail(c, OGM_ERR_RANGE,
 		            "Table 2: the region's total reflectance is %g",
 		            tot);
 		goto out;
 	}
-	t = json_pack(
-	        "{s:f, s:f, s:{s:i, s:i, s:i, s:i}, s:s, s:{s:f, s:f, "
-	        "s:f, s:f, s:f}}",
-	        "theta_deg", dir->theta_deg, "phi_deg", dir->phi_deg, "region",
-	        "x", r->x, "y", r->y, "w", r->w, "h", r->h, "definition",
-	        "region sums of channel sums over the input's total", "ours",
-	        "light_specular", s_ls / tot, "body_specular", s_bs / tot,
-	        "light_diffuse", s_ld / tot, "body_diffuse", s_bd / tot,
-	        "total_reflectance_mean", tot / (3.0 * r->w * r->h));
-	/* the method need not conserve energy: what the four components
-	 * leave of the observed total (docs/separation.md) */
-	json_object_set_new(json_object_get(t, "ours"), "residual",
-	                    json_real(1.0 - (s_ls + s_bs + s_ld + s_bd) / tot));
-	if (tb[0] && t_tot > 0)
-		json_object_set_new(t, "truth",
-		                    json_pack("{s:f, s:f, s:f, s:f}",
-		                              "light_specular", t_ls / t_tot,
-		                              "body_specular", t_bs / t_tot,
-		                              "light_diffuse", t_ld / t_tot,
-		                              "body_diffuse", t_bd / t_tot));
-	json_object_set_new(c->root, "table2", t);
-	ogm_path_join(p, sizeof(p), tmp, "table2.csv", NULL);
-	f = fopen(p, "w");
-	if (!f) {
-		err = afail(c, OGM_ERR_IO, "%s: %s", p, strerror(errno));
-		goto out;
-	}
-	fprintf(f, "source,theta_deg,phi_deg,light_specular,body_specular,"
-	           "light_diffuse,body_diffuse,residual\n");
-	fprintf(f, "ours,%g,%g,%.6f,%.6f,%.6f,%.6f,%.6f\n", dir->theta_deg,
-	        dir->phi_deg, s_ls / tot, s_bs / tot, s_ld / tot, s_bd / tot,
-	        1.0 - (s_ls + s_bs + s_ld + s_bd) / tot);
-	if (tb[0] && t_tot > 0)
-		fprintf(f, "truth,%g,%g,%.6f,%.6f,%.6f,%.6f,0\n",
-		        dir->theta_deg, dir->phi_deg, t_ls / t_tot,
-		        t_bs / t_tot, t_ld / t_tot, t_bd / t_tot);
-	if (fclose(f))
-		err = afail(c, OGM_ERR_IO, "%s: write error", p);
-	log_info("analyze: Table 2 at (%g, %g): light-colour specular %.1f %%, "
-	         "body-colour specular %.1f %%",
-	         dir->theta_deg, dir->phi_deg, 100 * s_ls / tot,
-	         100 * s_bs / tot);
+	err = table2_write(c, tmp, dir, tot, &s, truth[0] ? &t : NULL);
 out:
 	ogm_exr_free(in);
-	ogm_exr_free(bs);
-	ogm_exr_free(ls);
-	ogm_exr_free(bd);
-	ogm_exr_free(ld);
-	for (int k = 0; k < 4; k++)
-		ogm_exr_free(tb[k]);
+	for (int k = 0; k < 4; k++) {
+		ogm_exr_free(ours[k]);
+		ogm_exr_free(truth[k]);
+	}
 	return err;
 }
 
@@ -277,18 +316,39 @@ static int cmp_theta(const void *a, const void *b)
 	return x->theta < y->theta ? -1 : x->theta > y->theta;
 }
 
-static int fig67(struct actx *c, const char *tmp)
-{
-	const struct ogm_analyze_region *r = &c->fr;
-	int n = ogm_dataset_count(c->ds), m = 0, npx = r->w * r->h, err = 0;
-	struct curve_pt *pts = calloc((size_t)n, sizeof(*pts));
-	double *th = NULL, *mls = NULL, *mbs = NULL, *tls = NULL, *tbs = NULL;
-	float *pls = NULL, *pbs = NULL; /* per pixel: npx x m */
-	char p[PATH_MAX];
-	FILE *f6 = NULL, *f7 = NULL;
-	json_t *arr;
+/* The curves of Fig. 6 and 7: the m directions at the figures' azimuth,
+ * by theta, with the region's specular parts at each. */
+struct curves {
+	int m, npx;           /* directions, pixels of the region */
+	struct curve_pt *pts; /* m */
+	double *th;           /* m: theta */
+	double *mls, *mbs;    /* m: region means, light / body (R+G+B)/3 */
+	double *tls, *tbs;    /* m: the same of the truth */
+	float *pls, *pbs;     /* per pixel: npx x m */
+};
 
-	if (!pts)
+static void curves_free(struct curves *v)
+{
+	free(v->pts);
+	free(v->th);
+	free(v->mls);
+	free(v->mbs);
+	free(v->tls);
+	free(v->tbs);
+	free(v->pls);
+	free(v->pbs);
+}
+
+/* Chooses the directions at fig_phi_deg and allocates the curves. */
+static int curves_new(struct actx *c, struct curves *v)
+{
+	int n = ogm_dataset_count(c->ds), m = 0;
+	size_t mp;
+
+	memset(v, 0, sizeof(*v));
+	v->npx = c->fr.w * c->fr.h;
+	v->pts = calloc((size_t)n, sizeof(*v->pts));
+	if (!v->pts)
 		return afail(c, OGM_ERR_NOMEM, "out of memory");
 	for (int d = 0; d < n; d++) {
 		const struct ogm_direction *dir = ogm_dataset_at(c->ds, d);
@@ -297,94 +357,106 @@ static int fig67(struct actx *c, const char *tmp)
 		/* the pole too only at this azimuth: the paper's grid
 		 * measures it at every one */
 		if (dp < 1e-6 || fabs(dp - 360) < 1e-6) {
-			pts[m].d = d;
-			pts[m++].theta = dir->theta_deg;
+			v->pts[m].d = d;
+			v->pts[m++].theta = dir->theta_deg;
 		}
 	}
-	if (m == 0) {
-		free(pts);
+	if (m == 0)
 		return afail(c, OGM_ERR_NOT_FOUND,
 		             "Fig. 6: no input direction has phi = %g",
 		             c->o->fig_phi_deg);
+	qsort(v->pts, (size_t)m, sizeof(*v->pts), cmp_theta);
+	v->m = m;
+	mp = (size_t)m * (size_t)v->npx;
+	v->th = calloc((size_t)m, sizeof(double));
+	v->mls = calloc((size_t)m, sizeof(double));
+	v->mbs = calloc((size_t)m, sizeof(double));
+	v->tls = calloc((size_t)m, sizeof(double));
+	v->tbs = calloc((size_t)m, sizeof(double));
+	v->pls = calloc(mp, sizeof(float));
+	v->pbs = calloc(mp, sizeof(float));
+	if (!v->th || !v->mls || !v->mbs || !v->tls || !v->tbs || !v->pls ||
+	    !v->pbs)
+		return afail(c, OGM_ERR_NOMEM, "out of memory");
+	return OGM_OK;
+}
+
+/* Point j of the curves from the separation (src 0) or the truth (1):
+ * the region means, and for the separation each pixel's values. */
+static int curve_point(struct actx *c, struct curves *v, int j, int src)
+{
+	const struct ogm_analyze_region *r = &c->fr;
+	const struct ogm_direction *dir = ogm_dataset_at(c->ds, v->pts[j].d);
+	const char *base = src ? c->o->truth : c->o->separated;
+	struct ogm_exr *bs = NULL, *ls = NULL;
+	double sl = 0, sb = 0;
+	int err;
+
+	if ((err = read_band(c, base, "body_specular", dir->base, r->y,
+	                     r->y + r->h, 0, &bs)) ||
+	    (err = read_band(c, base, "light_specular", dir->base, r->y,
+	                     r->y + r->h, 1, &ls))) {
+		ogm_exr_free(bs);
+		return err;
 	}
-	qsort(pts, (size_t)m, sizeof(*pts), cmp_theta);
-	th = calloc((size_t)m, sizeof(double));
-	mls = calloc((size_t)m, sizeof(double));
-	mbs = calloc((size_t)m, sizeof(double));
-	tls = calloc((size_t)m, sizeof(double));
-	tbs = calloc((size_t)m, sizeof(double));
-	pls = calloc((size_t)m * (size_t)npx, sizeof(float));
-	pbs = calloc((size_t)m * (size_t)npx, sizeof(float));
-	if (!th || !mls || !mbs || !tls || !tbs || !pls || !pbs) {
-		err = afail(c, OGM_ERR_NOMEM, "out of memory");
-		goto out;
-	}
-	for (int j = 0; j < m && !err; j++) {
-		const struct ogm_direction *dir =
-		        ogm_dataset_at(c->ds, pts[j].d);
-		for (int src = 0; src < 1 + (c->o->truth != NULL) && !err;
-		     src++) {
-			const char *base = src ? c->o->truth : c->o->separated;
-			struct ogm_exr *bs = NULL, *ls = NULL;
-			double sl = 0, sb = 0;
-			if ((err = read_band(c, base, "body_specular",
-			                     dir->base, r->y, r->y + r->h, 0,
-			                     &bs)) ||
-			    (err = read_band(c, base, "light_specular",
-			                     dir->base, r->y, r->y + r->h, 1,
-			                     &ls))) {
-				ogm_exr_free(bs);
-				break;
+	for (int y = 0; y < r->h; y++)
+		for (int x = 0; x < r->w; x++) {
+			size_t i =
+			        (size_t)y * (size_t)c->w + (size_t)(r->x + x);
+			double vl = ogm_exr_plane(ls, "Y")[i];
+			double vb = 0;
+			for (int k = 0; k < 3; k++)
+				vb += ogm_exr_plane(bs, rgb_names[k])[i];
+			vb /= 3;
+			sl += vl;
+			sb += vb;
+			if (!src) {
+				size_t q =
+				        (size_t)(y * r->w + x) * (size_t)v->m +
+				        (size_t)j;
+				v->pls[q] = (float)vl;
+				v->pbs[q] = (float)vb;
 			}
-			for (int y = 0; y < r->h; y++)
-				for (int x = 0; x < r->w; x++) {
-					size_t i = (size_t)y * (size_t)c->w +
-					           (size_t)(r->x + x);
-					double vl = ogm_exr_plane(ls, "Y")[i];
-					double vb = 0;
-					for (int k = 0; k < 3; k++)
-						vb += ogm_exr_plane(
-						        bs, rgb_names[k])[i];
-					vb /= 3;
-					sl += vl;
-					sb += vb;
-					if (!src) {
-						size_t q =
-						        (size_t)(y * r->w + x) *
-						                (size_t)m +
-						        (size_t)j;
-						pls[q] = (float)vl;
-						pbs[q] = (float)vb;
-					}
-				}
-			(src ? tls : mls)[j] = sl / npx;
-			(src ? tbs : mbs)[j] = sb / npx;
-			th[j] = dir->theta_deg;
-			ogm_exr_free(bs);
-			ogm_exr_free(ls);
 		}
-	}
-	if (err)
-		goto out;
-	/* data */
+	(src ? v->tls : v->mls)[j] = sl / v->npx;
+	(src ? v->tbs : v->mbs)[j] = sb / v->npx;
+	v->th[j] = dir->theta_deg;
+	ogm_exr_free(bs);
+	ogm_exr_free(ls);
+	return OGM_OK;
+}
+
+/* fig6.csv, fig7.csv and Fig. 6 in analysis.json. */
+static int fig67_data(struct actx *c, const char *tmp, const struct curves *v)
+{
+	const struct ogm_analyze_region *r = &c->fr;
+	const int m = v->m;
+	char p[PATH_MAX];
+	FILE *f6, *f7;
+	json_t *arr;
+
 	ogm_path_join(p, sizeof(p), tmp, "fig6.csv", NULL);
 	f6 = fopen(p, "w");
 	ogm_path_join(p, sizeof(p), tmp, "fig7.csv", NULL);
 	f7 = fopen(p, "w");
 	if (!f6 || !f7) {
-		err = afail(c, OGM_ERR_IO, "%s: %s", p, strerror(errno));
-		goto out;
+		int err = afail(c, OGM_ERR_IO, "%s: %s", p, strerror(errno));
+		if (f6)
+			fclose(f6);
+		if (f7)
+			fclose(f7);
+		return err;
 	}
 	fprintf(f6, "theta_deg,light_specular,body_specular%s\n",
 	        c->o->truth ? ",light_specular_true,body_specular_true" : "");
 	arr = json_array();
 	for (int j = 0; j < m; j++) {
-		fprintf(f6, "%g,%.9g,%.9g", th[j], mls[j], mbs[j]);
+		fprintf(f6, "%g,%.9g,%.9g", v->th[j], v->mls[j], v->mbs[j]);
 		if (c->o->truth)
-			fprintf(f6, ",%.9g,%.9g", tls[j], tbs[j]);
+			fprintf(f6, ",%.9g,%.9g", v->tls[j], v->tbs[j]);
 		fprintf(f6, "\n");
-		json_array_append_new(
-		        arr, json_pack("[f,f,f]", th[j], mls[j], mbs[j]));
+		json_array_append_new(arr, json_pack("[f,f,f]", v->th[j],
+		                                     v->mls[j], v->mbs[j]));
 	}
 	json_object_set_new(
 	        c->root, "fig6",
@@ -394,152 +466,146 @@ static int fig67(struct actx *c, const char *tmp)
 	                  "theta_deg, light_specular, body_specular (R+G+B)/3",
 	                  "rows", arr));
 	fprintf(f7, "x,y,theta_deg,light_specular,body_specular\n");
-	for (int q = 0; q < npx; q++)
+	for (int q = 0; q < v->npx; q++)
 		for (int j = 0; j < m; j++)
 			fprintf(f7, "%d,%d,%g,%.9g,%.9g\n", r->x + q % r->w,
-			        r->y + q / r->w, th[j],
-			        pls[(size_t)q * (size_t)m + (size_t)j],
-			        pbs[(size_t)q * (size_t)m + (size_t)j]);
-	if (fclose(f6) | fclose(f7)) {
-		f6 = f7 = NULL;
-		err = afail(c, OGM_ERR_IO, "fig6/fig7.csv: write error");
-		goto out;
-	}
-	f6 = f7 = NULL;
-	/* figures */
-	{
-		char title[128];
-		struct ogm_plot_series s[4] = {
-		        {.x = th,
-		         .y = mls,
-		         .n = m,
-		         .rgba = {0.1, 0.3, 0.9, 1},
-		         .label = "light-colour specular",
-		         .markers = 1},
-		        {.x = th,
-		         .y = mbs,
-		         .n = m,
-		         .rgba = {0.9, 0.3, 0.1, 1},
-		         .label = "body-colour specular",
-		         .markers = 1},
-		        {.x = th,
-		         .y = tls,
-		         .n = m,
-		         .rgba = {0.1, 0.3, 0.9, 1},
-		         .label = "light-colour (truth)",
-		         .dashed = 1},
-		        {.x = th,
-		         .y = tbs,
-		         .n = m,
-		         .rgba = {0.9, 0.3, 0.1, 1},
-		         .label = "body-colour (truth)",
-		         .dashed = 1},
-		};
-		struct ogm_plot_axes ax = {.title = title,
-		                           .xlabel = "light elevation θi (deg)",
-		                           .ylabel = "reflectance factor"};
-		snprintf(title, sizeof(title),
-		         "Fig. 6: specular vs θi at φi = %g°, %dx%d region at "
-		         "(%d, %d)",
-		         c->o->fig_phi_deg, r->w, r->h, r->x, r->y);
-		ogm_path_join(p, sizeof(p), tmp, "fig6.png", NULL);
-		if ((err = ogm_plot_lines(p, &ax, s, c->o->truth ? 4 : 2)))
-			goto plotfail;
-	}
-	{
-		int ns = 2 * npx;
-		struct ogm_plot_series *s = calloc((size_t)ns, sizeof(*s));
-		double *ys = calloc((size_t)ns * (size_t)m, sizeof(double));
-		char title[128];
-		struct ogm_plot_axes ax = {.title = title,
-		                           .xlabel = "light elevation θi (deg)",
-		                           .ylabel = "reflectance factor"};
-		if (!s || !ys) {
-			free(s);
-			free(ys);
-			err = afail(c, OGM_ERR_NOMEM, "out of memory");
-			goto out;
-		}
-		for (int q = 0; q < npx; q++)
-			for (int k = 0; k < 2; k++) {
-				struct ogm_plot_series *z = &s[2 * q + k];
-				double *y =
-				        ys + (size_t)(2 * q + k) * (size_t)m;
-				for (int j = 0; j < m; j++)
-					y[j] = (k ? pbs
-					          : pls)[(size_t)q * (size_t)m +
-					                 (size_t)j];
-				z->x = th;
-				z->y = y;
-				z->n = m;
-				z->width = 1;
-				z->rgba[0] = k ? 0.9 : 0.1;
-				z->rgba[1] = 0.3;
-				z->rgba[2] = k ? 0.1 : 0.9;
-				z->rgba[3] = npx > 50 ? 0.25 : 0.6;
-				if (q == 0)
-					z->label = k ? "body-colour specular"
-					             : "light-colour specular";
-			}
-		snprintf(title, sizeof(title),
-		         "Fig. 7: per pixel of the %dx%d region, φi = %g°",
-		         r->w, r->h, c->o->fig_phi_deg);
-		ogm_path_join(p, sizeof(p), tmp, "fig7.png", NULL);
-		err = ogm_plot_lines(p, &ax, s, ns);
+			        r->y + q / r->w, v->th[j],
+			        v->pls[(size_t)q * (size_t)m + (size_t)j],
+			        v->pbs[(size_t)q * (size_t)m + (size_t)j]);
+	if (fclose(f6) | fclose(f7))
+		return afail(c, OGM_ERR_IO, "fig6/fig7.csv: write error");
+	return OGM_OK;
+}
+
+/* fig6.png: the region means over theta (dashed: the truth's). */
+static int fig6_png(struct actx *c, const char *tmp, const struct curves *v)
+{
+	const struct ogm_analyze_region *r = &c->fr;
+	char title[128], p[PATH_MAX];
+	struct ogm_plot_series s[4] = {
+	        {.x = v->th,
+	         .y = v->mls,
+	         .n = v->m,
+	         .rgba = {0.1, 0.3, 0.9, 1},
+	         .label = "light-colour specular",
+	         .markers = 1},
+	        {.x = v->th,
+	         .y = v->mbs,
+	         .n = v->m,
+	         .rgba = {0.9, 0.3, 0.1, 1},
+	         .label = "body-colour specular",
+	         .markers = 1},
+	        {.x = v->th,
+	         .y = v->tls,
+	         .n = v->m,
+	         .rgba = {0.1, 0.3, 0.9, 1},
+	         .label = "light-colour (truth)",
+	         .dashed = 1},
+	        {.x = v->th,
+	         .y = v->tbs,
+	         .n = v->m,
+	         .rgba = {0.9, 0.3, 0.1, 1},
+	         .label = "body-colour (truth)",
+	         .dashed = 1},
+	};
+	struct ogm_plot_axes ax = {.title = title,
+	                           .xlabel = "light elevation θi (deg)",
+	                           .ylabel = "reflectance factor"};
+	int err;
+
+	snprintf(title, sizeof(title),
+	         "Fig. 6: specular vs θi at φi = %g°, %dx%d region at "
+	         "(%d, %d)",
+	         c->o->fig_phi_deg, r->w, r->h, r->x, r->y);
+	ogm_path_join(p, sizeof(p), tmp, "fig6.png", NULL);
+	if ((err = ogm_plot_lines(p, &ax, s, c->o->truth ? 4 : 2)))
+		return afail(c, err, "%s: cannot draw", p);
+	return OGM_OK;
+}
+
+/* fig7.png: one light and one body curve per pixel of the region. */
+static int fig7_png(struct actx *c, const char *tmp, const struct curves *v)
+{
+	const struct ogm_analyze_region *r = &c->fr;
+	const int m = v->m, npx = v->npx, ns = 2 * npx;
+	struct ogm_plot_series *s = calloc((size_t)ns, sizeof(*s));
+	double *ys = calloc((size_t)ns * (size_t)m, sizeof(double));
+	char title[128], p[PATH_MAX];
+	struct ogm_plot_axes ax = {.title = title,
+	                           .xlabel = "light elevation θi (deg)",
+	                           .ylabel = "reflectance factor"};
+	int err;
+
+	if (!s || !ys) {
 		free(s);
 		free(ys);
-		if (err)
-			goto plotfail;
+		return afail(c, OGM_ERR_NOMEM, "out of memory");
 	}
-	goto out;
-plotfail:
-	afail(c, err, "%s: cannot draw", p);
-out:
-	if (f6)
-		fclose(f6);
-	if (f7)
-		fclose(f7);
-	free(pts);
-	free(th);
-	free(mls);
-	free(mbs);
-	free(tls);
-	free(tbs);
-	free(pls);
-	free(pbs);
+	for (int q = 0; q < npx; q++)
+		for (int k = 0; k < 2; k++) {
+			struct ogm_plot_series *z = &s[2 * q + k];
+			double *y = ys + (size_t)(2 * q + k) * (size_t)m;
+			for (int j = 0; j < m; j++)
+				y[j] = (k ? v->pbs
+				          : v->pls)[(size_t)q * (size_t)m +
+				                    (size_t)j];
+			z->x = v->th;
+			z->y = y;
+			z->n = m;
+			z->width = 1;
+			z->rgba[0] = k ? 0.9 : 0.1;
+			z->rgba[1] = 0.3;
+			z->rgba[2] = k ? 0.1 : 0.9;
+			z->rgba[3] = npx > 50 ? 0.25 : 0.6;
+			if (q == 0)
+				z->label = k ? "body-colour specular"
+				             : "light-colour specular";
+		}
+	snprintf(title, sizeof(title),
+	         "Fig. 7: per pixel of the %dx%d region, φi = %g°", r->w, r->h,
+	         c->o->fig_phi_deg);
+	ogm_path_join(p, sizeof(p), tmp, "fig7.png", NULL);
+	err = ogm_plot_lines(p, &ax, s, ns);
+	free(s);
+	free(ys);
+	if (err)
+		return afail(c, err, "%s: cannot draw", p);
+	return OGM_OK;
+}
+
+static int fig67(struct actx *c, const char *tmp)
+{
+	struct curves v;
+	int err = curves_new(c, &v);
+
+	for (int j = 0; j < v.m && !err; j++)
+		for (int src = 0; src < 1 + (c->o->truth != NULL) && !err;
+		     src++)
+			err = curve_point(c, &v, j, src);
+	if (!err)
+		err = fig67_data(c, tmp, &v);
+	if (!err)
+		err = fig6_png(c, tmp, &v);
+	if (!err)
+		err = fig7_png(c, tmp, &v);
+	curves_free(&v);
 	return err;
 }
 
 /* ---- Fig. 3 ---- */
 
-static int fig3(struct actx *c, const char *tmp)
+/* The N samples of pixel (px, py) of the input, rgb: N x 3. */
+static int pixel_samples(struct actx *c, const char **paths, float *rgb)
 {
-	int n = ogm_dataset_count(c->ds), err = OGM_OK, nb = c->o->bins;
-	const char **paths = calloc((size_t)n, sizeof(*paths));
-	float *rgb = calloc((size_t)n * 3, sizeof(float));
-	double *work = calloc((size_t)n * 3, sizeof(double));
-	double *sv[2] = {calloc((size_t)n, sizeof(double)),
-	                 calloc((size_t)n, sizeof(double))};
-	double *edges = calloc((size_t)nb + 1, sizeof(double));
-	int *counts = calloc((size_t)nb, sizeof(int));
-	struct ogm_readpool *pool = NULL;
-	struct ogm_separate_pixel px;
-	char p[PATH_MAX];
-	FILE *f;
-	json_t *j3;
+	int n = ogm_dataset_count(c->ds), err;
+	struct ogm_readpool *pool;
 
-	if (!paths || !rgb || !work || !sv[0] || !sv[1] || !edges || !counts) {
-		err = afail(c, OGM_ERR_NOMEM, "out of memory");
-		goto out;
-	}
 	for (int d = 0; d < n; d++)
 		paths[d] = ogm_dataset_at(c->ds, d)->path;
 	err = ogm_readpool_new(paths, n, c->py, c->py + 1, c->o->threads, 0,
 	                       &pool);
-	if (err) {
-		afail(c, err, "cannot start decoder threads");
-		goto out;
-	}
+	if (err)
+		return afail(c, err, "cannot start decoder threads");
 	for (int d = 0; d < n && !err; d++) {
 		struct ogm_exr *img = NULL;
 		err = ogm_readpool_next(pool, &img, c->msg, c->len);
@@ -553,14 +619,131 @@ static int fig3(struct actx *c, const char *tmp)
 	}
 	ogm_readpool_free(pool);
 	if (err)
-		goto out;
+		return err;
 	for (int i = 0; i < 3 * n; i++)
-		if (!isfinite(rgb[i])) {
-			err = afail(c, OGM_ERR_RANGE,
-			            "%s: NaN/Inf at pixel (%d, %d)",
-			            paths[i / 3], c->px, c->py);
-			goto out;
-		}
+		if (!isfinite(rgb[i]))
+			return afail(c, OGM_ERR_RANGE,
+			             "%s: NaN/Inf at pixel (%d, %d)",
+			             paths[i / 3], c->px, c->py);
+	return OGM_OK;
+}
+
+/* fig3.csv: every sample, its parts' channel sums sv and whether it was
+ * classified specular. */
+static int fig3_csv(struct actx *c, const char *tmp, const float *rgb,
+                    double *const sv[2], const struct ogm_separate_pixel *px)
+{
+	int n = ogm_dataset_count(c->ds);
+	char p[PATH_MAX];
+	FILE *f;
+
+	ogm_path_join(p, sizeof(p), tmp, "fig3.csv", NULL);
+	f = fopen(p, "w");
+	if (!f)
+		return afail(c, OGM_ERR_IO, "%s: %s", p, strerror(errno));
+	fprintf(f, "theta_deg,phi_deg,R,G,B,s_light,s_body,light_specular,"
+	           "body_specular\n");
+	for (int d = 0; d < n; d++) {
+		const struct ogm_direction *dir = ogm_dataset_at(c->ds, d);
+		fprintf(f, "%g,%g,%.9g,%.9g,%.9g,%.9g,%.9g,%d,%d\n",
+		        dir->theta_deg, dir->phi_deg, rgb[3 * d],
+		        rgb[3 * d + 1], rgb[3 * d + 2], sv[0][d], sv[1][d],
+		        !px->empty[0] && sv[0][d] >= px->thr[0],
+		        !px->empty[1] && sv[1][d] >= px->thr[1]);
+	}
+	if (fclose(f))
+		return afail(c, OGM_ERR_IO, "%s: write error", p);
+	return OGM_OK;
+}
+
+/* One colour part (0 light, 1 body) of Fig. 3: the histogram of its n
+ * values sv into j3 and fig3_{light,body}.png, with the centre and the
+ * threshold of the separation. edges, counts: nb + 1 and nb of scratch. */
+static int fig3_part(struct actx *c, const char *tmp, int part,
+                     const double *sv, const struct ogm_separate_pixel *px,
+                     double *edges, int *counts, json_t *j3)
+{
+	int n = ogm_dataset_count(c->ds), nb = c->o->bins, err;
+	const int mean_sd = c->sep.threshold == OGM_SEPARATE_MEAN_SD;
+	double lo = INFINITY, hi = -INFINITY;
+	char title[160], lc[64], lt[64], p[PATH_MAX];
+	json_t *jc = json_array();
+
+	for (int d = 0; d < n; d++) {
+		lo = fmin(lo, sv[d]);
+		hi = fmax(hi, sv[d]);
+	}
+	if (!(hi > lo))
+		hi = lo + (fabs(lo) > 0 ? 1e-3 * fabs(lo) : 1e-3);
+	memset(counts, 0, (size_t)nb * sizeof(int));
+	for (int b = 0; b <= nb; b++)
+		edges[b] = lo + (hi - lo) * b / nb;
+	for (int d = 0; d < n; d++) {
+		int b = (int)((sv[d] - lo) / (hi - lo) * nb);
+		counts[b < 0 ? 0 : b >= nb ? nb - 1 : b]++;
+	}
+	for (int b = 0; b < nb; b++)
+		json_array_append_new(jc, json_integer(counts[b]));
+	json_object_set_new(
+	        j3, part ? "body" : "light",
+	        json_pack("{s:f, s:f, s:f, s:f, s:i, s:f, s:f, s:o}", "center",
+	                  px->center[part], "spread", px->spread[part],
+	                  "threshold", px->thr[part], "diffuse",
+	                  part ? (px->diffuse_b[0] + px->diffuse_b[1] +
+	                          px->diffuse_b[2])
+	                       : 3 * px->diffuse_l,
+	                  "n_diffuse", px->ndiffuse[part], "bin_lo", lo,
+	                  "bin_hi", hi, "counts", jc));
+	snprintf(lc, sizeof(lc), "%s = %.4g", mean_sd ? "µ" : "median",
+	         px->center[part]);
+	snprintf(lt, sizeof(lt), "%s = %.4g",
+	         mean_sd ? (c->sep.k == 1 ? "µ + σ" : "µ + kσ")
+	                 : "median + k MAD",
+	         px->thr[part]);
+	struct ogm_plot_marker mk[2] = {
+	        {.x = px->center[part],
+	         .rgba = {0.1, 0.6, 0.1, 1},
+	         .label = lc},
+	        {.x = px->thr[part], .rgba = {0.85, 0.1, 0.1, 1}, .label = lt},
+	};
+	struct ogm_plot_axes ax = {
+	        .title = title,
+	        .xlabel = part ? "body part: R+G+B (reflectance factor)"
+	                       : "light part: 3 x grey (reflectance "
+	                         "factor)",
+	        .ylabel = "directions"};
+	snprintf(title, sizeof(title),
+	         "Fig. 3: the %d values of pixel (%d, %d), %s-colour "
+	         "part",
+	         n, c->px, c->py, part ? "body" : "light");
+	ogm_path_join(p, sizeof(p), tmp,
+	              part ? "fig3_body.png" : "fig3_light.png", NULL);
+	err = ogm_plot_histogram(p, &ax, edges, counts, nb,
+	                         (double[4]){0.5, 0.55, 0.7, 1}, mk, 2);
+	if (err)
+		afail(c, err, "%s: cannot draw", p);
+	return err;
+}
+
+static int fig3(struct actx *c, const char *tmp)
+{
+	int n = ogm_dataset_count(c->ds), err = OGM_OK, nb = c->o->bins;
+	const char **paths = calloc((size_t)n, sizeof(*paths));
+	float *rgb = calloc((size_t)n * 3, sizeof(float));
+	double *work = calloc((size_t)n * 3, sizeof(double));
+	double *sv[2] = {calloc((size_t)n, sizeof(double)),
+	                 calloc((size_t)n, sizeof(double))};
+	double *edges = calloc((size_t)nb + 1, sizeof(double));
+	int *counts = calloc((size_t)nb, sizeof(int));
+	struct ogm_separate_pixel px;
+	json_t *j3;
+
+	if (!paths || !rgb || !work || !sv[0] || !sv[1] || !edges || !counts) {
+		err = afail(c, OGM_ERR_NOMEM, "out of memory");
+		goto out;
+	}
+	if ((err = pixel_samples(c, paths, rgb)))
+		goto out;
 	ogm_separate_pixel(&c->sep, rgb, n, work, &px);
 	for (int d = 0; d < n; d++) {
 		double v[3] = {rgb[3 * d], rgb[3 * d + 1], rgb[3 * d + 2]}, g,
@@ -569,96 +752,15 @@ static int fig3(struct actx *c, const char *tmp)
 		sv[0][d] = 3 * g;
 		sv[1][d] = b[0] + b[1] + b[2];
 	}
-	ogm_path_join(p, sizeof(p), tmp, "fig3.csv", NULL);
-	f = fopen(p, "w");
-	if (!f) {
-		err = afail(c, OGM_ERR_IO, "%s: %s", p, strerror(errno));
+	if ((err = fig3_csv(c, tmp, rgb, sv, &px)))
 		goto out;
-	}
-	fprintf(f, "theta_deg,phi_deg,R,G,B,s_light,s_body,light_specular,"
-	           "body_specular\n");
-	for (int d = 0; d < n; d++) {
-		const struct ogm_direction *dir = ogm_dataset_at(c->ds, d);
-		fprintf(f, "%g,%g,%.9g,%.9g,%.9g,%.9g,%.9g,%d,%d\n",
-		        dir->theta_deg, dir->phi_deg, rgb[3 * d],
-		        rgb[3 * d + 1], rgb[3 * d + 2], sv[0][d], sv[1][d],
-		        !px.empty[0] && sv[0][d] >= px.thr[0],
-		        !px.empty[1] && sv[1][d] >= px.thr[1]);
-	}
-	if (fclose(f)) {
-		err = afail(c, OGM_ERR_IO, "%s: write error", p);
-		goto out;
-	}
 	j3 = json_pack("{s:i, s:i, s:s, s:s, s:f}", "x", c->px, "y", c->py,
 	               "color_split", ogm_separate_split_name(c->sep.split),
 	               "threshold",
 	               ogm_separate_threshold_name(c->sep.threshold), "k",
 	               c->sep.k);
-	for (int part = 0; part < 2 && !err; part++) {
-		double lo = INFINITY, hi = -INFINITY;
-		char title[160], lc[64], lt[64];
-		json_t *jc = json_array();
-		for (int d = 0; d < n; d++) {
-			lo = fmin(lo, sv[part][d]);
-			hi = fmax(hi, sv[part][d]);
-		}
-		if (!(hi > lo))
-			hi = lo + (fabs(lo) > 0 ? 1e-3 * fabs(lo) : 1e-3);
-		memset(counts, 0, (size_t)nb * sizeof(int));
-		for (int b = 0; b <= nb; b++)
-			edges[b] = lo + (hi - lo) * b / nb;
-		for (int d = 0; d < n; d++) {
-			int b = (int)((sv[part][d] - lo) / (hi - lo) * nb);
-			counts[b < 0 ? 0 : b >= nb ? nb - 1 : b]++;
-		}
-		for (int b = 0; b < nb; b++)
-			json_array_append_new(jc, json_integer(counts[b]));
-		json_object_set_new(
-		        j3, part ? "body" : "light",
-		        json_pack("{s:f, s:f, s:f, s:f, s:i, s:f, s:f, s:o}",
-		                  "center", px.center[part], "spread",
-		                  px.spread[part], "threshold", px.thr[part],
-		                  "diffuse",
-		                  part ? (px.diffuse_b[0] + px.diffuse_b[1] +
-		                          px.diffuse_b[2])
-		                       : 3 * px.diffuse_l,
-		                  "n_diffuse", px.ndiffuse[part], "bin_lo", lo,
-		                  "bin_hi", hi, "counts", jc));
-		{
-			const int mean_sd =
-			        c->sep.threshold == OGM_SEPARATE_MEAN_SD;
-			snprintf(lc, sizeof(lc), "%s = %.4g",
-			         mean_sd ? "µ" : "median", px.center[part]);
-			snprintf(lt, sizeof(lt), "%s = %.4g",
-			         mean_sd ? (c->sep.k == 1 ? "µ + σ" : "µ + kσ")
-			                 : "median + k MAD",
-			         px.thr[part]);
-		}
-		struct ogm_plot_marker mk[2] = {
-		        {.x = px.center[part],
-		         .rgba = {0.1, 0.6, 0.1, 1},
-		         .label = lc},
-		        {.x = px.thr[part],
-		         .rgba = {0.85, 0.1, 0.1, 1},
-		         .label = lt},
-		};
-		struct ogm_plot_axes ax = {
-		        .title = title,
-		        .xlabel = part ? "body part: R+G+B (reflectance factor)"
-		                       : "light part: 3 x grey (reflectance "
-		                         "factor)",
-		        .ylabel = "directions"};
-		snprintf(title, sizeof(title),
-		         "Fig. 3: the %d values of pixel (%d, %d), %s-colour "
-		         "part",
-		         n, c->px, c->py, part ? "body" : "light");
-		ogm_path_join(p, sizeof(p), tmp,
-		              part ? "fig3_body.png" : "fig3_light.png", NULL);
-		err = ogm_plot_histogram(p, &ax, edges, counts, nb,
-		                         (double[4]){0.5, 0.55, 0.7, 1}, mk, 2);
-		if (err)
-			afail(c, err, "%s: cannot draw", p);
-	}
+	for (int part = 0; part < 2 && !err; part++)
+		err = fig3_part(c, tmp, part, sv[part], &px, edges, counts, j3);
 	json_object_set_new(c->root, "fig3", j3);
 out:
 	free(paths);

@@ -408,14 +408,11 @@ static int find_row(const struct ectx *c, double theta, double phi)
 	return ogm_dataset_find(c->cr, theta, phi);
 }
 
-static int write_results(struct ectx *c, const char *tmp)
+/* Table 3 over all directions: the means of ours (diffuse, specular),
+ * polarized and truth, in that order. */
+static void table3_means(const struct ectx *c, double t3[6])
 {
-	double t3[6] = {0};
-	json_t *root, *rows = json_array(), *at = json_null();
-	char *p;
-	FILE *f;
-	int err, r;
-
+	memset(t3, 0, 6 * sizeof(*t3));
 	for (int d = 0; d < c->n; d++) {
 		const struct dir_row *w = &c->rows[d];
 		t3[0] += w->d_ours / c->n;
@@ -424,6 +421,16 @@ static int write_results(struct ectx *c, const char *tmp)
 		t3[3] += w->s_pol / c->n;
 		t3[4] += w->d_true / c->n;
 		t3[5] += w->s_true / c->n;
+	}
+}
+
+/* "per_direction" of evaluation.json. */
+static json_t *per_direction_json(const struct ectx *c)
+{
+	json_t *rows = json_array();
+
+	for (int d = 0; d < c->n; d++) {
+		const struct dir_row *w = &c->rows[d];
 		json_array_append_new(
 		        rows,
 		        json_pack("{s:f, s:f, s:f, s:f, s:f, s:f}", "theta_deg",
@@ -439,21 +446,57 @@ static int write_results(struct ectx *c, const char *tmp)
 			                    json_real(w->s_true));
 		}
 	}
-	r = find_row(c, c->o->theta_deg, c->o->phi_deg);
-	if (r >= 0) {
-		const struct dir_row *w = &c->rows[r];
-		json_decref(at);
-		at = json_pack("{s:f, s:f, s:{s:f, s:f}, s:{s:f, s:f}}",
-		               "theta_deg", w->theta, "phi_deg", w->phi, "ours",
-		               "diffuse", w->d_ours, "specular", w->s_ours,
-		               "polarized", "diffuse", w->d_pol, "specular",
-		               w->s_pol);
-		if (c->have_truth)
-			json_object_set_new(at, "truth",
-			                    json_pack("{s:f, s:f}", "diffuse",
-			                              w->d_true, "specular",
-			                              w->s_true));
-	}
+	return rows;
+}
+
+/* "at_direction": Table 3 at row r (null when the direction is not in
+ * the input, r < 0). */
+static json_t *at_direction_json(const struct ectx *c, int r)
+{
+	const struct dir_row *w;
+	json_t *at;
+
+	if (r < 0)
+		return json_null();
+	w = &c->rows[r];
+	at = json_pack("{s:f, s:f, s:{s:f, s:f}, s:{s:f, s:f}}", "theta_deg",
+	               w->theta, "phi_deg", w->phi, "ours", "diffuse",
+	               w->d_ours, "specular", w->s_ours, "polarized", "diffuse",
+	               w->d_pol, "specular", w->s_pol);
+	if (c->have_truth)
+		json_object_set_new(at, "truth",
+		                    json_pack("{s:f, s:f}", "diffuse",
+		                              w->d_true, "specular",
+		                              w->s_true));
+	return at;
+}
+
+/* "truth": both methods scored against the ground truth. */
+static json_t *truth_json(const struct ectx *c, const double t3[6])
+{
+	json_t *t = json_object(), *to = json_object(), *tp = json_object();
+
+	for (int k = 0; k < 6; k++)
+		json_object_set_new(to, t_names[k], cmp_json(&c->t_ours[k]));
+	json_object_set_new(tp, "diffuse", cmp_json(&c->t_pol[0]));
+	json_object_set_new(tp, "specular", cmp_json(&c->t_pol[1]));
+	json_object_set_new(t, "ours", to);
+	json_object_set_new(t, "polarized", tp);
+	json_object_set_new(
+	        t, "table3",
+	        json_pack("{s:f, s:f}", "diffuse", t3[4], "specular", t3[5]));
+	json_object_set_new(t, "dir", json_string(c->o->truth));
+	return t;
+}
+
+static int write_json(struct ectx *c, const char *tmp, const double t3[6],
+                      int r)
+{
+	json_t *root, *rows = per_direction_json(c),
+	              *at = at_direction_json(c, r);
+	char *p;
+	int err;
+
 	root = json_pack(
 	        "{s:s, s:{s:s, s:s, s:s}, s:{s:s, s:s, s:s, s:i, s:i, s:i}, "
 	        "s:{s:s, s:{s:f, s:f}, s:{s:f, s:f}, s:o}, s:o, s:o, s:o}",
@@ -471,32 +514,24 @@ static int write_results(struct ectx *c, const char *tmp)
 	        "per_direction", rows);
 	if (!root)
 		return efail(c, OGM_ERR_NOMEM, "cannot build evaluation.json");
-	if (c->have_truth) {
-		json_t *t = json_object(), *to = json_object(),
-		       *tp = json_object();
-		for (int k = 0; k < 6; k++)
-			json_object_set_new(to, t_names[k],
-			                    cmp_json(&c->t_ours[k]));
-		json_object_set_new(tp, "diffuse", cmp_json(&c->t_pol[0]));
-		json_object_set_new(tp, "specular", cmp_json(&c->t_pol[1]));
-		json_object_set_new(t, "ours", to);
-		json_object_set_new(t, "polarized", tp);
-		json_object_set_new(t, "table3",
-		                    json_pack("{s:f, s:f}", "diffuse", t3[4],
-		                              "specular", t3[5]));
-		json_object_set_new(t, "dir", json_string(c->o->truth));
-		json_object_set_new(root, "truth", t);
-	}
+	if (c->have_truth)
+		json_object_set_new(root, "truth", truth_json(c, t3));
 	p = path2(tmp, "evaluation.json", NULL);
 	err = p ? ogm_manifest_json_write(root, p) : OGM_ERR_NOMEM;
 	if (err)
 		efail(c, err, "%s", ogm_manifest_errmsg());
 	free(p);
 	json_decref(root);
-	if (err)
-		return err;
-	p = path2(tmp, "table3.csv", NULL);
-	f = p ? fopen(p, "w") : NULL;
+	return err;
+}
+
+static int write_table3(struct ectx *c, const char *tmp, const double t3[6],
+                        int r)
+{
+	char *p = path2(tmp, "table3.csv", NULL);
+	FILE *f = p ? fopen(p, "w") : NULL;
+	int err;
+
 	if (!f) {
 		free(p);
 		return efail(c, OGM_ERR_IO, "table3.csv: %s", strerror(errno));
@@ -518,8 +553,13 @@ static int write_results(struct ectx *c, const char *tmp)
 	}
 	err = fclose(f) ? efail(c, OGM_ERR_IO, "%s: write error", p) : OGM_OK;
 	free(p);
-	if (err)
-		return err;
+	return err;
+}
+
+static int write_maps(struct ectx *c, const char *tmp)
+{
+	int err;
+
 	if ((err = write_map(c, tmp, "diffuse_error.exr", c->derr, 1.0 / c->n,
 	                     0,
 	                     "mean over directions of diffuse_ours - "
@@ -539,6 +579,18 @@ static int write_results(struct ectx *c, const char *tmp)
 	                      1.0 / c->n, 0,
 	                      "mean over directions of diffuse_pol - "
 	                      "diffuse_true"))))
+		return err;
+	return OGM_OK;
+}
+
+static int write_results(struct ectx *c, const char *tmp)
+{
+	int r = find_row(c, c->o->theta_deg, c->o->phi_deg), err;
+	double t3[6];
+
+	table3_means(c, t3);
+	if ((err = write_json(c, tmp, t3, r)) ||
+	    (err = write_table3(c, tmp, t3, r)) || (err = write_maps(c, tmp)))
 		return err;
 	log_info("evaluate: Table 3 ours %.6g / %.6g, polarized %.6g / %.6g "
 	         "(diffuse / specular)",
