@@ -743,18 +743,15 @@ static void write_csv_text(const char *dir, const char *text)
 	fclose(f);
 }
 
-static void test_bad(const char *ogm)
+/* Bad input: each refused with its code and a message naming the file
+ * (and CSV line), before anything is written. */
+static void bad_inputs(struct set *s, const char *in)
 {
-	struct set s;
-	char in[300], p[400], out[300];
+	char p[400];
 	struct ogm_exr *img;
 
-	set_init(&s, 6, 5, 4);
-	fill_random(&s);
-	snprintf(in, sizeof(in), "%s/in-bad", root);
-
 	/* missing file */
-	write_set(&s, in);
+	write_set(s, in);
 	snprintf(p, sizeof(p), "%s/t002_p000.exr", in);
 	unlink(p);
 	expect_fail("missing file", in, OGM_ERR_NOT_FOUND, "line 4");
@@ -769,7 +766,7 @@ static void test_bad(const char *ogm)
 	check_rmtree(in);
 
 	/* size mismatch */
-	write_set(&s, in);
+	write_set(s, in);
 	img = ogm_exr_new_rgb(6, 4);
 	snprintf(p, sizeof(p), "%s/t003_p000.exr", in);
 	ogm_exr_write(img, p);
@@ -792,7 +789,7 @@ static void test_bad(const char *ogm)
 	check_rmtree(in);
 
 	/* truncated pixel data (header fine): found while decoding */
-	write_set(&s, in);
+	write_set(s, in);
 	snprintf(p, sizeof(p), "%s/t003_p000.exr", in);
 	{
 		struct stat st;
@@ -803,7 +800,7 @@ static void test_bad(const char *ogm)
 	check_rmtree(in);
 
 	/* malformed CSV, with its line number */
-	write_set(&s, in);
+	write_set(s, in);
 	write_csv_text(in, "theta_deg,phi_deg,file\n0,0,t000_p000.exr\n"
 	                   "1,zero,t001_p000.exr\n");
 	expect_fail("bad CSV number", in, OGM_ERR_PARSE, "directions.csv:3:");
@@ -818,76 +815,91 @@ static void test_bad(const char *ogm)
 	expect_fail("no directions.csv", in, OGM_ERR_NOT_FOUND, NULL);
 	expect_fail("no such IN", "/nonexistent/in", OGM_ERR_NOT_FOUND, NULL);
 	check_rmtree(in);
+}
 
-	/* OUT exists and is not empty: refused, left untouched */
-	write_set(&s, in);
-	snprintf(out, sizeof(out), "%s/out-full", root);
+/* OUT: a full one is refused and left untouched, an empty one or --force
+ * is fine. */
+static void bad_out(struct set *s, const char *in, const char *out)
+{
+	struct ogm_separate_opts o;
+	char p[400], msg[512];
+
+	write_set(s, in);
 	mkdir(out, 0755);
 	snprintf(p, sizeof(p), "%s/keep.txt", out);
 	write_csv_text(out, "x");
-	{
-		struct ogm_separate_opts o;
-		char msg[512];
-		ogm_separate_opts_default(&o);
-		CHECK_EQ(ogm_separate_run(in, out, &o, msg, sizeof(msg)),
-		         OGM_ERR_EXISTS);
-		CHECK_EQ(count_entries(out), 1);
-		/* an empty OUT is fine, --force replaces a full one */
-		o.overwrite = 1;
-		CHECK_EQ(ogm_separate_run(in, out, &o, msg, sizeof(msg)),
-		         OGM_OK);
-		CHECK_EQ(count_entries(out), 5);
-		check_rmtree(out);
-		mkdir(out, 0755);
-		o.overwrite = 0;
-		CHECK_EQ(ogm_separate_run(in, out, &o, msg, sizeof(msg)),
-		         OGM_OK);
-		CHECK_EQ(count_entries(out), 5);
-		check_rmtree(out);
-	}
+	ogm_separate_opts_default(&o);
+	CHECK_EQ(ogm_separate_run(in, out, &o, msg, sizeof(msg)),
+	         OGM_ERR_EXISTS);
+	CHECK_EQ(count_entries(out), 1);
+	/* an empty OUT is fine, --force replaces a full one */
+	o.overwrite = 1;
+	CHECK_EQ(ogm_separate_run(in, out, &o, msg, sizeof(msg)), OGM_OK);
+	CHECK_EQ(count_entries(out), 5);
+	check_rmtree(out);
+	mkdir(out, 0755);
+	o.overwrite = 0;
+	CHECK_EQ(ogm_separate_run(in, out, &o, msg, sizeof(msg)), OGM_OK);
+	CHECK_EQ(count_entries(out), 5);
+	check_rmtree(out);
+}
 
-	/* the command line: exit statuses and the message */
-	if (ogm) {
-		char cmd[1200];
-		snprintf(cmd, sizeof(cmd),
-		         "%s separate --k x %s %s 2>/dev/null", ogm, in, out);
-		CHECK_EQ(WEXITSTATUS(system(cmd)), 2);
-		snprintf(cmd, sizeof(cmd), "%s separate %s 2>/dev/null", ogm,
-		         in);
-		CHECK_EQ(WEXITSTATUS(system(cmd)), 2);
-		snprintf(cmd, sizeof(cmd), "%s separate %s/nope %s 2>/dev/null",
-		         ogm, in, out);
-		CHECK_EQ(WEXITSTATUS(system(cmd)), 1);
-		CHECK(access(out, F_OK) != 0);
-		snprintf(cmd, sizeof(cmd),
-		         "%s -q separate --color-split dichromatic %s %s", ogm,
-		         in, out);
-		CHECK_EQ(WEXITSTATUS(system(cmd)), 0);
-		snprintf(p, sizeof(p), "%s/body_color.exr", out);
-		CHECK(access(p, F_OK) == 0);
-		check_rmtree(out);
-		/* the output codec: named in the header, summary and error */
-		snprintf(cmd, sizeof(cmd),
-		         "%s separate --compression dwaa %s %s 2>%s/err.txt",
-		         ogm, in, out, root);
-		CHECK_EQ(WEXITSTATUS(system(cmd)), 2);
-		snprintf(p, sizeof(p), "%s/err.txt", root);
-		CHECK(file_has(p, "unknown compression 'dwaa'"));
-		CHECK(access(out, F_OK) != 0);
-		snprintf(cmd, sizeof(cmd),
-		         "%s -q separate --compression zip %s %s", ogm, in,
-		         out);
-		CHECK_EQ(WEXITSTATUS(system(cmd)), 0);
-		{
-			char d[350];
-			snprintf(d, sizeof(d), "%s/light_specular", out);
-			first_in(d, p, sizeof(p));
-			CHECK_EQ(file_compression(p), OGM_EXR_ZIP);
-		}
-		snprintf(p, sizeof(p), "%s/summary.json", out);
-		CHECK(file_has(p, "\"output_compression\": \"zip\""));
-		check_rmtree(out);
+/* The command line: exit statuses and the message. */
+static void bad_cli(const char *ogm, const char *in, const char *out)
+{
+	char p[400], cmd[1200];
+
+	snprintf(cmd, sizeof(cmd), "%s separate --k x %s %s 2>/dev/null", ogm,
+	         in, out);
+	CHECK_EQ(WEXITSTATUS(system(cmd)), 2);
+	snprintf(cmd, sizeof(cmd), "%s separate %s 2>/dev/null", ogm, in);
+	CHECK_EQ(WEXITSTATUS(system(cmd)), 2);
+	snprintf(cmd, sizeof(cmd), "%s separate %s/nope %s 2>/dev/null", ogm,
+	         in, out);
+	CHECK_EQ(WEXITSTATUS(system(cmd)), 1);
+	CHECK(access(out, F_OK) != 0);
+	snprintf(cmd, sizeof(cmd),
+	         "%s -q separate --color-split dichromatic %s %s", ogm, in,
+	         out);
+	CHECK_EQ(WEXITSTATUS(system(cmd)), 0);
+	snprintf(p, sizeof(p), "%s/body_color.exr", out);
+	CHECK(access(p, F_OK) == 0);
+	check_rmtree(out);
+	/* the output codec: named in the header, summary and error */
+	snprintf(cmd, sizeof(cmd),
+	         "%s separate --compression dwaa %s %s 2>%s/err.txt", ogm, in,
+	         out, root);
+	CHECK_EQ(WEXITSTATUS(system(cmd)), 2);
+	snprintf(p, sizeof(p), "%s/err.txt", root);
+	CHECK(file_has(p, "unknown compression 'dwaa'"));
+	CHECK(access(out, F_OK) != 0);
+	snprintf(cmd, sizeof(cmd), "%s -q separate --compression zip %s %s",
+	         ogm, in, out);
+	CHECK_EQ(WEXITSTATUS(system(cmd)), 0);
+	{
+		char d[350];
+		snprintf(d, sizeof(d), "%s/light_specular", out);
+		first_in(d, p, sizeof(p));
+		CHECK_EQ(file_compression(p), OGM_EXR_ZIP);
 	}
+	snprintf(p, sizeof(p), "%s/summary.json", out);
+	CHECK(file_has(p, "\"output_compression\": \"zip\""));
+	check_rmtree(out);
+}
+
+static void test_bad(const char *ogm)
+{
+	struct set s;
+	char in[300], out[300];
+
+	set_init(&s, 6, 5, 4);
+	fill_random(&s);
+	snprintf(in, sizeof(in), "%s/in-bad", root);
+	snprintf(out, sizeof(out), "%s/out-full", root);
+	bad_inputs(&s, in);
+	bad_out(&s, in, out);
+	if (ogm)
+		bad_cli(ogm, in, out);
 	check_rmtree(in);
 	set_free(&s);
 }
