@@ -517,8 +517,9 @@ static int write_json(struct ectx *c, const char *tmp, const double t3[6],
 	if (c->have_truth)
 		json_object_set_new(root, "truth", truth_json(c, t3));
 	p = path2(tmp, "evaluation.json", NULL);
-	err = p ? ogm_manifest_json_write(root, p) : OGM_ERR_NOMEM;
-	if (err)
+	if (!p)
+		err = efail(c, OGM_ERR_NOMEM, "out of memory");
+	else if ((err = ogm_manifest_json_write(root, p)))
 		efail(c, err, "%s", ogm_manifest_errmsg());
 	free(p);
 	json_decref(root);
@@ -529,9 +530,12 @@ static int write_table3(struct ectx *c, const char *tmp, const double t3[6],
                         int r)
 {
 	char *p = path2(tmp, "table3.csv", NULL);
-	FILE *f = p ? fopen(p, "w") : NULL;
+	FILE *f;
 	int err;
 
+	if (!p)
+		return efail(c, OGM_ERR_NOMEM, "out of memory");
+	f = fopen(p, "w");
 	if (!f) {
 		free(p);
 		return efail(c, OGM_ERR_IO, "table3.csv: %s", strerror(errno));

@@ -860,9 +860,12 @@ static int write_specular(struct ctx *c, int d, char *msg, size_t len)
 	    snprintf(path, sizeof(path), "%s/light_specular/%s", c->tmp,
 	             dir->base) >= (int)sizeof(path) ||
 	    (err = ogm_exr_write_unsynced(ls, path))) {
-		if (!err)
-			err = OGM_ERR_INVAL;
-		snprintf(msg, len, "%s", ogm_exr_errmsg());
+		if (err)
+			ogm_errmsg_set(msg, len, err, "%s", ogm_exr_errmsg());
+		else
+			err = ogm_errmsg_set(msg, len, OGM_ERR_INVAL,
+			                     "path too long: %s/.../%s", c->tmp,
+			                     dir->base);
 	}
 out:
 	ogm_exr_free(in);
