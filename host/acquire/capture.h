@@ -67,7 +67,4 @@ int capture_run(struct session *s, struct plan *plan,
                 const struct capture_opts *o, struct capture_stats *st,
                 char *msg, size_t len);
 
-/* The command line (host/cli/cmd_capture.c). */
-int cmd_capture(int argc, char **argv);
-
 #endif /* OGM_CAPTURE_H */

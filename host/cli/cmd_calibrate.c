@@ -6,7 +6,7 @@
  * rawfile.h's; this file parses the options, takes the bracket and
  * prints what went wrong.
  */
-#include "cli/cmd_calibrate.h"
+#include "cli/commands.h"
 
 #include <getopt.h>
 #include <stdio.h>

@@ -5,7 +5,7 @@
  * hdrfile.h); this file parses the options, checks that the frames fit
  * together and prints what went wrong.
  */
-#include "cli/cmd_merge.h"
+#include "cli/commands.h"
 
 #include <getopt.h>
 #include <stdio.h>

@@ -4,7 +4,7 @@
  * Reading and writing the images is hdrfile.h's, the division
  * normalize.h's; this file parses the options and prints what went wrong.
  */
-#include "cli/cmd_normalize.h"
+#include "cli/commands.h"
 
 #include <getopt.h>
 #include <stdio.h>

@@ -4,7 +4,7 @@
  * Each a thin command-line layer over ctrl.h and rigmove.h, with the
  * common options of session.h; this file parses and prints.
  */
-#include "cli/cmd_rig.h"
+#include "cli/commands.h"
 
 #include <getopt.h>
 #include <math.h>

@@ -8,17 +8,8 @@
 #include <string.h>
 
 #include "acquire/capture.h"
-#include "cli/commands.h"
-#include "cli/demo.h"
-#include "cli/cmd_calibrate.h"
-#include "cli/cmd_merge.h"
-#include "cli/cmd_normalize.h"
+#include "cli/commands.h" // every cmd_*
 #include "util/log.h"
-#include "cli/cmd_rig.h"
-#include "process/separate.h" // cmd_separate
-#include "process/evaluate.h" // cmd_evaluate
-#include "process/analyze.h"  // cmd_analyze
-#include "process/report.h"   // cmd_report
 #include "common/version.h"
 
 /* The only list of commands; see commands.h for the contract. */

@@ -7,7 +7,6 @@
  * bit. Memory: O(W x H) maps, independent of the number of directions.
  */
 #include <errno.h>
-#include <getopt.h>
 #include <limits.h>
 #include <math.h>
 #include <stdio.h>
@@ -409,14 +408,11 @@ static int find_row(const struct ectx *c, double theta, double phi)
 	return ogm_dataset_find(c->cr, theta, phi);
 }
 
-static int write_results(struct ectx *c, const char *tmp)
+/* Table 3 over all directions: the means of ours (diffuse, specular),
+ * polarized and truth, in that order. */
+static void table3_means(const struct ectx *c, double t3[6])
 {
-	double t3[6] = {0};
-	json_t *root, *rows = json_array(), *at = json_null();
-	char *p;
-	FILE *f;
-	int err, r;
-
+	memset(t3, 0, 6 * sizeof(*t3));
 	for (int d = 0; d < c->n; d++) {
 		const struct dir_row *w = &c->rows[d];
 		t3[0] += w->d_ours / c->n;
@@ -425,6 +421,16 @@ static int write_results(struct ectx *c, const char *tmp)
 		t3[3] += w->s_pol / c->n;
 		t3[4] += w->d_true / c->n;
 		t3[5] += w->s_true / c->n;
+	}
+}
+
+/* "per_direction" of evaluation.json. */
+static json_t *per_direction_json(const struct ectx *c)
+{
+	json_t *rows = json_array();
+
+	for (int d = 0; d < c->n; d++) {
+		const struct dir_row *w = &c->rows[d];
 		json_array_append_new(
 		        rows,
 		        json_pack("{s:f, s:f, s:f, s:f, s:f, s:f}", "theta_deg",
@@ -440,21 +446,57 @@ static int write_results(struct ectx *c, const char *tmp)
 			                    json_real(w->s_true));
 		}
 	}
-	r = find_row(c, c->o->theta_deg, c->o->phi_deg);
-	if (r >= 0) {
-		const struct dir_row *w = &c->rows[r];
-		json_decref(at);
-		at = json_pack("{s:f, s:f, s:{s:f, s:f}, s:{s:f, s:f}}",
-		               "theta_deg", w->theta, "phi_deg", w->phi, "ours",
-		               "diffuse", w->d_ours, "specular", w->s_ours,
-		               "polarized", "diffuse", w->d_pol, "specular",
-		               w->s_pol);
-		if (c->have_truth)
-			json_object_set_new(at, "truth",
-			                    json_pack("{s:f, s:f}", "diffuse",
-			                              w->d_true, "specular",
-			                              w->s_true));
-	}
+	return rows;
+}
+
+/* "at_direction": Table 3 at row r (null when the direction is not in
+ * the input, r < 0). */
+static json_t *at_direction_json(const struct ectx *c, int r)
+{
+	const struct dir_row *w;
+	json_t *at;
+
+	if (r < 0)
+		return json_null();
+	w = &c->rows[r];
+	at = json_pack("{s:f, s:f, s:{s:f, s:f}, s:{s:f, s:f}}", "theta_deg",
+	               w->theta, "phi_deg", w->phi, "ours", "diffuse",
+	               w->d_ours, "specular", w->s_ours, "polarized", "diffuse",
+	               w->d_pol, "specular", w->s_pol);
+	if (c->have_truth)
+		json_object_set_new(at, "truth",
+		                    json_pack("{s:f, s:f}", "diffuse",
+		                              w->d_true, "specular",
+		                              w->s_true));
+	return at;
+}
+
+/* "truth": both methods scored against the ground truth. */
+static json_t *truth_json(const struct ectx *c, const double t3[6])
+{
+	json_t *t = json_object(), *to = json_object(), *tp = json_object();
+
+	for (int k = 0; k < 6; k++)
+		json_object_set_new(to, t_names[k], cmp_json(&c->t_ours[k]));
+	json_object_set_new(tp, "diffuse", cmp_json(&c->t_pol[0]));
+	json_object_set_new(tp, "specular", cmp_json(&c->t_pol[1]));
+	json_object_set_new(t, "ours", to);
+	json_object_set_new(t, "polarized", tp);
+	json_object_set_new(
+	        t, "table3",
+	        json_pack("{s:f, s:f}", "diffuse", t3[4], "specular", t3[5]));
+	json_object_set_new(t, "dir", json_string(c->o->truth));
+	return t;
+}
+
+static int write_json(struct ectx *c, const char *tmp, const double t3[6],
+                      int r)
+{
+	json_t *root, *rows = per_direction_json(c),
+	              *at = at_direction_json(c, r);
+	char *p;
+	int err;
+
 	root = json_pack(
 	        "{s:s, s:{s:s, s:s, s:s}, s:{s:s, s:s, s:s, s:i, s:i, s:i}, "
 	        "s:{s:s, s:{s:f, s:f}, s:{s:f, s:f}, s:o}, s:o, s:o, s:o}",
@@ -472,32 +514,28 @@ static int write_results(struct ectx *c, const char *tmp)
 	        "per_direction", rows);
 	if (!root)
 		return efail(c, OGM_ERR_NOMEM, "cannot build evaluation.json");
-	if (c->have_truth) {
-		json_t *t = json_object(), *to = json_object(),
-		       *tp = json_object();
-		for (int k = 0; k < 6; k++)
-			json_object_set_new(to, t_names[k],
-			                    cmp_json(&c->t_ours[k]));
-		json_object_set_new(tp, "diffuse", cmp_json(&c->t_pol[0]));
-		json_object_set_new(tp, "specular", cmp_json(&c->t_pol[1]));
-		json_object_set_new(t, "ours", to);
-		json_object_set_new(t, "polarized", tp);
-		json_object_set_new(t, "table3",
-		                    json_pack("{s:f, s:f}", "diffuse", t3[4],
-		                              "specular", t3[5]));
-		json_object_set_new(t, "dir", json_string(c->o->truth));
-		json_object_set_new(root, "truth", t);
-	}
+	if (c->have_truth)
+		json_object_set_new(root, "truth", truth_json(c, t3));
 	p = path2(tmp, "evaluation.json", NULL);
-	err = p ? ogm_manifest_json_write(root, p) : OGM_ERR_NOMEM;
-	if (err)
+	if (!p)
+		err = efail(c, OGM_ERR_NOMEM, "out of memory");
+	else if ((err = ogm_manifest_json_write(root, p)))
 		efail(c, err, "%s", ogm_manifest_errmsg());
 	free(p);
 	json_decref(root);
-	if (err)
-		return err;
-	p = path2(tmp, "table3.csv", NULL);
-	f = p ? fopen(p, "w") : NULL;
+	return err;
+}
+
+static int write_table3(struct ectx *c, const char *tmp, const double t3[6],
+                        int r)
+{
+	char *p = path2(tmp, "table3.csv", NULL);
+	FILE *f;
+	int err;
+
+	if (!p)
+		return efail(c, OGM_ERR_NOMEM, "out of memory");
+	f = fopen(p, "w");
 	if (!f) {
 		free(p);
 		return efail(c, OGM_ERR_IO, "table3.csv: %s", strerror(errno));
@@ -519,8 +557,13 @@ static int write_results(struct ectx *c, const char *tmp)
 	}
 	err = fclose(f) ? efail(c, OGM_ERR_IO, "%s: write error", p) : OGM_OK;
 	free(p);
-	if (err)
-		return err;
+	return err;
+}
+
+static int write_maps(struct ectx *c, const char *tmp)
+{
+	int err;
+
 	if ((err = write_map(c, tmp, "diffuse_error.exr", c->derr, 1.0 / c->n,
 	                     0,
 	                     "mean over directions of diffuse_ours - "
@@ -540,6 +583,18 @@ static int write_results(struct ectx *c, const char *tmp)
 	                      1.0 / c->n, 0,
 	                      "mean over directions of diffuse_pol - "
 	                      "diffuse_true"))))
+		return err;
+	return OGM_OK;
+}
+
+static int write_results(struct ectx *c, const char *tmp)
+{
+	int r = find_row(c, c->o->theta_deg, c->o->phi_deg), err;
+	double t3[6];
+
+	table3_means(c, t3);
+	if ((err = write_json(c, tmp, t3, r)) ||
+	    (err = write_table3(c, tmp, t3, r)) || (err = write_maps(c, tmp)))
 		return err;
 	log_info("evaluate: Table 3 ours %.6g / %.6g, polarized %.6g / %.6g "
 	         "(diffuse / specular)",
@@ -598,111 +653,4 @@ int ogm_evaluate_run(const struct ogm_evaluate_opts *o, const char *out,
 	ogm_outdir_abort(&od);
 	free_ectx(&c);
 	return err;
-}
-
-static void usage(FILE *f)
-{
-	fprintf(f,
-	        "Usage: ogm evaluate [OPTIONS] SEPARATED OUT\n"
-	        "Compare a separation (the OUT of `ogm separate`) with the "
-	        "polarization method,\n"
-	        "and with ground truth for data from ogm-sim.\n\n"
-	        "  --dataset DIR    capture dataset with reflectance/crossed "
-	        "and reflectance/parallel\n"
-	        "                   (or reflectance/sample when there is no "
-	        "parallel pass)\n"
-	        "  --crossed DIR    import dir of the crossed pass (instead of "
-	        "--dataset)\n"
-	        "  --parallel DIR   import dir of the parallel pass: S = "
-	        "(parallel - crossed) / 2\n"
-	        "  --sample DIR     import dir of the unpolarized pass: S = "
-	        "sample - crossed\n"
-	        "  --truth DIR      `ogm-sim truth` output: score both methods "
-	        "against it\n"
-	        "  --theta T --phi P  Table 3 also at this light direction "
-	        "(default 15, 180)\n"
-	        "  --threads N      decoder threads\n"
-	        "  --force          replace an existing OUT\n\n"
-	        "OUT receives evaluation.json, table3.csv and maps/ (error "
-	        "images).\n");
-}
-
-int cmd_evaluate(int argc, char **argv)
-{
-	static const struct option opts[] = {
-	        {"dataset", required_argument, NULL, 'd'},
-	        {"crossed", required_argument, NULL, 'c'},
-	        {"parallel", required_argument, NULL, 'p'},
-	        {"sample", required_argument, NULL, 's'},
-	        {"truth", required_argument, NULL, 't'},
-	        {"theta", required_argument, NULL, 'T'},
-	        {"phi", required_argument, NULL, 'P'},
-	        {"threads", required_argument, NULL, 'j'},
-	        {"force", no_argument, NULL, 'f'},
-	        {"help", no_argument, NULL, 'h'},
-	        {NULL, 0, NULL, 0},
-	};
-	struct ogm_evaluate_opts o;
-	char msg[1024], *end;
-	int ch, err;
-
-	ogm_evaluate_opts_default(&o);
-	optind = 0; /* glibc: full reinit, commands may run in-process (demo) */
-	while ((ch = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
-		switch (ch) {
-		case 'd':
-			o.dataset = optarg;
-			break;
-		case 'c':
-			o.crossed = optarg;
-			break;
-		case 'p':
-			o.parallel = optarg;
-			break;
-		case 's':
-			o.sample = optarg;
-			break;
-		case 't':
-			o.truth = optarg;
-			break;
-		case 'T':
-		case 'P':
-			errno = 0;
-			(ch == 'T' ? &o.theta_deg : &o.phi_deg)[0] =
-			        strtod(optarg, &end);
-			if (*end || errno || !*optarg) {
-				fprintf(stderr,
-				        "ogm evaluate: bad angle '%s'\n",
-				        optarg);
-				return 2;
-			}
-			break;
-		case 'j':
-			o.threads = atoi(optarg);
-			if (o.threads < 1 || o.threads > 64) {
-				fprintf(stderr,
-				        "ogm evaluate: bad --threads '%s'\n",
-				        optarg);
-				return 2;
-			}
-			break;
-		case 'f':
-			o.overwrite = 1;
-			break;
-		case 'h':
-			usage(stdout);
-			return 0;
-		default:
-			usage(stderr);
-			return 2;
-		}
-	}
-	if (argc - optind != 2 || (!o.dataset && !o.crossed) ||
-	    (o.dataset && o.crossed)) {
-		usage(stderr);
-		return 2;
-	}
-	o.separated = argv[optind];
-	err = ogm_evaluate_run(&o, argv[optind + 1], msg, sizeof(msg));
-	return ogm_errmsg_status("evaluate", err, msg);
 }

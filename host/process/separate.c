@@ -19,9 +19,6 @@
  * files are decoded together (memory N x W x rows x 12 bytes, rows chosen
  * from the budget) and ogm_separate_pixel() runs on each pixel; then P3.
  */
-#include <errno.h>
-#include <fcntl.h>
-#include <getopt.h>
 #include <limits.h>
 #include <math.h>
 #include <pthread.h>
@@ -29,9 +26,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/stat.h>
 #include <time.h>
-#include <unistd.h>
 
 #include <jansson.h>
 
@@ -865,9 +860,12 @@ static int write_specular(struct ctx *c, int d, char *msg, size_t len)
 	    snprintf(path, sizeof(path), "%s/light_specular/%s", c->tmp,
 	             dir->base) >= (int)sizeof(path) ||
 	    (err = ogm_exr_write_unsynced(ls, path))) {
-		if (!err)
-			err = OGM_ERR_INVAL;
-		snprintf(msg, len, "%s", ogm_exr_errmsg());
+		if (err)
+			ogm_errmsg_set(msg, len, err, "%s", ogm_exr_errmsg());
+		else
+			err = ogm_errmsg_set(msg, len, OGM_ERR_INVAL,
+			                     "path too long: %s/.../%s", c->tmp,
+			                     dir->base);
 	}
 out:
 	ogm_exr_free(in);
@@ -1179,194 +1177,4 @@ out:
 	ogm_outdir_abort(&c.od);
 	free_ctx(&c);
 	return err;
-}
-
-/* ---- command ---- */
-
-static void usage(FILE *f)
-{
-	fprintf(f,
-	        "Usage: ogm separate [OPTIONS] IN OUT\n"
-	        "Split white-normalized reflectance images into the four "
-	        "components of the\n"
-	        "generalized dichromatic model (light/body colour x "
-	        "diffuse/specular).\n\n"
-	        "IN is an import directory (directions.csv + one RGB float "
-	        "EXR per light\n"
-	        "direction) or a dataset written by `ogm capture` (its "
-	        "reflectance/PASS/).\n"
-	        "OUT (must not exist, or be empty) receives body_diffuse.exr, "
-	        "light_diffuse.exr,\n"
-	        "body_specular/, light_specular/ (one EXR per direction) and "
-	        "summary.json.\n\n"
-	        "The default is the paper's method exactly (docs/separation.md "
-	        "has the math):\n"
-	        "  --color-split min-rgb|dichromatic  colour split (default "
-	        "min-rgb; dichromatic\n"
-	        "                       estimates each pixel's body colour and "
-	        "works for any hue)\n"
-	        "  --threshold mean-sd|median-mad     per-pixel specular "
-	        "threshold (default mean-sd)\n"
-	        "  --k K                multiplier: mean + K sd (default 1) or "
-	        "median + K 1.4826 MAD\n"
-	        "                       (default 3)\n"
-	        "  --grey-tol X         dichromatic: body colours closer to "
-	        "grey than sin^2 X\n"
-	        "                       count as grey (default 1e-4)\n"
-	        "  --chroma-k K         dichromatic: body colour = mean of the "
-	        "samples below\n"
-	        "                       centre + K spread of R+G+B (default "
-	        "0)\n"
-	        "  --pass NAME          pass of a capture dataset (default "
-	        "sample)\n"
-	        "  --threads N          decoder/writer threads (default: one "
-	        "per CPU, max 8)\n"
-	        "  --mem-mb MB          median-mad: memory for a band of rows "
-	        "(default 512)\n"
-	        "  --compression C      lossless codec of the output EXRs: "
-	        "none, rle (default:\n"
-	        "                       fast, and the specular images are "
-	        "mostly zero), zips,\n"
-	        "                       zip (smallest, ~4x slower to encode) "
-	        "or piz\n"
-	        "  --force              replace an existing, non-empty OUT\n"
-	        "  -h, --help           this help\n\n"
-	        "Exit status: 0 done, 1 bad input or failure (nothing "
-	        "written), 2 usage.\n");
-}
-
-static int parse_double(const char *s, double *out)
-{
-	char *end;
-	errno = 0;
-	*out = strtod(s, &end);
-	return (*s && !*end && errno == 0 && isfinite(*out)) ? 0 : -1;
-}
-
-int cmd_separate(int argc, char **argv)
-{
-	static const struct option opts[] = {
-	        {"color-split", required_argument, NULL, 'c'},
-	        {"threshold", required_argument, NULL, 't'},
-	        {"k", required_argument, NULL, 'k'},
-	        {"grey-tol", required_argument, NULL, 'g'},
-	        {"chroma-k", required_argument, NULL, 'C'},
-	        {"pass", required_argument, NULL, 'p'},
-	        {"threads", required_argument, NULL, 'j'},
-	        {"mem-mb", required_argument, NULL, 'm'},
-	        {"compression", required_argument, NULL, 'z'},
-	        {"force", no_argument, NULL, 'f'},
-	        {"help", no_argument, NULL, 'h'},
-	        {NULL, 0, NULL, 0},
-	};
-	struct ogm_separate_opts o;
-	char msg[1024];
-	int ch, have_k = 0, err;
-	double x;
-
-	ogm_separate_opts_default(&o);
-	optind = 0; /* glibc: full reinit, commands may run in-process (demo) */
-	while ((ch = getopt_long(argc, argv, "hj:", opts, NULL)) != -1) {
-		switch (ch) {
-		case 'c':
-			if (!strcmp(optarg, "min-rgb"))
-				o.split = OGM_SEPARATE_MINRGB;
-			else if (!strcmp(optarg, "dichromatic"))
-				o.split = OGM_SEPARATE_DICHROMATIC;
-			else {
-				fprintf(stderr,
-				        "ogm separate: --color-split must be "
-				        "min-rgb or dichromatic\n");
-				return 2;
-			}
-			break;
-		case 't':
-			if (!strcmp(optarg, "mean-sd"))
-				o.threshold = OGM_SEPARATE_MEAN_SD;
-			else if (!strcmp(optarg, "median-mad"))
-				o.threshold = OGM_SEPARATE_MEDIAN_MAD;
-			else {
-				fprintf(stderr,
-				        "ogm separate: --threshold must be "
-				        "mean-sd or median-mad\n");
-				return 2;
-			}
-			break;
-		case 'k':
-			if (parse_double(optarg, &o.k) || o.k < -10 ||
-			    o.k > 100) {
-				fprintf(stderr, "ogm separate: bad --k '%s'\n",
-				        optarg);
-				return 2;
-			}
-			have_k = 1;
-			break;
-		case 'g':
-			if (parse_double(optarg, &o.grey_tol) ||
-			    o.grey_tol < 0 || o.grey_tol > 1) {
-				fprintf(stderr,
-				        "ogm separate: bad --grey-tol '%s'\n",
-				        optarg);
-				return 2;
-			}
-			break;
-		case 'C':
-			if (parse_double(optarg, &o.chroma_k) ||
-			    o.chroma_k < -10 || o.chroma_k > 100) {
-				fprintf(stderr,
-				        "ogm separate: bad --chroma-k '%s'\n",
-				        optarg);
-				return 2;
-			}
-			break;
-		case 'p':
-			o.pass = optarg;
-			break;
-		case 'j':
-			if (parse_double(optarg, &x) || x < 1 || x > 64 ||
-			    x != floor(x)) {
-				fprintf(stderr,
-				        "ogm separate: bad --threads '%s'\n",
-				        optarg);
-				return 2;
-			}
-			o.threads = (int)x;
-			break;
-		case 'm':
-			if (parse_double(optarg, &x) || x < 1 || x > 1e6) {
-				fprintf(stderr,
-				        "ogm separate: bad --mem-mb '%s'\n",
-				        optarg);
-				return 2;
-			}
-			o.mem_budget = (size_t)(x * 1048576.0);
-			break;
-		case 'z':
-			if (ogm_exr_compression_parse(optarg, &o.compression)) {
-				fprintf(stderr,
-				        "ogm separate: --compression: %s\n",
-				        ogm_exr_errmsg());
-				return 2;
-			}
-			break;
-		case 'f':
-			o.overwrite = 1;
-			break;
-		case 'h':
-			usage(stdout);
-			return 0;
-		default:
-			usage(stderr);
-			return 2;
-		}
-	}
-	if (argc - optind != 2) {
-		usage(stderr);
-		return 2;
-	}
-	if (!have_k && o.threshold == OGM_SEPARATE_MEDIAN_MAD)
-		o.k = 3.0;
-	err = ogm_separate_run(argv[optind], argv[optind + 1], &o, msg,
-	                       sizeof(msg));
-	return ogm_errmsg_status("separate", err, msg);
 }
