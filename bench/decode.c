@@ -18,11 +18,11 @@
 #include <string.h>
 #include <time.h>
 
-#include "files/dataset.h" // ogm_dataset_read_dir
+#include "files/dataset.h" // dataset_read_dir
 #include "ogm_err.h"
 
 struct job {
-	const struct ogm_dataset *ds;
+	const struct dataset *ds;
 	int n, total;    /* files, files x passes */
 	int next;        /* next item (under lock) */
 	int err;         /* first failure (under lock) */
@@ -112,8 +112,8 @@ static void *worker(void *arg)
 		pthread_mutex_unlock(&j->lock);
 		if (k >= j->total)
 			break;
-		if (decode_one(ogm_dataset_at(j->ds, k % j->n)->path, &buf,
-		               &cap, &sum)) {
+		if (decode_one(dataset_at(j->ds, k % j->n)->path, &buf, &cap,
+		               &sum)) {
 			pthread_mutex_lock(&j->lock);
 			if (!j->err)
 				j->err = k % j->n + 1;
@@ -129,7 +129,7 @@ static void *worker(void *arg)
 
 int main(int argc, char **argv)
 {
-	struct ogm_dataset *ds = NULL;
+	struct dataset *ds = NULL;
 	struct job j = {0};
 	pthread_t th[64];
 	int passes, nth, started = 0;
@@ -141,12 +141,12 @@ int main(int argc, char **argv)
 		        "usage: bench_decode DIR PASSES THREADS(1..64)\n");
 		return 2;
 	}
-	if (ogm_dataset_read_dir(argv[1], &ds)) {
-		fprintf(stderr, "bench_decode: %s\n", ogm_dataset_errmsg());
+	if (dataset_read_dir(argv[1], &ds)) {
+		fprintf(stderr, "bench_decode: %s\n", dataset_errmsg());
 		return 1;
 	}
 	j.ds = ds;
-	j.n = ogm_dataset_count(ds);
+	j.n = dataset_count(ds);
 	j.total = j.n * passes;
 	pthread_mutex_init(&j.lock, NULL);
 	t0 = now_s();
@@ -161,13 +161,13 @@ int main(int argc, char **argv)
 	pthread_mutex_destroy(&j.lock);
 	if (j.err) {
 		fprintf(stderr, "bench_decode: cannot decode %s\n",
-		        ogm_dataset_at(ds, j.err - 1)->path);
-		ogm_dataset_free(ds);
+		        dataset_at(ds, j.err - 1)->path);
+		dataset_free(ds);
 		return 1;
 	}
 	printf("{\"wall_s\": %.6f, \"files\": %d, \"passes\": %d, "
 	       "\"threads\": %d, \"checksum\": %.9g}\n",
 	       t1 - t0, j.n, passes, started ? started : 1, j.checksum);
-	ogm_dataset_free(ds);
+	dataset_free(ds);
 	return 0;
 }

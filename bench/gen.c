@@ -25,7 +25,7 @@
 #include <string.h>
 #include <sys/stat.h>
 
-#include "files/dataset.h" // ogm_dataset_filename, ogm_dataset_write_csv
+#include "files/dataset.h" // dataset_filename, dataset_write_csv
 #include "common/exr.h"    // ogm_exr_*
 #include "ogm_err.h"
 #include "sample.h" // sample_new, sample_eval
@@ -118,7 +118,7 @@ int main(int argc, char **argv)
 				fprintf(stderr, "bench_gen: render failed\n");
 				return 1;
 			}
-			ogm_dataset_filename(files[n], 32, th[n], ph[n]);
+			dataset_filename(files[n], 32, th[n], ph[n]);
 			for (int c = 0; c < 3; c++) {
 				float *p = ogm_exr_plane(img, rgb[c]);
 				for (size_t i = 0; i < np; i++) {
@@ -147,9 +147,9 @@ int main(int argc, char **argv)
 			}
 			ogm_exr_free(img);
 		}
-	err = ogm_dataset_write_csv(dir, th, ph, (const char *const *)files, n);
+	err = dataset_write_csv(dir, th, ph, (const char *const *)files, n);
 	if (err) {
-		fprintf(stderr, "bench_gen: %s\n", ogm_dataset_errmsg());
+		fprintf(stderr, "bench_gen: %s\n", dataset_errmsg());
 		return 1;
 	}
 	printf("{\"dir\": \"%s\", \"directions\": %d, \"size\": %d}\n", dir, n,

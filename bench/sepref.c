@@ -31,10 +31,10 @@
 #include <sys/stat.h>
 #include <time.h>
 
-#include "files/dataset.h" // ogm_dataset_read_dir
+#include "files/dataset.h" // dataset_read_dir
 #include "common/exr.h"    // ogm_exr_*
 #include "ogm_err.h"
-#include "process/separate.h" // ogm_separate_opts_default
+#include "process/separate.h" // separate_opts_default
 
 static const char *const rgb[] = {"R", "G", "B"};
 static const char *const yname[] = {"Y"};
@@ -50,7 +50,7 @@ static int write_planes(const char *path, const char *const *names, int nch,
                         int w, int h, float *const *planes)
 {
 	struct ogm_exr *img = ogm_exr_new(w, h, names, nch);
-	struct ogm_separate_opts o;
+	struct separate_opts o;
 	int err;
 
 	if (!img)
@@ -60,7 +60,7 @@ static int write_planes(const char *path, const char *const *names, int nch,
 		       (size_t)w * h * sizeof(float));
 	/* the codec ogm separate writes by default, so the write times
 	 * compare like with like */
-	ogm_separate_opts_default(&o);
+	separate_opts_default(&o);
 	err = ogm_exr_set_compression(img, o.compression);
 	if (!err)
 		err = ogm_exr_write(img, path);
@@ -72,7 +72,7 @@ static int write_planes(const char *path, const char *const *names, int nch,
 
 static int separate(const char *in, const char *out)
 {
-	struct ogm_dataset *ds = NULL;
+	struct dataset *ds = NULL;
 	int n, w = 0, h = 0, err;
 	size_t np = 0;
 	float *all = NULL, *dl, *db;
@@ -80,15 +80,15 @@ static int separate(const char *in, const char *out)
 	double t0, t1, t2, t3;
 	char path[4096];
 
-	if (ogm_dataset_read_dir(in, &ds)) {
-		fprintf(stderr, "bench_sepref: %s\n", ogm_dataset_errmsg());
+	if (dataset_read_dir(in, &ds)) {
+		fprintf(stderr, "bench_sepref: %s\n", dataset_errmsg());
 		return 1;
 	}
-	n = ogm_dataset_count(ds);
+	n = dataset_count(ds);
 	t0 = now_s();
 	for (int d = 0; d < n; d++) {
 		struct ogm_exr *img;
-		if (ogm_exr_read(ogm_dataset_at(ds, d)->path, &img)) {
+		if (ogm_exr_read(dataset_at(ds, d)->path, &img)) {
 			fprintf(stderr, "bench_sepref: %s\n", ogm_exr_errmsg());
 			return 1;
 		}
@@ -222,11 +222,11 @@ static int separate(const char *in, const char *out)
 				}
 			}
 			snprintf(path, sizeof path, "%s/body_specular/%s", out,
-			         ogm_dataset_at(ds, d)->base);
+			         dataset_at(ds, d)->base);
 			if (write_planes(path, rgb, 3, w, h, bsp))
 				return 1;
 			snprintf(path, sizeof path, "%s/light_specular/%s", out,
-			         ogm_dataset_at(ds, d)->base);
+			         dataset_at(ds, d)->base);
 			if (write_planes(path, yname, 1, w, h, &ls))
 				return 1;
 		}
@@ -243,7 +243,7 @@ static int separate(const char *in, const char *out)
 	free(db);
 	free(spec_l);
 	free(spec_b);
-	ogm_dataset_free(ds);
+	dataset_free(ds);
 	return 0;
 }
 

@@ -1,7 +1,7 @@
 /* errmsg.h - the message that goes with a returned error code
  *
  * Host modules return an `enum ogm_err` and leave the reason as text,
- * either in the caller's buffer (the `msg, len` of ogm_separate_run and
+ * either in the caller's buffer (the `msg, len` of separate_run and
  * the other commands) or in a module's own last-error buffer (the
  * ogm_exr_errmsg() kind). Both record it the same way, with this. */
 #ifndef OGM_ERRMSG_H

@@ -11,7 +11,7 @@
 
 #include "acquire/internal.h"
 #include "common/exr.h"
-#include "files/dataset.h" // ogm_dataset_filename
+#include "files/dataset.h" // dataset_filename
 #include "files/manifest.h"
 #include "link/clock.h"
 #include "link/session.h"
@@ -260,16 +260,16 @@ static int write_hdr(struct cap *c, int pass, const struct plan_dir *d,
 int bracket_store(struct cap *c, int pass, const struct plan_dir *d,
                   struct bracket *b)
 {
-	struct ogm_manifest_entry e;
+	struct manifest_entry e;
 	char name[64], rel[300];
 	int err;
 
-	ogm_dataset_filename(name, sizeof name, d->theta_deg, d->phi_deg);
+	dataset_filename(name, sizeof name, d->theta_deg, d->phi_deg);
 	snprintf(rel, sizeof rel, "hdr/%s/%s", plan_pass_name(pass), name);
 	err = write_hdr(c, pass, d, b, rel);
 	if (err)
 		return err;
-	ogm_manifest_entry_init(&e);
+	manifest_entry_init(&e);
 	snprintf(e.pass, sizeof e.pass, "%s", plan_pass_name(pass));
 	e.theta_deg = d->theta_deg;
 	e.phi_deg = d->phi_deg;
@@ -284,11 +284,11 @@ int bracket_store(struct cap *c, int pass, const struct plan_dir *d,
 	e.light_polarizer_deg = expose_polarizer_mdeg(c, pass) / 1000.0;
 	e.analyzer_in = c->analyzer == 1;
 	e.analyzer_deg = c->p->analyzer_deg;
-	err = ogm_manifest_entry_add_file(&e, c->dir, rel);
+	err = manifest_entry_add_file(&e, c->dir, rel);
 	if (!err)
-		err = ogm_manifest_put(c->man, &e);
+		err = manifest_put(c->man, &e);
 	if (err)
-		return cap_fail(c, err, "manifest: %s", ogm_manifest_errmsg());
+		return cap_fail(c, err, "manifest: %s", manifest_errmsg());
 	/* The journal line is the durable record; manifest.json grows with
 	 * the capture, so it is rewritten now and then and at pass ends. */
 	err = journal_entry(c, &e);

@@ -36,8 +36,8 @@
 #include "util/log.h"
 
 struct ogm_exr;
-struct ogm_manifest;
-struct ogm_manifest_entry;
+struct manifest;
+struct manifest_entry;
 
 #define ATTEMPTS_MAX 4 /* per direction, for link and controller faults */
 
@@ -56,7 +56,7 @@ struct cap {
 	struct camera_info ci;
 	struct hdr_params hp;
 	char dir[1024];
-	struct ogm_manifest *man;
+	struct manifest *man;
 	FILE *journal;
 	/* journal contents (what is done) */
 	unsigned char *done; /* [pass * ndirs + i] */
@@ -119,7 +119,7 @@ int journal_open(struct cap *c);
 int journal_record(struct cap *c, const char *fmt, ...)
         __attribute__((format(printf, 2, 3)));
 /* A finished direction, with all its manifest entry holds. */
-int journal_entry(struct cap *c, const struct ogm_manifest_entry *e);
+int journal_entry(struct cap *c, const struct manifest_entry *e);
 /* manifest.json from c->man. */
 int journal_write_manifest(struct cap *c);
 /* The manifest's rig, camera, plan and sample sections (camera open). */

@@ -64,7 +64,7 @@ static int dir_index(const struct plan *p, double t, double ph)
 
 /* A finished direction as one journal line: everything its manifest entry
  * holds, so the journal alone rebuilds the manifest after kill -9. */
-int journal_entry(struct cap *c, const struct ogm_manifest_entry *e)
+int journal_entry(struct cap *c, const struct manifest_entry *e)
 {
 	char ex[PLAN_MAX_EXPOSURES * 24] = "";
 	size_t n = 0;
@@ -86,14 +86,14 @@ int journal_entry(struct cap *c, const struct ogm_manifest_entry *e)
 
 /* Back from a journal line; the file must still have its checksum. */
 static int entry_parse(const struct cap *c, const char *line,
-                       struct ogm_manifest_entry *e)
+                       struct manifest_entry *e)
 {
 	int pos[5], off = 0, nexp;
 	long long t0, t1;
-	char path[OGM_MANIFEST_PATH_LEN], sha[80], full[1400], hex[65];
+	char path[MANIFEST_PATH_LEN], sha[80], full[1400], hex[65];
 	const char *p;
 
-	ogm_manifest_entry_init(e);
+	manifest_entry_init(e);
 	if (sscanf(line,
 	           "done %31s %lf %lf %d %d %d %d %d %lld %lld %31s %lf %d %lf "
 	           "%255s %79s %d%n",
@@ -120,7 +120,7 @@ static int entry_parse(const struct cap *c, const char *line,
 	snprintf(e->files[0].path, sizeof e->files[0].path, "%s", path);
 	memcpy(e->files[0].sha256, sha, 65);
 	snprintf(full, sizeof full, "%s/%s", c->dir, path);
-	if (ogm_manifest_sha256_file(full, hex) || strcmp(hex, sha))
+	if (manifest_sha256_file(full, hex) || strcmp(hex, sha))
 		return OGM_ERR_CRC;
 	return OGM_OK;
 }
@@ -131,9 +131,9 @@ int journal_write_manifest(struct cap *c)
 	int err;
 
 	snprintf(path, sizeof path, "%s/manifest.json", c->dir);
-	err = ogm_manifest_write(c->man, path);
+	err = manifest_write(c->man, path);
 	if (err)
-		cap_fail(c, err, "manifest: %s", ogm_manifest_errmsg());
+		cap_fail(c, err, "manifest: %s", manifest_errmsg());
 	return err;
 }
 
@@ -141,7 +141,7 @@ int journal_write_manifest(struct cap *c)
  * ours or damaged (then it is simply redone). */
 static void read_done(struct cap *c, const char *line)
 {
-	struct ogm_manifest_entry me;
+	struct manifest_entry me;
 	char pass[32];
 	double t, ph;
 
@@ -151,9 +151,9 @@ static void read_done(struct cap *c, const char *line)
 	if (k < 0 || i < 0 || entry_parse(c, line, &me))
 		return;
 	c->done[(size_t)k * c->p->ndirs + (size_t)i] = 1;
-	if (ogm_manifest_put(c->man, &me))
+	if (manifest_put(c->man, &me))
 		log_warn("journal entry for %s %g %g is invalid: %s", pass, t,
-		         ph, ogm_manifest_errmsg());
+		         ph, manifest_errmsg());
 }
 
 /* Read the journal of a dataset being resumed. Unknown or torn lines (the
@@ -247,11 +247,11 @@ int journal_open(struct cap *c)
 
 	snprintf(path, sizeof path, "%s/manifest.json", c->dir);
 	if (c->o->resume && access(path, F_OK) == 0) {
-		err = ogm_manifest_read(path, &c->man);
+		err = manifest_read(path, &c->man);
 		if (err)
-			return cap_fail(c, err, "%s", ogm_manifest_errmsg());
+			return cap_fail(c, err, "%s", manifest_errmsg());
 	} else {
-		c->man = ogm_manifest_new();
+		c->man = manifest_new();
 		if (!c->man)
 			return OGM_ERR_NOMEM;
 	}
@@ -356,10 +356,10 @@ static json_t *plan_section(const struct cap *c)
 
 void journal_manifest_sections(struct cap *c)
 {
-	ogm_manifest_set(c->man, "rig", rig_section(c));
-	ogm_manifest_set(c->man, "camera", camera_section(c));
-	ogm_manifest_set(c->man, "plan", plan_section(c));
-	ogm_manifest_set(c->man, "sample", json_string(c->p->sample));
+	manifest_set(c->man, "rig", rig_section(c));
+	manifest_set(c->man, "camera", camera_section(c));
+	manifest_set(c->man, "plan", plan_section(c));
+	manifest_set(c->man, "sample", json_string(c->p->sample));
 }
 
 void journal_close(struct cap *c)
@@ -367,6 +367,6 @@ void journal_close(struct cap *c)
 	if (c->journal)
 		fclose(c->journal);
 	c->journal = NULL;
-	ogm_manifest_free(c->man);
+	manifest_free(c->man);
 	c->man = NULL;
 }

@@ -10,7 +10,7 @@
 
 #include "acquire/internal.h"
 #include "common/exr.h"
-#include "files/dataset.h" // ogm_dataset_filename, ogm_dataset_write_csv
+#include "files/dataset.h" // dataset_filename, dataset_write_csv
 #include "files/manifest.h"
 #include "ogm_err.h"
 #include "radiometry/normalize.h"
@@ -22,7 +22,7 @@ static int read_hdr(struct cap *c, int pass, const struct plan_dir *d,
 	char name[64], path[1400];
 	int err;
 
-	ogm_dataset_filename(name, sizeof name, d->theta_deg, d->phi_deg);
+	dataset_filename(name, sizeof name, d->theta_deg, d->phi_deg);
 	snprintf(path, sizeof path, "%s/hdr/%s/%s", c->dir,
 	         plan_pass_name(pass), name);
 	err = ogm_exr_read(path, img);
@@ -91,9 +91,9 @@ static int normalize_dir(struct cap *c, const struct normalize_params *np,
 static int add_to_manifest(struct cap *c, const char *pname,
                            const struct plan_dir *d, const char *name)
 {
-	const struct ogm_manifest_entry *me =
-	        ogm_manifest_find(c->man, pname, d->theta_deg, d->phi_deg);
-	struct ogm_manifest_entry e;
+	const struct manifest_entry *me =
+	        manifest_find(c->man, pname, d->theta_deg, d->phi_deg);
+	struct manifest_entry e;
 	char rel[300];
 	int err;
 
@@ -102,11 +102,11 @@ static int add_to_manifest(struct cap *c, const char *pname,
 	e = *me;
 	snprintf(rel, sizeof rel, "reflectance/%s/%s", pname, name);
 	e.nfiles = 1; /* the hdr file; this is the second */
-	err = ogm_manifest_entry_add_file(&e, c->dir, rel);
+	err = manifest_entry_add_file(&e, c->dir, rel);
 	if (!err)
-		err = ogm_manifest_put(c->man, &e);
+		err = manifest_put(c->man, &e);
 	if (err)
-		cap_fail(c, err, "manifest: %s", ogm_manifest_errmsg());
+		cap_fail(c, err, "manifest: %s", manifest_errmsg());
 	return err;
 }
 
@@ -143,8 +143,7 @@ static int normalize_pass(struct cap *c, int pass, int white_pass)
 		const struct plan_dir *d = &p->dirs[i];
 		char name[64], path[1400];
 		err = normalize_dir(c, &np, pass, white_pass, d, &im);
-		ogm_dataset_filename(name, sizeof name, d->theta_deg,
-		                     d->phi_deg);
+		dataset_filename(name, sizeof name, d->theta_deg, d->phi_deg);
 		snprintf(path, sizeof path, "%s/%s", dir, name);
 		if (!err)
 			err = store_planes(path, im.out, 3, p->roi_w, p->roi_h,
@@ -160,10 +159,10 @@ static int normalize_pass(struct cap *c, int pass, int white_pass)
 			err = OGM_ERR_NOMEM;
 	}
 	if (!err) {
-		err = ogm_dataset_write_csv(dir, th, ph,
-		                            (const char *const *)files, nrows);
+		err = dataset_write_csv(dir, th, ph, (const char *const *)files,
+		                        nrows);
 		if (err)
-			cap_fail(c, err, "%s", ogm_dataset_errmsg());
+			cap_fail(c, err, "%s", dataset_errmsg());
 	}
 	for (int i = 0; files && i < nrows; i++)
 		free(files[i]);

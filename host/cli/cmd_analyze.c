@@ -9,7 +9,7 @@
 #include "common/errmsg.h" // ogm_errmsg_status
 #include "process/analyze.h"
 
-static int parse_region(const char *s, struct ogm_analyze_region *r)
+static int parse_region(const char *s, struct analyze_region *r)
 {
 	char tail;
 	return sscanf(s, "%d,%d,%d,%d%c", &r->x, &r->y, &r->w, &r->h, &tail) ==
@@ -62,12 +62,12 @@ int cmd_analyze(int argc, char **argv)
 	        {"help", no_argument, NULL, 'h'},
 	        {NULL, 0, NULL, 0},
 	};
-	struct ogm_analyze_opts o;
+	struct analyze_opts o;
 	char msg[1024], *end, tail;
 	int ch, err;
 	double *dst;
 
-	ogm_analyze_opts_default(&o);
+	analyze_opts_default(&o);
 	optind = 0; /* glibc: full reinit, a command may run more than once */
 	while ((ch = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
 		switch (ch) {
@@ -134,6 +134,6 @@ int cmd_analyze(int argc, char **argv)
 	}
 	o.input = argv[optind];
 	o.separated = argv[optind + 1];
-	err = ogm_analyze_run(&o, argv[optind + 2], msg, sizeof(msg));
+	err = analyze_run(&o, argv[optind + 2], msg, sizeof(msg));
 	return ogm_errmsg_status("analyze", err, msg);
 }

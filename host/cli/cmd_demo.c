@@ -21,10 +21,10 @@
 #include "cli/demo.h"      // demo_capture, demo_find_sim
 #include "common/errmsg.h" // ogm_errmsg_status
 #include "ogm_err.h"
-#include "process/analyze.h"  // ogm_analyze_run
-#include "process/evaluate.h" // ogm_evaluate_run
-#include "process/report.h"   // ogm_report_run
-#include "process/separate.h" // ogm_separate_run
+#include "process/analyze.h"  // analyze_run
+#include "process/evaluate.h" // evaluate_run
+#include "process/report.h"   // report_run
+#include "process/separate.h" // separate_run
 #include "util/log.h"
 
 static const char usage[] =
@@ -118,10 +118,10 @@ static int process(const char *out, const char *dataset, const char *sep,
                    int polarized)
 {
 	char ana[1100], rep[1100], eva[1100], msg[1024];
-	struct ogm_separate_opts so;
-	struct ogm_analyze_opts ao;
-	struct ogm_evaluate_opts eo;
-	struct ogm_report_opts ro;
+	struct separate_opts so;
+	struct analyze_opts ao;
+	struct evaluate_opts eo;
+	struct report_opts ro;
 	int err;
 
 	snprintf(ana, sizeof ana, "%s/analysis", out);
@@ -129,38 +129,38 @@ static int process(const char *out, const char *dataset, const char *sep,
 	snprintf(eva, sizeof eva, "%s/evaluation", out);
 
 	log_info("ogm separate %s %s", dataset, sep);
-	ogm_separate_opts_default(&so);
+	separate_opts_default(&so);
 	so.overwrite = 1;
-	err = ogm_separate_run(dataset, sep, &so, msg, sizeof msg);
+	err = separate_run(dataset, sep, &so, msg, sizeof msg);
 	if (err)
 		return ogm_errmsg_status("separate", err, msg);
 
 	log_info("ogm analyze %s %s %s", dataset, sep, ana);
-	ogm_analyze_opts_default(&ao);
+	analyze_opts_default(&ao);
 	ao.input = dataset;
 	ao.separated = sep;
-	err = ogm_analyze_run(&ao, ana, msg, sizeof msg);
+	err = analyze_run(&ao, ana, msg, sizeof msg);
 	if (err)
 		return ogm_errmsg_status("analyze", err, msg);
 
 	if (polarized) {
 		log_info("ogm evaluate --dataset %s %s %s", dataset, sep, eva);
-		ogm_evaluate_opts_default(&eo);
+		evaluate_opts_default(&eo);
 		eo.dataset = dataset;
 		eo.separated = sep;
-		err = ogm_evaluate_run(&eo, eva, msg, sizeof msg);
+		err = evaluate_run(&eo, eva, msg, sizeof msg);
 		if (err)
 			return ogm_errmsg_status("evaluate", err, msg);
 	}
 
 	log_info("ogm report ... %s", rep);
-	ogm_report_opts_default(&ro);
+	report_opts_default(&ro);
 	ro.separated = sep;
 	ro.analysis = ana;
 	ro.input = dataset;
 	ro.evaluation = polarized ? eva : NULL;
 	ro.overwrite = 1;
-	err = ogm_report_run(&ro, rep, msg, sizeof msg);
+	err = report_run(&ro, rep, msg, sizeof msg);
 	if (err)
 		return ogm_errmsg_status("report", err, msg);
 

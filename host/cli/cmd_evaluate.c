@@ -51,11 +51,11 @@ int cmd_evaluate(int argc, char **argv)
 	        {"help", no_argument, NULL, 'h'},
 	        {NULL, 0, NULL, 0},
 	};
-	struct ogm_evaluate_opts o;
+	struct evaluate_opts o;
 	char msg[1024], *end;
 	int ch, err;
 
-	ogm_evaluate_opts_default(&o);
+	evaluate_opts_default(&o);
 	optind = 0; /* glibc: full reinit, a command may run more than once */
 	while ((ch = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
 		switch (ch) {
@@ -112,6 +112,6 @@ int cmd_evaluate(int argc, char **argv)
 		return 2;
 	}
 	o.separated = argv[optind];
-	err = ogm_evaluate_run(&o, argv[optind + 1], msg, sizeof(msg));
+	err = evaluate_run(&o, argv[optind + 1], msg, sizeof(msg));
 	return ogm_errmsg_status("evaluate", err, msg);
 }

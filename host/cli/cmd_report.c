@@ -40,11 +40,11 @@ int cmd_report(int argc, char **argv)
 	        {"help", no_argument, NULL, 'h'},
 	        {NULL, 0, NULL, 0},
 	};
-	struct ogm_report_opts o;
+	struct report_opts o;
 	char msg[1024], *end;
 	int ch, err, have_t = 0, have_p = 0;
 
-	ogm_report_opts_default(&o);
+	report_opts_default(&o);
 	optind = 0; /* glibc: full reinit, a command may run more than once */
 	while ((ch = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
 		switch (ch) {
@@ -92,6 +92,6 @@ int cmd_report(int argc, char **argv)
 		return 2;
 	}
 	o.have_direction = have_t;
-	err = ogm_report_run(&o, argv[optind], msg, sizeof(msg));
+	err = report_run(&o, argv[optind], msg, sizeof(msg));
 	return ogm_errmsg_status("report", err, msg);
 }

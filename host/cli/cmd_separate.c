@@ -85,16 +85,16 @@ static int number(const char *name, const char *arg, double lo, double hi,
 
 /* The value of one option with an argument into o: 0, or 2 after the
  * message (usage error). */
-static int set_option(struct ogm_separate_opts *o, int ch, const char *arg)
+static int set_option(struct separate_opts *o, int ch, const char *arg)
 {
 	double x;
 
 	switch (ch) {
 	case 'c':
 		if (!strcmp(arg, "min-rgb"))
-			o->split = OGM_SEPARATE_MINRGB;
+			o->split = SEPARATE_MINRGB;
 		else if (!strcmp(arg, "dichromatic"))
-			o->split = OGM_SEPARATE_DICHROMATIC;
+			o->split = SEPARATE_DICHROMATIC;
 		else {
 			fprintf(stderr, "ogm separate: --color-split must be "
 			                "min-rgb or dichromatic\n");
@@ -103,9 +103,9 @@ static int set_option(struct ogm_separate_opts *o, int ch, const char *arg)
 		return 0;
 	case 't':
 		if (!strcmp(arg, "mean-sd"))
-			o->threshold = OGM_SEPARATE_MEAN_SD;
+			o->threshold = SEPARATE_MEAN_SD;
 		else if (!strcmp(arg, "median-mad"))
-			o->threshold = OGM_SEPARATE_MEDIAN_MAD;
+			o->threshold = SEPARATE_MEDIAN_MAD;
 		else {
 			fprintf(stderr, "ogm separate: --threshold must be "
 			                "mean-sd or median-mad\n");
@@ -158,11 +158,11 @@ int cmd_separate(int argc, char **argv)
 	        {"help", no_argument, NULL, 'h'},
 	        {NULL, 0, NULL, 0},
 	};
-	struct ogm_separate_opts o;
+	struct separate_opts o;
 	char msg[1024];
 	int ch, have_k = 0, err;
 
-	ogm_separate_opts_default(&o);
+	separate_opts_default(&o);
 	optind = 0; /* glibc: full reinit, a command may run more than once */
 	while ((ch = getopt_long(argc, argv, "hj:", opts, NULL)) != -1) {
 		switch (ch) {
@@ -196,9 +196,9 @@ int cmd_separate(int argc, char **argv)
 		usage(stderr);
 		return 2;
 	}
-	if (!have_k && o.threshold == OGM_SEPARATE_MEDIAN_MAD)
+	if (!have_k && o.threshold == SEPARATE_MEDIAN_MAD)
 		o.k = 3.0;
-	err = ogm_separate_run(argv[optind], argv[optind + 1], &o, msg,
-	                       sizeof(msg));
+	err = separate_run(argv[optind], argv[optind + 1], &o, msg,
+	                   sizeof(msg));
 	return ogm_errmsg_status("separate", err, msg);
 }

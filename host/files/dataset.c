@@ -15,9 +15,9 @@
 #include "common/outdir.h" // ogm_outdir_durable
 #include "ogm_err.h"
 
-struct ogm_dataset {
+struct dataset {
 	char *dir;
-	enum ogm_dataset_kind kind;
+	enum dataset_kind kind;
 	int n, cap;
 	struct ogm_direction *rows;
 };
@@ -45,12 +45,12 @@ static int fmt_path(char *buf, size_t len, const char *fmt, ...)
 	return OGM_OK;
 }
 
-const char *ogm_dataset_errmsg(void)
+const char *dataset_errmsg(void)
 {
 	return errmsg;
 }
 
-void ogm_dataset_free(struct ogm_dataset *ds)
+void dataset_free(struct dataset *ds)
 {
 	if (!ds)
 		return;
@@ -63,22 +63,22 @@ void ogm_dataset_free(struct ogm_dataset *ds)
 	free(ds);
 }
 
-int ogm_dataset_count(const struct ogm_dataset *ds)
+int dataset_count(const struct dataset *ds)
 {
 	return ds->n;
 }
 
-const struct ogm_direction *ogm_dataset_at(const struct ogm_dataset *ds, int i)
+const struct ogm_direction *dataset_at(const struct dataset *ds, int i)
 {
 	return (i >= 0 && i < ds->n) ? &ds->rows[i] : NULL;
 }
 
-const char *ogm_dataset_dir(const struct ogm_dataset *ds)
+const char *dataset_dir(const struct dataset *ds)
 {
 	return ds->dir;
 }
 
-enum ogm_dataset_kind ogm_dataset_kind(const struct ogm_dataset *ds)
+enum dataset_kind dataset_kind(const struct dataset *ds)
 {
 	return ds->kind;
 }
@@ -113,8 +113,7 @@ static int same_dir(double t1, double p1, double t2, double p2)
 	return a.t == b.t && a.p == b.p;
 }
 
-int ogm_dataset_find(const struct ogm_dataset *ds, double theta_deg,
-                     double phi_deg)
+int dataset_find(const struct dataset *ds, double theta_deg, double phi_deg)
 {
 	for (int i = 0; i < ds->n; i++)
 		if (same_dir(ds->rows[i].theta_deg, ds->rows[i].phi_deg,
@@ -123,7 +122,7 @@ int ogm_dataset_find(const struct ogm_dataset *ds, double theta_deg,
 	return -1;
 }
 
-int ogm_dataset_find_base(const struct ogm_dataset *ds, const char *base)
+int dataset_find_base(const struct dataset *ds, const char *base)
 {
 	for (int i = 0; i < ds->n; i++)
 		if (!strcmp(ds->rows[i].base, base))
@@ -131,8 +130,7 @@ int ogm_dataset_find_base(const struct ogm_dataset *ds, const char *base)
 	return -1;
 }
 
-void ogm_dataset_filename(char *buf, size_t len, double theta_deg,
-                          double phi_deg)
+void dataset_filename(char *buf, size_t len, double theta_deg, double phi_deg)
 {
 	long t = lround(theta_deg), p = lround(wrap360(phi_deg)) % 360;
 	snprintf(buf, len, "t%03ld_p%03ld.exr", t, p);
@@ -245,7 +243,7 @@ static int bad_rel(const char *p)
 	return 0;
 }
 
-static int add_row(struct ogm_dataset *ds, double t, double p, const char *file,
+static int add_row(struct dataset *ds, double t, double p, const char *file,
                    int line)
 {
 	struct ogm_direction *r;
@@ -294,7 +292,7 @@ static int cmp_key(const void *a, const void *b)
 
 static int cmp_base(const void *a, const void *b, void *arg)
 {
-	const struct ogm_dataset *ds = arg;
+	const struct dataset *ds = arg;
 	int x = *(const int *)a, y = *(const int *)b;
 	int c = strcmp(ds->rows[x].base, ds->rows[y].base);
 	return c ? c : x - y;
@@ -304,7 +302,7 @@ static int cmp_base(const void *a, const void *b, void *arg)
  * sorted, equal neighbours are duplicates; the error names the earliest
  * line that repeats an earlier one, as a reader going down the file would
  * find it. */
-static int check_duplicates(const struct ogm_dataset *ds, const char *name)
+static int check_duplicates(const struct dataset *ds, const char *name)
 {
 	struct dir_key *k = malloc((size_t)ds->n * sizeof(*k));
 	int *ix = malloc((size_t)ds->n * sizeof(*ix));
@@ -365,11 +363,11 @@ static int check_duplicates(const struct ogm_dataset *ds, const char *name)
 	return OGM_OK;
 }
 
-int ogm_dataset_parse_csv(const char *buf, size_t len, const char *dir,
-                          struct ogm_dataset **out)
+int dataset_parse_csv(const char *buf, size_t len, const char *dir,
+                      struct dataset **out)
 {
 	char(*fields)[MAX_FIELD];
-	struct ogm_dataset *ds;
+	struct dataset *ds;
 	size_t pos = 0;
 	int line = 0, have_header = 0, err = OGM_OK;
 	const char *name = "directions.csv";
@@ -379,10 +377,10 @@ int ogm_dataset_parse_csv(const char *buf, size_t len, const char *dir,
 	ds = calloc(1, sizeof(*ds));
 	if (!ds || !fields || !(ds->dir = strdup(dir ? dir : ""))) {
 		free(fields);
-		ogm_dataset_free(ds);
+		dataset_free(ds);
 		return fail(OGM_ERR_NOMEM, "out of memory");
 	}
-	ds->kind = OGM_DATASET_IMPORT;
+	ds->kind = DATASET_IMPORT;
 	if (len >= 3 && !memcmp(buf, "\xef\xbb\xbf", 3))
 		pos = 3;
 	while (pos < len && !err) {
@@ -454,9 +452,9 @@ int ogm_dataset_parse_csv(const char *buf, size_t len, const char *dir,
 			           name, line, fields[2]);
 			break;
 		}
-		if (ds->n >= OGM_DATASET_MAX_DIRECTIONS) {
+		if (ds->n >= DATASET_MAX_DIRECTIONS) {
 			err = fail(OGM_ERR_PARSE, "%s:%d: more than %d rows",
-			           name, line, OGM_DATASET_MAX_DIRECTIONS);
+			           name, line, DATASET_MAX_DIRECTIONS);
 			break;
 		}
 		err = add_row(ds, t, p, fields[2], line);
@@ -471,7 +469,7 @@ int ogm_dataset_parse_csv(const char *buf, size_t len, const char *dir,
 	if (!err)
 		err = check_duplicates(ds, name);
 	if (err) {
-		ogm_dataset_free(ds);
+		dataset_free(ds);
 		return err;
 	}
 	*out = ds;
@@ -521,7 +519,7 @@ static int read_file(const char *path, char **buf, size_t *len)
 	return OGM_OK;
 }
 
-int ogm_dataset_read_dir(const char *dir, struct ogm_dataset **out)
+int dataset_read_dir(const char *dir, struct dataset **out)
 {
 	char path[PATH_MAX];
 	char *buf;
@@ -529,11 +527,11 @@ int ogm_dataset_read_dir(const char *dir, struct ogm_dataset **out)
 	int err;
 
 	*out = NULL;
-	if ((err = fmt_path(path, sizeof(path), "%s/%s", dir, OGM_DATASET_CSV)))
+	if ((err = fmt_path(path, sizeof(path), "%s/%s", dir, DATASET_CSV)))
 		return err;
 	if ((err = read_file(path, &buf, &len)))
 		return err;
-	err = ogm_dataset_parse_csv(buf, len, dir, out);
+	err = dataset_parse_csv(buf, len, dir, out);
 	free(buf);
 	if (err) {
 		/* put the directory in front of "directions.csv:LINE" */
@@ -550,7 +548,7 @@ static int is_file(const char *path)
 	return stat(path, &st) == 0 && S_ISREG(st.st_mode);
 }
 
-int ogm_dataset_open(const char *in, const char *pass, struct ogm_dataset **out)
+int dataset_open(const char *in, const char *pass, struct dataset **out)
 {
 	char path[PATH_MAX], dir[PATH_MAX];
 	struct stat st;
@@ -562,35 +560,33 @@ int ogm_dataset_open(const char *in, const char *pass, struct ogm_dataset **out)
 		            "%s: %s", in, strerror(errno));
 	if (!S_ISDIR(st.st_mode))
 		return fail(OGM_ERR_INVAL, "%s: not a directory", in);
-	if (fmt_path(path, sizeof(path), "%s/%s", in, OGM_DATASET_CSV))
+	if (fmt_path(path, sizeof(path), "%s/%s", in, DATASET_CSV))
 		return OGM_ERR_INVAL;
 	if (!pass && is_file(path))
-		return ogm_dataset_read_dir(in, out);
+		return dataset_read_dir(in, out);
 	if (fmt_path(dir, sizeof(dir), "%s/reflectance/%s", in,
 	             pass ? pass : "sample") ||
-	    fmt_path(path, sizeof(path), "%s/%s", dir, OGM_DATASET_CSV))
+	    fmt_path(path, sizeof(path), "%s/%s", dir, DATASET_CSV))
 		return OGM_ERR_INVAL;
 	if (!is_file(path))
 		return fail(OGM_ERR_NOT_FOUND,
 		            "%s: neither an import directory (%s/%s) nor a "
 		            "capture dataset with pass '%s' (%s)",
-		            in, in, OGM_DATASET_CSV, pass ? pass : "sample",
-		            path);
-	err = ogm_dataset_read_dir(dir, out);
+		            in, in, DATASET_CSV, pass ? pass : "sample", path);
+	err = dataset_read_dir(dir, out);
 	if (!err)
-		(*out)->kind = OGM_DATASET_CAPTURE;
+		(*out)->kind = DATASET_CAPTURE;
 	return err;
 }
 
-int ogm_dataset_write_csv(const char *dir, const double *theta_deg,
-                          const double *phi_deg, const char *const *files,
-                          int n)
+int dataset_write_csv(const char *dir, const double *theta_deg,
+                      const double *phi_deg, const char *const *files, int n)
 {
 	char path[PATH_MAX], tmp[PATH_MAX];
 	FILE *fp;
 	int fd, err = OGM_OK;
 
-	if (fmt_path(path, sizeof(path), "%s/%s", dir, OGM_DATASET_CSV) ||
+	if (fmt_path(path, sizeof(path), "%s/%s", dir, DATASET_CSV) ||
 	    fmt_path(tmp, sizeof(tmp), "%s.tmp.XXXXXX", path))
 		return OGM_ERR_INVAL;
 	for (int i = 0; i < n; i++)

@@ -18,10 +18,10 @@
  * the same file base name (outputs are named after it); at least one row.
  *
  * A capture dataset (written by `ogm capture`) holds one import-format
- * directory per pass under DATASET/reflectance/<pass>/; ogm_dataset_open
+ * directory per pass under DATASET/reflectance/<pass>/; dataset_open
  * accepts either.
  *
- * Errors: OGM_OK or a negative enum ogm_err; ogm_dataset_errmsg() gives
+ * Errors: OGM_OK or a negative enum ogm_err; dataset_errmsg() gives
  * the message (thread-local, valid until this thread's next failure).
  */
 #ifndef OGM_DATASET_H
@@ -29,8 +29,8 @@
 
 #include <stddef.h>
 
-#define OGM_DATASET_CSV "directions.csv"
-#define OGM_DATASET_MAX_DIRECTIONS 100000
+#define DATASET_CSV "directions.csv"
+#define DATASET_MAX_DIRECTIONS 100000
 
 /* One row of directions.csv. */
 struct ogm_direction {
@@ -42,50 +42,46 @@ struct ogm_direction {
 	int line;         /* CSV line number, for messages */
 };
 
-enum ogm_dataset_kind {
-	OGM_DATASET_IMPORT,  /* IN is an import-format directory */
-	OGM_DATASET_CAPTURE, /* IN is a capture dataset, pass dir chosen */
+enum dataset_kind {
+	DATASET_IMPORT,  /* IN is an import-format directory */
+	DATASET_CAPTURE, /* IN is a capture dataset, pass dir chosen */
 };
 
-struct ogm_dataset;
+struct dataset;
 
 /* Parses directions.csv text (LEN bytes, need not be NUL-terminated);
  * DIR is the directory paths are relative to (may be "" for none). The
  * fuzz target calls this. Caller frees *out. */
-int ogm_dataset_parse_csv(const char *buf, size_t len, const char *dir,
-                          struct ogm_dataset **out);
+int dataset_parse_csv(const char *buf, size_t len, const char *dir,
+                      struct dataset **out);
 /* Reads DIR/directions.csv. */
-int ogm_dataset_read_dir(const char *dir, struct ogm_dataset **out);
+int dataset_read_dir(const char *dir, struct dataset **out);
 /* IN is an import dir (has directions.csv) or a capture dataset (has
  * reflectance/PASS/directions.csv; PASS NULL = "sample"). OGM_ERR_NOT_FOUND
  * with a message saying what was looked for if neither. */
-int ogm_dataset_open(const char *in, const char *pass,
-                     struct ogm_dataset **out);
-void ogm_dataset_free(struct ogm_dataset *ds);
+int dataset_open(const char *in, const char *pass, struct dataset **out);
+void dataset_free(struct dataset *ds);
 
-int ogm_dataset_count(const struct ogm_dataset *ds);
+int dataset_count(const struct dataset *ds);
 /* Row i (0 <= i < count) in CSV order; owned by ds. */
-const struct ogm_direction *ogm_dataset_at(const struct ogm_dataset *ds, int i);
+const struct ogm_direction *dataset_at(const struct dataset *ds, int i);
 /* The directory the rows are relative to. */
-const char *ogm_dataset_dir(const struct ogm_dataset *ds);
-enum ogm_dataset_kind ogm_dataset_kind(const struct ogm_dataset *ds);
+const char *dataset_dir(const struct dataset *ds);
+enum dataset_kind dataset_kind(const struct dataset *ds);
 /* Index of the row with this direction (within 1e-6 deg; phi compared
  * modulo 360), or -1. */
-int ogm_dataset_find(const struct ogm_dataset *ds, double theta_deg,
-                     double phi_deg);
+int dataset_find(const struct dataset *ds, double theta_deg, double phi_deg);
 /* Index of the row whose base name is BASE, or -1. */
-int ogm_dataset_find_base(const struct ogm_dataset *ds, const char *base);
+int dataset_find_base(const struct dataset *ds, const char *base);
 
 /* The project's file name for a direction: t%03d_p%03d.exr of the angles
  * rounded to integer degrees (phi taken modulo 360). */
-void ogm_dataset_filename(char *buf, size_t len, double theta_deg,
-                          double phi_deg);
+void dataset_filename(char *buf, size_t len, double theta_deg, double phi_deg);
 
 /* Writes DIR/directions.csv atomically for n rows (files relative). */
-int ogm_dataset_write_csv(const char *dir, const double *theta_deg,
-                          const double *phi_deg, const char *const *files,
-                          int n);
+int dataset_write_csv(const char *dir, const double *theta_deg,
+                      const double *phi_deg, const char *const *files, int n);
 
-const char *ogm_dataset_errmsg(void);
+const char *dataset_errmsg(void);
 
 #endif /* OGM_DATASET_H */

@@ -18,10 +18,10 @@
 #include "ogm_err.h"
 #include "common/version.h" // OGM_VERSION, OGM_VERSION_BUILD
 
-struct ogm_manifest {
+struct manifest {
 	json_t *sections; /* object: every top-level key but captures */
 	int n, cap;
-	struct ogm_manifest_entry *entries;
+	struct manifest_entry *entries;
 };
 
 static _Thread_local char errmsg[512];
@@ -30,7 +30,7 @@ static _Thread_local char errmsg[512];
 #define fail(err, ...)                                                         \
 	ogm_errmsg_set(errmsg, sizeof(errmsg), (err), __VA_ARGS__)
 
-const char *ogm_manifest_errmsg(void)
+const char *manifest_errmsg(void)
 {
 	return errmsg;
 }
@@ -55,9 +55,9 @@ static void utc_now(char *buf, size_t len)
 	strftime(buf, len, "%Y-%m-%dT%H:%M:%SZ", &tm);
 }
 
-struct ogm_manifest *ogm_manifest_new(void)
+struct manifest *manifest_new(void)
 {
-	struct ogm_manifest *m = calloc(1, sizeof(*m));
+	struct manifest *m = calloc(1, sizeof(*m));
 	char now[32];
 	json_t *sw;
 
@@ -70,13 +70,13 @@ struct ogm_manifest *ogm_manifest_new(void)
 	if (!m->sections || !sw ||
 	    json_object_set_new(m->sections, "software", sw) ||
 	    json_object_set_new(m->sections, "created", json_string(now))) {
-		ogm_manifest_free(m);
+		manifest_free(m);
 		return NULL;
 	}
 	return m;
 }
 
-void ogm_manifest_free(struct ogm_manifest *m)
+void manifest_free(struct manifest *m)
 {
 	if (!m)
 		return;
@@ -85,7 +85,7 @@ void ogm_manifest_free(struct ogm_manifest *m)
 	free(m);
 }
 
-int ogm_manifest_set(struct ogm_manifest *m, const char *name, json_t *value)
+int manifest_set(struct manifest *m, const char *name, json_t *value)
 {
 	if (!name || !*name || is_reserved(name) || !value) {
 		json_decref(value);
@@ -98,14 +98,14 @@ int ogm_manifest_set(struct ogm_manifest *m, const char *name, json_t *value)
 	return OGM_OK;
 }
 
-json_t *ogm_manifest_get(const struct ogm_manifest *m, const char *name)
+json_t *manifest_get(const struct manifest *m, const char *name)
 {
 	if (is_reserved(name) && strcmp(name, "software"))
 		return NULL;
 	return json_object_get(m->sections, name);
 }
 
-const char *ogm_manifest_software(const struct ogm_manifest *m)
+const char *manifest_software(const struct manifest *m)
 {
 	static _Thread_local char buf[96];
 	json_t *sw = json_object_get(m->sections, "software");
@@ -118,7 +118,7 @@ const char *ogm_manifest_software(const struct ogm_manifest *m)
 
 /* ---- entries ---- */
 
-void ogm_manifest_entry_init(struct ogm_manifest_entry *e)
+void manifest_entry_init(struct manifest_entry *e)
 {
 	memset(e, 0, sizeof(*e));
 	e->light_polarizer_deg = NAN;
@@ -156,7 +156,7 @@ static int is_safe_rel(const char *p)
 	return 1;
 }
 
-static int validate(const struct ogm_manifest_entry *e, const char *where)
+static int validate(const struct manifest_entry *e, const char *where)
 {
 	if (!e->pass[0] || memchr(e->pass, 0, sizeof(e->pass)) == NULL)
 		return fail(OGM_ERR_FORMAT, "%s: pass name missing", where);
@@ -165,18 +165,18 @@ static int validate(const struct ogm_manifest_entry *e, const char *where)
 	    e->phi_deg > 360)
 		return fail(OGM_ERR_FORMAT, "%s: light direction out of range",
 		            where);
-	if (e->nexposures < 0 || e->nexposures > OGM_MANIFEST_MAX_EXPOSURES)
+	if (e->nexposures < 0 || e->nexposures > MANIFEST_MAX_EXPOSURES)
 		return fail(OGM_ERR_FORMAT, "%s: %d exposures (max %d)", where,
-		            e->nexposures, OGM_MANIFEST_MAX_EXPOSURES);
+		            e->nexposures, MANIFEST_MAX_EXPOSURES);
 	for (int i = 0; i < e->nexposures; i++)
 		if (!isfinite(e->exposure_s[i]) || e->exposure_s[i] <= 0)
 			return fail(OGM_ERR_FORMAT, "%s: exposure %d not > 0",
 			            where, i);
-	if (e->nfiles < 0 || e->nfiles > OGM_MANIFEST_MAX_FILES)
+	if (e->nfiles < 0 || e->nfiles > MANIFEST_MAX_FILES)
 		return fail(OGM_ERR_FORMAT, "%s: %d files (max %d)", where,
-		            e->nfiles, OGM_MANIFEST_MAX_FILES);
+		            e->nfiles, MANIFEST_MAX_FILES);
 	for (int i = 0; i < e->nfiles; i++) {
-		const struct ogm_manifest_file *f = &e->files[i];
+		const struct manifest_file *f = &e->files[i];
 		if (!memchr(f->path, 0, sizeof(f->path)) ||
 		    !is_safe_rel(f->path))
 			return fail(OGM_ERR_FORMAT,
@@ -194,17 +194,16 @@ static int validate(const struct ogm_manifest_entry *e, const char *where)
 	return OGM_OK;
 }
 
-static int same_key(const struct ogm_manifest_entry *a, const char *pass,
+static int same_key(const struct manifest_entry *a, const char *pass,
                     double theta, double phi)
 {
 	return !strcmp(a->pass, pass) && fabs(a->theta_deg - theta) < 1e-6 &&
 	       fabs(a->phi_deg - phi) < 1e-6;
 }
 
-const struct ogm_manifest_entry *ogm_manifest_find(const struct ogm_manifest *m,
-                                                   const char *pass,
-                                                   double theta_deg,
-                                                   double phi_deg)
+const struct manifest_entry *manifest_find(const struct manifest *m,
+                                           const char *pass, double theta_deg,
+                                           double phi_deg)
 {
 	for (int i = 0; i < m->n; i++)
 		if (same_key(&m->entries[i], pass, theta_deg, phi_deg))
@@ -212,7 +211,7 @@ const struct ogm_manifest_entry *ogm_manifest_find(const struct ogm_manifest *m,
 	return NULL;
 }
 
-int ogm_manifest_put(struct ogm_manifest *m, const struct ogm_manifest_entry *e)
+int manifest_put(struct manifest *m, const struct manifest_entry *e)
 {
 	int err = validate(e, "manifest entry");
 
@@ -227,7 +226,7 @@ int ogm_manifest_put(struct ogm_manifest *m, const struct ogm_manifest_entry *e)
 	}
 	if (m->n == m->cap) {
 		int cap = m->cap ? 2 * m->cap : 64;
-		struct ogm_manifest_entry *n =
+		struct manifest_entry *n =
 		        realloc(m->entries, (size_t)cap * sizeof(*n));
 		if (!n)
 			return fail(OGM_ERR_NOMEM, "manifest: out of memory");
@@ -238,20 +237,19 @@ int ogm_manifest_put(struct ogm_manifest *m, const struct ogm_manifest_entry *e)
 	return OGM_OK;
 }
 
-int ogm_manifest_count(const struct ogm_manifest *m)
+int manifest_count(const struct manifest *m)
 {
 	return m->n;
 }
 
-const struct ogm_manifest_entry *ogm_manifest_at(const struct ogm_manifest *m,
-                                                 int i)
+const struct manifest_entry *manifest_at(const struct manifest *m, int i)
 {
 	return (i >= 0 && i < m->n) ? &m->entries[i] : NULL;
 }
 
 /* ---- JSON <-> entry ---- */
 
-static json_t *entry_to_json(const struct ogm_manifest_entry *e)
+static json_t *entry_to_json(const struct manifest_entry *e)
 {
 	json_t *o = json_object(), *ex = json_array(), *files = json_array();
 	json_t *pol;
@@ -263,7 +261,7 @@ static json_t *entry_to_json(const struct ogm_manifest_entry *e)
 	json_object_set_new(o, "phi_deg", json_real(e->phi_deg));
 	if (e->has_positions) {
 		json_t *p = json_array();
-		for (int i = 0; p && i < OGM_MANIFEST_AXES; i++)
+		for (int i = 0; p && i < MANIFEST_AXES; i++)
 			json_array_append_new(
 			        p, json_integer(e->position_steps[i]));
 		json_object_set_new(o, "position_steps", p);
@@ -338,14 +336,14 @@ static int get_str(json_t *o, const char *key, char *out, size_t len,
 	return OGM_OK;
 }
 
-static int entry_from_json(json_t *o, struct ogm_manifest_entry *e,
+static int entry_from_json(json_t *o, struct manifest_entry *e,
                            const char *where)
 {
 	json_t *v, *x;
 	size_t i;
 	int err;
 
-	ogm_manifest_entry_init(e);
+	manifest_entry_init(e);
 	if (!json_is_object(o))
 		return fail(OGM_ERR_FORMAT, "%s: not an object", where);
 	if ((err = get_str(o, "pass", e->pass, sizeof(e->pass), 1, where)) ||
@@ -355,12 +353,11 @@ static int entry_from_json(json_t *o, struct ogm_manifest_entry *e,
 		return err;
 	v = json_object_get(o, "position_steps");
 	if (v) {
-		if (!json_is_array(v) ||
-		    json_array_size(v) != OGM_MANIFEST_AXES)
+		if (!json_is_array(v) || json_array_size(v) != MANIFEST_AXES)
 			return fail(
 			        OGM_ERR_FORMAT,
 			        "%s: \"position_steps\" must be %d integers",
-			        where, OGM_MANIFEST_AXES);
+			        where, MANIFEST_AXES);
 		json_array_foreach(v, i, x)
 		{
 			json_int_t s = json_integer_value(x);
@@ -377,12 +374,12 @@ static int entry_from_json(json_t *o, struct ogm_manifest_entry *e,
 	v = json_object_get(o, "exposures_s");
 	if (v) {
 		if (!json_is_array(v) ||
-		    json_array_size(v) > OGM_MANIFEST_MAX_EXPOSURES)
+		    json_array_size(v) > MANIFEST_MAX_EXPOSURES)
 			return fail(
 			        OGM_ERR_FORMAT,
 			        "%s: \"exposures_s\" must be an array of at "
 			        "most %d numbers",
-			        where, OGM_MANIFEST_MAX_EXPOSURES);
+			        where, MANIFEST_MAX_EXPOSURES);
 		json_array_foreach(v, i, x)
 		{
 			if (!json_is_number(x))
@@ -433,11 +430,11 @@ static int entry_from_json(json_t *o, struct ogm_manifest_entry *e,
 	v = json_object_get(o, "files");
 	if (v) {
 		if (!json_is_array(v) ||
-		    json_array_size(v) > OGM_MANIFEST_MAX_FILES)
+		    json_array_size(v) > MANIFEST_MAX_FILES)
 			return fail(
 			        OGM_ERR_FORMAT,
 			        "%s: \"files\" must be an array of at most %d",
-			        where, OGM_MANIFEST_MAX_FILES);
+			        where, MANIFEST_MAX_FILES);
 		json_array_foreach(v, i, x)
 		{
 			char w2[160];
@@ -456,11 +453,11 @@ static int entry_from_json(json_t *o, struct ogm_manifest_entry *e,
 	return validate(e, where);
 }
 
-int ogm_manifest_parse(const char *buf, size_t len, struct ogm_manifest **out)
+int manifest_parse(const char *buf, size_t len, struct manifest **out)
 {
 	json_error_t jerr;
 	json_t *root, *caps, *v;
-	struct ogm_manifest *m;
+	struct manifest *m;
 	const char *key;
 	size_t i;
 	int err = OGM_OK;
@@ -477,19 +474,18 @@ int ogm_manifest_parse(const char *buf, size_t len, struct ogm_manifest **out)
 	}
 	v = json_object_get(root, "format");
 	if (!json_is_string(v) ||
-	    strcmp(json_string_value(v), OGM_MANIFEST_FORMAT)) {
+	    strcmp(json_string_value(v), MANIFEST_FORMAT)) {
 		json_decref(root);
 		return fail(OGM_ERR_FORMAT,
 		            "manifest: \"format\" must be \"%s\"",
-		            OGM_MANIFEST_FORMAT);
+		            MANIFEST_FORMAT);
 	}
 	v = json_object_get(root, "format_version");
-	if (!json_is_integer(v) ||
-	    json_integer_value(v) != OGM_MANIFEST_VERSION) {
+	if (!json_is_integer(v) || json_integer_value(v) != MANIFEST_VERSION) {
 		json_decref(root);
 		return fail(OGM_ERR_VERSION,
 		            "manifest: \"format_version\" must be %d",
-		            OGM_MANIFEST_VERSION);
+		            MANIFEST_VERSION);
 	}
 	m = calloc(1, sizeof(*m));
 	if (!m || !(m->sections = json_object())) {
@@ -516,33 +512,32 @@ int ogm_manifest_parse(const char *buf, size_t len, struct ogm_manifest **out)
 	if (!err && caps) {
 		json_array_foreach(caps, i, v)
 		{
-			struct ogm_manifest_entry e;
+			struct manifest_entry e;
 			char where[64];
 			snprintf(where, sizeof(where),
 			         "manifest: captures[%zu]", i);
 			if ((err = entry_from_json(v, &e, where)))
 				break;
-			if (ogm_manifest_find(m, e.pass, e.theta_deg,
-			                      e.phi_deg)) {
+			if (manifest_find(m, e.pass, e.theta_deg, e.phi_deg)) {
 				err = fail(OGM_ERR_FORMAT,
 				           "%s: duplicate of an earlier entry",
 				           where);
 				break;
 			}
-			if ((err = ogm_manifest_put(m, &e)))
+			if ((err = manifest_put(m, &e)))
 				break;
 		}
 	}
 	json_decref(root);
 	if (err) {
-		ogm_manifest_free(m);
+		manifest_free(m);
 		return err;
 	}
 	*out = m;
 	return OGM_OK;
 }
 
-int ogm_manifest_read(const char *path, struct ogm_manifest **out)
+int manifest_read(const char *path, struct manifest **out)
 {
 	FILE *f = fopen(path, "rb");
 	char *buf = NULL;
@@ -577,7 +572,7 @@ int ogm_manifest_read(const char *path, struct ogm_manifest **out)
 		return fail(OGM_ERR_IO, "%s: read error", path);
 	}
 	fclose(f);
-	err = ogm_manifest_parse(buf, len, out);
+	err = manifest_parse(buf, len, out);
 	free(buf);
 	if (err) {
 		char tmp[sizeof(errmsg)];
@@ -588,7 +583,7 @@ int ogm_manifest_read(const char *path, struct ogm_manifest **out)
 }
 
 /* Writes any JSON value atomically; shared with summary.json writers. */
-int ogm_manifest_json_write(const json_t *root, const char *path)
+int manifest_json_write(const json_t *root, const char *path)
 {
 	char tmp[PATH_MAX];
 	int fd, err = OGM_OK;
@@ -632,15 +627,15 @@ int ogm_manifest_json_write(const json_t *root, const char *path)
 }
 
 /* The whole manifest as a new JSON object, or NULL (out of memory). */
-static json_t *to_json(const struct ogm_manifest *m)
+static json_t *to_json(const struct manifest *m)
 {
 	json_t *root = json_deep_copy(m->sections), *caps = json_array();
 
 	if (!root || !caps)
 		goto nomem;
-	json_object_set_new(root, "format", json_string(OGM_MANIFEST_FORMAT));
+	json_object_set_new(root, "format", json_string(MANIFEST_FORMAT));
 	json_object_set_new(root, "format_version",
-	                    json_integer(OGM_MANIFEST_VERSION));
+	                    json_integer(MANIFEST_VERSION));
 	for (int i = 0; i < m->n; i++) {
 		json_t *e = entry_to_json(&m->entries[i]);
 		if (!e || json_array_append_new(caps, e))
@@ -654,19 +649,19 @@ nomem:
 	return NULL;
 }
 
-int ogm_manifest_write(const struct ogm_manifest *m, const char *path)
+int manifest_write(const struct manifest *m, const char *path)
 {
 	json_t *root = to_json(m);
 	int err;
 
 	if (!root)
 		return fail(OGM_ERR_NOMEM, "manifest: out of memory");
-	err = ogm_manifest_json_write(root, path);
+	err = manifest_json_write(root, path);
 	json_decref(root);
 	return err;
 }
 
-char *ogm_manifest_dumps(const struct ogm_manifest *m)
+char *manifest_dumps(const struct manifest *m)
 {
 	json_t *root = to_json(m);
 	char *s = root ? json_dumps(root, JSON_INDENT(2) | JSON_SORT_KEYS |
@@ -679,7 +674,7 @@ char *ogm_manifest_dumps(const struct ogm_manifest *m)
 
 /* ---- checksums ---- */
 
-int ogm_manifest_sha256_file(const char *path, char hex[65])
+int manifest_sha256_file(const char *path, char hex[65])
 {
 	unsigned char md[EVP_MAX_MD_SIZE], buf[1 << 16];
 	unsigned int mdlen = 0;
@@ -715,37 +710,37 @@ out:
 	return err;
 }
 
-int ogm_manifest_entry_add_file(struct ogm_manifest_entry *e, const char *dir,
-                                const char *rel)
+int manifest_entry_add_file(struct manifest_entry *e, const char *dir,
+                            const char *rel)
 {
 	char path[PATH_MAX];
-	struct ogm_manifest_file *f;
+	struct manifest_file *f;
 	int err;
 
-	if (e->nfiles >= OGM_MANIFEST_MAX_FILES)
+	if (e->nfiles >= MANIFEST_MAX_FILES)
 		return fail(OGM_ERR_OVERFLOW, "manifest: too many files");
 	if (!is_safe_rel(rel) || strlen(rel) >= sizeof(f->path))
 		return fail(OGM_ERR_INVAL, "manifest: bad relative path '%s'",
 		            rel);
 	snprintf(path, sizeof(path), "%s/%s", dir, rel);
 	f = &e->files[e->nfiles];
-	if ((err = ogm_manifest_sha256_file(path, f->sha256)))
+	if ((err = manifest_sha256_file(path, f->sha256)))
 		return err;
 	snprintf(f->path, sizeof(f->path), "%s", rel);
 	e->nfiles++;
 	return OGM_OK;
 }
 
-int ogm_manifest_verify(const struct ogm_manifest *m, const char *dir)
+int manifest_verify(const struct manifest *m, const char *dir)
 {
 	for (int i = 0; i < m->n; i++) {
-		const struct ogm_manifest_entry *e = &m->entries[i];
+		const struct manifest_entry *e = &m->entries[i];
 		for (int k = 0; k < e->nfiles; k++) {
 			char path[PATH_MAX], hex[65];
 			int err;
 			snprintf(path, sizeof(path), "%s/%s", dir,
 			         e->files[k].path);
-			if ((err = ogm_manifest_sha256_file(path, hex)))
+			if ((err = manifest_sha256_file(path, hex)))
 				return err;
 			if (strcmp(hex, e->files[k].sha256))
 				return fail(

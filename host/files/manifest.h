@@ -8,7 +8,7 @@
  *     "sample": "silk-red",                   free text, optional
  *     "rig": {...}, "camera": {...}, "plan": {...},   free-form objects
  *     "captures": [ one object per (pass, light direction), see
- *                   struct ogm_manifest_entry ] }
+ *                   struct manifest_entry ] }
  *
  * Free-form sections (rig, camera, plan and any other top-level key this
  * version does not know) are kept as jansson values and written back
@@ -18,7 +18,7 @@
  * OGM_ERR_FORMAT with a message naming the entry and field; malformed JSON
  * is OGM_ERR_PARSE with line and column.
  *
- * Errors: OGM_OK or a negative enum ogm_err; ogm_manifest_errmsg() gives
+ * Errors: OGM_OK or a negative enum ogm_err; manifest_errmsg() gives
  * the message (thread-local, valid until this thread's next failure).
  */
 #ifndef OGM_MANIFEST_H
@@ -29,29 +29,28 @@
 
 #include <jansson.h>
 
-#define OGM_MANIFEST_FORMAT "ogm-dataset"
-#define OGM_MANIFEST_VERSION 1
-#define OGM_MANIFEST_AXES 5           /* axis ids of ogm_msg.h: 0..4 */
-#define OGM_MANIFEST_MAX_EXPOSURES 32 /* per bracket */
-#define OGM_MANIFEST_MAX_FILES 8      /* files per capture entry */
-#define OGM_MANIFEST_PASS_LEN 32
-#define OGM_MANIFEST_PATH_LEN 256
+#define MANIFEST_FORMAT "ogm-dataset"
+#define MANIFEST_VERSION 1
+#define MANIFEST_AXES 5           /* axis ids of ogm_msg.h: 0..4 */
+#define MANIFEST_MAX_EXPOSURES 32 /* per bracket */
+#define MANIFEST_MAX_FILES 8      /* files per capture entry */
+#define MANIFEST_PASS_LEN 32
+#define MANIFEST_PATH_LEN 256
 
 /* A file written for a capture, relative to the dataset directory. */
-struct ogm_manifest_file {
-	char path[OGM_MANIFEST_PATH_LEN]; /* e.g. "hdr/sample/t015_p180.exr" */
-	char sha256[65]; /* lowercase hex of the file's SHA-256 */
+struct manifest_file {
+	char path[MANIFEST_PATH_LEN]; /* e.g. "hdr/sample/t015_p180.exr" */
+	char sha256[65];              /* lowercase hex of the file's SHA-256 */
 };
 
 /* One light direction of one pass. */
-struct ogm_manifest_entry {
-	char pass
-	        [OGM_MANIFEST_PASS_LEN]; /* "sample", "crossed", "white", ... */
-	double theta_deg, phi_deg;       /* requested light direction */
-	int has_positions;               /* position_steps valid */
-	int32_t position_steps[OGM_MANIFEST_AXES];     /* reached, per axis */
-	int nexposures;                                /* used bracket length */
-	double exposure_s[OGM_MANIFEST_MAX_EXPOSURES]; /* actually used, s */
+struct manifest_entry {
+	char pass[MANIFEST_PASS_LEN]; /* "sample", "crossed", "white", ... */
+	double theta_deg, phi_deg;    /* requested light direction */
+	int has_positions;            /* position_steps valid */
+	int32_t position_steps[MANIFEST_AXES];     /* reached, per axis */
+	int nexposures;                            /* used bracket length */
+	double exposure_s[MANIFEST_MAX_EXPOSURES]; /* actually used, s */
 	int64_t rig_time_us_start;  /* rig clock at the first exposure */
 	int64_t rig_time_us_end;    /* rig clock after the last one */
 	char utc[32];               /* wall clock at start, ISO 8601 */
@@ -59,70 +58,67 @@ struct ogm_manifest_entry {
 	int analyzer_in;            /* camera polarizer in the beam */
 	double analyzer_deg;        /* its angle when in */
 	int nfiles;
-	struct ogm_manifest_file files[OGM_MANIFEST_MAX_FILES];
+	struct manifest_file files[MANIFEST_MAX_FILES];
 };
 
-struct ogm_manifest;
+struct manifest;
 
 /* An empty manifest with format, version, software and "created" = now.
- * NULL if out of memory. Free with ogm_manifest_free. */
-struct ogm_manifest *ogm_manifest_new(void);
-void ogm_manifest_free(struct ogm_manifest *m);
+ * NULL if out of memory. Free with manifest_free. */
+struct manifest *manifest_new(void);
+void manifest_free(struct manifest *m);
 
 /* Parses LEN bytes of JSON (need not be NUL-terminated) into *out (caller
- * frees). Used by ogm_manifest_read and the fuzz target. */
-int ogm_manifest_parse(const char *buf, size_t len, struct ogm_manifest **out);
-int ogm_manifest_read(const char *path, struct ogm_manifest **out);
+ * frees). Used by manifest_read and the fuzz target. */
+int manifest_parse(const char *buf, size_t len, struct manifest **out);
+int manifest_read(const char *path, struct manifest **out);
 /* Writes atomically (temp + fsync + rename), keys sorted, 2-space indent. */
-int ogm_manifest_write(const struct ogm_manifest *m, const char *path);
-/* The text ogm_manifest_write would write (malloc'ed, caller frees), or
+int manifest_write(const struct manifest *m, const char *path);
+/* The text manifest_write would write (malloc'ed, caller frees), or
  * NULL if out of memory. */
-char *ogm_manifest_dumps(const struct ogm_manifest *m);
+char *manifest_dumps(const struct manifest *m);
 
 /* Free-form top-level sections ("rig", "camera", "plan", ...). set steals
  * the reference to VALUE (also on failure); get returns a borrowed
  * reference valid until the section is replaced or m freed, or NULL.
  * Reserved names (format, format_version, software, captures) are
  * OGM_ERR_INVAL. A string such as "sample" is a section too. */
-int ogm_manifest_set(struct ogm_manifest *m, const char *name, json_t *value);
-json_t *ogm_manifest_get(const struct ogm_manifest *m, const char *name);
+int manifest_set(struct manifest *m, const char *name, json_t *value);
+json_t *manifest_get(const struct manifest *m, const char *name);
 /* Software version that wrote the file, e.g. "0.1.0 (build 8917246)". */
-const char *ogm_manifest_software(const struct ogm_manifest *m);
+const char *manifest_software(const struct manifest *m);
 
 /* Adds a capture entry, or replaces the one with the same pass and
  * direction (a resumed capture re-measures a direction). Validates it
  * (pass non-empty, counts in range, sha256 64 hex digits). */
-int ogm_manifest_put(struct ogm_manifest *m,
-                     const struct ogm_manifest_entry *e);
-int ogm_manifest_count(const struct ogm_manifest *m);
+int manifest_put(struct manifest *m, const struct manifest_entry *e);
+int manifest_count(const struct manifest *m);
 /* Entry i (0 <= i < count), owned by m, valid until the next put/free. */
-const struct ogm_manifest_entry *ogm_manifest_at(const struct ogm_manifest *m,
-                                                 int i);
+const struct manifest_entry *manifest_at(const struct manifest *m, int i);
 /* The entry for (pass, theta, phi) (directions compared to 1e-6 deg), or
  * NULL. */
-const struct ogm_manifest_entry *ogm_manifest_find(const struct ogm_manifest *m,
-                                                   const char *pass,
-                                                   double theta_deg,
-                                                   double phi_deg);
+const struct manifest_entry *manifest_find(const struct manifest *m,
+                                           const char *pass, double theta_deg,
+                                           double phi_deg);
 
 /* Clears e to an entry with no polarizer (light_polarizer_deg = NaN). */
-void ogm_manifest_entry_init(struct ogm_manifest_entry *e);
+void manifest_entry_init(struct manifest_entry *e);
 /* Adds a file to e with its checksum computed now from DIR/REL (REL is
- * stored). OGM_ERR_OVERFLOW when e already has OGM_MANIFEST_MAX_FILES. */
-int ogm_manifest_entry_add_file(struct ogm_manifest_entry *e, const char *dir,
-                                const char *rel);
+ * stored). OGM_ERR_OVERFLOW when e already has MANIFEST_MAX_FILES. */
+int manifest_entry_add_file(struct manifest_entry *e, const char *dir,
+                            const char *rel);
 
 /* SHA-256 of a file as 64 lowercase hex digits + NUL. */
-int ogm_manifest_sha256_file(const char *path, char hex[65]);
+int manifest_sha256_file(const char *path, char hex[65]);
 /* Recomputes every file checksum under DIR: OGM_ERR_NOT_FOUND for a
  * missing file, OGM_ERR_CRC for a mismatch (the message names it). */
-int ogm_manifest_verify(const struct ogm_manifest *m, const char *dir);
+int manifest_verify(const struct manifest *m, const char *dir);
 
 /* Writes any JSON value atomically (temp + fsync + rename), sorted keys,
  * 2-space indent, doubles with 17 significant digits (exact round trip).
  * Used for summary.json and the analysis outputs too. */
-int ogm_manifest_json_write(const json_t *root, const char *path);
+int manifest_json_write(const json_t *root, const char *path);
 
-const char *ogm_manifest_errmsg(void);
+const char *manifest_errmsg(void);
 
 #endif /* OGM_MANIFEST_H */

@@ -21,7 +21,7 @@ struct slot {
 	char msg[512];
 };
 
-struct ogm_readpool {
+struct readpool {
 	const char *const *paths;
 	int n, y0, y1, depth, nthreads;
 	pthread_mutex_t lock;
@@ -35,7 +35,7 @@ struct ogm_readpool {
 	pthread_t *threads;
 };
 
-int ogm_readpool_threads(int threads)
+int readpool_threads(int threads)
 {
 	long cpus;
 
@@ -49,7 +49,7 @@ int ogm_readpool_threads(int threads)
 
 static void *worker(void *arg)
 {
-	struct ogm_readpool *p = arg;
+	struct readpool *p = arg;
 
 	for (;;) {
 		struct ogm_exr *img = NULL;
@@ -86,10 +86,10 @@ static void *worker(void *arg)
 	}
 }
 
-int ogm_readpool_new(const char *const *paths, int n, int y0, int y1,
-                     int threads, int depth, struct ogm_readpool **out)
+int readpool_new(const char *const *paths, int n, int y0, int y1, int threads,
+                 int depth, struct readpool **out)
 {
-	struct ogm_readpool *p = calloc(1, sizeof(*p));
+	struct readpool *p = calloc(1, sizeof(*p));
 	int started = 0;
 
 	*out = NULL;
@@ -99,7 +99,7 @@ int ogm_readpool_new(const char *const *paths, int n, int y0, int y1,
 	p->n = n;
 	p->y0 = y0;
 	p->y1 = y1;
-	p->nthreads = ogm_readpool_threads(threads);
+	p->nthreads = readpool_threads(threads);
 	if (p->nthreads > n)
 		p->nthreads = n > 0 ? n : 1;
 	p->depth = depth > 0 ? depth : 2 * p->nthreads;
@@ -121,15 +121,15 @@ int ogm_readpool_new(const char *const *paths, int n, int y0, int y1,
 			break;
 	p->nthreads = started;
 	if (!started) {
-		ogm_readpool_free(p);
+		readpool_free(p);
 		return OGM_ERR_NOMEM;
 	}
 	*out = p;
 	return OGM_OK;
 }
 
-int ogm_readpool_next(struct ogm_readpool *p, struct ogm_exr **img, char *msg,
-                      size_t len)
+int readpool_next(struct readpool *p, struct ogm_exr **img, char *msg,
+                  size_t len)
 {
 	struct slot *s;
 	int i, err;
@@ -163,7 +163,7 @@ int ogm_readpool_next(struct ogm_readpool *p, struct ogm_exr **img, char *msg,
 	return err;
 }
 
-void ogm_readpool_free(struct ogm_readpool *p)
+void readpool_free(struct readpool *p)
 {
 	if (!p)
 		return;

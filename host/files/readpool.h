@@ -12,23 +12,23 @@
 #include <stddef.h>
 
 struct ogm_exr;
-struct ogm_readpool;
+struct readpool;
 
 /* Starts decoding paths[0..n-1] (the array and strings must outlive the
  * pool) with THREADS workers (<= 0: one per CPU, at most 8) keeping at most
  * DEPTH (<= 0: 2 x threads) images ahead. With y1 > y0 >= 0 only the rows
  * [y0, y1) are decoded (ogm_exr_read_rows); with y1 < 0 whole images. */
-int ogm_readpool_new(const char *const *paths, int n, int y0, int y1,
-                     int threads, int depth, struct ogm_readpool **out);
+int readpool_new(const char *const *paths, int n, int y0, int y1, int threads,
+                 int depth, struct readpool **out);
 /* The next image in path order (caller frees it with ogm_exr_free), or the
  * decode error of that file with its message in MSG. After an error or
  * the last image further calls return OGM_ERR_STATE. */
-int ogm_readpool_next(struct ogm_readpool *p, struct ogm_exr **img, char *msg,
-                      size_t len);
+int readpool_next(struct readpool *p, struct ogm_exr **img, char *msg,
+                  size_t len);
 /* Stops the workers (also mid-way), frees undelivered images; NULL ok. */
-void ogm_readpool_free(struct ogm_readpool *p);
+void readpool_free(struct readpool *p);
 
 /* The worker count a pool would use for THREADS (see above). */
-int ogm_readpool_threads(int threads);
+int readpool_threads(int threads);
 
 #endif /* OGM_READPOOL_H */

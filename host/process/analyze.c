@@ -14,27 +14,27 @@
 #include <jansson.h>
 
 #include "process/analyze.h"
-#include "files/dataset.h"  // ogm_dataset_*
+#include "files/dataset.h"  // dataset_*
 #include "common/errmsg.h"  // ogm_errmsg_set
 #include "common/exr.h"     // ogm_exr_*
 #include "util/log.h"       // log_info
-#include "files/manifest.h" // ogm_manifest_json_write
+#include "files/manifest.h" // manifest_json_write
 #include "ogm_err.h"
 #include "common/outdir.h"    // ogm_outdir_*
-#include "util/path.h"        // ogm_path_join
-#include "process/plot.h"     // ogm_plot_*
-#include "files/readpool.h"   // ogm_readpool_*
-#include "process/separate.h" // ogm_separate_pixel, opts
+#include "util/path.h"        // path_join
+#include "process/plot.h"     // plot_*
+#include "files/readpool.h"   // readpool_*
+#include "process/separate.h" // separate_pixel, opts
 #include "common/version.h"   // OGM_VERSION
 
 static const char *const rgb_names[] = {"R", "G", "B"};
 
 struct actx {
-	const struct ogm_analyze_opts *o;
-	struct ogm_dataset *ds;
-	struct ogm_separate_opts sep; /* the separation that was run */
+	const struct analyze_opts *o;
+	struct dataset *ds;
+	struct separate_opts sep; /* the separation that was run */
 	int w, h;
-	struct ogm_analyze_region t2, fr;
+	struct analyze_region t2, fr;
 	int px, py;
 	char *msg;
 	size_t len;
@@ -45,7 +45,7 @@ struct actx {
 #define afail(c, err, ...)                                                     \
 	ogm_errmsg_set((c)->msg, (c)->len, (err), __VA_ARGS__)
 
-void ogm_analyze_opts_default(struct ogm_analyze_opts *o)
+void analyze_opts_default(struct analyze_opts *o)
 {
 	memset(o, 0, sizeof(*o));
 	o->theta_deg = 15;
@@ -64,9 +64,9 @@ static int read_band(struct actx *c, const char *dir, const char *sub,
 	int err;
 
 	if (sub)
-		ogm_path_join(p, sizeof(p), dir, sub, name);
+		path_join(p, sizeof(p), dir, sub, name);
 	else
-		ogm_path_join(p, sizeof(p), dir, name, NULL);
+		path_join(p, sizeof(p), dir, name, NULL);
 	err = ogm_exr_read_rows(p, y0, y1, img);
 	if (!err)
 		err = ogm_exr_check_layout(*img, p, c->w, 0,
@@ -91,13 +91,13 @@ static int read_params(struct actx *c)
 	json_t *root, *par;
 	const char *split, *thr;
 
-	ogm_path_join(p, sizeof(p), c->o->separated, "summary.json", NULL);
+	path_join(p, sizeof(p), c->o->separated, "summary.json", NULL);
 	root = json_load_file(p, 0, &je);
 	if (!root)
 		return afail(
 		        c, errno == ENOENT ? OGM_ERR_NOT_FOUND : OGM_ERR_PARSE,
 		        "%s: %s", p, je.text);
-	ogm_separate_opts_default(&c->sep);
+	separate_opts_default(&c->sep);
 	par = json_object_get(root, "parameters");
 	split = json_string_value(json_object_get(par, "color_split"));
 	thr = json_string_value(json_object_get(par, "threshold"));
@@ -106,10 +106,10 @@ static int read_params(struct actx *c)
 		return afail(c, OGM_ERR_FORMAT,
 		             "%s: no \"parameters\" of a separation", p);
 	}
-	c->sep.split = strcmp(split, "dichromatic") ? OGM_SEPARATE_MINRGB
-	                                            : OGM_SEPARATE_DICHROMATIC;
-	c->sep.threshold = strcmp(thr, "median-mad") ? OGM_SEPARATE_MEAN_SD
-	                                             : OGM_SEPARATE_MEDIAN_MAD;
+	c->sep.split = strcmp(split, "dichromatic") ? SEPARATE_MINRGB
+	                                            : SEPARATE_DICHROMATIC;
+	c->sep.threshold = strcmp(thr, "median-mad") ? SEPARATE_MEAN_SD
+	                                             : SEPARATE_MEDIAN_MAD;
 	c->sep.k = json_number_value(json_object_get(par, "k"));
 	if (json_is_number(json_object_get(par, "chroma_k")))
 		c->sep.chroma_k =
@@ -121,7 +121,7 @@ static int read_params(struct actx *c)
 	return OGM_OK;
 }
 
-static int region_ok(const struct ogm_analyze_region *r, int w, int h)
+static int region_ok(const struct analyze_region *r, int w, int h)
 {
 	return r->x >= 0 && r->y >= 0 && r->w > 0 && r->h > 0 &&
 	       r->x + r->w <= w && r->y + r->h <= h;
@@ -159,7 +159,7 @@ static int read_components(struct actx *c, const char *dir, const char *base,
  * rows). */
 static double region_total(const struct actx *c, const struct ogm_exr *in)
 {
-	const struct ogm_analyze_region *r = &c->t2;
+	const struct analyze_region *r = &c->t2;
 	double tot = 0;
 
 	for (int y = 0; y < r->h; y++)
@@ -176,7 +176,7 @@ static double region_total(const struct actx *c, const struct ogm_exr *in)
 static void region_sums(const struct actx *c, struct ogm_exr *const img[4],
                         struct shares *s)
 {
-	const struct ogm_analyze_region *r = &c->t2;
+	const struct analyze_region *r = &c->t2;
 
 	memset(s, 0, sizeof(*s));
 	for (int y = 0; y < r->h; y++)
@@ -197,7 +197,7 @@ static int table2_write(struct actx *c, const char *tmp,
                         const struct ogm_direction *dir, double tot,
                         const struct shares *s, const struct shares *t)
 {
-	const struct ogm_analyze_region *r = &c->t2;
+	const struct analyze_region *r = &c->t2;
 	double t_tot = t ? t->ls + t->bs + t->ld + t->bd : 0;
 	/* the method need not conserve energy: what the four components
 	 * leave of the observed total (docs/separation.md) */
@@ -226,7 +226,7 @@ static int table2_write(struct actx *c, const char *tmp,
 		                              "light_diffuse", t->ld / t_tot,
 		                              "body_diffuse", t->bd / t_tot));
 	json_object_set_new(c->root, "table2", j);
-	ogm_path_join(p, sizeof(p), tmp, "table2.csv", NULL);
+	path_join(p, sizeof(p), tmp, "table2.csv", NULL);
 	f = fopen(p, "w");
 	if (!f)
 		return afail(c, OGM_ERR_IO, "%s: %s", p, strerror(errno));
@@ -250,8 +250,8 @@ static int table2_write(struct actx *c, const char *tmp,
 
 static int table2(struct actx *c, const char *tmp)
 {
-	const struct ogm_analyze_region *r = &c->t2;
-	int d = ogm_dataset_find(c->ds, c->o->theta_deg, c->o->phi_deg);
+	const struct analyze_region *r = &c->t2;
+	int d = dataset_find(c->ds, c->o->theta_deg, c->o->phi_deg);
 	struct ogm_exr *in = NULL, *ours[4] = {0}, *truth[4] = {0};
 	struct shares s, t;
 	const struct ogm_direction *dir;
@@ -262,7 +262,7 @@ static int table2(struct actx *c, const char *tmp)
 		return afail(c, OGM_ERR_NOT_FOUND,
 		             "Table 2: direction (%g, %g) is not in the input",
 		             c->o->theta_deg, c->o->phi_deg);
-	dir = ogm_dataset_at(c->ds, d);
+	dir = dataset_at(c->ds, d);
 	err = ogm_exr_read_rows(dir->path, r->y, r->y + r->h, &in);
 	if (err)
 		return afail(c, err, "%s", ogm_exr_errmsg());
@@ -342,7 +342,7 @@ static void curves_free(struct curves *v)
 /* Chooses the directions at fig_phi_deg and allocates the curves. */
 static int curves_new(struct actx *c, struct curves *v)
 {
-	int n = ogm_dataset_count(c->ds), m = 0;
+	int n = dataset_count(c->ds), m = 0;
 	size_t mp;
 
 	memset(v, 0, sizeof(*v));
@@ -351,7 +351,7 @@ static int curves_new(struct actx *c, struct curves *v)
 	if (!v->pts)
 		return afail(c, OGM_ERR_NOMEM, "out of memory");
 	for (int d = 0; d < n; d++) {
-		const struct ogm_direction *dir = ogm_dataset_at(c->ds, d);
+		const struct ogm_direction *dir = dataset_at(c->ds, d);
 		double dp = fabs(wrap360(dir->phi_deg) -
 		                 wrap360(c->o->fig_phi_deg));
 		/* the pole too only at this azimuth: the paper's grid
@@ -385,8 +385,8 @@ static int curves_new(struct actx *c, struct curves *v)
  * the region means, and for the separation each pixel's values. */
 static int curve_point(struct actx *c, struct curves *v, int j, int src)
 {
-	const struct ogm_analyze_region *r = &c->fr;
-	const struct ogm_direction *dir = ogm_dataset_at(c->ds, v->pts[j].d);
+	const struct analyze_region *r = &c->fr;
+	const struct ogm_direction *dir = dataset_at(c->ds, v->pts[j].d);
 	const char *base = src ? c->o->truth : c->o->separated;
 	struct ogm_exr *bs = NULL, *ls = NULL;
 	double sl = 0, sb = 0;
@@ -429,15 +429,15 @@ static int curve_point(struct actx *c, struct curves *v, int j, int src)
 /* fig6.csv, fig7.csv and Fig. 6 in analysis.json. */
 static int fig67_data(struct actx *c, const char *tmp, const struct curves *v)
 {
-	const struct ogm_analyze_region *r = &c->fr;
+	const struct analyze_region *r = &c->fr;
 	const int m = v->m;
 	char p[PATH_MAX];
 	FILE *f6, *f7;
 	json_t *arr;
 
-	ogm_path_join(p, sizeof(p), tmp, "fig6.csv", NULL);
+	path_join(p, sizeof(p), tmp, "fig6.csv", NULL);
 	f6 = fopen(p, "w");
-	ogm_path_join(p, sizeof(p), tmp, "fig7.csv", NULL);
+	path_join(p, sizeof(p), tmp, "fig7.csv", NULL);
 	f7 = fopen(p, "w");
 	if (!f6 || !f7) {
 		int err = afail(c, OGM_ERR_IO, "%s: %s", p, strerror(errno));
@@ -480,9 +480,9 @@ static int fig67_data(struct actx *c, const char *tmp, const struct curves *v)
 /* fig6.png: the region means over theta (dashed: the truth's). */
 static int fig6_png(struct actx *c, const char *tmp, const struct curves *v)
 {
-	const struct ogm_analyze_region *r = &c->fr;
+	const struct analyze_region *r = &c->fr;
 	char title[128], p[PATH_MAX];
-	struct ogm_plot_series s[4] = {
+	struct plot_series s[4] = {
 	        {.x = v->th,
 	         .y = v->mls,
 	         .n = v->m,
@@ -508,17 +508,17 @@ static int fig6_png(struct actx *c, const char *tmp, const struct curves *v)
 	         .label = "body-colour (truth)",
 	         .dashed = 1},
 	};
-	struct ogm_plot_axes ax = {.title = title,
-	                           .xlabel = "light elevation θi (deg)",
-	                           .ylabel = "reflectance factor"};
+	struct plot_axes ax = {.title = title,
+	                       .xlabel = "light elevation θi (deg)",
+	                       .ylabel = "reflectance factor"};
 	int err;
 
 	snprintf(title, sizeof(title),
 	         "Fig. 6: specular vs θi at φi = %g°, %dx%d region at "
 	         "(%d, %d)",
 	         c->o->fig_phi_deg, r->w, r->h, r->x, r->y);
-	ogm_path_join(p, sizeof(p), tmp, "fig6.png", NULL);
-	if ((err = ogm_plot_lines(p, &ax, s, c->o->truth ? 4 : 2)))
+	path_join(p, sizeof(p), tmp, "fig6.png", NULL);
+	if ((err = plot_lines(p, &ax, s, c->o->truth ? 4 : 2)))
 		return afail(c, err, "%s: cannot draw", p);
 	return OGM_OK;
 }
@@ -526,14 +526,14 @@ static int fig6_png(struct actx *c, const char *tmp, const struct curves *v)
 /* fig7.png: one light and one body curve per pixel of the region. */
 static int fig7_png(struct actx *c, const char *tmp, const struct curves *v)
 {
-	const struct ogm_analyze_region *r = &c->fr;
+	const struct analyze_region *r = &c->fr;
 	const int m = v->m, npx = v->npx, ns = 2 * npx;
-	struct ogm_plot_series *s = calloc((size_t)ns, sizeof(*s));
+	struct plot_series *s = calloc((size_t)ns, sizeof(*s));
 	double *ys = calloc((size_t)ns * (size_t)m, sizeof(double));
 	char title[128], p[PATH_MAX];
-	struct ogm_plot_axes ax = {.title = title,
-	                           .xlabel = "light elevation θi (deg)",
-	                           .ylabel = "reflectance factor"};
+	struct plot_axes ax = {.title = title,
+	                       .xlabel = "light elevation θi (deg)",
+	                       .ylabel = "reflectance factor"};
 	int err;
 
 	if (!s || !ys) {
@@ -543,7 +543,7 @@ static int fig7_png(struct actx *c, const char *tmp, const struct curves *v)
 	}
 	for (int q = 0; q < npx; q++)
 		for (int k = 0; k < 2; k++) {
-			struct ogm_plot_series *z = &s[2 * q + k];
+			struct plot_series *z = &s[2 * q + k];
 			double *y = ys + (size_t)(2 * q + k) * (size_t)m;
 			for (int j = 0; j < m; j++)
 				y[j] = (k ? v->pbs
@@ -564,8 +564,8 @@ static int fig7_png(struct actx *c, const char *tmp, const struct curves *v)
 	snprintf(title, sizeof(title),
 	         "Fig. 7: per pixel of the %dx%d region, φi = %g°", r->w, r->h,
 	         c->o->fig_phi_deg);
-	ogm_path_join(p, sizeof(p), tmp, "fig7.png", NULL);
-	err = ogm_plot_lines(p, &ax, s, ns);
+	path_join(p, sizeof(p), tmp, "fig7.png", NULL);
+	err = plot_lines(p, &ax, s, ns);
 	free(s);
 	free(ys);
 	if (err)
@@ -597,18 +597,17 @@ static int fig67(struct actx *c, const char *tmp)
 /* The N samples of pixel (px, py) of the input, rgb: N x 3. */
 static int pixel_samples(struct actx *c, const char **paths, float *rgb)
 {
-	int n = ogm_dataset_count(c->ds), err;
-	struct ogm_readpool *pool;
+	int n = dataset_count(c->ds), err;
+	struct readpool *pool;
 
 	for (int d = 0; d < n; d++)
-		paths[d] = ogm_dataset_at(c->ds, d)->path;
-	err = ogm_readpool_new(paths, n, c->py, c->py + 1, c->o->threads, 0,
-	                       &pool);
+		paths[d] = dataset_at(c->ds, d)->path;
+	err = readpool_new(paths, n, c->py, c->py + 1, c->o->threads, 0, &pool);
 	if (err)
 		return afail(c, err, "cannot start decoder threads");
 	for (int d = 0; d < n && !err; d++) {
 		struct ogm_exr *img = NULL;
-		err = ogm_readpool_next(pool, &img, c->msg, c->len);
+		err = readpool_next(pool, &img, c->msg, c->len);
 		if (!err && (err = ogm_exr_check_layout(img, paths[d], c->w, 0,
 		                                        rgb_names, 3)))
 			afail(c, err, "%s", ogm_exr_errmsg());
@@ -617,7 +616,7 @@ static int pixel_samples(struct actx *c, const char **paths, float *rgb)
 			        ogm_exr_plane(img, rgb_names[k])[c->px];
 		ogm_exr_free(img);
 	}
-	ogm_readpool_free(pool);
+	readpool_free(pool);
 	if (err)
 		return err;
 	for (int i = 0; i < 3 * n; i++)
@@ -631,20 +630,20 @@ static int pixel_samples(struct actx *c, const char **paths, float *rgb)
 /* fig3.csv: every sample, its parts' channel sums sv and whether it was
  * classified specular. */
 static int fig3_csv(struct actx *c, const char *tmp, const float *rgb,
-                    double *const sv[2], const struct ogm_separate_pixel *px)
+                    double *const sv[2], const struct separate_pixel *px)
 {
-	int n = ogm_dataset_count(c->ds);
+	int n = dataset_count(c->ds);
 	char p[PATH_MAX];
 	FILE *f;
 
-	ogm_path_join(p, sizeof(p), tmp, "fig3.csv", NULL);
+	path_join(p, sizeof(p), tmp, "fig3.csv", NULL);
 	f = fopen(p, "w");
 	if (!f)
 		return afail(c, OGM_ERR_IO, "%s: %s", p, strerror(errno));
 	fprintf(f, "theta_deg,phi_deg,R,G,B,s_light,s_body,light_specular,"
 	           "body_specular\n");
 	for (int d = 0; d < n; d++) {
-		const struct ogm_direction *dir = ogm_dataset_at(c->ds, d);
+		const struct ogm_direction *dir = dataset_at(c->ds, d);
 		fprintf(f, "%g,%g,%.9g,%.9g,%.9g,%.9g,%.9g,%d,%d\n",
 		        dir->theta_deg, dir->phi_deg, rgb[3 * d],
 		        rgb[3 * d + 1], rgb[3 * d + 2], sv[0][d], sv[1][d],
@@ -660,11 +659,11 @@ static int fig3_csv(struct actx *c, const char *tmp, const float *rgb,
  * values sv into j3 and fig3_{light,body}.png, with the centre and the
  * threshold of the separation. edges, counts: nb + 1 and nb of scratch. */
 static int fig3_part(struct actx *c, const char *tmp, int part,
-                     const double *sv, const struct ogm_separate_pixel *px,
+                     const double *sv, const struct separate_pixel *px,
                      double *edges, int *counts, json_t *j3)
 {
-	int n = ogm_dataset_count(c->ds), nb = c->o->bins, err;
-	const int mean_sd = c->sep.threshold == OGM_SEPARATE_MEAN_SD;
+	int n = dataset_count(c->ds), nb = c->o->bins, err;
+	const int mean_sd = c->sep.threshold == SEPARATE_MEAN_SD;
 	double lo = INFINITY, hi = -INFINITY;
 	char title[160], lc[64], lt[64], p[PATH_MAX];
 	json_t *jc = json_array();
@@ -700,13 +699,13 @@ static int fig3_part(struct actx *c, const char *tmp, int part,
 	         mean_sd ? (c->sep.k == 1 ? "µ + σ" : "µ + kσ")
 	                 : "median + k MAD",
 	         px->thr[part]);
-	struct ogm_plot_marker mk[2] = {
+	struct plot_marker mk[2] = {
 	        {.x = px->center[part],
 	         .rgba = {0.1, 0.6, 0.1, 1},
 	         .label = lc},
 	        {.x = px->thr[part], .rgba = {0.85, 0.1, 0.1, 1}, .label = lt},
 	};
-	struct ogm_plot_axes ax = {
+	struct plot_axes ax = {
 	        .title = title,
 	        .xlabel = part ? "body part: R+G+B (reflectance factor)"
 	                       : "light part: 3 x grey (reflectance "
@@ -716,10 +715,10 @@ static int fig3_part(struct actx *c, const char *tmp, int part,
 	         "Fig. 3: the %d values of pixel (%d, %d), %s-colour "
 	         "part",
 	         n, c->px, c->py, part ? "body" : "light");
-	ogm_path_join(p, sizeof(p), tmp,
-	              part ? "fig3_body.png" : "fig3_light.png", NULL);
-	err = ogm_plot_histogram(p, &ax, edges, counts, nb,
-	                         (double[4]){0.5, 0.55, 0.7, 1}, mk, 2);
+	path_join(p, sizeof(p), tmp, part ? "fig3_body.png" : "fig3_light.png",
+	          NULL);
+	err = plot_histogram(p, &ax, edges, counts, nb,
+	                     (double[4]){0.5, 0.55, 0.7, 1}, mk, 2);
 	if (err)
 		afail(c, err, "%s: cannot draw", p);
 	return err;
@@ -727,7 +726,7 @@ static int fig3_part(struct actx *c, const char *tmp, int part,
 
 static int fig3(struct actx *c, const char *tmp)
 {
-	int n = ogm_dataset_count(c->ds), err = OGM_OK, nb = c->o->bins;
+	int n = dataset_count(c->ds), err = OGM_OK, nb = c->o->bins;
 	const char **paths = calloc((size_t)n, sizeof(*paths));
 	float *rgb = calloc((size_t)n * 3, sizeof(float));
 	double *work = calloc((size_t)n * 3, sizeof(double));
@@ -735,7 +734,7 @@ static int fig3(struct actx *c, const char *tmp)
 	                 calloc((size_t)n, sizeof(double))};
 	double *edges = calloc((size_t)nb + 1, sizeof(double));
 	int *counts = calloc((size_t)nb, sizeof(int));
-	struct ogm_separate_pixel px;
+	struct separate_pixel px;
 	json_t *j3;
 
 	if (!paths || !rgb || !work || !sv[0] || !sv[1] || !edges || !counts) {
@@ -744,21 +743,20 @@ static int fig3(struct actx *c, const char *tmp)
 	}
 	if ((err = pixel_samples(c, paths, rgb)))
 		goto out;
-	ogm_separate_pixel(&c->sep, rgb, n, work, &px);
+	separate_pixel(&c->sep, rgb, n, work, &px);
 	for (int d = 0; d < n; d++) {
 		double v[3] = {rgb[3 * d], rgb[3 * d + 1], rgb[3 * d + 2]}, g,
 		       b[3];
-		ogm_separate_split(&c->sep, px.chroma, v, &g, b);
+		separate_split(&c->sep, px.chroma, v, &g, b);
 		sv[0][d] = 3 * g;
 		sv[1][d] = b[0] + b[1] + b[2];
 	}
 	if ((err = fig3_csv(c, tmp, rgb, sv, &px)))
 		goto out;
 	j3 = json_pack("{s:i, s:i, s:s, s:s, s:f}", "x", c->px, "y", c->py,
-	               "color_split", ogm_separate_split_name(c->sep.split),
-	               "threshold",
-	               ogm_separate_threshold_name(c->sep.threshold), "k",
-	               c->sep.k);
+	               "color_split", separate_split_name(c->sep.split),
+	               "threshold", separate_threshold_name(c->sep.threshold),
+	               "k", c->sep.k);
 	for (int part = 0; part < 2 && !err; part++)
 		err = fig3_part(c, tmp, part, sv[part], &px, edges, counts, j3);
 	json_object_set_new(c->root, "fig3", j3);
@@ -773,8 +771,8 @@ out:
 	return err;
 }
 
-int ogm_analyze_run(const struct ogm_analyze_opts *o, const char *out,
-                    char *msg, size_t len)
+int analyze_run(const struct analyze_opts *o, const char *out, char *msg,
+                size_t len)
 {
 	char dummy[8], p[PATH_MAX];
 	struct actx c = {.o = o,
@@ -793,13 +791,13 @@ int ogm_analyze_run(const struct ogm_analyze_opts *o, const char *out,
 	if ((err = ogm_outdir_check(&od, "analyze", out, inputs, 3,
 	                            o->overwrite, c.msg, c.len)))
 		return err;
-	if ((err = ogm_dataset_open(o->input, o->pass, &c.ds))) {
-		afail(&c, err, "%s", ogm_dataset_errmsg());
+	if ((err = dataset_open(o->input, o->pass, &c.ds))) {
+		afail(&c, err, "%s", dataset_errmsg());
 		goto out;
 	}
 	if ((err = read_params(&c)))
 		goto out;
-	ogm_path_join(p, sizeof(p), o->separated, "body_diffuse.exr", NULL);
+	path_join(p, sizeof(p), o->separated, "body_diffuse.exr", NULL);
 	if ((err = ogm_exr_read_header(p, &h))) {
 		afail(&c, err, "%s", ogm_exr_errmsg());
 		goto out;
@@ -809,12 +807,12 @@ int ogm_analyze_run(const struct ogm_analyze_opts *o, const char *out,
 	ogm_exr_free(h);
 	c.t2 = o->region;
 	if (!c.t2.w)
-		c.t2 = (struct ogm_analyze_region){0, 0, c.w, c.h};
+		c.t2 = (struct analyze_region){0, 0, c.w, c.h};
 	c.fr = o->fig_region;
 	if (!c.fr.w) {
 		int s = c.w < 15 || c.h < 15 ? (c.w < c.h ? c.w : c.h) : 15;
-		c.fr = (struct ogm_analyze_region){(c.w - s) / 2, (c.h - s) / 2,
-		                                   s, s};
+		c.fr = (struct analyze_region){(c.w - s) / 2, (c.h - s) / 2, s,
+		                               s};
 	}
 	c.px = o->pixel_x >= 0 ? o->pixel_x : c.fr.x + c.fr.w / 2;
 	c.py = o->pixel_y >= 0 ? o->pixel_y : c.fr.y + c.fr.h / 2;
@@ -838,16 +836,16 @@ int ogm_analyze_run(const struct ogm_analyze_opts *o, const char *out,
 	    (err = table2(&c, od.tmp)) || (err = fig67(&c, od.tmp)) ||
 	    (err = fig3(&c, od.tmp)))
 		goto out;
-	ogm_path_join(p, sizeof(p), od.tmp, "analysis.json", NULL);
-	if ((err = ogm_manifest_json_write(c.root, p))) {
-		afail(&c, err, "%s", ogm_manifest_errmsg());
+	path_join(p, sizeof(p), od.tmp, "analysis.json", NULL);
+	if ((err = manifest_json_write(c.root, p))) {
+		afail(&c, err, "%s", manifest_errmsg());
 		goto out;
 	}
 	err = ogm_outdir_commit(&od, c.msg, c.len);
 out:
 	ogm_outdir_abort(&od);
 	json_decref(c.root);
-	ogm_dataset_free(c.ds);
-	ogm_plot_cleanup();
+	dataset_free(c.ds);
+	plot_cleanup();
 	return err;
 }

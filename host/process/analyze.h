@@ -23,27 +23,27 @@
 
 #include <stddef.h>
 
-struct ogm_analyze_region {
+struct analyze_region {
 	int x, y, w, h; /* w == 0: default */
 };
 
-struct ogm_analyze_opts {
+struct analyze_opts {
 	const char *input;     /* what was separated (import dir or dataset) */
 	const char *pass;      /* capture dataset pass (NULL: sample) */
 	const char *separated; /* `ogm separate` OUT */
 	const char *truth;     /* `ogm-sim truth` OUT or NULL */
-	double theta_deg, phi_deg;            /* Table 2 direction (15, 180) */
-	struct ogm_analyze_region region;     /* Table 2 (default: all) */
-	double fig_phi_deg;                   /* Fig. 6/7 azimuth (180) */
-	struct ogm_analyze_region fig_region; /* Fig. 6/7 (15 x 15 centre) */
-	int pixel_x, pixel_y;                 /* Fig. 3 (-1: region centre) */
-	int bins;                             /* Fig. 3 histogram bins (40) */
+	double theta_deg, phi_deg;        /* Table 2 direction (15, 180) */
+	struct analyze_region region;     /* Table 2 (default: all) */
+	double fig_phi_deg;               /* Fig. 6/7 azimuth (180) */
+	struct analyze_region fig_region; /* Fig. 6/7 (15 x 15 centre) */
+	int pixel_x, pixel_y;             /* Fig. 3 (-1: region centre) */
+	int bins;                         /* Fig. 3 histogram bins (40) */
 	int threads;
 	int overwrite;
 };
 
-void ogm_analyze_opts_default(struct ogm_analyze_opts *o);
-int ogm_analyze_run(const struct ogm_analyze_opts *o, const char *out,
-                    char *msg, size_t len);
+void analyze_opts_default(struct analyze_opts *o);
+int analyze_run(const struct analyze_opts *o, const char *out, char *msg,
+                size_t len);
 
 #endif /* OGM_ANALYZE_H */

@@ -15,15 +15,15 @@
 
 #include <jansson.h>
 
-#include "files/dataset.h" // ogm_dataset_*
+#include "files/dataset.h" // dataset_*
 #include "process/evaluate.h"
 #include "common/errmsg.h"  // ogm_errmsg_set
 #include "common/exr.h"     // ogm_exr_*
 #include "util/log.h"       // log_info
-#include "files/manifest.h" // ogm_manifest_json_write
+#include "files/manifest.h" // manifest_json_write
 #include "ogm_err.h"
 #include "common/outdir.h"  // ogm_outdir_*
-#include "files/readpool.h" // ogm_readpool_*
+#include "files/readpool.h" // readpool_*
 #include "common/version.h" // OGM_VERSION
 
 static const char *const rgb_names[] = {"R", "G", "B"};
@@ -74,8 +74,8 @@ struct dir_row {
 };
 
 struct ectx {
-	const struct ogm_evaluate_opts *o;
-	struct ogm_dataset *cr, *par, *smp; /* par or smp NULL */
+	const struct evaluate_opts *o;
+	struct dataset *cr, *par, *smp; /* par or smp NULL */
 	int n, w, h, have_truth;
 	size_t np;
 	const char **paths; /* n * per files, in consumption order */
@@ -100,7 +100,7 @@ static const char *const t_names[] = {"body_diffuse",  "light_diffuse",
 #define efail(c, err, ...)                                                     \
 	ogm_errmsg_set((c)->msg, (c)->len, (err), __VA_ARGS__)
 
-void ogm_evaluate_opts_default(struct ogm_evaluate_opts *o)
+void evaluate_opts_default(struct evaluate_opts *o)
 {
 	memset(o, 0, sizeof(*o));
 	o->theta_deg = 15;
@@ -156,19 +156,19 @@ static int read_planes(struct ectx *c, const char *dir, const char *name,
 }
 
 static int open_pass(struct ectx *c, const char *dir, const char *pass,
-                     struct ogm_dataset **ds)
+                     struct dataset **ds)
 {
-	int err = dir ? ogm_dataset_read_dir(dir, ds)
-	              : ogm_dataset_open(c->o->dataset, pass, ds);
+	int err = dir ? dataset_read_dir(dir, ds)
+	              : dataset_open(c->o->dataset, pass, ds);
 	if (err)
-		return efail(c, err, "%s pass: %s", pass, ogm_dataset_errmsg());
+		return efail(c, err, "%s pass: %s", pass, dataset_errmsg());
 	return OGM_OK;
 }
 
 /* Builds the per-direction file list and checks every header. */
 static int setup(struct ectx *c)
 {
-	const struct ogm_evaluate_opts *o = c->o;
+	const struct evaluate_opts *o = c->o;
 	int err, k = 0;
 
 	if ((err = open_pass(c, o->crossed, "crossed", &c->cr)))
@@ -187,7 +187,7 @@ static int setup(struct ectx *c)
 		             "%s (need a parallel or an unpolarized pass)",
 		             why);
 	}
-	c->n = ogm_dataset_count(c->cr);
+	c->n = dataset_count(c->cr);
 	c->have_truth = o->truth != NULL;
 	c->per = 4 + 2 * c->have_truth;
 	c->paths = calloc((size_t)c->n * (size_t)c->per, sizeof(*c->paths));
@@ -196,19 +196,19 @@ static int setup(struct ectx *c)
 	if (!c->paths || !c->owned || !c->rows)
 		return efail(c, OGM_ERR_NOMEM, "out of memory");
 	for (int d = 0; d < c->n; d++) {
-		const struct ogm_direction *r = ogm_dataset_at(c->cr, d);
-		const struct ogm_dataset *other = c->par ? c->par : c->smp;
-		int j = ogm_dataset_find(other, r->theta_deg, r->phi_deg);
+		const struct ogm_direction *r = dataset_at(c->cr, d);
+		const struct dataset *other = c->par ? c->par : c->smp;
+		int j = dataset_find(other, r->theta_deg, r->phi_deg);
 		if (j < 0)
 			return efail(c, OGM_ERR_NOT_FOUND,
 			             "direction (%g, %g) of the crossed pass "
 			             "(%s line %d) is missing from the %s pass",
-			             r->theta_deg, r->phi_deg, OGM_DATASET_CSV,
+			             r->theta_deg, r->phi_deg, DATASET_CSV,
 			             r->line, c->par ? "parallel" : "sample");
 		c->rows[d].theta = r->theta_deg;
 		c->rows[d].phi = r->phi_deg;
 		c->paths[k++] = r->path;
-		c->paths[k++] = ogm_dataset_at(other, j)->path;
+		c->paths[k++] = dataset_at(other, j)->path;
 		for (int t = 0; t < 1 + c->have_truth; t++) {
 			const char *base = t ? o->truth : o->separated;
 			for (int s = 0; s < 2; s++) {
@@ -323,16 +323,16 @@ static void accumulate(struct ectx *c, int d, struct ogm_exr **img)
 
 static int stream(struct ectx *c)
 {
-	struct ogm_readpool *pool;
+	struct readpool *pool;
 	struct ogm_exr *img[6] = {0};
 	int err, total = c->n * c->per;
 
-	err = ogm_readpool_new(c->paths, total, 0, -1, c->o->threads, 0, &pool);
+	err = readpool_new(c->paths, total, 0, -1, c->o->threads, 0, &pool);
 	if (err)
 		return efail(c, err, "cannot start decoder threads");
 	for (int d = 0; d < c->n && !err; d++) {
 		for (int s = 0; s < c->per && !err; s++) {
-			err = ogm_readpool_next(pool, &img[s], c->msg, c->len);
+			err = readpool_next(pool, &img[s], c->msg, c->len);
 			if (!err && ogm_exr_check_finite(
 			                    img[s], c->paths[d * c->per + s]))
 				err = efail(c, OGM_ERR_RANGE, "%s",
@@ -350,7 +350,7 @@ static int stream(struct ectx *c)
 			img[s] = NULL;
 		}
 	}
-	ogm_readpool_free(pool);
+	readpool_free(pool);
 	if (err)
 		return err;
 	/* direction-independent comparisons */
@@ -405,7 +405,7 @@ static int write_map(struct ectx *c, const char *tmp, const char *name,
 
 static int find_row(const struct ectx *c, double theta, double phi)
 {
-	return ogm_dataset_find(c->cr, theta, phi);
+	return dataset_find(c->cr, theta, phi);
 }
 
 /* Table 3 over all directions: the means of ours (diffuse, specular),
@@ -502,7 +502,7 @@ static int write_json(struct ectx *c, const char *tmp, const double t3[6],
 	        "s:{s:s, s:{s:f, s:f}, s:{s:f, s:f}, s:o}, s:o, s:o, s:o}",
 	        "generator", "ogm evaluate", "software", "name", "ogm",
 	        "version", OGM_VERSION, "build", OGM_VERSION_BUILD, "input",
-	        "separated", c->o->separated, "crossed", ogm_dataset_dir(c->cr),
+	        "separated", c->o->separated, "crossed", dataset_dir(c->cr),
 	        "specular_pol",
 	        c->par ? "(parallel - crossed) / 2" : "sample - crossed",
 	        "directions", c->n, "width", c->w, "height", c->h, "table3",
@@ -519,8 +519,8 @@ static int write_json(struct ectx *c, const char *tmp, const double t3[6],
 	p = path2(tmp, "evaluation.json", NULL);
 	if (!p)
 		err = efail(c, OGM_ERR_NOMEM, "out of memory");
-	else if ((err = ogm_manifest_json_write(root, p)))
-		efail(c, err, "%s", ogm_manifest_errmsg());
+	else if ((err = manifest_json_write(root, p)))
+		efail(c, err, "%s", manifest_errmsg());
 	free(p);
 	json_decref(root);
 	return err;
@@ -604,9 +604,9 @@ static int write_results(struct ectx *c, const char *tmp)
 
 static void free_ectx(struct ectx *c)
 {
-	ogm_dataset_free(c->cr);
-	ogm_dataset_free(c->par);
-	ogm_dataset_free(c->smp);
+	dataset_free(c->cr);
+	dataset_free(c->par);
+	dataset_free(c->smp);
 	for (int i = 0; c->owned && i < c->n * c->per; i++)
 		free(c->owned[i]);
 	free(c->owned);
@@ -625,8 +625,8 @@ static void free_ectx(struct ectx *c)
 	free(c->tld);
 }
 
-int ogm_evaluate_run(const struct ogm_evaluate_opts *o, const char *out,
-                     char *msg, size_t len)
+int evaluate_run(const struct evaluate_opts *o, const char *out, char *msg,
+                 size_t len)
 {
 	static const char *const subdirs[] = {"maps", NULL};
 	char dummy[8];

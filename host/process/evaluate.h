@@ -23,7 +23,7 @@
 
 #include <stddef.h>
 
-struct ogm_evaluate_opts {
+struct evaluate_opts {
 	const char *separated; /* `ogm separate` OUT of the sample pass */
 	const char *dataset;   /* capture dataset (reflectance/<pass>/) or
 	                          NULL when the three below are given */
@@ -37,9 +37,9 @@ struct ogm_evaluate_opts {
 	int overwrite;
 };
 
-void ogm_evaluate_opts_default(struct ogm_evaluate_opts *o);
+void evaluate_opts_default(struct evaluate_opts *o);
 /* OGM_OK or an enum ogm_err with a one-line reason in msg. */
-int ogm_evaluate_run(const struct ogm_evaluate_opts *o, const char *out,
-                     char *msg, size_t len);
+int evaluate_run(const struct evaluate_opts *o, const char *out, char *msg,
+                 size_t len);
 
 #endif /* OGM_EVALUATE_H */

@@ -50,8 +50,8 @@ static void text(cairo_t *cr, double x, double y, const char *s, double ax,
 	cairo_show_text(cr, s);
 }
 
-static int frame_begin(struct frame *f, const struct ogm_plot_axes *ax,
-                       double x0, double x1, double y0, double y1)
+static int frame_begin(struct frame *f, const struct plot_axes *ax, double x0,
+                       double x1, double y0, double y1)
 {
 	f->w = ax->width > 0 ? ax->width : 800;
 	f->h = ax->height > 0 ? ax->height : 500;
@@ -85,7 +85,7 @@ static int frame_begin(struct frame *f, const struct ogm_plot_axes *ax,
 	return OGM_OK;
 }
 
-static void frame_axes(struct frame *f, const struct ogm_plot_axes *ax)
+static void frame_axes(struct frame *f, const struct plot_axes *ax)
 {
 	cairo_t *cr = f->cr;
 	char buf[32];
@@ -182,8 +182,8 @@ static void legend(struct frame *f, const char *const *labels,
 	}
 }
 
-int ogm_plot_lines(const char *png, const struct ogm_plot_axes *ax,
-                   const struct ogm_plot_series *s, int ns)
+int plot_lines(const char *png, const struct plot_axes *ax,
+               const struct plot_series *s, int ns)
 {
 	double x0 = INFINITY, x1 = -INFINITY, y0 = 0, y1 = -INFINITY;
 	struct frame f;
@@ -263,10 +263,9 @@ int ogm_plot_lines(const char *png, const struct ogm_plot_axes *ax,
 	return frame_end(&f, png);
 }
 
-int ogm_plot_histogram(const char *png, const struct ogm_plot_axes *ax,
-                       const double *edges, const int *counts, int nbins,
-                       double bar_rgba[4], const struct ogm_plot_marker *m,
-                       int nm)
+int plot_histogram(const char *png, const struct plot_axes *ax,
+                   const double *edges, const int *counts, int nbins,
+                   double bar_rgba[4], const struct plot_marker *m, int nm)
 {
 	double ymax = 1, x0, x1;
 	struct frame f;
@@ -337,8 +336,8 @@ static uint32_t srgb8(double v)
 	return (uint32_t)lround(v * 255);
 }
 
-int ogm_plot_image(const char *png, const float *r, const float *g,
-                   const float *b, int w, int h, double scale)
+int plot_image(const char *png, const float *r, const float *g, const float *b,
+               int w, int h, double scale)
 {
 	cairo_surface_t *sf;
 	unsigned char *data;
@@ -374,8 +373,7 @@ static int cmp_float(const void *a, const void *b)
 	return x < y ? -1 : x > y;
 }
 
-double ogm_plot_quantile(const float *const *planes, int nplanes, long n,
-                         double q)
+double plot_quantile(const float *const *planes, int nplanes, long n, double q)
 {
 	/* on a subsample of at most 65536 values: enough for a display
 	 * scale, and bounded time */
@@ -400,7 +398,7 @@ double ogm_plot_quantile(const float *const *planes, int nplanes, long n,
 	return r;
 }
 
-void ogm_plot_cleanup(void)
+void plot_cleanup(void)
 {
 	/* cairo's font cache holds fontconfig patterns: drop it first */
 	cairo_debug_reset_static_data();

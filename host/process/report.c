@@ -9,19 +9,19 @@
 
 #include <jansson.h>
 
-#include "files/dataset.h" // ogm_dataset_*
+#include "files/dataset.h" // dataset_*
 #include "common/errmsg.h" // ogm_errmsg_set
 #include "common/exr.h"    // ogm_exr_*
 #include "util/log.h"      // log_info
 #include "ogm_err.h"
 #include "common/outdir.h" // ogm_outdir_*
-#include "util/path.h"     // ogm_path_join
-#include "process/plot.h"  // ogm_plot_image, ogm_plot_quantile
+#include "util/path.h"     // path_join
+#include "process/plot.h"  // plot_image, plot_quantile
 #include "process/report.h"
 #include "common/version.h" // OGM_VERSION
 
 struct rctx {
-	const struct ogm_report_opts *o;
+	const struct report_opts *o;
 	FILE *html;
 	char *msg;
 	size_t len;
@@ -35,7 +35,7 @@ struct rctx {
 #define rfail(c, err, ...)                                                     \
 	ogm_errmsg_set((c)->msg, (c)->len, (err), __VA_ARGS__)
 
-void ogm_report_opts_default(struct ogm_report_opts *o)
+void report_opts_default(struct report_opts *o)
 {
 	memset(o, 0, sizeof(*o));
 }
@@ -70,7 +70,7 @@ static json_t *load_json(struct rctx *c, const char *dir, const char *name,
 	json_error_t je;
 	json_t *j;
 
-	ogm_path_join(p, sizeof(p), dir, name, NULL);
+	path_join(p, sizeof(p), dir, name, NULL);
 	j = json_load_file(p, 0, &je);
 	if (!j)
 		*err = rfail(
@@ -132,12 +132,12 @@ static int panel(struct rctx *c, const char *exr, const char *name,
 	}
 	w = ogm_exr_width(img);
 	h = ogm_exr_height(img);
-	scale = ogm_plot_quantile(pl, grey ? 1 : 3, (long)w * h, 0.995);
+	scale = plot_quantile(pl, grey ? 1 : 3, (long)w * h, 0.995);
 	if (!(scale > 0))
 		scale = 1;
 	snprintf(rel, sizeof(rel), "img/%s.png", name);
-	ogm_path_join(png, sizeof(png), c->tmp, rel, NULL);
-	err = ogm_plot_image(png, pl[0], pl[1], pl[2], w, h, scale);
+	path_join(png, sizeof(png), c->tmp, rel, NULL);
+	err = plot_image(png, pl[0], pl[1], pl[2], w, h, scale);
 	ogm_exr_free(img);
 	if (err)
 		return rfail(c, err, "%s: cannot write", png);
@@ -164,37 +164,37 @@ static int panels(struct rctx *c)
 	        "on it.</p>\n<div class=\"panels\">\n",
 	        c->theta, c->phi, c->base);
 	if (c->o->input) {
-		struct ogm_dataset *ds = NULL;
+		struct dataset *ds = NULL;
 		int d;
-		if ((err = ogm_dataset_open(c->o->input, c->o->pass, &ds)))
-			return rfail(c, err, "%s", ogm_dataset_errmsg());
-		d = ogm_dataset_find(ds, c->theta, c->phi);
+		if ((err = dataset_open(c->o->input, c->o->pass, &ds)))
+			return rfail(c, err, "%s", dataset_errmsg());
+		d = dataset_find(ds, c->theta, c->phi);
 		if (d < 0) {
-			ogm_dataset_free(ds);
+			dataset_free(ds);
 			return rfail(c, OGM_ERR_NOT_FOUND,
 			             "direction (%g, %g) not in %s", c->theta,
 			             c->phi, c->o->input);
 		}
-		err = panel(c, ogm_dataset_at(ds, d)->path, "input",
+		err = panel(c, dataset_at(ds, d)->path, "input",
 		            "input reflectance");
-		ogm_dataset_free(ds);
+		dataset_free(ds);
 		if (err)
 			return err;
 	}
-	ogm_path_join(p, sizeof(p), c->o->separated, "body_diffuse.exr", NULL);
+	path_join(p, sizeof(p), c->o->separated, "body_diffuse.exr", NULL);
 	if ((err = panel(c, p, "body_diffuse", "body-colour diffuse")))
 		return err;
-	ogm_path_join(p, sizeof(p), c->o->separated, "light_diffuse.exr", NULL);
+	path_join(p, sizeof(p), c->o->separated, "light_diffuse.exr", NULL);
 	if ((err = panel(c, p, "light_diffuse", "light-colour diffuse")))
 		return err;
-	ogm_path_join(p, sizeof(p), c->o->separated, "body_specular", c->base);
+	path_join(p, sizeof(p), c->o->separated, "body_specular", c->base);
 	snprintf(cap, sizeof(cap), "body-colour specular");
 	if ((err = panel(c, p, "body_specular", cap)))
 		return err;
-	ogm_path_join(p, sizeof(p), c->o->separated, "light_specular", c->base);
+	path_join(p, sizeof(p), c->o->separated, "light_specular", c->base);
 	if ((err = panel(c, p, "light_specular", "light-colour specular")))
 		return err;
-	ogm_path_join(p, sizeof(p), c->o->separated, "body_color.exr", NULL);
+	path_join(p, sizeof(p), c->o->separated, "body_color.exr", NULL);
 	if (access(p, F_OK) == 0 &&
 	    (err = panel(c, p, "body_color",
 	                 "estimated body colour (dichromatic split)")))
@@ -276,8 +276,7 @@ static int figures(struct rctx *c)
 	fprintf(c->html, "</table>\n<h2>Figures</h2>\n<div class=\"figs\">\n");
 	for (size_t i = 0; i < sizeof(figs) / sizeof(*figs); i++) {
 		snprintf(to, sizeof(to), "%s/img/%s", c->tmp, figs[i][0]);
-		ogm_path_join(from, sizeof(from), c->o->analysis, figs[i][0],
-		              NULL);
+		path_join(from, sizeof(from), c->o->analysis, figs[i][0], NULL);
 		if ((err = copy_file(c, from, to)))
 			return err;
 		fprintf(c->html,
@@ -421,7 +420,7 @@ static int write_page(struct rctx *c)
 	char p[PATH_MAX + 32];
 	int err;
 
-	ogm_path_join(p, sizeof(p), c->tmp, "index.html", NULL);
+	path_join(p, sizeof(p), c->tmp, "index.html", NULL);
 	c->html = fopen(p, "w");
 	if (!c->html)
 		return rfail(c, OGM_ERR_IO, "%s: %s", p, strerror(errno));
@@ -461,8 +460,8 @@ static int write_page(struct rctx *c)
 	return OGM_OK;
 }
 
-int ogm_report_run(const struct ogm_report_opts *o, const char *out, char *msg,
-                   size_t len)
+int report_run(const struct report_opts *o, const char *out, char *msg,
+               size_t len)
 {
 	static const char *const subdirs[] = {"img", NULL};
 	char dummy[8];
@@ -536,6 +535,6 @@ out:
 	json_decref(c.summary);
 	json_decref(c.analysis);
 	json_decref(c.evaluation);
-	ogm_plot_cleanup();
+	plot_cleanup();
 	return err;
 }

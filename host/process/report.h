@@ -18,7 +18,7 @@
 
 #include <stddef.h>
 
-struct ogm_report_opts {
+struct report_opts {
 	const char *separated;     /* `ogm separate` OUT (required) */
 	const char *analysis;      /* `ogm analyze` OUT (required) */
 	const char *evaluation;    /* `ogm evaluate` OUT or NULL */
@@ -29,8 +29,8 @@ struct ogm_report_opts {
 	int overwrite;
 };
 
-void ogm_report_opts_default(struct ogm_report_opts *o);
-int ogm_report_run(const struct ogm_report_opts *o, const char *out, char *msg,
-                   size_t len);
+void report_opts_default(struct report_opts *o);
+int report_run(const struct report_opts *o, const char *out, char *msg,
+               size_t len);
 
 #endif /* OGM_REPORT_H */

@@ -17,7 +17,7 @@
  *
  * median-mad replaces T1..P2 by one band pass: rows [y0, y1) of all N
  * files are decoded together (memory N x W x rows x 12 bytes, rows chosen
- * from the budget) and ogm_separate_pixel() runs on each pixel; then P3.
+ * from the budget) and separate_pixel() runs on each pixel; then P3.
  */
 #include <limits.h>
 #include <math.h>
@@ -30,15 +30,15 @@
 
 #include <jansson.h>
 
-#include "files/dataset.h"  // ogm_dataset_open, ogm_dataset_at
+#include "files/dataset.h"  // dataset_open, dataset_at
 #include "common/errmsg.h"  // ogm_errmsg_set
 #include "common/exr.h"     // ogm_exr_*
 #include "util/log.h"       // log_info
-#include "files/manifest.h" // ogm_manifest_json_write
+#include "files/manifest.h" // manifest_json_write
 #include "common/outdir.h"  // ogm_outdir_*
-#include "util/path.h"      // ogm_path_join
+#include "util/path.h"      // path_join
 #include "ogm_err.h"
-#include "files/readpool.h" // ogm_readpool_*
+#include "files/readpool.h" // readpool_*
 #include "process/separate.h"
 #include "common/version.h" // OGM_VERSION
 
@@ -47,11 +47,11 @@
 static const char *const rgb_names[] = {"R", "G", "B"};
 static const char *const y_names[] = {"Y"};
 
-void ogm_separate_opts_default(struct ogm_separate_opts *o)
+void separate_opts_default(struct separate_opts *o)
 {
 	memset(o, 0, sizeof(*o));
-	o->split = OGM_SEPARATE_MINRGB;
-	o->threshold = OGM_SEPARATE_MEAN_SD;
+	o->split = SEPARATE_MINRGB;
+	o->threshold = SEPARATE_MEAN_SD;
 	o->k = 1.0;
 	o->grey_tol = 1e-4;
 	o->chroma_k = 0.0;
@@ -62,14 +62,14 @@ void ogm_separate_opts_default(struct ogm_separate_opts *o)
 	o->compression = OGM_EXR_RLE;
 }
 
-const char *ogm_separate_split_name(enum ogm_separate_split s)
+const char *separate_split_name(enum separate_split s)
 {
-	return s == OGM_SEPARATE_DICHROMATIC ? "dichromatic" : "min-rgb";
+	return s == SEPARATE_DICHROMATIC ? "dichromatic" : "min-rgb";
 }
 
-const char *ogm_separate_threshold_name(enum ogm_separate_threshold t)
+const char *separate_threshold_name(enum separate_threshold t)
 {
-	return t == OGM_SEPARATE_MEDIAN_MAD ? "median-mad" : "mean-sd";
+	return t == SEPARATE_MEDIAN_MAD ? "median-mad" : "mean-sd";
 }
 
 /* ---- per-sample and per-pixel math (docs/separation.md) ---- */
@@ -149,10 +149,10 @@ static inline void split_dichromatic(const double c[3], const double v[3],
 		b[i] = w * c[i];
 }
 
-void ogm_separate_split(const struct ogm_separate_opts *o, const double c[3],
-                        const double v[3], double *g, double b[3])
+void separate_split(const struct separate_opts *o, const double c[3],
+                    const double v[3], double *g, double b[3])
 {
-	if (o->split == OGM_SEPARATE_DICHROMATIC)
+	if (o->split == SEPARATE_DICHROMATIC)
 		split_dichromatic(c, v, g, b);
 	else
 		split_minrgb(v, g, b);
@@ -203,10 +203,10 @@ static double median(double *a, int n)
 
 /* Center and spread of s[0..n-1] for the chosen threshold; tmp: n doubles
  * of scratch (s is not modified). */
-static void center_spread(const struct ogm_separate_opts *o, const double *s,
-                          int n, double *tmp, double *center, double *spread)
+static void center_spread(const struct separate_opts *o, const double *s, int n,
+                          double *tmp, double *center, double *spread)
 {
-	if (o->threshold == OGM_SEPARATE_MEDIAN_MAD) {
+	if (o->threshold == SEPARATE_MEDIAN_MAD) {
 		double m;
 		memcpy(tmp, s, (size_t)n * sizeof(*s));
 		m = median(tmp, n);
@@ -226,14 +226,14 @@ static void center_spread(const struct ogm_separate_opts *o, const double *s,
 	}
 }
 
-void ogm_separate_pixel(const struct ogm_separate_opts *o, const float *rgb,
-                        int n, double *work, struct ogm_separate_pixel *r)
+void separate_pixel(const struct separate_opts *o, const float *rgb, int n,
+                    double *work, struct separate_pixel *r)
 {
 	double *sl = work, *sb = work + n, *tmp = work + 2 * n;
 	double sum[4] = {0}, all[4] = {0};
 
 	memset(r, 0, sizeof(*r));
-	if (o->split == OGM_SEPARATE_DICHROMATIC) {
+	if (o->split == SEPARATE_DICHROMATIC) {
 		double c, sp, m[3] = {0}, ma[3] = {0};
 		int nd = 0;
 		for (int d = 0; d < n; d++)
@@ -256,7 +256,7 @@ void ogm_separate_pixel(const struct ogm_separate_opts *o, const float *rgb,
 	for (int d = 0; d < n; d++) {
 		double v[3] = {rgb[3 * d], rgb[3 * d + 1], rgb[3 * d + 2]};
 		double g, b[3];
-		ogm_separate_split(o, r->chroma, v, &g, b);
+		separate_split(o, r->chroma, v, &g, b);
 		sl[d] = 3.0 * g;
 		sb[d] = b[0] + b[1] + b[2];
 	}
@@ -268,7 +268,7 @@ void ogm_separate_pixel(const struct ogm_separate_opts *o, const float *rgb,
 	for (int d = 0; d < n; d++) {
 		double v[3] = {rgb[3 * d], rgb[3 * d + 1], rgb[3 * d + 2]};
 		double g, b[3];
-		ogm_separate_split(o, r->chroma, v, &g, b);
+		separate_split(o, r->chroma, v, &g, b);
 		all[0] += g;
 		if (3.0 * g < r->thr[0]) {
 			sum[0] += g;
@@ -293,13 +293,13 @@ void ogm_separate_pixel(const struct ogm_separate_opts *o, const float *rgb,
 		}
 }
 
-void ogm_separate_specular(const struct ogm_separate_opts *o,
-                           const struct ogm_separate_pixel *r,
-                           const double v[3], double *ls, double bs[3])
+void separate_specular(const struct separate_opts *o,
+                       const struct separate_pixel *r, const double v[3],
+                       double *ls, double bs[3])
 {
 	double g, b[3];
 
-	ogm_separate_split(o, r->chroma, v, &g, b);
+	separate_split(o, r->chroma, v, &g, b);
 	*ls = 0;
 	bs[0] = bs[1] = bs[2] = 0;
 	if (3.0 * g >= r->thr[0] && !r->empty[0] && g > r->diffuse_l)
@@ -321,8 +321,8 @@ struct dir_stat {
 };
 
 struct ctx {
-	const struct ogm_separate_opts *o;
-	struct ogm_dataset *ds;
+	const struct separate_opts *o;
+	struct dataset *ds;
 	const char **paths;
 	int n, w, h;
 	size_t np;
@@ -398,7 +398,7 @@ static void pass_chroma(struct ctx *c, const float *const p[3])
 static inline void split_at(const struct ctx *c, size_t i, const double v[3],
                             double *g, double b[3])
 {
-	if (c->o->split == OGM_SEPARATE_DICHROMATIC)
+	if (c->o->split == SEPARATE_DICHROMATIC)
 		split_dichromatic(c->chroma + 3 * i, v, g, b);
 	else
 		split_minrgb(v, g, b);
@@ -434,7 +434,7 @@ static void part_stats_minrgb(size_t np, const float *restrict r,
 /* P1: statistics of each colour part's channel sum. */
 static void pass_part_stats(struct ctx *c, const float *const p[3])
 {
-	if (c->o->split == OGM_SEPARATE_MINRGB) {
+	if (c->o->split == SEPARATE_MINRGB) {
 		part_stats_minrgb(c->np, p[0], p[1], p[2], c->mean[0], c->m2[0],
 		                  c->mean[1], c->m2[1], (double)c->seen);
 		return;
@@ -488,18 +488,18 @@ static int check_image(struct ctx *c, struct ogm_exr *img, int d, int rows)
 /* Runs one streaming pass over all inputs in CSV order. */
 static int run_pass(struct ctx *c, const char *name, pass_fn fn, int slot)
 {
-	struct ogm_readpool *pool;
+	struct readpool *pool;
 	double t0 = now_s();
 	int err;
 
 	log_info("separate: pass %s over %d images", name, c->n);
-	err = ogm_readpool_new(c->paths, c->n, 0, -1, c->o->threads, 0, &pool);
+	err = readpool_new(c->paths, c->n, 0, -1, c->o->threads, 0, &pool);
 	if (err)
 		return cfail(c, err, "cannot start decoder threads");
 	c->seen = 0;
 	for (int d = 0; d < c->n && !err; d++) {
 		struct ogm_exr *img;
-		err = ogm_readpool_next(pool, &img, c->msg, c->len);
+		err = readpool_next(pool, &img, c->msg, c->len);
 		if (!err)
 			err = check_image(c, img, d, c->h);
 		if (!err) {
@@ -511,7 +511,7 @@ static int run_pass(struct ctx *c, const char *name, pass_fn fn, int slot)
 		}
 		ogm_exr_free(img);
 	}
-	ogm_readpool_free(pool);
+	readpool_free(pool);
 	c->seconds[slot] += now_s() - t0;
 	return err;
 }
@@ -559,7 +559,7 @@ static int streaming(struct ctx *c)
 {
 	int err;
 
-	if (c->o->split == OGM_SEPARATE_DICHROMATIC) {
+	if (c->o->split == SEPARATE_DICHROMATIC) {
 		if ((err = run_pass(c, "T1 (total statistics)",
 		                    pass_total_stats, 0)))
 			return err;
@@ -620,12 +620,12 @@ static void *band_worker(void *arg)
 			size_t bi = (size_t)r * (size_t)c->w + (size_t)x;
 			size_t i =
 			        (size_t)(j->y0 + r) * (size_t)c->w + (size_t)x;
-			struct ogm_separate_pixel px;
+			struct separate_pixel px;
 			for (int d = 0; d < c->n; d++)
 				for (int k = 0; k < 3; k++)
 					rgb[3 * d + k] =
 					        j->planes[3 * d + k][bi];
-			ogm_separate_pixel(c->o, rgb, c->n, work, &px);
+			separate_pixel(c->o, rgb, c->n, work, &px);
 			memcpy(c->chroma + 3 * i, px.chroma, sizeof(px.chroma));
 			c->thr[0][i] = px.thr[0];
 			c->thr[1][i] = px.thr[1];
@@ -652,7 +652,7 @@ static int banded(struct ctx *c)
 	size_t budget = c->o->mem_budget ? c->o->mem_budget : (size_t)512 << 20;
 	size_t per_row = (size_t)c->n * (size_t)c->w * 3 * sizeof(float);
 	int rows = (int)(budget / per_row),
-	    nth = ogm_readpool_threads(c->o->threads);
+	    nth = readpool_threads(c->o->threads);
 	struct ogm_exr **imgs = calloc((size_t)c->n, sizeof(*imgs));
 	const float **planes = calloc((size_t)c->n * 3, sizeof(*planes));
 	double t0 = now_s();
@@ -674,24 +674,24 @@ static int banded(struct ctx *c)
 	         (double)rows * (double)per_row / 1048576.0);
 	for (int y0 = 0; y0 < c->h && !err; y0 += rows) {
 		int y1 = y0 + rows < c->h ? y0 + rows : c->h;
-		struct ogm_readpool *pool;
+		struct readpool *pool;
 		struct band_job job = {
 		        .c = c, .imgs = imgs, .y0 = y0, .rows = y1 - y0};
 		pthread_t th[64];
 		int started = 0;
 
-		err = ogm_readpool_new(c->paths, c->n, y0, y1, c->o->threads, 0,
-		                       &pool);
+		err = readpool_new(c->paths, c->n, y0, y1, c->o->threads, 0,
+		                   &pool);
 		if (err) {
 			cfail(c, err, "cannot start decoder threads");
 			break;
 		}
 		for (int d = 0; d < c->n && !err; d++) {
-			err = ogm_readpool_next(pool, &imgs[d], c->msg, c->len);
+			err = readpool_next(pool, &imgs[d], c->msg, c->len);
 			if (!err)
 				err = check_image(c, imgs[d], d, y1 - y0);
 		}
-		ogm_readpool_free(pool);
+		readpool_free(pool);
 		/* plane lookups by name once per band, not per pixel */
 		for (int d = 0; !err && d < c->n; d++)
 			for (int k = 0; k < 3; k++)
@@ -733,7 +733,7 @@ static int banded(struct ctx *c)
 static int join_path(struct ctx *c, char *buf, size_t len, const char *a,
                      const char *b, const char *d)
 {
-	if (ogm_path_join(buf, len, a, b, d))
+	if (path_join(buf, len, a, b, d))
 		return cfail(c, OGM_ERR_INVAL, "path too long: %s/%s", a, b);
 	return OGM_OK;
 }
@@ -749,8 +749,8 @@ static int set_attrs(struct ogm_exr *img, const struct ctx *c,
 		return err;
 
 	snprintf(desc, sizeof(desc), "color-split=%s threshold=%s k=%g",
-	         ogm_separate_split_name(c->o->split),
-	         ogm_separate_threshold_name(c->o->threshold), c->o->k);
+	         separate_split_name(c->o->split),
+	         separate_threshold_name(c->o->threshold), c->o->k);
 	if (dir)
 		err = ogm_exr_set_standard(img, dir->theta_deg, dir->phi_deg,
 		                           "reflectance factor");
@@ -782,7 +782,7 @@ struct spec_job {
 
 static int write_specular(struct ctx *c, int d, char *msg, size_t len)
 {
-	const struct ogm_direction *dir = ogm_dataset_at(c->ds, d);
+	const struct ogm_direction *dir = dataset_at(c->ds, d);
 	struct ogm_exr *in = NULL, *bs = NULL, *ls = NULL;
 	char path[PATH_MAX + 64];
 	struct dir_stat *st = &c->dirs[d];
@@ -901,7 +901,7 @@ static void *spec_worker(void *arg)
 static int pass_specular(struct ctx *c)
 {
 	struct spec_job j = {.c = c};
-	int nth = ogm_readpool_threads(c->o->threads), started = 0;
+	int nth = readpool_threads(c->o->threads), started = 0;
 	pthread_t th[64];
 	double t0 = now_s();
 
@@ -948,7 +948,7 @@ static int write_diffuse(struct ctx *c)
 	                     NULL)) ||
 	    (err = ogm_exr_write_unsynced(ld, path)))
 		goto fail;
-	if (c->o->split == OGM_SEPARATE_DICHROMATIC) {
+	if (c->o->split == SEPARATE_DICHROMATIC) {
 		/* the estimated body colour, for inspection */
 		bc = ogm_exr_new(c->w, c->h, rgb_names, 3);
 		if (!bc) {
@@ -1001,7 +1001,7 @@ static int write_summary(struct ctx *c, const char *in, double total_s)
 	for (int k = 0; k < 3; k++)
 		bd[k] /= (double)c->np;
 	for (int d = 0; d < c->n; d++) {
-		const struct ogm_direction *dir = ogm_dataset_at(c->ds, d);
+		const struct ogm_direction *dir = dataset_at(c->ds, d);
 		const struct dir_stat *st = &c->dirs[d];
 		ls += st->ls / c->n;
 		for (int k = 0; k < 3; k++) {
@@ -1030,12 +1030,11 @@ static int write_summary(struct ctx *c, const char *in, double total_s)
 	        "generator", "ogm separate", "software", "name", "ogm",
 	        "version", OGM_VERSION, "build", OGM_VERSION_BUILD, "input",
 	        "path", in, "kind",
-	        ogm_dataset_kind(c->ds) == OGM_DATASET_CAPTURE ? "capture"
-	                                                       : "import",
-	        "dir", ogm_dataset_dir(c->ds), "directions", c->n, "width",
-	        c->w, "height", c->h, "parameters", "color_split",
-	        ogm_separate_split_name(c->o->split), "threshold",
-	        ogm_separate_threshold_name(c->o->threshold), "k", c->o->k,
+	        dataset_kind(c->ds) == DATASET_CAPTURE ? "capture" : "import",
+	        "dir", dataset_dir(c->ds), "directions", c->n, "width", c->w,
+	        "height", c->h, "parameters", "color_split",
+	        separate_split_name(c->o->split), "threshold",
+	        separate_threshold_name(c->o->threshold), "k", c->o->k,
 	        "classification", "channel sum of each colour part", "sd",
 	        "population", "grey_tolerance", c->o->grey_tol, "mean",
 	        "body_diffuse", rgb_json(bd), "light_diffuse", ld,
@@ -1049,7 +1048,7 @@ static int write_summary(struct ctx *c, const char *in, double total_s)
 	        dirs, "timing_s", "total", total_s, "T1", c->seconds[0], "T2",
 	        c->seconds[1], "P1_or_bands", c->seconds[2], "P2",
 	        c->seconds[3], "P3", c->seconds[4], "threads",
-	        (double)ogm_readpool_threads(c->o->threads));
+	        (double)readpool_threads(c->o->threads));
 	if (!root)
 		return cfail(c, OGM_ERR_NOMEM, "cannot build summary.json");
 	json_object_set_new(json_object_get(root, "parameters"), "chroma_k",
@@ -1058,8 +1057,8 @@ static int write_summary(struct ctx *c, const char *in, double total_s)
 	        root, "output_compression",
 	        json_string(ogm_exr_compression_name(c->o->compression)));
 	err = join_path(c, path, sizeof(path), c->tmp, "summary.json", NULL);
-	if (!err && (err = ogm_manifest_json_write(root, path)))
-		cfail(c, err, "%s", ogm_manifest_errmsg());
+	if (!err && (err = manifest_json_write(root, path)))
+		cfail(c, err, "%s", manifest_errmsg());
 	json_decref(root);
 	return err;
 }
@@ -1101,22 +1100,22 @@ static void free_ctx(struct ctx *c)
 	free(c->chroma);
 	free(c->dirs);
 	free(c->paths);
-	ogm_dataset_free(c->ds);
+	dataset_free(c->ds);
 }
 
 /* Step 0: CSV, then the header of every file (channels, equal sizes). */
 static int validate_inputs(struct ctx *c, const char *in)
 {
-	int err = ogm_dataset_open(in, c->o->pass, &c->ds);
+	int err = dataset_open(in, c->o->pass, &c->ds);
 
 	if (err)
-		return cfail(c, err, "%s", ogm_dataset_errmsg());
-	c->n = ogm_dataset_count(c->ds);
+		return cfail(c, err, "%s", dataset_errmsg());
+	c->n = dataset_count(c->ds);
 	c->paths = calloc((size_t)c->n, sizeof(*c->paths));
 	if (!c->paths)
 		return cfail(c, OGM_ERR_NOMEM, "out of memory");
 	for (int d = 0; d < c->n; d++) {
-		const struct ogm_direction *dir = ogm_dataset_at(c->ds, d);
+		const struct ogm_direction *dir = dataset_at(c->ds, d);
 		struct ogm_exr *h;
 		char where[PATH_MAX + 64];
 		snprintf(where, sizeof(where), "%s (directions.csv line %d)",
@@ -1139,8 +1138,8 @@ static int validate_inputs(struct ctx *c, const char *in)
 	return OGM_OK;
 }
 
-int ogm_separate_run(const char *in, const char *out,
-                     const struct ogm_separate_opts *o, char *msg, size_t len)
+int separate_run(const char *in, const char *out, const struct separate_opts *o,
+                 char *msg, size_t len)
 {
 	static const char *const subdirs[] = {"body_specular", "light_specular",
 	                                      NULL};
@@ -1159,7 +1158,7 @@ int ogm_separate_run(const char *in, const char *out,
 	                            o->overwrite, c.msg, c.len)) ||
 	    (err = validate_inputs(&c, in)) || (err = alloc_ctx(&c)))
 		goto out;
-	if (o->threshold == OGM_SEPARATE_MEDIAN_MAD)
+	if (o->threshold == SEPARATE_MEDIAN_MAD)
 		err = banded(&c);
 	else
 		err = streaming(&c);

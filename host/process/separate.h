@@ -25,19 +25,19 @@
 
 #include "common/exr.h" // enum ogm_exr_compression
 
-enum ogm_separate_split {
-	OGM_SEPARATE_MINRGB,      /* paper: light part = min(R, G, B) */
-	OGM_SEPARATE_DICHROMATIC, /* per-pixel body colour + 2-colour LSQ */
+enum separate_split {
+	SEPARATE_MINRGB,      /* paper: light part = min(R, G, B) */
+	SEPARATE_DICHROMATIC, /* per-pixel body colour + 2-colour LSQ */
 };
 
-enum ogm_separate_threshold {
-	OGM_SEPARATE_MEAN_SD,    /* mean + k * population sd (paper: k=1) */
-	OGM_SEPARATE_MEDIAN_MAD, /* median + k * 1.4826 * MAD */
+enum separate_threshold {
+	SEPARATE_MEAN_SD,    /* mean + k * population sd (paper: k=1) */
+	SEPARATE_MEDIAN_MAD, /* median + k * 1.4826 * MAD */
 };
 
-struct ogm_separate_opts {
-	enum ogm_separate_split split;
-	enum ogm_separate_threshold threshold;
+struct separate_opts {
+	enum separate_split split;
+	enum separate_threshold threshold;
 	double k;          /* threshold multiplier (default 1; see above) */
 	double grey_tol;   /* dichromatic: a body colour with sin^2 of its
 	                       angle to grey below this is grey (1e-4) */
@@ -52,7 +52,7 @@ struct ogm_separate_opts {
 };
 
 /* Per-pixel result of the separation: what a pixel's N samples give. */
-struct ogm_separate_pixel {
+struct separate_pixel {
 	double chroma[3];    /* dichromatic body colour, unit sum (0: grey) */
 	double center[2];    /* light, body: mean (mean-sd) or median */
 	double spread[2];    /* population sd, or 1.4826 MAD */
@@ -64,32 +64,32 @@ struct ogm_separate_pixel {
 };
 
 /* Fills o with the paper's method (min-RGB, mean-sd, k = 1). */
-void ogm_separate_opts_default(struct ogm_separate_opts *o);
+void separate_opts_default(struct separate_opts *o);
 
 /* Runs the separation. OGM_OK or an enum ogm_err; msg (may be NULL) gets
  * a one-line reason naming the file (and CSV line) at fault. */
-int ogm_separate_run(const char *in, const char *out,
-                     const struct ogm_separate_opts *o, char *msg, size_t len);
+int separate_run(const char *in, const char *out, const struct separate_opts *o,
+                 char *msg, size_t len);
 
 /* Colour split of one sample v (RGB) with body colour c (unit sum, or all
  * zero = grey; ignored by min-RGB): grey part *g (per channel) and body
  * part b[3]. */
-void ogm_separate_split(const struct ogm_separate_opts *o, const double c[3],
-                        const double v[3], double *g, double b[3]);
+void separate_split(const struct separate_opts *o, const double c[3],
+                    const double v[3], double *g, double b[3]);
 /* The whole per-pixel algorithm on all N samples of one pixel (rgb: N x 3
  * interleaved); work: 3N doubles of scratch. Used by the median-mad band
  * pass, `ogm analyze` (Fig. 3) and as the definition the streaming passes
  * reproduce. */
-void ogm_separate_pixel(const struct ogm_separate_opts *o, const float *rgb,
-                        int n, double *work, struct ogm_separate_pixel *r);
+void separate_pixel(const struct separate_opts *o, const float *rgb, int n,
+                    double *work, struct separate_pixel *r);
 /* Specular parts of sample v given the pixel's result: light *ls, body
  * bs[3] (0 for a sample classified diffuse). */
-void ogm_separate_specular(const struct ogm_separate_opts *o,
-                           const struct ogm_separate_pixel *r,
-                           const double v[3], double *ls, double bs[3]);
+void separate_specular(const struct separate_opts *o,
+                       const struct separate_pixel *r, const double v[3],
+                       double *ls, double bs[3]);
 
 /* Option names as used on the command line and in summary.json. */
-const char *ogm_separate_split_name(enum ogm_separate_split s);
-const char *ogm_separate_threshold_name(enum ogm_separate_threshold t);
+const char *separate_split_name(enum separate_split s);
+const char *separate_threshold_name(enum separate_threshold t);
 
 #endif /* OGM_SEPARATE_H */

@@ -4,8 +4,8 @@
 #include "ogm_err.h"
 #include "util/path.h"
 
-int ogm_path_join(char *buf, size_t len, const char *a, const char *b,
-                  const char *c)
+int path_join(char *buf, size_t len, const char *a, const char *b,
+              const char *c)
 {
 	int n = c ? snprintf(buf, len, "%s/%s/%s", a, b, c)
 	          : snprintf(buf, len, "%s/%s", a, b);

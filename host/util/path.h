@@ -8,7 +8,7 @@
  * it does not fit: buf then holds the path cut short, which fails to open
  * with a message naming it, so callers that open it may ignore the
  * result. */
-int ogm_path_join(char *buf, size_t len, const char *a, const char *b,
-                  const char *c);
+int path_join(char *buf, size_t len, const char *a, const char *b,
+              const char *c);
 
 #endif /* OGM_PATH_H */

@@ -59,7 +59,8 @@ add_library(ogm_formats_fuzz STATIC
 	    ${PROJECT_SOURCE_DIR}/host/files/dataset.c
 	    ${PROJECT_SOURCE_DIR}/host/files/manifest.c
 	    ${PROJECT_SOURCE_DIR}/common/outdir.c
-	    ${PROJECT_SOURCE_DIR}/common/errmsg.c)
+	    ${PROJECT_SOURCE_DIR}/common/errmsg.c
+	    ${PROJECT_SOURCE_DIR}/common/text.c)
 target_include_directories(ogm_formats_fuzz PUBLIC ${PROJECT_SOURCE_DIR}/host
 			   ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}
 			   ${PROJECT_SOURCE_DIR}/protocol)

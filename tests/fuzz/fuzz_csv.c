@@ -20,21 +20,21 @@ static void check(int ok)
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
-	struct ogm_dataset *ds = NULL;
-	int err = ogm_dataset_parse_csv((const char *)data, size, "d", &ds);
+	struct dataset *ds = NULL;
+	int err = dataset_parse_csv((const char *)data, size, "d", &ds);
 
 	if (err) {
 		check(ds == NULL);
 		check(err == OGM_ERR_PARSE || err == OGM_ERR_NOMEM);
-		check(strstr(ogm_dataset_errmsg(), "directions.csv:") != NULL ||
+		check(strstr(dataset_errmsg(), "directions.csv:") != NULL ||
 		      err == OGM_ERR_NOMEM);
 		return 0;
 	}
 	check(ds != NULL);
-	int n = ogm_dataset_count(ds), last = 0;
-	check(n >= 1 && n <= OGM_DATASET_MAX_DIRECTIONS);
+	int n = dataset_count(ds), last = 0;
+	check(n >= 1 && n <= DATASET_MAX_DIRECTIONS);
 	for (int i = 0; i < n; i++) {
-		const struct ogm_direction *r = ogm_dataset_at(ds, i);
+		const struct ogm_direction *r = dataset_at(ds, i);
 		check(isfinite(r->theta_deg) && r->theta_deg >= 0 &&
 		      r->theta_deg <= 90);
 		check(isfinite(r->phi_deg) && r->phi_deg >= -360 &&
@@ -46,10 +46,10 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 		      !strcmp(r->path + 2, r->file));
 		check(r->line > last);
 		last = r->line;
-		check(ogm_dataset_find(ds, r->theta_deg, r->phi_deg) == i);
-		check(ogm_dataset_find_base(ds, r->base) == i);
+		check(dataset_find(ds, r->theta_deg, r->phi_deg) == i);
+		check(dataset_find_base(ds, r->base) == i);
 	}
-	check(ogm_dataset_at(ds, n) == NULL);
-	ogm_dataset_free(ds);
+	check(dataset_at(ds, n) == NULL);
+	dataset_free(ds);
 	return 0;
 }

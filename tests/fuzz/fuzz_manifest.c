@@ -1,7 +1,7 @@
 /* fuzz_manifest.c - the manifest.json reader on arbitrary bytes
  *
  * Only PARSE, FORMAT, VERSION (or NOMEM) may be returned; an accepted
- * manifest serializes (ogm_manifest_dumps) to text that parses again to
+ * manifest serializes (manifest_dumps) to text that parses again to
  * the same serialization (a fixed point), and each entry is found by its
  * own key. */
 #include <stdint.h>
@@ -19,8 +19,8 @@ static void check(int ok)
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
-	struct ogm_manifest *m = NULL, *m2 = NULL;
-	int err = ogm_manifest_parse((const char *)data, size, &m);
+	struct manifest *m = NULL, *m2 = NULL;
+	int err = manifest_parse((const char *)data, size, &m);
 
 	if (err) {
 		check(m == NULL);
@@ -28,25 +28,24 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 		      err == OGM_ERR_VERSION || err == OGM_ERR_NOMEM);
 		return 0;
 	}
-	for (int i = 0; i < ogm_manifest_count(m); i++) {
-		const struct ogm_manifest_entry *e = ogm_manifest_at(m, i);
+	for (int i = 0; i < manifest_count(m); i++) {
+		const struct manifest_entry *e = manifest_at(m, i);
 		check(e->pass[0] && e->nfiles >= 0 &&
-		      e->nfiles <= OGM_MANIFEST_MAX_FILES);
+		      e->nfiles <= MANIFEST_MAX_FILES);
 		check(e->nexposures >= 0 &&
-		      e->nexposures <= OGM_MANIFEST_MAX_EXPOSURES);
-		check(ogm_manifest_find(m, e->pass, e->theta_deg, e->phi_deg) ==
-		      e);
+		      e->nexposures <= MANIFEST_MAX_EXPOSURES);
+		check(manifest_find(m, e->pass, e->theta_deg, e->phi_deg) == e);
 	}
-	char *s1 = ogm_manifest_dumps(m);
+	char *s1 = manifest_dumps(m);
 	if (s1) {
-		check(ogm_manifest_parse(s1, strlen(s1), &m2) == OGM_OK);
-		check(ogm_manifest_count(m2) == ogm_manifest_count(m));
-		char *s2 = ogm_manifest_dumps(m2);
+		check(manifest_parse(s1, strlen(s1), &m2) == OGM_OK);
+		check(manifest_count(m2) == manifest_count(m));
+		char *s2 = manifest_dumps(m2);
 		check(!s2 || !strcmp(s1, s2));
 		free(s2);
-		ogm_manifest_free(m2);
+		manifest_free(m2);
 		free(s1);
 	}
-	ogm_manifest_free(m);
+	manifest_free(m);
 	return 0;
 }

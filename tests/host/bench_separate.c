@@ -48,7 +48,7 @@ static int gen(const char *dir, int w, int h, int n)
 	for (int d = 0; d < n && !err; d++) {
 		th[d] = d % 81;
 		ph[d] = 45.0 * (d / 81);
-		ogm_dataset_filename(names[d], 32, th[d], ph[d]);
+		dataset_filename(names[d], 32, th[d], ph[d]);
 		files[d] = names[d];
 		for (int c = 0; c < 3; c++) {
 			float *pl = ogm_exr_plane(img, c == 0   ? "R"
@@ -78,7 +78,7 @@ static int gen(const char *dir, int w, int h, int n)
 			fprintf(stderr, "%s\n", ogm_exr_errmsg());
 	}
 	if (!err)
-		err = ogm_dataset_write_csv(dir, th, ph, files, n);
+		err = dataset_write_csv(dir, th, ph, files, n);
 	ogm_exr_free(img);
 	free(th);
 	free(ph);
@@ -89,37 +89,37 @@ static int gen(const char *dir, int w, int h, int n)
 
 static int decode(const char *dir, int threads)
 {
-	struct ogm_dataset *ds;
-	struct ogm_readpool *pool;
+	struct dataset *ds;
+	struct readpool *pool;
 	const char **paths;
 	double t0, sum = 0;
-	int n, err = ogm_dataset_read_dir(dir, &ds);
+	int n, err = dataset_read_dir(dir, &ds);
 
 	if (err) {
-		fprintf(stderr, "%s\n", ogm_dataset_errmsg());
+		fprintf(stderr, "%s\n", dataset_errmsg());
 		return err;
 	}
-	n = ogm_dataset_count(ds);
+	n = dataset_count(ds);
 	paths = calloc((size_t)n, sizeof(*paths));
 	for (int d = 0; d < n; d++)
-		paths[d] = ogm_dataset_at(ds, d)->path;
+		paths[d] = dataset_at(ds, d)->path;
 	t0 = now_s();
-	err = ogm_readpool_new(paths, n, 0, -1, threads, 0, &pool);
+	err = readpool_new(paths, n, 0, -1, threads, 0, &pool);
 	for (int d = 0; d < n && !err; d++) {
 		struct ogm_exr *img;
 		char msg[256];
-		err = ogm_readpool_next(pool, &img, msg, sizeof(msg));
+		err = readpool_next(pool, &img, msg, sizeof(msg));
 		if (!err)
 			sum += ogm_exr_plane(img, "G")[0]; /* touch it */
 		ogm_exr_free(img);
 	}
-	ogm_readpool_free(pool);
+	readpool_free(pool);
 	printf("decode: %d images in %.3f s with %d threads (%.2f ms each, "
 	       "check %g)\n",
-	       n, now_s() - t0, ogm_readpool_threads(threads),
+	       n, now_s() - t0, readpool_threads(threads),
 	       1e3 * (now_s() - t0) / n, sum);
 	free(paths);
-	ogm_dataset_free(ds);
+	dataset_free(ds);
 	return err;
 }
 

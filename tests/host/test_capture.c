@@ -253,25 +253,25 @@ static double compare_datasets(const char *a, const char *b, int exact,
                                int *differing)
 {
 	char pa[700], pb[700];
-	struct ogm_manifest *ma = NULL, *mb = NULL;
+	struct manifest *ma = NULL, *mb = NULL;
 	double worst = 0;
 
 	snprintf(pa, sizeof pa, "%s/manifest.json", a);
 	snprintf(pb, sizeof pb, "%s/manifest.json", b);
-	CHECK_EQ(ogm_manifest_read(pa, &ma), OGM_OK);
-	CHECK_EQ(ogm_manifest_read(pb, &mb), OGM_OK);
+	CHECK_EQ(manifest_read(pa, &ma), OGM_OK);
+	CHECK_EQ(manifest_read(pb, &mb), OGM_OK);
 	if (!ma || !mb) {
-		ogm_manifest_free(ma);
-		ogm_manifest_free(mb);
+		manifest_free(ma);
+		manifest_free(mb);
 		return 1e9;
 	}
-	CHECK_EQ(ogm_manifest_verify(ma, a), OGM_OK);
-	CHECK_EQ(ogm_manifest_verify(mb, b), OGM_OK);
-	CHECK_EQ(ogm_manifest_count(ma), ogm_manifest_count(mb));
-	for (int i = 0; i < ogm_manifest_count(ma); i++) {
-		const struct ogm_manifest_entry *ea = ogm_manifest_at(ma, i);
-		const struct ogm_manifest_entry *eb = ogm_manifest_find(
-		        mb, ea->pass, ea->theta_deg, ea->phi_deg);
+	CHECK_EQ(manifest_verify(ma, a), OGM_OK);
+	CHECK_EQ(manifest_verify(mb, b), OGM_OK);
+	CHECK_EQ(manifest_count(ma), manifest_count(mb));
+	for (int i = 0; i < manifest_count(ma); i++) {
+		const struct manifest_entry *ea = manifest_at(ma, i);
+		const struct manifest_entry *eb =
+		        manifest_find(mb, ea->pass, ea->theta_deg, ea->phi_deg);
 		CHECK(eb != NULL);
 		if (!eb)
 			continue;
@@ -306,8 +306,8 @@ static double compare_datasets(const char *a, const char *b, int exact,
 			}
 		}
 	}
-	ogm_manifest_free(ma);
-	ogm_manifest_free(mb);
+	manifest_free(ma);
+	manifest_free(mb);
 	return worst;
 }
 
@@ -352,19 +352,19 @@ static void mode_default(void)
 	/* header, 6 darks, 1296 directions, normalized, complete */
 	CHECK_EQ(count_lines(path), 1 + 6 + 1296 + 2);
 	{
-		struct ogm_manifest *m = NULL;
+		struct manifest *m = NULL;
 		snprintf(path, sizeof path, "%s/manifest.json", dir);
-		CHECK_EQ(ogm_manifest_read(path, &m), OGM_OK);
+		CHECK_EQ(manifest_read(path, &m), OGM_OK);
 		if (m) {
-			CHECK_EQ(ogm_manifest_count(m), 1296);
-			CHECK_EQ(ogm_manifest_verify(m, dir), OGM_OK);
-			const struct ogm_manifest_entry *e =
-			        ogm_manifest_find(m, "sample", 15, 180);
+			CHECK_EQ(manifest_count(m), 1296);
+			CHECK_EQ(manifest_verify(m, dir), OGM_OK);
+			const struct manifest_entry *e =
+			        manifest_find(m, "sample", 15, 180);
 			CHECK(e && e->nfiles == 2 && e->nexposures == 6);
 			/* reached: light_el 15 deg = 667 steps */
 			CHECK(e && e->position_steps[2] == 667 &&
 			      e->position_steps[3] == 8000);
-			ogm_manifest_free(m);
+			manifest_free(m);
 		}
 	}
 	/* Reflectance factors: finite; the red silk's specular peak at the
@@ -574,19 +574,19 @@ static void mode_faults(void)
 static double pass_exposure_s(const char *dir, const char *pass)
 {
 	char path[700];
-	struct ogm_manifest *m = NULL;
+	struct manifest *m = NULL;
 	double s = 0;
 
 	snprintf(path, sizeof path, "%s/manifest.json", dir);
-	if (ogm_manifest_read(path, &m))
+	if (manifest_read(path, &m))
 		return NAN;
-	for (int i = 0; i < ogm_manifest_count(m); i++) {
-		const struct ogm_manifest_entry *e = ogm_manifest_at(m, i);
+	for (int i = 0; i < manifest_count(m); i++) {
+		const struct manifest_entry *e = manifest_at(m, i);
 		if (!strcmp(e->pass, pass))
 			for (int k = 0; k < e->nexposures; k++)
 				s += e->exposure_s[k];
 	}
-	ogm_manifest_free(m);
+	manifest_free(m);
 	return s;
 }
 
@@ -914,12 +914,12 @@ static void mode_bad(void)
 		CHECK_EQ(system(cmd), 0);
 		CHECK_EQ(run(&d, r), 0);
 		CHECK_HAS("directions measured: 1 (already done before: 31)");
-		struct ogm_manifest *m = NULL;
+		struct manifest *m = NULL;
 		snprintf(path, sizeof path, "%s/manifest.json", dir2);
-		CHECK_EQ(ogm_manifest_read(path, &m), OGM_OK);
+		CHECK_EQ(manifest_read(path, &m), OGM_OK);
 		if (m)
-			CHECK_EQ(ogm_manifest_verify(m, dir2), OGM_OK);
-		ogm_manifest_free(m);
+			CHECK_EQ(manifest_verify(m, dir2), OGM_OK);
+		manifest_free(m);
 	}
 	/* --resume of something that is no dataset. */
 	{

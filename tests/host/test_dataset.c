@@ -7,18 +7,18 @@
 #include "files/dataset.h"
 #include "ogm_err.h"
 
-#define CHECK_DETAIL ogm_dataset_errmsg()
+#define CHECK_DETAIL dataset_errmsg()
 #include "../check.h"
 
 #define HDR "theta_deg,phi_deg,file\n"
 
 static int parse(const char *text)
 {
-	struct ogm_dataset *ds = NULL;
-	int err = ogm_dataset_parse_csv(text, strlen(text), "d", &ds);
+	struct dataset *ds = NULL;
+	int err = dataset_parse_csv(text, strlen(text), "d", &ds);
 	if (err)
 		CHECK(ds == NULL);
-	ogm_dataset_free(ds);
+	dataset_free(ds);
 	return err;
 }
 
@@ -29,17 +29,17 @@ static void bad_at(const char *text, int line, const char *what)
 
 	CHECK_EQ(parse(text), OGM_ERR_PARSE);
 	snprintf(want, sizeof(want), "directions.csv:%d:", line);
-	if (!strstr(ogm_dataset_errmsg(), want) ||
-	    (what && !strstr(ogm_dataset_errmsg(), what))) {
+	if (!strstr(dataset_errmsg(), want) ||
+	    (what && !strstr(dataset_errmsg(), what))) {
 		fprintf(stderr, "expected '%s' ... '%s' in '%s'\n", want,
-		        what ? what : "", ogm_dataset_errmsg());
+		        what ? what : "", dataset_errmsg());
 		check_failures++;
 	}
 }
 
 static void test_good(void)
 {
-	struct ogm_dataset *ds = NULL;
+	struct dataset *ds = NULL;
 	const char *text = "\xef\xbb\xbf" HDR "0,0,t000_p000.exr\r\n"
 	                   "\n"
 	                   " 15 , 180 , sub/t015_p180.exr \r\n"
@@ -48,30 +48,29 @@ static void test_good(void)
 	const struct ogm_direction *r;
 	char name[32];
 
-	CHECK_EQ(ogm_dataset_parse_csv(text, strlen(text), "/data/x", &ds),
-	         OGM_OK);
+	CHECK_EQ(dataset_parse_csv(text, strlen(text), "/data/x", &ds), OGM_OK);
 	if (!ds)
 		return;
-	CHECK_EQ(ogm_dataset_count(ds), 4);
-	r = ogm_dataset_at(ds, 1);
+	CHECK_EQ(dataset_count(ds), 4);
+	r = dataset_at(ds, 1);
 	CHECK(r->theta_deg == 15 && r->phi_deg == 180);
 	CHECK(!strcmp(r->file, "sub/t015_p180.exr"));
 	CHECK(!strcmp(r->base, "t015_p180.exr"));
 	CHECK(!strcmp(r->path, "/data/x/sub/t015_p180.exr"));
 	CHECK_EQ(r->line, 4);
-	CHECK(!strcmp(ogm_dataset_at(ds, 2)->file, "odd, name.exr"));
-	CHECK(!strcmp(ogm_dataset_at(ds, 3)->file, "q\"uote.exr"));
-	CHECK_EQ(ogm_dataset_find(ds, 80, 315), 2); /* phi modulo 360 */
-	CHECK_EQ(ogm_dataset_find(ds, 0, 123), -1); /* pole: per azimuth */
-	CHECK_EQ(ogm_dataset_find(ds, 15, 0), -1);
-	CHECK_EQ(ogm_dataset_find_base(ds, "t015_p180.exr"), 1);
-	ogm_dataset_free(ds);
+	CHECK(!strcmp(dataset_at(ds, 2)->file, "odd, name.exr"));
+	CHECK(!strcmp(dataset_at(ds, 3)->file, "q\"uote.exr"));
+	CHECK_EQ(dataset_find(ds, 80, 315), 2); /* phi modulo 360 */
+	CHECK_EQ(dataset_find(ds, 0, 123), -1); /* pole: per azimuth */
+	CHECK_EQ(dataset_find(ds, 15, 0), -1);
+	CHECK_EQ(dataset_find_base(ds, "t015_p180.exr"), 1);
+	dataset_free(ds);
 
-	ogm_dataset_filename(name, sizeof(name), 15, 180);
+	dataset_filename(name, sizeof(name), 15, 180);
 	CHECK(!strcmp(name, "t015_p180.exr"));
-	ogm_dataset_filename(name, sizeof(name), 80.4, -45);
+	dataset_filename(name, sizeof(name), 80.4, -45);
 	CHECK(!strcmp(name, "t080_p315.exr"));
-	ogm_dataset_filename(name, sizeof(name), 0, 359.7);
+	dataset_filename(name, sizeof(name), 0, 359.7);
 	CHECK(!strcmp(name, "t000_p000.exr"));
 }
 
@@ -104,48 +103,47 @@ static void test_bad(void)
 	bad_at(HDR, 1, "no directions");
 	{
 		static const char nul[] = HDR "1,2,a\0.exr\n";
-		struct ogm_dataset *ds = NULL;
-		CHECK_EQ(ogm_dataset_parse_csv(nul, sizeof(nul) - 1, "", &ds),
+		struct dataset *ds = NULL;
+		CHECK_EQ(dataset_parse_csv(nul, sizeof(nul) - 1, "", &ds),
 		         OGM_ERR_PARSE);
-		CHECK(strstr(ogm_dataset_errmsg(), ":2: NUL") != NULL);
+		CHECK(strstr(dataset_errmsg(), ":2: NUL") != NULL);
 	}
 }
 
 static void test_dirs(void)
 {
 	char dir[64], p[300];
-	struct ogm_dataset *ds = NULL;
+	struct dataset *ds = NULL;
 	const double th[2] = {15, 0.25}, ph[2] = {180, 1.0 / 3.0};
 	const char *const files[2] = {"t015_p180.exr", "a,b.exr"};
 
 	if (check_tmpdir(dir, sizeof(dir), "test_dataset"))
 		return;
-	CHECK_EQ(ogm_dataset_open(dir, NULL, &ds), OGM_ERR_NOT_FOUND);
-	CHECK(strstr(ogm_dataset_errmsg(), "reflectance/sample") != NULL);
+	CHECK_EQ(dataset_open(dir, NULL, &ds), OGM_ERR_NOT_FOUND);
+	CHECK(strstr(dataset_errmsg(), "reflectance/sample") != NULL);
 	/* capture layout */
 	snprintf(p, sizeof(p), "%s/reflectance", dir);
 	mkdir(p, 0755);
 	snprintf(p, sizeof(p), "%s/reflectance/crossed", dir);
 	mkdir(p, 0755);
-	CHECK_EQ(ogm_dataset_write_csv(p, th, ph, files, 2), OGM_OK);
-	CHECK_EQ(ogm_dataset_open(dir, NULL, &ds), OGM_ERR_NOT_FOUND);
-	CHECK_EQ(ogm_dataset_open(dir, "crossed", &ds), OGM_OK);
+	CHECK_EQ(dataset_write_csv(p, th, ph, files, 2), OGM_OK);
+	CHECK_EQ(dataset_open(dir, NULL, &ds), OGM_ERR_NOT_FOUND);
+	CHECK_EQ(dataset_open(dir, "crossed", &ds), OGM_OK);
 	if (ds) {
-		CHECK_EQ(ogm_dataset_kind(ds), OGM_DATASET_CAPTURE);
-		CHECK_EQ(ogm_dataset_count(ds), 2);
-		CHECK(ogm_dataset_at(ds, 1)->phi_deg == 1.0 / 3.0);
-		CHECK(!strcmp(ogm_dataset_at(ds, 1)->file, "a,b.exr"));
-		CHECK(!strcmp(ogm_dataset_dir(ds), p));
-		ogm_dataset_free(ds);
+		CHECK_EQ(dataset_kind(ds), DATASET_CAPTURE);
+		CHECK_EQ(dataset_count(ds), 2);
+		CHECK(dataset_at(ds, 1)->phi_deg == 1.0 / 3.0);
+		CHECK(!strcmp(dataset_at(ds, 1)->file, "a,b.exr"));
+		CHECK(!strcmp(dataset_dir(ds), p));
+		dataset_free(ds);
 	}
 	/* import layout = the pass directory itself */
-	CHECK_EQ(ogm_dataset_open(p, NULL, &ds), OGM_OK);
-	CHECK(ds && ogm_dataset_kind(ds) == OGM_DATASET_IMPORT);
-	ogm_dataset_free(ds);
-	CHECK_EQ(ogm_dataset_open("/nonexistent", NULL, &ds),
-	         OGM_ERR_NOT_FOUND);
-	CHECK_EQ(ogm_dataset_write_csv(p, th, ph,
-	                               (const char *const[]){"../x", "y"}, 2),
+	CHECK_EQ(dataset_open(p, NULL, &ds), OGM_OK);
+	CHECK(ds && dataset_kind(ds) == DATASET_IMPORT);
+	dataset_free(ds);
+	CHECK_EQ(dataset_open("/nonexistent", NULL, &ds), OGM_ERR_NOT_FOUND);
+	CHECK_EQ(dataset_write_csv(p, th, ph,
+	                           (const char *const[]){"../x", "y"}, 2),
 	         OGM_ERR_INVAL);
 	check_rmtree(dir);
 }
@@ -156,7 +154,7 @@ static void test_big(void)
 {
 	size_t cap = 40u << 20, len = 0;
 	char *b = malloc(cap);
-	struct ogm_dataset *ds = NULL;
+	struct dataset *ds = NULL;
 
 	len += (size_t)snprintf(b + len, cap - len, HDR);
 	for (int t = 0; t <= 90; t++)
@@ -164,17 +162,17 @@ static void test_big(void)
 			len += (size_t)snprintf(b + len, cap - len,
 			                        "%d,%d,t%03d_p%03d.exr\n", t, p,
 			                        t, p);
-	CHECK_EQ(ogm_dataset_parse_csv(b, len, "", &ds), OGM_OK);
-	CHECK(ds && ogm_dataset_count(ds) == 91 * 360);
-	CHECK(ds && ogm_dataset_find(ds, 45, 359) == 45 * 360 + 359);
-	ogm_dataset_free(ds);
+	CHECK_EQ(dataset_parse_csv(b, len, "", &ds), OGM_OK);
+	CHECK(ds && dataset_count(ds) == 91 * 360);
+	CHECK(ds && dataset_find(ds, 45, 359) == 45 * 360 + 359);
+	dataset_free(ds);
 	ds = NULL;
 	/* line 2 + 5*360 + 7 holds (5, 7); -353 is 7 modulo 360; the repeat
 	 * is line 1 + 91*360 + 1 */
 	len += (size_t)snprintf(b + len, cap - len, "5,-353,again.exr\n");
-	CHECK_EQ(ogm_dataset_parse_csv(b, len, "", &ds), OGM_ERR_PARSE);
-	CHECK(strstr(ogm_dataset_errmsg(), ":32762: direction (5, -353) "
-	                                   "already at line 1809") != NULL);
+	CHECK_EQ(dataset_parse_csv(b, len, "", &ds), OGM_ERR_PARSE);
+	CHECK(strstr(dataset_errmsg(), ":32762: direction (5, -353) "
+	                               "already at line 1809") != NULL);
 	free(b);
 }
 

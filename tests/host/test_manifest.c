@@ -9,7 +9,7 @@
 #include "files/manifest.h"
 #include "ogm_err.h"
 
-#define CHECK_DETAIL ogm_manifest_errmsg()
+#define CHECK_DETAIL manifest_errmsg()
 #include "../check.h"
 
 static char dir[256];
@@ -27,38 +27,37 @@ static void write_text(const char *rel, const char *text)
 
 static int parse(const char *text)
 {
-	struct ogm_manifest *m = NULL;
-	int err = ogm_manifest_parse(text, strlen(text), &m);
+	struct manifest *m = NULL;
+	int err = manifest_parse(text, strlen(text), &m);
 	if (err)
 		CHECK(m == NULL);
-	ogm_manifest_free(m);
+	manifest_free(m);
 	return err;
 }
 
 static void test_round_trip(void)
 {
-	struct ogm_manifest *m = ogm_manifest_new(), *back = NULL;
-	struct ogm_manifest_entry e;
-	const struct ogm_manifest_entry *g;
+	struct manifest *m = manifest_new(), *back = NULL;
+	struct manifest_entry e;
+	const struct manifest_entry *g;
 	char path[512];
 
 	CHECK(m != NULL);
 	mkdir(strcat(strcpy(path, dir), "/hdr"), 0755);
 	write_text("hdr/a.exr", "abc");
-	CHECK_EQ(ogm_manifest_set(m, "rig",
-	                          json_pack("{s:i, s:[i,i]}", "collision_mdeg",
-	                                    5000, "steps", 1, 2)),
+	CHECK_EQ(manifest_set(m, "rig",
+	                      json_pack("{s:i, s:[i,i]}", "collision_mdeg",
+	                                5000, "steps", 1, 2)),
 	         OGM_OK);
-	CHECK_EQ(ogm_manifest_set(m, "sample", json_string("silk-red")),
-	         OGM_OK);
-	CHECK_EQ(ogm_manifest_set(m, "captures", json_array()), OGM_ERR_INVAL);
+	CHECK_EQ(manifest_set(m, "sample", json_string("silk-red")), OGM_OK);
+	CHECK_EQ(manifest_set(m, "captures", json_array()), OGM_ERR_INVAL);
 
-	ogm_manifest_entry_init(&e);
+	manifest_entry_init(&e);
 	strcpy(e.pass, "crossed");
 	e.theta_deg = 15;
 	e.phi_deg = 180;
 	e.has_positions = 1;
-	for (int i = 0; i < OGM_MANIFEST_AXES; i++)
+	for (int i = 0; i < MANIFEST_AXES; i++)
 		e.position_steps[i] = -1000 * i + 7;
 	e.nexposures = 2;
 	e.exposure_s[0] = 0.0025;
@@ -69,28 +68,28 @@ static void test_round_trip(void)
 	e.light_polarizer_deg = 90;
 	e.analyzer_in = 1;
 	e.analyzer_deg = 0.5;
-	CHECK_EQ(ogm_manifest_entry_add_file(&e, dir, "hdr/a.exr"), OGM_OK);
+	CHECK_EQ(manifest_entry_add_file(&e, dir, "hdr/a.exr"), OGM_OK);
 	/* SHA-256("abc"), FIPS 180-2 example */
 	CHECK(!strcmp(e.files[0].sha256, "ba7816bf8f01cfea414140de5dae2223b0"
 	                                 "0361a396177a9cb410ff61f20015ad"));
-	CHECK_EQ(ogm_manifest_entry_add_file(&e, dir, "../x"), OGM_ERR_INVAL);
-	CHECK_EQ(ogm_manifest_entry_add_file(&e, dir, "hdr/none.exr"),
+	CHECK_EQ(manifest_entry_add_file(&e, dir, "../x"), OGM_ERR_INVAL);
+	CHECK_EQ(manifest_entry_add_file(&e, dir, "hdr/none.exr"),
 	         OGM_ERR_NOT_FOUND);
-	CHECK_EQ(ogm_manifest_put(m, &e), OGM_OK);
+	CHECK_EQ(manifest_put(m, &e), OGM_OK);
 	e.theta_deg = 16;
 	e.light_polarizer_deg = NAN; /* no polarizer */
 	e.analyzer_in = 0;
-	CHECK_EQ(ogm_manifest_put(m, &e), OGM_OK);
+	CHECK_EQ(manifest_put(m, &e), OGM_OK);
 	e.nexposures = 1; /* replaces the (crossed, 16, 180) entry */
-	CHECK_EQ(ogm_manifest_put(m, &e), OGM_OK);
-	CHECK_EQ(ogm_manifest_count(m), 2);
+	CHECK_EQ(manifest_put(m, &e), OGM_OK);
+	CHECK_EQ(manifest_count(m), 2);
 
 	snprintf(path, sizeof(path), "%s/manifest.json", dir);
-	CHECK_EQ(ogm_manifest_write(m, path), OGM_OK);
-	CHECK_EQ(ogm_manifest_read(path, &back), OGM_OK);
+	CHECK_EQ(manifest_write(m, path), OGM_OK);
+	CHECK_EQ(manifest_read(path, &back), OGM_OK);
 	if (back) {
-		CHECK_EQ(ogm_manifest_count(back), 2);
-		g = ogm_manifest_find(back, "crossed", 15, 180);
+		CHECK_EQ(manifest_count(back), 2);
+		g = manifest_find(back, "crossed", 15, 180);
 		CHECK(g != NULL);
 		if (g) {
 			CHECK(g->exposure_s[1] == 1.0 / 3.0);
@@ -101,28 +100,26 @@ static void test_round_trip(void)
 			CHECK(!strcmp(g->utc, "2026-12-15T01:30:00Z"));
 			CHECK_EQ(g->nfiles, 1);
 		}
-		g = ogm_manifest_find(back, "crossed", 16, 180);
+		g = manifest_find(back, "crossed", 16, 180);
 		CHECK(g && g->nexposures == 1 &&
 		      isnan(g->light_polarizer_deg) && !g->analyzer_in);
-		CHECK(ogm_manifest_find(back, "sample", 15, 180) == NULL);
-		CHECK(!strcmp(
-		        json_string_value(ogm_manifest_get(back, "sample")),
-		        "silk-red"));
-		CHECK_EQ(json_integer_value(
-		                 json_object_get(ogm_manifest_get(back, "rig"),
-		                                 "collision_mdeg")),
+		CHECK(manifest_find(back, "sample", 15, 180) == NULL);
+		CHECK(!strcmp(json_string_value(manifest_get(back, "sample")),
+		              "silk-red"));
+		CHECK_EQ(json_integer_value(json_object_get(
+		                 manifest_get(back, "rig"), "collision_mdeg")),
 		         5000);
-		CHECK(strstr(ogm_manifest_software(back), "(build ") != NULL);
-		CHECK_EQ(ogm_manifest_verify(back, dir), OGM_OK);
+		CHECK(strstr(manifest_software(back), "(build ") != NULL);
+		CHECK_EQ(manifest_verify(back, dir), OGM_OK);
 		/* a changed file is caught */
 		write_text("hdr/a.exr", "abd");
-		CHECK_EQ(ogm_manifest_verify(back, dir), OGM_ERR_CRC);
-		CHECK(strstr(ogm_manifest_errmsg(), "hdr/a.exr") != NULL);
+		CHECK_EQ(manifest_verify(back, dir), OGM_ERR_CRC);
+		CHECK(strstr(manifest_errmsg(), "hdr/a.exr") != NULL);
 		unlink(strcat(strcpy(path, dir), "/hdr/a.exr"));
-		CHECK_EQ(ogm_manifest_verify(back, dir), OGM_ERR_NOT_FOUND);
+		CHECK_EQ(manifest_verify(back, dir), OGM_ERR_NOT_FOUND);
 	}
-	ogm_manifest_free(back);
-	ogm_manifest_free(m);
+	manifest_free(back);
+	manifest_free(m);
 }
 
 #define HEAD "{\"format\":\"ogm-dataset\",\"format_version\":1,"
@@ -131,7 +128,7 @@ static void test_round_trip(void)
 
 static void test_bad(void)
 {
-	struct ogm_manifest *m = NULL;
+	struct manifest *m = NULL;
 
 	CHECK_EQ(parse(HEAD "\"captures\":[]}"), OGM_OK);
 	CHECK_EQ(parse(CAP(OKCAP)), OGM_OK);
@@ -140,7 +137,7 @@ static void test_bad(void)
 
 	CHECK_EQ(parse("{\"format\":\"ogm-dataset\",\n\"format_version\":1,"),
 	         OGM_ERR_PARSE);
-	CHECK(strstr(ogm_manifest_errmsg(), "line 2") != NULL);
+	CHECK(strstr(manifest_errmsg(), "line 2") != NULL);
 	CHECK_EQ(parse(""), OGM_ERR_PARSE);
 	CHECK_EQ(parse("[]"), OGM_ERR_FORMAT);
 	CHECK_EQ(parse("{\"format\":\"x\",\"format_version\":1}"),
@@ -151,8 +148,8 @@ static void test_bad(void)
 	CHECK_EQ(parse(HEAD "\"captures\":{}}"), OGM_ERR_FORMAT);
 	CHECK_EQ(parse(HEAD "\"software\":3}"), OGM_ERR_FORMAT);
 	CHECK_EQ(parse(CAP("\"theta_deg\":15,\"phi_deg\":0")), OGM_ERR_FORMAT);
-	CHECK(strstr(ogm_manifest_errmsg(), "captures[0]") != NULL);
-	CHECK(strstr(ogm_manifest_errmsg(), "\"pass\"") != NULL);
+	CHECK(strstr(manifest_errmsg(), "captures[0]") != NULL);
+	CHECK(strstr(manifest_errmsg(), "\"pass\"") != NULL);
 	CHECK_EQ(parse(CAP("\"pass\":\"s\",\"theta_deg\":\"15\","
 	                   "\"phi_deg\":0")),
 	         OGM_ERR_FORMAT);
@@ -176,7 +173,7 @@ static void test_bad(void)
 	         OGM_ERR_FORMAT);
 	CHECK_EQ(parse(HEAD "\"captures\":[{" OKCAP "},{" OKCAP "}]}"),
 	         OGM_ERR_FORMAT); /* duplicate */
-	CHECK_EQ(ogm_manifest_read("/nonexistent/manifest.json", &m),
+	CHECK_EQ(manifest_read("/nonexistent/manifest.json", &m),
 	         OGM_ERR_NOT_FOUND);
 	CHECK(m == NULL);
 }

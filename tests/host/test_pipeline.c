@@ -126,7 +126,7 @@ static int make_dataset(const char *dir, const char *name, double noise)
 			/* the pole at every azimuth, as the paper's grid */
 			th[n] = e;
 			ph[n] = 90.0 * a;
-			ogm_dataset_filename(names[n], 32, th[n], ph[n]);
+			dataset_filename(names[n], 32, th[n], ph[n]);
 			files[n] = names[n];
 			n++;
 		}
@@ -162,7 +162,7 @@ static int make_dataset(const char *dir, const char *name, double noise)
 	}
 	for (int k = 0; k < 3 && !err; k++) {
 		path(p, sizeof(p), dir, passes[k]);
-		err = ogm_dataset_write_csv(p, th, ph, files, n);
+		err = dataset_write_csv(p, th, ph, files, n);
 	}
 	for (int k = 0; k < 3; k++)
 		for (int c = 0; c < 3; c++)
@@ -189,17 +189,16 @@ static int make_dataset(const char *dir, const char *name, double noise)
 	return err;
 }
 
-static int separate(const char *dir, const char *out,
-                    enum ogm_separate_split split)
+static int separate(const char *dir, const char *out, enum separate_split split)
 {
-	struct ogm_separate_opts o;
+	struct separate_opts o;
 	char in[512], msg[1024];
 	int err;
 
-	ogm_separate_opts_default(&o);
+	separate_opts_default(&o);
 	o.split = split;
 	path(in, sizeof(in), dir, "sample");
-	err = ogm_separate_run(in, out, &o, msg, sizeof(msg));
+	err = separate_run(in, out, &o, msg, sizeof(msg));
 	if (err)
 		fprintf(stderr, "separate: %s\n", msg);
 	return err;
@@ -235,11 +234,11 @@ static double jnum(json_t *o, const char *dotted)
 static int evaluate(const char *dir, const char *sep, const char *out,
                     int with_parallel)
 {
-	struct ogm_evaluate_opts o;
+	struct evaluate_opts o;
 	char cr[512], par[512], smp[512], tr[512], msg[1024];
 	int err;
 
-	ogm_evaluate_opts_default(&o);
+	evaluate_opts_default(&o);
 	path(cr, sizeof(cr), dir, "crossed");
 	path(par, sizeof(par), dir, "parallel");
 	path(smp, sizeof(smp), dir, "sample");
@@ -251,7 +250,7 @@ static int evaluate(const char *dir, const char *sep, const char *out,
 	else
 		o.sample = smp;
 	o.truth = tr;
-	err = ogm_evaluate_run(&o, out, msg, sizeof(msg));
+	err = evaluate_run(&o, out, msg, sizeof(msg));
 	if (err)
 		fprintf(stderr, "evaluate: %s\n", msg);
 	return err;
@@ -259,17 +258,17 @@ static int evaluate(const char *dir, const char *sep, const char *out,
 
 static int analyze(const char *dir, const char *sep, const char *out)
 {
-	struct ogm_analyze_opts o;
+	struct analyze_opts o;
 	char in[512], tr[512], msg[1024];
 	int err;
 
-	ogm_analyze_opts_default(&o);
+	analyze_opts_default(&o);
 	path(in, sizeof(in), dir, "sample");
 	path(tr, sizeof(tr), dir, "truth");
 	o.input = in;
 	o.separated = sep;
 	o.truth = tr;
-	err = ogm_analyze_run(&o, out, msg, sizeof(msg));
+	err = analyze_run(&o, out, msg, sizeof(msg));
 	if (err)
 		fprintf(stderr, "analyze: %s\n", msg);
 	return err;
@@ -284,7 +283,7 @@ struct result {
 	double rmse[6];
 };
 
-static void run_sample(const char *name, enum ogm_separate_split split,
+static void run_sample(const char *name, enum separate_split split,
                        double noise, struct result *r)
 {
 	char dir[300], sep[320], ev[320], an[320];
@@ -313,7 +312,7 @@ static void run_sample(const char *name, enum ogm_separate_split split,
 	r->rel_specular = jnum(e, "truth.ours.specular.relative_mean_error");
 	printf("  %-15s %-11s Table 2 at (15,180): light %.1f %% body "
 	       "%.1f %% (truth %.1f / %.1f)\n",
-	       name, ogm_separate_split_name(split), 100 * r->ls_share,
+	       name, separate_split_name(split), 100 * r->ls_share,
 	       100 * r->bs_share, 100 * r->t_ls_share, 100 * r->t_bs_share);
 	printf("  %-15s %-11s mean error vs truth: diffuse %+.1f %%, "
 	       "specular %+.1f %%; RMSE",
@@ -361,9 +360,9 @@ static void test_sim(void)
 {
 	struct result silk, cotton, plastic, om, od;
 
-	run_sample("silk-red", OGM_SEPARATE_MINRGB, 1, &silk);
-	run_sample("cotton-red", OGM_SEPARATE_MINRGB, 1, &cotton);
-	run_sample("plastic-red", OGM_SEPARATE_MINRGB, 1, &plastic);
+	run_sample("silk-red", SEPARATE_MINRGB, 1, &silk);
+	run_sample("cotton-red", SEPARATE_MINRGB, 1, &cotton);
+	run_sample("plastic-red", SEPARATE_MINRGB, 1, &plastic);
 	/* the paper's findings, in shape */
 	CHECK(silk.bs_share > silk.ls_share);
 	CHECK(plastic.ls_share > 0.90);
@@ -382,8 +381,8 @@ static void test_sim(void)
 	/* orange: min-RGB fails (body colour has energy in every channel,
 	 * so min(R,G,B) takes body colour into the light part), the
 	 * dichromatic split does not */
-	run_sample("plastic-orange", OGM_SEPARATE_MINRGB, 1, &om);
-	run_sample("plastic-orange", OGM_SEPARATE_DICHROMATIC, 1, &od);
+	run_sample("plastic-orange", SEPARATE_MINRGB, 1, &om);
+	run_sample("plastic-orange", SEPARATE_DICHROMATIC, 1, &od);
 	printf("  orange: body diffuse colour B/(R+G+B) min-rgb %.3f, "
 	       "dichromatic %.3f, truth %.3f; light diffuse mean %.4f vs "
 	       "%.4f (truth %.4f); body diffuse RMSE %.4f vs %.4f\n",
@@ -410,7 +409,7 @@ static void test_evaluate(void)
 {
 	char dir[300], sep[320], ev1[320], ev2[320], p[400];
 	json_t *a, *b;
-	struct ogm_evaluate_opts o;
+	struct evaluate_opts o;
 	char msg[512];
 
 	fmt(dir, sizeof(dir), "%s/silk", root);
@@ -418,7 +417,7 @@ static void test_evaluate(void)
 	fmt(ev1, sizeof(ev1), "%s/ev-par", dir);
 	fmt(ev2, sizeof(ev2), "%s/ev-smp", dir);
 	CHECK_EQ(make_dataset(dir, "silk-red", 0), OGM_OK);
-	CHECK_EQ(separate(dir, sep, OGM_SEPARATE_MINRGB), OGM_OK);
+	CHECK_EQ(separate(dir, sep, SEPARATE_MINRGB), OGM_OK);
 	CHECK_EQ(evaluate(dir, sep, ev1, 1), OGM_OK);
 	CHECK_EQ(evaluate(dir, sep, ev2, 0), OGM_OK);
 	a = load(ev1, "evaluation.json");
@@ -454,7 +453,7 @@ static void test_evaluate(void)
 	 * DATASET/reflectance/<pass>/, parallel pass preferred */
 	{
 		char cap[340], refl[360], link[400], target[400], ev3[340];
-		struct ogm_evaluate_opts o3;
+		struct evaluate_opts o3;
 		char m3[512];
 		json_t *c3;
 		static const char *const passes[] = {"sample", "crossed",
@@ -468,11 +467,11 @@ static void test_evaluate(void)
 			fmt(target, sizeof(target), "%s/%s", dir, passes[k]);
 			CHECK(symlink(target, link) == 0);
 		}
-		ogm_evaluate_opts_default(&o3);
+		evaluate_opts_default(&o3);
 		o3.separated = sep;
 		o3.dataset = cap;
 		fmt(ev3, sizeof(ev3), "%s/ev-cap", dir);
-		CHECK_EQ(ogm_evaluate_run(&o3, ev3, m3, sizeof(m3)), OGM_OK);
+		CHECK_EQ(evaluate_run(&o3, ev3, m3, sizeof(m3)), OGM_OK);
 		c3 = load(ev3, "evaluation.json");
 		CHECK(jnum(c3, "table3.polarized.specular") ==
 		      jnum(a, "table3.polarized.specular"));
@@ -506,7 +505,7 @@ static void test_evaluate(void)
 		fprintf(f, "theta_deg,phi_deg,file\n0,0,t000_p000.exr\n");
 		fclose(f);
 	}
-	ogm_evaluate_opts_default(&o);
+	evaluate_opts_default(&o);
 	{
 		char cr[512], par[512];
 		path(cr, sizeof(cr), dir, "crossed");
@@ -515,12 +514,12 @@ static void test_evaluate(void)
 		o.crossed = cr;
 		o.parallel = par;
 		fmt(p, sizeof(p), "%s/ev-bad", dir);
-		CHECK_EQ(ogm_evaluate_run(&o, p, msg, sizeof(msg)),
+		CHECK_EQ(evaluate_run(&o, p, msg, sizeof(msg)),
 		         OGM_ERR_NOT_FOUND);
 		CHECK(strstr(msg, "parallel") != NULL);
 		CHECK(access(p, F_OK) != 0);
 		/* an existing result is not overwritten */
-		CHECK_EQ(ogm_evaluate_run(&o, ev1, msg, sizeof(msg)),
+		CHECK_EQ(evaluate_run(&o, ev1, msg, sizeof(msg)),
 		         OGM_ERR_EXISTS);
 	}
 }
@@ -561,7 +560,7 @@ static void test_analyze(void)
 	fmt(sep, sizeof(sep), "%s/sep", dir);
 	fmt(an, sizeof(an), "%s/an", dir);
 	CHECK_EQ(make_dataset(dir, "cotton-red", 1), OGM_OK);
-	CHECK_EQ(separate(dir, sep, OGM_SEPARATE_MINRGB), OGM_OK);
+	CHECK_EQ(separate(dir, sep, SEPARATE_MINRGB), OGM_OK);
 	CHECK_EQ(analyze(dir, sep, an), OGM_OK);
 	a = load(an, "analysis.json");
 	/* the truth row is D2's sample_shares, computed independently */
@@ -624,15 +623,15 @@ static void test_analyze(void)
 	json_decref(a);
 	/* a direction that is not in the input */
 	{
-		struct ogm_analyze_opts o;
+		struct analyze_opts o;
 		char in[512], msg[512];
-		ogm_analyze_opts_default(&o);
+		analyze_opts_default(&o);
 		path(in, sizeof(in), dir, "sample");
 		o.input = in;
 		o.separated = sep;
 		o.theta_deg = 17;
 		fmt(p, sizeof(p), "%s/an-bad", dir);
-		CHECK_EQ(ogm_analyze_run(&o, p, msg, sizeof(msg)),
+		CHECK_EQ(analyze_run(&o, p, msg, sizeof(msg)),
 		         OGM_ERR_NOT_FOUND);
 		CHECK(access(p, F_OK) != 0);
 	}

@@ -109,7 +109,7 @@ static int write_set(const struct set *s, const char *dir)
 	mkdir(dir, 0755);
 	for (int d = 0; d < s->n && !err; d++) {
 		struct ogm_exr *img = ogm_exr_new_rgb(s->w, s->h);
-		ogm_dataset_filename(names[d], 32, s->theta[d], s->phi[d]);
+		dataset_filename(names[d], 32, s->theta[d], s->phi[d]);
 		files[d] = names[d];
 		for (size_t i = 0; i < np; i++)
 			for (int c = 0; c < 3; c++)
@@ -122,7 +122,7 @@ static int write_set(const struct set *s, const char *dir)
 		ogm_exr_free(img);
 	}
 	if (!err)
-		err = ogm_dataset_write_csv(dir, s->theta, s->phi, files, s->n);
+		err = dataset_write_csv(dir, s->theta, s->phi, files, s->n);
 	free(files);
 	free(names);
 	return err;
@@ -152,10 +152,10 @@ static double ref_median(const double *s, int n)
 	return m;
 }
 
-static double ref_threshold(const struct ogm_separate_opts *o, const double *s,
+static double ref_threshold(const struct separate_opts *o, const double *s,
                             int n)
 {
-	if (o->threshold == OGM_SEPARATE_MEDIAN_MAD) {
+	if (o->threshold == SEPARATE_MEDIAN_MAD) {
 		double m = ref_median(s, n), *dev = malloc((size_t)n * 8), mad;
 		for (int d = 0; d < n; d++)
 			dev[d] = fabs(s[d] - m);
@@ -220,10 +220,10 @@ static void ref_dichromatic(const double c[3], const double v[3], double *a,
 	}
 }
 
-static void ref_split(const struct ogm_separate_opts *o, const double c[3],
+static void ref_split(const struct separate_opts *o, const double c[3],
                       const double v[3], double *g, double b[3])
 {
-	if (o->split == OGM_SEPARATE_DICHROMATIC) {
+	if (o->split == SEPARATE_DICHROMATIC) {
 		double a = 0, w = 0;
 		ref_dichromatic(c, v, &a, &w);
 		*g = a;
@@ -236,8 +236,7 @@ static void ref_split(const struct ogm_separate_opts *o, const double c[3],
 	}
 }
 
-static void ref_run(const struct ogm_separate_opts *o, struct set *s,
-                    struct ref *r)
+static void ref_run(const struct separate_opts *o, struct set *s, struct ref *r)
 {
 	size_t np = (size_t)s->w * (size_t)s->h;
 	int n = s->n;
@@ -252,7 +251,7 @@ static void ref_run(const struct ogm_separate_opts *o, struct set *s,
 	for (size_t i = 0; i < np; i++) {
 		double c[3] = {0, 0, 0}, tl, tb, dl = 0, db[3] = {0, 0, 0};
 		int nl = 0, nb = 0;
-		if (o->split == OGM_SEPARATE_DICHROMATIC) {
+		if (o->split == SEPARATE_DICHROMATIC) {
 			double m[3] = {0, 0, 0}, t, sum = 0, dot, cc = 0;
 			int nd = 0;
 			for (int d = 0; d < n; d++) {
@@ -260,7 +259,7 @@ static void ref_run(const struct ogm_separate_opts *o, struct set *s,
 				sl[d] = (double)p[0] + p[1] + p[2];
 			}
 			{
-				struct ogm_separate_opts oc = *o;
+				struct separate_opts oc = *o;
 				oc.k = o->chroma_k;
 				t = ref_threshold(&oc, sl, n);
 			}
@@ -417,8 +416,7 @@ static void compare_all(const struct set *s, const struct ref *r,
 	mkpath(p, sizeof(p), out, "body_diffuse.exr");
 	CHECK_EQ(compare_exr(p, r->bd, 3, np), 0);
 	for (int d = 0; d < s->n; d++) {
-		ogm_dataset_filename(name, sizeof(name), s->theta[d],
-		                     s->phi[d]);
+		dataset_filename(name, sizeof(name), s->theta[d], s->phi[d]);
 		snprintf(p, sizeof(p), "%s/light_specular/%s", out, name);
 		CHECK_EQ(compare_exr(p, r->ls + (size_t)d * np, 1, np), 0);
 		snprintf(p, sizeof(p), "%s/body_specular/%s", out, name);
@@ -505,11 +503,10 @@ static int file_has(const char *path, const char *text)
 	return strstr(buf, text) != NULL;
 }
 
-static int run(const struct ogm_separate_opts *o, const char *in,
-               const char *out)
+static int run(const struct separate_opts *o, const char *in, const char *out)
 {
 	char msg[1024];
-	int err = ogm_separate_run(in, out, o, msg, sizeof(msg));
+	int err = separate_run(in, out, o, msg, sizeof(msg));
 	if (err)
 		fprintf(stderr, "  (separate: %s [%s])\n", msg,
 		        ogm_errname(err));
@@ -517,7 +514,7 @@ static int run(const struct ogm_separate_opts *o, const char *in,
 }
 
 static void check_case(const char *label, struct set *s,
-                       const struct ogm_separate_opts *o)
+                       const struct separate_opts *o)
 {
 	char in[300], out[300];
 	struct ref r;
@@ -548,7 +545,7 @@ static void test_reference(void)
 {
 	static const int sizes[][3] = {
 	        {1, 1, 2}, {7, 5, 3}, {16, 9, 20}, {33, 17, 64}, {20, 40, 7}};
-	struct ogm_separate_opts o;
+	struct separate_opts o;
 
 	for (size_t k = 0; k < sizeof(sizes) / sizeof(*sizes); k++) {
 		struct set s;
@@ -556,18 +553,18 @@ static void test_reference(void)
 		set_init(&s, sizes[k][0], sizes[k][1], sizes[k][2]);
 		fill_random(&s);
 		for (int variant = 0; variant < 5; variant++) {
-			ogm_separate_opts_default(&o);
+			separate_opts_default(&o);
 			o.threads = 1 + (int)(k % 3);
 			if (variant == 1)
-				o.split = OGM_SEPARATE_DICHROMATIC;
+				o.split = SEPARATE_DICHROMATIC;
 			if (variant == 2) {
-				o.threshold = OGM_SEPARATE_MEDIAN_MAD;
+				o.threshold = SEPARATE_MEDIAN_MAD;
 				o.k = 3;
 				o.mem_budget = 1; /* one row per band */
 			}
 			if (variant == 3) {
-				o.split = OGM_SEPARATE_DICHROMATIC;
-				o.threshold = OGM_SEPARATE_MEDIAN_MAD;
+				o.split = SEPARATE_DICHROMATIC;
+				o.threshold = SEPARATE_MEDIAN_MAD;
 				o.k = 2;
 			}
 			if (variant == 4)
@@ -578,9 +575,8 @@ static void test_reference(void)
 			if (variant == 4)
 				o.compression = OGM_EXR_ZIP;
 			snprintf(label, sizeof(label), "%s/%s/k%g-%zu",
-			         ogm_separate_split_name(o.split),
-			         ogm_separate_threshold_name(o.threshold), o.k,
-			         k);
+			         separate_split_name(o.split),
+			         separate_threshold_name(o.threshold), o.k, k);
 			for (char *c = label; *c; c++)
 				if (*c == '/')
 					*c = '_';
@@ -604,7 +600,7 @@ static float read_px(const char *path, const char *ch, size_t i)
 
 static void test_edge(void)
 {
-	struct ogm_separate_opts o;
+	struct separate_opts o;
 	struct set s;
 	char in[300], out[300], p[400];
 
@@ -612,9 +608,8 @@ static void test_edge(void)
 	set_init(&s, 4, 3, 1);
 	fill_random(&s);
 	for (int split = 0; split < 2; split++) {
-		ogm_separate_opts_default(&o);
-		o.split =
-		        split ? OGM_SEPARATE_DICHROMATIC : OGM_SEPARATE_MINRGB;
+		separate_opts_default(&o);
+		o.split = split ? SEPARATE_DICHROMATIC : SEPARATE_MINRGB;
 		check_case(split ? "one-direction-dichromatic"
 		                 : "one-direction",
 		           &s, &o);
@@ -622,7 +617,7 @@ static void test_edge(void)
 	snprintf(in, sizeof(in), "%s/in-one", root);
 	snprintf(out, sizeof(out), "%s/out-one", root);
 	write_set(&s, in);
-	ogm_separate_opts_default(&o);
+	separate_opts_default(&o);
 	CHECK_EQ(run(&o, in, out), OGM_OK);
 	snprintf(p, sizeof(p), "%s/light_diffuse.exr", out);
 	{
@@ -649,11 +644,11 @@ static void test_edge(void)
 		z[0] = z[1] = z[2] = 0;
 	}
 	for (int variant = 0; variant < 3; variant++) {
-		ogm_separate_opts_default(&o);
+		separate_opts_default(&o);
 		if (variant == 1)
-			o.split = OGM_SEPARATE_DICHROMATIC;
+			o.split = SEPARATE_DICHROMATIC;
 		if (variant == 2)
-			o.threshold = OGM_SEPARATE_MEDIAN_MAD;
+			o.threshold = SEPARATE_MEDIAN_MAD;
 		check_case(variant == 0   ? "constant+zero"
 		           : variant == 1 ? "constant+zero-dichromatic"
 		                          : "constant+zero-median",
@@ -662,7 +657,7 @@ static void test_edge(void)
 	snprintf(in, sizeof(in), "%s/in-const", root);
 	snprintf(out, sizeof(out), "%s/out-const", root);
 	write_set(&s, in);
-	ogm_separate_opts_default(&o);
+	separate_opts_default(&o);
 	CHECK_EQ(run(&o, in, out), OGM_OK);
 	snprintf(p, sizeof(p), "%s/light_diffuse.exr", out);
 	CHECK(read_px(p, "Y", 7) == 0.1f);
@@ -673,7 +668,7 @@ static void test_edge(void)
 	CHECK(read_px(p, "G", 13) == 0.0f);
 	for (int d = 0; d < s.n; d++) {
 		char name[32];
-		ogm_dataset_filename(name, sizeof(name), s.theta[d], s.phi[d]);
+		dataset_filename(name, sizeof(name), s.theta[d], s.phi[d]);
 		snprintf(p, sizeof(p), "%s/body_specular/%s", out, name);
 		CHECK(read_px(p, "R", 7) == 0.0f &&
 		      read_px(p, "R", 13) == 0.0f);
@@ -684,7 +679,7 @@ static void test_edge(void)
 	/* dichromatic on the constant pixel: body colour = its colour, so
 	 * it is all body colour */
 	check_rmtree(out);
-	o.split = OGM_SEPARATE_DICHROMATIC;
+	o.split = SEPARATE_DICHROMATIC;
 	CHECK_EQ(run(&o, in, out), OGM_OK);
 	snprintf(p, sizeof(p), "%s/light_diffuse.exr", out);
 	CHECK(fabsf(read_px(p, "Y", 7)) < 1e-7f);
@@ -715,13 +710,13 @@ static int count_entries(const char *dir)
 static void expect_fail(const char *label, const char *in, int err,
                         const char *needle)
 {
-	struct ogm_separate_opts o;
+	struct separate_opts o;
 	char out[300], msg[1024];
 	int before = count_entries(root), got;
 
-	ogm_separate_opts_default(&o);
+	separate_opts_default(&o);
 	snprintf(out, sizeof(out), "%s/out-bad", root);
-	got = ogm_separate_run(in, out, &o, msg, sizeof(msg));
+	got = separate_run(in, out, &o, msg, sizeof(msg));
 	if (got != err || (needle && !strstr(msg, needle))) {
 		fprintf(stderr, "%s: got %s '%s', expected %s with '%s'\n",
 		        label, ogm_errname(got), msg, ogm_errname(err),
@@ -822,34 +817,32 @@ static void bad_inputs(struct set *s, const char *in)
  * is fine. */
 static void bad_out(struct set *s, const char *in, const char *out)
 {
-	struct ogm_separate_opts o;
+	struct separate_opts o;
 	char p[400], msg[512];
 
 	write_set(s, in);
 	mkdir(out, 0755);
 	snprintf(p, sizeof(p), "%s/keep.txt", out);
 	write_csv_text(out, "x");
-	ogm_separate_opts_default(&o);
-	CHECK_EQ(ogm_separate_run(in, out, &o, msg, sizeof(msg)),
-	         OGM_ERR_EXISTS);
+	separate_opts_default(&o);
+	CHECK_EQ(separate_run(in, out, &o, msg, sizeof(msg)), OGM_ERR_EXISTS);
 	CHECK_EQ(count_entries(out), 1);
 	/* --force replaces only an earlier output of separate (its marker),
 	 * never a directory it did not write */
 	o.overwrite = 1;
-	CHECK_EQ(ogm_separate_run(in, out, &o, msg, sizeof(msg)),
-	         OGM_ERR_EXISTS);
+	CHECK_EQ(separate_run(in, out, &o, msg, sizeof(msg)), OGM_ERR_EXISTS);
 	CHECK(strstr(msg, "was not written by `ogm separate`") != NULL);
 	CHECK_EQ(count_entries(out), 1);
 	/* an empty OUT is fine (4 outputs and summary.json) */
 	check_rmtree(out);
 	mkdir(out, 0755);
 	o.overwrite = 0;
-	CHECK_EQ(ogm_separate_run(in, out, &o, msg, sizeof(msg)), OGM_OK);
+	CHECK_EQ(separate_run(in, out, &o, msg, sizeof(msg)), OGM_OK);
 	CHECK_EQ(count_entries(out), 5);
 	snprintf(p, sizeof(p), "%s/" OGM_OUTDIR_MARKER, out);
 	CHECK_EQ(access(p, F_OK), 0);
 	o.overwrite = 1;
-	CHECK_EQ(ogm_separate_run(in, out, &o, msg, sizeof(msg)), OGM_OK);
+	CHECK_EQ(separate_run(in, out, &o, msg, sizeof(msg)), OGM_OK);
 	CHECK_EQ(count_entries(out), 5);
 	check_rmtree(out);
 }
