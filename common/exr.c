@@ -539,21 +539,6 @@ int ogm_exr_get_chroma(const struct ogm_exr *img, struct ogm_exr_chroma *c)
 	return err;
 }
 
-int ogm_exr_attr_count(const struct ogm_exr *img)
-{
-	return img->nattr;
-}
-
-int ogm_exr_attr_info(const struct ogm_exr *img, int i, const char **name,
-                      enum ogm_exr_attr_type *type)
-{
-	if (i < 0 || i >= img->nattr)
-		return OGM_ERR_RANGE;
-	*name = img->attrs[i].name;
-	*type = img->attrs[i].type;
-	return OGM_OK;
-}
-
 /* ---- library glue: our fd, our error text ---- */
 
 struct stream {

@@ -139,10 +139,6 @@ int ogm_exr_get_v2f(const struct ogm_exr *img, const char *name, float *x,
 int ogm_exr_get_floatvec(const struct ogm_exr *img, const char *name,
                          const float **v, int *n);
 int ogm_exr_get_chroma(const struct ogm_exr *img, struct ogm_exr_chroma *c);
-int ogm_exr_attr_count(const struct ogm_exr *img);
-/* Name and type of attribute i (0 <= i < count); OGM_ERR_RANGE past it. */
-int ogm_exr_attr_info(const struct ogm_exr *img, int i, const char **name,
-                      enum ogm_exr_attr_type *type);
 
 /* Reads PATH (a single-part scanline EXR; half, float and uint channels
  * are converted to float32) into a new image in *out (caller frees). */

@@ -255,6 +255,38 @@ int cmd_rig_shutter(int argc, char **argv)
 	return err ? 1 : 0;
 }
 
+int cmd_rig_stop(int argc, char **argv)
+{
+	static const char usage[] =
+	        "Usage: ogm stop [OPTIONS]\n"
+	        "Emergency stop in software: the controller stops every axis "
+	        "at "
+	        "once\n(no deceleration), switches the drivers off, closes the "
+	        "shutter and\nlatches the e-stop state. Homing afterwards "
+	        "(`ogm home`) clears it;\na capture continues with `ogm "
+	        "capture "
+	        "--resume DIR`.\n";
+	struct session_opts o = {0};
+	struct session s;
+	int r = parse_common(argc, argv, &o, usage, NULL, NULL), err;
+
+	if (r < 0)
+		return r == -1 ? 0 : 2;
+	if (r != argc) {
+		fprintf(stderr, "%s", usage);
+		return 2;
+	}
+	err = session_open(&s, &o, 1);
+	if (!err)
+		err = ctrl_estop(s.ctrl);
+	if (err)
+		log_error("stop: %s", ogm_strerror(err));
+	else
+		printf("stopped: axes stopped, drivers off, shutter closed\n");
+	session_close(&s);
+	return err ? 1 : 0;
+}
+
 int cmd_rig_polarizer(int argc, char **argv)
 {
 	static const char usage[] =

@@ -20,6 +20,7 @@ static const struct ogm_command commands[] = {
         {"home", cmd_rig_home, "home every axis"},
         {"move", cmd_rig_move, "move axes to angles (degrees)"},
         {"shutter", cmd_rig_shutter, "open or close the light shutter"},
+        {"stop", cmd_rig_stop, "emergency stop in software"},
         {"polarizer", cmd_rig_polarizer, "rotate the light's polarizer"},
         {"capture", cmd_capture, "run a measurement plan into a dataset"},
         {"separate", cmd_separate,

@@ -51,11 +51,6 @@ uint64_t clock_now_us(struct clock *c)
 	return c && c->sim ? simlink_now_us(c->sim) : mono_us();
 }
 
-int clock_is_virtual(const struct clock *c)
-{
-	return c && c->sim;
-}
-
 /* poll() without waiting, or with a timeout in wall milliseconds. */
 static int poll_fds(struct pollfd *fds, unsigned n, int timeout_ms)
 {

@@ -30,8 +30,6 @@ void clock_free(struct clock *c);
 /* Current time, microseconds. Virtual: the time of the last NOW (virtual
  * time does not move while the host computes). */
 uint64_t clock_now_us(struct clock *c);
-/* 1 for the sim's virtual time. */
-int clock_is_virtual(const struct clock *c);
 
 /* Wait until one of fds[0..n) is readable or the time is until_us
  * (absolute; <= now only checks the fds). fds may be NULL with n 0.

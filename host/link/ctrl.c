@@ -13,6 +13,10 @@
 #include "rig/rig.h"
 #include "link/transport.h"
 
+static void log_link_stats(struct ctrl *c);
+static int clear_fault(struct ctrl *c);
+static void flush_events(struct ctrl *c);
+
 #define EVQ_MAX 64     /* queued events; the host reads them promptly */
 #define PENDING_MAX 16 /* commands awaiting their result */
 #define STATS_PERIOD_US 60000000u /* retransmit check every rig minute */
@@ -23,7 +27,7 @@ struct pending {
 	uint8_t cmd; /* message id */
 	uint8_t done;
 	uint8_t wanted; /* 0: a heartbeat nobody waits for */
-	uint32_t id;    /* ctrl_command's handle on it */
+	uint32_t id;    /* send_command's handle on it */
 	uint64_t sent_us;
 	struct ogm_msg_result res;
 };
@@ -82,7 +86,7 @@ static void check_peer_reset(struct ctrl *c)
 	         transport_describe(c->t));
 	c->rebooted = 1;
 	c->npend = 0;
-	ctrl_flush_events(c);
+	flush_events(c);
 }
 
 static void deliver(void *ctx, const uint8_t *payload, size_t len)
@@ -108,7 +112,7 @@ static void deliver(void *ctx, const uint8_t *payload, size_t len)
 		 * retransmitted: one lost on a noisy link leaves its command
 		 * pending. The result's cmd field says which command it
 		 * answers; everything pending before that one lost its
-		 * result. ctrl_command is synchronous, so at most one wanted
+		 * result. send_command is synchronous, so at most one wanted
 		 * command is pending and the match is unambiguous. */
 		unsigned k;
 		for (k = 0; k < c->npend; k++)
@@ -325,8 +329,11 @@ static int idempotent(int id)
 	}
 }
 
-int ctrl_command(struct ctrl *c, const struct ogm_msg *cmd,
-                 struct ogm_msg_result *res)
+/* Send one command and wait for its result. Returns the result's err
+ * (OGM_OK or the controller's refusal; *res gets the whole result if not
+ * NULL) or a link error. */
+static int send_command(struct ctrl *c, const struct ogm_msg *cmd,
+                        struct ogm_msg_result *res)
 {
 	int err = OGM_ERR_DROPPED;
 
@@ -423,7 +430,7 @@ const struct ogm_msg *ctrl_last_fault(const struct ctrl *c)
 	return &c->fault;
 }
 
-void ctrl_flush_events(struct ctrl *c)
+static void flush_events(struct ctrl *c)
 {
 	c->nev = 0;
 	c->fault_new = 0;
@@ -437,7 +444,7 @@ static int query(struct ctrl *c, struct ogm_msg *cmd, int answer_id,
 
 	/* Queries change nothing, so a reply or result lost on the link
 	 * (events are not retransmitted) is simply asked for again: 12
-	 * sends at most, the 4 x 3 of this loop and ctrl_command's before.
+	 * sends at most, the 4 x 3 of this loop and send_command's before.
 	 * The answer taken must be this send's. When a result is lost its
 	 * answer stays queued while the command is sent again; taking the
 	 * oldest queued answer then returns that one, and from then on every
@@ -535,7 +542,7 @@ static int send_safety(struct ctrl *c, uint32_t deadman_ms)
 	m.u.config_safety.deadman_ms = deadman_ms;
 	m.u.config_safety.settle_us = r->settle_ms * 1000;
 	m.u.config_safety.shutter_timeout_ms = r->shutter_timeout_ms;
-	return ctrl_command(c, &m, NULL);
+	return send_command(c, &m, NULL);
 }
 
 static int configure(struct ctrl *c)
@@ -565,7 +572,7 @@ static int configure(struct ctrl *c)
 		ca->home_slow = a->home_slow;
 		ca->home_backoff =
 		        (uint32_t)rig_deg_to_steps(r, i, a->home_backoff_deg);
-		err = ctrl_command(c, &m, NULL);
+		err = send_command(c, &m, NULL);
 		if (err) {
 			log_error("controller refused the configuration of "
 			          "axis %s: %s",
@@ -645,7 +652,7 @@ void ctrl_free(struct ctrl *c)
 		log_debug("controller kept its dead-man timer at exit");
 	if (!c->down)
 		ctrl_service(c);
-	ctrl_log_stats(c);
+	log_link_stats(c);
 	transport_free(c->t);
 	free(c);
 }
@@ -680,10 +687,14 @@ int ctrl_prepare(struct ctrl *c, int *was_reset)
 		if (!err)
 			err = ctrl_status(c, &st);
 	}
-	if (!err && st.state == OGM_STATE_FAULT) {
+	/* The e-stop state latches both the e-stop input and the estop
+	 * command (`ogm stop`); only a pressed input refuses the clear. */
+	if (!err &&
+	    (st.state == OGM_STATE_FAULT ||
+	     (st.state == OGM_STATE_ESTOP && !(st.inputs & OGM_IN_ESTOP)))) {
 		log_warn("controller fault latched: %s; clearing it",
 		         ogm_fault_name(st.fault));
-		err = ctrl_clear_fault(c);
+		err = clear_fault(c);
 		if (!err)
 			err = ctrl_status(c, &st);
 	}
@@ -731,7 +742,7 @@ int ctrl_reconnect(struct ctrl *c, uint64_t timeout_us, int *was_reset)
 			c->down = 0;
 			c->rebooted = 0;
 			c->npend = 0;
-			ctrl_flush_events(c);
+			flush_events(c);
 			ogm_link_host_reset(&c->link);
 			err = identify(c);
 		}
@@ -879,8 +890,8 @@ int ctrl_home(struct ctrl *c, uint8_t mask)
 	int err;
 
 	m.u.home.mask = mask;
-	ctrl_flush_events(c);
-	err = ctrl_command(c, &m, NULL);
+	flush_events(c);
+	err = send_command(c, &m, NULL);
 	if (err)
 		return err;
 	err = wait_done(c, OGM_MSG_ID_homed, &r,
@@ -915,7 +926,7 @@ int ctrl_move(struct ctrl *c, uint8_t mask, const int32_t pos[OGM_NAXES],
 	memcpy(m.u.move.pos, pos, sizeof m.u.move.pos);
 	/* Stale move_done events must not satisfy the next wait. */
 	drop_events(c, OGM_MSG_ID_move_done);
-	err = ctrl_command(c, &m, res);
+	err = send_command(c, &m, res);
 	if (err == OGM_ERR_TIMEOUT || err == OGM_ERR_DROPPED) {
 		/* The link delivered the move but its result was lost: the
 		 * controller's state says whether it was accepted. */
@@ -952,22 +963,22 @@ int ctrl_stop(struct ctrl *c, uint8_t mask)
 	struct ogm_msg m = {.id = OGM_MSG_ID_stop};
 
 	m.u.stop.mask = mask;
-	return ctrl_command(c, &m, NULL);
+	return send_command(c, &m, NULL);
 }
 
 int ctrl_estop(struct ctrl *c)
 {
 	struct ogm_msg m = {.id = OGM_MSG_ID_estop};
 
-	return ctrl_command(c, &m, NULL);
+	return send_command(c, &m, NULL);
 }
 
-int ctrl_clear_fault(struct ctrl *c)
+static int clear_fault(struct ctrl *c)
 {
 	struct ogm_msg m = {.id = OGM_MSG_ID_clear_fault};
 
 	c->fault_new = 0;
-	return ctrl_command(c, &m, NULL);
+	return send_command(c, &m, NULL);
 }
 
 int ctrl_shutter(struct ctrl *c, int open)
@@ -978,7 +989,7 @@ int ctrl_shutter(struct ctrl *c, int open)
 	int err;
 
 	m.u.set_shutter.open = open ? 1 : 0;
-	err = ctrl_command(c, &m, NULL);
+	err = send_command(c, &m, NULL);
 	if (err)
 		return err;
 	/* The command returns at once; the blade takes its time. Wait for
@@ -1027,7 +1038,7 @@ int ctrl_polarizer(struct ctrl *c, int32_t angle_mdeg)
 	                   1e6);
 	drop_events(c, OGM_MSG_ID_move_done);
 	m.u.set_polarizer.angle_mdeg = angle_mdeg;
-	err = ctrl_command(c, &m, NULL);
+	err = send_command(c, &m, NULL);
 	if (!err)
 		err = ctrl_wait_move(c, NULL);
 	return err;
@@ -1042,7 +1053,7 @@ int ctrl_trigger(struct ctrl *c, uint32_t token, uint8_t mode,
 	m.u.trigger.mode = mode;
 	m.u.trigger.exposure_us = exposure_us;
 	m.u.trigger.dark = dark ? 1 : 0;
-	return ctrl_command(c, &m, NULL);
+	return send_command(c, &m, NULL);
 }
 
 int ctrl_clock_sync(struct ctrl *c, int64_t *offset_us, uint64_t *rtt_us)
@@ -1070,7 +1081,7 @@ void ctrl_get_stats(const struct ctrl *c, struct ogm_link_stats *st)
 	*st = c->link.stats;
 }
 
-void ctrl_log_stats(struct ctrl *c)
+static void log_link_stats(struct ctrl *c)
 {
 	const struct ogm_link_stats *s = &c->link.stats;
 

@@ -68,11 +68,6 @@ int ctrl_idle(struct ctrl *c, uint64_t until_us);
  * 0 at until_us; negative errors. */
 int ctrl_wait_fd(struct ctrl *c, int fd, uint64_t until_us);
 
-/* Send one command and wait for its result. Returns the result's err
- * (OGM_OK or the controller's refusal; *res gets the whole result if not
- * NULL) or a link error. */
-int ctrl_command(struct ctrl *c, const struct ogm_msg *cmd,
-                 struct ogm_msg_result *res);
 /* Wait until until_us (clock time) for the oldest queued event with this
  * message id; OGM_ERR_TIMEOUT, OGM_ERR_FAULT (a fault event came first),
  * OGM_ERR_DISCONNECTED, OGM_ERR_INTERRUPTED (a signal: see clock_wait). */
@@ -80,8 +75,6 @@ int ctrl_wait_event(struct ctrl *c, int id, struct ogm_msg *out,
                     uint64_t until_us);
 /* The last fault event received (id 0 if none). */
 const struct ogm_msg *ctrl_last_fault(const struct ctrl *c);
-/* Forget queued events (before a fresh sequence of commands). */
-void ctrl_flush_events(struct ctrl *c);
 
 /* The usual commands, each waiting for its result (and, where named, its
  * completion event). Positions in steps. */
@@ -96,7 +89,6 @@ int ctrl_move(struct ctrl *c, uint8_t mask, const int32_t pos[OGM_NAXES],
 int ctrl_wait_move(struct ctrl *c, struct ogm_msg_move_done *done);
 int ctrl_stop(struct ctrl *c, uint8_t mask);
 int ctrl_estop(struct ctrl *c);
-int ctrl_clear_fault(struct ctrl *c);
 int ctrl_shutter(struct ctrl *c, int open);
 /* Rotate the polarizer and wait until it arrived. */
 int ctrl_polarizer(struct ctrl *c, int32_t angle_mdeg);
@@ -111,6 +103,5 @@ int ctrl_clock_sync(struct ctrl *c, int64_t *offset_us, uint64_t *rtt_us);
 int ctrl_service(struct ctrl *c);
 /* Link statistics (protocol/ogm_link.h). */
 void ctrl_get_stats(const struct ctrl *c, struct ogm_link_stats *st);
-void ctrl_log_stats(struct ctrl *c);
 
 #endif /* OGM_CTRL_H */

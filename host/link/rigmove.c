@@ -132,15 +132,3 @@ int rigmove_axes(struct session *s, uint8_t mask, const double deg[OGM_NAXES],
 		err = ctrl_wait_move(s->ctrl, NULL);
 	return err;
 }
-
-int rigmove_goto(struct session *s, double theta_i, double phi_i,
-                 double stage_deg, char *msg, size_t len)
-{
-	double deg[OGM_NAXES] = {0};
-
-	deg[OGM_AXIS_CAMERA] = s->rig.camera_theta_deg;
-	deg[OGM_AXIS_STAGE] = stage_deg;
-	deg[OGM_AXIS_LIGHT_EL] = theta_i;
-	deg[OGM_AXIS_LIGHT_AZ] = phi_i;
-	return rigmove_axes(s, 0x0f, deg, 1, msg, len);
-}

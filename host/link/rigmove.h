@@ -32,9 +32,5 @@ int rigmove_home_all(struct session *s, char *msg, size_t len);
 int rigmove_axes(struct session *s, uint8_t mask, const double deg[OGM_NAXES],
                  int wait, char *msg, size_t len);
 
-/* rigmove_axes() to (theta_i, phi_i, stage) with the camera at the rig's
- * position, waiting for move_done. */
-int rigmove_goto(struct session *s, double theta_i, double phi_i,
-                 double stage_deg, char *msg, size_t len);
 
 #endif /* OGM_RIGMOVE_H */

@@ -232,11 +232,6 @@ void simlink_free(struct simlink *sl)
 	free(sl);
 }
 
-int simlink_realtime(const struct simlink *sl)
-{
-	return sl->realtime;
-}
-
 int simlink_set_sample(struct simlink *sl, const char *name, char *errtext,
                        size_t errcap)
 {
@@ -343,14 +338,6 @@ int simlink_wait(struct simlink *sl, uint64_t until_us,
 uint64_t simlink_now_us(const struct simlink *sl)
 {
 	return sl->now_us;
-}
-
-uint32_t simlink_take_flags(struct simlink *sl)
-{
-	uint32_t f = sl->flags;
-
-	sl->flags = 0;
-	return f;
 }
 
 int simlink_take_frame(struct simlink *sl, struct simlink_msg *m)

@@ -32,8 +32,6 @@ struct simlink_msg {
  * listens at path. The caller owns *out: simlink_free(). */
 int simlink_open(const char *path, struct simlink **out);
 void simlink_free(struct simlink *sl);
-/* 1 when the sim runs in --realtime mode (virtual time = wall clock). */
-int simlink_realtime(const struct simlink *sl);
 
 /* Send an encoded request (header included, from sim_endpoint_enc_*) and
  * read its answer into *answer (FRAMEs in between are queued). An ERROR
@@ -57,9 +55,6 @@ int simlink_wait(struct simlink *sl, uint64_t until_us,
                  struct sim_endpoint_now *now);
 /* Time of the last NOW (0 before the first). */
 uint64_t simlink_now_us(const struct simlink *sl);
-/* NOW flags seen since the last call (SIM_ENDPOINT_NOW_RESET,
- * _LINK_DOWN, ...), OR-ed; reading clears them. */
-uint32_t simlink_take_flags(struct simlink *sl);
 
 /* Oldest queued FRAME: 1 and *m filled (the caller owns it), 0 none. */
 int simlink_take_frame(struct simlink *sl, struct simlink_msg *m);

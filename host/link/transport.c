@@ -136,11 +136,6 @@ int transport_pending(struct transport *t)
 	return t->open && t->ops->pending ? t->ops->pending(t) : 0;
 }
 
-int transport_is_open(const struct transport *t)
-{
-	return t->open;
-}
-
 const char *transport_describe(const struct transport *t)
 {
 	return t->describe[0] ? t->describe : t->spec;

@@ -43,8 +43,6 @@ int transport_pollfds(struct transport *t, struct pollfd *fds, int max);
 /* 1 when bytes (or a disconnect) are already buffered inside the
  * transport, so the caller must read before waiting on the fds again. */
 int transport_pending(struct transport *t);
-/* 1 while the device is open. */
-int transport_is_open(const struct transport *t);
 /* "usb 1209:4f47 bus 1 dev 5", "serial /dev/ttyACM0"...; static in t. */
 const char *transport_describe(const struct transport *t);
 

@@ -293,23 +293,6 @@ void separate_pixel(const struct separate_opts *o, const float *rgb, int n,
 		}
 }
 
-void separate_specular(const struct separate_opts *o,
-                       const struct separate_pixel *r, const double v[3],
-                       double *ls, double bs[3])
-{
-	double g, b[3];
-
-	separate_split(o, r->chroma, v, &g, b);
-	*ls = 0;
-	bs[0] = bs[1] = bs[2] = 0;
-	if (3.0 * g >= r->thr[0] && !r->empty[0] && g > r->diffuse_l)
-		*ls = g - r->diffuse_l;
-	if (b[0] + b[1] + b[2] >= r->thr[1] && !r->empty[1])
-		for (int i = 0; i < 3; i++)
-			bs[i] = b[i] > r->diffuse_b[i] ? b[i] - r->diffuse_b[i]
-			                               : 0;
-}
-
 /* ---- the streaming engine ---- */
 
 /* Per-direction means for summary.json. */

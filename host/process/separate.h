@@ -82,11 +82,6 @@ void separate_split(const struct separate_opts *o, const double c[3],
  * reproduce. */
 void separate_pixel(const struct separate_opts *o, const float *rgb, int n,
                     double *work, struct separate_pixel *r);
-/* Specular parts of sample v given the pixel's result: light *ls, body
- * bs[3] (0 for a sample classified diffuse). */
-void separate_specular(const struct separate_opts *o,
-                       const struct separate_pixel *r, const double v[3],
-                       double *ls, double bs[3]);
 
 /* Option names as used on the command line and in summary.json. */
 const char *separate_split_name(enum separate_split s);

@@ -277,11 +277,6 @@ yaml_node_t *yamldoc_root(struct yamldoc *d)
 	return n;
 }
 
-const char *yamldoc_path(const struct yamldoc *d)
-{
-	return d->path;
-}
-
 unsigned yamldoc_line(const yaml_node_t *n)
 {
 	return n ? (unsigned)n->start_mark.line + 1 : 0;

@@ -20,7 +20,6 @@ int yamldoc_load(const char *path, struct yamldoc **out);
 void yamldoc_free(struct yamldoc *d);
 /* The root node; NULL for an empty file. */
 yaml_node_t *yamldoc_root(struct yamldoc *d);
-const char *yamldoc_path(const struct yamldoc *d);
 
 /* Log "FILE:LINE: <fmt>" for node (line 0 when node is NULL). */
 void yamldoc_error(const struct yamldoc *d, const yaml_node_t *node,

@@ -367,6 +367,27 @@ static void sim_faults(struct session *s)
 	}
 }
 
+/* `ogm stop`: the software e-stop latches the e-stop state with the
+ * shutter closed; preparing for the next command clears it, since the
+ * e-stop input is not pressed (before, the host refused as if it were). */
+static void sim_estop(struct session *s)
+{
+	struct ogm_msg_status st;
+	int reset = 0;
+
+	CHECK_EQ(ctrl_shutter(s->ctrl, 1), OGM_OK);
+	CHECK_EQ(ctrl_estop(s->ctrl), OGM_OK);
+	CHECK_EQ(ctrl_status(s->ctrl, &st), OGM_OK);
+	CHECK_EQ(st.state, OGM_STATE_ESTOP);
+	CHECK_EQ(st.fault, OGM_FAULT_ESTOP_CMD);
+	CHECK(!(st.inputs & OGM_IN_SHUTTER_CMD));
+	CHECK_EQ(ctrl_shutter(s->ctrl, 1), OGM_ERR_ESTOP); /* refused */
+	CHECK_EQ(ctrl_prepare(s->ctrl, &reset), OGM_OK);
+	CHECK_EQ(ctrl_status(s->ctrl, &st), OGM_OK);
+	CHECK_EQ(st.fault, 0);
+	CHECK(st.state != OGM_STATE_FAULT);
+}
+
 static void test_sim(const char *simbin)
 {
 	struct demo_sim d;
@@ -440,6 +461,7 @@ static void test_sim(const char *simbin)
 	}
 	sim_outputs(&s);
 	sim_faults(&s);
+	sim_estop(&s);
 	session_close(&s);
 	demo_sim_stop(&d);
 }
