@@ -32,5 +32,4 @@ int rigmove_home_all(struct session *s, char *msg, size_t len);
 int rigmove_axes(struct session *s, uint8_t mask, const double deg[OGM_NAXES],
                  int wait, char *msg, size_t len);
 
-
 #endif /* OGM_RIGMOVE_H */
