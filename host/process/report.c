@@ -8,6 +8,8 @@
 #include <unistd.h>
 
 #include <jansson.h>
+#include <openssl/evp.h> // EVP_EncodeBlock
+#include <openssl/sha.h> // SHA256: the script's hash for the CSP
 
 #include "files/dataset.h" // dataset_*
 #include "common/errmsg.h" // ogm_errmsg_set
@@ -56,6 +58,9 @@ static void esc(FILE *f, const char *s)
 			break;
 		case '"':
 			fputs("&quot;", f);
+			break;
+		case '\'':
+			fputs("&#39;", f);
 			break;
 		default:
 			fputc(*s, f);
@@ -160,9 +165,11 @@ static int panels(struct rctx *c)
 
 	fprintf(c->html,
 	        "<h2>Components (Fig. 5)</h2>\n<p>Light direction θi = %g°, "
-	        "φi = %g° (<code>%s</code>); diffuse components do not depend "
-	        "on it.</p>\n<div class=\"panels\">\n",
-	        c->theta, c->phi, c->base);
+	        "φi = %g° (<code>",
+	        c->theta, c->phi);
+	esc(c->html, c->base); /* a file name of the input: any text */
+	fprintf(c->html, "</code>); diffuse components do not depend on "
+	                 "it.</p>\n<div class=\"panels\">\n");
 	if (c->o->input) {
 		struct dataset *ds = NULL;
 		int d;
@@ -415,6 +422,37 @@ static void metadata(struct rctx *c)
 	fprintf(f, "</table>\n");
 }
 
+/* The page's one script: it lists the images with their loaded widths
+ * (the browser test reads it). */
+static const char page_script[] =
+        "\nwindow.addEventListener('load', function () {\n"
+        "  var out = [];\n"
+        "  var imgs = document.getElementsByTagName('img');\n"
+        "  for (var i = 0; i < imgs.length; i++)\n"
+        "    out.push(imgs[i].getAttribute('src') + '=' + "
+        "imgs[i].naturalWidth);\n"
+        "  document.getElementById('imgcheck').textContent =\n"
+        "    'images ' + imgs.length + ': ' + out.join(' ');\n"
+        "});\n";
+
+/* The Content-Security-Policy: no script but page_script (by its hash),
+ * nothing fetched from elsewhere, no forms, no plugins. Any markup a name
+ * could smuggle past the escaping still could not run. */
+static void write_csp(FILE *f)
+{
+	unsigned char md[SHA256_DIGEST_LENGTH];
+	unsigned char b64[4 * ((SHA256_DIGEST_LENGTH + 2) / 3) + 1];
+
+	SHA256((const unsigned char *)page_script, strlen(page_script), md);
+	EVP_EncodeBlock(b64, md, SHA256_DIGEST_LENGTH);
+	fprintf(f,
+	        "<meta http-equiv=\"Content-Security-Policy\" content=\""
+	        "default-src 'none'; img-src 'self' file: data:; "
+	        "style-src 'unsafe-inline'; script-src 'sha256-%s'; "
+	        "base-uri 'none'; form-action 'none'\">\n",
+	        b64);
+}
+
 static int write_page(struct rctx *c)
 {
 	char p[PATH_MAX + 32];
@@ -424,9 +462,11 @@ static int write_page(struct rctx *c)
 	c->html = fopen(p, "w");
 	if (!c->html)
 		return rfail(c, OGM_ERR_IO, "%s: %s", p, strerror(errno));
+	fprintf(c->html, "<!DOCTYPE html>\n<html lang=\"en\"><head><meta "
+	                 "charset=\"utf-8\">\n");
+	write_csp(c->html);
 	fprintf(c->html,
-	        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta "
-	        "charset=\"utf-8\">\n<title>OGM reflectance separation "
+	        "<title>OGM reflectance separation "
 	        "report</title>\n<style>\nbody{font-family:sans-serif;"
 	        "margin:2em;max-width:1700px}\n"
 	        "table{border-collapse:collapse;margin:1em 0}\n"
@@ -445,16 +485,10 @@ static int write_page(struct rctx *c)
 	}
 	table3(c);
 	metadata(c);
-	fprintf(c->html, "<pre id=\"imgcheck\">loading</pre>\n<script>\n"
-	                 "window.addEventListener('load', function () {\n"
-	                 "  var out = [];\n"
-	                 "  var imgs = document.getElementsByTagName('img');\n"
-	                 "  for (var i = 0; i < imgs.length; i++)\n"
-	                 "    out.push(imgs[i].getAttribute('src') + '=' + "
-	                 "imgs[i].naturalWidth);\n"
-	                 "  document.getElementById('imgcheck').textContent =\n"
-	                 "    'images ' + imgs.length + ': ' + out.join(' ');\n"
-	                 "});\n</script>\n</body></html>\n");
+	fprintf(c->html,
+	        "<pre id=\"imgcheck\">loading</pre>\n<script>%s</script>\n"
+	        "</body></html>\n",
+	        page_script);
 	if (fclose(c->html))
 		return rfail(c, OGM_ERR_IO, "%s: write error", p);
 	return OGM_OK;
