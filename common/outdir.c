@@ -12,6 +12,7 @@
 
 #include "common/errmsg.h" // ogm_errmsg_set
 #include "common/outdir.h"
+#include "common/text.h" // ogm_text_utf8, ogm_text_terminal
 #include "ogm_err.h"
 
 int ogm_outdir_durable(void)
@@ -200,6 +201,18 @@ int ogm_outdir_check(struct ogm_outdir *d, const char *command, const char *out,
 	            (int)sizeof d->command)
 		return ogm_errmsg_set(msg, len, OGM_ERR_INVAL,
 		                      "%s: path too long", out);
+	/* Paths end up in JSON (summary.json and the others), which holds
+	 * only UTF-8: refuse other names now rather than fail at the end. */
+	for (size_t i = 0; i <= ninputs; i++) {
+		const char *p = i < ninputs ? inputs[i] : out;
+		char shown[PATH_MAX];
+		if (p && !ogm_text_utf8(p, strlen(p), NULL))
+			return ogm_errmsg_set(
+			        msg, len, OGM_ERR_INVAL,
+			        "%s: the name is not valid UTF-8 (results "
+			        "record their paths as UTF-8 text); rename it",
+			        ogm_text_terminal(shown, sizeof shown, p));
+	}
 	for (size_t i = 0; i < ninputs; i++)
 		if (inputs[i] && ogm_outdir_overlaps(inputs[i], out))
 			return ogm_errmsg_set(

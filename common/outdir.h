@@ -34,7 +34,8 @@ struct ogm_outdir {
 };
 
 /* Checks that `ogm COMMAND` may write OUT (nothing is created yet):
- * OGM_ERR_INVAL when OUT overlaps one of the ninputs inputs (NULL entries,
+ * OGM_ERR_INVAL when OUT or an input is not valid UTF-8 (results record
+ * their paths in JSON) or OUT overlaps one of the ninputs inputs (NULL entries,
  * and inputs that do not exist, are skipped: their reader reports them),
  * OGM_ERR_EXISTS when OUT exists and is not an empty directory, unless replace is set and
  * OUT carries this command's marker. Cleans up leftovers of killed runs on

@@ -141,6 +141,20 @@ static void test_overlap(void)
 		fclose(f);
 }
 
+static void test_names(void)
+{
+	/* not UTF-8: refused up front, the name shown escaped */
+	CHECK_EQ(check1("separate", at("caf\xe9"), at("in"), 0), OGM_ERR_INVAL);
+	CHECK(strstr(msg, "caf\\xe9: the name is not valid UTF-8") != NULL,
+	      "%s", msg);
+	CHECK_EQ(check1("separate", at("out"), at("in\xff"), 0), OGM_ERR_INVAL);
+	CHECK(strstr(msg, "in\\xff: the name is not valid UTF-8") != NULL, "%s",
+	      msg);
+	/* UTF-8 names are names like any other */
+	CHECK_EQ(check1("separate", at("caf\xc3\xa9"), at("in"), 0), OGM_OK);
+	CHECK(!exists("caf\xc3\xa9"));
+}
+
 static void test_force(void)
 {
 	/* a foreign non-empty directory: refused, with and without force */
@@ -218,6 +232,7 @@ int main(void)
 	CHECK(mkdtemp(root) != NULL);
 	test_overlap();
 	test_force();
+	test_names();
 	test_leftovers();
 	char cmd[PATH_MAX + 16];
 	snprintf(cmd, sizeof cmd, "rm -rf %s", root);
