@@ -173,6 +173,46 @@ static void clean_leftovers(const struct ogm_outdir *d)
 	closedir(dir);
 }
 
+/* Every path UTF-8, else OGM_ERR_INVAL naming it (escaped). Paths end up
+ * in JSON (summary.json and the others) and in EXR attributes, which hold
+ * only UTF-8: refuse other names before any work rather than at the end. */
+static int check_utf8(const char *out, const char *const *inputs, size_t n,
+                      char *msg, size_t len)
+{
+	for (size_t i = 0; i <= n; i++) {
+		const char *p = i < n ? inputs[i] : out;
+		char shown[PATH_MAX];
+		if (p && !ogm_text_utf8(p, strlen(p), NULL))
+			return ogm_errmsg_set(
+			        msg, len, OGM_ERR_INVAL,
+			        "%s: the name is not valid UTF-8 (results "
+			        "record their paths as UTF-8 text); rename it",
+			        ogm_text_terminal(shown, sizeof shown, p));
+	}
+	return OGM_OK;
+}
+
+int ogm_outfile_check(const char *out, const char *const *inputs,
+                      size_t ninputs, char *msg, size_t len)
+{
+	struct stat st;
+	int err = check_utf8(out, inputs, ninputs, msg, len);
+
+	if (err)
+		return err;
+	for (size_t i = 0; i < ninputs; i++)
+		if (inputs[i] && ogm_outdir_overlaps(inputs[i], out))
+			return ogm_errmsg_set(msg, len, OGM_ERR_INVAL,
+			                      "output %s is the input %s", out,
+			                      inputs[i]);
+	if (lstat(out, &st) == 0)
+		return ogm_errmsg_set(msg, len, OGM_ERR_EXISTS,
+		                      "%s exists: choose another output name "
+		                      "(it is never replaced)",
+		                      out);
+	return OGM_OK;
+}
+
 static int empty_dir(const char *path)
 {
 	DIR *dir = opendir(path);
@@ -201,18 +241,9 @@ int ogm_outdir_check(struct ogm_outdir *d, const char *command, const char *out,
 	            (int)sizeof d->command)
 		return ogm_errmsg_set(msg, len, OGM_ERR_INVAL,
 		                      "%s: path too long", out);
-	/* Paths end up in JSON (summary.json and the others), which holds
-	 * only UTF-8: refuse other names now rather than fail at the end. */
-	for (size_t i = 0; i <= ninputs; i++) {
-		const char *p = i < ninputs ? inputs[i] : out;
-		char shown[PATH_MAX];
-		if (p && !ogm_text_utf8(p, strlen(p), NULL))
-			return ogm_errmsg_set(
-			        msg, len, OGM_ERR_INVAL,
-			        "%s: the name is not valid UTF-8 (results "
-			        "record their paths as UTF-8 text); rename it",
-			        ogm_text_terminal(shown, sizeof shown, p));
-	}
+	int err = check_utf8(out, inputs, ninputs, msg, len);
+	if (err)
+		return err;
 	for (size_t i = 0; i < ninputs; i++)
 		if (inputs[i] && ogm_outdir_overlaps(inputs[i], out))
 			return ogm_errmsg_set(

@@ -43,6 +43,13 @@ struct ogm_outdir {
 int ogm_outdir_check(struct ogm_outdir *d, const char *command, const char *out,
                      const char *const *inputs, size_t ninputs, int replace,
                      char *msg, size_t len);
+/* The same rules for a command that writes one file (`ogm merge -o OUT`,
+ * `normalize ... OUT`, `calibrate -o OUT`): OGM_ERR_INVAL when OUT or an
+ * input is not UTF-8 or OUT is one of the inputs (resolved), OGM_ERR_EXISTS
+ * when OUT exists: such commands never replace a file, so a user's file
+ * of that name is never lost. */
+int ogm_outfile_check(const char *out, const char *const *inputs,
+                      size_t ninputs, char *msg, size_t len);
 /* 1 when a and b, resolved (symlinks, `..`; b may not exist yet), are the
  * same path or one lies inside the other. */
 int ogm_outdir_overlaps(const char *a, const char *b);

@@ -7,8 +7,11 @@
  * prints what went wrong.
  */
 #include "cli/commands.h"
+#include "common/errmsg.h" // ogm_errmsg_status
+#include "common/outdir.h" // ogm_outfile_check
 
 #include <getopt.h>
+#include <limits.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -114,7 +117,10 @@ static int parse_args(int argc, char **argv, struct calibrate_args *a)
 		calibrate_usage(stderr);
 		return 2;
 	}
-	return -1;
+	char msg[PATH_MAX + 128];
+	int err = ogm_outfile_check(a->out, (const char *const *)a->files,
+	                            (size_t)a->nfiles, msg, sizeof msg);
+	return err ? ogm_errmsg_status("calibrate", err, msg) : -1;
 }
 
 /* Take the bracket with the camera into cf[] and b; 0, or 1 after saying

@@ -6,6 +6,8 @@
  * together and prints what went wrong.
  */
 #include "cli/commands.h"
+#include "common/errmsg.h" // ogm_errmsg_status
+#include "common/outdir.h" // ogm_outfile_check
 
 #include <getopt.h>
 #include <stdio.h>
@@ -75,6 +77,24 @@ static void merge_usage(FILE *f)
 }
 
 /* Fill a from the command line; -1 to go on, else the exit status. */
+
+/* OUT is never one of the frames or darks and never replaces a file;
+ * -1 when it may be written, else the exit status after saying why. */
+static int check_output(const struct merge_args *a)
+{
+	const char *in[2 * HDR_MAX_FRAMES];
+	size_t n = 0;
+	char msg[PATH_MAX + 128];
+	int err;
+
+	for (int i = 0; i < a->nf; i++)
+		in[n++] = a->frames[i];
+	for (int i = 0; i < a->ndark; i++)
+		in[n++] = a->darks[i];
+	err = ogm_outfile_check(a->out, in, n, msg, sizeof msg);
+	return err ? ogm_errmsg_status("merge", err, msg) : -1;
+}
+
 static int parse_args(int argc, char **argv, struct merge_args *a)
 {
 	static const struct option opts[] = {
@@ -157,7 +177,7 @@ static int parse_args(int argc, char **argv, struct merge_args *a)
 		merge_usage(stderr);
 		return 2;
 	}
-	return -1;
+	return check_output(a);
 }
 
 /* Read the frames (and darks) into raw[] and dk[]; 0, or 1 after saying

@@ -5,6 +5,8 @@
  * normalize.h's; this file parses the options and prints what went wrong.
  */
 #include "cli/commands.h"
+#include "common/errmsg.h" // ogm_errmsg_status
+#include "common/outdir.h" // ogm_outfile_check
 
 #include <getopt.h>
 #include <stdio.h>
@@ -101,6 +103,9 @@ int cmd_normalize(int argc, char **argv)
 		return rc;
 	files = argv + optind; /* SAMPLE WHITE OUT */
 	rc = 1;
+	if ((err = ogm_outfile_check(files[2], (const char *const *)files, 2,
+	                             msg, sizeof msg)))
+		return ogm_errmsg_status("normalize", err, msg);
 	if (hdrfile_read(files[0], 0, 0, &si, &s, &sm, &sch, msg, sizeof msg)) {
 		if (msg[0])
 			fprintf(stderr, "ogm normalize: %s\n", msg);
