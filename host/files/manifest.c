@@ -122,6 +122,8 @@ void ogm_manifest_entry_init(struct ogm_manifest_entry *e)
 {
 	memset(e, 0, sizeof(*e));
 	e->light_polarizer_deg = NAN;
+	for (int i = 0; i < OGM_MANIFEST_MAX_FILES; i++)
+		e->files[i].size = -1;
 }
 
 static int is_hex64(const char *s)
@@ -284,10 +286,14 @@ static json_t *entry_to_json(const struct ogm_manifest_entry *e)
 	                "analyzer", e->analyzer_in ? "in" : "out",
 	                "analyzer_deg", e->analyzer_deg);
 	json_object_set_new(o, "polarizer", pol);
-	for (int i = 0; i < e->nfiles; i++)
-		json_array_append_new(
-		        files, json_pack("{s:s, s:s}", "path", e->files[i].path,
-		                         "sha256", e->files[i].sha256));
+	for (int i = 0; i < e->nfiles; i++) {
+		json_t *f = json_pack("{s:s, s:s}", "path", e->files[i].path,
+		                      "sha256", e->files[i].sha256);
+		if (f && e->files[i].size >= 0)
+			json_object_set_new(f, "size",
+			                    json_integer(e->files[i].size));
+		json_array_append_new(files, f);
+	}
 	json_object_set_new(o, "files", files);
 	return o;
 nomem:
@@ -335,6 +341,27 @@ static int get_str(json_t *o, const char *key, char *out, size_t len,
 		return fail(OGM_ERR_FORMAT, "%s: \"%s\" too long (max %zu)",
 		            where, key, len - 1);
 	memcpy(out, s, strlen(s) + 1);
+	return OGM_OK;
+}
+
+/* One of "files": path, sha256, and size (optional: older datasets). */
+static int file_from_json(json_t *x, struct ogm_manifest_file *f,
+                          const char *where)
+{
+	json_t *sz = json_object_get(x, "size");
+	int err;
+
+	if (!json_is_object(x))
+		return fail(OGM_ERR_FORMAT, "%s: not an object", where);
+	if ((err = get_str(x, "path", f->path, sizeof(f->path), 1, where)) ||
+	    (err = get_str(x, "sha256", f->sha256, sizeof(f->sha256), 1,
+	                   where)))
+		return err;
+	if (sz && (!json_is_integer(sz) || json_integer_value(sz) < 0))
+		return fail(OGM_ERR_FORMAT,
+		            "%s: \"size\" must be an integer >= 0", where);
+	if (sz)
+		f->size = json_integer_value(sz);
 	return OGM_OK;
 }
 
@@ -442,13 +469,7 @@ static int entry_from_json(json_t *o, struct ogm_manifest_entry *e,
 		{
 			char w2[160];
 			snprintf(w2, sizeof(w2), "%s.files[%zu]", where, i);
-			if (!json_is_object(x))
-				return fail(OGM_ERR_FORMAT, "%s: not an object",
-				            w2);
-			if ((err = get_str(x, "path", e->files[i].path,
-			                   sizeof(e->files[i].path), 1, w2)) ||
-			    (err = get_str(x, "sha256", e->files[i].sha256,
-			                   sizeof(e->files[i].sha256), 1, w2)))
+			if ((err = file_from_json(x, &e->files[i], w2)))
 				return err;
 		}
 		e->nfiles = (int)json_array_size(v);
@@ -731,6 +752,8 @@ int ogm_manifest_entry_add_file(struct ogm_manifest_entry *e, const char *dir,
 	f = &e->files[e->nfiles];
 	if ((err = ogm_manifest_sha256_file(path, f->sha256)))
 		return err;
+	struct stat st;
+	f->size = stat(path, &st) == 0 ? (int64_t)st.st_size : -1;
 	snprintf(f->path, sizeof(f->path), "%s", rel);
 	e->nfiles++;
 	return OGM_OK;
@@ -743,8 +766,16 @@ int ogm_manifest_verify(const struct ogm_manifest *m, const char *dir)
 		for (int k = 0; k < e->nfiles; k++) {
 			char path[PATH_MAX], hex[65];
 			int err;
+			struct stat st;
 			snprintf(path, sizeof(path), "%s/%s", dir,
 			         e->files[k].path);
+			if (e->files[k].size >= 0 && stat(path, &st) == 0 &&
+			    (int64_t)st.st_size != e->files[k].size)
+				return fail(OGM_ERR_CRC,
+				            "%s: %lld bytes, the manifest says "
+				            "%lld (file changed or corrupt)",
+				            path, (long long)st.st_size,
+				            (long long)e->files[k].size);
 			if ((err = ogm_manifest_sha256_file(path, hex)))
 				return err;
 			if (strcmp(hex, e->files[k].sha256))

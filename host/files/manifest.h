@@ -41,6 +41,7 @@
 struct ogm_manifest_file {
 	char path[OGM_MANIFEST_PATH_LEN]; /* e.g. "hdr/sample/t015_p180.exr" */
 	char sha256[65]; /* lowercase hex of the file's SHA-256 */
+	int64_t size;    /* bytes; -1 unknown (a dataset from before sizes) */
 };
 
 /* One light direction of one pass. */
@@ -105,17 +106,20 @@ const struct ogm_manifest_entry *ogm_manifest_find(const struct ogm_manifest *m,
                                                    double theta_deg,
                                                    double phi_deg);
 
-/* Clears e to an entry with no polarizer (light_polarizer_deg = NaN). */
+/* Clears e to an entry with no polarizer (light_polarizer_deg = NaN) and
+ * files of unknown size. */
 void ogm_manifest_entry_init(struct ogm_manifest_entry *e);
-/* Adds a file to e with its checksum computed now from DIR/REL (REL is
- * stored). OGM_ERR_OVERFLOW when e already has OGM_MANIFEST_MAX_FILES. */
+/* Adds a file to e with its checksum and size computed now from DIR/REL
+ * (REL is stored). OGM_ERR_OVERFLOW when e already has
+ * OGM_MANIFEST_MAX_FILES. */
 int ogm_manifest_entry_add_file(struct ogm_manifest_entry *e, const char *dir,
                                 const char *rel);
 
 /* SHA-256 of a file as 64 lowercase hex digits + NUL. */
 int ogm_manifest_sha256_file(const char *path, char hex[65]);
 /* Recomputes every file checksum under DIR: OGM_ERR_NOT_FOUND for a
- * missing file, OGM_ERR_CRC for a mismatch (the message names it). */
+ * missing file, OGM_ERR_CRC for a mismatch of checksum or known size (the
+ * message names it). */
 int ogm_manifest_verify(const struct ogm_manifest *m, const char *dir);
 
 /* Writes any JSON value atomically (temp + fsync + rename), sorted keys,
