@@ -714,11 +714,12 @@ int plan_order(const struct plan *p, const struct rig *r, size_t *order,
 
 int plan_save(const struct plan *p, const char *path)
 {
-	char tmp[1100];
+	char tmp[PATH_MAX];
 	FILE *f;
 	int ok;
 
-	snprintf(tmp, sizeof tmp, "%s.tmp", path);
+	if (snprintf(tmp, sizeof tmp, "%s.tmp", path) >= (int)sizeof tmp)
+		return OGM_ERR_INVAL;
 	f = fopen(tmp, "w");
 	if (!f)
 		return OGM_ERR_IO;

@@ -29,6 +29,7 @@
 #ifndef OGM_PLAN_H
 #define OGM_PLAN_H
 
+#include <limits.h>
 #include <stddef.h>
 #include <stdint.h>
 
@@ -83,7 +84,7 @@ struct plan {
 	double stage_deg;
 	int settle_ms; /* -1: the rig's */
 	double crossed_deg, parallel_deg, analyzer_deg;
-	char source[1024];        /* plan file, "" = defaults */
+	char source[PATH_MAX];    /* plan file, "" = defaults */
 	unsigned directions_line; /* for messages about ranges */
 };
 

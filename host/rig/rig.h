@@ -24,6 +24,7 @@
 #ifndef OGM_RIG_H
 #define OGM_RIG_H
 
+#include <limits.h>
 #include <stdint.h>
 
 #include "ogm_msg.h" // OGM_NAXES, axis indices
@@ -55,7 +56,7 @@ struct rig {
 	uint32_t command_timeout_ms; /* wait for a command's result */
 	char controller[256];        /* transport spec; "" = auto (usb) */
 	char camera[160];            /* camera URI; "" = from the plan/sim */
-	char source[1024];           /* file it came from, "" = defaults */
+	char source[PATH_MAX];       /* file it came from, "" = defaults */
 };
 
 /* The built-in OGM rig. */
