@@ -14,8 +14,9 @@ add_library(ogm_host STATIC
 	camera/camera_libcamera.cpp
 	radiometry/hdr.c radiometry/normalize.c radiometry/response.c
 	files/manifest.c files/dataset.c files/readpool.c files/lock.c
-	acquire/capture.c acquire/dark.c acquire/bracket.c acquire/reflectance.c
-	acquire/expose.c acquire/journal.c acquire/store.c cli/cmd_capture.c
+	acquire/capture.c acquire/claim.c acquire/dark.c acquire/bracket.c
+	acquire/reflectance.c acquire/expose.c acquire/journal.c acquire/store.c
+	cli/cmd_capture.c
 	process/separate.c process/evaluate.c process/analyze.c process/plot.c
 	process/report.c
 	cli/rigcmd.c cli/hdrcmd.c cli/demo.c

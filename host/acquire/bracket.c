@@ -214,7 +214,7 @@ static int write_hdr(struct cap *c, int pass, const struct plan_dir *d,
                      const struct bracket *b, const char *rel)
 {
 	struct hdr_frame hf[PLAN_MAX_EXPOSURES];
-	char path[1400];
+	char path[CAP_PATH];
 	float *rad = malloc(c->npix * 3 * sizeof(float));
 	uint8_t *mask = malloc(c->npix);
 	struct ogm_exr *img = NULL;
@@ -261,7 +261,7 @@ int bracket_store(struct cap *c, int pass, const struct plan_dir *d,
                   struct bracket *b)
 {
 	struct ogm_manifest_entry e;
-	char name[64], rel[300];
+	char name[64], rel[OGM_MANIFEST_PATH_LEN];
 	int err;
 
 	ogm_dataset_filename(name, sizeof name, d->theta_deg, d->phi_deg);

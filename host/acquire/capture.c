@@ -13,8 +13,10 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "acquire/claim.h"
 #include "acquire/internal.h"
-#include "cli/rigcmd.h" // rigcmd_home_all
+#include "cli/rigcmd.h"  // rigcmd_home_all
+#include "common/text.h" // ogm_text_utf8, ogm_text_terminal
 #include "link/clock.h"
 #include "link/ctrl.h"
 #include "link/session.h"
@@ -431,7 +433,10 @@ static int run(struct cap *c)
 			                        c->s->rig.shutter_timeout_ms *
 			                                1000ull);
 	}
-	if (!err && !c->normalized)
+	/* Also after a resume of a complete dataset: it checks what was
+	 * normalized and makes again what was damaged or made from an HDR
+	 * image that was measured again. */
+	if (!err)
 		err = reflectance_all(c);
 	free(order);
 	return err;
@@ -446,9 +451,10 @@ static int start(struct cap *c)
 
 	if (!err)
 		err = open_camera(c);
+	if (!err)
+		err = journal_manifest_sections(c);
 	if (err)
 		return err;
-	journal_manifest_sections(c);
 	for (unsigned i = 0; i < o->nfaults; i++) {
 		char text[256];
 		if (!c->s->sim)
@@ -471,7 +477,22 @@ static void stop_message(const struct cap *c, int err, int closed, char *msg,
 	                             : "shutter NOT confirmed closed (check "
 	                               "the rig)";
 
-	if (err == OGM_ERR_INTERRUPTED)
+	/* A new dataset with nothing recorded is removed (claim.h): there
+	 * is nothing to resume. */
+	if (claim_discards(c->claim) && err == OGM_ERR_INTERRUPTED)
+		ogm_errmsg_set(
+		        msg, len, err,
+		        "stopped: axes stopped, %s; nothing was recorded, "
+		        "so nothing is kept in %s",
+		        shutter, c->dir);
+	else if (claim_discards(c->claim))
+		ogm_errmsg_set(msg, len, err,
+		               "capture stopped: %s; %s. Nothing was recorded, "
+		               "so nothing is kept in %s: start again with "
+		               "ogm capture -o %s",
+		               c->why[0] ? c->why : ogm_strerror(err), shutter,
+		               c->dir, c->dir);
+	else if (err == OGM_ERR_INTERRUPTED)
 		ogm_errmsg_set(msg, len, err,
 		               "stopped: axes stopped, %s, journal flushed; "
 		               "continue with: ogm capture --resume %s",
@@ -482,6 +503,100 @@ static void stop_message(const struct cap *c, int err, int closed, char *msg,
 		               "ogm capture --resume %s",
 		               c->why[0] ? c->why : ogm_strerror(err), shutter,
 		               c->dir);
+}
+
+/* ---- what a capture stores, and where -------------------------------- */
+
+/* A string the capture stores: UTF-8 (manifest.json, via jansson, holds
+ * nothing else), and for one that goes into plan.yaml's quoted strings
+ * no quote, backslash or control character (plan_save does not escape). */
+static int check_text(const char *what, const char *s, int yaml, char *msg,
+                      size_t len)
+{
+	char shown[512];
+	size_t bad = 0;
+
+	if (!ogm_text_utf8(s, strlen(s), &bad))
+		return ogm_errmsg_set(
+		        msg, len, OGM_ERR_INVAL,
+		        "%s '%s' is not valid UTF-8 (byte %zu): a capture "
+		        "stores it as text, which must be UTF-8; rename it",
+		        what, ogm_text_terminal(shown, sizeof shown, s),
+		        bad + 1);
+	for (const unsigned char *u = (const unsigned char *)s; yaml && *u; u++)
+		if (*u == '"' || *u == '\\' || *u < 0x20 || *u == 0x7f)
+			return ogm_errmsg_set(
+			        msg, len, OGM_ERR_INVAL,
+			        "%s '%s' holds a character plan.yaml cannot "
+			        "store (a quote, a backslash or a control "
+			        "character): rename it",
+			        what,
+			        ogm_text_terminal(shown, sizeof shown, s));
+	return OGM_OK;
+}
+
+/* The text checks of capture_check; the files the capture reads into in
+ * (*n of them; a resume's plan is the dataset's own). */
+static int check_strings(const struct plan *p, const struct rig *r,
+                         const char *dir, int resume, const char **in,
+                         size_t *n, char *msg, size_t len)
+{
+	int err;
+
+	if (strlen(dir) > PATH_MAX - CAP_REL_MAX)
+		return ogm_errmsg_set(msg, len, OGM_ERR_INVAL,
+		                      "output path too long (%zu bytes; at "
+		                      "most %d)",
+		                      strlen(dir), PATH_MAX - CAP_REL_MAX);
+	if ((err = check_text("output path", dir, 0, msg, len)) ||
+	    (err = check_text("sample name", p->sample, 1, msg, len)) ||
+	    (err = check_text("white plate name", p->white, 1, msg, len)) ||
+	    (err = check_text("camera URI", p->camera, 1, msg, len)) ||
+	    (err = check_text("the plan's output", p->output, 1, msg, len)) ||
+	    (err = check_text("plan file", p->source, 0, msg, len)) ||
+	    (err = check_text("rig file", r->source, 0, msg, len)))
+		return err;
+	*n = 0;
+	if (!resume)
+		in[(*n)++] = p->source;
+	in[(*n)++] = r->source;
+	return OGM_OK;
+}
+
+int capture_check(const struct plan *plan, const struct rig *r, const char *dir,
+                  int resume, char *msg, size_t len)
+{
+	const char *in[2];
+	size_t n;
+	int err = check_strings(plan, r, dir, resume, in, &n, msg, len);
+
+	return err ? err : claim_check(dir, resume, in, n, msg, len);
+}
+
+int capture_claim(const struct plan *plan, const struct rig *r, const char *dir,
+                  int resume, struct claim **out, char *msg, size_t len)
+{
+	const char *in[2];
+	size_t n;
+	int err = check_strings(plan, r, dir, resume, in, &n, msg, len);
+
+	*out = NULL;
+	return err ? err : claim_take(dir, resume, in, n, out, msg, len);
+}
+
+/* ---- capture_run --------------------------------------------------------- */
+
+/* The run from its start to its end or failure; *closed: the shutter was
+ * confirmed closed after a failure. */
+static int whole_run(struct cap *c, int *closed)
+{
+	int err = start(c);
+
+	if (!err)
+		err = run(c);
+	if (err)
+		*closed = safe_stop(c);
+	return err;
 }
 
 int capture_run(struct session *s, struct plan *plan,
@@ -495,42 +610,57 @@ int capture_run(struct session *s, struct plan *plan,
 	                .stop = &interrupted,
 	                .analyzer = -1};
 	struct sigaction sa = {.sa_handler = on_sigint}, old_int, old_term;
+	struct claim *own = NULL;
 	struct timespec w0, w1;
+	size_t cells = (size_t)PLAN_PASS_COUNT * plan->ndirs;
 	int err, closed = 0;
 
 	memset(st, 0, sizeof *st);
 	ogm_errmsg_set(msg, len, OGM_OK, "%s", "");
 	clock_gettime(CLOCK_MONOTONIC, &w0);
+	c.t0_us = clock_now_us(s->clk);
+	if (!o->claim) {
+		err = capture_claim(plan, &s->rig, o->dir, o->resume, &own, msg,
+		                    len);
+		if (err)
+			return err;
+	}
+	c.claim = o->claim ? o->claim : own;
 	snprintf(c.dir, sizeof c.dir, "%s", o->dir);
 	c.npix = (size_t)plan->roi_w * plan->roi_h;
-	c.done = calloc((size_t)PLAN_PASS_COUNT * plan->ndirs, 1);
+	c.done = calloc(cells, 1);
+	c.refl = calloc(cells, sizeof *c.refl);
 	c.bar = o->progress < 0 ? isatty(STDERR_FILENO) : o->progress;
-	if (!c.done)
+	if (!c.done || !c.refl) {
+		free(c.done);
+		free(c.refl);
+		claim_release(own);
 		return ogm_errmsg_set(msg, len, OGM_ERR_NOMEM,
 		                      "capture: out of memory");
+	}
 	interrupted = 0;
 	/* No SA_RESTART: a blocking wait returns EINTR at once. */
 	sigemptyset(&sa.sa_mask);
 	sigaction(SIGINT, &sa, &old_int);
 	sigaction(SIGTERM, &sa, &old_term);
-	err = start(&c);
-	if (!err)
-		err = run(&c);
-	if (err)
-		closed = safe_stop(&c);
+	err = whole_run(&c, &closed);
 	st->rig_us = clock_now_us(s->clk) - c.t0_us;
 	clock_gettime(CLOCK_MONOTONIC, &w1);
 	st->wall_s = (double)(w1.tv_sec - w0.tv_sec) +
 	             (w1.tv_nsec - w0.tv_nsec) / 1e9;
+	if (!err && journal_record(&c, "complete"))
+		cap_warn_why(&c); /* done all the same: resume finds nothing */
+	if (c.recorded)
+		claim_keep(c.claim);
 	if (err)
 		stop_message(&c, err, closed, msg, len);
-	else if (journal_record(&c, "complete"))
-		cap_warn_why(&c); /* done all the same: resume finds nothing */
 	journal_close(&c);
 	camera_free(c.cam);
 	for (unsigned j = 0; j < PLAN_MAX_EXPOSURES; j++)
 		free(c.dark[j]);
 	free(c.done);
+	free(c.refl);
+	claim_release(own);
 	sigaction(SIGINT, &old_int, NULL);
 	sigaction(SIGTERM, &old_term, NULL);
 	return err;

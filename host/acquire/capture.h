@@ -16,7 +16,10 @@
  * Never loses a capture: every file is written to a temporary name,
  * fsync'ed and renamed; the journal records each finished step (fsync'ed)
  * only after its files are in place, so after kill -9 `--resume` redoes
- * at most the direction that was in progress.
+ * at most the direction that was in progress, and anything damaged since
+ * with what was made from it. The directory is claimed first (claim.h):
+ * never a user's folder or one holding the capture's inputs, one writer
+ * at a time, nothing left behind by a start that fails.
  */
 #ifndef OGM_CAPTURE_H
 #define OGM_CAPTURE_H
@@ -26,6 +29,8 @@
 
 #include "rig/plan.h"
 
+struct claim;
+struct rig;
 struct session;
 
 /* Options of one capture run (command line or `ogm demo`). */
@@ -41,6 +46,9 @@ struct capture_opts {
 	 * run waits for Enter (without --yes); NULL: only the log's
 	 * "manual step:" line tells. */
 	void (*prompt)(const char *text);
+	/* dir, claimed by the caller (capture_claim) so that it is refused
+	 * before the rig is touched; NULL: capture_run claims it itself. */
+	struct claim *claim;
 };
 
 /* Counters of one run, for the report and tests. */
@@ -57,6 +65,19 @@ struct capture_stats {
 	uint64_t rig_us;                 /* rig (clock) time of the run */
 	double wall_s;
 };
+
+/* Whether a capture of plan (on rig r) may write dir, or resume the
+ * dataset in it, with nothing created: the text it would store (names,
+ * paths: UTF-8, and for plan.yaml no quote, backslash or control
+ * character; dir short enough) and claim_check() with the plan and rig
+ * files as the inputs. The message says why not. */
+int capture_check(const struct plan *plan, const struct rig *r, const char *dir,
+                  int resume, char *msg, size_t len);
+/* capture_check, then claim_take(): dir created if new and locked; the
+ * caller hands *out to capture_run in capture_opts and releases it with
+ * claim_release() after the run. */
+int capture_claim(const struct plan *plan, const struct rig *r, const char *dir,
+                  int resume, struct claim **out, char *msg, size_t len);
 
 /* Run plan (already loaded; for resume it is re-read from dir) on the
  * session's rig. Returns OGM_OK, OGM_ERR_INTERRUPTED (Ctrl-C: stopped

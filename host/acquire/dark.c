@@ -1,17 +1,22 @@
 /* dark.c - the mean dark frame of every exposure time, shutter closed
  *
- * Taken once per dataset (dark/e<us>.exr, journalled "dark <us>") and
- * loaded again on --resume; the HDR merge subtracts them.
+ * Taken once per dataset (dark/e<us>.exr, journalled "dark <us> <sha256>")
+ * and loaded again on --resume; the HDR merge subtracts them. A dark file
+ * that no longer has its checksum is taken again (docs/formats.md
+ * "Guarantees": the HDR images already merged keep the dark they were
+ * merged with).
  */
 #include <stdlib.h>
+#include <string.h>
 
 #include "acquire/internal.h"
 #include "common/exr.h"
+#include "files/manifest.h" // ogm_manifest_sha256_file
 #include "ogm_err.h"
 
 static int load_dark(struct cap *c, unsigned j)
 {
-	char path[1100];
+	char path[CAP_PATH];
 	struct ogm_exr *img = NULL;
 	static const char *const rgb[] = {"R", "G", "B"};
 	int err;
@@ -44,7 +49,7 @@ static int load_dark(struct cap *c, unsigned j)
 static int take_dark(struct cap *c, unsigned j)
 {
 	uint32_t e = c->p->exposure_us[j];
-	char path[1100];
+	char path[CAP_PATH], sha[65];
 	double *acc = calloc(c->npix * 3, sizeof *acc);
 	int err = OGM_OK;
 
@@ -80,8 +85,33 @@ static int take_dark(struct cap *c, unsigned j)
 		                   sizeof c->why);
 	}
 	free(acc);
+	if (!err && ogm_manifest_sha256_file(path, sha))
+		err = cap_fail(c, OGM_ERR_IO, "%s", ogm_manifest_errmsg());
 	if (!err)
-		err = journal_record(c, "dark %u", e);
+		err = journal_dark(c, j, sha);
+	return err;
+}
+
+/* The recorded dark frame j, if it is still what was recorded: its
+ * checksum (a journal of an earlier ogm has none: then it must read). */
+static int intact_dark(struct cap *c, unsigned j)
+{
+	char path[CAP_PATH], sha[65];
+	int err;
+
+	snprintf(path, sizeof path, "%s/dark/e%u.exr", c->dir,
+	         c->p->exposure_us[j]);
+	if (c->dark_sha[j][0] && (ogm_manifest_sha256_file(path, sha) ||
+	                          strcmp(sha, c->dark_sha[j])))
+		err = OGM_ERR_CRC;
+	else
+		err = load_dark(c, j);
+	if (err) {
+		c->why[0] = 0;
+		log_warn("%s is missing or damaged (checksum): taking it "
+		         "again",
+		         path);
+	}
 	return err;
 }
 
@@ -92,8 +122,8 @@ int dark_all(struct cap *c)
 	for (unsigned j = 0; !err && j < c->p->nexposures; j++) {
 		if (*c->stop) {
 			err = OGM_ERR_INTERRUPTED;
-		} else if (c->dark_done[j]) {
-			err = load_dark(c, j);
+		} else if (c->dark_done[j] && intact_dark(c, j) == OGM_OK) {
+			continue;
 		} else {
 			log_info("dark frames at %.4g s",
 			         c->p->exposure_us[j] / 1e6);

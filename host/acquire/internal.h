@@ -5,6 +5,7 @@
  * each can be read on its own):
  *
  *   capture.c      the session: run, passes, manual steps, safe stop
+ *     claim.c      the dataset directory: checked, created, locked
  *     dark.c       dark frames per exposure (taken or loaded)
  *     bracket.c    a direction's bracket (adaptive choice), its merge
  *     reflectance.c  white normalization into reflectance/
@@ -23,6 +24,7 @@
 #ifndef OGM_ACQUIRE_INTERNAL_H
 #define OGM_ACQUIRE_INTERNAL_H
 
+#include <limits.h>
 #include <signal.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -38,8 +40,24 @@
 struct ogm_exr;
 struct ogm_manifest;
 struct ogm_manifest_entry;
+struct ogm_manifest_file;
 
 #define ATTEMPTS_MAX 4 /* per direction, for link and controller faults */
+/* Room a dataset path leaves for the longest name inside it
+ * ("/reflectance/white_parallel/directions.csv.tmp.XXXXXX" and more). */
+#define CAP_REL_MAX 96
+/* A buffer for c->dir and a name in it (snprintf is told its size: the
+ * room above PATH_MAX keeps it from ever cutting a path). */
+#define CAP_PATH (PATH_MAX + 512)
+
+struct claim;
+
+/* The journal's last reflectance record of a (pass, direction): the
+ * file's checksum and those of the two HDR images it was made from. */
+struct refl_rec {
+	char sha[65]; /* "" none */
+	char from[65], white[65];
+};
 
 /* Physical configuration the operator sets by hand. */
 enum plate { PLATE_UNKNOWN, PLATE_SAMPLE, PLATE_WHITE };
@@ -51,16 +69,22 @@ struct cap {
 	const struct capture_opts *o;
 	struct capture_stats *st;
 	const volatile sig_atomic_t *stop; /* set by Ctrl-C / SIGTERM */
-	char why[512];                     /* reason of the pending failure */
+	char why[PATH_MAX + 512];          /* reason of the pending failure */
 	struct camera *cam;
 	struct camera_info ci;
 	struct hdr_params hp;
-	char dir[1024];
+	char dir[PATH_MAX];
+	struct claim *claim; /* the directory, held for the run */
 	struct ogm_manifest *man;
 	FILE *journal;
+	int recorded; /* the journal holds a measured step */
+	int bad_text; /* a manifest string was not UTF-8 (journal.c) */
 	/* journal contents (what is done) */
+	char created[32];    /* the dataset's start, UTC ("" unknown) */
 	unsigned char *done; /* [pass * ndirs + i] */
 	int dark_done[PLAN_MAX_EXPOSURES];
+	char dark_sha[PLAN_MAX_EXPOSURES][65]; /* "" recorded without one */
+	struct refl_rec *refl;                 /* [pass * ndirs + i] */
 	int normalized;
 	float *dark[PLAN_MAX_EXPOSURES]; /* mean dark frame, DN */
 	enum plate plate;
@@ -111,19 +135,29 @@ int store_planes(const char *path, const float *inter, unsigned nch, uint32_t w,
 
 /* ---- journal.c: journal and manifest ---- */
 
-/* Open the dataset of c->dir: create it (journal header, plan.yaml,
- * folders), or for a resume read what its journal says is done; then
- * open the journal for appending and c->man for the entries. */
+/* Open the dataset of c->dir (claimed): create it (plan.yaml, journal),
+ * or for a resume read what its journal says is done and still intact
+ * (every file's checksum); its folders; then open the journal for
+ * appending and c->man, rebuilt from the journal alone, for the
+ * entries. */
 int journal_open(struct cap *c);
 /* Append one record and make it durable. */
 int journal_record(struct cap *c, const char *fmt, ...)
         __attribute__((format(printf, 2, 3)));
 /* A finished direction, with all its manifest entry holds. */
 int journal_entry(struct cap *c, const struct ogm_manifest_entry *e);
+/* The mean dark frame of exposure j, written with checksum sha. */
+int journal_dark(struct cap *c, unsigned j, const char *sha);
+/* The reflectance file f of pass at d, made from the HDR images with the
+ * checksums from (the pass's) and white (its white pass's). */
+int journal_reflectance(struct cap *c, int pass, const struct plan_dir *d,
+                        const struct ogm_manifest_file *f, const char *from,
+                        const char *white);
 /* manifest.json from c->man. */
 int journal_write_manifest(struct cap *c);
-/* The manifest's rig, camera, plan and sample sections (camera open). */
-void journal_manifest_sections(struct cap *c);
+/* The manifest's rig, camera, plan and sample sections (camera open);
+ * OGM_ERR_INVAL when a string for them is not UTF-8. */
+int journal_manifest_sections(struct cap *c);
 /* Close the journal, free the manifest. */
 void journal_close(struct cap *c);
 

@@ -2,24 +2,29 @@
  *
  * The journal is the durable record (docs/formats.md): one fsync'ed line
  * per finished step, written only after the step's files are in place,
- * each "done" line holding everything the direction's manifest entry
- * holds. manifest.json is rebuilt from it on --resume and rewritten now
- * and then, so kill -9 at any moment loses at most the direction that was
- * in progress.
+ * each line holding everything the step's manifest entry holds, with the
+ * checksums of its files. On --resume manifest.json is rebuilt from the
+ * journal alone, and a record counts only while its file still has its
+ * checksum, so kill -9 at any moment loses at most the step that was in
+ * progress, and a file damaged later is made again.
  */
 #include <errno.h>
 #include <fcntl.h>
 #include <math.h>
 #include <stdarg.h>
+#include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
 #include "acquire/internal.h"
+#include "common/text.h" // ogm_text_utf8, ogm_text_terminal
 #include "files/manifest.h"
 #include "link/ctrl.h" // ctrl_describe, ctrl_get_info
 #include "link/session.h"
 #include "ogm_err.h"
+
+#define JOURNAL_MAGIC "ogm-capture-journal 1"
 
 static void fsync_dir(const char *dir)
 {
@@ -31,18 +36,44 @@ static void fsync_dir(const char *dir)
 	}
 }
 
+/* One line; durable: fsync'ed before the step counts as done. */
+static int put_line(struct cap *c, int durable, const char *fmt, va_list ap)
+{
+	vfprintf(c->journal, fmt, ap);
+	fputc('\n', c->journal);
+	if (fflush(c->journal) != 0 ||
+	    (durable && fsync(fileno(c->journal)) != 0))
+		return cap_fail(c, OGM_ERR_IO, "%s/journal: %s", c->dir,
+		                strerror(errno));
+	/* A measurement is on record: the dataset is kept from now on. */
+	if (!strncmp(fmt, "dark", 4) || !strncmp(fmt, "done", 4))
+		c->recorded = 1;
+	return OGM_OK;
+}
+
 int journal_record(struct cap *c, const char *fmt, ...)
 {
 	va_list ap;
+	int err;
 
 	va_start(ap, fmt);
-	vfprintf(c->journal, fmt, ap);
+	err = put_line(c, 1, fmt, ap);
 	va_end(ap);
-	fputc('\n', c->journal);
-	if (fflush(c->journal) != 0 || fsync(fileno(c->journal)) != 0)
-		return cap_fail(c, OGM_ERR_IO, "%s/journal: %s", c->dir,
-		                strerror(errno));
-	return OGM_OK;
+	return err;
+}
+
+static int record_lazy(struct cap *c, const char *fmt, ...)
+        __attribute__((format(printf, 2, 3)));
+
+static int record_lazy(struct cap *c, const char *fmt, ...)
+{
+	va_list ap;
+	int err;
+
+	va_start(ap, fmt);
+	err = put_line(c, 0, fmt, ap);
+	va_end(ap);
+	return err;
 }
 
 static int pass_index(const char *name)
@@ -84,13 +115,31 @@ int journal_entry(struct cap *c, const struct ogm_manifest_entry *e)
 	        e->files[0].path, e->files[0].sha256, e->nexposures, ex);
 }
 
-/* Back from a journal line; the file must still have its checksum. */
+int journal_dark(struct cap *c, unsigned j, const char *sha)
+{
+	return journal_record(c, "dark %u %s", c->p->exposure_us[j], sha);
+}
+
+int journal_reflectance(struct cap *c, int pass, const struct plan_dir *d,
+                        const struct ogm_manifest_file *f, const char *from,
+                        const char *white)
+{
+	/* Not fsync'ed on its own: a record lost to a crash only means the
+	 * file is made again; the next durable record (at the latest
+	 * "normalized") syncs it. */
+	return record_lazy(c, "reflectance %s %.6f %.6f %s %s %s %s",
+	                   plan_pass_name(pass), d->theta_deg, d->phi_deg,
+	                   f->path, f->sha256, from, white);
+}
+
+/* Back from a journal line; the file must still have its checksum (its
+ * size is taken from it then). */
 static int entry_parse(const struct cap *c, const char *line,
                        struct ogm_manifest_entry *e)
 {
 	int pos[5], off = 0, nexp;
 	long long t0, t1;
-	char path[OGM_MANIFEST_PATH_LEN], sha[80], full[1400], hex[65];
+	char path[OGM_MANIFEST_PATH_LEN], sha[80];
 	const char *p;
 
 	ogm_manifest_entry_init(e);
@@ -116,18 +165,15 @@ static int entry_parse(const struct cap *c, const char *line,
 		e->position_steps[i] = pos[i];
 	e->rig_time_us_start = t0;
 	e->rig_time_us_end = t1;
-	e->nfiles = 1;
-	snprintf(e->files[0].path, sizeof e->files[0].path, "%s", path);
-	memcpy(e->files[0].sha256, sha, 65);
-	snprintf(full, sizeof full, "%s/%s", c->dir, path);
-	if (ogm_manifest_sha256_file(full, hex) || strcmp(hex, sha))
+	if (ogm_manifest_entry_add_file(e, c->dir, path) ||
+	    strcmp(e->files[0].sha256, sha))
 		return OGM_ERR_CRC;
 	return OGM_OK;
 }
 
 int journal_write_manifest(struct cap *c)
 {
-	char path[1100];
+	char path[CAP_PATH];
 	int err;
 
 	snprintf(path, sizeof path, "%s/manifest.json", c->dir);
@@ -138,7 +184,8 @@ int journal_write_manifest(struct cap *c)
 }
 
 /* One "done" line of a journal being read: mark it done unless it is not
- * ours or damaged (then it is simply redone). */
+ * ours or its file is damaged (then it is simply redone). A later line of
+ * the same direction replaces an earlier one. */
 static void read_done(struct cap *c, const char *line)
 {
 	struct ogm_manifest_entry me;
@@ -156,12 +203,69 @@ static void read_done(struct cap *c, const char *line)
 		         ph, ogm_manifest_errmsg());
 }
 
+/* "dark <us> [<sha256>]" (journals of an earlier ogm have no checksum:
+ * their file is checked by reading it). The last line of an exposure
+ * counts. */
+static void read_dark(struct cap *c, const char *line)
+{
+	char sha[80] = "";
+	unsigned e;
+
+	if (sscanf(line, "dark %u %79s", &e, sha) < 1 ||
+	    (sha[0] && strlen(sha) != 64))
+		return;
+	for (unsigned j = 0; j < c->p->nexposures; j++)
+		if (c->p->exposure_us[j] == e) {
+			c->dark_done[j] = 1;
+			memcpy(c->dark_sha[j], sha, 65);
+		}
+}
+
+/* "reflectance PASS THETA PHI FILE SHA FROM WHITE": checked against the
+ * files and the HDR images when normalizing (reflectance.c). */
+static void read_reflectance(struct cap *c, const char *line)
+{
+	char pass[32], path[OGM_MANIFEST_PATH_LEN], sha[80], from[80],
+	        white[80];
+	double t, ph;
+
+	if (sscanf(line, "reflectance %31s %lf %lf %255s %79s %79s %79s", pass,
+	           &t, &ph, path, sha, from, white) != 7 ||
+	    strlen(sha) != 64 || strlen(from) != 64 || strlen(white) != 64)
+		return;
+	int k = pass_index(pass), i = dir_index(c->p, t, ph);
+	if (k < 0 || i < 0)
+		return;
+	struct refl_rec *r = &c->refl[(size_t)k * c->p->ndirs + (size_t)i];
+	memcpy(r->sha, sha, 65);
+	memcpy(r->from, from, 65);
+	memcpy(r->white, white, 65);
+}
+
+/* One complete line of the journal being read. */
+static void read_line(struct cap *c, const char *line)
+{
+	if (!strncmp(line, "done ", 5))
+		read_done(c, line);
+	else if (!strncmp(line, "dark ", 5))
+		read_dark(c, line);
+	else if (!strncmp(line, "reflectance ", 12))
+		read_reflectance(c, line);
+	else if (!strncmp(line, "normalized", 10))
+		c->normalized = 1;
+	else if (!strncmp(line, "created ", 8))
+		sscanf(line, "created %31s", c->created);
+}
+
 /* Read the journal of a dataset being resumed. Unknown or torn lines (the
  * last line may be cut by kill -9) are ignored: what they would have
- * recorded is simply redone. */
+ * recorded is simply redone. Lines have no length limit (a done line
+ * grows with the bracket). */
 static int journal_read(struct cap *c)
 {
-	char path[1100], line[256];
+	char path[CAP_PATH], *line = NULL;
+	size_t cap = 0;
+	ssize_t n;
 	FILE *f;
 
 	snprintf(path, sizeof path, "%s/journal", c->dir);
@@ -170,94 +274,140 @@ static int journal_read(struct cap *c)
 		return cap_fail(c, OGM_ERR_NOT_FOUND,
 		                "%s: %s (not a capture dataset?)", path,
 		                strerror(errno));
-	if (!fgets(line, sizeof line, f) ||
-	    strncmp(line, "ogm-capture-journal 1", 21)) {
+	if (getline(&line, &cap, f) < 0 ||
+	    strncmp(line, JOURNAL_MAGIC, strlen(JOURNAL_MAGIC))) {
+		free(line);
 		fclose(f);
 		return cap_fail(c, OGM_ERR_FORMAT, "%s: not a capture journal",
 		                path);
 	}
-	while (fgets(line, sizeof line, f)) {
-		unsigned e;
-		size_t n = strlen(line);
-		if (!n || line[n - 1] != '\n')
-			break; /* torn last line */
-		if (!strncmp(line, "done", 4)) {
-			read_done(c, line);
-		} else if (sscanf(line, "dark %u", &e) == 1) {
-			for (unsigned j = 0; j < c->p->nexposures; j++)
-				if (c->p->exposure_us[j] == e)
-					c->dark_done[j] = 1;
-		} else if (!strncmp(line, "normalized", 10)) {
-			c->normalized = 1;
-		}
-	}
+	while ((n = getline(&line, &cap, f)) > 0 && line[n - 1] == '\n')
+		read_line(c, line);
+	free(line);
 	fclose(f);
 	return OGM_OK;
 }
 
-/* Refuse to overwrite; create the layout; write plan.yaml and the
- * journal header. */
+/* plan.yaml must give --resume this very plan back: a name plan_save
+ * cannot quote would make the dataset impossible to continue. */
+static int check_plan_file(struct cap *c, const char *path)
+{
+	const struct plan *p = c->p;
+	struct plan back;
+	int err = plan_load(&back, path);
+	int same = !err && !strcmp(back.sample, p->sample) &&
+	           !strcmp(back.white, p->white) &&
+	           !strcmp(back.camera, p->camera) && back.ndirs == p->ndirs &&
+	           back.nexposures == p->nexposures &&
+	           plan_passes_effective(back.passes) ==
+	                   plan_passes_effective(p->passes);
+
+	plan_clear(&back);
+	if (!same)
+		return cap_fail(c, err ? err : OGM_ERR_FORMAT,
+		                "%s does not read back as the plan it was "
+		                "written from, so --resume could not continue "
+		                "this capture",
+		                path);
+	return OGM_OK;
+}
+
+/* plan.yaml, then the journal (under a temporary name, renamed: a journal
+ * is complete or absent). Nothing else is in the claimed directory yet. */
 static int create_dataset(struct cap *c)
 {
-	char path[1100];
-	struct stat sb;
+	char path[CAP_PATH], tmp[CAP_PATH + 16];
+	const char *created =
+	        json_string_value(ogm_manifest_get(c->man, "created"));
+	int err, fd, ok;
 	FILE *f;
-	int err;
 
+	snprintf(path, sizeof path, "%s/plan.yaml", c->dir);
+	err = plan_save(c->p, path);
+	if (err)
+		return cap_fail(c, err, "cannot write %s", path);
+	err = check_plan_file(c, path);
+	if (err)
+		return err;
+	snprintf(c->created, sizeof c->created, "%s", created ? created : "");
 	snprintf(path, sizeof path, "%s/journal", c->dir);
-	if (stat(path, &sb) == 0)
-		return cap_fail(c, OGM_ERR_EXISTS,
-		                "%s is already a capture dataset: use --resume "
-		                "%s, or another directory",
-		                c->dir, c->dir);
-	err = store_mkdir(c->dir, c->why, sizeof c->why);
+	snprintf(tmp, sizeof tmp, "%s.tmp.XXXXXX", path);
+	fd = mkostemp(tmp, O_CLOEXEC);
+	f = fd >= 0 ? fdopen(fd, "w") : NULL;
+	if (!f && fd >= 0)
+		close(fd);
+	ok = f && fchmod(fd, 0644) == 0 &&
+	     fprintf(f, JOURNAL_MAGIC "\ncreated %s\n", c->created) > 0 &&
+	     fflush(f) == 0 && fsync(fd) == 0;
+	if (f && fclose(f) != 0)
+		ok = 0;
+	if (!ok || rename(tmp, path) != 0) {
+		cap_fail(c, OGM_ERR_IO, "cannot write %s: %s", path,
+		         strerror(errno));
+		if (fd >= 0)
+			unlink(tmp);
+		return OGM_ERR_IO;
+	}
+	fsync_dir(c->dir);
+	return OGM_OK;
+}
+
+/* dark/ and hdr/<pass>/ (reflectance/ comes with the normalization); a
+ * resume makes again what was deleted. */
+static int make_layout(struct cap *c)
+{
+	unsigned passes = plan_passes_effective(c->p->passes);
+	char path[CAP_PATH];
+	int err = OGM_OK;
+
 	for (int i = 0; !err && i < PLAN_PASS_COUNT; i++) {
-		if (!(plan_passes_effective(c->p->passes) & (1u << i)))
+		if (!(passes & (1u << i)))
 			continue;
 		snprintf(path, sizeof path, "%s/%s%s", c->dir,
 		         i == PLAN_PASS_DARK ? "dark" : "hdr/",
 		         i == PLAN_PASS_DARK ? "" : plan_pass_name(i));
 		err = store_mkdir(path, c->why, sizeof c->why);
 	}
-	if (err)
-		return err;
-	snprintf(path, sizeof path, "%s/plan.yaml", c->dir);
-	err = plan_save(c->p, path);
-	if (err)
-		return cap_fail(c, err, "cannot write %s", path);
-	snprintf(path, sizeof path, "%s/journal", c->dir);
-	f = fopen(path, "w");
-	if (!f || fprintf(f, "ogm-capture-journal 1\n") < 0 || fflush(f) ||
-	    fsync(fileno(f))) {
-		cap_fail(c, OGM_ERR_IO, "cannot write %s: %s", path,
-		         strerror(errno));
-		if (f)
-			fclose(f);
-		return OGM_ERR_IO;
+	return err;
+}
+
+/* A resumed dataset's start time: the journal's, else (a journal of an
+ * earlier ogm) the old manifest's if it still reads. */
+static void resumed_created(struct cap *c)
+{
+	char path[CAP_PATH];
+	struct ogm_manifest *old = NULL;
+
+	if (!c->created[0]) {
+		snprintf(path, sizeof path, "%s/manifest.json", c->dir);
+		if (access(path, F_OK) == 0 && ogm_manifest_read(path, &old))
+			log_warn("%s (it is written anew from the journal)",
+			         ogm_manifest_errmsg());
+		const char *t = old ? json_string_value(
+		                              ogm_manifest_get(old, "created"))
+		                    : NULL;
+		snprintf(c->created, sizeof c->created, "%s", t ? t : "");
+		ogm_manifest_free(old);
 	}
-	fclose(f);
-	fsync_dir(c->dir);
-	return OGM_OK;
+	if (c->created[0])
+		ogm_manifest_set(c->man, "created", json_string(c->created));
 }
 
 int journal_open(struct cap *c)
 {
-	char path[1100];
+	char path[CAP_PATH];
 	int err;
 
-	snprintf(path, sizeof path, "%s/manifest.json", c->dir);
-	if (c->o->resume && access(path, F_OK) == 0) {
-		err = ogm_manifest_read(path, &c->man);
-		if (err)
-			return cap_fail(c, err, "%s", ogm_manifest_errmsg());
-	} else {
-		c->man = ogm_manifest_new();
-		if (!c->man)
-			return OGM_ERR_NOMEM;
-	}
+	c->man = ogm_manifest_new();
+	if (!c->man)
+		return OGM_ERR_NOMEM;
 	err = c->o->resume ? journal_read(c) : create_dataset(c);
+	if (!err)
+		err = make_layout(c);
 	if (err)
 		return err;
+	if (c->o->resume)
+		resumed_created(c);
 	snprintf(path, sizeof path, "%s/journal", c->dir);
 	c->journal = fopen(path, "a+");
 	if (!c->journal)
@@ -274,8 +424,28 @@ int journal_open(struct cap *c)
 	return OGM_OK;
 }
 
+/* A string for the manifest. jansson stores only UTF-8 and a string it
+ * refuses would be missing from the file without a word, so such a
+ * string (a device's name, say) stops the run instead. */
+static json_t *text(struct cap *c, const char *what, const char *s)
+{
+	char shown[256];
+	size_t bad = 0;
+
+	if (ogm_text_utf8(s, strlen(s), &bad))
+		return json_string(s);
+	if (!c->bad_text)
+		cap_fail(c, OGM_ERR_INVAL,
+		         "%s '%s' is not valid UTF-8 (byte %zu), and "
+		         "manifest.json holds only UTF-8 text",
+		         what, ogm_text_terminal(shown, sizeof shown, s),
+		         bad + 1);
+	c->bad_text = 1;
+	return json_string("");
+}
+
 /* The rig as it was configured for this run. */
-static json_t *rig_section(const struct cap *c)
+static json_t *rig_section(struct cap *c)
 {
 	const struct rig *r = &c->s->rig;
 	json_t *rig = json_object(), *axes = json_array();
@@ -283,11 +453,12 @@ static json_t *rig_section(const struct cap *c)
 	for (int i = 0; i < OGM_NAXES; i++) {
 		const struct rig_axis *a = &r->axis[i];
 		json_array_append_new(
-		        axes, json_pack("{s:i, s:s, s:b, s:i, s:f, s:f}",
-		                        "axis", i, "name", a->name, "enabled",
-		                        a->enabled, "steps_per_rev",
-		                        (int)a->steps_per_rev, "min_deg",
-		                        a->min_deg, "max_deg", a->max_deg));
+		        axes,
+		        json_pack("{s:i, s:o, s:b, s:i, s:f, s:f}", "axis", i,
+		                  "name", text(c, "axis name", a->name),
+		                  "enabled", a->enabled, "steps_per_rev",
+		                  (int)a->steps_per_rev, "min_deg", a->min_deg,
+		                  "max_deg", a->max_deg));
 	}
 	json_object_set_new(rig, "axes", axes);
 	json_object_set_new(rig, "camera_theta_deg",
@@ -297,21 +468,24 @@ static json_t *rig_section(const struct cap *c)
 	json_object_set_new(rig, "collision_deg", json_real(r->collision_deg));
 	json_object_set_new(rig, "settle_ms", json_integer(r->settle_ms));
 	json_object_set_new(rig, "controller",
-	                    json_string(ctrl_describe(c->s->ctrl)));
+	                    text(c, "controller", ctrl_describe(c->s->ctrl)));
 	json_object_set_new(rig, "firmware",
-	                    json_string(ctrl_get_info(c->s->ctrl)->fw_version));
-	json_object_set_new(rig, "config",
-	                    json_string(r->source[0] ? r->source : "built-in"));
+	                    text(c, "controller firmware version",
+	                         ctrl_get_info(c->s->ctrl)->fw_version));
+	json_object_set_new(
+	        rig, "config",
+	        text(c, "rig file", r->source[0] ? r->source : "built-in"));
 	return rig;
 }
 
-static json_t *camera_section(const struct cap *c)
+static json_t *camera_section(struct cap *c)
 {
 	json_t *cam = json_object();
 
-	json_object_set_new(cam, "uri", json_string(c->ci.uri));
-	json_object_set_new(cam, "name", json_string(c->ci.name));
-	json_object_set_new(cam, "driver", json_string(c->ci.driver));
+	json_object_set_new(cam, "uri", text(c, "camera URI", c->ci.uri));
+	json_object_set_new(cam, "name", text(c, "camera name", c->ci.name));
+	json_object_set_new(cam, "driver",
+	                    text(c, "camera driver", c->ci.driver));
 	json_object_set_new(
 	        cam, "roi",
 	        json_pack("[i, i]", (int)c->p->roi_w, (int)c->p->roi_h));
@@ -327,7 +501,7 @@ static json_t *camera_section(const struct cap *c)
 	return cam;
 }
 
-static json_t *plan_section(const struct cap *c)
+static json_t *plan_section(struct cap *c)
 {
 	json_t *plan = json_object();
 	json_t *ex = json_array(), *passes = json_array();
@@ -340,9 +514,9 @@ static json_t *plan_section(const struct cap *c)
 			json_array_append_new(passes,
 			                      json_string(plan_pass_name(i)));
 	json_object_set_new(plan, "file", json_string("plan.yaml"));
-	json_object_set_new(
-	        plan, "source",
-	        json_string(c->p->source[0] ? c->p->source : "default"));
+	json_object_set_new(plan, "source",
+	                    text(c, "plan file",
+	                         c->p->source[0] ? c->p->source : "default"));
 	json_object_set_new(plan, "directions",
 	                    json_integer((json_int_t)c->p->ndirs));
 	json_object_set_new(plan, "exposures_s", ex);
@@ -354,12 +528,15 @@ static json_t *plan_section(const struct cap *c)
 	return plan;
 }
 
-void journal_manifest_sections(struct cap *c)
+int journal_manifest_sections(struct cap *c)
 {
+	c->bad_text = 0;
 	ogm_manifest_set(c->man, "rig", rig_section(c));
 	ogm_manifest_set(c->man, "camera", camera_section(c));
 	ogm_manifest_set(c->man, "plan", plan_section(c));
-	ogm_manifest_set(c->man, "sample", json_string(c->p->sample));
+	ogm_manifest_set(c->man, "sample",
+	                 text(c, "sample name", c->p->sample));
+	return c->bad_text ? OGM_ERR_INVAL : OGM_OK;
 }
 
 void journal_close(struct cap *c)

@@ -13,7 +13,7 @@
 
 int store_mkdir(const char *path, char *msg, size_t len)
 {
-	char buf[1100];
+	char buf[CAP_PATH];
 	size_t n = strlen(path);
 
 	if (n >= sizeof buf)

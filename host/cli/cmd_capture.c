@@ -6,13 +6,14 @@
  * (besides the log and the progress bar of util/log.h).
  */
 #include <getopt.h>
+#include <limits.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/stat.h>
 #include <time.h>
 
 #include "acquire/capture.h"
+#include "acquire/claim.h"
 #include "common/errmsg.h" // ogm_errmsg_status
 #include "link/session.h"
 #include "ogm_err.h"
@@ -127,12 +128,11 @@ static int parse(int argc, char **argv, struct args *a)
 }
 
 /* The plan (from --resume's dataset, the file, or the default, with the
- * overrides), checked against the rig; a->out decided and not yet a
- * dataset unless resumed. The loaders print their own errors. */
+ * overrides), checked against the rig; a->out decided. The loaders print
+ * their own errors. */
 static int load(struct args *a, struct plan *plan, struct session *s)
 {
-	char path[1200], msg[1400];
-	struct stat sb;
+	char path[PATH_MAX + 16], msg[256];
 	int err;
 
 	if (a->co.resume) {
@@ -147,6 +147,15 @@ static int load(struct args *a, struct plan *plan, struct session *s)
 		if (a->roi_w) {
 			plan->roi_w = a->roi_w;
 			plan->roi_h = a->roi_h;
+		}
+		if (a->sample && strlen(a->sample) >= sizeof plan->sample) {
+			/* cut, it would be another name (or not UTF-8) */
+			err = ogm_errmsg_set(msg, sizeof msg, OGM_ERR_RANGE,
+			                     "--sample: the name is longer "
+			                     "than %zu bytes",
+			                     sizeof plan->sample - 1);
+			ogm_errmsg_status("capture", err, msg);
+			return err;
 		}
 		if (a->sample)
 			snprintf(plan->sample, sizeof plan->sample, "%s",
@@ -170,15 +179,6 @@ static int load(struct args *a, struct plan *plan, struct session *s)
 		snprintf(a->dirbuf, sizeof a->dirbuf, "%s-%s", plan->sample,
 		         date);
 		a->out = a->dirbuf;
-	}
-	snprintf(path, sizeof path, "%s/journal", a->out);
-	if (!a->co.resume && stat(path, &sb) == 0) {
-		err = ogm_errmsg_set(msg, sizeof msg, OGM_ERR_EXISTS,
-		                     "%s is already a capture dataset: use "
-		                     "--resume %s, or another directory",
-		                     a->out, a->out);
-		ogm_errmsg_status("capture", err, msg);
-		return err;
 	}
 	return OGM_OK;
 }
@@ -240,27 +240,42 @@ int cmd_capture(int argc, char **argv)
 {
 	struct args a = {.co = {.progress = -1, .prompt = prompt}};
 	struct capture_stats st;
+	struct claim *claim = NULL;
 	struct session s;
 	struct plan plan;
-	char msg[1400];
+	char msg[PATH_MAX + 2048];
 	int rc = parse(argc, argv, &a), err;
 
 	if (rc >= 0)
 		return rc;
 	err = load(&a, &plan, &s);
-	if (!err && a.co.check_only)
-		rc = check_only(&plan, &s, a.out);
-	if (err || a.co.check_only) {
+	if (err) {
 		plan_clear(&plan);
-		return err ? 1 : rc;
+		return 1;
+	}
+	/* The output before anything else: refused, it is left as it was
+	 * and the rig is not touched. */
+	if (a.co.check_only)
+		err = capture_check(&plan, &s.rig, a.out, a.co.resume, msg,
+		                    sizeof msg);
+	else
+		err = capture_claim(&plan, &s.rig, a.out, a.co.resume, &claim,
+		                    msg, sizeof msg);
+	if (err || a.co.check_only) {
+		rc = err ? ogm_errmsg_status("capture", err, msg)
+		         : check_only(&plan, &s, a.out);
+		plan_clear(&plan);
+		return rc;
 	}
 	a.co.dir = a.out;
+	a.co.claim = claim;
 	err = session_open(&s, &a.so, 1);
 	if (!err) {
 		err = capture_run(&s, &plan, &a.co, &st, msg, sizeof msg);
 		ogm_errmsg_status("capture", err, msg);
 	}
 	session_close(&s);
+	claim_release(claim); /* a start that failed leaves nothing */
 	plan_clear(&plan);
 	if (!err) {
 		print_stats(&st);
