@@ -208,6 +208,14 @@ int bracket_take(struct cap *c, struct bracket *b)
 	return OGM_OK;
 }
 
+/* The light polarizer's angle the controller reported at the end of the
+ * direction's move (the plan's angle is only what was asked for). */
+static double polarizer_deg(const struct cap *c, const struct bracket *b)
+{
+	return rig_steps_to_deg(&c->s->rig, OGM_AXIS_POLARIZER,
+	                        b->pos.pos[OGM_AXIS_POLARIZER]);
+}
+
 /* The merged radiance and mask as hdr/<pass>/<name> (rel), with the
  * bracket's attributes. */
 static int write_hdr(struct cap *c, int pass, const struct plan_dir *d,
@@ -244,7 +252,7 @@ static int write_hdr(struct cap *c, int pass, const struct plan_dir *d,
 		ogm_exr_set_floatvec(img, "exposures", ex, (int)b->n);
 		ogm_exr_set_string(img, "pass", plan_pass_name(pass));
 		ogm_exr_set_float(img, "lightPolarizerDeg",
-		                  expose_polarizer_mdeg(c, pass) / 1000.0f);
+		                  (float)polarizer_deg(c, b));
 		ogm_exr_set_int(img, "analyzerIn", c->analyzer == 1);
 		err = ogm_exr_write(img, path);
 		if (err)
@@ -281,7 +289,7 @@ int bracket_store(struct cap *c, int pass, const struct plan_dir *d,
 	e.rig_time_us_start = (int64_t)b->t_start;
 	e.rig_time_us_end = (int64_t)b->t_end;
 	snprintf(e.utc, sizeof e.utc, "%s", b->utc);
-	e.light_polarizer_deg = expose_polarizer_mdeg(c, pass) / 1000.0;
+	e.light_polarizer_deg = polarizer_deg(c, b);
 	e.analyzer_in = c->analyzer == 1;
 	e.analyzer_deg = c->p->analyzer_deg;
 	err = ogm_manifest_entry_add_file(&e, c->dir, rel);

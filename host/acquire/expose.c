@@ -100,13 +100,14 @@ static int expose_software(struct cap *c, uint32_t exp_us,
 }
 
 /* After the trigger: its trigger_done, then the frame of sequence seq.
- * OGM_ERR_TIMEOUT when the frame never came. */
+ * OGM_ERR_TIMEOUT when the frame never came. The frame gets the trigger
+ * times the controller reported where the camera knows none. */
 static int collect(struct cap *c, uint32_t seq, uint32_t exp_us,
                    struct camera_frame *fr)
 {
-	struct ogm_msg done;
+	struct ogm_msg done = {0};
 	uint64_t until;
-	int err;
+	int err, have_done;
 
 	/* trigger_done comes exp_us after the trigger fired. It is an event,
 	 * not retransmitted: if it is lost, the frame (which carries the
@@ -120,6 +121,7 @@ static int collect(struct cap *c, uint32_t seq, uint32_t exp_us,
 		log_debug("no trigger_done for exposure %u", seq);
 	else if (err)
 		return err;
+	have_done = !err;
 	/* The frame: older ones (late deliveries) are thrown away. */
 	until = clock_now_us(c->s->clk) +
 	        (uint64_t)camera_frame_timeout_us(c->cam, 0);
@@ -131,7 +133,25 @@ static int collect(struct cap *c, uint32_t seq, uint32_t exp_us,
 		log_debug("late frame %u discarded", fr->seq);
 		camera_frame_clear(fr);
 	}
+	if (!err && have_done && fr->trigger_start_us < 0) {
+		fr->trigger_start_us = (int64_t)done.u.trigger_done.start_us;
+		fr->trigger_end_us = (int64_t)done.u.trigger_done.end_us;
+	}
 	return err;
+}
+
+/* In level mode the controller times the exposure: where the camera
+ * reports none, the controller's trigger times are the report (a value
+ * from the device, checked like one), not the exposure that was asked. */
+static void level_exposure(struct cap *c, struct camera_frame *fr)
+{
+	if (fr->exposure_reported || !c->p->trigger_level ||
+	    fr->trigger_start_us < 0 ||
+	    fr->trigger_end_us <= fr->trigger_start_us ||
+	    fr->trigger_end_us - fr->trigger_start_us > UINT32_MAX)
+		return;
+	fr->exposure_us = (uint32_t)(fr->trigger_end_us - fr->trigger_start_us);
+	fr->exposure_reported = 1;
 }
 
 /* A frame that came: 1 if it is to be retaken (said why), else OGM_OK. */
@@ -197,10 +217,11 @@ int expose_frame(struct cap *c, uint32_t exp_us, int dark, uint32_t slot,
 		}
 		if (check_linear(c, fr))
 			return OGM_ERR_NOT_SUPPORTED;
+		level_exposure(c, fr);
 		if (wrong_frame(c, fr, arm.seq, exp_us))
 			continue;
 		c->st->frames++;
-		c->st->exposure_s += exp_us / 1e6;
+		c->st->exposure_s += fr->exposure_us / 1e6;
 		return OGM_OK;
 	}
 	return retakes_exhausted(c, exp_us);
