@@ -81,6 +81,14 @@ foreach(mode default resume faults bad adaptive)
   # a hang is a failure, not a stuck run
   set_tests_properties(host.capture_${mode} PROPERTIES TIMEOUT 600)
 endforeach()
+# A measurement is never lost or silently wrong: the output directory, one
+# writer per dataset, resume repairing damage, leftovers, text and sizes.
+foreach(mode outdir lock repair leftovers text)
+  add_test(NAME host.capture_${mode}
+           COMMAND test_capture ${mode} $<TARGET_FILE:ogm-sim> $<TARGET_FILE:ogm>)
+  set_tests_properties(host.capture_${mode} PROPERTIES TIMEOUT 600
+                       LABELS adversarial)
+endforeach()
 set_tests_properties(host.ctrl PROPERTIES TIMEOUT 120)
 # G: separate vs pure decode benchmark (tests/host/bench_separate.sh runs
 # the full 648 x 256 x 256 case); the test runs it tiny so it cannot rot.
