@@ -1052,7 +1052,7 @@ static int tree_add(const char *path, const struct stat *st, int flag,
 	(void)st;
 	(void)ftw;
 	snprintf(key, sizeof key, ",%s,", rel);
-	if (tree_skip && strstr(tree_skip, key))
+	if (rel[0] && strstr(tree_skip, key))
 		return 0;
 	if (flag == FTW_F && ogm_manifest_sha256_file(path, what))
 		snprintf(what, sizeof what, "unreadable");
@@ -1091,7 +1091,8 @@ static char *tree_but(const char *dir, const char *skip)
 	tree_skip = skips;
 	if (nftw(dir, tree_add, 16, FTW_PHYS) != 0)
 		return strdup("(absent)\n");
-	qsort(tree_lines, tree_n, sizeof *tree_lines, cmp_lines);
+	if (tree_n)
+		qsort(tree_lines, tree_n, sizeof *tree_lines, cmp_lines);
 	for (size_t i = 0; i < tree_n; i++)
 		len += strlen(tree_lines[i]);
 	out = malloc(len);
