@@ -192,8 +192,8 @@ static int check_utf8(const char *out, const char *const *inputs, size_t n,
 	return OGM_OK;
 }
 
-int ogm_outfile_check(const char *out, const char *const *inputs,
-                      size_t ninputs, char *msg, size_t len)
+int ogm_outdir_check_file(const char *out, const char *const *inputs,
+                          size_t ninputs, char *msg, size_t len)
 {
 	struct stat st;
 	int err = check_utf8(out, inputs, ninputs, msg, len);

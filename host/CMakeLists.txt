@@ -16,8 +16,9 @@ add_library(ogm_host STATIC
 	radiometry/hdr.c radiometry/normalize.c radiometry/response.c
 	radiometry/rawfile.c radiometry/hdrfile.c
 	files/manifest.c files/dataset.c files/readpool.c files/lock.c
-	acquire/capture.c acquire/dark.c acquire/bracket.c acquire/reflectance.c
-	acquire/expose.c acquire/journal.c acquire/store.c cli/cmd_capture.c
+	acquire/capture.c acquire/claim.c acquire/dark.c acquire/bracket.c
+	acquire/reflectance.c acquire/expose.c acquire/journal.c acquire/store.c
+	cli/cmd_capture.c
 	process/separate.c process/evaluate.c process/analyze.c process/plot.c
 	process/report.c
 	cli/cmd_rig.c cli/cmd_args.c cli/cmd_merge.c cli/cmd_normalize.c

@@ -8,7 +8,7 @@
  */
 #include "cli/commands.h"
 #include "common/errmsg.h" // ogm_errmsg_status
-#include "common/outdir.h" // ogm_outfile_check
+#include "common/outdir.h" // ogm_outdir_check_file
 
 #include <getopt.h>
 #include <limits.h>
@@ -118,8 +118,8 @@ static int parse_args(int argc, char **argv, struct calibrate_args *a)
 		return 2;
 	}
 	char msg[PATH_MAX + 128];
-	int err = ogm_outfile_check(a->out, (const char *const *)a->files,
-	                            (size_t)a->nfiles, msg, sizeof msg);
+	int err = ogm_outdir_check_file(a->out, (const char *const *)a->files,
+	                                (size_t)a->nfiles, msg, sizeof msg);
 	return err ? ogm_errmsg_status("calibrate", err, msg) : -1;
 }
 

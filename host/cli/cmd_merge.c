@@ -7,7 +7,7 @@
  */
 #include "cli/commands.h"
 #include "common/errmsg.h" // ogm_errmsg_status
-#include "common/outdir.h" // ogm_outfile_check
+#include "common/outdir.h" // ogm_outdir_check_file
 
 #include <getopt.h>
 #include <stdio.h>
@@ -91,7 +91,7 @@ static int check_output(const struct merge_args *a)
 		in[n++] = a->frames[i];
 	for (int i = 0; i < a->ndark; i++)
 		in[n++] = a->darks[i];
-	err = ogm_outfile_check(a->out, in, n, msg, sizeof msg);
+	err = ogm_outdir_check_file(a->out, in, n, msg, sizeof msg);
 	return err ? ogm_errmsg_status("merge", err, msg) : -1;
 }
 

@@ -272,8 +272,16 @@ def check_entry(e, triggers, errs):
         bad("exposures_s", "recorded %s us, plan %s us" % (got_exp, EXPOSURES_US))
     light, ana_in = pass_polarizer(name)
     pol = e.get("polarizer", {})
-    if pol.get("light_deg") is None or abs(pol["light_deg"] - light) > 1e-9:
-        bad("polarizer.light_deg", "recorded %s, plan %g" % (pol.get("light_deg"), light))
+    # the angle the controller reported (its position in steps), which is
+    # the plan's within half a step of the polarizer axis
+    step_deg = 360.0 / STEPS_PER_REV[4]
+    got_light = pol.get("light_deg")
+    if got_light is None or not got_pos or \
+            abs(got_light - got_pos[4] * step_deg) > 1e-9:
+        bad("polarizer.light_deg", "recorded %s, the controller reported %s"
+            % (got_light, got_pos[4] * step_deg if got_pos else None))
+    elif abs(got_light - light) > step_deg / 2 + 1e-9:
+        bad("polarizer.light_deg", "recorded %s, plan %g" % (got_light, light))
     if pol.get("analyzer") != ("in" if ana_in else "out"):
         bad("polarizer.analyzer", "recorded %s, plan %s"
             % (pol.get("analyzer"), "in" if ana_in else "out"))
@@ -306,10 +314,10 @@ def check_entry(e, triggers, errs):
         elif t["exposure_us"] != t["length_us"]:
             bad("exposures_s", "the %s lasted %d us, the camera exposed %d us"
                 % (at, t["length_us"], t["exposure_us"]))
-        d = (t["polarizer_mdeg"] - light * 1000) % 360000
+        d = (t["polarizer_mdeg"] - (got_light or 0) * 1000) % 360000
         if min(d, 360000 - d) > half_step:
-            bad("polarizer.light_deg", "recorded %g, plant at the %s %g"
-                % (light, at, t["polarizer_mdeg"] / 1000))
+            bad("polarizer.light_deg", "recorded %s, plant at the %s %g"
+                % (got_light, at, t["polarizer_mdeg"] / 1000))
         if t["sample"] != sample:
             bad("pass", "'%s' needs the %s on the stage, the %s saw '%s'"
                 % (name, sample, at, t["sample"]))
