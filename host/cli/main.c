@@ -23,6 +23,7 @@ static const struct ogm_command commands[] = {
         {"stop", cmd_rig_stop, "emergency stop in software"},
         {"polarizer", cmd_rig_polarizer, "rotate the light's polarizer"},
         {"capture", cmd_capture, "run a measurement plan into a dataset"},
+        {"verify", cmd_verify, "check a dataset against its manifest"},
         {"separate", cmd_separate,
          "split reflectance images into the four components"},
         {"evaluate", cmd_evaluate,

@@ -1,0 +1,126 @@
+/* cmd_verify.c - `ogm verify DATASET`: every file the manifest lists, checked */
+#include <getopt.h>
+#include <limits.h>
+#include <stdio.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#include "cli/commands.h"
+#include "common/errmsg.h" // ogm_errmsg_status
+#include "common/text.h"   // ogm_text_put_terminal
+#include "files/lock.h"    // lock_take: not while a capture writes it
+#include "files/manifest.h"
+#include "ogm_err.h"
+
+static const char usage[] =
+        "Usage: ogm verify [OPTIONS] DATASET\n"
+        "Check a capture dataset against its manifest.json: every file it "
+        "lists\nmust exist with the recorded size and SHA-256. Every "
+        "problem is listed\n(a missing file, a size or checksum that "
+        "differs), one line each; the\nexit status is 0 when everything "
+        "matches, 1 otherwise, 2 for bad usage.\nA dataset being written "
+        "by a capture is refused (it is not complete yet).\n\n"
+        "  -q, --quiet   print only the problems\n"
+        "  -h, --help    this help\n";
+
+/* One file of the manifest: "" when it matches, else why not into why. */
+static int check_file(const char *dir, const struct manifest_file *f, char *why,
+                      size_t len)
+{
+	char path[PATH_MAX * 2], hex[65];
+	struct stat st;
+
+	snprintf(path, sizeof path, "%s/%s", dir, f->path);
+	if (lstat(path, &st) != 0 || !S_ISREG(st.st_mode))
+		return ogm_errmsg_set(why, len, OGM_ERR_NOT_FOUND,
+		                      "%s: missing (or not a regular file)",
+		                      f->path);
+	if (f->size >= 0 && (long long)st.st_size != (long long)f->size)
+		return ogm_errmsg_set(why, len, OGM_ERR_CRC,
+		                      "%s: %lld bytes, the manifest says %lld",
+		                      f->path, (long long)st.st_size,
+		                      (long long)f->size);
+	if (manifest_sha256_file(path, hex))
+		return ogm_errmsg_set(why, len, OGM_ERR_IO, "%s: unreadable",
+		                      f->path);
+	if (strcmp(hex, f->sha256))
+		return ogm_errmsg_set(why, len, OGM_ERR_CRC,
+		                      "%s: SHA-256 differs from the manifest",
+		                      f->path);
+	return OGM_OK;
+}
+
+/* Every file of every entry; the number of problems, each printed. */
+static int check_all(const char *dir, const struct manifest *m, int *files)
+{
+	int bad = 0;
+
+	*files = 0;
+	for (int i = 0; i < manifest_count(m); i++) {
+		const struct manifest_entry *e = manifest_at(m, i);
+		for (int k = 0; k < e->nfiles; k++) {
+			char why[PATH_MAX + 128];
+			(*files)++;
+			if (check_file(dir, &e->files[k], why, sizeof why) ==
+			    OGM_OK)
+				continue;
+			bad++;
+			fputs("ogm verify: ", stderr);
+			ogm_text_put_terminal(stderr, why);
+			fputc('\n', stderr);
+		}
+	}
+	return bad;
+}
+
+int cmd_verify(int argc, char **argv)
+{
+	static const struct option opts[] = {{"quiet", no_argument, 0, 'q'},
+	                                     {"help", no_argument, 0, 'h'},
+	                                     {0, 0, 0, 0}};
+	char path[PATH_MAX], msg[PATH_MAX + 256];
+	struct manifest *m = NULL;
+	struct lock *l = NULL;
+	int c, quiet = 0, err, files, bad;
+
+	optind = 1;
+	while ((c = getopt_long(argc, argv, "qh", opts, NULL)) != -1) {
+		if (c == 'q') {
+			quiet = 1;
+		} else if (c == 'h') {
+			fputs(usage, stdout);
+			return 0;
+		} else {
+			fputs(usage, stderr);
+			return 2;
+		}
+	}
+	if (argc - optind != 1) {
+		fputs(usage, stderr);
+		return 2;
+	}
+	const char *dir = argv[optind];
+	if ((err = lock_take(dir, "verify", 0, &l, msg, sizeof msg)))
+		return ogm_errmsg_status("verify", err, msg);
+	if (snprintf(path, sizeof path, "%s/manifest.json", dir) >=
+	    (int)sizeof path)
+		err = ogm_errmsg_set(msg, sizeof msg, OGM_ERR_INVAL,
+		                     "%s: path too long", dir);
+	else if ((err = manifest_read(path, &m)))
+		snprintf(msg, sizeof msg, "%s", manifest_errmsg());
+	if (err) {
+		lock_release(l);
+		return ogm_errmsg_status("verify", err, msg);
+	}
+	bad = check_all(dir, m, &files);
+	manifest_free(m);
+	lock_release(l);
+	if (bad)
+		return ogm_errmsg_status(
+		        "verify", OGM_ERR_CRC,
+		        bad == 1 ? "1 file does not match the manifest"
+		                 : "files do not match the manifest");
+	if (!quiet)
+		printf("%s: %d files match the manifest\n", dir, files);
+	return 0;
+}
