@@ -71,9 +71,15 @@ int lock_take(const char *dir, const char *command, int exclusive,
 		                      "%s: path too long", dir);
 	if (!(l = calloc(1, sizeof *l)))
 		return OGM_ERR_NOMEM;
-	fd = open(path, O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW, 0644);
-	if (fd < 0 && !exclusive && (errno == EACCES || errno == EROFS)) {
-		l->fd = -1; /* a read-only dataset: nobody can write it */
+	/* A reader never creates the file (it writes nothing into what it
+	 * reads): without one, no writer is at work, since a writer creates
+	 * it before it writes anything. */
+	fd = exclusive ? open(path, O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW,
+	                      0644)
+	               : open(path, O_RDONLY | O_CLOEXEC | O_NOFOLLOW);
+	if (fd < 0 && !exclusive &&
+	    (errno == ENOENT || errno == EACCES || errno == EROFS)) {
+		l->fd = -1; /* nothing to share, or a read-only dataset */
 		*out = l;
 		return OGM_OK;
 	}

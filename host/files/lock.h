@@ -20,8 +20,9 @@ struct lock;
 /* Takes dir's lock (exclusive when writing, else shared) for `ogm
  * command`. OGM_ERR_BUSY when another process holds it in a conflicting
  * mode (msg names it), OGM_ERR_NOT_FOUND when dir does not exist, OGM_ERR_IO
- * otherwise. A read-only dataset (the lock file cannot be created) is
- * readable without a lock: *out is then a lock that holds nothing. The
+ * otherwise. A reader never creates the lock file: where there is none (no
+ * writer ever ran) or it cannot be opened (a read-only dataset), *out is a
+ * lock that holds nothing. The
  * caller frees *out with lock_release(). */
 int lock_take(const char *dir, const char *command, int exclusive,
               struct lock **out, char *msg, size_t len);

@@ -240,7 +240,7 @@ static int table2_write(struct actx *c, const char *tmp,
 		        dir->theta_deg, dir->phi_deg, t->ls / t_tot,
 		        t->bs / t_tot, t->ld / t_tot, t->bd / t_tot);
 	if (fclose(f))
-		err = afail(c, OGM_ERR_IO, "%s: write error", p);
+		err = afail(c, OGM_ERR_IO, "%s: %s", p, strerror(errno));
 	log_info("analyze: Table 2 at (%g, %g): light-colour specular %.1f %%, "
 	         "body-colour specular %.1f %%",
 	         dir->theta_deg, dir->phi_deg, 100 * s->ls / tot,
@@ -473,7 +473,8 @@ static int fig67_data(struct actx *c, const char *tmp, const struct curves *v)
 			        v->pls[(size_t)q * (size_t)m + (size_t)j],
 			        v->pbs[(size_t)q * (size_t)m + (size_t)j]);
 	if (fclose(f6) | fclose(f7))
-		return afail(c, OGM_ERR_IO, "fig6/fig7.csv: write error");
+		return afail(c, OGM_ERR_IO, "fig6/fig7.csv: %s",
+		             strerror(errno));
 	return OGM_OK;
 }
 
@@ -651,7 +652,7 @@ static int fig3_csv(struct actx *c, const char *tmp, const float *rgb,
 		        !px->empty[1] && sv[1][d] >= px->thr[1]);
 	}
 	if (fclose(f))
-		return afail(c, OGM_ERR_IO, "%s: write error", p);
+		return afail(c, OGM_ERR_IO, "%s: %s", p, strerror(errno));
 	return OGM_OK;
 }
 

@@ -555,7 +555,8 @@ static int write_table3(struct ectx *c, const char *tmp, const double t3[6],
 			fprintf(f, "truth,t%g_p%g,%.9g,%.9g\n", w->theta,
 			        w->phi, w->d_true, w->s_true);
 	}
-	err = fclose(f) ? efail(c, OGM_ERR_IO, "%s: write error", p) : OGM_OK;
+	err = fclose(f) ? efail(c, OGM_ERR_IO, "%s: %s", p, strerror(errno))
+	                : OGM_OK;
 	free(p);
 	return err;
 }

@@ -102,14 +102,15 @@ static int copy_file(struct rctx *c, const char *from, const char *to)
 	}
 	while ((n = fread(buf, 1, sizeof(buf), a)) > 0)
 		if (fwrite(buf, 1, n, b) != n) {
-			err = rfail(c, OGM_ERR_IO, "%s: write error", to);
+			err = rfail(c, OGM_ERR_IO, "%s: %s", to,
+			            strerror(errno));
 			break;
 		}
 	if (ferror(a))
 		err = rfail(c, OGM_ERR_IO, "%s: read error", from);
 	fclose(a);
 	if (fclose(b) && !err)
-		err = rfail(c, OGM_ERR_IO, "%s: write error", to);
+		err = rfail(c, OGM_ERR_IO, "%s: %s", to, strerror(errno));
 	return err;
 }
 
@@ -145,7 +146,8 @@ static int panel(struct rctx *c, const char *exr, const char *name,
 	err = plot_image(png, pl[0], pl[1], pl[2], w, h, scale);
 	ogm_exr_free(img);
 	if (err)
-		return rfail(c, err, "%s: cannot write", png);
+		return rfail(c, err, "%s: cannot write: %s", png,
+		             strerror(errno));
 	fprintf(c->html,
 	        "<figure><img src=\"%s\" alt=\"%s\" width=\"%d\" "
 	        "height=\"%d\"><figcaption>",
@@ -490,7 +492,7 @@ static int write_page(struct rctx *c)
 	        "</body></html>\n",
 	        page_script);
 	if (fclose(c->html))
-		return rfail(c, OGM_ERR_IO, "%s: write error", p);
+		return rfail(c, OGM_ERR_IO, "%s: %s", p, strerror(errno));
 	return OGM_OK;
 }
 

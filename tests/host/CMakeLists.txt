@@ -117,3 +117,10 @@ add_test(NAME host.capture_metadata
                  $<TARGET_FILE:ogm-sim> $<TARGET_FILE:ogm>)
 set_tests_properties(host.capture_metadata PROPERTIES LABELS adversarial
                      TIMEOUT 300)
+
+# Every command under misuse (tests/host/adversarial.py): the real ogm as a
+# black box, also on a real full filesystem (a tmpfs through unshare).
+add_test(NAME host.adversarial
+	 COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/adversarial.py
+		 $<TARGET_FILE:ogm> $<TARGET_FILE:bench_gen>)
+set_tests_properties(host.adversarial PROPERTIES LABELS adversarial)
