@@ -46,7 +46,7 @@ static double now_s(void)
 static void *writer(void *arg)
 {
 	struct job *j = arg;
-	char path[4200];
+	char path[4200], msg[512];
 
 	for (;;) {
 		int k;
@@ -56,12 +56,12 @@ static void *writer(void *arg)
 		if (k >= j->n)
 			return NULL;
 		snprintf(path, sizeof(path), "%s/%d.exr", j->scratch, k);
-		if (ogm_exr_write_unsynced(j->imgs[k], path)) {
+		if (ogm_exr_write_unsynced(j->imgs[k], path, msg,
+		                           sizeof(msg))) {
 			pthread_mutex_lock(&j->lock);
 			if (!j->err) {
 				j->err = 1;
-				fprintf(stderr, "bench_encode: %s\n",
-				        ogm_exr_errmsg());
+				fprintf(stderr, "bench_encode: %s\n", msg);
 			}
 			pthread_mutex_unlock(&j->lock);
 		}
@@ -109,9 +109,10 @@ int main(int argc, char **argv)
 	char **files = NULL;
 	int nth, nfiles = 0, rc = 0;
 	double timed = 0, raw = 0, written = 0;
+	char msg[512];
 
 	if (argc != 5 || (nth = atoi(argv[2])) < 1 || nth > 64 ||
-	    ogm_exr_compression_parse(argv[3], &codec)) {
+	    ogm_exr_compression_parse(argv[3], &codec, NULL, 0)) {
 		fprintf(stderr, "usage: bench_encode OUT THREADS(1..64) "
 		                "none|rle|zips|zip|piz SCRATCH\n");
 		return 2;
@@ -133,10 +134,11 @@ int main(int argc, char **argv)
 		j.n = nfiles - g < GROUP ? nfiles - g : GROUP;
 		for (int k = 0; k < j.n; k++) {
 			imgs[k] = NULL;
-			if (ogm_exr_read(files[g + k], &imgs[k]) ||
-			    ogm_exr_set_compression(imgs[k], codec)) {
-				fprintf(stderr, "bench_encode: %s\n",
-				        ogm_exr_errmsg());
+			if (ogm_exr_read(files[g + k], &imgs[k], msg,
+			                 sizeof(msg)) ||
+			    ogm_exr_set_compression(imgs[k], codec, msg,
+			                            sizeof(msg))) {
+				fprintf(stderr, "bench_encode: %s\n", msg);
 				j.n = k + 1;
 				rc = 1;
 				break;

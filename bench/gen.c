@@ -107,8 +107,9 @@ int main(int argc, char **argv)
 		for (int ti = 0; ti < nth; ti++, n++) {
 			struct sample_geometry g = {
 			        ti * tstep, pj * 360.0 / phin, 15, 0, 0};
-			struct ogm_exr *img = ogm_exr_new_rgb(size, size);
-			char path[4096];
+			struct ogm_exr *img =
+			        ogm_exr_new_rgb(size, size, NULL, 0);
+			char path[4096], msg[512];
 			size_t np = (size_t)size * size;
 
 			th[n] = g.theta_i_deg;
@@ -137,12 +138,12 @@ int main(int argc, char **argv)
 				}
 			}
 			snprintf(path, sizeof path, "%s/%s", dir, files[n]);
-			if ((err = ogm_exr_set_standard(
-			             img, th[n], ph[n],
-			             "reflectance factor")) ||
-			    (err = ogm_exr_write(img, path))) {
-				fprintf(stderr, "bench_gen: %s\n",
-				        ogm_exr_errmsg());
+			if ((err = ogm_exr_set_standard(img, th[n], ph[n],
+			                                "reflectance factor",
+			                                msg, sizeof(msg))) ||
+			    (err = ogm_exr_write(img, path, msg,
+			                         sizeof(msg)))) {
+				fprintf(stderr, "bench_gen: %s\n", msg);
 				return 1;
 			}
 			ogm_exr_free(img);

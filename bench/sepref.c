@@ -49,8 +49,9 @@ static double now_s(void)
 static int write_planes(const char *path, const char *const *names, int nch,
                         int w, int h, float *const *planes)
 {
-	struct ogm_exr *img = ogm_exr_new(w, h, names, nch);
+	struct ogm_exr *img = ogm_exr_new(w, h, names, nch, NULL, 0);
 	struct separate_opts o;
+	char msg[512];
 	int err;
 
 	if (!img)
@@ -61,11 +62,11 @@ static int write_planes(const char *path, const char *const *names, int nch,
 	/* the codec ogm separate writes by default, so the write times
 	 * compare like with like */
 	separate_opts_default(&o);
-	err = ogm_exr_set_compression(img, o.compression);
+	err = ogm_exr_set_compression(img, o.compression, msg, sizeof(msg));
 	if (!err)
-		err = ogm_exr_write(img, path);
+		err = ogm_exr_write(img, path, msg, sizeof(msg));
 	if (err)
-		fprintf(stderr, "bench_sepref: %s\n", ogm_exr_errmsg());
+		fprintf(stderr, "bench_sepref: %s\n", msg);
 	ogm_exr_free(img);
 	return err;
 }
@@ -78,7 +79,7 @@ static int separate(const char *in, const char *out)
 	float *all = NULL, *dl, *db;
 	unsigned char *spec_l, *spec_b; /* d not in D, per pixel and d */
 	double t0, t1, t2, t3;
-	char path[4096];
+	char path[4096], msg[512];
 
 	if (dataset_read_dir(in, &ds)) {
 		fprintf(stderr, "bench_sepref: %s\n", dataset_errmsg());
@@ -88,8 +89,9 @@ static int separate(const char *in, const char *out)
 	t0 = now_s();
 	for (int d = 0; d < n; d++) {
 		struct ogm_exr *img;
-		if (ogm_exr_read(dataset_at(ds, d)->path, &img)) {
-			fprintf(stderr, "bench_sepref: %s\n", ogm_exr_errmsg());
+		if (ogm_exr_read(dataset_at(ds, d)->path, &img, msg,
+		                 sizeof(msg))) {
+			fprintf(stderr, "bench_sepref: %s\n", msg);
 			return 1;
 		}
 		if (!d) {
@@ -103,8 +105,9 @@ static int separate(const char *in, const char *out)
 				return 1;
 			}
 		}
-		if (ogm_exr_check_layout(img, "input", w, h, rgb, 3)) {
-			fprintf(stderr, "bench_sepref: %s\n", ogm_exr_errmsg());
+		if (ogm_exr_check_layout(img, "input", w, h, rgb, 3, msg,
+		                         sizeof(msg))) {
+			fprintf(stderr, "bench_sepref: %s\n", msg);
 			return 1;
 		}
 		for (int c = 0; c < 3; c++)
@@ -257,17 +260,20 @@ static int compare_file(const char *a, const char *b, const char *const *names,
                         int nch, struct diff *df)
 {
 	struct ogm_exr *ia = NULL, *ib = NULL;
-	int err = ogm_exr_read(a, &ia);
+	char msg[512];
+	int err = ogm_exr_read(a, &ia, msg, sizeof(msg));
 
 	if (!err)
-		err = ogm_exr_read(b, &ib);
+		err = ogm_exr_read(b, &ib, msg, sizeof(msg));
 	if (!err)
 		err = ogm_exr_check_layout(ib, b, ogm_exr_width(ia),
-		                           ogm_exr_height(ia), names, nch);
+		                           ogm_exr_height(ia), names, nch, msg,
+		                           sizeof(msg));
 	if (!err)
-		err = ogm_exr_check_layout(ia, a, 0, 0, names, nch);
+		err = ogm_exr_check_layout(ia, a, 0, 0, names, nch, msg,
+		                           sizeof(msg));
 	if (err) {
-		fprintf(stderr, "bench_sepref: %s\n", ogm_exr_errmsg());
+		fprintf(stderr, "bench_sepref: %s\n", msg);
 		ogm_exr_free(ia);
 		ogm_exr_free(ib);
 		return err;

@@ -57,17 +57,6 @@ const struct ogm_exr_chroma ogm_exr_chroma_rec709 = {
         0.6400f, 0.3300f, 0.3000f, 0.6000f, 0.1500f, 0.0600f, 0.3127f, 0.3290f,
 };
 
-static _Thread_local char errmsg[512];
-
-/* Records the message for the errmsg accessor and returns err. */
-#define fail(err, ...)                                                         \
-	ogm_errmsg_set(errmsg, sizeof(errmsg), (err), __VA_ARGS__)
-
-const char *ogm_exr_errmsg(void)
-{
-	return errmsg;
-}
-
 static int errno_to_err(int e)
 {
 	if (e == ENOENT || e == ENOTDIR)
@@ -94,18 +83,19 @@ static int find_channel(const struct ogm_exr *img, const char *name)
 }
 
 /* Empty image shell; planes are allocated by the caller as needed. */
-static struct ogm_exr *shell(int width, int height)
+static struct ogm_exr *shell(int width, int height, char *msg, size_t len)
 {
 	struct ogm_exr *img;
 
 	if (width <= 0 || height <= 0 ||
 	    (size_t)width * (size_t)height > SIZE_MAX / sizeof(float)) {
-		fail(OGM_ERR_INVAL, "exr: bad image size %dx%d", width, height);
+		ogm_errmsg_set(msg, len, OGM_ERR_INVAL,
+		               "exr: bad image size %dx%d", width, height);
 		return NULL;
 	}
 	img = calloc(1, sizeof(*img));
 	if (!img) {
-		fail(OGM_ERR_NOMEM, "exr: out of memory");
+		ogm_errmsg_set(msg, len, OGM_ERR_NOMEM, "exr: out of memory");
 		return NULL;
 	}
 	img->width = width;
@@ -115,7 +105,8 @@ static struct ogm_exr *shell(int width, int height)
 }
 
 /* Appends a channel; alloc_plane=0 for header-only images. */
-static int push_channel(struct ogm_exr *img, const char *name, int alloc_plane)
+static int push_channel(struct ogm_exr *img, const char *name, int alloc_plane,
+                        char *msg, size_t len)
 {
 	char **names;
 	float **planes;
@@ -123,17 +114,20 @@ static int push_channel(struct ogm_exr *img, const char *name, int alloc_plane)
 	float *plane = NULL;
 
 	if (!valid_name(name))
-		return fail(OGM_ERR_INVAL, "exr: bad channel name");
+		return ogm_errmsg_set(msg, len, OGM_ERR_INVAL,
+		                      "exr: bad channel name");
 	if (find_channel(img, name) >= 0)
-		return fail(OGM_ERR_EXISTS, "exr: duplicate channel '%s'",
-		            name);
+		return ogm_errmsg_set(msg, len, OGM_ERR_EXISTS,
+		                      "exr: duplicate channel '%s'", name);
 	names = realloc(img->names, (size_t)(img->nch + 1) * sizeof(*names));
 	if (!names)
-		return fail(OGM_ERR_NOMEM, "exr: out of memory");
+		return ogm_errmsg_set(msg, len, OGM_ERR_NOMEM,
+		                      "exr: out of memory");
 	img->names = names;
 	planes = realloc(img->planes, (size_t)(img->nch + 1) * sizeof(*planes));
 	if (!planes)
-		return fail(OGM_ERR_NOMEM, "exr: out of memory");
+		return ogm_errmsg_set(msg, len, OGM_ERR_NOMEM,
+		                      "exr: out of memory");
 	img->planes = planes;
 	copy = strdup(name);
 	if (alloc_plane)
@@ -142,7 +136,8 @@ static int push_channel(struct ogm_exr *img, const char *name, int alloc_plane)
 	if (!copy || (alloc_plane && !plane)) {
 		free(copy);
 		free(plane);
-		return fail(OGM_ERR_NOMEM, "exr: out of memory");
+		return ogm_errmsg_set(msg, len, OGM_ERR_NOMEM,
+		                      "exr: out of memory");
 	}
 	img->names[img->nch] = copy;
 	img->planes[img->nch] = plane;
@@ -151,14 +146,14 @@ static int push_channel(struct ogm_exr *img, const char *name, int alloc_plane)
 }
 
 struct ogm_exr *ogm_exr_new(int width, int height, const char *const *names,
-                            int n)
+                            int n, char *msg, size_t len)
 {
-	struct ogm_exr *img = shell(width, height);
+	struct ogm_exr *img = shell(width, height, msg, len);
 
 	if (!img)
 		return NULL;
 	for (int i = 0; i < n; i++) {
-		if (push_channel(img, names[i], 1) != OGM_OK) {
+		if (push_channel(img, names[i], 1, msg, len) != OGM_OK) {
 			ogm_exr_free(img);
 			return NULL;
 		}
@@ -166,10 +161,10 @@ struct ogm_exr *ogm_exr_new(int width, int height, const char *const *names,
 	return img;
 }
 
-struct ogm_exr *ogm_exr_new_rgb(int width, int height)
+struct ogm_exr *ogm_exr_new_rgb(int width, int height, char *msg, size_t len)
 {
 	static const char *const rgb[] = {"R", "G", "B"};
-	return ogm_exr_new(width, height, rgb, 3);
+	return ogm_exr_new(width, height, rgb, 3, msg, len);
 }
 
 static void attr_clear(struct attr *a)
@@ -229,9 +224,10 @@ const float *ogm_exr_plane_const(const struct ogm_exr *img, const char *name)
 	return i < 0 ? NULL : img->planes[i];
 }
 
-int ogm_exr_add_channel(struct ogm_exr *img, const char *name)
+int ogm_exr_add_channel(struct ogm_exr *img, const char *name, char *msg,
+                        size_t len)
 {
-	return push_channel(img, name, 1);
+	return push_channel(img, name, 1, msg, len);
 }
 
 static const char *const codec_names[] = {"none", "rle", "zips", "zip", "piz"};
@@ -243,7 +239,8 @@ const char *ogm_exr_compression_name(enum ogm_exr_compression c)
 	               : "?";
 }
 
-int ogm_exr_compression_parse(const char *name, enum ogm_exr_compression *c)
+int ogm_exr_compression_parse(const char *name, enum ogm_exr_compression *c,
+                              char *msg, size_t len)
 {
 	for (unsigned i = 0; i < sizeof(codec_names) / sizeof(codec_names[0]);
 	     i++)
@@ -251,13 +248,15 @@ int ogm_exr_compression_parse(const char *name, enum ogm_exr_compression *c)
 			*c = (enum ogm_exr_compression)i;
 			return OGM_OK;
 		}
-	return fail(OGM_ERR_INVAL,
-	            "unknown compression '%s' (lossless codecs: none, rle, "
-	            "zips, zip, piz)",
-	            name);
+	return ogm_errmsg_set(
+	        msg, len, OGM_ERR_INVAL,
+	        "unknown compression '%s' (lossless codecs: none, rle, "
+	        "zips, zip, piz)",
+	        name);
 }
 
-int ogm_exr_set_compression(struct ogm_exr *img, enum ogm_exr_compression c)
+int ogm_exr_set_compression(struct ogm_exr *img, enum ogm_exr_compression c,
+                            char *msg, size_t len)
 {
 	switch (c) {
 	case OGM_EXR_NONE:
@@ -268,8 +267,8 @@ int ogm_exr_set_compression(struct ogm_exr *img, enum ogm_exr_compression c)
 		img->compression = c;
 		return OGM_OK;
 	}
-	return fail(OGM_ERR_INVAL, "exr: compression %d is not lossless",
-	            (int)c);
+	return ogm_errmsg_set(msg, len, OGM_ERR_INVAL,
+	                      "exr: compression %d is not lossless", (int)c);
 }
 
 /* ---- attributes ---- */
@@ -308,15 +307,16 @@ static struct attr *find_attr(const struct ogm_exr *img, const char *name)
 }
 
 /* Returns a cleared slot for NAME (replacing an existing one), or NULL. */
-static struct attr *slot(struct ogm_exr *img, const char *name, int *err)
+static struct attr *slot(struct ogm_exr *img, const char *name, int *err,
+                         char *msg, size_t len)
 {
 	struct attr *a, *attrs;
 	char *copy;
 
 	if (!valid_name(name) || is_required(name)) {
-		*err = fail(OGM_ERR_INVAL,
-		            "exr: attribute name '%s' not allowed",
-		            name ? name : "(null)");
+		*err = ogm_errmsg_set(msg, len, OGM_ERR_INVAL,
+		                      "exr: attribute name '%s' not allowed",
+		                      name ? name : "(null)");
 		return NULL;
 	}
 	a = find_attr(img, name);
@@ -334,7 +334,8 @@ static struct attr *slot(struct ogm_exr *img, const char *name, int *err)
 		free(copy);
 		if (attrs)
 			img->attrs = attrs;
-		*err = fail(OGM_ERR_NOMEM, "exr: out of memory");
+		*err = ogm_errmsg_set(msg, len, OGM_ERR_NOMEM,
+		                      "exr: out of memory");
 		return NULL;
 	}
 	img->attrs = attrs;
@@ -345,15 +346,17 @@ static struct attr *slot(struct ogm_exr *img, const char *name, int *err)
 	return a;
 }
 
-int ogm_exr_set_string(struct ogm_exr *img, const char *name, const char *value)
+int ogm_exr_set_string(struct ogm_exr *img, const char *name, const char *value,
+                       char *msg, size_t len)
 {
 	int err = OGM_OK;
 	char *copy = strdup(value ? value : "");
 	struct attr *a;
 
 	if (!copy)
-		return fail(OGM_ERR_NOMEM, "exr: out of memory");
-	a = slot(img, name, &err);
+		return ogm_errmsg_set(msg, len, OGM_ERR_NOMEM,
+		                      "exr: out of memory");
+	a = slot(img, name, &err, msg, len);
 	if (!a) {
 		free(copy);
 		return err;
@@ -363,10 +366,11 @@ int ogm_exr_set_string(struct ogm_exr *img, const char *name, const char *value)
 	return OGM_OK;
 }
 
-int ogm_exr_set_float(struct ogm_exr *img, const char *name, float value)
+int ogm_exr_set_float(struct ogm_exr *img, const char *name, float value,
+                      char *msg, size_t len)
 {
 	int err = OGM_OK;
-	struct attr *a = slot(img, name, &err);
+	struct attr *a = slot(img, name, &err, msg, len);
 
 	if (!a)
 		return err;
@@ -375,10 +379,11 @@ int ogm_exr_set_float(struct ogm_exr *img, const char *name, float value)
 	return OGM_OK;
 }
 
-int ogm_exr_set_int(struct ogm_exr *img, const char *name, int value)
+int ogm_exr_set_int(struct ogm_exr *img, const char *name, int value, char *msg,
+                    size_t len)
 {
 	int err = OGM_OK;
-	struct attr *a = slot(img, name, &err);
+	struct attr *a = slot(img, name, &err, msg, len);
 
 	if (!a)
 		return err;
@@ -387,10 +392,11 @@ int ogm_exr_set_int(struct ogm_exr *img, const char *name, int value)
 	return OGM_OK;
 }
 
-int ogm_exr_set_v2f(struct ogm_exr *img, const char *name, float x, float y)
+int ogm_exr_set_v2f(struct ogm_exr *img, const char *name, float x, float y,
+                    char *msg, size_t len)
 {
 	int err = OGM_OK;
-	struct attr *a = slot(img, name, &err);
+	struct attr *a = slot(img, name, &err, msg, len);
 
 	if (!a)
 		return err;
@@ -401,20 +407,22 @@ int ogm_exr_set_v2f(struct ogm_exr *img, const char *name, float x, float y)
 }
 
 int ogm_exr_set_floatvec(struct ogm_exr *img, const char *name, const float *v,
-                         int n)
+                         int n, char *msg, size_t len)
 {
 	int err = OGM_OK;
 	float *copy;
 	struct attr *a;
 
 	if (n < 0 || (n > 0 && !v))
-		return fail(OGM_ERR_INVAL, "exr: bad float vector");
+		return ogm_errmsg_set(msg, len, OGM_ERR_INVAL,
+		                      "exr: bad float vector");
 	copy = malloc((size_t)(n ? n : 1) * sizeof(float));
 	if (!copy)
-		return fail(OGM_ERR_NOMEM, "exr: out of memory");
+		return ogm_errmsg_set(msg, len, OGM_ERR_NOMEM,
+		                      "exr: out of memory");
 	if (n)
 		memcpy(copy, v, (size_t)n * sizeof(float));
-	a = slot(img, name, &err);
+	a = slot(img, name, &err, msg, len);
 	if (!a) {
 		free(copy);
 		return err;
@@ -425,10 +433,11 @@ int ogm_exr_set_floatvec(struct ogm_exr *img, const char *name, const float *v,
 	return OGM_OK;
 }
 
-int ogm_exr_set_chroma(struct ogm_exr *img, const struct ogm_exr_chroma *c)
+int ogm_exr_set_chroma(struct ogm_exr *img, const struct ogm_exr_chroma *c,
+                       char *msg, size_t len)
 {
 	int err = OGM_OK;
-	struct attr *a = slot(img, OGM_EXR_ATTR_CHROMA, &err);
+	struct attr *a = slot(img, OGM_EXR_ATTR_CHROMA, &err, msg, len);
 
 	if (!a)
 		return err;
@@ -438,63 +447,73 @@ int ogm_exr_set_chroma(struct ogm_exr *img, const struct ogm_exr_chroma *c)
 }
 
 int ogm_exr_set_standard(struct ogm_exr *img, double theta_deg, double phi_deg,
-                         const char *units)
+                         const char *units, char *msg, size_t len)
 {
 	int err = ogm_exr_set_v2f(img, OGM_EXR_ATTR_LIGHT_DIR, (float)theta_deg,
-	                          (float)phi_deg);
+	                          (float)phi_deg, msg, len);
 	if (!err && units)
-		err = ogm_exr_set_string(img, OGM_EXR_ATTR_UNITS, units);
+		err = ogm_exr_set_string(img, OGM_EXR_ATTR_UNITS, units, msg,
+		                         len);
 	if (!err)
-		err = ogm_exr_set_chroma(img, &ogm_exr_chroma_rec709);
+		err = ogm_exr_set_chroma(img, &ogm_exr_chroma_rec709, msg, len);
 	if (!err)
 		err = ogm_exr_set_string(img, OGM_EXR_ATTR_SOFTWARE,
 		                         "ogm " OGM_VERSION
-		                         " (build " OGM_VERSION_BUILD ")");
+		                         " (build " OGM_VERSION_BUILD ")",
+		                         msg, len);
 	return err;
 }
 
 static const struct attr *get_typed(const struct ogm_exr *img, const char *name,
-                                    enum ogm_exr_attr_type type, int *err)
+                                    enum ogm_exr_attr_type type, int *err,
+                                    char *msg, size_t len)
 {
 	const struct attr *a = find_attr(img, name);
 
 	if (!a) {
-		*err = fail(OGM_ERR_NOT_FOUND, "exr: no attribute '%s'", name);
+		*err = ogm_errmsg_set(msg, len, OGM_ERR_NOT_FOUND,
+		                      "exr: no attribute '%s'", name);
 		return NULL;
 	}
 	if (a->type != type) {
-		*err = fail(OGM_ERR_FORMAT,
-		            "exr: attribute '%s' has another type", name);
+		*err = ogm_errmsg_set(msg, len, OGM_ERR_FORMAT,
+		                      "exr: attribute '%s' has another type",
+		                      name);
 		return NULL;
 	}
 	return a;
 }
 
 int ogm_exr_get_string(const struct ogm_exr *img, const char *name,
-                       const char **value)
+                       const char **value, char *msg, size_t len)
 {
 	int err = OGM_OK;
-	const struct attr *a = get_typed(img, name, OGM_EXR_TYPE_STRING, &err);
+	const struct attr *a =
+	        get_typed(img, name, OGM_EXR_TYPE_STRING, &err, msg, len);
 
 	if (a)
 		*value = a->u.s;
 	return err;
 }
 
-int ogm_exr_get_float(const struct ogm_exr *img, const char *name, float *value)
+int ogm_exr_get_float(const struct ogm_exr *img, const char *name, float *value,
+                      char *msg, size_t len)
 {
 	int err = OGM_OK;
-	const struct attr *a = get_typed(img, name, OGM_EXR_TYPE_FLOAT, &err);
+	const struct attr *a =
+	        get_typed(img, name, OGM_EXR_TYPE_FLOAT, &err, msg, len);
 
 	if (a)
 		*value = a->u.f;
 	return err;
 }
 
-int ogm_exr_get_int(const struct ogm_exr *img, const char *name, int *value)
+int ogm_exr_get_int(const struct ogm_exr *img, const char *name, int *value,
+                    char *msg, size_t len)
 {
 	int err = OGM_OK;
-	const struct attr *a = get_typed(img, name, OGM_EXR_TYPE_INT, &err);
+	const struct attr *a =
+	        get_typed(img, name, OGM_EXR_TYPE_INT, &err, msg, len);
 
 	if (a)
 		*value = a->u.i;
@@ -502,10 +521,11 @@ int ogm_exr_get_int(const struct ogm_exr *img, const char *name, int *value)
 }
 
 int ogm_exr_get_v2f(const struct ogm_exr *img, const char *name, float *x,
-                    float *y)
+                    float *y, char *msg, size_t len)
 {
 	int err = OGM_OK;
-	const struct attr *a = get_typed(img, name, OGM_EXR_TYPE_V2F, &err);
+	const struct attr *a =
+	        get_typed(img, name, OGM_EXR_TYPE_V2F, &err, msg, len);
 
 	if (a) {
 		*x = a->u.v2[0];
@@ -515,11 +535,11 @@ int ogm_exr_get_v2f(const struct ogm_exr *img, const char *name, float *x,
 }
 
 int ogm_exr_get_floatvec(const struct ogm_exr *img, const char *name,
-                         const float **v, int *n)
+                         const float **v, int *n, char *msg, size_t len)
 {
 	int err = OGM_OK;
 	const struct attr *a =
-	        get_typed(img, name, OGM_EXR_TYPE_FLOATVEC, &err);
+	        get_typed(img, name, OGM_EXR_TYPE_FLOATVEC, &err, msg, len);
 
 	if (a) {
 		*v = a->u.vec.v;
@@ -528,11 +548,12 @@ int ogm_exr_get_floatvec(const struct ogm_exr *img, const char *name,
 	return err;
 }
 
-int ogm_exr_get_chroma(const struct ogm_exr *img, struct ogm_exr_chroma *c)
+int ogm_exr_get_chroma(const struct ogm_exr *img, struct ogm_exr_chroma *c,
+                       char *msg, size_t len)
 {
 	int err = OGM_OK;
-	const struct attr *a =
-	        get_typed(img, OGM_EXR_ATTR_CHROMA, OGM_EXR_TYPE_CHROMA, &err);
+	const struct attr *a = get_typed(img, OGM_EXR_ATTR_CHROMA,
+	                                 OGM_EXR_TYPE_CHROMA, &err, msg, len);
 
 	if (a)
 		*c = a->u.chroma;
@@ -550,19 +571,25 @@ struct stream {
 	 * chunk cost more than the encoding in ogm separate's output pass. */
 	char *buf;
 	size_t len, cap;
+	/* The library's own text for the failure: the first message of this
+	 * operation (later ones are usually consequences), "" if none. */
+	char libmsg[256];
 };
 
-/* The library reports through this; we keep the first message of the
- * current operation (later ones are usually consequences). */
-static _Thread_local char libmsg[256];
-
+/* The library reports through this, with our stream as the context's
+ * user data. */
 static void on_lib_error(exr_const_context_t ctxt, exr_result_t code,
-                         const char *msg)
+                         const char *text)
 {
-	(void)ctxt;
-	if (!libmsg[0])
-		snprintf(libmsg, sizeof(libmsg), "%s (%s)", msg ? msg : "",
-		         exr_get_error_code_as_string(code));
+	void *user = NULL;
+	struct stream *s;
+
+	if (exr_get_user_data(ctxt, &user) != EXR_ERR_SUCCESS || !user)
+		return;
+	s = user;
+	if (!s->libmsg[0])
+		snprintf(s->libmsg, sizeof(s->libmsg), "%s (%s)",
+		         text ? text : "", exr_get_error_code_as_string(code));
 }
 
 static int64_t stream_read(exr_const_context_t ctxt, void *user, void *buf,
@@ -654,22 +681,26 @@ static void stream_flush(struct stream *s)
 
 /* Maps a library failure to our code and message. */
 static int lib_fail(const char *path, const struct stream *s, exr_result_t rv,
-                    const char *what)
+                    const char *what, char *msg, size_t len)
 {
-	if (s && s->io_errno)
-		return fail(errno_to_err(s->io_errno), "%s: %s: %s", path, what,
-		            strerror(s->io_errno));
+	if (s->io_errno)
+		return ogm_errmsg_set(msg, len, errno_to_err(s->io_errno),
+		                      "%s: %s: %s", path, what,
+		                      strerror(s->io_errno));
 	if (rv == EXR_ERR_OUT_OF_MEMORY)
-		return fail(OGM_ERR_NOMEM, "%s: out of memory", path);
-	return fail(OGM_ERR_FORMAT, "%s: %s: %s", path, what,
-	            libmsg[0] ? libmsg : exr_get_default_error_message(rv));
+		return ogm_errmsg_set(msg, len, OGM_ERR_NOMEM,
+		                      "%s: out of memory", path);
+	return ogm_errmsg_set(
+	        msg, len, OGM_ERR_FORMAT, "%s: %s: %s", path, what,
+	        s->libmsg[0] ? s->libmsg : exr_get_default_error_message(rv));
 }
 
 /* ---- reading ---- */
 
 /* Reads the header of an opened context into a new image shell. */
 static int header_to_image(exr_context_t ctx, const char *path,
-                           struct ogm_exr **out)
+                           const struct stream *s, struct ogm_exr **out,
+                           char *msg, size_t len)
 {
 	exr_attr_box2i_t dw;
 	const exr_attr_chlist_t *chl;
@@ -677,48 +708,54 @@ static int header_to_image(exr_context_t ctx, const char *path,
 	struct ogm_exr *img;
 	int parts = 0, err;
 	int32_t nattr = 0;
+	char why[256];
 	exr_result_t rv;
 
 	if ((rv = exr_get_count(ctx, &parts)) != EXR_ERR_SUCCESS)
-		return lib_fail(path, NULL, rv, "cannot read header");
+		return lib_fail(path, s, rv, "cannot read header", msg, len);
 	if (parts != 1)
-		return fail(OGM_ERR_FORMAT,
-		            "%s: %d parts (only single-part EXR is supported)",
-		            path, parts);
+		return ogm_errmsg_set(
+		        msg, len, OGM_ERR_FORMAT,
+		        "%s: %d parts (only single-part EXR is supported)",
+		        path, parts);
 	if ((rv = exr_get_storage(ctx, 0, &storage)) != EXR_ERR_SUCCESS)
-		return lib_fail(path, NULL, rv, "cannot read header");
+		return lib_fail(path, s, rv, "cannot read header", msg, len);
 	if (storage != EXR_STORAGE_SCANLINE)
-		return fail(OGM_ERR_FORMAT,
-		            "%s: tiled or deep EXR is not supported (write "
-		            "scanline images)",
-		            path);
+		return ogm_errmsg_set(
+		        msg, len, OGM_ERR_FORMAT,
+		        "%s: tiled or deep EXR is not supported (write "
+		        "scanline images)",
+		        path);
 	if ((rv = exr_get_data_window(ctx, 0, &dw)) != EXR_ERR_SUCCESS ||
 	    (rv = exr_get_channels(ctx, 0, &chl)) != EXR_ERR_SUCCESS)
-		return lib_fail(path, NULL, rv, "cannot read header");
+		return lib_fail(path, s, rv, "cannot read header", msg, len);
 	{
 		int64_t w = (int64_t)dw.max.x - dw.min.x + 1;
 		int64_t h = (int64_t)dw.max.y - dw.min.y + 1;
 		if (w <= 0 || h <= 0 || w > INT_MAX || h > INT_MAX)
-			return fail(OGM_ERR_FORMAT, "%s: bad data window",
-			            path);
-		img = shell((int)w, (int)h);
+			return ogm_errmsg_set(msg, len, OGM_ERR_FORMAT,
+			                      "%s: bad data window", path);
+		img = shell((int)w, (int)h, msg, len);
 	}
 	if (!img)
-		return fail(OGM_ERR_NOMEM, "%s: out of memory", path);
+		return ogm_errmsg_set(msg, len, OGM_ERR_NOMEM,
+		                      "%s: out of memory", path);
 	for (int i = 0; i < chl->num_channels; i++) {
 		const exr_attr_chlist_entry_t *e = &chl->entries[i];
 		if (e->x_sampling != 1 || e->y_sampling != 1) {
 			ogm_exr_free(img);
-			return fail(OGM_ERR_FORMAT,
-			            "%s: channel '%s' is subsampled (not "
-			            "supported)",
-			            path, e->name.str);
+			return ogm_errmsg_set(
+			        msg, len, OGM_ERR_FORMAT,
+			        "%s: channel '%s' is subsampled (not "
+			        "supported)",
+			        path, e->name.str);
 		}
-		err = push_channel(img, e->name.str, 0);
+		err = push_channel(img, e->name.str, 0, why, sizeof(why));
 		if (err) {
 			ogm_exr_free(img);
-			return fail(err, "%s: channel '%s': %s", path,
-			            e->name.str, ogm_exr_errmsg());
+			return ogm_errmsg_set(msg, len, err,
+			                      "%s: channel '%s': %s", path,
+			                      e->name.str, why);
 		}
 	}
 	exr_get_attribute_count(ctx, 0, &nattr);
@@ -731,30 +768,30 @@ static int header_to_image(exr_context_t ctx, const char *path,
 			continue;
 		switch (a->type) {
 		case EXR_ATTR_STRING:
-			err = ogm_exr_set_string(img, a->name,
-			                         a->string->str ? a->string->str
-			                                        : "");
+			err = ogm_exr_set_string(
+			        img, a->name,
+			        a->string->str ? a->string->str : "", NULL, 0);
 			break;
 		case EXR_ATTR_FLOAT:
-			err = ogm_exr_set_float(img, a->name, a->f);
+			err = ogm_exr_set_float(img, a->name, a->f, NULL, 0);
 			break;
 		case EXR_ATTR_INT:
-			err = ogm_exr_set_int(img, a->name, a->i);
+			err = ogm_exr_set_int(img, a->name, a->i, NULL, 0);
 			break;
 		case EXR_ATTR_V2F:
 			err = ogm_exr_set_v2f(img, a->name, a->v2f->x,
-			                      a->v2f->y);
+			                      a->v2f->y, NULL, 0);
 			break;
 		case EXR_ATTR_FLOAT_VECTOR:
-			err = ogm_exr_set_floatvec(img, a->name,
-			                           a->floatvector->arr,
-			                           a->floatvector->length);
+			err = ogm_exr_set_floatvec(
+			        img, a->name, a->floatvector->arr,
+			        a->floatvector->length, NULL, 0);
 			break;
 		case EXR_ATTR_CHROMATICITIES: {
 			struct ogm_exr_chroma c;
 			memcpy(&c, a->chromaticities, sizeof(c));
 			if (!strcmp(a->name, OGM_EXR_ATTR_CHROMA))
-				err = ogm_exr_set_chroma(img, &c);
+				err = ogm_exr_set_chroma(img, &c, NULL, 0);
 			break;
 		}
 		default: /* other types: not ours, skipped */
@@ -762,7 +799,8 @@ static int header_to_image(exr_context_t ctx, const char *path,
 		}
 		if (err == OGM_ERR_NOMEM) {
 			ogm_exr_free(img);
-			return fail(err, "%s: out of memory", path);
+			return ogm_errmsg_set(msg, len, err,
+			                      "%s: out of memory", path);
 		}
 	}
 	*out = img;
@@ -774,7 +812,8 @@ static int header_to_image(exr_context_t ctx, const char *path,
  * straight into the planes; the (at most two) chunks cut by its edges go
  * through a scratch buffer. */
 static int decode_pixels(exr_context_t ctx, const char *path,
-                         const struct stream *s, struct ogm_exr *img, int y0)
+                         const struct stream *s, struct ogm_exr *img, int y0,
+                         char *msg, size_t len)
 {
 	exr_decode_pipeline_t dec = EXR_DECODE_PIPELINE_INITIALIZER;
 	exr_attr_box2i_t dw;
@@ -788,7 +827,8 @@ static int decode_pixels(exr_context_t ctx, const char *path,
 	if ((rv = exr_get_scanlines_per_chunk(ctx, 0, &spc)) !=
 	            EXR_ERR_SUCCESS ||
 	    spc <= 0)
-		return lib_fail(path, s, rv, "cannot read chunk layout");
+		return lib_fail(path, s, rv, "cannot read chunk layout", msg,
+		                len);
 	/* first chunk touching row y0: chunks start at dw.min.y + k*spc */
 	for (int64_t y = dw.min.y + (int64_t)(y0 / spc) * spc;
 	     y < (int64_t)dw.min.y + y0 + img->height; y += spc) {
@@ -796,13 +836,14 @@ static int decode_pixels(exr_context_t ctx, const char *path,
 		int64_t row, direct;
 		rv = exr_read_scanline_chunk_info(ctx, 0, (int)y, &ci);
 		if (rv != EXR_ERR_SUCCESS) {
-			err = lib_fail(path, s, rv, "corrupt or truncated");
+			err = lib_fail(path, s, rv, "corrupt or truncated", msg,
+			               len);
 			break;
 		}
 		rv = inited ? exr_decoding_update(ctx, 0, &ci, &dec)
 		            : exr_decoding_initialize(ctx, 0, &ci, &dec);
 		if (rv != EXR_ERR_SUCCESS) {
-			err = lib_fail(path, s, rv, "cannot decode");
+			err = lib_fail(path, s, rv, "cannot decode", msg, len);
 			break;
 		}
 		inited = 1;
@@ -812,8 +853,8 @@ static int decode_pixels(exr_context_t ctx, const char *path,
 			scratch = malloc((size_t)img->nch * (size_t)spc * w *
 			                 sizeof(float));
 			if (!scratch) {
-				err = fail(OGM_ERR_NOMEM, "%s: out of memory",
-				           path);
+				err = ogm_errmsg_set(msg, len, OGM_ERR_NOMEM,
+				                     "%s: out of memory", path);
 				break;
 			}
 		}
@@ -839,7 +880,8 @@ static int decode_pixels(exr_context_t ctx, const char *path,
 		if (rv == EXR_ERR_SUCCESS)
 			rv = exr_decoding_run(ctx, 0, &dec);
 		if (rv != EXR_ERR_SUCCESS) {
-			err = lib_fail(path, s, rv, "corrupt or truncated");
+			err = lib_fail(path, s, rv, "corrupt or truncated", msg,
+			               len);
 			break;
 		}
 		if (!direct) {
@@ -864,7 +906,7 @@ static int decode_pixels(exr_context_t ctx, const char *path,
 }
 
 static int read_common(const char *path, struct ogm_exr **out, int pixels,
-                       int y0, int y1)
+                       int y0, int y1, char *msg, size_t len)
 {
 	exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
 	struct stream s = {.fd = -1};
@@ -875,14 +917,14 @@ static int read_common(const char *path, struct ogm_exr **out, int pixels,
 	int err;
 
 	*out = NULL;
-	libmsg[0] = 0;
 	s.fd = open(path, O_RDONLY | O_CLOEXEC);
 	if (s.fd < 0)
-		return fail(errno_to_err(errno), "%s: %s", path,
-		            strerror(errno));
+		return ogm_errmsg_set(msg, len, errno_to_err(errno), "%s: %s",
+		                      path, strerror(errno));
 	if (fstat(s.fd, &st) == 0 && !S_ISREG(st.st_mode)) {
 		close(s.fd);
-		return fail(OGM_ERR_IO, "%s: not a regular file", path);
+		return ogm_errmsg_set(msg, len, OGM_ERR_IO,
+		                      "%s: not a regular file", path);
 	}
 	init.error_handler_fn = on_lib_error;
 	init.user_data = &s;
@@ -892,18 +934,20 @@ static int read_common(const char *path, struct ogm_exr **out, int pixels,
 	init.flags = EXR_CONTEXT_FLAG_DISABLE_CHUNK_RECONSTRUCTION;
 	rv = exr_start_read(&ctx, path, &init);
 	if (rv != EXR_ERR_SUCCESS) {
-		err = lib_fail(path, &s, rv, "not a readable OpenEXR file");
+		err = lib_fail(path, &s, rv, "not a readable OpenEXR file", msg,
+		               len);
 		goto out;
 	}
-	err = header_to_image(ctx, path, &img);
+	err = header_to_image(ctx, path, &s, &img, msg, len);
 	if (err || !pixels)
 		goto out;
 	if (y1 >= 0) {
 		if (y0 < 0 || y1 <= y0 || y1 > img->height) {
-			err = fail(OGM_ERR_RANGE,
-			           "%s: rows %d..%d outside the image (height "
-			           "%d)",
-			           path, y0, y1, img->height);
+			err = ogm_errmsg_set(
+			        msg, len, OGM_ERR_RANGE,
+			        "%s: rows %d..%d outside the image (height "
+			        "%d)",
+			        path, y0, y1, img->height);
 			goto out;
 		}
 		img->height = y1 - y0;
@@ -915,11 +959,12 @@ static int read_common(const char *path, struct ogm_exr **out, int pixels,
 		        calloc((size_t)img->width * (size_t)img->height,
 		               sizeof(float));
 		if (!img->planes[i]) {
-			err = fail(OGM_ERR_NOMEM, "%s: out of memory", path);
+			err = ogm_errmsg_set(msg, len, OGM_ERR_NOMEM,
+			                     "%s: out of memory", path);
 			goto out;
 		}
 	}
-	err = decode_pixels(ctx, path, &s, img, y0);
+	err = decode_pixels(ctx, path, &s, img, y0, msg, len);
 out:
 	if (ctx)
 		exr_finish(&ctx);
@@ -932,21 +977,24 @@ out:
 	return OGM_OK;
 }
 
-int ogm_exr_read(const char *path, struct ogm_exr **out)
+int ogm_exr_read(const char *path, struct ogm_exr **out, char *msg, size_t len)
 {
-	return read_common(path, out, 1, 0, -1);
+	return read_common(path, out, 1, 0, -1, msg, len);
 }
 
-int ogm_exr_read_rows(const char *path, int y0, int y1, struct ogm_exr **out)
+int ogm_exr_read_rows(const char *path, int y0, int y1, struct ogm_exr **out,
+                      char *msg, size_t len)
 {
 	if (y1 < 0)
-		return fail(OGM_ERR_RANGE, "%s: bad row range", path);
-	return read_common(path, out, 1, y0, y1);
+		return ogm_errmsg_set(msg, len, OGM_ERR_RANGE,
+		                      "%s: bad row range", path);
+	return read_common(path, out, 1, y0, y1, msg, len);
 }
 
-int ogm_exr_read_header(const char *path, struct ogm_exr **out)
+int ogm_exr_read_header(const char *path, struct ogm_exr **out, char *msg,
+                        size_t len)
 {
-	return read_common(path, out, 0, 0, -1);
+	return read_common(path, out, 0, 0, -1, msg, len);
 }
 
 /* ---- writing ---- */
@@ -1017,7 +1065,8 @@ static exr_result_t guarded_compress(exr_encode_pipeline_t *enc)
 
 /* Encodes the image into an opened write context. */
 static int encode_image(exr_context_t ctx, const char *path,
-                        const struct stream *s, const struct ogm_exr *img)
+                        const struct stream *s, const struct ogm_exr *img,
+                        char *msg, size_t len)
 {
 	exr_encode_pipeline_t enc = {0};
 	struct compress_guard guard = {NULL};
@@ -1042,7 +1091,7 @@ static int encode_image(exr_context_t ctx, const char *path,
 	if (rv == EXR_ERR_SUCCESS)
 		rv = exr_get_scanlines_per_chunk(ctx, 0, &spc);
 	if (rv != EXR_ERR_SUCCESS)
-		return lib_fail(path, s, rv, "cannot write header");
+		return lib_fail(path, s, rv, "cannot write header", msg, len);
 	for (int y = 0; y < img->height; y += spc) {
 		exr_chunk_info_t ci;
 		rv = exr_write_scanline_chunk_info(ctx, 0, y, &ci);
@@ -1051,7 +1100,7 @@ static int encode_image(exr_context_t ctx, const char *path,
 			            : exr_encoding_initialize(ctx, 0, &ci,
 			                                      &enc);
 		if (rv != EXR_ERR_SUCCESS) {
-			err = lib_fail(path, s, rv, "cannot encode");
+			err = lib_fail(path, s, rv, "cannot encode", msg, len);
 			break;
 		}
 		inited = 1;
@@ -1078,7 +1127,7 @@ static int encode_image(exr_context_t ctx, const char *path,
 		if (rv == EXR_ERR_SUCCESS)
 			rv = exr_encoding_run(ctx, 0, &enc);
 		if (rv != EXR_ERR_SUCCESS) {
-			err = lib_fail(path, s, rv, "cannot encode");
+			err = lib_fail(path, s, rv, "cannot encode", msg, len);
 			break;
 		}
 	}
@@ -1109,19 +1158,23 @@ static void sync_dir(const char *path)
 	}
 }
 
-static int write_impl(const struct ogm_exr *img, const char *path, int sync);
+static int write_impl(const struct ogm_exr *img, const char *path, int sync,
+                      char *msg, size_t len);
 
-int ogm_exr_write(const struct ogm_exr *img, const char *path)
+int ogm_exr_write(const struct ogm_exr *img, const char *path, char *msg,
+                  size_t len)
 {
-	return write_impl(img, path, ogm_outdir_durable());
+	return write_impl(img, path, ogm_outdir_durable(), msg, len);
 }
 
-int ogm_exr_write_unsynced(const struct ogm_exr *img, const char *path)
+int ogm_exr_write_unsynced(const struct ogm_exr *img, const char *path,
+                           char *msg, size_t len)
 {
-	return write_impl(img, path, 0);
+	return write_impl(img, path, 0, msg, len);
 }
 
-static int write_impl(const struct ogm_exr *img, const char *path, int sync)
+static int write_impl(const struct ogm_exr *img, const char *path, int sync,
+                      char *msg, size_t len)
 {
 	exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
 	struct stream s = {.fd = -1};
@@ -1132,49 +1185,51 @@ static int write_impl(const struct ogm_exr *img, const char *path, int sync)
 
 	for (int i = 0; i < img->nch; i++)
 		if (!img->planes[i])
-			return fail(OGM_ERR_INVAL,
-			            "%s: image has no pixel data (header only)",
-			            path);
+			return ogm_errmsg_set(
+			        msg, len, OGM_ERR_INVAL,
+			        "%s: image has no pixel data (header only)",
+			        path);
 	if (snprintf(tmp, sizeof(tmp), "%s.tmp.XXXXXX", path) >=
 	    (int)sizeof(tmp))
-		return fail(OGM_ERR_INVAL, "%s: path too long", path);
-	libmsg[0] = 0;
+		return ogm_errmsg_set(msg, len, OGM_ERR_INVAL,
+		                      "%s: path too long", path);
 	s.fd = mkostemp(tmp, O_CLOEXEC);
 	if (s.fd < 0)
-		return fail(errno_to_err(errno), "%s: cannot create: %s", path,
-		            strerror(errno));
+		return ogm_errmsg_set(msg, len, errno_to_err(errno),
+		                      "%s: cannot create: %s", path,
+		                      strerror(errno));
 	fchmod(s.fd, 0644);
 	init.error_handler_fn = on_lib_error;
 	init.user_data = &s;
 	init.write_fn = stream_write;
 	rv = exr_start_write(&ctx, path, EXR_WRITE_FILE_DIRECTLY, &init);
 	if (rv != EXR_ERR_SUCCESS) {
-		err = lib_fail(path, &s, rv, "cannot start writing");
+		err = lib_fail(path, &s, rv, "cannot start writing", msg, len);
 		ctx = NULL;
 	} else {
-		err = encode_image(ctx, path, &s, img);
+		err = encode_image(ctx, path, &s, img, msg, len);
 	}
 	if (ctx) {
 		/* finish writes the chunk offset table */
 		rv = exr_finish(&ctx);
 		if (!err && rv != EXR_ERR_SUCCESS)
-			err = lib_fail(path, &s, rv, "cannot finish");
+			err = lib_fail(path, &s, rv, "cannot finish", msg, len);
 	}
 	if (!err && !s.io_errno)
 		stream_flush(&s);
 	free(s.buf);
 	if (!err && s.io_errno)
-		err = fail(errno_to_err(s.io_errno), "%s: %s", path,
-		           strerror(s.io_errno));
+		err = ogm_errmsg_set(msg, len, errno_to_err(s.io_errno),
+		                     "%s: %s", path, strerror(s.io_errno));
 	if (!err && sync && fsync(s.fd) != 0)
-		err = fail(errno_to_err(errno), "%s: fsync: %s", path,
-		           strerror(errno));
+		err = ogm_errmsg_set(msg, len, errno_to_err(errno),
+		                     "%s: fsync: %s", path, strerror(errno));
 	if (close(s.fd) != 0 && !err)
-		err = fail(errno_to_err(errno), "%s: close: %s", path,
-		           strerror(errno));
+		err = ogm_errmsg_set(msg, len, errno_to_err(errno),
+		                     "%s: close: %s", path, strerror(errno));
 	if (!err && rename(tmp, path) != 0)
-		err = fail(errno_to_err(errno), "%s: rename: %s", path,
-		           strerror(errno));
+		err = ogm_errmsg_set(msg, len, errno_to_err(errno),
+		                     "%s: rename: %s", path, strerror(errno));
 	if (err) {
 		unlink(tmp);
 		return err;
@@ -1187,23 +1242,26 @@ static int write_impl(const struct ogm_exr *img, const char *path, int sync)
 /* ---- checks ---- */
 
 int ogm_exr_check_layout(const struct ogm_exr *img, const char *what, int width,
-                         int height, const char *const *names, int n)
+                         int height, const char *const *names, int n, char *msg,
+                         size_t len)
 {
 	if ((width > 0 && img->width != width) ||
 	    (height > 0 && img->height != height))
-		return fail(OGM_ERR_FORMAT,
-		            "%s: image is %dx%d, expected %dx%d", what,
-		            img->width, img->height,
-		            width > 0 ? width : img->width,
-		            height > 0 ? height : img->height);
+		return ogm_errmsg_set(msg, len, OGM_ERR_FORMAT,
+		                      "%s: image is %dx%d, expected %dx%d",
+		                      what, img->width, img->height,
+		                      width > 0 ? width : img->width,
+		                      height > 0 ? height : img->height);
 	for (int i = 0; i < n; i++)
 		if (find_channel(img, names[i]) < 0)
-			return fail(OGM_ERR_FORMAT, "%s: no channel '%s'", what,
-			            names[i]);
+			return ogm_errmsg_set(msg, len, OGM_ERR_FORMAT,
+			                      "%s: no channel '%s'", what,
+			                      names[i]);
 	return OGM_OK;
 }
 
-int ogm_exr_check_finite(const struct ogm_exr *img, const char *what)
+int ogm_exr_check_finite(const struct ogm_exr *img, const char *what, char *msg,
+                         size_t len)
 {
 	size_t np = (size_t)img->width * (size_t)img->height;
 
@@ -1213,8 +1271,8 @@ int ogm_exr_check_finite(const struct ogm_exr *img, const char *what)
 			continue;
 		for (size_t i = 0; i < np; i++)
 			if (!isfinite(p[i]))
-				return fail(
-				        OGM_ERR_RANGE,
+				return ogm_errmsg_set(
+				        msg, len, OGM_ERR_RANGE,
 				        "%s: %s pixel in channel '%s' at "
 				        "x=%zu y=%zu",
 				        what, isnan(p[i]) ? "NaN" : "infinite",

@@ -13,10 +13,11 @@
  * same directory, fsync'ed, then renamed over PATH, so a reader never sees
  * a half-written file and a crash leaves the old file (or none).
  *
- * Errors: every function returning int returns OGM_OK (0) or a negative
- * enum ogm_err; ogm_exr_errmsg() then gives a one-line message naming the
- * file and the cause (thread-local: valid until the same thread's next
- * ogm_exr_* call that fails). The codes are:
+ * Errors: every function that can fail takes `char *msg, size_t len` last
+ * and returns OGM_OK (0) or a negative enum ogm_err (ogm_exr_new: NULL);
+ * on failure it leaves a one-line message naming the file and the cause in
+ * msg (len bytes, cut if longer; msg NULL or len 0: no text), with
+ * OpenEXR's own explanation where the library gave one. The codes are:
  *   OGM_ERR_NOT_FOUND  file does not exist
  *   OGM_ERR_IO         cannot open/read/write (permission, disk full, ...)
  *   OGM_ERR_FORMAT     not an EXR, corrupt or truncated, unsupported layout
@@ -78,12 +79,12 @@ extern const struct ogm_exr_chroma ogm_exr_chroma_rec709;
 
 /* A new image with all-zero planes for the given channels (n names, each
  * 1..255 bytes, no duplicates), ZIP compression and no attributes; NULL if
- * out of memory or an argument is bad (see ogm_exr_errmsg). Free with
+ * out of memory or an argument is bad (the reason in msg). Free with
  * ogm_exr_free. */
 struct ogm_exr *ogm_exr_new(int width, int height, const char *const *names,
-                            int n);
+                            int n, char *msg, size_t len);
 /* Convenience: ogm_exr_new with channels R, G, B. */
-struct ogm_exr *ogm_exr_new_rgb(int width, int height);
+struct ogm_exr *ogm_exr_new_rgb(int width, int height, char *msg, size_t len);
 /* Frees the image, its planes and attributes; NULL is a no-op. */
 void ogm_exr_free(struct ogm_exr *img);
 
@@ -99,74 +100,86 @@ const char *ogm_exr_channel_name(const struct ogm_exr *img, int i);
 float *ogm_exr_plane(struct ogm_exr *img, const char *name);
 const float *ogm_exr_plane_const(const struct ogm_exr *img, const char *name);
 /* Adds a zero-filled channel; OGM_ERR_EXISTS if it exists. */
-int ogm_exr_add_channel(struct ogm_exr *img, const char *name);
+int ogm_exr_add_channel(struct ogm_exr *img, const char *name, char *msg,
+                        size_t len);
 
 /* Compression used by ogm_exr_write; OGM_ERR_INVAL for anything lossy. */
-int ogm_exr_set_compression(struct ogm_exr *img, enum ogm_exr_compression c);
+int ogm_exr_set_compression(struct ogm_exr *img, enum ogm_exr_compression c,
+                            char *msg, size_t len);
 
 /* "none", "rle", "zips", "zip", "piz" <-> the codec; parse fails with
- * OGM_ERR_INVAL (message in ogm_exr_errmsg) for any other name. */
+ * OGM_ERR_INVAL (the message lists the codecs) for any other name. */
 const char *ogm_exr_compression_name(enum ogm_exr_compression c);
-int ogm_exr_compression_parse(const char *name, enum ogm_exr_compression *c);
+int ogm_exr_compression_parse(const char *name, enum ogm_exr_compression *c,
+                              char *msg, size_t len);
 
 /* Attributes: setting an existing name replaces it. Names must not be one
  * of EXR's required header attributes (channels, compression, dataWindow,
  * displayWindow, lineOrder, pixelAspectRatio, screenWindowCenter,
  * screenWindowWidth) -> OGM_ERR_INVAL. Strings are copied. */
-int ogm_exr_set_string(struct ogm_exr *img, const char *name,
-                       const char *value);
-int ogm_exr_set_float(struct ogm_exr *img, const char *name, float value);
-int ogm_exr_set_int(struct ogm_exr *img, const char *name, int value);
-int ogm_exr_set_v2f(struct ogm_exr *img, const char *name, float x, float y);
+int ogm_exr_set_string(struct ogm_exr *img, const char *name, const char *value,
+                       char *msg, size_t len);
+int ogm_exr_set_float(struct ogm_exr *img, const char *name, float value,
+                      char *msg, size_t len);
+int ogm_exr_set_int(struct ogm_exr *img, const char *name, int value, char *msg,
+                    size_t len);
+int ogm_exr_set_v2f(struct ogm_exr *img, const char *name, float x, float y,
+                    char *msg, size_t len);
 int ogm_exr_set_floatvec(struct ogm_exr *img, const char *name, const float *v,
-                         int n);
-int ogm_exr_set_chroma(struct ogm_exr *img, const struct ogm_exr_chroma *c);
+                         int n, char *msg, size_t len);
+int ogm_exr_set_chroma(struct ogm_exr *img, const struct ogm_exr_chroma *c,
+                       char *msg, size_t len);
 /* Sets the project's standard attributes in one go: light direction,
  * units (e.g. "reflectance factor"), the Rec.709 chromaticities and the
  * software version string. */
 int ogm_exr_set_standard(struct ogm_exr *img, double theta_deg, double phi_deg,
-                         const char *units);
+                         const char *units, char *msg, size_t len);
 
 /* Getters: OGM_ERR_NOT_FOUND if absent, OGM_ERR_FORMAT if present with
  * another type. Returned pointers are owned by the image. */
 int ogm_exr_get_string(const struct ogm_exr *img, const char *name,
-                       const char **value);
-int ogm_exr_get_float(const struct ogm_exr *img, const char *name,
-                      float *value);
-int ogm_exr_get_int(const struct ogm_exr *img, const char *name, int *value);
+                       const char **value, char *msg, size_t len);
+int ogm_exr_get_float(const struct ogm_exr *img, const char *name, float *value,
+                      char *msg, size_t len);
+int ogm_exr_get_int(const struct ogm_exr *img, const char *name, int *value,
+                    char *msg, size_t len);
 int ogm_exr_get_v2f(const struct ogm_exr *img, const char *name, float *x,
-                    float *y);
+                    float *y, char *msg, size_t len);
 int ogm_exr_get_floatvec(const struct ogm_exr *img, const char *name,
-                         const float **v, int *n);
-int ogm_exr_get_chroma(const struct ogm_exr *img, struct ogm_exr_chroma *c);
+                         const float **v, int *n, char *msg, size_t len);
+int ogm_exr_get_chroma(const struct ogm_exr *img, struct ogm_exr_chroma *c,
+                       char *msg, size_t len);
 
 /* Reads PATH (a single-part scanline EXR; half, float and uint channels
  * are converted to float32) into a new image in *out (caller frees). */
-int ogm_exr_read(const char *path, struct ogm_exr **out);
+int ogm_exr_read(const char *path, struct ogm_exr **out, char *msg, size_t len);
 /* Reads only the rows y0 <= y < y1 (0 = the data window's top): decodes
  * just the chunks holding them. The image is width x (y1 - y0); its row 0
  * is file row y0. OGM_ERR_RANGE if the range is empty or outside. */
-int ogm_exr_read_rows(const char *path, int y0, int y1, struct ogm_exr **out);
+int ogm_exr_read_rows(const char *path, int y0, int y1, struct ogm_exr **out,
+                      char *msg, size_t len);
 /* Reads only the header (size, channel names, attributes): the planes are
  * NULL. Cheap; used to validate a whole dataset before any work. */
-int ogm_exr_read_header(const char *path, struct ogm_exr **out);
+int ogm_exr_read_header(const char *path, struct ogm_exr **out, char *msg,
+                        size_t len);
 /* Writes the image atomically to PATH as float32 (see top). */
-int ogm_exr_write(const struct ogm_exr *img, const char *path);
+int ogm_exr_write(const struct ogm_exr *img, const char *path, char *msg,
+                  size_t len);
 /* The same without the fsyncs (still temp + rename): for files inside a
  * directory that is itself synced and renamed into place afterwards
  * (ogm_outdir_commit), where one syncfs replaces thousands of fsyncs. */
-int ogm_exr_write_unsynced(const struct ogm_exr *img, const char *path);
+int ogm_exr_write_unsynced(const struct ogm_exr *img, const char *path,
+                           char *msg, size_t len);
 
 /* OGM_ERR_FORMAT unless the image is width x height (either <= 0 means
  * "any") and has every channel in names[0..n-1]; the message says what
  * differs. WHAT names the file in the message. */
 int ogm_exr_check_layout(const struct ogm_exr *img, const char *what, int width,
-                         int height, const char *const *names, int n);
+                         int height, const char *const *names, int n, char *msg,
+                         size_t len);
 /* OGM_ERR_RANGE at the first NaN or infinite value (the message gives the
  * channel and pixel x, y). WHAT names the file in the message. */
-int ogm_exr_check_finite(const struct ogm_exr *img, const char *what);
-
-/* The last failure's message in this thread ("" if none). */
-const char *ogm_exr_errmsg(void);
+int ogm_exr_check_finite(const struct ogm_exr *img, const char *what, char *msg,
+                         size_t len);
 
 #endif /* OGM_EXR_H */

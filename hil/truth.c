@@ -202,10 +202,11 @@ static int write_planes(const char *path, int w, int h, const float *const *p,
 {
 	static const char *const rgb[] = {"R", "G", "B"};
 	static const char *const y[] = {"Y"};
-	struct ogm_exr *img = ogm_exr_new(w, h, nch == 3 ? rgb : y, nch);
+	char why[256];
+	struct ogm_exr *img =
+	        ogm_exr_new(w, h, nch == 3 ? rgb : y, nch, why, sizeof(why));
 	if (!img)
-		return fail(msg, len, OGM_ERR_NOMEM, "%s: %s", path,
-		            ogm_exr_errmsg());
+		return fail(msg, len, OGM_ERR_NOMEM, "%s: %s", path, why);
 	size_t n = (size_t)w * (size_t)h;
 	for (int c = 0; c < nch; c++)
 		memcpy(ogm_exr_plane(img, nch == 3 ? rgb[c] : y[0]), p[c],
@@ -213,24 +214,25 @@ static int write_planes(const char *path, int w, int h, const float *const *p,
 	int err;
 	if (theta >= 0.0) {
 		err = ogm_exr_set_standard(img, theta, phi,
-		                           "reflectance factor");
+		                           "reflectance factor", msg, len);
 	} else {
 		err = ogm_exr_set_string(img, OGM_EXR_ATTR_UNITS,
-		                         "reflectance factor");
+		                         "reflectance factor", msg, len);
 		if (!err)
-			err = ogm_exr_set_chroma(img, &ogm_exr_chroma_rec709);
+			err = ogm_exr_set_chroma(img, &ogm_exr_chroma_rec709,
+			                         msg, len);
 		if (!err)
 			err = ogm_exr_set_string(img, OGM_EXR_ATTR_SOFTWARE,
 			                         "ogm " OGM_VERSION
 			                         " (build " OGM_VERSION_BUILD
-			                         ")");
+			                         ")",
+			                         msg, len);
 	}
 	if (!err)
-		err = ogm_exr_set_string(img, OGM_EXR_ATTR_QUANTITY, quantity);
+		err = ogm_exr_set_string(img, OGM_EXR_ATTR_QUANTITY, quantity,
+		                         msg, len);
 	if (!err)
-		err = ogm_exr_write(img, path);
-	if (err)
-		fail(msg, len, err, "%s", ogm_exr_errmsg());
+		err = ogm_exr_write(img, path, msg, len);
 	ogm_exr_free(img);
 	return err;
 }

@@ -241,14 +241,13 @@ static int write_hdr(struct cap *c, int pass, const struct plan_dir *d,
 		                   d->theta_deg, d->phi_deg, "DN/s", &img,
 		                   c->why, sizeof c->why);
 	if (!err) {
-		ogm_exr_set_floatvec(img, "exposures", ex, (int)b->n);
-		ogm_exr_set_string(img, "pass", plan_pass_name(pass));
+		ogm_exr_set_floatvec(img, "exposures", ex, (int)b->n, NULL, 0);
+		ogm_exr_set_string(img, "pass", plan_pass_name(pass), NULL, 0);
 		ogm_exr_set_float(img, "lightPolarizerDeg",
-		                  expose_polarizer_mdeg(c, pass) / 1000.0f);
-		ogm_exr_set_int(img, "analyzerIn", c->analyzer == 1);
-		err = ogm_exr_write(img, path);
-		if (err)
-			cap_fail(c, err, "%s", ogm_exr_errmsg());
+		                  expose_polarizer_mdeg(c, pass) / 1000.0f,
+		                  NULL, 0);
+		ogm_exr_set_int(img, "analyzerIn", c->analyzer == 1, NULL, 0);
+		err = ogm_exr_write(img, path, c->why, sizeof c->why);
 	}
 	ogm_exr_free(img);
 	free(rad);

@@ -18,12 +18,12 @@ static int load_dark(struct cap *c, unsigned j)
 
 	snprintf(path, sizeof path, "%s/dark/e%u.exr", c->dir,
 	         c->p->exposure_us[j]);
-	err = ogm_exr_read(path, &img);
+	err = ogm_exr_read(path, &img, c->why, sizeof c->why);
 	if (!err)
 		err = ogm_exr_check_layout(img, path, (int)c->p->roi_w,
-		                           (int)c->p->roi_h, rgb, 3);
+		                           (int)c->p->roi_h, rgb, 3, c->why,
+		                           sizeof c->why);
 	if (err) {
-		cap_fail(c, err, "%s", ogm_exr_errmsg());
 		ogm_exr_free(img); /* the layout was wrong */
 		return err;
 	}

@@ -25,12 +25,12 @@ static int read_hdr(struct cap *c, int pass, const struct plan_dir *d,
 	dataset_filename(name, sizeof name, d->theta_deg, d->phi_deg);
 	snprintf(path, sizeof path, "%s/hdr/%s/%s", c->dir,
 	         plan_pass_name(pass), name);
-	err = ogm_exr_read(path, img);
+	err = ogm_exr_read(path, img, c->why, sizeof c->why);
 	if (!err)
 		err = ogm_exr_check_layout(*img, path, (int)c->p->roi_w,
-		                           (int)c->p->roi_h, rgbm, 4);
+		                           (int)c->p->roi_h, rgbm, 4, c->why,
+		                           sizeof c->why);
 	if (err) {
-		cap_fail(c, err, "%s", ogm_exr_errmsg());
 		ogm_exr_free(*img);
 		*img = NULL;
 	}

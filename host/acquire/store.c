@@ -40,7 +40,8 @@ int store_planes(const char *path, const float *inter, unsigned nch, uint32_t w,
                  size_t len)
 {
 	static const char *const rgbm[] = {"R", "G", "B", "mask"};
-	struct ogm_exr *img = ogm_exr_new((int)w, (int)h, rgbm, mask ? 4 : 3);
+	struct ogm_exr *img =
+	        ogm_exr_new((int)w, (int)h, rgbm, mask ? 4 : 3, NULL, 0);
 	size_t n = (size_t)w * h;
 	int err;
 
@@ -56,15 +57,13 @@ int store_planes(const char *path, const float *inter, unsigned nch, uint32_t w,
 		for (size_t i = 0; i < n; i++)
 			pl[i] = mask[i];
 	}
-	err = ogm_exr_set_standard(img, theta, phi, units);
+	err = ogm_exr_set_standard(img, theta, phi, units, msg, len);
 	if (!err && keep) {
 		*keep = img;
 		return OGM_OK;
 	}
 	if (!err)
-		err = ogm_exr_write(img, path);
-	if (err)
-		ogm_errmsg_set(msg, len, err, "%s", ogm_exr_errmsg());
+		err = ogm_exr_write(img, path, msg, len);
 	ogm_exr_free(img);
 	return err;
 }

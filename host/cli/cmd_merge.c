@@ -259,7 +259,7 @@ static int merge_and_write(const struct merge_args *a,
 	}
 	for (int i = 0; i < a->nf; i++)
 		fexp[i] = (float)raw[i].exposure_s;
-	ogm_exr_read_header(a->frames[0], &first);
+	ogm_exr_read_header(a->frames[0], &first, NULL, 0);
 	if (hdrfile_write(a->out, rad, mask, raw[0].width, raw[0].height,
 	                  raw[0].channels,
 	                  a->response ? "relative radiance" : "DN/s", fexp,

@@ -88,6 +88,7 @@ static int number(const char *name, const char *arg, double lo, double hi,
 static int set_option(struct separate_opts *o, int ch, const char *arg)
 {
 	double x;
+	char why[256];
 
 	switch (ch) {
 	case 'c':
@@ -132,9 +133,10 @@ static int set_option(struct separate_opts *o, int ch, const char *arg)
 		o->mem_budget = (size_t)(x * 1048576.0);
 		return 0;
 	case 'z':
-		if (ogm_exr_compression_parse(arg, &o->compression)) {
+		if (ogm_exr_compression_parse(arg, &o->compression, why,
+		                              sizeof why)) {
 			fprintf(stderr, "ogm separate: --compression: %s\n",
-			        ogm_exr_errmsg());
+			        why);
 			return 2;
 		}
 		return 0;

@@ -68,12 +68,10 @@ static void *worker(void *arg)
 		pthread_mutex_unlock(&p->lock);
 
 		if (p->y1 >= 0)
-			err = ogm_exr_read_rows(p->paths[i], p->y0, p->y1,
-			                        &img);
+			err = ogm_exr_read_rows(p->paths[i], p->y0, p->y1, &img,
+			                        msg, sizeof(msg));
 		else
-			err = ogm_exr_read(p->paths[i], &img);
-		if (err)
-			snprintf(msg, sizeof(msg), "%s", ogm_exr_errmsg());
+			err = ogm_exr_read(p->paths[i], &img, msg, sizeof(msg));
 
 		pthread_mutex_lock(&p->lock);
 		struct slot *s = &p->slots[i % p->depth];

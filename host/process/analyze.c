@@ -67,18 +67,18 @@ static int read_band(struct actx *c, const char *dir, const char *sub,
 		path_join(p, sizeof(p), dir, sub, name);
 	else
 		path_join(p, sizeof(p), dir, name, NULL);
-	err = ogm_exr_read_rows(p, y0, y1, img);
+	err = ogm_exr_read_rows(p, y0, y1, img, c->msg, c->len);
 	if (!err)
 		err = ogm_exr_check_layout(*img, p, c->w, 0,
 		                           grey ? (const char *const[]){"Y"}
 		                                : rgb_names,
-		                           grey ? 1 : 3);
+		                           grey ? 1 : 3, c->msg, c->len);
 	if (!err)
-		err = ogm_exr_check_finite(*img, p);
+		err = ogm_exr_check_finite(*img, p, c->msg, c->len);
 	if (err) {
 		ogm_exr_free(*img);
 		*img = NULL;
-		return afail(c, err, "%s", ogm_exr_errmsg());
+		return err;
 	}
 	return OGM_OK;
 }
@@ -263,15 +263,14 @@ static int table2(struct actx *c, const char *tmp)
 		             "Table 2: direction (%g, %g) is not in the input",
 		             c->o->theta_deg, c->o->phi_deg);
 	dir = dataset_at(c->ds, d);
-	err = ogm_exr_read_rows(dir->path, r->y, r->y + r->h, &in);
+	err = ogm_exr_read_rows(dir->path, r->y, r->y + r->h, &in, c->msg,
+	                        c->len);
 	if (err)
-		return afail(c, err, "%s", ogm_exr_errmsg());
-	if ((err = ogm_exr_check_layout(in, dir->path, c->w, 0, rgb_names,
-	                                3)) ||
-	    (err = ogm_exr_check_finite(in, dir->path))) {
-		afail(c, err, "%s", ogm_exr_errmsg());
+		return err;
+	if ((err = ogm_exr_check_layout(in, dir->path, c->w, 0, rgb_names, 3,
+	                                c->msg, c->len)) ||
+	    (err = ogm_exr_check_finite(in, dir->path, c->msg, c->len)))
 		goto out;
-	}
 	if ((err = read_components(c, c->o->separated, dir->base, r->y,
 	                           r->y + r->h, ours)) ||
 	    (c->o->truth && (err = read_components(c, c->o->truth, dir->base,
@@ -608,9 +607,10 @@ static int pixel_samples(struct actx *c, const char **paths, float *rgb)
 	for (int d = 0; d < n && !err; d++) {
 		struct ogm_exr *img = NULL;
 		err = readpool_next(pool, &img, c->msg, c->len);
-		if (!err && (err = ogm_exr_check_layout(img, paths[d], c->w, 0,
-		                                        rgb_names, 3)))
-			afail(c, err, "%s", ogm_exr_errmsg());
+		if (!err)
+			err = ogm_exr_check_layout(img, paths[d], c->w, 0,
+			                           rgb_names, 3, c->msg,
+			                           c->len);
 		for (int k = 0; !err && k < 3; k++)
 			rgb[3 * d + k] =
 			        ogm_exr_plane(img, rgb_names[k])[c->px];
@@ -798,10 +798,8 @@ int analyze_run(const struct analyze_opts *o, const char *out, char *msg,
 	if ((err = read_params(&c)))
 		goto out;
 	path_join(p, sizeof(p), o->separated, "body_diffuse.exr", NULL);
-	if ((err = ogm_exr_read_header(p, &h))) {
-		afail(&c, err, "%s", ogm_exr_errmsg());
+	if ((err = ogm_exr_read_header(p, &h, c.msg, c.len)))
 		goto out;
-	}
 	c.w = ogm_exr_width(h);
 	c.h = ogm_exr_height(h);
 	ogm_exr_free(h);

@@ -130,16 +130,17 @@ static int read_planes(struct ectx *c, const char *dir, const char *name,
 
 	if (!p)
 		return efail(c, OGM_ERR_NOMEM, "out of memory");
-	err = ogm_exr_read(p, &img);
+	err = ogm_exr_read(p, &img, c->msg, c->len);
 	if (!err)
 		err = ogm_exr_check_layout(img, p, c->w, c->h,
-		                           nch == 3 ? rgb_names : y_names, nch);
+		                           nch == 3 ? rgb_names : y_names, nch,
+		                           c->msg, c->len);
 	if (!err)
-		err = ogm_exr_check_finite(img, p);
+		err = ogm_exr_check_finite(img, p, c->msg, c->len);
 	free(p);
 	if (err) {
 		ogm_exr_free(img);
-		return efail(c, err, "%s", ogm_exr_errmsg());
+		return err;
 	}
 	for (int k = 0; k < nch; k++) {
 		planes[k] = malloc(c->np * sizeof(float));
@@ -229,7 +230,7 @@ static int setup(struct ectx *c)
 		struct ogm_exr *h = NULL;
 		int slot = i % c->per;
 		int grey = slot >= 2 && (slot % 2) == 1;
-		err = ogm_exr_read_header(c->paths[i], &h);
+		err = ogm_exr_read_header(c->paths[i], &h, c->msg, c->len);
 		if (!err && i == 0) {
 			c->w = ogm_exr_width(h);
 			c->h = ogm_exr_height(h);
@@ -237,10 +238,11 @@ static int setup(struct ectx *c)
 		if (!err)
 			err = ogm_exr_check_layout(h, c->paths[i], c->w, c->h,
 			                           grey ? y_names : rgb_names,
-			                           grey ? 1 : 3);
+			                           grey ? 1 : 3, c->msg,
+			                           c->len);
 		ogm_exr_free(h);
 		if (err)
-			return efail(c, err, "%s", ogm_exr_errmsg());
+			return err;
 	}
 	c->np = (size_t)c->w * (size_t)c->h;
 	if ((err = read_planes(c, o->separated, "body_diffuse.exr", 3,
@@ -333,10 +335,10 @@ static int stream(struct ectx *c)
 	for (int d = 0; d < c->n && !err; d++) {
 		for (int s = 0; s < c->per && !err; s++) {
 			err = readpool_next(pool, &img[s], c->msg, c->len);
-			if (!err && ogm_exr_check_finite(
-			                    img[s], c->paths[d * c->per + s]))
-				err = efail(c, OGM_ERR_RANGE, "%s",
-				            ogm_exr_errmsg());
+			if (!err)
+				err = ogm_exr_check_finite(
+				        img[s], c->paths[d * c->per + s],
+				        c->msg, c->len);
 			if (!err && (ogm_exr_width(img[s]) != c->w ||
 			             ogm_exr_height(img[s]) != c->h))
 				err = efail(c, OGM_ERR_FORMAT,
@@ -373,7 +375,7 @@ static int write_map(struct ectx *c, const char *tmp, const char *name,
                      double *const m[3], double scale, int sqrt_it,
                      const char *what)
 {
-	struct ogm_exr *img = ogm_exr_new(c->w, c->h, rgb_names, 3);
+	struct ogm_exr *img = ogm_exr_new(c->w, c->h, rgb_names, 3, NULL, 0);
 	char *p = path2(tmp, "maps", name);
 	int err;
 
@@ -389,15 +391,16 @@ static int write_map(struct ectx *c, const char *tmp, const char *name,
 			o[i] = (float)(sqrt_it ? sqrt(v) : v);
 		}
 	}
-	err = ogm_exr_set_string(img, OGM_EXR_ATTR_UNITS, "reflectance factor");
+	err = ogm_exr_set_string(img, OGM_EXR_ATTR_UNITS, "reflectance factor",
+	                         c->msg, c->len);
 	if (!err)
-		err = ogm_exr_set_string(img, "ogm:quantity", what);
+		err = ogm_exr_set_string(img, "ogm:quantity", what, c->msg,
+		                         c->len);
 	if (!err)
-		err = ogm_exr_set_chroma(img, &ogm_exr_chroma_rec709);
+		err = ogm_exr_set_chroma(img, &ogm_exr_chroma_rec709, c->msg,
+		                         c->len);
 	if (!err)
-		err = ogm_exr_write_unsynced(img, p);
-	if (err)
-		efail(c, err, "%s", ogm_exr_errmsg());
+		err = ogm_exr_write_unsynced(img, p, c->msg, c->len);
 	ogm_exr_free(img);
 	free(p);
 	return err;

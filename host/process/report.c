@@ -118,8 +118,8 @@ static int panel(struct rctx *c, const char *exr, const char *name,
 	int err, grey, w, h;
 	double scale;
 
-	if ((err = ogm_exr_read(exr, &img)))
-		return rfail(c, err, "%s", ogm_exr_errmsg());
+	if ((err = ogm_exr_read(exr, &img, c->msg, c->len)))
+		return err;
 	grey = ogm_exr_plane(img, "R") == NULL;
 	for (int k = 0; k < 3; k++)
 		pl[k] = ogm_exr_plane(img, grey     ? "Y"

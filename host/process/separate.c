@@ -459,13 +459,12 @@ static void pass_diffuse(struct ctx *c, const float *const p[3])
 static int check_image(struct ctx *c, struct ogm_exr *img, int d, int rows)
 {
 	const char *path = c->paths[d];
-	int err = ogm_exr_check_layout(img, path, c->w, rows, rgb_names, 3);
+	int err = ogm_exr_check_layout(img, path, c->w, rows, rgb_names, 3,
+	                               c->msg, c->len);
 
 	if (!err)
-		err = ogm_exr_check_finite(img, path);
-	if (err)
-		return cfail(c, err, "%s", ogm_exr_errmsg());
-	return OGM_OK;
+		err = ogm_exr_check_finite(img, path, c->msg, c->len);
+	return err;
 }
 
 /* Runs one streaming pass over all inputs in CSV order. */
@@ -723,10 +722,11 @@ static int join_path(struct ctx *c, char *buf, size_t len, const char *a,
 
 /* Attributes and compression of an output image. */
 static int set_attrs(struct ogm_exr *img, const struct ctx *c,
-                     const char *component, const struct ogm_direction *dir)
+                     const char *component, const struct ogm_direction *dir,
+                     char *msg, size_t len)
 {
 	char desc[160];
-	int err = ogm_exr_set_compression(img, c->o->compression);
+	int err = ogm_exr_set_compression(img, c->o->compression, msg, len);
 
 	if (err)
 		return err;
@@ -736,22 +736,25 @@ static int set_attrs(struct ogm_exr *img, const struct ctx *c,
 	         separate_threshold_name(c->o->threshold), c->o->k);
 	if (dir)
 		err = ogm_exr_set_standard(img, dir->theta_deg, dir->phi_deg,
-		                           "reflectance factor");
+		                           "reflectance factor", msg, len);
 	else {
 		err = ogm_exr_set_string(img, OGM_EXR_ATTR_UNITS,
-		                         "reflectance factor");
+		                         "reflectance factor", msg, len);
 		if (!err)
-			err = ogm_exr_set_chroma(img, &ogm_exr_chroma_rec709);
+			err = ogm_exr_set_chroma(img, &ogm_exr_chroma_rec709,
+			                         msg, len);
 		if (!err)
 			err = ogm_exr_set_string(img, OGM_EXR_ATTR_SOFTWARE,
 			                         "ogm " OGM_VERSION
 			                         " (build " OGM_VERSION_BUILD
-			                         ")");
+			                         ")",
+			                         msg, len);
 	}
 	if (!err)
-		err = ogm_exr_set_string(img, "ogm:component", component);
+		err = ogm_exr_set_string(img, "ogm:component", component, msg,
+		                         len);
 	if (!err)
-		err = ogm_exr_set_string(img, "ogm:separation", desc);
+		err = ogm_exr_set_string(img, "ogm:separation", desc, msg, len);
 	return err;
 }
 
@@ -773,19 +776,18 @@ static int write_specular(struct ctx *c, int d, char *msg, size_t len)
 	long long nspec[2] = {0, 0};
 	int err;
 
-	err = ogm_exr_read(c->paths[d], &in);
+	err = ogm_exr_read(c->paths[d], &in, msg, len);
 	if (!err)
 		err = ogm_exr_check_layout(in, c->paths[d], c->w, c->h,
-		                           rgb_names, 3);
+		                           rgb_names, 3, msg, len);
 	if (!err)
-		err = ogm_exr_check_finite(in, c->paths[d]);
+		err = ogm_exr_check_finite(in, c->paths[d], msg, len);
 	if (err) {
-		snprintf(msg, len, "%s", ogm_exr_errmsg());
 		ogm_exr_free(in);
 		return err;
 	}
-	bs = ogm_exr_new(c->w, c->h, rgb_names, 3);
-	ls = ogm_exr_new(c->w, c->h, y_names, 1);
+	bs = ogm_exr_new(c->w, c->h, rgb_names, 3, NULL, 0);
+	ls = ogm_exr_new(c->w, c->h, y_names, 1, NULL, 0);
 	if (!bs || !ls) {
 		err = OGM_ERR_NOMEM;
 		snprintf(msg, len, "out of memory");
@@ -830,22 +832,18 @@ static int write_specular(struct ctx *c, int d, char *msg, size_t len)
 	st->ls = acc[3] / (double)c->np;
 	st->spec_frac[0] = (double)nspec[0] / (double)c->np;
 	st->spec_frac[1] = (double)nspec[1] / (double)c->np;
-	err = set_attrs(bs, c, "body_specular", dir);
+	err = set_attrs(bs, c, "body_specular", dir, msg, len);
 	if (!err)
-		err = set_attrs(ls, c, "light_specular", dir);
-	if (err) {
-		snprintf(msg, len, "%s", ogm_exr_errmsg());
+		err = set_attrs(ls, c, "light_specular", dir, msg, len);
+	if (err)
 		goto out;
-	}
 	if (snprintf(path, sizeof(path), "%s/body_specular/%s", c->tmp,
 	             dir->base) >= (int)sizeof(path) ||
-	    (err = ogm_exr_write_unsynced(bs, path)) ||
+	    (err = ogm_exr_write_unsynced(bs, path, msg, len)) ||
 	    snprintf(path, sizeof(path), "%s/light_specular/%s", c->tmp,
 	             dir->base) >= (int)sizeof(path) ||
-	    (err = ogm_exr_write_unsynced(ls, path))) {
-		if (err)
-			ogm_errmsg_set(msg, len, err, "%s", ogm_exr_errmsg());
-		else
+	    (err = ogm_exr_write_unsynced(ls, path, msg, len))) {
+		if (!err)
 			err = ogm_errmsg_set(msg, len, OGM_ERR_INVAL,
 			                     "path too long: %s/.../%s", c->tmp,
 			                     dir->base);
@@ -908,8 +906,8 @@ static int pass_specular(struct ctx *c)
 
 static int write_diffuse(struct ctx *c)
 {
-	struct ogm_exr *bd = ogm_exr_new(c->w, c->h, rgb_names, 3);
-	struct ogm_exr *ld = ogm_exr_new(c->w, c->h, y_names, 1);
+	struct ogm_exr *bd = ogm_exr_new(c->w, c->h, rgb_names, 3, NULL, 0);
+	struct ogm_exr *ld = ogm_exr_new(c->w, c->h, y_names, 1, NULL, 0);
 	struct ogm_exr *bc = NULL;
 	char path[PATH_MAX + 32];
 	int err = OGM_OK;
@@ -922,18 +920,18 @@ static int write_diffuse(struct ctx *c)
 	for (int k = 0; k < 3; k++)
 		memcpy(ogm_exr_plane(bd, rgb_names[k]), c->diff[1 + k],
 		       c->np * sizeof(float));
-	if ((err = set_attrs(bd, c, "body_diffuse", NULL)) ||
-	    (err = set_attrs(ld, c, "light_diffuse", NULL)) ||
+	if ((err = set_attrs(bd, c, "body_diffuse", NULL, c->msg, c->len)) ||
+	    (err = set_attrs(ld, c, "light_diffuse", NULL, c->msg, c->len)) ||
 	    (err = join_path(c, path, sizeof(path), c->tmp, "body_diffuse.exr",
 	                     NULL)) ||
-	    (err = ogm_exr_write_unsynced(bd, path)) ||
+	    (err = ogm_exr_write_unsynced(bd, path, c->msg, c->len)) ||
 	    (err = join_path(c, path, sizeof(path), c->tmp, "light_diffuse.exr",
 	                     NULL)) ||
-	    (err = ogm_exr_write_unsynced(ld, path)))
-		goto fail;
+	    (err = ogm_exr_write_unsynced(ld, path, c->msg, c->len)))
+		goto out;
 	if (c->o->split == SEPARATE_DICHROMATIC) {
 		/* the estimated body colour, for inspection */
-		bc = ogm_exr_new(c->w, c->h, rgb_names, 3);
+		bc = ogm_exr_new(c->w, c->h, rgb_names, 3, NULL, 0);
 		if (!bc) {
 			err = cfail(c, OGM_ERR_NOMEM, "out of memory");
 			goto out;
@@ -943,16 +941,13 @@ static int write_diffuse(struct ctx *c)
 			for (size_t i = 0; i < c->np; i++)
 				p[i] = (float)c->chroma[3 * i + k];
 		}
-		if ((err = set_attrs(bc, c, "body_color", NULL)) ||
+		if ((err = set_attrs(bc, c, "body_color", NULL, c->msg,
+		                     c->len)) ||
 		    (err = join_path(c, path, sizeof(path), c->tmp,
 		                     "body_color.exr", NULL)) ||
-		    (err = ogm_exr_write_unsynced(bc, path)))
-			goto fail;
+		    (err = ogm_exr_write_unsynced(bc, path, c->msg, c->len)))
+			goto out;
 	}
-	goto out;
-fail:
-	if (c->msg && !strstr(c->msg, "path too long"))
-		cfail(c, err, "%s", ogm_exr_errmsg());
 out:
 	ogm_exr_free(bd);
 	ogm_exr_free(ld);
@@ -1100,22 +1095,23 @@ static int validate_inputs(struct ctx *c, const char *in)
 	for (int d = 0; d < c->n; d++) {
 		const struct ogm_direction *dir = dataset_at(c->ds, d);
 		struct ogm_exr *h;
-		char where[PATH_MAX + 64];
+		char where[PATH_MAX + 64], why[PATH_MAX + 256];
 		snprintf(where, sizeof(where), "%s (directions.csv line %d)",
 		         dir->path, dir->line);
-		err = ogm_exr_read_header(dir->path, &h);
+		err = ogm_exr_read_header(dir->path, &h, why, sizeof(why));
 		if (err)
-			return cfail(c, err, "%s (directions.csv line %d)",
-			             ogm_exr_errmsg(), dir->line);
+			return cfail(c, err, "%s (directions.csv line %d)", why,
+			             dir->line);
 		c->paths[d] = dir->path;
 		if (d == 0) {
 			c->w = ogm_exr_width(h);
 			c->h = ogm_exr_height(h);
 		}
-		err = ogm_exr_check_layout(h, where, c->w, c->h, rgb_names, 3);
+		err = ogm_exr_check_layout(h, where, c->w, c->h, rgb_names, 3,
+		                           c->msg, c->len);
 		ogm_exr_free(h);
 		if (err)
-			return cfail(c, err, "%s", ogm_exr_errmsg());
+			return err;
 	}
 	c->np = (size_t)c->w * (size_t)c->h;
 	return OGM_OK;

@@ -20,20 +20,21 @@ int hdrfile_read(const char *path, int width, int height, struct ogm_exr **img,
 	int err;
 
 	ogm_errmsg_set(msg, len, OGM_OK, "%s", "");
-	err = ogm_exr_read(path, img);
+	err = ogm_exr_read(path, img, msg, len);
 	if (err)
-		return ogm_errmsg_set(msg, len, err, "%s", ogm_exr_errmsg());
-	if (!ogm_exr_check_layout(*img, path, width, height, rgb_names, 3))
+		return err;
+	/* not RGB leaves no message: the Y check's is the one to report */
+	if (!ogm_exr_check_layout(*img, path, width, height, rgb_names, 3, NULL,
+	                          0))
 		ch = 3;
-	else if (!ogm_exr_check_layout(*img, path, width, height, y_names, 1))
+	else if (!ogm_exr_check_layout(*img, path, width, height, y_names, 1,
+	                               msg, len))
 		ch = 1;
 	else
-		return ogm_errmsg_set(msg, len, OGM_ERR_FORMAT, "%s",
-		                      ogm_exr_errmsg());
+		return OGM_ERR_FORMAT;
 	*channels = ch;
-	if (ogm_exr_check_finite(*img, path))
-		return ogm_errmsg_set(msg, len, OGM_ERR_RANGE, "%s",
-		                      ogm_exr_errmsg());
+	if (ogm_exr_check_finite(*img, path, msg, len))
+		return OGM_ERR_RANGE;
 	npix = (size_t)ogm_exr_width(*img) * ogm_exr_height(*img);
 	*values = malloc(npix * ch * sizeof(float));
 	*mask = malloc(npix);
@@ -57,8 +58,8 @@ int hdrfile_write(const char *path, const float *values, const uint8_t *mask,
 {
 	const char *names4[] = {"R", "G", "B", "mask"};
 	const char *names2[] = {"Y", "mask"};
-	struct ogm_exr *img = ch == 3 ? ogm_exr_new(w, h, names4, 4)
-	                              : ogm_exr_new(w, h, names2, 2);
+	struct ogm_exr *img = ch == 3 ? ogm_exr_new(w, h, names4, 4, NULL, 0)
+	                              : ogm_exr_new(w, h, names2, 2, NULL, 0);
 	size_t npix = (size_t)w * h;
 	float tx = 0, ty = 0, *pm;
 	int err;
@@ -76,15 +77,14 @@ int hdrfile_write(const char *path, const float *values, const uint8_t *mask,
 		pm[i] = mask[i];
 	/* keep the light direction of the input where there is one */
 	if (from)
-		ogm_exr_get_v2f(from, OGM_EXR_ATTR_LIGHT_DIR, &tx, &ty);
-	err = ogm_exr_set_standard(img, tx, ty, units);
+		ogm_exr_get_v2f(from, OGM_EXR_ATTR_LIGHT_DIR, &tx, &ty, NULL,
+		                0);
+	err = ogm_exr_set_standard(img, tx, ty, units, msg, len);
 	if (!err && exposures && nexp)
 		err = ogm_exr_set_floatvec(img, OGM_EXR_ATTR_EXPOSURES,
-		                           exposures, nexp);
+		                           exposures, nexp, msg, len);
 	if (!err)
-		err = ogm_exr_write(img, path);
-	if (err)
-		ogm_errmsg_set(msg, len, err, "%s", ogm_exr_errmsg());
+		err = ogm_exr_write(img, path, msg, len);
 	ogm_exr_free(img);
 	return err;
 }

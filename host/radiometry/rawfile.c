@@ -65,21 +65,21 @@ int rawfile_read(const char *path, int as_dark, struct rawfile *r, char *msg,
 
 	memset(r, 0, sizeof(*r));
 	ogm_errmsg_set(msg, len, OGM_OK, "%s", "");
-	err = ogm_exr_read(path, &img);
+	err = ogm_exr_read(path, &img, msg, len);
 	if (err)
-		return ogm_errmsg_set(msg, len, err, "%s", ogm_exr_errmsg());
+		return err;
 	r->width = ogm_exr_width(img);
 	r->height = ogm_exr_height(img);
-	if (!ogm_exr_check_layout(img, path, 0, 0, rgb_names, 3))
+	if (!ogm_exr_check_layout(img, path, 0, 0, rgb_names, 3, NULL, 0))
 		r->channels = 3;
-	else if (!ogm_exr_check_layout(img, path, 0, 0, y_names, 1))
+	else if (!ogm_exr_check_layout(img, path, 0, 0, y_names, 1, NULL, 0))
 		r->channels = 1;
 	else {
 		ogm_exr_free(img);
 		return ogm_errmsg_set(msg, len, OGM_ERR_FORMAT,
 		                      "%s: needs channels R, G, B or Y", path);
 	}
-	if (!ogm_exr_get_float(img, "ogm:exposure", &e))
+	if (!ogm_exr_get_float(img, "ogm:exposure", &e, NULL, 0))
 		r->exposure_s = e;
 	err = take_values(img, path, as_dark, r, msg, len);
 	ogm_exr_free(img);

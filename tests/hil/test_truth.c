@@ -38,17 +38,18 @@ static void check_exr(const char *rel, const char *const *ch, int nch,
 	char p[256];
 	snprintf(p, sizeof(p), "%s/out/%s", tmp, rel);
 	struct ogm_exr *img = NULL;
-	CHECK_EQ(ogm_exr_read(p, &img), OGM_OK);
+	CHECK_EQ(ogm_exr_read(p, &img, NULL, 0), OGM_OK);
 	if (!img)
 		return;
-	CHECK_EQ(ogm_exr_check_layout(img, rel, W, H, ch, nch), OGM_OK);
+	CHECK_EQ(ogm_exr_check_layout(img, rel, W, H, ch, nch, NULL, 0),
+	         OGM_OK);
 	CHECK_EQ(ogm_exr_channel_count(img), nch);
 	for (int c = 0; c < nch; c++) {
 		const float *got = ogm_exr_plane_const(img, ch[c]);
 		CHECK(got && memcmp(got, want[c], N * sizeof(float)) == 0);
 	}
 	float x, y;
-	int err = ogm_exr_get_v2f(img, OGM_EXR_ATTR_LIGHT_DIR, &x, &y);
+	int err = ogm_exr_get_v2f(img, OGM_EXR_ATTR_LIGHT_DIR, &x, &y, NULL, 0);
 	if (theta >= 0) {
 		CHECK_EQ(err, OGM_OK);
 		CHECK(x == (float)theta && y == (float)phi);
@@ -56,7 +57,8 @@ static void check_exr(const char *rel, const char *const *ch, int nch,
 		CHECK_EQ(err, OGM_ERR_NOT_FOUND);
 	}
 	const char *units = NULL;
-	CHECK_EQ(ogm_exr_get_string(img, OGM_EXR_ATTR_UNITS, &units), OGM_OK);
+	CHECK_EQ(ogm_exr_get_string(img, OGM_EXR_ATTR_UNITS, &units, NULL, 0),
+	         OGM_OK);
 	CHECK(units && strcmp(units, "reflectance factor") == 0);
 	ogm_exr_free(img);
 }
@@ -245,7 +247,7 @@ static void test_cli(void)
 	char p[256];
 	snprintf(p, sizeof(p), "%s/light_specular/t040_p090.exr", out);
 	struct ogm_exr *img = NULL;
-	CHECK_EQ(ogm_exr_read(p, &img), OGM_OK);
+	CHECK_EQ(ogm_exr_read(p, &img, NULL, 0), OGM_OK);
 	if (img) {
 		CHECK_EQ(ogm_exr_width(img), 16);
 		CHECK_EQ(ogm_exr_height(img), 8);

@@ -37,9 +37,9 @@ static int gen(const char *dir, int w, int h, int n)
 	double *ph = calloc((size_t)n, sizeof(double));
 	char(*names)[32] = calloc((size_t)n, 32);
 	const char **files = calloc((size_t)n, sizeof(*files));
-	struct ogm_exr *img = ogm_exr_new_rgb(w, h);
+	struct ogm_exr *img = ogm_exr_new_rgb(w, h, NULL, 0);
 	unsigned long long r = 88172645463325252ULL;
-	char p[4096];
+	char p[4096], why[512];
 	int err = OGM_OK;
 
 	if (!th || !ph || !names || !files || !img)
@@ -73,9 +73,9 @@ static int gen(const char *dir, int w, int h, int n)
 			}
 		}
 		snprintf(p, sizeof(p), "%s/%s", dir, names[d]);
-		err = ogm_exr_write(img, p);
+		err = ogm_exr_write(img, p, why, sizeof(why));
 		if (err)
-			fprintf(stderr, "%s\n", ogm_exr_errmsg());
+			fprintf(stderr, "%s\n", why);
 	}
 	if (!err)
 		err = dataset_write_csv(dir, th, ph, files, n);

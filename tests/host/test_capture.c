@@ -196,14 +196,14 @@ static double exr_mean(const char *path, int *w)
 	double s = 0;
 	int n;
 
-	if (ogm_exr_read(path, &img))
+	if (ogm_exr_read(path, &img, NULL, 0))
 		return NAN;
 	n = ogm_exr_width(img) * ogm_exr_height(img);
 	*w = ogm_exr_width(img);
 	const float *r = ogm_exr_plane_const(img, "R");
 	for (int i = 0; i < n; i++)
 		s += r[i];
-	if (ogm_exr_check_finite(img, path))
+	if (ogm_exr_check_finite(img, path, NULL, 0))
 		s = NAN;
 	ogm_exr_free(img);
 	return s / n;
@@ -218,7 +218,7 @@ static long exr_diff_bits(const char *pa, const char *pb)
 	struct ogm_exr *x = NULL, *y = NULL;
 	long diff = -1;
 
-	if (ogm_exr_read(pa, &x) || ogm_exr_read(pb, &y))
+	if (ogm_exr_read(pa, &x, NULL, 0) || ogm_exr_read(pb, &y, NULL, 0))
 		goto out;
 	int n = ogm_exr_width(x) * ogm_exr_height(x);
 	int nc = ogm_exr_channel_count(x);
@@ -611,7 +611,7 @@ static double adaptive_worst_sigma(const char *fixed, const char *adapt,
 	snprintf(p[3], sizeof p[3], "%s/hdr/white/%s", fixed, name);
 	snprintf(p[4], sizeof p[4], "%s/hdr/sample/%s", adapt, name);
 	for (int i = 0; i < 5; i++)
-		if (ogm_exr_read(p[i], &x[i]))
+		if (ogm_exr_read(p[i], &x[i], NULL, 0))
 			goto out;
 	int n = ogm_exr_width(x[0]) * ogm_exr_height(x[0]);
 	const float *ma = ogm_exr_plane_const(x[2], "mask");

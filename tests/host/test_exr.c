@@ -12,7 +12,8 @@
 #include "common/exr.h"
 #include "ogm_err.h"
 
-#define CHECK_DETAIL ogm_exr_errmsg()
+static char msg[512]; /* the last failure's reason */
+#define CHECK_DETAIL msg
 #include "../check.h"
 
 static char dir[256];
@@ -62,7 +63,9 @@ static void test_round_trip(void)
 	const float exps[3] = {0.0025f, 0.02f, 0.125f};
 
 	for (size_t k = 0; k < sizeof(codecs) / sizeof(*codecs); k++) {
-		struct ogm_exr *img = ogm_exr_new(37, 21, names, 4), *back;
+		struct ogm_exr *img = ogm_exr_new(37, 21, names, 4, msg,
+		                                  sizeof(msg)),
+		               *back;
 		const char *s;
 		float x, y, f;
 		const float *v;
@@ -71,22 +74,35 @@ static void test_round_trip(void)
 
 		CHECK(img != NULL);
 		fill(img, (unsigned)k + 1);
-		CHECK_EQ(ogm_exr_set_compression(img, codecs[k]), OGM_OK);
+		CHECK_EQ(ogm_exr_set_compression(img, codecs[k], msg,
+		                                 sizeof(msg)),
+		         OGM_OK);
 		CHECK_EQ(ogm_exr_set_standard(img, 15, 180,
-		                              "reflectance factor"),
+		                              "reflectance factor", msg,
+		                              sizeof(msg)),
 		         OGM_OK);
 		CHECK_EQ(ogm_exr_set_floatvec(img, OGM_EXR_ATTR_EXPOSURES, exps,
-		                              3),
+		                              3, msg, sizeof(msg)),
 		         OGM_OK);
-		CHECK_EQ(ogm_exr_set_float(img, "ogm:gain", 1.5f), OGM_OK);
-		CHECK_EQ(ogm_exr_set_int(img, "ogm:index", 42), OGM_OK);
-		CHECK_EQ(ogm_exr_set_string(img, "ogm:pass", "crossed"),
+		CHECK_EQ(ogm_exr_set_float(img, "ogm:gain", 1.5f, msg,
+		                           sizeof(msg)),
 		         OGM_OK);
-		CHECK_EQ(ogm_exr_set_string(img, "ogm:pass", "parallel"),
+		CHECK_EQ(
+		        ogm_exr_set_int(img, "ogm:index", 42, msg, sizeof(msg)),
+		        OGM_OK);
+		CHECK_EQ(ogm_exr_set_string(img, "ogm:pass", "crossed", msg,
+		                            sizeof(msg)),
+		         OGM_OK);
+		CHECK_EQ(ogm_exr_set_string(img, "ogm:pass", "parallel", msg,
+		                            sizeof(msg)),
 		         OGM_OK); /* replaces */
-		CHECK_EQ(ogm_exr_write(img, path_in("rt.exr")), OGM_OK);
+		CHECK_EQ(
+		        ogm_exr_write(img, path_in("rt.exr"), msg, sizeof(msg)),
+		        OGM_OK);
 
-		CHECK_EQ(ogm_exr_read(path_in("rt.exr"), &back), OGM_OK);
+		CHECK_EQ(ogm_exr_read(path_in("rt.exr"), &back, msg,
+		                      sizeof(msg)),
+		         OGM_OK);
 		if (!back) {
 			ogm_exr_free(img);
 			continue;
@@ -102,28 +118,38 @@ static void test_round_trip(void)
 				CHECK(memcmp(a, b, 37 * 21 * sizeof(float)) ==
 				      0);
 		}
-		CHECK_EQ(ogm_exr_get_v2f(back, OGM_EXR_ATTR_LIGHT_DIR, &x, &y),
+		CHECK_EQ(ogm_exr_get_v2f(back, OGM_EXR_ATTR_LIGHT_DIR, &x, &y,
+		                         msg, sizeof(msg)),
 		         OGM_OK);
 		CHECK(x == 15.0f && y == 180.0f);
-		CHECK_EQ(ogm_exr_get_string(back, OGM_EXR_ATTR_UNITS, &s),
+		CHECK_EQ(ogm_exr_get_string(back, OGM_EXR_ATTR_UNITS, &s, msg,
+		                            sizeof(msg)),
 		         OGM_OK);
 		CHECK(!strcmp(s, "reflectance factor"));
-		CHECK_EQ(ogm_exr_get_string(back, "ogm:pass", &s), OGM_OK);
+		CHECK_EQ(ogm_exr_get_string(back, "ogm:pass", &s, msg,
+		                            sizeof(msg)),
+		         OGM_OK);
 		CHECK(!strcmp(s, "parallel"));
 		CHECK_EQ(ogm_exr_get_floatvec(back, OGM_EXR_ATTR_EXPOSURES, &v,
-		                              &n),
+		                              &n, msg, sizeof(msg)),
 		         OGM_OK);
 		CHECK(n == 3 && v[0] == exps[0] && v[2] == exps[2]);
-		CHECK_EQ(ogm_exr_get_float(back, "ogm:gain", &f), OGM_OK);
+		CHECK_EQ(ogm_exr_get_float(back, "ogm:gain", &f, msg,
+		                           sizeof(msg)),
+		         OGM_OK);
 		CHECK(f == 1.5f);
-		CHECK_EQ(ogm_exr_get_int(back, "ogm:index", &iv), OGM_OK);
+		CHECK_EQ(ogm_exr_get_int(back, "ogm:index", &iv, msg,
+		                         sizeof(msg)),
+		         OGM_OK);
 		CHECK_EQ(iv, 42);
-		CHECK_EQ(ogm_exr_get_chroma(back, &ch), OGM_OK);
+		CHECK_EQ(ogm_exr_get_chroma(back, &ch, msg, sizeof(msg)),
+		         OGM_OK);
 		CHECK(ch.white_x == ogm_exr_chroma_rec709.white_x &&
 		      ch.red_y == ogm_exr_chroma_rec709.red_y);
-		CHECK_EQ(ogm_exr_get_float(back, "ogm:pass", &f),
+		CHECK_EQ(ogm_exr_get_float(back, "ogm:pass", &f, msg,
+		                           sizeof(msg)),
 		         OGM_ERR_FORMAT);
-		CHECK_EQ(ogm_exr_get_float(back, "nope", &f),
+		CHECK_EQ(ogm_exr_get_float(back, "nope", &f, msg, sizeof(msg)),
 		         OGM_ERR_NOT_FOUND);
 		ogm_exr_free(back);
 		ogm_exr_free(img);
@@ -135,41 +161,55 @@ static void test_header_and_checks(void)
 {
 	static const char *const rgb[] = {"R", "G", "B"};
 	static const char *const y[] = {"Y"};
-	struct ogm_exr *img = ogm_exr_new_rgb(8, 4), *h;
+	struct ogm_exr *img = ogm_exr_new_rgb(8, 4, msg, sizeof(msg)), *h;
 
-	CHECK_EQ(ogm_exr_write(img, path_in("h.exr")), OGM_OK);
-	CHECK_EQ(ogm_exr_read_header(path_in("h.exr"), &h), OGM_OK);
+	CHECK_EQ(ogm_exr_write(img, path_in("h.exr"), msg, sizeof(msg)),
+	         OGM_OK);
+	CHECK_EQ(ogm_exr_read_header(path_in("h.exr"), &h, msg, sizeof(msg)),
+	         OGM_OK);
 	CHECK_EQ(ogm_exr_width(h), 8);
 	CHECK(ogm_exr_plane(h, "R") == NULL); /* header only */
-	CHECK_EQ(ogm_exr_check_layout(h, "h", 8, 4, rgb, 3), OGM_OK);
-	CHECK_EQ(ogm_exr_check_layout(h, "h", 8, 5, rgb, 3), OGM_ERR_FORMAT);
-	CHECK(strstr(ogm_exr_errmsg(), "8x4") != NULL);
-	CHECK_EQ(ogm_exr_check_layout(h, "h", 0, 0, y, 1), OGM_ERR_FORMAT);
-	CHECK(strstr(ogm_exr_errmsg(), "'Y'") != NULL);
-	CHECK_EQ(ogm_exr_write(h, path_in("h2.exr")), OGM_ERR_INVAL);
+	CHECK_EQ(ogm_exr_check_layout(h, "h", 8, 4, rgb, 3, msg, sizeof(msg)),
+	         OGM_OK);
+	CHECK_EQ(ogm_exr_check_layout(h, "h", 8, 5, rgb, 3, msg, sizeof(msg)),
+	         OGM_ERR_FORMAT);
+	CHECK(strstr(msg, "8x4") != NULL);
+	CHECK_EQ(ogm_exr_check_layout(h, "h", 0, 0, y, 1, msg, sizeof(msg)),
+	         OGM_ERR_FORMAT);
+	CHECK(strstr(msg, "'Y'") != NULL);
+	CHECK_EQ(ogm_exr_write(h, path_in("h2.exr"), msg, sizeof(msg)),
+	         OGM_ERR_INVAL);
 	ogm_exr_free(h);
 
 	/* NaN and Inf are found, with their position */
-	CHECK_EQ(ogm_exr_check_finite(img, "img"), OGM_OK);
+	CHECK_EQ(ogm_exr_check_finite(img, "img", msg, sizeof(msg)), OGM_OK);
 	ogm_exr_plane(img, "G")[2 * 8 + 5] = NAN;
-	CHECK_EQ(ogm_exr_check_finite(img, "img"), OGM_ERR_RANGE);
-	CHECK(strstr(ogm_exr_errmsg(), "x=5 y=2") != NULL);
+	CHECK_EQ(ogm_exr_check_finite(img, "img", msg, sizeof(msg)),
+	         OGM_ERR_RANGE);
+	CHECK(strstr(msg, "x=5 y=2") != NULL);
 	ogm_exr_plane(img, "G")[2 * 8 + 5] = 0;
 	ogm_exr_plane(img, "B")[0] = -INFINITY;
-	CHECK_EQ(ogm_exr_check_finite(img, "img"), OGM_ERR_RANGE);
+	CHECK_EQ(ogm_exr_check_finite(img, "img", msg, sizeof(msg)),
+	         OGM_ERR_RANGE);
 	/* ...and survive the file (the check is on read data) */
-	CHECK_EQ(ogm_exr_write(img, path_in("inf.exr")), OGM_OK);
-	CHECK_EQ(ogm_exr_read(path_in("inf.exr"), &h), OGM_OK);
-	CHECK_EQ(ogm_exr_check_finite(h, "inf.exr"), OGM_ERR_RANGE);
+	CHECK_EQ(ogm_exr_write(img, path_in("inf.exr"), msg, sizeof(msg)),
+	         OGM_OK);
+	CHECK_EQ(ogm_exr_read(path_in("inf.exr"), &h, msg, sizeof(msg)),
+	         OGM_OK);
+	CHECK_EQ(ogm_exr_check_finite(h, "inf.exr", msg, sizeof(msg)),
+	         OGM_ERR_RANGE);
 	ogm_exr_free(h);
 
 	/* arguments */
-	CHECK_EQ(ogm_exr_set_compression(img, (enum ogm_exr_compression)8),
+	CHECK_EQ(ogm_exr_set_compression(img, (enum ogm_exr_compression)8, msg,
+	                                 sizeof(msg)),
 	         OGM_ERR_INVAL); /* DWAA: lossy */
-	CHECK_EQ(ogm_exr_set_string(img, "dataWindow", "x"), OGM_ERR_INVAL);
-	CHECK_EQ(ogm_exr_add_channel(img, "R"), OGM_ERR_EXISTS);
-	CHECK_EQ(ogm_exr_add_channel(img, "A"), OGM_OK);
-	CHECK(ogm_exr_new(0, 4, rgb, 3) == NULL);
+	CHECK_EQ(ogm_exr_set_string(img, "dataWindow", "x", msg, sizeof(msg)),
+	         OGM_ERR_INVAL);
+	CHECK_EQ(ogm_exr_add_channel(img, "R", msg, sizeof(msg)),
+	         OGM_ERR_EXISTS);
+	CHECK_EQ(ogm_exr_add_channel(img, "A", msg, sizeof(msg)), OGM_OK);
+	CHECK(ogm_exr_new(0, 4, rgb, 3, msg, sizeof(msg)) == NULL);
 	ogm_exr_free(img);
 }
 
@@ -182,21 +222,26 @@ static void write_bytes(const char *p, const void *b, size_t n)
 
 static void test_bad_files(void)
 {
-	struct ogm_exr *img = NULL, *big = ogm_exr_new_rgb(64, 64);
+	struct ogm_exr *img = NULL,
+	               *big = ogm_exr_new_rgb(64, 64, msg, sizeof(msg));
 	char *buf;
 	long n;
 	FILE *f;
 
-	CHECK_EQ(ogm_exr_read(path_in("missing.exr"), &img), OGM_ERR_NOT_FOUND);
+	CHECK_EQ(ogm_exr_read(path_in("missing.exr"), &img, msg, sizeof(msg)),
+	         OGM_ERR_NOT_FOUND);
 	CHECK(img == NULL);
-	CHECK(strstr(ogm_exr_errmsg(), "missing.exr") != NULL);
+	CHECK(strstr(msg, "missing.exr") != NULL);
 	write_bytes(path_in("text.exr"), "theta_deg,phi_deg\n", 18);
-	CHECK_EQ(ogm_exr_read(path_in("text.exr"), &img), OGM_ERR_FORMAT);
-	CHECK_EQ(ogm_exr_read(dir, &img), OGM_ERR_IO); /* a directory */
+	CHECK_EQ(ogm_exr_read(path_in("text.exr"), &img, msg, sizeof(msg)),
+	         OGM_ERR_FORMAT);
+	CHECK_EQ(ogm_exr_read(dir, &img, msg, sizeof(msg)),
+	         OGM_ERR_IO); /* a directory */
 
 	/* truncated: header intact, pixel data cut */
 	fill(big, 7);
-	CHECK_EQ(ogm_exr_write(big, path_in("full.exr")), OGM_OK);
+	CHECK_EQ(ogm_exr_write(big, path_in("full.exr"), msg, sizeof(msg)),
+	         OGM_OK);
 	f = fopen(path_in("full.exr"), "rb");
 	fseek(f, 0, SEEK_END);
 	n = ftell(f);
@@ -205,10 +250,13 @@ static void test_bad_files(void)
 	CHECK(fread(buf, 1, (size_t)n, f) == (size_t)n);
 	fclose(f);
 	write_bytes(path_in("cut.exr"), buf, (size_t)n - 200);
-	CHECK_EQ(ogm_exr_read_header(path_in("cut.exr"), &img), OGM_OK);
+	CHECK_EQ(
+	        ogm_exr_read_header(path_in("cut.exr"), &img, msg, sizeof(msg)),
+	        OGM_OK);
 	ogm_exr_free(img);
 	img = NULL;
-	CHECK_EQ(ogm_exr_read(path_in("cut.exr"), &img), OGM_ERR_FORMAT);
+	CHECK_EQ(ogm_exr_read(path_in("cut.exr"), &img, msg, sizeof(msg)),
+	         OGM_ERR_FORMAT);
 	CHECK(img == NULL);
 	free(buf);
 	/* corrupted compressed data in the middle. EXR has no checksum:
@@ -219,7 +267,8 @@ static void test_bad_files(void)
 		ogm_exr_plane(big, "G")[i] = (float)(i % 64) * 0.01f;
 	memset(ogm_exr_plane(big, "R"), 0, 64 * 64 * sizeof(float));
 	memset(ogm_exr_plane(big, "B"), 0, 64 * 64 * sizeof(float));
-	CHECK_EQ(ogm_exr_write(big, path_in("smooth.exr")), OGM_OK);
+	CHECK_EQ(ogm_exr_write(big, path_in("smooth.exr"), msg, sizeof(msg)),
+	         OGM_OK);
 	f = fopen(path_in("smooth.exr"), "rb");
 	fseek(f, 0, SEEK_END);
 	n = ftell(f);
@@ -231,11 +280,13 @@ static void test_bad_files(void)
 	fclose(f);
 	memset(buf + n * 3 / 4, 0x5a, 16);
 	write_bytes(path_in("bad.exr"), buf, (size_t)n);
-	CHECK_EQ(ogm_exr_read(path_in("bad.exr"), &img), OGM_ERR_FORMAT);
+	CHECK_EQ(ogm_exr_read(path_in("bad.exr"), &img, msg, sizeof(msg)),
+	         OGM_ERR_FORMAT);
 	free(buf);
 
 	/* unwritable destination: error, nothing created */
-	CHECK_EQ(ogm_exr_write(big, path_in("nodir/x.exr")), OGM_ERR_NOT_FOUND);
+	CHECK_EQ(ogm_exr_write(big, path_in("nodir/x.exr"), msg, sizeof(msg)),
+	         OGM_ERR_NOT_FOUND);
 	ogm_exr_free(big);
 }
 
@@ -243,16 +294,19 @@ static void test_bad_files(void)
  * that fails leaves the old content. */
 static void test_atomic(void)
 {
-	struct ogm_exr *a = ogm_exr_new_rgb(4, 4), *back;
+	struct ogm_exr *a = ogm_exr_new_rgb(4, 4, msg, sizeof(msg)), *back;
 	int before;
 
 	ogm_exr_plane(a, "R")[0] = 1.25f;
-	CHECK_EQ(ogm_exr_write(a, path_in("atomic.exr")), OGM_OK);
+	CHECK_EQ(ogm_exr_write(a, path_in("atomic.exr"), msg, sizeof(msg)),
+	         OGM_OK);
 	before = count_files();
 	ogm_exr_plane(a, "R")[0] = 2.5f;
-	CHECK_EQ(ogm_exr_write(a, path_in("atomic.exr")), OGM_OK);
+	CHECK_EQ(ogm_exr_write(a, path_in("atomic.exr"), msg, sizeof(msg)),
+	         OGM_OK);
 	CHECK_EQ(count_files(), before);
-	CHECK_EQ(ogm_exr_read(path_in("atomic.exr"), &back), OGM_OK);
+	CHECK_EQ(ogm_exr_read(path_in("atomic.exr"), &back, msg, sizeof(msg)),
+	         OGM_OK);
 	CHECK(ogm_exr_plane(back, "R")[0] == 2.5f);
 	ogm_exr_free(back);
 	ogm_exr_free(a);
@@ -275,23 +329,29 @@ static void test_codec_names_and_big(void)
 	for (size_t k = 0; k < sizeof(all) / sizeof(*all); k++) {
 		c = (enum ogm_exr_compression)99;
 		CHECK_EQ(ogm_exr_compression_parse(
-		                 ogm_exr_compression_name(all[k]), &c),
+		                 ogm_exr_compression_name(all[k]), &c, msg,
+		                 sizeof(msg)),
 		         OGM_OK);
 		CHECK_EQ(c, all[k]);
 	}
-	CHECK_EQ(ogm_exr_compression_parse("ZIP", &c), OGM_ERR_INVAL);
-	CHECK(strstr(ogm_exr_errmsg(), "'ZIP'") != NULL);
-	CHECK_EQ(ogm_exr_compression_parse("", &c), OGM_ERR_INVAL);
+	CHECK_EQ(ogm_exr_compression_parse("ZIP", &c, msg, sizeof(msg)),
+	         OGM_ERR_INVAL);
+	CHECK(strstr(msg, "'ZIP'") != NULL);
+	CHECK_EQ(ogm_exr_compression_parse("", &c, msg, sizeof(msg)),
+	         OGM_ERR_INVAL);
 
-	img = ogm_exr_new_rgb(700, 501);
+	img = ogm_exr_new_rgb(700, 501, msg, sizeof(msg));
 	fill(img, 7);
-	CHECK_EQ(ogm_exr_set_compression(img, OGM_EXR_NONE), OGM_OK);
-	CHECK_EQ(ogm_exr_write(img, path_in("big.exr")), OGM_OK);
+	CHECK_EQ(ogm_exr_set_compression(img, OGM_EXR_NONE, msg, sizeof(msg)),
+	         OGM_OK);
+	CHECK_EQ(ogm_exr_write(img, path_in("big.exr"), msg, sizeof(msg)),
+	         OGM_OK);
 	CHECK_EQ(stat(path_in("big.exr"), &st), 0);
 	/* 501 one-line chunks: 8-byte offset + 8-byte chunk header each */
 	CHECK(st.st_size > (off_t)(np * 12 + 501 * 16));
 	CHECK(st.st_size < (off_t)(np * 12 + 501 * 16 + 1024));
-	CHECK_EQ(ogm_exr_read(path_in("big.exr"), &back), OGM_OK);
+	CHECK_EQ(ogm_exr_read(path_in("big.exr"), &back, msg, sizeof(msg)),
+	         OGM_OK);
 	for (int k = 0; k < 3; k++) {
 		const char *n = ogm_exr_channel_name(img, k);
 		CHECK(!memcmp(ogm_exr_plane(img, n), ogm_exr_plane(back, n),
@@ -309,16 +369,19 @@ static void test_rows(void)
 	        OGM_EXR_NONE, OGM_EXR_ZIP, OGM_EXR_PIZ};
 	static const int win[][2] = {{5, 40},  {16, 32}, {0, 1},
 	                             {52, 53}, {0, 53},  {31, 33}};
-	struct ogm_exr *img = ogm_exr_new_rgb(37, 53), *part = NULL;
+	struct ogm_exr *img = ogm_exr_new_rgb(37, 53, msg, sizeof(msg)),
+	               *part = NULL;
 
 	fill(img, 99);
 	for (size_t k = 0; k < sizeof(codecs) / sizeof(*codecs); k++) {
-		ogm_exr_set_compression(img, codecs[k]);
-		CHECK_EQ(ogm_exr_write(img, path_in("rows.exr")), OGM_OK);
+		ogm_exr_set_compression(img, codecs[k], msg, sizeof(msg));
+		CHECK_EQ(ogm_exr_write(img, path_in("rows.exr"), msg,
+		                       sizeof(msg)),
+		         OGM_OK);
 		for (size_t w = 0; w < sizeof(win) / sizeof(*win); w++) {
 			int y0 = win[w][0], y1 = win[w][1];
 			CHECK_EQ(ogm_exr_read_rows(path_in("rows.exr"), y0, y1,
-			                           &part),
+			                           &part, msg, sizeof(msg)),
 			         OGM_OK);
 			if (!part)
 				continue;
@@ -334,9 +397,11 @@ static void test_rows(void)
 			part = NULL;
 		}
 	}
-	CHECK_EQ(ogm_exr_read_rows(path_in("rows.exr"), 50, 54, &part),
+	CHECK_EQ(ogm_exr_read_rows(path_in("rows.exr"), 50, 54, &part, msg,
+	                           sizeof(msg)),
 	         OGM_ERR_RANGE);
-	CHECK_EQ(ogm_exr_read_rows(path_in("rows.exr"), 5, 5, &part),
+	CHECK_EQ(ogm_exr_read_rows(path_in("rows.exr"), 5, 5, &part, msg,
+	                           sizeof(msg)),
 	         OGM_ERR_RANGE);
 	CHECK(part == NULL);
 	ogm_exr_free(img);
@@ -352,7 +417,8 @@ static void test_zip_equal_size(void)
 	static const enum ogm_exr_compression codecs[] = {OGM_EXR_ZIPS,
 	                                                  OGM_EXR_ZIP};
 	const int w = 16, h = 3000;
-	struct ogm_exr *img = ogm_exr_new_rgb(w, h), *back = NULL;
+	struct ogm_exr *img = ogm_exr_new_rgb(w, h, msg, sizeof(msg)),
+	               *back = NULL;
 	unsigned seed = 12345;
 
 	for (int c = 0; c < 3; c++) {
@@ -378,9 +444,13 @@ static void test_zip_equal_size(void)
 				p[i] = 0.5f;
 	}
 	for (size_t k = 0; k < sizeof(codecs) / sizeof(*codecs); k++) {
-		ogm_exr_set_compression(img, codecs[k]);
-		CHECK_EQ(ogm_exr_write(img, path_in("zipeq.exr")), OGM_OK);
-		CHECK_EQ(ogm_exr_read(path_in("zipeq.exr"), &back), OGM_OK);
+		ogm_exr_set_compression(img, codecs[k], msg, sizeof(msg));
+		CHECK_EQ(ogm_exr_write(img, path_in("zipeq.exr"), msg,
+		                       sizeof(msg)),
+		         OGM_OK);
+		CHECK_EQ(ogm_exr_read(path_in("zipeq.exr"), &back, msg,
+		                      sizeof(msg)),
+		         OGM_OK);
 		for (int c = 0; back && c < 3; c++) {
 			const char *n = ogm_exr_channel_name(img, c);
 			CHECK(!memcmp(ogm_exr_plane(img, n),

@@ -54,7 +54,7 @@ static const char *path(const char *name)
 
 static void write_frame(const char *p, const uint16_t *d, double t, float bump)
 {
-	struct ogm_exr *img = ogm_exr_new_rgb(W, H);
+	struct ogm_exr *img = ogm_exr_new_rgb(W, H, NULL, 0);
 	const char *n[3] = {"R", "G", "B"};
 	for (int c = 0; c < C; c++) {
 		float *pl = ogm_exr_plane(img, n[c]);
@@ -62,9 +62,9 @@ static void write_frame(const char *p, const uint16_t *d, double t, float bump)
 			pl[i] = d[i * C + c] + (i == 0 ? bump : 0);
 	}
 	if (t > 0)
-		ogm_exr_set_float(img, "ogm:exposure", (float)t);
-	ogm_exr_set_v2f(img, OGM_EXR_ATTR_LIGHT_DIR, 30, 90);
-	CHECK(ogm_exr_write(img, p) == OGM_OK, "write %s", p);
+		ogm_exr_set_float(img, "ogm:exposure", (float)t, NULL, 0);
+	ogm_exr_set_v2f(img, OGM_EXR_ATTR_LIGHT_DIR, 30, 90, NULL, 0);
+	CHECK(ogm_exr_write(img, p, NULL, 0) == OGM_OK, "write %s", p);
 	ogm_exr_free(img);
 }
 
@@ -100,7 +100,7 @@ static void test_merge(void)
 	          path("hdr.exr"), path("f0.exr"), path("f1.exr"),
 	          path("f2.exr"), path("f3.exr"), NULL) == 0,
 	      "merge");
-	CHECK(ogm_exr_read(path("hdr.exr"), &img) == OGM_OK, "read");
+	CHECK(ogm_exr_read(path("hdr.exr"), &img, NULL, 0) == OGM_OK, "read");
 	if (img) {
 		const float *pr = ogm_exr_plane_const(img, "R");
 		const float *pm = ogm_exr_plane_const(img, "mask");
@@ -116,12 +116,12 @@ static void test_merge(void)
 			CHECK(pm[i] == wmask[i], "mask %d", i);
 		}
 		CHECK(pm && pm[0] == HDR_MASK_SATURATED, "saturated flagged");
-		CHECK(ogm_exr_get_floatvec(img, OGM_EXR_ATTR_EXPOSURES, &ev,
-		                           &n) == OGM_OK &&
+		CHECK(ogm_exr_get_floatvec(img, OGM_EXR_ATTR_EXPOSURES, &ev, &n,
+		                           NULL, 0) == OGM_OK &&
 		              n == NEXP && fabsf(ev[3] - 1.f) < 1e-6f,
 		      "exposures attr");
-		CHECK(ogm_exr_get_v2f(img, OGM_EXR_ATTR_LIGHT_DIR, &tx, &ty) ==
-		                      OGM_OK &&
+		CHECK(ogm_exr_get_v2f(img, OGM_EXR_ATTR_LIGHT_DIR, &tx, &ty,
+		                      NULL, 0) == OGM_OK &&
 		              tx == 30 && ty == 90,
 		      "direction kept");
 		ogm_exr_free(img);
@@ -149,14 +149,14 @@ static void test_merge(void)
 
 static void write_hdr(const char *p, float v, float dark_frac)
 {
-	struct ogm_exr *img = ogm_exr_new_rgb(W, H);
+	struct ogm_exr *img = ogm_exr_new_rgb(W, H, NULL, 0);
 	const char *n[3] = {"R", "G", "B"};
 	for (int c = 0; c < C; c++) {
 		float *pl = ogm_exr_plane(img, n[c]);
 		for (int i = 0; i < W * H; i++)
 			pl[i] = i < dark_frac * W * H ? 0 : v * (c + 1);
 	}
-	CHECK(ogm_exr_write(img, p) == OGM_OK, "write");
+	CHECK(ogm_exr_write(img, p, NULL, 0) == OGM_OK, "write");
 	ogm_exr_free(img);
 }
 
@@ -169,14 +169,14 @@ static void test_normalize(void)
 	CHECK(run(cmd_normalize, "normalize", "-p", "0.8", path("s.exr"),
 	          path("w.exr"), path("r.exr"), NULL) == 0,
 	      "normalize");
-	CHECK(ogm_exr_read(path("r.exr"), &img) == OGM_OK, "read");
+	CHECK(ogm_exr_read(path("r.exr"), &img, NULL, 0) == OGM_OK, "read");
 	if (img) {
 		const float *g = ogm_exr_plane_const(img, "G");
 		const char *u = NULL;
 		CHECK(g && fabsf(g[7] - 0.2f) < 1e-6f, "0.25 x 0.8: %g",
 		      g ? g[7] : -1);
-		CHECK(ogm_exr_get_string(img, OGM_EXR_ATTR_UNITS, &u) ==
-		                      OGM_OK &&
+		CHECK(ogm_exr_get_string(img, OGM_EXR_ATTR_UNITS, &u, NULL,
+		                         0) == OGM_OK &&
 		              !strcmp(u, "reflectance factor"),
 		      "units");
 		ogm_exr_free(img);

@@ -86,16 +86,16 @@ static double gauss(void)
 
 static int write_rgb(const char *file, float *const p[3], double t, double ph)
 {
-	struct ogm_exr *img = ogm_exr_new_rgb(W, H);
+	struct ogm_exr *img = ogm_exr_new_rgb(W, H, NULL, 0);
 	int err;
 	for (int c = 0; c < 3; c++)
 		memcpy(ogm_exr_plane(img, c == 0   ? "R"
 		                          : c == 1 ? "G"
 		                                   : "B"),
 		       p[c], W * H * sizeof(float));
-	err = ogm_exr_set_standard(img, t, ph, "reflectance factor");
+	err = ogm_exr_set_standard(img, t, ph, "reflectance factor", NULL, 0);
 	if (!err)
-		err = ogm_exr_write(img, file);
+		err = ogm_exr_write(img, file, NULL, 0);
 	ogm_exr_free(img);
 	return err;
 }
@@ -489,9 +489,9 @@ static void test_evaluate(void)
 		for (size_t i = 0; i < sizeof(maps) / sizeof(*maps); i++) {
 			struct ogm_exr *img = NULL;
 			fmt(p, sizeof(p), "%s/maps/%s", ev1, maps[i]);
-			CHECK_EQ(ogm_exr_read(p, &img), OGM_OK);
+			CHECK_EQ(ogm_exr_read(p, &img, NULL, 0), OGM_OK);
 			CHECK(img && ogm_exr_width(img) == W &&
-			      ogm_exr_check_finite(img, p) == OGM_OK);
+			      ogm_exr_check_finite(img, p, NULL, 0) == OGM_OK);
 			ogm_exr_free(img);
 		}
 		fmt(p, sizeof(p), "%s/table3.csv", ev1);

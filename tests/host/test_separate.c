@@ -108,7 +108,7 @@ static int write_set(const struct set *s, const char *dir)
 
 	mkdir(dir, 0755);
 	for (int d = 0; d < s->n && !err; d++) {
-		struct ogm_exr *img = ogm_exr_new_rgb(s->w, s->h);
+		struct ogm_exr *img = ogm_exr_new_rgb(s->w, s->h, NULL, 0);
 		dataset_filename(names[d], 32, s->theta[d], s->phi[d]);
 		files[d] = names[d];
 		for (size_t i = 0; i < np; i++)
@@ -118,7 +118,7 @@ static int write_set(const struct set *s, const char *dir)
 				                            : "B")[i] =
 				        s->v[((size_t)d * np + i) * 3 + c];
 		mkpath(p, sizeof(p), dir, names[d]);
-		err = ogm_exr_write(img, p);
+		err = ogm_exr_write(img, p, NULL, 0);
 		ogm_exr_free(img);
 	}
 	if (!err)
@@ -373,10 +373,11 @@ static int compare_exr(const char *path, const float *want, int nch, size_t np)
 {
 	static const char *const rgb[] = {"R", "G", "B"};
 	struct ogm_exr *img = NULL;
+	char why[512];
 	int bad = 0;
 
-	if (ogm_exr_read(path, &img)) {
-		fprintf(stderr, "cannot read %s: %s\n", path, ogm_exr_errmsg());
+	if (ogm_exr_read(path, &img, why, sizeof(why))) {
+		fprintf(stderr, "cannot read %s: %s\n", path, why);
 		return 1;
 	}
 	for (int c = 0; c < nch; c++) {
@@ -592,7 +593,8 @@ static float read_px(const char *path, const char *ch, size_t i)
 {
 	struct ogm_exr *img = NULL;
 	float v = NAN;
-	if (ogm_exr_read(path, &img) == OGM_OK && ogm_exr_plane(img, ch))
+	if (ogm_exr_read(path, &img, NULL, 0) == OGM_OK &&
+	    ogm_exr_plane(img, ch))
 		v = ogm_exr_plane(img, ch)[i];
 	ogm_exr_free(img);
 	return v;
@@ -763,23 +765,23 @@ static void bad_inputs(struct set *s, const char *in)
 
 	/* size mismatch */
 	write_set(s, in);
-	img = ogm_exr_new_rgb(6, 4);
+	img = ogm_exr_new_rgb(6, 4, NULL, 0);
 	snprintf(p, sizeof(p), "%s/t003_p000.exr", in);
-	ogm_exr_write(img, p);
+	ogm_exr_write(img, p, NULL, 0);
 	ogm_exr_free(img);
 	expect_fail("size mismatch", in, OGM_ERR_FORMAT, "6x4");
 	/* a channel missing */
-	img = ogm_exr_new(6, 5, (const char *const[]){"Y"}, 1);
-	ogm_exr_write(img, p);
+	img = ogm_exr_new(6, 5, (const char *const[]){"Y"}, 1, NULL, 0);
+	ogm_exr_write(img, p, NULL, 0);
 	ogm_exr_free(img);
 	expect_fail("no RGB", in, OGM_ERR_FORMAT, "'R'");
 	/* NaN in the last file: found in the first pass, before output */
-	img = ogm_exr_new_rgb(6, 5);
+	img = ogm_exr_new_rgb(6, 5, NULL, 0);
 	ogm_exr_plane(img, "G")[17] = NAN;
-	ogm_exr_write(img, p);
+	ogm_exr_write(img, p, NULL, 0);
 	expect_fail("NaN pixel", in, OGM_ERR_RANGE, "x=5 y=2");
 	ogm_exr_plane(img, "G")[17] = INFINITY;
-	ogm_exr_write(img, p);
+	ogm_exr_write(img, p, NULL, 0);
 	expect_fail("Inf pixel", in, OGM_ERR_RANGE, "infinite");
 	ogm_exr_free(img);
 	check_rmtree(in);
