@@ -260,7 +260,7 @@ int bracket_store(struct cap *c, int pass, const struct plan_dir *d,
                   struct bracket *b)
 {
 	struct manifest_entry e;
-	char name[64], rel[300];
+	char name[64], rel[300], why[512];
 	int err;
 
 	dataset_filename(name, sizeof name, d->theta_deg, d->phi_deg);
@@ -283,11 +283,11 @@ int bracket_store(struct cap *c, int pass, const struct plan_dir *d,
 	e.light_polarizer_deg = expose_polarizer_mdeg(c, pass) / 1000.0;
 	e.analyzer_in = c->analyzer == 1;
 	e.analyzer_deg = c->p->analyzer_deg;
-	err = manifest_entry_add_file(&e, c->dir, rel);
+	err = manifest_entry_add_file(&e, c->dir, rel, why, sizeof why);
 	if (!err)
-		err = manifest_put(c->man, &e);
+		err = manifest_put(c->man, &e, why, sizeof why);
 	if (err)
-		return cap_fail(c, err, "manifest: %s", manifest_errmsg());
+		return cap_fail(c, err, "manifest: %s", why);
 	/* The journal line is the durable record; manifest.json grows with
 	 * the capture, so it is rewritten now and then and at pass ends. */
 	err = journal_entry(c, &e);

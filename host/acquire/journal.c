@@ -120,20 +120,20 @@ static int entry_parse(const struct cap *c, const char *line,
 	snprintf(e->files[0].path, sizeof e->files[0].path, "%s", path);
 	memcpy(e->files[0].sha256, sha, 65);
 	snprintf(full, sizeof full, "%s/%s", c->dir, path);
-	if (manifest_sha256_file(full, hex) || strcmp(hex, sha))
+	if (manifest_sha256_file(full, hex, NULL, 0) || strcmp(hex, sha))
 		return OGM_ERR_CRC;
 	return OGM_OK;
 }
 
 int journal_write_manifest(struct cap *c)
 {
-	char path[1100];
+	char path[1100], why[512];
 	int err;
 
 	snprintf(path, sizeof path, "%s/manifest.json", c->dir);
-	err = manifest_write(c->man, path);
+	err = manifest_write(c->man, path, why, sizeof why);
 	if (err)
-		cap_fail(c, err, "manifest: %s", manifest_errmsg());
+		cap_fail(c, err, "manifest: %s", why);
 	return err;
 }
 
@@ -142,7 +142,7 @@ int journal_write_manifest(struct cap *c)
 static void read_done(struct cap *c, const char *line)
 {
 	struct manifest_entry me;
-	char pass[32];
+	char pass[32], why[512];
 	double t, ph;
 
 	if (sscanf(line, "done %31s %lf %lf", pass, &t, &ph) != 3)
@@ -151,9 +151,9 @@ static void read_done(struct cap *c, const char *line)
 	if (k < 0 || i < 0 || entry_parse(c, line, &me))
 		return;
 	c->done[(size_t)k * c->p->ndirs + (size_t)i] = 1;
-	if (manifest_put(c->man, &me))
+	if (manifest_put(c->man, &me, why, sizeof why))
 		log_warn("journal entry for %s %g %g is invalid: %s", pass, t,
-		         ph, manifest_errmsg());
+		         ph, why);
 }
 
 /* Read the journal of a dataset being resumed. Unknown or torn lines (the
@@ -247,9 +247,9 @@ int journal_open(struct cap *c)
 
 	snprintf(path, sizeof path, "%s/manifest.json", c->dir);
 	if (c->o->resume && access(path, F_OK) == 0) {
-		err = manifest_read(path, &c->man);
+		err = manifest_read(path, &c->man, c->why, sizeof c->why);
 		if (err)
-			return cap_fail(c, err, "%s", manifest_errmsg());
+			return err;
 	} else {
 		c->man = manifest_new();
 		if (!c->man)
@@ -356,10 +356,10 @@ static json_t *plan_section(const struct cap *c)
 
 void journal_manifest_sections(struct cap *c)
 {
-	manifest_set(c->man, "rig", rig_section(c));
-	manifest_set(c->man, "camera", camera_section(c));
-	manifest_set(c->man, "plan", plan_section(c));
-	manifest_set(c->man, "sample", json_string(c->p->sample));
+	manifest_set(c->man, "rig", rig_section(c), NULL, 0);
+	manifest_set(c->man, "camera", camera_section(c), NULL, 0);
+	manifest_set(c->man, "plan", plan_section(c), NULL, 0);
+	manifest_set(c->man, "sample", json_string(c->p->sample), NULL, 0);
 }
 
 void journal_close(struct cap *c)

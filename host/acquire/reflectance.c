@@ -94,7 +94,7 @@ static int add_to_manifest(struct cap *c, const char *pname,
 	const struct manifest_entry *me =
 	        manifest_find(c->man, pname, d->theta_deg, d->phi_deg);
 	struct manifest_entry e;
-	char rel[300];
+	char rel[300], why[512];
 	int err;
 
 	if (!me)
@@ -102,11 +102,11 @@ static int add_to_manifest(struct cap *c, const char *pname,
 	e = *me;
 	snprintf(rel, sizeof rel, "reflectance/%s/%s", pname, name);
 	e.nfiles = 1; /* the hdr file; this is the second */
-	err = manifest_entry_add_file(&e, c->dir, rel);
+	err = manifest_entry_add_file(&e, c->dir, rel, why, sizeof why);
 	if (!err)
-		err = manifest_put(c->man, &e);
+		err = manifest_put(c->man, &e, why, sizeof why);
 	if (err)
-		cap_fail(c, err, "manifest: %s", manifest_errmsg());
+		cap_fail(c, err, "manifest: %s", why);
 	return err;
 }
 

@@ -24,17 +24,6 @@ struct manifest {
 	struct manifest_entry *entries;
 };
 
-static _Thread_local char errmsg[512];
-
-/* Records the message for the errmsg accessor and returns err. */
-#define fail(err, ...)                                                         \
-	ogm_errmsg_set(errmsg, sizeof(errmsg), (err), __VA_ARGS__)
-
-const char *manifest_errmsg(void)
-{
-	return errmsg;
-}
-
 static const char *const reserved[] = {"format", "format_version", "software",
                                        "captures"};
 
@@ -85,16 +74,18 @@ void manifest_free(struct manifest *m)
 	free(m);
 }
 
-int manifest_set(struct manifest *m, const char *name, json_t *value)
+int manifest_set(struct manifest *m, const char *name, json_t *value, char *msg,
+                 size_t len)
 {
 	if (!name || !*name || is_reserved(name) || !value) {
 		json_decref(value);
-		return fail(OGM_ERR_INVAL,
-		            "manifest: section name '%s' reserved",
-		            name ? name : "(null)");
+		return ogm_errmsg_set(msg, len, OGM_ERR_INVAL,
+		                      "manifest: section name '%s' reserved",
+		                      name ? name : "(null)");
 	}
 	if (json_object_set_new(m->sections, name, value))
-		return fail(OGM_ERR_NOMEM, "manifest: out of memory");
+		return ogm_errmsg_set(msg, len, OGM_ERR_NOMEM,
+		                      "manifest: out of memory");
 	return OGM_OK;
 }
 
@@ -105,14 +96,13 @@ json_t *manifest_get(const struct manifest *m, const char *name)
 	return json_object_get(m->sections, name);
 }
 
-const char *manifest_software(const struct manifest *m)
+const char *manifest_software(const struct manifest *m, char *buf, size_t len)
 {
-	static _Thread_local char buf[96];
 	json_t *sw = json_object_get(m->sections, "software");
 	const char *v = json_string_value(json_object_get(sw, "version"));
 	const char *b = json_string_value(json_object_get(sw, "build"));
 
-	snprintf(buf, sizeof(buf), "%s (build %s)", v ? v : "?", b ? b : "?");
+	snprintf(buf, len, "%s (build %s)", v ? v : "?", b ? b : "?");
 	return buf;
 }
 
@@ -156,37 +146,44 @@ static int is_safe_rel(const char *p)
 	return 1;
 }
 
-static int validate(const struct manifest_entry *e, const char *where)
+static int validate(const struct manifest_entry *e, const char *where,
+                    char *msg, size_t len)
 {
 	if (!e->pass[0] || memchr(e->pass, 0, sizeof(e->pass)) == NULL)
-		return fail(OGM_ERR_FORMAT, "%s: pass name missing", where);
+		return ogm_errmsg_set(msg, len, OGM_ERR_FORMAT,
+		                      "%s: pass name missing", where);
 	if (!isfinite(e->theta_deg) || !isfinite(e->phi_deg) ||
 	    e->theta_deg < 0 || e->theta_deg > 90 || e->phi_deg < -360 ||
 	    e->phi_deg > 360)
-		return fail(OGM_ERR_FORMAT, "%s: light direction out of range",
-		            where);
+		return ogm_errmsg_set(msg, len, OGM_ERR_FORMAT,
+		                      "%s: light direction out of range",
+		                      where);
 	if (e->nexposures < 0 || e->nexposures > MANIFEST_MAX_EXPOSURES)
-		return fail(OGM_ERR_FORMAT, "%s: %d exposures (max %d)", where,
-		            e->nexposures, MANIFEST_MAX_EXPOSURES);
+		return ogm_errmsg_set(msg, len, OGM_ERR_FORMAT,
+		                      "%s: %d exposures (max %d)", where,
+		                      e->nexposures, MANIFEST_MAX_EXPOSURES);
 	for (int i = 0; i < e->nexposures; i++)
 		if (!isfinite(e->exposure_s[i]) || e->exposure_s[i] <= 0)
-			return fail(OGM_ERR_FORMAT, "%s: exposure %d not > 0",
-			            where, i);
+			return ogm_errmsg_set(msg, len, OGM_ERR_FORMAT,
+			                      "%s: exposure %d not > 0", where,
+			                      i);
 	if (e->nfiles < 0 || e->nfiles > MANIFEST_MAX_FILES)
-		return fail(OGM_ERR_FORMAT, "%s: %d files (max %d)", where,
-		            e->nfiles, MANIFEST_MAX_FILES);
+		return ogm_errmsg_set(msg, len, OGM_ERR_FORMAT,
+		                      "%s: %d files (max %d)", where, e->nfiles,
+		                      MANIFEST_MAX_FILES);
 	for (int i = 0; i < e->nfiles; i++) {
 		const struct manifest_file *f = &e->files[i];
 		if (!memchr(f->path, 0, sizeof(f->path)) ||
 		    !is_safe_rel(f->path))
-			return fail(OGM_ERR_FORMAT,
-			            "%s: file %d: path must be relative and "
-			            "inside the dataset",
-			            where, i);
+			return ogm_errmsg_set(
+			        msg, len, OGM_ERR_FORMAT,
+			        "%s: file %d: path must be relative and "
+			        "inside the dataset",
+			        where, i);
 		if (!memchr(f->sha256, 0, sizeof(f->sha256)) ||
 		    !is_hex64(f->sha256))
-			return fail(
-			        OGM_ERR_FORMAT,
+			return ogm_errmsg_set(
+			        msg, len, OGM_ERR_FORMAT,
 			        "%s: file %d: sha256 must be 64 lowercase hex "
 			        "digits",
 			        where, i);
@@ -211,9 +208,10 @@ const struct manifest_entry *manifest_find(const struct manifest *m,
 	return NULL;
 }
 
-int manifest_put(struct manifest *m, const struct manifest_entry *e)
+int manifest_put(struct manifest *m, const struct manifest_entry *e, char *msg,
+                 size_t len)
 {
-	int err = validate(e, "manifest entry");
+	int err = validate(e, "manifest entry", msg, len);
 
 	if (err)
 		return err;
@@ -229,7 +227,8 @@ int manifest_put(struct manifest *m, const struct manifest_entry *e)
 		struct manifest_entry *n =
 		        realloc(m->entries, (size_t)cap * sizeof(*n));
 		if (!n)
-			return fail(OGM_ERR_NOMEM, "manifest: out of memory");
+			return ogm_errmsg_set(msg, len, OGM_ERR_NOMEM,
+			                      "manifest: out of memory");
 		m->entries = n;
 		m->cap = cap;
 	}
@@ -296,48 +295,111 @@ nomem:
 }
 
 static int get_number(json_t *o, const char *key, double *out, int required,
-                      const char *where)
+                      const char *where, char *msg, size_t len)
 {
 	json_t *v = json_object_get(o, key);
 
 	if (!v) {
 		if (required)
-			return fail(OGM_ERR_FORMAT, "%s: missing \"%s\"", where,
-			            key);
+			return ogm_errmsg_set(msg, len, OGM_ERR_FORMAT,
+			                      "%s: missing \"%s\"", where, key);
 		return OGM_OK;
 	}
 	if (!json_is_number(v))
-		return fail(OGM_ERR_FORMAT, "%s: \"%s\" must be a number",
-		            where, key);
+		return ogm_errmsg_set(msg, len, OGM_ERR_FORMAT,
+		                      "%s: \"%s\" must be a number", where,
+		                      key);
 	*out = json_number_value(v);
 	return OGM_OK;
 }
 
-static int get_str(json_t *o, const char *key, char *out, size_t len,
-                   int required, const char *where)
+static int get_str(json_t *o, const char *key, char *out, size_t size,
+                   int required, const char *where, char *msg, size_t len)
 {
 	json_t *v = json_object_get(o, key);
 	const char *s;
 
 	if (!v) {
 		if (required)
-			return fail(OGM_ERR_FORMAT, "%s: missing \"%s\"", where,
-			            key);
+			return ogm_errmsg_set(msg, len, OGM_ERR_FORMAT,
+			                      "%s: missing \"%s\"", where, key);
 		return OGM_OK;
 	}
 	s = json_string_value(v);
 	if (!s)
-		return fail(OGM_ERR_FORMAT, "%s: \"%s\" must be a string",
-		            where, key);
-	if (strlen(s) >= len)
-		return fail(OGM_ERR_FORMAT, "%s: \"%s\" too long (max %zu)",
-		            where, key, len - 1);
+		return ogm_errmsg_set(msg, len, OGM_ERR_FORMAT,
+		                      "%s: \"%s\" must be a string", where,
+		                      key);
+	if (strlen(s) >= size)
+		return ogm_errmsg_set(msg, len, OGM_ERR_FORMAT,
+		                      "%s: \"%s\" too long (max %zu)", where,
+		                      key, size - 1);
 	memcpy(out, s, strlen(s) + 1);
 	return OGM_OK;
 }
 
+/* An entry's "polarizer" object (V) into e. */
+static int polarizer_from_json(json_t *v, struct manifest_entry *e,
+                               const char *where, char *msg, size_t len)
+{
+	const char *an;
+	char w2[160];
+	json_t *x;
+	int err;
+
+	snprintf(w2, sizeof(w2), "%s.polarizer", where);
+	if (!json_is_object(v))
+		return ogm_errmsg_set(msg, len, OGM_ERR_FORMAT,
+		                      "%s: not an object", w2);
+	x = json_object_get(v, "light_deg");
+	if (x && !json_is_null(x) &&
+	    (err = get_number(v, "light_deg", &e->light_polarizer_deg, 0, w2,
+	                      msg, len)))
+		return err;
+	x = json_object_get(v, "analyzer");
+	an = json_string_value(x);
+	if (x && (!an || (strcmp(an, "in") && strcmp(an, "out"))))
+		return ogm_errmsg_set(
+		        msg, len, OGM_ERR_FORMAT,
+		        "%s: \"analyzer\" must be \"in\" or \"out\"", w2);
+	e->analyzer_in = an && !strcmp(an, "in");
+	return get_number(v, "analyzer_deg", &e->analyzer_deg, 0, w2, msg, len);
+}
+
+/* An entry's "files" array (V) into e. */
+static int files_from_json(json_t *v, struct manifest_entry *e,
+                           const char *where, char *msg, size_t len)
+{
+	json_t *x;
+	size_t i;
+	int err;
+
+	if (!json_is_array(v) || json_array_size(v) > MANIFEST_MAX_FILES)
+		return ogm_errmsg_set(
+		        msg, len, OGM_ERR_FORMAT,
+		        "%s: \"files\" must be an array of at most %d", where,
+		        MANIFEST_MAX_FILES);
+	json_array_foreach(v, i, x)
+	{
+		char w2[160];
+		snprintf(w2, sizeof(w2), "%s.files[%zu]", where, i);
+		if (!json_is_object(x))
+			return ogm_errmsg_set(msg, len, OGM_ERR_FORMAT,
+			                      "%s: not an object", w2);
+		if ((err = get_str(x, "path", e->files[i].path,
+		                   sizeof(e->files[i].path), 1, w2, msg,
+		                   len)) ||
+		    (err = get_str(x, "sha256", e->files[i].sha256,
+		                   sizeof(e->files[i].sha256), 1, w2, msg,
+		                   len)))
+			return err;
+	}
+	e->nfiles = (int)json_array_size(v);
+	return OGM_OK;
+}
+
 static int entry_from_json(json_t *o, struct manifest_entry *e,
-                           const char *where)
+                           const char *where, char *msg, size_t len)
 {
 	json_t *v, *x;
 	size_t i;
@@ -345,17 +407,21 @@ static int entry_from_json(json_t *o, struct manifest_entry *e,
 
 	manifest_entry_init(e);
 	if (!json_is_object(o))
-		return fail(OGM_ERR_FORMAT, "%s: not an object", where);
-	if ((err = get_str(o, "pass", e->pass, sizeof(e->pass), 1, where)) ||
-	    (err = get_number(o, "theta_deg", &e->theta_deg, 1, where)) ||
-	    (err = get_number(o, "phi_deg", &e->phi_deg, 1, where)) ||
-	    (err = get_str(o, "utc", e->utc, sizeof(e->utc), 0, where)))
+		return ogm_errmsg_set(msg, len, OGM_ERR_FORMAT,
+		                      "%s: not an object", where);
+	if ((err = get_str(o, "pass", e->pass, sizeof(e->pass), 1, where, msg,
+	                   len)) ||
+	    (err = get_number(o, "theta_deg", &e->theta_deg, 1, where, msg,
+	                      len)) ||
+	    (err = get_number(o, "phi_deg", &e->phi_deg, 1, where, msg, len)) ||
+	    (err = get_str(o, "utc", e->utc, sizeof(e->utc), 0, where, msg,
+	                   len)))
 		return err;
 	v = json_object_get(o, "position_steps");
 	if (v) {
 		if (!json_is_array(v) || json_array_size(v) != MANIFEST_AXES)
-			return fail(
-			        OGM_ERR_FORMAT,
+			return ogm_errmsg_set(
+			        msg, len, OGM_ERR_FORMAT,
 			        "%s: \"position_steps\" must be %d integers",
 			        where, MANIFEST_AXES);
 		json_array_foreach(v, i, x)
@@ -363,10 +429,11 @@ static int entry_from_json(json_t *o, struct manifest_entry *e,
 			json_int_t s = json_integer_value(x);
 			if (!json_is_integer(x) || s < INT32_MIN ||
 			    s > INT32_MAX)
-				return fail(OGM_ERR_FORMAT,
-				            "%s: \"position_steps\"[%zu] not a "
-				            "32-bit integer",
-				            where, i);
+				return ogm_errmsg_set(
+				        msg, len, OGM_ERR_FORMAT,
+				        "%s: \"position_steps\"[%zu] not a "
+				        "32-bit integer",
+				        where, i);
 			e->position_steps[i] = (int32_t)s;
 		}
 		e->has_positions = 1;
@@ -375,18 +442,19 @@ static int entry_from_json(json_t *o, struct manifest_entry *e,
 	if (v) {
 		if (!json_is_array(v) ||
 		    json_array_size(v) > MANIFEST_MAX_EXPOSURES)
-			return fail(
-			        OGM_ERR_FORMAT,
+			return ogm_errmsg_set(
+			        msg, len, OGM_ERR_FORMAT,
 			        "%s: \"exposures_s\" must be an array of at "
 			        "most %d numbers",
 			        where, MANIFEST_MAX_EXPOSURES);
 		json_array_foreach(v, i, x)
 		{
 			if (!json_is_number(x))
-				return fail(OGM_ERR_FORMAT,
-				            "%s: \"exposures_s\"[%zu] not a "
-				            "number",
-				            where, i);
+				return ogm_errmsg_set(
+				        msg, len, OGM_ERR_FORMAT,
+				        "%s: \"exposures_s\"[%zu] not a "
+				        "number",
+				        where, i);
 			e->exposure_s[i] = json_number_value(x);
 		}
 		e->nexposures = (int)json_array_size(v);
@@ -396,64 +464,25 @@ static int entry_from_json(json_t *o, struct manifest_entry *e,
 		json_t *a = json_array_get(v, 0), *b = json_array_get(v, 1);
 		if (!json_is_array(v) || json_array_size(v) != 2 ||
 		    !json_is_integer(a) || !json_is_integer(b))
-			return fail(OGM_ERR_FORMAT,
-			            "%s: \"rig_time_us\" must be [start, end] "
-			            "integers",
-			            where);
+			return ogm_errmsg_set(
+			        msg, len, OGM_ERR_FORMAT,
+			        "%s: \"rig_time_us\" must be [start, end] "
+			        "integers",
+			        where);
 		e->rig_time_us_start = json_integer_value(a);
 		e->rig_time_us_end = json_integer_value(b);
 	}
 	v = json_object_get(o, "polarizer");
-	if (v) {
-		const char *an;
-		char w2[160];
-		snprintf(w2, sizeof(w2), "%s.polarizer", where);
-		if (!json_is_object(v))
-			return fail(OGM_ERR_FORMAT, "%s: not an object", w2);
-		x = json_object_get(v, "light_deg");
-		if (x && !json_is_null(x) &&
-		    (err = get_number(v, "light_deg", &e->light_polarizer_deg,
-		                      0, w2)))
-			return err;
-		x = json_object_get(v, "analyzer");
-		an = json_string_value(x);
-		if (x && (!an || (strcmp(an, "in") && strcmp(an, "out"))))
-			return fail(
-			        OGM_ERR_FORMAT,
-			        "%s: \"analyzer\" must be \"in\" or \"out\"",
-			        w2);
-		e->analyzer_in = an && !strcmp(an, "in");
-		if ((err = get_number(v, "analyzer_deg", &e->analyzer_deg, 0,
-		                      w2)))
-			return err;
-	}
+	if (v && (err = polarizer_from_json(v, e, where, msg, len)))
+		return err;
 	v = json_object_get(o, "files");
-	if (v) {
-		if (!json_is_array(v) ||
-		    json_array_size(v) > MANIFEST_MAX_FILES)
-			return fail(
-			        OGM_ERR_FORMAT,
-			        "%s: \"files\" must be an array of at most %d",
-			        where, MANIFEST_MAX_FILES);
-		json_array_foreach(v, i, x)
-		{
-			char w2[160];
-			snprintf(w2, sizeof(w2), "%s.files[%zu]", where, i);
-			if (!json_is_object(x))
-				return fail(OGM_ERR_FORMAT, "%s: not an object",
-				            w2);
-			if ((err = get_str(x, "path", e->files[i].path,
-			                   sizeof(e->files[i].path), 1, w2)) ||
-			    (err = get_str(x, "sha256", e->files[i].sha256,
-			                   sizeof(e->files[i].sha256), 1, w2)))
-				return err;
-		}
-		e->nfiles = (int)json_array_size(v);
-	}
-	return validate(e, where);
+	if (v && (err = files_from_json(v, e, where, msg, len)))
+		return err;
+	return validate(e, where, msg, len);
 }
 
-int manifest_parse(const char *buf, size_t len, struct manifest **out)
+int manifest_parse(const char *buf, size_t size, struct manifest **out,
+                   char *msg, size_t len)
 {
 	json_error_t jerr;
 	json_t *root, *caps, *v;
@@ -463,35 +492,38 @@ int manifest_parse(const char *buf, size_t len, struct manifest **out)
 	int err = OGM_OK;
 
 	*out = NULL;
-	root = json_loadb(buf, len, JSON_REJECT_DUPLICATES, &jerr);
+	root = json_loadb(buf, size, JSON_REJECT_DUPLICATES, &jerr);
 	if (!root)
-		return fail(OGM_ERR_PARSE, "manifest: line %d column %d: %s",
-		            jerr.line, jerr.column, jerr.text);
+		return ogm_errmsg_set(msg, len, OGM_ERR_PARSE,
+		                      "manifest: line %d column %d: %s",
+		                      jerr.line, jerr.column, jerr.text);
 	if (!json_is_object(root)) {
 		json_decref(root);
-		return fail(OGM_ERR_FORMAT, "manifest: top level must be an "
-		                            "object");
+		return ogm_errmsg_set(msg, len, OGM_ERR_FORMAT,
+		                      "manifest: top level must be an "
+		                      "object");
 	}
 	v = json_object_get(root, "format");
 	if (!json_is_string(v) ||
 	    strcmp(json_string_value(v), MANIFEST_FORMAT)) {
 		json_decref(root);
-		return fail(OGM_ERR_FORMAT,
-		            "manifest: \"format\" must be \"%s\"",
-		            MANIFEST_FORMAT);
+		return ogm_errmsg_set(msg, len, OGM_ERR_FORMAT,
+		                      "manifest: \"format\" must be \"%s\"",
+		                      MANIFEST_FORMAT);
 	}
 	v = json_object_get(root, "format_version");
 	if (!json_is_integer(v) || json_integer_value(v) != MANIFEST_VERSION) {
 		json_decref(root);
-		return fail(OGM_ERR_VERSION,
-		            "manifest: \"format_version\" must be %d",
-		            MANIFEST_VERSION);
+		return ogm_errmsg_set(msg, len, OGM_ERR_VERSION,
+		                      "manifest: \"format_version\" must be %d",
+		                      MANIFEST_VERSION);
 	}
 	m = calloc(1, sizeof(*m));
 	if (!m || !(m->sections = json_object())) {
 		free(m);
 		json_decref(root);
-		return fail(OGM_ERR_NOMEM, "manifest: out of memory");
+		return ogm_errmsg_set(msg, len, OGM_ERR_NOMEM,
+		                      "manifest: out of memory");
 	}
 	json_object_foreach(root, key, v)
 	{
@@ -499,16 +531,17 @@ int manifest_parse(const char *buf, size_t len, struct manifest **out)
 		    !strcmp(key, "captures"))
 			continue;
 		if (!strcmp(key, "software") && !json_is_object(v)) {
-			err = fail(OGM_ERR_FORMAT,
-			           "manifest: \"software\" must be an object");
+			err = ogm_errmsg_set(
+			        msg, len, OGM_ERR_FORMAT,
+			        "manifest: \"software\" must be an object");
 			break;
 		}
 		json_object_set(m->sections, key, v);
 	}
 	caps = json_object_get(root, "captures");
 	if (!err && caps && !json_is_array(caps))
-		err = fail(OGM_ERR_FORMAT,
-		           "manifest: \"captures\" must be an array");
+		err = ogm_errmsg_set(msg, len, OGM_ERR_FORMAT,
+		                     "manifest: \"captures\" must be an array");
 	if (!err && caps) {
 		json_array_foreach(caps, i, v)
 		{
@@ -516,15 +549,16 @@ int manifest_parse(const char *buf, size_t len, struct manifest **out)
 			char where[64];
 			snprintf(where, sizeof(where),
 			         "manifest: captures[%zu]", i);
-			if ((err = entry_from_json(v, &e, where)))
+			if ((err = entry_from_json(v, &e, where, msg, len)))
 				break;
 			if (manifest_find(m, e.pass, e.theta_deg, e.phi_deg)) {
-				err = fail(OGM_ERR_FORMAT,
-				           "%s: duplicate of an earlier entry",
-				           where);
+				err = ogm_errmsg_set(
+				        msg, len, OGM_ERR_FORMAT,
+				        "%s: duplicate of an earlier entry",
+				        where);
 				break;
 			}
-			if ((err = manifest_put(m, &e)))
+			if ((err = manifest_put(m, &e, msg, len)))
 				break;
 		}
 	}
@@ -537,74 +571,80 @@ int manifest_parse(const char *buf, size_t len, struct manifest **out)
 	return OGM_OK;
 }
 
-int manifest_read(const char *path, struct manifest **out)
+int manifest_read(const char *path, struct manifest **out, char *msg,
+                  size_t len)
 {
 	FILE *f = fopen(path, "rb");
-	char *buf = NULL;
-	size_t len = 0, cap = 0;
+	char *buf = NULL, why[512];
+	size_t size = 0, cap = 0;
 	int err;
 
 	*out = NULL;
 	if (!f)
-		return fail(errno == ENOENT ? OGM_ERR_NOT_FOUND : OGM_ERR_IO,
-		            "%s: %s", path, strerror(errno));
+		return ogm_errmsg_set(msg, len,
+		                      errno == ENOENT ? OGM_ERR_NOT_FOUND
+		                                      : OGM_ERR_IO,
+		                      "%s: %s", path, strerror(errno));
 	for (;;) {
 		size_t r;
-		if (len == cap) {
+		if (size == cap) {
 			char *n = realloc(buf, cap ? 2 * cap : 65536);
 			if (!n) {
 				free(buf);
 				fclose(f);
-				return fail(OGM_ERR_NOMEM, "%s: out of memory",
-				            path);
+				return ogm_errmsg_set(msg, len, OGM_ERR_NOMEM,
+				                      "%s: out of memory",
+				                      path);
 			}
 			buf = n;
 			cap = cap ? 2 * cap : 65536;
 		}
-		r = fread(buf + len, 1, cap - len, f);
-		len += r;
+		r = fread(buf + size, 1, cap - size, f);
+		size += r;
 		if (r == 0)
 			break;
 	}
 	if (ferror(f)) {
 		free(buf);
 		fclose(f);
-		return fail(OGM_ERR_IO, "%s: read error", path);
+		return ogm_errmsg_set(msg, len, OGM_ERR_IO, "%s: read error",
+		                      path);
 	}
 	fclose(f);
-	err = manifest_parse(buf, len, out);
+	err = manifest_parse(buf, size, out, why, sizeof(why));
 	free(buf);
-	if (err) {
-		char tmp[sizeof(errmsg)];
-		snprintf(tmp, sizeof(tmp), "%s", errmsg);
-		return fail(err, "%s: %s", path, tmp);
-	}
+	if (err)
+		return ogm_errmsg_set(msg, len, err, "%s: %s", path, why);
 	return OGM_OK;
 }
 
 /* Writes any JSON value atomically; shared with summary.json writers. */
-int manifest_json_write(const json_t *root, const char *path)
+int manifest_json_write(const json_t *root, const char *path, char *msg,
+                        size_t len)
 {
 	char tmp[PATH_MAX];
 	int fd, err = OGM_OK;
 
 	if (snprintf(tmp, sizeof(tmp), "%s.tmp.XXXXXX", path) >=
 	    (int)sizeof(tmp))
-		return fail(OGM_ERR_INVAL, "%s: path too long", path);
+		return ogm_errmsg_set(msg, len, OGM_ERR_INVAL,
+		                      "%s: path too long", path);
 	fd = mkostemp(tmp, O_CLOEXEC);
 	if (fd < 0)
-		return fail(errno == ENOENT ? OGM_ERR_NOT_FOUND : OGM_ERR_IO,
-		            "%s: cannot create: %s", path, strerror(errno));
+		return ogm_errmsg_set(
+		        msg, len,
+		        errno == ENOENT ? OGM_ERR_NOT_FOUND : OGM_ERR_IO,
+		        "%s: cannot create: %s", path, strerror(errno));
 	fchmod(fd, 0644);
 	/* One buffer, one write: json_dumpfd writes token by token (tens
 	 * of thousands of syscalls for a capture's manifest). */
 	char *text = json_dumps(root, JSON_INDENT(2) | JSON_SORT_KEYS |
 	                                      JSON_REAL_PRECISION(17));
-	size_t len = text ? strlen(text) : 0, done = 0;
+	size_t n = text ? strlen(text) : 0, done = 0;
 	if (text)
-		text[len] = '\n'; /* replaces the NUL; len + 1 bytes */
-	while (text && done < len + 1) {
-		ssize_t w = write(fd, text + done, len + 1 - done);
+		text[n] = '\n'; /* replaces the NUL; n + 1 bytes */
+	while (text && done < n + 1) {
+		ssize_t w = write(fd, text + done, n + 1 - done);
 		if (w < 0 && errno == EINTR)
 			continue;
 		if (w <= 0)
@@ -612,15 +652,19 @@ int manifest_json_write(const json_t *root, const char *path)
 		done += (size_t)w;
 	}
 	free(text);
-	if (done != len + 1 || !len)
-		err = fail(OGM_ERR_IO, "%s: write failed: %s", path,
-		           strerror(errno));
+	if (done != n + 1 || !n)
+		err = ogm_errmsg_set(msg, len, OGM_ERR_IO,
+		                     "%s: write failed: %s", path,
+		                     strerror(errno));
 	if (!err && ogm_outdir_durable() && fsync(fd))
-		err = fail(OGM_ERR_IO, "%s: fsync: %s", path, strerror(errno));
+		err = ogm_errmsg_set(msg, len, OGM_ERR_IO, "%s: fsync: %s",
+		                     path, strerror(errno));
 	if (close(fd) && !err)
-		err = fail(OGM_ERR_IO, "%s: close: %s", path, strerror(errno));
+		err = ogm_errmsg_set(msg, len, OGM_ERR_IO, "%s: close: %s",
+		                     path, strerror(errno));
 	if (!err && rename(tmp, path))
-		err = fail(OGM_ERR_IO, "%s: rename: %s", path, strerror(errno));
+		err = ogm_errmsg_set(msg, len, OGM_ERR_IO, "%s: rename: %s",
+		                     path, strerror(errno));
 	if (err)
 		unlink(tmp);
 	return err;
@@ -649,14 +693,16 @@ nomem:
 	return NULL;
 }
 
-int manifest_write(const struct manifest *m, const char *path)
+int manifest_write(const struct manifest *m, const char *path, char *msg,
+                   size_t len)
 {
 	json_t *root = to_json(m);
 	int err;
 
 	if (!root)
-		return fail(OGM_ERR_NOMEM, "manifest: out of memory");
-	err = manifest_json_write(root, path);
+		return ogm_errmsg_set(msg, len, OGM_ERR_NOMEM,
+		                      "manifest: out of memory");
+	err = manifest_json_write(root, path, msg, len);
 	json_decref(root);
 	return err;
 }
@@ -674,7 +720,7 @@ char *manifest_dumps(const struct manifest *m)
 
 /* ---- checksums ---- */
 
-int manifest_sha256_file(const char *path, char hex[65])
+int manifest_sha256_file(const char *path, char hex[65], char *msg, size_t len)
 {
 	unsigned char md[EVP_MAX_MD_SIZE], buf[1 << 16];
 	unsigned int mdlen = 0;
@@ -684,18 +730,22 @@ int manifest_sha256_file(const char *path, char hex[65])
 
 	fd = open(path, O_RDONLY | O_CLOEXEC);
 	if (fd < 0)
-		return fail(errno == ENOENT ? OGM_ERR_NOT_FOUND : OGM_ERR_IO,
-		            "%s: %s", path, strerror(errno));
+		return ogm_errmsg_set(msg, len,
+		                      errno == ENOENT ? OGM_ERR_NOT_FOUND
+		                                      : OGM_ERR_IO,
+		                      "%s: %s", path, strerror(errno));
 	ctx = EVP_MD_CTX_new();
 	if (!ctx || !EVP_DigestInit_ex(ctx, EVP_sha256(), NULL)) {
-		err = fail(OGM_ERR_NOMEM, "sha256: cannot initialize");
+		err = ogm_errmsg_set(msg, len, OGM_ERR_NOMEM,
+		                     "sha256: cannot initialize");
 		goto out;
 	}
 	while ((r = read(fd, buf, sizeof(buf))) != 0) {
 		if (r < 0) {
 			if (errno == EINTR)
 				continue;
-			err = fail(OGM_ERR_IO, "%s: %s", path, strerror(errno));
+			err = ogm_errmsg_set(msg, len, OGM_ERR_IO, "%s: %s",
+			                     path, strerror(errno));
 			goto out;
 		}
 		EVP_DigestUpdate(ctx, buf, (size_t)r);
@@ -711,27 +761,29 @@ out:
 }
 
 int manifest_entry_add_file(struct manifest_entry *e, const char *dir,
-                            const char *rel)
+                            const char *rel, char *msg, size_t len)
 {
 	char path[PATH_MAX];
 	struct manifest_file *f;
 	int err;
 
 	if (e->nfiles >= MANIFEST_MAX_FILES)
-		return fail(OGM_ERR_OVERFLOW, "manifest: too many files");
+		return ogm_errmsg_set(msg, len, OGM_ERR_OVERFLOW,
+		                      "manifest: too many files");
 	if (!is_safe_rel(rel) || strlen(rel) >= sizeof(f->path))
-		return fail(OGM_ERR_INVAL, "manifest: bad relative path '%s'",
-		            rel);
+		return ogm_errmsg_set(msg, len, OGM_ERR_INVAL,
+		                      "manifest: bad relative path '%s'", rel);
 	snprintf(path, sizeof(path), "%s/%s", dir, rel);
 	f = &e->files[e->nfiles];
-	if ((err = manifest_sha256_file(path, f->sha256)))
+	if ((err = manifest_sha256_file(path, f->sha256, msg, len)))
 		return err;
 	snprintf(f->path, sizeof(f->path), "%s", rel);
 	e->nfiles++;
 	return OGM_OK;
 }
 
-int manifest_verify(const struct manifest *m, const char *dir)
+int manifest_verify(const struct manifest *m, const char *dir, char *msg,
+                    size_t len)
 {
 	for (int i = 0; i < m->n; i++) {
 		const struct manifest_entry *e = &m->entries[i];
@@ -740,11 +792,11 @@ int manifest_verify(const struct manifest *m, const char *dir)
 			int err;
 			snprintf(path, sizeof(path), "%s/%s", dir,
 			         e->files[k].path);
-			if ((err = manifest_sha256_file(path, hex)))
+			if ((err = manifest_sha256_file(path, hex, msg, len)))
 				return err;
 			if (strcmp(hex, e->files[k].sha256))
-				return fail(
-				        OGM_ERR_CRC,
+				return ogm_errmsg_set(
+				        msg, len, OGM_ERR_CRC,
 				        "%s: SHA-256 differs from the manifest "
 				        "(file changed or corrupt)",
 				        path);

@@ -18,8 +18,9 @@
  * OGM_ERR_FORMAT with a message naming the entry and field; malformed JSON
  * is OGM_ERR_PARSE with line and column.
  *
- * Errors: OGM_OK or a negative enum ogm_err; manifest_errmsg() gives
- * the message (thread-local, valid until this thread's next failure).
+ * Errors: every function that can fail takes `char *msg, size_t len` last,
+ * returns OGM_OK or a negative enum ogm_err and on failure leaves the
+ * message in msg (len bytes; msg NULL or len 0: no text).
  */
 #ifndef OGM_MANIFEST_H
 #define OGM_MANIFEST_H
@@ -68,12 +69,15 @@ struct manifest;
 struct manifest *manifest_new(void);
 void manifest_free(struct manifest *m);
 
-/* Parses LEN bytes of JSON (need not be NUL-terminated) into *out (caller
+/* Parses SIZE bytes of JSON (need not be NUL-terminated) into *out (caller
  * frees). Used by manifest_read and the fuzz target. */
-int manifest_parse(const char *buf, size_t len, struct manifest **out);
-int manifest_read(const char *path, struct manifest **out);
+int manifest_parse(const char *buf, size_t size, struct manifest **out,
+                   char *msg, size_t len);
+int manifest_read(const char *path, struct manifest **out, char *msg,
+                  size_t len);
 /* Writes atomically (temp + fsync + rename), keys sorted, 2-space indent. */
-int manifest_write(const struct manifest *m, const char *path);
+int manifest_write(const struct manifest *m, const char *path, char *msg,
+                   size_t len);
 /* The text manifest_write would write (malloc'ed, caller frees), or
  * NULL if out of memory. */
 char *manifest_dumps(const struct manifest *m);
@@ -83,15 +87,18 @@ char *manifest_dumps(const struct manifest *m);
  * reference valid until the section is replaced or m freed, or NULL.
  * Reserved names (format, format_version, software, captures) are
  * OGM_ERR_INVAL. A string such as "sample" is a section too. */
-int manifest_set(struct manifest *m, const char *name, json_t *value);
+int manifest_set(struct manifest *m, const char *name, json_t *value, char *msg,
+                 size_t len);
 json_t *manifest_get(const struct manifest *m, const char *name);
-/* Software version that wrote the file, e.g. "0.1.0 (build 8917246)". */
-const char *manifest_software(const struct manifest *m);
+/* Software version that wrote the file, e.g. "0.1.0 (build 8917246)",
+ * formatted into buf (len bytes); returns buf. */
+const char *manifest_software(const struct manifest *m, char *buf, size_t len);
 
 /* Adds a capture entry, or replaces the one with the same pass and
  * direction (a resumed capture re-measures a direction). Validates it
  * (pass non-empty, counts in range, sha256 64 hex digits). */
-int manifest_put(struct manifest *m, const struct manifest_entry *e);
+int manifest_put(struct manifest *m, const struct manifest_entry *e, char *msg,
+                 size_t len);
 int manifest_count(const struct manifest *m);
 /* Entry i (0 <= i < count), owned by m, valid until the next put/free. */
 const struct manifest_entry *manifest_at(const struct manifest *m, int i);
@@ -106,19 +113,19 @@ void manifest_entry_init(struct manifest_entry *e);
 /* Adds a file to e with its checksum computed now from DIR/REL (REL is
  * stored). OGM_ERR_OVERFLOW when e already has MANIFEST_MAX_FILES. */
 int manifest_entry_add_file(struct manifest_entry *e, const char *dir,
-                            const char *rel);
+                            const char *rel, char *msg, size_t len);
 
 /* SHA-256 of a file as 64 lowercase hex digits + NUL. */
-int manifest_sha256_file(const char *path, char hex[65]);
+int manifest_sha256_file(const char *path, char hex[65], char *msg, size_t len);
 /* Recomputes every file checksum under DIR: OGM_ERR_NOT_FOUND for a
  * missing file, OGM_ERR_CRC for a mismatch (the message names it). */
-int manifest_verify(const struct manifest *m, const char *dir);
+int manifest_verify(const struct manifest *m, const char *dir, char *msg,
+                    size_t len);
 
 /* Writes any JSON value atomically (temp + fsync + rename), sorted keys,
  * 2-space indent, doubles with 17 significant digits (exact round trip).
  * Used for summary.json and the analysis outputs too. */
-int manifest_json_write(const json_t *root, const char *path);
-
-const char *manifest_errmsg(void);
+int manifest_json_write(const json_t *root, const char *path, char *msg,
+                        size_t len);
 
 #endif /* OGM_MANIFEST_H */

@@ -835,10 +835,8 @@ int analyze_run(const struct analyze_opts *o, const char *out, char *msg,
 	    (err = fig3(&c, od.tmp)))
 		goto out;
 	path_join(p, sizeof(p), od.tmp, "analysis.json", NULL);
-	if ((err = manifest_json_write(c.root, p))) {
-		afail(&c, err, "%s", manifest_errmsg());
+	if ((err = manifest_json_write(c.root, p, c.msg, c.len)))
 		goto out;
-	}
 	err = ogm_outdir_commit(&od, c.msg, c.len);
 out:
 	ogm_outdir_abort(&od);

@@ -522,8 +522,8 @@ static int write_json(struct ectx *c, const char *tmp, const double t3[6],
 	p = path2(tmp, "evaluation.json", NULL);
 	if (!p)
 		err = efail(c, OGM_ERR_NOMEM, "out of memory");
-	else if ((err = manifest_json_write(root, p)))
-		efail(c, err, "%s", manifest_errmsg());
+	else
+		err = manifest_json_write(root, p, c->msg, c->len);
 	free(p);
 	json_decref(root);
 	return err;

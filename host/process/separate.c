@@ -1035,8 +1035,8 @@ static int write_summary(struct ctx *c, const char *in, double total_s)
 	        root, "output_compression",
 	        json_string(ogm_exr_compression_name(c->o->compression)));
 	err = join_path(c, path, sizeof(path), c->tmp, "summary.json", NULL);
-	if (!err && (err = manifest_json_write(root, path)))
-		cfail(c, err, "%s", manifest_errmsg());
+	if (!err)
+		err = manifest_json_write(root, path, c->msg, c->len);
 	json_decref(root);
 	return err;
 }

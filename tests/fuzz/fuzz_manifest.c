@@ -20,7 +20,9 @@ static void check(int ok)
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
 	struct manifest *m = NULL, *m2 = NULL;
-	int err = manifest_parse((const char *)data, size, &m);
+	char msg[512];
+	int err =
+	        manifest_parse((const char *)data, size, &m, msg, sizeof(msg));
 
 	if (err) {
 		check(m == NULL);
@@ -38,7 +40,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 	}
 	char *s1 = manifest_dumps(m);
 	if (s1) {
-		check(manifest_parse(s1, strlen(s1), &m2) == OGM_OK);
+		check(manifest_parse(s1, strlen(s1), &m2, msg, sizeof(msg)) ==
+		      OGM_OK);
 		check(manifest_count(m2) == manifest_count(m));
 		char *s2 = manifest_dumps(m2);
 		check(!s2 || !strcmp(s1, s2));

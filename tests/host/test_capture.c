@@ -258,15 +258,15 @@ static double compare_datasets(const char *a, const char *b, int exact,
 
 	snprintf(pa, sizeof pa, "%s/manifest.json", a);
 	snprintf(pb, sizeof pb, "%s/manifest.json", b);
-	CHECK_EQ(manifest_read(pa, &ma), OGM_OK);
-	CHECK_EQ(manifest_read(pb, &mb), OGM_OK);
+	CHECK_EQ(manifest_read(pa, &ma, NULL, 0), OGM_OK);
+	CHECK_EQ(manifest_read(pb, &mb, NULL, 0), OGM_OK);
 	if (!ma || !mb) {
 		manifest_free(ma);
 		manifest_free(mb);
 		return 1e9;
 	}
-	CHECK_EQ(manifest_verify(ma, a), OGM_OK);
-	CHECK_EQ(manifest_verify(mb, b), OGM_OK);
+	CHECK_EQ(manifest_verify(ma, a, NULL, 0), OGM_OK);
+	CHECK_EQ(manifest_verify(mb, b, NULL, 0), OGM_OK);
 	CHECK_EQ(manifest_count(ma), manifest_count(mb));
 	for (int i = 0; i < manifest_count(ma); i++) {
 		const struct manifest_entry *ea = manifest_at(ma, i);
@@ -354,10 +354,10 @@ static void mode_default(void)
 	{
 		struct manifest *m = NULL;
 		snprintf(path, sizeof path, "%s/manifest.json", dir);
-		CHECK_EQ(manifest_read(path, &m), OGM_OK);
+		CHECK_EQ(manifest_read(path, &m, NULL, 0), OGM_OK);
 		if (m) {
 			CHECK_EQ(manifest_count(m), 1296);
-			CHECK_EQ(manifest_verify(m, dir), OGM_OK);
+			CHECK_EQ(manifest_verify(m, dir, NULL, 0), OGM_OK);
 			const struct manifest_entry *e =
 			        manifest_find(m, "sample", 15, 180);
 			CHECK(e && e->nfiles == 2 && e->nexposures == 6);
@@ -578,7 +578,7 @@ static double pass_exposure_s(const char *dir, const char *pass)
 	double s = 0;
 
 	snprintf(path, sizeof path, "%s/manifest.json", dir);
-	if (manifest_read(path, &m))
+	if (manifest_read(path, &m, NULL, 0))
 		return NAN;
 	for (int i = 0; i < manifest_count(m); i++) {
 		const struct manifest_entry *e = manifest_at(m, i);
@@ -916,9 +916,9 @@ static void mode_bad(void)
 		CHECK_HAS("directions measured: 1 (already done before: 31)");
 		struct manifest *m = NULL;
 		snprintf(path, sizeof path, "%s/manifest.json", dir2);
-		CHECK_EQ(manifest_read(path, &m), OGM_OK);
+		CHECK_EQ(manifest_read(path, &m, NULL, 0), OGM_OK);
 		if (m)
-			CHECK_EQ(manifest_verify(m, dir2), OGM_OK);
+			CHECK_EQ(manifest_verify(m, dir2, NULL, 0), OGM_OK);
 		manifest_free(m);
 	}
 	/* --resume of something that is no dataset. */

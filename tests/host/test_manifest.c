@@ -9,7 +9,8 @@
 #include "files/manifest.h"
 #include "ogm_err.h"
 
-#define CHECK_DETAIL manifest_errmsg()
+static char msg[512]; /* the last failure's reason */
+#define CHECK_DETAIL msg
 #include "../check.h"
 
 static char dir[256];
@@ -28,7 +29,7 @@ static void write_text(const char *rel, const char *text)
 static int parse(const char *text)
 {
 	struct manifest *m = NULL;
-	int err = manifest_parse(text, strlen(text), &m);
+	int err = manifest_parse(text, strlen(text), &m, msg, sizeof(msg));
 	if (err)
 		CHECK(m == NULL);
 	manifest_free(m);
@@ -40,17 +41,21 @@ static void test_round_trip(void)
 	struct manifest *m = manifest_new(), *back = NULL;
 	struct manifest_entry e;
 	const struct manifest_entry *g;
-	char path[512];
+	char path[512], sw[96];
 
 	CHECK(m != NULL);
 	mkdir(strcat(strcpy(path, dir), "/hdr"), 0755);
 	write_text("hdr/a.exr", "abc");
 	CHECK_EQ(manifest_set(m, "rig",
 	                      json_pack("{s:i, s:[i,i]}", "collision_mdeg",
-	                                5000, "steps", 1, 2)),
+	                                5000, "steps", 1, 2),
+	                      msg, sizeof(msg)),
 	         OGM_OK);
-	CHECK_EQ(manifest_set(m, "sample", json_string("silk-red")), OGM_OK);
-	CHECK_EQ(manifest_set(m, "captures", json_array()), OGM_ERR_INVAL);
+	CHECK_EQ(manifest_set(m, "sample", json_string("silk-red"), msg,
+	                      sizeof(msg)),
+	         OGM_OK);
+	CHECK_EQ(manifest_set(m, "captures", json_array(), msg, sizeof(msg)),
+	         OGM_ERR_INVAL);
 
 	manifest_entry_init(&e);
 	strcpy(e.pass, "crossed");
@@ -68,25 +73,29 @@ static void test_round_trip(void)
 	e.light_polarizer_deg = 90;
 	e.analyzer_in = 1;
 	e.analyzer_deg = 0.5;
-	CHECK_EQ(manifest_entry_add_file(&e, dir, "hdr/a.exr"), OGM_OK);
+	CHECK_EQ(
+	        manifest_entry_add_file(&e, dir, "hdr/a.exr", msg, sizeof(msg)),
+	        OGM_OK);
 	/* SHA-256("abc"), FIPS 180-2 example */
 	CHECK(!strcmp(e.files[0].sha256, "ba7816bf8f01cfea414140de5dae2223b0"
 	                                 "0361a396177a9cb410ff61f20015ad"));
-	CHECK_EQ(manifest_entry_add_file(&e, dir, "../x"), OGM_ERR_INVAL);
-	CHECK_EQ(manifest_entry_add_file(&e, dir, "hdr/none.exr"),
+	CHECK_EQ(manifest_entry_add_file(&e, dir, "../x", msg, sizeof(msg)),
+	         OGM_ERR_INVAL);
+	CHECK_EQ(manifest_entry_add_file(&e, dir, "hdr/none.exr", msg,
+	                                 sizeof(msg)),
 	         OGM_ERR_NOT_FOUND);
-	CHECK_EQ(manifest_put(m, &e), OGM_OK);
+	CHECK_EQ(manifest_put(m, &e, msg, sizeof(msg)), OGM_OK);
 	e.theta_deg = 16;
 	e.light_polarizer_deg = NAN; /* no polarizer */
 	e.analyzer_in = 0;
-	CHECK_EQ(manifest_put(m, &e), OGM_OK);
+	CHECK_EQ(manifest_put(m, &e, msg, sizeof(msg)), OGM_OK);
 	e.nexposures = 1; /* replaces the (crossed, 16, 180) entry */
-	CHECK_EQ(manifest_put(m, &e), OGM_OK);
+	CHECK_EQ(manifest_put(m, &e, msg, sizeof(msg)), OGM_OK);
 	CHECK_EQ(manifest_count(m), 2);
 
 	snprintf(path, sizeof(path), "%s/manifest.json", dir);
-	CHECK_EQ(manifest_write(m, path), OGM_OK);
-	CHECK_EQ(manifest_read(path, &back), OGM_OK);
+	CHECK_EQ(manifest_write(m, path, msg, sizeof(msg)), OGM_OK);
+	CHECK_EQ(manifest_read(path, &back, msg, sizeof(msg)), OGM_OK);
 	if (back) {
 		CHECK_EQ(manifest_count(back), 2);
 		g = manifest_find(back, "crossed", 15, 180);
@@ -109,14 +118,17 @@ static void test_round_trip(void)
 		CHECK_EQ(json_integer_value(json_object_get(
 		                 manifest_get(back, "rig"), "collision_mdeg")),
 		         5000);
-		CHECK(strstr(manifest_software(back), "(build ") != NULL);
-		CHECK_EQ(manifest_verify(back, dir), OGM_OK);
+		CHECK(strstr(manifest_software(back, sw, sizeof(sw)),
+		             "(build ") != NULL);
+		CHECK_EQ(manifest_verify(back, dir, msg, sizeof(msg)), OGM_OK);
 		/* a changed file is caught */
 		write_text("hdr/a.exr", "abd");
-		CHECK_EQ(manifest_verify(back, dir), OGM_ERR_CRC);
-		CHECK(strstr(manifest_errmsg(), "hdr/a.exr") != NULL);
+		CHECK_EQ(manifest_verify(back, dir, msg, sizeof(msg)),
+		         OGM_ERR_CRC);
+		CHECK(strstr(msg, "hdr/a.exr") != NULL);
 		unlink(strcat(strcpy(path, dir), "/hdr/a.exr"));
-		CHECK_EQ(manifest_verify(back, dir), OGM_ERR_NOT_FOUND);
+		CHECK_EQ(manifest_verify(back, dir, msg, sizeof(msg)),
+		         OGM_ERR_NOT_FOUND);
 	}
 	manifest_free(back);
 	manifest_free(m);
@@ -137,7 +149,7 @@ static void test_bad(void)
 
 	CHECK_EQ(parse("{\"format\":\"ogm-dataset\",\n\"format_version\":1,"),
 	         OGM_ERR_PARSE);
-	CHECK(strstr(manifest_errmsg(), "line 2") != NULL);
+	CHECK(strstr(msg, "line 2") != NULL);
 	CHECK_EQ(parse(""), OGM_ERR_PARSE);
 	CHECK_EQ(parse("[]"), OGM_ERR_FORMAT);
 	CHECK_EQ(parse("{\"format\":\"x\",\"format_version\":1}"),
@@ -148,8 +160,8 @@ static void test_bad(void)
 	CHECK_EQ(parse(HEAD "\"captures\":{}}"), OGM_ERR_FORMAT);
 	CHECK_EQ(parse(HEAD "\"software\":3}"), OGM_ERR_FORMAT);
 	CHECK_EQ(parse(CAP("\"theta_deg\":15,\"phi_deg\":0")), OGM_ERR_FORMAT);
-	CHECK(strstr(manifest_errmsg(), "captures[0]") != NULL);
-	CHECK(strstr(manifest_errmsg(), "\"pass\"") != NULL);
+	CHECK(strstr(msg, "captures[0]") != NULL);
+	CHECK(strstr(msg, "\"pass\"") != NULL);
 	CHECK_EQ(parse(CAP("\"pass\":\"s\",\"theta_deg\":\"15\","
 	                   "\"phi_deg\":0")),
 	         OGM_ERR_FORMAT);
@@ -173,7 +185,8 @@ static void test_bad(void)
 	         OGM_ERR_FORMAT);
 	CHECK_EQ(parse(HEAD "\"captures\":[{" OKCAP "},{" OKCAP "}]}"),
 	         OGM_ERR_FORMAT); /* duplicate */
-	CHECK_EQ(manifest_read("/nonexistent/manifest.json", &m),
+	CHECK_EQ(manifest_read("/nonexistent/manifest.json", &m, msg,
+	                       sizeof(msg)),
 	         OGM_ERR_NOT_FOUND);
 	CHECK(m == NULL);
 }
