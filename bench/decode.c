@@ -134,6 +134,7 @@ int main(int argc, char **argv)
 	pthread_t th[64];
 	int passes, nth, started = 0;
 	double t0, t1;
+	char msg[512];
 
 	if (argc != 4 || (passes = atoi(argv[2])) < 1 ||
 	    (nth = atoi(argv[3])) < 1 || nth > 64) {
@@ -141,8 +142,8 @@ int main(int argc, char **argv)
 		        "usage: bench_decode DIR PASSES THREADS(1..64)\n");
 		return 2;
 	}
-	if (dataset_read_dir(argv[1], &ds)) {
-		fprintf(stderr, "bench_decode: %s\n", dataset_errmsg());
+	if (dataset_read_dir(argv[1], &ds, msg, sizeof(msg))) {
+		fprintf(stderr, "bench_decode: %s\n", msg);
 		return 1;
 	}
 	j.ds = ds;

@@ -61,7 +61,7 @@ int main(int argc, char **argv)
 	struct sample *s;
 	struct sample_truth t;
 	double *th, *ph;
-	char **files;
+	char **files, msg[512];
 	const char *const rgb[] = {"R", "G", "B"};
 
 	if (argc < 5 || argc > 8) {
@@ -109,7 +109,7 @@ int main(int argc, char **argv)
 			        ti * tstep, pj * 360.0 / phin, 15, 0, 0};
 			struct ogm_exr *img =
 			        ogm_exr_new_rgb(size, size, NULL, 0);
-			char path[4096], msg[512];
+			char path[4096];
 			size_t np = (size_t)size * size;
 
 			th[n] = g.theta_i_deg;
@@ -148,9 +148,10 @@ int main(int argc, char **argv)
 			}
 			ogm_exr_free(img);
 		}
-	err = dataset_write_csv(dir, th, ph, (const char *const *)files, n);
+	err = dataset_write_csv(dir, th, ph, (const char *const *)files, n, msg,
+	                        sizeof(msg));
 	if (err) {
-		fprintf(stderr, "bench_gen: %s\n", dataset_errmsg());
+		fprintf(stderr, "bench_gen: %s\n", msg);
 		return 1;
 	}
 	printf("{\"dir\": \"%s\", \"directions\": %d, \"size\": %d}\n", dir, n,

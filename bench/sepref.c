@@ -81,8 +81,8 @@ static int separate(const char *in, const char *out)
 	double t0, t1, t2, t3;
 	char path[4096], msg[512];
 
-	if (dataset_read_dir(in, &ds)) {
-		fprintf(stderr, "bench_sepref: %s\n", dataset_errmsg());
+	if (dataset_read_dir(in, &ds, msg, sizeof(msg))) {
+		fprintf(stderr, "bench_sepref: %s\n", msg);
 		return 1;
 	}
 	n = dataset_count(ds);

@@ -160,9 +160,7 @@ static int normalize_pass(struct cap *c, int pass, int white_pass)
 	}
 	if (!err) {
 		err = dataset_write_csv(dir, th, ph, (const char *const *)files,
-		                        nrows);
-		if (err)
-			cap_fail(c, err, "%s", dataset_errmsg());
+		                        nrows, c->why, sizeof c->why);
 	}
 	for (int i = 0; files && i < nrows; i++)
 		free(files[i]);

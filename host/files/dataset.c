@@ -22,32 +22,23 @@ struct dataset {
 	struct ogm_direction *rows;
 };
 
-static _Thread_local char errmsg[512];
+/* snprintf that reports truncation (paths too long are an error, told in
+ * msg). */
+static int fmt_path(char *buf, size_t size, char *msg, size_t len,
+                    const char *fmt, ...) __attribute__((format(printf, 5, 6)));
 
-/* Records the message for the errmsg accessor and returns err. */
-#define fail(err, ...)                                                         \
-	ogm_errmsg_set(errmsg, sizeof(errmsg), (err), __VA_ARGS__)
-
-/* snprintf that reports truncation (paths too long are an error). */
-static int fmt_path(char *buf, size_t len, const char *fmt, ...)
-        __attribute__((format(printf, 3, 4)));
-
-static int fmt_path(char *buf, size_t len, const char *fmt, ...)
+static int fmt_path(char *buf, size_t size, char *msg, size_t len,
+                    const char *fmt, ...)
 {
 	va_list ap;
 	int n;
 
 	va_start(ap, fmt);
-	n = vsnprintf(buf, len, fmt, ap);
+	n = vsnprintf(buf, size, fmt, ap);
 	va_end(ap);
-	if (n < 0 || (size_t)n >= len)
-		return fail(OGM_ERR_INVAL, "path too long");
+	if (n < 0 || (size_t)n >= size)
+		return ogm_errmsg_set(msg, len, OGM_ERR_INVAL, "path too long");
 	return OGM_OK;
-}
-
-const char *dataset_errmsg(void)
-{
-	return errmsg;
 }
 
 void dataset_free(struct dataset *ds)
@@ -244,7 +235,7 @@ static int bad_rel(const char *p)
 }
 
 static int add_row(struct dataset *ds, double t, double p, const char *file,
-                   int line)
+                   int line, char *msg, size_t len)
 {
 	struct ogm_direction *r;
 	size_t plen;
@@ -254,7 +245,8 @@ static int add_row(struct dataset *ds, double t, double p, const char *file,
 		int cap = ds->cap ? 2 * ds->cap : 64;
 		r = realloc(ds->rows, (size_t)cap * sizeof(*r));
 		if (!r)
-			return fail(OGM_ERR_NOMEM, "out of memory");
+			return ogm_errmsg_set(msg, len, OGM_ERR_NOMEM,
+			                      "out of memory");
 		ds->rows = r;
 		ds->cap = cap;
 	}
@@ -264,7 +256,7 @@ static int add_row(struct dataset *ds, double t, double p, const char *file,
 	if (!path || !copy) {
 		free(path);
 		free(copy);
-		return fail(OGM_ERR_NOMEM, "out of memory");
+		return ogm_errmsg_set(msg, len, OGM_ERR_NOMEM, "out of memory");
 	}
 	if (ds->dir[0])
 		snprintf(path, plen, "%s/%s", ds->dir, file);
@@ -302,7 +294,8 @@ static int cmp_base(const void *a, const void *b, void *arg)
  * sorted, equal neighbours are duplicates; the error names the earliest
  * line that repeats an earlier one, as a reader going down the file would
  * find it. */
-static int check_duplicates(const struct dataset *ds, const char *name)
+static int check_duplicates(const struct dataset *ds, const char *name,
+                            char *msg, size_t len)
 {
 	struct dir_key *k = malloc((size_t)ds->n * sizeof(*k));
 	int *ix = malloc((size_t)ds->n * sizeof(*ix));
@@ -311,7 +304,7 @@ static int check_duplicates(const struct dataset *ds, const char *name)
 	if (!k || !ix) {
 		free(k);
 		free(ix);
-		return fail(OGM_ERR_NOMEM, "out of memory");
+		return ogm_errmsg_set(msg, len, OGM_ERR_NOMEM, "out of memory");
 	}
 	for (int i = 0; i < ds->n; i++) {
 		dir_key(ds->rows[i].theta_deg, ds->rows[i].phi_deg, &k[i]);
@@ -351,20 +344,21 @@ static int check_duplicates(const struct dataset *ds, const char *name)
 	free(k);
 	free(ix);
 	if (kind == 2)
-		return fail(OGM_ERR_PARSE,
-		            "%s:%d: file name \"%s\" already used at line %d",
-		            name, bad_line, ds->rows[again].base,
-		            ds->rows[first].line);
+		return ogm_errmsg_set(
+		        msg, len, OGM_ERR_PARSE,
+		        "%s:%d: file name \"%s\" already used at line %d", name,
+		        bad_line, ds->rows[again].base, ds->rows[first].line);
 	if (kind == 1)
-		return fail(OGM_ERR_PARSE,
-		            "%s:%d: direction (%g, %g) already at line %d",
-		            name, bad_line, ds->rows[again].theta_deg,
-		            ds->rows[again].phi_deg, ds->rows[first].line);
+		return ogm_errmsg_set(
+		        msg, len, OGM_ERR_PARSE,
+		        "%s:%d: direction (%g, %g) already at line %d", name,
+		        bad_line, ds->rows[again].theta_deg,
+		        ds->rows[again].phi_deg, ds->rows[first].line);
 	return OGM_OK;
 }
 
-int dataset_parse_csv(const char *buf, size_t len, const char *dir,
-                      struct dataset **out)
+int dataset_parse_csv(const char *buf, size_t size, const char *dir,
+                      struct dataset **out, char *msg, size_t len)
 {
 	char(*fields)[MAX_FIELD];
 	struct dataset *ds;
@@ -378,15 +372,15 @@ int dataset_parse_csv(const char *buf, size_t len, const char *dir,
 	if (!ds || !fields || !(ds->dir = strdup(dir ? dir : ""))) {
 		free(fields);
 		dataset_free(ds);
-		return fail(OGM_ERR_NOMEM, "out of memory");
+		return ogm_errmsg_set(msg, len, OGM_ERR_NOMEM, "out of memory");
 	}
 	ds->kind = DATASET_IMPORT;
-	if (len >= 3 && !memcmp(buf, "\xef\xbb\xbf", 3))
+	if (size >= 3 && !memcmp(buf, "\xef\xbb\xbf", 3))
 		pos = 3;
-	while (pos < len && !err) {
+	while (pos < size && !err) {
 		const char *s = buf + pos, *why = NULL;
-		const char *nl = memchr(s, '\n', len - pos);
-		size_t n = nl ? (size_t)(nl - s) : len - pos;
+		const char *nl = memchr(s, '\n', size - pos);
+		size_t n = nl ? (size_t)(nl - s) : size - pos;
 		int nf;
 		double t, p;
 
@@ -395,8 +389,9 @@ int dataset_parse_csv(const char *buf, size_t len, const char *dir,
 		if (n > 0 && s[n - 1] == '\r')
 			n--;
 		if (memchr(s, 0, n)) {
-			err = fail(OGM_ERR_PARSE, "%s:%d: NUL byte in line",
-			           name, line);
+			err = ogm_errmsg_set(msg, len, OGM_ERR_PARSE,
+			                     "%s:%d: NUL byte in line", name,
+			                     line);
 			break;
 		}
 		{
@@ -408,66 +403,74 @@ int dataset_parse_csv(const char *buf, size_t len, const char *dir,
 		}
 		nf = split(s, n, fields, &why);
 		if (nf < 0) {
-			err = fail(OGM_ERR_PARSE, "%s:%d: %s", name, line, why);
+			err = ogm_errmsg_set(msg, len, OGM_ERR_PARSE,
+			                     "%s:%d: %s", name, line, why);
 			break;
 		}
 		if (!have_header) {
 			if (nf != 3 || strcmp(fields[0], "theta_deg") ||
 			    strcmp(fields[1], "phi_deg") ||
 			    strcmp(fields[2], "file")) {
-				err = fail(OGM_ERR_PARSE,
-				           "%s:%d: header must be "
-				           "\"theta_deg,phi_deg,file\"",
-				           name, line);
+				err = ogm_errmsg_set(
+				        msg, len, OGM_ERR_PARSE,
+				        "%s:%d: header must be "
+				        "\"theta_deg,phi_deg,file\"",
+				        name, line);
 				break;
 			}
 			have_header = 1;
 			continue;
 		}
 		if (nf != 3) {
-			err = fail(OGM_ERR_PARSE,
-			           "%s:%d: %d fields, expected 3 "
-			           "(theta_deg,phi_deg,file)",
-			           name, line, nf);
+			err = ogm_errmsg_set(msg, len, OGM_ERR_PARSE,
+			                     "%s:%d: %d fields, expected 3 "
+			                     "(theta_deg,phi_deg,file)",
+			                     name, line, nf);
 			break;
 		}
 		if (parse_angle(fields[0], &t) || t < 0 || t > 90) {
-			err = fail(OGM_ERR_PARSE,
-			           "%s:%d: theta_deg \"%s\" is not a number in "
-			           "0..90",
-			           name, line, fields[0]);
+			err = ogm_errmsg_set(
+			        msg, len, OGM_ERR_PARSE,
+			        "%s:%d: theta_deg \"%s\" is not a number in "
+			        "0..90",
+			        name, line, fields[0]);
 			break;
 		}
 		if (parse_angle(fields[1], &p) || p < -360 || p > 360) {
-			err = fail(OGM_ERR_PARSE,
-			           "%s:%d: phi_deg \"%s\" is not a number in "
-			           "-360..360",
-			           name, line, fields[1]);
+			err = ogm_errmsg_set(
+			        msg, len, OGM_ERR_PARSE,
+			        "%s:%d: phi_deg \"%s\" is not a number in "
+			        "-360..360",
+			        name, line, fields[1]);
 			break;
 		}
 		if (!fields[2][0] || bad_rel(fields[2])) {
-			err = fail(OGM_ERR_PARSE,
-			           "%s:%d: file \"%s\" must be a relative path "
-			           "without . or .. components",
-			           name, line, fields[2]);
+			err = ogm_errmsg_set(
+			        msg, len, OGM_ERR_PARSE,
+			        "%s:%d: file \"%s\" must be a relative path "
+			        "without . or .. components",
+			        name, line, fields[2]);
 			break;
 		}
 		if (ds->n >= DATASET_MAX_DIRECTIONS) {
-			err = fail(OGM_ERR_PARSE, "%s:%d: more than %d rows",
-			           name, line, DATASET_MAX_DIRECTIONS);
+			err = ogm_errmsg_set(msg, len, OGM_ERR_PARSE,
+			                     "%s:%d: more than %d rows", name,
+			                     line, DATASET_MAX_DIRECTIONS);
 			break;
 		}
-		err = add_row(ds, t, p, fields[2], line);
+		err = add_row(ds, t, p, fields[2], line, msg, len);
 	}
 	free(fields);
 	if (!err && !have_header)
-		err = fail(OGM_ERR_PARSE, "%s:%d: empty (no header)", name,
-		           line + (line == 0));
+		err = ogm_errmsg_set(msg, len, OGM_ERR_PARSE,
+		                     "%s:%d: empty (no header)", name,
+		                     line + (line == 0));
 	else if (!err && ds->n == 0)
-		err = fail(OGM_ERR_PARSE,
-		           "%s:%d: no directions after the header", name, line);
+		err = ogm_errmsg_set(msg, len, OGM_ERR_PARSE,
+		                     "%s:%d: no directions after the header",
+		                     name, line);
 	if (!err)
-		err = check_duplicates(ds, name);
+		err = check_duplicates(ds, name, msg, len);
 	if (err) {
 		dataset_free(ds);
 		return err;
@@ -476,69 +479,72 @@ int dataset_parse_csv(const char *buf, size_t len, const char *dir,
 	return OGM_OK;
 }
 
-static int read_file(const char *path, char **buf, size_t *len)
+static int read_file(const char *path, char **buf, size_t *size, char *msg,
+                     size_t len)
 {
 	FILE *fp = fopen(path, "rb");
 	size_t cap = 0;
 
 	*buf = NULL;
-	*len = 0;
+	*size = 0;
 	if (!fp)
-		return fail(errno == ENOENT ? OGM_ERR_NOT_FOUND : OGM_ERR_IO,
-		            "%s: %s", path, strerror(errno));
+		return ogm_errmsg_set(msg, len,
+		                      errno == ENOENT ? OGM_ERR_NOT_FOUND
+		                                      : OGM_ERR_IO,
+		                      "%s: %s", path, strerror(errno));
 	for (;;) {
 		size_t r;
-		if (*len == cap) {
+		if (*size == cap) {
 			char *n;
 			if (cap >= (size_t)256 << 20) {
 				free(*buf);
 				fclose(fp);
-				return fail(OGM_ERR_PARSE, "%s: too large",
-				            path);
+				return ogm_errmsg_set(msg, len, OGM_ERR_PARSE,
+				                      "%s: too large", path);
 			}
 			n = realloc(*buf, cap ? 2 * cap : 16384);
 			if (!n) {
 				free(*buf);
 				fclose(fp);
-				return fail(OGM_ERR_NOMEM, "out of memory");
+				return ogm_errmsg_set(msg, len, OGM_ERR_NOMEM,
+				                      "out of memory");
 			}
 			*buf = n;
 			cap = cap ? 2 * cap : 16384;
 		}
-		r = fread(*buf + *len, 1, cap - *len, fp);
-		*len += r;
+		r = fread(*buf + *size, 1, cap - *size, fp);
+		*size += r;
 		if (r == 0)
 			break;
 	}
 	if (ferror(fp)) {
 		free(*buf);
 		fclose(fp);
-		return fail(OGM_ERR_IO, "%s: read error", path);
+		return ogm_errmsg_set(msg, len, OGM_ERR_IO, "%s: read error",
+		                      path);
 	}
 	fclose(fp);
 	return OGM_OK;
 }
 
-int dataset_read_dir(const char *dir, struct dataset **out)
+int dataset_read_dir(const char *dir, struct dataset **out, char *msg,
+                     size_t len)
 {
-	char path[PATH_MAX];
+	char path[PATH_MAX], why[512];
 	char *buf;
-	size_t len;
+	size_t size;
 	int err;
 
 	*out = NULL;
-	if ((err = fmt_path(path, sizeof(path), "%s/%s", dir, DATASET_CSV)))
+	if ((err = fmt_path(path, sizeof(path), msg, len, "%s/%s", dir,
+	                    DATASET_CSV)))
 		return err;
-	if ((err = read_file(path, &buf, &len)))
+	if ((err = read_file(path, &buf, &size, msg, len)))
 		return err;
-	err = dataset_parse_csv(buf, len, dir, out);
+	err = dataset_parse_csv(buf, size, dir, out, why, sizeof(why));
 	free(buf);
-	if (err) {
-		/* put the directory in front of "directions.csv:LINE" */
-		char tmp[sizeof(errmsg)];
-		snprintf(tmp, sizeof(tmp), "%s", errmsg);
-		return fail(err, "%s/%s", dir, tmp);
-	}
+	if (err) /* put the directory in front of "directions.csv:LINE" */
+		return ogm_errmsg_set(msg, len, err, "%s/%s", dir, why);
 	return OGM_OK;
 }
 
@@ -548,7 +554,8 @@ static int is_file(const char *path)
 	return stat(path, &st) == 0 && S_ISREG(st.st_mode);
 }
 
-int dataset_open(const char *in, const char *pass, struct dataset **out)
+int dataset_open(const char *in, const char *pass, struct dataset **out,
+                 char *msg, size_t len)
 {
 	char path[PATH_MAX], dir[PATH_MAX];
 	struct stat st;
@@ -556,54 +563,61 @@ int dataset_open(const char *in, const char *pass, struct dataset **out)
 
 	*out = NULL;
 	if (stat(in, &st) != 0)
-		return fail(errno == ENOENT ? OGM_ERR_NOT_FOUND : OGM_ERR_IO,
-		            "%s: %s", in, strerror(errno));
+		return ogm_errmsg_set(msg, len,
+		                      errno == ENOENT ? OGM_ERR_NOT_FOUND
+		                                      : OGM_ERR_IO,
+		                      "%s: %s", in, strerror(errno));
 	if (!S_ISDIR(st.st_mode))
-		return fail(OGM_ERR_INVAL, "%s: not a directory", in);
-	if (fmt_path(path, sizeof(path), "%s/%s", in, DATASET_CSV))
+		return ogm_errmsg_set(msg, len, OGM_ERR_INVAL,
+		                      "%s: not a directory", in);
+	if (fmt_path(path, sizeof(path), msg, len, "%s/%s", in, DATASET_CSV))
 		return OGM_ERR_INVAL;
 	if (!pass && is_file(path))
-		return dataset_read_dir(in, out);
-	if (fmt_path(dir, sizeof(dir), "%s/reflectance/%s", in,
+		return dataset_read_dir(in, out, msg, len);
+	if (fmt_path(dir, sizeof(dir), msg, len, "%s/reflectance/%s", in,
 	             pass ? pass : "sample") ||
-	    fmt_path(path, sizeof(path), "%s/%s", dir, DATASET_CSV))
+	    fmt_path(path, sizeof(path), msg, len, "%s/%s", dir, DATASET_CSV))
 		return OGM_ERR_INVAL;
 	if (!is_file(path))
-		return fail(OGM_ERR_NOT_FOUND,
-		            "%s: neither an import directory (%s/%s) nor a "
-		            "capture dataset with pass '%s' (%s)",
-		            in, in, DATASET_CSV, pass ? pass : "sample", path);
-	err = dataset_read_dir(dir, out);
+		return ogm_errmsg_set(
+		        msg, len, OGM_ERR_NOT_FOUND,
+		        "%s: neither an import directory (%s/%s) nor a "
+		        "capture dataset with pass '%s' (%s)",
+		        in, in, DATASET_CSV, pass ? pass : "sample", path);
+	err = dataset_read_dir(dir, out, msg, len);
 	if (!err)
 		(*out)->kind = DATASET_CAPTURE;
 	return err;
 }
 
 int dataset_write_csv(const char *dir, const double *theta_deg,
-                      const double *phi_deg, const char *const *files, int n)
+                      const double *phi_deg, const char *const *files, int n,
+                      char *msg, size_t len)
 {
 	char path[PATH_MAX], tmp[PATH_MAX];
 	FILE *fp;
 	int fd, err = OGM_OK;
 
-	if (fmt_path(path, sizeof(path), "%s/%s", dir, DATASET_CSV) ||
-	    fmt_path(tmp, sizeof(tmp), "%s.tmp.XXXXXX", path))
+	if (fmt_path(path, sizeof(path), msg, len, "%s/%s", dir, DATASET_CSV) ||
+	    fmt_path(tmp, sizeof(tmp), msg, len, "%s.tmp.XXXXXX", path))
 		return OGM_ERR_INVAL;
 	for (int i = 0; i < n; i++)
 		if (!files[i][0] || bad_rel(files[i]) ||
 		    strpbrk(files[i], "\"\n\r"))
-			return fail(OGM_ERR_INVAL, "bad file name '%s'",
-			            files[i]);
+			return ogm_errmsg_set(msg, len, OGM_ERR_INVAL,
+			                      "bad file name '%s'", files[i]);
 	fd = mkostemp(tmp, O_CLOEXEC);
 	if (fd < 0)
-		return fail(errno == ENOENT ? OGM_ERR_NOT_FOUND : OGM_ERR_IO,
-		            "%s: %s", path, strerror(errno));
+		return ogm_errmsg_set(msg, len,
+		                      errno == ENOENT ? OGM_ERR_NOT_FOUND
+		                                      : OGM_ERR_IO,
+		                      "%s: %s", path, strerror(errno));
 	fchmod(fd, 0644);
 	fp = fdopen(fd, "w");
 	if (!fp) {
 		close(fd);
 		unlink(tmp);
-		return fail(OGM_ERR_NOMEM, "out of memory");
+		return ogm_errmsg_set(msg, len, OGM_ERR_NOMEM, "out of memory");
 	}
 	fprintf(fp, "theta_deg,phi_deg,file\n");
 	for (int i = 0; i < n; i++) {
@@ -616,11 +630,14 @@ int dataset_write_csv(const char *dir, const double *theta_deg,
 			        phi_deg[i], files[i]);
 	}
 	if (fflush(fp) || (ogm_outdir_durable() && fsync(fileno(fp))))
-		err = fail(OGM_ERR_IO, "%s: %s", path, strerror(errno));
+		err = ogm_errmsg_set(msg, len, OGM_ERR_IO, "%s: %s", path,
+		                     strerror(errno));
 	if (fclose(fp) && !err)
-		err = fail(OGM_ERR_IO, "%s: %s", path, strerror(errno));
+		err = ogm_errmsg_set(msg, len, OGM_ERR_IO, "%s: %s", path,
+		                     strerror(errno));
 	if (!err && rename(tmp, path))
-		err = fail(OGM_ERR_IO, "%s: %s", path, strerror(errno));
+		err = ogm_errmsg_set(msg, len, OGM_ERR_IO, "%s: %s", path,
+		                     strerror(errno));
 	if (err)
 		unlink(tmp);
 	return err;

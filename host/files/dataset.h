@@ -21,8 +21,9 @@
  * directory per pass under DATASET/reflectance/<pass>/; dataset_open
  * accepts either.
  *
- * Errors: OGM_OK or a negative enum ogm_err; dataset_errmsg() gives
- * the message (thread-local, valid until this thread's next failure).
+ * Errors: every function that can fail takes `char *msg, size_t len` last,
+ * returns OGM_OK or a negative enum ogm_err and on failure leaves the
+ * message in msg (len bytes; msg NULL or len 0: no text).
  */
 #ifndef OGM_DATASET_H
 #define OGM_DATASET_H
@@ -49,17 +50,19 @@ enum dataset_kind {
 
 struct dataset;
 
-/* Parses directions.csv text (LEN bytes, need not be NUL-terminated);
+/* Parses directions.csv text (SIZE bytes, need not be NUL-terminated);
  * DIR is the directory paths are relative to (may be "" for none). The
  * fuzz target calls this. Caller frees *out. */
-int dataset_parse_csv(const char *buf, size_t len, const char *dir,
-                      struct dataset **out);
+int dataset_parse_csv(const char *buf, size_t size, const char *dir,
+                      struct dataset **out, char *msg, size_t len);
 /* Reads DIR/directions.csv. */
-int dataset_read_dir(const char *dir, struct dataset **out);
+int dataset_read_dir(const char *dir, struct dataset **out, char *msg,
+                     size_t len);
 /* IN is an import dir (has directions.csv) or a capture dataset (has
  * reflectance/PASS/directions.csv; PASS NULL = "sample"). OGM_ERR_NOT_FOUND
  * with a message saying what was looked for if neither. */
-int dataset_open(const char *in, const char *pass, struct dataset **out);
+int dataset_open(const char *in, const char *pass, struct dataset **out,
+                 char *msg, size_t len);
 void dataset_free(struct dataset *ds);
 
 int dataset_count(const struct dataset *ds);
@@ -80,8 +83,7 @@ void dataset_filename(char *buf, size_t len, double theta_deg, double phi_deg);
 
 /* Writes DIR/directions.csv atomically for n rows (files relative). */
 int dataset_write_csv(const char *dir, const double *theta_deg,
-                      const double *phi_deg, const char *const *files, int n);
-
-const char *dataset_errmsg(void);
+                      const double *phi_deg, const char *const *files, int n,
+                      char *msg, size_t len);
 
 #endif /* OGM_DATASET_H */

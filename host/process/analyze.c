@@ -791,10 +791,8 @@ int analyze_run(const struct analyze_opts *o, const char *out, char *msg,
 	if ((err = ogm_outdir_check(&od, "analyze", out, inputs, 3,
 	                            o->overwrite, c.msg, c.len)))
 		return err;
-	if ((err = dataset_open(o->input, o->pass, &c.ds))) {
-		afail(&c, err, "%s", dataset_errmsg());
+	if ((err = dataset_open(o->input, o->pass, &c.ds, c.msg, c.len)))
 		goto out;
-	}
 	if ((err = read_params(&c)))
 		goto out;
 	path_join(p, sizeof(p), o->separated, "body_diffuse.exr", NULL);

@@ -159,10 +159,11 @@ static int read_planes(struct ectx *c, const char *dir, const char *name,
 static int open_pass(struct ectx *c, const char *dir, const char *pass,
                      struct dataset **ds)
 {
-	int err = dir ? dataset_read_dir(dir, ds)
-	              : dataset_open(c->o->dataset, pass, ds);
+	char why[PATH_MAX + 256];
+	int err = dir ? dataset_read_dir(dir, ds, why, sizeof(why))
+	              : dataset_open(c->o->dataset, pass, ds, why, sizeof(why));
 	if (err)
-		return efail(c, err, "%s pass: %s", pass, dataset_errmsg());
+		return efail(c, err, "%s pass: %s", pass, why);
 	return OGM_OK;
 }
 

@@ -166,8 +166,9 @@ static int panels(struct rctx *c)
 	if (c->o->input) {
 		struct dataset *ds = NULL;
 		int d;
-		if ((err = dataset_open(c->o->input, c->o->pass, &ds)))
-			return rfail(c, err, "%s", dataset_errmsg());
+		if ((err = dataset_open(c->o->input, c->o->pass, &ds, c->msg,
+		                        c->len)))
+			return err;
 		d = dataset_find(ds, c->theta, c->phi);
 		if (d < 0) {
 			dataset_free(ds);

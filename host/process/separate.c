@@ -1084,10 +1084,10 @@ static void free_ctx(struct ctx *c)
 /* Step 0: CSV, then the header of every file (channels, equal sizes). */
 static int validate_inputs(struct ctx *c, const char *in)
 {
-	int err = dataset_open(in, c->o->pass, &c->ds);
+	int err = dataset_open(in, c->o->pass, &c->ds, c->msg, c->len);
 
 	if (err)
-		return cfail(c, err, "%s", dataset_errmsg());
+		return err;
 	c->n = dataset_count(c->ds);
 	c->paths = calloc((size_t)c->n, sizeof(*c->paths));
 	if (!c->paths)

@@ -21,12 +21,14 @@ static void check(int ok)
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
 	struct dataset *ds = NULL;
-	int err = dataset_parse_csv((const char *)data, size, "d", &ds);
+	char msg[512];
+	int err = dataset_parse_csv((const char *)data, size, "d", &ds, msg,
+	                            sizeof(msg));
 
 	if (err) {
 		check(ds == NULL);
 		check(err == OGM_ERR_PARSE || err == OGM_ERR_NOMEM);
-		check(strstr(dataset_errmsg(), "directions.csv:") != NULL ||
+		check(strstr(msg, "directions.csv:") != NULL ||
 		      err == OGM_ERR_NOMEM);
 		return 0;
 	}

@@ -78,7 +78,7 @@ static int gen(const char *dir, int w, int h, int n)
 			fprintf(stderr, "%s\n", why);
 	}
 	if (!err)
-		err = dataset_write_csv(dir, th, ph, files, n);
+		err = dataset_write_csv(dir, th, ph, files, n, NULL, 0);
 	ogm_exr_free(img);
 	free(th);
 	free(ph);
@@ -93,10 +93,11 @@ static int decode(const char *dir, int threads)
 	struct readpool *pool;
 	const char **paths;
 	double t0, sum = 0;
-	int n, err = dataset_read_dir(dir, &ds);
+	char why[512];
+	int n, err = dataset_read_dir(dir, &ds, why, sizeof(why));
 
 	if (err) {
-		fprintf(stderr, "%s\n", dataset_errmsg());
+		fprintf(stderr, "%s\n", why);
 		return err;
 	}
 	n = dataset_count(ds);

@@ -7,7 +7,8 @@
 #include "files/dataset.h"
 #include "ogm_err.h"
 
-#define CHECK_DETAIL dataset_errmsg()
+static char msg[512]; /* the last failure's reason */
+#define CHECK_DETAIL msg
 #include "../check.h"
 
 #define HDR "theta_deg,phi_deg,file\n"
@@ -15,7 +16,8 @@
 static int parse(const char *text)
 {
 	struct dataset *ds = NULL;
-	int err = dataset_parse_csv(text, strlen(text), "d", &ds);
+	int err = dataset_parse_csv(text, strlen(text), "d", &ds, msg,
+	                            sizeof(msg));
 	if (err)
 		CHECK(ds == NULL);
 	dataset_free(ds);
@@ -29,10 +31,9 @@ static void bad_at(const char *text, int line, const char *what)
 
 	CHECK_EQ(parse(text), OGM_ERR_PARSE);
 	snprintf(want, sizeof(want), "directions.csv:%d:", line);
-	if (!strstr(dataset_errmsg(), want) ||
-	    (what && !strstr(dataset_errmsg(), what))) {
+	if (!strstr(msg, want) || (what && !strstr(msg, what))) {
 		fprintf(stderr, "expected '%s' ... '%s' in '%s'\n", want,
-		        what ? what : "", dataset_errmsg());
+		        what ? what : "", msg);
 		check_failures++;
 	}
 }
@@ -48,7 +49,9 @@ static void test_good(void)
 	const struct ogm_direction *r;
 	char name[32];
 
-	CHECK_EQ(dataset_parse_csv(text, strlen(text), "/data/x", &ds), OGM_OK);
+	CHECK_EQ(dataset_parse_csv(text, strlen(text), "/data/x", &ds, msg,
+	                           sizeof(msg)),
+	         OGM_OK);
 	if (!ds)
 		return;
 	CHECK_EQ(dataset_count(ds), 4);
@@ -104,9 +107,10 @@ static void test_bad(void)
 	{
 		static const char nul[] = HDR "1,2,a\0.exr\n";
 		struct dataset *ds = NULL;
-		CHECK_EQ(dataset_parse_csv(nul, sizeof(nul) - 1, "", &ds),
+		CHECK_EQ(dataset_parse_csv(nul, sizeof(nul) - 1, "", &ds, msg,
+		                           sizeof(msg)),
 		         OGM_ERR_PARSE);
-		CHECK(strstr(dataset_errmsg(), ":2: NUL") != NULL);
+		CHECK(strstr(msg, ":2: NUL") != NULL);
 	}
 }
 
@@ -119,16 +123,19 @@ static void test_dirs(void)
 
 	if (check_tmpdir(dir, sizeof(dir), "test_dataset"))
 		return;
-	CHECK_EQ(dataset_open(dir, NULL, &ds), OGM_ERR_NOT_FOUND);
-	CHECK(strstr(dataset_errmsg(), "reflectance/sample") != NULL);
+	CHECK_EQ(dataset_open(dir, NULL, &ds, msg, sizeof(msg)),
+	         OGM_ERR_NOT_FOUND);
+	CHECK(strstr(msg, "reflectance/sample") != NULL);
 	/* capture layout */
 	snprintf(p, sizeof(p), "%s/reflectance", dir);
 	mkdir(p, 0755);
 	snprintf(p, sizeof(p), "%s/reflectance/crossed", dir);
 	mkdir(p, 0755);
-	CHECK_EQ(dataset_write_csv(p, th, ph, files, 2), OGM_OK);
-	CHECK_EQ(dataset_open(dir, NULL, &ds), OGM_ERR_NOT_FOUND);
-	CHECK_EQ(dataset_open(dir, "crossed", &ds), OGM_OK);
+	CHECK_EQ(dataset_write_csv(p, th, ph, files, 2, msg, sizeof(msg)),
+	         OGM_OK);
+	CHECK_EQ(dataset_open(dir, NULL, &ds, msg, sizeof(msg)),
+	         OGM_ERR_NOT_FOUND);
+	CHECK_EQ(dataset_open(dir, "crossed", &ds, msg, sizeof(msg)), OGM_OK);
 	if (ds) {
 		CHECK_EQ(dataset_kind(ds), DATASET_CAPTURE);
 		CHECK_EQ(dataset_count(ds), 2);
@@ -138,12 +145,14 @@ static void test_dirs(void)
 		dataset_free(ds);
 	}
 	/* import layout = the pass directory itself */
-	CHECK_EQ(dataset_open(p, NULL, &ds), OGM_OK);
+	CHECK_EQ(dataset_open(p, NULL, &ds, msg, sizeof(msg)), OGM_OK);
 	CHECK(ds && dataset_kind(ds) == DATASET_IMPORT);
 	dataset_free(ds);
-	CHECK_EQ(dataset_open("/nonexistent", NULL, &ds), OGM_ERR_NOT_FOUND);
+	CHECK_EQ(dataset_open("/nonexistent", NULL, &ds, msg, sizeof(msg)),
+	         OGM_ERR_NOT_FOUND);
 	CHECK_EQ(dataset_write_csv(p, th, ph,
-	                           (const char *const[]){"../x", "y"}, 2),
+	                           (const char *const[]){"../x", "y"}, 2, msg,
+	                           sizeof(msg)),
 	         OGM_ERR_INVAL);
 	check_rmtree(dir);
 }
@@ -162,7 +171,7 @@ static void test_big(void)
 			len += (size_t)snprintf(b + len, cap - len,
 			                        "%d,%d,t%03d_p%03d.exr\n", t, p,
 			                        t, p);
-	CHECK_EQ(dataset_parse_csv(b, len, "", &ds), OGM_OK);
+	CHECK_EQ(dataset_parse_csv(b, len, "", &ds, msg, sizeof(msg)), OGM_OK);
 	CHECK(ds && dataset_count(ds) == 91 * 360);
 	CHECK(ds && dataset_find(ds, 45, 359) == 45 * 360 + 359);
 	dataset_free(ds);
@@ -170,9 +179,10 @@ static void test_big(void)
 	/* line 2 + 5*360 + 7 holds (5, 7); -353 is 7 modulo 360; the repeat
 	 * is line 1 + 91*360 + 1 */
 	len += (size_t)snprintf(b + len, cap - len, "5,-353,again.exr\n");
-	CHECK_EQ(dataset_parse_csv(b, len, "", &ds), OGM_ERR_PARSE);
-	CHECK(strstr(dataset_errmsg(), ":32762: direction (5, -353) "
-	                               "already at line 1809") != NULL);
+	CHECK_EQ(dataset_parse_csv(b, len, "", &ds, msg, sizeof(msg)),
+	         OGM_ERR_PARSE);
+	CHECK(strstr(msg, ":32762: direction (5, -353) "
+	                  "already at line 1809") != NULL);
 	free(b);
 }
 

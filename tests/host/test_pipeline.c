@@ -162,7 +162,7 @@ static int make_dataset(const char *dir, const char *name, double noise)
 	}
 	for (int k = 0; k < 3 && !err; k++) {
 		path(p, sizeof(p), dir, passes[k]);
-		err = dataset_write_csv(p, th, ph, files, n);
+		err = dataset_write_csv(p, th, ph, files, n, NULL, 0);
 	}
 	for (int k = 0; k < 3; k++)
 		for (int c = 0; c < 3; c++)

@@ -122,7 +122,8 @@ static int write_set(const struct set *s, const char *dir)
 		ogm_exr_free(img);
 	}
 	if (!err)
-		err = dataset_write_csv(dir, s->theta, s->phi, files, s->n);
+		err = dataset_write_csv(dir, s->theta, s->phi, files, s->n,
+		                        NULL, 0);
 	free(files);
 	free(names);
 	return err;
