@@ -5,11 +5,11 @@
  * claimed. The consumer waits for its slot to be filled.
  */
 #include <pthread.h>
-#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
 
+#include "common/errmsg.h" // ogm_errmsg_set
 #include "common/exr.h"
 #include "ogm_err.h"
 #include "files/readpool.h"
@@ -85,14 +85,15 @@ static void *worker(void *arg)
 }
 
 int readpool_new(const char *const *paths, int n, int y0, int y1, int threads,
-                 int depth, struct readpool **out)
+                 int depth, struct readpool **out, char *msg, size_t len)
 {
 	struct readpool *p = calloc(1, sizeof(*p));
 	int started = 0;
 
 	*out = NULL;
 	if (!p)
-		return OGM_ERR_NOMEM;
+		return ogm_errmsg_set(msg, len, OGM_ERR_NOMEM,
+		                      "cannot start decoder threads");
 	p->paths = paths;
 	p->n = n;
 	p->y0 = y0;
@@ -107,7 +108,8 @@ int readpool_new(const char *const *paths, int n, int y0, int y1, int threads,
 		free(p->slots);
 		free(p->threads);
 		free(p);
-		return OGM_ERR_NOMEM;
+		return ogm_errmsg_set(msg, len, OGM_ERR_NOMEM,
+		                      "cannot start decoder threads");
 	}
 	for (int i = 0; i < p->depth; i++)
 		p->slots[i].index = -1;
@@ -120,7 +122,8 @@ int readpool_new(const char *const *paths, int n, int y0, int y1, int threads,
 	p->nthreads = started;
 	if (!started) {
 		readpool_free(p);
-		return OGM_ERR_NOMEM;
+		return ogm_errmsg_set(msg, len, OGM_ERR_NOMEM,
+		                      "cannot start decoder threads");
 	}
 	*out = p;
 	return OGM_OK;
@@ -137,9 +140,8 @@ int readpool_next(struct readpool *p, struct ogm_exr **img, char *msg,
 	if (p->done || p->delivered >= p->n) {
 		p->done = 1;
 		pthread_mutex_unlock(&p->lock);
-		if (msg && len)
-			snprintf(msg, len, "no more images");
-		return OGM_ERR_STATE;
+		return ogm_errmsg_set(msg, len, OGM_ERR_STATE,
+		                      "no more images");
 	}
 	i = p->delivered;
 	s = &p->slots[i % p->depth];
@@ -147,8 +149,8 @@ int readpool_next(struct readpool *p, struct ogm_exr **img, char *msg,
 		pthread_cond_wait(&p->ready, &p->lock);
 	err = s->err;
 	*img = s->img;
-	if (err && msg && len)
-		snprintf(msg, len, "%s", s->msg);
+	if (err)
+		ogm_errmsg_set(msg, len, err, "%s", s->msg);
 	s->index = -1;
 	s->img = NULL;
 	p->delivered++;

@@ -5,6 +5,9 @@
  * reproducible) while the next ones are being decoded by worker threads.
  * At most `depth` decoded images wait at any time, so memory is bounded by
  * depth x image size, independent of the number of files.
+ *
+ * Errors: readpool_new and readpool_next return OGM_OK or a negative enum
+ * ogm_err and leave the reason in the caller's `msg, len` (NULL/0: none).
  */
 #ifndef OGM_READPOOL_H
 #define OGM_READPOOL_H
@@ -19,7 +22,7 @@ struct readpool;
  * DEPTH (<= 0: 2 x threads) images ahead. With y1 > y0 >= 0 only the rows
  * [y0, y1) are decoded (ogm_exr_read_rows); with y1 < 0 whole images. */
 int readpool_new(const char *const *paths, int n, int y0, int y1, int threads,
-                 int depth, struct readpool **out);
+                 int depth, struct readpool **out, char *msg, size_t len);
 /* The next image in path order (caller frees it with ogm_exr_free), or the
  * decode error of that file with its message in MSG. After an error or
  * the last image further calls return OGM_ERR_STATE. */

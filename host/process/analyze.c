@@ -601,9 +601,10 @@ static int pixel_samples(struct actx *c, const char **paths, float *rgb)
 
 	for (int d = 0; d < n; d++)
 		paths[d] = dataset_at(c->ds, d)->path;
-	err = readpool_new(paths, n, c->py, c->py + 1, c->o->threads, 0, &pool);
+	err = readpool_new(paths, n, c->py, c->py + 1, c->o->threads, 0, &pool,
+	                   c->msg, c->len);
 	if (err)
-		return afail(c, err, "cannot start decoder threads");
+		return err;
 	for (int d = 0; d < n && !err; d++) {
 		struct ogm_exr *img = NULL;
 		err = readpool_next(pool, &img, c->msg, c->len);

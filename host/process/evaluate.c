@@ -330,9 +330,10 @@ static int stream(struct ectx *c)
 	struct ogm_exr *img[6] = {0};
 	int err, total = c->n * c->per;
 
-	err = readpool_new(c->paths, total, 0, -1, c->o->threads, 0, &pool);
+	err = readpool_new(c->paths, total, 0, -1, c->o->threads, 0, &pool,
+	                   c->msg, c->len);
 	if (err)
-		return efail(c, err, "cannot start decoder threads");
+		return err;
 	for (int d = 0; d < c->n && !err; d++) {
 		for (int s = 0; s < c->per && !err; s++) {
 			err = readpool_next(pool, &img[s], c->msg, c->len);

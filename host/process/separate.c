@@ -475,9 +475,10 @@ static int run_pass(struct ctx *c, const char *name, pass_fn fn, int slot)
 	int err;
 
 	log_info("separate: pass %s over %d images", name, c->n);
-	err = readpool_new(c->paths, c->n, 0, -1, c->o->threads, 0, &pool);
+	err = readpool_new(c->paths, c->n, 0, -1, c->o->threads, 0, &pool,
+	                   c->msg, c->len);
 	if (err)
-		return cfail(c, err, "cannot start decoder threads");
+		return err;
 	c->seen = 0;
 	for (int d = 0; d < c->n && !err; d++) {
 		struct ogm_exr *img;
@@ -663,11 +664,9 @@ static int banded(struct ctx *c)
 		int started = 0;
 
 		err = readpool_new(c->paths, c->n, y0, y1, c->o->threads, 0,
-		                   &pool);
-		if (err) {
-			cfail(c, err, "cannot start decoder threads");
+		                   &pool, c->msg, c->len);
+		if (err)
 			break;
-		}
 		for (int d = 0; d < c->n && !err; d++) {
 			err = readpool_next(pool, &imgs[d], c->msg, c->len);
 			if (!err)
