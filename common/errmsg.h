@@ -1,9 +1,9 @@
 /* errmsg.h - the message that goes with a returned error code
  *
- * Host modules return an `enum ogm_err` and leave the reason as text,
- * either in the caller's buffer (the `msg, len` of separate_run and
- * the other commands) or in a module's own last-error buffer (the
- * ogm_exr_errmsg() kind). Both record it the same way, with this. */
+ * Library code returns an `enum ogm_err` and leaves the reason as text in
+ * the caller's buffer: the `char *msg, size_t len` every failing function
+ * takes last (ogm_exr_read, manifest_read, separate_run, ...). There is no
+ * last-error state; the text is written with this. */
 #ifndef OGM_ERRMSG_H
 #define OGM_ERRMSG_H
 

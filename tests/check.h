@@ -6,10 +6,11 @@
  * run shows every broken case; a test's main() ends with
  * `return check_report();` (exit status 1 on failure).
  *
- * A test of a module that keeps a last-error message defines CHECK_DETAIL
- * to it before including this file (e.g. `#define CHECK_DETAIL
- * ogm_exr_errmsg()`): every failure then prints it too, which is usually
- * the reason. */
+ * A test that passes one message buffer to the functions it checks
+ * defines CHECK_DETAIL to it before including this file (e.g. `static
+ * char msg[512];` and `#define CHECK_DETAIL msg`, with `msg, sizeof(msg)`
+ * in the calls): every failure then prints it too, which is usually the
+ * reason. */
 #ifndef OGM_TEST_CHECK_H
 #define OGM_TEST_CHECK_H
 
