@@ -61,7 +61,7 @@ int main(int argc, char **argv)
 	struct sample *s;
 	struct sample_truth t;
 	double *th, *ph;
-	char **files;
+	char **files, msg[512];
 	const char *const rgb[] = {"R", "G", "B"};
 
 	if (argc < 5 || argc > 8) {
@@ -107,7 +107,8 @@ int main(int argc, char **argv)
 		for (int ti = 0; ti < nth; ti++, n++) {
 			struct sample_geometry g = {
 			        ti * tstep, pj * 360.0 / phin, 15, 0, 0};
-			struct ogm_exr *img = ogm_exr_new_rgb(size, size);
+			struct ogm_exr *img =
+			        ogm_exr_new_rgb(size, size, NULL, 0);
 			char path[4096];
 			size_t np = (size_t)size * size;
 
@@ -137,19 +138,20 @@ int main(int argc, char **argv)
 				}
 			}
 			snprintf(path, sizeof path, "%s/%s", dir, files[n]);
-			if ((err = ogm_exr_set_standard(
-			             img, th[n], ph[n],
-			             "reflectance factor")) ||
-			    (err = ogm_exr_write(img, path))) {
-				fprintf(stderr, "bench_gen: %s\n",
-				        ogm_exr_errmsg());
+			if ((err = ogm_exr_set_standard(img, th[n], ph[n],
+			                                "reflectance factor",
+			                                msg, sizeof(msg))) ||
+			    (err = ogm_exr_write(img, path, msg,
+			                         sizeof(msg)))) {
+				fprintf(stderr, "bench_gen: %s\n", msg);
 				return 1;
 			}
 			ogm_exr_free(img);
 		}
-	err = dataset_write_csv(dir, th, ph, (const char *const *)files, n);
+	err = dataset_write_csv(dir, th, ph, (const char *const *)files, n, msg,
+	                        sizeof(msg));
 	if (err) {
-		fprintf(stderr, "bench_gen: %s\n", dataset_errmsg());
+		fprintf(stderr, "bench_gen: %s\n", msg);
 		return 1;
 	}
 	printf("{\"dir\": \"%s\", \"directions\": %d, \"size\": %d}\n", dir, n,

@@ -249,14 +249,18 @@ static int write_hdr(struct cap *c, int pass, const struct plan_dir *d,
 		                   d->theta_deg, d->phi_deg, "DN/s", &img,
 		                   c->why, sizeof c->why);
 	if (!err) {
-		ogm_exr_set_floatvec(img, "exposures", ex, (int)b->n);
-		ogm_exr_set_string(img, "pass", plan_pass_name(pass));
+		ogm_exr_set_floatvec(img, "exposures", ex, (int)b->n, c->lib,
+		                     sizeof c->lib);
+		ogm_exr_set_string(img, "pass", plan_pass_name(pass), c->lib,
+		                   sizeof c->lib);
 		ogm_exr_set_float(img, "lightPolarizerDeg",
-		                  (float)polarizer_deg(c, b));
-		ogm_exr_set_int(img, "analyzerIn", c->analyzer == 1);
-		err = ogm_exr_write(img, path);
+		                  (float)polarizer_deg(c, b), c->lib,
+		                  sizeof c->lib);
+		ogm_exr_set_int(img, "analyzerIn", c->analyzer == 1, c->lib,
+		                sizeof c->lib);
+		err = ogm_exr_write(img, path, c->lib, sizeof c->lib);
 		if (err)
-			cap_fail(c, err, "%s", ogm_exr_errmsg());
+			cap_fail(c, err, "%s", c->lib);
 	}
 	ogm_exr_free(img);
 	free(rad);
@@ -292,11 +296,11 @@ int bracket_store(struct cap *c, int pass, const struct plan_dir *d,
 	e.light_polarizer_deg = polarizer_deg(c, b);
 	e.analyzer_in = c->analyzer == 1;
 	e.analyzer_deg = c->p->analyzer_deg;
-	err = manifest_entry_add_file(&e, c->dir, rel);
+	err = manifest_entry_add_file(&e, c->dir, rel, c->lib, sizeof c->lib);
 	if (!err)
-		err = manifest_put(c->man, &e);
+		err = manifest_put(c->man, &e, c->lib, sizeof c->lib);
 	if (err)
-		return cap_fail(c, err, "manifest: %s", manifest_errmsg());
+		return cap_fail(c, err, "manifest: %s", c->lib);
 	/* The journal line is the durable record; manifest.json grows with
 	 * the capture, so it is rewritten now and then and at pass ends. */
 	err = journal_entry(c, &e);

@@ -23,12 +23,12 @@ static int load_dark(struct cap *c, unsigned j)
 
 	snprintf(path, sizeof path, "%s/dark/e%u.exr", c->dir,
 	         c->p->exposure_us[j]);
-	err = ogm_exr_read(path, &img);
+	err = ogm_exr_read(path, &img, c->why, sizeof c->why);
 	if (!err)
 		err = ogm_exr_check_layout(img, path, (int)c->p->roi_w,
-		                           (int)c->p->roi_h, rgb, 3);
+		                           (int)c->p->roi_h, rgb, 3, c->why,
+		                           sizeof c->why);
 	if (err) {
-		cap_fail(c, err, "%s", ogm_exr_errmsg());
 		ogm_exr_free(img); /* the layout was wrong */
 		return err;
 	}
@@ -85,8 +85,8 @@ static int take_dark(struct cap *c, unsigned j)
 		                   sizeof c->why);
 	}
 	free(acc);
-	if (!err && manifest_sha256_file(path, sha))
-		err = cap_fail(c, OGM_ERR_IO, "%s", manifest_errmsg());
+	if (!err && manifest_sha256_file(path, sha, c->lib, sizeof c->lib))
+		err = cap_fail(c, OGM_ERR_IO, "%s", c->lib);
 	if (!err)
 		err = journal_dark(c, j, sha);
 	return err;
@@ -102,7 +102,8 @@ static int intact_dark(struct cap *c, unsigned j)
 	snprintf(path, sizeof path, "%s/dark/e%u.exr", c->dir,
 	         c->p->exposure_us[j]);
 	if (c->dark_sha[j][0] &&
-	    (manifest_sha256_file(path, sha) || strcmp(sha, c->dark_sha[j])))
+	    (manifest_sha256_file(path, sha, c->lib, sizeof c->lib) ||
+	     strcmp(sha, c->dark_sha[j])))
 		err = OGM_ERR_CRC;
 	else
 		err = load_dark(c, j);

@@ -74,6 +74,7 @@ struct cap {
 	struct camera_info ci;
 	struct hdr_params hp;
 	char dir[PATH_MAX];
+	char lib[512];       /* a library call's reason, for cap_fail to wrap */
 	struct claim *claim; /* the directory, held for the run */
 	struct manifest *man;
 	FILE *journal;

@@ -165,7 +165,7 @@ static int entry_parse(const struct cap *c, const char *line,
 		e->position_steps[i] = pos[i];
 	e->rig_time_us_start = t0;
 	e->rig_time_us_end = t1;
-	if (manifest_entry_add_file(e, c->dir, path) ||
+	if (manifest_entry_add_file(e, c->dir, path, NULL, 0) ||
 	    strcmp(e->files[0].sha256, sha))
 		return OGM_ERR_CRC;
 	return OGM_OK;
@@ -177,9 +177,9 @@ int journal_write_manifest(struct cap *c)
 	int err;
 
 	snprintf(path, sizeof path, "%s/manifest.json", c->dir);
-	err = manifest_write(c->man, path);
+	err = manifest_write(c->man, path, c->lib, sizeof c->lib);
 	if (err)
-		cap_fail(c, err, "manifest: %s", manifest_errmsg());
+		cap_fail(c, err, "manifest: %s", c->lib);
 	return err;
 }
 
@@ -198,9 +198,9 @@ static void read_done(struct cap *c, const char *line)
 	if (k < 0 || i < 0 || entry_parse(c, line, &me))
 		return;
 	c->done[(size_t)k * c->p->ndirs + (size_t)i] = 1;
-	if (manifest_put(c->man, &me))
+	if (manifest_put(c->man, &me, c->lib, sizeof c->lib))
 		log_warn("journal entry for %s %g %g is invalid: %s", pass, t,
-		         ph, manifest_errmsg());
+		         ph, c->lib);
 }
 
 /* "dark <us> [<sha256>]" (journals of an earlier ogm have no checksum:
@@ -379,9 +379,10 @@ static void resumed_created(struct cap *c)
 
 	if (!c->created[0]) {
 		snprintf(path, sizeof path, "%s/manifest.json", c->dir);
-		if (access(path, F_OK) == 0 && manifest_read(path, &old))
+		if (access(path, F_OK) == 0 &&
+		    manifest_read(path, &old, c->lib, sizeof c->lib))
 			log_warn("%s (it is written anew from the journal)",
-			         manifest_errmsg());
+			         c->lib);
 		const char *t =
 		        old ? json_string_value(manifest_get(old, "created"))
 		            : NULL;
@@ -389,7 +390,8 @@ static void resumed_created(struct cap *c)
 		manifest_free(old);
 	}
 	if (c->created[0])
-		manifest_set(c->man, "created", json_string(c->created));
+		manifest_set(c->man, "created", json_string(c->created), c->lib,
+		             sizeof c->lib);
 }
 
 int journal_open(struct cap *c)
@@ -530,10 +532,12 @@ static json_t *plan_section(struct cap *c)
 int journal_manifest_sections(struct cap *c)
 {
 	c->bad_text = 0;
-	manifest_set(c->man, "rig", rig_section(c));
-	manifest_set(c->man, "camera", camera_section(c));
-	manifest_set(c->man, "plan", plan_section(c));
-	manifest_set(c->man, "sample", text(c, "sample name", c->p->sample));
+	manifest_set(c->man, "rig", rig_section(c), c->lib, sizeof c->lib);
+	manifest_set(c->man, "camera", camera_section(c), c->lib,
+	             sizeof c->lib);
+	manifest_set(c->man, "plan", plan_section(c), c->lib, sizeof c->lib);
+	manifest_set(c->man, "sample", text(c, "sample name", c->p->sample),
+	             c->lib, sizeof c->lib);
 	return c->bad_text ? OGM_ERR_INVAL : OGM_OK;
 }
 

@@ -31,12 +31,13 @@ static int read_hdr(struct cap *c, int pass, const struct plan_dir *d,
 	dataset_filename(name, sizeof name, d->theta_deg, d->phi_deg);
 	snprintf(path, sizeof path, "%s/hdr/%s/%s", c->dir,
 	         plan_pass_name(pass), name);
-	err = ogm_exr_read(path, img);
+	err = ogm_exr_read(path, img, c->lib, sizeof c->lib);
 	if (!err)
 		err = ogm_exr_check_layout(*img, path, (int)c->p->roi_w,
-		                           (int)c->p->roi_h, rgbm, 4);
+		                           (int)c->p->roi_h, rgbm, 4, c->lib,
+		                           sizeof c->lib);
 	if (err) {
-		cap_fail(c, err, "%s", ogm_exr_errmsg());
+		cap_fail(c, err, "%s", c->lib);
 		ogm_exr_free(*img);
 		*img = NULL;
 	}
@@ -115,7 +116,8 @@ static int up_to_date(struct cap *c, const struct target *t,
 	manifest_entry_init(&e);
 	if (!r->sha[0] || strcmp(r->from, t->me->files[0].sha256) ||
 	    strcmp(r->white, t->we->files[0].sha256) ||
-	    manifest_entry_add_file(&e, c->dir, t->rel) ||
+	    manifest_entry_add_file(&e, c->dir, t->rel, c->lib,
+	                            sizeof c->lib) ||
 	    strcmp(e.files[0].sha256, r->sha))
 		return 0;
 	*f = e.files[0];
@@ -139,8 +141,9 @@ static int make_file(struct cap *c, const struct normalize_params *np,
 		                   "reflectance factor", NULL, c->why,
 		                   sizeof c->why);
 	manifest_entry_init(&e);
-	if (!err && manifest_entry_add_file(&e, c->dir, t->rel))
-		err = cap_fail(c, OGM_ERR_IO, "%s", manifest_errmsg());
+	if (!err &&
+	    manifest_entry_add_file(&e, c->dir, t->rel, c->lib, sizeof c->lib))
+		err = cap_fail(c, OGM_ERR_IO, "%s", c->lib);
 	if (err)
 		return err;
 	*f = e.files[0];
@@ -157,9 +160,9 @@ static int add_to_manifest(struct cap *c, const struct target *t,
 
 	e.nfiles = 1; /* the hdr file; this is the second */
 	e.files[e.nfiles++] = *f;
-	err = manifest_put(c->man, &e);
+	err = manifest_put(c->man, &e, c->lib, sizeof c->lib);
 	if (err)
-		cap_fail(c, err, "manifest: %s", manifest_errmsg());
+		cap_fail(c, err, "manifest: %s", c->lib);
 	return err;
 }
 
@@ -244,9 +247,9 @@ static int write_csv(struct cap *c, const char *dir)
 	}
 	if (!err) {
 		err = dataset_write_csv(dir, th, ph, (const char *const *)files,
-		                        (int)n);
+		                        (int)n, c->lib, sizeof c->lib);
 		if (err)
-			cap_fail(c, err, "%s", dataset_errmsg());
+			cap_fail(c, err, "%s", c->lib);
 	}
 	for (size_t i = 0; files && i < n; i++)
 		free(files[i]);

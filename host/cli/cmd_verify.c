@@ -40,7 +40,7 @@ static int check_file(const char *dir, const struct manifest_file *f, char *why,
 		                      "%s: %lld bytes, the manifest says %lld",
 		                      f->path, (long long)st.st_size,
 		                      (long long)f->size);
-	if (manifest_sha256_file(path, hex))
+	if (manifest_sha256_file(path, hex, NULL, 0))
 		return ogm_errmsg_set(why, len, OGM_ERR_IO, "%s: unreadable",
 		                      f->path);
 	if (strcmp(hex, f->sha256))
@@ -106,8 +106,8 @@ int cmd_verify(int argc, char **argv)
 	    (int)sizeof path)
 		err = ogm_errmsg_set(msg, sizeof msg, OGM_ERR_INVAL,
 		                     "%s: path too long", dir);
-	else if ((err = manifest_read(path, &m)))
-		snprintf(msg, sizeof msg, "%s", manifest_errmsg());
+	else
+		err = manifest_read(path, &m, msg, sizeof msg);
 	if (err) {
 		lock_release(l);
 		return ogm_errmsg_status("verify", err, msg);

@@ -124,8 +124,8 @@ static int panel(struct rctx *c, const char *exr, const char *name,
 	int err, grey, w, h;
 	double scale;
 
-	if ((err = ogm_exr_read(exr, &img)))
-		return rfail(c, err, "%s", ogm_exr_errmsg());
+	if ((err = ogm_exr_read(exr, &img, c->msg, c->len)))
+		return err;
 	grey = ogm_exr_plane(img, "R") == NULL;
 	for (int k = 0; k < 3; k++)
 		pl[k] = ogm_exr_plane(img, grey     ? "Y"
@@ -175,8 +175,9 @@ static int panels(struct rctx *c)
 	if (c->o->input) {
 		struct dataset *ds = NULL;
 		int d;
-		if ((err = dataset_open(c->o->input, c->o->pass, &ds)))
-			return rfail(c, err, "%s", dataset_errmsg());
+		if ((err = dataset_open(c->o->input, c->o->pass, &ds, c->msg,
+		                        c->len)))
+			return err;
 		d = dataset_find(ds, c->theta, c->phi);
 		if (d < 0) {
 			dataset_free(ds);

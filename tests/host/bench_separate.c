@@ -37,9 +37,9 @@ static int gen(const char *dir, int w, int h, int n)
 	double *ph = calloc((size_t)n, sizeof(double));
 	char(*names)[32] = calloc((size_t)n, 32);
 	const char **files = calloc((size_t)n, sizeof(*files));
-	struct ogm_exr *img = ogm_exr_new_rgb(w, h);
+	struct ogm_exr *img = ogm_exr_new_rgb(w, h, NULL, 0);
 	unsigned long long r = 88172645463325252ULL;
-	char p[4096];
+	char p[4096], why[512];
 	int err = OGM_OK;
 
 	if (!th || !ph || !names || !files || !img)
@@ -73,12 +73,12 @@ static int gen(const char *dir, int w, int h, int n)
 			}
 		}
 		snprintf(p, sizeof(p), "%s/%s", dir, names[d]);
-		err = ogm_exr_write(img, p);
+		err = ogm_exr_write(img, p, why, sizeof(why));
 		if (err)
-			fprintf(stderr, "%s\n", ogm_exr_errmsg());
+			fprintf(stderr, "%s\n", why);
 	}
 	if (!err)
-		err = dataset_write_csv(dir, th, ph, files, n);
+		err = dataset_write_csv(dir, th, ph, files, n, NULL, 0);
 	ogm_exr_free(img);
 	free(th);
 	free(ph);
@@ -93,10 +93,11 @@ static int decode(const char *dir, int threads)
 	struct readpool *pool;
 	const char **paths;
 	double t0, sum = 0;
-	int n, err = dataset_read_dir(dir, &ds);
+	char why[512];
+	int n, err = dataset_read_dir(dir, &ds, why, sizeof(why));
 
 	if (err) {
-		fprintf(stderr, "%s\n", dataset_errmsg());
+		fprintf(stderr, "%s\n", why);
 		return err;
 	}
 	n = dataset_count(ds);
@@ -104,7 +105,7 @@ static int decode(const char *dir, int threads)
 	for (int d = 0; d < n; d++)
 		paths[d] = dataset_at(ds, d)->path;
 	t0 = now_s();
-	err = readpool_new(paths, n, 0, -1, threads, 0, &pool);
+	err = readpool_new(paths, n, 0, -1, threads, 0, &pool, NULL, 0);
 	for (int d = 0; d < n && !err; d++) {
 		struct ogm_exr *img;
 		char msg[256];

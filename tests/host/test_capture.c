@@ -225,14 +225,14 @@ static double exr_mean(const char *path, int *w)
 	double s = 0;
 	int n;
 
-	if (ogm_exr_read(path, &img))
+	if (ogm_exr_read(path, &img, NULL, 0))
 		return NAN;
 	n = ogm_exr_width(img) * ogm_exr_height(img);
 	*w = ogm_exr_width(img);
 	const float *r = ogm_exr_plane_const(img, "R");
 	for (int i = 0; i < n; i++)
 		s += r[i];
-	if (ogm_exr_check_finite(img, path))
+	if (ogm_exr_check_finite(img, path, NULL, 0))
 		s = NAN;
 	ogm_exr_free(img);
 	return s / n;
@@ -247,7 +247,7 @@ static long exr_diff_bits(const char *pa, const char *pb)
 	struct ogm_exr *x = NULL, *y = NULL;
 	long diff = -1;
 
-	if (ogm_exr_read(pa, &x) || ogm_exr_read(pb, &y))
+	if (ogm_exr_read(pa, &x, NULL, 0) || ogm_exr_read(pb, &y, NULL, 0))
 		goto out;
 	int n = ogm_exr_width(x) * ogm_exr_height(x);
 	int nc = ogm_exr_channel_count(x);
@@ -287,15 +287,15 @@ static double compare_datasets(const char *a, const char *b, int exact,
 
 	snprintf(pa, sizeof pa, "%s/manifest.json", a);
 	snprintf(pb, sizeof pb, "%s/manifest.json", b);
-	CHECK_EQ(manifest_read(pa, &ma), OGM_OK);
-	CHECK_EQ(manifest_read(pb, &mb), OGM_OK);
+	CHECK_EQ(manifest_read(pa, &ma, NULL, 0), OGM_OK);
+	CHECK_EQ(manifest_read(pb, &mb, NULL, 0), OGM_OK);
 	if (!ma || !mb) {
 		manifest_free(ma);
 		manifest_free(mb);
 		return 1e9;
 	}
-	CHECK_EQ(manifest_verify(ma, a), OGM_OK);
-	CHECK_EQ(manifest_verify(mb, b), OGM_OK);
+	CHECK_EQ(manifest_verify(ma, a, NULL, 0), OGM_OK);
+	CHECK_EQ(manifest_verify(mb, b, NULL, 0), OGM_OK);
 	CHECK_EQ(manifest_count(ma), manifest_count(mb));
 	for (int i = 0; i < manifest_count(ma); i++) {
 		const struct manifest_entry *ea = manifest_at(ma, i);
@@ -384,10 +384,10 @@ static void mode_default(void)
 	{
 		struct manifest *m = NULL;
 		snprintf(path, sizeof path, "%s/manifest.json", dir);
-		CHECK_EQ(manifest_read(path, &m), OGM_OK);
+		CHECK_EQ(manifest_read(path, &m, NULL, 0), OGM_OK);
 		if (m) {
 			CHECK_EQ(manifest_count(m), 1296);
-			CHECK_EQ(manifest_verify(m, dir), OGM_OK);
+			CHECK_EQ(manifest_verify(m, dir, NULL, 0), OGM_OK);
 			const struct manifest_entry *e =
 			        manifest_find(m, "sample", 15, 180);
 			CHECK(e && e->nfiles == 2 && e->nexposures == 6);
@@ -608,7 +608,7 @@ static double pass_exposure_s(const char *dir, const char *pass)
 	double s = 0;
 
 	snprintf(path, sizeof path, "%s/manifest.json", dir);
-	if (manifest_read(path, &m))
+	if (manifest_read(path, &m, NULL, 0))
 		return NAN;
 	for (int i = 0; i < manifest_count(m); i++) {
 		const struct manifest_entry *e = manifest_at(m, i);
@@ -641,7 +641,7 @@ static double adaptive_worst_sigma(const char *fixed, const char *adapt,
 	snprintf(p[3], sizeof p[3], "%s/hdr/white/%s", fixed, name);
 	snprintf(p[4], sizeof p[4], "%s/hdr/sample/%s", adapt, name);
 	for (int i = 0; i < 5; i++)
-		if (ogm_exr_read(p[i], &x[i]))
+		if (ogm_exr_read(p[i], &x[i], NULL, 0))
 			goto out;
 	int n = ogm_exr_width(x[0]) * ogm_exr_height(x[0]);
 	const float *ma = ogm_exr_plane_const(x[2], "mask");
@@ -951,9 +951,9 @@ static void mode_bad(void)
 		CHECK_HAS("directions measured: 1 (already done before: 31)");
 		struct manifest *m = NULL;
 		snprintf(path, sizeof path, "%s/manifest.json", dir2);
-		CHECK_EQ(manifest_read(path, &m), OGM_OK);
+		CHECK_EQ(manifest_read(path, &m, NULL, 0), OGM_OK);
 		if (m)
-			CHECK_EQ(manifest_verify(m, dir2), OGM_OK);
+			CHECK_EQ(manifest_verify(m, dir2, NULL, 0), OGM_OK);
 		manifest_free(m);
 	}
 	/* --resume of something that is no dataset. */
@@ -1054,7 +1054,7 @@ static int tree_add(const char *path, const struct stat *st, int flag,
 	snprintf(key, sizeof key, ",%s,", rel);
 	if (rel[0] && strstr(tree_skip, key))
 		return 0;
-	if (flag == FTW_F && manifest_sha256_file(path, what))
+	if (flag == FTW_F && manifest_sha256_file(path, what, NULL, 0))
 		snprintf(what, sizeof what, "unreadable");
 	if (flag == FTW_SL) {
 		ssize_t n = readlink(path, what, sizeof what - 1);
@@ -1170,11 +1170,12 @@ static void check_complete_(const char *dir, int entries, int line)
 	int fails = check_failures;
 
 	snprintf(path, sizeof path, "%s/manifest.json", dir);
-	CHECK_EQ(manifest_read(path, &m), OGM_OK);
+	char why[512] = "";
+	CHECK_EQ(manifest_read(path, &m, why, sizeof why), OGM_OK);
 	if (m) {
 		CHECK_EQ(manifest_count(m), entries);
-		CHECK(manifest_verify(m, dir) == OGM_OK, "%s",
-		      manifest_errmsg());
+		CHECK(manifest_verify(m, dir, why, sizeof why) == OGM_OK, "%s",
+		      why);
 		for (int i = 0; i < manifest_count(m); i++) {
 			const struct manifest_entry *e = manifest_at(m, i);
 			int white = !strncmp(e->pass, "white", 5);
@@ -1715,8 +1716,8 @@ static void repair(const struct demo_sim *d, const char *name,
 		char a[700], b[700], ha[65] = "a", hb[65] = "b";
 		snprintf(a, sizeof a, "%s/%s", repair_ref, extra[i]);
 		snprintf(b, sizeof b, "%s/%s", dir, extra[i]);
-		manifest_sha256_file(a, ha);
-		manifest_sha256_file(b, hb);
+		manifest_sha256_file(a, ha, NULL, 0);
+		manifest_sha256_file(b, hb, NULL, 0);
 		CHECK(!strcmp(ha, hb) || repair_retakes, "%s differs",
 		      extra[i]);
 	}
@@ -2254,7 +2255,8 @@ static void mode_text(void)
 		        "\"sha256\": \"0000000000000000000000000000000000000000"
 		        "000000000000000000000000\"}]}]}";
 		struct manifest *m = NULL;
-		CHECK_EQ(manifest_parse(old, sizeof old - 1, &m), OGM_OK);
+		CHECK_EQ(manifest_parse(old, sizeof old - 1, &m, NULL, 0),
+		         OGM_OK);
 		CHECK(m && manifest_at(m, 0)->files[0].size == -1);
 		char *text = m ? manifest_dumps(m) : NULL;
 		CHECK(text && !strstr(text, "\"size\""));
@@ -2267,15 +2269,16 @@ static void mode_text(void)
 	{
 		struct manifest *m = NULL;
 		snprintf(x, sizeof x, "%s/manifest.json", dir);
-		CHECK_EQ(manifest_read(x, &m), OGM_OK);
+		char why[512] = "";
+		CHECK_EQ(manifest_read(x, &m, why, sizeof why), OGM_OK);
 		snprintf(x, sizeof x, "%s/reflectance/sample/t010_p000.exr",
 		         dir);
 		FILE *f = fopen(x, "a");
 		fputs("x", f);
 		fclose(f);
-		CHECK_EQ(m ? manifest_verify(m, dir) : 0, OGM_ERR_CRC);
-		CHECK(strstr(manifest_errmsg(), "bytes, the manifest says"),
-		      "%s", manifest_errmsg());
+		CHECK_EQ(m ? manifest_verify(m, dir, why, sizeof why) : 0,
+		         OGM_ERR_CRC);
+		CHECK(strstr(why, "bytes, the manifest says"), "%s", why);
 		manifest_free(m);
 	}
 	case_end();
