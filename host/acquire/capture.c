@@ -319,6 +319,7 @@ static int run_passes(struct cap *c, const size_t *order)
 static int open_camera(struct cap *c)
 {
 	struct camera_open_opts co = {0};
+	char why[sizeof c->why];
 	int err;
 
 	co.clock = c->s->clk;
@@ -328,22 +329,22 @@ static int open_camera(struct cap *c)
 		return cap_fail(c, OGM_ERR_NODEV,
 		                "the plan's camera is 'sim' but no simulator "
 		                "endpoint is given (--sim PATH or $OGM_SIM)");
-	err = camera_open(c->p->camera, &co, &c->cam);
+	err = camera_open(c->p->camera, &co, &c->cam, why, sizeof why);
 	if (err)
 		return cap_fail(c, err, "cannot open camera %s: %s",
-		                c->p->camera, ogm_strerror(err));
+		                c->p->camera, why);
 	err = camera_set_roi(c->cam, UINT32_MAX, UINT32_MAX, c->p->roi_w,
 	                     c->p->roi_h);
 	if (err)
 		return cap_fail(c, err, "camera %s: ROI %ux%u: %s",
 		                c->p->camera, c->p->roi_w, c->p->roi_h,
-		                ogm_strerror(err));
+		                camera_errmsg(c->cam));
 	if (c->p->gain != 1) {
 		err = camera_set_gain(c->cam, c->p->gain);
 		if (err)
 			return cap_fail(c, err, "camera %s: gain %g: %s",
 			                c->p->camera, c->p->gain,
-			                ogm_strerror(err));
+			                camera_errmsg(c->cam));
 	}
 	err = camera_get_info(c->cam, &c->ci);
 	if (err)

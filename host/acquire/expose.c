@@ -67,7 +67,7 @@ static int expose_software(struct cap *c, uint32_t exp_us,
 		int err = camera_set_exposure(c->cam, exp_us, &actual);
 		if (err)
 			return cap_fail(c, err, "camera: exposure %u us: %s",
-			                exp_us, ogm_strerror(err));
+			                exp_us, camera_errmsg(c->cam));
 		/* Keep the dead-man quiet while the camera works. */
 		err = ctrl_service(c->s->ctrl);
 		if (err)
@@ -77,7 +77,7 @@ static int expose_software(struct cap *c, uint32_t exp_us,
 			return err;
 		if (err) {
 			log_warn("frame (%.4g s) %s: retaking", exp_us / 1e6,
-			         ogm_strerror(err));
+			         camera_errmsg(c->cam));
 			c->st->retakes++;
 			continue;
 		}
@@ -178,7 +178,7 @@ int expose_frame(struct cap *c, uint32_t exp_us, int dark, uint32_t slot,
 		err = camera_arm(c->cam, &arm);
 		if (err)
 			return cap_fail(c, err, "camera: cannot arm: %s",
-			                ogm_strerror(err));
+			                camera_errmsg(c->cam));
 		err = ctrl_trigger(c->s->ctrl, arm.seq, mode, exp_us, dark);
 		/* A lost result (noisy link) is no refusal: trigger_done or
 		 * the frame will tell. */

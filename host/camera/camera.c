@@ -14,6 +14,21 @@
 #include "util/log.h"
 #include "ogm_err.h"
 
+/* Every call starts with no reason and ends with one when it failed: a
+ * backend that returns an error without text (a propagated timeout) gets
+ * the error's name, so camera_errmsg() never shows an older failure. */
+static void begin(struct camera *cam)
+{
+	cam->errmsg[0] = 0;
+}
+
+static int done(struct camera *cam, int err)
+{
+	if (err && !cam->errmsg[0])
+		camera_fail(cam, err, "camera: %s", ogm_strerror(err));
+	return err;
+}
+
 static const struct camera_ops *const backends[] = {
         &camera_v4l2_ops,
         &camera_libcamera_ops,
@@ -53,7 +68,7 @@ int camera_list(struct camera_info *out, size_t max, size_t *count)
 }
 
 int camera_open(const char *uri, const struct camera_open_opts *opts,
-                struct camera **out)
+                struct camera **out, char *msg, size_t len)
 {
 	const struct camera_ops *ops = NULL;
 	const char *path = "";
@@ -61,7 +76,8 @@ int camera_open(const char *uri, const struct camera_open_opts *opts,
 	int err;
 
 	if (!uri || !out)
-		return OGM_ERR_INVAL;
+		return ogm_errmsg_set(msg, len, OGM_ERR_INVAL,
+		                      "camera: no camera given");
 	for (size_t b = 0; b < N_BACKENDS; b++) {
 		size_t n = strlen(backends[b]->scheme);
 		if (!strncmp(uri, backends[b]->scheme, n) &&
@@ -71,22 +87,23 @@ int camera_open(const char *uri, const struct camera_open_opts *opts,
 			break;
 		}
 	}
-	if (!ops) {
-		log_error("camera: unknown camera '%s' (expected v4l2:/dev/"
-		          "videoN, libcamera:ID or sim)",
-		          uri);
-		return OGM_ERR_INVAL;
-	}
+	if (!ops)
+		return ogm_errmsg_set(msg, len, OGM_ERR_INVAL,
+		                      "camera: unknown camera '%s' (expected "
+		                      "v4l2:/dev/videoN, libcamera:ID or sim)",
+		                      uri);
 	cam = calloc(1, sizeof(*cam));
 	if (!cam)
-		return OGM_ERR_NOMEM;
+		return ogm_errmsg_set(msg, len, OGM_ERR_NOMEM,
+		                      "camera: out of memory");
 	cam->ops = ops;
 	if (opts)
 		cam->opts = *opts;
 	if (!cam->opts.buffers)
 		cam->opts.buffers = 4;
-	err = ops->open(cam, path);
+	err = done(cam, ops->open(cam, path));
 	if (err) {
+		ogm_errmsg_set(msg, len, err, "%s", cam->errmsg);
 		free(cam);
 		return err;
 	}
@@ -104,6 +121,11 @@ void camera_free(struct camera *cam)
 	free(cam);
 }
 
+const char *camera_errmsg(const struct camera *cam)
+{
+	return cam ? cam->errmsg : "camera: no camera";
+}
+
 int camera_get_info(const struct camera *cam, struct camera_info *info)
 {
 	if (!cam || !info)
@@ -117,6 +139,7 @@ int camera_set_roi(struct camera *cam, uint32_t x, uint32_t y, uint32_t w,
 {
 	if (!cam)
 		return OGM_ERR_INVAL;
+	begin(cam);
 	if (!w)
 		w = cam->info.max_width;
 	if (!h)
@@ -130,12 +153,13 @@ int camera_set_roi(struct camera *cam, uint32_t x, uint32_t y, uint32_t w,
 		     (h < cam->info.max_height ? h : cam->info.max_height)) /
 		    2;
 	if ((uint64_t)x + w > cam->info.max_width ||
-	    (uint64_t)y + h > cam->info.max_height) {
-		log_error("camera: ROI %ux%u+%u+%u outside the %ux%u sensor", w,
-		          h, x, y, cam->info.max_width, cam->info.max_height);
-		return OGM_ERR_RANGE;
-	}
-	return cam->ops->set_roi(cam, x, y, w, h);
+	    (uint64_t)y + h > cam->info.max_height)
+		return camera_fail(cam, OGM_ERR_RANGE,
+		                   "camera: ROI %ux%u+%u+%u outside the %ux%u "
+		                   "sensor",
+		                   w, h, x, y, cam->info.max_width,
+		                   cam->info.max_height);
+	return done(cam, cam->ops->set_roi(cam, x, y, w, h));
 }
 
 /* The noise model at analogue gain g: fewer electrons per DN, and the
@@ -152,11 +176,15 @@ int camera_set_format(struct camera *cam, enum camera_pixfmt fmt)
 {
 	int err;
 
-	if (!cam || fmt < CAMERA_FMT_AUTO || fmt > CAMERA_FMT_YUYV)
+	if (!cam)
 		return OGM_ERR_INVAL;
+	begin(cam);
+	if (fmt < CAMERA_FMT_AUTO || fmt > CAMERA_FMT_YUYV)
+		return camera_fail(cam, OGM_ERR_INVAL,
+		                   "camera: unknown pixel format %d", (int)fmt);
 	err = cam->ops->set_format(cam, fmt);
 	if (err)
-		return err;
+		return done(cam, err);
 	/* a new format may have another bit depth and sensor model */
 	cam->base = cam->info.sensor;
 	apply_gain(cam);
@@ -167,11 +195,14 @@ int camera_set_gain(struct camera *cam, double gain)
 {
 	int err;
 
-	if (!cam || !(gain > 0) || !isfinite(gain))
+	if (!cam)
 		return OGM_ERR_INVAL;
+	begin(cam);
+	if (!(gain > 0) || !isfinite(gain))
+		return camera_fail(cam, OGM_ERR_INVAL, "camera: gain %g", gain);
 	err = cam->ops->set_gain(cam, gain);
 	if (err)
-		return err;
+		return done(cam, err);
 	cam->gain = gain;
 	apply_gain(cam);
 	return OGM_OK;
@@ -183,11 +214,14 @@ int camera_set_exposure(struct camera *cam, uint32_t exposure_us,
 	uint32_t actual = exposure_us;
 	int err;
 
-	if (!cam || !exposure_us)
+	if (!cam)
 		return OGM_ERR_INVAL;
+	begin(cam);
+	if (!exposure_us)
+		return camera_fail(cam, OGM_ERR_INVAL, "camera: exposure 0 us");
 	err = cam->ops->set_exposure(cam, exposure_us, &actual);
 	if (err)
-		return err;
+		return done(cam, err);
 	cam->exposure_us = actual;
 	if (actual_us)
 		*actual_us = actual;
@@ -196,10 +230,15 @@ int camera_set_exposure(struct camera *cam, uint32_t exposure_us,
 
 int camera_arm(struct camera *cam, const struct camera_arming *arm)
 {
-	if (!cam || !arm || !arm->exposure_us ||
-	    arm->mode < CAMERA_TRIGGER_NONE || arm->mode > CAMERA_TRIGGER_LEVEL)
+	if (!cam)
 		return OGM_ERR_INVAL;
-	return cam->ops->arm(cam, arm);
+	begin(cam);
+	if (!arm || !arm->exposure_us || arm->mode < CAMERA_TRIGGER_NONE ||
+	    arm->mode > CAMERA_TRIGGER_LEVEL)
+		return camera_fail(cam, OGM_ERR_INVAL,
+		                   "camera: arm without an exposure or with an "
+		                   "unknown trigger mode");
+	return done(cam, cam->ops->arm(cam, arm));
 }
 
 int camera_wait_frame(struct camera *cam, int64_t timeout_us,
@@ -207,8 +246,12 @@ int camera_wait_frame(struct camera *cam, int64_t timeout_us,
 {
 	int err;
 
-	if (!cam || !frame || timeout_us < 0)
+	if (!cam)
 		return OGM_ERR_INVAL;
+	begin(cam);
+	if (!frame || timeout_us < 0)
+		return camera_fail(cam, OGM_ERR_INVAL,
+		                   "camera: wait without a frame or timeout");
 	memset(frame, 0, sizeof(*frame));
 	frame->trigger_start_us = frame->trigger_end_us = -1;
 	err = cam->ops->wait(cam, timeout_us, frame);
@@ -216,7 +259,7 @@ int camera_wait_frame(struct camera *cam, int64_t timeout_us,
 		cam->stats.timeouts++;
 	if (err) {
 		camera_frame_clear(frame);
-		return err;
+		return done(cam, err);
 	}
 	cam->stats.frames++;
 	return OGM_OK;
@@ -227,12 +270,16 @@ int camera_capture(struct camera *cam, struct camera_frame *frame)
 	struct camera_arming arm;
 	int err;
 
-	if (!cam || !frame)
+	if (!cam)
 		return OGM_ERR_INVAL;
-	if (!cam->exposure_us) {
-		log_error("camera: capture before an exposure was set");
-		return OGM_ERR_STATE;
-	}
+	begin(cam);
+	if (!frame)
+		return camera_fail(cam, OGM_ERR_INVAL,
+		                   "camera: capture without a frame");
+	if (!cam->exposure_us)
+		return camera_fail(
+		        cam, OGM_ERR_STATE,
+		        "camera: capture before an exposure was set");
 	arm.seq = cam->next_seq++;
 	arm.exposure_us = cam->exposure_us;
 	arm.mode = CAMERA_TRIGGER_NONE;

@@ -22,8 +22,11 @@
  * sim's virtual time, so timeouts are in rig time; with real cameras it is
  * CLOCK_MONOTONIC. Timeouts should come from camera_frame_timeout_us().
  *
- * Every function returns OGM_OK (0) or a negative enum ogm_err and logs the
- * reason (log.h) where the user needs more than the code.
+ * Every function returns OGM_OK (0) or a negative enum ogm_err; the reason
+ * of a failure is text in the handle, camera_errmsg() (camera_open, which
+ * fails before there is a handle, writes it into the caller's msg
+ * buffer). The backends print nothing but log-channel warnings about
+ * conditions they survived (a dropped frame retaken).
  */
 #ifndef OGM_CAMERA_H
 #define OGM_CAMERA_H
@@ -162,11 +165,19 @@ int camera_list(struct camera_info *out, size_t max, size_t *count);
 /* Open a camera by URI. *out is set on success only. Errors:
  * OGM_ERR_INVAL (bad URI/options), OGM_ERR_NODEV (no such device),
  * OGM_ERR_NOT_SUPPORTED (e.g. no manual exposure and
- * !allow_no_exposure_control; the log says why), OGM_ERR_CAMERA. */
+ * !allow_no_exposure_control), OGM_ERR_CAMERA; the reason goes into msg
+ * (len bytes; may be NULL/0), e.g. "v4l2: /dev/video9: No such file or
+ * directory". */
 int camera_open(const char *uri, const struct camera_open_opts *opts,
-                struct camera **out);
+                struct camera **out, char *msg, size_t len);
 /* Stop streaming, release buffers and the device. NULL is a no-op. */
 void camera_free(struct camera *cam);
+
+/* Why the last call on cam failed ("v4l2: /dev/video0: VIDIOC_DQBUF:
+ * ..."): text in the handle, valid until the handle's next call; never
+ * NULL (empty before any failure). Meaningful only right after a call
+ * returned an error. */
+const char *camera_errmsg(const struct camera *cam);
 
 /* Static info of the opened camera (incl. the sensor noise model). */
 int camera_get_info(const struct camera *cam, struct camera_info *info);

@@ -17,6 +17,7 @@
  * what camera.c sees is the operations table at the end, whose functions
  * have C linkage and catch every exception.
  */
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
@@ -154,6 +155,8 @@ struct lc_camera {
 	double gain = 1.0;
 	bool armed = false;
 	struct camera_arming arm = {};
+	char *why = nullptr; /* the handle's errmsg (camera_errmsg) */
+	size_t whylen = 0;
 
 	std::mutex mu;
 	std::condition_variable cv;
@@ -197,20 +200,28 @@ int lc_camera::map_buffers()
 {
 	alloc = std::make_unique<FrameBufferAllocator>(cam);
 	if (alloc->allocate(stream) < 0)
-		return OGM_ERR_NOMEM;
+		return ogm_errmsg_set(why, whylen, OGM_ERR_NOMEM,
+		                      "libcamera: %s: cannot allocate buffers",
+		                      cam->id().c_str());
 	for (const auto &fb : alloc->buffers(stream)) {
 		const FrameBuffer::Plane &p = fb->planes()[0];
 		size_t len = p.offset + p.length;
 		void *m = mmap(nullptr, len, PROT_READ, MAP_SHARED, p.fd.get(),
 		               0);
 		if (m == MAP_FAILED)
-			return OGM_ERR_NOMEM;
+			return ogm_errmsg_set(why, whylen, OGM_ERR_NOMEM,
+			                      "libcamera: %s: mmap: %s",
+			                      cam->id().c_str(),
+			                      std::strerror(errno));
 		maps.emplace_back(m, len);
 		offsets.push_back(p.offset);
 		std::unique_ptr<Request> r =
 		        cam->createRequest(maps.size() - 1);
 		if (!r || r->addBuffer(stream, fb.get()) < 0)
-			return OGM_ERR_CAMERA;
+			return ogm_errmsg_set(why, whylen, OGM_ERR_CAMERA,
+			                      "libcamera: %s: cannot create a "
+			                      "request",
+			                      cam->id().c_str());
 		requests.push_back(std::move(r));
 	}
 	return OGM_OK;
@@ -233,7 +244,9 @@ int lc_camera::configure(enum camera_pixfmt want, struct camera_info *info)
 		raw = false;
 	}
 	if (!config || config->empty())
-		return OGM_ERR_NOT_SUPPORTED;
+		return ogm_errmsg_set(why, whylen, OGM_ERR_NOT_SUPPORTED,
+		                      "libcamera: %s: no stream configuration",
+		                      cam->id().c_str());
 	StreamConfiguration &sc = config->at(0);
 	/* Prefer an unpacked format we can convert, best rank first. */
 	const struct pixfmt *best = nullptr;
@@ -247,22 +260,24 @@ int lc_camera::configure(enum camera_pixfmt want, struct camera_info *info)
 			best_pf = pf;
 		}
 	}
-	if (!best) {
-		log_error("libcamera: %s: no %s format we can convert (packed "
-		          "CSI-2 raw is not supported)",
-		          cam->id().c_str(), raw ? "raw" : "processed");
-		return OGM_ERR_NOT_SUPPORTED;
-	}
+	if (!best)
+		return ogm_errmsg_set(why, whylen, OGM_ERR_NOT_SUPPORTED,
+		                      "libcamera: %s: no %s format we can "
+		                      "convert (packed CSI-2 raw is not "
+		                      "supported)",
+		                      cam->id().c_str(),
+		                      raw ? "raw" : "processed");
 	sc.pixelFormat = best_pf;
 	sc.bufferCount = buffers;
 	if (config->validate() == CameraConfiguration::Invalid ||
-	    lc_fmt(sc.pixelFormat) != best) {
-		log_error("libcamera: %s: configuration %s refused",
-		          cam->id().c_str(), sc.toString().c_str());
-		return OGM_ERR_NOT_SUPPORTED;
-	}
+	    lc_fmt(sc.pixelFormat) != best)
+		return ogm_errmsg_set(why, whylen, OGM_ERR_NOT_SUPPORTED,
+		                      "libcamera: %s: configuration %s refused",
+		                      cam->id().c_str(), sc.toString().c_str());
 	if (cam->configure(config.get()) < 0)
-		return OGM_ERR_CAMERA;
+		return ogm_errmsg_set(why, whylen, OGM_ERR_CAMERA,
+		                      "libcamera: %s: configure failed",
+		                      cam->id().c_str());
 	fmt = best;
 	stream = sc.stream();
 	int err = map_buffers();
@@ -330,7 +345,9 @@ int lc_camera::take(uint32_t exposure_us, int64_t timeout_us,
 {
 	if (!started) {
 		if (cam->start() < 0)
-			return OGM_ERR_CAMERA;
+			return ogm_errmsg_set(why, whylen, OGM_ERR_CAMERA,
+			                      "libcamera: %s: cannot start",
+			                      cam->id().c_str());
 		started = true;
 	}
 	auto deadline = std::chrono::steady_clock::now() +
@@ -352,7 +369,10 @@ int lc_camera::take(uint32_t exposure_us, int64_t timeout_us,
 			cl.set(controls::AnalogueGain, (float)gain);
 		}
 		if (cam->queueRequest(req) < 0)
-			return OGM_ERR_CAMERA;
+			return ogm_errmsg_set(why, whylen, OGM_ERR_CAMERA,
+			                      "libcamera: %s: cannot queue a "
+			                      "request",
+			                      cam->id().c_str());
 		std::unique_lock<std::mutex> lk(mu);
 		if (!cv.wait_until(lk, deadline,
 		                   [this] { return !done.empty(); })) {
@@ -361,7 +381,11 @@ int lc_camera::take(uint32_t exposure_us, int64_t timeout_us,
 			cam->stop();
 			started = false;
 			done.clear();
-			return OGM_ERR_TIMEOUT;
+			return ogm_errmsg_set(why, whylen, OGM_ERR_TIMEOUT,
+			                      "libcamera: %s: no frame within "
+			                      "%lld us",
+			                      cam->id().c_str(),
+			                      (long long)timeout_us);
 		}
 		Request *r = done.front();
 		done.pop_front();
@@ -370,10 +394,10 @@ int lc_camera::take(uint32_t exposure_us, int64_t timeout_us,
 		if (err <= 0)
 			return err;
 	}
-	log_warn("libcamera: %s: exposure still not %u us after %u "
-	         "retakes",
-	         cam->id().c_str(), exposure_us, LC_MAX_RETAKES);
-	return OGM_ERR_DROPPED;
+	return ogm_errmsg_set(why, whylen, OGM_ERR_DROPPED,
+	                      "libcamera: %s: exposure still not %u us after "
+	                      "%u retakes",
+	                      cam->id().c_str(), exposure_us, LC_MAX_RETAKES);
 }
 
 void describe(const std::shared_ptr<Camera> &cam, struct camera_info *in)
@@ -421,51 +445,57 @@ void lc_free(lc_camera *c)
  * has one (else a still-capture RGB/YUYV stream, marked non-linear) and
  * fill *info. OGM_ERR_NODEV if there is no such camera, OGM_ERR_BUSY if
  * another process holds it, OGM_ERR_NOT_SUPPORTED if it has no manual
- * exposure (unless allow_no_exposure_control) or no convertible format. */
+ * exposure (unless allow_no_exposure_control) or no convertible format;
+ * the reason goes into msg, which the camera keeps for later failures. */
 int lc_acquire(const char *id, unsigned buffers, int allow_no_exposure_control,
-               lc_camera **out, struct camera_info *info)
+               lc_camera **out, struct camera_info *info, char *msg, size_t len)
 {
 	lc_camera *c = nullptr;
 	int err = OGM_OK;
 
 	try {
 		int r = manager_get();
-		if (r < 0) {
-			log_error("libcamera: camera manager did not start: %s",
-			          std::strerror(-r));
-			return OGM_ERR_NODEV;
-		}
+		if (r < 0)
+			return ogm_errmsg_set(
+			        msg, len, OGM_ERR_NODEV,
+			        "libcamera: camera manager did not "
+			        "start: %s",
+			        std::strerror(-r));
 		c = new lc_camera;
+		c->why = msg;
+		c->whylen = len;
 		c->buffers = buffers ? buffers : 4;
 		if (id[0])
 			c->cam = manager->get(id);
 		else if (!manager->cameras().empty())
 			c->cam = manager->cameras()[0];
 		if (!c->cam) {
-			log_error("libcamera %s: %s",
-			          camera_libcamera_version(),
-			          id[0] ? "no camera with that id"
-			                : "no cameras found");
-			err = OGM_ERR_NODEV;
+			err = ogm_errmsg_set(msg, len, OGM_ERR_NODEV,
+			                     "libcamera %s: %s",
+			                     camera_libcamera_version(),
+			                     id[0] ? "no camera with that id"
+			                           : "no cameras found");
 			goto fail;
 		}
 		if (c->cam->acquire() < 0) {
-			log_error("libcamera: %s is in use",
-			          c->cam->id().c_str());
-			err = OGM_ERR_BUSY;
+			err = ogm_errmsg_set(msg, len, OGM_ERR_BUSY,
+			                     "libcamera: %s is in use",
+			                     c->cam->id().c_str());
 			goto fail;
 		}
 		c->acquired = true;
 		describe(c->cam, info);
 		c->manual = info->has_exposure_control;
 		if (!c->manual && !allow_no_exposure_control) {
-			log_error("libcamera: %s has no ExposureTime control: "
-			          "its exposure cannot be set manually, so an "
-			          "exposure bracket would be meaningless; "
-			          "refused "
-			          "(the plan may allow it for tests)",
-			          c->cam->id().c_str());
-			err = OGM_ERR_NOT_SUPPORTED;
+			err = ogm_errmsg_set(msg, len, OGM_ERR_NOT_SUPPORTED,
+			                     "libcamera: %s has no "
+			                     "ExposureTime control: its "
+			                     "exposure cannot be set manually, "
+			                     "so an exposure "
+			                     "bracket would be meaningless; "
+			                     "refused (the plan "
+			                     "may allow it for tests)",
+			                     c->cam->id().c_str());
 			goto fail;
 		}
 		c->cam->requestCompleted.connect(c, &lc_camera::completed);
@@ -475,10 +505,11 @@ int lc_acquire(const char *id, unsigned buffers, int allow_no_exposure_control,
 		*out = c;
 		return OGM_OK;
 	} catch (const std::bad_alloc &) {
-		err = OGM_ERR_NOMEM;
+		err = ogm_errmsg_set(msg, len, OGM_ERR_NOMEM,
+		                     "libcamera: out of memory");
 	} catch (const std::exception &e) {
-		log_error("libcamera: %s", e.what());
-		err = OGM_ERR_CAMERA;
+		err = ogm_errmsg_set(msg, len, OGM_ERR_CAMERA, "libcamera: %s",
+		                     e.what());
 	}
 fail:
 	lc_free(c);
@@ -528,7 +559,9 @@ static int lc_list(struct camera_info *out, size_t max, size_t *count)
 		*count = n;
 		manager_put();
 	} catch (const std::exception &e) {
-		log_error("libcamera: %s", e.what());
+		/* Listing survives it: camera_list goes on with the other
+		 * backends. */
+		log_warn("libcamera: %s", e.what());
 		return OGM_ERR_CAMERA;
 	}
 	return OGM_OK;
@@ -537,9 +570,9 @@ static int lc_list(struct camera_info *out, size_t max, size_t *count)
 static int lc_open(struct camera *cam, const char *path)
 {
 	lc_camera *c = nullptr;
-	int err =
-	        lc_acquire(path, cam->opts.buffers,
-	                   cam->opts.allow_no_exposure_control, &c, &cam->info);
+	int err = lc_acquire(path, cam->opts.buffers,
+	                     cam->opts.allow_no_exposure_control, &c,
+	                     &cam->info, cam->errmsg, sizeof cam->errmsg);
 
 	if (err)
 		return err;
@@ -572,8 +605,8 @@ static int lc_set_format(struct camera *cam, enum camera_pixfmt fmt)
 	try {
 		return c->configure(fmt, &cam->info);
 	} catch (const std::exception &e) {
-		log_error("libcamera: %s", e.what());
-		return OGM_ERR_CAMERA;
+		return camera_fail(cam, OGM_ERR_CAMERA, "libcamera: %s",
+		                   e.what());
 	}
 }
 
@@ -586,11 +619,11 @@ static int lc_set_gain(struct camera *cam, double gain)
 static int lc_set_exposure(struct camera *cam, uint32_t us, uint32_t *actual)
 {
 	if ((cam->info.min_exposure_us && us < cam->info.min_exposure_us) ||
-	    (cam->info.max_exposure_us && us > cam->info.max_exposure_us)) {
-		log_error("libcamera: exposure %u us outside %u..%u us", us,
-		          cam->info.min_exposure_us, cam->info.max_exposure_us);
-		return OGM_ERR_RANGE;
-	}
+	    (cam->info.max_exposure_us && us > cam->info.max_exposure_us))
+		return camera_fail(
+		        cam, OGM_ERR_RANGE,
+		        "libcamera: exposure %u us outside %u..%u us", us,
+		        cam->info.min_exposure_us, cam->info.max_exposure_us);
 	*actual = us;
 	return OGM_OK;
 }
@@ -599,11 +632,10 @@ static int lc_arm(struct camera *cam, const struct camera_arming *arm)
 {
 	lc_camera *c = static_cast<lc_camera *>(cam->priv);
 
-	if (arm->mode != CAMERA_TRIGGER_NONE) {
-		log_error("libcamera: no hardware trigger input; use software "
-		          "capture (trigger: none)");
-		return OGM_ERR_NOT_SUPPORTED;
-	}
+	if (arm->mode != CAMERA_TRIGGER_NONE)
+		return camera_fail(cam, OGM_ERR_NOT_SUPPORTED,
+		                   "libcamera: no hardware trigger input; use "
+		                   "software capture (trigger: none)");
 	c->arm = *arm;
 	c->armed = true;
 	return OGM_OK;
@@ -615,19 +647,19 @@ static int lc_wait(struct camera *cam, int64_t timeout_us,
 	lc_camera *c = static_cast<lc_camera *>(cam->priv);
 	int err;
 
-	if (!c->armed) {
-		log_error("libcamera: wait without an arm");
-		return OGM_ERR_STATE;
-	}
+	if (!c->armed)
+		return camera_fail(cam, OGM_ERR_STATE,
+		                   "libcamera: wait without an arm");
 	c->armed = false;
 	try {
 		err = c->take(c->arm.exposure_us, timeout_us, frame,
 		              &cam->stats);
 	} catch (const std::bad_alloc &) {
-		return OGM_ERR_NOMEM;
+		return camera_fail(cam, OGM_ERR_NOMEM,
+		                   "libcamera: out of memory");
 	} catch (const std::exception &e) {
-		log_error("libcamera: %s", e.what());
-		return OGM_ERR_CAMERA;
+		return camera_fail(cam, OGM_ERR_CAMERA, "libcamera: %s",
+		                   e.what());
 	}
 	if (err)
 		return err;

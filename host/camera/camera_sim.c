@@ -48,19 +48,17 @@ static int sim_info(struct camera *cam, struct simcam_host *h)
 	             sim_endpoint_dec_camera_info(&ci, ans.payload, ans.len)))
 		err = OGM_ERR_FRAME;
 	simlink_msg_clear(&ans);
-	if (err) {
-		log_error("camera sim: CAMERA_INFO failed: %s",
-		          ogm_strerror(err));
-		return err;
-	}
+	if (err)
+		return camera_fail(cam, err,
+		                   "camera sim: CAMERA_INFO failed: %s",
+		                   ogm_strerror(err));
 	if (ci.bit_depth < 8 || ci.bit_depth > 16 || !(ci.gain_e_per_dn > 0) ||
-	    !ci.max_width || !ci.max_height) {
-		log_error("camera sim: implausible CAMERA_INFO (%u bits, gain "
-		          "%g, %ux%u)",
-		          ci.bit_depth, ci.gain_e_per_dn, ci.max_width,
-		          ci.max_height);
-		return OGM_ERR_FORMAT;
-	}
+	    !ci.max_width || !ci.max_height)
+		return camera_fail(cam, OGM_ERR_FORMAT,
+		                   "camera sim: implausible CAMERA_INFO (%u "
+		                   "bits, gain %g, %ux%u)",
+		                   ci.bit_depth, ci.gain_e_per_dn, ci.max_width,
+		                   ci.max_height);
 	snprintf(cam->info.uri, sizeof(cam->info.uri), "sim");
 	snprintf(cam->info.name, sizeof(cam->info.name), "%s", ci.name);
 	snprintf(cam->info.driver, sizeof(cam->info.driver), "sim");
@@ -106,18 +104,19 @@ static int sim_open(struct camera *cam, const char *path)
 	struct simcam_host *h;
 	int err;
 
-	if (path[0]) {
-		log_error("camera sim: takes no path (got 'sim:%s')", path);
-		return OGM_ERR_INVAL;
-	}
-	if (!cam->opts.sim || !cam->opts.clock) {
-		log_error("camera sim: needs the ogm-sim connection and its "
-		          "clock (run against `ogm-sim serve`)");
-		return OGM_ERR_NODEV;
-	}
+	if (path[0])
+		return camera_fail(cam, OGM_ERR_INVAL,
+		                   "camera sim: takes no path (got 'sim:%s')",
+		                   path);
+	if (!cam->opts.sim || !cam->opts.clock)
+		return camera_fail(cam, OGM_ERR_NODEV,
+		                   "camera sim: needs the ogm-sim connection "
+		                   "and its clock (run against `ogm-sim "
+		                   "serve`)");
 	h = calloc(1, sizeof(*h));
 	if (!h)
-		return OGM_ERR_NOMEM;
+		return camera_fail(cam, OGM_ERR_NOMEM,
+		                   "camera sim: out of memory");
 	h->sl = cam->opts.sim;
 	h->clock = cam->opts.clock;
 	cam->priv = h;
@@ -179,30 +178,28 @@ static int roi_centred(const struct camera *cam, const struct simcam_host *h)
 
 static int sim_set_format(struct camera *cam, enum camera_pixfmt fmt)
 {
-	(void)cam;
 	if (fmt == CAMERA_FMT_AUTO || fmt == CAMERA_FMT_RGB)
 		return OGM_OK;
-	log_error("camera sim: delivers RGB only");
-	return OGM_ERR_NOT_SUPPORTED;
+	return camera_fail(cam, OGM_ERR_NOT_SUPPORTED,
+	                   "camera sim: delivers RGB only");
 }
 
 static int sim_set_gain(struct camera *cam, double gain)
 {
-	(void)cam;
 	if (gain == 1.0)
 		return OGM_OK;
-	log_error("camera sim: fixed gain (asked for %g)", gain);
-	return OGM_ERR_NOT_SUPPORTED;
+	return camera_fail(cam, OGM_ERR_NOT_SUPPORTED,
+	                   "camera sim: fixed gain (asked for %g)", gain);
 }
 
 static int sim_set_exposure(struct camera *cam, uint32_t us, uint32_t *actual)
 {
 	if ((cam->info.min_exposure_us && us < cam->info.min_exposure_us) ||
-	    (cam->info.max_exposure_us && us > cam->info.max_exposure_us)) {
-		log_error("camera sim: exposure %u us outside %u..%u us", us,
-		          cam->info.min_exposure_us, cam->info.max_exposure_us);
-		return OGM_ERR_RANGE;
-	}
+	    (cam->info.max_exposure_us && us > cam->info.max_exposure_us))
+		return camera_fail(
+		        cam, OGM_ERR_RANGE,
+		        "camera sim: exposure %u us outside %u..%u us", us,
+		        cam->info.min_exposure_us, cam->info.max_exposure_us);
 	*actual = us;
 	return OGM_OK;
 }
@@ -216,15 +213,16 @@ static int sim_arm(struct camera *cam, const struct camera_arming *arm)
 	char text[SIM_ENDPOINT_TEXT_MAX + 1] = "";
 	int err;
 
-	if (arm->mode == CAMERA_TRIGGER_NONE) {
-		log_error("camera sim: exposes only on the controller's "
-		          "trigger (arm with PULSE or LEVEL)");
-		return OGM_ERR_NOT_SUPPORTED;
-	}
+	if (arm->mode == CAMERA_TRIGGER_NONE)
+		return camera_fail(cam, OGM_ERR_NOT_SUPPORTED,
+		                   "camera sim: exposes only on the "
+		                   "controller's trigger (arm with PULSE or "
+		                   "LEVEL)");
 	if (h->armed) {
 		err = sim_disarm(h);
 		if (err)
-			return err;
+			return camera_fail(cam, err, "camera sim: DISARM: %s",
+			                   ogm_strerror(err));
 	}
 	a.seq = arm->seq;
 	a.exposure_us = arm->exposure_us;
@@ -239,18 +237,17 @@ static int sim_arm(struct camera *cam, const struct camera_arming *arm)
 	err = simlink_request(h->sl, req, sim_endpoint_enc_arm(req, &a), &ans,
 	                      text, sizeof(text));
 	simlink_msg_clear(&ans);
-	if (err) {
-		log_error("camera sim: ARM refused: %s%s%s", ogm_strerror(err),
-		          text[0] ? ": " : "", text);
-		return err;
-	}
+	if (err)
+		return camera_fail(cam, err, "camera sim: ARM refused: %s%s%s",
+		                   ogm_strerror(err), text[0] ? ": " : "",
+		                   text);
 	h->armed = 1;
 	h->arm = *arm;
 	return OGM_OK;
 }
 
 /* Copy (and if needed crop) a FRAME's pixels into frame->data. */
-static int take_pixels(const struct camera *cam, const struct simcam_host *h,
+static int take_pixels(struct camera *cam, const struct simcam_host *h,
                        const struct sim_endpoint_frame *f,
                        struct camera_frame *frame)
 {
@@ -259,11 +256,12 @@ static int take_pixels(const struct camera *cam, const struct simcam_host *h,
 
 	if (f->width != h->roi_w || f->height != h->roi_h) {
 		if (f->width != cam->info.max_width ||
-		    f->height != cam->info.max_height) {
-			log_error("camera sim: frame %ux%u, expected %ux%u",
-			          f->width, f->height, h->roi_w, h->roi_h);
-			return OGM_ERR_FORMAT;
-		}
+		    f->height != cam->info.max_height)
+			return camera_fail(cam, OGM_ERR_FORMAT,
+			                   "camera sim: frame %ux%u, expected "
+			                   "%ux%u",
+			                   f->width, f->height, h->roi_w,
+			                   h->roi_h);
 		x0 = h->roi_x;
 		y0 = h->roi_y;
 		w = h->roi_w;
@@ -272,7 +270,9 @@ static int take_pixels(const struct camera *cam, const struct simcam_host *h,
 	n = (size_t)w * hh * 3;
 	frame->data = malloc(n * sizeof(uint16_t));
 	if (!frame->data)
-		return OGM_ERR_NOMEM;
+		return camera_fail(
+		        cam, OGM_ERR_NOMEM,
+		        "camera sim: out of memory for a %ux%u frame", w, hh);
 	for (uint32_t y = 0; y < hh; y++) {
 		size_t src = ((size_t)(y + y0) * f->width + x0) * 3;
 		uint16_t *dst = frame->data + (size_t)y * w * 3;
@@ -315,11 +315,15 @@ static int handle_frame(struct camera *cam, struct simcam_host *h,
 	}
 	h->armed = 0;
 	if (!exposure_matches(h->arm.exposure_us, f.exposure_us)) {
+		/* The retake is the caller's; the log keeps what was off. */
 		log_warn("camera sim: frame %u exposed %u us, armed %u us: "
 		         "dropped (retake)",
 		         f.seq, f.exposure_us, h->arm.exposure_us);
 		cam->stats.discarded++;
-		return OGM_ERR_DROPPED;
+		return camera_fail(cam, OGM_ERR_DROPPED,
+		                   "camera sim: frame %u exposed %u us, armed "
+		                   "%u us",
+		                   f.seq, f.exposure_us, h->arm.exposure_us);
 	}
 	err = take_pixels(cam, h, &f, frame);
 	if (err)
@@ -344,10 +348,9 @@ static int sim_wait(struct camera *cam, int64_t timeout_us,
 	struct simcam_host *h = cam->priv;
 	uint64_t deadline = clock_now_us(h->clock) + (uint64_t)timeout_us;
 
-	if (!h->armed) {
-		log_error("camera sim: wait without an arm");
-		return OGM_ERR_STATE;
-	}
+	if (!h->armed)
+		return camera_fail(cam, OGM_ERR_STATE,
+		                   "camera sim: wait without an arm");
 	for (;;) {
 		struct simlink_msg m = {0};
 		int err;
@@ -364,9 +367,9 @@ static int sim_wait(struct camera *cam, int64_t timeout_us,
 		if (err < 0)
 			return err;
 	}
-	log_warn("camera sim: no frame for seq %u within %lld us", h->arm.seq,
-	         (long long)timeout_us);
-	return OGM_ERR_TIMEOUT;
+	return camera_fail(cam, OGM_ERR_TIMEOUT,
+	                   "camera sim: no frame for seq %u within %lld us",
+	                   h->arm.seq, (long long)timeout_us);
 }
 
 static int64_t sim_overhead(const struct camera *cam, uint32_t exposure_us)

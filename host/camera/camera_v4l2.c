@@ -318,8 +318,12 @@ static int set_format(struct camera *cam, struct v4l2cam *v,
 	max_size(v->fd, f->fourcc, &w, &h);
 	memset(&fmt, 0, sizeof(fmt));
 	fmt.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
-	if (xioctl(v->fd, VIDIOC_G_FMT, &fmt) < 0)
-		return errno_to_ogm(errno);
+	if (xioctl(v->fd, VIDIOC_G_FMT, &fmt) < 0) {
+		int e = errno;
+		return camera_fail(cam, errno_to_ogm(e),
+		                   "v4l2: %s: VIDIOC_G_FMT: %s", v->path,
+		                   strerror(e));
+	}
 	fmt.fmt.pix.pixelformat = f->fourcc;
 	if (w && h) {
 		fmt.fmt.pix.width = w;
@@ -328,15 +332,15 @@ static int set_format(struct camera *cam, struct v4l2cam *v,
 	fmt.fmt.pix.field = V4L2_FIELD_NONE;
 	fmt.fmt.pix.bytesperline = 0;
 	if (xioctl(v->fd, VIDIOC_S_FMT, &fmt) < 0) {
-		log_error("v4l2: %s: VIDIOC_S_FMT: %s", v->path,
-		          strerror(errno));
-		return errno_to_ogm(errno);
+		int e = errno;
+		return camera_fail(cam, errno_to_ogm(e),
+		                   "v4l2: %s: VIDIOC_S_FMT: %s", v->path,
+		                   strerror(e));
 	}
-	if (fmt.fmt.pix.pixelformat != f->fourcc) {
-		log_error("v4l2: %s: driver replaced the pixel format",
-		          v->path);
-		return OGM_ERR_NOT_SUPPORTED;
-	}
+	if (fmt.fmt.pix.pixelformat != f->fourcc)
+		return camera_fail(cam, OGM_ERR_NOT_SUPPORTED,
+		                   "v4l2: %s: driver replaced the pixel format",
+		                   v->path);
 	v->fmt = f;
 	v->width = fmt.fmt.pix.width;
 	v->height = fmt.fmt.pix.height;
@@ -365,13 +369,15 @@ static int start_streaming(struct camera *cam, struct v4l2cam *v)
 	rb.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
 	rb.memory = V4L2_MEMORY_MMAP;
 	if (xioctl(v->fd, VIDIOC_REQBUFS, &rb) < 0) {
-		log_error("v4l2: %s: VIDIOC_REQBUFS: %s", v->path,
-		          strerror(errno));
-		return errno_to_ogm(errno);
+		int e = errno;
+		return camera_fail(cam, errno_to_ogm(e),
+		                   "v4l2: %s: VIDIOC_REQBUFS: %s", v->path,
+		                   strerror(e));
 	}
 	if (rb.count < 2 || rb.count > V4L2_MAX_BUFFERS) {
-		log_error("v4l2: %s: driver gave %u buffers", v->path,
-		          rb.count);
+		camera_fail(cam, OGM_ERR_CAMERA,
+		            "v4l2: %s: driver gave %u buffers", v->path,
+		            rb.count);
 		v->nbuf = rb.count > V4L2_MAX_BUFFERS ? 0 : rb.count;
 		stop_streaming(v);
 		return OGM_ERR_CAMERA;
@@ -402,7 +408,8 @@ static int start_streaming(struct camera *cam, struct v4l2cam *v)
 	return OGM_OK;
 fail : {
 	int e = errno;
-	log_error("v4l2: %s: starting the stream: %s", v->path, strerror(e));
+	camera_fail(cam, errno_to_ogm(e), "v4l2: %s: starting the stream: %s",
+	            v->path, strerror(e));
 	stop_streaming(v);
 	return errno_to_ogm(e);
 }
@@ -473,30 +480,36 @@ static int fill_info(struct camera *cam, struct v4l2cam *v,
 	return OGM_OK;
 }
 
-/* Open the node and check it is a streaming capture device. */
-static int open_node(const char *path, int *fdp, struct v4l2_capability *cap)
+/* Open the node and check it is a streaming capture device; the reason
+ * of a refusal goes into msg. */
+static int open_node(const char *path, int *fdp, struct v4l2_capability *cap,
+                     char *msg, size_t len)
 {
 	int fd = open(path, O_RDWR | O_NONBLOCK | O_CLOEXEC);
 	uint32_t caps;
 
 	if (fd < 0) {
 		int e = errno;
-		log_error("v4l2: %s: %s", path, strerror(e));
-		return e == ENOENT || e == ENODEV || e == ENXIO ? OGM_ERR_NODEV
-		                                                : OGM_ERR_IO;
+		return ogm_errmsg_set(msg, len,
+		                      e == ENOENT || e == ENODEV || e == ENXIO
+		                              ? OGM_ERR_NODEV
+		                              : OGM_ERR_IO,
+		                      "v4l2: %s: %s", path, strerror(e));
 	}
 	memset(cap, 0, sizeof(*cap));
 	if (xioctl(fd, VIDIOC_QUERYCAP, cap) < 0) {
-		log_error("v4l2: %s: not a V4L2 device", path);
 		close(fd);
-		return OGM_ERR_NODEV;
+		return ogm_errmsg_set(msg, len, OGM_ERR_NODEV,
+		                      "v4l2: %s: not a V4L2 device", path);
 	}
 	caps = cap->capabilities & V4L2_CAP_DEVICE_CAPS ? cap->device_caps
 	                                                : cap->capabilities;
 	if (!(caps & V4L2_CAP_VIDEO_CAPTURE) || !(caps & V4L2_CAP_STREAMING)) {
-		log_debug("v4l2: %s: no streaming video capture", path);
 		close(fd);
-		return OGM_ERR_NOT_SUPPORTED;
+		return ogm_errmsg_set(msg, len, OGM_ERR_NOT_SUPPORTED,
+		                      "v4l2: %s is not a streaming capture "
+		                      "device",
+		                      path);
 	}
 	*fdp = fd;
 	return OGM_OK;
@@ -510,21 +523,17 @@ static int v4l2_open(struct camera *cam, const char *path)
 	char msg[400];
 	int err, fd;
 
-	if (!path[0]) {
-		log_error("v4l2: need a device, e.g. v4l2:/dev/video0");
-		return OGM_ERR_INVAL;
-	}
-	err = open_node(path, &fd, &cap);
-	if (err) {
-		if (err == OGM_ERR_NOT_SUPPORTED)
-			log_error("v4l2: %s is not a streaming capture device",
-			          path);
+	if (!path[0])
+		return camera_fail(
+		        cam, OGM_ERR_INVAL,
+		        "v4l2: need a device, e.g. v4l2:/dev/video0");
+	err = open_node(path, &fd, &cap, cam->errmsg, sizeof cam->errmsg);
+	if (err)
 		return err;
-	}
 	v = calloc(1, sizeof(*v));
 	if (!v) {
 		close(fd);
-		return OGM_ERR_NOMEM;
+		return camera_fail(cam, OGM_ERR_NOMEM, "v4l2: out of memory");
 	}
 	v->fd = fd;
 	snprintf(v->path, sizeof(v->path), "%s", path);
@@ -533,7 +542,7 @@ static int v4l2_open(struct camera *cam, const char *path)
 	                                  cam->opts.allow_no_exposure_control,
 	                                  msg, sizeof(msg));
 	if (err) {
-		log_error("v4l2: %s", msg);
+		camera_fail(cam, err, "v4l2: %s", msg);
 		goto fail;
 	}
 	if (msg[0])
@@ -542,8 +551,9 @@ static int v4l2_open(struct camera *cam, const char *path)
 		err = set_ctrl(fd, V4L2_CID_EXPOSURE_AUTO,
 		               V4L2_EXPOSURE_MANUAL);
 		if (err) {
-			log_error("v4l2: %s: setting manual exposure: %s", path,
-			          ogm_strerror(err));
+			camera_fail(cam, err,
+			            "v4l2: %s: setting manual exposure: %s",
+			            path, ogm_strerror(err));
 			goto fail;
 		}
 		/* Keep the frame rate fixed while exposing (UVC). */
@@ -551,10 +561,11 @@ static int v4l2_open(struct camera *cam, const char *path)
 	}
 	f = choose_format(fd, CAMERA_FMT_AUTO);
 	if (!f) {
-		log_error("v4l2: %s offers no format we can convert (raw "
-		          "Bayer/grey 8-16 bit unpacked, RGB24 or YUYV)",
-		          path);
-		err = OGM_ERR_NOT_SUPPORTED;
+		err = camera_fail(cam, OGM_ERR_NOT_SUPPORTED,
+		                  "v4l2: %s offers no format we can convert "
+		                  "(raw Bayer/grey 8-16 bit unpacked, RGB24 or "
+		                  "YUYV)",
+		                  path);
 		goto fail;
 	}
 	cam->priv = v;
@@ -599,10 +610,10 @@ static int v4l2_set_format(struct camera *cam, enum camera_pixfmt want)
 	struct v4l2cam *v = cam->priv;
 	const struct pixfmt *f = choose_format(v->fd, want);
 
-	if (!f) {
-		log_error("v4l2: %s has no format of that kind", v->path);
-		return OGM_ERR_NOT_SUPPORTED;
-	}
+	if (!f)
+		return camera_fail(cam, OGM_ERR_NOT_SUPPORTED,
+		                   "v4l2: %s has no format of that kind",
+		                   v->path);
 	stop_streaming(v);
 	return set_format(cam, v, f);
 }
@@ -616,19 +627,19 @@ static int v4l2_set_gain(struct camera *cam, double gain)
 	if (!v->gain_id) {
 		if (gain == 1.0)
 			return OGM_OK;
-		log_error("v4l2: %s has no gain control", v->path);
-		return OGM_ERR_NOT_SUPPORTED;
+		return camera_fail(cam, OGM_ERR_NOT_SUPPORTED,
+		                   "v4l2: %s has no gain control", v->path);
 	}
 	val = gain * v->gain_unity;
-	if (val < v->gain_min || val > v->gain_max) {
-		log_error("v4l2: gain %g outside %g..%g", gain,
-		          (double)v->gain_min / v->gain_unity,
-		          (double)v->gain_max / v->gain_unity);
-		return OGM_ERR_RANGE;
-	}
+	if (val < v->gain_min || val > v->gain_max)
+		return camera_fail(cam, OGM_ERR_RANGE,
+		                   "v4l2: gain %g outside %g..%g", gain,
+		                   (double)v->gain_min / v->gain_unity,
+		                   (double)v->gain_max / v->gain_unity);
 	err = set_ctrl(v->fd, v->gain_id, (int32_t)(val + 0.5));
 	if (err)
-		return err;
+		return camera_fail(cam, err, "v4l2: %s: setting gain %g: %s",
+		                   v->path, gain, ogm_strerror(err));
 	v->change_us = mono_us();
 	v->frames_since_change = 0;
 	v->pipeline = 2;
@@ -655,11 +666,10 @@ static int apply_exposure(struct camera *cam, struct v4l2cam *v, uint32_t us,
 	val = camera_v4l2_exposure_value(us, v->exp_min, v->exp_max,
 	                                 v->exp_step, actual);
 	err = set_ctrl(v->fd, V4L2_CID_EXPOSURE_ABSOLUTE, val);
-	if (err) {
-		log_error("v4l2: %s: setting exposure %u us: %s", v->path, us,
-		          ogm_strerror(err));
-		return err;
-	}
+	if (err)
+		return camera_fail(cam, err,
+		                   "v4l2: %s: setting exposure %u us: %s",
+		                   v->path, us, ogm_strerror(err));
 	memset(&c, 0, sizeof(c));
 	c.id = V4L2_CID_EXPOSURE_ABSOLUTE;
 	if (xioctl(v->fd, VIDIOC_G_CTRL, &c) == 0)
@@ -686,12 +696,12 @@ static int v4l2_arm(struct camera *cam, const struct camera_arming *arm)
 	uint32_t actual;
 	int err;
 
-	if (arm->mode != CAMERA_TRIGGER_NONE) {
-		log_error("v4l2: %s: generic V4L2 has no hardware trigger "
-		          "input; use software capture (trigger: none)",
-		          v->path);
-		return OGM_ERR_NOT_SUPPORTED;
-	}
+	if (arm->mode != CAMERA_TRIGGER_NONE)
+		return camera_fail(cam, OGM_ERR_NOT_SUPPORTED,
+		                   "v4l2: %s: generic V4L2 has no hardware "
+		                   "trigger input; use software capture "
+		                   "(trigger: none)",
+		                   v->path);
 	if (!v->streaming) {
 		err = start_streaming(cam, v);
 		if (err)
@@ -712,12 +722,13 @@ static int v4l2_arm(struct camera *cam, const struct camera_arming *arm)
 	return OGM_OK;
 }
 
-static int requeue(struct v4l2cam *v, struct v4l2_buffer *b)
+static int requeue(struct camera *cam, struct v4l2cam *v, struct v4l2_buffer *b)
 {
 	if (xioctl(v->fd, VIDIOC_QBUF, b) < 0) {
 		int e = errno;
-		log_error("v4l2: %s: VIDIOC_QBUF: %s", v->path, strerror(e));
-		return errno_to_ogm(e);
+		return camera_fail(cam, errno_to_ogm(e),
+		                   "v4l2: %s: VIDIOC_QBUF: %s", v->path,
+		                   strerror(e));
 	}
 	return OGM_OK;
 }
@@ -728,10 +739,9 @@ static int v4l2_wait(struct camera *cam, int64_t timeout_us,
 	struct v4l2cam *v = cam->priv;
 	uint64_t deadline = clock_now_us(cam->opts.clock) + timeout_us;
 
-	if (!v->armed || !v->streaming) {
-		log_error("v4l2: wait without an arm");
-		return OGM_ERR_STATE;
-	}
+	if (!v->armed || !v->streaming)
+		return camera_fail(cam, OGM_ERR_STATE,
+		                   "v4l2: wait without an arm");
 	for (;;) {
 		struct pollfd pfd = {.fd = v->fd, .events = POLLIN};
 		struct v4l2_buffer b;
@@ -744,26 +754,29 @@ static int v4l2_wait(struct camera *cam, int64_t timeout_us,
 		b.memory = V4L2_MEMORY_MMAP;
 		if (xioctl(v->fd, VIDIOC_DQBUF, &b) < 0) {
 			int e = errno;
-			if (e != EAGAIN) {
-				log_error("v4l2: %s: VIDIOC_DQBUF: %s", v->path,
-				          strerror(e));
-				return errno_to_ogm(e);
-			}
+			if (e != EAGAIN)
+				return camera_fail(cam, errno_to_ogm(e),
+				                   "v4l2: %s: VIDIOC_DQBUF: %s",
+				                   v->path, strerror(e));
 			if (clock_now_us(cam->opts.clock) >= deadline)
 				break;
 			r = clock_wait(cam->opts.clock, &pfd, 1, deadline);
 			if (r < 0)
 				return r;
 			if (r > 0 && (pfd.revents & (POLLERR | POLLHUP)) &&
-			    !(pfd.revents & POLLIN)) {
-				log_error("v4l2: %s: device error or gone",
-				          v->path);
-				return OGM_ERR_DISCONNECTED;
-			}
+			    !(pfd.revents & POLLIN))
+				return camera_fail(
+				        cam, OGM_ERR_DISCONNECTED,
+				        "v4l2: %s: device error or gone",
+				        v->path);
 			continue;
 		}
 		if (b.index >= v->nbuf)
-			return OGM_ERR_CAMERA;
+			return camera_fail(
+			        cam, OGM_ERR_CAMERA,
+			        "v4l2: %s: driver returned buffer %u "
+			        "of %u",
+			        v->path, b.index, v->nbuf);
 		if (v->have_seq)
 			cam->stats.drops +=
 			        camera_v4l2_seq_gap(v->last_seq, b.sequence);
@@ -795,7 +808,7 @@ static int v4l2_wait(struct camera *cam, int64_t timeout_us,
 		                             v->exposure_us, v->period_us,
 		                             v->pipeline, min_frames)) {
 			cam->stats.discarded++;
-			err = requeue(v, &b);
+			err = requeue(cam, v, &b);
 			if (err)
 				return err;
 			continue;
@@ -804,7 +817,7 @@ static int v4l2_wait(struct camera *cam, int64_t timeout_us,
 		                     v->width, v->height, v->bytesperline,
 		                     v->roi_x, v->roi_y, v->roi_w, v->roi_h,
 		                     frame);
-		r = requeue(v, &b);
+		r = requeue(cam, v, &b);
 		/* On error the converter left frame untouched, and
 		 * camera_wait_frame() releases a converted one. */
 		if (err) {
@@ -824,9 +837,9 @@ static int v4l2_wait(struct camera *cam, int64_t timeout_us,
 		v->armed = 0;
 		return OGM_OK;
 	}
-	log_warn("v4l2: %s: no frame within %lld us", v->path,
-	         (long long)timeout_us);
-	return OGM_ERR_TIMEOUT;
+	return camera_fail(cam, OGM_ERR_TIMEOUT,
+	                   "v4l2: %s: no frame within %lld us", v->path,
+	                   (long long)timeout_us);
 }
 
 static int64_t v4l2_overhead(const struct camera *cam, uint32_t exposure_us)
@@ -854,8 +867,19 @@ static int v4l2_list(struct camera_info *out, size_t max, size_t *count)
 		struct camera cam;
 		int fd;
 
-		if (open_node(g.gl_pathv[i], &fd, &cap))
+		char why[300];
+		int err = open_node(g.gl_pathv[i], &fd, &cap, why, sizeof why);
+		/* Listing goes on past a node it cannot use: say which (a
+		 * permission problem is worth a warning, an output or
+		 * metadata node of a capture device is not). */
+		if (err == OGM_ERR_NOT_SUPPORTED) {
+			log_debug("%s", why);
 			continue;
+		}
+		if (err) {
+			log_warn("%s", why);
+			continue;
+		}
 		memset(&v, 0, sizeof(v));
 		memset(&cam, 0, sizeof(cam));
 		v.fd = fd;

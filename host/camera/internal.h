@@ -16,6 +16,7 @@ extern "C" {
 #endif
 
 #include "camera/camera.h"
+#include "common/errmsg.h" // ogm_errmsg_set (camera_fail)
 
 struct camera_ops {
 	const char *scheme; /* URI prefix before ':' ("v4l2", ...) */
@@ -49,7 +50,14 @@ struct camera {
 	double gain;               /* analogue gain set (1 = unity) */
 	uint32_t exposure_us;      /* current software exposure */
 	uint32_t next_seq;         /* seq for software captures */
+	char errmsg[256];          /* reason of the last failure:
+	                              camera_errmsg() */
 };
+
+/* The reason of a failure into cam->errmsg, where it is detected (also
+ * while opening: camera_open hands it to its caller); returns err. */
+#define camera_fail(cam, err, ...)                                             \
+	ogm_errmsg_set((cam)->errmsg, sizeof((cam)->errmsg), (err), __VA_ARGS__)
 
 extern const struct camera_ops camera_v4l2_ops;      /* camera_v4l2.c */
 extern const struct camera_ops camera_libcamera_ops; /* ...libcamera.cpp */

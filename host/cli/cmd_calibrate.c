@@ -15,6 +15,7 @@
 
 #include "camera/camera.h"  // camera_open, camera_capture (--camera)
 #include "cli/cmd_args.h"   // cmd_args_list
+#include "common/errmsg.h"  // ogm_errmsg_status
 #include "radiometry/hdr.h" // HDR_MAX_FRAMES
 #include "radiometry/rawfile.h"
 #include "radiometry/response.h"
@@ -124,13 +125,13 @@ static int capture_bracket(const struct calibrate_args *a,
 {
 	struct camera_open_opts co = {0};
 	struct camera *cam = NULL;
+	char why[256], msg[512];
 	int err, rc = 1;
 
-	err = camera_open(a->uri, &co, &cam);
+	err = camera_open(a->uri, &co, &cam, why, sizeof why);
 	if (err) {
-		fprintf(stderr, "ogm calibrate: cannot open %s: %s\n", a->uri,
-		        ogm_strerror(err));
-		return 1;
+		snprintf(msg, sizeof msg, "cannot open %s: %s", a->uri, why);
+		return ogm_errmsg_status("calibrate", err, msg);
 	}
 	for (b->n = 0; b->n < a->nexp; b->n++) {
 		int i = b->n;
@@ -139,10 +140,9 @@ static int capture_bracket(const struct calibrate_args *a,
 		if (!err)
 			err = camera_capture(cam, &cf[i]);
 		if (err) {
-			fprintf(stderr,
-			        "ogm calibrate: capture at %g "
-			        "s: %s\n",
-			        a->exps[i], ogm_strerror(err));
+			snprintf(msg, sizeof msg, "capture at %g s: %s",
+			         a->exps[i], camera_errmsg(cam));
+			ogm_errmsg_status("calibrate", err, msg);
 			goto out;
 		}
 		if (cf[i].bit_depth != 8) {

@@ -122,6 +122,8 @@ static void check_info(struct env *e)
 
 	/* fixed gain: refused, the sensor model untouched */
 	CHECK(camera_set_gain(e->cam, 2.0) == OGM_ERR_NOT_SUPPORTED, "gain");
+	CHECK(strstr(camera_errmsg(e->cam), "fixed gain (asked for 2)"),
+	      "gain why: %s", camera_errmsg(e->cam));
 	CHECK(camera_set_gain(e->cam, 1.0) == OGM_OK, "unity gain");
 	CHECK(camera_set_gain(e->cam, -1) == OGM_ERR_INVAL, "bad gain");
 	{
@@ -234,6 +236,8 @@ static void run(struct env *e)
 	      f.width, f.height);
 	camera_frame_clear(&f);
 	CHECK(camera_set_roi(e->cam, 60, 0, 16, 8) == OGM_ERR_RANGE, "out");
+	CHECK(strstr(camera_errmsg(e->cam), "outside the"), "roi why: %s",
+	      camera_errmsg(e->cam));
 	check_faults(e);
 }
 
@@ -476,8 +480,9 @@ int main(int argc, char **argv)
 	co.clock = e.clk;
 	co.sim = e.sl;
 	if (e.ct) {
-		err = camera_open("sim", &co, &e.cam);
-		CHECK(err == OGM_OK, "camera: %s", ogm_strerror(err));
+		char m[256] = "";
+		err = camera_open("sim", &co, &e.cam, m, sizeof m);
+		CHECK(err == OGM_OK, "camera: %s", m);
 	}
 	if (e.cam && argc == 3 && !strcmp(argv[2], "hdr"))
 		run_hdr(&e);

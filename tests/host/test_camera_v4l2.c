@@ -107,24 +107,33 @@ static void test_dispatch(void)
 	struct camera_open_opts o = {0};
 	struct camera_info info[8];
 	size_t n = 99;
+	char m[256];
 
-	CHECK(camera_open("bogus:x", &o, &cam) == OGM_ERR_INVAL &&
+	CHECK(camera_open("bogus:x", &o, &cam, m, sizeof m) == OGM_ERR_INVAL &&
 	              cam == (struct camera *)0x1,
 	      "unknown scheme");
-	CHECK(camera_open("v4l2:", &o, &cam) == OGM_ERR_INVAL, "no path");
-	CHECK(camera_open("v4l2:/dev/does-not-exist", &o, &cam) ==
+	CHECK(strstr(m, "unknown camera 'bogus:x'"), "why: %s", m);
+	CHECK(camera_open("v4l2:", &o, &cam, NULL, 0) == OGM_ERR_INVAL,
+	      "no path");
+	CHECK(camera_open("v4l2:/dev/does-not-exist", &o, &cam, m, sizeof m) ==
 	              OGM_ERR_NODEV,
 	      "no device");
-	CHECK(camera_open("v4l2:/dev/null", &o, &cam) == OGM_ERR_NODEV,
+	CHECK(strstr(m, "/dev/does-not-exist"), "why: %s", m);
+	CHECK(camera_open("v4l2:/dev/null", &o, &cam, m, sizeof m) ==
+	              OGM_ERR_NODEV,
 	      "not v4l2");
-	CHECK(camera_open("sim", &o, &cam) == OGM_ERR_NODEV, "sim w/o link");
-	CHECK(camera_open("sim:x", &o, &cam) == OGM_ERR_INVAL, "sim path");
-	CHECK(camera_open(NULL, &o, &cam) == OGM_ERR_INVAL, "NULL");
+	CHECK(strstr(m, "not a V4L2 device"), "why: %s", m);
+	CHECK(camera_open("sim", &o, &cam, NULL, 0) == OGM_ERR_NODEV,
+	      "sim w/o link");
+	CHECK(camera_open("sim:x", &o, &cam, NULL, 0) == OGM_ERR_INVAL,
+	      "sim path");
+	CHECK(camera_open(NULL, &o, &cam, NULL, 0) == OGM_ERR_INVAL, "NULL");
 	/* libcamera without cameras (this machine, the VM): a clear
 	 * NODEV, not a crash */
-	CHECK(camera_open("libcamera:", &o, &cam) == OGM_ERR_NODEV,
+	CHECK(camera_open("libcamera:", &o, &cam, NULL, 0) == OGM_ERR_NODEV,
 	      "libcamera first");
-	CHECK(camera_open("libcamera:/base/nothing", &o, &cam) == OGM_ERR_NODEV,
+	CHECK(camera_open("libcamera:/base/nothing", &o, &cam, NULL, 0) ==
+	              OGM_ERR_NODEV,
 	      "libcamera id");
 	CHECK(!strcmp(camera_libcamera_version(), LIBCAMERA_VERSION_STR),
 	      "built against %s", camera_libcamera_version());

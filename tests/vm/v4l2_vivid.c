@@ -55,6 +55,7 @@ int main(int argc, char **argv)
 	size_t n = 0;
 	struct camera *cam = NULL;
 	struct camera_open_opts opts = {0};
+	char why[256] = "";
 	int err;
 
 	snprintf(uri, sizeof(uri), "v4l2:%s", node);
@@ -71,12 +72,14 @@ int main(int argc, char **argv)
 	CHECK(listed, "%s not listed", uri);
 
 	/* 2. vivid has no manual exposure: refused unless the plan allows. */
-	err = camera_open(uri, &opts, &cam);
+	err = camera_open(uri, &opts, &cam, why, sizeof why);
 	CHECK(err == OGM_ERR_NOT_SUPPORTED && !cam,
 	      "open without exposure control: %s", ogm_errname(err));
+	CHECK(strstr(why, node) != NULL, "the reason names the node: %s", why);
 	opts.allow_no_exposure_control = 1;
-	err = camera_open(uri, &opts, &cam);
-	CHECK(err == OGM_OK && cam, "open allowed: %s", ogm_errname(err));
+	err = camera_open(uri, &opts, &cam, why, sizeof why);
+	CHECK(err == OGM_OK && cam, "open allowed: %s %s", ogm_errname(err),
+	      why);
 	if (!cam)
 		return 1;
 	CHECK(camera_get_info(cam, &info) == OGM_OK, "info");
