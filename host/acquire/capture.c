@@ -193,8 +193,8 @@ static int measure(struct cap *c, int pass, const struct plan_dir *d,
 		if (!moving)
 			err = start_move(c, d);
 		moving = 0;
-		if (!err)
-			err = ctrl_wait_move(c->s->ctrl, &b->pos);
+		if (!err && (err = ctrl_wait_move(c->s->ctrl, &b->pos)))
+			cap_fail(c, err, "%s", ctrl_errmsg(c->s->ctrl));
 		if (!err)
 			err = bracket_take(c, b);
 		if (!err)
@@ -414,6 +414,8 @@ static int run(struct cap *c)
 	}
 	c->t0_us = clock_now_us(c->s->clk);
 	err = ctrl_prepare(c->s->ctrl, NULL);
+	if (err)
+		cap_fail(c, err, "%s", ctrl_errmsg(c->s->ctrl));
 	if (!err)
 		err = rigmove_home_all(c->s, c->why, sizeof c->why);
 	if (!err)

@@ -223,10 +223,11 @@ int expose_prepare(struct cap *c, int pass)
 	int err = ctrl_polarizer(c->s->ctrl, expose_polarizer_mdeg(c, pass));
 
 	if (err)
-		return cap_fail(c, err, "polarizer: %s", ogm_strerror(err));
+		return cap_fail(c, err, "polarizer: %s",
+		                ctrl_errmsg(c->s->ctrl));
 	err = ctrl_shutter(c->s->ctrl, pass != PLAN_PASS_DARK);
 	if (err)
-		cap_fail(c, err, "shutter: %s", ogm_strerror(err));
+		cap_fail(c, err, "shutter: %s", ctrl_errmsg(c->s->ctrl));
 	return err;
 }
 
@@ -287,6 +288,8 @@ int expose_recover(struct cap *c, int err, int pass)
 	default:
 		return err;
 	}
+	if (err && !c->why[0])
+		cap_fail(c, err, "%s", ctrl_errmsg(c->s->ctrl));
 	if (err)
 		return err;
 	if (reset) {

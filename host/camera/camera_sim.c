@@ -222,7 +222,7 @@ static int sim_arm(struct camera *cam, const struct camera_arming *arm)
 		err = sim_disarm(h);
 		if (err)
 			return camera_fail(cam, err, "camera sim: DISARM: %s",
-			                   ogm_strerror(err));
+			                   simlink_errmsg(h->sl));
 	}
 	a.seq = arm->seq;
 	a.exposure_us = arm->exposure_us;

@@ -255,11 +255,10 @@ int cmd_capture(int argc, char **argv)
 		return err ? 1 : rc;
 	}
 	a.co.dir = a.out;
-	err = session_open(&s, &a.so, 1);
-	if (!err) {
+	err = session_open(&s, &a.so, 1, msg, sizeof msg);
+	if (!err)
 		err = capture_run(&s, &plan, &a.co, &st, msg, sizeof msg);
-		ogm_errmsg_status("capture", err, msg);
-	}
+	ogm_errmsg_status("capture", err, msg);
 	session_close(&s);
 	plan_clear(&plan);
 	if (!err) {

@@ -101,6 +101,7 @@ int cmd_rig_status(int argc, char **argv)
 	struct session s;
 	struct ogm_msg_status st;
 	struct ogm_link_stats ls;
+	char msg[512];
 	int r = parse_common(argc, argv, &o,
 	                     "Usage: ogm status [OPTIONS]\n"
 	                     "Show the controller's state, positions and "
@@ -110,11 +111,11 @@ int cmd_rig_status(int argc, char **argv)
 
 	if (r < 0)
 		return r == -1 ? 0 : 2;
-	err = session_open(&s, &o, 1);
-	if (!err)
-		err = ctrl_status(s.ctrl, &st);
+	err = session_open(&s, &o, 1, msg, sizeof msg);
+	if (!err && (err = ctrl_status(s.ctrl, &st)))
+		snprintf(msg, sizeof msg, "%s", ctrl_errmsg(s.ctrl));
 	if (err) {
-		log_error("status: %s", ogm_strerror(err));
+		log_error("status: %s", msg);
 		session_close(&s);
 		return 1;
 	}
@@ -161,7 +162,9 @@ int cmd_rig_home(int argc, char **argv)
 
 	if (r < 0)
 		return r == -1 ? 0 : 2;
-	err = session_open(&s, &o, 1);
+	err = session_open(&s, &o, 1, msg, sizeof msg);
+	if (err)
+		log_error("%s", msg);
 	if (!err) {
 		err = rigmove_home_all(&s, msg, sizeof msg);
 		if (err && msg[0])
@@ -220,7 +223,9 @@ int cmd_rig_move(int argc, char **argv)
 		deg[ax] = v;
 		mask |= (uint8_t)(1u << ax);
 	}
-	err = session_open(&s, &o, 1);
+	err = session_open(&s, &o, 1, msg, sizeof msg);
+	if (err)
+		log_error("%s", msg);
 	if (!err) {
 		err = rigmove_axes(&s, mask, deg, !no_wait, msg, sizeof msg);
 		if (err && msg[0])
@@ -237,6 +242,7 @@ int cmd_rig_shutter(int argc, char **argv)
 	struct session_opts o = {0};
 	struct session s;
 	int r = parse_common(argc, argv, &o, usage, NULL, NULL), open, err;
+	char msg[512];
 
 	if (r < 0)
 		return r == -1 ? 0 : 2;
@@ -246,11 +252,11 @@ int cmd_rig_shutter(int argc, char **argv)
 		return 2;
 	}
 	open = !strcmp(argv[r], "open");
-	err = session_open(&s, &o, 1);
-	if (!err)
-		err = ctrl_shutter(s.ctrl, open);
+	err = session_open(&s, &o, 1, msg, sizeof msg);
+	if (!err && (err = ctrl_shutter(s.ctrl, open)))
+		snprintf(msg, sizeof msg, "%s", ctrl_errmsg(s.ctrl));
 	if (err)
-		log_error("shutter: %s", ogm_strerror(err));
+		log_error("shutter: %s", msg);
 	session_close(&s);
 	return err ? 1 : 0;
 }
@@ -269,6 +275,7 @@ int cmd_rig_stop(int argc, char **argv)
 	struct session_opts o = {0};
 	struct session s;
 	int r = parse_common(argc, argv, &o, usage, NULL, NULL), err;
+	char msg[512];
 
 	if (r < 0)
 		return r == -1 ? 0 : 2;
@@ -276,11 +283,11 @@ int cmd_rig_stop(int argc, char **argv)
 		fprintf(stderr, "%s", usage);
 		return 2;
 	}
-	err = session_open(&s, &o, 1);
-	if (!err)
-		err = ctrl_estop(s.ctrl);
+	err = session_open(&s, &o, 1, msg, sizeof msg);
+	if (!err && (err = ctrl_estop(s.ctrl)))
+		snprintf(msg, sizeof msg, "%s", ctrl_errmsg(s.ctrl));
 	if (err)
-		log_error("stop: %s", ogm_strerror(err));
+		log_error("stop: %s", msg);
 	else
 		printf("stopped: axes stopped, drivers off, shutter closed\n");
 	session_close(&s);
@@ -295,6 +302,7 @@ int cmd_rig_polarizer(int argc, char **argv)
 	struct session_opts o = {0};
 	struct session s;
 	int r = parse_common(argc, argv, &o, usage, NULL, NULL), err;
+	char msg[512];
 	char *end;
 	double v;
 
@@ -312,11 +320,11 @@ int cmd_rig_polarizer(int argc, char **argv)
 		        argv[r]);
 		return 2;
 	}
-	err = session_open(&s, &o, 1);
-	if (!err)
-		err = ctrl_polarizer(s.ctrl, (int32_t)lround(v * 1000));
+	err = session_open(&s, &o, 1, msg, sizeof msg);
+	if (!err && (err = ctrl_polarizer(s.ctrl, (int32_t)lround(v * 1000))))
+		snprintf(msg, sizeof msg, "%s", ctrl_errmsg(s.ctrl));
 	if (err)
-		log_error("polarizer: %s", ogm_strerror(err));
+		log_error("polarizer: %s", msg);
 	session_close(&s);
 	return err ? 1 : 0;
 }

@@ -149,7 +149,10 @@ int demo_capture(const struct demo_capture_opts *o, struct capture_stats *stats)
 	snprintf(spec, sizeof spec, "sim:%s", sim.link);
 	so.controller = spec;
 	so.sim_endpoint = sim.socket;
-	err = session_open(&s, &so, 1);
+	char smsg[512];
+	err = session_open(&s, &so, 1, smsg, sizeof smsg);
+	if (err)
+		log_error("%s", smsg);
 	if (!err)
 		err = plan_check(&plan, &s.rig, 0, 0);
 	co.dir = dataset;

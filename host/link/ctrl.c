@@ -6,6 +6,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "common/errmsg.h" // ogm_errmsg_set
 #include "link/clock.h"
 #include "util/log.h"
 #include "ogm_err.h"
@@ -54,7 +55,36 @@ struct ctrl {
 	uint64_t move_timeout_us; /* of the last move */
 	uint64_t stats_at_us;
 	uint32_t stats_retransmits, stats_crc;
+	char errmsg[256]; /* reason of the last failure: ctrl_errmsg() */
 };
+
+/* The reason of a failure into c->errmsg, where it is detected; returns
+ * err. */
+#define fail(c, err, ...)                                                      \
+	ogm_errmsg_set((c)->errmsg, sizeof((c)->errmsg), (err), __VA_ARGS__)
+
+/* The same, with the text already in c->errmsg as the last %s. */
+#define fail_wrap(c, err, fmt, ...)                                            \
+	do {                                                                   \
+		char inner_[sizeof((c)->errmsg)];                              \
+		snprintf(inner_, sizeof inner_, "%s", (c)->errmsg);            \
+		fail(c, err, fmt, __VA_ARGS__, inner_);                        \
+	} while (0)
+
+/* OGM_ERR_FAULT, saying which fault the controller reported. */
+static int fault_fail(struct ctrl *c)
+{
+	const struct ogm_msg_fault *f = &c->fault.u.fault;
+
+	return fail(c, OGM_ERR_FAULT, "controller fault: %s%s%s (axis %d)",
+	            ogm_fault_name(f->reason), f->text[0] ? ": " : "", f->text,
+	            f->axis == 0xff ? -1 : f->axis);
+}
+
+const char *ctrl_errmsg(const struct ctrl *c)
+{
+	return c->errmsg;
+}
 
 static void link_write(void *ctx, const uint8_t *buf, size_t len)
 {
@@ -154,12 +184,14 @@ static void deliver(void *ctx, const uint8_t *payload, size_t len)
 		return;
 	}
 	if (m.id == OGM_MSG_ID_fault) {
+		/* The waits return it as OGM_ERR_FAULT (fault_fail); the log
+		 * keeps when it came. */
 		c->fault = m;
 		c->fault_new = 1;
-		log_error("controller fault: %s%s%s (axis %d)",
-		          ogm_fault_name(m.u.fault.reason),
-		          m.u.fault.text[0] ? ": " : "", m.u.fault.text,
-		          m.u.fault.axis == 0xff ? -1 : m.u.fault.axis);
+		log_info("controller reports a fault: %s%s%s (axis %d)",
+		         ogm_fault_name(m.u.fault.reason),
+		         m.u.fault.text[0] ? ": " : "", m.u.fault.text,
+		         m.u.fault.axis == 0xff ? -1 : m.u.fault.axis);
 	}
 	if (c->nev == EVQ_MAX) {
 		/* Oldest first out: a stale event matters least. */
@@ -198,14 +230,19 @@ int ctrl_service(struct ctrl *c)
 	uint64_t now = clock_now_us(c->clk);
 
 	if (c->down)
-		return OGM_ERR_DISCONNECTED;
+		return fail(c, OGM_ERR_DISCONNECTED,
+		            "controller link lost (%s)",
+		            transport_describe(c->t));
 	for (;;) {
 		ssize_t n = transport_read(c->t, buf, sizeof buf);
 		if (n == OGM_ERR_DISCONNECTED) {
+			/* Warned here too: a capture survives it. */
 			log_warn("controller link lost (%s)",
 			         transport_describe(c->t));
 			c->down = 1;
-			return OGM_ERR_DISCONNECTED;
+			return fail(c, OGM_ERR_DISCONNECTED,
+			            "controller link lost (%s)",
+			            transport_describe(c->t));
 		}
 		if (n <= 0)
 			break;
@@ -214,10 +251,16 @@ int ctrl_service(struct ctrl *c)
 	/* A reset seen from an ACK delivers no event. */
 	check_peer_reset(c);
 	if (c->rebooted)
-		return OGM_ERR_DISCONNECTED;
+		return fail(
+		        c, OGM_ERR_DISCONNECTED,
+		        "controller rebooted (%s): configuration and homing "
+		        "lost",
+		        transport_describe(c->t));
 	ogm_link_host_poll(&c->link, now);
 	if (c->down)
-		return OGM_ERR_DISCONNECTED;
+		return fail(c, OGM_ERR_DISCONNECTED,
+		            "controller link lost (%s)",
+		            transport_describe(c->t));
 	/* Heartbeats whose result was lost (events are not resent) must not
 	 * pile up and stop the heartbeat. */
 	for (unsigned i = 0; i < c->npend;) {
@@ -268,7 +311,9 @@ static int wait_io(struct ctrl *c, uint64_t until_us)
 	if (t < clock_now_us(c->clk) + MIN_WAIT_US)
 		t = clock_now_us(c->clk) + MIN_WAIT_US;
 	r = clock_wait(c->clk, fds, (unsigned)n, t);
-	return r < 0 ? r : OGM_OK;
+	return r < 0 ? fail(c, r, "waiting for the controller: %s",
+	                    ogm_strerror(r))
+	             : OGM_OK;
 }
 
 static int send_msg(struct ctrl *c, const struct ogm_msg *m, int wanted)
@@ -278,16 +323,18 @@ static int send_msg(struct ctrl *c, const struct ogm_msg *m, int wanted)
 	int err;
 
 	if (len < 0)
-		return len;
+		return fail(c, len, "%s: cannot encode: %s",
+		            ogm_msg_name(m->id), ogm_strerror(len));
 	if (c->npend == PENDING_MAX)
-		return OGM_ERR_BUSY;
+		return fail(c, OGM_ERR_BUSY, "%d commands await their result",
+		            PENDING_MAX);
 	while ((err = ogm_link_host_send(&c->link, buf, (size_t)len,
 	                                 clock_now_us(c->clk))) ==
 	       OGM_ERR_BUSY) {
 		/* Window full: let acks come in. A heartbeat does not wait
 		 * (it is sent from ctrl_service, which this calls). */
 		if (!wanted)
-			return OGM_ERR_BUSY;
+			return fail(c, OGM_ERR_BUSY, "link window full");
 		int e = wait_io(c, clock_now_us(c->clk) + 100000);
 		if (!e)
 			e = ctrl_service(c);
@@ -295,9 +342,12 @@ static int send_msg(struct ctrl *c, const struct ogm_msg *m, int wanted)
 			return e;
 	}
 	if (err)
-		return err;
+		return fail(c, err, "sending %s: %s", ogm_msg_name(m->id),
+		            ogm_strerror(err));
 	if (c->down)
-		return OGM_ERR_DISCONNECTED;
+		return fail(c, OGM_ERR_DISCONNECTED,
+		            "controller link lost (%s)",
+		            transport_describe(c->t));
 	log_trace("-> %s", ogm_msg_name(m->id));
 	c->pend[c->npend++] = (struct pending){.cmd = m->id,
 	                                       .wanted = wanted,
@@ -368,14 +418,28 @@ static int command_once(struct ctrl *c, const struct ogm_msg *cmd,
 			memmove(p, p + 1, (--c->npend - i) * sizeof *p);
 			if (res)
 				*res = r;
-			return r.err;
+			if (r.err == OGM_ERR_DROPPED)
+				return fail(c, r.err,
+				            "the result of %s was lost on the "
+				            "link",
+				            ogm_msg_name(cmd->id));
+			if (r.err)
+				return fail(c, r.err,
+				            "controller refused %s: %s",
+				            ogm_msg_name(cmd->id),
+				            ogm_strerror(r.err));
+			return OGM_OK;
 		}
 		if (clock_now_us(c->clk) >= until) {
+			/* Warned here too: send_command may ask again. */
 			log_warn("controller did not answer %s within %u ms",
 			         ogm_msg_name(cmd->id),
 			         c->rig->command_timeout_ms);
 			c->npend = 0; /* the link is out of step: reconnect */
-			return OGM_ERR_TIMEOUT;
+			return fail(c, OGM_ERR_TIMEOUT,
+			            "controller did not answer %s within %u ms",
+			            ogm_msg_name(cmd->id),
+			            c->rig->command_timeout_ms);
 		}
 		err = wait_io(c, until);
 		if (!err)
@@ -401,10 +465,12 @@ int ctrl_wait_event(struct ctrl *c, int id, struct ogm_msg *out,
 		}
 		if (c->fault_new && id != OGM_MSG_ID_fault) {
 			c->fault_new = 0;
-			return OGM_ERR_FAULT;
+			return fault_fail(c);
 		}
 		if (clock_now_us(c->clk) >= until_us)
-			return OGM_ERR_TIMEOUT;
+			return fail(c, OGM_ERR_TIMEOUT,
+			            "no %s from the controller in time",
+			            ogm_msg_name(id));
 		int err = wait_io(c, until_us);
 		if (!err)
 			err = ctrl_service(c);
@@ -462,7 +528,9 @@ static int query(struct ctrl *c, struct ogm_msg *cmd, int answer_id,
 		if (err != OGM_ERR_DROPPED && err != OGM_ERR_TIMEOUT)
 			break;
 		if (c->down)
-			return OGM_ERR_DISCONNECTED;
+			return fail(c, OGM_ERR_DISCONNECTED,
+			            "controller link lost (%s)",
+			            transport_describe(c->t));
 	}
 	return err;
 }
@@ -480,39 +548,41 @@ static int identify(struct ctrl *c)
 	     (r.u.identify_reply.proto_version != OGM_PROTO_VERSION ||
 	      r.u.identify_reply.dict_hash != hash))) {
 		if (err == OGM_OK)
-			log_error("controller %s speaks protocol %u with "
-			          "dictionary %08x (firmware %s); this ogm "
-			          "speaks protocol %d with dictionary %08x: "
-			          "flash a matching firmware or use a "
-			          "matching ogm",
-			          transport_describe(c->t),
-			          r.u.identify_reply.proto_version,
-			          (unsigned)r.u.identify_reply.dict_hash,
-			          r.u.identify_reply.fw_version,
-			          OGM_PROTO_VERSION, (unsigned)hash);
-		else if (ctrl_wait_event(c, OGM_MSG_ID_identify_reply, &r,
-		                         clock_now_us(c->clk)) == OGM_OK)
-			log_error(
-			        "controller %s speaks protocol %u (dictionary "
-			        "%08x, firmware %s) and refused this ogm's "
-			        "protocol %d (dictionary %08x): flash a "
-			        "matching firmware or use a matching ogm",
+			return fail(c, OGM_ERR_VERSION,
+			            "controller %s speaks protocol %u with "
+			            "dictionary %08x (firmware %s); this ogm "
+			            "speaks protocol %d with dictionary %08x: "
+			            "flash a matching firmware or use a "
+			            "matching ogm",
+			            transport_describe(c->t),
+			            r.u.identify_reply.proto_version,
+			            (unsigned)r.u.identify_reply.dict_hash,
+			            r.u.identify_reply.fw_version,
+			            OGM_PROTO_VERSION, (unsigned)hash);
+		if (ctrl_wait_event(c, OGM_MSG_ID_identify_reply, &r,
+		                    clock_now_us(c->clk)) == OGM_OK)
+			return fail(
+			        c, OGM_ERR_VERSION,
+			        "controller %s speaks protocol %u "
+			        "(dictionary %08x, firmware %s) and refused "
+			        "this ogm's protocol %d (dictionary %08x): "
+			        "flash a matching firmware or use a "
+			        "matching ogm",
 			        transport_describe(c->t),
 			        r.u.identify_reply.proto_version,
 			        (unsigned)r.u.identify_reply.dict_hash,
 			        r.u.identify_reply.fw_version,
 			        OGM_PROTO_VERSION, (unsigned)hash);
-		else
-			log_error("controller %s refused protocol %d "
-			          "(dictionary %08x): its version differs; "
-			          "flash a matching firmware",
-			          transport_describe(c->t), OGM_PROTO_VERSION,
-			          (unsigned)hash);
-		return OGM_ERR_VERSION;
+		return fail(c, OGM_ERR_VERSION,
+		            "controller %s refused protocol %d (dictionary "
+		            "%08x): its version differs; flash a matching "
+		            "firmware",
+		            transport_describe(c->t), OGM_PROTO_VERSION,
+		            (unsigned)hash);
 	}
 	if (err) {
-		log_error("controller %s does not identify: %s",
-		          transport_describe(c->t), ogm_strerror(err));
+		fail_wrap(c, err, "controller %s does not identify: %s",
+		          transport_describe(c->t));
 		return err;
 	}
 	c->info.proto_version = r.u.identify_reply.proto_version;
@@ -573,22 +643,21 @@ static int configure(struct ctrl *c)
 		ca->home_backoff =
 		        (uint32_t)rig_deg_to_steps(r, i, a->home_backoff_deg);
 		err = send_command(c, &m, NULL);
-		if (err) {
-			log_error("controller refused the configuration of "
-			          "axis %s: %s",
-			          a->name, ogm_strerror(err));
-			return err;
-		}
+		if (err)
+			return fail(c, err,
+			            "controller refused the configuration of "
+			            "axis %s: %s",
+			            a->name, ogm_strerror(err));
 	}
 	err = send_safety(c, r->deadman_ms);
 	if (err)
-		log_error("controller refused the safety configuration: %s",
-		          ogm_strerror(err));
+		fail(c, err, "controller refused the safety configuration: %s",
+		     ogm_strerror(err));
 	return err;
 }
 
 int ctrl_open(const char *spec, const struct rig *rig, struct clock *clk,
-              struct ctrl **out)
+              struct ctrl **out, char *msg, size_t len)
 {
 	struct ctrl *c;
 	int err;
@@ -598,19 +667,12 @@ int ctrl_open(const char *spec, const struct rig *rig, struct clock *clk,
 		spec = rig->controller[0] ? rig->controller : "usb";
 	c = calloc(1, sizeof *c);
 	if (!c)
-		return OGM_ERR_NOMEM;
+		return ogm_errmsg_set(msg, len, OGM_ERR_NOMEM,
+		                      "controller: out of memory");
 	c->rig = rig;
 	c->clk = clk;
-	err = transport_open(spec, &c->t);
+	err = transport_open(spec, &c->t, msg, len);
 	if (err) {
-		if (err == OGM_ERR_INVAL)
-			log_error("'%s' is not a controller (use usb, "
-			          "usb:VID:PID[:SERIAL], serial:/dev/ttyACM0 "
-			          "or sim:PATH)",
-			          spec);
-		else
-			log_error("no controller at %s: %s", spec,
-			          ogm_strerror(err));
 		free(c);
 		return err;
 	}
@@ -631,6 +693,7 @@ int ctrl_open(const char *spec, const struct rig *rig, struct clock *clk,
 			         ogm_state_name(st.state));
 	}
 	if (err) {
+		ogm_errmsg_set(msg, len, err, "%s", c->errmsg);
 		ctrl_free(c);
 		return err;
 	}
@@ -680,7 +743,9 @@ int ctrl_prepare(struct ctrl *c, int *was_reset)
 	while (!err && (st.state == OGM_STATE_MOVING ||
 	                st.state == OGM_STATE_HOMING || st.moving)) {
 		if (clock_now_us(c->clk) >= until)
-			return OGM_ERR_TIMEOUT;
+			return fail(c, OGM_ERR_TIMEOUT,
+			            "the axes left running did not stop within "
+			            "60 s");
 		err = ctrl_stop(c, 0x1f);
 		if (!err)
 			err = ctrl_idle(c, clock_now_us(c->clk) + 100000);
@@ -698,10 +763,9 @@ int ctrl_prepare(struct ctrl *c, int *was_reset)
 		if (!err)
 			err = ctrl_status(c, &st);
 	}
-	if (!err && st.state == OGM_STATE_ESTOP) {
-		log_error("the emergency stop is pressed: release it first");
-		return OGM_ERR_ESTOP;
-	}
+	if (!err && st.state == OGM_STATE_ESTOP)
+		return fail(c, OGM_ERR_ESTOP,
+		            "the emergency stop is pressed: release it first");
 	if (err)
 		return err;
 	if (st.homed != 0x1f && was_reset)
@@ -738,6 +802,8 @@ int ctrl_reconnect(struct ctrl *c, uint64_t timeout_us, int *was_reset)
 	}
 	for (;;) {
 		err = transport_reopen(c->t);
+		if (err)
+			fail(c, err, "%s", transport_errmsg(c->t));
 		if (!err) {
 			c->down = 0;
 			c->rebooted = 0;
@@ -753,13 +819,14 @@ int ctrl_reconnect(struct ctrl *c, uint64_t timeout_us, int *was_reset)
 		     err != OGM_ERR_DISCONNECTED && err != OGM_ERR_TIMEOUT))
 			break;
 		if (clock_now_us(c->clk) >= until) {
-			log_error("controller %s did not come back: %s",
-			          transport_describe(c->t), ogm_strerror(err));
+			fail_wrap(c, err, "controller %s did not come back: %s",
+			          transport_describe(c->t));
 			return err;
 		}
 		err = clock_sleep_us(c->clk, 200000);
 		if (err)
-			return err;
+			return fail(c, err, "waiting for the controller: %s",
+			            ogm_strerror(err));
 	}
 	if (err)
 		return err;
@@ -800,7 +867,8 @@ int ctrl_wait_fd(struct ctrl *c, int fd, uint64_t until_us)
 		            ? 0
 		            : clock_wait(c->clk, fds, (unsigned)n, t);
 		if (r < 0)
-			return r;
+			return fail(c, r, "waiting for the controller: %s",
+			            ogm_strerror(r));
 		if (fd >= 0 && (fds[n - 1].revents & (POLLIN | POLLHUP)))
 			return 1;
 		r = ctrl_service(c);
@@ -859,13 +927,19 @@ static int wait_done(struct ctrl *c, int id, struct ogm_msg *out,
 		if (err)
 			continue; /* try again next second */
 		if (st.state == OGM_STATE_FAULT || st.state == OGM_STATE_ESTOP)
-			return OGM_ERR_FAULT;
+			return fail(c, OGM_ERR_FAULT,
+			            "controller in %s state (%s) before %s",
+			            ogm_state_name(st.state),
+			            ogm_fault_name(st.fault), ogm_msg_name(id));
 		if (st.state == OGM_STATE_MOVING ||
 		    st.state == OGM_STATE_HOMING || st.moving)
 			continue;
 		if (id == OGM_MSG_ID_homed &&
 		    (st.homed & home_mask) != home_mask)
-			return OGM_ERR_STATE; /* homing ended without success */
+			return fail(c, OGM_ERR_STATE,
+			            "homing ended without success (homed "
+			            "0x%02x of 0x%02x)",
+			            st.homed, home_mask);
 		/* Finished; the event was lost. */
 		if (ctrl_wait_event(c, id, out, clock_now_us(c->clk)) == OGM_OK)
 			return OGM_OK;
@@ -897,7 +971,7 @@ int ctrl_home(struct ctrl *c, uint8_t mask)
 	err = wait_done(c, OGM_MSG_ID_homed, &r,
 	                clock_now_us(c->clk) + home_timeout_us(c, mask), mask);
 	if (err == OGM_ERR_TIMEOUT)
-		log_error("homing did not finish in time");
+		fail(c, err, "homing did not finish in time");
 	return err;
 }
 
@@ -953,8 +1027,8 @@ int ctrl_wait_move(struct ctrl *c, struct ogm_msg_move_done *done)
 	if (!err && done)
 		*done = r.u.move_done;
 	if (err == OGM_ERR_TIMEOUT)
-		log_error("move did not finish within %.1f s",
-		          c->move_timeout_us / 1e6);
+		fail(c, err, "move did not finish within %.1f s",
+		     c->move_timeout_us / 1e6);
 	return err;
 }
 
@@ -1004,16 +1078,19 @@ int ctrl_shutter(struct ctrl *c, int open)
 		if (!!(st.inputs & OGM_IN_SHUTTER_OPEN) == !!open)
 			return OGM_OK;
 		if (st.state == OGM_STATE_FAULT)
-			return OGM_ERR_FAULT;
-		if (clock_now_us(c->clk) >= until) {
-			log_error("shutter did not %s within %u ms",
-			          open ? "open" : "close",
-			          c->rig->shutter_timeout_ms);
-			return OGM_ERR_SHUTTER;
-		}
+			return fail(c, OGM_ERR_FAULT,
+			            "controller in fault state (%s) while the "
+			            "shutter moved",
+			            ogm_fault_name(st.fault));
+		if (clock_now_us(c->clk) >= until)
+			return fail(c, OGM_ERR_SHUTTER,
+			            "shutter did not %s within %u ms",
+			            open ? "open" : "close",
+			            c->rig->shutter_timeout_ms);
 		err = clock_sleep_us(c->clk, 5000);
 		if (err)
-			return err;
+			return fail(c, err, "waiting for the shutter: %s",
+			            ogm_strerror(err));
 	}
 }
 

@@ -16,6 +16,13 @@
  * are queued and taken with ctrl_wait_event(). A `fault` event makes every
  * wait return OGM_ERR_FAULT; ctrl_last_fault() says why. All timeouts are
  * in the active clock (clock.h): rig time with ogm-sim.
+ *
+ * The reason of a failure ("controller refused move: outside the axis
+ * soft limits", "move did not finish within 4.0 s") is text in the
+ * handle, ctrl_errmsg(); ctrl_open, which fails before there is a
+ * handle, writes it into the caller's msg. Conditions the handle
+ * survives (a lost link it reports, a retried command) are logged as
+ * warnings.
  */
 #ifndef OGM_CTRL_H
 #define OGM_CTRL_H
@@ -42,11 +49,17 @@ struct ctrl_info {
 /* Open the transport (spec, transport.h; NULL or "" = rig->controller or
  * "usb"), identify and configure. rig and clk must outlive the handle.
  * Errors: those of transport_open, OGM_ERR_VERSION, OGM_ERR_TIMEOUT (no
- * answer), or the controller's refusal of the configuration. */
+ * answer), or the controller's refusal of the configuration; the reason
+ * goes into msg (len bytes; may be NULL/0), e.g. a version mismatch
+ * naming both versions. */
 int ctrl_open(const char *spec, const struct rig *rig, struct clock *clk,
-              struct ctrl **out);
+              struct ctrl **out, char *msg, size_t len);
 /* Logs the link statistics and closes. NULL is a no-op. */
 void ctrl_free(struct ctrl *c);
+/* Why the last call on c failed: text in the handle, valid until the
+ * handle's next call; never NULL. Meaningful only right after a call
+ * returned an error. */
+const char *ctrl_errmsg(const struct ctrl *c);
 const struct ctrl_info *ctrl_get_info(const struct ctrl *c);
 const char *ctrl_describe(const struct ctrl *c);
 

@@ -9,6 +9,7 @@
 #ifndef OGM_LINK_INTERNAL_H
 #define OGM_LINK_INTERNAL_H
 
+#include "common/errmsg.h" // ogm_errmsg_set (transport_fail)
 #include "link/transport.h"
 
 /* What a transport implementation provides (transport_*.c). */
@@ -39,7 +40,14 @@ struct transport {
 	int open;           /* 1 while open */
 	char describe[300]; /* transport_describe() */
 	void *priv;         /* usb: libusb state */
+	char errmsg[256];   /* reason of the last failure:
+	                       transport_errmsg() */
 };
+
+/* The reason of a failure into t->errmsg, where it is detected; returns
+ * err. */
+#define transport_fail(t, err, ...)                                            \
+	ogm_errmsg_set((t)->errmsg, sizeof((t)->errmsg), (err), __VA_ARGS__)
 
 extern const struct transport_ops transport_usb_ops;    /* transport_usb.c */
 extern const struct transport_ops transport_serial_ops; /* ..._serial.c */

@@ -36,7 +36,7 @@ int rigmove_home_all(struct session *s, char *msg, size_t len)
 	}
 	if (err)
 		return ogm_errmsg_set(msg, len, err, "homing failed: %s",
-		                      ogm_strerror(err));
+		                      ctrl_errmsg(s->ctrl));
 	/* Park: camera at its measuring position, the rest at home_deg. */
 	for (int i = 0; i < OGM_NAXES; i++)
 		pos[i] = rig_deg_to_steps(&s->rig, i, s->rig.axis[i].home_deg);
@@ -48,7 +48,7 @@ int rigmove_home_all(struct session *s, char *msg, size_t len)
 	if (err)
 		ogm_errmsg_set(msg, len, err,
 		               "moving to the park position failed: %s",
-		               ogm_strerror(err));
+		               ctrl_errmsg(s->ctrl));
 	return err;
 }
 
@@ -64,6 +64,11 @@ static int refusal(const struct session *s, const struct ogm_msg_result *res,
 		        ogm_strerror(err), s->rig.axis[res->axis].name,
 		        (int)res->detail,
 		        rig_steps_to_deg(&s->rig, res->axis, res->detail));
+	if (err == OGM_ERR_TIMEOUT || err == OGM_ERR_DISCONNECTED ||
+	    err == OGM_ERR_INTERRUPTED)
+		return ogm_errmsg_set(msg, len, err,
+		                      "the move was not sent: %s",
+		                      ctrl_errmsg(s->ctrl));
 	return ogm_errmsg_set(msg, len, err, "controller refused the move: %s",
 	                      ogm_strerror(err));
 }
@@ -107,7 +112,8 @@ int rigmove_axes(struct session *s, uint8_t mask, const double deg[OGM_NAXES],
 	ogm_errmsg_set(msg, len, OGM_OK, "%s", "");
 	err = ctrl_status(s->ctrl, &st);
 	if (err)
-		return err;
+		return ogm_errmsg_set(msg, len, err, "%s",
+		                      ctrl_errmsg(s->ctrl));
 	for (int i = 0; i < OGM_NAXES; i++) {
 		cur[i] = rig_steps_to_deg(&s->rig, i, st.pos[i]);
 		to[i] = mask & (1u << i) ? deg[i] : cur[i];
@@ -130,5 +136,7 @@ int rigmove_axes(struct session *s, uint8_t mask, const double deg[OGM_NAXES],
 		return refusal(s, &res, err, msg, len);
 	if (wait)
 		err = ctrl_wait_move(s->ctrl, NULL);
+	if (err)
+		ogm_errmsg_set(msg, len, err, "%s", ctrl_errmsg(s->ctrl));
 	return err;
 }

@@ -4,6 +4,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "common/errmsg.h" // ogm_errmsg_set
 #include "link/clock.h"
 #include "link/ctrl.h"
 #include "util/log.h"
@@ -27,7 +28,8 @@ int session_getopt(struct session_opts *o, int c, const char *arg)
 	}
 }
 
-int session_open(struct session *s, const struct session_opts *o, int want_ctrl)
+int session_open(struct session *s, const struct session_opts *o, int want_ctrl,
+                 char *msg, size_t len)
 {
 	const char *sim = o->sim_endpoint ? o->sim_endpoint : getenv("OGM_SIM");
 	const char *spec =
@@ -35,23 +37,32 @@ int session_open(struct session *s, const struct session_opts *o, int want_ctrl)
 	int err;
 
 	memset(s, 0, sizeof *s);
+	ogm_errmsg_set(msg, len, OGM_OK, "%s", "");
 	err = rig_load_default(&s->rig, o->rig_path);
 	if (err)
-		return err;
+		/* the loader logged where in the file */
+		return ogm_errmsg_set(msg, len, err,
+		                      "cannot load the rig configuration: %s",
+		                      ogm_strerror(err));
 	if (sim && *sim) {
-		err = simlink_open(sim, &s->sim);
-		if (err) {
-			log_error("cannot connect to the simulator endpoint "
-			          "%s: %s (is `ogm-sim serve` running?)",
-			          sim, ogm_strerror(err));
-			return err;
-		}
+		char why[256];
+		err = simlink_open(sim, &s->sim, why, sizeof why);
+		if (err)
+			return ogm_errmsg_set(
+			        msg, len, err,
+			        "cannot connect to the simulator: "
+			        "%s%s",
+			        why,
+			        err == OGM_ERR_NODEV ? " (is `ogm-sim serve` "
+			                               "running?)"
+			                             : "");
 		s->clk = clock_new_sim(s->sim);
 	} else {
 		s->clk = clock_new_real();
 	}
 	if (!s->clk)
-		return OGM_ERR_NOMEM;
+		return ogm_errmsg_set(msg, len, OGM_ERR_NOMEM,
+		                      "out of memory for the clock");
 	if (!spec || !*spec)
 		spec = s->rig.controller[0] ? s->rig.controller : "usb";
 	if (!strncmp(spec, "sim:", 4) && !s->sim)
@@ -59,7 +70,7 @@ int session_open(struct session *s, const struct session_opts *o, int want_ctrl)
 		         "only runs in its --realtime mode",
 		         spec);
 	if (want_ctrl)
-		err = ctrl_open(spec, &s->rig, s->clk, &s->ctrl);
+		err = ctrl_open(spec, &s->rig, s->clk, &s->ctrl, msg, len);
 	return err;
 }
 

@@ -12,6 +12,7 @@
 #define OGM_SESSION_H
 
 #include <getopt.h>
+#include <stddef.h>
 
 #include "rig/rig.h"
 
@@ -49,9 +50,10 @@ struct session {
 /* Handle option c of SESSION_LONGOPTS: 1 if it was one, else 0. */
 int session_getopt(struct session_opts *o, int c, const char *arg);
 /* Load the rig, open the sim endpoint and clock, and (want_ctrl) the
- * controller. Logs the reason on failure; session_close() in any case. */
-int session_open(struct session *s, const struct session_opts *o,
-                 int want_ctrl);
+ * controller. The reason of a failure goes into msg (len bytes; may be
+ * NULL/0); session_close() in any case. */
+int session_open(struct session *s, const struct session_opts *o, int want_ctrl,
+                 char *msg, size_t len);
 void session_close(struct session *s);
 
 #endif /* OGM_SESSION_H */

@@ -10,6 +10,7 @@
 #include <sys/un.h>
 #include <unistd.h>
 
+#include "common/errmsg.h" // ogm_errmsg_set
 #include "util/log.h"
 #include "ogm_err.h"
 
@@ -22,7 +23,17 @@ struct simlink {
 	uint32_t flags; /* NOW flags not yet taken */
 	struct simlink_msg frames[FRAME_QUEUE_MAX];
 	unsigned nframes;
+	char errmsg[256]; /* reason of the last failure: simlink_errmsg() */
 };
+
+/* The reason of a failure into sl->errmsg; returns err. */
+#define fail(sl, err, ...)                                                     \
+	ogm_errmsg_set((sl)->errmsg, sizeof((sl)->errmsg), (err), __VA_ARGS__)
+
+const char *simlink_errmsg(const struct simlink *sl)
+{
+	return sl->errmsg;
+}
 
 /* Read exactly n bytes (blocking; signals do not cut a message). */
 static int read_exact(int fd, void *buf, size_t n)
@@ -68,24 +79,27 @@ static int recv_msg(struct simlink *sl, struct simlink_msg *m)
 
 	m->payload = NULL;
 	if (err)
-		return err;
+		return fail(sl, err, "sim endpoint: reading: %s",
+		            ogm_strerror(err));
 	m->type = sim_endpoint_get_u32(h);
 	m->len = sim_endpoint_get_u32(h + 4);
-	if (m->len > sim_endpoint_payload_max(m->type)) {
-		log_error("sim endpoint: %s message of %u bytes: protocol "
-		          "out of step",
-		          sim_endpoint_type_name(m->type), m->len);
-		return OGM_ERR_FRAME;
-	}
+	if (m->len > sim_endpoint_payload_max(m->type))
+		return fail(sl, OGM_ERR_FRAME,
+		            "sim endpoint: %s message of %u bytes: protocol "
+		            "out of step",
+		            sim_endpoint_type_name(m->type), m->len);
 	m->payload = malloc(m->len ? m->len : 1);
 	if (!m->payload)
-		return OGM_ERR_NOMEM;
+		return fail(sl, OGM_ERR_NOMEM,
+		            "sim endpoint: out of memory for %u bytes", m->len);
 	err = read_exact(sl->fd, m->payload, m->len);
 	if (err) {
 		free(m->payload);
 		m->payload = NULL;
+		return fail(sl, err, "sim endpoint: reading: %s",
+		            ogm_strerror(err));
 	}
-	return err;
+	return OGM_OK;
 }
 
 void simlink_msg_clear(struct simlink_msg *m)
@@ -123,26 +137,30 @@ int simlink_request(struct simlink *sl, const uint8_t *req, size_t len,
 	answer->payload = NULL;
 	if (errtext && errcap)
 		errtext[0] = 0;
-	if (!err)
-		err = recv_answer(sl, answer);
+	if (err)
+		return fail(sl, err, "sim endpoint: sending %s: %s",
+		            sim_endpoint_type_name(type), ogm_strerror(err));
+	err = recv_answer(sl, answer);
 	if (err)
 		return err;
 	if (answer->type == SIM_ENDPOINT_ERROR) {
 		struct sim_endpoint_error e;
 		if (sim_endpoint_dec_error(&e, answer->payload, answer->len))
-			return OGM_ERR_FRAME;
+			return fail(sl, OGM_ERR_FRAME,
+			            "sim endpoint: malformed ERROR for %s",
+			            sim_endpoint_type_name(type));
 		if (errtext && errcap)
 			snprintf(errtext, errcap, "%s", e.text);
 		log_debug("sim endpoint: %s refused: %s (%s)",
 		          sim_endpoint_type_name(type), e.text,
 		          ogm_strerror(e.err));
-		return e.err < 0 ? e.err : OGM_ERR_IO;
+		return fail(sl, e.err < 0 ? e.err : OGM_ERR_IO,
+		            "sim endpoint: %s refused: %s",
+		            sim_endpoint_type_name(type), e.text);
 	}
-	if (answer->type == SIM_ENDPOINT_NOW) {
+	if (answer->type == SIM_ENDPOINT_NOW)
 		/* Cannot happen: we never leave a WAIT pending. */
-		log_error("sim endpoint: unexpected NOW");
-		return OGM_ERR_FRAME;
-	}
+		return fail(sl, OGM_ERR_FRAME, "sim endpoint: unexpected NOW");
 	return OGM_OK;
 }
 
@@ -154,67 +172,79 @@ static int request_ok(struct simlink *sl, const uint8_t *req, size_t len,
 	int err = simlink_request(sl, req, len, &a, errtext, errcap);
 
 	if (!err && a.type != SIM_ENDPOINT_OK)
-		err = OGM_ERR_FRAME;
+		err = fail(sl, OGM_ERR_FRAME, "sim endpoint: %s instead of OK",
+		           sim_endpoint_type_name(a.type));
 	simlink_msg_clear(&a);
 	return err;
 }
 
-int simlink_open(const char *path, struct simlink **out)
+/* Connect and exchange HELLO; the reason of a failure goes into
+ * sl->errmsg. */
+static int hello(struct simlink *sl, const char *path)
 {
 	struct sockaddr_un sa = {.sun_family = AF_UNIX};
-	struct sim_endpoint_hello hello = {.version = SIM_ENDPOINT_VERSION};
+	struct sim_endpoint_hello hi = {.version = SIM_ENDPOINT_VERSION};
 	uint8_t buf[SIM_ENDPOINT_HEADER + SIM_ENDPOINT_PAYLOAD_MAX];
 	struct simlink_msg a;
+	struct sim_endpoint_hello h;
+	int err;
+
+	strcpy(sa.sun_path, path);
+	sl->fd = socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
+	if (sl->fd < 0)
+		return fail(sl, OGM_ERR_IO, "socket: %s", strerror(errno));
+	if (connect(sl->fd, (struct sockaddr *)&sa, sizeof sa) != 0) {
+		int e = errno;
+		return fail(sl,
+		            e == ENOENT || e == ECONNREFUSED ? OGM_ERR_NODEV
+		                                             : OGM_ERR_IO,
+		            "%s", strerror(e));
+	}
+	snprintf(hi.name, sizeof hi.name, "ogm");
+	err = simlink_request(sl, buf, sim_endpoint_enc_hello(buf, &hi), &a,
+	                      NULL, 0);
+	if (err == OGM_ERR_VERSION)
+		return fail(sl, err,
+		            "it speaks another version than ours (%d): "
+		            "rebuild ogm and ogm-sim together",
+		            SIM_ENDPOINT_VERSION);
+	if (err)
+		return err;
+	err = a.type == SIM_ENDPOINT_HELLO &&
+	                      !sim_endpoint_dec_hello(&h, a.payload, a.len)
+	              ? OGM_OK
+	              : fail(sl, OGM_ERR_FRAME, "no HELLO in answer to ours");
+	simlink_msg_clear(&a);
+	if (err)
+		return err;
+	if (h.version != SIM_ENDPOINT_VERSION)
+		return fail(sl, OGM_ERR_VERSION, "version %u, ours %d",
+		            h.version, SIM_ENDPOINT_VERSION);
+	sl->realtime = !!(h.flags & SIM_ENDPOINT_HELLO_REALTIME);
+	log_debug("sim endpoint %s: %s, version %u%s", path, h.name, h.version,
+	          sl->realtime ? ", realtime" : "");
+	return OGM_OK;
+}
+
+int simlink_open(const char *path, struct simlink **out, char *msg, size_t len)
+{
+	struct sockaddr_un sa;
 	struct simlink *sl;
 	int err;
 
 	*out = NULL;
 	if (strlen(path) >= sizeof sa.sun_path)
-		return OGM_ERR_INVAL;
-	strcpy(sa.sun_path, path);
+		return ogm_errmsg_set(msg, len, OGM_ERR_INVAL,
+		                      "sim endpoint %s: path too long", path);
 	sl = calloc(1, sizeof *sl);
 	if (!sl)
-		return OGM_ERR_NOMEM;
-	sl->fd = socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
-	if (sl->fd < 0) {
-		free(sl);
-		return OGM_ERR_IO;
-	}
-	if (connect(sl->fd, (struct sockaddr *)&sa, sizeof sa) != 0) {
-		err = errno == ENOENT || errno == ECONNREFUSED ? OGM_ERR_NODEV
-		                                               : OGM_ERR_IO;
-		simlink_free(sl);
-		return err;
-	}
-	snprintf(hello.name, sizeof hello.name, "ogm");
-	err = simlink_request(sl, buf, sim_endpoint_enc_hello(buf, &hello), &a,
-	                      NULL, 0);
-	if (err == OGM_ERR_VERSION)
-		log_error("sim endpoint %s speaks another version than ours "
-		          "(%d): rebuild ogm and ogm-sim together",
-		          path, SIM_ENDPOINT_VERSION);
-	if (!err) {
-		struct sim_endpoint_hello h;
-		err = a.type == SIM_ENDPOINT_HELLO &&
-		                      !sim_endpoint_dec_hello(&h, a.payload,
-		                                              a.len)
-		              ? OGM_OK
-		              : OGM_ERR_FRAME;
-		if (!err && h.version != SIM_ENDPOINT_VERSION) {
-			log_error("sim endpoint %s: version %u, ours %d", path,
-			          h.version, SIM_ENDPOINT_VERSION);
-			err = OGM_ERR_VERSION;
-		}
-		if (!err) {
-			sl->realtime =
-			        !!(h.flags & SIM_ENDPOINT_HELLO_REALTIME);
-			log_debug("sim endpoint %s: %s, version %u%s", path,
-			          h.name, h.version,
-			          sl->realtime ? ", realtime" : "");
-		}
-	}
-	simlink_msg_clear(&a);
+		return ogm_errmsg_set(msg, len, OGM_ERR_NOMEM,
+		                      "sim endpoint %s: out of memory", path);
+	sl->fd = -1;
+	err = hello(sl, path);
 	if (err) {
+		ogm_errmsg_set(msg, len, err, "sim endpoint %s: %s", path,
+		               sl->errmsg);
 		simlink_free(sl);
 		return err;
 	}
@@ -292,8 +322,9 @@ static int read_now(struct simlink *sl, struct sim_endpoint_now *now)
 		return err;
 	if (m.type != SIM_ENDPOINT_NOW ||
 	    sim_endpoint_dec_now(now, m.payload, m.len)) {
-		log_error("sim endpoint: %s while waiting for NOW",
-		          sim_endpoint_type_name(m.type));
+		fail(sl, OGM_ERR_FRAME,
+		     "sim endpoint: %s while waiting for NOW",
+		     sim_endpoint_type_name(m.type));
 		simlink_msg_clear(&m);
 		return OGM_ERR_FRAME;
 	}
@@ -312,13 +343,15 @@ int simlink_wait(struct simlink *sl, uint64_t until_us,
 	int err = write_all(sl->fd, buf, sim_endpoint_enc_wait(buf, until_us));
 
 	if (err)
-		return err;
+		return fail(sl, err, "sim endpoint: sending WAIT: %s",
+		            ogm_strerror(err));
 	/* Block for the answer; a signal (Ctrl-C) must not leave us stuck in
 	 * a long realtime WAIT, so it ends the WAIT with a harmless request
 	 * whose answer follows the NOW. */
 	while (poll(&p, 1, -1) < 0) {
 		if (errno != EINTR)
-			return OGM_ERR_IO;
+			return fail(sl, OGM_ERR_IO, "sim endpoint: poll: %s",
+			            strerror(errno));
 		struct simlink_msg a;
 		uint8_t req[SIM_ENDPOINT_HEADER];
 		err = write_all(

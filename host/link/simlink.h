@@ -9,6 +9,9 @@
  * before anything else is sent, so no WAIT is ever pending while another
  * request goes out. FRAMEs, the one unsolicited message, arrive only during
  * a WAIT; simlink queues them for simlink_take_frame().
+ *
+ * Failures return a negative enum ogm_err with the reason in the handle
+ * (simlink_errmsg), or in the caller's msg for simlink_open.
  */
 #ifndef OGM_SIMLINK_H
 #define OGM_SIMLINK_H
@@ -28,10 +31,14 @@ struct simlink_msg {
 };
 
 /* Connect to the endpoint socket and exchange HELLO (a version mismatch is
- * OGM_ERR_VERSION with both versions logged). OGM_ERR_NODEV when nothing
- * listens at path. The caller owns *out: simlink_free(). */
-int simlink_open(const char *path, struct simlink **out);
+ * OGM_ERR_VERSION, msg naming both versions). OGM_ERR_NODEV when nothing
+ * listens at path. The reason of a failure goes into msg (len bytes; may
+ * be NULL/0). The caller owns *out: simlink_free(). */
+int simlink_open(const char *path, struct simlink **out, char *msg, size_t len);
 void simlink_free(struct simlink *sl);
+/* Why the last call on sl failed ("sim endpoint: ARM refused: ..."):
+ * text in the handle, valid until its next call; never NULL. */
+const char *simlink_errmsg(const struct simlink *sl);
 
 /* Send an encoded request (header included, from sim_endpoint_enc_*) and
  * read its answer into *answer (FRAMEs in between are queued). An ERROR

@@ -12,6 +12,24 @@
 #include "ogm_err.h"
 #include "ogm_usb.h" // OGM_USB_VID, OGM_USB_PID
 
+/* Open t's device; on failure t->errmsg says where and why. */
+static int open_device(struct transport *t)
+{
+	int err;
+
+	t->errmsg[0] = 0;
+	err = t->ops->open(t);
+	if (err && t->errmsg[0]) {
+		char why[sizeof t->errmsg];
+		snprintf(why, sizeof why, "%s", t->errmsg);
+		transport_fail(t, err, "no controller at %s: %s", t->spec, why);
+	} else if (err) {
+		transport_fail(t, err, "no controller at %s: %s", t->spec,
+		               ogm_strerror(err));
+	}
+	return err;
+}
+
 /* Fill t from spec; OGM_ERR_INVAL when it names no known kind. */
 static int parse_spec(struct transport *t, const char *spec)
 {
@@ -55,19 +73,29 @@ static int parse_spec(struct transport *t, const char *spec)
 	return OGM_ERR_INVAL;
 }
 
-int transport_open(const char *spec, struct transport **out)
+int transport_open(const char *spec, struct transport **out, char *msg,
+                   size_t len)
 {
 	struct transport *t = calloc(1, sizeof *t);
 	int err;
 
 	*out = NULL;
 	if (!t)
-		return OGM_ERR_NOMEM;
+		return ogm_errmsg_set(msg, len, OGM_ERR_NOMEM,
+		                      "controller %s: out of memory", spec);
 	t->fd = -1;
 	err = parse_spec(t, spec);
-	if (!err)
-		err = t->ops->open(t);
 	if (err) {
+		free(t);
+		return ogm_errmsg_set(msg, len, err,
+		                      "'%s' is not a controller (use usb, "
+		                      "usb:VID:PID[:SERIAL], "
+		                      "serial:/dev/ttyACM0 or sim:PATH)",
+		                      spec);
+	}
+	err = open_device(t);
+	if (err) {
+		ogm_errmsg_set(msg, len, err, "%s", t->errmsg);
 		free(t);
 		return err;
 	}
@@ -92,7 +120,7 @@ int transport_reopen(struct transport *t)
 	if (t->open)
 		t->ops->close(t);
 	t->open = 0;
-	err = t->ops->open(t);
+	err = open_device(t);
 	if (!err)
 		t->open = 1;
 	return err;
@@ -134,6 +162,11 @@ int transport_pollfds(struct transport *t, struct pollfd *fds, int max)
 int transport_pending(struct transport *t)
 {
 	return t->open && t->ops->pending ? t->ops->pending(t) : 0;
+}
+
+const char *transport_errmsg(const struct transport *t)
+{
+	return t->errmsg;
 }
 
 const char *transport_describe(const struct transport *t)

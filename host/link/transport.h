@@ -12,6 +12,9 @@
  *   usb:VVVV:PPPP[:SERIAL] hex VID:PID, optionally one serial number
  *   serial:/dev/ttyACM0    a tty; a bare path starting with /dev/ works too
  *   sim:/tmp/link.sock     ogm-sim's controller link socket (Unix stream)
+ *
+ * Failures return a negative enum ogm_err; the reason is text in the
+ * handle (transport_errmsg), or in the caller's msg for transport_open.
  */
 #ifndef OGM_TRANSPORT_H
 #define OGM_TRANSPORT_H
@@ -24,12 +27,15 @@
 struct transport;
 
 /* Parse spec and open the device. Returns OGM_OK and *out, or
- * OGM_ERR_INVAL (bad spec), OGM_ERR_NODEV (nothing there), OGM_ERR_IO.
- * The handle is the caller's: transport_free(). */
-int transport_open(const char *spec, struct transport **out);
+ * OGM_ERR_INVAL (bad spec), OGM_ERR_NODEV (nothing there), OGM_ERR_IO,
+ * with the reason in msg (len bytes; may be NULL/0). The handle is the
+ * caller's: transport_free(). */
+int transport_open(const char *spec, struct transport **out, char *msg,
+                   size_t len);
 void transport_free(struct transport *t);
 /* Close and open the same device again (after a disconnect). OGM_OK, or
- * the error of the open; the handle stays valid and can be retried. */
+ * the error of the open (reason: transport_errmsg); the handle stays
+ * valid and can be retried. */
 int transport_reopen(struct transport *t);
 /* Bytes available now (0 = none, never blocks), or OGM_ERR_DISCONNECTED,
  * OGM_ERR_IO. */
@@ -44,6 +50,9 @@ int transport_pollfds(struct transport *t, struct pollfd *fds, int max);
  * transport, so the caller must read before waiting on the fds again. */
 int transport_pending(struct transport *t);
 /* "usb 1209:4f47 bus 1 dev 5", "serial /dev/ttyACM0"...; static in t. */
+/* Why the last transport_reopen failed ("no controller at usb: ..."):
+ * text in the handle, valid until its next call; never NULL. */
+const char *transport_errmsg(const struct transport *t);
 const char *transport_describe(const struct transport *t);
 
 /* One controller found by transport_list(). */

@@ -23,10 +23,14 @@ static int serial_open(struct transport *t)
 	struct termios tio;
 	int fd = open(t->path, O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
 
-	if (fd < 0)
-		return errno == ENOENT || errno == ENODEV || errno == ENXIO
-		               ? OGM_ERR_NODEV
-		               : OGM_ERR_IO;
+	if (fd < 0) {
+		int e = errno;
+		return transport_fail(t,
+		                      e == ENOENT || e == ENODEV || e == ENXIO
+		                              ? OGM_ERR_NODEV
+		                              : OGM_ERR_IO,
+		                      "%s: %s", t->path, strerror(e));
+	}
 	if (tcgetattr(fd, &tio) == 0) {
 		cfmakeraw(&tio);
 		cfsetispeed(&tio, B115200);
@@ -38,8 +42,11 @@ static int serial_open(struct transport *t)
 		tio.c_cc[VMIN] = 1;
 		tio.c_cc[VTIME] = 0;
 		if (tcsetattr(fd, TCSANOW, &tio) != 0) {
+			int e = errno;
 			close(fd);
-			return OGM_ERR_IO;
+			return transport_fail(t, OGM_ERR_IO,
+			                      "%s: setting raw mode: %s",
+			                      t->path, strerror(e));
 		}
 		tcflush(fd, TCIOFLUSH);
 	}

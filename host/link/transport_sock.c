@@ -23,16 +23,22 @@ static int sock_open(struct transport *t)
 	int fd;
 
 	if (strlen(t->path) >= sizeof sa.sun_path)
-		return OGM_ERR_INVAL;
+		return transport_fail(t, OGM_ERR_INVAL,
+		                      "socket path too long (%zu bytes)",
+		                      strlen(t->path));
 	strcpy(sa.sun_path, t->path);
 	fd = socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
 	if (fd < 0)
-		return OGM_ERR_IO;
+		return transport_fail(t, OGM_ERR_IO, "socket: %s",
+		                      strerror(errno));
 	if (connect(fd, (struct sockaddr *)&sa, sizeof sa) != 0) {
 		int e = errno;
 		close(fd);
-		return e == ENOENT || e == ECONNREFUSED ? OGM_ERR_NODEV
-		                                        : OGM_ERR_IO;
+		return transport_fail(t,
+		                      e == ENOENT || e == ECONNREFUSED
+		                              ? OGM_ERR_NODEV
+		                              : OGM_ERR_IO,
+		                      "%s: %s", t->path, strerror(e));
 	}
 	fcntl(fd, F_SETFL, fcntl(fd, F_GETFL) | O_NONBLOCK);
 	t->fd = fd;

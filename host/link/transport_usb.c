@@ -149,9 +149,11 @@ static int usb_open(struct transport *t)
 	if (!s)
 		return OGM_ERR_NOMEM;
 	t->priv = s;
-	if (libusb_init(&s->ctx) != 0) {
+	r = libusb_init(&s->ctx);
+	if (r != 0) {
 		usb_close(t);
-		return OGM_ERR_IO;
+		return transport_fail(t, OGM_ERR_IO, "libusb_init: %s",
+		                      libusb_strerror(r));
 	}
 	n = libusb_get_device_list(s->ctx, &list);
 	for (ssize_t i = 0; i < n && !s->h; i++) {
@@ -163,13 +165,15 @@ static int usb_open(struct transport *t)
 			continue;
 		r = libusb_open(list[i], &h);
 		if (r != 0) {
-			err = r == LIBUSB_ERROR_ACCESS ? OGM_ERR_IO : err;
+			/* The reason, should no other device open. */
 			if (r == LIBUSB_ERROR_ACCESS)
-				log_warn("usb %04x:%04x bus %d dev %d: no "
-				         "permission (udev rule missing?)",
-				         t->vid, t->pid,
-				         libusb_get_bus_number(list[i]),
-				         libusb_get_device_address(list[i]));
+				err = transport_fail(
+				        t, OGM_ERR_IO,
+				        "usb %04x:%04x bus %d dev %d: no "
+				        "permission (udev rule missing?)",
+				        t->vid, t->pid,
+				        libusb_get_bus_number(list[i]),
+				        libusb_get_device_address(list[i]));
 			continue;
 		}
 		get_serial(h, &d, serial, sizeof serial);
@@ -191,18 +195,19 @@ static int usb_open(struct transport *t)
 		return err;
 	}
 	if (find_bulk_pair(s->h, &s->ep_in, &s->ep_out)) {
-		log_error("%s: no bulk IN/OUT pair on interface %d",
-		          t->describe, OGM_USB_INTERFACE);
 		usb_close(t);
-		return OGM_ERR_NOT_SUPPORTED;
+		return transport_fail(t, OGM_ERR_NOT_SUPPORTED,
+		                      "%s: no bulk IN/OUT pair on interface %d",
+		                      t->describe, OGM_USB_INTERFACE);
 	}
 	libusb_set_auto_detach_kernel_driver(s->h, 1);
 	r = libusb_claim_interface(s->h, OGM_USB_INTERFACE);
 	if (r != 0) {
-		log_error("%s: cannot claim interface %d: %s", t->describe,
-		          OGM_USB_INTERFACE, libusb_strerror(r));
 		usb_close(t);
-		return r == LIBUSB_ERROR_BUSY ? OGM_ERR_BUSY : OGM_ERR_IO;
+		return transport_fail(
+		        t, r == LIBUSB_ERROR_BUSY ? OGM_ERR_BUSY : OGM_ERR_IO,
+		        "%s: cannot claim interface %d: %s", t->describe,
+		        OGM_USB_INTERFACE, libusb_strerror(r));
 	}
 	s->in = libusb_alloc_transfer(0);
 	if (!s->in) {
@@ -211,9 +216,12 @@ static int usb_open(struct transport *t)
 	}
 	libusb_fill_bulk_transfer(s->in, s->h, s->ep_in, s->inbuf,
 	                          sizeof s->inbuf, in_done, s, 0);
-	if (libusb_submit_transfer(s->in) != 0) {
+	r = libusb_submit_transfer(s->in);
+	if (r != 0) {
 		usb_close(t);
-		return OGM_ERR_IO;
+		return transport_fail(t, OGM_ERR_IO,
+		                      "%s: cannot start reading: %s",
+		                      t->describe, libusb_strerror(r));
 	}
 	s->in_active = 1;
 	return OGM_OK;

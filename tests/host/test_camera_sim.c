@@ -467,14 +467,14 @@ int main(int argc, char **argv)
 			break;
 		usleep(10000);
 	}
-	err = simlink_open(ep, &e.sl);
+	err = simlink_open(ep, &e.sl, NULL, 0);
 	CHECK(err == OGM_OK, "simlink: %s", ogm_strerror(err));
 	if (!err)
 		e.clk = clock_new_sim(e.sl);
 	rig_defaults(&e.rig);
 	snprintf(spec, sizeof(spec), "sim:%s", link);
 	if (e.clk) {
-		err = ctrl_open(spec, &e.rig, e.clk, &e.ct);
+		err = ctrl_open(spec, &e.rig, e.clk, &e.ct, NULL, 0);
 		CHECK(err == OGM_OK, "ctrl: %s", ogm_strerror(err));
 	}
 	co.clock = e.clk;

@@ -140,7 +140,7 @@ static int start_sim(struct demo_sim *d)
 static int plant(const struct demo_sim *d, struct sim_endpoint_plant *p)
 {
 	struct simlink *sl;
-	int err = simlink_open(d->socket, &sl);
+	int err = simlink_open(d->socket, &sl, NULL, 0);
 
 	if (err)
 		return err;
@@ -728,7 +728,7 @@ static int direct_run(const struct demo_sim *d, struct plan *plan,
 	so.sim_endpoint = d->socket;
 	memset(&s, 0, sizeof s);
 	snprintf(msg, len, "(not set)");
-	err = session_open(&s, &so, 1);
+	err = session_open(&s, &so, 1, msg, len);
 	CHECK_EQ(err, OGM_OK);
 	if (!err)
 		err = plan_check(plan, &s.rig, 0, 0);

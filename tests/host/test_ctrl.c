@@ -144,6 +144,7 @@ static void test_identify_mismatch(void)
 	struct rig r;
 	struct clock *clk = clock_new_real();
 	struct ctrl *c = NULL;
+	char msg[512];
 	pid_t pid;
 	int err, st;
 
@@ -152,7 +153,7 @@ static void test_identify_mismatch(void)
 	/* Same protocol version, another dictionary. */
 	pid = fake_start(path, OGM_PROTO_VERSION, 1);
 	capture_log();
-	err = ctrl_open(spec, &r, clk, &c);
+	err = ctrl_open(spec, &r, clk, &c, msg, sizeof msg);
 	end_log();
 	CHECK_EQ(err, OGM_ERR_VERSION);
 	CHECK(c == NULL);
@@ -160,37 +161,42 @@ static void test_identify_mismatch(void)
 		char want[128];
 		snprintf(want, sizeof want, "dictionary %08x",
 		         (unsigned)(ogm_msg_dict_hash() + 1));
-		CHECK(strstr(logbuf, want) != NULL);
+		CHECK(strstr(msg, want) != NULL);
 		snprintf(want, sizeof want, "dictionary %08x",
 		         (unsigned)ogm_msg_dict_hash());
-		CHECK(strstr(logbuf, want) != NULL);
-		CHECK(strstr(logbuf, "fake-9.9") != NULL);
+		CHECK(strstr(msg, want) != NULL);
+		CHECK(strstr(msg, "fake-9.9") != NULL);
 	}
 	kill(pid, SIGTERM);
 	waitpid(pid, &st, 0);
 	/* Another protocol version: the controller refuses our identify. */
 	pid = fake_start(path, OGM_PROTO_VERSION + 1, 0);
 	capture_log();
-	err = ctrl_open(spec, &r, clk, &c);
+	err = ctrl_open(spec, &r, clk, &c, msg, sizeof msg);
 	end_log();
 	CHECK_EQ(err, OGM_ERR_VERSION);
 	{
 		char want[64];
 		snprintf(want, sizeof want, "protocol %d",
 		         OGM_PROTO_VERSION + 1);
-		CHECK(strstr(logbuf, want) != NULL);
+		CHECK(strstr(msg, want) != NULL);
 		snprintf(want, sizeof want, "protocol %d", OGM_PROTO_VERSION);
-		CHECK(strstr(logbuf, want) != NULL);
+		CHECK(strstr(msg, want) != NULL);
 	}
 	kill(pid, SIGTERM);
 	waitpid(pid, &st, 0);
 	unlink(path);
 	/* Nobody there at all. */
 	capture_log();
-	err = ctrl_open("sim:/tmp/test_ctrl_nobody.sock", &r, clk, &c);
+	err = ctrl_open("sim:/tmp/test_ctrl_nobody.sock", &r, clk, &c, msg,
+	                sizeof msg);
 	end_log();
 	CHECK_EQ(err, OGM_ERR_NODEV);
-	CHECK_EQ(ctrl_open("bogus:x", &r, clk, &c), OGM_ERR_INVAL);
+	CHECK(strstr(msg, "no controller at sim:/tmp/test_ctrl_nobody.sock") !=
+	      NULL);
+	CHECK_EQ(ctrl_open("bogus:x", &r, clk, &c, msg, sizeof msg),
+	         OGM_ERR_INVAL);
+	CHECK(strstr(msg, "'bogus:x' is not a controller") != NULL);
 	clock_free(clk);
 }
 
@@ -240,7 +246,7 @@ static void test_serial_pty(void)
 	}
 	rig_defaults(&r);
 	capture_log();
-	err = ctrl_open(spec, &r, clk, &c);
+	err = ctrl_open(spec, &r, clk, &c, NULL, 0);
 	end_log();
 	CHECK_EQ(err, OGM_OK);
 	close(master); /* the child's copy is the controller's end */
@@ -279,11 +285,11 @@ static int open_sim(struct demo_sim *d, struct session *s, const char *simbin,
 	snprintf(spec, sizeof spec, "sim:%s", d->link);
 	o.controller = spec;
 	o.sim_endpoint = d->socket;
-	err = session_open(s, &o, 0);
+	err = session_open(s, &o, 0, NULL, 0);
 	if (err)
 		return err;
 	s->rig.collision_deg = collision;
-	return ctrl_open(spec, &s->rig, s->clk, &s->ctrl);
+	return ctrl_open(spec, &s->rig, s->clk, &s->ctrl, NULL, 0);
 }
 
 /* Shutter, polarizer and clock sync on a homed simulated controller. */
