@@ -50,10 +50,10 @@ int transport_pollfds(struct transport *t, struct pollfd *fds, int max);
  * transport, so the caller must read before waiting on the fds again. */
 int transport_pending(struct transport *t);
 /* "usb 1209:4f47 bus 1 dev 5", "serial /dev/ttyACM0"...; static in t. */
+const char *transport_describe(const struct transport *t);
 /* Why the last transport_reopen failed ("no controller at usb: ..."):
  * text in the handle, valid until its next call; never NULL. */
 const char *transport_errmsg(const struct transport *t);
-const char *transport_describe(const struct transport *t);
 
 /* One controller found by transport_list(). */
 struct transport_found {
