@@ -67,7 +67,7 @@ static int expose_software(struct cap *c, uint32_t exp_us,
 		int err = camera_set_exposure(c->cam, exp_us, &actual);
 		if (err)
 			return cap_fail(c, err, "camera: exposure %u us: %s",
-			                exp_us, ogm_strerror(err));
+			                exp_us, camera_errmsg(c->cam));
 		/* Keep the dead-man quiet while the camera works. */
 		err = ctrl_service(c->s->ctrl);
 		if (err)
@@ -77,7 +77,7 @@ static int expose_software(struct cap *c, uint32_t exp_us,
 			return err;
 		if (err) {
 			log_warn("frame (%.4g s) %s: retaking", exp_us / 1e6,
-			         ogm_strerror(err));
+			         camera_errmsg(c->cam));
 			c->st->retakes++;
 			continue;
 		}
@@ -198,7 +198,7 @@ int expose_frame(struct cap *c, uint32_t exp_us, int dark, uint32_t slot,
 		err = camera_arm(c->cam, &arm);
 		if (err)
 			return cap_fail(c, err, "camera: cannot arm: %s",
-			                ogm_strerror(err));
+			                camera_errmsg(c->cam));
 		err = ctrl_trigger(c->s->ctrl, arm.seq, mode, exp_us, dark);
 		/* A lost result (noisy link) is no refusal: trigger_done or
 		 * the frame will tell. */
@@ -244,10 +244,11 @@ int expose_prepare(struct cap *c, int pass)
 	int err = ctrl_polarizer(c->s->ctrl, expose_polarizer_mdeg(c, pass));
 
 	if (err)
-		return cap_fail(c, err, "polarizer: %s", ogm_strerror(err));
+		return cap_fail(c, err, "polarizer: %s",
+		                ctrl_errmsg(c->s->ctrl));
 	err = ctrl_shutter(c->s->ctrl, pass != PLAN_PASS_DARK);
 	if (err)
-		cap_fail(c, err, "shutter: %s", ogm_strerror(err));
+		cap_fail(c, err, "shutter: %s", ctrl_errmsg(c->s->ctrl));
 	return err;
 }
 
@@ -308,6 +309,8 @@ int expose_recover(struct cap *c, int err, int pass)
 	default:
 		return err;
 	}
+	if (err && !c->why[0])
+		cap_fail(c, err, "%s", ctrl_errmsg(c->s->ctrl));
 	if (err)
 		return err;
 	if (reset) {

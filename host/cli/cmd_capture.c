@@ -269,11 +269,10 @@ int cmd_capture(int argc, char **argv)
 	}
 	a.co.dir = a.out;
 	a.co.claim = claim;
-	err = session_open(&s, &a.so, 1);
-	if (!err) {
+	err = session_open(&s, &a.so, 1, msg, sizeof msg);
+	if (!err)
 		err = capture_run(&s, &plan, &a.co, &st, msg, sizeof msg);
-		ogm_errmsg_status("capture", err, msg);
-	}
+	ogm_errmsg_status("capture", err, msg);
 	session_close(&s);
 	claim_release(claim); /* a start that failed leaves nothing */
 	plan_clear(&plan);
