@@ -449,8 +449,11 @@ int ogm_exr_set_chroma(struct ogm_exr *img, const struct ogm_exr_chroma *c,
 int ogm_exr_set_standard(struct ogm_exr *img, double theta_deg, double phi_deg,
                          const char *units, char *msg, size_t len)
 {
-	int err = ogm_exr_set_v2f(img, OGM_EXR_ATTR_LIGHT_DIR, (float)theta_deg,
-	                          (float)phi_deg, msg, len);
+	int err = isnan(theta_deg)
+	                  ? OGM_OK
+	                  : ogm_exr_set_v2f(img, OGM_EXR_ATTR_LIGHT_DIR,
+	                                    (float)theta_deg, (float)phi_deg,
+	                                    msg, len);
 	if (!err && units)
 		err = ogm_exr_set_string(img, OGM_EXR_ATTR_UNITS, units, msg,
 		                         len);

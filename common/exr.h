@@ -129,9 +129,10 @@ int ogm_exr_set_floatvec(struct ogm_exr *img, const char *name, const float *v,
                          int n, char *msg, size_t len);
 int ogm_exr_set_chroma(struct ogm_exr *img, const struct ogm_exr_chroma *c,
                        char *msg, size_t len);
-/* Sets the project's standard attributes in one go: light direction,
- * units (e.g. "reflectance factor"), the Rec.709 chromaticities and the
- * software version string. */
+/* Sets the project's standard attributes in one go: light direction (none
+ * when theta_deg is NaN: an image of no one direction), units (e.g.
+ * "reflectance factor"), the Rec.709 chromaticities and the software
+ * version string. */
 int ogm_exr_set_standard(struct ogm_exr *img, double theta_deg, double phi_deg,
                          const char *units, char *msg, size_t len);
 

@@ -212,22 +212,8 @@ static int write_planes(const char *path, int w, int h, const float *const *p,
 		memcpy(ogm_exr_plane(img, nch == 3 ? rgb[c] : y[0]), p[c],
 		       n * sizeof(float));
 	int err;
-	if (theta >= 0.0) {
-		err = ogm_exr_set_standard(img, theta, phi,
-		                           "reflectance factor", msg, len);
-	} else {
-		err = ogm_exr_set_string(img, OGM_EXR_ATTR_UNITS,
-		                         "reflectance factor", msg, len);
-		if (!err)
-			err = ogm_exr_set_chroma(img, &ogm_exr_chroma_rec709,
-			                         msg, len);
-		if (!err)
-			err = ogm_exr_set_string(img, OGM_EXR_ATTR_SOFTWARE,
-			                         "ogm " OGM_VERSION
-			                         " (build " OGM_VERSION_BUILD
-			                         ")",
-			                         msg, len);
-	}
+	err = ogm_exr_set_standard(img, theta >= 0.0 ? theta : NAN, phi,
+	                           "reflectance factor", msg, len);
 	if (!err)
 		err = ogm_exr_set_string(img, OGM_EXR_ATTR_QUANTITY, quantity,
 		                         msg, len);

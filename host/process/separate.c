@@ -733,22 +733,9 @@ static int set_attrs(struct ogm_exr *img, const struct ctx *c,
 	snprintf(desc, sizeof(desc), "color-split=%s threshold=%s k=%g",
 	         separate_split_name(c->o->split),
 	         separate_threshold_name(c->o->threshold), c->o->k);
-	if (dir)
-		err = ogm_exr_set_standard(img, dir->theta_deg, dir->phi_deg,
-		                           "reflectance factor", msg, len);
-	else {
-		err = ogm_exr_set_string(img, OGM_EXR_ATTR_UNITS,
-		                         "reflectance factor", msg, len);
-		if (!err)
-			err = ogm_exr_set_chroma(img, &ogm_exr_chroma_rec709,
-			                         msg, len);
-		if (!err)
-			err = ogm_exr_set_string(img, OGM_EXR_ATTR_SOFTWARE,
-			                         "ogm " OGM_VERSION
-			                         " (build " OGM_VERSION_BUILD
-			                         ")",
-			                         msg, len);
-	}
+	err = ogm_exr_set_standard(img, dir ? dir->theta_deg : NAN,
+	                           dir ? dir->phi_deg : NAN,
+	                           "reflectance factor", msg, len);
 	if (!err)
 		err = ogm_exr_set_string(img, "ogm:component", component, msg,
 		                         len);
