@@ -12,6 +12,7 @@
 
 #include "files/dataset.h"
 #include "common/errmsg.h" // ogm_errmsg_set
+#include "common/text.h"   // ogm_text_utf8: names go to JSON
 #include "common/outdir.h" // ogm_outdir_durable
 #include "ogm_err.h"
 
@@ -450,6 +451,18 @@ int dataset_parse_csv(const char *buf, size_t size, const char *dir,
 			        "%s:%d: file \"%s\" must be a relative path "
 			        "without . or .. components",
 			        name, line, fields[2]);
+			break;
+		}
+		if (!ogm_text_utf8(fields[2], strlen(fields[2]), NULL)) {
+			/* outputs name it in JSON, which holds only UTF-8 */
+			char shown[PATH_MAX];
+			err = ogm_errmsg_set(
+			        msg, len, OGM_ERR_PARSE,
+			        "%s:%d: file name \"%s\" is not valid UTF-8; "
+			        "rename the file",
+			        name, line,
+			        ogm_text_terminal(shown, sizeof shown,
+			                          fields[2]));
 			break;
 		}
 		if (ds->n >= DATASET_MAX_DIRECTIONS) {

@@ -43,9 +43,9 @@ def tree_hash(path):
         dns.sort()
         for f in sorted(fns):
             p = os.path.join(dp, f)
-            h.update(os.path.relpath(p, path).encode() + b"\0")
+            h.update(os.fsencode(os.path.relpath(p, path)) + b"\0")
             if os.path.islink(p):
-                h.update(b"link:" + os.readlink(p).encode())
+                h.update(b"link:" + os.fsencode(os.readlink(p)))
             else:
                 h.update(open(p, "rb").read())
     return h.hexdigest()
@@ -189,6 +189,17 @@ def name_cases():
                         "<img src=x" not in h and
                         "Content-Security-Policy" in h)(
              open(at("hostile-rep", "index.html")).read()))
+    shutil.copytree(at("in"), at("latin1"))
+    csv = open(at("latin1", "directions.csv"), "rb").read()
+    first = csv.splitlines()[1].split(b",")[2]
+    os.rename(os.path.join(at("latin1").encode(), first),
+              os.path.join(at("latin1").encode(), b"caf\xe9.exr"))
+    open(at("latin1", "directions.csv"), "wb").write(
+        csv.replace(first, b"caf\xe9.exr"))
+    case("separate: a file name in directions.csv that is not UTF-8",
+         ["separate", at("latin1"), at("latin1-sep")], 1,
+         ["directions.csv:2:", "caf\\xe9.exr", "not valid UTF-8"],
+         [at("latin1")], after=lambda: not os.path.exists(at("latin1-sep")))
     case("a control character in a name reaches the terminal escaped",
          ["separate", at("no\x1b]0;owned\x07such"), at("o")], 1,
          "no\\x1b]0;owned\\x07such", [])
