@@ -358,6 +358,52 @@ static int check_duplicates(const struct dataset *ds, const char *name,
 	return OGM_OK;
 }
 
+/* One data row of directions.csv (nf fields) into ds, each field checked:
+ * the angles in range, the file a relative UTF-8 path (outputs name it in
+ * JSON, which holds only UTF-8). */
+static int parse_row(struct dataset *ds, char (*fields)[MAX_FIELD], int nf,
+                     int line, char *msg, size_t len)
+{
+	const char *name = "directions.csv";
+	char shown[PATH_MAX];
+	double t, p;
+
+	if (nf != 3)
+		return ogm_errmsg_set(msg, len, OGM_ERR_PARSE,
+		                      "%s:%d: %d fields, expected 3 "
+		                      "(theta_deg,phi_deg,file)",
+		                      name, line, nf);
+	if (parse_angle(fields[0], &t) || t < 0 || t > 90)
+		return ogm_errmsg_set(msg, len, OGM_ERR_PARSE,
+		                      "%s:%d: theta_deg \"%s\" is not a number "
+		                      "in 0..90",
+		                      name, line, fields[0]);
+	if (parse_angle(fields[1], &p) || p < -360 || p > 360)
+		return ogm_errmsg_set(
+		        msg, len, OGM_ERR_PARSE,
+		        "%s:%d: phi_deg \"%s\" is not a number in "
+		        "-360..360",
+		        name, line, fields[1]);
+	if (!fields[2][0] || bad_rel(fields[2]))
+		return ogm_errmsg_set(
+		        msg, len, OGM_ERR_PARSE,
+		        "%s:%d: file \"%s\" must be a relative path "
+		        "without . or .. components",
+		        name, line, fields[2]);
+	if (!ogm_text_utf8(fields[2], strlen(fields[2]), NULL))
+		return ogm_errmsg_set(
+		        msg, len, OGM_ERR_PARSE,
+		        "%s:%d: file name \"%s\" is not valid UTF-8; rename "
+		        "the file",
+		        name, line,
+		        ogm_text_terminal(shown, sizeof shown, fields[2]));
+	if (ds->n >= DATASET_MAX_DIRECTIONS)
+		return ogm_errmsg_set(msg, len, OGM_ERR_PARSE,
+		                      "%s:%d: more than %d rows", name, line,
+		                      DATASET_MAX_DIRECTIONS);
+	return add_row(ds, t, p, fields[2], line, msg, len);
+}
+
 int dataset_parse_csv(const char *buf, size_t size, const char *dir,
                       struct dataset **out, char *msg, size_t len)
 {
@@ -383,7 +429,6 @@ int dataset_parse_csv(const char *buf, size_t size, const char *dir,
 		const char *nl = memchr(s, '\n', size - pos);
 		size_t n = nl ? (size_t)(nl - s) : size - pos;
 		int nf;
-		double t, p;
 
 		pos += n + (nl ? 1 : 0);
 		line++;
@@ -422,56 +467,7 @@ int dataset_parse_csv(const char *buf, size_t size, const char *dir,
 			have_header = 1;
 			continue;
 		}
-		if (nf != 3) {
-			err = ogm_errmsg_set(msg, len, OGM_ERR_PARSE,
-			                     "%s:%d: %d fields, expected 3 "
-			                     "(theta_deg,phi_deg,file)",
-			                     name, line, nf);
-			break;
-		}
-		if (parse_angle(fields[0], &t) || t < 0 || t > 90) {
-			err = ogm_errmsg_set(
-			        msg, len, OGM_ERR_PARSE,
-			        "%s:%d: theta_deg \"%s\" is not a number in "
-			        "0..90",
-			        name, line, fields[0]);
-			break;
-		}
-		if (parse_angle(fields[1], &p) || p < -360 || p > 360) {
-			err = ogm_errmsg_set(
-			        msg, len, OGM_ERR_PARSE,
-			        "%s:%d: phi_deg \"%s\" is not a number in "
-			        "-360..360",
-			        name, line, fields[1]);
-			break;
-		}
-		if (!fields[2][0] || bad_rel(fields[2])) {
-			err = ogm_errmsg_set(
-			        msg, len, OGM_ERR_PARSE,
-			        "%s:%d: file \"%s\" must be a relative path "
-			        "without . or .. components",
-			        name, line, fields[2]);
-			break;
-		}
-		if (!ogm_text_utf8(fields[2], strlen(fields[2]), NULL)) {
-			/* outputs name it in JSON, which holds only UTF-8 */
-			char shown[PATH_MAX];
-			err = ogm_errmsg_set(
-			        msg, len, OGM_ERR_PARSE,
-			        "%s:%d: file name \"%s\" is not valid UTF-8; "
-			        "rename the file",
-			        name, line,
-			        ogm_text_terminal(shown, sizeof shown,
-			                          fields[2]));
-			break;
-		}
-		if (ds->n >= DATASET_MAX_DIRECTIONS) {
-			err = ogm_errmsg_set(msg, len, OGM_ERR_PARSE,
-			                     "%s:%d: more than %d rows", name,
-			                     line, DATASET_MAX_DIRECTIONS);
-			break;
-		}
-		err = add_row(ds, t, p, fields[2], line, msg, len);
+		err = parse_row(ds, fields, nf, line, msg, len);
 	}
 	free(fields);
 	if (!err && !have_header)
