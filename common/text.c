@@ -109,30 +109,18 @@ void ogm_text_put_terminal(FILE *f, const char *s)
 	}
 }
 
-char *ogm_text_html(const char *s)
+void ogm_text_put_html(FILE *f, const char *s)
 {
-	size_t n = 0;
-	char *out, *o;
-
-	for (const char *p = s; *p; p++)
-		n += strchr("&<>\"'", *p) ? 6 : 1;
-	if (!(out = malloc(n + 1)))
-		return NULL;
-	o = out;
-	for (const char *p = s; *p; p++) {
-		const char *e = *p == '&'    ? "&amp;"
-		                : *p == '<'  ? "&lt;"
-		                : *p == '>'  ? "&gt;"
-		                : *p == '"'  ? "&quot;"
-		                : *p == '\'' ? "&#39;"
+	for (; s && *s; s++) {
+		const char *e = *s == '&'    ? "&amp;"
+		                : *s == '<'  ? "&lt;"
+		                : *s == '>'  ? "&gt;"
+		                : *s == '"'  ? "&quot;"
+		                : *s == '\'' ? "&#39;"
 		                             : NULL;
-		if (e) {
-			memcpy(o, e, strlen(e));
-			o += strlen(e);
-		} else {
-			*o++ = *p;
-		}
+		if (e)
+			fputs(e, f);
+		else
+			fputc(*s, f);
 	}
-	*o = 0;
-	return out;
 }

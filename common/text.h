@@ -26,7 +26,7 @@ char *ogm_text_terminal(char *buf, size_t cap, const char *s);
  * surrogates and code points above U+10FFFF are invalid); else 0 and
  * *bad (if not NULL) is the offset of the first invalid byte. */
 int ogm_text_utf8(const char *s, size_t n, size_t *bad);
-/* s HTML-escaped, malloc'ed (caller frees); NULL if out of memory. */
-char *ogm_text_html(const char *s);
+/* Writes s to f HTML-escaped (& < > " '); NULL writes nothing. */
+void ogm_text_put_html(FILE *f, const char *s);
 
 #endif /* OGM_TEXT_H */

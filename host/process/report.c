@@ -14,6 +14,7 @@
 #include "files/dataset.h" // dataset_*
 #include "common/errmsg.h" // ogm_errmsg_set
 #include "common/exr.h"    // ogm_exr_*
+#include "common/text.h"   // ogm_text_put_html
 #include "util/log.h"      // log_info
 #include "ogm_err.h"
 #include "common/outdir.h" // ogm_outdir_*
@@ -40,32 +41,6 @@ struct rctx {
 void report_opts_default(struct report_opts *o)
 {
 	memset(o, 0, sizeof(*o));
-}
-
-/* HTML-escaped text. */
-static void esc(FILE *f, const char *s)
-{
-	for (; s && *s; s++) {
-		switch (*s) {
-		case '<':
-			fputs("&lt;", f);
-			break;
-		case '>':
-			fputs("&gt;", f);
-			break;
-		case '&':
-			fputs("&amp;", f);
-			break;
-		case '"':
-			fputs("&quot;", f);
-			break;
-		case '\'':
-			fputs("&#39;", f);
-			break;
-		default:
-			fputc(*s, f);
-		}
-	}
 }
 
 static json_t *load_json(struct rctx *c, const char *dir, const char *name,
@@ -152,7 +127,7 @@ static int panel(struct rctx *c, const char *exr, const char *name,
 	        "<figure><img src=\"%s\" alt=\"%s\" width=\"%d\" "
 	        "height=\"%d\"><figcaption>",
 	        rel, name, w < 256 ? 256 : w, w < 256 ? 256 * h / w : h);
-	esc(c->html, caption);
+	ogm_text_put_html(c->html, caption);
 	fprintf(c->html,
 	        "<br><small>white = %.4g (99.5th percentile)</small>"
 	        "</figcaption></figure>\n",
@@ -169,7 +144,8 @@ static int panels(struct rctx *c)
 	        "<h2>Components (Fig. 5)</h2>\n<p>Light direction θi = %g°, "
 	        "φi = %g° (<code>",
 	        c->theta, c->phi);
-	esc(c->html, c->base); /* a file name of the input: any text */
+	ogm_text_put_html(c->html,
+	                  c->base); /* a file name of the input: any text */
 	fprintf(c->html, "</code>); diffuse components do not depend on "
 	                 "it.</p>\n<div class=\"panels\">\n");
 	if (c->o->input) {
@@ -307,7 +283,7 @@ static void stats_row(FILE *f, const char *name, json_t *s)
 	if (!s)
 		return;
 	fprintf(f, "<tr><th>");
-	esc(f, name);
+	ogm_text_put_html(f, name);
 	fprintf(f, "</th>");
 	val(f, num(s, "mean"));
 	val(f, num(s, "mean_reference"));
@@ -331,8 +307,9 @@ static void table3(struct rctx *c)
 	}
 	fprintf(f, "<p>Mean reflectance over all pixels and directions, "
 	           "(R+G+B)/3. Polarized specular: ");
-	esc(f, json_string_value(json_object_get(json_object_get(e, "input"),
-	                                         "specular_pol")));
+	ogm_text_put_html(
+	        f, json_string_value(json_object_get(
+	                   json_object_get(e, "input"), "specular_pol")));
 	fprintf(f, ".</p>\n<table><tr><th>method</th><th>diffuse</th>"
 	           "<th>specular</th></tr>\n<tr><th>ours</th>");
 	val(f, num(t3, "ours.diffuse"));
@@ -387,22 +364,23 @@ static void metadata(struct rctx *c)
 	fprintf(f, "<tr><th>report</th><td>ogm %s (build %s)</td></tr>\n",
 	        OGM_VERSION, OGM_VERSION_BUILD);
 	fprintf(f, "<tr><th>separation</th><td>");
-	esc(f, json_string_value(json_object_get(json_object_get(s, "software"),
-	                                         "version")));
+	ogm_text_put_html(f,
+	                  json_string_value(json_object_get(
+	                          json_object_get(s, "software"), "version")));
 	fprintf(f, " (build ");
-	esc(f, json_string_value(json_object_get(json_object_get(s, "software"),
-	                                         "build")));
+	ogm_text_put_html(f, json_string_value(json_object_get(
+	                             json_object_get(s, "software"), "build")));
 	fprintf(f, ")</td></tr>\n<tr><th>input</th><td>");
-	esc(f, json_string_value(json_object_get(in, "path")));
+	ogm_text_put_html(f, json_string_value(json_object_get(in, "path")));
 	fprintf(f, " — %g directions, %g × %g pixels</td></tr>\n",
 	        num(in, "directions"), num(in, "width"), num(in, "height"));
 	json_object_foreach(par, key, v)
 	{
 		fprintf(f, "<tr><th>");
-		esc(f, key);
+		ogm_text_put_html(f, key);
 		fprintf(f, "</th><td>");
 		if (json_is_string(v))
-			esc(f, json_string_value(v));
+			ogm_text_put_html(f, json_string_value(v));
 		else if (json_is_number(v))
 			fprintf(f, "%g", json_number_value(v));
 		fprintf(f, "</td></tr>\n");

@@ -58,7 +58,12 @@ int main(void)
 	ogm_text_terminal(small, sizeof small, "ab\xc3\xa9\xc3\xa9");
 	CHECK(!strcmp(small, "ab\xc3\xa9"), "'%s'", small);
 
-	char *h = ogm_text_html("<img src=x onerror=\"alert('1')\">&amp;");
+	char *h = NULL;
+	size_t hn = 0;
+	FILE *hf = open_memstream(&h, &hn);
+	ogm_text_put_html(hf, "<img src=x onerror=\"alert('1')\">&amp;");
+	ogm_text_put_html(hf, NULL);
+	fclose(hf);
 	CHECK(h && !strcmp(h, "&lt;img src=x onerror=&quot;alert(&#39;1&#39;)"
 	                      "&quot;&gt;&amp;amp;"),
 	      "%s", h);
