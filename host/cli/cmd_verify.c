@@ -2,8 +2,6 @@
 #include <getopt.h>
 #include <limits.h>
 #include <stdio.h>
-#include <string.h>
-#include <sys/stat.h>
 
 #include "cli/commands.h"
 #include "common/errmsg.h" // ogm_errmsg_status
@@ -23,33 +21,6 @@ static const char usage[] =
         "  -q, --quiet   print only the problems\n"
         "  -h, --help    this help\n";
 
-/* One file of the manifest: "" when it matches, else why not into why. */
-static int check_file(const char *dir, const struct manifest_file *f, char *why,
-                      size_t len)
-{
-	char path[PATH_MAX * 2], hex[65];
-	struct stat st;
-
-	snprintf(path, sizeof path, "%s/%s", dir, f->path);
-	if (lstat(path, &st) != 0 || !S_ISREG(st.st_mode))
-		return ogm_errmsg_set(why, len, OGM_ERR_NOT_FOUND,
-		                      "%s: missing (or not a regular file)",
-		                      f->path);
-	if (f->size >= 0 && (long long)st.st_size != (long long)f->size)
-		return ogm_errmsg_set(why, len, OGM_ERR_CRC,
-		                      "%s: %lld bytes, the manifest says %lld",
-		                      f->path, (long long)st.st_size,
-		                      (long long)f->size);
-	if (manifest_sha256_file(path, hex, NULL, 0))
-		return ogm_errmsg_set(why, len, OGM_ERR_IO, "%s: unreadable",
-		                      f->path);
-	if (strcmp(hex, f->sha256))
-		return ogm_errmsg_set(why, len, OGM_ERR_CRC,
-		                      "%s: SHA-256 differs from the manifest",
-		                      f->path);
-	return OGM_OK;
-}
-
 /* Every file of every entry; the number of problems, each printed. */
 static int check_all(const char *dir, const struct manifest *m, int *files)
 {
@@ -61,8 +32,8 @@ static int check_all(const char *dir, const struct manifest *m, int *files)
 		for (int k = 0; k < e->nfiles; k++) {
 			char why[PATH_MAX + 128];
 			(*files)++;
-			if (check_file(dir, &e->files[k], why, sizeof why) ==
-			    OGM_OK)
+			if (manifest_verify_file(&e->files[k], dir, why,
+			                         sizeof why) == OGM_OK)
 				continue;
 			bad++;
 			fputs("ogm verify: ", stderr);

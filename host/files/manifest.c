@@ -806,35 +806,46 @@ int manifest_entry_add_file(struct manifest_entry *e, const char *dir,
 	return OGM_OK;
 }
 
+int manifest_verify_file(const struct manifest_file *f, const char *dir,
+                         char *msg, size_t len)
+{
+	char path[PATH_MAX], hex[65];
+	struct stat st;
+	int err;
+
+	if (snprintf(path, sizeof(path), "%s/%s", dir, f->path) >=
+	    (int)sizeof(path))
+		return ogm_errmsg_set(msg, len, OGM_ERR_INVAL,
+		                      "%s/%s: path too long", dir, f->path);
+	if (lstat(path, &st) != 0 || !S_ISREG(st.st_mode))
+		return ogm_errmsg_set(msg, len, OGM_ERR_NOT_FOUND,
+		                      "%s: missing (or not a regular file)",
+		                      path);
+	if (f->size >= 0 && (int64_t)st.st_size != f->size)
+		return ogm_errmsg_set(msg, len, OGM_ERR_CRC,
+		                      "%s: %lld bytes, the manifest says %lld "
+		                      "(file changed or corrupt)",
+		                      path, (long long)st.st_size,
+		                      (long long)f->size);
+	if ((err = manifest_sha256_file(path, hex, msg, len)))
+		return err;
+	if (strcmp(hex, f->sha256))
+		return ogm_errmsg_set(msg, len, OGM_ERR_CRC,
+		                      "%s: SHA-256 differs from the manifest "
+		                      "(file changed or corrupt)",
+		                      path);
+	return OGM_OK;
+}
+
 int manifest_verify(const struct manifest *m, const char *dir, char *msg,
                     size_t len)
 {
-	for (int i = 0; i < m->n; i++) {
-		const struct manifest_entry *e = &m->entries[i];
-		for (int k = 0; k < e->nfiles; k++) {
-			char path[PATH_MAX], hex[65];
-			int err;
-			struct stat st;
-			snprintf(path, sizeof(path), "%s/%s", dir,
-			         e->files[k].path);
-			if (e->files[k].size >= 0 && stat(path, &st) == 0 &&
-			    (int64_t)st.st_size != e->files[k].size)
-				return ogm_errmsg_set(
-				        msg, len, OGM_ERR_CRC,
-				        "%s: %lld bytes, the manifest says "
-				        "%lld "
-				        "(file changed or corrupt)",
-				        path, (long long)st.st_size,
-				        (long long)e->files[k].size);
-			if ((err = manifest_sha256_file(path, hex, msg, len)))
+	for (int i = 0; i < m->n; i++)
+		for (int k = 0; k < m->entries[i].nfiles; k++) {
+			int err = manifest_verify_file(&m->entries[i].files[k],
+			                               dir, msg, len);
+			if (err)
 				return err;
-			if (strcmp(hex, e->files[k].sha256))
-				return ogm_errmsg_set(
-				        msg, len, OGM_ERR_CRC,
-				        "%s: SHA-256 differs from the manifest "
-				        "(file changed or corrupt)",
-				        path);
 		}
-	}
 	return OGM_OK;
 }

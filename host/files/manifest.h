@@ -120,9 +120,12 @@ int manifest_entry_add_file(struct manifest_entry *e, const char *dir,
 
 /* SHA-256 of a file as 64 lowercase hex digits + NUL. */
 int manifest_sha256_file(const char *path, char hex[65], char *msg, size_t len);
-/* Recomputes every file checksum under DIR: OGM_ERR_NOT_FOUND for a
- * missing file, OGM_ERR_CRC for a mismatch of checksum or known size (the
- * message names it). */
+/* Checks one file of an entry under DIR: OGM_ERR_NOT_FOUND when it is
+ * missing or not a regular file, OGM_ERR_CRC for a mismatch of its known
+ * size or its checksum (the message names the file). */
+int manifest_verify_file(const struct manifest_file *f, const char *dir,
+                         char *msg, size_t len);
+/* manifest_verify_file for every file, stopping at the first problem. */
 int manifest_verify(const struct manifest *m, const char *dir, char *msg,
                     size_t len);
 
