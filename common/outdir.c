@@ -127,6 +127,34 @@ static int pid_dead(long pid)
 	return pid > 0 && kill((pid_t)pid, 0) != 0 && errno == ESRCH;
 }
 
+/* A run killed between creating its temporary directory and completing
+ * its marker left the directory empty, or holding only an empty marker:
+ * nothing of anyone's to keep. Removes it and returns 1 if so. */
+static int unstarted(const char *dir)
+{
+	char marker[PATH_MAX * 2 + 32];
+	struct dirent *e;
+	struct stat st;
+	int n = 0, only_marker = 1;
+	DIR *d = opendir(dir);
+
+	if (!d)
+		return 0;
+	while ((e = readdir(d)))
+		if (strcmp(e->d_name, ".") && strcmp(e->d_name, "..")) {
+			n++;
+			only_marker &= !strcmp(e->d_name, OGM_OUTDIR_MARKER);
+		}
+	closedir(d);
+	snprintf(marker, sizeof marker, "%s/" OGM_OUTDIR_MARKER, dir);
+	if (n == 1 && only_marker && lstat(marker, &st) == 0 &&
+	    S_ISREG(st.st_mode) && st.st_size == 0)
+		unlink(marker);
+	else if (n != 0)
+		return 0;
+	return rmdir(dir) == 0;
+}
+
 /* A killed run of the same command on OUT may have left OUT.tmp-XXXXXX
  * (its unfinished output) and OUT.old-PID (the previous OUT, moved aside
  * for a replace). Remove the first; remove the second if OUT is in place,
@@ -158,6 +186,8 @@ static void clean_leftovers(const struct ogm_outdir *d)
 		if (strncmp(e->d_name, base, n) || !(tmp || old))
 			continue;
 		snprintf(path, sizeof path, "%s/%s", parent, e->d_name);
+		if (tmp && unstarted(path))
+			continue; /* killed before its marker was complete */
 		if (!marker_is(path, d->command, &pid))
 			continue;
 		if (old)

@@ -197,6 +197,10 @@ static void test_leftovers(void)
 	CHECK(WIFEXITED(st) && WEXITSTATUS(st) == 0);
 	snprintf(path, sizeof path, "ls -d %s/ev.tmp-* >/dev/null 2>&1", root);
 	CHECK_EQ(system(path), 0);
+	/* killed before its marker was written, or complete: empty */
+	mkdir(at("ev.tmp-early"), 0755);
+	mkdir(at("ev.tmp-early2"), 0755);
+	put("ev.tmp-early2/" OGM_OUTDIR_MARKER, "");
 	/* another command's and a live process's leftovers stay */
 	mkdir(at("ev.tmp-other"), 0755);
 	put("ev.tmp-other/" OGM_OUTDIR_MARKER, "ogm report\npid 1\n");
@@ -209,6 +213,8 @@ static void test_leftovers(void)
 	         "test -d %s/ev.tmp-other && test -d %s/ev.tmp-live",
 	         root, root, root);
 	CHECK_EQ(system(path), 0);
+	CHECK(!exists("ev.tmp-early"));
+	CHECK(!exists("ev.tmp-early2"));
 
 	/* killed between moving the old OUT aside and renaming the new one
 	 * in: the old OUT is the last complete output and comes back */

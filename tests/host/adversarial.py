@@ -305,7 +305,8 @@ def signal_cases():
             p.send_signal(sig)
             p.wait()
             why = []
-            if os.path.exists(out) and p.returncode != 0:
+            if os.path.exists(out) and not os.path.exists(
+                    os.path.join(out, "summary.json")):
                 why.append("a half output after the signal")
             rc, o = run(["separate", at("in"), out]) if not \
                 os.path.exists(out) else (0, "")
