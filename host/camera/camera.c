@@ -290,6 +290,45 @@ int camera_capture(struct camera *cam, struct camera_frame *frame)
 	        cam, camera_frame_timeout_us(cam, cam->exposure_us), frame);
 }
 
+int camera_controls(struct camera *cam, struct camera_control *out, size_t max,
+                    size_t *count)
+{
+	if (!cam || !count || (max && !out))
+		return OGM_ERR_INVAL;
+	begin(cam);
+	if (!cam->ops->controls)
+		return done(cam, camera_fail(cam, OGM_ERR_NOT_SUPPORTED,
+		                             "%s: the backend has no controls",
+		                             cam->ops->scheme));
+	return done(cam, cam->ops->controls(cam, out, max, count));
+}
+
+int camera_get_control(struct camera *cam, const char *name,
+                       struct camera_control *out)
+{
+	if (!cam || !name || !out)
+		return OGM_ERR_INVAL;
+	begin(cam);
+	if (!cam->ops->get_control)
+		return done(cam, camera_fail(cam, OGM_ERR_NOT_SUPPORTED,
+		                             "%s: the backend has no controls",
+		                             cam->ops->scheme));
+	memset(out, 0, sizeof(*out));
+	return done(cam, cam->ops->get_control(cam, name, out));
+}
+
+int camera_set_control(struct camera *cam, const char *name, const char *value)
+{
+	if (!cam || !name || !value)
+		return OGM_ERR_INVAL;
+	begin(cam);
+	if (!cam->ops->set_control)
+		return done(cam, camera_fail(cam, OGM_ERR_NOT_SUPPORTED,
+		                             "%s: the backend has no controls",
+		                             cam->ops->scheme));
+	return done(cam, cam->ops->set_control(cam, name, value));
+}
+
 int64_t camera_frame_timeout_us(const struct camera *cam, uint32_t exposure_us)
 {
 	int64_t over;

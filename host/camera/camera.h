@@ -99,7 +99,37 @@ struct camera_info {
 	int has_hw_trigger; /* camera_arm() with PULSE/LEVEL works */
 	int has_raw;        /* a linear raw format is available */
 	uint32_t min_exposure_us, max_exposure_us; /* 0 = unknown */
+	double min_gain, max_gain; /* analogue gain multipliers; 0 = unknown */
+	char serial[64];           /* device serial number; "" = unknown */
+	/* What the device can deliver, for `ogm list`: space-separated
+	 * "FORMAT:WxH" items in the backend's names ("BayerRG16:2048x1536
+	 * Mono16:2048x1536"), as many as fit; "" = not known before opening. */
+	char formats[512];
 	struct camera_sensor sensor;
+};
+
+/* One device control, for `ogm camera` (bring-up): the backend's own name
+ * and vocabulary (V4L2 control names, GenICam feature names, gphoto2
+ * widget names), so what users know from v4l2-ctl, arv-tool and gphoto2
+ * applies. All values are text in the backend's units (unit says which). */
+enum camera_control_type {
+	CAMERA_CTRL_INT = 0,
+	CAMERA_CTRL_FLOAT,
+	CAMERA_CTRL_BOOL,
+	CAMERA_CTRL_ENUM, /* one of choices */
+	CAMERA_CTRL_STRING,
+	CAMERA_CTRL_COMMAND, /* set with any value to execute */
+};
+
+struct camera_control {
+	char name[64];
+	enum camera_control_type type;
+	char value[128];       /* current value; "" for COMMAND */
+	char min[32], max[32]; /* numeric range; "" = not known */
+	char step[32];         /* increment; "" = not known / any */
+	char unit[16];         /* "us", "dB", "1/10000 s", ... or "" */
+	char choices[2048];    /* ENUM: the choices, '\n'-separated */
+	int writable;          /* settable now (not read-only/locked) */
 };
 
 /* Options for camera_open(); zero-initialise, then set what you need. */
@@ -216,6 +246,21 @@ int camera_wait_frame(struct camera *cam, int64_t timeout_us,
 /* Software capture with the current exposure: arm(NONE) + wait, with the
  * timeout from camera_frame_timeout_us(). */
 int camera_capture(struct camera *cam, struct camera_frame *frame);
+
+/* Bring-up (`ogm camera`): the device's controls into out[0..max) and
+ * *count (which may exceed max: the number there is). A backend without
+ * controls of its own gives OGM_ERR_NOT_SUPPORTED. */
+int camera_controls(struct camera *cam, struct camera_control *out, size_t max,
+                    size_t *count);
+/* One control by name (as camera_controls names it), with its current
+ * value. OGM_ERR_NOT_FOUND for an unknown name. */
+int camera_get_control(struct camera *cam, const char *name,
+                       struct camera_control *out);
+/* Set one control from text ("1000", "On", "1/400"); OGM_ERR_NOT_FOUND,
+ * OGM_ERR_RANGE (out of range / not a choice), OGM_ERR_STATE (read-only
+ * or locked, e.g. exposure under auto exposure). Bring-up only: capture
+ * sets exposure, gain and format through the calls above. */
+int camera_set_control(struct camera *cam, const char *name, const char *value);
 
 /* A sensible wait for one frame of exposure_us: exposure + readout + the
  * frames the backend may have to discard + margin, in microseconds. */

@@ -38,6 +38,14 @@ struct camera_ops {
 	            struct camera_frame *frame);
 	/* Readout + per-frame overhead estimate, us (timeouts). */
 	int64_t (*overhead_us)(const struct camera *cam, uint32_t exposure_us);
+	/* Bring-up (camera_controls & co.); each may be NULL (then
+	 * OGM_ERR_NOT_SUPPORTED). camera.c has checked the arguments. */
+	int (*controls)(struct camera *cam, struct camera_control *out,
+	                size_t max, size_t *count);
+	int (*get_control)(struct camera *cam, const char *name,
+	                   struct camera_control *out);
+	int (*set_control)(struct camera *cam, const char *name,
+	                   const char *value);
 };
 
 struct camera {
