@@ -19,6 +19,7 @@
 
 #include <openexr.h>
 
+#include "common/digest.h" // ogm_digest_feed, _check_size
 #include "common/exr.h"
 #include "common/errmsg.h" // ogm_errmsg_set
 #include "ogm_err.h"
@@ -577,6 +578,7 @@ struct stream {
 	/* The library's own text for the failure: the first message of this
 	 * operation (later ones are usually consequences), "" if none. */
 	char libmsg[256];
+	struct ogm_digest *check; /* fed every block read; NULL: none */
 };
 
 /* The library reports through this, with our stream as the context's
@@ -616,6 +618,13 @@ static int64_t stream_read(exr_const_context_t ctxt, void *user, void *buf,
 		if (r == 0)
 			break;
 		done += (uint64_t)r;
+	}
+	if (s->check) {
+		int e = ogm_digest_feed(s->check, s->fd, buf, off, done);
+		if (e) {
+			s->io_errno = e;
+			return -1;
+		}
 	}
 	return (int64_t)done;
 }
@@ -909,10 +918,11 @@ static int decode_pixels(exr_context_t ctx, const char *path,
 }
 
 static int read_common(const char *path, struct ogm_exr **out, int pixels,
-                       int y0, int y1, char *msg, size_t len)
+                       int y0, int y1, struct ogm_digest *check, char *msg,
+                       size_t len)
 {
 	exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
-	struct stream s = {.fd = -1};
+	struct stream s = {.fd = -1, .check = check};
 	exr_context_t ctx = NULL;
 	struct ogm_exr *img = NULL;
 	struct stat st;
@@ -928,6 +938,12 @@ static int read_common(const char *path, struct ogm_exr **out, int pixels,
 		close(s.fd);
 		return ogm_errmsg_set(msg, len, OGM_ERR_IO,
 		                      "%s: not a regular file", path);
+	}
+	/* A file of another size is refused before it is decoded. */
+	if (check && (err = ogm_digest_check_size(
+	                      check, path, (int64_t)st.st_size, msg, len))) {
+		close(s.fd);
+		return err;
 	}
 	init.error_handler_fn = on_lib_error;
 	init.user_data = &s;
@@ -982,7 +998,7 @@ out:
 
 int ogm_exr_read(const char *path, struct ogm_exr **out, char *msg, size_t len)
 {
-	return read_common(path, out, 1, 0, -1, msg, len);
+	return read_common(path, out, 1, 0, -1, NULL, msg, len);
 }
 
 int ogm_exr_read_rows(const char *path, int y0, int y1, struct ogm_exr **out,
@@ -991,13 +1007,33 @@ int ogm_exr_read_rows(const char *path, int y0, int y1, struct ogm_exr **out,
 	if (y1 < 0)
 		return ogm_errmsg_set(msg, len, OGM_ERR_RANGE,
 		                      "%s: bad row range", path);
-	return read_common(path, out, 1, y0, y1, msg, len);
+	return read_common(path, out, 1, y0, y1, NULL, msg, len);
+}
+
+int ogm_exr_read_checked(const char *path, int y0, int y1,
+                         struct ogm_digest *check, struct ogm_exr **out,
+                         char *msg, size_t len)
+{
+	if (y1 < 0 && y0 != 0)
+		return ogm_errmsg_set(msg, len, OGM_ERR_RANGE,
+		                      "%s: bad row range", path);
+	int err = read_common(path, out, 1, y0, y1, check, msg, len);
+
+	/* A file that is not the recorded one is told as such, not as the
+	 * decoding error its damage caused. */
+	if (err && err != OGM_ERR_CRC && check) {
+		char why[PATH_MAX + 128];
+		if (ogm_digest_finish(check, path, why, sizeof(why)) ==
+		    OGM_ERR_CRC)
+			err = ogm_errmsg_set(msg, len, OGM_ERR_CRC, "%s", why);
+	}
+	return err;
 }
 
 int ogm_exr_read_header(const char *path, struct ogm_exr **out, char *msg,
                         size_t len)
 {
-	return read_common(path, out, 0, 0, -1, msg, len);
+	return read_common(path, out, 0, 0, -1, NULL, msg, len);
 }
 
 /* ---- writing ---- */

@@ -24,6 +24,7 @@
  *                      (tiled, deep, multi-part, subsampled), wrong size or
  *                      missing channel (ogm_exr_check_layout)
  *   OGM_ERR_RANGE      a NaN or infinite pixel (ogm_exr_check_finite)
+ *   OGM_ERR_CRC        not the file a check expects (ogm_exr_read_checked)
  *   OGM_ERR_INVAL      bad argument (unknown channel, lossy compression)
  *   OGM_ERR_NOMEM      out of memory
  *
@@ -37,6 +38,7 @@
 #include <stddef.h>
 
 struct ogm_exr;
+struct ogm_digest; /* common/digest.h */
 
 /* Lossless codecs only; values are OpenEXR's. */
 enum ogm_exr_compression {
@@ -159,6 +161,15 @@ int ogm_exr_read(const char *path, struct ogm_exr **out, char *msg, size_t len);
  * is file row y0. OGM_ERR_RANGE if the range is empty or outside. */
 int ogm_exr_read_rows(const char *path, int y0, int y1, struct ogm_exr **out,
                       char *msg, size_t len);
+/* Reads rows [y0, y1) like ogm_exr_read_rows (y0 = 0, y1 < 0: the whole
+ * image, like ogm_exr_read) while CHECK (common/digest.h; NULL: none) is
+ * fed every byte the decoder reads. A file whose size is not CHECK's is
+ * refused before decoding (OGM_ERR_CRC); the SHA-256 is known only after
+ * ogm_digest_finish, which the caller calls once it has read what it
+ * needs (only the bytes not read yet are then read). */
+int ogm_exr_read_checked(const char *path, int y0, int y1,
+                         struct ogm_digest *check, struct ogm_exr **out,
+                         char *msg, size_t len);
 /* Reads only the header (size, channel names, attributes): the planes are
  * NULL. Cheap; used to validate a whole dataset before any work. */
 int ogm_exr_read_header(const char *path, struct ogm_exr **out, char *msg,

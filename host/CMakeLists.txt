@@ -27,10 +27,9 @@ add_library(ogm_host STATIC
 )
 target_include_directories(ogm_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ogm_host PUBLIC ogm_common ogm_protocol m)
-# manifest.json / summary.json (files/manifest.c): jansson; SHA-256: OpenSSL.
+# manifest.json / summary.json (files/manifest.c): jansson.
 pkg_check_modules(JANSSON REQUIRED IMPORTED_TARGET jansson)
-pkg_check_modules(LIBCRYPTO REQUIRED IMPORTED_TARGET libcrypto)
-target_link_libraries(ogm_host PUBLIC PkgConfig::JANSSON PkgConfig::LIBCRYPTO)
+target_link_libraries(ogm_host PUBLIC PkgConfig::JANSSON)
 # files/readpool.c, process/separate.c: decoder and writer threads.
 find_package(Threads REQUIRED)
 target_link_libraries(ogm_host PUBLIC Threads::Threads)

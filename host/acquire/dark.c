@@ -11,7 +11,7 @@
 
 #include "acquire/internal.h"
 #include "common/exr.h"
-#include "files/manifest.h" // manifest_sha256_file
+#include "common/digest.h" // ogm_digest_file
 #include "ogm_err.h"
 
 static int load_dark(struct cap *c, unsigned j)
@@ -85,7 +85,7 @@ static int take_dark(struct cap *c, unsigned j)
 		                   sizeof c->why);
 	}
 	free(acc);
-	if (!err && manifest_sha256_file(path, sha, c->lib, sizeof c->lib))
+	if (!err && ogm_digest_file(path, sha, c->lib, sizeof c->lib))
 		err = cap_fail(c, OGM_ERR_IO, "%s", c->lib);
 	if (!err)
 		err = journal_dark(c, j, sha);
@@ -102,7 +102,7 @@ static int intact_dark(struct cap *c, unsigned j)
 	snprintf(path, sizeof path, "%s/dark/e%u.exr", c->dir,
 	         c->p->exposure_us[j]);
 	if (c->dark_sha[j][0] &&
-	    (manifest_sha256_file(path, sha, c->lib, sizeof c->lib) ||
+	    (ogm_digest_file(path, sha, c->lib, sizeof c->lib) ||
 	     strcmp(sha, c->dark_sha[j])))
 		err = OGM_ERR_CRC;
 	else

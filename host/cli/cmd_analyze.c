@@ -42,6 +42,8 @@ static void usage(FILE *f)
 	        "truth)\n"
 	        "  --pass NAME           capture dataset pass (default "
 	        "sample)\n"
+	        "  --no-verify           do not check IN's files against its "
+	        "manifest.json\n"
 	        "  --threads N, --force\n");
 }
 
@@ -59,6 +61,7 @@ int cmd_analyze(int argc, char **argv)
 	        {"pass", required_argument, NULL, 'p'},
 	        {"threads", required_argument, NULL, 'j'},
 	        {"force", no_argument, NULL, 'f'},
+	        {"no-verify", no_argument, NULL, 'V'},
 	        {"help", no_argument, NULL, 'h'},
 	        {NULL, 0, NULL, 0},
 	};
@@ -119,6 +122,9 @@ int cmd_analyze(int argc, char **argv)
 			break;
 		case 'f':
 			o.overwrite = 1;
+			break;
+		case 'V':
+			o.no_verify = 1;
 			break;
 		case 'h':
 			usage(stdout);

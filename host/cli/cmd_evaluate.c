@@ -31,7 +31,9 @@ static void usage(FILE *f)
 	        "  --theta T --phi P  Table 3 also at this light direction "
 	        "(default 15, 180)\n"
 	        "  --threads N      decoder threads\n"
-	        "  --force          replace an existing OUT\n\n"
+	        "  --force          replace an existing OUT\n"
+	        "  --no-verify      do not check the dataset's files against "
+	        "its manifest.json\n\n"
 	        "OUT receives evaluation.json, table3.csv and maps/ (error "
 	        "images).\n");
 }
@@ -48,6 +50,7 @@ int cmd_evaluate(int argc, char **argv)
 	        {"phi", required_argument, NULL, 'P'},
 	        {"threads", required_argument, NULL, 'j'},
 	        {"force", no_argument, NULL, 'f'},
+	        {"no-verify", no_argument, NULL, 'V'},
 	        {"help", no_argument, NULL, 'h'},
 	        {NULL, 0, NULL, 0},
 	};
@@ -97,6 +100,9 @@ int cmd_evaluate(int argc, char **argv)
 			break;
 		case 'f':
 			o.overwrite = 1;
+			break;
+		case 'V':
+			o.no_verify = 1;
 			break;
 		case 'h':
 			usage(stdout);

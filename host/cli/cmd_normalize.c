@@ -12,8 +12,10 @@
 #include <stdio.h>
 #include <stdlib.h>
 
-#include "cli/cmd_args.h" // cmd_args_list
+#include "cli/cmd_args.h"  // cmd_args_list
+#include "common/digest.h" // ogm_digest_free
 #include "common/exr.h"
+#include "files/manifest.h" // manifest_check_new
 #include "radiometry/hdrfile.h"
 #include "radiometry/normalize.h"
 #include "util/log.h"
@@ -34,17 +36,23 @@ static void normalize_usage(FILE *f)
 	        "dark (default 0)\n"
 	        "      --max-dark F     refuse when more than this fraction "
 	        "is too dark (0.5)\n"
+	        "      --no-verify      do not check inputs that lie in a "
+	        "capture dataset\n"
+	        "                       against its manifest.json (size, "
+	        "SHA-256)\n"
 	        "  -h, --help           this help\n");
 }
 
 /* Fill np from the options; -1 to go on (the three files at
  * argv[optind]), else the exit status. */
-static int parse_args(int argc, char **argv, struct normalize_params *np)
+static int parse_args(int argc, char **argv, struct normalize_params *np,
+                      int *no_verify)
 {
 	static const struct option opts[] = {
 	        {"plate", required_argument, NULL, 'p'},
 	        {"min-white", required_argument, NULL, 'w'},
 	        {"max-dark", required_argument, NULL, 'x'},
+	        {"no-verify", no_argument, NULL, 'V'},
 	        {"help", no_argument, NULL, 'h'},
 	        {NULL, 0, NULL, 0}};
 	double plate[3];
@@ -71,6 +79,9 @@ static int parse_args(int argc, char **argv, struct normalize_params *np)
 		case 'x':
 			np->max_dark_fraction = atof(optarg);
 			break;
+		case 'V':
+			*no_verify = 1;
+			break;
 		case 'h':
 			normalize_usage(stdout);
 			return 0;
@@ -86,6 +97,23 @@ static int parse_args(int argc, char **argv, struct normalize_params *np)
 	return -1;
 }
 
+/* hdrfile_read, with PATH checked against the manifest of the capture
+ * dataset it lies in (unless NO_VERIFY). */
+static int read_input(const char *path, int w, int h, int no_verify,
+                      struct ogm_exr **img, float **values, uint8_t **mask,
+                      unsigned *ch, char *msg, size_t len)
+{
+	struct ogm_digest *check = NULL;
+	int err =
+	        no_verify ? OGM_OK : manifest_check_new(path, &check, msg, len);
+
+	if (!err)
+		err = hdrfile_read(path, w, h, check, img, values, mask, ch,
+		                   msg, len);
+	ogm_digest_free(check);
+	return err;
+}
+
 int cmd_normalize(int argc, char **argv)
 {
 	struct normalize_params np;
@@ -96,7 +124,8 @@ int cmd_normalize(int argc, char **argv)
 	unsigned sch = 0, wch = 0;
 	size_t npix;
 	char msg[512];
-	int rc = parse_args(argc, argv, &np), err;
+	int no_verify = 0;
+	int rc = parse_args(argc, argv, &np, &no_verify), err;
 	char **files;
 
 	if (rc >= 0)
@@ -106,13 +135,14 @@ int cmd_normalize(int argc, char **argv)
 	if ((err = ogm_outdir_check_file(files[2], (const char *const *)files,
 	                                 2, msg, sizeof msg)))
 		return ogm_errmsg_status("normalize", err, msg);
-	if (hdrfile_read(files[0], 0, 0, &si, &s, &sm, &sch, msg, sizeof msg)) {
+	if (read_input(files[0], 0, 0, no_verify, &si, &s, &sm, &sch, msg,
+	               sizeof msg)) {
 		if (msg[0])
 			fprintf(stderr, "ogm normalize: %s\n", msg);
 		goto out;
 	}
-	if (hdrfile_read(files[1], ogm_exr_width(si), ogm_exr_height(si), &wi,
-	                 &w, &wm, &wch, msg, sizeof msg)) {
+	if (read_input(files[1], ogm_exr_width(si), ogm_exr_height(si),
+	               no_verify, &wi, &w, &wm, &wch, msg, sizeof msg)) {
 		if (msg[0])
 			fprintf(stderr, "ogm normalize: %s\n", msg);
 		fprintf(stderr,

@@ -23,7 +23,9 @@ static void usage(FILE *f)
 	           "  --pass NAME       its pass, for a capture dataset\n"
 	           "  --theta T --phi P direction of the component panels "
 	           "(default: Table 2's)\n"
-	           "  --force           replace an existing OUT\n");
+	           "  --force           replace an existing OUT\n"
+	           "  --no-verify       do not check --input's files against "
+	           "its manifest.json\n");
 }
 
 int cmd_report(int argc, char **argv)
@@ -37,6 +39,7 @@ int cmd_report(int argc, char **argv)
 	        {"theta", required_argument, NULL, 'T'},
 	        {"phi", required_argument, NULL, 'P'},
 	        {"force", no_argument, NULL, 'f'},
+	        {"no-verify", no_argument, NULL, 'V'},
 	        {"help", no_argument, NULL, 'h'},
 	        {NULL, 0, NULL, 0},
 	};
@@ -77,6 +80,9 @@ int cmd_report(int argc, char **argv)
 			break;
 		case 'f':
 			o.overwrite = 1;
+			break;
+		case 'V':
+			o.no_verify = 1;
 			break;
 		case 'h':
 			usage(stdout);

@@ -59,6 +59,10 @@ static void usage(FILE *f)
 	        "                       zip (smallest, ~4x slower to encode) "
 	        "or piz\n"
 	        "  --force              replace an existing, non-empty OUT\n"
+	        "  --no-verify          do not check a capture dataset's files "
+	        "against its\n"
+	        "                       manifest.json (size, SHA-256) as they "
+	        "are read\n"
 	        "  -h, --help           this help\n\n"
 	        "Exit status: 0 done, 1 bad input or failure (nothing "
 	        "written), 2 usage.\n");
@@ -157,6 +161,7 @@ int cmd_separate(int argc, char **argv)
 	        {"mem-mb", required_argument, NULL, 'm'},
 	        {"compression", required_argument, NULL, 'z'},
 	        {"force", no_argument, NULL, 'f'},
+	        {"no-verify", no_argument, NULL, 'V'},
 	        {"help", no_argument, NULL, 'h'},
 	        {NULL, 0, NULL, 0},
 	};
@@ -173,6 +178,9 @@ int cmd_separate(int argc, char **argv)
 			break;
 		case 'f':
 			o.overwrite = 1;
+			break;
+		case 'V':
+			o.no_verify = 1;
 			break;
 		case 'h':
 			usage(stdout);

@@ -11,9 +11,11 @@
 #include <unistd.h>
 
 #include "files/dataset.h"
-#include "common/errmsg.h" // ogm_errmsg_set
-#include "common/text.h"   // ogm_text_utf8: names go to JSON
-#include "common/outdir.h" // ogm_outdir_durable
+#include "common/digest.h"  // ogm_digest_new
+#include "files/manifest.h" // manifest_locate, manifest_find_file
+#include "common/errmsg.h"  // ogm_errmsg_set
+#include "common/text.h"    // ogm_text_utf8: names go to JSON
+#include "common/outdir.h"  // ogm_outdir_durable
 #include "ogm_err.h"
 
 struct dataset {
@@ -270,6 +272,9 @@ static int add_row(struct dataset *ds, double t, double p, const char *file,
 	r->base = strrchr(copy, '/') ? strrchr(copy, '/') + 1 : copy;
 	r->path = path;
 	r->line = line;
+	r->recorded = 0;
+	r->size = -1;
+	r->sha256[0] = 0;
 	return OGM_OK;
 }
 
@@ -650,4 +655,143 @@ int dataset_write_csv(const char *dir, const double *theta_deg,
 	if (err)
 		unlink(tmp);
 	return err;
+}
+
+/* Every file the manifest records in the rows' directory REL must be a
+ * row: a row deleted from directions.csv would silently drop a direction. */
+static int check_unlisted(const struct dataset *ds, const struct manifest *m,
+                          const char *root, const char *rel, char *msg,
+                          size_t len)
+{
+	size_t n = strlen(rel);
+
+	for (int i = 0; i < manifest_count(m); i++) {
+		const struct manifest_entry *e = manifest_at(m, i);
+		for (int k = 0; k < e->nfiles; k++) {
+			const char *p = e->files[k].path;
+			int row;
+			if (n ? strncmp(p, rel, n) || p[n] != '/' : 0)
+				continue;
+			p += n ? n + 1 : 0;
+			if (strchr(p, '/')) /* deeper: another pass's folder */
+				continue;
+			row = dataset_find_base(ds, p);
+			if (row < 0 || strcmp(ds->rows[row].file, p))
+				return ogm_errmsg_set(
+				        msg, len, OGM_ERR_CRC,
+				        "%s/manifest.json records %s, which "
+				        "%s/%s "
+				        "does not list (directions.csv "
+				        "changed?)",
+				        root, e->files[k].path, ds->dir,
+				        DATASET_CSV);
+		}
+	}
+	return OGM_OK;
+}
+
+/* Copies the manifest's records into the rows; REL is the rows' directory
+ * relative to the dataset ROOT ("" for the root itself). */
+static int attach_records(struct dataset *ds, const struct manifest *m,
+                          const char *root, const char *rel, char *msg,
+                          size_t len)
+{
+	char path[PATH_MAX];
+
+	for (int i = 0; i < ds->n; i++) {
+		struct ogm_direction *r = &ds->rows[i];
+		const struct manifest_file *f;
+		if (fmt_path(path, sizeof(path), msg, len, "%s%s%s", rel,
+		             rel[0] ? "/" : "", r->file))
+			return OGM_ERR_INVAL;
+		if (!(f = manifest_find_file(m, path)))
+			return ogm_errmsg_set(
+			        msg, len, OGM_ERR_CRC,
+			        "%s: not recorded in %s/manifest.json (added "
+			        "or renamed after the capture?)",
+			        r->path, root);
+		r->recorded = 1;
+		r->size = f->size;
+		memcpy(r->sha256, f->sha256, sizeof(r->sha256));
+	}
+	return check_unlisted(ds, m, root, rel, msg, len);
+}
+
+int dataset_attach_manifest(struct dataset *ds, char *msg, size_t len)
+{
+	char root[PATH_MAX], real[PATH_MAX], path[PATH_MAX];
+	struct manifest *m;
+	const char *rel;
+	int found, err;
+
+	if ((err = manifest_locate(ds->dir[0] ? ds->dir : ".", root,
+	                           sizeof(root), &found, msg, len)) ||
+	    !found)
+		return err;
+	if (!realpath(ds->dir[0] ? ds->dir : ".", real))
+		return ogm_errmsg_set(msg, len, OGM_ERR_IO, "%s: %s", ds->dir,
+		                      strerror(errno));
+	/* manifest_locate found ROOT among REAL's ancestors (or REAL) */
+	rel = real + strlen(root);
+	rel += *rel == '/';
+	if (fmt_path(path, sizeof(path), msg, len, "%s/manifest.json", root))
+		return OGM_ERR_INVAL;
+	if ((err = manifest_read(path, &m, msg, len)))
+		return err;
+	err = attach_records(ds, m, root, rel, msg, len);
+	manifest_free(m);
+	return err;
+}
+
+int dataset_check(const struct dataset *ds, int i, struct ogm_digest **out,
+                  char *msg, size_t len)
+{
+	const struct ogm_direction *r = dataset_at(ds, i);
+
+	*out = NULL;
+	if (!r)
+		return ogm_errmsg_set(msg, len, OGM_ERR_RANGE,
+		                      "dataset: no row %d", i);
+	if (!r->recorded)
+		return OGM_OK;
+	return ogm_digest_new(r->size, r->sha256, out, msg, len);
+}
+
+int dataset_checks_new(const struct dataset *ds, struct ogm_digest ***out,
+                       char *msg, size_t len)
+{
+	struct ogm_digest **v = calloc(ds->n ? (size_t)ds->n : 1, sizeof(*v));
+	int err = OGM_OK;
+
+	*out = NULL;
+	if (!v)
+		return ogm_errmsg_set(msg, len, OGM_ERR_NOMEM, "out of memory");
+	for (int i = 0; i < ds->n && !err; i++)
+		err = dataset_check(ds, i, &v[i], msg, len);
+	if (err) {
+		dataset_checks_free(ds, v);
+		return err;
+	}
+	*out = v;
+	return OGM_OK;
+}
+
+int dataset_checks_finish(const struct dataset *ds, struct ogm_digest **checks,
+                          char *msg, size_t len)
+{
+	for (int i = 0; checks && i < ds->n; i++)
+		if (checks[i]) {
+			int err = ogm_digest_finish(checks[i], ds->rows[i].path,
+			                            msg, len);
+			if (err)
+				return err;
+		}
+	return OGM_OK;
+}
+
+void dataset_checks_free(const struct dataset *ds, struct ogm_digest **checks)
+{
+	for (int i = 0; checks && i < ds->n; i++)
+		ogm_digest_free(checks[i]);
+	free(checks);
 }

@@ -29,6 +29,7 @@
 #define OGM_DATASET_H
 
 #include <stddef.h>
+#include <stdint.h>
 
 #define DATASET_CSV "directions.csv"
 #define DATASET_MAX_DIRECTIONS 100000
@@ -41,6 +42,11 @@ struct ogm_direction {
 	const char *base; /* its base name: the output file name */
 	const char *path; /* directory + "/" + file: what to open */
 	int line;         /* CSV line number, for messages */
+	/* What the dataset's manifest records for the file (after
+	 * dataset_attach_manifest; recorded 0: nothing). */
+	int recorded;
+	int64_t size;    /* bytes, -1 unknown */
+	char sha256[65]; /* lowercase hex */
 };
 
 enum dataset_kind {
@@ -49,6 +55,7 @@ enum dataset_kind {
 };
 
 struct dataset;
+struct ogm_digest; /* common/digest.h */
 
 /* Parses directions.csv text (SIZE bytes, need not be NUL-terminated);
  * DIR is the directory paths are relative to (may be "" for none). The
@@ -64,6 +71,29 @@ int dataset_read_dir(const char *dir, struct dataset **out, char *msg,
 int dataset_open(const char *in, const char *pass, struct dataset **out,
                  char *msg, size_t len);
 void dataset_free(struct dataset *ds);
+
+/* Attaches to every row the size and SHA-256 recorded for its file by the
+ * manifest.json of the capture dataset that holds the rows' directory
+ * (manifest_locate), for readers to check as they read (dataset_check).
+ * The manifest must record every row's file, and every file it records
+ * in that directory must be a row: otherwise OGM_ERR_CRC naming the file.
+ * Rows in no dataset (import data has no manifest): OGM_OK, nothing
+ * attached. */
+int dataset_attach_manifest(struct dataset *ds, char *msg, size_t len);
+/* A check (common/digest.h) of row i's file against its record, or *out =
+ * NULL for a row with nothing recorded. Caller frees it. */
+int dataset_check(const struct dataset *ds, int i, struct ogm_digest **out,
+                  char *msg, size_t len);
+
+/* dataset_check for every row, in a new array of dataset_count entries
+ * (NULL where nothing is recorded); NULL-safe dataset_checks_free. */
+int dataset_checks_new(const struct dataset *ds, struct ogm_digest ***out,
+                       char *msg, size_t len);
+/* Finishes every check of the array (bytes not read yet are read now):
+ * OGM_ERR_CRC naming the first file that differs from its record. */
+int dataset_checks_finish(const struct dataset *ds, struct ogm_digest **checks,
+                          char *msg, size_t len);
+void dataset_checks_free(const struct dataset *ds, struct ogm_digest **checks);
 
 int dataset_count(const struct dataset *ds);
 /* Row i (0 <= i < count) in CSV order; owned by ds. */

@@ -1,4 +1,4 @@
-/* manifest.c - manifest.json read/write on jansson, SHA-256 on OpenSSL */
+/* manifest.c - manifest.json read/write on jansson, SHA-256 in common/digest.c */
 #include <errno.h>
 #include <fcntl.h>
 #include <limits.h>
@@ -10,8 +10,7 @@
 #include <time.h>
 #include <unistd.h>
 
-#include <openssl/evp.h>
-
+#include "common/digest.h" // ogm_digest_*
 #include "common/outdir.h" // ogm_outdir_durable
 #include "files/manifest.h"
 #include "common/errmsg.h" // ogm_errmsg_set
@@ -208,6 +207,99 @@ const struct manifest_entry *manifest_find(const struct manifest *m,
 		if (same_key(&m->entries[i], pass, theta_deg, phi_deg))
 			return &m->entries[i];
 	return NULL;
+}
+
+const struct manifest_file *manifest_find_file(const struct manifest *m,
+                                               const char *rel)
+{
+	for (int i = 0; i < m->n; i++)
+		for (int k = 0; k < m->entries[i].nfiles; k++)
+			if (!strcmp(m->entries[i].files[k].path, rel))
+				return &m->entries[i].files[k];
+	return NULL;
+}
+
+int manifest_locate(const char *dir, char *root, size_t rootlen, int *found,
+                    char *msg, size_t len)
+{
+	char path[PATH_MAX + 16];
+	struct stat st;
+
+	*found = 0;
+	if (!realpath(dir, path))
+		return ogm_errmsg_set(msg, len,
+		                      errno == ENOENT ? OGM_ERR_NOT_FOUND
+		                                      : OGM_ERR_IO,
+		                      "%s: %s", dir, strerror(errno));
+	for (int up = 0; up <= MANIFEST_SEARCH_UP; up++) {
+		size_t n = strlen(path);
+		char *slash;
+
+		snprintf(path + n, sizeof(path) - n, "/manifest.json");
+		if (lstat(path, &st) == 0) {
+			path[n] = 0;
+			if (n >= rootlen)
+				return ogm_errmsg_set(msg, len, OGM_ERR_INVAL,
+				                      "%s: path too long",
+				                      path);
+			memcpy(root, path, n + 1);
+			*found = 1;
+			return OGM_OK;
+		}
+		path[n] = 0;
+		slash = strrchr(path, '/');
+		if (!slash || slash == path) /* at the filesystem's root */
+			break;
+		*slash = 0;
+	}
+	return OGM_OK;
+}
+
+int manifest_check_new(const char *path, struct ogm_digest **out, char *msg,
+                       size_t len)
+{
+	char dir[PATH_MAX], root[PATH_MAX], real[PATH_MAX], mpath[PATH_MAX];
+	const struct manifest_file *f;
+	const char *slash = strrchr(path, '/'), *rel;
+	struct manifest *m;
+	int found, err;
+
+	*out = NULL;
+	if (!slash || slash == path) {
+		snprintf(dir, sizeof(dir), "%s", slash ? "/" : ".");
+	} else {
+		if ((size_t)(slash - path) >= sizeof(dir))
+			return ogm_errmsg_set(msg, len, OGM_ERR_INVAL,
+			                      "%s: path too long", path);
+		memcpy(dir, path, (size_t)(slash - path));
+		dir[slash - path] = 0;
+	}
+	if ((err = manifest_locate(dir, root, sizeof(root), &found, msg,
+	                           len)) ||
+	    !found)
+		return err;
+	if (!realpath(dir, real) ||
+	    snprintf(mpath, sizeof(mpath), "%s/%s", real,
+	             slash ? slash + 1 : path) >= (int)sizeof(mpath))
+		return ogm_errmsg_set(msg, len, OGM_ERR_IO, "%s: %s", path,
+		                      strerror(errno ? errno : ENAMETOOLONG));
+	rel = mpath + strlen(root);
+	rel += *rel == '/';
+	if (snprintf(real, sizeof(real), "%s/manifest.json", root) >=
+	    (int)sizeof(real))
+		return ogm_errmsg_set(msg, len, OGM_ERR_INVAL,
+		                      "%s: path too long", root);
+	if ((err = manifest_read(real, &m, msg, len)))
+		return err;
+	if (!(f = manifest_find_file(m, rel)))
+		err = ogm_errmsg_set(msg, len, OGM_ERR_CRC,
+		                     "%s: not recorded in %s (added or renamed "
+		                     "after the capture?)",
+		                     path, real);
+	else
+		err = ogm_digest_new(f->size, f->sha256, out, msg, len);
+	manifest_free(m);
+	return err;
 }
 
 int manifest_put(struct manifest *m, const struct manifest_entry *e, char *msg,
@@ -740,48 +832,6 @@ char *manifest_dumps(const struct manifest *m)
 	return s;
 }
 
-/* ---- checksums ---- */
-
-int manifest_sha256_file(const char *path, char hex[65], char *msg, size_t len)
-{
-	unsigned char md[EVP_MAX_MD_SIZE], buf[1 << 16];
-	unsigned int mdlen = 0;
-	EVP_MD_CTX *ctx;
-	int fd, err = OGM_OK;
-	ssize_t r;
-
-	fd = open(path, O_RDONLY | O_CLOEXEC);
-	if (fd < 0)
-		return ogm_errmsg_set(msg, len,
-		                      errno == ENOENT ? OGM_ERR_NOT_FOUND
-		                                      : OGM_ERR_IO,
-		                      "%s: %s", path, strerror(errno));
-	ctx = EVP_MD_CTX_new();
-	if (!ctx || !EVP_DigestInit_ex(ctx, EVP_sha256(), NULL)) {
-		err = ogm_errmsg_set(msg, len, OGM_ERR_NOMEM,
-		                     "sha256: cannot initialize");
-		goto out;
-	}
-	while ((r = read(fd, buf, sizeof(buf))) != 0) {
-		if (r < 0) {
-			if (errno == EINTR)
-				continue;
-			err = ogm_errmsg_set(msg, len, OGM_ERR_IO, "%s: %s",
-			                     path, strerror(errno));
-			goto out;
-		}
-		EVP_DigestUpdate(ctx, buf, (size_t)r);
-	}
-	EVP_DigestFinal_ex(ctx, md, &mdlen);
-	for (unsigned int i = 0; i < mdlen && i < 32; i++)
-		snprintf(hex + 2 * i, 3, "%02x", md[i]);
-	hex[64] = 0;
-out:
-	EVP_MD_CTX_free(ctx);
-	close(fd);
-	return err;
-}
-
 int manifest_entry_add_file(struct manifest_entry *e, const char *dir,
                             const char *rel, char *msg, size_t len)
 {
@@ -797,7 +847,7 @@ int manifest_entry_add_file(struct manifest_entry *e, const char *dir,
 		                      "manifest: bad relative path '%s'", rel);
 	snprintf(path, sizeof(path), "%s/%s", dir, rel);
 	f = &e->files[e->nfiles];
-	if ((err = manifest_sha256_file(path, f->sha256, msg, len)))
+	if ((err = ogm_digest_file(path, f->sha256, msg, len)))
 		return err;
 	struct stat st;
 	f->size = stat(path, &st) == 0 ? (int64_t)st.st_size : -1;
@@ -809,7 +859,8 @@ int manifest_entry_add_file(struct manifest_entry *e, const char *dir,
 int manifest_verify_file(const struct manifest_file *f, const char *dir,
                          char *msg, size_t len)
 {
-	char path[PATH_MAX], hex[65];
+	char path[PATH_MAX];
+	struct ogm_digest *d;
 	struct stat st;
 	int err;
 
@@ -821,20 +872,13 @@ int manifest_verify_file(const struct manifest_file *f, const char *dir,
 		return ogm_errmsg_set(msg, len, OGM_ERR_NOT_FOUND,
 		                      "%s: missing (or not a regular file)",
 		                      path);
-	if (f->size >= 0 && (int64_t)st.st_size != f->size)
-		return ogm_errmsg_set(msg, len, OGM_ERR_CRC,
-		                      "%s: %lld bytes, the manifest says %lld "
-		                      "(file changed or corrupt)",
-		                      path, (long long)st.st_size,
-		                      (long long)f->size);
-	if ((err = manifest_sha256_file(path, hex, msg, len)))
+	if ((err = ogm_digest_new(f->size, f->sha256, &d, msg, len)))
 		return err;
-	if (strcmp(hex, f->sha256))
-		return ogm_errmsg_set(msg, len, OGM_ERR_CRC,
-		                      "%s: SHA-256 differs from the manifest "
-		                      "(file changed or corrupt)",
-		                      path);
-	return OGM_OK;
+	err = ogm_digest_check_size(d, path, (int64_t)st.st_size, msg, len);
+	if (!err)
+		err = ogm_digest_finish(d, path, msg, len);
+	ogm_digest_free(d);
+	return err;
 }
 
 int manifest_verify(const struct manifest *m, const char *dir, char *msg,

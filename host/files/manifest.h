@@ -64,6 +64,7 @@ struct manifest_entry {
 };
 
 struct manifest;
+struct ogm_digest; /* common/digest.h */
 
 /* An empty manifest with format, version, software and "created" = now.
  * NULL if out of memory. Free with manifest_free. */
@@ -109,6 +110,27 @@ const struct manifest_entry *manifest_find(const struct manifest *m,
                                            const char *pass, double theta_deg,
                                            double phi_deg);
 
+/* The record of the file at REL (dataset-relative, as stored), or NULL. */
+const struct manifest_file *manifest_find_file(const struct manifest *m,
+                                               const char *rel);
+
+/* How far above a directory a dataset's manifest.json is looked for: a
+ * pass's files lie two levels down ("reflectance/sample/"). */
+#define MANIFEST_SEARCH_UP 3
+/* The dataset that holds directory DIR: the nearest of DIR and its
+ * ancestors (up to MANIFEST_SEARCH_UP levels) with a manifest.json. Its
+ * path, symlinks and ".." resolved, goes into ROOT and *found = 1;
+ * *found = 0 when DIR lies in no dataset. */
+int manifest_locate(const char *dir, char *root, size_t rootlen, int *found,
+                    char *msg, size_t len);
+
+/* A check (common/digest.h) of the file PATH against the record of the
+ * capture dataset that holds it (manifest_locate from its directory), or
+ * *out = NULL when PATH lies in no dataset. A file inside a dataset whose
+ * manifest does not record it is OGM_ERR_CRC. Caller frees the check. */
+int manifest_check_new(const char *path, struct ogm_digest **out, char *msg,
+                       size_t len);
+
 /* Clears e to an entry with no polarizer (light_polarizer_deg = NaN) and
  * files of unknown size. */
 void manifest_entry_init(struct manifest_entry *e);
@@ -118,8 +140,6 @@ void manifest_entry_init(struct manifest_entry *e);
 int manifest_entry_add_file(struct manifest_entry *e, const char *dir,
                             const char *rel, char *msg, size_t len);
 
-/* SHA-256 of a file as 64 lowercase hex digits + NUL. */
-int manifest_sha256_file(const char *path, char hex[65], char *msg, size_t len);
 /* Checks one file of an entry under DIR: OGM_ERR_NOT_FOUND when it is
  * missing or not a regular file, OGM_ERR_CRC for a mismatch of its known
  * size or its checksum (the message names the file). */

@@ -9,6 +9,7 @@
 #include <string.h>
 #include <unistd.h>
 
+#include "common/digest.h" // ogm_digest_finish
 #include "common/errmsg.h" // ogm_errmsg_set
 #include "common/exr.h"
 #include "ogm_err.h"
@@ -23,6 +24,7 @@ struct slot {
 
 struct readpool {
 	const char *const *paths;
+	struct ogm_digest *const *checks; /* per path, may be NULL */
 	int n, y0, y1, depth, nthreads;
 	pthread_mutex_t lock;
 	pthread_cond_t space; /* a slot was freed / stop */
@@ -47,6 +49,26 @@ int readpool_threads(int threads)
 	return cpus > 8 ? 8 : (int)cpus;
 }
 
+/* Decodes file i; a whole-image read also completes its check here, in
+ * the worker, so the consumer gets a verified image or the mismatch. */
+static int read_one(struct readpool *p, int i, struct ogm_exr **img, char *msg,
+                    size_t len)
+{
+	struct ogm_digest *check = p->checks ? p->checks[i] : NULL;
+	int err;
+
+	if (p->y1 >= 0)
+		return ogm_exr_read_checked(p->paths[i], p->y0, p->y1, check,
+		                            img, msg, len);
+	err = ogm_exr_read_checked(p->paths[i], 0, -1, check, img, msg, len);
+	if (!err && check &&
+	    (err = ogm_digest_finish(check, p->paths[i], msg, len))) {
+		ogm_exr_free(*img);
+		*img = NULL;
+	}
+	return err;
+}
+
 static void *worker(void *arg)
 {
 	struct readpool *p = arg;
@@ -67,11 +89,7 @@ static void *worker(void *arg)
 		i = p->next++;
 		pthread_mutex_unlock(&p->lock);
 
-		if (p->y1 >= 0)
-			err = ogm_exr_read_rows(p->paths[i], p->y0, p->y1, &img,
-			                        msg, sizeof(msg));
-		else
-			err = ogm_exr_read(p->paths[i], &img, msg, sizeof(msg));
+		err = read_one(p, i, &img, msg, sizeof(msg));
 
 		pthread_mutex_lock(&p->lock);
 		struct slot *s = &p->slots[i % p->depth];
@@ -84,8 +102,9 @@ static void *worker(void *arg)
 	}
 }
 
-int readpool_new(const char *const *paths, int n, int y0, int y1, int threads,
-                 int depth, struct readpool **out, char *msg, size_t len)
+int readpool_new(const char *const *paths, struct ogm_digest *const *checks,
+                 int n, int y0, int y1, int threads, int depth,
+                 struct readpool **out, char *msg, size_t len)
 {
 	struct readpool *p = calloc(1, sizeof(*p));
 	int started = 0;
@@ -95,6 +114,7 @@ int readpool_new(const char *const *paths, int n, int y0, int y1, int threads,
 		return ogm_errmsg_set(msg, len, OGM_ERR_NOMEM,
 		                      "cannot start decoder threads");
 	p->paths = paths;
+	p->checks = checks;
 	p->n = n;
 	p->y0 = y0;
 	p->y1 = y1;

@@ -14,15 +14,21 @@
 
 #include <stddef.h>
 
+struct ogm_digest;
 struct ogm_exr;
 struct readpool;
 
 /* Starts decoding paths[0..n-1] (the array and strings must outlive the
  * pool) with THREADS workers (<= 0: one per CPU, at most 8) keeping at most
  * DEPTH (<= 0: 2 x threads) images ahead. With y1 > y0 >= 0 only the rows
- * [y0, y1) are decoded (ogm_exr_read_rows); with y1 < 0 whole images. */
-int readpool_new(const char *const *paths, int n, int y0, int y1, int threads,
-                 int depth, struct readpool **out, char *msg, size_t len);
+ * [y0, y1) are decoded (ogm_exr_read_rows); with y1 < 0 whole images.
+ * CHECKS (NULL, or per path a common/digest.h check or NULL) are fed as
+ * the files are decoded; for whole images they are also finished, so an
+ * image is delivered only if its file matched (else its OGM_ERR_CRC). For
+ * rows, the caller finishes them after its last band. */
+int readpool_new(const char *const *paths, struct ogm_digest *const *checks,
+                 int n, int y0, int y1, int threads, int depth,
+                 struct readpool **out, char *msg, size_t len);
 /* The next image in path order (caller frees it with ogm_exr_free), or the
  * decode error of that file with its message in MSG. After an error or
  * the last image further calls return OGM_ERR_STATE. */

@@ -32,6 +32,10 @@ static const char *const rgb_names[] = {"R", "G", "B"};
 struct actx {
 	const struct analyze_opts *o;
 	struct dataset *ds;
+	/* per input direction, checked against IN's manifest as its rows
+	 * are read and finished before the output is committed (NULL:
+	 * --no-verify or no manifest) */
+	struct ogm_digest **checks;
 	struct separate_opts sep; /* the separation that was run */
 	int w, h;
 	struct analyze_region t2, fr;
@@ -263,8 +267,9 @@ static int table2(struct actx *c, const char *tmp)
 		             "Table 2: direction (%g, %g) is not in the input",
 		             c->o->theta_deg, c->o->phi_deg);
 	dir = dataset_at(c->ds, d);
-	err = ogm_exr_read_rows(dir->path, r->y, r->y + r->h, &in, c->msg,
-	                        c->len);
+	err = ogm_exr_read_checked(dir->path, r->y, r->y + r->h,
+	                           c->checks ? c->checks[d] : NULL, &in, c->msg,
+	                           c->len);
 	if (err)
 		return err;
 	if ((err = ogm_exr_check_layout(in, dir->path, c->w, 0, rgb_names, 3,
@@ -602,8 +607,8 @@ static int pixel_samples(struct actx *c, const char **paths, float *rgb)
 
 	for (int d = 0; d < n; d++)
 		paths[d] = dataset_at(c->ds, d)->path;
-	err = readpool_new(paths, n, c->py, c->py + 1, c->o->threads, 0, &pool,
-	                   c->msg, c->len);
+	err = readpool_new(paths, c->checks, n, c->py, c->py + 1, c->o->threads,
+	                   0, &pool, c->msg, c->len);
 	if (err)
 		return err;
 	for (int d = 0; d < n && !err; d++) {
@@ -795,6 +800,10 @@ int analyze_run(const struct analyze_opts *o, const char *out, char *msg,
 		return err;
 	if ((err = dataset_open(o->input, o->pass, &c.ds, c.msg, c.len)))
 		goto out;
+	if (!o->no_verify &&
+	    ((err = dataset_attach_manifest(c.ds, c.msg, c.len)) ||
+	     (err = dataset_checks_new(c.ds, &c.checks, c.msg, c.len))))
+		goto out;
 	if ((err = read_params(&c)))
 		goto out;
 	path_join(p, sizeof(p), o->separated, "body_diffuse.exr", NULL);
@@ -835,12 +844,14 @@ int analyze_run(const struct analyze_opts *o, const char *out, char *msg,
 	    (err = fig3(&c, od.tmp)))
 		goto out;
 	path_join(p, sizeof(p), od.tmp, "analysis.json", NULL);
-	if ((err = manifest_json_write(c.root, p, c.msg, c.len)))
+	if ((err = manifest_json_write(c.root, p, c.msg, c.len)) ||
+	    (err = dataset_checks_finish(c.ds, c.checks, c.msg, c.len)))
 		goto out;
 	err = ogm_outdir_commit(&od, c.msg, c.len);
 out:
 	ogm_outdir_abort(&od);
 	json_decref(c.root);
+	dataset_checks_free(c.ds, c.checks);
 	dataset_free(c.ds);
 	plot_cleanup();
 	return err;

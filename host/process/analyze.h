@@ -40,6 +40,7 @@ struct analyze_opts {
 	int bins;                         /* Fig. 3 histogram bins (40) */
 	int threads;
 	int overwrite;
+	int no_verify; /* skip checking IN against its manifest */
 };
 
 void analyze_opts_default(struct analyze_opts *o);

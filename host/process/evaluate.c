@@ -18,6 +18,7 @@
 #include "files/dataset.h" // dataset_*
 #include "process/evaluate.h"
 #include "common/errmsg.h"  // ogm_errmsg_set
+#include "common/digest.h"  // ogm_digest_free
 #include "common/exr.h"     // ogm_exr_*
 #include "util/log.h"       // log_info
 #include "files/manifest.h" // manifest_json_write
@@ -80,7 +81,10 @@ struct ectx {
 	size_t np;
 	const char **paths; /* n * per files, in consumption order */
 	char **owned;       /* the strings of paths we built */
-	int per;            /* files per direction */
+	/* n * per: the dataset files' checks against their manifest (NULL
+	 * for separation outputs, --no-verify, or data without one) */
+	struct ogm_digest **checks;
+	int per; /* files per direction */
 	float *bd[3], *ld, *tbd[3], *tld;
 	/* maps (np each, per channel) */
 	double *derr[3], *serr[3], *sse[3], *terr_o[3], *terr_p[3];
@@ -162,6 +166,8 @@ static int open_pass(struct ectx *c, const char *dir, const char *pass,
 	char why[PATH_MAX + 256];
 	int err = dir ? dataset_read_dir(dir, ds, why, sizeof(why))
 	              : dataset_open(c->o->dataset, pass, ds, why, sizeof(why));
+	if (!err && !c->o->no_verify)
+		err = dataset_attach_manifest(*ds, why, sizeof(why));
 	if (err)
 		return efail(c, err, "%s pass: %s", pass, why);
 	return OGM_OK;
@@ -194,8 +200,9 @@ static int setup(struct ectx *c)
 	c->per = 4 + 2 * c->have_truth;
 	c->paths = calloc((size_t)c->n * (size_t)c->per, sizeof(*c->paths));
 	c->owned = calloc((size_t)c->n * (size_t)c->per, sizeof(*c->owned));
+	c->checks = calloc((size_t)c->n * (size_t)c->per, sizeof(*c->checks));
 	c->rows = calloc((size_t)c->n, sizeof(*c->rows));
-	if (!c->paths || !c->owned || !c->rows)
+	if (!c->paths || !c->owned || !c->checks || !c->rows)
 		return efail(c, OGM_ERR_NOMEM, "out of memory");
 	for (int d = 0; d < c->n; d++) {
 		const struct ogm_direction *r = dataset_at(c->cr, d);
@@ -209,7 +216,13 @@ static int setup(struct ectx *c)
 			             r->line, c->par ? "parallel" : "sample");
 		c->rows[d].theta = r->theta_deg;
 		c->rows[d].phi = r->phi_deg;
+		if ((err = dataset_check(c->cr, d, &c->checks[k], c->msg,
+		                         c->len)))
+			return err;
 		c->paths[k++] = r->path;
+		if ((err = dataset_check(other, j, &c->checks[k], c->msg,
+		                         c->len)))
+			return err;
 		c->paths[k++] = dataset_at(other, j)->path;
 		for (int t = 0; t < 1 + c->have_truth; t++) {
 			const char *base = t ? o->truth : o->separated;
@@ -330,8 +343,8 @@ static int stream(struct ectx *c)
 	struct ogm_exr *img[6] = {0};
 	int err, total = c->n * c->per;
 
-	err = readpool_new(c->paths, total, 0, -1, c->o->threads, 0, &pool,
-	                   c->msg, c->len);
+	err = readpool_new(c->paths, c->checks, total, 0, -1, c->o->threads, 0,
+	                   &pool, c->msg, c->len);
 	if (err)
 		return err;
 	for (int d = 0; d < c->n && !err; d++) {
@@ -616,6 +629,9 @@ static void free_ectx(struct ectx *c)
 	for (int i = 0; c->owned && i < c->n * c->per; i++)
 		free(c->owned[i]);
 	free(c->owned);
+	for (int i = 0; c->checks && i < c->n * c->per; i++)
+		ogm_digest_free(c->checks[i]);
+	free(c->checks);
 	free((void *)c->paths);
 	free(c->rows);
 	for (int k = 0; k < 3; k++) {

@@ -35,6 +35,8 @@ struct evaluate_opts {
 	double theta_deg, phi_deg; /* Table 3 also at this direction */
 	int threads;
 	int overwrite;
+	int no_verify; /* skip checking the dataset passes against the
+	                  manifest */
 };
 
 void evaluate_opts_default(struct evaluate_opts *o);

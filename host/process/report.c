@@ -11,11 +11,13 @@
 #include <openssl/evp.h> // EVP_EncodeBlock
 #include <openssl/sha.h> // SHA256: the script's hash for the CSP
 
-#include "files/dataset.h" // dataset_*
-#include "common/errmsg.h" // ogm_errmsg_set
-#include "common/exr.h"    // ogm_exr_*
-#include "common/text.h"   // ogm_text_put_html
-#include "util/log.h"      // log_info
+#include "files/dataset.h"  // dataset_*
+#include "common/errmsg.h"  // ogm_errmsg_set
+#include "common/digest.h"  // ogm_digest_*
+#include "common/exr.h"     // ogm_exr_*
+#include "files/manifest.h" // manifest_check_new
+#include "common/text.h"    // ogm_text_put_html
+#include "util/log.h"       // log_info
 #include "ogm_err.h"
 #include "common/outdir.h" // ogm_outdir_*
 #include "util/path.h"     // path_join
@@ -89,6 +91,27 @@ static int copy_file(struct rctx *c, const char *from, const char *to)
 	return err;
 }
 
+/* Reads EXR whole; a file inside a capture dataset (the --input panel) is
+ * checked against the dataset's manifest as it is read. */
+static int read_checked(struct rctx *c, const char *exr, struct ogm_exr **img)
+{
+	struct ogm_digest *check = NULL;
+	int err = c->o->no_verify
+	                  ? OGM_OK
+	                  : manifest_check_new(exr, &check, c->msg, c->len);
+
+	if (!err)
+		err = ogm_exr_read_checked(exr, 0, -1, check, img, c->msg,
+		                           c->len);
+	if (!err && check &&
+	    (err = ogm_digest_finish(check, exr, c->msg, c->len))) {
+		ogm_exr_free(*img);
+		*img = NULL;
+	}
+	ogm_digest_free(check);
+	return err;
+}
+
 /* One Fig. 5 panel: an EXR (RGB or Y) tone-mapped to img/NAME.png. */
 static int panel(struct rctx *c, const char *exr, const char *name,
                  const char *caption)
@@ -99,7 +122,7 @@ static int panel(struct rctx *c, const char *exr, const char *name,
 	int err, grey, w, h;
 	double scale;
 
-	if ((err = ogm_exr_read(exr, &img, c->msg, c->len)))
+	if ((err = read_checked(c, exr, &img)))
 		return err;
 	grey = ogm_exr_plane(img, "R") == NULL;
 	for (int k = 0; k < 3; k++)

@@ -27,6 +27,7 @@ struct report_opts {
 	double theta_deg, phi_deg; /* Fig. 5 direction (default: Table 2's) */
 	int have_direction;
 	int overwrite;
+	int no_verify; /* skip checking --input against its manifest */
 };
 
 void report_opts_default(struct report_opts *o);

@@ -307,6 +307,9 @@ struct ctx {
 	const struct separate_opts *o;
 	struct dataset *ds;
 	const char **paths;
+	/* per input, checked against the manifest as the first pass reads
+	 * it (NULL: --no-verify, or data without a manifest) */
+	struct ogm_digest **checks;
 	int n, w, h;
 	size_t np;
 	int seen; /* samples accumulated so far in a Welford pass */
@@ -475,8 +478,8 @@ static int run_pass(struct ctx *c, const char *name, pass_fn fn, int slot)
 	int err;
 
 	log_info("separate: pass %s over %d images", name, c->n);
-	err = readpool_new(c->paths, c->n, 0, -1, c->o->threads, 0, &pool,
-	                   c->msg, c->len);
+	err = readpool_new(c->paths, c->checks, c->n, 0, -1, c->o->threads, 0,
+	                   &pool, c->msg, c->len);
 	if (err)
 		return err;
 	c->seen = 0;
@@ -496,6 +499,9 @@ static int run_pass(struct ctx *c, const char *name, pass_fn fn, int slot)
 	}
 	readpool_free(pool);
 	c->seconds[slot] += now_s() - t0;
+	/* the first pass read every file whole: all checked, none again */
+	dataset_checks_free(c->ds, c->checks);
+	c->checks = NULL;
 	return err;
 }
 
@@ -663,8 +669,8 @@ static int banded(struct ctx *c)
 		pthread_t th[64];
 		int started = 0;
 
-		err = readpool_new(c->paths, c->n, y0, y1, c->o->threads, 0,
-		                   &pool, c->msg, c->len);
+		err = readpool_new(c->paths, c->checks, c->n, y0, y1,
+		                   c->o->threads, 0, &pool, c->msg, c->len);
 		if (err)
 			break;
 		for (int d = 0; d < c->n && !err; d++) {
@@ -705,6 +711,9 @@ static int banded(struct ctx *c)
 	}
 	free(imgs);
 	free(planes);
+	/* every band read: the bytes no band needed are hashed now */
+	if (!err)
+		err = dataset_checks_finish(c->ds, c->checks, c->msg, c->len);
 	c->seconds[2] += now_s() - t0;
 	return err;
 }
@@ -1064,6 +1073,7 @@ static void free_ctx(struct ctx *c)
 	free(c->chroma);
 	free(c->dirs);
 	free(c->paths);
+	dataset_checks_free(c->ds, c->checks);
 	dataset_free(c->ds);
 }
 
@@ -1072,6 +1082,9 @@ static int validate_inputs(struct ctx *c, const char *in)
 {
 	int err = dataset_open(in, c->o->pass, &c->ds, c->msg, c->len);
 
+	if (!err && !c->o->no_verify &&
+	    !(err = dataset_attach_manifest(c->ds, c->msg, c->len)))
+		err = dataset_checks_new(c->ds, &c->checks, c->msg, c->len);
 	if (err)
 		return err;
 	c->n = dataset_count(c->ds);

@@ -48,6 +48,8 @@ struct separate_opts {
 	int threads;       /* decoder/writer threads (0: one per CPU) */
 	size_t mem_budget; /* median-mad: bytes for a band (0: 512 MiB) */
 	int overwrite;     /* allow a non-empty OUT (replaced at the end) */
+	int no_verify;     /* skip checking the inputs against the capture
+	                      dataset's manifest (sizes, SHA-256) */
 	enum ogm_exr_compression compression; /* of the outputs (RLE) */
 };
 

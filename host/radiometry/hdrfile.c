@@ -4,15 +4,16 @@
 #include <stdlib.h>
 
 #include "common/errmsg.h" // ogm_errmsg_set
+#include "common/digest.h" // ogm_digest_finish
 #include "common/exr.h"
 #include "ogm_err.h"
 
 static const char *const rgb_names[] = {"R", "G", "B"};
 static const char *const y_names[] = {"Y"};
 
-int hdrfile_read(const char *path, int width, int height, struct ogm_exr **img,
-                 float **values, uint8_t **mask, unsigned *channels, char *msg,
-                 size_t len)
+int hdrfile_read(const char *path, int width, int height,
+                 struct ogm_digest *check, struct ogm_exr **img, float **values,
+                 uint8_t **mask, unsigned *channels, char *msg, size_t len)
 {
 	const float *pl[3], *pm;
 	unsigned ch;
@@ -20,7 +21,9 @@ int hdrfile_read(const char *path, int width, int height, struct ogm_exr **img,
 	int err;
 
 	ogm_errmsg_set(msg, len, OGM_OK, "%s", "");
-	err = ogm_exr_read(path, img, msg, len);
+	err = ogm_exr_read_checked(path, 0, -1, check, img, msg, len);
+	if (!err && check)
+		err = ogm_digest_finish(check, path, msg, len);
 	if (err)
 		return err;
 	/* not RGB leaves no message: the Y check's is the one to report */

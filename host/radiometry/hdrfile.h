@@ -14,17 +14,20 @@
 #include <stddef.h>
 #include <stdint.h>
 
+struct ogm_digest;
 struct ogm_exr;
 
 /* Read path: *img (the caller's: ogm_exr_free), its R, G, B or Y
  * interleaved into *values (*channels of them per pixel) and its mask
  * channel as 0/1 into *mask (0 without one); both malloc'ed, the caller
  * frees them, also on error. width and height 0 accept any size, else the
- * image must have it. OGM_ERR_FORMAT (channels, size), OGM_ERR_RANGE (a
- * value not finite), the reader's errors. */
-int hdrfile_read(const char *path, int width, int height, struct ogm_exr **img,
-                 float **values, uint8_t **mask, unsigned *channels, char *msg,
-                 size_t len);
+ * image must have it. CHECK (common/digest.h; NULL: none) is fed and
+ * finished: the file must be the recorded one. OGM_ERR_FORMAT (channels,
+ * size), OGM_ERR_RANGE (a value not finite), OGM_ERR_CRC, the reader's
+ * errors. */
+int hdrfile_read(const char *path, int width, int height,
+                 struct ogm_digest *check, struct ogm_exr **img, float **values,
+                 uint8_t **mask, unsigned *channels, char *msg, size_t len);
 
 /* Write values (w x h x ch, ch 3 or 1) and mask as path, with units and,
  * when not NULL, the nexp exposures (OGM_EXR_ATTR_EXPOSURES) and the

@@ -14,7 +14,8 @@ markup; single-file outputs over existing files or their own inputs;
 usage errors of every command; a disk that fills up (a 16 KiB tmpfs in
 a private mount namespace); SIGKILL and SIGINT at
 points in a run and the next run after it; two writers at once; `ogm
-verify` on damaged datasets. Prints one line per case; exits 1 if any
+verify` on damaged datasets; every reader of a capture dataset on files
+changed after capture (a manifest written here with hashlib). Prints one line per case; exits 1 if any
 failed.
 """
 
@@ -382,6 +383,162 @@ def verify_cases():
          [])
 
 
+def make_capture(ds):
+    """A capture-dataset layout from the import data: reflectance/sample
+    and reflectance/crossed, with a manifest.json whose sizes and SHA-256
+    are computed here (hashlib), not by ogm."""
+    import json
+    caps = []
+    rows = open(at("in", "directions.csv")).read().splitlines()
+    for pas in ("sample", "crossed"):
+        d = os.path.join(ds, "reflectance", pas)
+        os.makedirs(d)
+        open(os.path.join(d, "directions.csv"), "w").write(
+            "\n".join(rows) + "\n")
+    for line in rows[1:]:
+        t, ph, f = line.split(",")
+        for pas in ("sample", "crossed"):
+            rel = "reflectance/%s/%s" % (pas, f)
+            shutil.copy(at("in", f), os.path.join(ds, rel))
+            data = open(os.path.join(ds, rel), "rb").read()
+            caps.append({"pass": pas, "theta_deg": float(t),
+                         "phi_deg": float(ph), "files": [
+                             {"path": rel, "size": len(data), "sha256":
+                              hashlib.sha256(data).hexdigest()}]})
+    json.dump({"format": "ogm-dataset", "format_version": 1,
+               "software": {"name": "ogm", "version": "t", "build": "t"},
+               "created": "2026-12-17T00:00:00Z", "captures": caps},
+              open(os.path.join(ds, "manifest.json"), "w"))
+    return [line.split(",")[2] for line in rows[1:]]
+
+
+def readers(ds, sep, an, out):
+    """Every command that reads a capture dataset, reading DS."""
+    s = os.path.join(ds, "reflectance", "sample")
+    return {
+        "separate": ["separate", ds, out],
+        "separate median-mad": ["separate", "--threshold", "median-mad",
+                                ds, out],
+        "separate of the pass folder": ["separate", s, out],
+        "analyze": ["analyze", ds, sep, out],
+        "evaluate": ["evaluate", "--dataset", ds, sep, out],
+        "report": ["report", "--separated", sep, "--analysis", an,
+                   "--input", ds, out],
+    }
+
+
+def damage(path, how):
+    """Changes a file in place: a flipped bit in its last chunk (the
+    decoder fails), a changed header byte (it still decodes), one byte
+    more (another size)."""
+    data = bytearray(open(path, "rb").read())
+    if how == "pixels":
+        data[-12] ^= 0x10
+    elif how == "header":
+        i = data.find(b"ogm")
+        assert i > 0, path
+        data[i + 1] ^= 0x20
+    else:
+        data += b"\0"
+    open(path, "wb").write(data)
+
+
+def dataset_verify_cases():
+    """Rule 3: every reader checks a capture dataset's files against its
+    manifest as it reads them, names the file, and writes nothing."""
+    ds = at("cap")
+    files = make_capture(ds)
+    sep, an = at("cap-sep"), at("cap-an")
+    rc, out = run(["separate", ds, sep])
+    assert rc == 0, out
+    rc, out = run(["analyze", ds, sep, an])
+    assert rc == 0, out
+    keep = [ds, sep, an]
+    for name, args in readers(ds, sep, an, at("cap-out")).items():
+        case("%s: an intact capture dataset" % name, args, 0, "", keep,
+             after=lambda: os.path.isdir(at("cap-out")))
+        shutil.rmtree(at("cap-out"))
+    # separate and analyze read every sample file; evaluate reads the
+    # crossed pass too; report reads the one panel direction (Table 2's)
+    victim = {"separate": files[3], "separate median-mad": files[5],
+              "separate of the pass folder": files[0],
+              "analyze": files[len(files) // 2],
+              "evaluate": "crossed/" + files[2]}
+    for how, words in (("pixels", "SHA-256 differs from the manifest"),
+                       ("header", "SHA-256 differs from the manifest"),
+                       ("size", "bytes, the manifest says")):
+        for name, args in readers(ds, sep, an, at("cap-out")).items():
+            if name == "report":
+                continue
+            v = victim[name]
+            rel = v if "/" in v else "sample/" + v
+            path = os.path.join(ds, "reflectance", rel)
+            orig = open(path, "rb").read()
+            damage(path, how)
+            case("%s: a file changed after capture (%s)" % (name, how),
+                 args, 1, [words, os.path.basename(path)], keep,
+                 after=lambda: not os.path.exists(at("cap-out")))
+            if how == "header":
+                case("%s --no-verify: the same file is used" % name,
+                     args[:1] + ["--no-verify"] + args[1:], 0, "", keep,
+                     after=lambda: os.path.isdir(at("cap-out")))
+                shutil.rmtree(at("cap-out"), ignore_errors=True)
+            open(path, "wb").write(orig)
+    csv = os.path.join(ds, "reflectance", "sample", "directions.csv")
+    orig = open(csv).read()
+    lines = orig.splitlines()
+    open(csv, "w").write("\n".join(lines[:3] + lines[4:]) + "\n")
+    case("separate: a row deleted from directions.csv",
+         ["separate", ds, at("cap-out")], 1,
+         ["records reflectance/sample/" + lines[3].split(",")[2],
+          "does not list"], keep)
+    extra = os.path.join(ds, "reflectance", "sample", "extra.exr")
+    shutil.copy(at("in", files[0]), extra)
+    open(csv, "w").write(orig + "77.5,33,extra.exr\n")
+    case("separate: a file added after capture",
+         ["separate", ds, at("cap-out")], 1,
+         ["extra.exr: not recorded in", "manifest.json"], keep)
+    os.remove(extra)
+    open(csv, "w").write(orig)
+    man = os.path.join(ds, "manifest.json")
+    morig = open(man).read()
+    open(man, "w").write(morig[:len(morig) // 2])
+    case("analyze: a broken manifest", ["analyze", ds, sep, at("cap-out")],
+         1, "manifest.json", keep)
+    case("analyze --no-verify: a broken manifest is not read",
+         ["analyze", "--no-verify", ds, sep, at("cap-out")], 0, "", keep)
+    shutil.rmtree(at("cap-out"), ignore_errors=True)
+    open(man, "w").write(morig)
+    # normalize: two files of the dataset, one of them changed
+    a = os.path.join(ds, "reflectance", "sample", files[1])
+    b = os.path.join(ds, "reflectance", "crossed", files[1])
+    case("normalize: two files of a dataset", ["normalize", a, b,
+         at("cap-n.exr")], 0, "", keep)
+    orig = open(b, "rb").read()
+    damage(b, "header")
+    case("normalize: the white file changed after capture",
+         ["normalize", a, b, at("cap-n2.exr")], 1,
+         ["crossed/" + files[1], "SHA-256 differs"], keep,
+         after=lambda: not os.path.exists(at("cap-n2.exr")))
+    case("normalize --no-verify", ["normalize", "--no-verify", a, b,
+         at("cap-n2.exr")], 0, "", keep)
+    open(b, "wb").write(orig)
+    # report reads the input panel's file from the dataset
+    rc, out = run(["report", "--separated", sep, "--analysis", an,
+                   "--input", ds, at("cap-rep")])
+    assert rc == 0, out
+    shutil.rmtree(at("cap-rep"))
+    for f in files:
+        p = os.path.join(ds, "reflectance", "sample", f)
+        damage(p, "header")
+    case("report: the input panel's file changed after capture",
+         ["report", "--separated", sep, "--analysis", an, "--input", ds,
+          at("cap-rep")], 1, "SHA-256 differs from the manifest", keep,
+         after=lambda: not os.path.exists(at("cap-rep")))
+    case("verify: finds the same damage", ["verify", ds], 1,
+         "SHA-256 differs", keep)
+
+
 def main():
     try:
         setup()
@@ -394,6 +551,7 @@ def main():
         signal_cases()
         concurrency_cases()
         verify_cases()
+        dataset_verify_cases()
     finally:
         shutil.rmtree(ROOT, ignore_errors=True)
     print("%d cases, %d failed" % (count, len(failures)))

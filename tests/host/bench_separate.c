@@ -105,7 +105,7 @@ static int decode(const char *dir, int threads)
 	for (int d = 0; d < n; d++)
 		paths[d] = dataset_at(ds, d)->path;
 	t0 = now_s();
-	err = readpool_new(paths, n, 0, -1, threads, 0, &pool, NULL, 0);
+	err = readpool_new(paths, NULL, n, 0, -1, threads, 0, &pool, NULL, 0);
 	for (int d = 0; d < n && !err; d++) {
 		struct ogm_exr *img;
 		char msg[256];

@@ -48,6 +48,7 @@
 #include "cli/demo.h"
 #include "common/exr.h"
 #include "util/log.h"
+#include "common/digest.h" // ogm_digest_file
 #include "files/manifest.h"
 #include "ogm_err.h"
 #include "link/session.h"
@@ -1054,7 +1055,7 @@ static int tree_add(const char *path, const struct stat *st, int flag,
 	snprintf(key, sizeof key, ",%s,", rel);
 	if (rel[0] && strstr(tree_skip, key))
 		return 0;
-	if (flag == FTW_F && manifest_sha256_file(path, what, NULL, 0))
+	if (flag == FTW_F && ogm_digest_file(path, what, NULL, 0))
 		snprintf(what, sizeof what, "unreadable");
 	if (flag == FTW_SL) {
 		ssize_t n = readlink(path, what, sizeof what - 1);
@@ -1716,8 +1717,8 @@ static void repair(const struct demo_sim *d, const char *name,
 		char a[700], b[700], ha[65] = "a", hb[65] = "b";
 		snprintf(a, sizeof a, "%s/%s", repair_ref, extra[i]);
 		snprintf(b, sizeof b, "%s/%s", dir, extra[i]);
-		manifest_sha256_file(a, ha, NULL, 0);
-		manifest_sha256_file(b, hb, NULL, 0);
+		ogm_digest_file(a, ha, NULL, 0);
+		ogm_digest_file(b, hb, NULL, 0);
 		CHECK(!strcmp(ha, hb) || repair_retakes, "%s differs",
 		      extra[i]);
 	}
