@@ -8,11 +8,31 @@
  */
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 #include "acquire/internal.h"
 #include "common/exr.h"
-#include "common/digest.h" // ogm_digest_file
+#include "common/digest.h"  // ogm_digest_file
+#include "files/manifest.h" // manifest_put_dark
 #include "ogm_err.h"
+
+/* Dark frame j into the manifest, with the checksum it was journalled
+ * with (checked by the caller) and its size now. */
+static int record_dark(struct cap *c, unsigned j, const char *sha)
+{
+	struct manifest_dark d = {.exposure_s = c->p->exposure_us[j] / 1e6};
+	char path[CAP_PATH];
+	struct stat st;
+
+	snprintf(d.file.path, sizeof d.file.path, "dark/e%u.exr",
+	         c->p->exposure_us[j]);
+	snprintf(path, sizeof path, "%s/%s", c->dir, d.file.path);
+	memcpy(d.file.sha256, sha, sizeof d.file.sha256);
+	d.file.size = stat(path, &st) == 0 ? (int64_t)st.st_size : -1;
+	if (manifest_put_dark(c->man, &d, c->lib, sizeof c->lib))
+		return cap_fail(c, OGM_ERR_FORMAT, "manifest: %s", c->lib);
+	return OGM_OK;
+}
 
 static int load_dark(struct cap *c, unsigned j)
 {
@@ -89,6 +109,8 @@ static int take_dark(struct cap *c, unsigned j)
 		err = cap_fail(c, OGM_ERR_IO, "%s", c->lib);
 	if (!err)
 		err = journal_dark(c, j, sha);
+	if (!err)
+		err = record_dark(c, j, sha);
 	return err;
 }
 
@@ -107,6 +129,9 @@ static int intact_dark(struct cap *c, unsigned j)
 		err = OGM_ERR_CRC;
 	else
 		err = load_dark(c, j);
+	/* a journal of an earlier ogm has no checksum to record */
+	if (!err && c->dark_sha[j][0])
+		err = record_dark(c, j, c->dark_sha[j]);
 	if (err) {
 		c->why[0] = 0;
 		log_warn("%s is missing or damaged (checksum): taking it "

@@ -13,33 +13,41 @@
 static const char usage[] =
         "Usage: ogm verify [OPTIONS] DATASET\n"
         "Check a capture dataset against its manifest.json: every file it "
-        "lists\nmust exist with the recorded size and SHA-256. Every "
-        "problem is listed\n(a missing file, a size or checksum that "
-        "differs), one line each; the\nexit status is 0 when everything "
-        "matches, 1 otherwise, 2 for bad usage.\nA dataset being written "
-        "by a capture is refused (it is not complete yet).\n\n"
+        "lists (dark\nframes, HDR and reflectance images) must exist with "
+        "the recorded size and\nSHA-256. Every problem is listed (a "
+        "missing file, a size or checksum that\ndiffers), one line each; "
+        "the exit status is 0 when everything matches, 1\notherwise, 2 "
+        "for bad usage. A dataset being written by a capture is refused\n"
+        "(it is not complete yet).\n\n"
         "  -q, --quiet   print only the problems\n"
         "  -h, --help    this help\n";
 
-/* Every file of every entry; the number of problems, each printed. */
+/* One file: 1 if it is a problem (printed), else 0. */
+static int check_one(const char *dir, const struct manifest_file *f)
+{
+	char why[PATH_MAX + 128];
+
+	if (manifest_verify_file(f, dir, why, sizeof why) == OGM_OK)
+		return 0;
+	fputs("ogm verify: ", stderr);
+	ogm_text_put_terminal(stderr, why);
+	fputc('\n', stderr);
+	return 1;
+}
+
+/* Every dark frame and every file of every entry; the number of
+ * problems. */
 static int check_all(const char *dir, const struct manifest *m, int *files)
 {
 	int bad = 0;
 
 	*files = 0;
+	for (int j = 0; j < manifest_dark_count(m); j++, (*files)++)
+		bad += check_one(dir, &manifest_dark_at(m, j)->file);
 	for (int i = 0; i < manifest_count(m); i++) {
 		const struct manifest_entry *e = manifest_at(m, i);
-		for (int k = 0; k < e->nfiles; k++) {
-			char why[PATH_MAX + 128];
-			(*files)++;
-			if (manifest_verify_file(&e->files[k], dir, why,
-			                         sizeof why) == OGM_OK)
-				continue;
-			bad++;
-			fputs("ogm verify: ", stderr);
-			ogm_text_put_terminal(stderr, why);
-			fputc('\n', stderr);
-		}
+		for (int k = 0; k < e->nfiles; k++, (*files)++)
+			bad += check_one(dir, &e->files[k]);
 	}
 	return bad;
 }

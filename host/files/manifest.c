@@ -21,10 +21,12 @@ struct manifest {
 	json_t *sections; /* object: every top-level key but captures */
 	int n, cap;
 	struct manifest_entry *entries;
+	int ndark; /* "dark_frames", in exposure order of their puts */
+	struct manifest_dark dark[MANIFEST_MAX_EXPOSURES];
 };
 
 static const char *const reserved[] = {"format", "format_version", "software",
-                                       "captures"};
+                                       "captures", "dark_frames"};
 
 static int is_reserved(const char *name)
 {
@@ -216,7 +218,43 @@ const struct manifest_file *manifest_find_file(const struct manifest *m,
 		for (int k = 0; k < m->entries[i].nfiles; k++)
 			if (!strcmp(m->entries[i].files[k].path, rel))
 				return &m->entries[i].files[k];
+	for (int j = 0; j < m->ndark; j++)
+		if (!strcmp(m->dark[j].file.path, rel))
+			return &m->dark[j].file;
 	return NULL;
+}
+
+int manifest_put_dark(struct manifest *m, const struct manifest_dark *d,
+                      char *msg, size_t len)
+{
+	int j = 0;
+
+	if (!(d->exposure_s > 0) || !is_safe_rel(d->file.path) ||
+	    !memchr(d->file.sha256, 0, sizeof(d->file.sha256)) ||
+	    !is_hex64(d->file.sha256) || d->file.size < -1)
+		return ogm_errmsg_set(msg, len, OGM_ERR_FORMAT,
+		                      "manifest: bad dark frame record '%s'",
+		                      d->file.path);
+	while (j < m->ndark && m->dark[j].exposure_s != d->exposure_s)
+		j++;
+	if (j == MANIFEST_MAX_EXPOSURES)
+		return ogm_errmsg_set(msg, len, OGM_ERR_OVERFLOW,
+		                      "manifest: more than %d dark frames",
+		                      MANIFEST_MAX_EXPOSURES);
+	m->dark[j] = *d;
+	if (j == m->ndark)
+		m->ndark++;
+	return OGM_OK;
+}
+
+int manifest_dark_count(const struct manifest *m)
+{
+	return m->ndark;
+}
+
+const struct manifest_dark *manifest_dark_at(const struct manifest *m, int i)
+{
+	return i >= 0 && i < m->ndark ? &m->dark[i] : NULL;
 }
 
 int manifest_locate(const char *dir, char *root, size_t rootlen, int *found,
@@ -595,6 +633,54 @@ static int entry_from_json(json_t *o, struct manifest_entry *e,
 	return validate(e, where, msg, len);
 }
 
+/* "dark_frames": [{"exposure_s", "path", "sha256", "size"}, ...] */
+static int darks_from_json(json_t *v, struct manifest *m, char *msg, size_t len)
+{
+	json_t *x;
+	size_t i;
+
+	if (!json_is_array(v))
+		return ogm_errmsg_set(msg, len, OGM_ERR_FORMAT,
+		                      "manifest: \"dark_frames\" must be an "
+		                      "array");
+	json_array_foreach(v, i, x)
+	{
+		struct manifest_dark d = {0};
+		char where[64];
+		int err;
+		snprintf(where, sizeof(where), "manifest: dark_frames[%zu]", i);
+		if (!json_is_object(x))
+			return ogm_errmsg_set(msg, len, OGM_ERR_FORMAT,
+			                      "%s: must be an object", where);
+		if ((err = get_number(x, "exposure_s", &d.exposure_s, 1, where,
+		                      msg, len)) ||
+		    (err = file_from_json(x, &d.file, where, msg, len)) ||
+		    (err = manifest_put_dark(m, &d, msg, len)))
+			return err;
+	}
+	return OGM_OK;
+}
+
+static json_t *darks_to_json(const struct manifest *m)
+{
+	json_t *a = json_array();
+
+	for (int j = 0; a && j < m->ndark; j++) {
+		const struct manifest_dark *d = &m->dark[j];
+		json_t *o = json_pack("{s:f, s:s, s:s}", "exposure_s",
+		                      d->exposure_s, "path", d->file.path,
+		                      "sha256", d->file.sha256);
+		if (o && d->file.size >= 0)
+			json_object_set_new(o, "size",
+			                    json_integer(d->file.size));
+		if (!o || json_array_append_new(a, o)) {
+			json_decref(a);
+			return NULL;
+		}
+	}
+	return a;
+}
+
 int manifest_parse(const char *buf, size_t size, struct manifest **out,
                    char *msg, size_t len)
 {
@@ -642,7 +728,7 @@ int manifest_parse(const char *buf, size_t size, struct manifest **out,
 	json_object_foreach(root, key, v)
 	{
 		if (!strcmp(key, "format") || !strcmp(key, "format_version") ||
-		    !strcmp(key, "captures"))
+		    !strcmp(key, "captures") || !strcmp(key, "dark_frames"))
 			continue;
 		if (!strcmp(key, "software") && !json_is_object(v)) {
 			err = ogm_errmsg_set(
@@ -652,6 +738,9 @@ int manifest_parse(const char *buf, size_t size, struct manifest **out,
 		}
 		json_object_set(m->sections, key, v);
 	}
+	v = json_object_get(root, "dark_frames");
+	if (!err && v) /* absent in datasets of an earlier ogm */
+		err = darks_from_json(v, m, msg, len);
 	caps = json_object_get(root, "captures");
 	if (!err && caps && !json_is_array(caps))
 		err = ogm_errmsg_set(msg, len, OGM_ERR_FORMAT,
@@ -800,6 +889,13 @@ static json_t *to_json(const struct manifest *m)
 			goto nomem;
 	}
 	json_object_set_new(root, "captures", caps);
+	if (m->ndark) {
+		json_t *d = darks_to_json(m);
+		if (!d || json_object_set_new(root, "dark_frames", d)) {
+			json_decref(root);
+			return NULL;
+		}
+	}
 	return root;
 nomem:
 	json_decref(root);
@@ -884,6 +980,11 @@ int manifest_verify_file(const struct manifest_file *f, const char *dir,
 int manifest_verify(const struct manifest *m, const char *dir, char *msg,
                     size_t len)
 {
+	for (int j = 0; j < m->ndark; j++) {
+		int err = manifest_verify_file(&m->dark[j].file, dir, msg, len);
+		if (err)
+			return err;
+	}
 	for (int i = 0; i < m->n; i++)
 		for (int k = 0; k < m->entries[i].nfiles; k++) {
 			int err = manifest_verify_file(&m->entries[i].files[k],

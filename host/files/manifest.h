@@ -45,6 +45,13 @@ struct manifest_file {
 	int64_t size; /* bytes; -1 unknown (a dataset from before sizes) */
 };
 
+/* A dark frame (the mean of the plan's dark frames at one exposure, the
+ * shutter closed), top-level "dark_frames" of the manifest. */
+struct manifest_dark {
+	double exposure_s; /* > 0 */
+	struct manifest_file file;
+};
+
 /* One light direction of one pass. */
 struct manifest_entry {
 	char pass[MANIFEST_PASS_LEN]; /* "sample", "crossed", "white", ... */
@@ -102,6 +109,16 @@ const char *manifest_software(const struct manifest *m, char *buf, size_t len);
 int manifest_put(struct manifest *m, const struct manifest_entry *e, char *msg,
                  size_t len);
 int manifest_count(const struct manifest *m);
+
+/* Records the dark frame of d->exposure_s (replacing one of the same
+ * exposure). OGM_ERR_FORMAT for a bad record, OGM_ERR_OVERFLOW beyond
+ * MANIFEST_MAX_EXPOSURES. manifest_find_file and manifest_verify cover
+ * dark frames too. */
+int manifest_put_dark(struct manifest *m, const struct manifest_dark *d,
+                      char *msg, size_t len);
+int manifest_dark_count(const struct manifest *m);
+/* Dark frame i (0 <= i < count), owned by m; NULL out of range. */
+const struct manifest_dark *manifest_dark_at(const struct manifest *m, int i);
 /* Entry i (0 <= i < count), owned by m, valid until the next put/free. */
 const struct manifest_entry *manifest_at(const struct manifest *m, int i);
 /* The entry for (pass, theta, phi) (directions compared to 1e-6 deg), or

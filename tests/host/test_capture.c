@@ -1163,6 +1163,24 @@ static int last_line_is(const char *path, const char *want)
  * verifies (checksums and sizes), a file's size is right, each measured
  * pass's entry has its reflectance file, the journal ends with
  * "complete". */
+/* The dark frames dir/dark/e<us>.exr (no temporary names). */
+static int count_darks(const char *dir)
+{
+	char path[CAP_TEST_PATH];
+	struct dirent *de;
+	DIR *d;
+	int n = 0;
+
+	snprintf(path, sizeof path, "%s/dark", dir);
+	if (!(d = opendir(path)))
+		return 0;
+	while ((de = readdir(d)))
+		n += de->d_name[0] == 'e' && strstr(de->d_name, ".exr") &&
+		     !strcmp(strstr(de->d_name, ".exr"), ".exr");
+	closedir(d);
+	return n;
+}
+
 #define CHECK_COMPLETE(dir, entries) check_complete_((dir), (entries), __LINE__)
 static void check_complete_(const char *dir, int entries, int line)
 {
@@ -1177,6 +1195,8 @@ static void check_complete_(const char *dir, int entries, int line)
 		CHECK_EQ(manifest_count(m), entries);
 		CHECK(manifest_verify(m, dir, why, sizeof why) == OGM_OK, "%s",
 		      why);
+		/* every dark frame in dark/ has its record (ogm verify) */
+		CHECK_EQ(manifest_dark_count(m), count_darks(dir));
 		for (int i = 0; i < manifest_count(m); i++) {
 			const struct manifest_entry *e = manifest_at(m, i);
 			int white = !strncmp(e->pass, "white", 5);
@@ -1690,6 +1710,19 @@ static void repair(const struct demo_sim *d, const char *name,
 	copy_tree(repair_ref, dir);
 	for (int i = 0; i < nh; i++)
 		damage(dir, h[i].rel, h[i].how);
+	/* the damage to a dark frame is what `ogm verify` finds too */
+	for (int i = 0; i < nh; i++) {
+		struct manifest *m = NULL;
+		char why[1024] = "";
+		snprintf(path, sizeof path, "%s/manifest.json", dir);
+		if (strncmp(h[i].rel, "dark/", 5) ||
+		    manifest_read(path, &m, NULL, 0))
+			continue;
+		CHECK(manifest_verify(m, dir, why, sizeof why) != OGM_OK &&
+		              strstr(why, h[i].rel),
+		      "verify of damaged %s: '%s'", h[i].rel, why);
+		manifest_free(m);
+	}
 	snprintf(path, sizeof path, "%s/plan.yaml", dir);
 	char *plan0 = slurp(path), *ref0 = tree(repair_ref);
 	CHECK_EQ(run(d, resume), 0);
@@ -1709,7 +1742,8 @@ static void repair(const struct demo_sim *d, const char *name,
 	                                exact && !repair_retakes, &differing);
 	CHECK(worst < 0.02);
 	CHECK_EQ(differing, 0);
-	/* directions.csv and dark frames are no manifest entries: */
+	/* directions.csv is no manifest entry, and the dark frames are
+	 * compared here too: */
 	for (int i = 0; exact && i < 3; i++) {
 		static const char *const extra[] = {
 		        "reflectance/sample/directions.csv", "dark/e2500.exr",
