@@ -7,7 +7,7 @@ find_package(PkgConfig REQUIRED)
 # "common/version.h", from the build tree.
 configure_file(version.h.in ${CMAKE_BINARY_DIR}/common/version.h @ONLY)
 
-add_library(ogm_common STATIC exr.c errmsg.c outdir.c text.c)
+add_library(ogm_common STATIC exr.c errmsg.c outdir.c text.c colorchecker.c)
 # Included as "common/NAME.h" from the source root.
 target_include_directories(ogm_common PUBLIC ${CMAKE_SOURCE_DIR}
 	${CMAKE_BINARY_DIR})

@@ -8,7 +8,7 @@ pkg_check_modules(JANSSON REQUIRED IMPORTED_TARGET jansson)
 # ogm_simcam_core needs no host code; ogm_simcam adds the truth writer.
 add_library(ogm_simcam_core STATIC sample.c sensor.c simcam.c)
 target_include_directories(ogm_simcam_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(ogm_simcam_core PUBLIC ogm_protocol m)
+target_link_libraries(ogm_simcam_core PUBLIC ogm_protocol ogm_common m)
 add_library(ogm_simcam STATIC truth.c)
 target_link_libraries(ogm_simcam PUBLIC ogm_simcam_core
 	PRIVATE ogm_common PkgConfig::JANSSON)

@@ -1,4 +1,5 @@
 /* camctl.c - arming, trigger and frame timing of the simulated camera */
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -50,6 +51,63 @@ void camctl_params_default(struct camctl_params *p)
 	p->readout_us = 30000;
 	sensor_model_default(&p->sensor, 14);
 	simcam_optics_default(&p->optics);
+}
+
+static int parse_num(const char *s, double *out)
+{
+	char *end;
+	double v = strtod(s, &end);
+	if (end == s || *end || !isfinite(v))
+		return OGM_ERR_INVAL;
+	*out = v;
+	return OGM_OK;
+}
+
+static int parse_colour(struct simcam_optics *o, const char *value)
+{
+	if (!strcmp(value, "default")) {
+		simcam_optics_colour_default(o);
+		return OGM_OK;
+	}
+	double m[9];
+	if (!strcmp(value, "identity")) {
+		for (int i = 0; i < 9; i++)
+			m[i] = i % 4 == 0;
+	} else {
+		const char *p = value;
+		for (int i = 0; i < 9; i++) {
+			char *end;
+			m[i] = strtod(p, &end);
+			if (end == p || !isfinite(m[i]) ||
+			    *end != (i == 8 ? 0 : ','))
+				return OGM_ERR_INVAL;
+			p = end + 1;
+		}
+	}
+	o->has_colour = 1;
+	for (int i = 0; i < 9; i++)
+		o->colour[i / 3][i % 3] = m[i];
+	return OGM_OK;
+}
+
+int camctl_option(struct camctl_params *p, const char *name, const char *value)
+{
+	static const char *const names[] = {"gain",      "read-noise", "dark-current",
+	                                    "black",     "full-well",  "prnu",
+	                                    "dsnu",      "gamma"};
+	struct sensor_model *m = &p->sensor;
+	double *const dst[] = {&m->gain_e_per_dn, &m->read_noise_e,
+	                       &m->dark_e_per_s,  &m->black_level_dn,
+	                       &m->full_well_e,   &m->prnu,
+	                       &m->dsnu_e,        &m->response_gamma};
+	if (!name || !value)
+		return OGM_ERR_INVAL;
+	if (!strcmp(name, "colour"))
+		return parse_colour(&p->optics, value);
+	for (size_t i = 0; i < sizeof(names) / sizeof(names[0]); i++)
+		if (!strcmp(name, names[i]))
+			return parse_num(value, dst[i]);
+	return OGM_ERR_NOT_FOUND;
 }
 
 struct camctl *camctl_new(const struct camctl_params *p,

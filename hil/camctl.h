@@ -71,6 +71,15 @@ struct camctl;
 /* 512 x 512, 14-bit sensor defaults, rig optics, readout 30 ms. */
 void camctl_params_default(struct camctl_params *p);
 
+/* One camera option of `ogm-sim serve` into p, applied after the bit
+ * depth's defaults: "gain" (e-/DN), "read-noise" (e-), "dark-current"
+ * (e-/s), "black" (DN), "full-well" (e-), "prnu" (fraction), "dsnu" (e-),
+ * "gamma" (of the 8-bit response), "colour" ("default" for
+ * simcam_optics_colour_default(), "identity", or 9 numbers row by row,
+ * comma-separated). OGM_OK, OGM_ERR_INVAL (bad number; the sensor model is
+ * checked as a whole by camctl_new), OGM_ERR_NOT_FOUND (no such name). */
+int camctl_option(struct camctl_params *p, const char *name, const char *value);
+
 /* NULL on bad parameters or out of memory. */
 struct camctl *camctl_new(const struct camctl_params *p,
                           const struct camctl_ops *ops, void *ctx);

@@ -6,6 +6,8 @@
 #include <string.h>
 
 #include "benchpins.h"
+#include "camctl.h"  // camctl_option
+#include "ogm_err.h" // OGM_ERR_IO
 #include "ogm_msg.h" // OGM_PROTO_VERSION
 #include "scenario.h"
 #include "serve.h"
@@ -54,6 +56,21 @@ static const char serve_help[] =
         "  -H, --height N      sensor height (default 512)\n"
         "      --bits N        ADC bits 12, 14 or 16 (default 14)\n"
         "      --8bit          non-linear 8-bit camera response\n"
+        "      --gain E        conversion gain, e-/DN (default: from --bits)\n"
+        "      --read-noise E  read noise, e- rms (2.5)\n"
+        "      --dark-current E  dark current, e-/s (1)\n"
+        "      --black DN      black level, DN (from --bits)\n"
+        "      --full-well E   full well, e- (20000)\n"
+        "      --prnu F        photo-response non-uniformity, fraction "
+        "(0)\n"
+        "      --dsnu E        dark-signal non-uniformity, e- rms (0)\n"
+        "      --gamma G       exponent of the --8bit response (2.2)\n"
+        "      --colour M      camera colour matrix: default, identity or "
+        "9 numbers\n"
+        "                      (camera RGB from Rec.709, row by row; "
+        "docs/hil.md)\n"
+        "      --camera-truth FILE  write the camera's parameters as "
+        "JSON\n"
         "      --backlash N    every axis lags N steps after a reversal\n"
         "      --bounce US[:N] every home switch bounces N times (3) over "
         "US\n"
@@ -70,6 +87,10 @@ static const char serve_help[] =
         "  -v, --verbose       log connections (twice: every message)\n"
         "  -h, --help          this help\n";
 
+#define CAMOPT 1000   /* getopt value of every camctl_option() option */
+#define CAMTRUTH 1001 /* --camera-truth */
+#define CAMOPT_MAX 32
+
 static int parse_int(const char *s, long lo, long hi, long *out)
 {
 	char *end;
@@ -78,6 +99,41 @@ static int parse_int(const char *s, long lo, long hi, long *out)
 	if (end == s || *end || errno || v < lo || v > hi)
 		return -1;
 	*out = v;
+	return 0;
+}
+
+/* The camera's options (camctl_option) after the bit depth's defaults,
+ * checked as a whole; the truth file if asked for. 0 or 1 after saying
+ * why. */
+static int camera_options(struct camctl_params *cam, int n,
+                          const char *const *name, const char *const *val,
+                          const char *truth)
+{
+	for (int i = 0; i < n; i++)
+		if (camctl_option(cam, name[i], val[i])) {
+			fprintf(stderr, "ogm-sim serve: bad --%s '%s'\n",
+			        name[i], val[i]);
+			return 1;
+		}
+	if (sensor_model_check(&cam->sensor)) {
+		fprintf(stderr, "ogm-sim serve: the camera options make a "
+		                "sensor the simulator cannot run (gain > 0, "
+		                "black below the ADC's maximum, prnu < 0.2, "
+		                "all >= 0)\n");
+		return 1;
+	}
+	if (!truth)
+		return 0;
+	FILE *f = fopen(truth, "w");
+	int err = f ? simcam_write_truth(f, &cam->sensor, &cam->optics,
+	                                 cam->max_width, cam->max_height)
+	            : OGM_ERR_IO;
+	if (f && fclose(f))
+		err = OGM_ERR_IO;
+	if (err) {
+		fprintf(stderr, "ogm-sim serve: cannot write %s\n", truth);
+		return 1;
+	}
 	return 0;
 }
 
@@ -93,6 +149,16 @@ static int cmd_serve(int argc, char **argv)
 	        {"height", required_argument, 0, 'H'},
 	        {"bits", required_argument, 0, 'b'},
 	        {"8bit", no_argument, 0, '8'},
+	        {"gain", required_argument, 0, CAMOPT},
+	        {"read-noise", required_argument, 0, CAMOPT},
+	        {"dark-current", required_argument, 0, CAMOPT},
+	        {"black", required_argument, 0, CAMOPT},
+	        {"full-well", required_argument, 0, CAMOPT},
+	        {"prnu", required_argument, 0, CAMOPT},
+	        {"dsnu", required_argument, 0, CAMOPT},
+	        {"gamma", required_argument, 0, CAMOPT},
+	        {"colour", required_argument, 0, CAMOPT},
+	        {"camera-truth", required_argument, 0, CAMTRUTH},
 	        {"backlash", required_argument, 0, 'B'},
 	        {"bounce", required_argument, 0, 'O'},
 	        {"seed", required_argument, 0, 'r'},
@@ -105,13 +171,26 @@ static int cmd_serve(int argc, char **argv)
 	        {0, 0, 0, 0}};
 	struct serve_opts o;
 	long v;
-	int c, bits = 14, eight = 0;
+	int c, li, bits = 14, eight = 0, ncam = 0;
+	const char *camname[CAMOPT_MAX], *camval[CAMOPT_MAX], *truth = NULL;
 	memset(&o, 0, sizeof(o));
 	simrig_opts_default(&o.rig);
 	optind = 1;
 	while ((c = getopt_long(argc, argv, "l:s:pS:W:H:r:Rt:f:vh", lo,
-	                        NULL)) != -1) {
+	                        &li)) != -1) {
 		switch (c) {
+		case CAMOPT:
+			if (ncam == CAMOPT_MAX) {
+				fprintf(stderr, "ogm-sim serve: too many "
+				                "camera options\n");
+				return 2;
+			}
+			camname[ncam] = lo[li].name;
+			camval[ncam++] = optarg;
+			break;
+		case CAMTRUTH:
+			truth = optarg;
+			break;
 		case 'l':
 			o.link_path = optarg;
 			break;
@@ -208,6 +287,8 @@ static int cmd_serve(int argc, char **argv)
 	}
 	sensor_model_default(&o.rig.cam.sensor, bits);
 	o.rig.cam.sensor.response_8bit = eight;
+	if (camera_options(&o.rig.cam, ncam, camname, camval, truth))
+		return 2;
 	return serve_run(&o);
 }
 

@@ -14,7 +14,8 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "ogm_err.h" // OGM_OK, OGM_ERR_*
+#include "common/colorchecker.h" // ogm_colorchecker_rec709
+#include "ogm_err.h"               // OGM_OK, OGM_ERR_*
 
 #define DEG (M_PI / 180.0)
 
@@ -126,6 +127,9 @@ static const struct catalog_entry catalog[] = {
 };
 #define CATALOG_LEN (sizeof(catalog) / sizeof(catalog[0]))
 
+static const struct catalog_entry chart_entry = {SAMPLE_CHART_NAME,
+                                                 SAMPLE_CHART, color_white};
+
 static const char *const catalog_names[CATALOG_LEN] = {
         "white",        "silk-red",       "silk-blue",     "silk-orange",
         "cotton-red",   "cotton-blue",    "cotton-orange", "plastic-red",
@@ -164,6 +168,8 @@ static const struct catalog_entry *find_entry(const char *name)
 	for (size_t i = 0; i < CATALOG_LEN; i++)
 		if (strcmp(catalog[i].name, name) == 0)
 			return &catalog[i];
+	if (strcmp(name, SAMPLE_CHART_NAME) == 0)
+		return &chart_entry;
 	return NULL;
 }
 
@@ -204,6 +210,7 @@ static const struct material *material_of(enum sample_material m)
 	case SAMPLE_PLASTIC:
 		return &mat_plastic;
 	case SAMPLE_WHITE:
+	case SAMPLE_CHART:
 		break;
 	}
 	return &mat_white;
@@ -473,7 +480,7 @@ static int sample_prepare(struct sample *s, int w, int h, double stage_deg,
 	    t->phi_c_deg == phi_c_deg)
 		return OGM_OK;
 	enum sample_material mat = s->entry->material;
-	if (mat == SAMPLE_WHITE)
+	if (mat == SAMPLE_WHITE || mat == SAMPLE_CHART)
 		return OGM_OK;
 	size_t n = (size_t)w * (size_t)h;
 	if (!t->plane[0] || t->width != w || t->height != h) {
@@ -696,6 +703,44 @@ int sample_shares(struct sample *s, const struct sample_geometry *g, int width,
 	return err;
 }
 
+int sample_chart_patch(int x, int y, int width, int height)
+{
+	if (width <= 0 || height <= 0 || x < 0 || y < 0 || x >= width ||
+	    y >= height)
+		return -1;
+	/* Cell and position inside it in units of the cell, from pixel
+	 * centres; the patch is the middle 80 %. */
+	double u = (x + 0.5) * OGM_COLORCHECKER_COLS / width;
+	double v = (y + 0.5) * OGM_COLORCHECKER_ROWS / height;
+	int col = (int)u, row = (int)v;
+	double fu = u - col, fv = v - row;
+	if (fu < 0.1 || fu > 0.9 || fv < 0.1 || fv > 0.9)
+		return -1;
+	return row * OGM_COLORCHECKER_COLS + col;
+}
+
+/* The chart: body diffuse only (sample.h). */
+static void eval_chart(struct sample_truth *out)
+{
+	int w = out->width, h = out->height;
+	double ref[OGM_COLORCHECKER_PATCHES][3];
+	for (int p = 0; p < OGM_COLORCHECKER_PATCHES; p++)
+		ogm_colorchecker_rec709(p, ref[p]);
+	for (int y = 0; y < h; y++)
+		for (int x = 0; x < w; x++) {
+			size_t i = (size_t)y * (size_t)w + (size_t)x;
+			int p = sample_chart_patch(x, y, w, h);
+			out->light_diffuse[i] = 0.0f;
+			out->light_specular[i] = 0.0f;
+			for (int c = 0; c < 3; c++) {
+				out->body_diffuse[c][i] =
+				        (float)(p < 0 ? SAMPLE_CHART_FRAME
+				                      : ref[p][c]);
+				out->body_specular[c][i] = 0.0f;
+			}
+		}
+}
+
 int sample_eval(struct sample *s, const struct sample_geometry *g,
                 struct sample_truth *out)
 {
@@ -712,6 +757,10 @@ int sample_eval(struct sample *s, const struct sample_geometry *g,
 	const double *col = s->entry->color;
 	enum sample_material mat = s->entry->material;
 
+	if (mat == SAMPLE_CHART) {
+		eval_chart(out);
+		return OGM_OK;
+	}
 	/* Diffuse: direction-independent by definition. */
 	if (mat == SAMPLE_WHITE) {
 		for (size_t i = 0; i < n; i++)

@@ -29,6 +29,7 @@ enum sample_material {
 	SAMPLE_SILK,    /* satin of long filaments, strongly anisotropic */
 	SAMPLE_COTTON,  /* short fibres in random orientation */
 	SAMPLE_PLASTIC, /* textured dichromatic plastic */
+	SAMPLE_CHART,   /* ColorChecker Classic: 24 matte patches */
 };
 
 struct sample_info {
@@ -60,6 +61,21 @@ struct sample_truth {
 	float *body_diffuse[3];  /* R, G, B planes, direction-independent */
 	float *body_specular[3]; /* R, G, B planes */
 };
+
+/* "colorchecker": the ColorChecker Classic filling the view, 6 x 4 cells
+ * of equal size, each the patch's reference colour (common/colorchecker.h,
+ * as linear Rec.709 reflectance factors, so body diffuse only: cyan's red
+ * is slightly negative, as the real patch is outside Rec.709) in the
+ * middle 80 % of the cell and the chart's black frame (0.03) around it;
+ * Lambertian, not rotated by the stage. It is a calibration target, not a
+ * separation sample: sample_new() and sample_lookup() know it,
+ * sample_names() does not list it. */
+#define SAMPLE_CHART_NAME "colorchecker"
+#define SAMPLE_CHART_FRAME 0.03
+
+/* The patch (0..23) pixel (x, y) of a width x height view of the chart
+ * shows, or -1 on the black frame. */
+int sample_chart_patch(int x, int y, int width, int height);
 
 /* The names sample_new() accepts, in a fixed order; static storage. */
 const char *const *sample_names(size_t *count);

@@ -12,6 +12,9 @@ void sensor_model_default(struct sensor_model *m, int adc_bits)
 	m->dark_e_per_s = 1.0;
 	m->response_8bit = 0;
 	m->response_gamma = 2.2;
+	m->prnu = 0.0;
+	m->dsnu_e = 0.0;
+	m->fpn_seed = 1;
 	switch (adc_bits) {
 	case 12:
 		m->adc_bits = 12;
@@ -42,6 +45,9 @@ int sensor_model_check(const struct sensor_model *m)
 	    !(m->read_noise_e >= 0.0) || !(m->dark_e_per_s >= 0.0) ||
 	    !(m->black_level_dn >= 0.0) ||
 	    !(m->black_level_dn < (double)((1u << m->adc_bits) - 1u)))
+		return OGM_ERR_INVAL;
+	if (!(m->prnu >= 0.0) || !(m->prnu < 0.2) || !(m->dsnu_e >= 0.0) ||
+	    !isfinite(m->dsnu_e))
 		return OGM_ERR_INVAL;
 	if (m->response_8bit && !(m->response_gamma > 0.0))
 		return OGM_ERR_INVAL;
@@ -125,6 +131,21 @@ static double gauss_next(struct gauss *g)
 	return x * f;
 }
 
+void sensor_fpn(const struct sensor_model *m, size_t i, int c, double *gain,
+                double *offset_e)
+{
+	/* One short stream per (seed, pixel, channel): two normals by the
+	 * polar method, the first for the gain, the second for the offset. */
+	uint64_t s0 = m->fpn_seed ^ 0x66706e2d6d617073ull;
+	struct gauss g = {.state = mix64(&s0) ^
+	                           ((uint64_t)i * 3u + (uint64_t)c) *
+	                                   0x9fb21c651e98df25ull};
+	(void)mix64(&g.state);
+	double z = gauss_next(&g), z2 = gauss_next(&g);
+	*gain = 1.0 + m->prnu * z;
+	*offset_e = m->dsnu_e * z2;
+}
+
 /* Poisson(lambda): exact by inversion for small means, normal above. */
 static double poisson(struct gauss *g, double lambda)
 {
@@ -167,11 +188,14 @@ int sensor_expose(const struct sensor_model *m, const float *const rate[3],
 	double adc_max = (double)((1u << m->adc_bits) - 1u);
 	double span = adc_max - m->black_level_dn;
 	double read_var = m->read_noise_e * m->read_noise_e;
+	int fpn = m->prnu > 0.0 || m->dsnu_e > 0.0;
 
 	for (size_t i = 0; i < npix; i++) {
 		for (int c = 0; c < 3; c++) {
-			double r = rate[c][i];
-			double lambda = (r > 0.0 ? r : 0.0) * light_t + dark;
+			double r = rate[c][i], pg = 1.0, off = 0.0;
+			if (fpn)
+				sensor_fpn(m, i, c, &pg, &off);
+			double lambda = (r > 0.0 ? r * pg : 0.0) * light_t + dark;
 			double v;
 			if (lambda >= 30.0 &&
 			    lambda + 10.0 * sqrt(lambda) < m->full_well_e) {
@@ -185,8 +209,8 @@ int sensor_expose(const struct sensor_model *m, const float *const rate[3],
 					n = m->full_well_e;
 				v = n + m->read_noise_e * gauss_next(&g);
 			}
-			double dn =
-			        floor(v * inv_gain + m->black_level_dn + 0.5);
+			double dn = floor((v + off) * inv_gain +
+			                  m->black_level_dn + 0.5);
 			if (dn < 0.0)
 				dn = 0.0;
 			if (dn > adc_max)

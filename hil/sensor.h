@@ -3,11 +3,18 @@
  * Per pixel and channel, for an exposure of t seconds with the light
  * shutter open for a fraction f of it:
  *
- *   signal  = rate * t * f + dark_e_per_s * t          (electrons, mean)
+ *   signal  = rate * t * f * p_i + dark_e_per_s * t    (electrons, mean)
  *   n       ~ Poisson(signal), clipped at full_well_e  (shot noise, full well)
- *   v       = n + N(0, read_noise_e^2)                 (read noise)
+ *   v       = n + o_i + N(0, read_noise_e^2)           (DSNU, read noise)
  *   DN      = round(v / gain_e_per_dn + black_level_dn), clamped to
  *             [0, 2^adc_bits - 1]                      (ADC saturation)
+ *
+ * p_i = 1 + prnu * z and o_i = dsnu_e * z' are the pixel's fixed pattern
+ * (photo-response and dark-signal non-uniformity), z, z' standard normal
+ * draws that depend on (fpn_seed, pixel index in the frame, channel) only,
+ * so every frame of one ROI has the same maps (sensor_fpn()); both are 0
+ * by default. EMVA 1288's PRNU is then prnu (as a fraction) and its DSNU
+ * dsnu_e (electrons), up to the sampling of the maps.
  *
  * With response_8bit set, the linear DN goes through the camera's
  * non-linear 8-bit response instead (sensor_response()): out =
@@ -35,13 +42,24 @@ struct sensor_model {
 	int adc_bits;          /* 12, 14 or 16 */
 	int response_8bit;     /* 1: 8-bit non-linear output (see above) */
 	double response_gamma; /* exponent of the 8-bit response (2.2) */
+	double prnu;           /* rms photo-response non-uniformity, fraction
+	                          of the signal (0.01 = 1 %); default 0 */
+	double dsnu_e;         /* rms dark-signal non-uniformity, electrons;
+	                          default 0 */
+	uint64_t fpn_seed;     /* seeds the two maps; default 1 */
 };
 
 /* Defaults for an ADC of 12, 14 or 16 bits (anything else: 14): full well
  * 20000 e-, read noise 2.5 e-, dark 1 e-/s, gain and black level such that
  * full well saturates just before the ADC does (12: 5 e-/DN, black 64;
- * 14: 1.25 e-/DN, black 256; 16: 0.3125 e-/DN, black 1024); linear. */
+ * 14: 1.25 e-/DN, black 256; 16: 0.3125 e-/DN, black 1024); linear, no
+ * fixed-pattern noise. */
 void sensor_model_default(struct sensor_model *m, int adc_bits);
+
+/* The fixed pattern of pixel i (index in the frame), channel c: gain
+ * factor p_i and dark offset o_i in electrons (see above). */
+void sensor_fpn(const struct sensor_model *m, size_t i, int c, double *gain,
+                double *offset_e);
 
 /* OGM_OK, or OGM_ERR_INVAL for a model the simulator cannot run. */
 int sensor_model_check(const struct sensor_model *m);

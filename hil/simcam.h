@@ -20,12 +20,22 @@
  * the same configuration and multiplying by SAMPLE_WHITE_REFLECTANCE
  * therefore returns its reflectance factor exactly (noise-free), with the
  * analyzer crossed returns the diffuse components alone.
+ *
+ * With a camera colour matrix (optics.has_colour), the sample's
+ * components, which are linear Rec.709 reflectance factors, reach the
+ * camera's channels mixed: rate_c = light_e_per_s[c] * sum_k colour[c][k]
+ * * (the expression above without light_e_per_s, for channel k). A
+ * matrix whose rows sum to 1 keeps a neutral sample neutral, so white
+ * normalization still returns the white plate exactly; a colour sample
+ * then reads colour x its true colour, which `ogm characterize --chart`
+ * inverts.
  */
 #ifndef HIL_SIMCAM_H
 #define HIL_SIMCAM_H
 
 #include <stddef.h>
 #include <stdint.h>
+#include <stdio.h>
 
 #include "sample.h" // struct sample
 #include "sensor.h" // struct sensor_model
@@ -49,11 +59,32 @@ struct simcam_optics {
 	                            incidence: E(λ) x optics x QE */
 	double analyzer_transmittance; /* k: analyzer's transmission of light
 	                                  polarized along its axis */
+	int has_colour;       /* 1: colour[][] mixes the channels; 0 (the
+	                         default): the camera's RGB is Rec.709 */
+	double colour[3][3];  /* camera channel c = sum_k colour[c][k] *
+	                         Rec.709 channel k (file comment) */
 };
 
 /* Rig defaults: light (120000, 140000, 100000) e-/s (a xenon lamp through
- * an RGB filter array: green most sensitive), k = 0.9. */
+ * an RGB filter array: green most sensitive), k = 0.9, no colour matrix
+ * (identity in colour[][]). */
 void simcam_optics_default(struct simcam_optics *o);
+
+/* A camera colour matrix like a real RGB filter array's (broad,
+ * overlapping channels), rows summing to 1, into o (has_colour = 1):
+ * R = 0.78 R709 + 0.18 G709 + 0.04 B709, G = 0.10, 0.80, 0.10,
+ * B = 0.03, 0.17, 0.80. Every ColorChecker patch stays positive. */
+void simcam_optics_colour_default(struct simcam_optics *o);
+
+/* EMVA 1288's saturation capacity of the model, electrons: the full well
+ * or the ADC's range above black, whichever comes first. */
+double simcam_saturation_e(const struct sensor_model *m);
+
+/* The camera's parameters as JSON (ogm-sim serve --camera-truth): sensor
+ * model, colour matrix and light, what `ogm characterize` should find.
+ * OGM_OK or OGM_ERR_IO. */
+int simcam_write_truth(FILE *f, const struct sensor_model *m,
+                       const struct simcam_optics *o, int width, int height);
 
 /* Rig default scene: camera (15, 0), light (15, 180), stage 0, no
  * analyzer, shutter open, 1/50 s. */
