@@ -14,7 +14,8 @@ add_library(ogm_host STATIC
 	camera/camera.c camera/pixfmt.c camera/camera_v4l2.c camera/camera_sim.c
 	camera/camera_libcamera.cpp
 	radiometry/hdr.c radiometry/normalize.c radiometry/response.c
-	radiometry/rawfile.c radiometry/hdrfile.c
+	radiometry/rawfile.c radiometry/hdrfile.c radiometry/characterize.c
+	radiometry/profile.c radiometry/colour.c
 	files/manifest.c files/dataset.c files/readpool.c files/lock.c
 	acquire/capture.c acquire/claim.c acquire/dark.c acquire/bracket.c
 	acquire/reflectance.c acquire/expose.c acquire/journal.c acquire/store.c

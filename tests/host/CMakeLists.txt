@@ -124,3 +124,10 @@ add_test(NAME host.adversarial
 	 COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/adversarial.py
 		 $<TARGET_FILE:ogm> $<TARGET_FILE:bench_gen>)
 set_tests_properties(host.adversarial PROPERTIES LABELS adversarial)
+# EMVA 1288 characterization, camera profiles, the chart's colour matrix,
+# against the simulator's sensor and colour truth.
+add_executable(test_characterize test_characterize.c)
+target_link_libraries(test_characterize PRIVATE ogm_host ogm_simcam_core)
+foreach(sub sets chart merge profile deltae)
+  add_test(NAME host.characterize_${sub} COMMAND test_characterize ${sub})
+endforeach()

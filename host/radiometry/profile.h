@@ -1,0 +1,64 @@
+/* profile.h - a camera profile: what `ogm characterize` measured, as a
+ * versioned JSON file the merge, capture and normalization use
+ *
+ * {"format": "ogm-camera-profile", "version": 1, "camera": URI, "name",
+ *  "mode", "format_name", "gain", "temperature_c" (null: unknown),
+ *  "date" (UTC, ISO 8601), "width", "height", "bit_depth", "channels",
+ *  "channel": [{"K_dn_per_e", "read_noise_e", "dark_current_e_s",
+ *  "black_level_dn", "saturation_e", "saturation_dn", "full_well_e",
+ *  "linearity_error_pct",
+ *  "dsnu_e", "prnu_pct", "snr_max", "dynamic_range_db"}, ...],
+ *  "colour_matrix": [[3], [3], [3]] or absent (camera RGB -> linear
+ *  Rec.709, colour.h), "chart_delta_e2000": {"before": [24], "after":
+ *  [24]} with the matrix, "response": [[256] per channel] or absent
+ *  (an 8-bit camera's ln-exposure curve, response.h)}
+ * A reader refuses other formats and versions it does not know.
+ */
+#ifndef OGM_PROFILE_H
+#define OGM_PROFILE_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "camera/camera.h"         // struct camera_sensor
+#include "radiometry/characterize.h" // struct characterize_channel
+#include "radiometry/response.h"     // struct response
+
+#define PROFILE_VERSION 1
+#define PROFILE_PATCHES 24
+
+struct profile {
+	char camera[160];     /* URI it was measured with */
+	char name[96];        /* model */
+	char mode[64];        /* e.g. "trigger" / "software" */
+	char format[32];      /* pixel format asked for, e.g. "auto" */
+	double gain;          /* analogue gain multiplier (1: unity) */
+	double temperature_c; /* NAN: unknown */
+	char date[32];        /* UTC of the measurement */
+	uint32_t width, height;
+	unsigned bit_depth, channels;
+	struct characterize_channel ch[3];
+	int has_colour;
+	double colour[3][3];
+	double de_before[PROFILE_PATCHES], de_after[PROFILE_PATCHES];
+	int has_response;
+	struct response response;
+};
+
+/* A profile of a characterization (camera fields left empty). */
+void profile_from_result(const struct characterize_result *r,
+                         struct profile *p);
+
+/* The merge's sensor model from the profile: gain 1/K, read noise in DN,
+ * black, dark current and white (the lowest channel's full-well level)
+ * averaged over the channels where the model has one value; measured. */
+void profile_sensor(const struct profile *p, struct camera_sensor *s);
+
+/* Write (temporary name + rename) and read. OGM_ERR_IO, OGM_ERR_NOT_FOUND,
+ * OGM_ERR_FORMAT (not a profile, a newer version, a bad field: msg names
+ * it). */
+int profile_save(const struct profile *p, const char *path, char *msg,
+                 size_t len);
+int profile_load(const char *path, struct profile *p, char *msg, size_t len);
+
+#endif /* OGM_PROFILE_H */
