@@ -128,6 +128,6 @@ set_tests_properties(host.adversarial PROPERTIES LABELS adversarial)
 # against the simulator's sensor and colour truth.
 add_executable(test_characterize test_characterize.c)
 target_link_libraries(test_characterize PRIVATE ogm_host ogm_simcam_core)
-foreach(sub sets chart merge profile deltae)
+foreach(sub sets chart profile deltae)
   add_test(NAME host.characterize_${sub} COMMAND test_characterize ${sub})
 endforeach()

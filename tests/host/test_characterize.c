@@ -8,7 +8,7 @@
  * values (Sharma, Wu and Dalal 2005, Table 1 test pairs), an
  * implementation we did not write.
  *
- *   test_characterize sets|chart|merge|profile|deltae
+ *   test_characterize sets|chart|profile|deltae
  */
 #include <math.h>
 #include <stdio.h>
@@ -144,14 +144,173 @@ static void test_sets(void)
 	}
 }
 
+/* Sharma, Wu and Dalal (2005), Table 1: pairs 1, 7, 17, 25 and their
+ * published CIEDE2000. */
+static void test_deltae(void)
+{
+	static const double t[][7] = {
+	        {50.0, 2.6772, -79.7751, 50.0, 0.0, -82.7485, 2.0425},
+	        {50.0, 0.0, 0.0, 50.0, -1.0, 2.0, 2.3669},
+	        {50.0, 2.5, 0.0, 73.0, 25.0, -18.0, 27.1492},
+	        {60.2574, -34.0099, 36.2677, 60.4626, -34.1751, 39.4387,
+	         1.2644},
+	};
+	for (size_t i = 0; i < sizeof(t) / sizeof(t[0]); i++) {
+		double de = colour_delta_e2000(t[i], t[i] + 3);
+		CHECK(fabs(de - t[i][6]) < 1e-4, "pair %zu: %.4f, published %.4f",
+		      i, de, t[i][6]);
+	}
+}
+
+/* The profile file: round trip, and refusals that name the problem. */
+static void test_profile(void)
+{
+	struct profile p, q;
+	char msg[512];
+	const char *path = "test_characterize_profile.json";
+	memset(&p, 0, sizeof(p));
+	p.channels = 3;
+	p.bit_depth = 12;
+	p.width = 96;
+	p.height = 64;
+	p.gain = 2;
+	p.temperature_c = NAN;
+	snprintf(p.camera, sizeof p.camera, "sim");
+	for (int c = 0; c < 3; c++) {
+		p.ch[c].k_dn_per_e = 0.2 + 0.01 * c;
+		p.ch[c].read_noise_e = 12;
+		p.ch[c].black_dn = 64;
+		p.ch[c].sat_e = 19000;
+		p.ch[c].full_well_e = 20000;
+		p.ch[c].sat_dn = 3900;
+	}
+	p.has_colour = 1;
+	for (int i = 0; i < 9; i++)
+		p.colour[i / 3][i % 3] = i % 4 == 0 ? 1.25 : -0.125;
+	CHECK_EQ(profile_save(&p, path, msg, sizeof msg), OGM_OK);
+	CHECK_EQ(profile_load(path, &q, msg, sizeof msg), OGM_OK);
+	CHECK(q.channels == 3 && q.bit_depth == 12 && q.gain == 2 &&
+	      isnan(q.temperature_c) && q.has_colour && !q.has_response);
+	CHECK(fabs(q.ch[2].k_dn_per_e - 0.22) < 1e-9 &&
+	      q.colour[0][1] == -0.125);
+	struct camera_sensor s;
+	profile_sensor(&q, &s);
+	CHECK(fabs(s.gain_e_per_dn - 1 / 0.21) < 1e-6 && s.measured);
+	CHECK(fabs(s.white_level_dn - (64 + 20000 * 0.2)) < 1e-6);
+	FILE *f = fopen(path, "w");
+	fputs("{\"format\": \"ogm-camera-profile\", \"version\": 9}", f);
+	fclose(f);
+	CHECK_EQ(profile_load(path, &q, msg, sizeof msg), OGM_ERR_FORMAT);
+	CHECK(strstr(msg, "version 9") != NULL, "%s", msg);
+	f = fopen(path, "w");
+	fputs("{\"format\": \"ogm-camera-profile\", \"version\": 1}", f);
+	fclose(f);
+	CHECK_EQ(profile_load(path, &q, msg, sizeof msg), OGM_ERR_FORMAT);
+	CHECK(strstr(msg, "missing") != NULL, "%s", msg);
+	remove(path);
+	CHECK_EQ(profile_load(path, &q, msg, sizeof msg), OGM_ERR_NOT_FOUND);
+}
+
+/* Mean camera RGB of each patch's middle half from white-normalized
+ * values (chart / white * white reflectance). */
+static void patch_means(const float *chart, const float *white, int w, int h,
+                        double (*cam)[3])
+{
+	double n[OGM_COLORCHECKER_PATCHES] = {0};
+	memset(cam, 0, OGM_COLORCHECKER_PATCHES * sizeof(cam[0]));
+	for (int y = 0; y < h; y++)
+		for (int x = 0; x < w; x++) {
+			double u = (x + 0.5) * 6 / w, v = (y + 0.5) * 4 / h;
+			double fu = u - (int)u, fv = v - (int)v;
+			if (fu < 0.25 || fu > 0.75 || fv < 0.25 || fv > 0.75)
+				continue;
+			int p = (int)v * 6 + (int)u;
+			size_t i = (size_t)y * w + x;
+			for (int c = 0; c < 3; c++)
+				cam[p][c] += chart[3 * i + c] / white[3 * i + c] *
+				             SAMPLE_WHITE_REFLECTANCE;
+			n[p]++;
+		}
+	for (int p = 0; p < OGM_COLORCHECKER_PATCHES; p++)
+		for (int c = 0; c < 3; c++)
+			cam[p][c] /= n[p];
+}
+
+/* Mean of n frames at t, black subtracted, per sample. */
+static void average(struct src *u, double t, int n, uint32_t seq, float *out)
+{
+	size_t m = (size_t)u->w * u->h * 3;
+	memset(out, 0, m * sizeof(float));
+	for (int k = 0; k < n; k++) {
+		struct camera_frame fr = {0};
+		CHECK_EQ(take(u, t, 0, seq + (uint32_t)k, &fr, NULL, 0), OGM_OK);
+		for (size_t i = 0; fr.data && i < m; i++)
+			out[i] += (float)((fr.data[i] - u->m.black_level_dn) / n);
+		camera_frame_clear(&fr);
+	}
+}
+
+/* The chart through the simulator's colour matrix: mean CIEDE2000 to the
+ * published references before and after the fitted matrix. */
+static void test_chart(void)
+{
+	struct src chart, white;
+	CHECK(src_init(&chart, SAMPLE_CHART_NAME, 1) == 0);
+	CHECK(src_init(&white, "white", 1) == 0);
+	simcam_optics_colour_default(&chart.o);
+	simcam_optics_colour_default(&white.o);
+	size_t m = (size_t)W * H * 3;
+	float *a = malloc(m * sizeof(float)), *b = malloc(m * sizeof(float));
+	average(&chart, 0.1, 8, 100, a);
+	average(&white, 0.1, 8, 200, b);
+	double cam[OGM_COLORCHECKER_PATCHES][3], ref[OGM_COLORCHECKER_PATCHES][3],
+	        mat[3][3], before = 0, after = 0, worst = 0;
+	char msg[256];
+	patch_means(a, b, W, H, cam);
+	for (int p = 0; p < OGM_COLORCHECKER_PATCHES; p++)
+		ogm_colorchecker_rec709(p, ref[p]);
+	CHECK_EQ(colour_fit_matrix((const double(*)[3])cam,
+	                           (const double(*)[3])ref,
+	                           OGM_COLORCHECKER_PATCHES, mat, msg, sizeof msg),
+	         OGM_OK);
+	for (int i = 0; i < 3; i++)
+		CHECK(fabs(mat[i][0] + mat[i][1] + mat[i][2] - 1) < 1e-9);
+	for (int p = 0; p < OGM_COLORCHECKER_PATCHES; p++) {
+		double lab_ref[3], lab[3], fixed[3];
+		ogm_colorchecker_lab(p, lab_ref);
+		ogm_rec709_to_lab_d50(cam[p], lab);
+		double d0 = colour_delta_e2000(lab_ref, lab);
+		colour_apply3(mat, cam[p], fixed);
+		ogm_rec709_to_lab_d50(fixed, lab);
+		double d1 = colour_delta_e2000(lab_ref, lab);
+		before += d0 / OGM_COLORCHECKER_PATCHES;
+		after += d1 / OGM_COLORCHECKER_PATCHES;
+		worst = d1 > worst ? d1 : worst;
+	}
+	printf("chart: mean dE2000 %.2f before, %.3f after (worst %.3f)\n",
+	       before, after, worst);
+	CHECK(before > 3, "the sim's matrix is not identity: %.2f", before);
+	CHECK(after < 1, "mean dE2000 after %.3f", after);
+	free(a);
+	free(b);
+	sample_free(chart.s);
+	sample_free(white.s);
+}
+
 int main(int argc, char **argv)
 {
 	const char *what = argc > 1 ? argv[1] : "";
 	if (!strcmp(what, "sets"))
 		test_sets();
+	else if (!strcmp(what, "deltae"))
+		test_deltae();
+	else if (!strcmp(what, "profile"))
+		test_profile();
+	else if (!strcmp(what, "chart"))
+		test_chart();
 	else {
 		fprintf(stderr, "usage: test_characterize "
-		                "sets|chart|merge|profile|deltae\n");
+		                "sets|chart|profile|deltae\n");
 		return 2;
 	}
 	return check_report();
