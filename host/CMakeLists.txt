@@ -23,7 +23,7 @@ add_library(ogm_host STATIC
 	process/separate.c process/evaluate.c process/analyze.c process/plot.c
 	process/report.c
 	cli/cmd_rig.c cli/cmd_args.c cli/cmd_merge.c cli/cmd_normalize.c
-	cli/cmd_calibrate.c cli/demo.c cli/cmd_demo.c cli/cmd_separate.c
+	cli/cmd_calibrate.c cli/cmd_characterize.c cli/demo.c cli/cmd_demo.c cli/cmd_separate.c
 	cli/cmd_evaluate.c cli/cmd_analyze.c cli/cmd_report.c cli/cmd_verify.c
 )
 target_include_directories(ogm_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -36,6 +36,8 @@ static const struct ogm_command commands[] = {
          "HDR sample / white plate -> reflectance factor"},
         {"calibrate", cmd_calibrate,
          "recover an 8-bit camera's response curve"},
+        {"characterize", cmd_characterize,
+         "EMVA 1288 sensor measurement into a camera profile"},
         {NULL, NULL, NULL},
 };
 
