@@ -77,7 +77,7 @@ void ogm_colorchecker_rec709(int i, double rgb[3])
 {
 	double lab[3];
 	ogm_colorchecker_lab(i, lab);
-	ogm_lab_d50_to_rec709(lab, rgb);
+	ogm_colorchecker_lab_to_rec709(lab, rgb);
 }
 
 /* CIE 1976 f and its inverse, with the linear segment near black. */
@@ -94,17 +94,18 @@ static double lab_finv(double f)
 	return t > e ? t : (116.0 * f - 16.0) / k;
 }
 
-void ogm_lab_d50_to_rec709(const double lab[3], double rgb[3])
+void ogm_colorchecker_lab_to_rec709(const double lab[3], double rgb[3])
 {
 	double fy = (lab[0] + 16.0) / 116.0;
 	double fx = fy + lab[1] / 500.0, fz = fy - lab[2] / 200.0;
-	double xyz[3] = {white_d50[0] * lab_finv(fx), white_d50[1] * lab_finv(fy),
+	double xyz[3] = {white_d50[0] * lab_finv(fx),
+	                 white_d50[1] * lab_finv(fy),
 	                 white_d50[2] * lab_finv(fz)};
 	mul(d50_to_d65, xyz, xyz);
 	mul(xyz_to_rgb, xyz, rgb);
 }
 
-void ogm_rec709_to_lab_d50(const double rgb[3], double lab[3])
+void ogm_colorchecker_rec709_to_lab(const double rgb[3], double lab[3])
 {
 	double xyz[3];
 	mul(rgb_to_xyz, rgb, xyz);

@@ -30,7 +30,7 @@ void ogm_colorchecker_lab(int i, double lab[3]);
 void ogm_colorchecker_rec709(int i, double rgb[3]);
 
 /* L*a*b* (D50) -> linear Rec.709 (D65 white = 1,1,1) and back. */
-void ogm_lab_d50_to_rec709(const double lab[3], double rgb[3]);
-void ogm_rec709_to_lab_d50(const double rgb[3], double lab[3]);
+void ogm_colorchecker_lab_to_rec709(const double lab[3], double rgb[3]);
+void ogm_colorchecker_rec709_to_lab(const double rgb[3], double lab[3]);
 
 #endif /* OGM_COLORCHECKER_H */

@@ -92,9 +92,9 @@ static int parse_colour(struct simcam_optics *o, const char *value)
 
 int camctl_option(struct camctl_params *p, const char *name, const char *value)
 {
-	static const char *const names[] = {"gain",      "read-noise", "dark-current",
-	                                    "black",     "full-well",  "prnu",
-	                                    "dsnu",      "gamma"};
+	static const char *const names[] = {
+	        "gain",      "read-noise", "dark-current", "black",
+	        "full-well", "prnu",       "dsnu",         "gamma"};
 	struct sensor_model *m = &p->sensor;
 	double *const dst[] = {&m->gain_e_per_dn, &m->read_noise_e,
 	                       &m->dark_e_per_s,  &m->black_level_dn,

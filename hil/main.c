@@ -176,8 +176,8 @@ static int cmd_serve(int argc, char **argv)
 	memset(&o, 0, sizeof(o));
 	simrig_opts_default(&o.rig);
 	optind = 1;
-	while ((c = getopt_long(argc, argv, "l:s:pS:W:H:r:Rt:f:vh", lo,
-	                        &li)) != -1) {
+	while ((c = getopt_long(argc, argv, "l:s:pS:W:H:r:Rt:f:vh", lo, &li)) !=
+	       -1) {
 		switch (c) {
 		case CAMOPT:
 			if (ncam == CAMOPT_MAX) {

@@ -15,7 +15,7 @@
 #include <string.h>
 
 #include "common/colorchecker.h" // ogm_colorchecker_rec709
-#include "ogm_err.h"               // OGM_OK, OGM_ERR_*
+#include "ogm_err.h"             // OGM_OK, OGM_ERR_*
 
 #define DEG (M_PI / 180.0)
 

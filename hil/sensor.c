@@ -195,7 +195,8 @@ int sensor_expose(const struct sensor_model *m, const float *const rate[3],
 			double r = rate[c][i], pg = 1.0, off = 0.0;
 			if (fpn)
 				sensor_fpn(m, i, c, &pg, &off);
-			double lambda = (r > 0.0 ? r * pg : 0.0) * light_t + dark;
+			double lambda =
+			        (r > 0.0 ? r * pg : 0.0) * light_t + dark;
 			double v;
 			if (lambda >= 30.0 &&
 			    lambda + 10.0 * sqrt(lambda) < m->full_well_e) {

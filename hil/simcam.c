@@ -23,9 +23,8 @@ void simcam_optics_default(struct simcam_optics *o)
 
 void simcam_optics_colour_default(struct simcam_optics *o)
 {
-	static const double m[3][3] = {{0.78, 0.18, 0.04},
-	                               {0.10, 0.80, 0.10},
-	                               {0.03, 0.17, 0.80}};
+	static const double m[3][3] = {
+	        {0.78, 0.18, 0.04}, {0.10, 0.80, 0.10}, {0.03, 0.17, 0.80}};
 	o->has_colour = 1;
 	memcpy(o->colour, m, sizeof(m));
 }
@@ -36,7 +35,8 @@ int simcam_write_truth(FILE *f, const struct sensor_model *m,
 	/* Numbers only (no user text), so printf is enough; %.17g keeps
 	 * every double exact. */
 	fprintf(f,
-	        "{\n  \"format\": \"ogm-sim-camera-truth\",\n  \"version\": 1,\n"
+	        "{\n  \"format\": \"ogm-sim-camera-truth\",\n  \"version\": "
+	        "1,\n"
 	        "  \"width\": %d,\n  \"height\": %d,\n"
 	        "  \"gain_e_per_dn\": %.17g,\n  \"k_dn_per_e\": %.17g,\n"
 	        "  \"read_noise_e\": %.17g,\n  \"dark_current_e_s\": %.17g,\n"
@@ -125,7 +125,8 @@ static void mix_colour(const struct simcam_optics *o, size_t n,
 	float m[3][3];
 	for (int c = 0; c < 3; c++)
 		for (int k = 0; k < 3; k++)
-			m[c][k] = (float)(o->colour[c][k] * o->light_e_per_s[c]);
+			m[c][k] =
+			        (float)(o->colour[c][k] * o->light_e_per_s[c]);
 	for (size_t i = 0; i < n; i++) {
 		float r = rate[0][i], g = rate[1][i], b = rate[2][i];
 		for (int c = 0; c < 3; c++)

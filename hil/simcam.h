@@ -59,9 +59,9 @@ struct simcam_optics {
 	                            incidence: E(λ) x optics x QE */
 	double analyzer_transmittance; /* k: analyzer's transmission of light
 	                                  polarized along its axis */
-	int has_colour;       /* 1: colour[][] mixes the channels; 0 (the
+	int has_colour;      /* 1: colour[][] mixes the channels; 0 (the
 	                         default): the camera's RGB is Rec.709 */
-	double colour[3][3];  /* camera channel c = sum_k colour[c][k] *
+	double colour[3][3]; /* camera channel c = sum_k colour[c][k] *
 	                         Rec.709 channel k (file comment) */
 };
 

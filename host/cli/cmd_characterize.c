@@ -65,12 +65,13 @@ static void usage(FILE *f)
 	        "      --phi DEG          light azimuth (default 180)\n"
 	        "      --roi WxH          centred region measured (default "
 	        "128x96)\n"
-	        "      --gain G           analogue gain multiplier (default 1)\n"
+	        "      --gain G           analogue gain multiplier (default "
+	        "1)\n"
 	        "      --points N         light series exposures (40)\n"
 	        "      --dark-max S       longest dark exposure, s (10)\n"
 	        "      --max-exposure S   longest exposure allowed, s (30)\n"
-	        "      --fpn-frames N     frames averaged for DSNU/PRNU (16)\n"
-	        SESSION_HELP "  -h, --help             this help\n");
+	        "      --fpn-frames N     frames averaged for DSNU/PRNU "
+	        "(16)\n" SESSION_HELP "  -h, --help             this help\n");
 }
 
 static int parse_roi(const char *s, uint32_t *w, uint32_t *h)
@@ -230,9 +231,8 @@ static int take(void *ctx, double t, int dark, uint32_t index,
 			err = camera_capture(r->cam, fr);
 	}
 	if (err)
-		return ogm_errmsg_set(msg, len, err,
-		                      "frame %u (%.4g s%s): %s", index, t,
-		                      dark ? ", dark" : "",
+		return ogm_errmsg_set(msg, len, err, "frame %u (%.4g s%s): %s",
+		                      index, t, dark ? ", dark" : "",
 		                      camera_errmsg(r->cam));
 	if (fr->encoding != CAMERA_ENC_LINEAR) {
 		camera_frame_clear(fr);
@@ -308,12 +308,12 @@ static int plots(const char *dir, const struct characterize_result *r)
 		}
 	}
 	for (unsigned c = 0; c < nc; c++) {
-		s[0][c] = (struct plot_series){x[c], y[c], (int)n, {0}, 0,
-		                               name[c], 0, 1};
-		s[1][c] = (struct plot_series){e[c], snr[c], (int)n, {0}, 0,
-		                               name[c], 0, 1};
-		s[2][c] = (struct plot_series){t, x[c], (int)n, {0}, 0,
-		                               name[c], 0, 1};
+		s[0][c] = (struct plot_series){x[c], y[c],    (int)n, {0},
+		                               0,    name[c], 0,      1};
+		s[1][c] = (struct plot_series){e[c], snr[c],  (int)n, {0},
+		                               0,    name[c], 0,      1};
+		s[2][c] = (struct plot_series){t, x[c],    (int)n, {0},
+		                               0, name[c], 0,      1};
 		for (int f = 0; f < 3; f++)
 			memcpy(s[f][c].rgba, col[c], sizeof(col[c]));
 	}
@@ -377,7 +377,8 @@ static int write_outputs(const struct ogm_outdir *d, const struct char_args *a,
 		return ogm_errmsg_status("characterize", err, msg), 1;
 	err = plots(d->tmp, r);
 	if (err)
-		return ogm_errmsg_status("characterize", err, "writing the plots"),
+		return ogm_errmsg_status("characterize", err,
+		                         "writing the plots"),
 		       1;
 	return 0;
 }

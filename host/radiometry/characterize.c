@@ -40,8 +40,8 @@ void characterize_params_default(struct characterize_params *p)
 
 /* A frame of exposure t; the first one fixes the size. *t_used is the
  * exposure the camera reports, where it reports one. */
-static int take_frame(struct run *u, double t, int dark, struct camera_frame *fr,
-                double *t_used)
+static int take_frame(struct run *u, double t, int dark,
+                      struct camera_frame *fr, double *t_used)
 {
 	struct characterize_result *r = u->r;
 	memset(fr, 0, sizeof(*fr));
@@ -270,8 +270,7 @@ static int spatial(struct run *u, double t, int dark, double sv[3])
 			st += (s[m + i * u->ch + c] - n * mu * mu) / (n - 1);
 		}
 		double np = (double)u->npix, mean = sm / np;
-		sv[c] = (smm / np - mean * mean) * np / (np - 1) -
-		        st / np / n;
+		sv[c] = (smm / np - mean * mean) * np / (np - 1) - st / np / n;
 	}
 	free(s);
 	return err;
@@ -309,7 +308,7 @@ static int analyze_channel(struct run *u, unsigned c)
 	struct characterize_channel *h = &r->ch[c];
 	size_t n = r->nlight;
 	double x[CHARACTERIZE_MAX_POINTS], y[CHARACTERIZE_MAX_POINTS],
-	       t[CHARACTERIZE_MAX_POINTS];
+	        t[CHARACTERIZE_MAX_POINTS];
 	int use[CHARACTERIZE_MAX_POINTS];
 	unsigned pk = var_peak(r, c);
 	double a, k, slope, var0;
@@ -401,8 +400,8 @@ static int nonuniformity(struct run *u)
 		struct characterize_channel *h = &r->ch[c];
 		double sig = h->rate_e_s * t50[c] * h->k_dn_per_e;
 		h->dsnu_e = sd[c] > 0 ? sqrt(sd[c]) / h->k_dn_per_e : 0;
-		h->prnu_pct = sl[c] > sd[c] ? 100 * sqrt(sl[c] - sd[c]) / sig
-		                            : 0;
+		h->prnu_pct =
+		        sl[c] > sd[c] ? 100 * sqrt(sl[c] - sd[c]) / sig : 0;
 	}
 	return err;
 }
@@ -422,7 +421,11 @@ int characterize_run(const struct characterize_params *p,
 		                      "8 points and 2 dark points, %d in all)",
 		                      CHARACTERIZE_MAX_POINTS);
 	memset(r, 0, sizeof(*r));
-	struct run u = {.p = p, .take = take, .ctx = ctx, .r = r, .msg = msg,
+	struct run u = {.p = p,
+	                .take = take,
+	                .ctx = ctx,
+	                .r = r,
+	                .msg = msg,
 	                .len = len};
 	double t_end = 0;
 	int err = meter(&u, &t_end);

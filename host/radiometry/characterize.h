@@ -53,11 +53,11 @@ struct characterize_params {
 
 /* One point of a series, per channel. */
 struct characterize_point {
-	double t;          /* exposure, s */
-	double mean[3];    /* mean light signal, DN */
-	double var[3];     /* temporal variance, DN^2 */
-	double dmean[3];   /* mean dark at t, DN */
-	double dvar[3];    /* temporal dark variance, DN^2 */
+	double t;        /* exposure, s */
+	double mean[3];  /* mean light signal, DN */
+	double var[3];   /* temporal variance, DN^2 */
+	double dmean[3]; /* mean dark at t, DN */
+	double dvar[3];  /* temporal dark variance, DN^2 */
 };
 
 struct characterize_channel {

@@ -20,7 +20,8 @@ static int inv3(const double a[3][3], double o[3][3])
 			/* cofactor of (j, i) */
 			int r0 = (j + 1) % 3, r1 = (j + 2) % 3;
 			int c0 = (i + 1) % 3, c1 = (i + 2) % 3;
-			o[i][j] = (a[r0][c0] * a[r1][c1] - a[r0][c1] * a[r1][c0]) /
+			o[i][j] = (a[r0][c0] * a[r1][c1] -
+			           a[r0][c1] * a[r1][c0]) /
 			          d;
 		}
 	return 0;
@@ -56,7 +57,8 @@ int colour_fit_matrix(const double (*cam)[3], const double (*ref)[3], size_t n,
 			for (int j = 0; j < 3; j++)
 				b[j] += cam[i][j] * ref[i][row];
 		for (int j = 0; j < 3; j++) {
-			x[j] = ai[j][0] * b[0] + ai[j][1] * b[1] + ai[j][2] * b[2];
+			x[j] = ai[j][0] * b[0] + ai[j][1] * b[1] +
+			       ai[j][2] * b[2];
 			ux += x[j];
 		}
 		double l = (ux - 1) / uu;

@@ -11,8 +11,7 @@
 
 #define FORMAT "ogm-camera-profile"
 
-void profile_from_result(const struct characterize_result *r,
-                         struct profile *p)
+void profile_from_result(const struct characterize_result *r, struct profile *p)
 {
 	memset(p, 0, sizeof(*p));
 	p->gain = 1;
@@ -61,15 +60,14 @@ static json_t *numbers(const double *v, size_t n)
 
 static json_t *channel_json(const struct characterize_channel *h)
 {
-	return json_pack("{s:f,s:f,s:f,s:f,s:f,s:f,s:f,s:f,s:f,s:f,s:f,s:f}",
-	                 "K_dn_per_e", h->k_dn_per_e, "read_noise_e",
-	                 h->read_noise_e, "dark_current_e_s",
-	                 h->dark_current_e_s, "black_level_dn", h->black_dn,
-	                 "saturation_e", h->sat_e, "saturation_dn", h->sat_dn,
-	                 "full_well_e", h->full_well_e,
-	                 "linearity_error_pct", h->linearity_pct, "dsnu_e",
-	                 h->dsnu_e, "prnu_pct", h->prnu_pct, "snr_max",
-	                 h->snr_max, "dynamic_range_db", h->dynamic_range_db);
+	return json_pack(
+	        "{s:f,s:f,s:f,s:f,s:f,s:f,s:f,s:f,s:f,s:f,s:f,s:f}",
+	        "K_dn_per_e", h->k_dn_per_e, "read_noise_e", h->read_noise_e,
+	        "dark_current_e_s", h->dark_current_e_s, "black_level_dn",
+	        h->black_dn, "saturation_e", h->sat_e, "saturation_dn",
+	        h->sat_dn, "full_well_e", h->full_well_e, "linearity_error_pct",
+	        h->linearity_pct, "dsnu_e", h->dsnu_e, "prnu_pct", h->prnu_pct,
+	        "snr_max", h->snr_max, "dynamic_range_db", h->dynamic_range_db);
 }
 
 static json_t *to_json(const struct profile *p)
@@ -100,7 +98,8 @@ static json_t *to_json(const struct profile *p)
 		        o, "chart_delta_e2000",
 		        json_pack("{s:o,s:o}", "before",
 		                  numbers(p->de_before, PROFILE_PATCHES),
-		                  "after", numbers(p->de_after, PROFILE_PATCHES)));
+		                  "after",
+		                  numbers(p->de_after, PROFILE_PATCHES)));
 	}
 	if (p->has_response) {
 		json_t *r = json_array();
@@ -124,9 +123,10 @@ int profile_save(const struct profile *p, const char *path, char *msg,
 	if (!o)
 		return ogm_errmsg_set(msg, len, OGM_ERR_INVAL,
 		                      "profile: a text field is not UTF-8");
-	int err = json_dump_file(o, tmp, JSON_INDENT(2) | JSON_REAL_PRECISION(10))
-	                  ? OGM_ERR_IO
-	                  : OGM_OK;
+	int err =
+	        json_dump_file(o, tmp, JSON_INDENT(2) | JSON_REAL_PRECISION(10))
+	                ? OGM_ERR_IO
+	                : OGM_OK;
 	json_decref(o);
 	if (err || rename(tmp, path)) {
 		remove(tmp);
@@ -153,15 +153,29 @@ static int get_numbers(const json_t *a, double *v, size_t n)
 
 static int get_channel(const json_t *o, struct characterize_channel *h)
 {
-	static const char *const key[] = {
-	        "K_dn_per_e",     "read_noise_e",        "dark_current_e_s",
-	        "black_level_dn", "saturation_e",        "saturation_dn",
-	        "linearity_error_pct", "dsnu_e",         "prnu_pct",
-	        "snr_max",        "dynamic_range_db",    "full_well_e"};
-	double *dst[] = {&h->k_dn_per_e, &h->read_noise_e,
-	                 &h->dark_current_e_s, &h->black_dn, &h->sat_e,
-	                 &h->sat_dn, &h->linearity_pct, &h->dsnu_e,
-	                 &h->prnu_pct, &h->snr_max, &h->dynamic_range_db,
+	static const char *const key[] = {"K_dn_per_e",
+	                                  "read_noise_e",
+	                                  "dark_current_e_s",
+	                                  "black_level_dn",
+	                                  "saturation_e",
+	                                  "saturation_dn",
+	                                  "linearity_error_pct",
+	                                  "dsnu_e",
+	                                  "prnu_pct",
+	                                  "snr_max",
+	                                  "dynamic_range_db",
+	                                  "full_well_e"};
+	double *dst[] = {&h->k_dn_per_e,
+	                 &h->read_noise_e,
+	                 &h->dark_current_e_s,
+	                 &h->black_dn,
+	                 &h->sat_e,
+	                 &h->sat_dn,
+	                 &h->linearity_pct,
+	                 &h->dsnu_e,
+	                 &h->prnu_pct,
+	                 &h->snr_max,
+	                 &h->dynamic_range_db,
 	                 &h->full_well_e};
 	for (size_t i = 0; i < sizeof(key) / sizeof(key[0]); i++) {
 		json_t *x = json_object_get(o, key[i]);
@@ -273,13 +287,14 @@ int profile_load(const char *path, struct profile *p, char *msg, size_t len)
 		                     path, (long long)json_integer_value(ver),
 		                     PROFILE_VERSION);
 	else if (from_json(o, p))
-		err = ogm_errmsg_set(msg, len, OGM_ERR_FORMAT,
-		                     "profile: %s: a field is missing or out of "
-		                     "range (width, height, bit_depth 8..16, "
-		                     "channels 1 or 3, per channel K > 0, "
-		                     "saturation above black, colour_matrix 3x3, "
-		                     "response 256 per channel)",
-		                     path);
+		err = ogm_errmsg_set(
+		        msg, len, OGM_ERR_FORMAT,
+		        "profile: %s: a field is missing or out of "
+		        "range (width, height, bit_depth 8..16, "
+		        "channels 1 or 3, per channel K > 0, "
+		        "saturation above black, colour_matrix 3x3, "
+		        "response 256 per channel)",
+		        path);
 	json_decref(o);
 	return err;
 }

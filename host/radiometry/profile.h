@@ -20,7 +20,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#include "camera/camera.h"         // struct camera_sensor
+#include "camera/camera.h"           // struct camera_sensor
 #include "radiometry/characterize.h" // struct characterize_channel
 #include "radiometry/response.h"     // struct response
 

@@ -115,13 +115,15 @@ static void test_sets(void)
 			const struct characterize_channel *h = &r->ch[c];
 			printf("set %d ch %u: K %.5f (%.5f) read %.3f (%.3f) "
 			       "dark %.3f (%.3f) black %.3f (%.1f) sat %.0f "
-			       "(%.0f) well %.0f prnu %.3f%% (%.3f) dsnu %.3f (%.3f) "
+			       "(%.0f) well %.0f prnu %.3f%% (%.3f) dsnu %.3f "
+			       "(%.3f) "
 			       "LE %.3f%%\n",
 			       which, c, h->k_dn_per_e, k, h->read_noise_e,
 			       m->read_noise_e, h->dark_current_e_s,
 			       m->dark_e_per_s, h->black_dn, m->black_level_dn,
-			       h->sat_e, sat, h->full_well_e, h->prnu_pct, 100 * m->prnu,
-			       h->dsnu_e, m->dsnu_e, h->linearity_pct);
+			       h->sat_e, sat, h->full_well_e, h->prnu_pct,
+			       100 * m->prnu, h->dsnu_e, m->dsnu_e,
+			       h->linearity_pct);
 			CHECK(rel(h->k_dn_per_e, k) < 0.02, "set %d K", which);
 			CHECK(rel(h->read_noise_e, m->read_noise_e) < 0.02,
 			      "set %d read noise", which);
@@ -136,7 +138,8 @@ static void test_sets(void)
 			      "set %d dark current", which);
 			CHECK(rel(h->prnu_pct, 100 * m->prnu) < 0.10,
 			      "set %d PRNU", which);
-			CHECK(h->linearity_pct < 0.5, "set %d linearity", which);
+			CHECK(h->linearity_pct < 0.5, "set %d linearity",
+			      which);
 		}
 		printf("set %d: %u frames\n", which, r->frames);
 		free(r);
@@ -157,8 +160,8 @@ static void test_deltae(void)
 	};
 	for (size_t i = 0; i < sizeof(t) / sizeof(t[0]); i++) {
 		double de = colour_delta_e2000(t[i], t[i] + 3);
-		CHECK(fabs(de - t[i][6]) < 1e-4, "pair %zu: %.4f, published %.4f",
-		      i, de, t[i][6]);
+		CHECK(fabs(de - t[i][6]) < 1e-4,
+		      "pair %zu: %.4f, published %.4f", i, de, t[i][6]);
 	}
 }
 
@@ -227,7 +230,8 @@ static void patch_means(const float *chart, const float *white, int w, int h,
 			int p = (int)v * 6 + (int)u;
 			size_t i = (size_t)y * w + x;
 			for (int c = 0; c < 3; c++)
-				cam[p][c] += chart[3 * i + c] / white[3 * i + c] *
+				cam[p][c] += chart[3 * i + c] /
+				             white[3 * i + c] *
 				             SAMPLE_WHITE_REFLECTANCE;
 			n[p]++;
 		}
@@ -243,9 +247,11 @@ static void average(struct src *u, double t, int n, uint32_t seq, float *out)
 	memset(out, 0, m * sizeof(float));
 	for (int k = 0; k < n; k++) {
 		struct camera_frame fr = {0};
-		CHECK_EQ(take(u, t, 0, seq + (uint32_t)k, &fr, NULL, 0), OGM_OK);
+		CHECK_EQ(take(u, t, 0, seq + (uint32_t)k, &fr, NULL, 0),
+		         OGM_OK);
 		for (size_t i = 0; fr.data && i < m; i++)
-			out[i] += (float)((fr.data[i] - u->m.black_level_dn) / n);
+			out[i] +=
+			        (float)((fr.data[i] - u->m.black_level_dn) / n);
 		camera_frame_clear(&fr);
 	}
 }
@@ -263,25 +269,26 @@ static void test_chart(void)
 	float *a = malloc(m * sizeof(float)), *b = malloc(m * sizeof(float));
 	average(&chart, 0.1, 8, 100, a);
 	average(&white, 0.1, 8, 200, b);
-	double cam[OGM_COLORCHECKER_PATCHES][3], ref[OGM_COLORCHECKER_PATCHES][3],
-	        mat[3][3], before = 0, after = 0, worst = 0;
+	double cam[OGM_COLORCHECKER_PATCHES][3],
+	        ref[OGM_COLORCHECKER_PATCHES][3], mat[3][3],
+	        before = 0, after = 0, worst = 0;
 	char msg[256];
 	patch_means(a, b, W, H, cam);
 	for (int p = 0; p < OGM_COLORCHECKER_PATCHES; p++)
 		ogm_colorchecker_rec709(p, ref[p]);
-	CHECK_EQ(colour_fit_matrix((const double(*)[3])cam,
-	                           (const double(*)[3])ref,
-	                           OGM_COLORCHECKER_PATCHES, mat, msg, sizeof msg),
+	CHECK_EQ(colour_fit_matrix(
+	                 (const double(*)[3])cam, (const double(*)[3])ref,
+	                 OGM_COLORCHECKER_PATCHES, mat, msg, sizeof msg),
 	         OGM_OK);
 	for (int i = 0; i < 3; i++)
 		CHECK(fabs(mat[i][0] + mat[i][1] + mat[i][2] - 1) < 1e-9);
 	for (int p = 0; p < OGM_COLORCHECKER_PATCHES; p++) {
 		double lab_ref[3], lab[3], fixed[3];
 		ogm_colorchecker_lab(p, lab_ref);
-		ogm_rec709_to_lab_d50(cam[p], lab);
+		ogm_colorchecker_rec709_to_lab(cam[p], lab);
 		double d0 = colour_delta_e2000(lab_ref, lab);
 		colour_apply3(mat, cam[p], fixed);
-		ogm_rec709_to_lab_d50(fixed, lab);
+		ogm_colorchecker_rec709_to_lab(fixed, lab);
 		double d1 = colour_delta_e2000(lab_ref, lab);
 		before += d0 / OGM_COLORCHECKER_PATCHES;
 		after += d1 / OGM_COLORCHECKER_PATCHES;
