@@ -14,7 +14,8 @@ add_library(ogm_host STATIC
 	camera/camera.c camera/pixfmt.c camera/camera_v4l2.c camera/camera_sim.c
 	camera/camera_libcamera.cpp
 	radiometry/hdr.c radiometry/normalize.c radiometry/response.c
-	radiometry/rawfile.c radiometry/hdrfile.c
+	radiometry/rawfile.c radiometry/hdrfile.c radiometry/characterize.c
+	radiometry/profile.c radiometry/colour.c
 	files/manifest.c files/dataset.c files/readpool.c files/lock.c
 	acquire/capture.c acquire/claim.c acquire/dark.c acquire/bracket.c
 	acquire/reflectance.c acquire/expose.c acquire/journal.c acquire/store.c
@@ -22,7 +23,7 @@ add_library(ogm_host STATIC
 	process/separate.c process/evaluate.c process/analyze.c process/plot.c
 	process/report.c
 	cli/cmd_rig.c cli/cmd_args.c cli/cmd_merge.c cli/cmd_normalize.c
-	cli/cmd_calibrate.c cli/demo.c cli/cmd_demo.c cli/cmd_separate.c
+	cli/cmd_calibrate.c cli/cmd_characterize.c cli/demo.c cli/cmd_demo.c cli/cmd_separate.c
 	cli/cmd_evaluate.c cli/cmd_analyze.c cli/cmd_report.c cli/cmd_verify.c
 )
 target_include_directories(ogm_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -1,0 +1,324 @@
+/* test_characterize.c - EMVA 1288 characterization, camera profiles and the
+ * chart's colour matrix against the simulator's known sensor
+ *
+ * Kind: our-code-only for the measurement (the truth is the simulator's
+ * sensor model, hil/sensor.h, which it was not fitted to: the frames go
+ * through the sensor's noise, quantisation and clipping and the
+ * measurement only sees DN); the CIEDE2000 check is against published
+ * values (Sharma, Wu and Dalal 2005, Table 1 test pairs), an
+ * implementation we did not write.
+ *
+ *   test_characterize sets|chart|profile|deltae
+ */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "../check.h"
+#include "common/colorchecker.h"
+#include "ogm_err.h"
+#include "radiometry/characterize.h"
+#include "radiometry/colour.h"
+#include "radiometry/hdr.h"
+#include "radiometry/profile.h"
+#include "sample.h"
+#include "simcam.h"
+
+#define W 96
+#define H 64
+
+/* The frame source: the white plate through the simulated camera. */
+struct src {
+	struct sample *s;
+	struct simcam_optics o;
+	struct sensor_model m;
+	int w, h;
+};
+
+static int take(void *ctx, double t, int dark, uint32_t index,
+                struct camera_frame *fr, char *msg, size_t len)
+{
+	struct src *u = ctx;
+	struct simcam_scene sc;
+	(void)msg;
+	(void)len;
+	simcam_scene_default(&sc);
+	uint32_t us = (uint32_t)(t * 1e6 + 0.5);
+	sc.exposure_s = us / 1e6;
+	sc.shutter_open = dark ? 0.0 : 1.0;
+	fr->data = malloc((size_t)u->w * u->h * 3 * sizeof(uint16_t));
+	if (!fr->data)
+		return OGM_ERR_NOMEM;
+	fr->width = (uint32_t)u->w;
+	fr->height = (uint32_t)u->h;
+	fr->channels = 3;
+	fr->bit_depth = (uint32_t)sensor_output_bits(&u->m);
+	fr->exposure_us = us;
+	return simcam_capture(u->s, &u->o, &u->m, &sc, u->w, u->h, 7, index,
+	                      fr->data);
+}
+
+/* The three sensors of the issue: a noisy 12-bit, a clean 16-bit and a
+ * 14-bit one whose full well comes before the ADC's end. */
+static void sensor_set(int which, struct sensor_model *m)
+{
+	static const struct {
+		int bits;
+		double gain, read, dark, black, well, prnu, dsnu;
+	} set[] = {
+	        {12, 5.0, 12.0, 20.0, 64, 20000, 0.010, 3.0},
+	        {16, 0.3125, 1.5, 0.5, 1024, 20000, 0.005, 0.5},
+	        {14, 1.25, 4.0, 5.0, 256, 16000, 0.020, 1.0},
+	};
+	sensor_model_default(m, set[which].bits);
+	m->gain_e_per_dn = set[which].gain;
+	m->read_noise_e = set[which].read;
+	m->dark_e_per_s = set[which].dark;
+	m->black_level_dn = set[which].black;
+	m->full_well_e = set[which].well;
+	m->prnu = set[which].prnu;
+	m->dsnu_e = set[which].dsnu;
+	m->fpn_seed = 3 + (uint64_t)which;
+}
+
+static int src_init(struct src *u, const char *sample, int which)
+{
+	memset(u, 0, sizeof(*u));
+	u->s = sample_new(sample, 1);
+	simcam_optics_default(&u->o);
+	sensor_set(which, &u->m);
+	u->w = W;
+	u->h = H;
+	return u->s ? 0 : -1;
+}
+
+static double rel(double a, double b)
+{
+	return fabs(a / b - 1);
+}
+
+static void test_sets(void)
+{
+	for (int which = 0; which < 3; which++) {
+		struct src u;
+		struct characterize_params p;
+		struct characterize_result *r = malloc(sizeof(*r));
+		char msg[256];
+		CHECK(src_init(&u, "white", which) == 0 && r);
+		characterize_params_default(&p);
+		int err = characterize_run(&p, take, &u, r, msg, sizeof msg);
+		CHECK(err == OGM_OK, "set %d: %s", which, msg);
+		const struct sensor_model *m = &u.m;
+		double k = 1 / m->gain_e_per_dn, sat = simcam_saturation_e(m);
+		for (unsigned c = 0; !err && c < 3; c++) {
+			const struct characterize_channel *h = &r->ch[c];
+			printf("set %d ch %u: K %.5f (%.5f) read %.3f (%.3f) "
+			       "dark %.3f (%.3f) black %.3f (%.1f) sat %.0f "
+			       "(%.0f) well %.0f prnu %.3f%% (%.3f) dsnu %.3f "
+			       "(%.3f) "
+			       "LE %.3f%%\n",
+			       which, c, h->k_dn_per_e, k, h->read_noise_e,
+			       m->read_noise_e, h->dark_current_e_s,
+			       m->dark_e_per_s, h->black_dn, m->black_level_dn,
+			       h->sat_e, sat, h->full_well_e, h->prnu_pct,
+			       100 * m->prnu, h->dsnu_e, m->dsnu_e,
+			       h->linearity_pct);
+			CHECK(rel(h->k_dn_per_e, k) < 0.02, "set %d K", which);
+			CHECK(rel(h->read_noise_e, m->read_noise_e) < 0.02,
+			      "set %d read noise", which);
+			CHECK(fabs(h->black_dn - m->black_level_dn) < 0.5,
+			      "set %d black", which);
+			CHECK(rel(h->full_well_e, sat) < 0.02,
+			      "set %d saturation (full well)", which);
+			/* EMVA's var-peak saturation: below, not far */
+			CHECK(h->sat_e < sat && h->sat_e > 0.85 * sat,
+			      "set %d EMVA saturation", which);
+			CHECK(rel(h->dark_current_e_s, m->dark_e_per_s) < 0.10,
+			      "set %d dark current", which);
+			CHECK(rel(h->prnu_pct, 100 * m->prnu) < 0.10,
+			      "set %d PRNU", which);
+			CHECK(h->linearity_pct < 0.5, "set %d linearity",
+			      which);
+		}
+		printf("set %d: %u frames\n", which, r->frames);
+		free(r);
+		sample_free(u.s);
+	}
+}
+
+/* Sharma, Wu and Dalal (2005), Table 1: pairs 1, 7, 17, 25 and their
+ * published CIEDE2000. */
+static void test_deltae(void)
+{
+	static const double t[][7] = {
+	        {50.0, 2.6772, -79.7751, 50.0, 0.0, -82.7485, 2.0425},
+	        {50.0, 0.0, 0.0, 50.0, -1.0, 2.0, 2.3669},
+	        {50.0, 2.5, 0.0, 73.0, 25.0, -18.0, 27.1492},
+	        {60.2574, -34.0099, 36.2677, 60.4626, -34.1751, 39.4387,
+	         1.2644},
+	};
+	for (size_t i = 0; i < sizeof(t) / sizeof(t[0]); i++) {
+		double de = colour_delta_e2000(t[i], t[i] + 3);
+		CHECK(fabs(de - t[i][6]) < 1e-4,
+		      "pair %zu: %.4f, published %.4f", i, de, t[i][6]);
+	}
+}
+
+/* The profile file: round trip, and refusals that name the problem. */
+static void test_profile(void)
+{
+	struct profile p, q;
+	char msg[512];
+	const char *path = "test_characterize_profile.json";
+	memset(&p, 0, sizeof(p));
+	p.channels = 3;
+	p.bit_depth = 12;
+	p.width = 96;
+	p.height = 64;
+	p.gain = 2;
+	p.temperature_c = NAN;
+	snprintf(p.camera, sizeof p.camera, "sim");
+	for (int c = 0; c < 3; c++) {
+		p.ch[c].k_dn_per_e = 0.2 + 0.01 * c;
+		p.ch[c].read_noise_e = 12;
+		p.ch[c].black_dn = 64;
+		p.ch[c].sat_e = 19000;
+		p.ch[c].full_well_e = 20000;
+		p.ch[c].sat_dn = 3900;
+	}
+	p.has_colour = 1;
+	for (int i = 0; i < 9; i++)
+		p.colour[i / 3][i % 3] = i % 4 == 0 ? 1.25 : -0.125;
+	CHECK_EQ(profile_save(&p, path, msg, sizeof msg), OGM_OK);
+	CHECK_EQ(profile_load(path, &q, msg, sizeof msg), OGM_OK);
+	CHECK(q.channels == 3 && q.bit_depth == 12 && q.gain == 2 &&
+	      isnan(q.temperature_c) && q.has_colour && !q.has_response);
+	CHECK(fabs(q.ch[2].k_dn_per_e - 0.22) < 1e-9 &&
+	      q.colour[0][1] == -0.125);
+	struct camera_sensor s;
+	profile_sensor(&q, &s);
+	CHECK(fabs(s.gain_e_per_dn - 1 / 0.21) < 1e-6 && s.measured);
+	CHECK(fabs(s.white_level_dn - (64 + 20000 * 0.2)) < 1e-6);
+	FILE *f = fopen(path, "w");
+	fputs("{\"format\": \"ogm-camera-profile\", \"version\": 9}", f);
+	fclose(f);
+	CHECK_EQ(profile_load(path, &q, msg, sizeof msg), OGM_ERR_FORMAT);
+	CHECK(strstr(msg, "version 9") != NULL, "%s", msg);
+	f = fopen(path, "w");
+	fputs("{\"format\": \"ogm-camera-profile\", \"version\": 1}", f);
+	fclose(f);
+	CHECK_EQ(profile_load(path, &q, msg, sizeof msg), OGM_ERR_FORMAT);
+	CHECK(strstr(msg, "missing") != NULL, "%s", msg);
+	remove(path);
+	CHECK_EQ(profile_load(path, &q, msg, sizeof msg), OGM_ERR_NOT_FOUND);
+}
+
+/* Mean camera RGB of each patch's middle half from white-normalized
+ * values (chart / white * white reflectance). */
+static void patch_means(const float *chart, const float *white, int w, int h,
+                        double (*cam)[3])
+{
+	double n[OGM_COLORCHECKER_PATCHES] = {0};
+	memset(cam, 0, OGM_COLORCHECKER_PATCHES * sizeof(cam[0]));
+	for (int y = 0; y < h; y++)
+		for (int x = 0; x < w; x++) {
+			double u = (x + 0.5) * 6 / w, v = (y + 0.5) * 4 / h;
+			double fu = u - (int)u, fv = v - (int)v;
+			if (fu < 0.25 || fu > 0.75 || fv < 0.25 || fv > 0.75)
+				continue;
+			int p = (int)v * 6 + (int)u;
+			size_t i = (size_t)y * w + x;
+			for (int c = 0; c < 3; c++)
+				cam[p][c] += chart[3 * i + c] /
+				             white[3 * i + c] *
+				             SAMPLE_WHITE_REFLECTANCE;
+			n[p]++;
+		}
+	for (int p = 0; p < OGM_COLORCHECKER_PATCHES; p++)
+		for (int c = 0; c < 3; c++)
+			cam[p][c] /= n[p];
+}
+
+/* Mean of n frames at t, black subtracted, per sample. */
+static void average(struct src *u, double t, int n, uint32_t seq, float *out)
+{
+	size_t m = (size_t)u->w * u->h * 3;
+	memset(out, 0, m * sizeof(float));
+	for (int k = 0; k < n; k++) {
+		struct camera_frame fr = {0};
+		CHECK_EQ(take(u, t, 0, seq + (uint32_t)k, &fr, NULL, 0),
+		         OGM_OK);
+		for (size_t i = 0; fr.data && i < m; i++)
+			out[i] +=
+			        (float)((fr.data[i] - u->m.black_level_dn) / n);
+		camera_frame_clear(&fr);
+	}
+}
+
+/* The chart through the simulator's colour matrix: mean CIEDE2000 to the
+ * published references before and after the fitted matrix. */
+static void test_chart(void)
+{
+	struct src chart, white;
+	CHECK(src_init(&chart, SAMPLE_CHART_NAME, 1) == 0);
+	CHECK(src_init(&white, "white", 1) == 0);
+	simcam_optics_colour_default(&chart.o);
+	simcam_optics_colour_default(&white.o);
+	size_t m = (size_t)W * H * 3;
+	float *a = malloc(m * sizeof(float)), *b = malloc(m * sizeof(float));
+	average(&chart, 0.1, 8, 100, a);
+	average(&white, 0.1, 8, 200, b);
+	double cam[OGM_COLORCHECKER_PATCHES][3],
+	        ref[OGM_COLORCHECKER_PATCHES][3], mat[3][3],
+	        before = 0, after = 0, worst = 0;
+	char msg[256];
+	patch_means(a, b, W, H, cam);
+	for (int p = 0; p < OGM_COLORCHECKER_PATCHES; p++)
+		ogm_colorchecker_rec709(p, ref[p]);
+	CHECK_EQ(colour_fit_matrix(
+	                 (const double(*)[3])cam, (const double(*)[3])ref,
+	                 OGM_COLORCHECKER_PATCHES, mat, msg, sizeof msg),
+	         OGM_OK);
+	for (int i = 0; i < 3; i++)
+		CHECK(fabs(mat[i][0] + mat[i][1] + mat[i][2] - 1) < 1e-9);
+	for (int p = 0; p < OGM_COLORCHECKER_PATCHES; p++) {
+		double lab_ref[3], lab[3], fixed[3];
+		ogm_colorchecker_lab(p, lab_ref);
+		ogm_colorchecker_rec709_to_lab(cam[p], lab);
+		double d0 = colour_delta_e2000(lab_ref, lab);
+		colour_apply3(mat, cam[p], fixed);
+		ogm_colorchecker_rec709_to_lab(fixed, lab);
+		double d1 = colour_delta_e2000(lab_ref, lab);
+		before += d0 / OGM_COLORCHECKER_PATCHES;
+		after += d1 / OGM_COLORCHECKER_PATCHES;
+		worst = d1 > worst ? d1 : worst;
+	}
+	printf("chart: mean dE2000 %.2f before, %.3f after (worst %.3f)\n",
+	       before, after, worst);
+	CHECK(before > 3, "the sim's matrix is not identity: %.2f", before);
+	CHECK(after < 1, "mean dE2000 after %.3f", after);
+	free(a);
+	free(b);
+	sample_free(chart.s);
+	sample_free(white.s);
+}
+
+int main(int argc, char **argv)
+{
+	const char *what = argc > 1 ? argv[1] : "";
+	if (!strcmp(what, "sets"))
+		test_sets();
+	else if (!strcmp(what, "deltae"))
+		test_deltae();
+	else if (!strcmp(what, "profile"))
+		test_profile();
+	else if (!strcmp(what, "chart"))
+		test_chart();
+	else {
+		fprintf(stderr, "usage: test_characterize "
+		                "sets|chart|profile|deltae\n");
+		return 2;
+	}
+	return check_report();
+}
