@@ -12,7 +12,7 @@ add_library(ogm_host STATIC
 	link/ctrl.c link/session.c link/rigmove.c
 	rig/yamldoc.c rig/rig.c rig/plan.c
 	camera/camera.c camera/pixfmt.c camera/camera_v4l2.c camera/camera_sim.c
-	camera/camera_libcamera.cpp
+	camera/camera_libcamera.cpp camera/camera_genicam.c
 	radiometry/hdr.c radiometry/normalize.c radiometry/response.c
 	radiometry/rawfile.c radiometry/hdrfile.c
 	files/manifest.c files/dataset.c files/readpool.c files/lock.c
@@ -21,7 +21,7 @@ add_library(ogm_host STATIC
 	cli/cmd_capture.c
 	process/separate.c process/evaluate.c process/analyze.c process/plot.c
 	process/report.c
-	cli/cmd_rig.c cli/cmd_args.c cli/cmd_merge.c cli/cmd_normalize.c
+	cli/cmd_rig.c cli/cmd_camera.c cli/cmd_args.c cli/cmd_merge.c cli/cmd_normalize.c
 	cli/cmd_calibrate.c cli/demo.c cli/cmd_demo.c cli/cmd_separate.c
 	cli/cmd_evaluate.c cli/cmd_analyze.c cli/cmd_report.c cli/cmd_verify.c
 )
@@ -45,6 +45,9 @@ target_link_libraries(ogm_host PUBLIC PkgConfig::LIBUSB PkgConfig::YAML)
 # Cameras: libcamera behind camera/camera_libcamera.h.
 pkg_check_modules(LIBCAMERA REQUIRED IMPORTED_TARGET libcamera)
 target_link_libraries(ogm_host PUBLIC PkgConfig::LIBCAMERA)
+# GigE Vision / USB3 Vision cameras: Aravis behind camera/camera_genicam.c.
+pkg_check_modules(ARAVIS REQUIRED IMPORTED_TARGET aravis-0.8)
+target_link_libraries(ogm_host PUBLIC PkgConfig::ARAVIS)
 
 add_executable(ogm cli/main.c)
 target_link_libraries(ogm PRIVATE ogm_host)

@@ -27,6 +27,9 @@ int cmd_rig_move(int argc, char **argv);
 int cmd_rig_shutter(int argc, char **argv);
 int cmd_rig_polarizer(int argc, char **argv);
 int cmd_rig_stop(int argc, char **argv);
+/* cmd_camera.c: camera bring-up (controls, one frame). */
+int cmd_camera(int argc, char **argv);
+int cmd_camera_snap(int argc, char **argv);
 /* cmd_capture.c: a measurement plan into a dataset. */
 int cmd_capture(int argc, char **argv);
 /* cmd_merge.c, cmd_normalize.c, cmd_calibrate.c: single-file HDR work. */

@@ -16,6 +16,8 @@
 static const struct ogm_command commands[] = {
         {"demo", cmd_demo, "the whole pipeline on the simulated rig"},
         {"list", cmd_rig_list, "list controllers and cameras"},
+        {"camera", cmd_camera, "a camera's controls: show, --get, --set"},
+        {"snap", cmd_camera_snap, "one frame with manual exposure to EXR"},
         {"status", cmd_rig_status, "show the controller's state and positions"},
         {"home", cmd_rig_home, "home every axis"},
         {"move", cmd_rig_move, "move axes to angles (degrees)"},
