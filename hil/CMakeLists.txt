@@ -20,13 +20,18 @@ target_link_libraries(ogm_simcam PUBLIC ogm_simcam_core
 pkg_check_modules(GPIOD REQUIRED IMPORTED_TARGET libgpiod>=2)
 find_package(Threads REQUIRED) # usb_gadget.c bridges FunctionFS with threads
 add_library(ogm_hil STATIC plant.c vcd.c faultscript.c camctl.c simrig.c
-	serve.c simhost.c scenario.c benchpins.c usb_gadget.c)
+	serve.c simhost.c scenario.c benchpins.c usb_gadget.c gvcam.c)
 # The firmware root only for "board/pins.h" (and sim_port.h's use of it):
 # as -iquote, so its sched.h cannot shadow <sched.h> (pthread.h).
 target_include_directories(ogm_hil PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(ogm_hil PUBLIC -iquote ${OGM_FW_INCLUDE_DIR})
 target_link_libraries(ogm_hil PUBLIC ogm_fw_sim ogm_simcam ogm_protocol
 	ogm_common m PRIVATE PkgConfig::GPIOD Threads::Threads)
+# gvcam.c: Aravis' headers only; the library is dlopen'ed at run time so
+# ogm-sim links no camera library (nor the libusb Aravis brings).
+pkg_check_modules(ARAVIS REQUIRED aravis-0.8)
+target_include_directories(ogm_hil SYSTEM PRIVATE ${ARAVIS_INCLUDE_DIRS})
+target_link_libraries(ogm_hil PRIVATE ${CMAKE_DL_LIBS})
 
 add_executable(ogm-sim main.c)
 target_link_libraries(ogm-sim PRIVATE ogm_hil)

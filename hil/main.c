@@ -48,6 +48,11 @@ static const char serve_help[] =
         "USB device\n"
         "                      (configfs + FunctionFS; root; e.g. "
         "dummy_udc.0)\n"
+        "      --gige ADDR     also serve the camera as a GigE Vision camera "
+        "on ADDR\n"
+        "                      (127.0.0.1; through Aravis 0.8; `ogm ... "
+        "--camera\n"
+        "                      genicam:127.0.0.1`); software trigger only\n"
         "  -S, --sample NAME   sample in front of the camera (default "
         "white)\n"
         "  -W, --width N       sensor width  (default 512)\n"
@@ -88,6 +93,7 @@ static int cmd_serve(int argc, char **argv)
 	        {"socket", required_argument, 0, 's'},
 	        {"pty", no_argument, 0, 'p'},
 	        {"usb-gadget", required_argument, 0, 'U'},
+	        {"gige", required_argument, 0, 'G'},
 	        {"sample", required_argument, 0, 'S'},
 	        {"width", required_argument, 0, 'W'},
 	        {"height", required_argument, 0, 'H'},
@@ -123,6 +129,9 @@ static int cmd_serve(int argc, char **argv)
 			break;
 		case 'U':
 			o.usb_udc = optarg;
+			break;
+		case 'G':
+			o.gige = optarg;
 			break;
 		case 'S':
 			o.rig.sample = optarg;

@@ -22,6 +22,7 @@
 
 #include "ogm_err.h"
 #include "serve.h"
+#include "gvcam.h"      // the camera as a GigE Vision device
 #include "usb_gadget.h" // the link as a real USB device
 
 static volatile sig_atomic_t stop_flag;
@@ -40,6 +41,7 @@ struct server {
 	int pty_m, pty_s;       /* pty master and our slave handle, -1 none */
 	struct usb_gadget *usb; /* --usb-gadget, or NULL */
 	int usb_fd;             /* its stream socket, -1 none */
+	struct gvcam *gv;       /* --gige, or NULL */
 	unsigned epoch;         /* simrig link epoch seen */
 	uint8_t *in;            /* endpoint input (one message at most) */
 	size_t in_len, in_cap;
@@ -367,8 +369,9 @@ static int loop(struct server *s)
 		if (s->ep_c >= 0 && flush(s->ep_c, &s->ep_out) < 0)
 			drop_endpoint(s);
 
-		struct pollfd pf[6];
+		struct pollfd pf[7];
 		int n = 0, il = -1, ie = -1, ic = -1, iq = -1, ip = -1, iu = -1;
+		int ig = -1;
 		/* A second client waits in the listen backlog until the
 		 * first has left (so a quick reconnect is never refused);
 		 * during a link drop the link listener accepts and closes. */
@@ -393,6 +396,9 @@ static int loop(struct server *s)
 			pf[ip = n++] = (struct pollfd){s->pty_m, POLLIN, 0};
 		if (s->usb_fd >= 0)
 			pf[iu = n++] = (struct pollfd){s->usb_fd, POLLIN, 0};
+		if (s->gv)
+			pf[ig = n++] = (struct pollfd){gvcam_fd(s->gv), POLLIN,
+			                               0};
 		int t = poll_timeout_ms(s);
 		if (s->waiting && simrig_link_out(s->rig)->len)
 			t = -1; /* blocked on the host reading its link */
@@ -403,6 +409,8 @@ static int loop(struct server *s)
 		}
 		if (k <= 0)
 			continue;
+		if (ig >= 0 && pf[ig].revents & POLLIN)
+			gvcam_serve(s->gv);
 		if (il >= 0 && pf[il].revents & POLLIN)
 			accept_client(s, s->link_l, &s->link_c, "link");
 		if (ie >= 0 && pf[ie].revents & POLLIN)
@@ -482,6 +490,16 @@ int serve_run(const struct serve_opts *o)
 		fprintf(stderr, "ogm-sim: link also as USB device on %s\n",
 		        o->usb_udc);
 	}
+	if (o->gige) {
+		if (gvcam_new(s.rig, o->gige, "OGMSIM01", &s.gv, err,
+		              sizeof err)) {
+			fprintf(stderr, "ogm-sim: --gige %s: %s\n", o->gige, err);
+			goto out;
+		}
+		fprintf(stderr,
+		        "ogm-sim: GigE Vision camera on %s (ogm: genicam:%s)\n",
+		        o->gige, o->gige);
+	}
 	if ((o->pty || o->usb_udc) && !o->rig.realtime)
 		fprintf(stderr, "ogm-sim: note: without --realtime the rig's "
 		                "clock only moves on endpoint WAITs\n");
@@ -504,6 +522,7 @@ out:
 	close_fd(&s.pty_m);
 	close_fd(&s.pty_s);
 	usb_gadget_free(s.usb); /* owns usb_fd */
+	gvcam_free(s.gv);
 	if (s.link_l >= 0) {
 		close(s.link_l);
 		unlink(o->link_path);

@@ -16,6 +16,7 @@ struct serve_opts {
 	int pty;                 /* --pty: also offer the link on a pty */
 	const char *usb_udc;     /* --usb-gadget UDC: also as a USB device */
 	const char *faults;      /* --faults FILE, or NULL */
+	const char *gige;        /* --gige ADDR: also a GigE Vision camera */
 	int verbose;             /* -v count */
 	struct simrig_opts rig;  /* realtime, seed, sample, vcd, sizes */
 };

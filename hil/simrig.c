@@ -983,3 +983,30 @@ struct camctl *simrig_get_camera(struct simrig *r)
 {
 	return r->cam;
 }
+
+int simrig_render_now(struct simrig *r, const struct sensor_model *m,
+                      double exposure_s, uint64_t frame_seq, int width,
+                      int height, uint16_t *rgb)
+{
+	struct simcam_scene sc;
+
+	if (!r->sample)
+		return OGM_ERR_INVAL;
+	simcam_scene_default(&sc);
+	cam_scene(r, &sc, sim_now_us());
+	sc.exposure_s = exposure_s;
+	/* the rig stands still while a network camera exposes (the host
+	 * waits in real time, virtual time does not move): the shutter is
+	 * where it is now for the whole exposure */
+	sc.shutter_open = plant_shutter_open(r->plant);
+	return simcam_capture(r->sample, &r->o.cam.optics, m, &sc, width,
+	                      height, r->o.cam.seed, frame_seq, rgb);
+}
+
+void simrig_camera_params(const struct simrig *r, struct sensor_model *m,
+                          uint32_t *width, uint32_t *height)
+{
+	*m = r->o.cam.sensor;
+	*width = (uint32_t)r->o.cam.max_width;
+	*height = (uint32_t)r->o.cam.max_height;
+}

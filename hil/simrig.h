@@ -96,6 +96,16 @@ int simrig_fault_file(struct simrig *r, const char *path, char *err,
 void simrig_plant(struct simrig *r, struct sim_endpoint_plant *p);
 struct plant *simrig_get_plant(struct simrig *r);
 struct camctl *simrig_get_camera(struct simrig *r);
+/* A frame of the centred width x height view (interleaved RGB, the rig
+ * camera's pixels) exposed now for exposure_s with sensor model m, for a
+ * camera that is not the trigger-driven camctl (gvcam.h); noise
+ * deterministic per (opts seed, frame_seq). OGM_OK or OGM_ERR_INVAL/NOMEM. */
+int simrig_render_now(struct simrig *r, const struct sensor_model *m,
+                      double exposure_s, uint64_t frame_seq, int width,
+                      int height, uint16_t *rgb);
+/* The rig camera's sensor model and full size (the options it runs with). */
+void simrig_camera_params(const struct simrig *r, struct sensor_model *m,
+                          uint32_t *width, uint32_t *height);
 /* Flush the trace; OGM_OK or OGM_ERR_IO. */
 int simrig_close_trace(struct simrig *r);
 /* Close the trigger log (a trigger still high is not written); OGM_OK or

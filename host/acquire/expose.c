@@ -72,7 +72,14 @@ static int expose_software(struct cap *c, uint32_t exp_us,
 		err = ctrl_service(c->s->ctrl);
 		if (err)
 			return err;
+		uint64_t t0 = clock_now_us(c->s->clk);
 		err = camera_capture(c->cam, fr);
+		/* The rig must have stood still for the exposure. A network
+		 * camera on the simulator delivers in real time while the
+		 * sim's virtual clock stands still: hold the rig (link kept
+		 * alive) for the rest, so rig time and dead-man see it. */
+		if (!err && clock_now_us(c->s->clk) < t0 + fr->exposure_us)
+			err = ctrl_idle(c->s->ctrl, t0 + fr->exposure_us);
 		if (err == OGM_ERR_INTERRUPTED)
 			return err;
 		if (err) {

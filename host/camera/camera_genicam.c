@@ -28,10 +28,11 @@
  * OGM_ERR_DROPPED for the caller's retake when hardware-triggered.
  *
  * Waits are in real time (CLOCK_MONOTONIC), whatever clock the caller
- * runs on: the frame crosses a real network. When the caller's clock is
- * the simulator's virtual time, that time stands still while we wait on
- * the network, so after a frame the rig clock is advanced by what the
- * exposure took and it did not see pass (see account_exposure).
+ * runs on: the frame crosses a real network, and a wait on the
+ * simulator's virtual clock would run the rig's time ahead by the whole
+ * timeout in an instant. That virtual time stands still meanwhile; the
+ * capture (expose.c) holds the rig for the rest of the exposure after
+ * the frame, with the controller's dead-man fed.
  *
  * A camera that stops answering (no frame, and its registers do not read)
  * is OGM_ERR_DISCONNECTED from then on, as is Aravis' "control-lost".
@@ -111,7 +112,6 @@ struct gcam {
 	struct camera_arming arm;
 	uint32_t exposure_rb; /* exposure read back, us */
 	guint64 last_id;      /* last frame id delivered */
-	int64_t arm_rig_us;   /* caller's clock at the arm */
 	uint8_t *unpacked;    /* 12p -> 16-bit container */
 	size_t unpacked_len;
 };
@@ -298,7 +298,13 @@ static void sensor_for_format(struct camera *cam, struct gcam *g)
 
 	pixfmt_sensor_default(&cam->info.sensor, g->pf->bits);
 	if (has_feature(g, "BlackLevel")) {
-		double b = arv_camera_get_black_level(g->cam, &e);
+		/* an Integer on some cameras, a Float on others */
+		ArvGcNode *n = arv_device_get_feature(g->dev, "BlackLevel");
+		double b = ARV_IS_GC_FLOAT(n)
+		                   ? arv_gc_float_get_value(ARV_GC_FLOAT(n), &e)
+		                   : (double)arv_gc_integer_get_value(
+		                             ARV_GC_INTEGER(n), &e);
+		/* 12-bit data in a 16-bit container keeps its own scale */
 		if (!e && b >= 0 && b < cam->info.sensor.white_level_dn)
 			cam->info.sensor.black_level_dn = b;
 		g_clear_error(&e);
@@ -412,7 +418,13 @@ static int manual_modes(struct camera *cam, struct gcam *g)
 			                   "genicam: black=%ld but the camera "
 			                   "has no BlackLevel",
 			                   g->black);
-		arv_camera_set_black_level(g->cam, (double)g->black, &e);
+		if (ARV_IS_GC_FLOAT(arv_device_get_feature(g->dev,
+		                                           "BlackLevel")))
+			arv_device_set_float_feature_value(
+			        g->dev, "BlackLevel", (double)g->black, &e);
+		else
+			arv_device_set_integer_feature_value(g->dev, "BlackLevel",
+			                                     g->black, &e);
 		if (e)
 			return gfail(cam, &e, OGM_ERR_RANGE, "BlackLevel");
 	}
@@ -802,7 +814,6 @@ static int gc_arm(struct camera *cam, const struct camera_arming *arm)
 	drain(cam, g);
 	g->arm = *arm;
 	g->armed = 1;
-	g->arm_rig_us = (int64_t)clock_now_us(cam->opts.clock);
 	return g->software ? software_trigger(cam, g) : OGM_OK;
 }
 
@@ -874,21 +885,6 @@ static int convert(struct camera *cam, struct gcam *g, ArvBuffer *b,
 		                   "convert (short, or samples beyond %u bits)",
 		                   g->fmt->name, len, g->pf->bits);
 	return OGM_OK;
-}
-
-/* The rig clock must have passed the exposure while the camera exposed.
- * A real clock did (we waited for the frame); the simulator's virtual
- * clock stood still while we waited on the network, so the rest of the
- * exposure and the camera's readout are waited for on it now. Only then
- * do the rig's timeline and its dead-man see what a real exposure takes. */
-static int account_exposure(struct camera *cam, struct gcam *g)
-{
-	int64_t passed = (int64_t)clock_now_us(cam->opts.clock) - g->arm_rig_us;
-	int64_t need = (int64_t)g->exposure_rb;
-
-	if (passed >= need)
-		return OGM_OK;
-	return clock_sleep_us(cam->opts.clock, (uint64_t)(need - passed));
 }
 
 /* After a timeout: is the camera still there? */
@@ -977,7 +973,7 @@ static int gc_wait(struct camera *cam, int64_t timeout_us,
 		if (r == 0) {
 			frame->timestamp_us =
 			        (int64_t)clock_now_us(cam->opts.clock);
-			return account_exposure(cam, g);
+			return OGM_OK;
 		}
 	}
 	if (!still_there(g))
@@ -1008,7 +1004,11 @@ static void list_one(unsigned i, struct camera_info *ci)
 	char uri[160];
 
 	memset(ci, 0, sizeof *ci);
-	snprintf(uri, sizeof uri, "genicam:%s", arv_get_device_id(i));
+	/* the serial number is the short stable name where there is one */
+	snprintf(uri, sizeof uri, "genicam:%s",
+	         arv_get_device_serial_nbr(i) && arv_get_device_serial_nbr(i)[0]
+	                 ? arv_get_device_serial_nbr(i)
+	                 : arv_get_device_id(i));
 	snprintf(ci->uri, sizeof ci->uri, "%s", uri);
 	snprintf(ci->name, sizeof ci->name, "%s %s",
 	         arv_get_device_vendor(i) ? arv_get_device_vendor(i) : "",
@@ -1020,7 +1020,7 @@ static void list_one(unsigned i, struct camera_info *ci)
 	         arv_get_device_protocol(i) ? arv_get_device_protocol(i) : "");
 	tmp.opts.allow_no_exposure_control = 1;
 	tmp.opts.buffers = 1;
-	if (gc_open(&tmp, arv_get_device_id(i))) {
+	if (gc_open(&tmp, uri + strlen("genicam:"))) {
 		log_info("%s", tmp.errmsg);
 		return;
 	}

@@ -43,6 +43,14 @@ static const char usage[] =
         "  --polarized        add the crossed and parallel passes "
         "and the\n"
         "                     polarization comparison (Table 3)\n"
+        "  --camera KIND      sim (default: the simulator's own camera "
+        "link) or\n"
+        "                     genicam: ogm-sim serves its camera as a GigE "
+        "Vision\n"
+        "                     camera on 127.0.0.1 and the capture goes "
+        "through Aravis\n"
+        "                     (GVCP/GVSP over loopback, software "
+        "trigger)\n"
         "  --sim PATH         ogm-sim binary (default: next to ogm)\n";
 
 /* The command line of `ogm demo`. */
@@ -50,6 +58,7 @@ struct args {
 	char simbin[PATH_MAX]; /* "": next to ogm */
 	char out[1024];        /* "": ogm-demo-DATE */
 	const char *sample;
+	const char *camera; /* "sim" or "genicam" */
 	unsigned roi;
 	int polarized;
 };
@@ -57,7 +66,7 @@ struct args {
 /* Options into a: -1 to go on, else the exit status (--help, usage). */
 static int parse_args(int argc, char **argv, struct args *a)
 {
-	enum { O_SAMPLE = 256, O_ROI, O_FULL, O_SIMBIN, O_POL };
+	enum { O_SAMPLE = 256, O_ROI, O_FULL, O_SIMBIN, O_POL, O_CAMERA };
 	static struct option opts[] = {
 	        {"output", required_argument, 0, 'o'},
 	        {"sample", required_argument, 0, O_SAMPLE},
@@ -65,6 +74,7 @@ static int parse_args(int argc, char **argv, struct args *a)
 	        {"full", no_argument, 0, O_FULL},
 	        {"polarized", no_argument, 0, O_POL},
 	        {"sim", required_argument, 0, O_SIMBIN},
+	        {"camera", required_argument, 0, O_CAMERA},
 	        {"help", no_argument, 0, 'h'},
 	        {0, 0, 0, 0}};
 	int c;
@@ -93,6 +103,14 @@ static int parse_args(int argc, char **argv, struct args *a)
 			break;
 		case O_POL:
 			a->polarized = 1;
+			break;
+		case O_CAMERA:
+			if (strcmp(optarg, "sim") && strcmp(optarg, "genicam")) {
+				fprintf(stderr, "ogm demo: --camera sim or "
+				                "genicam\n");
+				return 2;
+			}
+			a->camera = optarg;
 			break;
 		case O_SIMBIN:
 			snprintf(a->simbin, sizeof a->simbin, "%s", optarg);
@@ -203,6 +221,7 @@ int cmd_demo(int argc, char **argv)
 	                                .sample = a.sample,
 	                                .roi = a.roi,
 	                                .polarized = a.polarized,
+	                                .camera = a.camera,
 	                                .dataset = dataset};
 	err = demo_capture(&co, &st);
 	if (err)

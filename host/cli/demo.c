@@ -138,8 +138,12 @@ int demo_capture(const struct demo_capture_opts *o, struct capture_stats *stats)
 		plan.passes |=
 		        1u << PLAN_PASS_CROSSED | 1u << PLAN_PASS_PARALLEL;
 	snprintf(plan.sample, sizeof plan.sample, "%s", sample);
+	int gige = o->camera && !strcmp(o->camera, "genicam");
+	if (gige)
+		snprintf(plan.camera, sizeof plan.camera, "genicam:127.0.0.1");
 	log_info("starting %s", o->simbin);
-	const char *extra[] = {"--sample", sample, NULL};
+	const char *extra[] = {"--sample", sample,
+	                       gige ? "--gige" : NULL, "127.0.0.1", NULL};
 	err = demo_sim_start(&sim, o->simbin, extra);
 	if (err) {
 		plan_clear(&plan);
