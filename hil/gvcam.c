@@ -173,8 +173,7 @@ static void command(struct xml *x, const char *name, unsigned addr, int value)
 	intreg(x, name, addr, "WO");
 }
 
-static void strreg(struct xml *x, const char *name, unsigned addr,
-                   unsigned len)
+static void strreg(struct xml *x, const char *name, unsigned addr, unsigned len)
 {
 	put(x,
 	    "<StringReg Name=\"%s\" NameSpace=\"Standard\"><Address>0x%x"
@@ -189,7 +188,8 @@ static void category(struct xml *x, const char *name, const char *features)
 
 	snprintf(f, sizeof f, "%s", features);
 	put(x, "<Category Name=\"%s\" NameSpace=\"Standard\">", name);
-	for (char *t = strtok_r(f, " ", &save); t; t = strtok_r(NULL, " ", &save))
+	for (char *t = strtok_r(f, " ", &save); t;
+	     t = strtok_r(NULL, " ", &save))
 		put(x, "<pFeature>%s</pFeature>", t);
 	put(x, "</Category>\n");
 }
@@ -197,13 +197,12 @@ static void category(struct xml *x, const char *name, const char *features)
 static void image_nodes(struct xml *x, uint32_t sw, uint32_t sh)
 {
 	static const char *const pf[] = {
-	        "BayerRG16=17825839", "BayerRG12p=17563737",
-	        "Mono16=17825799",    "Mono12p=17563719",
-	        "Mono8=17301505",     NULL};
+	        "BayerRG16=17825839", "BayerRG12p=17563737", "Mono16=17825799",
+	        "Mono12p=17563719",   "Mono8=17301505",      NULL};
 	integer(x, "SensorWidth", ARV_FAKE_CAMERA_REGISTER_SENSOR_WIDTH, "RO",
 	        sw, sw, 1);
-	integer(x, "SensorHeight", ARV_FAKE_CAMERA_REGISTER_SENSOR_HEIGHT,
-	        "RO", sh, sh, 1);
+	integer(x, "SensorHeight", ARV_FAKE_CAMERA_REGISTER_SENSOR_HEIGHT, "RO",
+	        sh, sh, 1);
 	/* even sizes and offsets: whole Bayer cells, whole 12p pairs */
 	integer(x, "Width", ARV_FAKE_CAMERA_REGISTER_WIDTH, "RW", 2, sw, 2);
 	integer(x, "Height", ARV_FAKE_CAMERA_REGISTER_HEIGHT, "RW", 2, sh, 2);
@@ -224,20 +223,15 @@ static void image_nodes(struct xml *x, uint32_t sw, uint32_t sh)
 
 static void acquisition_nodes(struct xml *x)
 {
-	static const char *const amode[] = {"Continuous=1", "SingleFrame=2",
-	                                    NULL},
-	                         *const sel[] = {"FrameStart=0", NULL},
-	                         *const onoff[] = {"Off=0", "On=1", NULL},
-	                         *const src[] = {"Line0=0", "Software=1",
-	                                         "Line1=2", NULL},
-	                         *const act[] = {"RisingEdge=0",
-	                                         "FallingEdge=1",
-	                                         "LevelHigh=2", "LevelLow=3",
-	                                         NULL},
-	                         *const emode[] = {"Timed=1", "TriggerWidth=2",
-	                                           NULL},
-	                         *const autos[] = {"Off=0", "Continuous=2",
-	                                           NULL};
+	static const char *const
+	        amode[] = {"Continuous=1", "SingleFrame=2", NULL},
+	        *const sel[] = {"FrameStart=0", NULL},
+	        *const onoff[] = {"Off=0", "On=1", NULL},
+	        *const src[] = {"Line0=0", "Software=1", "Line1=2", NULL},
+	        *const act[] = {"RisingEdge=0", "FallingEdge=1", "LevelHigh=2",
+	                        "LevelLow=3", NULL},
+	        *const emode[] = {"Timed=1", "TriggerWidth=2", NULL},
+	        *const autos[] = {"Off=0", "Continuous=2", NULL};
 	enumeration(x, "AcquisitionMode",
 	            ARV_FAKE_CAMERA_REGISTER_ACQUISITION_MODE, amode);
 	command(x, "AcquisitionStart", ARV_FAKE_CAMERA_REGISTER_ACQUISITION, 1);
@@ -408,7 +402,8 @@ static void pack(struct gvcam *g, const struct gv_job *j, unsigned bits)
 				d[1] = (uint8_t)((d[1] & 0xf0) | (v >> 8));
 			} else {
 				uint8_t *d = j->dst + i / 2 * 3;
-				d[1] = (uint8_t)((d[1] & 0x0f) | (v & 0x0f) << 4);
+				d[1] = (uint8_t)((d[1] & 0x0f) | (v & 0x0f)
+				                                         << 4);
 				d[2] = (uint8_t)(v >> 4);
 			}
 		}
@@ -483,14 +478,16 @@ static int load(struct arv_api *a, char *err, size_t errlen)
 {
 	a->dl = dlopen("libaravis-0.8.so.0", RTLD_NOW | RTLD_LOCAL);
 	if (!a->dl) {
-		snprintf(err, errlen, "the GigE camera needs Aravis 0.8 "
-		                      "(libaravis-0.8-0): %s", dlerror());
+		snprintf(err, errlen,
+		         "the GigE camera needs Aravis 0.8 "
+		         "(libaravis-0.8-0): %s",
+		         dlerror());
 		return OGM_ERR_NOT_SUPPORTED;
 	}
 #define SYM(field, name)                                                       \
-	if (!(*(void **)&a->field = dlsym(a->dl, name))) {                      \
-		snprintf(err, errlen, "Aravis lacks %s", name);                 \
-		return OGM_ERR_NOT_SUPPORTED;                                   \
+	if (!(*(void **)&a->field = dlsym(a->dl, name))) {                     \
+		snprintf(err, errlen, "Aravis lacks %s", name);                \
+		return OGM_ERR_NOT_SUPPORTED;                                  \
 	}
 	SYM(gv_new_full, "arv_gv_fake_camera_new_full");
 	SYM(get_fake, "arv_gv_fake_camera_get_fake_camera");
@@ -520,7 +517,8 @@ static void identity(struct gvcam *g, const char *serial)
 	memset(s, 0, sizeof s);
 	snprintf(s, 16, "%s", serial);
 	g->a.write_mem(g->fake, 0xd8, 16, s);
-	g->a.write_reg(g->fake, ARV_FAKE_CAMERA_REGISTER_SENSOR_WIDTH, 2 * g->rw);
+	g->a.write_reg(g->fake, ARV_FAKE_CAMERA_REGISTER_SENSOR_WIDTH,
+	               2 * g->rw);
 	g->a.write_reg(g->fake, ARV_FAKE_CAMERA_REGISTER_SENSOR_HEIGHT,
 	               2 * g->rh);
 	g->a.write_reg(g->fake, ARV_FAKE_CAMERA_REGISTER_WIDTH, 2 * g->rw);

@@ -397,8 +397,8 @@ static int loop(struct server *s)
 		if (s->usb_fd >= 0)
 			pf[iu = n++] = (struct pollfd){s->usb_fd, POLLIN, 0};
 		if (s->gv)
-			pf[ig = n++] = (struct pollfd){gvcam_fd(s->gv), POLLIN,
-			                               0};
+			pf[ig = n++] =
+			        (struct pollfd){gvcam_fd(s->gv), POLLIN, 0};
 		int t = poll_timeout_ms(s);
 		if (s->waiting && simrig_link_out(s->rig)->len)
 			t = -1; /* blocked on the host reading its link */
@@ -493,7 +493,8 @@ int serve_run(const struct serve_opts *o)
 	if (o->gige) {
 		if (gvcam_new(s.rig, o->gige, "OGMSIM01", &s.gv, err,
 		              sizeof err)) {
-			fprintf(stderr, "ogm-sim: --gige %s: %s\n", o->gige, err);
+			fprintf(stderr, "ogm-sim: --gige %s: %s\n", o->gige,
+			        err);
 			goto out;
 		}
 		fprintf(stderr,

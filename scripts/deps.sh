@@ -14,6 +14,7 @@ OGM_PKGS_BUILD=(
   libyaml-dev           # plan files (keeps line numbers for error messages)
   libcairo2-dev         # report figures and PNG output
   libcamera-dev         # libcamera backend (Debian 12: 0.0.3)
+  libaravis-dev         # genicam backend, ogm-sim --gige (Aravis 0.8)
   libopencv-core-dev libopencv-imgproc-dev libopencv-photo-dev  # MergeDebevec comparison
   gcc-arm-none-eabi libnewlib-arm-none-eabi binutils-arm-none-eabi  # STM32F4 firmware
 )
@@ -23,6 +24,7 @@ OGM_PKGS_BACKPORTS=(libgpiod-dev)
 OGM_PKGS_TEST=(
   clang libclang-rt-14-dev clang-format   # libFuzzer targets, format check
   python3                                  # bench/run (bench.smoke)
+  aravis-tools aravis-tools-cli            # arv-fake-gv-camera-0.8, arv-tool-0.8 (host.genicam)
   chromium                                 # report screenshot test
   qemu-system-x86 busybox-static cpio kmod # VM tier (tests/vm)
 )

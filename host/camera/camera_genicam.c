@@ -94,20 +94,20 @@ struct gcam {
 	ArvDevice *dev;
 	ArvStream *stream;
 	gulong lost_handler;
-	atomic_int lost; /* set by Aravis' heartbeat thread */
-	const char *exp_node;  /* "ExposureTime" or "ExposureTimeAbs" */
-	int gain_db;           /* an SFNC Gain node in dB exists */
+	atomic_int lost;      /* set by Aravis' heartbeat thread */
+	const char *exp_node; /* "ExposureTime" or "ExposureTimeAbs" */
+	int gain_db;          /* an SFNC Gain node in dB exists */
 	const struct gc_format *fmt;
 	const struct pixfmt *pf;
 	uint32_t sensor_w, sensor_h; /* device pixels */
-	uint32_t div;                /* device pixels per output pixel: 2 Bayer */
+	uint32_t div; /* device pixels per output pixel: 2 Bayer */
 	uint32_t roi_x, roi_y, roi_w, roi_h; /* output pixels */
 	char line[32], activation[32];
 	long black; /* black= option, -1 none */
 	unsigned packet;
 	size_t payload;
-	int software;        /* current trigger source is Software */
-	int mode_set;        /* trigger mode of the last arm, -1 none */
+	int software; /* current trigger source is Software */
+	int mode_set; /* trigger mode of the last arm, -1 none */
 	int armed;
 	struct camera_arming arm;
 	uint32_t exposure_rb; /* exposure read back, us */
@@ -196,9 +196,8 @@ static const struct gc_format *choose_format(struct gcam *g,
 	const struct gc_format *best = NULL;
 	GError *e = NULL;
 	guint n = 0;
-	const char **names =
-	        arv_camera_dup_available_pixel_formats_as_strings(g->cam, &n,
-	                                                          &e);
+	const char **names = arv_camera_dup_available_pixel_formats_as_strings(
+	        g->cam, &n, &e);
 	int best_rank = -1;
 
 	g_clear_error(&e);
@@ -245,8 +244,8 @@ static int start_stream(struct camera *cam, struct gcam *g)
 	if (!g->stream)
 		return gfail(cam, &e, OGM_ERR_CAMERA, "creating the stream");
 	for (unsigned i = 0; i < GC_BUFFERS_MIN || i < cam->opts.buffers; i++)
-		arv_stream_push_buffer(g->stream, arv_buffer_new(g->payload,
-		                                                 NULL));
+		arv_stream_push_buffer(g->stream,
+		                       arv_buffer_new(g->payload, NULL));
 	arv_camera_set_acquisition_mode(g->cam, ARV_ACQUISITION_MODE_CONTINUOUS,
 	                                &e);
 	g_clear_error(&e); /* not every camera has the node */
@@ -270,10 +269,9 @@ static int apply_roi(struct camera *cam, struct gcam *g)
 	arv_camera_set_region(g->cam, 0, 0, (gint)(g->roi_w * g->div),
 	                      (gint)(g->roi_h * g->div), &e);
 	g_clear_error(&e);
-	arv_camera_set_region(g->cam, (gint)(g->roi_x * g->div),
-	                      (gint)(g->roi_y * g->div),
-	                      (gint)(g->roi_w * g->div),
-	                      (gint)(g->roi_h * g->div), &e);
+	arv_camera_set_region(
+	        g->cam, (gint)(g->roi_x * g->div), (gint)(g->roi_y * g->div),
+	        (gint)(g->roi_w * g->div), (gint)(g->roi_h * g->div), &e);
 	if (e)
 		return gfail(cam, &e, OGM_ERR_RANGE, "ROI");
 	arv_camera_get_region(g->cam, &x, &y, &w, &h, &e);
@@ -418,13 +416,13 @@ static int manual_modes(struct camera *cam, struct gcam *g)
 			                   "genicam: black=%ld but the camera "
 			                   "has no BlackLevel",
 			                   g->black);
-		if (ARV_IS_GC_FLOAT(arv_device_get_feature(g->dev,
-		                                           "BlackLevel")))
+		if (ARV_IS_GC_FLOAT(
+		            arv_device_get_feature(g->dev, "BlackLevel")))
 			arv_device_set_float_feature_value(
 			        g->dev, "BlackLevel", (double)g->black, &e);
 		else
-			arv_device_set_integer_feature_value(g->dev, "BlackLevel",
-			                                     g->black, &e);
+			arv_device_set_integer_feature_value(
+			        g->dev, "BlackLevel", g->black, &e);
 		if (e)
 			return gfail(cam, &e, OGM_ERR_RANGE, "BlackLevel");
 	}
@@ -444,7 +442,7 @@ static int gige_setup(struct camera *cam, struct gcam *g)
 	if (e)
 		return gfail(cam, &e, OGM_ERR_CAMERA, "GigE packet size");
 	log_debug("genicam: %s: GigE packet size %d bytes", cam->info.uri,
-	         arv_camera_gv_get_packet_size(g->cam, &e));
+	          arv_camera_gv_get_packet_size(g->cam, &e));
 	g_clear_error(&e);
 	return OGM_OK;
 }
@@ -600,7 +598,8 @@ static int gc_open(struct camera *cam, const char *path)
 	const struct gc_format *f;
 
 	if (!g)
-		return camera_fail(cam, OGM_ERR_NOMEM, "genicam: out of memory");
+		return camera_fail(cam, OGM_ERR_NOMEM,
+		                   "genicam: out of memory");
 	cam->priv = g;
 	g->mode_set = -1;
 	err = parse_path(cam, g, path, id, sizeof id);
@@ -699,9 +698,9 @@ static int gc_set_gain(struct camera *cam, double gain)
 	if (e)
 		return gfail(cam, &e, OGM_ERR_CAMERA, "Gain");
 	if (fabs(rb - db) > 0.05)
-		return camera_fail(cam, OGM_ERR_CAMERA,
-		                   "genicam: Gain %.2f dB reads back as %.2f dB",
-		                   db, rb);
+		return camera_fail(
+		        cam, OGM_ERR_CAMERA,
+		        "genicam: Gain %.2f dB reads back as %.2f dB", db, rb);
 	return OGM_OK;
 }
 
@@ -761,8 +760,9 @@ static int trigger_setup(struct camera *cam, struct gcam *g,
 			               0);
 		if (!err)
 			err = set_enum(cam, g, "ExposureMode",
-			               mode == CAMERA_TRIGGER_LEVEL ? "TriggerWidth"
-			                                            : "Timed",
+			               mode == CAMERA_TRIGGER_LEVEL
+			                       ? "TriggerWidth"
+			                       : "Timed",
 			               mode == CAMERA_TRIGGER_LEVEL);
 	}
 	if (err)
@@ -878,8 +878,8 @@ static int convert(struct camera *cam, struct gcam *g, ArvBuffer *b,
 			return OGM_ERR_FORMAT;
 		len = (size_t)w * h * 2;
 	}
-	if (pixfmt_convert(g->pf, src, len, (uint32_t)w, (uint32_t)h, bpl, 0,
-	                   0, 0, 0, frame))
+	if (pixfmt_convert(g->pf, src, len, (uint32_t)w, (uint32_t)h, bpl, 0, 0,
+	                   0, 0, frame))
 		return camera_fail(cam, OGM_ERR_FORMAT,
 		                   "genicam: a %s frame of %zu bytes does not "
 		                   "convert (short, or samples beyond %u bits)",
@@ -936,8 +936,8 @@ static int take_buffer(struct camera *cam, struct gcam *g, ArvBuffer *b,
 	g->armed = 0;
 	frame->seq = g->arm.seq;
 	frame->driver_seq = (uint32_t)id;
-	frame->exposure_us = g->exposure_rb ? g->exposure_rb
-	                                    : g->arm.exposure_us;
+	frame->exposure_us =
+	        g->exposure_rb ? g->exposure_rb : g->arm.exposure_us;
 	frame->exposure_reported = g->exposure_rb != 0;
 	return 0;
 }
@@ -1033,9 +1033,8 @@ static void list_formats(struct camera *cam, struct gcam *g)
 {
 	GError *e = NULL;
 	guint n = 0;
-	const char **names =
-	        arv_camera_dup_available_pixel_formats_as_strings(g->cam, &n,
-	                                                          &e);
+	const char **names = arv_camera_dup_available_pixel_formats_as_strings(
+	        g->cam, &n, &e);
 	size_t used = 0;
 
 	g_clear_error(&e);
@@ -1088,9 +1087,10 @@ static int describe(struct gcam *g, ArvGcNode *n, struct camera_control *c)
 		g_clear_error(&e);
 		return 1;
 	}
-	snprintf(c->name, sizeof c->name, "%s", arv_gc_feature_node_get_name(f));
-	c->writable = am == ARV_GC_ACCESS_MODE_RW ||
-	              am == ARV_GC_ACCESS_MODE_WO;
+	snprintf(c->name, sizeof c->name, "%s",
+	         arv_gc_feature_node_get_name(f));
+	c->writable =
+	        am == ARV_GC_ACCESS_MODE_RW || am == ARV_GC_ACCESS_MODE_WO;
 	if (c->writable && arv_gc_feature_node_is_locked(f, &e))
 		c->writable = 0;
 	g_clear_error(&e);
@@ -1101,8 +1101,9 @@ static int describe(struct gcam *g, ArvGcNode *n, struct camera_control *c)
 	if (ARV_IS_GC_ENUMERATION(n)) {
 		guint k = 0;
 		size_t used = 0;
-		const char **ch = arv_gc_enumeration_dup_available_string_values(
-		        ARV_GC_ENUMERATION(n), &k, &e);
+		const char **ch =
+		        arv_gc_enumeration_dup_available_string_values(
+		                ARV_GC_ENUMERATION(n), &k, &e);
 		c->type = CAMERA_CTRL_ENUM;
 		for (guint i = 0; ch && i < k; i++) {
 			int w = snprintf(c->choices + used,
@@ -1164,8 +1165,7 @@ static void walk(struct gcam *g, ArvGc *gc, const char *cat, int depth,
 
 	if (!n || !ARV_IS_GC_CATEGORY(n) || depth > 8)
 		return;
-	for (const GSList *l = arv_gc_category_get_features(
-	             ARV_GC_CATEGORY(n));
+	for (const GSList *l = arv_gc_category_get_features(ARV_GC_CATEGORY(n));
 	     l; l = l->next) {
 		ArvGcNode *f = arv_gc_get_node(gc, l->data);
 		struct camera_control c;
@@ -1216,7 +1216,8 @@ static int gc_get_control(struct camera *cam, const char *name,
 		return OGM_ERR_NOT_FOUND;
 	if (describe(g, n, out))
 		return camera_fail(cam, OGM_ERR_NOT_SUPPORTED,
-		                   "genicam: '%s' is not a value feature", name);
+		                   "genicam: '%s' is not a value feature",
+		                   name);
 	return OGM_OK;
 }
 
@@ -1234,7 +1235,8 @@ static int gc_set_control(struct camera *cam, const char *name,
 		return OGM_ERR_NOT_FOUND;
 	if (describe(g, n, &c))
 		return camera_fail(cam, OGM_ERR_NOT_SUPPORTED,
-		                   "genicam: '%s' is not a value feature", name);
+		                   "genicam: '%s' is not a value feature",
+		                   name);
 	if (!c.writable)
 		return camera_fail(cam, OGM_ERR_STATE,
 		                   "genicam: '%s' is read-only or locked now",
@@ -1246,9 +1248,10 @@ static int gc_set_control(struct camera *cam, const char *name,
 		     t = strtok_r(NULL, "\n", &save))
 			ok = !strcmp(t, value);
 		if (!ok)
-			return camera_fail(cam, OGM_ERR_RANGE,
-			                   "genicam: '%s' is not a choice of %s",
-			                   value, name);
+			return camera_fail(
+			        cam, OGM_ERR_RANGE,
+			        "genicam: '%s' is not a choice of %s", value,
+			        name);
 	}
 	if (c.type == CAMERA_CTRL_COMMAND)
 		arv_gc_command_execute(ARV_GC_COMMAND(n), &e);

@@ -15,7 +15,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "cli/cmd_args.h" // cmd_args_list
+#include "cli/cmd_args.h"  // cmd_args_list
 #include "common/errmsg.h" // ogm_errmsg_status
 #include "common/exr.h"
 #include "common/outdir.h" // ogm_outdir_check_file
@@ -266,13 +266,12 @@ static const char camera_usage[] =
 
 int cmd_camera(int argc, char **argv)
 {
-	static const struct option opts[] = {
-	        {"json", no_argument, 0, 'j'},
-	        {"get", required_argument, 0, 'g'},
-	        {"set", required_argument, 0, 's'},
-	        {"sim", required_argument, 0, 'S'},
-	        {"help", no_argument, 0, 'h'},
-	        {0, 0, 0, 0}};
+	static const struct option opts[] = {{"json", no_argument, 0, 'j'},
+	                                     {"get", required_argument, 0, 'g'},
+	                                     {"set", required_argument, 0, 's'},
+	                                     {"sim", required_argument, 0, 'S'},
+	                                     {"help", no_argument, 0, 'h'},
+	                                     {0, 0, 0, 0}};
 	struct session_opts so = {0};
 	struct session s;
 	struct camera *cam = NULL;
@@ -464,13 +463,13 @@ static int snap_write(struct camera *cam, const struct snap_args *a,
 	if (!img)
 		return OGM_ERR_NOMEM;
 	for (uint32_t ch = 0; ch < fr->channels; ch++) {
-		float *p = ogm_exr_plane(
-		        img, fr->channels == 3 ? rgb[ch] : y[0]);
+		float *p =
+		        ogm_exr_plane(img, fr->channels == 3 ? rgb[ch] : y[0]);
 		for (size_t i = 0; i < npix; i++)
 			p[i] = fr->data[i * fr->channels + ch];
 	}
-	err = ogm_exr_set_float(img, "ogmExposure", fr->exposure_us / 1e6f,
-	                        msg, len);
+	err = ogm_exr_set_float(img, "ogmExposure", fr->exposure_us / 1e6f, msg,
+	                        len);
 	if (!err)
 		err = ogm_exr_set_int(img, "ogmExposureReported",
 		                      fr->exposure_reported, msg, len);

@@ -105,7 +105,8 @@ static int parse_args(int argc, char **argv, struct args *a)
 			a->polarized = 1;
 			break;
 		case O_CAMERA:
-			if (strcmp(optarg, "sim") && strcmp(optarg, "genicam")) {
+			if (strcmp(optarg, "sim") &&
+			    strcmp(optarg, "genicam")) {
 				fprintf(stderr, "ogm demo: --camera sim or "
 				                "genicam\n");
 				return 2;

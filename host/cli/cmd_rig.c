@@ -12,7 +12,8 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "camera/camera.h" // camera_list
+#include "camera/camera.h"  // camera_list
+#include "cli/cmd_camera.h" // cmd_camera_info_json, _print
 #include "link/ctrl.h"
 #include "link/rigmove.h" // rigmove_home_all, rigmove_axes
 #include "link/session.h"
@@ -58,23 +59,62 @@ static void print_found(void *ctx, const struct transport_found *f)
 	printf("  %-40s %s\n", f->spec, f->detail);
 }
 
+static void add_found(void *ctx, const struct transport_found *f)
+{
+	json_t *o = json_object();
+
+	json_object_set_new(o, "spec", cmd_camera_jstr(f->spec));
+	json_object_set_new(o, "detail", cmd_camera_jstr(f->detail));
+	json_array_append_new(ctx, o);
+}
+
+static int list_json(void)
+{
+	struct camera_info cams[32];
+	size_t ncam = 0;
+	json_t *doc = json_object(), *ctl = json_array(), *ca = json_array();
+
+	transport_list(OGM_USB_VID, OGM_USB_PID, add_found, ctl);
+	if (camera_list(cams, 32, &ncam) != OGM_OK)
+		ncam = 0;
+	for (size_t i = 0; i < ncam && i < 32; i++)
+		json_array_append_new(ca, cmd_camera_info_json(&cams[i]));
+	json_object_set_new(doc, "controllers", ctl);
+	json_object_set_new(doc, "cameras", ca);
+	json_dumpf(doc, stdout, JSON_INDENT(2) | JSON_ENSURE_ASCII);
+	putchar('\n');
+	json_decref(doc);
+	return 0;
+}
+
 int cmd_rig_list(int argc, char **argv)
 {
 	static const char usage[] =
-	        "Usage: ogm list\n"
+	        "Usage: ogm list [--json]\n"
 	        "List rig controllers (USB %04x:%04x via libusb, serial "
-	        "/dev/ttyACM*) and cameras (V4L2, libcamera).\n";
+	        "/dev/ttyACM*) and cameras\n(V4L2, libcamera, GigE Vision / "
+	        "USB3 Vision through Aravis) with their URI,\nmodel, serial, "
+	        "pixel formats and sizes, exposure and gain ranges and "
+	        "trigger.\n"
+	        "  --json   machine-readable output\n";
 	static struct option opts[] = {{"help", no_argument, 0, 'h'},
+	                               {"json", no_argument, 0, 'j'},
 	                               {0, 0, 0, 0}};
 	struct camera_info cams[32];
 	size_t ncam = 0;
-	int c, n;
+	int c, n, json = 0;
 
 	optind = 0;
 	while ((c = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
+		if (c == 'j') {
+			json = 1;
+			continue;
+		}
 		printf(usage, OGM_USB_VID, OGM_USB_PID);
 		return c == 'h' ? 0 : 2;
 	}
+	if (json)
+		return list_json();
 	printf("Controllers:\n");
 	n = transport_list(OGM_USB_VID, OGM_USB_PID, print_found, NULL);
 	if (n < 0)
@@ -88,10 +128,7 @@ int cmd_rig_list(int argc, char **argv)
 	if (camera_list(cams, 32, &ncam) != OGM_OK || ncam == 0)
 		printf("  none found\n");
 	for (size_t i = 0; i < ncam && i < 32; i++)
-		printf("  %-40s %s (%s)%s\n", cams[i].uri, cams[i].name,
-		       cams[i].driver,
-		       cams[i].has_exposure_control ? ""
-		                                    : ", no exposure control");
+		cmd_camera_info_print(stdout, &cams[i]);
 	return 0;
 }
 

@@ -142,8 +142,8 @@ int demo_capture(const struct demo_capture_opts *o, struct capture_stats *stats)
 	if (gige)
 		snprintf(plan.camera, sizeof plan.camera, "genicam:127.0.0.1");
 	log_info("starting %s", o->simbin);
-	const char *extra[] = {"--sample", sample,
-	                       gige ? "--gige" : NULL, "127.0.0.1", NULL};
+	const char *extra[] = {"--sample", sample, gige ? "--gige" : NULL,
+	                       "127.0.0.1", NULL};
 	err = demo_sim_start(&sim, o->simbin, extra);
 	if (err) {
 		plan_clear(&plan);

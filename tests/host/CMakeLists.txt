@@ -124,3 +124,9 @@ add_test(NAME host.adversarial
 	 COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/adversarial.py
 		 $<TARGET_FILE:ogm> $<TARGET_FILE:bench_gen>)
 set_tests_properties(host.adversarial PROPERTIES LABELS adversarial)
+# The genicam backend against Aravis' own GigE Vision camera
+# (arv-fake-gv-camera-0.8 and ogm-sim --gige): peers on GVCP port 3956.
+add_test(NAME host.genicam
+	 COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/genicam.py
+	         $<TARGET_FILE:ogm> $<TARGET_FILE:ogm-sim>)
+set_tests_properties(host.genicam PROPERTIES RESOURCE_LOCK gvcp TIMEOUT 600)
