@@ -131,3 +131,10 @@ target_link_libraries(test_characterize PRIVATE ogm_host ogm_simcam_core)
 foreach(sub sets chart profile deltae)
   add_test(NAME host.characterize_${sub} COMMAND test_characterize ${sub})
 endforeach()
+
+# The genicam backend against Aravis' own GigE Vision camera
+# (arv-fake-gv-camera-0.8 and ogm-sim --gige): peers on GVCP port 3956.
+add_test(NAME host.genicam
+	 COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/genicam.py
+	         $<TARGET_FILE:ogm> $<TARGET_FILE:ogm-sim>)
+set_tests_properties(host.genicam PROPERTIES RESOURCE_LOCK gvcp TIMEOUT 600)
