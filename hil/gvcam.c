@@ -90,6 +90,9 @@ struct xml {
 };
 
 static void put(struct xml *x, const char *fmt, ...)
+        __attribute__((format(printf, 2, 3)));
+
+static void put(struct xml *x, const char *fmt, ...)
 {
 	va_list ap;
 	int n;

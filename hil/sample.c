@@ -11,6 +11,7 @@
 #include "sample.h"
 
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -159,6 +160,21 @@ const char *const *sample_names(size_t *count)
 	if (count)
 		*count = CATALOG_LEN;
 	return catalog_names;
+}
+
+void sample_unknown(char *buf, size_t len, const char *name)
+{
+	size_t n;
+
+	if (!len)
+		return;
+	n = (size_t)snprintf(buf, len,
+	                     "unknown sample '%s' (known:", name ? name : "");
+	for (size_t i = 0; i < CATALOG_LEN && n < len; i++)
+		n += (size_t)snprintf(buf + n, len - n, "%s %s", i ? "," : "",
+		                      catalog_names[i]);
+	if (n < len)
+		snprintf(buf + n, len - n, ", %s)", SAMPLE_CHART_NAME);
 }
 
 static const struct catalog_entry *find_entry(const char *name)

@@ -79,6 +79,9 @@ int sample_chart_patch(int x, int y, int width, int height);
 
 /* The names sample_new() accepts, in a fixed order; static storage. */
 const char *const *sample_names(size_t *count);
+/* "unknown sample 'NAME' (known: silk-red, ...)" into buf, for every
+ * message that refuses a name: the user sees what to type instead. */
+void sample_unknown(char *buf, size_t len, const char *name);
 
 /* Create a sample by name ("white", "silk-red", "silk-blue", "silk-orange",
  * "cotton-red", ..., "plastic-orange"); seed selects the procedural texture

@@ -642,7 +642,7 @@ int simrig_new(const struct simrig_opts *o, struct simrig **out, char *err,
 		return OGM_ERR_INVAL;
 	}
 	if ((e = set_sample(r, o->sample ? o->sample : "white"))) {
-		snprintf(err, errlen, "unknown sample '%s'", o->sample);
+		sample_unknown(err, errlen, o->sample);
 		simrig_free(r);
 		return e;
 	}
@@ -900,8 +900,7 @@ void simrig_request(struct simrig *r, uint32_t type, const uint8_t *payload,
 			break;
 		e = set_sample(r, name);
 		if (e) {
-			snprintf(text, sizeof(text), "unknown sample '%s'",
-			         name);
+			sample_unknown(text, sizeof(text), name);
 			answer_err(out, type, e, text);
 		} else {
 			answer_ok(out, type);

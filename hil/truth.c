@@ -245,9 +245,11 @@ int truth_write(const struct truth_opts *o, char *msg, size_t len)
 	    o->height > 16384)
 		return fail(msg, len, OGM_ERR_INVAL, "bad image size %dx%d",
 		            o->width, o->height);
-	if (sample_lookup(o->sample) != OGM_OK)
-		return fail(msg, len, OGM_ERR_NOT_FOUND, "unknown sample '%s'",
-		            o->sample);
+	if (sample_lookup(o->sample) != OGM_OK) {
+		char why[512];
+		sample_unknown(why, sizeof(why), o->sample);
+		return fail(msg, len, OGM_ERR_NOT_FOUND, "%s", why);
+	}
 
 	struct direction *dirs = NULL;
 	size_t ndirs = 0;
@@ -408,7 +410,9 @@ static int print_shares(const char *name, const struct truth_opts *o, double lt,
 {
 	struct sample *s = sample_new(name, o->seed);
 	if (!s) {
-		fprintf(stderr, "ogm-sim truth: unknown sample '%s'\n", name);
+		char why[512];
+		sample_unknown(why, sizeof(why), name);
+		fprintf(stderr, "ogm-sim truth: %s\n", why);
 		return 1;
 	}
 	struct sample_geometry g = {lt, lp, o->theta_c_deg, o->phi_c_deg,

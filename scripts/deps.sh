@@ -17,6 +17,7 @@ OGM_PKGS_BUILD=(
   libaravis-dev         # genicam backend, ogm-sim --gige (Aravis 0.8)
   libopencv-core-dev libopencv-imgproc-dev libopencv-photo-dev  # MergeDebevec comparison
   gcc-arm-none-eabi libnewlib-arm-none-eabi binutils-arm-none-eabi  # STM32F4 firmware
+  help2man              # man pages from --help (packaging/man.sh)
 )
 # libgpiod v2 API (bench HIL pin backend): only in bookworm-backports.
 OGM_PKGS_BACKPORTS=(libgpiod-dev)
@@ -27,6 +28,7 @@ OGM_PKGS_TEST=(
   aravis-tools aravis-tools-cli            # arv-fake-gv-camera-0.8, arv-tool-0.8 (host.genicam)
   chromium                                 # report screenshot test
   qemu-system-x86 busybox-static cpio kmod # VM tier (tests/vm)
+  man-db                                   # packaging.install renders the pages
 )
 
 want=("${OGM_PKGS_BUILD[@]}")

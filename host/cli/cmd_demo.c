@@ -15,6 +15,7 @@
 #include <string.h>
 #include <sys/stat.h>
 #include <time.h>
+#include <unistd.h>
 
 #include "acquire/capture.h" // struct capture_stats
 #include "cli/commands.h"
@@ -36,7 +37,13 @@ static const char usage[] =
         "report.\n"
         "  -o, --output DIR   where to put everything (default "
         "ogm-demo-DATE)\n"
-        "  --sample NAME      simulated sample (default silk-red)\n"
+        "  --sample NAME      simulated sample (default silk-red): "
+        "silk-red, silk-blue,\n"
+        "                     silk-orange, cotton-red, cotton-blue, "
+        "cotton-orange,\n"
+        "                     plastic-red, plastic-blue, plastic-orange, "
+        "white,\n"
+        "                     colorchecker\n"
         "  --roi N            image size N x N (default 64; the "
         "paper's is 512)\n"
         "  --full             same as --roi 512\n"
@@ -195,7 +202,7 @@ int cmd_demo(int argc, char **argv)
 	struct demo_capture_opts co;
 	struct capture_stats st;
 	char dataset[1100], sep[1100];
-	int err = parse_args(argc, argv, &a);
+	int made = 0, err = parse_args(argc, argv, &a);
 
 	if (err >= 0)
 		return err;
@@ -214,7 +221,9 @@ int cmd_demo(int argc, char **argv)
 	}
 	snprintf(dataset, sizeof dataset, "%s/dataset", a.out);
 	snprintf(sep, sizeof sep, "%s/separated", a.out);
-	if (mkdir(a.out, 0777) != 0 && errno != EEXIST) {
+	if (mkdir(a.out, 0777) == 0) {
+		made = 1;
+	} else if (errno != EEXIST) {
 		log_error("cannot create %s: %s", a.out, strerror(errno));
 		return 1;
 	}
@@ -225,8 +234,14 @@ int cmd_demo(int argc, char **argv)
 	                                .camera = a.camera,
 	                                .dataset = dataset};
 	err = demo_capture(&co, &st);
-	if (err)
+	if (err) {
+		/* a start that failed (a bad --sample) leaves nothing: the
+		 * capture removed its dataset; OUT goes if it is empty and
+		 * ours (rmdir never removes anything else) */
+		if (made)
+			rmdir(a.out);
 		return err == OGM_ERR_INTERRUPTED ? 130 : 1;
+	}
 	printf("capture: %u directions, %u frames, %.2f h of rig time in "
 	       "%.1f s\n",
 	       st.directions_done, st.frames, st.rig_us / 3.6e9, st.wall_s);

@@ -8,6 +8,7 @@
 #include "common/text.h"   // ogm_text_put_terminal
 #include "files/lock.h"    // lock_take: not while a capture writes it
 #include "files/manifest.h"
+#include "util/log.h" // log_get_level: the global --quiet
 #include "ogm_err.h"
 
 static const char usage[] =
@@ -99,7 +100,8 @@ int cmd_verify(int argc, char **argv)
 		        "verify", OGM_ERR_CRC,
 		        bad == 1 ? "1 file does not match the manifest"
 		                 : "files do not match the manifest");
-	if (!quiet)
+	/* `ogm --quiet verify` means the same as `ogm verify --quiet` */
+	if (!quiet && log_get_level() > LOG_ERROR)
 		printf("%s: %d files match the manifest\n", dir, files);
 	return 0;
 }

@@ -1,7 +1,9 @@
 /* main.c - `ogm`, the OGM rig's host program: command dispatch
  *
- * Global options come before the command: ogm [-v]... COMMAND [ARGS].
- * Every command answers --help itself.
+ * Global options come before the command (ogm [-v]... COMMAND [ARGS]);
+ * their long forms (--verbose, --quiet, --version) are taken anywhere
+ * before a "--", so `ogm separate IN OUT --verbose` works too. Every
+ * command answers --help itself; `ogm help CMD` asks it.
  */
 #include <malloc.h>
 #include <stdio.h>
@@ -10,6 +12,7 @@
 #include "acquire/capture.h"
 #include "cli/commands.h" // every cmd_*
 #include "util/log.h"
+#include "common/text.h" // ogm_text_put_terminal
 #include "common/version.h"
 
 /* The only list of commands; see commands.h for the contract. */
@@ -51,18 +54,90 @@ static void usage(FILE *f)
 	           "Commands:\n");
 	for (const struct ogm_command *c = commands; c->name; c++)
 		fprintf(f, "  %-11s %s\n", c->name, c->summary);
-	fprintf(f, "\nGlobal options:\n"
-	           "  -v, --verbose  more log output (repeat for more)\n"
-	           "  -q, --quiet    errors only\n"
-	           "  -V, --version  print the version and exit\n"
-	           "  -h, --help     this help\n\n"
-	           "Run `ogm COMMAND --help` for a command's options.\n"
-	           "Without hardware, `ogm demo` runs everything against the "
-	           "simulated rig.\n");
+	fprintf(f, "  %-11s %s\n", "help",
+	        "a command's options: ogm help COMMAND");
+	fprintf(f,
+	        "\nGlobal options (the long forms also after the command):\n"
+	        "  -v, --verbose  more log output (repeat for more)\n"
+	        "  -q, --quiet    errors only\n"
+	        "  -V, --version  print the version and exit\n"
+	        "  -h, --help     this help\n\n"
+	        "Run `ogm COMMAND --help` or `ogm help COMMAND` for a "
+	        "command's options.\n"
+	        "Exit status: 0 success, 1 failure (the message says why), 2 "
+	        "bad usage,\n130 interrupted (Ctrl-C; a capture can be "
+	        "resumed).\n"
+	        "Without hardware, `ogm demo` runs everything against the "
+	        "simulated rig.\n");
+}
+
+static void print_version(void)
+{
+	printf("ogm %s (protocol %d, build %s)\n", OGM_VERSION,
+	       OGM_VERSION_PROTO, OGM_VERSION_BUILD);
+}
+
+static const struct ogm_command *find(const char *name)
+{
+	for (const struct ogm_command *c = commands; c->name; c++)
+		if (!strcmp(name, c->name))
+			return c;
+	return NULL;
+}
+
+static void unknown(const char *name)
+{
+	fprintf(stderr, "ogm: unknown command '");
+	ogm_text_put_terminal(stderr, name);
+	fprintf(stderr, "'; the commands are:");
+	for (const struct ogm_command *c = commands; c->name; c++)
+		fprintf(stderr, " %s", c->name);
+	fprintf(stderr, "\n");
+}
+
+/* Removes the long global options from a command's arguments argv[1..]
+ * (up to a "--"), applying them to *level (-1: --version was asked);
+ * returns the new argc. */
+static int take_global(int argc, char **argv, int *level)
+{
+	int out = 1, i = 1;
+
+	for (; i < argc && strcmp(argv[i], "--"); i++) {
+		if (!strcmp(argv[i], "--verbose"))
+			(*level)++;
+		else if (!strcmp(argv[i], "--quiet"))
+			*level = LOG_ERROR;
+		else if (!strcmp(argv[i], "--version"))
+			*level = -1000;
+		else
+			argv[out++] = argv[i];
+	}
+	for (; i < argc; i++)
+		argv[out++] = argv[i];
+	argv[out] = NULL;
+	return out;
+}
+
+/* `ogm help [COMMAND]`: the command's own --help. */
+static int help(int argc, char **argv)
+{
+	char *args[] = {argv[argc > 1], "--help", NULL};
+	const struct ogm_command *c;
+
+	if (argc < 2 || !strcmp(argv[1], "--help") || !strcmp(argv[1], "-h")) {
+		usage(stdout);
+		return 0;
+	}
+	if (argc > 2 || !(c = find(argv[1]))) {
+		unknown(argv[1]);
+		return 2;
+	}
+	return c->run(2, args);
 }
 
 int main(int argc, char **argv)
 {
+	const struct ogm_command *c;
 	int i, level = LOG_INFO;
 
 	/* Image planes of megabytes are allocated and freed for every input
@@ -80,8 +155,7 @@ int main(int argc, char **argv)
 			usage(stdout);
 			return 0;
 		} else if (!strcmp(a, "-V") || !strcmp(a, "--version")) {
-			printf("ogm %s (protocol %d, build %s)\n", OGM_VERSION,
-			       OGM_VERSION_PROTO, OGM_VERSION_BUILD);
+			print_version();
 			return 0;
 		} else if (!strcmp(a, "-q") || !strcmp(a, "--quiet")) {
 			level = LOG_ERROR;
@@ -95,15 +169,20 @@ int main(int argc, char **argv)
 			return 2;
 		}
 	}
-	log_set_level(level);
 	if (i >= argc) {
 		usage(stderr);
 		return 2;
 	}
-	for (const struct ogm_command *c = commands; c->name; c++)
-		if (!strcmp(argv[i], c->name))
-			return c->run(argc - i, argv + i);
-	fprintf(stderr, "ogm: unknown command '%s' (see ogm --help)\n",
-	        argv[i]);
+	argc = i + take_global(argc - i, argv + i, &level);
+	if (level < 0) {
+		print_version();
+		return 0;
+	}
+	log_set_level(level);
+	if (!strcmp(argv[i], "help"))
+		return help(argc - i, argv + i);
+	if ((c = find(argv[i])))
+		return c->run(argc - i, argv + i);
+	unknown(argv[i]);
 	return 2;
 }

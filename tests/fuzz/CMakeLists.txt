@@ -58,6 +58,7 @@ add_library(ogm_formats_fuzz STATIC
 	    ${PROJECT_SOURCE_DIR}/protocol/ogm_err.c
 	    ${PROJECT_SOURCE_DIR}/host/files/dataset.c
 	    ${PROJECT_SOURCE_DIR}/host/files/manifest.c
+	    ${PROJECT_SOURCE_DIR}/common/digest.c
 	    ${PROJECT_SOURCE_DIR}/common/outdir.c
 	    ${PROJECT_SOURCE_DIR}/common/errmsg.c
 	    ${PROJECT_SOURCE_DIR}/common/text.c)
