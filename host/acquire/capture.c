@@ -33,27 +33,77 @@ static void on_sigint(int sig)
 
 /* ---- progress ---------------------------------------------------------- */
 
-static void progress(struct cap *c, const char *what)
+static double wall_s(void)
+{
+	struct timespec t;
+
+	clock_gettime(CLOCK_MONOTONIC, &t);
+	return (double)t.tv_sec + t.tv_nsec / 1e9;
+}
+
+static void hms(char *buf, size_t len, double s)
+{
+	snprintf(buf, len, "%u:%02u:%02u", (unsigned)(s / 3600),
+	         (unsigned)fmod(s / 60, 60), (unsigned)fmod(s, 60));
+}
+
+/* What is left, from the rate since the first direction: rig time, and
+ * wall time through the wall/rig ratio seen so far (1 on a real rig, far
+ * less with the simulator's virtual time); < 0 before a direction is
+ * done. */
+static void remaining(struct cap *c, double *rig_s, double *wall_left_s)
 {
 	uint64_t now = clock_now_us(c->s->clk);
-	double done_s = (now - c->t0_us) / 1e6;
-	unsigned n = c->finished, total = c->total;
-	double eta = n ? done_s / n * (total - n) : 0;
-	char eta_s[32];
+	double wall = wall_s();
+	unsigned n = c->finished;
 
-	snprintf(eta_s, sizeof eta_s, "%u:%02u:%02u", (unsigned)(eta / 3600),
-	         (unsigned)fmod(eta / 60, 60), (unsigned)fmod(eta, 60));
-	if (c->bar) {
-		int w = 30, k = total ? (int)((double)n * w / total) : w;
-		char line[200];
-		snprintf(line, sizeof line,
-		         "[%.*s%*s] %u/%u %-24s ETA %s (rig time)", k,
-		         "##############################", w - k, "", n, total,
-		         what, eta_s);
-		log_status(line);
-	} else {
-		log_info("%u/%u %s, ETA %s rig time", n, total, what, eta_s);
+	if (!c->rate_started) {
+		c->rate_started = 1;
+		c->rate_rig0_us = now;
+		c->rate_wall0_s = wall;
+		c->rate_n0 = n;
 	}
+	*rig_s = *wall_left_s = -1;
+	if (n <= c->rate_n0 || now <= c->rate_rig0_us)
+		return;
+	double rig_done = (now - c->rate_rig0_us) / 1e6;
+	*rig_s = rig_done / (n - c->rate_n0) * (c->total - n);
+	*wall_left_s = *rig_s * ((wall - c->rate_wall0_s) / rig_done);
+}
+
+static void progress(struct cap *c, const char *what)
+{
+	unsigned n = c->finished, total = c->total;
+	double rig, wall, now = wall_s();
+	char eta[160] = "ETA --", r[32], w[32], end[32];
+
+	remaining(c, &rig, &wall);
+	if (rig >= 0) {
+		time_t t = time(NULL) + (time_t)wall;
+		struct tm tm;
+		localtime_r(&t, &tm);
+		strftime(end, sizeof end, "%a %H:%M", &tm);
+		hms(r, sizeof r, rig);
+		hms(w, sizeof w, wall);
+		snprintf(eta, sizeof eta, "ETA %s, done %s (%s of rig time)", w,
+		         end, r);
+	}
+	if (c->bar) {
+		int width = 30,
+		    k = total ? (int)((double)n * width / total) : width;
+		char line[256];
+		snprintf(line, sizeof line, "[%.*s%*s] %u/%u %-24s %s", k,
+		         "##############################", width - k, "", n,
+		         total, what, eta);
+		log_status(line);
+		return;
+	}
+	/* without a terminal: a line now and then, not one per direction */
+	double every = c->o->progress_every_s > 0 ? c->o->progress_every_s : 60;
+	if (c->last_line_s > 0 && now - c->last_line_s < every && n + 1 < total)
+		return;
+	c->last_line_s = now;
+	log_info("%u/%u %s, %s", n, total, what, eta);
 }
 
 static void progress_end(struct cap *c)

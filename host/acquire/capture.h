@@ -35,12 +35,14 @@ struct session;
 
 /* Options of one capture run (command line or `ogm demo`). */
 struct capture_opts {
-	const char *dir;       /* dataset directory */
-	int resume;            /* continue the dataset in dir */
-	int yes;               /* unattended: manual steps need no Enter */
-	int check_only;        /* validate, move nothing */
-	int progress;          /* -1 auto (a tty), 0 log lines, 1 bar */
-	const char *faults[8]; /* sim fault-script lines to inject (tests) */
+	const char *dir;         /* dataset directory */
+	int resume;              /* continue the dataset in dir */
+	int yes;                 /* unattended: manual steps need no Enter */
+	int check_only;          /* validate, move nothing */
+	int progress;            /* -1 auto (a tty), 0 log lines, 1 bar */
+	double progress_every_s; /* log lines: at most one per this many
+	                            seconds of wall time (0: 60) */
+	const char *faults[8];   /* sim fault-script lines to inject (tests) */
 	unsigned nfaults;
 	/* Shows the operator a manual step (text: what to do) before the
 	 * run waits for Enter (without --yes); NULL: only the log's

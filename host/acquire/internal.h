@@ -96,6 +96,12 @@ struct cap {
 	unsigned total, finished;
 	uint64_t t0_us;
 	int bar;
+	/* the rate is measured from the first direction on (homing and dark
+	 * frames would inflate it): rig and wall time then, and finished */
+	int rate_started;
+	uint64_t rate_rig0_us;
+	double rate_wall0_s, last_line_s;
+	unsigned rate_n0;
 	int pass_now;
 	unsigned since_manifest; /* directions since manifest.json */
 };

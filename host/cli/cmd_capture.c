@@ -33,7 +33,11 @@ static const char usage[] =
         "manual steps\n"
         "  --roi WxH          override the plan's region of interest\n"
         "  --sample NAME      override the plan's sample\n"
-        "  --no-progress      log lines instead of a progress bar\n"
+        "  --no-progress      log lines instead of a progress bar (also "
+        "when stdout\n"
+        "                     is not a terminal)\n"
+        "  --progress-every S  log lines at most every S seconds (default "
+        "60)\n"
         "  --sim-fault LINE   inject a fault (ogm-sim script line; "
         "repeatable)\n";
 
@@ -51,7 +55,15 @@ struct args {
 /* The options into a; -1 to go on, else the exit status. */
 static int parse(int argc, char **argv, struct args *a)
 {
-	enum { O_CHECK = 256, O_RESUME, O_ROI, O_SAMPLE, O_NOPROG, O_FAULT };
+	enum {
+		O_CHECK = 256,
+		O_RESUME,
+		O_ROI,
+		O_SAMPLE,
+		O_NOPROG,
+		O_EVERY,
+		O_FAULT
+	};
 	static struct option opts[] = {
 	        SESSION_LONGOPTS,
 	        {"output", required_argument, 0, 'o'},
@@ -61,6 +73,7 @@ static int parse(int argc, char **argv, struct args *a)
 	        {"roi", required_argument, 0, O_ROI},
 	        {"sample", required_argument, 0, O_SAMPLE},
 	        {"no-progress", no_argument, 0, O_NOPROG},
+	        {"progress-every", required_argument, 0, O_EVERY},
 	        {"sim-fault", required_argument, 0, O_FAULT},
 	        {"help", no_argument, 0, 'h'},
 	        {0, 0, 0, 0}};
@@ -103,6 +116,16 @@ static int parse(int argc, char **argv, struct args *a)
 		case O_NOPROG:
 			co->progress = 0;
 			break;
+		case O_EVERY: {
+			char *end;
+			co->progress_every_s = strtod(optarg, &end);
+			if (*end || !(co->progress_every_s > 0)) {
+				fprintf(stderr, "ogm capture: --progress-every "
+				                "wants seconds > 0\n");
+				return 2;
+			}
+			break;
+		}
 		case O_FAULT:
 			if (co->nfaults == 8) {
 				fprintf(stderr, "ogm capture: at most 8 "

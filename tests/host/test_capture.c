@@ -368,6 +368,18 @@ static void mode_default(void)
 		double rig = p ? strtod(p + 9, NULL) : 0;
 		double expo = (2 * 648 + 1) * 20.9475;
 		CHECK(rig >= expo && rig < expo * 1.2);
+		/* without a terminal, a progress line per minute of wall
+		 * time (and the first and the last), not one per direction */
+		double wall = (double)(t1.tv_sec - t0.tv_sec) +
+		              (t1.tv_nsec - t0.tv_nsec) / 1e9;
+		int lines = 0;
+		for (const char *q = out_text; (q = strstr(q, ", ETA ")); q++)
+			lines++;
+		CHECK(lines >= 2 && lines <= 2 + (int)(wall / 60),
+		      "%d progress lines in %.0f s", lines, wall);
+		CHECK(strstr(out_text, "1295/1296 ") &&
+		              strstr(out_text, "of rig time)"),
+		      "no last progress line with its ETA");
 		printf("default plan at 16x16: %.2f h rig time in %.1f s "
 		       "wall\n",
 		       rig / 3600,
