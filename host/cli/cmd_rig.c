@@ -110,7 +110,8 @@ int cmd_rig_list(int argc, char **argv)
 			json = 1;
 			continue;
 		}
-		printf(usage, OGM_USB_VID, OGM_USB_PID);
+		fprintf(c == 'h' ? stdout : stderr, usage, OGM_USB_VID,
+		        OGM_USB_PID);
 		return c == 'h' ? 0 : 2;
 	}
 	if (json)
@@ -132,18 +133,89 @@ int cmd_rig_list(int argc, char **argv)
 	return 0;
 }
 
+static void status_print(struct session *s, const struct ogm_msg_status *st)
+{
+	const struct ctrl_info *in = ctrl_get_info(s->ctrl);
+	struct ogm_link_stats ls;
+
+	printf("controller  %s\nfirmware    %s (build %08x, protocol %u)\n",
+	       ctrl_describe(s->ctrl), in->fw_version, (unsigned)in->build_id,
+	       in->proto_version);
+	printf("state       %s", ogm_state_name(st->state));
+	if (st->fault)
+		printf(" (fault: %s)", ogm_fault_name(st->fault));
+	printf("\n");
+	for (int i = 0; i < OGM_NAXES; i++)
+		printf("axis %d %-10s %9.3f deg %8d steps%s%s%s\n", i,
+		       s->rig.axis[i].name,
+		       rig_steps_to_deg(&s->rig, i, st->pos[i]),
+		       (int)st->pos[i],
+		       st->homed & (1u << i) ? "" : "  not homed",
+		       st->moving & (1u << i) ? "  moving" : "",
+		       st->switches & (1u << i) ? "  switch closed" : "");
+	printf("shutter     %s (commanded %s)\n",
+	       st->inputs & OGM_IN_SHUTTER_OPEN ? "open" : "closed",
+	       st->inputs & OGM_IN_SHUTTER_CMD ? "open" : "closed");
+	printf("polarizer   %.3f deg\n", st->polarizer_mdeg / 1000.0);
+	printf("e-stop      %s\n",
+	       st->inputs & OGM_IN_ESTOP ? "ASSERTED" : "released");
+	printf("time        %.6f s (controller)\n", st->time_us / 1e6);
+	ctrl_get_stats(s->ctrl, &ls);
+	printf("link        %u sent, %u retransmits, %u CRC errors\n",
+	       ls.tx_frames, ls.retransmits, ls.frame.crc_errors);
+}
+
+/* The same as JSON: names and numbers, no layout. */
+static void status_json(struct session *s, const struct ogm_msg_status *st)
+{
+	const struct ctrl_info *in = ctrl_get_info(s->ctrl);
+	struct ogm_link_stats ls;
+	json_t *axes = json_array();
+
+	for (int i = 0; i < OGM_NAXES; i++)
+		json_array_append_new(
+		        axes,
+		        json_pack("{s:i, s:o, s:f, s:i, s:b, s:b, s:b}", "axis",
+		                  i, "name",
+		                  cmd_camera_jstr(s->rig.axis[i].name), "deg",
+		                  rig_steps_to_deg(&s->rig, i, st->pos[i]),
+		                  "steps", (int)st->pos[i], "homed",
+		                  !!(st->homed & (1u << i)), "moving",
+		                  !!(st->moving & (1u << i)), "switch",
+		                  !!(st->switches & (1u << i))));
+	ctrl_get_stats(s->ctrl, &ls);
+	json_t *doc = json_pack(
+	        "{s:o, s:{s:o, s:i, s:i}, s:s, s:s?, s:o, s:{s:b, s:b}, s:f, "
+	        "s:b, s:f, s:{s:i, s:i, s:i}}",
+	        "controller", cmd_camera_jstr(ctrl_describe(s->ctrl)),
+	        "firmware", "version", cmd_camera_jstr(in->fw_version), "build",
+	        (int)in->build_id, "protocol", (int)in->proto_version, "state",
+	        ogm_state_name(st->state), "fault",
+	        st->fault ? ogm_fault_name(st->fault) : NULL, "axes", axes,
+	        "shutter", "open", !!(st->inputs & OGM_IN_SHUTTER_OPEN),
+	        "commanded_open", !!(st->inputs & OGM_IN_SHUTTER_CMD),
+	        "polarizer_deg", st->polarizer_mdeg / 1000.0, "estop",
+	        !!(st->inputs & OGM_IN_ESTOP), "time_s", st->time_us / 1e6,
+	        "link", "sent", (int)ls.tx_frames, "retransmits",
+	        (int)ls.retransmits, "crc_errors", (int)ls.frame.crc_errors);
+	json_dumpf(doc, stdout, JSON_INDENT(2) | JSON_ENSURE_ASCII);
+	putchar('\n');
+	json_decref(doc);
+}
+
 int cmd_rig_status(int argc, char **argv)
 {
 	struct session_opts o = {0};
 	struct session s;
 	struct ogm_msg_status st;
-	struct ogm_link_stats ls;
 	char msg[512];
+	int json = 0;
 	int r = parse_common(argc, argv, &o,
 	                     "Usage: ogm status [OPTIONS]\n"
 	                     "Show the controller's state, positions and "
-	                     "inputs.\n",
-	                     NULL, NULL);
+	                     "inputs.\n"
+	                     "  --json               machine-readable output\n",
+	                     &json, "json");
 	int err;
 
 	if (r < 0)
@@ -156,31 +228,10 @@ int cmd_rig_status(int argc, char **argv)
 		session_close(&s);
 		return 1;
 	}
-	const struct ctrl_info *in = ctrl_get_info(s.ctrl);
-	printf("controller  %s\nfirmware    %s (build %08x, protocol %u)\n",
-	       ctrl_describe(s.ctrl), in->fw_version, (unsigned)in->build_id,
-	       in->proto_version);
-	printf("state       %s", ogm_state_name(st.state));
-	if (st.fault)
-		printf(" (fault: %s)", ogm_fault_name(st.fault));
-	printf("\n");
-	for (int i = 0; i < OGM_NAXES; i++)
-		printf("axis %d %-10s %9.3f deg %8d steps%s%s%s\n", i,
-		       s.rig.axis[i].name,
-		       rig_steps_to_deg(&s.rig, i, st.pos[i]), (int)st.pos[i],
-		       st.homed & (1u << i) ? "" : "  not homed",
-		       st.moving & (1u << i) ? "  moving" : "",
-		       st.switches & (1u << i) ? "  switch closed" : "");
-	printf("shutter     %s (commanded %s)\n",
-	       st.inputs & OGM_IN_SHUTTER_OPEN ? "open" : "closed",
-	       st.inputs & OGM_IN_SHUTTER_CMD ? "open" : "closed");
-	printf("polarizer   %.3f deg\n", st.polarizer_mdeg / 1000.0);
-	printf("e-stop      %s\n",
-	       st.inputs & OGM_IN_ESTOP ? "ASSERTED" : "released");
-	printf("time        %.6f s (controller)\n", st.time_us / 1e6);
-	ctrl_get_stats(s.ctrl, &ls);
-	printf("link        %u sent, %u retransmits, %u CRC errors\n",
-	       ls.tx_frames, ls.retransmits, ls.frame.crc_errors);
+	if (json)
+		status_json(&s, &st);
+	else
+		status_print(&s, &st);
 	session_close(&s);
 	return 0;
 }

@@ -138,3 +138,9 @@ add_test(NAME host.genicam
 	 COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/genicam.py
 	         $<TARGET_FILE:ogm> $<TARGET_FILE:ogm-sim>)
 set_tests_properties(host.genicam PROPERTIES RESOURCE_LOCK gvcp TIMEOUT 600)
+
+# `ogm status --json` / `ogm list --json` against ogm-sim (our code on both
+# ends): the JSON says what the rig did after home, move and shutter.
+add_test(NAME host.rig_json
+	 COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/rig_json.py
+	         $<TARGET_FILE:ogm> $<TARGET_FILE:ogm-sim>)
