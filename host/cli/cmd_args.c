@@ -23,3 +23,34 @@ int cmd_args_list(const char *s, double *v, int max)
 	}
 	return *s ? -1 : n;
 }
+
+/* One decimal number in [lo, hi] at *s, advancing it; -1 if none. */
+static int number(const char **s, unsigned lo, unsigned hi, unsigned *v)
+{
+	char *end;
+	unsigned long x;
+
+	if (**s < '0' || **s > '9')
+		return -1;
+	errno = 0;
+	x = strtoul(*s, &end, 10);
+	if (errno || x < lo || x > hi)
+		return -1;
+	*v = (unsigned)x;
+	*s = end;
+	return 0;
+}
+
+int cmd_args_size(const char *s, unsigned lo, unsigned hi, unsigned *w,
+                  unsigned *h)
+{
+	if (number(&s, lo, hi, w))
+		return -1;
+	if (!*s) {
+		*h = *w;
+		return 0;
+	}
+	if (*s++ != 'x' || number(&s, lo, hi, h) || *s)
+		return -1;
+	return 0;
+}

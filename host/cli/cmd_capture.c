@@ -14,6 +14,7 @@
 
 #include "acquire/capture.h"
 #include "acquire/claim.h"
+#include "cli/cmd_args.h" // cmd_args_size
 #include "common/errmsg.h" // ogm_errmsg_status
 #include "link/session.h"
 #include "ogm_err.h"
@@ -31,7 +32,8 @@ static const char usage[] =
         "  --resume DIR       continue an interrupted capture\n"
         "  -y, --yes          unattended: do not wait for Enter at "
         "manual steps\n"
-        "  --roi WxH          override the plan's region of interest\n"
+        "  --roi N | WxH      override the plan's region of interest "
+        "(centred)\n"
         "  --sample NAME      override the plan's sample\n"
         "  --no-progress      log lines instead of a progress bar (also "
         "when stdout\n"
@@ -98,18 +100,14 @@ static int parse(int argc, char **argv, struct args *a)
 		case 'y':
 			co->yes = 1;
 			break;
-		case O_ROI: {
-			char x;
-			if (sscanf(optarg, "%ux%u%c", &a->roi_w, &a->roi_h,
-			           &x) != 2 ||
-			    !a->roi_w || !a->roi_h || a->roi_w > 8192 ||
-			    a->roi_h > 8192) {
-				fprintf(stderr, "ogm capture: --roi WxH, e.g. "
-				                "64x64\n");
+		case O_ROI:
+			if (cmd_args_size(optarg, 1, 8192, &a->roi_w,
+			                  &a->roi_h)) {
+				fprintf(stderr, "ogm capture: --roi N or WxH, "
+				                "e.g. 64 or 64x48\n");
 				return 2;
 			}
 			break;
-		}
 		case O_SAMPLE:
 			a->sample = optarg;
 			break;

@@ -18,6 +18,7 @@
 #include <unistd.h>
 
 #include "acquire/capture.h" // struct capture_stats
+#include "cli/cmd_args.h"    // cmd_args_size
 #include "cli/commands.h"
 #include "cli/demo.h"      // demo_capture, demo_find_sim
 #include "common/errmsg.h" // ogm_errmsg_status
@@ -44,8 +45,8 @@ static const char usage[] =
         "                     plastic-red, plastic-blue, plastic-orange, "
         "white,\n"
         "                     colorchecker\n"
-        "  --roi N            image size N x N (default 64; the "
-        "paper's is 512)\n"
+        "  --roi N | WxH      image size N x N or W x H (default 64; "
+        "the paper's is 512)\n"
         "  --full             same as --roi 512\n"
         "  --polarized        add the crossed and parallel passes "
         "and the\n"
@@ -65,8 +66,8 @@ struct args {
 	char simbin[PATH_MAX]; /* "": next to ogm */
 	char out[1024];        /* "": ogm-demo-DATE */
 	const char *sample;
-	const char *camera; /* "sim" or "genicam" */
-	unsigned roi;
+	const char *camera;  /* "sim" or "genicam" */
+	unsigned roi, roi_h; /* image width and height */
 	int polarized;
 };
 
@@ -88,7 +89,7 @@ static int parse_args(int argc, char **argv, struct args *a)
 
 	memset(a, 0, sizeof *a);
 	a->sample = "silk-red";
-	a->roi = 64;
+	a->roi = a->roi_h = 64;
 	optind = 0;
 	while ((c = getopt_long(argc, argv, "o:h", opts, NULL)) != -1) {
 		switch (c) {
@@ -99,14 +100,16 @@ static int parse_args(int argc, char **argv, struct args *a)
 			a->sample = optarg;
 			break;
 		case O_ROI:
-			a->roi = (unsigned)strtoul(optarg, NULL, 10);
-			if (a->roi < 8 || a->roi > 4096) {
-				fprintf(stderr, "ogm demo: --roi 8..4096\n");
+			if (cmd_args_size(optarg, 8, 4096, &a->roi,
+			                  &a->roi_h)) {
+				fprintf(stderr,
+				        "ogm demo: --roi N or WxH, each "
+				        "8..4096\n");
 				return 2;
 			}
 			break;
 		case O_FULL:
-			a->roi = 512;
+			a->roi = a->roi_h = 512;
 			break;
 		case O_POL:
 			a->polarized = 1;
@@ -230,6 +233,7 @@ int cmd_demo(int argc, char **argv)
 	co = (struct demo_capture_opts){.simbin = a.simbin,
 	                                .sample = a.sample,
 	                                .roi = a.roi,
+	                                .roi_h = a.roi_h,
 	                                .polarized = a.polarized,
 	                                .camera = a.camera,
 	                                .dataset = dataset};

@@ -121,7 +121,7 @@ void demo_sim_stop(struct demo_sim *d)
 int demo_capture(const struct demo_capture_opts *o, struct capture_stats *stats)
 {
 	const char *dataset = o->dataset, *sample = o->sample;
-	unsigned roi = o->roi;
+	unsigned roi = o->roi, roi_h = o->roi_h ? o->roi_h : o->roi;
 	struct demo_sim sim;
 	struct session_opts so = {0};
 	struct capture_opts co = {.yes = 1, .progress = -1};
@@ -133,7 +133,8 @@ int demo_capture(const struct demo_capture_opts *o, struct capture_stats *stats)
 	err = plan_defaults(&plan);
 	if (err)
 		return err;
-	plan.roi_w = plan.roi_h = roi;
+	plan.roi_w = roi;
+	plan.roi_h = roi_h;
 	if (o->polarized)
 		plan.passes |=
 		        1u << PLAN_PASS_CROSSED | 1u << PLAN_PASS_PARALLEL;
@@ -163,7 +164,7 @@ int demo_capture(const struct demo_capture_opts *o, struct capture_stats *stats)
 	if (!err) {
 		log_info("capturing %zu directions x %u exposures of '%s' at "
 		         "%ux%u into %s",
-		         plan.ndirs, plan.nexposures, sample, roi, roi,
+		         plan.ndirs, plan.nexposures, sample, roi, roi_h,
 		         dataset);
 		char cmsg[1400];
 		err = capture_run(&s, &plan, &co, &st, cmsg, sizeof cmsg);

@@ -37,7 +37,8 @@ int demo_find_sim(char *buf, size_t cap);
 struct demo_capture_opts {
 	const char *simbin;  /* the ogm-sim binary */
 	const char *sample;  /* simulated sample ("silk-red") */
-	unsigned roi;        /* images of roi x roi pixels */
+	unsigned roi;        /* images of roi x roi_h pixels */
+	unsigned roi_h;      /* 0: roi (square) */
 	int polarized;       /* add the crossed and parallel passes */
 	const char *dataset; /* the capture dataset to write */
 	const char *camera;  /* "sim" (NULL) or "genicam": ogm-sim also

@@ -241,6 +241,15 @@ def usage_cases():
     for cmd in ("separate", "analyze", "normalize", "merge", "verify"):
         case("%s: missing arguments" % cmd, [cmd], 2, "Usage", INPUTS)
     case("an unknown command", ["separat"], 2, "unknown command", INPUTS)
+    # one ROI spelling (N or WxH) and one parser: every malformed one is a
+    # usage error, before anything is created
+    for bad in ("16abc", "0", "64x", "x16", "16x12x3", "-16", "99999",
+                "1e2", ""):
+        case("demo: --roi '%s'" % bad, ["demo", "--roi", bad, "-o",
+             at("roi-out")], 2, "--roi N or WxH", INPUTS,
+             after=lambda: not os.path.exists(at("roi-out")))
+        case("capture: --roi '%s'" % bad, ["capture", "--check", "--roi",
+             bad], 2, "--roi N or WxH", INPUTS)
 
 
 def enospc_cases():
