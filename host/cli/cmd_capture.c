@@ -14,7 +14,7 @@
 
 #include "acquire/capture.h"
 #include "acquire/claim.h"
-#include "cli/cmd_args.h" // cmd_args_size
+#include "cli/cmd_args.h"  // cmd_args_size
 #include "common/errmsg.h" // ogm_errmsg_status
 #include "link/session.h"
 #include "ogm_err.h"
