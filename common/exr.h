@@ -78,6 +78,15 @@ extern const struct ogm_exr_chroma ogm_exr_chroma_rec709;
 #define OGM_EXR_ATTR_QUANTITY "ogm:quantity"        /* string */
 #define OGM_EXR_ATTR_SOFTWARE "ogm:software"        /* string */
 #define OGM_EXR_ATTR_CHROMA "chromaticities"        /* chromaticities */
+/* Capture datasets' images (host/acquire/): */
+#define OGM_EXR_ATTR_PASS "ogm:pass"         /* string */
+#define OGM_EXR_ATTR_EXPOSURE "ogm:exposure" /* float, s (one frame) */
+#define OGM_EXR_ATTR_POLARIZER "ogm:lightPolarizerDeg" /* float, deg */
+#define OGM_EXR_ATTR_ANALYZER "ogm:analyzerIn"         /* int, 0 or 1 */
+/* OpenEXR's standard attributes, where they mean something: */
+#define OGM_EXR_ATTR_EXPTIME "expTime"     /* float, s: a single exposure */
+#define OGM_EXR_ATTR_CAPDATE "capDate"     /* string "YYYY:MM:DD HH:MM:SS" */
+#define OGM_EXR_ATTR_UTCOFFSET "utcOffset" /* float, s: capDate's UTC-local */
 
 /* A new image with all-zero planes for the given channels (n names, each
  * 1..255 bytes, no duplicates), ZIP compression and no attributes; NULL if

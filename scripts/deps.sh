@@ -29,6 +29,7 @@ OGM_PKGS_TEST=(
   chromium                                 # report screenshot test
   qemu-system-x86 busybox-static cpio kmod # VM tier (tests/vm)
   man-db                                   # packaging.install renders the pages
+  openimageio-tools openexr                # host.exr_peer: iinfo, exrheader read our files
 )
 
 want=("${OGM_PKGS_BUILD[@]}")

@@ -6,6 +6,7 @@
  * "Guarantees": the HDR images already merged keep the dark they were
  * merged with).
  */
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
@@ -15,6 +16,29 @@
 #include "common/digest.h"  // ogm_digest_file
 #include "files/manifest.h" // manifest_put_dark
 #include "ogm_err.h"
+
+/* The mean dark frame j as an image of DN: its exposure (ogm:exposure and
+ * OpenEXR's expTime), no light direction (the shutter was closed). */
+static int store_dark(struct cap *c, const char *path, unsigned j)
+{
+	float s = (float)(c->p->exposure_us[j] / 1e6);
+	struct ogm_exr *img = NULL;
+	int err =
+	        store_planes(path, c->dark[j], 3, c->p->roi_w, c->p->roi_h,
+	                     NULL, NAN, NAN, "DN", &img, c->why, sizeof c->why);
+
+	if (!err && ((err = ogm_exr_set_float(img, OGM_EXR_ATTR_EXPOSURE, s,
+	                                      c->why, sizeof c->why)) ||
+	             (err = ogm_exr_set_float(img, OGM_EXR_ATTR_EXPTIME, s,
+	                                      c->why, sizeof c->why)) ||
+	             (err = ogm_exr_set_string(img, OGM_EXR_ATTR_PASS, "dark",
+	                                       c->why, sizeof c->why))))
+		cap_fail(c, err, "%s", c->why);
+	if (!err)
+		err = ogm_exr_write(img, path, c->why, sizeof c->why);
+	ogm_exr_free(img);
+	return err;
+}
 
 /* Dark frame j into the manifest, with the checksum it was journalled
  * with (checked by the caller) and its size now. */
@@ -100,9 +124,7 @@ static int take_dark(struct cap *c, unsigned j)
 		for (size_t i = 0; i < c->npix * 3; i++)
 			c->dark[j][i] = (float)(acc[i] / c->p->dark_frames);
 		snprintf(path, sizeof path, "%s/dark/e%u.exr", c->dir, e);
-		err = store_planes(path, c->dark[j], 3, c->p->roi_w,
-		                   c->p->roi_h, NULL, 0, 0, "DN", NULL, c->why,
-		                   sizeof c->why);
+		err = store_dark(c, path, j);
 	}
 	free(acc);
 	if (!err && ogm_digest_file(path, sha, c->lib, sizeof c->lib))

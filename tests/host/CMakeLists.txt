@@ -144,3 +144,8 @@ set_tests_properties(host.genicam PROPERTIES RESOURCE_LOCK gvcp TIMEOUT 600)
 add_test(NAME host.rig_json
 	 COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/rig_json.py
 	         $<TARGET_FILE:ogm> $<TARGET_FILE:ogm-sim>)
+
+# Our EXR files read by OpenImageIO (iinfo) and OpenEXR (exrheader): the
+# attributes docs/formats.md promises.
+add_test(NAME host.exr_peer
+	 COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/exr_peer.sh $<TARGET_FILE:ogm>)
