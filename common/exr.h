@@ -83,10 +83,11 @@ extern const struct ogm_exr_chroma ogm_exr_chroma_rec709;
 #define OGM_EXR_ATTR_EXPOSURE "ogm:exposure" /* float, s (one frame) */
 #define OGM_EXR_ATTR_POLARIZER "ogm:lightPolarizerDeg" /* float, deg */
 #define OGM_EXR_ATTR_ANALYZER "ogm:analyzerIn"         /* int, 0 or 1 */
-/* OpenEXR's standard attributes, where they mean something: */
-#define OGM_EXR_ATTR_EXPTIME "expTime"     /* float, s: a single exposure */
-#define OGM_EXR_ATTR_CAPDATE "capDate"     /* string "YYYY:MM:DD HH:MM:SS" */
-#define OGM_EXR_ATTR_UTCOFFSET "utcOffset" /* float, s: capDate's UTC-local */
+/* OpenEXR's standard attributes, where they mean something. No capDate:
+ * a measurement's image is a function of the measurement only (a resumed
+ * dataset is bit-identical to an uninterrupted one); when it was taken is
+ * the manifest's "utc". */
+#define OGM_EXR_ATTR_EXPTIME "expTime" /* float, s: a single exposure */
 
 /* A new image with all-zero planes for the given channels (n names, each
  * 1..255 bytes, no duplicates), ZIP compression and no attributes; NULL if

@@ -249,11 +249,6 @@ static int write_hdr(struct cap *c, int pass, const struct plan_dir *d,
 		                   d->theta_deg, d->phi_deg, "DN/s", &img,
 		                   c->why, sizeof c->why);
 	if (!err) {
-		char date[32];
-		/* capDate is local time by OpenEXR's definition: ours is
-		 * the UTC of the first exposure, utcOffset 0 */
-		snprintf(date, sizeof date, "%.4s:%.2s:%.2s %.8s", b->utc,
-		         b->utc + 5, b->utc + 8, b->utc + 11);
 		ogm_exr_set_floatvec(img, OGM_EXR_ATTR_EXPOSURES, ex, (int)b->n,
 		                     c->lib, sizeof c->lib);
 		ogm_exr_set_string(img, OGM_EXR_ATTR_PASS, plan_pass_name(pass),
@@ -263,10 +258,6 @@ static int write_hdr(struct cap *c, int pass, const struct plan_dir *d,
 		                  sizeof c->lib);
 		ogm_exr_set_int(img, OGM_EXR_ATTR_ANALYZER, c->analyzer == 1,
 		                c->lib, sizeof c->lib);
-		ogm_exr_set_string(img, OGM_EXR_ATTR_CAPDATE, date, c->lib,
-		                   sizeof c->lib);
-		ogm_exr_set_float(img, OGM_EXR_ATTR_UTCOFFSET, 0, c->lib,
-		                  sizeof c->lib);
 		err = ogm_exr_write(img, path, c->lib, sizeof c->lib);
 		if (err)
 			cap_fail(c, err, "%s", c->lib);

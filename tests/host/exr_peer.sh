@@ -4,7 +4,7 @@
 # Peer-implementation test: OpenImageIO's iinfo and OpenEXR's exrheader (not
 # our reader) open every kind of file a demo writes — HDR, dark frame,
 # reflectance, separation outputs — and find the attributes docs/formats.md
-# promises: ogm:exposures, ogm:pass, capDate (OIIO: DateTime), utcOffset, the light
+# promises: ogm:exposures, ogm:pass, the light
 # direction on HDR images; ogm:exposure and expTime, and no light
 # direction, on dark frames.
 set -euo pipefail
@@ -27,7 +27,6 @@ for f in "$hdr" "$dark" "$refl" "$sep" "$tmp/d/separated/light_specular/t015_p18
 		"iinfo '$f' | grep -q ' 8 x    8, [0-9] channel, float openexr'"
 done
 for a in 'ogm:exposures: 0.0025, 0.02, 0.125, 0.8, 5, 15' 'ogm:pass: "sample"' \
-	'DateTime: "20[0-9][0-9]:[0-9][0-9]:[0-9][0-9] [0-9:]*"' 'utcOffset: 0' \
 	'ogm:lightDirection: 15, 180' 'ogm:lightPolarizerDeg:' 'ogm:analyzerIn:'; do
 	check "HDR image: $a" "grep -qE -- '$a' '$tmp/hdr'"
 done
@@ -37,8 +36,8 @@ check "dark frame: expTime is OpenImageIO's ExposureTime" \
 	"grep -qE 'ExposureTime: [0-9.e-]+' '$tmp/dark'"
 check "exrheader: the dark frame's expTime (type float)" \
 	"exrheader '$dark' | grep -q 'expTime (type float)'"
-check "exrheader: the HDR image's capDate (type string)" \
-	"exrheader '$hdr' | grep -q 'capDate (type string)'"
+check "HDR image: no capture date (the manifest has it)" \
+	"! exrheader '$hdr' | grep -q 'capDate'"
 check "dark frame: ogm:exposure" "grep -qE 'ogm:exposure: [0-9.e-]+' '$tmp/dark'"
 check "dark frame: no light direction" "! grep -q 'lightDirection' '$tmp/dark'"
 check "dark frame: ogm:pass dark" "grep -q 'ogm:pass: \"dark\"' '$tmp/dark'"
