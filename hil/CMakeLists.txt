@@ -13,6 +13,14 @@ add_library(ogm_simcam STATIC truth.c)
 target_link_libraries(ogm_simcam PUBLIC ogm_simcam_core
 	PRIVATE ogm_common PkgConfig::JANSSON)
 
+# Bayer DNG writer (libtiff): the simulated DSLR's files, and the RAW
+# decoder's test images.
+pkg_check_modules(LIBTIFF REQUIRED IMPORTED_TARGET libtiff-4)
+add_library(ogm_dng STATIC dng.c)
+target_include_directories(ogm_dng PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(ogm_dng PUBLIC ogm_common ogm_protocol
+	PRIVATE PkgConfig::LIBTIFF)
+
 # The harness: plant, camera device, fault injection, trace, the rig
 # in one process (simrig), its socket server, the in-process host and the
 # scenario runner. The firmware core comes in unchanged as ogm_fw_sim.

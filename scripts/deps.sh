@@ -14,6 +14,7 @@ OGM_PKGS_BUILD=(
   libyaml-dev           # plan files (keeps line numbers for error messages)
   libcairo2-dev         # report figures and PNG output
   libcamera-dev         # libcamera backend (Debian 12: 0.0.3)
+  libgphoto2-dev libraw-dev libtiff-dev  # gphoto2 (DSLR) backend, RAW decode, ogm-sim's DNGs
   libopencv-core-dev libopencv-imgproc-dev libopencv-photo-dev  # MergeDebevec comparison
   gcc-arm-none-eabi libnewlib-arm-none-eabi binutils-arm-none-eabi  # STM32F4 firmware
 )
@@ -23,6 +24,7 @@ OGM_PKGS_BACKPORTS=(libgpiod-dev)
 OGM_PKGS_TEST=(
   clang libclang-rt-14-dev clang-format   # libFuzzer targets, format check
   python3                                  # bench/run (bench.smoke)
+  gphoto2                                  # the gphoto2 CLI against ogm-sim's PTP/IP camera
   chromium                                 # report screenshot test
   qemu-system-x86 busybox-static cpio kmod # VM tier (tests/vm)
 )

@@ -124,3 +124,7 @@ add_test(NAME host.adversarial
 	 COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/adversarial.py
 		 $<TARGET_FILE:ogm> $<TARGET_FILE:bench_gen>)
 set_tests_properties(host.adversarial PROPERTIES LABELS adversarial)
+# The DSLR path: LibRaw on DNGs from hil/dng.c (peer: LibRaw, libtiff).
+add_executable(test_rawdecode test_rawdecode.c)
+target_link_libraries(test_rawdecode PRIVATE ogm_host ogm_dng)
+add_test(NAME host.rawdecode COMMAND test_rawdecode)
