@@ -28,13 +28,15 @@ target_link_libraries(ogm_dng PUBLIC ogm_common ogm_protocol
 pkg_check_modules(GPIOD REQUIRED IMPORTED_TARGET libgpiod>=2)
 find_package(Threads REQUIRED) # usb_gadget.c bridges FunctionFS with threads
 add_library(ogm_hil STATIC plant.c vcd.c faultscript.c camctl.c simrig.c
-	serve.c simhost.c scenario.c benchpins.c usb_gadget.c)
+	serve.c simhost.c scenario.c benchpins.c usb_gadget.c ptpcam.c)
 # The firmware root only for "board/pins.h" (and sim_port.h's use of it):
 # as -iquote, so its sched.h cannot shadow <sched.h> (pthread.h).
 target_include_directories(ogm_hil PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(ogm_hil PUBLIC -iquote ${OGM_FW_INCLUDE_DIR})
+pkg_check_modules(LIBJPEG REQUIRED IMPORTED_TARGET libjpeg) # ptpcam.c
 target_link_libraries(ogm_hil PUBLIC ogm_fw_sim ogm_simcam ogm_protocol
-	ogm_common m PRIVATE PkgConfig::GPIOD Threads::Threads)
+	ogm_common m PRIVATE PkgConfig::GPIOD Threads::Threads ogm_dng
+	PkgConfig::LIBJPEG)
 
 add_executable(ogm-sim main.c)
 target_link_libraries(ogm-sim PRIVATE ogm_hil)

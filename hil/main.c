@@ -67,6 +67,17 @@ static const char serve_help[] =
         "                      positions, polarizer, sample, analyzer, "
         "exposure\n"
         "  -f, --faults FILE   fault-injection script (docs/hil.md)\n"
+        "      --ptpip PORT    also a PTP camera over PTP/IP on "
+        "127.0.0.1:PORT (15740 is\n"
+        "                      the standard port; takes over the sim "
+        "camera's trigger)\n"
+        "      --ptp-size WxH  its frames in superpixels (default the "
+        "sensor size)\n"
+        "      --ptp-jpeg      a JPEG-only camera (no RAW)\n"
+        "      --ptp-fault KIND:N  busy:N (N captures answered busy), "
+        "drop:N (connection\n"
+        "                      dropped at capture N), corrupt:N (object N "
+        "truncated)\n"
         "  -v, --verbose       log connections (twice: every message)\n"
         "  -h, --help          this help\n";
 
@@ -78,6 +89,25 @@ static int parse_int(const char *s, long lo, long hi, long *out)
 	if (end == s || *end || errno || v < lo || v > hi)
 		return -1;
 	*out = v;
+	return 0;
+}
+
+/* "WxH" with both in 1..SIM_ENDPOINT_FRAME_DIM_MAX. */
+static int parse_size(const char *s, uint32_t *w, uint32_t *h)
+{
+	char a[16];
+	const char *x = strchr(s, 'x');
+	long vw, vh;
+
+	if (!x || (size_t)(x - s) >= sizeof(a))
+		return -1;
+	memcpy(a, s, (size_t)(x - s));
+	a[x - s] = 0;
+	if (parse_int(a, 1, SIM_ENDPOINT_FRAME_DIM_MAX, &vw) ||
+	    parse_int(x + 1, 1, SIM_ENDPOINT_FRAME_DIM_MAX, &vh))
+		return -1;
+	*w = (uint32_t)vw;
+	*h = (uint32_t)vh;
 	return 0;
 }
 
@@ -100,6 +130,10 @@ static int cmd_serve(int argc, char **argv)
 	        {"vcd", required_argument, 0, 't'},
 	        {"trigger-log", required_argument, 0, 'L'},
 	        {"faults", required_argument, 0, 'f'},
+	        {"ptpip", required_argument, 0, 'P'},
+	        {"ptp-size", required_argument, 0, 'Z'},
+	        {"ptp-jpeg", no_argument, 0, 'J'},
+	        {"ptp-fault", required_argument, 0, 'F'},
 	        {"verbose", no_argument, 0, 'v'},
 	        {"help", no_argument, 0, 'h'},
 	        {0, 0, 0, 0}};
@@ -189,6 +223,38 @@ static int cmd_serve(int argc, char **argv)
 			break;
 		case 'f':
 			o.faults = optarg;
+			break;
+		case 'P':
+			if (parse_int(optarg, 1, 65535, &v)) {
+				fprintf(stderr,
+				        "ogm-sim serve: bad --ptpip port "
+				        "'%s' (1..65535)\n",
+				        optarg);
+				return 2;
+			}
+			o.ptpip = 1;
+			o.ptp.port = (int)v;
+			break;
+		case 'Z':
+			if (parse_size(optarg, &o.ptp.width, &o.ptp.height)) {
+				fprintf(stderr,
+				        "ogm-sim serve: bad --ptp-size '%s' "
+				        "(WxH, 1..%d)\n",
+				        optarg, SIM_ENDPOINT_FRAME_DIM_MAX);
+				return 2;
+			}
+			break;
+		case 'J':
+			o.ptp.jpeg_only = 1;
+			break;
+		case 'F':
+			if (ptpcam_fault_option(&o.ptp, optarg)) {
+				fprintf(stderr,
+				        "ogm-sim serve: bad --ptp-fault '%s' "
+				        "(busy:N, drop:N or corrupt:N)\n",
+				        optarg);
+				return 2;
+			}
 			break;
 		case 'v':
 			o.verbose++;

@@ -39,6 +39,7 @@ struct server {
 	int link_c, ep_c;       /* clients, -1 none */
 	int pty_m, pty_s;       /* pty master and our slave handle, -1 none */
 	struct usb_gadget *usb; /* --usb-gadget, or NULL */
+	struct ptpcam *ptp;     /* --ptpip, or NULL */
 	int usb_fd;             /* its stream socket, -1 none */
 	unsigned epoch;         /* simrig link epoch seen */
 	uint8_t *in;            /* endpoint input (one message at most) */
@@ -219,6 +220,9 @@ static void progress_wait(struct server *s)
 		if (simrig_now_us(s->rig) >= s->until_us)
 			s->wait_flags |= SIM_ENDPOINT_NOW_TIME;
 	}
+	/* the PTP camera's objects and events go out before the NOW */
+	if (s->ptp)
+		ptpcam_take_frames(s->ptp, simrig_frames_out(s->rig));
 	flush_link(s);
 	int out =
 	        simrig_link_out(s->rig)->len || simrig_frames_out(s->rig)->len;
@@ -352,6 +356,21 @@ static int poll_timeout_ms(struct server *s)
 	return ms > 100 ? 100 : (int)ms;
 }
 
+/* A software release with no host on the endpoint: nobody else moves the
+ * rig's clock, so the camera's exposure runs it (virtual mode). */
+static void run_ptp_alone(struct server *s)
+{
+	uint64_t until;
+
+	if (!s->ptp)
+		return;
+	if (!s->o->rig.realtime && s->ep_c < 0 &&
+	    ptpcam_exposing(s->ptp, &until))
+		simrig_run(s->rig, until, 1);
+	ptpcam_take_frames(s->ptp, simrig_frames_out(s->rig));
+	flush_link(s);
+}
+
 static int loop(struct server *s)
 {
 	while (!stop_flag) {
@@ -362,13 +381,15 @@ static int loop(struct server *s)
 		if (s->o->rig.realtime && !s->waiting) {
 			simrig_run(s->rig, wall_us(s), 0);
 		}
+		run_ptp_alone(s);
 		progress_wait(s);
 		flush_link(s);
 		if (s->ep_c >= 0 && flush(s->ep_c, &s->ep_out) < 0)
 			drop_endpoint(s);
 
-		struct pollfd pf[6];
-		int n = 0, il = -1, ie = -1, ic = -1, iq = -1, ip = -1, iu = -1;
+		struct pollfd pf[6 + 4];
+		int n = 0, ipt = -1, il = -1, ie = -1, ic = -1, iq = -1,
+		    ip = -1, iu = -1;
 		/* A second client waits in the listen backlog until the
 		 * first has left (so a quick reconnect is never refused);
 		 * during a link drop the link listener accepts and closes. */
@@ -393,7 +414,15 @@ static int loop(struct server *s)
 			pf[ip = n++] = (struct pollfd){s->pty_m, POLLIN, 0};
 		if (s->usb_fd >= 0)
 			pf[iu = n++] = (struct pollfd){s->usb_fd, POLLIN, 0};
+		if (s->ptp) {
+			ipt = n;
+			n += ptpcam_pollfds(s->ptp, pf + n, 4);
+		}
 		int t = poll_timeout_ms(s);
+		uint64_t ptp_until;
+		if (s->ptp && !s->o->rig.realtime && s->ep_c < 0 &&
+		    ptpcam_exposing(s->ptp, &ptp_until))
+			t = 0; /* run_ptp_alone has work */
 		if (s->waiting && simrig_link_out(s->rig)->len)
 			t = -1; /* blocked on the host reading its link */
 		int k = poll(pf, (nfds_t)n, t);
@@ -403,6 +432,8 @@ static int loop(struct server *s)
 		}
 		if (k <= 0)
 			continue;
+		if (ipt >= 0)
+			ptpcam_handle(s->ptp, pf + ipt, n - ipt);
 		if (il >= 0 && pf[il].revents & POLLIN)
 			accept_client(s, s->link_l, &s->link_c, "link");
 		if (ie >= 0 && pf[ie].revents & POLLIN)
@@ -460,6 +491,13 @@ int serve_run(const struct serve_opts *o)
 	s.ep_l = listen_unix(o->socket_path);
 	if (s.link_l < 0 || s.ep_l < 0)
 		goto out;
+	if (o->ptpip && ptpcam_new(s.rig, &o->ptp, &s.ptp, err, sizeof(err))) {
+		fprintf(stderr, "ogm-sim: %s\n", err);
+		goto out;
+	}
+	if (s.ptp)
+		fprintf(stderr, "ogm-sim: PTP/IP camera on 127.0.0.1:%d\n",
+		        o->ptp.port);
 	if (o->pty && open_pty(&s)) {
 		perror("ogm-sim: pty");
 		goto out;
@@ -504,6 +542,7 @@ out:
 	close_fd(&s.pty_m);
 	close_fd(&s.pty_s);
 	usb_gadget_free(s.usb); /* owns usb_fd */
+	ptpcam_free(s.ptp);
 	if (s.link_l >= 0) {
 		close(s.link_l);
 		unlink(o->link_path);

@@ -8,6 +8,7 @@
 #ifndef HIL_SERVE_H
 #define HIL_SERVE_H
 
+#include "ptpcam.h" // struct ptpcam_opts
 #include "simrig.h" // struct simrig_opts
 
 struct serve_opts {
@@ -18,6 +19,8 @@ struct serve_opts {
 	const char *faults;      /* --faults FILE, or NULL */
 	int verbose;             /* -v count */
 	struct simrig_opts rig;  /* realtime, seed, sample, vcd, sizes */
+	int ptpip;               /* --ptpip: also a PTP/IP camera */
+	struct ptpcam_opts ptp;  /* its port, size and faults */
 };
 
 /* Run until SIGINT/SIGTERM. Returns the process exit status (0, or 1 with
