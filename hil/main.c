@@ -75,9 +75,9 @@ static const char serve_help[] =
         "sensor size)\n"
         "      --ptp-jpeg      a JPEG-only camera (no RAW)\n"
         "      --ptp-fault KIND:N  busy:N (N captures answered busy), "
-        "drop:N (connection\n"
-        "                      dropped at capture N), corrupt:N (object N "
-        "truncated)\n"
+        "drop:N (unplugged\n"
+        "                      for 5 s at capture N), corrupt:N (object "
+        "N truncated)\n"
         "  -v, --verbose       log connections (twice: every message)\n"
         "  -h, --help          this help\n";
 

@@ -91,6 +91,7 @@ enum {
 #define OBJECTS_MAX 64
 #define CONNS 3            /* command, event, one not yet identified */
 #define PKT_MAX (1u << 20) /* largest request packet we accept */
+#define UNPLUG_S 5         /* wall seconds the drop fault refuses clients */
 
 /* The speeds, in 1/10000 s: nominal 1/3 stops, 1/2000 s .. 30 s. */
 static const uint32_t speeds[] = {
@@ -149,6 +150,7 @@ struct ptpcam {
 	unsigned frames_made; /* objects made (either release) */
 	struct object obj[OBJECTS_MAX];
 	struct data_out dout;
+	struct timespec unplugged; /* drop fault: refuse until then */
 };
 
 /* ---- little-endian buffers ---- */
@@ -821,10 +823,12 @@ static void operation(struct ptpcam *p, uint16_t code, uint32_t tid,
 		rc = initiate_capture(p);
 		if (!rc) {
 			fprintf(stderr,
-			        "ogm-sim: ptp camera: connection "
-			        "dropped at capture %u (fault)\n",
-			        p->captures);
+			        "ogm-sim: ptp camera: unplugged at capture "
+			        "%u for %d s (fault)\n",
+			        p->captures, UNPLUG_S);
 			disconnect(p);
+			clock_gettime(CLOCK_MONOTONIC, &p->unplugged);
+			p->unplugged.tv_sec += UNPLUG_S;
 			return;
 		}
 		response(p, rc, tid, NULL, 0);
@@ -1044,8 +1048,17 @@ static void accept_conn(struct ptpcam *p)
 	int fd = accept4(p->lfd, NULL, NULL, SOCK_NONBLOCK | SOCK_CLOEXEC);
 	int one = 1;
 
+	struct timespec now;
+
 	if (fd < 0)
 		return;
+	clock_gettime(CLOCK_MONOTONIC, &now);
+	if (now.tv_sec < p->unplugged.tv_sec ||
+	    (now.tv_sec == p->unplugged.tv_sec &&
+	     now.tv_nsec < p->unplugged.tv_nsec)) {
+		close(fd); /* still unplugged */
+		return;
+	}
 	if (p->c[2].fd >= 0) { /* one handshake at a time */
 		close(fd);
 		return;

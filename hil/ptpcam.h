@@ -30,7 +30,8 @@
  * released exposure (serve.c), so a bare gphoto2 client works too.
  *
  * Faults for tests (ptpcam_opts): busy (InitiateCapture answered
- * DeviceBusy n times), drop the connection at the n-th capture, corrupt
+ * DeviceBusy n times), unplug at the n-th capture (connections closed and
+ * refused for 5 s), corrupt
  * (truncate) the n-th object, JPEG-only camera.
  */
 #ifndef HIL_PTPCAM_H

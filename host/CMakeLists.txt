@@ -12,7 +12,7 @@ add_library(ogm_host STATIC
 	link/ctrl.c link/session.c link/rigmove.c
 	rig/yamldoc.c rig/rig.c rig/plan.c
 	camera/camera.c camera/pixfmt.c camera/camera_v4l2.c camera/camera_sim.c
-	camera/camera_libcamera.cpp camera/rawdecode.c
+	camera/camera_libcamera.cpp camera/rawdecode.c camera/camera_gphoto2.c
 	radiometry/hdr.c radiometry/normalize.c radiometry/response.c
 	radiometry/rawfile.c radiometry/hdrfile.c
 	files/manifest.c files/dataset.c files/readpool.c files/lock.c
@@ -48,7 +48,9 @@ target_link_libraries(ogm_host PUBLIC PkgConfig::LIBCAMERA)
 # DSLR/mirrorless: libgphoto2 (PTP over USB or PTP/IP), RAW files via LibRaw.
 pkg_check_modules(GPHOTO2 REQUIRED IMPORTED_TARGET libgphoto2)
 pkg_check_modules(LIBRAW REQUIRED IMPORTED_TARGET libraw)
-target_link_libraries(ogm_host PUBLIC PkgConfig::GPHOTO2 PkgConfig::LIBRAW)
+pkg_check_modules(LIBJPEG REQUIRED IMPORTED_TARGET libjpeg) # JPEG-only cameras
+target_link_libraries(ogm_host PUBLIC PkgConfig::GPHOTO2 PkgConfig::LIBRAW
+	PkgConfig::LIBJPEG)
 
 add_executable(ogm cli/main.c)
 target_link_libraries(ogm PRIVATE ogm_host)

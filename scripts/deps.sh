@@ -14,7 +14,7 @@ OGM_PKGS_BUILD=(
   libyaml-dev           # plan files (keeps line numbers for error messages)
   libcairo2-dev         # report figures and PNG output
   libcamera-dev         # libcamera backend (Debian 12: 0.0.3)
-  libgphoto2-dev libraw-dev libtiff-dev  # gphoto2 (DSLR) backend, RAW decode, ogm-sim's DNGs
+  libgphoto2-dev libraw-dev libtiff-dev libjpeg-dev  # gphoto2 (DSLR) backend, RAW decode, ogm-sim's DNGs
   libopencv-core-dev libopencv-imgproc-dev libopencv-photo-dev  # MergeDebevec comparison
   gcc-arm-none-eabi libnewlib-arm-none-eabi binutils-arm-none-eabi  # STM32F4 firmware
 )

@@ -33,6 +33,7 @@ static const struct camera_ops *const backends[] = {
         &camera_v4l2_ops,
         &camera_libcamera_ops,
         &camera_sim_ops,
+        &camera_gphoto2_ops,
 };
 
 #define N_BACKENDS (sizeof(backends) / sizeof(backends[0]))
@@ -88,10 +89,11 @@ int camera_open(const char *uri, const struct camera_open_opts *opts,
 		}
 	}
 	if (!ops)
-		return ogm_errmsg_set(msg, len, OGM_ERR_INVAL,
-		                      "camera: unknown camera '%s' (expected "
-		                      "v4l2:/dev/videoN, libcamera:ID or sim)",
-		                      uri);
+		return ogm_errmsg_set(
+		        msg, len, OGM_ERR_INVAL,
+		        "camera: unknown camera '%s' (expected "
+		        "v4l2:/dev/videoN, libcamera:ID, gphoto2:... or sim)",
+		        uri);
 	cam = calloc(1, sizeof(*cam));
 	if (!cam)
 		return ogm_errmsg_set(msg, len, OGM_ERR_NOMEM,

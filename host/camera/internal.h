@@ -70,6 +70,7 @@ struct camera {
 extern const struct camera_ops camera_v4l2_ops;      /* camera_v4l2.c */
 extern const struct camera_ops camera_libcamera_ops; /* ...libcamera.cpp */
 extern const struct camera_ops camera_sim_ops;       /* camera_sim.c */
+extern const struct camera_ops camera_gphoto2_ops;   /* camera_gphoto2.c */
 
 #ifdef __cplusplus
 }

@@ -128,3 +128,11 @@ set_tests_properties(host.adversarial PROPERTIES LABELS adversarial)
 add_executable(test_rawdecode test_rawdecode.c)
 target_link_libraries(test_rawdecode PRIVATE ogm_host ogm_dng)
 add_test(NAME host.rawdecode COMMAND test_rawdecode)
+# The gphoto2 backend through libgphoto2 against ogm-sim's PTP/IP camera
+# (peer: libgphoto2's ptp2/ptpip, LibRaw).
+add_executable(test_camera_gphoto2 test_camera_gphoto2.c)
+target_link_libraries(test_camera_gphoto2 PRIVATE ogm_host)
+foreach(m soft external busy busy50 drop jpeg corrupt)
+  add_test(NAME host.gphoto2_${m}
+    COMMAND test_camera_gphoto2 $<TARGET_FILE:ogm-sim> ${m})
+endforeach()
