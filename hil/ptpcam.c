@@ -1003,6 +1003,12 @@ static int read_conn(struct ptpcam *p, struct conn *c)
 		}
 		ssize_t k = read(c->fd, c->in + c->in_len, need - c->in_len);
 		if (k > 0) {
+			/* ACK at once: libgphoto2 writes a request in pieces
+			 * without TCP_NODELAY, and Nagle would hold the next
+			 * piece for our delayed ACK (40 ms a transaction) */
+			int one = 1;
+			setsockopt(c->fd, IPPROTO_TCP, TCP_QUICKACK, &one,
+			           sizeof(one));
 			c->in_len += (size_t)k;
 			continue;
 		}

@@ -43,6 +43,12 @@ static const char usage[] =
         "  --polarized        add the crossed and parallel passes "
         "and the\n"
         "                     polarization comparison (Table 3)\n"
+        "  --camera KIND      sim (default): the simulator's camera "
+        "endpoint;\n"
+        "                     gphoto2: ogm-sim's PTP/IP camera through "
+        "libgphoto2 and\n"
+        "                     LibRaw (a DSLR on a remote-release "
+        "cable)\n"
         "  --sim PATH         ogm-sim binary (default: next to ogm)\n";
 
 /* The command line of `ogm demo`. */
@@ -52,12 +58,13 @@ struct args {
 	const char *sample;
 	unsigned roi;
 	int polarized;
+	const char *camera; /* "sim" or "gphoto2" */
 };
 
 /* Options into a: -1 to go on, else the exit status (--help, usage). */
 static int parse_args(int argc, char **argv, struct args *a)
 {
-	enum { O_SAMPLE = 256, O_ROI, O_FULL, O_SIMBIN, O_POL };
+	enum { O_SAMPLE = 256, O_ROI, O_FULL, O_SIMBIN, O_POL, O_CAMERA };
 	static struct option opts[] = {
 	        {"output", required_argument, 0, 'o'},
 	        {"sample", required_argument, 0, O_SAMPLE},
@@ -65,6 +72,7 @@ static int parse_args(int argc, char **argv, struct args *a)
 	        {"full", no_argument, 0, O_FULL},
 	        {"polarized", no_argument, 0, O_POL},
 	        {"sim", required_argument, 0, O_SIMBIN},
+	        {"camera", required_argument, 0, O_CAMERA},
 	        {"help", no_argument, 0, 'h'},
 	        {0, 0, 0, 0}};
 	int c;
@@ -72,6 +80,7 @@ static int parse_args(int argc, char **argv, struct args *a)
 	memset(a, 0, sizeof *a);
 	a->sample = "silk-red";
 	a->roi = 64;
+	a->camera = "sim";
 	optind = 0;
 	while ((c = getopt_long(argc, argv, "o:h", opts, NULL)) != -1) {
 		switch (c) {
@@ -96,6 +105,15 @@ static int parse_args(int argc, char **argv, struct args *a)
 			break;
 		case O_SIMBIN:
 			snprintf(a->simbin, sizeof a->simbin, "%s", optarg);
+			break;
+		case O_CAMERA:
+			if (strcmp(optarg, "sim") &&
+			    strcmp(optarg, "gphoto2")) {
+				fprintf(stderr, "ogm demo: --camera is sim or "
+				                "gphoto2\n");
+				return 2;
+			}
+			a->camera = optarg;
 			break;
 		case 'h':
 			printf("%s", usage);
@@ -203,6 +221,7 @@ int cmd_demo(int argc, char **argv)
 	                                .sample = a.sample,
 	                                .roi = a.roi,
 	                                .polarized = a.polarized,
+	                                .camera = a.camera,
 	                                .dataset = dataset};
 	err = demo_capture(&co, &st);
 	if (err)

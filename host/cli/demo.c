@@ -2,12 +2,15 @@
  * capture of `ogm demo` on it (see demo.h) */
 #include "cli/demo.h"
 
+#include <arpa/inet.h>
 #include <errno.h>
 #include <limits.h>
+#include <netinet/in.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/socket.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -118,6 +121,27 @@ void demo_sim_stop(struct demo_sim *d)
 	}
 }
 
+/* A TCP port on 127.0.0.1 nobody listens on now, as text. */
+static int free_port(char *buf, size_t cap)
+{
+	struct sockaddr_in a = {.sin_family = AF_INET};
+	socklen_t n = sizeof a;
+	int fd = socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+
+	a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+	if (fd < 0 || bind(fd, (struct sockaddr *)&a, sizeof a) ||
+	    getsockname(fd, (struct sockaddr *)&a, &n)) {
+		log_error("no free TCP port for the PTP/IP camera: %s",
+		          strerror(errno));
+		if (fd >= 0)
+			close(fd);
+		return OGM_ERR_IO;
+	}
+	close(fd);
+	snprintf(buf, cap, "%u", (unsigned)ntohs(a.sin_port));
+	return OGM_OK;
+}
+
 int demo_capture(const struct demo_capture_opts *o, struct capture_stats *stats)
 {
 	const char *dataset = o->dataset, *sample = o->sample;
@@ -139,7 +163,24 @@ int demo_capture(const struct demo_capture_opts *o, struct capture_stats *stats)
 		        1u << PLAN_PASS_CROSSED | 1u << PLAN_PASS_PARALLEL;
 	snprintf(plan.sample, sizeof plan.sample, "%s", sample);
 	log_info("starting %s", o->simbin);
-	const char *extra[] = {"--sample", sample, NULL};
+	const char *extra[8] = {"--sample", sample, NULL};
+	char port[16], size[32];
+	if (o->camera && !strcmp(o->camera, "gphoto2")) {
+		/* the DSLR's frames are the ROI's size: its sensor */
+		err = free_port(port, sizeof port);
+		if (err) {
+			plan_clear(&plan);
+			return err;
+		}
+		snprintf(size, sizeof size, "%ux%u", roi, roi);
+		extra[2] = "--ptpip";
+		extra[3] = port;
+		extra[4] = "--ptp-size";
+		extra[5] = size;
+		snprintf(plan.camera, sizeof plan.camera,
+		         "gphoto2:ptpip:127.0.0.1:%s", port);
+		plan.trigger_level = 0; /* the camera times its exposure */
+	}
 	err = demo_sim_start(&sim, o->simbin, extra);
 	if (err) {
 		plan_clear(&plan);

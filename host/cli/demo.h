@@ -39,6 +39,9 @@ struct demo_capture_opts {
 	const char *sample;  /* simulated sample ("silk-red") */
 	unsigned roi;        /* images of roi x roi pixels */
 	int polarized;       /* add the crossed and parallel passes */
+	const char *camera;  /* NULL/"sim": the endpoint camera; "gphoto2":
+	                        ogm-sim's PTP/IP camera through libgphoto2,
+	                        released by the controller's trigger */
 	const char *dataset; /* the capture dataset to write */
 };
 

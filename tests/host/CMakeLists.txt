@@ -136,3 +136,6 @@ foreach(m soft external busy busy50 drop jpeg corrupt)
   add_test(NAME host.gphoto2_${m}
     COMMAND test_camera_gphoto2 $<TARGET_FILE:ogm-sim> ${m})
 endforeach()
+# Not a test: measures how two `ogm demo` trees agree (docs/capture.md).
+add_executable(exr_agree exr_agree.c)
+target_link_libraries(exr_agree PRIVATE ogm_common m)
