@@ -91,7 +91,7 @@ enum {
 #define OBJECTS_MAX 64
 #define CONNS 3            /* command, event, one not yet identified */
 #define PKT_MAX (1u << 20) /* largest request packet we accept */
-#define UNPLUG_S 5         /* wall seconds the drop fault refuses clients */
+#define UNPLUG_S 3         /* wall seconds the drop fault refuses clients */
 
 /* The speeds, in 1/10000 s: nominal 1/3 stops, 1/2000 s .. 30 s. */
 static const uint32_t speeds[] = {
@@ -150,7 +150,7 @@ struct ptpcam {
 	unsigned frames_made; /* objects made (either release) */
 	struct object obj[OBJECTS_MAX];
 	struct data_out dout;
-	struct timespec unplugged; /* drop fault: refuse until then */
+	struct timespec unplugged; /* drop fault: not listening until then */
 };
 
 /* ---- little-endian buffers ---- */
@@ -827,6 +827,9 @@ static void operation(struct ptpcam *p, uint16_t code, uint32_t tid,
 			        "%u for %d s (fault)\n",
 			        p->captures, UNPLUG_S);
 			disconnect(p);
+			/* unplugged: connections are refused, not accepted */
+			close(p->lfd);
+			p->lfd = -1;
 			clock_gettime(CLOCK_MONOTONIC, &p->unplugged);
 			p->unplugged.tv_sec += UNPLUG_S;
 			return;
@@ -1049,22 +1052,51 @@ void ptpcam_flush(struct ptpcam *p)
 	}
 }
 
+/* A listening socket on 127.0.0.1:port, or -1 (errno). */
+static int listen_port(int port)
+{
+	struct sockaddr_in a = {.sin_family = AF_INET};
+	int one = 1, e;
+	int fd = socket(AF_INET, SOCK_STREAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
+
+	if (fd < 0)
+		return -1;
+	a.sin_port = htons((uint16_t)port);
+	a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+	setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof(one));
+	if (bind(fd, (struct sockaddr *)&a, sizeof(a)) || listen(fd, 4)) {
+		e = errno;
+		close(fd);
+		errno = e;
+		return -1;
+	}
+	return fd;
+}
+
+/* After the drop fault's time, the camera is plugged in again. */
+static void replug(struct ptpcam *p)
+{
+	struct timespec now;
+
+	if (p->lfd >= 0)
+		return;
+	clock_gettime(CLOCK_MONOTONIC, &now);
+	if (now.tv_sec < p->unplugged.tv_sec ||
+	    (now.tv_sec == p->unplugged.tv_sec &&
+	     now.tv_nsec < p->unplugged.tv_nsec))
+		return;
+	p->lfd = listen_port(p->o.port);
+	if (p->lfd >= 0)
+		fprintf(stderr, "ogm-sim: ptp camera: plugged in again\n");
+}
+
 static void accept_conn(struct ptpcam *p)
 {
 	int fd = accept4(p->lfd, NULL, NULL, SOCK_NONBLOCK | SOCK_CLOEXEC);
 	int one = 1;
 
-	struct timespec now;
-
 	if (fd < 0)
 		return;
-	clock_gettime(CLOCK_MONOTONIC, &now);
-	if (now.tv_sec < p->unplugged.tv_sec ||
-	    (now.tv_sec == p->unplugged.tv_sec &&
-	     now.tv_nsec < p->unplugged.tv_nsec)) {
-		close(fd); /* still unplugged */
-		return;
-	}
 	if (p->c[2].fd >= 0) { /* one handshake at a time */
 		close(fd);
 		return;
@@ -1078,7 +1110,8 @@ int ptpcam_pollfds(struct ptpcam *p, struct pollfd *fds, int max)
 {
 	int n = 0;
 
-	if (max > 0)
+	replug(p);
+	if (max > 0 && p->lfd >= 0)
 		fds[n++] = (struct pollfd){p->lfd, POLLIN, 0};
 	for (int i = 0; i < CONNS && n < max; i++)
 		if (p->c[i].fd >= 0)
@@ -1095,7 +1128,7 @@ void ptpcam_handle(struct ptpcam *p, const struct pollfd *fds, int n)
 	for (int k = 0; k < n; k++) {
 		if (!fds[k].revents)
 			continue;
-		if (fds[k].fd == p->lfd) {
+		if (p->lfd >= 0 && fds[k].fd == p->lfd) {
 			accept_conn(p);
 			continue;
 		}
@@ -1150,9 +1183,7 @@ int ptpcam_new(struct simrig *rig, const struct ptpcam_opts *o,
                struct ptpcam **out, char *err, size_t len)
 {
 	struct sim_endpoint_camera_info ci;
-	struct sockaddr_in a = {.sin_family = AF_INET};
 	struct ptpcam *p;
-	int one = 1;
 
 	if (!rig || !o || o->port < 1 || o->port > 65535)
 		return ogm_errmsg_set(err, len, OGM_ERR_INVAL,
@@ -1181,16 +1212,9 @@ int ptpcam_new(struct simrig *rig, const struct ptpcam_opts *o,
 	p->program = 1; /* manual */
 	for (int i = 0; i < CONNS; i++)
 		p->c[i].fd = -1;
-	p->lfd = socket(AF_INET, SOCK_STREAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
-	a.sin_port = htons((uint16_t)o->port);
-	a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-	if (p->lfd >= 0)
-		setsockopt(p->lfd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof(one));
-	if (p->lfd < 0 || bind(p->lfd, (struct sockaddr *)&a, sizeof(a)) ||
-	    listen(p->lfd, 4)) {
+	p->lfd = listen_port(o->port);
+	if (p->lfd < 0) {
 		int e = errno;
-		if (p->lfd >= 0)
-			close(p->lfd);
 		free(p);
 		return ogm_errmsg_set(err, len, OGM_ERR_IO,
 		                      "ptp camera: 127.0.0.1:%d: %s", o->port,
@@ -1211,6 +1235,7 @@ void ptpcam_free(struct ptpcam *p)
 	}
 	for (size_t i = 0; i < OBJECTS_MAX; i++)
 		free(p->obj[i].data);
-	close(p->lfd);
+	if (p->lfd >= 0)
+		close(p->lfd);
 	free(p);
 }

@@ -31,7 +31,7 @@
  *
  * Faults for tests (ptpcam_opts): busy (InitiateCapture answered
  * DeviceBusy n times), unplug at the n-th capture (connections closed and
- * refused for 5 s), corrupt
+ * refused for 3 s of wall time, then plugged in again), corrupt
  * (truncate) the n-th object, JPEG-only camera.
  */
 #ifndef HIL_PTPCAM_H

@@ -414,11 +414,15 @@ static int loop(struct server *s)
 			pf[ip = n++] = (struct pollfd){s->pty_m, POLLIN, 0};
 		if (s->usb_fd >= 0)
 			pf[iu = n++] = (struct pollfd){s->usb_fd, POLLIN, 0};
+		int nptp = -1;
 		if (s->ptp) {
 			ipt = n;
-			n += ptpcam_pollfds(s->ptp, pf + n, 4);
+			nptp = ptpcam_pollfds(s->ptp, pf + n, 4);
+			n += nptp;
 		}
 		int t = poll_timeout_ms(s);
+		if (nptp == 0 && (t < 0 || t > 100))
+			t = 100; /* the PTP camera is unplugged: look again */
 		uint64_t ptp_until;
 		if (s->ptp && !s->o->rig.realtime && s->ep_c < 0 &&
 		    ptpcam_exposing(s->ptp, &ptp_until))

@@ -34,11 +34,15 @@
  * A busy camera is retried BUSY_TRIES times; an I/O error (cable pulled)
  * is OGM_ERR_DISCONNECTED and stays so until the camera is reopened.
  */
+#include <arpa/inet.h>
 #include <ctype.h>
 #include <math.h>
+#include <netinet/in.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/socket.h>
+#include <unistd.h>
 
 #include <gphoto2/gphoto2.h>
 #include <jpeglib.h>
@@ -115,24 +119,61 @@ static int gp_fail(struct camera *cam, int r, const char *what)
 	                   g->gperr);
 }
 
+/* Whether the camera still answers at its port: for PTP/IP a TCP
+ * connection is accepted, for USB autodetection still lists the port.
+ * (Not a second gp_camera_init: a failing one leaks in libgphoto2.) */
+static int still_there(struct gp2 *g)
+{
+	char host[64];
+	unsigned port = 0;
+	int there = 0;
+
+	if (sscanf(g->port, "ptpip:%63[^:]:%u", host, &port) == 2) {
+		struct sockaddr_in a = {.sin_family = AF_INET,
+		                        .sin_port = htons((uint16_t)port)};
+		int fd = socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+		there = fd >= 0 && inet_pton(AF_INET, host, &a.sin_addr) == 1 &&
+		        !connect(fd, (struct sockaddr *)&a, sizeof(a));
+		if (fd >= 0)
+			close(fd);
+		return there;
+	}
+	CameraList *l = NULL;
+	if (gp_list_new(&l) < GP_OK)
+		return 0;
+	if (gp_camera_autodetect(l, g->ctx) >= GP_OK)
+		for (int i = 0; i < gp_list_count(l); i++) {
+			const char *v = NULL;
+			gp_list_get_value(l, i, &v);
+			there |= v && !strcmp(v, g->port);
+		}
+	gp_list_free(l);
+	return there;
+}
+
 /* A release, event or download failed without saying why (PTP/IP reports
- * a closed connection as a general error): reconnecting tells a camera
- * that is gone (cable, power) from one that hiccuped. */
+ * a closed connection as a general error): a camera that is gone (cable,
+ * power) is told from one that hiccuped, which is reconnected. */
 static int io_fail(struct camera *cam, int r, const char *what)
 {
 	struct gp2 *g = cam->priv;
-	int r2;
 
 	if (r != GP_ERROR || g->gone)
 		return gp_fail(cam, r, what);
+	if (!still_there(g)) {
+		g->gone = 1;
+		return camera_fail(cam, OGM_ERR_DISCONNECTED,
+		                   "gphoto2: %s: %s failed and the camera is "
+		                   "gone (cable, power?)",
+		                   g->port, what);
+	}
 	gp_camera_exit(g->cam, g->ctx);
-	r2 = gp_camera_init(g->cam, g->ctx);
-	if (r2 < GP_OK) {
+	if (gp_camera_init(g->cam, g->ctx) < GP_OK) {
 		g->gone = 1;
 		return camera_fail(cam, OGM_ERR_DISCONNECTED,
 		                   "gphoto2: %s: %s failed and the camera does "
-		                   "not answer any more (cable, power?): %s",
-		                   g->port, what, gp_result_as_string(r2));
+		                   "not answer any more",
+		                   g->port, what);
 	}
 	log_warn("gphoto2: %s: %s failed, reconnected", g->port, what);
 	return gp_fail(cam, r, what);

@@ -132,9 +132,13 @@ add_test(NAME host.rawdecode COMMAND test_rawdecode)
 # (peer: libgphoto2's ptp2/ptpip, LibRaw).
 add_executable(test_camera_gphoto2 test_camera_gphoto2.c)
 target_link_libraries(test_camera_gphoto2 PRIVATE ogm_host)
+# Full malloc stacks under asan, for the libgphoto2 suppressions in
+# tests/lsan.supp (its drivers are unloaded before the leak report).
 foreach(m soft external busy busy50 drop jpeg corrupt)
   add_test(NAME host.gphoto2_${m}
     COMMAND test_camera_gphoto2 $<TARGET_FILE:ogm-sim> ${m})
+  set_tests_properties(host.gphoto2_${m} PROPERTIES ENVIRONMENT
+    "ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:fast_unwind_on_malloc=0")
 endforeach()
 # Not a test: measures how two `ogm demo` trees agree (docs/capture.md).
 add_executable(exr_agree exr_agree.c)

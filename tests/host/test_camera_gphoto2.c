@@ -13,8 +13,8 @@
  *             release) while the host's clock is the sim's virtual time
  *   busy      InitiateCapture answered DeviceBusy: retried within the bound,
  *             and beyond it OGM_ERR_BUSY
- *   drop      the connection is cut at a release: OGM_ERR_DISCONNECTED, and
- *             it stays so
+ *   drop      the camera is unplugged at a release: OGM_ERR_DISCONNECTED,
+ *             and it stays so; plugged in again it reopens
  *   jpeg      a JPEG-only camera: no RAW, frames non-linear 8-bit
  *   corrupt   a truncated file: OGM_ERR_FORMAT, the next frame is fine
  * The fault modes use no host clock: ogm-sim runs the rig through a
@@ -312,6 +312,13 @@ static void run_faults(struct env *e, const char *mode)
 	} else if (!strcmp(mode, "drop")) {
 		CHECK(capture(e, 20000, &f) == OGM_ERR_DISCONNECTED);
 		CHECK(capture(e, 20000, &f) == OGM_ERR_DISCONNECTED);
+		/* plugged in again after 3 s: reopened, it works */
+		camera_free(e->cam);
+		e->cam = NULL;
+		sleep(4);
+		CHECK(open_cam(e) == OGM_OK, "reopen: %s", msg);
+		if (e->cam)
+			CHECK(capture(e, 20000, &f) == OGM_OK);
 	} else if (!strcmp(mode, "jpeg")) {
 		CHECK(!in.has_raw && !strcmp(in.formats, "JPEG:32x24"),
 		      "formats '%s'", in.formats);
