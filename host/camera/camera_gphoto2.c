@@ -504,7 +504,8 @@ static int fetch(struct camera *cam, const CameraFilePath *path,
 	 * is no use and would fill it */
 	r = gp_camera_file_delete(g->cam, path->folder, path->name, g->ctx);
 	if (r < GP_OK && !err) {
-		camera_frame_clear(f);
+		free(f->data); /* (backends never call camera.c) */
+		memset(f, 0, sizeof(*f));
 		return gp_fail(cam, r, "deleting the frame from the camera");
 	}
 	return err;
@@ -785,7 +786,7 @@ static int probe(struct camera *cam, struct gp2 *g)
 		snprintf(cam->info.formats, sizeof(cam->info.formats),
 		         "RAW:%ux%u", ri.sensor_width, ri.sensor_height);
 	}
-	camera_frame_clear(&f);
+	free(f.data);
 	log_debug("gphoto2: %s: %s, black %u, white %.0f", g->model,
 	          cam->info.formats, g->pedestal, s->white_level_dn);
 	return OGM_OK;
