@@ -22,10 +22,13 @@
  *
  *   test_camera_gphoto2 PATH-TO-OGM-SIM MODE
  */
+#include <arpa/inet.h>
+#include <netinet/in.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/socket.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -53,6 +56,22 @@ struct env {
 	struct camera *cam;
 };
 
+/* A TCP port on 127.0.0.1 that nobody listens on now, or -1. */
+static int free_port(void)
+{
+	struct sockaddr_in a = {.sin_family = AF_INET};
+	socklen_t n = sizeof(a);
+	int fd = socket(AF_INET, SOCK_STREAM, 0), port = -1;
+
+	a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+	if (fd >= 0 && !bind(fd, (struct sockaddr *)&a, sizeof(a)) &&
+	    !getsockname(fd, (struct sockaddr *)&a, &n))
+		port = ntohs(a.sin_port);
+	if (fd >= 0)
+		close(fd);
+	return port;
+}
+
 /* ogm-sim serve with a PTP/IP camera of 32x24 superpixels. */
 static int start_sim(struct env *e, const char *sim, const char *extra1,
                      const char *extra2)
@@ -63,7 +82,9 @@ static int start_sim(struct env *e, const char *sim, const char *extra1,
 		return -1;
 	snprintf(e->link, sizeof(e->link), "%s/link", e->dir);
 	snprintf(e->ep, sizeof(e->ep), "%s/ep", e->dir);
-	e->port = 20000 + (int)(getpid() % 20000);
+	e->port = free_port();
+	if (e->port < 0)
+		return -1;
 	snprintf(port, sizeof(port), "%d", e->port);
 	snprintf(e->uri, sizeof(e->uri), "gphoto2:ptpip:127.0.0.1:%d", e->port);
 	e->pid = fork();
