@@ -36,6 +36,7 @@
  */
 #include <arpa/inet.h>
 #include <ctype.h>
+#include <glob.h>
 #include <math.h>
 #include <netinet/in.h>
 #include <stdio.h>
@@ -1146,13 +1147,44 @@ static int gp2_set_control(struct camera *cam, const char *name,
 
 /* ---- listing ---- */
 
+/* A USB interface of the still-image class (6: PTP) is attached. Listing
+ * asks libgphoto2 only then: its autodetection loads all its drivers
+ * (camlibs) and port drivers, which takes time and leaves what their
+ * initialisers allocate behind. A camera in a vendor-class mode is not
+ * listed, but opens by its URI. */
+static int have_still_image_usb(void)
+{
+	glob_t gl;
+	int found = 0;
+
+	if (glob("/sys/bus/usb/devices/*/bInterfaceClass", 0, NULL, &gl))
+		return 0;
+	for (size_t i = 0; i < gl.gl_pathc && !found; i++) {
+		char v[8] = "";
+		FILE *f = fopen(gl.gl_pathv[i], "r");
+		if (!f)
+			continue;
+		found = fgets(v, sizeof(v), f) && !strncmp(v, "06", 2);
+		fclose(f);
+	}
+	globfree(&gl);
+	return found;
+}
+
 static int gp2_list(struct camera_info *out, size_t max, size_t *count)
 {
-	GPContext *ctx = gp_context_new();
+	GPContext *ctx;
 	CameraList *l = NULL;
 	int r;
 
 	*count = 0;
+	if (!have_still_image_usb()) {
+		log_info("gphoto2: no USB still-image (PTP) device; PTP/IP "
+		         "cameras are not discovered: open "
+		         "gphoto2:ptpip:HOST");
+		return OGM_OK;
+	}
+	ctx = gp_context_new();
 	if (!ctx)
 		return OGM_ERR_NOMEM;
 	gp_list_new(&l);
