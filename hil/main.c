@@ -76,7 +76,7 @@ static const char serve_help[] =
         "      --ptp-jpeg      a JPEG-only camera (no RAW)\n"
         "      --ptp-fault KIND:N  busy:N (N captures answered busy), "
         "drop:N (unplugged\n"
-        "                      for 3 s at capture N), corrupt:N (object "
+        "                      for 3 s at exposure N), corrupt:N (object "
         "N truncated)\n"
         "  -v, --verbose       log connections (twice: every message)\n"
         "  -h, --help          this help\n";

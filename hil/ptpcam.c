@@ -146,7 +146,7 @@ struct ptpcam {
 	int armed;            /* our ARM is queued in camctl */
 	uint32_t arm_seq;     /* its seq */
 	int sw_pending;       /* a software release is exposing */
-	unsigned captures;    /* InitiateCaptures accepted or dropped */
+	unsigned captures;    /* InitiateCaptures accepted */
 	unsigned frames_made; /* objects made (either release) */
 	struct object obj[OBJECTS_MAX];
 	struct data_out dout;
@@ -528,8 +528,6 @@ static uint16_t initiate_capture(struct ptpcam *p)
 	if (p->sw_pending || camctl_exposure(p->cam, &cur, &e, &start))
 		return RC_DEVICE_BUSY;
 	p->captures++;
-	if (p->o.drop_at && p->captures == p->o.drop_at)
-		return 0; /* the caller disconnects */
 	if (!p->armed || !camctl_armed(p->cam))
 		rearm(p);
 	if (!p->armed)
@@ -618,6 +616,22 @@ static int encode_dng(const struct sim_endpoint_frame *f, double black,
 	return err;
 }
 
+/* The drop fault: the cable is pulled; connections are refused (not
+ * accepted and closed) until it is plugged in again. */
+static void unplug(struct ptpcam *p)
+{
+	fprintf(stderr,
+	        "ogm-sim: ptp camera: unplugged at exposure %u for %d s "
+	        "(fault)\n",
+	        p->frames_made, UNPLUG_S);
+	disconnect(p);
+	if (p->lfd >= 0)
+		close(p->lfd);
+	p->lfd = -1;
+	clock_gettime(CLOCK_MONOTONIC, &p->unplugged);
+	p->unplugged.tv_sec += UNPLUG_S;
+}
+
 static void add_object(struct ptpcam *p, const struct sim_endpoint_frame *f)
 {
 	struct sim_endpoint_camera_info ci;
@@ -625,6 +639,11 @@ static void add_object(struct ptpcam *p, const struct sim_endpoint_frame *f)
 	double white;
 	int err;
 
+	if (p->o.drop_at && p->frames_made + 1 == p->o.drop_at) {
+		p->frames_made++;
+		unplug(p); /* the exposure is lost with the cable */
+		return;
+	}
 	for (size_t i = 0; i < OBJECTS_MAX && !o; i++)
 		if (!p->obj[i].handle)
 			o = &p->obj[i];
@@ -821,19 +840,6 @@ static void operation(struct ptpcam *p, uint16_t code, uint32_t tid,
 		return;
 	case OC_INITIATE_CAPTURE:
 		rc = initiate_capture(p);
-		if (!rc) {
-			fprintf(stderr,
-			        "ogm-sim: ptp camera: unplugged at capture "
-			        "%u for %d s (fault)\n",
-			        p->captures, UNPLUG_S);
-			disconnect(p);
-			/* unplugged: connections are refused, not accepted */
-			close(p->lfd);
-			p->lfd = -1;
-			clock_gettime(CLOCK_MONOTONIC, &p->unplugged);
-			p->unplugged.tv_sec += UNPLUG_S;
-			return;
-		}
 		response(p, rc, tid, NULL, 0);
 		return;
 	default:

@@ -30,8 +30,9 @@
  * released exposure (serve.c), so a bare gphoto2 client works too.
  *
  * Faults for tests (ptpcam_opts): busy (InitiateCapture answered
- * DeviceBusy n times), unplug at the n-th capture (connections closed and
- * refused for 3 s of wall time, then plugged in again), corrupt
+ * DeviceBusy n times), unplug when the n-th exposure (either release) is
+ * taken, before its file exists (connections closed and refused for 3 s of
+ * wall time, then plugged in again), corrupt
  * (truncate) the n-th object, JPEG-only camera.
  */
 #ifndef HIL_PTPCAM_H
@@ -49,8 +50,8 @@ struct ptpcam_opts {
 	uint32_t width, height; /* frame size in superpixels; 0 = sensor */
 	int jpeg_only;          /* objects are JPEGs through a gamma curve */
 	unsigned busy;          /* answer this many InitiateCaptures busy */
-	unsigned drop_at;       /* close the connection at this capture (1..) */
-	unsigned corrupt_at;    /* truncate this capture's object (1..) */
+	unsigned drop_at;       /* unplug at this exposure (1..) */
+	unsigned corrupt_at;    /* truncate this exposure's object (1..) */
 };
 
 struct ptpcam;
