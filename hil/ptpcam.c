@@ -89,7 +89,7 @@ enum {
 #define STORAGE_ID 0x00010001u
 #define SEQ_TAG 0xE0000000u /* ARM seqs of this camera (host's are small) */
 #define OBJECTS_MAX 64
-#define CONNS 3            /* command, event, one not yet identified */
+#define CONNS 6            /* command, event, four not yet identified */
 #define PKT_MAX (1u << 20) /* largest request packet we accept */
 #define UNPLUG_S 3         /* wall seconds the drop fault refuses clients */
 
@@ -624,10 +624,12 @@ static void unplug(struct ptpcam *p)
 	        "ogm-sim: ptp camera: unplugged at exposure %u for %d s "
 	        "(fault)\n",
 	        p->frames_made, UNPLUG_S);
-	disconnect(p);
+	/* the listener first: a host that sees its connection end must not
+	 * find the port still open */
 	if (p->lfd >= 0)
 		close(p->lfd);
 	p->lfd = -1;
+	disconnect(p);
 	clock_gettime(CLOCK_MONOTONIC, &p->unplugged);
 	p->unplugged.tv_sec += UNPLUG_S;
 }
@@ -849,6 +851,21 @@ static void operation(struct ptpcam *p, uint16_t code, uint32_t tid,
 
 /* ---- PTP/IP ---- */
 
+/* An identified connection moves from its handshake slot to dst (whose
+ * old connection and buffers go). */
+static void take_over(struct conn *dst, struct conn *src, int role)
+{
+	close_conn(dst);
+	free(dst->in);
+	simrig_buf_free(&dst->out);
+	*dst = *src;
+	dst->role = role;
+	src->fd = -1;
+	src->in = NULL;
+	src->in_cap = src->in_len = 0;
+	src->out = (struct simrig_buf){0};
+}
+
 static void init_command(struct ptpcam *p, struct conn *c)
 {
 	static const uint8_t guid[16] = {'o', 'g', 'm', '-', 's', 'i', 'm', '-',
@@ -872,25 +889,13 @@ static void init_command(struct ptpcam *p, struct conn *c)
 	put32(&b, 0x00010000u); /* PTP/IP 1.0 */
 	packet(c, PIP_INIT_CMD_ACK, b.data, b.len);
 	simrig_buf_free(&b);
-	p->c[0] = *c; /* the connection becomes the command one */
-	c->fd = -1;
-	c->in = NULL;
-	c->in_cap = c->in_len = 0;
-	c->out = (struct simrig_buf){0};
-	p->c[0].role = 1;
+	take_over(&p->c[0], c, 1); /* it becomes the command connection */
 }
 
 static void init_event(struct ptpcam *p, struct conn *c)
 {
-	if (p->c[1].fd >= 0)
-		close_conn(&p->c[1]);
 	packet(c, PIP_INIT_EVT_ACK, NULL, 0);
-	p->c[1] = *c;
-	c->fd = -1;
-	c->in = NULL;
-	c->in_cap = c->in_len = 0;
-	c->out = (struct simrig_buf){0};
-	p->c[1].role = 2;
+	take_over(&p->c[1], c, 2);
 }
 
 static void command(struct ptpcam *p, const uint8_t *d, size_t n)
@@ -1051,7 +1056,7 @@ void ptpcam_flush(struct ptpcam *p)
 	for (int i = 0; i < CONNS; i++) {
 		if (p->c[i].fd < 0 || write_conn(&p->c[i]) == 0)
 			continue;
-		if (i == 2)
+		if (i >= 2)
 			close_conn(&p->c[i]);
 		else
 			disconnect(p); /* the host left */
@@ -1103,13 +1108,15 @@ static void accept_conn(struct ptpcam *p)
 
 	if (fd < 0)
 		return;
-	if (p->c[2].fd >= 0) { /* one handshake at a time */
-		close(fd);
-		return;
-	}
-	setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof(one));
-	p->c[2].fd = fd;
-	p->c[2].role = 0;
+	for (int i = 2; i < CONNS; i++)
+		if (p->c[i].fd < 0) {
+			setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &one,
+			           sizeof(one));
+			p->c[i].fd = fd;
+			p->c[i].role = 0;
+			return;
+		}
+	close(fd); /* more handshakes at once than a host makes */
 }
 
 int ptpcam_pollfds(struct ptpcam *p, struct pollfd *fds, int max)
@@ -1143,7 +1150,7 @@ void ptpcam_handle(struct ptpcam *p, const struct pollfd *fds, int n)
 			    !(fds[k].revents & (POLLIN | POLLHUP | POLLERR)))
 				continue;
 			if (read_conn(p, &p->c[i]) < 0) {
-				if (i == 2)
+				if (i >= 2)
 					close_conn(&p->c[i]);
 				else
 					disconnect(p);
@@ -1204,6 +1211,17 @@ int ptpcam_new(struct simrig *rig, const struct ptpcam_opts *o,
 	camctl_info(p->cam, &ci);
 	p->width = o->width ? o->width : ci.max_width;
 	p->height = o->height ? o->height : ci.max_height;
+	/* dcraw's heritage: LibRaw takes no image under 22 sites a side */
+	if (p->width < 11 || p->height < 11) {
+		uint32_t w = p->width, h = p->height;
+		free(p);
+		return ogm_errmsg_set(
+		        err, len, OGM_ERR_INVAL,
+		        "ptp camera: frame %ux%u: at least 11x11 "
+		        "superpixels (RAW decoders refuse smaller "
+		        "images)",
+		        w, h);
+	}
 	if (p->width > ci.max_width || p->height > ci.max_height) {
 		free(p);
 		return ogm_errmsg_set(err, len, OGM_ERR_INVAL,

@@ -387,7 +387,7 @@ static int loop(struct server *s)
 		if (s->ep_c >= 0 && flush(s->ep_c, &s->ep_out) < 0)
 			drop_endpoint(s);
 
-		struct pollfd pf[6 + 4];
+		struct pollfd pf[6 + 8];
 		int n = 0, ipt = -1, il = -1, ie = -1, ic = -1, iq = -1,
 		    ip = -1, iu = -1;
 		/* A second client waits in the listen backlog until the
@@ -417,7 +417,7 @@ static int loop(struct server *s)
 		int nptp = -1;
 		if (s->ptp) {
 			ipt = n;
-			nptp = ptpcam_pollfds(s->ptp, pf + n, 4);
+			nptp = ptpcam_pollfds(s->ptp, pf + n, 8);
 			n += nptp;
 		}
 		int t = poll_timeout_ms(s);

@@ -1,0 +1,96 @@
+#!/usr/bin/env python3
+# gphoto2_capture.py - `ogm capture` with a DSLR that is unplugged mid-capture
+#
+# Peer-implementation test: the camera is ogm-sim's PTP/IP camera driven by
+# the real libgphoto2 (ptp2 camlib, ptpip port) and its files decoded by
+# LibRaw; the capture is the real `ogm capture` on the simulated rig, the
+# camera released by the controller's trigger pin (remote release). The
+# camera is unplugged when one exposure is taken (--ptp-fault drop:N): the
+# capture must stop with the camera's disconnection (exit status 1, a
+# resumable stop, the rig left safe), and `ogm capture --resume` after the
+# camera is back must complete the dataset with every frame.
+#
+#   gphoto2_capture.py OGM_SIM OGM
+import json
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+
+
+def free_port():
+    s = socket.socket()
+    s.bind(("127.0.0.1", 0))
+    port = s.getsockname()[1]
+    s.close()
+    return port
+
+
+def main():
+    sim, ogm = sys.argv[1], sys.argv[2]
+    d = tempfile.mkdtemp(prefix="ogm-gphoto2-capture.")
+    port = free_port()
+    link, ep = os.path.join(d, "link"), os.path.join(d, "ep")
+    log = open(os.path.join(d, "sim.log"), "w")
+    # exposure 1 is the backend's test exposure at open; 9 is in the
+    # sample pass (2 dark frames + 4 directions x 2 exposures each pass)
+    p = subprocess.Popen([sim, "serve", "--link", link, "--socket", ep,
+                          "-W", "64", "-H", "64", "--ptpip", str(port),
+                          "--ptp-size", "16x16", "--ptp-fault", "drop:9"],
+                         stdout=log, stderr=subprocess.STDOUT)
+    errs = []
+    try:
+        for _ in range(250):
+            if os.path.exists(link) and os.path.exists(ep):
+                break
+            time.sleep(0.02)
+        with open(os.path.join(d, "plan.yaml"), "w") as f:
+            f.write('sample: silk-red\nwhite: white\n'
+                    'camera: {uri: "gphoto2:ptpip:127.0.0.1:%d", roi: [16, 16],'
+                    ' trigger: pulse}\n'
+                    'directions: [[10, 0], [25, 90], [40, 200], [20, 300]]\n'
+                    'exposures: [0.0025, 0.02]\n'
+                    'passes: [dark, white, sample]\n' % port)
+        ds = os.path.join(d, "ds")
+        common = [ogm, "capture", "--controller", "sim:" + link, "--sim", ep,
+                  "-y", "--no-progress"]
+        r1 = subprocess.run(common + ["-o", ds, os.path.join(d, "plan.yaml")],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            text=True, timeout=120)
+        if r1.returncode != 1 or "Sanitizer" in r1.stdout:
+            errs.append("first run: exit %d, expected 1 (a resumable stop)"
+                        % r1.returncode)
+        if "disconnected" not in r1.stdout and "gone" not in r1.stdout:
+            errs.append("first run did not name the camera's disconnection")
+        time.sleep(3.5)  # the camera is plugged in again after 3 s
+        r2 = subprocess.run(common + ["--resume", ds], stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True, timeout=120)
+        if r2.returncode != 0 or "Sanitizer" in r2.stdout:
+            errs.append("resume: exit %d, expected 0" % r2.returncode)
+        else:
+            m = json.load(open(os.path.join(ds, "manifest.json")))
+            files = json.dumps(m)
+            for want in ("t010_p000", "t040_p200", "t020_p300"):
+                if files.count(want) < 2:  # white and sample
+                    errs.append("manifest lacks %s in both passes" % want)
+        if errs:
+            sys.stdout.write("=== run 1\n%s=== resume\n%s" % (r1.stdout, r2.stdout))
+    finally:
+        p.send_signal(signal.SIGTERM)
+        p.wait(timeout=20)
+        log.close()
+    for e in errs:
+        print("gphoto2_capture: " + e)
+    if not errs:
+        shutil.rmtree(d)
+    else:
+        print("gphoto2_capture: kept " + d)
+    return 1 if errs else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
