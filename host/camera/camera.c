@@ -89,11 +89,10 @@ int camera_open(const char *uri, const struct camera_open_opts *opts,
 		}
 	}
 	if (!ops)
-		return ogm_errmsg_set(
-		        msg, len, OGM_ERR_INVAL,
-		        "camera: unknown camera '%s' (expected "
-		        "v4l2:/dev/videoN, libcamera:ID, gphoto2:... or sim)",
-		        uri);
+		return ogm_errmsg_set(msg, len, OGM_ERR_INVAL,
+		                      "camera: unknown camera '%s' (expected "
+		                      "v4l2:/dev/videoN, libcamera:ID or sim)",
+		                      uri);
 	cam = calloc(1, sizeof(*cam));
 	if (!cam)
 		return ogm_errmsg_set(msg, len, OGM_ERR_NOMEM,
