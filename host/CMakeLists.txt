@@ -12,7 +12,8 @@ add_library(ogm_host STATIC
 	link/ctrl.c link/session.c link/rigmove.c
 	rig/yamldoc.c rig/rig.c rig/plan.c
 	camera/camera.c camera/pixfmt.c camera/camera_v4l2.c camera/camera_sim.c
-	camera/camera_libcamera.cpp camera/camera_genicam.c
+	camera/camera_libcamera.cpp camera/camera_genicam.c camera/rawdecode.c
+	camera/camera_gphoto2.c
 	radiometry/hdr.c radiometry/normalize.c radiometry/response.c
 	radiometry/rawfile.c radiometry/hdrfile.c radiometry/characterize.c
 	radiometry/profile.c radiometry/colour.c
@@ -48,6 +49,12 @@ target_link_libraries(ogm_host PUBLIC PkgConfig::LIBCAMERA)
 # GigE Vision / USB3 Vision cameras: Aravis behind camera/camera_genicam.c.
 pkg_check_modules(ARAVIS REQUIRED IMPORTED_TARGET aravis-0.8)
 target_link_libraries(ogm_host PUBLIC PkgConfig::ARAVIS)
+# DSLR/mirrorless: libgphoto2 (PTP over USB or PTP/IP), RAW files via LibRaw.
+pkg_check_modules(GPHOTO2 REQUIRED IMPORTED_TARGET libgphoto2)
+pkg_check_modules(LIBRAW REQUIRED IMPORTED_TARGET libraw)
+pkg_check_modules(LIBJPEG REQUIRED IMPORTED_TARGET libjpeg) # JPEG-only cameras
+target_link_libraries(ogm_host PUBLIC PkgConfig::GPHOTO2 PkgConfig::LIBRAW
+	PkgConfig::LIBJPEG)
 
 add_executable(ogm cli/main.c)
 target_link_libraries(ogm PRIVATE ogm_host)

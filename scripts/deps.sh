@@ -15,6 +15,7 @@ OGM_PKGS_BUILD=(
   libcairo2-dev         # report figures and PNG output
   libcamera-dev         # libcamera backend (Debian 12: 0.0.3)
   libaravis-dev         # genicam backend, ogm-sim --gige (Aravis 0.8)
+  libgphoto2-dev libraw-dev libtiff-dev libjpeg-dev  # gphoto2 (DSLR) backend, RAW decode, ogm-sim's DNGs
   libopencv-core-dev libopencv-imgproc-dev libopencv-photo-dev  # MergeDebevec comparison
   gcc-arm-none-eabi libnewlib-arm-none-eabi binutils-arm-none-eabi  # STM32F4 firmware
   help2man              # man pages from --help (packaging/man.sh)
@@ -26,6 +27,7 @@ OGM_PKGS_TEST=(
   clang libclang-rt-14-dev clang-format   # libFuzzer targets, format check
   python3                                  # bench/run (bench.smoke)
   aravis-tools aravis-tools-cli            # arv-fake-gv-camera-0.8, arv-tool-0.8 (host.genicam)
+  gphoto2                                  # the gphoto2 CLI against ogm-sim's PTP/IP camera
   chromium                                 # report screenshot test
   qemu-system-x86 busybox-static cpio kmod # VM tier (tests/vm)
   man-db                                   # packaging.install renders the pages

@@ -34,6 +34,7 @@ static const struct camera_ops *const backends[] = {
         &camera_libcamera_ops,
         &camera_sim_ops,
         &camera_genicam_ops,
+        &camera_gphoto2_ops,
 };
 
 #define N_BACKENDS (sizeof(backends) / sizeof(backends[0]))

@@ -51,14 +51,18 @@ static const char usage[] =
         "  --polarized        add the crossed and parallel passes "
         "and the\n"
         "                     polarization comparison (Table 3)\n"
-        "  --camera KIND      sim (default: the simulator's own camera "
-        "link) or\n"
+        "  --camera KIND      sim (default): the simulator's camera "
+        "endpoint;\n"
         "                     genicam: ogm-sim serves its camera as a GigE "
         "Vision\n"
         "                     camera on 127.0.0.1 and the capture goes "
         "through Aravis\n"
         "                     (GVCP/GVSP over loopback, software "
-        "trigger)\n"
+        "trigger);\n"
+        "                     gphoto2: ogm-sim's PTP/IP camera through "
+        "libgphoto2 and\n"
+        "                     LibRaw (a DSLR on a remote-release "
+        "cable)\n"
         "  --sim PATH         ogm-sim binary (default: next to ogm)\n";
 
 /* The command line of `ogm demo`. */
@@ -66,7 +70,7 @@ struct args {
 	char simbin[PATH_MAX]; /* "": next to ogm */
 	char out[1024];        /* "": ogm-demo-DATE */
 	const char *sample;
-	const char *camera;  /* "sim" or "genicam" */
+	const char *camera;  /* "sim", "genicam" or "gphoto2" */
 	unsigned roi, roi_h; /* image width and height */
 	int polarized;
 };
@@ -90,6 +94,7 @@ static int parse_args(int argc, char **argv, struct args *a)
 	memset(a, 0, sizeof *a);
 	a->sample = "silk-red";
 	a->roi = a->roi_h = 64;
+	a->camera = "sim";
 	optind = 0;
 	while ((c = getopt_long(argc, argv, "o:h", opts, NULL)) != -1) {
 		switch (c) {
@@ -115,10 +120,10 @@ static int parse_args(int argc, char **argv, struct args *a)
 			a->polarized = 1;
 			break;
 		case O_CAMERA:
-			if (strcmp(optarg, "sim") &&
-			    strcmp(optarg, "genicam")) {
-				fprintf(stderr, "ogm demo: --camera sim or "
-				                "genicam\n");
+			if (strcmp(optarg, "sim") && strcmp(optarg, "genicam") &&
+			    strcmp(optarg, "gphoto2")) {
+				fprintf(stderr, "ogm demo: --camera is sim, "
+				                "genicam or gphoto2\n");
 				return 2;
 			}
 			a->camera = optarg;

@@ -40,10 +40,12 @@ struct demo_capture_opts {
 	unsigned roi;        /* images of roi x roi_h pixels */
 	unsigned roi_h;      /* 0: roi (square) */
 	int polarized;       /* add the crossed and parallel passes */
+	/* NULL/"sim": the endpoint camera; "genicam": ogm-sim also serves
+	 * its camera as a GigE Vision camera on 127.0.0.1 and the capture
+	 * goes through Aravis; "gphoto2": ogm-sim's PTP/IP camera through
+	 * libgphoto2, released by the controller's trigger */
+	const char *camera;
 	const char *dataset; /* the capture dataset to write */
-	const char *camera;  /* "sim" (NULL) or "genicam": ogm-sim also
-	                        serves its camera as a GigE Vision camera on
-	                        127.0.0.1 and the capture goes through Aravis */
 };
 
 /* Starts ogm-sim with the sample, captures the default plan into

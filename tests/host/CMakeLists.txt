@@ -149,3 +149,28 @@ add_test(NAME host.rig_json
 # attributes docs/formats.md promises.
 add_test(NAME host.exr_peer
 	 COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/exr_peer.sh $<TARGET_FILE:ogm>)
+# The DSLR path: LibRaw on DNGs from hil/dng.c (peer: LibRaw, libtiff).
+add_executable(test_rawdecode test_rawdecode.c)
+target_link_libraries(test_rawdecode PRIVATE ogm_host ogm_dng)
+add_test(NAME host.rawdecode COMMAND test_rawdecode)
+# The gphoto2 backend through libgphoto2 against ogm-sim's PTP/IP camera
+# (peer: libgphoto2's ptp2/ptpip, LibRaw).
+add_executable(test_camera_gphoto2 test_camera_gphoto2.c)
+target_link_libraries(test_camera_gphoto2 PRIVATE ogm_host)
+# Full malloc stacks under asan, for the libgphoto2 suppressions in
+# tests/lsan.supp (its drivers are unloaded before the leak report).
+foreach(m soft external busy busy50 drop jpeg corrupt)
+  add_test(NAME host.gphoto2_${m}
+    COMMAND test_camera_gphoto2 $<TARGET_FILE:ogm-sim> ${m})
+  set_tests_properties(host.gphoto2_${m} PROPERTIES ENVIRONMENT
+    "ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:fast_unwind_on_malloc=0")
+endforeach()
+# Not a test: measures how two `ogm demo` trees agree (docs/capture.md).
+add_executable(exr_agree exr_agree.c)
+target_link_libraries(exr_agree PRIVATE ogm_common m)
+# `ogm capture` with the PTP/IP camera unplugged mid-capture, then resumed.
+add_test(NAME host.gphoto2_capture_unplug
+	COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/gphoto2_capture.py
+	$<TARGET_FILE:ogm-sim> $<TARGET_FILE:ogm>)
+set_tests_properties(host.gphoto2_capture_unplug PROPERTIES ENVIRONMENT
+	"ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:fast_unwind_on_malloc=0")
