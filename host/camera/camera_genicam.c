@@ -125,11 +125,24 @@ static int64_t mono_us(void)
 	return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
 }
 
-/* Aravis errors into the handle's message; frees the GError. */
+/* Aravis errors into the handle's message; frees the GError. A register
+ * access that timed out after Aravis' retries, or a connection gone, is a
+ * lost camera whatever was being done (err is for everything else). */
 static int gfail(struct camera *cam, GError **e, int err, const char *what)
 {
-	int r = camera_fail(cam, err, "genicam: %s: %s", what,
-	                    e && *e ? (*e)->message : "failed");
+	struct gcam *g = cam->priv;
+	int r;
+
+	if (e && *e && (*e)->domain == ARV_DEVICE_ERROR &&
+	    ((*e)->code == ARV_DEVICE_ERROR_TIMEOUT ||
+	     (*e)->code == ARV_DEVICE_ERROR_NOT_CONNECTED ||
+	     (*e)->code == ARV_DEVICE_ERROR_TRANSFER_ERROR)) {
+		err = OGM_ERR_DISCONNECTED;
+		if (g)
+			atomic_store(&g->lost, 1);
+	}
+	r = camera_fail(cam, err, "genicam: %s: %s", what,
+	                e && *e ? (*e)->message : "failed");
 	if (e)
 		g_clear_error(e);
 	return r;
@@ -320,11 +333,12 @@ static int use_format(struct camera *cam, struct gcam *g,
 	if (e)
 		return gfail(cam, &e, OGM_ERR_CAMERA, f->name);
 	rb = arv_camera_get_pixel_format_as_string(g->cam, &e);
-	if (e || !rb || strcmp(rb, f->name))
-		return camera_fail(cam, OGM_ERR_CAMERA,
+	if (e)
+		return gfail(cam, &e, OGM_ERR_CAMERA, "reading PixelFormat");
+	if (!rb || strcmp(rb, f->name))
+		return camera_fail(cam, OGM_ERR_FORMAT,
 		                   "genicam: PixelFormat=%s reads back as %s",
-		                   f->name, rb ? rb : "?");
-	g_clear_error(&e);
+		                   f->name, rb ? rb : "(nothing)");
 	g->fmt = f;
 	g->pf = pixfmt_find(f->fourcc);
 	g->div = g->pf->family == CAMERA_FMT_BAYER ? 2 : 1;
@@ -447,15 +461,25 @@ static int gige_setup(struct camera *cam, struct gcam *g)
 	return OGM_OK;
 }
 
+/* A string feature's value, or NULL when reading it failed: Aravis 0.8's
+ * StringReg then still returns its buffer, unterminated and unfilled. */
+static const char *string_or_null(const char *v, GError **e)
+{
+	if (*e) {
+		g_clear_error(e);
+		return NULL;
+	}
+	return v;
+}
+
 static void fill_identity(struct camera *cam, struct gcam *g, const char *id)
 {
 	GError *e = NULL;
-	const char *model = arv_camera_get_model_name(g->cam, &e);
-	const char *serial;
+	const char *model =
+	        string_or_null(arv_camera_get_model_name(g->cam, &e), &e);
+	const char *serial = string_or_null(
+	        arv_camera_get_device_serial_number(g->cam, &e), &e);
 
-	g_clear_error(&e);
-	serial = arv_camera_get_device_serial_number(g->cam, &e);
-	g_clear_error(&e);
 	snprintf(cam->info.name, sizeof cam->info.name, "%s",
 	         model ? model : "GenICam camera");
 	snprintf(cam->info.serial, sizeof cam->info.serial, "%s",
@@ -590,32 +614,34 @@ static int gc_open_camera(struct camera *cam, struct gcam *g, const char *id,
 	return OGM_OK;
 }
 
-static int gc_open(struct camera *cam, const char *path)
+/* What `ogm list` shows without changing the camera: the format ogm
+ * would choose and the sizes in it, nothing written, no stream. */
+static int describe_only(struct camera *cam, struct gcam *g)
 {
-	struct gcam *g = calloc(1, sizeof *g);
-	char id[160], which[160] = "";
-	int err;
-	const struct gc_format *f;
+	const struct gc_format *f = choose_format(g, CAMERA_FMT_AUTO);
 
-	if (!g)
-		return camera_fail(cam, OGM_ERR_NOMEM,
-		                   "genicam: out of memory");
-	cam->priv = g;
-	g->mode_set = -1;
-	err = parse_path(cam, g, path, id, sizeof id);
-	if (!err)
-		err = gc_open_camera(cam, g, id, which, sizeof which);
-	if (!err) {
-		fill_identity(cam, g, id[0] ? id : which);
-		err = probe(cam, g);
-	}
-	if (!err && !g->exp_node && !cam->opts.allow_no_exposure_control)
-		err = camera_fail(cam, OGM_ERR_NOT_SUPPORTED,
-		                  "genicam: %s has neither ExposureTime nor "
-		                  "ExposureTimeAbs",
-		                  cam->info.uri);
-	if (!err)
-		err = manual_modes(cam, g);
+	if (!f)
+		return camera_fail(cam, OGM_ERR_NOT_SUPPORTED,
+		                   "genicam: %s offers no pixel format ogm "
+		                   "can convert",
+		                   cam->info.uri);
+	g->fmt = f;
+	g->pf = pixfmt_find(f->fourcc);
+	g->div = g->pf->family == CAMERA_FMT_BAYER ? 2 : 1;
+	cam->info.max_width = g->sensor_w / g->div;
+	cam->info.max_height = g->sensor_h / g->div;
+	cam->info.has_raw = g->pf->encoding == CAMERA_ENC_LINEAR;
+	sensor_for_format(cam, g);
+	list_formats(cam, g);
+	return OGM_OK;
+}
+
+/* Everything the capture relies on, set and read back; the stream. */
+static int setup(struct camera *cam, struct gcam *g)
+{
+	const struct gc_format *f;
+	int err = manual_modes(cam, g);
+
 	if (!err)
 		err = set_enum(cam, g, "TriggerSelector", "FrameStart", 1);
 	if (!err)
@@ -634,9 +660,52 @@ static int gc_open(struct camera *cam, const char *path)
 		list_formats(cam, g);
 		err = start_stream(cam, g);
 	}
+	return err;
+}
+
+/* listing: only read (`ogm list` must not change a camera, and may meet
+ * one another application controls). */
+static int open_common(struct camera *cam, const char *path, int listing)
+{
+	struct gcam *g = calloc(1, sizeof *g);
+	char id[160], which[160] = "";
+	int err;
+
+	if (!g)
+		return camera_fail(cam, OGM_ERR_NOMEM,
+		                   "genicam: out of memory");
+	cam->priv = g;
+	g->mode_set = -1;
+	err = parse_path(cam, g, path, id, sizeof id);
+	if (!err)
+		err = gc_open_camera(cam, g, id, which, sizeof which);
+	if (!err) {
+		fill_identity(cam, g, id[0] ? id : which);
+		err = probe(cam, g);
+	}
+	/* GigE Vision grants one controller; the others' writes are
+	 * ignored (unanswered), so find out before writing anything. */
+	if (!err && !listing && ARV_IS_GV_DEVICE(g->dev) &&
+	    !arv_gv_device_is_controller(ARV_GV_DEVICE(g->dev)))
+		err = camera_fail(cam, OGM_ERR_BUSY,
+		                  "genicam: %s is controlled by another "
+		                  "application",
+		                  cam->info.uri);
+	if (!err && !g->exp_node && !cam->opts.allow_no_exposure_control)
+		err = camera_fail(cam, OGM_ERR_NOT_SUPPORTED,
+		                  "genicam: %s has neither ExposureTime nor "
+		                  "ExposureTimeAbs",
+		                  cam->info.uri);
+	if (!err)
+		err = listing ? describe_only(cam, g) : setup(cam, g);
 	if (err)
 		gc_close(cam);
 	return err;
+}
+
+static int gc_open(struct camera *cam, const char *path)
+{
+	return open_common(cam, path, 0);
 }
 
 /* ---- settings ---------------------------------------------------------- */
@@ -1019,8 +1088,7 @@ static void list_one(unsigned i, struct camera_info *ci)
 	snprintf(ci->driver, sizeof ci->driver, "genicam:%s",
 	         arv_get_device_protocol(i) ? arv_get_device_protocol(i) : "");
 	tmp.opts.allow_no_exposure_control = 1;
-	tmp.opts.buffers = 1;
-	if (gc_open(&tmp, uri + strlen("genicam:"))) {
+	if (open_common(&tmp, uri + strlen("genicam:"), 1)) {
 		log_info("%s", tmp.errmsg);
 		return;
 	}

@@ -51,6 +51,10 @@ static const char usage[] =
         "through Aravis\n"
         "                     (GVCP/GVSP over loopback, software "
         "trigger)\n"
+        "  --plan FILE        capture this plan (YAML, docs/capture.md) "
+        "instead of the\n"
+        "                     default one; its sample and ROI are "
+        "--sample's and --roi's\n"
         "  --sim PATH         ogm-sim binary (default: next to ogm)\n";
 
 /* The command line of `ogm demo`. */
@@ -59,6 +63,7 @@ struct args {
 	char out[1024];        /* "": ogm-demo-DATE */
 	const char *sample;
 	const char *camera; /* "sim" or "genicam" */
+	const char *plan;   /* --plan FILE, or NULL */
 	unsigned roi;
 	int polarized;
 };
@@ -66,7 +71,15 @@ struct args {
 /* Options into a: -1 to go on, else the exit status (--help, usage). */
 static int parse_args(int argc, char **argv, struct args *a)
 {
-	enum { O_SAMPLE = 256, O_ROI, O_FULL, O_SIMBIN, O_POL, O_CAMERA };
+	enum {
+		O_SAMPLE = 256,
+		O_ROI,
+		O_FULL,
+		O_SIMBIN,
+		O_POL,
+		O_CAMERA,
+		O_PLAN
+	};
 	static struct option opts[] = {
 	        {"output", required_argument, 0, 'o'},
 	        {"sample", required_argument, 0, O_SAMPLE},
@@ -75,6 +88,7 @@ static int parse_args(int argc, char **argv, struct args *a)
 	        {"polarized", no_argument, 0, O_POL},
 	        {"sim", required_argument, 0, O_SIMBIN},
 	        {"camera", required_argument, 0, O_CAMERA},
+	        {"plan", required_argument, 0, O_PLAN},
 	        {"help", no_argument, 0, 'h'},
 	        {0, 0, 0, 0}};
 	int c;
@@ -112,6 +126,9 @@ static int parse_args(int argc, char **argv, struct args *a)
 				return 2;
 			}
 			a->camera = optarg;
+			break;
+		case O_PLAN:
+			a->plan = optarg;
 			break;
 		case O_SIMBIN:
 			snprintf(a->simbin, sizeof a->simbin, "%s", optarg);
@@ -223,6 +240,7 @@ int cmd_demo(int argc, char **argv)
 	                                .roi = a.roi,
 	                                .polarized = a.polarized,
 	                                .camera = a.camera,
+	                                .plan = a.plan,
 	                                .dataset = dataset};
 	err = demo_capture(&co, &st);
 	if (err)

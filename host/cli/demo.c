@@ -130,7 +130,7 @@ int demo_capture(const struct demo_capture_opts *o, struct capture_stats *stats)
 	struct plan plan;
 	int err;
 
-	err = plan_defaults(&plan);
+	err = o->plan ? plan_load(&plan, o->plan) : plan_defaults(&plan);
 	if (err)
 		return err;
 	plan.roi_w = plan.roi_h = roi;

@@ -40,6 +40,8 @@ struct demo_capture_opts {
 	unsigned roi;        /* images of roi x roi pixels */
 	int polarized;       /* add the crossed and parallel passes */
 	const char *dataset; /* the capture dataset to write */
+	const char *plan;    /* a plan file instead of the default plan
+	                        (NULL); roi, sample and the passes as above */
 	const char *camera;  /* "sim" (NULL) or "genicam": ogm-sim also
 	                        serves its camera as a GigE Vision camera on
 	                        127.0.0.1 and the capture goes through Aravis */

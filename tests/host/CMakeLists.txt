@@ -25,6 +25,8 @@ target_link_libraries(test_camera_v4l2 PRIVATE ogm_host)
 target_compile_definitions(test_camera_v4l2 PRIVATE
 	LIBCAMERA_VERSION_STR="${LIBCAMERA_VERSION}")
 add_test(NAME host.camera_v4l2 COMMAND test_camera_v4l2)
+# camera_list() opens every GigE Vision camera it finds: host.genicam's too
+set_tests_properties(host.camera_v4l2 PROPERTIES RESOURCE_LOCK gvcp)
 add_executable(test_camera_pixfmt test_camera_pixfmt.c)
 target_link_libraries(test_camera_pixfmt PRIVATE ogm_host)
 add_test(NAME host.camera_pixfmt COMMAND test_camera_pixfmt)

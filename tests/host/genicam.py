@@ -9,9 +9,14 @@
 #
 #   genicam.py OGM OGM_SIM [SUBTEST...]
 #
-# Subtests: list, camera, snap, trigger, software, format, demo.
-# GVCP's port 3956 is the same for every fake camera, so ctest runs this
-# under one RESOURCE_LOCK. Exit 0 when every check holds.
+# Subtests: list, camera, snap, trigger, software, format, lost, hwtrigger,
+# demo. GVCP's port 3956 is the same for every camera on a host, and every
+# Aravis client on it (any `ogm list`) finds and opens every camera there:
+# the script runs itself in a network namespace of its own (unshare -rn,
+# its own loopback), so that neither other tests nor other programs on the
+# machine see its cameras or show it theirs. Where user namespaces are not
+# allowed it runs on the host's loopback (ctest's RESOURCE_LOCK gvcp keeps
+# the suite's own listing test apart then). Exit 0 when every check holds.
 import os
 import shutil
 import signal
@@ -22,9 +27,32 @@ import tempfile
 import time
 import json
 
+
+
+def isolate():
+    """Re-run in a private network namespace (see the header)."""
+    if os.environ.get("OGM_GENICAM_NETNS") == "1":
+        subprocess.run(["ip", "link", "set", "lo", "up"], check=True)
+        return
+    try:
+        ok = subprocess.run(["unshare", "-rn", "true"],
+                            stderr=subprocess.DEVNULL).returncode == 0
+    except OSError:
+        ok = False
+    if not ok:
+        print("note: no network namespace (unshare -rn refused): the "
+              "cameras are on the host's loopback")
+        return
+    env = dict(os.environ, OGM_GENICAM_NETNS="1")
+    sys.stdout.flush()
+    os.execvpe("unshare", ["unshare", "-rn", sys.executable,
+                           os.path.abspath(__file__), *sys.argv[1:]], env)
+
+
+isolate()
 OGM, SIM = sys.argv[1], sys.argv[2]
 WANT = sys.argv[3:] or ["list", "camera", "snap", "trigger", "software",
-                        "format", "demo"]
+                        "format", "lost", "hwtrigger", "demo"]
 FAILS = []
 TMP = tempfile.mkdtemp(prefix="ogm-genicam-")
 
@@ -81,6 +109,31 @@ def ogm_sim():
         stop(p)
         raise SystemExit("ogm-sim --gige did not come up")
     return p
+
+
+def controller():
+    """A second ogm-sim as the rig's controller (the camera is another
+    one's): its link and endpoint sockets, and the process."""
+    d = tempfile.mkdtemp(dir=TMP)
+    p = subprocess.Popen([SIM, "serve", "--link", d + "/l", "--socket",
+                          d + "/s"], stdout=subprocess.DEVNULL,
+                         stderr=subprocess.DEVNULL)
+    for _ in range(200):
+        if os.path.exists(d + "/l") and os.path.exists(d + "/s"):
+            break
+        time.sleep(0.05)
+    return p, ["--controller", "sim:" + d + "/l", "--sim", d + "/s"]
+
+
+def plan(name, uri, extra=""):
+    path = os.path.join(TMP, name + ".yaml")
+    with open(path, "w") as f:
+        f.write("sample: silk-red\ncamera:\n  uri: %s\n  roi: [16, 16]\n"
+                "%sdirections: {theta: {from: 10, to: 60, step: 10}, "
+                "phi: {from: 0, to: 90, step: 90}}\n"
+                "exposures: [1/400, 1/50]\npasses: [dark, white]\n"
+                % (uri, extra))
+    return path
 
 
 def arv_get(feature):
@@ -226,11 +279,87 @@ def t_format():
         stop(cam)
 
 
+def t_lost():
+    """The camera (its whole ogm-sim) killed mid-capture: a safe stop
+    naming the camera; with the camera back, --resume completes."""
+    ctl, link = controller()
+    cam = ogm_sim()
+    out = os.path.join(TMP, "lost")
+    try:
+        p = subprocess.Popen([OGM, "capture", *link, "-y", "--no-progress",
+                              "-o", out, plan("lost", "genicam:OGMSIM01")],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                             text=True)
+        err = []
+        for line in p.stderr:
+            err.append(line)
+            if " 3/12 " in line and cam.poll() is None:
+                cam.kill()  # the camera is gone, as if unplugged
+                cam.wait()
+        p.wait(120)
+        msg = "".join(err)
+        check(p.returncode == 1 and "OGM_ERR_DISCONNECTED" in msg and
+              "shutter closed" in msg and "--resume" in msg,
+              "camera lost mid-capture: a safe stop, resumable (%s)" %
+              (err[-1:] and err[-1].strip()))
+        cam = ogm_sim()
+        rc, so, se = run("capture", *link, "-y", "--no-progress",
+                         "--resume", out, timeout=120)
+        done = [l for l in so.splitlines() if "already done" in l]
+        check(rc == 0 and done and "already done before: 0)" not in done[0],
+              "--resume with the camera back completes the rest (%s)" %
+              (done or se.strip().splitlines()[-1:]))
+        rc, _, se = run("verify", out)
+        check(rc == 0, "the resumed dataset verifies (%s)" % se.strip())
+    finally:
+        stop(cam)
+        stop(ctl)
+
+
+def t_hwtrigger():
+    """?line=Line0 armed by a capture (pulse, then level): what ogm set,
+    read back by arv-tool; the camera's ogm-sim does not see the
+    controller's trigger output, so no frame comes: a frame timeout."""
+    ctl, link = controller()
+    cam = ogm_sim()
+    try:
+        # one mode: each run waits out the capture's retakes (~15 s)
+        for trig, act, mode in (("pulse", "RisingEdge", "Timed"),):
+            t0 = time.time()
+            rc, _, se = run("capture", *link, "-y", "--no-progress", "-o",
+                            os.path.join(TMP, "hw-" + trig),
+                            plan("hw-" + trig, "genicam:OGMSIM01?line=Line0",
+                                 "  trigger: %s\n" % trig), timeout=180)
+            check(rc == 1 and "never came: retaking" in se and
+                  "shutter closed" in se,
+                  "trigger %s: no frame on an unwired line is a frame "
+                  "timeout (%.0f s: %s)" % (trig, time.time() - t0,
+                                           se.strip().splitlines()[-1:]))
+            got = [arv_get(f) for f in ("TriggerSelector", "TriggerMode",
+                                        "TriggerSource",
+                                        "TriggerActivation",
+                                        "ExposureMode")]
+            check(got == ["FrameStart", "On", "Line0", act, mode],
+                  "trigger %s: FrameStart/On/Line0/%s/%s on the device "
+                  "(%s)" % (trig, act, mode, got))
+    finally:
+        stop(cam)
+        stop(ctl)
+
+
 def t_demo():
+    # 96 directions x 3 exposures (the default plan's 648 x 6 took 72 s
+    # natively, 142 s under ASan); --plan is the option a user has too
+    small = os.path.join(TMP, "demo.yaml")
+    with open(small, "w") as f:
+        f.write("directions: {theta: {from: 0, to: 75, step: 15}, "
+                "phi: {from: 0, to: 315, step: 45}}\n"
+                "exposures: [1/400, 1/50, 1/8]\n")
     out = os.path.join(TMP, "demo")
-    rc, so, se = run("demo", "--camera", "genicam", "--roi", "16", "-o", out,
-                     timeout=600)
-    check(rc == 0 and os.path.isdir(os.path.join(out, "separated")),
+    rc, so, se = run("demo", "--camera", "genicam", "--roi", "16", "--plan",
+                     small, "-o", out, timeout=600)
+    check(rc == 0 and os.path.isdir(os.path.join(out, "separated")) and
+          "capture: 96 directions" in so,
           "ogm demo --camera genicam runs through Aravis (%s)" %
           se.strip().splitlines()[-1:])
 
