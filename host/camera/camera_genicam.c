@@ -53,7 +53,7 @@
 #include "ogm_err.h"
 
 #define GC_BUFFERS_MIN 4
-#define GC_RETAKES 4 /* software retakes of an incomplete frame */
+#define GC_RETAKES 1 /* software retakes of an incomplete frame */
 
 /* A GenICam pixel format we take, the fourcc pixfmt.c converts it as
  * after unpacking, and whether it is 12-bit packed (GenICam "p": two

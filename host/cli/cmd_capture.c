@@ -14,6 +14,7 @@
 
 #include "acquire/capture.h"
 #include "acquire/claim.h"
+#include "acquire/devcheck.h"
 #include "common/errmsg.h" // ogm_errmsg_status
 #include "link/session.h"
 #include "ogm_err.h"
@@ -26,8 +27,12 @@ static const char usage[] =
         "PLAN the paper's default plan)\ninto a dataset directory.\n"
         "  -o, --output DIR   dataset directory (default: the plan's "
         "output, else SAMPLE-DATE)\n"
-        "  --check            validate plan, rig and output; move "
-        "nothing\n"
+        "  --check            validate plan, rig and output, open the "
+        "controller and\n"
+        "                     the camera and check the plan against "
+        "them; move nothing\n"
+        "  --offline          with --check: the files only, no "
+        "devices\n"
         "  --resume DIR       continue an interrupted capture\n"
         "  -y, --yes          unattended: do not wait for Enter at "
         "manual steps\n"
@@ -44,6 +49,7 @@ struct args {
 	const char *out;    /* -o or --resume DIR; NULL: the default */
 	const char *plan;   /* the PLAN file; NULL: the default plan */
 	const char *sample; /* --sample */
+	int offline;        /* --check --offline: no devices */
 	unsigned roi_w, roi_h;
 	char dirbuf[1100]; /* the default output's name */
 };
@@ -51,11 +57,20 @@ struct args {
 /* The options into a; -1 to go on, else the exit status. */
 static int parse(int argc, char **argv, struct args *a)
 {
-	enum { O_CHECK = 256, O_RESUME, O_ROI, O_SAMPLE, O_NOPROG, O_FAULT };
+	enum {
+		O_CHECK = 256,
+		O_RESUME,
+		O_ROI,
+		O_SAMPLE,
+		O_NOPROG,
+		O_FAULT,
+		O_OFFLINE
+	};
 	static struct option opts[] = {
 	        SESSION_LONGOPTS,
 	        {"output", required_argument, 0, 'o'},
 	        {"check", no_argument, 0, O_CHECK},
+	        {"offline", no_argument, 0, O_OFFLINE},
 	        {"resume", required_argument, 0, O_RESUME},
 	        {"yes", no_argument, 0, 'y'},
 	        {"roi", required_argument, 0, O_ROI},
@@ -77,6 +92,9 @@ static int parse(int argc, char **argv, struct args *a)
 			break;
 		case O_CHECK:
 			co->check_only = 1;
+			break;
+		case O_OFFLINE:
+			a->offline = 1;
 			break;
 		case O_RESUME:
 			co->resume = 1;
@@ -118,6 +136,10 @@ static int parse(int argc, char **argv, struct args *a)
 			fprintf(stderr, "%s", usage);
 			return 2;
 		}
+	}
+	if (a->offline && !co->check_only) {
+		fprintf(stderr, "ogm capture: --offline goes with --check\n");
+		return 2;
 	}
 	if (optind < argc - 1 || (co->resume && optind < argc)) {
 		fprintf(stderr, "%s", usage);
@@ -181,6 +203,24 @@ static int load(struct args *a, struct plan *plan, struct session *s)
 		a->out = a->dirbuf;
 	}
 	return OGM_OK;
+}
+
+/* --check without --offline: the controller and the camera, opened. */
+static int check_devices(struct args *a, const struct plan *plan,
+                         struct session *s)
+{
+	char msg[1024];
+	int err;
+
+	fflush(stdout); /* the file checks' lines before any error */
+	err = session_open(s, &a->so, 1, msg, sizeof msg);
+	if (!err)
+		err = devcheck_run(s, plan, msg, sizeof msg);
+	session_close(s); /* also what a failed open left */
+	if (err)
+		return ogm_errmsg_status("capture --check", err, msg);
+	printf("controller ok\n%s\n", msg);
+	return 0;
 }
 
 /* --check: the directions' order and paths too; moves nothing. */
@@ -264,6 +304,8 @@ int cmd_capture(int argc, char **argv)
 	if (err || a.co.check_only) {
 		rc = err ? ogm_errmsg_status("capture", err, msg)
 		         : check_only(&plan, &s, a.out);
+		if (!rc && a.co.check_only && !a.offline)
+			rc = check_devices(&a, &plan, &s);
 		plan_clear(&plan);
 		return rc;
 	}

@@ -10,7 +10,7 @@
 #   genicam.py OGM OGM_SIM [SUBTEST...]
 #
 # Subtests: list, camera, snap, trigger, software, format, lost, hwtrigger,
-# demo. GVCP's port 3956 is the same for every camera on a host, and every
+# check, demo. GVCP's port 3956 is the same for every camera on a host, and every
 # Aravis client on it (any `ogm list`) finds and opens every camera there:
 # the script runs itself in a network namespace of its own (unshare -rn,
 # its own loopback), so that neither other tests nor other programs on the
@@ -52,7 +52,7 @@ def isolate():
 isolate()
 OGM, SIM = sys.argv[1], sys.argv[2]
 WANT = sys.argv[3:] or ["list", "camera", "snap", "trigger", "software",
-                        "format", "lost", "hwtrigger", "demo"]
+                        "format", "lost", "hwtrigger", "check", "demo"]
 FAILS = []
 TMP = tempfile.mkdtemp(prefix="ogm-genicam-")
 
@@ -342,6 +342,40 @@ def t_hwtrigger():
             check(got == ["FrameStart", "On", "Line0", act, mode],
                   "trigger %s: FrameStart/On/Line0/%s/%s on the device "
                   "(%s)" % (trig, act, mode, got))
+    finally:
+        stop(cam)
+        stop(ctl)
+
+
+def t_check():
+    """capture --check opens the controller and the camera."""
+    ctl, link = controller()
+    cam = ogm_sim()
+    try:
+        out = os.path.join(TMP, "chk")
+        rc, so, se = run("capture", "--check", *link, "-o", out,
+                         plan("chk", "genicam:OGMSIM01"))
+        check(rc == 0 and "controller ok" in so and
+              "camera genicam:OGMSIM01" in so and "ROI 16x16 of 512x512"
+              in so and not os.path.exists(out),
+              "capture --check: the camera checked, nothing written")
+        long = plan("chk-long", "genicam:OGMSIM01").replace(".yaml", "")
+        with open(long + ".yaml") as f:
+            text = f.read().replace("[1/400, 1/50]", "[1/400, 100]")
+        with open(long + ".yaml", "w") as f:
+            f.write(text)
+        rc, _, se = run("capture", "--check", *link, "-o", out,
+                        long + ".yaml")
+        check(rc == 1 and "exposure 100000000 us outside" in se,
+              "capture --check: an exposure beyond the camera's range")
+        rc, _, se = run("capture", "--check", *link, "-o", out,
+                        plan("chk-none", "genicam:NOSUCH"))
+        check(rc == 1 and "OGM_ERR_NODEV" in se,
+              "capture --check: a missing camera is an error")
+        rc, so, _ = run("capture", "--check", "--offline", "-o", out,
+                        plan("chk-off", "genicam:NOSUCH"))
+        check(rc == 0 and "camera" not in so,
+              "capture --check --offline: the files only")
     finally:
         stop(cam)
         stop(ctl)

@@ -858,10 +858,19 @@ static void mode_bad(void)
 	/* --check with the same bad plan, and a good one. */
 	{
 		const char *a[] = {"capture", "--check", bad, NULL};
-		const char *g[] = {"capture", "--check", "-o", dir, good, NULL};
+		const char *g[] = {"capture", "--check", "--offline", "-o",
+		                   dir,       good,      NULL};
+		const char *dev[] = {"capture",      "--check",
+		                     "--controller", "sim:/nonexistent/link",
+		                     "-o",           dir,
+		                     good,           NULL};
 		CHECK_EQ(run(NULL, a), 1);
 		CHECK_EQ(run(NULL, g), 0);
 		CHECK_HAS("plan ok: 16 directions x 3 exposures");
+		CHECK(access(dir, F_OK) != 0);
+		/* without --offline the devices are opened: none is an error */
+		CHECK_EQ(run(NULL, dev), 1);
+		CHECK_HAS("no controller at sim:/nonexistent/link");
 		CHECK(access(dir, F_OK) != 0);
 	}
 	/* Unreachable direction (file:line), collision needs a rig file. */

@@ -1,0 +1,115 @@
+/* devcheck.c - the plan against the camera it names (see devcheck.h) */
+#include "acquire/devcheck.h"
+
+#include <stdint.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "camera/camera.h"
+#include "common/errmsg.h" // ogm_errmsg_set
+#include "link/session.h"
+#include "ogm_err.h"
+#include "rig/plan.h"
+
+/* Each of the plan's exposure times within the camera's range. */
+static int check_exposures(const struct plan *p, const struct camera_info *ci,
+                           char *msg, size_t len)
+{
+	if (!ci->has_exposure_control)
+		return p->allow_no_exposure_control
+		               ? OGM_OK
+		               : ogm_errmsg_set(msg, len, OGM_ERR_NOT_SUPPORTED,
+		                                "camera %s: no manual exposure "
+		                                "control",
+		                                ci->uri);
+	for (unsigned i = 0; i < p->nexposures; i++) {
+		uint32_t us = p->exposure_us[i];
+		if ((ci->min_exposure_us && us < ci->min_exposure_us) ||
+		    (ci->max_exposure_us && us > ci->max_exposure_us))
+			return ogm_errmsg_set(
+			        msg, len, OGM_ERR_RANGE,
+			        "camera %s: exposure %u us outside "
+			        "its %u..%u us",
+			        ci->uri, us, ci->min_exposure_us,
+			        ci->max_exposure_us);
+	}
+	return OGM_OK;
+}
+
+static int check_info(const struct plan *p, const struct camera_info *ci,
+                      char *msg, size_t len)
+{
+	int err = check_exposures(p, ci, msg, len);
+
+	if (err)
+		return err;
+	if (p->roi_w > ci->max_width || p->roi_h > ci->max_height)
+		return ogm_errmsg_set(msg, len, OGM_ERR_RANGE,
+		                      "camera %s: ROI %ux%u larger than its "
+		                      "%ux%u frame",
+		                      ci->uri, p->roi_w, p->roi_h,
+		                      ci->max_width, ci->max_height);
+	if (p->gain != 1 && ci->max_gain > 0 &&
+	    (p->gain < ci->min_gain * 0.999 || p->gain > ci->max_gain * 1.001))
+		return ogm_errmsg_set(msg, len, OGM_ERR_RANGE,
+		                      "camera %s: gain %g outside its %g..%g",
+		                      ci->uri, p->gain, ci->min_gain,
+		                      ci->max_gain);
+	if (!ci->has_raw)
+		return ogm_errmsg_set(
+		        msg, len, OGM_ERR_NOT_SUPPORTED,
+		        "camera %s: no linear raw format (%s)", ci->uri,
+		        ci->formats[0] ? ci->formats : "none listed");
+	return OGM_OK;
+}
+
+int devcheck_run(struct session *s, const struct plan *p, char *msg, size_t len)
+{
+	struct camera_open_opts co = {0};
+	struct camera *cam = NULL;
+	struct camera_info ci;
+	char why[512];
+	int err;
+
+	co.clock = s->clk;
+	co.sim = s->sim;
+	co.allow_no_exposure_control = p->allow_no_exposure_control;
+	if (!strcmp(p->camera, "sim") && !s->sim)
+		return ogm_errmsg_set(msg, len, OGM_ERR_NODEV,
+		                      "the plan's camera is 'sim' but no "
+		                      "simulator endpoint is given (--sim PATH "
+		                      "or $OGM_SIM)");
+	err = camera_open(p->camera, &co, &cam, why, sizeof why);
+	if (err)
+		return ogm_errmsg_set(msg, len, err,
+		                      "cannot open camera %s: %s", p->camera,
+		                      why);
+	err = camera_get_info(cam, &ci);
+	if (!err)
+		err = check_info(p, &ci, msg, len);
+	else
+		ogm_errmsg_set(msg, len, err, "camera %s: %s", p->camera,
+		               camera_errmsg(cam));
+	if (!err &&
+	    camera_set_roi(cam, UINT32_MAX, UINT32_MAX, p->roi_w, p->roi_h))
+		err = ogm_errmsg_set(msg, len, OGM_ERR_RANGE,
+		                     "camera %s: ROI %ux%u refused: %s",
+		                     p->camera, p->roi_w, p->roi_h,
+		                     camera_errmsg(cam));
+	if (!err)
+		ogm_errmsg_set(msg, len, OGM_OK,
+		               "camera %s (%s): %u exposures within %u..%u us, "
+		               "ROI %ux%u of %ux%u, gain %g, %s trigger (%s)",
+		               ci.uri, ci.name, p->nexposures,
+		               ci.min_exposure_us, ci.max_exposure_us, p->roi_w,
+		               p->roi_h, ci.max_width, ci.max_height, p->gain,
+		               ci.has_hw_trigger
+		                       ? (p->trigger_level ? "level" : "pulse")
+		                       : "software",
+		               ci.has_hw_trigger ? "the controller's trigger "
+		                                   "output"
+		                                 : "no line wired; the rig "
+		                                   "holds for the exposure");
+	camera_free(cam);
+	return err;
+}

@@ -1,0 +1,23 @@
+/* devcheck.h - `ogm capture --check`: the plan against the devices
+ *
+ * Opens the plan's camera (the session's controller is already open) and
+ * checks what the plan asks of it against what it reports: every
+ * exposure time within its range, the ROI within its frame and accepted,
+ * the gain within its range, a linear format, and which trigger the
+ * capture will use. Nothing is moved, exposed or written.
+ */
+#ifndef OGM_ACQUIRE_DEVCHECK_H
+#define OGM_ACQUIRE_DEVCHECK_H
+
+#include <stddef.h>
+
+struct plan;
+struct session;
+
+/* OGM_OK with a summary of what was checked in msg (lines), or the first
+ * mismatch (OGM_ERR_RANGE, OGM_ERR_NOT_SUPPORTED) or the camera's open
+ * error (OGM_ERR_NODEV ...) with the reason in msg. */
+int devcheck_run(struct session *s, const struct plan *p, char *msg,
+                 size_t len);
+
+#endif /* OGM_ACQUIRE_DEVCHECK_H */
