@@ -11,7 +11,8 @@ add_library(ogm_host STATIC
 	link/transport_serial.c link/transport_sock.c link/transport_usb.c
 	link/ctrl.c link/session.c link/rigmove.c
 	rig/yamldoc.c rig/rig.c rig/plan.c
-	camera/camera.c camera/pixfmt.c camera/camera_v4l2.c camera/camera_sim.c
+	camera/camera.c camera/pixfmt.c camera/camera_v4l2.c camera/v4l2ctl.c
+	camera/camera_sim.c
 	camera/camera_libcamera.cpp camera/camera_genicam.c
 	radiometry/hdr.c radiometry/normalize.c radiometry/response.c
 	radiometry/rawfile.c radiometry/hdrfile.c radiometry/characterize.c

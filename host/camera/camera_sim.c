@@ -10,6 +10,8 @@
  *
  * Timeouts are in the sim's virtual time (clock.h).
  */
+#include <errno.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -28,6 +30,7 @@ struct simcam_host {
 	uint32_t roi_x, roi_y, roi_w, roi_h;
 	int armed; /* an ARM is outstanding */
 	struct camera_arming arm;
+	uint32_t exposure_us;   /* the last exposure set, 0 none yet */
 	int have_frame_no;      /* last_frame_no valid */
 	uint32_t last_frame_no; /* for drop counting */
 };
@@ -200,6 +203,7 @@ static int sim_set_exposure(struct camera *cam, uint32_t us, uint32_t *actual)
 		        cam, OGM_ERR_RANGE,
 		        "camera sim: exposure %u us outside %u..%u us", us,
 		        cam->info.min_exposure_us, cam->info.max_exposure_us);
+	((struct simcam_host *)cam->priv)->exposure_us = us;
 	*actual = us;
 	return OGM_OK;
 }
@@ -379,6 +383,107 @@ static int64_t sim_overhead(const struct camera *cam, uint32_t exposure_us)
 	return h->readout_us ? h->readout_us : 100000;
 }
 
+/* ---- controls (`ogm camera`): what the simulated camera has ----------- */
+
+enum { SIM_CTL_EXPOSURE, SIM_CTL_GAIN, SIM_CTL_FORMAT, SIM_CTL_BITS, SIM_NCTL };
+
+static void sim_control(const struct camera *cam, int i,
+                        struct camera_control *c)
+{
+	const struct simcam_host *h = cam->priv;
+	const struct camera_info *ci = &cam->info;
+
+	memset(c, 0, sizeof *c);
+	switch (i) {
+	case SIM_CTL_EXPOSURE: /* per frame: the next one uses it */
+		snprintf(c->name, sizeof c->name, "exposure_time");
+		c->type = CAMERA_CTRL_INT;
+		if (h->exposure_us)
+			snprintf(c->value, sizeof c->value, "%u",
+			         h->exposure_us);
+		snprintf(c->min, sizeof c->min, "%u", ci->min_exposure_us);
+		snprintf(c->max, sizeof c->max, "%u", ci->max_exposure_us);
+		snprintf(c->step, sizeof c->step, "1");
+		snprintf(c->unit, sizeof c->unit, "us");
+		c->writable = 1;
+		break;
+	case SIM_CTL_GAIN:
+		snprintf(c->name, sizeof c->name, "gain");
+		c->type = CAMERA_CTRL_FLOAT;
+		snprintf(c->value, sizeof c->value, "1");
+		snprintf(c->min, sizeof c->min, "1");
+		snprintf(c->max, sizeof c->max, "1");
+		break;
+	case SIM_CTL_FORMAT:
+		snprintf(c->name, sizeof c->name, "pixel_format");
+		c->type = CAMERA_CTRL_ENUM;
+		snprintf(c->value, sizeof c->value, "RGB16");
+		snprintf(c->choices, sizeof c->choices, "RGB16");
+		break;
+	default:
+		snprintf(c->name, sizeof c->name, "sensor_bits");
+		c->type = CAMERA_CTRL_INT;
+		snprintf(c->value, sizeof c->value, "%u", ci->sensor.bit_depth);
+		break;
+	}
+}
+
+static int sim_controls(struct camera *cam, struct camera_control *out,
+                        size_t max, size_t *count)
+{
+	for (int i = 0; i < SIM_NCTL && (size_t)i < max; i++)
+		sim_control(cam, i, &out[i]);
+	*count = SIM_NCTL;
+	return OGM_OK;
+}
+
+static int sim_find(struct camera *cam, const char *name,
+                    struct camera_control *c)
+{
+	for (int i = 0; i < SIM_NCTL; i++) {
+		sim_control(cam, i, c);
+		if (!strcmp(c->name, name))
+			return OGM_OK;
+	}
+	return camera_fail(cam, OGM_ERR_NOT_FOUND,
+	                   "camera sim: no control '%s' (exposure_time, gain, "
+	                   "pixel_format, sensor_bits)",
+	                   name);
+}
+
+static int sim_get_control(struct camera *cam, const char *name,
+                           struct camera_control *out)
+{
+	return sim_find(cam, name, out);
+}
+
+static int sim_set_control(struct camera *cam, const char *name,
+                           const char *value)
+{
+	struct camera_control c;
+	char *end = NULL;
+	unsigned long v;
+	uint32_t actual;
+	int err = sim_find(cam, name, &c);
+
+	if (err)
+		return err;
+	if (!c.writable)
+		return strcmp(value, c.value)
+		               ? camera_fail(cam, OGM_ERR_RANGE,
+		                             "camera sim: %s is fixed at %s",
+		                             name, c.value)
+		               : OGM_OK;
+	errno = 0;
+	v = strtoul(value, &end, 10);
+	if (errno || end == value || *end || v > UINT32_MAX)
+		return camera_fail(cam, OGM_ERR_RANGE,
+		                   "camera sim: exposure_time wants whole "
+		                   "microseconds, not '%s'",
+		                   value);
+	return sim_set_exposure(cam, (uint32_t)v, &actual);
+}
+
 const struct camera_ops camera_sim_ops = {
         .scheme = "sim",
         .list = NULL,
@@ -391,4 +496,7 @@ const struct camera_ops camera_sim_ops = {
         .arm = sim_arm,
         .wait = sim_wait,
         .overhead_us = sim_overhead,
+        .controls = sim_controls,
+        .get_control = sim_get_control,
+        .set_control = sim_set_control,
 };

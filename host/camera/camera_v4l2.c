@@ -35,8 +35,9 @@
 
 #include "camera/camera_v4l2.h"
 #include "camera/internal.h"
-#include "camera/pixfmt.h" // pixfmt_find, pixfmt_convert
-#include "link/clock.h"    // clock_wait, clock_now_us
+#include "camera/v4l2ctl.h" // the controls of `ogm camera`
+#include "camera/pixfmt.h"  // pixfmt_find, pixfmt_convert
+#include "link/clock.h"     // clock_wait, clock_now_us
 #include "util/log.h"
 #include "ogm_err.h"
 
@@ -912,6 +913,29 @@ static int v4l2_list(struct camera_info *out, size_t max, size_t *count)
 	return OGM_OK;
 }
 
+/* ---- controls (`ogm camera`, v4l2ctl.c) ------------------------------ */
+
+static int v4l2_controls(struct camera *cam, struct camera_control *out,
+                         size_t max, size_t *count)
+{
+	struct v4l2cam *v = cam->priv;
+	return v4l2ctl_list(cam, v->fd, out, max, count);
+}
+
+static int v4l2_get_control(struct camera *cam, const char *name,
+                            struct camera_control *out)
+{
+	struct v4l2cam *v = cam->priv;
+	return v4l2ctl_get(cam, v->fd, name, out);
+}
+
+static int v4l2_set_control(struct camera *cam, const char *name,
+                            const char *value)
+{
+	struct v4l2cam *v = cam->priv;
+	return v4l2ctl_set(cam, v->fd, name, value);
+}
+
 const struct camera_ops camera_v4l2_ops = {
         .scheme = "v4l2",
         .list = v4l2_list,
@@ -924,4 +948,7 @@ const struct camera_ops camera_v4l2_ops = {
         .arm = v4l2_arm,
         .wait = v4l2_wait,
         .overhead_us = v4l2_overhead,
+        .controls = v4l2_controls,
+        .get_control = v4l2_get_control,
+        .set_control = v4l2_set_control,
 };

@@ -134,6 +134,10 @@ foreach(sub sets chart profile deltae)
   add_test(NAME host.characterize_${sub} COMMAND test_characterize ${sub})
 endforeach()
 
+add_test(NAME host.camera_controls
+	 COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/camera_controls.py
+	         $<TARGET_FILE:ogm> $<TARGET_FILE:ogm-sim>)
+
 # The genicam backend against Aravis' own GigE Vision camera
 # (arv-fake-gv-camera-0.8 and ogm-sim --gige): peers on GVCP port 3956.
 add_test(NAME host.genicam

@@ -24,6 +24,16 @@ check vivid_present test -e /dev/video0
 check udc_present test -e /sys/class/udc/dummy_udc.0
 check ogm_list_libcamera bash -c "\"${OGM_VM_BIN:-$build/bin}/ogm\" list 2>&1 | tee /tmp/list.out; grep -q 'libcamera.*no cameras' /tmp/list.out && grep -q vivid /tmp/list.out"
 check v4l2_vivid "${OGM_VM_BIN:-$build/bin}/vm_v4l2_vivid" /dev/video0
+# `ogm camera` on vivid's controls (VIDIOC_QUERY_EXT_CTRL, G/S_EXT_CTRLS):
+# brightness (0..255) set and read back, out of range refused, menus listed.
+vivid_controls() {
+	local o="${OGM_VM_BIN:-$build/bin}/ogm" d=v4l2:/dev/video0
+	"$o" camera $d --json >/tmp/ctl.json || return 1
+	python3 -c 'import json,sys; c={x["name"]: x for x in json.load(open("/tmp/ctl.json"))["controls"]}; sys.exit(not ("brightness" in c and c["brightness"]["max"] == "255" and any(x.get("choices") for x in c.values())))' || return 1
+	[ "$("$o" camera $d --set brightness=200 --get brightness)" = 200 ] || return 1
+	! "$o" camera $d --set brightness=300 2>/tmp/ctl.err && grep -q "not a value of" /tmp/ctl.err
+}
+check v4l2_controls vivid_controls
 check usb_loopback "${OGM_VM_BIN:-$build/bin}/vm_usb_loopback" dummy_udc.0
 # The controller over USB: ogm-sim's gadget, ogm's libusb transport.
 bin=${OGM_VM_BIN:-$build/bin}
