@@ -222,11 +222,12 @@ def t_snap():
         rc, _, err = run("snap", "genicam:127.0.0.1", "--exposure", "0.01",
                          "-o", out)
         check(rc == 1 and "exists" in err, "snap never replaces a file")
-        rc, so, _ = run("snap", "genicam:127.0.0.1", "--exposure", "0.01",
-                        "--gain", "2", "-o", os.path.join(TMP, "g2.exr"))
+        rc, so, se = run("snap", "genicam:127.0.0.1", "--exposure", "0.01",
+                         "--gain", "2", "-o", os.path.join(TMP, "g2.exr"))
         g = arv_get("Gain")
         check(rc == 0 and g is not None and abs(float(g) - 6.02) < 0.05,
-              "gain 2x is Gain 6.02 dB on the device")
+              "gain 2x is Gain 6.02 dB on the device (%s, %s)" %
+              (g, se.strip().splitlines()[-1:]))
     finally:
         stop(cam)
 
