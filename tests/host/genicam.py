@@ -102,8 +102,12 @@ def aravis_fake():
 
 def ogm_sim():
     d = tempfile.mkdtemp(dir=TMP)
+    # 256x128 superpixels (512x256 device pixels): an off-centre ROI is
+    # cut from a whole rendered view, which under ASan on a loaded machine
+    # took longer than the frame timeout at the default 512x512
     p = subprocess.Popen([SIM, "serve", "--link", d + "/l", "--socket",
-                          d + "/s", "--gige", "127.0.0.1"],
+                          d + "/s", "-W", "256", "-H", "128", "--gige",
+                          "127.0.0.1"],
                          stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     if not wait_camera(p):
         stop(p)
@@ -357,7 +361,7 @@ def t_check():
         rc, so, se = run("capture", "--check", *link, "-o", out,
                          plan("chk", "genicam:OGMSIM01"))
         check(rc == 0 and "controller ok" in so and
-              "camera genicam:OGMSIM01" in so and "ROI 16x16 of 512x512"
+              "camera genicam:OGMSIM01" in so and "ROI 16x16 of 256x128"
               in so and not os.path.exists(out),
               "capture --check: the camera checked, nothing written")
         long = plan("chk-long", "genicam:OGMSIM01").replace(".yaml", "")
