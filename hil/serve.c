@@ -464,6 +464,19 @@ int serve_run(const struct serve_opts *o)
 	sigaction(SIGTERM, &sa, NULL);
 	signal(SIGPIPE, SIG_IGN);
 	s.t0_ns = mono_ns();
+	/* The camera first: who waits for the sockets (ogm demo) then finds
+	 * it answering. */
+	if (o->gige) {
+		if (gvcam_new(s.rig, o->gige, "OGMSIM01", &s.gv, err,
+		              sizeof err)) {
+			fprintf(stderr, "ogm-sim: --gige %s: %s\n", o->gige,
+			        err);
+			goto out;
+		}
+		fprintf(stderr,
+		        "ogm-sim: GigE Vision camera on %s (ogm: genicam:%s)\n",
+		        o->gige, o->gige);
+	}
 	s.link_l = listen_unix(o->link_path);
 	s.ep_l = listen_unix(o->socket_path);
 	if (s.link_l < 0 || s.ep_l < 0)
@@ -489,17 +502,6 @@ int serve_run(const struct serve_opts *o)
 		}
 		fprintf(stderr, "ogm-sim: link also as USB device on %s\n",
 		        o->usb_udc);
-	}
-	if (o->gige) {
-		if (gvcam_new(s.rig, o->gige, "OGMSIM01", &s.gv, err,
-		              sizeof err)) {
-			fprintf(stderr, "ogm-sim: --gige %s: %s\n", o->gige,
-			        err);
-			goto out;
-		}
-		fprintf(stderr,
-		        "ogm-sim: GigE Vision camera on %s (ogm: genicam:%s)\n",
-		        o->gige, o->gige);
 	}
 	if ((o->pty || o->usb_udc) && !o->rig.realtime)
 		fprintf(stderr, "ogm-sim: note: without --realtime the rig's "

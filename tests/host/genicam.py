@@ -399,8 +399,9 @@ def t_demo():
                      small, "-o", out, timeout=600)
     check(rc == 0 and os.path.isdir(os.path.join(out, "separated")) and
           "capture: 96 directions" in so,
-          "ogm demo --camera genicam runs through Aravis (%s)" %
-          se.strip().splitlines()[-1:])
+          "ogm demo --camera genicam runs through Aravis (rc %d: %s)" %
+          (rc, [l for l in se.splitlines() if "error" in l or
+                "cannot" in l][-3:] or se.strip().splitlines()[-1:]))
 
 
 try:
