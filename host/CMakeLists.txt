@@ -11,7 +11,8 @@ add_library(ogm_host STATIC
 	link/transport_serial.c link/transport_sock.c link/transport_usb.c
 	link/ctrl.c link/session.c link/rigmove.c
 	rig/yamldoc.c rig/rig.c rig/plan.c
-	camera/camera.c camera/pixfmt.c camera/camera_v4l2.c camera/camera_sim.c
+	camera/camera.c camera/pixfmt.c camera/camera_v4l2.c camera/v4l2ctl.c
+	camera/camera_sim.c
 	camera/camera_libcamera.cpp camera/camera_genicam.c camera/rawdecode.c
 	camera/camera_gphoto2.c
 	radiometry/hdr.c radiometry/normalize.c radiometry/response.c
@@ -20,6 +21,7 @@ add_library(ogm_host STATIC
 	files/manifest.c files/dataset.c files/readpool.c files/lock.c
 	acquire/capture.c acquire/claim.c acquire/dark.c acquire/bracket.c
 	acquire/reflectance.c acquire/expose.c acquire/journal.c acquire/store.c
+	acquire/devcheck.c
 	cli/cmd_capture.c
 	process/separate.c process/evaluate.c process/analyze.c process/plot.c
 	process/report.c

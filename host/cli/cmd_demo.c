@@ -63,6 +63,10 @@ static const char usage[] =
         "libgphoto2 and\n"
         "                     LibRaw (a DSLR on a remote-release "
         "cable)\n"
+        "  --plan FILE        capture this plan (YAML, docs/capture.md) "
+        "instead of the\n"
+        "                     default one; its sample and ROI are "
+        "--sample's and --roi's\n"
         "  --sim PATH         ogm-sim binary (default: next to ogm)\n";
 
 /* The command line of `ogm demo`. */
@@ -71,6 +75,7 @@ struct args {
 	char out[1024];        /* "": ogm-demo-DATE */
 	const char *sample;
 	const char *camera;  /* "sim", "genicam" or "gphoto2" */
+	const char *plan;    /* --plan FILE, or NULL */
 	unsigned roi, roi_h; /* image width and height */
 	int polarized;
 };
@@ -78,7 +83,15 @@ struct args {
 /* Options into a: -1 to go on, else the exit status (--help, usage). */
 static int parse_args(int argc, char **argv, struct args *a)
 {
-	enum { O_SAMPLE = 256, O_ROI, O_FULL, O_SIMBIN, O_POL, O_CAMERA };
+	enum {
+		O_SAMPLE = 256,
+		O_ROI,
+		O_FULL,
+		O_SIMBIN,
+		O_POL,
+		O_CAMERA,
+		O_PLAN
+	};
 	static struct option opts[] = {
 	        {"output", required_argument, 0, 'o'},
 	        {"sample", required_argument, 0, O_SAMPLE},
@@ -87,6 +100,7 @@ static int parse_args(int argc, char **argv, struct args *a)
 	        {"polarized", no_argument, 0, O_POL},
 	        {"sim", required_argument, 0, O_SIMBIN},
 	        {"camera", required_argument, 0, O_CAMERA},
+	        {"plan", required_argument, 0, O_PLAN},
 	        {"help", no_argument, 0, 'h'},
 	        {0, 0, 0, 0}};
 	int c;
@@ -120,13 +134,17 @@ static int parse_args(int argc, char **argv, struct args *a)
 			a->polarized = 1;
 			break;
 		case O_CAMERA:
-			if (strcmp(optarg, "sim") && strcmp(optarg, "genicam") &&
+			if (strcmp(optarg, "sim") &&
+			    strcmp(optarg, "genicam") &&
 			    strcmp(optarg, "gphoto2")) {
 				fprintf(stderr, "ogm demo: --camera is sim, "
 				                "genicam or gphoto2\n");
 				return 2;
 			}
 			a->camera = optarg;
+			break;
+		case O_PLAN:
+			a->plan = optarg;
 			break;
 		case O_SIMBIN:
 			snprintf(a->simbin, sizeof a->simbin, "%s", optarg);
@@ -241,6 +259,7 @@ int cmd_demo(int argc, char **argv)
 	                                .roi_h = a.roi_h,
 	                                .polarized = a.polarized,
 	                                .camera = a.camera,
+	                                .plan = a.plan,
 	                                .dataset = dataset};
 	err = demo_capture(&co, &st);
 	if (err) {

@@ -35,17 +35,19 @@ int demo_find_sim(char *buf, size_t cap);
 
 /* What `ogm demo` captures. */
 struct demo_capture_opts {
-	const char *simbin;  /* the ogm-sim binary */
-	const char *sample;  /* simulated sample ("silk-red") */
-	unsigned roi;        /* images of roi x roi_h pixels */
-	unsigned roi_h;      /* 0: roi (square) */
-	int polarized;       /* add the crossed and parallel passes */
+	const char *simbin; /* the ogm-sim binary */
+	const char *sample; /* simulated sample ("silk-red") */
+	unsigned roi;       /* images of roi x roi_h pixels */
+	unsigned roi_h;     /* 0: roi (square) */
+	int polarized;      /* add the crossed and parallel passes */
 	/* NULL/"sim": the endpoint camera; "genicam": ogm-sim also serves
 	 * its camera as a GigE Vision camera on 127.0.0.1 and the capture
 	 * goes through Aravis; "gphoto2": ogm-sim's PTP/IP camera through
 	 * libgphoto2, released by the controller's trigger */
 	const char *camera;
 	const char *dataset; /* the capture dataset to write */
+	const char *plan;    /* a plan file instead of the default plan
+	                        (NULL); roi, sample and the passes as above */
 };
 
 /* Starts ogm-sim with the sample, captures the default plan into

@@ -25,6 +25,8 @@ target_link_libraries(test_camera_v4l2 PRIVATE ogm_host)
 target_compile_definitions(test_camera_v4l2 PRIVATE
 	LIBCAMERA_VERSION_STR="${LIBCAMERA_VERSION}")
 add_test(NAME host.camera_v4l2 COMMAND test_camera_v4l2)
+# camera_list() opens every GigE Vision camera it finds: host.genicam's too
+set_tests_properties(host.camera_v4l2 PROPERTIES RESOURCE_LOCK gvcp)
 add_executable(test_camera_pixfmt test_camera_pixfmt.c)
 target_link_libraries(test_camera_pixfmt PRIVATE ogm_host)
 add_test(NAME host.camera_pixfmt COMMAND test_camera_pixfmt)
@@ -131,6 +133,10 @@ target_link_libraries(test_characterize PRIVATE ogm_host ogm_simcam_core)
 foreach(sub sets chart profile deltae)
   add_test(NAME host.characterize_${sub} COMMAND test_characterize ${sub})
 endforeach()
+
+add_test(NAME host.camera_controls
+	 COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/camera_controls.py
+	         $<TARGET_FILE:ogm> $<TARGET_FILE:ogm-sim>)
 
 # The genicam backend against Aravis' own GigE Vision camera
 # (arv-fake-gv-camera-0.8 and ogm-sim --gige): peers on GVCP port 3956.
