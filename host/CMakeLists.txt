@@ -21,12 +21,23 @@ add_library(ogm_host STATIC
 	acquire/reflectance.c acquire/expose.c acquire/journal.c acquire/store.c
 	cli/cmd_capture.c
 	process/separate.c process/evaluate.c process/analyze.c process/plot.c
-	process/report.c
+	process/report.c process/report_data.c process/report_images.c
+	${CMAKE_CURRENT_BINARY_DIR}/report_assets.c
 	cli/cmd_rig.c cli/cmd_camera.c cli/cmd_args.c cli/cmd_merge.c cli/cmd_normalize.c
 	cli/cmd_calibrate.c cli/cmd_characterize.c cli/demo.c cli/cmd_demo.c cli/cmd_separate.c
 	cli/cmd_evaluate.c cli/cmd_analyze.c cli/cmd_report.c cli/cmd_verify.c
 )
 target_include_directories(ogm_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+# process/report.c: the page's script and style sheet (process/report/),
+# compiled in so `ogm report` needs no files beside the binary.
+set(OGM_REPORT_ASSETS ${CMAKE_CURRENT_SOURCE_DIR}/process/report/report.js
+	${CMAKE_CURRENT_SOURCE_DIR}/process/report/report.css)
+add_custom_command(OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/report_assets.c
+	COMMAND ${CMAKE_COMMAND} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/report_assets.c
+		-DPREFIX=report_assets "-DFILES=${OGM_REPORT_ASSETS}"
+		-P ${PROJECT_SOURCE_DIR}/cmake/embed.cmake
+	DEPENDS ${OGM_REPORT_ASSETS} ${PROJECT_SOURCE_DIR}/cmake/embed.cmake
+	COMMENT "embedding the report's script and style sheet" VERBATIM)
 target_link_libraries(ogm_host PUBLIC ogm_common ogm_protocol m)
 # manifest.json / summary.json (files/manifest.c): jansson.
 pkg_check_modules(JANSSON REQUIRED IMPORTED_TARGET jansson)

@@ -8,21 +8,17 @@
 #include <unistd.h>
 
 #include <jansson.h>
-#include <openssl/evp.h> // EVP_EncodeBlock
-#include <openssl/sha.h> // SHA256: the script's hash for the CSP
 
-#include "files/dataset.h"  // dataset_*
-#include "common/errmsg.h"  // ogm_errmsg_set
-#include "common/digest.h"  // ogm_digest_*
-#include "common/exr.h"     // ogm_exr_*
-#include "files/manifest.h" // manifest_check_new
-#include "common/text.h"    // ogm_text_put_html
+#include "common/errmsg.h" // ogm_errmsg_set
+#include "common/text.h"   // ogm_text_put_html
 #include "util/log.h"       // log_info
 #include "ogm_err.h"
 #include "common/outdir.h" // ogm_outdir_*
 #include "util/path.h"     // path_join
-#include "process/plot.h"  // plot_image, plot_quantile
 #include "process/report.h"
+#include "process/report_assets.h" // report_assets_*
+#include "process/report_data.h"   // report_data_json
+#include "process/report_images.h" // report_images_write
 #include "common/version.h" // OGM_VERSION
 
 struct rctx {
@@ -32,8 +28,11 @@ struct rctx {
 	size_t len;
 	const char *tmp;
 	json_t *summary, *analysis, *evaluation;
+	json_t *manifest; /* the input dataset's, or NULL */
+	json_t *meta;     /* data/meta.js */
 	double theta, phi;
-	char base[64]; /* the direction's file name */
+	int panel;      /* index of the panel direction in summary.json */
+	char base[256]; /* the direction's file name */
 };
 
 /* The message into the caller's buffer; returns err. */
@@ -91,127 +90,6 @@ static int copy_file(struct rctx *c, const char *from, const char *to)
 	return err;
 }
 
-/* Reads EXR whole; a file inside a capture dataset (the --input panel) is
- * checked against the dataset's manifest as it is read. */
-static int read_checked(struct rctx *c, const char *exr, struct ogm_exr **img)
-{
-	struct ogm_digest *check = NULL;
-	int err = c->o->no_verify
-	                  ? OGM_OK
-	                  : manifest_check_new(exr, &check, c->msg, c->len);
-
-	if (!err)
-		err = ogm_exr_read_checked(exr, 0, -1, check, img, c->msg,
-		                           c->len);
-	if (!err && check &&
-	    (err = ogm_digest_finish(check, exr, c->msg, c->len))) {
-		ogm_exr_free(*img);
-		*img = NULL;
-	}
-	ogm_digest_free(check);
-	return err;
-}
-
-/* One Fig. 5 panel: an EXR (RGB or Y) tone-mapped to img/NAME.png. */
-static int panel(struct rctx *c, const char *exr, const char *name,
-                 const char *caption)
-{
-	struct ogm_exr *img = NULL;
-	char png[PATH_MAX + 64], rel[96];
-	const float *pl[3];
-	int err, grey, w, h;
-	double scale;
-
-	if ((err = read_checked(c, exr, &img)))
-		return err;
-	grey = ogm_exr_plane(img, "R") == NULL;
-	for (int k = 0; k < 3; k++)
-		pl[k] = ogm_exr_plane(img, grey     ? "Y"
-		                           : k == 0 ? "R"
-		                           : k == 1 ? "G"
-		                                    : "B");
-	if (!pl[0] || !pl[1] || !pl[2]) {
-		ogm_exr_free(img);
-		return rfail(c, OGM_ERR_FORMAT, "%s: neither RGB nor Y", exr);
-	}
-	w = ogm_exr_width(img);
-	h = ogm_exr_height(img);
-	scale = plot_quantile(pl, grey ? 1 : 3, (long)w * h, 0.995);
-	if (!(scale > 0))
-		scale = 1;
-	snprintf(rel, sizeof(rel), "img/%s.png", name);
-	path_join(png, sizeof(png), c->tmp, rel, NULL);
-	err = plot_image(png, pl[0], pl[1], pl[2], w, h, scale);
-	ogm_exr_free(img);
-	if (err)
-		return rfail(c, err, "%s: cannot write: %s", png,
-		             strerror(errno));
-	fprintf(c->html,
-	        "<figure><img src=\"%s\" alt=\"%s\" width=\"%d\" "
-	        "height=\"%d\"><figcaption>",
-	        rel, name, w < 256 ? 256 : w, w < 256 ? 256 * h / w : h);
-	ogm_text_put_html(c->html, caption);
-	fprintf(c->html,
-	        "<br><small>white = %.4g (99.5th percentile)</small>"
-	        "</figcaption></figure>\n",
-	        scale);
-	return OGM_OK;
-}
-
-static int panels(struct rctx *c)
-{
-	char p[PATH_MAX], cap[160];
-	int err;
-
-	fprintf(c->html,
-	        "<h2>Components (Fig. 5)</h2>\n<p>Light direction θi = %g°, "
-	        "φi = %g° (<code>",
-	        c->theta, c->phi);
-	ogm_text_put_html(c->html,
-	                  c->base); /* a file name of the input: any text */
-	fprintf(c->html, "</code>); diffuse components do not depend on "
-	                 "it.</p>\n<div class=\"panels\">\n");
-	if (c->o->input) {
-		struct dataset *ds = NULL;
-		int d;
-		if ((err = dataset_open(c->o->input, c->o->pass, &ds, c->msg,
-		                        c->len)))
-			return err;
-		d = dataset_find(ds, c->theta, c->phi);
-		if (d < 0) {
-			dataset_free(ds);
-			return rfail(c, OGM_ERR_NOT_FOUND,
-			             "direction (%g, %g) not in %s", c->theta,
-			             c->phi, c->o->input);
-		}
-		err = panel(c, dataset_at(ds, d)->path, "input",
-		            "input reflectance");
-		dataset_free(ds);
-		if (err)
-			return err;
-	}
-	path_join(p, sizeof(p), c->o->separated, "body_diffuse.exr", NULL);
-	if ((err = panel(c, p, "body_diffuse", "body-colour diffuse")))
-		return err;
-	path_join(p, sizeof(p), c->o->separated, "light_diffuse.exr", NULL);
-	if ((err = panel(c, p, "light_diffuse", "light-colour diffuse")))
-		return err;
-	path_join(p, sizeof(p), c->o->separated, "body_specular", c->base);
-	snprintf(cap, sizeof(cap), "body-colour specular");
-	if ((err = panel(c, p, "body_specular", cap)))
-		return err;
-	path_join(p, sizeof(p), c->o->separated, "light_specular", c->base);
-	if ((err = panel(c, p, "light_specular", "light-colour specular")))
-		return err;
-	path_join(p, sizeof(p), c->o->separated, "body_color.exr", NULL);
-	if (access(p, F_OK) == 0 &&
-	    (err = panel(c, p, "body_color",
-	                 "estimated body colour (dichromatic split)")))
-		return err;
-	fprintf(c->html, "</div>\n");
-	return OGM_OK;
-}
-
 static double num(json_t *o, const char *path)
 {
 	/* "a.b.c" lookup */
@@ -246,32 +124,231 @@ static void val(FILE *f, double v)
 		fprintf(f, "<td>–</td>");
 }
 
-static int figures(struct rctx *c)
+/* A dotted-path string of j ("a.b"), or NULL. */
+static const char *str_at(json_t *j, const char *path)
 {
-	static const char *const figs[][2] = {
-	        {"fig6.png", "Fig. 6: light- and body-colour specular over θi "
-	                     "(region mean)"},
-	        {"fig7.png", "Fig. 7: the same per pixel of the region"},
-	        {"fig3_body.png", "Fig. 3: one pixel's values, body-colour "
-	                          "part, with µ and the threshold"},
-	        {"fig3_light.png", "Fig. 3: the same, light-colour part"},
+	char key[64];
+	const char *s = path;
+
+	while (j && *s) {
+		const char *dot = strchr(s, '.');
+		size_t n = dot ? (size_t)(dot - s) : strlen(s);
+		if (n >= sizeof(key))
+			return NULL;
+		memcpy(key, s, n);
+		key[n] = 0;
+		j = json_object_get(j, key);
+		s += n + (dot ? 1 : 0);
+	}
+	return json_string_value(j);
+}
+
+/* A header row: label and the (escaped) text, or nothing without text. */
+static void row(FILE *f, const char *label, const char *text)
+{
+	if (!text || !*text)
+		return;
+	fprintf(f, "<tr><th>%s</th><td>", label);
+	ogm_text_put_html(f, text);
+	fprintf(f, "</td></tr>\n");
+}
+
+/* Capture duration in rig time: first start to last end over the
+ * manifest's captures (NAN without them). */
+static double capture_hours(json_t *man)
+{
+	json_t *caps = json_object_get(man, "captures"), *e;
+	double lo = INFINITY, hi = -INFINITY;
+	size_t i;
+
+	json_array_foreach(caps, i, e)
+	{
+		json_t *t = json_object_get(e, "rig_time_us");
+		double a = json_number_value(json_array_get(t, 0)),
+		       b = json_number_value(json_array_get(t, 1));
+		if (json_array_size(t) == 2) {
+			lo = a < lo ? a : lo;
+			hi = b > hi ? b : hi;
+		}
+	}
+	return hi >= lo ? (hi - lo) / 3.6e9 : NAN;
+}
+
+/* Header: what was measured, when, how, with which software. */
+static void header(struct rctx *c)
+{
+	FILE *f = c->html;
+	json_t *man = c->manifest, *s = c->summary, *cam, *plan, *ex, *v;
+	char buf[512];
+	size_t i;
+	int n = 0;
+
+	cam = json_object_get(man, "camera");
+	plan = json_object_get(man, "plan");
+	fprintf(f, "<table class=\"meta\">\n");
+	row(f, "sample", str_at(man, "sample"));
+	row(f, "input", str_at(s, "input.path"));
+	row(f, "captured (UTC)", str_at(man, "created"));
+	if (isfinite(capture_hours(man))) {
+		snprintf(buf, sizeof(buf), "%.2f h of rig time",
+		         capture_hours(man));
+		row(f, "duration", buf);
+	}
+	if (plan) {
+		ex = json_object_get(plan, "exposures_s");
+		n = snprintf(buf, sizeof(buf), "%g directions, %zu exposures (",
+		             num(plan, "directions"), json_array_size(ex));
+		json_array_foreach(ex, i, v) if (n > 0 && (size_t)n < sizeof(buf))
+		        n += snprintf(buf + n, sizeof(buf) - (size_t)n, "%s%g",
+		                      i ? ", " : "", json_number_value(v));
+		if (n > 0 && (size_t)n < sizeof(buf))
+			snprintf(buf + n, sizeof(buf) - (size_t)n,
+			         " s), plan %s", str_at(plan, "source")
+			                                 ? str_at(plan, "source")
+			                                 : "?");
+		row(f, "plan", buf);
+	}
+	snprintf(buf, sizeof(buf), "camera at θ = %g°, φ = %g°; firmware %s",
+	         num(man, "rig.camera_theta_deg"), num(man, "rig.camera_phi_deg"),
+	         str_at(man, "rig.firmware") ? str_at(man, "rig.firmware") : "?");
+	if (man)
+		row(f, "rig", buf);
+	if (cam) {
+		snprintf(buf, sizeof(buf), "%s (%s), %g × %g pixels, %g bit",
+		         str_at(cam, "name") ? str_at(cam, "name") : "?",
+		         str_at(cam, "driver") ? str_at(cam, "driver") : "?",
+		         json_number_value(json_array_get(
+		                 json_object_get(cam, "roi"), 0)),
+		         json_number_value(json_array_get(
+		                 json_object_get(cam, "roi"), 1)),
+		         num(cam, "sensor.bit_depth"));
+		row(f, "camera", buf);
+		row(f, "camera profile", str_at(cam, "profile"));
+	}
+	snprintf(buf, sizeof(buf), "%g directions, %g × %g pixels",
+	         num(s, "input.directions"), num(s, "input.width"),
+	         num(s, "input.height"));
+	row(f, "separated", buf);
+	snprintf(buf, sizeof(buf), "separation ogm %s (build %s), report ogm %s "
+	         "(build %s)", str_at(s, "software.version") ? str_at(s, "software.version") : "?",
+	         str_at(s, "software.build") ? str_at(s, "software.build") : "?",
+	         OGM_VERSION, OGM_VERSION_BUILD);
+	row(f, "software", buf);
+	snprintf(buf, sizeof(buf), "generalized dichromatic model; threshold %s "
+	         "(k = %g), colour split %s, sd %s",
+	         str_at(s, "parameters.threshold") ? str_at(s, "parameters.threshold") : "?",
+	         num(s, "parameters.k"),
+	         str_at(s, "parameters.color_split") ? str_at(s, "parameters.color_split") : "?",
+	         str_at(s, "parameters.sd") ? str_at(s, "parameters.sd") : "?");
+	row(f, "method", buf);
+	fprintf(f, "</table>\n");
+}
+
+/* files/: copies of the files the page's numbers come from, linked. */
+static int data_links(struct rctx *c)
+{
+	struct {
+		const char *dir, *name;
+	} fl[] = {
+	        {c->o->input, "manifest.json"}, {c->o->input, "plan.yaml"},
+	        {c->o->separated, "summary.json"},
+	        {c->o->analysis, "analysis.json"},
+	        {c->o->analysis, "table2.csv"},   {c->o->analysis, "fig3.csv"},
+	        {c->o->analysis, "fig6.csv"},     {c->o->analysis, "fig7.csv"},
+	        {c->o->evaluation, "evaluation.json"},
+	        {c->o->evaluation, "table3.csv"},
 	};
-	json_t *t2 = json_object_get(c->analysis, "table2");
 	char from[PATH_MAX], to[PATH_MAX + 64];
 	int err;
 
-	fprintf(c->html, "<h2>Table 2: specular shares</h2>\n");
+	fprintf(c->html, "<p class=\"links\">Data of this page: ");
+	for (size_t i = 0; i < sizeof(fl) / sizeof(*fl); i++) {
+		if (!fl[i].dir)
+			continue;
+		path_join(from, sizeof(from), fl[i].dir, fl[i].name, NULL);
+		if (access(from, F_OK))
+			continue; /* e.g. no plan.yaml in a plain directory */
+		snprintf(to, sizeof(to), "%s/files/%s", c->tmp, fl[i].name);
+		if ((err = copy_file(c, from, to)))
+			return err;
+		fprintf(c->html, "<a href=\"files/%s\">%s</a> ", fl[i].name,
+		        fl[i].name);
+	}
+	fprintf(c->html, "(copies) and the arrays in <code>data/</code> "
+	                 "(see the notes at the end).</p>\n");
+	return OGM_OK;
+}
+
+/* The containers the script fills (report.js), with what they show. */
+static void sections(struct rctx *c)
+{
+	FILE *f = c->html;
+
+	fprintf(f, "<section id=\"images\"><h2>Component images</h2>\n"
+	           "<p class=\"note\">Specular components and the measured "
+	           "input at the light direction θ = %g°, φ = %g° (<code>",
+	        c->theta, c->phi);
+	ogm_text_put_html(f, c->base); /* a file name of the input: any text */
+	fprintf(f, "</code>); the diffuse components do not depend on it. "
+	           "One colour scale for all images of a quantity (reflectance "
+	           "factor) unless “per image” is chosen. Wheel or +/− zooms, "
+	           "dragging pans (all images together); in “select region” "
+	           "mode dragging sets the region of the hemisphere maps.</p>\n"
+	           "<div class=\"controls\" id=\"img-controls\"></div>\n"
+	           "<div class=\"panels\" id=\"img-panels\"></div></section>\n");
+	fprintf(f, "<section id=\"hemi\"><h2>All directions at a glance</h2>\n"
+	           "<p class=\"note\">Mean over the selected region of each "
+	           "component against the light direction: θ is the radius "
+	           "(0° in the centre), φ the angle (0° to the right, "
+	           "counter-clockwise). The diffuse components do not depend "
+	           "on the direction and are given as numbers. Click a map to "
+	           "relight at that direction.</p>\n"
+	           "<div class=\"controls\" id=\"hemi-controls\"></div>\n"
+	           "<div class=\"panels\" id=\"hemi-maps\"></div></section>\n");
+	fprintf(f, "<section id=\"relight\"><h2>Relighting viewer</h2>\n"
+	           "<p class=\"note\">The measured reflectance at a light "
+	           "direction, each component there, the sum of the ticked "
+	           "components and the residual measured − sum.</p>\n"
+	           "<div class=\"controls\" id=\"relight-controls\"></div>\n"
+	           "<div class=\"panels\" id=\"relight-panels\"></div>"
+	           "</section>\n");
+	fprintf(f, "<section id=\"figures\"><h2>The paper's figures</h2>\n"
+	           "<div class=\"figs\">\n");
+	static const char *const figs[][2] = {
+	        {"fig6", "Fig. 6: light- and body-colour specular against θi "
+	                 "(mean over the analysis region)"},
+	        {"fig7", "Fig. 7: the same per pixel of the region: median and "
+	                 "10–90 % band (individual pixels on demand)"},
+	        {"fig3_body", "Fig. 3: one pixel's body-colour values over all "
+	                      "directions (log count), with µ and the "
+	                      "threshold"},
+	        {"fig3_light", "Fig. 3: the same, light-colour part"},
+	};
+	for (size_t i = 0; i < sizeof(figs) / sizeof(*figs); i++)
+		fprintf(f,
+		        "<figure><div class=\"chart\"><canvas id=\"%s\"></canvas>"
+		        "</div><figcaption>%s</figcaption></figure>\n",
+		        figs[i][0], figs[i][1]);
+	fprintf(f, "</div><div class=\"controls\" id=\"fig-controls\"></div>"
+	           "</section>\n");
+}
+
+static int table2(struct rctx *c)
+{
+	json_t *t2 = json_object_get(c->analysis, "table2");
+
+	fprintf(c->html, "<section><h2>Table 2: shares of the reflectance</h2>\n");
 	fprintf(c->html,
 	        "<p>At θi = %g°, φi = %g°, region %g×%g at (%g, %g): share of "
 	        "each component in the total reflectance (sums of channel "
-	        "sums).</p>\n<table><tr><th></th><th>light-colour "
-	        "specular</th><th>body-colour specular</th><th>light-colour "
-	        "diffuse</th><th>body-colour diffuse</th></tr>\n",
+	        "sums); the residual is what no component explains.</p>\n"
+	        "<table><tr><th></th><th>light-colour specular</th>"
+	        "<th>body-colour specular</th><th>light-colour diffuse</th>"
+	        "<th>body-colour diffuse</th><th>residual</th></tr>\n",
 	        num(t2, "theta_deg"), num(t2, "phi_deg"), num(t2, "region.w"),
 	        num(t2, "region.h"), num(t2, "region.x"), num(t2, "region.y"));
 	for (int k = 0; k < 2; k++) {
-		const char *who = k ? "truth" : "ours";
-		json_t *r = json_object_get(t2, who);
+		json_t *r = json_object_get(t2, k ? "truth" : "ours");
 		if (!r)
 			continue;
 		fprintf(c->html, "<tr><th>%s</th>",
@@ -280,27 +357,12 @@ static int figures(struct rctx *c)
 		pct(c->html, num(r, "body_specular"));
 		pct(c->html, num(r, "light_diffuse"));
 		pct(c->html, num(r, "body_diffuse"));
+		pct(c->html, num(r, "residual"));
 		fprintf(c->html, "</tr>\n");
 	}
-	fprintf(c->html, "</table>\n<h2>Figures</h2>\n<div class=\"figs\">\n");
-	for (size_t i = 0; i < sizeof(figs) / sizeof(*figs); i++) {
-		snprintf(to, sizeof(to), "%s/img/%s", c->tmp, figs[i][0]);
-		path_join(from, sizeof(from), c->o->analysis, figs[i][0], NULL);
-		if ((err = copy_file(c, from, to)))
-			return err;
-		fprintf(c->html,
-		        "<figure><img src=\"img/%s\" alt=\"%s\" "
-		        "width=\"800\" height=\"500\"><figcaption>%s"
-		        "</figcaption></figure>\n",
-		        figs[i][0], figs[i][0], figs[i][1]);
-	}
-	fprintf(c->html, "</div>\n<p>Data: <code>fig3.csv</code>, "
-	                 "<code>fig6.csv</code>, <code>fig7.csv</code>, "
-	                 "<code>table2.csv</code>, <code>analysis.json</code> "
-	                 "in the analysis directory.</p>\n");
+	fprintf(c->html, "</table></section>\n");
 	return OGM_OK;
 }
-
 static void stats_row(FILE *f, const char *name, json_t *s)
 {
 	if (!s)
@@ -426,36 +488,110 @@ static void metadata(struct rctx *c)
 	fprintf(f, "</table>\n");
 }
 
-/* The page's one script: it lists the images with their loaded widths
- * (the browser test reads it). */
-static const char page_script[] =
-        "\nwindow.addEventListener('load', function () {\n"
-        "  var out = [];\n"
-        "  var imgs = document.getElementsByTagName('img');\n"
-        "  for (var i = 0; i < imgs.length; i++)\n"
-        "    out.push(imgs[i].getAttribute('src') + '=' + "
-        "imgs[i].naturalWidth);\n"
-        "  document.getElementById('imgcheck').textContent =\n"
-        "    'images ' + imgs.length + ': ' + out.join(' ');\n"
-        "});\n";
+/* The Chart.js build Debian's libjs-chart.js installs, copied into the
+ * report with its licence (the page loads nothing from elsewhere). */
+#define CHARTJS_DIR "/usr/share/javascript/chart.js"
+#define CHARTJS_COPYRIGHT "/usr/share/doc/libjs-chart.js/copyright"
 
-/* The Content-Security-Policy: no script but page_script (by its hash),
- * nothing fetched from elsewhere, no forms, no plugins. Any markup a name
- * could smuggle past the escaping still could not run. */
-static void write_csp(FILE *f)
+static int write_blob(struct rctx *c, const char *rel, const unsigned char *p,
+                      size_t n)
 {
-	unsigned char md[SHA256_DIGEST_LENGTH];
-	unsigned char b64[4 * ((SHA256_DIGEST_LENGTH + 2) / 3) + 1];
+	char path[PATH_MAX + 64];
+	FILE *f;
 
-	SHA256((const unsigned char *)page_script, strlen(page_script), md);
-	EVP_EncodeBlock(b64, md, SHA256_DIGEST_LENGTH);
-	fprintf(f,
-	        "<meta http-equiv=\"Content-Security-Policy\" content=\""
-	        "default-src 'none'; img-src 'self' file: data:; "
-	        "style-src 'unsafe-inline'; script-src 'sha256-%s'; "
-	        "base-uri 'none'; form-action 'none'\">\n",
-	        b64);
+	snprintf(path, sizeof(path), "%s/%s", c->tmp, rel);
+	f = fopen(path, "wb");
+	if (!f || fwrite(p, 1, n, f) != n || fclose(f)) {
+		if (f)
+			fclose(f);
+		return rfail(c, OGM_ERR_IO, "%s: %s", path, strerror(errno));
+	}
+	return OGM_OK;
 }
+
+static int assets(struct rctx *c)
+{
+	char to[PATH_MAX + 64];
+	int err;
+
+	if (access(CHARTJS_DIR "/chart.min.js", R_OK))
+		return rfail(c, OGM_ERR_NOT_FOUND,
+		             "%s/chart.min.js: %s (the report's plots need "
+		             "Chart.js: apt-get install libjs-chart.js)",
+		             CHARTJS_DIR, strerror(errno));
+	snprintf(to, sizeof(to), "%s/lib/chart.min.js", c->tmp);
+	if ((err = copy_file(c, CHARTJS_DIR "/chart.min.js", to)))
+		return err;
+	snprintf(to, sizeof(to), "%s/lib/chart.js-copyright.txt", c->tmp);
+	if ((err = copy_file(c, CHARTJS_COPYRIGHT, to)))
+		return err;
+	if ((err = write_blob(c, "report.js", report_assets_report_js,
+	                      report_assets_report_js_len)))
+		return err;
+	return write_blob(c, "report.css", report_assets_report_css,
+	                  report_assets_report_css_len);
+}
+
+/* fig7.csv as text (the page parses it), or NULL. */
+static json_t *read_text(const char *path)
+{
+	FILE *f = fopen(path, "rb");
+	json_t *j = NULL;
+	long n;
+	char *buf;
+
+	if (!f)
+		return NULL;
+	if (fseek(f, 0, SEEK_END) == 0 && (n = ftell(f)) >= 0 &&
+	    fseek(f, 0, SEEK_SET) == 0 && (buf = malloc((size_t)n + 1))) {
+		if (fread(buf, 1, (size_t)n, f) == (size_t)n)
+			j = json_stringn_nocheck(buf, (size_t)n);
+		free(buf);
+	}
+	fclose(f);
+	return j;
+}
+
+/* data/meta.js: everything the script draws that is not an image. */
+static int write_meta(struct rctx *c)
+{
+	char p[PATH_MAX + 64];
+	json_t *fig7;
+
+	path_join(p, sizeof(p), c->o->analysis, "fig7.csv", NULL);
+	fig7 = read_text(p);
+	json_object_set(c->meta, "analysis", c->analysis);
+	json_object_set_new(c->meta, "fig7_csv", fig7 ? fig7 : json_null());
+	json_object_set(c->meta, "evaluation",
+	                c->evaluation ? c->evaluation : json_null());
+	json_object_set(c->meta, "summary_mean",
+	                json_object_get(c->summary, "mean"));
+	snprintf(p, sizeof(p), "%s/data/meta.js", c->tmp);
+	return report_data_json(p, "meta", c->meta, c->msg, c->len);
+}
+
+/* The Content-Security-Policy: scripts and styles only from the report's
+ * own files ('self'; no inline script, no handlers), nothing fetched from
+ * elsewhere, no forms, no plugins. Any markup a name could smuggle past
+ * the escaping still could not run. */
+static void write_head(FILE *f)
+{
+	fprintf(f, "<!DOCTYPE html>\n<html lang=\"en\"><head><meta "
+	           "charset=\"utf-8\">\n"
+	           "<meta http-equiv=\"Content-Security-Policy\" content=\""
+	           "default-src 'none'; script-src 'self'; style-src 'self'; "
+	           "img-src 'self' data: blob:; base-uri 'none'; "
+	           "form-action 'none'\">\n"
+	           "<meta name=\"viewport\" content=\"width=device-width\">\n"
+	           "<title>OGM reflectance separation report</title>\n"
+	           "<link rel=\"stylesheet\" href=\"report.css\">\n"
+	           "</head><body>\n");
+}
+
+static const char *const static_data[] = {
+        "meta",          "full_body_diffuse", "full_light_diffuse",
+        "full_body_specular", "full_light_specular", "relight_diffuse",
+        "hemi",          "hemi_diffuse",      NULL};
 
 static int write_page(struct rctx *c)
 {
@@ -466,42 +602,77 @@ static int write_page(struct rctx *c)
 	c->html = fopen(p, "w");
 	if (!c->html)
 		return rfail(c, OGM_ERR_IO, "%s: %s", p, strerror(errno));
-	fprintf(c->html, "<!DOCTYPE html>\n<html lang=\"en\"><head><meta "
-	                 "charset=\"utf-8\">\n");
-	write_csp(c->html);
-	fprintf(c->html,
-	        "<title>OGM reflectance separation "
-	        "report</title>\n<style>\nbody{font-family:sans-serif;"
-	        "margin:2em;max-width:1700px}\n"
-	        "table{border-collapse:collapse;margin:1em 0}\n"
-	        "td,th{border:1px solid #bbb;padding:4px 10px;text-align:"
-	        "right}\nth{background:#f2f2f2}\n"
-	        ".panels,.figs{display:flex;flex-wrap:wrap;gap:1em}\n"
-	        "figure{margin:0}\nfigcaption{font-size:90%%;max-width:"
-	        "800px}\n</style></head><body>\n"
-	        "<h1>OGM reflectance separation report</h1>\n"
-	        "<p>Four components of the generalized dichromatic model "
-	        "(light/body colour × diffuse/specular), "
-	        "white-normalized reflectance factors.</p>\n");
-	if ((err = panels(c)) || (err = figures(c))) {
+	write_head(c->html);
+	fprintf(c->html, "<header><h1>Reflectance separation: ");
+	ogm_text_put_html(c->html, str_at(c->manifest, "sample")
+	                                   ? str_at(c->manifest, "sample")
+	                                   : "report");
+	fprintf(c->html, "</h1>\n<p>Four components of the generalized "
+	                 "dichromatic model (light/body colour × "
+	                 "diffuse/specular) as white-normalized reflectance "
+	                 "factors (white standard = 1).</p>\n");
+	header(c);
+	if ((err = data_links(c))) {
 		fclose(c->html);
 		return err;
 	}
+	fprintf(c->html, "</header>\n");
+	sections(c);
+	table2(c);
 	table3(c);
 	metadata(c);
-	fprintf(c->html,
-	        "<pre id=\"imgcheck\">loading</pre>\n<script>%s</script>\n"
-	        "</body></html>\n",
-	        page_script);
+	fprintf(c->html, "<script src=\"lib/chart.min.js\"></script>\n");
+	fprintf(c->html, "<script src=\"report.js\"></script>\n");
+	for (int i = 0; static_data[i]; i++)
+		fprintf(c->html, "<script src=\"data/%s.js\"></script>\n",
+		        static_data[i]);
+	if (c->o->input)
+		fprintf(c->html,
+		        "<script src=\"data/full_input.js\"></script>\n");
+	fprintf(c->html, "</body></html>\n");
 	if (fclose(c->html))
 		return rfail(c, OGM_ERR_IO, "%s: %s", p, strerror(errno));
 	return OGM_OK;
+}
+/* The manifest of a capture dataset given as --input (NULL otherwise). */
+static json_t *load_manifest(const char *input)
+{
+	char p[PATH_MAX];
+
+	if (!input)
+		return NULL;
+	path_join(p, sizeof(p), input, "manifest.json", NULL);
+	return json_load_file(p, 0, NULL);
+}
+
+static int write_all(struct rctx *c)
+{
+	struct report_images_in in = {
+	        .separated = c->o->separated,
+	        .summary = c->summary,
+	        .input = c->o->input,
+	        .pass = c->o->pass,
+	        .no_verify = c->o->no_verify,
+	        .panel = c->panel,
+	        .relight_max = c->o->relight_max > 0 ? c->o->relight_max : 64,
+	};
+	char data[PATH_MAX + 8];
+	int err;
+
+	c->manifest = load_manifest(c->o->input);
+	c->meta = json_object();
+	snprintf(data, sizeof(data), "%s/data", c->tmp);
+	if ((err = report_images_write(&in, data, c->meta, c->msg, c->len)) ||
+	    (err = assets(c)) || (err = write_meta(c)))
+		return err;
+	return write_page(c);
 }
 
 int report_run(const struct report_opts *o, const char *out, char *msg,
                size_t len)
 {
-	static const char *const subdirs[] = {"img", NULL};
+	static const char *const subdirs[] = {"lib", "data", "data/relight",
+	                                      "files", NULL};
 	char dummy[8];
 	struct rctx c = {.o = o,
 	                 .msg = msg ? msg : dummy,
@@ -550,6 +721,7 @@ int report_run(const struct report_opts *o, const char *out, char *msg,
 				snprintf(c.base, sizeof(c.base), "%s",
 				         json_string_value(
 				                 json_object_get(d, "file")));
+				c.panel = (int)i;
 				break;
 			}
 		}
@@ -564,7 +736,7 @@ int report_run(const struct report_opts *o, const char *out, char *msg,
 	if ((err = ogm_outdir_create(&od, subdirs, c.msg, c.len)))
 		goto out;
 	c.tmp = od.tmp;
-	if ((err = write_page(&c)) ||
+	if ((err = write_all(&c)) ||
 	    (err = ogm_outdir_commit(&od, c.msg, c.len)))
 		goto out;
 	log_info("report: wrote %s/index.html", out);
@@ -573,6 +745,7 @@ out:
 	json_decref(c.summary);
 	json_decref(c.analysis);
 	json_decref(c.evaluation);
-	plot_cleanup();
+	json_decref(c.manifest);
+	json_decref(c.meta);
 	return err;
 }

@@ -27,7 +27,8 @@ struct report_opts {
 	double theta_deg, phi_deg; /* Fig. 5 direction (default: Table 2's) */
 	int have_direction;
 	int overwrite;
-	int no_verify; /* skip checking --input against its manifest */
+	int no_verify;   /* skip checking --input against its manifest */
+	int relight_max; /* long side of the relighting images (0: 64) */
 };
 
 void report_opts_default(struct report_opts *o);

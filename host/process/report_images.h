@@ -1,0 +1,44 @@
+/* report_images.h - the image data of the HTML report, from the separated
+ * components (and the measured input) of every direction
+ *
+ * Writes into DATA/ (scripts, see report_data.h):
+ *   full_NAME.js       float32 planes at full resolution: body_diffuse
+ *                      (RGB), light_diffuse (Y), and at the panel direction
+ *                      body_specular (RGB), light_specular (Y), input (RGB)
+ *   relight/dNNNN.js   per direction, float16, at the relighting size
+ *                      (block means of F x F pixels, F chosen so the long
+ *                      side is at most relight_max): input R,G,B (when
+ *                      given), body_specular R,G,B, light_specular
+ *   relight_diffuse.js float32 body_diffuse R,G,B, light_diffuse at that
+ *                      size
+ *   hemi.js            float32 [direction][block][3]: means over B x B
+ *                      pixel blocks (a grid of at most 16 x 16) of the
+ *                      input's (R+G+B)/3 (NaN without input), body_specular
+ *                      (R+G+B)/3, light_specular; hemi_diffuse.js the
+ *                      diffuse components' block means [block][2]
+ * and describes them in meta ("image", "relight", "hemi", "directions",
+ * "panel"). The hemisphere maps' region selector works on that block grid,
+ * so its size does not grow with the image (648 x 16 x 16 x 3 floats).
+ */
+#ifndef OGM_REPORT_IMAGES_H
+#define OGM_REPORT_IMAGES_H
+
+#include <stddef.h>
+
+#include <jansson.h>
+
+struct report_images_in {
+	const char *separated; /* `ogm separate` OUT */
+	json_t *summary;       /* its summary.json */
+	const char *input;     /* the separated input or NULL */
+	const char *pass;      /* its pass, for a capture dataset */
+	int no_verify;         /* do not check input files against a manifest */
+	int panel;             /* index (in summary's directions) of the panel */
+	int relight_max;       /* long side of the relighting images */
+};
+
+int report_images_write(const struct report_images_in *in,
+                        const char *datadir, json_t *meta, char *msg,
+                        size_t len);
+
+#endif /* OGM_REPORT_IMAGES_H */
