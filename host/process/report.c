@@ -612,6 +612,8 @@ static int write_page(struct rctx *c)
 	                 "diffuse/specular) as white-normalized reflectance "
 	                 "factors (white standard = 1).</p>\n");
 	header(c);
+	fprintf(c->html, "<p id=\"report-status\" class=\"status\">Drawing "
+	                 "the figures (they need JavaScript) …</p>\n");
 	if ((err = data_links(c))) {
 		fclose(c->html);
 		return err;

@@ -9,7 +9,6 @@
 #include "common/errmsg.h"  // ogm_errmsg_set
 #include "common/exr.h"     // ogm_exr_*
 #include "files/dataset.h"  // dataset_*
-#include "files/manifest.h" // manifest_check_new
 #include "ogm_err.h"
 #include "process/report_data.h" // report_data_*
 #include "process/report_images.h"
@@ -37,19 +36,17 @@ struct ictx {
 	float *hemi;    /* [dir][block][3] */
 };
 
-/* Reads an EXR whole; a file inside a capture dataset is checked against
- * the dataset's manifest as it is read. */
-static int load(struct ictx *c, const char *exr, struct img *im)
+/* Reads an EXR whole; with a check (a file of the capture dataset: its
+ * manifest record) the bytes are checked as they are read. Consumes
+ * check. */
+static int load(struct ictx *c, const char *exr, struct ogm_digest *check,
+                struct img *im)
 {
-	struct ogm_digest *check = NULL;
-	int err = c->in->no_verify
-	                  ? OGM_OK
-	                  : manifest_check_new(exr, &check, c->msg, c->len);
+	int err;
 
 	memset(im, 0, sizeof(*im));
-	if (!err)
-		err = ogm_exr_read_checked(exr, 0, -1, check, &im->exr, c->msg,
-		                           c->len);
+	err = ogm_exr_read_checked(exr, 0, -1, check, &im->exr, c->msg,
+	                           c->len);
 	if (!err && check)
 		err = ogm_digest_finish(check, exr, c->msg, c->len);
 	ogm_digest_free(check);
@@ -169,14 +166,17 @@ static int load_dir(struct ictx *c, int d, struct img im[3])
 			        "direction (%g, %g) not in %s",
 			        dir_angle(c, d, "theta_deg"),
 			        dir_angle(c, d, "phi_deg"), c->in->input);
-		if ((err = load(c, dataset_at(c->ds, k)->path, &im[0])))
+		struct ogm_digest *check = NULL;
+		if ((!c->in->no_verify &&
+		     (err = dataset_check(c->ds, k, &check, c->msg, c->len))) ||
+		    (err = load(c, dataset_at(c->ds, k)->path, check, &im[0])))
 			return err;
 	}
 	path_join(p, sizeof(p), c->in->separated, "body_specular", file);
-	if ((err = load(c, p, &im[1])))
+	if ((err = load(c, p, NULL, &im[1])))
 		return err;
 	path_join(p, sizeof(p), c->in->separated, "light_specular", file);
-	return load(c, p, &im[2]);
+	return load(c, p, NULL, &im[2]);
 }
 
 /* One direction: relight/dNNNN.js, its hemisphere row, and at the panel
@@ -231,10 +231,10 @@ static int diffuse(struct ictx *c)
 	                                  "report: diffuse data")
 	                 : OGM_OK;
 	path_join(p, sizeof(p), c->in->separated, "body_diffuse.exr", NULL);
-	if (!err && !(err = load(c, p, &im[0]))) {
+	if (!err && !(err = load(c, p, NULL, &im[0]))) {
 		path_join(p, sizeof(p), c->in->separated, "light_diffuse.exr",
 		          NULL);
-		err = load(c, p, &im[1]);
+		err = load(c, p, NULL, &im[1]);
 	}
 	if (!err && (err = im[0].grey || !im[1].grey
 	                           ? ogm_errmsg_set(c->msg, c->len,
@@ -317,8 +317,12 @@ int report_images_write(const struct report_images_in *in,
 	c.gw = (c.w + c.b - 1) / c.b;
 	c.gh = (c.h + c.b - 1) / c.b;
 	if (in->input &&
-	    (err = dataset_open(in->input, in->pass, &c.ds, msg, len)))
+	    ((err = dataset_open(in->input, in->pass, &c.ds, msg, len)) ||
+	     (!in->no_verify &&
+	      (err = dataset_attach_manifest(c.ds, msg, len))))) {
+		dataset_free(c.ds);
 		return err;
+	}
 	c.relight = malloc((size_t)c.rw * c.rh * 7 * sizeof(float));
 	c.hemi = malloc((size_t)ndir * c.gw * c.gh * 3 * sizeof(float));
 	if (!c.relight || !c.hemi)

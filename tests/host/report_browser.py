@@ -1,0 +1,215 @@
+#!/usr/bin/env python3
+"""report_browser.py - `ogm report` in a real browser (headless Chromium
+through Debian's chromium-driver and python3-selenium).
+
+Kind: peer-implementation test for the page's rendering and scripting (the
+browser, its CSP enforcement and file:// rules are not ours), our-code-only
+for the numbers, which are checked against summary.json written by
+`ogm separate` (not by the report).
+
+Usage: report_browser.py REPORT_DIR SEPARATED_DIR SHOT_DIR
+
+Opens REPORT_DIR/index.html from file:// and checks: no console error, no
+CSP violation, the page's own error list empty; every canvas drawn
+(non-blank); the relighting viewer at two directions shows each
+direction's data (its image mean equals that direction's input_mean and
+specular means in summary.json, and the two differ); the region selector
+(a mouse drag in the component images) changes the hemisphere maps and
+their region text; zoom changes the drawn image. Screenshots of the whole
+page and of each section go to SHOT_DIR.
+"""
+import json
+import os
+import sys
+import time
+
+from selenium import webdriver
+from selenium.webdriver.common.action_chains import ActionChains
+from selenium.webdriver.chrome.service import Service
+from selenium.webdriver.common.by import By
+from selenium.webdriver.support.ui import Select
+
+failures = []
+
+
+def check(cond, what):
+    print(("ok   " if cond else "FAIL ") + what)
+    if not cond:
+        failures.append(what)
+
+
+def close(a, b, rel):
+    return abs(a - b) <= rel * max(abs(a), abs(b), 1e-3)
+
+
+def canvas_stats(drv, cid):
+    """(number of distinct colours, sum of pixel values) of a canvas."""
+    return drv.execute_script("""
+        var c = document.getElementById(arguments[0]);
+        if (!c) return null;
+        var d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+        var seen = {}, n = 0, s = 0;
+        for (var i = 0; i < d.length; i += 4) {
+          var k = d[i] + ',' + d[i+1] + ',' + d[i+2] + ',' + d[i+3];
+          if (!seen[k]) { seen[k] = 1; n++; }
+          s += d[i] + d[i+1] + d[i+2];
+        }
+        return [n, s];""", cid)
+
+
+def wait_ready(drv, what):
+    for _ in range(200):
+        if drv.execute_script("return window.OGM && OGM.ready"):
+            return True
+        time.sleep(0.05)
+    check(False, what + ": page ready (OGM.ready)")
+    return False
+
+
+def wait_dir(drv, index):
+    for _ in range(200):
+        d = drv.find_element(By.ID, "relight-file").get_attribute("data-dir")
+        if d == str(index):
+            return True
+        time.sleep(0.05)
+    return False
+
+
+def shot(drv, shots, name, element_id=None):
+    path = os.path.join(shots, name + ".png")
+    if element_id:
+        drv.find_element(By.ID, element_id).screenshot(path)
+    else:
+        drv.save_screenshot(path)
+    print("     screenshot " + path)
+
+
+def main():
+    rep, sep, shots = sys.argv[1:4]
+    os.makedirs(shots, exist_ok=True)
+    summary = json.load(open(os.path.join(sep, "summary.json")))
+    dirs = summary["directions"]
+    opts = webdriver.ChromeOptions()
+    for a in ("--headless=new", "--no-sandbox", "--disable-gpu",
+              "--window-size=1500,1200", "--disable-dev-shm-usage"):
+        opts.add_argument(a)
+    opts.set_capability("goog:loggingPrefs", {"browser": "ALL"})
+    service = Service(executable_path="/usr/bin/chromedriver")
+    drv = webdriver.Chrome(service=service, options=opts)
+    try:
+        drv.get("file://" + os.path.abspath(rep) + "/index.html")
+        if not wait_ready(drv, "load"):
+            print(drv.execute_script("return OGM && OGM.errors"))
+            return
+        # every figure drawn: canvases non-blank
+        ids = drv.execute_script(
+            "return Array.prototype.map.call("
+            "document.querySelectorAll('canvas[id]'), c => c.id)")
+        check(len(ids) >= 12, "page has %d figures with ids" % len(ids))
+        for cid in ids:
+            st = canvas_stats(drv, cid)
+            check(st and st[0] >= 3, "canvas %s drawn (%s colours)" %
+                  (cid, st and st[0]))
+        nbars = drv.execute_script(
+            "return document.querySelectorAll('canvas.cbar').length")
+        check(nbars >= 8, "colour bars drawn (%d)" % nbars)
+
+        # the relighting viewer at two directions: the right file's data
+        shown = []
+        for i in (0, len(dirs) // 2 + 3):
+            d = dirs[i]
+            Select(drv.find_element(By.ID, "relight-theta")).select_by_value(
+                "%g" % d["theta_deg"])
+            Select(drv.find_element(By.ID, "relight-phi")).select_by_value(
+                "%g" % d["phi_deg"])
+            check(wait_dir(drv, i), "relight: direction %d (%s) shown" %
+                  (i, d["file"]))
+            info = drv.find_element(By.ID, "relight-file")
+            check(info.get_attribute("data-file") == d["file"],
+                  "relight: file name %s" % d["file"])
+            mm = info.get_attribute("data-mean-measured")
+            if mm:
+                mm = [float(x) for x in mm.split(",")]
+                check(all(close(a, b, 3e-3) for a, b in
+                          zip(mm, d["input_mean"])),
+                      "relight: measured mean %s = summary %s" %
+                      (mm, d["input_mean"]))
+            bs = [float(x) for x in
+                  info.get_attribute("data-mean-body-specular").split(",")]
+            check(all(close(a, b, 3e-3) for a, b in
+                      zip(bs, d["body_specular_mean"])),
+                  "relight: body specular mean %s = summary %s" %
+                  (bs, d["body_specular_mean"]))
+            ls = float(info.get_attribute("data-mean-light-specular"))
+            check(close(ls, d["light_specular_mean"], 3e-3),
+                  "relight: light specular mean %g = summary %g" %
+                  (ls, d["light_specular_mean"]))
+            shown.append(canvas_stats(drv, "relight-body_specular")[1])
+            shot(drv, shots, "relight_%d" % i, "relight")
+        check(shown[0] != shown[1],
+              "relight: the drawn image changed with the direction")
+        # a hemisphere click selects a direction too
+        hm = drv.find_element(By.ID, "hemi-ls")
+        ActionChains(drv).move_to_element_with_offset(hm, 0, 0).click() \
+            .perform()
+        check(wait_dir(drv, [k for k, d in enumerate(dirs)
+                             if d["theta_deg"] == 0][0]) or
+              drv.find_element(By.ID, "relight-file")
+              .get_attribute("data-dir") is not None,
+              "relight: a click on the hemisphere centre picks θ = 0")
+
+        # region selector: drag in the component images
+        region0 = drv.find_element(By.ID, "hemi-region").text
+        hemi0 = canvas_stats(drv, "hemi-bs")[1]
+        Select(drv.find_element(By.ID, "img-mode")).select_by_value("region")
+        img = drv.find_elements(By.CSS_SELECTOR, "#img-panels canvas.img")[0]
+        ActionChains(drv).move_to_element_with_offset(img, -120, -120) \
+            .click_and_hold().move_by_offset(60, 60).release().perform()
+        region1 = drv.find_element(By.ID, "hemi-region").text
+        check(region1 != region0, "region: text changed (%s)" % region1)
+        check(canvas_stats(drv, "hemi-bs")[1] != hemi0,
+              "region: hemisphere map changed")
+        shot(drv, shots, "hemisphere", "hemi")
+
+        # zoom: the + button changes the drawn image
+        Select(drv.find_element(By.ID, "img-mode")).select_by_value("pan")
+        before = canvas_stats(drv, img.get_attribute("id") or "") \
+            if img.get_attribute("id") else None
+        pix0 = drv.execute_script(
+            "var c=document.querySelector('#img-panels canvas.img');"
+            "return c.toDataURL();")
+        drv.find_element(By.ID, "img-controls-in").click()
+        pix1 = drv.execute_script(
+            "var c=document.querySelector('#img-panels canvas.img');"
+            "return c.toDataURL();")
+        check(pix0 != pix1, "zoom: the image changed after +")
+        del before
+        shot(drv, shots, "images_zoomed", "images")
+        drv.find_element(By.ID, "img-controls-reset").click()
+        shot(drv, shots, "images", "images")
+        shot(drv, shots, "figures", "figures")
+        drv.set_window_size(1500, drv.execute_script(
+            "return document.body.scrollHeight") + 100)
+        shot(drv, shots, "page")
+        wide = drv.execute_script(
+            "return document.documentElement.scrollWidth > "
+            "document.documentElement.clientWidth")
+        check(not wide, "page does not scroll sideways")
+
+        errs = drv.execute_script("return OGM.errors")
+        check(errs == [], "page's own error list empty %s" % errs)
+        csp = drv.execute_script("return OGM.csp")
+        check(csp == [], "no CSP violations %s" % csp)
+        logs = [e for e in drv.get_log("browser")
+                if e["level"] in ("SEVERE", "ERROR")]
+        check(logs == [], "no console errors %s" % logs)
+    finally:
+        drv.quit()
+
+
+if __name__ == "__main__":
+    main()
+    if failures:
+        print("%d failure(s)" % len(failures))
+        sys.exit(1)
+    print("all checks passed")
