@@ -329,8 +329,7 @@ static void sections(struct rctx *c)
 		        "<figure><div class=\"chart\"><canvas id=\"%s\"></canvas>"
 		        "</div><figcaption>%s</figcaption></figure>\n",
 		        figs[i][0], figs[i][1]);
-	fprintf(f, "</div><div class=\"controls\" id=\"fig-controls\"></div>"
-	           "</section>\n");
+	fprintf(f, "</div></section>\n");
 }
 
 static int table2(struct rctx *c)

@@ -65,11 +65,12 @@ target_link_libraries(test_pipeline PRIVATE ogm_host ogm_simcam)
 add_test(NAME host.separate_sim COMMAND test_pipeline sim)
 add_test(NAME host.evaluate COMMAND test_pipeline evaluate)
 add_test(NAME host.analyze COMMAND test_pipeline analyze)
-find_program(OGM_CHROMIUM chromium)
-if(OGM_CHROMIUM)
-  add_test(NAME host.report_chromium
-           COMMAND test_pipeline report ${OGM_CHROMIUM} $<TARGET_FILE:ogm>)
-endif()
+# The report in a real browser: Debian's chromium-driver and
+# python3-selenium (scripts/deps.sh test); screenshots in the build tree.
+add_test(NAME host.report_browser
+         COMMAND test_pipeline report /usr/bin/python3
+                 ${CMAKE_CURRENT_SOURCE_DIR}/report_browser.py
+                 $<TARGET_FILE:ogm> ${CMAKE_BINARY_DIR}/test-artifacts/report)
 # The controller handle against a fake controller and ogm-sim.
 add_executable(test_ctrl test_ctrl.c)
 target_link_libraries(test_ctrl PRIVATE ogm_host)

@@ -116,7 +116,12 @@ def main():
 
         # the relighting viewer at two directions: the right file's data
         shown = []
-        for i in (0, len(dirs) // 2 + 3):
+        # the panel direction aside, the one with the brightest specular
+        spec = max(range(len(dirs)), key=lambda k:
+                   sum(dirs[k]["body_specular_mean"]) +
+                   dirs[k]["light_specular_mean"] -
+                   (1e9 if dirs[k]["theta_deg"] == 0 else 0))
+        for i in (0, spec):
             d = dirs[i]
             Select(drv.find_element(By.ID, "relight-theta")).select_by_value(
                 "%g" % d["theta_deg"])
@@ -148,15 +153,15 @@ def main():
             shot(drv, shots, "relight_%d" % i, "relight")
         check(shown[0] != shown[1],
               "relight: the drawn image changed with the direction")
-        # a hemisphere click selects a direction too
+        # a click on a hemisphere map's centre selects θ = 0
         hm = drv.find_element(By.ID, "hemi-ls")
+        drv.execute_script("arguments[0].scrollIntoView()", hm)
         ActionChains(drv).move_to_element_with_offset(hm, 0, 0).click() \
             .perform()
-        check(wait_dir(drv, [k for k, d in enumerate(dirs)
-                             if d["theta_deg"] == 0][0]) or
-              drv.find_element(By.ID, "relight-file")
-              .get_attribute("data-dir") is not None,
-              "relight: a click on the hemisphere centre picks θ = 0")
+        zero = [k for k, d in enumerate(dirs) if d["theta_deg"] == 0]
+        check(wait_dir(drv, zero[0]), "relight: a click on the hemisphere "
+              "centre picks θ = 0 (shown: %s)" % drv.find_element(
+                  By.ID, "relight-file").get_attribute("data-dir"))
 
         # region selector: drag in the component images
         region0 = drv.find_element(By.ID, "hemi-region").text

@@ -6,9 +6,9 @@
  *                              dichromatic vs min-RGB on an orange sample
  *   test_pipeline evaluate     polarized references, Table 3, maps, errors
  *   test_pipeline analyze      Table 2 vs sample_shares, Fig. 3/6/7 data
- *   test_pipeline report CHROMIUM OGM
- *                              the report in headless Chromium: every image
- *                              loaded, a screenshot taken
+ *   test_pipeline report PYTHON SCRIPT OGM SHOTS
+ *                              the report in headless Chromium, driven by
+ *                              tests/host/report_browser.py (SCRIPT)
  *
  * Data: a 48 x 48 view, light at theta 0..80 step 5 x phi 0..270 step 90
  * (68 directions), reflectance = sum of the four truth components (the
@@ -637,14 +637,16 @@ static void test_analyze(void)
 	}
 }
 
-/* ---- report in Chromium ---- */
+/* ---- report in a real browser ---- */
 
-static void test_report(const char *chromium, const char *ogm)
+/* The whole chain through the command line, then report_browser.py
+ * (python3-selenium + chromium-driver) drives the page; its screenshots go
+ * to SHOTS. */
+static void test_report(const char *python, const char *script,
+                        const char *ogm, const char *shots)
 {
 	char dir[300], sep[320], an[320], ev[320], rep[320], in[320];
-	char cmd[2400], p[400], line[8192];
-	FILE *f;
-	int found = 0;
+	char cmd[2400], p[400];
 
 	fmt(dir, sizeof(dir), "%s/silk", root);
 	fmt(sep, sizeof(sep), "%s/sep", dir);
@@ -653,7 +655,6 @@ static void test_report(const char *chromium, const char *ogm)
 	fmt(rep, sizeof(rep), "%s/report", dir);
 	fmt(in, sizeof(in), "%s/sample", dir);
 	CHECK_EQ(make_dataset(dir, "silk-red", 1), OGM_OK);
-	/* the whole chain through the command line */
 	fmt(cmd, sizeof(cmd),
 	    "%s -q separate %s %s && %s -q evaluate --crossed %s/crossed "
 	    "--parallel %s/parallel --truth %s/truth %s %s && %s -q "
@@ -664,52 +665,15 @@ static void test_report(const char *chromium, const char *ogm)
 	CHECK_EQ(WEXITSTATUS(system(cmd)), 0);
 	fmt(p, sizeof(p), "%s/index.html", rep);
 	CHECK(access(p, F_OK) == 0);
-	/* --dump-dom prints the DOM after the load event ran our script */
-	fmt(cmd, sizeof(cmd),
-	    "cd %s && %s --headless --no-sandbox --disable-gpu "
-	    "--allow-file-access-from-files --virtual-time-budget=5000 "
-	    "--dump-dom file://%s/index.html 2>/dev/null",
-	    rep, chromium, rep);
-	f = popen(cmd, "r");
-	CHECK(f != NULL);
-	while (f && fgets(line, sizeof(line), f)) {
-		char *s = strstr(line, "id=\"imgcheck\">images ");
-		if (!s)
-			continue;
-		int n = atoi(s + strlen("id=\"imgcheck\">images "));
-		int ok = 0, bad = 0;
-		char *q = strchr(s, ':');
-		found = 1;
-		/* entries "img/x.png=WIDTH" */
-		while (q && (q = strstr(q, "=")) != NULL) {
-			int w = atoi(q + 1);
-			if (w > 0)
-				ok++;
-			else
-				bad++;
-			q++;
-		}
-		printf("  report: %d images, %d loaded, %d broken\n", n, ok,
-		       bad);
-		CHECK_EQ(n, 9); /* 5 Fig. 5 panels (with the input) + 4 figs */
-		CHECK_EQ(ok, n);
-		CHECK_EQ(bad, 0);
-	}
-	if (f)
-		pclose(f);
-	CHECK(found);
-	fmt(cmd, sizeof(cmd),
-	    "cd %s && %s --headless --no-sandbox --disable-gpu "
-	    "--window-size=1400,3000 --screenshot=%s/shot.png "
-	    "file://%s/index.html >/dev/null 2>&1",
-	    rep, chromium, dir, rep);
-	CHECK_EQ(WEXITSTATUS(system(cmd)), 0);
-	fmt(p, sizeof(p), "%s/shot.png", dir);
-	CHECK_EQ(png_width(p), 1400);
 	/* nothing in the report points outside its directory */
-	fmt(cmd, sizeof(cmd), "grep -q 'src=\"/\\|src=\"http' %s/index.html",
+	fmt(cmd, sizeof(cmd),
+	    "grep -q 'src=\"/\\|src=\"http\\|href=\"/\\|href=\"http' "
+	    "%s/index.html",
 	    rep);
 	CHECK(WEXITSTATUS(system(cmd)) == 1); /* grep: no match */
+	fmt(cmd, sizeof(cmd), "%s %s %s %s %s", python, script, rep, sep,
+	    shots);
+	CHECK_EQ(WEXITSTATUS(system(cmd)), 0);
 }
 
 int main(int argc, char **argv)
@@ -726,8 +690,8 @@ int main(int argc, char **argv)
 		test_evaluate();
 	else if (!strcmp(mode, "analyze"))
 		test_analyze();
-	else if (!strcmp(mode, "report") && argc > 3)
-		test_report(argv[2], argv[3]);
+	else if (!strcmp(mode, "report") && argc > 5)
+		test_report(argv[2], argv[3], argv[4], argv[5]);
 	else
 		return 2;
 	if (!check_failures && !getenv("OGM_TEST_KEEP"))

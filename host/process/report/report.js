@@ -48,8 +48,8 @@ document.addEventListener('securitypolicyviolation', function (e) {
 
   /* {dtype, n, b64} -> Float32Array (cached on the value) */
   function floats(v) {
+    if (v && v.arr) return v.arr;
     if (!v || !v.b64) return null;
-    if (v.arr) return v.arr;
     var bin = atob(v.b64), u8 = new Uint8Array(bin.length);
     for (var i = 0; i < bin.length; i++) u8[i] = bin.charCodeAt(i);
     var dv = new DataView(u8.buffer), out = new Float32Array(v.n);
@@ -139,7 +139,7 @@ document.addEventListener('securitypolicyviolation', function (e) {
 
   /* A colour bar: a canvas with the ramp, 0/mid/max ticks and the unit. */
   function colourBar(parent, kind, scale, unit) {
-    var c = el('canvas', 'cbar', null, parent), w = 256, h = 34;
+    var c = el('canvas', 'cbar', null, parent), w = 300, h = 36;
     c.width = w;
     c.height = h;
     var g = c.getContext('2d');
@@ -158,10 +158,10 @@ document.addEventListener('securitypolicyviolation', function (e) {
     g.textAlign = 'center';
     g.fillText(fmt((lo + scale) / 2), w / 2, 24);
     g.textAlign = 'right';
-    g.fillText(fmt(scale) + (kind === 'diverging' ? '' : ' (clipped above)'),
-               w, 24);
+    g.fillText(fmt(scale), w, 24);
     g.textAlign = 'center';
-    g.fillText(unit, w / 2, 34);
+    g.fillText(unit + (kind === 'diverging' ? '' : ', higher values clipped'),
+               w / 2, 35);
     return c;
   }
 
@@ -419,6 +419,9 @@ document.addEventListener('securitypolicyviolation', function (e) {
       g.arc(cx, cy, R * cell.lo / self.tmax, a1, a0, false);
       g.closePath();
       g.fill();
+      g.strokeStyle = g.fillStyle; /* no seams between the cells */
+      g.lineWidth = 1;
+      g.stroke();
     });
     g.strokeStyle = 'rgba(0,0,0,0.35)';
     g.fillStyle = '#222';
@@ -468,8 +471,9 @@ document.addEventListener('securitypolicyviolation', function (e) {
     var data = floats(OGM.data.hemi), dif = floats(OGM.data['hemi/diffuse']);
     var hemi = new Hemi(meta), box = document.getElementById('hemi-maps');
     var ctl = document.getElementById('hemi-controls');
-    var info = el('div', 'note', null, ctl);
+    var info = el('p', 'note', null);
     info.id = 'hemi-region';
+    ctl.parentNode.insertBefore(info, ctl);
     var maps = [];
     if (meta.image.input) maps.push(['measured', 'measured (R+G+B)/3']);
     maps.push(['bs', 'body-colour specular (R+G+B)/3'],
@@ -486,7 +490,8 @@ document.addEventListener('securitypolicyviolation', function (e) {
         if (state.relight) state.relight.select(hemi.pick(m[2], e));
       });
     });
-    var difbox = el('p', 'note', null, ctl);
+    var difbox = el('p', 'note', null);
+    ctl.parentNode.insertBefore(difbox, ctl);
     var opt = {scale: 'shared'};
     var means = {};
     /* block weights: pixels in each block (edge blocks are smaller) */
@@ -804,7 +809,8 @@ document.addEventListener('securitypolicyviolation', function (e) {
       pixels.push({label: 'pixel ' + k + ' light', showLine: true,
                    borderColor: BLUE + '30', borderWidth: 1, data: px[k][0]});
     });
-    var ctl = document.getElementById('fig-controls');
+    var ctl = el('div', 'controls', null,
+                 document.getElementById('fig7').closest('figure'));
     checkbox(ctl, 'Fig. 7: show the ' + Object.keys(px).length +
              ' individual pixels', false, function (on) {
       ch.data.datasets = on ? ds.concat(pixels) : ds;
@@ -837,7 +843,13 @@ document.addEventListener('securitypolicyviolation', function (e) {
       vline(f.threshold, 'threshold ' + a.fig3.threshold + ' (k = ' + a.fig3.k +
             ') = ' + fmt(f.threshold), '#000', [])],
       axes('channel sum (' + UNIT + ')', 'count (log scale)', true),
-      function (o) { o.scales.y.min = floor; });
+      function (o) {
+        o.scales.y.min = floor;
+        o.scales.y.ticks = {callback: function (v) {
+          return [1, 10, 100, 1000, 10000, 100000].indexOf(v) >= 0 ? String(v)
+                                                                 : '';
+        }};
+      });
   }
 
   function figures(meta) {
