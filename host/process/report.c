@@ -119,7 +119,7 @@ static void pct(FILE *f, double v)
 static void val(FILE *f, double v)
 {
 	if (isfinite(v))
-		fprintf(f, "<td>%.6g</td>", v);
+		fprintf(f, "<td>%.4f</td>", v);
 	else
 		fprintf(f, "<td>–</td>");
 }
@@ -377,38 +377,85 @@ static void stats_row(FILE *f, const char *name, json_t *s)
 	fprintf(f, "</tr>\n");
 }
 
+/* Standard deviation over the evaluation's directions of one per-direction
+ * mean (key of its per_direction rows). */
+static double spread(json_t *e, const char *key)
+{
+	json_t *rows = json_object_get(e, "per_direction"), *r;
+	double s = 0, s2 = 0;
+	size_t i, n = 0;
+
+	json_array_foreach(rows, i, r)
+	{
+		double v = num(r, key);
+		if (isfinite(v)) {
+			s += v;
+			s2 += v * v;
+			n++;
+		}
+	}
+	return n > 1 ? sqrt(fmax(0, (s2 - s * s / n) / (n - 1))) : NAN;
+}
+
+/* A Table 3 cell: value ± spread over directions, 4 decimals. */
+static void t3cell(FILE *f, double v, double sd)
+{
+	if (!isfinite(v))
+		fprintf(f, "<td>–</td>");
+	else if (isfinite(sd))
+		fprintf(f, "<td>%.4f <small>± %.4f</small></td>", v, sd);
+	else
+		fprintf(f, "<td>%.4f</td>", v);
+}
+
 static void table3(struct rctx *c)
 {
 	json_t *e = c->evaluation, *t3 = json_object_get(e, "table3");
 	json_t *tr = json_object_get(e, "truth");
 	FILE *f = c->html;
 
-	fprintf(f, "<h2>Table 3: against the polarization method</h2>\n");
+	fprintf(f, "<section id=\"table3\"><h2>Table 3: against the "
+	           "polarization method</h2>\n");
 	if (!e) {
 		fprintf(f, "<p>No evaluation was given (<code>ogm evaluate"
-		           "</code>).</p>\n");
+		           "</code>, e.g. after <code>ogm demo "
+		           "--polarized</code>).</p></section>\n");
 		return;
 	}
-	fprintf(f, "<p>Mean reflectance over all pixels and directions, "
-	           "(R+G+B)/3. Polarized specular: ");
+	fprintf(f, "<p>Mean reflectance factor (white standard = 1) over all "
+	           "pixels and directions, (R+G+B)/3; ± is the standard "
+	           "deviation of the per-direction means over the %zu "
+	           "directions. Polarized specular: ",
+	        json_array_size(json_object_get(e, "per_direction")));
 	ogm_text_put_html(
 	        f, json_string_value(json_object_get(
 	                   json_object_get(e, "input"), "specular_pol")));
-	fprintf(f, ".</p>\n<table><tr><th>method</th><th>diffuse</th>"
+	fprintf(f, ". The paper's values (its Table 3, other samples and "
+	           "rig) are for comparison of magnitude only.</p>\n"
+	           "<table><tr><th>method</th><th>diffuse</th>"
 	           "<th>specular</th></tr>\n<tr><th>ours</th>");
-	val(f, num(t3, "ours.diffuse"));
-	val(f, num(t3, "ours.specular"));
+	t3cell(f, num(t3, "ours.diffuse"), spread(e, "diffuse_ours"));
+	t3cell(f, num(t3, "ours.specular"), spread(e, "specular_ours"));
 	fprintf(f, "</tr>\n<tr><th>polarized</th>");
-	val(f, num(t3, "polarized.diffuse"));
-	val(f, num(t3, "polarized.specular"));
+	t3cell(f, num(t3, "polarized.diffuse"), spread(e, "diffuse_pol"));
+	t3cell(f, num(t3, "polarized.specular"), spread(e, "specular_pol"));
 	fprintf(f, "</tr>\n");
 	if (tr) {
-		fprintf(f, "<tr><th>ground truth</th>");
-		val(f, num(tr, "table3.diffuse"));
-		val(f, num(tr, "table3.specular"));
+		fprintf(f, "<tr><th>ground truth (simulator)</th>");
+		t3cell(f, num(tr, "table3.diffuse"), NAN);
+		t3cell(f, num(tr, "table3.specular"), NAN);
 		fprintf(f, "</tr>\n");
 	}
-	fprintf(f, "</table>\n<h3>Per-sample comparison</h3>\n<table><tr>"
+	/* the seed paper's Table 3 (silk-like and cotton fabrics) */
+	fprintf(f, "<tr class=\"paper\"><th>paper, silk-like: ours / "
+	           "polarized</th><td>0.0748 / 0.0640</td>"
+	           "<td>0.3650 / 0.3747</td></tr>\n"
+	           "<tr class=\"paper\"><th>paper, cotton: ours / polarized"
+	           "</th><td>0.1147 / 0.1206</td><td>0.0459 / 0.0359</td>"
+	           "</tr>\n</table>\n");
+	fprintf(f, "<h3>Per-sample comparison</h3>\n<p>Over every pixel and "
+	           "direction (reflectance factor; correlation without "
+	           "unit).</p>\n<table><tr>"
 	           "<th>quantity</th><th>mean</th><th>reference mean</th>"
 	           "<th>bias</th><th>RMSE</th><th>correlation</th></tr>\n");
 	stats_row(f, "diffuse: ours vs polarized",
@@ -432,7 +479,7 @@ static void table3(struct rctx *c)
 		stats_row(f, "specular: polarized vs truth",
 		          json_object_get(tp, "specular"));
 	}
-	fprintf(f, "</table>\n");
+	fprintf(f, "</table></section>\n");
 }
 
 static void metadata(struct rctx *c)
@@ -621,6 +668,16 @@ static int write_page(struct rctx *c)
 	sections(c);
 	table2(c);
 	table3(c);
+	if (json_array_size(json_object_get(c->meta, "maps")))
+		fprintf(c->html,
+		        "<section id=\"maps\"><h2>Polarization and truth: error "
+		        "maps</h2>\n<p class=\"note\">From <code>ogm evaluate"
+		        "</code>: per pixel, (R+G+B)/3 of the mean over the "
+		        "directions of ours − reference (polarized, or the "
+		        "simulator's truth), and the RMSE over the directions. "
+		        "Red: ours higher.</p>\n<div class=\"controls\" "
+		        "id=\"map-controls\"></div><div class=\"panels\" "
+		        "id=\"map-panels\"></div></section>\n");
 	metadata(c);
 	fprintf(c->html, "<script src=\"lib/chart.min.js\"></script>\n");
 	fprintf(c->html, "<script src=\"report.js\"></script>\n");
@@ -630,11 +687,42 @@ static int write_page(struct rctx *c)
 	if (c->o->input)
 		fprintf(c->html,
 		        "<script src=\"data/full_input.js\"></script>\n");
+	json_t *maps = json_object_get(c->meta, "maps"), *m;
+	size_t i;
+	json_array_foreach(maps, i, m)
+	{
+		fprintf(c->html, "<script src=\"data/full_map_%s.js\"></script>\n",
+		        json_string_value(json_object_get(m, "name")));
+	}
 	fprintf(c->html, "</body></html>\n");
 	if (fclose(c->html))
 		return rfail(c, OGM_ERR_IO, "%s: %s", p, strerror(errno));
 	return OGM_OK;
 }
+/* The error maps `ogm evaluate` wrote (those present), for the page's
+ * polarization and truth panels. */
+static int eval_maps(struct rctx *c, const char *data)
+{
+	static const char *const names[] = {
+	        "diffuse_error", "specular_error", "specular_rmse",
+	        "truth_diffuse_error_ours", "truth_diffuse_error_pol"};
+	json_t *maps = json_array();
+	char p[PATH_MAX + 64];
+	int err = OGM_OK;
+
+	json_object_set_new(c->meta, "maps", maps);
+	for (size_t i = 0; c->o->evaluation && !err &&
+	                   i < sizeof(names) / sizeof(*names);
+	     i++) {
+		snprintf(p, sizeof(p), "%s/maps/%s.exr", c->o->evaluation,
+		         names[i]);
+		if (access(p, F_OK) == 0)
+			err = report_images_map(p, data, names[i], maps, c->msg,
+			                        c->len);
+	}
+	return err;
+}
+
 /* The manifest of a capture dataset given as --input (NULL otherwise). */
 static json_t *load_manifest(const char *input)
 {
@@ -664,7 +752,8 @@ static int write_all(struct rctx *c)
 	c->meta = json_object();
 	snprintf(data, sizeof(data), "%s/data", c->tmp);
 	if ((err = report_images_write(&in, data, c->meta, c->msg, c->len)) ||
-	    (err = assets(c)) || (err = write_meta(c)))
+	    (err = eval_maps(c, data)) || (err = assets(c)) ||
+	    (err = write_meta(c)))
 		return err;
 	return write_page(c);
 }

@@ -344,3 +344,26 @@ int report_images_write(const struct report_images_in *in,
 	dataset_free(c.ds);
 	return err;
 }
+
+int report_images_map(const char *exr, const char *datadir, const char *name,
+                      json_t *maps, char *msg, size_t len)
+{
+	struct report_images_in in = {.no_verify = 1};
+	struct ictx c = {.in = &in, .data = datadir, .msg = msg, .len = len};
+	struct img im;
+	char file[96];
+	int err;
+
+	if ((err = load(&c, exr, NULL, &im)))
+		return err;
+	c.w = ogm_exr_width(im.exr);
+	c.h = ogm_exr_height(im.exr);
+	snprintf(file, sizeof(file), "map_%s", name);
+	err = write_full(&c, file, &im);
+	if (!err)
+		json_array_append_new(
+		        maps, json_pack("{sssisisi}", "name", name, "w", c.w,
+		                        "h", c.h, "channels", im.grey ? 1 : 3));
+	ogm_exr_free(im.exr);
+	return err;
+}

@@ -41,4 +41,9 @@ int report_images_write(const struct report_images_in *in,
                         const char *datadir, json_t *meta, char *msg,
                         size_t len);
 
+/* An error map of `ogm evaluate` (EXR) as DATA/full_map_NAME.js; appends
+ * {name, w, h, channels} to the array maps. */
+int report_images_map(const char *exr, const char *datadir, const char *name,
+                      json_t *maps, char *msg, size_t len);
+
 #endif /* OGM_REPORT_IMAGES_H */

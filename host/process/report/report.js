@@ -193,6 +193,7 @@ document.addEventListener('securitypolicyviolation', function (e) {
     var s = Math.max(1, Math.round(320 / Math.max(w, h)));
     this.canvas.width = Math.max(w * s, 320 * w / Math.max(w, h));
     this.canvas.height = Math.round(this.canvas.width * h / w);
+    this.title = title;
     this.cap = el('figcaption', null, title, this.fig);
     this.readout = el('div', 'readout', '\u00a0', this.fig);
     this.bar = el('div', 'barbox', null, this.fig);
@@ -222,6 +223,13 @@ document.addEventListener('securitypolicyviolation', function (e) {
       d[4 * i + 3] = 255;
     }
     g.putImageData(img, 0, 0);
+    var big = 0;
+    planes.forEach(function (p) {
+      for (var j = 0; j < p.length; j++)
+        if (Math.abs(p[j]) > big) big = Math.abs(p[j]);
+    });
+    this.cap.textContent = this.title + (big < scale / 100
+      ? ' — flat at this scale: largest |value| ' + fmt(big) : '');
     this.bar.textContent = '';
     colourBar(this.bar, kind === 'rgb' ? 'grey' : kind, scale,
               (kind === 'rgb' ? 'each channel, ' : '') + (unit || UNIT));
@@ -862,6 +870,41 @@ document.addEventListener('securitypolicyviolation', function (e) {
     fig3(a, 'light', 'fig3_light', BLUE);
   }
 
+  /* ---- polarization and truth: the error maps of `ogm evaluate` ---- */
+  var MAPS = {
+    diffuse_error: 'diffuse: ours − polarized',
+    specular_error: 'specular: ours − polarized',
+    specular_rmse: 'specular: RMSE over directions, ours vs polarized',
+    truth_diffuse_error_ours: 'diffuse: ours − truth',
+    truth_diffuse_error_pol: 'diffuse: polarized − truth'};
+
+  function mapsSection(meta) {
+    var box = document.getElementById('map-panels');
+    if (!box || !meta.maps || !meta.maps.length) return;
+    var view = new View();
+    zoomControls(document.getElementById('map-controls'), view);
+    var list = meta.maps.map(function (m) {
+      var a = floats(OGM.data['full/map_' + m.name]), n = m.w * m.h;
+      var y = new Float32Array(n);
+      for (var i = 0; i < n; i++) {
+        var s = 0;
+        for (var k = 0; k < m.channels; k++) s += a[k * n + i];
+        y[i] = s / m.channels;
+      }
+      var p = new Panel(box, MAPS[m.name] || m.name, view, m.w, m.h);
+      p.canvas.id = 'map-' + m.name;
+      return [m, p, y];
+    });
+    /* one scale for the signed errors, one for the RMSE */
+    var err = list.filter(function (l) { return !/rmse/.test(l[0].name); });
+    var es = quantile(err.map(function (l) { return l[2]; }), 0.995, true);
+    list.forEach(function (l) {
+      var rmse = /rmse/.test(l[0].name);
+      l[1].set([l[2]], rmse ? 'false' : 'diverging',
+               rmse ? quantile([l[2]], 0.995) : es, '(R+G+B)/3, ' + UNIT);
+    });
+  }
+
   window.addEventListener('load', function () {
     var meta = OGM.data.meta, state = {};
     if (!meta) return fail('data/meta.js did not load');
@@ -869,6 +912,7 @@ document.addEventListener('securitypolicyviolation', function (e) {
       imagesSection(meta, state);
       hemiSection(meta, state);
       figures(meta);
+      mapsSection(meta);
     } catch (e) {
       fail(e && e.stack ? e.stack : e);
     }
