@@ -12,7 +12,8 @@ OGM_PKGS_BUILD=(
   libjansson-dev        # manifest.json, summary.json
   libssl-dev            # SHA-256 file checksums in manifest.json (libcrypto)
   libyaml-dev           # plan files (keeps line numbers for error messages)
-  libcairo2-dev         # report figures and PNG output
+  libcairo2-dev         # analysis figures and PNG output
+  libjs-chart.js        # report plots: copied into each report (ogm report)
   libcamera-dev         # libcamera backend (Debian 12: 0.0.3)
   libaravis-dev         # genicam backend, ogm-sim --gige (Aravis 0.8)
   libopencv-core-dev libopencv-imgproc-dev libopencv-photo-dev  # MergeDebevec comparison
@@ -25,7 +26,7 @@ OGM_PKGS_TEST=(
   clang libclang-rt-14-dev clang-format   # libFuzzer targets, format check
   python3                                  # bench/run (bench.smoke)
   aravis-tools aravis-tools-cli            # arv-fake-gv-camera-0.8, arv-tool-0.8 (host.genicam)
-  chromium                                 # report screenshot test
+  chromium chromium-driver python3-selenium  # report in a real browser (host.report_browser)
   qemu-system-x86 busybox-static cpio kmod # VM tier (tests/vm)
 )
 

@@ -11,7 +11,7 @@
 
 #include "common/errmsg.h" // ogm_errmsg_set
 #include "common/text.h"   // ogm_text_put_html
-#include "util/log.h"       // log_info
+#include "util/log.h"      // log_info
 #include "ogm_err.h"
 #include "common/outdir.h" // ogm_outdir_*
 #include "util/path.h"     // path_join
@@ -19,7 +19,7 @@
 #include "process/report_assets.h" // report_assets_*
 #include "process/report_data.h"   // report_data_json
 #include "process/report_images.h" // report_images_write
-#include "common/version.h" // OGM_VERSION
+#include "common/version.h"        // OGM_VERSION
 
 struct rctx {
 	const struct report_opts *o;
@@ -198,19 +198,22 @@ static void header(struct rctx *c)
 		ex = json_object_get(plan, "exposures_s");
 		n = snprintf(buf, sizeof(buf), "%g directions, %zu exposures (",
 		             num(plan, "directions"), json_array_size(ex));
-		json_array_foreach(ex, i, v) if (n > 0 && (size_t)n < sizeof(buf))
-		        n += snprintf(buf + n, sizeof(buf) - (size_t)n, "%s%g",
-		                      i ? ", " : "", json_number_value(v));
+		json_array_foreach(ex, i,
+		                   v) if (n > 0 && (size_t)n < sizeof(buf)) n +=
+		        snprintf(buf + n, sizeof(buf) - (size_t)n, "%s%g",
+		                 i ? ", " : "", json_number_value(v));
 		if (n > 0 && (size_t)n < sizeof(buf))
 			snprintf(buf + n, sizeof(buf) - (size_t)n,
-			         " s), plan %s", str_at(plan, "source")
-			                                 ? str_at(plan, "source")
-			                                 : "?");
+			         " s), plan %s",
+			         str_at(plan, "source") ? str_at(plan, "source")
+			                                : "?");
 		row(f, "plan", buf);
 	}
 	snprintf(buf, sizeof(buf), "camera at θ = %g°, φ = %g°; firmware %s",
-	         num(man, "rig.camera_theta_deg"), num(man, "rig.camera_phi_deg"),
-	         str_at(man, "rig.firmware") ? str_at(man, "rig.firmware") : "?");
+	         num(man, "rig.camera_theta_deg"),
+	         num(man, "rig.camera_phi_deg"),
+	         str_at(man, "rig.firmware") ? str_at(man, "rig.firmware")
+	                                     : "?");
 	if (man)
 		row(f, "rig", buf);
 	if (cam) {
@@ -229,16 +232,25 @@ static void header(struct rctx *c)
 	         num(s, "input.directions"), num(s, "input.width"),
 	         num(s, "input.height"));
 	row(f, "separated", buf);
-	snprintf(buf, sizeof(buf), "separation ogm %s (build %s), report ogm %s "
-	         "(build %s)", str_at(s, "software.version") ? str_at(s, "software.version") : "?",
-	         str_at(s, "software.build") ? str_at(s, "software.build") : "?",
+	snprintf(buf, sizeof(buf),
+	         "separation ogm %s (build %s), report ogm %s "
+	         "(build %s)",
+	         str_at(s, "software.version") ? str_at(s, "software.version")
+	                                       : "?",
+	         str_at(s, "software.build") ? str_at(s, "software.build")
+	                                     : "?",
 	         OGM_VERSION, OGM_VERSION_BUILD);
 	row(f, "software", buf);
-	snprintf(buf, sizeof(buf), "generalized dichromatic model; threshold %s "
+	snprintf(buf, sizeof(buf),
+	         "generalized dichromatic model; threshold %s "
 	         "(k = %g), colour split %s, sd %s",
-	         str_at(s, "parameters.threshold") ? str_at(s, "parameters.threshold") : "?",
+	         str_at(s, "parameters.threshold")
+	                 ? str_at(s, "parameters.threshold")
+	                 : "?",
 	         num(s, "parameters.k"),
-	         str_at(s, "parameters.color_split") ? str_at(s, "parameters.color_split") : "?",
+	         str_at(s, "parameters.color_split")
+	                 ? str_at(s, "parameters.color_split")
+	                 : "?",
 	         str_at(s, "parameters.sd") ? str_at(s, "parameters.sd") : "?");
 	row(f, "method", buf);
 	fprintf(f, "</table>\n");
@@ -250,11 +262,14 @@ static int data_links(struct rctx *c)
 	struct {
 		const char *dir, *name;
 	} fl[] = {
-	        {c->o->input, "manifest.json"}, {c->o->input, "plan.yaml"},
+	        {c->o->input, "manifest.json"},
+	        {c->o->input, "plan.yaml"},
 	        {c->o->separated, "summary.json"},
 	        {c->o->analysis, "analysis.json"},
-	        {c->o->analysis, "table2.csv"},   {c->o->analysis, "fig3.csv"},
-	        {c->o->analysis, "fig6.csv"},     {c->o->analysis, "fig7.csv"},
+	        {c->o->analysis, "table2.csv"},
+	        {c->o->analysis, "fig3.csv"},
+	        {c->o->analysis, "fig6.csv"},
+	        {c->o->analysis, "fig7.csv"},
 	        {c->o->evaluation, "evaluation.json"},
 	        {c->o->evaluation, "table3.csv"},
 	};
@@ -284,18 +299,20 @@ static void sections(struct rctx *c)
 {
 	FILE *f = c->html;
 
-	fprintf(f, "<section id=\"images\"><h2>Component images</h2>\n"
-	           "<p class=\"note\">Specular components and the measured "
-	           "input at the light direction θ = %g°, φ = %g° (<code>",
+	fprintf(f,
+	        "<section id=\"images\"><h2>Component images</h2>\n"
+	        "<p class=\"note\">Specular components and the measured "
+	        "input at the light direction θ = %g°, φ = %g° (<code>",
 	        c->theta, c->phi);
 	ogm_text_put_html(f, c->base); /* a file name of the input: any text */
-	fprintf(f, "</code>); the diffuse components do not depend on it. "
-	           "One colour scale for all images of a quantity (reflectance "
-	           "factor) unless “per image” is chosen. Wheel or +/− zooms, "
-	           "dragging pans (all images together); in “select region” "
-	           "mode dragging sets the region of the hemisphere maps.</p>\n"
-	           "<div class=\"controls\" id=\"img-controls\"></div>\n"
-	           "<div class=\"panels\" id=\"img-panels\"></div></section>\n");
+	fprintf(f,
+	        "</code>); the diffuse components do not depend on it. "
+	        "One colour scale for all images of a quantity (reflectance "
+	        "factor) unless “per image” is chosen. Wheel or +/− zooms, "
+	        "dragging pans (all images together); in “select region” "
+	        "mode dragging sets the region of the hemisphere maps.</p>\n"
+	        "<div class=\"controls\" id=\"img-controls\"></div>\n"
+	        "<div class=\"panels\" id=\"img-panels\"></div></section>\n");
 	fprintf(f, "<section id=\"hemi\"><h2>All directions at a glance</h2>\n"
 	           "<p class=\"note\">Mean over the selected region of each "
 	           "component against the light direction: θ is the radius "
@@ -326,7 +343,8 @@ static void sections(struct rctx *c)
 	};
 	for (size_t i = 0; i < sizeof(figs) / sizeof(*figs); i++)
 		fprintf(f,
-		        "<figure><div class=\"chart\"><canvas id=\"%s\"></canvas>"
+		        "<figure><div class=\"chart\"><canvas "
+		        "id=\"%s\"></canvas>"
 		        "</div><figcaption>%s</figcaption></figure>\n",
 		        figs[i][0], figs[i][1]);
 	fprintf(f, "</div></section>\n");
@@ -336,7 +354,8 @@ static int table2(struct rctx *c)
 {
 	json_t *t2 = json_object_get(c->analysis, "table2");
 
-	fprintf(c->html, "<section><h2>Table 2: shares of the reflectance</h2>\n");
+	fprintf(c->html,
+	        "<section><h2>Table 2: shares of the reflectance</h2>\n");
 	fprintf(c->html,
 	        "<p>At θi = %g°, φi = %g°, region %g×%g at (%g, %g): share of "
 	        "each component in the total reflectance (sums of channel "
@@ -422,10 +441,11 @@ static void table3(struct rctx *c)
 		           "--polarized</code>).</p></section>\n");
 		return;
 	}
-	fprintf(f, "<p>Mean reflectance factor (white standard = 1) over all "
-	           "pixels and directions, (R+G+B)/3; ± is the standard "
-	           "deviation of the per-direction means over the %zu "
-	           "directions. Polarized specular: ",
+	fprintf(f,
+	        "<p>Mean reflectance factor (white standard = 1) over all "
+	        "pixels and directions, (R+G+B)/3; ± is the standard "
+	        "deviation of the per-direction means over the %zu "
+	        "directions. Polarized specular: ",
 	        json_array_size(json_object_get(e, "per_direction")));
 	ogm_text_put_html(
 	        f, json_string_value(json_object_get(
@@ -634,10 +654,15 @@ static void write_head(FILE *f)
 	           "</head><body>\n");
 }
 
-static const char *const static_data[] = {
-        "meta",          "full_body_diffuse", "full_light_diffuse",
-        "full_body_specular", "full_light_specular", "relight_diffuse",
-        "hemi",          "hemi_diffuse",      NULL};
+static const char *const static_data[] = {"meta",
+                                          "full_body_diffuse",
+                                          "full_light_diffuse",
+                                          "full_body_specular",
+                                          "full_light_specular",
+                                          "relight_diffuse",
+                                          "hemi",
+                                          "hemi_diffuse",
+                                          NULL};
 
 static int write_page(struct rctx *c)
 {
@@ -670,7 +695,8 @@ static int write_page(struct rctx *c)
 	table3(c);
 	if (json_array_size(json_object_get(c->meta, "maps")))
 		fprintf(c->html,
-		        "<section id=\"maps\"><h2>Polarization and truth: error "
+		        "<section id=\"maps\"><h2>Polarization and truth: "
+		        "error "
 		        "maps</h2>\n<p class=\"note\">From <code>ogm evaluate"
 		        "</code>: per pixel, (R+G+B)/3 of the mean over the "
 		        "directions of ours − reference (polarized, or the "
@@ -691,7 +717,8 @@ static int write_page(struct rctx *c)
 	size_t i;
 	json_array_foreach(maps, i, m)
 	{
-		fprintf(c->html, "<script src=\"data/full_map_%s.js\"></script>\n",
+		fprintf(c->html,
+		        "<script src=\"data/full_map_%s.js\"></script>\n",
 		        json_string_value(json_object_get(m, "name")));
 	}
 	fprintf(c->html, "</body></html>\n");
@@ -711,8 +738,8 @@ static int eval_maps(struct rctx *c, const char *data)
 	int err = OGM_OK;
 
 	json_object_set_new(c->meta, "maps", maps);
-	for (size_t i = 0; c->o->evaluation && !err &&
-	                   i < sizeof(names) / sizeof(*names);
+	for (size_t i = 0;
+	     c->o->evaluation && !err && i < sizeof(names) / sizeof(*names);
 	     i++) {
 		snprintf(p, sizeof(p), "%s/maps/%s.exr", c->o->evaluation,
 		         names[i]);

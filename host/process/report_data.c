@@ -69,8 +69,8 @@ static int finish(FILE *f, const char *path, char *msg, size_t len)
 
 /* `ogmData("KEY", ` with KEY as a JSON string (keys are ours, but
  * encoding them keeps the file valid whatever they are). */
-static FILE *open_data(const char *path, const char *key, char *msg,
-                       size_t len, int *err)
+static FILE *open_data(const char *path, const char *key, char *msg, size_t len,
+                       int *err)
 {
 	FILE *f = fopen(path, "w");
 	json_t *k;

@@ -5,10 +5,10 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "common/digest.h"  // ogm_digest_*
-#include "common/errmsg.h"  // ogm_errmsg_set
-#include "common/exr.h"     // ogm_exr_*
-#include "files/dataset.h"  // dataset_*
+#include "common/digest.h" // ogm_digest_*
+#include "common/errmsg.h" // ogm_errmsg_set
+#include "common/exr.h"    // ogm_exr_*
+#include "files/dataset.h" // dataset_*
 #include "ogm_err.h"
 #include "process/report_data.h" // report_data_*
 #include "process/report_images.h"
@@ -29,8 +29,8 @@ struct ictx {
 	char *msg;
 	size_t len;
 	int w, h;
-	int f, rw, rh;  /* relighting block and size */
-	int b, gw, gh;  /* hemisphere block and grid */
+	int f, rw, rh; /* relighting block and size */
+	int b, gw, gh; /* hemisphere block and grid */
 	struct dataset *ds;
 	float *relight; /* planes of one direction */
 	float *hemi;    /* [dir][block][3] */
@@ -45,8 +45,7 @@ static int load(struct ictx *c, const char *exr, struct ogm_digest *check,
 	int err;
 
 	memset(im, 0, sizeof(*im));
-	err = ogm_exr_read_checked(exr, 0, -1, check, &im->exr, c->msg,
-	                           c->len);
+	err = ogm_exr_read_checked(exr, 0, -1, check, &im->exr, c->msg, c->len);
 	if (!err && check)
 		err = ogm_digest_finish(check, exr, c->msg, c->len);
 	ogm_digest_free(check);
@@ -54,7 +53,7 @@ static int load(struct ictx *c, const char *exr, struct ogm_digest *check,
 		goto fail;
 	im->grey = ogm_exr_plane(im->exr, "R") == NULL;
 	for (int k = 0; k < 3; k++)
-		im->pl[k] = ogm_exr_plane(im->exr, im->grey     ? "Y"
+		im->pl[k] = ogm_exr_plane(im->exr, im->grey ? "Y"
 		                                   : k == 0 ? "R"
 		                                   : k == 1 ? "G"
 		                                            : "B");
@@ -161,11 +160,11 @@ static int load_dir(struct ictx *c, int d, struct img im[3])
 		int k = dataset_find(c->ds, dir_angle(c, d, "theta_deg"),
 		                     dir_angle(c, d, "phi_deg"));
 		if (k < 0)
-			return ogm_errmsg_set(
-			        c->msg, c->len, OGM_ERR_NOT_FOUND,
-			        "direction (%g, %g) not in %s",
-			        dir_angle(c, d, "theta_deg"),
-			        dir_angle(c, d, "phi_deg"), c->in->input);
+			return ogm_errmsg_set(c->msg, c->len, OGM_ERR_NOT_FOUND,
+			                      "direction (%g, %g) not in %s",
+			                      dir_angle(c, d, "theta_deg"),
+			                      dir_angle(c, d, "phi_deg"),
+			                      c->in->input);
 		struct ogm_digest *check = NULL;
 		if ((!c->in->no_verify &&
 		     (err = dataset_check(c->ds, k, &check, c->msg, c->len))) ||
@@ -236,13 +235,13 @@ static int diffuse(struct ictx *c)
 		          NULL);
 		err = load(c, p, NULL, &im[1]);
 	}
-	if (!err && (err = im[0].grey || !im[1].grey
-	                           ? ogm_errmsg_set(c->msg, c->len,
-	                                            OGM_ERR_FORMAT,
-	                                            "%s: body diffuse must be "
-	                                            "RGB, light diffuse Y",
-	                                            c->in->separated)
-	                           : OGM_OK))
+	if (!err &&
+	    (err = im[0].grey || !im[1].grey
+	                   ? ogm_errmsg_set(c->msg, c->len, OGM_ERR_FORMAT,
+	                                    "%s: body diffuse must be "
+	                                    "RGB, light diffuse Y",
+	                                    c->in->separated)
+	                   : OGM_OK))
 		goto out;
 	if (err || (err = write_full(c, "body_diffuse", &im[0])) ||
 	    (err = write_full(c, "light_diffuse", &im[1])))
@@ -281,19 +280,18 @@ static void describe(const struct ictx *c, json_t *meta, int ndir)
 	json_object_set_new(meta, "directions", dirs);
 	json_object_set_new(meta, "panel", json_integer(c->in->panel));
 	json_object_set_new(meta, "image",
-	                    json_pack("{sisisb}", "w", c->w, "h", c->h,
-	                              "input", c->ds != NULL));
+	                    json_pack("{sisisb}", "w", c->w, "h", c->h, "input",
+	                              c->ds != NULL));
 	json_object_set_new(meta, "relight",
 	                    json_pack("{sisisisb}", "w", c->rw, "h", c->rh,
 	                              "block", c->f, "input", c->ds != NULL));
-	json_object_set_new(meta, "hemi",
-	                    json_pack("{sisisi}", "w", c->gw, "h", c->gh,
-	                              "block", c->b));
+	json_object_set_new(
+	        meta, "hemi",
+	        json_pack("{sisisi}", "w", c->gw, "h", c->gh, "block", c->b));
 }
 
-int report_images_write(const struct report_images_in *in,
-                        const char *datadir, json_t *meta, char *msg,
-                        size_t len)
+int report_images_write(const struct report_images_in *in, const char *datadir,
+                        json_t *meta, char *msg, size_t len)
 {
 	json_t *sin = json_object_get(in->summary, "input");
 	int ndir = (int)json_array_size(
@@ -334,8 +332,8 @@ int report_images_write(const struct report_images_in *in,
 		err = one_dir(&c, d);
 	path_join(p, sizeof(p), datadir, "hemi.js", NULL);
 	if (!err)
-		err = report_data_floats(p, "hemi",
-		                         c.hemi, (size_t)ndir * c.gw * c.gh * 3,
+		err = report_data_floats(p, "hemi", c.hemi,
+		                         (size_t)ndir * c.gw * c.gh * 3,
 		                         REPORT_DATA_F32, msg, len);
 	if (!err)
 		describe(&c, meta, ndir);

@@ -33,13 +33,12 @@ struct report_images_in {
 	const char *input;     /* the separated input or NULL */
 	const char *pass;      /* its pass, for a capture dataset */
 	int no_verify;         /* do not check input files against a manifest */
-	int panel;             /* index (in summary's directions) of the panel */
-	int relight_max;       /* long side of the relighting images */
+	int panel;       /* index (in summary's directions) of the panel */
+	int relight_max; /* long side of the relighting images */
 };
 
-int report_images_write(const struct report_images_in *in,
-                        const char *datadir, json_t *meta, char *msg,
-                        size_t len);
+int report_images_write(const struct report_images_in *in, const char *datadir,
+                        json_t *meta, char *msg, size_t len);
 
 /* An error map of `ogm evaluate` (EXR) as DATA/full_map_NAME.js; appends
  * {name, w, h, channels} to the array maps. */

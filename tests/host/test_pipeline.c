@@ -642,8 +642,8 @@ static void test_analyze(void)
 /* The whole chain through the command line, then report_browser.py
  * (python3-selenium + chromium-driver) drives the page; its screenshots go
  * to SHOTS. */
-static void test_report(const char *python, const char *script,
-                        const char *ogm, const char *shots)
+static void test_report(const char *python, const char *script, const char *ogm,
+                        const char *shots)
 {
 	char dir[300], sep[320], an[320], ev[320], rep[320], in[320];
 	char cmd[2400], p[400];
