@@ -11,21 +11,27 @@
 
 static void usage(FILE *f)
 {
-	fprintf(f, "Usage: ogm report --separated DIR --analysis DIR [OPTIONS] "
-	           "OUT\n"
-	           "Write a self-contained HTML report (OUT/index.html + "
-	           "OUT/img/).\n\n"
-	           "  --separated DIR   output of `ogm separate`\n"
-	           "  --analysis DIR    output of `ogm analyze`\n"
-	           "  --evaluation DIR  output of `ogm evaluate` (Table 3)\n"
-	           "  --input DIR       the separated input, for its image "
-	           "panel\n"
-	           "  --pass NAME       its pass, for a capture dataset\n"
-	           "  --theta T --phi P direction of the component panels "
-	           "(default: Table 2's)\n"
-	           "  --force           replace an existing OUT\n"
-	           "  --no-verify       do not check --input's files against "
-	           "its manifest.json\n");
+	fprintf(f,
+	        "Usage: ogm report --separated DIR --analysis DIR [OPTIONS] "
+	        "OUT\n"
+	        "Write a self-contained HTML report: OUT/index.html with its "
+	        "script, Chart.js\n(from libjs-chart.js) and data files; "
+	        "open it from disk, nothing is fetched.\n\n"
+	        "  --separated DIR   output of `ogm separate`\n"
+	        "  --analysis DIR    output of `ogm analyze`\n"
+	        "  --evaluation DIR  output of `ogm evaluate` (Table 3)\n"
+	        "  --input DIR       the separated input: measured images, "
+	        "residuals\n"
+	        "  --pass NAME       its pass, for a capture dataset\n"
+	        "  --theta T --phi P direction of the component panels "
+	        "(default: Table 2's)\n"
+	        "  --relight-size N  long side of the relighting viewer's "
+	        "images (default 64;\n"
+	        "                    about directions x 7 x N^2 x 2.7 "
+	        "bytes of them)\n"
+	        "  --force           replace an existing OUT\n"
+	        "  --no-verify       do not check --input's files against "
+	        "its manifest.json\n");
 }
 
 int cmd_report(int argc, char **argv)
@@ -40,6 +46,7 @@ int cmd_report(int argc, char **argv)
 	        {"phi", required_argument, NULL, 'P'},
 	        {"force", no_argument, NULL, 'f'},
 	        {"no-verify", no_argument, NULL, 'V'},
+	        {"relight-size", required_argument, NULL, 'R'},
 	        {"help", no_argument, NULL, 'h'},
 	        {NULL, 0, NULL, 0},
 	};
@@ -77,6 +84,18 @@ int cmd_report(int argc, char **argv)
 				return 2;
 			}
 			*(ch == 'T' ? &have_t : &have_p) = 1;
+			break;
+		case 'R':
+			errno = 0;
+			o.relight_max = (int)strtol(optarg, &end, 10);
+			if (!*optarg || *end || errno || o.relight_max < 1 ||
+			    o.relight_max > 4096) {
+				fprintf(stderr,
+				        "ogm report: --relight-size '%s': want "
+				        "1..4096 pixels\n",
+				        optarg);
+				return 2;
+			}
 			break;
 		case 'f':
 			o.overwrite = 1;

@@ -1,17 +1,20 @@
 /* report.h - `ogm report`: a self-contained HTML report directory
  *
- * OUT/index.html plus PNG images in OUT/img/, nothing referenced outside OUT (no
+ * OUT/index.html with its script, style sheet, Chart.js (copied from
+ * Debian's libjs-chart.js with its licence) and data files (data/, see
+ * report_data.h and report_images.h), nothing referenced outside OUT (no
  * network, no absolute paths), so it can be opened from disk, zipped or
- * attached to a lab notebook. Contents: tone-mapped images of every
- * component at one light direction (the paper's Fig. 5 panels; sRGB,
- * each panel's white point = its 99.5th percentile, stated under it), the
- * figures of `ogm analyze` (Fig. 3, 6, 7), Table 2, Table 3 and the error
- * statistics of `ogm evaluate` when given, and the run's metadata
- * (parameters, software version, sizes, timings).
+ * attached to a lab notebook. The page (docs/separation.md section 6):
+ * header with sample, capture, plan, rig, camera, software, method and
+ * links to copies of the data files; component images with shared scales,
+ * colour bars, zoom/pan; hemisphere maps of region means over all
+ * directions with a region selector; a relighting viewer; Fig. 3, 6, 7
+ * (Chart.js), Table 2, Table 3 and the error maps of `ogm evaluate` when
+ * given.
  *
- * The page's script lists every image's naturalWidth in an element with
- * id "imgcheck" once the page has loaded (used by the report test, and a
- * quick way to see a broken image).
+ * Every name in index.html is HTML-escaped; the page's script puts data
+ * text in only as textContent; the Content-Security-Policy allows the
+ * report's own script and style files and nothing else.
  */
 #ifndef OGM_REPORT_H
 #define OGM_REPORT_H
