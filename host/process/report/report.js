@@ -158,10 +158,10 @@ document.addEventListener('securitypolicyviolation', function (e) {
     g.textAlign = 'center';
     g.fillText(fmt((lo + scale) / 2), w / 2, 24);
     g.textAlign = 'right';
-    g.fillText(fmt(scale), w, 24);
+    /* ≥: higher values are shown in the top colour */
+    g.fillText((kind === 'diverging' ? '' : '≥ ') + fmt(scale), w, 24);
     g.textAlign = 'center';
-    g.fillText(unit + (kind === 'diverging' ? '' : ', higher values clipped'),
-               w / 2, 35);
+    g.fillText(unit, w / 2, 35);
     return c;
   }
 
@@ -232,7 +232,7 @@ document.addEventListener('securitypolicyviolation', function (e) {
       ? ' — flat at this scale: largest |value| ' + fmt(big) : '');
     this.bar.textContent = '';
     colourBar(this.bar, kind === 'rgb' ? 'grey' : kind, scale,
-              (kind === 'rgb' ? 'each channel, ' : '') + (unit || UNIT));
+              (unit || UNIT) + (kind === 'rgb' ? ' (per channel)' : ''));
     this.draw();
   };
   /* image pixel -> canvas transform of the shared view */
