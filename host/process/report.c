@@ -290,7 +290,7 @@ static int data_links(struct rctx *c)
 		        fl[i].name);
 	}
 	fprintf(c->html, "(copies) and the arrays in <code>data/</code> "
-	                 "(see the notes at the end).</p>\n");
+	                 "(format: docs/formats.md, “Report”).</p>\n");
 	return OGM_OK;
 }
 
@@ -674,7 +674,7 @@ static int write_page(struct rctx *c)
 	if (!c->html)
 		return rfail(c, OGM_ERR_IO, "%s: %s", p, strerror(errno));
 	write_head(c->html);
-	fprintf(c->html, "<header><h1>Reflectance separation: ");
+	fprintf(c->html, "<header id=\"top\"><h1>Reflectance separation: ");
 	ogm_text_put_html(c->html, str_at(c->manifest, "sample")
 	                                   ? str_at(c->manifest, "sample")
 	                                   : "report");

@@ -198,6 +198,8 @@ def main():
         drv.find_element(By.ID, "img-controls-reset").click()
         shot(drv, shots, "images", "images")
         shot(drv, shots, "figures", "figures")
+        shot(drv, shots, "header", "top")
+        shot(drv, shots, "tables", "table3")
         drv.set_window_size(1500, drv.execute_script(
             "return document.body.scrollHeight") + 100)
         shot(drv, shots, "page")

@@ -431,17 +431,26 @@ document.addEventListener('securitypolicyviolation', function (e) {
       g.lineWidth = 1;
       g.stroke();
     });
-    g.strokeStyle = 'rgba(0,0,0,0.35)';
-    g.fillStyle = '#222';
+    g.strokeStyle = 'rgba(255,255,255,0.6)';
     g.font = '11px sans-serif';
     g.textAlign = 'center';
     for (var t = 30; t <= this.tmax; t += 30) {
       g.beginPath();
       g.arc(cx, cy, R * t / this.tmax, 0, 2 * Math.PI);
       g.stroke();
-      g.fillText(t + '°', cx + R * t / this.tmax * 0.71 + 10,
-                 cy - R * t / this.tmax * 0.71);
     }
+    /* θ labels with a white halo: readable on any colour */
+    for (t = 30; t <= this.tmax; t += 30) {
+      var lx = cx + R * t / this.tmax * 0.71 + 10,
+          ly = cy - R * t / this.tmax * 0.71;
+      g.lineWidth = 3;
+      g.strokeStyle = '#fff';
+      g.strokeText('θ ' + t + '°', lx, ly);
+      g.fillStyle = '#000';
+      g.fillText('θ ' + t + '°', lx, ly);
+    }
+    g.lineWidth = 1;
+    g.fillStyle = '#222';
     [[0, 'φ 0°'], [90, '90°'], [180, '180°'], [270, '270°']].forEach(
       function (a) {
         var r = R + 14, x = cx + r * Math.cos(a[0] * Math.PI / 180),
