@@ -567,11 +567,14 @@ static int write_blob(struct rctx *c, const char *rel, const unsigned char *p,
 
 	snprintf(path, sizeof(path), "%s/%s", c->tmp, rel);
 	f = fopen(path, "wb");
-	if (!f || fwrite(p, 1, n, f) != n || fclose(f)) {
-		if (f)
-			fclose(f);
+	if (!f)
+		return rfail(c, OGM_ERR_IO, "%s: %s", path, strerror(errno));
+	if (fwrite(p, 1, n, f) != n) {
+		fclose(f);
 		return rfail(c, OGM_ERR_IO, "%s: %s", path, strerror(errno));
 	}
+	if (fclose(f))
+		return rfail(c, OGM_ERR_IO, "%s: %s", path, strerror(errno));
 	return OGM_OK;
 }
 
@@ -611,7 +614,8 @@ static json_t *read_text(const char *path)
 	if (fseek(f, 0, SEEK_END) == 0 && (n = ftell(f)) >= 0 &&
 	    fseek(f, 0, SEEK_SET) == 0 && (buf = malloc((size_t)n + 1))) {
 		if (fread(buf, 1, (size_t)n, f) == (size_t)n)
-			j = json_stringn_nocheck(buf, (size_t)n);
+			j = json_stringn(buf,
+			                 (size_t)n); /* NULL if not UTF-8 */
 		free(buf);
 	}
 	fclose(f);

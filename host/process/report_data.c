@@ -11,7 +11,8 @@
 #include "ogm_err.h"
 #include "process/report_data.h"
 
-unsigned short report_data_half(float x)
+/* IEEE binary16 bits of x, rounded to nearest even. */
+static unsigned short half(float x)
 {
 	uint32_t b, sign, mant;
 	int exp;
@@ -109,7 +110,7 @@ int report_data_floats(const char *path, const char *key, const float *v,
 	for (size_t i = 0; i < n; i++) {
 		uint32_t b;
 		if (t == REPORT_DATA_F16)
-			b = report_data_half(v[i]);
+			b = half(v[i]);
 		else
 			memcpy(&b, &v[i], 4);
 		for (size_t k = 0; k < w; k++) /* little-endian on any host */

@@ -25,7 +25,5 @@ int report_data_floats(const char *path, const char *key, const float *v,
 /* Writes PATH as `ogmData(KEY, JSON)` (j is not consumed). */
 int report_data_json(const char *path, const char *key, const json_t *j,
                      char *msg, size_t len);
-/* IEEE binary16 bits of x, rounded to nearest even (exported for tests). */
-unsigned short report_data_half(float x);
 
 #endif /* OGM_REPORT_DATA_H */

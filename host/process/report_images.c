@@ -189,6 +189,15 @@ static int one_dir(struct ictx *c, int d)
 
 	if ((err = load_dir(c, d, im)))
 		goto out;
+	/* the page's planes: input and body specular RGB, light specular Y */
+	if ((im[0].exr && im[0].grey) || im[1].grey || !im[2].grey) {
+		err = ogm_errmsg_set(
+		        c->msg, c->len, OGM_ERR_FORMAT,
+		        "%s: want an RGB input and body specular, a "
+		        "Y light specular",
+		        dir_file(c, d));
+		goto out;
+	}
 	for (int i = c->ds ? 0 : 1; i < 3; i++)
 		for (int k = 0; k < (im[i].grey ? 1 : 3); k++)
 			block_mean(im[i].pl[k], c->w, c->h, c->f,
