@@ -41,4 +41,6 @@ set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
 # ogm links Aravis, so dpkg-shlibdeps lists it; ogm-sim dlopen()s the same.
 set(CPACK_DEBIAN_PACKAGE_SUGGESTS "bash-completion")
+# Data, not a linked library: ogm report copies Chart.js into each report.
+set(CPACK_DEBIAN_PACKAGE_DEPENDS "libjs-chart.js")
 include(CPack)
