@@ -19,6 +19,7 @@ add_library(ogm_host STATIC
 	files/manifest.c files/dataset.c files/readpool.c files/lock.c
 	acquire/capture.c acquire/claim.c acquire/dark.c acquire/bracket.c
 	acquire/reflectance.c acquire/expose.c acquire/journal.c acquire/store.c
+	acquire/calib.c
 	cli/cmd_capture.c
 	process/separate.c process/evaluate.c process/analyze.c process/plot.c
 	process/report.c

@@ -455,6 +455,8 @@ static int start(struct cap *c)
 	if (!err)
 		err = open_camera(c);
 	if (!err)
+		err = calib_open(c);
+	if (!err)
 		err = journal_manifest_sections(c);
 	if (err)
 		return err;
@@ -557,11 +559,14 @@ static int check_strings(const struct plan *p, const struct rig *r,
 	    (err = check_text("camera URI", p->camera, 1, msg, len)) ||
 	    (err = check_text("the plan's output", p->output, 1, msg, len)) ||
 	    (err = check_text("plan file", p->source, 0, msg, len)) ||
+	    (err = check_text("camera profile", p->profile, 1, msg, len)) ||
 	    (err = check_text("rig file", r->source, 0, msg, len)))
 		return err;
 	*n = 0;
 	if (!resume)
 		in[(*n)++] = p->source;
+	if (!resume && p->profile[0])
+		in[(*n)++] = p->profile;
 	in[(*n)++] = r->source;
 	return OGM_OK;
 }
@@ -569,7 +574,7 @@ static int check_strings(const struct plan *p, const struct rig *r,
 int capture_check(const struct plan *plan, const struct rig *r, const char *dir,
                   int resume, char *msg, size_t len)
 {
-	const char *in[2];
+	const char *in[3];
 	size_t n;
 	int err = check_strings(plan, r, dir, resume, in, &n, msg, len);
 
@@ -579,7 +584,7 @@ int capture_check(const struct plan *plan, const struct rig *r, const char *dir,
 int capture_claim(const struct plan *plan, const struct rig *r, const char *dir,
                   int resume, struct claim **out, char *msg, size_t len)
 {
-	const char *in[2];
+	const char *in[3];
 	size_t n;
 	int err = check_strings(plan, r, dir, resume, in, &n, msg, len);
 

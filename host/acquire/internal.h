@@ -9,6 +9,7 @@
  *     dark.c       dark frames per exposure (taken or loaded)
  *     bracket.c    a direction's bracket (adaptive choice), its merge
  *     reflectance.c  white normalization into reflectance/
+ *     calib.c      the camera profile: into the dataset, the merge's model
  *       expose.c   one frame (hardware or software trigger), retakes,
  *                  recovery from controller faults
  *       journal.c  journal, manifest.json, resuming from them
@@ -193,6 +194,14 @@ int bracket_take(struct cap *c, struct bracket *b);
 /* Merge and write one direction's HDR image; journal and manifest it. */
 int bracket_store(struct cap *c, int pass, const struct plan_dir *d,
                   struct bracket *b);
+
+/* ---- calib.c ---- */
+
+/* The plan's camera profile (camera.profile) into the dataset (a resume
+ * keeps the copy there), its record into the manifest and its sensor
+ * model into c->ci.sensor and c->hp; without one, the warning that the
+ * merge weights are uncalibrated (once per run). After open_camera. */
+int calib_open(struct cap *c);
 
 /* ---- reflectance.c ---- */
 

@@ -10,6 +10,7 @@
 #include "common/outdir.h" // ogm_outdir_check_file
 
 #include <getopt.h>
+#include <limits.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -19,6 +20,7 @@
 #include "common/exr.h"
 #include "radiometry/hdr.h"
 #include "radiometry/hdrfile.h"
+#include "radiometry/profile.h"
 #include "radiometry/rawfile.h"
 #include "radiometry/response.h"
 #include "util/log.h"
@@ -28,6 +30,8 @@
 struct merge_args {
 	const char *out;                   /* -o */
 	const char *response;              /* --response, or NULL */
+	const char *profile;               /* --profile, or NULL */
+	int have_sensor;                   /* -s given */
 	const char *darks[HDR_MAX_FRAMES]; /* -d, in order */
 	int ndark;
 	double exps[HDR_MAX_FRAMES]; /* -e, seconds */
@@ -63,6 +67,13 @@ static void merge_usage(FILE *f)
 	        "and white level DN\n"
 	        "                           (default 1,1,0,65535: measure "
 	        "yours)\n"
+	        "  -p, --profile FILE       the camera profile of `ogm "
+	        "characterize`: its measured\n"
+	        "                           gain, read noise, dark current, "
+	        "black and white level\n"
+	        "                           (instead of -s); with a response "
+	        "curve in it, the\n"
+	        "                           8-bit merge through that curve\n"
 	        "      --margin F           saturation margin below white, "
 	        "fraction (0.02)\n"
 	        "      --min-snr X          flag samples below this SNR (0 = "
@@ -106,6 +117,7 @@ static int parse_args(int argc, char **argv, struct merge_args *a)
 	        {"margin", required_argument, NULL, 'm'},
 	        {"min-snr", required_argument, NULL, 'n'},
 	        {"response", required_argument, NULL, 'r'},
+	        {"profile", required_argument, NULL, 'p'},
 	        {"baseline", no_argument, NULL, 'b'},
 	        {"help", no_argument, NULL, 'h'},
 	        {NULL, 0, NULL, 0}};
@@ -117,7 +129,8 @@ static int parse_args(int argc, char **argv, struct merge_args *a)
 	a->dark_count = 1;
 	a->margin = 0.02;
 	optind = 1;
-	while ((opt = getopt_long(argc, argv, "o:e:d:s:h", opts, NULL)) != -1) {
+	while ((opt = getopt_long(argc, argv, "o:e:d:s:p:h", opts, NULL)) !=
+	       -1) {
 		switch (opt) {
 		case 'o':
 			a->out = optarg;
@@ -145,6 +158,10 @@ static int parse_args(int argc, char **argv, struct merge_args *a)
 				        "gain,read_noise,black,white\n");
 				return 2;
 			}
+			a->have_sensor = 1;
+			break;
+		case 'p':
+			a->profile = optarg;
 			break;
 		case 'm':
 			a->margin = atof(optarg);
@@ -175,6 +192,11 @@ static int parse_args(int argc, char **argv, struct merge_args *a)
 		        "many --exposures and --dark as frames)\n",
 		        HDR_MAX_FRAMES);
 		merge_usage(stderr);
+		return 2;
+	}
+	if (a->profile && (a->have_sensor || a->response)) {
+		fprintf(stderr, "ogm merge: --profile replaces --sensor and "
+		                "--response: give one\n");
 		return 2;
 	}
 	return check_output(a);
@@ -233,6 +255,45 @@ static int read_bracket(const struct merge_args *a, struct rawfile *raw,
 	return 0;
 }
 
+/* The merge's model: the profile's sensor (or its response curve), the
+ * response file, or -s's numbers; 0, or 1 after saying why not. */
+static int set_model(const struct merge_args *a, struct rawfile_merge_opts *mo,
+                     struct response *r, struct profile *prof)
+{
+	struct camera_sensor cs;
+	char msg[PATH_MAX + 512];
+
+	if (a->response || a->profile) {
+		int err = a->response ? response_load(a->response, r, msg,
+		                                      sizeof msg)
+		                      : profile_load(a->profile, prof, msg,
+		                                     sizeof msg);
+		if (err)
+			return ogm_errmsg_status("merge", err, msg), 1;
+	}
+	if (a->response || (a->profile && prof->has_response)) {
+		if (!a->response)
+			*r = prof->response;
+		mo->response = r;
+		return 0;
+	}
+	camera_sensor_default(&cs, 16);
+	if (a->profile) {
+		profile_sensor(prof, &cs);
+	} else {
+		cs.gain_e_per_dn = a->sensor[0];
+		cs.read_noise_dn = a->sensor[1];
+		cs.black_level_dn = a->sensor[2];
+		cs.white_level_dn = a->sensor[3];
+	}
+	hdr_params_default(&mo->hdr, &cs);
+	mo->hdr.saturation_margin = a->margin;
+	mo->hdr.min_snr = a->min_snr;
+	mo->dark_frames = a->dark_count;
+	mo->observed = a->baseline;
+	return 0;
+}
+
 /* Merge the bracket read into raw/dk and write the result; 0 or 1. */
 static int merge_and_write(const struct merge_args *a,
                            const struct rawfile *raw, const struct rawfile *dk)
@@ -241,8 +302,8 @@ static int merge_and_write(const struct merge_args *a,
 	float *rad = malloc(npix * raw[0].channels * sizeof(float));
 	uint8_t *mask = malloc(npix);
 	struct rawfile_merge_opts mo = {0};
-	struct camera_sensor cs;
 	struct response r;
+	struct profile prof;
 	struct ogm_exr *first = NULL;
 	float fexp[HDR_MAX_FRAMES];
 	char msg[512];
@@ -250,25 +311,8 @@ static int merge_and_write(const struct merge_args *a,
 
 	if (!rad || !mask)
 		goto out;
-	if (a->response) {
-		if (response_load(a->response, &r, msg, sizeof msg)) {
-			if (msg[0])
-				log_error("%s", msg);
-			goto out;
-		}
-		mo.response = &r;
-	} else {
-		camera_sensor_default(&cs, 16);
-		cs.gain_e_per_dn = a->sensor[0];
-		cs.read_noise_dn = a->sensor[1];
-		cs.black_level_dn = a->sensor[2];
-		cs.white_level_dn = a->sensor[3];
-		hdr_params_default(&mo.hdr, &cs);
-		mo.hdr.saturation_margin = a->margin;
-		mo.hdr.min_snr = a->min_snr;
-		mo.dark_frames = a->dark_count;
-		mo.observed = a->baseline;
-	}
+	if (set_model(a, &mo, &r, &prof))
+		goto out;
 	err = rawfile_merge(&mo, raw, a->ndark ? dk : NULL, (size_t)a->nf, rad,
 	                    mask, msg, sizeof msg);
 	if (err) {
@@ -282,7 +326,7 @@ static int merge_and_write(const struct merge_args *a,
 	ogm_exr_read_header(a->frames[0], &first, NULL, 0);
 	if (hdrfile_write(a->out, rad, mask, raw[0].width, raw[0].height,
 	                  raw[0].channels,
-	                  a->response ? "relative radiance" : "DN/s", fexp,
+	                  mo.response ? "relative radiance" : "DN/s", fexp,
 	                  a->nf, first, msg, sizeof msg)) {
 		if (msg[0])
 			fprintf(stderr, "ogm: %s\n", msg);

@@ -13,7 +13,8 @@
 static const char usage[] =
         "Usage: ogm verify [OPTIONS] DATASET\n"
         "Check a capture dataset against its manifest.json: every file it "
-        "lists (dark\nframes, HDR and reflectance images) must exist with "
+        "lists (dark\nframes, the camera profile, HDR and reflectance images) "
+        "must exist with "
         "the recorded size and\nSHA-256. Every problem is listed (a "
         "missing file, a size or checksum that\ndiffers), one line each; "
         "the exit status is 0 when everything matches, 1\notherwise, 2 "
@@ -44,6 +45,10 @@ static int check_all(const char *dir, const struct manifest *m, int *files)
 	*files = 0;
 	for (int j = 0; j < manifest_dark_count(m); j++, (*files)++)
 		bad += check_one(dir, &manifest_dark_at(m, j)->file);
+	if (manifest_profile(m)) {
+		bad += check_one(dir, manifest_profile(m));
+		(*files)++;
+	}
 	for (int i = 0; i < manifest_count(m); i++) {
 		const struct manifest_entry *e = manifest_at(m, i);
 		for (int k = 0; k < e->nfiles; k++, (*files)++)

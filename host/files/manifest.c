@@ -23,10 +23,13 @@ struct manifest {
 	struct manifest_entry *entries;
 	int ndark; /* "dark_frames", in exposure order of their puts */
 	struct manifest_dark dark[MANIFEST_MAX_EXPOSURES];
+	int has_profile; /* "camera_profile" */
+	struct manifest_file profile;
 };
 
-static const char *const reserved[] = {"format", "format_version", "software",
-                                       "captures", "dark_frames"};
+static const char *const reserved[] = {"format",      "format_version",
+                                       "software",    "captures",
+                                       "dark_frames", "camera_profile"};
 
 static int is_reserved(const char *name)
 {
@@ -221,7 +224,28 @@ const struct manifest_file *manifest_find_file(const struct manifest *m,
 	for (int j = 0; j < m->ndark; j++)
 		if (!strcmp(m->dark[j].file.path, rel))
 			return &m->dark[j].file;
+	if (m->has_profile && !strcmp(m->profile.path, rel))
+		return &m->profile;
 	return NULL;
+}
+
+int manifest_set_profile(struct manifest *m, const char *dir, const char *rel,
+                         char *msg, size_t len)
+{
+	struct manifest_entry e;
+
+	manifest_entry_init(&e);
+	int err = manifest_entry_add_file(&e, dir, rel, msg, len);
+	if (err)
+		return err;
+	m->profile = e.files[0];
+	m->has_profile = 1;
+	return OGM_OK;
+}
+
+const struct manifest_file *manifest_profile(const struct manifest *m)
+{
+	return m->has_profile ? &m->profile : NULL;
 }
 
 int manifest_put_dark(struct manifest *m, const struct manifest_dark *d,
@@ -661,6 +685,24 @@ static int darks_from_json(json_t *v, struct manifest *m, char *msg, size_t len)
 	return OGM_OK;
 }
 
+/* "camera_profile": {"path", "sha256", "size"} */
+static int profile_from_json(json_t *v, struct manifest *m, char *msg,
+                             size_t len)
+{
+	static const char where[] = "manifest: camera_profile";
+	struct manifest_file f = {.size = -1};
+	int err = file_from_json(v, &f, where, msg, len);
+
+	if (err)
+		return err;
+	if (!is_safe_rel(f.path) || !is_hex64(f.sha256))
+		return ogm_errmsg_set(msg, len, OGM_ERR_FORMAT,
+		                      "%s: bad path or sha256", where);
+	m->profile = f;
+	m->has_profile = 1;
+	return OGM_OK;
+}
+
 static json_t *darks_to_json(const struct manifest *m)
 {
 	json_t *a = json_array();
@@ -728,7 +770,8 @@ int manifest_parse(const char *buf, size_t size, struct manifest **out,
 	json_object_foreach(root, key, v)
 	{
 		if (!strcmp(key, "format") || !strcmp(key, "format_version") ||
-		    !strcmp(key, "captures") || !strcmp(key, "dark_frames"))
+		    !strcmp(key, "captures") || !strcmp(key, "dark_frames") ||
+		    !strcmp(key, "camera_profile"))
 			continue;
 		if (!strcmp(key, "software") && !json_is_object(v)) {
 			err = ogm_errmsg_set(
@@ -741,6 +784,9 @@ int manifest_parse(const char *buf, size_t size, struct manifest **out,
 	v = json_object_get(root, "dark_frames");
 	if (!err && v) /* absent in datasets of an earlier ogm */
 		err = darks_from_json(v, m, msg, len);
+	v = json_object_get(root, "camera_profile");
+	if (!err && v) /* a capture without a profile has none */
+		err = profile_from_json(v, m, msg, len);
 	caps = json_object_get(root, "captures");
 	if (!err && caps && !json_is_array(caps))
 		err = ogm_errmsg_set(msg, len, OGM_ERR_FORMAT,
@@ -896,6 +942,17 @@ static json_t *to_json(const struct manifest *m)
 			return NULL;
 		}
 	}
+	if (m->has_profile) {
+		json_t *o = json_pack("{s:s, s:s}", "path", m->profile.path,
+		                      "sha256", m->profile.sha256);
+		if (o && m->profile.size >= 0)
+			json_object_set_new(o, "size",
+			                    json_integer(m->profile.size));
+		if (!o || json_object_set_new(root, "camera_profile", o)) {
+			json_decref(root);
+			return NULL;
+		}
+	}
 	return root;
 nomem:
 	json_decref(root);
@@ -982,6 +1039,11 @@ int manifest_verify(const struct manifest *m, const char *dir, char *msg,
 {
 	for (int j = 0; j < m->ndark; j++) {
 		int err = manifest_verify_file(&m->dark[j].file, dir, msg, len);
+		if (err)
+			return err;
+	}
+	if (m->has_profile) {
+		int err = manifest_verify_file(&m->profile, dir, msg, len);
 		if (err)
 			return err;
 	}

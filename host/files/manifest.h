@@ -119,6 +119,14 @@ int manifest_put_dark(struct manifest *m, const struct manifest_dark *d,
 int manifest_dark_count(const struct manifest *m);
 /* Dark frame i (0 <= i < count), owned by m; NULL out of range. */
 const struct manifest_dark *manifest_dark_at(const struct manifest *m, int i);
+/* The camera profile the capture merged with, copied into the dataset
+ * at REL (top-level "camera_profile": path, SHA-256 and size computed now
+ * from DIR/REL), replacing an earlier record. manifest_find_file and
+ * manifest_verify cover it. manifest_profile: the record, or NULL for a
+ * capture without a profile. */
+int manifest_set_profile(struct manifest *m, const char *dir, const char *rel,
+                         char *msg, size_t len);
+const struct manifest_file *manifest_profile(const struct manifest *m);
 /* Entry i (0 <= i < count), owned by m, valid until the next put/free. */
 const struct manifest_entry *manifest_at(const struct manifest *m, int i);
 /* The entry for (pass, theta, phi) (directions compared to 1e-6 deg), or

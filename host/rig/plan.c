@@ -287,11 +287,43 @@ static int load_passes(struct plan *p, struct yamldoc *d, yaml_node_t *n)
 	return OGM_OK;
 }
 
+/* camera.profile: a relative path is taken from the plan file's folder
+ * (a plan and its camera's profile travel together). */
+static int load_profile_path(struct plan *p, struct yamldoc *d, yaml_node_t *v)
+{
+	char rel[PATH_MAX];
+	const char *slash = strrchr(p->source, '/');
+	int err = yamldoc_string(d, v, "camera profile", rel, sizeof rel);
+
+	if (err)
+		return err;
+	if (!rel[0]) {
+		yamldoc_error(d, v, "camera profile: empty path");
+		return OGM_ERR_PARSE;
+	}
+	if (rel[0] == '/' || !slash)
+		err = snprintf(p->profile, sizeof p->profile, "%s", rel) >=
+		      (int)sizeof p->profile;
+	else
+		err = snprintf(p->profile, sizeof p->profile, "%.*s/%s",
+		               (int)(slash - p->source), p->source,
+		               rel) >= (int)sizeof p->profile;
+	if (err) {
+		yamldoc_error(d, v, "camera profile: path too long");
+		return OGM_ERR_PARSE;
+	}
+	return OGM_OK;
+}
+
 static int load_camera(struct plan *p, struct yamldoc *d, yaml_node_t *n)
 {
-	static const char *const keys[] = {
-	        "uri", "roi", "gain", "trigger", "allow_no_exposure_control",
-	        NULL};
+	static const char *const keys[] = {"uri",
+	                                   "roi",
+	                                   "gain",
+	                                   "trigger",
+	                                   "allow_no_exposure_control",
+	                                   "profile",
+	                                   NULL};
 	yaml_node_t *v;
 	int err;
 
@@ -334,6 +366,8 @@ static int load_camera(struct plan *p, struct yamldoc *d, yaml_node_t *n)
 	if (!err && (v = yamldoc_get(d, n, "allow_no_exposure_control")))
 		err = yamldoc_bool(d, v, "allow_no_exposure_control",
 		                   &p->allow_no_exposure_control);
+	if (!err && (v = yamldoc_get(d, n, "profile")))
+		err = load_profile_path(p, d, v);
 	return err;
 }
 
@@ -714,7 +748,7 @@ int plan_order(const struct plan *p, const struct rig *r, size_t *order,
 
 int plan_save(const struct plan *p, const char *path)
 {
-	char tmp[PATH_MAX];
+	char tmp[PATH_MAX], abs[PATH_MAX];
 	FILE *f;
 	int ok;
 
@@ -736,10 +770,16 @@ int plan_save(const struct plan *p, const char *path)
 	fprintf(f,
 	        "camera: {uri: \"%s\", roi: [%u, %u], gain: %.17g, trigger: "
 	        "%s, "
-	        "allow_no_exposure_control: %s}\n",
+	        "allow_no_exposure_control: %s",
 	        p->camera, p->roi_w, p->roi_h, p->gain,
 	        p->trigger_level ? "level" : "pulse",
 	        p->allow_no_exposure_control ? "true" : "false");
+	/* absolute: the saved plan lives in another folder than the
+	 * plan it was read from */
+	if (p->profile[0])
+		fprintf(f, ", profile: \"%s\"",
+		        realpath(p->profile, abs) ? abs : p->profile);
+	fprintf(f, "}\n");
 	fprintf(f, "exposures: [");
 	for (unsigned i = 0; i < p->nexposures; i++)
 		fprintf(f, "%s%.6f", i ? ", " : "", p->exposure_us[i] / 1e6);

@@ -13,7 +13,10 @@
  *   plate_reflectance: 0.99   # or [r, g, b]
  *   output: silk-red.ogm      # dataset directory (-o overrides)
  *   camera: {uri: sim, roi: [512, 512], gain: 1, trigger: level,
- *            allow_no_exposure_control: false}
+ *            allow_no_exposure_control: false,
+ *            profile: cam.json}   # `ogm characterize`'s profile; a
+ *                                 # relative path is the plan file's
+ *                                 # folder's
  *   directions: {theta: {from: 0, to: 80, step: 1},
  *                phi: {from: 0, to: 315, step: 45},
  *                skip_colliding: false}
@@ -66,7 +69,9 @@ struct plan {
 	double gain;
 	int trigger_level; /* 1 level (bulb, controller-timed), 0 pulse */
 	int allow_no_exposure_control;
-	struct plan_dir *dirs; /* heap, ndirs */
+	char profile[PATH_MAX]; /* camera profile file ("" none), resolved
+	                           against the plan file's folder */
+	struct plan_dir *dirs;  /* heap, ndirs */
 	size_t ndirs;
 	int skip_colliding;
 	uint32_t exposure_us[PLAN_MAX_EXPOSURES];

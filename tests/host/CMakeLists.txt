@@ -128,9 +128,15 @@ set_tests_properties(host.adversarial PROPERTIES LABELS adversarial)
 # against the simulator's sensor and colour truth.
 add_executable(test_characterize test_characterize.c)
 target_link_libraries(test_characterize PRIVATE ogm_host ogm_simcam_core)
-foreach(sub sets chart profile deltae)
+foreach(sub sets chart profile deltae merge)
   add_test(NAME host.characterize_${sub} COMMAND test_characterize ${sub})
 endforeach()
+
+# ogm characterize end to end against ogm-sim serve (--camera-truth), and
+# the profile it writes used by a capture (copied, recorded, verified).
+add_test(NAME host.characterize_sim
+	 COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/characterize_sim.py
+	         $<TARGET_FILE:ogm-sim> $<TARGET_FILE:ogm>)
 
 # The genicam backend against Aravis' own GigE Vision camera
 # (arv-fake-gv-camera-0.8 and ogm-sim --gige): peers on GVCP port 3956.

@@ -8,7 +8,7 @@
  * values (Sharma, Wu and Dalal 2005, Table 1 test pairs), an
  * implementation we did not write.
  *
- *   test_characterize sets|chart|profile|deltae
+ *   test_characterize sets|chart|profile|deltae|merge
  */
 #include <math.h>
 #include <stdio.h>
@@ -144,6 +144,164 @@ static void test_sets(void)
 		printf("set %d: %u frames\n", which, r->frames);
 		free(r);
 		sample_free(u.s);
+	}
+}
+
+/* The merge's sensor model from the simulator's truth, as camera_sim.c
+ * makes it of what ogm-sim reports. */
+static void true_sensor(const struct sensor_model *m, struct camera_sensor *s)
+{
+	camera_sensor_default(s, (unsigned)m->adc_bits);
+	s->gain_e_per_dn = m->gain_e_per_dn;
+	s->read_noise_dn = m->read_noise_e / m->gain_e_per_dn;
+	s->black_level_dn = m->black_level_dn;
+	s->full_well_e = m->full_well_e;
+	s->dark_current_e_s = m->dark_e_per_s;
+	if (m->black_level_dn + m->full_well_e / m->gain_e_per_dn <
+	    s->white_level_dn)
+		s->white_level_dn =
+		        m->black_level_dn + m->full_well_e / m->gain_e_per_dn;
+	s->measured = 1;
+}
+
+#define MERGE_T 5
+#define MERGE_DARKS 4
+#define MERGE_REPEATS 3
+
+/* One bracket of the textured sample (frames[MERGE_T], darks averaged),
+ * repeat r; the truth in DN/s with the pixel's PRNU into truth. */
+static void merge_bracket(struct src *u, const double *t, int r,
+                          uint16_t **data, float **dark, float *truth)
+{
+	size_t npix = (size_t)u->w * u->h, m = npix * 3;
+	uint32_t seq = 100000u + (uint32_t)r * 1000u;
+	for (int j = 0; j < MERGE_T; j++) {
+		struct camera_frame fr = {0};
+		CHECK_EQ(take(u, t[j], 0, seq++, &fr, NULL, 0), OGM_OK);
+		memcpy(data[j], fr.data, m * sizeof(uint16_t));
+		camera_frame_clear(&fr);
+		memset(dark[j], 0, m * sizeof(float));
+		for (int k = 0; k < MERGE_DARKS; k++) {
+			CHECK_EQ(take(u, t[j], 1, seq++, &fr, NULL, 0), OGM_OK);
+			for (size_t i = 0; fr.data && i < m; i++)
+				dark[j][i] += (float)fr.data[i] / MERGE_DARKS;
+			camera_frame_clear(&fr);
+		}
+	}
+	struct simcam_scene sc;
+	float *rate[3];
+	simcam_scene_default(&sc);
+	for (int c = 0; c < 3; c++)
+		rate[c] = malloc(npix * sizeof(float));
+	CHECK_EQ(simcam_render(u->s, &u->o, &sc, u->w, u->h, rate), OGM_OK);
+	for (size_t i = 0; i < npix; i++)
+		for (int c = 0; c < 3; c++) {
+			double g, off;
+			sensor_fpn(&u->m, i, c, &g, &off);
+			truth[i * 3 + (size_t)c] =
+			        (float)(rate[c][i] * g / u->m.gain_e_per_dn);
+		}
+	for (int c = 0; c < 3; c++)
+		free(rate[c]);
+}
+
+/* rRMSE of the merge of the brackets with sensor model s. */
+static double merge_rrmse(const struct camera_sensor *s, uint16_t ***data,
+                          float ***dark, const float *truth, const double *t,
+                          int w, int h)
+{
+	size_t m = (size_t)w * h * 3;
+	float *rad = malloc(m * sizeof(float));
+	struct hdr_params hp;
+	double se = 0;
+	size_t n = 0;
+	hdr_params_default(&hp, s);
+	for (int r = 0; r < MERGE_REPEATS; r++) {
+		struct hdr_frame f[MERGE_T];
+		for (int j = 0; j < MERGE_T; j++)
+			f[j] = (struct hdr_frame){data[r][j], dark[r][j],
+			                          MERGE_DARKS, t[j]};
+		CHECK_EQ(hdr_merge(&hp, f, MERGE_T, (uint32_t)w, (uint32_t)h, 3,
+		                   rad, NULL, NULL, NULL, 0),
+		         OGM_OK);
+		for (size_t i = 0; i < m; i++, n++) {
+			double e = rad[i] / truth[i] - 1;
+			se += e * e;
+		}
+	}
+	free(rad);
+	return sqrt(se / (double)n);
+}
+
+/* For each sensor of "sets": the bracket of the textured sample merged
+ * with the measured profile's model is within 2 % of the rRMSE with the
+ * true parameters (exposures from the read-noise floor to saturation of
+ * the brightest samples in the longer frames). */
+static void test_merge(void)
+{
+	static const double t[MERGE_T] = {0.001, 0.004, 0.016, 0.064, 0.256};
+	for (int which = 0; which < 3; which++) {
+		struct src u, w;
+		struct characterize_params p;
+		struct characterize_result *r = malloc(sizeof(*r));
+		struct profile *pr = malloc(sizeof(*pr));
+		struct camera_sensor meas, truth_s;
+		char msg[256];
+		CHECK(src_init(&w, "white", which) == 0 && r && pr);
+		characterize_params_default(&p);
+		CHECK(characterize_run(&p, take, &w, r, msg, sizeof msg) ==
+		              OGM_OK,
+		      "set %d: %s", which, msg);
+		profile_from_result(r, pr);
+		profile_sensor(pr, &meas);
+		true_sensor(&w.m, &truth_s);
+		CHECK(src_init(&u, "silk-red", which) == 0);
+		size_t m = (size_t)u.w * u.h * 3;
+		uint16_t **data[MERGE_REPEATS];
+		float **dark[MERGE_REPEATS], *truth = malloc(m * sizeof(float));
+		for (int k = 0; k < MERGE_REPEATS; k++) {
+			data[k] = malloc(MERGE_T * sizeof(*data[k]));
+			dark[k] = malloc(MERGE_T * sizeof(*dark[k]));
+			for (int j = 0; j < MERGE_T; j++) {
+				data[k][j] = malloc(m * sizeof(uint16_t));
+				dark[k][j] = malloc(m * sizeof(float));
+			}
+			merge_bracket(&u, t, k, data[k], dark[k], truth);
+		}
+		double e_true =
+		        merge_rrmse(&truth_s, data, dark, truth, t, u.w, u.h);
+		double e_meas =
+		        merge_rrmse(&meas, data, dark, truth, t, u.w, u.h);
+		/* the test can tell a model off: the capture's uncalibrated
+		 * fallback (1 e-/DN, 1 DN, the black level right) is worse
+		 * for the noisy 12-bit sensor and for the 14-bit one whose
+		 * well clips before the ADC; the clean 16-bit one is shot-
+		 * noise bound in every used frame, where the weights hardly
+		 * matter (measured: equal to 5 digits) */
+		struct camera_sensor fb;
+		camera_sensor_default(&fb, (unsigned)u.m.adc_bits);
+		fb.black_level_dn = u.m.black_level_dn;
+		double e_fb = merge_rrmse(&fb, data, dark, truth, t, u.w, u.h);
+		printf("set %d: rRMSE %.5f with the true sensor, %.5f with the "
+		       "measured profile (%+.2f %%), %.5f uncalibrated\n",
+		       which, e_true, e_meas, 100 * (e_meas / e_true - 1),
+		       e_fb);
+		CHECK(fabs(e_meas / e_true - 1) < 0.02, "set %d", which);
+		CHECK(which == 1 || e_fb > 1.02 * e_true,
+		      "set %d: uncalibrated as good", which);
+		for (int k = 0; k < MERGE_REPEATS; k++) {
+			for (int j = 0; j < MERGE_T; j++) {
+				free(data[k][j]);
+				free(dark[k][j]);
+			}
+			free(data[k]);
+			free(dark[k]);
+		}
+		free(truth);
+		free(r);
+		free(pr);
+		sample_free(u.s);
+		sample_free(w.s);
 	}
 }
 
@@ -315,9 +473,11 @@ int main(int argc, char **argv)
 		test_profile();
 	else if (!strcmp(what, "chart"))
 		test_chart();
+	else if (!strcmp(what, "merge"))
+		test_merge();
 	else {
 		fprintf(stderr, "usage: test_characterize "
-		                "sets|chart|profile|deltae\n");
+		                "sets|chart|profile|deltae|merge\n");
 		return 2;
 	}
 	return check_report();

@@ -13,6 +13,7 @@
 #include "hdr_synth.h"
 #include "cli/commands.h"
 #include "ogm_err.h"
+#include "radiometry/profile.h"
 #include "radiometry/response.h"
 #include "../check.h"
 
@@ -125,6 +126,53 @@ static void test_merge(void)
 		              tx == 30 && ty == 90,
 		      "direction kept");
 		ogm_exr_free(img);
+	}
+	/* --profile: the profile's sensor model gives the same merge as -s
+	 * with its numbers (a 3-channel profile of synth_sensor) */
+	{
+		struct profile pf;
+		struct characterize_result cr;
+		memset(&cr, 0, sizeof cr);
+		cr.channels = 3;
+		cr.bit_depth = 12;
+		cr.width = W;
+		cr.height = H;
+		for (int c = 0; c < 3; c++) {
+			struct characterize_channel *h = &cr.ch[c];
+			h->k_dn_per_e = 1 / 1.5;
+			h->read_noise_e = 2.5 * 1.5;
+			h->black_dn = 64;
+			h->full_well_e = (4095 - 64) * 1.5;
+			h->sat_e = h->full_well_e;
+			h->sat_dn = 4095;
+		}
+		profile_from_result(&cr, &pf);
+		CHECK(profile_save(&pf, path("prof.json"), msg, sizeof msg) ==
+		              OGM_OK,
+		      "profile save");
+		CHECK(run(cmd_merge, "merge", "--profile", path("prof.json"),
+		          "-o", path("hdrp.exr"), path("f0.exr"),
+		          path("f1.exr"), path("f2.exr"), path("f3.exr"),
+		          NULL) == 0,
+		      "merge --profile");
+		CHECK(ogm_exr_read(path("hdrp.exr"), &img, NULL, 0) == OGM_OK,
+		      "read");
+		const float *pr = img ? ogm_exr_plane_const(img, "G") : NULL;
+		for (int i = 0; pr && i < W * H; i++)
+			CHECK(fabsf(pr[i] - want[i * C + 1]) <=
+			              1e-5f * fabsf(want[i * C + 1]),
+			      "--profile px %d %g %g", i, pr[i],
+			      want[i * C + 1]);
+		ogm_exr_free(img);
+		img = NULL;
+		CHECK(run(cmd_merge, "merge", "--profile", path("prof.json"),
+		          "-s", "1,1,0,4095", "-o", path("bad.exr"),
+		          path("f0.exr"), NULL) == 2,
+		      "--profile and -s");
+		CHECK(run(cmd_merge, "merge", "--profile", path("none.json"),
+		          "-o", path("bad.exr"), path("f0.exr"), NULL) == 1,
+		      "missing profile");
+		CHECK(access(path("bad.exr"), F_OK) != 0, "nothing written");
 	}
 	/* bad input: exit 1 or 2, nothing written */
 	unlink(path("bad.exr"));

@@ -134,6 +134,52 @@ static void test_round_trip(void)
 	manifest_free(m);
 }
 
+/* The camera profile's record: written, read back, found by path,
+ * verified; a bad record refused on read. */
+static void test_profile(void)
+{
+	struct manifest *m = manifest_new(), *back = NULL;
+	char path[512];
+
+	CHECK(m != NULL);
+	CHECK(manifest_profile(m) == NULL);
+	write_text("camera_profile.json", "abc");
+	CHECK_EQ(manifest_set_profile(m, dir, "camera_profile.json", msg,
+	                              sizeof(msg)),
+	         OGM_OK);
+	CHECK_EQ(manifest_set_profile(m, dir, "none.json", msg, sizeof(msg)),
+	         OGM_ERR_NOT_FOUND);
+	snprintf(path, sizeof(path), "%s/manifest.json", dir);
+	CHECK_EQ(manifest_write(m, path, msg, sizeof(msg)), OGM_OK);
+	CHECK_EQ(manifest_read(path, &back, msg, sizeof(msg)), OGM_OK);
+	if (back) {
+		const struct manifest_file *f = manifest_profile(back);
+		CHECK(f && !strcmp(f->path, "camera_profile.json") &&
+		      f->size == 3 &&
+		      !strcmp(f->sha256, "ba7816bf8f01cfea414140de5dae2223b0"
+		                         "0361a396177a9cb410ff61f20015ad"));
+		CHECK(manifest_find_file(back, "camera_profile.json") == f);
+		CHECK_EQ(manifest_verify(back, dir, msg, sizeof(msg)), OGM_OK);
+		write_text("camera_profile.json", "abd");
+		CHECK_EQ(manifest_verify(back, dir, msg, sizeof(msg)),
+		         OGM_ERR_CRC);
+		CHECK(strstr(msg, "camera_profile.json") != NULL);
+		CHECK_EQ(manifest_set(back, "camera_profile", json_null(), msg,
+		                      sizeof(msg)),
+		         OGM_ERR_INVAL);
+	}
+	manifest_free(back);
+	manifest_free(m);
+	CHECK_EQ(parse("{\"format\":\"ogm-dataset\",\"format_version\":1,"
+	               "\"camera_profile\":{\"path\":\"../p.json\","
+	               "\"sha256\":\"ba7816bf8f01cfea414140de5dae2223b00361a3"
+	               "96177a9cb410ff61f20015ad\"}}"),
+	         OGM_ERR_FORMAT);
+	CHECK_EQ(parse("{\"format\":\"ogm-dataset\",\"format_version\":1,"
+	               "\"camera_profile\":7}"),
+	         OGM_ERR_FORMAT);
+}
+
 #define HEAD "{\"format\":\"ogm-dataset\",\"format_version\":1,"
 #define CAP(body) HEAD "\"captures\":[{" body "}]}"
 #define OKCAP "\"pass\":\"sample\",\"theta_deg\":15,\"phi_deg\":0"
@@ -197,6 +243,7 @@ int main(void)
 		return check_report();
 	test_round_trip();
 	test_bad();
+	test_profile();
 	if (!check_failures)
 		check_rmtree(dir);
 	return check_report();

@@ -1,9 +1,11 @@
 /* test_plan.c - plan files: defaults, every error path with file:line,
  * direction checks against the rig, ordering, save/load round trip. */
+#include <limits.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -154,6 +156,40 @@ static void test_file(void)
 	CHECK(load_captured(&p, write_file("empty.yaml", ""), NULL) == OGM_OK);
 	CHECK(p.ndirs == 648);
 	plan_clear(&p);
+}
+
+/* camera.profile: relative to the plan's folder, absolute in a saved
+ * plan, empty refused. */
+static void test_profile(void)
+{
+	struct plan p, q;
+	char want[600], sp[512], abs[PATH_MAX];
+	const char *path;
+
+	write_file("cam.json", "{}");
+	path = write_file("prof.yaml", "camera: {profile: cam.json}\n");
+	CHECK(load_captured(&p, path, NULL) == OGM_OK);
+	snprintf(want, sizeof want, "%s/cam.json", tmpdir);
+	CHECK(!strcmp(p.profile, want), "profile path %s", p.profile);
+	snprintf(sp, sizeof sp, "%s/sub", tmpdir);
+	CHECK(mkdir(sp, 0777) == 0);
+	snprintf(sp, sizeof sp, "%s/sub/saved.yaml", tmpdir);
+	CHECK(plan_save(&p, sp) == OGM_OK);
+	CHECK(load_captured(&q, sp, NULL) == OGM_OK);
+	CHECK(realpath(want, abs) && !strcmp(q.profile, abs),
+	      "saved profile path %s", q.profile);
+	plan_clear(&q);
+	plan_clear(&p);
+	CHECK(load_captured(&p, write_file("noprof.yaml", ""), NULL) ==
+	              OGM_OK &&
+	      p.profile[0] == 0);
+	plan_clear(&p);
+	expect_error("prof_empty.yaml", "camera:\n  profile: \"\"\n",
+	             OGM_ERR_PARSE, 2, "empty path", NULL);
+	expect_error("prof_type.yaml", "camera:\n  profile: [a]\n",
+	             OGM_ERR_PARSE, 2, "camera profile", NULL);
+	expect_error("prof_key.yaml", "camera:\n  profiles: a.json\n",
+	             OGM_ERR_PARSE, 2, "profiles", NULL);
 }
 
 static void test_errors(void)
@@ -399,6 +435,7 @@ int main(void)
 	log_set_level(LOG_INFO);
 	test_defaults();
 	test_file();
+	test_profile();
 	test_errors();
 	test_geometry();
 	test_order();

@@ -1,0 +1,133 @@
+/* calib.c - the capture's camera profile: copied into the dataset,
+ * recorded in the manifest and made the merge's sensor model
+ *
+ * The merge weights (hdr.h), the saturation threshold and the adaptive
+ * bracket's choice (bracket.c) all read c->hp.sensor, so the profile's
+ * measured gain, read noise, dark current, black and white level reach
+ * every one of them from here. The dataset keeps the copy it was merged
+ * with: a resume merges with that copy (not with a profile file that may
+ * have been measured again since), and `ogm verify` checks it.
+ */
+#include <errno.h>
+#include <fcntl.h>
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "acquire/internal.h"
+#include "files/manifest.h"     // manifest_set_profile
+#include "radiometry/profile.h" // profile_load, profile_sensor
+#include "ogm_err.h"
+
+#define CALIB_FILE "camera_profile.json"
+
+/* src byte for byte into the new file dst (temporary name, fsync,
+ * rename); never replaces an existing dst. */
+static int copy_file(struct cap *c, const char *src, const char *dst)
+{
+	char tmp[CAP_PATH + 16], buf[65536];
+	FILE *in = fopen(src, "rb");
+	int ok = in != NULL, fd = -1;
+	size_t n;
+
+	snprintf(tmp, sizeof tmp, "%s.tmp.XXXXXX", dst);
+	if (ok)
+		ok = (fd = mkostemp(tmp, O_CLOEXEC)) >= 0 &&
+		     fchmod(fd, 0644) == 0;
+	while (ok && (n = fread(buf, 1, sizeof buf, in)) > 0)
+		ok = write(fd, buf, n) == (ssize_t)n;
+	ok = ok && !ferror(in) && fsync(fd) == 0;
+	if (fd >= 0 && close(fd) != 0)
+		ok = 0;
+	/* link, not rename: fails instead of replacing a file */
+	ok = ok && link(tmp, dst) == 0;
+	int e = errno;
+	if (fd >= 0)
+		unlink(tmp);
+	if (in)
+		fclose(in);
+	return ok ? OGM_OK
+	          : cap_fail(c, OGM_ERR_IO,
+	                     "cannot copy the camera profile %s "
+	                     "to %s: %s",
+	                     src, dst, strerror(e));
+}
+
+/* The profile's conditions must be the capture's: another gain (or bit
+ * depth) has other noise and saturation. */
+static int check_fit(struct cap *c, const struct profile *pr, const char *path)
+{
+	if (fabs(pr->gain / c->p->gain - 1) > 1e-6)
+		return cap_fail(
+		        c, OGM_ERR_INVAL,
+		        "camera profile %s was measured at gain %g, the "
+		        "plan's camera.gain is %g: characterize the "
+		        "camera at this gain (ogm characterize --gain)",
+		        path, pr->gain, c->p->gain);
+	if (c->ci.sensor.bit_depth && pr->bit_depth != c->ci.sensor.bit_depth)
+		return cap_fail(
+		        c, OGM_ERR_INVAL,
+		        "camera profile %s is of a %u-bit camera, camera "
+		        "%s delivers %u bits",
+		        path, pr->bit_depth, c->p->camera,
+		        c->ci.sensor.bit_depth);
+	return OGM_OK;
+}
+
+int calib_open(struct cap *c)
+{
+	char path[CAP_PATH];
+	struct profile pr;
+	int err;
+
+	if (!c->p->profile[0]) {
+		log_warn("no camera profile (plan key camera.profile): the "
+		         "merge weights are uncalibrated, from %s (gain %g "
+		         "e-/DN, read noise %g DN); measure the camera with "
+		         "ogm characterize",
+		         c->ci.sensor.measured ? "what the camera reports"
+		                               : "assumed values",
+		         c->ci.sensor.gain_e_per_dn,
+		         c->ci.sensor.read_noise_dn);
+		return OGM_OK;
+	}
+	snprintf(path, sizeof path, "%s/" CALIB_FILE, c->dir);
+	if (access(path, F_OK) != 0) {
+		/* a profile that does not read is refused before the copy */
+		err = profile_load(c->p->profile, &pr, c->lib, sizeof c->lib);
+		if (!err)
+			err = copy_file(c, c->p->profile, path);
+		else
+			cap_fail(c, err, "%s", c->lib);
+		if (err)
+			return err;
+	} else if (!c->o->resume) {
+		return cap_fail(c, OGM_ERR_EXISTS,
+		                "%s exists and was not written by this capture",
+		                path);
+	} else {
+		log_info("resume: merging with the dataset's own copy of the "
+		         "camera profile, %s",
+		         path);
+	}
+	err = profile_load(path, &pr, c->lib, sizeof c->lib);
+	if (err)
+		return cap_fail(c, err, "%s", c->lib);
+	err = check_fit(c, &pr, c->p->profile);
+	if (err)
+		return err;
+	profile_sensor(&pr, &c->ci.sensor);
+	hdr_params_default(&c->hp, &c->ci.sensor);
+	err = manifest_set_profile(c->man, c->dir, CALIB_FILE, c->lib,
+	                           sizeof c->lib);
+	if (err)
+		return cap_fail(c, err, "%s", c->lib);
+	log_info("camera profile %s (%s, %s): K %.4g DN/e-, read noise %.3g "
+	         "e-, black %.1f DN",
+	         c->p->profile, pr.name[0] ? pr.name : "camera",
+	         pr.date[0] ? pr.date : "undated", pr.ch[0].k_dn_per_e,
+	         pr.ch[0].read_noise_e, pr.ch[0].black_dn);
+	return OGM_OK;
+}

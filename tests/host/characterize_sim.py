@@ -1,0 +1,216 @@
+#!/usr/bin/env python3
+# characterize_sim.py - `ogm characterize` end to end against `ogm-sim
+# serve`, and the profile it writes used by `ogm capture`
+#
+# Kind: our-code-only. The truth is the simulator's own record of its
+# sensor (`ogm-sim serve --camera-truth`), which the measurement never
+# sees: ogm gets frames over the sim endpoint and the rig over the
+# controller link, exactly as on a real rig.
+#
+#  1. For a noisy 12-bit and a clean 16-bit sensor: ogm characterize
+#     through the rig; profile.json against the truth (K and read noise
+#     within 2 %, black within 0.5 DN, full well within 2 %, dark current
+#     within 10 %, PRNU within 10 %), the plots are PNG files.
+#  2. A capture whose plan names the profile (camera.profile): the dataset
+#     holds a byte-identical copy recorded in manifest.json with its
+#     SHA-256, the manifest's camera sensor is the profile's, ogm verify
+#     passes and then finds a changed copy; a resume keeps the copy.
+#  3. A capture without a profile warns, once, that the merge weights are
+#     uncalibrated.
+#
+#   characterize_sim.py OGM_SIM OGM
+import hashlib
+import json
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+
+SETS = {
+    # name: serve options, truth checked against
+    "noisy12": ["--bits", "12", "--gain", "5", "--read-noise", "12",
+                "--dark-current", "20", "--prnu", "0.01", "--dsnu", "3"],
+    "clean16": ["--bits", "16", "--gain", "0.3125", "--read-noise", "1.5",
+                "--dark-current", "0.5", "--prnu", "0.005"],
+}
+failures = []
+
+
+def fail(text):
+    failures.append(text)
+    print("FAIL: " + text)
+
+
+def start_sim(sim, d, opts):
+    link, ep = os.path.join(d, "link"), os.path.join(d, "ep")
+    log = open(os.path.join(d, "sim.log"), "w")
+    p = subprocess.Popen(
+        [sim, "serve", "--link", link, "--socket", ep, "-W", "128", "-H",
+         "96", "--camera-truth", os.path.join(d, "truth.json")] + opts,
+        stdout=log, stderr=subprocess.STDOUT)
+    log.close()
+    for _ in range(250):
+        if os.path.exists(link) and os.path.exists(ep):
+            return p, link, ep
+        if p.poll() is not None:
+            break
+        time.sleep(0.02)
+    p.kill()
+    raise RuntimeError("ogm-sim did not start (see %s/sim.log)" % d)
+
+
+def stop_sim(p):
+    p.send_signal(signal.SIGTERM)
+    try:
+        p.wait(timeout=20)
+    except subprocess.TimeoutExpired:
+        p.kill()
+        p.wait()
+
+
+def run(args, timeout=120):
+    r = subprocess.run(args, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                       text=True, timeout=timeout)
+    return r.returncode, r.stdout
+
+
+def rel(a, b):
+    return abs(a / b - 1)
+
+
+def check_profile(name, prof, truth):
+    k = truth["k_dn_per_e"]
+    for c, ch in enumerate(prof["channel"]):
+        where = "%s channel %d" % (name, c)
+        checks = [
+            ("K", rel(ch["K_dn_per_e"], k) < 0.02),
+            ("read noise", rel(ch["read_noise_e"], truth["read_noise_e"])
+             < 0.02),
+            ("black", abs(ch["black_level_dn"] - truth["black_level_dn"])
+             < 0.5),
+            ("full well", rel(ch["full_well_e"], truth["saturation_e"])
+             < 0.02),
+            ("dark current", rel(ch["dark_current_e_s"],
+                                 truth["dark_current_e_s"]) < 0.10),
+            ("PRNU", rel(ch["prnu_pct"], 100 * truth["prnu"]) < 0.10),
+        ]
+        for what, ok in checks:
+            if not ok:
+                fail("%s: %s off: profile %s, truth %s" % (where, what, ch,
+                                                           truth))
+    if prof["bit_depth"] != truth["output_bits"]:
+        fail("%s: bit depth %s, truth %s" % (name, prof["bit_depth"],
+                                            truth["output_bits"]))
+
+
+def write_plan(path, profile):
+    cam = "{uri: sim, roi: [64, 48]%s}" % (
+        ", profile: %s" % profile if profile else "")
+    with open(path, "w") as f:
+        f.write("sample: silk-red\ncamera: %s\n"
+                "directions: [[20, 0], [30, 90]]\n"
+                "exposures: [1/400, 1/50]\npasses: [dark, white, sample]\n"
+                % cam)
+
+
+def capture(ogm, link, ep, plan, ds, resume=False):
+    args = [ogm, "capture", "--controller", "sim:" + link, "--sim", ep,
+            "-y", "--no-progress"]
+    if resume:
+        return run(args + ["--resume", ds])
+    return run(args + ["-o", ds, plan])
+
+
+def check_capture(ogm, d, link, ep, prof_path, prof):
+    plan = os.path.join(d, "plan.yaml")
+    write_plan(plan, os.path.relpath(prof_path, d))
+    ds = os.path.join(d, "ds")
+    rc, out = capture(ogm, link, ep, plan, ds)
+    if rc:
+        fail("capture with a profile: exit %d\n%s" % (rc, out))
+        return
+    if "uncalibrated" in out:
+        fail("capture with a profile warns of uncalibrated weights")
+    copy = os.path.join(ds, "camera_profile.json")
+    src = open(prof_path, "rb").read()
+    if not os.path.exists(copy) or open(copy, "rb").read() != src:
+        fail("the dataset's camera_profile.json is not the profile")
+        return
+    man = json.load(open(os.path.join(ds, "manifest.json")))
+    rec = man.get("camera_profile", {})
+    if (rec.get("path") != "camera_profile.json" or
+            rec.get("sha256") != hashlib.sha256(src).hexdigest() or
+            rec.get("size") != len(src)):
+        fail("manifest camera_profile record: %s" % rec)
+    sensor = man["camera"]["sensor"]
+    ch = prof["channel"]
+    k = sum(c["K_dn_per_e"] for c in ch) / len(ch)
+    if rel(sensor["gain_e_per_dn"], 1 / k) > 1e-6 or rel(
+            sensor["black_level_dn"],
+            sum(c["black_level_dn"] for c in ch) / len(ch)) > 1e-6:
+        fail("manifest camera sensor is not the profile's: %s" % sensor)
+    rc, out = run([ogm, "verify", ds])
+    if rc:
+        fail("ogm verify of an intact dataset: %d\n%s" % (rc, out))
+    rc, out = capture(ogm, link, ep, plan, ds, resume=True)
+    if rc or open(copy, "rb").read() != src:
+        fail("resume of a complete dataset: exit %d, copy kept: %s\n%s" %
+             (rc, open(copy, "rb").read() == src, out))
+    with open(copy, "ab") as f:
+        f.write(b" ")
+    rc, out = run([ogm, "verify", ds])
+    if rc != 1 or "camera_profile.json" not in out:
+        fail("ogm verify misses a changed profile copy: %d\n%s" % (rc, out))
+
+
+def check_no_profile(ogm, d, link, ep):
+    plan = os.path.join(d, "plan0.yaml")
+    write_plan(plan, None)
+    rc, out = capture(ogm, link, ep, plan, os.path.join(d, "ds0"))
+    n = out.count("merge weights are uncalibrated")
+    if rc or n != 1:
+        fail("capture without a profile: exit %d, %d warnings (want 1)\n%s"
+             % (rc, n, out))
+    man = json.load(open(os.path.join(d, "ds0", "manifest.json")))
+    if "camera_profile" in man:
+        fail("a capture without a profile records one")
+
+
+def main():
+    sim, ogm = sys.argv[1], sys.argv[2]
+    for name, opts in SETS.items():
+        with tempfile.TemporaryDirectory(prefix="ogm-char-") as d:
+            p, link, ep = start_sim(sim, d, opts)
+            try:
+                out_dir = os.path.join(d, "char")
+                t0 = time.time()
+                rc, out = run([ogm, "characterize", "--controller",
+                               "sim:" + link, "--sim", ep, "-o", out_dir,
+                               "--points", "24", "--fpn-frames", "8"])
+                print("%s: ogm characterize %.1f s, exit %d" %
+                      (name, time.time() - t0, rc))
+                print(out)
+                if rc:
+                    fail("%s: ogm characterize exit %d" % (name, rc))
+                    continue
+                prof_path = os.path.join(out_dir, "profile.json")
+                prof = json.load(open(prof_path))
+                truth = json.load(open(os.path.join(d, "truth.json")))
+                check_profile(name, prof, truth)
+                for png in ("ptc.png", "snr.png", "linearity.png"):
+                    b = open(os.path.join(out_dir, png), "rb").read(8)
+                    if b != b"\x89PNG\r\n\x1a\n":
+                        fail("%s: %s is not a PNG" % (name, png))
+                if name == "noisy12":
+                    check_capture(ogm, d, link, ep, prof_path, prof)
+                    check_no_profile(ogm, d, link, ep)
+            finally:
+                stop_sim(p)
+    print("%d failures" % len(failures))
+    return 1 if failures else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
