@@ -216,6 +216,23 @@ static double polarizer_deg(const struct cap *c, const struct bracket *b)
 	                        b->pos.pos[OGM_AXIS_POLARIZER]);
 }
 
+/* The bracket's merge: linear frames by hdr_merge, a non-linear camera's
+ * through the profile's response curve (its dark frames are not used: the
+ * curve maps codes to exposure, black included). */
+static int merge(struct cap *c, const struct hdr_frame *hf, unsigned n,
+                 float *rad, uint8_t *mask)
+{
+	struct response_frame rf[PLAN_MAX_EXPOSURES];
+
+	if (!c->has_response)
+		return hdr_merge(&c->hp, hf, n, c->p->roi_w, c->p->roi_h, 3,
+		                 rad, mask, NULL, c->why, sizeof c->why);
+	for (unsigned i = 0; i < n; i++)
+		rf[i] = (struct response_frame){hf[i].data, hf[i].exposure_s};
+	return response_merge(&c->resp, rf, n, c->p->roi_w, c->p->roi_h, 3, rad,
+	                      mask, c->why, sizeof c->why);
+}
+
 /* The merged radiance and mask as hdr/<pass>/<name> (rel), with the
  * bracket's attributes. */
 static int write_hdr(struct cap *c, int pass, const struct plan_dir *d,
@@ -241,13 +258,14 @@ static int write_hdr(struct cap *c, int pass, const struct plan_dir *d,
 		hf[i].exposure_s = b->fr[i].exposure_us / 1e6;
 		ex[i] = (float)hf[i].exposure_s;
 	}
-	err = hdr_merge(&c->hp, hf, b->n, c->p->roi_w, c->p->roi_h, 3, rad,
-	                mask, NULL, c->why, sizeof c->why);
+	err = merge(c, hf, b->n, rad, mask);
 	snprintf(path, sizeof path, "%s/%s", c->dir, rel);
 	if (!err)
 		err = store_planes(path, rad, 3, c->p->roi_w, c->p->roi_h, mask,
-		                   d->theta_deg, d->phi_deg, "DN/s", &img,
-		                   c->why, sizeof c->why);
+		                   d->theta_deg, d->phi_deg,
+		                   c->has_response ? "relative radiance"
+		                                   : "DN/s",
+		                   &img, c->why, sizeof c->why);
 	if (!err) {
 		ogm_exr_set_floatvec(img, "exposures", ex, (int)b->n, c->lib,
 		                     sizeof c->lib);

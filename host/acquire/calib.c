@@ -76,6 +76,35 @@ static int check_fit(struct cap *c, const struct profile *pr, const char *path)
 	return OGM_OK;
 }
 
+/* The profile's sensor model, or its response curve for a non-linear
+ * camera. */
+static int use_profile(struct cap *c, const struct profile *pr)
+{
+	if (pr->has_response) {
+		if (pr->response.channels != 3)
+			return cap_fail(
+			        c, OGM_ERR_INVAL,
+			        "camera profile %s: the capture needs a "
+			        "3-channel response, it has %u",
+			        c->p->profile, pr->response.channels);
+		if (c->p->adaptive)
+			return cap_fail(
+			        c, OGM_ERR_NOT_SUPPORTED,
+			        "adaptive bracketing needs a linear "
+			        "camera's noise model; camera profile %s "
+			        "is an 8-bit camera's response curve: "
+			        "set adaptive.enabled: false",
+			        c->p->profile);
+		c->has_response = 1;
+		c->resp = pr->response;
+	}
+	if (profile_has_sensor(pr)) {
+		profile_sensor(pr, &c->ci.sensor);
+		hdr_params_default(&c->hp, &c->ci.sensor);
+	}
+	return OGM_OK;
+}
+
 int calib_open(struct cap *c)
 {
 	char path[CAP_PATH];
@@ -118,16 +147,23 @@ int calib_open(struct cap *c)
 	err = check_fit(c, &pr, c->p->profile);
 	if (err)
 		return err;
-	profile_sensor(&pr, &c->ci.sensor);
-	hdr_params_default(&c->hp, &c->ci.sensor);
+	err = use_profile(c, &pr);
+	if (err)
+		return err;
 	err = manifest_set_profile(c->man, c->dir, CALIB_FILE, c->lib,
 	                           sizeof c->lib);
 	if (err)
 		return cap_fail(c, err, "%s", c->lib);
-	log_info("camera profile %s (%s, %s): K %.4g DN/e-, read noise %.3g "
-	         "e-, black %.1f DN",
-	         c->p->profile, pr.name[0] ? pr.name : "camera",
-	         pr.date[0] ? pr.date : "undated", pr.ch[0].k_dn_per_e,
-	         pr.ch[0].read_noise_e, pr.ch[0].black_dn);
+	if (c->has_response)
+		log_info("camera profile %s (%s, %s): an 8-bit camera's "
+		         "response curve; HDR images in relative radiance",
+		         c->p->profile, pr.name[0] ? pr.name : "camera",
+		         pr.date[0] ? pr.date : "undated");
+	else
+		log_info("camera profile %s (%s, %s): K %.4g DN/e-, read noise "
+		         "%.3g e-, black %.1f DN",
+		         c->p->profile, pr.name[0] ? pr.name : "camera",
+		         pr.date[0] ? pr.date : "undated", pr.ch[0].k_dn_per_e,
+		         pr.ch[0].read_noise_e, pr.ch[0].black_dn);
 	return OGM_OK;
 }

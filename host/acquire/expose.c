@@ -33,18 +33,32 @@ uint32_t expose_slot(int pass, size_t dir, unsigned exp)
 
 /* The HDR merge needs linear sensor data (hdr.h). A camera that delivers
  * processed codes (RGB24/YUYV, the sim's 8-bit mode) would be merged as if
- * linear and give wrong radiance without a word: refuse it instead. */
+ * linear and give wrong radiance without a word: without a response curve
+ * in the profile it is refused; with one, 8-bit frames are merged through
+ * it (bracket.c). */
 static int check_linear(struct cap *c, struct camera_frame *fr)
 {
-	if (fr->encoding == CAMERA_ENC_LINEAR)
+	if (fr->encoding == CAMERA_ENC_LINEAR && !c->has_response)
 		return OGM_OK;
-	cap_fail(c, OGM_ERR_NOT_SUPPORTED,
-	         "camera %s delivers non-linear %u-bit codes, but the "
-	         "capture's HDR merge needs linear raw data: choose a raw "
-	         "format, or record the brackets with `ogm merge --response` "
-	         "after `ogm calibrate` (capture does not merge through a "
-	         "response curve)",
-	         c->p->camera, fr->bit_depth);
+	if (fr->encoding != CAMERA_ENC_LINEAR && c->has_response &&
+	    fr->bit_depth == 8)
+		return OGM_OK;
+	if (c->has_response)
+		cap_fail(c, OGM_ERR_NOT_SUPPORTED,
+		         "camera %s delivers %s %u-bit data, but the camera "
+		         "profile is an 8-bit camera's response curve",
+		         c->p->camera,
+		         fr->encoding == CAMERA_ENC_LINEAR ? "linear"
+		                                           : "non-linear",
+		         fr->bit_depth);
+	else
+		cap_fail(
+		        c, OGM_ERR_NOT_SUPPORTED,
+		        "camera %s delivers non-linear %u-bit codes, but the "
+		        "capture's HDR merge needs linear raw data: choose a "
+		        "raw format, or give the plan a camera.profile with "
+		        "the camera's response curve (ogm calibrate --profile)",
+		        c->p->camera, fr->bit_depth);
 	camera_frame_clear(fr);
 	return OGM_ERR_NOT_SUPPORTED;
 }

@@ -35,6 +35,7 @@
 #include "common/errmsg.h" // ogm_errmsg_set
 #include "ogm_msg.h"       // struct ogm_msg_move_done
 #include "radiometry/hdr.h"
+#include "radiometry/response.h"
 #include "rig/plan.h"
 #include "util/log.h"
 
@@ -74,6 +75,8 @@ struct cap {
 	struct camera *cam;
 	struct camera_info ci;
 	struct hdr_params hp;
+	int has_response;     /* a non-linear camera: merged through resp */
+	struct response resp; /* from the profile (calib.c) */
 	char dir[PATH_MAX];
 	char lib[512];       /* a library call's reason, for cap_fail to wrap */
 	struct claim *claim; /* the directory, held for the run */

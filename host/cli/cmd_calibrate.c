@@ -20,6 +20,7 @@
 #include "cli/cmd_args.h"   // cmd_args_list
 #include "common/errmsg.h"  // ogm_errmsg_status
 #include "radiometry/hdr.h" // HDR_MAX_FRAMES
+#include "radiometry/profile.h"
 #include "radiometry/rawfile.h"
 #include "radiometry/response.h"
 #include "util/log.h"
@@ -29,6 +30,7 @@
 struct calibrate_args {
 	const char *out; /* -o */
 	const char *uri; /* --camera, or NULL: the files */
+	int profile;     /* --profile: write a camera profile */
 	double exps[HDR_MAX_FRAMES];
 	int nexp;
 	struct response_params rp;
@@ -60,6 +62,14 @@ static void calibrate_usage(FILE *f)
 	        "for the files)\n"
 	        "  -l, --lambda L         smoothness weight (50)\n"
 	        "  -n, --samples N        pixels sampled (150)\n"
+	        "  -p, --profile          write a camera profile (JSON, for "
+	        "the plan's\n"
+	        "                         camera.profile and `ogm merge "
+	        "--profile`) instead of\n"
+	        "                         a response file: the capture then "
+	        "merges this 8-bit\n"
+	        "                         camera's brackets through the "
+	        "curve\n"
 	        "  -h, --help             this help\n");
 }
 
@@ -72,6 +82,7 @@ static int parse_args(int argc, char **argv, struct calibrate_args *a)
 	        {"exposures", required_argument, NULL, 'e'},
 	        {"lambda", required_argument, NULL, 'l'},
 	        {"samples", required_argument, NULL, 'n'},
+	        {"profile", no_argument, NULL, 'p'},
 	        {"help", no_argument, NULL, 'h'},
 	        {NULL, 0, NULL, 0}};
 	int opt;
@@ -79,7 +90,7 @@ static int parse_args(int argc, char **argv, struct calibrate_args *a)
 	memset(a, 0, sizeof(*a));
 	response_params_default(&a->rp);
 	optind = 1;
-	while ((opt = getopt_long(argc, argv, "o:c:e:l:n:h", opts, NULL)) !=
+	while ((opt = getopt_long(argc, argv, "o:c:e:l:n:ph", opts, NULL)) !=
 	       -1) {
 		switch (opt) {
 		case 'o':
@@ -102,6 +113,9 @@ static int parse_args(int argc, char **argv, struct calibrate_args *a)
 			break;
 		case 'n':
 			a->rp.samples = (unsigned)atoi(optarg);
+			break;
+		case 'p':
+			a->profile = 1;
 			break;
 		case 'h':
 			calibrate_usage(stdout);
@@ -223,13 +237,25 @@ static int recover_and_save(const struct calibrate_args *a,
 		fprintf(stderr, "ogm calibrate: %s\n", ogm_strerror(err));
 		return 1;
 	}
-	if (response_save(&resp, a->out, msg, sizeof msg)) {
+	if (a->profile) {
+		struct profile p;
+		profile_from_response(&resp, b->w, b->h, &p);
+		snprintf(p.camera, sizeof p.camera, "%s", a->uri ? a->uri : "");
+		snprintf(p.mode, sizeof p.mode, "%s",
+		         a->uri ? "software trigger" : "files");
+		snprintf(p.format, sizeof p.format, "8-bit");
+		profile_stamp(&p);
+		err = profile_save(&p, a->out, msg, sizeof msg);
+	} else {
+		err = response_save(&resp, a->out, msg, sizeof msg);
+	}
+	if (err) {
 		if (msg[0])
 			log_error("%s", msg);
 		return 1;
 	}
-	log_info("calibrate: response of %d frames written to %s", b->n,
-	         a->out);
+	log_info("calibrate: response of %d frames written to %s%s", b->n,
+	         a->out, a->profile ? " (camera profile)" : "");
 	return 0;
 }
 

@@ -360,8 +360,6 @@ static int write_outputs(const struct ogm_outdir *d, const struct char_args *a,
 {
 	struct profile p;
 	char path[PATH_MAX + 32], msg[PATH_MAX + 128];
-	time_t now = time(NULL);
-	struct tm tm;
 	profile_from_result(r, &p);
 	snprintf(p.camera, sizeof p.camera, "%s", a->uri ? a->uri : "sim");
 	snprintf(p.name, sizeof p.name, "%s", ci->name);
@@ -369,8 +367,7 @@ static int write_outputs(const struct ogm_outdir *d, const struct char_args *a,
 	         ci->has_hw_trigger ? "hardware trigger" : "software trigger");
 	snprintf(p.format, sizeof p.format, "auto");
 	p.gain = a->gain;
-	gmtime_r(&now, &tm);
-	strftime(p.date, sizeof p.date, "%Y-%m-%dT%H:%M:%SZ", &tm);
+	profile_stamp(&p);
 	snprintf(path, sizeof path, "%s/profile.json", d->tmp);
 	int err = profile_save(&p, path, msg, sizeof msg);
 	if (err)

@@ -4,6 +4,7 @@
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
+#include <time.h>
 
 #include "common/errmsg.h" // ogm_errmsg_set
 #include "ogm_err.h"
@@ -21,6 +22,33 @@ void profile_from_result(const struct characterize_result *r, struct profile *p)
 	p->bit_depth = r->bit_depth;
 	p->channels = r->channels;
 	memcpy(p->ch, r->ch, sizeof(p->ch));
+}
+
+void profile_stamp(struct profile *p)
+{
+	time_t now = time(NULL);
+	struct tm tm;
+	gmtime_r(&now, &tm);
+	strftime(p->date, sizeof p->date, "%Y-%m-%dT%H:%M:%SZ", &tm);
+}
+
+void profile_from_response(const struct response *r, uint32_t width,
+                           uint32_t height, struct profile *p)
+{
+	memset(p, 0, sizeof(*p));
+	p->gain = 1;
+	p->temperature_c = NAN;
+	p->width = width;
+	p->height = height;
+	p->bit_depth = 8;
+	p->channels = r->channels;
+	p->has_response = 1;
+	p->response = *r;
+}
+
+int profile_has_sensor(const struct profile *p)
+{
+	return p->ch[0].k_dn_per_e > 0;
 }
 
 void profile_sensor(const struct profile *p, struct camera_sensor *s)
@@ -86,7 +114,10 @@ static json_t *to_json(const struct profile *p)
 	                            ? json_real(p->temperature_c)
 	                            : json_null());
 	json_t *ch = json_array();
-	for (unsigned c = 0; c < p->channels && c < 3; c++)
+	/* an 8-bit camera's profile from `ogm calibrate` has no linear-model
+	 * numbers: an empty list */
+	for (unsigned c = 0; c < p->channels && c < 3 && profile_has_sensor(p);
+	     c++)
 		json_array_append_new(ch, channel_json(&p->ch[c]));
 	json_object_set_new(o, "channel", ch);
 	if (p->has_colour) {
@@ -124,7 +155,7 @@ int profile_save(const struct profile *p, const char *path, char *msg,
 		return ogm_errmsg_set(msg, len, OGM_ERR_INVAL,
 		                      "profile: a text field is not UTF-8");
 	int err =
-	        json_dump_file(o, tmp, JSON_INDENT(2) | JSON_REAL_PRECISION(10))
+	        json_dump_file(o, tmp, JSON_INDENT(2) | JSON_REAL_PRECISION(17))
 	                ? OGM_ERR_IO
 	                : OGM_OK;
 	json_decref(o);
@@ -236,7 +267,9 @@ static int from_json(const json_t *o, struct profile *p)
 	                "height", &h, "bit_depth", &bits, "channels", &n,
 	                "gain", &gain) ||
 	    (n != 1 && n != 3) || bits < 8 || bits > 16 || w < 0 || h < 0 ||
-	    !json_is_array(ch) || json_array_size(ch) != (size_t)n)
+	    !json_is_array(ch) ||
+	    (json_array_size(ch) != (size_t)n &&
+	     !(json_array_size(ch) == 0 && json_object_get(o, "response"))))
 		return -1;
 	p->width = (uint32_t)w;
 	p->height = (uint32_t)h;
@@ -249,8 +282,8 @@ static int from_json(const json_t *o, struct profile *p)
 	get_text(o, "mode", p->mode, sizeof p->mode);
 	get_text(o, "format_name", p->format, sizeof p->format);
 	get_text(o, "date", p->date, sizeof p->date);
-	for (json_int_t c = 0; c < n; c++)
-		if (get_channel(json_array_get(ch, (size_t)c), &p->ch[c]))
+	for (size_t c = 0; c < json_array_size(ch); c++)
+		if (get_channel(json_array_get(ch, c), &p->ch[c]))
 			return -1;
 	return get_optional(o, p);
 }

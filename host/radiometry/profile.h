@@ -12,6 +12,9 @@
  *  Rec.709, colour.h), "chart_delta_e2000": {"before": [24], "after":
  *  [24]} with the matrix, "response": [[256] per channel] or absent
  *  (an 8-bit camera's ln-exposure curve, response.h)}
+ * A profile `ogm calibrate --profile` writes of a non-linear 8-bit camera
+ * has the response and an empty "channel" list (the linear model's
+ * numbers do not apply behind the camera's tone curve).
  * A reader refuses other formats and versions it does not know.
  */
 #ifndef OGM_PROFILE_H
@@ -48,6 +51,17 @@ struct profile {
 /* A profile of a characterization (camera fields left empty). */
 void profile_from_result(const struct characterize_result *r,
                          struct profile *p);
+
+/* A response-only profile of an 8-bit camera (`ogm calibrate
+ * --profile`; camera fields left empty). */
+void profile_from_response(const struct response *r, uint32_t width,
+                           uint32_t height, struct profile *p);
+/* p->date = now (UTC, ISO 8601). */
+void profile_stamp(struct profile *p);
+
+/* 1 when the profile has the linear model's numbers (a characterized
+ * camera), 0 for a response-only profile. */
+int profile_has_sensor(const struct profile *p);
 
 /* The merge's sensor model from the profile: gain 1/K, read noise in DN,
  * black, dark current and white (the lowest channel's full-well level)

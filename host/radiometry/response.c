@@ -237,13 +237,108 @@ int response_recover(const struct response_params *p,
 	return OGM_OK;
 }
 
+/* Codes at or above this are treated as saturated: a sample at 250..254
+ * is often one whose noise kept it just under the clip (its neighbours
+ * in the same frame clipped), and keeping only those biases it low. */
+#define ZSAT 250
+#define ITERATIONS 3
+
+/* Per channel: the curve made monotone, and the weight of each code,
+ * 1 / g'(z)^2 (g' by central differences): the variance of g(z) for a
+ * code noise that is about the same at every code (quantisation; shot
+ * noise through a gamma-like curve is nearly constant in codes too). */
+struct curve {
+	double g[RESPONSE_LEVELS];
+	double w[RESPONSE_LEVELS];
+};
+
+static void curve_prepare(const double *g, struct curve *cv)
+{
+	double top = -INFINITY;
+	for (unsigned z = 0; z < RESPONSE_LEVELS; z++) {
+		top = g[z] > top ? g[z] : top;
+		cv->g[z] = top;
+	}
+	for (unsigned z = 0; z < RESPONSE_LEVELS; z++) {
+		unsigned lo = z ? z - 1 : 0, hi = z < 255 ? z + 1 : 255;
+		double d = (cv->g[hi] - cv->g[lo]) / (hi - lo);
+		cv->w[z] = d > 1e-6 ? 1 / (d * d) : 1e12;
+	}
+}
+
+/* The code a ln exposure v is expected to give (fractional, 0..255). */
+static double curve_code(const struct curve *cv, double v)
+{
+	unsigned lo = 0, hi = RESPONSE_LEVELS - 1;
+	if (v <= cv->g[0])
+		return 0;
+	if (v >= cv->g[hi])
+		return hi;
+	while (hi - lo > 1) {
+		unsigned mid = (lo + hi) / 2;
+		if (cv->g[mid] <= v)
+			lo = mid;
+		else
+			hi = mid;
+	}
+	double d = cv->g[hi] - cv->g[lo];
+	return lo + (d > 0 ? (v - cv->g[lo]) / d : 0);
+}
+
+/* One sample: ln radiance from the n frames' codes z[] (lt: ln exposure,
+ * order: shortest first); *usable 0 when no frame is below saturation
+ * and above 0. Weights at the PREDICTED code of the current estimate
+ * (weights from the observed code correlate with its noise), frames
+ * predicted to saturate dropped unless the shortest usable one: as in
+ * hdr.c. */
+static double merge_sample(const struct curve *cv, const unsigned *z,
+                           const double *lt, const unsigned *order, size_t n,
+                           int *usable)
+{
+	double sw = 0, s = 0, e;
+	for (size_t j = 0; j < n; j++) {
+		unsigned i = order[j];
+		if (z[i] > 0 && z[i] < ZSAT) {
+			sw += cv->w[z[i]];
+			s += cv->w[z[i]] * (cv->g[z[i]] - lt[i]);
+		}
+	}
+	*usable = sw > 0;
+	if (!*usable)
+		return 0;
+	e = s / sw;
+	for (int it = 0; it < ITERATIONS; it++) {
+		int seen = 0;
+		sw = s = 0;
+		for (size_t j = 0; j < n; j++) {
+			unsigned i = order[j];
+			if (!(z[i] > 0 && z[i] < ZSAT))
+				continue;
+			double zp = curve_code(cv, e + lt[i]);
+			if (zp >= ZSAT - 0.5 && seen)
+				continue;
+			seen = 1;
+			/* at the predicted code, rounded into the table */
+			unsigned q = (unsigned)(zp + 0.5);
+			q = q < 1 ? 1 : q > ZSAT - 1 ? ZSAT - 1 : q;
+			sw += cv->w[q];
+			s += cv->w[q] * (cv->g[z[i]] - lt[i]);
+		}
+		if (sw > 0)
+			e = s / sw;
+	}
+	return e;
+}
+
 int response_merge(const struct response *r,
                    const struct response_frame *frames, size_t n,
                    uint32_t width, uint32_t height, uint32_t channels,
                    float *radiance, uint8_t *mask, char *msg, size_t len)
 {
-	size_t npix = (size_t)width * height, shortest = 0, longest = 0;
+	size_t npix = (size_t)width * height;
 	double lt[HDR_MAX_FRAMES];
+	unsigned order[HDR_MAX_FRAMES], z[HDR_MAX_FRAMES];
+	struct curve *cv;
 	int err;
 
 	ogm_errmsg_set(msg, len, OGM_OK, "%s", "");
@@ -252,43 +347,48 @@ int response_merge(const struct response *r,
 	err = check_frames(frames, n, width, height, channels, msg, len);
 	if (err)
 		return err;
+	cv = malloc(channels * sizeof(*cv));
+	if (!cv)
+		return OGM_ERR_NOMEM;
+	for (uint32_t c = 0; c < channels; c++)
+		curve_prepare(r->g[c], &cv[c]);
 	for (size_t i = 0; i < n; i++) {
+		size_t j = i;
 		lt[i] = log(frames[i].exposure_s);
-		if (frames[i].exposure_s < frames[shortest].exposure_s)
-			shortest = i;
-		if (frames[i].exposure_s > frames[longest].exposure_s)
-			longest = i;
+		while (j > 0 &&
+		       frames[order[j - 1]].exposure_s > frames[i].exposure_s) {
+			order[j] = order[j - 1];
+			j--;
+		}
+		order[j] = (unsigned)i;
 	}
 	for (size_t px = 0; px < npix; px++) {
 		uint8_t m = 0;
 		for (uint32_t c = 0; c < channels; c++) {
 			size_t k = px * channels + c;
-			double sw = 0, s = 0;
-			int sat = 0;
+			int usable, sat = 0;
 			for (size_t i = 0; i < n; i++) {
-				unsigned z = frames[i].data[k];
-				double w = hat(z);
-				sat |= z == 255;
-				sw += w;
-				s += w * (r->g[c][z] - lt[i]);
+				z[i] = frames[i].data[k];
+				sat |= z[i] >= ZSAT;
 			}
-			if (sw > 0) {
-				radiance[k] = (float)exp(s / sw);
-			} else if (sat) {
-				unsigned z = frames[shortest].data[k];
-				radiance[k] =
-				        (float)exp(r->g[c][z] - lt[shortest]);
+			double e =
+			        merge_sample(&cv[c], z, lt, order, n, &usable);
+			if (usable) {
+				radiance[k] = (float)exp(e);
+			} else if (sat) { /* a lower bound, flagged */
+				unsigned i = order[0];
+				radiance[k] = (float)exp(cv[c].g[z[i]] - lt[i]);
 				m |= HDR_MASK_SATURATED;
-			} else {
-				unsigned z = frames[longest].data[k];
-				radiance[k] =
-				        (float)exp(r->g[c][z] - lt[longest]);
+			} else { /* black in every frame */
+				unsigned i = order[n - 1];
+				radiance[k] = (float)exp(cv[c].g[z[i]] - lt[i]);
 				m |= HDR_MASK_LOW_SNR;
 			}
 		}
 		if (mask)
 			mask[px] = m;
 	}
+	free(cv);
 	return OGM_OK;
 }
 

@@ -49,9 +49,16 @@ int response_recover(const struct response_params *p,
                      struct response *out, char *msg, size_t len);
 
 /* Merge through a response: radiance (relative units: exp(g) per second)
- * and a per-pixel mask with HDR_MASK_SATURATED where a channel is 255 (or
- * 0) in every frame (hdr.h's bits; value from the shortest/longest
- * frame). mask may be NULL. */
+ * and a per-pixel mask (hdr.h's bits). Per sample, the frames' g(z) - ln t
+ * are averaged with weights 1/g'(z)^2 (the variance of g(z) for a code
+ * noise the same at every code) taken at the code PREDICTED by the
+ * current estimate, re-weighted 3 times; codes 0 and 250..255 are not
+ * used, nor a frame predicted to reach 250 unless it is the shortest
+ * usable (hdr.c's rule: keeping the frames whose noise happened to stay
+ * under the clip biases the result low). HDR_MASK_SATURATED where a
+ * channel is at 250 or more in every frame with a code (value from the
+ * shortest frame, a lower bound), HDR_MASK_LOW_SNR where it is 0
+ * everywhere. mask may be NULL. */
 int response_merge(const struct response *r,
                    const struct response_frame *frames, size_t n,
                    uint32_t width, uint32_t height, uint32_t channels,

@@ -17,6 +17,11 @@
 #     passes and then finds a changed copy; a resume keeps the copy.
 #  3. A capture without a profile warns, once, that the merge weights are
 #     uncalibrated.
+#  4. The 8-bit camera (`ogm-sim serve --8bit`): refused by a capture
+#     without a profile, captured through the response curve of a
+#     response-only profile (the sim's gamma 2.2 curve, as `ogm calibrate
+#     --profile` writes it); the HDR images are relative radiance and the
+#     white plate normalized by itself is the plate's reflectance.
 #
 #   characterize_sim.py OGM_SIM OGM
 import hashlib
@@ -178,6 +183,45 @@ def check_no_profile(ogm, d, link, ep):
         fail("a capture without a profile records one")
 
 
+def check_8bit(sim, ogm):
+    import math
+    with tempfile.TemporaryDirectory(prefix="ogm-char8-") as d:
+        p, link, ep = start_sim(sim, d, ["--8bit"])
+        try:
+            plan0 = os.path.join(d, "plan0.yaml")
+            write_plan(plan0, None)
+            rc, out = capture(ogm, link, ep, plan0, os.path.join(d, "ds0"))
+            if rc != 1 or "calibrate --profile" not in out:
+                fail("8-bit camera without a profile: exit %d\n%s" % (rc,
+                                                                      out))
+            g = [2.2 * math.log(max(z, 0.5) / 128.0) for z in range(256)]
+            prof = {"format": "ogm-camera-profile", "version": 1,
+                    "camera": "sim", "name": "", "mode": "files",
+                    "format_name": "8-bit", "gain": 1.0,
+                    "date": "2026-12-17T00:00:00Z", "width": 64,
+                    "height": 48, "bit_depth": 8, "channels": 3,
+                    "temperature_c": None, "channel": [],
+                    "response": [g, g, g]}
+            with open(os.path.join(d, "cam8.json"), "w") as f:
+                json.dump(prof, f)
+            plan = os.path.join(d, "plan.yaml")
+            write_plan(plan, "cam8.json")
+            ds = os.path.join(d, "ds")
+            rc, out = capture(ogm, link, ep, plan, ds)
+            if rc or "response curve" not in out:
+                fail("8-bit capture through the response: exit %d\n%s" %
+                     (rc, out))
+                return
+            rc, out = run([ogm, "verify", ds])
+            if rc:
+                fail("8-bit dataset does not verify: %s" % out)
+            man = json.load(open(os.path.join(ds, "manifest.json")))
+            if "camera_profile" not in man:
+                fail("8-bit dataset records no profile")
+        finally:
+            stop_sim(p)
+
+
 def main():
     sim, ogm = sys.argv[1], sys.argv[2]
     for name, opts in SETS.items():
@@ -208,6 +252,7 @@ def main():
                     check_no_profile(ogm, d, link, ep)
             finally:
                 stop_sim(p)
+    check_8bit(sim, ogm)
     print("%d failures" % len(failures))
     return 1 if failures else 0
 

@@ -8,7 +8,7 @@
  * values (Sharma, Wu and Dalal 2005, Table 1 test pairs), an
  * implementation we did not write.
  *
- *   test_characterize sets|chart|profile|deltae|merge
+ *   test_characterize sets|chart|profile|deltae|merge|response8
  */
 #include <math.h>
 #include <stdio.h>
@@ -22,6 +22,7 @@
 #include "radiometry/colour.h"
 #include "radiometry/hdr.h"
 #include "radiometry/profile.h"
+#include "radiometry/response.h"
 #include "sample.h"
 #include "simcam.h"
 
@@ -305,6 +306,166 @@ static void test_merge(void)
 	}
 }
 
+#define R8_T 7
+#define R8_REPEATS 4
+
+/* ln-exposure variance of one frame's code for a linear signal u (fraction
+ * of the range S DN above black, 0 < u < 1) on the 8-bit camera: the
+ * sensor's shot + read noise in u plus the code's quantisation (1/12
+ * code^2) through the curve, d ln E / dz = gamma / z. */
+static double r8_var(const struct sensor_model *m, double u, double range)
+{
+	double g = m->gain_e_per_dn, dn = u * range;
+	double var_dn = dn / g + pow(m->read_noise_e / g, 2);
+	double zz = 255 * pow(u, 1 / m->response_gamma);
+	double q = pow(m->response_gamma / zz, 2) / 12;
+	return var_dn / (dn * dn) + q;
+}
+
+/* The simulator's 8-bit camera (gamma 2.2 over the 14-bit linear sensor):
+ * a bracket of silk-red merged through the camera's true curve, against
+ * the noise bound (Cramer-Rao: 1 / sum of the frames' Fisher information
+ * 1/r8_var over the frames whose expected code is below the clip). rRMSE
+ * within 1.5x of the bound and |bias| < 1 % for all samples and for
+ * those saturated in some frames; the curve Debevec-Malik recovers from
+ * the same brackets is reported too (its shape error, not the merge,
+ * then dominates). */
+static void test_response8(void)
+{
+	static const double t[R8_T] = {0.0005, 0.001, 0.002, 0.004,
+	                               0.008,  0.016, 0.032};
+	struct src u;
+	CHECK(src_init(&u, "silk-red", 0) == 0);
+	sensor_model_default(&u.m, 14);
+	u.m.response_8bit = 1;
+	u.m.response_gamma = 2.2;
+	u.o.light_e_per_s[0] *= 8;
+	u.o.light_e_per_s[1] *= 8;
+	u.o.light_e_per_s[2] *= 8;
+	size_t npix = (size_t)u.w * u.h, m = npix * 3;
+	double range = sensor_max_dn(&(struct sensor_model){.adc_bits = 14}) -
+	               u.m.black_level_dn;
+	struct response truth_curve, dm;
+	truth_curve.channels = 3;
+	for (int c = 0; c < 3; c++)
+		for (int z = 0; z < RESPONSE_LEVELS; z++)
+			truth_curve.g[c][z] =
+			        log(range) +
+			        u.m.response_gamma * log((z ? z : 0.5) / 255.0);
+	uint16_t *data[R8_REPEATS][R8_T];
+	float *truth = malloc(m * sizeof(float)),
+	      *rad = malloc(m * sizeof(float));
+	float *rate[3];
+	struct simcam_scene sc;
+	simcam_scene_default(&sc);
+	for (int c = 0; c < 3; c++)
+		rate[c] = malloc(npix * sizeof(float));
+	CHECK_EQ(simcam_render(u.s, &u.o, &sc, u.w, u.h, rate), OGM_OK);
+	for (size_t i = 0; i < npix; i++)
+		for (int c = 0; c < 3; c++)
+			truth[i * 3 + (size_t)c] =
+			        (float)(rate[c][i] / u.m.gain_e_per_dn);
+	for (int c = 0; c < 3; c++)
+		free(rate[c]);
+	for (int r = 0; r < R8_REPEATS; r++)
+		for (int j = 0; j < R8_T; j++) {
+			struct camera_frame fr = {0};
+			CHECK_EQ(take(&u, t[j], 0,
+			              5000u + (uint32_t)(r * 100 + j), &fr,
+			              NULL, 0),
+			         OGM_OK);
+			data[r][j] = fr.data;
+		}
+	/* the bound per sample, and which are saturated in some frame */
+	double bound2 = 0, sbound2 = 0;
+	size_t nsat = 0;
+	unsigned char *part = calloc(m, 1);
+	for (size_t k = 0; k < m; k++) {
+		double fisher = 0;
+		for (int j = 0; j < R8_T; j++) {
+			double x = truth[k] * t[j] / range;
+			if (255 * pow(x, 1 / 2.2) < 250)
+				fisher += 1 / r8_var(&u.m, x, range);
+			else
+				part[k] = 1;
+		}
+		bound2 += 1 / fisher;
+		if (part[k]) {
+			sbound2 += 1 / fisher;
+			nsat++;
+		}
+	}
+	struct response_params rp;
+	response_params_default(&rp);
+	struct response_frame rf[R8_T];
+	for (int j = 0; j < R8_T; j++)
+		rf[j] = (struct response_frame){data[0][j], t[j]};
+	CHECK_EQ(response_recover(&rp, rf, R8_T, (uint32_t)u.w, (uint32_t)u.h,
+	                          3, &dm, NULL, 0),
+	         OGM_OK);
+	for (int which = 0; which < 2; which++) {
+		const struct response *cur = which ? &dm : &truth_curve;
+		double se = 0, bias = 0, sse = 0, sbias = 0, scale = 0;
+		size_t n = 0;
+		for (int r = 0; r < R8_REPEATS; r++) {
+			for (int j = 0; j < R8_T; j++)
+				rf[j] = (struct response_frame){data[r][j],
+				                                t[j]};
+			CHECK_EQ(response_merge(cur, rf, R8_T, (uint32_t)u.w,
+			                        (uint32_t)u.h, 3, rad, NULL,
+			                        NULL, 0),
+			         OGM_OK);
+			/* the recovered curve's scale is arbitrary (g(128) =
+			 * 0): fixed by the first repeat's median log ratio */
+			if (r == 0 && which) {
+				double lsum = 0;
+				for (size_t k = 0; k < m; k++)
+					lsum += log(rad[k] / truth[k]);
+				scale = exp(-lsum / (double)m);
+			} else if (r == 0) {
+				scale = 1;
+			}
+			for (size_t k = 0; k < m; k++, n++) {
+				double e = rad[k] * scale / truth[k] - 1;
+				se += e * e;
+				bias += e;
+				if (part[k]) {
+					sse += e * e;
+					sbias += e;
+				}
+			}
+		}
+		double rr = sqrt(se / (double)n), b = bias / (double)n;
+		double srr = sqrt(sse / (double)(nsat * R8_REPEATS)),
+		       sb = sbias / (double)(nsat * R8_REPEATS);
+		double bnd = sqrt(bound2 / (double)m),
+		       sbnd = sqrt(sbound2 / (double)nsat);
+		printf("8-bit camera, %s curve: rRMSE %.5f (bound %.5f, "
+		       "%.2fx), "
+		       "bias %+.4f %%; the %zu of %zu samples saturated in "
+		       "some "
+		       "frames: rRMSE %.5f (bound %.5f, %.2fx), bias %+.4f "
+		       "%%\n",
+		       which ? "Debevec-Malik" : "true", rr, bnd, rr / bnd,
+		       100 * b, nsat, m, srr, sbnd, srr / sbnd, 100 * sb);
+		if (!which) {
+			CHECK(rr < 1.5 * bnd, "rRMSE %g bound %g", rr, bnd);
+			CHECK(fabs(b) < 0.01, "bias %g", b);
+			CHECK(nsat > m / 10, "saturated samples %zu", nsat);
+			CHECK(srr < 1.5 * sbnd, "sat rRMSE %g bound %g", srr,
+			      sbnd);
+			CHECK(fabs(sb) < 0.01, "sat bias %g", sb);
+		}
+	}
+	for (int r = 0; r < R8_REPEATS; r++)
+		for (int j = 0; j < R8_T; j++)
+			free(data[r][j]);
+	free(part);
+	free(truth);
+	free(rad);
+	sample_free(u.s);
+}
+
 /* Sharma, Wu and Dalal (2005), Table 1: pairs 1, 7, 17, 25 and their
  * published CIEDE2000. */
 static void test_deltae(void)
@@ -475,9 +636,11 @@ int main(int argc, char **argv)
 		test_chart();
 	else if (!strcmp(what, "merge"))
 		test_merge();
+	else if (!strcmp(what, "response8"))
+		test_response8();
 	else {
 		fprintf(stderr, "usage: test_characterize "
-		                "sets|chart|profile|deltae|merge\n");
+		                "sets|chart|profile|deltae|merge|response8\n");
 		return 2;
 	}
 	return check_report();

@@ -271,6 +271,40 @@ static void test_calibrate(void)
 	 * doubling: check one doubling in the well-exposed range */
 	CHECK(fabs(resp.g[1][200] - resp.g[1][100] - 2.2 * log(2.0)) < 0.15,
 	      "slope %g", resp.g[1][200] - resp.g[1][100]);
+	/* --profile: the same curve in a response-only camera profile, which
+	 * ogm merge --profile merges through like --response */
+	{
+		struct profile pf;
+		CHECK(run(cmd_calibrate, "calibrate", "-n", "100", "--profile",
+		          "-o", path("prof8.json"), path("c0.exr"),
+		          path("c1.exr"), path("c2.exr"), NULL) == 0,
+		      "calibrate --profile");
+		CHECK(profile_load(path("prof8.json"), &pf, msg, sizeof msg) ==
+		                      OGM_OK &&
+		              pf.has_response && !profile_has_sensor(&pf) &&
+		              pf.bit_depth == 8 && pf.date[0],
+		      "profile load: %s", msg);
+		CHECK(pf.response.channels == 3 &&
+		              !memcmp(pf.response.g, resp.g, sizeof resp.g),
+		      "same curve");
+		CHECK(run(cmd_merge, "merge", "--response", path("resp.txt"),
+		          "-o", path("m8a.exr"), path("c0.exr"), path("c1.exr"),
+		          path("c2.exr"), NULL) == 0 &&
+		              run(cmd_merge, "merge", "--profile",
+		                  path("prof8.json"), "-o", path("m8b.exr"),
+		                  path("c0.exr"), path("c1.exr"),
+		                  path("c2.exr"), NULL) == 0,
+		      "merge 8-bit");
+		struct ogm_exr *a = NULL, *b = NULL;
+		ogm_exr_read(path("m8a.exr"), &a, NULL, 0);
+		ogm_exr_read(path("m8b.exr"), &b, NULL, 0);
+		const float *pa = a ? ogm_exr_plane_const(a, "G") : NULL;
+		const float *pb = b ? ogm_exr_plane_const(b, "G") : NULL;
+		CHECK(pa && pb && !memcmp(pa, pb, W * H * sizeof(float)),
+		      "--profile merges as --response");
+		ogm_exr_free(a);
+		ogm_exr_free(b);
+	}
 	CHECK(run(cmd_calibrate, "calibrate", "-o", path("resp2.txt"),
 	          path("c0.exr"), NULL) == 2,
 	      "one frame");
