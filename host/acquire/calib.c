@@ -4,7 +4,8 @@
  * The merge weights (hdr.h), the saturation threshold and the adaptive
  * bracket's choice (bracket.c) all read c->hp.sensor, so the profile's
  * measured gain, read noise, dark current, black and white level reach
- * every one of them from here. The dataset keeps the copy it was merged
+ * every one of them from here; its colour matrix (`ogm characterize
+ * --chart`) reaches the white normalization (reflectance.c). The dataset keeps the copy it was merged
  * with: a resume merges with that copy (not with a profile file that may
  * have been measured again since), and `ogm verify` checks it.
  */
@@ -98,6 +99,8 @@ static int use_profile(struct cap *c, const struct profile *pr)
 		c->has_response = 1;
 		c->resp = pr->response;
 	}
+	c->has_colour = pr->has_colour;
+	memcpy(c->colour, pr->colour, sizeof c->colour);
 	if (profile_has_sensor(pr)) {
 		profile_sensor(pr, &c->ci.sensor);
 		hdr_params_default(&c->hp, &c->ci.sensor);

@@ -77,6 +77,8 @@ struct cap {
 	struct hdr_params hp;
 	int has_response;     /* a non-linear camera: merged through resp */
 	struct response resp; /* from the profile (calib.c) */
+	int has_colour;       /* the profile's chart matrix, applied at */
+	double colour[3][3];  /* white normalization (reflectance.c) */
 	char dir[PATH_MAX];
 	char lib[512];       /* a library call's reason, for cap_fail to wrap */
 	struct claim *claim; /* the directory, held for the run */

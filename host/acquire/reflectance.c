@@ -276,6 +276,8 @@ static int normalize_pass(struct cap *c, int pass, int white_pass,
 	for (int i = 0; i < 3; i++)
 		np.plate_reflectance[i] = p->plate_reflectance[i];
 	np.min_white = 1e-3; /* DN/s: the plate must be lit at all */
+	np.has_colour = c->has_colour;
+	memcpy(np.colour, c->colour, sizeof np.colour);
 	for (size_t i = 0; i < p->ndirs && !err; i++)
 		err = one_direction(c, &np, pass, white_pass, i, &im, made);
 	if (!err)

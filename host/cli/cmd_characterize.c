@@ -13,18 +13,22 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include <unistd.h>
 
 #include "camera/camera.h"
 #include "cli/commands.h"
-#include "common/errmsg.h" // ogm_errmsg_status
-#include "common/outdir.h" // ogm_outdir_*
-#include "link/clock.h"    // clock_now_us
-#include "link/ctrl.h"     // ctrl_trigger, ctrl_shutter, ctrl_wait_event
-#include "link/rigmove.h"  // rigmove_home_all, rigmove_axes
+#include "common/errmsg.h"       // ogm_errmsg_status
+#include "common/colorchecker.h" // ogm_colorchecker_name
+#include "common/outdir.h"       // ogm_outdir_*
+#include "link/clock.h"          // clock_now_us
+#include "link/ctrl.h"           // ctrl_trigger, ctrl_shutter, ctrl_wait_event
+#include "link/rigmove.h"        // rigmove_home_all, rigmove_axes
 #include "link/session.h"
+#include "link/simlink.h" // simlink_set_sample
 #include "ogm_err.h"
 #include "process/plot.h"
 #include "radiometry/characterize.h"
+#include "radiometry/colour.h"
 #include "radiometry/profile.h"
 #include "util/log.h"
 
@@ -37,6 +41,15 @@ struct char_args {
 	uint32_t roi_w, roi_h;
 	struct characterize_params cp;
 	struct session_opts so;
+	int chart;    /* --chart */
+	double plate; /* --plate: the white plate's reflectance factor */
+};
+
+/* The chart's colour fit, for the profile and the table. */
+struct chart_fit {
+	double m[3][3];
+	double before[COLOUR_PATCHES], after[COLOUR_PATCHES];
+	double t; /* exposure used, s */
 };
 
 /* The rig as the frame source. */
@@ -71,7 +84,20 @@ static void usage(FILE *f)
 	        "      --dark-max S       longest dark exposure, s (10)\n"
 	        "      --max-exposure S   longest exposure allowed, s (30)\n"
 	        "      --fpn-frames N     frames averaged for DSNU/PRNU "
-	        "(16)\n" SESSION_HELP "  -h, --help             this help\n");
+	        "(16)\n"
+	        "      --chart            then the colour: the ColorChecker "
+	        "(24 patches filling\n"
+	        "                         the ROI) in the plate's place, a "
+	        "3x3 matrix camera RGB ->\n"
+	        "                         linear Rec.709 into the profile "
+	        "(applied at white\n"
+	        "                         normalization), dE2000 per patch "
+	        "before and after\n"
+	        "      --plate R          the white plate's reflectance "
+	        "factor (0.99; the\n"
+	        "                         plan's "
+	        "plate_reflectance)\n" SESSION_HELP
+	        "  -h, --help             this help\n");
 }
 
 static int parse_roi(const char *s, uint32_t *w, uint32_t *h)
@@ -100,6 +126,8 @@ static int parse_args(int argc, char **argv, struct char_args *a)
 	        {"dark-max", required_argument, NULL, 6},
 	        {"max-exposure", required_argument, NULL, 7},
 	        {"fpn-frames", required_argument, NULL, 8},
+	        {"chart", no_argument, NULL, 9},
+	        {"plate", required_argument, NULL, 10},
 	        {"help", no_argument, NULL, 'h'},
 	        SESSION_LONGOPTS,
 	        {NULL, 0, NULL, 0}};
@@ -109,6 +137,7 @@ static int parse_args(int argc, char **argv, struct char_args *a)
 	a->theta = 15;
 	a->phi = 180;
 	a->gain = 1;
+	a->plate = 0.99;
 	a->roi_w = 128;
 	a->roi_h = 96;
 	optind = 1;
@@ -147,6 +176,13 @@ static int parse_args(int argc, char **argv, struct char_args *a)
 		case 7:
 			bad |= !num || !(v > 0);
 			*(opt == 6 ? &a->cp.dark_max_s : &a->cp.t_limit_s) = v;
+			break;
+		case 9:
+			a->chart = 1;
+			break;
+		case 10:
+			bad |= !num || !(v > 0) || v > 2;
+			a->plate = v;
 			break;
 		case 'h':
 			usage(stdout);
@@ -353,10 +389,127 @@ static void print_result(const struct characterize_result *r)
 	}
 }
 
+/* The mean of n frames at t (dark or lit) into out, as floats; frame
+ * indices from *index on. */
+static int average(struct rig_src *src, double t, int dark, unsigned n,
+                   uint32_t *index, float *out, size_t count, char *msg,
+                   size_t len)
+{
+	memset(out, 0, count * sizeof(float));
+	for (unsigned k = 0; k < n; k++) {
+		struct camera_frame fr = {0};
+		int err = take(src, t, dark, (*index)++, &fr, msg, len);
+		if (!err && (size_t)fr.width * fr.height * fr.channels != count)
+			err = ogm_errmsg_set(msg, len, OGM_ERR_INVAL,
+			                     "chart: the frame size changed");
+		for (size_t i = 0; !err && i < count; i++)
+			out[i] += (float)fr.data[i] / (float)n;
+		camera_frame_clear(&fr);
+		if (err)
+			return err;
+	}
+	return OGM_OK;
+}
+
+/* The chart in the plate's place: the simulator's operator swaps it, a
+ * person is asked to (Enter, with the link alive). */
+static int place_chart(struct rig_src *src, char *msg, size_t len)
+{
+	char text[256] = "", line[256];
+	if (src->s->sim) {
+		int err = simlink_set_sample(src->s->sim, "colorchecker", text,
+		                             sizeof text);
+		return err ? ogm_errmsg_set(msg, len, err,
+		                            "simulator refused the chart: %s",
+		                            text)
+		           : OGM_OK;
+	}
+	fprintf(stderr, "ogm: put the ColorChecker where the white plate is "
+	                "(filling the ROI, patch 'dark skin' top left), then "
+	                "press Enter ");
+	for (;;) {
+		int err = ctrl_wait_fd(src->s->ctrl, STDIN_FILENO,
+		                       clock_now_us(src->s->clk) + 1000000);
+		if (err == 1)
+			break;
+		if (err < 0)
+			return ogm_errmsg_set(msg, len, err,
+			                      "waiting for Enter");
+	}
+	return fgets(line, sizeof line, stdin)
+	               ? OGM_OK
+	               : ogm_errmsg_set(msg, len, OGM_ERR_INTERRUPTED,
+	                                "no chart placed");
+}
+
+/* White plate (in place), then the chart, at one exposure that puts the
+ * plate at half its saturation; dark frames subtracted; the fit. */
+static int chart_run(struct rig_src *src, const struct characterize_result *r,
+                     double plate, struct chart_fit *f, char *msg, size_t len)
+{
+	size_t count = (size_t)r->width * r->height * r->channels;
+	float *white = malloc(count * sizeof(float)),
+	      *chart = malloc(count * sizeof(float)),
+	      *dark = malloc(count * sizeof(float));
+	uint32_t index = r->frames + 1000;
+	double rate = 0, sat = INFINITY;
+	int err = white && chart && dark ? OGM_OK : OGM_ERR_NOMEM;
+	if (!err && r->channels != 3)
+		err = ogm_errmsg_set(msg, len, OGM_ERR_NOT_SUPPORTED,
+		                     "chart: a colour camera is needed");
+	for (unsigned c = 0; c < r->channels; c++) {
+		rate = fmax(rate, r->ch[c].rate_e_s);
+		sat = fmin(sat, r->ch[c].sat_e);
+	}
+	f->t = rate > 0 ? 0.5 * sat / rate : 0;
+	if (!err && !(f->t > 0))
+		err = ogm_errmsg_set(msg, len, OGM_ERR_RANGE,
+		                     "chart: the plate's light is unknown");
+	if (!err)
+		err = average(src, f->t, 1, 8, &index, dark, count, msg, len);
+	if (!err)
+		err = average(src, f->t, 0, 8, &index, white, count, msg, len);
+	if (!err)
+		err = place_chart(src, msg, len);
+	if (!err)
+		err = average(src, f->t, 0, 8, &index, chart, count, msg, len);
+	for (size_t i = 0; !err && i < count; i++) {
+		white[i] -= dark[i];
+		chart[i] -= dark[i];
+	}
+	if (!err)
+		err = colour_chart_fit(chart, white, r->width, r->height, plate,
+		                       f->m, f->before, f->after, msg, len);
+	free(white);
+	free(chart);
+	free(dark);
+	return err;
+}
+
+static void print_chart(const struct chart_fit *f)
+{
+	double b = 0, a = 0;
+	printf("ColorChecker at %.4g s: CIEDE2000 to the references\n"
+	       "patch                 before   after\n",
+	       f->t);
+	for (int p = 0; p < COLOUR_PATCHES; p++) {
+		printf("%-20s  %6.2f  %6.2f\n", ogm_colorchecker_name(p),
+		       f->before[p], f->after[p]);
+		b += f->before[p] / COLOUR_PATCHES;
+		a += f->after[p] / COLOUR_PATCHES;
+	}
+	printf("mean                  %6.2f  %6.2f\n", b, a);
+	printf("colour matrix (camera RGB -> linear Rec.709):\n");
+	for (int i = 0; i < 3; i++)
+		printf("  %9.5f %9.5f %9.5f\n", f->m[i][0], f->m[i][1],
+		       f->m[i][2]);
+}
+
 /* The profile and plots into d's temporary directory. 0 or 1. */
 static int write_outputs(const struct ogm_outdir *d, const struct char_args *a,
                          const struct camera_info *ci,
-                         const struct characterize_result *r)
+                         const struct characterize_result *r,
+                         const struct chart_fit *f)
 {
 	struct profile p;
 	char path[PATH_MAX + 32], msg[PATH_MAX + 128];
@@ -368,6 +521,12 @@ static int write_outputs(const struct ogm_outdir *d, const struct char_args *a,
 	snprintf(p.format, sizeof p.format, "auto");
 	p.gain = a->gain;
 	profile_stamp(&p);
+	if (f) {
+		p.has_colour = 1;
+		memcpy(p.colour, f->m, sizeof p.colour);
+		memcpy(p.de_before, f->before, sizeof p.de_before);
+		memcpy(p.de_after, f->after, sizeof p.de_after);
+	}
 	snprintf(path, sizeof path, "%s/profile.json", d->tmp);
 	int err = profile_save(&p, path, msg, sizeof msg);
 	if (err)
@@ -388,6 +547,7 @@ int cmd_characterize(int argc, char **argv)
 	struct rig_src src = {0};
 	struct camera_info ci;
 	struct characterize_result *r = NULL;
+	struct chart_fit fit;
 	char msg[PATH_MAX + 128];
 	int rc = parse_args(argc, argv, &a), err;
 
@@ -410,6 +570,9 @@ int cmd_characterize(int argc, char **argv)
 		log_info("characterize: %s, light at (%g, %g), ROI %ux%u",
 		         ci.name, a.theta, a.phi, a.roi_w, a.roi_h);
 		err = characterize_run(&a.cp, take, &src, r, msg, sizeof msg);
+		if (!err && a.chart)
+			err = chart_run(&src, r, a.plate, &fit, msg,
+			                sizeof msg);
 		if (err)
 			rc = ogm_errmsg_status("characterize", err, msg);
 	}
@@ -417,7 +580,8 @@ int cmd_characterize(int argc, char **argv)
 		static const char *const none[] = {NULL};
 		err = ogm_outdir_create(&od, none, msg, sizeof msg);
 		rc = err ? ogm_errmsg_status("characterize", err, msg)
-		         : write_outputs(&od, &a, &ci, r);
+		         : write_outputs(&od, &a, &ci, r,
+		                         a.chart ? &fit : NULL);
 		if (!rc && (err = ogm_outdir_commit(&od, msg, sizeof msg)))
 			rc = ogm_errmsg_status("characterize", err, msg);
 		if (rc)
@@ -425,6 +589,8 @@ int cmd_characterize(int argc, char **argv)
 	}
 	if (!rc) {
 		print_result(r);
+		if (a.chart)
+			print_chart(&fit);
 		printf("profile: %s/profile.json\n", a.out);
 	}
 	free(r);

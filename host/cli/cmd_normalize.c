@@ -10,7 +10,9 @@
 
 #include <getopt.h>
 #include <stdio.h>
+#include <limits.h>
 #include <stdlib.h>
+#include <string.h>
 
 #include "cli/cmd_args.h"  // cmd_args_list
 #include "common/digest.h" // ogm_digest_free
@@ -18,6 +20,7 @@
 #include "files/manifest.h" // manifest_check_new
 #include "radiometry/hdrfile.h"
 #include "radiometry/normalize.h"
+#include "radiometry/profile.h"
 #include "util/log.h"
 #include "ogm_err.h"
 
@@ -40,7 +43,29 @@ static void normalize_usage(FILE *f)
 	        "capture dataset\n"
 	        "                       against its manifest.json (size, "
 	        "SHA-256)\n"
+	        "      --profile FILE   camera profile with a colour matrix "
+	        "(ogm characterize\n"
+	        "                       --chart): the reflectance is "
+	        "converted to linear Rec.709\n"
 	        "  -h, --help           this help\n");
+}
+
+/* --profile: its colour matrix into np; -1, or the exit status. */
+static int use_profile(const char *path, struct normalize_params *np)
+{
+	struct profile pr;
+	char msg[PATH_MAX + 256];
+	int err = profile_load(path, &pr, msg, sizeof msg);
+	if (err)
+		return ogm_errmsg_status("normalize", err, msg);
+	if (!pr.has_colour) {
+		fprintf(stderr, "ogm normalize: profile has no colour matrix "
+		                "(ogm characterize --chart makes one)\n");
+		return 1;
+	}
+	np->has_colour = 1;
+	memcpy(np->colour, pr.colour, sizeof np->colour);
+	return -1;
 }
 
 /* Fill np from the options; -1 to go on (the three files at
@@ -53,6 +78,7 @@ static int parse_args(int argc, char **argv, struct normalize_params *np,
 	        {"min-white", required_argument, NULL, 'w'},
 	        {"max-dark", required_argument, NULL, 'x'},
 	        {"no-verify", no_argument, NULL, 'V'},
+	        {"profile", required_argument, NULL, 'P'},
 	        {"help", no_argument, NULL, 'h'},
 	        {NULL, 0, NULL, 0}};
 	double plate[3];
@@ -82,6 +108,12 @@ static int parse_args(int argc, char **argv, struct normalize_params *np,
 		case 'V':
 			*no_verify = 1;
 			break;
+		case 'P': {
+			int rc = use_profile(optarg, np);
+			if (rc >= 0)
+				return rc;
+			break;
+		}
 		case 'h':
 			normalize_usage(stdout);
 			return 0;

@@ -1,6 +1,9 @@
 /* colour.c - white-preserving colour matrix and CIEDE2000 (colour.h) */
 #include <math.h>
 
+#include <string.h>
+
+#include "common/colorchecker.h"
 #include "common/errmsg.h" // ogm_errmsg_set
 #include "ogm_err.h"
 #include "radiometry/colour.h"
@@ -133,4 +136,70 @@ double colour_delta_e2000(const double lab1[3], const double lab2[3])
 	double rt = -sin(2 * dtheta * DEG) * rc;
 	double x = dl / sl, y = dc / sc, z = dH / sh;
 	return sqrt(x * x + y * y + z * z + rt * y * z);
+}
+
+/* Patch means of chart / white * plate (the middle half of each cell). */
+static int patch_means(const float *chart, const float *white, uint32_t w,
+                       uint32_t h, double plate, double cam[COLOUR_PATCHES][3])
+{
+	double n[COLOUR_PATCHES] = {0}, ws[COLOUR_PATCHES][3];
+	memset(ws, 0, sizeof ws);
+	memset(cam, 0, COLOUR_PATCHES * sizeof(cam[0]));
+	for (uint32_t y = 0; y < h; y++)
+		for (uint32_t x = 0; x < w; x++) {
+			double u = (x + 0.5) * OGM_COLORCHECKER_COLS / w,
+			       v = (y + 0.5) * OGM_COLORCHECKER_ROWS / h;
+			double fu = u - (int)u, fv = v - (int)v;
+			if (fu < 0.25 || fu > 0.75 || fv < 0.25 || fv > 0.75)
+				continue;
+			int p = (int)v * OGM_COLORCHECKER_COLS + (int)u;
+			size_t i = (size_t)y * w + x;
+			for (int c = 0; c < 3; c++) {
+				cam[p][c] += chart[3 * i + (size_t)c];
+				ws[p][c] += white[3 * i + (size_t)c];
+			}
+			n[p]++;
+		}
+	/* ratio of means: robust to the noise of single white pixels */
+	for (int p = 0; p < COLOUR_PATCHES; p++)
+		for (int c = 0; c < 3; c++) {
+			if (!(n[p] > 0) || !(ws[p][c] > 0))
+				return -1;
+			cam[p][c] = cam[p][c] / ws[p][c] * plate;
+		}
+	return 0;
+}
+
+int colour_chart_fit(const float *chart, const float *white, uint32_t w,
+                     uint32_t h, double plate, double m[3][3],
+                     double de_before[COLOUR_PATCHES],
+                     double de_after[COLOUR_PATCHES], char *msg, size_t len)
+{
+	double cam[COLOUR_PATCHES][3], ref[COLOUR_PATCHES][3];
+	if (!chart || !white || w < OGM_COLORCHECKER_COLS * 2 ||
+	    h < OGM_COLORCHECKER_ROWS * 2)
+		return ogm_errmsg_set(
+		        msg, len, OGM_ERR_INVAL,
+		        "colour: a %ux%u chart image is too small", w, h);
+	if (patch_means(chart, white, w, h, plate, cam))
+		return ogm_errmsg_set(msg, len, OGM_ERR_RANGE,
+		                      "colour: the white plate is dark under a "
+		                      "patch (plate missing, shutter closed?)");
+	for (int p = 0; p < COLOUR_PATCHES; p++)
+		ogm_colorchecker_rec709(p, ref[p]);
+	int err = colour_fit_matrix((const double(*)[3])cam,
+	                            (const double(*)[3])ref, COLOUR_PATCHES, m,
+	                            msg, len);
+	if (err)
+		return err;
+	for (int p = 0; p < COLOUR_PATCHES; p++) {
+		double lab_ref[3], lab[3], fixed[3];
+		ogm_colorchecker_lab(p, lab_ref);
+		ogm_colorchecker_rec709_to_lab(cam[p], lab);
+		de_before[p] = colour_delta_e2000(lab_ref, lab);
+		colour_apply3(m, cam[p], fixed);
+		ogm_colorchecker_rec709_to_lab(fixed, lab);
+		de_after[p] = colour_delta_e2000(lab_ref, lab);
+	}
+	return OGM_OK;
 }

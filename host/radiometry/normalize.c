@@ -4,6 +4,7 @@
 
 #include "common/errmsg.h" // ogm_errmsg_set
 #include "radiometry/normalize.h"
+#include "radiometry/colour.h" // colour_apply
 #include "ogm_err.h"
 
 void normalize_params_default(struct normalize_params *p)
@@ -70,6 +71,11 @@ int normalize_reflectance(const struct normalize_params *p, const float *sample,
 			}
 			out[k] = (sample[k] - d) / wv * plate[c];
 		}
+		/* a pixel whose white is dark in a channel has no colour to
+		 * convert */
+		if (p->has_colour && channels == 3 &&
+		    !(m & NORMALIZE_MASK_WHITE_DARK))
+			colour_apply(p->colour, out + px * 3, 1);
 		if (out_mask)
 			out_mask[px] = m;
 		n_dark += (m & NORMALIZE_MASK_WHITE_DARK) != 0;

@@ -3,7 +3,10 @@
  * reflectance = (sample - dark) / (white - dark) * plate reflectance, per
  * channel and pixel, for one light direction (method.md step 2). The white
  * image is the plate imaged in the SAME polarizer configuration and
- * direction, which also corrects the polarizers' attenuation. With HDR
+ * direction, which also corrects the polarizers' attenuation. With a
+ * camera colour matrix (params.has_colour), the reflectance is then
+ * converted from camera RGB to linear Rec.709, so the images' Rec.709
+ * chromaticities are true. With HDR
  * images from hdr_merge() the dark is already subtracted: pass dark NULL.
  */
 #ifndef OGM_NORMALIZE_H
@@ -22,6 +25,10 @@ struct normalize_params {
 	double max_dark_fraction; /* more than this fraction of pixels too
 	                             dark = the white pass is unusable:
 	                             OGM_ERR_RANGE; default 0.5 */
+	int has_colour;           /* 3 channels: apply colour to the result */
+	double colour[3][3];      /* camera RGB -> linear Rec.709 (colour.h, the
+	                        camera profile's chart fit; white-preserving,
+	                        so the plate stays the plate); default off */
 };
 
 /* Per-pixel output mask bits (0 = valid). */

@@ -20,8 +20,10 @@
 #  4. The 8-bit camera (`ogm-sim serve --8bit`): refused by a capture
 #     without a profile, captured through the response curve of a
 #     response-only profile (the sim's gamma 2.2 curve, as `ogm calibrate
-#     --profile` writes it); the HDR images are relative radiance and the
-#     white plate normalized by itself is the plate's reflectance.
+#     --profile` writes it), recorded and verified like a linear one.
+#  5. ogm characterize --chart (`ogm-sim serve --colour default`): the
+#     fitted matrix is the inverse of the simulator's camera matrix, mean
+#     CIEDE2000 after < 1 and before > 3, the per-patch table printed.
 #
 #   characterize_sim.py OGM_SIM OGM
 import hashlib
@@ -222,6 +224,55 @@ def check_8bit(sim, ogm):
             stop_sim(p)
 
 
+def inv3(m):
+    a, b, c = m[0]
+    d, e, f = m[1]
+    g, h, i = m[2]
+    det = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
+    return [[(e * i - f * h) / det, (c * h - b * i) / det,
+             (b * f - c * e) / det],
+            [(f * g - d * i) / det, (a * i - c * g) / det,
+             (c * d - a * f) / det],
+            [(d * h - e * g) / det, (b * g - a * h) / det,
+             (a * e - b * d) / det]]
+
+
+def check_chart(sim, ogm):
+    """ogm characterize --chart on the simulator's camera colour matrix:
+    the fitted matrix is the inverse of the camera's (truth), mean
+    CIEDE2000 after < 1 (before > 3), the table in the output."""
+    with tempfile.TemporaryDirectory(prefix="ogm-chart-") as d:
+        p, link, ep = start_sim(sim, d, ["--colour", "default"])
+        try:
+            out_dir = os.path.join(d, "char")
+            rc, out = run([ogm, "characterize", "--controller", "sim:" + link,
+                           "--sim", ep, "-o", out_dir, "--points", "24",
+                           "--fpn-frames", "8", "--chart", "--plate",
+                           "0.95"])
+            print(out)
+            if rc:
+                fail("characterize --chart: exit %d" % rc)
+                return
+            prof = json.load(open(os.path.join(out_dir, "profile.json")))
+            truth = json.load(open(os.path.join(d, "truth.json")))
+            want = inv3(truth["colour_matrix"])
+            got = prof.get("colour_matrix")
+            if not got or max(abs(got[i][j] - want[i][j]) for i in range(3)
+                              for j in range(3)) > 0.03:
+                fail("chart matrix %s, inverse of the camera's %s" %
+                     (got, want))
+            de = prof.get("chart_delta_e2000", {})
+            before = sum(de.get("before", [0])) / 24
+            after = sum(de.get("after", [99])) / 24
+            if not (before > 3 and after < 1):
+                fail("chart dE2000 mean before %.2f after %.2f" %
+                     (before, after))
+            if "dark skin" not in out or "before   after" not in out:
+                fail("characterize --chart prints no per-patch table")
+        finally:
+            stop_sim(p)
+
+
 def main():
     sim, ogm = sys.argv[1], sys.argv[2]
     for name, opts in SETS.items():
@@ -253,6 +304,7 @@ def main():
             finally:
                 stop_sim(p)
     check_8bit(sim, ogm)
+    check_chart(sim, ogm)
     print("%d failures" % len(failures))
     return 1 if failures else 0
 

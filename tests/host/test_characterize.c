@@ -533,32 +533,6 @@ static void test_profile(void)
 	CHECK_EQ(profile_load(path, &q, msg, sizeof msg), OGM_ERR_NOT_FOUND);
 }
 
-/* Mean camera RGB of each patch's middle half from white-normalized
- * values (chart / white * white reflectance). */
-static void patch_means(const float *chart, const float *white, int w, int h,
-                        double (*cam)[3])
-{
-	double n[OGM_COLORCHECKER_PATCHES] = {0};
-	memset(cam, 0, OGM_COLORCHECKER_PATCHES * sizeof(cam[0]));
-	for (int y = 0; y < h; y++)
-		for (int x = 0; x < w; x++) {
-			double u = (x + 0.5) * 6 / w, v = (y + 0.5) * 4 / h;
-			double fu = u - (int)u, fv = v - (int)v;
-			if (fu < 0.25 || fu > 0.75 || fv < 0.25 || fv > 0.75)
-				continue;
-			int p = (int)v * 6 + (int)u;
-			size_t i = (size_t)y * w + x;
-			for (int c = 0; c < 3; c++)
-				cam[p][c] += chart[3 * i + c] /
-				             white[3 * i + c] *
-				             SAMPLE_WHITE_REFLECTANCE;
-			n[p]++;
-		}
-	for (int p = 0; p < OGM_COLORCHECKER_PATCHES; p++)
-		for (int c = 0; c < 3; c++)
-			cam[p][c] /= n[p];
-}
-
 /* Mean of n frames at t, black subtracted, per sample. */
 static void average(struct src *u, double t, int n, uint32_t seq, float *out)
 {
@@ -588,30 +562,19 @@ static void test_chart(void)
 	float *a = malloc(m * sizeof(float)), *b = malloc(m * sizeof(float));
 	average(&chart, 0.1, 8, 100, a);
 	average(&white, 0.1, 8, 200, b);
-	double cam[OGM_COLORCHECKER_PATCHES][3],
-	        ref[OGM_COLORCHECKER_PATCHES][3], mat[3][3],
+	double mat[3][3], de0[COLOUR_PATCHES], de1[COLOUR_PATCHES],
 	        before = 0, after = 0, worst = 0;
 	char msg[256];
-	patch_means(a, b, W, H, cam);
-	for (int p = 0; p < OGM_COLORCHECKER_PATCHES; p++)
-		ogm_colorchecker_rec709(p, ref[p]);
-	CHECK_EQ(colour_fit_matrix(
-	                 (const double(*)[3])cam, (const double(*)[3])ref,
-	                 OGM_COLORCHECKER_PATCHES, mat, msg, sizeof msg),
+	/* colour_chart_fit subtracts nothing: the frames' black is */
+	CHECK_EQ(colour_chart_fit(a, b, W, H, SAMPLE_WHITE_REFLECTANCE, mat,
+	                          de0, de1, msg, sizeof msg),
 	         OGM_OK);
 	for (int i = 0; i < 3; i++)
 		CHECK(fabs(mat[i][0] + mat[i][1] + mat[i][2] - 1) < 1e-9);
-	for (int p = 0; p < OGM_COLORCHECKER_PATCHES; p++) {
-		double lab_ref[3], lab[3], fixed[3];
-		ogm_colorchecker_lab(p, lab_ref);
-		ogm_colorchecker_rec709_to_lab(cam[p], lab);
-		double d0 = colour_delta_e2000(lab_ref, lab);
-		colour_apply3(mat, cam[p], fixed);
-		ogm_colorchecker_rec709_to_lab(fixed, lab);
-		double d1 = colour_delta_e2000(lab_ref, lab);
-		before += d0 / OGM_COLORCHECKER_PATCHES;
-		after += d1 / OGM_COLORCHECKER_PATCHES;
-		worst = d1 > worst ? d1 : worst;
+	for (int p = 0; p < COLOUR_PATCHES; p++) {
+		before += de0[p] / COLOUR_PATCHES;
+		after += de1[p] / COLOUR_PATCHES;
+		worst = de1[p] > worst ? de1[p] : worst;
 	}
 	printf("chart: mean dE2000 %.2f before, %.3f after (worst %.3f)\n",
 	       before, after, worst);

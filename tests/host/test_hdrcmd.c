@@ -229,6 +229,41 @@ static void test_normalize(void)
 		      "units");
 		ogm_exr_free(img);
 	}
+	/* --profile: the profile's colour matrix is applied (G row 0.5 x
+	 * each channel: 0.3 from a neutral 0.2) */
+	{
+		struct profile pf;
+		struct characterize_result cr;
+		memset(&cr, 0, sizeof cr);
+		cr.channels = 3;
+		cr.bit_depth = 12;
+		for (int c = 0; c < 3; c++) {
+			cr.ch[c].k_dn_per_e = 1;
+			cr.ch[c].sat_dn = 4095;
+		}
+		profile_from_result(&cr, &pf);
+		pf.has_colour = 1;
+		const double m[3][3] = {{1, 0, 0}, {0.5, 0.5, 0.5}, {0, 0, 1}};
+		memcpy(pf.colour, m, sizeof m);
+		CHECK(profile_save(&pf, path("colour.json"), msg, sizeof msg) ==
+		              OGM_OK,
+		      "save");
+		CHECK(run(cmd_normalize, "normalize", "-p", "0.8", "--profile",
+		          path("colour.json"), path("s.exr"), path("w.exr"),
+		          path("rc.exr"), NULL) == 0,
+		      "normalize --profile");
+		CHECK(ogm_exr_read(path("rc.exr"), &img, NULL, 0) == OGM_OK,
+		      "read");
+		const float *g = img ? ogm_exr_plane_const(img, "G") : NULL;
+		CHECK(g && fabsf(g[7] - 0.3f) < 1e-6f, "colour: %g",
+		      g ? g[7] : -1);
+		ogm_exr_free(img);
+		img = NULL;
+		CHECK(run(cmd_normalize, "normalize", "--profile",
+		          path("prof.json"), path("s.exr"), path("w.exr"),
+		          path("r3.exr"), NULL) == 1,
+		      "a profile without a colour matrix");
+	}
 	unlink(path("r2.exr"));
 	CHECK(run(cmd_normalize, "normalize", path("s.exr"),
 	          path("nowhite.exr"), path("r2.exr"), NULL) == 1,

@@ -174,9 +174,60 @@ static void test_errors(void)
 	CHECK(st.white_dark == NPIX * 6 / 10, "%zu", st.white_dark);
 }
 
+/* With a colour matrix: the result is the matrix times the plain
+ * reflectance per pixel (the ColorChecker patch "red" seen through the
+ * simulator's camera matrix comes back as itself), and a white-preserving
+ * matrix keeps the plate's white. */
+static void test_colour(void)
+{
+	/* the sim's camera matrix (hil/simcam.c) and its inverse */
+	static const double cam[3][3] = {
+	        {0.78, 0.18, 0.04}, {0.10, 0.80, 0.10}, {0.03, 0.17, 0.80}};
+	double inv[3][3], d;
+	struct normalize_params p;
+	float s3[6], w3[6], o3[6];
+	d = cam[0][0] * (cam[1][1] * cam[2][2] - cam[1][2] * cam[2][1]) -
+	    cam[0][1] * (cam[1][0] * cam[2][2] - cam[1][2] * cam[2][0]) +
+	    cam[0][2] * (cam[1][0] * cam[2][1] - cam[1][1] * cam[2][0]);
+	for (int i = 0; i < 3; i++)
+		for (int j = 0; j < 3; j++) {
+			int r0 = (j + 1) % 3, r1 = (j + 2) % 3;
+			int c0 = (i + 1) % 3, c1 = (i + 2) % 3;
+			inv[i][j] = (cam[r0][c0] * cam[r1][c1] -
+			             cam[r0][c1] * cam[r1][c0]) /
+			            d;
+		}
+	normalize_params_default(&p);
+	p.has_colour = 1;
+	memcpy(p.colour, inv, sizeof inv);
+	const double red[3] = {0.4, 0.05, 0.04}; /* a red patch, Rec.709 */
+	for (int c = 0; c < 3; c++) {
+		double seen = cam[c][0] * red[0] + cam[c][1] * red[1] +
+		              cam[c][2] * red[2];
+		w3[c] = w3[3 + c] = 1000.f;
+		s3[c] = (float)(seen / 0.99 * 1000); /* pixel 0: the patch */
+		s3[3 + c] = 1000.f;                  /* pixel 1: the plate */
+	}
+	CHECK(normalize_reflectance(&p, s3, w3, NULL, NULL, NULL, 2, 3, o3,
+	                            NULL, NULL, msg, sizeof msg) == OGM_OK,
+	      "colour");
+	for (int c = 0; c < 3; c++) {
+		CHECK(fabsf(o3[c] - (float)red[c]) < 1e-5f, "red %d: %g %g", c,
+		      o3[c], red[c]);
+		CHECK(fabsf(o3[3 + c] - 0.99f) < 1e-5f, "plate %d: %g", c,
+		      o3[3 + c]);
+	}
+	p.has_colour = 0;
+	CHECK(normalize_reflectance(&p, s3, w3, NULL, NULL, NULL, 2, 3, o3,
+	                            NULL, NULL, msg, sizeof msg) == OGM_OK &&
+	              fabsf(o3[0] - (float)red[0]) > 0.01f,
+	      "without the matrix the camera's colour");
+}
+
 int main(void)
 {
 	test_exact();
+	test_colour();
 	test_masks();
 	test_errors();
 	return check_report();
