@@ -250,6 +250,8 @@ static void test_merge(void)
 		char msg[256];
 		CHECK(src_init(&w, "white", which) == 0 && r && pr);
 		characterize_params_default(&p);
+		p.points = 24; /* as host.characterize_sim: faster */
+		p.fpn_frames = 8;
 		CHECK(characterize_run(&p, take, &w, r, msg, sizeof msg) ==
 		              OGM_OK,
 		      "set %d: %s", which, msg);
