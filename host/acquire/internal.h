@@ -9,6 +9,7 @@
  *     dark.c       dark frames per exposure (taken or loaded)
  *     bracket.c    a direction's bracket (adaptive choice), its merge
  *     reflectance.c  white normalization into reflectance/
+ *     calib.c      the camera profile: into the dataset, the merge's model
  *       expose.c   one frame (hardware or software trigger), retakes,
  *                  recovery from controller faults
  *       journal.c  journal, manifest.json, resuming from them
@@ -34,6 +35,7 @@
 #include "common/errmsg.h" // ogm_errmsg_set
 #include "ogm_msg.h"       // struct ogm_msg_move_done
 #include "radiometry/hdr.h"
+#include "radiometry/response.h"
 #include "rig/plan.h"
 #include "util/log.h"
 
@@ -73,6 +75,10 @@ struct cap {
 	struct camera *cam;
 	struct camera_info ci;
 	struct hdr_params hp;
+	int has_response;     /* a non-linear camera: merged through resp */
+	struct response resp; /* from the profile (calib.c) */
+	int has_colour;       /* the profile's chart matrix, applied at */
+	double colour[3][3];  /* white normalization (reflectance.c) */
 	char dir[PATH_MAX];
 	char lib[512];       /* a library call's reason, for cap_fail to wrap */
 	struct claim *claim; /* the directory, held for the run */
@@ -199,6 +205,14 @@ int bracket_take(struct cap *c, struct bracket *b);
 /* Merge and write one direction's HDR image; journal and manifest it. */
 int bracket_store(struct cap *c, int pass, const struct plan_dir *d,
                   struct bracket *b);
+
+/* ---- calib.c ---- */
+
+/* The plan's camera profile (camera.profile) into the dataset (a resume
+ * keeps the copy there), its record into the manifest and its sensor
+ * model into c->ci.sensor and c->hp; without one, the warning that the
+ * merge weights are uncalibrated (once per run). After open_camera. */
+int calib_open(struct cap *c);
 
 /* ---- reflectance.c ---- */
 

@@ -8,7 +8,7 @@
  * values (Sharma, Wu and Dalal 2005, Table 1 test pairs), an
  * implementation we did not write.
  *
- *   test_characterize sets|chart|profile|deltae
+ *   test_characterize sets|chart|profile|deltae|merge|response8
  */
 #include <math.h>
 #include <stdio.h>
@@ -22,6 +22,7 @@
 #include "radiometry/colour.h"
 #include "radiometry/hdr.h"
 #include "radiometry/profile.h"
+#include "radiometry/response.h"
 #include "sample.h"
 #include "simcam.h"
 
@@ -147,6 +148,326 @@ static void test_sets(void)
 	}
 }
 
+/* The merge's sensor model from the simulator's truth, as camera_sim.c
+ * makes it of what ogm-sim reports. */
+static void true_sensor(const struct sensor_model *m, struct camera_sensor *s)
+{
+	camera_sensor_default(s, (unsigned)m->adc_bits);
+	s->gain_e_per_dn = m->gain_e_per_dn;
+	s->read_noise_dn = m->read_noise_e / m->gain_e_per_dn;
+	s->black_level_dn = m->black_level_dn;
+	s->full_well_e = m->full_well_e;
+	s->dark_current_e_s = m->dark_e_per_s;
+	if (m->black_level_dn + m->full_well_e / m->gain_e_per_dn <
+	    s->white_level_dn)
+		s->white_level_dn =
+		        m->black_level_dn + m->full_well_e / m->gain_e_per_dn;
+	s->measured = 1;
+}
+
+#define MERGE_T 5
+#define MERGE_DARKS 4
+#define MERGE_REPEATS 3
+
+/* One bracket of the textured sample (frames[MERGE_T], darks averaged),
+ * repeat r; the truth in DN/s with the pixel's PRNU into truth. */
+static void merge_bracket(struct src *u, const double *t, int r,
+                          uint16_t **data, float **dark, float *truth)
+{
+	size_t npix = (size_t)u->w * u->h, m = npix * 3;
+	uint32_t seq = 100000u + (uint32_t)r * 1000u;
+	for (int j = 0; j < MERGE_T; j++) {
+		struct camera_frame fr = {0};
+		CHECK_EQ(take(u, t[j], 0, seq++, &fr, NULL, 0), OGM_OK);
+		memcpy(data[j], fr.data, m * sizeof(uint16_t));
+		camera_frame_clear(&fr);
+		memset(dark[j], 0, m * sizeof(float));
+		for (int k = 0; k < MERGE_DARKS; k++) {
+			CHECK_EQ(take(u, t[j], 1, seq++, &fr, NULL, 0), OGM_OK);
+			for (size_t i = 0; fr.data && i < m; i++)
+				dark[j][i] += (float)fr.data[i] / MERGE_DARKS;
+			camera_frame_clear(&fr);
+		}
+	}
+	struct simcam_scene sc;
+	float *rate[3];
+	simcam_scene_default(&sc);
+	for (int c = 0; c < 3; c++)
+		rate[c] = malloc(npix * sizeof(float));
+	CHECK_EQ(simcam_render(u->s, &u->o, &sc, u->w, u->h, rate), OGM_OK);
+	for (size_t i = 0; i < npix; i++)
+		for (int c = 0; c < 3; c++) {
+			double g, off;
+			sensor_fpn(&u->m, i, c, &g, &off);
+			truth[i * 3 + (size_t)c] =
+			        (float)(rate[c][i] * g / u->m.gain_e_per_dn);
+		}
+	for (int c = 0; c < 3; c++)
+		free(rate[c]);
+}
+
+/* rRMSE of the merge of the brackets with sensor model s. */
+static double merge_rrmse(const struct camera_sensor *s, uint16_t ***data,
+                          float ***dark, const float *truth, const double *t,
+                          int w, int h)
+{
+	size_t m = (size_t)w * h * 3;
+	float *rad = malloc(m * sizeof(float));
+	struct hdr_params hp;
+	double se = 0;
+	size_t n = 0;
+	hdr_params_default(&hp, s);
+	for (int r = 0; r < MERGE_REPEATS; r++) {
+		struct hdr_frame f[MERGE_T];
+		for (int j = 0; j < MERGE_T; j++)
+			f[j] = (struct hdr_frame){data[r][j], dark[r][j],
+			                          MERGE_DARKS, t[j]};
+		CHECK_EQ(hdr_merge(&hp, f, MERGE_T, (uint32_t)w, (uint32_t)h, 3,
+		                   rad, NULL, NULL, NULL, 0),
+		         OGM_OK);
+		for (size_t i = 0; i < m; i++, n++) {
+			double e = rad[i] / truth[i] - 1;
+			se += e * e;
+		}
+	}
+	free(rad);
+	return sqrt(se / (double)n);
+}
+
+/* For each sensor of "sets": the bracket of the textured sample merged
+ * with the measured profile's model is within 2 % of the rRMSE with the
+ * true parameters (exposures from the read-noise floor to saturation of
+ * the brightest samples in the longer frames). */
+static void test_merge(void)
+{
+	static const double t[MERGE_T] = {0.001, 0.004, 0.016, 0.064, 0.256};
+	for (int which = 0; which < 3; which++) {
+		struct src u, w;
+		struct characterize_params p;
+		struct characterize_result *r = malloc(sizeof(*r));
+		struct profile *pr = malloc(sizeof(*pr));
+		struct camera_sensor meas, truth_s;
+		char msg[256];
+		CHECK(src_init(&w, "white", which) == 0 && r && pr);
+		characterize_params_default(&p);
+		p.points = 24; /* as host.characterize_sim: faster */
+		p.fpn_frames = 8;
+		CHECK(characterize_run(&p, take, &w, r, msg, sizeof msg) ==
+		              OGM_OK,
+		      "set %d: %s", which, msg);
+		profile_from_result(r, pr);
+		profile_sensor(pr, &meas);
+		true_sensor(&w.m, &truth_s);
+		CHECK(src_init(&u, "silk-red", which) == 0);
+		size_t m = (size_t)u.w * u.h * 3;
+		uint16_t **data[MERGE_REPEATS];
+		float **dark[MERGE_REPEATS], *truth = malloc(m * sizeof(float));
+		for (int k = 0; k < MERGE_REPEATS; k++) {
+			data[k] = malloc(MERGE_T * sizeof(*data[k]));
+			dark[k] = malloc(MERGE_T * sizeof(*dark[k]));
+			for (int j = 0; j < MERGE_T; j++) {
+				data[k][j] = malloc(m * sizeof(uint16_t));
+				dark[k][j] = malloc(m * sizeof(float));
+			}
+			merge_bracket(&u, t, k, data[k], dark[k], truth);
+		}
+		double e_true =
+		        merge_rrmse(&truth_s, data, dark, truth, t, u.w, u.h);
+		double e_meas =
+		        merge_rrmse(&meas, data, dark, truth, t, u.w, u.h);
+		/* the test can tell a model off: the capture's uncalibrated
+		 * fallback (1 e-/DN, 1 DN, the black level right) is worse
+		 * for the noisy 12-bit sensor and for the 14-bit one whose
+		 * well clips before the ADC; the clean 16-bit one is shot-
+		 * noise bound in every used frame, where the weights hardly
+		 * matter (measured: equal to 5 digits) */
+		struct camera_sensor fb;
+		camera_sensor_default(&fb, (unsigned)u.m.adc_bits);
+		fb.black_level_dn = u.m.black_level_dn;
+		double e_fb = merge_rrmse(&fb, data, dark, truth, t, u.w, u.h);
+		printf("set %d: rRMSE %.5f with the true sensor, %.5f with the "
+		       "measured profile (%+.2f %%), %.5f uncalibrated\n",
+		       which, e_true, e_meas, 100 * (e_meas / e_true - 1),
+		       e_fb);
+		CHECK(fabs(e_meas / e_true - 1) < 0.02, "set %d", which);
+		CHECK(which == 1 || e_fb > 1.02 * e_true,
+		      "set %d: uncalibrated as good", which);
+		for (int k = 0; k < MERGE_REPEATS; k++) {
+			for (int j = 0; j < MERGE_T; j++) {
+				free(data[k][j]);
+				free(dark[k][j]);
+			}
+			free(data[k]);
+			free(dark[k]);
+		}
+		free(truth);
+		free(r);
+		free(pr);
+		sample_free(u.s);
+		sample_free(w.s);
+	}
+}
+
+#define R8_T 7
+#define R8_REPEATS 4
+
+/* ln-exposure variance of one frame's code for a linear signal u (fraction
+ * of the range S DN above black, 0 < u < 1) on the 8-bit camera: the
+ * sensor's shot + read noise in u plus the code's quantisation (1/12
+ * code^2) through the curve, d ln E / dz = gamma / z. */
+static double r8_var(const struct sensor_model *m, double u, double range)
+{
+	double g = m->gain_e_per_dn, dn = u * range;
+	double var_dn = dn / g + pow(m->read_noise_e / g, 2);
+	double zz = 255 * pow(u, 1 / m->response_gamma);
+	double q = pow(m->response_gamma / zz, 2) / 12;
+	return var_dn / (dn * dn) + q;
+}
+
+/* The simulator's 8-bit camera (gamma 2.2 over the 14-bit linear sensor):
+ * a bracket of silk-red merged through the camera's true curve, against
+ * the noise bound (Cramer-Rao: 1 / sum of the frames' Fisher information
+ * 1/r8_var over the frames whose expected code is below the clip). rRMSE
+ * within 1.5x of the bound and |bias| < 1 % for all samples and for
+ * those saturated in some frames; the curve Debevec-Malik recovers from
+ * the same brackets is reported too (its shape error, not the merge,
+ * then dominates). */
+static void test_response8(void)
+{
+	static const double t[R8_T] = {0.0005, 0.001, 0.002, 0.004,
+	                               0.008,  0.016, 0.032};
+	struct src u;
+	CHECK(src_init(&u, "silk-red", 0) == 0);
+	sensor_model_default(&u.m, 14);
+	u.m.response_8bit = 1;
+	u.m.response_gamma = 2.2;
+	u.o.light_e_per_s[0] *= 8;
+	u.o.light_e_per_s[1] *= 8;
+	u.o.light_e_per_s[2] *= 8;
+	size_t npix = (size_t)u.w * u.h, m = npix * 3;
+	double range = sensor_max_dn(&(struct sensor_model){.adc_bits = 14}) -
+	               u.m.black_level_dn;
+	struct response truth_curve, dm;
+	truth_curve.channels = 3;
+	for (int c = 0; c < 3; c++)
+		for (int z = 0; z < RESPONSE_LEVELS; z++)
+			truth_curve.g[c][z] =
+			        log(range) +
+			        u.m.response_gamma * log((z ? z : 0.5) / 255.0);
+	uint16_t *data[R8_REPEATS][R8_T];
+	float *truth = malloc(m * sizeof(float)),
+	      *rad = malloc(m * sizeof(float));
+	float *rate[3];
+	struct simcam_scene sc;
+	simcam_scene_default(&sc);
+	for (int c = 0; c < 3; c++)
+		rate[c] = malloc(npix * sizeof(float));
+	CHECK_EQ(simcam_render(u.s, &u.o, &sc, u.w, u.h, rate), OGM_OK);
+	for (size_t i = 0; i < npix; i++)
+		for (int c = 0; c < 3; c++)
+			truth[i * 3 + (size_t)c] =
+			        (float)(rate[c][i] / u.m.gain_e_per_dn);
+	for (int c = 0; c < 3; c++)
+		free(rate[c]);
+	for (int r = 0; r < R8_REPEATS; r++)
+		for (int j = 0; j < R8_T; j++) {
+			struct camera_frame fr = {0};
+			CHECK_EQ(take(&u, t[j], 0,
+			              5000u + (uint32_t)(r * 100 + j), &fr,
+			              NULL, 0),
+			         OGM_OK);
+			data[r][j] = fr.data;
+		}
+	/* the bound per sample, and which are saturated in some frame */
+	double bound2 = 0, sbound2 = 0;
+	size_t nsat = 0;
+	unsigned char *part = calloc(m, 1);
+	for (size_t k = 0; k < m; k++) {
+		double fisher = 0;
+		for (int j = 0; j < R8_T; j++) {
+			double x = truth[k] * t[j] / range;
+			if (255 * pow(x, 1 / 2.2) < 250)
+				fisher += 1 / r8_var(&u.m, x, range);
+			else
+				part[k] = 1;
+		}
+		bound2 += 1 / fisher;
+		if (part[k]) {
+			sbound2 += 1 / fisher;
+			nsat++;
+		}
+	}
+	struct response_params rp;
+	response_params_default(&rp);
+	struct response_frame rf[R8_T];
+	for (int j = 0; j < R8_T; j++)
+		rf[j] = (struct response_frame){data[0][j], t[j]};
+	CHECK_EQ(response_recover(&rp, rf, R8_T, (uint32_t)u.w, (uint32_t)u.h,
+	                          3, &dm, NULL, 0),
+	         OGM_OK);
+	for (int which = 0; which < 2; which++) {
+		const struct response *cur = which ? &dm : &truth_curve;
+		double se = 0, bias = 0, sse = 0, sbias = 0, scale = 0;
+		size_t n = 0;
+		for (int r = 0; r < R8_REPEATS; r++) {
+			for (int j = 0; j < R8_T; j++)
+				rf[j] = (struct response_frame){data[r][j],
+				                                t[j]};
+			CHECK_EQ(response_merge(cur, rf, R8_T, (uint32_t)u.w,
+			                        (uint32_t)u.h, 3, rad, NULL,
+			                        NULL, 0),
+			         OGM_OK);
+			/* the recovered curve's scale is arbitrary (g(128) =
+			 * 0): fixed by the first repeat's median log ratio */
+			if (r == 0 && which) {
+				double lsum = 0;
+				for (size_t k = 0; k < m; k++)
+					lsum += log(rad[k] / truth[k]);
+				scale = exp(-lsum / (double)m);
+			} else if (r == 0) {
+				scale = 1;
+			}
+			for (size_t k = 0; k < m; k++, n++) {
+				double e = rad[k] * scale / truth[k] - 1;
+				se += e * e;
+				bias += e;
+				if (part[k]) {
+					sse += e * e;
+					sbias += e;
+				}
+			}
+		}
+		double rr = sqrt(se / (double)n), b = bias / (double)n;
+		double srr = sqrt(sse / (double)(nsat * R8_REPEATS)),
+		       sb = sbias / (double)(nsat * R8_REPEATS);
+		double bnd = sqrt(bound2 / (double)m),
+		       sbnd = sqrt(sbound2 / (double)nsat);
+		printf("8-bit camera, %s curve: rRMSE %.5f (bound %.5f, "
+		       "%.2fx), "
+		       "bias %+.4f %%; the %zu of %zu samples saturated in "
+		       "some "
+		       "frames: rRMSE %.5f (bound %.5f, %.2fx), bias %+.4f "
+		       "%%\n",
+		       which ? "Debevec-Malik" : "true", rr, bnd, rr / bnd,
+		       100 * b, nsat, m, srr, sbnd, srr / sbnd, 100 * sb);
+		if (!which) {
+			CHECK(rr < 1.5 * bnd, "rRMSE %g bound %g", rr, bnd);
+			CHECK(fabs(b) < 0.01, "bias %g", b);
+			CHECK(nsat > m / 10, "saturated samples %zu", nsat);
+			CHECK(srr < 1.5 * sbnd, "sat rRMSE %g bound %g", srr,
+			      sbnd);
+			CHECK(fabs(sb) < 0.01, "sat bias %g", sb);
+		}
+	}
+	for (int r = 0; r < R8_REPEATS; r++)
+		for (int j = 0; j < R8_T; j++)
+			free(data[r][j]);
+	free(part);
+	free(truth);
+	free(rad);
+	sample_free(u.s);
+}
+
 /* Sharma, Wu and Dalal (2005), Table 1: pairs 1, 7, 17, 25 and their
  * published CIEDE2000. */
 static void test_deltae(void)
@@ -214,32 +535,6 @@ static void test_profile(void)
 	CHECK_EQ(profile_load(path, &q, msg, sizeof msg), OGM_ERR_NOT_FOUND);
 }
 
-/* Mean camera RGB of each patch's middle half from white-normalized
- * values (chart / white * white reflectance). */
-static void patch_means(const float *chart, const float *white, int w, int h,
-                        double (*cam)[3])
-{
-	double n[OGM_COLORCHECKER_PATCHES] = {0};
-	memset(cam, 0, OGM_COLORCHECKER_PATCHES * sizeof(cam[0]));
-	for (int y = 0; y < h; y++)
-		for (int x = 0; x < w; x++) {
-			double u = (x + 0.5) * 6 / w, v = (y + 0.5) * 4 / h;
-			double fu = u - (int)u, fv = v - (int)v;
-			if (fu < 0.25 || fu > 0.75 || fv < 0.25 || fv > 0.75)
-				continue;
-			int p = (int)v * 6 + (int)u;
-			size_t i = (size_t)y * w + x;
-			for (int c = 0; c < 3; c++)
-				cam[p][c] += chart[3 * i + c] /
-				             white[3 * i + c] *
-				             SAMPLE_WHITE_REFLECTANCE;
-			n[p]++;
-		}
-	for (int p = 0; p < OGM_COLORCHECKER_PATCHES; p++)
-		for (int c = 0; c < 3; c++)
-			cam[p][c] /= n[p];
-}
-
 /* Mean of n frames at t, black subtracted, per sample. */
 static void average(struct src *u, double t, int n, uint32_t seq, float *out)
 {
@@ -269,30 +564,19 @@ static void test_chart(void)
 	float *a = malloc(m * sizeof(float)), *b = malloc(m * sizeof(float));
 	average(&chart, 0.1, 8, 100, a);
 	average(&white, 0.1, 8, 200, b);
-	double cam[OGM_COLORCHECKER_PATCHES][3],
-	        ref[OGM_COLORCHECKER_PATCHES][3], mat[3][3],
+	double mat[3][3], de0[COLOUR_PATCHES], de1[COLOUR_PATCHES],
 	        before = 0, after = 0, worst = 0;
 	char msg[256];
-	patch_means(a, b, W, H, cam);
-	for (int p = 0; p < OGM_COLORCHECKER_PATCHES; p++)
-		ogm_colorchecker_rec709(p, ref[p]);
-	CHECK_EQ(colour_fit_matrix(
-	                 (const double(*)[3])cam, (const double(*)[3])ref,
-	                 OGM_COLORCHECKER_PATCHES, mat, msg, sizeof msg),
+	/* colour_chart_fit subtracts nothing: the frames' black is */
+	CHECK_EQ(colour_chart_fit(a, b, W, H, SAMPLE_WHITE_REFLECTANCE, mat,
+	                          de0, de1, msg, sizeof msg),
 	         OGM_OK);
 	for (int i = 0; i < 3; i++)
 		CHECK(fabs(mat[i][0] + mat[i][1] + mat[i][2] - 1) < 1e-9);
-	for (int p = 0; p < OGM_COLORCHECKER_PATCHES; p++) {
-		double lab_ref[3], lab[3], fixed[3];
-		ogm_colorchecker_lab(p, lab_ref);
-		ogm_colorchecker_rec709_to_lab(cam[p], lab);
-		double d0 = colour_delta_e2000(lab_ref, lab);
-		colour_apply3(mat, cam[p], fixed);
-		ogm_colorchecker_rec709_to_lab(fixed, lab);
-		double d1 = colour_delta_e2000(lab_ref, lab);
-		before += d0 / OGM_COLORCHECKER_PATCHES;
-		after += d1 / OGM_COLORCHECKER_PATCHES;
-		worst = d1 > worst ? d1 : worst;
+	for (int p = 0; p < COLOUR_PATCHES; p++) {
+		before += de0[p] / COLOUR_PATCHES;
+		after += de1[p] / COLOUR_PATCHES;
+		worst = de1[p] > worst ? de1[p] : worst;
 	}
 	printf("chart: mean dE2000 %.2f before, %.3f after (worst %.3f)\n",
 	       before, after, worst);
@@ -315,9 +599,13 @@ int main(int argc, char **argv)
 		test_profile();
 	else if (!strcmp(what, "chart"))
 		test_chart();
+	else if (!strcmp(what, "merge"))
+		test_merge();
+	else if (!strcmp(what, "response8"))
+		test_response8();
 	else {
 		fprintf(stderr, "usage: test_characterize "
-		                "sets|chart|profile|deltae\n");
+		                "sets|chart|profile|deltae|merge|response8\n");
 		return 2;
 	}
 	return check_report();

@@ -13,6 +13,7 @@
 #include "hdr_synth.h"
 #include "cli/commands.h"
 #include "ogm_err.h"
+#include "radiometry/profile.h"
 #include "radiometry/response.h"
 #include "../check.h"
 
@@ -126,6 +127,53 @@ static void test_merge(void)
 		      "direction kept");
 		ogm_exr_free(img);
 	}
+	/* --profile: the profile's sensor model gives the same merge as -s
+	 * with its numbers (a 3-channel profile of synth_sensor) */
+	{
+		struct profile pf;
+		struct characterize_result cr;
+		memset(&cr, 0, sizeof cr);
+		cr.channels = 3;
+		cr.bit_depth = 12;
+		cr.width = W;
+		cr.height = H;
+		for (int c = 0; c < 3; c++) {
+			struct characterize_channel *h = &cr.ch[c];
+			h->k_dn_per_e = 1 / 1.5;
+			h->read_noise_e = 2.5 * 1.5;
+			h->black_dn = 64;
+			h->full_well_e = (4095 - 64) * 1.5;
+			h->sat_e = h->full_well_e;
+			h->sat_dn = 4095;
+		}
+		profile_from_result(&cr, &pf);
+		CHECK(profile_save(&pf, path("prof.json"), msg, sizeof msg) ==
+		              OGM_OK,
+		      "profile save");
+		CHECK(run(cmd_merge, "merge", "--profile", path("prof.json"),
+		          "-o", path("hdrp.exr"), path("f0.exr"),
+		          path("f1.exr"), path("f2.exr"), path("f3.exr"),
+		          NULL) == 0,
+		      "merge --profile");
+		CHECK(ogm_exr_read(path("hdrp.exr"), &img, NULL, 0) == OGM_OK,
+		      "read");
+		const float *pr = img ? ogm_exr_plane_const(img, "G") : NULL;
+		for (int i = 0; pr && i < W * H; i++)
+			CHECK(fabsf(pr[i] - want[i * C + 1]) <=
+			              1e-5f * fabsf(want[i * C + 1]),
+			      "--profile px %d %g %g", i, pr[i],
+			      want[i * C + 1]);
+		ogm_exr_free(img);
+		img = NULL;
+		CHECK(run(cmd_merge, "merge", "--profile", path("prof.json"),
+		          "-s", "1,1,0,4095", "-o", path("bad.exr"),
+		          path("f0.exr"), NULL) == 2,
+		      "--profile and -s");
+		CHECK(run(cmd_merge, "merge", "--profile", path("none.json"),
+		          "-o", path("bad.exr"), path("f0.exr"), NULL) == 1,
+		      "missing profile");
+		CHECK(access(path("bad.exr"), F_OK) != 0, "nothing written");
+	}
 	/* bad input: exit 1 or 2, nothing written */
 	unlink(path("bad.exr"));
 	CHECK(run(cmd_merge, "merge", "-o", path("bad.exr"),
@@ -181,6 +229,41 @@ static void test_normalize(void)
 		      "units");
 		ogm_exr_free(img);
 	}
+	/* --profile: the profile's colour matrix is applied (G row 0.5 x
+	 * each channel: 0.3 from a neutral 0.2) */
+	{
+		struct profile pf;
+		struct characterize_result cr;
+		memset(&cr, 0, sizeof cr);
+		cr.channels = 3;
+		cr.bit_depth = 12;
+		for (int c = 0; c < 3; c++) {
+			cr.ch[c].k_dn_per_e = 1;
+			cr.ch[c].sat_dn = 4095;
+		}
+		profile_from_result(&cr, &pf);
+		pf.has_colour = 1;
+		const double m[3][3] = {{1, 0, 0}, {0.5, 0.5, 0.5}, {0, 0, 1}};
+		memcpy(pf.colour, m, sizeof m);
+		CHECK(profile_save(&pf, path("colour.json"), msg, sizeof msg) ==
+		              OGM_OK,
+		      "save");
+		CHECK(run(cmd_normalize, "normalize", "-p", "0.8", "--profile",
+		          path("colour.json"), path("s.exr"), path("w.exr"),
+		          path("rc.exr"), NULL) == 0,
+		      "normalize --profile");
+		CHECK(ogm_exr_read(path("rc.exr"), &img, NULL, 0) == OGM_OK,
+		      "read");
+		const float *g = img ? ogm_exr_plane_const(img, "G") : NULL;
+		CHECK(g && fabsf(g[7] - 0.3f) < 1e-6f, "colour: %g",
+		      g ? g[7] : -1);
+		ogm_exr_free(img);
+		img = NULL;
+		CHECK(run(cmd_normalize, "normalize", "--profile",
+		          path("prof.json"), path("s.exr"), path("w.exr"),
+		          path("r3.exr"), NULL) == 1,
+		      "a profile without a colour matrix");
+	}
 	unlink(path("r2.exr"));
 	CHECK(run(cmd_normalize, "normalize", path("s.exr"),
 	          path("nowhite.exr"), path("r2.exr"), NULL) == 1,
@@ -223,6 +306,40 @@ static void test_calibrate(void)
 	 * doubling: check one doubling in the well-exposed range */
 	CHECK(fabs(resp.g[1][200] - resp.g[1][100] - 2.2 * log(2.0)) < 0.15,
 	      "slope %g", resp.g[1][200] - resp.g[1][100]);
+	/* --profile: the same curve in a response-only camera profile, which
+	 * ogm merge --profile merges through like --response */
+	{
+		struct profile pf;
+		CHECK(run(cmd_calibrate, "calibrate", "-n", "100", "--profile",
+		          "-o", path("prof8.json"), path("c0.exr"),
+		          path("c1.exr"), path("c2.exr"), NULL) == 0,
+		      "calibrate --profile");
+		CHECK(profile_load(path("prof8.json"), &pf, msg, sizeof msg) ==
+		                      OGM_OK &&
+		              pf.has_response && !profile_has_sensor(&pf) &&
+		              pf.bit_depth == 8 && pf.date[0],
+		      "profile load: %s", msg);
+		CHECK(pf.response.channels == 3 &&
+		              !memcmp(pf.response.g, resp.g, sizeof resp.g),
+		      "same curve");
+		CHECK(run(cmd_merge, "merge", "--response", path("resp.txt"),
+		          "-o", path("m8a.exr"), path("c0.exr"), path("c1.exr"),
+		          path("c2.exr"), NULL) == 0 &&
+		              run(cmd_merge, "merge", "--profile",
+		                  path("prof8.json"), "-o", path("m8b.exr"),
+		                  path("c0.exr"), path("c1.exr"),
+		                  path("c2.exr"), NULL) == 0,
+		      "merge 8-bit");
+		struct ogm_exr *a = NULL, *b = NULL;
+		ogm_exr_read(path("m8a.exr"), &a, NULL, 0);
+		ogm_exr_read(path("m8b.exr"), &b, NULL, 0);
+		const float *pa = a ? ogm_exr_plane_const(a, "G") : NULL;
+		const float *pb = b ? ogm_exr_plane_const(b, "G") : NULL;
+		CHECK(pa && pb && !memcmp(pa, pb, W * H * sizeof(float)),
+		      "--profile merges as --response");
+		ogm_exr_free(a);
+		ogm_exr_free(b);
+	}
 	CHECK(run(cmd_calibrate, "calibrate", "-o", path("resp2.txt"),
 	          path("c0.exr"), NULL) == 2,
 	      "one frame");
