@@ -240,6 +240,11 @@ const char *ogm_exr_compression_name(enum ogm_exr_compression c)
 	               : "?";
 }
 
+int ogm_exr_compression_lines(enum ogm_exr_compression c)
+{
+	return c == OGM_EXR_ZIP ? 16 : c == OGM_EXR_PIZ ? 32 : 1;
+}
+
 int ogm_exr_compression_parse(const char *name, enum ogm_exr_compression *c,
                               char *msg, size_t len)
 {
@@ -579,6 +584,11 @@ struct stream {
 	 * operation (later ones are usually consequences), "" if none. */
 	char libmsg[256];
 	struct ogm_digest *check; /* fed every block read; NULL: none */
+	/* Incremental writers (ogm_exr_writer_*): buf holds the file's bytes
+	 * [base, base + len), written out with pwrite at each flush, so a
+	 * writer holds at most one batch of chunks in memory. */
+	int incremental;
+	uint64_t base;
 };
 
 /* The library reports through this, with our stream as the context's
@@ -638,6 +648,28 @@ static int64_t stream_size(exr_const_context_t ctxt, void *user)
 	return fstat(s->fd, &st) ? -1 : (int64_t)st.st_size;
 }
 
+/* Incremental mode: the batch [base, base + len) to the file; -1 (errno
+ * in io_errno) on failure. */
+static int stream_pflush(struct stream *s)
+{
+	size_t done = 0;
+
+	while (done < s->len) {
+		ssize_t w = pwrite(s->fd, s->buf + done, s->len - done,
+		                   (off_t)(s->base + done));
+		if (w < 0) {
+			if (errno == EINTR)
+				continue;
+			s->io_errno = errno;
+			return -1;
+		}
+		done += (size_t)w;
+	}
+	s->base += s->len;
+	s->len = 0;
+	return 0;
+}
+
 static int64_t stream_write(exr_const_context_t ctxt, void *user,
                             const void *buf, uint64_t sz, uint64_t off,
                             exr_stream_error_func_ptr_t error_cb)
@@ -647,6 +679,15 @@ static int64_t stream_write(exr_const_context_t ctxt, void *user,
 
 	(void)ctxt;
 	(void)error_cb;
+	if (s->incremental) {
+		/* a write elsewhere than the end of the batch (the offset
+		 * table at the end) ends the batch */
+		if (s->len && off != s->base + s->len && stream_pflush(s))
+			return -1;
+		if (!s->len)
+			s->base = off;
+		off -= s->base;
+	}
 	if (off > SIZE_MAX - sz) {
 		s->io_errno = EFBIG;
 		return -1;
@@ -917,48 +958,72 @@ static int decode_pixels(exr_context_t ctx, const char *path,
 	return err;
 }
 
-static int read_common(const char *path, struct ogm_exr **out, int pixels,
-                       int y0, int y1, struct ogm_digest *check, char *msg,
-                       size_t len)
+/* Opens PATH for reading into *s and *ctx and reads its header into a
+ * new shell *img. On failure everything is closed again. */
+static int open_read(const char *path, struct ogm_digest *check,
+                     struct stream *s, exr_context_t *ctx,
+                     struct ogm_exr **img, char *msg, size_t len)
 {
 	exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
-	struct stream s = {.fd = -1, .check = check};
-	exr_context_t ctx = NULL;
-	struct ogm_exr *img = NULL;
 	struct stat st;
 	exr_result_t rv;
 	int err;
 
-	*out = NULL;
-	s.fd = open(path, O_RDONLY | O_CLOEXEC);
-	if (s.fd < 0)
+	memset(s, 0, sizeof(*s));
+	s->check = check;
+	*ctx = NULL;
+	*img = NULL;
+	s->fd = open(path, O_RDONLY | O_CLOEXEC);
+	if (s->fd < 0)
 		return ogm_errmsg_set(msg, len, errno_to_err(errno), "%s: %s",
 		                      path, strerror(errno));
-	if (fstat(s.fd, &st) == 0 && !S_ISREG(st.st_mode)) {
-		close(s.fd);
+	if (fstat(s->fd, &st) == 0 && !S_ISREG(st.st_mode)) {
+		close(s->fd);
 		return ogm_errmsg_set(msg, len, OGM_ERR_IO,
 		                      "%s: not a regular file", path);
 	}
 	/* A file of another size is refused before it is decoded. */
 	if (check && (err = ogm_digest_check_size(
 	                      check, path, (int64_t)st.st_size, msg, len))) {
-		close(s.fd);
+		close(s->fd);
 		return err;
 	}
 	init.error_handler_fn = on_lib_error;
-	init.user_data = &s;
+	init.user_data = s;
 	init.read_fn = stream_read;
 	init.size_fn = stream_size;
 	/* A truncated measurement must be an error, never patched up. */
 	init.flags = EXR_CONTEXT_FLAG_DISABLE_CHUNK_RECONSTRUCTION;
-	rv = exr_start_read(&ctx, path, &init);
+	rv = exr_start_read(ctx, path, &init);
 	if (rv != EXR_ERR_SUCCESS) {
-		err = lib_fail(path, &s, rv, "not a readable OpenEXR file", msg,
+		err = lib_fail(path, s, rv, "not a readable OpenEXR file", msg,
 		               len);
-		goto out;
+		*ctx = NULL;
+	} else {
+		err = header_to_image(*ctx, path, s, img, msg, len);
 	}
-	err = header_to_image(ctx, path, &s, &img, msg, len);
-	if (err || !pixels)
+	if (err) {
+		if (*ctx)
+			exr_finish(ctx);
+		close(s->fd);
+	}
+	return err;
+}
+
+static int read_common(const char *path, struct ogm_exr **out, int pixels,
+                       int y0, int y1, struct ogm_digest *check, char *msg,
+                       size_t len)
+{
+	struct stream s;
+	exr_context_t ctx = NULL;
+	struct ogm_exr *img = NULL;
+	int err;
+
+	*out = NULL;
+	err = open_read(path, check, &s, &ctx, &img, msg, len);
+	if (err)
+		return err;
+	if (!pixels)
 		goto out;
 	if (y1 >= 0) {
 		if (y0 < 0 || y1 <= y0 || y1 > img->height) {
@@ -985,8 +1050,7 @@ static int read_common(const char *path, struct ogm_exr **out, int pixels,
 	}
 	err = decode_pixels(ctx, path, &s, img, y0, msg, len);
 out:
-	if (ctx)
-		exr_finish(&ctx);
+	exr_finish(&ctx);
 	close(s.fd);
 	if (err) {
 		ogm_exr_free(img);
@@ -1010,17 +1074,11 @@ int ogm_exr_read_rows(const char *path, int y0, int y1, struct ogm_exr **out,
 	return read_common(path, out, 1, y0, y1, NULL, msg, len);
 }
 
-int ogm_exr_read_checked(const char *path, int y0, int y1,
-                         struct ogm_digest *check, struct ogm_exr **out,
-                         char *msg, size_t len)
+/* A file that is not the recorded one is told as such, not as the
+ * decoding error its damage caused. */
+static int as_mismatch(int err, const char *path, struct ogm_digest *check,
+                       char *msg, size_t len)
 {
-	if (y1 < 0 && y0 != 0)
-		return ogm_errmsg_set(msg, len, OGM_ERR_RANGE,
-		                      "%s: bad row range", path);
-	int err = read_common(path, out, 1, y0, y1, check, msg, len);
-
-	/* A file that is not the recorded one is told as such, not as the
-	 * decoding error its damage caused. */
 	if (err && err != OGM_ERR_CRC && check) {
 		char why[PATH_MAX + 128];
 		if (ogm_digest_finish(check, path, why, sizeof(why)) ==
@@ -1030,10 +1088,97 @@ int ogm_exr_read_checked(const char *path, int y0, int y1,
 	return err;
 }
 
+int ogm_exr_read_checked(const char *path, int y0, int y1,
+                         struct ogm_digest *check, struct ogm_exr **out,
+                         char *msg, size_t len)
+{
+	if (y1 < 0 && y0 != 0)
+		return ogm_errmsg_set(msg, len, OGM_ERR_RANGE,
+		                      "%s: bad row range", path);
+	return as_mismatch(read_common(path, out, 1, y0, y1, check, msg, len),
+	                   path, check, msg, len);
+}
+
 int ogm_exr_read_header(const char *path, struct ogm_exr **out, char *msg,
                         size_t len)
 {
 	return read_common(path, out, 0, 0, -1, NULL, msg, len);
+}
+
+/* ---- a reader kept open across row ranges ---- */
+
+struct ogm_exr_reader {
+	struct stream s;
+	exr_context_t ctx;
+	struct ogm_exr *hdr;
+	char *path;
+};
+
+int ogm_exr_reader_open(const char *path, struct ogm_digest *check,
+                        struct ogm_exr_reader **out, char *msg, size_t len)
+{
+	struct ogm_exr_reader *r = calloc(1, sizeof(*r));
+	int err;
+
+	*out = NULL;
+	if (!r || !(r->path = strdup(path))) {
+		free(r);
+		return ogm_errmsg_set(msg, len, OGM_ERR_NOMEM,
+		                      "%s: out of memory", path);
+	}
+	err = as_mismatch(open_read(path, check, &r->s, &r->ctx, &r->hdr, msg,
+	                            len),
+	                  path, check, msg, len);
+	if (err) {
+		free(r->path);
+		free(r);
+		return err;
+	}
+	*out = r;
+	return OGM_OK;
+}
+
+const struct ogm_exr *ogm_exr_reader_header(const struct ogm_exr_reader *r)
+{
+	return r->hdr;
+}
+
+int ogm_exr_reader_rows(struct ogm_exr_reader *r, int y0, int y1,
+                        const char *const *names, int n, float *const *planes,
+                        char *msg, size_t len)
+{
+	/* a view of the caller's planes: decode_pixels fills exactly the
+	 * channels it names */
+	struct ogm_exr view = {.width = r->hdr->width, .height = y1 - y0};
+	int err;
+
+	if (y0 < 0 || y1 <= y0 || y1 > r->hdr->height)
+		return ogm_errmsg_set(msg, len, OGM_ERR_RANGE,
+		                      "%s: rows %d..%d outside the image "
+		                      "(height %d)",
+		                      r->path, y0, y1, r->hdr->height);
+	for (int i = 0; i < n; i++)
+		if (find_channel(r->hdr, names[i]) < 0)
+			return ogm_errmsg_set(msg, len, OGM_ERR_FORMAT,
+			                      "%s: no channel '%s'", r->path,
+			                      names[i]);
+	view.nch = n;
+	view.names = (char **)names;
+	view.planes = (float **)planes;
+	r->s.libmsg[0] = 0;
+	err = decode_pixels(r->ctx, r->path, &r->s, &view, y0, msg, len);
+	return as_mismatch(err, r->path, r->s.check, msg, len);
+}
+
+void ogm_exr_reader_close(struct ogm_exr_reader *r)
+{
+	if (!r)
+		return;
+	exr_finish(&r->ctx);
+	close(r->s.fd);
+	ogm_exr_free(r->hdr);
+	free(r->path);
+	free(r);
 }
 
 /* ---- writing ---- */
@@ -1102,36 +1247,45 @@ static exr_result_t guarded_compress(exr_encode_pipeline_t *enc)
 	return EXR_ERR_SUCCESS;
 }
 
-/* Encodes the image into an opened write context. */
-static int encode_image(exr_context_t ctx, const char *path,
-                        const struct stream *s, const struct ogm_exr *img,
-                        char *msg, size_t len)
+/* Part 0's header (channels, attributes and codec of LIKE, size W x H)
+ * into an opened write context. */
+static exr_result_t put_header(exr_context_t ctx, const struct ogm_exr *like,
+                               int w, int h)
+{
+	exr_result_t rv = exr_add_part(ctx, NULL, EXR_STORAGE_SCANLINE, NULL);
+
+	if (rv == EXR_ERR_SUCCESS)
+		rv = exr_initialize_required_attr_simple(
+		        ctx, 0, w, h, (exr_compression_t)like->compression);
+	if (rv == EXR_ERR_SUCCESS)
+		rv = exr_set_longname_support(ctx, 1);
+	for (int i = 0; i < like->nch && rv == EXR_ERR_SUCCESS; i++)
+		rv = exr_add_channel(ctx, 0, like->names[i], EXR_PIXEL_FLOAT,
+		                     EXR_PERCEPTUALLY_LINEAR, 1, 1);
+	if (rv == EXR_ERR_SUCCESS)
+		rv = write_attrs(ctx, like);
+	if (rv == EXR_ERR_SUCCESS)
+		rv = exr_write_header(ctx);
+	return rv;
+}
+
+/* Encodes the chunks starting at rows ya, ya + spc, ... < yb (ya a chunk
+ * start) from PLANES (one per channel of LIKE, of width W; their row 0 is
+ * file row y0). */
+static int encode_chunks(exr_context_t ctx, const char *path,
+                         const struct stream *s, const struct ogm_exr *like,
+                         int w, const float *const *planes, int y0, int ya,
+                         int yb, char *msg, size_t len)
 {
 	exr_encode_pipeline_t enc = {0};
 	struct compress_guard guard = {NULL};
 	int32_t spc = 0;
 	int inited = 0, err = OGM_OK;
-	exr_result_t rv;
+	exr_result_t rv = exr_get_scanlines_per_chunk(ctx, 0, &spc);
 
-	rv = exr_add_part(ctx, NULL, EXR_STORAGE_SCANLINE, NULL);
-	if (rv == EXR_ERR_SUCCESS)
-		rv = exr_initialize_required_attr_simple(
-		        ctx, 0, img->width, img->height,
-		        (exr_compression_t)img->compression);
-	if (rv == EXR_ERR_SUCCESS)
-		rv = exr_set_longname_support(ctx, 1);
-	for (int i = 0; i < img->nch && rv == EXR_ERR_SUCCESS; i++)
-		rv = exr_add_channel(ctx, 0, img->names[i], EXR_PIXEL_FLOAT,
-		                     EXR_PERCEPTUALLY_LINEAR, 1, 1);
-	if (rv == EXR_ERR_SUCCESS)
-		rv = write_attrs(ctx, img);
-	if (rv == EXR_ERR_SUCCESS)
-		rv = exr_write_header(ctx);
-	if (rv == EXR_ERR_SUCCESS)
-		rv = exr_get_scanlines_per_chunk(ctx, 0, &spc);
-	if (rv != EXR_ERR_SUCCESS)
+	if (rv != EXR_ERR_SUCCESS || spc <= 0)
 		return lib_fail(path, s, rv, "cannot write header", msg, len);
-	for (int y = 0; y < img->height; y += spc) {
+	for (int y = ya; y < yb; y += spc) {
 		exr_chunk_info_t ci;
 		rv = exr_write_scanline_chunk_info(ctx, 0, y, &ci);
 		if (rv == EXR_ERR_SUCCESS)
@@ -1145,14 +1299,12 @@ static int encode_image(exr_context_t ctx, const char *path,
 		inited = 1;
 		for (int c = 0; c < enc.channel_count; c++) {
 			exr_coding_channel_info_t *ch = &enc.channels[c];
-			int k = find_channel(img, ch->channel_name);
+			int k = find_channel(like, ch->channel_name);
 			ch->encode_from_ptr =
-			        (const uint8_t *)(img->planes[k] +
-			                          (size_t)y *
-			                                  (size_t)img->width);
+			        (const uint8_t *)(planes[k] +
+			                          (size_t)(y - y0) * (size_t)w);
 			ch->user_pixel_stride = (int32_t)sizeof(float);
-			ch->user_line_stride =
-			        (int32_t)sizeof(float) * img->width;
+			ch->user_line_stride = (int32_t)sizeof(float) * w;
 			ch->user_bytes_per_element = (int16_t)sizeof(float);
 			ch->user_data_type = EXR_PIXEL_FLOAT;
 		}
@@ -1173,6 +1325,20 @@ static int encode_image(exr_context_t ctx, const char *path,
 	if (inited)
 		exr_encoding_destroy(ctx, &enc);
 	return err;
+}
+
+/* Encodes the image into an opened write context. */
+static int encode_image(exr_context_t ctx, const char *path,
+                        const struct stream *s, const struct ogm_exr *img,
+                        char *msg, size_t len)
+{
+	exr_result_t rv = put_header(ctx, img, img->width, img->height);
+
+	if (rv != EXR_ERR_SUCCESS)
+		return lib_fail(path, s, rv, "cannot write header", msg, len);
+	return encode_chunks(ctx, path, s, img, img->width,
+	                     (const float *const *)img->planes, 0, 0,
+	                     img->height, msg, len);
 }
 
 /* fsync of the directory holding PATH, so the rename itself is durable. */
@@ -1276,6 +1442,167 @@ static int write_impl(const struct ogm_exr *img, const char *path, int sync,
 	if (sync)
 		sync_dir(path);
 	return OGM_OK;
+}
+
+/* ---- a writer that appends chunks in increasing y ---- */
+
+struct ogm_exr_writer {
+	struct stream s;
+	exr_context_t ctx;
+	struct ogm_exr *names; /* header-only: the channels, in LIKE's order */
+	int w, h, y, spc;
+	char path[PATH_MAX], tmp[PATH_MAX];
+};
+
+static void writer_free(struct ogm_exr_writer *wr, int unlink_tmp)
+{
+	if (wr->ctx)
+		exr_finish(&wr->ctx);
+	if (wr->s.fd >= 0)
+		close(wr->s.fd);
+	if (unlink_tmp)
+		unlink(wr->tmp);
+	free(wr->s.buf);
+	ogm_exr_free(wr->names);
+	free(wr);
+}
+
+static int writer_start(struct ogm_exr_writer *wr, const struct ogm_exr *like,
+                        char *msg, size_t len)
+{
+	exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
+	exr_result_t rv;
+	int32_t spc = 0;
+
+	wr->s.fd = mkostemp(wr->tmp, O_CLOEXEC);
+	if (wr->s.fd < 0)
+		return ogm_errmsg_set(msg, len, errno_to_err(errno),
+		                      "%s: cannot create: %s", wr->path,
+		                      strerror(errno));
+	fchmod(wr->s.fd, 0644);
+	wr->s.incremental = 1;
+	init.error_handler_fn = on_lib_error;
+	init.user_data = &wr->s;
+	init.write_fn = stream_write;
+	rv = exr_start_write(&wr->ctx, wr->path, EXR_WRITE_FILE_DIRECTLY,
+	                     &init);
+	if (rv != EXR_ERR_SUCCESS) {
+		wr->ctx = NULL;
+		return lib_fail(wr->path, &wr->s, rv, "cannot start writing",
+		                msg, len);
+	}
+	rv = put_header(wr->ctx, like, wr->w, wr->h);
+	if (rv == EXR_ERR_SUCCESS)
+		rv = exr_get_scanlines_per_chunk(wr->ctx, 0, &spc);
+	if (rv != EXR_ERR_SUCCESS || spc <= 0 || stream_pflush(&wr->s))
+		return lib_fail(wr->path, &wr->s, rv, "cannot write header",
+		                msg, len);
+	wr->spc = spc;
+	return OGM_OK;
+}
+
+int ogm_exr_writer_open(const char *path, int width, int height,
+                        const struct ogm_exr *like,
+                        struct ogm_exr_writer **out, char *msg, size_t len)
+{
+	struct ogm_exr_writer *wr = calloc(1, sizeof(*wr));
+	int err = OGM_OK;
+
+	*out = NULL;
+	if (!wr)
+		return ogm_errmsg_set(msg, len, OGM_ERR_NOMEM,
+		                      "%s: out of memory", path);
+	wr->s.fd = -1;
+	wr->w = width;
+	wr->h = height;
+	if (snprintf(wr->path, sizeof(wr->path), "%s", path) >=
+	            (int)sizeof(wr->path) ||
+	    snprintf(wr->tmp, sizeof(wr->tmp), "%s.tmp.XXXXXX", path) >=
+	            (int)sizeof(wr->tmp)) {
+		free(wr);
+		return ogm_errmsg_set(msg, len, OGM_ERR_INVAL,
+		                      "%s: path too long", path);
+	}
+	if (width <= 0 || height <= 0)
+		err = ogm_errmsg_set(msg, len, OGM_ERR_INVAL,
+		                     "%s: bad size %dx%d", path, width, height);
+	if (!err && !(wr->names = shell(1, 1, msg, len)))
+		err = OGM_ERR_NOMEM;
+	for (int i = 0; !err && i < like->nch; i++)
+		err = push_channel(wr->names, like->names[i], 0, msg, len);
+	if (err) {
+		writer_free(wr, 0);
+		return err;
+	}
+	err = writer_start(wr, like, msg, len);
+	if (err) {
+		writer_free(wr, wr->s.fd >= 0);
+		return err;
+	}
+	*out = wr;
+	return OGM_OK;
+}
+
+int ogm_exr_writer_lines_per_chunk(const struct ogm_exr_writer *wr)
+{
+	return wr->spc;
+}
+
+int ogm_exr_writer_rows(struct ogm_exr_writer *wr, int n,
+                        const float *const *planes, char *msg, size_t len)
+{
+	int err;
+
+	if (n <= 0 || n > wr->h - wr->y || (n % wr->spc && wr->y + n != wr->h))
+		return ogm_errmsg_set(msg, len, OGM_ERR_INVAL,
+		                      "%s: %d rows at row %d (height %d, %d "
+		                      "rows per chunk)",
+		                      wr->path, n, wr->y, wr->h, wr->spc);
+	wr->s.libmsg[0] = 0;
+	err = encode_chunks(wr->ctx, wr->path, &wr->s, wr->names, wr->w,
+	                    planes, wr->y, wr->y, wr->y + n, msg, len);
+	if (!err && stream_pflush(&wr->s))
+		err = lib_fail(wr->path, &wr->s, EXR_ERR_WRITE_IO, "write",
+		               msg, len);
+	/* the batch's memory goes back: thousands of writers are open */
+	free(wr->s.buf);
+	wr->s.buf = NULL;
+	wr->s.cap = 0;
+	if (!err)
+		wr->y += n;
+	return err;
+}
+
+int ogm_exr_writer_close(struct ogm_exr_writer *wr, char *msg, size_t len)
+{
+	exr_result_t rv;
+	int err = OGM_OK;
+
+	if (wr->y != wr->h)
+		err = ogm_errmsg_set(msg, len, OGM_ERR_INVAL,
+		                     "%s: %d of %d rows written", wr->path,
+		                     wr->y, wr->h);
+	/* finish writes the chunk offset table */
+	rv = exr_finish(&wr->ctx);
+	wr->ctx = NULL;
+	if (!err && (rv != EXR_ERR_SUCCESS || stream_pflush(&wr->s)))
+		err = lib_fail(wr->path, &wr->s, rv, "cannot finish", msg, len);
+	if (close(wr->s.fd) != 0 && !err)
+		err = ogm_errmsg_set(msg, len, errno_to_err(errno),
+		                     "%s: close: %s", wr->path, strerror(errno));
+	wr->s.fd = -1;
+	if (!err && rename(wr->tmp, wr->path) != 0)
+		err = ogm_errmsg_set(msg, len, errno_to_err(errno),
+		                     "%s: rename: %s", wr->path,
+		                     strerror(errno));
+	writer_free(wr, err != OGM_OK);
+	return err;
+}
+
+void ogm_exr_writer_abort(struct ogm_exr_writer *wr)
+{
+	if (wr)
+		writer_free(wr, 1);
 }
 
 /* ---- checks ---- */

@@ -112,6 +112,9 @@ int ogm_exr_set_compression(struct ogm_exr *img, enum ogm_exr_compression c,
 /* "none", "rle", "zips", "zip", "piz" <-> the codec; parse fails with
  * OGM_ERR_INVAL (the message lists the codecs) for any other name. */
 const char *ogm_exr_compression_name(enum ogm_exr_compression c);
+/* Scanlines per chunk of the codec: 1 (none, RLE, ZIPS), 16 (ZIP), 32
+ * (PIZ). */
+int ogm_exr_compression_lines(enum ogm_exr_compression c);
 int ogm_exr_compression_parse(const char *name, enum ogm_exr_compression *c,
                               char *msg, size_t len);
 
@@ -182,6 +185,54 @@ int ogm_exr_write(const struct ogm_exr *img, const char *path, char *msg,
  * (ogm_outdir_commit), where one syncfs replaces thousands of fsyncs. */
 int ogm_exr_write_unsynced(const struct ogm_exr *img, const char *path,
                            char *msg, size_t len);
+
+/* A reader kept open across row ranges: the header and offset table are
+ * read once, and rows [y0, y1) of successive calls decode only the chunks
+ * holding them, so reading a file band by band in increasing y reads each
+ * byte once. CHECK (NULL: none) is fed every byte read, as by
+ * ogm_exr_read_checked (size checked at open; the caller finishes it after
+ * the last band). A decoding failure of a file that is not CHECK's is
+ * reported as OGM_ERR_CRC. One reader is used by one thread at a time. */
+struct ogm_exr_reader;
+int ogm_exr_reader_open(const char *path, struct ogm_digest *check,
+                        struct ogm_exr_reader **out, char *msg, size_t len);
+/* The file's header (size, channels, attributes; planes NULL), owned by
+ * the reader. */
+const struct ogm_exr *ogm_exr_reader_header(const struct ogm_exr_reader *r);
+/* Decodes rows [y0, y1) of the channels names[0..n-1] (converted to
+ * float32) into planes[i], each width x (y1 - y0) floats, row-major.
+ * OGM_ERR_RANGE for rows outside the image, OGM_ERR_FORMAT for a missing
+ * channel or a corrupt chunk. */
+int ogm_exr_reader_rows(struct ogm_exr_reader *r, int y0, int y1,
+                        const char *const *names, int n, float *const *planes,
+                        char *msg, size_t len);
+/* Closes the file; NULL is a no-op. */
+void ogm_exr_reader_close(struct ogm_exr_reader *r);
+
+/* A writer that appends scanline chunks in increasing y, so an image is
+ * written band by band without being held whole. The file has LIKE's
+ * channels (in LIKE's order), attributes and codec and is WIDTH x HEIGHT;
+ * it is written as PATH.tmp.XXXXXX, renamed to PATH by a successful
+ * ogm_exr_writer_close (without fsync: for files inside a directory that
+ * ogm_outdir_commit syncs) and removed by ogm_exr_writer_abort or a failed
+ * close. A writer holds one batch of encoded chunks at a time. */
+struct ogm_exr_writer;
+int ogm_exr_writer_open(const char *path, int width, int height,
+                        const struct ogm_exr *like,
+                        struct ogm_exr_writer **out, char *msg, size_t len);
+/* Rows per chunk of the codec (1 none/RLE/ZIPS, 16 ZIP, 32 PIZ): every
+ * batch but the last must be a multiple of it. */
+int ogm_exr_writer_lines_per_chunk(const struct ogm_exr_writer *w);
+/* Appends the next N rows: planes[i] (channel i of LIKE's order) holds
+ * width x N floats. OGM_ERR_INVAL for a batch that is not whole chunks
+ * (the last excepted) or goes past the height. */
+int ogm_exr_writer_rows(struct ogm_exr_writer *w, int n,
+                        const float *const *planes, char *msg, size_t len);
+/* OGM_ERR_INVAL unless every row was written; writes the offset table,
+ * closes and renames; frees W in any case. */
+int ogm_exr_writer_close(struct ogm_exr_writer *w, char *msg, size_t len);
+/* Closes and removes the partial file; NULL is a no-op. */
+void ogm_exr_writer_abort(struct ogm_exr_writer *w);
 
 /* OGM_ERR_FORMAT unless the image is width x height (either <= 0 means
  * "any") and has every channel in names[0..n-1]; the message says what

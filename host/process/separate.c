@@ -1,24 +1,24 @@
-/* separate.c - four-component separation (method.md step 3-4), streaming
+/* separate.c - four-component separation (method.md step 3-4) in one pass
  *
- * Passes of the default (mean-sd) method; each reads every input once, in
- * CSV order, decoded ahead by a readpool:
+ * Every method (both colour splits, both thresholds) is one pass over
+ * bands of rows: rows [y0, y1) of all N inputs are decoded together (only
+ * the chunks holding them, through readers kept open from validation on),
+ * separate_pixel() runs the whole per-pixel algorithm on each pixel of the
+ * band, and the band's rows are appended to all 2N + 2 (+1) outputs, which
+ * stay open and are written in increasing y. Each input is thus opened
+ * and decoded once.
  *
- *   dichromatic only:  T1  Welford mean/M2 of the channel sum s = R+G+B
- *                      T2  mean of v over D_tot = {s < mu + k sd} -> body
- *                          colour c per pixel
- *   always:            P1  Welford mean/M2 of each colour part's s_d
- *                      P2  sum of v over D per part -> diffuse
- *                      P3  specular per direction, written (parallel over
- *                          directions: no order needed, one file each)
+ * Memory is the two bands in flight (N x W x rows x 12 bytes each: the one
+ * computed and the one read ahead) plus O(W x rows) state; the band height
+ * follows from the budget, so memory does not grow with N.
  *
- * No pass can be merged with the next: each needs a per-pixel quantity
- * (threshold, colour, diffuse) that depends on all N samples. Welford's
- * update keeps the variance accurate when sd << mean (a dark, flat pixel).
- *
- * median-mad replaces T1..P2 by one band pass: rows [y0, y1) of all N
- * files are decoded together (memory N x W x rows x 12 bytes, rows chosen
- * from the budget) and separate_pixel() runs on each pixel; then P3.
+ * Threads: while band k is computed (rows in parallel) and written
+ * (directions in parallel), band k + 1 is decoded (inputs in parallel).
+ * Every output value depends on one pixel's samples only and every sum
+ * for summary.json is taken in pixel order, so the result does not depend
+ * on the thread count.
  */
+#include <errno.h>
 #include <limits.h>
 #include <math.h>
 #include <pthread.h>
@@ -26,6 +26,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
 #include <time.h>
 
 #include <jansson.h>
@@ -293,39 +294,55 @@ void separate_pixel(const struct separate_opts *o, const float *rgb, int n,
 		}
 }
 
-/* ---- the streaming engine ---- */
+/* ---- the one-pass engine ---- */
 
-/* Per-direction means for summary.json. */
+/* Per-direction means for summary.json, accumulated band by band in pixel
+ * order (the order, hence the rounding, of a whole-image loop). */
 struct dir_stat {
-	double input[3];     /* mean input RGB */
-	double ls;           /* mean light specular */
-	double bs[3];        /* mean body specular RGB */
-	double spec_frac[2]; /* fraction of pixels classified specular */
+	double acc[7];        /* sums: input RGB, light spec, body spec RGB */
+	long long nspec[2];   /* pixels classified specular per part */
+	double input[3];      /* mean input RGB */
+	double ls;            /* mean light specular */
+	double bs[3];         /* mean body specular RGB */
+	double spec_frac[2];  /* fraction of pixels classified specular */
+};
+
+/* One band's decoded inputs: plane k of input d at px + (3 d + k) stride. */
+struct band {
+	float *px;
+	int y0, y1;
 };
 
 struct ctx {
 	const struct separate_opts *o;
 	struct dataset *ds;
 	const char **paths;
-	/* per input, checked against the manifest as the first pass reads
-	 * it (NULL: --no-verify, or data without a manifest) */
+	/* per input, checked against the manifest as the band reads feed it
+	 * (NULL: --no-verify, or data without a manifest) */
 	struct ogm_digest **checks;
-	int n, w, h;
+	struct ogm_exr_reader **rd; /* n, open from validation to the end */
+	struct ogm_exr_writer **wls, **wbs; /* n: light/body specular */
+	struct ogm_exr_writer *wdiff[3];    /* light, body diffuse, colour */
+	int n, w, h, nth;
 	size_t np;
-	int seen; /* samples accumulated so far in a Welford pass */
-	/* per-pixel accumulators (np each) */
-	double *mean[2], *m2[2]; /* Welford: light/body part (or total) */
-	double *thr[2];          /* thresholds: light, body */
-	double *sum[4];          /* sum over D: light, body R, G, B */
-	double *all[4];          /* sum over all directions */
-	int32_t *nd[2];          /* |D| per part */
-	double *chroma;          /* 3 * np; dichromatic body colour */
-	float *diff[4];          /* final diffuse: light, body R, G, B */
-	struct dir_stat *dirs;   /* n */
-	long long empty_d[2];    /* pixels whose D was empty */
-	struct ogm_outdir od;    /* the output directory */
-	const char *tmp;         /* its temporary path (od.tmp) */
-	double seconds[6];       /* per pass wall time */
+	int rows;              /* rows per band (the last may have fewer) */
+	size_t stride;         /* rows * w: floats per plane of a band */
+	struct band bands[2];  /* the band computed and the one read ahead */
+	const struct band *cur; /* the band being computed */
+	/* per pixel of the current band (stride each) */
+	double *thr[2];  /* thresholds: light, body */
+	int32_t *nd[2];  /* |D| per part (N when D was empty) */
+	unsigned char *empty; /* bit p: D of part p was empty */
+	double *chroma;  /* 3 * stride; dichromatic body colour */
+	float *diff[4];  /* diffuse: light, body R, G, B */
+	float *colour;   /* 3 * stride: body colour planes, as written */
+	struct dir_stat *dirs; /* n */
+	double diff_sum[4];    /* over all pixels, for summary.json */
+	double nd_sum[2];
+	long long empty_d[2]; /* pixels whose D was empty */
+	struct ogm_outdir od; /* the output directory */
+	const char *tmp;      /* its temporary path (od.tmp) */
+	double seconds[3];    /* wall time: validation, bands, finish */
 	char *msg;
 	size_t len;
 };
@@ -341,46 +358,6 @@ static double now_s(void)
 	return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-static inline void load(const float *const p[3], size_t i, double v[3])
-{
-	v[0] = p[0][i];
-	v[1] = p[1][i];
-	v[2] = p[2][i];
-}
-
-static inline void welford(double *mean, double *m2, double x, int k)
-{
-	double delta = x - *mean;
-	*mean += delta / k;
-	*m2 += delta * (x - *mean);
-}
-
-typedef void (*pass_fn)(struct ctx *c, const float *const p[3]);
-
-/* T1: statistics of the total channel sum. */
-static void pass_total_stats(struct ctx *c, const float *const p[3])
-{
-	for (size_t i = 0; i < c->np; i++)
-		welford(&c->mean[0][i], &c->m2[0][i],
-		        (double)p[0][i] + p[1][i] + p[2][i], c->seen);
-}
-
-/* T2: mean of v over D_tot (and over all, for an empty D_tot). */
-static void pass_chroma(struct ctx *c, const float *const p[3])
-{
-	for (size_t i = 0; i < c->np; i++) {
-		double v[3];
-		load(p, i, v);
-		for (int k = 0; k < 3; k++)
-			c->all[1 + k][i] += v[k];
-		if (v[0] + v[1] + v[2] < c->thr[0][i]) {
-			for (int k = 0; k < 3; k++)
-				c->sum[1 + k][i] += v[k];
-			c->nd[0][i]++;
-		}
-	}
-}
-
 static inline void split_at(const struct ctx *c, size_t i, const double v[3],
                             double *g, double b[3])
 {
@@ -390,343 +367,345 @@ static inline void split_at(const struct ctx *c, size_t i, const double v[3],
 		split_minrgb(v, g, b);
 }
 
-/* P1 for the min-RGB split, the default: the same arithmetic as the
- * general loop below, over restrict-qualified planes and without the
- * per-pixel split choice, so that the compiler vectorises it (the general
- * loop stays scalar; 1.6 % of a paper-size separation, docs/performance.md).
- * P2's loop, with its two conditional sums, did not vectorise this way. */
-static void part_stats_minrgb(size_t np, const float *restrict r,
-                              const float *restrict gr,
-                              const float *restrict bl, double *restrict m0,
-                              double *restrict q0, double *restrict m1,
-                              double *restrict q1, double k)
+static inline const float *plane_of(const struct ctx *c, const struct band *b,
+                                    int d, int k)
 {
-	for (size_t i = 0; i < np; i++) {
-		double v0 = r[i], v1 = gr[i], v2 = bl[i];
-		double m = v0 < v1 ? v0 : v1;
-		double x0, x1, d0, d1;
-		m = m < v2 ? m : v2;
-		x0 = 3.0 * m;
-		x1 = (v0 - m) + (v1 - m) + (v2 - m);
-		d0 = x0 - m0[i];
-		m0[i] += d0 / k;
-		q0[i] += d0 * (x0 - m0[i]);
-		d1 = x1 - m1[i];
-		m1[i] += d1 / k;
-		q1[i] += d1 * (x1 - m1[i]);
-	}
+	return b->px + (size_t)(3 * d + k) * c->stride;
 }
 
-/* P1: statistics of each colour part's channel sum. */
-static void pass_part_stats(struct ctx *c, const float *const p[3])
-{
-	if (c->o->split == SEPARATE_MINRGB) {
-		part_stats_minrgb(c->np, p[0], p[1], p[2], c->mean[0], c->m2[0],
-		                  c->mean[1], c->m2[1], (double)c->seen);
-		return;
-	}
-	for (size_t i = 0; i < c->np; i++) {
-		double v[3], g, b[3];
-		load(p, i, v);
-		split_at(c, i, v, &g, b);
-		welford(&c->mean[0][i], &c->m2[0][i], 3.0 * g, c->seen);
-		welford(&c->mean[1][i], &c->m2[1][i], b[0] + b[1] + b[2],
-		        c->seen);
-	}
-}
+/* ---- a work list run by threads ---- */
 
-/* P2: sums over D per part. */
-static void pass_diffuse(struct ctx *c, const float *const p[3])
-{
-	for (size_t i = 0; i < c->np; i++) {
-		double v[3], g, b[3];
-		load(p, i, v);
-		split_at(c, i, v, &g, b);
-		c->all[0][i] += g;
-		if (3.0 * g < c->thr[0][i]) {
-			c->sum[0][i] += g;
-			c->nd[0][i]++;
-		}
-		for (int k = 0; k < 3; k++)
-			c->all[1 + k][i] += b[k];
-		if (b[0] + b[1] + b[2] < c->thr[1][i]) {
-			for (int k = 0; k < 3; k++)
-				c->sum[1 + k][i] += b[k];
-			c->nd[1][i]++;
-		}
-	}
-}
+/* fn(arg, i, scratch, msg, len) for every i < count, by nth threads, each
+ * with `scratch` bytes of its own. The error of the lowest failing i is
+ * kept (the items after a failure are skipped). */
+typedef int (*item_fn)(void *arg, int i, void *scratch, char *msg, size_t len);
 
-/* Checks what the header check promised still holds for decoded data
- * (ROWS: the expected height, a band's for median-mad). */
-static int check_image(struct ctx *c, struct ogm_exr *img, int d, int rows)
-{
-	const char *path = c->paths[d];
-	int err = ogm_exr_check_layout(img, path, c->w, rows, rgb_names, 3,
-	                               c->msg, c->len);
-
-	if (!err)
-		err = ogm_exr_check_finite(img, path, c->msg, c->len);
-	return err;
-}
-
-/* Runs one streaming pass over all inputs in CSV order. */
-static int run_pass(struct ctx *c, const char *name, pass_fn fn, int slot)
-{
-	struct readpool *pool;
-	double t0 = now_s();
-	int err;
-
-	log_info("separate: pass %s over %d images", name, c->n);
-	err = readpool_new(c->paths, c->checks, c->n, 0, -1, c->o->threads, 0,
-	                   &pool, c->msg, c->len);
-	if (err)
-		return err;
-	c->seen = 0;
-	for (int d = 0; d < c->n && !err; d++) {
-		struct ogm_exr *img;
-		err = readpool_next(pool, &img, c->msg, c->len);
-		if (!err)
-			err = check_image(c, img, d, c->h);
-		if (!err) {
-			const float *p[3];
-			for (int k = 0; k < 3; k++)
-				p[k] = ogm_exr_plane(img, rgb_names[k]);
-			c->seen = d + 1;
-			fn(c, p);
-		}
-		ogm_exr_free(img);
-	}
-	readpool_free(pool);
-	c->seconds[slot] += now_s() - t0;
-	/* the first pass read every file whole: all checked, none again */
-	dataset_checks_free(c->ds, c->checks);
-	c->checks = NULL;
-	return err;
-}
-
-/* mean + k sd from the Welford accumulators, into thr[part]. */
-static void thresholds_from_welford(struct ctx *c, int parts, double k)
-{
-	for (int p = 0; p < parts; p++)
-		for (size_t i = 0; i < c->np; i++)
-			c->thr[p][i] =
-			        c->mean[p][i] + k * sqrt(c->m2[p][i] / c->n);
-}
-
-static void reset(struct ctx *c)
-{
-	for (int p = 0; p < 2; p++) {
-		memset(c->mean[p], 0, c->np * sizeof(double));
-		memset(c->m2[p], 0, c->np * sizeof(double));
-		memset(c->nd[p], 0, c->np * sizeof(int32_t));
-	}
-	for (int k = 0; k < 4; k++) {
-		memset(c->sum[k], 0, c->np * sizeof(double));
-		memset(c->all[k], 0, c->np * sizeof(double));
-	}
-}
-
-static void finish_diffuse(struct ctx *c)
-{
-	for (size_t i = 0; i < c->np; i++) {
-		for (int k = 0; k < 4; k++) {
-			int p = k ? 1 : 0;
-			double d = c->nd[p][i] ? c->sum[k][i] / c->nd[p][i]
-			                       : c->all[k][i] / c->n;
-			c->diff[k][i] = (float)d;
-		}
-		for (int p = 0; p < 2; p++)
-			if (!c->nd[p][i]) {
-				c->empty_d[p]++;
-				c->nd[p][i] = c->n;
-			}
-	}
-}
-
-static int streaming(struct ctx *c)
-{
-	int err;
-
-	if (c->o->split == SEPARATE_DICHROMATIC) {
-		if ((err = run_pass(c, "T1 (total statistics)",
-		                    pass_total_stats, 0)))
-			return err;
-		thresholds_from_welford(c, 1, c->o->chroma_k);
-		if ((err = run_pass(c, "T2 (body colour)", pass_chroma, 1)))
-			return err;
-		for (size_t i = 0; i < c->np; i++) {
-			double m[3];
-			for (int k = 0; k < 3; k++)
-				m[k] = c->nd[0][i]
-				               ? c->sum[1 + k][i] / c->nd[0][i]
-				               : c->all[1 + k][i] / c->n;
-			chroma_from_mean(m, c->o->grey_tol, c->chroma + 3 * i);
-		}
-		reset(c);
-	}
-	if ((err = run_pass(c, "P1 (statistics)", pass_part_stats, 2)))
-		return err;
-	thresholds_from_welford(c, 2, c->o->k);
-	if ((err = run_pass(c, "P2 (diffuse)", pass_diffuse, 3)))
-		return err;
-	finish_diffuse(c);
-	return OGM_OK;
-}
-
-/* median-mad: bands of rows with all N samples in memory. */
-struct band_job {
-	struct ctx *c;
-	struct ogm_exr **imgs; /* n band images */
-	const float **planes;  /* 3n: plane k of image d at [3 d + k] */
-	int y0, rows;
-	int next;           /* next row claimed (under lock) */
-	long long empty[2]; /* pixels with an empty D (under lock) */
+struct worklist {
+	item_fn fn;
+	void *arg;
+	int count, nth, next, err, err_i;
+	size_t scratch;
+	char msg[PATH_MAX + 512];
 	pthread_mutex_t lock;
 };
 
-static void *band_worker(void *arg)
+static void *work_thread(void *arg)
 {
-	struct band_job *j = arg;
-	struct ctx *c = j->c;
-	float *rgb = malloc((size_t)c->n * 3 * sizeof(float));
-	double *work = malloc((size_t)c->n * 3 * sizeof(double));
-	long long empty[2] = {0, 0};
+	struct worklist *l = arg;
+	void *scratch = l->scratch ? malloc(l->scratch) : NULL;
+	char msg[PATH_MAX + 512];
 
-	if (!rgb || !work) {
-		free(rgb);
-		free(work);
-		return (void *)1;
-	}
 	for (;;) {
-		int r;
-		pthread_mutex_lock(&j->lock);
-		r = j->next++;
-		pthread_mutex_unlock(&j->lock);
-		if (r >= j->rows)
+		int i, err;
+		pthread_mutex_lock(&l->lock);
+		i = l->err ? l->count : l->next++;
+		pthread_mutex_unlock(&l->lock);
+		if (i >= l->count)
 			break;
-		for (int x = 0; x < c->w; x++) {
-			size_t bi = (size_t)r * (size_t)c->w + (size_t)x;
-			size_t i =
-			        (size_t)(j->y0 + r) * (size_t)c->w + (size_t)x;
-			struct separate_pixel px;
-			for (int d = 0; d < c->n; d++)
-				for (int k = 0; k < 3; k++)
-					rgb[3 * d + k] =
-					        j->planes[3 * d + k][bi];
-			separate_pixel(c->o, rgb, c->n, work, &px);
-			memcpy(c->chroma + 3 * i, px.chroma, sizeof(px.chroma));
-			c->thr[0][i] = px.thr[0];
-			c->thr[1][i] = px.thr[1];
-			c->diff[0][i] = (float)px.diffuse_l;
-			for (int k = 0; k < 3; k++)
-				c->diff[1 + k][i] = (float)px.diffuse_b[k];
-			for (int p = 0; p < 2; p++) {
-				c->nd[p][i] = px.ndiffuse[p];
-				empty[p] += px.empty[p];
+		msg[0] = 0;
+		err = l->scratch && !scratch
+		              ? ogm_errmsg_set(msg, sizeof(msg), OGM_ERR_NOMEM,
+		                               "out of memory")
+		              : l->fn(l->arg, i, scratch, msg, sizeof(msg));
+		if (err) {
+			pthread_mutex_lock(&l->lock);
+			if (!l->err || i < l->err_i) {
+				l->err = err;
+				l->err_i = i;
+				memcpy(l->msg, msg, sizeof(msg));
 			}
+			pthread_mutex_unlock(&l->lock);
 		}
 	}
-	pthread_mutex_lock(&j->lock);
-	j->empty[0] += empty[0];
-	j->empty[1] += empty[1];
-	pthread_mutex_unlock(&j->lock);
-	free(rgb);
-	free(work);
+	free(scratch);
 	return NULL;
 }
 
-static int banded(struct ctx *c)
+static int work_run(item_fn fn, void *arg, int count, int nth, size_t scratch,
+                    char *msg, size_t len)
 {
-	size_t budget = c->o->mem_budget ? c->o->mem_budget : (size_t)512 << 20;
-	size_t per_row = (size_t)c->n * (size_t)c->w * 3 * sizeof(float);
-	int rows = (int)(budget / per_row),
-	    nth = readpool_threads(c->o->threads);
-	struct ogm_exr **imgs = calloc((size_t)c->n, sizeof(*imgs));
-	const float **planes = calloc((size_t)c->n * 3, sizeof(*planes));
-	double t0 = now_s();
-	int err = OGM_OK;
+	struct worklist l = {.fn = fn, .arg = arg, .count = count,
+	                     .scratch = scratch};
+	pthread_t th[64];
+	int started = 0;
 
-	if (!imgs || !planes) {
-		free(imgs);
-		free(planes);
-		return cfail(c, OGM_ERR_NOMEM, "out of memory");
-	}
-	if (rows < 1)
-		rows = 1;
-	if (rows > 32)
-		rows -= rows %
-		        32; /* whole ZIP/PIZ chunks: no chunk decoded twice */
-	if (rows > c->h)
-		rows = c->h;
-	log_info("separate: median-mad in bands of %d rows (%.0f MiB)", rows,
-	         (double)rows * (double)per_row / 1048576.0);
-	for (int y0 = 0; y0 < c->h && !err; y0 += rows) {
-		int y1 = y0 + rows < c->h ? y0 + rows : c->h;
-		struct readpool *pool;
-		struct band_job job = {
-		        .c = c, .imgs = imgs, .y0 = y0, .rows = y1 - y0};
-		pthread_t th[64];
-		int started = 0;
-
-		err = readpool_new(c->paths, c->checks, c->n, y0, y1,
-		                   c->o->threads, 0, &pool, c->msg, c->len);
-		if (err)
+	pthread_mutex_init(&l.lock, NULL);
+	if (nth > count)
+		nth = count;
+	for (; started < nth && started < 64; started++)
+		if (pthread_create(&th[started], NULL, work_thread, &l))
 			break;
-		for (int d = 0; d < c->n && !err; d++) {
-			err = readpool_next(pool, &imgs[d], c->msg, c->len);
-			if (!err)
-				err = check_image(c, imgs[d], d, y1 - y0);
-		}
-		readpool_free(pool);
-		/* plane lookups by name once per band, not per pixel */
-		for (int d = 0; !err && d < c->n; d++)
+	if (!started)
+		work_thread(&l);
+	for (int t = 0; t < started; t++)
+		pthread_join(th[t], NULL);
+	pthread_mutex_destroy(&l.lock);
+	if (l.err)
+		return ogm_errmsg_set(msg, len, l.err, "%s", l.msg);
+	return OGM_OK;
+}
+
+/* ---- stage 1: decoding a band of every input ---- */
+
+struct band_read {
+	struct ctx *c;
+	struct band *b;
+	int err;
+	char msg[PATH_MAX + 512];
+};
+
+/* NaN/Inf is refused (the message gives the file, channel and pixel). */
+static int check_finite(const struct ctx *c, const struct band *b, int d,
+                        char *msg, size_t len)
+{
+	size_t np = (size_t)(b->y1 - b->y0) * (size_t)c->w;
+
+	for (int k = 0; k < 3; k++) {
+		const float *p = plane_of(c, b, d, k);
+		for (size_t i = 0; i < np; i++)
+			if (!isfinite(p[i]))
+				return ogm_errmsg_set(
+				        msg, len, OGM_ERR_RANGE,
+				        "%s: %s pixel in channel '%s' at "
+				        "x=%zu y=%zu",
+				        c->paths[d],
+				        isnan(p[i]) ? "NaN" : "infinite",
+				        rgb_names[k], i % (size_t)c->w,
+				        (size_t)b->y0 + i / (size_t)c->w);
+	}
+	return OGM_OK;
+}
+
+static int read_item(void *arg, int d, void *scratch, char *msg, size_t len)
+{
+	struct band_read *r = arg;
+	const struct ctx *c = r->c;
+	float *planes[3];
+	int err;
+
+	(void)scratch;
+	for (int k = 0; k < 3; k++)
+		planes[k] = (float *)plane_of(c, r->b, d, k);
+	err = ogm_exr_reader_rows(c->rd[d], r->b->y0, r->b->y1, rgb_names, 3,
+	                          planes, msg, len);
+	return err ? err : check_finite(c, r->b, d, msg, len);
+}
+
+static void *read_band_thread(void *arg)
+{
+	struct band_read *r = arg;
+
+	r->err = work_run(read_item, r, r->c->n, r->c->nth, 0, r->msg,
+	                  sizeof(r->msg));
+	return NULL;
+}
+
+/* ---- stage 2: the per-pixel algorithm on the band ---- */
+
+static int pixel_row(void *arg, int r, void *scratch, char *msg, size_t len)
+{
+	struct ctx *c = arg;
+	const struct band *b = c->cur;
+	float *rgb = scratch;
+	double *work = (double *)(rgb + 3 * (size_t)c->n + 1);
+
+	(void)msg;
+	(void)len;
+	for (int x = 0; x < c->w; x++) {
+		size_t i = (size_t)r * (size_t)c->w + (size_t)x;
+		struct separate_pixel px;
+		for (int d = 0; d < c->n; d++)
 			for (int k = 0; k < 3; k++)
-				planes[3 * d + k] =
-				        ogm_exr_plane(imgs[d], rgb_names[k]);
-		job.planes = planes;
-		if (!err) {
-			pthread_mutex_init(&job.lock, NULL);
-			for (; started < nth && started < 64; started++)
-				if (pthread_create(&th[started], NULL,
-				                   band_worker, &job))
-					break;
-			if (!started)
-				band_worker(&job);
-			for (int t = 0; t < started; t++) {
-				void *rv;
-				pthread_join(th[t], &rv);
-				if (rv)
-					err = cfail(c, OGM_ERR_NOMEM,
-					            "out of memory");
-			}
-			pthread_mutex_destroy(&job.lock);
-			c->empty_d[0] += job.empty[0];
-			c->empty_d[1] += job.empty[1];
+				rgb[3 * d + k] = plane_of(c, b, d, k)[i];
+		separate_pixel(c->o, rgb, c->n, work, &px);
+		memcpy(c->chroma + 3 * i, px.chroma, sizeof(px.chroma));
+		for (int k = 0; k < 3; k++) /* written for dichromatic only */
+			c->colour[(size_t)k * c->stride + i] =
+			        (float)px.chroma[k];
+		c->diff[0][i] = (float)px.diffuse_l;
+		for (int k = 0; k < 3; k++)
+			c->diff[1 + k][i] = (float)px.diffuse_b[k];
+		for (int p = 0; p < 2; p++) {
+			c->thr[p][i] = px.thr[p];
+			c->nd[p][i] = px.ndiffuse[p];
 		}
-		for (int d = 0; d < c->n; d++) {
-			ogm_exr_free(imgs[d]);
-			imgs[d] = NULL;
+		c->empty[i] = (unsigned char)(px.empty[0] | px.empty[1] << 1);
+	}
+	return OGM_OK;
+}
+
+/* ---- stage 3: the band's rows of every output ---- */
+
+/* Light and body specular of direction d over the band, appended to its
+ * two files; scratch: 4 planes of the band. */
+static int direction_item(void *arg, int d, void *scratch, char *msg,
+                          size_t len)
+{
+	struct ctx *c = arg;
+	const struct band *b = c->cur;
+	size_t np = (size_t)(b->y1 - b->y0) * (size_t)c->w;
+	float *ol = scratch, *ob[3];
+	const float *p[3];
+	struct dir_stat *st = &c->dirs[d];
+	int err;
+
+	for (int k = 0; k < 3; k++) {
+		p[k] = plane_of(c, b, d, k);
+		ob[k] = ol + (size_t)(1 + k) * np;
+	}
+	memset(ol, 0, 4 * np * sizeof(float));
+	for (size_t i = 0; i < np; i++) {
+		double v[3] = {p[0][i], p[1][i], p[2][i]}, g, bb[3];
+		split_at(c, i, v, &g, bb);
+		for (int k = 0; k < 3; k++)
+			st->acc[k] += v[k];
+		/* d is not in D (if D was empty, D = all: no specular
+		 * anywhere, nd = N) */
+		if (3.0 * g >= c->thr[0][i] && c->nd[0][i] < c->n) {
+			double s = g - c->diff[0][i];
+			ol[i] = s > 0 ? (float)s : 0.0f;
+			st->acc[3] += ol[i];
+			st->nspec[0]++;
+		}
+		if (bb[0] + bb[1] + bb[2] >= c->thr[1][i] &&
+		    c->nd[1][i] < c->n) {
+			for (int k = 0; k < 3; k++) {
+				double s = bb[k] - c->diff[1 + k][i];
+				ob[k][i] = s > 0 ? (float)s : 0.0f;
+				st->acc[4 + k] += ob[k][i];
+			}
+			st->nspec[1]++;
 		}
 	}
-	free(imgs);
-	free(planes);
-	/* every band read: the bytes no band needed are hashed now */
+	err = ogm_exr_writer_rows(c->wls[d], b->y1 - b->y0,
+	                          (const float *const *)&ol, msg, len);
 	if (!err)
-		err = dataset_checks_finish(c->ds, c->checks, c->msg, c->len);
-	c->seconds[2] += now_s() - t0;
+		err = ogm_exr_writer_rows(c->wbs[d], b->y1 - b->y0,
+		                          (const float *const *)ob, msg, len);
 	return err;
 }
 
-/* ---- output ---- */
-
-static int join_path(struct ctx *c, char *buf, size_t len, const char *a,
-                     const char *b, const char *d)
+/* The band's rows of the diffuse images (and the body colour), and their
+ * sums for summary.json in pixel order. */
+static int write_diffuse_rows(struct ctx *c)
 {
-	if (path_join(buf, len, a, b, d))
-		return cfail(c, OGM_ERR_INVAL, "path too long: %s/%s", a, b);
+	const struct band *b = c->cur;
+	int rows = b->y1 - b->y0, err;
+	size_t np = (size_t)rows * (size_t)c->w;
+	const float *body[3] = {c->diff[1], c->diff[2], c->diff[3]};
+	const float *colour[3] = {c->colour, c->colour + c->stride,
+	                          c->colour + 2 * c->stride};
+
+	for (size_t i = 0; i < np; i++) {
+		for (int k = 0; k < 4; k++)
+			c->diff_sum[k] += c->diff[k][i];
+		c->nd_sum[0] += c->nd[0][i];
+		c->nd_sum[1] += c->nd[1][i];
+		c->empty_d[0] += c->empty[i] & 1;
+		c->empty_d[1] += c->empty[i] >> 1;
+	}
+	err = ogm_exr_writer_rows(c->wdiff[0], rows,
+	                          (const float *const *)&c->diff[0], c->msg,
+	                          c->len);
+	if (!err)
+		err = ogm_exr_writer_rows(c->wdiff[1], rows, body, c->msg,
+		                          c->len);
+	if (!err && c->wdiff[2])
+		err = ogm_exr_writer_rows(c->wdiff[2], rows, colour, c->msg,
+		                          c->len);
+	return err;
+}
+
+/* ---- planning: band height and open files ---- */
+
+#define DEFAULT_BUDGET ((size_t)256 << 20)
+/* The library's state per open file (context, header, offset table) and
+ * ours; what the first bands of a run showed, with margin. */
+#define FILE_STATE ((size_t)24 << 10)
+
+/* Bytes per row of a band: two bands of N x 3 float planes (the one
+ * computed and the one read ahead), the per-pixel state, and per thread
+ * the 4 output planes and their encoded batch (at most as large). */
+static size_t row_bytes(const struct ctx *c)
+{
+	size_t w = (size_t)c->w, n = (size_t)c->n;
+	size_t state = 2 * sizeof(double) + 2 * sizeof(int32_t) + 1 +
+	               3 * sizeof(double) + 4 * sizeof(float) +
+	               3 * sizeof(float);
+
+	return w * (2 * n * 3 * sizeof(float) + state) +
+	       (size_t)c->nth * w * 8 * sizeof(float);
+}
+
+/* Bytes that do not grow with the band: the open files, the per-thread
+ * scratch of the per-pixel algorithm, the program itself. */
+static size_t fixed_bytes(const struct ctx *c)
+{
+	return ((size_t)16 << 20) + (size_t)(3 * c->n + 3) * FILE_STATE +
+	       (size_t)c->nth * (size_t)c->n * 9 * sizeof(double);
+}
+
+static int plan_bands(struct ctx *c)
+{
+	size_t budget = c->o->mem_budget ? c->o->mem_budget : DEFAULT_BUDGET;
+	int chunk = ogm_exr_compression_lines(c->o->compression);
+	size_t per = row_bytes(c), fixed = fixed_bytes(c);
+	size_t rows;
+
+	if (chunk > c->h)
+		chunk = c->h;
+	if (budget < fixed + (size_t)chunk * per)
+		return cfail(c, OGM_ERR_RANGE,
+		             "--mem-mb %.0f is too little for %d directions of "
+		             "%dx%d: the smallest band (%d row%s of every input, "
+		             "read ahead, plus the open files) needs %.0f MiB",
+		             (double)budget / 1048576.0, c->n, c->w, c->h,
+		             chunk, chunk > 1 ? "s" : "",
+		             ceil((double)(fixed + (size_t)chunk * per) /
+		                  1048576.0));
+	if (c->o->band_rows > 0) {
+		rows = (size_t)c->o->band_rows;
+		rows += (size_t)chunk - 1 - (rows + (size_t)chunk - 1) % chunk;
+	} else {
+		rows = (budget - fixed) / per;
+		/* whole chunks of the inputs (ZIP 16, PIZ 32 rows) and of
+		 * the outputs: no chunk decoded twice */
+		rows -= rows >= 32 ? rows % 32 : rows % (size_t)chunk;
+	}
+	c->rows = rows > (size_t)c->h ? c->h : (int)rows;
+	c->stride = (size_t)c->rows * (size_t)c->w;
+	log_info("separate: bands of %d rows (%.0f MiB of %.0f)", c->rows,
+	         (double)(fixed + (size_t)c->rows * per) / 1048576.0,
+	         (double)budget / 1048576.0);
 	return OGM_OK;
 }
+
+/* Every input and output stays open: N + 2N + 3 descriptors and some
+ * spare. The soft limit is raised as far as needed. */
+static int raise_fd_limit(struct ctx *c)
+{
+	rlim_t need = (rlim_t)3 * (rlim_t)c->n + 3 + 64;
+	struct rlimit rl;
+
+	if (getrlimit(RLIMIT_NOFILE, &rl) || rl.rlim_cur >= need)
+		return OGM_OK;
+	if (rl.rlim_max != RLIM_INFINITY && rl.rlim_max < need)
+		return cfail(c, OGM_ERR_RANGE,
+		             "%d directions need %llu open files (%d inputs, "
+		             "%d outputs and spare), but the hard limit "
+		             "(RLIMIT_NOFILE) is %llu: raise it (ulimit -Hn, "
+		             "LimitNOFILE= of a systemd unit)",
+		             c->n, (unsigned long long)need, c->n, 2 * c->n + 3,
+		             (unsigned long long)rl.rlim_max);
+	rl.rlim_cur = need;
+	if (setrlimit(RLIMIT_NOFILE, &rl))
+		return cfail(c, OGM_ERR_IO, "cannot raise the open-file limit "
+		                            "to %llu: %s",
+		             (unsigned long long)need, strerror(errno));
+	return OGM_OK;
+}
+
+/* ---- output files ---- */
 
 /* Attributes and compression of an output image. */
 static int set_attrs(struct ogm_exr *img, const struct ctx *c,
@@ -753,201 +732,188 @@ static int set_attrs(struct ogm_exr *img, const struct ctx *c,
 	return err;
 }
 
-struct spec_job {
-	struct ctx *c;
-	int next;
-	int err;
-	char msg[512];
-	pthread_mutex_t lock;
-};
-
-static int write_specular(struct ctx *c, int d, char *msg, size_t len)
+/* Opens OUT-tmp/SUB/NAME (SUB NULL: OUT-tmp/NAME) for COMPONENT. */
+static int open_writer(struct ctx *c, const char *sub, const char *name,
+                       const char *component, const struct ogm_direction *dir,
+                       int rgb, struct ogm_exr_writer **w)
 {
-	const struct ogm_direction *dir = dataset_at(c->ds, d);
-	struct ogm_exr *in = NULL, *bs = NULL, *ls = NULL;
 	char path[PATH_MAX + 64];
-	struct dir_stat *st = &c->dirs[d];
-	double acc[7] = {0};
-	long long nspec[2] = {0, 0};
+	struct ogm_exr *like = ogm_exr_new(1, 1, rgb ? rgb_names : y_names,
+	                                   rgb ? 3 : 1, c->msg, c->len);
 	int err;
 
-	err = ogm_exr_read(c->paths[d], &in, msg, len);
+	if (!like)
+		return OGM_ERR_NOMEM;
+	if (snprintf(path, sizeof(path), "%s/%s%s%s", c->tmp, sub ? sub : "",
+	             sub ? "/" : "", name) >= (int)sizeof(path))
+		err = cfail(c, OGM_ERR_INVAL, "path too long: %s/%s", c->tmp,
+		            name);
+	else
+		err = set_attrs(like, c, component, dir, c->msg, c->len);
 	if (!err)
-		err = ogm_exr_check_layout(in, c->paths[d], c->w, c->h,
-		                           rgb_names, 3, msg, len);
-	if (!err)
-		err = ogm_exr_check_finite(in, c->paths[d], msg, len);
-	if (err) {
-		ogm_exr_free(in);
-		return err;
-	}
-	bs = ogm_exr_new(c->w, c->h, rgb_names, 3, NULL, 0);
-	ls = ogm_exr_new(c->w, c->h, y_names, 1, NULL, 0);
-	if (!bs || !ls) {
-		err = OGM_ERR_NOMEM;
-		snprintf(msg, len, "out of memory");
-		goto out;
-	}
-	{
-		const float *p[3];
-		float *ob[3], *ol = ogm_exr_plane(ls, "Y");
-		for (int k = 0; k < 3; k++) {
-			p[k] = ogm_exr_plane(in, rgb_names[k]);
-			ob[k] = ogm_exr_plane(bs, rgb_names[k]);
-		}
-		for (size_t i = 0; i < c->np; i++) {
-			double v[3], g, b[3];
-			load(p, i, v);
-			split_at(c, i, v, &g, b);
-			for (int k = 0; k < 3; k++)
-				acc[k] += v[k];
-			/* d is not in D (if D was empty, D = all: no
-			 * specular anywhere, nd = N) */
-			if (3.0 * g >= c->thr[0][i] && c->nd[0][i] < c->n) {
-				double s = g - c->diff[0][i];
-				ol[i] = s > 0 ? (float)s : 0.0f;
-				acc[3] += ol[i];
-				nspec[0]++;
-			}
-			if (b[0] + b[1] + b[2] >= c->thr[1][i] &&
-			    c->nd[1][i] < c->n) {
-				for (int k = 0; k < 3; k++) {
-					double s = b[k] - c->diff[1 + k][i];
-					ob[k][i] = s > 0 ? (float)s : 0.0f;
-					acc[4 + k] += ob[k][i];
-				}
-				nspec[1]++;
-			}
-		}
-	}
-	for (int k = 0; k < 3; k++) {
-		st->input[k] = acc[k] / (double)c->np;
-		st->bs[k] = acc[4 + k] / (double)c->np;
-	}
-	st->ls = acc[3] / (double)c->np;
-	st->spec_frac[0] = (double)nspec[0] / (double)c->np;
-	st->spec_frac[1] = (double)nspec[1] / (double)c->np;
-	err = set_attrs(bs, c, "body_specular", dir, msg, len);
-	if (!err)
-		err = set_attrs(ls, c, "light_specular", dir, msg, len);
-	if (err)
-		goto out;
-	if (snprintf(path, sizeof(path), "%s/body_specular/%s", c->tmp,
-	             dir->base) >= (int)sizeof(path) ||
-	    (err = ogm_exr_write_unsynced(bs, path, msg, len)) ||
-	    snprintf(path, sizeof(path), "%s/light_specular/%s", c->tmp,
-	             dir->base) >= (int)sizeof(path) ||
-	    (err = ogm_exr_write_unsynced(ls, path, msg, len))) {
-		if (!err)
-			err = ogm_errmsg_set(msg, len, OGM_ERR_INVAL,
-			                     "path too long: %s/.../%s", c->tmp,
-			                     dir->base);
-	}
-out:
-	ogm_exr_free(in);
-	ogm_exr_free(bs);
-	ogm_exr_free(ls);
+		err = ogm_exr_writer_open(path, c->w, c->h, like, w, c->msg,
+		                          c->len);
+	ogm_exr_free(like);
 	return err;
 }
 
-static void *spec_worker(void *arg)
+static int open_outputs(struct ctx *c)
 {
-	struct spec_job *j = arg;
-
-	for (;;) {
-		char msg[512] = "";
-		int d, err;
-		pthread_mutex_lock(&j->lock);
-		d = j->err ? j->c->n : j->next++;
-		pthread_mutex_unlock(&j->lock);
-		if (d >= j->c->n)
-			return NULL;
-		err = write_specular(j->c, d, msg, sizeof(msg));
-		if (err) {
-			pthread_mutex_lock(&j->lock);
-			if (!j->err) {
-				j->err = err;
-				memcpy(j->msg, msg, sizeof(msg));
-			}
-			pthread_mutex_unlock(&j->lock);
-		}
-	}
-}
-
-static int pass_specular(struct ctx *c)
-{
-	struct spec_job j = {.c = c};
-	int nth = readpool_threads(c->o->threads), started = 0;
-	pthread_t th[64];
-	double t0 = now_s();
-
-	log_info("separate: pass P3 (specular) writing %d x 2 images", c->n);
-	pthread_mutex_init(&j.lock, NULL);
-	if (nth > c->n)
-		nth = c->n;
-	for (; started < nth && started < 64; started++)
-		if (pthread_create(&th[started], NULL, spec_worker, &j))
-			break;
-	if (!started)
-		spec_worker(&j);
-	for (int t = 0; t < started; t++)
-		pthread_join(th[t], NULL);
-	pthread_mutex_destroy(&j.lock);
-	c->seconds[4] += now_s() - t0;
-	if (j.err)
-		return cfail(c, j.err, "%s", j.msg);
-	return OGM_OK;
-}
-
-static int write_diffuse(struct ctx *c)
-{
-	struct ogm_exr *bd = ogm_exr_new(c->w, c->h, rgb_names, 3, NULL, 0);
-	struct ogm_exr *ld = ogm_exr_new(c->w, c->h, y_names, 1, NULL, 0);
-	struct ogm_exr *bc = NULL;
-	char path[PATH_MAX + 32];
 	int err = OGM_OK;
 
-	if (!bd || !ld) {
-		err = cfail(c, OGM_ERR_NOMEM, "out of memory");
-		goto out;
+	c->wls = calloc((size_t)c->n, sizeof(*c->wls));
+	c->wbs = calloc((size_t)c->n, sizeof(*c->wbs));
+	if (!c->wls || !c->wbs)
+		return cfail(c, OGM_ERR_NOMEM, "out of memory");
+	for (int d = 0; d < c->n && !err; d++) {
+		const struct ogm_direction *dir = dataset_at(c->ds, d);
+		err = open_writer(c, "light_specular", dir->base,
+		                  "light_specular", dir, 0, &c->wls[d]);
+		if (!err)
+			err = open_writer(c, "body_specular", dir->base,
+			                  "body_specular", dir, 1, &c->wbs[d]);
 	}
-	memcpy(ogm_exr_plane(ld, "Y"), c->diff[0], c->np * sizeof(float));
-	for (int k = 0; k < 3; k++)
-		memcpy(ogm_exr_plane(bd, rgb_names[k]), c->diff[1 + k],
-		       c->np * sizeof(float));
-	if ((err = set_attrs(bd, c, "body_diffuse", NULL, c->msg, c->len)) ||
-	    (err = set_attrs(ld, c, "light_diffuse", NULL, c->msg, c->len)) ||
-	    (err = join_path(c, path, sizeof(path), c->tmp, "body_diffuse.exr",
-	                     NULL)) ||
-	    (err = ogm_exr_write_unsynced(bd, path, c->msg, c->len)) ||
-	    (err = join_path(c, path, sizeof(path), c->tmp, "light_diffuse.exr",
-	                     NULL)) ||
-	    (err = ogm_exr_write_unsynced(ld, path, c->msg, c->len)))
-		goto out;
-	if (c->o->split == SEPARATE_DICHROMATIC) {
-		/* the estimated body colour, for inspection */
-		bc = ogm_exr_new(c->w, c->h, rgb_names, 3, NULL, 0);
-		if (!bc) {
-			err = cfail(c, OGM_ERR_NOMEM, "out of memory");
-			goto out;
-		}
-		for (int k = 0; k < 3; k++) {
-			float *p = ogm_exr_plane(bc, rgb_names[k]);
-			for (size_t i = 0; i < c->np; i++)
-				p[i] = (float)c->chroma[3 * i + k];
-		}
-		if ((err = set_attrs(bc, c, "body_color", NULL, c->msg,
-		                     c->len)) ||
-		    (err = join_path(c, path, sizeof(path), c->tmp,
-		                     "body_color.exr", NULL)) ||
-		    (err = ogm_exr_write_unsynced(bc, path, c->msg, c->len)))
-			goto out;
-	}
-out:
-	ogm_exr_free(bd);
-	ogm_exr_free(ld);
-	ogm_exr_free(bc);
+	if (!err)
+		err = open_writer(c, NULL, "light_diffuse.exr", "light_diffuse",
+		                  NULL, 0, &c->wdiff[0]);
+	if (!err)
+		err = open_writer(c, NULL, "body_diffuse.exr", "body_diffuse",
+		                  NULL, 1, &c->wdiff[1]);
+	/* the estimated body colour, for inspection */
+	if (!err && c->o->split == SEPARATE_DICHROMATIC)
+		err = open_writer(c, NULL, "body_color.exr", "body_color", NULL,
+		                  1, &c->wdiff[2]);
 	return err;
+}
+
+/* Closes every output (renamed into place on success); the first error
+ * is kept, the files after it are removed. */
+static int close_outputs(struct ctx *c, int err)
+{
+	for (int d = 0; d < c->n && c->wls; d++) {
+		struct ogm_exr_writer *w[2] = {c->wls[d], c->wbs[d]};
+		for (int k = 0; k < 2; k++) {
+			if (w[k] && !err)
+				err = ogm_exr_writer_close(w[k], c->msg,
+				                           c->len);
+			else
+				ogm_exr_writer_abort(w[k]);
+		}
+		c->wls[d] = c->wbs[d] = NULL;
+	}
+	for (int k = 0; k < 3; k++) {
+		if (c->wdiff[k] && !err)
+			err = ogm_exr_writer_close(c->wdiff[k], c->msg, c->len);
+		else
+			ogm_exr_writer_abort(c->wdiff[k]);
+		c->wdiff[k] = NULL;
+	}
+	return err;
+}
+
+/* ---- the pass ---- */
+
+static int alloc_bands(struct ctx *c)
+{
+	size_t s = c->stride;
+	int ok = 1;
+
+	for (int k = 0; k < 2; k++)
+		ok &= !!(c->bands[k].px =
+		                 malloc(3 * (size_t)c->n * s * sizeof(float)));
+	for (int p = 0; p < 2; p++) {
+		ok &= !!(c->thr[p] = malloc(s * sizeof(double)));
+		ok &= !!(c->nd[p] = malloc(s * sizeof(int32_t)));
+	}
+	for (int k = 0; k < 4; k++)
+		ok &= !!(c->diff[k] = malloc(s * sizeof(float)));
+	ok &= !!(c->empty = malloc(s));
+	ok &= !!(c->chroma = malloc(3 * s * sizeof(double)));
+	ok &= !!(c->colour = malloc(3 * s * sizeof(float)));
+	return ok ? OGM_OK : cfail(c, OGM_ERR_NOMEM, "out of memory");
+}
+
+/* Band k's rows of every output, from its decoded inputs. */
+static int compute_band(struct ctx *c, const struct band *b)
+{
+	int rows = b->y1 - b->y0;
+	size_t pixel_scratch = (3 * (size_t)c->n + 1) * sizeof(float) +
+	                       3 * (size_t)c->n * sizeof(double);
+	int err;
+
+	c->cur = b;
+	err = work_run(pixel_row, c, rows, c->nth, pixel_scratch, c->msg,
+	               c->len);
+	if (!err)
+		err = work_run(direction_item, c, c->n, c->nth,
+		               4 * (size_t)rows * (size_t)c->w * sizeof(float),
+		               c->msg, c->len);
+	if (!err)
+		err = write_diffuse_rows(c);
+	return err;
+}
+
+/* All bands in increasing y; band k + 1 is decoded (by its own threads)
+ * while band k is computed and written. */
+static int run_bands(struct ctx *c)
+{
+	struct band_read r = {.c = c, .b = &c->bands[0]};
+	int err, k = 0;
+
+	log_info("separate: one pass over %d images in bands of %d rows",
+	         c->n, c->rows);
+	c->bands[0].y0 = 0;
+	c->bands[0].y1 = c->rows;
+	read_band_thread(&r);
+	if (r.err)
+		return cfail(c, r.err, "%s", r.msg);
+	for (err = OGM_OK; !err && c->bands[k].y0 < c->h; k ^= 1) {
+		struct band *b = &c->bands[k], *nb = &c->bands[k ^ 1];
+		struct band_read next = {.c = c, .b = nb};
+		pthread_t th;
+		int ahead = b->y1 < c->h, threaded = 0;
+
+		nb->y0 = b->y1;
+		nb->y1 = nb->y0 + c->rows < c->h ? nb->y0 + c->rows : c->h;
+		if (ahead)
+			threaded = !pthread_create(&th, NULL, read_band_thread,
+			                           &next);
+		err = compute_band(c, b);
+		if (threaded)
+			pthread_join(th, NULL);
+		else if (ahead && !err)
+			read_band_thread(&next);
+		if (!err && ahead && next.err)
+			err = cfail(c, next.err, "%s", next.msg);
+	}
+	if (err)
+		return err;
+	/* every band read: the bytes no band needed are hashed now, and
+	 * every input is known to be the recorded one */
+	return dataset_checks_finish(c->ds, c->checks, c->msg, c->len);
+}
+
+/* Means per direction from the band sums. */
+static void finish_dirs(struct ctx *c)
+{
+	for (int d = 0; d < c->n; d++) {
+		struct dir_stat *st = &c->dirs[d];
+		for (int k = 0; k < 3; k++) {
+			st->input[k] = st->acc[k] / (double)c->np;
+			st->bs[k] = st->acc[4 + k] / (double)c->np;
+		}
+		st->ls = st->acc[3] / (double)c->np;
+		st->spec_frac[0] = (double)st->nspec[0] / (double)c->np;
+		st->spec_frac[1] = (double)st->nspec[1] / (double)c->np;
+	}
+}
+
+static int join_path(struct ctx *c, char *buf, size_t len, const char *a,
+                     const char *b, const char *d)
+{
+	if (path_join(buf, len, a, b, d))
+		return cfail(c, OGM_ERR_INVAL, "path too long: %s/%s", a, b);
+	return OGM_OK;
 }
 
 static json_t *rgb_json(const double v[3])
@@ -963,13 +929,11 @@ static int write_summary(struct ctx *c, const char *in, double total_s)
 	char path[PATH_MAX + 32];
 	int err;
 
-	for (size_t i = 0; i < c->np; i++) {
-		ld += c->diff[0][i];
-		for (int k = 0; k < 3; k++)
-			bd[k] += c->diff[1 + k][i];
-		ndsum[0] += c->nd[0][i];
-		ndsum[1] += c->nd[1][i];
-	}
+	ld = c->diff_sum[0];
+	for (int k = 0; k < 3; k++)
+		bd[k] = c->diff_sum[1 + k];
+	ndsum[0] = c->nd_sum[0];
+	ndsum[1] = c->nd_sum[1];
 	ld /= (double)c->np;
 	for (int k = 0; k < 3; k++)
 		bd[k] /= (double)c->np;
@@ -999,7 +963,7 @@ static int write_summary(struct ctx *c, const char *in, double total_s)
 	        "s:{s:s, s:s, s:f, s:s, s:s, s:f}, "
 	        "s:{s:o, s:f, s:o, s:f, s:o}, "
 	        "s:{s:f, s:f, s:f, s:f, s:I, s:I}, s:o, "
-	        "s:{s:f, s:f, s:f, s:f, s:f, s:f, s:f}}",
+	        "s:{s:f, s:f, s:f, s:f, s:f}}",
 	        "generator", "ogm separate", "software", "name", "ogm",
 	        "version", OGM_VERSION, "build", OGM_VERSION_BUILD, "input",
 	        "path", in, "kind",
@@ -1018,10 +982,9 @@ static int write_summary(struct ctx *c, const char *in, double total_s)
 	        frac[0], "body_specular_fraction", frac[1],
 	        "light_empty_d_pixels", (json_int_t)c->empty_d[0],
 	        "body_empty_d_pixels", (json_int_t)c->empty_d[1], "directions",
-	        dirs, "timing_s", "total", total_s, "T1", c->seconds[0], "T2",
-	        c->seconds[1], "P1_or_bands", c->seconds[2], "P2",
-	        c->seconds[3], "P3", c->seconds[4], "threads",
-	        (double)readpool_threads(c->o->threads));
+	        dirs, "timing_s", "total", total_s, "validation", c->seconds[0],
+	        "bands", c->seconds[1], "finish", c->seconds[2], "threads",
+	        (double)c->nth);
 	if (!root)
 		return cfail(c, OGM_ERR_NOMEM, "cannot build summary.json");
 	json_object_set_new(json_object_get(root, "parameters"), "chroma_k",
@@ -1036,48 +999,33 @@ static int write_summary(struct ctx *c, const char *in, double total_s)
 	return err;
 }
 
-static int alloc_ctx(struct ctx *c)
-{
-	size_t np = c->np;
-	int ok = 1;
-
-	for (int p = 0; p < 2; p++) {
-		ok &= !!(c->mean[p] = calloc(np, sizeof(double)));
-		ok &= !!(c->m2[p] = calloc(np, sizeof(double)));
-		ok &= !!(c->thr[p] = calloc(np, sizeof(double)));
-		ok &= !!(c->nd[p] = calloc(np, sizeof(int32_t)));
-	}
-	for (int k = 0; k < 4; k++) {
-		ok &= !!(c->sum[k] = calloc(np, sizeof(double)));
-		ok &= !!(c->all[k] = calloc(np, sizeof(double)));
-		ok &= !!(c->diff[k] = calloc(np, sizeof(float)));
-	}
-	ok &= !!(c->chroma = calloc(3 * np, sizeof(double)));
-	ok &= !!(c->dirs = calloc((size_t)c->n, sizeof(*c->dirs)));
-	return ok ? OGM_OK : cfail(c, OGM_ERR_NOMEM, "out of memory");
-}
-
 static void free_ctx(struct ctx *c)
 {
+	close_outputs(c, OGM_ERR_INTERRUPTED);
+	free(c->wls);
+	free(c->wbs);
+	for (int d = 0; c->rd && d < c->n; d++)
+		ogm_exr_reader_close(c->rd[d]);
+	free(c->rd);
+	for (int k = 0; k < 2; k++)
+		free(c->bands[k].px);
 	for (int p = 0; p < 2; p++) {
-		free(c->mean[p]);
-		free(c->m2[p]);
 		free(c->thr[p]);
 		free(c->nd[p]);
 	}
-	for (int k = 0; k < 4; k++) {
-		free(c->sum[k]);
-		free(c->all[k]);
+	for (int k = 0; k < 4; k++)
 		free(c->diff[k]);
-	}
+	free(c->empty);
 	free(c->chroma);
+	free(c->colour);
 	free(c->dirs);
 	free(c->paths);
 	dataset_checks_free(c->ds, c->checks);
 	dataset_free(c->ds);
 }
 
-/* Step 0: CSV, then the header of every file (channels, equal sizes). */
+/* Step 0: CSV, then every file opened, its header checked (channels,
+ * equal sizes); the readers stay open for the pass. */
 static int validate_inputs(struct ctx *c, const char *in)
 {
 	int err = dataset_open(in, c->o->pass, &c->ds, c->msg, c->len);
@@ -1089,26 +1037,32 @@ static int validate_inputs(struct ctx *c, const char *in)
 		return err;
 	c->n = dataset_count(c->ds);
 	c->paths = calloc((size_t)c->n, sizeof(*c->paths));
-	if (!c->paths)
+	c->rd = calloc((size_t)c->n, sizeof(*c->rd));
+	c->dirs = calloc((size_t)c->n, sizeof(*c->dirs));
+	if (!c->paths || !c->rd || !c->dirs)
 		return cfail(c, OGM_ERR_NOMEM, "out of memory");
+	if ((err = raise_fd_limit(c)))
+		return err;
 	for (int d = 0; d < c->n; d++) {
 		const struct ogm_direction *dir = dataset_at(c->ds, d);
-		struct ogm_exr *h;
+		const struct ogm_exr *h;
 		char where[PATH_MAX + 64], why[PATH_MAX + 256];
 		snprintf(where, sizeof(where), "%s (directions.csv line %d)",
 		         dir->path, dir->line);
-		err = ogm_exr_read_header(dir->path, &h, why, sizeof(why));
+		err = ogm_exr_reader_open(dir->path,
+		                          c->checks ? c->checks[d] : NULL,
+		                          &c->rd[d], why, sizeof(why));
 		if (err)
 			return cfail(c, err, "%s (directions.csv line %d)", why,
 			             dir->line);
 		c->paths[d] = dir->path;
+		h = ogm_exr_reader_header(c->rd[d]);
 		if (d == 0) {
 			c->w = ogm_exr_width(h);
 			c->h = ogm_exr_height(h);
 		}
 		err = ogm_exr_check_layout(h, where, c->w, c->h, rgb_names, 3,
 		                           c->msg, c->len);
-		ogm_exr_free(h);
 		if (err)
 			return err;
 	}
@@ -1125,33 +1079,40 @@ int separate_run(const char *in, const char *out, const struct separate_opts *o,
 	struct ctx c = {.o = o,
 	                .msg = msg ? msg : dummy,
 	                .len = msg ? len : sizeof(dummy)};
-	double t0 = now_s();
+	double t0 = now_s(), t1;
 	int err;
 
 	c.msg[0] = 0;
 	c.tmp = c.od.tmp;
+	c.nth = readpool_threads(o->threads);
 	if (!(o->k >= -10 && o->k <= 100) || !(o->grey_tol >= 0))
 		return cfail(&c, OGM_ERR_INVAL, "bad threshold parameters");
 	if ((err = ogm_outdir_check(&c.od, "separate", out, &in, 1,
 	                            o->overwrite, c.msg, c.len)) ||
-	    (err = validate_inputs(&c, in)) || (err = alloc_ctx(&c)))
+	    (err = validate_inputs(&c, in)) || (err = plan_bands(&c)) ||
+	    (err = alloc_bands(&c)))
 		goto out;
-	if (o->threshold == SEPARATE_MEDIAN_MAD)
-		err = banded(&c);
-	else
-		err = streaming(&c);
-	if (err)
-		goto out;
-	/* every input has now been fully decoded and checked */
+	/* Written into the temporary directory as the bands are computed;
+	 * an input that fails its check or holds a NaN in the last band
+	 * aborts it, so OUT is complete or absent. */
+	t1 = now_s();
+	c.seconds[0] = t1 - t0;
 	if ((err = ogm_outdir_create(&c.od, subdirs, c.msg, c.len)) ||
-	    (err = pass_specular(&c)) || (err = write_diffuse(&c)) ||
-	    (err = write_summary(&c, in, now_s() - t0)) ||
+	    (err = open_outputs(&c)) || (err = run_bands(&c)))
+		goto out;
+	c.seconds[1] = now_s() - t1;
+	t1 = now_s();
+	finish_dirs(&c);
+	if ((err = close_outputs(&c, OGM_OK)))
+		goto out;
+	c.seconds[2] = now_s() - t1;
+	if ((err = write_summary(&c, in, now_s() - t0)) ||
 	    (err = ogm_outdir_commit(&c.od, c.msg, c.len)))
 		goto out;
 	log_info("separate: wrote %s (%d directions, %dx%d) in %.2f s", out,
 	         c.n, c.w, c.h, now_s() - t0);
 out:
-	ogm_outdir_abort(&c.od);
 	free_ctx(&c);
+	ogm_outdir_abort(&c.od);
 	return err;
 }

@@ -8,14 +8,15 @@
  * colour split, mean + k sd, median + k MAD). The math of every option
  * is in docs/separation.md; this header is the API.
  *
- * Memory: the default (mean-sd) runs as streaming passes over the inputs
- * with per-pixel accumulators: O(W x H) memory, independent of the number
- * of directions N. median-mad needs every value of a pixel at once; it
- * processes bands of rows sized to a memory budget (O(budget)).
+ * Memory: one pass over bands of rows of all inputs (process/separate.c);
+ * bounded by mem_budget whatever the number of directions N, and refused
+ * up front (OGM_ERR_RANGE) when even the smallest band does not fit.
  *
- * Nothing is written before every input has been validated (CSV, headers
- * and sizes of all files, then NaN/Inf in the first pass). Output goes to
- * a temporary directory next to OUT that is renamed to OUT at the end, so
+ * Nothing reaches OUT before every input has been validated: CSV and
+ * headers and sizes of all files first; pixels (NaN/Inf) and the
+ * manifest's SHA-256 as the bands are read, with the outputs in a
+ * temporary directory next to OUT that is removed on any failure and
+ * renamed to OUT at the end, so
  * OUT is either complete or absent. OUT must not exist or be empty.
  */
 #ifndef OGM_SEPARATE_H
@@ -46,7 +47,9 @@ struct separate_opts {
 	                      (default 0: below the mean / median) */
 	const char *pass;  /* capture dataset pass (NULL: "sample") */
 	int threads;       /* decoder/writer threads (0: one per CPU) */
-	size_t mem_budget; /* median-mad: bytes for a band (0: 512 MiB) */
+	size_t mem_budget; /* bytes for the bands in flight (0: 256 MiB) */
+	int band_rows;     /* rows per band (0: as many as the budget
+	                      allows); tests force small bands with it */
 	int overwrite;     /* allow a non-empty OUT (replaced at the end) */
 	int no_verify;     /* skip checking the inputs against the capture
 	                      dataset's manifest (sizes, SHA-256) */

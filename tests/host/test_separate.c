@@ -562,7 +562,7 @@ static void test_reference(void)
 			if (variant == 2) {
 				o.threshold = SEPARATE_MEDIAN_MAD;
 				o.k = 3;
-				o.mem_budget = 1; /* one row per band */
+				o.band_rows = 1; /* one row per band */
 			}
 			if (variant == 3) {
 				o.split = SEPARATE_DICHROMATIC;
