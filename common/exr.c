@@ -863,10 +863,11 @@ static int header_to_image(exr_context_t ctx, const char *path,
 /* Decodes the rows [y0, y0 + img->height) (relative to the data window) of
  * part 0 into the image's planes. Chunks wholly inside the window decode
  * straight into the planes; the (at most two) chunks cut by its edges go
- * through a scratch buffer. */
+ * through a scratch buffer. LS: floats from one row of a plane to the
+ * next (the width for an image's own planes). */
 static int decode_pixels(exr_context_t ctx, const char *path,
                          const struct stream *s, struct ogm_exr *img, int y0,
-                         char *msg, size_t len)
+                         size_t ls, char *msg, size_t len)
 {
 	exr_decode_pipeline_t dec = EXR_DECODE_PIPELINE_INITIALIZER;
 	exr_attr_box2i_t dw;
@@ -920,12 +921,13 @@ static int decode_pixels(exr_context_t ctx, const char *path,
 			}
 			ch->decode_to_ptr =
 			        direct ? (uint8_t *)(img->planes[k] +
-			                             (size_t)row * w)
+			                             (size_t)row * ls)
 			               : (uint8_t *)(scratch +
 			                             (size_t)k * (size_t)spc *
 			                                     w);
 			ch->user_pixel_stride = (int32_t)sizeof(float);
-			ch->user_line_stride = (int32_t)(sizeof(float) * w);
+			ch->user_line_stride =
+			        (int32_t)(sizeof(float) * (direct ? ls : w));
 			ch->user_bytes_per_element = (int16_t)sizeof(float);
 			ch->user_data_type = EXR_PIXEL_FLOAT;
 		}
@@ -943,7 +945,7 @@ static int decode_pixels(exr_context_t ctx, const char *path,
 				if (dst < 0 || dst >= img->height)
 					continue;
 				for (int k = 0; k < img->nch; k++)
-					memcpy(img->planes[k] + (size_t)dst * w,
+					memcpy(img->planes[k] + (size_t)dst * ls,
 					       scratch + ((size_t)k *
 					                          (size_t)spc +
 					                  (size_t)r) *
@@ -1048,7 +1050,8 @@ static int read_common(const char *path, struct ogm_exr **out, int pixels,
 			goto out;
 		}
 	}
-	err = decode_pixels(ctx, path, &s, img, y0, msg, len);
+	err = decode_pixels(ctx, path, &s, img, y0, (size_t)img->width, msg,
+	                    len);
 out:
 	exr_finish(&ctx);
 	close(s.fd);
@@ -1145,7 +1148,7 @@ const struct ogm_exr *ogm_exr_reader_header(const struct ogm_exr_reader *r)
 
 int ogm_exr_reader_rows(struct ogm_exr_reader *r, int y0, int y1,
                         const char *const *names, int n, float *const *planes,
-                        char *msg, size_t len)
+                        size_t line_stride, char *msg, size_t len)
 {
 	/* a view of the caller's planes: decode_pixels fills exactly the
 	 * channels it names */
@@ -1166,7 +1169,13 @@ int ogm_exr_reader_rows(struct ogm_exr_reader *r, int y0, int y1,
 	view.names = (char **)names;
 	view.planes = (float **)planes;
 	r->s.libmsg[0] = 0;
-	err = decode_pixels(r->ctx, r->path, &r->s, &view, y0, msg, len);
+	if (line_stride < (size_t)view.width)
+		line_stride = (size_t)view.width;
+	if (line_stride > INT32_MAX / sizeof(float))
+		return ogm_errmsg_set(msg, len, OGM_ERR_INVAL,
+		                      "%s: line stride too large", r->path);
+	err = decode_pixels(r->ctx, r->path, &r->s, &view, y0, line_stride,
+	                    msg, len);
 	return as_mismatch(err, r->path, r->s.check, msg, len);
 }
 
@@ -1559,6 +1568,13 @@ int ogm_exr_writer_rows(struct ogm_exr_writer *wr, int n,
 		                      "rows per chunk)",
 		                      wr->path, n, wr->y, wr->h, wr->spc);
 	wr->s.libmsg[0] = 0;
+	/* room for the batch at its raw size (what guarded_compress allows
+	 * at most) and the chunk headers: no realloc copies */
+	wr->s.cap = (size_t)n * (size_t)wr->w * (size_t)wr->names->nch *
+	                    sizeof(float) +
+	            ((size_t)n / (size_t)wr->spc + 2) * 16;
+	if (!(wr->s.buf = malloc(wr->s.cap)))
+		wr->s.cap = 0;
 	err = encode_chunks(wr->ctx, wr->path, &wr->s, wr->names, wr->w,
 	                    planes, wr->y, wr->y, wr->y + n, msg, len);
 	if (!err && stream_pflush(&wr->s))

@@ -200,12 +200,13 @@ int ogm_exr_reader_open(const char *path, struct ogm_digest *check,
  * the reader. */
 const struct ogm_exr *ogm_exr_reader_header(const struct ogm_exr_reader *r);
 /* Decodes rows [y0, y1) of the channels names[0..n-1] (converted to
- * float32) into planes[i], each width x (y1 - y0) floats, row-major.
+ * float32) into planes[i]: row y0 + r at planes[i] + r * line_stride
+ * (0 or less than the width: the width, i.e. contiguous planes).
  * OGM_ERR_RANGE for rows outside the image, OGM_ERR_FORMAT for a missing
  * channel or a corrupt chunk. */
 int ogm_exr_reader_rows(struct ogm_exr_reader *r, int y0, int y1,
                         const char *const *names, int n, float *const *planes,
-                        char *msg, size_t len);
+                        size_t line_stride, char *msg, size_t len);
 /* Closes the file; NULL is a no-op. */
 void ogm_exr_reader_close(struct ogm_exr_reader *r);
 

@@ -307,7 +307,7 @@ struct dir_stat {
 	double spec_frac[2];  /* fraction of pixels classified specular */
 };
 
-/* One band's decoded inputs: plane k of input d at px + (3 d + k) stride. */
+/* One band's decoded inputs (layout: line_of). */
 struct band {
 	float *px;
 	int y0, y1;
@@ -367,10 +367,16 @@ static inline void split_at(const struct ctx *c, size_t i, const double v[3],
 		split_minrgb(v, g, b);
 }
 
-static inline const float *plane_of(const struct ctx *c, const struct band *b,
-                                    int d, int k)
+/* Row r of the band of channel k of input d. A band is row-major over
+ * (row, input, channel): the 3N lines of one row of the band are
+ * contiguous, which the per-pixel loops need (planes a band apart each
+ * cost a TLB miss per sample: 4x slower at 192 rows of 512). */
+static inline const float *line_of(const struct ctx *c, const struct band *b,
+                                   int d, int k, int r)
 {
-	return b->px + (size_t)(3 * d + k) * c->stride;
+	return b->px + (((size_t)r * (size_t)c->n + (size_t)d) * 3 +
+	                (size_t)k) *
+	                       (size_t)c->w;
 }
 
 /* ---- a work list run by threads ---- */
@@ -458,21 +464,20 @@ struct band_read {
 static int check_finite(const struct ctx *c, const struct band *b, int d,
                         char *msg, size_t len)
 {
-	size_t np = (size_t)(b->y1 - b->y0) * (size_t)c->w;
-
-	for (int k = 0; k < 3; k++) {
-		const float *p = plane_of(c, b, d, k);
-		for (size_t i = 0; i < np; i++)
-			if (!isfinite(p[i]))
-				return ogm_errmsg_set(
-				        msg, len, OGM_ERR_RANGE,
-				        "%s: %s pixel in channel '%s' at "
-				        "x=%zu y=%zu",
-				        c->paths[d],
-				        isnan(p[i]) ? "NaN" : "infinite",
-				        rgb_names[k], i % (size_t)c->w,
-				        (size_t)b->y0 + i / (size_t)c->w);
-	}
+	for (int k = 0; k < 3; k++)
+		for (int r = 0; r < b->y1 - b->y0; r++) {
+			const float *p = line_of(c, b, d, k, r);
+			for (int x = 0; x < c->w; x++)
+				if (!isfinite(p[x]))
+					return ogm_errmsg_set(
+					        msg, len, OGM_ERR_RANGE,
+					        "%s: %s pixel in channel '%s' "
+					        "at x=%d y=%d",
+					        c->paths[d],
+					        isnan(p[x]) ? "NaN"
+					                    : "infinite",
+					        rgb_names[k], x, b->y0 + r);
+		}
 	return OGM_OK;
 }
 
@@ -485,9 +490,10 @@ static int read_item(void *arg, int d, void *scratch, char *msg, size_t len)
 
 	(void)scratch;
 	for (int k = 0; k < 3; k++)
-		planes[k] = (float *)plane_of(c, r->b, d, k);
+		planes[k] = (float *)line_of(c, r->b, d, k, 0);
 	err = ogm_exr_reader_rows(c->rd[d], r->b->y0, r->b->y1, rgb_names, 3,
-	                          planes, msg, len);
+	                          planes, 3 * (size_t)c->n * (size_t)c->w, msg,
+	                          len);
 	return err ? err : check_finite(c, r->b, d, msg, len);
 }
 
@@ -502,6 +508,100 @@ static void *read_band_thread(void *arg)
 
 /* ---- stage 2: the per-pixel algorithm on the band ---- */
 
+/* g and the body part's channel sum of the min-RGB split, as
+ * split_minrgb computes them. */
+static inline void minrgb_parts(float r, float gr, float bl, double *g,
+                                double b[3])
+{
+	double v[3] = {r, gr, bl};
+	split_minrgb(v, g, b);
+}
+
+/* The default method (min-RGB, mean-sd) on row r of the band, line by
+ * line over the 3N contiguous input lines instead of pixel by pixel: the
+ * same operations in the same order per pixel as separate_pixel (sums
+ * over d in CSV order, two-pass mean and sd), so the same bits, without
+ * gathering every pixel's N samples. acc: 12 w doubles of scratch. */
+static void row_minrgb_meansd(struct ctx *c, const struct band *b, int r,
+                              double *acc)
+{
+	size_t w = (size_t)c->w, o = (size_t)r * w;
+	double *mu[2] = {acc, acc + w}, *ss[2] = {acc + 2 * w, acc + 3 * w};
+	double *all = acc + 4 * w, *sum = acc + 8 * w; /* 4 w each */
+	double n = c->n;
+	int32_t *nd[2] = {c->nd[0] + o, c->nd[1] + o};
+
+	memset(acc, 0, 12 * w * sizeof(double));
+	memset(nd[0], 0, w * sizeof(int32_t));
+	memset(nd[1], 0, w * sizeof(int32_t));
+	for (int d = 0; d < c->n; d++) {
+		const float *p0 = line_of(c, b, d, 0, r),
+		            *p1 = line_of(c, b, d, 1, r),
+		            *p2 = line_of(c, b, d, 2, r);
+		for (size_t x = 0; x < w; x++) {
+			double g, bb[3];
+			minrgb_parts(p0[x], p1[x], p2[x], &g, bb);
+			mu[0][x] += 3.0 * g;
+			mu[1][x] += bb[0] + bb[1] + bb[2];
+		}
+	}
+	for (size_t x = 0; x < w; x++) {
+		mu[0][x] /= n;
+		mu[1][x] /= n;
+	}
+	for (int d = 0; d < c->n; d++) {
+		const float *p0 = line_of(c, b, d, 0, r),
+		            *p1 = line_of(c, b, d, 1, r),
+		            *p2 = line_of(c, b, d, 2, r);
+		for (size_t x = 0; x < w; x++) {
+			double g, bb[3], e0, e1;
+			minrgb_parts(p0[x], p1[x], p2[x], &g, bb);
+			e0 = 3.0 * g - mu[0][x];
+			e1 = (bb[0] + bb[1] + bb[2]) - mu[1][x];
+			ss[0][x] += e0 * e0;
+			ss[1][x] += e1 * e1;
+		}
+	}
+	for (int p = 0; p < 2; p++)
+		for (size_t x = 0; x < w; x++)
+			c->thr[p][o + x] =
+			        mu[p][x] + c->o->k * sqrt(ss[p][x] / n);
+	for (int d = 0; d < c->n; d++) {
+		const float *p0 = line_of(c, b, d, 0, r),
+		            *p1 = line_of(c, b, d, 1, r),
+		            *p2 = line_of(c, b, d, 2, r);
+		for (size_t x = 0; x < w; x++) {
+			double g, bb[3];
+			minrgb_parts(p0[x], p1[x], p2[x], &g, bb);
+			all[x] += g;
+			if (3.0 * g < c->thr[0][o + x]) {
+				sum[x] += g;
+				nd[0][x]++;
+			}
+			for (int k = 0; k < 3; k++)
+				all[(size_t)(1 + k) * w + x] += bb[k];
+			if (bb[0] + bb[1] + bb[2] < c->thr[1][o + x]) {
+				for (int k = 0; k < 3; k++)
+					sum[(size_t)(1 + k) * w + x] += bb[k];
+				nd[1][x]++;
+			}
+		}
+	}
+	for (size_t x = 0; x < w; x++) {
+		for (int k = 0; k < 4; k++) {
+			int p = k ? 1 : 0;
+			size_t j = (size_t)k * w + x;
+			c->diff[k][o + x] = (float)(nd[p][x] ? sum[j] / nd[p][x]
+			                                      : all[j] / n);
+		}
+		c->empty[o + x] = (unsigned char)((nd[0][x] == 0) |
+		                                  (nd[1][x] == 0) << 1);
+		for (int p = 0; p < 2; p++)
+			if (!nd[p][x])
+				nd[p][x] = c->n;
+	}
+}
+
 static int pixel_row(void *arg, int r, void *scratch, char *msg, size_t len)
 {
 	struct ctx *c = arg;
@@ -511,12 +611,17 @@ static int pixel_row(void *arg, int r, void *scratch, char *msg, size_t len)
 
 	(void)msg;
 	(void)len;
+	if (c->o->split == SEPARATE_MINRGB &&
+	    c->o->threshold == SEPARATE_MEAN_SD) {
+		row_minrgb_meansd(c, b, r, scratch);
+		return OGM_OK;
+	}
 	for (int x = 0; x < c->w; x++) {
 		size_t i = (size_t)r * (size_t)c->w + (size_t)x;
 		struct separate_pixel px;
 		for (int d = 0; d < c->n; d++)
 			for (int k = 0; k < 3; k++)
-				rgb[3 * d + k] = plane_of(c, b, d, k)[i];
+				rgb[3 * d + k] = line_of(c, b, d, k, r)[x];
 		separate_pixel(c->o, rgb, c->n, work, &px);
 		memcpy(c->chroma + 3 * i, px.chroma, sizeof(px.chroma));
 		for (int k = 0; k < 3; k++) /* written for dichromatic only */
@@ -549,13 +654,17 @@ static int direction_item(void *arg, int d, void *scratch, char *msg,
 	struct dir_stat *st = &c->dirs[d];
 	int err;
 
-	for (int k = 0; k < 3; k++) {
-		p[k] = plane_of(c, b, d, k);
+	for (int k = 0; k < 3; k++)
 		ob[k] = ol + (size_t)(1 + k) * np;
-	}
 	memset(ol, 0, 4 * np * sizeof(float));
 	for (size_t i = 0; i < np; i++) {
-		double v[3] = {p[0][i], p[1][i], p[2][i]}, g, bb[3];
+		size_t x = i % (size_t)c->w;
+		double g, bb[3];
+		if (!x)
+			for (int k = 0; k < 3; k++)
+				p[k] = line_of(c, b, d, k,
+				               (int)(i / (size_t)c->w));
+		double v[3] = {p[0][x], p[1][x], p[2][x]};
 		split_at(c, i, v, &g, bb);
 		for (int k = 0; k < 3; k++)
 			st->acc[k] += v[k];
@@ -668,9 +777,11 @@ static int plan_bands(struct ctx *c)
 		rows += (size_t)chunk - 1 - (rows + (size_t)chunk - 1) % chunk;
 	} else {
 		rows = (budget - fixed) / per;
-		/* whole chunks of the inputs (ZIP 16, PIZ 32 rows) and of
-		 * the outputs: no chunk decoded twice */
-		rows -= rows >= 32 ? rows % 32 : rows % (size_t)chunk;
+		/* Whole chunks of the inputs (ZIP 16, PIZ 32 rows) and of
+		 * the outputs: no chunk decoded twice. No more than 32: a
+		 * band that stays in the caches is faster than a taller one
+		 * (81 x 512^2: 32 rows took a quarter of the time of 192). */
+		rows = rows > 32 ? 32 : rows - rows % (size_t)chunk;
 	}
 	c->rows = rows > (size_t)c->h ? c->h : (int)rows;
 	c->stride = (size_t)c->rows * (size_t)c->w;
@@ -840,6 +951,9 @@ static int compute_band(struct ctx *c, const struct band *b)
 	size_t pixel_scratch = (3 * (size_t)c->n + 1) * sizeof(float) +
 	                       3 * (size_t)c->n * sizeof(double);
 	int err;
+
+	if (pixel_scratch < 12 * (size_t)c->w * sizeof(double))
+		pixel_scratch = 12 * (size_t)c->w * sizeof(double);
 
 	c->cur = b;
 	err = work_run(pixel_row, c, rows, c->nth, pixel_scratch, c->msg,
