@@ -945,7 +945,8 @@ static int decode_pixels(exr_context_t ctx, const char *path,
 				if (dst < 0 || dst >= img->height)
 					continue;
 				for (int k = 0; k < img->nch; k++)
-					memcpy(img->planes[k] + (size_t)dst * ls,
+					memcpy(img->planes[k] +
+					               (size_t)dst * ls,
 					       scratch + ((size_t)k *
 					                          (size_t)spc +
 					                  (size_t)r) *
@@ -963,8 +964,8 @@ static int decode_pixels(exr_context_t ctx, const char *path,
 /* Opens PATH for reading into *s and *ctx and reads its header into a
  * new shell *img. On failure everything is closed again. */
 static int open_read(const char *path, struct ogm_digest *check,
-                     struct stream *s, exr_context_t *ctx,
-                     struct ogm_exr **img, char *msg, size_t len)
+                     struct stream *s, exr_context_t *ctx, struct ogm_exr **img,
+                     char *msg, size_t len)
 {
 	exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
 	struct stat st;
@@ -1129,9 +1130,9 @@ int ogm_exr_reader_open(const char *path, struct ogm_digest *check,
 		return ogm_errmsg_set(msg, len, OGM_ERR_NOMEM,
 		                      "%s: out of memory", path);
 	}
-	err = as_mismatch(open_read(path, check, &r->s, &r->ctx, &r->hdr, msg,
-	                            len),
-	                  path, check, msg, len);
+	err = as_mismatch(
+	        open_read(path, check, &r->s, &r->ctx, &r->hdr, msg, len), path,
+	        check, msg, len);
 	if (err) {
 		free(r->path);
 		free(r);
@@ -1174,8 +1175,8 @@ int ogm_exr_reader_rows(struct ogm_exr_reader *r, int y0, int y1,
 	if (line_stride > INT32_MAX / sizeof(float))
 		return ogm_errmsg_set(msg, len, OGM_ERR_INVAL,
 		                      "%s: line stride too large", r->path);
-	err = decode_pixels(r->ctx, r->path, &r->s, &view, y0, line_stride,
-	                    msg, len);
+	err = decode_pixels(r->ctx, r->path, &r->s, &view, y0, line_stride, msg,
+	                    len);
 	return as_mismatch(err, r->path, r->s.check, msg, len);
 }
 
@@ -1511,8 +1512,8 @@ static int writer_start(struct ogm_exr_writer *wr, const struct ogm_exr *like,
 }
 
 int ogm_exr_writer_open(const char *path, int width, int height,
-                        const struct ogm_exr *like,
-                        struct ogm_exr_writer **out, char *msg, size_t len)
+                        const struct ogm_exr *like, struct ogm_exr_writer **out,
+                        char *msg, size_t len)
 {
 	struct ogm_exr_writer *wr = calloc(1, sizeof(*wr));
 	int err = OGM_OK;
@@ -1575,11 +1576,11 @@ int ogm_exr_writer_rows(struct ogm_exr_writer *wr, int n,
 	            ((size_t)n / (size_t)wr->spc + 2) * 16;
 	if (!(wr->s.buf = malloc(wr->s.cap)))
 		wr->s.cap = 0;
-	err = encode_chunks(wr->ctx, wr->path, &wr->s, wr->names, wr->w,
-	                    planes, wr->y, wr->y, wr->y + n, msg, len);
+	err = encode_chunks(wr->ctx, wr->path, &wr->s, wr->names, wr->w, planes,
+	                    wr->y, wr->y, wr->y + n, msg, len);
 	if (!err && stream_pflush(&wr->s))
-		err = lib_fail(wr->path, &wr->s, EXR_ERR_WRITE_IO, "write",
-		               msg, len);
+		err = lib_fail(wr->path, &wr->s, EXR_ERR_WRITE_IO, "write", msg,
+		               len);
 	/* the batch's memory goes back: thousands of writers are open */
 	free(wr->s.buf);
 	wr->s.buf = NULL;
@@ -1605,7 +1606,8 @@ int ogm_exr_writer_close(struct ogm_exr_writer *wr, char *msg, size_t len)
 		err = lib_fail(wr->path, &wr->s, rv, "cannot finish", msg, len);
 	if (close(wr->s.fd) != 0 && !err)
 		err = ogm_errmsg_set(msg, len, errno_to_err(errno),
-		                     "%s: close: %s", wr->path, strerror(errno));
+		                     "%s: close: %s", wr->path,
+		                     strerror(errno));
 	wr->s.fd = -1;
 	if (!err && rename(wr->tmp, wr->path) != 0)
 		err = ogm_errmsg_set(msg, len, errno_to_err(errno),

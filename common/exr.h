@@ -219,8 +219,8 @@ void ogm_exr_reader_close(struct ogm_exr_reader *r);
  * close. A writer holds one batch of encoded chunks at a time. */
 struct ogm_exr_writer;
 int ogm_exr_writer_open(const char *path, int width, int height,
-                        const struct ogm_exr *like,
-                        struct ogm_exr_writer **out, char *msg, size_t len);
+                        const struct ogm_exr *like, struct ogm_exr_writer **out,
+                        char *msg, size_t len);
 /* Rows per chunk of the codec (1 none/RLE/ZIPS, 16 ZIP, 32 PIZ): every
  * batch but the last must be a multiple of it. */
 int ogm_exr_writer_lines_per_chunk(const struct ogm_exr_writer *w);

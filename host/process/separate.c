@@ -299,12 +299,12 @@ void separate_pixel(const struct separate_opts *o, const float *rgb, int n,
 /* Per-direction means for summary.json, accumulated band by band in pixel
  * order (the order, hence the rounding, of a whole-image loop). */
 struct dir_stat {
-	double acc[7];        /* sums: input RGB, light spec, body spec RGB */
-	long long nspec[2];   /* pixels classified specular per part */
-	double input[3];      /* mean input RGB */
-	double ls;            /* mean light specular */
-	double bs[3];         /* mean body specular RGB */
-	double spec_frac[2];  /* fraction of pixels classified specular */
+	double acc[7];       /* sums: input RGB, light spec, body spec RGB */
+	long long nspec[2];  /* pixels classified specular per part */
+	double input[3];     /* mean input RGB */
+	double ls;           /* mean light specular */
+	double bs[3];        /* mean body specular RGB */
+	double spec_frac[2]; /* fraction of pixels classified specular */
 };
 
 /* One band's decoded inputs (layout: line_of). */
@@ -325,17 +325,17 @@ struct ctx {
 	struct ogm_exr_writer *wdiff[3];    /* light, body diffuse, colour */
 	int n, w, h, nth;
 	size_t np;
-	int rows;              /* rows per band (the last may have fewer) */
-	size_t stride;         /* rows * w: floats per plane of a band */
-	struct band bands[2];  /* the band computed and the one read ahead */
+	int rows;               /* rows per band (the last may have fewer) */
+	size_t stride;          /* rows * w: floats per plane of a band */
+	struct band bands[2];   /* the band computed and the one read ahead */
 	const struct band *cur; /* the band being computed */
 	/* per pixel of the current band (stride each) */
-	double *thr[2];  /* thresholds: light, body */
-	int32_t *nd[2];  /* |D| per part (N when D was empty) */
-	unsigned char *empty; /* bit p: D of part p was empty */
-	double *chroma;  /* 3 * stride; dichromatic body colour */
-	float *diff[4];  /* diffuse: light, body R, G, B */
-	float *colour;   /* 3 * stride: body colour planes, as written */
+	double *thr[2];        /* thresholds: light, body */
+	int32_t *nd[2];        /* |D| per part (N when D was empty) */
+	unsigned char *empty;  /* bit p: D of part p was empty */
+	double *chroma;        /* 3 * stride; dichromatic body colour */
+	float *diff[4];        /* diffuse: light, body R, G, B */
+	float *colour;         /* 3 * stride: body colour planes, as written */
 	struct dir_stat *dirs; /* n */
 	double diff_sum[4];    /* over all pixels, for summary.json */
 	double nd_sum[2];
@@ -374,9 +374,9 @@ static inline void split_at(const struct ctx *c, size_t i, const double v[3],
 static inline const float *line_of(const struct ctx *c, const struct band *b,
                                    int d, int k, int r)
 {
-	return b->px + (((size_t)r * (size_t)c->n + (size_t)d) * 3 +
-	                (size_t)k) *
-	                       (size_t)c->w;
+	return b->px +
+	       (((size_t)r * (size_t)c->n + (size_t)d) * 3 + (size_t)k) *
+	               (size_t)c->w;
 }
 
 /* ---- a work list run by threads ---- */
@@ -430,8 +430,8 @@ static void *work_thread(void *arg)
 static int work_run(item_fn fn, void *arg, int count, int nth, size_t scratch,
                     char *msg, size_t len)
 {
-	struct worklist l = {.fn = fn, .arg = arg, .count = count,
-	                     .scratch = scratch};
+	struct worklist l = {
+	        .fn = fn, .arg = arg, .count = count, .scratch = scratch};
 	pthread_t th[64];
 	int started = 0;
 
@@ -592,10 +592,10 @@ static void row_minrgb_meansd(struct ctx *c, const struct band *b, int r,
 			int p = k ? 1 : 0;
 			size_t j = (size_t)k * w + x;
 			c->diff[k][o + x] = (float)(nd[p][x] ? sum[j] / nd[p][x]
-			                                      : all[j] / n);
+			                                     : all[j] / n);
 		}
-		c->empty[o + x] = (unsigned char)((nd[0][x] == 0) |
-		                                  (nd[1][x] == 0) << 1);
+		c->empty[o + x] =
+		        (unsigned char)((nd[0][x] == 0) | (nd[1][x] == 0) << 1);
 		for (int p = 0; p < 2; p++)
 			if (!nd[p][x])
 				nd[p][x] = c->n;
@@ -764,14 +764,15 @@ static int plan_bands(struct ctx *c)
 	if (chunk > c->h)
 		chunk = c->h;
 	if (budget < fixed + (size_t)chunk * per)
-		return cfail(c, OGM_ERR_RANGE,
-		             "--mem-mb %.0f is too little for %d directions of "
-		             "%dx%d: the smallest band (%d row%s of every input, "
-		             "read ahead, plus the open files) needs %.0f MiB",
-		             (double)budget / 1048576.0, c->n, c->w, c->h,
-		             chunk, chunk > 1 ? "s" : "",
-		             ceil((double)(fixed + (size_t)chunk * per) /
-		                  1048576.0));
+		return cfail(
+		        c, OGM_ERR_RANGE,
+		        "--mem-mb %.0f is too little for %d directions of "
+		        "%dx%d: the smallest band (%d row%s of every input, "
+		        "read ahead, plus the open files) needs %.0f MiB",
+		        (double)budget / 1048576.0, c->n, c->w, c->h, chunk,
+		        chunk > 1 ? "s" : "",
+		        ceil((double)(fixed + (size_t)chunk * per) /
+		             1048576.0));
 	if (c->o->band_rows > 0) {
 		rows = (size_t)c->o->band_rows;
 		rows += (size_t)chunk - 1 - (rows + (size_t)chunk - 1) % chunk;
@@ -810,8 +811,9 @@ static int raise_fd_limit(struct ctx *c)
 		             (unsigned long long)rl.rlim_max);
 	rl.rlim_cur = need;
 	if (setrlimit(RLIMIT_NOFILE, &rl))
-		return cfail(c, OGM_ERR_IO, "cannot raise the open-file limit "
-		                            "to %llu: %s",
+		return cfail(c, OGM_ERR_IO,
+		             "cannot raise the open-file limit "
+		             "to %llu: %s",
 		             (unsigned long long)need, strerror(errno));
 	return OGM_OK;
 }
@@ -974,8 +976,8 @@ static int run_bands(struct ctx *c)
 	struct band_read r = {.c = c, .b = &c->bands[0]};
 	int err, k = 0;
 
-	log_info("separate: one pass over %d images in bands of %d rows",
-	         c->n, c->rows);
+	log_info("separate: one pass over %d images in bands of %d rows", c->n,
+	         c->rows);
 	c->bands[0].y0 = 0;
 	c->bands[0].y1 = c->rows;
 	read_band_thread(&r);

@@ -2,7 +2,8 @@
  * reference, edge cases and bad input.
  *
  *   test_separate reference   random data, several sizes and N, all options
- *   test_separate edge        N = 1, constant (sd = 0) and all-zero pixels
+ *   test_separate edge        N = 1, constant (sd = 0) and all-zero pixels;
+ *                             the same bytes for any thread count and band
  *   test_separate bad [OGM]   every bad input: exact code, nothing written;
  *                             with the ogm binary: its exit statuses
  *
@@ -601,8 +602,69 @@ static float read_px(const char *path, const char *ch, size_t i)
 	return v;
 }
 
+/* 1 if files A and B hold the same bytes. */
+static int same_bytes(const char *a, const char *b)
+{
+	FILE *fa = fopen(a, "rb"), *fb = fopen(b, "rb");
+	int ca, cb, same = fa && fb;
+
+	while (same && (ca = getc(fa)) != EOF) {
+		cb = getc(fb);
+		same = ca == cb;
+	}
+	if (same)
+		same = getc(fb) == EOF;
+	if (fa)
+		fclose(fa);
+	if (fb)
+		fclose(fb);
+	return same;
+}
+
+/* The outputs are the same bytes whatever the thread count and band
+ * height (one row per band and 1 thread against one band and 3). */
+static void check_reproducible(void)
+{
+	static const char *const files[] = {
+	        "body_diffuse.exr", "light_diffuse.exr", "body_color.exr",
+	        "body_specular/t003_p000.exr", "light_specular/t011_p000.exr"};
+	struct separate_opts o;
+	struct set s;
+	char in[300], out[2][300], pa[400], pb[400], msg[512];
+
+	set_init(&s, 13, 9, 24);
+	fill_random(&s);
+	snprintf(in, sizeof(in), "%s/in-repro", root);
+	write_set(&s, in);
+	for (int split = 0; split < 2; split++) {
+		for (int k = 0; k < 2; k++) {
+			separate_opts_default(&o);
+			o.split =
+			        split ? SEPARATE_DICHROMATIC : SEPARATE_MINRGB;
+			o.threads = k ? 3 : 1;
+			o.band_rows = k ? 0 : 1;
+			snprintf(out[k], sizeof(out[k]), "%s/out-repro%d", root,
+			         k);
+			CHECK_EQ(separate_run(in, out[k], &o, msg, sizeof(msg)),
+			         OGM_OK);
+		}
+		for (size_t f = 0; f < sizeof(files) / sizeof(*files); f++) {
+			if (!split && f == 2)
+				continue; /* no body colour for min-RGB */
+			snprintf(pa, sizeof(pa), "%s/%s", out[0], files[f]);
+			snprintf(pb, sizeof(pb), "%s/%s", out[1], files[f]);
+			CHECK(same_bytes(pa, pb));
+		}
+		check_rmtree(out[0]);
+		check_rmtree(out[1]);
+	}
+	check_rmtree(in);
+	set_free(&s);
+}
+
 static void test_edge(void)
 {
+	check_reproducible();
 	struct separate_opts o;
 	struct set s;
 	char in[300], out[300], p[400];
@@ -850,6 +912,35 @@ static void bad_out(struct set *s, const char *in, const char *out)
 	check_rmtree(out);
 }
 
+/* Memory and file limits: a budget smaller than the smallest band and a
+ * hard open-file limit below what the pass keeps open are refused before
+ * anything is written, naming the limit; a soft limit below it is raised. */
+static void bad_limits(const char *ogm, const char *in, const char *out)
+{
+	char p[400], cmd[1200];
+
+	snprintf(p, sizeof(p), "%s/err.txt", root);
+	snprintf(cmd, sizeof(cmd), "%s separate --mem-mb 1 %s %s 2>%s", ogm, in,
+	         out, p);
+	CHECK_EQ(WEXITSTATUS(system(cmd)), 1);
+	CHECK(file_has(p, "--mem-mb 1 is too little"));
+	CHECK(access(out, F_OK) != 0);
+	snprintf(cmd, sizeof(cmd),
+	         "ulimit -n 30 && exec %s separate %s %s 2>%s", ogm, in, out,
+	         p);
+	CHECK_EQ(WEXITSTATUS(system(cmd)), 1);
+	CHECK(file_has(p, "RLIMIT_NOFILE"));
+	CHECK(access(out, F_OK) != 0);
+	/* 4 directions keep 4 + 11 files open: a soft limit of 30 is below
+	 * the 79 asked for (3 N + 3 + 64) and is raised */
+	snprintf(cmd, sizeof(cmd),
+	         "ulimit -Sn 30 && exec %s -q separate %s %s 2>%s", ogm, in,
+	         out, p);
+	CHECK_EQ(WEXITSTATUS(system(cmd)), 0);
+	CHECK(access(out, F_OK) == 0);
+	check_rmtree(out);
+}
+
 /* The command line: exit statuses and the message. */
 static void bad_cli(const char *ogm, const char *in, const char *out)
 {
@@ -891,6 +982,7 @@ static void bad_cli(const char *ogm, const char *in, const char *out)
 	snprintf(p, sizeof(p), "%s/summary.json", out);
 	CHECK(file_has(p, "\"output_compression\": \"zip\""));
 	check_rmtree(out);
+	bad_limits(ogm, in, out);
 }
 
 static void test_bad(const char *ogm)
