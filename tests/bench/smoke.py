@@ -40,8 +40,9 @@ def pos(obj, path):
 def check_sep_point(p, where):
     for k in ("size", "directions", "input_mb", "decoded_mb", "floor_s",
               "floor_rss_mb", "ogm_s", "ogm_rss_mb", "ogm_vs_floor", "ref_s",
-              "ref_rss_mb", "ogm_vs_ref", "ogm_passes_s.P1_or_bands",
-              "ogm_passes_s.P2", "ogm_passes_s.P3", "ref_parts_s.load_s",
+              "ref_rss_mb", "ogm_vs_ref", "ogm_passes_s.validation",
+              "ogm_passes_s.bands", "ogm_passes_s.finish",
+              "ref_parts_s.load_s",
               "ref_parts_s.compute_s", "ref_parts_s.write_s", "encode_s",
               "output_mb", "floor_plus_encode_s", "ogm_vs_floor_plus_encode",
               "encode_vs_floor"):
@@ -88,6 +89,10 @@ def main():
         pos(r, k)
     s = r.get("separation") or fail("no separation section")
     ps = s.get("passes", {})
+    # one open (and decode) per input, when strace could count them
+    if ps.get("opens_per_input") not in (None, 1):
+        fail("ogm separate opened an input %r times, want 1" %
+             ps.get("opens_per_input"))
     if not isinstance(ps.get("decode_passes"), int) or ps["decode_passes"] < 1:
         fail("decode passes %r" % ps)
     pos(s, "decode_threads")
@@ -141,8 +146,8 @@ def main():
         pos(x, "sample_pass_exposure_s")
         pos(x, "exposure_vs_fixed")
     t = r.get("targets") or []
-    if len(t) != 7:
-        fail("%d targets, want 7" % len(t))
+    if len(t) != 8:
+        fail("%d targets, want 8" % len(t))
     for x in t:
         if not isinstance(x.get("met"), bool) or not x.get("target"):
             fail("target without a verdict: %r" % x)
