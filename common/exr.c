@@ -1180,6 +1180,16 @@ int ogm_exr_reader_rows(struct ogm_exr_reader *r, int y0, int y1,
 	return as_mismatch(err, r->path, r->s.check, msg, len);
 }
 
+int ogm_exr_reader_lines_per_chunk(const struct ogm_exr_reader *r)
+{
+	int32_t spc = 0;
+
+	if (exr_get_scanlines_per_chunk(r->ctx, 0, &spc) != EXR_ERR_SUCCESS ||
+	    spc < 1)
+		return 1;
+	return spc;
+}
+
 void ogm_exr_reader_close(struct ogm_exr_reader *r)
 {
 	if (!r)

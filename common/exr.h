@@ -207,6 +207,9 @@ const struct ogm_exr *ogm_exr_reader_header(const struct ogm_exr_reader *r);
 int ogm_exr_reader_rows(struct ogm_exr_reader *r, int y0, int y1,
                         const char *const *names, int n, float *const *planes,
                         size_t line_stride, char *msg, size_t len);
+/* Rows per chunk of the file (a band of a multiple of it, starting at
+ * one, decodes no chunk twice). */
+int ogm_exr_reader_lines_per_chunk(const struct ogm_exr_reader *r);
 /* Closes the file; NULL is a no-op. */
 void ogm_exr_reader_close(struct ogm_exr_reader *r);
 

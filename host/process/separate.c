@@ -777,12 +777,24 @@ static int plan_bands(struct ctx *c)
 		rows = (size_t)c->o->band_rows;
 		rows += (size_t)chunk - 1 - (rows + (size_t)chunk - 1) % chunk;
 	} else {
-		rows = (budget - fixed) / per;
-		/* Whole chunks of the inputs (ZIP 16, PIZ 32 rows) and of
-		 * the outputs: no chunk decoded twice. No more than 32: a
+		/* Whole chunks of the first input (ZIP 16, PIZ 32 rows)
+		 * and of the outputs when the budget allows: no chunk
+		 * decoded twice. No more than 32 (or one input chunk): a
 		 * band that stays in the caches is faster than a taller one
 		 * (81 x 512^2: 32 rows took a quarter of the time of 192). */
-		rows = rows > 32 ? 32 : rows - rows % (size_t)chunk;
+		size_t in = (size_t)ogm_exr_reader_lines_per_chunk(c->rd[0]);
+		size_t a = in, b = (size_t)chunk, align, cap;
+		while (b) { /* align = lcm(in, chunk) */
+			size_t t = a % b;
+			a = b;
+			b = t;
+		}
+		align = in / a * (size_t)chunk;
+		cap = align > 32 ? align : 32 - 32 % align;
+		rows = (budget - fixed) / per;
+		if (rows > cap)
+			rows = cap;
+		rows -= rows % (rows >= align ? align : (size_t)chunk);
 	}
 	c->rows = rows > (size_t)c->h ? c->h : (int)rows;
 	c->stride = (size_t)c->rows * (size_t)c->w;
