@@ -1,4 +1,5 @@
-/* test_exr.c - host/exr: round trip, attributes, atomic write, bad input */
+/* test_exr.c - host/exr: round trip, attributes, atomic write, bad input,
+ * the kept-open reader and the incremental writer (our code on OpenEXR) */
 #include <errno.h>
 #include <fcntl.h>
 #include <math.h>
@@ -407,6 +408,102 @@ static void test_rows(void)
 	ogm_exr_free(img);
 }
 
+/* 1 if the two files hold the same bytes. */
+static int same_file(const char *a, const char *b)
+{
+	FILE *fa = fopen(a, "rb"), *fb = fopen(b, "rb");
+	int ca = 0, cb = 0;
+
+	while (fa && fb && ca == cb && ca != EOF) {
+		ca = getc(fa);
+		cb = getc(fb);
+	}
+	if (fa)
+		fclose(fa);
+	if (fb)
+		fclose(fb);
+	return fa && fb && ca == EOF && cb == EOF;
+}
+
+/* The incremental writer gives the same bytes as the whole-image writer
+ * (batches of whole chunks, the last one short), refuses a batch that is
+ * not whole chunks and an unfinished file; the kept-open reader gives
+ * the same rows as ogm_exr_read_rows, also into a strided buffer. */
+static void test_reader_writer(void)
+{
+	static const enum ogm_exr_compression codecs[] = {
+	        OGM_EXR_RLE, OGM_EXR_ZIP, OGM_EXR_PIZ};
+	struct ogm_exr *img = ogm_exr_new_rgb(37, 53, msg, sizeof(msg));
+	struct ogm_exr_writer *w = NULL;
+	struct ogm_exr_reader *r = NULL;
+	float *buf = calloc(3 * 37 * 53, sizeof(float));
+
+	fill(img, 7);
+	ogm_exr_set_string(img, "ogm:component", "test", msg, sizeof(msg));
+	for (size_t k = 0; k < sizeof(codecs) / sizeof(*codecs); k++) {
+		int spc = ogm_exr_compression_lines(codecs[k]), y = 0;
+		ogm_exr_set_compression(img, codecs[k], msg, sizeof(msg));
+		CHECK_EQ(ogm_exr_write_unsynced(img, path_in("whole.exr"), msg,
+		                                sizeof(msg)),
+		         OGM_OK);
+		CHECK_EQ(ogm_exr_writer_open(path_in("inc.exr"), 37, 53, img,
+		                             &w, msg, sizeof(msg)),
+		         OGM_OK);
+		CHECK_EQ(ogm_exr_writer_lines_per_chunk(w), spc);
+		if (spc > 1)
+			CHECK_EQ(ogm_exr_writer_rows(
+			                 w, 1,
+			                 (const float *const[]){buf, buf, buf},
+			                 msg, sizeof(msg)),
+			         OGM_ERR_INVAL);
+		while (y < 53) {
+			int n = y + 2 * spc <= 53 ? 2 * spc : 53 - y;
+			const float *p[3];
+			for (int c = 0; c < 3; c++)
+				p[c] = ogm_exr_plane(img, ogm_exr_channel_name(
+				                                  img, c)) +
+				       y * 37;
+			CHECK_EQ(ogm_exr_writer_rows(w, n, p, msg, sizeof(msg)),
+			         OGM_OK);
+			y += n;
+		}
+		CHECK(access(path_in("inc.exr"), F_OK) != 0); /* not yet */
+		CHECK_EQ(ogm_exr_writer_close(w, msg, sizeof(msg)), OGM_OK);
+		CHECK(same_file(path_in("whole.exr"), path_in("inc.exr")));
+		/* read back in bands into a buffer of 3 interleaved lines */
+		CHECK_EQ(ogm_exr_reader_open(path_in("inc.exr"), NULL, &r, msg,
+		                             sizeof(msg)),
+		         OGM_OK);
+		for (int y0 = 0; r && y0 < 53; y0 += 20) {
+			int y1 = y0 + 20 < 53 ? y0 + 20 : 53;
+			static const char *const names[] = {"R", "G", "B"};
+			float *planes[3] = {buf, buf + 37, buf + 74};
+			CHECK_EQ(ogm_exr_reader_rows(r, y0, y1, names, 3,
+			                             planes, 3 * 37, msg,
+			                             sizeof(msg)),
+			         OGM_OK);
+			for (int c = 0; c < 3; c++)
+				for (int yy = y0; yy < y1; yy++)
+					CHECK(!memcmp(
+					        buf + ((yy - y0) * 3 + c) * 37,
+					        ogm_exr_plane(img, names[c]) +
+					                yy * 37,
+					        37 * sizeof(float)));
+		}
+		ogm_exr_reader_close(r);
+		r = NULL;
+		unlink(path_in("inc.exr"));
+	}
+	/* an unfinished file is refused and removed */
+	CHECK_EQ(ogm_exr_writer_open(path_in("unfinished.exr"), 37, 53, img, &w,
+	                             msg, sizeof(msg)),
+	         OGM_OK);
+	CHECK_EQ(ogm_exr_writer_close(w, msg, sizeof(msg)), OGM_ERR_INVAL);
+	CHECK(access(path_in("unfinished.exr"), F_OK) != 0);
+	free(buf);
+	ogm_exr_free(img);
+}
+
 /* Regression: OpenEXR's ZIP encoder stores the zlib stream when it is
  * exactly as long as the raw chunk, which readers take for raw data
  * (upstream issue #2306; exr.c works around it). Thousands of one-line
@@ -473,6 +570,7 @@ int main(void)
 	test_atomic();
 	test_codec_names_and_big();
 	test_rows();
+	test_reader_writer();
 	test_zip_equal_size();
 	if (!check_failures)
 		check_rmtree(dir);
