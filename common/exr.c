@@ -1584,6 +1584,7 @@ int ogm_exr_writer_rows(struct ogm_exr_writer *wr, int n,
 	wr->s.cap = (size_t)n * (size_t)wr->w * (size_t)wr->names->nch *
 	                    sizeof(float) +
 	            ((size_t)n / (size_t)wr->spc + 2) * 16;
+	free(wr->s.buf); /* the header's, empty since flushed */
 	if (!(wr->s.buf = malloc(wr->s.cap)))
 		wr->s.cap = 0;
 	err = encode_chunks(wr->ctx, wr->path, &wr->s, wr->names, wr->w, planes,

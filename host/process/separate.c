@@ -607,7 +607,8 @@ static int pixel_row(void *arg, int r, void *scratch, char *msg, size_t len)
 	struct ctx *c = arg;
 	const struct band *b = c->cur;
 	float *rgb = scratch;
-	double *work = (double *)(rgb + 3 * (size_t)c->n + 1);
+	/* the doubles after 3N floats, 8-byte aligned */
+	double *work = (double *)(rgb + ((3 * (size_t)c->n + 1) & ~(size_t)1));
 
 	(void)msg;
 	(void)len;
@@ -962,8 +963,9 @@ static int alloc_bands(struct ctx *c)
 static int compute_band(struct ctx *c, const struct band *b)
 {
 	int rows = b->y1 - b->y0;
-	size_t pixel_scratch = (3 * (size_t)c->n + 1) * sizeof(float) +
-	                       3 * (size_t)c->n * sizeof(double);
+	size_t pixel_scratch =
+	        ((3 * (size_t)c->n + 1) & ~(size_t)1) * sizeof(float) +
+	        3 * (size_t)c->n * sizeof(double);
 	int err;
 
 	if (pixel_scratch < 12 * (size_t)c->w * sizeof(double))
