@@ -30,11 +30,8 @@ static int done(struct camera *cam, int err)
 }
 
 static const struct camera_ops *const backends[] = {
-        &camera_v4l2_ops,
-        &camera_libcamera_ops,
-        &camera_sim_ops,
-        &camera_genicam_ops,
-        &camera_gphoto2_ops,
+        &camera_v4l2_ops,    &camera_libcamera_ops, &camera_sim_ops,
+        &camera_genicam_ops, &camera_gphoto2_ops,
 };
 
 #define N_BACKENDS (sizeof(backends) / sizeof(backends[0]))
