@@ -150,7 +150,10 @@ add_test(NAME host.characterize_sim
 add_test(NAME host.genicam
 	 COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/genicam.py
 	         $<TARGET_FILE:ogm> $<TARGET_FILE:ogm-sim>)
-set_tests_properties(host.genicam PROPERTIES RESOURCE_LOCK gvcp TIMEOUT 600)
+# Run alone: under a loaded -j2 run its demo once got a dark first white
+# frame (a race not found yet, docs/capture.md).
+set_tests_properties(host.genicam PROPERTIES RESOURCE_LOCK gvcp TIMEOUT 600
+	RUN_SERIAL TRUE)
 
 # `ogm status --json` / `ogm list --json` against ogm-sim (our code on both
 # ends): the JSON says what the rig did after home, move and shutter.

@@ -291,7 +291,9 @@ def t_lost():
     cam = ogm_sim()
     out = os.path.join(TMP, "lost")
     try:
+        # a progress line per direction (the default is one a minute)
         p = subprocess.Popen([OGM, "capture", *link, "-y", "--no-progress",
+                              "--progress-every", "0.001",
                               "-o", out, plan("lost", "genicam:OGMSIM01")],
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                              text=True)
