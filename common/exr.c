@@ -1096,11 +1096,20 @@ int ogm_exr_read_checked(const char *path, int y0, int y1,
                          struct ogm_digest *check, struct ogm_exr **out,
                          char *msg, size_t len)
 {
+	int err;
+
 	if (y1 < 0 && y0 != 0)
 		return ogm_errmsg_set(msg, len, OGM_ERR_RANGE,
 		                      "%s: bad row range", path);
-	return as_mismatch(read_common(path, out, 1, y0, y1, check, msg, len),
-	                   path, check, msg, len);
+	err = as_mismatch(read_common(path, out, 1, y0, y1, check, msg, len),
+	                  path, check, msg, len);
+	/* the whole file was read: the check is complete now */
+	if (!err && check && y1 < 0 &&
+	    (err = ogm_digest_finish(check, path, msg, len))) {
+		ogm_exr_free(*out);
+		*out = NULL;
+	}
+	return err;
 }
 
 int ogm_exr_read_header(const char *path, struct ogm_exr **out, char *msg,

@@ -177,9 +177,11 @@ int ogm_exr_read_rows(const char *path, int y0, int y1, struct ogm_exr **out,
 /* Reads rows [y0, y1) like ogm_exr_read_rows (y0 = 0, y1 < 0: the whole
  * image, like ogm_exr_read) while CHECK (common/digest.h; NULL: none) is
  * fed every byte the decoder reads. A file whose size is not CHECK's is
- * refused before decoding (OGM_ERR_CRC); the SHA-256 is known only after
- * ogm_digest_finish, which the caller calls once it has read what it
- * needs (only the bytes not read yet are then read). */
+ * refused before decoding (OGM_ERR_CRC). A whole-image read finishes the
+ * check itself: an image is returned only if the file matched. After a
+ * read of rows the SHA-256 is known only after ogm_digest_finish, which
+ * the caller calls once it has read what it needs (only the bytes not
+ * read yet are then read). */
 int ogm_exr_read_checked(const char *path, int y0, int y1,
                          struct ogm_digest *check, struct ogm_exr **out,
                          char *msg, size_t len);

@@ -9,7 +9,6 @@
 #include <string.h>
 #include <unistd.h>
 
-#include "common/digest.h" // ogm_digest_finish
 #include "common/errmsg.h" // ogm_errmsg_set
 #include "common/exr.h"
 #include "ogm_err.h"
@@ -49,24 +48,16 @@ int readpool_threads(int threads)
 	return cpus > 8 ? 8 : (int)cpus;
 }
 
-/* Decodes file i; a whole-image read also completes its check here, in
- * the worker, so the consumer gets a verified image or the mismatch. */
+/* Decodes file i; a whole-image read also completes its check here (in
+ * ogm_exr_read_checked, in the worker), so the consumer gets a verified
+ * image or the mismatch. */
 static int read_one(struct readpool *p, int i, struct ogm_exr **img, char *msg,
                     size_t len)
 {
 	struct ogm_digest *check = p->checks ? p->checks[i] : NULL;
-	int err;
 
-	if (p->y1 >= 0)
-		return ogm_exr_read_checked(p->paths[i], p->y0, p->y1, check,
-		                            img, msg, len);
-	err = ogm_exr_read_checked(p->paths[i], 0, -1, check, img, msg, len);
-	if (!err && check &&
-	    (err = ogm_digest_finish(check, p->paths[i], msg, len))) {
-		ogm_exr_free(*img);
-		*img = NULL;
-	}
-	return err;
+	return ogm_exr_read_checked(p->paths[i], p->y1 >= 0 ? p->y0 : 0, p->y1,
+	                            check, img, msg, len);
 }
 
 static void *worker(void *arg)

@@ -46,8 +46,6 @@ static int load(struct ictx *c, const char *exr, struct ogm_digest *check,
 
 	memset(im, 0, sizeof(*im));
 	err = ogm_exr_read_checked(exr, 0, -1, check, &im->exr, c->msg, c->len);
-	if (!err && check)
-		err = ogm_digest_finish(check, exr, c->msg, c->len);
 	ogm_digest_free(check);
 	if (err)
 		goto fail;

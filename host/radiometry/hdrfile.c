@@ -4,7 +4,6 @@
 #include <stdlib.h>
 
 #include "common/errmsg.h" // ogm_errmsg_set
-#include "common/digest.h" // ogm_digest_finish
 #include "common/exr.h"
 #include "ogm_err.h"
 
@@ -22,8 +21,6 @@ int hdrfile_read(const char *path, int width, int height,
 
 	ogm_errmsg_set(msg, len, OGM_OK, "%s", "");
 	err = ogm_exr_read_checked(path, 0, -1, check, img, msg, len);
-	if (!err && check)
-		err = ogm_digest_finish(check, path, msg, len);
 	if (err)
 		return err;
 	/* not RGB leaves no message: the Y check's is the one to report */
