@@ -12,7 +12,7 @@
 
 #include "files/dataset.h"
 #include "common/digest.h"  // ogm_digest_new
-#include "files/manifest.h" // manifest_locate, manifest_find_file
+#include "files/manifest.h" // manifest_read_enclosing, _find_file
 #include "common/errmsg.h"  // ogm_errmsg_set
 #include "common/text.h"    // ogm_text_utf8: names go to JSON
 #include "common/outdir.h"  // ogm_outdir_durable
@@ -719,24 +719,13 @@ static int attach_records(struct dataset *ds, const struct manifest *m,
 
 int dataset_attach_manifest(struct dataset *ds, char *msg, size_t len)
 {
-	char root[PATH_MAX], real[PATH_MAX], path[PATH_MAX];
+	char root[PATH_MAX], rel[PATH_MAX];
 	struct manifest *m;
-	const char *rel;
-	int found, err;
+	int err = manifest_read_enclosing(ds->dir[0] ? ds->dir : ".", &m, root,
+	                                  sizeof(root), rel, sizeof(rel), msg,
+	                                  len);
 
-	if ((err = manifest_locate(ds->dir[0] ? ds->dir : ".", root,
-	                           sizeof(root), &found, msg, len)) ||
-	    !found)
-		return err;
-	if (!realpath(ds->dir[0] ? ds->dir : ".", real))
-		return ogm_errmsg_set(msg, len, OGM_ERR_IO, "%s: %s", ds->dir,
-		                      strerror(errno));
-	/* manifest_locate found ROOT among REAL's ancestors (or REAL) */
-	rel = real + strlen(root);
-	rel += *rel == '/';
-	if (fmt_path(path, sizeof(path), msg, len, "%s/manifest.json", root))
-		return OGM_ERR_INVAL;
-	if ((err = manifest_read(path, &m, msg, len)))
+	if (err || !m)
 		return err;
 	err = attach_records(ds, m, root, rel, msg, len);
 	manifest_free(m);

@@ -74,7 +74,7 @@ void dataset_free(struct dataset *ds);
 
 /* Attaches to every row the size and SHA-256 recorded for its file by the
  * manifest.json of the capture dataset that holds the rows' directory
- * (manifest_locate), for readers to check as they read (dataset_check).
+ * (manifest_read_enclosing), for readers to check as they read (dataset_check).
  * The manifest must record every row's file, and every file it records
  * in that directory must be a row: otherwise OGM_ERR_CRC naming the file.
  * Rows in no dataset (import data has no manifest): OGM_OK, nothing

@@ -281,8 +281,10 @@ const struct manifest_dark *manifest_dark_at(const struct manifest *m, int i)
 	return i >= 0 && i < m->ndark ? &m->dark[i] : NULL;
 }
 
-int manifest_locate(const char *dir, char *root, size_t rootlen, int *found,
-                    char *msg, size_t len)
+/* The nearest of DIR and its ancestors with a manifest.json into ROOT
+ * (resolved), *found = 1; *found = 0 if there is none. */
+static int locate(const char *dir, char *root, size_t rootlen, int *found,
+                  char *msg, size_t len)
 {
 	char path[PATH_MAX + 16];
 	struct stat st;
@@ -317,14 +319,39 @@ int manifest_locate(const char *dir, char *root, size_t rootlen, int *found,
 	return OGM_OK;
 }
 
+int manifest_read_enclosing(const char *dir, struct manifest **out, char *root,
+                            size_t rootlen, char *rel, size_t rellen, char *msg,
+                            size_t len)
+{
+	char real[PATH_MAX], path[PATH_MAX + 16];
+	const char *r;
+	int found, err;
+
+	*out = NULL;
+	if ((err = locate(dir, root, rootlen, &found, msg, len)) || !found)
+		return err;
+	if (!realpath(dir, real))
+		return ogm_errmsg_set(msg, len, OGM_ERR_IO, "%s: %s", dir,
+		                      strerror(errno));
+	/* locate found ROOT among REAL's ancestors (or REAL) */
+	r = real + strlen(root);
+	r += *r == '/';
+	if ((size_t)snprintf(rel, rellen, "%s", r) >= rellen)
+		return ogm_errmsg_set(msg, len, OGM_ERR_INVAL,
+		                      "%s: path too long", dir);
+	snprintf(path, sizeof(path), "%s/manifest.json", root);
+	return manifest_read(path, out, msg, len);
+}
+
 int manifest_check_new(const char *path, struct ogm_digest **out, char *msg,
                        size_t len)
 {
-	char dir[PATH_MAX], root[PATH_MAX], real[PATH_MAX], mpath[PATH_MAX];
+	char dir[PATH_MAX], root[PATH_MAX], rel[PATH_MAX], file[PATH_MAX];
 	const struct manifest_file *f;
-	const char *slash = strrchr(path, '/'), *rel;
+	const char *slash = strrchr(path, '/');
+	const char *base = slash ? slash + 1 : path;
 	struct manifest *m;
-	int found, err;
+	int err;
 
 	*out = NULL;
 	if (!slash || slash == path) {
@@ -336,28 +363,19 @@ int manifest_check_new(const char *path, struct ogm_digest **out, char *msg,
 		memcpy(dir, path, (size_t)(slash - path));
 		dir[slash - path] = 0;
 	}
-	if ((err = manifest_locate(dir, root, sizeof(root), &found, msg,
-	                           len)) ||
-	    !found)
+	if ((err = manifest_read_enclosing(dir, &m, root, sizeof(root), rel,
+	                                   sizeof(rel), msg, len)) ||
+	    !m)
 		return err;
-	if (!realpath(dir, real) ||
-	    snprintf(mpath, sizeof(mpath), "%s/%s", real,
-	             slash ? slash + 1 : path) >= (int)sizeof(mpath))
-		return ogm_errmsg_set(msg, len, OGM_ERR_IO, "%s: %s", path,
-		                      strerror(errno ? errno : ENAMETOOLONG));
-	rel = mpath + strlen(root);
-	rel += *rel == '/';
-	if (snprintf(real, sizeof(real), "%s/manifest.json", root) >=
-	    (int)sizeof(real))
-		return ogm_errmsg_set(msg, len, OGM_ERR_INVAL,
-		                      "%s: path too long", root);
-	if ((err = manifest_read(real, &m, msg, len)))
-		return err;
-	if (!(f = manifest_find_file(m, rel)))
+	if (snprintf(file, sizeof(file), "%s%s%s", rel, rel[0] ? "/" : "",
+	             base) >= (int)sizeof(file))
+		err = ogm_errmsg_set(msg, len, OGM_ERR_INVAL,
+		                     "%s: path too long", path);
+	else if (!(f = manifest_find_file(m, file)))
 		err = ogm_errmsg_set(msg, len, OGM_ERR_CRC,
-		                     "%s: not recorded in %s (added or renamed "
-		                     "after the capture?)",
-		                     path, real);
+		                     "%s: not recorded in %s/manifest.json "
+		                     "(added or renamed after the capture?)",
+		                     path, root);
 	else
 		err = ogm_digest_new(f->size, f->sha256, out, msg, len);
 	manifest_free(m);

@@ -142,15 +142,17 @@ const struct manifest_file *manifest_find_file(const struct manifest *m,
 /* How far above a directory a dataset's manifest.json is looked for: a
  * pass's files lie two levels down ("reflectance/sample/"). */
 #define MANIFEST_SEARCH_UP 3
-/* The dataset that holds directory DIR: the nearest of DIR and its
- * ancestors (up to MANIFEST_SEARCH_UP levels) with a manifest.json. Its
- * path, symlinks and ".." resolved, goes into ROOT and *found = 1;
- * *found = 0 when DIR lies in no dataset. */
-int manifest_locate(const char *dir, char *root, size_t rootlen, int *found,
-                    char *msg, size_t len);
+/* The manifest of the dataset that holds directory DIR: the nearest of DIR
+ * and its ancestors (up to MANIFEST_SEARCH_UP levels) with a
+ * manifest.json, read into *out (NULL when DIR lies in no dataset). ROOT
+ * gets that dataset's directory (symlinks and ".." resolved), REL DIR's
+ * path below it ("" for ROOT itself). */
+int manifest_read_enclosing(const char *dir, struct manifest **out, char *root,
+                            size_t rootlen, char *rel, size_t rellen, char *msg,
+                            size_t len);
 
 /* A check (common/digest.h) of the file PATH against the record of the
- * capture dataset that holds it (manifest_locate from its directory), or
+ * capture dataset that holds it (manifest_read_enclosing of its directory), or
  * *out = NULL when PATH lies in no dataset. A file inside a dataset whose
  * manifest does not record it is OGM_ERR_CRC. Caller frees the check. */
 int manifest_check_new(const char *path, struct ogm_digest **out, char *msg,
