@@ -344,6 +344,16 @@ void camctl_fault_late(struct camctl *c, uint32_t n, uint64_t late_us)
 	c->late_us = late_us;
 }
 
+int camctl_take_late(struct camctl *c, uint64_t *late_us)
+{
+	if (!c->late_n)
+		return 0;
+	c->late_n--;
+	c->st.late++;
+	*late_us = c->late_us;
+	return 1;
+}
+
 void camctl_fault_stale(struct camctl *c, uint32_t n)
 {
 	c->stale_n += n;

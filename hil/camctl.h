@@ -113,6 +113,10 @@ void camctl_advance_to(struct camctl *c, uint64_t t_us);
 void camctl_fault_drop(struct camctl *c, uint32_t n);
 void camctl_fault_late(struct camctl *c, uint32_t n, uint64_t late_us);
 void camctl_fault_stale(struct camctl *c, uint32_t n);
+/* For a camera that is not this one (gvcam.h) but obeys the same script:
+ * 1 and *late_us if the next frame is to come late (the fault counted
+ * and used up), else 0. */
+int camctl_take_late(struct camctl *c, uint64_t *late_us);
 
 void camctl_info(const struct camctl *c, struct sim_endpoint_camera_info *i);
 void camctl_stats(const struct camctl *c, struct camctl_stats *s);

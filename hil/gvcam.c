@@ -9,6 +9,7 @@
  */
 #include <arv.h> // types and register addresses only: the code is dlopen'ed
 #include <dlfcn.h>
+#include <errno.h>
 #include <math.h>
 #include <pthread.h>
 #include <stdarg.h>
@@ -19,6 +20,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "camctl.h"
 #include "gvcam.h"
 #include "ogm_err.h"
 #include "sensor.h"
@@ -59,6 +61,7 @@ struct gv_job {
 	uint32_t pixfmt, exposure_us, black;
 	double gain_db;
 	uint64_t frame_seq;
+	uint64_t late_us;    /* the fault script's "camera late" */
 	uint32_t vx, vy, vw; /* rendered view: origin (superpixels), width */
 	uint8_t *dst;
 	size_t dst_len;
@@ -340,6 +343,7 @@ static void fill(ArvBuffer *buffer, void *data, guint32 exposure_us,
 	j->dst = dst;
 	j->dst_len = len;
 	j->frame_seq = g->frames++;
+	j->late_us = 0;
 	j->state = 1;
 	if (write(g->efd, &one, sizeof one) != sizeof one)
 		j->state = 0;
@@ -347,7 +351,17 @@ static void fill(ArvBuffer *buffer, void *data, guint32 exposure_us,
 	       pthread_cond_timedwait(&g->cv, &g->mu, &until) == 0)
 		;
 	j->state = 0;
+	uint64_t late_us = j->late_us;
 	pthread_mutex_unlock(&g->mu);
+	/* Late in real time, on Aravis' thread: the frame leaves after the
+	 * host's wait for it may have ended (the rig's loop runs on). */
+	if (late_us) {
+		struct timespec d = {.tv_sec = (time_t)(late_us / 1000000),
+		                     .tv_nsec =
+		                             (long)(late_us % 1000000) * 1000};
+		while (nanosleep(&d, &d) && errno == EINTR)
+			;
+	}
 }
 
 static uint16_t clamp_dn(uint32_t v, unsigned bits)
@@ -452,6 +466,8 @@ static int render(struct gvcam *g, struct gv_job *j)
 		                      g->rgb[1]);
 	if (!e)
 		pack(g, j, (unsigned)sensor_output_bits(&m));
+	if (!e)
+		camctl_take_late(simrig_get_camera(g->rig), &j->late_us);
 	return e;
 }
 

@@ -23,7 +23,10 @@
  *
  * Frames are matched by the stream's frame id: an arm records the last id
  * the stream delivered and drops everything queued before it; the first
- * complete frame with a newer id is the armed one. An incomplete frame
+ * complete frame with a newer id is the armed one. After a wait that timed
+ * out, the next arm first waits for the stream to fall quiet (the late
+ * frame of that trigger is discarded, never taken for the next one). An
+ * incomplete frame
  * (missing packets) is retaken once by software trigger, or reported as
  * OGM_ERR_DROPPED for the caller's retake when hardware-triggered.
  *
@@ -110,9 +113,11 @@ struct gcam {
 	int mode_set; /* trigger mode of the last arm, -1 none */
 	int armed;
 	struct camera_arming arm;
-	uint32_t exposure_rb; /* exposure read back, us */
-	guint64 last_id;      /* last frame id delivered */
-	uint8_t *unpacked;    /* 12p -> 16-bit container */
+	uint32_t exposure_rb;  /* exposure read back, us */
+	guint64 last_id;       /* last frame id delivered */
+	int64_t unanswered_us; /* the last armed wait ended without its frame
+	                        * after this long (0: it was answered) */
+	uint8_t *unpacked;     /* 12p -> 16-bit container */
 	size_t unpacked_len;
 };
 
@@ -841,17 +846,44 @@ static int trigger_setup(struct camera *cam, struct gcam *g,
 	return OGM_OK;
 }
 
-/* Frames that arrived before this arm go back to the pool unused. */
-static void drain(struct camera *cam, struct gcam *g)
+static void discard(struct camera *cam, struct gcam *g, ArvBuffer *b)
+{
+	if (arv_buffer_get_status(b) == ARV_BUFFER_STATUS_SUCCESS)
+		g->last_id = arv_buffer_get_frame_id(b);
+	cam->stats.discarded++;
+	arv_stream_push_buffer(g->stream, b);
+}
+
+/* Frames that arrived before this arm go back to the pool unused. After
+ * a wait that timed out, the frame of that trigger may still be on its
+ * way: it would arrive after this arm and pass for the new one (another
+ * exposure, or another sample after a manual step). So wait for the
+ * stream to fall quiet for as long as that wait lasted, discarding what
+ * comes; a camera that never falls quiet sends frames untriggered. */
+static int drain(struct camera *cam, struct gcam *g)
 {
 	ArvBuffer *b;
+	int late = 0;
 
-	while ((b = arv_stream_try_pop_buffer(g->stream))) {
-		if (arv_buffer_get_status(b) == ARV_BUFFER_STATUS_SUCCESS)
-			g->last_id = arv_buffer_get_frame_id(b);
-		cam->stats.discarded++;
-		arv_stream_push_buffer(g->stream, b);
+	while ((b = arv_stream_try_pop_buffer(g->stream)))
+		discard(cam, g, b);
+	if (!g->unanswered_us)
+		return OGM_OK;
+	while ((b = arv_stream_timeout_pop_buffer(g->stream,
+	                                          (guint64)g->unanswered_us))) {
+		log_warn("genicam: %s: frame %llu came after its wait ended: "
+		         "discarded",
+		         cam->info.uri,
+		         (unsigned long long)arv_buffer_get_frame_id(b));
+		discard(cam, g, b);
+		if (++late > GC_BUFFERS_MIN)
+			return camera_fail(cam, OGM_ERR_CAMERA,
+			                   "genicam: %s sends frames without "
+			                   "a trigger",
+			                   cam->info.uri);
 	}
+	g->unanswered_us = 0;
+	return OGM_OK;
 }
 
 static int software_trigger(struct camera *cam, struct gcam *g)
@@ -880,7 +912,8 @@ static int gc_arm(struct camera *cam, const struct camera_arming *arm)
 		if ((err = gc_set_exposure(cam, arm->exposure_us, &actual)))
 			return err;
 	}
-	drain(cam, g);
+	if ((err = drain(cam, g)))
+		return err;
 	g->arm = *arm;
 	g->armed = 1;
 	return g->software ? software_trigger(cam, g) : OGM_OK;
@@ -1045,6 +1078,7 @@ static int gc_wait(struct camera *cam, int64_t timeout_us,
 			return OGM_OK;
 		}
 	}
+	g->unanswered_us = timeout_us > 0 ? timeout_us : 1;
 	if (!still_there(g))
 		return camera_fail(cam, OGM_ERR_DISCONNECTED,
 		                   "genicam: %s does not answer any more",

@@ -52,7 +52,8 @@ def isolate():
 isolate()
 OGM, SIM = sys.argv[1], sys.argv[2]
 WANT = sys.argv[3:] or ["list", "camera", "snap", "trigger", "software",
-                        "format", "lost", "hwtrigger", "check", "demo"]
+                        "format", "lost", "late", "hwtrigger", "check",
+                        "demo"]
 FAILS = []
 TMP = tempfile.mkdtemp(prefix="ogm-genicam-")
 
@@ -100,14 +101,18 @@ def aravis_fake():
     return p
 
 
-def ogm_sim():
+def ogm_sim(*extra):
+    """ogm-sim serving its camera over GigE Vision (and its own link and
+    endpoint, in sim_sockets afterwards)."""
     d = tempfile.mkdtemp(dir=TMP)
+    global sim_sockets
+    sim_sockets = ["--controller", "sim:" + d + "/l", "--sim", d + "/s"]
     # 256x128 superpixels (512x256 device pixels): an off-centre ROI is
     # cut from a whole rendered view, which under ASan on a loaded machine
     # took longer than the frame timeout at the default 512x512
     p = subprocess.Popen([SIM, "serve", "--link", d + "/l", "--socket",
                           d + "/s", "-W", "256", "-H", "128", "--gige",
-                          "127.0.0.1"],
+                          "127.0.0.1", *extra],
                          stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     if not wait_camera(p):
         stop(p)
@@ -386,6 +391,66 @@ def t_check():
     finally:
         stop(cam)
         stop(ctl)
+
+
+def white_means(out):
+    """Mean of each white HDR image of a capture, by file name."""
+    import re
+    means = {}
+    d = os.path.join(out, "hdr")
+    for root, _, files in os.walk(d):
+        for f in sorted(files):
+            if not f.endswith(".exr"):
+                continue
+            p = subprocess.run(["oiiotool", "--stats", os.path.join(root, f)],
+                               capture_output=True, text=True)
+            m = re.search(r"Stats Avg: ([-0-9.e]+) ([-0-9.e]+) ([-0-9.e]+)",
+                          p.stdout)
+            if m:
+                means[os.path.relpath(os.path.join(root, f), d)] = \
+                    sum(float(x) for x in m.groups()) / 3
+    return means
+
+
+def t_late():
+    """Frames later than the wait for them (the fault script's "camera
+    late", 1.5 s, for the two frames of the first white direction): each
+    late frame is discarded, never taken for the next exposure; the
+    capture's HDR images match a capture without the fault. Aravis' fake
+    camera serves one trigger at a time (a software trigger sent while it
+    is still filling a frame yields no second frame), so it cannot show a
+    late frame arriving after a retake's trigger was honoured; the log
+    check is the one the code before the fix fails, the HDR check guards
+    against the fix throwing away the right frames."""
+    got = {}
+    for name, faults in (("clean", None),
+                         ("late", "on cmd move 2 camera late 1.5s 2\n")):
+        extra = []
+        if faults:
+            fp = os.path.join(TMP, "late.faults")
+            with open(fp, "w") as f:
+                f.write(faults)
+            extra = ["--faults", fp]
+        sim = ogm_sim(*extra)
+        out = os.path.join(TMP, "late-" + name)
+        try:
+            rc, so, se = run("capture", *sim_sockets, "-y", "--no-progress",
+                             "-o", out, plan("late-" + name,
+                                             "genicam:OGMSIM01"),
+                             timeout=300)
+        finally:
+            stop(sim)
+        check(rc == 0, "capture %s completes (rc %d: %s)" %
+              (name, rc, se.strip().splitlines()[-1:]))
+        got[name] = (white_means(out), se)
+    clean, late = got["clean"][0], got["late"][0]
+    check("came after its wait ended: discarded" in got["late"][1],
+          "the late frame is discarded, said in the log")
+    bad = [(k, clean[k], late.get(k)) for k in clean
+           if not late.get(k) or abs(late[k] - clean[k]) > 0.03 * clean[k]]
+    check(clean and len(late) == len(clean) and not bad,
+          "HDR images with late frames match the clean capture within "
+          "3 %% (%d images; differing: %s)" % (len(clean), bad[:3]))
 
 
 def t_demo():
