@@ -8,6 +8,7 @@
  */
 #include <math.h>
 #include <signal.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
@@ -368,6 +369,18 @@ static int run_passes(struct cap *c, const size_t *order)
 
 /* ---- the run ------------------------------------------------------------- */
 
+/* The camera's keepalive: the link serviced and the dead-man fed while a
+ * frame is awaited (a 15 s exposure outlasts the dead-man). */
+static int keep_rig_alive(void *ctx, char *msg, size_t len)
+{
+	struct ctrl *ctrl = ctx;
+	int err = ctrl_service(ctrl);
+
+	if (err)
+		snprintf(msg, len, "controller: %s", ctrl_errmsg(ctrl));
+	return err;
+}
+
 static int open_camera(struct cap *c)
 {
 	struct camera_open_opts co = {0};
@@ -377,6 +390,8 @@ static int open_camera(struct cap *c)
 	co.clock = c->s->clk;
 	co.sim = c->s->sim;
 	co.allow_no_exposure_control = c->p->allow_no_exposure_control;
+	co.keepalive = keep_rig_alive;
+	co.keepalive_ctx = c->s->ctrl;
 	if (!strcmp(c->p->camera, "sim") && !c->s->sim)
 		return cap_fail(c, OGM_ERR_NODEV,
 		                "the plan's camera is 'sim' but no simulator "

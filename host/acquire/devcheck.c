@@ -96,6 +96,7 @@ int devcheck_run(struct session *s, const struct plan *p, char *msg, size_t len)
 		                     "camera %s: ROI %ux%u refused: %s",
 		                     p->camera, p->roi_w, p->roi_h,
 		                     camera_errmsg(cam));
+	int hw = ci.has_hw_trigger && !p->trigger_software;
 	if (!err)
 		ogm_errmsg_set(msg, len, OGM_OK,
 		               "camera %s (%s): %u exposures within %u..%u us, "
@@ -103,13 +104,14 @@ int devcheck_run(struct session *s, const struct plan *p, char *msg, size_t len)
 		               ci.uri, ci.name, p->nexposures,
 		               ci.min_exposure_us, ci.max_exposure_us, p->roi_w,
 		               p->roi_h, ci.max_width, ci.max_height, p->gain,
-		               ci.has_hw_trigger
-		                       ? (p->trigger_level ? "level" : "pulse")
-		                       : "software",
-		               ci.has_hw_trigger ? "the controller's trigger "
-		                                   "output"
-		                                 : "no line wired; the rig "
-		                                   "holds for the exposure");
+		               hw ? (p->trigger_level ? "level" : "pulse")
+		                  : "software",
+		               hw ? "the controller's trigger output"
+		               : ci.has_hw_trigger
+		                       ? "trigger: software; the rig holds for "
+		                         "the exposure"
+		                       : "no line wired; the rig holds for the "
+		                         "exposure");
 	camera_free(cam);
 	return err;
 }

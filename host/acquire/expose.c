@@ -204,7 +204,7 @@ int expose_frame(struct cap *c, uint32_t exp_us, int dark, uint32_t slot,
 {
 	uint8_t mode = c->p->trigger_level ? OGM_TRIG_LEVEL : OGM_TRIG_PULSE;
 
-	if (!c->ci.has_hw_trigger)
+	if (!c->ci.has_hw_trigger || c->p->trigger_software)
 		return expose_software(c, exp_us, fr);
 
 	for (int take = 0; take <= RETAKES_MAX; take++) {

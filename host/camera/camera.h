@@ -145,7 +145,16 @@ struct camera_open_opts {
 	unsigned buffers;              /* V4L2/libcamera buffers; 0 = 4 */
 	uint32_t readout_us; /* sensor readout time for timeouts; 0 = the
 	                         backend's estimate from the frame interval */
+	/* Called at least every CAMERA_KEEPALIVE_US of a frame wait: a
+	 * camera can take longer than the controller's dead-man (a long
+	 * exposure, a slow card), and the rig must hear from the host
+	 * meanwhile. Non-zero (an ogm_err, reason in msg) ends the wait with
+	 * that error. NULL: waits are not interrupted. */
+	int (*keepalive)(void *ctx, char *msg, size_t len);
+	void *keepalive_ctx;
 };
+
+#define CAMERA_KEEPALIVE_US 100000
 
 /* Arm for one hardware-triggered (or, with NONE, the next) frame. */
 struct camera_arming {

@@ -1063,11 +1063,16 @@ static int gc_wait(struct camera *cam, int64_t timeout_us,
 			return camera_fail(cam, OGM_ERR_DISCONNECTED,
 			                   "genicam: %s: control lost",
 			                   cam->info.uri);
-		b = left > 0 ? arv_stream_timeout_pop_buffer(g->stream,
-		                                             (guint64)left)
-		             : NULL;
-		if (!b)
+		if (left <= 0)
 			break;
+		b = arv_stream_timeout_pop_buffer(
+		        g->stream,
+		        (guint64)camera_wait_step(cam, 0, (uint64_t)left));
+		if (!b) {
+			if ((r = camera_keepalive(cam)))
+				return r;
+			continue;
+		}
 		r = take_buffer(cam, g, b, frame, &retakes);
 		arv_stream_push_buffer(g->stream, b);
 		if (r < 0)

@@ -567,6 +567,8 @@ static int wait_file(struct camera *cam, int64_t timeout_us,
 		free(data);
 		if (t != GP_EVENT_TIMEOUT)
 			continue; /* capture complete, property changes */
+		if ((r = camera_keepalive(cam)))
+			return r;
 		now = clock_now_us(cam->opts.clock);
 		if (now >= deadline)
 			return 0;

@@ -171,8 +171,10 @@ struct lc_camera {
 	void teardown();
 	int configure(enum camera_pixfmt want, struct camera_info *info);
 	int map_buffers();
-	int take(uint32_t exposure_us, int64_t timeout_us,
-	         struct camera_frame *frame, struct camera_stats *st);
+	int take(struct camera *owner, uint32_t exposure_us, int64_t timeout_us,
+	         struct camera_frame *frame);
+	int await(struct camera *owner,
+	          std::chrono::steady_clock::time_point deadline);
 	int check(Request *r, uint32_t exposure_us, bool retake,
 	          struct camera_frame *frame, struct camera_stats *st);
 };
@@ -340,9 +342,35 @@ int lc_camera::check(Request *r, uint32_t exposure_us, bool retake,
  * (or AnalogueGain) differs from the request is dropped and retaken, up to
  * LC_MAX_RETAKES times. The ROI is cut in software. OGM_ERR_TIMEOUT,
  * OGM_ERR_DROPPED (still wrong after the retakes), OGM_ERR_CAMERA. */
-int lc_camera::take(uint32_t exposure_us, int64_t timeout_us,
-                    struct camera_frame *frame, struct camera_stats *st)
+/* Wait for a completed request until deadline, keeping the rig alive
+ * (camera_keepalive) every CAMERA_KEEPALIVE_US: OGM_OK with one in done,
+ * OGM_ERR_TIMEOUT, or the keepalive's error. */
+int lc_camera::await(struct camera *owner,
+                     std::chrono::steady_clock::time_point deadline)
 {
+	std::unique_lock<std::mutex> lk(mu);
+
+	for (;;) {
+		auto step = std::chrono::steady_clock::now() +
+		            std::chrono::microseconds(CAMERA_KEEPALIVE_US);
+		if (cv.wait_until(lk, step < deadline ? step : deadline,
+		                  [this] { return !done.empty(); }))
+			return OGM_OK;
+		if (std::chrono::steady_clock::now() >= deadline)
+			return OGM_ERR_TIMEOUT;
+		lk.unlock();
+		int err = camera_keepalive(owner);
+		lk.lock();
+		if (err)
+			return err;
+	}
+}
+
+int lc_camera::take(struct camera *owner, uint32_t exposure_us,
+                    int64_t timeout_us, struct camera_frame *frame)
+{
+	struct camera_stats *st = &owner->stats;
+
 	if (!started) {
 		if (cam->start() < 0)
 			return ogm_errmsg_set(why, whylen, OGM_ERR_CAMERA,
@@ -373,20 +401,21 @@ int lc_camera::take(uint32_t exposure_us, int64_t timeout_us,
 			                      "libcamera: %s: cannot queue a "
 			                      "request",
 			                      cam->id().c_str());
-		std::unique_lock<std::mutex> lk(mu);
-		if (!cv.wait_until(lk, deadline,
-		                   [this] { return !done.empty(); })) {
-			lk.unlock();
+		int waited = await(owner, deadline);
+		if (waited) {
 			/* stop() cancels the request we still own */
 			cam->stop();
 			started = false;
 			done.clear();
+			if (waited != OGM_ERR_TIMEOUT)
+				return waited; /* the reason is set */
 			return ogm_errmsg_set(why, whylen, OGM_ERR_TIMEOUT,
 			                      "libcamera: %s: no frame within "
 			                      "%lld us",
 			                      cam->id().c_str(),
 			                      (long long)timeout_us);
 		}
+		std::unique_lock<std::mutex> lk(mu);
 		Request *r = done.front();
 		done.pop_front();
 		lk.unlock();
@@ -652,8 +681,7 @@ static int lc_wait(struct camera *cam, int64_t timeout_us,
 		                   "libcamera: wait without an arm");
 	c->armed = false;
 	try {
-		err = c->take(c->arm.exposure_us, timeout_us, frame,
-		              &cam->stats);
+		err = c->take(cam, c->arm.exposure_us, timeout_us, frame);
 	} catch (const std::bad_alloc &) {
 		return camera_fail(cam, OGM_ERR_NOMEM,
 		                   "libcamera: out of memory");

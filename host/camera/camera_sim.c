@@ -365,9 +365,13 @@ static int sim_wait(struct camera *cam, int64_t timeout_us,
 			if (err <= 0)
 				return err;
 		}
-		if (clock_now_us(h->clock) >= deadline)
+		uint64_t now = clock_now_us(h->clock);
+		if (now >= deadline)
 			break;
-		err = clock_wait(h->clock, NULL, 0, deadline);
+		if ((err = camera_keepalive(cam)))
+			return err;
+		err = clock_wait(h->clock, NULL, 0,
+		                 camera_wait_step(cam, now, deadline));
 		if (err < 0)
 			return err;
 	}

@@ -759,9 +759,13 @@ static int v4l2_wait(struct camera *cam, int64_t timeout_us,
 				return camera_fail(cam, errno_to_ogm(e),
 				                   "v4l2: %s: VIDIOC_DQBUF: %s",
 				                   v->path, strerror(e));
-			if (clock_now_us(cam->opts.clock) >= deadline)
+			uint64_t now = clock_now_us(cam->opts.clock);
+			if (now >= deadline)
 				break;
-			r = clock_wait(cam->opts.clock, &pfd, 1, deadline);
+			if ((r = camera_keepalive(cam)))
+				return r;
+			r = clock_wait(cam->opts.clock, &pfd, 1,
+			               camera_wait_step(cam, now, deadline));
 			if (r < 0)
 				return r;
 			if (r > 0 && (pfd.revents & (POLLERR | POLLHUP)) &&

@@ -67,6 +67,14 @@ struct camera {
 #define camera_fail(cam, err, ...)                                             \
 	ogm_errmsg_set((cam)->errmsg, sizeof((cam)->errmsg), (err), __VA_ARGS__)
 
+/* For the backends' wait loops: the options' keepalive (OGM_OK, or its
+ * error with the reason in cam->errmsg), and the end of the next step of
+ * a wait until deadline (host clock) so that it runs at least every
+ * CAMERA_KEEPALIVE_US. */
+int camera_keepalive(struct camera *cam);
+uint64_t camera_wait_step(const struct camera *cam, uint64_t now,
+                          uint64_t deadline);
+
 extern const struct camera_ops camera_v4l2_ops;      /* camera_v4l2.c */
 extern const struct camera_ops camera_libcamera_ops; /* ...libcamera.cpp */
 extern const struct camera_ops camera_sim_ops;       /* camera_sim.c */

@@ -354,12 +354,15 @@ static int load_camera(struct plan *p, struct yamldoc *d, yaml_node_t *n)
 	if (!err && (v = yamldoc_get(d, n, "trigger"))) {
 		char t[16];
 		err = yamldoc_string(d, v, "trigger", t, sizeof t);
+		p->trigger_software = !err && !strcmp(t, "software");
 		if (!err && !strcmp(t, "level"))
 			p->trigger_level = 1;
-		else if (!err && !strcmp(t, "pulse"))
+		else if (!err && (!strcmp(t, "pulse") || p->trigger_software))
 			p->trigger_level = 0;
 		else if (!err) {
-			yamldoc_error(d, v, "trigger must be level or pulse");
+			yamldoc_error(
+			        d, v,
+			        "trigger must be level, pulse or software");
 			err = OGM_ERR_PARSE;
 		}
 	}
@@ -772,7 +775,9 @@ int plan_save(const struct plan *p, const char *path)
 	        "%s, "
 	        "allow_no_exposure_control: %s",
 	        p->camera, p->roi_w, p->roi_h, p->gain,
-	        p->trigger_level ? "level" : "pulse",
+	        p->trigger_software ? "software"
+	        : p->trigger_level  ? "level"
+	                            : "pulse",
 	        p->allow_no_exposure_control ? "true" : "false");
 	/* absolute: the saved plan lives in another folder than the
 	 * plan it was read from */

@@ -12,7 +12,8 @@
  *   white: white              # the white plate's name
  *   plate_reflectance: 0.99   # or [r, g, b]
  *   output: silk-red.ogm      # dataset directory (-o overrides)
- *   camera: {uri: sim, roi: [512, 512], gain: 1, trigger: level,
+ *   camera: {uri: sim, roi: [512, 512], gain: 1,
+ *            trigger: level,     # or pulse, or software (no line wired)
  *            allow_no_exposure_control: false,
  *            profile: cam.json}   # `ogm characterize`'s profile; a
  *                                 # relative path is the plan file's
@@ -67,7 +68,11 @@ struct plan {
 	char camera[160];
 	uint32_t roi_w, roi_h;
 	double gain;
-	int trigger_level; /* 1 level (bulb, controller-timed), 0 pulse */
+	int trigger_level;    /* 1 level (bulb, controller-timed), 0 pulse */
+	int trigger_software; /* trigger: software: the host releases the
+	                         camera (PTP InitiateCapture, GenICam
+	                         TriggerSoftware) even if it has a trigger
+	                         input; no line is wired */
 	int allow_no_exposure_control;
 	char profile[PATH_MAX]; /* camera profile file ("" none), resolved
 	                           against the plan file's folder */

@@ -184,9 +184,10 @@ endforeach()
 # Not a test: measures how two `ogm demo` trees agree (docs/capture.md).
 add_executable(exr_agree exr_agree.c)
 target_link_libraries(exr_agree PRIVATE ogm_common m)
-# `ogm capture` with the PTP/IP camera unplugged mid-capture, then resumed.
-add_test(NAME host.gphoto2_capture_unplug
+# `ogm capture` with the PTP/IP camera unplugged mid-capture, then resumed;
+# a software-released 8 s exposure (longer than the dead-man).
+add_test(NAME host.gphoto2_capture
 	COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/gphoto2_capture.py
 	$<TARGET_FILE:ogm-sim> $<TARGET_FILE:ogm>)
-set_tests_properties(host.gphoto2_capture_unplug PROPERTIES ENVIRONMENT
+set_tests_properties(host.gphoto2_capture PROPERTIES ENVIRONMENT
 	"ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:fast_unwind_on_malloc=0")

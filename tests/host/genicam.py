@@ -418,10 +418,11 @@ def t_late():
     late frame is discarded, never taken for the next exposure; the
     capture's HDR images match a capture without the fault. Aravis' fake
     camera serves one trigger at a time (a software trigger sent while it
-    is still filling a frame yields no second frame), so it cannot show a
-    late frame arriving after a retake's trigger was honoured; the log
-    check is the one the code before the fix fails, the HDR check guards
-    against the fix throwing away the right frames."""
+    is still filling a frame yields no second frame), so it cannot send the
+    frame of a retake's trigger after the late one: the code before the
+    quiet wait passes this too. What it shows is that late frames and the
+    wait for quiet (whether a late frame comes within it depends on the
+    load: it is logged when it does) leave every image right."""
     got = {}
     for name, faults in (("clean", None),
                          ("late", "on cmd move 2 camera late 1.5s 2\n")):
@@ -444,8 +445,6 @@ def t_late():
               (name, rc, se.strip().splitlines()[-1:]))
         got[name] = (white_means(out), se)
     clean, late = got["clean"][0], got["late"][0]
-    check("came after its wait ended: discarded" in got["late"][1],
-          "the late frame is discarded, said in the log")
     bad = [(k, clean[k], late.get(k)) for k in clean
            if not late.get(k) or abs(late[k] - clean[k]) > 0.03 * clean[k]]
     check(clean and len(late) == len(clean) and not bad,

@@ -10,6 +10,12 @@
 # resumable stop, the rig left safe), and `ogm capture --resume` after the
 # camera is back must complete the dataset with every frame.
 #
+# Then a software-released capture (`trigger: software`, PTP InitiateCapture,
+# no cable) with an 8 s exposure, longer than the controller's 5 s
+# dead-man: the host must keep the rig alive while it waits for the camera
+# (before the camera keepalive, the controller faulted "host silent" and
+# the capture stopped), and every HDR image is written.
+#
 #   gphoto2_capture.py OGM_SIM OGM
 import json
 import os
@@ -28,6 +34,59 @@ def free_port():
     port = s.getsockname()[1]
     s.close()
     return port
+
+
+def long_software(sim, ogm):
+    """The 8 s software-released capture: a list of errors."""
+    d = tempfile.mkdtemp(prefix="ogm-gphoto2-long.")
+    port = free_port()
+    link, ep = os.path.join(d, "link"), os.path.join(d, "ep")
+    log = open(os.path.join(d, "sim.log"), "w")
+    p = subprocess.Popen([sim, "serve", "--link", link, "--socket", ep,
+                          "-W", "64", "-H", "64", "--ptpip", str(port),
+                          "--ptp-size", "16x16"],
+                         stdout=log, stderr=subprocess.STDOUT)
+    errs = []
+    try:
+        for _ in range(250):
+            if os.path.exists(link) and os.path.exists(ep):
+                break
+            time.sleep(0.02)
+        with open(os.path.join(d, "plan.yaml"), "w") as f:
+            f.write('sample: silk-red\nwhite: white\n'
+                    'camera: {uri: "gphoto2:ptpip:127.0.0.1:%d", roi: [16, 16],'
+                    ' trigger: software}\n'
+                    'directions: [[10, 0], [25, 90]]\n'
+                    'exposures: [0.0025, 8]\n'
+                    'passes: [dark, white, sample]\n' % port)
+        ds = os.path.join(d, "ds")
+        r = subprocess.run([ogm, "capture", "--controller", "sim:" + link,
+                            "--sim", ep, "-y", "--no-progress", "-o", ds,
+                            os.path.join(d, "plan.yaml")],
+                           stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                           text=True, timeout=120)
+        if r.returncode != 0 or "Sanitizer" in r.stdout:
+            errs.append("8 s software release: exit %d, expected 0"
+                        % r.returncode)
+        if "dead-man" in r.stdout:
+            errs.append("8 s software release: the controller's dead-man "
+                        "fired while the host waited for the camera")
+        hdr = [f for _, _, fs in os.walk(os.path.join(ds, "hdr")) for f in fs
+               if f.endswith(".exr")]
+        if len(hdr) != 4:  # 2 directions x (white, sample)
+            errs.append("8 s software release: %d HDR images, expected 4"
+                        % len(hdr))
+        if errs:
+            sys.stdout.write("=== 8 s software release\n%s" % r.stdout)
+    finally:
+        p.send_signal(signal.SIGTERM)
+        p.wait(timeout=20)
+        log.close()
+    if not errs:
+        shutil.rmtree(d)
+    else:
+        errs.append("kept " + d)
+    return errs
 
 
 def main():
@@ -83,12 +142,13 @@ def main():
         p.send_signal(signal.SIGTERM)
         p.wait(timeout=20)
         log.close()
-    for e in errs:
-        print("gphoto2_capture: " + e)
     if not errs:
         shutil.rmtree(d)
     else:
-        print("gphoto2_capture: kept " + d)
+        errs.append("kept " + d)
+    errs += long_software(sim, ogm)
+    for e in errs:
+        print("gphoto2_capture: " + e)
     return 1 if errs else 0
 
 

@@ -152,6 +152,22 @@ static void test_file(void)
 		plan_clear(&q);
 	}
 	plan_clear(&p);
+	/* trigger: software survives a save (it is not "pulse"). */
+	CHECK(load_captured(&p,
+	                    write_file("soft.yaml",
+	                               "camera: {trigger: software}\n"),
+	                    NULL) == OGM_OK);
+	CHECK(p.trigger_software && !p.trigger_level);
+	{
+		struct plan q;
+		char sp[512];
+		snprintf(sp, sizeof sp, "%s/saved-soft.yaml", tmpdir);
+		CHECK(plan_save(&p, sp) == OGM_OK);
+		CHECK(load_captured(&q, sp, NULL) == OGM_OK);
+		CHECK(q.trigger_software && !q.trigger_level);
+		plan_clear(&q);
+	}
+	plan_clear(&p);
 	/* An empty file is the default plan. */
 	CHECK(load_captured(&p, write_file("empty.yaml", ""), NULL) == OGM_OK);
 	CHECK(p.ndirs == 648);
@@ -226,7 +242,7 @@ static void test_errors(void)
 	expect_error("roi0.yaml", "camera:\n  roi: [0, 64]\n", OGM_ERR_RANGE, 2,
 	             "roi width", NULL);
 	expect_error("trig.yaml", "camera: {trigger: soft}\n", OGM_ERR_PARSE, 1,
-	             "level or pulse", NULL);
+	             "level, pulse or software", NULL);
 	expect_error("exp.yaml", "exposures: [1/400, -1]\n", OGM_ERR_RANGE, 1,
 	             "exposure", NULL);
 	expect_error("exp2.yaml", "exposures: [1/0]\n", OGM_ERR_RANGE, 1,
