@@ -153,10 +153,10 @@ static void test_file(void)
 	}
 	plan_clear(&p);
 	/* trigger: software survives a save (it is not "pulse"). */
-	CHECK(load_captured(&p,
-	                    write_file("soft.yaml",
-	                               "camera: {trigger: software}\n"),
-	                    NULL) == OGM_OK);
+	CHECK(load_captured(
+	              &p,
+	              write_file("soft.yaml", "camera: {trigger: software}\n"),
+	              NULL) == OGM_OK);
 	CHECK(p.trigger_software && !p.trigger_level);
 	{
 		struct plan q;
