@@ -15,6 +15,7 @@
 #include <unistd.h>
 
 #include "acquire/claim.h"
+#include "acquire/devcheck.h" // devcheck_trigger
 #include "acquire/internal.h"
 #include "link/rigmove.h" // rigmove_home_all
 #include "common/text.h"  // ogm_text_utf8, ogm_text_terminal
@@ -416,6 +417,8 @@ static int open_camera(struct cap *c)
 	err = camera_get_info(c->cam, &c->ci);
 	if (err)
 		return err;
+	if ((err = devcheck_trigger(c->p, &c->ci, why, sizeof why)))
+		return cap_fail(c, err, "%s", why);
 	hdr_params_default(&c->hp, &c->ci.sensor);
 	return OGM_OK;
 }

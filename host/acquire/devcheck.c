@@ -36,11 +36,28 @@ static int check_exposures(const struct plan *p, const struct camera_info *ci,
 	return OGM_OK;
 }
 
+int devcheck_trigger(const struct plan *p, const struct camera_info *ci,
+                     char *msg, size_t len)
+{
+	if (ci->has_hw_trigger && ci->pulse_only && p->trigger_level &&
+	    !p->trigger_software)
+		return ogm_errmsg_set(
+		        msg, len, OGM_ERR_NOT_SUPPORTED,
+		        "camera %s: its release has no level "
+		        "(bulb) mode: the plan needs trigger: "
+		        "pulse (the camera times the exposure) or "
+		        "software (no cable)",
+		        ci->uri);
+	return OGM_OK;
+}
+
 static int check_info(const struct plan *p, const struct camera_info *ci,
                       char *msg, size_t len)
 {
 	int err = check_exposures(p, ci, msg, len);
 
+	if (!err)
+		err = devcheck_trigger(p, ci, msg, len);
 	if (err)
 		return err;
 	if (p->roi_w > ci->max_width || p->roi_h > ci->max_height)

@@ -20,4 +20,11 @@ struct session;
 int devcheck_run(struct session *s, const struct plan *p, char *msg,
                  size_t len);
 
+struct camera_info;
+/* The plan's trigger against what the camera can do (the capture checks
+ * it too, before anything moves): OGM_OK, or OGM_ERR_NOT_SUPPORTED with
+ * the reason in msg. */
+int devcheck_trigger(const struct plan *p, const struct camera_info *ci,
+                     char *msg, size_t len);
+
 #endif /* OGM_ACQUIRE_DEVCHECK_H */

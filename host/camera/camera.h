@@ -97,6 +97,8 @@ struct camera_info {
 	uint32_t max_width, max_height; /* full sensor/frame size */
 	int has_exposure_control;       /* manual exposure time is settable */
 	int has_hw_trigger; /* camera_arm() with PULSE/LEVEL works */
+	int pulse_only;     /* ...PULSE only: a remote release has no level
+	                       (bulb) mode, the camera times its exposure */
 	int has_raw;        /* a linear raw format is available */
 	uint32_t min_exposure_us, max_exposure_us; /* 0 = unknown */
 	double min_gain, max_gain; /* analogue gain multipliers; 0 = unknown */

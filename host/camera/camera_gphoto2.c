@@ -738,6 +738,7 @@ static void fill_info(struct camera *cam, struct gp2 *g, const char *path)
 	 * has one, whether it is wired is the rig's business */
 	in->has_hw_trigger = gp_camera_get_abilities(g->cam, &a) >= GP_OK &&
 	                     (a.operations & GP_OPERATION_CAPTURE_IMAGE);
+	in->pulse_only = in->has_hw_trigger;
 	read_iso(g, in);
 }
 

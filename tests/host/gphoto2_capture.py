@@ -59,6 +59,19 @@ def long_software(sim, ogm):
                     'directions: [[10, 0], [25, 90]]\n'
                     'exposures: [0.0025, 8]\n'
                     'passes: [dark, white, sample]\n' % port)
+        # the default trigger (level: the controller times a bulb
+        # exposure) is refused by --check, naming the way out
+        with open(os.path.join(d, "level.yaml"), "w") as f:
+            f.write('camera: {uri: "gphoto2:ptpip:127.0.0.1:%d", '
+                    'roi: [16, 16]}\nexposures: [0.0025]\n' % port)
+        c = subprocess.run([ogm, "capture", "--check", "--controller",
+                            "sim:" + link, "--sim", ep,
+                            os.path.join(d, "level.yaml")],
+                           stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                           text=True, timeout=60)
+        if c.returncode != 1 or "no level (bulb) mode" not in c.stdout:
+            errs.append("--check of a level-trigger plan: exit %d, %s"
+                        % (c.returncode, c.stdout.strip()[-200:]))
         ds = os.path.join(d, "ds")
         r = subprocess.run([ogm, "capture", "--controller", "sim:" + link,
                             "--sim", ep, "-y", "--no-progress", "-o", ds,
