@@ -401,6 +401,15 @@ static int open_camera(struct cap *c)
 	if (err)
 		return cap_fail(c, err, "cannot open camera %s: %s",
 		                c->p->camera, why);
+	for (unsigned i = 0; i < c->p->ncontrols; i++) {
+		const struct plan_control *pc = &c->p->controls[i];
+		err = camera_set_control(c->cam, pc->name, pc->value);
+		if (err)
+			return cap_fail(c, err,
+			                "camera %s: control %s = %s: %s",
+			                c->p->camera, pc->name, pc->value,
+			                camera_errmsg(c->cam));
+	}
 	err = camera_set_roi(c->cam, UINT32_MAX, UINT32_MAX, c->p->roi_w,
 	                     c->p->roi_h);
 	if (err)

@@ -51,6 +51,53 @@ int devcheck_trigger(const struct plan *p, const struct camera_info *ci,
 	return OGM_OK;
 }
 
+/* value one of c's '\n'-separated choices? */
+static int is_choice(const struct camera_control *c, const char *value)
+{
+	size_t n = strlen(value);
+
+	for (const char *s = c->choices; *s;) {
+		const char *e = strchr(s, '\n');
+		size_t l = e ? (size_t)(e - s) : strlen(s);
+		if (l == n && !strncmp(s, value, n))
+			return 1;
+		s += l + (e != NULL);
+	}
+	return 0;
+}
+
+/* Each of the plan's camera controls is one the camera has, settable, and
+ * (for a menu) one of its choices; nothing is set. */
+static int check_controls(const struct plan *p, struct camera *cam, char *msg,
+                          size_t len)
+{
+	for (unsigned i = 0; i < p->ncontrols; i++) {
+		const struct plan_control *pc = &p->controls[i];
+		struct camera_control c;
+		if (camera_get_control(cam, pc->name, &c))
+			return ogm_errmsg_set(msg, len, OGM_ERR_NOT_SUPPORTED,
+			                      "camera %s: control %s: %s "
+			                      "(`ogm camera %s` lists them)",
+			                      p->camera, pc->name,
+			                      camera_errmsg(cam), p->camera);
+		if (!c.writable)
+			return ogm_errmsg_set(
+			        msg, len, OGM_ERR_NOT_SUPPORTED,
+			        "camera %s: control %s is read-only", p->camera,
+			        pc->name);
+		if (c.type == CAMERA_CTRL_ENUM && !is_choice(&c, pc->value)) {
+			for (char *s = c.choices; (s = strchr(s, '\n'));)
+				*s = '|';
+			return ogm_errmsg_set(
+			        msg, len, OGM_ERR_RANGE,
+			        "camera %s: control %s: '%s' is not "
+			        "one of its choices (%s)",
+			        p->camera, pc->name, pc->value, c.choices);
+		}
+	}
+	return OGM_OK;
+}
+
 static int check_info(const struct plan *p, const struct camera_info *ci,
                       char *msg, size_t len)
 {
@@ -107,6 +154,8 @@ int devcheck_run(struct session *s, const struct plan *p, char *msg, size_t len)
 	else
 		ogm_errmsg_set(msg, len, err, "camera %s: %s", p->camera,
 		               camera_errmsg(cam));
+	if (!err)
+		err = check_controls(p, cam, msg, len);
 	if (!err &&
 	    camera_set_roi(cam, UINT32_MAX, UINT32_MAX, p->roi_w, p->roi_h))
 		err = ogm_errmsg_set(msg, len, OGM_ERR_RANGE,

@@ -479,6 +479,23 @@ static json_t *rig_section(struct cap *c)
 	return rig;
 }
 
+/* The plan's camera controls as the camera reports them after the
+ * capture set them (what the frames were taken with), by name. */
+static json_t *controls_section(struct cap *c)
+{
+	json_t *o = json_object();
+
+	for (unsigned i = 0; i < c->p->ncontrols; i++) {
+		const char *name = c->p->controls[i].name;
+		struct camera_control cc;
+		const char *v = camera_get_control(c->cam, name, &cc) == OGM_OK
+		                        ? cc.value
+		                        : c->p->controls[i].value;
+		json_object_set_new(o, name, text(c, "camera control", v));
+	}
+	return o;
+}
+
 static json_t *camera_section(struct cap *c)
 {
 	json_t *cam = json_object();
@@ -490,6 +507,8 @@ static json_t *camera_section(struct cap *c)
 	json_object_set_new(
 	        cam, "roi",
 	        json_pack("[i, i]", (int)c->p->roi_w, (int)c->p->roi_h));
+	if (c->p->ncontrols)
+		json_object_set_new(cam, "controls", controls_section(c));
 	json_object_set_new(
 	        cam, "sensor",
 	        json_pack("{s:f, s:f, s:f, s:f, s:i, s:b}", "gain_e_per_dn",

@@ -315,6 +315,41 @@ static int load_profile_path(struct plan *p, struct yamldoc *d, yaml_node_t *v)
 	return OGM_OK;
 }
 
+/* camera.controls: a mapping of control names to scalar values (numbers
+ * are taken as written: the backend parses them). */
+static int load_controls(struct plan *p, struct yamldoc *d, yaml_node_t *m)
+{
+	size_t n = yamldoc_map_len(m);
+
+	if (!yamldoc_is_map(d, m, "camera controls"))
+		return OGM_ERR_PARSE;
+	if (n > PLAN_CONTROLS_MAX) {
+		yamldoc_error(d, m, "camera controls: %zu, at most %d", n,
+		              PLAN_CONTROLS_MAX);
+		return OGM_ERR_RANGE;
+	}
+	for (size_t i = 0; i < n; i++) {
+		struct plan_control *c = &p->controls[i];
+		yaml_node_t *k, *v;
+		int err;
+
+		yamldoc_map_pair(d, m, i, &k, &v);
+		err = yamldoc_string(d, k, "camera control name", c->name,
+		                     sizeof c->name);
+		if (!err && !c->name[0]) {
+			yamldoc_error(d, k, "camera control: empty name");
+			err = OGM_ERR_PARSE;
+		}
+		if (!err)
+			err = yamldoc_string(d, v, "camera control value",
+			                     c->value, sizeof c->value);
+		if (err)
+			return err;
+	}
+	p->ncontrols = (unsigned)n;
+	return OGM_OK;
+}
+
 static int load_camera(struct plan *p, struct yamldoc *d, yaml_node_t *n)
 {
 	static const char *const keys[] = {"uri",
@@ -323,6 +358,7 @@ static int load_camera(struct plan *p, struct yamldoc *d, yaml_node_t *n)
 	                                   "trigger",
 	                                   "allow_no_exposure_control",
 	                                   "profile",
+	                                   "controls",
 	                                   NULL};
 	yaml_node_t *v;
 	int err;
@@ -366,6 +402,8 @@ static int load_camera(struct plan *p, struct yamldoc *d, yaml_node_t *n)
 			err = OGM_ERR_PARSE;
 		}
 	}
+	if (!err && (v = yamldoc_get(d, n, "controls")))
+		err = load_controls(p, d, v);
 	if (!err && (v = yamldoc_get(d, n, "allow_no_exposure_control")))
 		err = yamldoc_bool(d, v, "allow_no_exposure_control",
 		                   &p->allow_no_exposure_control);
@@ -749,6 +787,23 @@ int plan_order(const struct plan *p, const struct rig *r, size_t *order,
 	return OGM_OK;
 }
 
+/* s as a YAML double-quoted scalar: names like "on" or "1" stay strings,
+ * and a quote, backslash or control character in a user's text cannot
+ * break the file --resume reads. */
+static void put_quoted(FILE *f, const char *s)
+{
+	fputc('"', f);
+	for (const unsigned char *c = (const unsigned char *)s; *c; c++) {
+		if (*c == '"' || *c == '\\')
+			fprintf(f, "\\%c", *c);
+		else if (*c < 0x20 || *c == 0x7f)
+			fprintf(f, "\\x%02x", *c);
+		else
+			fputc(*c, f);
+	}
+	fputc('"', f);
+}
+
 int plan_save(const struct plan *p, const char *path)
 {
 	char tmp[PATH_MAX], abs[PATH_MAX];
@@ -760,30 +815,45 @@ int plan_save(const struct plan *p, const char *path)
 	f = fopen(tmp, "w");
 	if (!f)
 		return OGM_ERR_IO;
-	/* Quoted strings: names like "on" or "1" stay strings. */
+	fprintf(f, "# the effective plan of this capture (written by ogm; "
+	           "--resume reads it)\nsample: ");
+	put_quoted(f, p->sample);
+	fprintf(f, "\nwhite: ");
+	put_quoted(f, p->white);
+	fprintf(f, "\nplate_reflectance: [%.17g, %.17g, %.17g]\n",
+	        p->plate_reflectance[0], p->plate_reflectance[1],
+	        p->plate_reflectance[2]);
+	if (p->output[0]) {
+		fprintf(f, "output: ");
+		put_quoted(f, p->output);
+		fprintf(f, "\n");
+	}
+	fprintf(f, "camera: {uri: ");
+	put_quoted(f, p->camera);
 	fprintf(f,
-	        "# the effective plan of this capture (written by ogm; "
-	        "--resume reads it)\n"
-	        "sample: \"%s\"\nwhite: \"%s\"\n"
-	        "plate_reflectance: [%.17g, %.17g, %.17g]\n",
-	        p->sample, p->white, p->plate_reflectance[0],
-	        p->plate_reflectance[1], p->plate_reflectance[2]);
-	if (p->output[0])
-		fprintf(f, "output: \"%s\"\n", p->output);
-	fprintf(f,
-	        "camera: {uri: \"%s\", roi: [%u, %u], gain: %.17g, trigger: "
-	        "%s, "
+	        ", roi: [%u, %u], gain: %.17g, trigger: %s, "
 	        "allow_no_exposure_control: %s",
-	        p->camera, p->roi_w, p->roi_h, p->gain,
+	        p->roi_w, p->roi_h, p->gain,
 	        p->trigger_software ? "software"
 	        : p->trigger_level  ? "level"
 	                            : "pulse",
 	        p->allow_no_exposure_control ? "true" : "false");
 	/* absolute: the saved plan lives in another folder than the
 	 * plan it was read from */
-	if (p->profile[0])
-		fprintf(f, ", profile: \"%s\"",
-		        realpath(p->profile, abs) ? abs : p->profile);
+	if (p->profile[0]) {
+		fprintf(f, ", profile: ");
+		put_quoted(f, realpath(p->profile, abs) ? abs : p->profile);
+	}
+	if (p->ncontrols) {
+		fprintf(f, ", controls: {");
+		for (unsigned i = 0; i < p->ncontrols; i++) {
+			fputs(i ? ", " : "", f);
+			put_quoted(f, p->controls[i].name);
+			fprintf(f, ": ");
+			put_quoted(f, p->controls[i].value);
+		}
+		fprintf(f, "}");
+	}
 	fprintf(f, "}\n");
 	fprintf(f, "exposures: [");
 	for (unsigned i = 0; i < p->nexposures; i++)

@@ -14,6 +14,7 @@
  *   output: silk-red.ogm      # dataset directory (-o overrides)
  *   camera: {uri: sim, roi: [512, 512], gain: 1,
  *            trigger: level,     # or pulse, or software (no line wired)
+ *            controls: {f-number: f/8},  # as `ogm camera` names them
  *            allow_no_exposure_control: false,
  *            profile: cam.json}   # `ogm characterize`'s profile; a
  *                                 # relative path is the plan file's
@@ -41,6 +42,7 @@ struct rig;
 
 #define PLAN_MAX_EXPOSURES 16
 #define PLAN_MAX_DIRECTIONS 20000
+#define PLAN_CONTROLS_MAX 16
 
 /* Passes, in the order capture runs them (one analyzer insertion, one
  * plate swap). */
@@ -74,6 +76,14 @@ struct plan {
 	                         TriggerSoftware) even if it has a trigger
 	                         input; no line is wired */
 	int allow_no_exposure_control;
+	/* camera.controls: the camera's own settings by the names `ogm
+	 * camera` shows (aperture, capture target, ...), set in this order
+	 * when the capture opens the camera, before its exposure and gain */
+	struct plan_control {
+		char name[64];
+		char value[128];
+	} controls[PLAN_CONTROLS_MAX];
+	unsigned ncontrols;
 	char profile[PATH_MAX]; /* camera profile file ("" none), resolved
 	                           against the plan file's folder */
 	struct plan_dir *dirs;  /* heap, ndirs */

@@ -354,6 +354,23 @@ yaml_node_t *yamldoc_get(struct yamldoc *d, const yaml_node_t *map,
 	return NULL;
 }
 
+size_t yamldoc_map_len(const yaml_node_t *map)
+{
+	if (!map || map->type != YAML_MAPPING_NODE)
+		return 0;
+	return (size_t)(map->data.mapping.pairs.top -
+	                map->data.mapping.pairs.start);
+}
+
+void yamldoc_map_pair(struct yamldoc *d, const yaml_node_t *map, size_t i,
+                      yaml_node_t **key, yaml_node_t **value)
+{
+	const yaml_node_pair_t *p = map->data.mapping.pairs.start + i;
+
+	*key = yaml_document_get_node(&d->doc, p->key);
+	*value = yaml_document_get_node(&d->doc, p->value);
+}
+
 size_t yamldoc_seq_len(const yaml_node_t *seq)
 {
 	if (!seq || seq->type != YAML_SEQUENCE_NODE)

@@ -35,6 +35,10 @@ int yamldoc_check_keys(const struct yamldoc *d, const yaml_node_t *map,
 /* Value of key in map, NULL when absent. */
 yaml_node_t *yamldoc_get(struct yamldoc *d, const yaml_node_t *map,
                          const char *key);
+/* Pairs of a mapping node: count, and pair i (key and value nodes). */
+size_t yamldoc_map_len(const yaml_node_t *map);
+void yamldoc_map_pair(struct yamldoc *d, const yaml_node_t *map, size_t i,
+                      yaml_node_t **key, yaml_node_t **value);
 /* Items of a sequence node: count, and item i. */
 size_t yamldoc_seq_len(const yaml_node_t *seq);
 yaml_node_t *yamldoc_seq_item(struct yamldoc *d, const yaml_node_t *seq,

@@ -55,7 +55,7 @@ def long_software(sim, ogm):
         with open(os.path.join(d, "plan.yaml"), "w") as f:
             f.write('sample: silk-red\nwhite: white\n'
                     'camera: {uri: "gphoto2:ptpip:127.0.0.1:%d", roi: [16, 16],'
-                    ' trigger: software}\n'
+                    ' trigger: software, controls: {f-number: f/11}}\n'
                     'directions: [[10, 0], [25, 90]]\n'
                     'exposures: [0.0025, 8]\n'
                     'passes: [dark, white, sample]\n' % port)
@@ -72,6 +72,24 @@ def long_software(sim, ogm):
         if c.returncode != 1 or "no level (bulb) mode" not in c.stdout:
             errs.append("--check of a level-trigger plan: exit %d, %s"
                         % (c.returncode, c.stdout.strip()[-200:]))
+        # camera controls: a value the camera does not offer, and a name
+        # it does not have, are refused by --check, named
+        for ctl, want in (("f-number: f/9", "not one of its choices"),
+                          ("nosuch: 1", "control nosuch")):
+            with open(os.path.join(d, "ctl.yaml"), "w") as f:
+                f.write('camera: {uri: "gphoto2:ptpip:127.0.0.1:%d", '
+                        'roi: [16, 16], trigger: software, '
+                        'controls: {%s}}\nexposures: [0.0025]\n'
+                        % (port, ctl))
+            c = subprocess.run([ogm, "capture", "--check", "--controller",
+                                "sim:" + link, "--sim", ep,
+                                os.path.join(d, "ctl.yaml")],
+                               stdout=subprocess.PIPE,
+                               stderr=subprocess.STDOUT, text=True,
+                               timeout=60)
+            if c.returncode != 1 or want not in c.stdout:
+                errs.append("--check with controls {%s}: exit %d, %s"
+                            % (ctl, c.returncode, c.stdout.strip()[-200:]))
         ds = os.path.join(d, "ds")
         r = subprocess.run([ogm, "capture", "--controller", "sim:" + link,
                             "--sim", ep, "-y", "--no-progress", "-o", ds,
@@ -84,6 +102,14 @@ def long_software(sim, ogm):
         if "dead-man" in r.stdout:
             errs.append("8 s software release: the controller's dead-man "
                         "fired while the host waited for the camera")
+        try:
+            got = json.load(open(os.path.join(ds, "manifest.json")))
+            got = got["camera"].get("controls", {}).get("f-number")
+        except (OSError, ValueError, KeyError) as e:
+            got = repr(e)
+        if got != "f/11":  # read back from the camera through libgphoto2
+            errs.append("manifest camera.controls f-number: %r, not f/11"
+                        % got)
         hdr = [f for _, _, fs in os.walk(os.path.join(ds, "hdr")) for f in fs
                if f.endswith(".exr")]
         if len(hdr) != 4:  # 2 directions x (white, sample)

@@ -168,6 +168,36 @@ static void test_file(void)
 		plan_clear(&q);
 	}
 	plan_clear(&p);
+	/* A user's text with quotes, a backslash and a tab, and camera
+	 * controls, survive a save as they were. */
+	CHECK(load_captured(
+	              &p,
+	              write_file("quote.yaml",
+	                         "sample: 'silk \"red\" 2\\b\tc'\n"
+	                         "camera: {uri: 'v4l2:/dev/v\"0', controls: "
+	                         "{f-number: f/8, capturetarget: Memory card, "
+	                         "iso: 200}}\n"),
+	              NULL) == OGM_OK);
+	CHECK(!strcmp(p.sample, "silk \"red\" 2\\b\tc"));
+	CHECK(p.ncontrols == 3 &&
+	      !strcmp(p.controls[1].name, "capturetarget") &&
+	      !strcmp(p.controls[1].value, "Memory card") &&
+	      !strcmp(p.controls[2].value, "200"));
+	{
+		struct plan q;
+		char sp[512];
+		snprintf(sp, sizeof sp, "%s/saved-quote.yaml", tmpdir);
+		CHECK(plan_save(&p, sp) == OGM_OK);
+		CHECK(load_captured(&q, sp, NULL) == OGM_OK);
+		CHECK(!strcmp(q.sample, p.sample) &&
+		      !strcmp(q.camera, "v4l2:/dev/v\"0"));
+		CHECK(q.ncontrols == 3 &&
+		      !strcmp(q.controls[0].name, "f-number") &&
+		      !strcmp(q.controls[0].value, "f/8") &&
+		      !strcmp(q.controls[1].value, "Memory card"));
+		plan_clear(&q);
+	}
+	plan_clear(&p);
 	/* An empty file is the default plan. */
 	CHECK(load_captured(&p, write_file("empty.yaml", ""), NULL) == OGM_OK);
 	CHECK(p.ndirs == 648);
@@ -241,6 +271,10 @@ static void test_errors(void)
 	             "roi is [width, height]", NULL);
 	expect_error("roi0.yaml", "camera:\n  roi: [0, 64]\n", OGM_ERR_RANGE, 2,
 	             "roi width", NULL);
+	expect_error("ctl.yaml", "camera: {controls: [iso]}\n", OGM_ERR_PARSE,
+	             1, "camera controls must be a mapping", NULL);
+	expect_error("ctl2.yaml", "camera: {controls: {iso: 1, iso: 2}}\n",
+	             OGM_ERR_PARSE, 1, "duplicate key 'iso'", NULL);
 	expect_error("trig.yaml", "camera: {trigger: soft}\n", OGM_ERR_PARSE, 1,
 	             "level, pulse or software", NULL);
 	expect_error("exp.yaml", "exposures: [1/400, -1]\n", OGM_ERR_RANGE, 1,
