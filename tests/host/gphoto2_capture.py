@@ -36,22 +36,41 @@ def free_port():
     return port
 
 
-def long_software(sim, ogm):
-    """The 8 s software-released capture: a list of errors."""
-    d = tempfile.mkdtemp(prefix="ogm-gphoto2-long.")
+def start_sim(sim, prefix, *extra):
+    """ogm-sim with a PTP/IP camera on a free port: (process, dir, port,
+    link, endpoint, log file), its sockets there."""
+    d = tempfile.mkdtemp(prefix=prefix)
     port = free_port()
     link, ep = os.path.join(d, "link"), os.path.join(d, "ep")
     log = open(os.path.join(d, "sim.log"), "w")
     p = subprocess.Popen([sim, "serve", "--link", link, "--socket", ep,
                           "-W", "64", "-H", "64", "--ptpip", str(port),
-                          "--ptp-size", "16x16"],
+                          "--ptp-size", "16x16", *extra],
                          stdout=log, stderr=subprocess.STDOUT)
+    for _ in range(250):
+        if os.path.exists(link) and os.path.exists(ep):
+            break
+        time.sleep(0.02)
+    return p, d, port, link, ep, log
+
+
+def stop_sim(p, d, log, errs):
+    """Stop start_sim's ogm-sim; its directory removed, or kept (and said
+    in errs) when something failed."""
+    p.send_signal(signal.SIGTERM)
+    p.wait(timeout=20)
+    log.close()
+    if not errs:
+        shutil.rmtree(d)
+    else:
+        errs.append("kept " + d)
+
+
+def long_software(sim, ogm):
+    """The 8 s software-released capture: a list of errors."""
+    p, d, port, link, ep, log = start_sim(sim, "ogm-gphoto2-long.")
     errs = []
     try:
-        for _ in range(250):
-            if os.path.exists(link) and os.path.exists(ep):
-                break
-            time.sleep(0.02)
         with open(os.path.join(d, "plan.yaml"), "w") as f:
             f.write('sample: silk-red\nwhite: white\n'
                     'camera: {uri: "gphoto2:ptpip:127.0.0.1:%d", roi: [16, 16],'
@@ -118,34 +137,18 @@ def long_software(sim, ogm):
         if errs:
             sys.stdout.write("=== 8 s software release\n%s" % r.stdout)
     finally:
-        p.send_signal(signal.SIGTERM)
-        p.wait(timeout=20)
-        log.close()
-    if not errs:
-        shutil.rmtree(d)
-    else:
-        errs.append("kept " + d)
+        stop_sim(p, d, log, errs)
     return errs
 
 
 def main():
     sim, ogm = sys.argv[1], sys.argv[2]
-    d = tempfile.mkdtemp(prefix="ogm-gphoto2-capture.")
-    port = free_port()
-    link, ep = os.path.join(d, "link"), os.path.join(d, "ep")
-    log = open(os.path.join(d, "sim.log"), "w")
     # exposure 1 is the backend's test exposure at open; 9 is in the
     # sample pass (2 dark frames + 4 directions x 2 exposures each pass)
-    p = subprocess.Popen([sim, "serve", "--link", link, "--socket", ep,
-                          "-W", "64", "-H", "64", "--ptpip", str(port),
-                          "--ptp-size", "16x16", "--ptp-fault", "drop:9"],
-                         stdout=log, stderr=subprocess.STDOUT)
+    p, d, port, link, ep, log = start_sim(sim, "ogm-gphoto2-capture.",
+                                          "--ptp-fault", "drop:9")
     errs = []
     try:
-        for _ in range(250):
-            if os.path.exists(link) and os.path.exists(ep):
-                break
-            time.sleep(0.02)
         with open(os.path.join(d, "plan.yaml"), "w") as f:
             f.write('sample: silk-red\nwhite: white\n'
                     'camera: {uri: "gphoto2:ptpip:127.0.0.1:%d", roi: [16, 16],'
@@ -178,13 +181,7 @@ def main():
         if errs:
             sys.stdout.write("=== run 1\n%s=== resume\n%s" % (r1.stdout, r2.stdout))
     finally:
-        p.send_signal(signal.SIGTERM)
-        p.wait(timeout=20)
-        log.close()
-    if not errs:
-        shutil.rmtree(d)
-    else:
-        errs.append("kept " + d)
+        stop_sim(p, d, log, errs)
     errs += long_software(sim, ogm)
     for e in errs:
         print("gphoto2_capture: " + e)
