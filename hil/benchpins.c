@@ -238,6 +238,53 @@ out:
 	return req;
 }
 
+/* Every wired offset must exist on the chip: the kernel would refuse the
+ * whole request with EINVAL, naming neither the pin nor the line. */
+static int check_lines(struct bench *b, const char *wiring)
+{
+	struct gpiod_chip_info *ci = gpiod_chip_get_info(b->chip);
+	if (!ci) {
+		fprintf(stderr, "ogm-sim bench: %s: %s\n", b->w.chip,
+		        strerror(errno));
+		return -1;
+	}
+	size_t n = gpiod_chip_info_get_num_lines(ci);
+	int bad = 0;
+	for (int pin = 0; pin < BOARD_PIN_COUNT; pin++)
+		if (b->w.offset[pin] >= 0 && (size_t)b->w.offset[pin] >= n) {
+			fprintf(stderr,
+			        "ogm-sim bench: %s: %s is wired to line %d, but "
+			        "%s (%s) has only %zu lines (0..%zu); "
+			        "`gpioinfo -c %s` lists them\n",
+			        wiring, pin_names[pin], b->w.offset[pin],
+			        b->w.chip, gpiod_chip_info_get_label(ci), n,
+			        n ? n - 1 : 0, b->w.chip);
+			bad = 1;
+		}
+	gpiod_chip_info_free(ci);
+	return bad ? -1 : 0;
+}
+
+/* The controller's outputs as they are when the bench starts: a controller
+ * powered up first already drives ENABLE (and maybe DIR) high, and only
+ * changes arrive as edge events. */
+static int initial_levels(struct bench *b)
+{
+	for (int pin = 0; pin < BOARD_PIN_COUNT; pin++) {
+		if (b->w.offset[pin] < 0 || !BOARD_PIN_IS_OUTPUT(pin))
+			continue;
+		int v = gpiod_line_request_get_value(
+		        b->in, (unsigned)b->w.offset[pin]);
+		if (v < 0)
+			return -1;
+		if (b->vcd)
+			vcd_change(b->vcd, b->vcd_id[pin], v, 0);
+		if (v == GPIOD_LINE_VALUE_ACTIVE)
+			plant_output(b->plant, (enum board_pin)pin, 1, 0);
+	}
+	return 0;
+}
+
 static void apply_fault(void *ctx, const struct faultscript_fault *f, int on,
                         uint64_t t)
 {
@@ -468,6 +515,10 @@ int benchpins_main(int argc, char **argv)
 		        strerror(errno));
 		goto out;
 	}
+	if (check_lines(b, wiring)) {
+		rc = 2;
+		goto out;
+	}
 	b->out = request(b, 1);
 	b->in = request(b, 0);
 	if (!b->in) {
@@ -480,6 +531,11 @@ int benchpins_main(int argc, char **argv)
 	sigaction(SIGINT, &sa, NULL);
 	sigaction(SIGTERM, &sa, NULL);
 	b->t0_ns = mono_ns();
+	if (initial_levels(b)) {
+		fprintf(stderr, "ogm-sim bench: reading the input lines: %s\n",
+		        strerror(errno));
+		goto out;
+	}
 	fprintf(stderr, "ogm-sim bench: running on %s; Ctrl-C stops\n",
 	        b->w.chip);
 	rc = run(b, fs);

@@ -21,8 +21,9 @@ OGM_PKGS_BUILD=(
   gcc-arm-none-eabi libnewlib-arm-none-eabi binutils-arm-none-eabi  # STM32F4 firmware
   help2man              # man pages from --help (packaging/man.sh)
 )
-# libgpiod v2 API (bench HIL pin backend): only in bookworm-backports.
-OGM_PKGS_BACKPORTS=(libgpiod-dev)
+# libgpiod v2 API (bench HIL pin backend) and its tools (gpioinfo in the VM
+# tier's gpio checks): only in bookworm-backports.
+OGM_PKGS_BACKPORTS=(libgpiod-dev gpiod)
 # Needed only by the test run.
 OGM_PKGS_TEST=(
   clang libclang-rt-14-dev clang-format   # libFuzzer targets, format check
@@ -31,6 +32,7 @@ OGM_PKGS_TEST=(
   gphoto2                                  # the gphoto2 CLI against ogm-sim's PTP/IP camera
   chromium chromium-driver python3-selenium  # report in a real browser (host.report_browser)
   qemu-system-x86 busybox-static cpio kmod # VM tier (tests/vm)
+  gcc-12 make patch xz-utils libelf1       # VM tier: gpio-sim module (tests/vm/gpiosim-build.sh)
   man-db                                   # packaging.install renders the pages
   openimageio-tools openexr                # host.exr_peer: iinfo, exrheader read our files
 )
@@ -44,7 +46,8 @@ for p in "${want[@]}"; do
 done
 # libgpiod-dev must be the v2 one (>= 2.0) from backports.
 gpiod_ok=0
-if dpkg-query -W -f='${Version}' libgpiod-dev 2>/dev/null | grep -q '^2\.'; then gpiod_ok=1; fi
+if dpkg-query -W -f='${Version}' libgpiod-dev 2>/dev/null | grep -q '^2\.' &&
+   dpkg-query -W -f='${Version}' gpiod 2>/dev/null | grep -q '^2\.'; then gpiod_ok=1; fi
 
 if [ ${#missing[@]} -eq 0 ] && [ $gpiod_ok = 1 ]; then exit 0; fi
 
@@ -60,6 +63,6 @@ if [ ${#missing[@]} -gt 0 ]; then
   $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
 fi
 if [ $gpiod_ok = 0 ]; then
-  echo "deps: installing libgpiod-dev (v2) from bookworm-backports"
+  echo "deps: installing libgpiod-dev and gpiod (v2) from bookworm-backports"
   $SUDO apt-get install -y -qq --no-install-recommends -t bookworm-backports "${OGM_PKGS_BACKPORTS[@]}" >/dev/null
 fi

@@ -45,5 +45,12 @@ check usb_status_home_move usb_rig
 check usb_capture usb_capture
 check usb_unplug_capture usb_unplug
 check usb_sim_exit usb_sim_stop
+# GPIO: ogm-sim's bench backend on gpio-sim (tests/vm/gpio.sh).
+. "$repo/tests/vm/gpio.sh"
+gpio_setup
+check gpio_chip gpio_chip_check
+for c in steps enable home shutter estop; do check gpio_$c gpio_driver $c; done
+check gpio_missing_edge gpio_driver stall
+check gpio_wiring_bad_line gpio_bad_line
 echo "vm tests: $pass passed, $fail failed"
 [ $fail -eq 0 ]

@@ -2,8 +2,9 @@
 # The VM tier: boots Debian's own kernel under QEMU (TCG) with the host's root
 # filesystem shared read-only over 9p, so the guest runs the freshly built
 # binaries against real kernel drivers (vivid for V4L2; dummy_hcd +
-# configfs/FunctionFS for USB). tests/vm/guest.sh runs inside the guest and
-# its log and exit code come back through a second, writable 9p share.
+# configfs/FunctionFS for USB; gpio-sim, built by gpiosim-build.sh, for the
+# bench backend). tests/vm/guest.sh runs inside the guest and its log and
+# exit code come back through a second, writable 9p share.
 #
 #   tests/vm/run.sh [BUILD_DIR]     default: build (the native preset)
 #   OGM_VM_TIMEOUT=SECONDS          whole-VM timeout, default 600
@@ -31,6 +32,8 @@ fi
 kroot=$cache/kroot-$kpkg
 kver=$(ls "$kroot/lib/modules")
 [ -f "$kroot/lib/modules/$kver/modules.dep" ] || depmod -b "$kroot" "$kver"
+# gpio-sim for this kernel, built once from Debian's sources (gpiosim-build.sh).
+gpiosim_ko=$(bash "$repo/tests/vm/gpiosim-build.sh" "$cache" "$kroot") || gpiosim_ko=
 
 # 2. initramfs: busybox + the modules needed to reach the 9p share. Everything
 # else is loaded by guest.sh from the shared tree with the host's modprobe.
@@ -80,7 +83,7 @@ t0=$SECONDS
 set +e
 timeout --kill-after=10 "$timeout_s" qemu-system-x86_64 -accel tcg -m 1024 -smp 1 \
 	-nographic -no-reboot -kernel "$kroot/boot/vmlinuz-$kver" -initrd "$cache/initrd.gz" \
-	-append "console=ttyS0 quiet panic=-1${OGM_VM_ONLY:+ OGM_VM_ONLY=$OGM_VM_ONLY}${OGM_VM_DEBUG:+ OGM_VM_DEBUG=1}" \
+	-append "console=ttyS0 quiet panic=-1${OGM_VM_ONLY:+ OGM_VM_ONLY=$OGM_VM_ONLY}${OGM_VM_DEBUG:+ OGM_VM_DEBUG=1}${gpiosim_ko:+ OGM_VM_GPIOSIM=$gpiosim_ko}" \
 	-virtfs local,path=/,mount_tag=hostroot,security_model=none,readonly=on \
 	-virtfs local,path="$out",mount_tag=out,security_model=none \
 	</dev/null >"$cache/console.log" 2>&1

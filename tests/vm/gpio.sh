@@ -1,0 +1,82 @@
+# tests/vm/gpio.sh - ogm-sim's bench backend on the kernel's gpio-sim, sourced by guest.sh.
+#
+# run.sh builds gpio-sim for the booted kernel (tests/vm/gpiosim-build.sh)
+# and passes the module's path as OGM_VM_GPIOSIM. gpio_setup loads it and
+# creates one chip through configfs whose lines carry the bench wiring's pin
+# names; each check then runs `ogm-sim bench` unchanged on that chip with
+# tests/vm/gpio_bench.py in the controller's role. Every command runs under
+# `timeout`, so nothing can hang the VM.
+# Expects: $bin (the build's bin dir), $repo, configfs mounted.
+
+gpio_dir=/tmp/gpio
+gpio_cfs=/sys/kernel/config/gpio-sim/ogm
+gpio_nlines=16
+gpio_chip= gpio_sysfs=
+# The bench wiring: pin name, line offset (docs/hil.md "Bench HIL").
+gpio_wiring_pins="step0 0
+dir0 1
+step1 2
+dir1 3
+step3 4
+dir3 5
+enable 6
+shutter 7
+trigger 8
+home0 9 active_low
+home1 10
+estop 11
+shutter_sense 12"
+
+gpio_setup() {
+	local ko=${OGM_VM_GPIOSIM:-} pin off rest
+	rm -rf "$gpio_dir" && mkdir -p "$gpio_dir"
+	if [ -z "$ko" ] || [ ! -f "$ko" ]; then
+		echo "gpio: no gpio-sim module (run.sh could not build it: '$ko')"; return 1
+	fi
+	load configfs # gpio-sim's only dependency (guest.sh's modprobe wrapper)
+	mountpoint -q /sys/kernel/config || mount -t configfs none /sys/kernel/config
+	insmod "$ko" || { echo "gpio: insmod $ko failed"; return 1; }
+	mkdir "$gpio_cfs" "$gpio_cfs/bank0" || return 1
+	echo "$gpio_nlines" >"$gpio_cfs/bank0/num_lines"
+	while read -r pin off rest; do
+		mkdir "$gpio_cfs/bank0/line$off" && echo "$pin" >"$gpio_cfs/bank0/line$off/name" || return 1
+	done <<<"$gpio_wiring_pins"
+	echo 1 >"$gpio_cfs/live" || { echo "gpio: the chip did not go live"; return 1; }
+	gpio_chip=/dev/$(cat "$gpio_cfs/bank0/chip_name")
+	gpio_sysfs=/sys/devices/platform/$(cat "$gpio_cfs/dev_name")/$(cat "$gpio_cfs/bank0/chip_name")
+	{ echo "chip $gpio_chip"; echo "$gpio_wiring_pins"; } >"$gpio_dir/bench.wiring"
+	echo "gpio: $gpio_chip ($gpio_sysfs), $gpio_nlines lines, module $ko"
+}
+
+# The chip as libgpiod's own tool sees it, then with the bench holding it.
+gpio_chip_check() {
+	local pin off rest bad=0
+	[ -c "$gpio_chip" ] || { echo "no chip device '$gpio_chip'"; return 1; }
+	timeout 10 gpioinfo -c "$gpio_chip" >"$gpio_dir/info.out" || { echo "gpioinfo failed"; return 1; }
+	cat "$gpio_dir/info.out"
+	while read -r pin off rest; do
+		grep -Eq "line +$off:[[:space:]]+\"$pin\"" "$gpio_dir/info.out" || { echo "line $off is not named $pin"; bad=1; }
+	done <<<"$gpio_wiring_pins"
+	[ $bad = 0 ] && gpio_driver info
+}
+
+gpio_driver() { # check
+	[ -n "$gpio_chip" ] || { echo "no gpio-sim chip (gpio_setup failed)"; return 1; }
+	timeout --kill-after=5 90 python3 "$repo/tests/vm/gpio_bench.py" --sim "$bin/ogm-sim" \
+		--sysfs "$gpio_sysfs" --chip "$gpio_chip" --wiring "$gpio_dir/bench.wiring" "$1"
+}
+
+# A wiring naming a line the chip does not have: refused before any line is
+# requested, the message naming the pin, the line and the chip's size.
+gpio_bad_line() {
+	local rc
+	[ -n "$gpio_chip" ] || { echo "no gpio-sim chip (gpio_setup failed)"; return 1; }
+	{ echo "chip $gpio_chip"; echo "step0 0"; echo "home3 40"; } >"$gpio_dir/bad.wiring"
+	timeout 20 "$bin/ogm-sim" bench --wiring "$gpio_dir/bad.wiring" >"$gpio_dir/bad.out" 2>&1
+	rc=$?
+	cat "$gpio_dir/bad.out"
+	[ $rc = 2 ] || { echo "exit code $rc, expected 2"; return 1; }
+	grep -q "home3 is wired to line 40" "$gpio_dir/bad.out" && grep -q "has only $gpio_nlines lines" "$gpio_dir/bad.out" || return 1
+	# Nothing was left requested.
+	! timeout 10 gpioinfo -c "$gpio_chip" | grep -q 'consumer="ogm-sim bench"'
+}
