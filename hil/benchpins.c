@@ -253,7 +253,8 @@ static int check_lines(struct bench *b, const char *wiring)
 	for (int pin = 0; pin < BOARD_PIN_COUNT; pin++)
 		if (b->w.offset[pin] >= 0 && (size_t)b->w.offset[pin] >= n) {
 			fprintf(stderr,
-			        "ogm-sim bench: %s: %s is wired to line %d, but "
+			        "ogm-sim bench: %s: %s is wired to line %d, "
+			        "but "
 			        "%s (%s) has only %zu lines (0..%zu); "
 			        "`gpioinfo -c %s` lists them\n",
 			        wiring, pin_names[pin], b->w.offset[pin],
