@@ -1,11 +1,10 @@
 /* benchpins.c - the plant on real GPIO lines (libgpiod v2)
  *
- * Untested on hardware (no GPIO chip on the build machines): the wiring
- * parser is unit-tested, the rest is built. Latency: edges are timestamped
- * by the kernel (CLOCK_MONOTONIC), so step timing and direction setup are
- * judged exactly; the switch outputs follow in user space, typically tens
- * of microseconds after the edge that closed them. That is well inside a
- * homing approach at home_slow speeds (milliseconds per step).
+ * Run in the VM tier on the kernel's gpio-sim (docs/vm.md, checks gpio_*),
+ * never on a real board here. Edges are timestamped by the kernel
+ * (CLOCK_MONOTONIC), so step timing and direction setup are judged on the
+ * edge's time, not on when this loop reads it; the switch outputs follow in
+ * user space, later by this process's wake-up latency.
  */
 #include <errno.h>
 #include <getopt.h>
@@ -238,8 +237,9 @@ out:
 	return req;
 }
 
-/* Every wired offset must exist on the chip: the kernel would refuse the
- * whole request with EINVAL, naming neither the pin nor the line. */
+/* Every wired line must exist on the chip and be free: otherwise the
+ * kernel refuses the whole request (EINVAL, EBUSY) naming neither the pin
+ * nor the line. */
 static int check_lines(struct bench *b, const char *wiring)
 {
 	struct gpiod_chip_info *ci = gpiod_chip_get_info(b->chip);
@@ -250,18 +250,34 @@ static int check_lines(struct bench *b, const char *wiring)
 	}
 	size_t n = gpiod_chip_info_get_num_lines(ci);
 	int bad = 0;
-	for (int pin = 0; pin < BOARD_PIN_COUNT; pin++)
-		if (b->w.offset[pin] >= 0 && (size_t)b->w.offset[pin] >= n) {
+	for (int pin = 0; pin < BOARD_PIN_COUNT; pin++) {
+		int off = b->w.offset[pin];
+		if (off < 0)
+			continue;
+		if ((size_t)off >= n) {
 			fprintf(stderr,
 			        "ogm-sim bench: %s: %s is wired to line %d, "
-			        "but "
-			        "%s (%s) has only %zu lines (0..%zu); "
+			        "but %s (%s) has only %zu lines (0..%zu); "
 			        "`gpioinfo -c %s` lists them\n",
-			        wiring, pin_names[pin], b->w.offset[pin],
-			        b->w.chip, gpiod_chip_info_get_label(ci), n,
-			        n ? n - 1 : 0, b->w.chip);
+			        wiring, pin_names[pin], off, b->w.chip,
+			        gpiod_chip_info_get_label(ci), n, n ? n - 1 : 0,
+			        b->w.chip);
+			bad = 1;
+			continue;
+		}
+		struct gpiod_line_info *li =
+		        gpiod_chip_get_line_info(b->chip, (unsigned)off);
+		if (li && gpiod_line_info_is_used(li)) {
+			const char *who = gpiod_line_info_get_consumer(li);
+			fprintf(stderr,
+			        "ogm-sim bench: %s: %s is wired to line %d of "
+			        "%s, which %s holds already\n",
+			        wiring, pin_names[pin], off, b->w.chip,
+			        who && *who ? who : "another user");
 			bad = 1;
 		}
+		gpiod_line_info_free(li);
+	}
 	gpiod_chip_info_free(ci);
 	return bad ? -1 : 0;
 }
@@ -423,7 +439,13 @@ static const char bench_help[] =
         "  -t, --vcd FILE      VCD trace of every wired pin\n"
         "  -f, --faults FILE   plant faults (stall, switch, shutter, "
         "estop)\n"
-        "  -h, --help          this help\n";
+        "  -h, --help          this help\n\n"
+        "The wiring file: 'chip /dev/gpiochipN', then one 'PIN OFFSET "
+        "[active_low]'\nper line; PIN is step0..4, dir0..4, enable, "
+        "shutter, trigger, led (the\ncontroller's outputs, read here) or "
+        "home0..4, estop, shutter_sense, strobe\n(driven here). `gpioinfo "
+        "-c CHIP` lists the chip's lines and, while the\nbench runs, shows "
+        "them held by \"ogm-sim bench\".\n";
 
 int benchpins_main(int argc, char **argv)
 {

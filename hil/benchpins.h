@@ -7,8 +7,8 @@
  * events through libgpiod v2, the plant's switch states go back out as
  * GPIO levels. So a lab can regression-test firmware on the real board
  * before it drives real motors. docs/hil.md "Bench HIL" says how to wire
- * and run it. Built here, never run here: these machines have no GPIO
- * chip.
+ * and run it. The VM tier runs it on the kernel's gpio-sim (docs/vm.md);
+ * no real board is attached here.
  *
  * The wiring file (one assignment per line, '#' comments):
  *

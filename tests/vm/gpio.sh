@@ -57,17 +57,33 @@ gpio_chip_check() {
 	while read -r pin off rest; do
 		grep -Eq "line +$off:[[:space:]]+\"$pin\"" "$gpio_dir/info.out" || { echo "line $off is not named $pin"; bad=1; }
 	done <<<"$gpio_wiring_pins"
-	[ $bad = 0 ] && gpio_driver info
+	[ $bad = 0 ] && gpio_result chip
 }
 
-gpio_driver() { # check
+# Runs the driver's checks that OGM_VM_ONLY selects, all in one Python
+# process (its start alone takes seconds under TCG); gpio_result reports each.
+gpio_run() {
+	local c sel=()
+	[ -n "$gpio_chip" ] || return 1
+	for c in chip steps enable home shutter estop missing_edge; do
+		[[ -z ${OGM_VM_ONLY:-} || gpio_$c =~ $OGM_VM_ONLY ]] && sel+=("$c")
+	done
+	[ ${#sel[@]} -gt 0 ] || return 0
+	timeout --kill-after=5 300 python3 "$repo/tests/vm/gpio_bench.py" --sim "$bin/ogm-sim" \
+		--sysfs "$gpio_sysfs" --chip "$gpio_chip" --wiring "$gpio_dir/bench.wiring" \
+		--out "$gpio_dir/res" "${sel[@]}"
+}
+
+gpio_result() { # check
 	[ -n "$gpio_chip" ] || { echo "no gpio-sim chip (gpio_setup failed)"; return 1; }
-	timeout --kill-after=5 90 python3 "$repo/tests/vm/gpio_bench.py" --sim "$bin/ogm-sim" \
-		--sysfs "$gpio_sysfs" --chip "$gpio_chip" --wiring "$gpio_dir/bench.wiring" "$1"
+	[ -f "$gpio_dir/res/$1.rc" ] || { echo "no result: the driver did not finish (gpio_run above)"; cat "$gpio_dir/res/$1.log" 2>/dev/null; return 1; }
+	cat "$gpio_dir/res/$1.log"
+	[ "$(cat "$gpio_dir/res/$1.rc")" = 0 ]
 }
 
 # A wiring naming a line the chip does not have: refused before any line is
-# requested, the message naming the pin, the line and the chip's size.
+# requested, the message naming the pin, the line and the chip's size; and
+# one naming lines another program holds.
 gpio_bad_line() {
 	local rc
 	[ -n "$gpio_chip" ] || { echo "no gpio-sim chip (gpio_setup failed)"; return 1; }
@@ -78,5 +94,20 @@ gpio_bad_line() {
 	[ $rc = 2 ] || { echo "exit code $rc, expected 2"; return 1; }
 	grep -q "home3 is wired to line 40" "$gpio_dir/bad.out" && grep -q "has only $gpio_nlines lines" "$gpio_dir/bad.out" || return 1
 	# Nothing was left requested.
-	! timeout 10 gpioinfo -c "$gpio_chip" | grep -q 'consumer="ogm-sim bench"'
+	! timeout 10 gpioinfo -c "$gpio_chip" | grep -q 'consumer="ogm-sim bench"' || return 1
+	gpio_busy_line
+}
+
+# A second bench on lines the first one holds: refused, naming the holder.
+gpio_busy_line() {
+	local pid rc i
+	timeout 60 "$bin/ogm-sim" bench --wiring "$gpio_dir/bench.wiring" >"$gpio_dir/first.out" 2>&1 &
+	pid=$!
+	for i in $(seq 100); do grep -q "running on" "$gpio_dir/first.out" && break; sleep 0.1; done
+	timeout 20 "$bin/ogm-sim" bench --wiring "$gpio_dir/bench.wiring" >"$gpio_dir/busy.out" 2>&1
+	rc=$?
+	kill "$pid"; wait "$pid"
+	cat "$gpio_dir/busy.out"
+	[ $rc = 2 ] || { echo "second bench: exit code $rc, expected 2"; return 1; }
+	grep -q "step0 is wired to line 0 of $gpio_chip, which ogm-sim bench holds already" "$gpio_dir/busy.out"
 }

@@ -14,12 +14,15 @@ numbers are the plant's documented defaults (hil/plant.c
 plant_params_default, docs/hil.md "Rig defaults"), and the final counts
 come from ogm-sim's own summary.
 
-  gpio_bench.py --sim OGM_SIM --sysfs DIR --wiring FILE CHECK
-  CHECK: info steps enable home shutter estop stall
+  gpio_bench.py --sim OGM_SIM --sysfs DIR --chip DEV --wiring FILE --out DIR CHECK...
+  CHECK: chip steps enable home shutter estop missing_edge
 
-Run by tests/vm/gpio.sh inside the VM; prints what it saw, exit 0 = pass.
+Run once by tests/vm/gpio.sh inside the VM (a Python start costs seconds
+under TCG): each check starts its own ogm-sim bench and writes what it saw
+to OUT/CHECK.log and 0 (pass) or 1 to OUT/CHECK.rc.
 """
 import argparse
+import contextlib
 import os
 import re
 import select
@@ -69,20 +72,27 @@ class Bench:
                     self.wiring[w[0]] = (int(w[1]), len(w) == 3)
         self.proc = None
         self.summary = {}
+        self.fds = {}
 
     def path(self, pin, attr):
         return os.path.join(self.args.sysfs, "sim_gpio%d" % self.wiring[pin][0], attr)
 
+    def fd(self, pin, attr, mode):
+        """The attribute kept open: an open() per edge costs more than the
+        edge under TCG."""
+        key = (pin, attr)
+        if key not in self.fds:
+            self.fds[key] = os.open(self.path(pin, attr), mode)
+        return self.fds[key]
+
     def set(self, pin, level, pace=PACE_S):
         assert CONTROLLER_OUTPUTS.match(pin)
-        with open(self.path(pin, "pull"), "w") as f:
-            f.write("pull-up" if level else "pull-down")
+        os.pwrite(self.fd(pin, "pull", os.O_WRONLY), b"pull-up" if level else b"pull-down", 0)
         if pace:
             time.sleep(pace)
 
     def get(self, pin):
-        with open(self.path(pin, "value")) as f:
-            return int(f.read())
+        return int(os.pread(self.fd(pin, "value", os.O_RDONLY), 8, 0))
 
     def wait_value(self, pin, level, timeout_s):
         """Monotonic time at which pin's value read `level`, or None."""
@@ -150,7 +160,7 @@ class Bench:
             self.proc.wait()
 
 
-def check_info(b):
+def check_chip(b):
     """gpioinfo shows the bench's claim on each wired line, as a board would."""
     b.start()
     out = subprocess.run(["gpioinfo", "-c", b.args.chip], capture_output=True, text=True, timeout=10).stdout
@@ -275,7 +285,7 @@ def check_estop(b):
     b.stop()
 
 
-def check_stall(b):
+def check_missing_edge(b):
     """A stalled motor (--faults 'stall camera'): every step on axis 0 is
     seen and lost, the position stays, the home switch can never close;
     axis 1 turns normally."""
@@ -290,31 +300,54 @@ def check_stall(b):
     b.axis_is(1, pos=INITIAL[1] + 20, steps=20, lost=0, stalls=0)
 
 
+CHECKS = ["chip", "steps", "enable", "home", "shutter", "estop", "missing_edge"]
+FAULTS = {"estop": "at 3s estop for 1s\n", "missing_edge": "stall camera\n"}
+
+
+def run_check(args, check, tmp):
+    fpath = None
+    if check in FAULTS:
+        fpath = os.path.join(tmp, check + ".faults")
+        with open(fpath, "w") as f:
+            f.write(FAULTS[check])
+    b = Bench(args, faults=fpath, vcd=os.path.join(tmp, "bench.vcd") if check == "steps" else None)
+    for pin in b.wiring:  # the controller's outputs low, as at power-up
+        if CONTROLLER_OUTPUTS.match(pin):
+            b.set(pin, 0, pace=0)
+    t0 = time.monotonic()
+    try:
+        globals()["check_" + check](b)
+        return 0
+    except Fail:
+        return 1
+    except Exception as e:  # a broken check fails, the others still run
+        print("  FAIL %s: %r" % (check, e))
+        return 1
+    finally:
+        b.kill()
+        for fd in b.fds.values():
+            os.close(fd)
+        print("  %s: %.1f s" % (check, time.monotonic() - t0))
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--sim", required=True, help="ogm-sim binary")
     ap.add_argument("--sysfs", required=True, help="the chip's sysfs dir (with sim_gpioN/)")
     ap.add_argument("--chip", required=True, help="the chip's /dev path (for gpioinfo)")
     ap.add_argument("--wiring", required=True, help="the bench wiring file")
-    ap.add_argument("check", choices=["info", "steps", "enable", "home", "shutter", "estop", "stall"])
+    ap.add_argument("--out", required=True, help="directory for CHECK.log and CHECK.rc")
+    ap.add_argument("checks", nargs="+", choices=CHECKS)
     args = ap.parse_args()
     tmp = tempfile.mkdtemp(prefix="gpio-")
-    faults = {"estop": "at 3s estop for 1s\n", "stall": "stall camera\n"}.get(args.check)
-    fpath = None
-    if faults:
-        fpath = os.path.join(tmp, "faults")
-        with open(fpath, "w") as f:
-            f.write(faults)
-    b = Bench(args, faults=fpath, vcd=os.path.join(tmp, "bench.vcd") if args.check == "steps" else None)
-    for pin in b.wiring:  # the controller's outputs low, as at power-up
-        if CONTROLLER_OUTPUTS.match(pin):
-            b.set(pin, 0, pace=0)
-    try:
-        globals()["check_" + args.check](b)
-    except Fail:
-        return 1
-    finally:
-        b.kill()
+    os.makedirs(args.out, exist_ok=True)
+    for check in args.checks:
+        with open(os.path.join(args.out, check + ".log"), "w") as log:
+            with contextlib.redirect_stdout(log):
+                rc = run_check(args, check, tmp)
+        with open(os.path.join(args.out, check + ".rc"), "w") as f:
+            f.write("%d\n" % rc)
+        print("gpio_bench: %s %s" % (check, "passed" if rc == 0 else "FAILED"))
     return 0
 
 

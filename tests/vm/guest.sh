@@ -47,10 +47,9 @@ check usb_unplug_capture usb_unplug
 check usb_sim_exit usb_sim_stop
 # GPIO: ogm-sim's bench backend on gpio-sim (tests/vm/gpio.sh).
 . "$repo/tests/vm/gpio.sh"
-gpio_setup
+gpio_setup && gpio_run
 check gpio_chip gpio_chip_check
-for c in steps enable home shutter estop; do check gpio_$c gpio_driver $c; done
-check gpio_missing_edge gpio_driver stall
+for c in steps enable home shutter estop missing_edge; do check gpio_$c gpio_result $c; done
 check gpio_wiring_bad_line gpio_bad_line
 echo "vm tests: $pass passed, $fail failed"
 [ $fail -eq 0 ]
