@@ -379,12 +379,37 @@ static void summary(struct bench *b)
 		printf("%lu GPIO write errors\n", b->errors);
 }
 
+/* Hand every queued edge to the plant at its kernel timestamp. The number
+ * read, or -1 when the request failed (the chip went away). */
+static int take_events(struct bench *b, struct gpiod_edge_event_buffer *ev)
+{
+	int n = gpiod_line_request_read_edge_events(b->in, ev, 1024);
+	for (int i = 0; i < n; i++) {
+		struct gpiod_edge_event *e =
+		        gpiod_edge_event_buffer_get_event(ev, (unsigned)i);
+		unsigned off = gpiod_edge_event_get_line_offset(e);
+		uint64_t ts = gpiod_edge_event_get_timestamp_ns(e);
+		int level = gpiod_edge_event_get_event_type(e) ==
+		            GPIOD_EDGE_EVENT_RISING_EDGE;
+		int pin = off < 1024 ? b->pin_of_offset[off] : -1;
+		if (pin < 0)
+			continue;
+		uint64_t t = ts > b->t0_ns ? (ts - b->t0_ns) / 1000 : 0;
+		plant_advance_to(b->plant, t);
+		if (b->vcd)
+			vcd_change(b->vcd, b->vcd_id[pin], level, t);
+		plant_output(b->plant, (enum board_pin)pin, level, t);
+	}
+	return n;
+}
+
 static int run(struct bench *b, struct faultscript *fs)
 {
 	struct gpiod_edge_event_buffer *ev = gpiod_edge_event_buffer_new(1024);
+	int rc = 0;
 	if (!ev)
 		return 1;
-	int fd = b->in ? gpiod_line_request_get_fd(b->in) : -1;
+	int fd = gpiod_line_request_get_fd(b->in);
 	while (!stop_flag) {
 		uint64_t now_us = (mono_ns() - b->t0_ns) / 1000;
 		plant_advance_to(b->plant, now_us);
@@ -400,34 +425,31 @@ static int run(struct bench *b, struct faultscript *fs)
 			                  ? 200
 			                  : (int)((next - now_us + 999) / 1000);
 		struct pollfd pf = {fd, POLLIN, 0};
-		int k = poll(&pf, fd >= 0 ? 1 : 0, timeout);
+		int k = poll(&pf, 1, timeout);
 		if (k < 0 && errno != EINTR) {
 			perror("ogm-sim bench: poll");
+			rc = 1;
 			break;
 		}
 		if (k <= 0)
 			continue;
-		int n = gpiod_line_request_read_edge_events(b->in, ev, 1024);
-		for (int i = 0; i < n; i++) {
-			struct gpiod_edge_event *e =
-			        gpiod_edge_event_buffer_get_event(ev,
-			                                          (unsigned)i);
-			unsigned off = gpiod_edge_event_get_line_offset(e);
-			uint64_t ts = gpiod_edge_event_get_timestamp_ns(e);
-			int level = gpiod_edge_event_get_event_type(e) ==
-			            GPIOD_EDGE_EVENT_RISING_EDGE;
-			int pin = off < 1024 ? b->pin_of_offset[off] : -1;
-			if (pin < 0)
-				continue;
-			uint64_t t = ts > b->t0_ns ? (ts - b->t0_ns) / 1000 : 0;
-			plant_advance_to(b->plant, t);
-			if (b->vcd)
-				vcd_change(b->vcd, b->vcd_id[pin], level, t);
-			plant_output(b->plant, (enum board_pin)pin, level, t);
+		int hup = pf.revents & (POLLERR | POLLHUP | POLLNVAL);
+		if (hup || take_events(b, ev) < 0) {
+			fprintf(stderr,
+			        "ogm-sim bench: %s: reading the input lines "
+			        "failed (%s): was the chip removed?\n",
+			        b->w.chip, hup ? "hang-up" : strerror(errno));
+			rc = 1;
+			break;
 		}
 	}
+	/* Edges that came before the signal still count in the summary. */
+	struct pollfd pf = {fd, POLLIN, 0};
+	while (!rc && poll(&pf, 1, 0) > 0 && pf.revents == POLLIN &&
+	       take_events(b, ev) > 0)
+		;
 	gpiod_edge_event_buffer_free(ev);
-	return 0;
+	return rc;
 }
 
 static const char bench_help[] =

@@ -111,3 +111,23 @@ gpio_busy_line() {
 	[ $rc = 2 ] || { echo "second bench: exit code $rc, expected 2"; return 1; }
 	grep -q "step0 is wired to line 0 of $gpio_chip, which ogm-sim bench holds already" "$gpio_dir/busy.out"
 }
+
+# The chip going away under a running bench (on a board: a USB GPIO expander
+# unplugged): the bench stops with an error naming the chip, exit 1, instead
+# of polling a dead request. Last gpio check: the chip is gone afterwards.
+gpio_chip_removed() {
+	local pid rc i
+	[ -n "$gpio_chip" ] || { echo "no gpio-sim chip (gpio_setup failed)"; return 1; }
+	timeout 60 "$bin/ogm-sim" bench --wiring "$gpio_dir/bench.wiring" >"$gpio_dir/gone.out" 2>&1 &
+	pid=$!
+	for i in $(seq 100); do grep -q "running on" "$gpio_dir/gone.out" && break; sleep 0.1; done
+	echo 0 >"$gpio_cfs/live" || { echo "could not take the chip down"; kill "$pid"; return 1; }
+	for i in $(seq 100); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
+	if kill -0 "$pid" 2>/dev/null; then
+		echo "the bench still runs 10 s after its chip went away"; kill "$pid"; wait "$pid"; cat "$gpio_dir/gone.out"; return 1
+	fi
+	wait "$pid"; rc=$?
+	cat "$gpio_dir/gone.out"
+	[ $rc = 1 ] || { echo "exit code $rc, expected 1"; return 1; }
+	grep -q "$gpio_chip: reading the input lines failed (.*): was the chip removed?" "$gpio_dir/gone.out"
+}

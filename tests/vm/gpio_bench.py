@@ -131,8 +131,8 @@ class Bench:
         return time.monotonic()
 
     def stop(self):
-        """SIGTERM; parses the per-axis summary ogm-sim prints."""
-        time.sleep(0.05)  # let the last edge reach the plant
+        """SIGTERM right after the last edge (the bench must still count
+        the edges queued before the signal); parses its per-axis summary."""
         self.proc.send_signal(signal.SIGTERM)
         out, err = self.proc.communicate(timeout=20)
         sys.stdout.write("".join("  | " + l + "\n" for l in out.splitlines()))

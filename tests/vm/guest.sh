@@ -51,5 +51,6 @@ gpio_setup && gpio_run
 check gpio_chip gpio_chip_check
 for c in steps enable home shutter estop missing_edge; do check gpio_$c gpio_result $c; done
 check gpio_wiring_bad_line gpio_bad_line
+check gpio_chip_removed gpio_chip_removed
 echo "vm tests: $pass passed, $fail failed"
 [ $fail -eq 0 ]
