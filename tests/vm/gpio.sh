@@ -11,7 +11,7 @@
 gpio_dir=/tmp/gpio
 gpio_cfs=/sys/kernel/config/gpio-sim/ogm
 gpio_nlines=16
-gpio_chip= gpio_sysfs=
+gpio_chip= gpio_sysfs= gpio_bg_pid=
 # The bench wiring: pin name, line offset (docs/hil.md "Bench HIL").
 gpio_wiring_pins="step0 0
 dir0 1
@@ -48,9 +48,24 @@ gpio_setup() {
 	echo "gpio: $gpio_chip ($gpio_sysfs), $gpio_nlines lines, module $ko"
 }
 
+gpio_need_chip() {
+	[ -n "$gpio_chip" ] || { echo "no gpio-sim chip (gpio_setup failed)"; return 1; }
+}
+
+# Starts `ogm-sim bench` on the good wiring in the background, output to
+# $1; sets gpio_bg_pid once it says it runs (the timeout is the backstop).
+gpio_bench_bg() {
+	local i
+	timeout 60 "$bin/ogm-sim" bench --wiring "$gpio_dir/bench.wiring" >"$1" 2>&1 &
+	gpio_bg_pid=$!
+	for i in $(seq 100); do grep -q "running on" "$1" && return 0; sleep 0.1; done
+	echo "ogm-sim bench did not start:"; cat "$1"; kill "$gpio_bg_pid" 2>/dev/null; return 1
+}
+
 # The chip as libgpiod's own tool sees it, then with the bench holding it.
 gpio_chip_check() {
 	local pin off rest bad=0
+	gpio_need_chip || return 1
 	[ -c "$gpio_chip" ] || { echo "no chip device '$gpio_chip'"; return 1; }
 	timeout 10 gpioinfo -c "$gpio_chip" >"$gpio_dir/info.out" || { echo "gpioinfo failed"; return 1; }
 	cat "$gpio_dir/info.out"
@@ -75,7 +90,7 @@ gpio_run() {
 }
 
 gpio_result() { # check
-	[ -n "$gpio_chip" ] || { echo "no gpio-sim chip (gpio_setup failed)"; return 1; }
+	gpio_need_chip || return 1
 	[ -f "$gpio_dir/res/$1.rc" ] || { echo "no result: the driver did not finish (gpio_run above)"; cat "$gpio_dir/res/$1.log" 2>/dev/null; return 1; }
 	cat "$gpio_dir/res/$1.log"
 	[ "$(cat "$gpio_dir/res/$1.rc")" = 0 ]
@@ -86,7 +101,7 @@ gpio_result() { # check
 # one naming lines another program holds.
 gpio_bad_line() {
 	local rc
-	[ -n "$gpio_chip" ] || { echo "no gpio-sim chip (gpio_setup failed)"; return 1; }
+	gpio_need_chip || return 1
 	{ echo "chip $gpio_chip"; echo "step0 0"; echo "home3 40"; } >"$gpio_dir/bad.wiring"
 	timeout 20 "$bin/ogm-sim" bench --wiring "$gpio_dir/bad.wiring" >"$gpio_dir/bad.out" 2>&1
 	rc=$?
@@ -100,10 +115,9 @@ gpio_bad_line() {
 
 # A second bench on lines the first one holds: refused, naming the holder.
 gpio_busy_line() {
-	local pid rc i
-	timeout 60 "$bin/ogm-sim" bench --wiring "$gpio_dir/bench.wiring" >"$gpio_dir/first.out" 2>&1 &
-	pid=$!
-	for i in $(seq 100); do grep -q "running on" "$gpio_dir/first.out" && break; sleep 0.1; done
+	local pid rc
+	gpio_bench_bg "$gpio_dir/first.out" || return 1
+	pid=$gpio_bg_pid
 	timeout 20 "$bin/ogm-sim" bench --wiring "$gpio_dir/bench.wiring" >"$gpio_dir/busy.out" 2>&1
 	rc=$?
 	kill "$pid"; wait "$pid"
@@ -117,10 +131,9 @@ gpio_busy_line() {
 # of polling a dead request. Last gpio check: the chip is gone afterwards.
 gpio_chip_removed() {
 	local pid rc i
-	[ -n "$gpio_chip" ] || { echo "no gpio-sim chip (gpio_setup failed)"; return 1; }
-	timeout 60 "$bin/ogm-sim" bench --wiring "$gpio_dir/bench.wiring" >"$gpio_dir/gone.out" 2>&1 &
-	pid=$!
-	for i in $(seq 100); do grep -q "running on" "$gpio_dir/gone.out" && break; sleep 0.1; done
+	gpio_need_chip || return 1
+	gpio_bench_bg "$gpio_dir/gone.out" || return 1
+	pid=$gpio_bg_pid
 	echo 0 >"$gpio_cfs/live" || { echo "could not take the chip down"; kill "$pid"; return 1; }
 	for i in $(seq 100); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
 	if kill -0 "$pid" 2>/dev/null; then
