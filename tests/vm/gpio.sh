@@ -5,8 +5,11 @@
 # creates one chip through configfs whose lines carry the bench wiring's pin
 # names; each check then runs `ogm-sim bench` unchanged on that chip with
 # tests/vm/gpio_bench.py in the controller's role. Every command runs under
-# `timeout`, so nothing can hang the VM.
-# Expects: $bin (the build's bin dir), $repo, configfs mounted.
+# `timeout`, so nothing can hang the VM. Peer-implementation tests: the
+# other side of every line is the kernel's gpio-sim and gpiolib character
+# device, and libgpiod's own gpioinfo reads the chip; only the controller's
+# role (gpio_bench.py) is ours.
+# Expects: $bin (the build's bin dir), $repo, $kroot/load (guest.sh).
 
 gpio_dir=/tmp/gpio
 gpio_cfs=/sys/kernel/config/gpio-sim/ogm
