@@ -1,11 +1,10 @@
 /* benchpins.c - the plant on real GPIO lines (libgpiod v2)
  *
- * Untested on hardware (no GPIO chip on the build machines): the wiring
- * parser is unit-tested, the rest is built. Latency: edges are timestamped
- * by the kernel (CLOCK_MONOTONIC), so step timing and direction setup are
- * judged exactly; the switch outputs follow in user space, typically tens
- * of microseconds after the edge that closed them. That is well inside a
- * homing approach at home_slow speeds (milliseconds per step).
+ * Run in the VM tier on the kernel's gpio-sim (docs/vm.md, checks gpio_*),
+ * never on a real board here. Edges are timestamped by the kernel
+ * (CLOCK_MONOTONIC), so step timing and direction setup are judged on the
+ * edge's time, not on when this loop reads it; the switch outputs follow in
+ * user space, later by this process's wake-up latency.
  */
 #include <errno.h>
 #include <getopt.h>
@@ -238,6 +237,71 @@ out:
 	return req;
 }
 
+/* Every wired line must exist on the chip and be free: otherwise the
+ * kernel refuses the whole request (EINVAL, EBUSY) naming neither the pin
+ * nor the line. */
+static int check_lines(struct bench *b, const char *wiring)
+{
+	struct gpiod_chip_info *ci = gpiod_chip_get_info(b->chip);
+	if (!ci) {
+		fprintf(stderr, "ogm-sim bench: %s: %s\n", b->w.chip,
+		        strerror(errno));
+		return -1;
+	}
+	size_t n = gpiod_chip_info_get_num_lines(ci);
+	int bad = 0;
+	for (int pin = 0; pin < BOARD_PIN_COUNT; pin++) {
+		int off = b->w.offset[pin];
+		if (off < 0)
+			continue;
+		if ((size_t)off >= n) {
+			fprintf(stderr,
+			        "ogm-sim bench: %s: %s is wired to line %d, "
+			        "but %s (%s) has only %zu lines (0..%zu); "
+			        "`gpioinfo -c %s` lists them\n",
+			        wiring, pin_names[pin], off, b->w.chip,
+			        gpiod_chip_info_get_label(ci), n, n ? n - 1 : 0,
+			        b->w.chip);
+			bad = 1;
+			continue;
+		}
+		struct gpiod_line_info *li =
+		        gpiod_chip_get_line_info(b->chip, (unsigned)off);
+		if (li && gpiod_line_info_is_used(li)) {
+			const char *who = gpiod_line_info_get_consumer(li);
+			fprintf(stderr,
+			        "ogm-sim bench: %s: %s is wired to line %d of "
+			        "%s, which %s holds already\n",
+			        wiring, pin_names[pin], off, b->w.chip,
+			        who && *who ? who : "another user");
+			bad = 1;
+		}
+		gpiod_line_info_free(li);
+	}
+	gpiod_chip_info_free(ci);
+	return bad ? -1 : 0;
+}
+
+/* The controller's outputs as they are when the bench starts: a controller
+ * powered up first already drives ENABLE (and maybe DIR) high, and only
+ * changes arrive as edge events. */
+static int initial_levels(struct bench *b)
+{
+	for (int pin = 0; pin < BOARD_PIN_COUNT; pin++) {
+		if (b->w.offset[pin] < 0 || !BOARD_PIN_IS_OUTPUT(pin))
+			continue;
+		int v = gpiod_line_request_get_value(
+		        b->in, (unsigned)b->w.offset[pin]);
+		if (v < 0)
+			return -1;
+		if (b->vcd)
+			vcd_change(b->vcd, b->vcd_id[pin], v, 0);
+		if (v == GPIOD_LINE_VALUE_ACTIVE)
+			plant_output(b->plant, (enum board_pin)pin, 1, 0);
+	}
+	return 0;
+}
+
 static void apply_fault(void *ctx, const struct faultscript_fault *f, int on,
                         uint64_t t)
 {
@@ -315,12 +379,37 @@ static void summary(struct bench *b)
 		printf("%lu GPIO write errors\n", b->errors);
 }
 
+/* Hand every queued edge to the plant at its kernel timestamp. The number
+ * read, or -1 when the request failed (the chip went away). */
+static int take_events(struct bench *b, struct gpiod_edge_event_buffer *ev)
+{
+	int n = gpiod_line_request_read_edge_events(b->in, ev, 1024);
+	for (int i = 0; i < n; i++) {
+		struct gpiod_edge_event *e =
+		        gpiod_edge_event_buffer_get_event(ev, (unsigned)i);
+		unsigned off = gpiod_edge_event_get_line_offset(e);
+		uint64_t ts = gpiod_edge_event_get_timestamp_ns(e);
+		int level = gpiod_edge_event_get_event_type(e) ==
+		            GPIOD_EDGE_EVENT_RISING_EDGE;
+		int pin = off < 1024 ? b->pin_of_offset[off] : -1;
+		if (pin < 0)
+			continue;
+		uint64_t t = ts > b->t0_ns ? (ts - b->t0_ns) / 1000 : 0;
+		plant_advance_to(b->plant, t);
+		if (b->vcd)
+			vcd_change(b->vcd, b->vcd_id[pin], level, t);
+		plant_output(b->plant, (enum board_pin)pin, level, t);
+	}
+	return n;
+}
+
 static int run(struct bench *b, struct faultscript *fs)
 {
 	struct gpiod_edge_event_buffer *ev = gpiod_edge_event_buffer_new(1024);
+	int rc = 0;
 	if (!ev)
 		return 1;
-	int fd = b->in ? gpiod_line_request_get_fd(b->in) : -1;
+	int fd = gpiod_line_request_get_fd(b->in);
 	while (!stop_flag) {
 		uint64_t now_us = (mono_ns() - b->t0_ns) / 1000;
 		plant_advance_to(b->plant, now_us);
@@ -336,34 +425,31 @@ static int run(struct bench *b, struct faultscript *fs)
 			                  ? 200
 			                  : (int)((next - now_us + 999) / 1000);
 		struct pollfd pf = {fd, POLLIN, 0};
-		int k = poll(&pf, fd >= 0 ? 1 : 0, timeout);
+		int k = poll(&pf, 1, timeout);
 		if (k < 0 && errno != EINTR) {
 			perror("ogm-sim bench: poll");
+			rc = 1;
 			break;
 		}
 		if (k <= 0)
 			continue;
-		int n = gpiod_line_request_read_edge_events(b->in, ev, 1024);
-		for (int i = 0; i < n; i++) {
-			struct gpiod_edge_event *e =
-			        gpiod_edge_event_buffer_get_event(ev,
-			                                          (unsigned)i);
-			unsigned off = gpiod_edge_event_get_line_offset(e);
-			uint64_t ts = gpiod_edge_event_get_timestamp_ns(e);
-			int level = gpiod_edge_event_get_event_type(e) ==
-			            GPIOD_EDGE_EVENT_RISING_EDGE;
-			int pin = off < 1024 ? b->pin_of_offset[off] : -1;
-			if (pin < 0)
-				continue;
-			uint64_t t = ts > b->t0_ns ? (ts - b->t0_ns) / 1000 : 0;
-			plant_advance_to(b->plant, t);
-			if (b->vcd)
-				vcd_change(b->vcd, b->vcd_id[pin], level, t);
-			plant_output(b->plant, (enum board_pin)pin, level, t);
+		int hup = pf.revents & (POLLERR | POLLHUP | POLLNVAL);
+		if (hup || take_events(b, ev) < 0) {
+			fprintf(stderr,
+			        "ogm-sim bench: %s: reading the input lines "
+			        "failed (%s): was the chip removed?\n",
+			        b->w.chip, hup ? "hang-up" : strerror(errno));
+			rc = 1;
+			break;
 		}
 	}
+	/* Edges that came before the signal still count in the summary. */
+	struct pollfd pf = {fd, POLLIN, 0};
+	while (!rc && poll(&pf, 1, 0) > 0 && pf.revents == POLLIN &&
+	       take_events(b, ev) > 0)
+		;
 	gpiod_edge_event_buffer_free(ev);
-	return 0;
+	return rc;
 }
 
 static const char bench_help[] =
@@ -375,7 +461,13 @@ static const char bench_help[] =
         "  -t, --vcd FILE      VCD trace of every wired pin\n"
         "  -f, --faults FILE   plant faults (stall, switch, shutter, "
         "estop)\n"
-        "  -h, --help          this help\n";
+        "  -h, --help          this help\n\n"
+        "The wiring file: 'chip /dev/gpiochipN', then one 'PIN OFFSET "
+        "[active_low]'\nper line; PIN is step0..4, dir0..4, enable, "
+        "shutter, trigger, led (the\ncontroller's outputs, read here) or "
+        "home0..4, estop, shutter_sense, strobe\n(driven here). `gpioinfo "
+        "-c CHIP` lists the chip's lines and, while the\nbench runs, shows "
+        "them held by \"ogm-sim bench\".\n";
 
 int benchpins_main(int argc, char **argv)
 {
@@ -468,6 +560,10 @@ int benchpins_main(int argc, char **argv)
 		        strerror(errno));
 		goto out;
 	}
+	if (check_lines(b, wiring)) {
+		rc = 2;
+		goto out;
+	}
 	b->out = request(b, 1);
 	b->in = request(b, 0);
 	if (!b->in) {
@@ -480,6 +576,11 @@ int benchpins_main(int argc, char **argv)
 	sigaction(SIGINT, &sa, NULL);
 	sigaction(SIGTERM, &sa, NULL);
 	b->t0_ns = mono_ns();
+	if (initial_levels(b)) {
+		fprintf(stderr, "ogm-sim bench: reading the input lines: %s\n",
+		        strerror(errno));
+		goto out;
+	}
 	fprintf(stderr, "ogm-sim bench: running on %s; Ctrl-C stops\n",
 	        b->w.chip);
 	rc = run(b, fs);
