@@ -100,12 +100,28 @@ static const char serve_help[] =
         "drop:N (unplugged\n"
         "                      for 3 s at exposure N), corrupt:N (object "
         "N truncated)\n"
+        "      --usbip PORT    also the camera as a USB Video Class camera "
+        "over USB/IP on\n"
+        "                      127.0.0.1:PORT (busid 1-1; attach with "
+        "vhci_hcd: `usbip\n"
+        "                      attach -r 127.0.0.1 -b 1-1`, 3240 is "
+        "USB/IP's port)\n"
+        "      --uvc-latency N frames before a new exposure takes effect "
+        "(default 2)\n"
+        "      --uvc-fault ignore-exposure  accept exposure changes but "
+        "never apply them\n"
+        "      --uvc-truth FILE  a CSV line per UVC frame: its true "
+        "exposure and gain\n"
         "  -v, --verbose       log connections (twice: every message)\n"
         "  -h, --help          this help\n";
 
 #define CAMOPT 1000   /* getopt value of every camctl_option() option */
 #define CAMTRUTH 1001 /* --camera-truth */
 #define CAMOPT_MAX 32
+#define UVC_PORT 1002    /* --usbip */
+#define UVC_LATENCY 1003 /* --uvc-latency */
+#define UVC_FAULT 1004   /* --uvc-fault */
+#define UVC_TRUTH 1005   /* --uvc-truth */
 
 static int parse_int(const char *s, long lo, long hi, long *out)
 {
@@ -172,6 +188,38 @@ static int parse_size(const char *s, uint32_t *w, uint32_t *h)
 	return 0;
 }
 
+/* The --usbip / --uvc-* options; 1 (with a message) when bad. */
+static int uvc_option(struct serve_opts *o, int c, const char *arg)
+{
+	long v;
+
+	if (c == UVC_TRUTH) {
+		o->uvc.truth = arg;
+	} else if (c == UVC_FAULT) {
+		if (strcmp(arg, "ignore-exposure")) {
+			fprintf(stderr,
+			        "ogm-sim serve: unknown --uvc-fault '%s' (the "
+			        "one fault is ignore-exposure)\n",
+			        arg);
+			return 1;
+		}
+		o->uvc.ignore_exposure = 1;
+	} else if (parse_int(arg, c == UVC_PORT ? 1 : 0,
+	                     c == UVC_PORT ? 65535 : 100, &v)) {
+		fprintf(stderr, "ogm-sim serve: bad --%s '%s' (%s)\n",
+		        c == UVC_PORT ? "usbip" : "uvc-latency", arg,
+		        c == UVC_PORT ? "a TCP port 1..65535"
+		                      : "frames 0..100");
+		return 1;
+	} else if (c == UVC_PORT) {
+		o->usbip = 1;
+		o->uvc.port = (int)v;
+	} else {
+		o->uvc.latency = (unsigned)v;
+	}
+	return 0;
+}
+
 static int cmd_serve(int argc, char **argv)
 {
 	static const struct option lo[] = {
@@ -206,6 +254,10 @@ static int cmd_serve(int argc, char **argv)
 	        {"ptp-size", required_argument, 0, 'Z'},
 	        {"ptp-jpeg", no_argument, 0, 'J'},
 	        {"ptp-fault", required_argument, 0, 'F'},
+	        {"usbip", required_argument, 0, UVC_PORT},
+	        {"uvc-latency", required_argument, 0, UVC_LATENCY},
+	        {"uvc-fault", required_argument, 0, UVC_FAULT},
+	        {"uvc-truth", required_argument, 0, UVC_TRUTH},
 	        {"verbose", no_argument, 0, 'v'},
 	        {"help", no_argument, 0, 'h'},
 	        {0, 0, 0, 0}};
@@ -215,6 +267,7 @@ static int cmd_serve(int argc, char **argv)
 	const char *camname[CAMOPT_MAX], *camval[CAMOPT_MAX], *truth = NULL;
 	memset(&o, 0, sizeof(o));
 	simrig_opts_default(&o.rig);
+	o.uvc.latency = 2;
 	optind = 1;
 	while ((c = getopt_long(argc, argv, "l:s:pS:W:H:r:Rt:f:vh", lo, &li)) !=
 	       -1) {
@@ -343,6 +396,13 @@ static int cmd_serve(int argc, char **argv)
 				        optarg);
 				return 2;
 			}
+			break;
+		case UVC_PORT:
+		case UVC_LATENCY:
+		case UVC_FAULT:
+		case UVC_TRUTH:
+			if (uvc_option(&o, c, optarg))
+				return 2;
 			break;
 		case 'v':
 			o.verbose++;

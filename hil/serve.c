@@ -24,6 +24,7 @@
 #include "serve.h"
 #include "gvcam.h"      // the camera as a GigE Vision device
 #include "usb_gadget.h" // the link as a real USB device
+#include "uvcdev.h"     // the camera as a UVC device over USB/IP
 
 static volatile sig_atomic_t stop_flag;
 
@@ -43,6 +44,7 @@ struct server {
 	struct ptpcam *ptp;     /* --ptpip, or NULL */
 	int usb_fd;             /* its stream socket, -1 none */
 	struct gvcam *gv;       /* --gige, or NULL */
+	struct uvcdev *uvc;     /* --usbip, or NULL */
 	unsigned epoch;         /* simrig link epoch seen */
 	uint8_t *in;            /* endpoint input (one message at most) */
 	size_t in_len, in_cap;
@@ -389,7 +391,7 @@ static int loop(struct server *s)
 		if (s->ep_c >= 0 && flush(s->ep_c, &s->ep_out) < 0)
 			drop_endpoint(s);
 
-		struct pollfd pf[7 + 8];
+		struct pollfd pf[7 + 2 + 8];
 		int n = 0, ipt = -1, il = -1, ie = -1, ic = -1, iq = -1,
 		    ip = -1, iu = -1, ig = -1;
 		/* A second client waits in the listen backlog until the
@@ -419,6 +421,9 @@ static int loop(struct server *s)
 		if (s->gv)
 			pf[ig = n++] =
 			        (struct pollfd){gvcam_fd(s->gv), POLLIN, 0};
+		int iuvc = n,
+		    nuvc = s->uvc ? uvcdev_pollfds(s->uvc, pf + n, 2) : 0;
+		n += nuvc;
 		int nptp = -1;
 		if (s->ptp) {
 			ipt = n;
@@ -434,11 +439,18 @@ static int loop(struct server *s)
 			t = 0; /* run_ptp_alone has work */
 		if (s->waiting && simrig_link_out(s->rig)->len)
 			t = -1; /* blocked on the host reading its link */
+		if (s->uvc) {   /* the UVC camera's next frame is due */
+			int tu = uvcdev_timeout_ms(s->uvc);
+			if (tu >= 0 && (t < 0 || tu < t))
+				t = tu;
+		}
 		int k = poll(pf, (nfds_t)n, t);
 		if (k < 0 && errno != EINTR) {
 			perror("ogm-sim: poll");
 			return 1;
 		}
+		if (s->uvc) /* also when nothing arrived: a frame may be due */
+			uvcdev_handle(s->uvc, pf + iuvc, k > 0 ? nuvc : 0);
 		if (k <= 0)
 			continue;
 		if (ig >= 0 && pf[ig].revents & POLLIN)
@@ -511,6 +523,16 @@ int serve_run(const struct serve_opts *o)
 		        "ogm-sim: GigE Vision camera on %s (ogm: genicam:%s)\n",
 		        o->gige, o->gige);
 	}
+	if (o->usbip) {
+		if (uvcdev_new(s.rig, &o->uvc, &s.uvc, err, sizeof err)) {
+			fprintf(stderr, "ogm-sim: --usbip: %s\n", err);
+			goto out;
+		}
+		fprintf(stderr,
+		        "ogm-sim: UVC camera over USB/IP on 127.0.0.1:%d "
+		        "(busid 1-1)\n",
+		        o->uvc.port);
+	}
 	s.link_l = listen_unix(o->link_path);
 	s.ep_l = listen_unix(o->socket_path);
 	if (s.link_l < 0 || s.ep_l < 0)
@@ -567,6 +589,7 @@ out:
 	close_fd(&s.pty_s);
 	usb_gadget_free(s.usb); /* owns usb_fd */
 	gvcam_free(s.gv);
+	uvcdev_free(s.uvc);
 	ptpcam_free(s.ptp);
 	if (s.link_l >= 0) {
 		close(s.link_l);

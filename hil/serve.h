@@ -10,6 +10,7 @@
 
 #include "ptpcam.h" // struct ptpcam_opts
 #include "simrig.h" // struct simrig_opts
+#include "uvcdev.h" // struct uvcdev_opts
 
 struct serve_opts {
 	const char *link_path;   /* --link */
@@ -22,6 +23,8 @@ struct serve_opts {
 	struct simrig_opts rig;  /* realtime, seed, sample, vcd, sizes */
 	int ptpip;               /* --ptpip: also a PTP/IP camera */
 	struct ptpcam_opts ptp;  /* its port, size and faults */
+	int usbip;               /* --usbip: also a UVC camera over USB/IP */
+	struct uvcdev_opts uvc;  /* its port, latency, fault, truth file */
 };
 
 /* Run until SIGINT/SIGTERM. Returns the process exit status (0, or 1 with

@@ -84,3 +84,10 @@ add_test(NAME hil.scenario_backlash_homing
 add_test(NAME hil.scenario_bounce_option
 	 COMMAND ogm-sim scenario -q --bounce 2000:4
 		 ${CMAKE_CURRENT_SOURCE_DIR}/scenarios/home_move.scn)
+
+# ogm-sim's UVC camera over its USB/IP wire, driven by a Python USB/IP
+# client (our code on both ends; the kernel's uvcvideo is the VM tier's).
+add_test(NAME hil.uvc_usbip
+	 COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/uvc_usbip.py
+	         $<TARGET_FILE:ogm-sim> $<TARGET_FILE:ogm>)
+set_tests_properties(hil.uvc_usbip PROPERTIES TIMEOUT 60)

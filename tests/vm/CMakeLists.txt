@@ -11,3 +11,6 @@ target_link_libraries(vm_usb_loopback PRIVATE PkgConfig::LIBUSB Threads::Threads
 
 add_executable(vm_v4l2_vivid v4l2_vivid.c)
 target_link_libraries(vm_v4l2_vivid PRIVATE ogm_host)
+
+# Attaches ogm-sim's USB/IP camera (--usbip) to vhci_hcd (tests/vm/uvc.sh).
+add_executable(vm_usbip_attach usbip_attach.c)
