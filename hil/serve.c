@@ -524,7 +524,9 @@ int serve_run(const struct serve_opts *o)
 		        o->gige, o->gige);
 	}
 	if (o->usbip) {
-		if (uvcdev_new(s.rig, &o->uvc, &s.uvc, err, sizeof err)) {
+		struct uvcdev_opts uo = o->uvc;
+		uo.verbose = o->verbose;
+		if (uvcdev_new(s.rig, &uo, &s.uvc, err, sizeof err)) {
 			fprintf(stderr, "ogm-sim: --usbip: %s\n", err);
 			goto out;
 		}

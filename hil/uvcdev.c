@@ -530,6 +530,13 @@ static int on_control(void *ctx, const uint8_t s[8], const uint8_t *out,
 	struct uvcdev *d = ctx;
 	unsigned iface = s[4], id = s[5], cs = s[3];
 
+	if (d->o.verbose > 1)
+		fprintf(stderr,
+		        "ogm-sim: uvc: control %02x %02x value %04x index %04x "
+		        "length %u\n",
+		        s[0], s[1], s[2] | s[3] << 8, s[4] | s[5] << 8,
+		        s[6] | s[7] << 8);
+
 	if ((s[0] & 0x60) == 0)
 		return standard_request(d, s, in, max);
 	if ((s[0] & 0x60) != 0x20 || (s[0] & 0x1f) != 1)

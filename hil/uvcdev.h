@@ -46,6 +46,7 @@ struct uvcdev_opts {
 	unsigned latency;    /* frames before a new exposure takes effect */
 	int ignore_exposure; /* fault: exposure changes are never applied */
 	const char *truth;   /* CSV of every frame's true exposure, or NULL */
+	int verbose;         /* >1: log every control request on stderr */
 };
 
 /* OGM_OK, or an error with the reason in err (port taken, no memory). */

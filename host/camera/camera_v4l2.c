@@ -24,6 +24,7 @@
 #include <errno.h>
 #include <fcntl.h>
 #include <glob.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -153,7 +154,19 @@ struct v4l2cam {
 	int armed;
 	struct camera_arming arm;
 	int warned_nominal;
+	double last_mean; /* raw level of the last frame returned */
+	int have_mean;    /* ... at the exposure and gain in effect */
+	struct {
+		int active;        /* the next frames must show the change */
+		double ref, ratio; /* level before, expected signal ratio */
+		uint32_t from_us;  /* exposure before the change */
+		unsigned waited;   /* frames still at the old level */
+	} lvl;
 };
+
+/* Frames a camera may take to show a new exposure in its image before
+ * it counts as ignoring the change (real UVC sensors: 1-3). */
+#define V4L2_LEVEL_FRAMES 8
 
 /* V4L2 stamps buffers with CLOCK_MONOTONIC: exposure changes are timed on
  * it too, whatever clock the caller waits on. */
@@ -516,6 +529,26 @@ static int open_node(const char *path, int *fdp, struct v4l2_capability *cap,
 	return OGM_OK;
 }
 
+/* Auto exposure must read back as manual: a camera that keeps its own
+ * exposure would make the bracket meaningless. */
+static int check_manual(struct camera *cam, int fd, const char *path)
+{
+	struct v4l2_control c = {.id = V4L2_CID_EXPOSURE_AUTO};
+
+	if (xioctl(fd, VIDIOC_G_CTRL, &c) < 0) {
+		int e = errno;
+		return camera_fail(cam, errno_to_ogm(e),
+		                   "v4l2: %s: reading auto exposure back: %s",
+		                   path, strerror(e));
+	}
+	if (c.value != V4L2_EXPOSURE_MANUAL)
+		return camera_fail(cam, OGM_ERR_CAMERA,
+		                   "v4l2: %s: auto exposure set to manual, but "
+		                   "the camera reads back mode %d",
+		                   path, (int)c.value);
+	return OGM_OK;
+}
+
 static int v4l2_open(struct camera *cam, const char *path)
 {
 	struct v4l2_capability cap;
@@ -557,6 +590,9 @@ static int v4l2_open(struct camera *cam, const char *path)
 			            path, ogm_strerror(err));
 			goto fail;
 		}
+		err = check_manual(cam, fd, path);
+		if (err)
+			goto fail;
 		/* Keep the frame rate fixed while exposing (UVC). */
 		set_ctrl(fd, V4L2_CID_EXPOSURE_AUTO_PRIORITY, 0);
 	}
@@ -622,6 +658,7 @@ static int v4l2_set_format(struct camera *cam, enum camera_pixfmt want)
 static int v4l2_set_gain(struct camera *cam, double gain)
 {
 	struct v4l2cam *v = cam->priv;
+	struct v4l2_control c;
 	double val;
 	int err;
 
@@ -641,10 +678,101 @@ static int v4l2_set_gain(struct camera *cam, double gain)
 	if (err)
 		return camera_fail(cam, err, "v4l2: %s: setting gain %g: %s",
 		                   v->path, gain, ogm_strerror(err));
+	c.id = v->gain_id;
+	if (xioctl(v->fd, VIDIOC_G_CTRL, &c) == 0 &&
+	    c.value != (int32_t)(val + 0.5))
+		return camera_fail(cam, OGM_ERR_CAMERA,
+		                   "v4l2: %s: gain set to %d, the camera reads "
+		                   "back %d",
+		                   v->path, (int)(val + 0.5), (int)c.value);
+	v->have_mean = 0; /* levels before are of another gain */
+	v->lvl.active = 0;
 	v->change_us = mono_us();
 	v->frames_since_change = 0;
 	v->pipeline = 2;
 	return OGM_OK;
+}
+
+/* Mean raw sample of a frame (every 7th sample: enough for a level, cheap
+ * at any size), or -1 for a non-linear format, whose codes do not scale
+ * with the exposure. */
+static double frame_level(const struct v4l2cam *v, const uint8_t *p,
+                          size_t used)
+{
+	unsigned bps = v->fmt->bytes_per_sample;
+	size_t n = used / bps, k = 0;
+	double sum = 0;
+
+	if (v->fmt->encoding != CAMERA_ENC_LINEAR || !n)
+		return -1;
+	for (size_t i = 0; i < n; i += 7, k++)
+		sum += bps == 1 ? p[i] : (double)(p[2 * i] | p[2 * i + 1] << 8);
+	return sum / (double)k;
+}
+
+/* After an exposure change from from_us to to_us: expect the image level
+ * to follow, where it can be seen (the last frame clearly lit and not
+ * saturated, a change of at least 1.5x left before saturation). Else the
+ * time and frame-count rule alone decides (camera_v4l2_may_be_stale). */
+static void level_expect(struct camera *cam, struct v4l2cam *v,
+                         uint32_t from_us, uint32_t to_us)
+{
+	double b = cam->info.sensor.black_level_dn;
+	double w = cam->info.sensor.white_level_dn;
+	double sig = v->last_mean - b, r, room;
+
+	v->lvl.active = 0;
+	if (!v->have_mean || !from_us || !to_us || w <= b || sig <= 0)
+		return;
+	v->have_mean = 0; /* the reference is of the old exposure */
+	if (sig < 0.05 * (w - b) || sig > 0.8 * (w - b))
+		return;
+	r = (double)to_us / from_us;
+	room = (0.95 * w - b) / sig;
+	if (r > room)
+		r = room;
+	if (r < 1.5 && r > 1 / 1.5)
+		return;
+	v->lvl.active = 1;
+	v->lvl.ref = v->last_mean;
+	v->lvl.ratio = r;
+	v->lvl.from_us = from_us;
+	v->lvl.waited = 0;
+}
+
+/* A frame that passed the time rule: 0 to take it, 1 to discard it (it
+ * still shows the old exposure's level), or an error once the camera has
+ * shown the old level for V4L2_LEVEL_FRAMES frames: it ignored the
+ * change (it may still report the new value: the image is the truth). */
+static int level_check(struct camera *cam, struct v4l2cam *v, double level)
+{
+	double b = cam->info.sensor.black_level_dn, sig = level - b, moved;
+
+	if (!v->lvl.active || level < 0)
+		return 0;
+	if (sig < 1)
+		sig = 1;
+	moved = log(sig / (v->lvl.ref - b)) / log(v->lvl.ratio);
+	if (moved >= 0.5) {
+		v->lvl.active = 0;
+		return 0;
+	}
+	if (++v->lvl.waited < V4L2_LEVEL_FRAMES) {
+		log_debug("v4l2: %s: frame still at the old exposure's level "
+		          "(%.0f, before %.0f)",
+		          v->path, level, v->lvl.ref);
+		return 1;
+	}
+	v->lvl.active = 0;
+	return camera_fail(cam, OGM_ERR_CAMERA,
+	                   "v4l2: %s: the camera ignored the exposure change "
+	                   "from %u us to %u us: it reports %u us, but %u "
+	                   "frames later the image level is still the old "
+	                   "exposure's (mean %.0f DN, before %.0f DN, expected "
+	                   "x%.2f); its exposure control does not work",
+	                   v->path, v->lvl.from_us, v->exposure_us,
+	                   v->exposure_us, V4L2_LEVEL_FRAMES, level, v->lvl.ref,
+	                   v->lvl.ratio);
 }
 
 static int apply_exposure(struct camera *cam, struct v4l2cam *v, uint32_t us,
@@ -679,6 +807,7 @@ static int apply_exposure(struct camera *cam, struct v4l2cam *v, uint32_t us,
 		log_debug("v4l2: exposure %u us -> %u us (100 us units)", us,
 		          *actual);
 	fit_period(v, *actual);
+	level_expect(cam, v, v->exposure_us, *actual);
 	v->exposure_us = *actual;
 	v->change_us = mono_us();
 	v->frames_since_change = 0;
@@ -695,7 +824,7 @@ static int v4l2_arm(struct camera *cam, const struct camera_arming *arm)
 {
 	struct v4l2cam *v = cam->priv;
 	uint32_t actual;
-	int err;
+	int err, changed;
 
 	if (arm->mode != CAMERA_TRIGGER_NONE)
 		return camera_fail(cam, OGM_ERR_NOT_SUPPORTED,
@@ -703,16 +832,19 @@ static int v4l2_arm(struct camera *cam, const struct camera_arming *arm)
 		                   "trigger input; use software capture "
 		                   "(trigger: none)",
 		                   v->path);
+	/* The exposure first: set before STREAMON, a camera configures its
+	 * sensor with it and the first frames carry it already. */
+	changed = arm->exposure_us != v->exposure_us;
+	if (changed) {
+		err = apply_exposure(cam, v, arm->exposure_us, &actual);
+		if (err)
+			return err;
+	}
 	if (!v->streaming) {
 		err = start_streaming(cam, v);
 		if (err)
 			return err;
-	}
-	if (arm->exposure_us != v->exposure_us) {
-		err = apply_exposure(cam, v, arm->exposure_us, &actual);
-		if (err)
-			return err;
-	} else {
+	} else if (!changed) {
 		/* Same exposure: only frames started after the arm count. */
 		v->change_us = mono_us();
 		v->frames_since_change = 0;
@@ -734,6 +866,41 @@ static int requeue(struct camera *cam, struct v4l2cam *v, struct v4l2_buffer *b)
 	return OGM_OK;
 }
 
+/* Count the dequeued frame and say (1) whether it may have been exposed
+ * before the last change; its end-of-frame time goes to *ts. */
+static int frame_stale(struct camera *cam, struct v4l2cam *v,
+                       const struct v4l2_buffer *b, int64_t *ts)
+{
+	unsigned min_frames = 1;
+
+	if (v->have_seq)
+		cam->stats.drops +=
+		        camera_v4l2_seq_gap(v->last_seq, b->sequence);
+	v->have_seq = 1;
+	v->last_seq = b->sequence;
+	v->frames_since_change++;
+	*ts = (int64_t)b->timestamp.tv_sec * 1000000 + b->timestamp.tv_usec;
+	/* Drivers stamp the end of the frame, or (uvcvideo and others) its
+	 * start of exposure: make it the end, which the stale rule and
+	 * frame->timestamp_us mean. A stamp not from CLOCK_MONOTONIC cannot
+	 * be compared with the change time, and the dequeue time would make
+	 * a frame that waited in the queue look new: then every buffer that
+	 * may have been filled before the change, and the frames in the
+	 * sensor's pipeline, are let pass by count. */
+	if ((b->flags & V4L2_BUF_FLAG_TIMESTAMP_MASK) !=
+	    V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC) {
+		*ts = mono_us();
+		min_frames = v->nbuf + v->pipeline + 1;
+	} else if ((b->flags & V4L2_BUF_FLAG_TSTAMP_SRC_MASK) ==
+	           V4L2_BUF_FLAG_TSTAMP_SRC_SOE) {
+		*ts += v->exposure_us;
+	}
+	return (b->flags & V4L2_BUF_FLAG_ERROR) ||
+	       camera_v4l2_may_be_stale(*ts, v->change_us,
+	                                v->frames_since_change, v->exposure_us,
+	                                v->period_us, v->pipeline, min_frames);
+}
+
 static int v4l2_wait(struct camera *cam, int64_t timeout_us,
                      struct camera_frame *frame)
 {
@@ -746,8 +913,8 @@ static int v4l2_wait(struct camera *cam, int64_t timeout_us,
 	for (;;) {
 		struct pollfd pfd = {.fd = v->fd, .events = POLLIN};
 		struct v4l2_buffer b;
-		unsigned min_frames;
 		int64_t ts;
+		double lv;
 		int r, err;
 
 		memset(&b, 0, sizeof(b));
@@ -778,42 +945,19 @@ static int v4l2_wait(struct camera *cam, int64_t timeout_us,
 			        "v4l2: %s: driver returned buffer %u "
 			        "of %u",
 			        v->path, b.index, v->nbuf);
-		if (v->have_seq)
-			cam->stats.drops +=
-			        camera_v4l2_seq_gap(v->last_seq, b.sequence);
-		v->have_seq = 1;
-		v->last_seq = b.sequence;
-		v->frames_since_change++;
-		ts = (int64_t)b.timestamp.tv_sec * 1000000 +
-		     b.timestamp.tv_usec;
-		/* Drivers stamp the end of the frame, or (uvcvideo and
-		 * others) its start of exposure: make it the end, which
-		 * the stale rule and frame->timestamp_us mean. A stamp
-		 * not from CLOCK_MONOTONIC cannot be compared with the
-		 * change time, and the dequeue time would make a frame
-		 * that waited in the queue look new: then every buffer
-		 * that may have been filled before the change, and the
-		 * frames in the sensor's pipeline, are let pass by count. */
-		min_frames = 1;
-		if ((b.flags & V4L2_BUF_FLAG_TIMESTAMP_MASK) !=
-		    V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC) {
-			ts = mono_us();
-			min_frames = v->nbuf + v->pipeline + 1;
-		} else if ((b.flags & V4L2_BUF_FLAG_TSTAMP_SRC_MASK) ==
-		           V4L2_BUF_FLAG_TSTAMP_SRC_SOE) {
-			ts += v->exposure_us;
-		}
-		if ((b.flags & V4L2_BUF_FLAG_ERROR) ||
-		    camera_v4l2_may_be_stale(ts, v->change_us,
-		                             v->frames_since_change,
-		                             v->exposure_us, v->period_us,
-		                             v->pipeline, min_frames)) {
+		r = frame_stale(cam, v, &b, &ts);
+		lv = frame_level(v, v->buf[b.index].p, b.bytesused);
+		if (!r)
+			r = level_check(cam, v, lv);
+		if (r) {
 			cam->stats.discarded++;
 			err = requeue(cam, v, &b);
-			if (err)
-				return err;
+			if (r < 0 || err)
+				return r < 0 ? r : err;
 			continue;
 		}
+		v->last_mean = lv;
+		v->have_mean = lv >= 0;
 		err = pixfmt_convert(v->fmt, v->buf[b.index].p, b.bytesused,
 		                     v->width, v->height, v->bytesperline,
 		                     v->roi_x, v->roi_y, v->roi_w, v->roi_h,

@@ -1,0 +1,198 @@
+# tests/vm/uvc.sh - ogm-sim's UVC camera through the kernel's uvcvideo,
+# sourced by guest.sh.
+#
+# Peer-implementation checks: ogm-sim serve --usbip presents the rig camera
+# as a UVC 1.10 device over USB/IP (hil/uvcdev.c); the guest kernel's
+# vhci_hcd attaches it (tests/vm/usbip_attach.c does what `usbip attach`
+# does) and uvcvideo binds it, so ogm's V4L2 backend meets a real UVC
+# driver: the kernel's descriptor parsing, control mapping (auto_exposure,
+# exposure_time_absolute, gain), probe/commit and bulk payload decoding.
+# The simulator's truth file (--uvc-truth) says which exposure each frame
+# really had. ogm-sim runs in real time (V4L2 waits are wall-clock waits).
+#
+# Each function is one check; every command runs under `timeout`.
+# Expects: $bin, vhci_hcd and uvcvideo loaded, lo up.
+
+uvc_dir=/tmp/uvc
+uvc_port=3240
+uvc_vhci=/sys/devices/platform/vhci_hcd.0
+uvc_sim_pid=
+
+uvc_sim() { # extra ogm-sim options...
+	timeout 600 "$bin/ogm-sim" serve ${OGM_VM_DEBUG:+-vv} --realtime -W 32 -H 24 \
+		--link "$uvc_dir/l.sock" --socket "$uvc_dir/e.sock" --usbip $uvc_port \
+		--uvc-truth "$uvc_dir/truth.csv" "$@" >>"$uvc_dir/sim.log" 2>&1 &
+	uvc_sim_pid=$!
+	local i
+	for i in $(seq 50); do [ -S "$uvc_dir/e.sock" ] && return 0; sleep 0.1; done
+	echo "ogm-sim did not start:"; cat "$uvc_dir/sim.log"; return 1
+}
+
+uvc_sim_kill() {
+	[ -n "$uvc_sim_pid" ] || return 0
+	kill "$uvc_sim_pid" 2>/dev/null; wait "$uvc_sim_pid" 2>/dev/null
+	uvc_sim_pid=
+}
+
+# The capture node uvcvideo made for the camera: /dev/videoN, or nothing.
+uvc_node() { # builtins only: it runs in loops, and a fork is slow under TCG
+	local d name index
+	for d in /sys/class/video4linux/video*; do
+		read -r name <"$d/name" 2>/dev/null || continue
+		read -r index <"$d/index" 2>/dev/null || continue
+		[ "$name" = "ogm-sim UVC camera" ] && [ "$index" = 0 ] &&
+			{ echo "/dev/${d##*/}"; return 0; }
+	done
+	return 1
+}
+
+uvc_wait_node() { # seconds [gone]
+	local end=$((SECONDS + $1))
+	while [ $SECONDS -lt $end ]; do
+		if [ "${2:-}" = gone ]; then uvc_node >/dev/null || return 0
+		else uvc_node >/dev/null && return 0; fi
+		sleep 0.2
+	done
+	return 1
+}
+
+uvc_attach_dev() {
+	timeout 10 "$bin/vm_usbip_attach" $uvc_port 1-1 0 && uvc_wait_node 60
+}
+
+uvc_ogm() { # seconds, command, args... (rig + clock from the sim)
+	local t=$1 cmd=$2; shift 2
+	timeout --kill-after=5 "$t" "$bin/ogm" ${OGM_VM_DEBUG:+-vv} "$cmd" \
+		--controller "sim:$uvc_dir/l.sock" --sim "$uvc_dir/e.sock" "$@"
+}
+
+uvc_attach() {
+	rm -rf "$uvc_dir" && mkdir -p "$uvc_dir"
+	uvc_sim --uvc-latency 2 || return 1
+	uvc_attach_dev || {
+		echo "no uvcvideo node; dmesg:"; dmesg | tail -20 | sed 's/^/  /'
+		grep -H . /sys/class/video4linux/*/name
+		echo "ogm-sim:"; tail -40 "$uvc_dir/sim.log"; return 1
+	}
+	dmesg | grep -i -E 'uvcvideo|usb 3-1|vhci' | tail -6
+	local n; n=$(uvc_node)
+	echo "uvcvideo bound: $n ($(cat /sys/class/video4linux/${n#/dev/}/name))"
+	ls -d /sys/bus/usb/drivers/uvcvideo/*:1.0 >/dev/null 2>&1 ||
+		{ echo "uvcvideo is not bound to interface 0"; return 1; }
+	# the scene needs light: the shutter open, as a capture leaves it
+	uvc_ogm 30 shutter open >"$uvc_dir/shutter.out" 2>&1 || { cat "$uvc_dir/shutter.out"; return 1; }
+}
+
+uvc_list() {
+	local n; n=$(uvc_node) || return 1
+	timeout 30 "$bin/ogm" list --json >"$uvc_dir/list.json" 2>"$uvc_dir/list.err" ||
+		{ cat "$uvc_dir/list.err"; return 1; }
+	jq -c ".cameras[] | select(.uri == \"v4l2:$n\")" "$uvc_dir/list.json" | tee "$uvc_dir/cam.json"
+	jq -e '.model == "ogm-sim UVC camera" and .exposure_control and .linear_raw and
+		.min_exposure_us == 100 and .max_exposure_us == 1000000 and
+		.driver == "v4l2:uvcvideo"' "$uvc_dir/cam.json" >/dev/null
+}
+
+uvc_controls() {
+	local n o="$bin/ogm" j=$uvc_dir/ctl.json
+	n=v4l2:$(uvc_node) || return 1
+	timeout 30 "$o" camera "$n" --json >"$j" || return 1
+	jq -c '.controls[] | select(.name | test("exposure|gain")) | [.name, .value, .min, .max]' "$j"
+	jq -e '[.controls[].name] | index("exposure_time_absolute") and index("gain") and
+		index("auto_exposure")' "$j" >/dev/null || { echo "controls missing"; return 1; }
+	# Opening through the backend switched auto exposure off (manual = 1).
+	[ "$(timeout 30 "$o" camera "$n" --get auto_exposure)" = 1 ] ||
+		{ echo "auto_exposure is not manual after open"; return 1; }
+	[ "$(timeout 30 "$o" camera "$n" --set gain=32 --get gain)" = 32 ] || return 1
+	timeout 30 "$o" camera "$n" --set gain=16 >/dev/null || return 1
+	[ "$(timeout 30 "$o" camera "$n" --set exposure_time_absolute=250 --get exposure_time_absolute)" = 250 ] || return 1
+	# With auto exposure back on, uvcvideo turns the camera's stall
+	# ("wrong state") into EACCES: ogm says the control refused.
+	timeout 30 "$o" camera "$n" --set auto_exposure=3 >/dev/null || return 1
+	if timeout 30 "$o" camera "$n" --set exposure_time_absolute=40 2>"$uvc_dir/ctl.err"; then
+		echo "exposure accepted under auto exposure"; return 1
+	fi
+	cat "$uvc_dir/ctl.err"
+	timeout 30 "$o" camera "$n" --set auto_exposure=1 >/dev/null
+}
+
+# Mean of the G channel of an EXR, by OpenImageIO's iinfo (a peer reader).
+uvc_mean() {
+	iinfo --stats "$1" | awk '/Stats Avg:/{print $4; exit}'
+}
+
+# ogm snap at 1, 2, 4 and 8 ms: the mean is a + b t within the noise.
+uvc_snap_linear() {
+	local n e i=0 t m
+	n=v4l2:$(uvc_node) || return 1
+	: >"$uvc_dir/lin.txt"
+	for e in 0.001 0.002 0.004 0.008; do
+		timeout 60 "$bin/ogm" snap "$n" --exposure $e -o "$uvc_dir/snap$e.exr" ||
+			return 1
+		echo "$e $(uvc_mean "$uvc_dir/snap$e.exr")" >>"$uvc_dir/lin.txt"
+	done
+	cat "$uvc_dir/lin.txt"
+	python3 - "$uvc_dir/lin.txt" <<-'EOF'
+	import sys
+	p = [tuple(map(float, l.split())) for l in open(sys.argv[1])]
+	n = len(p); sx = sum(t for t, _ in p); sy = sum(m for _, m in p)
+	b = (n * sum(t * m for t, m in p) - sx * sy) / (n * sum(t * t for t, _ in p) - sx * sx)
+	a = (sy - b * sx) / n
+	worst = max(abs(m - a - b * t) / (b * t) for t, m in p)
+	print("fit: black %.1f DN, %.0f DN/s; worst residual %.2f %% of the signal" % (a, b, 100 * worst))
+	# the frame mean over 1536 green samples: noise well under 1 %
+	sys.exit(0 if worst < 0.02 and abs(a - 1024) < 30 else 1)
+	EOF
+}
+
+uvc_plan() { # file uri
+	cat >"$1" <<-EOF
+	sample: silk-red
+	white: white
+	camera: {uri: "$2", roi: [16, 16]}
+	directions: [[20, 0], [40, 180]]
+	exposures: [1/400, 1/100, 1/25]
+	passes: [dark, white, sample]
+	EOF
+}
+
+# A small capture through V4L2 and the same through the sim camera: the
+# white-normalised reflectance of each direction agrees within the noise.
+uvc_capture() {
+	local n; n=v4l2:$(uvc_node) || return 1
+	uvc_plan "$uvc_dir/v.yaml" "$n"
+	uvc_plan "$uvc_dir/s.yaml" sim
+	uvc_ogm 150 capture --yes --no-progress -o "$uvc_dir/dv" "$uvc_dir/v.yaml" \
+		>"$uvc_dir/capv.out" 2>&1 || { cat "$uvc_dir/capv.out"; return 1; }
+	tail -5 "$uvc_dir/capv.out"
+	uvc_ogm 150 capture --yes --no-progress -o "$uvc_dir/ds" "$uvc_dir/s.yaml" \
+		>"$uvc_dir/caps.out" 2>&1 || { cat "$uvc_dir/caps.out"; return 1; }
+	python3 - "$uvc_dir/dv" "$uvc_dir/ds" <<-'EOF'
+	import csv, sys
+	def rows(d):
+	    with open(d + "/reflectance/sample/directions.csv") as f:
+	        return list(csv.DictReader(f))
+	v, s = rows(sys.argv[1]), rows(sys.argv[2])
+	print("columns:", list(v[0].keys()))
+	worst = 0
+	for a, b in zip(v, s):
+	    for k in a:
+	        if k.startswith(("R", "G", "B", "mean")) or "refl" in k:
+	            x, y = float(a[k]), float(b[k])
+	            d = abs(x - y) / max(abs(y), 1e-9)
+	            worst = max(worst, d)
+	            print("%s: v4l2 %.4f sim %.4f (%.2f %%)" % (k, x, y, 100 * d))
+	print("worst relative difference %.2f %%" % (100 * worst))
+	sys.exit(0 if len(v) == len(s) == 2 and worst < 0.05 else 1)
+	EOF
+}
+
+uvc_stop() {
+	echo 0 >"$uvc_vhci/detach" 2>/dev/null
+	uvc_wait_node 10 gone
+	uvc_sim_kill
+	echo "--- ogm-sim log (tail)"; tail -5 "$uvc_dir/sim.log"
+}
+
+uvc_unplug() { echo "not yet"; return 1; }
+uvc_ignores_exposure() { echo "not yet"; return 1; }
