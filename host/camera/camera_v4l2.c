@@ -491,6 +491,10 @@ static int fill_info(struct camera *cam, struct v4l2cam *v,
 	                : 0;
 	in->max_exposure_us =
 	        v->expctl.has_absolute ? (uint32_t)v->exp_max * 100 : 0;
+	if (v->gain_id) { /* in multiples of the default, camera_set_gain's */
+		in->min_gain = (double)v->gain_min / v->gain_unity;
+		in->max_gain = (double)v->gain_max / v->gain_unity;
+	}
 	return OGM_OK;
 }
 
@@ -711,8 +715,10 @@ static double frame_level(const struct v4l2cam *v, const uint8_t *p,
 }
 
 /* After an exposure change from from_us to to_us: expect the image level
- * to follow, where it can be seen (the last frame clearly lit and not
- * saturated, a change of at least 1.5x left before saturation). Else the
+ * to follow, where it can be seen (the last frame lit, 2-80 % of the
+ * range, and a change of at least 1.5x left before saturation). It has
+ * followed once it moved 30 % of the way (in log): the black level may be
+ * unknown (0 for V4L2), which shrinks the apparent ratio. Else the
  * time and frame-count rule alone decides (camera_v4l2_may_be_stale). */
 static void level_expect(struct camera *cam, struct v4l2cam *v,
                          uint32_t from_us, uint32_t to_us)
@@ -725,7 +731,7 @@ static void level_expect(struct camera *cam, struct v4l2cam *v,
 	if (!v->have_mean || !from_us || !to_us || w <= b || sig <= 0)
 		return;
 	v->have_mean = 0; /* the reference is of the old exposure */
-	if (sig < 0.05 * (w - b) || sig > 0.8 * (w - b))
+	if (sig < 0.02 * (w - b) || sig > 0.8 * (w - b))
 		return;
 	r = (double)to_us / from_us;
 	room = (0.95 * w - b) / sig;
@@ -753,7 +759,7 @@ static int level_check(struct camera *cam, struct v4l2cam *v, double level)
 	if (sig < 1)
 		sig = 1;
 	moved = log(sig / (v->lvl.ref - b)) / log(v->lvl.ratio);
-	if (moved >= 0.5) {
+	if (moved >= 0.3) {
 		v->lvl.active = 0;
 		return 0;
 	}

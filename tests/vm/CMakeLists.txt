@@ -14,3 +14,6 @@ target_link_libraries(vm_v4l2_vivid PRIVATE ogm_host)
 
 # Attaches ogm-sim's USB/IP camera (--usbip) to vhci_hcd (tests/vm/uvc.sh).
 add_executable(vm_usbip_attach usbip_attach.c)
+# Exposure changes through V4L2 + uvcvideo against ogm-sim's truth file.
+add_executable(vm_uvc_exposure uvc_exposure.c)
+target_link_libraries(vm_uvc_exposure PRIVATE ogm_host)

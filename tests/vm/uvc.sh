@@ -18,7 +18,8 @@ uvc_port=3240
 uvc_vhci=/sys/devices/platform/vhci_hcd.0
 uvc_sim_pid=
 
-uvc_sim() { # extra ogm-sim options...
+uvc_sim() { # extra ogm-sim options... (a new truth file each time)
+	rm -f "$uvc_dir/truth.csv"
 	timeout 600 "$bin/ogm-sim" serve ${OGM_VM_DEBUG:+-vv} --realtime -W 32 -H 24 \
 		--link "$uvc_dir/l.sock" --socket "$uvc_dir/e.sock" --usbip $uvc_port \
 		--uvc-truth "$uvc_dir/truth.csv" "$@" >>"$uvc_dir/sim.log" 2>&1 &
@@ -40,7 +41,8 @@ uvc_node() { # builtins only: it runs in loops, and a fork is slow under TCG
 	for d in /sys/class/video4linux/video*; do
 		read -r name <"$d/name" 2>/dev/null || continue
 		read -r index <"$d/index" 2>/dev/null || continue
-		[ "$name" = "ogm-sim UVC camera" ] && [ "$index" = 0 ] &&
+		# uvcvideo names it "PRODUCT: ENTITY", cut at 31 characters
+		[[ $name == "ogm-sim UVC camera"* ]] && [ "$index" = 0 ] &&
 			{ echo "/dev/${d##*/}"; return 0; }
 	done
 	return 1
@@ -76,7 +78,7 @@ uvc_attach() {
 	}
 	dmesg | grep -i -E 'uvcvideo|usb 3-1|vhci' | tail -6
 	local n; n=$(uvc_node)
-	echo "uvcvideo bound: $n ($(cat /sys/class/video4linux/${n#/dev/}/name))"
+	echo "uvcvideo bound: $n ($(cat "/sys/class/video4linux/${n#/dev/}/name"))"
 	ls -d /sys/bus/usb/drivers/uvcvideo/*:1.0 >/dev/null 2>&1 ||
 		{ echo "uvcvideo is not bound to interface 0"; return 1; }
 	# the scene needs light: the shutter open, as a capture leaves it
@@ -88,7 +90,7 @@ uvc_list() {
 	timeout 30 "$bin/ogm" list --json >"$uvc_dir/list.json" 2>"$uvc_dir/list.err" ||
 		{ cat "$uvc_dir/list.err"; return 1; }
 	jq -c ".cameras[] | select(.uri == \"v4l2:$n\")" "$uvc_dir/list.json" | tee "$uvc_dir/cam.json"
-	jq -e '.model == "ogm-sim UVC camera" and .exposure_control and .linear_raw and
+	jq -e '(.model | startswith("ogm-sim UVC camera")) and .exposure_control and .linear_raw and
 		.min_exposure_us == 100 and .max_exposure_us == 1000000 and
 		.driver == "v4l2:uvcvideo"' "$uvc_dir/cam.json" >/dev/null
 }
@@ -97,23 +99,25 @@ uvc_controls() {
 	local n o="$bin/ogm" j=$uvc_dir/ctl.json
 	n=v4l2:$(uvc_node) || return 1
 	timeout 30 "$o" camera "$n" --json >"$j" || return 1
-	jq -c '.controls[] | select(.name | test("exposure|gain")) | [.name, .value, .min, .max]' "$j"
+	timeout 30 "$o" camera "$n" | grep -E 'exposure|gain'
+	[ -z "${OGM_VM_DEBUG:-}" ] || cat "$j"
 	jq -e '[.controls[].name] | index("exposure_time_absolute") and index("gain") and
 		index("auto_exposure")' "$j" >/dev/null || { echo "controls missing"; return 1; }
 	# Opening through the backend switched auto exposure off (manual = 1).
-	[ "$(timeout 30 "$o" camera "$n" --get auto_exposure)" = 1 ] ||
+	[ "$(timeout 30 "$o" camera "$n" --get auto_exposure)" = "Manual Mode" ] ||
 		{ echo "auto_exposure is not manual after open"; return 1; }
 	[ "$(timeout 30 "$o" camera "$n" --set gain=32 --get gain)" = 32 ] || return 1
 	timeout 30 "$o" camera "$n" --set gain=16 >/dev/null || return 1
 	[ "$(timeout 30 "$o" camera "$n" --set exposure_time_absolute=250 --get exposure_time_absolute)" = 250 ] || return 1
 	# With auto exposure back on, uvcvideo turns the camera's stall
 	# ("wrong state") into EACCES: ogm says the control refused.
-	timeout 30 "$o" camera "$n" --set auto_exposure=3 >/dev/null || return 1
+	timeout 30 "$o" camera "$n" --set "auto_exposure=Aperture Priority Mode" >/dev/null || return 1
 	if timeout 30 "$o" camera "$n" --set exposure_time_absolute=40 2>"$uvc_dir/ctl.err"; then
 		echo "exposure accepted under auto exposure"; return 1
 	fi
 	cat "$uvc_dir/ctl.err"
-	timeout 30 "$o" camera "$n" --set auto_exposure=1 >/dev/null
+	grep -q "Permission denied" "$uvc_dir/ctl.err" || { echo "not EACCES"; return 1; }
+	timeout 30 "$o" camera "$n" --set "auto_exposure=Manual Mode" >/dev/null
 }
 
 # Mean of the G channel of an EXR, by OpenImageIO's iinfo (a peer reader).
@@ -167,24 +171,74 @@ uvc_capture() {
 	tail -5 "$uvc_dir/capv.out"
 	uvc_ogm 150 capture --yes --no-progress -o "$uvc_dir/ds" "$uvc_dir/s.yaml" \
 		>"$uvc_dir/caps.out" 2>&1 || { cat "$uvc_dir/caps.out"; return 1; }
-	python3 - "$uvc_dir/dv" "$uvc_dir/ds" <<-'EOF'
-	import csv, sys
-	def rows(d):
-	    with open(d + "/reflectance/sample/directions.csv") as f:
-	        return list(csv.DictReader(f))
-	v, s = rows(sys.argv[1]), rows(sys.argv[2])
-	print("columns:", list(v[0].keys()))
+	# iinfo (OpenImageIO) reads each direction's reflectance EXR of both
+	local f v sv
+	: >"$uvc_dir/cmp.txt"
+	for f in $(tail -n +2 "$uvc_dir/dv/reflectance/sample/directions.csv" | cut -d, -f3); do
+		v=$(iinfo --stats "$uvc_dir/dv/reflectance/sample/$f" | awk '/Stats Avg:/{print $3, $4, $5; exit}')
+		sv=$(iinfo --stats "$uvc_dir/ds/reflectance/sample/$f" | awk '/Stats Avg:/{print $3, $4, $5; exit}')
+		echo "$f $v $sv" >>"$uvc_dir/cmp.txt"
+	done
+	python3 - "$uvc_dir/cmp.txt" <<-'EOF'
+	import sys
+	rows = [l.split() for l in open(sys.argv[1])]
 	worst = 0
-	for a, b in zip(v, s):
-	    for k in a:
-	        if k.startswith(("R", "G", "B", "mean")) or "refl" in k:
-	            x, y = float(a[k]), float(b[k])
-	            d = abs(x - y) / max(abs(y), 1e-9)
-	            worst = max(worst, d)
-	            print("%s: v4l2 %.4f sim %.4f (%.2f %%)" % (k, x, y, 100 * d))
-	print("worst relative difference %.2f %%" % (100 * worst))
-	sys.exit(0 if len(v) == len(s) == 2 and worst < 0.05 else 1)
+	for r in rows:
+	    v, s = list(map(float, r[1:4])), list(map(float, r[4:7]))
+	    d = max(abs(a - b) / b for a, b in zip(v, s))
+	    worst = max(worst, d)
+	    print("%s: v4l2 %s, sim %s (RGB means of the reflectance), %.2f %%" %
+	          (r[0], " ".join("%.4f" % x for x in v), " ".join("%.4f" % x for x in s), 100 * d))
+	print("worst relative difference of a channel mean: %.2f %%" % (100 * worst))
+	sys.exit(0 if len(rows) == 2 and worst < 0.02 else 1)
 	EOF
+}
+
+# Exposure changes with a 2-frame latency: vm_uvc_exposure (uvc_exposure.c).
+uvc_exposure() {
+	local n; n=$(uvc_node) || return 1
+	timeout 60 "$bin/vm_uvc_exposure" "$n" "$uvc_dir/truth.csv" 2
+}
+
+# Unplug mid-capture (vhci detach): a safe stop naming the fault; plugged
+# in again, --resume completes the dataset.
+uvc_unplug() {
+	local n ds=$uvc_dir/du out=$uvc_dir/capu.out cap i rc
+	n=v4l2:$(uvc_node) || return 1
+	uvc_plan "$uvc_dir/u.yaml" "$n"
+	uvc_ogm 150 capture --yes --no-progress -o "$ds" "$uvc_dir/u.yaml" >"$out" 2>&1 &
+	cap=$!
+	for i in $(seq 600); do
+		ls "$ds"/hdr/white/*.exr >/dev/null 2>&1 && break
+		kill -0 $cap 2>/dev/null || break
+		sleep 0.1
+	done
+	echo "unplug: detaching after $(ls "$ds"/hdr/white 2>/dev/null | wc -l) white file(s)"
+	echo 0 >"$uvc_vhci/detach"
+	wait $cap
+	rc=$?
+	tail -4 "$out"
+	[ $rc -eq 1 ] && grep -q OGM_ERR_DISCONNECTED "$out" && grep -q 'shutter closed' "$out" &&
+		grep -q -- --resume "$out" || { cat "$out"; echo "no safe stop (exit $rc)"; return 1; }
+	uvc_wait_node 10 gone
+	uvc_attach_dev || { echo "not attached again"; return 1; }
+	[ "v4l2:$(uvc_node)" = "$n" ] || { echo "the camera came back as $(uvc_node)"; return 1; }
+	uvc_ogm 150 capture --yes --no-progress --resume "$ds" >"$out.2" 2>&1 ||
+		{ cat "$out.2"; echo "resume failed"; return 1; }
+	grep 'already done' "$out.2"
+	timeout 60 "$bin/ogm" verify "$ds" || { echo "resumed dataset does not verify"; return 1; }
+}
+
+# A camera that reports every exposure set but ignores it: ogm-sim again,
+# with --uvc-fault ignore-exposure; the backend must notice.
+uvc_ignores_exposure() {
+	echo 0 >"$uvc_vhci/detach"
+	uvc_wait_node 10 gone
+	uvc_sim_kill
+	uvc_sim --uvc-fault ignore-exposure || return 1
+	uvc_attach_dev || { echo "not attached"; return 1; }
+	uvc_ogm 30 shutter open >/dev/null 2>&1 || return 1
+	timeout 60 "$bin/vm_uvc_exposure" "$(uvc_node)" "$uvc_dir/truth.csv" 2 ignored
 }
 
 uvc_stop() {
@@ -194,5 +248,3 @@ uvc_stop() {
 	echo "--- ogm-sim log (tail)"; tail -5 "$uvc_dir/sim.log"
 }
 
-uvc_unplug() { echo "not yet"; return 1; }
-uvc_ignores_exposure() { echo "not yet"; return 1; }
