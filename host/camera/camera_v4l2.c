@@ -142,11 +142,17 @@ struct v4l2cam {
 	int32_t exp_min, exp_max, exp_step;
 	uint32_t gain_id; /* V4L2_CID_ANALOGUE_GAIN or V4L2_CID_GAIN, 0 none */
 	int32_t gain_min, gain_max, gain_unity;
-	int timeperframe;     /* driver supports V4L2_CAP_TIMEPERFRAME */
-	uint32_t period_us;   /* current frame period */
-	uint32_t exposure_us; /* exposure applied to the device */
-	int64_t change_us;    /* when exposure/arm last changed */
-	unsigned pipeline;    /* frame periods to wait after change_us */
+	int timeperframe;         /* driver supports V4L2_CAP_TIMEPERFRAME */
+	uint32_t period_us;       /* current frame period */
+	uint32_t stale_period_us; /* period the stale rule counts in: the
+	                             longest of the frame period, the
+	                             exposures before and after the change
+	                             and the spacing of the last frames */
+	int64_t last_ts;          /* driver stamp of the previous frame */
+	uint32_t interval_us;     /* and the spacing to the one before */
+	uint32_t exposure_us;     /* exposure applied to the device */
+	int64_t change_us;        /* when exposure/arm last changed */
+	unsigned pipeline;        /* frame periods to wait after change_us */
 	uint32_t frames_since_change;
 	int have_seq;
 	uint32_t last_seq;
@@ -301,6 +307,40 @@ static void max_size(int fd, uint32_t fourcc, uint32_t *w, uint32_t *h)
 	}
 }
 
+/* "FOURCC:WxH" of every format the device offers, at its largest size,
+ * for `ogm list` (as many as fit in info->formats). */
+static void list_formats(int fd, struct camera_info *info)
+{
+	struct v4l2_fmtdesc d;
+	size_t used = 0;
+
+	info->formats[0] = 0;
+	for (uint32_t i = 0;; i++) {
+		char fcc[5], item[48];
+		uint32_t w, h;
+		memset(&d, 0, sizeof(d));
+		d.index = i;
+		d.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+		if (xioctl(fd, VIDIOC_ENUM_FMT, &d) < 0)
+			break;
+		for (int k = 0; k < 4;
+		     k++) { /* printable, whatever the driver */
+			char ch = (char)(d.pixelformat >> (8 * k));
+			fcc[k] = ch >= ' ' && ch <= '~' ? ch : '?';
+		}
+		fcc[4] = 0;
+		for (int k = 3; k > 0 && fcc[k] == ' '; k--)
+			fcc[k] = 0;
+		max_size(fd, d.pixelformat, &w, &h);
+		int n = snprintf(item, sizeof item, "%s%s:%ux%u",
+		                 used ? " " : "", fcc, w, h);
+		if (n < 0 || used + (size_t)n >= sizeof info->formats)
+			break;
+		memcpy(info->formats + used, item, (size_t)n + 1);
+		used += (size_t)n;
+	}
+}
+
 static void stop_streaming(struct v4l2cam *v)
 {
 	enum v4l2_buf_type t = V4L2_BUF_TYPE_VIDEO_CAPTURE;
@@ -321,6 +361,7 @@ static void stop_streaming(struct v4l2cam *v)
 	memset(v->buf, 0, sizeof(v->buf));
 	v->nbuf = 0;
 	v->have_seq = 0;
+	v->last_ts = 0;
 }
 
 static int set_format(struct camera *cam, struct v4l2cam *v,
@@ -419,6 +460,7 @@ static int start_streaming(struct camera *cam, struct v4l2cam *v)
 		goto fail;
 	v->streaming = 1;
 	v->have_seq = 0;
+	v->last_ts = 0;
 	return OGM_OK;
 fail : {
 	int e = errno;
@@ -814,6 +856,15 @@ static int apply_exposure(struct camera *cam, struct v4l2cam *v, uint32_t us,
 		          *actual);
 	fit_period(v, *actual);
 	level_expect(cam, v, v->exposure_us, *actual);
+	/* A camera stretches its frames to the exposure: the frames still in
+	 * its pipeline come at the old exposure's pace, not the nominal. */
+	v->stale_period_us = v->period_us;
+	if (v->exposure_us > v->stale_period_us)
+		v->stale_period_us = v->exposure_us;
+	if (*actual > v->stale_period_us)
+		v->stale_period_us = *actual;
+	if (v->interval_us > v->stale_period_us)
+		v->stale_period_us = v->interval_us;
 	v->exposure_us = *actual;
 	v->change_us = mono_us();
 	v->frames_since_change = 0;
@@ -878,6 +929,7 @@ static int frame_stale(struct camera *cam, struct v4l2cam *v,
                        const struct v4l2_buffer *b, int64_t *ts)
 {
 	unsigned min_frames = 1;
+	uint32_t period;
 
 	if (v->have_seq)
 		cam->stats.drops +=
@@ -897,14 +949,24 @@ static int frame_stale(struct camera *cam, struct v4l2cam *v,
 	    V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC) {
 		*ts = mono_us();
 		min_frames = v->nbuf + v->pipeline + 1;
-	} else if ((b->flags & V4L2_BUF_FLAG_TSTAMP_SRC_MASK) ==
-	           V4L2_BUF_FLAG_TSTAMP_SRC_SOE) {
-		*ts += v->exposure_us;
+	} else {
+		int64_t raw = *ts;
+		if (v->last_ts && raw > v->last_ts &&
+		    raw - v->last_ts < 60000000)
+			v->interval_us = (uint32_t)(raw - v->last_ts);
+		v->last_ts = raw;
+		if ((b->flags & V4L2_BUF_FLAG_TSTAMP_SRC_MASK) ==
+		    V4L2_BUF_FLAG_TSTAMP_SRC_SOE)
+			*ts += v->exposure_us;
 	}
+	period = v->stale_period_us > v->period_us ? v->stale_period_us
+	                                           : v->period_us;
+	/* half a period more: frame starts drift late on a loaded host */
 	return (b->flags & V4L2_BUF_FLAG_ERROR) ||
 	       camera_v4l2_may_be_stale(*ts, v->change_us,
-	                                v->frames_since_change, v->exposure_us,
-	                                v->period_us, v->pipeline, min_frames);
+	                                v->frames_since_change,
+	                                v->exposure_us + period / 2, period,
+	                                v->pipeline, min_frames);
 }
 
 static int v4l2_wait(struct camera *cam, int64_t timeout_us,
@@ -1051,6 +1113,7 @@ static int v4l2_list(struct camera_info *out, size_t max, size_t *count)
 				                      f->bits);
 			}
 		}
+		list_formats(fd, &cam.info);
 		close(fd);
 		if (n < max)
 			out[n] = cam.info;

@@ -48,7 +48,7 @@ check usb_sim_exit usb_sim_stop
 # The camera as a UVC device over USB/IP (vhci_hcd + uvcvideo).
 load vhci_hcd && load uvcvideo && ip link set lo up
 . "$repo/tests/vm/uvc.sh"
-for c in attach list controls snap_linear exposure capture unplug ignores_exposure; do check uvc_$c uvc_$c; done
+for c in attach list controls snap_linear exposure unplug capture ignores_exposure; do check uvc_$c uvc_$c; done
 check uvc_detach uvc_stop
 echo "vm tests: $pass passed, $fail failed"
 [ $fail -eq 0 ]

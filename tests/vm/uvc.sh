@@ -99,42 +99,36 @@ uvc_controls() {
 	local n o="$bin/ogm" j=$uvc_dir/ctl.json
 	n=v4l2:$(uvc_node) || return 1
 	timeout 30 "$o" camera "$n" --json >"$j" || return 1
-	timeout 30 "$o" camera "$n" | grep -E 'exposure|gain'
-	[ -z "${OGM_VM_DEBUG:-}" ] || cat "$j"
-	jq -e '[.controls[].name] | index("exposure_time_absolute") and index("gain") and
-		index("auto_exposure")' "$j" >/dev/null || { echo "controls missing"; return 1; }
-	# Opening through the backend switched auto exposure off (manual = 1).
-	[ "$(timeout 30 "$o" camera "$n" --get auto_exposure)" = "Manual Mode" ] ||
-		{ echo "auto_exposure is not manual after open"; return 1; }
-	[ "$(timeout 30 "$o" camera "$n" --set gain=32 --get gain)" = 32 ] || return 1
-	timeout 30 "$o" camera "$n" --set gain=16 >/dev/null || return 1
-	[ "$(timeout 30 "$o" camera "$n" --set exposure_time_absolute=250 --get exposure_time_absolute)" = 250 ] || return 1
-	# With auto exposure back on, uvcvideo turns the camera's stall
-	# ("wrong state") into EACCES: ogm says the control refused.
-	timeout 30 "$o" camera "$n" --set "auto_exposure=Aperture Priority Mode" >/dev/null || return 1
-	if timeout 30 "$o" camera "$n" --set exposure_time_absolute=40 2>"$uvc_dir/ctl.err"; then
+	jq -r '.controls[] | select(.name | test("exposure|gain")) | "  \(.name) = \(.value) [\(.min)..\(.max)]"' "$j"
+	# Opening through the backend switched auto exposure off.
+	jq -e '[.controls[] | {(.name): .value}] | add | .auto_exposure == "Manual Mode" and
+		.exposure_time_absolute and .gain' "$j" >/dev/null ||
+		{ echo "controls missing, or auto exposure not manual after open"; return 1; }
+	[ "$(timeout 30 "$o" camera "$n" --set gain=32 --set exposure_time_absolute=250 \
+		--get gain --get exposure_time_absolute | tr '\n' ' ')" = "32 250 " ] ||
+		{ echo "gain/exposure not read back"; return 1; }
+	# With auto exposure back on (in the same process: opening the camera
+	# switches it to manual), uvcvideo turns the camera's stall ("wrong
+	# state") into EACCES: ogm says the control refused.
+	if timeout 30 "$o" camera "$n" --set "auto_exposure=Aperture Priority Mode" \
+		--set exposure_time_absolute=40 2>"$uvc_dir/ctl.err"; then
 		echo "exposure accepted under auto exposure"; return 1
 	fi
 	cat "$uvc_dir/ctl.err"
 	grep -q "Permission denied" "$uvc_dir/ctl.err" || { echo "not EACCES"; return 1; }
-	timeout 30 "$o" camera "$n" --set "auto_exposure=Manual Mode" >/dev/null
-}
-
-# Mean of the G channel of an EXR, by OpenImageIO's iinfo (a peer reader).
-uvc_mean() {
-	iinfo --stats "$1" | awk '/Stats Avg:/{print $4; exit}'
 }
 
 # ogm snap at 1, 2, 4 and 8 ms: the mean is a + b t within the noise.
+# OpenImageIO's iinfo (a peer reader) gives the G channel means.
 uvc_snap_linear() {
-	local n e i=0 t m
+	local n e
 	n=v4l2:$(uvc_node) || return 1
-	: >"$uvc_dir/lin.txt"
 	for e in 0.001 0.002 0.004 0.008; do
 		timeout 60 "$bin/ogm" snap "$n" --exposure $e -o "$uvc_dir/snap$e.exr" ||
 			return 1
-		echo "$e $(uvc_mean "$uvc_dir/snap$e.exr")" >>"$uvc_dir/lin.txt"
 	done
+	iinfo --stats "$uvc_dir"/snap0.00{1,2,4,8}.exr | awk -v e="0.001 0.002 0.004 0.008" \
+		'BEGIN{split(e, t)} /Stats Avg:/{print t[++k], $4}' >"$uvc_dir/lin.txt"
 	cat "$uvc_dir/lin.txt"
 	python3 - "$uvc_dir/lin.txt" <<-'EOF'
 	import sys
@@ -144,8 +138,8 @@ uvc_snap_linear() {
 	a = (sy - b * sx) / n
 	worst = max(abs(m - a - b * t) / (b * t) for t, m in p)
 	print("fit: black %.1f DN, %.0f DN/s; worst residual %.2f %% of the signal" % (a, b, 100 * worst))
-	# the frame mean over 1536 green samples: noise well under 1 %
-	sys.exit(0 if worst < 0.02 and abs(a - 1024) < 30 else 1)
+	# the frame mean over 768 green values: its noise is well under 1 %
+	sys.exit(0 if n == 4 and worst < 0.02 and abs(a - 1024) < 30 else 1)
 	EOF
 }
 
@@ -160,22 +154,18 @@ uvc_plan() { # file uri
 	EOF
 }
 
-# A small capture through V4L2 and the same through the sim camera: the
-# white-normalised reflectance of each direction agrees within the noise.
+# The reflectance of the V4L2 dataset (uvc_unplug's, resumed) and of the
+# same plan through the sim camera agree within the noise: iinfo
+# (OpenImageIO) reads each direction's reflectance EXR of both.
 uvc_capture() {
-	local n; n=v4l2:$(uvc_node) || return 1
-	uvc_plan "$uvc_dir/v.yaml" "$n"
+	local f v sv
+	[ -f "$uvc_dir/du/manifest.json" ] || { echo "no V4L2 dataset (uvc_unplug)"; return 1; }
 	uvc_plan "$uvc_dir/s.yaml" sim
-	uvc_ogm 150 capture --yes --no-progress -o "$uvc_dir/dv" "$uvc_dir/v.yaml" \
-		>"$uvc_dir/capv.out" 2>&1 || { cat "$uvc_dir/capv.out"; return 1; }
-	tail -5 "$uvc_dir/capv.out"
 	uvc_ogm 150 capture --yes --no-progress -o "$uvc_dir/ds" "$uvc_dir/s.yaml" \
 		>"$uvc_dir/caps.out" 2>&1 || { cat "$uvc_dir/caps.out"; return 1; }
-	# iinfo (OpenImageIO) reads each direction's reflectance EXR of both
-	local f v sv
 	: >"$uvc_dir/cmp.txt"
-	for f in $(tail -n +2 "$uvc_dir/dv/reflectance/sample/directions.csv" | cut -d, -f3); do
-		v=$(iinfo --stats "$uvc_dir/dv/reflectance/sample/$f" | awk '/Stats Avg:/{print $3, $4, $5; exit}')
+	for f in $(tail -n +2 "$uvc_dir/du/reflectance/sample/directions.csv" | cut -d, -f3); do
+		v=$(iinfo --stats "$uvc_dir/du/reflectance/sample/$f" | awk '/Stats Avg:/{print $3, $4, $5; exit}')
 		sv=$(iinfo --stats "$uvc_dir/ds/reflectance/sample/$f" | awk '/Stats Avg:/{print $3, $4, $5; exit}')
 		echo "$f $v $sv" >>"$uvc_dir/cmp.txt"
 	done
