@@ -105,8 +105,10 @@ uvc_controls() {
 		.exposure_time_absolute and .gain' "$j" >/dev/null ||
 		{ echo "controls missing, or auto exposure not manual after open"; return 1; }
 	[ "$(timeout 30 "$o" camera "$n" --set gain=32 --set exposure_time_absolute=250 \
-		--get gain --get exposure_time_absolute | tr '\n' ' ')" = "32 250 " ] ||
-		{ echo "gain/exposure not read back"; return 1; }
+		--get exposure_time_absolute)" = 250 ] || { echo "exposure not read back"; return 1; }
+	grep -q 'gain = 32' <<<"$(timeout 30 "$o" camera "$n")" || { echo "gain 32 not kept"; return 1; }
+	[ "$(timeout 30 "$o" camera "$n" --set gain=16 --get gain)" = 16 ] ||
+		{ echo "gain not read back"; return 1; }
 	# With auto exposure back on (in the same process: opening the camera
 	# switches it to manual), uvcvideo turns the camera's stall ("wrong
 	# state") into EACCES: ogm says the control refused.
@@ -236,5 +238,8 @@ uvc_stop() {
 	uvc_wait_node 10 gone
 	uvc_sim_kill
 	echo "--- ogm-sim log (tail)"; tail -5 "$uvc_dir/sim.log"
+	# for a look afterwards: run.sh's results share (build-vm/out/uvc)
+	[ -d /tmp/out ] && cp -r "$uvc_dir" /tmp/out/uvc 2>/dev/null
+	return 0
 }
 

@@ -91,7 +91,8 @@ int main(int argc, char **argv)
 	double s1, s2, s3;
 
 	if (argc < 4) {
-		fprintf(stderr, "usage: %s /dev/videoN TRUTH LATENCY [ignored]\n",
+		fprintf(stderr,
+		        "usage: %s /dev/videoN TRUTH LATENCY [ignored]\n",
 		        argv[0]);
 		return 2;
 	}
@@ -106,8 +107,8 @@ int main(int argc, char **argv)
 	CHECK(!err && s1 > 1000, "a lit frame at 8 ms (%.0f DN)", s1);
 	s2 = take(cam, 32000, &err);
 	if (ignored) {
-		CHECK(err == OGM_ERR_CAMERA &&
-		              strstr(camera_errmsg(cam), "ignored the exposure"),
+		CHECK(err == OGM_ERR_CAMERA && strstr(camera_errmsg(cam),
+		                                      "ignored the exposure"),
 		      "the backend notices the ignored change (%s: %s)",
 		      ogm_strerror(err), camera_errmsg(cam));
 		CHECK(truth_count(argv[2], 32000, 8000) == 0 &&
@@ -125,14 +126,15 @@ int main(int argc, char **argv)
 	      "back at 8 ms: the 8 ms signal again (%.3f)", s3 / s1);
 	camera_get_stats(cam, &st);
 	printf("frames %llu, discarded %llu, drops %llu\n",
-	       (unsigned long long)st.frames,
-	       (unsigned long long)st.discarded, (unsigned long long)st.drops);
+	       (unsigned long long)st.frames, (unsigned long long)st.discarded,
+	       (unsigned long long)st.drops);
 	/* the latency frames existed (truth) and were thrown away */
 	CHECK(truth_count(argv[2], 32000, 8000) >= latency,
 	      "truth: %d frame(s) still at 8 ms after 32 ms was set",
 	      truth_count(argv[2], 32000, 8000));
 	CHECK(st.discarded >= 2 * (unsigned)latency,
-	      "discarded %llu >= 2 x latency", (unsigned long long)st.discarded);
+	      "discarded %llu >= 2 x latency",
+	      (unsigned long long)st.discarded);
 	camera_free(cam);
 	return check_report();
 }
