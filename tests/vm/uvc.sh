@@ -145,11 +145,14 @@ uvc_snap_linear() {
 	EOF
 }
 
+# The whole frame, no ROI: the simulator draws a sample's texture for
+# the size it renders, so a 16x16 view is not the centre of a 32x24 one
+# (the white plate has no texture and would hide that).
 uvc_plan() { # file uri
 	cat >"$1" <<-EOF
 	sample: silk-red
 	white: white
-	camera: {uri: "$2", roi: [16, 16]}
+	camera: {uri: "$2"}
 	directions: [[20, 0], [40, 180]]
 	exposures: [1/400, 1/100, 1/25]
 	passes: [dark, white, sample]
@@ -235,7 +238,7 @@ uvc_ignores_exposure() {
 
 uvc_stop() {
 	echo 0 >"$uvc_vhci/detach" 2>/dev/null
-	uvc_wait_node 10 gone
+	uvc_wait_node 10 gone || { echo "the node is still there after detach"; return 1; }
 	uvc_sim_kill
 	echo "--- ogm-sim log (tail)"; tail -5 "$uvc_dir/sim.log"
 	# for a look afterwards: run.sh's results share (build-vm/out/uvc)
