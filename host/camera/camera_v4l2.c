@@ -902,10 +902,19 @@ static int v4l2_arm(struct camera *cam, const struct camera_arming *arm)
 		if (err)
 			return err;
 	} else if (!changed) {
-		/* Same exposure: only frames started after the arm count. */
-		v->change_us = mono_us();
-		v->frames_since_change = 0;
-		v->pipeline = 1;
+		/* Same exposure: only frames started after the arm count. An
+		 * exposure set just before (camera_set_exposure, then the arm
+		 * of camera_capture) keeps its longer wait for the frames in
+		 * the sensor's pipeline. */
+		int64_t now = mono_us();
+		int64_t p = v->stale_period_us > v->period_us
+		                    ? v->stale_period_us
+		                    : v->period_us;
+		if (now + p >= v->change_us + (int64_t)v->pipeline * p) {
+			v->change_us = now;
+			v->frames_since_change = 0;
+			v->pipeline = 1;
+		}
 	}
 	v->arm = *arm;
 	v->armed = 1;

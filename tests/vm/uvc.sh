@@ -145,14 +145,14 @@ uvc_snap_linear() {
 	EOF
 }
 
-# The whole frame, no ROI: the simulator draws a sample's texture for
-# the size it renders, so a 16x16 view is not the centre of a 32x24 one
-# (the white plate has no texture and would hide that).
+# The whole 32 x 24 frame as the ROI: the simulator draws a sample's
+# texture for the size it renders, so a 16x16 view is not the centre of
+# a 32x24 one (the white plate has no texture and would hide that).
 uvc_plan() { # file uri
 	cat >"$1" <<-EOF
 	sample: silk-red
 	white: white
-	camera: {uri: "$2"}
+	camera: {uri: "$2", roi: [32, 24]}
 	directions: [[20, 0], [40, 180]]
 	exposures: [1/400, 1/100, 1/25]
 	passes: [dark, white, sample]
@@ -227,7 +227,7 @@ uvc_unplug() {
 # A camera that reports every exposure set but ignores it: ogm-sim again,
 # with --uvc-fault ignore-exposure; the backend must notice.
 uvc_ignores_exposure() {
-	echo 0 >"$uvc_vhci/detach"
+	echo 0 >"$uvc_vhci/detach" 2>/dev/null # (detached already if a check failed)
 	uvc_wait_node 10 gone
 	uvc_sim_kill
 	uvc_sim --uvc-fault ignore-exposure || return 1
