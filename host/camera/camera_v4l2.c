@@ -24,6 +24,7 @@
 #include <errno.h>
 #include <fcntl.h>
 #include <glob.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -141,11 +142,17 @@ struct v4l2cam {
 	int32_t exp_min, exp_max, exp_step;
 	uint32_t gain_id; /* V4L2_CID_ANALOGUE_GAIN or V4L2_CID_GAIN, 0 none */
 	int32_t gain_min, gain_max, gain_unity;
-	int timeperframe;     /* driver supports V4L2_CAP_TIMEPERFRAME */
-	uint32_t period_us;   /* current frame period */
-	uint32_t exposure_us; /* exposure applied to the device */
-	int64_t change_us;    /* when exposure/arm last changed */
-	unsigned pipeline;    /* frame periods to wait after change_us */
+	int timeperframe;         /* driver supports V4L2_CAP_TIMEPERFRAME */
+	uint32_t period_us;       /* current frame period */
+	uint32_t stale_period_us; /* period the stale rule counts in: the
+	                             longest of the frame period, the
+	                             exposures before and after the change
+	                             and the spacing of the last frames */
+	int64_t last_ts;          /* driver stamp of the previous frame */
+	uint32_t interval_us;     /* and the spacing to the one before */
+	uint32_t exposure_us;     /* exposure applied to the device */
+	int64_t change_us;        /* when exposure/arm last changed */
+	unsigned pipeline;        /* frame periods to wait after change_us */
 	uint32_t frames_since_change;
 	int have_seq;
 	uint32_t last_seq;
@@ -153,7 +160,19 @@ struct v4l2cam {
 	int armed;
 	struct camera_arming arm;
 	int warned_nominal;
+	double last_mean; /* raw level of the last frame returned */
+	int have_mean;    /* ... at the exposure and gain in effect */
+	struct {
+		int active;        /* the next frames must show the change */
+		double ref, ratio; /* level before, expected signal ratio */
+		uint32_t from_us;  /* exposure before the change */
+		unsigned waited;   /* frames still at the old level */
+	} lvl;
 };
+
+/* Frames a camera may take to show a new exposure in its image before
+ * it counts as ignoring the change (real UVC sensors: 1-3). */
+#define V4L2_LEVEL_FRAMES 8
 
 /* V4L2 stamps buffers with CLOCK_MONOTONIC: exposure changes are timed on
  * it too, whatever clock the caller waits on. */
@@ -288,6 +307,40 @@ static void max_size(int fd, uint32_t fourcc, uint32_t *w, uint32_t *h)
 	}
 }
 
+/* "FOURCC:WxH" of every format the device offers, at its largest size,
+ * for `ogm list` (as many as fit in info->formats). */
+static void list_formats(int fd, struct camera_info *info)
+{
+	struct v4l2_fmtdesc d;
+	size_t used = 0;
+
+	info->formats[0] = 0;
+	for (uint32_t i = 0;; i++) {
+		char fcc[5], item[48];
+		uint32_t w, h;
+		memset(&d, 0, sizeof(d));
+		d.index = i;
+		d.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+		if (xioctl(fd, VIDIOC_ENUM_FMT, &d) < 0)
+			break;
+		for (int k = 0; k < 4;
+		     k++) { /* printable, whatever the driver */
+			char ch = (char)(d.pixelformat >> (8 * k));
+			fcc[k] = ch >= ' ' && ch <= '~' ? ch : '?';
+		}
+		fcc[4] = 0;
+		for (int k = 3; k > 0 && fcc[k] == ' '; k--)
+			fcc[k] = 0;
+		max_size(fd, d.pixelformat, &w, &h);
+		int n = snprintf(item, sizeof item, "%s%s:%ux%u",
+		                 used ? " " : "", fcc, w, h);
+		if (n < 0 || used + (size_t)n >= sizeof info->formats)
+			break;
+		memcpy(info->formats + used, item, (size_t)n + 1);
+		used += (size_t)n;
+	}
+}
+
 static void stop_streaming(struct v4l2cam *v)
 {
 	enum v4l2_buf_type t = V4L2_BUF_TYPE_VIDEO_CAPTURE;
@@ -308,6 +361,7 @@ static void stop_streaming(struct v4l2cam *v)
 	memset(v->buf, 0, sizeof(v->buf));
 	v->nbuf = 0;
 	v->have_seq = 0;
+	v->last_ts = 0;
 }
 
 static int set_format(struct camera *cam, struct v4l2cam *v,
@@ -406,6 +460,7 @@ static int start_streaming(struct camera *cam, struct v4l2cam *v)
 		goto fail;
 	v->streaming = 1;
 	v->have_seq = 0;
+	v->last_ts = 0;
 	return OGM_OK;
 fail : {
 	int e = errno;
@@ -478,6 +533,10 @@ static int fill_info(struct camera *cam, struct v4l2cam *v,
 	                : 0;
 	in->max_exposure_us =
 	        v->expctl.has_absolute ? (uint32_t)v->exp_max * 100 : 0;
+	if (v->gain_id) { /* in multiples of the default, camera_set_gain's */
+		in->min_gain = (double)v->gain_min / v->gain_unity;
+		in->max_gain = (double)v->gain_max / v->gain_unity;
+	}
 	return OGM_OK;
 }
 
@@ -513,6 +572,26 @@ static int open_node(const char *path, int *fdp, struct v4l2_capability *cap,
 		                      path);
 	}
 	*fdp = fd;
+	return OGM_OK;
+}
+
+/* Auto exposure must read back as manual: a camera that keeps its own
+ * exposure would make the bracket meaningless. */
+static int check_manual(struct camera *cam, int fd, const char *path)
+{
+	struct v4l2_control c = {.id = V4L2_CID_EXPOSURE_AUTO};
+
+	if (xioctl(fd, VIDIOC_G_CTRL, &c) < 0) {
+		int e = errno;
+		return camera_fail(cam, errno_to_ogm(e),
+		                   "v4l2: %s: reading auto exposure back: %s",
+		                   path, strerror(e));
+	}
+	if (c.value != V4L2_EXPOSURE_MANUAL)
+		return camera_fail(cam, OGM_ERR_CAMERA,
+		                   "v4l2: %s: auto exposure set to manual, but "
+		                   "the camera reads back mode %d",
+		                   path, (int)c.value);
 	return OGM_OK;
 }
 
@@ -557,6 +636,9 @@ static int v4l2_open(struct camera *cam, const char *path)
 			            path, ogm_strerror(err));
 			goto fail;
 		}
+		err = check_manual(cam, fd, path);
+		if (err)
+			goto fail;
 		/* Keep the frame rate fixed while exposing (UVC). */
 		set_ctrl(fd, V4L2_CID_EXPOSURE_AUTO_PRIORITY, 0);
 	}
@@ -622,6 +704,7 @@ static int v4l2_set_format(struct camera *cam, enum camera_pixfmt want)
 static int v4l2_set_gain(struct camera *cam, double gain)
 {
 	struct v4l2cam *v = cam->priv;
+	struct v4l2_control c;
 	double val;
 	int err;
 
@@ -641,10 +724,103 @@ static int v4l2_set_gain(struct camera *cam, double gain)
 	if (err)
 		return camera_fail(cam, err, "v4l2: %s: setting gain %g: %s",
 		                   v->path, gain, ogm_strerror(err));
+	c.id = v->gain_id;
+	if (xioctl(v->fd, VIDIOC_G_CTRL, &c) == 0 &&
+	    c.value != (int32_t)(val + 0.5))
+		return camera_fail(cam, OGM_ERR_CAMERA,
+		                   "v4l2: %s: gain set to %d, the camera reads "
+		                   "back %d",
+		                   v->path, (int)(val + 0.5), (int)c.value);
+	v->have_mean = 0; /* levels before are of another gain */
+	v->lvl.active = 0;
 	v->change_us = mono_us();
 	v->frames_since_change = 0;
 	v->pipeline = 2;
 	return OGM_OK;
+}
+
+/* Mean raw sample of a frame (every 7th sample: enough for a level, cheap
+ * at any size), or -1 for a non-linear format, whose codes do not scale
+ * with the exposure. */
+static double frame_level(const struct v4l2cam *v, const uint8_t *p,
+                          size_t used)
+{
+	unsigned bps = v->fmt->bytes_per_sample;
+	size_t n = used / bps, k = 0;
+	double sum = 0;
+
+	if (v->fmt->encoding != CAMERA_ENC_LINEAR || !n)
+		return -1;
+	for (size_t i = 0; i < n; i += 7, k++)
+		sum += bps == 1 ? p[i] : (double)(p[2 * i] | p[2 * i + 1] << 8);
+	return sum / (double)k;
+}
+
+/* After an exposure change from from_us to to_us: expect the image level
+ * to follow, where it can be seen (the last frame lit, 2-80 % of the
+ * range, and a change of at least 1.5x left before saturation). It has
+ * followed once it moved 30 % of the way (in log): the black level may be
+ * unknown (0 for V4L2), which shrinks the apparent ratio. Else the
+ * time and frame-count rule alone decides (camera_v4l2_may_be_stale). */
+static void level_expect(struct camera *cam, struct v4l2cam *v,
+                         uint32_t from_us, uint32_t to_us)
+{
+	double b = cam->info.sensor.black_level_dn;
+	double w = cam->info.sensor.white_level_dn;
+	double sig = v->last_mean - b, r, room;
+
+	v->lvl.active = 0;
+	if (!v->have_mean || !from_us || !to_us || w <= b || sig <= 0)
+		return;
+	v->have_mean = 0; /* the reference is of the old exposure */
+	if (sig < 0.02 * (w - b) || sig > 0.8 * (w - b))
+		return;
+	r = (double)to_us / from_us;
+	room = (0.95 * w - b) / sig;
+	if (r > room)
+		r = room;
+	if (r < 1.5 && r > 1 / 1.5)
+		return;
+	v->lvl.active = 1;
+	v->lvl.ref = v->last_mean;
+	v->lvl.ratio = r;
+	v->lvl.from_us = from_us;
+	v->lvl.waited = 0;
+}
+
+/* A frame that passed the time rule: 0 to take it, 1 to discard it (it
+ * still shows the old exposure's level), or an error once the camera has
+ * shown the old level for V4L2_LEVEL_FRAMES frames: it ignored the
+ * change (it may still report the new value: the image is the truth). */
+static int level_check(struct camera *cam, struct v4l2cam *v, double level)
+{
+	double b = cam->info.sensor.black_level_dn, sig = level - b, moved;
+
+	if (!v->lvl.active || level < 0)
+		return 0;
+	if (sig < 1)
+		sig = 1;
+	moved = log(sig / (v->lvl.ref - b)) / log(v->lvl.ratio);
+	if (moved >= 0.3) {
+		v->lvl.active = 0;
+		return 0;
+	}
+	if (++v->lvl.waited < V4L2_LEVEL_FRAMES) {
+		log_debug("v4l2: %s: frame still at the old exposure's level "
+		          "(%.0f, before %.0f)",
+		          v->path, level, v->lvl.ref);
+		return 1;
+	}
+	v->lvl.active = 0;
+	return camera_fail(cam, OGM_ERR_CAMERA,
+	                   "v4l2: %s: the camera ignored the exposure change "
+	                   "from %u us to %u us: it reports %u us, but %u "
+	                   "frames later the image level is still the old "
+	                   "exposure's (mean %.0f DN, before %.0f DN, expected "
+	                   "x%.2f); its exposure control does not work",
+	                   v->path, v->lvl.from_us, v->exposure_us,
+	                   v->exposure_us, V4L2_LEVEL_FRAMES, level, v->lvl.ref,
+	                   v->lvl.ratio);
 }
 
 static int apply_exposure(struct camera *cam, struct v4l2cam *v, uint32_t us,
@@ -679,6 +855,16 @@ static int apply_exposure(struct camera *cam, struct v4l2cam *v, uint32_t us,
 		log_debug("v4l2: exposure %u us -> %u us (100 us units)", us,
 		          *actual);
 	fit_period(v, *actual);
+	level_expect(cam, v, v->exposure_us, *actual);
+	/* A camera stretches its frames to the exposure: the frames still in
+	 * its pipeline come at the old exposure's pace, not the nominal. */
+	v->stale_period_us = v->period_us;
+	if (v->exposure_us > v->stale_period_us)
+		v->stale_period_us = v->exposure_us;
+	if (*actual > v->stale_period_us)
+		v->stale_period_us = *actual;
+	if (v->interval_us > v->stale_period_us)
+		v->stale_period_us = v->interval_us;
 	v->exposure_us = *actual;
 	v->change_us = mono_us();
 	v->frames_since_change = 0;
@@ -695,7 +881,7 @@ static int v4l2_arm(struct camera *cam, const struct camera_arming *arm)
 {
 	struct v4l2cam *v = cam->priv;
 	uint32_t actual;
-	int err;
+	int err, changed;
 
 	if (arm->mode != CAMERA_TRIGGER_NONE)
 		return camera_fail(cam, OGM_ERR_NOT_SUPPORTED,
@@ -703,20 +889,32 @@ static int v4l2_arm(struct camera *cam, const struct camera_arming *arm)
 		                   "trigger input; use software capture "
 		                   "(trigger: none)",
 		                   v->path);
+	/* The exposure first: set before STREAMON, a camera configures its
+	 * sensor with it and the first frames carry it already. */
+	changed = arm->exposure_us != v->exposure_us;
+	if (changed) {
+		err = apply_exposure(cam, v, arm->exposure_us, &actual);
+		if (err)
+			return err;
+	}
 	if (!v->streaming) {
 		err = start_streaming(cam, v);
 		if (err)
 			return err;
-	}
-	if (arm->exposure_us != v->exposure_us) {
-		err = apply_exposure(cam, v, arm->exposure_us, &actual);
-		if (err)
-			return err;
-	} else {
-		/* Same exposure: only frames started after the arm count. */
-		v->change_us = mono_us();
-		v->frames_since_change = 0;
-		v->pipeline = 1;
+	} else if (!changed) {
+		/* Same exposure: only frames started after the arm count. An
+		 * exposure set just before (camera_set_exposure, then the arm
+		 * of camera_capture) keeps its longer wait for the frames in
+		 * the sensor's pipeline. */
+		int64_t now = mono_us();
+		int64_t p = v->stale_period_us > v->period_us
+		                    ? v->stale_period_us
+		                    : v->period_us;
+		if (now + p >= v->change_us + (int64_t)v->pipeline * p) {
+			v->change_us = now;
+			v->frames_since_change = 0;
+			v->pipeline = 1;
+		}
 	}
 	v->arm = *arm;
 	v->armed = 1;
@@ -734,6 +932,52 @@ static int requeue(struct camera *cam, struct v4l2cam *v, struct v4l2_buffer *b)
 	return OGM_OK;
 }
 
+/* Count the dequeued frame and say (1) whether it may have been exposed
+ * before the last change; its end-of-frame time goes to *ts. */
+static int frame_stale(struct camera *cam, struct v4l2cam *v,
+                       const struct v4l2_buffer *b, int64_t *ts)
+{
+	unsigned min_frames = 1;
+	uint32_t period;
+
+	if (v->have_seq)
+		cam->stats.drops +=
+		        camera_v4l2_seq_gap(v->last_seq, b->sequence);
+	v->have_seq = 1;
+	v->last_seq = b->sequence;
+	v->frames_since_change++;
+	*ts = (int64_t)b->timestamp.tv_sec * 1000000 + b->timestamp.tv_usec;
+	/* Drivers stamp the end of the frame, or (uvcvideo and others) its
+	 * start of exposure: make it the end, which the stale rule and
+	 * frame->timestamp_us mean. A stamp not from CLOCK_MONOTONIC cannot
+	 * be compared with the change time, and the dequeue time would make
+	 * a frame that waited in the queue look new: then every buffer that
+	 * may have been filled before the change, and the frames in the
+	 * sensor's pipeline, are let pass by count. */
+	if ((b->flags & V4L2_BUF_FLAG_TIMESTAMP_MASK) !=
+	    V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC) {
+		*ts = mono_us();
+		min_frames = v->nbuf + v->pipeline + 1;
+	} else {
+		int64_t raw = *ts;
+		if (v->last_ts && raw > v->last_ts &&
+		    raw - v->last_ts < 60000000)
+			v->interval_us = (uint32_t)(raw - v->last_ts);
+		v->last_ts = raw;
+		if ((b->flags & V4L2_BUF_FLAG_TSTAMP_SRC_MASK) ==
+		    V4L2_BUF_FLAG_TSTAMP_SRC_SOE)
+			*ts += v->exposure_us;
+	}
+	period = v->stale_period_us > v->period_us ? v->stale_period_us
+	                                           : v->period_us;
+	/* half a period more: frame starts drift late on a loaded host */
+	return (b->flags & V4L2_BUF_FLAG_ERROR) ||
+	       camera_v4l2_may_be_stale(*ts, v->change_us,
+	                                v->frames_since_change,
+	                                v->exposure_us + period / 2, period,
+	                                v->pipeline, min_frames);
+}
+
 static int v4l2_wait(struct camera *cam, int64_t timeout_us,
                      struct camera_frame *frame)
 {
@@ -746,8 +990,8 @@ static int v4l2_wait(struct camera *cam, int64_t timeout_us,
 	for (;;) {
 		struct pollfd pfd = {.fd = v->fd, .events = POLLIN};
 		struct v4l2_buffer b;
-		unsigned min_frames;
 		int64_t ts;
+		double lv;
 		int r, err;
 
 		memset(&b, 0, sizeof(b));
@@ -782,42 +1026,19 @@ static int v4l2_wait(struct camera *cam, int64_t timeout_us,
 			        "v4l2: %s: driver returned buffer %u "
 			        "of %u",
 			        v->path, b.index, v->nbuf);
-		if (v->have_seq)
-			cam->stats.drops +=
-			        camera_v4l2_seq_gap(v->last_seq, b.sequence);
-		v->have_seq = 1;
-		v->last_seq = b.sequence;
-		v->frames_since_change++;
-		ts = (int64_t)b.timestamp.tv_sec * 1000000 +
-		     b.timestamp.tv_usec;
-		/* Drivers stamp the end of the frame, or (uvcvideo and
-		 * others) its start of exposure: make it the end, which
-		 * the stale rule and frame->timestamp_us mean. A stamp
-		 * not from CLOCK_MONOTONIC cannot be compared with the
-		 * change time, and the dequeue time would make a frame
-		 * that waited in the queue look new: then every buffer
-		 * that may have been filled before the change, and the
-		 * frames in the sensor's pipeline, are let pass by count. */
-		min_frames = 1;
-		if ((b.flags & V4L2_BUF_FLAG_TIMESTAMP_MASK) !=
-		    V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC) {
-			ts = mono_us();
-			min_frames = v->nbuf + v->pipeline + 1;
-		} else if ((b.flags & V4L2_BUF_FLAG_TSTAMP_SRC_MASK) ==
-		           V4L2_BUF_FLAG_TSTAMP_SRC_SOE) {
-			ts += v->exposure_us;
-		}
-		if ((b.flags & V4L2_BUF_FLAG_ERROR) ||
-		    camera_v4l2_may_be_stale(ts, v->change_us,
-		                             v->frames_since_change,
-		                             v->exposure_us, v->period_us,
-		                             v->pipeline, min_frames)) {
+		r = frame_stale(cam, v, &b, &ts);
+		lv = frame_level(v, v->buf[b.index].p, b.bytesused);
+		if (!r)
+			r = level_check(cam, v, lv);
+		if (r) {
 			cam->stats.discarded++;
 			err = requeue(cam, v, &b);
-			if (err)
-				return err;
+			if (r < 0 || err)
+				return r < 0 ? r : err;
 			continue;
 		}
+		v->last_mean = lv;
+		v->have_mean = lv >= 0;
 		err = pixfmt_convert(v->fmt, v->buf[b.index].p, b.bytesused,
 		                     v->width, v->height, v->bytesperline,
 		                     v->roi_x, v->roi_y, v->roi_w, v->roi_h,
@@ -905,6 +1126,7 @@ static int v4l2_list(struct camera_info *out, size_t max, size_t *count)
 				                      f->bits);
 			}
 		}
+		list_formats(fd, &cam.info);
 		close(fd);
 		if (n < max)
 			out[n] = cam.info;

@@ -52,5 +52,10 @@ check gpio_chip gpio_chip_check
 for c in steps enable home shutter estop missing_edge; do check gpio_$c gpio_result $c; done
 check gpio_wiring_bad_line gpio_bad_line
 check gpio_chip_removed gpio_chip_removed
+# The camera as a UVC device over USB/IP (vhci_hcd + uvcvideo).
+load vhci_hcd && load uvcvideo && ip link set lo up
+. "$repo/tests/vm/uvc.sh"
+for c in attach list controls snap_linear exposure unplug capture ignores_exposure; do check uvc_$c uvc_$c; done
+check uvc_detach uvc_stop
 echo "vm tests: $pass passed, $fail failed"
 [ $fail -eq 0 ]
