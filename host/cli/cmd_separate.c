@@ -30,6 +30,19 @@ static void usage(FILE *f)
 	        "summary.json.\n\n"
 	        "The default is the paper's method exactly (docs/separation.md "
 	        "has the math):\n"
+	        "  --method NAME        paper (default), median-mad, "
+	        "dichromatic,\n"
+	        "                       dichromatic-median-mad: the paper's "
+	        "rule with those\n"
+	        "                       options; envelope: noise-aware lower "
+	        "envelope of the\n"
+	        "                       diffuse, body colour from the specular "
+	        "(most accurate on\n"
+	        "                       the models of docs/separation.md; "
+	        "k default 2.5)\n"
+	        "  --list-methods       print the method names, one per line\n"
+	        "The rule's options (--color-split and --threshold name a "
+	        "method too):\n"
 	        "  --color-split min-rgb|dichromatic  colour split (default "
 	        "min-rgb; dichromatic\n"
 	        "                       estimates each pixel's body colour and "
@@ -119,6 +132,15 @@ static int set_option(struct separate_opts *o, int ch, const char *arg)
 			return 2;
 		}
 		return 0;
+	case 'M':
+		if (separate_method_set(o, arg)) {
+			fprintf(stderr,
+			        "ogm separate: unknown --method '%s' (ogm "
+			        "separate --list-methods)\n",
+			        arg);
+			return 2;
+		}
+		return 0;
 	case 'k':
 		return number("k", arg, -10, 100, &o->k);
 	case 'g':
@@ -153,6 +175,8 @@ static int set_option(struct separate_opts *o, int ch, const char *arg)
 int cmd_separate(int argc, char **argv)
 {
 	static const struct option opts[] = {
+	        {"method", required_argument, NULL, 'M'},
+	        {"list-methods", no_argument, NULL, 'L'},
 	        {"color-split", required_argument, NULL, 'c'},
 	        {"threshold", required_argument, NULL, 't'},
 	        {"k", required_argument, NULL, 'k'},
@@ -169,7 +193,7 @@ int cmd_separate(int argc, char **argv)
 	};
 	struct separate_opts o;
 	char msg[1024];
-	int ch, have_k = 0, err;
+	int ch, have_k = 0, have_method = 0, have_rule = 0, err;
 
 	separate_opts_default(&o);
 	optind = 0; /* glibc: full reinit, a command may run more than once */
@@ -187,6 +211,11 @@ int cmd_separate(int argc, char **argv)
 		case 'h':
 			usage(stdout);
 			return 0;
+		case 'L':
+			for (int i = 0; separate_method_names[i]; i++)
+				printf("%s\n", separate_method_names[i]);
+			return 0;
+		case 'M':
 		case 'c':
 		case 't':
 		case 'k':
@@ -198,6 +227,8 @@ int cmd_separate(int argc, char **argv)
 			if (set_option(&o, ch, optarg))
 				return 2;
 			have_k |= ch == 'k';
+			have_method |= ch == 'M';
+			have_rule |= ch == 'c' || ch == 't';
 			break;
 		default:
 			usage(stderr);
@@ -208,8 +239,14 @@ int cmd_separate(int argc, char **argv)
 		usage(stderr);
 		return 2;
 	}
-	if (!have_k && o.threshold == SEPARATE_MEDIAN_MAD)
-		o.k = 3.0;
+	if (have_method && have_rule) {
+		fprintf(stderr, "ogm separate: give --method or --color-split/"
+		                "--threshold, not both (each combination of "
+		                "the two is a method: --list-methods)\n");
+		return 2;
+	}
+	if (!have_k)
+		o.k = separate_default_k(&o);
 	err = separate_run(argv[optind], argv[optind + 1], &o, msg,
 	                   sizeof(msg));
 	return ogm_errmsg_status("separate", err, msg);

@@ -114,6 +114,10 @@ static int read_params(struct actx *c)
 	                                            : SEPARATE_DICHROMATIC;
 	c->sep.threshold = strcmp(thr, "median-mad") ? SEPARATE_MEAN_SD
 	                                             : SEPARATE_MEDIAN_MAD;
+	if (json_is_string(json_object_get(par, "method")))
+		separate_method_set(
+		        &c->sep,
+		        json_string_value(json_object_get(par, "method")));
 	c->sep.k = json_number_value(json_object_get(par, "k"));
 	if (json_is_number(json_object_get(par, "chroma_k")))
 		c->sep.chroma_k =
@@ -736,7 +740,7 @@ static int fig3(struct actx *c, const char *tmp)
 	int n = dataset_count(c->ds), err = OGM_OK, nb = c->o->bins;
 	const char **paths = calloc((size_t)n, sizeof(*paths));
 	float *rgb = calloc((size_t)n * 3, sizeof(float));
-	double *work = calloc((size_t)n * 3, sizeof(double));
+	double *work = calloc((size_t)n * 4, sizeof(double));
 	double *sv[2] = {calloc((size_t)n, sizeof(double)),
 	                 calloc((size_t)n, sizeof(double))};
 	double *edges = calloc((size_t)nb + 1, sizeof(double));
@@ -757,6 +761,9 @@ static int fig3(struct actx *c, const char *tmp)
 		separate_split(&c->sep, px.chroma, v, &g, b);
 		sv[0][d] = 3 * g;
 		sv[1][d] = b[0] + b[1] + b[2];
+		/* the envelope classifies both parts on R+G+B */
+		if (c->sep.method == SEPARATE_ENVELOPE)
+			sv[0][d] = sv[1][d] = v[0] + v[1] + v[2];
 	}
 	if ((err = fig3_csv(c, tmp, rgb, sv, &px)))
 		goto out;

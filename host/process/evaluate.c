@@ -62,6 +62,13 @@ static json_t *cmp_json(const struct cmp *c)
 	                      "relative_mean_error",
 	                      c->my != 0 ? (c->mx - c->my) / c->my : 0.0,
 	                      "samples", (json_int_t)c->n);
+	/* RMSE over the RMS of the reference: the score of a component
+	 * against truth (null for a reference that is zero everywhere) */
+	double rms_ref = c->n > 0 ? sqrt(c->m2y / c->n + c->my * c->my) : 0;
+	json_object_set_new(o, "rms_reference", json_real(rms_ref));
+	json_object_set_new(o, "relative_rmse",
+	                    rms_ref > 0 ? json_real(sqrt(c->se / c->n) / rms_ref)
+	                                : json_null());
 	json_object_set_new(o, "correlation",
 	                    isfinite(corr) ? json_real(corr) : json_null());
 	return o;
@@ -90,6 +97,7 @@ struct ectx {
 	double *derr[3], *serr[3], *sse[3], *terr_o[3], *terr_p[3];
 	struct cmp diffuse, specular;   /* ours vs pol */
 	struct cmp t_ours[6], t_pol[2]; /* vs truth */
+	struct cmp t_ch[4][3]; /* per channel: bd, bs, diffuse, specular */
 	struct dir_row *rows;
 	char *msg;
 	size_t len;
@@ -319,6 +327,8 @@ static void accumulate(struct ectx *c, int d, struct ogm_exr **img)
 				double st = (double)tbs[k][i] + tls[i];
 				cmp_add(&c->t_ours[T_BS], bs[k][i], tbs[k][i]);
 				cmp_add(&c->t_ours[T_SPEC], sour, st);
+				cmp_add(&c->t_ch[1][k], bs[k][i], tbs[k][i]);
+				cmp_add(&c->t_ch[3][k], sour, st);
 				cmp_add(&c->t_pol[1], sp, st);
 				cmp_add(&c->t_pol[0], dp, dt);
 				c->terr_p[k][i] += dp - dt;
@@ -379,6 +389,9 @@ static int stream(struct ectx *c)
 				cmp_add(&c->t_ours[T_BD], c->bd[k][i],
 				        c->tbd[k][i]);
 				cmp_add(&c->t_ours[T_DIFF], dour, dt);
+				cmp_add(&c->t_ch[0][k], c->bd[k][i],
+				        c->tbd[k][i]);
+				cmp_add(&c->t_ch[2][k], dour, dt);
 				c->terr_o[k][i] = dour - dt;
 			}
 			cmp_add(&c->t_ours[T_LD], c->ld[i], c->tld[i]);
@@ -489,6 +502,22 @@ static json_t *at_direction_json(const struct ectx *c, int r)
 	return at;
 }
 
+/* "ours_per_channel": the RGB components (and sums) per channel. */
+static json_t *per_channel_json(const struct ectx *c)
+{
+	static const int comp[4] = {T_BD, T_BS, T_DIFF, T_SPEC};
+	json_t *o = json_object();
+
+	for (int j = 0; j < 4; j++) {
+		json_t *ch = json_object();
+		for (int k = 0; k < 3; k++)
+			json_object_set_new(ch, rgb_names[k],
+			                    cmp_json(&c->t_ch[j][k]));
+		json_object_set_new(o, t_names[comp[j]], ch);
+	}
+	return o;
+}
+
 /* "truth": both methods scored against the ground truth. */
 static json_t *truth_json(const struct ectx *c, const double t3[6])
 {
@@ -500,6 +529,7 @@ static json_t *truth_json(const struct ectx *c, const double t3[6])
 	json_object_set_new(tp, "specular", cmp_json(&c->t_pol[1]));
 	json_object_set_new(t, "ours", to);
 	json_object_set_new(t, "polarized", tp);
+	json_object_set_new(t, "ours_per_channel", per_channel_json(c));
 	json_object_set_new(
 	        t, "table3",
 	        json_pack("{s:f, s:f}", "diffuse", t3[4], "specular", t3[5]));

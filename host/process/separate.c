@@ -40,6 +40,7 @@
 #include "util/path.h"      // path_join
 #include "ogm_err.h"
 #include "files/readpool.h" // readpool_*
+#include "process/envelope.h" // envelope_pixel, envelope_specular
 #include "process/separate.h"
 #include "common/version.h" // OGM_VERSION
 
@@ -71,6 +72,40 @@ const char *separate_split_name(enum separate_split s)
 const char *separate_threshold_name(enum separate_threshold t)
 {
 	return t == SEPARATE_MEDIAN_MAD ? "median-mad" : "mean-sd";
+}
+
+const char *const separate_method_names[] = {
+        "paper", "median-mad", "dichromatic", "dichromatic-median-mad",
+        "envelope", NULL};
+
+const char *separate_method_name(const struct separate_opts *o)
+{
+	if (o->method == SEPARATE_ENVELOPE)
+		return "envelope";
+	return separate_method_names[(o->split == SEPARATE_DICHROMATIC) * 2 +
+	                             (o->threshold == SEPARATE_MEDIAN_MAD)];
+}
+
+double separate_default_k(const struct separate_opts *o)
+{
+	if (o->method == SEPARATE_ENVELOPE)
+		return ENVELOPE_K;
+	return o->threshold == SEPARATE_MEDIAN_MAD ? 3.0 : 1.0;
+}
+
+int separate_method_set(struct separate_opts *o, const char *name)
+{
+	for (int i = 0; separate_method_names[i]; i++)
+		if (!strcmp(name, separate_method_names[i])) {
+			o->method = i == 4 ? SEPARATE_ENVELOPE : SEPARATE_RULE;
+			o->split = i == 2 || i == 3 ? SEPARATE_DICHROMATIC
+			                            : SEPARATE_MINRGB;
+			o->threshold = i == 1 || i == 3 ? SEPARATE_MEDIAN_MAD
+			                                : SEPARATE_MEAN_SD;
+			o->k = separate_default_k(o);
+			return OGM_OK;
+		}
+	return OGM_ERR_INVAL;
 }
 
 /* ---- per-sample and per-pixel math (docs/separation.md) ---- */
@@ -160,7 +195,7 @@ void separate_split(const struct separate_opts *o, const double c[3],
 }
 
 /* k-th smallest of a[0..n-1] (reorders a); Hoare's quickselect. */
-static double select_kth(double *a, int n, int k)
+double separate_select(double *a, int n, int k)
 {
 	int lo = 0, hi = n - 1;
 
@@ -190,9 +225,9 @@ static double select_kth(double *a, int n, int k)
 	return a[k];
 }
 
-static double median(double *a, int n)
+double separate_median(double *a, int n)
 {
-	double hi = select_kth(a, n, n / 2);
+	double hi = separate_select(a, n, n / 2);
 	if (n % 2)
 		return hi;
 	/* the lower middle is the largest of the lower half */
@@ -210,11 +245,11 @@ static void center_spread(const struct separate_opts *o, const double *s, int n,
 	if (o->threshold == SEPARATE_MEDIAN_MAD) {
 		double m;
 		memcpy(tmp, s, (size_t)n * sizeof(*s));
-		m = median(tmp, n);
+		m = separate_median(tmp, n);
 		for (int i = 0; i < n; i++)
 			tmp[i] = fabs(s[i] - m);
 		*center = m;
-		*spread = MAD_SCALE * median(tmp, n);
+		*spread = MAD_SCALE * separate_median(tmp, n);
 	} else {
 		double sum = 0, ss = 0, mu;
 		for (int i = 0; i < n; i++)
@@ -227,12 +262,35 @@ static void center_spread(const struct separate_opts *o, const double *s, int n,
 	}
 }
 
+/* The envelope method's pixel in the engine's per-pixel record: one
+ * threshold (on R+G+B) for both parts, stored in thr[0]. */
+static void pixel_envelope(const struct separate_opts *o, const float *rgb,
+                           int n, double *work, struct separate_pixel *px)
+{
+	struct envelope_pixel e;
+
+	envelope_pixel(rgb, n, o->k, work, &e);
+	memset(px, 0, sizeof(*px));
+	memcpy(px->chroma, e.chroma, sizeof(e.chroma));
+	px->diffuse_l = e.diffuse_l;
+	memcpy(px->diffuse_b, e.diffuse_b, sizeof(e.diffuse_b));
+	px->thr[0] = px->thr[1] = e.thr;
+	px->center[0] = px->center[1] = e.thr - o->k * e.noise;
+	px->spread[0] = px->spread[1] = e.noise;
+	px->ndiffuse[0] = px->ndiffuse[1] = e.ndiffuse;
+	px->empty[0] = px->empty[1] = e.ndiffuse == n;
+}
+
 void separate_pixel(const struct separate_opts *o, const float *rgb, int n,
                     double *work, struct separate_pixel *r)
 {
 	double *sl = work, *sb = work + n, *tmp = work + 2 * n;
 	double sum[4] = {0}, all[4] = {0};
 
+	if (o->method == SEPARATE_ENVELOPE) {
+		pixel_envelope(o, rgb, n, work, r);
+		return;
+	}
 	memset(r, 0, sizeof(*r));
 	if (o->split == SEPARATE_DICHROMATIC) {
 		double c, sp, m[3] = {0}, ma[3] = {0};
@@ -612,7 +670,7 @@ static int pixel_row(void *arg, int r, void *scratch, char *msg, size_t len)
 
 	(void)msg;
 	(void)len;
-	if (c->o->split == SEPARATE_MINRGB &&
+	if (c->o->method == SEPARATE_RULE && c->o->split == SEPARATE_MINRGB &&
 	    c->o->threshold == SEPARATE_MEAN_SD) {
 		row_minrgb_meansd(c, b, r, scratch);
 		return OGM_OK;
@@ -642,6 +700,28 @@ static int pixel_row(void *arg, int r, void *scratch, char *msg, size_t len)
 
 /* ---- stage 3: the band's rows of every output ---- */
 
+/* The envelope method's specular of sample v at pixel i of the band
+ * (process/envelope.h), into the output planes and the direction's sums. */
+static void specular_envelope(const struct ctx *c, struct dir_stat *st,
+                              size_t i, const double v[3], float *ol,
+                              float *ob[3])
+{
+	double ls, bs[3],
+	        db[3] = {c->diff[1][i], c->diff[2][i], c->diff[3][i]};
+
+	if (!envelope_specular(c->chroma + 3 * i, c->thr[0][i], c->diff[0][i],
+	                       db, v, &ls, bs))
+		return;
+	ol[i] = (float)ls;
+	st->acc[3] += ol[i];
+	st->nspec[0]++;
+	for (int k = 0; k < 3; k++) {
+		ob[k][i] = (float)bs[k];
+		st->acc[4 + k] += ob[k][i];
+	}
+	st->nspec[1]++;
+}
+
 /* Light and body specular of direction d over the band, appended to its
  * two files; scratch: 4 planes of the band. */
 static int direction_item(void *arg, int d, void *scratch, char *msg,
@@ -666,9 +746,13 @@ static int direction_item(void *arg, int d, void *scratch, char *msg,
 				p[k] = line_of(c, b, d, k,
 				               (int)(i / (size_t)c->w));
 		double v[3] = {p[0][x], p[1][x], p[2][x]};
-		split_at(c, i, v, &g, bb);
 		for (int k = 0; k < 3; k++)
 			st->acc[k] += v[k];
+		if (c->o->method == SEPARATE_ENVELOPE) {
+			specular_envelope(c, st, i, v, ol, ob);
+			continue;
+		}
+		split_at(c, i, v, &g, bb);
 		/* d is not in D (if D was empty, D = all: no specular
 		 * anywhere, nd = N) */
 		if (3.0 * g >= c->thr[0][i] && c->nd[0][i] < c->n) {
@@ -844,9 +928,12 @@ static int set_attrs(struct ogm_exr *img, const struct ctx *c,
 	if (err)
 		return err;
 
-	snprintf(desc, sizeof(desc), "color-split=%s threshold=%s k=%g",
-	         separate_split_name(c->o->split),
-	         separate_threshold_name(c->o->threshold), c->o->k);
+	if (c->o->method == SEPARATE_ENVELOPE)
+		snprintf(desc, sizeof(desc), "method=envelope k=%g", c->o->k);
+	else
+		snprintf(desc, sizeof(desc), "color-split=%s threshold=%s k=%g",
+		         separate_split_name(c->o->split),
+		         separate_threshold_name(c->o->threshold), c->o->k);
 	err = ogm_exr_set_standard(img, dir ? dir->theta_deg : NAN,
 	                           dir ? dir->phi_deg : NAN,
 	                           "reflectance factor", msg, len);
@@ -906,7 +993,8 @@ static int open_outputs(struct ctx *c)
 		err = open_writer(c, NULL, "body_diffuse.exr", "body_diffuse",
 		                  NULL, 1, &c->wdiff[1]);
 	/* the estimated body colour, for inspection */
-	if (!err && c->o->split == SEPARATE_DICHROMATIC)
+	if (!err && (c->o->split == SEPARATE_DICHROMATIC ||
+	             c->o->method == SEPARATE_ENVELOPE))
 		err = open_writer(c, NULL, "body_color.exr", "body_color", NULL,
 		                  1, &c->wdiff[2]);
 	return err;
@@ -965,7 +1053,7 @@ static int compute_band(struct ctx *c, const struct band *b)
 	int rows = b->y1 - b->y0;
 	size_t pixel_scratch =
 	        ((3 * (size_t)c->n + 1) & ~(size_t)1) * sizeof(float) +
-	        3 * (size_t)c->n * sizeof(double);
+	        4 * (size_t)c->n * sizeof(double);
 	int err;
 
 	if (pixel_scratch < 12 * (size_t)c->w * sizeof(double))
@@ -1051,6 +1139,26 @@ static json_t *rgb_json(const double v[3])
 	return json_pack("[f,f,f]", v[0], v[1], v[2]);
 }
 
+/* The method's name in "parameters" (and, for the envelope, what its
+ * colour split and threshold are instead of the rule's options). */
+static void summary_method(const struct separate_opts *o, json_t *par)
+{
+	json_object_set_new(par, "method",
+	                    json_string(separate_method_name(o)));
+	if (o->method != SEPARATE_ENVELOPE)
+		return;
+	json_object_set_new(par, "color_split",
+	                    json_string("dichromatic (body colour from the "
+	                                "specular residuals)"));
+	json_object_set_new(par, "threshold",
+	                    json_string("envelope (median + k lower-side "
+	                                "1.4826 MAD of R+G+B, iterated)"));
+	json_object_set_new(par, "classification", json_string("R+G+B"));
+	json_object_del(par, "chroma_k");
+	json_object_del(par, "grey_tolerance");
+	json_object_del(par, "sd");
+}
+
 static int write_summary(struct ctx *c, const char *in, double total_s)
 {
 	double bd[3] = {0}, ld = 0, bs[3] = {0}, ls = 0, inp[3] = {0};
@@ -1119,6 +1227,7 @@ static int write_summary(struct ctx *c, const char *in, double total_s)
 		return cfail(c, OGM_ERR_NOMEM, "cannot build summary.json");
 	json_object_set_new(json_object_get(root, "parameters"), "chroma_k",
 	                    json_real(c->o->chroma_k));
+	summary_method(c->o, json_object_get(root, "parameters"));
 	json_object_set_new(
 	        root, "output_compression",
 	        json_string(ogm_exr_compression_name(c->o->compression)));

@@ -36,10 +36,19 @@ enum separate_threshold {
 	SEPARATE_MEDIAN_MAD, /* median + k * 1.4826 * MAD */
 };
 
+/* The method: the paper's rule and its options (split x threshold), or
+ * the lower-envelope method of process/envelope.h. */
+enum separate_method {
+	SEPARATE_RULE,     /* split + threshold below (paper: the default) */
+	SEPARATE_ENVELOPE, /* noise-aware lower envelope, docs/separation.md */
+};
+
 struct separate_opts {
+	enum separate_method method;
 	enum separate_split split;
 	enum separate_threshold threshold;
-	double k;          /* threshold multiplier (default 1; see above) */
+	double k;          /* threshold multiplier (default 1; see above;
+	                      envelope: ENVELOPE_K) */
 	double grey_tol;   /* dichromatic: a body colour with sin^2 of its
 	                       angle to grey below this is grey (1e-4) */
 	double chroma_k;   /* dichromatic: the body colour is the mean of
@@ -82,7 +91,7 @@ int separate_run(const char *in, const char *out, const struct separate_opts *o,
 void separate_split(const struct separate_opts *o, const double c[3],
                     const double v[3], double *g, double b[3]);
 /* The whole per-pixel algorithm on all N samples of one pixel (rgb: N x 3
- * interleaved); work: 3N doubles of scratch. Used by the median-mad band
+ * interleaved); work: 4N doubles of scratch. Used by the median-mad band
  * pass, `ogm analyze` (Fig. 3) and as the definition the streaming passes
  * reproduce. */
 void separate_pixel(const struct separate_opts *o, const float *rgb, int n,
@@ -91,5 +100,25 @@ void separate_pixel(const struct separate_opts *o, const float *rgb, int n,
 /* Option names as used on the command line and in summary.json. */
 const char *separate_split_name(enum separate_split s);
 const char *separate_threshold_name(enum separate_threshold t);
+
+/* The method names of `ogm separate --method`, NULL-terminated: paper
+ * (min-rgb, mean-sd), median-mad, dichromatic, dichromatic-median-mad
+ * (the rule with those options) and envelope. */
+extern const char *const separate_method_names[];
+/* The name of the method o describes (a rule with options is named by
+ * them). */
+const char *separate_method_name(const struct separate_opts *o);
+/* Sets o's method, split and threshold from a name and k to the method's
+ * default; OGM_ERR_INVAL for an unknown name. */
+int separate_method_set(struct separate_opts *o, const char *name);
+/* The default k of o's method and threshold (1, 3 for median-mad,
+ * ENVELOPE_K for envelope). */
+double separate_default_k(const struct separate_opts *o);
+
+/* Quickselect helpers shared with process/envelope.c: the k-th smallest
+ * of a[0..n-1] and the median (mean of the middle two for even n); both
+ * reorder a. */
+double separate_select(double *a, int n, int k);
+double separate_median(double *a, int n);
 
 #endif /* OGM_SEPARATE_H */

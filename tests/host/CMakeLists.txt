@@ -190,3 +190,7 @@ add_test(NAME host.gphoto2_capture_unplug
 	$<TARGET_FILE:ogm-sim> $<TARGET_FILE:ogm>)
 set_tests_properties(host.gphoto2_capture_unplug PROPERTIES ENVIRONMENT
 	"ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:fast_unwind_on_malloc=0")
+# G: separation methods scored against exact truth on material models of
+# our own (tests/host/sepmodels.c, not ogm-sim's samples).
+add_executable(sepmodels sepmodels.c)
+target_link_libraries(sepmodels PRIVATE ogm_host m)

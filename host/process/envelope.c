@@ -1,0 +1,265 @@
+/* envelope.c - the `envelope` separation method's per-pixel math
+ *
+ * See envelope.h for the steps and docs/separation.md for why; this file
+ * is the arithmetic. The colour split of a sample into grey and a body
+ * colour is separate_split()'s (dichromatic NNLS), so both methods give
+ * the same split of the same vector.
+ */
+#include <math.h>
+#include <string.h>
+
+#include "process/envelope.h"
+#include "process/separate.h" // separate_split, separate_median
+
+#define MAD_SCALE 1.482602218505602 /* 1 / Phi^-1(3/4): MAD -> sd */
+
+/* Residuals below this many noise sds carry no usable colour. */
+#define RELIABLE_SD 5.0
+/* |sum of off-grey chromaticities|^2 over their sum of squares above this
+ * (an effective count: about 1 for noise, e^-6 to exceed by chance) means
+ * the residuals share a hue: there is a body-coloured specular. */
+#define HUE_SIGNIFICANCE 6.0
+/* Mean saturations of the residuals below this (distance of the unit-sum
+ * colour from grey) are grey: real dyes are far more saturated. */
+#define MIN_SATURATION 0.0
+
+/* One step of the envelope: the set { t < hi } (tmp: its values) gives
+ * the centre and the noise from the lower side. */
+static void centre_noise(const double *t, int n, double hi, double *tmp,
+                         double *centre, double *noise)
+{
+	int cnt = 0, lo = 0;
+
+	for (int d = 0; d < n; d++)
+		if (t[d] < hi)
+			tmp[cnt++] = t[d];
+	*centre = separate_median(tmp, cnt);
+	for (int i = 0; i < cnt; i++)
+		if (tmp[i] < *centre)
+			tmp[lo++] = *centre - tmp[i];
+	*noise = lo ? MAD_SCALE * separate_median(tmp, lo) : 0;
+}
+
+static int count_below(const double *t, int n, double hi)
+{
+	int cnt = 0;
+	for (int d = 0; d < n; d++)
+		cnt += t[d] < hi;
+	return cnt;
+}
+
+/* The noise from successive samples: 1.4826 MAD of t_{d+1} - t_d over
+ * sqrt 2. In a sweep over theta (the paper's grid, CSV order) neighbours
+ * differ by noise and a little lobe slope, so this bounds the noise even
+ * where a wide lobe leaves no flat floor (the lower-side spread is then
+ * the lobe's); in any other order it is about the spread itself. */
+static double step_noise(const double *t, int n, double *tmp)
+{
+	if (n < 3)
+		return INFINITY;
+	for (int d = 0; d + 1 < n; d++)
+		tmp[d] = fabs(t[d + 1] - t[d]);
+	return MAD_SCALE * separate_median(tmp, n - 1) / sqrt(2.0);
+}
+
+/* Step 1: the threshold of the diffuse set (INFINITY: all samples). */
+static double lower_envelope(const double *t, int n, double k, double *tmp,
+                             double *noise)
+{
+	double hi = INFINITY, centre, s, cap = step_noise(t, n, tmp);
+	int cnt = n, minset = n / 20 > 3 ? n / 20 : 3;
+
+	*noise = 0;
+	for (int it = 0; it < 64; it++) {
+		double nhi;
+		int c2;
+		centre_noise(t, n, hi, tmp, &centre, &s);
+		s = s < cap ? s : cap;
+		nhi = centre + k * s;
+		c2 = count_below(t, n, nhi);
+		/* the set only shrinks; a set too small to hold the floor
+		 * (s = 0: a constant pixel) keeps the previous one */
+		if (c2 < minset || !(nhi < hi))
+			break;
+		hi = nhi;
+		*noise = s;
+		if (c2 == cnt)
+			break;
+		cnt = c2;
+	}
+	return hi;
+}
+
+/* The mean of the `top` largest of a[0..n-1] (a is reordered). */
+static double top_mean(double *a, int n, int top)
+{
+	double sum = 0;
+
+	separate_select(a, n, n - top);
+	/* quickselect leaves the `top` largest after position n - top */
+	for (int i = n - top; i < n; i++)
+		sum += a[i];
+	return sum / top;
+}
+
+/* Whether the residuals reach their largest saturation often (at least
+ * PLATEAU_SHARE of them within PLATEAU_NEAR of it): then some directions
+ * see the body-coloured specular alone, and the cone's edge is measured.
+ * Otherwise (both lobes everywhere, as in fibre cloth) every residual is
+ * a mixture and the edge is not in the data. */
+#define PLATEAU_SHARE 0.2
+#define PLATEAU_NEAR 0.8
+static int plateau(const double *h, int m, double sat)
+{
+	int near = 0;
+	for (int j = 0; j < m; j++)
+		near += h[j] >= PLATEAU_NEAR * sat;
+	return near >= PLATEAU_SHARE * m;
+}
+
+/* The saturation at which the unit-sum colour 1/3 + s e loses its first
+ * channel: the most saturated colour of that hue (min-RGB's prior, "one
+ * channel is zero", applied along the measured hue). */
+static double boundary_saturation(const double e[3])
+{
+	double s = INFINITY;
+	for (int i = 0; i < 3; i++)
+		if (e[i] < 0 && -1.0 / (3.0 * e[i]) < s)
+			s = -1.0 / (3.0 * e[i]);
+	return isfinite(s) ? s : 0;
+}
+
+/* Step 2: the body colour from the residuals of the specular samples;
+ * 1 when its saturation was measured (a plateau), 0 when it is the hue's
+ * boundary colour or grey (c = 0). */
+static int body_colour(const float *rgb, int n, const double *t, double thr,
+                       const double dsum[3], double noise, double *h,
+                       double c[3])
+{
+	double p_sum[3] = {0}, q = 0, e[3], len, sat, sum = 0, wsum = 0;
+	int m = 0, measured;
+	/* the off-grey unit-sum colour of every reliable residual, kept in
+	 * h (3 per sample) until the hue is known */
+	for (int d = 0; d < n; d++) {
+		double r[3], sr;
+		if (!(t[d] >= thr))
+			continue;
+		for (int i = 0; i < 3; i++)
+			r[i] = rgb[3 * d + i] - dsum[i];
+		sr = r[0] + r[1] + r[2];
+		if (!(sr > RELIABLE_SD * noise) || !(sr > 0))
+			continue;
+		wsum += sr;
+		for (int i = 0; i < 3; i++) {
+			h[3 * m + i] = r[i] / sr - 1.0 / 3.0;
+			/* weighted by the residual's size: the off-grey
+			 * part of r itself, whose noise does not grow as r
+			 * shrinks */
+			p_sum[i] += sr * h[3 * m + i];
+			q += sr * sr * h[3 * m + i] * h[3 * m + i];
+		}
+		m++;
+	}
+	c[0] = c[1] = c[2] = 0;
+	len = sqrt(p_sum[0] * p_sum[0] + p_sum[1] * p_sum[1] +
+	           p_sum[2] * p_sum[2]);
+	/* a hue shared by the residuals, and on average off grey by more
+	 * than a tint (the diffuse's error, Fresnel's colour) */
+	if (!m || !(len * len > HUE_SIGNIFICANCE * q) ||
+	    !(len / wsum > MIN_SATURATION))
+		return 0;
+	for (int i = 0; i < 3; i++)
+		e[i] = p_sum[i] / len;
+	for (int j = 0; j < m; j++)
+		h[j] = h[3 * j] * e[0] + h[3 * j + 1] * e[1] +
+		       h[3 * j + 2] * e[2];
+	sat = top_mean(h, m, m / 10 > 1 ? m / 10 : 1);
+	measured = plateau(h, m, sat);
+	if (!measured)
+		sat = boundary_saturation(e);
+	for (int i = 0; i < 3; i++) {
+		c[i] = 1.0 / 3.0 + sat * e[i];
+		/* at the boundary one channel is exactly zero */
+		c[i] = c[i] > 1e-9 ? c[i] : 0;
+		sum += c[i];
+	}
+	for (int i = 0; i < 3; i++)
+		c[i] /= sum;
+	return measured;
+}
+
+/* The dichromatic split of v into grey g and body b along c (grey c:
+ * all grey, not negative). */
+static void split(const double c[3], const double v[3], double *g,
+                  double b[3])
+{
+	struct separate_opts o;
+
+	separate_opts_default(&o);
+	o.split = SEPARATE_DICHROMATIC;
+	separate_split(&o, c, v, g, b);
+	if (*g < 0)
+		*g = 0;
+}
+
+void envelope_pixel(const float *rgb, int n, double k, double *work,
+                    struct envelope_pixel *r)
+{
+	double *t = work, *tmp = work + n, d[3] = {0}, g, b[3], lo;
+
+	memset(r, 0, sizeof(*r));
+	for (int i = 0; i < n; i++)
+		t[i] = (double)rgb[3 * i] + rgb[3 * i + 1] + rgb[3 * i + 2];
+	r->thr = lower_envelope(t, n, k, tmp, &r->noise);
+	/* the mean over a window symmetric about the centre: a one-sided cut
+	 * would keep the samples whose noise is negative in R+G+B, most in
+	 * the brightest channel, and tint the diffuse */
+	lo = isfinite(r->thr) ? r->thr - 2 * k * r->noise : -INFINITY;
+	for (int i = 0; i < n; i++)
+		if (t[i] < r->thr && t[i] > lo) {
+			for (int j = 0; j < 3; j++)
+				d[j] += rgb[3 * i + j];
+			r->ndiffuse++;
+		}
+	for (int j = 0; j < 3; j++)
+		d[j] /= r->ndiffuse;
+	/* tmp (3N doubles from work + N) holds the colours of step 2 */
+	/* the diffuse's grey share is identifiable only with a measured body
+	 * colour; otherwise it lies between 0 and min(D), and 0 is the
+	 * nearer end for real materials (a small light-colour diffuse) */
+	if (body_colour(rgb, n, t, r->thr, d, r->noise, tmp, r->chroma)) {
+		double mn = d[0] < d[1] ? d[0] : d[1];
+		mn = mn < d[2] ? mn : d[2];
+		split(r->chroma, d, &g, b);
+		r->diffuse_l = g < mn ? g : mn > 0 ? mn : 0;
+	}
+	for (int j = 0; j < 3; j++)
+		r->diffuse_b[j] = d[j] - r->diffuse_l;
+}
+
+int envelope_specular(const double chroma[3], double thr, double diffuse_l,
+                      const double diffuse_b[3], const double v[3],
+                      double *ls, double bs[3])
+{
+	double res[3];
+
+	*ls = 0;
+	bs[0] = bs[1] = bs[2] = 0;
+	if (!(v[0] + v[1] + v[2] >= thr))
+		return 0;
+	for (int i = 0; i < 3; i++)
+		res[i] = v[i] - diffuse_l - diffuse_b[i];
+	if (chroma[0] + chroma[1] + chroma[2] > 0 &&
+	    (chroma[0] == 0 || chroma[1] == 0 || chroma[2] == 0)) {
+		/* a body colour with a zero channel: that channel is all
+		 * grey (min-RGB's prior), each residual with its own hue */
+		double mn = res[0] < res[1] ? res[0] : res[1];
+		mn = mn < res[2] ? mn : res[2];
+		*ls = mn > 0 ? mn : 0;
+		for (int i = 0; i < 3; i++)
+			bs[i] = res[i] - *ls > 0 ? res[i] - *ls : 0;
+		return 1;
+	}
+	split(chroma, res, ls, bs);
+	return 1;
+}

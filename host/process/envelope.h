@@ -1,0 +1,57 @@
+/* envelope.h - the `envelope` separation method: per-pixel math
+ *
+ * The physics it rests on (docs/separation.md, "The envelope method"): in
+ * white-normalized reflectance factor the diffuse is constant over the
+ * light directions and the specular is non-negative and directional, so
+ * a pixel's diffuse is the noise floor under its N samples, not the mean
+ * of the samples under mean + sd. Per pixel:
+ *
+ *  1. Lower envelope of t_d = R + G + B: starting from all samples,
+ *     repeatedly c = median of the set, s = 1.4826 x the median distance
+ *     of the samples below c (the noise, from the side the specular does
+ *     not reach), set = { t_d < c + k s }, until the set does not change.
+ *     Diffuse total D (RGB) = mean of the set's samples.
+ *  2. Body colour from the specular residuals r_d = v_d - D outside the
+ *     set: they lie in the cone of grey u and the body colour c, so the
+ *     hue is the mean direction of their chromaticity off grey and the
+ *     saturation the largest the residuals reach (the mean of the top
+ *     tenth). No significant off-grey residual: c = 0 (grey specular only,
+ *     Shafer's dichromatic case).
+ *  3. Specular per direction outside the set: r_d split by non-negative
+ *     least squares into grey and c (as the dichromatic split does).
+ *  4. Diffuse: with a body colour, D split the same way (the light part
+ *     at most min(D), body = D - light u, so the total is kept); without
+ *     one, all of D is body diffuse.
+ *
+ * Runs inside separate.c's one-pass band loop (envelope_pixel per pixel
+ * of the band, envelope_specular per sample as the outputs are written):
+ * no state beyond the pixel's N samples.
+ */
+#ifndef OGM_ENVELOPE_H
+#define OGM_ENVELOPE_H
+
+/* Default k of the envelope: set = t < centre + k noise. */
+#define ENVELOPE_K 2.5
+
+struct envelope_pixel {
+	double chroma[3];    /* body colour, unit sum; all 0: grey */
+	double thr;          /* R+G+B at or above: specular */
+	double diffuse_l;    /* light diffuse (grey, per channel) */
+	double diffuse_b[3]; /* body diffuse RGB */
+	double noise;        /* estimated sd of R+G+B of a diffuse sample */
+	int ndiffuse;        /* samples in the envelope's set */
+};
+
+/* The per-pixel estimate from the N samples rgb (N x 3 interleaved);
+ * work: 4N doubles of scratch; k: ENVELOPE_K unless told. */
+void envelope_pixel(const float *rgb, int n, double k, double *work,
+                    struct envelope_pixel *r);
+
+/* Specular of sample v given the pixel's chroma, threshold and stored
+ * diffuse (light, body RGB as written): 1 and *ls, bs[3] set when v is
+ * specular; 0 (and zeros) when it is in the diffuse set. */
+int envelope_specular(const double chroma[3], double thr, double diffuse_l,
+                      const double diffuse_b[3], const double v[3],
+                      double *ls, double bs[3]);
+
+#endif /* OGM_ENVELOPE_H */
