@@ -48,8 +48,7 @@ static int count_below(const double *t, int n, double hi)
 	return cnt;
 }
 
-/* The noise from successive samples: 1.4826 MAD of t_{d+1} - t_d over
- * sqrt 2. In a sweep over theta (the paper's grid, CSV order) neighbours
+/* The noise from successive samples t_{d+1} - t_d. In a sweep over theta (the paper's grid, CSV order) neighbours
  * differ by noise and a little lobe slope, so this bounds the noise even
  * where a wide lobe leaves no flat floor (the lower-side spread is then
  * the lobe's); in any other order it is about the spread itself. */
@@ -59,7 +58,26 @@ static double step_noise(const double *t, int n, double *tmp)
 		return INFINITY;
 	for (int d = 0; d + 1 < n; d++)
 		tmp[d] = fabs(t[d + 1] - t[d]);
-	return MAD_SCALE * separate_median(tmp, n - 1) / sqrt(2.0);
+	/* the lower quartile: a quarter of the neighbour pairs flat is
+	 * enough (a sparse grid's steps cross most lobes); for normal noise
+	 * of sd s the quartile of |difference| is 0.3186 sqrt(2) s */
+	return separate_select(tmp, n - 1, (n - 1) / 4) / (0.3186 * sqrt(2.0));
+}
+
+/* The noise from the lowest eighth of the samples: for normal noise
+ * alone their span is about 1.25 sd (n = 72 to 648), so this bounds the
+ * noise where a lobe's tail rises slowly under every sample. */
+static double low_span_noise(const double *t, int n, double *tmp)
+{
+	int k = n / 8;
+	double lo = INFINITY;
+
+	if (k < 2)
+		return INFINITY;
+	memcpy(tmp, t, (size_t)n * sizeof(*t));
+	for (int d = 0; d < n; d++)
+		lo = t[d] < lo ? t[d] : lo;
+	return (separate_select(tmp, n, k) - lo) / 1.25;
 }
 
 /* Step 1: the threshold of the diffuse set (INFINITY: all samples). */
@@ -67,6 +85,9 @@ static double lower_envelope(const double *t, int n, double k, double *tmp,
                              double *noise)
 {
 	double hi = INFINITY, centre, s, cap = step_noise(t, n, tmp);
+	double span = low_span_noise(t, n, tmp);
+
+	cap = span < cap ? span : cap;
 	int cnt = n, minset = n / 20 > 3 ? n / 20 : 3;
 
 	*noise = 0;

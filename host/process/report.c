@@ -242,8 +242,11 @@ static void header(struct rctx *c)
 	         OGM_VERSION, OGM_VERSION_BUILD);
 	row(f, "software", buf);
 	snprintf(buf, sizeof(buf),
-	         "generalized dichromatic model; threshold %s "
+	         "%s: generalized dichromatic model; threshold %s "
 	         "(k = %g), colour split %s, sd %s",
+	         /* a separation older than --method ran the rule */
+	         str_at(s, "parameters.method") ? str_at(s, "parameters.method")
+	                                        : "paper rule",
 	         str_at(s, "parameters.threshold")
 	                 ? str_at(s, "parameters.threshold")
 	                 : "?",

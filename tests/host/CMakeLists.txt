@@ -194,3 +194,7 @@ set_tests_properties(host.gphoto2_capture_unplug PROPERTIES ENVIRONMENT
 # our own (tests/host/sepmodels.c, not ogm-sim's samples).
 add_executable(sepmodels sepmodels.c)
 target_link_libraries(sepmodels PRIVATE ogm_host m)
+add_test(NAME host.separate_models
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/sepmodels.py
+                 $<TARGET_FILE_DIR:ogm> test)
+set_tests_properties(host.separate_models PROPERTIES TIMEOUT 600)

@@ -327,8 +327,11 @@ static int write_img(struct ogm_exr *img, const char *dir, const char *sub,
 	int err;
 
 	snprintf(path, sizeof(path), "%s/%s/%s", dir, sub, name);
-	err = ogm_exr_set_standard(img, th, ph, "reflectance factor", msg,
-	                           sizeof(msg));
+	/* uncompressed: test data, written fast */
+	err = ogm_exr_set_compression(img, OGM_EXR_NONE, msg, sizeof(msg));
+	if (!err)
+		err = ogm_exr_set_standard(img, th, ph, "reflectance factor",
+		                           msg, sizeof(msg));
 	if (!err)
 		err = ogm_exr_write_unsynced(img, path, msg, sizeof(msg));
 	if (err)
