@@ -115,9 +115,8 @@ static int read_params(struct actx *c)
 	c->sep.threshold = strcmp(thr, "median-mad") ? SEPARATE_MEAN_SD
 	                                             : SEPARATE_MEDIAN_MAD;
 	if (json_is_string(json_object_get(par, "method")))
-		separate_method_set(
-		        &c->sep,
-		        json_string_value(json_object_get(par, "method")));
+		separate_method_set(&c->sep, json_string_value(json_object_get(
+		                                     par, "method")));
 	c->sep.k = json_number_value(json_object_get(par, "k"));
 	if (json_is_number(json_object_get(par, "chroma_k")))
 		c->sep.chroma_k =

@@ -211,8 +211,7 @@ static int body_colour(const float *rgb, int n, const double *t, double thr,
 
 /* The dichromatic split of v into grey g and body b along c (grey c:
  * all grey, not negative). */
-static void split(const double c[3], const double v[3], double *g,
-                  double b[3])
+static void split(const double c[3], const double v[3], double *g, double b[3])
 {
 	struct separate_opts o;
 
@@ -259,8 +258,8 @@ void envelope_pixel(const float *rgb, int n, double k, double *work,
 }
 
 int envelope_specular(const double chroma[3], double thr, double diffuse_l,
-                      const double diffuse_b[3], const double v[3],
-                      double *ls, double bs[3])
+                      const double diffuse_b[3], const double v[3], double *ls,
+                      double bs[3])
 {
 	double res[3];
 

@@ -51,7 +51,7 @@ void envelope_pixel(const float *rgb, int n, double k, double *work,
  * diffuse (light, body RGB as written): 1 and *ls, bs[3] set when v is
  * specular; 0 (and zeros) when it is in the diffuse set. */
 int envelope_specular(const double chroma[3], double thr, double diffuse_l,
-                      const double diffuse_b[3], const double v[3],
-                      double *ls, double bs[3]);
+                      const double diffuse_b[3], const double v[3], double *ls,
+                      double bs[3]);
 
 #endif /* OGM_ENVELOPE_H */

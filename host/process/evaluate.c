@@ -67,8 +67,9 @@ static json_t *cmp_json(const struct cmp *c)
 	double rms_ref = c->n > 0 ? sqrt(c->m2y / c->n + c->my * c->my) : 0;
 	json_object_set_new(o, "rms_reference", json_real(rms_ref));
 	json_object_set_new(o, "relative_rmse",
-	                    rms_ref > 0 ? json_real(sqrt(c->se / c->n) / rms_ref)
-	                                : json_null());
+	                    rms_ref > 0
+	                            ? json_real(sqrt(c->se / c->n) / rms_ref)
+	                            : json_null());
 	json_object_set_new(o, "correlation",
 	                    isfinite(corr) ? json_real(corr) : json_null());
 	return o;

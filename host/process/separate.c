@@ -39,7 +39,7 @@
 #include "common/outdir.h"  // ogm_outdir_*
 #include "util/path.h"      // path_join
 #include "ogm_err.h"
-#include "files/readpool.h" // readpool_*
+#include "files/readpool.h"   // readpool_*
 #include "process/envelope.h" // envelope_pixel, envelope_specular
 #include "process/separate.h"
 #include "common/version.h" // OGM_VERSION
@@ -75,7 +75,7 @@ const char *separate_threshold_name(enum separate_threshold t)
 }
 
 const char *const separate_method_names[] = {
-        "paper", "median-mad", "dichromatic", "dichromatic-median-mad",
+        "paper",    "median-mad", "dichromatic", "dichromatic-median-mad",
         "envelope", NULL};
 
 const char *separate_method_name(const struct separate_opts *o)
@@ -706,8 +706,7 @@ static void specular_envelope(const struct ctx *c, struct dir_stat *st,
                               size_t i, const double v[3], float *ol,
                               float *ob[3])
 {
-	double ls, bs[3],
-	        db[3] = {c->diff[1][i], c->diff[2][i], c->diff[3][i]};
+	double ls, bs[3], db[3] = {c->diff[1][i], c->diff[2][i], c->diff[3][i]};
 
 	if (!envelope_specular(c->chroma + 3 * i, c->thr[0][i], c->diff[0][i],
 	                       db, v, &ls, bs))

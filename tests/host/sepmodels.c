@@ -65,26 +65,61 @@ enum family { WARD, GGX, FIBRE, ASHIKHMIN };
 struct model {
 	const char *name;
 	enum family fam;
-	double body[3];   /* body (dye) colour, reflectance of body diffuse */
-	double light_d;   /* light-colour diffuse (grey) */
-	double body_s;    /* body specular strength */
-	double light_s;   /* light specular strength */
-	double a_b[2];    /* body lobe: Ward alphas / AS exponents / TT beta */
-	double a_l[2];    /* light lobe: the same for the grey lobe */
-	double depol;     /* share of the body specular polarizers miss */
+	double body[3]; /* body (dye) colour, reflectance of body diffuse */
+	double light_d; /* light-colour diffuse (grey) */
+	double body_s;  /* body specular strength */
+	double light_s; /* light specular strength */
+	double a_b[2];  /* body lobe: Ward alphas / AS exponents / TT beta */
+	double a_l[2];  /* light lobe: the same for the grey lobe */
+	double depol;   /* share of the body specular polarizers miss */
 };
 
 static const struct model models[] = {
-        {"ward-red", WARD, {0.55, 0.07, 0.05}, 0.02, 0.30, 0.08,
-         {0.45, 0.20}, {0.10, 0.05}, 0.0},
-        {"ggx-green", GGX, {0.08, 0.40, 0.12}, 0.0, 0.0, 1.0,
-         {0, 0}, {0.18, 0.18}, 0.0},
-        {"fibre-blue", FIBRE, {0.10, 0.20, 0.60}, 0.03, 0.50, 0.25,
-         {14.0, 0.7}, {5.0, 0}, 0.3},
-        {"as-orange", ASHIKHMIN, {0.60, 0.30, 0.06}, 0.02, 0.25, 0.12,
-         {6, 30}, {300, 900}, 0.0},
-        {"ward-purple", WARD, {0.40, 0.08, 0.45}, 0.03, 0.35, 0.10,
-         {0.55, 0.30}, {0.12, 0.07}, 0.0},
+        {"ward-red",
+         WARD,
+         {0.55, 0.07, 0.05},
+         0.02,
+         0.30,
+         0.08,
+         {0.45, 0.20},
+         {0.10, 0.05},
+         0.0},
+        {"ggx-green",
+         GGX,
+         {0.08, 0.40, 0.12},
+         0.0,
+         0.0,
+         1.0,
+         {0, 0},
+         {0.18, 0.18},
+         0.0},
+        {"fibre-blue",
+         FIBRE,
+         {0.10, 0.20, 0.60},
+         0.03,
+         0.50,
+         0.25,
+         {14.0, 0.7},
+         {5.0, 0},
+         0.3},
+        {"as-orange",
+         ASHIKHMIN,
+         {0.60, 0.30, 0.06},
+         0.02,
+         0.25,
+         0.12,
+         {6, 30},
+         {300, 900},
+         0.0},
+        {"ward-purple",
+         WARD,
+         {0.40, 0.08, 0.45},
+         0.03,
+         0.35,
+         0.10,
+         {0.55, 0.30},
+         {0.12, 0.07},
+         0.0},
 };
 #define NMODELS ((int)(sizeof(models) / sizeof(models[0])))
 
@@ -176,8 +211,7 @@ static double smith_g1(double c, double a2)
 }
 
 /* GGX with Smith shadowing and Schlick's Fresnel (F0 = 0.04). */
-static double ggx(const double l[3], const double v[3], double alpha,
-                  double k)
+static double ggx(const double l[3], const double v[3], double alpha, double k)
 {
 	double h[3] = {l[0] + v[0], l[1] + v[1], l[2] + v[2]};
 	double a2 = alpha * alpha, d, f, t;
@@ -203,8 +237,8 @@ static double ashikhmin(const double l[3], const double v[3], double psi,
 	mx = l[2] > v[2] ? l[2] : v[2];
 	e = (n[0] * hx * hx + n[1] * hy * hy) / (1.0 - h[2] * h[2] + 1e-12);
 	f = rs + (1.0 - rs) * pow(1.0 - lh, 5.0);
-	return PI * sqrt((n[0] + 1) * (n[1] + 1)) / (8 * PI) *
-	       pow(h[2], e) / (lh * mx) * f;
+	return PI * sqrt((n[0] + 1) * (n[1] + 1)) / (8 * PI) * pow(h[2], e) /
+	       (lh * mx) * f;
 }
 
 /* Marschner-style fibre lobes: longitudinal Gaussian in the half angle
@@ -261,8 +295,8 @@ static void components(const struct model *m, int x, int y, int size,
 	case FIBRE:
 		*ls = 0.5 * m->light_s *
 		      fibre(l, v, psi, -m->a_l[0], m->a_l[0] + 3, 0, 0);
-		sb = m->body_s * fibre(l, v, psi, 1.5 * m->a_l[0], m->a_b[0],
-		                       m->a_b[1], 1);
+		sb = m->body_s *
+		     fibre(l, v, psi, 1.5 * m->a_l[0], m->a_b[0], m->a_b[1], 1);
 		/* through the dye twice: squared, scaled to the dye's sum */
 		for (int k = 0; k < 3; k++)
 			colour[k] = m->body[k] * m->body[k] /
@@ -287,7 +321,9 @@ struct grid {
 
 static int make_grid(const char *name, struct grid *g)
 {
-	double step = !strcmp(name, "paper") ? 1 : !strcmp(name, "sparse") ? 10 : 0;
+	double step = !strcmp(name, "paper")    ? 1
+	              : !strcmp(name, "sparse") ? 10
+	                                        : 0;
 	int nth;
 
 	if (!step)
@@ -341,9 +377,13 @@ static int write_img(struct ogm_exr *img, const char *dir, const char *sub,
 
 static int make_dirs(const char *dir)
 {
-	static const char *const subs[] = {
-	        "", "sample", "crossed", "parallel", "truth",
-	        "truth/body_specular", "truth/light_specular"};
+	static const char *const subs[] = {"",
+	                                   "sample",
+	                                   "crossed",
+	                                   "parallel",
+	                                   "truth",
+	                                   "truth/body_specular",
+	                                   "truth/light_specular"};
 	char path[4096];
 
 	for (size_t i = 0; i < sizeof(subs) / sizeof(subs[0]); i++) {
@@ -366,15 +406,14 @@ struct job {
 };
 
 /* Noisy value of pass p, direction d, channel c, pixel i. */
-static float noisy(const struct job *j, double r, int p, int d, int c,
-                   size_t i)
+static float noisy(const struct job *j, double r, int p, int d, int c, size_t i)
 {
 	size_t np = (size_t)j->size * (size_t)j->size;
-	uint64_t key = (((j->seed * 1000003u + (uint64_t)d) * 3 + (uint64_t)p) *
-	                        3 +
-	                (uint64_t)c) *
-	                       (uint64_t)np +
-	               i;
+	uint64_t key =
+	        (((j->seed * 1000003u + (uint64_t)d) * 3 + (uint64_t)p) * 3 +
+	         (uint64_t)c) *
+	                (uint64_t)np +
+	        i;
 	return (float)(r * (1.0 + gauss(key) / j->snr));
 }
 
@@ -410,7 +449,9 @@ static int direction(const struct job *j, const struct grid *g, int d,
 					diff[1 + c][i] = (float)bd[c];
 			}
 			for (int c = 0; c < 3; c++) {
-				const char *ch = c == 0 ? "R" : c == 1 ? "G" : "B";
+				const char *ch = c == 0   ? "R"
+				                 : c == 1 ? "G"
+				                          : "B";
 				double s = bs[c] + ls, dd = bd[c] + ld;
 				double hid = j->m->depol * bs[c];
 				double r[3] = {dd + s, dd + hid,
