@@ -674,6 +674,7 @@ static int fig3_part(struct actx *c, const char *tmp, int part,
 {
 	int n = dataset_count(c->ds), nb = c->o->bins, err;
 	const int mean_sd = c->sep.threshold == SEPARATE_MEAN_SD;
+	const int envelope = c->sep.method == SEPARATE_ENVELOPE;
 	double lo = INFINITY, hi = -INFINITY;
 	char title[160], lc[64], lt[64], p[PATH_MAX];
 	json_t *jc = json_array();
@@ -703,11 +704,15 @@ static int fig3_part(struct actx *c, const char *tmp, int part,
 	                       : 3 * px->diffuse_l,
 	                  "n_diffuse", px->ndiffuse[part], "bin_lo", lo,
 	                  "bin_hi", hi, "counts", jc));
-	snprintf(lc, sizeof(lc), "%s = %.4g", mean_sd ? "µ" : "median",
+	snprintf(lc, sizeof(lc), "%s = %.4g",
+	         envelope  ? "floor"
+	         : mean_sd ? "µ"
+	                   : "median",
 	         px->center[part]);
 	snprintf(lt, sizeof(lt), "%s = %.4g",
-	         mean_sd ? (c->sep.k == 1 ? "µ + σ" : "µ + kσ")
-	                 : "median + k MAD",
+	         envelope  ? "floor + k noise"
+	         : mean_sd ? (c->sep.k == 1 ? "µ + σ" : "µ + kσ")
+	                   : "median + k MAD",
 	         px->thr[part]);
 	struct plot_marker mk[2] = {
 	        {.x = px->center[part],
