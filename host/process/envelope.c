@@ -9,7 +9,7 @@
 #include <string.h>
 
 #include "process/envelope.h"
-#include "process/separate.h" // separate_split, separate_median
+#include "process/separate.h" // separate_split, separate_select, _median
 
 #define MAD_SCALE 1.482602218505602 /* 1 / Phi^-1(3/4): MAD -> sd */
 
@@ -19,9 +19,6 @@
  * (an effective count: about 1 for noise, e^-6 to exceed by chance) means
  * the residuals share a hue: there is a body-coloured specular. */
 #define HUE_SIGNIFICANCE 6.0
-/* Mean saturations of the residuals below this (distance of the unit-sum
- * colour from grey) are grey: real dyes are far more saturated. */
-#define MIN_SATURATION 0.0
 
 /* One step of the envelope: the set { t < hi } (tmp: its values) gives
  * the centre and the noise from the lower side. */
@@ -48,10 +45,11 @@ static int count_below(const double *t, int n, double hi)
 	return cnt;
 }
 
-/* The noise from successive samples t_{d+1} - t_d. In a sweep over theta (the paper's grid, CSV order) neighbours
- * differ by noise and a little lobe slope, so this bounds the noise even
- * where a wide lobe leaves no flat floor (the lower-side spread is then
- * the lobe's); in any other order it is about the spread itself. */
+/* The noise from successive samples t_{d+1} - t_d. In a sweep over
+ * theta (the paper's grid in CSV order) neighbours differ by noise and a
+ * little lobe slope, so this bounds the noise even where a wide lobe
+ * leaves no flat floor (the lower-side spread is then the lobe's); in any
+ * other order it is about the spread itself. */
 static double step_noise(const double *t, int n, double *tmp)
 {
 	if (n < 3)
@@ -157,7 +155,7 @@ static int body_colour(const float *rgb, int n, const double *t, double thr,
                        const double dsum[3], double noise, double *h,
                        double c[3])
 {
-	double p_sum[3] = {0}, q = 0, e[3], len, sat, sum = 0, wsum = 0;
+	double p_sum[3] = {0}, q = 0, e[3], len, sat, sum = 0;
 	int m = 0, measured;
 	/* the off-grey unit-sum colour of every reliable residual, kept in
 	 * h (3 per sample) until the hue is known */
@@ -170,7 +168,6 @@ static int body_colour(const float *rgb, int n, const double *t, double thr,
 		sr = r[0] + r[1] + r[2];
 		if (!(sr > RELIABLE_SD * noise) || !(sr > 0))
 			continue;
-		wsum += sr;
 		for (int i = 0; i < 3; i++) {
 			h[3 * m + i] = r[i] / sr - 1.0 / 3.0;
 			/* weighted by the residual's size: the off-grey
@@ -184,10 +181,8 @@ static int body_colour(const float *rgb, int n, const double *t, double thr,
 	c[0] = c[1] = c[2] = 0;
 	len = sqrt(p_sum[0] * p_sum[0] + p_sum[1] * p_sum[1] +
 	           p_sum[2] * p_sum[2]);
-	/* a hue shared by the residuals, and on average off grey by more
-	 * than a tint (the diffuse's error, Fresnel's colour) */
-	if (!m || !(len * len > HUE_SIGNIFICANCE * q) ||
-	    !(len / wsum > MIN_SATURATION))
+	/* no hue shared by the residuals beyond chance: grey */
+	if (!m || !(len * len > HUE_SIGNIFICANCE * q))
 		return 0;
 	for (int i = 0; i < 3; i++)
 		e[i] = p_sum[i] / len;

@@ -1,27 +1,30 @@
 /* envelope.h - the `envelope` separation method: per-pixel math
  *
- * The physics it rests on (docs/separation.md, "The envelope method"): in
+ * The physics it rests on (docs/separation.md, "2a. Methods"): in
  * white-normalized reflectance factor the diffuse is constant over the
  * light directions and the specular is non-negative and directional, so
  * a pixel's diffuse is the noise floor under its N samples, not the mean
  * of the samples under mean + sd. Per pixel:
  *
- *  1. Lower envelope of t_d = R + G + B: starting from all samples,
- *     repeatedly c = median of the set, s = 1.4826 x the median distance
- *     of the samples below c (the noise, from the side the specular does
- *     not reach), set = { t_d < c + k s }, until the set does not change.
- *     Diffuse total D (RGB) = mean of the set's samples.
- *  2. Body colour from the specular residuals r_d = v_d - D outside the
- *     set: they lie in the cone of grey u and the body colour c, so the
- *     hue is the mean direction of their chromaticity off grey and the
- *     saturation the largest the residuals reach (the mean of the top
- *     tenth). No significant off-grey residual: c = 0 (grey specular only,
- *     Shafer's dichromatic case).
- *  3. Specular per direction outside the set: r_d split by non-negative
- *     least squares into grey and c (as the dichromatic split does).
- *  4. Diffuse: with a body colour, D split the same way (the light part
- *     at most min(D), body = D - light u, so the total is kept); without
- *     one, all of D is body diffuse.
+ *  1. Floor of t_d = R + G + B: starting from all samples, repeatedly
+ *     c = median of the set, s = 1.4826 x the median distance of the
+ *     samples below c (the noise, from the side the specular does not
+ *     reach; capped by the neighbour differences and by the span of the
+ *     lowest eighth, which a slowly rising lobe tail cannot inflate), set
+ *     = { t_d < c + k s }, until the set stops shrinking. Samples at or
+ *     above the final threshold are specular.
+ *  2. Diffuse total D (RGB) = mean of the samples within c +- k s.
+ *  3. Body colour from the specular residuals r_d = v_d - D: they lie in
+ *     the cone of grey and the body colour; the hue is their size-
+ *     weighted mean chromaticity off grey, the saturation the largest
+ *     they reach when many reach it (a plateau: the body lobe alone in
+ *     some directions), else the hue's boundary (one channel zero). No
+ *     shared hue: grey (Shafer's case).
+ *  4. Specular of a specular sample: r_d split by the dichromatic NNLS
+ *     onto grey and c; with a zero channel in c, by min-RGB of r_d.
+ *  5. Diffuse: with a measured c, D split the same way (the light part at
+ *     most min(D), body = D - light, so the total is kept); otherwise
+ *     all of D is body diffuse (the grey share is not identifiable).
  *
  * Runs inside separate.c's one-pass band loop (envelope_pixel per pixel
  * of the band, envelope_specular per sample as the outputs are written):
