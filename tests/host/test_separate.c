@@ -555,8 +555,17 @@ static void test_reference(void)
 		char label[64];
 		set_init(&s, sizes[k][0], sizes[k][1], sizes[k][2]);
 		fill_random(&s);
-		for (int variant = 0; variant < 5; variant++) {
+		for (int variant = 0; variant < 6; variant++) {
+			/* the method names of `--method`: each rule's name
+			 * sets its options, and `paper` is the default */
+			static const char *const names[] = {
+			        "paper",      "dichromatic",
+			        "median-mad", "dichromatic-median-mad",
+			        NULL,         "paper"};
 			separate_opts_default(&o);
+			if (variant == 5)
+				CHECK_EQ(separate_method_set(&o, "paper"),
+				         OGM_OK);
 			o.threads = 1 + (int)(k % 3);
 			if (variant == 1)
 				o.split = SEPARATE_DICHROMATIC;
@@ -577,7 +586,11 @@ static void test_reference(void)
 				o.compression = OGM_EXR_NONE;
 			if (variant == 4)
 				o.compression = OGM_EXR_ZIP;
-			snprintf(label, sizeof(label), "%s/%s/k%g-%zu",
+			if (names[variant])
+				CHECK(!strcmp(separate_method_name(&o),
+				              names[variant]));
+			snprintf(label, sizeof(label), "%s/%s/%s/k%g-%zu",
+			         separate_method_name(&o),
 			         separate_split_name(o.split),
 			         separate_threshold_name(o.threshold), o.k, k);
 			for (char *c = label; *c; c++)
