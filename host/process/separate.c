@@ -263,7 +263,8 @@ static void center_spread(const struct separate_opts *o, const double *s, int n,
 }
 
 /* The envelope method's pixel in the engine's per-pixel record: one
- * threshold (on R+G+B) for both parts, stored in thr[0]. */
+ * threshold (on R+G+B) for both parts; center and spread are the floor
+ * and the noise (what `ogm analyze` draws in Fig. 3). */
 static void pixel_envelope(const struct separate_opts *o, const float *rgb,
                            int n, double *work, struct separate_pixel *px)
 {
