@@ -23,7 +23,7 @@ add_library(ogm_host STATIC
 	acquire/reflectance.c acquire/expose.c acquire/journal.c acquire/store.c
 	acquire/devcheck.c acquire/calib.c
 	cli/cmd_capture.c
-	process/separate.c process/envelope.c process/evaluate.c process/analyze.c process/plot.c
+	process/separate.c process/sepmath.c process/envelope.c process/evaluate.c process/analyze.c process/plot.c
 	process/report.c process/report_data.c process/report_images.c
 	${CMAKE_CURRENT_BINARY_DIR}/report_assets.c
 	cli/cmd_rig.c cli/cmd_camera.c cli/cmd_args.c cli/cmd_merge.c cli/cmd_normalize.c

@@ -2,16 +2,14 @@
  *
  * See envelope.h for the steps and docs/separation.md for why; this file
  * is the arithmetic. The colour split of a sample into grey and a body
- * colour is separate_split()'s (dichromatic NNLS), so both methods give
- * the same split of the same vector.
+ * colour is the dichromatic NNLS of sepmath.h, as in separate.c, so both
+ * methods give the same split of the same vector.
  */
 #include <math.h>
 #include <string.h>
 
 #include "process/envelope.h"
-#include "process/separate.h" // separate_split, separate_select, _median
-
-#define MAD_SCALE 1.482602218505602 /* 1 / Phi^-1(3/4): MAD -> sd */
+#include "process/sepmath.h" // sepmath_dichromatic, _select, _median
 
 /* Residuals below this many noise sds carry no usable colour. */
 #define RELIABLE_SD 5.0
@@ -30,11 +28,11 @@ static void centre_noise(const double *t, int n, double hi, double *tmp,
 	for (int d = 0; d < n; d++)
 		if (t[d] < hi)
 			tmp[cnt++] = t[d];
-	*centre = separate_median(tmp, cnt);
+	*centre = sepmath_median(tmp, cnt);
 	for (int i = 0; i < cnt; i++)
 		if (tmp[i] < *centre)
 			tmp[lo++] = *centre - tmp[i];
-	*noise = lo ? MAD_SCALE * separate_median(tmp, lo) : 0;
+	*noise = lo ? SEPMATH_MAD_SCALE * sepmath_median(tmp, lo) : 0;
 }
 
 static int count_below(const double *t, int n, double hi)
@@ -59,7 +57,7 @@ static double step_noise(const double *t, int n, double *tmp)
 	/* the lower quartile: a quarter of the neighbour pairs flat is
 	 * enough (a sparse grid's steps cross most lobes); for normal noise
 	 * of sd s the quartile of |difference| is 0.3186 sqrt(2) s */
-	return separate_select(tmp, n - 1, (n - 1) / 4) / (0.3186 * sqrt(2.0));
+	return sepmath_select(tmp, n - 1, (n - 1) / 4) / (0.3186 * sqrt(2.0));
 }
 
 /* The noise from the lowest eighth of the samples: for normal noise
@@ -75,7 +73,7 @@ static double low_span_noise(const double *t, int n, double *tmp)
 	memcpy(tmp, t, (size_t)n * sizeof(*t));
 	for (int d = 0; d < n; d++)
 		lo = t[d] < lo ? t[d] : lo;
-	return (separate_select(tmp, n, k) - lo) / 1.25;
+	return (sepmath_select(tmp, n, k) - lo) / 1.25;
 }
 
 /* Step 1: the threshold of the diffuse set (INFINITY: all samples). */
@@ -114,7 +112,7 @@ static double top_mean(double *a, int n, int top)
 {
 	double sum = 0;
 
-	separate_select(a, n, n - top);
+	sepmath_select(a, n, n - top);
 	/* quickselect leaves the `top` largest after position n - top */
 	for (int i = n - top; i < n; i++)
 		sum += a[i];
@@ -208,11 +206,7 @@ static int body_colour(const float *rgb, int n, const double *t, double thr,
  * all grey, not negative). */
 static void split(const double c[3], const double v[3], double *g, double b[3])
 {
-	struct separate_opts o;
-
-	separate_opts_default(&o);
-	o.split = SEPARATE_DICHROMATIC;
-	separate_split(&o, c, v, g, b);
+	sepmath_dichromatic(c, v, g, b);
 	if (*g < 0)
 		*g = 0;
 }

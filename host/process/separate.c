@@ -42,9 +42,8 @@
 #include "files/readpool.h"   // readpool_*
 #include "process/envelope.h" // envelope_pixel, envelope_specular
 #include "process/separate.h"
-#include "common/version.h" // OGM_VERSION
-
-#define MAD_SCALE 1.482602218505602 /* 1 / Phi^-1(3/4): MAD -> sd */
+#include "process/sepmath.h" // sepmath_dichromatic, sepmath_median
+#include "common/version.h"  // OGM_VERSION
 
 static const char *const rgb_names[] = {"R", "G", "B"};
 static const char *const y_names[] = {"Y"};
@@ -145,96 +144,13 @@ static inline void split_minrgb(const double v[3], double *g, double b[3])
 		b[i] = v[i] - m;
 }
 
-/* argmin over a, b >= 0 of |v - a (1,1,1) - b c|^2. */
-static inline void split_dichromatic(const double c[3], const double v[3],
-                                     double *g, double b[3])
-{
-	double uc = c[0] + c[1] + c[2];
-	double cc = c[0] * c[0] + c[1] * c[1] + c[2] * c[2];
-	double uv = v[0] + v[1] + v[2];
-	double cv = c[0] * v[0] + c[1] * v[1] + c[2] * v[2];
-	double det = 3.0 * cc - uc * uc, a, w;
-
-	if (!(uc > 0) || !(det > 0)) { /* grey body colour */
-		*g = uv / 3.0;
-		b[0] = b[1] = b[2] = 0;
-		return;
-	}
-	a = (cc * uv - uc * cv) / det;
-	w = (3.0 * cv - uc * uv) / det;
-	if (a < 0 || w < 0) {
-		/* the optimum lies on an edge of the feasible quadrant: take
-		 * the better of the two one-colour fits */
-		double a1 = uv > 0 ? uv / 3.0 : 0, w2 = cv > 0 ? cv / cc : 0;
-		double r1 = 0, r2 = 0;
-		for (int i = 0; i < 3; i++) {
-			double e1 = v[i] - a1, e2 = v[i] - w2 * c[i];
-			r1 += e1 * e1;
-			r2 += e2 * e2;
-		}
-		if (r1 <= r2) {
-			a = a1;
-			w = 0;
-		} else {
-			a = 0;
-			w = w2;
-		}
-	}
-	*g = a;
-	for (int i = 0; i < 3; i++)
-		b[i] = w * c[i];
-}
-
 void separate_split(const struct separate_opts *o, const double c[3],
                     const double v[3], double *g, double b[3])
 {
 	if (o->split == SEPARATE_DICHROMATIC)
-		split_dichromatic(c, v, g, b);
+		sepmath_dichromatic(c, v, g, b);
 	else
 		split_minrgb(v, g, b);
-}
-
-/* k-th smallest of a[0..n-1] (reorders a); Hoare's quickselect. */
-double separate_select(double *a, int n, int k)
-{
-	int lo = 0, hi = n - 1;
-
-	while (lo < hi) {
-		double pivot = a[lo + (hi - lo) / 2];
-		int i = lo, j = hi;
-		while (i <= j) {
-			while (a[i] < pivot)
-				i++;
-			while (a[j] > pivot)
-				j--;
-			if (i <= j) {
-				double t = a[i];
-				a[i] = a[j];
-				a[j] = t;
-				i++;
-				j--;
-			}
-		}
-		if (k <= j)
-			hi = j;
-		else if (k >= i)
-			lo = i;
-		else
-			break;
-	}
-	return a[k];
-}
-
-double separate_median(double *a, int n)
-{
-	double hi = separate_select(a, n, n / 2);
-	if (n % 2)
-		return hi;
-	/* the lower middle is the largest of the lower half */
-	double lo = a[0];
-	for (int i = 1; i < n / 2; i++)
-		lo = a[i] > lo ? a[i] : lo;
-	return 0.5 * (lo + hi);
 }
 
 /* Center and spread of s[0..n-1] for the chosen threshold; tmp: n doubles
@@ -245,11 +161,11 @@ static void center_spread(const struct separate_opts *o, const double *s, int n,
 	if (o->threshold == SEPARATE_MEDIAN_MAD) {
 		double m;
 		memcpy(tmp, s, (size_t)n * sizeof(*s));
-		m = separate_median(tmp, n);
+		m = sepmath_median(tmp, n);
 		for (int i = 0; i < n; i++)
 			tmp[i] = fabs(s[i] - m);
 		*center = m;
-		*spread = MAD_SCALE * separate_median(tmp, n);
+		*spread = SEPMATH_MAD_SCALE * sepmath_median(tmp, n);
 	} else {
 		double sum = 0, ss = 0, mu;
 		for (int i = 0; i < n; i++)
@@ -421,7 +337,7 @@ static inline void split_at(const struct ctx *c, size_t i, const double v[3],
                             double *g, double b[3])
 {
 	if (c->o->split == SEPARATE_DICHROMATIC)
-		split_dichromatic(c->chroma + 3 * i, v, g, b);
+		sepmath_dichromatic(c->chroma + 3 * i, v, g, b);
 	else
 		split_minrgb(v, g, b);
 }

@@ -115,10 +115,4 @@ int separate_method_set(struct separate_opts *o, const char *name);
  * ENVELOPE_K for envelope). */
 double separate_default_k(const struct separate_opts *o);
 
-/* Quickselect helpers shared with process/envelope.c: the k-th smallest
- * of a[0..n-1] and the median (mean of the middle two for even n); both
- * reorder a. */
-double separate_select(double *a, int n, int k);
-double separate_median(double *a, int n);
-
 #endif /* OGM_SEPARATE_H */

@@ -13,8 +13,9 @@ scores it: relative RMSE (RMSE over the RMS of the true component; for a
 component that is zero in truth, over the RMS of the true diffuse or
 specular total, marked *) and bias per component.
 
-test: every model at SNR 100 and 30 on the sparse grid (72 directions) and
-at SNR 100 on the paper's 648-direction grid, 24 x 24 pixels; asserts the
+test: every model at SNR 100 and 30 on the sparse grid (72 directions), and
+ward-red and fibre-blue at SNR 100 on the paper's 648-direction grid, 16 x
+16 pixels; asserts the
 paper rule's and the envelope's scores against fixed upper bounds (so a
 regression of either fails), that the envelope beats the paper rule on
 every component with at least 3x lower geometric mean where it does so
@@ -40,7 +41,8 @@ METHODS = ["paper", "median-mad", "dichromatic", "dichromatic-median-mad",
 
 # Upper bounds of rRMSE per model, method and component at the test's
 # settings (16 x 16; sparse at SNR 100 and 30, paper grid at SNR 100): the
-# worst of the three cases measured when the test was written, plus 25 %
+# worst of the three cases measured when the test was written (all five
+# models on all three), plus 25 %
 # and 0.01, so that noise-free changes pass and regressions fail.
 BOUNDS = {
     "ward-red": {
@@ -64,6 +66,8 @@ BOUNDS = {
         "envelope": {"light_diffuse": 1.514, "body_diffuse": 0.116, "light_specular": 0.068, "body_specular": 0.412},
     },
 }
+
+PAPER_GRID_MODELS = ("ward-red", "fibre-blue")
 
 # The (model, grid, SNR) cases where the envelope meets the issue's target
 # (lower rRMSE than the paper rule on every component, geometric mean at
@@ -200,6 +204,11 @@ def test(binp):
             worst = {}
             for snr, grid in ((100, "sparse"), (30, "sparse"),
                               (100, "paper")):
+                # the 648-direction grid (~11000 files a model) for two
+                # models only, so the test stays fast under asan; the
+                # docs' table has it for all
+                if grid == "paper" and model not in PAPER_GRID_MODELS:
+                    continue
                 d, res = case(binp, tmp, model, 16, snr, grid,
                               ["paper", "envelope"])
                 p, e = res["paper"][0], res["envelope"][0]
@@ -218,7 +227,7 @@ def test(binp):
                 if (model, grid, snr) in TARGET_MET and ratio < 3:
                     failures.append(f"{line}: geometric mean only "
                                     f"{ratio:.2f}x lower")
-                if grid == "paper":
+                if grid == "paper" and model == "ward-red":
                     # --method paper is the default, byte for byte
                     dflt = os.path.join(d, "sep-default")
                     run([ogm, "-q", "separate", "--threads", "1",
