@@ -191,3 +191,11 @@ add_test(NAME host.gphoto2_capture
 	$<TARGET_FILE:ogm-sim> $<TARGET_FILE:ogm>)
 set_tests_properties(host.gphoto2_capture PROPERTIES ENVIRONMENT
 	"ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:fast_unwind_on_malloc=0")
+# G: separation methods scored against exact truth on material models of
+# our own (tests/host/sepmodels.c, not ogm-sim's samples).
+add_executable(sepmodels sepmodels.c)
+target_link_libraries(sepmodels PRIVATE ogm_host m)
+add_test(NAME host.separate_models
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/sepmodels.py
+                 $<TARGET_FILE_DIR:ogm> test)
+set_tests_properties(host.separate_models PROPERTIES TIMEOUT 600)
