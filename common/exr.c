@@ -34,6 +34,7 @@ struct attr {
 	union {
 		char *s;
 		float f;
+		double d;
 		int i;
 		float v2[2];
 		struct {
@@ -398,6 +399,19 @@ int ogm_exr_set_int(struct ogm_exr *img, const char *name, int value, char *msg,
 	return OGM_OK;
 }
 
+int ogm_exr_set_double(struct ogm_exr *img, const char *name, double value,
+                       char *msg, size_t len)
+{
+	int err = OGM_OK;
+	struct attr *a = slot(img, name, &err, msg, len);
+
+	if (!a)
+		return err;
+	a->type = OGM_EXR_TYPE_DOUBLE;
+	a->u.d = value;
+	return OGM_OK;
+}
+
 int ogm_exr_set_v2f(struct ogm_exr *img, const char *name, float x, float y,
                     char *msg, size_t len)
 {
@@ -526,6 +540,18 @@ int ogm_exr_get_int(const struct ogm_exr *img, const char *name, int *value,
 
 	if (a)
 		*value = a->u.i;
+	return err;
+}
+
+int ogm_exr_get_double(const struct ogm_exr *img, const char *name,
+                       double *value, char *msg, size_t len)
+{
+	int err = OGM_OK;
+	const struct attr *a =
+	        get_typed(img, name, OGM_EXR_TYPE_DOUBLE, &err, msg, len);
+
+	if (a)
+		*value = a->u.d;
 	return err;
 }
 
@@ -830,6 +856,9 @@ static int header_to_image(exr_context_t ctx, const char *path,
 			break;
 		case EXR_ATTR_INT:
 			err = ogm_exr_set_int(img, a->name, a->i, NULL, 0);
+			break;
+		case EXR_ATTR_DOUBLE:
+			err = ogm_exr_set_double(img, a->name, a->d, NULL, 0);
 			break;
 		case EXR_ATTR_V2F:
 			err = ogm_exr_set_v2f(img, a->name, a->v2f->x,
@@ -1227,6 +1256,9 @@ static exr_result_t write_attrs(exr_context_t ctx, const struct ogm_exr *img)
 			break;
 		case OGM_EXR_TYPE_INT:
 			rv = exr_attr_set_int(ctx, 0, a->name, a->u.i);
+			break;
+		case OGM_EXR_TYPE_DOUBLE:
+			rv = exr_attr_set_double(ctx, 0, a->name, a->u.d);
 			break;
 		case OGM_EXR_TYPE_V2F: {
 			exr_attr_v2f_t v = {.x = a->u.v2[0], .y = a->u.v2[1]};

@@ -57,6 +57,7 @@ enum ogm_exr_attr_type {
 	OGM_EXR_TYPE_V2F,
 	OGM_EXR_TYPE_FLOATVEC,
 	OGM_EXR_TYPE_CHROMA,
+	OGM_EXR_TYPE_DOUBLE,
 };
 
 /* CIE xy of the primaries and white point (the "chromaticities" attr). */
@@ -83,6 +84,25 @@ extern const struct ogm_exr_chroma ogm_exr_chroma_rec709;
 #define OGM_EXR_ATTR_EXPOSURE "ogm:exposure" /* float, s (one frame) */
 #define OGM_EXR_ATTR_POLARIZER "ogm:lightPolarizerDeg" /* float, deg */
 #define OGM_EXR_ATTR_ANALYZER "ogm:analyzerIn"         /* int, 0 or 1 */
+/* Kept brackets (raw/<pass>/, host/radiometry/bracketfile.h): the merge's
+ * model as doubles, and one string of metadata per frame. */
+#define OGM_EXR_ATTR_GAIN_E "ogm:gainEPerDn"            /* double */
+#define OGM_EXR_ATTR_READ_NOISE "ogm:readNoiseDn"       /* double */
+#define OGM_EXR_ATTR_BLACK "ogm:blackLevelDn"           /* double */
+#define OGM_EXR_ATTR_WHITE "ogm:whiteLevelDn"           /* double */
+#define OGM_EXR_ATTR_FULL_WELL "ogm:fullWellE"          /* double, 0 ? */
+#define OGM_EXR_ATTR_DARK_CURRENT "ogm:darkCurrentEPerS" /* double */
+#define OGM_EXR_ATTR_BIT_DEPTH "ogm:bitDepth"           /* int */
+#define OGM_EXR_ATTR_MEASURED "ogm:sensorMeasured"      /* int, 0 or 1 */
+#define OGM_EXR_ATTR_SAT_MARGIN "ogm:saturationMargin"  /* double */
+#define OGM_EXR_ATTR_ITERATIONS "ogm:mergeIterations"   /* int */
+#define OGM_EXR_ATTR_MIN_SNR "ogm:minSnr"               /* double, 0 off */
+#define OGM_EXR_ATTR_DARK_FRAMES "ogm:darkFrames"       /* int */
+#define OGM_EXR_ATTR_CAMERA_GAIN "ogm:cameraGain"       /* double */
+#define OGM_EXR_ATTR_MERGE "ogm:merge" /* string: linear, response */
+#define OGM_EXR_ATTR_FRAMES "ogm:frames" /* int, frames (layers f00..) */
+/* "ogm:frame00" .. : "exposure_us=2500 reported=1 seq=7 ..." */
+#define OGM_EXR_ATTR_FRAME_PREFIX "ogm:frame"
 /* OpenEXR's standard attributes, where they mean something. No capDate:
  * a measurement's image is a function of the measurement only (a resumed
  * dataset is bit-identical to an uninterrupted one); when it was taken is
@@ -138,6 +158,10 @@ int ogm_exr_set_float(struct ogm_exr *img, const char *name, float value,
                       char *msg, size_t len);
 int ogm_exr_set_int(struct ogm_exr *img, const char *name, int value, char *msg,
                     size_t len);
+/* A double: for values a float would round (a sensor model that must
+ * give a re-merge the very numbers of the first). */
+int ogm_exr_set_double(struct ogm_exr *img, const char *name, double value,
+                       char *msg, size_t len);
 int ogm_exr_set_v2f(struct ogm_exr *img, const char *name, float x, float y,
                     char *msg, size_t len);
 int ogm_exr_set_floatvec(struct ogm_exr *img, const char *name, const float *v,
@@ -159,6 +183,8 @@ int ogm_exr_get_float(const struct ogm_exr *img, const char *name, float *value,
                       char *msg, size_t len);
 int ogm_exr_get_int(const struct ogm_exr *img, const char *name, int *value,
                     char *msg, size_t len);
+int ogm_exr_get_double(const struct ogm_exr *img, const char *name,
+                       double *value, char *msg, size_t len);
 int ogm_exr_get_v2f(const struct ogm_exr *img, const char *name, float *x,
                     float *y, char *msg, size_t len);
 int ogm_exr_get_floatvec(const struct ogm_exr *img, const char *name,

@@ -17,14 +17,15 @@ add_library(ogm_host STATIC
 	camera/camera_gphoto2.c
 	radiometry/hdr.c radiometry/normalize.c radiometry/response.c
 	radiometry/rawfile.c radiometry/hdrfile.c radiometry/characterize.c
-	radiometry/profile.c radiometry/colour.c
+	radiometry/profile.c radiometry/colour.c radiometry/bracketfile.c
 	files/manifest.c files/dataset.c files/readpool.c files/lock.c
 	acquire/capture.c acquire/claim.c acquire/dark.c acquire/bracket.c
 	acquire/reflectance.c acquire/expose.c acquire/journal.c acquire/store.c
 	acquire/devcheck.c acquire/calib.c
-	cli/cmd_capture.c
+	cli/cmd_capture.c cli/cmd_remerge.c
 	process/separate.c process/evaluate.c process/analyze.c process/plot.c
 	process/report.c process/report_data.c process/report_images.c
+	process/remerge.c
 	${CMAKE_CURRENT_BINARY_DIR}/report_assets.c
 	cli/cmd_rig.c cli/cmd_camera.c cli/cmd_args.c cli/cmd_merge.c cli/cmd_normalize.c
 	cli/cmd_calibrate.c cli/cmd_characterize.c cli/demo.c cli/cmd_demo.c cli/cmd_separate.c

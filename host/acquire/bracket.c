@@ -16,6 +16,7 @@
 #include "link/clock.h"
 #include "link/session.h"
 #include "ogm_err.h"
+#include "radiometry/bracketfile.h"
 
 #define MANIFEST_EVERY 64 /* directions between manifest writes */
 
@@ -286,17 +287,60 @@ static int write_hdr(struct cap *c, int pass, const struct plan_dir *d,
 	return err;
 }
 
-/* Merge and write one direction's HDR image; record it. */
+/* The bracket's raw frames as raw/<pass>/<name> (rel), with everything
+ * the merge used (plan key keep_brackets; `ogm remerge` reads them). */
+static int write_raw(struct cap *c, int pass, const struct plan_dir *d,
+                     const struct bracket *b, const char *rel)
+{
+	struct bracketfile *bf = calloc(1, sizeof *bf);
+	char path[CAP_PATH];
+	int err;
+
+	if (!bf)
+		return OGM_ERR_NOMEM;
+	bf->width = (int)c->p->roi_w;
+	bf->height = (int)c->p->roi_h;
+	bf->channels = 3;
+	bf->n = b->n;
+	for (unsigned i = 0; i < b->n; i++) {
+		const struct camera_frame *f = &b->fr[i];
+		bf->fr[i] = (struct bracketfile_frame){
+		        f->data,         f->exposure_us,      f->exposure_reported,
+		        f->seq,          f->driver_seq,       f->timestamp_us,
+		        f->trigger_start_us, f->trigger_end_us};
+	}
+	bf->hp = c->hp;
+	bf->dark_frames = c->p->dark_frames;
+	bf->camera_gain = c->p->gain;
+	bf->nonlinear = c->has_response;
+	bf->theta_deg = d->theta_deg;
+	bf->phi_deg = d->phi_deg;
+	snprintf(bf->pass, sizeof bf->pass, "%s", plan_pass_name(pass));
+	bf->polarizer_deg = polarizer_deg(c, b);
+	bf->analyzer_in = c->analyzer == 1;
+	snprintf(path, sizeof path, "%s/%s", c->dir, rel);
+	err = bracketfile_write(path, bf, c->lib, sizeof c->lib);
+	free(bf); /* the frames' data is the bracket's */
+	if (err)
+		cap_fail(c, err, "%s", c->lib);
+	return err;
+}
+
+/* Merge and write one direction's HDR image (and with keep_brackets its
+ * raw frames); record them. */
 int bracket_store(struct cap *c, int pass, const struct plan_dir *d,
                   struct bracket *b)
 {
 	struct manifest_entry e;
-	char name[64], rel[MANIFEST_PATH_LEN];
+	char name[64], rel[MANIFEST_PATH_LEN], raw[MANIFEST_PATH_LEN];
 	int err;
 
 	dataset_filename(name, sizeof name, d->theta_deg, d->phi_deg);
 	snprintf(rel, sizeof rel, "hdr/%s/%s", plan_pass_name(pass), name);
+	snprintf(raw, sizeof raw, "raw/%s/%s", plan_pass_name(pass), name);
 	err = write_hdr(c, pass, d, b, rel);
+	if (!err && c->p->keep_brackets)
+		err = write_raw(c, pass, d, b, raw);
 	if (err)
 		return err;
 	manifest_entry_init(&e);
@@ -315,6 +359,9 @@ int bracket_store(struct cap *c, int pass, const struct plan_dir *d,
 	e.analyzer_in = c->analyzer == 1;
 	e.analyzer_deg = c->p->analyzer_deg;
 	err = manifest_entry_add_file(&e, c->dir, rel, c->lib, sizeof c->lib);
+	if (!err && c->p->keep_brackets)
+		err = manifest_entry_add_file(&e, c->dir, raw, c->lib,
+		                              sizeof c->lib);
 	if (!err)
 		err = manifest_put(c->man, &e, c->lib, sizeof c->lib);
 	if (err)

@@ -3,8 +3,9 @@
  * See claim.h. This is the one place that decides what in a directory is
  * ogm's own: an entry counts as ours only when it has a name a capture
  * writes, in the place a capture writes it (a lock file, plan.yaml, the
- * journal, dark/e<us>.exr, hdr/<pass>/..., temporary names of those), so a
- * user's file is never taken for a leftover and removed.
+ * journal, dark/e<us>.exr, hdr/<pass>/..., raw/<pass>/..., temporary
+ * names of those), so a user's file is never taken for a leftover and
+ * removed.
  */
 #include "acquire/claim.h"
 
@@ -152,7 +153,8 @@ static int ours(const char *name, enum level lv, int is_dir, enum level *sub)
 		return 1;
 	}
 	if (lv == TOP &&
-	    (!strcmp(name, "hdr") || !strcmp(name, "reflectance"))) {
+	    (!strcmp(name, "hdr") || !strcmp(name, "reflectance") ||
+	     !strcmp(name, "raw"))) {
 		*sub = PASSES;
 		return 1;
 	}

@@ -97,12 +97,17 @@ static int dir_index(const struct plan *p, double t, double ph)
  * holds, so the journal alone rebuilds the manifest after kill -9. */
 int journal_entry(struct cap *c, const struct manifest_entry *e)
 {
-	char ex[PLAN_MAX_EXPOSURES * 24] = "";
+	char ex[PLAN_MAX_EXPOSURES * 24 + MANIFEST_PATH_LEN + 80] = "";
 	size_t n = 0;
 
 	for (int i = 0; i < e->nexposures; i++)
 		n += (size_t)snprintf(ex + n, sizeof ex - n, " %.9g",
 		                      e->exposure_s[i]);
+	/* the kept bracket (keep_brackets), after the exposures: a journal
+	 * reader of an earlier ogm ignores it */
+	if (e->nfiles > 1)
+		snprintf(ex + n, sizeof ex - n, " raw %s %s", e->files[1].path,
+		         e->files[1].sha256);
 	return journal_record(
 	        c,
 	        "done %s %.6f %.6f %d %d %d %d %d %lld %lld %s %.6f %d "
@@ -130,6 +135,24 @@ int journal_reflectance(struct cap *c, int pass, const struct plan_dir *d,
 	return record_lazy(c, "reflectance %s %.6f %.6f %s %s %s %s",
 	                   plan_pass_name(pass), d->theta_deg, d->phi_deg,
 	                   f->path, f->sha256, from, white);
+}
+
+/* The kept bracket of a done line (" raw PATH SHA" after the
+ * exposures): with keep_brackets a step counts only with its raw file
+ * intact, so a resume takes a lost or damaged bracket again. */
+static int entry_parse_raw(const struct cap *c, const char *p,
+                           struct manifest_entry *e)
+{
+	char path[MANIFEST_PATH_LEN], sha[80];
+
+	if (!c->p->keep_brackets)
+		return OGM_OK;
+	if (sscanf(p, " raw %255s %79s", path, sha) != 2 || strlen(sha) != 64)
+		return OGM_ERR_FORMAT;
+	if (manifest_entry_add_file(e, c->dir, path, NULL, 0) ||
+	    strcmp(e->files[1].sha256, sha))
+		return OGM_ERR_CRC;
+	return OGM_OK;
 }
 
 /* Back from a journal line; the file must still have its checksum (its
@@ -168,7 +191,7 @@ static int entry_parse(const struct cap *c, const char *line,
 	if (manifest_entry_add_file(e, c->dir, path, NULL, 0) ||
 	    strcmp(e->files[0].sha256, sha))
 		return OGM_ERR_CRC;
-	return OGM_OK;
+	return entry_parse_raw(c, p, e);
 }
 
 int journal_write_manifest(struct cap *c)
@@ -351,7 +374,7 @@ static int create_dataset(struct cap *c)
 	return OGM_OK;
 }
 
-/* dark/ and hdr/<pass>/ (reflectance/ comes with the normalization); a
+/* dark/, hdr/<pass>/ and raw/<pass>/ (reflectance/ comes with the normalization); a
  * resume makes again what was deleted. */
 static int make_layout(struct cap *c)
 {
@@ -366,6 +389,11 @@ static int make_layout(struct cap *c)
 		         i == PLAN_PASS_DARK ? "dark" : "hdr/",
 		         i == PLAN_PASS_DARK ? "" : plan_pass_name(i));
 		err = store_mkdir(path, c->why, sizeof c->why);
+		if (!err && i != PLAN_PASS_DARK && c->p->keep_brackets) {
+			snprintf(path, sizeof path, "%s/raw/%s", c->dir,
+			         plan_pass_name(i));
+			err = store_mkdir(path, c->why, sizeof c->why);
+		}
 	}
 	return err;
 }
@@ -526,6 +554,8 @@ static json_t *plan_section(struct cap *c)
 	json_object_set_new(plan, "dark_frames",
 	                    json_integer(c->p->dark_frames));
 	json_object_set_new(plan, "stage_deg", json_real(c->p->stage_deg));
+	json_object_set_new(plan, "keep_brackets",
+	                    json_boolean(c->p->keep_brackets));
 	return plan;
 }
 

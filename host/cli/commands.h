@@ -36,6 +36,8 @@ int cmd_capture(int argc, char **argv);
 int cmd_merge(int argc, char **argv);
 int cmd_normalize(int argc, char **argv);
 int cmd_calibrate(int argc, char **argv);
+/* cmd_remerge.c: a dataset's kept brackets merged again. */
+int cmd_remerge(int argc, char **argv);
 /* cmd_characterize.c: EMVA 1288 measurement through the rig. */
 int cmd_characterize(int argc, char **argv);
 /* cmd_verify.c: a dataset against its manifest. */

@@ -37,6 +37,7 @@ static const struct ogm_command commands[] = {
          "the paper's Table 2 and Fig. 3, 6, 7 as data and PNG"},
         {"report", cmd_report, "write a self-contained HTML report"},
         {"merge", cmd_merge, "merge an exposure bracket into an HDR image"},
+        {"remerge", cmd_remerge, "merge a dataset's kept brackets again"},
         {"normalize", cmd_normalize,
          "HDR sample / white plate -> reflectance factor"},
         {"calibrate", cmd_calibrate,

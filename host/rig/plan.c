@@ -377,7 +377,7 @@ static int load_root(struct plan *p, struct yamldoc *d, yaml_node_t *root)
 	        "sample",    "white",       "plate_reflectance", "output",
 	        "camera",    "directions",  "exposures",         "adaptive",
 	        "passes",    "dark_frames", "stage_deg",         "settle_ms",
-	        "polarizer", NULL};
+	        "polarizer", "keep_brackets", NULL};
 	static const char *const adaptive_keys[] = {"enabled", "target_snr",
 	                                            "metering", "floor", NULL};
 	static const char *const pol_keys[] = {"crossed_deg", "parallel_deg",
@@ -450,6 +450,8 @@ static int load_root(struct plan *p, struct yamldoc *d, yaml_node_t *root)
 	if (!err && (v = yamldoc_get(d, root, "stage_deg")))
 		err = yamldoc_double(d, v, "stage_deg", -360, 360,
 		                     &p->stage_deg);
+	if (!err && (v = yamldoc_get(d, root, "keep_brackets")))
+		err = yamldoc_bool(d, v, "keep_brackets", &p->keep_brackets);
 	if (!err && (v = yamldoc_get(d, root, "settle_ms")) &&
 	    !(err = yamldoc_long(d, v, "settle_ms", 0, 600000, &l)))
 		p->settle_ms = (int)l;
@@ -796,6 +798,8 @@ int plan_save(const struct plan *p, const char *path)
 	        p->stage_deg);
 	if (p->settle_ms >= 0)
 		fprintf(f, "settle_ms: %d\n", p->settle_ms);
+	if (p->keep_brackets)
+		fprintf(f, "keep_brackets: true\n");
 	fprintf(f,
 	        "polarizer: {crossed_deg: %.17g, parallel_deg: %.17g, "
 	        "analyzer_deg: %.17g}\ndirections:\n",

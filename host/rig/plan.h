@@ -28,6 +28,8 @@
  *   stage_deg: 0
  *   settle_ms: 200            # default: the rig's
  *   polarizer: {crossed_deg: 90, parallel_deg: 0, analyzer_deg: 0}
+ *   keep_brackets: false      # also store each bracket's raw frames
+ *                             # (raw/<pass>/), for `ogm remerge`
  */
 #ifndef OGM_PLAN_H
 #define OGM_PLAN_H
@@ -89,6 +91,7 @@ struct plan {
 	double stage_deg;
 	int settle_ms; /* -1: the rig's */
 	double crossed_deg, parallel_deg, analyzer_deg;
+	int keep_brackets; /* raw frames of every bracket into raw/<pass>/ */
 	char source[PATH_MAX];    /* plan file, "" = defaults */
 	unsigned directions_line; /* for messages about ranges */
 };
