@@ -190,3 +190,11 @@ add_test(NAME host.gphoto2_capture_unplug
 	$<TARGET_FILE:ogm-sim> $<TARGET_FILE:ogm>)
 set_tests_properties(host.gphoto2_capture_unplug PROPERTIES ENVIRONMENT
 	"ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:fast_unwind_on_malloc=0")
+# Kept brackets (plan key keep_brackets) and `ogm remerge` against ogm-sim:
+# the re-merge equals the captured HDR images (OpenImageIO's idiff), other
+# settings change them as the merge's rule predicts, resume retakes a lost
+# bracket, misuse leaves the user's files alone.
+add_test(NAME host.remerge
+	 COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/remerge.py
+	         $<TARGET_FILE:ogm-sim> $<TARGET_FILE:ogm>)
+set_tests_properties(host.remerge PROPERTIES LABELS adversarial TIMEOUT 300)
