@@ -86,20 +86,20 @@ extern const struct ogm_exr_chroma ogm_exr_chroma_rec709;
 #define OGM_EXR_ATTR_ANALYZER "ogm:analyzerIn"         /* int, 0 or 1 */
 /* Kept brackets (raw/<pass>/, host/radiometry/bracketfile.h): the merge's
  * model as doubles, and one string of metadata per frame. */
-#define OGM_EXR_ATTR_GAIN_E "ogm:gainEPerDn"            /* double */
-#define OGM_EXR_ATTR_READ_NOISE "ogm:readNoiseDn"       /* double */
-#define OGM_EXR_ATTR_BLACK "ogm:blackLevelDn"           /* double */
-#define OGM_EXR_ATTR_WHITE "ogm:whiteLevelDn"           /* double */
-#define OGM_EXR_ATTR_FULL_WELL "ogm:fullWellE"          /* double, 0 ? */
+#define OGM_EXR_ATTR_GAIN_E "ogm:gainEPerDn"             /* double */
+#define OGM_EXR_ATTR_READ_NOISE "ogm:readNoiseDn"        /* double */
+#define OGM_EXR_ATTR_BLACK "ogm:blackLevelDn"            /* double */
+#define OGM_EXR_ATTR_WHITE "ogm:whiteLevelDn"            /* double */
+#define OGM_EXR_ATTR_FULL_WELL "ogm:fullWellE"           /* double, 0 ? */
 #define OGM_EXR_ATTR_DARK_CURRENT "ogm:darkCurrentEPerS" /* double */
-#define OGM_EXR_ATTR_BIT_DEPTH "ogm:bitDepth"           /* int */
-#define OGM_EXR_ATTR_MEASURED "ogm:sensorMeasured"      /* int, 0 or 1 */
-#define OGM_EXR_ATTR_SAT_MARGIN "ogm:saturationMargin"  /* double */
-#define OGM_EXR_ATTR_ITERATIONS "ogm:mergeIterations"   /* int */
-#define OGM_EXR_ATTR_MIN_SNR "ogm:minSnr"               /* double, 0 off */
-#define OGM_EXR_ATTR_DARK_FRAMES "ogm:darkFrames"       /* int */
-#define OGM_EXR_ATTR_CAMERA_GAIN "ogm:cameraGain"       /* double */
-#define OGM_EXR_ATTR_MERGE "ogm:merge" /* string: linear, response */
+#define OGM_EXR_ATTR_BIT_DEPTH "ogm:bitDepth"            /* int */
+#define OGM_EXR_ATTR_MEASURED "ogm:sensorMeasured"       /* int, 0 or 1 */
+#define OGM_EXR_ATTR_SAT_MARGIN "ogm:saturationMargin"   /* double */
+#define OGM_EXR_ATTR_ITERATIONS "ogm:mergeIterations"    /* int */
+#define OGM_EXR_ATTR_MIN_SNR "ogm:minSnr"                /* double, 0 off */
+#define OGM_EXR_ATTR_DARK_FRAMES "ogm:darkFrames"        /* int */
+#define OGM_EXR_ATTR_CAMERA_GAIN "ogm:cameraGain"        /* double */
+#define OGM_EXR_ATTR_MERGE "ogm:merge"   /* string: linear, response */
 #define OGM_EXR_ATTR_FRAMES "ogm:frames" /* int, frames (layers f00..) */
 /* "ogm:frame00" .. : "exposure_us=2500 reported=1 seq=7 ..." */
 #define OGM_EXR_ATTR_FRAME_PREFIX "ogm:frame"

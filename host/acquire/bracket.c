@@ -304,10 +304,14 @@ static int write_raw(struct cap *c, int pass, const struct plan_dir *d,
 	bf->n = b->n;
 	for (unsigned i = 0; i < b->n; i++) {
 		const struct camera_frame *f = &b->fr[i];
-		bf->fr[i] = (struct bracketfile_frame){
-		        f->data,         f->exposure_us,      f->exposure_reported,
-		        f->seq,          f->driver_seq,       f->timestamp_us,
-		        f->trigger_start_us, f->trigger_end_us};
+		bf->fr[i] = (struct bracketfile_frame){f->data,
+		                                       f->exposure_us,
+		                                       f->exposure_reported,
+		                                       f->seq,
+		                                       f->driver_seq,
+		                                       f->timestamp_us,
+		                                       f->trigger_start_us,
+		                                       f->trigger_end_us};
 	}
 	bf->hp = c->hp;
 	bf->dark_frames = c->p->dark_frames;

@@ -160,8 +160,8 @@ static int add_to_manifest(struct cap *c, const struct target *t,
 
 	/* the hdr file and the kept bracket stay; this one is added, or
 	 * replaces the reflectance file of an earlier normalization */
-	if (e.nfiles > 1 && !strncmp(e.files[e.nfiles - 1].path,
-	                             "reflectance/", 12))
+	if (e.nfiles > 1 &&
+	    !strncmp(e.files[e.nfiles - 1].path, "reflectance/", 12))
 		e.nfiles--;
 	e.files[e.nfiles++] = *f;
 	err = manifest_put(c->man, &e, c->lib, sizeof c->lib);

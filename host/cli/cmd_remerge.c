@@ -59,8 +59,9 @@ static int number(const char *opt, const char *s, double lo, double hi,
 	errno = 0;
 	*v = strtod(s, &end);
 	if (!*s || *end || errno || !isfinite(*v) || *v < lo || *v > hi) {
-		fprintf(stderr, "ogm remerge: %s '%s': need a number in %g..%g\n",
-		        opt, s, lo, hi);
+		fprintf(stderr,
+		        "ogm remerge: %s '%s': need a number in %g..%g\n", opt,
+		        s, lo, hi);
 		return -1;
 	}
 	return 0;
@@ -100,7 +101,8 @@ static int parse(int argc, char **argv, struct remerge_opts *o,
 			    !(o->sensor[3] > o->sensor[2])) {
 				fprintf(stderr,
 				        "ogm remerge: --sensor '%s': need "
-				        "gain>0,read_noise>=0,black,white>black\n",
+				        "gain>0,read_noise>=0,black,white>"
+				        "black\n",
 				        optarg);
 				return 2;
 			}

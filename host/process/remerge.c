@@ -68,8 +68,7 @@ static int checked_path(struct job *j, const struct manifest_file *f,
 
 /* The dark frame of exposure us (NULL: the dataset has none, and the
  * capture subtracted the black level as the merge does now). */
-static int dark_for(struct job *j, uint32_t us, int w, int h,
-                    const float **out)
+static int dark_for(struct job *j, uint32_t us, int w, int h, const float **out)
 {
 	char path[PATH_MAX + 300];
 	struct rawfile r = {0};
@@ -165,9 +164,8 @@ static int merge(struct job *j, const struct bracketfile *b, float *rad,
 		                      (uint32_t)b->width, (uint32_t)b->height,
 		                      b->channels, rad, mask, j->msg, j->len);
 	}
-	return hdr_merge(&hp, hf, b->n, (uint32_t)b->width,
-	                 (uint32_t)b->height, b->channels, rad, mask, NULL,
-	                 j->msg, j->len);
+	return hdr_merge(&hp, hf, b->n, (uint32_t)b->width, (uint32_t)b->height,
+	                 b->channels, rad, mask, NULL, j->msg, j->len);
 }
 
 /* One kept bracket into OUT.tmp/hdr/<pass>/<name>. */

@@ -96,8 +96,8 @@ static int set_frames(struct ogm_exr *img, const struct bracketfile *b,
 {
 	float ex[HDR_MAX_FRAMES];
 	char name[32], text[256];
-	int err = ogm_exr_set_int(img, OGM_EXR_ATTR_FRAMES, (int)b->n, msg,
-	                          len);
+	int err =
+	        ogm_exr_set_int(img, OGM_EXR_ATTR_FRAMES, (int)b->n, msg, len);
 
 	for (unsigned k = 0; !err && k < b->n; k++) {
 		const struct bracketfile_frame *f = &b->fr[k];
@@ -106,7 +106,8 @@ static int set_frames(struct ogm_exr *img, const struct bracketfile *b,
 		snprintf(text, sizeof text,
 		         "exposure_us=%" PRIu32 " reported=%d seq=%" PRIu32
 		         " driver_seq=%" PRIu32 " timestamp_us=%" PRId64
-		         " trigger_start_us=%" PRId64 " trigger_end_us=%" PRId64,
+		         " trigger_start_us=%" PRId64
+		         " trigger_end_us=%" PRId64,
 		         f->exposure_us, f->exposure_reported, f->seq,
 		         f->driver_seq, f->timestamp_us, f->trigger_start_us,
 		         f->trigger_end_us);
@@ -127,8 +128,8 @@ static int set_frames(struct ogm_exr *img, const struct bracketfile *b,
 	return err;
 }
 
-int bracketfile_write(const char *path, const struct bracketfile *b,
-                      char *msg, size_t len)
+int bracketfile_write(const char *path, const struct bracketfile *b, char *msg,
+                      size_t len)
 {
 	size_t npix = (size_t)b->width * (size_t)b->height;
 	struct ogm_exr *img;
@@ -221,9 +222,8 @@ static int get_model(const struct ogm_exr *img, const char *path,
 	if (!err)
 		err = need_double(img, path, OGM_EXR_ATTR_MIN_SNR,
 		                  &b->hp.min_snr, msg, len);
-	if (!err &&
-	    !(err = need_int(img, path, OGM_EXR_ATTR_ITERATIONS, 0, 100, &v,
-	                     msg, len)))
+	if (!err && !(err = need_int(img, path, OGM_EXR_ATTR_ITERATIONS, 0, 100,
+	                             &v, msg, len)))
 		b->hp.iterations = (unsigned)v;
 	if (!err && !(err = need_int(img, path, OGM_EXR_ATTR_DARK_FRAMES, 1,
 	                             1 << 16, &v, msg, len)))
@@ -278,8 +278,7 @@ static int get_pixels(const struct ogm_exr *img, const char *path, unsigned k,
 	char name[16];
 
 	if (!d)
-		return ogm_errmsg_set(msg, len, OGM_ERR_NOMEM,
-		                      "out of memory");
+		return ogm_errmsg_set(msg, len, OGM_ERR_NOMEM, "out of memory");
 	b->fr[k].data = d;
 	for (unsigned c = 0; c < b->channels; c++) {
 		channel(name, sizeof name, k, b->channels, c);

@@ -36,10 +36,10 @@ struct bracketfile {
 	unsigned channels; /* 3 (R, G, B) or 1 (Y) */
 	unsigned n;
 	struct bracketfile_frame fr[HDR_MAX_FRAMES];
-	struct hdr_params hp;  /* the merge's model and settings */
-	unsigned dark_frames;  /* frames averaged into each dark */
-	double camera_gain;    /* analogue gain multiplier (0 unknown) */
-	int nonlinear;         /* merged through a response curve instead */
+	struct hdr_params hp; /* the merge's model and settings */
+	unsigned dark_frames; /* frames averaged into each dark */
+	double camera_gain;   /* analogue gain multiplier (0 unknown) */
+	int nonlinear;        /* merged through a response curve instead */
 	double theta_deg, phi_deg;
 	char pass[32];
 	double polarizer_deg; /* the light polarizer's reported angle */
@@ -48,8 +48,8 @@ struct bracketfile {
 };
 
 /* Write b as path (atomic, ogm_exr_write). b's data is only read. */
-int bracketfile_write(const char *path, const struct bracketfile *b,
-                      char *msg, size_t len);
+int bracketfile_write(const char *path, const struct bracketfile *b, char *msg,
+                      size_t len);
 /* Read path into *b (bracketfile_clear() releases it, also on error).
  * OGM_ERR_FORMAT, naming the file and what is wrong, for a file that is
  * not a kept bracket (a missing frame layer or attribute, a value that is

@@ -374,10 +374,11 @@ static int load_camera(struct plan *p, struct yamldoc *d, yaml_node_t *n)
 static int load_root(struct plan *p, struct yamldoc *d, yaml_node_t *root)
 {
 	static const char *const keys[] = {
-	        "sample",    "white",       "plate_reflectance", "output",
-	        "camera",    "directions",  "exposures",         "adaptive",
-	        "passes",    "dark_frames", "stage_deg",         "settle_ms",
-	        "polarizer", "keep_brackets", NULL};
+	        "sample",      "white",         "plate_reflectance",
+	        "output",      "camera",        "directions",
+	        "exposures",   "adaptive",      "passes",
+	        "dark_frames", "stage_deg",     "settle_ms",
+	        "polarizer",   "keep_brackets", NULL};
 	static const char *const adaptive_keys[] = {"enabled", "target_snr",
 	                                            "metering", "floor", NULL};
 	static const char *const pol_keys[] = {"crossed_deg", "parallel_deg",
