@@ -63,14 +63,33 @@ static int check_info(const struct plan *p, const struct camera_info *ci,
 	return OGM_OK;
 }
 
-int devcheck_run(struct session *s, const struct plan *p, char *msg, size_t len)
+/* Each exposure of the bracket as the device will use it. */
+static void map_bracket(struct camera *cam, const struct plan *p,
+                        struct devcheck_result *r)
+{
+	r->nexp = p->nexposures;
+	for (unsigned i = 0; i < p->nexposures; i++) {
+		uint32_t actual = 0;
+		r->plan_us[i] = p->exposure_us[i];
+		if (camera_set_exposure(cam, p->exposure_us[i], &actual))
+			actual = 0;
+		r->actual_us[i] = actual;
+	}
+}
+
+int devcheck_run(struct session *s, const struct plan *p,
+                 struct devcheck_result *r, char *msg, size_t len)
 {
 	struct camera_open_opts co = {0};
 	struct camera *cam = NULL;
 	struct camera_info ci;
+	struct devcheck_result none;
 	char why[512];
 	int err;
 
+	if (!r)
+		r = &none;
+	memset(r, 0, sizeof *r);
 	co.clock = s->clk;
 	co.sim = s->sim;
 	co.allow_no_exposure_control = p->allow_no_exposure_control;
@@ -85,9 +104,16 @@ int devcheck_run(struct session *s, const struct plan *p, char *msg, size_t len)
 		                      "cannot open camera %s: %s", p->camera,
 		                      why);
 	err = camera_get_info(cam, &ci);
-	if (!err)
+	if (!err) {
+		r->opened = 1;
+		r->ci = ci;
+		r->trigger = ci.has_hw_trigger
+		                     ? (p->trigger_level ? "level" : "pulse")
+		                     : "software";
+		if (ci.has_exposure_control)
+			map_bracket(cam, p, r);
 		err = check_info(p, &ci, msg, len);
-	else
+	} else
 		ogm_errmsg_set(msg, len, err, "camera %s: %s", p->camera,
 		               camera_errmsg(cam));
 	if (!err &&
@@ -103,9 +129,7 @@ int devcheck_run(struct session *s, const struct plan *p, char *msg, size_t len)
 		               ci.uri, ci.name, p->nexposures,
 		               ci.min_exposure_us, ci.max_exposure_us, p->roi_w,
 		               p->roi_h, ci.max_width, ci.max_height, p->gain,
-		               ci.has_hw_trigger
-		                       ? (p->trigger_level ? "level" : "pulse")
-		                       : "software",
+		               r->trigger,
 		               ci.has_hw_trigger ? "the controller's trigger "
 		                                   "output"
 		                                 : "no line wired; the rig "

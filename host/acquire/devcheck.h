@@ -10,14 +10,29 @@
 #define OGM_ACQUIRE_DEVCHECK_H
 
 #include <stddef.h>
+#include <stdint.h>
 
-struct plan;
+#include "camera/camera.h" // struct camera_info
+#include "rig/plan.h"      // PLAN_MAX_EXPOSURES
+
 struct session;
+
+/* What the check found, for `--check --json`. */
+struct devcheck_result {
+	int opened;            /* the camera opened; ci is valid */
+	struct camera_info ci; /* identity, ranges, formats */
+	/* the bracket mapped to the camera: each plan exposure and the one
+	 * the device says it will use (0: refused or not asked) */
+	unsigned nexp;
+	uint32_t plan_us[PLAN_MAX_EXPOSURES], actual_us[PLAN_MAX_EXPOSURES];
+	const char *trigger; /* "level", "pulse" or "software" */
+};
 
 /* OGM_OK with a summary of what was checked in msg (lines), or the first
  * mismatch (OGM_ERR_RANGE, OGM_ERR_NOT_SUPPORTED) or the camera's open
- * error (OGM_ERR_NODEV ...) with the reason in msg. */
-int devcheck_run(struct session *s, const struct plan *p, char *msg,
-                 size_t len);
+ * error (OGM_ERR_NODEV ...) with the reason in msg. r (may be NULL) gets
+ * what was found, also on a mismatch. */
+int devcheck_run(struct session *s, const struct plan *p,
+                 struct devcheck_result *r, char *msg, size_t len);
 
 #endif /* OGM_ACQUIRE_DEVCHECK_H */

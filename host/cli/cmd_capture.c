@@ -6,6 +6,7 @@
  * (besides the log and the progress bar of util/log.h).
  */
 #include <getopt.h>
+#include <jansson.h>
 #include <limits.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -17,6 +18,8 @@
 #include "acquire/devcheck.h"
 #include "cli/cmd_args.h"  // cmd_args_size
 #include "common/errmsg.h" // ogm_errmsg_status
+#include "common/text.h"   // ogm_text_utf8, ogm_text_terminal
+#include "link/ctrl.h"     // ctrl_describe, ctrl_get_info
 #include "link/session.h"
 #include "ogm_err.h"
 #include "rig/plan.h"
@@ -34,6 +37,11 @@ static const char usage[] =
         "them; move nothing\n"
         "  --offline          with --check: the files only, no "
         "devices\n"
+        "  --json             with --check: the result as JSON on stdout "
+        "(every check\n"
+        "                     with ok and its error, the bracket mapped to "
+        "the camera's\n"
+        "                     exposures, the devices' identities)\n"
         "  --resume DIR       continue an interrupted capture\n"
         "  -y, --yes          unattended: do not wait for Enter at "
         "manual steps\n"
@@ -56,6 +64,7 @@ struct args {
 	const char *plan;   /* the PLAN file; NULL: the default plan */
 	const char *sample; /* --sample */
 	int offline;        /* --check --offline: no devices */
+	int json;           /* --check --json */
 	unsigned roi_w, roi_h;
 	char dirbuf[1100]; /* the default output's name */
 };
@@ -71,13 +80,15 @@ static int parse(int argc, char **argv, struct args *a)
 		O_NOPROG,
 		O_EVERY,
 		O_FAULT,
-		O_OFFLINE
+		O_OFFLINE,
+		O_JSON
 	};
 	static struct option opts[] = {
 	        SESSION_LONGOPTS,
 	        {"output", required_argument, 0, 'o'},
 	        {"check", no_argument, 0, O_CHECK},
 	        {"offline", no_argument, 0, O_OFFLINE},
+	        {"json", no_argument, 0, O_JSON},
 	        {"resume", required_argument, 0, O_RESUME},
 	        {"yes", no_argument, 0, 'y'},
 	        {"roi", required_argument, 0, O_ROI},
@@ -103,6 +114,9 @@ static int parse(int argc, char **argv, struct args *a)
 			break;
 		case O_OFFLINE:
 			a->offline = 1;
+			break;
+		case O_JSON:
+			a->json = 1;
 			break;
 		case O_RESUME:
 			co->resume = 1;
@@ -151,8 +165,9 @@ static int parse(int argc, char **argv, struct args *a)
 			return 2;
 		}
 	}
-	if (a->offline && !co->check_only) {
-		fprintf(stderr, "ogm capture: --offline goes with --check\n");
+	if ((a->offline || a->json) && !co->check_only) {
+		fprintf(stderr, "ogm capture: --%s goes with --check\n",
+		        a->offline ? "offline" : "json");
 		return 2;
 	}
 	if (optind < argc - 1 || (co->resume && optind < argc)) {
@@ -229,7 +244,7 @@ static int check_devices(struct args *a, const struct plan *plan,
 	fflush(stdout); /* the file checks' lines before any error */
 	err = session_open(s, &a->so, 1, msg, sizeof msg);
 	if (!err)
-		err = devcheck_run(s, plan, msg, sizeof msg);
+		err = devcheck_run(s, plan, NULL, msg, sizeof msg);
 	session_close(s); /* also what a failed open left */
 	if (err)
 		return ogm_errmsg_status("capture --check", err, msg);
@@ -263,6 +278,169 @@ static int check_only(const struct plan *plan, const struct session *s,
 	       plan_bracket_s(plan) * (double)plan->ndirs / 3600, cost, naive,
 	       out);
 	return 0;
+}
+
+/* ---- --check --json ---------------------------------------------------- */
+
+/* A string for the JSON: jansson takes only UTF-8, so anything else
+ * (a device's name, a path) goes in escaped as for a terminal. */
+static json_t *jtext(const char *s)
+{
+	char buf[PATH_MAX * 4];
+	size_t bad;
+
+	if (ogm_text_utf8(s, strlen(s), &bad))
+		return json_string(s);
+	return json_string(ogm_text_terminal(buf, sizeof buf, s));
+}
+
+/* One check's result; returns err. */
+static int add_check(json_t *checks, const char *name, int err,
+                     const char *text)
+{
+	json_t *c = json_pack("{s:s, s:b}", "name", name, "ok", !err);
+
+	if (err) {
+		json_object_set_new(c, "error", json_string(ogm_errname(err)));
+		json_object_set_new(c, "message", jtext(text));
+	} else if (text && *text) {
+		json_object_set_new(c, "detail", jtext(text));
+	}
+	json_array_append_new(checks, c);
+	return err;
+}
+
+/* The plan's numbers (what the text check prints), with the order's
+ * travel and the check of every move. */
+static int plan_json(const struct plan *plan, const struct session *s,
+                     const char *out, json_t *doc, json_t *checks)
+{
+	size_t *order = malloc(plan->ndirs * sizeof *order);
+	double cost = 0, naive = 0;
+	unsigned passes = plan_passes_effective(plan->passes);
+	json_t *p = json_object(), *ex = json_array(), *pa = json_array();
+	int err;
+
+	if (order)
+		plan_order(plan, &s->rig, order, &cost, &naive);
+	err = order ? plan_check_paths(plan, &s->rig, order) : OGM_ERR_NOMEM;
+	free(order);
+	add_check(checks, "paths", err,
+	          err ? "a move between directions would collide (the "
+	                "directions are on stderr)"
+	              : "every move between the ordered directions clears "
+	                "the camera");
+	for (unsigned i = 0; i < plan->nexposures; i++)
+		json_array_append_new(ex,
+		                      json_real(plan->exposure_us[i] / 1e6));
+	for (int i = 0; i < PLAN_PASS_COUNT; i++)
+		if (passes & (1u << i))
+			json_array_append_new(pa,
+			                      json_string(plan_pass_name(i)));
+	json_object_set_new(p, "directions",
+	                    json_integer((json_int_t)plan->ndirs));
+	json_object_set_new(p, "exposures_s", ex);
+	json_object_set_new(p, "bracket_s", json_real(plan_bracket_s(plan)));
+	json_object_set_new(p, "passes", pa);
+	json_object_set_new(p, "travel_s", json_real(cost));
+	json_object_set_new(p, "travel_plan_order_s", json_real(naive));
+	json_object_set_new(p, "keep_brackets",
+	                    json_boolean(plan->keep_brackets));
+	json_object_set_new(p, "output", jtext(out));
+	json_object_set_new(doc, "plan", p);
+	return err;
+}
+
+/* The camera the check opened and the bracket mapped to its exposures. */
+static void camera_json(const struct plan *plan,
+                        const struct devcheck_result *r, json_t *devices,
+                        json_t *doc)
+{
+	const struct camera_info *ci = &r->ci;
+	json_t *b = json_array();
+
+	if (!r->opened)
+		return;
+	json_object_set_new(
+	        devices, "camera",
+	        json_pack("{s:o, s:o, s:o, s:o, s:i, s:i, s:i, s:i, s:b, s:b, "
+	                  "s:o, s:s}",
+	                  "uri", jtext(ci->uri), "name", jtext(ci->name),
+	                  "driver", jtext(ci->driver), "serial",
+	                  jtext(ci->serial), "max_width", (int)ci->max_width,
+	                  "max_height", (int)ci->max_height, "min_exposure_us",
+	                  (int)ci->min_exposure_us, "max_exposure_us",
+	                  (int)ci->max_exposure_us, "exposure_control",
+	                  ci->has_exposure_control, "hw_trigger",
+	                  ci->has_hw_trigger, "formats", jtext(ci->formats),
+	                  "trigger", r->trigger));
+	for (unsigned i = 0; i < plan->nexposures; i++) {
+		uint32_t us = plan->exposure_us[i],
+		         got = i < r->nexp ? r->actual_us[i] : 0;
+		int within =
+		        (!ci->min_exposure_us || us >= ci->min_exposure_us) &&
+		        (!ci->max_exposure_us || us <= ci->max_exposure_us);
+		json_t *e = json_pack("{s:i, s:b}", "plan_us", (int)us,
+		                      "within_range", within);
+		json_object_set_new(e, "camera_us",
+		                    got ? json_integer(got) : json_null());
+		json_array_append_new(b, e);
+	}
+	json_object_set_new(doc, "bracket", b);
+}
+
+/* --check --json: every check into one document on stdout; the exit
+ * status is the text check's. load_err: what load() returned. */
+static int check_json(struct args *a, const struct plan *plan,
+                      struct session *s, int load_err)
+{
+	json_t *doc = json_object(), *checks = json_array(),
+	       *devices = json_object();
+	struct devcheck_result r = {0};
+	char msg[PATH_MAX + 2048];
+	int bad = 0, err;
+
+	json_object_set_new(doc, "checks", checks);
+	json_object_set_new(doc, "devices", devices);
+	snprintf(msg, sizeof msg,
+	         load_err ? "the plan or the rig file does not load or does "
+	                    "not fit the rig (the reasons are on stderr)"
+	                  : "every direction within the rig's limits and "
+	                    "clear of the camera");
+	bad |= add_check(checks, "plan", load_err, msg) != 0;
+	if (load_err)
+		goto out;
+	err = capture_check(plan, &s->rig, a->out, a->co.resume, msg,
+	                    sizeof msg);
+	bad |= add_check(checks, "output", err, err ? msg : a->out) != 0;
+	bad |= plan_json(plan, s, a->out, doc, checks) != 0;
+	if (a->offline)
+		goto out;
+	err = session_open(s, &a->so, 1, msg, sizeof msg);
+	if (!err) {
+		json_object_set_new(
+		        devices, "controller",
+		        json_pack("{s:o, s:o}", "link",
+		                  jtext(ctrl_describe(s->ctrl)), "firmware",
+		                  jtext(ctrl_get_info(s->ctrl)->fw_version)));
+		snprintf(msg, sizeof msg, "%s", ctrl_describe(s->ctrl));
+	}
+	bad |= add_check(checks, "controller", err, msg) != 0;
+	if (!err) {
+		err = devcheck_run(s, plan, &r, msg, sizeof msg);
+		bad |= add_check(checks, "camera", err, msg) != 0;
+		camera_json(plan, &r, devices, doc);
+	}
+	session_close(s);
+out:
+	json_object_set_new(doc, "offline", json_boolean(a->offline));
+	json_object_set_new(doc, "ok", json_boolean(!bad));
+	json_dumpf(doc, stdout,
+	           JSON_INDENT(2) | JSON_ENSURE_ASCII |
+	                   JSON_REAL_PRECISION(12));
+	putchar('\n');
+	json_decref(doc);
+	return bad ? 1 : 0;
 }
 
 static void print_stats(const struct capture_stats *st)
@@ -303,6 +481,11 @@ int cmd_capture(int argc, char **argv)
 	if (rc >= 0)
 		return rc;
 	err = load(&a, &plan, &s);
+	if (a.co.check_only && a.json) {
+		rc = check_json(&a, &plan, &s, err);
+		plan_clear(&plan);
+		return rc;
+	}
 	if (err) {
 		plan_clear(&plan);
 		return 1;

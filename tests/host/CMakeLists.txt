@@ -198,3 +198,10 @@ add_test(NAME host.remerge
 	 COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/remerge.py
 	         $<TARGET_FILE:ogm-sim> $<TARGET_FILE:ogm>)
 set_tests_properties(host.remerge PROPERTIES LABELS adversarial TIMEOUT 300)
+# `ogm capture --check --json` against ogm-sim: every check with ok and its
+# error, the bracket mapped to the camera's exposures, the devices.
+add_test(NAME host.capture_check_json
+	 COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/capture_check_json.py
+	         $<TARGET_FILE:ogm-sim> $<TARGET_FILE:ogm>)
+set_tests_properties(host.capture_check_json PROPERTIES LABELS adversarial
+                     TIMEOUT 120)
