@@ -6,6 +6,7 @@
 #include <stdlib.h>
 
 #include "cli/commands.h"
+#include "util/log.h"      // log_progress
 #include "common/errmsg.h" // ogm_errmsg_status
 #include "process/evaluate.h"
 
@@ -33,7 +34,10 @@ static void usage(FILE *f)
 	        "  --threads N      decoder threads\n"
 	        "  --force          replace an existing OUT\n"
 	        "  --no-verify      do not check the dataset's files against "
-	        "its manifest.json\n\n"
+	        "its manifest.json\n"
+	        "  --no-progress    no progress line (shown after 2 s: a "
+	        "status line on a\n"
+	        "                   terminal, else a log line a minute)\n\n"
 	        "OUT receives evaluation.json, table3.csv and maps/ (error "
 	        "images).\n");
 }
@@ -51,12 +55,14 @@ int cmd_evaluate(int argc, char **argv)
 	        {"threads", required_argument, NULL, 'j'},
 	        {"force", no_argument, NULL, 'f'},
 	        {"no-verify", no_argument, NULL, 'V'},
+	        {"no-progress", no_argument, NULL, 'q'},
 	        {"help", no_argument, NULL, 'h'},
 	        {NULL, 0, NULL, 0},
 	};
 	struct evaluate_opts o;
+	struct log_progress pr;
 	char msg[1024], *end;
-	int ch, err;
+	int ch, err, quiet = 0;
 
 	evaluate_opts_default(&o);
 	optind = 0; /* glibc: full reinit, a command may run more than once */
@@ -104,6 +110,9 @@ int cmd_evaluate(int argc, char **argv)
 		case 'V':
 			o.no_verify = 1;
 			break;
+		case 'q':
+			quiet = 1;
+			break;
 		case 'h':
 			usage(stdout);
 			return 0;
@@ -118,6 +127,10 @@ int cmd_evaluate(int argc, char **argv)
 		return 2;
 	}
 	o.separated = argv[optind];
+	log_progress_start(&pr, "directions", quiet ? 0 : -1, 0);
+	o.progress = log_progress_step;
+	o.progress_ctx = &pr;
 	err = evaluate_run(&o, argv[optind + 1], msg, sizeof(msg));
+	log_progress_end(&pr);
 	return ogm_errmsg_status("evaluate", err, msg);
 }

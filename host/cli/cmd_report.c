@@ -6,6 +6,7 @@
 #include <stdlib.h>
 
 #include "cli/commands.h"
+#include "util/log.h"      // log_progress
 #include "common/errmsg.h" // ogm_errmsg_status
 #include "process/report.h"
 
@@ -31,7 +32,10 @@ static void usage(FILE *f)
 	        "bytes of them)\n"
 	        "  --force           replace an existing OUT\n"
 	        "  --no-verify       do not check --input's files against "
-	        "its manifest.json\n");
+	        "its manifest.json\n"
+	        "  --no-progress     no progress line (shown after 2 s: a "
+	        "status line on a\n"
+	        "                    terminal, else a log line a minute)\n");
 }
 
 int cmd_report(int argc, char **argv)
@@ -46,13 +50,15 @@ int cmd_report(int argc, char **argv)
 	        {"phi", required_argument, NULL, 'P'},
 	        {"force", no_argument, NULL, 'f'},
 	        {"no-verify", no_argument, NULL, 'V'},
+	        {"no-progress", no_argument, NULL, 'q'},
 	        {"relight-size", required_argument, NULL, 'R'},
 	        {"help", no_argument, NULL, 'h'},
 	        {NULL, 0, NULL, 0},
 	};
 	struct report_opts o;
+	struct log_progress pr;
 	char msg[1024], *end;
-	int ch, err, have_t = 0, have_p = 0;
+	int ch, err, have_t = 0, have_p = 0, quiet = 0;
 
 	report_opts_default(&o);
 	optind = 0; /* glibc: full reinit, a command may run more than once */
@@ -103,6 +109,9 @@ int cmd_report(int argc, char **argv)
 		case 'V':
 			o.no_verify = 1;
 			break;
+		case 'q':
+			quiet = 1;
+			break;
 		case 'h':
 			usage(stdout);
 			return 0;
@@ -117,6 +126,10 @@ int cmd_report(int argc, char **argv)
 		return 2;
 	}
 	o.have_direction = have_t;
+	log_progress_start(&pr, "stages", quiet ? 0 : -1, 0);
+	o.progress = log_progress_step;
+	o.progress_ctx = &pr;
 	err = report_run(&o, argv[optind], msg, sizeof(msg));
+	log_progress_end(&pr);
 	return ogm_errmsg_status("report", err, msg);
 }

@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "cli/commands.h"
+#include "util/log.h"      // log_progress
 #include "common/errmsg.h" // ogm_errmsg_status
 #include "common/exr.h"    // ogm_exr_compression_parse, ogm_exr_errmsg
 #include "process/separate.h"
@@ -65,6 +66,9 @@ static void usage(FILE *f)
 	        "against its\n"
 	        "                       manifest.json (size, SHA-256) as they "
 	        "are read\n"
+	        "  --no-progress        no progress line (shown after 2 s: a "
+	        "status line on a\n"
+	        "                       terminal, else a log line a minute)\n"
 	        "  -h, --help           this help\n\n"
 	        "Exit status: 0 done, 1 bad input or failure (nothing "
 	        "written), 2 usage.\n");
@@ -164,12 +168,14 @@ int cmd_separate(int argc, char **argv)
 	        {"compression", required_argument, NULL, 'z'},
 	        {"force", no_argument, NULL, 'f'},
 	        {"no-verify", no_argument, NULL, 'V'},
+	        {"no-progress", no_argument, NULL, 'q'},
 	        {"help", no_argument, NULL, 'h'},
 	        {NULL, 0, NULL, 0},
 	};
 	struct separate_opts o;
+	struct log_progress pr;
 	char msg[1024];
-	int ch, have_k = 0, err;
+	int ch, have_k = 0, err, quiet = 0;
 
 	separate_opts_default(&o);
 	optind = 0; /* glibc: full reinit, a command may run more than once */
@@ -183,6 +189,9 @@ int cmd_separate(int argc, char **argv)
 			break;
 		case 'V':
 			o.no_verify = 1;
+			break;
+		case 'q':
+			quiet = 1;
 			break;
 		case 'h':
 			usage(stdout);
@@ -210,7 +219,11 @@ int cmd_separate(int argc, char **argv)
 	}
 	if (!have_k && o.threshold == SEPARATE_MEDIAN_MAD)
 		o.k = 3.0;
+	log_progress_start(&pr, "rows", quiet ? 0 : -1, 0);
+	o.progress = log_progress_step;
+	o.progress_ctx = &pr;
 	err = separate_run(argv[optind], argv[optind + 1], &o, msg,
 	                   sizeof(msg));
+	log_progress_end(&pr);
 	return ogm_errmsg_status("separate", err, msg);
 }

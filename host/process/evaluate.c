@@ -362,6 +362,9 @@ static int stream(struct ectx *c)
 		}
 		if (!err)
 			accumulate(c, d, img);
+		if (!err && c->o->progress)
+			c->o->progress(c->o->progress_ctx, (unsigned)d + 1,
+			               (unsigned)c->n);
 		for (int s = 0; s < c->per; s++) {
 			ogm_exr_free(img[s]);
 			img[s] = NULL;

@@ -37,6 +37,10 @@ struct evaluate_opts {
 	int overwrite;
 	int no_verify; /* skip checking the dataset passes against the
 	                  manifest */
+	/* called after each direction read (may be NULL; the engine never
+	 * prints: util/log.h's log_progress_step fits) */
+	void (*progress)(void *ctx, unsigned done, unsigned total);
+	void *progress_ctx;
 };
 
 void evaluate_opts_default(struct evaluate_opts *o);

@@ -765,6 +765,17 @@ static json_t *load_manifest(const char *input)
 	return json_load_file(p, 0, NULL);
 }
 
+/* The report's stages for the progress line: the images, the evaluation
+ * maps, the rest (assets, data, page). */
+#define REPORT_STAGES 3
+
+static int stage_done(const struct rctx *c, unsigned k)
+{
+	if (c->o->progress)
+		c->o->progress(c->o->progress_ctx, k, REPORT_STAGES);
+	return OGM_OK;
+}
+
 static int write_all(struct rctx *c)
 {
 	struct report_images_in in = {
@@ -783,10 +794,11 @@ static int write_all(struct rctx *c)
 	c->meta = json_object();
 	snprintf(data, sizeof(data), "%s/data", c->tmp);
 	if ((err = report_images_write(&in, data, c->meta, c->msg, c->len)) ||
-	    (err = eval_maps(c, data)) || (err = assets(c)) ||
-	    (err = write_meta(c)))
+	    (err = stage_done(c, 1)) || (err = eval_maps(c, data)) ||
+	    (err = stage_done(c, 2)) || (err = assets(c)) ||
+	    (err = write_meta(c)) || (err = write_page(c)))
 		return err;
-	return write_page(c);
+	return stage_done(c, REPORT_STAGES);
 }
 
 int report_run(const struct report_opts *o, const char *out, char *msg,

@@ -32,6 +32,10 @@ struct report_opts {
 	int overwrite;
 	int no_verify;   /* skip checking --input against its manifest */
 	int relight_max; /* long side of the relighting images (0: 64) */
+	/* called after each stage of the report (may be NULL; the engine
+	 * never prints: util/log.h's log_progress_step fits) */
+	void (*progress)(void *ctx, unsigned done, unsigned total);
+	void *progress_ctx;
 };
 
 void report_opts_default(struct report_opts *o);

@@ -1009,6 +1009,9 @@ static int run_bands(struct ctx *c)
 			threaded = !pthread_create(&th, NULL, read_band_thread,
 			                           &next);
 		err = compute_band(c, b);
+		if (!err && c->o->progress)
+			c->o->progress(c->o->progress_ctx, (unsigned)b->y1,
+			               (unsigned)c->h);
 		if (threaded)
 			pthread_join(th, NULL);
 		else if (ahead && !err)

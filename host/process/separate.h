@@ -54,6 +54,10 @@ struct separate_opts {
 	int no_verify;     /* skip checking the inputs against the capture
 	                      dataset's manifest (sizes, SHA-256) */
 	enum ogm_exr_compression compression; /* of the outputs (RLE) */
+	/* called after each band with the rows done of all (may be NULL;
+	 * the engine never prints: util/log.h's log_progress_step fits) */
+	void (*progress)(void *ctx, unsigned done, unsigned total);
+	void *progress_ctx;
 };
 
 /* Per-pixel result of the separation: what a pixel's N samples give. */

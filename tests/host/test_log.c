@@ -1,4 +1,7 @@
-/* test_log.c - log messages go above the status line (progress bar) */
+/* test_log.c - log messages go above the status line (progress bar), and
+ * the progress of long runs (log_progress) without a terminal
+ *
+ * Kind: our-code-only test. */
 #include <stdio.h>
 #include <string.h>
 #include <unistd.h>
@@ -41,6 +44,30 @@ static void plain(void)
 	log_info("no bar");
 }
 
+/* Without a terminal: nothing in the first LOG_PROGRESS_DELAY_S (a quick
+ * run stays quiet), then a line, none again within every_s but the last
+ * one; an off one never says anything. */
+static struct log_progress p_lines, p_off;
+
+static void progress_quick(void)
+{
+	log_progress_start(&p_lines, "rows", 1, 60);
+	log_progress_start(&p_off, "rows", 0, 60);
+	for (unsigned i = 1; i <= 100; i++)
+		log_progress_step(&p_lines, i, 400);
+}
+
+static void progress_slow(void)
+{
+	log_progress_step(&p_lines, 200, 400);
+	log_progress_step(&p_lines, 300, 400);
+	log_progress_step(&p_off, 300, 400);
+	log_progress_step(&p_lines, 400, 400);
+	log_progress_step(&p_off, 400, 400);
+	log_progress_end(&p_lines);
+	log_progress_end(&p_off);
+}
+
 int main(void)
 {
 	char out[512];
@@ -56,5 +83,14 @@ int main(void)
 	CHECK(!strcmp(out, want), "got '%s'", out);
 	grab(plain, out, sizeof out);
 	CHECK(!strcmp(out, "ogm: no bar\n"), "got '%s'", out);
+	grab(progress_quick, out, sizeof out);
+	CHECK(!strcmp(out, ""), "a quick run printed '%s'", out);
+	usleep((useconds_t)(LOG_PROGRESS_DELAY_S * 1e6) + 100000);
+	grab(progress_slow, out, sizeof out);
+	CHECK(!strncmp(out, "ogm: 200/400 rows, ETA 0:00:0", 29) &&
+	              strstr(out, ", done ") &&
+	              strstr(out, "\nogm: 400/400 rows, ETA 0:00:00, done ") &&
+	              !strstr(out, "300/400"),
+	      "got '%s'", out);
 	return check_report();
 }

@@ -189,18 +189,48 @@ static int make_dataset(const char *dir, const char *name, double noise)
 	return err;
 }
 
+/* The engines' progress callbacks: counts that only grow, ending at the
+ * total (what the progress line of util/log.h is fed with). */
+struct progress_seen {
+	unsigned calls, last, total, backwards;
+};
+
+static void progress_seen(void *ctx, unsigned done, unsigned total)
+{
+	struct progress_seen *p = ctx;
+
+	p->backwards += done < p->last || done > total ||
+	                (p->calls && total != p->total);
+	p->calls++;
+	p->last = done;
+	p->total = total;
+}
+
+static void check_progress(const char *what, const struct progress_seen *p)
+{
+	CHECK(p->calls > 0 && p->last == p->total && !p->backwards,
+	      "%s: progress %u calls, last %u of %u, %u out of order", what,
+	      p->calls, p->last, p->total, p->backwards);
+}
+
 static int separate(const char *dir, const char *out, enum separate_split split)
 {
 	struct separate_opts o;
+	struct progress_seen ps = {0};
 	char in[512], msg[1024];
 	int err;
 
 	separate_opts_default(&o);
 	o.split = split;
+	o.band_rows = 3; /* several bands, several calls */
+	o.progress = progress_seen;
+	o.progress_ctx = &ps;
 	path(in, sizeof(in), dir, "sample");
 	err = separate_run(in, out, &o, msg, sizeof(msg));
 	if (err)
 		fprintf(stderr, "separate: %s\n", msg);
+	else
+		check_progress("separate", &ps);
 	return err;
 }
 
@@ -235,6 +265,7 @@ static int evaluate(const char *dir, const char *sep, const char *out,
                     int with_parallel)
 {
 	struct evaluate_opts o;
+	struct progress_seen ps = {0};
 	char cr[512], par[512], smp[512], tr[512], msg[1024];
 	int err;
 
@@ -250,9 +281,13 @@ static int evaluate(const char *dir, const char *sep, const char *out,
 	else
 		o.sample = smp;
 	o.truth = tr;
+	o.progress = progress_seen;
+	o.progress_ctx = &ps;
 	err = evaluate_run(&o, out, msg, sizeof(msg));
 	if (err)
 		fprintf(stderr, "evaluate: %s\n", msg);
+	else
+		check_progress("evaluate", &ps);
 	return err;
 }
 
