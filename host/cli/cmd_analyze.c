@@ -5,6 +5,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 
+#include "cli/cmd_args.h" // cmd_args_output
 #include "cli/commands.h"
 #include "common/errmsg.h" // ogm_errmsg_status
 #include "process/analyze.h"
@@ -22,19 +23,25 @@ static int parse_region(const char *s, struct analyze_region *r)
 static void usage(FILE *f)
 {
 	fprintf(f,
-	        "Usage: ogm analyze [OPTIONS] IN SEPARATED OUT\n"
+	        "Usage: ogm analyze [OPTIONS] IN SEPARATED -o OUT\n"
 	        "The paper's Table 2 and Fig. 3, 6, 7 as CSV/JSON and PNG, "
 	        "from the input IN\n"
 	        "(import dir or capture dataset) and its separation "
 	        "SEPARATED.\n\n"
+	        "  -o, --output OUT      the directory to write (OUT as a "
+	        "last argument:\n"
+	        "                        deprecated, still accepted)\n"
 	        "  --theta T --phi P     Table 2 direction (default 15, "
 	        "180)\n"
-	        "  --region X,Y,W,H      Table 2 region (default: the whole "
-	        "image)\n"
+	        "  --roi X,Y,W,H         Table 2 region (default: the whole "
+	        "image;\n"
+	        "                        --region: deprecated, still "
+	        "accepted)\n"
 	        "  --fig-phi P           Fig. 6/7 light azimuth (default "
 	        "180)\n"
-	        "  --fig-region X,Y,W,H  Fig. 6/7 region (default 15x15 at "
-	        "the centre)\n"
+	        "  --fig-roi X,Y,W,H     Fig. 6/7 region (default 15x15 at "
+	        "the centre;\n"
+	        "                        --fig-region: deprecated)\n"
 	        "  --pixel X,Y           Fig. 3 pixel (default: the region's "
 	        "centre)\n"
 	        "  --bins N              Fig. 3 histogram bins (default 40)\n"
@@ -52,9 +59,12 @@ int cmd_analyze(int argc, char **argv)
 	static const struct option opts[] = {
 	        {"theta", required_argument, NULL, 'T'},
 	        {"phi", required_argument, NULL, 'P'},
-	        {"region", required_argument, NULL, 'r'},
+	        {"roi", required_argument, NULL, 'r'},
+	        {"region", required_argument, NULL, 'G'},
+	        {"output", required_argument, NULL, 'o'},
 	        {"fig-phi", required_argument, NULL, 'F'},
-	        {"fig-region", required_argument, NULL, 'R'},
+	        {"fig-roi", required_argument, NULL, 'R'},
+	        {"fig-region", required_argument, NULL, 'H'},
 	        {"pixel", required_argument, NULL, 'x'},
 	        {"bins", required_argument, NULL, 'b'},
 	        {"truth", required_argument, NULL, 't'},
@@ -67,12 +77,20 @@ int cmd_analyze(int argc, char **argv)
 	};
 	struct analyze_opts o;
 	char msg[1024], *end, tail;
+	const char *out = NULL;
 	int ch, err;
 	double *dst;
 
 	analyze_opts_default(&o);
 	optind = 0; /* glibc: full reinit, a command may run more than once */
-	while ((ch = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
+	while ((ch = getopt_long(argc, argv, "ho:", opts, NULL)) != -1) {
+		if (ch == 'G' || ch == 'H') { /* the old spellings */
+			cmd_args_deprecated("analyze",
+			                    ch == 'G' ? "--region"
+			                              : "--fig-region",
+			                    ch == 'G' ? "--roi" : "--fig-roi");
+			ch = ch == 'G' ? 'r' : 'R';
+		}
 		switch (ch) {
 		case 'T':
 		case 'P':
@@ -93,11 +111,14 @@ int cmd_analyze(int argc, char **argv)
 			if (parse_region(optarg, ch == 'r' ? &o.region
 			                                   : &o.fig_region)) {
 				fprintf(stderr,
-				        "ogm analyze: bad region '%s' "
+				        "ogm analyze: bad --roi '%s' "
 				        "(X,Y,W,H)\n",
 				        optarg);
 				return 2;
 			}
+			break;
+		case 'o':
+			out = optarg;
 			break;
 		case 'x':
 			if (sscanf(optarg, "%d,%d%c", &o.pixel_x, &o.pixel_y,
@@ -134,12 +155,13 @@ int cmd_analyze(int argc, char **argv)
 			return 2;
 		}
 	}
-	if (argc - optind != 3) {
+	out = cmd_args_output("analyze", out, argv + optind, argc - optind, 2);
+	if (!out) {
 		usage(stderr);
 		return 2;
 	}
 	o.input = argv[optind];
 	o.separated = argv[optind + 1];
-	err = analyze_run(&o, argv[optind + 2], msg, sizeof(msg));
+	err = analyze_run(&o, out, msg, sizeof(msg));
 	return ogm_errmsg_status("analyze", err, msg);
 }

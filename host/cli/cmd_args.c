@@ -2,6 +2,7 @@
 #include "cli/cmd_args.h"
 
 #include <errno.h>
+#include <stdio.h>
 #include <stdlib.h>
 
 int cmd_args_list(const char *s, double *v, int max)
@@ -53,4 +54,22 @@ int cmd_args_size(const char *s, unsigned lo, unsigned hi, unsigned *w,
 	if (*s++ != 'x' || number(&s, lo, hi, h) || *s)
 		return -1;
 	return 0;
+}
+
+const char *cmd_args_output(const char *cmd, const char *opt, char **args,
+                            int nargs, int npos)
+{
+	if (opt)
+		return nargs == npos ? opt : NULL;
+	if (nargs != npos + 1)
+		return NULL;
+	fprintf(stderr,
+	        "ogm %s: OUT as the last argument is deprecated, use -o OUT\n",
+	        cmd);
+	return args[npos];
+}
+
+void cmd_args_deprecated(const char *cmd, const char *old, const char *new_)
+{
+	fprintf(stderr, "ogm %s: %s is deprecated, use %s\n", cmd, old, new_);
 }

@@ -12,4 +12,16 @@ int cmd_args_list(const char *s, double *v, int max);
 int cmd_args_size(const char *s, unsigned lo, unsigned hi, unsigned *w,
                   unsigned *h);
 
+/* The output of a command, one spelling everywhere: -o OUT / --output
+ * OUT (opt, NULL when not given) with npos positional arguments, or --
+ * the spelling of earlier versions, still accepted with a one-line
+ * deprecation note on stderr -- OUT as one positional argument more.
+ * NULL for any other count (the caller prints its usage). */
+const char *cmd_args_output(const char *cmd, const char *opt, char **args,
+                            int nargs, int npos);
+
+/* The one-line note for an old option spelling that is still accepted:
+ * "ogm CMD: OLD is deprecated, use NEW". */
+void cmd_args_deprecated(const char *cmd, const char *old, const char *new_);
+
 #endif /* OGM_CMD_ARGS_H */

@@ -180,14 +180,14 @@ static int process(const char *out, const char *dataset, const char *sep,
 	snprintf(rep, sizeof rep, "%s/report", out);
 	snprintf(eva, sizeof eva, "%s/evaluation", out);
 
-	log_info("ogm separate %s %s", dataset, sep);
+	log_info("ogm separate %s -o %s", dataset, sep);
 	separate_opts_default(&so);
 	so.overwrite = 1;
 	err = separate_run(dataset, sep, &so, msg, sizeof msg);
 	if (err)
 		return ogm_errmsg_status("separate", err, msg);
 
-	log_info("ogm analyze %s %s %s", dataset, sep, ana);
+	log_info("ogm analyze %s %s -o %s", dataset, sep, ana);
 	analyze_opts_default(&ao);
 	ao.input = dataset;
 	ao.separated = sep;
@@ -196,7 +196,8 @@ static int process(const char *out, const char *dataset, const char *sep,
 		return ogm_errmsg_status("analyze", err, msg);
 
 	if (polarized) {
-		log_info("ogm evaluate --dataset %s %s %s", dataset, sep, eva);
+		log_info("ogm evaluate --dataset %s %s -o %s", dataset, sep,
+		         eva);
 		evaluate_opts_default(&eo);
 		eo.dataset = dataset;
 		eo.separated = sep;
@@ -205,7 +206,7 @@ static int process(const char *out, const char *dataset, const char *sep,
 			return ogm_errmsg_status("evaluate", err, msg);
 	}
 
-	log_info("ogm report ... %s", rep);
+	log_info("ogm report ... -o %s", rep);
 	report_opts_default(&ro);
 	ro.separated = sep;
 	ro.analysis = ana;

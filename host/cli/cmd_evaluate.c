@@ -5,6 +5,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 
+#include "cli/cmd_args.h" // cmd_args_output
 #include "cli/commands.h"
 #include "util/log.h"      // log_progress
 #include "common/errmsg.h" // ogm_errmsg_status
@@ -13,10 +14,13 @@
 static void usage(FILE *f)
 {
 	fprintf(f,
-	        "Usage: ogm evaluate [OPTIONS] SEPARATED OUT\n"
+	        "Usage: ogm evaluate [OPTIONS] SEPARATED -o OUT\n"
 	        "Compare a separation (the OUT of `ogm separate`) with the "
 	        "polarization method,\n"
 	        "and with ground truth for data from ogm-sim.\n\n"
+	        "  -o, --output OUT the directory to write (OUT as a last "
+	        "argument: deprecated,\n"
+	        "                   still accepted)\n"
 	        "  --dataset DIR    capture dataset with reflectance/crossed "
 	        "and reflectance/parallel\n"
 	        "                   (or reflectance/sample when there is no "
@@ -46,6 +50,7 @@ int cmd_evaluate(int argc, char **argv)
 {
 	static const struct option opts[] = {
 	        {"dataset", required_argument, NULL, 'd'},
+	        {"output", required_argument, NULL, 'o'},
 	        {"crossed", required_argument, NULL, 'c'},
 	        {"parallel", required_argument, NULL, 'p'},
 	        {"sample", required_argument, NULL, 's'},
@@ -62,12 +67,16 @@ int cmd_evaluate(int argc, char **argv)
 	struct evaluate_opts o;
 	struct log_progress pr;
 	char msg[1024], *end;
+	const char *out = NULL;
 	int ch, err, quiet = 0;
 
 	evaluate_opts_default(&o);
 	optind = 0; /* glibc: full reinit, a command may run more than once */
-	while ((ch = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
+	while ((ch = getopt_long(argc, argv, "ho:", opts, NULL)) != -1) {
 		switch (ch) {
+		case 'o':
+			out = optarg;
+			break;
 		case 'd':
 			o.dataset = optarg;
 			break;
@@ -121,8 +130,8 @@ int cmd_evaluate(int argc, char **argv)
 			return 2;
 		}
 	}
-	if (argc - optind != 2 || (!o.dataset && !o.crossed) ||
-	    (o.dataset && o.crossed)) {
+	out = cmd_args_output("evaluate", out, argv + optind, argc - optind, 1);
+	if (!out || (!o.dataset && !o.crossed) || (o.dataset && o.crossed)) {
 		usage(stderr);
 		return 2;
 	}
@@ -130,7 +139,7 @@ int cmd_evaluate(int argc, char **argv)
 	log_progress_start(&pr, "directions", quiet ? 0 : -1, 0);
 	o.progress = log_progress_step;
 	o.progress_ctx = &pr;
-	err = evaluate_run(&o, argv[optind + 1], msg, sizeof(msg));
+	err = evaluate_run(&o, out, msg, sizeof(msg));
 	log_progress_end(&pr);
 	return ogm_errmsg_status("evaluate", err, msg);
 }

@@ -27,13 +27,17 @@
 static void normalize_usage(FILE *f)
 {
 	fprintf(f,
-	        "Usage: ogm normalize [OPTIONS] SAMPLE.exr WHITE.exr OUT.exr\n"
+	        "Usage: ogm normalize [OPTIONS] SAMPLE.exr WHITE.exr -o "
+	        "OUT.exr\n"
 	        "Reflectance factor = sample / white x the plate's known "
 	        "reflectance, per\nchannel and pixel, for HDR images of one "
 	        "light direction (dark already\nsubtracted, as `ogm merge` "
 	        "writes them). An optional 'mask' channel in either\ninput "
 	        "is carried into the output's mask (bit 0 input masked, "
 	        "bit 1 white too dark).\n\n"
+	        "  -o, --output OUT.exr the file to write (OUT.exr as a last "
+	        "argument:\n"
+	        "                       deprecated, still accepted)\n"
 	        "  -p, --plate R,G,B    the plate's reflectance (0.99 each)\n"
 	        "  -w, --min-white X    white values at or below X are too "
 	        "dark (default 0)\n"
@@ -68,13 +72,14 @@ static int use_profile(const char *path, struct normalize_params *np)
 	return -1;
 }
 
-/* Fill np from the options; -1 to go on (the three files at
+/* Fill np and *out from the options; -1 to go on (the two inputs at
  * argv[optind]), else the exit status. */
 static int parse_args(int argc, char **argv, struct normalize_params *np,
-                      int *no_verify)
+                      int *no_verify, const char **out)
 {
 	static const struct option opts[] = {
 	        {"plate", required_argument, NULL, 'p'},
+	        {"output", required_argument, NULL, 'o'},
 	        {"min-white", required_argument, NULL, 'w'},
 	        {"max-dark", required_argument, NULL, 'x'},
 	        {"no-verify", no_argument, NULL, 'V'},
@@ -86,8 +91,12 @@ static int parse_args(int argc, char **argv, struct normalize_params *np,
 
 	normalize_params_default(np);
 	optind = 1;
-	while ((opt = getopt_long(argc, argv, "p:w:h", opts, NULL)) != -1) {
+	*out = NULL;
+	while ((opt = getopt_long(argc, argv, "o:p:w:h", opts, NULL)) != -1) {
 		switch (opt) {
+		case 'o':
+			*out = optarg;
+			break;
 		case 'p': {
 			int n = cmd_args_list(optarg, plate, 3);
 			if (n != 1 && n != 3) {
@@ -122,7 +131,9 @@ static int parse_args(int argc, char **argv, struct normalize_params *np,
 			return 2;
 		}
 	}
-	if (argc - optind != 3) {
+	*out = cmd_args_output("normalize", *out, argv + optind, argc - optind,
+	                       2);
+	if (!*out) {
 		normalize_usage(stderr);
 		return 2;
 	}
@@ -157,15 +168,16 @@ int cmd_normalize(int argc, char **argv)
 	size_t npix;
 	char msg[512];
 	int no_verify = 0;
-	int rc = parse_args(argc, argv, &np, &no_verify), err;
+	const char *out = NULL;
+	int rc = parse_args(argc, argv, &np, &no_verify, &out), err;
 	char **files;
 
 	if (rc >= 0)
 		return rc;
-	files = argv + optind; /* SAMPLE WHITE OUT */
+	files = argv + optind; /* SAMPLE WHITE */
 	rc = 1;
-	if ((err = ogm_outdir_check_file(files[2], (const char *const *)files,
-	                                 2, msg, sizeof msg)))
+	if ((err = ogm_outdir_check_file(out, (const char *const *)files, 2,
+	                                 msg, sizeof msg)))
 		return ogm_errmsg_status("normalize", err, msg);
 	if (read_input(files[0], 0, 0, no_verify, &si, &s, &sm, &sch, msg,
 	               sizeof msg)) {
@@ -208,9 +220,9 @@ int cmd_normalize(int argc, char **argv)
 		log_warn("normalize: %zu of %zu pixels have a too dark white "
 		         "(masked)",
 		         st.white_dark, st.pixels);
-	if (hdrfile_write(files[2], o, om, ogm_exr_width(si),
-	                  ogm_exr_height(si), sch, "reflectance factor", NULL,
-	                  0, si, msg, sizeof msg)) {
+	if (hdrfile_write(out, o, om, ogm_exr_width(si), ogm_exr_height(si),
+	                  sch, "reflectance factor", NULL, 0, si, msg,
+	                  sizeof msg)) {
 		if (msg[0])
 			fprintf(stderr, "ogm: %s\n", msg);
 		goto out;

@@ -5,6 +5,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 
+#include "cli/cmd_args.h" // cmd_args_output
 #include "cli/commands.h"
 #include "util/log.h"      // log_progress
 #include "common/errmsg.h" // ogm_errmsg_status
@@ -14,10 +15,13 @@ static void usage(FILE *f)
 {
 	fprintf(f,
 	        "Usage: ogm report --separated DIR --analysis DIR [OPTIONS] "
-	        "OUT\n"
+	        "-o OUT\n"
 	        "Write a self-contained HTML report: OUT/index.html with its "
 	        "script, Chart.js\n(from libjs-chart.js) and data files; "
 	        "open it from disk, nothing is fetched.\n\n"
+	        "  -o, --output OUT  the directory to write (OUT as a last "
+	        "argument: deprecated,\n"
+	        "                    still accepted)\n"
 	        "  --separated DIR   output of `ogm separate`\n"
 	        "  --analysis DIR    output of `ogm analyze`\n"
 	        "  --evaluation DIR  output of `ogm evaluate` (Table 3)\n"
@@ -42,6 +46,7 @@ int cmd_report(int argc, char **argv)
 {
 	static const struct option opts[] = {
 	        {"separated", required_argument, NULL, 's'},
+	        {"output", required_argument, NULL, 'o'},
 	        {"analysis", required_argument, NULL, 'a'},
 	        {"evaluation", required_argument, NULL, 'e'},
 	        {"input", required_argument, NULL, 'i'},
@@ -58,12 +63,16 @@ int cmd_report(int argc, char **argv)
 	struct report_opts o;
 	struct log_progress pr;
 	char msg[1024], *end;
+	const char *out = NULL;
 	int ch, err, have_t = 0, have_p = 0, quiet = 0;
 
 	report_opts_default(&o);
 	optind = 0; /* glibc: full reinit, a command may run more than once */
-	while ((ch = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
+	while ((ch = getopt_long(argc, argv, "ho:", opts, NULL)) != -1) {
 		switch (ch) {
+		case 'o':
+			out = optarg;
+			break;
 		case 's':
 			o.separated = optarg;
 			break;
@@ -120,8 +129,8 @@ int cmd_report(int argc, char **argv)
 			return 2;
 		}
 	}
-	if (argc - optind != 1 || !o.separated || !o.analysis ||
-	    have_t != have_p) {
+	out = cmd_args_output("report", out, argv + optind, argc - optind, 0);
+	if (!out || !o.separated || !o.analysis || have_t != have_p) {
 		usage(stderr);
 		return 2;
 	}
@@ -129,7 +138,7 @@ int cmd_report(int argc, char **argv)
 	log_progress_start(&pr, "stages", quiet ? 0 : -1, 0);
 	o.progress = log_progress_step;
 	o.progress_ctx = &pr;
-	err = report_run(&o, argv[optind], msg, sizeof(msg));
+	err = report_run(&o, out, msg, sizeof(msg));
 	log_progress_end(&pr);
 	return ogm_errmsg_status("report", err, msg);
 }

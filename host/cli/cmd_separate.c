@@ -7,6 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "cli/cmd_args.h" // cmd_args_output
 #include "cli/commands.h"
 #include "util/log.h"      // log_progress
 #include "common/errmsg.h" // ogm_errmsg_status
@@ -16,7 +17,7 @@
 static void usage(FILE *f)
 {
 	fprintf(f,
-	        "Usage: ogm separate [OPTIONS] IN OUT\n"
+	        "Usage: ogm separate [OPTIONS] IN -o OUT\n"
 	        "Split white-normalized reflectance images into the four "
 	        "components of the\n"
 	        "generalized dichromatic model (light/body colour x "
@@ -29,6 +30,9 @@ static void usage(FILE *f)
 	        "light_diffuse.exr,\n"
 	        "body_specular/, light_specular/ (one EXR per direction) and "
 	        "summary.json.\n\n"
+	        "  -o, --output OUT     the directory to write (OUT as a last "
+	        "argument:\n"
+	        "                       deprecated, still accepted)\n"
 	        "The default is the paper's method exactly (docs/separation.md "
 	        "has the math):\n"
 	        "  --color-split min-rgb|dichromatic  colour split (default "
@@ -163,6 +167,7 @@ int cmd_separate(int argc, char **argv)
 	        {"grey-tol", required_argument, NULL, 'g'},
 	        {"chroma-k", required_argument, NULL, 'C'},
 	        {"pass", required_argument, NULL, 'p'},
+	        {"output", required_argument, NULL, 'o'},
 	        {"threads", required_argument, NULL, 'j'},
 	        {"mem-mb", required_argument, NULL, 'm'},
 	        {"compression", required_argument, NULL, 'z'},
@@ -175,12 +180,16 @@ int cmd_separate(int argc, char **argv)
 	struct separate_opts o;
 	struct log_progress pr;
 	char msg[1024];
+	const char *out = NULL;
 	int ch, have_k = 0, err, quiet = 0;
 
 	separate_opts_default(&o);
 	optind = 0; /* glibc: full reinit, a command may run more than once */
-	while ((ch = getopt_long(argc, argv, "hj:", opts, NULL)) != -1) {
+	while ((ch = getopt_long(argc, argv, "hj:o:", opts, NULL)) != -1) {
 		switch (ch) {
+		case 'o':
+			out = optarg;
+			break;
 		case 'p':
 			o.pass = optarg;
 			break;
@@ -213,7 +222,8 @@ int cmd_separate(int argc, char **argv)
 			return 2;
 		}
 	}
-	if (argc - optind != 2) {
+	out = cmd_args_output("separate", out, argv + optind, argc - optind, 1);
+	if (!out) {
 		usage(stderr);
 		return 2;
 	}
@@ -222,8 +232,7 @@ int cmd_separate(int argc, char **argv)
 	log_progress_start(&pr, "rows", quiet ? 0 : -1, 0);
 	o.progress = log_progress_step;
 	o.progress_ctx = &pr;
-	err = separate_run(argv[optind], argv[optind + 1], &o, msg,
-	                   sizeof(msg));
+	err = separate_run(argv[optind], out, &o, msg, sizeof(msg));
 	log_progress_end(&pr);
 	return ogm_errmsg_status("separate", err, msg);
 }

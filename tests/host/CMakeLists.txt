@@ -205,3 +205,9 @@ add_test(NAME host.capture_check_json
 	         $<TARGET_FILE:ogm-sim> $<TARGET_FILE:ogm>)
 set_tests_properties(host.capture_check_json PROPERTIES LABELS adversarial
                      TIMEOUT 120)
+# One spelling per concept: -o OUT for every output, --roi for regions;
+# the old spellings (OUT last, --region) still work, with a one-line note.
+add_test(NAME host.spellings
+	 COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/spellings.py
+	         $<TARGET_FILE:ogm>)
+set_tests_properties(host.spellings PROPERTIES TIMEOUT 300)
