@@ -68,6 +68,10 @@ static void usage(FILE *f)
 	        "Exit status: 0 success, 1 failure (the message says why), 2 "
 	        "bad usage,\n130 interrupted (Ctrl-C; a capture can be "
 	        "resumed).\n"
+	        "One spelling everywhere: the output is -o OUT (--output; OUT "
+	        "as the last\nargument still works, with a deprecation note), "
+	        "a region --roi, long runs\nshow progress after 2 s "
+	        "(--no-progress).\n"
 	        "Without hardware, `ogm demo` runs everything against the "
 	        "simulated rig.\n");
 }
