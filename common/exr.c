@@ -47,6 +47,10 @@ struct attr {
 
 struct ogm_exr {
 	int width, height;
+	/* where the image sits in a larger frame (a camera ROI on its
+	 * sensor): the data window's origin and the display window's size;
+	 * full_w 0: none, the windows are the image */
+	int ox, oy, full_w, full_h;
 	int nch;
 	char **names;   /* nch channel names */
 	float **planes; /* nch planes of width*height, or all NULL (header) */
@@ -397,6 +401,32 @@ int ogm_exr_set_int(struct ogm_exr *img, const char *name, int value, char *msg,
 	a->type = OGM_EXR_TYPE_INT;
 	a->u.i = value;
 	return OGM_OK;
+}
+
+int ogm_exr_set_window(struct ogm_exr *img, int x, int y, int full_w,
+                       int full_h, char *msg, size_t len)
+{
+	if (x < 0 || y < 0 || (int64_t)x + img->width > full_w ||
+	    (int64_t)y + img->height > full_h)
+		return ogm_errmsg_set(
+		        msg, len, OGM_ERR_INVAL,
+		        "exr: %dx%d at %d,%d does not fit a %dx%d "
+		        "frame",
+		        img->width, img->height, x, y, full_w, full_h);
+	img->ox = x;
+	img->oy = y;
+	img->full_w = full_w;
+	img->full_h = full_h;
+	return OGM_OK;
+}
+
+void ogm_exr_window(const struct ogm_exr *img, int *x, int *y, int *full_w,
+                    int *full_h)
+{
+	*x = img->ox;
+	*y = img->oy;
+	*full_w = img->full_w ? img->full_w : img->width;
+	*full_h = img->full_h ? img->full_h : img->height;
 }
 
 int ogm_exr_set_double(struct ogm_exr *img, const char *name, double value,
@@ -815,6 +845,15 @@ static int header_to_image(exr_context_t ctx, const char *path,
 			return ogm_errmsg_set(msg, len, OGM_ERR_FORMAT,
 			                      "%s: bad data window", path);
 		img = shell((int)w, (int)h, msg, len);
+	}
+	if (img && (dw.min.x || dw.min.y)) {
+		exr_attr_box2i_t disp;
+		img->ox = dw.min.x;
+		img->oy = dw.min.y;
+		if (exr_get_display_window(ctx, 0, &disp) == EXR_ERR_SUCCESS) {
+			img->full_w = disp.max.x - disp.min.x + 1;
+			img->full_h = disp.max.y - disp.min.y + 1;
+		}
 	}
 	if (!img)
 		return ogm_errmsg_set(msg, len, OGM_ERR_NOMEM,
@@ -1318,6 +1357,19 @@ static exr_result_t put_header(exr_context_t ctx, const struct ogm_exr *like,
 	if (rv == EXR_ERR_SUCCESS)
 		rv = exr_initialize_required_attr_simple(
 		        ctx, 0, w, h, (exr_compression_t)like->compression);
+	if (rv == EXR_ERR_SUCCESS && like->full_w) {
+		exr_attr_box2i_t dw, disp;
+		dw.min.x = like->ox;
+		dw.min.y = like->oy;
+		dw.max.x = like->ox + w - 1;
+		dw.max.y = like->oy + h - 1;
+		disp.min.x = disp.min.y = 0;
+		disp.max.x = like->full_w - 1;
+		disp.max.y = like->full_h - 1;
+		rv = exr_set_data_window(ctx, 0, &dw);
+		if (rv == EXR_ERR_SUCCESS)
+			rv = exr_set_display_window(ctx, 0, &disp);
+	}
 	if (rv == EXR_ERR_SUCCESS)
 		rv = exr_set_longname_support(ctx, 1);
 	for (int i = 0; i < like->nch && rv == EXR_ERR_SUCCESS; i++)
@@ -1348,7 +1400,8 @@ static int encode_chunks(exr_context_t ctx, const char *path,
 		return lib_fail(path, s, rv, "cannot write header", msg, len);
 	for (int y = ya; y < yb; y += spc) {
 		exr_chunk_info_t ci;
-		rv = exr_write_scanline_chunk_info(ctx, 0, y, &ci);
+		/* chunks are addressed in data window rows */
+		rv = exr_write_scanline_chunk_info(ctx, 0, y + like->oy, &ci);
 		if (rv == EXR_ERR_SUCCESS)
 			rv = inited ? exr_encoding_update(ctx, 0, &ci, &enc)
 			            : exr_encoding_initialize(ctx, 0, &ci,

@@ -102,6 +102,14 @@ extern const struct ogm_exr_chroma ogm_exr_chroma_rec709;
 #define OGM_EXR_ATTR_MERGE "ogm:merge"   /* string: linear, response */
 #define OGM_EXR_ATTR_FRAMES "ogm:frames" /* int, frames (layers f00..) */
 /* "ogm:frame00" .. : "exposure_us=2500 reported=1 seq=7 ..." */
+/* `ogm snap`'s frame (besides ogm:exposure, expTime, the sensor model's
+ * black and white level, ogm:bitDepth and ogm:cameraGain above): */
+#define OGM_EXR_ATTR_EXPOSURE_REPORTED "ogm:exposureReported" /* int */
+#define OGM_EXR_ATTR_ENCODING "ogm:encoding"        /* linear, nonlinear */
+#define OGM_EXR_ATTR_CAMERA "ogm:camera"            /* string: its URI */
+#define OGM_EXR_ATTR_CAMERA_MODEL "ogm:cameraModel" /* string */
+#define OGM_EXR_ATTR_PIXEL_FORMAT "ogm:pixelFormat" /* string */
+#define OGM_EXR_ATTR_TEMPERATURE "ogm:temperatureC" /* float */
 #define OGM_EXR_ATTR_FRAME_PREFIX "ogm:frame"
 /* OpenEXR's standard attributes, where they mean something. No capDate:
  * a measurement's image is a function of the measurement only (a resumed
@@ -158,6 +166,17 @@ int ogm_exr_set_float(struct ogm_exr *img, const char *name, float value,
                       char *msg, size_t len);
 int ogm_exr_set_int(struct ogm_exr *img, const char *name, int value, char *msg,
                     size_t len);
+/* Where the image sits in a larger frame (a camera ROI on its sensor):
+ * written as the data window (x, y)-(x + w - 1, y + h - 1) inside a
+ * display window (0, 0)-(full_w - 1, full_h - 1), EXR's own way; read
+ * back from a file whose data window does not start at 0, 0. Pixels are
+ * addressed from the image's corner either way. OGM_ERR_INVAL when it
+ * does not fit. ogm_exr_window: x, y 0 and the image's size for an
+ * image without one. */
+int ogm_exr_set_window(struct ogm_exr *img, int x, int y, int full_w,
+                       int full_h, char *msg, size_t len);
+void ogm_exr_window(const struct ogm_exr *img, int *x, int *y, int *full_w,
+                    int *full_h);
 /* A double: for values a float would round (a sensor model that must
  * give a re-merge the very numbers of the first). */
 int ogm_exr_set_double(struct ogm_exr *img, const char *name, double value,

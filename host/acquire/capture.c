@@ -391,6 +391,15 @@ static int open_camera(struct cap *c)
 		return cap_fail(c, err, "camera %s: ROI %ux%u: %s",
 		                c->p->camera, c->p->roi_w, c->p->roi_h,
 		                camera_errmsg(c->cam));
+	err = camera_get_info(c->cam, &c->ci);
+	if (err)
+		return err;
+	/* where the centred ROI sits (camera_set_roi's rule), for the
+	 * images' data window */
+	c->win[0] = (int)(c->ci.max_width - c->p->roi_w) / 2;
+	c->win[1] = (int)(c->ci.max_height - c->p->roi_h) / 2;
+	c->win[2] = (int)c->ci.max_width;
+	c->win[3] = (int)c->ci.max_height;
 	if (c->p->gain != 1) {
 		err = camera_set_gain(c->cam, c->p->gain);
 		if (err)

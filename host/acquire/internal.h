@@ -98,6 +98,7 @@ struct cap {
 	int analyzer;   /* -1 unknown, 0 out, 1 in */
 	size_t dir_now; /* index into plan dirs being measured */
 	size_t npix;    /* roi_w * roi_h */
+	int win[4];     /* the ROI on the sensor: x, y, sensor w, h */
 	/* progress */
 	unsigned total, finished;
 	uint64_t t0_us;
@@ -139,12 +140,14 @@ struct bracket {
 /* mkdir -p. */
 int store_mkdir(const char *path, char *msg, size_t len);
 /* Interleaved nch-channel floats (nch 1 or 3) as an R, G, B (+ mask)
- * EXR with the standard attributes. With keep the image is handed back
- * unwritten (the caller adds attributes, writes and frees it). */
+ * EXR with the standard attributes, placed at win (x, y, sensor width and
+ * height: the ROI on the sensor, the data window). With keep the image is
+ * handed back unwritten (the caller adds attributes, writes and frees
+ * it). */
 int store_planes(const char *path, const float *inter, unsigned nch, uint32_t w,
-                 uint32_t h, const uint8_t *mask, double theta, double phi,
-                 const char *units, struct ogm_exr **keep, char *msg,
-                 size_t len);
+                 uint32_t h, const int win[4], const uint8_t *mask,
+                 double theta, double phi, const char *units,
+                 struct ogm_exr **keep, char *msg, size_t len);
 
 /* ---- journal.c: journal and manifest ---- */
 

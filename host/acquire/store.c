@@ -35,9 +35,9 @@ int store_mkdir(const char *path, char *msg, size_t len)
 }
 
 int store_planes(const char *path, const float *inter, unsigned nch, uint32_t w,
-                 uint32_t h, const uint8_t *mask, double theta, double phi,
-                 const char *units, struct ogm_exr **keep, char *msg,
-                 size_t len)
+                 uint32_t h, const int win[4], const uint8_t *mask,
+                 double theta, double phi, const char *units,
+                 struct ogm_exr **keep, char *msg, size_t len)
 {
 	static const char *const rgbm[] = {"R", "G", "B", "mask"};
 	struct ogm_exr *img =
@@ -58,6 +58,9 @@ int store_planes(const char *path, const float *inter, unsigned nch, uint32_t w,
 			pl[i] = mask[i];
 	}
 	err = ogm_exr_set_standard(img, theta, phi, units, msg, len);
+	if (!err && win[2])
+		err = ogm_exr_set_window(img, win[0], win[1], win[2], win[3],
+		                         msg, len);
 	if (!err && keep) {
 		*keep = img;
 		return OGM_OK;

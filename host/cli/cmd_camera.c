@@ -434,11 +434,11 @@ static int snap_extras(struct camera *cam, struct ogm_exr *img, char *msg,
 	int err = 0;
 
 	if (!camera_get_control(cam, "PixelFormat", &c))
-		err = ogm_exr_set_string(img, "ogmPixelFormat", c.value, msg,
-		                         len);
+		err = ogm_exr_set_string(img, OGM_EXR_ATTR_PIXEL_FORMAT,
+		                         c.value, msg, len);
 	for (size_t i = 0; !err && i < 2; i++)
 		if (!camera_get_control(cam, temps[i], &c) && c.value[0]) {
-			err = ogm_exr_set_float(img, "ogmTemperature",
+			err = ogm_exr_set_float(img, OGM_EXR_ATTR_TEMPERATURE,
 			                        strtof(c.value, NULL), msg,
 			                        len);
 			break;
@@ -468,36 +468,42 @@ static int snap_write(struct camera *cam, const struct snap_args *a,
 		for (size_t i = 0; i < npix; i++)
 			p[i] = fr->data[i * fr->channels + ch];
 	}
-	err = ogm_exr_set_float(img, "ogmExposure", fr->exposure_us / 1e6f, msg,
-	                        len);
+	/* the attributes of a raw frame file (radiometry/rawfile.h): what
+	 * `ogm merge` and `ogm calibrate` read */
+	err = ogm_exr_set_standard(img, NAN, NAN, "DN", msg, len);
 	if (!err)
-		err = ogm_exr_set_int(img, "ogmExposureReported",
+		err = ogm_exr_set_float(img, OGM_EXR_ATTR_EXPOSURE,
+		                        fr->exposure_us / 1e6f, msg, len);
+	if (!err)
+		err = ogm_exr_set_float(img, OGM_EXR_ATTR_EXPTIME,
+		                        fr->exposure_us / 1e6f, msg, len);
+	if (!err)
+		err = ogm_exr_set_int(img, OGM_EXR_ATTR_EXPOSURE_REPORTED,
 		                      fr->exposure_reported, msg, len);
 	if (!err)
-		err = ogm_exr_set_int(img, "ogmBitDepth", (int)fr->bit_depth,
-		                      msg, len);
+		err = ogm_exr_set_int(img, OGM_EXR_ATTR_BIT_DEPTH,
+		                      (int)fr->bit_depth, msg, len);
 	if (!err)
-		err = ogm_exr_set_string(img, "ogmEncoding",
+		err = ogm_exr_set_string(img, OGM_EXR_ATTR_ENCODING,
 		                         fr->encoding == CAMERA_ENC_LINEAR
 		                                 ? "linear"
 		                                 : "nonlinear",
 		                         msg, len);
 	if (!err)
-		err = ogm_exr_set_string(img, "ogmCamera", ci.uri, msg, len);
-	if (!err)
-		err = ogm_exr_set_string(img, "ogmCameraModel", ci.name, msg,
+		err = ogm_exr_set_string(img, OGM_EXR_ATTR_CAMERA, ci.uri, msg,
 		                         len);
 	if (!err)
-		err = ogm_exr_set_float(img, "ogmBlackLevel",
-		                        (float)ci.sensor.black_level_dn, msg,
-		                        len);
+		err = ogm_exr_set_string(img, OGM_EXR_ATTR_CAMERA_MODEL,
+		                         ci.name, msg, len);
 	if (!err)
-		err = ogm_exr_set_float(img, "ogmWhiteLevel",
-		                        (float)ci.sensor.white_level_dn, msg,
-		                        len);
+		err = ogm_exr_set_double(img, OGM_EXR_ATTR_BLACK,
+		                         ci.sensor.black_level_dn, msg, len);
 	if (!err)
-		err = ogm_exr_set_float(img, "ogmGain", (float)a->gain, msg,
-		                        len);
+		err = ogm_exr_set_double(img, OGM_EXR_ATTR_WHITE,
+		                         ci.sensor.white_level_dn, msg, len);
+	if (!err)
+		err = ogm_exr_set_double(img, OGM_EXR_ATTR_CAMERA_GAIN, a->gain,
+		                         msg, len);
 	if (!err)
 		err = snap_extras(cam, img, msg, len);
 	if (!err)

@@ -772,11 +772,16 @@ int manifest_parse(const char *buf, size_t size, struct manifest **out,
 		                      MANIFEST_FORMAT);
 	}
 	v = json_object_get(root, "format_version");
-	if (!json_is_integer(v) || json_integer_value(v) != MANIFEST_VERSION) {
+	if (!json_is_integer(v) ||
+	    json_integer_value(v) < MANIFEST_VERSION_MIN ||
+	    json_integer_value(v) > MANIFEST_VERSION) {
 		json_decref(root);
-		return ogm_errmsg_set(msg, len, OGM_ERR_VERSION,
-		                      "manifest: \"format_version\" must be %d",
-		                      MANIFEST_VERSION);
+		return ogm_errmsg_set(
+		        msg, len, OGM_ERR_VERSION,
+		        "manifest: \"format_version\" must be "
+		        "%d..%d (this ogm reads datasets of those "
+		        "versions; a newer one needs a newer ogm)",
+		        MANIFEST_VERSION_MIN, MANIFEST_VERSION);
 	}
 	m = calloc(1, sizeof(*m));
 	if (!m || !(m->sections = json_object())) {

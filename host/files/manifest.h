@@ -2,7 +2,7 @@
  *
  * The schema is documented in docs/formats.md ("manifest.json"). In short:
  *
- *   { "format": "ogm-dataset", "format_version": 1,
+ *   { "format": "ogm-dataset", "format_version": 2,
  *     "software": {"name": "ogm", "version": "...", "build": "..."},
  *     "created": "2026-12-15T01:30:00Z",      ISO 8601 UTC
  *     "sample": "silk-red",                   free text, optional
@@ -31,7 +31,12 @@
 #include <jansson.h>
 
 #define MANIFEST_FORMAT "ogm-dataset"
-#define MANIFEST_VERSION 1
+/* Written: 2 (kept brackets may be listed in a capture's files, images
+ * carry ogm: attributes and their ROI's data window). Read: 1 and 2 --
+ * a version-1 dataset is a version-2 one without those, so it reads as
+ * it is (its images' old attribute names are read by no command). */
+#define MANIFEST_VERSION 2
+#define MANIFEST_VERSION_MIN 1
 #define MANIFEST_AXES 5           /* axis ids of ogm_msg.h: 0..4 */
 #define MANIFEST_MAX_EXPOSURES 32 /* per bracket */
 #define MANIFEST_MAX_FILES 8      /* files per capture entry */

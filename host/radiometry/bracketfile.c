@@ -154,6 +154,9 @@ int bracketfile_write(const char *path, const struct bracketfile *b, char *msg,
 		}
 	err = ogm_exr_set_standard(img, b->theta_deg, b->phi_deg, "DN", msg,
 	                           len);
+	if (!err && b->win[2])
+		err = ogm_exr_set_window(img, b->win[0], b->win[1], b->win[2],
+		                         b->win[3], msg, len);
 	if (!err)
 		err = set_model(img, b, msg, len);
 	if (!err)
@@ -315,6 +318,7 @@ int bracketfile_read(const char *path, struct bracketfile *b, char *msg,
 		return err;
 	b->width = ogm_exr_width(img);
 	b->height = ogm_exr_height(img);
+	ogm_exr_window(img, &b->win[0], &b->win[1], &b->win[2], &b->win[3]);
 	b->channels = ogm_exr_plane_const(img, "f00.Y") ? 1 : 3;
 	b->theta_deg = b->phi_deg = NAN;
 	if (!ogm_exr_get_v2f(img, OGM_EXR_ATTR_LIGHT_DIR, &x, &y, NULL, 0)) {

@@ -44,7 +44,8 @@ struct bracketfile {
 	char pass[32];
 	double polarizer_deg; /* the light polarizer's reported angle */
 	int analyzer_in;
-	int owned; /* the data was allocated by bracketfile_read */
+	int win[4]; /* the ROI on the sensor: x, y, sensor w, h (w 0: none) */
+	int owned;  /* the data was allocated by bracketfile_read */
 };
 
 /* Write b as path (atomic, ogm_exr_write). b's data is only read. */

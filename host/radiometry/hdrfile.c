@@ -80,6 +80,13 @@ int hdrfile_write(const char *path, const float *values, const uint8_t *mask,
 		ogm_exr_get_v2f(from, OGM_EXR_ATTR_LIGHT_DIR, &tx, &ty, NULL,
 		                0);
 	err = ogm_exr_set_standard(img, tx, ty, units, msg, len);
+	/* and where it sits on the sensor */
+	if (!err && from) {
+		int x, y, fw, fh;
+		ogm_exr_window(from, &x, &y, &fw, &fh);
+		if ((x || y || fw != w || fh != h) && fw >= w && fh >= h)
+			err = ogm_exr_set_window(img, x, y, fw, fh, msg, len);
+	}
 	if (!err && exposures && nexp)
 		err = ogm_exr_set_floatvec(img, OGM_EXR_ATTR_EXPOSURES,
 		                           exposures, nexp, msg, len);

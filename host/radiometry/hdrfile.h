@@ -31,7 +31,7 @@ int hdrfile_read(const char *path, int width, int height,
 
 /* Write values (w x h x ch, ch 3 or 1) and mask as path, with units and,
  * when not NULL, the nexp exposures (OGM_EXR_ATTR_EXPOSURES) and the
- * light direction of `from`. */
+ * light direction and the place on the sensor (data window) of `from`. */
 int hdrfile_write(const char *path, const float *values, const uint8_t *mask,
                   int w, int h, unsigned ch, const char *units,
                   const float *exposures, int nexp, const struct ogm_exr *from,

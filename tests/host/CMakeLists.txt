@@ -211,3 +211,10 @@ add_test(NAME host.spellings
 	 COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/spellings.py
 	         $<TARGET_FILE:ogm>)
 set_tests_properties(host.spellings PROPERTIES TIMEOUT 300)
+# A dataset of the previous format version (rewritten by oiiotool with the
+# old attribute names, at the origin, format_version 1) verifies and
+# separates to the same images; versions 0 and 3 are refused.
+add_test(NAME host.dataset_v1
+	 COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/dataset_v1.py
+	         $<TARGET_FILE:ogm>)
+set_tests_properties(host.dataset_v1 PROPERTIES TIMEOUT 300)

@@ -212,8 +212,8 @@ def t_snap():
                              "--roi", "100,50,64,32", "-o", out)
             check(rc == 0 and "64x32x3, 16 bits" in so,
                   "snap %s: a 64x32 RGB frame (%s)" % (e, se.strip()))
-            check(exr_attr_float(out, "ogmExposure") is not None and
-                  abs(exr_attr_float(out, "ogmExposure") -
+            check(exr_attr_float(out, "ogm:exposure") is not None and
+                  abs(exr_attr_float(out, "ogm:exposure") -
                       eval(e.replace("/", "./"))) < 1e-6,
                   "snap %s: exposure read back in the header" % e)
             means.append(out)

@@ -200,7 +200,13 @@ static void test_bad(void)
 	CHECK_EQ(parse("[]"), OGM_ERR_FORMAT);
 	CHECK_EQ(parse("{\"format\":\"x\",\"format_version\":1}"),
 	         OGM_ERR_FORMAT);
+	/* the previous version reads, the current one too, others not */
 	CHECK_EQ(parse("{\"format\":\"ogm-dataset\",\"format_version\":2}"),
+	         OGM_OK);
+	CHECK_EQ(parse("{\"format\":\"ogm-dataset\",\"format_version\":3}"),
+	         OGM_ERR_VERSION);
+	CHECK(strstr(msg, "1..2") != NULL);
+	CHECK_EQ(parse("{\"format\":\"ogm-dataset\",\"format_version\":0}"),
 	         OGM_ERR_VERSION);
 	CHECK_EQ(parse(HEAD "\"format\":\"ogm-dataset\"}"), OGM_ERR_PARSE);
 	CHECK_EQ(parse(HEAD "\"captures\":{}}"), OGM_ERR_FORMAT);
