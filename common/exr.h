@@ -116,6 +116,8 @@ extern const struct ogm_exr_chroma ogm_exr_chroma_rec709;
  * dataset is bit-identical to an uninterrupted one); when it was taken is
  * the manifest's "utc". */
 #define OGM_EXR_ATTR_EXPTIME "expTime" /* float, s: a single exposure */
+#define OGM_EXR_ATTR_OWNER "owner"       /* string: the plan's owner */
+#define OGM_EXR_ATTR_COMMENTS "comments" /* string: the plan's comments */
 
 /* A new image with all-zero planes for the given channels (n names, each
  * 1..255 bytes, no duplicates), ZIP compression and no attributes; NULL if

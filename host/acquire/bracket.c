@@ -263,7 +263,7 @@ static int write_hdr(struct cap *c, int pass, const struct plan_dir *d,
 	snprintf(path, sizeof path, "%s/%s", c->dir, rel);
 	if (!err)
 		err = store_planes(path, rad, 3, c->p->roi_w, c->p->roi_h,
-		                   c->win, mask, d->theta_deg, d->phi_deg,
+		                   &c->tags, mask, d->theta_deg, d->phi_deg,
 		                   c->has_response ? "relative radiance"
 		                                   : "DN/s",
 		                   &img, c->why, sizeof c->why);
@@ -322,7 +322,9 @@ static int write_raw(struct cap *c, int pass, const struct plan_dir *d,
 	snprintf(bf->pass, sizeof bf->pass, "%s", plan_pass_name(pass));
 	bf->polarizer_deg = polarizer_deg(c, b);
 	bf->analyzer_in = c->analyzer == 1;
-	memcpy(bf->win, c->win, sizeof bf->win);
+	memcpy(bf->win, c->tags.win, sizeof bf->win);
+	bf->owner = c->p->owner;
+	bf->comments = c->p->comments;
 	snprintf(path, sizeof path, "%s/%s", c->dir, rel);
 	err = bracketfile_write(path, bf, c->lib, sizeof c->lib);
 	free(bf); /* the frames' data is the bracket's */

@@ -396,10 +396,12 @@ static int open_camera(struct cap *c)
 		return err;
 	/* where the centred ROI sits (camera_set_roi's rule), for the
 	 * images' data window */
-	c->win[0] = (int)(c->ci.max_width - c->p->roi_w) / 2;
-	c->win[1] = (int)(c->ci.max_height - c->p->roi_h) / 2;
-	c->win[2] = (int)c->ci.max_width;
-	c->win[3] = (int)c->ci.max_height;
+	c->tags.win[0] = (int)(c->ci.max_width - c->p->roi_w) / 2;
+	c->tags.win[1] = (int)(c->ci.max_height - c->p->roi_h) / 2;
+	c->tags.win[2] = (int)c->ci.max_width;
+	c->tags.win[3] = (int)c->ci.max_height;
+	c->tags.owner = c->p->owner;
+	c->tags.comments = c->p->comments;
 	if (c->p->gain != 1) {
 		err = camera_set_gain(c->cam, c->p->gain);
 		if (err)

@@ -24,7 +24,7 @@ static int store_dark(struct cap *c, const char *path, unsigned j)
 	float s = (float)(c->p->exposure_us[j] / 1e6);
 	struct ogm_exr *img = NULL;
 	int err = store_planes(path, c->dark[j], 3, c->p->roi_w, c->p->roi_h,
-	                       c->win, NULL, NAN, NAN, "DN", &img, c->why,
+	                       &c->tags, NULL, NAN, NAN, "DN", &img, c->why,
 	                       sizeof c->why);
 
 	if (!err && ((err = ogm_exr_set_float(img, OGM_EXR_ATTR_EXPOSURE, s,

@@ -61,6 +61,12 @@ struct refl_rec {
 	char from[65], white[65];
 };
 
+/* What every image of the dataset carries besides its pixels. */
+struct store_tags {
+	int win[4]; /* the ROI on the sensor: x, y, sensor w, h (w 0: none) */
+	const char *owner, *comments; /* the plan's ("" none) */
+};
+
 /* Physical configuration the operator sets by hand. */
 enum plate { PLATE_UNKNOWN, PLATE_SAMPLE, PLATE_WHITE };
 
@@ -95,10 +101,10 @@ struct cap {
 	int normalized;
 	float *dark[PLAN_MAX_EXPOSURES]; /* mean dark frame, DN */
 	enum plate plate;
-	int analyzer;   /* -1 unknown, 0 out, 1 in */
-	size_t dir_now; /* index into plan dirs being measured */
-	size_t npix;    /* roi_w * roi_h */
-	int win[4];     /* the ROI on the sensor: x, y, sensor w, h */
+	int analyzer;           /* -1 unknown, 0 out, 1 in */
+	size_t dir_now;         /* index into plan dirs being measured */
+	size_t npix;            /* roi_w * roi_h */
+	struct store_tags tags; /* of every image (capture.c fills it) */
 	/* progress */
 	unsigned total, finished;
 	uint64_t t0_us;
@@ -140,12 +146,11 @@ struct bracket {
 /* mkdir -p. */
 int store_mkdir(const char *path, char *msg, size_t len);
 /* Interleaved nch-channel floats (nch 1 or 3) as an R, G, B (+ mask)
- * EXR with the standard attributes, placed at win (x, y, sensor width and
- * height: the ROI on the sensor, the data window). With keep the image is
- * handed back unwritten (the caller adds attributes, writes and frees
- * it). */
+ * EXR with the standard attributes and the tags (the data window, owner,
+ * comments). With keep the image is handed back unwritten (the caller
+ * adds attributes, writes and frees it). */
 int store_planes(const char *path, const float *inter, unsigned nch, uint32_t w,
-                 uint32_t h, const int win[4], const uint8_t *mask,
+                 uint32_t h, const struct store_tags *t, const uint8_t *mask,
                  double theta, double phi, const char *units,
                  struct ogm_exr **keep, char *msg, size_t len);
 

@@ -321,6 +321,9 @@ static int check_plan_file(struct cap *c, const char *path)
 	           !strcmp(back.white, p->white) &&
 	           !strcmp(back.camera, p->camera) && back.ndirs == p->ndirs &&
 	           back.nexposures == p->nexposures &&
+	           back.keep_brackets == p->keep_brackets &&
+	           !strcmp(back.owner, p->owner) &&
+	           !strcmp(back.comments, p->comments) &&
 	           plan_passes_effective(back.passes) ==
 	                   plan_passes_effective(p->passes);
 

@@ -136,10 +136,10 @@ static int make_file(struct cap *c, const struct normalize_params *np,
 
 	snprintf(path, sizeof path, "%s/%s", c->dir, t->rel);
 	if (!err)
-		err = store_planes(path, im->out, 3, p->roi_w, p->roi_h, c->win,
-		                   im->om, t->d->theta_deg, t->d->phi_deg,
-		                   "reflectance factor", NULL, c->why,
-		                   sizeof c->why);
+		err = store_planes(path, im->out, 3, p->roi_w, p->roi_h,
+		                   &c->tags, im->om, t->d->theta_deg,
+		                   t->d->phi_deg, "reflectance factor", NULL,
+		                   c->why, sizeof c->why);
 	manifest_entry_init(&e);
 	if (!err &&
 	    manifest_entry_add_file(&e, c->dir, t->rel, c->lib, sizeof c->lib))

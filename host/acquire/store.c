@@ -35,7 +35,7 @@ int store_mkdir(const char *path, char *msg, size_t len)
 }
 
 int store_planes(const char *path, const float *inter, unsigned nch, uint32_t w,
-                 uint32_t h, const int win[4], const uint8_t *mask,
+                 uint32_t h, const struct store_tags *t, const uint8_t *mask,
                  double theta, double phi, const char *units,
                  struct ogm_exr **keep, char *msg, size_t len)
 {
@@ -58,9 +58,15 @@ int store_planes(const char *path, const float *inter, unsigned nch, uint32_t w,
 			pl[i] = mask[i];
 	}
 	err = ogm_exr_set_standard(img, theta, phi, units, msg, len);
-	if (!err && win[2])
-		err = ogm_exr_set_window(img, win[0], win[1], win[2], win[3],
-		                         msg, len);
+	if (!err && t->win[2])
+		err = ogm_exr_set_window(img, t->win[0], t->win[1], t->win[2],
+		                         t->win[3], msg, len);
+	if (!err && t->owner && t->owner[0])
+		err = ogm_exr_set_string(img, OGM_EXR_ATTR_OWNER, t->owner, msg,
+		                         len);
+	if (!err && t->comments && t->comments[0])
+		err = ogm_exr_set_string(img, OGM_EXR_ATTR_COMMENTS,
+		                         t->comments, msg, len);
 	if (!err && keep) {
 		*keep = img;
 		return OGM_OK;

@@ -506,6 +506,11 @@ static int snap_write(struct camera *cam, const struct snap_args *a,
 		                         msg, len);
 	if (!err)
 		err = snap_extras(cam, img, msg, len);
+	/* where the ROI sits on the sensor: the data window */
+	if (!err && a->has_roi)
+		err = ogm_exr_set_window(img, (int)a->roi[0], (int)a->roi[1],
+		                         (int)ci.max_width, (int)ci.max_height,
+		                         msg, len);
 	if (!err)
 		err = ogm_exr_write(img, a->out, msg, len);
 	ogm_exr_free(img);

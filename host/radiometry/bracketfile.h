@@ -45,7 +45,9 @@ struct bracketfile {
 	double polarizer_deg; /* the light polarizer's reported angle */
 	int analyzer_in;
 	int win[4]; /* the ROI on the sensor: x, y, sensor w, h (w 0: none) */
-	int owned;  /* the data was allocated by bracketfile_read */
+	const char *owner, *comments; /* EXR owner, comments (NULL: none);
+	                                 not read back */
+	int owned; /* the data was allocated by bracketfile_read */
 };
 
 /* Write b as path (atomic, ogm_exr_write). b's data is only read. */

@@ -80,7 +80,13 @@ int hdrfile_write(const char *path, const float *values, const uint8_t *mask,
 		ogm_exr_get_v2f(from, OGM_EXR_ATTR_LIGHT_DIR, &tx, &ty, NULL,
 		                0);
 	err = ogm_exr_set_standard(img, tx, ty, units, msg, len);
-	/* and where it sits on the sensor */
+	/* and where it sits on the sensor, and who measured it */
+	for (int i = 0; !err && from && i < 2; i++) {
+		const char *k = i ? OGM_EXR_ATTR_COMMENTS : OGM_EXR_ATTR_OWNER,
+		           *v = NULL;
+		if (!ogm_exr_get_string(from, k, &v, NULL, 0))
+			err = ogm_exr_set_string(img, k, v, msg, len);
+	}
 	if (!err && from) {
 		int x, y, fw, fh;
 		ogm_exr_window(from, &x, &y, &fw, &fh);

@@ -373,12 +373,23 @@ static int load_camera(struct plan *p, struct yamldoc *d, yaml_node_t *n)
 
 static int load_root(struct plan *p, struct yamldoc *d, yaml_node_t *root)
 {
-	static const char *const keys[] = {
-	        "sample",      "white",         "plate_reflectance",
-	        "output",      "camera",        "directions",
-	        "exposures",   "adaptive",      "passes",
-	        "dark_frames", "stage_deg",     "settle_ms",
-	        "polarizer",   "keep_brackets", NULL};
+	static const char *const keys[] = {"sample",
+	                                   "white",
+	                                   "plate_reflectance",
+	                                   "output",
+	                                   "camera",
+	                                   "directions",
+	                                   "exposures",
+	                                   "adaptive",
+	                                   "passes",
+	                                   "dark_frames",
+	                                   "stage_deg",
+	                                   "settle_ms",
+	                                   "polarizer",
+	                                   "keep_brackets",
+	                                   "owner",
+	                                   "comments",
+	                                   NULL};
 	static const char *const adaptive_keys[] = {"enabled", "target_snr",
 	                                            "metering", "floor", NULL};
 	static const char *const pol_keys[] = {"crossed_deg", "parallel_deg",
@@ -451,6 +462,11 @@ static int load_root(struct plan *p, struct yamldoc *d, yaml_node_t *root)
 	if (!err && (v = yamldoc_get(d, root, "stage_deg")))
 		err = yamldoc_double(d, v, "stage_deg", -360, 360,
 		                     &p->stage_deg);
+	if (!err && (v = yamldoc_get(d, root, "owner")))
+		err = yamldoc_string(d, v, "owner", p->owner, sizeof p->owner);
+	if (!err && (v = yamldoc_get(d, root, "comments")))
+		err = yamldoc_string(d, v, "comments", p->comments,
+		                     sizeof p->comments);
 	if (!err && (v = yamldoc_get(d, root, "keep_brackets")))
 		err = yamldoc_bool(d, v, "keep_brackets", &p->keep_brackets);
 	if (!err && (v = yamldoc_get(d, root, "settle_ms")) &&
@@ -749,6 +765,24 @@ int plan_order(const struct plan *p, const struct rig *r, size_t *order,
 	return OGM_OK;
 }
 
+/* KEY: "TEXT" with YAML's double-quote escapes, so any text reads back
+ * as it was; nothing for "". */
+static void put_text(FILE *f, const char *key, const char *text)
+{
+	if (!text[0])
+		return;
+	fprintf(f, "%s: \"", key);
+	for (const char *c = text; *c; c++) {
+		if (*c == '"' || *c == '\\')
+			fputc('\\', f);
+		if ((unsigned char)*c < 0x20)
+			fprintf(f, "\\x%02x", (unsigned char)*c);
+		else
+			fputc(*c, f);
+	}
+	fputs("\"\n", f);
+}
+
 int plan_save(const struct plan *p, const char *path)
 {
 	char tmp[PATH_MAX], abs[PATH_MAX];
@@ -801,6 +835,8 @@ int plan_save(const struct plan *p, const char *path)
 		fprintf(f, "settle_ms: %d\n", p->settle_ms);
 	if (p->keep_brackets)
 		fprintf(f, "keep_brackets: true\n");
+	put_text(f, "owner", p->owner);
+	put_text(f, "comments", p->comments);
 	fprintf(f,
 	        "polarizer: {crossed_deg: %.17g, parallel_deg: %.17g, "
 	        "analyzer_deg: %.17g}\ndirections:\n",

@@ -28,6 +28,8 @@
  *   stage_deg: 0
  *   settle_ms: 200            # default: the rig's
  *   polarizer: {crossed_deg: 90, parallel_deg: 0, analyzer_deg: 0}
+ *   owner: "A. Lab"           # into every image's EXR owner attribute
+ *   comments: "..."           # and comments
  *   keep_brackets: false      # also store each bracket's raw frames
  *                             # (raw/<pass>/), for `ogm remerge`
  */
@@ -92,6 +94,8 @@ struct plan {
 	int settle_ms; /* -1: the rig's */
 	double crossed_deg, parallel_deg, analyzer_deg;
 	int keep_brackets; /* raw frames of every bracket into raw/<pass>/ */
+	char owner[128];   /* EXR owner and comments of the images ("" none) */
+	char comments[512];
 	char source[PATH_MAX];    /* plan file, "" = defaults */
 	unsigned directions_line; /* for messages about ranges */
 };

@@ -217,6 +217,12 @@ def t_snap():
                       eval(e.replace("/", "./"))) < 1e-6,
                   "snap %s: exposure read back in the header" % e)
             means.append(out)
+            # the ROI's place on the sensor, as OpenImageIO reads it
+            info = subprocess.run(["iinfo", "-v", out], text=True,
+                                  stdout=subprocess.PIPE).stdout
+            check("pixel data origin: x=100, y=50" in info,
+                  "snap %s: the data window at the ROI's 100,50 (%s)" %
+                  (e, info.splitlines()[:4]))
         check(arv_get("OffsetX") == "200" and arv_get("Width") == "128",
               "ROI 100,50,64,32 (Bayer superpixels) is OffsetX 200, "
               "Width 128 on the device")

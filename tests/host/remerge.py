@@ -42,6 +42,8 @@ failures = []
 ROI = (24, 16)
 DIRS = [(10, 0), (30, 90), (45, 180)]
 EXPOSURES = ["1/400", "1/50", "1/8"]
+OWNER = 'Lab "B", ETH'  # a quote: plan.yaml must give it back on resume
+COMMENTS = "silk, warp along x"
 
 
 def fail(text):
@@ -85,10 +87,12 @@ def write_plan(path, keep, dirs=DIRS):
         f.write("sample: silk-red\ncamera: {uri: sim, roi: [%d, %d]}\n"
                 "directions: [%s]\nexposures: [%s]\n"
                 "passes: [dark, white, sample]\n%s"
+                "owner: \"%s\"\ncomments: \"%s\"\n"
                 % (ROI[0], ROI[1],
                    ", ".join("[%g, %g]" % d for d in dirs),
                    ", ".join(EXPOSURES),
-                   "keep_brackets: true\n" if keep else ""))
+                   "keep_brackets: true\n" if keep else "",
+                   OWNER.replace('"', '\\"'), COMMENTS))
 
 
 def read_all(paths):
@@ -167,6 +171,20 @@ def check_kept(ogm, ds):
                 fail("%s: no %s (iinfo: %s)" % (want, k, a))
         if a.get("ogm:pass") != e["pass"]:
             fail("%s: ogm:pass %s" % (want, a.get("ogm:pass")))
+    # the standard attributes that mean something, in every image
+    imgs = [os.path.join(ds, r, f) for f in hdr_files(ds)
+            for r in ("hdr", "raw")]
+    rc, out = run(["iinfo", "-v"] + imgs)
+    # OpenImageIO's names for EXR's owner and comments
+    for key, val in (("Copyright", OWNER), ("ImageDescription", COMMENTS)):
+        n = out.count('    %s: "%s"' % (key, val.replace('"', '\\"')))
+        if n != len(imgs):
+            fail("%s %r in %d of %d images:\n%s" % (key, val, n, len(imgs),
+                                                   out[:2000]))
+    if "capDate" in out:
+        fail("an image has capDate (a resumed dataset would differ)")
+    if out.count("pixel data origin: x=") != len(imgs):
+        fail("not every image has the ROI's data window:\n%s" % out[:2000])
     rc, out = run([ogm, "verify", ds])
     if rc or "%d files" % sum(len(e["files"]) for e in man["captures"]) \
             not in out and "files match" not in out:
