@@ -10,6 +10,7 @@
 #include "acquire/internal.h"
 #include "common/exr.h"
 #include "ogm_err.h"
+#include "radiometry/hdrfile.h" // hdrfile_tag
 
 int store_mkdir(const char *path, char *msg, size_t len)
 {
@@ -58,15 +59,8 @@ int store_planes(const char *path, const float *inter, unsigned nch, uint32_t w,
 			pl[i] = mask[i];
 	}
 	err = ogm_exr_set_standard(img, theta, phi, units, msg, len);
-	if (!err && t->win[2])
-		err = ogm_exr_set_window(img, t->win[0], t->win[1], t->win[2],
-		                         t->win[3], msg, len);
-	if (!err && t->owner && t->owner[0])
-		err = ogm_exr_set_string(img, OGM_EXR_ATTR_OWNER, t->owner, msg,
-		                         len);
-	if (!err && t->comments && t->comments[0])
-		err = ogm_exr_set_string(img, OGM_EXR_ATTR_COMMENTS,
-		                         t->comments, msg, len);
+	if (!err)
+		err = hdrfile_tag(img, t->win, t->owner, t->comments, msg, len);
 	if (!err && keep) {
 		*keep = img;
 		return OGM_OK;

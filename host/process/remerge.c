@@ -58,6 +58,18 @@ static int selected(const struct job *j, const struct manifest_entry *e)
 	return raw_file(e) && (!j->o->pass || !strcmp(e->pass, j->o->pass));
 }
 
+/* A pass name is a folder name in OUT: only a capture's kind of name
+ * ("white_crossed"), never a path. */
+static int pass_ok(const char *pass)
+{
+	if (!pass[0])
+		return 0;
+	for (const char *c = pass; *c; c++)
+		if (!((*c >= 'a' && *c <= 'z') || *c == '_'))
+			return 0;
+	return 1;
+}
+
 /* The dataset's file f, checked against its record: DATASET/PATH. */
 static int checked_path(struct job *j, const struct manifest_file *f,
                         char *path, size_t n)
@@ -230,6 +242,11 @@ static int create_out(struct job *j, unsigned *total)
 		size_t k = 1;
 		if (!selected(j, e))
 			continue;
+		if (!pass_ok(e->pass))
+			return ogm_errmsg_set(j->msg, j->len, OGM_ERR_FORMAT,
+			                      "%s/manifest.json: captures[%d]: "
+			                      "pass is not a pass name",
+			                      j->dataset, i);
 		++*total;
 		for (; k < ns && strcmp(sub[k] + 4, e->pass); k++)
 			;

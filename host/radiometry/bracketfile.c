@@ -9,6 +9,7 @@
 
 #include "common/errmsg.h" // ogm_errmsg_set
 #include "common/exr.h"
+#include "radiometry/hdrfile.h" // hdrfile_tag
 #include "ogm_err.h"
 
 static const char *const rgb[] = {"R", "G", "B"};
@@ -154,15 +155,8 @@ int bracketfile_write(const char *path, const struct bracketfile *b, char *msg,
 		}
 	err = ogm_exr_set_standard(img, b->theta_deg, b->phi_deg, "DN", msg,
 	                           len);
-	if (!err && b->win[2])
-		err = ogm_exr_set_window(img, b->win[0], b->win[1], b->win[2],
-		                         b->win[3], msg, len);
-	if (!err && b->owner && b->owner[0])
-		err = ogm_exr_set_string(img, OGM_EXR_ATTR_OWNER, b->owner, msg,
-		                         len);
-	if (!err && b->comments && b->comments[0])
-		err = ogm_exr_set_string(img, OGM_EXR_ATTR_COMMENTS,
-		                         b->comments, msg, len);
+	if (!err)
+		err = hdrfile_tag(img, b->win, b->owner, b->comments, msg, len);
 	if (!err)
 		err = set_model(img, b, msg, len);
 	if (!err)

@@ -81,17 +81,17 @@ int hdrfile_write(const char *path, const float *values, const uint8_t *mask,
 		                0);
 	err = ogm_exr_set_standard(img, tx, ty, units, msg, len);
 	/* and where it sits on the sensor, and who measured it */
-	for (int i = 0; !err && from && i < 2; i++) {
-		const char *k = i ? OGM_EXR_ATTR_COMMENTS : OGM_EXR_ATTR_OWNER,
-		           *v = NULL;
-		if (!ogm_exr_get_string(from, k, &v, NULL, 0))
-			err = ogm_exr_set_string(img, k, v, msg, len);
-	}
 	if (!err && from) {
-		int x, y, fw, fh;
-		ogm_exr_window(from, &x, &y, &fw, &fh);
-		if ((x || y || fw != w || fh != h) && fw >= w && fh >= h)
-			err = ogm_exr_set_window(img, x, y, fw, fh, msg, len);
+		const char *owner = NULL, *comments = NULL;
+		int win[4];
+		ogm_exr_window(from, &win[0], &win[1], &win[2], &win[3]);
+		if (!(win[0] || win[1] || win[2] != w || win[3] != h) ||
+		    win[2] < w || win[3] < h)
+			win[2] = 0; /* none, or not this image's */
+		ogm_exr_get_string(from, OGM_EXR_ATTR_OWNER, &owner, NULL, 0);
+		ogm_exr_get_string(from, OGM_EXR_ATTR_COMMENTS, &comments, NULL,
+		                   0);
+		err = hdrfile_tag(img, win, owner, comments, msg, len);
 	}
 	if (!err && exposures && nexp)
 		err = ogm_exr_set_floatvec(img, OGM_EXR_ATTR_EXPOSURES,
@@ -99,5 +99,22 @@ int hdrfile_write(const char *path, const float *values, const uint8_t *mask,
 	if (!err)
 		err = ogm_exr_write(img, path, msg, len);
 	ogm_exr_free(img);
+	return err;
+}
+
+int hdrfile_tag(struct ogm_exr *img, const int *win, const char *owner,
+                const char *comments, char *msg, size_t len)
+{
+	int err = OGM_OK;
+
+	if (win && win[2])
+		err = ogm_exr_set_window(img, win[0], win[1], win[2], win[3],
+		                         msg, len);
+	if (!err && owner && owner[0])
+		err = ogm_exr_set_string(img, OGM_EXR_ATTR_OWNER, owner, msg,
+		                         len);
+	if (!err && comments && comments[0])
+		err = ogm_exr_set_string(img, OGM_EXR_ATTR_COMMENTS, comments,
+		                         msg, len);
 	return err;
 }

@@ -37,4 +37,11 @@ int hdrfile_write(const char *path, const float *values, const uint8_t *mask,
                   const float *exposures, int nexp, const struct ogm_exr *from,
                   char *msg, size_t len);
 
+/* The tags a capture's images carry besides their pixels: where the ROI
+ * sits on the sensor (win: x, y, sensor width and height; NULL or width
+ * 0: none) as the data window, and EXR's owner and comments (NULL or "":
+ * none). */
+int hdrfile_tag(struct ogm_exr *img, const int *win, const char *owner,
+                const char *comments, char *msg, size_t len);
+
 #endif /* OGM_HDRFILE_H */
