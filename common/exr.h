@@ -115,7 +115,7 @@ extern const struct ogm_exr_chroma ogm_exr_chroma_rec709;
  * a measurement's image is a function of the measurement only (a resumed
  * dataset is bit-identical to an uninterrupted one); when it was taken is
  * the manifest's "utc". */
-#define OGM_EXR_ATTR_EXPTIME "expTime" /* float, s: a single exposure */
+#define OGM_EXR_ATTR_EXPTIME "expTime"   /* float, s: a single exposure */
 #define OGM_EXR_ATTR_OWNER "owner"       /* string: the plan's owner */
 #define OGM_EXR_ATTR_COMMENTS "comments" /* string: the plan's comments */
 
