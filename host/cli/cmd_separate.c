@@ -32,7 +32,7 @@ static void usage(FILE *f)
 	        "summary.json.\n\n"
 	        "  -o, --output OUT     the directory to write (OUT as a last "
 	        "argument:\n"
-	        "                       deprecated, still accepted)\n"
+	        "                       deprecated, still accepted)\n\n"
 	        "The default is the paper's method exactly (docs/separation.md "
 	        "has the math):\n"
 	        "  --color-split min-rgb|dichromatic  colour split (default "
