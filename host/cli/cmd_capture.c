@@ -357,10 +357,11 @@ static void camera_json(const struct plan *plan,
                         json_t *doc)
 {
 	const struct camera_info *ci = &r->ci;
-	json_t *b = json_array();
+	json_t *b;
 
 	if (!r->opened)
 		return;
+	b = json_array();
 	json_object_set_new(
 	        devices, "camera",
 	        json_pack("{s:o, s:o, s:o, s:o, s:i, s:i, s:i, s:i, s:b, s:b, "

@@ -17,7 +17,9 @@ want() { # WORDS... -- EXPECTED...: the completions of the last word
 	COMPREPLY=()
 	_ogm
 	for w in "$@"; do
-		if ! printf '%s\n' "${COMPREPLY[@]}" | grep -qx -- "$w"; then
+		# grep reads it all: -q would stop at the match and, with
+		# pipefail, printf's SIGPIPE would count as no match
+		if ! printf '%s\n' "${COMPREPLY[@]}" | grep -x -- "$w" >/dev/null; then
 			echo "FAIL: ${words[*]}: no '$w' in: ${COMPREPLY[*]}"
 			fails=$((fails + 1))
 			return
