@@ -136,10 +136,10 @@ static int make_file(struct cap *c, const struct normalize_params *np,
 
 	snprintf(path, sizeof path, "%s/%s", c->dir, t->rel);
 	if (!err)
-		err = store_planes(path, im->out, 3, p->roi_w, p->roi_h, im->om,
-		                   t->d->theta_deg, t->d->phi_deg,
-		                   "reflectance factor", NULL, c->why,
-		                   sizeof c->why);
+		err = store_planes(path, im->out, 3, p->roi_w, p->roi_h,
+		                   &c->tags, im->om, t->d->theta_deg,
+		                   t->d->phi_deg, "reflectance factor", NULL,
+		                   c->why, sizeof c->why);
 	manifest_entry_init(&e);
 	if (!err &&
 	    manifest_entry_add_file(&e, c->dir, t->rel, c->lib, sizeof c->lib))
@@ -158,7 +158,11 @@ static int add_to_manifest(struct cap *c, const struct target *t,
 	struct manifest_entry e = *t->me;
 	int err;
 
-	e.nfiles = 1; /* the hdr file; this is the second */
+	/* the hdr file and the kept bracket stay; this one is added, or
+	 * replaces the reflectance file of an earlier normalization */
+	if (e.nfiles > 1 &&
+	    !strncmp(e.files[e.nfiles - 1].path, "reflectance/", 12))
+		e.nfiles--;
 	e.files[e.nfiles++] = *f;
 	err = manifest_put(c->man, &e, c->lib, sizeof c->lib);
 	if (err)

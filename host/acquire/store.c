@@ -10,6 +10,7 @@
 #include "acquire/internal.h"
 #include "common/exr.h"
 #include "ogm_err.h"
+#include "radiometry/hdrfile.h" // hdrfile_tag
 
 int store_mkdir(const char *path, char *msg, size_t len)
 {
@@ -35,9 +36,9 @@ int store_mkdir(const char *path, char *msg, size_t len)
 }
 
 int store_planes(const char *path, const float *inter, unsigned nch, uint32_t w,
-                 uint32_t h, const uint8_t *mask, double theta, double phi,
-                 const char *units, struct ogm_exr **keep, char *msg,
-                 size_t len)
+                 uint32_t h, const struct store_tags *t, const uint8_t *mask,
+                 double theta, double phi, const char *units,
+                 struct ogm_exr **keep, char *msg, size_t len)
 {
 	static const char *const rgbm[] = {"R", "G", "B", "mask"};
 	struct ogm_exr *img =
@@ -58,6 +59,8 @@ int store_planes(const char *path, const float *inter, unsigned nch, uint32_t w,
 			pl[i] = mask[i];
 	}
 	err = ogm_exr_set_standard(img, theta, phi, units, msg, len);
+	if (!err)
+		err = hdrfile_tag(img, t->win, t->owner, t->comments, msg, len);
 	if (!err && keep) {
 		*keep = img;
 		return OGM_OK;

@@ -7,7 +7,9 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "cli/cmd_args.h" // cmd_args_output
 #include "cli/commands.h"
+#include "util/log.h"      // log_progress
 #include "common/errmsg.h" // ogm_errmsg_status
 #include "common/exr.h"    // ogm_exr_compression_parse, ogm_exr_errmsg
 #include "process/separate.h"
@@ -15,7 +17,7 @@
 static void usage(FILE *f)
 {
 	fprintf(f,
-	        "Usage: ogm separate [OPTIONS] IN OUT\n"
+	        "Usage: ogm separate [OPTIONS] IN -o OUT\n"
 	        "Split white-normalized reflectance images into the four "
 	        "components of the\n"
 	        "generalized dichromatic model (light/body colour x "
@@ -28,6 +30,9 @@ static void usage(FILE *f)
 	        "light_diffuse.exr,\n"
 	        "body_specular/, light_specular/ (one EXR per direction) and "
 	        "summary.json.\n\n"
+	        "  -o, --output OUT     the directory to write (OUT as a last "
+	        "argument:\n"
+	        "                       deprecated, still accepted)\n\n"
 	        "The default is the paper's method exactly (docs/separation.md "
 	        "has the math):\n"
 	        "  --method NAME        paper (default), median-mad, "
@@ -79,6 +84,9 @@ static void usage(FILE *f)
 	        "against its\n"
 	        "                       manifest.json (size, SHA-256) as they "
 	        "are read\n"
+	        "  --no-progress        no progress line (shown after 2 s: a "
+	        "status line on a\n"
+	        "                       terminal, else a log line a minute)\n"
 	        "  -h, --help           this help\n\n"
 	        "Exit status: 0 done, 1 bad input or failure (nothing "
 	        "written), 2 usage.\n");
@@ -184,22 +192,29 @@ int cmd_separate(int argc, char **argv)
 	        {"grey-tol", required_argument, NULL, 'g'},
 	        {"chroma-k", required_argument, NULL, 'C'},
 	        {"pass", required_argument, NULL, 'p'},
+	        {"output", required_argument, NULL, 'o'},
 	        {"threads", required_argument, NULL, 'j'},
 	        {"mem-mb", required_argument, NULL, 'm'},
 	        {"compression", required_argument, NULL, 'z'},
 	        {"force", no_argument, NULL, 'f'},
 	        {"no-verify", no_argument, NULL, 'V'},
+	        {"no-progress", no_argument, NULL, 'q'},
 	        {"help", no_argument, NULL, 'h'},
 	        {NULL, 0, NULL, 0},
 	};
 	struct separate_opts o;
+	struct log_progress pr;
 	char msg[1024];
-	int ch, have_k = 0, have_method = 0, have_rule = 0, err;
+	const char *out = NULL;
+	int ch, have_k = 0, have_method = 0, have_rule = 0, err, quiet = 0;
 
 	separate_opts_default(&o);
 	optind = 0; /* glibc: full reinit, a command may run more than once */
-	while ((ch = getopt_long(argc, argv, "hj:", opts, NULL)) != -1) {
+	while ((ch = getopt_long(argc, argv, "hj:o:", opts, NULL)) != -1) {
 		switch (ch) {
+		case 'o':
+			out = optarg;
+			break;
 		case 'p':
 			o.pass = optarg;
 			break;
@@ -208,6 +223,9 @@ int cmd_separate(int argc, char **argv)
 			break;
 		case 'V':
 			o.no_verify = 1;
+			break;
+		case 'q':
+			quiet = 1;
 			break;
 		case 'h':
 			usage(stdout);
@@ -236,7 +254,8 @@ int cmd_separate(int argc, char **argv)
 			return 2;
 		}
 	}
-	if (argc - optind != 2) {
+	out = cmd_args_output("separate", out, argv + optind, argc - optind, 1);
+	if (!out) {
 		usage(stderr);
 		return 2;
 	}
@@ -248,7 +267,10 @@ int cmd_separate(int argc, char **argv)
 	}
 	if (!have_k)
 		o.k = separate_default_k(&o);
-	err = separate_run(argv[optind], argv[optind + 1], &o, msg,
-	                   sizeof(msg));
+	log_progress_start(&pr, "rows", quiet ? 0 : -1, 0);
+	o.progress = log_progress_step;
+	o.progress_ctx = &pr;
+	err = separate_run(argv[optind], out, &o, msg, sizeof(msg));
+	log_progress_end(&pr);
 	return ogm_errmsg_status("separate", err, msg);
 }

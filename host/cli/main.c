@@ -37,6 +37,7 @@ static const struct ogm_command commands[] = {
          "the paper's Table 2 and Fig. 3, 6, 7 as data and PNG"},
         {"report", cmd_report, "write a self-contained HTML report"},
         {"merge", cmd_merge, "merge an exposure bracket into an HDR image"},
+        {"remerge", cmd_remerge, "merge a dataset's kept brackets again"},
         {"normalize", cmd_normalize,
          "HDR sample / white plate -> reflectance factor"},
         {"calibrate", cmd_calibrate,
@@ -67,6 +68,10 @@ static void usage(FILE *f)
 	        "Exit status: 0 success, 1 failure (the message says why), 2 "
 	        "bad usage,\n130 interrupted (Ctrl-C; a capture can be "
 	        "resumed).\n"
+	        "One spelling everywhere: the output is -o OUT (--output; OUT "
+	        "as the last\nargument still works, with a deprecation note), "
+	        "a region --roi, long runs\nshow progress after 2 s "
+	        "(--no-progress).\n"
 	        "Without hardware, `ogm demo` runs everything against the "
 	        "simulated rig.\n");
 }

@@ -80,11 +80,41 @@ int hdrfile_write(const char *path, const float *values, const uint8_t *mask,
 		ogm_exr_get_v2f(from, OGM_EXR_ATTR_LIGHT_DIR, &tx, &ty, NULL,
 		                0);
 	err = ogm_exr_set_standard(img, tx, ty, units, msg, len);
+	/* and where it sits on the sensor, and who measured it */
+	if (!err && from) {
+		const char *owner = NULL, *comments = NULL;
+		int win[4];
+		ogm_exr_window(from, &win[0], &win[1], &win[2], &win[3]);
+		if (!(win[0] || win[1] || win[2] != w || win[3] != h) ||
+		    win[2] < w || win[3] < h)
+			win[2] = 0; /* none, or not this image's */
+		ogm_exr_get_string(from, OGM_EXR_ATTR_OWNER, &owner, NULL, 0);
+		ogm_exr_get_string(from, OGM_EXR_ATTR_COMMENTS, &comments, NULL,
+		                   0);
+		err = hdrfile_tag(img, win, owner, comments, msg, len);
+	}
 	if (!err && exposures && nexp)
 		err = ogm_exr_set_floatvec(img, OGM_EXR_ATTR_EXPOSURES,
 		                           exposures, nexp, msg, len);
 	if (!err)
 		err = ogm_exr_write(img, path, msg, len);
 	ogm_exr_free(img);
+	return err;
+}
+
+int hdrfile_tag(struct ogm_exr *img, const int *win, const char *owner,
+                const char *comments, char *msg, size_t len)
+{
+	int err = OGM_OK;
+
+	if (win && win[2])
+		err = ogm_exr_set_window(img, win[0], win[1], win[2], win[3],
+		                         msg, len);
+	if (!err && owner && owner[0])
+		err = ogm_exr_set_string(img, OGM_EXR_ATTR_OWNER, owner, msg,
+		                         len);
+	if (!err && comments && comments[0])
+		err = ogm_exr_set_string(img, OGM_EXR_ATTR_COMMENTS, comments,
+		                         msg, len);
 	return err;
 }

@@ -31,10 +31,17 @@ int hdrfile_read(const char *path, int width, int height,
 
 /* Write values (w x h x ch, ch 3 or 1) and mask as path, with units and,
  * when not NULL, the nexp exposures (OGM_EXR_ATTR_EXPOSURES) and the
- * light direction of `from`. */
+ * light direction and the place on the sensor (data window) of `from`. */
 int hdrfile_write(const char *path, const float *values, const uint8_t *mask,
                   int w, int h, unsigned ch, const char *units,
                   const float *exposures, int nexp, const struct ogm_exr *from,
                   char *msg, size_t len);
+
+/* The tags a capture's images carry besides their pixels: where the ROI
+ * sits on the sensor (win: x, y, sensor width and height; NULL or width
+ * 0: none) as the data window, and EXR's owner and comments (NULL or "":
+ * none). */
+int hdrfile_tag(struct ogm_exr *img, const int *win, const char *owner,
+                const char *comments, char *msg, size_t len);
 
 #endif /* OGM_HDRFILE_H */

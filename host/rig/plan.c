@@ -414,11 +414,23 @@ static int load_camera(struct plan *p, struct yamldoc *d, yaml_node_t *n)
 
 static int load_root(struct plan *p, struct yamldoc *d, yaml_node_t *root)
 {
-	static const char *const keys[] = {
-	        "sample",    "white",       "plate_reflectance", "output",
-	        "camera",    "directions",  "exposures",         "adaptive",
-	        "passes",    "dark_frames", "stage_deg",         "settle_ms",
-	        "polarizer", NULL};
+	static const char *const keys[] = {"sample",
+	                                   "white",
+	                                   "plate_reflectance",
+	                                   "output",
+	                                   "camera",
+	                                   "directions",
+	                                   "exposures",
+	                                   "adaptive",
+	                                   "passes",
+	                                   "dark_frames",
+	                                   "stage_deg",
+	                                   "settle_ms",
+	                                   "polarizer",
+	                                   "keep_brackets",
+	                                   "owner",
+	                                   "comments",
+	                                   NULL};
 	static const char *const adaptive_keys[] = {"enabled", "target_snr",
 	                                            "metering", "floor", NULL};
 	static const char *const pol_keys[] = {"crossed_deg", "parallel_deg",
@@ -491,6 +503,13 @@ static int load_root(struct plan *p, struct yamldoc *d, yaml_node_t *root)
 	if (!err && (v = yamldoc_get(d, root, "stage_deg")))
 		err = yamldoc_double(d, v, "stage_deg", -360, 360,
 		                     &p->stage_deg);
+	if (!err && (v = yamldoc_get(d, root, "owner")))
+		err = yamldoc_string(d, v, "owner", p->owner, sizeof p->owner);
+	if (!err && (v = yamldoc_get(d, root, "comments")))
+		err = yamldoc_string(d, v, "comments", p->comments,
+		                     sizeof p->comments);
+	if (!err && (v = yamldoc_get(d, root, "keep_brackets")))
+		err = yamldoc_bool(d, v, "keep_brackets", &p->keep_brackets);
 	if (!err && (v = yamldoc_get(d, root, "settle_ms")) &&
 	    !(err = yamldoc_long(d, v, "settle_ms", 0, 600000, &l)))
 		p->settle_ms = (int)l;
@@ -804,6 +823,16 @@ static void put_quoted(FILE *f, const char *s)
 	fputc('"', f);
 }
 
+/* KEY: "TEXT" on a line of its own; nothing for "". */
+static void put_text(FILE *f, const char *key, const char *text)
+{
+	if (!text[0])
+		return;
+	fprintf(f, "%s: ", key);
+	put_quoted(f, text);
+	fputc('\n', f);
+}
+
 int plan_save(const struct plan *p, const char *path)
 {
 	char tmp[PATH_MAX], abs[PATH_MAX];
@@ -871,6 +900,10 @@ int plan_save(const struct plan *p, const char *path)
 	        p->stage_deg);
 	if (p->settle_ms >= 0)
 		fprintf(f, "settle_ms: %d\n", p->settle_ms);
+	if (p->keep_brackets)
+		fprintf(f, "keep_brackets: true\n");
+	put_text(f, "owner", p->owner);
+	put_text(f, "comments", p->comments);
 	fprintf(f,
 	        "polarizer: {crossed_deg: %.17g, parallel_deg: %.17g, "
 	        "analyzer_deg: %.17g}\ndirections:\n",

@@ -199,3 +199,31 @@ add_test(NAME host.separate_models
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/sepmodels.py
                  $<TARGET_FILE_DIR:ogm> test)
 set_tests_properties(host.separate_models PROPERTIES TIMEOUT 600)
+# Kept brackets (plan key keep_brackets) and `ogm remerge` against ogm-sim:
+# the re-merge equals the captured HDR images (OpenImageIO's idiff), other
+# settings change them as the merge's rule predicts, resume retakes a lost
+# bracket, misuse leaves the user's files alone.
+add_test(NAME host.remerge
+	 COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/remerge.py
+	         $<TARGET_FILE:ogm-sim> $<TARGET_FILE:ogm>)
+set_tests_properties(host.remerge PROPERTIES LABELS adversarial TIMEOUT 300)
+# `ogm capture --check --json` against ogm-sim: every check with ok and its
+# error, the bracket mapped to the camera's exposures, the devices.
+add_test(NAME host.capture_check_json
+	 COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/capture_check_json.py
+	         $<TARGET_FILE:ogm-sim> $<TARGET_FILE:ogm>)
+set_tests_properties(host.capture_check_json PROPERTIES LABELS adversarial
+                     TIMEOUT 120)
+# One spelling per concept: -o OUT for every output, --roi for regions;
+# the old spellings (OUT last, --region) still work, with a one-line note.
+add_test(NAME host.spellings
+	 COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/spellings.py
+	         $<TARGET_FILE:ogm>)
+set_tests_properties(host.spellings PROPERTIES TIMEOUT 300)
+# A dataset of the previous format version (rewritten by oiiotool with the
+# old attribute names, at the origin, format_version 1) verifies and
+# separates to the same images; versions 0 and 3 are refused.
+add_test(NAME host.dataset_v1
+	 COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/dataset_v1.py
+	         $<TARGET_FILE:ogm>)
+set_tests_properties(host.dataset_v1 PROPERTIES TIMEOUT 300)

@@ -217,11 +217,17 @@ def t_snap():
                              "--roi", "100,50,64,32", "-o", out)
             check(rc == 0 and "64x32x3, 16 bits" in so,
                   "snap %s: a 64x32 RGB frame (%s)" % (e, se.strip()))
-            check(exr_attr_float(out, "ogmExposure") is not None and
-                  abs(exr_attr_float(out, "ogmExposure") -
+            check(exr_attr_float(out, "ogm:exposure") is not None and
+                  abs(exr_attr_float(out, "ogm:exposure") -
                       eval(e.replace("/", "./"))) < 1e-6,
                   "snap %s: exposure read back in the header" % e)
             means.append(out)
+            # the ROI's place on the sensor, as OpenImageIO reads it
+            info = subprocess.run(["iinfo", "-v", out], text=True,
+                                  stdout=subprocess.PIPE).stdout
+            check("pixel data origin: x=100, y=50" in info,
+                  "snap %s: the data window at the ROI's 100,50 (%s)" %
+                  (e, info.splitlines()[:4]))
         check(arv_get("OffsetX") == "200" and arv_get("Width") == "128",
               "ROI 100,50,64,32 (Bayer superpixels) is OffsetX 200, "
               "Width 128 on the device")
