@@ -12,7 +12,8 @@
  * that produces these files with this library needs to encode and write
  * them; with bench_decode's floor it gives the least time of the whole
  * separation, arithmetic and durability (syncfs) aside. Prints one JSON
- * object: wall seconds (the timed writes only), files, raw and written
+ * object: wall seconds and CPU seconds (user + system, all threads) of
+ * the timed writes only, files, raw and written
  * MB.
  */
 #include <dirent.h>
@@ -20,6 +21,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
@@ -35,6 +37,16 @@ struct job {
 	const char *scratch;
 	pthread_mutex_t lock;
 };
+
+/* CPU seconds (user + system) of the whole process, every thread. */
+static double cpu_s(void)
+{
+	struct rusage ru;
+
+	getrusage(RUSAGE_SELF, &ru);
+	return (double)(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) +
+	       1e-6 * (double)(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
+}
 
 static double now_s(void)
 {
@@ -108,7 +120,7 @@ int main(int argc, char **argv)
 	enum ogm_exr_compression codec;
 	char **files = NULL;
 	int nth, nfiles = 0, rc = 0;
-	double timed = 0, raw = 0, written = 0;
+	double timed = 0, cpu = 0, raw = 0, written = 0;
 	char msg[512];
 
 	if (argc != 5 || (nth = atoi(argv[2])) < 1 || nth > 64 ||
@@ -129,7 +141,7 @@ int main(int argc, char **argv)
 		struct job j = {.imgs = imgs, .scratch = argv[4]};
 		pthread_t th[64];
 		int started = 0;
-		double t0;
+		double t0, c0;
 
 		j.n = nfiles - g < GROUP ? nfiles - g : GROUP;
 		for (int k = 0; k < j.n; k++) {
@@ -149,6 +161,7 @@ int main(int argc, char **argv)
 		}
 		pthread_mutex_init(&j.lock, NULL);
 		t0 = now_s();
+		c0 = cpu_s();
 		for (; !rc && started < nth; started++)
 			if (pthread_create(&th[started], NULL, writer, &j))
 				break;
@@ -157,6 +170,7 @@ int main(int argc, char **argv)
 		for (int t = 0; t < started; t++)
 			pthread_join(th[t], NULL);
 		timed += now_s() - t0;
+		cpu += cpu_s() - c0;
 		pthread_mutex_destroy(&j.lock);
 		rc = rc || j.err;
 		for (int k = 0; k < j.n; k++) {
@@ -174,8 +188,9 @@ int main(int argc, char **argv)
 	free(files);
 	if (rc)
 		return 1;
-	printf("{\"wall_s\": %.6f, \"files\": %d, \"threads\": %d, "
-	       "\"codec\": \"%s\", \"raw_mb\": %.3f, \"written_mb\": %.6f}\n",
-	       timed, nfiles, nth, argv[3], raw / 1e6, written / 1e6);
+	printf("{\"wall_s\": %.6f, \"cpu_s\": %.6f, \"files\": %d, "
+	       "\"threads\": %d, \"codec\": \"%s\", \"raw_mb\": %.3f, "
+	       "\"written_mb\": %.6f}\n",
+	       timed, cpu, nfiles, nth, argv[3], raw / 1e6, written / 1e6);
 	return 0;
 }

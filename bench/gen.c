@@ -16,17 +16,24 @@
  * standard deviation NOISE (default 0.01, i.e. SNR 100, the capture's
  * default target) so that the files compress like measured data rather
  * than like a smooth synthetic image. Same arguments, same bytes.
+ *
+ * The directions are rendered and written by one thread per CPU (at most
+ * 8; OGM_BENCH_THREADS=N sets it), each with its own sample model: the
+ * ZIP encoding of the files is most of the time, and every file depends
+ * only on its own direction, so the bytes do not depend on the threads.
  */
 #include <errno.h>
 #include <math.h>
+#include <pthread.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
 
-#include "files/dataset.h" // dataset_filename, dataset_write_csv
-#include "common/exr.h"    // ogm_exr_*
+#include "files/dataset.h"  // dataset_filename, dataset_write_csv
+#include "common/exr.h"     // ogm_exr_*
+#include "files/readpool.h" // readpool_threads
 #include "ogm_err.h"
 #include "sample.h" // sample_new, sample_eval
 
@@ -52,17 +59,122 @@ static double gauss(uint64_t key)
 	return sqrt(-2.0 * log(u)) * cos(6.283185307179586 * v);
 }
 
+/* What every thread shares; directions are taken in turn from next. */
+struct gen {
+	const char *dir, *name;
+	int size, n, next, failed;
+	uint64_t seed;
+	double noise;
+	const double *th, *ph;
+	char **files;
+	pthread_mutex_t lock;
+};
+
+/* Renders direction n into img (t: the sample's components there). */
+static void fill(const struct gen *G, int n, const struct sample_truth *t,
+                 struct ogm_exr *img)
+{
+	static const char *const rgb[] = {"R", "G", "B"};
+	size_t np = (size_t)G->size * (size_t)G->size;
+
+	for (int c = 0; c < 3; c++) {
+		float *p = ogm_exr_plane(img, rgb[c]);
+		for (size_t i = 0; i < np; i++) {
+			double r = (double)t->light_diffuse[i] +
+			           t->light_specular[i] +
+			           t->body_diffuse[c][i] +
+			           t->body_specular[c][i];
+			uint64_t key = ((G->seed * 1000003u + (uint64_t)n) * 3 +
+			                (uint64_t)c) *
+			                       (uint64_t)np +
+			               i;
+			r *= 1.0 + G->noise * gauss(key);
+			p[i] = (float)r;
+		}
+	}
+}
+
+/* One direction's file; 0 or 1 (the reason printed). */
+static int gen_one(struct gen *G, int n, struct sample *s,
+                   struct sample_truth *t)
+{
+	struct sample_geometry g = {G->th[n], G->ph[n], 15, 0, 0};
+	struct ogm_exr *img = ogm_exr_new_rgb(G->size, G->size, NULL, 0);
+	char path[4096], msg[512];
+	int err;
+
+	if (!img || sample_eval(s, &g, t)) {
+		fprintf(stderr, "bench_gen: render failed\n");
+		ogm_exr_free(img);
+		return 1;
+	}
+	fill(G, n, t, img);
+	snprintf(path, sizeof path, "%s/%s", G->dir, G->files[n]);
+	if ((err = ogm_exr_set_standard(img, G->th[n], G->ph[n],
+	                                "reflectance factor", msg,
+	                                sizeof(msg))) ||
+	    (err = ogm_exr_write(img, path, msg, sizeof(msg))))
+		fprintf(stderr, "bench_gen: %s\n", msg);
+	ogm_exr_free(img);
+	return err ? 1 : 0;
+}
+
+static void *gen_thread(void *arg)
+{
+	struct gen *G = arg;
+	struct sample *s = sample_new(G->name, G->seed);
+	struct sample_truth t;
+	int ok = s && !sample_truth_init(&t, G->size, G->size);
+
+	if (!ok)
+		fprintf(stderr, "bench_gen: out of memory\n");
+	for (;;) {
+		int n;
+		pthread_mutex_lock(&G->lock);
+		if (!ok)
+			G->failed = 1;
+		n = G->failed ? G->n : G->next++;
+		pthread_mutex_unlock(&G->lock);
+		if (n >= G->n)
+			break;
+		if (gen_one(G, n, s, &t)) {
+			pthread_mutex_lock(&G->lock);
+			G->failed = 1;
+			pthread_mutex_unlock(&G->lock);
+		}
+	}
+	if (ok)
+		sample_truth_clear(&t);
+	sample_free(s);
+	return NULL;
+}
+
+/* Every file by nth threads; 0 or 1. */
+static int gen_all(struct gen *G, int nth)
+{
+	pthread_t th[8];
+	int started = 0;
+
+	pthread_mutex_init(&G->lock, NULL);
+	for (; started < nth && started < 8; started++)
+		if (pthread_create(&th[started], NULL, gen_thread, G))
+			break;
+	if (!started)
+		gen_thread(G);
+	for (int i = 0; i < started; i++)
+		pthread_join(th[i], NULL);
+	pthread_mutex_destroy(&G->lock);
+	return G->failed;
+}
+
 int main(int argc, char **argv)
 {
-	const char *dir, *name = "silk-red";
-	int size, phin, nth, n = 0, err;
-	double tstep, noise = 0.01;
-	uint64_t seed = 1;
-	struct sample *s;
-	struct sample_truth t;
-	double *th, *ph;
+	struct gen G = {.name = "silk-red", .seed = 1, .noise = 0.01};
+	const char *env = getenv("OGM_BENCH_THREADS");
+	int phin, nth, n = 0, err;
+	double tstep, *th, *ph;
 	char **files, msg[512];
-	const char *const rgb[] = {"R", "G", "B"};
+	struct sample *s;
 
 	if (argc < 5 || argc > 8) {
 		fprintf(stderr,
@@ -70,98 +182,67 @@ int main(int argc, char **argv)
 		        "[SAMPLE [SEED [NOISE]]]\n");
 		return 2;
 	}
-	dir = argv[1];
-	size = atoi(argv[2]);
+	G.dir = argv[1];
+	G.size = atoi(argv[2]);
 	tstep = atof(argv[3]);
 	phin = atoi(argv[4]);
 	if (argc > 5)
-		name = argv[5];
+		G.name = argv[5];
 	if (argc > 6)
-		seed = strtoull(argv[6], NULL, 10);
+		G.seed = strtoull(argv[6], NULL, 10);
 	if (argc > 7)
-		noise = atof(argv[7]);
-	if (size < 1 || size > 8192 || !(tstep >= 1) || phin < 1 ||
-	    phin > 360 || !(noise >= 0 && noise < 1)) {
+		G.noise = atof(argv[7]);
+	if (G.size < 1 || G.size > 8192 || !(tstep >= 1) || phin < 1 ||
+	    phin > 360 || !(G.noise >= 0 && G.noise < 1)) {
 		fprintf(stderr, "bench_gen: bad SIZE, THETA_STEP (>= 1), "
 		                "PHI_COUNT (1..360) or NOISE\n");
 		return 2;
 	}
 	nth = (int)floor(80.0 / tstep + 1e-9) + 1;
-	if (mkdir(dir, 0777) && errno != EEXIST) {
-		fprintf(stderr, "bench_gen: %s: %s\n", dir, strerror(errno));
+	if (mkdir(G.dir, 0777) && errno != EEXIST) {
+		fprintf(stderr, "bench_gen: %s: %s\n", G.dir, strerror(errno));
 		return 1;
 	}
-	s = sample_new(name, seed);
-	if (!s) {
-		fprintf(stderr, "bench_gen: unknown sample %s\n", name);
+	if (!(s = sample_new(G.name, G.seed))) {
+		fprintf(stderr, "bench_gen: unknown sample %s\n", G.name);
 		return 1;
 	}
+	sample_free(s);
 	th = calloc((size_t)nth * phin, sizeof(double));
 	ph = calloc((size_t)nth * phin, sizeof(double));
 	files = calloc((size_t)nth * phin, sizeof(char *));
-	if (!th || !ph || !files || sample_truth_init(&t, size, size)) {
+	if (!th || !ph || !files) {
 		fprintf(stderr, "bench_gen: out of memory\n");
 		return 1;
 	}
 	for (int pj = 0; pj < phin; pj++)
 		for (int ti = 0; ti < nth; ti++, n++) {
-			struct sample_geometry g = {
-			        ti * tstep, pj * 360.0 / phin, 15, 0, 0};
-			struct ogm_exr *img =
-			        ogm_exr_new_rgb(size, size, NULL, 0);
-			char path[4096];
-			size_t np = (size_t)size * size;
-
-			th[n] = g.theta_i_deg;
-			ph[n] = g.phi_i_deg;
-			files[n] = malloc(32);
-			if (!img || !files[n] || sample_eval(s, &g, &t)) {
-				fprintf(stderr, "bench_gen: render failed\n");
+			th[n] = ti * tstep;
+			ph[n] = pj * 360.0 / phin;
+			if (!(files[n] = malloc(32))) {
+				fprintf(stderr, "bench_gen: out of memory\n");
 				return 1;
 			}
 			dataset_filename(files[n], 32, th[n], ph[n]);
-			for (int c = 0; c < 3; c++) {
-				float *p = ogm_exr_plane(img, rgb[c]);
-				for (size_t i = 0; i < np; i++) {
-					double r = (double)t.light_diffuse[i] +
-					           t.light_specular[i] +
-					           t.body_diffuse[c][i] +
-					           t.body_specular[c][i];
-					uint64_t key = ((seed * 1000003u +
-					                 (uint64_t)n) *
-					                        3 +
-					                (uint64_t)c) *
-					                       (uint64_t)np +
-					               i;
-					r *= 1.0 + noise * gauss(key);
-					p[i] = (float)r;
-				}
-			}
-			snprintf(path, sizeof path, "%s/%s", dir, files[n]);
-			if ((err = ogm_exr_set_standard(img, th[n], ph[n],
-			                                "reflectance factor",
-			                                msg, sizeof(msg))) ||
-			    (err = ogm_exr_write(img, path, msg,
-			                         sizeof(msg)))) {
-				fprintf(stderr, "bench_gen: %s\n", msg);
-				return 1;
-			}
-			ogm_exr_free(img);
 		}
-	err = dataset_write_csv(dir, th, ph, (const char *const *)files, n, msg,
-	                        sizeof(msg));
+	G.n = n;
+	G.th = th;
+	G.ph = ph;
+	G.files = files;
+	if (gen_all(&G, readpool_threads(env ? atoi(env) : 0)))
+		return 1;
+	err = dataset_write_csv(G.dir, th, ph, (const char *const *)files, n,
+	                        msg, sizeof(msg));
 	if (err) {
 		fprintf(stderr, "bench_gen: %s\n", msg);
 		return 1;
 	}
-	printf("{\"dir\": \"%s\", \"directions\": %d, \"size\": %d}\n", dir, n,
-	       size);
+	printf("{\"dir\": \"%s\", \"directions\": %d, \"size\": %d}\n", G.dir,
+	       n, G.size);
 	for (int i = 0; i < n; i++)
 		free(files[i]);
 	free(files);
 	free(th);
 	free(ph);
-	sample_truth_clear(&t);
-	sample_free(s);
 	return 0;
 }

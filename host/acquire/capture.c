@@ -663,7 +663,7 @@ int capture_check(const struct plan *plan, const struct rig *r, const char *dir,
                   int resume, char *msg, size_t len)
 {
 	const char *in[3];
-	size_t n;
+	size_t n = 0;
 	int err = check_strings(plan, r, dir, resume, in, &n, msg, len);
 
 	return err ? err : claim_check(dir, resume, in, n, msg, len);
@@ -673,7 +673,7 @@ int capture_claim(const struct plan *plan, const struct rig *r, const char *dir,
                   int resume, struct claim **out, char *msg, size_t len)
 {
 	const char *in[3];
-	size_t n;
+	size_t n = 0;
 	int err = check_strings(plan, r, dir, resume, in, &n, msg, len);
 
 	*out = NULL;
