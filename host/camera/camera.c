@@ -329,29 +329,6 @@ int camera_set_control(struct camera *cam, const char *name, const char *value)
 	return done(cam, cam->ops->set_control(cam, name, value));
 }
 
-int camera_keepalive(struct camera *cam)
-{
-	char why[200];
-	int err;
-
-	if (!cam->opts.keepalive)
-		return OGM_OK;
-	why[0] = 0;
-	err = cam->opts.keepalive(cam->opts.keepalive_ctx, why, sizeof why);
-	if (err)
-		return camera_fail(cam, err, "while waiting for a frame: %s",
-		                   why[0] ? why : ogm_strerror(err));
-	return OGM_OK;
-}
-
-uint64_t camera_wait_step(const struct camera *cam, uint64_t now,
-                          uint64_t deadline)
-{
-	if (cam->opts.keepalive && deadline > now + CAMERA_KEEPALIVE_US)
-		return now + CAMERA_KEEPALIVE_US;
-	return deadline;
-}
-
 int64_t camera_frame_timeout_us(const struct camera *cam, uint32_t exposure_us)
 {
 	int64_t over;

@@ -17,6 +17,7 @@ extern "C" {
 
 #include "camera/camera.h"
 #include "common/errmsg.h" // ogm_errmsg_set (camera_fail)
+#include "ogm_err.h"       // ogm_strerror (camera_keepalive)
 
 struct camera_ops {
 	const char *scheme; /* URI prefix before ':' ("v4l2", ...) */
@@ -70,10 +71,30 @@ struct camera {
 /* For the backends' wait loops: the options' keepalive (OGM_OK, or its
  * error with the reason in cam->errmsg), and the end of the next step of
  * a wait until deadline (host clock) so that it runs at least every
- * CAMERA_KEEPALIVE_US. */
-int camera_keepalive(struct camera *cam);
-uint64_t camera_wait_step(const struct camera *cam, uint64_t now,
-                          uint64_t deadline);
+ * CAMERA_KEEPALIVE_US. Inline: camera.c calls the backends through their
+ * ops, so the backends must not call camera.c back. */
+static inline int camera_keepalive(struct camera *cam)
+{
+	char why[200];
+	int err;
+
+	if (!cam->opts.keepalive)
+		return OGM_OK;
+	why[0] = 0;
+	err = cam->opts.keepalive(cam->opts.keepalive_ctx, why, sizeof why);
+	if (err)
+		return camera_fail(cam, err, "while waiting for a frame: %s",
+		                   why[0] ? why : ogm_strerror(err));
+	return OGM_OK;
+}
+
+static inline uint64_t camera_wait_step(const struct camera *cam, uint64_t now,
+                                        uint64_t deadline)
+{
+	if (cam->opts.keepalive && deadline > now + CAMERA_KEEPALIVE_US)
+		return now + CAMERA_KEEPALIVE_US;
+	return deadline;
+}
 
 extern const struct camera_ops camera_v4l2_ops;      /* camera_v4l2.c */
 extern const struct camera_ops camera_libcamera_ops; /* ...libcamera.cpp */
