@@ -869,8 +869,21 @@ static int drain(struct camera *cam, struct gcam *g)
 		discard(cam, g, b);
 	if (!g->unanswered_us)
 		return OGM_OK;
-	while ((b = arv_stream_timeout_pop_buffer(g->stream,
-	                                          (guint64)g->unanswered_us))) {
+	/* in steps, the rig kept alive: the quiet wait is as long as a
+	 * frame's whole timeout, a long exposure's longer than the dead-man */
+	for (int64_t end = mono_us() + g->unanswered_us;;) {
+		int64_t left = end - mono_us();
+		int err;
+		if (left <= 0)
+			break;
+		b = arv_stream_timeout_pop_buffer(
+		        g->stream,
+		        (guint64)camera_wait_step(cam, 0, (uint64_t)left));
+		if (!b) {
+			if ((err = camera_keepalive(cam)))
+				return err;
+			continue;
+		}
 		log_warn("genicam: %s: frame %llu came after its wait ended: "
 		         "discarded",
 		         cam->info.uri,
@@ -881,6 +894,7 @@ static int drain(struct camera *cam, struct gcam *g)
 			                   "genicam: %s sends frames without "
 			                   "a trigger",
 			                   cam->info.uri);
+		end = mono_us() + g->unanswered_us;
 	}
 	g->unanswered_us = 0;
 	return OGM_OK;
