@@ -337,11 +337,6 @@ int lc_camera::check(Request *r, uint32_t exposure_us, bool retake,
 	return OGM_OK;
 }
 
-/* Take one frame with manual exposure_us and the gain set: each
- * completed request's metadata is checked, and a frame whose ExposureTime
- * (or AnalogueGain) differs from the request is dropped and retaken, up to
- * LC_MAX_RETAKES times. The ROI is cut in software. OGM_ERR_TIMEOUT,
- * OGM_ERR_DROPPED (still wrong after the retakes), OGM_ERR_CAMERA. */
 /* Wait for a completed request until deadline, keeping the rig alive
  * (camera_keepalive) every CAMERA_KEEPALIVE_US: OGM_OK with one in done,
  * OGM_ERR_TIMEOUT, or the keepalive's error. */
@@ -366,6 +361,11 @@ int lc_camera::await(struct camera *owner,
 	}
 }
 
+/* Take one frame with manual exposure_us and the gain set: each
+ * completed request's metadata is checked, and a frame whose ExposureTime
+ * (or AnalogueGain) differs from the request is dropped and retaken, up to
+ * LC_MAX_RETAKES times. The ROI is cut in software. OGM_ERR_TIMEOUT,
+ * OGM_ERR_DROPPED (still wrong after the retakes), OGM_ERR_CAMERA. */
 int lc_camera::take(struct camera *owner, uint32_t exposure_us,
                     int64_t timeout_us, struct camera_frame *frame)
 {
