@@ -5,7 +5,8 @@
 # the run; the summary at the end names each stage.
 #
 #   scripts/test.sh            everything
-#   OGM_FUZZ_SECONDS=10 scripts/test.sh   shorter fuzz runs (default 60)
+#   OGM_FUZZ_SECONDS=600 scripts/test.sh  longer fuzz runs (default 30 s per target:
+#                                        a smoke run from the seeded corpus, so CI stays in budget)
 #   OGM_STAGES="format native" scripts/test.sh   only these stages
 set -uo pipefail
 cd "$(dirname "$0")/.."
@@ -47,7 +48,7 @@ stage_firmware() {
 }
 stage_fuzz() {
 	cmake --preset fuzz >/dev/null && cmake --build --preset fuzz -j "$jobs" --target fuzz-all &&
-		bash tests/fuzz/run.sh build-fuzz "${OGM_FUZZ_SECONDS:-60}"
+		bash tests/fuzz/run.sh build-fuzz "${OGM_FUZZ_SECONDS:-30}"
 }
 stage_vm() { bash tests/vm/run.sh; }
 

@@ -15,3 +15,6 @@ add_test(NAME layout.checks_fail
 		 ${PROJECT_SOURCE_DIR})
 set_tests_properties(layout.calls layout.ogm_sim_links layout.checks_fail
 		     PROPERTIES LABELS layout)
+# Long ones first (COST, about their seconds; tests/host/CMakeLists.txt says why).
+set_tests_properties(layout.calls PROPERTIES COST 13)
+set_tests_properties(layout.checks_fail PROPERTIES COST 10)

@@ -3,7 +3,7 @@
 add_test(NAME packaging.install
 	 COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install.sh ${CMAKE_BINARY_DIR}
 	         ${CMAKE_SOURCE_DIR})
-set_tests_properties(packaging.install PROPERTIES TIMEOUT 600)
+set_tests_properties(packaging.install PROPERTIES TIMEOUT 600 COST 16)
 add_test(NAME packaging.completion
 	 COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/completion.sh
 	         ${CMAKE_SOURCE_DIR}/packaging/ogm.bash $<TARGET_FILE:ogm>

@@ -13,7 +13,8 @@ check() { # name, command...
 	# OGM_VM_ONLY=REGEX (run.sh passes it on): run only the matching checks.
 	[[ -z ${OGM_VM_ONLY:-} || $name =~ $OGM_VM_ONLY ]] || return 0
 	echo "--- vm test: $name"
-	if "$@"; then pass=$((pass + 1)); echo "PASS $name"; else fail=$((fail + 1)); echo "FAIL $name"; fi
+	local t0=$SECONDS # the seconds each check costs: the VM stage's budget
+	if "$@"; then pass=$((pass + 1)); echo "PASS $name ($((SECONDS - t0)) s)"; else fail=$((fail + 1)); echo "FAIL $name ($((SECONDS - t0)) s)"; fi
 }
 echo "guest: kernel $(uname -r)"
 load vivid n_devs=1 && ls /dev/video*
