@@ -21,25 +21,11 @@
 #   capture_check_json.py OGM_SIM OGM
 import json
 import os
-import shutil
-import signal
-import subprocess
 import sys
-import tempfile
-import time
 
-failures = []
+import ogmtest
+from ogmtest import fail, run, start_sim, stop_sim
 
-
-def fail(text):
-    failures.append(text)
-    print("FAIL: " + text)
-
-
-def run(args):
-    r = subprocess.run(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                       text=True, timeout=120)
-    return r.returncode, r.stdout, r.stderr
 
 
 def check_doc(what, args, rc_want, checks_want):
@@ -74,110 +60,96 @@ def write_plan(path, exposures):
 
 def main():
     sim, ogm = sys.argv[1], sys.argv[2]
-    d = tempfile.mkdtemp(prefix="ogm-checkjson-")
-    link, ep = os.path.join(d, "link"), os.path.join(d, "ep")
-    log = open(os.path.join(d, "sim.log"), "w")
-    p = subprocess.Popen([sim, "serve", "--link", link, "--socket", ep],
-                         stdout=log, stderr=subprocess.STDOUT)
-    log.close()
-    try:
-        for _ in range(250):
-            if os.path.exists(link) and os.path.exists(ep):
-                break
-            time.sleep(0.02)
-        plan = os.path.join(d, "plan.yaml")
-        write_plan(plan, ["1/400", "1/50", "0.8"])
-        out = os.path.join(d, "new")
-        base = [ogm, "capture", "--check", "--json"]
-        dev = ["--controller", "sim:" + link, "--sim", ep]
-
-        doc = check_doc("offline", base + ["--offline", "-o", out, plan], 0,
-                        {"plan": (True, None), "output": (True, None),
-                         "paths": (True, None)})
-        if doc:
-            pl = doc["plan"]
-            if pl["directions"] != 2 or pl["exposures_s"] != [
-                    0.0025, 0.02, 0.8] or pl["keep_brackets"] is not True \
-                    or pl["output"] != out or doc["devices"] != {}:
-                fail("offline: plan section %s, devices %s" % (
-                    pl, doc["devices"]))
-        if os.path.exists(out):
-            fail("--check created the output directory")
-
-        doc = check_doc("devices", base + dev + ["-o", out, plan], 0,
-                        {"plan": (True, None), "output": (True, None),
-                         "paths": (True, None), "controller": (True, None),
-                         "camera": (True, None)})
-        if doc:
-            cam = doc["devices"].get("camera", {})
-            ctl = doc["devices"].get("controller", {})
-            if cam.get("uri") != "sim" or cam.get("driver") != "sim" or \
-                    not cam.get("max_exposure_us") or \
-                    cam.get("trigger") != "level" or not ctl.get("firmware"):
-                fail("devices: identities %s" % doc["devices"])
-            want = [{"plan_us": us, "camera_us": us, "within_range": True}
-                    for us in (2500, 20000, 800000)]
-            if doc.get("bracket") != want:
-                fail("devices: bracket %s, want %s" % (doc.get("bracket"),
-                                                       want))
-            top = cam.get("max_exposure_us", 0)
-            # one exposure beyond the camera's range
-            long_s = "%g" % ((top + 1e6) / 1e6)
-            write_plan(plan, ["1/400", long_s])
-            doc = check_doc("beyond the camera", base + dev + ["-o", out,
-                                                               plan], 1,
-                            {"plan": (True, None), "output": (True, None),
-                             "paths": (True, None),
-                             "controller": (True, None),
-                             "camera": (False, "OGM_ERR_RANGE")})
-            if doc and [b["within_range"] for b in doc.get("bracket", [])] \
-                    != [True, False]:
-                fail("beyond the camera: bracket %s" % doc.get("bracket"))
-            write_plan(plan, ["1/400", "1/50", "0.8"])
-
-        check_doc("no endpoint", base + ["--controller", "sim:" + link,
-                                         "-o", out, plan], 1,
-                  {"plan": (True, None), "output": (True, None),
-                   "paths": (True, None), "controller": (True, None),
-                   "camera": (False, "OGM_ERR_NODEV")})
-
-        user = os.path.join(d, "user")
-        os.mkdir(user)
-        with open(os.path.join(user, "notes.txt"), "w") as f:
-            f.write("mine\n")
-        check_doc("user's directory", base + ["--offline", "-o", user,
-                                              plan], 1,
-                  {"plan": (True, None), "output": (False, "OGM_ERR_EXISTS"),
-                   "paths": (True, None)})
-        if os.listdir(user) != ["notes.txt"] or \
-                open(os.path.join(user, "notes.txt")).read() != "mine\n":
-            fail("the user's directory changed")
-
-        bad = os.path.join(d, "bad.yaml")
-        with open(bad, "w") as f:
-            f.write("exposures: [fast]\n")
-        check_doc("bad plan", base + ["--offline", bad], 1,
-                  {"plan": (False, "OGM_ERR_PARSE")})
-        check_doc("missing plan", base + ["--offline",
-                                          os.path.join(d, "nope.yaml")], 1,
-                  {"plan": (False, "OGM_ERR_NOT_FOUND")})
-
-        rc, o, e = run([ogm, "capture", "--json", plan])
-        if rc != 2 or "--json goes with --check" not in e:
-            fail("--json without --check: exit %d\n%s%s" % (rc, o, e))
-    finally:
-        p.send_signal(signal.SIGTERM)
+    with ogmtest.scratch("ogm-checkjson-") as d:
+        p, link, ep = start_sim(sim, d)
         try:
-            p.wait(timeout=20)
-        except subprocess.TimeoutExpired:
-            p.kill()
-        if failures:
-            print("kept for a look: " + d)
-        else:
-            shutil.rmtree(d)
+            body(ogm, d, link, ep)
+        finally:
+            stop_sim(p)
+
+
+def body(ogm, d, link, ep):
+    plan = os.path.join(d, "plan.yaml")
+    write_plan(plan, ["1/400", "1/50", "0.8"])
+    out = os.path.join(d, "new")
+    base = [ogm, "capture", "--check", "--json"]
+    dev = ["--controller", "sim:" + link, "--sim", ep]
+
+    doc = check_doc("offline", base + ["--offline", "-o", out, plan], 0,
+                    {"plan": (True, None), "output": (True, None),
+                     "paths": (True, None)})
+    if doc:
+        pl = doc["plan"]
+        if pl["directions"] != 2 or pl["exposures_s"] != [
+                0.0025, 0.02, 0.8] or pl["keep_brackets"] is not True \
+                or pl["output"] != out or doc["devices"] != {}:
+            fail("offline: plan section %s, devices %s" % (
+                pl, doc["devices"]))
+    if os.path.exists(out):
+        fail("--check created the output directory")
+
+    doc = check_doc("devices", base + dev + ["-o", out, plan], 0,
+                    {"plan": (True, None), "output": (True, None),
+                     "paths": (True, None), "controller": (True, None),
+                     "camera": (True, None)})
+    if doc:
+        cam = doc["devices"].get("camera", {})
+        ctl = doc["devices"].get("controller", {})
+        if cam.get("uri") != "sim" or cam.get("driver") != "sim" or \
+                not cam.get("max_exposure_us") or \
+                cam.get("trigger") != "level" or not ctl.get("firmware"):
+            fail("devices: identities %s" % doc["devices"])
+        want = [{"plan_us": us, "camera_us": us, "within_range": True}
+                for us in (2500, 20000, 800000)]
+        if doc.get("bracket") != want:
+            fail("devices: bracket %s, want %s" % (doc.get("bracket"),
+                                                   want))
+        top = cam.get("max_exposure_us", 0)
+        # one exposure beyond the camera's range
+        long_s = "%g" % ((top + 1e6) / 1e6)
+        write_plan(plan, ["1/400", long_s])
+        doc = check_doc("beyond the camera", base + dev + ["-o", out,
+                                                           plan], 1,
+                        {"plan": (True, None), "output": (True, None),
+                         "paths": (True, None),
+                         "controller": (True, None),
+                         "camera": (False, "OGM_ERR_RANGE")})
+        if doc and [b["within_range"] for b in doc.get("bracket", [])] \
+                != [True, False]:
+            fail("beyond the camera: bracket %s" % doc.get("bracket"))
+        write_plan(plan, ["1/400", "1/50", "0.8"])
+
+    check_doc("no endpoint", base + ["--controller", "sim:" + link,
+                                     "-o", out, plan], 1,
+              {"plan": (True, None), "output": (True, None),
+               "paths": (True, None), "controller": (True, None),
+               "camera": (False, "OGM_ERR_NODEV")})
+
+    user = os.path.join(d, "user")
+    os.mkdir(user)
+    with open(os.path.join(user, "notes.txt"), "w") as f:
+        f.write("mine\n")
+    check_doc("user's directory", base + ["--offline", "-o", user,
+                                          plan], 1,
+              {"plan": (True, None), "output": (False, "OGM_ERR_EXISTS"),
+               "paths": (True, None)})
+    if os.listdir(user) != ["notes.txt"] or \
+            open(os.path.join(user, "notes.txt")).read() != "mine\n":
+        fail("the user's directory changed")
+
+    bad = os.path.join(d, "bad.yaml")
+    with open(bad, "w") as f:
+        f.write("exposures: [fast]\n")
+    check_doc("bad plan", base + ["--offline", bad], 1,
+              {"plan": (False, "OGM_ERR_PARSE")})
+    check_doc("missing plan", base + ["--offline",
+                                      os.path.join(d, "nope.yaml")], 1,
+              {"plan": (False, "OGM_ERR_NOT_FOUND")})
+
+    rc, o, e = run([ogm, "capture", "--json", plan])
+    if rc != 2 or "--json goes with --check" not in e:
+        fail("--json without --check: exit %d\n%s%s" % (rc, o, e))
 
 
 if __name__ == "__main__":
-    main()
-    print("%d failures" % len(failures))
-    sys.exit(1 if failures else 0)
+    ogmtest.main(main)

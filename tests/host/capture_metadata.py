@@ -26,13 +26,14 @@ import math
 import os
 import random
 import shutil
-import signal
 import socket
 import struct
 import subprocess
 import sys
 import tempfile
 import time
+
+import ogmtest
 
 # The rig's defaults (host/rig/rig.c): steps per turn per axis, camera arm.
 STEPS_PER_REV = [16000, 16000, 16000, 16000, 3200]
@@ -141,35 +142,6 @@ def scenarios():
 
 
 # ---- running ----------------------------------------------------------------
-
-
-def start_sim(sim, d, seed):
-    link, ep = os.path.join(d, "link"), os.path.join(d, "ep")
-    log = open(os.path.join(d, "sim.log"), "w")
-    p = subprocess.Popen(
-        [sim, "serve", "--link", link, "--socket", ep, "--seed", str(seed),
-         "-W", "64", "-H", "64", "--trigger-log", os.path.join(d, "triggers.csv")],
-        stdout=log, stderr=subprocess.STDOUT,
-    )
-    log.close()
-    for _ in range(200):
-        if os.path.exists(link) and os.path.exists(ep):
-            return p, link, ep
-        if p.poll() is not None:
-            break
-        time.sleep(0.02)
-    p.kill()
-    raise RuntimeError("ogm-sim did not start (see %s/sim.log)" % d)
-
-
-def stop_sim(p):
-    p.send_signal(signal.SIGTERM)
-    try:
-        return p.wait(timeout=20)
-    except subprocess.TimeoutExpired:
-        p.kill()
-        p.wait()
-        return -1
 
 
 def advance_rig_time(ep, us):
@@ -363,11 +335,13 @@ def run_scenario(sim, ogm, top, sc):
         f.write(plan_text(trigger))
     t = time.monotonic()
     errs = []
-    p, link, ep = start_sim(sim, d, seed)
+    p, link, ep = ogmtest.start_sim(sim, d, [
+        "--seed", str(seed), "-W", "64", "-H", "64",
+        "--trigger-log", os.path.join(d, "triggers.csv")])
     try:
         rc, runs, text = run_capture(ogm, d, link, ep, faults)
     finally:
-        src = stop_sim(p)
+        src = ogmtest.stop_sim(p)
     with open(os.path.join(d, "capture.log"), "w") as f:
         f.write(text)
     n = ntrig = 0

@@ -19,26 +19,15 @@ import hashlib
 import json
 import os
 import shutil
-import subprocess
 import sys
-import tempfile
 
-failures = []
+import ogmtest
+from ogmtest import fail, run
+
 # (new name, old name, oiiotool type)
 RENAMES = [("ogm:pass", "pass", "string"),
            ("ogm:lightPolarizerDeg", "lightPolarizerDeg", "float"),
            ("ogm:analyzerIn", "analyzerIn", "int")]
-
-
-def fail(text):
-    failures.append(text)
-    print("FAIL: " + text)
-
-
-def run(args):
-    r = subprocess.run(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                       text=True, timeout=300)
-    return r.returncode, r.stdout, r.stderr
 
 
 def attrs(path):
@@ -74,9 +63,8 @@ def to_v1(path):
 
 def main():
     ogm = sys.argv[1]
-    d = tempfile.mkdtemp(prefix="ogm-v1-")
     os.environ["OGM_NO_FSYNC"] = "1"
-    try:
+    with ogmtest.scratch("ogm-v1-") as d:
         plan = os.path.join(d, "plan.yaml")
         with open(plan, "w") as f:
             f.write("directions: [[15, 180], [30, 90], [45, 0]]\n"
@@ -137,14 +125,7 @@ def main():
             if rc != 1 or "OGM_ERR_VERSION" not in e:
                 fail("verify of format_version %d: exit %d\n%s%s" % (
                     bad, rc, o, e))
-    finally:
-        if failures:
-            print("kept for a look: " + d)
-        else:
-            shutil.rmtree(d)
 
 
 if __name__ == "__main__":
-    main()
-    print("%d failures" % len(failures))
-    sys.exit(1 if failures else 0)
+    ogmtest.main(main)

@@ -31,55 +31,16 @@
 #   remerge.py OGM_SIM OGM
 import os
 import re
-import shutil
-import signal
-import subprocess
 import sys
-import tempfile
-import time
 
-failures = []
+import ogmtest
+from ogmtest import fail, run_merged as run, start_sim, stop_sim
+
 ROI = (24, 16)
 DIRS = [(10, 0), (30, 90), (45, 180)]
 EXPOSURES = ["1/400", "1/50", "1/8"]
 OWNER = 'Lab "B", ETH'  # a quote: plan.yaml must give it back on resume
 COMMENTS = "silk, warp along x"
-
-
-def fail(text):
-    failures.append(text)
-    print("FAIL: " + text)
-
-
-def run(args, timeout=120):
-    r = subprocess.run(args, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                       text=True, timeout=timeout)
-    return r.returncode, r.stdout
-
-
-def start_sim(sim, d):
-    link, ep = os.path.join(d, "link"), os.path.join(d, "ep")
-    log = open(os.path.join(d, "sim.log"), "w")
-    p = subprocess.Popen([sim, "serve", "--link", link, "--socket", ep],
-                         stdout=log, stderr=subprocess.STDOUT)
-    log.close()
-    for _ in range(250):
-        if os.path.exists(link) and os.path.exists(ep):
-            return p, link, ep
-        if p.poll() is not None:
-            break
-        time.sleep(0.02)
-    p.kill()
-    raise RuntimeError("ogm-sim did not start (see %s/sim.log)" % d)
-
-
-def stop_sim(p):
-    p.send_signal(signal.SIGTERM)
-    try:
-        p.wait(timeout=20)
-    except subprocess.TimeoutExpired:
-        p.kill()
-        p.wait()
 
 
 def write_plan(path, keep, dirs=DIRS):
@@ -380,43 +341,37 @@ def check_misuse(ogm, ds, plain, d):
 
 def main():
     sim, ogm = sys.argv[1], sys.argv[2]
-    d = tempfile.mkdtemp(prefix="ogm-remerge-")
     os.environ["OGM_NO_FSYNC"] = "1"
-    p, link, ep = start_sim(sim, d)
-    try:
-        plan = os.path.join(d, "plan.yaml")
-        write_plan(plan, True)
-        ds = os.path.join(d, "ds")
-        rc, out = run([ogm, "capture", "--controller", "sim:" + link,
-                       "--sim", ep, "-y", "--no-progress", "-o", ds, plan])
-        if rc:
-            fail("capture with keep_brackets: exit %d\n%s" % (rc, out))
-            return
-        check_kept(ogm, ds)
-        check_identical(ogm, ds, os.path.join(d, "r1"), "first capture")
-        check_settings(ogm, ds, d)
-        check_resume(ogm, link, ep, ds, d)
-        plain_plan = os.path.join(d, "plain.yaml")
-        write_plan(plain_plan, False, DIRS[:1])
-        plain = os.path.join(d, "plain")
-        rc, out = run([ogm, "capture", "--controller", "sim:" + link,
-                       "--sim", ep, "-y", "--no-progress", "-o", plain,
-                       plain_plan])
-        if rc or os.path.exists(os.path.join(plain, "raw")):
-            fail("capture without keep_brackets: exit %d, raw/ %s\n%s" % (
-                rc, os.path.exists(os.path.join(plain, "raw")), out))
-        mis = os.path.join(d, "misuse")
-        os.mkdir(mis)
-        check_misuse(ogm, ds, plain, mis)
-    finally:
-        stop_sim(p)
-        if failures:
-            print("kept for a look: " + d)
-        else:
-            shutil.rmtree(d)
+    with ogmtest.scratch("ogm-remerge-") as d:
+        p, link, ep = start_sim(sim, d)
+        try:
+            plan = os.path.join(d, "plan.yaml")
+            write_plan(plan, True)
+            ds = os.path.join(d, "ds")
+            rc, out = run([ogm, "capture", "--controller", "sim:" + link,
+                           "--sim", ep, "-y", "--no-progress", "-o", ds, plan])
+            if rc:
+                fail("capture with keep_brackets: exit %d\n%s" % (rc, out))
+                return
+            check_kept(ogm, ds)
+            check_identical(ogm, ds, os.path.join(d, "r1"), "first capture")
+            check_settings(ogm, ds, d)
+            check_resume(ogm, link, ep, ds, d)
+            plain_plan = os.path.join(d, "plain.yaml")
+            write_plan(plain_plan, False, DIRS[:1])
+            plain = os.path.join(d, "plain")
+            rc, out = run([ogm, "capture", "--controller", "sim:" + link,
+                           "--sim", ep, "-y", "--no-progress", "-o", plain,
+                           plain_plan])
+            if rc or os.path.exists(os.path.join(plain, "raw")):
+                fail("capture without keep_brackets: exit %d, raw/ %s\n%s" % (
+                    rc, os.path.exists(os.path.join(plain, "raw")), out))
+            mis = os.path.join(d, "misuse")
+            os.mkdir(mis)
+            check_misuse(ogm, ds, plain, mis)
+        finally:
+            stop_sim(p)
 
 
 if __name__ == "__main__":
-    main()
-    print("%d failures" % len(failures))
-    sys.exit(1 if failures else 0)
+    ogmtest.main(main)

@@ -14,24 +14,12 @@
 #   spellings.py OGM
 import json
 import os
-import shutil
-import subprocess
 import sys
-import tempfile
 
-failures = []
+import ogmtest
+from ogmtest import fail, run
+
 NOTE = "is deprecated"
-
-
-def fail(text):
-    failures.append(text)
-    print("FAIL: " + text)
-
-
-def run(args):
-    r = subprocess.run(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                       text=True, timeout=300)
-    return r.returncode, r.stdout, r.stderr
 
 
 def both(what, new, old, out_new, out_old):
@@ -61,9 +49,8 @@ def same_file(a, b):
 
 def main():
     ogm = sys.argv[1]
-    d = tempfile.mkdtemp(prefix="ogm-spellings-")
     os.environ["OGM_NO_FSYNC"] = "1"
-    try:
+    with ogmtest.scratch("ogm-spellings-") as d:
         plan = os.path.join(d, "plan.yaml")
         with open(plan, "w") as f:
             f.write("directions: [[15, 180], [30, 90], [45, 0]]\n"
@@ -117,14 +104,7 @@ def main():
         both("normalize", [ogm, "normalize", smp, wht, "-o", p("n1.exr")],
              [ogm, "normalize", smp, wht, p("n2.exr")], p("n1.exr"),
              p("n2.exr"))
-    finally:
-        if failures:
-            print("kept for a look: " + d)
-        else:
-            shutil.rmtree(d)
 
 
 if __name__ == "__main__":
-    main()
-    print("%d failures" % len(failures))
-    sys.exit(1 if failures else 0)
+    ogmtest.main(main)
