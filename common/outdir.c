@@ -271,6 +271,10 @@ int ogm_outdir_check(struct ogm_outdir *d, const char *command, const char *out,
 	            (int)sizeof d->command)
 		return ogm_errmsg_set(msg, len, OGM_ERR_INVAL,
 		                      "%s: path too long", out);
+	/* "OUT/" (as shell completion writes it) names OUT: the temporary
+	 * directory goes next to it and is renamed to it. */
+	for (size_t n = strlen(d->out); n > 1 && d->out[n - 1] == '/';)
+		d->out[--n] = 0;
 	int err = check_utf8(out, inputs, ninputs, msg, len);
 	if (err)
 		return err;
@@ -284,7 +288,15 @@ int ogm_outdir_check(struct ogm_outdir *d, const char *command, const char *out,
 			        "output outside the input",
 			        out, inputs[i]);
 	clean_leftovers(d);
-	if (stat(out, &st) != 0) {
+	/* The output is renamed into place at the end: a link there would
+	 * fail only then (after the work), or with --force be replaced
+	 * itself. */
+	if (lstat(d->out, &st) == 0 && S_ISLNK(st.st_mode))
+		return ogm_errmsg_set(msg, len, OGM_ERR_EXISTS,
+		                      "%s is a symbolic link: give the directory "
+		                      "it points to, or another name",
+		                      out);
+	if (stat(d->out, &st) != 0) {
 		if (errno == ENOENT)
 			return OGM_OK;
 		return ogm_errmsg_set(msg, len, OGM_ERR_IO, "%s: %s", out,
@@ -293,14 +305,14 @@ int ogm_outdir_check(struct ogm_outdir *d, const char *command, const char *out,
 	if (!S_ISDIR(st.st_mode))
 		return ogm_errmsg_set(msg, len, OGM_ERR_EXISTS,
 		                      "%s exists and is not a directory", out);
-	if (empty_dir(out))
+	if (empty_dir(d->out))
 		return OGM_OK; /* rename() replaces an empty directory */
 	if (!replace)
 		return ogm_errmsg_set(msg, len, OGM_ERR_EXISTS,
 		                      "%s exists and is not empty (use --force "
 		                      "to replace it)",
 		                      out);
-	if (!marker_is(out, command, &pid))
+	if (!marker_is(d->out, command, &pid))
 		return ogm_errmsg_set(
 		        msg, len, OGM_ERR_EXISTS,
 		        "%s was not written by `ogm %s` (no " OGM_OUTDIR_MARKER

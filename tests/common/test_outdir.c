@@ -4,8 +4,11 @@
  * an input in every shape (equal, inside, containing, through a symlink,
  * through `..`, a trailing slash, a name that only shares a prefix),
  * --force only over an earlier output of the same command (its marker),
- * and the leftovers of a killed run (its temporary directory, the old OUT
- * it had moved aside) cleaned up or put back by the next run. */
+ * the leftovers of a killed run (its temporary directory, the old OUT
+ * it had moved aside) cleaned up or put back by the next run, OUT given
+ * with trailing slashes (written next to it, not inside), and OUT a
+ * symbolic link (refused before any work: the final rename would fail or
+ * replace the link). */
 #include <errno.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -233,6 +236,38 @@ static void test_leftovers(void)
 	CHECK(access(path, F_OK) != 0);
 }
 
+/* "OUT/" is OUT; a link as OUT is refused and left as it was. */
+static void test_spelling(void)
+{
+	char f[PATH_MAX];
+	struct stat st;
+
+	CHECK(write_out("separate", at("slash/"), 0) == OGM_OK);
+	CHECK(exists("slash/result"));
+	mkdir(at("empty"), 0755);
+	CHECK(write_out("separate", at("empty//"), 0) == OGM_OK);
+	CHECK(exists("empty/result"));
+	/* a second time: only with --force, over its own output */
+	CHECK(write_out("separate", at("slash/"), 0) == OGM_ERR_EXISTS);
+	CHECK(write_out("separate", at("slash/"), 1) == OGM_OK);
+	CHECK(!exists("slash.old-0") && exists("slash/result"));
+
+	mkdir(at("target"), 0755);
+	symlink(at("target"), at("dirlink"));
+	symlink(at("nowhere"), at("dangling"));
+	symlink(at("slash"), at("outlink"));
+	const char *links[] = {"dirlink", "dirlink/", "dangling", "outlink"};
+	for (size_t i = 0; i < sizeof links / sizeof links[0]; i++) {
+		CHECK(write_out("separate", at(links[i]), 1) == OGM_ERR_EXISTS);
+		CHECK(strstr(msg, "symbolic link") != NULL);
+	}
+	CHECK(lstat(at("dirlink"), &st) == 0 && S_ISLNK(st.st_mode));
+	CHECK(lstat(at("outlink"), &st) == 0 && S_ISLNK(st.st_mode));
+	CHECK(!exists("target/result") && !exists("nowhere"));
+	snprintf(f, sizeof f, "%s", at("slash/result"));
+	CHECK(access(f, F_OK) == 0);
+}
+
 int main(void)
 {
 	CHECK(mkdtemp(root) != NULL);
@@ -240,6 +275,7 @@ int main(void)
 	test_force();
 	test_names();
 	test_leftovers();
+	test_spelling();
 	char cmd[PATH_MAX + 16];
 	snprintf(cmd, sizeof cmd, "rm -rf %s", root);
 	if (system(cmd) != 0)
