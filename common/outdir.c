@@ -292,10 +292,11 @@ int ogm_outdir_check(struct ogm_outdir *d, const char *command, const char *out,
 	 * fail only then (after the work), or with --force be replaced
 	 * itself. */
 	if (lstat(d->out, &st) == 0 && S_ISLNK(st.st_mode))
-		return ogm_errmsg_set(msg, len, OGM_ERR_EXISTS,
-		                      "%s is a symbolic link: give the directory "
-		                      "it points to, or another name",
-		                      out);
+		return ogm_errmsg_set(
+		        msg, len, OGM_ERR_EXISTS,
+		        "%s is a symbolic link: give the directory "
+		        "it points to, or another name",
+		        out);
 	if (stat(d->out, &st) != 0) {
 		if (errno == ENOENT)
 			return OGM_OK;
