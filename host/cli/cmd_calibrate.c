@@ -60,8 +60,14 @@ static void calibrate_usage(FILE *f)
 	        "trigger)\n"
 	        "  -e, --exposures LIST   exposures in s (with --camera, or "
 	        "for the files)\n"
-	        "  -l, --lambda L         smoothness weight (50)\n"
-	        "  -n, --samples N        pixels sampled (150)\n"
+	        "  -l, --lambda L         Debevec-Malik smoothness weight "
+	        "(50)\n"
+	        "  -n, --samples N        pixels Debevec-Malik samples "
+	        "(150)\n"
+	        "  -r, --refine N         passes of the all-pixel refinement "
+	        "after it (4;\n"
+	        "                         0: Debevec-Malik's curve alone, "
+	        "worse: docs/hdr.md)\n"
 	        "  -p, --profile          write a camera profile (JSON, for "
 	        "the plan's\n"
 	        "                         camera.profile and `ogm merge "
@@ -82,6 +88,7 @@ static int parse_args(int argc, char **argv, struct calibrate_args *a)
 	        {"exposures", required_argument, NULL, 'e'},
 	        {"lambda", required_argument, NULL, 'l'},
 	        {"samples", required_argument, NULL, 'n'},
+	        {"refine", required_argument, NULL, 'r'},
 	        {"profile", no_argument, NULL, 'p'},
 	        {"help", no_argument, NULL, 'h'},
 	        {NULL, 0, NULL, 0}};
@@ -90,7 +97,7 @@ static int parse_args(int argc, char **argv, struct calibrate_args *a)
 	memset(a, 0, sizeof(*a));
 	response_params_default(&a->rp);
 	optind = 1;
-	while ((opt = getopt_long(argc, argv, "o:c:e:l:n:ph", opts, NULL)) !=
+	while ((opt = getopt_long(argc, argv, "o:c:e:l:n:r:ph", opts, NULL)) !=
 	       -1) {
 		switch (opt) {
 		case 'o':
@@ -114,6 +121,19 @@ static int parse_args(int argc, char **argv, struct calibrate_args *a)
 		case 'n':
 			a->rp.samples = (unsigned)atoi(optarg);
 			break;
+		case 'r': {
+			char *end;
+			unsigned long v = strtoul(optarg, &end, 10);
+			a->rp.refine = (unsigned)v;
+			if (end == optarg || *end || v > 50) {
+				fprintf(stderr,
+				        "ogm calibrate: --refine %s: "
+				        "0 to 50 passes\n",
+				        optarg);
+				return 2;
+			}
+			break;
+		}
 		case 'p':
 			a->profile = 1;
 			break;

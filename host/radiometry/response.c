@@ -1,4 +1,5 @@
-/* response.c - Debevec & Malik response recovery and merge (response.h)
+/* response.c - Debevec & Malik response recovery, its all-pixel
+ * refinement, and the merge through a response (response.h)
  *
  * The least-squares system per channel has 256 + N unknowns (g(0..255) and
  * ln E of the N sample pixels) and N*P + 255 rows. It is solved through
@@ -9,6 +10,8 @@
  * lambda), so double precision loses nothing that matters here (the test
  * recovers a known curve to better than 1%). That keeps OpenCV out of
  * `ogm`'s own code path; cv_merge.cpp uses OpenCV only as the comparison.
+ * The refinement's system is 256 x 256 whatever the number of pixels (the
+ * pixels' ln E are eliminated as they are added).
  */
 #include <errno.h>
 #include <math.h>
@@ -33,6 +36,8 @@ void response_params_default(struct response_params *p)
 {
 	p->lambda = 50;
 	p->samples = 150;
+	p->refine = 4;
+	p->smooth = 100;
 }
 
 /* Cholesky A = L L^T in place (lower triangle), then solve A x = b into
@@ -173,86 +178,28 @@ out:
 	return err;
 }
 
-static int check_frames(const struct response_frame *frames, size_t n,
-                        uint32_t width, uint32_t height, uint32_t channels,
-                        char *msg, size_t len)
-{
-	size_t count = (size_t)width * height * channels;
-
-	if (!frames || !n || !width || !height ||
-	    (channels != 1 && channels != 3))
-		return OGM_ERR_INVAL;
-	for (size_t i = 0; i < n; i++) {
-		if (!frames[i].data || !(frames[i].exposure_s > 0) ||
-		    !isfinite(frames[i].exposure_s))
-			return OGM_ERR_INVAL;
-		for (size_t k = 0; k < count; k++)
-			if (frames[i].data[k] > 255)
-				return ogm_errmsg_set(msg, len, OGM_ERR_INVAL,
-				                      "response: frame %zu has "
-				                      "code %u: not 8-bit data",
-				                      i, frames[i].data[k]);
-	}
-	return OGM_OK;
-}
-
-int response_recover(const struct response_params *p,
-                     const struct response_frame *frames, size_t n,
-                     uint32_t width, uint32_t height, uint32_t channels,
-                     struct response *out, char *msg, size_t len)
-{
-	size_t mid = 0, order_mid;
-	double *ts;
-	int err;
-
-	ogm_errmsg_set(msg, len, OGM_OK, "%s", "");
-	if (!p || !out || n < 2 || !(p->lambda >= 0) || p->samples < 2)
-		return OGM_ERR_INVAL;
-	err = check_frames(frames, n, width, height, channels, msg, len);
-	if (err)
-		return err;
-	/* the middle exposure spreads the scene over the codes best */
-	ts = malloc(n * sizeof(double));
-	if (!ts)
-		return OGM_ERR_NOMEM;
-	for (size_t i = 0; i < n; i++)
-		ts[i] = frames[i].exposure_s;
-	order_mid = n / 2;
-	for (size_t i = 0; i < n; i++) {
-		size_t below = 0;
-		for (size_t j = 0; j < n; j++)
-			below += ts[j] < ts[i];
-		if (below == order_mid)
-			mid = i;
-	}
-	free(ts);
-	memset(out, 0, sizeof(*out));
-	out->channels = channels;
-	for (uint32_t c = 0; c < channels; c++) {
-		err = recover_channel(p, frames, n, (size_t)width * height,
-		                      channels, c, mid, out->g[c], msg, len);
-		if (err)
-			return err;
-	}
-	return OGM_OK;
-}
-
 /* Codes at or above this are treated as saturated: a sample at 250..254
  * is often one whose noise kept it just under the clip (its neighbours
  * in the same frame clipped), and keeping only those biases it low. */
 #define ZSAT 250
 #define ITERATIONS 3
+/* The refinement's weights: g' over +-4 codes. The point derivative of
+ * a curve being refined feeds its wiggles back into the next pass's
+ * weights (measured on host.characterize_response8: one pass 1.14x the
+ * noise bound, four 4.75x); over 9 codes it does not (1.10x both). */
+#define REFINE_SPAN 4
 
 /* Per channel: the curve made monotone, and the weight of each code,
- * 1 / g'(z)^2 (g' by central differences): the variance of g(z) for a
- * code noise that is about the same at every code (quantisation; shot
- * noise through a gamma-like curve is nearly constant in codes too). */
+ * 1 / g'(z)^2 (g' by differences over z +- span): the variance of g(z)
+ * for a code noise that is about the same at every code (quantisation;
+ * shot noise through a gamma-like curve is nearly constant in codes
+ * too). */
 struct curve {
 	double g[RESPONSE_LEVELS];
 	double w[RESPONSE_LEVELS];
 };
 
-static void curve_prepare(const double *g, struct curve *cv)
+static void curve_prepare(const double *g, unsigned span, struct curve *cv)
 {
 	double top = -INFINITY;
 	for (unsigned z = 0; z < RESPONSE_LEVELS; z++) {
@@ -260,7 +207,8 @@ static void curve_prepare(const double *g, struct curve *cv)
 		cv->g[z] = top;
 	}
 	for (unsigned z = 0; z < RESPONSE_LEVELS; z++) {
-		unsigned lo = z ? z - 1 : 0, hi = z < 255 ? z + 1 : 255;
+		unsigned lo = z > span ? z - span : 0,
+		         hi = z + span < 255 ? z + span : 255;
 		double d = (cv->g[hi] - cv->g[lo]) / (hi - lo);
 		cv->w[z] = d > 1e-6 ? 1 / (d * d) : 1e12;
 	}
@@ -293,15 +241,14 @@ static double curve_code(const struct curve *cv, double v)
  * hdr.c. */
 static double merge_sample(const struct curve *cv, const unsigned *z,
                            const double *lt, const unsigned *order, size_t n,
-                           int *usable)
+                           double *w, int *usable)
 {
 	double sw = 0, s = 0, e;
 	for (size_t j = 0; j < n; j++) {
 		unsigned i = order[j];
-		if (z[i] > 0 && z[i] < ZSAT) {
-			sw += cv->w[z[i]];
-			s += cv->w[z[i]] * (cv->g[z[i]] - lt[i]);
-		}
+		w[i] = z[i] > 0 && z[i] < ZSAT ? cv->w[z[i]] : 0;
+		sw += w[i];
+		s += w[i] * (cv->g[z[i]] - lt[i]);
 	}
 	*usable = sw > 0;
 	if (!*usable)
@@ -312,6 +259,7 @@ static double merge_sample(const struct curve *cv, const unsigned *z,
 		sw = s = 0;
 		for (size_t j = 0; j < n; j++) {
 			unsigned i = order[j];
+			w[i] = 0;
 			if (!(z[i] > 0 && z[i] < ZSAT))
 				continue;
 			double zp = curve_code(cv, e + lt[i]);
@@ -321,13 +269,196 @@ static double merge_sample(const struct curve *cv, const unsigned *z,
 			/* at the predicted code, rounded into the table */
 			unsigned q = (unsigned)(zp + 0.5);
 			q = q < 1 ? 1 : q > ZSAT - 1 ? ZSAT - 1 : q;
-			sw += cv->w[q];
-			s += cv->w[q] * (cv->g[z[i]] - lt[i]);
+			w[i] = cv->w[q];
+			sw += w[i];
+			s += w[i] * (cv->g[z[i]] - lt[i]);
 		}
 		if (sw > 0)
 			e = s / sw;
 	}
 	return e;
+}
+
+/* ln exposure times and the frames' order, shortest first. */
+static void exposure_order(const struct response_frame *frames, size_t n,
+                           double *lt, unsigned *order)
+{
+	for (size_t i = 0; i < n; i++) {
+		size_t j = i;
+		lt[i] = log(frames[i].exposure_s);
+		while (j > 0 &&
+		       frames[order[j - 1]].exposure_s > frames[i].exposure_s) {
+			order[j] = order[j - 1];
+			j--;
+		}
+		order[j] = (unsigned)i;
+	}
+}
+
+/* One pass of the all-pixel refinement of channel ch's curve g: the
+ * least squares of Debevec & Malik over EVERY pixel, with each pixel's
+ * ln E eliminated (its Schur complement: sum_i w_i (r_i - mean r)^2,
+ * r_i = g(z_i) - ln t_i, a pixel with one usable frame adds nothing)
+ * and the observations and their weights those response_merge uses
+ * with the current curve: 1/g'^2 at the predicted code (g' over
+ * REFINE_SPAN), codes 0 and 250..255 out, frames predicted to saturate
+ * out. A prior on the curvature over ln z, d2g/d(ln z)^2 = z^2 g'' + z g'
+ * (zero for g = gamma ln z + c at any gamma), fills codes no pixel
+ * produced and bounds what a constant exposure ratio leaves unseen;
+ * g(128) = 0. */
+static int refine_pass(const struct response_params *p,
+                       const struct response_frame *frames, size_t n,
+                       size_t npix, uint32_t channels, uint32_t ch,
+                       const double *lt, const unsigned *order, double *g)
+{
+	enum { L = RESPONSE_LEVELS };
+	double *a = calloc((size_t)L * L, sizeof(double)), b[L];
+	double w[HDR_MAX_FRAMES];
+	unsigned z[HDR_MAX_FRAMES];
+	struct curve cv;
+
+	if (!a)
+		return OGM_ERR_NOMEM;
+	memset(b, 0, sizeof(b));
+	curve_prepare(g, REFINE_SPAN, &cv);
+	for (size_t px = 0; px < npix; px++) {
+		int usable;
+		double sw = 0, swl = 0;
+		for (size_t i = 0; i < n; i++)
+			z[i] = frames[i].data[px * channels + ch];
+		merge_sample(&cv, z, lt, order, n, w, &usable);
+		for (size_t i = 0; i < n; i++) {
+			sw += w[i];
+			swl += w[i] * lt[i];
+		}
+		if (!usable)
+			continue;
+		for (size_t i = 0; i < n; i++) {
+			if (w[i] == 0)
+				continue;
+			a[z[i] * L + z[i]] += w[i];
+			b[z[i]] += w[i] * (lt[i] - swl / sw);
+			for (size_t k = 0; k < n; k++)
+				a[z[i] * L + z[k]] -= w[i] * w[k] / sw;
+		}
+	}
+	for (unsigned q = 1; q < L - 1; q++) {
+		/* sqrt(1/z) d2g/d(ln z)^2 by differences: the integral of
+		 * the curvature over ln z, zero for any gamma curve */
+		double c[3] = {(double)q * q - q / 2.0, -2.0 * q * q,
+		               (double)q * q + q / 2.0};
+		double l = p->smooth / q;
+		for (int u = 0; u < 3; u++)
+			for (int v = 0; v < 3; v++)
+				a[(q - 1 + u) * L + (q - 1 + v)] +=
+				        l * c[u] * c[v];
+	}
+	a[ZMID * L + ZMID] += 1.0;
+	int bad = cholesky_solve(a, b, L);
+	free(a);
+	if (bad)
+		return OGM_ERR_RANGE;
+	for (unsigned q = 0; q < L; q++)
+		g[q] = b[q] - b[ZMID];
+	return OGM_OK;
+}
+
+static int check_frames(const struct response_frame *frames, size_t n,
+                        uint32_t width, uint32_t height, uint32_t channels,
+                        char *msg, size_t len)
+{
+	size_t count = (size_t)width * height * channels;
+
+	if (!frames || !n || !width || !height ||
+	    (channels != 1 && channels != 3))
+		return OGM_ERR_INVAL;
+	for (size_t i = 0; i < n; i++) {
+		if (!frames[i].data || !(frames[i].exposure_s > 0) ||
+		    !isfinite(frames[i].exposure_s))
+			return OGM_ERR_INVAL;
+		for (size_t k = 0; k < count; k++)
+			if (frames[i].data[k] > 255)
+				return ogm_errmsg_set(msg, len, OGM_ERR_INVAL,
+				                      "response: frame %zu has "
+				                      "code %u: not 8-bit data",
+				                      i, frames[i].data[k]);
+	}
+	return OGM_OK;
+}
+
+/* The refinement passes over every channel of a Debevec-Malik curve. */
+static int refine(const struct response_params *p,
+                  const struct response_frame *frames, size_t n, size_t npix,
+                  struct response *out, char *msg, size_t len)
+{
+	double lt[HDR_MAX_FRAMES];
+	unsigned order[HDR_MAX_FRAMES];
+
+	if (!p->refine)
+		return OGM_OK;
+	exposure_order(frames, n, lt, order);
+	for (unsigned c = 0; c < out->channels; c++)
+		for (unsigned it = 0; it < p->refine; it++) {
+			int err = refine_pass(p, frames, n, npix, out->channels,
+			                      c, lt, order, out->g[c]);
+			if (err)
+				return ogm_errmsg_set(
+				        msg, len, err,
+				        "response: channel %u: the all-pixel "
+				        "refinement %s",
+				        c,
+				        err == OGM_ERR_NOMEM
+				                ? "ran out of memory"
+				                : "is singular");
+		}
+	return OGM_OK;
+}
+
+int response_recover(const struct response_params *p,
+                     const struct response_frame *frames, size_t n,
+                     uint32_t width, uint32_t height, uint32_t channels,
+                     struct response *out, char *msg, size_t len)
+{
+	size_t mid = 0, order_mid;
+	double *ts;
+	int err;
+
+	ogm_errmsg_set(msg, len, OGM_OK, "%s", "");
+	if (!p || !out || n < 2 || !(p->lambda >= 0) || p->samples < 2 ||
+	    !(p->smooth > 0))
+		return OGM_ERR_INVAL;
+	if (p->refine && n > HDR_MAX_FRAMES)
+		return ogm_errmsg_set(msg, len, OGM_ERR_RANGE,
+		                      "response: %zu frames: at most %d can "
+		                      "be refined",
+		                      n, HDR_MAX_FRAMES);
+	err = check_frames(frames, n, width, height, channels, msg, len);
+	if (err)
+		return err;
+	/* the middle exposure spreads the scene over the codes best */
+	ts = malloc(n * sizeof(double));
+	if (!ts)
+		return OGM_ERR_NOMEM;
+	for (size_t i = 0; i < n; i++)
+		ts[i] = frames[i].exposure_s;
+	order_mid = n / 2;
+	for (size_t i = 0; i < n; i++) {
+		size_t below = 0;
+		for (size_t j = 0; j < n; j++)
+			below += ts[j] < ts[i];
+		if (below == order_mid)
+			mid = i;
+	}
+	free(ts);
+	memset(out, 0, sizeof(*out));
+	out->channels = channels;
+	for (uint32_t c = 0; c < channels; c++) {
+		err = recover_channel(p, frames, n, (size_t)width * height,
+		                      channels, c, mid, out->g[c], msg, len);
+		if (err)
+			return err;
+	}
+	return refine(p, frames, n, (size_t)width * height, out, msg, len);
 }
 
 int response_merge(const struct response *r,
@@ -336,7 +467,7 @@ int response_merge(const struct response *r,
                    float *radiance, uint8_t *mask, char *msg, size_t len)
 {
 	size_t npix = (size_t)width * height;
-	double lt[HDR_MAX_FRAMES];
+	double lt[HDR_MAX_FRAMES], w[HDR_MAX_FRAMES];
 	unsigned order[HDR_MAX_FRAMES], z[HDR_MAX_FRAMES];
 	struct curve *cv;
 	int err;
@@ -351,17 +482,8 @@ int response_merge(const struct response *r,
 	if (!cv)
 		return OGM_ERR_NOMEM;
 	for (uint32_t c = 0; c < channels; c++)
-		curve_prepare(r->g[c], &cv[c]);
-	for (size_t i = 0; i < n; i++) {
-		size_t j = i;
-		lt[i] = log(frames[i].exposure_s);
-		while (j > 0 &&
-		       frames[order[j - 1]].exposure_s > frames[i].exposure_s) {
-			order[j] = order[j - 1];
-			j--;
-		}
-		order[j] = (unsigned)i;
-	}
+		curve_prepare(r->g[c], 1, &cv[c]);
+	exposure_order(frames, n, lt, order);
 	for (size_t px = 0; px < npix; px++) {
 		uint8_t m = 0;
 		for (uint32_t c = 0; c < channels; c++) {
@@ -371,8 +493,8 @@ int response_merge(const struct response *r,
 				z[i] = frames[i].data[k];
 				sat |= z[i] >= ZSAT;
 			}
-			double e =
-			        merge_sample(&cv[c], z, lt, order, n, &usable);
+			double e = merge_sample(&cv[c], z, lt, order, n, w,
+			                        &usable);
 			if (usable) {
 				radiance[k] = (float)exp(e);
 			} else if (sat) { /* a lower bound, flagged */

@@ -4,8 +4,10 @@
  * g(z) = ln(E t) for every code z in 0..255 (per channel) by least squares
  * over a sample of pixels, with a smoothness term on g'' and the hat
  * weighting that trusts mid-range codes most. g(128) = 0 fixes the scale,
- * so radiance is relative. `ogm calibrate` writes the curve; merging
- * through it (response_merge) is the 8-bit counterpart of hdr_merge().
+ * so radiance is relative. That curve is then refined over every pixel
+ * of the bracket with the merge's own weights (response_recover).
+ * `ogm calibrate` writes the curve; merging through it (response_merge)
+ * is the 8-bit counterpart of hdr_merge().
  */
 #ifndef OGM_RESPONSE_H
 #define OGM_RESPONSE_H
@@ -30,6 +32,11 @@ struct response_params {
 	double lambda;    /* smoothness weight; default 50 */
 	unsigned samples; /* pixels used; default 150 (need samples *
 	                     (frames - 1) > 255) */
+	unsigned refine;  /* all-pixel refinement passes after it (see
+	                     response_recover); default 4, 0: none */
+	double smooth;    /* the refinement's weight on the curvature of g
+	                     over ln z (zero for a gamma curve); default
+	                     100 */
 };
 
 void response_params_default(struct response_params *p);
@@ -39,10 +46,21 @@ void response_params_default(struct response_params *p);
  * say than the code ("" otherwise: NULL arguments, bad sizes, no memory).
  */
 
-/* Recover the response from n >= 2 frames of width x height x channels.
- * OGM_ERR_INVAL for bad arguments or codes > 255, OGM_ERR_RANGE when the
- * bracket does not constrain the curve (too few distinct pixels, all
- * saturated), OGM_ERR_NOMEM. */
+/* Recover the response from n >= 2 frames of width x height x channels:
+ * Debevec-Malik on p->samples pixels, then p->refine passes of the same
+ * least squares over EVERY pixel (each pixel's ln E eliminated), with
+ * the observations and weights response_merge() would use with the
+ * current curve (1/g'^2 at the predicted code, g' over +-4 codes; codes
+ * 0 and 250..255 and frames predicted to saturate left out) and a prior
+ * on the curvature of g over ln z (p->smooth; zero for every gamma curve,
+ * so it does not pull the low codes, where a gamma curve bends most in z,
+ * as a second difference in z would). With a bracket of constant
+ * exposure ratio the data cannot see an error periodic in ln E with the
+ * ratio's period (every frame of a sample has the same error, so the
+ * merge keeps it): only the prior bounds it (docs/hdr.md). OGM_ERR_INVAL
+ * for bad arguments or codes > 255, OGM_ERR_RANGE when the bracket does
+ * not constrain the curve (too few distinct pixels, all saturated) or
+ * n > HDR_MAX_FRAMES with refinement, OGM_ERR_NOMEM. */
 int response_recover(const struct response_params *p,
                      const struct response_frame *frames, size_t n,
                      uint32_t width, uint32_t height, uint32_t channels,

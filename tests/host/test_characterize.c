@@ -324,14 +324,63 @@ static double r8_var(const struct sensor_model *m, double u, double range)
 	return var_dn / (dn * dn) + q;
 }
 
+/* The brackets of test_response8 and what judges a merge of them. */
+struct r8_set {
+	uint16_t *(*data)[R8_T]; /* [R8_REPEATS][R8_T] */
+	const float *truth;
+	const unsigned char *part; /* saturated in some frames */
+	size_t m, nsat;
+	uint32_t w, h;
+	const double *t;
+};
+
+/* rRMSE and bias of the merges through curve cur over all samples and
+ * over those saturated in some frames. A recovered curve's scale is
+ * arbitrary (g(128) = 0): rescaled by the first repeat's mean log ratio. */
+static void r8_eval(const struct r8_set *s, const struct response *cur,
+                    int rescale, float *rad, double *rr, double *b, double *srr,
+                    double *sb)
+{
+	double se = 0, bias = 0, sse = 0, sbias = 0, scale = 1;
+	struct response_frame rf[R8_T];
+	for (int r = 0; r < R8_REPEATS; r++) {
+		for (int j = 0; j < R8_T; j++)
+			rf[j] = (struct response_frame){s->data[r][j], s->t[j]};
+		CHECK_EQ(response_merge(cur, rf, R8_T, s->w, s->h, 3, rad, NULL,
+		                        NULL, 0),
+		         OGM_OK);
+		if (r == 0 && rescale) {
+			double lsum = 0;
+			for (size_t k = 0; k < s->m; k++)
+				lsum += log(rad[k] / s->truth[k]);
+			scale = exp(-lsum / (double)s->m);
+		}
+		for (size_t k = 0; k < s->m; k++) {
+			double e = rad[k] * scale / s->truth[k] - 1;
+			se += e * e;
+			bias += e;
+			if (s->part[k]) {
+				sse += e * e;
+				sbias += e;
+			}
+		}
+	}
+	size_t n = s->m * R8_REPEATS, ns = s->nsat * R8_REPEATS;
+	*rr = sqrt(se / (double)n);
+	*b = bias / (double)n;
+	*srr = sqrt(sse / (double)ns);
+	*sb = sbias / (double)ns;
+}
+
 /* The simulator's 8-bit camera (gamma 2.2 over the 14-bit linear sensor):
  * a bracket of silk-red merged through the camera's true curve, against
  * the noise bound (Cramer-Rao: 1 / sum of the frames' Fisher information
  * 1/r8_var over the frames whose expected code is below the clip). rRMSE
  * within 1.5x of the bound and |bias| < 1 % for all samples and for
- * those saturated in some frames; the curve Debevec-Malik recovers from
- * the same brackets is reported too (its shape error, not the merge,
- * then dominates). */
+ * those saturated in some frames, through the camera's true curve and
+ * through the curve response_recover() (what `ogm calibrate` stores)
+ * recovers from the first repeat; Debevec-Malik alone (its shape error
+ * dominated: 1.62x) is reported and must stay distinguishable. */
 static void test_response8(void)
 {
 	static const double t[R8_T] = {0.0005, 0.001, 0.002, 0.004,
@@ -347,7 +396,7 @@ static void test_response8(void)
 	size_t npix = (size_t)u.w * u.h, m = npix * 3;
 	double range = sensor_max_dn(&(struct sensor_model){.adc_bits = 14}) -
 	               u.m.black_level_dn;
-	struct response truth_curve, dm;
+	struct response truth_curve, rec, dm;
 	truth_curve.channels = 3;
 	for (int c = 0; c < 3; c++)
 		for (int z = 0; z < RESPONSE_LEVELS; z++)
@@ -398,66 +447,45 @@ static void test_response8(void)
 		}
 	}
 	struct response_params rp;
-	response_params_default(&rp);
 	struct response_frame rf[R8_T];
+	struct r8_set set = {data, truth,         part,          m,
+	                     nsat, (uint32_t)u.w, (uint32_t)u.h, t};
+	double bnd = sqrt(bound2 / (double)m),
+	       sbnd = sqrt(sbound2 / (double)nsat);
+	CHECK(nsat > m / 10, "saturated samples %zu", nsat);
 	for (int j = 0; j < R8_T; j++)
 		rf[j] = (struct response_frame){data[0][j], t[j]};
-	CHECK_EQ(response_recover(&rp, rf, R8_T, (uint32_t)u.w, (uint32_t)u.h,
-	                          3, &dm, NULL, 0),
+	response_params_default(&rp);
+	CHECK_EQ(
+	        response_recover(&rp, rf, R8_T, set.w, set.h, 3, &rec, NULL, 0),
+	        OGM_OK);
+	rp.refine = 0;
+	CHECK_EQ(response_recover(&rp, rf, R8_T, set.w, set.h, 3, &dm, NULL, 0),
 	         OGM_OK);
-	for (int which = 0; which < 2; which++) {
-		const struct response *cur = which ? &dm : &truth_curve;
-		double se = 0, bias = 0, sse = 0, sbias = 0, scale = 0;
-		size_t n = 0;
-		for (int r = 0; r < R8_REPEATS; r++) {
-			for (int j = 0; j < R8_T; j++)
-				rf[j] = (struct response_frame){data[r][j],
-				                                t[j]};
-			CHECK_EQ(response_merge(cur, rf, R8_T, (uint32_t)u.w,
-			                        (uint32_t)u.h, 3, rad, NULL,
-			                        NULL, 0),
-			         OGM_OK);
-			/* the recovered curve's scale is arbitrary (g(128) =
-			 * 0): fixed by the first repeat's median log ratio */
-			if (r == 0 && which) {
-				double lsum = 0;
-				for (size_t k = 0; k < m; k++)
-					lsum += log(rad[k] / truth[k]);
-				scale = exp(-lsum / (double)m);
-			} else if (r == 0) {
-				scale = 1;
-			}
-			for (size_t k = 0; k < m; k++, n++) {
-				double e = rad[k] * scale / truth[k] - 1;
-				se += e * e;
-				bias += e;
-				if (part[k]) {
-					sse += e * e;
-					sbias += e;
-				}
-			}
-		}
-		double rr = sqrt(se / (double)n), b = bias / (double)n;
-		double srr = sqrt(sse / (double)(nsat * R8_REPEATS)),
-		       sb = sbias / (double)(nsat * R8_REPEATS);
-		double bnd = sqrt(bound2 / (double)m),
-		       sbnd = sqrt(sbound2 / (double)nsat);
+	static const char *const name[3] = {
+	        "true", "recovered (Debevec-Malik + all-pixel refinement)",
+	        "Debevec-Malik alone"};
+	const struct response *curve[3] = {&truth_curve, &rec, &dm};
+	for (int which = 0; which < 3; which++) {
+		double rr, b, srr, sb;
+		r8_eval(&set, curve[which], which > 0, rad, &rr, &b, &srr, &sb);
 		printf("8-bit camera, %s curve: rRMSE %.5f (bound %.5f, "
-		       "%.2fx), "
-		       "bias %+.4f %%; the %zu of %zu samples saturated in "
-		       "some "
-		       "frames: rRMSE %.5f (bound %.5f, %.2fx), bias %+.4f "
-		       "%%\n",
-		       which ? "Debevec-Malik" : "true", rr, bnd, rr / bnd,
-		       100 * b, nsat, m, srr, sbnd, srr / sbnd, 100 * sb);
-		if (!which) {
-			CHECK(rr < 1.5 * bnd, "rRMSE %g bound %g", rr, bnd);
-			CHECK(fabs(b) < 0.01, "bias %g", b);
-			CHECK(nsat > m / 10, "saturated samples %zu", nsat);
-			CHECK(srr < 1.5 * sbnd, "sat rRMSE %g bound %g", srr,
-			      sbnd);
-			CHECK(fabs(sb) < 0.01, "sat bias %g", sb);
+		       "%.2fx), bias %+.4f %%; the %zu of %zu samples "
+		       "saturated in some frames: rRMSE %.5f (bound %.5f, "
+		       "%.2fx), bias %+.4f %%\n",
+		       name[which], rr, bnd, rr / bnd, 100 * b, nsat, m, srr,
+		       sbnd, srr / sbnd, 100 * sb);
+		if (which == 2) {
+			/* the test tells a worse curve (measured 1.62x) */
+			CHECK(rr > 1.3 * bnd, "D-M alone: %g, bound %g", rr,
+			      bnd);
+			continue;
 		}
+		CHECK(rr < 1.5 * bnd, "%d: rRMSE %g bound %g", which, rr, bnd);
+		CHECK(fabs(b) < 0.01, "%d: bias %g", which, b);
+		CHECK(srr < 1.5 * sbnd, "%d: sat rRMSE %g bound %g", which, srr,
+		      sbnd);
+		CHECK(fabs(sb) < 0.01, "%d: sat bias %g", which, sb);
 	}
 	for (int r = 0; r < R8_REPEATS; r++)
 		for (int j = 0; j < R8_T; j++)

@@ -1,5 +1,9 @@
-/* test_response.c - Debevec & Malik recovery of a known response curve,
- * merge through it, the response file, and bad input */
+/* test_response.c - recovery of known response curves (gammas, and
+ * curves that are no power law), merge through it, the response file,
+ * and bad input
+ *
+ * Kind: our-code-only (the truth is the synthetic curves below).
+ */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -23,14 +27,42 @@ static char msg[256];
 
 static const double exposures[NEXP] = {1.0 / 400, 1.0 / 50, 1.0 / 8,
                                        0.8,       5.0,      15.0};
-/* The camera's curve, per channel: code = 255 (X / S)^(1/gamma), X = E t,
- * clipped; different gammas per channel so a mix-up shows. */
+/* The camera's curves, per channel: code = 255 f(X / S), X = E t,
+ * clipped. Set 0: gammas 2.2, 1.8, 2.6 (different per channel so a mix-up
+ * shows); set 1: curves that are no power law, so a recovery that assumed
+ * one would show: sRGB (a linear toe under a 1/2.4 power), a logarithmic
+ * shoulder ln(1 + 50 x) / ln 51, and linear. */
 static const double gam[C] = {2.2, 1.8, 2.6};
+static int curve_set;
 #define S 1000.0
+
+static double curve(double x, int c)
+{
+	if (!curve_set)
+		return pow(x, 1.0 / gam[c]);
+	if (c == 0)
+		return x <= 0.0031308 ? 12.92 * x
+		                      : 1.055 * pow(x, 1 / 2.4) - 0.055;
+	if (c == 1)
+		return log1p(50 * x) / log(51.0);
+	return x;
+}
+
+/* Its inverse: the linear X / S of a code fraction y. */
+static double curve_inv(double y, int c)
+{
+	if (!curve_set)
+		return pow(y, gam[c]);
+	if (c == 0)
+		return y <= 0.04045 ? y / 12.92 : pow((y + 0.055) / 1.055, 2.4);
+	if (c == 1)
+		return expm1(y * log(51.0)) / 50;
+	return y;
+}
 
 static unsigned encode(double x, int c, double dither)
 {
-	double z = 255.0 * pow(x / S, 1.0 / gam[c]) + dither;
+	double z = 255.0 * curve(x / S, c) + dither;
 	z = floor(z + 0.5);
 	return z < 0 ? 0 : z > 255 ? 255 : (unsigned)z;
 }
@@ -38,7 +70,7 @@ static unsigned encode(double x, int c, double dither)
 /* True g(z) - g(128): ln of the exposure at the code's centre. */
 static double true_g(unsigned z, int c)
 {
-	return gam[c] * (log(z / 255.0) - log(128 / 255.0));
+	return log(curve_inv(z / 255.0, c)) - log(curve_inv(128 / 255.0, c));
 }
 
 static float E[COUNT];
@@ -60,12 +92,13 @@ static void make(void)
 	}
 }
 
-static void test_recover(void)
+static void test_recover(int set)
 {
 	struct response_params p;
 	struct response resp;
 	double maxerr = 0;
 
+	curve_set = set;
 	make();
 	response_params_default(&p);
 	CHECK(response_recover(&p, rf, NEXP, W, H, C, &resp, msg, sizeof msg) ==
@@ -81,9 +114,12 @@ static void test_recover(void)
 				maxerr = e;
 		}
 	}
-	/* ln units: 0.03 = 3% in exposure over codes 16..250 */
-	printf("max |g error| over codes 16..250: %.4f (ln units)\n", maxerr);
-	CHECK(maxerr < 0.03, "max error %g", maxerr);
+	/* ln units: 0.02 = 2% in exposure over codes 16..250 (measured
+	 * 0.0018 and 0.0104; Debevec-Malik alone: 0.026 and 0.024) */
+	printf("curves %d: max |g error| over codes 16..250: %.4f (ln "
+	       "units)\n",
+	       set, maxerr);
+	CHECK(maxerr < 0.02, "max error %g", maxerr);
 	/* monotonic where the data is */
 	for (int c = 0; c < C; c++)
 		for (unsigned z = 5; z < 255; z++)
@@ -197,7 +233,9 @@ static void test_bad(void)
 
 int main(void)
 {
-	test_recover();
+	test_recover(0);
+	test_recover(1);
+	curve_set = 0;
 	test_merge();
 	test_bad();
 	return check_report();
