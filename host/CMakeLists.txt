@@ -18,6 +18,7 @@ add_library(ogm_host STATIC
 	radiometry/hdr.c radiometry/normalize.c radiometry/response.c
 	radiometry/rawfile.c radiometry/hdrfile.c radiometry/characterize.c
 	radiometry/profile.c radiometry/colour.c radiometry/bracketfile.c
+	radiometry/fpnmap.c
 	files/manifest.c files/dataset.c files/readpool.c files/lock.c
 	acquire/capture.c acquire/claim.c acquire/dark.c acquire/bracket.c
 	acquire/reflectance.c acquire/expose.c acquire/journal.c acquire/store.c

@@ -29,6 +29,7 @@
 #include "process/plot.h"
 #include "radiometry/characterize.h"
 #include "radiometry/colour.h"
+#include "radiometry/fpnmap.h" // fpnmap_clear
 #include "radiometry/profile.h"
 #include "util/log.h"
 
@@ -42,6 +43,7 @@ struct char_args {
 	struct characterize_params cp;
 	struct session_opts so;
 	int chart;    /* --chart */
+	int no_maps;  /* --no-maps */
 	double plate; /* --plate: the white plate's reflectance factor */
 };
 
@@ -85,6 +87,12 @@ static void usage(FILE *f)
 	        "      --max-exposure S   longest exposure allowed, s (30)\n"
 	        "      --fpn-frames N     frames averaged for DSNU/PRNU "
 	        "(16)\n"
+	        "      --no-maps          no per-pixel maps (by default "
+	        "OUTDIR/dark_map.exr and\n"
+	        "                         prnu_map.exr from the DSNU/PRNU "
+	        "frames, referenced and\n"
+	        "                         checksummed in the profile, for "
+	        "`ogm merge --flat-field`)\n"
 	        "      --chart            then the colour: the ColorChecker "
 	        "(24 patches filling\n"
 	        "                         the ROI) in the plate's place, a "
@@ -128,6 +136,7 @@ static int parse_args(int argc, char **argv, struct char_args *a)
 	        {"fpn-frames", required_argument, NULL, 8},
 	        {"chart", no_argument, NULL, 9},
 	        {"plate", required_argument, NULL, 10},
+	        {"no-maps", no_argument, NULL, 11},
 	        {"help", no_argument, NULL, 'h'},
 	        SESSION_LONGOPTS,
 	        {NULL, 0, NULL, 0}};
@@ -183,6 +192,9 @@ static int parse_args(int argc, char **argv, struct char_args *a)
 		case 10:
 			bad |= !num || !(v > 0) || v > 2;
 			a->plate = v;
+			break;
+		case 11:
+			a->no_maps = 1;
 			break;
 		case 'h':
 			usage(stdout);
@@ -509,7 +521,7 @@ static void print_chart(const struct chart_fit *f)
 static int write_outputs(const struct ogm_outdir *d, const struct char_args *a,
                          const struct camera_info *ci,
                          const struct characterize_result *r,
-                         const struct chart_fit *f)
+                         const struct fpnmap *map, const struct chart_fit *f)
 {
 	struct profile p;
 	char path[PATH_MAX + 32], msg[PATH_MAX + 128];
@@ -528,7 +540,10 @@ static int write_outputs(const struct ogm_outdir *d, const struct char_args *a,
 		memcpy(p.de_after, f->after, sizeof p.de_after);
 	}
 	snprintf(path, sizeof path, "%s/profile.json", d->tmp);
-	int err = profile_save(&p, path, msg, sizeof msg);
+	int err = map ? profile_maps_save(&p, path, map, msg, sizeof msg)
+	              : OGM_OK;
+	if (!err)
+		err = profile_save(&p, path, msg, sizeof msg);
 	if (err)
 		return ogm_errmsg_status("characterize", err, msg), 1;
 	err = plots(d->tmp, r);
@@ -548,6 +563,7 @@ int cmd_characterize(int argc, char **argv)
 	struct camera_info ci;
 	struct characterize_result *r = NULL;
 	struct chart_fit fit;
+	struct fpnmap map = {0};
 	char msg[PATH_MAX + 128];
 	int rc = parse_args(argc, argv, &a), err;
 
@@ -569,7 +585,9 @@ int cmd_characterize(int argc, char **argv)
 	if (!rc) {
 		log_info("characterize: %s, light at (%g, %g), ROI %ux%u",
 		         ci.name, a.theta, a.phi, a.roi_w, a.roi_h);
-		err = characterize_run(&a.cp, take, &src, r, msg, sizeof msg);
+		err = characterize_run_maps(&a.cp, take, &src, r,
+		                            a.no_maps ? NULL : &map, msg,
+		                            sizeof msg);
 		if (!err && a.chart)
 			err = chart_run(&src, r, a.plate, &fit, msg,
 			                sizeof msg);
@@ -581,6 +599,7 @@ int cmd_characterize(int argc, char **argv)
 		err = ogm_outdir_create(&od, none, msg, sizeof msg);
 		rc = err ? ogm_errmsg_status("characterize", err, msg)
 		         : write_outputs(&od, &a, &ci, r,
+		                         a.no_maps ? NULL : &map,
 		                         a.chart ? &fit : NULL);
 		if (!rc && (err = ogm_outdir_commit(&od, msg, sizeof msg)))
 			rc = ogm_errmsg_status("characterize", err, msg);
@@ -592,7 +611,11 @@ int cmd_characterize(int argc, char **argv)
 		if (a.chart)
 			print_chart(&fit);
 		printf("profile: %s/profile.json\n", a.out);
+		if (!a.no_maps)
+			printf("maps: %s/dark_map.exr, %s/prnu_map.exr\n",
+			       a.out, a.out);
 	}
+	fpnmap_clear(&map);
 	free(r);
 	camera_free(src.cam);
 	session_close(&s);

@@ -20,6 +20,7 @@
 #include "common/exr.h"
 #include "radiometry/hdr.h"
 #include "radiometry/hdrfile.h"
+#include "radiometry/fpnmap.h" // fpnmap_clear
 #include "radiometry/profile.h"
 #include "radiometry/rawfile.h"
 #include "radiometry/response.h"
@@ -31,6 +32,7 @@ struct merge_args {
 	const char *out;                   /* -o */
 	const char *response;              /* --response, or NULL */
 	const char *profile;               /* --profile, or NULL */
+	int flat_field;                    /* --flat-field */
 	int have_sensor;                   /* -s given */
 	const char *darks[HDR_MAX_FRAMES]; /* -d, in order */
 	int ndark;
@@ -74,6 +76,14 @@ static void merge_usage(FILE *f)
 	        "                           (instead of -s); with a response "
 	        "curve in it, the\n"
 	        "                           8-bit merge through that curve\n"
+	        "      --flat-field         with --profile: correct with its "
+	        "per-pixel maps\n"
+	        "                           (ogm characterize): frames "
+	        "without -d get the\n"
+	        "                           dark map's frame, the result is "
+	        "divided by the\n"
+	        "                           PRNU map; the frames must be the "
+	        "profile's ROI\n"
 	        "      --margin F           saturation margin below white, "
 	        "fraction (0.02)\n"
 	        "      --min-snr X          flag samples below this SNR (0 = "
@@ -118,6 +128,7 @@ static int parse_args(int argc, char **argv, struct merge_args *a)
 	        {"min-snr", required_argument, NULL, 'n'},
 	        {"response", required_argument, NULL, 'r'},
 	        {"profile", required_argument, NULL, 'p'},
+	        {"flat-field", no_argument, NULL, 'F'},
 	        {"baseline", no_argument, NULL, 'b'},
 	        {"help", no_argument, NULL, 'h'},
 	        {NULL, 0, NULL, 0}};
@@ -163,6 +174,9 @@ static int parse_args(int argc, char **argv, struct merge_args *a)
 		case 'p':
 			a->profile = optarg;
 			break;
+		case 'F':
+			a->flat_field = 1;
+			break;
 		case 'm':
 			a->margin = atof(optarg);
 			break;
@@ -192,6 +206,11 @@ static int parse_args(int argc, char **argv, struct merge_args *a)
 		        "many --exposures and --dark as frames)\n",
 		        HDR_MAX_FRAMES);
 		merge_usage(stderr);
+		return 2;
+	}
+	if (a->flat_field && !a->profile) {
+		fprintf(stderr, "ogm merge: --flat-field needs --profile (the "
+		                "maps are the profile's)\n");
 		return 2;
 	}
 	if (a->profile && (a->have_sensor || a->response)) {
@@ -258,7 +277,8 @@ static int read_bracket(const struct merge_args *a, struct rawfile *raw,
 /* The merge's model: the profile's sensor (or its response curve), the
  * response file, or -s's numbers; 0, or 1 after saying why not. */
 static int set_model(const struct merge_args *a, struct rawfile_merge_opts *mo,
-                     struct response *r, struct profile *prof)
+                     struct response *r, struct profile *prof,
+                     struct fpnmap *maps)
 {
 	struct camera_sensor cs;
 	char msg[PATH_MAX + 512];
@@ -272,6 +292,14 @@ static int set_model(const struct merge_args *a, struct rawfile_merge_opts *mo,
 			return ogm_errmsg_status("merge", err, msg), 1;
 	}
 	if (a->response || (a->profile && prof->has_response)) {
+		if (a->flat_field) {
+			fprintf(stderr,
+			        "ogm merge: --flat-field: %s is an "
+			        "8-bit camera's response curve (no "
+			        "linear maps)\n",
+			        a->profile);
+			return 1;
+		}
 		if (!a->response)
 			*r = prof->response;
 		mo->response = r;
@@ -291,6 +319,13 @@ static int set_model(const struct merge_args *a, struct rawfile_merge_opts *mo,
 	mo->hdr.min_snr = a->min_snr;
 	mo->dark_frames = a->dark_count;
 	mo->observed = a->baseline;
+	if (a->flat_field) {
+		int err = profile_maps_load(prof, a->profile, maps, msg,
+		                            sizeof msg);
+		if (err)
+			return ogm_errmsg_status("merge", err, msg), 1;
+		mo->maps = maps;
+	}
 	return 0;
 }
 
@@ -304,6 +339,7 @@ static int merge_and_write(const struct merge_args *a,
 	struct rawfile_merge_opts mo = {0};
 	struct response r;
 	struct profile prof;
+	struct fpnmap maps = {0};
 	struct ogm_exr *first = NULL;
 	float fexp[HDR_MAX_FRAMES];
 	char msg[512];
@@ -311,7 +347,7 @@ static int merge_and_write(const struct merge_args *a,
 
 	if (!rad || !mask)
 		goto out;
-	if (set_model(a, &mo, &r, &prof))
+	if (set_model(a, &mo, &r, &prof, &maps))
 		goto out;
 	err = rawfile_merge(&mo, raw, a->ndark ? dk : NULL, (size_t)a->nf, rad,
 	                    mask, msg, sizeof msg);
@@ -334,6 +370,7 @@ static int merge_and_write(const struct merge_args *a,
 	}
 	rc = 0;
 out:
+	fpnmap_clear(&maps);
 	ogm_exr_free(first);
 	free(rad);
 	free(mask);

@@ -13,6 +13,7 @@
 #include "common/errmsg.h" // ogm_errmsg_set
 #include "ogm_err.h"
 #include "radiometry/characterize.h"
+#include "radiometry/fpnmap.h"
 
 /* One run's state. */
 struct run {
@@ -24,7 +25,9 @@ struct run {
 	size_t len;
 	size_t npix; /* pixels per channel */
 	unsigned ch;
-	double white; /* largest code */
+	double white;       /* largest code */
+	struct fpnmap *map; /* NULL: no per-pixel maps */
+	float *pix;         /* per-pixel means of the last spatial() */
 };
 
 void characterize_params_default(struct characterize_params *p)
@@ -272,6 +275,8 @@ static int spatial(struct run *u, double t, int dark, double sv[3])
 		double np = (double)u->npix, mean = sm / np;
 		sv[c] = (smm / np - mean * mean) * np / (np - 1) - st / np / n;
 	}
+	for (size_t i = 0; u->pix && !err && i < m; i++)
+		u->pix[i] = (float)(s[i] / n);
 	free(s);
 	return err;
 }
@@ -369,7 +374,39 @@ static int analyze_channel(struct run *u, unsigned c)
 	return OGM_OK;
 }
 
-/* DSNU and PRNU (characterize.h) at each channel's 50 % exposure. */
+/* The per-pixel maps (fpnmap.h) of channel c from the light means at t
+ * (u->pix) and the dark means at td (u->map->dark so far). */
+static void map_gain(struct run *u, unsigned c, double t, double td)
+{
+	const struct characterize_channel *h = &u->r->ch[c];
+	double dc = h->dark_current_e_s * h->k_dn_per_e, sum = 0;
+	float *g = u->map->gain;
+	/* the dark at t from the one at td: the dark current's difference */
+	for (size_t i = 0; i < u->npix; i++) {
+		size_t k = i * u->ch + c;
+		g[k] = (float)(u->pix[k] - u->map->dark[k] - dc * (t - td));
+		sum += g[k];
+	}
+	double mean = sum / (double)u->npix;
+	for (size_t i = 0; i < u->npix && mean > 0; i++)
+		g[i * u->ch + c] = (float)(g[i * u->ch + c] / mean);
+}
+
+/* The dark map at t = 0 from the dark means at td, once K and the dark
+ * current are known. */
+static void map_dark(struct run *u, double td)
+{
+	for (unsigned c = 0; c < u->ch; c++) {
+		const struct characterize_channel *h = &u->r->ch[c];
+		double dc = h->dark_current_e_s * h->k_dn_per_e;
+		u->map->dark_current_dn_s[c] = dc > 0 ? dc : 0;
+		for (size_t i = 0; i < u->npix; i++)
+			u->map->dark[i * u->ch + c] -= (float)(dc * td);
+	}
+}
+
+/* DSNU and PRNU (characterize.h) at each channel's 50 % exposure, and
+ * with u->map the per-pixel maps from the same frames. */
 static int nonuniformity(struct run *u)
 {
 	struct characterize_result *r = u->r;
@@ -380,6 +417,8 @@ static int nonuniformity(struct run *u)
 		tmax = t50[c] > tmax ? t50[c] : tmax;
 	}
 	int err = spatial(u, tmax, 1, sd);
+	if (!err && u->map)
+		memcpy(u->map->dark, u->pix, u->npix * u->ch * sizeof(float));
 	for (unsigned c = 0; c < u->ch && !err; c++) {
 		/* One light set per distinct exposure: channels within 2 %
 		 * share it. */
@@ -393,9 +432,14 @@ static int nonuniformity(struct run *u)
 		if ((err = spatial(u, t50[c], 0, v)))
 			break;
 		for (unsigned e = c; e < u->ch; e++)
-			if (e == c || fabs(t50[e] / t50[c] - 1) < 0.02)
+			if (e == c || fabs(t50[e] / t50[c] - 1) < 0.02) {
 				sl[e] = v[e];
+				if (u->map)
+					map_gain(u, e, t50[c], tmax);
+			}
 	}
+	if (!err && u->map)
+		map_dark(u, tmax);
 	for (unsigned c = 0; c < u->ch && !err; c++) {
 		struct characterize_channel *h = &r->ch[c];
 		double sig = h->rate_e_s * t50[c] * h->k_dn_per_e;
@@ -410,7 +454,17 @@ int characterize_run(const struct characterize_params *p,
                      characterize_take_fn take, void *ctx,
                      struct characterize_result *r, char *msg, size_t len)
 {
+	return characterize_run_maps(p, take, ctx, r, NULL, msg, len);
+}
+
+int characterize_run_maps(const struct characterize_params *p,
+                          characterize_take_fn take, void *ctx,
+                          struct characterize_result *r, struct fpnmap *map,
+                          char *msg, size_t len)
+{
 	ogm_errmsg_set(msg, len, OGM_OK, "%s", "");
+	if (map)
+		memset(map, 0, sizeof(*map));
 	if (!p || !take || !r || p->points < 8 || p->fpn_frames < 2 ||
 	    p->points + 3 * p->refine > CHARACTERIZE_MAX_POINTS ||
 	    p->dark_points < 2 || p->dark_points > CHARACTERIZE_MAX_POINTS ||
@@ -435,7 +489,17 @@ int characterize_run(const struct characterize_params *p,
 		err = dark_series(&u);
 	for (unsigned c = 0; c < u.ch && !err; c++)
 		err = analyze_channel(&u, c);
+	if (!err && map) {
+		err = fpnmap_alloc(map, r->width, r->height, r->channels);
+		u.pix = err ? NULL : malloc(u.npix * u.ch * sizeof(float));
+		err = err ? err : u.pix ? OGM_OK : OGM_ERR_NOMEM;
+		u.map = map;
+		map->frames = p->fpn_frames;
+	}
 	if (!err)
 		err = nonuniformity(&u);
+	free(u.pix);
+	if (err && map)
+		fpnmap_clear(map);
 	return err;
 }

@@ -21,6 +21,8 @@
  *    saturation and in the dark: DSNU (e-) and PRNU (%), the temporal
  *    noise left in the average removed (without EMVA's high-pass split of
  *    the total into its parts).
+ * characterize_run_maps also keeps those averages per pixel: the dark-
+ * offset and PRNU gain maps of fpnmap.h.
  * Frames come from a caller's source (the rig through the camera, or a
  * simulation in the tests), so this module takes no frames itself.
  */
@@ -31,6 +33,8 @@
 #include <stdint.h>
 
 #include "camera/camera.h" // struct camera_frame
+
+struct fpnmap;
 
 #define CHARACTERIZE_MAX_POINTS 128
 
@@ -103,5 +107,11 @@ void characterize_params_default(struct characterize_params *p);
 int characterize_run(const struct characterize_params *p,
                      characterize_take_fn take, void *ctx,
                      struct characterize_result *r, char *msg, size_t len);
+/* The same, and the per-pixel maps into *map (fpnmap.h; the caller
+ * clears it with fpnmap_clear; empty on error). */
+int characterize_run_maps(const struct characterize_params *p,
+                          characterize_take_fn take, void *ctx,
+                          struct characterize_result *r, struct fpnmap *map,
+                          char *msg, size_t len);
 
 #endif /* OGM_CHARACTERIZE_H */

@@ -6,8 +6,10 @@
 #include <string.h>
 #include <time.h>
 
+#include "common/digest.h" // ogm_digest_file
 #include "common/errmsg.h" // ogm_errmsg_set
 #include "ogm_err.h"
+#include "radiometry/fpnmap.h"
 #include "radiometry/profile.h"
 
 #define FORMAT "ogm-camera-profile"
@@ -139,6 +141,14 @@ static json_t *to_json(const struct profile *p)
 			        r, numbers(p->response.g[c], RESPONSE_LEVELS));
 		json_object_set_new(o, "response", r);
 	}
+	if (p->has_maps)
+		json_object_set_new(o, "maps",
+		                    json_pack("{s:{s:s,s:s},s:{s:s,s:s},s:i}",
+		                              "dark", "file", p->dark_file,
+		                              "sha256", p->dark_sha256, "prnu",
+		                              "file", p->prnu_file, "sha256",
+		                              p->prnu_sha256, "frames",
+		                              (int)p->map_frames));
 	return o;
 }
 
@@ -223,9 +233,42 @@ static void get_text(const json_t *o, const char *key, char *buf, size_t cap)
 	snprintf(buf, cap, "%s", s ? s : "");
 }
 
-/* The optional parts: colour matrix, chart differences, response. */
+/* A map's file name (no folder: the profile's own) and 64-hex SHA-256. */
+static int get_map(const json_t *o, char *file, size_t cap, char *sha)
+{
+	const char *f = json_string_value(json_object_get(o, "file"));
+	const char *h = json_string_value(json_object_get(o, "sha256"));
+	if (!f || !*f || strchr(f, '/') || !strcmp(f, "..") ||
+	    strlen(f) >= cap || !h || strlen(h) != 64 ||
+	    strspn(h, "0123456789abcdef") != 64)
+		return -1;
+	snprintf(file, cap, "%s", f);
+	snprintf(sha, 65, "%s", h);
+	return 0;
+}
+
+static int get_maps(const json_t *o, struct profile *p)
+{
+	json_t *m = json_object_get(o, "maps");
+	json_t *n = json_object_get(m, "frames");
+	if (!m)
+		return 0;
+	if (get_map(json_object_get(m, "dark"), p->dark_file,
+	            sizeof p->dark_file, p->dark_sha256) ||
+	    get_map(json_object_get(m, "prnu"), p->prnu_file,
+	            sizeof p->prnu_file, p->prnu_sha256) ||
+	    !json_is_integer(n) || json_integer_value(n) < 1)
+		return -1;
+	p->map_frames = (unsigned)json_integer_value(n);
+	p->has_maps = 1;
+	return 0;
+}
+
+/* The optional parts: colour matrix, chart differences, response, maps. */
 static int get_optional(const json_t *o, struct profile *p)
 {
+	if (get_maps(o, p))
+		return -1;
 	json_t *m = json_object_get(o, "colour_matrix");
 	if (m) {
 		if (!json_is_array(m) || json_array_size(m) != 3)
@@ -313,12 +356,17 @@ int profile_load(const char *path, struct profile *p, char *msg, size_t len)
 		err = ogm_errmsg_set(msg, len, OGM_ERR_FORMAT,
 		                     "profile: %s is not an %s file", path,
 		                     FORMAT);
-	else if (json_integer_value(ver) != PROFILE_VERSION)
+	else if (json_integer_value(ver) < 1 ||
+	         json_integer_value(ver) > PROFILE_VERSION)
 		err = ogm_errmsg_set(msg, len, OGM_ERR_FORMAT,
 		                     "profile: %s has version %lld, this ogm "
-		                     "reads version %d",
+		                     "reads versions 1 to %d",
 		                     path, (long long)json_integer_value(ver),
 		                     PROFILE_VERSION);
+	else if (json_integer_value(ver) == 1 && json_object_get(o, "maps"))
+		err = ogm_errmsg_set(msg, len, OGM_ERR_FORMAT,
+		                     "profile: %s: version 1 has no \"maps\"",
+		                     path);
 	else if (from_json(o, p))
 		err = ogm_errmsg_set(
 		        msg, len, OGM_ERR_FORMAT,
@@ -326,8 +374,69 @@ int profile_load(const char *path, struct profile *p, char *msg, size_t len)
 		        "range (width, height, bit_depth 8..16, "
 		        "channels 1 or 3, per channel K > 0, "
 		        "saturation above black, colour_matrix 3x3, "
-		        "response 256 per channel)",
+		        "response 256 per channel, maps: file names "
+		        "without a folder, sha256 64 hex digits, frames "
+		        "> 0)",
 		        path);
 	json_decref(o);
+	return err;
+}
+
+/* DIR/name of the folder of profile_path into out. */
+static int beside(const char *profile_path, const char *name, char *out,
+                  size_t cap)
+{
+	const char *slash = strrchr(profile_path, '/');
+	int n = slash ? snprintf(out, cap, "%.*s/%s",
+	                         (int)(slash - profile_path), profile_path,
+	                         name)
+	              : snprintf(out, cap, "%s", name);
+	return n < 0 || (size_t)n >= cap ? -1 : 0;
+}
+
+int profile_maps_save(struct profile *p, const char *profile_path,
+                      const struct fpnmap *m, char *msg, size_t len)
+{
+	char dark[4096], prnu[4096];
+	ogm_errmsg_set(msg, len, OGM_OK, "%s", "");
+	if (!p || !profile_path || !m ||
+	    beside(profile_path, "dark_map.exr", dark, sizeof dark) ||
+	    beside(profile_path, "prnu_map.exr", prnu, sizeof prnu))
+		return OGM_ERR_INVAL;
+	int err = fpnmap_save(m, dark, prnu, msg, len);
+	if (!err)
+		err = ogm_digest_file(dark, p->dark_sha256, msg, len);
+	if (!err)
+		err = ogm_digest_file(prnu, p->prnu_sha256, msg, len);
+	if (err)
+		return err;
+	snprintf(p->dark_file, sizeof p->dark_file, "dark_map.exr");
+	snprintf(p->prnu_file, sizeof p->prnu_file, "prnu_map.exr");
+	p->map_frames = m->frames;
+	p->has_maps = 1;
+	return OGM_OK;
+}
+
+int profile_maps_load(const struct profile *p, const char *profile_path,
+                      struct fpnmap *m, char *msg, size_t len)
+{
+	char dark[4096], prnu[4096];
+	ogm_errmsg_set(msg, len, OGM_OK, "%s", "");
+	if (!p || !profile_path || !m)
+		return OGM_ERR_INVAL;
+	if (!p->has_maps)
+		return ogm_errmsg_set(msg, len, OGM_ERR_NOT_FOUND,
+		                      "profile: %s has no per-pixel maps "
+		                      "(ogm characterize writes them)",
+		                      profile_path);
+	if (beside(profile_path, p->dark_file, dark, sizeof dark) ||
+	    beside(profile_path, p->prnu_file, prnu, sizeof prnu))
+		return OGM_ERR_INVAL;
+	int err = fpnmap_load(dark, p->dark_sha256, prnu, p->prnu_sha256,
+	                      p->width, p->height, p->channels, m, msg, len);
+	for (unsigned c = 0; !err && c < p->channels && c < 3; c++) {
+		double dc = p->ch[c].dark_current_e_s * p->ch[c].k_dn_per_e;
+		m->dark_current_dn_s[c] = dc > 0 ? dc : 0;
+	}
 	return err;
 }

@@ -11,7 +11,11 @@
  *  "colour_matrix": [[3], [3], [3]] or absent (camera RGB -> linear
  *  Rec.709, colour.h), "chart_delta_e2000": {"before": [24], "after":
  *  [24]} with the matrix, "response": [[256] per channel] or absent
- *  (an 8-bit camera's ln-exposure curve, response.h)}
+ *  (an 8-bit camera's ln-exposure curve, response.h), "maps": {"dark":
+ *  {"file", "sha256"}, "prnu": {"file", "sha256"}, "frames"} or absent
+ *  (the per-pixel maps of fpnmap.h, files next to the profile: "file" is
+ *  a name in the profile's folder)}
+ * Version 2 added "maps"; version 1 files (no maps) still read.
  * A profile `ogm calibrate --profile` writes of a non-linear 8-bit camera
  * has the response and an empty "channel" list (the linear model's
  * numbers do not apply behind the camera's tone curve).
@@ -27,7 +31,7 @@
 #include "radiometry/characterize.h" // struct characterize_channel
 #include "radiometry/response.h"     // struct response
 
-#define PROFILE_VERSION 1
+#define PROFILE_VERSION 2 /* written; 1 and 2 are read */
 #define PROFILE_PATCHES 24
 
 struct profile {
@@ -46,7 +50,13 @@ struct profile {
 	double de_before[PROFILE_PATCHES], de_after[PROFILE_PATCHES];
 	int has_response;
 	struct response response;
+	int has_maps;                        /* per-pixel maps (fpnmap.h) */
+	char dark_file[128], prnu_file[128]; /* names in the profile's folder */
+	char dark_sha256[65], prnu_sha256[65];
+	unsigned map_frames; /* frames averaged into each */
 };
+
+struct fpnmap;
 
 /* A profile of a characterization (camera fields left empty). */
 void profile_from_result(const struct characterize_result *r,
@@ -74,5 +84,18 @@ void profile_sensor(const struct profile *p, struct camera_sensor *s);
 int profile_save(const struct profile *p, const char *path, char *msg,
                  size_t len);
 int profile_load(const char *path, struct profile *p, char *msg, size_t len);
+
+/* Write the maps as DIR/dark_map.exr and DIR/prnu_map.exr (DIR: the
+ * folder profile_path will be saved in) and reference them, with their
+ * SHA-256, in p (saved afterwards with profile_save). fpnmap_save's and
+ * the digest's errors. */
+int profile_maps_save(struct profile *p, const char *profile_path,
+                      const struct fpnmap *m, char *msg, size_t len);
+/* The maps of the profile p that was read from profile_path, checked
+ * against their recorded SHA-256 and the profile's size, with the
+ * profile's dark current (fpnmap_clear releases them). OGM_ERR_NOT_FOUND
+ * with a message when p has none, fpnmap_load's errors. */
+int profile_maps_load(const struct profile *p, const char *profile_path,
+                      struct fpnmap *m, char *msg, size_t len);
 
 #endif /* OGM_PROFILE_H */

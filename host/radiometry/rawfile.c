@@ -7,6 +7,7 @@
 
 #include "common/errmsg.h" // ogm_errmsg_set
 #include "common/exr.h"
+#include "radiometry/fpnmap.h"   // fpnmap_dark, fpnmap_flatten
 #include "radiometry/response.h" // response_merge
 #include "ogm_err.h"
 
@@ -88,6 +89,38 @@ int rawfile_read(const char *path, int as_dark, struct rawfile *r, char *msg,
 	return err;
 }
 
+/* The maps' dark frames for the frames without a measured dark (into
+ * *own, which the caller frees) and the merge's hdr_frames. */
+static int map_darks(const struct rawfile_merge_opts *o,
+                     const struct rawfile *frames, size_t n,
+                     struct hdr_frame *hf, float **own, char *msg, size_t len)
+{
+	const struct fpnmap *m = o->maps;
+	size_t count = (size_t)m->width * m->height * m->channels;
+	if (m->width != (uint32_t)frames[0].width ||
+	    m->height != (uint32_t)frames[0].height ||
+	    m->channels != frames[0].channels)
+		return ogm_errmsg_set(msg, len, OGM_ERR_RANGE,
+		                      "hdr: the per-pixel maps are %ux%u x %u, "
+		                      "the frames %dx%d x %u (the profile's "
+		                      "ROI must be the frames')",
+		                      m->width, m->height, m->channels,
+		                      frames[0].width, frames[0].height,
+		                      frames[0].channels);
+	*own = NULL;
+	if (hf[0].dark) /* measured darks: better than the map's model */
+		return OGM_OK;
+	*own = malloc(n * count * sizeof(float));
+	if (!*own)
+		return OGM_ERR_NOMEM;
+	for (size_t i = 0; i < n; i++) {
+		fpnmap_dark(m, frames[i].exposure_s, *own + i * count);
+		hf[i].dark = *own + i * count;
+		hf[i].dark_frames = m->frames;
+	}
+	return OGM_OK;
+}
+
 int rawfile_merge(const struct rawfile_merge_opts *o,
                   const struct rawfile *frames, const struct rawfile *darks,
                   size_t n, float *radiance, uint8_t *mask, char *msg,
@@ -96,6 +129,7 @@ int rawfile_merge(const struct rawfile_merge_opts *o,
 	struct hdr_frame hf[HDR_MAX_FRAMES];
 	struct response_frame rf[HDR_MAX_FRAMES];
 	uint32_t w, h, ch;
+	float *own = NULL;
 
 	ogm_errmsg_set(msg, len, OGM_OK, "%s", "");
 	if (!o || !frames || !n)
@@ -115,9 +149,22 @@ int rawfile_merge(const struct rawfile_merge_opts *o,
 		rf[i] = (struct response_frame){frames[i].data,
 		                                frames[i].exposure_s};
 	}
+	if (o->response && o->maps)
+		return ogm_errmsg_set(msg, len, OGM_ERR_INVAL,
+		                      "hdr: no flat-field correction through "
+		                      "a response curve (a linear camera's "
+		                      "maps)");
 	if (o->response)
 		return response_merge(o->response, rf, n, w, h, ch, radiance,
 		                      mask, msg, len);
-	return (o->observed ? hdr_merge_observed : hdr_merge)(
-	        &o->hdr, hf, n, w, h, ch, radiance, mask, NULL, msg, len);
+	int err =
+	        o->maps ? map_darks(o, frames, n, hf, &own, msg, len) : OGM_OK;
+	if (!err)
+		err = (o->observed ? hdr_merge_observed
+		                   : hdr_merge)(&o->hdr, hf, n, w, h, ch,
+		                                radiance, mask, NULL, msg, len);
+	if (!err && o->maps)
+		fpnmap_flatten(o->maps, radiance);
+	free(own);
+	return err;
 }

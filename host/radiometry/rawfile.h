@@ -19,6 +19,7 @@
 
 #include "radiometry/hdr.h" // struct hdr_params
 
+struct fpnmap;
 struct response;
 
 /* One decoded raw frame file; rawfile_clear() releases it. */
@@ -49,12 +50,18 @@ struct rawfile_merge_opts {
 	const struct response *response; /* non-NULL: 8-bit non-linear frames
 	                                    through this curve instead
 	                                    (relative radiance) */
+	const struct fpnmap *maps;       /* non-NULL: flat-field corrected
+	                                    (fpnmap.h): frames without a dark
+	                                    get the map's, the result is
+	                                    divided by the gain map; linear
+	                                    merges only */
 };
 
 /* Merge n frames of the same size (darks NULL, or one dark per frame, for
  * linear merges only) into radiance (width*height*channels floats) and
  * mask (width*height bytes): hdr_merge() or response_merge() with the
- * frames' own exposures. Their errors. */
+ * frames' own exposures. Their errors; OGM_ERR_RANGE for maps of another
+ * size, OGM_ERR_INVAL for maps with a response. */
 int rawfile_merge(const struct rawfile_merge_opts *o,
                   const struct rawfile *frames, const struct rawfile *darks,
                   size_t n, float *radiance, uint8_t *mask, char *msg,

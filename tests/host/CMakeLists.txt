@@ -131,7 +131,7 @@ set_tests_properties(host.adversarial PROPERTIES LABELS adversarial)
 # against the simulator's sensor and colour truth.
 add_executable(test_characterize test_characterize.c)
 target_link_libraries(test_characterize PRIVATE ogm_host ogm_simcam_core)
-foreach(sub sets chart profile deltae merge response8)
+foreach(sub sets chart profile deltae merge response8 maps)
   add_test(NAME host.characterize_${sub} COMMAND test_characterize ${sub})
 endforeach()
 

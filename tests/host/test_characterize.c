@@ -8,7 +8,7 @@
  * values (Sharma, Wu and Dalal 2005, Table 1 test pairs), an
  * implementation we did not write.
  *
- *   test_characterize sets|chart|profile|deltae|merge|response8
+ *   test_characterize sets|chart|profile|deltae|merge|response8|maps
  */
 #include <math.h>
 #include <stdio.h>
@@ -20,8 +20,10 @@
 #include "ogm_err.h"
 #include "radiometry/characterize.h"
 #include "radiometry/colour.h"
+#include "radiometry/fpnmap.h"
 #include "radiometry/hdr.h"
 #include "radiometry/profile.h"
+#include "radiometry/rawfile.h"
 #include "radiometry/response.h"
 #include "sample.h"
 #include "simcam.h"
@@ -496,6 +498,171 @@ static void test_response8(void)
 	sample_free(u.s);
 }
 
+/* Correlation of a and b over channel c of n interleaved pixels, and
+ * the rms of their difference. */
+static double corr(const float *a, const double *b, size_t n, unsigned c,
+                   double *rms)
+{
+	double sa = 0, sb = 0, saa = 0, sbb = 0, sab = 0, sd = 0;
+	for (size_t i = 0; i < n; i++) {
+		double x = a[i * 3 + c], y = b[i * 3 + c];
+		sa += x;
+		sb += y;
+		saa += x * x;
+		sbb += y * y;
+		sab += x * y;
+		sd += (x - y) * (x - y);
+	}
+	double na = (double)n, va = saa / na - sa * sa / na / na,
+	       vb = sbb / na - sb * sb / na / na,
+	       cv = sab / na - sa * sb / na / na;
+	*rms = sqrt(sd / na);
+	return cv / sqrt(va * vb);
+}
+
+#define FF_T 3
+
+/* The flat-field merges A and B (two brackets of the plate, no darks) of
+ * channel c: the fixed pattern left, relative: sqrt(var((A + B) / 2) -
+ * var((A - B) / 2)) / mean, the temporal noise so taken out. */
+static double flat_fpn(const float *a, const float *b, size_t n, unsigned c)
+{
+	double s = 0, ss = 0, d = 0, dd = 0;
+	for (size_t i = 0; i < n; i++) {
+		double m = 0.5 * (a[i * 3 + c] + b[i * 3 + c]),
+		       h = 0.5 * (a[i * 3 + c] - b[i * 3 + c]);
+		s += m;
+		ss += m * m;
+		d += h;
+		dd += h * h;
+	}
+	double na = (double)n, mean = s / na;
+	double v = ss / na - mean * mean - (dd / na - d * d / na / na);
+	return v > 0 ? sqrt(v) / mean : 0;
+}
+
+/* Two brackets of the plate merged with the profile's model, without
+ * darks, with maps m (NULL: none) into a and b. */
+static void flat_merges(struct src *u, const struct camera_sensor *s,
+                        const struct fpnmap *m, const double *t, float *a,
+                        float *b)
+{
+	struct rawfile rf[FF_T];
+	struct rawfile_merge_opts mo = {0};
+	size_t npix = (size_t)u->w * u->h;
+	uint8_t *mask = malloc(npix);
+	hdr_params_default(&mo.hdr, s);
+	mo.dark_frames = 1;
+	mo.maps = m;
+	for (int r = 0; r < 2; r++) {
+		for (int j = 0; j < FF_T; j++) {
+			struct camera_frame fr = {0};
+			CHECK_EQ(take(u, t[j], 0,
+			              90000u + (uint32_t)(r * 10 + j), &fr,
+			              NULL, 0),
+			         OGM_OK);
+			rf[j] = (struct rawfile){fr.data, NULL,
+			                         u->w,    u->h,
+			                         3,       fr.exposure_us / 1e6};
+		}
+		CHECK_EQ(rawfile_merge(&mo, rf, NULL, FF_T, r ? b : a, mask,
+		                       NULL, 0),
+		         OGM_OK);
+		for (int j = 0; j < FF_T; j++)
+			free(rf[j].data);
+	}
+	free(mask);
+}
+
+/* The per-pixel maps of characterize_run_maps against the simulator's
+ * truth maps (sensor_fpn), and a flat field merged with them: its fixed
+ * pattern must fall from the PRNU to the maps' own noise. */
+static void test_maps(void)
+{
+	static const int sets[] = {0, 2};
+	for (size_t q = 0; q < sizeof sets / sizeof sets[0]; q++) {
+		int which = sets[q];
+		struct src u;
+		struct characterize_params p;
+		struct characterize_result *r = malloc(sizeof(*r));
+		struct fpnmap map;
+		struct profile pr;
+		struct camera_sensor s;
+		char msg[256];
+		CHECK(src_init(&u, "white", which) == 0 && r);
+		characterize_params_default(&p);
+		p.points = 24;
+		CHECK(characterize_run_maps(&p, take, &u, r, &map, msg,
+		                            sizeof msg) == OGM_OK,
+		      "set %d: %s", which, msg);
+		size_t npix = (size_t)u.w * u.h, m = npix * 3;
+		double *tg = malloc(m * sizeof(double)),
+		       *td = malloc(m * sizeof(double));
+		for (size_t i = 0; i < npix; i++)
+			for (int c = 0; c < 3; c++) {
+				double g, off;
+				sensor_fpn(&u.m, i, c, &g, &off);
+				tg[i * 3 + (size_t)c] = g;
+				td[i * 3 + (size_t)c] = u.m.black_level_dn +
+				                        off / u.m.gain_e_per_dn;
+			}
+		profile_from_result(r, &pr);
+		profile_sensor(&pr, &s);
+		double t50 = 0.5 * r->ch[1].sat_e / r->ch[1].rate_e_s;
+		const double t[FF_T] = {t50 / 4, t50 / 2, t50};
+		float *a0 = malloc(m * sizeof(float)),
+		      *b0 = malloc(m * sizeof(float)),
+		      *a1 = malloc(m * sizeof(float)),
+		      *b1 = malloc(m * sizeof(float));
+		flat_merges(&u, &s, NULL, t, a0, b0);
+		flat_merges(&u, &s, &map, t, a1, b1);
+		for (unsigned c = 0; c < 3; c++) {
+			double ge, de;
+			double gc = corr(map.gain, tg, npix, c, &ge);
+			double dc = corr(map.dark, td, npix, c, &de);
+			double before = flat_fpn(a0, b0, npix, c),
+			       after = flat_fpn(a1, b1, npix, c);
+			printf("set %d ch %u: PRNU map r %.4f (rms error "
+			       "%.3f %%), dark map r %.3f (rms error %.3f "
+			       "DN, truth DSNU %.3f DN); flat field's fixed "
+			       "pattern %.3f %% uncorrected, %.3f %% "
+			       "corrected\n",
+			       which, c, gc, 100 * ge, dc, de,
+			       u.m.dsnu_e / u.m.gain_e_per_dn, 100 * before,
+			       100 * after);
+			CHECK(gc > 0.95, "set %d ch %u: PRNU map r %g", which,
+			      c, gc);
+			/* the dark map's error is its own temporal noise:
+			 * read, dark shot and quantisation over the frames */
+			double dn = sqrt(((u.m.read_noise_e * u.m.read_noise_e +
+			                   u.m.dark_e_per_s * t50) /
+			                          (u.m.gain_e_per_dn *
+			                           u.m.gain_e_per_dn) +
+			                  1.0 / 12) /
+			                 p.fpn_frames);
+			CHECK(rel(de, dn) < 0.15,
+			      "set %d ch %u: dark map error %g, its noise %g",
+			      which, c, de, dn);
+			CHECK(dc > 0.5, "set %d ch %u: dark map r %g", which, c,
+			      dc);
+			CHECK(rel(before, u.m.prnu) < 0.15,
+			      "set %d ch %u: uncorrected %g", which, c, before);
+			CHECK(after < 1.25 * ge && after < 0.3 * before,
+			      "set %d ch %u: corrected %g, map noise %g", which,
+			      c, after, ge);
+		}
+		free(a0);
+		free(b0);
+		free(a1);
+		free(b1);
+		free(tg);
+		free(td);
+		fpnmap_clear(&map);
+		free(r);
+		sample_free(u.s);
+	}
+}
+
 /* Sharma, Wu and Dalal (2005), Table 1: pairs 1, 7, 17, 25 and their
  * published CIEDE2000. */
 static void test_deltae(void)
@@ -512,6 +679,69 @@ static void test_deltae(void)
 		CHECK(fabs(de - t[i][6]) < 1e-4,
 		      "pair %zu: %.4f, published %.4f", i, de, t[i][6]);
 	}
+}
+
+/* The profile's text with "version": 2 made 1 (an old profile). */
+static void make_v1(const char *path)
+{
+	char buf[65536];
+	FILE *f = fopen(path, "r");
+	size_t n = f ? fread(buf, 1, sizeof buf - 1, f) : 0;
+	if (f)
+		fclose(f);
+	buf[n] = 0;
+	char *v = strstr(buf, "\"version\": 2");
+	CHECK(v != NULL, "no version 2 in %s", path);
+	if (v)
+		v[11] = '1';
+	f = fopen(path, "w");
+	fputs(buf, f);
+	fclose(f);
+}
+
+/* Maps next to the profile: round trip through the files, a map file
+ * that changed is refused, and a version 1 profile (no maps) reads. */
+static void test_profile_maps(struct profile *p, const char *path)
+{
+	struct fpnmap m, back;
+	struct profile q;
+	char msg[512];
+	CHECK_EQ(fpnmap_alloc(&m, p->width, p->height, 3), OGM_OK);
+	for (size_t k = 0; k < (size_t)p->width * p->height * 3; k++) {
+		m.dark[k] = 64 + (float)(k % 7) * 0.25f;
+		m.gain[k] = 1 + (float)(k % 5 - 2) * 0.01f;
+	}
+	m.frames = 16;
+	CHECK_EQ(profile_maps_save(p, path, &m, msg, sizeof msg), OGM_OK);
+	CHECK_EQ(profile_save(p, path, msg, sizeof msg), OGM_OK);
+	CHECK_EQ(profile_load(path, &q, msg, sizeof msg), OGM_OK);
+	CHECK(q.has_maps && q.map_frames == 16 &&
+	      !strcmp(q.dark_file, "dark_map.exr"));
+	CHECK_EQ(profile_maps_load(&q, path, &back, msg, sizeof msg), OGM_OK);
+	size_t n = (size_t)p->width * p->height * 3;
+	CHECK(back.frames == 16 && !memcmp(back.gain, m.gain, n * 4) &&
+	      !memcmp(back.dark, m.dark, n * 4));
+	CHECK(fabs(back.dark_current_dn_s[1] -
+	           q.ch[1].dark_current_e_s * q.ch[1].k_dn_per_e) < 1e-9);
+	fpnmap_clear(&back);
+	m.gain[5] = 2; /* another PRNU map under the recorded name */
+	CHECK_EQ(fpnmap_save(&m, "dark_map.exr", "prnu_map.exr", msg,
+	                     sizeof msg),
+	         OGM_OK);
+	CHECK_EQ(profile_maps_load(&q, path, &back, msg, sizeof msg),
+	         OGM_ERR_CRC);
+	CHECK(strstr(msg, "prnu_map.exr") != NULL, "%s", msg);
+	fpnmap_clear(&m);
+	remove("dark_map.exr");
+	remove("prnu_map.exr");
+	/* a version 1 profile, as the earlier ogm wrote it */
+	p->has_maps = 0;
+	CHECK_EQ(profile_save(p, path, msg, sizeof msg), OGM_OK);
+	make_v1(path);
+	CHECK_EQ(profile_load(path, &q, msg, sizeof msg), OGM_OK);
+	CHECK(!q.has_maps && q.ch[0].k_dn_per_e == p->ch[0].k_dn_per_e);
+	CHECK_EQ(profile_maps_load(&q, path, &back, msg, sizeof msg),
+	         OGM_ERR_NOT_FOUND);
 }
 
 /* The profile file: round trip, and refusals that name the problem. */
@@ -549,6 +779,7 @@ static void test_profile(void)
 	profile_sensor(&q, &s);
 	CHECK(fabs(s.gain_e_per_dn - 1 / 0.21) < 1e-6 && s.measured);
 	CHECK(fabs(s.white_level_dn - (64 + 20000 * 0.2)) < 1e-6);
+	test_profile_maps(&p, path);
 	FILE *f = fopen(path, "w");
 	fputs("{\"format\": \"ogm-camera-profile\", \"version\": 9}", f);
 	fclose(f);
@@ -631,9 +862,12 @@ int main(int argc, char **argv)
 		test_merge();
 	else if (!strcmp(what, "response8"))
 		test_response8();
+	else if (!strcmp(what, "maps"))
+		test_maps();
 	else {
-		fprintf(stderr, "usage: test_characterize "
-		                "sets|chart|profile|deltae|merge|response8\n");
+		fprintf(stderr,
+		        "usage: test_characterize "
+		        "sets|chart|profile|deltae|merge|response8|maps\n");
 		return 2;
 	}
 	return check_report();
