@@ -217,7 +217,9 @@ static double polarizer_deg(const struct cap *c, const struct bracket *b)
 	                        b->pos.pos[OGM_AXIS_POLARIZER]);
 }
 
-/* The bracket's merge: linear frames by hdr_merge, a non-linear camera's
+/* The bracket's merge: linear frames by hdr_merge (divided by the PRNU
+ * map with camera.flat_field: the capture's own dark frames stay the
+ * dark, they are measured per exposure), a non-linear camera's
  * through the profile's response curve (its dark frames are not used: the
  * curve maps codes to exposure, black included). */
 static int merge(struct cap *c, const struct hdr_frame *hf, unsigned n,
@@ -225,9 +227,13 @@ static int merge(struct cap *c, const struct hdr_frame *hf, unsigned n,
 {
 	struct response_frame rf[PLAN_MAX_EXPOSURES];
 
-	if (!c->has_response)
-		return hdr_merge(&c->hp, hf, n, c->p->roi_w, c->p->roi_h, 3,
-		                 rad, mask, NULL, c->why, sizeof c->why);
+	if (!c->has_response) {
+		int err = hdr_merge(&c->hp, hf, n, c->p->roi_w, c->p->roi_h, 3,
+		                    rad, mask, NULL, c->why, sizeof c->why);
+		if (!err && c->maps.gain) /* camera.flat_field */
+			fpnmap_flatten(&c->maps, rad);
+		return err;
+	}
 	for (unsigned i = 0; i < n; i++)
 		rf[i] = (struct response_frame){hf[i].data, hf[i].exposure_s};
 	return response_merge(&c->resp, rf, n, c->p->roi_w, c->p->roi_h, 3, rad,

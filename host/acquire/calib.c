@@ -19,6 +19,7 @@
 
 #include "acquire/internal.h"
 #include "files/manifest.h"     // manifest_set_profile
+#include "radiometry/fpnmap.h"  // fpnmap_clear
 #include "radiometry/profile.h" // profile_load, profile_sensor
 #include "ogm_err.h"
 
@@ -108,6 +109,54 @@ static int use_profile(struct cap *c, const struct profile *pr)
 	return OGM_OK;
 }
 
+/* camera.flat_field: the profile's maps copied next to the dataset's
+ * copy of it (under the names it gives them, so that copy resolves them),
+ * read back checked against its SHA-256s into c->maps, and recorded. */
+static int use_maps(struct cap *c, const struct profile *pr, const char *copy)
+{
+	const char *name[2] = {pr->dark_file, pr->prnu_file};
+	char src[CAP_PATH], dst[CAP_PATH];
+	const char *slash = strrchr(c->p->profile, '/');
+	int err;
+
+	if (!pr->has_maps || pr->has_response)
+		return cap_fail(c, OGM_ERR_INVAL,
+		                "camera.flat_field: camera profile %s has no "
+		                "per-pixel maps (ogm characterize writes "
+		                "them; not for an 8-bit camera's curve)",
+		                c->p->profile);
+	for (int i = 0; i < 2; i++) {
+		snprintf(dst, sizeof dst, "%s/%s", c->dir, name[i]);
+		if (access(dst, F_OK) == 0 && c->o->resume)
+			continue; /* the resume merges with the copy */
+		snprintf(src, sizeof src, "%.*s%s%s",
+		         slash ? (int)(slash - c->p->profile) : 0,
+		         c->p->profile, slash ? "/" : "", name[i]);
+		if ((err = copy_file(c, src, dst)))
+			return err;
+	}
+	err = profile_maps_load(pr, copy, &c->maps, c->lib, sizeof c->lib);
+	if (!err && (c->maps.width != c->p->roi_w ||
+	             c->maps.height != c->p->roi_h || c->maps.channels != 3))
+		err = ogm_errmsg_set(c->lib, sizeof c->lib, OGM_ERR_INVAL,
+		                     "camera.flat_field: the maps of %s are "
+		                     "%ux%u x %u, the capture's ROI %ux%u x 3 "
+		                     "(characterize with the plan's roi)",
+		                     c->p->profile, c->maps.width,
+		                     c->maps.height, c->maps.channels,
+		                     c->p->roi_w, c->p->roi_h);
+	if (!err)
+		err = manifest_set_flat_field(c->man, c->dir, name[0], name[1],
+		                              c->lib, sizeof c->lib);
+	if (err) {
+		fpnmap_clear(&c->maps);
+		return cap_fail(c, err, "%s", c->lib);
+	}
+	log_info("flat field: HDR images divided by %s's PRNU map",
+	         c->p->profile);
+	return OGM_OK;
+}
+
 int calib_open(struct cap *c)
 {
 	char path[CAP_PATH];
@@ -157,6 +206,8 @@ int calib_open(struct cap *c)
 	                           sizeof c->lib);
 	if (err)
 		return cap_fail(c, err, "%s", c->lib);
+	if (c->p->flat_field && (err = use_maps(c, &pr, path)))
+		return err;
 	if (c->has_response)
 		log_info("camera profile %s (%s, %s): an 8-bit camera's "
 		         "response curve; HDR images in relative radiance",

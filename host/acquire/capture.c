@@ -752,6 +752,7 @@ int capture_run(struct session *s, struct plan *plan,
 		stop_message(&c, err, closed, msg, len);
 	journal_close(&c);
 	camera_free(c.cam);
+	fpnmap_clear(&c.maps);
 	for (unsigned j = 0; j < PLAN_MAX_EXPOSURES; j++)
 		free(c.dark[j]);
 	free(c.done);

@@ -35,6 +35,7 @@
 #include "common/errmsg.h" // ogm_errmsg_set
 #include "ogm_msg.h"       // struct ogm_msg_move_done
 #include "radiometry/hdr.h"
+#include "radiometry/fpnmap.h" // struct fpnmap
 #include "radiometry/response.h"
 #include "rig/plan.h"
 #include "util/log.h"
@@ -85,6 +86,8 @@ struct cap {
 	struct response resp; /* from the profile (calib.c) */
 	int has_colour;       /* the profile's chart matrix, applied at */
 	double colour[3][3];  /* white normalization (reflectance.c) */
+	struct fpnmap maps;   /* camera.flat_field: the profile's (calib.c);
+	                         its PRNU map divides every HDR image */
 	char dir[PATH_MAX];
 	char lib[512];       /* a library call's reason, for cap_fail to wrap */
 	struct claim *claim; /* the directory, held for the run */
@@ -218,8 +221,9 @@ int bracket_store(struct cap *c, int pass, const struct plan_dir *d,
 
 /* The plan's camera profile (camera.profile) into the dataset (a resume
  * keeps the copy there), its record into the manifest and its sensor
- * model into c->ci.sensor and c->hp; without one, the warning that the
- * merge weights are uncalibrated (once per run). After open_camera. */
+ * model into c->ci.sensor and c->hp; with camera.flat_field its two maps
+ * too, into c->maps; without a profile, the warning that the merge
+ * weights are uncalibrated (once per run). After open_camera. */
 int calib_open(struct cap *c);
 
 /* ---- reflectance.c ---- */

@@ -14,11 +14,11 @@
 static const char usage[] =
         "Usage: ogm verify [OPTIONS] DATASET\n"
         "Check a capture dataset against its manifest.json: every file it "
-        "lists (dark\nframes, the camera profile, HDR and reflectance images) "
-        "must exist with "
-        "the recorded size and\nSHA-256. Every problem is listed (a "
-        "missing file, a size or checksum that\ndiffers), one line each; "
-        "the exit status is 0 when everything matches, 1\notherwise, 2 "
+        "lists (dark\nframes, the camera profile and its flat-field maps, "
+        "HDR and reflectance\nimages) must exist with the recorded size "
+        "and SHA-256.\nEvery problem is listed (a "
+        "missing file, a size or checksum that differs),\none line each; "
+        "the exit status is 0 when everything matches, 1 otherwise, 2\n"
         "for bad usage. A dataset being written by a capture is refused\n"
         "(it is not complete yet).\n\n"
         "  -q, --quiet   print only the problems\n"
@@ -50,6 +50,8 @@ static int check_all(const char *dir, const struct manifest *m, int *files)
 		bad += check_one(dir, manifest_profile(m));
 		(*files)++;
 	}
+	for (int i = 0; manifest_flat_field_map(m, i); i++, (*files)++)
+		bad += check_one(dir, manifest_flat_field_map(m, i));
 	for (int i = 0; i < manifest_count(m); i++) {
 		const struct manifest_entry *e = manifest_at(m, i);
 		for (int k = 0; k < e->nfiles; k++, (*files)++)

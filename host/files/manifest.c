@@ -25,6 +25,8 @@ struct manifest {
 	struct manifest_dark dark[MANIFEST_MAX_EXPOSURES];
 	int has_profile; /* "camera_profile" */
 	struct manifest_file profile;
+	int flat_field;               /* "camera_profile": "flat_field" */
+	struct manifest_file maps[2]; /* its "maps": dark, PRNU */
 };
 
 static const char *const reserved[] = {"format",      "format_version",
@@ -227,6 +229,36 @@ const struct manifest_file *manifest_find_file(const struct manifest *m,
 	if (m->has_profile && !strcmp(m->profile.path, rel))
 		return &m->profile;
 	return NULL;
+}
+
+int manifest_set_flat_field(struct manifest *m, const char *dir,
+                            const char *dark_rel, const char *prnu_rel,
+                            char *msg, size_t len)
+{
+	struct manifest_entry e;
+
+	manifest_entry_init(&e);
+	int err = manifest_entry_add_file(&e, dir, dark_rel, msg, len);
+	if (!err)
+		err = manifest_entry_add_file(&e, dir, prnu_rel, msg, len);
+	if (err)
+		return err;
+	m->maps[0] = e.files[0];
+	m->maps[1] = e.files[1];
+	m->flat_field = 1;
+	return OGM_OK;
+}
+
+int manifest_flat_field(const struct manifest *m)
+{
+	return m->has_profile && m->flat_field;
+}
+
+const struct manifest_file *manifest_flat_field_map(const struct manifest *m,
+                                                    int i)
+{
+	return manifest_flat_field(m) && (i == 0 || i == 1) ? &m->maps[i]
+	                                                    : NULL;
 }
 
 int manifest_set_profile(struct manifest *m, const char *dir, const char *rel,
@@ -718,6 +750,28 @@ static int profile_from_json(json_t *v, struct manifest *m, char *msg,
 		                      "%s: bad path or sha256", where);
 	m->profile = f;
 	m->has_profile = 1;
+	json_t *ff = json_object_get(v, "flat_field"),
+	       *maps = json_object_get(v, "maps");
+	if (!ff) /* datasets of an earlier ogm */
+		return OGM_OK;
+	if (!json_is_boolean(ff) || !json_is_array(maps) ||
+	    json_array_size(maps) != 2)
+		return ogm_errmsg_set(msg, len, OGM_ERR_FORMAT,
+		                      "%s: flat_field is true or false, with "
+		                      "the two maps",
+		                      where);
+	for (int i = 0; i < 2; i++) {
+		struct manifest_file g = {.size = -1};
+		if ((err = file_from_json(json_array_get(maps, (size_t)i), &g,
+		                          where, msg, len)))
+			return err;
+		if (!is_safe_rel(g.path) || !is_hex64(g.sha256))
+			return ogm_errmsg_set(msg, len, OGM_ERR_FORMAT,
+			                      "%s: bad map path or sha256",
+			                      where);
+		m->maps[i] = g;
+	}
+	m->flat_field = json_is_true(ff);
 	return OGM_OK;
 }
 
@@ -971,6 +1025,20 @@ static json_t *to_json(const struct manifest *m)
 		if (o && m->profile.size >= 0)
 			json_object_set_new(o, "size",
 			                    json_integer(m->profile.size));
+		if (o && m->flat_field)
+			json_object_set_new(o, "flat_field", json_true());
+		for (int i = 0; o && m->flat_field && i < 2; i++) {
+			json_t *f = json_pack("{s:s, s:s, s:I}", "path",
+			                      m->maps[i].path, "sha256",
+			                      m->maps[i].sha256, "size",
+			                      (json_int_t)m->maps[i].size);
+			json_t *a = json_object_get(o, "maps");
+			if (!a) {
+				a = json_array();
+				json_object_set_new(o, "maps", a);
+			}
+			json_array_append_new(a, f);
+		}
 		if (!o || json_object_set_new(root, "camera_profile", o)) {
 			json_decref(root);
 			return NULL;
@@ -1067,6 +1135,11 @@ int manifest_verify(const struct manifest *m, const char *dir, char *msg,
 	}
 	if (m->has_profile) {
 		int err = manifest_verify_file(&m->profile, dir, msg, len);
+		if (err)
+			return err;
+	}
+	for (int i = 0; m->has_profile && m->flat_field && i < 2; i++) {
+		int err = manifest_verify_file(&m->maps[i], dir, msg, len);
 		if (err)
 			return err;
 	}

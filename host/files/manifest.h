@@ -132,6 +132,17 @@ const struct manifest_dark *manifest_dark_at(const struct manifest *m, int i);
 int manifest_set_profile(struct manifest *m, const char *dir, const char *rel,
                          char *msg, size_t len);
 const struct manifest_file *manifest_profile(const struct manifest *m);
+/* The capture divided its HDR images by the profile's PRNU map (plan key
+ * camera.flat_field): "camera_profile" gets "flat_field": true and "maps",
+ * the records of the two map files (dataset-relative; their checksums are
+ * verified like the profile's). manifest_flat_field: 1 when recorded. */
+int manifest_set_flat_field(struct manifest *m, const char *dir,
+                            const char *dark_rel, const char *prnu_rel,
+                            char *msg, size_t len);
+int manifest_flat_field(const struct manifest *m);
+/* Its map i (0 dark, 1 PRNU), or NULL. */
+const struct manifest_file *manifest_flat_field_map(const struct manifest *m,
+                                                    int i);
 /* Entry i (0 <= i < count), owned by m, valid until the next put/free. */
 const struct manifest_entry *manifest_at(const struct manifest *m, int i);
 /* The entry for (pass, theta, phi) (directions compared to 1e-6 deg), or

@@ -13,6 +13,7 @@
 #include "radiometry/bracketfile.h"
 #include "radiometry/hdr.h"
 #include "radiometry/hdrfile.h"
+#include "radiometry/fpnmap.h" // fpnmap_flatten
 #include "radiometry/profile.h"
 #include "radiometry/rawfile.h"
 #include "radiometry/response.h"
@@ -29,6 +30,7 @@ struct job {
 	struct ogm_outdir od;
 	struct profile prof; /* -p's, or the dataset's copy (response) */
 	int have_prof;
+	struct fpnmap maps;     /* the capture's flat field (dataset copy) */
 	float *dark[MAX_DARKS]; /* dark frames read so far, by exposure */
 	int dark_w[MAX_DARKS], dark_h[MAX_DARKS];
 	long long dark_us[MAX_DARKS];
@@ -176,8 +178,19 @@ static int merge(struct job *j, const struct bracketfile *b, float *rad,
 		                      (uint32_t)b->width, (uint32_t)b->height,
 		                      b->channels, rad, mask, j->msg, j->len);
 	}
-	return hdr_merge(&hp, hf, b->n, (uint32_t)b->width, (uint32_t)b->height,
-	                 b->channels, rad, mask, NULL, j->msg, j->len);
+	err = hdr_merge(&hp, hf, b->n, (uint32_t)b->width, (uint32_t)b->height,
+	                b->channels, rad, mask, NULL, j->msg, j->len);
+	if (!err && j->maps.gain) {
+		if (j->maps.width != (uint32_t)b->width ||
+		    j->maps.height != (uint32_t)b->height ||
+		    j->maps.channels != b->channels)
+			return ogm_errmsg_set(j->msg, j->len, OGM_ERR_FORMAT,
+			                      "%s: the flat-field maps are not "
+			                      "the brackets' size",
+			                      j->dataset);
+		fpnmap_flatten(&j->maps, rad);
+	}
+	return err;
 }
 
 /* One kept bracket into OUT.tmp/hdr/<pass>/<name>. */
@@ -267,12 +280,30 @@ static int create_out(struct job *j, unsigned *total)
 	return ogm_outdir_create(&j->od, sub, j->msg, j->len);
 }
 
+/* The capture's flat field (manifest: camera.flat_field): the maps of
+ * the dataset's profile copy, checked against it, whatever -p says. */
+static int load_maps(struct job *j, const struct manifest_file *pf)
+{
+	struct profile copy;
+	char path[PATH_MAX + 300];
+	int err;
+
+	if (!pf || !manifest_flat_field(j->m))
+		return OGM_OK;
+	if ((err = checked_path(j, pf, path, sizeof path)) ||
+	    (err = profile_load(path, &copy, j->msg, j->len)))
+		return err;
+	return profile_maps_load(&copy, path, &j->maps, j->msg, j->len);
+}
+
 static int load_profile(struct job *j)
 {
 	const struct manifest_file *pf = manifest_profile(j->m);
 	char path[PATH_MAX + 300];
 	int err;
 
+	if ((err = load_maps(j, pf)))
+		return err;
 	if (j->o->profile) {
 		err = profile_load(j->o->profile, &j->prof, j->msg, j->len);
 		j->have_prof = !err;
@@ -321,6 +352,7 @@ int remerge_run(const char *dataset, const char *out,
 	ogm_outdir_abort(&j.od);
 	for (int i = 0; i < j.ndark; i++)
 		free(j.dark[i]);
+	fpnmap_clear(&j.maps);
 	manifest_free(j.m);
 	return err;
 }

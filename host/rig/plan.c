@@ -359,6 +359,7 @@ static int load_camera(struct plan *p, struct yamldoc *d, yaml_node_t *n)
 	                                   "allow_no_exposure_control",
 	                                   "profile",
 	                                   "controls",
+	                                   "flat_field",
 	                                   NULL};
 	yaml_node_t *v;
 	int err;
@@ -409,6 +410,13 @@ static int load_camera(struct plan *p, struct yamldoc *d, yaml_node_t *n)
 		                   &p->allow_no_exposure_control);
 	if (!err && (v = yamldoc_get(d, n, "profile")))
 		err = load_profile_path(p, d, v);
+	if (!err && (v = yamldoc_get(d, n, "flat_field")))
+		err = yamldoc_bool(d, v, "flat_field", &p->flat_field);
+	if (!err && p->flat_field && !p->profile[0]) {
+		yamldoc_error(d, v,
+		              "flat_field needs camera.profile (its maps)");
+		err = OGM_ERR_PARSE;
+	}
 	return err;
 }
 
@@ -872,6 +880,8 @@ int plan_save(const struct plan *p, const char *path)
 	if (p->profile[0]) {
 		fprintf(f, ", profile: ");
 		put_quoted(f, realpath(p->profile, abs) ? abs : p->profile);
+		if (p->flat_field)
+			fprintf(f, ", flat_field: true");
 	}
 	if (p->ncontrols) {
 		fprintf(f, ", controls: {");

@@ -16,9 +16,11 @@
  *            trigger: level,     # or pulse, or software (no line wired)
  *            controls: {f-number: f/8},  # as `ogm camera` names them
  *            allow_no_exposure_control: false,
- *            profile: cam.json}   # `ogm characterize`'s profile; a
+ *            profile: cam.json,   # `ogm characterize`'s profile; a
  *                                 # relative path is the plan file's
  *                                 # folder's
+ *            flat_field: false}   # true: HDR images divided by the
+ *                                 # profile's PRNU map (fpnmap.h)
  *   directions: {theta: {from: 0, to: 80, step: 1},
  *                phi: {from: 0, to: 315, step: 45},
  *                skip_colliding: false}
@@ -90,6 +92,7 @@ struct plan {
 	unsigned ncontrols;
 	char profile[PATH_MAX]; /* camera profile file ("" none), resolved
 	                           against the plan file's folder */
+	int flat_field;         /* camera.flat_field: the profile's maps */
 	struct plan_dir *dirs;  /* heap, ndirs */
 	size_t ndirs;
 	int skip_colliding;

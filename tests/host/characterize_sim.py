@@ -112,14 +112,79 @@ def check_profile(name, prof, truth):
                                             truth["output_bits"]))
 
 
-def write_plan(path, profile):
-    cam = "{uri: sim, roi: [64, 48]%s}" % (
-        ", profile: %s" % profile if profile else "")
+def write_plan(path, profile, flat=False):
+    cam = "{uri: sim, roi: [%s]%s%s}" % (
+        "128, 96" if flat else "64, 48",
+        ", profile: %s" % profile if profile else "",
+        ", flat_field: true" if flat else "")
     with open(path, "w") as f:
         f.write("sample: silk-red\ncamera: %s\n"
                 "directions: [[20, 0], [30, 90]]\n"
                 "exposures: [1/400, 1/50]\npasses: [dark, white, sample]\n"
-                % cam)
+                "%s" % (cam, "keep_brackets: true\n" if flat else ""))
+
+
+def sha(path):
+    return hashlib.sha256(open(path, "rb").read()).hexdigest()
+
+
+def check_maps(name, out_dir, prof):
+    """The profile's per-pixel maps: next to it, as recorded."""
+    maps = prof.get("maps")
+    if prof.get("version") != 2 or not maps or maps.get("frames") != 8:
+        fail("%s: profile version %s, maps %s" % (name, prof.get("version"),
+                                                  maps))
+        return
+    for k in ("dark", "prnu"):
+        f = os.path.join(out_dir, maps[k]["file"])
+        if not os.path.exists(f) or sha(f) != maps[k]["sha256"]:
+            fail("%s: %s map %s missing or not as recorded" % (name, k, f))
+        elif open(f, "rb").read(4) != b"\x76\x2f\x31\x01":
+            fail("%s: %s is not an EXR file" % (name, f))
+
+
+def check_flat_capture(ogm, d, link, ep, prof_path, prof):
+    """camera.flat_field: the maps copied into the dataset, recorded in
+    the manifest with their checksums, verified; ogm remerge (kept
+    brackets) applies them as the capture did: the same HDR images."""
+    plan = os.path.join(d, "plan_ff.yaml")
+    write_plan(plan, os.path.relpath(prof_path, d), flat=True)
+    ds = os.path.join(d, "ds_ff")
+    rc, out = capture(ogm, link, ep, plan, ds)
+    if rc or "flat field" not in out:
+        fail("capture with camera.flat_field: exit %d\n%s" % (rc, out))
+        return
+    rec = json.load(open(os.path.join(ds, "manifest.json")))[
+        "camera_profile"]
+    maps = rec.get("maps", [])
+    if rec.get("flat_field") is not True or [m.get("path") for m in maps] \
+            != [prof["maps"]["dark"]["file"], prof["maps"]["prnu"]["file"]]:
+        fail("manifest camera_profile of a flat-field capture: %s" % rec)
+        return
+    for m in maps:
+        if sha(os.path.join(ds, m["path"])) != m["sha256"]:
+            fail("the dataset's %s is not as recorded" % m["path"])
+    rc, out = run([ogm, "verify", ds])
+    if rc:
+        fail("ogm verify of a flat-field dataset: %d\n%s" % (rc, out))
+    rm = os.path.join(d, "ds_ff_remerge")
+    rc, out = run([ogm, "remerge", ds, "-o", rm, "--no-progress"])
+    if rc:
+        fail("remerge of a flat-field dataset: %d\n%s" % (rc, out))
+        return
+    hdr = os.path.join(ds, "hdr")
+    for p in sorted(os.listdir(hdr)):
+        for f in sorted(os.listdir(os.path.join(hdr, p))):
+            rc, out = run(["idiff", "-fail", "0", "-warn", "0",
+                           os.path.join(hdr, p, f),
+                           os.path.join(rm, "hdr", p, f)])
+            if rc:
+                fail("remerge of hdr/%s/%s differs:\n%s" % (p, f, out))
+    with open(os.path.join(ds, maps[1]["path"]), "ab") as f:
+        f.write(b" ")
+    rc, out = run([ogm, "verify", ds])
+    if rc != 1 or maps[1]["path"] not in out:
+        fail("ogm verify misses a changed PRNU map: %d\n%s" % (rc, out))
 
 
 def capture(ogm, link, ep, plan, ds, resume=False):
@@ -294,12 +359,14 @@ def main():
                 prof = json.load(open(prof_path))
                 truth = json.load(open(os.path.join(d, "truth.json")))
                 check_profile(name, prof, truth)
+                check_maps(name, out_dir, prof)
                 for png in ("ptc.png", "snr.png", "linearity.png"):
                     b = open(os.path.join(out_dir, png), "rb").read(8)
                     if b != b"\x89PNG\r\n\x1a\n":
                         fail("%s: %s is not a PNG" % (name, png))
                 if name == "noisy12":
                     check_capture(ogm, d, link, ep, prof_path, prof)
+                    check_flat_capture(ogm, d, link, ep, prof_path, prof)
                     check_no_profile(ogm, d, link, ep)
             finally:
                 stop_sim(p)
