@@ -28,6 +28,10 @@ static void usage(FILE *f)
 	        "  --input DIR       the separated input: measured images, "
 	        "residuals\n"
 	        "  --pass NAME       its pass, for a capture dataset\n"
+	        "  --truth DIR       `ogm-sim truth` output for these "
+	        "directions (data from the\n"
+	        "                    simulator): each component against "
+	        "it, error maps, scores\n"
 	        "  --theta T --phi P direction of the component panels "
 	        "(default: Table 2's)\n"
 	        "  --relight-size N  long side of the relighting viewer's "
@@ -51,6 +55,7 @@ int cmd_report(int argc, char **argv)
 	        {"evaluation", required_argument, NULL, 'e'},
 	        {"input", required_argument, NULL, 'i'},
 	        {"pass", required_argument, NULL, 'p'},
+	        {"truth", required_argument, NULL, 't'},
 	        {"theta", required_argument, NULL, 'T'},
 	        {"phi", required_argument, NULL, 'P'},
 	        {"force", no_argument, NULL, 'f'},
@@ -87,6 +92,9 @@ int cmd_report(int argc, char **argv)
 			break;
 		case 'p':
 			o.pass = optarg;
+			break;
+		case 't':
+			o.truth = optarg;
 			break;
 		case 'T':
 		case 'P':

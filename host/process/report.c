@@ -263,18 +263,19 @@ static void header(struct rctx *c)
 static int data_links(struct rctx *c)
 {
 	struct {
-		const char *dir, *name;
+		const char *dir, *name, *as; /* as: the copy's name */
 	} fl[] = {
-	        {c->o->input, "manifest.json"},
-	        {c->o->input, "plan.yaml"},
-	        {c->o->separated, "summary.json"},
-	        {c->o->analysis, "analysis.json"},
-	        {c->o->analysis, "table2.csv"},
-	        {c->o->analysis, "fig3.csv"},
-	        {c->o->analysis, "fig6.csv"},
-	        {c->o->analysis, "fig7.csv"},
-	        {c->o->evaluation, "evaluation.json"},
-	        {c->o->evaluation, "table3.csv"},
+	        {c->o->input, "manifest.json", NULL},
+	        {c->o->input, "plan.yaml", NULL},
+	        {c->o->separated, "summary.json", NULL},
+	        {c->o->analysis, "analysis.json", NULL},
+	        {c->o->analysis, "table2.csv", NULL},
+	        {c->o->analysis, "fig3.csv", NULL},
+	        {c->o->analysis, "fig6.csv", NULL},
+	        {c->o->analysis, "fig7.csv", NULL},
+	        {c->o->evaluation, "evaluation.json", NULL},
+	        {c->o->evaluation, "table3.csv", NULL},
+	        {c->o->truth, "summary.json", "truth_summary.json"},
 	};
 	char from[PATH_MAX], to[PATH_MAX + 64];
 	int err;
@@ -286,11 +287,11 @@ static int data_links(struct rctx *c)
 		path_join(from, sizeof(from), fl[i].dir, fl[i].name, NULL);
 		if (access(from, F_OK))
 			continue; /* e.g. no plan.yaml in a plain directory */
-		snprintf(to, sizeof(to), "%s/files/%s", c->tmp, fl[i].name);
+		const char *as = fl[i].as ? fl[i].as : fl[i].name;
+		snprintf(to, sizeof(to), "%s/files/%s", c->tmp, as);
 		if ((err = copy_file(c, from, to)))
 			return err;
-		fprintf(c->html, "<a href=\"files/%s\">%s</a> ", fl[i].name,
-		        fl[i].name);
+		fprintf(c->html, "<a href=\"files/%s\">%s</a> ", as, as);
 	}
 	fprintf(c->html, "(copies) and the arrays in <code>data/</code> "
 	                 "(format: docs/formats.md, “Report”).</p>\n");
@@ -316,6 +317,25 @@ static void sections(struct rctx *c)
 	        "mode dragging sets the region of the hemisphere maps.</p>\n"
 	        "<div class=\"controls\" id=\"img-controls\"></div>\n"
 	        "<div class=\"panels\" id=\"img-panels\"></div></section>\n");
+	if (c->o->truth)
+		fprintf(f,
+		        "<section id=\"truth\"><h2>Against the simulator's "
+		        "truth</h2>\n<p class=\"note\">The data come from "
+		        "<code>ogm-sim</code>, which knows the exact components "
+		        "(<code>ogm-sim truth</code>, <a "
+		        "href=\"files/truth_summary.json\">truth_summary.json"
+		        "</a>). Each component of this separation (left), the "
+		        "truth (middle, same scale) and ours − truth (right, "
+		        "red: ours higher); the specular ones at the panel "
+		        "direction. Scores over every pixel, direction and "
+		        "channel below.</p>\n<div class=\"controls\" "
+		        "id=\"truth-controls\"></div>\n<div id=\"truth-rows\">"
+		        "</div>\n<h3>Scores against truth</h3>\n<p "
+		        "class=\"note\">Bias = mean of ours − truth, RMSE = root "
+		        "mean square of it (reflectance factor), rRMSE = RMSE / "
+		        "RMS of the truth; over all pixels and directions, per "
+		        "channel and pooled (“all”).</p>\n<div "
+		        "id=\"truth-scores\"></div></section>\n");
 	fprintf(f, "<section id=\"hemi\"><h2>All directions at a glance</h2>\n"
 	           "<p class=\"note\">Mean over the selected region of each "
 	           "component against the light direction: θ is the radius "
@@ -720,6 +740,12 @@ static int write_page(struct rctx *c)
 	if (c->o->input)
 		fprintf(c->html,
 		        "<script src=\"data/full_input.js\"></script>\n");
+	static const char *const comps[] = {"body_diffuse", "light_diffuse",
+	                                    "body_specular", "light_specular"};
+	for (int i = 0; c->o->truth && i < 4; i++)
+		fprintf(c->html,
+		        "<script src=\"data/full_truth_%s.js\"></script>\n",
+		        comps[i]);
 	json_t *maps = json_object_get(c->meta, "maps"), *m;
 	size_t i;
 	json_array_foreach(maps, i, m)
@@ -787,6 +813,7 @@ static int write_all(struct rctx *c)
 	        .input = c->o->input,
 	        .pass = c->o->pass,
 	        .no_verify = c->o->no_verify,
+	        .truth = c->o->truth,
 	        .panel = c->panel,
 	        .relight_max = c->o->relight_max > 0 ? c->o->relight_max : 64,
 	};
@@ -821,8 +848,8 @@ int report_run(const struct report_opts *o, const char *out, char *msg,
 		return rfail(&c, OGM_ERR_INVAL,
 		             "need --separated and --analysis");
 	const char *const inputs[] = {o->separated, o->analysis, o->evaluation,
-	                              o->input};
-	if ((err = ogm_outdir_check(&od, "report", out, inputs, 4, o->overwrite,
+	                              o->input, o->truth};
+	if ((err = ogm_outdir_check(&od, "report", out, inputs, 5, o->overwrite,
 	                            c.msg, c.len)))
 		return err;
 	if (!(c.summary = load_json(&c, o->separated, "summary.json", &err)) ||

@@ -10,7 +10,8 @@
  * colour bars, zoom/pan; hemisphere maps of region means over all
  * directions with a region selector; a relighting viewer; Fig. 3, 6, 7
  * (Chart.js), Table 2, Table 3 and the error maps of `ogm evaluate` when
- * given.
+ * given; with the simulator's truth each component next to it, the error
+ * maps and the scores.
  *
  * Every name in index.html is HTML-escaped; the page's script puts data
  * text in only as textContent; the Content-Security-Policy allows the
@@ -26,6 +27,7 @@ struct report_opts {
 	const char *analysis;      /* `ogm analyze` OUT (required) */
 	const char *evaluation;    /* `ogm evaluate` OUT or NULL */
 	const char *input;         /* the separated input (for its panel) */
+	const char *truth;         /* `ogm-sim truth` OUT or NULL */
 	const char *pass;          /* capture dataset pass */
 	double theta_deg, phi_deg; /* Fig. 5 direction (default: Table 2's) */
 	int have_direction;

@@ -23,6 +23,14 @@ struct img {
 	int grey;
 };
 
+/* Sums for one component's scores against truth (ours x, truth y). */
+struct score {
+	double n, sx, sy, se, sy2; /* count, Σx, Σy, Σ(x-y)², Σy² */
+};
+
+static const char *const comp_names[4] = {"body_diffuse", "light_diffuse",
+                                          "body_specular", "light_specular"};
+
 struct ictx {
 	const struct report_images_in *in;
 	const char *data;
@@ -34,6 +42,8 @@ struct ictx {
 	struct dataset *ds;
 	float *relight; /* planes of one direction */
 	float *hemi;    /* [dir][block][3] */
+	/* ours vs truth: per component (COMPONENTS order), per channel */
+	struct score sc[4][3];
 };
 
 /* Reads an EXR whole; with a check (a file of the capture dataset: its
@@ -92,6 +102,69 @@ static void block_mean(const float *src, int w, int h, int f, float *dst)
 		}
 }
 
+/* Adds ours (a) against truth (t), all planes, to the scores of
+ * component k. */
+static void score_add(struct ictx *c, int k, const struct img *a,
+                      const struct img *t)
+{
+	size_t np = (size_t)c->w * c->h;
+
+	for (int ch = 0; ch < (a->grey ? 1 : 3); ch++) {
+		struct score *s = &c->sc[k][ch];
+		for (size_t i = 0; i < np; i++) {
+			double x = a->pl[ch][i], y = t->pl[ch][i];
+			s->n += 1;
+			s->sx += x;
+			s->sy += y;
+			s->se += (x - y) * (x - y);
+			s->sy2 += y * y;
+		}
+	}
+}
+
+/* {mean, mean_truth, bias, rmse, relative_rmse} of some channels' sums
+ * pooled (relative_rmse null for a truth that is zero everywhere). */
+static json_t *score_json(const struct score *s, int nch)
+{
+	struct score a = {0};
+
+	for (int k = 0; k < nch; k++) {
+		a.n += s[k].n;
+		a.sx += s[k].sx;
+		a.sy += s[k].sy;
+		a.se += s[k].se;
+		a.sy2 += s[k].sy2;
+	}
+	if (a.n <= 0)
+		return json_null();
+	double rmse = sqrt(a.se / a.n), rms = sqrt(a.sy2 / a.n);
+	json_t *o = json_pack("{sfsfsfsf}", "mean", a.sx / a.n, "mean_truth",
+	                      a.sy / a.n, "bias", (a.sx - a.sy) / a.n, "rmse",
+	                      rmse);
+	json_object_set_new(o, "relative_rmse",
+	                    rms > 0 ? json_real(rmse / rms) : json_null());
+	return o;
+}
+
+/* meta.truth.scores: per component "all" channels pooled, and per
+ * channel for the RGB ones. */
+static json_t *scores_json(const struct ictx *c)
+{
+	static const char *const ch[3] = {"R", "G", "B"};
+	json_t *o = json_object();
+
+	for (int k = 0; k < 4; k++) {
+		int nch = k == 1 || k == 3 ? 1 : 3;
+		json_t *e = json_object();
+		json_object_set_new(e, "all", score_json(c->sc[k], nch));
+		for (int j = 0; nch == 3 && j < 3; j++)
+			json_object_set_new(e, ch[j],
+			                    score_json(&c->sc[k][j], 1));
+		json_object_set_new(o, comp_names[k], e);
+	}
+	return o;
+}
+
 /* DATA/NAME.js: the image's planes (1 or 3) at full resolution. */
 static int write_full(struct ictx *c, const char *name, const struct img *im)
 {
@@ -146,14 +219,36 @@ static double dir_angle(const struct ictx *c, int d, const char *k)
 	        json_object_get(json_array_get(dirs, (size_t)d), k));
 }
 
-/* Loads direction d's input (when given), body and light specular. */
-static int load_dir(struct ictx *c, int d, struct img im[3])
+/* The specular pair of a direction's file in a separate-OUT layout
+ * (ours or the truth) into im[0], im[1]. */
+static int load_specular(struct ictx *c, const char *dir, const char *file,
+                         struct img im[2])
 {
-	const char *file = dir_file(c, d);
 	char p[PATH_MAX];
 	int err;
 
-	memset(im, 0, 3 * sizeof(*im));
+	path_join(p, sizeof(p), dir, "body_specular", file);
+	if ((err = load(c, p, NULL, &im[0])))
+		return err;
+	path_join(p, sizeof(p), dir, "light_specular", file);
+	if ((err = load(c, p, NULL, &im[1])))
+		return err;
+	if (im[0].grey || !im[1].grey)
+		return ogm_errmsg_set(c->msg, c->len, OGM_ERR_FORMAT,
+		                      "%s/*/%s: want an RGB body specular and a "
+		                      "Y light specular",
+		                      dir, file);
+	return OGM_OK;
+}
+
+/* Loads direction d's input (when given), body and light specular, and
+ * with truth the truth's two. */
+static int load_dir(struct ictx *c, int d, struct img im[5])
+{
+	const char *file = dir_file(c, d);
+	int err;
+
+	memset(im, 0, 5 * sizeof(*im));
 	if (c->ds) {
 		int k = dataset_find(c->ds, dir_angle(c, d, "theta_deg"),
 		                     dir_angle(c, d, "phi_deg"));
@@ -169,18 +264,17 @@ static int load_dir(struct ictx *c, int d, struct img im[3])
 		    (err = load(c, dataset_at(c->ds, k)->path, check, &im[0])))
 			return err;
 	}
-	path_join(p, sizeof(p), c->in->separated, "body_specular", file);
-	if ((err = load(c, p, NULL, &im[1])))
+	if ((err = load_specular(c, c->in->separated, file, &im[1])))
 		return err;
-	path_join(p, sizeof(p), c->in->separated, "light_specular", file);
-	return load(c, p, NULL, &im[2]);
+	return c->in->truth ? load_specular(c, c->in->truth, file, &im[3])
+	                    : OGM_OK;
 }
 
 /* One direction: relight/dNNNN.js, its hemisphere row, and at the panel
  * direction the full-resolution files. */
 static int one_dir(struct ictx *c, int d)
 {
-	struct img im[3];
+	struct img im[5];
 	size_t rn = (size_t)c->rw * c->rh;
 	int nb = c->gw * c->gh, np = 0, err;
 	char p[PATH_MAX], file[64], key[64];
@@ -188,13 +282,14 @@ static int one_dir(struct ictx *c, int d)
 	if ((err = load_dir(c, d, im)))
 		goto out;
 	/* the page's planes: input and body specular RGB, light specular Y */
-	if ((im[0].exr && im[0].grey) || im[1].grey || !im[2].grey) {
-		err = ogm_errmsg_set(
-		        c->msg, c->len, OGM_ERR_FORMAT,
-		        "%s: want an RGB input and body specular, a "
-		        "Y light specular",
-		        dir_file(c, d));
+	if (im[0].exr && im[0].grey) {
+		err = ogm_errmsg_set(c->msg, c->len, OGM_ERR_FORMAT,
+		                     "%s: want an RGB input", dir_file(c, d));
 		goto out;
+	}
+	if (c->in->truth) {
+		score_add(c, 2, &im[1], &im[3]);
+		score_add(c, 3, &im[2], &im[4]);
 	}
 	for (int i = c->ds ? 0 : 1; i < 3; i++)
 		for (int k = 0; k < (im[i].grey ? 1 : 3); k++)
@@ -213,16 +308,59 @@ static int one_dir(struct ictx *c, int d)
 	if (d == c->in->panel &&
 	    ((c->ds && (err = write_full(c, "input", &im[0]))) ||
 	     (err = write_full(c, "body_specular", &im[1])) ||
-	     (err = write_full(c, "light_specular", &im[2]))))
+	     (err = write_full(c, "light_specular", &im[2])) ||
+	     (c->in->truth &&
+	      ((err = write_full(c, "truth_body_specular", &im[3])) ||
+	       (err = write_full(c, "truth_light_specular", &im[4]))))))
 		goto out;
 out:
-	for (int i = 0; i < 3; i++)
+	for (int i = 0; i < 5; i++)
 		ogm_exr_free(im[i].exr);
 	return err;
 }
 
+/* The diffuse pair of a separate-OUT layout (ours or the truth). */
+static int load_diffuse(struct ictx *c, const char *dir, struct img im[2])
+{
+	char p[PATH_MAX];
+	int err;
+
+	path_join(p, sizeof(p), dir, "body_diffuse.exr", NULL);
+	if ((err = load(c, p, NULL, &im[0])))
+		return err;
+	path_join(p, sizeof(p), dir, "light_diffuse.exr", NULL);
+	if ((err = load(c, p, NULL, &im[1])))
+		return err;
+	if (im[0].grey || !im[1].grey)
+		return ogm_errmsg_set(c->msg, c->len, OGM_ERR_FORMAT,
+		                      "%s: body diffuse must be RGB, light "
+		                      "diffuse Y",
+		                      dir);
+	return OGM_OK;
+}
+
+/* full_truth_body_diffuse.js, full_truth_light_diffuse.js and their
+ * scores against ours (im). */
+static int truth_diffuse(struct ictx *c, const struct img im[2])
+{
+	struct img t[2];
+	int err;
+
+	memset(t, 0, sizeof(t));
+	if (!(err = load_diffuse(c, c->in->truth, t)) &&
+	    !(err = write_full(c, "truth_body_diffuse", &t[0])))
+		err = write_full(c, "truth_light_diffuse", &t[1]);
+	if (!err) {
+		score_add(c, 0, &im[0], &t[0]);
+		score_add(c, 1, &im[1], &t[1]);
+	}
+	ogm_exr_free(t[0].exr);
+	ogm_exr_free(t[1].exr);
+	return err;
+}
+
 /* full_body_diffuse.js, full_light_diffuse.js, relight_diffuse.js,
- * hemi_diffuse.js */
+ * hemi_diffuse.js (and the truth's diffuse files) */
 static int diffuse(struct ictx *c)
 {
 	struct img im[2];
@@ -236,22 +374,10 @@ static int diffuse(struct ictx *c)
 	err = !rv || !hv ? ogm_errmsg_set(c->msg, c->len, OGM_ERR_NOMEM,
 	                                  "report: diffuse data")
 	                 : OGM_OK;
-	path_join(p, sizeof(p), c->in->separated, "body_diffuse.exr", NULL);
-	if (!err && !(err = load(c, p, NULL, &im[0]))) {
-		path_join(p, sizeof(p), c->in->separated, "light_diffuse.exr",
-		          NULL);
-		err = load(c, p, NULL, &im[1]);
-	}
-	if (!err &&
-	    (err = im[0].grey || !im[1].grey
-	                   ? ogm_errmsg_set(c->msg, c->len, OGM_ERR_FORMAT,
-	                                    "%s: body diffuse must be "
-	                                    "RGB, light diffuse Y",
-	                                    c->in->separated)
-	                   : OGM_OK))
-		goto out;
-	if (err || (err = write_full(c, "body_diffuse", &im[0])) ||
-	    (err = write_full(c, "light_diffuse", &im[1])))
+	if (err || (err = load_diffuse(c, c->in->separated, im)) ||
+	    (err = write_full(c, "body_diffuse", &im[0])) ||
+	    (err = write_full(c, "light_diffuse", &im[1])) ||
+	    (c->in->truth && (err = truth_diffuse(c, im))))
 		goto out;
 	for (int k = 0; k < 4; k++)
 		block_mean(k < 3 ? im[0].pl[k] : im[1].pl[0], c->w, c->h, c->f,
@@ -295,6 +421,11 @@ static void describe(const struct ictx *c, json_t *meta, int ndir)
 	json_object_set_new(
 	        meta, "hemi",
 	        json_pack("{sisisi}", "w", c->gw, "h", c->gh, "block", c->b));
+	if (c->in->truth)
+		json_object_set_new(
+		        meta, "truth",
+		        json_pack("{sssiso}", "dir", c->in->truth, "directions",
+		                  ndir, "scores", scores_json(c)));
 }
 
 int report_images_write(const struct report_images_in *in, const char *datadir,

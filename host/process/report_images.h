@@ -16,7 +16,15 @@
  *                      input's (R+G+B)/3 (NaN without input), body_specular
  *                      (R+G+B)/3, light_specular; hemi_diffuse.js the
  *                      diffuse components' block means [block][2]
- * and describes them in meta ("image", "relight", "hemi", "directions",
+ * With truth (the `ogm-sim truth` layout, the same file names) also
+ *   full_truth_NAME.js the truth's four components as the full_ files
+ *                      (the specular ones at the panel direction)
+ * and its scores over every pixel, direction and channel in meta "truth"
+ * ({dir, directions, scores: {COMPONENT: {all, R, G, B: {mean,
+ * mean_truth, bias, rmse, relative_rmse}}}}, the channels for the RGB
+ * components; relative_rmse = RMSE / RMS of the truth, as `ogm evaluate
+ * --truth` defines it).
+ * It describes them in meta ("image", "relight", "hemi", "directions",
  * "panel"). The hemisphere maps' region selector works on that block grid,
  * so its size does not grow with the image (648 x 16 x 16 x 3 floats).
  */
@@ -33,6 +41,7 @@ struct report_images_in {
 	const char *input;     /* the separated input or NULL */
 	const char *pass;      /* its pass, for a capture dataset */
 	int no_verify;         /* do not check input files against a manifest */
+	const char *truth;     /* `ogm-sim truth` OUT or NULL */
 	int panel;       /* index (in summary's directions) of the panel */
 	int relight_max; /* long side of the relighting images */
 };

@@ -7,7 +7,7 @@ browser, its CSP enforcement and file:// rules are not ours), our-code-only
 for the numbers, which are checked against summary.json written by
 `ogm separate` (not by the report).
 
-Usage: report_browser.py REPORT_DIR SEPARATED_DIR SHOT_DIR
+Usage: report_browser.py REPORT_DIR SEPARATED_DIR SHOT_DIR [EVAL_DIR TRUTH_DIR]
 
 Opens REPORT_DIR/index.html from file:// and checks: no console error, no
 CSP violation, the page's own error list empty; every canvas drawn
@@ -15,8 +15,13 @@ CSP violation, the page's own error list empty; every canvas drawn
 direction's data (its image mean equals that direction's input_mean and
 specular means in summary.json, and the two differ); the region selector
 (a mouse drag in the component images) changes the hemisphere maps and
-their region text; zoom changes the drawn image. Screenshots of the whole
-page and of each section go to SHOT_DIR.
+their region text; zoom changes the drawn image. With EVAL_DIR (`ogm
+evaluate --truth`) and TRUTH_DIR (`ogm-sim truth`), the truth section: its
+panels and error maps drawn, the truth panels' channel means equal the
+truth's own summary.json (diffuse) and evaluate's per-direction truth mean
+at the panel direction (specular), and the page's scores (computed by the
+report) equal the ones `ogm evaluate --truth` wrote. Screenshots of the
+whole page and of each section go to SHOT_DIR.
 """
 import json
 import os
@@ -84,6 +89,78 @@ def shot(drv, shots, name, element_id=None):
     print("     screenshot " + path)
 
 
+def check_truth(drv, summary, ev_dir, truth_dir):
+    """The truth section against evaluate's and the truth's own files."""
+    ev = json.load(open(os.path.join(ev_dir, "evaluation.json")))
+    ts = json.load(open(os.path.join(truth_dir, "summary.json")))
+
+    def means(cid):
+        v = drv.find_element(By.ID, cid).get_attribute("data-means")
+        return [float(x) for x in v.split(",")] if v else None
+
+    bd = means("truth-t-body_diffuse")
+    check(bd and all(close(a, b, 1e-5) for a, b in
+                     zip(bd, ts["mean"]["body_diffuse"])),
+          "truth: body diffuse panel means %s = truth summary %s" %
+          (bd, ts["mean"]["body_diffuse"]))
+    ld = means("truth-t-light_diffuse")
+    check(ld and close(ld[0], ts["mean"]["light_diffuse"], 1e-5),
+          "truth: light diffuse panel mean %s = truth summary %s" %
+          (ld, ts["mean"]["light_diffuse"]))
+    # the specular truth at the panel direction: evaluate's mean of
+    # (R+G+B)/3 of body + light specular truth there
+    meta = drv.execute_script("return OGM.data.meta")
+    d = summary["directions"][meta["panel"]]
+    row = [r for r in ev["per_direction"]
+           if r["theta_deg"] == d["theta_deg"] and
+           r["phi_deg"] == d["phi_deg"]][0]
+    bs, ls = means("truth-t-body_specular"), means("truth-t-light_specular")
+    spec = sum(bs) / 3 + ls[0]
+    check(close(spec, row["specular_true"], 1e-5),
+          "truth: specular panels at (%g, %g): %g = evaluate's %g" %
+          (d["theta_deg"], d["phi_deg"], spec, row["specular_true"]))
+    ours = means("truth-o-body_specular")
+    check(all(close(a, b, 1e-5) for a, b in
+              zip(ours, d["body_specular_mean"])),
+          "truth: our body specular panel = summary %s" %
+          d["body_specular_mean"])
+    # the page's scores against evaluate's
+    n = 0
+    for comp in ("body_diffuse", "light_diffuse", "body_specular",
+                 "light_specular"):
+        ref = ev["truth"]["ours"][comp]
+        for stat in ("bias", "rmse", "relative_rmse"):
+            td = drv.find_elements(By.CSS_SELECTOR,
+                                   'td[data-comp="%s"][data-ch="all"]'
+                                   '[data-stat="%s"]' % (comp, stat))
+            v = float(td[0].get_attribute("data-value")) if td else None
+            ok = v is not None and close(v, ref[stat], 1e-4)
+            n += ok
+            if not ok:
+                check(False, "truth score %s %s: page %s, evaluate %s" %
+                      (comp, stat, v, ref[stat]))
+        if comp in ("body_diffuse", "body_specular"):
+            for ch in "RGB":
+                refc = ev["truth"]["ours_per_channel"][comp][ch]
+                td = drv.find_elements(By.CSS_SELECTOR,
+                                       'td[data-comp="%s"][data-ch="%s"]'
+                                       '[data-stat="relative_rmse"]' %
+                                       (comp, ch))
+                v = float(td[0].get_attribute("data-value")) if td else None
+                ok = v is not None and close(v, refc["relative_rmse"], 1e-4)
+                n += ok
+                if not ok:
+                    check(False, "truth rRMSE %s %s: page %s, evaluate %s" %
+                          (comp, ch, v, refc["relative_rmse"]))
+    check(n == 4 * 3 + 2 * 3, "truth: %d scores equal evaluate's" % n)
+    # the error map follows the channel choice
+    e0 = canvas_stats(drv, "truth-e-body_specular")[1]
+    Select(drv.find_element(By.ID, "truth-channel")).select_by_value("2")
+    check(canvas_stats(drv, "truth-e-body_specular")[1] != e0,
+          "truth: the error map changes with the channel")
+    Select(drv.find_element(By.ID, "truth-channel")).select_by_value("mean")
+
+
 def main():
     rep, sep, shots = sys.argv[1:4]
     os.makedirs(shots, exist_ok=True)
@@ -113,11 +190,16 @@ def main():
                 "var f = document.getElementById(arguments[0])"
                 ".closest('figure'); return f ? f.textContent : ''", cid)
             check(st and (st[0] >= 3 or (st[0] >= 1 and
-                                         "flat at this scale" in cap)),
+                                         ("flat at this scale" in cap or
+                                          "uniform: every pixel" in cap))),
                   "canvas %s drawn (%s colours)" % (cid, st and st[0]))
         nbars = drv.execute_script(
             "return document.querySelectorAll('canvas.cbar').length")
         check(nbars >= 8, "colour bars drawn (%d)" % nbars)
+
+        if len(sys.argv) > 5:
+            check_truth(drv, summary, sys.argv[4], sys.argv[5])
+            shot(drv, shots, "truth", "truth")
 
         # the relighting viewer at two directions: the right file's data
         shown = []

@@ -694,9 +694,10 @@ static void test_report(const char *python, const char *script, const char *ogm,
 	    "%s -q separate %s %s && %s -q evaluate --crossed %s/crossed "
 	    "--parallel %s/parallel --truth %s/truth %s %s && %s -q "
 	    "analyze --truth %s/truth %s %s %s && %s -q report "
-	    "--separated %s --analysis %s --evaluation %s --input %s %s",
+	    "--separated %s --analysis %s --evaluation %s --input %s "
+	    "--truth %s/truth %s",
 	    ogm, in, sep, ogm, dir, dir, dir, sep, ev, ogm, dir, in, sep, an,
-	    ogm, sep, an, ev, in, rep);
+	    ogm, sep, an, ev, in, dir, rep);
 	CHECK_EQ(WEXITSTATUS(system(cmd)), 0);
 	fmt(p, sizeof(p), "%s/index.html", rep);
 	CHECK(access(p, F_OK) == 0);
@@ -706,8 +707,8 @@ static void test_report(const char *python, const char *script, const char *ogm,
 	    "%s/index.html",
 	    rep);
 	CHECK(WEXITSTATUS(system(cmd)) == 1); /* grep: no match */
-	fmt(cmd, sizeof(cmd), "%s %s %s %s %s", python, script, rep, sep,
-	    shots);
+	fmt(cmd, sizeof(cmd), "%s %s %s %s %s %s %s/truth", python, script,
+	    rep, sep, shots, ev, dir);
 	CHECK_EQ(WEXITSTATUS(system(cmd)), 0);
 }
 

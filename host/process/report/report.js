@@ -223,13 +223,19 @@ document.addEventListener('securitypolicyviolation', function (e) {
       d[4 * i + 3] = 255;
     }
     g.putImageData(img, 0, 0);
-    var big = 0;
+    var big = 0, lo = Infinity, hi = -Infinity;
     planes.forEach(function (p) {
-      for (var j = 0; j < p.length; j++)
+      for (var j = 0; j < p.length; j++) {
         if (Math.abs(p[j]) > big) big = Math.abs(p[j]);
+        if (p[j] < lo) lo = p[j];
+        if (p[j] > hi) hi = p[j];
+      }
     });
+    /* a uniform image says so: one colour is then not a drawing fault */
     this.cap.textContent = this.title + (big < scale / 100
-      ? ' — flat at this scale: largest |value| ' + fmt(big) : '');
+      ? ' — flat at this scale: largest |value| ' + fmt(big)
+      : planes.length === 1 && lo === hi ? ' — uniform: every pixel ' +
+        fmt(lo) : '');
     this.bar.textContent = '';
     colourBar(this.bar, kind === 'rgb' ? 'grey' : kind, scale,
               (unit || UNIT) + (kind === 'rgb' ? ' (per channel)' : ''));
@@ -388,6 +394,117 @@ document.addEventListener('securitypolicyviolation', function (e) {
     paint();
     state.imageView = view;
     return view;
+  }
+
+  /* ---- section: against the simulator's truth ---- */
+  function mean(p) {
+    var s = 0;
+    for (var i = 0; i < p.length; i++) s += p[i];
+    return s / p.length;
+  }
+
+  function truthScores(scores) {
+    var box = document.getElementById('truth-scores');
+    var t = el('table', 'scores', null, box), hr = el('tr', null, null, t);
+    t.id = 'truth-scores-table';
+    ['component', 'channel', 'mean ours', 'mean truth', 'bias', 'RMSE',
+     'rRMSE'].forEach(function (h) { el('th', null, h, hr); });
+    var STATS = [['mean', 4], ['mean_truth', 4], ['bias', 4], ['rmse', 4],
+                 ['relative_rmse', 'pct']];
+    COMPONENTS.forEach(function (c) {
+      var e = scores[c[0]] || {};
+      ['all', 'R', 'G', 'B'].forEach(function (ch) {
+        var s = e[ch];
+        if (!s) return;
+        var r = el('tr', ch === 'all' ? 'pooled' : null, null, t);
+        el('th', null, ch === 'all' ? c[1] : '', r);
+        el('td', null, ch === 'all' ? (c[2] === 3 ? 'R, G, B' : 'Y') : ch, r);
+        STATS.forEach(function (st) {
+          var v = s[st[0]], td;
+          if (v === null || v === undefined || !isFinite(v))
+            td = el('td', null, '–', r);
+          else if (st[1] === 'pct')
+            td = el('td', null, (100 * v).toFixed(1) + ' %', r);
+          else
+            td = el('td', null, (st[0] === 'bias' && v >= 0 ? '+' : '') +
+                    v.toFixed(st[1]), r);
+          td.dataset.comp = c[0];
+          td.dataset.ch = ch;
+          td.dataset.stat = st[0];
+          td.dataset.value = String(v);
+        });
+      });
+    });
+    el('p', 'note', 'Means, bias and RMSE in reflectance factor (white ' +
+       'standard = 1); rRMSE in per cent.', box);
+  }
+
+  function truthSection(meta, state) {
+    var tr = meta.truth, rows = document.getElementById('truth-rows');
+    if (!tr || !rows) return;
+    var W = meta.image.w, H = meta.image.h, n = W * H, view = new View();
+    var ctl = document.getElementById('truth-controls');
+    var d = meta.directions[meta.panel];
+    var opt = {scale: 'component', ch: 'mean'}, list = [];
+    COMPONENTS.forEach(function (c) {
+      var nc = c[2], row = el('div', 'panels truthrow', null, rows);
+      var ours = floats(OGM.data['full/' + c[0]]);
+      var truth = floats(OGM.data['full/truth_' + c[0]]);
+      var at = /specular/.test(c[0]) ? ' at θ = ' + d[0] + '°, φ = ' + d[1] +
+               '°' : '';
+      var it = {c: c, nc: nc, o: planes(ours, n, nc, 0),
+                t: planes(truth, n, nc, 0),
+                po: new Panel(row, c[1] + ', ours' + at, view, W, H),
+                pt: new Panel(row, c[1] + ', truth' + at, view, W, H),
+                pe: new Panel(row, c[1] + ', ours − truth', view, W, H)};
+      it.po.canvas.id = 'truth-o-' + c[0];
+      it.pt.canvas.id = 'truth-t-' + c[0];
+      it.pe.canvas.id = 'truth-e-' + c[0];
+      /* for tests: the channel means of what each panel draws */
+      it.pt.canvas.dataset.means = it.t.map(mean).join(',');
+      it.po.canvas.dataset.means = it.o.map(mean).join(',');
+      list.push(it);
+    });
+    /* ours − truth of the chosen channel ((R+G+B)/3 by default) */
+    function err(it) {
+      var e = new Float32Array(n);
+      for (var i = 0; i < n; i++) {
+        if (it.nc === 1) e[i] = it.o[0][i] - it.t[0][i];
+        else if (opt.ch === 'mean')
+          e[i] = (it.o[0][i] + it.o[1][i] + it.o[2][i] - it.t[0][i] -
+                  it.t[1][i] - it.t[2][i]) / 3;
+        else e[i] = it.o[opt.ch][i] - it.t[opt.ch][i];
+      }
+      return [e];
+    }
+    function paint() {
+      list.forEach(function (it) { it.e = err(it); });
+      var all = quantile([].concat.apply([], list.map(function (it) {
+        return it.o.concat(it.t);
+      })), 0.995);
+      var eall = quantile(list.map(function (it) { return it.e[0]; }),
+                          0.995, true);
+      list.forEach(function (it) {
+        var s = opt.scale === 'all' ? all : quantile(it.o.concat(it.t), 0.995);
+        var es = opt.scale === 'all' ? eall : quantile(it.e, 0.995, true);
+        var kind = it.nc === 3 ? 'rgb' : 'grey';
+        it.po.set(it.o, kind, s);
+        it.pt.set(it.t, kind, s);
+        it.pe.set(it.e, 'diverging', es,
+                  (it.nc === 1 ? '' : opt.ch === 'mean' ? '(R+G+B)/3, '
+                   : 'RGB'[opt.ch] + ' channel, ') + UNIT);
+      });
+    }
+    select(ctl, 'scale', [['component', 'one per component (ours and ' +
+                           'truth together)'], ['all', 'one for all']],
+           function (v) { opt.scale = v; paint(); }).id = 'truth-scale';
+    select(ctl, 'error of', [['mean', '(R+G+B)/3'], ['0', 'R'], ['1', 'G'],
+                             ['2', 'B']],
+           function (v) { opt.ch = v === 'mean' ? v : Number(v); paint(); })
+      .id = 'truth-channel';
+    zoomControls(ctl, view);
+    paint();
+    truthScores(tr.scores || {});
   }
 
   /* ---- section: hemisphere maps ---- */
@@ -706,11 +823,6 @@ document.addEventListener('securitypolicyviolation', function (e) {
                  '(R+G+B)/3, ' + UNIT);
       }
     }
-    function mean(p) {
-      var s = 0;
-      for (var i = 0; i < p.length; i++) s += p[i];
-      return s / p.length;
-    }
     function select_(i) {
       var d = dirs[i];
       thSel.value = String(d[0]);
@@ -919,6 +1031,7 @@ document.addEventListener('securitypolicyviolation', function (e) {
     if (!meta) return fail('data/meta.js did not load');
     try {
       imagesSection(meta, state);
+      truthSection(meta, state);
       hemiSection(meta, state);
       figures(meta);
       mapsSection(meta);
