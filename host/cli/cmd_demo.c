@@ -17,10 +17,12 @@
 #include <time.h>
 #include <unistd.h>
 
+#include <jansson.h>
+
 #include "acquire/capture.h" // struct capture_stats
 #include "cli/cmd_args.h"    // cmd_args_size
 #include "cli/commands.h"
-#include "cli/demo.h"      // demo_capture, demo_find_sim
+#include "cli/demo.h"      // demo_capture, demo_find_sim, demo_truth
 #include "common/errmsg.h" // ogm_errmsg_status
 #include "ogm_err.h"
 #include "process/analyze.h"  // analyze_run
@@ -34,8 +36,10 @@ static const char usage[] =
         "Run the whole pipeline with no hardware: start ogm-sim, "
         "capture the default plan\n(648 directions x 6 exposures, "
         "dark + white + sample) of a simulated sample in\nvirtual "
-        "time, separate it into the four components and write the "
-        "report.\n"
+        "time, separate it into the four components, write the "
+        "simulator's exact\ncomponents of the sample (OUT/truth, "
+        "`ogm-sim truth`) and the report, which\nshows the separation "
+        "against them.\n"
         "  -o, --output DIR   where to put everything (default "
         "ogm-demo-DATE)\n"
         "  --sample NAME      simulated sample (default silk-red): "
@@ -164,12 +168,46 @@ static int parse_args(int argc, char **argv, struct args *a)
 	return -1;
 }
 
-/* The processing of the captured dataset, each stage's output in OUT;
- * without the polarized passes there is no Table 3, so no evaluation. */
-static int process(const char *out, const char *dataset, const char *sep,
-                   int polarized)
+/* OUT/truth: the simulator's exact components of the captured sample, at
+ * the manifest's camera angles and stage; NULL when they cannot be had. */
+static const char *truth(const struct args *a, const char *out,
+                         const char *dataset, char *buf, size_t cap)
 {
-	char ana[1100], rep[1100], eva[1100], msg[1024];
+	char p[1200], csv[1200];
+	json_t *m;
+	struct demo_truth_opts t = {.simbin = a->simbin,
+	                            .sample = a->sample,
+	                            .width = a->roi,
+	                            .height = a->roi_h,
+	                            .directions = csv,
+	                            .out = buf};
+
+	snprintf(p, sizeof p, "%s/manifest.json", dataset);
+	snprintf(csv, sizeof csv, "%s/reflectance/sample/directions.csv",
+	         dataset);
+	snprintf(buf, cap, "%s/truth", out);
+	m = json_load_file(p, 0, NULL);
+	t.camera_theta_deg = json_number_value(json_object_get(
+	        json_object_get(m, "rig"), "camera_theta_deg"));
+	t.camera_phi_deg = json_number_value(
+	        json_object_get(json_object_get(m, "rig"), "camera_phi_deg"));
+	t.stage_deg = json_number_value(
+	        json_object_get(json_object_get(m, "plan"), "stage_deg"));
+	json_decref(m);
+	log_info("ogm-sim truth ... -o %s", buf);
+	return demo_truth(&t) ? NULL : buf;
+}
+
+/* The processing of the captured dataset, each stage's output in OUT;
+ * without the polarized passes there is no Table 3, so no evaluation.
+ * The simulator's truth goes to analyze (Table 2's truth row), evaluate
+ * and the report. */
+static int process(const struct args *a, const char *dataset,
+                   const char *sep)
+{
+	const char *out = a->out, *tr;
+	int polarized = a->polarized;
+	char ana[1100], rep[1100], eva[1100], msg[1024], tbuf[1100];
 	struct separate_opts so;
 	struct analyze_opts ao;
 	struct evaluate_opts eo;
@@ -187,10 +225,13 @@ static int process(const char *out, const char *dataset, const char *sep,
 	if (err)
 		return ogm_errmsg_status("separate", err, msg);
 
+	if (!(tr = truth(a, out, dataset, tbuf, sizeof tbuf)))
+		return 1;
 	log_info("ogm analyze %s %s -o %s", dataset, sep, ana);
 	analyze_opts_default(&ao);
 	ao.input = dataset;
 	ao.separated = sep;
+	ao.truth = tr;
 	err = analyze_run(&ao, ana, msg, sizeof msg);
 	if (err)
 		return ogm_errmsg_status("analyze", err, msg);
@@ -201,6 +242,7 @@ static int process(const char *out, const char *dataset, const char *sep,
 		evaluate_opts_default(&eo);
 		eo.dataset = dataset;
 		eo.separated = sep;
+		eo.truth = tr;
 		err = evaluate_run(&eo, eva, msg, sizeof msg);
 		if (err)
 			return ogm_errmsg_status("evaluate", err, msg);
@@ -212,14 +254,15 @@ static int process(const char *out, const char *dataset, const char *sep,
 	ro.analysis = ana;
 	ro.input = dataset;
 	ro.evaluation = polarized ? eva : NULL;
+	ro.truth = tr;
 	ro.overwrite = 1;
 	err = report_run(&ro, rep, msg, sizeof msg);
 	if (err)
 		return ogm_errmsg_status("report", err, msg);
 
-	printf("dataset:   %s\nseparated: %s\nanalysis:  %s\n"
+	printf("dataset:   %s\nseparated: %s\ntruth:     %s\nanalysis:  %s\n"
 	       "report:    %s/index.html\n",
-	       dataset, sep, ana, rep);
+	       dataset, sep, tr, ana, rep);
 	return 0;
 }
 
@@ -274,5 +317,5 @@ int cmd_demo(int argc, char **argv)
 	printf("capture: %u directions, %u frames, %.2f h of rig time in "
 	       "%.1f s\n",
 	       st.directions_done, st.frames, st.rig_us / 3.6e9, st.wall_s);
-	return process(a.out, dataset, sep, a.polarized);
+	return process(&a, dataset, sep);
 }

@@ -4,6 +4,7 @@
 #include <getopt.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 
 #include "cli/cmd_args.h" // cmd_args_output
 #include "cli/commands.h"
@@ -34,10 +35,20 @@ static void usage(FILE *f)
 	        "it, error maps, scores\n"
 	        "  --theta T --phi P direction of the component panels "
 	        "(default: Table 2's)\n"
-	        "  --relight-size N  long side of the relighting viewer's "
-	        "images (default 64;\n"
-	        "                    about directions x 7 x N^2 x 2.7 "
-	        "bytes of them)\n"
+	        "  --relight-size N|full|auto\n"
+	        "                    long side of the relighting viewer's "
+	        "images (block means);\n"
+	        "                    auto (default): full resolution if its "
+	        "files fit the budget,\n"
+	        "                    else the largest size that does. They "
+	        "take directions x 7\n"
+	        "                    x pixels x 2.7 bytes (4 planes without "
+	        "--input): 648 x 64^2\n"
+	        "                    50 MB, 648 x 512^2 3.2 GB at full, 50 MB "
+	        "at 64\n"
+	        "  --relight-budget MB  the budget of auto (default 64 MB); "
+	        "each direction's file\n"
+	        "                    is loaded only when shown\n"
 	        "  --force           replace an existing OUT\n"
 	        "  --no-verify       do not check --input's files against "
 	        "its manifest.json\n"
@@ -62,6 +73,7 @@ int cmd_report(int argc, char **argv)
 	        {"no-verify", no_argument, NULL, 'V'},
 	        {"no-progress", no_argument, NULL, 'q'},
 	        {"relight-size", required_argument, NULL, 'R'},
+	        {"relight-budget", required_argument, NULL, 'B'},
 	        {"help", no_argument, NULL, 'h'},
 	        {NULL, 0, NULL, 0},
 	};
@@ -110,12 +122,31 @@ int cmd_report(int argc, char **argv)
 			break;
 		case 'R':
 			errno = 0;
+			if (!strcmp(optarg, "full") || !strcmp(optarg, "auto")) {
+				o.relight_max = optarg[0] == 'f'
+				                        ? REPORT_RELIGHT_FULL
+				                        : 0;
+				break;
+			}
 			o.relight_max = (int)strtol(optarg, &end, 10);
 			if (!*optarg || *end || errno || o.relight_max < 1 ||
 			    o.relight_max > 4096) {
 				fprintf(stderr,
 				        "ogm report: --relight-size '%s': want "
-				        "1..4096 pixels\n",
+				        "1..4096 pixels, full or auto\n",
+				        optarg);
+				return 2;
+			}
+			break;
+		case 'B':
+			errno = 0;
+			o.relight_budget_mb = (int)strtol(optarg, &end, 10);
+			if (!*optarg || *end || errno ||
+			    o.relight_budget_mb < 1 ||
+			    o.relight_budget_mb > 100000) {
+				fprintf(stderr,
+				        "ogm report: --relight-budget '%s': want "
+				        "1..100000 MB\n",
 				        optarg);
 				return 2;
 			}

@@ -95,6 +95,56 @@ int demo_sim_start(struct demo_sim *d, const char *ogm_sim,
 	return OGM_ERR_TIMEOUT;
 }
 
+int demo_truth(const struct demo_truth_opts *o)
+{
+	char size[48], cam[64], stage[32];
+	const char *argv[16];
+	int n = 0, status;
+	pid_t pid;
+
+	snprintf(size, sizeof size, "%ux%u", o->width, o->height);
+	snprintf(cam, sizeof cam, "%.17g,%.17g", o->camera_theta_deg,
+	         o->camera_phi_deg);
+	snprintf(stage, sizeof stage, "%.17g", o->stage_deg);
+	argv[n++] = o->simbin;
+	argv[n++] = "truth";
+	argv[n++] = "--sample";
+	argv[n++] = o->sample;
+	argv[n++] = "--size";
+	argv[n++] = size;
+	argv[n++] = "--seed";
+	argv[n++] = "1"; /* ogm-sim serve's default, which the demo runs */
+	argv[n++] = "--camera";
+	argv[n++] = cam;
+	argv[n++] = "--stage";
+	argv[n++] = stage;
+	argv[n++] = o->directions;
+	argv[n++] = o->out;
+	argv[n] = NULL;
+	pid = fork();
+	if (pid < 0) {
+		log_error("fork: %s", strerror(errno));
+		return OGM_ERR_IO;
+	}
+	if (pid == 0) {
+		execv(o->simbin, (char *const *)argv);
+		fprintf(stderr, "ogm: cannot run %s: %s\n", o->simbin,
+		        strerror(errno));
+		_exit(127);
+	}
+	while (waitpid(pid, &status, 0) < 0)
+		if (errno != EINTR) {
+			log_error("waitpid: %s", strerror(errno));
+			return OGM_ERR_IO;
+		}
+	if (!WIFEXITED(status) || WEXITSTATUS(status)) {
+		log_error("%s truth failed (status %d)", o->simbin,
+		          WIFEXITED(status) ? WEXITSTATUS(status) : -1);
+		return OGM_ERR_IO;
+	}
+	return OGM_OK;
+}
+
 void demo_sim_stop(struct demo_sim *d)
 {
 	if (d->pid > 0) {

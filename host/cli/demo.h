@@ -33,6 +33,20 @@ void demo_sim_stop(struct demo_sim *d);
 /* Path of ogm-sim next to the running ogm (buf of cap bytes). */
 int demo_find_sim(char *buf, size_t cap);
 
+/* The simulator's exact components for a captured sample (`ogm-sim
+ * truth`, the `ogm separate` layout) at the capture's size and geometry,
+ * for the same file names. */
+struct demo_truth_opts {
+	const char *simbin, *sample;
+	unsigned width, height;
+	double camera_theta_deg, camera_phi_deg, stage_deg;
+	const char *directions; /* a directions.csv (theta_deg,phi_deg,file) */
+	const char *out;
+};
+
+/* Runs ogm-sim truth and waits: OGM_OK, or OGM_ERR_IO (logged). */
+int demo_truth(const struct demo_truth_opts *o);
+
 /* What `ogm demo` captures. */
 struct demo_capture_opts {
 	const char *simbin; /* the ogm-sim binary */

@@ -815,7 +815,10 @@ static int write_all(struct rctx *c)
 	        .no_verify = c->o->no_verify,
 	        .truth = c->o->truth,
 	        .panel = c->panel,
-	        .relight_max = c->o->relight_max > 0 ? c->o->relight_max : 64,
+	        .relight_max = c->o->relight_max,
+	        .relight_budget_mb = c->o->relight_budget_mb > 0
+	                                     ? c->o->relight_budget_mb
+	                                     : REPORT_RELIGHT_BUDGET_MB,
 	};
 	char data[PATH_MAX + 8];
 	int err;

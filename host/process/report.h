@@ -22,6 +22,12 @@
 
 #include <stddef.h>
 
+#define REPORT_RELIGHT_FULL (-1)
+/* The default budget of the relighting files: the demo's 648 x 64^2 at
+ * full resolution (49.6 MB) fits, 648 x 512^2 gets 64 x 64 (docs/formats.md,
+ * "Report"). */
+#define REPORT_RELIGHT_BUDGET_MB 64
+
 struct report_opts {
 	const char *separated;     /* `ogm separate` OUT (required) */
 	const char *analysis;      /* `ogm analyze` OUT (required) */
@@ -33,7 +39,11 @@ struct report_opts {
 	int have_direction;
 	int overwrite;
 	int no_verify;   /* skip checking --input against its manifest */
-	int relight_max; /* long side of the relighting images (0: 64) */
+	/* long side of the relighting images: N pixels, REPORT_RELIGHT_FULL,
+	 * or 0 (default): full resolution if the relighting files fit
+	 * relight_budget_mb, else the largest size that does */
+	int relight_max;
+	int relight_budget_mb; /* 0: REPORT_RELIGHT_BUDGET_MB */
 	/* called after each stage of the report (may be NULL; the engine
 	 * never prints: util/log.h's log_progress_step fits) */
 	void (*progress)(void *ctx, unsigned done, unsigned total);

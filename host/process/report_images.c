@@ -415,9 +415,16 @@ static void describe(const struct ictx *c, json_t *meta, int ndir)
 	json_object_set_new(meta, "image",
 	                    json_pack("{sisisb}", "w", c->w, "h", c->h, "input",
 	                              c->ds != NULL));
-	json_object_set_new(meta, "relight",
-	                    json_pack("{sisisisb}", "w", c->rw, "h", c->rh,
-	                              "block", c->f, "input", c->ds != NULL));
+	json_object_set_new(
+	        meta, "relight",
+	        json_pack("{sisisisbsisf}", "w", c->rw, "h", c->rh, "block",
+	                  c->f, "input", c->ds != NULL, "max",
+	                  c->in->relight_max, "mb",
+	                  report_images_relight_bytes(c->w, c->h, c->f, ndir,
+	                                              c->ds != NULL) /
+	                          1e6));
+	json_object_set_new(meta, "relight_budget_mb",
+	                    json_integer(c->in->relight_budget_mb));
 	json_object_set_new(
 	        meta, "hemi",
 	        json_pack("{sisisi}", "w", c->gw, "h", c->gh, "block", c->b));
@@ -426,6 +433,34 @@ static void describe(const struct ictx *c, json_t *meta, int ndir)
 		        meta, "truth",
 		        json_pack("{sssiso}", "dir", c->in->truth, "directions",
 		                  ndir, "scores", scores_json(c)));
+}
+
+size_t report_images_relight_bytes(int w, int h, int f, int ndir, int input)
+{
+	size_t n = (size_t)((w + f - 1) / f) * (size_t)((h + f - 1) / f);
+	size_t raw = n * (size_t)(input ? 7 : 4) * 2; /* float16 planes */
+
+	/* base64 (4 per 3 bytes) and the ogmData(...) wrapper */
+	return (size_t)ndir * ((raw + 2) / 3 * 4 + 80);
+}
+
+/* The block factor of the relighting images: 1 for full resolution,
+ * the smallest that keeps the long side at most relight_max, or (auto)
+ * the smallest whose files fit the budget. */
+static int relight_block(const struct report_images_in *in, int w, int h,
+                         int ndir)
+{
+	int m = w > h ? w : h, f = 1;
+
+	if (in->relight_max < 0)
+		return 1;
+	if (in->relight_max > 0)
+		return (m + in->relight_max - 1) / in->relight_max;
+	while (f < m && report_images_relight_bytes(w, h, f, ndir,
+	                                            in->input != NULL) >
+	                        (size_t)in->relight_budget_mb * 1000000)
+		f++;
+	return f;
 }
 
 int report_images_write(const struct report_images_in *in, const char *datadir,
@@ -446,7 +481,7 @@ int report_images_write(const struct report_images_in *in, const char *datadir,
 		                      "directions",
 		                      in->separated);
 	m = c.w > c.h ? c.w : c.h;
-	c.f = (m + in->relight_max - 1) / in->relight_max;
+	c.f = relight_block(in, c.w, c.h, ndir);
 	c.rw = (c.w + c.f - 1) / c.f;
 	c.rh = (c.h + c.f - 1) / c.f;
 	c.b = (m + HEMI_GRID - 1) / HEMI_GRID;

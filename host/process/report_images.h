@@ -6,8 +6,8 @@
  *                      (RGB), light_diffuse (Y), and at the panel direction
  *                      body_specular (RGB), light_specular (Y), input (RGB)
  *   relight/dNNNN.js   per direction, float16, at the relighting size
- *                      (block means of F x F pixels, F chosen so the long
- *                      side is at most relight_max): input R,G,B (when
+ *                      (block means of F x F pixels, F from relight_max /
+ *                      relight_budget_mb, below): input R,G,B (when
  *                      given), body_specular R,G,B, light_specular
  *   relight_diffuse.js float32 body_diffuse R,G,B, light_diffuse at that
  *                      size
@@ -43,8 +43,16 @@ struct report_images_in {
 	int no_verify;         /* do not check input files against a manifest */
 	const char *truth;     /* `ogm-sim truth` OUT or NULL */
 	int panel;       /* index (in summary's directions) of the panel */
-	int relight_max; /* long side of the relighting images */
+	/* long side of the relighting images: N, -1 full resolution, 0
+	 * auto: the largest (block factor 1, 2, ...) whose relighting files
+	 * take at most relight_budget_mb megabytes (10^6 bytes) */
+	int relight_max;
+	int relight_budget_mb;
 };
+
+/* Bytes of the relighting files for w x h images in blocks of f x f
+ * pixels over ndir directions (7 planes with the input, else 4). */
+size_t report_images_relight_bytes(int w, int h, int f, int ndir, int input);
 
 int report_images_write(const struct report_images_in *in, const char *datadir,
                         json_t *meta, char *msg, size_t len);

@@ -769,6 +769,16 @@ document.addEventListener('securitypolicyviolation', function (e) {
       checkbox(tog, c[1], true, function (on) { use[c[0]] = on; paint(); })
         .id = 'use-' + c[0];
     });
+    var res = el('p', 'note', 'Shown at ' + rl.w + ' × ' + rl.h + ' pixels' +
+                 (rl.block > 1 ? ': means of ' + rl.block + ' × ' + rl.block +
+                  ' pixel blocks of the ' + meta.image.w + ' × ' +
+                  meta.image.h + ' images (the relighting files take ' +
+                  fmt(rl.mb) + ' MB; ogm report --relight-size full or ' +
+                  '--relight-budget MB for more)'
+                  : ', full resolution (' + fmt(rl.mb) + ' MB of ' +
+                  'relighting files, each loaded when first shown)') + '.',
+                 ctl);
+    res.id = 'relight-res';
     var file = el('p', 'dirinfo', null, ctl);
     file.id = 'relight-file';
     var list = [];
