@@ -187,8 +187,8 @@ static const char *truth(const struct args *a, const char *out,
 	         dataset);
 	snprintf(buf, cap, "%s/truth", out);
 	m = json_load_file(p, 0, NULL);
-	t.camera_theta_deg = json_number_value(json_object_get(
-	        json_object_get(m, "rig"), "camera_theta_deg"));
+	t.camera_theta_deg = json_number_value(
+	        json_object_get(json_object_get(m, "rig"), "camera_theta_deg"));
 	t.camera_phi_deg = json_number_value(
 	        json_object_get(json_object_get(m, "rig"), "camera_phi_deg"));
 	t.stage_deg = json_number_value(
@@ -202,8 +202,7 @@ static const char *truth(const struct args *a, const char *out,
  * without the polarized passes there is no Table 3, so no evaluation.
  * The simulator's truth goes to analyze (Table 2's truth row), evaluate
  * and the report. */
-static int process(const struct args *a, const char *dataset,
-                   const char *sep)
+static int process(const struct args *a, const char *dataset, const char *sep)
 {
 	const char *out = a->out, *tr;
 	int polarized = a->polarized;

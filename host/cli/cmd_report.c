@@ -57,6 +57,33 @@ static void usage(FILE *f)
 	        "                    terminal, else a log line a minute)\n");
 }
 
+/* --relight-size N|full|auto and --relight-budget MB into o; 0 or -1
+ * (said on stderr). */
+static int relight_option(int ch, const char *arg, struct report_opts *o)
+{
+	char *end;
+	long v;
+
+	if (ch == 'R' && (!strcmp(arg, "full") || !strcmp(arg, "auto"))) {
+		o->relight_max = arg[0] == 'f' ? REPORT_RELIGHT_FULL : 0;
+		return 0;
+	}
+	errno = 0;
+	v = strtol(arg, &end, 10);
+	if (!*arg || *end || errno || v < 1 ||
+	    v > (ch == 'R' ? 4096 : 100000)) {
+		fprintf(stderr,
+		        ch == 'R' ? "ogm report: --relight-size '%s': want "
+		                    "1..4096 pixels, full or auto\n"
+		                  : "ogm report: --relight-budget '%s': want "
+		                    "1..100000 MB\n",
+		        arg);
+		return -1;
+	}
+	*(ch == 'R' ? &o->relight_max : &o->relight_budget_mb) = (int)v;
+	return 0;
+}
+
 int cmd_report(int argc, char **argv)
 {
 	static const struct option opts[] = {
@@ -121,35 +148,9 @@ int cmd_report(int argc, char **argv)
 			*(ch == 'T' ? &have_t : &have_p) = 1;
 			break;
 		case 'R':
-			errno = 0;
-			if (!strcmp(optarg, "full") || !strcmp(optarg, "auto")) {
-				o.relight_max = optarg[0] == 'f'
-				                        ? REPORT_RELIGHT_FULL
-				                        : 0;
-				break;
-			}
-			o.relight_max = (int)strtol(optarg, &end, 10);
-			if (!*optarg || *end || errno || o.relight_max < 1 ||
-			    o.relight_max > 4096) {
-				fprintf(stderr,
-				        "ogm report: --relight-size '%s': want "
-				        "1..4096 pixels, full or auto\n",
-				        optarg);
-				return 2;
-			}
-			break;
 		case 'B':
-			errno = 0;
-			o.relight_budget_mb = (int)strtol(optarg, &end, 10);
-			if (!*optarg || *end || errno ||
-			    o.relight_budget_mb < 1 ||
-			    o.relight_budget_mb > 100000) {
-				fprintf(stderr,
-				        "ogm report: --relight-budget '%s': want "
-				        "1..100000 MB\n",
-				        optarg);
+			if (relight_option(ch, optarg, &o))
 				return 2;
-			}
 			break;
 		case 'f':
 			o.overwrite = 1;

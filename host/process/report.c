@@ -321,7 +321,8 @@ static void sections(struct rctx *c)
 		fprintf(f,
 		        "<section id=\"truth\"><h2>Against the simulator's "
 		        "truth</h2>\n<p class=\"note\">The data come from "
-		        "<code>ogm-sim</code>, which knows the exact components "
+		        "<code>ogm-sim</code>, which knows the exact "
+		        "components "
 		        "(<code>ogm-sim truth</code>, <a "
 		        "href=\"files/truth_summary.json\">truth_summary.json"
 		        "</a>). Each component of this separation (left), the "
@@ -331,8 +332,10 @@ static void sections(struct rctx *c)
 		        "channel below.</p>\n<div class=\"controls\" "
 		        "id=\"truth-controls\"></div>\n<div id=\"truth-rows\">"
 		        "</div>\n<h3>Scores against truth</h3>\n<p "
-		        "class=\"note\">Bias = mean of ours − truth, RMSE = root "
-		        "mean square of it (reflectance factor), rRMSE = RMSE / "
+		        "class=\"note\">Bias = mean of ours − truth, RMSE = "
+		        "root "
+		        "mean square of it (reflectance factor), rRMSE = RMSE "
+		        "/ "
 		        "RMS of the truth; over all pixels and directions, per "
 		        "channel and pooled (“all”).</p>\n<div "
 		        "id=\"truth-scores\"></div></section>\n");

@@ -38,7 +38,7 @@ struct report_opts {
 	double theta_deg, phi_deg; /* Fig. 5 direction (default: Table 2's) */
 	int have_direction;
 	int overwrite;
-	int no_verify;   /* skip checking --input against its manifest */
+	int no_verify; /* skip checking --input against its manifest */
 	/* long side of the relighting images: N pixels, REPORT_RELIGHT_FULL,
 	 * or 0 (default): full resolution if the relighting files fit
 	 * relight_budget_mb, else the largest size that does */

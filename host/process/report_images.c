@@ -234,10 +234,11 @@ static int load_specular(struct ictx *c, const char *dir, const char *file,
 	if ((err = load(c, p, NULL, &im[1])))
 		return err;
 	if (im[0].grey || !im[1].grey)
-		return ogm_errmsg_set(c->msg, c->len, OGM_ERR_FORMAT,
-		                      "%s/*/%s: want an RGB body specular and a "
-		                      "Y light specular",
-		                      dir, file);
+		return ogm_errmsg_set(
+		        c->msg, c->len, OGM_ERR_FORMAT,
+		        "%s/*/%s: want an RGB body specular and a "
+		        "Y light specular",
+		        dir, file);
 	return OGM_OK;
 }
 
@@ -429,10 +430,10 @@ static void describe(const struct ictx *c, json_t *meta, int ndir)
 	        meta, "hemi",
 	        json_pack("{sisisi}", "w", c->gw, "h", c->gh, "block", c->b));
 	if (c->in->truth)
-		json_object_set_new(
-		        meta, "truth",
-		        json_pack("{sssiso}", "dir", c->in->truth, "directions",
-		                  ndir, "scores", scores_json(c)));
+		json_object_set_new(meta, "truth",
+		                    json_pack("{sssiso}", "dir", c->in->truth,
+		                              "directions", ndir, "scores",
+		                              scores_json(c)));
 }
 
 size_t report_images_relight_bytes(int w, int h, int f, int ndir, int input)
@@ -456,9 +457,9 @@ static int relight_block(const struct report_images_in *in, int w, int h,
 		return 1;
 	if (in->relight_max > 0)
 		return (m + in->relight_max - 1) / in->relight_max;
-	while (f < m && report_images_relight_bytes(w, h, f, ndir,
-	                                            in->input != NULL) >
-	                        (size_t)in->relight_budget_mb * 1000000)
+	while (f < m &&
+	       report_images_relight_bytes(w, h, f, ndir, in->input != NULL) >
+	               (size_t)in->relight_budget_mb * 1000000)
 		f++;
 	return f;
 }

@@ -42,7 +42,7 @@ struct report_images_in {
 	const char *pass;      /* its pass, for a capture dataset */
 	int no_verify;         /* do not check input files against a manifest */
 	const char *truth;     /* `ogm-sim truth` OUT or NULL */
-	int panel;       /* index (in summary's directions) of the panel */
+	int panel; /* index (in summary's directions) of the panel */
 	/* long side of the relighting images: N, -1 full resolution, 0
 	 * auto: the largest (block factor 1, 2, ...) whose relighting files
 	 * take at most relight_budget_mb megabytes (10^6 bytes) */

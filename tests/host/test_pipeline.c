@@ -707,8 +707,8 @@ static void test_report(const char *python, const char *script, const char *ogm,
 	    "%s/index.html",
 	    rep);
 	CHECK(WEXITSTATUS(system(cmd)) == 1); /* grep: no match */
-	fmt(cmd, sizeof(cmd), "%s %s %s %s %s %s %s/truth", python, script,
-	    rep, sep, shots, ev, dir);
+	fmt(cmd, sizeof(cmd), "%s %s %s %s %s %s %s/truth", python, script, rep,
+	    sep, shots, ev, dir);
 	CHECK_EQ(WEXITSTATUS(system(cmd)), 0);
 }
 
