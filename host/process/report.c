@@ -116,12 +116,23 @@ static void pct(FILE *f, double v)
 		fprintf(f, "<td>–</td>");
 }
 
+/* v at 4 decimals with a real minus sign; what rounds to zero is 0.0000
+ * (no "-0.0000"). */
+static void dec4(FILE *f, double v)
+{
+	if (fabs(v) < 0.00005)
+		v = 0;
+	fprintf(f, "%s%.4f", v < 0 ? "−" : "", fabs(v));
+}
+
 static void val(FILE *f, double v)
 {
+	fprintf(f, "<td>");
 	if (isfinite(v))
-		fprintf(f, "<td>%.4f</td>", v);
+		dec4(f, v);
 	else
-		fprintf(f, "<td>–</td>");
+		fprintf(f, "–");
+	fprintf(f, "</td>");
 }
 
 /* A dotted-path string of j ("a.b"), or NULL. */
@@ -445,12 +456,19 @@ static double spread(json_t *e, const char *key)
 /* A Table 3 cell: value ± spread over directions, 4 decimals. */
 static void t3cell(FILE *f, double v, double sd)
 {
-	if (!isfinite(v))
+	if (!isfinite(v)) {
 		fprintf(f, "<td>–</td>");
+		return;
+	}
+	fprintf(f, "<td>");
+	dec4(f, v);
+	/* a spread below the last digit shown is said as such, not as
+	 * "± 0.0000" */
+	if (isfinite(sd) && sd < 0.00005)
+		fprintf(f, " <small>± &lt; 0.0001</small>");
 	else if (isfinite(sd))
-		fprintf(f, "<td>%.4f <small>± %.4f</small></td>", v, sd);
-	else
-		fprintf(f, "<td>%.4f</td>", v);
+		fprintf(f, " <small>± %.4f</small>", sd);
+	fprintf(f, "</td>");
 }
 
 static void table3(struct rctx *c)
@@ -509,16 +527,20 @@ static void table3(struct rctx *c)
 	stats_row(f, "specular: ours vs polarized",
 	          json_object_get(e, "specular"));
 	if (tr) {
-		static const char *const comps[] = {
-		        "body_diffuse",   "light_diffuse", "body_specular",
-		        "light_specular", "diffuse",       "specular"};
+		static const char *const comps[][2] = {
+		        {"body_diffuse", "body-colour diffuse"},
+		        {"light_diffuse", "light-colour diffuse"},
+		        {"body_specular", "body-colour specular"},
+		        {"light_specular", "light-colour specular"},
+		        {"diffuse", "diffuse"},
+		        {"specular", "specular"}};
 		json_t *to = json_object_get(tr, "ours"),
 		       *tp = json_object_get(tr, "polarized");
 		char name[96];
 		for (size_t i = 0; i < sizeof(comps) / sizeof(*comps); i++) {
 			snprintf(name, sizeof(name), "%s: ours vs truth",
-			         comps[i]);
-			stats_row(f, name, json_object_get(to, comps[i]));
+			         comps[i][1]);
+			stats_row(f, name, json_object_get(to, comps[i][0]));
 		}
 		stats_row(f, "diffuse: polarized vs truth",
 		          json_object_get(tp, "diffuse"));

@@ -130,16 +130,18 @@ document.addEventListener('securitypolicyviolation', function (e) {
     return v > 0 ? v : (vals[vals.length - 1] > 0 ? vals[vals.length - 1] : 1);
   }
 
+  /* 3 significant digits, a real minus sign (U+2212) */
   function fmt(v) {
     if (!isFinite(v)) return '–';
     var a = Math.abs(v);
-    return a !== 0 && (a < 1e-3 || a >= 1e4) ? v.toExponential(2)
-                                             : v.toPrecision(3);
+    var t = a !== 0 && (a < 1e-3 || a >= 1e4) ? a.toExponential(2)
+                                              : a.toPrecision(3);
+    return (v < 0 ? '\u2212' : '') + t;
   }
 
   /* A colour bar: a canvas with the ramp, 0/mid/max ticks and the unit. */
   function colourBar(parent, kind, scale, unit) {
-    var c = el('canvas', 'cbar', null, parent), w = 300, h = 36;
+    var c = el('canvas', 'cbar', null, parent), w = 300, h = 40;
     c.width = w;
     c.height = h;
     var g = c.getContext('2d');
@@ -161,7 +163,7 @@ document.addEventListener('securitypolicyviolation', function (e) {
     /* ≥: higher values are shown in the top colour */
     g.fillText((kind === 'diverging' ? '' : '≥ ') + fmt(scale), w, 24);
     g.textAlign = 'center';
-    g.fillText(unit, w / 2, 35);
+    g.fillText(unit, w / 2, 37);
     return c;
   }
 
@@ -294,8 +296,11 @@ document.addEventListener('securitypolicyviolation', function (e) {
       var p = self.pixel(e), x = Math.floor(p.x), y = Math.floor(p.y);
       if (self.planes && x >= 0 && y >= 0 && x < self.w && y < self.h) {
         var i = y * self.w + x;
+        var names = self.planes.length === 3 ? ['R ', 'G ', 'B '] : [''];
         self.readout.textContent = 'x ' + x + ', y ' + y + ': ' +
-          self.planes.map(function (pl) { return fmt(pl[i]); }).join(', ');
+          self.planes.map(function (pl, k) {
+            return names[k] + fmt(pl[i]);
+          }).join(', ');
       }
       if (!drag || self.view.mode === 'region') return;
       var b = c.getBoundingClientRect(), v = self.view;
@@ -426,8 +431,9 @@ document.addEventListener('securitypolicyviolation', function (e) {
           else if (st[1] === 'pct')
             td = el('td', null, (100 * v).toFixed(1) + ' %', r);
           else
-            td = el('td', null, (st[0] === 'bias' && v >= 0 ? '+' : '') +
-                    v.toFixed(st[1]), r);
+            td = el('td', null, (st[0] !== 'bias' ? '' : v < -5e-5 ? '\u2212'
+                                 : v >= 5e-5 ? '+' : '') +
+                    Math.abs(v).toFixed(st[1]), r);
           td.dataset.comp = c[0];
           td.dataset.ch = ch;
           td.dataset.stat = st[0];
@@ -966,10 +972,11 @@ document.addEventListener('securitypolicyviolation', function (e) {
       top = Math.max(top, c);
       pts.push({x: f.bin_lo + i * w, y: y}, {x: f.bin_lo + (i + 1) * w, y: y});
     });
+    /* legend swatches as lines (a dashed box read as a bar) */
     function vline(x, label, col, dash) {
       return {label: label, showLine: true, borderColor: col,
               backgroundColor: col, borderDash: dash, borderWidth: 2,
-              data: [{x: x, y: floor}, {x: x, y: top * 2}]};
+              pointStyle: 'line', data: [{x: x, y: floor}, {x: x, y: top * 2}]};
     }
     chart(id, [
       {label: 'pixel (' + a.fig3.x + ', ' + a.fig3.y + '): ' +
@@ -977,12 +984,13 @@ document.addEventListener('securitypolicyviolation', function (e) {
                 return s + c;
               }, 0) + ' directions diffuse',
        showLine: true, borderColor: colour_, backgroundColor: colour_ + '55',
-       fill: 'start', data: pts},
+       pointStyle: 'rect', fill: 'start', data: pts},
       vline(f.center, 'µ = ' + fmt(f.center), GREY, [4, 3]),
       vline(f.threshold, 'threshold ' + a.fig3.threshold + ' (k = ' + a.fig3.k +
             ') = ' + fmt(f.threshold), '#000', [])],
       axes('channel sum (' + UNIT + ')', 'count (log scale)', true),
       function (o) {
+        o.plugins.legend.labels = {usePointStyle: true};
         o.scales.y.min = floor;
         o.scales.y.ticks = {callback: function (v) {
           return [1, 10, 100, 1000, 10000, 100000].indexOf(v) >= 0 ? String(v)
