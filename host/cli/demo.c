@@ -4,6 +4,7 @@
 
 #include <arpa/inet.h>
 #include <errno.h>
+#include <fcntl.h>
 #include <limits.h>
 #include <netinet/in.h>
 #include <signal.h>
@@ -16,6 +17,7 @@
 #include <unistd.h>
 
 #include "acquire/capture.h" // capture_run
+#include "common/outdir.h"   // ogm_outdir_durable
 #include "util/log.h"
 #include "ogm_err.h"
 #include "rig/plan.h"     // plan_defaults, plan_check
@@ -95,6 +97,22 @@ int demo_sim_start(struct demo_sim *d, const char *ogm_sim,
 	return OGM_ERR_TIMEOUT;
 }
 
+/* The filesystem holding dir to disk (syncfs: the files written under it
+ * unsynced, their renames and directories too). */
+static int sync_tree(const char *dir)
+{
+	int fd = open(dir, O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+
+	if (fd < 0 || syncfs(fd) != 0) {
+		log_error("%s: sync: %s", dir, strerror(errno));
+		if (fd >= 0)
+			close(fd);
+		return OGM_ERR_IO;
+	}
+	close(fd);
+	return OGM_OK;
+}
+
 int demo_truth(const struct demo_truth_opts *o)
 {
 	char size[48], cam[64], stage[32];
@@ -127,6 +145,10 @@ int demo_truth(const struct demo_truth_opts *o)
 		return OGM_ERR_IO;
 	}
 	if (pid == 0) {
+		/* one syncfs below instead of an fsync per file: 1300 files
+		 * took 26 s with them, 6 s without (ogm-sim truth at 16 x 16
+		 * here under load) */
+		setenv("OGM_NO_FSYNC", "1", 1);
 		execv(o->simbin, (char *const *)argv);
 		fprintf(stderr, "ogm: cannot run %s: %s\n", o->simbin,
 		        strerror(errno));
@@ -142,7 +164,7 @@ int demo_truth(const struct demo_truth_opts *o)
 		          WIFEXITED(status) ? WEXITSTATUS(status) : -1);
 		return OGM_ERR_IO;
 	}
-	return OGM_OK;
+	return ogm_outdir_durable() ? sync_tree(o->out) : OGM_OK;
 }
 
 void demo_sim_stop(struct demo_sim *d)

@@ -519,7 +519,8 @@ static void table3(struct rctx *c)
 	           "</tr>\n</table>\n");
 	fprintf(f, "<h3>Per-sample comparison</h3>\n<p>Over every pixel and "
 	           "direction (reflectance factor; correlation without "
-	           "unit).</p>\n<table><tr>"
+	           "unit; – where it is undefined: a reference that is the "
+	           "same everywhere).</p>\n<table><tr>"
 	           "<th>quantity</th><th>mean</th><th>reference mean</th>"
 	           "<th>bias</th><th>RMSE</th><th>correlation</th></tr>\n");
 	stats_row(f, "diffuse: ours vs polarized",
