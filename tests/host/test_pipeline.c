@@ -707,6 +707,14 @@ static void test_report(const char *python, const char *script, const char *ogm,
 	    "%s/index.html",
 	    rep);
 	CHECK(WEXITSTATUS(system(cmd)) == 1); /* grep: no match */
+	/* a --truth that is not the truth layout: refused, naming the file,
+	 * and no report left behind */
+	fmt(cmd, sizeof(cmd),
+	    "%s -q report --separated %s --analysis %s --truth %s %s/bad "
+	    "2>%s/bad.txt && exit 9; grep -q '%s/body_diffuse.exr.*"
+	    "OGM_ERR_NOT_FOUND' %s/bad.txt && test ! -e %s/bad",
+	    ogm, sep, an, in, dir, dir, in, dir, dir);
+	CHECK_EQ(WEXITSTATUS(system(cmd)), 0);
 	fmt(cmd, sizeof(cmd), "%s %s %s %s %s %s %s/truth", python, script, rep,
 	    sep, shots, ev, dir);
 	CHECK_EQ(WEXITSTATUS(system(cmd)), 0);
