@@ -4,6 +4,7 @@
 #include <getopt.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 
 #include "cli/cmd_args.h" // cmd_args_output
 #include "cli/commands.h"
@@ -28,18 +29,59 @@ static void usage(FILE *f)
 	        "  --input DIR       the separated input: measured images, "
 	        "residuals\n"
 	        "  --pass NAME       its pass, for a capture dataset\n"
+	        "  --truth DIR       `ogm-sim truth` output for these "
+	        "directions (data from the\n"
+	        "                    simulator): each component against "
+	        "it, error maps, scores\n"
 	        "  --theta T --phi P direction of the component panels "
 	        "(default: Table 2's)\n"
-	        "  --relight-size N  long side of the relighting viewer's "
-	        "images (default 64;\n"
-	        "                    about directions x 7 x N^2 x 2.7 "
-	        "bytes of them)\n"
+	        "  --relight-size N|full|auto\n"
+	        "                    long side of the relighting viewer's "
+	        "images (block means);\n"
+	        "                    auto (default): full resolution if its "
+	        "files fit the budget,\n"
+	        "                    else the largest size that does. They "
+	        "take directions x 7\n"
+	        "                    x pixels x 2.7 bytes (4 planes without "
+	        "--input): 648 x 64^2\n"
+	        "                    50 MB, 648 x 512^2 3.2 GB at full, 50 MB "
+	        "at 64\n"
+	        "  --relight-budget MB  the budget of auto (default 64 MB); "
+	        "each direction's file\n"
+	        "                    is loaded only when shown\n"
 	        "  --force           replace an existing OUT\n"
 	        "  --no-verify       do not check --input's files against "
 	        "its manifest.json\n"
 	        "  --no-progress     no progress line (shown after 2 s: a "
 	        "status line on a\n"
 	        "                    terminal, else a log line a minute)\n");
+}
+
+/* --relight-size N|full|auto and --relight-budget MB into o; 0 or -1
+ * (said on stderr). */
+static int relight_option(int ch, const char *arg, struct report_opts *o)
+{
+	char *end;
+	long v;
+
+	if (ch == 'R' && (!strcmp(arg, "full") || !strcmp(arg, "auto"))) {
+		o->relight_max = arg[0] == 'f' ? REPORT_RELIGHT_FULL : 0;
+		return 0;
+	}
+	errno = 0;
+	v = strtol(arg, &end, 10);
+	if (!*arg || *end || errno || v < 1 ||
+	    v > (ch == 'R' ? 4096 : 100000)) {
+		fprintf(stderr,
+		        ch == 'R' ? "ogm report: --relight-size '%s': want "
+		                    "1..4096 pixels, full or auto\n"
+		                  : "ogm report: --relight-budget '%s': want "
+		                    "1..100000 MB\n",
+		        arg);
+		return -1;
+	}
+	*(ch == 'R' ? &o->relight_max : &o->relight_budget_mb) = (int)v;
+	return 0;
 }
 
 int cmd_report(int argc, char **argv)
@@ -51,12 +93,14 @@ int cmd_report(int argc, char **argv)
 	        {"evaluation", required_argument, NULL, 'e'},
 	        {"input", required_argument, NULL, 'i'},
 	        {"pass", required_argument, NULL, 'p'},
+	        {"truth", required_argument, NULL, 't'},
 	        {"theta", required_argument, NULL, 'T'},
 	        {"phi", required_argument, NULL, 'P'},
 	        {"force", no_argument, NULL, 'f'},
 	        {"no-verify", no_argument, NULL, 'V'},
 	        {"no-progress", no_argument, NULL, 'q'},
 	        {"relight-size", required_argument, NULL, 'R'},
+	        {"relight-budget", required_argument, NULL, 'B'},
 	        {"help", no_argument, NULL, 'h'},
 	        {NULL, 0, NULL, 0},
 	};
@@ -88,6 +132,9 @@ int cmd_report(int argc, char **argv)
 		case 'p':
 			o.pass = optarg;
 			break;
+		case 't':
+			o.truth = optarg;
+			break;
 		case 'T':
 		case 'P':
 			errno = 0;
@@ -101,16 +148,9 @@ int cmd_report(int argc, char **argv)
 			*(ch == 'T' ? &have_t : &have_p) = 1;
 			break;
 		case 'R':
-			errno = 0;
-			o.relight_max = (int)strtol(optarg, &end, 10);
-			if (!*optarg || *end || errno || o.relight_max < 1 ||
-			    o.relight_max > 4096) {
-				fprintf(stderr,
-				        "ogm report: --relight-size '%s': want "
-				        "1..4096 pixels\n",
-				        optarg);
+		case 'B':
+			if (relight_option(ch, optarg, &o))
 				return 2;
-			}
 			break;
 		case 'f':
 			o.overwrite = 1;

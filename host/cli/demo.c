@@ -4,6 +4,7 @@
 
 #include <arpa/inet.h>
 #include <errno.h>
+#include <fcntl.h>
 #include <limits.h>
 #include <netinet/in.h>
 #include <signal.h>
@@ -16,6 +17,7 @@
 #include <unistd.h>
 
 #include "acquire/capture.h" // capture_run
+#include "common/outdir.h"   // ogm_outdir_durable
 #include "util/log.h"
 #include "ogm_err.h"
 #include "rig/plan.h"     // plan_defaults, plan_check
@@ -93,6 +95,76 @@ int demo_sim_start(struct demo_sim *d, const char *ogm_sim,
 	log_error("%s did not open its sockets within 10 s", ogm_sim);
 	demo_sim_stop(d);
 	return OGM_ERR_TIMEOUT;
+}
+
+/* The filesystem holding dir to disk (syncfs: the files written under it
+ * unsynced, their renames and directories too). */
+static int sync_tree(const char *dir)
+{
+	int fd = open(dir, O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+
+	if (fd < 0 || syncfs(fd) != 0) {
+		log_error("%s: sync: %s", dir, strerror(errno));
+		if (fd >= 0)
+			close(fd);
+		return OGM_ERR_IO;
+	}
+	close(fd);
+	return OGM_OK;
+}
+
+int demo_truth(const struct demo_truth_opts *o)
+{
+	char size[48], cam[64], stage[32];
+	const char *argv[16];
+	int n = 0, status;
+	pid_t pid;
+
+	snprintf(size, sizeof size, "%ux%u", o->width, o->height);
+	snprintf(cam, sizeof cam, "%.17g,%.17g", o->camera_theta_deg,
+	         o->camera_phi_deg);
+	snprintf(stage, sizeof stage, "%.17g", o->stage_deg);
+	argv[n++] = o->simbin;
+	argv[n++] = "truth";
+	argv[n++] = "--sample";
+	argv[n++] = o->sample;
+	argv[n++] = "--size";
+	argv[n++] = size;
+	argv[n++] = "--seed";
+	argv[n++] = "1"; /* ogm-sim serve's default, which the demo runs */
+	argv[n++] = "--camera";
+	argv[n++] = cam;
+	argv[n++] = "--stage";
+	argv[n++] = stage;
+	argv[n++] = o->directions;
+	argv[n++] = o->out;
+	argv[n] = NULL;
+	pid = fork();
+	if (pid < 0) {
+		log_error("fork: %s", strerror(errno));
+		return OGM_ERR_IO;
+	}
+	if (pid == 0) {
+		/* one syncfs below instead of an fsync per file: 1300 files
+		 * took 26 s with them, 6 s without (ogm-sim truth at 16 x 16
+		 * here under load) */
+		setenv("OGM_NO_FSYNC", "1", 1);
+		execv(o->simbin, (char *const *)argv);
+		fprintf(stderr, "ogm: cannot run %s: %s\n", o->simbin,
+		        strerror(errno));
+		_exit(127);
+	}
+	while (waitpid(pid, &status, 0) < 0)
+		if (errno != EINTR) {
+			log_error("waitpid: %s", strerror(errno));
+			return OGM_ERR_IO;
+		}
+	if (!WIFEXITED(status) || WEXITSTATUS(status)) {
+		log_error("%s truth failed (status %d)", o->simbin,
+		          WIFEXITED(status) ? WEXITSTATUS(status) : -1);
+		return OGM_ERR_IO;
+	}
+	return ogm_outdir_durable() ? sync_tree(o->out) : OGM_OK;
 }
 
 void demo_sim_stop(struct demo_sim *d)

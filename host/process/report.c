@@ -116,12 +116,23 @@ static void pct(FILE *f, double v)
 		fprintf(f, "<td>–</td>");
 }
 
+/* v at 4 decimals with a real minus sign; what rounds to zero is 0.0000
+ * (no "-0.0000"). */
+static void dec4(FILE *f, double v)
+{
+	if (fabs(v) < 0.00005)
+		v = 0;
+	fprintf(f, "%s%.4f", v < 0 ? "−" : "", fabs(v));
+}
+
 static void val(FILE *f, double v)
 {
+	fprintf(f, "<td>");
 	if (isfinite(v))
-		fprintf(f, "<td>%.4f</td>", v);
+		dec4(f, v);
 	else
-		fprintf(f, "<td>–</td>");
+		fprintf(f, "–");
+	fprintf(f, "</td>");
 }
 
 /* A dotted-path string of j ("a.b"), or NULL. */
@@ -263,18 +274,19 @@ static void header(struct rctx *c)
 static int data_links(struct rctx *c)
 {
 	struct {
-		const char *dir, *name;
+		const char *dir, *name, *as; /* as: the copy's name */
 	} fl[] = {
-	        {c->o->input, "manifest.json"},
-	        {c->o->input, "plan.yaml"},
-	        {c->o->separated, "summary.json"},
-	        {c->o->analysis, "analysis.json"},
-	        {c->o->analysis, "table2.csv"},
-	        {c->o->analysis, "fig3.csv"},
-	        {c->o->analysis, "fig6.csv"},
-	        {c->o->analysis, "fig7.csv"},
-	        {c->o->evaluation, "evaluation.json"},
-	        {c->o->evaluation, "table3.csv"},
+	        {c->o->input, "manifest.json", NULL},
+	        {c->o->input, "plan.yaml", NULL},
+	        {c->o->separated, "summary.json", NULL},
+	        {c->o->analysis, "analysis.json", NULL},
+	        {c->o->analysis, "table2.csv", NULL},
+	        {c->o->analysis, "fig3.csv", NULL},
+	        {c->o->analysis, "fig6.csv", NULL},
+	        {c->o->analysis, "fig7.csv", NULL},
+	        {c->o->evaluation, "evaluation.json", NULL},
+	        {c->o->evaluation, "table3.csv", NULL},
+	        {c->o->truth, "summary.json", "truth_summary.json"},
 	};
 	char from[PATH_MAX], to[PATH_MAX + 64];
 	int err;
@@ -286,11 +298,11 @@ static int data_links(struct rctx *c)
 		path_join(from, sizeof(from), fl[i].dir, fl[i].name, NULL);
 		if (access(from, F_OK))
 			continue; /* e.g. no plan.yaml in a plain directory */
-		snprintf(to, sizeof(to), "%s/files/%s", c->tmp, fl[i].name);
+		const char *as = fl[i].as ? fl[i].as : fl[i].name;
+		snprintf(to, sizeof(to), "%s/files/%s", c->tmp, as);
 		if ((err = copy_file(c, from, to)))
 			return err;
-		fprintf(c->html, "<a href=\"files/%s\">%s</a> ", fl[i].name,
-		        fl[i].name);
+		fprintf(c->html, "<a href=\"files/%s\">%s</a> ", as, as);
 	}
 	fprintf(c->html, "(copies) and the arrays in <code>data/</code> "
 	                 "(format: docs/formats.md, “Report”).</p>\n");
@@ -316,6 +328,28 @@ static void sections(struct rctx *c)
 	        "mode dragging sets the region of the hemisphere maps.</p>\n"
 	        "<div class=\"controls\" id=\"img-controls\"></div>\n"
 	        "<div class=\"panels\" id=\"img-panels\"></div></section>\n");
+	if (c->o->truth)
+		fprintf(f,
+		        "<section id=\"truth\"><h2>Against the simulator's "
+		        "truth</h2>\n<p class=\"note\">The data come from "
+		        "<code>ogm-sim</code>, which knows the exact "
+		        "components "
+		        "(<code>ogm-sim truth</code>, <a "
+		        "href=\"files/truth_summary.json\">truth_summary.json"
+		        "</a>). Each component of this separation (left), the "
+		        "truth (middle, same scale) and ours − truth (right, "
+		        "red: ours higher); the specular ones at the panel "
+		        "direction. Scores over every pixel, direction and "
+		        "channel below.</p>\n<div class=\"controls\" "
+		        "id=\"truth-controls\"></div>\n<div id=\"truth-rows\">"
+		        "</div>\n<h3>Scores against truth</h3>\n<p "
+		        "class=\"note\">Bias = mean of ours − truth, RMSE = "
+		        "root "
+		        "mean square of it (reflectance factor), rRMSE = RMSE "
+		        "/ "
+		        "RMS of the truth; over all pixels and directions, per "
+		        "channel and pooled (“all”).</p>\n<div "
+		        "id=\"truth-scores\"></div></section>\n");
 	fprintf(f, "<section id=\"hemi\"><h2>All directions at a glance</h2>\n"
 	           "<p class=\"note\">Mean over the selected region of each "
 	           "component against the light direction: θ is the radius "
@@ -422,12 +456,19 @@ static double spread(json_t *e, const char *key)
 /* A Table 3 cell: value ± spread over directions, 4 decimals. */
 static void t3cell(FILE *f, double v, double sd)
 {
-	if (!isfinite(v))
+	if (!isfinite(v)) {
 		fprintf(f, "<td>–</td>");
+		return;
+	}
+	fprintf(f, "<td>");
+	dec4(f, v);
+	/* a spread below the last digit shown is said as such, not as
+	 * "± 0.0000" */
+	if (isfinite(sd) && sd < 0.00005)
+		fprintf(f, " <small>± &lt; 0.0001</small>");
 	else if (isfinite(sd))
-		fprintf(f, "<td>%.4f <small>± %.4f</small></td>", v, sd);
-	else
-		fprintf(f, "<td>%.4f</td>", v);
+		fprintf(f, " <small>± %.4f</small>", sd);
+	fprintf(f, "</td>");
 }
 
 static void table3(struct rctx *c)
@@ -478,7 +519,8 @@ static void table3(struct rctx *c)
 	           "</tr>\n</table>\n");
 	fprintf(f, "<h3>Per-sample comparison</h3>\n<p>Over every pixel and "
 	           "direction (reflectance factor; correlation without "
-	           "unit).</p>\n<table><tr>"
+	           "unit; – where it is undefined: a reference that is the "
+	           "same everywhere).</p>\n<table><tr>"
 	           "<th>quantity</th><th>mean</th><th>reference mean</th>"
 	           "<th>bias</th><th>RMSE</th><th>correlation</th></tr>\n");
 	stats_row(f, "diffuse: ours vs polarized",
@@ -486,16 +528,20 @@ static void table3(struct rctx *c)
 	stats_row(f, "specular: ours vs polarized",
 	          json_object_get(e, "specular"));
 	if (tr) {
-		static const char *const comps[] = {
-		        "body_diffuse",   "light_diffuse", "body_specular",
-		        "light_specular", "diffuse",       "specular"};
+		static const char *const comps[][2] = {
+		        {"body_diffuse", "body-colour diffuse"},
+		        {"light_diffuse", "light-colour diffuse"},
+		        {"body_specular", "body-colour specular"},
+		        {"light_specular", "light-colour specular"},
+		        {"diffuse", "diffuse"},
+		        {"specular", "specular"}};
 		json_t *to = json_object_get(tr, "ours"),
 		       *tp = json_object_get(tr, "polarized");
 		char name[96];
 		for (size_t i = 0; i < sizeof(comps) / sizeof(*comps); i++) {
 			snprintf(name, sizeof(name), "%s: ours vs truth",
-			         comps[i]);
-			stats_row(f, name, json_object_get(to, comps[i]));
+			         comps[i][1]);
+			stats_row(f, name, json_object_get(to, comps[i][0]));
 		}
 		stats_row(f, "diffuse: polarized vs truth",
 		          json_object_get(tp, "diffuse"));
@@ -720,6 +766,12 @@ static int write_page(struct rctx *c)
 	if (c->o->input)
 		fprintf(c->html,
 		        "<script src=\"data/full_input.js\"></script>\n");
+	static const char *const comps[] = {"body_diffuse", "light_diffuse",
+	                                    "body_specular", "light_specular"};
+	for (int i = 0; c->o->truth && i < 4; i++)
+		fprintf(c->html,
+		        "<script src=\"data/full_truth_%s.js\"></script>\n",
+		        comps[i]);
 	json_t *maps = json_object_get(c->meta, "maps"), *m;
 	size_t i;
 	json_array_foreach(maps, i, m)
@@ -787,8 +839,12 @@ static int write_all(struct rctx *c)
 	        .input = c->o->input,
 	        .pass = c->o->pass,
 	        .no_verify = c->o->no_verify,
+	        .truth = c->o->truth,
 	        .panel = c->panel,
-	        .relight_max = c->o->relight_max > 0 ? c->o->relight_max : 64,
+	        .relight_max = c->o->relight_max,
+	        .relight_budget_mb = c->o->relight_budget_mb > 0
+	                                     ? c->o->relight_budget_mb
+	                                     : REPORT_RELIGHT_BUDGET_MB,
 	};
 	char data[PATH_MAX + 8];
 	int err;
@@ -821,8 +877,8 @@ int report_run(const struct report_opts *o, const char *out, char *msg,
 		return rfail(&c, OGM_ERR_INVAL,
 		             "need --separated and --analysis");
 	const char *const inputs[] = {o->separated, o->analysis, o->evaluation,
-	                              o->input};
-	if ((err = ogm_outdir_check(&od, "report", out, inputs, 4, o->overwrite,
+	                              o->input, o->truth};
+	if ((err = ogm_outdir_check(&od, "report", out, inputs, 5, o->overwrite,
 	                            c.msg, c.len)))
 		return err;
 	if (!(c.summary = load_json(&c, o->separated, "summary.json", &err)) ||

@@ -10,7 +10,8 @@
  * colour bars, zoom/pan; hemisphere maps of region means over all
  * directions with a region selector; a relighting viewer; Fig. 3, 6, 7
  * (Chart.js), Table 2, Table 3 and the error maps of `ogm evaluate` when
- * given.
+ * given; with the simulator's truth each component next to it, the error
+ * maps and the scores.
  *
  * Every name in index.html is HTML-escaped; the page's script puts data
  * text in only as textContent; the Content-Security-Policy allows the
@@ -21,17 +22,28 @@
 
 #include <stddef.h>
 
+#define REPORT_RELIGHT_FULL (-1)
+/* The default budget of the relighting files: the demo's 648 x 64^2 at
+ * full resolution (49.6 MB) fits, 648 x 512^2 gets 64 x 64 (docs/formats.md,
+ * "Report"). */
+#define REPORT_RELIGHT_BUDGET_MB 64
+
 struct report_opts {
 	const char *separated;     /* `ogm separate` OUT (required) */
 	const char *analysis;      /* `ogm analyze` OUT (required) */
 	const char *evaluation;    /* `ogm evaluate` OUT or NULL */
 	const char *input;         /* the separated input (for its panel) */
+	const char *truth;         /* `ogm-sim truth` OUT or NULL */
 	const char *pass;          /* capture dataset pass */
 	double theta_deg, phi_deg; /* Fig. 5 direction (default: Table 2's) */
 	int have_direction;
 	int overwrite;
-	int no_verify;   /* skip checking --input against its manifest */
-	int relight_max; /* long side of the relighting images (0: 64) */
+	int no_verify; /* skip checking --input against its manifest */
+	/* long side of the relighting images: N pixels, REPORT_RELIGHT_FULL,
+	 * or 0 (default): full resolution if the relighting files fit
+	 * relight_budget_mb, else the largest size that does */
+	int relight_max;
+	int relight_budget_mb; /* 0: REPORT_RELIGHT_BUDGET_MB */
 	/* called after each stage of the report (may be NULL; the engine
 	 * never prints: util/log.h's log_progress_step fits) */
 	void (*progress)(void *ctx, unsigned done, unsigned total);

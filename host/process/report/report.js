@@ -130,16 +130,18 @@ document.addEventListener('securitypolicyviolation', function (e) {
     return v > 0 ? v : (vals[vals.length - 1] > 0 ? vals[vals.length - 1] : 1);
   }
 
+  /* 3 significant digits, a real minus sign (U+2212) */
   function fmt(v) {
     if (!isFinite(v)) return '–';
     var a = Math.abs(v);
-    return a !== 0 && (a < 1e-3 || a >= 1e4) ? v.toExponential(2)
-                                             : v.toPrecision(3);
+    var t = a !== 0 && (a < 1e-3 || a >= 1e4) ? a.toExponential(2)
+                                              : a.toPrecision(3);
+    return (v < 0 ? '\u2212' : '') + t;
   }
 
   /* A colour bar: a canvas with the ramp, 0/mid/max ticks and the unit. */
   function colourBar(parent, kind, scale, unit) {
-    var c = el('canvas', 'cbar', null, parent), w = 300, h = 36;
+    var c = el('canvas', 'cbar', null, parent), w = 300, h = 40;
     c.width = w;
     c.height = h;
     var g = c.getContext('2d');
@@ -161,7 +163,7 @@ document.addEventListener('securitypolicyviolation', function (e) {
     /* ≥: higher values are shown in the top colour */
     g.fillText((kind === 'diverging' ? '' : '≥ ') + fmt(scale), w, 24);
     g.textAlign = 'center';
-    g.fillText(unit, w / 2, 35);
+    g.fillText(unit, w / 2, 37);
     return c;
   }
 
@@ -223,13 +225,19 @@ document.addEventListener('securitypolicyviolation', function (e) {
       d[4 * i + 3] = 255;
     }
     g.putImageData(img, 0, 0);
-    var big = 0;
+    var big = 0, lo = Infinity, hi = -Infinity;
     planes.forEach(function (p) {
-      for (var j = 0; j < p.length; j++)
+      for (var j = 0; j < p.length; j++) {
         if (Math.abs(p[j]) > big) big = Math.abs(p[j]);
+        if (p[j] < lo) lo = p[j];
+        if (p[j] > hi) hi = p[j];
+      }
     });
+    /* a uniform image says so: one colour is then not a drawing fault */
     this.cap.textContent = this.title + (big < scale / 100
-      ? ' — flat at this scale: largest |value| ' + fmt(big) : '');
+      ? ' — flat at this scale: largest |value| ' + fmt(big)
+      : planes.length === 1 && lo === hi ? ' — uniform: every pixel ' +
+        fmt(lo) : '');
     this.bar.textContent = '';
     colourBar(this.bar, kind === 'rgb' ? 'grey' : kind, scale,
               (unit || UNIT) + (kind === 'rgb' ? ' (per channel)' : ''));
@@ -288,8 +296,11 @@ document.addEventListener('securitypolicyviolation', function (e) {
       var p = self.pixel(e), x = Math.floor(p.x), y = Math.floor(p.y);
       if (self.planes && x >= 0 && y >= 0 && x < self.w && y < self.h) {
         var i = y * self.w + x;
+        var names = self.planes.length === 3 ? ['R ', 'G ', 'B '] : [''];
         self.readout.textContent = 'x ' + x + ', y ' + y + ': ' +
-          self.planes.map(function (pl) { return fmt(pl[i]); }).join(', ');
+          self.planes.map(function (pl, k) {
+            return names[k] + fmt(pl[i]);
+          }).join(', ');
       }
       if (!drag || self.view.mode === 'region') return;
       var b = c.getBoundingClientRect(), v = self.view;
@@ -388,6 +399,118 @@ document.addEventListener('securitypolicyviolation', function (e) {
     paint();
     state.imageView = view;
     return view;
+  }
+
+  /* ---- section: against the simulator's truth ---- */
+  function mean(p) {
+    var s = 0;
+    for (var i = 0; i < p.length; i++) s += p[i];
+    return s / p.length;
+  }
+
+  function truthScores(scores) {
+    var box = document.getElementById('truth-scores');
+    var t = el('table', 'scores', null, box), hr = el('tr', null, null, t);
+    t.id = 'truth-scores-table';
+    ['component', 'channel', 'mean ours', 'mean truth', 'bias', 'RMSE',
+     'rRMSE'].forEach(function (h) { el('th', null, h, hr); });
+    var STATS = [['mean', 4], ['mean_truth', 4], ['bias', 4], ['rmse', 4],
+                 ['relative_rmse', 'pct']];
+    COMPONENTS.forEach(function (c) {
+      var e = scores[c[0]] || {};
+      ['all', 'R', 'G', 'B'].forEach(function (ch) {
+        var s = e[ch];
+        if (!s) return;
+        var r = el('tr', ch === 'all' ? 'pooled' : null, null, t);
+        el('th', null, ch === 'all' ? c[1] : '', r);
+        el('td', null, ch === 'all' ? (c[2] === 3 ? 'R, G, B' : 'Y') : ch, r);
+        STATS.forEach(function (st) {
+          var v = s[st[0]], td;
+          if (v === null || v === undefined || !isFinite(v))
+            td = el('td', null, '–', r);
+          else if (st[1] === 'pct')
+            td = el('td', null, (100 * v).toFixed(1) + ' %', r);
+          else
+            td = el('td', null, (st[0] !== 'bias' ? '' : v < -5e-5 ? '\u2212'
+                                 : v >= 5e-5 ? '+' : '') +
+                    Math.abs(v).toFixed(st[1]), r);
+          td.dataset.comp = c[0];
+          td.dataset.ch = ch;
+          td.dataset.stat = st[0];
+          td.dataset.value = String(v);
+        });
+      });
+    });
+    el('p', 'note', 'Means, bias and RMSE in reflectance factor (white ' +
+       'standard = 1); rRMSE in per cent.', box);
+  }
+
+  function truthSection(meta, state) {
+    var tr = meta.truth, rows = document.getElementById('truth-rows');
+    if (!tr || !rows) return;
+    var W = meta.image.w, H = meta.image.h, n = W * H, view = new View();
+    var ctl = document.getElementById('truth-controls');
+    var d = meta.directions[meta.panel];
+    var opt = {scale: 'component', ch: 'mean'}, list = [];
+    COMPONENTS.forEach(function (c) {
+      var nc = c[2], row = el('div', 'panels truthrow', null, rows);
+      var ours = floats(OGM.data['full/' + c[0]]);
+      var truth = floats(OGM.data['full/truth_' + c[0]]);
+      var at = /specular/.test(c[0]) ? ' at θ = ' + d[0] + '°, φ = ' + d[1] +
+               '°' : '';
+      var it = {c: c, nc: nc, o: planes(ours, n, nc, 0),
+                t: planes(truth, n, nc, 0),
+                po: new Panel(row, c[1] + ', ours' + at, view, W, H),
+                pt: new Panel(row, c[1] + ', truth' + at, view, W, H),
+                pe: new Panel(row, c[1] + ', ours − truth', view, W, H)};
+      it.po.canvas.id = 'truth-o-' + c[0];
+      it.pt.canvas.id = 'truth-t-' + c[0];
+      it.pe.canvas.id = 'truth-e-' + c[0];
+      /* for tests: the channel means of what each panel draws */
+      it.pt.canvas.dataset.means = it.t.map(mean).join(',');
+      it.po.canvas.dataset.means = it.o.map(mean).join(',');
+      list.push(it);
+    });
+    /* ours − truth of the chosen channel ((R+G+B)/3 by default) */
+    function err(it) {
+      var e = new Float32Array(n);
+      for (var i = 0; i < n; i++) {
+        if (it.nc === 1) e[i] = it.o[0][i] - it.t[0][i];
+        else if (opt.ch === 'mean')
+          e[i] = (it.o[0][i] + it.o[1][i] + it.o[2][i] - it.t[0][i] -
+                  it.t[1][i] - it.t[2][i]) / 3;
+        else e[i] = it.o[opt.ch][i] - it.t[opt.ch][i];
+      }
+      return [e];
+    }
+    function paint() {
+      list.forEach(function (it) { it.e = err(it); });
+      var all = quantile([].concat.apply([], list.map(function (it) {
+        return it.o.concat(it.t);
+      })), 0.995);
+      var eall = quantile(list.map(function (it) { return it.e[0]; }),
+                          0.995, true);
+      list.forEach(function (it) {
+        var s = opt.scale === 'all' ? all : quantile(it.o.concat(it.t), 0.995);
+        var es = opt.scale === 'all' ? eall : quantile(it.e, 0.995, true);
+        var kind = it.nc === 3 ? 'rgb' : 'grey';
+        it.po.set(it.o, kind, s);
+        it.pt.set(it.t, kind, s);
+        it.pe.set(it.e, 'diverging', es,
+                  (it.nc === 1 ? '' : opt.ch === 'mean' ? '(R+G+B)/3, '
+                   : 'RGB'[opt.ch] + ' channel, ') + UNIT);
+      });
+    }
+    select(ctl, 'scale', [['component', 'one per component (ours and ' +
+                           'truth together)'], ['all', 'one for all']],
+           function (v) { opt.scale = v; paint(); }).id = 'truth-scale';
+    select(ctl, 'error of', [['mean', '(R+G+B)/3'], ['0', 'R'], ['1', 'G'],
+                             ['2', 'B']],
+           function (v) { opt.ch = v === 'mean' ? v : Number(v); paint(); })
+      .id = 'truth-channel';
+    zoomControls(ctl, view);
+    paint();
+    truthScores(tr.scores || {});
   }
 
   /* ---- section: hemisphere maps ---- */
@@ -652,6 +775,16 @@ document.addEventListener('securitypolicyviolation', function (e) {
       checkbox(tog, c[1], true, function (on) { use[c[0]] = on; paint(); })
         .id = 'use-' + c[0];
     });
+    var res = el('p', 'note', 'Shown at ' + rl.w + ' × ' + rl.h + ' pixels' +
+                 (rl.block > 1 ? ': means of ' + rl.block + ' × ' + rl.block +
+                  ' pixel blocks of the ' + meta.image.w + ' × ' +
+                  meta.image.h + ' images (the relighting files take ' +
+                  fmt(rl.mb) + ' MB; ogm report --relight-size full or ' +
+                  '--relight-budget MB for more)'
+                  : ', full resolution (' + fmt(rl.mb) + ' MB of ' +
+                  'relighting files, each loaded when first shown)') + '.',
+                 ctl);
+    res.id = 'relight-res';
     var file = el('p', 'dirinfo', null, ctl);
     file.id = 'relight-file';
     var list = [];
@@ -705,11 +838,6 @@ document.addEventListener('securitypolicyviolation', function (e) {
                  quantile(comps.residualY, 0.995, true),
                  '(R+G+B)/3, ' + UNIT);
       }
-    }
-    function mean(p) {
-      var s = 0;
-      for (var i = 0; i < p.length; i++) s += p[i];
-      return s / p.length;
     }
     function select_(i) {
       var d = dirs[i];
@@ -844,10 +972,11 @@ document.addEventListener('securitypolicyviolation', function (e) {
       top = Math.max(top, c);
       pts.push({x: f.bin_lo + i * w, y: y}, {x: f.bin_lo + (i + 1) * w, y: y});
     });
+    /* legend swatches as lines (a dashed box read as a bar) */
     function vline(x, label, col, dash) {
       return {label: label, showLine: true, borderColor: col,
               backgroundColor: col, borderDash: dash, borderWidth: 2,
-              data: [{x: x, y: floor}, {x: x, y: top * 2}]};
+              pointStyle: 'line', data: [{x: x, y: floor}, {x: x, y: top * 2}]};
     }
     chart(id, [
       {label: 'pixel (' + a.fig3.x + ', ' + a.fig3.y + '): ' +
@@ -855,12 +984,13 @@ document.addEventListener('securitypolicyviolation', function (e) {
                 return s + c;
               }, 0) + ' directions diffuse',
        showLine: true, borderColor: colour_, backgroundColor: colour_ + '55',
-       fill: 'start', data: pts},
+       pointStyle: 'rect', fill: 'start', data: pts},
       vline(f.center, 'µ = ' + fmt(f.center), GREY, [4, 3]),
       vline(f.threshold, 'threshold ' + a.fig3.threshold + ' (k = ' + a.fig3.k +
             ') = ' + fmt(f.threshold), '#000', [])],
       axes('channel sum (' + UNIT + ')', 'count (log scale)', true),
       function (o) {
+        o.plugins.legend.labels = {usePointStyle: true};
         o.scales.y.min = floor;
         o.scales.y.ticks = {callback: function (v) {
           return [1, 10, 100, 1000, 10000, 100000].indexOf(v) >= 0 ? String(v)
@@ -919,6 +1049,7 @@ document.addEventListener('securitypolicyviolation', function (e) {
     if (!meta) return fail('data/meta.js did not load');
     try {
       imagesSection(meta, state);
+      truthSection(meta, state);
       hemiSection(meta, state);
       figures(meta);
       mapsSection(meta);
