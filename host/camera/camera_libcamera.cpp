@@ -6,11 +6,21 @@
  * <libcamera/version.h>, so one source builds against Debian 12's 0.0.3
  * and bookworm-backports' newer releases.
  *
- * One request is in flight at a time: the frame that comes back carries
- * the controls the pipeline actually applied in its metadata. Pipelines
- * apply controls a few frames late, so the first frames after a change
- * usually report the old exposure: those are dropped and the request is
- * queued again, until the metadata matches or LC_MAX_RETAKES is used up.
+ * One request is in flight at a time, and the controls go out only with
+ * the request after they changed (a camera may restart its exposure
+ * pipeline on every write). Pipelines apply controls a few frames late:
+ *  - where the frame's metadata carries ExposureTime (pipelines with an
+ *    IPA), a frame whose ExposureTime (or AnalogueGain) differs from the
+ *    request is dropped and the request queued again, until it matches or
+ *    LC_MAX_RETAKES is used up;
+ *  - the UVC pipeline (0.0.3 up to at least 0.3) reports only the
+ *    SensorTimestamp. There the frames of the first LC_PIPELINE_FRAMES
+ *    requests after a change are dropped: each request's buffer is queued
+ *    after its controls were written and is filled by a frame that began
+ *    later (uvcvideo never completes a frame begun without a buffer), so
+ *    the (LC_PIPELINE_FRAMES + 1)th is at least that many frames after
+ *    the change, as with the V4L2 backend's two frames of pipeline. Such
+ *    frames record the requested exposure, exposure_reported 0.
  *
  * Pixels are converted by pixfmt.c (libcamera's unpacked raw formats have
  * the same layout as V4L2's). The C++ stays in the anonymous namespace;
@@ -53,6 +63,11 @@ extern "C" {
 
 /* Frames a capture may take before the pipeline applies new controls. */
 #define LC_MAX_RETAKES 8
+/* Frames a camera may still expose with the old controls after a change,
+ * where the metadata does not say (the UVC pipeline): a camera latches a
+ * new exposure at a frame start and has up to this many in its sensor's
+ * pipeline (camera_v4l2.c assumes the same). */
+#define LC_PIPELINE_FRAMES 2
 
 using namespace libcamera;
 
@@ -153,6 +168,13 @@ struct lc_camera {
 
 	uint32_t roi[4] = {0, 0, 0, 0}; /* x, y, w, h; w 0 = full */
 	double gain = 1.0;
+	/* The controls last sent with a request (sent: since the start),
+	 * and the requests completed since (the stale rule without
+	 * metadata). */
+	bool sent = false, warned_no_md = false;
+	uint32_t sent_exposure_us = 0;
+	double sent_gain = 0;
+	unsigned since_change = 0;
 	bool armed = false;
 	struct camera_arming arm = {};
 	char *why = nullptr; /* the handle's errmsg (camera_errmsg) */
@@ -175,8 +197,10 @@ struct lc_camera {
 	         struct camera_frame *frame);
 	int await(struct camera *owner,
 	          std::chrono::steady_clock::time_point deadline);
+	bool fresh(Request *r, uint32_t exposure_us);
 	int check(Request *r, uint32_t exposure_us, bool retake,
 	          struct camera_frame *frame, struct camera_stats *st);
+	void controls_for(ControlList &cl, uint32_t exposure_us);
 };
 
 void lc_camera::teardown()
@@ -184,6 +208,7 @@ void lc_camera::teardown()
 	if (started)
 		cam->stop();
 	started = false;
+	sent = false;
 	for (auto &m : maps)
 		if (m.first)
 			munmap(m.first, m.second);
@@ -296,8 +321,31 @@ int lc_camera::configure(enum camera_pixfmt want, struct camera_info *info)
 	return OGM_OK;
 }
 
-/* A completed request: 1 to retake (wrong exposure, failed), else the
- * result of converting its buffer into frame. */
+/* Does completed request r carry the controls of the last change? From
+ * its metadata where the pipeline reports ExposureTime, else by the
+ * number of requests completed since the change (see the file comment). */
+bool lc_camera::fresh(Request *r, uint32_t exposure_us)
+{
+	const ControlList &md = r->metadata();
+	auto et = md.get(controls::ExposureTime);
+	auto ag = md.get(controls::AnalogueGain);
+
+	since_change++;
+	if (!manual)
+		return true;
+	if (et)
+		return matches(exposure_us, *et) &&
+		       (!ag || std::fabs(*ag - gain) <= 0.02 * gain);
+	if (!warned_no_md)
+		log_debug("libcamera: %s reports no ExposureTime: frames are "
+		          "taken from the %uth request after a change",
+		          cam->id().c_str(), LC_PIPELINE_FRAMES + 1);
+	warned_no_md = true;
+	return since_change > LC_PIPELINE_FRAMES;
+}
+
+/* A completed request: 1 to retake (wrong or possibly old exposure,
+ * failed), else the result of converting its buffer into frame. */
 int lc_camera::check(Request *r, uint32_t exposure_us, bool retake,
                      struct camera_frame *frame, struct camera_stats *st)
 {
@@ -305,19 +353,17 @@ int lc_camera::check(Request *r, uint32_t exposure_us, bool retake,
 		st->discarded++;
 		return 1;
 	}
-	const ControlList &md = r->metadata();
-	auto et = md.get(controls::ExposureTime);
-	auto ag = md.get(controls::AnalogueGain);
-	bool ok = !manual || (et && matches(exposure_us, *et) &&
-	                      (!ag || std::fabs(*ag - gain) <= 0.02 * gain));
+	bool ok = fresh(r, exposure_us);
+	auto et = r->metadata().get(controls::ExposureTime);
 	FrameBuffer *fb = r->buffers().begin()->second;
 	const FrameMetadata &fm = fb->metadata();
 	if (fm.status != FrameMetadata::FrameSuccess || !ok) {
 		if (!ok)
-			log_debug("libcamera: frame %u exposed "
-			          "%d "
-			          "us, requested %u: retake",
-			          fm.sequence, et ? *et : -1, exposure_us);
+			log_debug("libcamera: frame %u exposed %d us (-1: not "
+			          "reported), request %u after the change to "
+			          "%u us: retake",
+			          fm.sequence, et ? *et : -1, since_change,
+			          exposure_us);
 		st->discarded++;
 		if (retake)
 			st->retakes++;
@@ -361,11 +407,32 @@ int lc_camera::await(struct camera *owner,
 	}
 }
 
-/* Take one frame with manual exposure_us and the gain set: each
- * completed request's metadata is checked, and a frame whose ExposureTime
- * (or AnalogueGain) differs from the request is dropped and retaken, up to
- * LC_MAX_RETAKES times. The ROI is cut in software. OGM_ERR_TIMEOUT,
- * OGM_ERR_DROPPED (still wrong after the retakes), OGM_ERR_CAMERA. */
+/* The manual controls into a request's list, only when they differ from
+ * those last sent: the change restarts the stale rule's count. */
+void lc_camera::controls_for(ControlList &cl, uint32_t exposure_us)
+{
+	if (!manual ||
+	    (sent && sent_exposure_us == exposure_us && sent_gain == gain))
+		return;
+#if OGM_LC_VERSION >= 500
+	cl.set(controls::ExposureTimeMode, controls::ExposureTimeModeManual);
+	cl.set(controls::AnalogueGainMode, controls::AnalogueGainModeManual);
+#else
+	cl.set(controls::AeEnable, false);
+#endif
+	cl.set(controls::ExposureTime, (int32_t)exposure_us);
+	cl.set(controls::AnalogueGain, (float)gain);
+	sent = true;
+	sent_exposure_us = exposure_us;
+	sent_gain = gain;
+	since_change = 0;
+}
+
+/* Take one frame with manual exposure_us and the gain set: a frame that
+ * does not carry them (fresh: by its metadata, or too soon after the
+ * change) is dropped and retaken, up to LC_MAX_RETAKES times. The ROI is
+ * cut in software. OGM_ERR_TIMEOUT, OGM_ERR_DROPPED (still wrong after
+ * the retakes), OGM_ERR_CAMERA. */
 int lc_camera::take(struct camera *owner, uint32_t exposure_us,
                     int64_t timeout_us, struct camera_frame *frame)
 {
@@ -383,19 +450,7 @@ int lc_camera::take(struct camera *owner, uint32_t exposure_us,
 	Request *req = requests[0].get();
 	for (unsigned attempt = 0; attempt <= LC_MAX_RETAKES; attempt++) {
 		req->reuse(Request::ReuseBuffers);
-		ControlList &cl = req->controls();
-		if (manual) {
-#if OGM_LC_VERSION >= 500
-			cl.set(controls::ExposureTimeMode,
-			       controls::ExposureTimeModeManual);
-			cl.set(controls::AnalogueGainMode,
-			       controls::AnalogueGainModeManual);
-#else
-			cl.set(controls::AeEnable, false);
-#endif
-			cl.set(controls::ExposureTime, (int32_t)exposure_us);
-			cl.set(controls::AnalogueGain, (float)gain);
-		}
+		controls_for(req->controls(), exposure_us);
 		if (cam->queueRequest(req) < 0)
 			return ogm_errmsg_set(why, whylen, OGM_ERR_CAMERA,
 			                      "libcamera: %s: cannot queue a "
@@ -406,6 +461,7 @@ int lc_camera::take(struct camera *owner, uint32_t exposure_us,
 			/* stop() cancels the request we still own */
 			cam->stop();
 			started = false;
+			sent = false; /* sent again, counted again */
 			done.clear();
 			if (waited != OGM_ERR_TIMEOUT)
 				return waited; /* the reason is set */
@@ -429,6 +485,38 @@ int lc_camera::take(struct camera *owner, uint32_t exposure_us,
 	                      cam->id().c_str(), exposure_us, LC_MAX_RETAKES);
 }
 
+/* "FORMAT:WxH" of every pixel format the camera offers for its raw role
+ * (all of them, for the UVC pipeline), at its largest size, into
+ * in->formats as far as it fits; has_raw if one of them is linear. */
+void describe_formats(const std::shared_ptr<Camera> &cam,
+                      struct camera_info *in)
+{
+	std::vector<StreamRole> roles{StreamRole::Raw};
+	std::unique_ptr<CameraConfiguration> cfg =
+	        cam->generateConfiguration(roles);
+	if (!cfg || cfg->empty())
+		return;
+	const StreamFormats &sf = cfg->at(0).formats();
+	size_t used = 0;
+	for (const PixelFormat &pf : sf.pixelformats()) {
+		const struct pixfmt *f = lc_fmt(pf);
+		if (f && f->encoding == CAMERA_ENC_LINEAR)
+			in->has_raw = 1;
+		Size big;
+		for (const Size &z : sf.sizes(pf))
+			if (z.width * z.height > big.width * big.height)
+				big = z;
+		char item[64];
+		int n = std::snprintf(item, sizeof item, "%s%s:%ux%u",
+		                      used ? " " : "", pf.toString().c_str(),
+		                      big.width, big.height);
+		if (n < 0 || used + (size_t)n >= sizeof in->formats)
+			break;
+		std::memcpy(in->formats + used, item, (size_t)n + 1);
+		used += (size_t)n;
+	}
+}
+
 void describe(const std::shared_ptr<Camera> &cam, struct camera_info *in)
 {
 	std::memset(in, 0, sizeof(*in));
@@ -450,7 +538,15 @@ void describe(const std::shared_ptr<Camera> &cam, struct camera_info *in)
 		in->min_exposure_us = (uint32_t)e->second.min().get<int32_t>();
 		in->max_exposure_us = (uint32_t)e->second.max().get<int32_t>();
 	}
+	/* libcamera's multiplier: for UVC, 1.0 is the camera's default
+	 * gain and the rest a guess of the pipeline's (UVC has no unit) */
+	auto g = ctrls.find(&controls::AnalogueGain);
+	if (g != ctrls.end()) {
+		in->min_gain = g->second.min().get<float>();
+		in->max_gain = g->second.max().get<float>();
+	}
 	in->has_hw_trigger = 0;
+	describe_formats(cam, in);
 	pixfmt_sensor_default(&in->sensor, 16);
 }
 
@@ -575,15 +671,19 @@ static int lc_list(struct camera_info *out, size_t max, size_t *count)
 			         camera_libcamera_version(), std::strerror(-r));
 			return OGM_OK;
 		}
-		auto cams = manager->cameras();
-		if (cams.empty())
-			log_info("libcamera %s: no cameras found",
-			         camera_libcamera_version());
 		size_t n = 0;
-		for (const auto &c : cams) {
-			if (n < max)
-				describe(c, &out[n]);
-			n++;
+		{
+			/* the cameras are released before the manager
+			 * stops (it stops only unused ones) */
+			auto cams = manager->cameras();
+			if (cams.empty())
+				log_info("libcamera %s: no cameras found",
+				         camera_libcamera_version());
+			for (const auto &c : cams) {
+				if (n < max)
+					describe(c, &out[n]);
+				n++;
+			}
 		}
 		*count = n;
 		manager_put();

@@ -55,7 +55,12 @@ check gpio_chip_removed gpio_chip_removed
 # The camera as a UVC device over USB/IP (vhci_hcd + uvcvideo).
 load vhci_hcd && load uvcvideo && ip link set lo up
 . "$repo/tests/vm/uvc.sh"
-for c in attach list controls snap_linear exposure unplug capture ignores_exposure; do check uvc_$c uvc_$c; done
+for c in attach list controls snap_linear exposure unplug capture; do check uvc_$c uvc_$c; done
+# libcamera's UVC pipeline on the same camera (tests/vm/libcamera.sh).
+. "$repo/tests/vm/libcamera.sh"
+for c in list exposure capture; do check libcamera_$c libcamera_$c; done
+lc_stop
+check uvc_ignores_exposure uvc_ignores_exposure
 check uvc_detach uvc_stop
 echo "vm tests: $pass passed, $fail failed"
 [ $fail -eq 0 ]

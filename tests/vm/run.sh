@@ -34,6 +34,8 @@ kver=$(ls "$kroot/lib/modules")
 [ -f "$kroot/lib/modules/$kver/modules.dep" ] || depmod -b "$kroot" "$kver"
 # gpio-sim for this kernel, built once from Debian's sources (gpiosim-build.sh).
 gpiosim_ko=$(bash "$repo/tests/vm/gpiosim-build.sh" "$cache" "$kroot") || gpiosim_ko=
+# systemd-udevd for the libcamera checks, unpacked once (udev-fetch.sh).
+bash "$repo/tests/vm/udev-fetch.sh" "$cache" || true
 
 # 2. initramfs: busybox + the modules needed to reach the 9p share. Everything
 # else is loaded by guest.sh from the shared tree with the host's modprobe.

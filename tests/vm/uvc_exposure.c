@@ -13,6 +13,10 @@
  * and fail with OGM_ERR_CAMERA.
  *
  *   vm_uvc_exposure /dev/videoN TRUTH.csv LATENCY [ignored]
+ *   vm_uvc_exposure libcamera:ID TRUTH.csv LATENCY
+ *
+ * A camera URI instead of a node runs the same checks through that
+ * backend (tests/vm/libcamera.sh: libcamera's UVC pipeline on uvcvideo).
  */
 #include <stdio.h>
 #include <stdlib.h>
@@ -92,13 +96,14 @@ int main(int argc, char **argv)
 
 	if (argc < 4) {
 		fprintf(stderr,
-		        "usage: %s /dev/videoN TRUTH LATENCY [ignored]\n",
+		        "usage: %s /dev/videoN|URI TRUTH LATENCY [ignored]\n",
 		        argv[0]);
 		return 2;
 	}
 	latency = atoi(argv[3]);
 	ignored = argc > 4 && !strcmp(argv[4], "ignored");
-	snprintf(uri, sizeof uri, "v4l2:%s", argv[1]);
+	snprintf(uri, sizeof uri, "%s%s", strchr(argv[1], ':') ? "" : "v4l2:",
+	         argv[1]);
 	err = camera_open(uri, &o, &cam, why, sizeof why);
 	CHECK(!err, "open %s: %s", uri, why);
 	if (err)
