@@ -58,7 +58,7 @@ load vhci_hcd && load uvcvideo && ip link set lo up
 for c in attach list controls snap_linear exposure unplug capture; do check uvc_$c uvc_$c; done
 # libcamera's UVC pipeline on the same camera (tests/vm/libcamera.sh).
 . "$repo/tests/vm/libcamera.sh"
-for c in list exposure capture; do check libcamera_$c libcamera_$c; done
+for c in list exposure capture; do check libcamera_$c lc_timed libcamera_$c; done
 lc_stop
 check uvc_ignores_exposure uvc_ignores_exposure
 check uvc_detach uvc_stop

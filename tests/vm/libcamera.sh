@@ -49,17 +49,25 @@ lc_udevadm() { SYSTEMD_IGNORE_CHROOT=1 timeout 60 "$lc_udev_root/bin/udevadm" "$
 # processed now (trigger), later ones as the kernel announces them.
 lc_udev() {
 	[ -n "$lc_udevd_pid" ] && return 0
+	local i t=$SECONDS
 	[ -x "$lc_udev_root/bin/udevadm" ] ||
 		{ echo "no udev in $lc_udev_root (tests/vm/udev-fetch.sh failed?)"; return 1; }
 	mkdir -p /run/udev
 	(export SYSTEMD_IGNORE_CHROOT=1; exec -a systemd-udevd "$lc_udev_root/bin/udevadm" \
 		>>"$uvc_dir/udevd.log" 2>&1) &
 	lc_udevd_pid=$!
-	local i
 	for i in $(seq 100); do [ -S /run/udev/control ] && break; sleep 0.1; done
 	lc_udevadm trigger --action=add --subsystem-match=media \
 		--subsystem-match=video4linux && lc_udevadm settle --timeout=50 ||
 		{ echo "udev did not settle:"; cat "$uvc_dir/udevd.log"; return 1; }
+	echo "udev: settled after $((SECONDS - t)) s"
+}
+
+lc_timed() { # check args...: run it, say how long it took (the tier's budget)
+	local t=$SECONDS r
+	"$@"; r=$?
+	echo "($1: $((SECONDS - t)) s)"
+	return $r
 }
 
 lc_stop() {
@@ -102,13 +110,17 @@ libcamera_exposure() {
 # says libcamera took it.
 libcamera_capture() {
 	[ -n "$lc_uri" ] || { echo "no camera (libcamera_list)"; return 1; }
+	local t=$SECONDS
 	uvc_sim_dataset || return 1
 	uvc_plan "$uvc_dir/lc.yaml" "$lc_uri"
+	echo "(sim camera's dataset: $((SECONDS - t)) s)"
+	t=$SECONDS
 	lc_ns timeout --kill-after=5 200 "$bin/ogm" ${OGM_VM_DEBUG:+-vv} capture \
 		--controller "sim:$uvc_dir/l.sock" --sim "$uvc_dir/e.sock" --yes \
 		--no-progress -o "$uvc_dir/dl" "$uvc_dir/lc.yaml" >"$uvc_dir/capl.out" 2>&1 ||
 		{ cat "$uvc_dir/capl.out"; return 1; }
 	tail -3 "$uvc_dir/capl.out"
+	echo "(the capture through libcamera: $((SECONDS - t)) s)"
 	grep -q '"libcamera"' "$uvc_dir/dl/manifest.json" ||
 		{ echo "the manifest does not name libcamera"; return 1; }
 	uvc_compare "$uvc_dir/dl" libcamera

@@ -172,13 +172,16 @@ uvc_sim_dataset() {
 # ($uvc_dir/ds), compared by iinfo's (OpenImageIO) channel means: they
 # must agree within 2 %.
 uvc_compare() { # dataset label
-	local f v sv cmp=$uvc_dir/cmp-$2.txt
-	: >"$cmp"
-	for f in $(tail -n +2 "$1/reflectance/sample/directions.csv" | cut -d, -f3); do
-		v=$(iinfo --stats "$1/reflectance/sample/$f" | awk '/Stats Avg:/{print $3, $4, $5; exit}')
-		sv=$(iinfo --stats "$uvc_dir/ds/reflectance/sample/$f" | awk '/Stats Avg:/{print $3, $4, $5; exit}')
-		echo "$f $v $sv" >>"$cmp"
-	done
+	local f files=() cmp=$uvc_dir/cmp-$2.txt
+	# (no process substitution: the guest has no /dev/fd)
+	tail -n +2 "$1/reflectance/sample/directions.csv" | cut -d, -f3 >"$cmp.names"
+	while read -r f; do
+		files+=("$1/reflectance/sample/$f" "$uvc_dir/ds/reflectance/sample/$f")
+	done <"$cmp.names"
+	# one iinfo for all (each start loads OpenImageIO over 9p: seconds
+	# under TCG); a line per direction: name, RGB of A, RGB of the sim's
+	iinfo --stats "${files[@]}" | awk '/Stats Avg:/{print $3, $4, $5}' | paste -d' ' - - |
+		paste -d' ' "$cmp.names" - >"$cmp"
 	python3 - "$cmp" "$2" <<-'EOF'
 	import sys
 	rows = [l.split() for l in open(sys.argv[1])]

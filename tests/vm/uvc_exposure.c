@@ -102,8 +102,8 @@ int main(int argc, char **argv)
 	}
 	latency = atoi(argv[3]);
 	ignored = argc > 4 && !strcmp(argv[4], "ignored");
-	snprintf(uri, sizeof uri, "%s%s", strchr(argv[1], ':') ? "" : "v4l2:",
-	         argv[1]);
+	snprintf(uri, sizeof uri, "%s%s",
+	         strchr(argv[1], ':') ? "" : "v4l2:", argv[1]);
 	err = camera_open(uri, &o, &cam, why, sizeof why);
 	CHECK(!err, "open %s: %s", uri, why);
 	if (err)
