@@ -13,8 +13,8 @@
  *    IPA), a frame whose ExposureTime (or AnalogueGain) differs from the
  *    request is dropped and the request queued again, until it matches or
  *    LC_MAX_RETAKES is used up;
- *  - the UVC pipeline (0.0.3 up to at least 0.3) reports only the
- *    SensorTimestamp. There the frames of the first LC_PIPELINE_FRAMES
+ *  - the UVC pipeline reports only the SensorTimestamp (0.0.3, and
+ *    the later releases' sources as read). There the frames of the first LC_PIPELINE_FRAMES
  *    requests after a change are dropped: each request's buffer is queued
  *    after its controls were written and is filled by a frame that began
  *    later (uvcvideo never completes a frame begun without a buffer), so

@@ -82,6 +82,11 @@ lc_stop() {
 # Y16); its URI goes to the next checks in $lc_uri.
 lc_uri=
 libcamera_list() {
+	# attached again (and lit) if a failed uvc_unplug left it detached
+	if ! uvc_node >/dev/null; then
+		uvc_attach_dev && uvc_ogm 30 shutter open >/dev/null ||
+			{ echo "the camera is not attached"; return 1; }
+	fi
 	lc_udev || return 1
 	lc_ns timeout 60 "$bin/ogm" list --json >"$uvc_dir/lclist.json" 2>"$uvc_dir/lclist.err" ||
 		{ cat "$uvc_dir/lclist.err"; return 1; }
