@@ -32,6 +32,8 @@ OGM_PKGS_TEST=(
   gphoto2                                  # the gphoto2 CLI against ogm-sim's PTP/IP camera
   chromium chromium-driver python3-selenium  # report in a real browser (host.report_browser)
   qemu-system-x86 busybox-static cpio kmod # VM tier (tests/vm)
+  systemd                                  # VM tier: libsystemd-shared for the guest's udevd (udev
+                                           # itself is only unpacked: tests/vm/udev-fetch.sh)
   gcc-12 make patch xz-utils libelf1       # VM tier: gpio-sim module (tests/vm/gpiosim-build.sh)
   man-db                                   # packaging.install renders the pages
   openimageio-tools openexr                # host.exr_peer: iinfo, exrheader read our files
