@@ -28,7 +28,7 @@ target_link_libraries(ogm_dng PUBLIC ogm_common ogm_protocol
 pkg_check_modules(GPIOD REQUIRED IMPORTED_TARGET libgpiod>=2)
 find_package(Threads REQUIRED) # usb_gadget.c bridges FunctionFS with threads
 add_library(ogm_hil STATIC plant.c vcd.c faultscript.c camctl.c simrig.c
-	serve.c simhost.c scenario.c benchpins.c usb_gadget.c gvcam.c ptpcam.c
+	serve.c simhost.c scenario.c benchpins.c usb_gadget.c gvcam.c ptpcam.c ptpip.c ptpusb.c
 	usbip.c uvcdev.c)
 # The firmware root only for "board/pins.h" (and sim_port.h's use of it):
 # as -iquote, so its sched.h cannot shadow <sched.h> (pthread.h).

@@ -93,6 +93,13 @@ static const char serve_help[] =
         "127.0.0.1:PORT (15740 is\n"
         "                      the standard port; takes over the sim "
         "camera's trigger)\n"
+        "      --usbip-ptp PORT  the PTP camera over USB instead: a "
+        "still-image-class\n"
+        "                      device (6/1/1, 1209:4f49) over USB/IP on "
+        "127.0.0.1:PORT\n"
+        "                      (busid 1-1; attach with vhci_hcd, then "
+        "libgphoto2 finds it\n"
+        "                      on usb:); not with --ptpip\n"
         "      --ptp-size WxH  its frames in superpixels (default the "
         "sensor size)\n"
         "      --ptp-jpeg      a JPEG-only camera (no RAW)\n"
@@ -122,6 +129,7 @@ static const char serve_help[] =
 #define UVC_LATENCY 1003 /* --uvc-latency */
 #define UVC_FAULT 1004   /* --uvc-fault */
 #define UVC_TRUTH 1005   /* --uvc-truth */
+#define PTP_USB 1006     /* --usbip-ptp */
 
 static int parse_int(const char *s, long lo, long hi, long *out)
 {
@@ -251,6 +259,7 @@ static int cmd_serve(int argc, char **argv)
 	        {"trigger-log", required_argument, 0, 'L'},
 	        {"faults", required_argument, 0, 'f'},
 	        {"ptpip", required_argument, 0, 'P'},
+	        {"usbip-ptp", required_argument, 0, PTP_USB},
 	        {"ptp-size", required_argument, 0, 'Z'},
 	        {"ptp-jpeg", no_argument, 0, 'J'},
 	        {"ptp-fault", required_argument, 0, 'F'},
@@ -366,14 +375,24 @@ static int cmd_serve(int argc, char **argv)
 			o.faults = optarg;
 			break;
 		case 'P':
+		case PTP_USB:
 			if (parse_int(optarg, 1, 65535, &v)) {
 				fprintf(stderr,
-				        "ogm-sim serve: bad --ptpip port "
+				        "ogm-sim serve: bad --%s port "
 				        "'%s' (1..65535)\n",
+				        c == 'P' ? "ptpip" : "usbip-ptp",
 				        optarg);
 				return 2;
 			}
+			if (o.ptpip && o.ptp.usb != (c == PTP_USB)) {
+				fprintf(stderr,
+				        "ogm-sim serve: --ptpip and "
+				        "--usbip-ptp: the PTP camera has "
+				        "one cable, choose one\n");
+				return 2;
+			}
 			o.ptpip = 1;
+			o.ptp.usb = c == PTP_USB;
 			o.ptp.port = (int)v;
 			break;
 		case 'Z':

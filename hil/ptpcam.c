@@ -1,25 +1,14 @@
-/* ptpcam.c - a generic PTP camera over PTP/IP on the simulated rig
- * (ptpcam.h)
+/* ptpcam.c - a generic PTP camera on the simulated rig (ptpcam.h)
  *
- * PTP/IP (CIPA DC-005): two TCP connections to one port, the command
- * connection (InitCommandRequest -> InitCommandAck, then operation
- * requests, data phases and responses) and the event connection
- * (InitEventRequest -> InitEventAck, then events). Little-endian packets
- * of u32 length (including itself), u32 type. One client at a time, as a
- * camera has one host; a new one may connect after the old one left.
+ * The operations, datasets, properties and exposures; the containers
+ * they travel in are the transport's (ptpip.c, ptpusb.c).
  */
-#include <arpa/inet.h>
 #include <errno.h>
-#include <fcntl.h>
 #include <math.h>
-#include <netinet/in.h>
-#include <netinet/tcp.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/socket.h>
 #include <time.h>
-#include <unistd.h>
 
 #include <jpeglib.h>
 
@@ -28,24 +17,9 @@
 #include "dng.h"
 #include "ogm_err.h"
 #include "ptpcam.h"
+#include "ptpip.h"  // the PTP/IP transport
+#include "ptpusb.h" // the USB transport
 #include "simrig.h"
-
-/* PTP/IP packet types */
-enum {
-	PIP_INIT_CMD_REQ = 1,
-	PIP_INIT_CMD_ACK = 2,
-	PIP_INIT_EVT_REQ = 3,
-	PIP_INIT_EVT_ACK = 4,
-	PIP_INIT_FAIL = 5,
-	PIP_CMD_REQ = 6,
-	PIP_CMD_RESP = 7,
-	PIP_EVENT = 8,
-	PIP_START_DATA = 9,
-	PIP_DATA = 10,
-	PIP_END_DATA = 12,
-	PIP_PROBE_REQ = 13,
-	PIP_PROBE_RESP = 14,
-};
 
 /* PTP operation, response, event, property and format codes used here */
 enum {
@@ -89,9 +63,6 @@ enum {
 #define STORAGE_ID 0x00010001u
 #define SEQ_TAG 0xE0000000u /* ARM seqs of this camera (host's are small) */
 #define OBJECTS_MAX 64
-#define CONNS 6            /* command, event, four not yet identified */
-#define PKT_MAX (1u << 20) /* largest request packet we accept */
-#define UNPLUG_S 3         /* wall seconds the drop fault refuses clients */
 
 /* The speeds, in 1/10000 s: nominal 1/3 stops, 1/2000 s .. 30 s. */
 static const uint32_t speeds[] = {
@@ -105,14 +76,6 @@ static const uint16_t isos[] = {100, 200, 400, 800, 1600};
 static const uint16_t fnumbers[] = {280, 400, 560, 800, 1100, 1600};
 static const uint16_t programs[] = {1, 2, 3, 4}; /* M, P, A, S */
 
-struct conn {
-	int fd;      /* -1 unused */
-	int role;    /* 0 unknown, 1 command, 2 event */
-	uint8_t *in; /* partial packet */
-	size_t in_len, in_cap;
-	struct simrig_buf out;
-};
-
 struct object {
 	uint32_t handle; /* 0 = free slot */
 	uint16_t format;
@@ -123,22 +86,12 @@ struct object {
 	char name[16];
 };
 
-/* A data-out phase in progress (SetDevicePropValue). */
-struct data_out {
-	int active;
-	uint16_t code;
-	uint32_t tid, p1;
-	uint8_t buf[16];
-	size_t len;
-};
-
 struct ptpcam {
 	struct simrig *rig;
 	struct camctl *cam;
 	struct ptpcam_opts o;
 	uint32_t width, height; /* frame size, superpixels */
-	int lfd;
-	struct conn c[CONNS];
+	struct ptpcam_wire w;   /* the transport */
 	int session;
 	uint32_t exposure, program; /* property values */
 	uint16_t iso, fnumber;
@@ -149,8 +102,6 @@ struct ptpcam {
 	unsigned captures;    /* InitiateCaptures accepted */
 	unsigned frames_made; /* objects made (either release) */
 	struct object obj[OBJECTS_MAX];
-	struct data_out dout;
-	struct timespec unplugged; /* drop fault: not listening until then */
 };
 
 /* ---- little-endian buffers ---- */
@@ -160,13 +111,13 @@ static void put8(struct simrig_buf *b, uint8_t v)
 	simrig_buf_put(b, &v, 1);
 }
 
-static void put16(struct simrig_buf *b, uint32_t v)
+void ptpcam_put16(struct simrig_buf *b, uint32_t v)
 {
 	uint8_t x[2] = {(uint8_t)v, (uint8_t)(v >> 8)};
 	simrig_buf_put(b, x, 2);
 }
 
-static void put32(struct simrig_buf *b, uint32_t v)
+void ptpcam_put32(struct simrig_buf *b, uint32_t v)
 {
 	uint8_t x[4] = {(uint8_t)v, (uint8_t)(v >> 8), (uint8_t)(v >> 16),
 	                (uint8_t)(v >> 24)};
@@ -175,8 +126,8 @@ static void put32(struct simrig_buf *b, uint32_t v)
 
 static void put64(struct simrig_buf *b, uint64_t v)
 {
-	put32(b, (uint32_t)v);
-	put32(b, (uint32_t)(v >> 32));
+	ptpcam_put32(b, (uint32_t)v);
+	ptpcam_put32(b, (uint32_t)(v >> 32));
 }
 
 /* A PTP string: u8 count of UTF-16 units including the NUL, then them. */
@@ -185,74 +136,43 @@ static void put_str(struct simrig_buf *b, const char *s)
 	size_t n = strlen(s);
 	put8(b, (uint8_t)(n ? n + 1 : 0));
 	for (size_t i = 0; n && i <= n; i++)
-		put16(b, (uint8_t)s[i]);
+		ptpcam_put16(b, (uint8_t)s[i]);
 }
 
 static void put_arr16(struct simrig_buf *b, const uint16_t *v, size_t n)
 {
-	put32(b, (uint32_t)n);
+	ptpcam_put32(b, (uint32_t)n);
 	for (size_t i = 0; i < n; i++)
-		put16(b, v[i]);
+		ptpcam_put16(b, v[i]);
 }
 
-static uint32_t get16(const uint8_t *p)
+uint32_t ptpcam_get16(const uint8_t *p)
 {
 	return (uint32_t)p[0] | (uint32_t)p[1] << 8;
 }
 
-static uint32_t get32(const uint8_t *p)
+uint32_t ptpcam_get32(const uint8_t *p)
 {
-	return get16(p) | get16(p + 2) << 16;
+	return ptpcam_get16(p) | ptpcam_get16(p + 2) << 16;
 }
 
-/* ---- packets ---- */
-
-static void packet(struct conn *c, uint32_t type, const void *payload, size_t n)
-{
-	struct simrig_buf *b = &c->out;
-	put32(b, (uint32_t)(8 + n));
-	put32(b, type);
-	simrig_buf_put(b, payload, n);
-}
+/* ---- to the transport ---- */
 
 static void response(struct ptpcam *p, uint16_t code, uint32_t tid,
                      const uint32_t *params, int np)
 {
-	struct simrig_buf b = {0};
-	put16(&b, code);
-	put32(&b, tid);
-	for (int i = 0; i < np; i++)
-		put32(&b, params[i]);
-	if (p->c[0].fd >= 0)
-		packet(&p->c[0], PIP_CMD_RESP, b.data, b.len);
-	simrig_buf_free(&b);
+	p->w.response(p->w.ctx, code, tid, params, np);
 }
 
-/* Data-in phase: StartData (tid, u64 total) and one EndData. */
-static void data_in(struct ptpcam *p, uint32_t tid, const uint8_t *d, size_t n)
+static void data_in(struct ptpcam *p, uint16_t code, uint32_t tid,
+                    const uint8_t *d, size_t n)
 {
-	struct simrig_buf b = {0};
-	struct conn *c = &p->c[0];
-
-	put32(&b, tid);
-	put64(&b, n);
-	packet(c, PIP_START_DATA, b.data, b.len);
-	b.len = 0;
-	put32(&b, tid);
-	simrig_buf_put(&b, d, n);
-	packet(c, PIP_END_DATA, b.data, b.len);
-	simrig_buf_free(&b);
+	p->w.data(p->w.ctx, code, tid, d, n);
 }
 
 static void event(struct ptpcam *p, uint16_t code, uint32_t param)
 {
-	struct simrig_buf b = {0};
-	put16(&b, code);
-	put32(&b, 0xffffffffu);
-	put32(&b, param);
-	if (p->c[1].fd >= 0)
-		packet(&p->c[1], PIP_EVENT, b.data, b.len);
-	simrig_buf_free(&b);
+	p->w.event(p->w.ctx, code, param);
 }
 
 /* ---- datasets ---- */
@@ -271,11 +191,11 @@ static void device_info(struct ptpcam *p, struct simrig_buf *b)
 	                                 DPC_EXPOSURE_INDEX};
 	uint16_t fmt = p->o.jpeg_only ? OFC_EXIF_JPEG : OFC_DNG;
 
-	put16(b, 100); /* PTP 1.00 */
-	put32(b, 0);   /* no vendor extension: the generic path */
-	put16(b, 0);
+	ptpcam_put16(b, 100); /* PTP 1.00 */
+	ptpcam_put32(b, 0);   /* no vendor extension: the generic path */
+	ptpcam_put16(b, 0);
 	put_str(b, "");
-	put16(b, 0); /* functional mode: standard */
+	ptpcam_put16(b, 0); /* functional mode: standard */
 	put_arr16(b, ops, sizeof(ops) / sizeof(ops[0]));
 	put_arr16(b, evs, sizeof(evs) / sizeof(evs[0]));
 	put_arr16(b, props, sizeof(props) / sizeof(props[0]));
@@ -303,12 +223,12 @@ static void storage_info(struct ptpcam *p, struct simrig_buf *b)
 
 	for (size_t i = 0; i < OBJECTS_MAX; i++)
 		used += p->obj[i].handle ? p->obj[i].len : 0;
-	put16(b, 4); /* removable RAM (a memory card) */
-	put16(b, 2); /* generic hierarchical */
-	put16(b, 0); /* read-write */
+	ptpcam_put16(b, 4); /* removable RAM (a memory card) */
+	ptpcam_put16(b, 2); /* generic hierarchical */
+	ptpcam_put16(b, 0); /* read-write */
 	put64(b, cap);
 	put64(b, cap - used);
-	put32(b, (uint32_t)(OBJECTS_MAX - n_objects(p)));
+	ptpcam_put32(b, (uint32_t)(OBJECTS_MAX - n_objects(p)));
 	put_str(b, "SD");
 	put_str(b, "OGM-SIM");
 }
@@ -329,21 +249,21 @@ static void object_info(const struct object *o, struct simrig_buf *b)
 
 	gmtime_r(&t, &tm);
 	strftime(date, sizeof(date), "%Y%m%dT%H%M%S", &tm);
-	put32(b, STORAGE_ID);
-	put16(b, o->format);
-	put16(b, 0); /* no protection */
-	put32(b, (uint32_t)o->len);
-	put16(b, 0); /* no thumbnail */
-	put32(b, 0);
-	put32(b, 0);
-	put32(b, 0);
-	put32(b, o->width);
-	put32(b, o->height);
-	put32(b, o->format == OFC_DNG ? 16 : 24);
-	put32(b, 0); /* parent: the root */
-	put16(b, 0); /* no association */
-	put32(b, 0);
-	put32(b, 0);
+	ptpcam_put32(b, STORAGE_ID);
+	ptpcam_put16(b, o->format);
+	ptpcam_put16(b, 0); /* no protection */
+	ptpcam_put32(b, (uint32_t)o->len);
+	ptpcam_put16(b, 0); /* no thumbnail */
+	ptpcam_put32(b, 0);
+	ptpcam_put32(b, 0);
+	ptpcam_put32(b, 0);
+	ptpcam_put32(b, o->width);
+	ptpcam_put32(b, o->height);
+	ptpcam_put32(b, o->format == OFC_DNG ? 16 : 24);
+	ptpcam_put32(b, 0); /* parent: the root */
+	ptpcam_put16(b, 0); /* no association */
+	ptpcam_put32(b, 0);
+	ptpcam_put32(b, 0);
 	put_str(b, o->name);
 	put_str(b, date);
 	put_str(b, date);
@@ -354,23 +274,23 @@ static void object_info(const struct object *o, struct simrig_buf *b)
 static void prop_desc(struct simrig_buf *b, uint16_t code, uint16_t type,
                       uint32_t def, uint32_t cur, const void *vals, size_t n)
 {
-	put16(b, code);
-	put16(b, type);
+	ptpcam_put16(b, code);
+	ptpcam_put16(b, type);
 	put8(b, 1); /* GetSet: settable */
 	if (type == DT_UINT32) {
-		put32(b, def);
-		put32(b, cur);
+		ptpcam_put32(b, def);
+		ptpcam_put32(b, cur);
 	} else {
-		put16(b, def);
-		put16(b, cur);
+		ptpcam_put16(b, def);
+		ptpcam_put16(b, cur);
 	}
 	put8(b, 2); /* form: enumeration */
-	put16(b, (uint32_t)n);
+	ptpcam_put16(b, (uint32_t)n);
 	for (size_t i = 0; i < n; i++) {
 		if (type == DT_UINT32)
-			put32(b, ((const uint32_t *)vals)[i]);
+			ptpcam_put32(b, ((const uint32_t *)vals)[i]);
 		else
-			put16(b, ((const uint16_t *)vals)[i]);
+			ptpcam_put16(b, ((const uint16_t *)vals)[i]);
 	}
 }
 
@@ -385,28 +305,28 @@ static uint16_t property(struct ptpcam *p, uint32_t code, int desc,
 			prop_desc(b, DPC_EXPOSURE_TIME, DT_UINT32, 200,
 			          p->exposure, speeds, N_(speeds));
 		else
-			put32(b, p->exposure);
+			ptpcam_put32(b, p->exposure);
 		return 0;
 	case DPC_EXPOSURE_INDEX:
 		if (desc)
 			prop_desc(b, DPC_EXPOSURE_INDEX, DT_UINT16, 100, p->iso,
 			          isos, N_(isos));
 		else
-			put16(b, p->iso);
+			ptpcam_put16(b, p->iso);
 		return 0;
 	case DPC_FNUMBER:
 		if (desc)
 			prop_desc(b, DPC_FNUMBER, DT_UINT16, 800, p->fnumber,
 			          fnumbers, N_(fnumbers));
 		else
-			put16(b, p->fnumber);
+			ptpcam_put16(b, p->fnumber);
 		return 0;
 	case DPC_EXPOSURE_PROGRAM:
 		if (desc)
 			prop_desc(b, DPC_EXPOSURE_PROGRAM, DT_UINT16, 1,
 			          p->program, programs, N_(programs));
 		else
-			put16(b, p->program);
+			ptpcam_put16(b, p->program);
 		return 0;
 	default:
 		return RC_PROP_NOT_SUPPORTED;
@@ -434,7 +354,9 @@ static void rearm(struct ptpcam *p);
 static uint16_t set_property(struct ptpcam *p, uint32_t code, const uint8_t *d,
                              size_t n)
 {
-	uint32_t v = n >= 4 ? get32(d) : n >= 2 ? get16(d) : 0xffffffffu;
+	uint32_t v = n >= 4   ? ptpcam_get32(d)
+	             : n >= 2 ? ptpcam_get16(d)
+	                      : 0xffffffffu;
 
 	switch (code) {
 	case DPC_EXPOSURE_TIME:
@@ -491,21 +413,8 @@ static void rearm(struct ptpcam *p)
 	}
 }
 
-static void close_conn(struct conn *c)
+void ptpcam_host_left(struct ptpcam *p)
 {
-	if (c->fd >= 0)
-		close(c->fd);
-	c->fd = -1;
-	c->role = 0;
-	c->in_len = 0;
-	c->out.len = 0;
-}
-
-/* The cable is pulled: both connections go, the session with them. */
-static void disconnect(struct ptpcam *p)
-{
-	for (int i = 0; i < CONNS; i++)
-		close_conn(&p->c[i]);
 	p->session = 0;
 	p->sw_pending = 0;
 	rearm(p); /* disarms */
@@ -616,22 +525,14 @@ static int encode_dng(const struct sim_endpoint_frame *f, double black,
 	return err;
 }
 
-/* The drop fault: the cable is pulled; connections are refused (not
- * accepted and closed) until it is plugged in again. */
+/* The drop fault: the cable is pulled (the transport's way), the
+ * exposure lost with it. */
 static void unplug(struct ptpcam *p)
 {
 	fprintf(stderr,
-	        "ogm-sim: ptp camera: unplugged at exposure %u for %d s "
-	        "(fault)\n",
-	        p->frames_made, UNPLUG_S);
-	/* the listener first: a host that sees its connection end must not
-	 * find the port still open */
-	if (p->lfd >= 0)
-		close(p->lfd);
-	p->lfd = -1;
-	disconnect(p);
-	clock_gettime(CLOCK_MONOTONIC, &p->unplugged);
-	p->unplugged.tv_sec += UNPLUG_S;
+	        "ogm-sim: ptp camera: unplugged at exposure %u (fault)\n",
+	        p->frames_made);
+	p->w.unplug(p->w.ctx);
 }
 
 static void add_object(struct ptpcam *p, const struct sim_endpoint_frame *f)
@@ -724,15 +625,15 @@ static void get_object_handles(struct ptpcam *p, uint32_t tid,
 		response(p, RC_INVALID_STORAGE, tid, NULL, 0);
 		return;
 	}
-	put32(&b, 0);
+	ptpcam_put32(&b, 0);
 	for (size_t i = 0; i < OBJECTS_MAX; i++)
 		if (p->obj[i].handle &&
 		    (!par[1] || par[1] == p->obj[i].format)) {
-			put32(&b, p->obj[i].handle);
+			ptpcam_put32(&b, p->obj[i].handle);
 			n++;
 		}
 	b.data[0] = (uint8_t)n; /* count (OBJECTS_MAX < 256) */
-	data_in(p, tid, b.data, b.len);
+	data_in(p, OC_GET_OBJECT_HANDLES, tid, b.data, b.len);
 	response(p, RC_OK, tid, NULL, 0);
 	simrig_buf_free(&b);
 }
@@ -769,8 +670,8 @@ static int dataset_op(struct ptpcam *p, uint16_t code, uint32_t tid,
 		device_info(p, &b);
 		break;
 	case OC_GET_STORAGE_IDS:
-		put32(&b, 1);
-		put32(&b, STORAGE_ID);
+		ptpcam_put32(&b, 1);
+		ptpcam_put32(&b, STORAGE_ID);
 		break;
 	case OC_GET_STORAGE_INFO:
 		if (par[0] != STORAGE_ID)
@@ -799,14 +700,14 @@ static int dataset_op(struct ptpcam *p, uint16_t code, uint32_t tid,
 		return 0;
 	}
 	if (rc == RC_OK)
-		data_in(p, tid, b.data, b.len);
+		data_in(p, code, tid, b.data, b.len);
 	response(p, rc, tid, NULL, 0);
 	simrig_buf_free(&b);
 	return 1;
 }
 
-static void operation(struct ptpcam *p, uint16_t code, uint32_t tid,
-                      const uint32_t *par)
+void ptpcam_command(struct ptpcam *p, uint16_t code, uint32_t tid,
+                    const uint32_t par[5])
 {
 	uint16_t rc;
 
@@ -849,316 +750,40 @@ static void operation(struct ptpcam *p, uint16_t code, uint32_t tid,
 	}
 }
 
-/* ---- PTP/IP ---- */
-
-/* An identified connection moves from its handshake slot to dst (whose
- * old connection and buffers go). */
-static void take_over(struct conn *dst, struct conn *src, int role)
+int ptpcam_has_data_out(uint16_t code)
 {
-	close_conn(dst);
-	free(dst->in);
-	simrig_buf_free(&dst->out);
-	*dst = *src;
-	dst->role = role;
-	src->fd = -1;
-	src->in = NULL;
-	src->in_cap = src->in_len = 0;
-	src->out = (struct simrig_buf){0};
+	return code == OC_SET_PROP_VALUE;
 }
 
-static void init_command(struct ptpcam *p, struct conn *c)
+void ptpcam_data_out(struct ptpcam *p, uint16_t code, uint32_t tid, uint32_t p1,
+                     const uint8_t *d, size_t n)
 {
-	static const uint8_t guid[16] = {'o', 'g', 'm', '-', 's', 'i', 'm', '-',
-	                                 'p', 't', 'p', 'c', 'a', 'm', 0,   1};
-	struct simrig_buf b = {0};
-	const char *name = "ogm-sim";
-
-	if (p->c[0].fd >= 0) {          /* one host at a time */
-		put32(&b, 0x00000002u); /* busy */
-		packet(c, PIP_INIT_FAIL, b.data, b.len);
-		simrig_buf_free(&b);
-		return;
-	}
-	put32(&b, 1); /* connection number */
-	simrig_buf_put(&b, guid, sizeof(guid));
-	for (const char *s = name;; s++) {
-		put16(&b, (uint8_t)*s);
-		if (!*s)
-			break;
-	}
-	put32(&b, 0x00010000u); /* PTP/IP 1.0 */
-	packet(c, PIP_INIT_CMD_ACK, b.data, b.len);
-	simrig_buf_free(&b);
-	take_over(&p->c[0], c, 1); /* it becomes the command connection */
-}
-
-static void init_event(struct ptpcam *p, struct conn *c)
-{
-	packet(c, PIP_INIT_EVT_ACK, NULL, 0);
-	take_over(&p->c[1], c, 2);
-}
-
-static void command(struct ptpcam *p, const uint8_t *d, size_t n)
-{
-	uint32_t par[5] = {0};
-	uint32_t phase, tid;
-	uint16_t code;
-
-	if (n < 10)
-		return;
-	phase = get32(d);
-	code = (uint16_t)get16(d + 4);
-	tid = get32(d + 6);
-	for (size_t i = 0; i < 5 && 10 + 4 * i + 4 <= n; i++)
-		par[i] = get32(d + 10 + 4 * i);
-	if (phase == 2) { /* the host sends data next */
-		p->dout = (struct data_out){
-		        .active = 1, .code = code, .tid = tid, .p1 = par[0]};
-		return;
-	}
-	operation(p, code, tid, par);
-}
-
-/* DATA / END_DATA of a data-out phase: u32 tid, then payload. */
-static void data_out(struct ptpcam *p, uint32_t type, const uint8_t *d,
-                     size_t n)
-{
-	struct data_out *o = &p->dout;
 	uint16_t rc;
 
-	if (!o->active || n < 4)
-		return;
-	for (size_t i = 4; i < n && o->len < sizeof(o->buf); i++)
-		o->buf[o->len++] = d[i];
-	if (type != PIP_END_DATA)
-		return;
-	o->active = 0;
 	if (!p->session)
 		rc = RC_SESSION_NOT_OPEN;
-	else if (o->code == OC_SET_PROP_VALUE)
-		rc = set_property(p, o->p1, o->buf, o->len);
+	else if (code == OC_SET_PROP_VALUE)
+		rc = set_property(p, p1, d, n);
 	else
 		rc = RC_OP_NOT_SUPPORTED;
-	o->len = 0;
-	response(p, rc, o->tid, NULL, 0);
+	response(p, rc, tid, NULL, 0);
 }
 
-/* One complete packet from connection c. */
-static void on_packet(struct ptpcam *p, struct conn *c, uint32_t type,
-                      const uint8_t *d, size_t n)
-{
-	switch (type) {
-	case PIP_INIT_CMD_REQ:
-		if (c->role == 0)
-			init_command(p, c);
-		break;
-	case PIP_INIT_EVT_REQ:
-		if (c->role == 0)
-			init_event(p, c);
-		break;
-	case PIP_CMD_REQ:
-		if (c->role == 1)
-			command(p, d, n);
-		break;
-	case PIP_START_DATA:
-		break; /* the length comes with the data */
-	case PIP_DATA:
-	case PIP_END_DATA:
-		if (c->role == 1)
-			data_out(p, type, d, n);
-		break;
-	case PIP_PROBE_REQ:
-		packet(c, PIP_PROBE_RESP, NULL, 0);
-		break;
-	default:
-		break; /* cancel and unknown packets: nothing to undo */
-	}
-}
-
-/* Read what c has; -1 when it is gone or sent nonsense. */
-static int read_conn(struct ptpcam *p, struct conn *c)
-{
-	for (;;) {
-		if (c->in_len >= 8) {
-			uint32_t len = get32(c->in);
-			if (len < 8 || len > PKT_MAX)
-				return -1;
-			if (c->in_len >= len) {
-				uint8_t *pkt = c->in;
-				size_t rest = c->in_len - len;
-				c->in = NULL;
-				c->in_len = c->in_cap = 0;
-				on_packet(p, c, get32(pkt + 4), pkt + 8,
-				          len - 8);
-				if (c->fd < 0) { /* moved to another slot */
-					free(pkt);
-					return 0;
-				}
-				if (rest) {
-					c->in = malloc(rest);
-					if (!c->in) {
-						free(pkt);
-						return -1;
-					}
-					memcpy(c->in, pkt + len, rest);
-					c->in_len = c->in_cap = rest;
-				}
-				free(pkt);
-				continue;
-			}
-		}
-		size_t need = c->in_len < 8 ? 8 : get32(c->in);
-		if (need > c->in_cap) {
-			uint8_t *b = realloc(c->in, need);
-			if (!b)
-				return -1;
-			c->in = b;
-			c->in_cap = need;
-		}
-		ssize_t k = read(c->fd, c->in + c->in_len, need - c->in_len);
-		if (k > 0) {
-			/* ACK at once: libgphoto2 writes a request in pieces
-			 * without TCP_NODELAY, and Nagle would hold the next
-			 * piece for our delayed ACK (40 ms a transaction) */
-			int one = 1;
-			setsockopt(c->fd, IPPROTO_TCP, TCP_QUICKACK, &one,
-			           sizeof(one));
-			c->in_len += (size_t)k;
-			continue;
-		}
-		if (k < 0 && errno == EINTR)
-			continue;
-		if (k < 0 && (errno == EAGAIN || errno == EWOULDBLOCK))
-			return 0;
-		return -1;
-	}
-}
-
-/* Write what the fd takes now; -1 when the peer is gone. */
-static int write_conn(struct conn *c)
-{
-	while (c->out.len) {
-		ssize_t k = send(c->fd, c->out.data, c->out.len,
-		                 MSG_NOSIGNAL | MSG_DONTWAIT);
-		if (k < 0 && errno == EINTR)
-			continue;
-		if (k < 0 && (errno == EAGAIN || errno == EWOULDBLOCK))
-			return 0;
-		if (k <= 0)
-			return -1;
-		simrig_buf_consume(&c->out, (size_t)k);
-	}
-	return 0;
-}
-
-void ptpcam_flush(struct ptpcam *p)
-{
-	for (int i = 0; i < CONNS; i++) {
-		if (p->c[i].fd < 0 || write_conn(&p->c[i]) == 0)
-			continue;
-		if (i >= 2)
-			close_conn(&p->c[i]);
-		else
-			disconnect(p); /* the host left */
-	}
-}
-
-/* A listening socket on 127.0.0.1:port, or -1 (errno). */
-static int listen_port(int port)
-{
-	struct sockaddr_in a = {.sin_family = AF_INET};
-	int one = 1, e;
-	int fd = socket(AF_INET, SOCK_STREAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
-
-	if (fd < 0)
-		return -1;
-	a.sin_port = htons((uint16_t)port);
-	a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-	setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof(one));
-	if (bind(fd, (struct sockaddr *)&a, sizeof(a)) || listen(fd, 4)) {
-		e = errno;
-		close(fd);
-		errno = e;
-		return -1;
-	}
-	return fd;
-}
-
-/* After the drop fault's time, the camera is plugged in again. */
-static void replug(struct ptpcam *p)
-{
-	struct timespec now;
-
-	if (p->lfd >= 0)
-		return;
-	clock_gettime(CLOCK_MONOTONIC, &now);
-	if (now.tv_sec < p->unplugged.tv_sec ||
-	    (now.tv_sec == p->unplugged.tv_sec &&
-	     now.tv_nsec < p->unplugged.tv_nsec))
-		return;
-	p->lfd = listen_port(p->o.port);
-	if (p->lfd >= 0)
-		fprintf(stderr, "ogm-sim: ptp camera: plugged in again\n");
-}
-
-static void accept_conn(struct ptpcam *p)
-{
-	int fd = accept4(p->lfd, NULL, NULL, SOCK_NONBLOCK | SOCK_CLOEXEC);
-	int one = 1;
-
-	if (fd < 0)
-		return;
-	for (int i = 2; i < CONNS; i++)
-		if (p->c[i].fd < 0) {
-			setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &one,
-			           sizeof(one));
-			p->c[i].fd = fd;
-			p->c[i].role = 0;
-			return;
-		}
-	close(fd); /* more handshakes at once than a host makes */
-}
+/* ---- the transport ---- */
 
 int ptpcam_pollfds(struct ptpcam *p, struct pollfd *fds, int max)
 {
-	int n = 0;
-
-	replug(p);
-	if (max > 0 && p->lfd >= 0)
-		fds[n++] = (struct pollfd){p->lfd, POLLIN, 0};
-	for (int i = 0; i < CONNS && n < max; i++)
-		if (p->c[i].fd >= 0)
-			fds[n++] = (struct pollfd){
-			        p->c[i].fd,
-			        (short)(POLLIN |
-			                (p->c[i].out.len ? POLLOUT : 0)),
-			        0};
-	return n;
+	return p->w.pollfds(p->w.ctx, fds, max);
 }
 
 void ptpcam_handle(struct ptpcam *p, const struct pollfd *fds, int n)
 {
-	for (int k = 0; k < n; k++) {
-		if (!fds[k].revents)
-			continue;
-		if (p->lfd >= 0 && fds[k].fd == p->lfd) {
-			accept_conn(p);
-			continue;
-		}
-		for (int i = 0; i < CONNS; i++) {
-			if (p->c[i].fd != fds[k].fd ||
-			    !(fds[k].revents & (POLLIN | POLLHUP | POLLERR)))
-				continue;
-			if (read_conn(p, &p->c[i]) < 0) {
-				if (i >= 2)
-					close_conn(&p->c[i]);
-				else
-					disconnect(p);
-			}
-			break;
-		}
-	}
-	ptpcam_flush(p);
+	p->w.handle(p->w.ctx, fds, n);
+}
+
+void ptpcam_flush(struct ptpcam *p)
+{
+	p->w.flush(p->w.ctx);
 }
 
 int ptpcam_exposing(const struct ptpcam *p, uint64_t *until_us)
@@ -1198,9 +823,11 @@ int ptpcam_new(struct simrig *rig, const struct ptpcam_opts *o,
 	struct sim_endpoint_camera_info ci;
 	struct ptpcam *p;
 
-	if (!rig || !o || o->port < 1 || o->port > 65535)
+	int e;
+
+	if (!rig || !o)
 		return ogm_errmsg_set(err, len, OGM_ERR_INVAL,
-		                      "ptp camera: port 1..65535");
+		                      "ptp camera: no rig");
 	p = calloc(1, sizeof(*p));
 	if (!p)
 		return ogm_errmsg_set(err, len, OGM_ERR_NOMEM,
@@ -1234,15 +861,11 @@ int ptpcam_new(struct simrig *rig, const struct ptpcam_opts *o,
 	p->iso = 100;
 	p->fnumber = 800;
 	p->program = 1; /* manual */
-	for (int i = 0; i < CONNS; i++)
-		p->c[i].fd = -1;
-	p->lfd = listen_port(o->port);
-	if (p->lfd < 0) {
-		int e = errno;
+	e = o->usb ? ptpusb_new(p, o->port, o->verbose, &p->w, err, len)
+	           : ptpip_new(p, o->port, &p->w, err, len);
+	if (e) {
 		free(p);
-		return ogm_errmsg_set(err, len, OGM_ERR_IO,
-		                      "ptp camera: 127.0.0.1:%d: %s", o->port,
-		                      strerror(e));
+		return e;
 	}
 	*out = p;
 	return OGM_OK;
@@ -1252,14 +875,9 @@ void ptpcam_free(struct ptpcam *p)
 {
 	if (!p)
 		return;
-	disconnect(p);
-	for (int i = 0; i < CONNS; i++) {
-		free(p->c[i].in);
-		simrig_buf_free(&p->c[i].out);
-	}
+	p->w.free(p->w.ctx); /* the host leaves with the transport */
+	ptpcam_host_left(p);
 	for (size_t i = 0; i < OBJECTS_MAX; i++)
 		free(p->obj[i].data);
-	if (p->lfd >= 0)
-		close(p->lfd);
 	free(p);
 }

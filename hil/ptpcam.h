@@ -1,13 +1,20 @@
-/* ptpcam.h - the simulated rig's camera as a PTP still camera over PTP/IP
+/* ptpcam.h - the simulated rig's camera as a PTP still camera
  *
- * A generic PTP (ISO 15740) responder on a TCP port, as a DSLR or
- * mirrorless camera with a network interface presents itself, so that
- * libgphoto2's ptpip port (and any PTP/IP client) drives it: sessions,
+ * A generic PTP (ISO 15740) responder, as a DSLR or mirrorless camera
+ * presents itself, so that libgphoto2 (and any PTP client) drives it:
+ * sessions,
  * DeviceInfo, one storage, object handles/info, GetObject, DeleteObject,
  * InitiateCapture, and the device properties ExposureTime (0x500D, UINT32
  * enumeration in 1/10000 s, the usual 1/3-stop speeds 1/2000 s .. 30 s),
  * ExposureIndex (ISO), FNumber and ExposureProgramMode (manual), with the
- * events ObjectAdded and CaptureComplete on the event connection.
+ * events ObjectAdded and CaptureComplete.
+ *
+ * The responder is independent of its transport (struct ptpcam_wire):
+ * PTP/IP on a TCP port (ptpip.h, the network interface of a camera) or
+ * PTP over USB, the still-image class, as a USB/IP device (ptpusb.h, the
+ * USB cable). A transport parses its containers into operations
+ * (ptpcam_command, ptpcam_data_out) and carries the responder's data-in
+ * phases, responses and events.
  *
  * The image is the simulator's (camctl.h): each exposure is an ARM of the
  * rig's camera model in pulse mode, so the scene, the shutter's open
@@ -31,8 +38,9 @@
  *
  * Faults for tests (ptpcam_opts): busy (InitiateCapture answered
  * DeviceBusy n times), unplug when the n-th exposure (either release) is
- * taken, before its file exists (connections closed and refused for 3 s of
- * wall time, then plugged in again), corrupt
+ * taken, before its file exists (the transport's unplug: PTP/IP closes
+ * its connections and refuses new ones for 3 s of wall time, then is
+ * plugged in again; USB drops the USB/IP client), corrupt
  * (truncate) the n-th object, JPEG-only camera.
  */
 #ifndef HIL_PTPCAM_H
@@ -47,6 +55,8 @@ struct simrig_buf;
 
 struct ptpcam_opts {
 	int port;               /* TCP port on 127.0.0.1 (15740 standard) */
+	int usb;                /* 1: USB over USB/IP on port, not PTP/IP */
+	int verbose;            /* >1: log every USB request (USB only) */
 	uint32_t width, height; /* frame size in superpixels; 0 = sensor */
 	int jpeg_only;          /* objects are JPEGs through a gamma curve */
 	unsigned busy;          /* answer this many InitiateCaptures busy */
@@ -60,8 +70,8 @@ struct ptpcam;
  * OGM_OK or OGM_ERR_INVAL. */
 int ptpcam_fault_option(struct ptpcam_opts *o, const char *arg);
 
-/* Listen on 127.0.0.1:port. OGM_OK and *out, or OGM_ERR_IO/NOMEM/INVAL
- * with the reason in err. */
+/* Listen on 127.0.0.1:port (PTP/IP or USB/IP by o->usb). OGM_OK and
+ * *out, or OGM_ERR_IO/NOMEM/INVAL with the reason in err. */
 int ptpcam_new(struct simrig *rig, const struct ptpcam_opts *o,
                struct ptpcam **out, char *err, size_t len);
 void ptpcam_free(struct ptpcam *p);
@@ -81,5 +91,42 @@ void ptpcam_flush(struct ptpcam *p);
 /* 1 and the rig time to run to while a software-released exposure is
  * under way (for serve.c when no host drives the clock). */
 int ptpcam_exposing(const struct ptpcam *p, uint64_t *until_us);
+
+/* ---- for the transports (ptpip.c, ptpusb.c) ---- */
+
+/* What a transport does for the responder. Every data-in phase is
+ * followed by its response. */
+struct ptpcam_wire {
+	void *ctx;
+	void (*data)(void *ctx, uint16_t code, uint32_t tid, const uint8_t *d,
+	             size_t n);
+	void (*response)(void *ctx, uint16_t code, uint32_t tid,
+	                 const uint32_t *params, int np);
+	void (*event)(void *ctx, uint16_t code, uint32_t param);
+	void (*unplug)(void *ctx); /* the drop fault: the cable is pulled */
+	int (*pollfds)(void *ctx, struct pollfd *fds, int max);
+	void (*handle)(void *ctx, const struct pollfd *fds, int n);
+	void (*flush)(void *ctx);
+	void (*free)(void *ctx);
+};
+
+/* An operation without a data-out phase (par: its five parameters, 0
+ * where absent). */
+void ptpcam_command(struct ptpcam *p, uint16_t code, uint32_t tid,
+                    const uint32_t par[5]);
+/* An operation whose data-out phase is complete (p1: its first
+ * parameter). */
+void ptpcam_data_out(struct ptpcam *p, uint16_t code, uint32_t tid, uint32_t p1,
+                     const uint8_t *d, size_t n);
+/* The host left (cable, reset): the session ends. */
+void ptpcam_host_left(struct ptpcam *p);
+/* 1 if the operation has a data-out phase (the host sends data). */
+int ptpcam_has_data_out(uint16_t code);
+
+/* Little-endian fields, as every PTP container has them. */
+void ptpcam_put16(struct simrig_buf *b, uint32_t v);
+void ptpcam_put32(struct simrig_buf *b, uint32_t v);
+uint32_t ptpcam_get16(const uint8_t *p);
+uint32_t ptpcam_get32(const uint8_t *p);
 
 #endif /* HIL_PTPCAM_H */

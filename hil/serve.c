@@ -539,13 +539,16 @@ int serve_run(const struct serve_opts *o)
 	s.ep_l = listen_unix(o->socket_path);
 	if (s.link_l < 0 || s.ep_l < 0)
 		goto out;
-	if (o->ptpip && ptpcam_new(s.rig, &o->ptp, &s.ptp, err, sizeof(err))) {
+	struct ptpcam_opts po = o->ptp;
+	po.verbose = o->verbose;
+	if (o->ptpip && ptpcam_new(s.rig, &po, &s.ptp, err, sizeof(err))) {
 		fprintf(stderr, "ogm-sim: %s\n", err);
 		goto out;
 	}
 	if (s.ptp)
-		fprintf(stderr, "ogm-sim: PTP/IP camera on 127.0.0.1:%d\n",
-		        o->ptp.port);
+		fprintf(stderr, "ogm-sim: %s camera on 127.0.0.1:%d%s\n",
+		        po.usb ? "PTP USB (USB/IP)" : "PTP/IP", po.port,
+		        po.usb ? " (busid 1-1)" : "");
 	if (o->pty && open_pty(&s)) {
 		perror("ogm-sim: pty");
 		goto out;

@@ -218,8 +218,15 @@ static void submit(struct usbip *u, const uint8_t *h, const uint8_t *data)
 			           dir ? (uint32_t)r : len, dir);
 		return;
 	}
-	if (!dir || u->nq == MAX_PENDING) {
-		/* the device has no OUT endpoint but ep 0 */
+	if (!dir) {
+		int r = u->dev.bulk_out
+		                ? u->dev.bulk_out(u->dev.ctx, ep, data, len)
+		                : USBIP_STALL;
+		ret_submit(u, seq, r < 0 ? EPIPE_STATUS : 0, NULL,
+		           r < 0 ? 0 : len, 0);
+		return;
+	}
+	if (u->nq == MAX_PENDING) {
 		ret_submit(u, seq, EPIPE_STATUS, NULL, 0, 0);
 		return;
 	}
@@ -323,22 +330,101 @@ static void read_client(struct usbip *u)
 	u->in_len -= off;
 }
 
-/* Answer the oldest bulk requests the device has data for. */
+/* Answer the queued IN requests the device has data for, oldest first
+ * per endpoint: an endpoint without data holds up only its own. */
 static void serve_bulk(struct usbip *u)
 {
-	while (u->cfd >= 0 && u->imported && u->nq && u->out.len < OUT_HIGH) {
-		struct pending p = u->q[0];
-		int r = u->dev.bulk_in(u->dev.ctx, p.ep, u->scratch,
-		                       p.len < MAX_TRANSFER ? p.len
-		                                            : MAX_TRANSFER);
-		if (r == USBIP_NOT_READY)
-			return;
-		memmove(u->q, u->q + 1, (size_t)(u->nq - 1) * sizeof u->q[0]);
+	unsigned waiting[MAX_PENDING];
+	int nw = 0, i = 0;
+
+	while (u->cfd >= 0 && u->imported && i < u->nq &&
+	       u->out.len < OUT_HIGH) {
+		struct pending p = u->q[i];
+		int blocked = 0, r;
+		for (int k = 0; k < nw && !blocked; k++)
+			blocked = waiting[k] == p.ep;
+		if (blocked) {
+			i++;
+			continue;
+		}
+		r = u->dev.bulk_in(u->dev.ctx, p.ep, u->scratch,
+		                   p.len < MAX_TRANSFER ? p.len : MAX_TRANSFER);
+		if (r == USBIP_NOT_READY) {
+			waiting[nw++] = p.ep;
+			i++;
+			continue;
+		}
+		memmove(u->q + i, u->q + i + 1,
+		        (size_t)(u->nq - i - 1) * sizeof u->q[0]);
 		u->nq--;
 		if (r < 0)
 			ret_submit(u, p.seqnum, EPIPE_STATUS, NULL, 0, 1);
 		else
 			ret_submit(u, p.seqnum, 0, u->scratch, (uint32_t)r, 1);
+	}
+}
+
+static int string_desc(const struct usbip_descriptors *d, unsigned idx,
+                       uint8_t *in, size_t max)
+{
+	uint8_t b[128];
+	size_t n = 2;
+
+	if (idx == 0) {
+		b[2] = 0x09, b[3] = 0x04; /* English (US) */
+		n = 4;
+	} else if (idx < d->nstrings && d->strings[idx]) {
+		for (const char *c = d->strings[idx]; *c && n + 2 <= sizeof b;
+		     c++) {
+			b[n++] = (uint8_t)*c;
+			b[n++] = 0;
+		}
+	} else {
+		return USBIP_STALL;
+	}
+	b[0] = (uint8_t)n, b[1] = 3;
+	n = n < max ? n : max;
+	memcpy(in, b, n);
+	return (int)n;
+}
+
+int usbip_standard_request(const struct usbip_descriptors *d,
+                           const uint8_t setup[8], uint8_t *in, size_t max)
+{
+	unsigned type = setup[3];
+	const uint8_t *src = NULL;
+	size_t n = 0;
+
+	switch (setup[1]) {
+	case 0x06: /* GET_DESCRIPTOR */
+		if (type == 1)
+			src = d->device, n = 18;
+		else if (type == 2)
+			src = d->config, n = d->config_len;
+		else if (type == 6)
+			src = d->qualifier, n = 10;
+		else if (type == 3)
+			return string_desc(d, setup[2], in, max);
+		if (!src)
+			return USBIP_STALL;
+		n = n < max ? n : max;
+		memcpy(in, src, n);
+		return (int)n;
+	case 0x00: /* GET_STATUS */
+		memset(in, 0, max < 2 ? max : 2);
+		return (int)(max < 2 ? max : 2);
+	case 0x08: /* GET_CONFIGURATION */
+	case 0x0a: /* GET_INTERFACE: one alternate setting each */
+		if (max)
+			in[0] = setup[1] == 0x08;
+		return max ? 1 : 0;
+	case 0x01: /* CLEAR_FEATURE */
+	case 0x03: /* SET_FEATURE */
+	case 0x09: /* SET_CONFIGURATION */
+	case 0x0b: /* SET_INTERFACE */
+		return 0;
+	default:
+		return USBIP_STALL;
 	}
 }
 
@@ -386,6 +472,11 @@ int usbip_timeout_ms(const struct usbip *u)
 	if (u->cfd < 0 || !u->imported || !u->nq || u->out.len >= OUT_HIGH)
 		return -1; /* nothing to do before POLLIN or POLLOUT */
 	return u->dev.next_ms ? u->dev.next_ms(u->dev.ctx) : -1;
+}
+
+void usbip_disconnect(struct usbip *u)
+{
+	drop_client(u);
 }
 
 int usbip_attached(const struct usbip *u)

@@ -255,30 +255,6 @@ static void build_descriptors(struct uvcdev *d)
 	le16(c + 2, (uint32_t)d->cfg_len);
 }
 
-static int string_desc(unsigned idx, uint8_t *in, size_t max)
-{
-	static const char *const s[] = {NULL, "OGM project",
-	                                "ogm-sim UVC camera", "SIMUVC01"};
-	uint8_t b[64];
-	size_t n = 2;
-
-	if (idx == 0) {
-		b[2] = 0x09, b[3] = 0x04; /* English (US) */
-		n = 4;
-	} else if (idx < 4) {
-		for (const char *c = s[idx]; *c && n + 2 <= sizeof b; c++) {
-			b[n++] = (uint8_t)*c;
-			b[n++] = 0;
-		}
-	} else {
-		return USBIP_STALL;
-	}
-	b[0] = (uint8_t)n, b[1] = 3;
-	n = n < max ? n : max;
-	memcpy(in, b, n);
-	return (int)n;
-}
-
 /* ---- probe / commit ----------------------------------------------------- */
 
 /* Make a probe block valid: format, frame and interval of ours. */
@@ -479,49 +455,26 @@ static int vc_request(struct uvcdev *d, uint8_t req, unsigned id, unsigned cs,
 static int standard_request(struct uvcdev *d, const uint8_t *s, uint8_t *in,
                             size_t max)
 {
-	unsigned type = s[3], idx = s[2];
 	static const uint8_t qualifier[10] = {10,   6,    0x00, 0x02, 0xef,
 	                                      0x02, 0x01, 64,   0,    0};
-	const uint8_t *src = NULL;
-	size_t n = 0;
+	static const char *const strings[] = {NULL, "OGM project",
+	                                      "ogm-sim UVC camera", "SIMUVC01"};
+	const struct usbip_descriptors desc = {.device = d->dev_desc,
+	                                       .config = d->cfg,
+	                                       .config_len = d->cfg_len,
+	                                       .qualifier = qualifier,
+	                                       .strings = strings,
+	                                       .nstrings = sizeof strings /
+	                                                   sizeof strings[0]};
 
-	switch (s[1]) {
-	case 0x06: /* GET_DESCRIPTOR */
-		if (type == 1)
-			src = d->dev_desc, n = sizeof d->dev_desc;
-		else if (type == 2)
-			src = d->cfg, n = d->cfg_len;
-		else if (type == 6)
-			src = qualifier, n = sizeof qualifier;
-		else if (type == 3)
-			return string_desc(idx, in, max);
-		else
-			return USBIP_STALL;
-		n = n < max ? n : max;
-		memcpy(in, src, n);
-		return (int)n;
-	case 0x00: /* GET_STATUS */
-		memset(in, 0, max < 2 ? max : 2);
-		return (int)(max < 2 ? max : 2);
-	case 0x08: /* GET_CONFIGURATION */
-	case 0x0a: /* GET_INTERFACE */
-		if (max)
-			in[0] = s[1] == 0x08;
-		return max ? 1 : 0;
-	case 0x01: /* CLEAR_FEATURE: ENDPOINT_HALT ends a bulk stream */
-		if ((s[0] & 0x1f) == 2 && s[4] == EP_VIDEO) {
-			d->streaming = 0;
-			free(d->frame);
-			d->frame = NULL;
-		}
-		return 0;
-	case 0x03: /* SET_FEATURE */
-	case 0x09: /* SET_CONFIGURATION */
-	case 0x0b: /* SET_INTERFACE: one alternate setting each */
-		return 0;
-	default:
-		return USBIP_STALL;
+	/* CLEAR_FEATURE(ENDPOINT_HALT) on the video endpoint ends a bulk
+	 * stream */
+	if (s[1] == 0x01 && (s[0] & 0x1f) == 2 && s[4] == EP_VIDEO) {
+		d->streaming = 0;
+		free(d->frame);
+		d->frame = NULL;
 	}
+	return usbip_standard_request(&desc, s, in, max);
 }
 
 static int on_control(void *ctx, const uint8_t s[8], const uint8_t *out,

@@ -658,6 +658,26 @@ static int resolve(struct camera *cam, struct gp2 *g, const char *path)
 			found = 1;
 		}
 	}
+	if (!found && path[0] && r >= GP_OK && gp_list_count(l) > 0) {
+		/* the kernel numbers a device anew at every plugging: name
+		 * what is there instead */
+		char there[160] = "";
+		for (int i = 0; i < gp_list_count(l); i++) {
+			const char *value = NULL;
+			size_t n = strlen(there);
+			gp_list_get_value(l, i, &value);
+			if (value && n + 1 < sizeof(there))
+				snprintf(there + n, sizeof(there) - n,
+				         "%sgphoto2:%s", n ? ", " : "", value);
+		}
+		gp_list_free(l);
+		return camera_fail(cam, OGM_ERR_NODEV,
+		                   "gphoto2: %s: no such camera; attached now: "
+		                   "%s (a USB camera gets a new device number "
+		                   "each time it is plugged in: gphoto2: opens "
+		                   "the first one)",
+		                   path, there);
+	}
 	gp_list_free(l);
 	if (!found)
 		return camera_fail(

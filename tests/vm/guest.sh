@@ -57,5 +57,8 @@ load vhci_hcd && load uvcvideo && ip link set lo up
 . "$repo/tests/vm/uvc.sh"
 for c in attach list controls snap_linear exposure unplug capture ignores_exposure; do check uvc_$c uvc_$c; done
 check uvc_detach uvc_stop
+# The camera as a PTP still camera over USB/IP: libgphoto2 over libusb.
+. "$repo/tests/vm/ptp.sh"
+for c in usb usb_unplug usb_detach; do check gphoto2_$c ptp_$c; done
 echo "vm tests: $pass passed, $fail failed"
 [ $fail -eq 0 ]

@@ -163,18 +163,24 @@ uvc_plan() { # file uri
 # same plan through the sim camera agree within the noise: iinfo
 # (OpenImageIO) reads each direction's reflectance EXR of both.
 uvc_capture() {
-	local f v sv
 	[ -f "$uvc_dir/du/manifest.json" ] || { echo "no V4L2 dataset (uvc_unplug)"; return 1; }
 	uvc_plan "$uvc_dir/s.yaml" sim
 	uvc_ogm 150 capture --yes --no-progress -o "$uvc_dir/ds" "$uvc_dir/s.yaml" \
 		>"$uvc_dir/caps.out" 2>&1 || { cat "$uvc_dir/caps.out"; return 1; }
-	: >"$uvc_dir/cmp.txt"
-	for f in $(tail -n +2 "$uvc_dir/du/reflectance/sample/directions.csv" | cut -d, -f3); do
-		v=$(iinfo --stats "$uvc_dir/du/reflectance/sample/$f" | awk '/Stats Avg:/{print $3, $4, $5; exit}')
-		sv=$(iinfo --stats "$uvc_dir/ds/reflectance/sample/$f" | awk '/Stats Avg:/{print $3, $4, $5; exit}')
-		echo "$f $v $sv" >>"$uvc_dir/cmp.txt"
+	uvc_compare "$uvc_dir/du" "$uvc_dir/ds" v4l2
+}
+
+# Each direction's reflectance channel means of dataset A against those of
+# the sim camera's dataset S (the same 2-direction plan): within 2 %.
+uvc_compare() { # A S label
+	local f v sv cmp=${1%/}.cmp.txt
+	: >"$cmp"
+	for f in $(tail -n +2 "$1/reflectance/sample/directions.csv" | cut -d, -f3); do
+		v=$(iinfo --stats "$1/reflectance/sample/$f" | awk '/Stats Avg:/{print $3, $4, $5; exit}')
+		sv=$(iinfo --stats "$2/reflectance/sample/$f" | awk '/Stats Avg:/{print $3, $4, $5; exit}')
+		echo "$f $v $sv" >>"$cmp"
 	done
-	python3 - "$uvc_dir/cmp.txt" <<-'EOF'
+	python3 - "$cmp" "$3" <<-'EOF'
 	import sys
 	rows = [l.split() for l in open(sys.argv[1])]
 	worst = 0
@@ -182,8 +188,9 @@ uvc_capture() {
 	    v, s = list(map(float, r[1:4])), list(map(float, r[4:7]))
 	    d = max(abs(a - b) / b for a, b in zip(v, s))
 	    worst = max(worst, d)
-	    print("%s: v4l2 %s, sim %s (RGB means of the reflectance), %.2f %%" %
-	          (r[0], " ".join("%.4f" % x for x in v), " ".join("%.4f" % x for x in s), 100 * d))
+	    print("%s: %s %s, sim %s (RGB means of the reflectance), %.2f %%" %
+	          (r[0], sys.argv[2], " ".join("%.4f" % x for x in v),
+	           " ".join("%.4f" % x for x in s), 100 * d))
 	print("worst relative difference of a channel mean: %.2f %%" % (100 * worst))
 	sys.exit(0 if len(rows) == 2 and worst < 0.02 else 1)
 	EOF
