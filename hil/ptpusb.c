@@ -192,9 +192,10 @@ static int bulk_data(struct ptpusb *u, uint8_t *buf, size_t max)
 	n = c->len - c->off < max ? c->len - c->off : max;
 	memcpy(buf, c->d + c->off, n);
 	c->off += n;
-	/* a container that fills its last packet is ended by a zero-length
-	 * one (n == 0 here, on the next request) */
-	if (c->off == c->len && (n == 0 || c->len % PACKET)) {
+	/* a transfer that ends short ends the container; one that fills
+	 * the request exactly at a packet boundary is ended by a
+	 * zero-length packet (n == 0 here, on the next request) */
+	if (c->off == c->len && (n == 0 || n < max || c->len % PACKET)) {
 		free(c->d);
 		memmove(u->q, u->q + 1, (size_t)(u->nq - 1) * sizeof u->q[0]);
 		u->nq--;

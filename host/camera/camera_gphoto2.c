@@ -1238,8 +1238,12 @@ static int gp2_list(struct camera_info *out, size_t max, size_t *count)
 			out[*count] = cam.info;
 			snprintf(out[*count].uri, sizeof(out[*count].uri),
 			         "gphoto2:%s", value);
-			snprintf(out[*count].name, sizeof(out[*count].name),
-			         "%s", name);
+			/* the body's own model (cameramodel) when it
+			 * answered, else the driver's name for it ("USB PTP
+			 * Class Camera" for every generic PTP body) */
+			if (!out[*count].name[0])
+				snprintf(out[*count].name,
+				         sizeof(out[*count].name), "%s", name);
 			snprintf(out[*count].driver, sizeof(out[*count].driver),
 			         "gphoto2");
 		}

@@ -150,8 +150,12 @@ static uint8_t *cut(libraw_data_t *lr, const struct rawdecode_info *in,
 				        raw[(top + sy + y + i / 2) * pitch +
 				            left + sx + x + i % 2];
 				sat |= r >= in->white;
-				v[i] = r > blk[i] ? r - blk[i] + pedestal
-				                  : pedestal;
+				/* below the black level too: read noise
+				 * clipped at the black level would raise every
+				 * dark frame's mean */
+				v[i] = r + pedestal > blk[i]
+				               ? r + pedestal - blk[i]
+				               : 0;
 			}
 			for (int i = 0; i < 4; i++) {
 				uint32_t o = sat ? in->saturation : v[i];

@@ -91,3 +91,9 @@ add_test(NAME hil.uvc_usbip
 	 COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/uvc_usbip.py
 	         $<TARGET_FILE:ogm-sim> $<TARGET_FILE:ogm>)
 set_tests_properties(hil.uvc_usbip PROPERTIES TIMEOUT 60)
+# ogm-sim's PTP camera over USB on the same wire (our code on both ends;
+# libgphoto2 over the kernel's vhci_hcd is the VM tier's).
+add_test(NAME hil.ptp_usbip
+	 COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/ptp_usbip.py
+	         $<TARGET_FILE:ogm-sim> $<TARGET_FILE:ogm>)
+set_tests_properties(hil.ptp_usbip PROPERTIES TIMEOUT 60)
