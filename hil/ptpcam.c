@@ -17,8 +17,6 @@
 #include "dng.h"
 #include "ogm_err.h"
 #include "ptpcam.h"
-#include "ptpip.h"  // the PTP/IP transport
-#include "ptpusb.h" // the USB transport
 #include "simrig.h"
 
 /* PTP operation, response, event, property and format codes used here */
@@ -823,11 +821,9 @@ int ptpcam_new(struct simrig *rig, const struct ptpcam_opts *o,
 	struct sim_endpoint_camera_info ci;
 	struct ptpcam *p;
 
-	int e;
-
-	if (!rig || !o)
+	if (!rig || !o || o->port < 1 || o->port > 65535)
 		return ogm_errmsg_set(err, len, OGM_ERR_INVAL,
-		                      "ptp camera: no rig");
+		                      "ptp camera: port 1..65535");
 	p = calloc(1, sizeof(*p));
 	if (!p)
 		return ogm_errmsg_set(err, len, OGM_ERR_NOMEM,
@@ -861,21 +857,21 @@ int ptpcam_new(struct simrig *rig, const struct ptpcam_opts *o,
 	p->iso = 100;
 	p->fnumber = 800;
 	p->program = 1; /* manual */
-	e = o->usb ? ptpusb_new(p, o->port, o->verbose, &p->w, err, len)
-	           : ptpip_new(p, o->port, &p->w, err, len);
-	if (e) {
-		free(p);
-		return e;
-	}
 	*out = p;
 	return OGM_OK;
+}
+
+void ptpcam_attach(struct ptpcam *p, const struct ptpcam_wire *w)
+{
+	p->w = *w;
 }
 
 void ptpcam_free(struct ptpcam *p)
 {
 	if (!p)
 		return;
-	p->w.free(p->w.ctx); /* the host leaves with the transport */
+	if (p->w.free)
+		p->w.free(p->w.ctx); /* the host leaves with the transport */
 	ptpcam_host_left(p);
 	for (size_t i = 0; i < OBJECTS_MAX; i++)
 		free(p->obj[i].data);

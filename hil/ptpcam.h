@@ -55,8 +55,8 @@ struct simrig_buf;
 
 struct ptpcam_opts {
 	int port;               /* TCP port on 127.0.0.1 (15740 standard) */
-	int usb;                /* 1: USB over USB/IP on port, not PTP/IP */
-	int verbose;            /* >1: log every USB request (USB only) */
+	int usb;                /* 1: USB over USB/IP on port, not PTP/IP
+	                         * (for serve.c, which makes the transport) */
 	uint32_t width, height; /* frame size in superpixels; 0 = sensor */
 	int jpeg_only;          /* objects are JPEGs through a gamma curve */
 	unsigned busy;          /* answer this many InitiateCaptures busy */
@@ -70,8 +70,9 @@ struct ptpcam;
  * OGM_OK or OGM_ERR_INVAL. */
 int ptpcam_fault_option(struct ptpcam_opts *o, const char *arg);
 
-/* Listen on 127.0.0.1:port (PTP/IP or USB/IP by o->usb). OGM_OK and
- * *out, or OGM_ERR_IO/NOMEM/INVAL with the reason in err. */
+/* The responder, without its transport yet (ptpcam_attach: ptpip_new or
+ * ptpusb_new make one for it). OGM_OK and *out, or OGM_ERR_NOMEM/INVAL
+ * with the reason in err. */
 int ptpcam_new(struct simrig *rig, const struct ptpcam_opts *o,
                struct ptpcam **out, char *err, size_t len);
 void ptpcam_free(struct ptpcam *p);
@@ -110,6 +111,8 @@ struct ptpcam_wire {
 	void (*free)(void *ctx);
 };
 
+/* The transport the responder talks through; ptpcam_free frees it. */
+void ptpcam_attach(struct ptpcam *p, const struct ptpcam_wire *w);
 /* An operation without a data-out phase (par: its five parameters, 0
  * where absent). */
 void ptpcam_command(struct ptpcam *p, uint16_t code, uint32_t tid,

@@ -491,9 +491,6 @@ int ptpip_new(struct ptpcam *cam, int port, struct ptpcam_wire *w, char *err,
 {
 	struct ptpip *p;
 
-	if (port < 1 || port > 65535)
-		return ogm_errmsg_set(err, len, OGM_ERR_INVAL,
-		                      "ptp camera: port 1..65535");
 	p = calloc(1, sizeof(*p));
 	if (!p)
 		return ogm_errmsg_set(err, len, OGM_ERR_NOMEM,

@@ -13,8 +13,8 @@
 struct ptpcam;
 struct ptpcam_wire;
 
-/* Listen on 127.0.0.1:port and fill *w for the responder cam. OGM_OK, or
- * OGM_ERR_INVAL/IO/NOMEM with the reason in err. */
+/* Listen on 127.0.0.1:port (1..65535) and fill *w for the responder cam.
+ * OGM_OK, or OGM_ERR_IO/NOMEM with the reason in err. */
 int ptpip_new(struct ptpcam *cam, int port, struct ptpcam_wire *w, char *err,
               size_t len);
 

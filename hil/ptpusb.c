@@ -337,9 +337,6 @@ int ptpusb_new(struct ptpcam *cam, int port, int verbose, struct ptpcam_wire *w,
 	struct ptpusb *u;
 	int e;
 
-	if (port < 1 || port > 65535)
-		return ogm_errmsg_set(err, len, OGM_ERR_INVAL,
-		                      "ptp camera: port 1..65535");
 	u = calloc(1, sizeof(*u));
 	if (!u)
 		return ogm_errmsg_set(err, len, OGM_ERR_NOMEM,

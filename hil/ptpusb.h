@@ -28,9 +28,9 @@
 struct ptpcam;
 struct ptpcam_wire;
 
-/* Serve USB/IP on 127.0.0.1:port (busid 1-1) and fill *w for the
- * responder cam; verbose > 1 logs every control request. OGM_OK, or
- * OGM_ERR_INVAL/IO/NOMEM with the reason in err. */
+/* Serve USB/IP on 127.0.0.1:port (1..65535, busid 1-1) and fill *w for
+ * the responder cam; verbose > 1 logs every control request. OGM_OK, or
+ * OGM_ERR_IO/NOMEM with the reason in err. */
 int ptpusb_new(struct ptpcam *cam, int port, int verbose, struct ptpcam_wire *w,
                char *err, size_t len);
 

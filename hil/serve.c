@@ -24,7 +24,9 @@
 #include "serve.h"
 #include "gvcam.h"      // the camera as a GigE Vision device
 #include "usb_gadget.h" // the link as a real USB device
-#include "uvcdev.h"     // the camera as a UVC device over USB/IP
+#include "ptpip.h"      // the PTP camera's transports
+#include "ptpusb.h"
+#include "uvcdev.h" // the camera as a UVC device over USB/IP
 
 static volatile sig_atomic_t stop_flag;
 
@@ -375,6 +377,29 @@ static void run_ptp_alone(struct server *s)
 	flush_link(s);
 }
 
+/* The PTP camera and its cable: PTP/IP or USB over USB/IP. */
+static int open_ptp(struct server *s, char *err, size_t len)
+{
+	const struct ptpcam_opts *o = &s->o->ptp;
+	struct ptpcam_wire w;
+	int e = ptpcam_new(s->rig, o, &s->ptp, err, len);
+
+	if (!e)
+		e = o->usb ? ptpusb_new(s->ptp, o->port, s->o->verbose, &w, err,
+		                        len)
+		           : ptpip_new(s->ptp, o->port, &w, err, len);
+	if (e) {
+		ptpcam_free(s->ptp);
+		s->ptp = NULL;
+		return e;
+	}
+	ptpcam_attach(s->ptp, &w);
+	fprintf(stderr, "ogm-sim: %s camera on 127.0.0.1:%d%s\n",
+	        o->usb ? "PTP USB (USB/IP)" : "PTP/IP", o->port,
+	        o->usb ? " (busid 1-1)" : "");
+	return OGM_OK;
+}
+
 static int loop(struct server *s)
 {
 	while (!stop_flag) {
@@ -539,16 +564,10 @@ int serve_run(const struct serve_opts *o)
 	s.ep_l = listen_unix(o->socket_path);
 	if (s.link_l < 0 || s.ep_l < 0)
 		goto out;
-	struct ptpcam_opts po = o->ptp;
-	po.verbose = o->verbose;
-	if (o->ptpip && ptpcam_new(s.rig, &po, &s.ptp, err, sizeof(err))) {
+	if (o->ptpip && open_ptp(&s, err, sizeof(err))) {
 		fprintf(stderr, "ogm-sim: %s\n", err);
 		goto out;
 	}
-	if (s.ptp)
-		fprintf(stderr, "ogm-sim: %s camera on 127.0.0.1:%d%s\n",
-		        po.usb ? "PTP USB (USB/IP)" : "PTP/IP", po.port,
-		        po.usb ? " (busid 1-1)" : "");
 	if (o->pty && open_pty(&s)) {
 		perror("ogm-sim: pty");
 		goto out;

@@ -4,7 +4,8 @@
  * URIs (camera.h):
  *   "gphoto2:"                    the first camera libgphoto2 detects (USB)
  *   "gphoto2:usb:BUS,DEV"         a USB camera as `gphoto2 --auto-detect`
- *                                 names its port ("usb:001,005")
+ *                                 names its port ("usb:001,005"; the
+ *                                 kernel numbers it anew at each plugging)
  *   "gphoto2:ptpip:HOST[:PORT]"   a PTP/IP camera (port 15740 default)
  * The camera driver (camlib) comes from libgphoto2's abilities list: the
  * model auto-detection names for USB, "PTP/IP Camera" for PTP/IP.

@@ -18,15 +18,14 @@
 #
 #   ptp_usbip.py OGM_SIM OGM
 import os
-import socket
 import struct
 import subprocess
 import sys
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import uvc_usbip  # noqa: E402  (its Client, check, free_port)
-from uvc_usbip import Client, check, free_port  # noqa: E402
+import uvc_usbip  # noqa: E402  (its client and helpers)
+from uvc_usbip import Client, check, free_port, wait_port  # noqa: E402
 
 SIM = sys.argv[1]
 
@@ -184,12 +183,7 @@ def main():
                           str(port)],
                          stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     try:
-        for _ in range(200):
-            try:
-                socket.create_connection(("127.0.0.1", port), 0.2).close()
-                break
-            except OSError:
-                time.sleep(0.05)
+        wait_port(port)
         c = Client(port)
         code, st, n, dev, ifs = c.devlist()
         check(code == 5 and n == 1 and ifs == bytes([6, 1, 1, 0]),

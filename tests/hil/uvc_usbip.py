@@ -44,6 +44,16 @@ def free_port():
     return p
 
 
+def wait_port(port):
+    """Until ogm-sim listens on port (10 s at most)."""
+    for _ in range(200):
+        try:
+            socket.create_connection(("127.0.0.1", port), 0.2).close()
+            return
+        except OSError:
+            time.sleep(0.05)
+
+
 def start_sim(*extra):
     port = free_port()
     truth = os.path.join(TMP, "truth%d.csv" % port)
@@ -52,12 +62,7 @@ def start_sim(*extra):
                           "-H", "24", "--usbip", str(port), "--uvc-truth",
                           truth] + list(extra),
                          stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    for _ in range(200):
-        try:
-            socket.create_connection(("127.0.0.1", port), 0.2).close()
-            break
-        except OSError:
-            time.sleep(0.05)
+    wait_port(port)
     subprocess.run([OGM, "shutter", "open", "--controller",
                     "sim:" + TMP + "/l%d" % port, "--sim",
                     TMP + "/s%d" % port], check=True,

@@ -202,26 +202,35 @@ uvc_exposure() {
 	timeout 60 "$bin/vm_uvc_exposure" "$n" "$uvc_dir/truth.csv" 2
 }
 
-# Unplug mid-capture (vhci detach): a safe stop naming the fault; plugged
-# in again, --resume completes the dataset.
-uvc_unplug() {
-	local n ds=$uvc_dir/du out=$uvc_dir/capu.out cap i rc
-	n=v4l2:$(uvc_node) || return 1
-	uvc_plan "$uvc_dir/u.yaml" "$n"
-	uvc_ogm 150 capture --yes --no-progress -o "$ds" "$uvc_dir/u.yaml" >"$out" 2>&1 &
+# A capture (OGM_FN capture ...) of PLAN into DS, its camera detached from
+# vhci_hcd's port VHCI_PORT once the first white HDR file exists: it must
+# stop safely (exit 1, OGM_ERR_DISCONNECTED, shutter closed, --resume
+# named). The capture's output goes to OUT.
+unplug_capture() { # ogm_fn ds plan vhci_port out
+	local cap i rc
+	"$1" 150 capture --yes --no-progress -o "$2" "$3" >"$5" 2>&1 &
 	cap=$!
 	for i in $(seq 600); do
-		ls "$ds"/hdr/white/*.exr >/dev/null 2>&1 && break
+		ls "$2"/hdr/white/*.exr >/dev/null 2>&1 && break
 		kill -0 $cap 2>/dev/null || break
 		sleep 0.1
 	done
-	echo "unplug: detaching after $(ls "$ds"/hdr/white 2>/dev/null | wc -l) white file(s)"
-	echo 0 >"$uvc_vhci/detach"
+	echo "unplug: detaching after $(ls "$2"/hdr/white 2>/dev/null | wc -l) white file(s)"
+	echo "$4" >"$uvc_vhci/detach"
 	wait $cap
 	rc=$?
-	tail -4 "$out"
-	[ $rc -eq 1 ] && grep -q OGM_ERR_DISCONNECTED "$out" && grep -q 'shutter closed' "$out" &&
-		grep -q -- --resume "$out" || { cat "$out"; echo "no safe stop (exit $rc)"; return 1; }
+	tail -4 "$5"
+	[ $rc -eq 1 ] && grep -q OGM_ERR_DISCONNECTED "$5" && grep -q 'shutter closed' "$5" &&
+		grep -q -- --resume "$5" || { cat "$5"; echo "no safe stop (exit $rc)"; return 1; }
+}
+
+# Unplug mid-capture (vhci detach): a safe stop naming the fault; plugged
+# in again, --resume completes the dataset.
+uvc_unplug() {
+	local n ds=$uvc_dir/du out=$uvc_dir/capu.out
+	n=v4l2:$(uvc_node) || return 1
+	uvc_plan "$uvc_dir/u.yaml" "$n"
+	unplug_capture uvc_ogm "$ds" "$uvc_dir/u.yaml" 0 "$out" || return 1
 	uvc_wait_node 10 gone
 	uvc_attach_dev || { echo "not attached again"; return 1; }
 	[ "v4l2:$(uvc_node)" = "$n" ] || { echo "the camera came back as $(uvc_node)"; return 1; }
