@@ -113,7 +113,8 @@ ptp_usb() {
 	ptp_ogm 30 shutter open >/dev/null 2>&1 || return 1
 	ptp_plan "$ptp_dir/p.yaml" "gphoto2:$ptp_usb" || return 1
 	ptp_ogm 150 capture --yes --no-progress -o "$ds" "$ptp_dir/p.yaml" \
-		>"$ptp_dir/cap.out" 2>&1 || { cat "$ptp_dir/cap.out"; return 1; }
+		>"$ptp_dir/cap.out" 2>&1 ||
+		{ cat "$ptp_dir/cap.out"; echo "ogm-sim:"; tail -20 "$ptp_dir/sim.log"; return 1; }
 	echo "captured through gphoto2:$ptp_usb in $((SECONDS - t0)) s since the attach"
 	# the sim camera's: uvc_capture's (the same plan, size and seed) if
 	# it ran, else its own
