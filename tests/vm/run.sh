@@ -83,7 +83,7 @@ t0=$SECONDS
 set +e
 timeout --kill-after=10 "$timeout_s" qemu-system-x86_64 -accel tcg -m 1024 -smp 1 \
 	-nographic -no-reboot -kernel "$kroot/boot/vmlinuz-$kver" -initrd "$cache/initrd.gz" \
-	-append "console=ttyS0 quiet panic=-1${OGM_VM_ONLY:+ OGM_VM_ONLY=$OGM_VM_ONLY}${OGM_VM_DEBUG:+ OGM_VM_DEBUG=1}${gpiosim_ko:+ OGM_VM_GPIOSIM=$gpiosim_ko}" \
+	-append "console=ttyS0 quiet panic=-1 no_timer_check${OGM_VM_ONLY:+ OGM_VM_ONLY=$OGM_VM_ONLY}${OGM_VM_DEBUG:+ OGM_VM_DEBUG=1}${gpiosim_ko:+ OGM_VM_GPIOSIM=$gpiosim_ko}" \
 	-virtfs local,path=/,mount_tag=hostroot,security_model=none,readonly=on \
 	-virtfs local,path="$out",mount_tag=out,security_model=none \
 	</dev/null >"$cache/console.log" 2>&1
