@@ -95,8 +95,8 @@ ptp_usb() {
 	t0=$SECONDS
 	ptp_attach_dev || { tail -20 "$ptp_dir/sim.log"; return 1; }
 	echo "attached as $ptp_usb"
-	# one gphoto2 process for both (each start loads every camlib over 9p)
-	timeout 60 gphoto2 --auto-detect --port "$ptp_usb" --summary >"$ptp_dir/gphoto2.out" 2>&1
+	timeout 60 gphoto2 --auto-detect >"$ptp_dir/gphoto2.out" 2>&1
+	timeout 60 gphoto2 --port "$ptp_usb" --summary >>"$ptp_dir/gphoto2.out" 2>&1
 	grep -E 'usb:|Manufacturer|Model:|Serial' "$ptp_dir/gphoto2.out"
 	grep -q "USB PTP Class Camera *$ptp_usb" "$ptp_dir/gphoto2.out" ||
 		{ cat "$ptp_dir/gphoto2.out"; echo "gphoto2 --auto-detect does not list $ptp_usb"; return 1; }
