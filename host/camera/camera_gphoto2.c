@@ -4,7 +4,8 @@
  * URIs (camera.h):
  *   "gphoto2:"                    the first camera libgphoto2 detects (USB)
  *   "gphoto2:usb:BUS,DEV"         a USB camera as `gphoto2 --auto-detect`
- *                                 names its port ("usb:001,005")
+ *                                 names its port ("usb:001,005"; the
+ *                                 kernel numbers it anew at each plugging)
  *   "gphoto2:ptpip:HOST[:PORT]"   a PTP/IP camera (port 15740 default)
  * The camera driver (camlib) comes from libgphoto2's abilities list: the
  * model auto-detection names for USB, "PTP/IP Camera" for PTP/IP.
@@ -658,6 +659,26 @@ static int resolve(struct camera *cam, struct gp2 *g, const char *path)
 			found = 1;
 		}
 	}
+	if (!found && path[0] && r >= GP_OK && gp_list_count(l) > 0) {
+		/* the kernel numbers a device anew at every plugging: name
+		 * what is there instead */
+		char there[160] = "";
+		for (int i = 0; i < gp_list_count(l); i++) {
+			const char *value = NULL;
+			size_t n = strlen(there);
+			gp_list_get_value(l, i, &value);
+			if (value && n + 1 < sizeof(there))
+				snprintf(there + n, sizeof(there) - n,
+				         "%sgphoto2:%s", n ? ", " : "", value);
+		}
+		gp_list_free(l);
+		return camera_fail(cam, OGM_ERR_NODEV,
+		                   "gphoto2: %s: no such camera; attached now: "
+		                   "%s (a USB camera gets a new device number "
+		                   "each time it is plugged in: gphoto2: opens "
+		                   "the first one)",
+		                   path, there);
+	}
 	gp_list_free(l);
 	if (!found)
 		return camera_fail(
@@ -1218,8 +1239,12 @@ static int gp2_list(struct camera_info *out, size_t max, size_t *count)
 			out[*count] = cam.info;
 			snprintf(out[*count].uri, sizeof(out[*count].uri),
 			         "gphoto2:%s", value);
-			snprintf(out[*count].name, sizeof(out[*count].name),
-			         "%s", name);
+			/* the body's own model (cameramodel) when it
+			 * answered, else the driver's name for it ("USB PTP
+			 * Class Camera" for every generic PTP body) */
+			if (!out[*count].name[0])
+				snprintf(out[*count].name,
+				         sizeof(out[*count].name), "%s", name);
 			snprintf(out[*count].driver, sizeof(out[*count].driver),
 			         "gphoto2");
 		}

@@ -59,9 +59,12 @@ load vhci_hcd && load uvcvideo && ip link set lo up
 for c in attach list controls snap_linear exposure unplug capture; do check uvc_$c uvc_$c; done
 # libcamera's UVC pipeline on the same camera (tests/vm/libcamera.sh).
 . "$repo/tests/vm/libcamera.sh"
-for c in list exposure capture; do check libcamera_$c lc_timed libcamera_$c; done
+for c in list exposure capture; do check libcamera_$c libcamera_$c; done
 lc_stop
 check uvc_ignores_exposure uvc_ignores_exposure
 check uvc_detach uvc_stop
+# The camera as a PTP still camera over USB/IP: libgphoto2 over libusb.
+. "$repo/tests/vm/ptp.sh"
+for c in usb usb_unplug usb_detach; do check gphoto2_$c ptp_$c; done
 echo "vm tests: $pass passed, $fail failed"
 [ $fail -eq 0 ]

@@ -63,13 +63,6 @@ lc_udev() {
 	echo "udev: settled after $((SECONDS - t)) s"
 }
 
-lc_timed() { # check args...: run it, say how long it took (the tier's budget)
-	local t=$SECONDS r
-	"$@"; r=$?
-	echo "($1: $((SECONDS - t)) s)"
-	return $r
-}
-
 lc_stop() {
 	[ -n "$lc_udevd_pid" ] || return 0
 	kill "$lc_udevd_pid" 2>/dev/null; wait "$lc_udevd_pid" 2>/dev/null
@@ -128,5 +121,5 @@ libcamera_capture() {
 	echo "(the capture through libcamera: $((SECONDS - t)) s)"
 	grep -q '"libcamera"' "$uvc_dir/dl/manifest.json" ||
 		{ echo "the manifest does not name libcamera"; return 1; }
-	uvc_compare "$uvc_dir/dl" libcamera
+	uvc_compare "$uvc_dir/dl" "$uvc_dir/ds" libcamera
 }
