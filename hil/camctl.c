@@ -38,6 +38,7 @@ struct camctl {
 	uint16_t *rgb;
 	/* faults */
 	uint32_t drop_n, late_n, stale_n;
+	uint32_t other_n[CAMCTL_N_OTHER];
 	uint64_t late_us;
 	struct camctl_stats st;
 };
@@ -351,6 +352,19 @@ int camctl_take_late(struct camctl *c, uint64_t *late_us)
 	c->late_n--;
 	c->st.late++;
 	*late_us = c->late_us;
+	return 1;
+}
+
+void camctl_fault_other(struct camctl *c, enum camctl_other f, uint32_t n)
+{
+	c->other_n[f] += n;
+}
+
+int camctl_take_other(struct camctl *c, enum camctl_other f)
+{
+	if (!c->other_n[f])
+		return 0;
+	c->other_n[f]--;
 	return 1;
 }
 

@@ -117,6 +117,13 @@ void camctl_fault_stale(struct camctl *c, uint32_t n);
  * 1 and *late_us if the next frame is to come late (the fault counted
  * and used up), else 0. */
 int camctl_take_late(struct camctl *c, uint64_t *late_us);
+/* Faults only the --gige camera acts on (gvcam.c): a frame that repeats
+ * the previous one (its pixels and time stamp, a new frame id), a frame
+ * whose GVSP leader names another pixel format. take: 1 if the next frame
+ * is to have it (counted and used up), else 0. */
+enum camctl_other { CAMCTL_REPEAT, CAMCTL_PIXFMT, CAMCTL_N_OTHER };
+void camctl_fault_other(struct camctl *c, enum camctl_other f, uint32_t n);
+int camctl_take_other(struct camctl *c, enum camctl_other f);
 
 void camctl_info(const struct camctl *c, struct sim_endpoint_camera_info *i);
 void camctl_stats(const struct camctl *c, struct camctl_stats *s);

@@ -39,6 +39,8 @@ static const char *const action_names[] = {
         [FAULTSCRIPT_CAMERA_DROP] = "camera drop",
         [FAULTSCRIPT_CAMERA_LATE] = "camera late",
         [FAULTSCRIPT_CAMERA_STALE] = "camera stale",
+        [FAULTSCRIPT_CAMERA_REPEAT] = "camera repeat",
+        [FAULTSCRIPT_CAMERA_PIXFMT] = "camera pixfmt",
 };
 
 const char *faultscript_action_name(enum faultscript_action a)
@@ -376,8 +378,17 @@ static int parse_action(struct lex *l, struct faultscript_fault *f)
 			f->action = FAULTSCRIPT_CAMERA_STALE;
 			return opt_count(l, &f->n);
 		}
-		return fail(l, "expected 'camera drop', 'camera late TIME' or "
-		               "'camera stale'");
+		if (sub && !strcmp(sub, "repeat")) {
+			f->action = FAULTSCRIPT_CAMERA_REPEAT;
+			return opt_count(l, &f->n);
+		}
+		if (sub && !strcmp(sub, "pixfmt")) {
+			f->action = FAULTSCRIPT_CAMERA_PIXFMT;
+			return opt_count(l, &f->n);
+		}
+		return fail(l, "expected 'camera drop', 'camera late TIME', "
+		               "'camera stale', 'camera repeat' or "
+		               "'camera pixfmt'");
 	}
 	return fail(l,
 	            "unknown action '%s' (link, host, reset, hang, timer, "
@@ -390,7 +401,8 @@ static int instant(enum faultscript_action a)
 {
 	return a == FAULTSCRIPT_RESET || a == FAULTSCRIPT_TIMER_LATE ||
 	       a == FAULTSCRIPT_CAMERA_DROP || a == FAULTSCRIPT_CAMERA_LATE ||
-	       a == FAULTSCRIPT_CAMERA_STALE;
+	       a == FAULTSCRIPT_CAMERA_STALE || a == FAULTSCRIPT_CAMERA_REPEAT ||
+	       a == FAULTSCRIPT_CAMERA_PIXFMT;
 }
 
 int faultscript_parse_line(const char *text, int line,

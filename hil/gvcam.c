@@ -52,6 +52,8 @@ struct arv_api {
 	gboolean (*read_reg)(ArvFakeCamera *, guint32, guint32 *);
 	gboolean (*write_mem)(ArvFakeCamera *, guint32, guint32, const void *);
 	const void *(*get_data)(ArvBuffer *, size_t *);
+	guint64 (*get_timestamp)(ArvBuffer *);
+	void (*set_timestamp)(ArvBuffer *, guint64);
 	void (*unref)(gpointer);
 };
 
@@ -62,6 +64,9 @@ struct gv_job {
 	double gain_db;
 	uint64_t frame_seq;
 	uint64_t late_us;    /* the fault script's "camera late" */
+	uint64_t stamp_ns;   /* the device's time stamp of this frame */
+	int repeated;        /* "camera repeat": the previous frame again */
+	int pixfmt_fault;    /* "camera pixfmt": the next leader's format */
 	uint32_t vx, vy, vw; /* rendered view: origin (superpixels), width */
 	uint8_t *dst;
 	size_t dst_len;
@@ -79,6 +84,10 @@ struct gvcam {
 	uint64_t frames;
 	struct sensor_model base;
 	uint16_t *rgb[2]; /* two renders: the two greens of a Bayer cell */
+	uint8_t *prev;    /* the last frame sent, for "camera repeat" */
+	size_t prev_len;
+	uint64_t prev_stamp_ns;
+	uint32_t restore_pixfmt; /* after a "camera pixfmt" frame, 0 none */
 	pthread_mutex_t mu;
 	pthread_cond_t cv;
 	struct gv_job job;
@@ -340,6 +349,15 @@ static void fill(ArvBuffer *buffer, void *data, guint32 exposure_us,
 	j->exposure_us = reg(g, REG_EXPOSURE_AUTO) ? 20000 : exposure_us;
 	j->gain_db = gain / 10.0;
 	j->pixfmt = pixfmt;
+	/* This frame's leader already took the wrong format: the register
+	 * says the right one again for whoever reads it. */
+	if (g->restore_pixfmt) {
+		g->a.write_reg(g->fake, ARV_FAKE_CAMERA_REGISTER_PIXEL_FORMAT,
+		               g->restore_pixfmt);
+		g->restore_pixfmt = 0;
+	}
+	j->stamp_ns = g->a.get_timestamp(buffer);
+	j->repeated = j->pixfmt_fault = 0;
 	j->dst = dst;
 	j->dst_len = len;
 	j->frame_seq = g->frames++;
@@ -352,6 +370,15 @@ static void fill(ArvBuffer *buffer, void *data, guint32 exposure_us,
 		;
 	j->state = 0;
 	uint64_t late_us = j->late_us;
+	if (j->repeated) /* an earlier exposure's frame: its time stamp */
+		g->a.set_timestamp(buffer, j->stamp_ns);
+	if (j->pixfmt_fault) {
+		/* The device puts the register's format into the next leader
+		 * (read before this fill): another format than the one set. */
+		g->restore_pixfmt = pixfmt;
+		g->a.write_reg(g->fake, ARV_FAKE_CAMERA_REGISTER_PIXEL_FORMAT,
+		               pixfmt == PF_MONO8 ? PF_MONO16 : PF_MONO8);
+	}
 	pthread_mutex_unlock(&g->mu);
 	/* Late in real time, on Aravis' thread: the frame leaves after the
 	 * host's wait for it may have ended (the rig's loop runs on). */
@@ -393,13 +420,19 @@ static uint16_t sample(const struct gvcam *g, const struct gv_job *j,
 	}
 }
 
+static size_t frame_bytes(const struct gv_job *j)
+{
+	int p12 = j->pixfmt == PF_MONO12P || j->pixfmt == PF_BAYER_RG12P;
+	size_t n = (size_t)j->width * j->height;
+
+	return p12 ? n * 3 / 2 : j->pixfmt == PF_MONO8 ? n : n * 2;
+}
+
 static void pack(struct gvcam *g, const struct gv_job *j, unsigned bits)
 {
 	int bayer = j->pixfmt == PF_BAYER_RG16 || j->pixfmt == PF_BAYER_RG12P;
 	int p12 = j->pixfmt == PF_MONO12P || j->pixfmt == PF_BAYER_RG12P;
-	size_t n = (size_t)j->width * j->height, need;
-
-	need = p12 ? n * 3 / 2 : j->pixfmt == PF_MONO8 ? n : n * 2;
+	size_t need = frame_bytes(j);
 	/* A buffer the Aravis device fills reports no size before it is
 	 * filled (0): it was allocated at PayloadSize, which is need. */
 	if (!j->dst || (j->dst_len && j->dst_len < need))
@@ -424,6 +457,35 @@ static void pack(struct gvcam *g, const struct gv_job *j, unsigned bits)
 				d[2] = (uint8_t)(v >> 4);
 			}
 		}
+}
+
+/* The fault script's camera faults, on the frame just packed; the last
+ * frame kept for "camera repeat". */
+static void faults(struct gvcam *g, struct gv_job *j)
+{
+	struct camctl *c = simrig_get_camera(g->rig);
+	size_t need = frame_bytes(j);
+
+	camctl_take_late(c, &j->late_us);
+	j->pixfmt_fault = camctl_take_other(c, CAMCTL_PIXFMT);
+	if (!j->dst || (j->dst_len && j->dst_len < need))
+		return; /* pack did not fill it either */
+	if (g->prev && g->prev_len == need &&
+	    camctl_take_other(c, CAMCTL_REPEAT)) {
+		memcpy(j->dst, g->prev, need);
+		j->stamp_ns = g->prev_stamp_ns;
+		j->repeated = 1;
+		return;
+	}
+	if (g->prev_len != need) {
+		uint8_t *p = realloc(g->prev, need);
+		if (!p)
+			return;
+		g->prev = p;
+		g->prev_len = need;
+	}
+	memcpy(g->prev, j->dst, need);
+	g->prev_stamp_ns = j->stamp_ns;
 }
 
 static int render(struct gvcam *g, struct gv_job *j)
@@ -467,7 +529,7 @@ static int render(struct gvcam *g, struct gv_job *j)
 	if (!e)
 		pack(g, j, (unsigned)sensor_output_bits(&m));
 	if (!e)
-		camctl_take_late(simrig_get_camera(g->rig), &j->late_us);
+		faults(g, j);
 	return e;
 }
 
@@ -517,6 +579,8 @@ static int load(struct arv_api *a, char *err, size_t errlen)
 	SYM(read_reg, "arv_fake_camera_read_register");
 	SYM(write_mem, "arv_fake_camera_write_memory");
 	SYM(get_data, "arv_buffer_get_data");
+	SYM(get_timestamp, "arv_buffer_get_timestamp");
+	SYM(set_timestamp, "arv_buffer_set_timestamp");
 	SYM(unref, "g_object_unref");
 #undef SYM
 	return OGM_OK;
@@ -634,6 +698,7 @@ void gvcam_free(struct gvcam *g)
 		close(g->efd);
 	free(g->rgb[0]);
 	free(g->rgb[1]);
+	free(g->prev);
 	pthread_mutex_destroy(&g->mu);
 	pthread_cond_destroy(&g->cv);
 	free(g);

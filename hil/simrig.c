@@ -572,6 +572,12 @@ static void apply_fault(void *ctx, const struct faultscript_fault *f, int on,
 	case FAULTSCRIPT_CAMERA_STALE:
 		camctl_fault_stale(r->cam, f->n);
 		break;
+	case FAULTSCRIPT_CAMERA_REPEAT:
+		camctl_fault_other(r->cam, CAMCTL_REPEAT, f->n);
+		break;
+	case FAULTSCRIPT_CAMERA_PIXFMT:
+		camctl_fault_other(r->cam, CAMCTL_PIXFMT, f->n);
+		break;
 	}
 }
 

@@ -40,6 +40,7 @@
  * A camera that stops answering (no frame, and its registers do not read)
  * is OGM_ERR_DISCONNECTED from then on, as is Aravis' "control-lost".
  */
+#include <arpa/inet.h> // inet_pton
 #include <arv.h>
 #include <math.h>
 #include <stdatomic.h>
@@ -57,6 +58,7 @@
 
 #define GC_BUFFERS_MIN 4
 #define GC_RETAKES 1 /* software retakes of an incomplete frame */
+#define GC_OFFSETS 8 /* frames the camera clock's offset is taken over */
 
 /* A GenICam pixel format we take, the fourcc pixfmt.c converts it as
  * after unpacking, and whether it is 12-bit packed (GenICam "p": two
@@ -101,6 +103,7 @@ struct gcam {
 	const char *exp_node; /* "ExposureTime" or "ExposureTimeAbs" */
 	int gain_db;          /* an SFNC Gain node in dB exists */
 	const struct gc_format *fmt;
+	ArvPixelFormat fmt_value; /* fmt's PFNC code as the camera reports it */
 	const struct pixfmt *pf;
 	uint32_t sensor_w, sensor_h; /* device pixels */
 	uint32_t div; /* device pixels per output pixel: 2 Bayer */
@@ -115,6 +118,13 @@ struct gcam {
 	struct camera_arming arm;
 	uint32_t exposure_rb;  /* exposure read back, us */
 	guint64 last_id;       /* last frame id delivered */
+	/* Which frame is the trigger's: host real time (Aravis' clock for
+	 * system time stamps) when the software trigger was sent, 0 none;
+	 * the camera clock's offset to it seen in the last frames. */
+	int64_t trig_real_us;
+	int64_t real_minus_mono_us;
+	int64_t offsets_us[GC_OFFSETS];
+	unsigned n_offsets;
 	int64_t unanswered_us; /* the last armed wait ended without its frame
 	                        * after this long (0: it was answered) */
 	uint8_t *unpacked;     /* 12p -> 16-bit container */
@@ -151,6 +161,16 @@ static int gfail(struct camera *cam, GError **e, int err, const char *what)
 	if (e)
 		g_clear_error(e);
 	return r;
+}
+
+/* A camera that stopped answering stays lost: every operation says so at
+ * once instead of waiting out Aravis' register retries again (2.5 s). */
+static int lost(struct camera *cam, struct gcam *g)
+{
+	if (!atomic_load(&g->lost))
+		return 0;
+	return camera_fail(cam, OGM_ERR_DISCONNECTED,
+	                   "genicam: %s: control lost", cam->info.uri);
 }
 
 static int has_feature(struct gcam *g, const char *name)
@@ -344,6 +364,9 @@ static int use_format(struct camera *cam, struct gcam *g,
 		return camera_fail(cam, OGM_ERR_FORMAT,
 		                   "genicam: PixelFormat=%s reads back as %s",
 		                   f->name, rb ? rb : "(nothing)");
+	g->fmt_value = arv_camera_get_pixel_format(g->cam, &e);
+	if (e)
+		return gfail(cam, &e, OGM_ERR_CAMERA, "reading PixelFormat");
 	g->fmt = f;
 	g->pf = pixfmt_find(f->fourcc);
 	g->div = g->pf->family == CAMERA_FMT_BAYER ? 2 : 1;
@@ -600,8 +623,14 @@ static int gc_open_camera(struct camera *cam, struct gcam *g, const char *id,
 {
 	GError *e = NULL;
 	char open_as[160];
+	struct in_addr ip;
 
-	if (resolve(id, open_as, sizeof open_as, which, wlen)) {
+	/* An address needs no discovery (a whole device list costs Aravis'
+	 * 1 s discovery timeout): Aravis asks that address directly. */
+	if (inet_pton(AF_INET, id, &ip) == 1) {
+		snprintf(open_as, sizeof open_as, "%s", id);
+		snprintf(which, wlen, "%s", id);
+	} else if (resolve(id, open_as, sizeof open_as, which, wlen)) {
 		/* not listed (discovery may not reach it): Aravis by name */
 		snprintf(open_as, sizeof open_as, "%s", id);
 		snprintf(which, wlen, "%s", id);
@@ -720,6 +749,8 @@ static int gc_set_roi(struct camera *cam, uint32_t x, uint32_t y, uint32_t w,
 {
 	struct gcam *g = cam->priv;
 
+	if (lost(cam, g))
+		return OGM_ERR_DISCONNECTED;
 	if (g->fmt->packed12 && (w * g->div) % 2)
 		return camera_fail(cam, OGM_ERR_RANGE,
 		                   "genicam: %s needs an even width (got %u)",
@@ -752,6 +783,8 @@ static int gc_set_gain(struct camera *cam, double gain)
 	GError *e = NULL;
 	double db = 20 * log10(gain), rb;
 
+	if (lost(cam, g))
+		return OGM_ERR_DISCONNECTED;
 	if (!g->gain_db) {
 		if (gain == 1.0)
 			return OGM_OK;
@@ -784,6 +817,8 @@ static int gc_set_exposure(struct camera *cam, uint32_t us, uint32_t *actual)
 	GError *e = NULL;
 	double rb;
 
+	if (lost(cam, g))
+		return OGM_ERR_DISCONNECTED;
 	if (!g->exp_node)
 		return camera_fail(cam, OGM_ERR_NOT_SUPPORTED,
 		                   "genicam: no exposure control");
@@ -846,10 +881,56 @@ static int trigger_setup(struct camera *cam, struct gcam *g,
 	return OGM_OK;
 }
 
+static int64_t real_us(void)
+{
+	struct timespec ts;
+	clock_gettime(CLOCK_REALTIME, &ts);
+	return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
+}
+
+/* The camera stamps a frame (GVSP/U3V leader) on its own clock; the host
+ * stamps it (Aravis' system time stamp) when the leader is handled, at
+ * least the transfer later. The least difference over the last frames is
+ * the offset plus the shortest transfer, so camera stamp + that offset is
+ * never earlier than the host time the camera stamped it. */
+static void note_offset(struct gcam *g, ArvBuffer *b)
+{
+	guint64 cam_ns = arv_buffer_get_timestamp(b);
+	guint64 sys_ns = arv_buffer_get_system_timestamp(b);
+
+	if (!cam_ns || !sys_ns)
+		return; /* a camera without time stamps */
+	g->offsets_us[g->n_offsets++ % GC_OFFSETS] =
+	        (int64_t)(sys_ns / 1000) - (int64_t)(cam_ns / 1000);
+}
+
+/* A frame the camera stamped before the software trigger was sent is an
+ * earlier trigger's (late, or a repeat): arrival order cannot tell, the
+ * host's stream thread may hand it over after this arm. */
+static int before_trigger(const struct gcam *g, ArvBuffer *b,
+                          int64_t *early_us)
+{
+	guint64 cam_ns = arv_buffer_get_timestamp(b);
+	int64_t off;
+	unsigned n = g->n_offsets < GC_OFFSETS ? g->n_offsets : GC_OFFSETS;
+
+	if (!g->software || !g->trig_real_us || !cam_ns || n < 2)
+		return 0;
+	off = g->offsets_us[0];
+	for (unsigned i = 1; i < n; i++)
+		if (g->offsets_us[i] < off)
+			off = g->offsets_us[i];
+	/* 1 ms for the two clocks' reading */
+	*early_us = g->trig_real_us - ((int64_t)(cam_ns / 1000) + off);
+	return *early_us > 1000;
+}
+
 static void discard(struct camera *cam, struct gcam *g, ArvBuffer *b)
 {
-	if (arv_buffer_get_status(b) == ARV_BUFFER_STATUS_SUCCESS)
+	if (arv_buffer_get_status(b) == ARV_BUFFER_STATUS_SUCCESS) {
 		g->last_id = arv_buffer_get_frame_id(b);
+		note_offset(g, b);
+	}
 	cam->stats.discarded++;
 	arv_stream_push_buffer(g->stream, b);
 }
@@ -903,7 +984,13 @@ static int drain(struct camera *cam, struct gcam *g)
 static int software_trigger(struct camera *cam, struct gcam *g)
 {
 	GError *e = NULL;
+	int64_t rm = real_us() - mono_us();
 
+	/* the real-time clock stepped: the offsets seen are void */
+	if (llabs(rm - g->real_minus_mono_us) > 10000)
+		g->n_offsets = 0;
+	g->real_minus_mono_us = rm;
+	g->trig_real_us = real_us();
 	arv_camera_software_trigger(g->cam, &e);
 	return e ? gfail(cam, &e, OGM_ERR_CAMERA, "TriggerSoftware") : OGM_OK;
 }
@@ -914,9 +1001,8 @@ static int gc_arm(struct camera *cam, const struct camera_arming *arm)
 	uint32_t actual;
 	int err;
 
-	if (atomic_load(&g->lost))
-		return camera_fail(cam, OGM_ERR_DISCONNECTED,
-		                   "genicam: %s: control lost", cam->info.uri);
+	if ((err = lost(cam, g)))
+		return err;
 	if (!g->stream && (err = start_stream(cam, g)))
 		return err;
 	if ((err = trigger_setup(cam, g, arm->mode)))
@@ -965,6 +1051,30 @@ static const uint8_t *unpack12(struct camera *cam, struct gcam *g,
 	return g->unpacked;
 }
 
+/* A frame whose leader names another pixel format than the one set (and
+ * read back): its bytes would be read in the wrong layout. The camera's
+ * own name for the code where it has one. */
+static int wrong_format(struct camera *cam, struct gcam *g, ArvPixelFormat got)
+{
+	guint n = 0, m = 0;
+	gint64 *codes = arv_camera_dup_available_pixel_formats(g->cam, &n, NULL);
+	const char **names = arv_camera_dup_available_pixel_formats_as_strings(
+	        g->cam, &m, NULL);
+	const char *name = NULL;
+	int r;
+
+	for (guint i = 0; codes && names && i < n && i < m; i++)
+		if ((ArvPixelFormat)codes[i] == got)
+			name = names[i];
+	r = camera_fail(cam, OGM_ERR_FORMAT,
+	                "genicam: frame in pixel format %s (0x%08x), not the "
+	                "%s set",
+	                name ? name : "unknown", (unsigned)got, g->fmt->name);
+	g_free(codes);
+	g_free(names);
+	return r;
+}
+
 static int convert(struct camera *cam, struct gcam *g, ArvBuffer *b,
                    struct camera_frame *frame)
 {
@@ -979,13 +1089,8 @@ static int convert(struct camera *cam, struct gcam *g, ArvBuffer *b,
 		return camera_fail(cam, OGM_ERR_FORMAT,
 		                   "genicam: frame %dx%d, expected %ux%u", w, h,
 		                   g->roi_w * g->div, g->roi_h * g->div);
-	if (arv_buffer_get_image_pixel_format(b) !=
-	    arv_camera_get_pixel_format(g->cam, NULL))
-		return camera_fail(cam, OGM_ERR_FORMAT,
-		                   "genicam: frame in pixel format 0x%08x, "
-		                   "not %s",
-		                   arv_buffer_get_image_pixel_format(b),
-		                   g->fmt->name);
+	if (arv_buffer_get_image_pixel_format(b) != g->fmt_value)
+		return wrong_format(cam, g, arv_buffer_get_image_pixel_format(b));
 	bpl = (uint32_t)w * g->pf->bytes_per_sample *
 	      (g->pf->family == CAMERA_FMT_RGB ? 3 : 1);
 	if (g->fmt->packed12) {
@@ -1024,6 +1129,7 @@ static int take_buffer(struct camera *cam, struct gcam *g, ArvBuffer *b,
 {
 	ArvBufferStatus st = arv_buffer_get_status(b);
 	guint64 id = arv_buffer_get_frame_id(b);
+	int64_t early = 0;
 	int err;
 
 	if (st != ARV_BUFFER_STATUS_SUCCESS) {
@@ -1046,6 +1152,14 @@ static int take_buffer(struct camera *cam, struct gcam *g, ArvBuffer *b,
 		return 1; /* a repeat of a frame already seen */
 	}
 	g->last_id = id;
+	note_offset(g, b);
+	if (before_trigger(g, b, &early)) {
+		cam->stats.discarded++;
+		log_warn("genicam: %s: frame %llu was exposed %.1f ms before "
+		         "its trigger: an earlier trigger's, discarded",
+		         cam->info.uri, (unsigned long long)id, early / 1e3);
+		return 1;
+	}
 	err = convert(cam, g, b, frame);
 	if (err)
 		return err;
@@ -1073,10 +1187,8 @@ static int gc_wait(struct camera *cam, int64_t timeout_us,
 		ArvBuffer *b;
 		int r;
 
-		if (atomic_load(&g->lost))
-			return camera_fail(cam, OGM_ERR_DISCONNECTED,
-			                   "genicam: %s: control lost",
-			                   cam->info.uri);
+		if ((r = lost(cam, g)))
+			return r;
 		if (left <= 0)
 			break;
 		b = arv_stream_timeout_pop_buffer(

@@ -9,8 +9,8 @@
 #
 #   genicam.py OGM OGM_SIM [SUBTEST...]
 #
-# Subtests: list, camera, snap, trigger, software, format, lost, hwtrigger,
-# check, demo. GVCP's port 3956 is the same for every camera on a host, and every
+# Subtests: list, camera, snap, trigger, software, format, lost, faults,
+# hwtrigger, check, demo. GVCP's port 3956 is the same for every camera on a host, and every
 # Aravis client on it (any `ogm list`) finds and opens every camera there:
 # the script runs itself in a network namespace of its own (unshare -rn,
 # its own loopback), so that neither other tests nor other programs on the
@@ -52,7 +52,7 @@ def isolate():
 isolate()
 OGM, SIM = sys.argv[1], sys.argv[2]
 WANT = sys.argv[3:] or ["list", "camera", "snap", "trigger", "software",
-                        "format", "lost", "late", "hwtrigger", "check",
+                        "format", "lost", "faults", "hwtrigger", "check",
                         "demo"]
 FAILS = []
 TMP = tempfile.mkdtemp(prefix="ogm-genicam-")
@@ -222,12 +222,14 @@ def t_snap():
                       eval(e.replace("/", "./"))) < 1e-6,
                   "snap %s: exposure read back in the header" % e)
             means.append(out)
-            # the ROI's place on the sensor, as OpenImageIO reads it
-            info = subprocess.run(["iinfo", "-v", out], text=True,
-                                  stdout=subprocess.PIPE).stdout
-            check("pixel data origin: x=100, y=50" in info,
-                  "snap %s: the data window at the ROI's 100,50 (%s)" %
-                  (e, info.splitlines()[:4]))
+        # the ROI's place on the sensor, as OpenImageIO reads it (one
+        # iinfo for both: it takes 2 s to start here)
+        info = subprocess.run(["iinfo", "-v", *means], text=True,
+                              stdout=subprocess.PIPE).stdout
+        origins = [l for l in info.splitlines() if "data origin" in l]
+        check(len(origins) == 2 and all("x=100, y=50" in l
+                                        for l in origins),
+              "snap: the data window at the ROI's 100,50 (%s)" % origins)
         check(arv_get("OffsetX") == "200" and arv_get("Width") == "128",
               "ROI 100,50,64,32 (Bayer superpixels) is OffsetX 200, "
               "Width 128 on the device")
@@ -305,7 +307,7 @@ def t_lost():
         # a progress line per direction (the default is one a minute)
         p = subprocess.Popen([OGM, "capture", *link, "-y", "--no-progress",
                               "--progress-every", "0.001",
-                              "-o", out, plan("lost", "genicam:OGMSIM01")],
+                              "-o", out, plan("lost", "genicam:127.0.0.1")],
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                              text=True)
         err = []
@@ -346,7 +348,7 @@ def t_hwtrigger():
             t0 = time.time()
             rc, _, se = run("capture", *link, "-y", "--no-progress", "-o",
                             os.path.join(TMP, "hw-" + trig),
-                            plan("hw-" + trig, "genicam:OGMSIM01?line=Line0",
+                            plan("hw-" + trig, "genicam:127.0.0.1?line=Line0",
                                  "  trigger: %s\n" % trig), timeout=180)
             check(rc == 1 and "never came: retaking" in se and
                   "shutter closed" in se,
@@ -377,7 +379,7 @@ def t_check():
               "camera genicam:OGMSIM01" in so and "ROI 16x16 of 256x128"
               in so and not os.path.exists(out),
               "capture --check: the camera checked, nothing written")
-        long = plan("chk-long", "genicam:OGMSIM01").replace(".yaml", "")
+        long = plan("chk-long", "genicam:127.0.0.1").replace(".yaml", "")
         with open(long + ".yaml") as f:
             text = f.read().replace("[1/400, 1/50]", "[1/400, 100]")
         with open(long + ".yaml", "w") as f:
@@ -399,63 +401,90 @@ def t_check():
         stop(ctl)
 
 
-def white_means(out):
-    """Mean of each white HDR image of a capture, by file name."""
+def white_means(outs):
+    """Mean of each white HDR image of some captures: {out: {file: mean}}
+    (one OpenImageIO run for all: it takes 2 s to start here)."""
     import re
+    paths = {out: sorted(os.path.join(root, f) for root, _, files in
+                         os.walk(os.path.join(out, "hdr"))
+                         for f in files if f.endswith(".exr"))
+             for out in outs}
+    every = [q for out in outs for q in paths[out]]
+    text = subprocess.run(["iinfo", "--stats", *every], capture_output=True,
+                          text=True).stdout if every else ""
+    blocks = {}
+    for block in re.split(r"^(?=\S.* : )", text, flags=re.M)[1:]:
+        blocks[block.split(" : ", 1)[0]] = block
     means = {}
-    d = os.path.join(out, "hdr")
-    for root, _, files in os.walk(d):
-        for f in sorted(files):
-            if not f.endswith(".exr"):
-                continue
-            p = subprocess.run(["oiiotool", "--stats", os.path.join(root, f)],
-                               capture_output=True, text=True)
+    for out in outs:
+        means[out] = {}
+        for q in paths[out]:
             m = re.search(r"Stats Avg: ([-0-9.e]+) ([-0-9.e]+) ([-0-9.e]+)",
-                          p.stdout)
+                          blocks.get(q, ""))
             if m:
-                means[os.path.relpath(os.path.join(root, f), d)] = \
+                means[out][os.path.relpath(q, os.path.join(out, "hdr"))] = \
                     sum(float(x) for x in m.groups()) / 3
     return means
 
 
-def t_late():
-    """Frames later than the wait for them (the fault script's "camera
-    late", 1.5 s, for the two frames of the first white direction): each
-    late frame is discarded, never taken for the next exposure; the
-    capture's HDR images match a capture without the fault. Aravis' fake
-    camera serves one trigger at a time (a software trigger sent while it
-    is still filling a frame yields no second frame), so it cannot send the
-    frame of a retake's trigger after the late one: the code before the
-    quiet wait passes this too. What it shows is that late frames and the
-    wait for quiet (whether a late frame comes within it depends on the
-    load: it is logged when it does) leave every image right."""
-    got = {}
-    for name, faults in (("clean", None),
-                         ("late", "on cmd move 2 camera late 1.5s 2\n")):
+def t_faults():
+    """Frames that are not the trigger's, from ogm-sim's camera by the fault
+    script, each for frames of the first white directions; every capture
+    completes and its HDR images match a capture without faults:
+    - "camera late 1.5s 2": frames later than the wait for them are
+      discarded, never taken for the next exposure. Aravis' fake camera
+      serves one trigger at a time (a trigger sent while it fills a frame
+      waits), so the late frame always comes before the retake's: this
+      passed before the quiet wait too; it shows the wait leaves every
+      image right.
+    - "camera repeat": a frame repeating the previous one (its pixels and
+      camera time stamp) under a new frame id, as a frame of an earlier
+      trigger handed over after the arm: discarded as exposed before its
+      trigger, then retaken. Before that rule it was taken, and that
+      direction's HDR image was off (this check failed).
+    - "camera pixfmt": a frame whose GVSP leader names Mono8 while
+      BayerRG16 is set: refused, naming both formats, and retaken."""
+    runs = (("clean", None, None),
+            ("late", "on cmd move 2 camera late 1.5s 2\n", None),
+            ("repeat", "on cmd move 2 camera repeat 1\n",
+             "was exposed"),
+            ("pixfmt", "on cmd move 2 camera pixfmt 1\n",
+             "frame in pixel format Mono8 (0x01080001), not the BayerRG16 "
+             "set: retaking"))
+    outs = {}
+    for name, faults, want in runs:
         extra = []
         if faults:
-            fp = os.path.join(TMP, "late.faults")
+            fp = os.path.join(TMP, name + ".faults")
             with open(fp, "w") as f:
                 f.write(faults)
             extra = ["--faults", fp]
         sim = ogm_sim(*extra)
-        out = os.path.join(TMP, "late-" + name)
+        out = os.path.join(TMP, "faults-" + name)
         try:
             rc, so, se = run("capture", *sim_sockets, "-y", "--no-progress",
-                             "-o", out, plan("late-" + name,
-                                             "genicam:OGMSIM01"),
+                             "-o", out, plan("faults-" + name,
+                                             "genicam:127.0.0.1"),
                              timeout=300)
         finally:
             stop(sim)
         check(rc == 0, "capture %s completes (rc %d: %s)" %
               (name, rc, se.strip().splitlines()[-1:]))
-        got[name] = (white_means(out), se)
-    clean, late = got["clean"][0], got["late"][0]
-    bad = [(k, clean[k], late.get(k)) for k in clean
-           if not late.get(k) or abs(late[k] - clean[k]) > 0.03 * clean[k]]
-    check(clean and len(late) == len(clean) and not bad,
-          "HDR images with late frames match the clean capture within "
-          "3 %% (%d images; differing: %s)" % (len(clean), bad[:3]))
+        if want:
+            check(want in se, "capture %s: the frame is refused (%s)" %
+                  (name, [l for l in se.splitlines() if "warning" in l
+                          and "profile" not in l]))
+        outs[name] = out
+    means = white_means(list(outs.values()))
+    clean = means[outs["clean"]]
+    for name, _, _ in runs[1:]:
+        got = means[outs[name]]
+        bad = [(k, clean[k], got.get(k)) for k in clean
+               if not got.get(k) or abs(got[k] - clean[k]) > 0.03 * clean[k]]
+        check(clean and len(got) == len(clean) and not bad,
+              "capture %s: its HDR images match the clean capture's within "
+              "3 %% (%d images; differing: %s)" % (name, len(clean),
+                                                   bad[:3]))
 
 
 def t_demo():
