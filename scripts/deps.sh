@@ -28,7 +28,7 @@ OGM_PKGS_BACKPORTS=(libgpiod-dev gpiod)
 OGM_PKGS_TEST=(
   clang libclang-rt-14-dev clang-format   # libFuzzer targets, format check
   python3                                  # bench/run (bench.smoke)
-  aravis-tools aravis-tools-cli            # arv-fake-gv-camera-0.8, arv-tool-0.8 (host.genicam)
+  aravis-tools aravis-tools-cli            # arv-fake-gv-camera-0.8, arv-tool-0.8 (host.genicam_*)
   gphoto2                                  # the gphoto2 CLI against ogm-sim's PTP/IP camera
   chromium chromium-driver python3-selenium  # report in a real browser (host.report_browser)
   qemu-system-x86 busybox-static cpio kmod # VM tier (tests/vm)

@@ -262,7 +262,9 @@ static void stop_stream(struct gcam *g)
 
 	if (!g->stream)
 		return;
-	arv_camera_stop_acquisition(g->cam, &e);
+	/* a lost camera would only cost Aravis' retries (2.5 s) */
+	if (!atomic_load(&g->lost))
+		arv_camera_stop_acquisition(g->cam, &e);
 	g_clear_error(&e);
 	g_object_unref(g->stream);
 	g->stream = NULL;

@@ -25,7 +25,8 @@ target_link_libraries(test_camera_v4l2 PRIVATE ogm_host)
 target_compile_definitions(test_camera_v4l2 PRIVATE
 	LIBCAMERA_VERSION_STR="${LIBCAMERA_VERSION}")
 add_test(NAME host.camera_v4l2 COMMAND test_camera_v4l2)
-# camera_list() opens every GigE Vision camera it finds: host.genicam's too
+# camera_list() opens every GigE Vision camera it finds: host.genicam_*'s
+# too where they cannot have a network namespace of their own
 set_tests_properties(host.camera_v4l2 PROPERTIES RESOURCE_LOCK gvcp)
 add_executable(test_camera_pixfmt test_camera_pixfmt.c)
 target_link_libraries(test_camera_pixfmt PRIVATE ogm_host)
@@ -147,13 +148,26 @@ add_test(NAME host.characterize_sim
 
 # The genicam backend against Aravis' own GigE Vision camera
 # (arv-fake-gv-camera-0.8 and ogm-sim --gige): peers on GVCP port 3956.
-add_test(NAME host.genicam
-	 COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/genicam.py
-	         $<TARGET_FILE:ogm> $<TARGET_FILE:ogm-sim>)
-# Run alone: under a loaded -j2 run its demo once got a dark first white
-# frame (a race not found yet, docs/capture.md).
-set_tests_properties(host.genicam PROPERTIES RESOURCE_LOCK gvcp TIMEOUT 600
-	RUN_SERIAL TRUE)
+# One entry per group of subtests, so that they run side by side: each
+# runs in a network namespace of its own (genicam.py), where no other
+# test's Aravis client sees its cameras. Without user namespaces they all
+# share the host's loopback and take the gvcp lock (camera_v4l2 too).
+execute_process(COMMAND unshare -rn true RESULT_VARIABLE OGM_NO_NETNS
+                OUTPUT_QUIET ERROR_QUIET)
+foreach(group "list:list camera" "aravis:trigger software format" "snap:snap check"
+        "lost:lost" "faults:faults" "hwtrigger:hwtrigger" "demo:demo")
+  string(REPLACE ":" ";" parts "${group}")
+  list(GET parts 0 name)
+  list(GET parts 1 subtests)
+  separate_arguments(subtests)
+  add_test(NAME host.genicam_${name}
+	   COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/genicam.py
+	           $<TARGET_FILE:ogm> $<TARGET_FILE:ogm-sim> ${subtests})
+  set_tests_properties(host.genicam_${name} PROPERTIES TIMEOUT 300)
+  if(OGM_NO_NETNS)
+    set_tests_properties(host.genicam_${name} PROPERTIES RESOURCE_LOCK gvcp)
+  endif()
+endforeach()
 
 # `ogm status --json` / `ogm list --json` against ogm-sim (our code on both
 # ends): the JSON says what the rig did after home, move and shutter.
