@@ -15,6 +15,13 @@
  * While the host waits for a frame it sends no endpoint requests, so
  * virtual time stands still: the frame shows the rig as it is.
  *
+ * Faults (the fault script's camera faults it obeys): "late" (the frame
+ * leaves that much later, Aravis' thread held), "repeat" (the previous
+ * frame's pixels and time stamp under a new frame id), "pixfmt" (a leader
+ * naming another pixel format: the device takes the format register for a
+ * leader before the fill, so the register is changed after one fill and
+ * restored in the next).
+ *
  * Aravis is loaded at run time (dlopen), so ogm-sim's binary links no
  * camera library (and libusb, which Aravis pulls in for USB3 Vision).
  * Hardware triggering is not simulated: with TriggerSource=LineN the

@@ -23,7 +23,10 @@
  *
  * Frames are matched by the stream's frame id: an arm records the last id
  * the stream delivered and drops everything queued before it; the first
- * complete frame with a newer id is the armed one. After a wait that timed
+ * complete frame with a newer id is the armed one, unless the camera
+ * stamped it before the software trigger was sent (an earlier trigger's,
+ * handed over late by Aravis' stream thread or sent for a trigger write
+ * Aravis repeated): that one is discarded. After a wait that timed
  * out, the next arm first waits for the stream to fall quiet (the late
  * frame of that trigger is discarded, never taken for the next one). An
  * incomplete frame
