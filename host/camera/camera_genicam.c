@@ -283,6 +283,8 @@ static int start_stream(struct camera *cam, struct gcam *g)
 	if (e || payload <= 0)
 		return gfail(cam, &e, OGM_ERR_CAMERA, "PayloadSize");
 	g->payload = (size_t)payload;
+	/* some cameras start their clock again with an acquisition */
+	g->n_offsets = 0;
 	g->stream = arv_camera_create_stream(g->cam, NULL, NULL, &e);
 	if (!g->stream)
 		return gfail(cam, &e, OGM_ERR_CAMERA, "creating the stream");
