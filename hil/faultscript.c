@@ -401,8 +401,8 @@ static int instant(enum faultscript_action a)
 {
 	return a == FAULTSCRIPT_RESET || a == FAULTSCRIPT_TIMER_LATE ||
 	       a == FAULTSCRIPT_CAMERA_DROP || a == FAULTSCRIPT_CAMERA_LATE ||
-	       a == FAULTSCRIPT_CAMERA_STALE || a == FAULTSCRIPT_CAMERA_REPEAT ||
-	       a == FAULTSCRIPT_CAMERA_PIXFMT;
+	       a == FAULTSCRIPT_CAMERA_STALE ||
+	       a == FAULTSCRIPT_CAMERA_REPEAT || a == FAULTSCRIPT_CAMERA_PIXFMT;
 }
 
 int faultscript_parse_line(const char *text, int line,

@@ -119,8 +119,8 @@ struct gcam {
 	int mode_set; /* trigger mode of the last arm, -1 none */
 	int armed;
 	struct camera_arming arm;
-	uint32_t exposure_rb;  /* exposure read back, us */
-	guint64 last_id;       /* last frame id delivered */
+	uint32_t exposure_rb; /* exposure read back, us */
+	guint64 last_id;      /* last frame id delivered */
 	/* Which frame is the trigger's: host real time (Aravis' clock for
 	 * system time stamps) when the software trigger was sent, 0 none;
 	 * the camera clock's offset to it seen in the last frames. */
@@ -914,8 +914,7 @@ static void note_offset(struct gcam *g, ArvBuffer *b)
 /* A frame the camera stamped before the software trigger was sent is an
  * earlier trigger's (late, or a repeat): arrival order cannot tell, the
  * host's stream thread may hand it over after this arm. */
-static int before_trigger(const struct gcam *g, ArvBuffer *b,
-                          int64_t *early_us)
+static int before_trigger(const struct gcam *g, ArvBuffer *b, int64_t *early_us)
 {
 	guint64 cam_ns = arv_buffer_get_timestamp(b);
 	int64_t off;
@@ -1064,7 +1063,8 @@ static const uint8_t *unpack12(struct camera *cam, struct gcam *g,
 static int wrong_format(struct camera *cam, struct gcam *g, ArvPixelFormat got)
 {
 	guint n = 0, m = 0;
-	gint64 *codes = arv_camera_dup_available_pixel_formats(g->cam, &n, NULL);
+	gint64 *codes =
+	        arv_camera_dup_available_pixel_formats(g->cam, &n, NULL);
 	const char **names = arv_camera_dup_available_pixel_formats_as_strings(
 	        g->cam, &m, NULL);
 	const char *name = NULL;
@@ -1097,7 +1097,8 @@ static int convert(struct camera *cam, struct gcam *g, ArvBuffer *b,
 		                   "genicam: frame %dx%d, expected %ux%u", w, h,
 		                   g->roi_w * g->div, g->roi_h * g->div);
 	if (arv_buffer_get_image_pixel_format(b) != g->fmt_value)
-		return wrong_format(cam, g, arv_buffer_get_image_pixel_format(b));
+		return wrong_format(cam, g,
+		                    arv_buffer_get_image_pixel_format(b));
 	bpl = (uint32_t)w * g->pf->bytes_per_sample *
 	      (g->pf->family == CAMERA_FMT_RGB ? 3 : 1);
 	if (g->fmt->packed12) {
