@@ -245,7 +245,8 @@ set_tests_properties(host.dataset_v1 PROPERTIES TIMEOUT 300)
 # The longest tests first (COST, in about their native seconds): on a clean
 # build tree ctest has no timings yet, and a long test started last leaves
 # the other core idle at the end of the stage.
-foreach(t_cost genicam:110 adversarial:30 demo:20 separate_models:38
+foreach(t_cost genicam_hwtrigger:37 genicam_demo:30 genicam_faults:25
+        adversarial:30 demo:20 separate_models:38
         capture_default:22 capture_metadata:10 capture_repair:27 exr_peer:12
         report_browser:18 dataset_v1:15 gphoto2_capture:9 characterize_sim:20
         remerge:12)
