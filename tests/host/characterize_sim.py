@@ -29,11 +29,12 @@
 import hashlib
 import json
 import os
-import signal
-import subprocess
 import sys
 import tempfile
 import time
+
+import ogmtest
+from ogmtest import fail, run_merged as run, stop_sim
 
 SETS = {
     # name: serve options, truth checked against
@@ -42,45 +43,12 @@ SETS = {
     "clean16": ["--bits", "16", "--gain", "0.3125", "--read-noise", "1.5",
                 "--dark-current", "0.5", "--prnu", "0.005"],
 }
-failures = []
-
-
-def fail(text):
-    failures.append(text)
-    print("FAIL: " + text)
 
 
 def start_sim(sim, d, opts):
-    link, ep = os.path.join(d, "link"), os.path.join(d, "ep")
-    log = open(os.path.join(d, "sim.log"), "w")
-    p = subprocess.Popen(
-        [sim, "serve", "--link", link, "--socket", ep, "-W", "128", "-H",
-         "96", "--camera-truth", os.path.join(d, "truth.json")] + opts,
-        stdout=log, stderr=subprocess.STDOUT)
-    log.close()
-    for _ in range(250):
-        if os.path.exists(link) and os.path.exists(ep):
-            return p, link, ep
-        if p.poll() is not None:
-            break
-        time.sleep(0.02)
-    p.kill()
-    raise RuntimeError("ogm-sim did not start (see %s/sim.log)" % d)
-
-
-def stop_sim(p):
-    p.send_signal(signal.SIGTERM)
-    try:
-        p.wait(timeout=20)
-    except subprocess.TimeoutExpired:
-        p.kill()
-        p.wait()
-
-
-def run(args, timeout=120):
-    r = subprocess.run(args, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                       text=True, timeout=timeout)
-    return r.returncode, r.stdout
+    return ogmtest.start_sim(sim, d, [
+        "-W", "128", "-H", "96", "--camera-truth",
+        os.path.join(d, "truth.json")] + opts)
 
 
 def rel(a, b):
@@ -372,9 +340,7 @@ def main():
                 stop_sim(p)
     check_8bit(sim, ogm)
     check_chart(sim, ogm)
-    print("%d failures" % len(failures))
-    return 1 if failures else 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    ogmtest.main(main)
