@@ -28,6 +28,9 @@
 #include <string.h>
 #include <sys/resource.h>
 #include <time.h>
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
 
 #include <jansson.h>
 
@@ -153,6 +156,17 @@ void separate_split(const struct separate_opts *o, const double c[3],
 		split_minrgb(v, g, b);
 }
 
+/* separate_split with the pixel's constants computed once. */
+static inline void split_with(const struct separate_opts *o,
+                              const struct sepmath_dichro *k, const double v[3],
+                              double *g, double b[3])
+{
+	if (o->split == SEPARATE_DICHROMATIC)
+		sepmath_dichro_split(k, v, g, b);
+	else
+		split_minrgb(v, g, b);
+}
+
 /* Center and spread of s[0..n-1] for the chosen threshold; tmp: n doubles
  * of scratch (s is not modified). */
 static void center_spread(const struct separate_opts *o, const double *s, int n,
@@ -203,6 +217,7 @@ void separate_pixel(const struct separate_opts *o, const float *rgb, int n,
 {
 	double *sl = work, *sb = work + n, *tmp = work + 2 * n;
 	double sum[4] = {0}, all[4] = {0};
+	struct sepmath_dichro dk;
 
 	if (o->method == SEPARATE_ENVELOPE) {
 		pixel_envelope(o, rgb, n, work, r);
@@ -217,22 +232,22 @@ void separate_pixel(const struct separate_opts *o, const float *rgb, int n,
 			        rgb[3 * d + 2];
 		center_spread(o, sl, n, tmp, &c, &sp);
 		for (int d = 0; d < n; d++) {
-			for (int i = 0; i < 3; i++)
+			int in = sl[d] < c + o->chroma_k * sp;
+			for (int i = 0; i < 3; i++) {
 				ma[i] += rgb[3 * d + i];
-			if (sl[d] < c + o->chroma_k * sp) {
-				for (int i = 0; i < 3; i++)
-					m[i] += rgb[3 * d + i];
-				nd++;
+				m[i] += in ? (double)rgb[3 * d + i] : 0.0;
 			}
+			nd += in;
 		}
 		for (int i = 0; i < 3; i++)
 			m[i] = nd ? m[i] / nd : ma[i] / n;
 		chroma_from_mean(m, o->grey_tol, r->chroma);
 	}
+	sepmath_dichro_init(r->chroma, &dk);
 	for (int d = 0; d < n; d++) {
 		double v[3] = {rgb[3 * d], rgb[3 * d + 1], rgb[3 * d + 2]};
 		double g, b[3];
-		separate_split(o, r->chroma, v, &g, b);
+		split_with(o, &dk, v, &g, b);
 		sl[d] = 3.0 * g;
 		sb[d] = b[0] + b[1] + b[2];
 	}
@@ -241,22 +256,24 @@ void separate_pixel(const struct separate_opts *o, const float *rgb, int n,
 		              &r->spread[p]);
 		r->thr[p] = r->center[p] + o->k * r->spread[p];
 	}
+	/* branch-free (the classification is noise): a sum that skips a
+	 * sample adds +0.0, which leaves it as it was (it starts at +0.0, so
+	 * it is never -0.0) */
 	for (int d = 0; d < n; d++) {
 		double v[3] = {rgb[3 * d], rgb[3 * d + 1], rgb[3 * d + 2]};
 		double g, b[3];
-		separate_split(o, r->chroma, v, &g, b);
+		int in0, in1;
+		split_with(o, &dk, v, &g, b);
+		in0 = 3.0 * g < r->thr[0];
+		in1 = b[0] + b[1] + b[2] < r->thr[1];
 		all[0] += g;
-		if (3.0 * g < r->thr[0]) {
-			sum[0] += g;
-			r->ndiffuse[0]++;
-		}
-		for (int i = 0; i < 3; i++)
+		sum[0] += in0 ? g : 0.0;
+		r->ndiffuse[0] += in0;
+		for (int i = 0; i < 3; i++) {
 			all[1 + i] += b[i];
-		if (b[0] + b[1] + b[2] < r->thr[1]) {
-			for (int i = 0; i < 3; i++)
-				sum[1 + i] += b[i];
-			r->ndiffuse[1]++;
+			sum[1 + i] += in1 ? b[i] : 0.0;
 		}
+		r->ndiffuse[1] += in1;
 	}
 	r->diffuse_l = r->ndiffuse[0] ? sum[0] / r->ndiffuse[0] : all[0] / n;
 	for (int i = 0; i < 3; i++)
@@ -308,7 +325,11 @@ struct ctx {
 	double *thr[2];        /* thresholds: light, body */
 	int32_t *nd[2];        /* |D| per part (N when D was empty) */
 	unsigned char *empty;  /* bit p: D of part p was empty */
-	double *chroma;        /* 3 * stride; dichromatic body colour */
+	double *kd[7];         /* dichromatic constants per pixel (struct
+	                          sepmath_dichro's c0 c1 c2 uc cc det grey,
+	                          one plane each: the loops over pixels
+	                          vectorise); the envelope's body colour in
+	                          kd[0..2] */
 	float *diff[4];        /* diffuse: light, body R, G, B */
 	float *colour;         /* 3 * stride: body colour planes, as written */
 	struct dir_stat *dirs; /* n */
@@ -331,15 +352,6 @@ static double now_s(void)
 	struct timespec ts;
 	clock_gettime(CLOCK_MONOTONIC, &ts);
 	return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
-static inline void split_at(const struct ctx *c, size_t i, const double v[3],
-                            double *g, double b[3])
-{
-	if (c->o->split == SEPARATE_DICHROMATIC)
-		sepmath_dichromatic(c->chroma + 3 * i, v, g, b);
-	else
-		split_minrgb(v, g, b);
 }
 
 /* Row r of the band of channel k of input d. A band is row-major over
@@ -483,115 +495,294 @@ static void *read_band_thread(void *arg)
 
 /* ---- stage 2: the per-pixel algorithm on the band ---- */
 
-/* g and the body part's channel sum of the min-RGB split, as
- * split_minrgb computes them. */
-static inline void minrgb_parts(float r, float gr, float bl, double *g,
-                                double b[3])
-{
-	double v[3] = {r, gr, bl};
-	split_minrgb(v, g, b);
-}
+/* Every method works on tiles of TILE pixels of a row of the band, all N
+ * samples of a tile at a time: each sample is split once into a
+ * cache of N x TILE x 4 doubles (the scratch of a thread; it stays in the
+ * L2 cache) that every pass then reads, the loops over the tile's pixels
+ * vectorise, and every pixel gets the same operations in the same order
+ * as separate_pixel (sums over d in CSV order, two-pass mean and sd, the
+ * +0.0 of a skipped sample), so the same bits. */
+#define TILE 32
 
-/* The default method (min-RGB, mean-sd) on row r of the band, line by
- * line over the 3N contiguous input lines instead of pixel by pixel: the
- * same operations in the same order per pixel as separate_pixel (sums
- * over d in CSV order, two-pass mean and sd), so the same bits, without
- * gathering every pixel's N samples. acc: 12 w doubles of scratch. */
-static void row_minrgb_meansd(struct ctx *c, const struct band *b, int r,
-                              double *acc)
+/* Sums over d of a tile, one accumulator per pixel. */
+struct tile {
+	double k[7][TILE]; /* dichromatic constants: c0 c1 c2 uc cc det grey */
+	double mu[2][TILE], ss[2][TILE], all[4][TILE], sum[4][TILE];
+	int32_t nd[2][TILE];
+};
+
+/* Center + chroma_k spread of the R+G+B of each pixel's samples (as
+ * center_spread does) into cthr; work: 2N doubles. */
+static void tile_chroma_center(const struct ctx *c, const struct band *b, int r,
+                               int x0, int nx, double *mu, double *cthr,
+                               double *work)
 {
-	size_t w = (size_t)c->w, o = (size_t)r * w;
-	double *mu[2] = {acc, acc + w}, *ss[2] = {acc + 2 * w, acc + 3 * w};
-	double *all = acc + 4 * w, *sum = acc + 8 * w; /* 4 w each */
 	double n = c->n;
-	int32_t *nd[2] = {c->nd[0] + o, c->nd[1] + o};
 
-	memset(acc, 0, 12 * w * sizeof(double));
-	memset(nd[0], 0, w * sizeof(int32_t));
-	memset(nd[1], 0, w * sizeof(int32_t));
+	if (c->o->threshold == SEPARATE_MEDIAN_MAD) {
+		for (int x = 0; x < nx; x++) {
+			double cen, sp;
+			for (int d = 0; d < c->n; d++)
+				work[d] =
+				        (double)line_of(c, b, d, 0, r)[x0 + x] +
+				        line_of(c, b, d, 1, r)[x0 + x] +
+				        line_of(c, b, d, 2, r)[x0 + x];
+			center_spread(c->o, work, c->n, work + c->n, &cen, &sp);
+			cthr[x] = cen + c->o->chroma_k * sp;
+		}
+		return;
+	}
 	for (int d = 0; d < c->n; d++) {
-		const float *p0 = line_of(c, b, d, 0, r),
-		            *p1 = line_of(c, b, d, 1, r),
-		            *p2 = line_of(c, b, d, 2, r);
-		for (size_t x = 0; x < w; x++) {
-			double g, bb[3];
-			minrgb_parts(p0[x], p1[x], p2[x], &g, bb);
-			mu[0][x] += 3.0 * g;
-			mu[1][x] += bb[0] + bb[1] + bb[2];
+		const float *p0 = line_of(c, b, d, 0, r) + x0,
+		            *p1 = line_of(c, b, d, 1, r) + x0,
+		            *p2 = line_of(c, b, d, 2, r) + x0;
+		for (int x = 0; x < nx; x++)
+			mu[x] += (double)p0[x] + p1[x] + p2[x];
+	}
+	for (int x = 0; x < nx; x++)
+		mu[x] /= n;
+	for (int d = 0; d < c->n; d++) {
+		const float *p0 = line_of(c, b, d, 0, r) + x0,
+		            *p1 = line_of(c, b, d, 1, r) + x0,
+		            *p2 = line_of(c, b, d, 2, r) + x0;
+		for (int x = 0; x < nx; x++) {
+			double e = (double)p0[x] + p1[x] + p2[x] - mu[x];
+			cthr[x] += e * e;
 		}
 	}
-	for (size_t x = 0; x < w; x++) {
-		mu[0][x] /= n;
-		mu[1][x] /= n;
+	for (int x = 0; x < nx; x++)
+		cthr[x] = mu[x] + c->o->chroma_k * sqrt(cthr[x] / n);
+}
+
+/* The body colour of each pixel: the mean of its samples with R+G+B below
+ * center + chroma_k spread; sets t->k and the pixels' kd and colour. */
+static void tile_chroma(struct ctx *c, const struct band *b, int r, size_t o,
+                        int x0, int nx, struct tile *t, double *work)
+{
+	double *cthr = t->ss[0];
+	double(*ma)[TILE] = t->all, (*m)[TILE] = t->sum;
+	double n = c->n;
+
+	memset(t, 0, sizeof(*t));
+	tile_chroma_center(c, b, r, x0, nx, t->mu[0], cthr, work);
+	for (int d = 0; d < c->n; d++) {
+		const float *p[3] = {line_of(c, b, d, 0, r) + x0,
+		                     line_of(c, b, d, 1, r) + x0,
+		                     line_of(c, b, d, 2, r) + x0};
+		for (int x = 0; x < nx; x++) {
+			int in = (double)p[0][x] + p[1][x] + p[2][x] < cthr[x];
+			for (int i = 0; i < 3; i++) {
+				ma[i][x] += p[i][x];
+				m[i][x] += in ? (double)p[i][x] : 0.0;
+			}
+			t->nd[0][x] += in;
+		}
+	}
+	for (int x = 0; x < nx; x++) {
+		double mm[3], ch[3];
+		struct sepmath_dichro k;
+		for (int i = 0; i < 3; i++)
+			mm[i] = t->nd[0][x] ? m[i][x] / t->nd[0][x]
+			                    : ma[i][x] / n;
+		chroma_from_mean(mm, c->o->grey_tol, ch);
+		sepmath_dichro_init(ch, &k);
+		for (int i = 0; i < 3; i++) {
+			t->k[i][x] = k.c[i];
+			c->colour[(size_t)i * c->stride + o + (size_t)x] =
+			        (float)ch[i];
+		}
+		t->k[3][x] = k.uc;
+		t->k[4][x] = k.cc;
+		t->k[5][x] = k.det;
+		t->k[6][x] = k.grey;
+		for (int i = 0; i < 7; i++)
+			c->kd[i][o + (size_t)x] = t->k[i][x];
+	}
+}
+
+/* The min-RGB split of the samples p0, p1, p2 [0, n) into g, b0..b2. */
+static inline void split_minrgb_line(const float *p0, const float *p1,
+                                     const float *p2, size_t n, double *g,
+                                     double *b0, double *b1, double *b2)
+{
+	for (size_t x = 0; x < n; x++) {
+		double v[3] = {p0[x], p1[x], p2[x]}, bb[3];
+		split_minrgb(v, &g[x], bb);
+		b0[x] = bb[0];
+		b1[x] = bb[1];
+		b2[x] = bb[2];
+	}
+}
+
+/* Every sample of the tile split into the cache: g, then b[0..2], each
+ * N x TILE. */
+static void tile_split(const struct ctx *c, const struct band *b, int r, int x0,
+                       int nx, const struct tile *t, double *cache)
+{
+	size_t plane = (size_t)c->n * TILE;
+
+	for (int d = 0; d < c->n; d++) {
+		const float *p0 = line_of(c, b, d, 0, r) + x0,
+		            *p1 = line_of(c, b, d, 1, r) + x0,
+		            *p2 = line_of(c, b, d, 2, r) + x0;
+		double *g = cache + (size_t)d * TILE, *b0 = g + plane,
+		       *b1 = b0 + plane, *b2 = b1 + plane;
+		if (c->o->split == SEPARATE_DICHROMATIC) {
+			for (int x = 0; x < nx; x++) {
+				double w;
+				sepmath_dichro_solve(t->k[0][x], t->k[1][x],
+				                     t->k[2][x], t->k[3][x],
+				                     t->k[4][x], t->k[5][x],
+				                     t->k[6][x], p0[x], p1[x],
+				                     p2[x], &g[x], &w);
+				b0[x] = w * t->k[0][x];
+				b1[x] = w * t->k[1][x];
+				b2[x] = w * t->k[2][x];
+			}
+			continue;
+		}
+		split_minrgb_line(p0, p1, p2, (size_t)nx, g, b0, b1, b2);
+	}
+}
+
+/* Thresholds of the tile's pixels (center + k spread of both parts) by
+ * median-mad: each pixel's samples gathered from the cache; work: 3N
+ * doubles. */
+static void tile_thresholds_mad(struct ctx *c, size_t o, int nx,
+                                const double *cache, double *work)
+{
+	size_t plane = (size_t)c->n * TILE;
+	double *sl = work, *sb = work + c->n, *tmp = work + 2 * c->n;
+
+	for (int x = 0; x < nx; x++) {
+		for (int d = 0; d < c->n; d++) {
+			const double *g = cache + (size_t)d * TILE + x;
+			sl[d] = 3.0 * g[0];
+			sb[d] = g[plane] + g[2 * plane] + g[3 * plane];
+		}
+		for (int p = 0; p < 2; p++) {
+			double cen, sp;
+			center_spread(c->o, p ? sb : sl, c->n, tmp, &cen, &sp);
+			c->thr[p][o + (size_t)x] = cen + c->o->k * sp;
+		}
+	}
+}
+
+/* Thresholds of the tile's pixels (mean + k sd of both parts). */
+static void tile_thresholds(struct ctx *c, size_t o, int nx, struct tile *t,
+                            const double *cache, double *work)
+{
+	size_t plane = (size_t)c->n * TILE;
+	double n = c->n;
+
+	if (c->o->threshold == SEPARATE_MEDIAN_MAD) {
+		tile_thresholds_mad(c, o, nx, cache, work);
+		return;
+	}
+	memset(t->mu, 0, sizeof(t->mu));
+	memset(t->ss, 0, sizeof(t->ss));
+	for (int d = 0; d < c->n; d++) {
+		const double *g = cache + (size_t)d * TILE, *b0 = g + plane,
+		             *b1 = b0 + plane, *b2 = b1 + plane;
+		for (int x = 0; x < nx; x++) {
+			t->mu[0][x] += 3.0 * g[x];
+			t->mu[1][x] += b0[x] + b1[x] + b2[x];
+		}
+	}
+	for (int x = 0; x < nx; x++) {
+		t->mu[0][x] /= n;
+		t->mu[1][x] /= n;
 	}
 	for (int d = 0; d < c->n; d++) {
-		const float *p0 = line_of(c, b, d, 0, r),
-		            *p1 = line_of(c, b, d, 1, r),
-		            *p2 = line_of(c, b, d, 2, r);
-		for (size_t x = 0; x < w; x++) {
-			double g, bb[3], e0, e1;
-			minrgb_parts(p0[x], p1[x], p2[x], &g, bb);
-			e0 = 3.0 * g - mu[0][x];
-			e1 = (bb[0] + bb[1] + bb[2]) - mu[1][x];
-			ss[0][x] += e0 * e0;
-			ss[1][x] += e1 * e1;
+		const double *g = cache + (size_t)d * TILE, *b0 = g + plane,
+		             *b1 = b0 + plane, *b2 = b1 + plane;
+		for (int x = 0; x < nx; x++) {
+			double e0 = 3.0 * g[x] - t->mu[0][x];
+			double e1 = (b0[x] + b1[x] + b2[x]) - t->mu[1][x];
+			t->ss[0][x] += e0 * e0;
+			t->ss[1][x] += e1 * e1;
 		}
 	}
 	for (int p = 0; p < 2; p++)
-		for (size_t x = 0; x < w; x++)
-			c->thr[p][o + x] =
-			        mu[p][x] + c->o->k * sqrt(ss[p][x] / n);
+		for (int x = 0; x < nx; x++)
+			c->thr[p][o + (size_t)x] =
+			        t->mu[p][x] + c->o->k * sqrt(t->ss[p][x] / n);
+}
+
+/* Diffuse = mean over D (all samples below the threshold; all of them
+ * when there is none) of the tile's pixels. */
+static void tile_diffuse(struct ctx *c, size_t o, int nx, struct tile *t,
+                         const double *cache)
+{
+	size_t plane = (size_t)c->n * TILE;
+	const double *thr0 = c->thr[0] + o, *thr1 = c->thr[1] + o;
+	double n = c->n;
+
+	memset(t->all, 0, sizeof(t->all));
+	memset(t->sum, 0, sizeof(t->sum));
+	memset(t->nd, 0, sizeof(t->nd));
 	for (int d = 0; d < c->n; d++) {
-		const float *p0 = line_of(c, b, d, 0, r),
-		            *p1 = line_of(c, b, d, 1, r),
-		            *p2 = line_of(c, b, d, 2, r);
-		for (size_t x = 0; x < w; x++) {
-			double g, bb[3];
-			minrgb_parts(p0[x], p1[x], p2[x], &g, bb);
-			all[x] += g;
-			if (3.0 * g < c->thr[0][o + x]) {
-				sum[x] += g;
-				nd[0][x]++;
-			}
-			for (int k = 0; k < 3; k++)
-				all[(size_t)(1 + k) * w + x] += bb[k];
-			if (bb[0] + bb[1] + bb[2] < c->thr[1][o + x]) {
-				for (int k = 0; k < 3; k++)
-					sum[(size_t)(1 + k) * w + x] += bb[k];
-				nd[1][x]++;
-			}
+		const double *g = cache + (size_t)d * TILE, *b0 = g + plane,
+		             *b1 = b0 + plane, *b2 = b1 + plane;
+		for (int x = 0; x < nx; x++) {
+			int in0 = 3.0 * g[x] < thr0[x];
+			int in1 = b0[x] + b1[x] + b2[x] < thr1[x];
+			t->all[0][x] += g[x];
+			t->sum[0][x] += in0 ? g[x] : 0.0;
+			t->nd[0][x] += in0;
+			t->all[1][x] += b0[x];
+			t->sum[1][x] += in1 ? b0[x] : 0.0;
+			t->all[2][x] += b1[x];
+			t->sum[2][x] += in1 ? b1[x] : 0.0;
+			t->all[3][x] += b2[x];
+			t->sum[3][x] += in1 ? b2[x] : 0.0;
+			t->nd[1][x] += in1;
 		}
 	}
-	for (size_t x = 0; x < w; x++) {
+	for (int x = 0; x < nx; x++) {
+		size_t i = o + (size_t)x;
 		for (int k = 0; k < 4; k++) {
 			int p = k ? 1 : 0;
-			size_t j = (size_t)k * w + x;
-			c->diff[k][o + x] = (float)(nd[p][x] ? sum[j] / nd[p][x]
-			                                     : all[j] / n);
+			c->diff[k][i] =
+			        (float)(t->nd[p][x] ? t->sum[k][x] / t->nd[p][x]
+			                            : t->all[k][x] / n);
 		}
-		c->empty[o + x] =
-		        (unsigned char)((nd[0][x] == 0) | (nd[1][x] == 0) << 1);
+		c->empty[i] = (unsigned char)((t->nd[0][x] == 0) |
+		                              (t->nd[1][x] == 0) << 1);
 		for (int p = 0; p < 2; p++)
-			if (!nd[p][x])
-				nd[p][x] = c->n;
+			c->nd[p][i] = t->nd[p][x] ? t->nd[p][x] : c->n;
 	}
 }
 
-static int pixel_row(void *arg, int r, void *scratch, char *msg, size_t len)
+/* Row r of the band, tile by tile; scratch: the cache (N x TILE x 4
+ * doubles), then 3N doubles of work. */
+static void row_tiles(struct ctx *c, const struct band *b, int r,
+                      double *scratch)
 {
-	struct ctx *c = arg;
-	const struct band *b = c->cur;
+	double *work = scratch + 4 * (size_t)c->n * TILE;
+	struct tile t;
+
+	for (int x0 = 0; x0 < c->w; x0 += TILE) {
+		int nx = c->w - x0 < TILE ? c->w - x0 : TILE;
+		size_t o = (size_t)r * (size_t)c->w + (size_t)x0;
+		if (c->o->split == SEPARATE_DICHROMATIC)
+			tile_chroma(c, b, r, o, x0, nx, &t, work);
+		tile_split(c, b, r, x0, nx, &t, scratch);
+		tile_thresholds(c, o, nx, &t, scratch, work);
+		tile_diffuse(c, o, nx, &t, scratch);
+	}
+}
+
+/* The envelope method on row r of the band, pixel by pixel (its steps
+ * are iterated selections on each pixel's N samples); scratch: 3N floats,
+ * then envelope_pixel's work. */
+static void row_envelope(struct ctx *c, const struct band *b, int r,
+                         void *scratch)
+{
 	float *rgb = scratch;
 	/* the doubles after 3N floats, 8-byte aligned */
 	double *work = (double *)(rgb + ((3 * (size_t)c->n + 1) & ~(size_t)1));
 
-	(void)msg;
-	(void)len;
-	if (c->o->method == SEPARATE_RULE && c->o->split == SEPARATE_MINRGB &&
-	    c->o->threshold == SEPARATE_MEAN_SD) {
-		row_minrgb_meansd(c, b, r, scratch);
-		return OGM_OK;
-	}
 	for (int x = 0; x < c->w; x++) {
 		size_t i = (size_t)r * (size_t)c->w + (size_t)x;
 		struct separate_pixel px;
@@ -599,10 +790,11 @@ static int pixel_row(void *arg, int r, void *scratch, char *msg, size_t len)
 			for (int k = 0; k < 3; k++)
 				rgb[3 * d + k] = line_of(c, b, d, k, r)[x];
 		separate_pixel(c->o, rgb, c->n, work, &px);
-		memcpy(c->chroma + 3 * i, px.chroma, sizeof(px.chroma));
-		for (int k = 0; k < 3; k++) /* written for dichromatic only */
+		for (int k = 0; k < 3; k++) {
+			c->kd[k][i] = px.chroma[k];
 			c->colour[(size_t)k * c->stride + i] =
 			        (float)px.chroma[k];
+		}
 		c->diff[0][i] = (float)px.diffuse_l;
 		for (int k = 0; k < 3; k++)
 			c->diff[1 + k][i] = (float)px.diffuse_b[k];
@@ -612,81 +804,270 @@ static int pixel_row(void *arg, int r, void *scratch, char *msg, size_t len)
 		}
 		c->empty[i] = (unsigned char)(px.empty[0] | px.empty[1] << 1);
 	}
+}
+
+static int pixel_row(void *arg, int r, void *scratch, char *msg, size_t len)
+{
+	struct ctx *c = arg;
+
+	(void)msg;
+	(void)len;
+	if (c->o->method == SEPARATE_ENVELOPE)
+		row_envelope(c, c->cur, r, scratch);
+	else
+		row_tiles(c, c->cur, r, scratch);
 	return OGM_OK;
 }
 
 /* ---- stage 3: the band's rows of every output ---- */
 
-/* The envelope method's specular of sample v at pixel i of the band
- * (process/envelope.h), into the output planes and the direction's sums. */
-static void specular_envelope(const struct ctx *c, struct dir_stat *st,
-                              size_t i, const double v[3], float *ol,
-                              float *ob[3])
+#ifdef __SSE2__
+/* sepmath_dichro_solve on two pixels at a time, for the pixels [0, w & ~1) of a
+ * row whose samples are in g, b0, b1 (as doubles; overwritten with g and
+ * b[0..2]): the same operations in the same order, lane by lane, so the
+ * same bits; the selections are masks. GCC 12 does not vectorise the
+ * scalar loop (its selections become branches). Returns the pixels
+ * done. */
+static inline __m128d sel_pd(__m128d m, __m128d a, __m128d b)
 {
-	double ls, bs[3], db[3] = {c->diff[1][i], c->diff[2][i], c->diff[3][i]};
+	return _mm_or_pd(_mm_and_pd(m, a), _mm_andnot_pd(m, b));
+}
 
-	if (!envelope_specular(c->chroma + 3 * i, c->thr[0][i], c->diff[0][i],
-	                       db, v, &ls, bs))
-		return;
-	ol[i] = (float)ls;
-	st->acc[3] += ol[i];
-	st->nspec[0]++;
-	for (int k = 0; k < 3; k++) {
-		ob[k][i] = (float)bs[k];
-		st->acc[4 + k] += ob[k][i];
+static size_t dichro_solve_sse2(const double *k0, const double *k1,
+                                const double *k2, const double *k3,
+                                const double *k4, const double *k5,
+                                const double *k6, size_t w, double *g,
+                                double *b0, double *b1, double *b2)
+{
+	const __m128d zero = _mm_setzero_pd(), three = _mm_set1_pd(3.0);
+	size_t x;
+
+	for (x = 0; x + 2 <= w; x += 2) {
+		__m128d c0 = _mm_loadu_pd(k0 + x), c1 = _mm_loadu_pd(k1 + x),
+		        c2 = _mm_loadu_pd(k2 + x), uc = _mm_loadu_pd(k3 + x),
+		        cc = _mm_loadu_pd(k4 + x), det = _mm_loadu_pd(k5 + x),
+		        grey = _mm_cmpneq_pd(_mm_loadu_pd(k6 + x), zero);
+		__m128d v0 = _mm_loadu_pd(g + x), v1 = _mm_loadu_pd(b0 + x),
+		        v2 = _mm_loadu_pd(b1 + x);
+		__m128d uv = _mm_add_pd(_mm_add_pd(v0, v1), v2);
+		__m128d cv = _mm_add_pd(
+		        _mm_add_pd(_mm_mul_pd(c0, v0), _mm_mul_pd(c1, v1)),
+		        _mm_mul_pd(c2, v2));
+		__m128d a = _mm_div_pd(
+		        _mm_sub_pd(_mm_mul_pd(cc, uv), _mm_mul_pd(uc, cv)),
+		        det);
+		__m128d b = _mm_div_pd(
+		        _mm_sub_pd(_mm_mul_pd(three, cv), _mm_mul_pd(uc, uv)),
+		        det);
+		__m128d u3 = _mm_div_pd(uv, three), q = _mm_div_pd(cv, cc);
+		__m128d a1 = sel_pd(_mm_cmpgt_pd(uv, zero), u3, zero);
+		__m128d w2 = sel_pd(_mm_cmpgt_pd(cv, zero), q, zero);
+		__m128d e0 = _mm_sub_pd(v0, a1), e1 = _mm_sub_pd(v1, a1),
+		        e2 = _mm_sub_pd(v2, a1);
+		__m128d f0 = _mm_sub_pd(v0, _mm_mul_pd(w2, c0)),
+		        f1 = _mm_sub_pd(v1, _mm_mul_pd(w2, c1)),
+		        f2 = _mm_sub_pd(v2, _mm_mul_pd(w2, c2));
+		__m128d r1 = _mm_add_pd(
+		        _mm_add_pd(_mm_mul_pd(e0, e0), _mm_mul_pd(e1, e1)),
+		        _mm_mul_pd(e2, e2));
+		__m128d r2 = _mm_add_pd(
+		        _mm_add_pd(_mm_mul_pd(f0, f0), _mm_mul_pd(f1, f1)),
+		        _mm_mul_pd(f2, f2));
+		__m128d edge =
+		        _mm_or_pd(_mm_cmplt_pd(a, zero), _mm_cmplt_pd(b, zero));
+		__m128d first = _mm_cmple_pd(r1, r2);
+		__m128d wv;
+		a = sel_pd(edge, sel_pd(first, a1, zero), a);
+		b = sel_pd(edge, sel_pd(first, zero, w2), b);
+		wv = sel_pd(grey, zero, b);
+		_mm_storeu_pd(g + x, sel_pd(grey, u3, a));
+		_mm_storeu_pd(b0 + x, _mm_mul_pd(wv, c0));
+		_mm_storeu_pd(b1 + x, _mm_mul_pd(wv, c1));
+		_mm_storeu_pd(b2 + x, _mm_mul_pd(wv, c2));
 	}
-	st->nspec[1]++;
+	return x;
+}
+#else
+static size_t dichro_solve_sse2(const double *k0, const double *k1,
+                                const double *k2, const double *k3,
+                                const double *k4, const double *k5,
+                                const double *k6, size_t w, double *g,
+                                double *b0, double *b1, double *b2)
+{
+	(void)k0, (void)k1, (void)k2, (void)k3, (void)k4, (void)k5, (void)k6;
+	(void)w, (void)g, (void)b0, (void)b1, (void)b2;
+	return 0; /* the scalar loop does every pixel */
+}
+#endif
+
+/* Every sample of row r of direction d split: g, b[0..2] into sp (4 w
+ * doubles), in a loop that vectorises. */
+static void split_row(const struct ctx *c, const struct band *b, int d, int r,
+                      double *sp)
+{
+	size_t w = (size_t)c->w, o = (size_t)r * w;
+	const float *restrict p0 = line_of(c, b, d, 0, r),
+	                      *restrict p1 = line_of(c, b, d, 1, r),
+	                      *restrict p2 = line_of(c, b, d, 2, r);
+	double *restrict g = sp, *restrict b0 = sp + w,
+	                 *restrict b1 = sp + 2 * w, *restrict b2 = sp + 3 * w;
+
+	if (c->o->split == SEPARATE_DICHROMATIC) {
+		const double *restrict k0 = c->kd[0] + o,
+		                       *restrict k1 = c->kd[1] + o,
+		                       *restrict k2 = c->kd[2] + o,
+		                       *restrict k3 = c->kd[3] + o,
+		                       *restrict k4 = c->kd[4] + o,
+		                       *restrict k5 = c->kd[5] + o,
+		                       *restrict k6 = c->kd[6] + o;
+		size_t x = 0;
+		for (x = 0; x < w; x++) {
+			g[x] = p0[x];
+			b0[x] = p1[x];
+			b1[x] = p2[x];
+		}
+		x = dichro_solve_sse2(k0, k1, k2, k3, k4, k5, k6, w, g, b0, b1,
+		                      b2);
+		for (; x < w; x++) {
+			double gv, wv;
+			sepmath_dichro_solve(k0[x], k1[x], k2[x], k3[x], k4[x],
+			                     k5[x], k6[x], g[x], b0[x], b1[x],
+			                     &gv, &wv);
+			g[x] = gv;
+			b0[x] = wv * k0[x];
+			b1[x] = wv * k1[x];
+			b2[x] = wv * k2[x];
+		}
+		return;
+	}
+	split_minrgb_line(p0, p1, p2, w, g, b0, b1, b2);
+}
+
+/* Light and body specular of row r of direction d into ol[0], ob[3]
+ * (each w floats), and its sums in pixel order into acc[7] and nspec[2];
+ * sp: 4 w doubles of scratch. */
+static void specular_row(const struct ctx *c, const struct band *b, int d,
+                         int r, float *ol, float *const ob[3], double *sp,
+                         double acc[7], long long nspec[2])
+{
+	size_t w = (size_t)c->w, o = (size_t)r * w;
+	const float *p0 = line_of(c, b, d, 0, r), *p1 = line_of(c, b, d, 1, r),
+	            *p2 = line_of(c, b, d, 2, r);
+	const double *thr0 = c->thr[0] + o, *thr1 = c->thr[1] + o;
+	const int32_t *nd0 = c->nd[0] + o, *nd1 = c->nd[1] + o;
+	const float *dl = c->diff[0] + o;
+	const float *db[3] = {c->diff[1] + o, c->diff[2] + o, c->diff[3] + o};
+	const double *g = sp, *bb[3] = {sp + w, sp + 2 * w, sp + 3 * w};
+	int n = c->n;
+	double a0 = acc[0], a1 = acc[1], a2 = acc[2], a3 = acc[3];
+	double a4 = acc[4], a5 = acc[5], a6 = acc[6];
+	long long n0 = nspec[0], n1 = nspec[1];
+
+	split_row(c, b, d, r, sp);
+	memset(ol, 0, w * sizeof(float));
+	for (int k = 0; k < 3; k++)
+		memset(ob[k], 0, w * sizeof(float));
+	for (size_t x = 0; x < w; x++) {
+		a0 += p0[x];
+		a1 += p1[x];
+		a2 += p2[x];
+		/* d is not in D (if D was empty, D = all: no specular
+		 * anywhere, nd = N). Specular pixels come in highlights, so
+		 * these branches are well predicted and skip the work of the
+		 * diffuse majority. */
+		if (3.0 * g[x] >= thr0[x] && nd0[x] < n) {
+			double s = g[x] - dl[x];
+			ol[x] = s > 0 ? (float)s : 0.0f;
+			a3 += ol[x];
+			n0++;
+		}
+		if (bb[0][x] + bb[1][x] + bb[2][x] >= thr1[x] && nd1[x] < n) {
+			double s0 = bb[0][x] - db[0][x],
+			       s1 = bb[1][x] - db[1][x],
+			       s2 = bb[2][x] - db[2][x];
+			ob[0][x] = s0 > 0 ? (float)s0 : 0.0f;
+			ob[1][x] = s1 > 0 ? (float)s1 : 0.0f;
+			ob[2][x] = s2 > 0 ? (float)s2 : 0.0f;
+			a4 += ob[0][x];
+			a5 += ob[1][x];
+			a6 += ob[2][x];
+			n1++;
+		}
+	}
+	acc[0] = a0;
+	acc[1] = a1;
+	acc[2] = a2;
+	acc[3] = a3;
+	acc[4] = a4;
+	acc[5] = a5;
+	acc[6] = a6;
+	nspec[0] = n0;
+	nspec[1] = n1;
+}
+
+/* The envelope method's specular of row r of direction d
+ * (process/envelope.h), as specular_row's. */
+static void specular_row_envelope(const struct ctx *c, const struct band *b,
+                                  int d, int r, float *ol, float *const ob[3],
+                                  double acc[7], long long nspec[2])
+{
+	size_t w = (size_t)c->w, o = (size_t)r * w;
+	const float *p[3] = {line_of(c, b, d, 0, r), line_of(c, b, d, 1, r),
+	                     line_of(c, b, d, 2, r)};
+
+	for (size_t x = 0; x < w; x++) {
+		size_t i = o + x;
+		double v[3] = {p[0][x], p[1][x], p[2][x]}, ls, bs[3];
+		double ch[3] = {c->kd[0][i], c->kd[1][i], c->kd[2][i]};
+		double db[3] = {c->diff[1][i], c->diff[2][i], c->diff[3][i]};
+		for (int k = 0; k < 3; k++)
+			acc[k] += v[k];
+		ol[x] = ob[0][x] = ob[1][x] = ob[2][x] = 0;
+		if (!envelope_specular(ch, c->thr[0][i], c->diff[0][i], db, v,
+		                       &ls, bs))
+			continue;
+		ol[x] = (float)ls;
+		acc[3] += ol[x];
+		nspec[0]++;
+		for (int k = 0; k < 3; k++) {
+			ob[k][x] = (float)bs[k];
+			acc[4 + k] += ob[k][x];
+		}
+		nspec[1]++;
+	}
 }
 
 /* Light and body specular of direction d over the band, appended to its
- * two files; scratch: 4 planes of the band. */
+ * two files; scratch: 4 planes of the band, then 4 w doubles. */
 static int direction_item(void *arg, int d, void *scratch, char *msg,
                           size_t len)
 {
 	struct ctx *c = arg;
 	const struct band *b = c->cur;
-	size_t np = (size_t)(b->y1 - b->y0) * (size_t)c->w;
+	size_t w = (size_t)c->w, np = (size_t)(b->y1 - b->y0) * w;
 	float *ol = scratch, *ob[3];
-	const float *p[3];
+	double *sp = (double *)(ol + 4 * c->stride);
 	struct dir_stat *st = &c->dirs[d];
+	double acc[7];
+	long long nspec[2] = {st->nspec[0], st->nspec[1]};
 	int err;
 
+	memcpy(acc, st->acc, sizeof(acc));
 	for (int k = 0; k < 3; k++)
 		ob[k] = ol + (size_t)(1 + k) * np;
-	memset(ol, 0, 4 * np * sizeof(float));
-	for (size_t i = 0; i < np; i++) {
-		size_t x = i % (size_t)c->w;
-		double g, bb[3];
-		if (!x)
-			for (int k = 0; k < 3; k++)
-				p[k] = line_of(c, b, d, k,
-				               (int)(i / (size_t)c->w));
-		double v[3] = {p[0][x], p[1][x], p[2][x]};
-		for (int k = 0; k < 3; k++)
-			st->acc[k] += v[k];
-		if (c->o->method == SEPARATE_ENVELOPE) {
-			specular_envelope(c, st, i, v, ol, ob);
-			continue;
-		}
-		split_at(c, i, v, &g, bb);
-		/* d is not in D (if D was empty, D = all: no specular
-		 * anywhere, nd = N) */
-		if (3.0 * g >= c->thr[0][i] && c->nd[0][i] < c->n) {
-			double s = g - c->diff[0][i];
-			ol[i] = s > 0 ? (float)s : 0.0f;
-			st->acc[3] += ol[i];
-			st->nspec[0]++;
-		}
-		if (bb[0] + bb[1] + bb[2] >= c->thr[1][i] &&
-		    c->nd[1][i] < c->n) {
-			for (int k = 0; k < 3; k++) {
-				double s = bb[k] - c->diff[1 + k][i];
-				ob[k][i] = s > 0 ? (float)s : 0.0f;
-				st->acc[4 + k] += ob[k][i];
-			}
-			st->nspec[1]++;
-		}
+	for (int r = 0; r < b->y1 - b->y0; r++) {
+		float *obr[3] = {ob[0] + (size_t)r * w, ob[1] + (size_t)r * w,
+		                 ob[2] + (size_t)r * w};
+		if (c->o->method == SEPARATE_ENVELOPE)
+			specular_row_envelope(c, b, d, r, ol + (size_t)r * w,
+			                      obr, acc, nspec);
+		else
+			specular_row(c, b, d, r, ol + (size_t)r * w, obr, sp,
+			             acc, nspec);
 	}
+	memcpy(st->acc, acc, sizeof(acc));
+	st->nspec[0] = nspec[0];
+	st->nspec[1] = nspec[1];
 	err = ogm_exr_writer_rows(c->wls[d], b->y1 - b->y0,
 	                          (const float *const *)&ol, msg, len);
 	if (!err)
@@ -740,7 +1121,7 @@ static size_t row_bytes(const struct ctx *c)
 {
 	size_t w = (size_t)c->w, n = (size_t)c->n;
 	size_t state = 2 * sizeof(double) + 2 * sizeof(int32_t) + 1 +
-	               3 * sizeof(double) + 4 * sizeof(float) +
+	               sizeof(struct sepmath_dichro) + 4 * sizeof(float) +
 	               3 * sizeof(float);
 
 	return w * (2 * n * 3 * sizeof(float) + state) +
@@ -752,7 +1133,7 @@ static size_t row_bytes(const struct ctx *c)
 static size_t fixed_bytes(const struct ctx *c)
 {
 	return ((size_t)16 << 20) + (size_t)(3 * c->n + 3) * FILE_STATE +
-	       (size_t)c->nth * (size_t)c->n * 9 * sizeof(double);
+	       (size_t)c->nth * (size_t)c->n * (4 * TILE + 3) * sizeof(double);
 }
 
 static int plan_bands(struct ctx *c)
@@ -958,7 +1339,9 @@ static int alloc_bands(struct ctx *c)
 	for (int k = 0; k < 4; k++)
 		ok &= !!(c->diff[k] = malloc(s * sizeof(float)));
 	ok &= !!(c->empty = malloc(s));
-	ok &= !!(c->chroma = malloc(3 * s * sizeof(double)));
+	ok &= !!(c->kd[0] = malloc(7 * s * sizeof(double)));
+	for (int k = 1; ok && k < 7; k++)
+		c->kd[k] = c->kd[0] + (size_t)k * s;
 	ok &= !!(c->colour = malloc(3 * s * sizeof(float)));
 	return ok ? OGM_OK : cfail(c, OGM_ERR_NOMEM, "out of memory");
 }
@@ -967,20 +1350,18 @@ static int alloc_bands(struct ctx *c)
 static int compute_band(struct ctx *c, const struct band *b)
 {
 	int rows = b->y1 - b->y0;
-	size_t pixel_scratch =
-	        ((3 * (size_t)c->n + 1) & ~(size_t)1) * sizeof(float) +
-	        4 * (size_t)c->n * sizeof(double);
+	/* the tiles' (row_tiles); the envelope's 3N floats and 4N doubles
+	 * (row_envelope) are less */
+	size_t pixel_scratch = (4 * TILE + 3) * (size_t)c->n * sizeof(double);
 	int err;
-
-	if (pixel_scratch < 12 * (size_t)c->w * sizeof(double))
-		pixel_scratch = 12 * (size_t)c->w * sizeof(double);
 
 	c->cur = b;
 	err = work_run(pixel_row, c, rows, c->nth, pixel_scratch, c->msg,
 	               c->len);
 	if (!err)
 		err = work_run(direction_item, c, c->n, c->nth,
-		               4 * (size_t)rows * (size_t)c->w * sizeof(float),
+		               4 * c->stride * sizeof(float) +
+		                       4 * (size_t)c->w * sizeof(double),
 		               c->msg, c->len);
 	if (!err)
 		err = write_diffuse_rows(c);
@@ -1174,7 +1555,7 @@ static void free_ctx(struct ctx *c)
 	for (int k = 0; k < 4; k++)
 		free(c->diff[k]);
 	free(c->empty);
-	free(c->chroma);
+	free(c->kd[0]);
 	free(c->colour);
 	free(c->dirs);
 	free(c->paths);
