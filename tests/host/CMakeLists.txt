@@ -42,6 +42,7 @@ add_test(NAME host.hdr_bench COMMAND bench_hdr 128 3)
 add_executable(test_separate test_separate.c)
 target_link_libraries(test_separate PRIVATE ogm_host)
 add_test(NAME host.separate_reference COMMAND test_separate reference)
+add_test(NAME host.separate_identity COMMAND test_separate identity)
 add_test(NAME host.separate_edge COMMAND test_separate edge)
 add_test(NAME host.separate_bad COMMAND test_separate bad $<TARGET_FILE:ogm>)
 

@@ -2,6 +2,9 @@
  * reference, edge cases and bad input.
  *
  *   test_separate reference   random data, several sizes and N, all options
+ *   test_separate identity    every method: the engine's outputs bit for
+ *                             bit those of separate_pixel() run pixel by
+ *                             pixel on the whole data in memory
  *   test_separate edge        N = 1, constant (sd = 0) and all-zero pixels;
  *                             the same bytes for any thread count and band
  *   test_separate bad [OGM]   every bad input: exact code, nothing written;
@@ -10,7 +13,10 @@
  * The reference below is written from method.md / docs/separation.md
  * without the library's code: whole arrays per pixel, two-pass mean and
  * sd, qsort medians, and a brute-force enumeration of the nonnegative
- * two-colour least-squares candidates.
+ * two-colour least-squares candidates. All of that is a peer of our own
+ * writing (our-code-only test), to a tolerance; the identity mode checks
+ * the one-pass engine (bands, tiles, vectorised splits, threads) against
+ * the library's own per-pixel definition, exactly.
  */
 #include <dirent.h>
 #include <math.h>
@@ -26,6 +32,7 @@
 #include "common/exr.h"
 #include "common/outdir.h" // OGM_OUTDIR_MARKER
 #include "ogm_err.h"
+#include "process/envelope.h" // envelope_specular
 #include "process/separate.h"
 #include "../check.h"
 
@@ -602,6 +609,186 @@ static void test_reference(void)
 	}
 }
 
+/* ---- the engine against separate_pixel(), bit for bit ---- */
+
+struct exact {
+	float *ld, *bd, *col; /* np, np*3, np*3 */
+	float *ls, *bs;       /* n*np, n*np*3 */
+};
+
+/* The specular of sample v of a pixel whose separate_pixel() is px, as
+ * the engine defines it from the diffuse images it writes (floats). */
+static void exact_specular(const struct separate_opts *o,
+                           const struct separate_pixel *px, const float ld,
+                           const float bd[3], const double v[3], float *ls,
+                           float bs[3])
+{
+	double g, b[3], db[3] = {bd[0], bd[1], bd[2]}, sl, sb[3];
+
+	*ls = bs[0] = bs[1] = bs[2] = 0;
+	if (o->method == SEPARATE_ENVELOPE) {
+		if (envelope_specular(px->chroma, px->thr[0], ld, db, v, &sl,
+		                      sb)) {
+			*ls = (float)sl;
+			for (int k = 0; k < 3; k++)
+				bs[k] = (float)sb[k];
+		}
+		return;
+	}
+	separate_split(o, px->chroma, v, &g, b);
+	if (3.0 * g >= px->thr[0] && !px->empty[0])
+		*ls = g - ld > 0 ? (float)(g - ld) : 0.0f;
+	if (b[0] + b[1] + b[2] >= px->thr[1] && !px->empty[1])
+		for (int k = 0; k < 3; k++)
+			bs[k] = b[k] - bd[k] > 0 ? (float)(b[k] - bd[k]) : 0.0f;
+}
+
+static void exact_run(const struct separate_opts *o, struct set *s,
+                      struct exact *e)
+{
+	size_t np = (size_t)s->w * (size_t)s->h, n = (size_t)s->n;
+	float *rgb = malloc(3 * n * sizeof(float));
+	double *work = malloc(4 * n * sizeof(double));
+
+	e->ld = malloc(np * sizeof(float));
+	e->bd = malloc(3 * np * sizeof(float));
+	e->col = malloc(3 * np * sizeof(float));
+	e->ls = malloc(n * np * sizeof(float));
+	e->bs = malloc(3 * n * np * sizeof(float));
+	for (size_t i = 0; i < np; i++) {
+		struct separate_pixel r;
+		for (int d = 0; d < s->n; d++)
+			memcpy(rgb + 3 * d, px(s, d, i), 3 * sizeof(float));
+		separate_pixel(o, rgb, s->n, work, &r);
+		e->ld[i] = (float)r.diffuse_l;
+		for (int k = 0; k < 3; k++) {
+			e->bd[3 * i + k] = (float)r.diffuse_b[k];
+			e->col[3 * i + k] = (float)r.chroma[k];
+		}
+		for (int d = 0; d < s->n; d++) {
+			const float *p = px(s, d, i);
+			double v[3] = {p[0], p[1], p[2]};
+			exact_specular(o, &r, e->ld[i], e->bd + 3 * i, v,
+			               e->ls + (size_t)d * np + i,
+			               e->bs + ((size_t)d * np + i) * 3);
+		}
+	}
+	free(rgb);
+	free(work);
+}
+
+/* How many values of the EXR at path differ in their bits from want
+ * (interleaved nch). */
+static int differing_bits(const char *path, const float *want, int nch,
+                          size_t np)
+{
+	static const char *const rgb[] = {"R", "G", "B"};
+	struct ogm_exr *img = NULL;
+	char why[512];
+	int bad = 0;
+
+	if (ogm_exr_read(path, &img, why, sizeof(why))) {
+		fprintf(stderr, "cannot read %s: %s\n", path, why);
+		return 1;
+	}
+	for (int c = 0; c < nch; c++) {
+		const float *p = ogm_exr_plane(img, nch == 1 ? "Y" : rgb[c]);
+		for (size_t i = 0; p && i < np; i++) {
+			float w = want[i * (size_t)nch + (size_t)c];
+			if (memcmp(&p[i], &w, sizeof(w)) && bad++ < 3)
+				fprintf(stderr,
+				        "%s: %s[%zu] = %.9g, want %.9g\n", path,
+				        nch == 1 ? "Y" : rgb[c], i, p[i], w);
+		}
+		bad += !p;
+	}
+	ogm_exr_free(img);
+	return bad;
+}
+
+static void exact_compare(const struct separate_opts *o, const struct set *s,
+                          const struct exact *e, const char *out)
+{
+	size_t np = (size_t)s->w * (size_t)s->h;
+	char p[512], name[32];
+
+	mkpath(p, sizeof(p), out, "light_diffuse.exr");
+	CHECK_EQ(differing_bits(p, e->ld, 1, np), 0);
+	mkpath(p, sizeof(p), out, "body_diffuse.exr");
+	CHECK_EQ(differing_bits(p, e->bd, 3, np), 0);
+	mkpath(p, sizeof(p), out, "body_color.exr");
+	if (o->split == SEPARATE_DICHROMATIC || o->method == SEPARATE_ENVELOPE)
+		CHECK_EQ(differing_bits(p, e->col, 3, np), 0);
+	for (int d = 0; d < s->n; d++) {
+		dataset_filename(name, sizeof(name), s->theta[d], s->phi[d]);
+		snprintf(p, sizeof(p), "%s/light_specular/%s", out, name);
+		CHECK_EQ(differing_bits(p, e->ls + (size_t)d * np, 1, np), 0);
+		snprintf(p, sizeof(p), "%s/body_specular/%s", out, name);
+		CHECK_EQ(differing_bits(p, e->bs + (size_t)d * np * 3, 3, np),
+		         0);
+	}
+}
+
+/* Every method name, and the rule's options beyond the defaults, at
+ * widths that leave a partial tile, one- and three-row bands, 1 and 2
+ * threads. */
+static void test_identity(void)
+{
+	static const int sizes[][3] = {{45, 7, 40}, {70, 4, 97}, {3, 5, 2}};
+	char in[300], out[300];
+
+	for (size_t k = 0; k < sizeof(sizes) / sizeof(*sizes); k++) {
+		struct set s;
+		set_init(&s, sizes[k][0], sizes[k][1], sizes[k][2]);
+		fill_random(&s);
+		snprintf(in, sizeof(in), "%s/in-identity%zu", root, k);
+		CHECK_EQ(write_set(&s, in), OGM_OK);
+		int names = 0;
+		while (separate_method_names[names])
+			names++;
+		for (int m = 0; m < names + 3; m++) {
+			struct separate_opts o;
+			struct exact e;
+			/* the names, then the options beyond their defaults */
+			static const char *const extra[] = {
+			        "paper", "dichromatic",
+			        "dichromatic-median-mad"};
+			separate_opts_default(&o);
+			CHECK_EQ(separate_method_set(
+			                 &o, m < names
+			                             ? separate_method_names[m]
+			                             : extra[m - names]),
+			         OGM_OK);
+			if (m == names)
+				o.k = 0.4;
+			if (m == names + 1) {
+				o.chroma_k = 0.7;
+				o.grey_tol = 0.05;
+			}
+			if (m == names + 2)
+				o.k = 2.0;
+			o.threads = 1 + (m + (int)k) % 2;
+			o.band_rows = 1 + 2 * (m % 2);
+			snprintf(out, sizeof(out), "%s/out-identity%zu-%d",
+			         root, k, m);
+			CHECK_EQ(run(&o, in, out), OGM_OK);
+			exact_run(&o, &s, &e);
+			exact_compare(&o, &s, &e, out);
+			printf("  %-24s %dx%d N=%d k=%g threads %d: compared\n",
+			       separate_method_name(&o), s.w, s.h, s.n, o.k,
+			       o.threads);
+			free(e.ld);
+			free(e.bd);
+			free(e.col);
+			free(e.ls);
+			free(e.bs);
+			check_rmtree(out);
+		}
+		check_rmtree(in);
+		set_free(&s);
+	}
+}
+
 /* ---- edge cases ---- */
 
 static float read_px(const char *path, const char *ch, size_t i)
@@ -1024,6 +1211,8 @@ int main(int argc, char **argv)
 		return check_report();
 	if (!strcmp(mode, "reference"))
 		test_reference();
+	else if (!strcmp(mode, "identity"))
+		test_identity();
 	else if (!strcmp(mode, "edge"))
 		test_edge();
 	else if (!strcmp(mode, "bad"))
