@@ -49,6 +49,13 @@ target_link_libraries(ogm_host PUBLIC PkgConfig::JANSSON)
 # files/readpool.c, process/separate.c: decoder and writer threads.
 find_package(Threads REQUIRED)
 target_link_libraries(ogm_host PUBLIC Threads::Threads)
+# process/separate.c: its per-pixel loops select between candidates
+# (branch-free); without trapping math the compiler may evaluate the
+# comparisons of every lane and vectorise them. No value changes (no
+# reassociation, no contraction): the floating-point exception flags,
+# which nothing reads, are all it gives up.
+set_source_files_properties(process/separate.c PROPERTIES
+	COMPILE_OPTIONS -fno-trapping-math)
 # process/plot.c: figures and PNG output with Cairo.
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo fontconfig)
 target_link_libraries(ogm_host PUBLIC PkgConfig::CAIRO)

@@ -37,7 +37,7 @@
 #include "files/dataset.h"  // dataset_open, dataset_at
 #include "common/errmsg.h"  // ogm_errmsg_set
 #include "common/exr.h"     // ogm_exr_*
-#include "util/log.h"       // log_info
+#include "util/log.h"       // log_info, log_msg
 #include "files/manifest.h" // manifest_json_write
 #include "common/outdir.h"  // ogm_outdir_*
 #include "util/path.h"      // path_join
@@ -1109,7 +1109,9 @@ static int write_diffuse_rows(struct ctx *c)
 
 /* ---- planning: band height and open files ---- */
 
-#define DEFAULT_BUDGET ((size_t)256 << 20)
+/* 1296 x 512^2 (twice the paper's grid) in bands of one ZIP input chunk
+ * (16 rows), so that each input chunk is decoded once up to there. */
+#define DEFAULT_BUDGET ((size_t)384 << 20)
 /* The library's state per open file (context, header, offset table) and
  * ours; what the first bands of a run showed, with margin. */
 #define FILE_STATE ((size_t)24 << 10)
@@ -1177,6 +1179,14 @@ static int plan_bands(struct ctx *c)
 		if (rows > cap)
 			rows = cap;
 		rows -= rows % (rows >= align ? align : (size_t)chunk);
+		if (rows < in && rows < (size_t)c->h)
+			log_msg(LOG_WARN,
+			        "separate: bands of %zu rows, less than the "
+			        "inputs' chunks of %zu: those are decoded more "
+			        "than once (--mem-mb %.0f decodes each once)",
+			        rows, in,
+			        ceil((double)(fixed + align * per) /
+			             1048576.0));
 	}
 	c->rows = rows > (size_t)c->h ? c->h : (int)rows;
 	c->stride = (size_t)c->rows * (size_t)c->w;
