@@ -377,8 +377,10 @@ static int close_rel(double a, double b)
 	return rel <= 1e-6;
 }
 
-/* Compares one output EXR with reference planes (interleaved nch). */
-static int compare_exr(const char *path, const float *want, int nch, size_t np)
+/* Compares one output EXR with reference planes (interleaved nch): to
+ * close_rel's tolerance, or (exact) bit for bit; returns the mismatches. */
+static int compare_exr_as(const char *path, const float *want, int nch,
+                          size_t np, int exact)
 {
 	static const char *const rgb[] = {"R", "G", "B"};
 	struct ogm_exr *img = NULL;
@@ -395,43 +397,56 @@ static int compare_exr(const char *path, const float *want, int nch, size_t np)
 			bad++;
 			break;
 		}
-		for (size_t i = 0; i < np; i++)
-			if (!close_rel(p[i],
-			               want[i * (size_t)nch + (size_t)c])) {
-				if (bad < 3)
-					fprintf(stderr,
-					        "%s: %s[%zu] = %.9g, reference "
-					        "%.9g\n",
-					        path, nch == 1 ? "Y" : rgb[c],
-					        i, p[i],
-					        want[i * (size_t)nch +
-					             (size_t)c]);
-				bad++;
-			}
+		for (size_t i = 0; i < np; i++) {
+			float w = want[i * (size_t)nch + (size_t)c];
+			if (exact ? !memcmp(&p[i], &w, sizeof(w))
+			          : close_rel(p[i], w))
+				continue;
+			if (bad < 3)
+				fprintf(stderr,
+				        "%s: %s[%zu] = %.9g, reference %.9g\n",
+				        path, nch == 1 ? "Y" : rgb[c], i, p[i],
+				        w);
+			bad++;
+		}
 	}
 	ogm_exr_free(img);
 	return bad;
 }
 
-static void compare_all(const struct set *s, const struct ref *r,
-                        const char *out)
+/* The diffuse images and every specular image of out against planes
+ * (ld np, bd np*3, ls n*np, bs n*np*3). */
+static void compare_images(const struct set *s, const char *out,
+                           const float *ld, const float *bd, const float *ls,
+                           const float *bs, int exact)
 {
 	size_t np = (size_t)s->w * (size_t)s->h;
 	char p[512], name[32];
-	json_t *sum;
-	json_error_t je;
 
 	mkpath(p, sizeof(p), out, "light_diffuse.exr");
-	CHECK_EQ(compare_exr(p, r->ld, 1, np), 0);
+	CHECK_EQ(compare_exr_as(p, ld, 1, np, exact), 0);
 	mkpath(p, sizeof(p), out, "body_diffuse.exr");
-	CHECK_EQ(compare_exr(p, r->bd, 3, np), 0);
+	CHECK_EQ(compare_exr_as(p, bd, 3, np, exact), 0);
 	for (int d = 0; d < s->n; d++) {
 		dataset_filename(name, sizeof(name), s->theta[d], s->phi[d]);
 		snprintf(p, sizeof(p), "%s/light_specular/%s", out, name);
-		CHECK_EQ(compare_exr(p, r->ls + (size_t)d * np, 1, np), 0);
+		CHECK_EQ(compare_exr_as(p, ls + (size_t)d * np, 1, np, exact),
+		         0);
 		snprintf(p, sizeof(p), "%s/body_specular/%s", out, name);
-		CHECK_EQ(compare_exr(p, r->bs + (size_t)d * np * 3, 3, np), 0);
+		CHECK_EQ(compare_exr_as(p, bs + (size_t)d * np * 3, 3, np,
+		                        exact),
+		         0);
 	}
+}
+
+static void compare_all(const struct set *s, const struct ref *r,
+                        const char *out)
+{
+	char p[512];
+	json_t *sum;
+	json_error_t je;
+
+	compare_images(s, out, r->ld, r->bd, r->ls, r->bs, 0);
 	mkpath(p, sizeof(p), out, "summary.json");
 	sum = json_load_file(p, 0, &je);
 	CHECK(sum != NULL);
@@ -677,56 +692,16 @@ static void exact_run(const struct separate_opts *o, struct set *s,
 	free(work);
 }
 
-/* How many values of the EXR at path differ in their bits from want
- * (interleaved nch). */
-static int differing_bits(const char *path, const float *want, int nch,
-                          size_t np)
-{
-	static const char *const rgb[] = {"R", "G", "B"};
-	struct ogm_exr *img = NULL;
-	char why[512];
-	int bad = 0;
-
-	if (ogm_exr_read(path, &img, why, sizeof(why))) {
-		fprintf(stderr, "cannot read %s: %s\n", path, why);
-		return 1;
-	}
-	for (int c = 0; c < nch; c++) {
-		const float *p = ogm_exr_plane(img, nch == 1 ? "Y" : rgb[c]);
-		for (size_t i = 0; p && i < np; i++) {
-			float w = want[i * (size_t)nch + (size_t)c];
-			if (memcmp(&p[i], &w, sizeof(w)) && bad++ < 3)
-				fprintf(stderr,
-				        "%s: %s[%zu] = %.9g, want %.9g\n", path,
-				        nch == 1 ? "Y" : rgb[c], i, p[i], w);
-		}
-		bad += !p;
-	}
-	ogm_exr_free(img);
-	return bad;
-}
-
 static void exact_compare(const struct separate_opts *o, const struct set *s,
                           const struct exact *e, const char *out)
 {
 	size_t np = (size_t)s->w * (size_t)s->h;
-	char p[512], name[32];
+	char p[512];
 
-	mkpath(p, sizeof(p), out, "light_diffuse.exr");
-	CHECK_EQ(differing_bits(p, e->ld, 1, np), 0);
-	mkpath(p, sizeof(p), out, "body_diffuse.exr");
-	CHECK_EQ(differing_bits(p, e->bd, 3, np), 0);
+	compare_images(s, out, e->ld, e->bd, e->ls, e->bs, 1);
 	mkpath(p, sizeof(p), out, "body_color.exr");
 	if (o->split == SEPARATE_DICHROMATIC || o->method == SEPARATE_ENVELOPE)
-		CHECK_EQ(differing_bits(p, e->col, 3, np), 0);
-	for (int d = 0; d < s->n; d++) {
-		dataset_filename(name, sizeof(name), s->theta[d], s->phi[d]);
-		snprintf(p, sizeof(p), "%s/light_specular/%s", out, name);
-		CHECK_EQ(differing_bits(p, e->ls + (size_t)d * np, 1, np), 0);
-		snprintf(p, sizeof(p), "%s/body_specular/%s", out, name);
-		CHECK_EQ(differing_bits(p, e->bs + (size_t)d * np * 3, 3, np),
-		         0);
-	}
+		CHECK_EQ(compare_exr_as(p, e->col, 3, np, 1), 0);
 }
 
 /* Every method name, and the rule's options beyond the defaults, at
