@@ -3,14 +3,18 @@
  * Every method (both colour splits, both thresholds) is one pass over
  * bands of rows: rows [y0, y1) of all N inputs are decoded together (only
  * the chunks holding them, through readers kept open from validation on),
- * separate_pixel() runs the whole per-pixel algorithm on each pixel of the
- * band, and the band's rows are appended to all 2N + 2 (+1) outputs, which
- * stay open and are written in increasing y. Each input is thus opened
- * and decoded once.
+ * the per-pixel algorithm runs on each pixel of the band (the rule's
+ * methods: separate_pixel()'s operations tile by tile, see "tiles" below;
+ * the envelope: separate_pixel() itself on each pixel's gathered samples),
+ * and the band's rows are appended to all 2N + 2 (+1) outputs, which stay
+ * open and are written in increasing y. Each input is thus opened and
+ * decoded once.
  *
  * Memory is the two bands in flight (N x W x rows x 12 bytes each: the one
- * computed and the one read ahead) plus O(W x rows) state; the band height
- * follows from the budget, so memory does not grow with N.
+ * computed and the one read ahead) plus O(W x rows) state and the open
+ * files; the band height follows from the budget (at most 32 rows, whole
+ * input chunks where the budget allows), so memory is bounded by it
+ * whatever N is.
  *
  * Threads: while band k is computed (rows in parallel) and written
  * (directions in parallel), band k + 1 is decoded (inputs in parallel).
