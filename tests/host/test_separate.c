@@ -709,7 +709,7 @@ static void exact_compare(const struct separate_opts *o, const struct set *s,
  * threads. */
 static void test_identity(void)
 {
-	static const int sizes[][3] = {{45, 7, 40}, {70, 4, 97}, {3, 5, 2}};
+	static const int sizes[][3] = {{45, 4, 40}, {33, 3, 67}, {3, 5, 2}};
 	char in[300], out[300];
 
 	for (size_t k = 0; k < sizeof(sizes) / sizeof(*sizes); k++) {
