@@ -2,6 +2,9 @@
  * reference, edge cases and bad input.
  *
  *   test_separate reference   random data, several sizes and N, all options
+ *   test_separate identity    every method: the engine's outputs bit for
+ *                             bit those of separate_pixel() run pixel by
+ *                             pixel on the whole data in memory
  *   test_separate edge        N = 1, constant (sd = 0) and all-zero pixels;
  *                             the same bytes for any thread count and band
  *   test_separate bad [OGM]   every bad input: exact code, nothing written;
@@ -10,7 +13,10 @@
  * The reference below is written from method.md / docs/separation.md
  * without the library's code: whole arrays per pixel, two-pass mean and
  * sd, qsort medians, and a brute-force enumeration of the nonnegative
- * two-colour least-squares candidates.
+ * two-colour least-squares candidates. All of that is a peer of our own
+ * writing (our-code-only test), to a tolerance; the identity mode checks
+ * the one-pass engine (bands, tiles, vectorised splits, threads) against
+ * the library's own per-pixel definition, exactly.
  */
 #include <dirent.h>
 #include <math.h>
@@ -26,6 +32,7 @@
 #include "common/exr.h"
 #include "common/outdir.h" // OGM_OUTDIR_MARKER
 #include "ogm_err.h"
+#include "process/envelope.h" // envelope_specular
 #include "process/separate.h"
 #include "../check.h"
 
@@ -370,8 +377,10 @@ static int close_rel(double a, double b)
 	return rel <= 1e-6;
 }
 
-/* Compares one output EXR with reference planes (interleaved nch). */
-static int compare_exr(const char *path, const float *want, int nch, size_t np)
+/* Compares one output EXR with reference planes (interleaved nch): to
+ * close_rel's tolerance, or (exact) bit for bit; returns the mismatches. */
+static int compare_exr_as(const char *path, const float *want, int nch,
+                          size_t np, int exact)
 {
 	static const char *const rgb[] = {"R", "G", "B"};
 	struct ogm_exr *img = NULL;
@@ -388,43 +397,56 @@ static int compare_exr(const char *path, const float *want, int nch, size_t np)
 			bad++;
 			break;
 		}
-		for (size_t i = 0; i < np; i++)
-			if (!close_rel(p[i],
-			               want[i * (size_t)nch + (size_t)c])) {
-				if (bad < 3)
-					fprintf(stderr,
-					        "%s: %s[%zu] = %.9g, reference "
-					        "%.9g\n",
-					        path, nch == 1 ? "Y" : rgb[c],
-					        i, p[i],
-					        want[i * (size_t)nch +
-					             (size_t)c]);
-				bad++;
-			}
+		for (size_t i = 0; i < np; i++) {
+			float w = want[i * (size_t)nch + (size_t)c];
+			if (exact ? !memcmp(&p[i], &w, sizeof(w))
+			          : close_rel(p[i], w))
+				continue;
+			if (bad < 3)
+				fprintf(stderr,
+				        "%s: %s[%zu] = %.9g, reference %.9g\n",
+				        path, nch == 1 ? "Y" : rgb[c], i, p[i],
+				        w);
+			bad++;
+		}
 	}
 	ogm_exr_free(img);
 	return bad;
 }
 
-static void compare_all(const struct set *s, const struct ref *r,
-                        const char *out)
+/* The diffuse images and every specular image of out against planes
+ * (ld np, bd np*3, ls n*np, bs n*np*3). */
+static void compare_images(const struct set *s, const char *out,
+                           const float *ld, const float *bd, const float *ls,
+                           const float *bs, int exact)
 {
 	size_t np = (size_t)s->w * (size_t)s->h;
 	char p[512], name[32];
-	json_t *sum;
-	json_error_t je;
 
 	mkpath(p, sizeof(p), out, "light_diffuse.exr");
-	CHECK_EQ(compare_exr(p, r->ld, 1, np), 0);
+	CHECK_EQ(compare_exr_as(p, ld, 1, np, exact), 0);
 	mkpath(p, sizeof(p), out, "body_diffuse.exr");
-	CHECK_EQ(compare_exr(p, r->bd, 3, np), 0);
+	CHECK_EQ(compare_exr_as(p, bd, 3, np, exact), 0);
 	for (int d = 0; d < s->n; d++) {
 		dataset_filename(name, sizeof(name), s->theta[d], s->phi[d]);
 		snprintf(p, sizeof(p), "%s/light_specular/%s", out, name);
-		CHECK_EQ(compare_exr(p, r->ls + (size_t)d * np, 1, np), 0);
+		CHECK_EQ(compare_exr_as(p, ls + (size_t)d * np, 1, np, exact),
+		         0);
 		snprintf(p, sizeof(p), "%s/body_specular/%s", out, name);
-		CHECK_EQ(compare_exr(p, r->bs + (size_t)d * np * 3, 3, np), 0);
+		CHECK_EQ(compare_exr_as(p, bs + (size_t)d * np * 3, 3, np,
+		                        exact),
+		         0);
 	}
+}
+
+static void compare_all(const struct set *s, const struct ref *r,
+                        const char *out)
+{
+	char p[512];
+	json_t *sum;
+	json_error_t je;
+
+	compare_images(s, out, r->ld, r->bd, r->ls, r->bs, 0);
 	mkpath(p, sizeof(p), out, "summary.json");
 	sum = json_load_file(p, 0, &je);
 	CHECK(sum != NULL);
@@ -598,6 +620,146 @@ static void test_reference(void)
 					*c = '_';
 			check_case(label, &s, &o);
 		}
+		set_free(&s);
+	}
+}
+
+/* ---- the engine against separate_pixel(), bit for bit ---- */
+
+struct exact {
+	float *ld, *bd, *col; /* np, np*3, np*3 */
+	float *ls, *bs;       /* n*np, n*np*3 */
+};
+
+/* The specular of sample v of a pixel whose separate_pixel() is px, as
+ * the engine defines it from the diffuse images it writes (floats). */
+static void exact_specular(const struct separate_opts *o,
+                           const struct separate_pixel *px, const float ld,
+                           const float bd[3], const double v[3], float *ls,
+                           float bs[3])
+{
+	double g, b[3], db[3] = {bd[0], bd[1], bd[2]}, sl, sb[3];
+
+	*ls = bs[0] = bs[1] = bs[2] = 0;
+	if (o->method == SEPARATE_ENVELOPE) {
+		if (envelope_specular(px->chroma, px->thr[0], ld, db, v, &sl,
+		                      sb)) {
+			*ls = (float)sl;
+			for (int k = 0; k < 3; k++)
+				bs[k] = (float)sb[k];
+		}
+		return;
+	}
+	separate_split(o, px->chroma, v, &g, b);
+	if (3.0 * g >= px->thr[0] && !px->empty[0])
+		*ls = g - ld > 0 ? (float)(g - ld) : 0.0f;
+	if (b[0] + b[1] + b[2] >= px->thr[1] && !px->empty[1])
+		for (int k = 0; k < 3; k++)
+			bs[k] = b[k] - bd[k] > 0 ? (float)(b[k] - bd[k]) : 0.0f;
+}
+
+static void exact_run(const struct separate_opts *o, struct set *s,
+                      struct exact *e)
+{
+	size_t np = (size_t)s->w * (size_t)s->h, n = (size_t)s->n;
+	float *rgb = malloc(3 * n * sizeof(float));
+	double *work = malloc(4 * n * sizeof(double));
+
+	e->ld = malloc(np * sizeof(float));
+	e->bd = malloc(3 * np * sizeof(float));
+	e->col = malloc(3 * np * sizeof(float));
+	e->ls = malloc(n * np * sizeof(float));
+	e->bs = malloc(3 * n * np * sizeof(float));
+	for (size_t i = 0; i < np; i++) {
+		struct separate_pixel r;
+		for (int d = 0; d < s->n; d++)
+			memcpy(rgb + 3 * d, px(s, d, i), 3 * sizeof(float));
+		separate_pixel(o, rgb, s->n, work, &r);
+		e->ld[i] = (float)r.diffuse_l;
+		for (int k = 0; k < 3; k++) {
+			e->bd[3 * i + k] = (float)r.diffuse_b[k];
+			e->col[3 * i + k] = (float)r.chroma[k];
+		}
+		for (int d = 0; d < s->n; d++) {
+			const float *p = px(s, d, i);
+			double v[3] = {p[0], p[1], p[2]};
+			exact_specular(o, &r, e->ld[i], e->bd + 3 * i, v,
+			               e->ls + (size_t)d * np + i,
+			               e->bs + ((size_t)d * np + i) * 3);
+		}
+	}
+	free(rgb);
+	free(work);
+}
+
+static void exact_compare(const struct separate_opts *o, const struct set *s,
+                          const struct exact *e, const char *out)
+{
+	size_t np = (size_t)s->w * (size_t)s->h;
+	char p[512];
+
+	compare_images(s, out, e->ld, e->bd, e->ls, e->bs, 1);
+	mkpath(p, sizeof(p), out, "body_color.exr");
+	if (o->split == SEPARATE_DICHROMATIC || o->method == SEPARATE_ENVELOPE)
+		CHECK_EQ(compare_exr_as(p, e->col, 3, np, 1), 0);
+}
+
+/* Every method name, and the rule's options beyond the defaults, at
+ * widths that leave a partial tile, one- and three-row bands, 1 and 2
+ * threads. */
+static void test_identity(void)
+{
+	static const int sizes[][3] = {{45, 4, 40}, {33, 3, 67}, {3, 5, 2}};
+	char in[300], out[300];
+
+	for (size_t k = 0; k < sizeof(sizes) / sizeof(*sizes); k++) {
+		struct set s;
+		set_init(&s, sizes[k][0], sizes[k][1], sizes[k][2]);
+		fill_random(&s);
+		snprintf(in, sizeof(in), "%s/in-identity%zu", root, k);
+		CHECK_EQ(write_set(&s, in), OGM_OK);
+		int names = 0;
+		while (separate_method_names[names])
+			names++;
+		for (int m = 0; m < names + 3; m++) {
+			struct separate_opts o;
+			struct exact e;
+			/* the names, then the options beyond their defaults */
+			static const char *const extra[] = {
+			        "paper", "dichromatic",
+			        "dichromatic-median-mad"};
+			separate_opts_default(&o);
+			CHECK_EQ(separate_method_set(
+			                 &o, m < names
+			                             ? separate_method_names[m]
+			                             : extra[m - names]),
+			         OGM_OK);
+			if (m == names)
+				o.k = 0.4;
+			if (m == names + 1) {
+				o.chroma_k = 0.7;
+				o.grey_tol = 0.05;
+			}
+			if (m == names + 2)
+				o.k = 2.0;
+			o.threads = 1 + (m + (int)k) % 2;
+			o.band_rows = 1 + 2 * (m % 2);
+			snprintf(out, sizeof(out), "%s/out-identity%zu-%d",
+			         root, k, m);
+			CHECK_EQ(run(&o, in, out), OGM_OK);
+			exact_run(&o, &s, &e);
+			exact_compare(&o, &s, &e, out);
+			printf("  %-24s %dx%d N=%d k=%g threads %d: compared\n",
+			       separate_method_name(&o), s.w, s.h, s.n, o.k,
+			       o.threads);
+			free(e.ld);
+			free(e.bd);
+			free(e.col);
+			free(e.ls);
+			free(e.bs);
+			check_rmtree(out);
+		}
+		check_rmtree(in);
 		set_free(&s);
 	}
 }
@@ -1024,6 +1186,8 @@ int main(int argc, char **argv)
 		return check_report();
 	if (!strcmp(mode, "reference"))
 		test_reference();
+	else if (!strcmp(mode, "identity"))
+		test_identity();
 	else if (!strcmp(mode, "edge"))
 		test_edge();
 	else if (!strcmp(mode, "bad"))
