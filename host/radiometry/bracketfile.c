@@ -12,13 +12,12 @@
 #include "radiometry/hdrfile.h" // hdrfile_tag
 #include "ogm_err.h"
 
-static const char *const rgb[] = {"R", "G", "B"};
-
 /* Frame k's channel c: "f03.G". */
 static void channel(char *buf, size_t n, unsigned k, unsigned channels,
                     unsigned c)
 {
-	snprintf(buf, n, "f%02u.%s", k, channels == 1 ? "Y" : rgb[c]);
+	/* c < channels <= 3; the modulo tells GCC's -O3 format check so */
+	snprintf(buf, n, "f%02u.%c", k, channels == 1 ? 'Y' : "RGB"[c % 3]);
 }
 
 static void frame_attr(char *buf, size_t n, unsigned k)
