@@ -100,6 +100,9 @@ libcamera_list() {
 # would carry 1x), back at 8 ms 1x again.
 libcamera_exposure() {
 	[ -n "$lc_uri" ] || { echo "no camera (libcamera_list)"; return 1; }
+	# the scene needs light: a capture before this (uvc_capture's) ends
+	# with the shutter closed
+	uvc_ogm 30 shutter open >/dev/null 2>&1 || return 1
 	lc_ns timeout 90 "$bin/vm_uvc_exposure" "$lc_uri" "$uvc_dir/truth.csv" 2
 }
 
