@@ -101,8 +101,8 @@ int cmd_analyze(int argc, char **argv)
 			errno = 0;
 			*dst = strtod(optarg, &end);
 			if (!*optarg || *end || errno) {
-				fprintf(stderr, "ogm analyze: bad angle '%s'\n",
-				        optarg);
+				cmd_args_error("ogm analyze: bad angle '%s'",
+				               optarg);
 				return 2;
 			}
 			break;
@@ -110,10 +110,9 @@ int cmd_analyze(int argc, char **argv)
 		case 'R':
 			if (parse_region(optarg, ch == 'r' ? &o.region
 			                                   : &o.fig_region)) {
-				fprintf(stderr,
-				        "ogm analyze: bad --roi '%s' "
-				        "(X,Y,W,H)\n",
-				        optarg);
+				cmd_args_error("ogm analyze: bad --roi '%s' "
+				               "(X,Y,W,H)",
+				               optarg);
 				return 2;
 			}
 			break;
@@ -124,8 +123,8 @@ int cmd_analyze(int argc, char **argv)
 			if (sscanf(optarg, "%d,%d%c", &o.pixel_x, &o.pixel_y,
 			           &tail) != 2 ||
 			    o.pixel_x < 0 || o.pixel_y < 0) {
-				fprintf(stderr, "ogm analyze: bad pixel '%s'\n",
-				        optarg);
+				cmd_args_error("ogm analyze: bad pixel '%s'",
+				               optarg);
 				return 2;
 			}
 			break;

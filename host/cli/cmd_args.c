@@ -2,8 +2,11 @@
 #include "cli/cmd_args.h"
 
 #include <errno.h>
+#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
+
+#include "common/text.h" // ogm_text_put_terminal
 
 int cmd_args_list(const char *s, double *v, int max)
 {
@@ -63,13 +66,25 @@ const char *cmd_args_output(const char *cmd, const char *opt, char **args,
 		return nargs == npos ? opt : NULL;
 	if (nargs != npos + 1)
 		return NULL;
-	fprintf(stderr,
-	        "ogm %s: OUT as the last argument is deprecated, use -o OUT\n",
+	cmd_args_error(
+	        "ogm %s: OUT as the last argument is deprecated, use -o OUT",
 	        cmd);
 	return args[npos];
 }
 
 void cmd_args_deprecated(const char *cmd, const char *old, const char *new_)
 {
-	fprintf(stderr, "ogm %s: %s is deprecated, use %s\n", cmd, old, new_);
+	cmd_args_error("ogm %s: %s is deprecated, use %s", cmd, old, new_);
+}
+
+void cmd_args_error(const char *fmt, ...)
+{
+	char line[4096];
+	va_list ap;
+
+	va_start(ap, fmt);
+	vsnprintf(line, sizeof line, fmt, ap);
+	va_end(ap);
+	ogm_text_put_terminal(stderr, line);
+	fputc('\n', stderr);
 }

@@ -126,10 +126,9 @@ static int parse_args(int argc, char **argv, struct calibrate_args *a)
 			unsigned long v = strtoul(optarg, &end, 10);
 			a->rp.refine = (unsigned)v;
 			if (end == optarg || *end || v > 50) {
-				fprintf(stderr,
-				        "ogm calibrate: --refine %s: "
-				        "0 to 50 passes\n",
-				        optarg);
+				cmd_args_error("ogm calibrate: --refine %s: "
+				               "0 to 50 passes",
+				               optarg);
 				return 2;
 			}
 			break;
@@ -186,11 +185,10 @@ static int capture_bracket(const struct calibrate_args *a,
 			goto out;
 		}
 		if (cf[i].bit_depth != 8) {
-			fprintf(stderr,
-			        "ogm calibrate: %s delivers %u-bit "
-			        "data; a linear raw camera needs no "
-			        "response curve\n",
-			        a->uri, cf[i].bit_depth);
+			cmd_args_error("ogm calibrate: %s delivers %u-bit "
+			               "data; a linear raw camera needs no "
+			               "response curve",
+			               a->uri, cf[i].bit_depth);
 			goto out;
 		}
 		b->rf[i] = (struct response_frame){cf[i].data,
@@ -218,7 +216,7 @@ static int read_bracket(const struct calibrate_args *a, struct rawfile *raw,
 	for (int i = 0; i < b->n; i++) {
 		if (rawfile_read(a->files[i], 0, &raw[i], msg, sizeof msg)) {
 			if (msg[0])
-				fprintf(stderr, "ogm: %s\n", msg);
+				cmd_args_error("ogm calibrate: %s", msg);
 			return 1;
 		}
 		if (a->nexp)
@@ -226,10 +224,9 @@ static int read_bracket(const struct calibrate_args *a, struct rawfile *raw,
 		if (!(raw[i].exposure_s > 0) || raw[i].width != raw[0].width ||
 		    raw[i].height != raw[0].height ||
 		    raw[i].channels != raw[0].channels) {
-			fprintf(stderr,
-			        "ogm calibrate: %s: no "
-			        "exposure, or size differs\n",
-			        a->files[i]);
+			cmd_args_error("ogm calibrate: %s: no "
+			               "exposure, or size differs",
+			               a->files[i]);
 			return 1;
 		}
 		b->rf[i] =
@@ -254,7 +251,7 @@ static int recover_and_save(const struct calibrate_args *a,
 	if (err) {
 		if (msg[0])
 			log_error("%s", msg);
-		fprintf(stderr, "ogm calibrate: %s\n", ogm_strerror(err));
+		cmd_args_error("ogm calibrate: %s", ogm_strerror(err));
 		return 1;
 	}
 	if (a->profile) {

@@ -383,11 +383,11 @@ static int snap_parse(int argc, char **argv, struct snap_args *a)
 			return c == 'h' ? -1 : 2;
 		}
 		if (bad) {
-			fprintf(stderr, "ogm snap: bad --%s value '%s'\n",
-			        c == 'e'   ? "exposure"
-			        : c == 'g' ? "gain"
-			                   : "roi",
-			        optarg);
+			cmd_args_error("ogm snap: bad --%s value '%s'",
+			               c == 'e'   ? "exposure"
+			               : c == 'g' ? "gain"
+			                          : "roi",
+			               optarg);
 			return 2;
 		}
 	}

@@ -166,8 +166,8 @@ static int parse(int argc, char **argv, struct args *a)
 		}
 	}
 	if ((a->offline || a->json) && !co->check_only) {
-		fprintf(stderr, "ogm capture: --%s goes with --check\n",
-		        a->offline ? "offline" : "json");
+		cmd_args_error("ogm capture: --%s goes with --check",
+		               a->offline ? "offline" : "json");
 		return 2;
 	}
 	if (optind < argc - 1 || (co->resume && optind < argc)) {
@@ -466,7 +466,9 @@ static void print_stats(const struct capture_stats *st)
 /* A manual step: the operator does it, then presses Enter. */
 static void prompt(const char *text)
 {
-	fprintf(stderr, "ogm: %s, then press Enter (Ctrl-C stops) ", text);
+	fputs("ogm: ", stderr);
+	ogm_text_put_terminal(stderr, text); /* may name the plan's sample */
+	fputs(", then press Enter (Ctrl-C stops) ", stderr);
 }
 
 int cmd_capture(int argc, char **argv)

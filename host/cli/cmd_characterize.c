@@ -16,6 +16,7 @@
 #include <unistd.h>
 
 #include "camera/camera.h"
+#include "cli/cmd_args.h"
 #include "cli/commands.h"
 #include "common/errmsg.h"       // ogm_errmsg_status
 #include "common/colorchecker.h" // ogm_colorchecker_name
@@ -204,8 +205,8 @@ static int parse_args(int argc, char **argv, struct char_args *a)
 			return 2;
 		}
 		if (bad) {
-			fprintf(stderr, "ogm characterize: bad value '%s'\n",
-			        optarg);
+			cmd_args_error("ogm characterize: bad value '%s'",
+			               optarg);
 			return 2;
 		}
 	}

@@ -98,17 +98,16 @@ int cmd_evaluate(int argc, char **argv)
 			(ch == 'T' ? &o.theta_deg : &o.phi_deg)[0] =
 			        strtod(optarg, &end);
 			if (*end || errno || !*optarg) {
-				fprintf(stderr,
-				        "ogm evaluate: bad angle '%s'\n",
-				        optarg);
+				cmd_args_error("ogm evaluate: bad angle '%s'",
+				               optarg);
 				return 2;
 			}
 			break;
 		case 'j':
 			o.threads = atoi(optarg);
 			if (o.threads < 1 || o.threads > 64) {
-				fprintf(stderr,
-				        "ogm evaluate: bad --threads '%s'\n",
+				cmd_args_error(
+				        "ogm evaluate: bad --threads '%s'",
 				        optarg);
 				return 2;
 			}

@@ -231,43 +231,41 @@ static int read_bracket(const struct merge_args *a, struct rawfile *raw,
 	for (int i = 0; i < a->nf; i++) {
 		if (rawfile_read(a->frames[i], 0, &raw[i], msg, sizeof msg)) {
 			if (msg[0])
-				fprintf(stderr, "ogm: %s\n", msg);
+				cmd_args_error("ogm merge: %s", msg);
 			return 1;
 		}
 		if (a->nexp)
 			raw[i].exposure_s = a->exps[i];
 		if (!(raw[i].exposure_s > 0)) {
-			fprintf(stderr,
-			        "ogm merge: %s: no exposure (attribute "
-			        "ogm:exposure or --exposures)\n",
-			        a->frames[i]);
+			cmd_args_error("ogm merge: %s: no exposure (attribute "
+			               "ogm:exposure or --exposures)",
+			               a->frames[i]);
 			return 1;
 		}
 		if (raw[i].width != raw[0].width ||
 		    raw[i].height != raw[0].height ||
 		    raw[i].channels != raw[0].channels) {
-			fprintf(stderr,
-			        "ogm merge: %s is %dx%dx%u, %s is "
-			        "%dx%dx%u\n",
-			        a->frames[i], raw[i].width, raw[i].height,
-			        raw[i].channels, a->frames[0], raw[0].width,
-			        raw[0].height, raw[0].channels);
+			cmd_args_error("ogm merge: %s is %dx%dx%u, %s is "
+			               "%dx%dx%u",
+			               a->frames[i], raw[i].width,
+			               raw[i].height, raw[i].channels,
+			               a->frames[0], raw[0].width,
+			               raw[0].height, raw[0].channels);
 			return 1;
 		}
 		if (!a->ndark)
 			continue;
 		if (rawfile_read(a->darks[i], 1, &dk[i], msg, sizeof msg)) {
 			if (msg[0])
-				fprintf(stderr, "ogm: %s\n", msg);
+				cmd_args_error("ogm merge: %s", msg);
 			return 1;
 		}
 		if (dk[i].width != raw[0].width ||
 		    dk[i].height != raw[0].height ||
 		    dk[i].channels != raw[0].channels) {
-			fprintf(stderr,
-			        "ogm merge: dark %s does not "
-			        "match the frames\n",
-			        a->darks[i]);
+			cmd_args_error("ogm merge: dark %s does not "
+			               "match the frames",
+			               a->darks[i]);
 			return 1;
 		}
 	}
@@ -293,11 +291,10 @@ static int set_model(const struct merge_args *a, struct rawfile_merge_opts *mo,
 	}
 	if (a->response || (a->profile && prof->has_response)) {
 		if (a->flat_field) {
-			fprintf(stderr,
-			        "ogm merge: --flat-field: %s is an "
-			        "8-bit camera's response curve (no "
-			        "linear maps)\n",
-			        a->profile);
+			cmd_args_error("ogm merge: --flat-field: %s is an "
+			               "8-bit camera's response curve (no "
+			               "linear maps)",
+			               a->profile);
 			return 1;
 		}
 		if (!a->response)
@@ -354,7 +351,7 @@ static int merge_and_write(const struct merge_args *a,
 	if (err) {
 		if (msg[0])
 			log_error("%s", msg);
-		fprintf(stderr, "ogm merge: %s\n", ogm_strerror(err));
+		cmd_args_error("ogm merge: %s", ogm_strerror(err));
 		goto out;
 	}
 	for (int i = 0; i < a->nf; i++)
@@ -365,7 +362,7 @@ static int merge_and_write(const struct merge_args *a,
 	                  mo.response ? "relative radiance" : "DN/s", fexp,
 	                  a->nf, first, msg, sizeof msg)) {
 		if (msg[0])
-			fprintf(stderr, "ogm: %s\n", msg);
+			cmd_args_error("ogm merge: %s", msg);
 		goto out;
 	}
 	rc = 0;

@@ -182,17 +182,16 @@ int cmd_normalize(int argc, char **argv)
 	if (read_input(files[0], 0, 0, no_verify, &si, &s, &sm, &sch, msg,
 	               sizeof msg)) {
 		if (msg[0])
-			fprintf(stderr, "ogm normalize: %s\n", msg);
+			cmd_args_error("ogm normalize: %s", msg);
 		goto out;
 	}
 	if (read_input(files[1], ogm_exr_width(si), ogm_exr_height(si),
 	               no_verify, &wi, &w, &wm, &wch, msg, sizeof msg)) {
 		if (msg[0])
-			fprintf(stderr, "ogm normalize: %s\n", msg);
-		fprintf(stderr,
-		        "ogm normalize: the white reference %s is "
-		        "missing or does not match the sample\n",
-		        files[1]);
+			cmd_args_error("ogm normalize: %s", msg);
+		cmd_args_error("ogm normalize: the white reference %s is "
+		               "missing or does not match the sample",
+		               files[1]);
 		goto out;
 	}
 	if (sch != wch) {
@@ -212,8 +211,8 @@ int cmd_normalize(int argc, char **argv)
 	if (err) {
 		if (msg[0])
 			log_error("%s", msg);
-		fprintf(stderr, "ogm normalize: %s: nothing written\n",
-		        ogm_strerror(err));
+		cmd_args_error("ogm normalize: %s: nothing written",
+		               ogm_strerror(err));
 		goto out;
 	}
 	if (st.white_dark)
@@ -224,7 +223,7 @@ int cmd_normalize(int argc, char **argv)
 	                  sch, "reflectance factor", NULL, 0, si, msg,
 	                  sizeof msg)) {
 		if (msg[0])
-			fprintf(stderr, "ogm: %s\n", msg);
+			cmd_args_error("ogm normalize: %s", msg);
 		goto out;
 	}
 	rc = 0;

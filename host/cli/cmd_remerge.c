@@ -59,9 +59,8 @@ static int number(const char *opt, const char *s, double lo, double hi,
 	errno = 0;
 	*v = strtod(s, &end);
 	if (!*s || *end || errno || !isfinite(*v) || *v < lo || *v > hi) {
-		fprintf(stderr,
-		        "ogm remerge: %s '%s': need a number in %g..%g\n", opt,
-		        s, lo, hi);
+		cmd_args_error("ogm remerge: %s '%s': need a number in %g..%g",
+		               opt, s, lo, hi);
 		return -1;
 	}
 	return 0;
@@ -99,10 +98,10 @@ static int parse(int argc, char **argv, struct remerge_opts *o,
 			if (cmd_args_list(optarg, o->sensor, 4) != 4 ||
 			    !(o->sensor[0] > 0) || o->sensor[1] < 0 ||
 			    !(o->sensor[3] > o->sensor[2])) {
-				fprintf(stderr,
+				cmd_args_error(
 				        "ogm remerge: --sensor '%s': need "
 				        "gain>0,read_noise>=0,black,white>"
-				        "black\n",
+				        "black",
 				        optarg);
 				return 2;
 			}

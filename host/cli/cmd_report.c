@@ -141,8 +141,8 @@ int cmd_report(int argc, char **argv)
 			*(ch == 'T' ? &o.theta_deg : &o.phi_deg) =
 			        strtod(optarg, &end);
 			if (!*optarg || *end || errno) {
-				fprintf(stderr, "ogm report: bad angle '%s'\n",
-				        optarg);
+				cmd_args_error("ogm report: bad angle '%s'",
+				               optarg);
 				return 2;
 			}
 			*(ch == 'T' ? &have_t : &have_p) = 1;

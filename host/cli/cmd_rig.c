@@ -4,6 +4,7 @@
  * Each a thin command-line layer over ctrl.h and rigmove.h, with the
  * common options of session.h; this file parses and prints.
  */
+#include "cli/cmd_args.h"
 #include "cli/commands.h"
 
 #include <getopt.h>
@@ -293,8 +294,8 @@ int cmd_rig_move(int argc, char **argv)
 		const char *eq = strchr(argv[i], '=');
 		int ax;
 		if (!eq || (size_t)(eq - argv[i]) >= sizeof name) {
-			fprintf(stderr, "ogm move: '%s' is not AXIS=DEG\n",
-			        argv[i]);
+			cmd_args_error("ogm move: '%s' is not AXIS=DEG",
+			               argv[i]);
 			return 2;
 		}
 		memcpy(name, argv[i], (size_t)(eq - argv[i]));
@@ -302,10 +303,9 @@ int cmd_rig_move(int argc, char **argv)
 		ax = rig_axis_index(name);
 		double v = strtod(eq + 1, &end);
 		if (ax < 0 || *end || end == eq + 1 || !isfinite(v)) {
-			fprintf(stderr,
-			        "ogm move: '%s': unknown axis or bad "
-			        "angle\n",
-			        argv[i]);
+			cmd_args_error("ogm move: '%s': unknown axis or bad "
+			               "angle",
+			               argv[i]);
 			return 2;
 		}
 		deg[ax] = v;
@@ -402,10 +402,9 @@ int cmd_rig_polarizer(int argc, char **argv)
 	}
 	v = strtod(argv[r], &end);
 	if (*end || end == argv[r] || !isfinite(v) || fabs(v) > 360) {
-		fprintf(stderr,
-		        "ogm polarizer: '%s' is not an angle "
-		        "(-360..360)\n",
-		        argv[r]);
+		cmd_args_error("ogm polarizer: '%s' is not an angle "
+		               "(-360..360)",
+		               argv[r]);
 		return 2;
 	}
 	err = session_open(&s, &o, 1, msg, sizeof msg);

@@ -106,7 +106,7 @@ static int number(const char *name, const char *arg, double lo, double hi,
                   double *v)
 {
 	if (parse_double(arg, v) || *v < lo || *v > hi) {
-		fprintf(stderr, "ogm separate: bad --%s '%s'\n", name, arg);
+		cmd_args_error("ogm separate: bad --%s '%s'", name, arg);
 		return 2;
 	}
 	return 0;
@@ -144,9 +144,9 @@ static int set_option(struct separate_opts *o, int ch, const char *arg)
 		return 0;
 	case 'M':
 		if (separate_method_set(o, arg)) {
-			fprintf(stderr,
+			cmd_args_error(
 			        "ogm separate: unknown --method '%s' (ogm "
-			        "separate --list-methods)\n",
+			        "separate --list-methods)",
 			        arg);
 			return 2;
 		}
@@ -159,8 +159,7 @@ static int set_option(struct separate_opts *o, int ch, const char *arg)
 		return number("chroma-k", arg, -10, 100, &o->chroma_k);
 	case 'j':
 		if (parse_double(arg, &x) || x < 1 || x > 64 || x != floor(x)) {
-			fprintf(stderr, "ogm separate: bad --threads '%s'\n",
-			        arg);
+			cmd_args_error("ogm separate: bad --threads '%s'", arg);
 			return 2;
 		}
 		o->threads = (int)x;
@@ -173,8 +172,7 @@ static int set_option(struct separate_opts *o, int ch, const char *arg)
 	case 'z':
 		if (ogm_exr_compression_parse(arg, &o->compression, why,
 		                              sizeof why)) {
-			fprintf(stderr, "ogm separate: --compression: %s\n",
-			        why);
+			cmd_args_error("ogm separate: --compression: %s", why);
 			return 2;
 		}
 		return 0;

@@ -1,5 +1,6 @@
 /* demo.c - a simulated rig: ogm-sim serve as a child process, and the
  * capture of `ogm demo` on it (see demo.h) */
+#include "cli/cmd_args.h"
 #include "cli/demo.h"
 
 #include <arpa/inet.h>
@@ -72,8 +73,8 @@ int demo_sim_start(struct demo_sim *d, const char *ogm_sim,
 	}
 	if (d->pid == 0) {
 		execv(ogm_sim, (char *const *)argv);
-		fprintf(stderr, "ogm: cannot run %s: %s\n", ogm_sim,
-		        strerror(errno));
+		cmd_args_error("ogm: cannot run %s: %s", ogm_sim,
+		               strerror(errno));
 		_exit(127);
 	}
 	/* Wall time: the sim is starting up, there is no rig time yet. The
@@ -150,8 +151,8 @@ int demo_truth(const struct demo_truth_opts *o)
 		 * here under load) */
 		setenv("OGM_NO_FSYNC", "1", 1);
 		execv(o->simbin, (char *const *)argv);
-		fprintf(stderr, "ogm: cannot run %s: %s\n", o->simbin,
-		        strerror(errno));
+		cmd_args_error("ogm: cannot run %s: %s", o->simbin,
+		               strerror(errno));
 		_exit(127);
 	}
 	while (waitpid(pid, &status, 0) < 0)

@@ -10,6 +10,7 @@
 #include <string.h>
 
 #include "acquire/capture.h"
+#include "cli/cmd_args.h"
 #include "cli/commands.h" // every cmd_*
 #include "util/log.h"
 #include "common/text.h" // ogm_text_put_terminal
@@ -169,7 +170,7 @@ int main(int argc, char **argv)
 		} else if (!strcmp(a, "--verbose")) {
 			level++;
 		} else {
-			fprintf(stderr, "ogm: unknown option '%s'\n", a);
+			cmd_args_error("ogm: unknown option '%s'", a);
 			usage(stderr);
 			return 2;
 		}

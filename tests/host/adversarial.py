@@ -206,6 +206,39 @@ def name_cases():
          "no\\x1b]0;owned\\x07such", [])
 
 
+def control_cases():
+    """A control sequence in any path or option value a command echoes
+    reaches the terminal escaped, whatever the command and the error."""
+    evil = at("no\x1b]0;owned\x07such")
+    a = at("in", "t000_p000.exr")
+    runs = [
+        ("analyze", ["analyze", evil, at("sep"), "-o", at("o")]),
+        ("evaluate", ["evaluate", at("sep"), "--dataset", evil, "-o",
+                      at("o")]),
+        ("report", ["report", "--separated", evil, "--analysis", at("an"),
+                    "-o", at("o")]),
+        ("merge", ["merge", "-e", "0.01", "-o", at("m.exr"), evil]),
+        ("normalize", ["normalize", evil, a, "-o", at("n.exr")]),
+        ("calibrate", ["calibrate", "-o", at("r.txt"), evil, a]),
+        ("verify", ["verify", evil]),
+        ("remerge", ["remerge", evil, "-o", at("o")]),
+        ("an option value", ["separate", "--threads", "\x1b[2J", at("in"),
+                             "-o", at("o")]),
+        ("a global option", ["--x\x1b[2J", "separate"]),
+    ]
+    for what, args in runs:
+        global count
+        count += 1
+        rc, out = run(args)
+        raw = [c for c in ("\x1b", "\x07") if c in out]
+        if rc == 0 or raw or "\\x1b" not in out:
+            failures.append("control sequence: " + what)
+            print("FAIL control sequence, %s: exit %d, raw %s\n     %r" %
+                  (what, rc, raw, out.strip()[-300:]))
+        else:
+            print("ok   control sequence escaped: " + what)
+
+
 def single_file_cases():
     a = at("in", "t000_p000.exr")
     b = at("in", "t015_p000.exr")
@@ -554,6 +587,7 @@ def main():
         overlap_cases()
         force_cases()
         name_cases()
+        control_cases()
         single_file_cases()
         usage_cases()
         enospc_cases()
