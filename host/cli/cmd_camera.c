@@ -543,11 +543,12 @@ int cmd_camera_snap(int argc, char **argv)
 		err = snap_write(cam, &a, &fr, msg, sizeof msg);
 		rc = err ? ogm_errmsg_status("snap", err, msg) : 0;
 		if (!err)
-			printf("%s: %ux%ux%u, %u bits, exposure %u us (%s)\n",
-			       a.out, fr.width, fr.height, fr.channels,
-			       fr.bit_depth, fr.exposure_us,
-			       fr.exposure_reported ? "reported by the camera"
-			                            : "as requested");
+			cmd_args_out(
+			        "%s: %ux%ux%u, %u bits, exposure %u us (%s)\n",
+			        a.out, fr.width, fr.height, fr.channels,
+			        fr.bit_depth, fr.exposure_us,
+			        fr.exposure_reported ? "reported by the camera"
+			                             : "as requested");
 	}
 	camera_frame_clear(&fr);
 	camera_free(cam);

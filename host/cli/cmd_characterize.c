@@ -611,10 +611,10 @@ int cmd_characterize(int argc, char **argv)
 		print_result(r);
 		if (a.chart)
 			print_chart(&fit);
-		printf("profile: %s/profile.json\n", a.out);
+		cmd_args_out("profile: %s/profile.json\n", a.out);
 		if (!a.no_maps)
-			printf("maps: %s/dark_map.exr, %s/prnu_map.exr\n",
-			       a.out, a.out);
+			cmd_args_out("maps: %s/dark_map.exr, %s/prnu_map.exr\n",
+			             a.out, a.out);
 	}
 	fpnmap_clear(&map);
 	free(r);

@@ -259,9 +259,10 @@ static int process(const struct args *a, const char *dataset, const char *sep)
 	if (err)
 		return ogm_errmsg_status("report", err, msg);
 
-	printf("dataset:   %s\nseparated: %s\ntruth:     %s\nanalysis:  %s\n"
-	       "report:    %s/index.html\n",
-	       dataset, sep, tr, ana, rep);
+	cmd_args_out(
+	        "dataset:   %s\nseparated: %s\ntruth:     %s\nanalysis:  %s\n"
+	        "report:    %s/index.html\n",
+	        dataset, sep, tr, ana, rep);
 	return 0;
 }
 

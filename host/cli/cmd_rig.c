@@ -57,7 +57,7 @@ static int parse_common(int argc, char **argv, struct session_opts *o,
 static void print_found(void *ctx, const struct transport_found *f)
 {
 	(void)ctx;
-	printf("  %-40s %s\n", f->spec, f->detail);
+	cmd_args_out("  %-40s %s\n", f->spec, f->detail);
 }
 
 static void add_found(void *ctx, const struct transport_found *f)
@@ -139,9 +139,10 @@ static void status_print(struct session *s, const struct ogm_msg_status *st)
 	const struct ctrl_info *in = ctrl_get_info(s->ctrl);
 	struct ogm_link_stats ls;
 
-	printf("controller  %s\nfirmware    %s (build %08x, protocol %u)\n",
-	       ctrl_describe(s->ctrl), in->fw_version, (unsigned)in->build_id,
-	       in->proto_version);
+	cmd_args_out(
+	        "controller  %s\nfirmware    %s (build %08x, protocol %u)\n",
+	        ctrl_describe(s->ctrl), in->fw_version, (unsigned)in->build_id,
+	        in->proto_version);
 	printf("state       %s", ogm_state_name(st->state));
 	if (st->fault)
 		printf(" (fault: %s)", ogm_fault_name(st->fault));

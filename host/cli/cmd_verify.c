@@ -3,6 +3,7 @@
 #include <limits.h>
 #include <stdio.h>
 
+#include "cli/cmd_args.h"
 #include "cli/commands.h"
 #include "common/errmsg.h" // ogm_errmsg_status
 #include "common/text.h"   // ogm_text_put_terminal
@@ -109,6 +110,6 @@ int cmd_verify(int argc, char **argv)
 		                 : "files do not match the manifest");
 	/* `ogm --quiet verify` means the same as `ogm verify --quiet` */
 	if (!quiet && log_get_level() > LOG_ERROR)
-		printf("%s: %d files match the manifest\n", dir, files);
+		cmd_args_out("%s: %d files match the manifest\n", dir, files);
 	return 0;
 }

@@ -407,6 +407,17 @@ def verify_cases():
     json.dump(man, open(os.path.join(ds, "manifest.json"), "w"))
     case("verify: an intact dataset", ["verify", ds], 0, "4 files match",
          [ds])
+    # the success line on stdout names the path too: encoded as well
+    evil = ds + "\x1b]0;owned\x07"
+    os.symlink(ds, evil)
+    case("verify: a control sequence in the path of an intact dataset",
+         ["verify", evil], 0, ["4 files match", "\\x1b]0;owned\\x07"],
+         [ds])
+    rc, out = run(["verify", evil])
+    if "\x1b" in out:
+        failures.append("verify: raw control sequence on stdout")
+        print("FAIL verify: raw control sequence on stdout: %r" % out)
+    os.unlink(evil)
     f0 = os.path.join(ds, "files/f0.bin")
     data = bytearray(blobs["files/f0.bin"])
     data[10] ^= 1
