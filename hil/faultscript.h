@@ -68,6 +68,9 @@ enum faultscript_action {
 	FAULTSCRIPT_CAMERA_REPEAT,
 	FAULTSCRIPT_CAMERA_PIXFMT,
 };
+/* The last action (the fuzz target checks parsed actions against it):
+ * move it with a new action. */
+#define FAULTSCRIPT_ACTION_LAST FAULTSCRIPT_CAMERA_PIXFMT
 
 enum faultscript_when {
 	FAULTSCRIPT_AT,     /* absolute rig time */

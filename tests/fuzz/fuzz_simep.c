@@ -107,7 +107,7 @@ static void fuzz_fault(const uint8_t *p, size_t n)
 		check(!strncmp(err, "line 9: ", 8));
 	if (r == 1) {
 		check(f.action >= FAULTSCRIPT_LINK_CORRUPT &&
-		      f.action <= FAULTSCRIPT_CAMERA_STALE);
+		      f.action <= FAULTSCRIPT_ACTION_LAST);
 		check(f.axis >= -1 && f.axis < 5);
 		check(f.prob >= 0 && f.prob <= 1);
 		check(f.dir <= (FAULTSCRIPT_RX | FAULTSCRIPT_TX));
