@@ -941,6 +941,23 @@ static void discard(struct camera *cam, struct gcam *g, ArvBuffer *b)
 	arv_stream_push_buffer(g->stream, b);
 }
 
+/* One step of a wait that ends at deadline (mono_us): a frame in *b, or
+ * *b NULL after a step without one (the rig kept alive, so waits longer
+ * than the controller's dead-man are fine). 1 once the deadline has
+ * passed, else OGM_OK or the keepalive's error. */
+static int pop_step(struct camera *cam, struct gcam *g, int64_t deadline,
+                    ArvBuffer **b)
+{
+	int64_t left = deadline - mono_us();
+
+	*b = NULL;
+	if (left <= 0)
+		return 1;
+	*b = arv_stream_timeout_pop_buffer(
+	        g->stream, (guint64)camera_wait_step(cam, 0, (uint64_t)left));
+	return *b ? OGM_OK : camera_keepalive(cam);
+}
+
 /* Frames that arrived before this arm go back to the pool unused. After
  * a wait that timed out, the frame of that trigger may still be on its
  * way: it would arrive after this arm and pass for the new one (another
@@ -959,18 +976,13 @@ static int drain(struct camera *cam, struct gcam *g)
 	/* in steps, the rig kept alive: the quiet wait is as long as a
 	 * frame's whole timeout, a long exposure's longer than the dead-man */
 	for (int64_t end = mono_us() + g->unanswered_us;;) {
-		int64_t left = end - mono_us();
-		int err;
-		if (left <= 0)
+		int err = pop_step(cam, g, end, &b);
+		if (err > 0)
 			break;
-		b = arv_stream_timeout_pop_buffer(
-		        g->stream,
-		        (guint64)camera_wait_step(cam, 0, (uint64_t)left));
-		if (!b) {
-			if ((err = camera_keepalive(cam)))
-				return err;
+		if (err)
+			return err;
+		if (!b)
 			continue;
-		}
 		log_warn("genicam: %s: frame %llu came after its wait ended: "
 		         "discarded",
 		         cam->info.uri,
@@ -1191,22 +1203,18 @@ static int gc_wait(struct camera *cam, int64_t timeout_us,
 		return camera_fail(cam, OGM_ERR_STATE,
 		                   "genicam: wait without an arm");
 	for (;;) {
-		int64_t left = deadline - mono_us();
 		ArvBuffer *b;
 		int r;
 
 		if ((r = lost(cam, g)))
 			return r;
-		if (left <= 0)
+		r = pop_step(cam, g, deadline, &b);
+		if (r > 0)
 			break;
-		b = arv_stream_timeout_pop_buffer(
-		        g->stream,
-		        (guint64)camera_wait_step(cam, 0, (uint64_t)left));
-		if (!b) {
-			if ((r = camera_keepalive(cam)))
-				return r;
+		if (r)
+			return r;
+		if (!b)
 			continue;
-		}
 		r = take_buffer(cam, g, b, frame, &retakes);
 		arv_stream_push_buffer(g->stream, b);
 		if (r < 0)
