@@ -1,11 +1,9 @@
 /* cmd_analyze.c - `ogm analyze IN SEPARATED OUT`: options and usage of the
  * analysis engine (process/analyze.h) */
-#include <errno.h>
 #include <getopt.h>
 #include <stdio.h>
-#include <stdlib.h>
 
-#include "cli/cmd_args.h" // cmd_args_output
+#include "cli/cmd_args.h" // cmd_args_common
 #include "cli/commands.h"
 #include "common/errmsg.h" // ogm_errmsg_status
 #include "process/analyze.h"
@@ -76,14 +74,14 @@ int cmd_analyze(int argc, char **argv)
 	        {NULL, 0, NULL, 0},
 	};
 	struct analyze_opts o;
-	char msg[1024], *end, tail;
-	const char *out = NULL;
-	int ch, err;
-	double *dst;
+	struct cmd_args_common com = {0};
+	char msg[1024], tail;
+	const char *out, *name;
+	int ch, err, rc;
 
 	analyze_opts_default(&o);
 	optind = 0; /* glibc: full reinit, a command may run more than once */
-	while ((ch = getopt_long(argc, argv, "ho:", opts, NULL)) != -1) {
+	while ((ch = getopt_long(argc, argv, "hj:o:", opts, NULL)) != -1) {
 		if (ch == 'G' || ch == 'H') { /* the old spellings */
 			cmd_args_deprecated("analyze",
 			                    ch == 'G' ? "--region"
@@ -95,41 +93,41 @@ int cmd_analyze(int argc, char **argv)
 		case 'T':
 		case 'P':
 		case 'F':
-			dst = ch == 'T'   ? &o.theta_deg
-			      : ch == 'P' ? &o.phi_deg
-			                  : &o.fig_phi_deg;
-			errno = 0;
-			*dst = strtod(optarg, &end);
-			if (!*optarg || *end || errno) {
-				cmd_args_error("ogm analyze: bad angle '%s'",
-				               optarg);
+			name = ch == 'T'   ? "--theta"
+			       : ch == 'P' ? "--phi"
+			                   : "--fig-phi";
+			if (cmd_args_number("analyze", name, optarg, -360, 360,
+			                    ch == 'T'   ? &o.theta_deg
+			                    : ch == 'P' ? &o.phi_deg
+			                                : &o.fig_phi_deg))
 				return 2;
-			}
 			break;
 		case 'r':
 		case 'R':
 			if (parse_region(optarg, ch == 'r' ? &o.region
 			                                   : &o.fig_region)) {
-				cmd_args_error("ogm analyze: bad --roi '%s' "
+				cmd_args_error("ogm analyze: bad %s '%s' "
 				               "(X,Y,W,H)",
+				               ch == 'r' ? "--roi"
+				                         : "--fig-roi",
 				               optarg);
 				return 2;
 			}
-			break;
-		case 'o':
-			out = optarg;
 			break;
 		case 'x':
 			if (sscanf(optarg, "%d,%d%c", &o.pixel_x, &o.pixel_y,
 			           &tail) != 2 ||
 			    o.pixel_x < 0 || o.pixel_y < 0) {
-				cmd_args_error("ogm analyze: bad pixel '%s'",
+				cmd_args_error("ogm analyze: bad --pixel '%s' "
+				               "(X,Y)",
 				               optarg);
 				return 2;
 			}
 			break;
 		case 'b':
-			o.bins = atoi(optarg);
+			if (cmd_args_int("analyze", "--bins", optarg, 2, 1000,
+			                 &o.bins))
+				return 2;
 			break;
 		case 't':
 			o.truth = optarg;
@@ -137,28 +135,22 @@ int cmd_analyze(int argc, char **argv)
 		case 'p':
 			o.pass = optarg;
 			break;
-		case 'j':
-			o.threads = atoi(optarg);
-			break;
-		case 'f':
-			o.overwrite = 1;
-			break;
-		case 'V':
-			o.no_verify = 1;
-			break;
-		case 'h':
-			usage(stdout);
-			return 0;
 		default:
-			usage(stderr);
-			return 2;
+			rc = cmd_args_common("analyze", ch, optarg, &com,
+			                     usage);
+			if (rc != CMD_ARGS_NEXT)
+				return rc;
 		}
 	}
-	out = cmd_args_output("analyze", out, argv + optind, argc - optind, 2);
+	out = cmd_args_output("analyze", com.out, argv + optind, argc - optind,
+	                      2);
 	if (!out) {
 		usage(stderr);
 		return 2;
 	}
+	o.threads = com.threads ? com.threads : o.threads;
+	o.overwrite = com.overwrite;
+	o.no_verify = com.no_verify;
 	o.input = argv[optind];
 	o.separated = argv[optind + 1];
 	err = analyze_run(&o, out, msg, sizeof(msg));

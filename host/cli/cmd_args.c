@@ -1,10 +1,13 @@
 /* cmd_args.c - option values the file commands share (cmd_args.h) */
 #include "cli/cmd_args.h"
 
+#include <ctype.h>
 #include <errno.h>
+#include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 
 #include "common/text.h" // ogm_text_put_terminal
 
@@ -16,7 +19,7 @@ int cmd_args_list(const char *s, double *v, int max)
 	while (*s && n < max) {
 		errno = 0;
 		v[n] = strtod(s, &end);
-		if (end == s || errno)
+		if (end == s || errno || !isfinite(v[n]))
 			return -1;
 		n++;
 		if (*end == ',')
@@ -26,6 +29,74 @@ int cmd_args_list(const char *s, double *v, int max)
 		s = end;
 	}
 	return *s ? -1 : n;
+}
+
+/* The whole of s one finite decimal number (strtod would also take
+ * leading blanks, hexadecimal, "inf" and "nan") */
+static int parse_number(const char *s, int whole, double *v)
+{
+	char *end;
+
+	if (!*s || isspace((unsigned char)*s) || strpbrk(s, "xX"))
+		return -1;
+	errno = 0;
+	*v = whole ? (double)strtol(s, &end, 10) : strtod(s, &end);
+	return !*end && !errno && isfinite(*v) ? 0 : -1;
+}
+
+int cmd_args_number(const char *cmd, const char *opt, const char *arg,
+                    double lo, double hi, double *v)
+{
+	if (parse_number(arg, 0, v) || *v < lo || *v > hi) {
+		cmd_args_error(
+		        "ogm %s: bad %s '%s': want a number from %g to %g", cmd,
+		        opt, arg, lo, hi);
+		return -1;
+	}
+	return 0;
+}
+
+int cmd_args_int(const char *cmd, const char *opt, const char *arg, long lo,
+                 long hi, int *v)
+{
+	double x;
+
+	if (parse_number(arg, 1, &x) || x < (double)lo || x > (double)hi) {
+		cmd_args_error("ogm %s: bad %s '%s': want a whole number from "
+		               "%ld to %ld",
+		               cmd, opt, arg, lo, hi);
+		return -1;
+	}
+	*v = (int)x;
+	return 0;
+}
+
+int cmd_args_common(const char *cmd, int ch, const char *arg,
+                    struct cmd_args_common *c, void (*usage)(FILE *))
+{
+	switch (ch) {
+	case 'o':
+		c->out = arg;
+		return CMD_ARGS_NEXT;
+	case 'j':
+		return cmd_args_int(cmd, "--threads", arg, 1, 64, &c->threads)
+		               ? 2
+		               : CMD_ARGS_NEXT;
+	case 'f':
+		c->overwrite = 1;
+		return CMD_ARGS_NEXT;
+	case 'V':
+		c->no_verify = 1;
+		return CMD_ARGS_NEXT;
+	case 'q':
+		c->quiet = 1;
+		return CMD_ARGS_NEXT;
+	case 'h':
+		usage(stdout);
+		return 0;
+	}
+	usage(stderr);
+	return 2;
 }
 
 /* One decimal number in [lo, hi] at *s, advancing it; -1 if none. */

@@ -2,9 +2,40 @@
 #ifndef OGM_CMD_ARGS_H
 #define OGM_CMD_ARGS_H
 
+#include <stdio.h>
+
 /* "a,b,c" -> up to max doubles in v; returns the count, or -1 for
  * anything else (an empty item, trailing text, more than max). */
 int cmd_args_list(const char *s, double *v, int max);
+
+/* A number option's value: the whole of arg one finite number in
+ * [lo, hi], else "ogm CMD: bad OPT 'ARG': want a number from LO to HI"
+ * on stderr and -1. OPT as the user spells it ("--margin"). */
+int cmd_args_number(const char *cmd, const char *opt, const char *arg,
+                    double lo, double hi, double *v);
+
+/* The same for a whole number ("2.5", "2abc" and "0x10" are refused). */
+int cmd_args_int(const char *cmd, const char *opt, const char *arg, long lo,
+                 long hi, int *v);
+
+/* The options the file commands share, wherever a command's getopt
+ * table has them: -o/--output, -j/--threads, --force, --no-verify,
+ * --no-progress and -h/--help, as 'o', 'j', 'f', 'V', 'q', 'h'. */
+struct cmd_args_common {
+	const char *out; /* NULL: not given */
+	int threads;     /* 1..64; 0: not given */
+	int overwrite;
+	int no_verify;
+	int quiet;
+};
+
+/* getopt_long's ch and optarg when the command's own options did not
+ * take them: CMD_ARGS_NEXT when taken into c, else the command's exit
+ * status -- 0 after usage(stdout) for help, 2 after the message for a
+ * bad value or after usage(stderr) for an unknown option. */
+#define CMD_ARGS_NEXT (-1)
+int cmd_args_common(const char *cmd, int ch, const char *arg,
+                    struct cmd_args_common *c, void (*usage)(FILE *));
 
 /* A camera region of interest's size, the one spelling of every command
  * that takes --roi: "N" (N x N) or "WxH", each in [lo, hi]. Returns 0, or

@@ -92,7 +92,7 @@ static int parse_args(int argc, char **argv, struct calibrate_args *a)
 	        {"profile", no_argument, NULL, 'p'},
 	        {"help", no_argument, NULL, 'h'},
 	        {NULL, 0, NULL, 0}};
-	int opt;
+	int opt, n;
 
 	memset(a, 0, sizeof(*a));
 	response_params_default(&a->rp);
@@ -116,23 +116,22 @@ static int parse_args(int argc, char **argv, struct calibrate_args *a)
 			}
 			break;
 		case 'l':
-			a->rp.lambda = atof(optarg);
+			if (cmd_args_number("calibrate", "--lambda", optarg, 0,
+			                    1e9, &a->rp.lambda))
+				return 2;
 			break;
 		case 'n':
-			a->rp.samples = (unsigned)atoi(optarg);
-			break;
-		case 'r': {
-			char *end;
-			unsigned long v = strtoul(optarg, &end, 10);
-			a->rp.refine = (unsigned)v;
-			if (end == optarg || *end || v > 50) {
-				cmd_args_error("ogm calibrate: --refine %s: "
-				               "0 to 50 passes",
-				               optarg);
+			if (cmd_args_int("calibrate", "--samples", optarg, 2,
+			                 1000000, &n))
 				return 2;
-			}
+			a->rp.samples = (unsigned)n;
 			break;
-		}
+		case 'r':
+			if (cmd_args_int("calibrate", "--refine", optarg, 0, 50,
+			                 &n))
+				return 2;
+			a->rp.refine = (unsigned)n;
+			break;
 		case 'p':
 			a->profile = 1;
 			break;

@@ -139,16 +139,12 @@ static int parse(int argc, char **argv, struct args *a)
 		case O_NOPROG:
 			co->progress = 0;
 			break;
-		case O_EVERY: {
-			char *end;
-			co->progress_every_s = strtod(optarg, &end);
-			if (*end || !(co->progress_every_s > 0)) {
-				fprintf(stderr, "ogm capture: --progress-every "
-				                "wants seconds > 0\n");
+		case O_EVERY:
+			if (cmd_args_number("capture", "--progress-every (s)",
+			                    optarg, 0.01, 86400,
+			                    &co->progress_every_s))
 				return 2;
-			}
 			break;
-		}
 		case O_FAULT:
 			if (co->nfaults == 8) {
 				fprintf(stderr, "ogm capture: at most 8 "

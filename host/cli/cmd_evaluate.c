@@ -1,11 +1,9 @@
 /* cmd_evaluate.c - `ogm evaluate SEPARATED OUT`: options and usage of the
  * evaluation engine (process/evaluate.h) */
-#include <errno.h>
 #include <getopt.h>
 #include <stdio.h>
-#include <stdlib.h>
 
-#include "cli/cmd_args.h" // cmd_args_output
+#include "cli/cmd_args.h" // cmd_args_common
 #include "cli/commands.h"
 #include "util/log.h"      // log_progress
 #include "common/errmsg.h" // ogm_errmsg_status
@@ -65,18 +63,16 @@ int cmd_evaluate(int argc, char **argv)
 	        {NULL, 0, NULL, 0},
 	};
 	struct evaluate_opts o;
+	struct cmd_args_common com = {0};
 	struct log_progress pr;
-	char msg[1024], *end;
-	const char *out = NULL;
-	int ch, err, quiet = 0;
+	char msg[1024];
+	const char *out;
+	int ch, err, rc;
 
 	evaluate_opts_default(&o);
 	optind = 0; /* glibc: full reinit, a command may run more than once */
-	while ((ch = getopt_long(argc, argv, "ho:", opts, NULL)) != -1) {
+	while ((ch = getopt_long(argc, argv, "hj:o:", opts, NULL)) != -1) {
 		switch (ch) {
-		case 'o':
-			out = optarg;
-			break;
 		case 'd':
 			o.dataset = optarg;
 			break;
@@ -94,48 +90,30 @@ int cmd_evaluate(int argc, char **argv)
 			break;
 		case 'T':
 		case 'P':
-			errno = 0;
-			(ch == 'T' ? &o.theta_deg : &o.phi_deg)[0] =
-			        strtod(optarg, &end);
-			if (*end || errno || !*optarg) {
-				cmd_args_error("ogm evaluate: bad angle '%s'",
-				               optarg);
+			if (cmd_args_number(
+			            "evaluate", ch == 'T' ? "--theta" : "--phi",
+			            optarg, -360, 360,
+			            ch == 'T' ? &o.theta_deg : &o.phi_deg))
 				return 2;
-			}
 			break;
-		case 'j':
-			o.threads = atoi(optarg);
-			if (o.threads < 1 || o.threads > 64) {
-				cmd_args_error(
-				        "ogm evaluate: bad --threads '%s'",
-				        optarg);
-				return 2;
-			}
-			break;
-		case 'f':
-			o.overwrite = 1;
-			break;
-		case 'V':
-			o.no_verify = 1;
-			break;
-		case 'q':
-			quiet = 1;
-			break;
-		case 'h':
-			usage(stdout);
-			return 0;
 		default:
-			usage(stderr);
-			return 2;
+			rc = cmd_args_common("evaluate", ch, optarg, &com,
+			                     usage);
+			if (rc != CMD_ARGS_NEXT)
+				return rc;
 		}
 	}
-	out = cmd_args_output("evaluate", out, argv + optind, argc - optind, 1);
+	out = cmd_args_output("evaluate", com.out, argv + optind, argc - optind,
+	                      1);
 	if (!out || (!o.dataset && !o.crossed) || (o.dataset && o.crossed)) {
 		usage(stderr);
 		return 2;
 	}
+	o.threads = com.threads ? com.threads : o.threads;
+	o.overwrite = com.overwrite;
+	o.no_verify = com.no_verify;
 	o.separated = argv[optind];
-	log_progress_start(&pr, "directions", quiet ? 0 : -1, 0);
+	log_progress_start(&pr, "directions", com.quiet ? 0 : -1, 0);
 	o.progress = log_progress_step;
 	o.progress_ctx = &pr;
 	err = evaluate_run(&o, out, msg, sizeof(msg));

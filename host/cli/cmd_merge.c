@@ -132,7 +132,7 @@ static int parse_args(int argc, char **argv, struct merge_args *a)
 	        {"baseline", no_argument, NULL, 'b'},
 	        {"help", no_argument, NULL, 'h'},
 	        {NULL, 0, NULL, 0}};
-	int opt;
+	int opt, n;
 
 	memset(a, 0, sizeof(*a));
 	a->sensor[0] = a->sensor[1] = 1;
@@ -155,12 +155,20 @@ static int parse_args(int argc, char **argv, struct merge_args *a)
 			}
 			break;
 		case 'd':
-			if (a->ndark == HDR_MAX_FRAMES)
+			if (a->ndark == HDR_MAX_FRAMES) {
+				fprintf(stderr,
+				        "ogm merge: more than %d --dark "
+				        "frames\n",
+				        HDR_MAX_FRAMES);
 				return 2;
+			}
 			a->darks[a->ndark++] = optarg;
 			break;
 		case 'D':
-			a->dark_count = (unsigned)atoi(optarg);
+			if (cmd_args_int("merge", "--dark-count", optarg, 1,
+			                 1000000, &n))
+				return 2;
+			a->dark_count = (unsigned)n;
 			break;
 		case 's':
 			if (cmd_args_list(optarg, a->sensor, 4) != 4) {
@@ -178,10 +186,14 @@ static int parse_args(int argc, char **argv, struct merge_args *a)
 			a->flat_field = 1;
 			break;
 		case 'm':
-			a->margin = atof(optarg);
+			if (cmd_args_number("merge", "--margin", optarg, 0,
+			                    0.99, &a->margin))
+				return 2;
 			break;
 		case 'n':
-			a->min_snr = atof(optarg);
+			if (cmd_args_number("merge", "--min-snr", optarg, 0,
+			                    1e9, &a->min_snr))
+				return 2;
 			break;
 		case 'r':
 			a->response = optarg;

@@ -109,10 +109,14 @@ static int parse_args(int argc, char **argv, struct normalize_params *np,
 			break;
 		}
 		case 'w':
-			np->min_white = atof(optarg);
+			if (cmd_args_number("normalize", "--min-white", optarg,
+			                    0, 1e12, &np->min_white))
+				return 2;
 			break;
 		case 'x':
-			np->max_dark_fraction = atof(optarg);
+			if (cmd_args_number("normalize", "--max-dark", optarg,
+			                    0, 1, &np->max_dark_fraction))
+				return 2;
 			break;
 		case 'V':
 			*no_verify = 1;

@@ -1,14 +1,11 @@
 /* cmd_remerge.c - `ogm remerge DATASET -o OUT`: a capture's kept brackets
  * merged again with other settings (process/remerge.h) */
-#include <errno.h>
 #include <limits.h>
 #include <getopt.h>
-#include <math.h>
 #include <stdio.h>
-#include <stdlib.h>
 #include <string.h>
 
-#include "cli/cmd_args.h" // cmd_args_list
+#include "cli/cmd_args.h" // cmd_args_common
 #include "cli/commands.h"
 #include "common/errmsg.h" // ogm_errmsg_status
 #include "common/text.h"   // ogm_text_terminal
@@ -51,24 +48,9 @@ static void usage(FILE *f)
 	        "written), 2 usage.\n");
 }
 
-static int number(const char *opt, const char *s, double lo, double hi,
-                  double *v)
-{
-	char *end;
-
-	errno = 0;
-	*v = strtod(s, &end);
-	if (!*s || *end || errno || !isfinite(*v) || *v < lo || *v > hi) {
-		cmd_args_error("ogm remerge: %s '%s': need a number in %g..%g",
-		               opt, s, lo, hi);
-		return -1;
-	}
-	return 0;
-}
-
-/* -1 to go on, else the exit status. */
+/* CMD_ARGS_NEXT to go on, else the exit status. */
 static int parse(int argc, char **argv, struct remerge_opts *o,
-                 const char **dataset, const char **out, int *quiet)
+                 const char **dataset, struct cmd_args_common *com)
 {
 	static const struct option opts[] = {
 	        {"output", required_argument, NULL, 'o'},
@@ -80,14 +62,11 @@ static int parse(int argc, char **argv, struct remerge_opts *o,
 	        {"no-progress", no_argument, NULL, 'q'},
 	        {"help", no_argument, NULL, 'h'},
 	        {NULL, 0, NULL, 0}};
-	int c;
+	int c, rc;
 
 	optind = 0; /* glibc: full reinit */
 	while ((c = getopt_long(argc, argv, "o:p:s:h", opts, NULL)) != -1) {
 		switch (c) {
-		case 'o':
-			*out = optarg;
-			break;
 		case 'P':
 			o->pass = optarg;
 			break;
@@ -108,31 +87,28 @@ static int parse(int argc, char **argv, struct remerge_opts *o,
 			o->have_sensor = 1;
 			break;
 		case 'm':
-			if (number("--margin", optarg, 0, 0.5, &o->margin))
+			if (cmd_args_number("remerge", "--margin", optarg, 0,
+			                    0.5, &o->margin))
 				return 2;
 			break;
 		case 'n':
-			if (number("--min-snr", optarg, 0, 1e9, &o->min_snr))
+			if (cmd_args_number("remerge", "--min-snr", optarg, 0,
+			                    1e9, &o->min_snr))
 				return 2;
 			break;
-		case 'q':
-			*quiet = 1;
-			break;
-		case 'h':
-			usage(stdout);
-			return 0;
 		default:
-			usage(stderr);
-			return 2;
+			rc = cmd_args_common("remerge", c, optarg, com, usage);
+			if (rc != CMD_ARGS_NEXT)
+				return rc;
 		}
 	}
-	if (optind != argc - 1 || !*out) {
+	if (optind != argc - 1 || !com->out) {
 		fprintf(stderr, "ogm remerge: need DATASET and -o OUT\n");
 		usage(stderr);
 		return 2;
 	}
 	*dataset = argv[optind];
-	return -1;
+	return CMD_ARGS_NEXT;
 }
 
 int cmd_remerge(int argc, char **argv)
@@ -140,15 +116,17 @@ int cmd_remerge(int argc, char **argv)
 	struct remerge_opts o;
 	struct remerge_stats st;
 	struct log_progress pr;
-	const char *dataset = NULL, *out = NULL;
+	struct cmd_args_common com = {0};
+	const char *dataset = NULL, *out;
 	char msg[PATH_MAX + 512];
-	int quiet = 0, rc, err;
+	int rc, err;
 
 	remerge_opts_default(&o);
-	rc = parse(argc, argv, &o, &dataset, &out, &quiet);
-	if (rc >= 0)
+	rc = parse(argc, argv, &o, &dataset, &com);
+	if (rc != CMD_ARGS_NEXT)
 		return rc;
-	log_progress_start(&pr, "brackets", quiet ? 0 : -1, 0);
+	out = com.out;
+	log_progress_start(&pr, "brackets", com.quiet ? 0 : -1, 0);
 	o.progress = log_progress_step;
 	o.progress_ctx = &pr;
 	err = remerge_run(dataset, out, &o, &st, msg, sizeof msg);

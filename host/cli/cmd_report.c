@@ -1,12 +1,10 @@
 /* cmd_report.c - `ogm report OUT`: options and usage of the HTML report
  * (process/report.h) */
-#include <errno.h>
 #include <getopt.h>
 #include <stdio.h>
-#include <stdlib.h>
 #include <string.h>
 
-#include "cli/cmd_args.h" // cmd_args_output
+#include "cli/cmd_args.h" // cmd_args_common
 #include "cli/commands.h"
 #include "util/log.h"      // log_progress
 #include "common/errmsg.h" // ogm_errmsg_status
@@ -61,27 +59,15 @@ static void usage(FILE *f)
  * (said on stderr). */
 static int relight_option(int ch, const char *arg, struct report_opts *o)
 {
-	char *end;
-	long v;
-
 	if (ch == 'R' && (!strcmp(arg, "full") || !strcmp(arg, "auto"))) {
 		o->relight_max = arg[0] == 'f' ? REPORT_RELIGHT_FULL : 0;
 		return 0;
 	}
-	errno = 0;
-	v = strtol(arg, &end, 10);
-	if (!*arg || *end || errno || v < 1 ||
-	    v > (ch == 'R' ? 4096 : 100000)) {
-		fprintf(stderr,
-		        ch == 'R' ? "ogm report: --relight-size '%s': want "
-		                    "1..4096 pixels, full or auto\n"
-		                  : "ogm report: --relight-budget '%s': want "
-		                    "1..100000 MB\n",
-		        arg);
-		return -1;
-	}
-	*(ch == 'R' ? &o->relight_max : &o->relight_budget_mb) = (int)v;
-	return 0;
+	if (ch == 'R')
+		return cmd_args_int("report", "--relight-size", arg, 1, 4096,
+		                    &o->relight_max);
+	return cmd_args_int("report", "--relight-budget", arg, 1, 100000,
+	                    &o->relight_budget_mb);
 }
 
 int cmd_report(int argc, char **argv)
@@ -105,18 +91,16 @@ int cmd_report(int argc, char **argv)
 	        {NULL, 0, NULL, 0},
 	};
 	struct report_opts o;
+	struct cmd_args_common com = {0};
 	struct log_progress pr;
-	char msg[1024], *end;
-	const char *out = NULL;
-	int ch, err, have_t = 0, have_p = 0, quiet = 0;
+	char msg[1024];
+	const char *out;
+	int ch, err, rc, have_t = 0, have_p = 0;
 
 	report_opts_default(&o);
 	optind = 0; /* glibc: full reinit, a command may run more than once */
 	while ((ch = getopt_long(argc, argv, "ho:", opts, NULL)) != -1) {
 		switch (ch) {
-		case 'o':
-			out = optarg;
-			break;
 		case 's':
 			o.separated = optarg;
 			break;
@@ -137,14 +121,11 @@ int cmd_report(int argc, char **argv)
 			break;
 		case 'T':
 		case 'P':
-			errno = 0;
-			*(ch == 'T' ? &o.theta_deg : &o.phi_deg) =
-			        strtod(optarg, &end);
-			if (!*optarg || *end || errno) {
-				cmd_args_error("ogm report: bad angle '%s'",
-				               optarg);
+			if (cmd_args_number(
+			            "report", ch == 'T' ? "--theta" : "--phi",
+			            optarg, -360, 360,
+			            ch == 'T' ? &o.theta_deg : &o.phi_deg))
 				return 2;
-			}
 			*(ch == 'T' ? &have_t : &have_p) = 1;
 			break;
 		case 'R':
@@ -152,30 +133,22 @@ int cmd_report(int argc, char **argv)
 			if (relight_option(ch, optarg, &o))
 				return 2;
 			break;
-		case 'f':
-			o.overwrite = 1;
-			break;
-		case 'V':
-			o.no_verify = 1;
-			break;
-		case 'q':
-			quiet = 1;
-			break;
-		case 'h':
-			usage(stdout);
-			return 0;
 		default:
-			usage(stderr);
-			return 2;
+			rc = cmd_args_common("report", ch, optarg, &com, usage);
+			if (rc != CMD_ARGS_NEXT)
+				return rc;
 		}
 	}
-	out = cmd_args_output("report", out, argv + optind, argc - optind, 0);
+	out = cmd_args_output("report", com.out, argv + optind, argc - optind,
+	                      0);
 	if (!out || !o.separated || !o.analysis || have_t != have_p) {
 		usage(stderr);
 		return 2;
 	}
+	o.overwrite = com.overwrite;
+	o.no_verify = com.no_verify;
 	o.have_direction = have_t;
-	log_progress_start(&pr, "stages", quiet ? 0 : -1, 0);
+	log_progress_start(&pr, "stages", com.quiet ? 0 : -1, 0);
 	o.progress = log_progress_step;
 	o.progress_ctx = &pr;
 	err = report_run(&o, out, msg, sizeof(msg));

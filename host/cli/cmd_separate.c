@@ -1,13 +1,10 @@
 /* cmd_separate.c - `ogm separate IN OUT`: options and usage of the
  * separation engine (process/separate.h) */
-#include <errno.h>
 #include <getopt.h>
-#include <math.h>
 #include <stdio.h>
-#include <stdlib.h>
 #include <string.h>
 
-#include "cli/cmd_args.h" // cmd_args_output
+#include "cli/cmd_args.h" // cmd_args_common
 #include "cli/commands.h"
 #include "util/log.h"      // log_progress
 #include "common/errmsg.h" // ogm_errmsg_status
@@ -93,23 +90,11 @@ static void usage(FILE *f)
 	        "written), 2 usage.\n");
 }
 
-static int parse_double(const char *s, double *out)
-{
-	char *end;
-	errno = 0;
-	*out = strtod(s, &end);
-	return (*s && !*end && errno == 0 && isfinite(*out)) ? 0 : -1;
-}
-
 /* A number option's value, or 2 after saying which option was bad. */
 static int number(const char *name, const char *arg, double lo, double hi,
                   double *v)
 {
-	if (parse_double(arg, v) || *v < lo || *v > hi) {
-		cmd_args_error("ogm separate: bad --%s '%s'", name, arg);
-		return 2;
-	}
-	return 0;
+	return cmd_args_number("separate", name, arg, lo, hi, v) ? 2 : 0;
 }
 
 /* The value of one option with an argument into o: 0, or 2 after the
@@ -152,20 +137,13 @@ static int set_option(struct separate_opts *o, int ch, const char *arg)
 		}
 		return 0;
 	case 'k':
-		return number("k", arg, -10, 100, &o->k);
+		return number("--k", arg, -10, 100, &o->k);
 	case 'g':
-		return number("grey-tol", arg, 0, 1, &o->grey_tol);
+		return number("--grey-tol", arg, 0, 1, &o->grey_tol);
 	case 'C':
-		return number("chroma-k", arg, -10, 100, &o->chroma_k);
-	case 'j':
-		if (parse_double(arg, &x) || x < 1 || x > 64 || x != floor(x)) {
-			cmd_args_error("ogm separate: bad --threads '%s'", arg);
-			return 2;
-		}
-		o->threads = (int)x;
-		return 0;
+		return number("--chroma-k", arg, -10, 100, &o->chroma_k);
 	case 'm':
-		if (number("mem-mb", arg, 1, 1e6, &x))
+		if (number("--mem-mb", arg, 1, 1e6, &x))
 			return 2;
 		o->mem_budget = (size_t)(x * 1048576.0);
 		return 0;
@@ -202,33 +180,19 @@ int cmd_separate(int argc, char **argv)
 	        {NULL, 0, NULL, 0},
 	};
 	struct separate_opts o;
+	struct cmd_args_common com = {0};
 	struct log_progress pr;
 	char msg[1024];
-	const char *out = NULL;
-	int ch, have_k = 0, have_method = 0, have_rule = 0, err, quiet = 0;
+	const char *out;
+	int ch, have_k = 0, have_method = 0, have_rule = 0, err, rc;
 
 	separate_opts_default(&o);
 	optind = 0; /* glibc: full reinit, a command may run more than once */
 	while ((ch = getopt_long(argc, argv, "hj:o:", opts, NULL)) != -1) {
 		switch (ch) {
-		case 'o':
-			out = optarg;
-			break;
 		case 'p':
 			o.pass = optarg;
 			break;
-		case 'f':
-			o.overwrite = 1;
-			break;
-		case 'V':
-			o.no_verify = 1;
-			break;
-		case 'q':
-			quiet = 1;
-			break;
-		case 'h':
-			usage(stdout);
-			return 0;
 		case 'L':
 			for (int i = 0; separate_method_names[i]; i++)
 				printf("%s\n", separate_method_names[i]);
@@ -239,7 +203,6 @@ int cmd_separate(int argc, char **argv)
 		case 'k':
 		case 'g':
 		case 'C':
-		case 'j':
 		case 'm':
 		case 'z':
 			if (set_option(&o, ch, optarg))
@@ -249,15 +212,21 @@ int cmd_separate(int argc, char **argv)
 			have_rule |= ch == 'c' || ch == 't';
 			break;
 		default:
-			usage(stderr);
-			return 2;
+			rc = cmd_args_common("separate", ch, optarg, &com,
+			                     usage);
+			if (rc != CMD_ARGS_NEXT)
+				return rc;
 		}
 	}
-	out = cmd_args_output("separate", out, argv + optind, argc - optind, 1);
+	out = cmd_args_output("separate", com.out, argv + optind, argc - optind,
+	                      1);
 	if (!out) {
 		usage(stderr);
 		return 2;
 	}
+	o.threads = com.threads ? com.threads : o.threads;
+	o.overwrite = com.overwrite;
+	o.no_verify = com.no_verify;
 	if (have_method && have_rule) {
 		fprintf(stderr, "ogm separate: give --method or --color-split/"
 		                "--threshold, not both (each combination of "
@@ -266,7 +235,7 @@ int cmd_separate(int argc, char **argv)
 	}
 	if (!have_k)
 		o.k = separate_default_k(&o);
-	log_progress_start(&pr, "rows", quiet ? 0 : -1, 0);
+	log_progress_start(&pr, "rows", com.quiet ? 0 : -1, 0);
 	o.progress = log_progress_step;
 	o.progress_ctx = &pr;
 	err = separate_run(argv[optind], out, &o, msg, sizeof(msg));

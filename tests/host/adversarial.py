@@ -285,6 +285,59 @@ def usage_cases():
              bad], 2, "--roi N or WxH", INPUTS)
 
 
+# Every number-valued option of every file command, with the arguments that
+# make the command run otherwise: (command words before, option, words after)
+NUMBER_OPTIONS = [
+    (["separate"], o, [at("in"), "-o", at("num-out")])
+    for o in ("--k", "--grey-tol", "--chroma-k", "--mem-mb", "--threads")
+] + [
+    (["analyze"], o, [at("in"), at("sep"), "-o", at("num-out")])
+    for o in ("--theta", "--phi", "--fig-phi", "--bins", "--threads")
+] + [
+    (["evaluate", "--crossed", at("in"), "--sample", at("in")], o,
+     [at("sep"), "-o", at("num-out")])
+    for o in ("--theta", "--phi", "--threads")
+] + [
+    (["report", "--separated", at("sep"), "--analysis", at("an")], o,
+     ["-o", at("num-out")])
+    for o in ("--theta", "--phi", "--relight-size", "--relight-budget")
+] + [
+    (["merge", "-o", at("num-out.exr")], o,
+     [at("in", "t000_p000.exr")])
+    for o in ("--dark-count", "--margin", "--min-snr")
+] + [
+    (["normalize", "-o", at("num-out.exr")], o,
+     [at("in", "t000_p000.exr"), at("in", "t010_p000.exr")])
+    for o in ("--min-white", "--max-dark")
+] + [
+    (["calibrate", "-o", at("num-out.json")], o,
+     [at("in", "t000_p000.exr"), at("in", "t010_p000.exr")])
+    for o in ("--lambda", "--samples", "--refine")
+] + [
+    (["remerge", "-o", at("num-out")], o, [at("in")])
+    for o in ("--margin", "--min-snr")
+] + [(["capture", "--check"], "--progress-every", [])]
+
+
+def number_cases():
+    """A number option's value is the whole argument, one finite number in
+    the option's range: trailing text, blanks, hex, nan, an empty string
+    and out-of-range values are usage errors naming the option, before
+    anything is written -- atoi() and atof() took "2abc" as 2 and "" as 0
+    (a valid margin)."""
+    for pre, opt, post in NUMBER_OPTIONS:
+        for bad in ("2abc", " 2", "0x10", "nan", "", "-1e9", "1e13"):
+            # a new output name per case: nothing may be created there
+            global count
+            new = at("num-out-%d" % count)
+            args = [a.replace(at("num-out"), new)
+                    for a in pre + [opt, bad] + post]
+            case("%s %s '%s'" % (pre[0], opt, bad), args, 2, [opt, "bad"],
+                 INPUTS, after=lambda: not any(
+                     n.startswith(os.path.basename(new))
+                     for n in os.listdir(ROOT)))
+
+
 def enospc_cases():
     """A real full filesystem: a 16 KiB tmpfs mounted over the output's
     folder in a private mount namespace (unshare -rm: no root needed where
@@ -601,6 +654,7 @@ def main():
         control_cases()
         single_file_cases()
         usage_cases()
+        number_cases()
         enospc_cases()
         signal_cases()
         concurrency_cases()
