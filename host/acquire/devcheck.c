@@ -1,8 +1,12 @@
 /* devcheck.c - the plan against the camera it names (see devcheck.h) */
 #include "acquire/devcheck.h"
 
+#include <ctype.h>
+#include <errno.h>
+#include <math.h>
 #include <stdint.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "camera/camera.h"
@@ -66,8 +70,45 @@ static int is_choice(const struct camera_control *c, const char *value)
 	return 0;
 }
 
+/* The whole of s one finite decimal number, whole when whole is set */
+static int parse_number(const char *s, int whole, double *v)
+{
+	char *end;
+
+	if (!*s || isspace((unsigned char)*s) || strpbrk(s, "xX"))
+		return -1;
+	errno = 0;
+	*v = strtod(s, &end);
+	return *end || errno || !isfinite(*v) || (whole && *v != floor(*v)) ? -1
+	                                                                    : 0;
+}
+
+/* A numeric or boolean control's value within what the camera reports:
+ * NULL, or what it wants instead (so a typo fails at --check, not when
+ * the camera is opened for the capture). */
+static const char *bad_value(const struct camera_control *c, const char *v)
+{
+	double x, lim;
+
+	if (c->type == CAMERA_CTRL_BOOL)
+		return strcmp(v, "0") && strcmp(v, "1") && strcmp(v, "true") &&
+		                       strcmp(v, "false")
+		               ? "0, 1, true or false"
+		               : NULL;
+	if (c->type != CAMERA_CTRL_INT && c->type != CAMERA_CTRL_FLOAT)
+		return NULL;
+	if (parse_number(v, c->type == CAMERA_CTRL_INT, &x))
+		return c->type == CAMERA_CTRL_INT ? "a whole number"
+		                                  : "a number";
+	if ((*c->min && !parse_number(c->min, 0, &lim) && x < lim) ||
+	    (*c->max && !parse_number(c->max, 0, &lim) && x > lim))
+		return "in its range";
+	return NULL;
+}
+
 /* Each of the plan's camera controls is one the camera has, settable, and
- * (for a menu) one of its choices; nothing is set. */
+ * (for a menu) one of its choices, (for a number) in its range; nothing is
+ * set. */
 static int check_controls(const struct plan *p, struct camera *cam, char *msg,
                           size_t len)
 {
@@ -85,6 +126,14 @@ static int check_controls(const struct plan *p, struct camera *cam, char *msg,
 			        msg, len, OGM_ERR_NOT_SUPPORTED,
 			        "camera %s: control %s is read-only", p->camera,
 			        pc->name);
+		const char *want = bad_value(&c, pc->value);
+		if (want)
+			return ogm_errmsg_set(msg, len, OGM_ERR_RANGE,
+			                      "camera %s: control %s: '%s' is "
+			                      "not %s (%s..%s)",
+			                      p->camera, pc->name, pc->value,
+			                      want, *c.min ? c.min : "?",
+			                      *c.max ? c.max : "?");
 		if (c.type == CAMERA_CTRL_ENUM && !is_choice(&c, pc->value)) {
 			for (char *s = c.choices; (s = strchr(s, '\n'));)
 				*s = '|';

@@ -37,7 +37,9 @@
  */
 #include <arpa/inet.h>
 #include <ctype.h>
+#include <errno.h>
 #include <glob.h>
+#include <limits.h>
 #include <math.h>
 #include <netinet/in.h>
 #include <stdio.h>
@@ -310,12 +312,27 @@ static int set_widget(struct camera *cam, const char *name, const char *val)
 	} else if (t == GP_WIDGET_TEXT) {
 		r = gp_widget_set_value(w, val);
 	} else if (t == GP_WIDGET_TOGGLE || t == GP_WIDGET_DATE) {
-		int v = atoi(val);
-		r = gp_widget_set_value(w, &v);
+		char *end;
+		errno = 0;
+		long v = strtol(val, &end, 10);
+		if (!*val || *end || errno || v < 0 ||
+		    v > (t == GP_WIDGET_TOGGLE ? 1 : INT_MAX)) {
+			gp_widget_free(w);
+			return camera_fail(cam, OGM_ERR_RANGE,
+			                   "gphoto2: %s: %s wants %s, not '%s'",
+			                   g->model, name,
+			                   t == GP_WIDGET_TOGGLE
+			                           ? "0 or 1"
+			                           : "seconds since 1970",
+			                   val);
+		}
+		int iv = (int)v;
+		r = gp_widget_set_value(w, &iv);
 	} else if (t == GP_WIDGET_RANGE) {
-		float v = strtof(val, NULL), lo, hi, inc;
+		char *end;
+		float v = strtof(val, &end), lo, hi, inc;
 		gp_widget_get_range(w, &lo, &hi, &inc);
-		if (v < lo || v > hi) {
+		if (!*val || *end || !isfinite(v) || v < lo || v > hi) {
 			gp_widget_free(w);
 			return camera_fail(
 			        cam, OGM_ERR_RANGE,

@@ -94,7 +94,8 @@ def long_software(sim, ogm):
         # camera controls: a value the camera does not offer, and a name
         # it does not have, are refused by --check, named
         for ctl, want in (("f-number: f/9", "not one of its choices"),
-                          ("nosuch: 1", "control nosuch")):
+                          ("nosuch: 1", "control nosuch"),
+                          ("bulb: abc", "is not 0, 1, true or false")):
             with open(os.path.join(d, "ctl.yaml"), "w") as f:
                 f.write('camera: {uri: "gphoto2:ptpip:127.0.0.1:%d", '
                         'roi: [16, 16], trigger: software, '
@@ -109,6 +110,14 @@ def long_software(sim, ogm):
             if c.returncode != 1 or want not in c.stdout:
                 errs.append("--check with controls {%s}: exit %d, %s"
                             % (ctl, c.returncode, c.stdout.strip()[-200:]))
+        # `ogm camera --set` of a toggle: the whole value, 0 or 1 (atoi
+        # took "abc" as 0 and set it)
+        c = subprocess.run([ogm, "camera", "gphoto2:ptpip:127.0.0.1:%d" % port,
+                            "--set", "bulb=abc"], stdout=subprocess.PIPE,
+                           stderr=subprocess.STDOUT, text=True, timeout=60)
+        if c.returncode != 1 or "wants 0 or 1, not 'abc'" not in c.stdout:
+            errs.append("camera --set bulb=abc: exit %d, %s"
+                        % (c.returncode, c.stdout.strip()[-200:]))
         ds = os.path.join(d, "ds")
         r = subprocess.run([ogm, "capture", "--controller", "sim:" + link,
                             "--sim", ep, "-y", "--no-progress", "-o", ds,
