@@ -65,17 +65,9 @@ def main():
     ogm = sys.argv[1]
     os.environ["OGM_NO_FSYNC"] = "1"
     with ogmtest.scratch("ogm-v1-") as d:
-        plan = os.path.join(d, "plan.yaml")
-        with open(plan, "w") as f:
-            f.write("directions: [[15, 180], [30, 90], [45, 0]]\n"
-                    "exposures: [1/400, 1/50, 1/8]\n")
-        demo = os.path.join(d, "demo")
-        rc, o, e = run([ogm, "demo", "--plan", plan, "--roi", "16", "-o",
-                        demo])
-        if rc:
-            fail("demo: exit %d\n%s%s" % (rc, o, e))
+        ds = ogmtest.small_demo(ogm, d)
+        if not ds:
             return
-        ds = os.path.join(demo, "dataset")
         v1 = os.path.join(d, "v1")
         shutil.copytree(ds, v1)
         os.unlink(os.path.join(v1, ".ogm-lock"))

@@ -96,6 +96,23 @@ def stop_sim(p):
         return None
 
 
+def small_demo(ogm, d, extra=()):
+    """`ogm demo` of three directions x three exposures on a 16-pixel ROI
+    into d/demo (extra: more demo options): its dataset's path, or None
+    after fail()."""
+    plan = os.path.join(d, "plan.yaml")
+    with open(plan, "w") as f:
+        f.write("directions: [[15, 180], [30, 90], [45, 0]]\n"
+                "exposures: [1/400, 1/50, 1/8]\n")
+    demo = os.path.join(d, "demo")
+    rc, o, e = run([ogm, "demo", "--plan", plan, "--roi", "16"] +
+                   list(extra) + ["-o", demo])
+    if rc:
+        fail("demo: exit %d\n%s%s" % (rc, o, e))
+        return None
+    return os.path.join(demo, "dataset")
+
+
 def main(body):
     """Run the test's body, print the failure count, exit 1 on any."""
     body()

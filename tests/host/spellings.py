@@ -51,17 +51,9 @@ def main():
     ogm = sys.argv[1]
     os.environ["OGM_NO_FSYNC"] = "1"
     with ogmtest.scratch("ogm-spellings-") as d:
-        plan = os.path.join(d, "plan.yaml")
-        with open(plan, "w") as f:
-            f.write("directions: [[15, 180], [30, 90], [45, 0]]\n"
-                    "exposures: [1/400, 1/50, 1/8]\n")
-        demo = os.path.join(d, "demo")
-        rc, o, e = run([ogm, "demo", "--plan", plan, "--roi", "16",
-                        "--polarized", "-o", demo])
-        if rc:
-            fail("demo: exit %d\n%s%s" % (rc, o, e))
+        ds = ogmtest.small_demo(ogm, d, ["--polarized"])
+        if not ds:
             return
-        ds = os.path.join(demo, "dataset")
         p = lambda name: os.path.join(d, name)
 
         both("separate", [ogm, "separate", ds, "-o", p("s1")],
