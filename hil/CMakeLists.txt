@@ -29,6 +29,7 @@ pkg_check_modules(GPIOD REQUIRED IMPORTED_TARGET libgpiod>=2)
 find_package(Threads REQUIRED) # usb_gadget.c bridges FunctionFS with threads
 add_library(ogm_hil STATIC plant.c vcd.c faultscript.c camctl.c simrig.c
 	serve.c simhost.c scenario.c benchpins.c usb_gadget.c gvcam.c ptpcam.c ptpip.c ptpusb.c
+	rxbuf.c
 	usbip.c uvcdev.c)
 # The firmware root only for "board/pins.h" (and sim_port.h's use of it):
 # as -iquote, so its sched.h cannot shadow <sched.h> (pthread.h).

@@ -21,6 +21,7 @@
 #include "ogm_err.h"
 #include "ptpcam.h"
 #include "ptpip.h"
+#include "rxbuf.h" // the connections' input
 #include "simrig.h"
 
 /* PTP/IP packet types */
@@ -45,10 +46,9 @@ enum {
 #define UNPLUG_S 3         /* wall seconds the drop fault refuses clients */
 
 struct conn {
-	int fd;      /* -1 unused */
-	int role;    /* 0 unknown, 1 command, 2 event */
-	uint8_t *in; /* partial packet */
-	size_t in_len, in_cap;
+	int fd;          /* -1 unused */
+	int role;        /* 0 unknown, 1 command, 2 event */
+	struct rxbuf in; /* partial packet */
 	struct simrig_buf out;
 };
 
@@ -134,7 +134,7 @@ static void close_conn(struct conn *c)
 		close(c->fd);
 	c->fd = -1;
 	c->role = 0;
-	c->in_len = 0;
+	c->in.len = 0;
 	c->out.len = 0;
 }
 
@@ -191,13 +191,12 @@ static void on_unplug(void *ctx)
 static void take_over(struct conn *dst, struct conn *src, int role)
 {
 	close_conn(dst);
-	free(dst->in);
+	free(dst->in.data);
 	simrig_buf_free(&dst->out);
 	*dst = *src;
 	dst->role = role;
 	src->fd = -1;
-	src->in = NULL;
-	src->in_cap = src->in_len = 0;
+	src->in = (struct rxbuf){0};
 	src->out = (struct simrig_buf){0};
 }
 
@@ -306,15 +305,14 @@ static void on_packet(struct ptpip *p, struct conn *c, uint32_t type,
 static int read_conn(struct ptpip *p, struct conn *c)
 {
 	for (;;) {
-		if (c->in_len >= 8) {
-			uint32_t len = ptpcam_get32(c->in);
+		if (c->in.len >= 8) {
+			uint32_t len = ptpcam_get32(c->in.data);
 			if (len < 8 || len > PKT_MAX)
 				return -1;
-			if (c->in_len >= len) {
-				uint8_t *pkt = c->in;
-				size_t rest = c->in_len - len;
-				c->in = NULL;
-				c->in_len = c->in_cap = 0;
+			if (c->in.len >= len) {
+				uint8_t *pkt = c->in.data;
+				size_t rest = c->in.len - len;
+				c->in = (struct rxbuf){0};
 				on_packet(p, c, ptpcam_get32(pkt + 4), pkt + 8,
 				          len - 8);
 				if (c->fd < 0) { /* moved to another slot */
@@ -322,42 +320,27 @@ static int read_conn(struct ptpip *p, struct conn *c)
 					return 0;
 				}
 				if (rest) {
-					c->in = malloc(rest);
-					if (!c->in) {
+					c->in.data = malloc(rest);
+					if (!c->in.data) {
 						free(pkt);
 						return -1;
 					}
-					memcpy(c->in, pkt + len, rest);
-					c->in_len = c->in_cap = rest;
+					memcpy(c->in.data, pkt + len, rest);
+					c->in.len = c->in.cap = rest;
 				}
 				free(pkt);
 				continue;
 			}
 		}
-		size_t need = c->in_len < 8 ? 8 : ptpcam_get32(c->in);
-		if (need > c->in_cap) {
-			uint8_t *b = realloc(c->in, need);
-			if (!b)
-				return -1;
-			c->in = b;
-			c->in_cap = need;
-		}
-		ssize_t k = read(c->fd, c->in + c->in_len, need - c->in_len);
-		if (k > 0) {
-			/* ACK at once: libgphoto2 writes a request in pieces
-			 * without TCP_NODELAY, and Nagle would hold the next
-			 * piece for our delayed ACK (40 ms a transaction) */
-			int one = 1;
-			setsockopt(c->fd, IPPROTO_TCP, TCP_QUICKACK, &one,
-			           sizeof(one));
-			c->in_len += (size_t)k;
-			continue;
-		}
-		if (k < 0 && errno == EINTR)
-			continue;
-		if (k < 0 && (errno == EAGAIN || errno == EWOULDBLOCK))
-			return 0;
-		return -1;
+		size_t need = c->in.len < 8 ? 8 : ptpcam_get32(c->in.data);
+		int r = rxbuf_fill(&c->in, c->fd, need);
+		if (r <= 0)
+			return r;
+		/* ACK at once: libgphoto2 writes a request in pieces without
+		 * TCP_NODELAY, and Nagle would hold the next piece for our
+		 * delayed ACK (40 ms a transaction) */
+		int one = 1;
+		setsockopt(c->fd, IPPROTO_TCP, TCP_QUICKACK, &one, sizeof(one));
 	}
 }
 
@@ -478,7 +461,7 @@ static void on_free(void *ctx)
 
 	for (int i = 0; i < CONNS; i++) {
 		close_conn(&p->c[i]);
-		free(p->c[i].in);
+		free(p->c[i].in.data);
 		simrig_buf_free(&p->c[i].out);
 	}
 	if (p->lfd >= 0)

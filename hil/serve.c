@@ -27,6 +27,7 @@
 #include "ptpip.h"      // the PTP camera's transports
 #include "ptpusb.h"
 #include "uvcdev.h" // the camera as a UVC device over USB/IP
+#include "rxbuf.h"  // the endpoint's input
 
 static volatile sig_atomic_t stop_flag;
 
@@ -48,8 +49,7 @@ struct server {
 	struct gvcam *gv;       /* --gige, or NULL */
 	struct uvcdev *uvc;     /* --usbip, or NULL */
 	unsigned epoch;         /* simrig link epoch seen */
-	uint8_t *in;            /* endpoint input (one message at most) */
-	size_t in_len, in_cap;
+	struct rxbuf in;        /* endpoint input (one message at most) */
 	struct simrig_buf ep_out;
 	int waiting;         /* a WAIT is pending */
 	int link_unseen;     /* link bytes written while no WAIT was pending */
@@ -281,9 +281,9 @@ static int read_endpoint(struct server *s)
 		if (s->waiting)
 			return 0; /* one request at a time (virtual mode) */
 		size_t need = SIM_ENDPOINT_HEADER;
-		if (s->in_len >= SIM_ENDPOINT_HEADER) {
-			uint32_t type = sim_endpoint_get_u32(s->in);
-			uint32_t len = sim_endpoint_get_u32(s->in + 4);
+		if (s->in.len >= SIM_ENDPOINT_HEADER) {
+			uint32_t type = sim_endpoint_get_u32(s->in.data);
+			uint32_t len = sim_endpoint_get_u32(s->in.data + 4);
 			if (len > sim_endpoint_payload_max(type) ||
 			    type == SIM_ENDPOINT_FRAME) {
 				fprintf(stderr,
@@ -293,31 +293,18 @@ static int read_endpoint(struct server *s)
 				return -1;
 			}
 			need += len;
-			if (s->in_len >= need) {
-				dispatch(s, type, s->in + SIM_ENDPOINT_HEADER,
-				         len);
-				memmove(s->in, s->in + need, s->in_len - need);
-				s->in_len -= need;
+			if (s->in.len >= need) {
+				dispatch(s, type,
+				         s->in.data + SIM_ENDPOINT_HEADER, len);
+				memmove(s->in.data, s->in.data + need,
+				        s->in.len - need);
+				s->in.len -= need;
 				continue;
 			}
 		}
-		if (need > s->in_cap) {
-			uint8_t *b = realloc(s->in, need);
-			if (!b)
-				return -1;
-			s->in = b;
-			s->in_cap = need;
-		}
-		ssize_t k = read(s->ep_c, s->in + s->in_len, need - s->in_len);
-		if (k > 0) {
-			s->in_len += (size_t)k;
-			continue;
-		}
-		if (k < 0 && errno == EINTR)
-			continue;
-		if (k < 0 && (errno == EAGAIN || errno == EWOULDBLOCK))
-			return 0;
-		return -1;
+		int r = rxbuf_fill(&s->in, s->ep_c, need);
+		if (r <= 0)
+			return r;
 	}
 }
 
@@ -339,7 +326,7 @@ static void accept_client(struct server *s, int l, int *c, const char *what)
 static void drop_endpoint(struct server *s)
 {
 	close_fd(&s->ep_c);
-	s->in_len = 0;
+	s->in.len = 0;
 	s->ep_out.len = 0;
 	s->waiting = 0;
 	/* frames for a client that left are lost with it */
@@ -623,7 +610,7 @@ out:
 		close(s.ep_l);
 		unlink(o->socket_path);
 	}
-	free(s.in);
+	free(s.in.data);
 	simrig_buf_free(&s.ep_out);
 	simrig_free(s.rig);
 	return rc;
