@@ -714,6 +714,8 @@ int scenario_main(int argc, char **argv)
 	        {0, 0, 0, 0}};
 	struct simrig_opts o;
 	int c, quiet = 0, failed = 0;
+	long long v;
+	char *end;
 	simrig_opts_default(&o);
 	o.cam.max_width = o.cam.max_height = 64;
 	optind = 1;
@@ -723,10 +725,21 @@ int scenario_main(int argc, char **argv)
 			o.sample = optarg;
 			break;
 		case 'W':
-			o.cam.max_width = o.cam.max_height = atoi(optarg);
-			break;
 		case 'r':
-			o.seed = o.cam.seed = strtoull(optarg, NULL, 0);
+			errno = 0;
+			v = strtoll(optarg, &end, 0);
+			if (end == optarg || *end || errno || v < (c == 'W') ||
+			    v > (c == 'W' ? SIM_ENDPOINT_FRAME_DIM_MAX
+			                  : 0x7fffffffffffffffLL)) {
+				fprintf(stderr, "ogm-sim scenario: bad --%s\n",
+				        c == 'W' ? "size" : "seed");
+				return 2;
+			}
+			if (c == 'W')
+				o.cam.max_width = o.cam.max_height =
+				        (unsigned)v;
+			else
+				o.seed = o.cam.seed = (uint64_t)v;
 			break;
 		case 't':
 			o.vcd = optarg;

@@ -77,6 +77,15 @@ add_test(NAME hil.cli_bad_faults COMMAND ogm-sim serve --link /tmp/x.l --socket 
 	 --faults ${CMAKE_CURRENT_SOURCE_DIR}/scenarios/bad/syntax.scn)
 set_tests_properties(hil.cli_bad_faults PROPERTIES
 	PASS_REGULAR_EXPRESSION "syntax.scn: line 2: unknown action 'config'")
+# A number option is its whole argument (atoi took "64x" as 64, "abc" as 0)
+foreach(a "--size;64x" "--size;0" "--seed;1x" "--seed;-5")
+  string(REPLACE ";" "_" n "${a}")
+  string(REPLACE "--" "" n "${n}")
+  add_test(NAME hil.cli_scenario_bad_${n} COMMAND ogm-sim scenario ${a}
+	${CMAKE_CURRENT_SOURCE_DIR}/scenarios/home_move.scn)
+  set_tests_properties(hil.cli_scenario_bad_${n} PROPERTIES
+	PASS_REGULAR_EXPRESSION "ogm-sim scenario: bad --")
+endforeach()
 # Backlash (a plant option, not a fault): what the firmware does not see.
 add_test(NAME hil.scenario_backlash_homing
 	 COMMAND ogm-sim scenario -q --backlash 20
