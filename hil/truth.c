@@ -398,11 +398,11 @@ static int parse_pair(const char *s, double *a, double *b)
 {
 	char *e;
 	*a = strtod(s, &e);
-	if (e == s || *e != ',')
+	if (e == s || *e != ',' || !isfinite(*a))
 		return -1;
 	const char *s2 = e + 1;
 	*b = strtod(s2, &e);
-	return (e == s2 || *e) ? -1 : 0;
+	return (e == s2 || *e || !isfinite(*b)) ? -1 : 0;
 }
 
 static int print_shares(const char *name, const struct truth_opts *o, double lt,
@@ -451,14 +451,16 @@ int truth_main(int argc, char **argv)
 	optind = 1;
 	int ch;
 	while ((ch = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
-		char *e;
+		char *e, tail;
 		switch (ch) {
 		case 's':
 			sample = optarg;
 			break;
 		case 'z':
-			if (sscanf(optarg, "%dx%d", &o.width, &o.height) != 2 ||
-			    o.width <= 0 || o.height <= 0) {
+			if (sscanf(optarg, "%dx%d%c", &o.width, &o.height,
+			           &tail) != 2 ||
+			    o.width <= 0 || o.height <= 0 || o.width > 16384 ||
+			    o.height > 16384) {
 				fprintf(stderr, "ogm-sim truth: bad --size\n");
 				return 2;
 			}
@@ -479,7 +481,7 @@ int truth_main(int argc, char **argv)
 			break;
 		case 't':
 			o.stage_deg = strtod(optarg, &e);
-			if (e == optarg || *e) {
+			if (e == optarg || *e || !isfinite(o.stage_deg)) {
 				fprintf(stderr, "ogm-sim truth: bad --stage\n");
 				return 2;
 			}

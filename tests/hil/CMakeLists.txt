@@ -86,6 +86,14 @@ foreach(a "--size;64x" "--size;0" "--seed;1x" "--seed;-5")
   set_tests_properties(hil.cli_scenario_bad_${n} PROPERTIES
 	PASS_REGULAR_EXPRESSION "ogm-sim scenario: bad --")
 endforeach()
+foreach(a "--size;64x64x" "--size;99999x2" "--stage;nan" "--light;nan,3")
+  string(REPLACE ";" "_" n "${a}")
+  string(REGEX REPLACE "[-,]" "" n "${n}")
+  add_test(NAME hil.cli_truth_bad_${n} COMMAND ogm-sim truth ${a} -o
+	${CMAKE_CURRENT_BINARY_DIR}/never)
+  set_tests_properties(hil.cli_truth_bad_${n} PROPERTIES
+	PASS_REGULAR_EXPRESSION "ogm-sim truth: bad --")
+endforeach()
 # Backlash (a plant option, not a fault): what the firmware does not see.
 add_test(NAME hil.scenario_backlash_homing
 	 COMMAND ogm-sim scenario -q --backlash 20
