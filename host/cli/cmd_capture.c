@@ -140,8 +140,8 @@ static int parse(int argc, char **argv, struct args *a)
 			co->progress = 0;
 			break;
 		case O_EVERY:
-			if (cmd_args_number("capture", "--progress-every (s)",
-			                    optarg, 0.01, 86400,
+			if (cmd_args_number("capture", "--progress-every",
+			                    optarg, 1e-6, 86400,
 			                    &co->progress_every_s))
 				return 2;
 			break;
