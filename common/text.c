@@ -1,6 +1,7 @@
 /* text.c - text encoded for the terminal, HTML and JSON (see text.h) */
 #include "common/text.h"
 
+#include <stdarg.h>
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
@@ -107,6 +108,17 @@ void ogm_text_put_terminal(FILE *f, const char *s)
 		size_t k = terminal_char(u, n, &i, ch);
 		fwrite(ch, 1, k, f);
 	}
+}
+
+void ogm_text_fprintf(FILE *f, const char *fmt, ...)
+{
+	char text[4096];
+	va_list ap;
+
+	va_start(ap, fmt);
+	vsnprintf(text, sizeof text, fmt, ap);
+	va_end(ap);
+	ogm_text_put_terminal(f, text);
 }
 
 void ogm_text_put_html(FILE *f, const char *s)

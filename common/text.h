@@ -19,6 +19,10 @@
 
 /* Writes s to f encoded for a terminal (see above). */
 void ogm_text_put_terminal(FILE *f, const char *s);
+/* printf to f, the whole text encoded for a terminal (a longer text than
+ * 4 KiB is cut): for messages that hold names from users. */
+void ogm_text_fprintf(FILE *f, const char *fmt, ...)
+        __attribute__((format(printf, 2, 3)));
 /* s encoded for a terminal into buf (cap bytes, always NUL-terminated;
  * cut at a character boundary if it does not fit). Returns buf. */
 char *ogm_text_terminal(char *buf, size_t cap, const char *s);

@@ -148,30 +148,13 @@ void cmd_args_deprecated(const char *cmd, const char *old, const char *new_)
 	cmd_args_error("ogm %s: %s is deprecated, use %s", cmd, old, new_);
 }
 
-/* fmt and ap formatted, then encoded onto f (a longer text is cut) */
-static void put_encoded(FILE *f, const char *fmt, va_list ap)
-{
-	char text[4096];
-
-	vsnprintf(text, sizeof text, fmt, ap);
-	ogm_text_put_terminal(f, text);
-}
-
 void cmd_args_error(const char *fmt, ...)
 {
+	char text[4096];
 	va_list ap;
 
 	va_start(ap, fmt);
-	put_encoded(stderr, fmt, ap);
+	vsnprintf(text, sizeof text, fmt, ap);
 	va_end(ap);
-	fputc('\n', stderr);
-}
-
-void cmd_args_out(const char *fmt, ...)
-{
-	va_list ap;
-
-	va_start(ap, fmt);
-	put_encoded(stdout, fmt, ap);
-	va_end(ap);
+	ogm_text_fprintf(stderr, "%s\n", text);
 }

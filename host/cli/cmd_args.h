@@ -57,12 +57,9 @@ void cmd_args_deprecated(const char *cmd, const char *old, const char *new_);
 
 /* A command's error line on stderr, printf-style, without the newline:
  * the whole text terminal-encoded (paths and option values come from the
- * user and may hold control sequences). Messages of library calls that
- * return an error code go through ogm_errmsg_status() instead. */
+ * user and may hold control sequences; ogm_text_fprintf() for lines on
+ * stdout). Messages of library calls that return an error code go through
+ * ogm_errmsg_status() instead. */
 void cmd_args_error(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
-
-/* printf to stdout, the whole text terminal-encoded (newlines and tabs
- * kept): for lines that hold paths, or names a device reports. */
-void cmd_args_out(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
 
 #endif /* OGM_CMD_ARGS_H */

@@ -543,7 +543,8 @@ int cmd_camera_snap(int argc, char **argv)
 		err = snap_write(cam, &a, &fr, msg, sizeof msg);
 		rc = err ? ogm_errmsg_status("snap", err, msg) : 0;
 		if (!err)
-			cmd_args_out(
+			ogm_text_fprintf(
+			        stdout,
 			        "%s: %ux%ux%u, %u bits, exposure %u us (%s)\n",
 			        a.out, fr.width, fr.height, fr.channels,
 			        fr.bit_depth, fr.exposure_us,

@@ -244,7 +244,7 @@ static int check_devices(struct args *a, const struct plan *plan,
 	session_close(s); /* also what a failed open left */
 	if (err)
 		return ogm_errmsg_status("capture --check", err, msg);
-	cmd_args_out("controller ok\n%s\n", msg);
+	ogm_text_fprintf(stdout, "controller ok\n%s\n", msg);
 	return 0;
 }
 
@@ -516,7 +516,7 @@ int cmd_capture(int argc, char **argv)
 	plan_clear(&plan);
 	if (!err) {
 		print_stats(&st);
-		cmd_args_out("dataset: %s\n", a.out);
+		ogm_text_fprintf(stdout, "dataset: %s\n", a.out);
 	}
 	return err == OGM_ERR_INTERRUPTED ? 130 : err ? 1 : 0;
 }

@@ -18,6 +18,7 @@
 #include "camera/camera.h"
 #include "cli/cmd_args.h"
 #include "cli/commands.h"
+#include "common/text.h"         // ogm_text_fprintf
 #include "common/errmsg.h"       // ogm_errmsg_status
 #include "common/colorchecker.h" // ogm_colorchecker_name
 #include "common/outdir.h"       // ogm_outdir_*
@@ -611,10 +612,12 @@ int cmd_characterize(int argc, char **argv)
 		print_result(r);
 		if (a.chart)
 			print_chart(&fit);
-		cmd_args_out("profile: %s/profile.json\n", a.out);
+		ogm_text_fprintf(stdout, "profile: %s/profile.json\n", a.out);
 		if (!a.no_maps)
-			cmd_args_out("maps: %s/dark_map.exr, %s/prnu_map.exr\n",
-			             a.out, a.out);
+			ogm_text_fprintf(
+			        stdout,
+			        "maps: %s/dark_map.exr, %s/prnu_map.exr\n",
+			        a.out, a.out);
 	}
 	fpnmap_clear(&map);
 	free(r);

@@ -22,6 +22,7 @@
 #include "acquire/capture.h" // struct capture_stats
 #include "cli/cmd_args.h"    // cmd_args_size
 #include "cli/commands.h"
+#include "common/text.h"   // ogm_text_fprintf
 #include "cli/demo.h"      // demo_capture, demo_find_sim, demo_truth
 #include "common/errmsg.h" // ogm_errmsg_status
 #include "ogm_err.h"
@@ -259,7 +260,8 @@ static int process(const struct args *a, const char *dataset, const char *sep)
 	if (err)
 		return ogm_errmsg_status("report", err, msg);
 
-	cmd_args_out(
+	ogm_text_fprintf(
+	        stdout,
 	        "dataset:   %s\nseparated: %s\ntruth:     %s\nanalysis:  %s\n"
 	        "report:    %s/index.html\n",
 	        dataset, sep, tr, ana, rep);

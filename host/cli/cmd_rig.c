@@ -6,6 +6,7 @@
  */
 #include "cli/cmd_args.h"
 #include "cli/commands.h"
+#include "common/text.h" // ogm_text_fprintf
 
 #include <getopt.h>
 #include <math.h>
@@ -57,7 +58,7 @@ static int parse_common(int argc, char **argv, struct session_opts *o,
 static void print_found(void *ctx, const struct transport_found *f)
 {
 	(void)ctx;
-	cmd_args_out("  %-40s %s\n", f->spec, f->detail);
+	ogm_text_fprintf(stdout, "  %-40s %s\n", f->spec, f->detail);
 }
 
 static void add_found(void *ctx, const struct transport_found *f)
@@ -139,7 +140,8 @@ static void status_print(struct session *s, const struct ogm_msg_status *st)
 	const struct ctrl_info *in = ctrl_get_info(s->ctrl);
 	struct ogm_link_stats ls;
 
-	cmd_args_out(
+	ogm_text_fprintf(
+	        stdout,
 	        "controller  %s\nfirmware    %s (build %08x, protocol %u)\n",
 	        ctrl_describe(s->ctrl), in->fw_version, (unsigned)in->build_id,
 	        in->proto_version);

@@ -110,6 +110,7 @@ int cmd_verify(int argc, char **argv)
 		                 : "files do not match the manifest");
 	/* `ogm --quiet verify` means the same as `ogm verify --quiet` */
 	if (!quiet && log_get_level() > LOG_ERROR)
-		cmd_args_out("%s: %d files match the manifest\n", dir, files);
+		ogm_text_fprintf(stdout, "%s: %d files match the manifest\n",
+		                 dir, files);
 	return 0;
 }
