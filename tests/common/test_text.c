@@ -15,13 +15,17 @@ static void term(const char *in, const char *want)
 	char buf[256];
 	ogm_text_terminal(buf, sizeof buf, in);
 	CHECK(!strcmp(buf, want), "'%s' -> '%s', want '%s'", in, buf, want);
-	/* the stream form writes the same bytes */
+	/* the stream forms write the same bytes: the text, and the text as
+	 * a printf argument after a format with a newline */
 	char *mem = NULL;
 	size_t n = 0;
 	FILE *f = open_memstream(&mem, &n);
 	ogm_text_put_terminal(f, in);
+	ogm_text_fprintf(f, "[%s]\n", in);
 	fclose(f);
-	CHECK(mem && !strcmp(mem, want), "stream: '%s'", mem ? mem : "");
+	char want2[600];
+	snprintf(want2, sizeof want2, "%s[%s]\n", want, want);
+	CHECK(mem && !strcmp(mem, want2), "stream: '%s'", mem ? mem : "");
 	free(mem);
 }
 
