@@ -413,7 +413,8 @@ int yamldoc_double(const struct yamldoc *d, const yaml_node_t *n,
 		return OGM_ERR_PARSE;
 	errno = 0;
 	v = strtod(s, &end);
-	if (*end || errno || !isfinite(v)) {
+	/* strtod also reads hexadecimal, and nothing at all as 0 */
+	if (!*s || *end || errno || !isfinite(v) || strpbrk(s, "xX")) {
 		yamldoc_error(d, n, "%s must be a number, not '%s'", what, s);
 		return OGM_ERR_PARSE;
 	}
@@ -437,7 +438,7 @@ int yamldoc_long(const struct yamldoc *d, const yaml_node_t *n,
 		return OGM_ERR_PARSE;
 	errno = 0;
 	v = strtol(s, &end, 10);
-	if (*end || errno) {
+	if (!*s || *end || errno) {
 		yamldoc_error(d, n, "%s must be an integer, not '%s'", what, s);
 		return OGM_ERR_PARSE;
 	}

@@ -263,6 +263,11 @@ static void test_errors(void)
 	             "stage_deg must be a number", NULL);
 	expect_error("quoted.yaml", "stage_deg: \"12\"\n", OGM_ERR_PARSE, 1,
 	             "stage_deg must be a number", NULL);
+	/* strtod alone reads hexadecimal: 0x10 would be 16 degrees */
+	expect_error("hex.yaml", "stage_deg: 0x10\n", OGM_ERR_PARSE, 1,
+	             "stage_deg must be a number", NULL);
+	expect_error("nan.yaml", "stage_deg: nan\n", OGM_ERR_PARSE, 1,
+	             "stage_deg must be a number", NULL);
 	expect_error("range.yaml", "\n\nstage_deg: 400\n", OGM_ERR_RANGE, 3,
 	             "outside", NULL);
 	expect_error("floor.yaml", "adaptive:\n  floor: 1.5\n", OGM_ERR_RANGE,
