@@ -16,6 +16,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "common/text.h" // ogm_text_fprintf
 #include "benchpins.h"
 #include "faultscript.h"
 #include "ogm_err.h"
@@ -228,8 +229,9 @@ static struct gpiod_line_request *request(struct bench *b, int output)
 	if (any)
 		req = gpiod_chip_request_lines(b->chip, rc, lc);
 	if (any && !req)
-		fprintf(stderr, "ogm-sim bench: requesting the %s lines: %s\n",
-		        output ? "output" : "input", strerror(errno));
+		ogm_text_fprintf(stderr,
+		                 "ogm-sim bench: requesting the %s lines: %s\n",
+		                 output ? "output" : "input", strerror(errno));
 out:
 	gpiod_request_config_free(rc);
 	gpiod_line_config_free(lc);
@@ -244,8 +246,8 @@ static int check_lines(struct bench *b, const char *wiring)
 {
 	struct gpiod_chip_info *ci = gpiod_chip_get_info(b->chip);
 	if (!ci) {
-		fprintf(stderr, "ogm-sim bench: %s: %s\n", b->w.chip,
-		        strerror(errno));
+		ogm_text_fprintf(stderr, "ogm-sim bench: %s: %s\n", b->w.chip,
+		                 strerror(errno));
 		return -1;
 	}
 	size_t n = gpiod_chip_info_get_num_lines(ci);
@@ -502,8 +504,8 @@ int benchpins_main(int argc, char **argv)
 	}
 	FILE *f = fopen(wiring, "r");
 	if (!f) {
-		fprintf(stderr, "ogm-sim bench: %s: %s\n", wiring,
-		        strerror(errno));
+		ogm_text_fprintf(stderr, "ogm-sim bench: %s: %s\n", wiring,
+		                 strerror(errno));
 		return 2;
 	}
 	char text[16384];
@@ -515,7 +517,8 @@ int benchpins_main(int argc, char **argv)
 	if (!b)
 		return 1;
 	if (benchpins_parse_wiring(text, &b->w, err, sizeof(err))) {
-		fprintf(stderr, "ogm-sim bench: %s: %s\n", wiring, err);
+		ogm_text_fprintf(stderr, "ogm-sim bench: %s: %s\n", wiring,
+		                 err);
 		free(b);
 		return 2;
 	}
@@ -531,15 +534,15 @@ int benchpins_main(int argc, char **argv)
 		goto out;
 	if (faults && (faultscript_load_file(fs, faults, 0, err, sizeof(err)) ||
 	               bench_fault_ok(fs, err, sizeof(err)))) {
-		fprintf(stderr, "ogm-sim bench: %s\n", err);
+		ogm_text_fprintf(stderr, "ogm-sim bench: %s\n", err);
 		rc = 2;
 		goto out;
 	}
 	if (vcd) {
 		b->vcd = vcd_open(vcd);
 		if (!b->vcd) {
-			fprintf(stderr, "ogm-sim bench: %s: %s\n", vcd,
-			        strerror(errno));
+			ogm_text_fprintf(stderr, "ogm-sim bench: %s: %s\n", vcd,
+			                 strerror(errno));
 			goto out;
 		}
 		for (int pin = 0; pin < BOARD_PIN_COUNT; pin++)
@@ -556,8 +559,8 @@ int benchpins_main(int argc, char **argv)
 	}
 	b->chip = gpiod_chip_open(b->w.chip);
 	if (!b->chip) {
-		fprintf(stderr, "ogm-sim bench: %s: %s\n", b->w.chip,
-		        strerror(errno));
+		ogm_text_fprintf(stderr, "ogm-sim bench: %s: %s\n", b->w.chip,
+		                 strerror(errno));
 		goto out;
 	}
 	if (check_lines(b, wiring)) {
@@ -567,7 +570,8 @@ int benchpins_main(int argc, char **argv)
 	b->out = request(b, 1);
 	b->in = request(b, 0);
 	if (!b->in) {
-		fprintf(stderr, "ogm-sim bench: no input lines requested\n");
+		ogm_text_fprintf(stderr,
+		                 "ogm-sim bench: no input lines requested\n");
 		goto out;
 	}
 	struct sigaction sa;
@@ -577,12 +581,13 @@ int benchpins_main(int argc, char **argv)
 	sigaction(SIGTERM, &sa, NULL);
 	b->t0_ns = mono_ns();
 	if (initial_levels(b)) {
-		fprintf(stderr, "ogm-sim bench: reading the input lines: %s\n",
-		        strerror(errno));
+		ogm_text_fprintf(stderr,
+		                 "ogm-sim bench: reading the input lines: %s\n",
+		                 strerror(errno));
 		goto out;
 	}
-	fprintf(stderr, "ogm-sim bench: running on %s; Ctrl-C stops\n",
-	        b->w.chip);
+	ogm_text_fprintf(stderr, "ogm-sim bench: running on %s; Ctrl-C stops\n",
+	                 b->w.chip);
 	rc = run(b, fs);
 	summary(b);
 out:

@@ -5,6 +5,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "common/text.h" // ogm_text_fprintf
 #include "benchpins.h"
 #include "camctl.h"  // camctl_option
 #include "ogm_err.h" // OGM_ERR_IO
@@ -151,15 +152,17 @@ static int camera_options(struct camctl_params *cam, int n,
 {
 	for (int i = 0; i < n; i++)
 		if (camctl_option(cam, name[i], val[i])) {
-			fprintf(stderr, "ogm-sim serve: bad --%s '%s'\n",
-			        name[i], val[i]);
+			ogm_text_fprintf(stderr,
+			                 "ogm-sim serve: bad --%s '%s'\n",
+			                 name[i], val[i]);
 			return 1;
 		}
 	if (sensor_model_check(&cam->sensor)) {
-		fprintf(stderr, "ogm-sim serve: the camera options make a "
-		                "sensor the simulator cannot run (gain > 0, "
-		                "black below the ADC's maximum, prnu < 0.2, "
-		                "all >= 0)\n");
+		ogm_text_fprintf(stderr,
+		                 "ogm-sim serve: the camera options make a "
+		                 "sensor the simulator cannot run (gain > 0, "
+		                 "black below the ADC's maximum, prnu < 0.2, "
+		                 "all >= 0)\n");
 		return 1;
 	}
 	if (!truth)
@@ -171,7 +174,8 @@ static int camera_options(struct camctl_params *cam, int n,
 	if (f && fclose(f))
 		err = OGM_ERR_IO;
 	if (err) {
-		fprintf(stderr, "ogm-sim serve: cannot write %s\n", truth);
+		ogm_text_fprintf(stderr, "ogm-sim serve: cannot write %s\n",
+		                 truth);
 		return 1;
 	}
 	return 0;
@@ -214,10 +218,10 @@ static int uvc_option(struct serve_opts *o, int c, const char *arg)
 		o->uvc.ignore_exposure = 1;
 	} else if (parse_int(arg, c == UVC_PORT ? 1 : 0,
 	                     c == UVC_PORT ? 65535 : 100, &v)) {
-		fprintf(stderr, "ogm-sim serve: bad --%s '%s' (%s)\n",
-		        c == UVC_PORT ? "usbip" : "uvc-latency", arg,
-		        c == UVC_PORT ? "a TCP port 1..65535"
-		                      : "frames 0..100");
+		ogm_text_fprintf(stderr, "ogm-sim serve: bad --%s '%s' (%s)\n",
+		                 c == UVC_PORT ? "usbip" : "uvc-latency", arg,
+		                 c == UVC_PORT ? "a TCP port 1..65535"
+		                               : "frames 0..100");
 		return 1;
 	} else if (c == UVC_PORT) {
 		o->usbip = 1;
@@ -283,8 +287,9 @@ static int cmd_serve(int argc, char **argv)
 		switch (c) {
 		case CAMOPT:
 			if (ncam == CAMOPT_MAX) {
-				fprintf(stderr, "ogm-sim serve: too many "
-				                "camera options\n");
+				ogm_text_fprintf(stderr,
+				                 "ogm-sim serve: too many "
+				                 "camera options\n");
 				return 2;
 			}
 			camname[ncam] = lo[li].name;
@@ -329,8 +334,9 @@ static int cmd_serve(int argc, char **argv)
 		case 'b':
 			if (parse_int(optarg, 12, 16, &v) ||
 			    (v != 12 && v != 14 && v != 16)) {
-				fprintf(stderr, "ogm-sim serve: --bits is 12, "
-				                "14 or 16\n");
+				ogm_text_fprintf(stderr,
+				                 "ogm-sim serve: --bits is 12, "
+				                 "14 or 16\n");
 				return 2;
 			}
 			bits = (int)v;
@@ -435,8 +441,9 @@ static int cmd_serve(int argc, char **argv)
 		}
 	}
 	if (optind < argc) {
-		fprintf(stderr, "ogm-sim serve: unexpected argument '%s'\n",
-		        argv[optind]);
+		ogm_text_fprintf(stderr,
+		                 "ogm-sim serve: unexpected argument '%s'\n",
+		                 argv[optind]);
 		return 2;
 	}
 	sensor_model_default(&o.rig.cam.sensor, bits);
@@ -471,7 +478,7 @@ int main(int argc, char **argv)
 		return benchpins_main(argc - 1, argv + 1);
 	if (!strcmp(cmd, "truth"))
 		return truth_main(argc - 1, argv + 1);
-	fprintf(stderr, "ogm-sim: unknown command '%s'\n", cmd);
+	ogm_text_fprintf(stderr, "ogm-sim: unknown command '%s'\n", cmd);
 	usage(stderr);
 	return 2;
 }

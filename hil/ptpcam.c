@@ -12,6 +12,7 @@
 
 #include <jpeglib.h>
 
+#include "common/text.h" // ogm_text_fprintf
 #include "camctl.h"
 #include "common/errmsg.h" // ogm_errmsg_set
 #include "dng.h"
@@ -549,7 +550,8 @@ static void add_object(struct ptpcam *p, const struct sim_endpoint_frame *f)
 		if (!p->obj[i].handle)
 			o = &p->obj[i];
 	if (!o) {
-		fprintf(stderr, "ogm-sim: ptp camera: card full, frame lost\n");
+		ogm_text_fprintf(
+		        stderr, "ogm-sim: ptp camera: card full, frame lost\n");
 		return;
 	}
 	camctl_info(p->cam, &ci);
@@ -563,8 +565,9 @@ static void add_object(struct ptpcam *p, const struct sim_endpoint_frame *f)
 	                     : encode_dng(f, ci.black_level_dn, (uint32_t)white,
 	                                  &o->data, &o->len);
 	if (err) {
-		fprintf(stderr, "ogm-sim: ptp camera: encoding failed: %s\n",
-		        ogm_strerror(err));
+		ogm_text_fprintf(stderr,
+		                 "ogm-sim: ptp camera: encoding failed: %s\n",
+		                 ogm_strerror(err));
 		return;
 	}
 	o->handle = ++p->next_handle;

@@ -17,6 +17,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "common/text.h"   // ogm_text_fprintf
 #include "common/errmsg.h" // ogm_errmsg_set
 #include "ogm_err.h"
 #include "ptpcam.h"
@@ -174,8 +175,9 @@ static void on_unplug(void *ctx)
 {
 	struct ptpip *p = ctx;
 
-	fprintf(stderr, "ogm-sim: ptp camera: unplugged for %d s (fault)\n",
-	        UNPLUG_S);
+	ogm_text_fprintf(stderr,
+	                 "ogm-sim: ptp camera: unplugged for %d s (fault)\n",
+	                 UNPLUG_S);
 	/* the listener first: a host that sees its connection end must not
 	 * find the port still open */
 	if (p->lfd >= 0)
@@ -389,7 +391,8 @@ static void replug(struct ptpip *p)
 		return;
 	p->lfd = listen_port(p->port);
 	if (p->lfd >= 0)
-		fprintf(stderr, "ogm-sim: ptp camera: plugged in again\n");
+		ogm_text_fprintf(stderr,
+		                 "ogm-sim: ptp camera: plugged in again\n");
 }
 
 static void accept_conn(struct ptpip *p)

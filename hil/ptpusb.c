@@ -10,6 +10,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "common/text.h"   // ogm_text_fprintf
 #include "common/errmsg.h" // ogm_errmsg_set
 #include "ogm_err.h"
 #include "ptpcam.h"
@@ -89,8 +90,9 @@ static void push(struct ptpusb *u, uint16_t type, uint16_t code, uint32_t tid,
 	struct simrig_buf b = {0};
 
 	if (u->nq == QUEUE) { /* the host reads no responses: drop them */
-		fprintf(stderr, "ogm-sim: ptp usb: host reads nothing, "
-		                "response dropped\n");
+		ogm_text_fprintf(stderr,
+		                 "ogm-sim: ptp usb: host reads nothing, "
+		                 "response dropped\n");
 		return;
 	}
 	ptpcam_put32(&b, (uint32_t)(HDR + n));
@@ -279,7 +281,8 @@ static void on_detached(void *ctx)
 
 	clear_queues(u);
 	ptpcam_host_left(u->cam);
-	fprintf(stderr, "ogm-sim: ptp usb: USB/IP client left (detached)\n");
+	ogm_text_fprintf(stderr,
+	                 "ogm-sim: ptp usb: USB/IP client left (detached)\n");
 }
 
 static void on_unplug(void *ctx)

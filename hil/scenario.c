@@ -6,6 +6,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "common/text.h" // ogm_text_fprintf
 #include "ogm_err.h"
 #include "plant.h" // plant_motor_pos
 #include "scenario.h"
@@ -731,8 +732,9 @@ int scenario_main(int argc, char **argv)
 			if (end == optarg || *end || errno || v < (c == 'W') ||
 			    v > (c == 'W' ? SIM_ENDPOINT_FRAME_DIM_MAX
 			                  : 0x7fffffffffffffffLL)) {
-				fprintf(stderr, "ogm-sim scenario: bad --%s\n",
-				        c == 'W' ? "size" : "seed");
+				ogm_text_fprintf(stderr,
+				                 "ogm-sim scenario: bad --%s\n",
+				                 c == 'W' ? "size" : "seed");
 				return 2;
 			}
 			if (c == 'W')
@@ -774,23 +776,24 @@ int scenario_main(int argc, char **argv)
 		char *text = read_text(argv[i]);
 		struct simrig *rig;
 		if (!text) {
-			fprintf(stderr, "ogm-sim scenario: %s: %s\n", argv[i],
-			        strerror(errno));
+			ogm_text_fprintf(stderr, "ogm-sim scenario: %s: %s\n",
+			                 argv[i], strerror(errno));
 			return 2;
 		}
 		if (simrig_new(&o, &rig, err, sizeof(err))) {
-			fprintf(stderr, "ogm-sim scenario: %s\n", err);
+			ogm_text_fprintf(stderr, "ogm-sim scenario: %s\n", err);
 			free(text);
 			return 1;
 		}
 		int e = scenario_run(rig, argv[i], text, quiet ? NULL : stdout,
 		                     err, sizeof(err));
 		if (e) {
-			fprintf(stderr, "FAIL %s\n", err);
+			ogm_text_fprintf(stderr, "FAIL %s\n", err);
 			failed++;
 		} else {
-			printf("PASS %s (%.3f s rig time)\n", argv[i],
-			       (double)simrig_now_us(rig) / 1e6);
+			ogm_text_fprintf(stdout, "PASS %s (%.3f s rig time)\n",
+			                 argv[i],
+			                 (double)simrig_now_us(rig) / 1e6);
 		}
 		if (simrig_close_trace(rig))
 			fprintf(stderr,

@@ -20,6 +20,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "common/text.h" // ogm_text_fprintf
 #include "ogm_err.h"
 #include "serve.h"
 #include "gvcam.h"      // the camera as a GigE Vision device
@@ -74,7 +75,8 @@ static int listen_unix(const char *path)
 {
 	struct sockaddr_un a;
 	if (strlen(path) >= sizeof(a.sun_path)) {
-		fprintf(stderr, "ogm-sim: socket path too long: %s\n", path);
+		ogm_text_fprintf(stderr, "ogm-sim: socket path too long: %s\n",
+		                 path);
 		return -1;
 	}
 	int fd = socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
@@ -85,7 +87,8 @@ static int listen_unix(const char *path)
 	strcpy(a.sun_path, path);
 	unlink(path); /* a stale socket from an earlier run */
 	if (bind(fd, (struct sockaddr *)&a, sizeof(a)) || listen(fd, 4)) {
-		fprintf(stderr, "ogm-sim: %s: %s\n", path, strerror(errno));
+		ogm_text_fprintf(stderr, "ogm-sim: %s: %s\n", path,
+		                 strerror(errno));
 		close(fd);
 		return -1;
 	}
@@ -112,7 +115,7 @@ static int open_pty(struct server *s)
 		tcsetattr(s->pty_s, TCSANOW, &t);
 	}
 	fcntl(s->pty_m, F_SETFL, O_NONBLOCK);
-	fprintf(stderr, "ogm-sim: link pty %s\n", name);
+	ogm_text_fprintf(stderr, "ogm-sim: link pty %s\n", name);
 	return 0;
 }
 
@@ -187,7 +190,8 @@ static void read_link(struct server *s, int fd)
 		if (fd == s->link_c) /* EOF or error: the host left */
 			close_fd(&s->link_c);
 		if (fd == s->usb_fd) {
-			fprintf(stderr, "ogm-sim: USB gadget link closed\n");
+			ogm_text_fprintf(stderr,
+			                 "ogm-sim: USB gadget link closed\n");
 			s->usb_fd = -1;
 		}
 		return;
@@ -246,8 +250,8 @@ static void dispatch(struct server *s, uint32_t type, const uint8_t *p,
                      size_t n)
 {
 	if (s->o->verbose > 1)
-		fprintf(stderr, "ogm-sim: endpoint %s (%zu bytes)\n",
-		        sim_endpoint_type_name(type), n);
+		ogm_text_fprintf(stderr, "ogm-sim: endpoint %s (%zu bytes)\n",
+		                 sim_endpoint_type_name(type), n);
 	if (s->waiting) /* a request ends the pending WAIT first */
 		end_wait(s, SIM_ENDPOINT_NOW_REQUEST);
 	if (type == SIM_ENDPOINT_WAIT) {
@@ -320,7 +324,8 @@ static void accept_client(struct server *s, int l, int *c, const char *what)
 	}
 	*c = fd;
 	if (s->o->verbose)
-		fprintf(stderr, "ogm-sim: %s client connected\n", what);
+		ogm_text_fprintf(stderr, "ogm-sim: %s client connected\n",
+		                 what);
 }
 
 static void drop_endpoint(struct server *s)
@@ -332,7 +337,7 @@ static void drop_endpoint(struct server *s)
 	/* frames for a client that left are lost with it */
 	simrig_frames_out(s->rig)->len = 0;
 	if (s->o->verbose)
-		fprintf(stderr, "ogm-sim: endpoint client left\n");
+		ogm_text_fprintf(stderr, "ogm-sim: endpoint client left\n");
 }
 
 static int poll_timeout_ms(struct server *s)
@@ -381,9 +386,9 @@ static int open_ptp(struct server *s, char *err, size_t len)
 		return e;
 	}
 	ptpcam_attach(s->ptp, &w);
-	fprintf(stderr, "ogm-sim: %s camera on 127.0.0.1:%d%s\n",
-	        o->usb ? "PTP USB (USB/IP)" : "PTP/IP", o->port,
-	        o->usb ? " (busid 1-1)" : "");
+	ogm_text_fprintf(stderr, "ogm-sim: %s camera on 127.0.0.1:%d%s\n",
+	                 o->usb ? "PTP USB (USB/IP)" : "PTP/IP", o->port,
+	                 o->usb ? " (busid 1-1)" : "");
 	return OGM_OK;
 }
 
@@ -501,17 +506,18 @@ int serve_run(const struct serve_opts *o)
 	char err[300];
 	int rc = 1;
 	if (!o->link_path || !o->socket_path) {
-		fprintf(stderr, "ogm-sim serve: --link and --socket are "
-		                "required\n");
+		ogm_text_fprintf(stderr,
+		                 "ogm-sim serve: --link and --socket are "
+		                 "required\n");
 		return 2;
 	}
 	if (simrig_new(&o->rig, &s.rig, err, sizeof(err))) {
-		fprintf(stderr, "ogm-sim: %s\n", err);
+		ogm_text_fprintf(stderr, "ogm-sim: %s\n", err);
 		return 1;
 	}
 	if (o->faults &&
 	    simrig_fault_file(s.rig, o->faults, err, sizeof(err))) {
-		fprintf(stderr, "ogm-sim: %s\n", err);
+		ogm_text_fprintf(stderr, "ogm-sim: %s\n", err);
 		simrig_free(s.rig);
 		return 2;
 	}
@@ -527,8 +533,8 @@ int serve_run(const struct serve_opts *o)
 	if (o->gige) {
 		if (gvcam_new(s.rig, o->gige, "OGMSIM01", &s.gv, err,
 		              sizeof err)) {
-			fprintf(stderr, "ogm-sim: --gige %s: %s\n", o->gige,
-			        err);
+			ogm_text_fprintf(stderr, "ogm-sim: --gige %s: %s\n",
+			                 o->gige, err);
 			goto out;
 		}
 		fprintf(stderr,
@@ -539,7 +545,7 @@ int serve_run(const struct serve_opts *o)
 		struct uvcdev_opts uo = o->uvc;
 		uo.verbose = o->verbose;
 		if (uvcdev_new(s.rig, &uo, &s.uvc, err, sizeof err)) {
-			fprintf(stderr, "ogm-sim: --usbip: %s\n", err);
+			ogm_text_fprintf(stderr, "ogm-sim: --usbip: %s\n", err);
 			goto out;
 		}
 		fprintf(stderr,
@@ -552,7 +558,7 @@ int serve_run(const struct serve_opts *o)
 	if (s.link_l < 0 || s.ep_l < 0)
 		goto out;
 	if (o->ptpip && open_ptp(&s, err, sizeof(err))) {
-		fprintf(stderr, "ogm-sim: %s\n", err);
+		ogm_text_fprintf(stderr, "ogm-sim: %s\n", err);
 		goto out;
 	}
 	if (o->pty && open_pty(&s)) {
@@ -574,23 +580,27 @@ int serve_run(const struct serve_opts *o)
 			perror("ogm-sim: usb");
 			goto out;
 		}
-		fprintf(stderr, "ogm-sim: link also as USB device on %s\n",
-		        o->usb_udc);
+		ogm_text_fprintf(stderr,
+		                 "ogm-sim: link also as USB device on %s\n",
+		                 o->usb_udc);
 	}
 	if ((o->pty || o->usb_udc) && !o->rig.realtime)
-		fprintf(stderr, "ogm-sim: note: without --realtime the rig's "
-		                "clock only moves on endpoint WAITs\n");
-	fprintf(stderr, "ogm-sim: serving link %s, endpoint %s%s\n",
-	        o->link_path, o->socket_path,
-	        o->rig.realtime ? " (realtime)" : "");
+		ogm_text_fprintf(stderr,
+		                 "ogm-sim: note: without --realtime the rig's "
+		                 "clock only moves on endpoint WAITs\n");
+	ogm_text_fprintf(stderr, "ogm-sim: serving link %s, endpoint %s%s\n",
+	                 o->link_path, o->socket_path,
+	                 o->rig.realtime ? " (realtime)" : "");
 	rc = loop(&s);
 	if (simrig_close_trace(s.rig)) {
-		fprintf(stderr, "ogm-sim: writing the VCD trace failed\n");
+		ogm_text_fprintf(stderr,
+		                 "ogm-sim: writing the VCD trace failed\n");
 		rc = 1;
 	}
 	if (simrig_close_trigger_log(s.rig)) {
-		fprintf(stderr, "ogm-sim: writing the trigger log %s failed\n",
-		        o->rig.trigger_log);
+		ogm_text_fprintf(stderr,
+		                 "ogm-sim: writing the trigger log %s failed\n",
+		                 o->rig.trigger_log);
 		rc = 1;
 	}
 out:

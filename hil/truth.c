@@ -12,6 +12,7 @@
 #include <string.h>
 #include <sys/stat.h>
 
+#include "common/text.h"    // ogm_text_fprintf
 #include "common/exr.h"     // ogm_exr_new, ogm_exr_write
 #include "ogm_err.h"        // enum ogm_err
 #include "common/version.h" // OGM_VERSION
@@ -412,7 +413,7 @@ static int print_shares(const char *name, const struct truth_opts *o, double lt,
 	if (!s) {
 		char why[512];
 		sample_unknown(why, sizeof(why), name);
-		fprintf(stderr, "ogm-sim truth: %s\n", why);
+		ogm_text_fprintf(stderr, "ogm-sim truth: %s\n", why);
 		return 1;
 	}
 	struct sample_geometry g = {lt, lp, o->theta_c_deg, o->phi_c_deg,
@@ -421,8 +422,8 @@ static int print_shares(const char *name, const struct truth_opts *o, double lt,
 	int err = sample_shares(s, &g, o->width, o->height, &ls, &bs, &df);
 	sample_free(s);
 	if (err) {
-		fprintf(stderr, "ogm-sim truth: %s: %s\n", name,
-		        ogm_strerror(err));
+		ogm_text_fprintf(stderr, "ogm-sim truth: %s: %s\n", name,
+		                 ogm_strerror(err));
 		return 1;
 	}
 	printf("%-15s %6.1f %6.1f %6.1f\n", name, 100.0 * ls, 100.0 * bs,
@@ -461,14 +462,16 @@ int truth_main(int argc, char **argv)
 			           &tail) != 2 ||
 			    o.width <= 0 || o.height <= 0 || o.width > 16384 ||
 			    o.height > 16384) {
-				fprintf(stderr, "ogm-sim truth: bad --size\n");
+				ogm_text_fprintf(stderr,
+				                 "ogm-sim truth: bad --size\n");
 				return 2;
 			}
 			break;
 		case 'S':
 			o.seed = strtoull(optarg, &e, 0);
 			if (e == optarg || *e) {
-				fprintf(stderr, "ogm-sim truth: bad --seed\n");
+				ogm_text_fprintf(stderr,
+				                 "ogm-sim truth: bad --seed\n");
 				return 2;
 			}
 			break;
@@ -482,7 +485,8 @@ int truth_main(int argc, char **argv)
 		case 't':
 			o.stage_deg = strtod(optarg, &e);
 			if (e == optarg || *e || !isfinite(o.stage_deg)) {
-				fprintf(stderr, "ogm-sim truth: bad --stage\n");
+				ogm_text_fprintf(
+				        stderr, "ogm-sim truth: bad --stage\n");
 				return 2;
 			}
 			break;
@@ -491,7 +495,8 @@ int truth_main(int argc, char **argv)
 			break;
 		case 'l':
 			if (parse_pair(optarg, &lt, &lp)) {
-				fprintf(stderr, "ogm-sim truth: bad --light\n");
+				ogm_text_fprintf(
+				        stderr, "ogm-sim truth: bad --light\n");
 				return 2;
 			}
 			break;
@@ -535,8 +540,8 @@ int truth_main(int argc, char **argv)
 	char msg[512];
 	int err = truth_write(&o, msg, sizeof(msg));
 	if (err) {
-		fprintf(stderr, "ogm-sim truth: %s (%s)\n", msg,
-		        ogm_strerror(err));
+		ogm_text_fprintf(stderr, "ogm-sim truth: %s (%s)\n", msg,
+		                 ogm_strerror(err));
 		return 1;
 	}
 	return 0;

@@ -18,6 +18,7 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include "common/text.h" // ogm_text_fprintf
 #include "ogm_err.h"
 #include "simrig.h" // struct simrig_buf: the output queue
 #include "usbip.h"
@@ -315,8 +316,9 @@ static void read_client(struct usbip *u)
 		                ? handle_urb(u, u->in + off, u->in_len - off)
 		                : handle_op(u, u->in + off, u->in_len - off);
 		if (used < 0) {
-			fprintf(stderr, "ogm-sim: usbip: malformed request, "
-			                "closing the connection\n");
+			ogm_text_fprintf(stderr,
+			                 "ogm-sim: usbip: malformed request, "
+			                 "closing the connection\n");
 			drop_client(u);
 			return;
 		}

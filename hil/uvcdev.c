@@ -12,6 +12,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "common/text.h" // ogm_text_fprintf
 #include "ogm_err.h"
 #include "sensor.h"
 #include "simrig.h"
@@ -666,7 +667,8 @@ static void on_detached(void *ctx)
 	d->streaming = 0;
 	free(d->frame);
 	d->frame = NULL;
-	fprintf(stderr, "ogm-sim: uvc: USB/IP client left (detached)\n");
+	ogm_text_fprintf(stderr,
+	                 "ogm-sim: uvc: USB/IP client left (detached)\n");
 }
 
 /* ---- life --------------------------------------------------------------- */

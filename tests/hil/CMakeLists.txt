@@ -73,6 +73,11 @@ set_tests_properties(hil.cli_serve_needs_sockets PROPERTIES
 add_test(NAME hil.cli_bad_sample COMMAND ogm-sim serve --link /tmp/x.l --socket /tmp/x.s --sample velvet)
 set_tests_properties(hil.cli_bad_sample PROPERTIES
 	PASS_REGULAR_EXPRESSION "unknown sample 'velvet'")
+# A name from the user reaches the terminal encoded: an OSC sequence in a
+# sample name shows as \x1b...\x07 and cannot retitle the window
+add_test(NAME hil.cli_encoded COMMAND sh -c "$<TARGET_FILE:ogm-sim> serve --link /tmp/x.l --socket /tmp/x.s --sample \"$(printf 'v\\033]0;t\\007')\"")
+set_tests_properties(hil.cli_encoded PROPERTIES
+	PASS_REGULAR_EXPRESSION "unknown sample 'v\\\\x1b\\]0;t\\\\x07'")
 add_test(NAME hil.cli_bad_faults COMMAND ogm-sim serve --link /tmp/x.l --socket /tmp/x.s
 	 --faults ${CMAKE_CURRENT_SOURCE_DIR}/scenarios/bad/syntax.scn)
 set_tests_properties(hil.cli_bad_faults PROPERTIES
