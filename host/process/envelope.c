@@ -6,6 +6,7 @@
  * methods give the same split of the same vector.
  */
 #include <math.h>
+#include <stdint.h>
 #include <string.h>
 
 #include "process/envelope.h"
@@ -18,29 +19,120 @@
  * the residuals share a hue: there is a body-coloured specular. */
 #define HUE_SIGNIFICANCE 6.0
 
-/* One step of the envelope: the set { t < hi } (tmp: its values) gives
- * the centre and the noise from the lower side. */
-static void centre_noise(const double *t, int n, double hi, double *tmp,
-                         double *centre, double *noise)
+/* The order-preserving unsigned key of a double (negative values bit-
+ * flipped, positive ones with the sign bit set) and back. */
+static uint64_t key_of(double v)
 {
-	int cnt = 0, lo = 0;
-
-	for (int d = 0; d < n; d++)
-		if (t[d] < hi)
-			tmp[cnt++] = t[d];
-	*centre = sepmath_median(tmp, cnt);
-	for (int i = 0; i < cnt; i++)
-		if (tmp[i] < *centre)
-			tmp[lo++] = *centre - tmp[i];
-	*noise = lo ? SEPMATH_MAD_SCALE * sepmath_median(tmp, lo) : 0;
+	uint64_t u;
+	memcpy(&u, &v, sizeof(u));
+	return u >> 63 ? ~u : u | (uint64_t)1 << 63;
 }
 
-static int count_below(const double *t, int n, double hi)
+static double value_of(uint64_t u)
 {
-	int cnt = 0;
-	for (int d = 0; d < n; d++)
-		cnt += t[d] < hi;
-	return cnt;
+	double v;
+	u = u >> 63 ? u & ~((uint64_t)1 << 63) : ~u;
+	memcpy(&v, &u, sizeof(v));
+	return v;
+}
+
+/* The byte passes of sort_values, from bit RADIX_BIT0: the keys' top 40
+ * bits (28 of the mantissa; R+G+B of floats rarely needs more). */
+#define RADIX_PASSES 5
+#define RADIX_BIT0 24
+
+/* s = t[0..n-1] in ascending order; buf: n doubles of scratch. An LSD
+ * radix sort on the keys' top bits (a pass skipped where every key has
+ * the same byte), then an insertion sort that orders the few keys equal
+ * in those bits: a few n operations, against the repeated selections
+ * over the set that step 1 would otherwise need. */
+static void sort_values(const double *t, int n, double *s, double *buf)
+{
+	int cnt[RADIX_PASSES][256] = {{0}};
+	double *src = s, *dst = buf;
+
+	for (int i = 0; i < n; i++) {
+		uint64_t u = key_of(t[i]);
+		memcpy(&s[i], &u, sizeof(u));
+		for (int b = 0; b < RADIX_PASSES; b++)
+			cnt[b][(u >> (RADIX_BIT0 + 8 * b)) & 255]++;
+	}
+	for (int b = 0; b < RADIX_PASSES; b++) {
+		int pos = 0, sh = RADIX_BIT0 + 8 * b;
+		if (cnt[b][(key_of(t[0]) >> sh) & 255] == n)
+			continue;
+		for (int v = 0; v < 256; v++) {
+			int c = cnt[b][v];
+			cnt[b][v] = pos;
+			pos += c;
+		}
+		for (int i = 0; i < n; i++) {
+			uint64_t u;
+			memcpy(&u, &src[i], sizeof(u));
+			memcpy(&dst[cnt[b][(u >> sh) & 255]++], &u, sizeof(u));
+		}
+		double *x = src;
+		src = dst;
+		dst = x;
+	}
+	for (int i = 0; i < n; i++) {
+		uint64_t u;
+		memcpy(&u, &src[i], sizeof(u));
+		s[i] = value_of(u);
+	}
+	for (int i = 1; i < n; i++) {
+		double v = s[i];
+		int j = i;
+		for (; j > 0 && s[j - 1] > v; j--)
+			s[j] = s[j - 1];
+		s[j] = v;
+	}
+}
+
+/* The number of s[0..n-1] (ascending) below hi. */
+static int count_below(const double *s, int n, double hi)
+{
+	int lo = 0;
+
+	while (n > 0) {
+		int half = n / 2;
+		if (s[lo + half] < hi) {
+			lo += half + 1;
+			n -= half + 1;
+		} else {
+			n = half;
+		}
+	}
+	return lo;
+}
+
+/* The median of s[a..b-1] (ascending; b > a) as sepmath_median gives it. */
+static double sorted_median(const double *s, int a, int b)
+{
+	int m = b - a;
+	return m % 2 ? s[a + m / 2]
+	             : 0.5 * (s[a + m / 2 - 1] + s[a + m / 2]);
+}
+
+/* One step of the envelope: the set { t < hi } (the first cnt of the
+ * sorted s) gives the centre and the noise from the lower side, the
+ * median of centre - s over the set's samples below the centre (those
+ * differences are the first lo of s in descending order). */
+static void centre_noise(const double *s, int cnt, double *centre,
+                         double *noise)
+{
+	int lo, h;
+
+	*centre = sorted_median(s, 0, cnt);
+	lo = count_below(s, cnt, *centre);
+	h = lo / 2;
+	if (!lo)
+		*noise = 0;
+	else if (lo % 2)
+		*noise = SEPMATH_MAD_SCALE * (*centre - s[lo - 1 - h]);
+	else
+		*noise = SEPMATH_MAD_SCALE *
+		         (0.5 * ((*centre - s[lo - h]) + (*centre - s[lo - 1 - h])));
 }
 
 /* The noise from successive samples t_{d+1} - t_d. In a sweep over
@@ -60,46 +152,50 @@ static double step_noise(const double *t, int n, double *tmp)
 	return sepmath_select(tmp, n - 1, (n - 1) / 4) / (0.3186 * sqrt(2.0));
 }
 
-/* The noise from the lowest eighth of the samples: for normal noise
- * alone their span is about 1.25 sd (n = 72 to 648), so this bounds the
- * noise where a lobe's tail rises slowly under every sample. */
-static double low_span_noise(const double *t, int n, double *tmp)
+/* The noise from the lowest eighth of the samples (s ascending): for
+ * normal noise alone their span is about 1.25 sd (n = 72 to 648), so this
+ * bounds the noise where a lobe's tail rises slowly under every sample. */
+static double low_span_noise(const double *s, int n)
 {
 	int k = n / 8;
-	double lo = INFINITY;
 
 	if (k < 2)
 		return INFINITY;
-	memcpy(tmp, t, (size_t)n * sizeof(*t));
-	for (int d = 0; d < n; d++)
-		lo = t[d] < lo ? t[d] : lo;
-	return (sepmath_select(tmp, n, k) - lo) / 1.25;
+	return (s[k] - s[0]) / 1.25;
 }
 
-/* Step 1: the threshold of the diffuse set (INFINITY: all samples). */
+/* Step 1: the threshold of the diffuse set (INFINITY: all samples); tmp:
+ * 2n doubles. Every median and count of the iteration comes from one
+ * sorted copy of t. */
 static double lower_envelope(const double *t, int n, double k, double *tmp,
                              double *noise)
 {
-	double hi = INFINITY, centre, s, cap = step_noise(t, n, tmp);
-	double span = low_span_noise(t, n, tmp);
-
-	cap = span < cap ? span : cap;
-	int cnt = n, minset = n / 20 > 3 ? n / 20 : 3;
+	double *s = tmp, hi = INFINITY, centre, sd, cap;
+	int cnt, minset = n / 20 > 3 ? n / 20 : 3;
 
 	*noise = 0;
+	if (n < 1)
+		return hi;
+	cap = step_noise(t, n, tmp + n);
+	sort_values(t, n, s, tmp + n);
+	sd = low_span_noise(s, n);
+	cap = sd < cap ? sd : cap;
+	cnt = n;
 	for (int it = 0; it < 64; it++) {
 		double nhi;
-		int c2;
-		centre_noise(t, n, hi, tmp, &centre, &s);
-		s = s < cap ? s : cap;
-		nhi = centre + k * s;
-		c2 = count_below(t, n, nhi);
+		int set = count_below(s, n, hi), c2;
+		if (!set)
+			break;
+		centre_noise(s, set, &centre, &sd);
+		sd = sd < cap ? sd : cap;
+		nhi = centre + k * sd;
+		c2 = count_below(s, n, nhi);
 		/* the set only shrinks; a set too small to hold the floor
-		 * (s = 0: a constant pixel) keeps the previous one */
+		 * (sd = 0: a constant pixel) keeps the previous one */
 		if (c2 < minset || !(nhi < hi))
 			break;
 		hi = nhi;
-		*noise = s;
+		*noise = sd;
 		if (c2 == cnt)
 			break;
 		cnt = c2;
