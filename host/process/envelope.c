@@ -368,3 +368,162 @@ int envelope_specular(const double chroma[3], double thr, double diffuse_l,
 	split(chroma, res, ls, bs);
 	return 1;
 }
+
+/* ---- the band's light-colour diffuse ----
+ *
+ * Over a material the body diffuse varies (dye density, texture) while
+ * the light-colour diffuse (surface scattering, grey) does not: the
+ * pixels' diffuse totals D_p = g (1, 1, 1) + a_p c lie on a line of
+ * direction c that crosses the grey axis at g. A body-coloured share of
+ * the specular left in D moves points along the same line, so g is not
+ * biased by it. Fit the line (principal axis, trimmed), take its grey
+ * crossing as every pixel's light diffuse. */
+
+/* Trimmed refits, at BAND_TRIM x the RMS distance from the line. */
+#define BAND_REFITS 3
+#define BAND_TRIM 2.5
+/* A line passing the grey axis further than this many RMS distances is
+ * not grey + one body colour: the pixels' own split is kept. */
+#define BAND_GAP 5.0
+
+/* A line through the pixels' diffuse totals: mean m, unit direction u,
+ * the RMS distance from it (perp) and the sd along it (along). */
+struct line {
+	double m[3], u[3], perp, along;
+	int count;
+};
+
+/* The diffuse total of pixel i, 0 when it is not finite. */
+static int total_of(float *const diff[4], size_t i, double p[3])
+{
+	for (int k = 0; k < 3; k++)
+		p[k] = (double)diff[0][i] + diff[1 + k][i];
+	return isfinite(p[0]) && isfinite(p[1]) && isfinite(p[2]);
+}
+
+static double perp_dist(const struct line *l, const double p[3])
+{
+	double a[3], s = 0, d2 = 0;
+
+	for (int k = 0; k < 3; k++) {
+		a[k] = p[k] - l->m[k];
+		s += a[k] * l->u[k];
+	}
+	for (int k = 0; k < 3; k++)
+		d2 += (a[k] - s * l->u[k]) * (a[k] - s * l->u[k]);
+	return sqrt(d2);
+}
+
+/* The principal axis of the points within `within` of the line l (all:
+ * INFINITY) by power iteration from l->u; 0 when fewer than 8 points. */
+static int fit_line(float *const diff[4], size_t np, double within,
+                    struct line *l)
+{
+	struct line f = {0};
+	double c[3][3] = {{0}}, p[3], u[3], var_perp = 0, var_along = 0;
+
+	for (int pass = 0; pass < 2; pass++) {
+		if (pass)
+			for (int k = 0; k < 3; k++)
+				f.m[k] /= f.count ? f.count : 1;
+		for (size_t i = 0; i < np; i++) {
+			if (!total_of(diff, i, p) ||
+			    (isfinite(within) && !(perp_dist(l, p) < within)))
+				continue;
+			if (!pass) {
+				for (int k = 0; k < 3; k++)
+					f.m[k] += p[k];
+				f.count++;
+				continue;
+			}
+			for (int a = 0; a < 3; a++)
+				for (int b = 0; b < 3; b++)
+					c[a][b] += (p[a] - f.m[a]) *
+					           (p[b] - f.m[b]);
+		}
+	}
+	if (f.count < 8)
+		return 0;
+	memcpy(f.u, l->u, sizeof(f.u));
+	for (int it = 0; it < 64; it++) {
+		double n = 0;
+		for (int a = 0; a < 3; a++)
+			u[a] = c[a][0] * f.u[0] + c[a][1] * f.u[1] +
+			       c[a][2] * f.u[2];
+		n = sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+		if (!(n > 0))
+			return 0;
+		for (int a = 0; a < 3; a++)
+			f.u[a] = u[a] / n;
+	}
+	for (int a = 0; a < 3; a++)
+		for (int b = 0; b < 3; b++) {
+			double t = c[a][b] / f.count;
+			var_along += f.u[a] * t * f.u[b];
+			var_perp += a == b ? t : 0;
+		}
+	f.along = sqrt(var_along);
+	f.perp = sqrt(var_perp > var_along ? var_perp - var_along : 0);
+	*l = f;
+	return 1;
+}
+
+/* The line's point nearest the grey axis: *g the grey level there, *gap
+ * how far the line passes from the axis; 0 when the line is within about
+ * 10 degrees of grey (no body colour to tell the two apart). */
+static int grey_crossing(const struct line *l, double *g, double *gap)
+{
+	double q = l->u[0] + l->u[1] + l->u[2], det = 3 - q * q;
+	double uw = 0, sw = 0, s, d2 = 0;
+
+	if (!(det > 0.1))
+		return 0;
+	for (int k = 0; k < 3; k++) {
+		uw += l->u[k] * l->m[k];
+		sw += l->m[k];
+	}
+	/* least squares of m + s u = g (1, 1, 1) in (s, g) */
+	*g = (sw - q * uw) / det;
+	s = q * *g - uw;
+	for (int k = 0; k < 3; k++) {
+		double r = l->m[k] + s * l->u[k] - *g;
+		d2 += r * r;
+	}
+	*gap = sqrt(d2);
+	return 1;
+}
+
+void envelope_band(float *const diff[4], size_t np)
+{
+	struct line l = {.u = {0.8, 0.5, 0.3}};
+	double g, gap, p[3];
+	size_t valid = 0;
+
+	for (size_t i = 0; i < np; i++)
+		valid += total_of(diff, i, p);
+	if (!fit_line(diff, np, INFINITY, &l))
+		return;
+	/* trimmed refits: pixels off the line (another material, an edge)
+	 * leave it */
+	for (int it = 0; it < BAND_REFITS; it++) {
+		double m = sqrt(l.m[0] * l.m[0] + l.m[1] * l.m[1] +
+		                l.m[2] * l.m[2]);
+		if (!fit_line(diff, np, BAND_TRIM * l.perp + 1e-6 * m, &l))
+			return;
+	}
+	if (2 * (size_t)l.count < valid || !grey_crossing(&l, &g, &gap) ||
+	    gap > BAND_GAP * l.perp)
+		return;
+	for (size_t i = 0; i < np; i++) {
+		double mn, ld;
+		if (!total_of(diff, i, p))
+			continue;
+		mn = p[0] < p[1] ? p[0] : p[1];
+		mn = mn < p[2] ? mn : p[2];
+		ld = g < mn ? g : mn;
+		ld = ld > 0 ? ld : 0;
+		diff[0][i] = (float)ld;
+		for (int k = 0; k < 3; k++)
+			diff[1 + k][i] = (float)(p[k] - ld);
+	}
+}

@@ -25,13 +25,19 @@
  *  5. Diffuse: with a measured c, D split the same way (the light part at
  *     most min(D), body = D - light, so the total is kept); otherwise
  *     all of D is body diffuse (the grey share is not identifiable).
+ *  6. Per band (envelope_band, after step 5 on all its pixels): where the
+ *     pixels' diffuse totals lie on one line g (1,1,1) + a c (the body
+ *     diffuse varies across a material, the light-colour diffuse does
+ *     not), every pixel's light diffuse is that line's grey crossing g.
  *
  * Runs inside separate.c's one-pass band loop (envelope_pixel per pixel
- * of the band, envelope_specular per sample as the outputs are written):
- * no state beyond the pixel's N samples.
+ * of the band, envelope_band once per band, envelope_specular per sample
+ * as the outputs are written): no state beyond the band's.
  */
 #ifndef OGM_ENVELOPE_H
 #define OGM_ENVELOPE_H
+
+#include <stddef.h>
 
 /* Default k of the envelope: set = t < centre + k noise. */
 #define ENVELOPE_K 2.5
@@ -56,5 +62,12 @@ void envelope_pixel(const float *rgb, int n, double k, double *work,
 int envelope_specular(const double chroma[3], double thr, double diffuse_l,
                       const double diffuse_b[3], const double v[3], double *ls,
                       double bs[3]);
+
+/* After envelope_pixel on every pixel of a band: diff (light, body R, G,
+ * B planes of np pixels, as written) resplit so that the light diffuse
+ * is the band's grey level g, the grey crossing of the line through the
+ * pixels' diffuse totals (step 6); left as it is when the pixels do not
+ * lie on one such line. The total of every pixel is kept. */
+void envelope_band(float *const diff[4], size_t np);
 
 #endif /* OGM_ENVELOPE_H */

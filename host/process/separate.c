@@ -47,7 +47,7 @@
 #include "util/path.h"      // path_join
 #include "ogm_err.h"
 #include "files/readpool.h"   // readpool_*
-#include "process/envelope.h" // envelope_pixel, envelope_specular
+#include "process/envelope.h" // envelope_pixel, _specular, _band
 #include "process/separate.h"
 #include "process/sepmath.h" // sepmath_dichromatic, sepmath_median
 #include "common/version.h"  // OGM_VERSION
@@ -1372,6 +1372,9 @@ static int compute_band(struct ctx *c, const struct band *b)
 	c->cur = b;
 	err = work_run(pixel_row, c, rows, c->nth, pixel_scratch, c->msg,
 	               c->len);
+	/* the envelope's light-colour diffuse from the band's pixels */
+	if (!err && c->o->method == SEPARATE_ENVELOPE)
+		envelope_band(c->diff, (size_t)rows * (size_t)c->w);
 	if (!err)
 		err = work_run(direction_item, c, c->n, c->nth,
 		               4 * c->stride * sizeof(float) +
