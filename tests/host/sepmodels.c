@@ -3,7 +3,7 @@
  *   sepmodels MODEL DIR [SIZE [SNR [GRID [SEED]]]]
  *   sepmodels --list
  *
- * Independent of ogm-sim's samples (hil/sample.c is not linked): five
+ * Independent of ogm-sim's samples (hil/sample.c is not linked): nine
  * analytic reflectance models, each an explicit sum of the four components
  * of the generalized dichromatic model, so the truth of every component is
  * known exactly:
@@ -23,6 +23,17 @@
  *                squared (twice the path through it)
  *   as-orange    Ashikhmin-Shirley anisotropic satin, orange body colour
  *   ward-purple  Ward fabric with purple body colour and a wider lobe
+ *
+ * and four held out (added after the envelope method's constants were
+ * chosen, and never used to choose them):
+ *
+ *   ct-yellow     Cook-Torrance plastic, Beckmann m = 0.25, F0 0.05,
+ *                 V-groove shadowing: yellow body diffuse, a small grey
+ *                 light diffuse, grey specular only
+ *   satin-teal    Ashikhmin-Shirley satin with a medium lobe (40 x 120)
+ *   ward-olive    Ward twill, olive dye, a narrower body lobe
+ *   fibre-magenta thread cloth, magenta dye, narrower fibre lobes, 20 %
+ *                 depolarized
  *
  * Values are reflectance factors (pi x BRDF: what white-plate
  * normalization gives). Camera at the rig's (15, 0). GRID: paper (theta
@@ -59,7 +70,7 @@
 #define PI 3.14159265358979323846
 #define DEG (PI / 180.0)
 
-enum family { WARD, GGX, FIBRE, ASHIKHMIN };
+enum family { WARD, GGX, FIBRE, ASHIKHMIN, BECKMANN };
 
 /* One model: the family and its parameters (meaning per family below). */
 struct model {
@@ -120,6 +131,44 @@ static const struct model models[] = {
          {0.55, 0.30},
          {0.12, 0.07},
          0.0},
+        /* held out: added after the envelope's constants were set, never
+         * used to choose them (docs/separation.md reports them apart) */
+        {"ct-yellow",
+         BECKMANN,
+         {0.50, 0.42, 0.08},
+         0.015,
+         0.0,
+         0.8,
+         {0, 0},
+         {0.25, 0.25},
+         0.0},
+        {"satin-teal",
+         ASHIKHMIN,
+         {0.05, 0.35, 0.32},
+         0.025,
+         0.30,
+         0.10,
+         {40, 120},
+         {400, 1200},
+         0.0},
+        {"ward-olive",
+         WARD,
+         {0.30, 0.32, 0.08},
+         0.015,
+         0.25,
+         0.06,
+         {0.30, 0.12},
+         {0.08, 0.04},
+         0.0},
+        {"fibre-magenta",
+         FIBRE,
+         {0.50, 0.10, 0.40},
+         0.02,
+         0.40,
+         0.20,
+         {10.0, 0.5},
+         {4.0, 0},
+         0.2},
 };
 #define NMODELS ((int)(sizeof(models) / sizeof(models[0])))
 
@@ -224,6 +273,23 @@ static double ggx(const double l[3], const double v[3], double alpha, double k)
 	       (4.0 * l[2] * v[2]);
 }
 
+/* Cook-Torrance with Beckmann's distribution (roughness m), the
+ * V-groove shadowing and Schlick's Fresnel (F0 = 0.05). */
+static double beckmann(const double l[3], const double v[3], double m,
+                       double k)
+{
+	double h[3] = {l[0] + v[0], l[1] + v[1], l[2] + v[2]}, c2, d, f, g;
+	double vh;
+
+	norm3(h);
+	c2 = h[2] * h[2];
+	vh = dot3(v, h);
+	d = exp((c2 - 1.0) / (c2 * m * m)) / (PI * m * m * c2 * c2);
+	f = 0.05 + 0.95 * pow(1.0 - vh, 5.0);
+	g = fmin(1.0, fmin(2.0 * h[2] * v[2] / vh, 2.0 * h[2] * l[2] / vh));
+	return PI * k * d * f * g / (4.0 * l[2] * v[2]);
+}
+
 /* Ashikhmin-Shirley anisotropic specular with Schlick's Fresnel. */
 static double ashikhmin(const double l[3], const double v[3], double psi,
                         const double n[2], double rs)
@@ -291,6 +357,9 @@ static void components(const struct model *m, int x, int y, int size,
 		break;
 	case GGX:
 		*ls = ggx(l, v, m->a_l[0], m->light_s);
+		break;
+	case BECKMANN:
+		*ls = beckmann(l, v, m->a_l[0], m->light_s);
 		break;
 	case FIBRE:
 		*ls = 0.5 * m->light_s *
