@@ -164,11 +164,99 @@ static double low_span_noise(const double *s, int n)
 	return (s[k] - s[0]) / 1.25;
 }
 
+/* The unit vector u of the smallest spread of the 3 x 3 covariance c:
+ * normal to the plane of the two largest (power iterations from fixed
+ * starts, the second deflated). */
+static void least_axis(double c[3][3], double u[3])
+{
+	double a[3] = {0.8, 0.5, 0.3}, b[3] = {-0.3, 0.2, 0.9}, x[3], la = 0;
+
+	for (int it = 0; it < 32; it++) {
+		double l = 0;
+		for (int i = 0; i < 3; i++)
+			x[i] = c[i][0] * a[0] + c[i][1] * a[1] + c[i][2] * a[2];
+		l = sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]);
+		if (!(l > 0))
+			break;
+		for (int i = 0; i < 3; i++)
+			a[i] = x[i] / l;
+		la = l;
+	}
+	for (int i = 0; i < 3; i++)
+		for (int j = 0; j < 3; j++)
+			c[i][j] -= la * a[i] * a[j];
+	for (int it = 0; it < 32; it++) {
+		double l = 0, p = b[0] * a[0] + b[1] * a[1] + b[2] * a[2];
+		for (int i = 0; i < 3; i++)
+			b[i] -= p * a[i];
+		for (int i = 0; i < 3; i++)
+			x[i] = c[i][0] * b[0] + c[i][1] * b[1] + c[i][2] * b[2];
+		l = sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]);
+		if (!(l > 0))
+			break;
+		for (int i = 0; i < 3; i++)
+			b[i] = x[i] / l;
+	}
+	u[0] = a[1] * b[2] - a[2] * b[1];
+	u[1] = a[2] * b[0] - a[0] * b[2];
+	u[2] = a[0] * b[1] - a[1] * b[0];
+	double l = sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+	for (int i = 0; i < 3; i++)
+		u[i] = l > 0 ? u[i] / l : 1 / sqrt(3.0);
+}
+
+/* The noise from the colour no reflection adds to: the samples are the
+ * constant diffuse plus grey and one body-coloured lobe, so they lie in a
+ * plane of RGB up to the noise; their spread normal to it (robust: the
+ * MAD) is noise alone, even where lobes reach every direction. As the sd
+ * of R+G+B: sqrt(3) x (equal noise in the channels assumed). */
+static double colour_noise(const float *rgb, int n, double *tmp)
+{
+	double m[3] = {0}, c[3][3] = {{0}}, u[3], med;
+
+	if (n < 8)
+		return INFINITY;
+	for (int d = 0; d < n; d++)
+		for (int i = 0; i < 3; i++)
+			m[i] += rgb[3 * d + i];
+	for (int i = 0; i < 3; i++)
+		m[i] /= n;
+	for (int d = 0; d < n; d++)
+		for (int i = 0; i < 3; i++)
+			for (int j = 0; j < 3; j++)
+				c[i][j] += (rgb[3 * d + i] - m[i]) *
+				           (rgb[3 * d + j] - m[j]);
+	least_axis(c, u);
+	for (int d = 0; d < n; d++)
+		tmp[d] = u[0] * rgb[3 * d] + u[1] * rgb[3 * d + 1] +
+		         u[2] * rgb[3 * d + 2];
+	med = sepmath_median(tmp, n);
+	for (int d = 0; d < n; d++)
+		tmp[d] = fabs(tmp[d] - med);
+	/* var(R+G+B) / var(u . noise) for channel noise sd ~ level^p: the
+	 * largest of p = 0 (constant), 1/2 (photon noise), 1 (relative),
+	 * so that the bound is not below the noise of any of them */
+	double ratio = 0;
+	for (int p = 0; p <= 2; p++) {
+		double num = 0, den = 0;
+		for (int i = 0; i < 3; i++) {
+			double w = p == 0 ? 1 : p == 1 ? fabs(m[i]) : m[i] * m[i];
+			num += w;
+			den += u[i] * u[i] * w;
+		}
+		if (den > 0 && num / den > ratio)
+			ratio = num / den;
+	}
+	if (!(ratio > 0))
+		return INFINITY;
+	return sqrt(ratio) * SEPMATH_MAD_SCALE * sepmath_median(tmp, n);
+}
+
 /* Step 1: the threshold of the diffuse set (INFINITY: all samples); tmp:
  * 2n doubles. Every median and count of the iteration comes from one
  * sorted copy of t. */
-static double lower_envelope(const double *t, int n, double k, double *tmp,
-                             double *noise)
+static double lower_envelope(const float *rgb, const double *t, int n,
+                             double k, double *tmp, double *noise)
 {
 	double *s = tmp, hi = INFINITY, centre, sd, cap;
 	int cnt, minset = n / 20 > 3 ? n / 20 : 3;
@@ -179,6 +267,8 @@ static double lower_envelope(const double *t, int n, double k, double *tmp,
 	cap = step_noise(t, n, tmp + n);
 	sort_values(t, n, s, tmp + n);
 	sd = low_span_noise(s, n);
+	cap = sd < cap ? sd : cap;
+	sd = colour_noise(rgb, n, tmp + n);
 	cap = sd < cap ? sd : cap;
 	cnt = n;
 	for (int it = 0; it < 64; it++) {
@@ -315,7 +405,7 @@ void envelope_pixel(const float *rgb, int n, double k, double *work,
 	memset(r, 0, sizeof(*r));
 	for (int i = 0; i < n; i++)
 		t[i] = (double)rgb[3 * i] + rgb[3 * i + 1] + rgb[3 * i + 2];
-	r->thr = lower_envelope(t, n, k, tmp, &r->noise);
+	r->thr = lower_envelope(rgb, t, n, k, tmp, &r->noise);
 	/* the mean over a window symmetric about the centre: a one-sided cut
 	 * would keep the samples whose noise is negative in R+G+B, most in
 	 * the brightest channel, and tint the diffuse */
@@ -327,7 +417,7 @@ void envelope_pixel(const float *rgb, int n, double k, double *work,
 			r->ndiffuse++;
 		}
 	for (int j = 0; j < 3; j++)
-		d[j] /= r->ndiffuse;
+		d[j] /= r->ndiffuse ? r->ndiffuse : 1;
 	/* tmp (3N doubles from work + N) holds the colours of step 2 */
 	/* the diffuse's grey share is identifiable only with a measured body
 	 * colour; otherwise it lies between 0 and min(D), and 0 is the
