@@ -207,12 +207,13 @@ static void least_axis(double c[3][3], double u[3])
 
 /* The noise from the colour no reflection adds to: the samples are the
  * constant diffuse plus grey and one body-coloured lobe, so they lie in a
- * plane of RGB up to the noise; their spread normal to it (robust: the
- * MAD) is noise alone, even where lobes reach every direction. As the sd
- * of R+G+B: sqrt(3) x (equal noise in the channels assumed). */
-static double colour_noise(const float *rgb, int n, double *tmp)
+ * plane of RGB up to the noise; their sd normal to it (the covariance's
+ * least axis) is noise alone, even where lobes reach every direction (a
+ * lobe sample's larger noise and any colour off the plane only raise it:
+ * the bound errs high, where it is harmless). As the sd of R+G+B. */
+static double colour_noise(const float *rgb, int n)
 {
-	double m[3] = {0}, c[3][3] = {{0}}, u[3], med;
+	double m[3] = {0}, c[3][3] = {{0}}, u[3], var = 0, ratio = 0;
 
 	if (n < 8)
 		return INFINITY;
@@ -221,35 +222,36 @@ static double colour_noise(const float *rgb, int n, double *tmp)
 			m[i] += rgb[3 * d + i];
 	for (int i = 0; i < 3; i++)
 		m[i] /= n;
-	for (int d = 0; d < n; d++)
+	for (int d = 0; d < n; d++) {
+		double a[3] = {rgb[3 * d] - m[0], rgb[3 * d + 1] - m[1],
+		               rgb[3 * d + 2] - m[2]};
 		for (int i = 0; i < 3; i++)
-			for (int j = 0; j < 3; j++)
-				c[i][j] += (rgb[3 * d + i] - m[i]) *
-				           (rgb[3 * d + j] - m[j]);
+			for (int j = i; j < 3; j++)
+				c[i][j] += a[i] * a[j];
+	}
+	for (int i = 0; i < 3; i++)
+		for (int j = 0; j < i; j++)
+			c[i][j] = c[j][i];
 	least_axis(c, u);
-	for (int d = 0; d < n; d++)
-		tmp[d] = u[0] * rgb[3 * d] + u[1] * rgb[3 * d + 1] +
-		         u[2] * rgb[3 * d + 2];
-	med = sepmath_median(tmp, n);
-	for (int d = 0; d < n; d++)
-		tmp[d] = fabs(tmp[d] - med);
+	for (int i = 0; i < 3; i++)
+		for (int j = 0; j < 3; j++)
+			var += u[i] * c[i][j] * u[j] / n;
 	/* var(R+G+B) / var(u . noise) for channel noise sd ~ level^p: the
 	 * largest of p = 0 (constant), 1/2 (photon noise), 1 (relative),
 	 * so that the bound is not below the noise of any of them */
-	double ratio = 0;
 	for (int p = 0; p <= 2; p++) {
 		double num = 0, den = 0;
 		for (int i = 0; i < 3; i++) {
-			double w = p == 0 ? 1 : p == 1 ? fabs(m[i]) : m[i] * m[i];
+			double w = p == 0   ? 1
+			           : p == 1 ? fabs(m[i])
+			                    : m[i] * m[i];
 			num += w;
 			den += u[i] * u[i] * w;
 		}
 		if (den > 0 && num / den > ratio)
 			ratio = num / den;
 	}
-	if (!(ratio > 0))
-		return INFINITY;
-	return sqrt(ratio) * SEPMATH_MAD_SCALE * sepmath_median(tmp, n);
+	return ratio > 0 && var > 0 ? sqrt(ratio * var) : INFINITY;
 }
 
 /* Step 1: the threshold of the diffuse set (INFINITY: all samples); tmp:
@@ -268,7 +270,7 @@ static double lower_envelope(const float *rgb, const double *t, int n,
 	sort_values(t, n, s, tmp + n);
 	sd = low_span_noise(s, n);
 	cap = sd < cap ? sd : cap;
-	sd = colour_noise(rgb, n, tmp + n);
+	sd = colour_noise(rgb, n);
 	cap = sd < cap ? sd : cap;
 	cnt = n;
 	for (int it = 0; it < 64; it++) {
