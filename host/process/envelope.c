@@ -135,23 +135,6 @@ static void centre_noise(const double *s, int cnt, double *centre,
 		         (0.5 * ((*centre - s[lo - h]) + (*centre - s[lo - 1 - h])));
 }
 
-/* The noise from successive samples t_{d+1} - t_d. In a sweep over
- * theta (the paper's grid in CSV order) neighbours differ by noise and a
- * little lobe slope, so this bounds the noise even where a wide lobe
- * leaves no flat floor (the lower-side spread is then the lobe's); in any
- * other order it is about the spread itself. */
-static double step_noise(const double *t, int n, double *tmp)
-{
-	if (n < 3)
-		return INFINITY;
-	for (int d = 0; d + 1 < n; d++)
-		tmp[d] = fabs(t[d + 1] - t[d]);
-	/* the lower quartile: a quarter of the neighbour pairs flat is
-	 * enough (a sparse grid's steps cross most lobes); for normal noise
-	 * of sd s the quartile of |difference| is 0.3186 sqrt(2) s */
-	return sepmath_select(tmp, n - 1, (n - 1) / 4) / (0.3186 * sqrt(2.0));
-}
-
 /* The noise from the lowest eighth of the samples (s ascending): for
  * normal noise alone their span is about 1.25 sd (n = 72 to 648), so this
  * bounds the noise where a lobe's tail rises slowly under every sample. */
@@ -213,25 +196,35 @@ static void least_axis(double c[3][3], double u[3])
  * the bound errs high, where it is harmless). As the sd of R+G+B. */
 static double colour_noise(const float *rgb, int n)
 {
-	double m[3] = {0}, c[3][3] = {{0}}, u[3], var = 0, ratio = 0;
+	double m[3], c[3][3], u[3], var = 0, ratio = 0;
+	double s0 = 0, s1 = 0, s2 = 0, s00 = 0, s01 = 0, s02 = 0, s11 = 0;
+	double s12 = 0, s22 = 0;
 
 	if (n < 8)
 		return INFINITY;
-	for (int d = 0; d < n; d++)
-		for (int i = 0; i < 3; i++)
-			m[i] += rgb[3 * d + i];
-	for (int i = 0; i < 3; i++)
-		m[i] /= n;
+	/* raw sums in locals (one pass, kept in registers); the values are
+	 * of order 1 and their spread above 1e-6, far from cancellation */
 	for (int d = 0; d < n; d++) {
-		double a[3] = {rgb[3 * d] - m[0], rgb[3 * d + 1] - m[1],
-		               rgb[3 * d + 2] - m[2]};
-		for (int i = 0; i < 3; i++)
-			for (int j = i; j < 3; j++)
-				c[i][j] += a[i] * a[j];
+		double r = rgb[3 * d], g = rgb[3 * d + 1], b = rgb[3 * d + 2];
+		s0 += r;
+		s1 += g;
+		s2 += b;
+		s00 += r * r;
+		s01 += r * g;
+		s02 += r * b;
+		s11 += g * g;
+		s12 += g * b;
+		s22 += b * b;
 	}
-	for (int i = 0; i < 3; i++)
-		for (int j = 0; j < i; j++)
-			c[i][j] = c[j][i];
+	m[0] = s0 / n;
+	m[1] = s1 / n;
+	m[2] = s2 / n;
+	c[0][0] = s00 - s0 * m[0];
+	c[0][1] = c[1][0] = s01 - s0 * m[1];
+	c[0][2] = c[2][0] = s02 - s0 * m[2];
+	c[1][1] = s11 - s1 * m[1];
+	c[1][2] = c[2][1] = s12 - s1 * m[2];
+	c[2][2] = s22 - s2 * m[2];
 	least_axis(c, u);
 	for (int i = 0; i < 3; i++)
 		for (int j = 0; j < 3; j++)
@@ -266,10 +259,8 @@ static double lower_envelope(const float *rgb, const double *t, int n,
 	*noise = 0;
 	if (n < 1)
 		return hi;
-	cap = step_noise(t, n, tmp + n);
 	sort_values(t, n, s, tmp + n);
-	sd = low_span_noise(s, n);
-	cap = sd < cap ? sd : cap;
+	cap = low_span_noise(s, n);
 	sd = colour_noise(rgb, n);
 	cap = sd < cap ? sd : cap;
 	cnt = n;

@@ -9,10 +9,12 @@
  *  1. Floor of t_d = R + G + B: starting from all samples, repeatedly
  *     c = median of the set, s = 1.4826 x the median distance of the
  *     samples below c (the noise, from the side the specular does not
- *     reach; capped by the neighbour differences and by the span of the
- *     lowest eighth, which a slowly rising lobe tail cannot inflate), set
- *     = { t_d < c + k s }, until the set stops shrinking. Samples at or
- *     above the final threshold are specular.
+ *     reach; capped by two bounds a lobe cannot inflate much: the span of
+ *     the lowest eighth, and the samples' spread normal to their plane in
+ *     RGB, where the diffuse, grey and one body colour leave only noise),
+ *     set = { t_d < c + k s }, until the set stops shrinking. Every median
+ *     and count comes from one sorted copy of t. Samples at or above the
+ *     final threshold are specular.
  *  2. Diffuse total D (RGB) = mean of the samples within c +- k s.
  *  3. Body colour from the specular residuals r_d = v_d - D: they lie in
  *     the cone of grey and the body colour; the hue is their size-
