@@ -10,7 +10,7 @@
 #include <string.h>
 
 #include "process/envelope.h"
-#include "process/sepmath.h" // sepmath_dichromatic, _select, _median
+#include "process/sepmath.h" // sepmath_dichromatic, _select, MAD_SCALE
 
 /* Residuals below this many noise sds carry no usable colour. */
 #define RELIABLE_SD 5.0
@@ -110,8 +110,7 @@ static int count_below(const double *s, int n, double hi)
 static double sorted_median(const double *s, int a, int b)
 {
 	int m = b - a;
-	return m % 2 ? s[a + m / 2]
-	             : 0.5 * (s[a + m / 2 - 1] + s[a + m / 2]);
+	return m % 2 ? s[a + m / 2] : 0.5 * (s[a + m / 2 - 1] + s[a + m / 2]);
 }
 
 /* One step of the envelope: the set { t < hi } (the first cnt of the
@@ -132,7 +131,8 @@ static void centre_noise(const double *s, int cnt, double *centre,
 		*noise = SEPMATH_MAD_SCALE * (*centre - s[lo - 1 - h]);
 	else
 		*noise = SEPMATH_MAD_SCALE *
-		         (0.5 * ((*centre - s[lo - h]) + (*centre - s[lo - 1 - h])));
+		         (0.5 *
+		          ((*centre - s[lo - h]) + (*centre - s[lo - 1 - h])));
 }
 
 /* The noise from the lowest eighth of the samples (s ascending): for
@@ -250,8 +250,8 @@ static double colour_noise(const float *rgb, int n)
 /* Step 1: the threshold of the diffuse set (INFINITY: all samples); tmp:
  * 2n doubles. Every median and count of the iteration comes from one
  * sorted copy of t. */
-static double lower_envelope(const float *rgb, const double *t, int n,
-                             double k, double *tmp, double *noise)
+static double lower_envelope(const float *rgb, const double *t, int n, double k,
+                             double *tmp, double *noise)
 {
 	double *s = tmp, hi = INFINITY, centre, sd, cap;
 	int cnt, minset = n / 20 > 3 ? n / 20 : 3;

@@ -210,9 +210,15 @@ set_tests_properties(host.gphoto2_capture PROPERTIES ENVIRONMENT
 # our own (tests/host/sepmodels.c, not ogm-sim's samples).
 add_executable(sepmodels sepmodels.c)
 target_link_libraries(sepmodels PRIVATE ogm_host m)
+# 16 x 16 pixels; 8 x 8 under the sanitizers (the bounds cover both)
+if(OGM_SANITIZE)
+  set(sepmodels_size 8)
+else()
+  set(sepmodels_size 16)
+endif()
 add_test(NAME host.separate_models
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/sepmodels.py
-                 $<TARGET_FILE_DIR:ogm> test)
+                 $<TARGET_FILE_DIR:ogm> test ${sepmodels_size})
 set_tests_properties(host.separate_models PROPERTIES TIMEOUT 600)
 # Kept brackets (plan key keep_brackets) and `ogm remerge` against ogm-sim:
 # the re-merge equals the captured HDR images (OpenImageIO's idiff), other

@@ -275,8 +275,7 @@ static double ggx(const double l[3], const double v[3], double alpha, double k)
 
 /* Cook-Torrance with Beckmann's distribution (roughness m), the
  * V-groove shadowing and Schlick's Fresnel (F0 = 0.05). */
-static double beckmann(const double l[3], const double v[3], double m,
-                       double k)
+static double beckmann(const double l[3], const double v[3], double m, double k)
 {
 	double h[3] = {l[0] + v[0], l[1] + v[1], l[2] + v[2]}, c2, d, f, g;
 	double vh;

@@ -1,8 +1,10 @@
 #!/usr/bin/env python3
 """sepmodels.py - separation methods scored against exact truth
 
-    sepmodels.py BIN test                      the ctest (host.separate_models)
+    sepmodels.py BIN test [SIZE]               the ctest (host.separate_models)
     sepmodels.py BIN table [SIZE] > table.md   the table of docs/separation.md
+    sepmodels.py BIN bounds SIZE...            BOUNDS and TARGET_MET measured
+                                               at the test's settings
 
 Our-code-only test: there is no external implementation of this science to
 compare with. The truth comes from an independent model generator,
@@ -14,14 +16,15 @@ component that is zero in truth, over the RMS of the true diffuse or
 specular total, marked *) and bias per component.
 
 test: every model at SNR 100 and 30 on the sparse grid (72 directions), and
-ward-red and fibre-blue at SNR 100 on the paper's 648-direction grid, 16 x
-16 pixels; asserts the
-paper rule's and the envelope's scores against fixed upper bounds (so a
-regression of either fails), that the envelope beats the paper rule on
-every component with at least 3x lower geometric mean where it does so
-today (TARGET_MET; not on every case, see docs/separation.md), that `--method
-paper` writes the same bytes as the default, and the `--list-methods`
-output.
+ward-red and fibre-blue at SNR 100 on the paper's 648-direction grid, SIZE x
+SIZE pixels (16; 8 under the sanitizers, to stay fast); asserts the paper
+rule's and the envelope's scores against fixed upper bounds (so a regression
+of either fails), that the envelope beats the paper rule on every component
+with at least 3x lower geometric mean where it does so today (TARGET_MET;
+not on every case, see docs/separation.md), that `--method paper` writes the
+same bytes as the default, and the `--list-methods` output. The models in
+HELD_OUT were added after the envelope's constants were chosen and are
+scored like the others (the table marks them).
 """
 
 import filecmp
@@ -68,6 +71,9 @@ BOUNDS = {
 }
 
 PAPER_GRID_MODELS = ("ward-red", "fibre-blue")
+
+# Added after the envelope's constants were chosen (tests/host/sepmodels.c)
+HELD_OUT = ("ct-yellow", "satin-teal", "ward-olive", "fibre-magenta")
 
 # The (model, grid, SNR) cases where the envelope meets the issue's target
 # (lower rRMSE than the paper rule on every component, geometric mean at
@@ -128,7 +134,7 @@ def case(binp, tmp, model, size, snr, grid, methods):
     for m in methods:
         out = os.path.join(d, "sep-" + m)
         run([os.path.join(binp, "ogm"), "-q", "separate", "--method", m,
-             "--threads", "1", os.path.join(d, "sample"), out])
+             "--threads", "1", os.path.join(d, "sample"), "-o", out])
         with open(os.path.join(out, "summary.json")) as f:
             summ = json.load(f)
         assert summ["parameters"]["method"] == m, summ["parameters"]
@@ -158,7 +164,7 @@ def table(binp, size):
           f"light specular | body specular | geo. mean | bias ld / bd / ls "
           f"/ bs |")
     print("|---|---|---:|---|---:|---:|---:|---:|---:|---|")
-    t3 = []
+    t3, verdicts = [], []
     with tempfile.TemporaryDirectory(dir=TMP) as tmp:
         for model in models(binp):
             for snr, grid in cases:
@@ -166,11 +172,15 @@ def table(binp, size):
                 for m in METHODS:
                     sc = res[m][0]
                     bias = " / ".join(f"{sc[c][1]:+.4f}" for c in COMPONENTS)
-                    print(f"| {model} | {grid} | {snr} | {m} | " +
+                    name = model + (" (held out)" if model in HELD_OUT
+                                    else "")
+                    print(f"| {name} | {grid} | {snr} | {m} | " +
                           " | ".join(fmt(sc, c) for c in COMPONENTS) +
                           f" | {geomean(sc):.3f} | {bias} |")
                 if grid == "paper" and snr == 100:
                     t3.append((model, res))
+                verdicts.append((model, grid, snr, res["paper"][0],
+                                 res["envelope"][0]))
     print()
     print("| model | truth diffuse | truth specular | polarized diffuse | "
           "polarized specular | paper diffuse | paper specular | envelope "
@@ -179,16 +189,116 @@ def table(binp, size):
     for model, res in t3:
         ep, ee = res["paper"][2], res["envelope"][2]
         tr = ep["truth"]["table3"]
-        print(f"| {model} | {tr['diffuse']:.4f} | {tr['specular']:.4f} | "
+        print(f"| {model}{' (held out)' if model in HELD_OUT else ''} | "
+              f"{tr['diffuse']:.4f} | {tr['specular']:.4f} | "
               f"{ep['table3']['polarized']['diffuse']:.4f} | "
               f"{ep['table3']['polarized']['specular']:.4f} | "
               f"{ep['table3']['ours']['diffuse']:.4f} | "
               f"{ep['table3']['ours']['specular']:.4f} | "
               f"{ee['table3']['ours']['diffuse']:.4f} | "
               f"{ee['table3']['ours']['specular']:.4f} |")
+    print()
+    ok = [v for v in verdicts if met(v[3], v[4])]
+    print(f"target met on {len(ok)} of {len(verdicts)} cases; not on:")
+    for model, grid, snr, p, e in verdicts:
+        if met(p, e):
+            continue
+        worse = [f"{c.replace('_', ' ')} {e[c][0]:.3f} vs {p[c][0]:.3f}"
+                 for c in COMPONENTS if not e[c][0] < p[c][0]]
+        print(f"- {model}, {grid} grid, SNR {snr}: " +
+              (f"not lower on {', '.join(worse)}; " if worse else "") +
+              f"geometric mean {geomean(p) / geomean(e):.1f}x lower "
+              f"({geomean(e):.3f} vs {geomean(p):.3f})")
 
 
-def test(binp):
+def test_cases(binp):
+    """The test's (model, grid, SNR) cases."""
+    for model in models(binp):
+        for snr, grid in ((100, "sparse"), (30, "sparse"), (100, "paper")):
+            # the 648-direction grid (~11000 files a model) for two
+            # models only, so the test stays fast under asan; the docs'
+            # table has it for all
+            if grid == "paper" and model not in PAPER_GRID_MODELS:
+                continue
+            yield model, grid, snr
+
+
+def met(p, e):
+    """Whether the envelope meets the issue's target against the paper
+    rule on one case: lower on every component, geometric mean >= 3x
+    lower."""
+    return all(e[c][0] < p[c][0] for c in COMPONENTS) and \
+        geomean(p) >= 3 * geomean(e)
+
+
+def measure(binp, size, tmp, failures):
+    """Runs the paper rule and the envelope on every test case: {case:
+    (paper scores, envelope scores)}; the byte comparison of --method
+    paper with the default on the first paper-grid case."""
+    ogm = os.path.join(binp, "ogm")
+    out = {}
+    for model, grid, snr in test_cases(binp):
+        d, res = case(binp, tmp, model, size, snr, grid,
+                      ["paper", "envelope"])
+        p, e = res["paper"][0], res["envelope"][0]
+        out[(model, grid, snr)] = (p, e)
+        print(f"{model} {grid} SNR {snr}:" + "".join(
+            f" {c} {p[c][0]:.3f}->{e[c][0]:.3f}" for c in COMPONENTS) +
+            f" geo-mean ratio {geomean(p) / geomean(e):.1f}"
+            f"{'' if met(p, e) else ' (target not met)'}", flush=True)
+        if grid == "paper" and model == PAPER_GRID_MODELS[0]:
+            # --method paper is the default, byte for byte
+            dflt = os.path.join(d, "sep-default")
+            run([ogm, "-q", "separate", "--threads", "1",
+                 os.path.join(d, "sample"), "-o", dflt])
+            if not compare_trees(dflt, os.path.join(d, "sep-paper")):
+                failures.append(f"{model}: --method paper differs from "
+                                f"the default")
+    return out
+
+
+def worst_of(results):
+    """{model: {method: {component: worst rRMSE}}} over the cases."""
+    worst = {}
+    for (model, _, _), (p, e) in results.items():
+        for m, sc in (("paper", p), ("envelope", e)):
+            w = worst.setdefault(model, {}).setdefault(m, {})
+            for c in COMPONENTS:
+                w[c] = max(w.get(c, 0), sc[c][0])
+    return worst
+
+
+def bounds(binp, sizes):
+    """Prints BOUNDS (the worst over the sizes' cases + 25 % + 0.01) and
+    TARGET_MET (met at every size) for pasting into this file."""
+    allres = []
+    with tempfile.TemporaryDirectory(dir=TMP) as tmp:
+        for size in sizes:
+            sub = os.path.join(tmp, str(size))
+            os.makedirs(sub)
+            allres.append(measure(binp, size, sub, []))
+    worst = {}
+    for res in allres:
+        for model, ms in worst_of(res).items():
+            for m, cs in ms.items():
+                for c, v in cs.items():
+                    w = worst.setdefault(model, {}).setdefault(m, {})
+                    w[c] = max(w.get(c, 0), v)
+    print("BOUNDS = {")
+    for model, ms in worst.items():
+        print(f'    "{model}": {{')
+        for m, cs in ms.items():
+            print(f'        "{m}": {{' + ", ".join(
+                f'"{c}": {math.ceil((v * 1.25 + 0.01) * 1000) / 1000}'
+                for c, v in cs.items()) + "},")
+        print("    },")
+    print("}")
+    cases = [k for k in allres[0] if all(met(*r[k]) for r in allres)]
+    print("TARGET_MET = {\n    " + ",\n    ".join(
+        f'("{m}", "{g}", {n})' for m, g, n in cases) + ",\n}")
+
+
+def test(binp, size):
     ogm = os.path.join(binp, "ogm")
     names = run([ogm, "separate", "--list-methods"])
     assert names == "\n".join(METHODS) + "\n", repr(names)
@@ -200,43 +310,18 @@ def test(binp):
         assert r.returncode == 2 and says in r.stderr, (bad, r.stderr)
     failures = []
     with tempfile.TemporaryDirectory(dir=TMP) as tmp:
-        for model in models(binp):
-            worst = {}
-            for snr, grid in ((100, "sparse"), (30, "sparse"),
-                              (100, "paper")):
-                # the 648-direction grid (~11000 files a model) for two
-                # models only, so the test stays fast under asan; the
-                # docs' table has it for all
-                if grid == "paper" and model not in PAPER_GRID_MODELS:
-                    continue
-                d, res = case(binp, tmp, model, 16, snr, grid,
-                              ["paper", "envelope"])
-                p, e = res["paper"][0], res["envelope"][0]
-                line = f"{model} {grid} SNR {snr}:"
-                for c in COMPONENTS:
-                    line += f" {c} {p[c][0]:.3f}->{e[c][0]:.3f}"
-                    if (model, grid, snr) in TARGET_MET and \
-                            not e[c][0] < p[c][0]:
-                        failures.append(f"{line}: envelope not better "
-                                        f"on {c}")
-                    for m in ("paper", "envelope"):
-                        k = (m, c)
-                        worst[k] = max(worst.get(k, 0), res[m][0][c][0])
-                ratio = geomean(p) / geomean(e)
-                print(f"{line} geo-mean ratio {ratio:.1f}")
-                if (model, grid, snr) in TARGET_MET and ratio < 3:
-                    failures.append(f"{line}: geometric mean only "
-                                    f"{ratio:.2f}x lower")
-                if grid == "paper" and model == "ward-red":
-                    # --method paper is the default, byte for byte
-                    dflt = os.path.join(d, "sep-default")
-                    run([ogm, "-q", "separate", "--threads", "1",
-                         os.path.join(d, "sample"), dflt])
-                    same = compare_trees(dflt, os.path.join(d, "sep-paper"))
-                    if not same:
-                        failures.append(f"{model}: --method paper differs "
-                                        f"from the default")
-            for (m, c), v in sorted(worst.items()):
+        results = measure(binp, size, tmp, failures)
+    for (model, grid, snr), (p, e) in results.items():
+        if (model, grid, snr) not in TARGET_MET or met(p, e):
+            continue
+        failures.append(f"{model} {grid} SNR {snr}: target no longer met "
+                        f"(" + ", ".join(f"{c} {p[c][0]:.3f}->{e[c][0]:.3f}"
+                                         for c in COMPONENTS) +
+                        f"; geometric mean {geomean(p):.3f}->"
+                        f"{geomean(e):.3f})")
+    for model, ms in worst_of(results).items():
+        for m, cs in ms.items():
+            for c, v in cs.items():
                 b = BOUNDS.get(model, {}).get(m, {}).get(c)
                 if b is None:
                     failures.append(f"{model} {m} {c}: no bound "
@@ -244,8 +329,9 @@ def test(binp):
                 elif v > b:
                     failures.append(f"{model} {m} {c}: rRMSE {v:.4f} > "
                                     f"bound {b}")
-            print(f"{model} worst: " + ", ".join(
-                f"{m}/{c} {v:.4f}" for (m, c), v in sorted(worst.items())))
+        print(f"{model} worst: " + ", ".join(
+            f"{m}/{c} {v:.4f}" for m, cs in ms.items()
+            for c, v in cs.items()))
     if failures:
         sys.exit("FAIL:\n  " + "\n  ".join(failures))
     print("PASS")
@@ -273,7 +359,9 @@ def compare_trees(a, b):
 
 if __name__ == "__main__":
     if len(sys.argv) >= 3 and sys.argv[2] == "test":
-        test(sys.argv[1])
+        test(sys.argv[1], int(sys.argv[3]) if len(sys.argv) > 3 else 16)
+    elif len(sys.argv) >= 4 and sys.argv[2] == "bounds":
+        bounds(sys.argv[1], [int(a) for a in sys.argv[3:]])
     elif len(sys.argv) >= 3 and sys.argv[2] == "table":
         table(sys.argv[1], int(sys.argv[3]) if len(sys.argv) > 3 else 32)
     else:
