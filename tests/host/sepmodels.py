@@ -43,30 +43,46 @@ METHODS = ["paper", "median-mad", "dichromatic", "dichromatic-median-mad",
            "envelope"]
 
 # Upper bounds of rRMSE per model, method and component at the test's
-# settings (16 x 16; sparse at SNR 100 and 30, paper grid at SNR 100): the
-# worst of the three cases measured when the test was written (all five
-# models on all three), plus 25 %
-# and 0.01, so that noise-free changes pass and regressions fail.
+# settings (sparse at SNR 100 and 30, paper grid at SNR 100 for
+# PAPER_GRID_MODELS): the worst of the cases measured at 16 x 16 and 8 x 8
+# (`sepmodels.py BIN bounds 16 8`), plus 25 % and 0.01, so that noise-free
+# changes pass and regressions fail.
 BOUNDS = {
     "ward-red": {
-        "paper": {"light_diffuse": 8.362, "body_diffuse": 0.187, "light_specular": 0.486, "body_specular": 0.862},
-        "envelope": {"light_diffuse": 1.339, "body_diffuse": 0.085, "light_specular": 0.052, "body_specular": 0.257},
+        "paper": {"light_diffuse": 8.381, "body_diffuse": 0.188, "light_specular": 0.487, "body_specular": 0.863},
+        "envelope": {"light_diffuse": 0.181, "body_diffuse": 0.031, "light_specular": 0.052, "body_specular": 0.257},
     },
     "ggx-green": {
-        "paper": {"light_diffuse": 0.556, "body_diffuse": 0.426, "light_specular": 0.559, "body_specular": 0.108},
-        "envelope": {"light_diffuse": 0.01, "body_diffuse": 0.062, "light_specular": 0.186, "body_specular": 0.06},
+        "paper": {"light_diffuse": 0.544, "body_diffuse": 0.427, "light_specular": 0.497, "body_specular": 0.109},
+        "envelope": {"light_diffuse": 0.056, "body_diffuse": 0.059, "light_specular": 0.175, "body_specular": 0.042},
     },
     "fibre-blue": {
-        "paper": {"light_diffuse": 8.834, "body_diffuse": 0.461, "light_specular": 0.848, "body_specular": 1.159},
-        "envelope": {"light_diffuse": 3.875, "body_diffuse": 0.546, "light_specular": 0.324, "body_specular": 0.753},
+        "paper": {"light_diffuse": 8.834, "body_diffuse": 0.461, "light_specular": 0.848, "body_specular": 1.163},
+        "envelope": {"light_diffuse": 3.771, "body_diffuse": 0.287, "light_specular": 0.097, "body_specular": 0.327},
     },
     "as-orange": {
-        "paper": {"light_diffuse": 3.886, "body_diffuse": 0.203, "light_specular": 0.159, "body_specular": 2.612},
-        "envelope": {"light_diffuse": 1.315, "body_diffuse": 0.085, "light_specular": 0.172, "body_specular": 1.283},
+        "paper": {"light_diffuse": 3.883, "body_diffuse": 0.204, "light_specular": 0.119, "body_specular": 2.612},
+        "envelope": {"light_diffuse": 1.26, "body_diffuse": 0.084, "light_specular": 0.172, "body_specular": 1.289},
     },
     "ward-purple": {
-        "paper": {"light_diffuse": 5.554, "body_diffuse": 0.185, "light_specular": 0.27, "body_specular": 1.036},
-        "envelope": {"light_diffuse": 1.514, "body_diffuse": 0.116, "light_specular": 0.068, "body_specular": 0.412},
+        "paper": {"light_diffuse": 4.813, "body_diffuse": 0.185, "light_specular": 0.124, "body_specular": 1.051},
+        "envelope": {"light_diffuse": 0.204, "body_diffuse": 0.055, "light_specular": 0.07, "body_specular": 0.404},
+    },
+    "ct-yellow": {
+        "paper": {"light_diffuse": 8.844, "body_diffuse": 0.283, "light_specular": 0.634, "body_specular": 0.16},
+        "envelope": {"light_diffuse": 1.26, "body_diffuse": 0.07, "light_specular": 0.164, "body_specular": 0.085},
+    },
+    "satin-teal": {
+        "paper": {"light_diffuse": 2.582, "body_diffuse": 0.232, "light_specular": 0.084, "body_specular": 1.034},
+        "envelope": {"light_diffuse": 1.361, "body_diffuse": 0.14, "light_specular": 0.268, "body_specular": 1.234},
+    },
+    "ward-olive": {
+        "paper": {"light_diffuse": 10.976, "body_diffuse": 0.305, "light_specular": 0.246, "body_specular": 0.707},
+        "envelope": {"light_diffuse": 0.129, "body_diffuse": 0.022, "light_specular": 0.099, "body_specular": 0.295},
+    },
+    "fibre-magenta": {
+        "paper": {"light_diffuse": 11.658, "body_diffuse": 0.224, "light_specular": 0.776, "body_specular": 1.015},
+        "envelope": {"light_diffuse": 1.447, "body_diffuse": 0.061, "light_specular": 0.098, "body_specular": 0.228},
     },
 }
 
@@ -77,14 +93,26 @@ HELD_OUT = ("ct-yellow", "satin-teal", "ward-olive", "fibre-magenta")
 
 # The (model, grid, SNR) cases where the envelope meets the target
 # (lower rRMSE than the paper rule on every component, geometric mean at
-# least 3x lower); asserted there. Elsewhere it is not met (docs/
-# separation.md says where and by how much) and only the bounds hold.
+# least 3x lower) at both sizes; asserted there. Elsewhere it is not met
+# (docs/separation.md says where and by how much) and only the bounds hold.
+# Both from `sepmodels.py BIN bounds 16 8`.
 TARGET_MET = {
-    ("ward-red", "sparse", 100), ("ward-red", "sparse", 30),
-    ("ward-red", "paper", 100), ("ggx-green", "sparse", 100),
-    ("ggx-green", "sparse", 30), ("ggx-green", "paper", 100),
-    ("fibre-blue", "paper", 100), ("ward-purple", "sparse", 100),
-    ("ward-purple", "paper", 100),
+    ("ward-red", "sparse", 100),
+    ("ward-red", "sparse", 30),
+    ("ward-red", "paper", 100),
+    ("ggx-green", "sparse", 100),
+    ("ggx-green", "sparse", 30),
+    ("fibre-blue", "sparse", 100),
+    ("fibre-blue", "sparse", 30),
+    ("fibre-blue", "paper", 100),
+    ("ward-purple", "sparse", 100),
+    ("ward-purple", "sparse", 30),
+    ("ct-yellow", "sparse", 100),
+    ("ct-yellow", "sparse", 30),
+    ("ward-olive", "sparse", 100),
+    ("ward-olive", "sparse", 30),
+    ("fibre-magenta", "sparse", 100),
+    ("fibre-magenta", "sparse", 30),
 }
 
 
