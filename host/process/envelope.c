@@ -465,6 +465,9 @@ int envelope_specular(const double chroma[3], double thr, double diffuse_l,
 /* Trimmed refits, at BAND_TRIM x the RMS distance from the line. */
 #define BAND_REFITS 3
 #define BAND_TRIM 2.5
+/* Pixels spread along the line less than this many times across it are
+ * a cloud (several colours, or noise alone), not one body colour. */
+#define BAND_LINE 4.0
 /* A line passing the grey axis further than this many RMS distances is
  * not grey + one body colour: the pixels' own split is kept. */
 #define BAND_GAP 5.0
@@ -594,8 +597,8 @@ void envelope_band(float *const diff[4], size_t np)
 		if (!fit_line(diff, np, BAND_TRIM * l.perp + 1e-6 * m, &l))
 			return;
 	}
-	if (2 * (size_t)l.count < valid || !grey_crossing(&l, &g, &gap) ||
-	    gap > BAND_GAP * l.perp)
+	if (2 * (size_t)l.count < valid || !(l.along > BAND_LINE * l.perp) ||
+	    !grey_crossing(&l, &g, &gap) || gap > BAND_GAP * l.perp)
 		return;
 	for (size_t i = 0; i < np; i++) {
 		double mn, ld;

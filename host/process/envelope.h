@@ -69,7 +69,9 @@ int envelope_specular(const double chroma[3], double thr, double diffuse_l,
  * B planes of np pixels, as written) resplit so that the light diffuse
  * is the band's grey level g, the grey crossing of the line through the
  * pixels' diffuse totals (step 6); left as it is when the pixels do not
- * lie on one such line. The total of every pixel is kept. */
+ * lie on one such line. The total of every pixel is kept. Must run
+ * before the band's specular (envelope_specular reads the stored
+ * diffuse, whose float rounding it changes). */
 void envelope_band(float *const diff[4], size_t np);
 
 #endif /* OGM_ENVELOPE_H */

@@ -32,7 +32,7 @@
 #include "common/exr.h"
 #include "common/outdir.h" // OGM_OUTDIR_MARKER
 #include "ogm_err.h"
-#include "process/envelope.h" // envelope_specular
+#include "process/envelope.h" // envelope_specular, envelope_band
 #include "process/separate.h"
 #include "../check.h"
 
@@ -658,12 +658,46 @@ static void exact_specular(const struct separate_opts *o,
 			bs[k] = b[k] - bd[k] > 0 ? (float)(b[k] - bd[k]) : 0.0f;
 }
 
+/* The envelope's band step (envelope_band) on the diffuse of each band,
+ * as the engine runs it: bands of o->band_rows rows (> 0 here) rounded up
+ * to whole chunks of the output codec, at most the image. */
+static void exact_bands(const struct separate_opts *o, const struct set *s,
+                        struct exact *e)
+{
+	size_t w = (size_t)s->w;
+	int chunk = ogm_exr_compression_lines(o->compression), br;
+	float *pl;
+
+	chunk = chunk > s->h ? s->h : chunk;
+	br = o->band_rows + chunk - 1 - (o->band_rows + chunk - 1) % chunk;
+	br = br > s->h ? s->h : br;
+	pl = malloc(4 * w * (size_t)br * sizeof(float));
+	for (int y0 = 0; y0 < s->h; y0 += br) {
+		int rows = s->h - y0 < br ? s->h - y0 : br;
+		size_t np = (size_t)rows * w, at = (size_t)y0 * w;
+		float *diff[4] = {pl, pl + np, pl + 2 * np, pl + 3 * np};
+		for (size_t i = 0; i < np; i++) {
+			diff[0][i] = e->ld[at + i];
+			for (int k = 0; k < 3; k++)
+				diff[1 + k][i] = e->bd[3 * (at + i) + k];
+		}
+		envelope_band(diff, np);
+		for (size_t i = 0; i < np; i++) {
+			e->ld[at + i] = diff[0][i];
+			for (int k = 0; k < 3; k++)
+				e->bd[3 * (at + i) + k] = diff[1 + k][i];
+		}
+	}
+	free(pl);
+}
+
 static void exact_run(const struct separate_opts *o, struct set *s,
                       struct exact *e)
 {
 	size_t np = (size_t)s->w * (size_t)s->h, n = (size_t)s->n;
 	float *rgb = malloc(3 * n * sizeof(float));
 	double *work = malloc(4 * n * sizeof(double));
+	struct separate_pixel *px_all = malloc(np * sizeof(*px_all));
 
 	e->ld = malloc(np * sizeof(float));
 	e->bd = malloc(3 * np * sizeof(float));
@@ -680,6 +714,12 @@ static void exact_run(const struct separate_opts *o, struct set *s,
 			e->bd[3 * i + k] = (float)r.diffuse_b[k];
 			e->col[3 * i + k] = (float)r.chroma[k];
 		}
+		px_all[i] = r;
+	}
+	if (o->method == SEPARATE_ENVELOPE)
+		exact_bands(o, s, e);
+	for (size_t i = 0; i < np; i++) {
+		struct separate_pixel r = px_all[i];
 		for (int d = 0; d < s->n; d++) {
 			const float *p = px(s, d, i);
 			double v[3] = {p[0], p[1], p[2]};
@@ -690,6 +730,7 @@ static void exact_run(const struct separate_opts *o, struct set *s,
 	}
 	free(rgb);
 	free(work);
+	free(px_all);
 }
 
 static void exact_compare(const struct separate_opts *o, const struct set *s,
