@@ -1,4 +1,4 @@
-/* envelope.c - the `envelope` separation method's per-pixel math
+/* envelope.c - the `envelope` separation method's per-pixel and per-band math
  *
  * See envelope.h for the steps and docs/separation.md for why; this file
  * is the arithmetic. The colour split of a sample into grey and a body

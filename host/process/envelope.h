@@ -1,10 +1,10 @@
-/* envelope.h - the `envelope` separation method: per-pixel math
+/* envelope.h - the `envelope` separation method: per-pixel and per-band math
  *
  * The physics it rests on (docs/separation.md, "2a. Methods"): in
  * white-normalized reflectance factor the diffuse is constant over the
  * light directions and the specular is non-negative and directional, so
  * a pixel's diffuse is the noise floor under its N samples, not the mean
- * of the samples under mean + sd. Per pixel:
+ * of the samples under mean + sd. Per pixel (steps 1-5) and band (6):
  *
  *  1. Floor of t_d = R + G + B: starting from all samples, repeatedly
  *     c = median of the set, s = 1.4826 x the median distance of the
