@@ -1,4 +1,4 @@
-/* envelope.c - the `envelope` separation method's per-pixel math
+/* envelope.c - the `envelope` separation method's per-pixel and per-band math
  *
  * See envelope.h for the steps and docs/separation.md for why; this file
  * is the arithmetic. The colour split of a sample into grey and a body
@@ -6,10 +6,11 @@
  * methods give the same split of the same vector.
  */
 #include <math.h>
+#include <stdint.h>
 #include <string.h>
 
 #include "process/envelope.h"
-#include "process/sepmath.h" // sepmath_dichromatic, _select, _median
+#include "process/sepmath.h" // sepmath_dichromatic, _select, MAD_SCALE
 
 /* Residuals below this many noise sds carry no usable colour. */
 #define RELIABLE_SD 5.0
@@ -18,88 +19,266 @@
  * the residuals share a hue: there is a body-coloured specular. */
 #define HUE_SIGNIFICANCE 6.0
 
-/* One step of the envelope: the set { t < hi } (tmp: its values) gives
- * the centre and the noise from the lower side. */
-static void centre_noise(const double *t, int n, double hi, double *tmp,
-                         double *centre, double *noise)
+/* The order-preserving unsigned key of a double (negative values bit-
+ * flipped, positive ones with the sign bit set) and back. */
+static uint64_t key_of(double v)
 {
-	int cnt = 0, lo = 0;
-
-	for (int d = 0; d < n; d++)
-		if (t[d] < hi)
-			tmp[cnt++] = t[d];
-	*centre = sepmath_median(tmp, cnt);
-	for (int i = 0; i < cnt; i++)
-		if (tmp[i] < *centre)
-			tmp[lo++] = *centre - tmp[i];
-	*noise = lo ? SEPMATH_MAD_SCALE * sepmath_median(tmp, lo) : 0;
+	uint64_t u;
+	memcpy(&u, &v, sizeof(u));
+	return u >> 63 ? ~u : u | (uint64_t)1 << 63;
 }
 
-static int count_below(const double *t, int n, double hi)
+static double value_of(uint64_t u)
 {
-	int cnt = 0;
-	for (int d = 0; d < n; d++)
-		cnt += t[d] < hi;
-	return cnt;
+	double v;
+	u = u >> 63 ? u & ~((uint64_t)1 << 63) : ~u;
+	memcpy(&v, &u, sizeof(v));
+	return v;
 }
 
-/* The noise from successive samples t_{d+1} - t_d. In a sweep over
- * theta (the paper's grid in CSV order) neighbours differ by noise and a
- * little lobe slope, so this bounds the noise even where a wide lobe
- * leaves no flat floor (the lower-side spread is then the lobe's); in any
- * other order it is about the spread itself. */
-static double step_noise(const double *t, int n, double *tmp)
+/* The byte passes of sort_values, from bit RADIX_BIT0: the keys' top 40
+ * bits (28 of the mantissa; R+G+B of floats rarely needs more). */
+#define RADIX_PASSES 5
+#define RADIX_BIT0 24
+
+/* s = t[0..n-1] in ascending order; buf: n doubles of scratch. An LSD
+ * radix sort on the keys' top bits (a pass skipped where every key has
+ * the same byte), then an insertion sort that orders the few keys equal
+ * in those bits: a few n operations, against the repeated selections
+ * over the set that step 1 would otherwise need. */
+static void sort_values(const double *t, int n, double *s, double *buf)
 {
-	if (n < 3)
-		return INFINITY;
-	for (int d = 0; d + 1 < n; d++)
-		tmp[d] = fabs(t[d + 1] - t[d]);
-	/* the lower quartile: a quarter of the neighbour pairs flat is
-	 * enough (a sparse grid's steps cross most lobes); for normal noise
-	 * of sd s the quartile of |difference| is 0.3186 sqrt(2) s */
-	return sepmath_select(tmp, n - 1, (n - 1) / 4) / (0.3186 * sqrt(2.0));
+	int cnt[RADIX_PASSES][256] = {{0}};
+	double *src = s, *dst = buf;
+
+	for (int i = 0; i < n; i++) {
+		uint64_t u = key_of(t[i]);
+		memcpy(&s[i], &u, sizeof(u));
+		for (int b = 0; b < RADIX_PASSES; b++)
+			cnt[b][(u >> (RADIX_BIT0 + 8 * b)) & 255]++;
+	}
+	for (int b = 0; b < RADIX_PASSES; b++) {
+		int pos = 0, sh = RADIX_BIT0 + 8 * b;
+		if (cnt[b][(key_of(t[0]) >> sh) & 255] == n)
+			continue;
+		for (int v = 0; v < 256; v++) {
+			int c = cnt[b][v];
+			cnt[b][v] = pos;
+			pos += c;
+		}
+		for (int i = 0; i < n; i++) {
+			uint64_t u;
+			memcpy(&u, &src[i], sizeof(u));
+			memcpy(&dst[cnt[b][(u >> sh) & 255]++], &u, sizeof(u));
+		}
+		double *x = src;
+		src = dst;
+		dst = x;
+	}
+	for (int i = 0; i < n; i++) {
+		uint64_t u;
+		memcpy(&u, &src[i], sizeof(u));
+		s[i] = value_of(u);
+	}
+	for (int i = 1; i < n; i++) {
+		double v = s[i];
+		int j = i;
+		for (; j > 0 && s[j - 1] > v; j--)
+			s[j] = s[j - 1];
+		s[j] = v;
+	}
 }
 
-/* The noise from the lowest eighth of the samples: for normal noise
- * alone their span is about 1.25 sd (n = 72 to 648), so this bounds the
- * noise where a lobe's tail rises slowly under every sample. */
-static double low_span_noise(const double *t, int n, double *tmp)
+/* The number of s[0..n-1] (ascending) below hi. */
+static int count_below(const double *s, int n, double hi)
+{
+	int lo = 0;
+
+	while (n > 0) {
+		int half = n / 2;
+		if (s[lo + half] < hi) {
+			lo += half + 1;
+			n -= half + 1;
+		} else {
+			n = half;
+		}
+	}
+	return lo;
+}
+
+/* The median of s[a..b-1] (ascending; b > a) as sepmath_median gives it. */
+static double sorted_median(const double *s, int a, int b)
+{
+	int m = b - a;
+	return m % 2 ? s[a + m / 2] : 0.5 * (s[a + m / 2 - 1] + s[a + m / 2]);
+}
+
+/* One step of the envelope: the set { t < hi } (the first cnt of the
+ * sorted s) gives the centre and the noise from the lower side, the
+ * median of centre - s over the set's samples below the centre (those
+ * differences are the first lo of s in descending order). */
+static void centre_noise(const double *s, int cnt, double *centre,
+                         double *noise)
+{
+	int lo, h;
+
+	*centre = sorted_median(s, 0, cnt);
+	lo = count_below(s, cnt, *centre);
+	h = lo / 2;
+	if (!lo)
+		*noise = 0;
+	else if (lo % 2)
+		*noise = SEPMATH_MAD_SCALE * (*centre - s[lo - 1 - h]);
+	else
+		*noise = SEPMATH_MAD_SCALE *
+		         (0.5 *
+		          ((*centre - s[lo - h]) + (*centre - s[lo - 1 - h])));
+}
+
+/* The noise from the lowest eighth of the samples (s ascending): for
+ * normal noise alone their span is about 1.25 sd (n = 72 to 648), so this
+ * bounds the noise where a lobe's tail rises slowly under every sample. */
+static double low_span_noise(const double *s, int n)
 {
 	int k = n / 8;
-	double lo = INFINITY;
 
 	if (k < 2)
 		return INFINITY;
-	memcpy(tmp, t, (size_t)n * sizeof(*t));
-	for (int d = 0; d < n; d++)
-		lo = t[d] < lo ? t[d] : lo;
-	return (sepmath_select(tmp, n, k) - lo) / 1.25;
+	return (s[k] - s[0]) / 1.25;
 }
 
-/* Step 1: the threshold of the diffuse set (INFINITY: all samples). */
-static double lower_envelope(const double *t, int n, double k, double *tmp,
-                             double *noise)
+/* The unit vector u of the smallest spread of the 3 x 3 covariance c:
+ * normal to the plane of the two largest (power iterations from fixed
+ * starts, the second deflated). */
+static void least_axis(double c[3][3], double u[3])
 {
-	double hi = INFINITY, centre, s, cap = step_noise(t, n, tmp);
-	double span = low_span_noise(t, n, tmp);
+	double a[3] = {0.8, 0.5, 0.3}, b[3] = {-0.3, 0.2, 0.9}, x[3], la = 0;
 
-	cap = span < cap ? span : cap;
-	int cnt = n, minset = n / 20 > 3 ? n / 20 : 3;
+	for (int it = 0; it < 32; it++) {
+		double l = 0;
+		for (int i = 0; i < 3; i++)
+			x[i] = c[i][0] * a[0] + c[i][1] * a[1] + c[i][2] * a[2];
+		l = sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]);
+		if (!(l > 0))
+			break;
+		for (int i = 0; i < 3; i++)
+			a[i] = x[i] / l;
+		la = l;
+	}
+	for (int i = 0; i < 3; i++)
+		for (int j = 0; j < 3; j++)
+			c[i][j] -= la * a[i] * a[j];
+	for (int it = 0; it < 32; it++) {
+		double l = 0, p = b[0] * a[0] + b[1] * a[1] + b[2] * a[2];
+		for (int i = 0; i < 3; i++)
+			b[i] -= p * a[i];
+		for (int i = 0; i < 3; i++)
+			x[i] = c[i][0] * b[0] + c[i][1] * b[1] + c[i][2] * b[2];
+		l = sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]);
+		if (!(l > 0))
+			break;
+		for (int i = 0; i < 3; i++)
+			b[i] = x[i] / l;
+	}
+	u[0] = a[1] * b[2] - a[2] * b[1];
+	u[1] = a[2] * b[0] - a[0] * b[2];
+	u[2] = a[0] * b[1] - a[1] * b[0];
+	double l = sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+	for (int i = 0; i < 3; i++)
+		u[i] = l > 0 ? u[i] / l : 1 / sqrt(3.0);
+}
+
+/* The noise from the colour no reflection adds to: the samples are the
+ * constant diffuse plus grey and one body-coloured lobe, so they lie in a
+ * plane of RGB up to the noise; their sd normal to it (the covariance's
+ * least axis) is noise alone, even where lobes reach every direction (a
+ * lobe sample's larger noise and any colour off the plane only raise it:
+ * the bound errs high, where it is harmless). As the sd of R+G+B. */
+static double colour_noise(const float *rgb, int n)
+{
+	double m[3], c[3][3], u[3], var = 0, ratio = 0;
+	double s0 = 0, s1 = 0, s2 = 0, s00 = 0, s01 = 0, s02 = 0, s11 = 0;
+	double s12 = 0, s22 = 0;
+
+	if (n < 8)
+		return INFINITY;
+	/* raw sums in locals (one pass, kept in registers); the values are
+	 * of order 1 and their spread above 1e-6, far from cancellation */
+	for (int d = 0; d < n; d++) {
+		double r = rgb[3 * d], g = rgb[3 * d + 1], b = rgb[3 * d + 2];
+		s0 += r;
+		s1 += g;
+		s2 += b;
+		s00 += r * r;
+		s01 += r * g;
+		s02 += r * b;
+		s11 += g * g;
+		s12 += g * b;
+		s22 += b * b;
+	}
+	m[0] = s0 / n;
+	m[1] = s1 / n;
+	m[2] = s2 / n;
+	c[0][0] = s00 - s0 * m[0];
+	c[0][1] = c[1][0] = s01 - s0 * m[1];
+	c[0][2] = c[2][0] = s02 - s0 * m[2];
+	c[1][1] = s11 - s1 * m[1];
+	c[1][2] = c[2][1] = s12 - s1 * m[2];
+	c[2][2] = s22 - s2 * m[2];
+	least_axis(c, u);
+	for (int i = 0; i < 3; i++)
+		for (int j = 0; j < 3; j++)
+			var += u[i] * c[i][j] * u[j] / n;
+	/* var(R+G+B) / var(u . noise) for channel noise sd ~ level^p: the
+	 * largest of p = 0 (constant), 1/2 (photon noise), 1 (relative),
+	 * so that the bound is not below the noise of any of them */
+	for (int p = 0; p <= 2; p++) {
+		double num = 0, den = 0;
+		for (int i = 0; i < 3; i++) {
+			double w = p == 0   ? 1
+			           : p == 1 ? fabs(m[i])
+			                    : m[i] * m[i];
+			num += w;
+			den += u[i] * u[i] * w;
+		}
+		if (den > 0 && num / den > ratio)
+			ratio = num / den;
+	}
+	return ratio > 0 && var > 0 ? sqrt(ratio * var) : INFINITY;
+}
+
+/* Step 1: the threshold of the diffuse set (INFINITY: all samples); tmp:
+ * 2n doubles. Every median and count of the iteration comes from one
+ * sorted copy of t. */
+static double lower_envelope(const float *rgb, const double *t, int n, double k,
+                             double *tmp, double *noise)
+{
+	double *s = tmp, hi = INFINITY, centre, sd, cap;
+	int cnt, minset = n / 20 > 3 ? n / 20 : 3;
 
 	*noise = 0;
+	if (n < 1)
+		return hi;
+	sort_values(t, n, s, tmp + n);
+	cap = low_span_noise(s, n);
+	sd = colour_noise(rgb, n);
+	cap = sd < cap ? sd : cap;
+	cnt = n;
 	for (int it = 0; it < 64; it++) {
 		double nhi;
-		int c2;
-		centre_noise(t, n, hi, tmp, &centre, &s);
-		s = s < cap ? s : cap;
-		nhi = centre + k * s;
-		c2 = count_below(t, n, nhi);
+		int set = count_below(s, n, hi), c2;
+		if (!set)
+			break;
+		centre_noise(s, set, &centre, &sd);
+		sd = sd < cap ? sd : cap;
+		nhi = centre + k * sd;
+		c2 = count_below(s, n, nhi);
 		/* the set only shrinks; a set too small to hold the floor
-		 * (s = 0: a constant pixel) keeps the previous one */
+		 * (sd = 0: a constant pixel) keeps the previous one */
 		if (c2 < minset || !(nhi < hi))
 			break;
 		hi = nhi;
-		*noise = s;
+		*noise = sd;
 		if (c2 == cnt)
 			break;
 		cnt = c2;
@@ -219,7 +398,7 @@ void envelope_pixel(const float *rgb, int n, double k, double *work,
 	memset(r, 0, sizeof(*r));
 	for (int i = 0; i < n; i++)
 		t[i] = (double)rgb[3 * i] + rgb[3 * i + 1] + rgb[3 * i + 2];
-	r->thr = lower_envelope(t, n, k, tmp, &r->noise);
+	r->thr = lower_envelope(rgb, t, n, k, tmp, &r->noise);
 	/* the mean over a window symmetric about the centre: a one-sided cut
 	 * would keep the samples whose noise is negative in R+G+B, most in
 	 * the brightest channel, and tint the diffuse */
@@ -231,7 +410,7 @@ void envelope_pixel(const float *rgb, int n, double k, double *work,
 			r->ndiffuse++;
 		}
 	for (int j = 0; j < 3; j++)
-		d[j] /= r->ndiffuse;
+		d[j] /= r->ndiffuse ? r->ndiffuse : 1;
 	/* tmp (3N doubles from work + N) holds the colours of step 2 */
 	/* the diffuse's grey share is identifiable only with a measured body
 	 * colour; otherwise it lies between 0 and min(D), and 0 is the
@@ -271,4 +450,166 @@ int envelope_specular(const double chroma[3], double thr, double diffuse_l,
 	}
 	split(chroma, res, ls, bs);
 	return 1;
+}
+
+/* ---- the band's light-colour diffuse ----
+ *
+ * Over a material the body diffuse varies (dye density, texture) while
+ * the light-colour diffuse (surface scattering, grey) does not: the
+ * pixels' diffuse totals D_p = g (1, 1, 1) + a_p c lie on a line of
+ * direction c that crosses the grey axis at g. A body-coloured share of
+ * the specular left in D moves points along the same line, so g is not
+ * biased by it. Fit the line (principal axis, trimmed), take its grey
+ * crossing as every pixel's light diffuse. */
+
+/* Trimmed refits, at BAND_TRIM x the RMS distance from the line. */
+#define BAND_REFITS 3
+#define BAND_TRIM 2.5
+/* Pixels spread along the line less than this many times across it are
+ * a cloud (several colours, or noise alone), not one body colour. */
+#define BAND_LINE 4.0
+/* A line passing the grey axis further than this many RMS distances is
+ * not grey + one body colour: the pixels' own split is kept. */
+#define BAND_GAP 5.0
+
+/* A line through the pixels' diffuse totals: mean m, unit direction u,
+ * the RMS distance from it (perp) and the sd along it (along). */
+struct line {
+	double m[3], u[3], perp, along;
+	int count;
+};
+
+/* The diffuse total of pixel i, 0 when it is not finite. */
+static int total_of(float *const diff[4], size_t i, double p[3])
+{
+	for (int k = 0; k < 3; k++)
+		p[k] = (double)diff[0][i] + diff[1 + k][i];
+	return isfinite(p[0]) && isfinite(p[1]) && isfinite(p[2]);
+}
+
+static double perp_dist(const struct line *l, const double p[3])
+{
+	double a[3], s = 0, d2 = 0;
+
+	for (int k = 0; k < 3; k++) {
+		a[k] = p[k] - l->m[k];
+		s += a[k] * l->u[k];
+	}
+	for (int k = 0; k < 3; k++)
+		d2 += (a[k] - s * l->u[k]) * (a[k] - s * l->u[k]);
+	return sqrt(d2);
+}
+
+/* The principal axis of the points within `within` of the line l (all:
+ * INFINITY) by power iteration from l->u; 0 when fewer than 8 points. */
+static int fit_line(float *const diff[4], size_t np, double within,
+                    struct line *l)
+{
+	struct line f = {0};
+	double c[3][3] = {{0}}, p[3], u[3], var_perp = 0, var_along = 0;
+
+	for (int pass = 0; pass < 2; pass++) {
+		if (pass)
+			for (int k = 0; k < 3; k++)
+				f.m[k] /= f.count ? f.count : 1;
+		for (size_t i = 0; i < np; i++) {
+			if (!total_of(diff, i, p) ||
+			    (isfinite(within) && !(perp_dist(l, p) < within)))
+				continue;
+			if (!pass) {
+				for (int k = 0; k < 3; k++)
+					f.m[k] += p[k];
+				f.count++;
+				continue;
+			}
+			for (int a = 0; a < 3; a++)
+				for (int b = 0; b < 3; b++)
+					c[a][b] += (p[a] - f.m[a]) *
+					           (p[b] - f.m[b]);
+		}
+	}
+	if (f.count < 8)
+		return 0;
+	memcpy(f.u, l->u, sizeof(f.u));
+	for (int it = 0; it < 64; it++) {
+		double n = 0;
+		for (int a = 0; a < 3; a++)
+			u[a] = c[a][0] * f.u[0] + c[a][1] * f.u[1] +
+			       c[a][2] * f.u[2];
+		n = sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+		if (!(n > 0))
+			return 0;
+		for (int a = 0; a < 3; a++)
+			f.u[a] = u[a] / n;
+	}
+	for (int a = 0; a < 3; a++)
+		for (int b = 0; b < 3; b++) {
+			double t = c[a][b] / f.count;
+			var_along += f.u[a] * t * f.u[b];
+			var_perp += a == b ? t : 0;
+		}
+	f.along = sqrt(var_along);
+	f.perp = sqrt(var_perp > var_along ? var_perp - var_along : 0);
+	*l = f;
+	return 1;
+}
+
+/* The line's point nearest the grey axis: *g the grey level there, *gap
+ * how far the line passes from the axis; 0 when the line is within about
+ * 10 degrees of grey (no body colour to tell the two apart). */
+static int grey_crossing(const struct line *l, double *g, double *gap)
+{
+	double q = l->u[0] + l->u[1] + l->u[2], det = 3 - q * q;
+	double uw = 0, sw = 0, s, d2 = 0;
+
+	if (!(det > 0.1))
+		return 0;
+	for (int k = 0; k < 3; k++) {
+		uw += l->u[k] * l->m[k];
+		sw += l->m[k];
+	}
+	/* least squares of m + s u = g (1, 1, 1) in (s, g) */
+	*g = (sw - q * uw) / det;
+	s = q * *g - uw;
+	for (int k = 0; k < 3; k++) {
+		double r = l->m[k] + s * l->u[k] - *g;
+		d2 += r * r;
+	}
+	*gap = sqrt(d2);
+	return 1;
+}
+
+void envelope_band(float *const diff[4], size_t np)
+{
+	struct line l = {.u = {0.8, 0.5, 0.3}};
+	double g, gap, p[3];
+	size_t valid = 0;
+
+	for (size_t i = 0; i < np; i++)
+		valid += total_of(diff, i, p);
+	if (!fit_line(diff, np, INFINITY, &l))
+		return;
+	/* trimmed refits: pixels off the line (another material, an edge)
+	 * leave it */
+	for (int it = 0; it < BAND_REFITS; it++) {
+		double m = sqrt(l.m[0] * l.m[0] + l.m[1] * l.m[1] +
+		                l.m[2] * l.m[2]);
+		if (!fit_line(diff, np, BAND_TRIM * l.perp + 1e-6 * m, &l))
+			return;
+	}
+	if (2 * (size_t)l.count < valid || !(l.along > BAND_LINE * l.perp) ||
+	    !grey_crossing(&l, &g, &gap) || gap > BAND_GAP * l.perp)
+		return;
+	for (size_t i = 0; i < np; i++) {
+		double mn, ld;
+		if (!total_of(diff, i, p))
+			continue;
+		mn = p[0] < p[1] ? p[0] : p[1];
+		mn = mn < p[2] ? mn : p[2];
+		ld = g < mn ? g : mn;
+		ld = ld > 0 ? ld : 0;
+		diff[0][i] = (float)ld;
+		for (int k = 0; k < 3; k++)
+			diff[1 + k][i] = (float)(p[k] - ld);
+	}
 }

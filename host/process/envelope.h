@@ -1,18 +1,20 @@
-/* envelope.h - the `envelope` separation method: per-pixel math
+/* envelope.h - the `envelope` separation method: per-pixel and per-band math
  *
  * The physics it rests on (docs/separation.md, "2a. Methods"): in
  * white-normalized reflectance factor the diffuse is constant over the
  * light directions and the specular is non-negative and directional, so
  * a pixel's diffuse is the noise floor under its N samples, not the mean
- * of the samples under mean + sd. Per pixel:
+ * of the samples under mean + sd. Per pixel (steps 1-5) and band (6):
  *
  *  1. Floor of t_d = R + G + B: starting from all samples, repeatedly
  *     c = median of the set, s = 1.4826 x the median distance of the
  *     samples below c (the noise, from the side the specular does not
- *     reach; capped by the neighbour differences and by the span of the
- *     lowest eighth, which a slowly rising lobe tail cannot inflate), set
- *     = { t_d < c + k s }, until the set stops shrinking. Samples at or
- *     above the final threshold are specular.
+ *     reach; capped by two bounds a lobe cannot inflate much: the span of
+ *     the lowest eighth, and the samples' spread normal to their plane in
+ *     RGB, where the diffuse, grey and one body colour leave only noise),
+ *     set = { t_d < c + k s }, until the set stops shrinking. Every median
+ *     and count comes from one sorted copy of t. Samples at or above the
+ *     final threshold are specular.
  *  2. Diffuse total D (RGB) = mean of the samples within c +- k s.
  *  3. Body colour from the specular residuals r_d = v_d - D: they lie in
  *     the cone of grey and the body colour; the hue is their size-
@@ -25,13 +27,19 @@
  *  5. Diffuse: with a measured c, D split the same way (the light part at
  *     most min(D), body = D - light, so the total is kept); otherwise
  *     all of D is body diffuse (the grey share is not identifiable).
+ *  6. Per band (envelope_band, after step 5 on all its pixels): where the
+ *     pixels' diffuse totals lie on one line g (1,1,1) + a c (the body
+ *     diffuse varies across a material, the light-colour diffuse does
+ *     not), every pixel's light diffuse is that line's grey crossing g.
  *
  * Runs inside separate.c's one-pass band loop (envelope_pixel per pixel
- * of the band, envelope_specular per sample as the outputs are written):
- * no state beyond the pixel's N samples.
+ * of the band, envelope_band once per band, envelope_specular per sample
+ * as the outputs are written): no state beyond the band's.
  */
 #ifndef OGM_ENVELOPE_H
 #define OGM_ENVELOPE_H
+
+#include <stddef.h>
 
 /* Default k of the envelope: set = t < centre + k noise. */
 #define ENVELOPE_K 2.5
@@ -56,5 +64,14 @@ void envelope_pixel(const float *rgb, int n, double k, double *work,
 int envelope_specular(const double chroma[3], double thr, double diffuse_l,
                       const double diffuse_b[3], const double v[3], double *ls,
                       double bs[3]);
+
+/* After envelope_pixel on every pixel of a band: diff (light, body R, G,
+ * B planes of np pixels, as written) resplit so that the light diffuse
+ * is the band's grey level g, the grey crossing of the line through the
+ * pixels' diffuse totals (step 6); left as it is when the pixels do not
+ * lie on one such line. The total of every pixel is kept. Must run
+ * before the band's specular (envelope_specular reads the stored
+ * diffuse, whose float rounding it changes). */
+void envelope_band(float *const diff[4], size_t np);
 
 #endif /* OGM_ENVELOPE_H */

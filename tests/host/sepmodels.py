@@ -1,8 +1,10 @@
 #!/usr/bin/env python3
 """sepmodels.py - separation methods scored against exact truth
 
-    sepmodels.py BIN test                      the ctest (host.separate_models)
+    sepmodels.py BIN test [SIZE]               the ctest (host.separate_models)
     sepmodels.py BIN table [SIZE] > table.md   the table of docs/separation.md
+    sepmodels.py BIN bounds SIZE...            BOUNDS and TARGET_MET measured
+                                               at the test's settings
 
 Our-code-only test: there is no external implementation of this science to
 compare with. The truth comes from an independent model generator,
@@ -14,14 +16,15 @@ component that is zero in truth, over the RMS of the true diffuse or
 specular total, marked *) and bias per component.
 
 test: every model at SNR 100 and 30 on the sparse grid (72 directions), and
-ward-red and fibre-blue at SNR 100 on the paper's 648-direction grid, 16 x
-16 pixels; asserts the
-paper rule's and the envelope's scores against fixed upper bounds (so a
-regression of either fails), that the envelope beats the paper rule on
-every component with at least 3x lower geometric mean where it does so
-today (TARGET_MET; not on every case, see docs/separation.md), that `--method
-paper` writes the same bytes as the default, and the `--list-methods`
-output.
+ward-red and fibre-blue at SNR 100 on the paper's 648-direction grid, SIZE x
+SIZE pixels (16; 8 under the sanitizers, to stay fast); asserts the paper
+rule's and the envelope's scores against fixed upper bounds (so a regression
+of either fails), that the envelope beats the paper rule on every component
+with at least 3x lower geometric mean where it does so today (TARGET_MET;
+not on every case, see docs/separation.md), that `--method paper` writes the
+same bytes as the default, and the `--list-methods` output. The models in
+HELD_OUT were added after the envelope's constants were chosen and are
+scored like the others (the table marks them).
 """
 
 import filecmp
@@ -40,45 +43,76 @@ METHODS = ["paper", "median-mad", "dichromatic", "dichromatic-median-mad",
            "envelope"]
 
 # Upper bounds of rRMSE per model, method and component at the test's
-# settings (16 x 16; sparse at SNR 100 and 30, paper grid at SNR 100): the
-# worst of the three cases measured when the test was written (all five
-# models on all three), plus 25 %
-# and 0.01, so that noise-free changes pass and regressions fail.
+# settings (sparse at SNR 100 and 30, paper grid at SNR 100 for
+# PAPER_GRID_MODELS): the worst of the cases measured at 16 x 16 and 8 x 8
+# (`sepmodels.py BIN bounds 16 8`), plus 25 % and 0.01, so that noise-free
+# changes pass and regressions fail.
 BOUNDS = {
     "ward-red": {
-        "paper": {"light_diffuse": 8.362, "body_diffuse": 0.187, "light_specular": 0.486, "body_specular": 0.862},
-        "envelope": {"light_diffuse": 1.339, "body_diffuse": 0.085, "light_specular": 0.052, "body_specular": 0.257},
+        "paper": {"light_diffuse": 8.381, "body_diffuse": 0.188, "light_specular": 0.487, "body_specular": 0.863},
+        "envelope": {"light_diffuse": 0.181, "body_diffuse": 0.031, "light_specular": 0.052, "body_specular": 0.257},
     },
     "ggx-green": {
-        "paper": {"light_diffuse": 0.556, "body_diffuse": 0.426, "light_specular": 0.559, "body_specular": 0.108},
-        "envelope": {"light_diffuse": 0.01, "body_diffuse": 0.062, "light_specular": 0.186, "body_specular": 0.06},
+        "paper": {"light_diffuse": 0.544, "body_diffuse": 0.427, "light_specular": 0.497, "body_specular": 0.109},
+        "envelope": {"light_diffuse": 0.056, "body_diffuse": 0.059, "light_specular": 0.175, "body_specular": 0.042},
     },
     "fibre-blue": {
-        "paper": {"light_diffuse": 8.834, "body_diffuse": 0.461, "light_specular": 0.848, "body_specular": 1.159},
-        "envelope": {"light_diffuse": 3.875, "body_diffuse": 0.546, "light_specular": 0.324, "body_specular": 0.753},
+        "paper": {"light_diffuse": 8.834, "body_diffuse": 0.461, "light_specular": 0.848, "body_specular": 1.163},
+        "envelope": {"light_diffuse": 3.771, "body_diffuse": 0.287, "light_specular": 0.097, "body_specular": 0.327},
     },
     "as-orange": {
-        "paper": {"light_diffuse": 3.886, "body_diffuse": 0.203, "light_specular": 0.159, "body_specular": 2.612},
-        "envelope": {"light_diffuse": 1.315, "body_diffuse": 0.085, "light_specular": 0.172, "body_specular": 1.283},
+        "paper": {"light_diffuse": 3.883, "body_diffuse": 0.204, "light_specular": 0.119, "body_specular": 2.612},
+        "envelope": {"light_diffuse": 1.26, "body_diffuse": 0.084, "light_specular": 0.172, "body_specular": 1.289},
     },
     "ward-purple": {
-        "paper": {"light_diffuse": 5.554, "body_diffuse": 0.185, "light_specular": 0.27, "body_specular": 1.036},
-        "envelope": {"light_diffuse": 1.514, "body_diffuse": 0.116, "light_specular": 0.068, "body_specular": 0.412},
+        "paper": {"light_diffuse": 4.813, "body_diffuse": 0.185, "light_specular": 0.124, "body_specular": 1.051},
+        "envelope": {"light_diffuse": 0.204, "body_diffuse": 0.055, "light_specular": 0.07, "body_specular": 0.404},
+    },
+    "ct-yellow": {
+        "paper": {"light_diffuse": 8.844, "body_diffuse": 0.283, "light_specular": 0.634, "body_specular": 0.16},
+        "envelope": {"light_diffuse": 1.26, "body_diffuse": 0.07, "light_specular": 0.164, "body_specular": 0.085},
+    },
+    "satin-teal": {
+        "paper": {"light_diffuse": 2.582, "body_diffuse": 0.232, "light_specular": 0.084, "body_specular": 1.034},
+        "envelope": {"light_diffuse": 1.361, "body_diffuse": 0.14, "light_specular": 0.268, "body_specular": 1.234},
+    },
+    "ward-olive": {
+        "paper": {"light_diffuse": 10.976, "body_diffuse": 0.305, "light_specular": 0.246, "body_specular": 0.707},
+        "envelope": {"light_diffuse": 0.129, "body_diffuse": 0.022, "light_specular": 0.099, "body_specular": 0.295},
+    },
+    "fibre-magenta": {
+        "paper": {"light_diffuse": 11.658, "body_diffuse": 0.224, "light_specular": 0.776, "body_specular": 1.015},
+        "envelope": {"light_diffuse": 1.447, "body_diffuse": 0.061, "light_specular": 0.098, "body_specular": 0.228},
     },
 }
 
 PAPER_GRID_MODELS = ("ward-red", "fibre-blue")
 
+# Added after the envelope's constants were chosen (tests/host/sepmodels.c)
+HELD_OUT = ("ct-yellow", "satin-teal", "ward-olive", "fibre-magenta")
+
 # The (model, grid, SNR) cases where the envelope meets the issue's target
 # (lower rRMSE than the paper rule on every component, geometric mean at
-# least 3x lower); asserted there. Elsewhere it is not met (docs/
-# separation.md says where and by how much) and only the bounds hold.
+# least 3x lower) at both sizes; asserted there. Elsewhere it is not met
+# (docs/separation.md says where and by how much) and only the bounds hold.
+# Both from `sepmodels.py BIN bounds 16 8`.
 TARGET_MET = {
-    ("ward-red", "sparse", 100), ("ward-red", "sparse", 30),
-    ("ward-red", "paper", 100), ("ggx-green", "sparse", 100),
-    ("ggx-green", "sparse", 30), ("ggx-green", "paper", 100),
-    ("fibre-blue", "paper", 100), ("ward-purple", "sparse", 100),
-    ("ward-purple", "paper", 100),
+    ("ward-red", "sparse", 100),
+    ("ward-red", "sparse", 30),
+    ("ward-red", "paper", 100),
+    ("ggx-green", "sparse", 100),
+    ("ggx-green", "sparse", 30),
+    ("fibre-blue", "sparse", 100),
+    ("fibre-blue", "sparse", 30),
+    ("fibre-blue", "paper", 100),
+    ("ward-purple", "sparse", 100),
+    ("ward-purple", "sparse", 30),
+    ("ct-yellow", "sparse", 100),
+    ("ct-yellow", "sparse", 30),
+    ("ward-olive", "sparse", 100),
+    ("ward-olive", "sparse", 30),
+    ("fibre-magenta", "sparse", 100),
+    ("fibre-magenta", "sparse", 30),
 }
 
 
@@ -128,7 +162,7 @@ def case(binp, tmp, model, size, snr, grid, methods):
     for m in methods:
         out = os.path.join(d, "sep-" + m)
         run([os.path.join(binp, "ogm"), "-q", "separate", "--method", m,
-             "--threads", "1", os.path.join(d, "sample"), out])
+             "--threads", "1", os.path.join(d, "sample"), "-o", out])
         with open(os.path.join(out, "summary.json")) as f:
             summ = json.load(f)
         assert summ["parameters"]["method"] == m, summ["parameters"]
@@ -158,7 +192,7 @@ def table(binp, size):
           f"light specular | body specular | geo. mean | bias ld / bd / ls "
           f"/ bs |")
     print("|---|---|---:|---|---:|---:|---:|---:|---:|---|")
-    t3 = []
+    t3, verdicts = [], []
     with tempfile.TemporaryDirectory(dir=TMP) as tmp:
         for model in models(binp):
             for snr, grid in cases:
@@ -166,11 +200,15 @@ def table(binp, size):
                 for m in METHODS:
                     sc = res[m][0]
                     bias = " / ".join(f"{sc[c][1]:+.4f}" for c in COMPONENTS)
-                    print(f"| {model} | {grid} | {snr} | {m} | " +
+                    name = model + (" (held out)" if model in HELD_OUT
+                                    else "")
+                    print(f"| {name} | {grid} | {snr} | {m} | " +
                           " | ".join(fmt(sc, c) for c in COMPONENTS) +
                           f" | {geomean(sc):.3f} | {bias} |")
                 if grid == "paper" and snr == 100:
                     t3.append((model, res))
+                verdicts.append((model, grid, snr, res["paper"][0],
+                                 res["envelope"][0]))
     print()
     print("| model | truth diffuse | truth specular | polarized diffuse | "
           "polarized specular | paper diffuse | paper specular | envelope "
@@ -179,16 +217,116 @@ def table(binp, size):
     for model, res in t3:
         ep, ee = res["paper"][2], res["envelope"][2]
         tr = ep["truth"]["table3"]
-        print(f"| {model} | {tr['diffuse']:.4f} | {tr['specular']:.4f} | "
+        print(f"| {model}{' (held out)' if model in HELD_OUT else ''} | "
+              f"{tr['diffuse']:.4f} | {tr['specular']:.4f} | "
               f"{ep['table3']['polarized']['diffuse']:.4f} | "
               f"{ep['table3']['polarized']['specular']:.4f} | "
               f"{ep['table3']['ours']['diffuse']:.4f} | "
               f"{ep['table3']['ours']['specular']:.4f} | "
               f"{ee['table3']['ours']['diffuse']:.4f} | "
               f"{ee['table3']['ours']['specular']:.4f} |")
+    print()
+    ok = [v for v in verdicts if met(v[3], v[4])]
+    print(f"target met on {len(ok)} of {len(verdicts)} cases; not on:")
+    for model, grid, snr, p, e in verdicts:
+        if met(p, e):
+            continue
+        worse = [f"{c.replace('_', ' ')} {e[c][0]:.3f} vs {p[c][0]:.3f}"
+                 for c in COMPONENTS if not e[c][0] < p[c][0]]
+        print(f"- {model}, {grid} grid, SNR {snr}: " +
+              (f"not lower on {', '.join(worse)}; " if worse else "") +
+              f"geometric mean {geomean(p) / geomean(e):.1f}x lower "
+              f"({geomean(e):.3f} vs {geomean(p):.3f})")
 
 
-def test(binp):
+def test_cases(binp):
+    """The test's (model, grid, SNR) cases."""
+    for model in models(binp):
+        for snr, grid in ((100, "sparse"), (30, "sparse"), (100, "paper")):
+            # the 648-direction grid (~11000 files a model) for two
+            # models only, so the test stays fast under asan; the docs'
+            # table has it for all
+            if grid == "paper" and model not in PAPER_GRID_MODELS:
+                continue
+            yield model, grid, snr
+
+
+def met(p, e):
+    """Whether the envelope meets the issue's target against the paper
+    rule on one case: lower on every component, geometric mean >= 3x
+    lower."""
+    return all(e[c][0] < p[c][0] for c in COMPONENTS) and \
+        geomean(p) >= 3 * geomean(e)
+
+
+def measure(binp, size, tmp, failures):
+    """Runs the paper rule and the envelope on every test case: {case:
+    (paper scores, envelope scores)}; the byte comparison of --method
+    paper with the default on the first paper-grid case."""
+    ogm = os.path.join(binp, "ogm")
+    out = {}
+    for model, grid, snr in test_cases(binp):
+        d, res = case(binp, tmp, model, size, snr, grid,
+                      ["paper", "envelope"])
+        p, e = res["paper"][0], res["envelope"][0]
+        out[(model, grid, snr)] = (p, e)
+        print(f"{model} {grid} SNR {snr}:" + "".join(
+            f" {c} {p[c][0]:.3f}->{e[c][0]:.3f}" for c in COMPONENTS) +
+            f" geo-mean ratio {geomean(p) / geomean(e):.1f}"
+            f"{'' if met(p, e) else ' (target not met)'}", flush=True)
+        if grid == "paper" and model == PAPER_GRID_MODELS[0]:
+            # --method paper is the default, byte for byte
+            dflt = os.path.join(d, "sep-default")
+            run([ogm, "-q", "separate", "--threads", "1",
+                 os.path.join(d, "sample"), "-o", dflt])
+            if not compare_trees(dflt, os.path.join(d, "sep-paper")):
+                failures.append(f"{model}: --method paper differs from "
+                                f"the default")
+    return out
+
+
+def worst_of(results):
+    """{model: {method: {component: worst rRMSE}}} over the cases."""
+    worst = {}
+    for (model, _, _), (p, e) in results.items():
+        for m, sc in (("paper", p), ("envelope", e)):
+            w = worst.setdefault(model, {}).setdefault(m, {})
+            for c in COMPONENTS:
+                w[c] = max(w.get(c, 0), sc[c][0])
+    return worst
+
+
+def bounds(binp, sizes):
+    """Prints BOUNDS (the worst over the sizes' cases + 25 % + 0.01) and
+    TARGET_MET (met at every size) for pasting into this file."""
+    allres = []
+    with tempfile.TemporaryDirectory(dir=TMP) as tmp:
+        for size in sizes:
+            sub = os.path.join(tmp, str(size))
+            os.makedirs(sub)
+            allres.append(measure(binp, size, sub, []))
+    worst = {}
+    for res in allres:
+        for model, ms in worst_of(res).items():
+            for m, cs in ms.items():
+                for c, v in cs.items():
+                    w = worst.setdefault(model, {}).setdefault(m, {})
+                    w[c] = max(w.get(c, 0), v)
+    print("BOUNDS = {")
+    for model, ms in worst.items():
+        print(f'    "{model}": {{')
+        for m, cs in ms.items():
+            print(f'        "{m}": {{' + ", ".join(
+                f'"{c}": {math.ceil((v * 1.25 + 0.01) * 1000) / 1000}'
+                for c, v in cs.items()) + "},")
+        print("    },")
+    print("}")
+    cases = [k for k in allres[0] if all(met(*r[k]) for r in allres)]
+    print("TARGET_MET = {\n    " + ",\n    ".join(
+        f'("{m}", "{g}", {n})' for m, g, n in cases) + ",\n}")
+
+
+def test(binp, size):
     ogm = os.path.join(binp, "ogm")
     names = run([ogm, "separate", "--list-methods"])
     assert names == "\n".join(METHODS) + "\n", repr(names)
@@ -200,43 +338,18 @@ def test(binp):
         assert r.returncode == 2 and says in r.stderr, (bad, r.stderr)
     failures = []
     with tempfile.TemporaryDirectory(dir=TMP) as tmp:
-        for model in models(binp):
-            worst = {}
-            for snr, grid in ((100, "sparse"), (30, "sparse"),
-                              (100, "paper")):
-                # the 648-direction grid (~11000 files a model) for two
-                # models only, so the test stays fast under asan; the
-                # docs' table has it for all
-                if grid == "paper" and model not in PAPER_GRID_MODELS:
-                    continue
-                d, res = case(binp, tmp, model, 16, snr, grid,
-                              ["paper", "envelope"])
-                p, e = res["paper"][0], res["envelope"][0]
-                line = f"{model} {grid} SNR {snr}:"
-                for c in COMPONENTS:
-                    line += f" {c} {p[c][0]:.3f}->{e[c][0]:.3f}"
-                    if (model, grid, snr) in TARGET_MET and \
-                            not e[c][0] < p[c][0]:
-                        failures.append(f"{line}: envelope not better "
-                                        f"on {c}")
-                    for m in ("paper", "envelope"):
-                        k = (m, c)
-                        worst[k] = max(worst.get(k, 0), res[m][0][c][0])
-                ratio = geomean(p) / geomean(e)
-                print(f"{line} geo-mean ratio {ratio:.1f}")
-                if (model, grid, snr) in TARGET_MET and ratio < 3:
-                    failures.append(f"{line}: geometric mean only "
-                                    f"{ratio:.2f}x lower")
-                if grid == "paper" and model == "ward-red":
-                    # --method paper is the default, byte for byte
-                    dflt = os.path.join(d, "sep-default")
-                    run([ogm, "-q", "separate", "--threads", "1",
-                         os.path.join(d, "sample"), dflt])
-                    same = compare_trees(dflt, os.path.join(d, "sep-paper"))
-                    if not same:
-                        failures.append(f"{model}: --method paper differs "
-                                        f"from the default")
-            for (m, c), v in sorted(worst.items()):
+        results = measure(binp, size, tmp, failures)
+    for (model, grid, snr), (p, e) in results.items():
+        if (model, grid, snr) not in TARGET_MET or met(p, e):
+            continue
+        failures.append(f"{model} {grid} SNR {snr}: target no longer met "
+                        f"(" + ", ".join(f"{c} {p[c][0]:.3f}->{e[c][0]:.3f}"
+                                         for c in COMPONENTS) +
+                        f"; geometric mean {geomean(p):.3f}->"
+                        f"{geomean(e):.3f})")
+    for model, ms in worst_of(results).items():
+        for m, cs in ms.items():
+            for c, v in cs.items():
                 b = BOUNDS.get(model, {}).get(m, {}).get(c)
                 if b is None:
                     failures.append(f"{model} {m} {c}: no bound "
@@ -244,8 +357,9 @@ def test(binp):
                 elif v > b:
                     failures.append(f"{model} {m} {c}: rRMSE {v:.4f} > "
                                     f"bound {b}")
-            print(f"{model} worst: " + ", ".join(
-                f"{m}/{c} {v:.4f}" for (m, c), v in sorted(worst.items())))
+        print(f"{model} worst: " + ", ".join(
+            f"{m}/{c} {v:.4f}" for m, cs in ms.items()
+            for c, v in cs.items()))
     if failures:
         sys.exit("FAIL:\n  " + "\n  ".join(failures))
     print("PASS")
@@ -273,7 +387,9 @@ def compare_trees(a, b):
 
 if __name__ == "__main__":
     if len(sys.argv) >= 3 and sys.argv[2] == "test":
-        test(sys.argv[1])
+        test(sys.argv[1], int(sys.argv[3]) if len(sys.argv) > 3 else 16)
+    elif len(sys.argv) >= 4 and sys.argv[2] == "bounds":
+        bounds(sys.argv[1], [int(a) for a in sys.argv[3:]])
     elif len(sys.argv) >= 3 and sys.argv[2] == "table":
         table(sys.argv[1], int(sys.argv[3]) if len(sys.argv) > 3 else 32)
     else:
