@@ -300,6 +300,8 @@ int camera_controls(struct camera *cam, struct camera_control *out, size_t max,
 		return done(cam, camera_fail(cam, OGM_ERR_NOT_SUPPORTED,
 		                             "%s: the backend has no controls",
 		                             cam->ops->scheme));
+	if (max)
+		memset(out, 0, max * sizeof(*out));
 	return done(cam, cam->ops->controls(cam, out, max, count));
 }
 

@@ -132,6 +132,10 @@ struct camera_control {
 	char unit[16];         /* "us", "dB", "1/10000 s", ... or "" */
 	char choices[2048];    /* ENUM: the choices, '\n'-separated */
 	int writable;          /* settable now (not read-only/locked) */
+	char origin[16]; /* where value comes from, where the backend cannot
+	                    read it back from the device (libcamera):
+	                    "metadata" (the last frame's), "sent", "default";
+	                    "" = read from the device */
 };
 
 /* Options for camera_open(); zero-initialise, then set what you need. */

@@ -27,6 +27,8 @@
  * what camera.c sees is the operations table at the end, whose functions
  * have C linkage and catch every exception.
  */
+#include <algorithm>
+#include <atomic>
 #include <cerrno>
 #include <chrono>
 #include <cmath>
@@ -34,7 +36,9 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <strings.h> // strcasecmp
 #include <deque>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -180,9 +184,16 @@ struct lc_camera {
 	char *why = nullptr; /* the handle's errmsg (camera_errmsg) */
 	size_t whylen = 0;
 
+	/* Bring-up (`ogm camera`): the values --set sent, and the last
+	 * completed request's metadata, by control id. */
+	std::map<unsigned, ControlValue> user_sent, last_md;
+
 	std::mutex mu;
 	std::condition_variable cv;
 	std::deque<Request *> done;
+	/* the camera's disconnected signal came (libcamera's thread sets
+	 * it, under mu for the waits) */
+	std::atomic<bool> gone{false};
 
 	void completed(Request *r)
 	{
@@ -190,6 +201,16 @@ struct lc_camera {
 		done.push_back(r);
 		cv.notify_one();
 	}
+	void removed()
+	{
+		std::lock_guard<std::mutex> g(mu);
+		gone = true;
+		cv.notify_one();
+	}
+	int disconnected();
+	bool failed_gone(Request *r);
+	int run(struct camera *owner, Request *req,
+	        std::chrono::steady_clock::time_point deadline, Request **out);
 	void teardown();
 	int configure(enum camera_pixfmt want, struct camera_info *info);
 	int map_buffers();
@@ -205,7 +226,9 @@ struct lc_camera {
 
 void lc_camera::teardown()
 {
-	if (started)
+	/* (a disconnected camera refuses stop(); its pipeline has
+	 * completed every request by then) */
+	if (started && !gone)
 		cam->stop();
 	started = false;
 	sent = false;
@@ -385,7 +408,8 @@ int lc_camera::check(Request *r, uint32_t exposure_us, bool retake,
 
 /* Wait for a completed request until deadline, keeping the rig alive
  * (camera_keepalive) every CAMERA_KEEPALIVE_US: OGM_OK with one in done,
- * OGM_ERR_TIMEOUT, or the keepalive's error. */
+ * OGM_ERR_TIMEOUT, OGM_ERR_DISCONNECTED (the camera went away: its
+ * reason set), or the keepalive's error. */
 int lc_camera::await(struct camera *owner,
                      std::chrono::steady_clock::time_point deadline)
 {
@@ -395,8 +419,12 @@ int lc_camera::await(struct camera *owner,
 		auto step = std::chrono::steady_clock::now() +
 		            std::chrono::microseconds(CAMERA_KEEPALIVE_US);
 		if (cv.wait_until(lk, step < deadline ? step : deadline,
-		                  [this] { return !done.empty(); }))
-			return OGM_OK;
+		                  [this] { return !done.empty() || gone; })) {
+			if (!done.empty())
+				return OGM_OK;
+			lk.unlock();
+			return disconnected();
+		}
 		if (std::chrono::steady_clock::now() >= deadline)
 			return OGM_ERR_TIMEOUT;
 		lk.unlock();
@@ -405,6 +433,71 @@ int lc_camera::await(struct camera *owner,
 		if (err)
 			return err;
 	}
+}
+
+int lc_camera::disconnected()
+{
+	return ogm_errmsg_set(why, whylen, OGM_ERR_DISCONNECTED,
+	                      "libcamera: %s: the camera was disconnected",
+	                      cam->id().c_str());
+}
+
+/* A request that failed (cancelled: the pipeline could not queue it; a
+ * buffer error): is the camera gone? The kernel fails the buffers at once
+ * when a device is unplugged, and libcamera's disconnected signal follows
+ * when udev reports the removal, so it is awaited for a moment. */
+bool lc_camera::failed_gone(Request *r)
+{
+	FrameBuffer *fb = r->buffers().begin()->second;
+	if (r->status() == Request::RequestComplete &&
+	    fb->metadata().status == FrameMetadata::FrameSuccess)
+		return false;
+	std::unique_lock<std::mutex> lk(mu);
+	return cv.wait_for(lk, std::chrono::seconds(2),
+	                   [this] { return gone.load(); });
+}
+
+/* Queue req and wait for a completed request until deadline (*out), see
+ * await. On a timeout the camera is stopped (which cancels what we still
+ * own), so the next request starts afresh. */
+int lc_camera::run(struct camera *owner, Request *req,
+                   std::chrono::steady_clock::time_point deadline,
+                   Request **out)
+{
+	if (gone)
+		return disconnected();
+	if (!started) {
+		if (cam->start() < 0)
+			return gone ? disconnected()
+			            : ogm_errmsg_set(
+			                      why, whylen, OGM_ERR_CAMERA,
+			                      "libcamera: %s: cannot start",
+			                      cam->id().c_str());
+		started = true;
+	}
+	if (cam->queueRequest(req) < 0)
+		return gone ? disconnected()
+		            : ogm_errmsg_set(why, whylen, OGM_ERR_CAMERA,
+		                             "libcamera: %s: cannot queue a "
+		                             "request",
+		                             cam->id().c_str());
+	int waited = await(owner, deadline);
+	if (waited == OGM_ERR_DISCONNECTED)
+		return waited;
+	if (waited) {
+		cam->stop();
+		started = false;
+		sent = false; /* sent again, counted again */
+		done.clear();
+		return waited; /* TIMEOUT (said by the caller), or the reason set */
+	}
+	std::lock_guard<std::mutex> g(mu);
+	*out = done.front();
+	done.pop_front();
+	last_md.clear();
+	for (const auto &[id, v] : (*out)->metadata())
+		last_md[id] = v;
+	return OGM_OK;
 }
 
 /* The manual controls into a request's list, only when they differ from
@@ -437,45 +530,25 @@ int lc_camera::take(struct camera *owner, uint32_t exposure_us,
                     int64_t timeout_us, struct camera_frame *frame)
 {
 	struct camera_stats *st = &owner->stats;
-
-	if (!started) {
-		if (cam->start() < 0)
-			return ogm_errmsg_set(why, whylen, OGM_ERR_CAMERA,
-			                      "libcamera: %s: cannot start",
-			                      cam->id().c_str());
-		started = true;
-	}
 	auto deadline = std::chrono::steady_clock::now() +
 	                std::chrono::microseconds(timeout_us);
 	Request *req = requests[0].get();
 	for (unsigned attempt = 0; attempt <= LC_MAX_RETAKES; attempt++) {
 		req->reuse(Request::ReuseBuffers);
 		controls_for(req->controls(), exposure_us);
-		if (cam->queueRequest(req) < 0)
-			return ogm_errmsg_set(why, whylen, OGM_ERR_CAMERA,
-			                      "libcamera: %s: cannot queue a "
-			                      "request",
-			                      cam->id().c_str());
-		int waited = await(owner, deadline);
-		if (waited) {
-			/* stop() cancels the request we still own */
-			cam->stop();
-			started = false;
-			sent = false; /* sent again, counted again */
-			done.clear();
-			if (waited != OGM_ERR_TIMEOUT)
-				return waited; /* the reason is set */
+		Request *r = nullptr;
+		int err = run(owner, req, deadline, &r);
+		if (err == OGM_ERR_TIMEOUT)
 			return ogm_errmsg_set(why, whylen, OGM_ERR_TIMEOUT,
 			                      "libcamera: %s: no frame within "
 			                      "%lld us",
 			                      cam->id().c_str(),
 			                      (long long)timeout_us);
-		}
-		std::unique_lock<std::mutex> lk(mu);
-		Request *r = done.front();
-		done.pop_front();
-		lk.unlock();
-		int err = check(r, exposure_us, attempt > 0, frame, st);
+		if (err)
+			return err;
+		if (failed_gone(r))
+			return disconnected();
+		err = check(r, exposure_us, attempt > 0, frame, st);
 		if (err <= 0)
 			return err;
 	}
@@ -550,6 +623,271 @@ void describe(const std::shared_ptr<Camera> &cam, struct camera_info *in)
 	pixfmt_sensor_default(&in->sensor, 16);
 }
 
+/* ---- controls (`ogm camera`) ------------------------------------------
+ *
+ * The camera's ControlInfoMap, in libcamera's names, settable; its
+ * properties (Model, PixelArraySize, ...) read-only beside them. A value
+ * is the last completed request's metadata where it carries the control,
+ * else what --set sent, else the control's default: the origin says
+ * which. A set goes out with one request at once (libcamera applies
+ * controls only with requests); a pipeline that refuses it cancels the
+ * request, and one whose metadata does not report the control leaves it
+ * unconfirmed, which is said. */
+
+/* A scalar's value as a number (bool 0/1); NaN for anything else. */
+double ctl_num(const ControlValue &v)
+{
+	if (v.isArray())
+		return NAN;
+	switch (v.type()) {
+	case ControlTypeBool:
+		return v.get<bool>() ? 1 : 0;
+	case ControlTypeByte:
+		return v.get<uint8_t>();
+	case ControlTypeInteger32:
+		return v.get<int32_t>();
+	case ControlTypeInteger64:
+		return (double)v.get<int64_t>();
+	case ControlTypeFloat:
+		return v.get<float>();
+	default:
+		return NAN;
+	}
+}
+
+std::string ctl_text(const ControlValue &v)
+{
+	char b[40];
+	double d = ctl_num(v);
+
+	if (v.type() == ControlTypeNone)
+		return "";
+	if (std::isnan(d))
+		return v.toString();
+	if (v.type() == ControlTypeBool)
+		return d ? "true" : "false";
+	std::snprintf(b, sizeof b, "%.*g",
+	              v.type() == ControlTypeFloat ? 6 : 19, d);
+	return b;
+}
+
+void ctl_copy(char *dst, size_t n, const std::string &src)
+{
+	std::snprintf(dst, n, "%s", src.c_str());
+}
+
+enum camera_control_type ctl_type(const ControlId *id, const ControlInfo *info)
+{
+	if (id->type() == ControlTypeBool)
+		return CAMERA_CTRL_BOOL;
+	if (info && !info->values().empty())
+		return CAMERA_CTRL_ENUM;
+	switch (id->type()) {
+	case ControlTypeByte:
+	case ControlTypeInteger32:
+	case ControlTypeInteger64:
+		return CAMERA_CTRL_INT;
+	case ControlTypeFloat:
+		return CAMERA_CTRL_FLOAT;
+	default:
+		return CAMERA_CTRL_STRING;
+	}
+}
+
+/* A control of the ControlInfoMap into *o with its value and origin. */
+void ctl_fill(const lc_camera *c, const ControlId *id, const ControlInfo &info,
+              struct camera_control *o)
+{
+	std::memset(o, 0, sizeof *o);
+	ctl_copy(o->name, sizeof o->name, id->name());
+	o->type = ctl_type(id, &info);
+	o->writable = 1;
+	if (info.min().type() != ControlTypeNone)
+		ctl_copy(o->min, sizeof o->min, ctl_text(info.min()));
+	if (info.max().type() != ControlTypeNone)
+		ctl_copy(o->max, sizeof o->max, ctl_text(info.max()));
+	if (id->id() == controls::ExposureTime.id())
+		ctl_copy(o->unit, sizeof o->unit, "us");
+	if (o->type == CAMERA_CTRL_ENUM) {
+		std::string ch;
+		for (const ControlValue &v : info.values())
+			ch += (ch.empty() ? "" : "\n") + ctl_text(v);
+		ctl_copy(o->choices, sizeof o->choices, ch);
+	}
+	auto md = c->last_md.find(id->id());
+	auto us = c->user_sent.find(id->id());
+	if (md != c->last_md.end()) {
+		ctl_copy(o->value, sizeof o->value, ctl_text(md->second));
+		ctl_copy(o->origin, sizeof o->origin, "metadata");
+	} else if (us != c->user_sent.end()) {
+		ctl_copy(o->value, sizeof o->value, ctl_text(us->second));
+		ctl_copy(o->origin, sizeof o->origin, "sent");
+	} else if (info.def().type() != ControlTypeNone) {
+		ctl_copy(o->value, sizeof o->value, ctl_text(info.def()));
+		ctl_copy(o->origin, sizeof o->origin, "default");
+	}
+}
+
+/* A property (read-only) into *o. */
+void prop_fill(unsigned idnum, const ControlValue &v, struct camera_control *o)
+{
+	auto it = properties::properties.find(idnum);
+	std::memset(o, 0, sizeof *o);
+	if (it != properties::properties.end()) {
+		ctl_copy(o->name, sizeof o->name, it->second->name());
+		o->type = ctl_type(it->second, nullptr);
+	} else {
+		std::snprintf(o->name, sizeof o->name, "property-%u", idnum);
+		o->type = CAMERA_CTRL_STRING;
+	}
+	ctl_copy(o->value, sizeof o->value, ctl_text(v));
+	o->writable = 0;
+}
+
+/* Call f(camera_control) for each control, then each property. */
+template <typename F> void ctl_each(const lc_camera *c, F f)
+{
+	std::vector<std::pair<std::string, struct camera_control>> all;
+	struct camera_control o;
+
+	for (const auto &[id, info] : c->cam->controls()) {
+		ctl_fill(c, id, info, &o);
+		all.emplace_back(o.name, o);
+	}
+	/* libcamera's maps are unordered: by name, the controls first */
+	std::sort(all.begin(), all.end(), [](const auto &a, const auto &b) {
+		return a.first < b.first;
+	});
+	size_t nctl = all.size();
+	for (const auto &[idnum, v] : c->cam->properties()) {
+		prop_fill(idnum, v, &o);
+		all.emplace_back(o.name, o);
+	}
+	std::sort(
+	        all.begin() + (long)nctl, all.end(),
+	        [](const auto &a, const auto &b) { return a.first < b.first; });
+	for (const auto &p : all)
+		f(p.second);
+}
+
+/* text -> a value of id's type within info's range (or one of its
+ * values); the reason into why. */
+int ctl_parse(const lc_camera *c, const ControlId *id, const ControlInfo &info,
+              const char *text, ControlValue *out)
+{
+	const char *cid = c->cam->id().c_str(), *name = id->name().c_str();
+	char *end = nullptr;
+	double d;
+
+	errno = 0;
+	if (id->type() == ControlTypeBool) {
+		static const char *const t[] = {"1", "true", "on", "yes"};
+		static const char *const f[] = {"0", "false", "off", "no"};
+		for (int i = 0; i < 4; i++) {
+			if (!strcasecmp(text, t[i])) {
+				*out = ControlValue(true);
+				return OGM_OK;
+			}
+			if (!strcasecmp(text, f[i])) {
+				*out = ControlValue(false);
+				return OGM_OK;
+			}
+		}
+		return ogm_errmsg_set(c->why, c->whylen, OGM_ERR_RANGE,
+		                      "libcamera: %s: %s is a boolean: true or "
+		                      "false, not '%s'",
+		                      cid, name, text);
+	}
+	bool isfloat = id->type() == ControlTypeFloat;
+	if (!isfloat && id->type() != ControlTypeByte &&
+	    id->type() != ControlTypeInteger32 &&
+	    id->type() != ControlTypeInteger64)
+		return ogm_errmsg_set(c->why, c->whylen, OGM_ERR_NOT_SUPPORTED,
+		                      "libcamera: %s: %s is not a number or a "
+		                      "boolean: ogm camera cannot set it",
+		                      cid, name);
+	d = isfloat ? std::strtod(text, &end)
+	            : (double)std::strtoll(text, &end, 10);
+	if (end == text || *end || errno || !std::isfinite(d))
+		return ogm_errmsg_set(
+		        c->why, c->whylen, OGM_ERR_RANGE,
+		        "libcamera: %s: %s wants %s, not '%s'", cid, name,
+		        isfloat ? "a number" : "an integer", text);
+	bool in = true;
+	std::string range;
+	if (!info.values().empty()) {
+		in = false;
+		for (const ControlValue &v : info.values()) {
+			in = in || ctl_num(v) == d;
+			range += (range.empty() ? "one of " : ", ") +
+			         ctl_text(v);
+		}
+	} else {
+		double lo = ctl_num(info.min()), hi = ctl_num(info.max());
+		in = !(d < lo) && !(d > hi); /* NaN: no bound */
+		range = ctl_text(info.min()) + ".." + ctl_text(info.max());
+	}
+	if (!in)
+		return ogm_errmsg_set(c->why, c->whylen, OGM_ERR_RANGE,
+		                      "libcamera: %s: %s=%s is outside %s", cid,
+		                      name, text, range.c_str());
+	if (isfloat)
+		*out = ControlValue((float)d);
+	else if (id->type() == ControlTypeByte)
+		*out = ControlValue((uint8_t)d);
+	else if (id->type() == ControlTypeInteger32)
+		*out = ControlValue((int32_t)d);
+	else
+		*out = ControlValue((int64_t)d);
+	return OGM_OK;
+}
+
+/* Send id = v with one request now: OGM_ERR_STATE if the pipeline
+ * refused it (cancelled the request), a warning if its metadata does not
+ * confirm it. */
+int ctl_apply(struct camera *owner, lc_camera *c, const ControlId *id,
+              const ControlValue &v)
+{
+	const char *cid = c->cam->id().c_str(), *name = id->name().c_str();
+	Request *req = c->requests[0].get(), *r = nullptr;
+
+	req->reuse(Request::ReuseBuffers);
+	req->controls().set(id->id(), v);
+	int err = c->run(
+	        owner, req,
+	        std::chrono::steady_clock::now() + std::chrono::seconds(5), &r);
+	if (err == OGM_ERR_TIMEOUT)
+		return ogm_errmsg_set(c->why, c->whylen, OGM_ERR_TIMEOUT,
+		                      "libcamera: %s: the request with %s did "
+		                      "not complete within 5 s",
+		                      cid, name);
+	if (err)
+		return err;
+	if (r->status() == Request::RequestCancelled) {
+		if (c->failed_gone(r))
+			return c->disconnected();
+		return ogm_errmsg_set(c->why, c->whylen, OGM_ERR_STATE,
+		                      "libcamera: %s: the pipeline refused "
+		                      "%s=%s (it cancelled the request; a "
+		                      "manual control while its automatic mode "
+		                      "is on is refused so)",
+		                      cid, name, ctl_text(v).c_str());
+	}
+	c->user_sent[id->id()] = v;
+	c->sent = false; /* the capture's own controls go out again */
+	auto md = c->last_md.find(id->id());
+	if (md == c->last_md.end())
+		log_warn("libcamera: %s: %s=%s went out with a request, but "
+		         "the pipeline's metadata does not report %s: not "
+		         "confirmed",
+		         cid, name, ctl_text(v).c_str(), name);
+	else if (ctl_num(md->second) != ctl_num(v))
+		log_warn("libcamera: %s: %s=%s sent, the pipeline reports %s",
+		         cid, name, ctl_text(v).c_str(),
+		         ctl_text(md->second).c_str());
+	return OGM_OK;
+}
+
 void lc_free(lc_camera *c)
 {
 	if (!c)
@@ -557,6 +895,7 @@ void lc_free(lc_camera *c)
 	c->teardown();
 	if (c->cam) {
 		c->cam->requestCompleted.disconnect(c);
+		c->cam->disconnected.disconnect(c);
 		if (c->acquired)
 			c->cam->release();
 	}
@@ -624,6 +963,7 @@ int lc_acquire(const char *id, unsigned buffers, int allow_no_exposure_control,
 			goto fail;
 		}
 		c->cam->requestCompleted.connect(c, &lc_camera::completed);
+		c->cam->disconnected.connect(c, &lc_camera::removed);
 		err = c->configure(CAMERA_FMT_AUTO, info);
 		if (err)
 			goto fail;
@@ -747,6 +1087,12 @@ static int lc_set_gain(struct camera *cam, double gain)
 
 static int lc_set_exposure(struct camera *cam, uint32_t us, uint32_t *actual)
 {
+	lc_camera *c = static_cast<lc_camera *>(cam->priv);
+
+	/* the capture sets the exposure before each frame: where a V4L2
+	 * camera's write fails once it is unplugged, this says so */
+	if (c->gone)
+		return c->disconnected();
 	if ((cam->info.min_exposure_us && us < cam->info.min_exposure_us) ||
 	    (cam->info.max_exposure_us && us > cam->info.max_exposure_us))
 		return camera_fail(
@@ -796,6 +1142,77 @@ static int lc_wait(struct camera *cam, int64_t timeout_us,
 	return OGM_OK;
 }
 
+static int lc_controls(struct camera *cam, struct camera_control *out,
+                       size_t max, size_t *count)
+{
+	const lc_camera *c = static_cast<lc_camera *>(cam->priv);
+	size_t n = 0;
+
+	try {
+		ctl_each(c, [&](const struct camera_control &o) {
+			if (n < max)
+				out[n] = o;
+			n++;
+		});
+	} catch (const std::exception &e) {
+		return camera_fail(cam, OGM_ERR_CAMERA, "libcamera: %s",
+		                   e.what());
+	}
+	*count = n;
+	return OGM_OK;
+}
+
+static int lc_get_control(struct camera *cam, const char *name,
+                          struct camera_control *out)
+{
+	const lc_camera *c = static_cast<lc_camera *>(cam->priv);
+	bool found = false;
+
+	try {
+		ctl_each(c, [&](const struct camera_control &o) {
+			if (!found && !std::strcmp(o.name, name)) {
+				*out = o;
+				found = true;
+			}
+		});
+	} catch (const std::exception &e) {
+		return camera_fail(cam, OGM_ERR_CAMERA, "libcamera: %s",
+		                   e.what());
+	}
+	if (!found)
+		return camera_fail(cam, OGM_ERR_NOT_FOUND,
+		                   "libcamera: %s has no control '%s' (`ogm "
+		                   "camera URI` lists them)",
+		                   c->cam->id().c_str(), name);
+	return OGM_OK;
+}
+
+static int lc_set_control(struct camera *cam, const char *name,
+                          const char *value)
+{
+	lc_camera *c = static_cast<lc_camera *>(cam->priv);
+
+	try {
+		for (const auto &[id, info] : c->cam->controls()) {
+			if (id->name() != name)
+				continue;
+			ControlValue v;
+			int err = ctl_parse(c, id, info, value, &v);
+			return err ? err : ctl_apply(cam, c, id, v);
+		}
+		struct camera_control o;
+		if (!lc_get_control(cam, name, &o))
+			return camera_fail(cam, OGM_ERR_STATE,
+			                   "libcamera: %s: %s is a property of "
+			                   "the camera: read-only",
+			                   c->cam->id().c_str(), name);
+		return OGM_ERR_NOT_FOUND; /* the reason is set */
+	} catch (const std::exception &e) {
+		return camera_fail(cam, OGM_ERR_CAMERA, "libcamera: %s",
+		                   e.what());
+	}
+}
+
 static int64_t lc_overhead(const struct camera *cam, uint32_t exposure_us)
 {
 	(void)cam;
@@ -816,6 +1233,9 @@ const struct camera_ops camera_libcamera_ops = {
         lc_arm,          /* arm */
         lc_wait,         /* wait */
         lc_overhead,     /* overhead_us */
+        lc_controls,     /* controls */
+        lc_get_control,  /* get_control */
+        lc_set_control,  /* set_control */
 };
 
 } /* extern "C" */

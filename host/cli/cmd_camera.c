@@ -121,6 +121,9 @@ static json_t *control_json(const struct camera_control *c)
 		json_object_set_new(o, "choices", a);
 	}
 	json_object_set_new(o, "writable", json_boolean(c->writable));
+	if (c->origin[0])
+		json_object_set_new(o, "value_origin",
+		                    cmd_camera_jstr(c->origin));
 	return o;
 }
 
@@ -151,8 +154,12 @@ static void control_print(const struct camera_control *c)
 		ogm_text_put_terminal(stdout, ch);
 		printf("}");
 	}
-	printf("  (%s%s)\n", type_name(c->type),
-	       c->writable ? "" : ", read-only");
+	printf("  (%s%s", type_name(c->type), c->writable ? "" : ", read-only");
+	if (c->origin[0]) {
+		printf(", ");
+		ogm_text_put_terminal(stdout, c->origin);
+	}
+	printf(")\n");
 }
 
 static void dump_json(json_t *o)
@@ -257,6 +264,12 @@ static const char camera_usage[] =
         "them, V4L2 controls\nas v4l2-ctl does). --set sets one (repeat "
         "for more, applied in order),\n--get prints one; both may be "
         "given (set first).\n"
+        "libcamera: the ControlInfoMap's controls (ExposureTime, "
+        "AnalogueGain,\nAeEnable, ...) and the camera's properties "
+        "(read-only). libcamera reads\nnothing back from the device: "
+        "a value is the last frame's metadata, what\n--set sent with "
+        "a request, or the default (shown as its origin); a set\nthat "
+        "the metadata does not report is said to be unconfirmed.\n"
         "  URI   genicam:[ID], v4l2:/dev/videoN, libcamera:[ID], sim "
         "(with --sim);\n        `ogm list` prints them\n"
         "  --json           machine-readable output\n"

@@ -59,7 +59,9 @@ load vhci_hcd && load uvcvideo && ip link set lo up
 for c in attach list controls snap_linear exposure unplug capture; do check uvc_$c uvc_$c; done
 # libcamera's UVC pipeline on the same camera (tests/vm/libcamera.sh).
 . "$repo/tests/vm/libcamera.sh"
-for c in list exposure capture; do check libcamera_$c libcamera_$c; done
+for c in list exposure controls capture unplug; do check libcamera_$c libcamera_$c; done
+# again through bookworm-backports' libcamera 0.3 (libcamera03-build.sh)
+for c in list exposure controls capture; do check libcamera_v03_$c lc_v03 libcamera_$c; done
 lc_stop
 check uvc_ignores_exposure uvc_ignores_exposure
 check uvc_detach uvc_stop

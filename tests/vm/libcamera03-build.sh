@@ -69,6 +69,6 @@ for t in ogm vm_uvc_exposure; do
 	eval "$lc"
 done
 # the proof: the binary loads 0.3's library, not the system's
-ldd "$out/bin/ogm" | grep -q "$lib/libcamera.so.0.3" ||
+[[ $(ldd "$out/bin/ogm") == *"$lib/libcamera.so.0.3 "* ]] ||
 	{ echo "libcamera03: $out/bin/ogm does not load $lib/libcamera.so.0.3" >&2; exit 1; }
 echo "libcamera03: ogm against libcamera $ver built in $((SECONDS - t0)) s ($out/bin)"

@@ -36,6 +36,9 @@ kver=$(ls "$kroot/lib/modules")
 gpiosim_ko=$(bash "$repo/tests/vm/gpiosim-build.sh" "$cache" "$kroot") || gpiosim_ko=
 # systemd-udevd for the libcamera checks, unpacked once (udev-fetch.sh).
 bash "$repo/tests/vm/udev-fetch.sh" "$cache" || true
+# ogm against bookworm-backports' libcamera 0.3 for the libcamera_v03_*
+# checks (libcamera03-build.sh; without it they fail, the rest runs).
+bash "$repo/tests/vm/libcamera03-build.sh" "$cache" "$build" || true
 
 # 2. initramfs: busybox + the modules needed to reach the 9p share. Everything
 # else is loaded by guest.sh from the shared tree with the host's modprobe.

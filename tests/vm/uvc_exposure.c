@@ -12,11 +12,13 @@
  * reports every exposure set but keeps its own: the backend must notice
  * and fail with OGM_ERR_CAMERA.
  *
- *   vm_uvc_exposure /dev/videoN TRUTH.csv LATENCY [ignored]
- *   vm_uvc_exposure libcamera:ID TRUTH.csv LATENCY
+ *   vm_uvc_exposure /dev/videoN TRUTH.csv LATENCY [ignored|grey]
+ *   vm_uvc_exposure libcamera:ID TRUTH.csv LATENCY [grey]
  *
  * A camera URI instead of a node runs the same checks through that
  * backend (tests/vm/libcamera.sh: libcamera's UVC pipeline on uvcvideo).
+ * `grey` negotiates the grey family first (the camera's Y16: libcamera
+ * 0.3's R16), and the truth file must show Y16 frames.
  */
 #include <stdio.h>
 #include <stdlib.h>
@@ -63,8 +65,10 @@ static double take(struct camera *cam, uint32_t us, int *err)
 	return s;
 }
 
-/* Truth rows with requested_us == req: how many had exposure_us == had. */
-static int truth_count(const char *path, unsigned req, unsigned had)
+/* Truth rows with requested_us == req: how many had exposure_us == had
+ * (and format fmt, unless NULL). */
+static int truth_count(const char *path, unsigned req, unsigned had,
+                       const char *want_fmt)
 {
 	char line[256];
 	unsigned long long fr;
@@ -79,7 +83,8 @@ static int truth_count(const char *path, unsigned req, unsigned had)
 	while (fgets(line, sizeof line, f))
 		if (sscanf(line, "%llu,%15[^,],%u,%u,%u,%lf,%u", &fr, fmt, &w,
 		           &h, &e, &g, &r) == 7 &&
-		    r == req && e == had)
+		    r == req && e == had &&
+		    (!want_fmt || !strcmp(fmt, want_fmt)))
 			n++;
 	fclose(f);
 	return n;
@@ -91,23 +96,34 @@ int main(int argc, char **argv)
 	struct camera *cam = NULL;
 	struct camera_open_opts o = {0};
 	struct camera_stats st;
-	int err, latency, ignored;
+	int err, latency, ignored, grey;
 	double s1, s2, s3;
 
 	if (argc < 4) {
 		fprintf(stderr,
-		        "usage: %s /dev/videoN|URI TRUTH LATENCY [ignored]\n",
+		        "usage: %s /dev/videoN|URI TRUTH LATENCY "
+		        "[ignored|grey]\n",
 		        argv[0]);
 		return 2;
 	}
 	latency = atoi(argv[3]);
 	ignored = argc > 4 && !strcmp(argv[4], "ignored");
+	grey = argc > 4 && !strcmp(argv[4], "grey");
 	snprintf(uri, sizeof uri, "%s%s",
 	         strchr(argv[1], ':') ? "" : "v4l2:", argv[1]);
 	err = camera_open(uri, &o, &cam, why, sizeof why);
 	CHECK(!err, "open %s: %s", uri, why);
 	if (err)
 		return check_report();
+	if (grey) {
+		err = camera_set_format(cam, CAMERA_FMT_GREY);
+		CHECK(!err, "the grey format: %s",
+		      err ? camera_errmsg(cam) : "negotiated");
+		if (err) {
+			camera_free(cam);
+			return check_report();
+		}
+	}
 	s1 = take(cam, 8000, &err);
 	CHECK(!err && s1 > 1000, "a lit frame at 8 ms (%.0f DN)", s1);
 	s2 = take(cam, 32000, &err);
@@ -116,8 +132,8 @@ int main(int argc, char **argv)
 		                                      "ignored the exposure"),
 		      "the backend notices the ignored change (%s: %s)",
 		      ogm_strerror(err), camera_errmsg(cam));
-		CHECK(truth_count(argv[2], 32000, 8000) == 0 &&
-		              truth_count(argv[2], 32000, 10000) > 0,
+		CHECK(truth_count(argv[2], 32000, 8000, NULL) == 0 &&
+		              truth_count(argv[2], 32000, 10000, NULL) > 0,
 		      "truth: the camera kept its 10 ms while 32 ms was set");
 		camera_free(cam);
 		return check_report();
@@ -134,9 +150,12 @@ int main(int argc, char **argv)
 	       (unsigned long long)st.frames, (unsigned long long)st.discarded,
 	       (unsigned long long)st.drops);
 	/* the latency frames existed (truth) and were thrown away */
-	CHECK(truth_count(argv[2], 32000, 8000) >= latency,
+	CHECK(truth_count(argv[2], 32000, 8000, NULL) >= latency,
 	      "truth: %d frame(s) still at 8 ms after 32 ms was set",
-	      truth_count(argv[2], 32000, 8000));
+	      truth_count(argv[2], 32000, 8000, NULL));
+	if (grey)
+		CHECK(truth_count(argv[2], 32000, 32000, "Y16") > 0,
+		      "truth: the 32 ms frames were Y16");
 	CHECK(st.discarded >= 2 * (unsigned)latency,
 	      "discarded %llu >= 2 x latency",
 	      (unsigned long long)st.discarded);
