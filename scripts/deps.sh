@@ -22,7 +22,9 @@ OGM_PKGS_BUILD=(
   help2man              # man pages from --help (packaging/man.sh)
 )
 # libgpiod v2 API (bench HIL pin backend) and its tools (gpioinfo in the VM
-# tier's gpio checks): only in bookworm-backports.
+# tier's gpio checks): only in bookworm-backports. (The suite also serves
+# libcamera 0.3 to the VM tier: tests/vm/libcamera03-build.sh fetches it
+# with apt-get download and unpacks it there; it is never installed.)
 OGM_PKGS_BACKPORTS=(libgpiod-dev gpiod)
 # Needed only by the test run.
 OGM_PKGS_TEST=(

@@ -215,9 +215,7 @@ lc_refused() { # errfile, error name, message part, ogm camera options...
 libcamera_unplug() {
 	[ -n "$lc_uri" ] || { echo "no camera (libcamera_list)"; return 1; }
 	local ds=$uvc_dir/dlu$lc_v out=$uvc_dir/caplu$lc_v.out t=$SECONDS
-	# one direction (the V4L2 unplug has two): the stop and the resume
-	# are what is checked, and each direction costs seconds
-	uvc_plan "$uvc_dir/lu.yaml" "$lc_uri" "[[20, 0]]"
+	uvc_plan "$uvc_dir/lu.yaml" "$lc_uri"
 	unplug_capture lc_ogm "$ds" "$uvc_dir/lu.yaml" 0 "$out" || return 1
 	echo "(stopped $((SECONDS - t)) s after the start)"
 	grep -m1 'disconnected' "$out"

@@ -148,12 +148,12 @@ uvc_snap_linear() {
 # The whole 32 x 24 frame as the ROI: the simulator draws a sample's
 # texture for the size it renders, so a 16x16 view is not the centre of
 # a 32x24 one (the white plate has no texture and would hide that).
-uvc_plan() { # file uri [directions]
+uvc_plan() { # file uri
 	cat >"$1" <<-EOF
 	sample: silk-red
 	white: white
 	camera: {uri: "$2", roi: [32, 24]}
-	directions: ${3:-[[20, 0], [40, 180]]}
+	directions: [[20, 0], [40, 180]]
 	exposures: [1/400, 1/100, 1/25]
 	passes: [dark, white, sample]
 	EOF
