@@ -22,6 +22,14 @@
  *    the change, as with the V4L2 backend's two frames of pipeline. Such
  *    frames record the requested exposure, exposure_reported 0.
  *
+ * An unplugged camera fails its request at once (the kernel errors the
+ * buffer), and libcamera's disconnected signal follows once udev reports
+ * the removal: from then on every call is OGM_ERR_DISCONNECTED, the
+ * exposure set included, so a capture stops as with V4L2.
+ *
+ * Bring-up controls (`ogm camera`) are the ControlInfoMap's and the
+ * properties; see the section before the operations.
+ *
  * Pixels are converted by pixfmt.c (libcamera's unpacked raw formats have
  * the same layout as V4L2's). The C++ stays in the anonymous namespace;
  * what camera.c sees is the operations table at the end, whose functions
