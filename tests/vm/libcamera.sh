@@ -207,15 +207,19 @@ lc_refused() { # errfile, error name, message part, ogm camera options...
 	grep -q "OGM_ERR_$err" "$e" && grep -q -F "$m" "$e" || { echo "not refused so: $*"; return 1; }
 }
 
-# Unplug mid-capture through libcamera (uvc_unplug's for V4L2): the
-# camera detached once the first white HDR file exists; libcamera fails
+# Unplug mid-capture through libcamera (uvc_unplug's for V4L2, with one
+# exposure): the camera detached once the first white HDR file exists; libcamera fails
 # the request and reports the camera removed, the capture stops safely
 # with OGM_ERR_DISCONNECTED, shutter closed, --resume named. Attached
 # again (udev processes it), --resume completes and `ogm verify` passes.
 libcamera_unplug() {
 	[ -n "$lc_uri" ] || { echo "no camera (libcamera_list)"; return 1; }
 	local ds=$uvc_dir/dlu$lc_v out=$uvc_dir/caplu$lc_v.out t=$SECONDS
-	uvc_plan "$uvc_dir/lu.yaml" "$lc_uri"
+	# one exposure (as gphoto2_usb_unplug): the stop and the resume are
+	# what is checked, and each frame costs time (two directions: with
+	# one the white pass comes last and the capture ends before the detach)
+	uvc_plan "$uvc_dir/lu.yaml" "$lc_uri" &&
+		sed -i 's|^exposures: .*|exposures: [1/100]|' "$uvc_dir/lu.yaml" || return 1
 	unplug_capture lc_ogm "$ds" "$uvc_dir/lu.yaml" 0 "$out" || return 1
 	echo "(stopped $((SECONDS - t)) s after the start)"
 	grep -m1 'disconnected' "$out"

@@ -20,7 +20,7 @@ uvc_sim_pid=
 
 uvc_sim() { # extra ogm-sim options... (a new truth file each time)
 	rm -f "$uvc_dir/truth.csv"
-	timeout 600 "$bin/ogm-sim" serve ${OGM_VM_DEBUG:+-vv} --realtime -W 32 -H 24 \
+	timeout 1500 "$bin/ogm-sim" serve ${OGM_VM_DEBUG:+-vv} --realtime -W 32 -H 24 \
 		--link "$uvc_dir/l.sock" --socket "$uvc_dir/e.sock" --usbip $uvc_port \
 		--uvc-truth "$uvc_dir/truth.csv" "$@" >>"$uvc_dir/sim.log" 2>&1 &
 	uvc_sim_pid=$!

@@ -54,8 +54,9 @@ static double take(struct camera *cam, uint32_t us, int *err)
 		*err = camera_capture(cam, &f);
 	if (!*err) {
 		s = green_signal(&f);
-		printf("exposure %u us (read back %u): signal %.1f DN\n", us,
-		       f.exposure_us, s);
+		printf("exposure %u us (read back %u): signal %.1f DN, %u "
+		       "channel(s)\n",
+		       us, f.exposure_us, s, f.channels);
 		CHECK(f.exposure_us == actual && actual == us,
 		      "frame records the read-back exposure %u", f.exposure_us);
 	} else {
@@ -153,9 +154,11 @@ int main(int argc, char **argv)
 	CHECK(truth_count(argv[2], 32000, 8000, NULL) >= latency,
 	      "truth: %d frame(s) still at 8 ms after 32 ms was set",
 	      truth_count(argv[2], 32000, 8000, NULL));
-	if (grey)
-		CHECK(truth_count(argv[2], 32000, 32000, "Y16") > 0,
-		      "truth: the 32 ms frames were Y16");
+	if (grey) {
+		int y16 = truth_count(argv[2], 32000, 32000, "Y16");
+		printf("truth: %d Y16 frame(s) at 32 ms\n", y16);
+		CHECK(y16 > 0, "truth: the 32 ms frames were Y16");
+	}
 	CHECK(st.discarded >= 2 * (unsigned)latency,
 	      "discarded %llu >= 2 x latency",
 	      (unsigned long long)st.discarded);
