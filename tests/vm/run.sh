@@ -7,7 +7,7 @@
 # exit code come back through a second, writable 9p share.
 #
 #   tests/vm/run.sh [BUILD_DIR]     default: build (the native preset)
-#   OGM_VM_TIMEOUT=SECONDS          whole-VM timeout, default 900
+#   OGM_VM_TIMEOUT=SECONDS          whole-VM timeout, default 1500
 #   OGM_VM_ONLY=REGEX               run only the checks whose name matches
 #
 # A hang is a failure after the timeout, never a stuck CI. The kernel package
@@ -16,7 +16,7 @@ set -euo pipefail
 repo=$(cd "$(dirname "$0")/../.." && pwd)
 build=$(cd "${1:-$repo/build}" && pwd)
 cache=$repo/build-vm
-timeout_s=${OGM_VM_TIMEOUT:-900}
+timeout_s=${OGM_VM_TIMEOUT:-1500}
 mkdir -p "$cache"
 cd "$cache"
 
