@@ -1,16 +1,14 @@
 /* devcheck.c - the plan against the camera it names (see devcheck.h) */
 #include "acquire/devcheck.h"
 
-#include <ctype.h>
-#include <errno.h>
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
-#include <stdlib.h>
 #include <string.h>
 
 #include "camera/camera.h"
 #include "common/errmsg.h" // ogm_errmsg_set
+#include "common/number.h" // ogm_number_parse
 #include "link/session.h"
 #include "ogm_err.h"
 #include "rig/plan.h"
@@ -70,19 +68,6 @@ static int is_choice(const struct camera_control *c, const char *value)
 	return 0;
 }
 
-/* The whole of s one finite decimal number, whole when whole is set */
-static int parse_number(const char *s, int whole, double *v)
-{
-	char *end;
-
-	if (!*s || isspace((unsigned char)*s) || strpbrk(s, "xX"))
-		return -1;
-	errno = 0;
-	*v = strtod(s, &end);
-	return *end || errno || !isfinite(*v) || (whole && *v != floor(*v)) ? -1
-	                                                                    : 0;
-}
-
 /* A numeric or boolean control's value within what the camera reports:
  * NULL, or what it wants instead (so a typo fails at --check, not when
  * the camera is opened for the capture). */
@@ -97,11 +82,12 @@ static const char *bad_value(const struct camera_control *c, const char *v)
 		               : NULL;
 	if (c->type != CAMERA_CTRL_INT && c->type != CAMERA_CTRL_FLOAT)
 		return NULL;
-	if (parse_number(v, c->type == CAMERA_CTRL_INT, &x))
+	if (ogm_number_parse(v, &x) ||
+	    (c->type == CAMERA_CTRL_INT && x != floor(x)))
 		return c->type == CAMERA_CTRL_INT ? "a whole number"
 		                                  : "a number";
-	if ((*c->min && !parse_number(c->min, 0, &lim) && x < lim) ||
-	    (*c->max && !parse_number(c->max, 0, &lim) && x > lim))
+	if ((*c->min && !ogm_number_parse(c->min, &lim) && x < lim) ||
+	    (*c->max && !ogm_number_parse(c->max, &lim) && x > lim))
 		return "in its range";
 	return NULL;
 }

@@ -1,7 +1,6 @@
 /* cmd_args.c - option values the file commands share (cmd_args.h) */
 #include "cli/cmd_args.h"
 
-#include <ctype.h>
 #include <errno.h>
 #include <math.h>
 #include <stdarg.h>
@@ -9,7 +8,8 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "common/text.h" // ogm_text_put_terminal
+#include "common/number.h" // ogm_number_parse
+#include "common/text.h"   // ogm_text_fprintf
 
 int cmd_args_list(const char *s, double *v, int max)
 {
@@ -19,7 +19,8 @@ int cmd_args_list(const char *s, double *v, int max)
 	while (*s && n < max) {
 		errno = 0;
 		v[n] = strtod(s, &end);
-		if (end == s || errno || !isfinite(v[n]))
+		if (end == s || errno || !isfinite(v[n]) ||
+		    strspn(s, "0123456789+-.eE") != (size_t)(end - s))
 			return -1;
 		n++;
 		if (*end == ',')
@@ -31,23 +32,10 @@ int cmd_args_list(const char *s, double *v, int max)
 	return *s ? -1 : n;
 }
 
-/* The whole of s one finite decimal number (strtod would also take
- * leading blanks, hexadecimal, "inf" and "nan") */
-static int parse_number(const char *s, int whole, double *v)
-{
-	char *end;
-
-	if (!*s || isspace((unsigned char)*s) || strpbrk(s, "xX"))
-		return -1;
-	errno = 0;
-	*v = whole ? (double)strtol(s, &end, 10) : strtod(s, &end);
-	return !*end && !errno && isfinite(*v) ? 0 : -1;
-}
-
 int cmd_args_number(const char *cmd, const char *opt, const char *arg,
                     double lo, double hi, double *v)
 {
-	if (parse_number(arg, 0, v) || *v < lo || *v > hi) {
+	if (ogm_number_parse(arg, v) || *v < lo || *v > hi) {
 		cmd_args_error(
 		        "ogm %s: bad %s '%s': want a number from %g to %g", cmd,
 		        opt, arg, lo, hi);
@@ -61,7 +49,8 @@ int cmd_args_int(const char *cmd, const char *opt, const char *arg, long lo,
 {
 	double x;
 
-	if (parse_number(arg, 1, &x) || x < (double)lo || x > (double)hi) {
+	if (ogm_number_parse(arg, &x) || x != floor(x) || x < (double)lo ||
+	    x > (double)hi) {
 		cmd_args_error("ogm %s: bad %s '%s': want a whole number from "
 		               "%ld to %ld",
 		               cmd, opt, arg, lo, hi);

@@ -15,6 +15,7 @@
 #include "files/manifest.h" // manifest_read_enclosing, _find_file
 #include "common/errmsg.h"  // ogm_errmsg_set
 #include "common/text.h"    // ogm_text_utf8: names go to JSON
+#include "common/number.h"  // ogm_number_parse: CSV angles
 #include "common/outdir.h"  // ogm_outdir_durable
 #include "ogm_err.h"
 
@@ -201,23 +202,6 @@ static int split(const char *s, size_t n, char f[4][MAX_FIELD],
 	}
 }
 
-static int parse_angle(const char *s, double *out)
-{
-	char *end;
-
-	if (!*s)
-		return -1;
-	errno = 0;
-	*out = strtod(s, &end);
-	if (*end || errno == ERANGE || !isfinite(*out))
-		return -1;
-	/* strtod accepts hex and "inf"/"nan": a CSV of angles should not */
-	for (const char *c = s; *c; c++)
-		if (!strchr("0123456789+-.eE", *c))
-			return -1;
-	return 0;
-}
-
 static int bad_rel(const char *p)
 {
 	const char *c = p;
@@ -378,12 +362,12 @@ static int parse_row(struct dataset *ds, char (*fields)[MAX_FIELD], int nf,
 		                      "%s:%d: %d fields, expected 3 "
 		                      "(theta_deg,phi_deg,file)",
 		                      name, line, nf);
-	if (parse_angle(fields[0], &t) || t < 0 || t > 90)
+	if (ogm_number_parse(fields[0], &t) || t < 0 || t > 90)
 		return ogm_errmsg_set(msg, len, OGM_ERR_PARSE,
 		                      "%s:%d: theta_deg \"%s\" is not a number "
 		                      "in 0..90",
 		                      name, line, fields[0]);
-	if (parse_angle(fields[1], &p) || p < -360 || p > 360)
+	if (ogm_number_parse(fields[1], &p) || p < -360 || p > 360)
 		return ogm_errmsg_set(
 		        msg, len, OGM_ERR_PARSE,
 		        "%s:%d: phi_deg \"%s\" is not a number in "

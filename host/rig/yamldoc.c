@@ -9,6 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "common/number.h" // ogm_number_parse
 #include "util/log.h"
 #include "ogm_err.h"
 
@@ -406,15 +407,11 @@ int yamldoc_double(const struct yamldoc *d, const yaml_node_t *n,
                    const char *what, double min, double max, double *out)
 {
 	const char *s = plain(d, n, what, "a number");
-	char *end;
 	double v;
 
 	if (!s)
 		return OGM_ERR_PARSE;
-	errno = 0;
-	v = strtod(s, &end);
-	/* strtod also reads hexadecimal, and nothing at all as 0 */
-	if (!*s || *end || errno || !isfinite(v) || strpbrk(s, "xX")) {
+	if (ogm_number_parse(s, &v)) {
 		yamldoc_error(d, n, "%s must be a number, not '%s'", what, s);
 		return OGM_ERR_PARSE;
 	}
@@ -496,14 +493,25 @@ int yamldoc_seconds(const struct yamldoc *d, const yaml_node_t *n,
                     const char *what, double *out)
 {
 	const char *s = plain(d, n, what, "a time in seconds");
+	const char *slash = s ? strchr(s, '/') : NULL;
+	char num[64];
 	double a, b;
-	char c;
 
 	if (!s)
 		return OGM_ERR_PARSE;
-	if (sscanf(s, "%lf/%lf%c", &a, &b, &c) == 2) {
-		if (!(a > 0) || !(b > 0)) {
-			yamldoc_error(d, n, "%s = %s must be > 0", what, s);
+	if (slash) { /* A/B: sscanf's %lf would take "inf" and hexadecimal */
+		snprintf(num, sizeof num, "%.*s", (int)(slash - s), s);
+		if ((size_t)(slash - s) >= sizeof num ||
+		    ogm_number_parse(num, &a) ||
+		    ogm_number_parse(slash + 1, &b)) {
+			yamldoc_error(d, n,
+			              "%s must be a number or A/B, not '%s'",
+			              what, s);
+			return OGM_ERR_PARSE;
+		}
+		if (!(a > 0) || !(b > 0) || !(a / b >= 1e-6 && a / b <= 3600)) {
+			yamldoc_error(d, n, "%s = %s is outside 1e-06..3600 s",
+			              what, s);
 			return OGM_ERR_RANGE;
 		}
 		*out = a / b;

@@ -268,6 +268,13 @@ static void test_errors(void)
 	             "stage_deg must be a number", NULL);
 	expect_error("nan.yaml", "stage_deg: nan\n", OGM_ERR_PARSE, 1,
 	             "stage_deg must be a number", NULL);
+	/* an exposure as A/B: both numbers, the time within 1 us..1 h */
+	expect_error("expinf.yaml", "exposures: [inf/1]\n", OGM_ERR_PARSE, 1,
+	             "exposure must be a number or A/B", NULL);
+	expect_error("exphex.yaml", "exposures: [0x10/2]\n", OGM_ERR_PARSE, 1,
+	             "exposure must be a number or A/B", NULL);
+	expect_error("explong.yaml", "exposures: [100000/1]\n", OGM_ERR_RANGE,
+	             1, "outside", NULL);
 	expect_error("range.yaml", "\n\nstage_deg: 400\n", OGM_ERR_RANGE, 3,
 	             "outside", NULL);
 	expect_error("floor.yaml", "adaptive:\n  floor: 1.5\n", OGM_ERR_RANGE,
@@ -285,7 +292,7 @@ static void test_errors(void)
 	expect_error("exp.yaml", "exposures: [1/400, -1]\n", OGM_ERR_RANGE, 1,
 	             "exposure", NULL);
 	expect_error("exp2.yaml", "exposures: [1/0]\n", OGM_ERR_RANGE, 1,
-	             "must be > 0", NULL);
+	             "outside 1e-06..3600 s", NULL);
 	expect_error("exp3.yaml", "exposures: []\n", OGM_ERR_PARSE, 1,
 	             "exposures must be a list", NULL);
 	expect_error("exp4.yaml", "exposures:\n  - 0.5\n  - 1/2\n",
