@@ -4,6 +4,7 @@
 #include <string.h>
 
 #include "camctl.h"
+#include "common/number.h" // ogm_number_parse
 #include "ogm_err.h"
 #include "sample.h" // struct sample
 
@@ -56,12 +57,7 @@ void camctl_params_default(struct camctl_params *p)
 
 static int parse_num(const char *s, double *out)
 {
-	char *end;
-	double v = strtod(s, &end);
-	if (end == s || *end || !isfinite(v))
-		return OGM_ERR_INVAL;
-	*out = v;
-	return OGM_OK;
+	return ogm_number_parse(s, out) ? OGM_ERR_INVAL : OGM_OK;
 }
 
 static int parse_colour(struct simcam_optics *o, const char *value)

@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "faultscript.h"
+#include "common/number.h"       // ogm_number_parse
 #include "common/sim_endpoint.h" // SIM_ENDPOINT_TIME_MAX
 #include "ogm_err.h"
 #include "ogm_msg.h" // ogm_msg_name, ogm_msg_dir
@@ -155,10 +156,8 @@ static int parse_prob(struct lex *l, const char *t, double *p)
 {
 	if (!t)
 		return fail(l, "missing probability (0..1)");
-	char *end;
-	errno = 0;
-	double v = strtod(t, &end);
-	if (end == t || *end || errno || !(v >= 0 && v <= 1))
+	double v;
+	if (ogm_number_parse(t, &v) || !(v >= 0 && v <= 1))
 		return fail(l,
 		            "bad probability '%s': expected a number in "
 		            "[0, 1]",
