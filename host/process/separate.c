@@ -30,6 +30,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/mman.h>
 #include <sys/resource.h>
 #include <time.h>
 #ifdef __SSE2__
@@ -323,6 +324,13 @@ struct ctx {
 	size_t np;
 	int rows;               /* rows per band (the last may have fewer) */
 	size_t stride;          /* rows * w: floats per plane of a band */
+	int brows;              /* rows per block of the writing step */
+	void *map;              /* one mapping holds bands and state */
+	size_t map_len;
+	/* the writing step's order: the next block of each direction (n) */
+	int *dir_block;
+	pthread_mutex_t order_lock;
+	pthread_cond_t order_cv;
 	struct band bands[2];   /* the band computed and the one read ahead */
 	const struct band *cur; /* the band being computed */
 	/* per pixel of the current band (stride each) */
@@ -1041,16 +1049,41 @@ static void specular_row_envelope(const struct ctx *c, const struct band *b,
 	}
 }
 
-/* Light and body specular of direction d over the band, appended to its
- * two files; scratch: 4 planes of the band, then 4 w doubles. */
-static int direction_item(void *arg, int d, void *scratch, char *msg,
-                          size_t len)
+/* The writing step runs block by block, every direction of a block before
+ * the next block (item i: block i / N, direction i % N), so that the
+ * per-pixel state of a block (thresholds, counts, diffuse, constants:
+ * 40-100 bytes per pixel) stays in the cache while all N directions read
+ * it; a direction at a time over the whole band read the band's state
+ * once per direction from memory (81 x 512^2: 1.3x the CPU time with
+ * 256-row bands). A direction's blocks are appended to its files in
+ * increasing y, and their sums taken in pixel order: an item waits for
+ * its direction's previous block (handed out N items earlier, so it is
+ * rarely still running). */
+static void block_wait(struct ctx *c, int d, int blk)
 {
-	struct ctx *c = arg;
+	pthread_mutex_lock(&c->order_lock);
+	while (c->dir_block[d] != blk)
+		pthread_cond_wait(&c->order_cv, &c->order_lock);
+	pthread_mutex_unlock(&c->order_lock);
+}
+
+static void block_done(struct ctx *c, int d)
+{
+	pthread_mutex_lock(&c->order_lock);
+	c->dir_block[d]++;
+	pthread_cond_broadcast(&c->order_cv);
+	pthread_mutex_unlock(&c->order_lock);
+}
+
+/* Light and body specular of one block of rows of direction d, appended
+ * to its two files; scratch: 4 planes of a block, then 4 w doubles. */
+static int block_item(struct ctx *c, int d, int r0, int r1, void *scratch,
+                      char *msg, size_t len)
+{
 	const struct band *b = c->cur;
-	size_t w = (size_t)c->w, np = (size_t)(b->y1 - b->y0) * w;
+	size_t w = (size_t)c->w, np = (size_t)(r1 - r0) * w;
 	float *ol = scratch, *ob[3];
-	double *sp = (double *)(ol + 4 * c->stride);
+	double *sp = (double *)(ol + 4 * (size_t)c->brows * w);
 	struct dir_stat *st = &c->dirs[d];
 	double acc[7];
 	long long nspec[2] = {st->nspec[0], st->nspec[1]};
@@ -1059,24 +1092,38 @@ static int direction_item(void *arg, int d, void *scratch, char *msg,
 	memcpy(acc, st->acc, sizeof(acc));
 	for (int k = 0; k < 3; k++)
 		ob[k] = ol + (size_t)(1 + k) * np;
-	for (int r = 0; r < b->y1 - b->y0; r++) {
-		float *obr[3] = {ob[0] + (size_t)r * w, ob[1] + (size_t)r * w,
-		                 ob[2] + (size_t)r * w};
+	for (int r = r0; r < r1; r++) {
+		size_t o = (size_t)(r - r0) * w;
+		float *obr[3] = {ob[0] + o, ob[1] + o, ob[2] + o};
 		if (c->o->method == SEPARATE_ENVELOPE)
-			specular_row_envelope(c, b, d, r, ol + (size_t)r * w,
-			                      obr, acc, nspec);
+			specular_row_envelope(c, b, d, r, ol + o, obr, acc,
+			                      nspec);
 		else
-			specular_row(c, b, d, r, ol + (size_t)r * w, obr, sp,
-			             acc, nspec);
+			specular_row(c, b, d, r, ol + o, obr, sp, acc, nspec);
 	}
 	memcpy(st->acc, acc, sizeof(acc));
 	st->nspec[0] = nspec[0];
 	st->nspec[1] = nspec[1];
-	err = ogm_exr_writer_rows(c->wls[d], b->y1 - b->y0,
-	                          (const float *const *)&ol, msg, len);
+	err = ogm_exr_writer_rows(c->wls[d], r1 - r0, (const float *const *)&ol,
+	                          msg, len);
 	if (!err)
-		err = ogm_exr_writer_rows(c->wbs[d], b->y1 - b->y0,
+		err = ogm_exr_writer_rows(c->wbs[d], r1 - r0,
 		                          (const float *const *)ob, msg, len);
+	return err;
+}
+
+static int direction_item(void *arg, int i, void *scratch, char *msg,
+                          size_t len)
+{
+	struct ctx *c = arg;
+	int blk = i / c->n, d = i % c->n, rows = c->cur->y1 - c->cur->y0;
+	int r0 = blk * c->brows, r1 = r0 + c->brows < rows ? r0 + c->brows
+	                                                    : rows;
+	int err;
+
+	block_wait(c, d, blk);
+	err = block_item(c, d, r0, r1, scratch, msg, len);
+	block_done(c, d); /* also after a failure: no item waits forever */
 	return err;
 }
 
@@ -1116,13 +1163,16 @@ static int write_diffuse_rows(struct ctx *c)
 /* 1296 x 512^2 (twice the paper's grid) in bands of one ZIP input chunk
  * (16 rows), so that each input chunk is decoded once up to there. */
 #define DEFAULT_BUDGET ((size_t)384 << 20)
+/* Pixels per block of the writing step: a block's per-pixel state and
+ * one direction's samples and outputs (about 170 bytes per pixel) stay
+ * in a 1 MiB L2 cache. */
+#define BLOCK_PIXELS 4096
 /* The library's state per open file (context, header, offset table) and
  * ours; what the first bands of a run showed, with margin. */
 #define FILE_STATE ((size_t)24 << 10)
 
 /* Bytes per row of a band: two bands of N x 3 float planes (the one
- * computed and the one read ahead), the per-pixel state, and per thread
- * the 4 output planes and their encoded batch (at most as large). */
+ * computed and the one read ahead) and the per-pixel state. */
 static size_t row_bytes(const struct ctx *c)
 {
 	size_t w = (size_t)c->w, n = (size_t)c->n;
@@ -1130,27 +1180,34 @@ static size_t row_bytes(const struct ctx *c)
 	               sizeof(struct sepmath_dichro) + 4 * sizeof(float) +
 	               3 * sizeof(float);
 
-	return w * (2 * n * 3 * sizeof(float) + state) +
-	       (size_t)c->nth * w * 8 * sizeof(float);
+	return w * (2 * n * 3 * sizeof(float) + state);
 }
 
 /* Bytes that do not grow with the band: the open files, the per-thread
- * scratch of the per-pixel algorithm, the program itself. */
+ * scratch of the per-pixel algorithm and of the writing step (a block's 4
+ * output planes and their encoded batch, at most as large), the program
+ * itself. */
 static size_t fixed_bytes(const struct ctx *c)
 {
 	return ((size_t)16 << 20) + (size_t)(3 * c->n + 3) * FILE_STATE +
-	       (size_t)c->nth * (size_t)c->n * (4 * TILE + 3) * sizeof(double);
+	       (size_t)c->nth * (size_t)c->n * (4 * TILE + 3) * sizeof(double) +
+	       (size_t)c->nth * (size_t)c->brows * (size_t)c->w * 8 *
+	               sizeof(float);
 }
 
 static int plan_bands(struct ctx *c)
 {
 	size_t budget = c->o->mem_budget ? c->o->mem_budget : DEFAULT_BUDGET;
 	int chunk = ogm_exr_compression_lines(c->o->compression);
-	size_t per = row_bytes(c), fixed = fixed_bytes(c);
-	size_t rows;
+	size_t per, fixed, rows;
 
 	if (chunk > c->h)
 		chunk = c->h;
+	/* blocks of whole output chunks, about BLOCK_PIXELS each */
+	c->brows = (BLOCK_PIXELS + c->w - 1) / c->w;
+	c->brows += chunk - 1 - (c->brows + chunk - 1) % chunk;
+	per = row_bytes(c);
+	fixed = fixed_bytes(c);
 	if (budget < fixed + (size_t)chunk * per)
 		return cfail(
 		        c, OGM_ERR_RANGE,
@@ -1165,24 +1222,27 @@ static int plan_bands(struct ctx *c)
 		rows = (size_t)c->o->band_rows;
 		rows += (size_t)chunk - 1 - (rows + (size_t)chunk - 1) % chunk;
 	} else {
-		/* Whole chunks of the first input (ZIP 16, PIZ 32 rows)
-		 * and of the outputs when the budget allows: no chunk
-		 * decoded twice. No more than 32 (or one input chunk): a
-		 * band that stays in the caches is faster than a taller one
-		 * (81 x 512^2: 32 rows took a quarter of the time of 192). */
+		/* As many rows as the budget holds (so memory is about the
+		 * budget whatever N is, or the whole image when that is
+		 * less), in whole chunks of the first input (ZIP 16, PIZ 32
+		 * rows) and of the outputs when the budget allows: no chunk
+		 * decoded twice. The per-pixel loops read the band row by
+		 * row and the writing step block by block, so a tall band
+		 * costs no more per pixel than a short one. */
 		size_t in = (size_t)ogm_exr_reader_lines_per_chunk(c->rd[0]);
-		size_t a = in, b = (size_t)chunk, align, cap;
+		size_t a = in, b = (size_t)chunk, align;
 		while (b) { /* align = lcm(in, chunk) */
 			size_t t = a % b;
 			a = b;
 			b = t;
 		}
 		align = in / a * (size_t)chunk;
-		cap = align > 32 ? align : 32 - 32 % align;
 		rows = (budget - fixed) / per;
-		if (rows > cap)
-			rows = cap;
-		rows -= rows % (rows >= align ? align : (size_t)chunk);
+		if (rows >= (size_t)c->h)
+			rows = (size_t)c->h;
+		else
+			rows -= rows % (rows >= align ? align
+			                              : (size_t)chunk);
 		if (rows < in && rows < (size_t)c->h)
 			log_msg(LOG_WARN,
 			        "separate: bands of %zu rows, less than the "
@@ -1338,26 +1398,78 @@ static int close_outputs(struct ctx *c, int err)
 
 /* ---- the pass ---- */
 
+/* The next piece of BYTES from the mapping at *at (64-byte aligned). */
+static void *carve(char **at, size_t bytes)
+{
+	void *p = *at;
+	*at += (bytes + 63) & ~(size_t)63;
+	return p;
+}
+
+/* Bytes of the mapping (carve's rounding included). */
+static size_t map_bytes(const struct ctx *c)
+{
+	size_t s = c->stride, band = 3 * (size_t)c->n * s * sizeof(float);
+	size_t per[] = {band,
+	                band,
+	                s * sizeof(double),
+	                s * sizeof(double),
+	                s * sizeof(int32_t),
+	                s * sizeof(int32_t),
+	                4 * s * sizeof(float),
+	                s,
+	                7 * s * sizeof(double),
+	                3 * s * sizeof(float),
+	                (size_t)c->n * sizeof(int)};
+	size_t sum = 0;
+
+	for (size_t i = 0; i < sizeof(per) / sizeof(per[0]); i++)
+		sum += (per[i] + 63) & ~(size_t)63;
+	return sum;
+}
+
+/* The bands and the per-pixel state in one anonymous mapping, allocated
+ * once and reused by every band; in transparent huge pages where the
+ * kernel offers them: each first touch of a 4 KiB page costs about 9 us
+ * of system time in this VM (81 x 512^2 in 256-row bands: 0.55 s of
+ * the run's 3.3 s CPU), a 2 MiB page costs 512 times fewer faults.
+ * Pages a run never touches (the second band when one band is the whole
+ * image, the dichromatic planes of min-RGB) take no memory. */
 static int alloc_bands(struct ctx *c)
 {
-	size_t s = c->stride;
-	int ok = 1;
+	size_t s = c->stride, huge = (size_t)2 << 20;
+	size_t len = map_bytes(c) + huge;
+	char *at;
+	void *m = mmap(NULL, len, PROT_READ | PROT_WRITE,
+	               MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
 
+	if (m == MAP_FAILED)
+		return cfail(c, OGM_ERR_NOMEM, "out of memory (%.0f MiB)",
+		             (double)len / 1048576.0);
+	c->map = m;
+	c->map_len = len;
+	/* huge pages need 2 MiB-aligned addresses */
+	at = (char *)(((uintptr_t)m + huge - 1) & ~(uintptr_t)(huge - 1));
+#ifdef MADV_HUGEPAGE
+	madvise(at, len - (size_t)(at - (char *)m), MADV_HUGEPAGE);
+#endif
 	for (int k = 0; k < 2; k++)
-		ok &= !!(c->bands[k].px =
-		                 malloc(3 * (size_t)c->n * s * sizeof(float)));
-	for (int p = 0; p < 2; p++) {
-		ok &= !!(c->thr[p] = malloc(s * sizeof(double)));
-		ok &= !!(c->nd[p] = malloc(s * sizeof(int32_t)));
-	}
-	for (int k = 0; k < 4; k++)
-		ok &= !!(c->diff[k] = malloc(s * sizeof(float)));
-	ok &= !!(c->empty = malloc(s));
-	ok &= !!(c->kd[0] = malloc(7 * s * sizeof(double)));
-	for (int k = 1; ok && k < 7; k++)
+		c->bands[k].px =
+		        carve(&at, 3 * (size_t)c->n * s * sizeof(float));
+	for (int p = 0; p < 2; p++)
+		c->thr[p] = carve(&at, s * sizeof(double));
+	for (int p = 0; p < 2; p++)
+		c->nd[p] = carve(&at, s * sizeof(int32_t));
+	c->diff[0] = carve(&at, 4 * s * sizeof(float));
+	for (int k = 1; k < 4; k++)
+		c->diff[k] = c->diff[0] + (size_t)k * s;
+	c->empty = carve(&at, s);
+	c->kd[0] = carve(&at, 7 * s * sizeof(double));
+	for (int k = 1; k < 7; k++)
 		c->kd[k] = c->kd[0] + (size_t)k * s;
-	ok &= !!(c->colour = malloc(3 * s * sizeof(float)));
-	return ok ? OGM_OK : cfail(c, OGM_ERR_NOMEM, "out of memory");
+	c->colour = carve(&at, 3 * s * sizeof(float));
+	c->dir_block = carve(&at, (size_t)c->n * sizeof(int));
+	return OGM_OK;
 }
 
 /* Band k's rows of every output, from its decoded inputs. */
@@ -1369,12 +1481,16 @@ static int compute_band(struct ctx *c, const struct band *b)
 	size_t pixel_scratch = (4 * TILE + 3) * (size_t)c->n * sizeof(double);
 	int err;
 
+	int blocks = (rows + c->brows - 1) / c->brows;
+
 	c->cur = b;
+	memset(c->dir_block, 0, (size_t)c->n * sizeof(*c->dir_block));
 	err = work_run(pixel_row, c, rows, c->nth, pixel_scratch, c->msg,
 	               c->len);
 	if (!err)
-		err = work_run(direction_item, c, c->n, c->nth,
-		               4 * c->stride * sizeof(float) +
+		err = work_run(direction_item, c, blocks * c->n, c->nth,
+		               4 * (size_t)c->brows * (size_t)c->w *
+		                               sizeof(float) +
 		                       4 * (size_t)c->w * sizeof(double),
 		               c->msg, c->len);
 	if (!err)
@@ -1560,17 +1676,10 @@ static void free_ctx(struct ctx *c)
 	for (int d = 0; c->rd && d < c->n; d++)
 		ogm_exr_reader_close(c->rd[d]);
 	free(c->rd);
-	for (int k = 0; k < 2; k++)
-		free(c->bands[k].px);
-	for (int p = 0; p < 2; p++) {
-		free(c->thr[p]);
-		free(c->nd[p]);
-	}
-	for (int k = 0; k < 4; k++)
-		free(c->diff[k]);
-	free(c->empty);
-	free(c->kd[0]);
-	free(c->colour);
+	if (c->map)
+		munmap(c->map, c->map_len);
+	pthread_mutex_destroy(&c->order_lock);
+	pthread_cond_destroy(&c->order_cv);
 	free(c->dirs);
 	free(c->paths);
 	dataset_checks_free(c->ds, c->checks);
@@ -1630,6 +1739,8 @@ int separate_run(const char *in, const char *out, const struct separate_opts *o,
 	                                      NULL};
 	char dummy[8];
 	struct ctx c = {.o = o,
+	                .order_lock = PTHREAD_MUTEX_INITIALIZER,
+	                .order_cv = PTHREAD_COND_INITIALIZER,
 	                .msg = msg ? msg : dummy,
 	                .len = msg ? len : sizeof(dummy)};
 	double t0 = now_s(), t1;
