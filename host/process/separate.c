@@ -322,10 +322,10 @@ struct ctx {
 	struct ogm_exr_writer *wdiff[3];    /* light, body diffuse, colour */
 	int n, w, h, nth;
 	size_t np;
-	int rows;               /* rows per band (the last may have fewer) */
-	size_t stride;          /* rows * w: floats per plane of a band */
-	int brows;              /* rows per block of the writing step */
-	void *map;              /* one mapping holds bands and state */
+	int rows;      /* rows per band (the last may have fewer) */
+	size_t stride; /* rows * w: floats per plane of a band */
+	int brows;     /* rows per block of the writing step */
+	void *map;     /* one mapping holds bands and state */
 	size_t map_len;
 	/* the writing step's order: the next block of each direction (n) */
 	int *dir_block;
@@ -1117,8 +1117,8 @@ static int direction_item(void *arg, int i, void *scratch, char *msg,
 {
 	struct ctx *c = arg;
 	int blk = i / c->n, d = i % c->n, rows = c->cur->y1 - c->cur->y0;
-	int r0 = blk * c->brows, r1 = r0 + c->brows < rows ? r0 + c->brows
-	                                                    : rows;
+	int r0 = blk * c->brows,
+	    r1 = r0 + c->brows < rows ? r0 + c->brows : rows;
 	int err;
 
 	block_wait(c, d, blk);
@@ -1241,8 +1241,7 @@ static int plan_bands(struct ctx *c)
 		if (rows >= (size_t)c->h)
 			rows = (size_t)c->h;
 		else
-			rows -= rows % (rows >= align ? align
-			                              : (size_t)chunk);
+			rows -= rows % (rows >= align ? align : (size_t)chunk);
 		if (rows < in && rows < (size_t)c->h)
 			log_msg(LOG_WARN,
 			        "separate: bands of %zu rows, less than the "
