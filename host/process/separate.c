@@ -325,6 +325,7 @@ struct ctx {
 	int rows;      /* rows per band (the last may have fewer) */
 	size_t stride; /* rows * w: floats per plane of a band */
 	int brows;     /* rows per block of the writing step */
+	int tile;      /* pixels per tile (at most TILE) */
 	void *map;     /* one mapping holds bands and state */
 	size_t map_len;
 	/* the writing step's order: the next block of each direction (n) */
@@ -333,6 +334,8 @@ struct ctx {
 	pthread_cond_t order_cv;
 	struct band bands[2];   /* the band computed and the one read ahead */
 	const struct band *cur; /* the band being computed */
+	int nonfinite;          /* set (atomically) when a sample of the
+	                           band is NaN or infinite */
 	/* per pixel of the current band (stride each) */
 	double *thr[2];        /* thresholds: light, body */
 	int32_t *nd[2];        /* |D| per part (N when D was empty) */
@@ -485,15 +488,13 @@ static int read_item(void *arg, int d, void *scratch, char *msg, size_t len)
 	struct band_read *r = arg;
 	const struct ctx *c = r->c;
 	float *planes[3];
-	int err;
 
 	(void)scratch;
 	for (int k = 0; k < 3; k++)
 		planes[k] = (float *)line_of(c, r->b, d, k, 0);
-	err = ogm_exr_reader_rows(c->rd[d], r->b->y0, r->b->y1, rgb_names, 3,
-	                          planes, 3 * (size_t)c->n * (size_t)c->w, msg,
-	                          len);
-	return err ? err : check_finite(c, r->b, d, msg, len);
+	return ogm_exr_reader_rows(c->rd[d], r->b->y0, r->b->y1, rgb_names, 3,
+	                           planes, 3 * (size_t)c->n * (size_t)c->w, msg,
+	                           len);
 }
 
 static void *read_band_thread(void *arg)
@@ -612,6 +613,24 @@ static void tile_chroma(struct ctx *c, const struct band *b, int r, size_t o,
 	}
 }
 
+/* Nonzero when one of p[0, n) is NaN or infinite (x - x is 0 for every
+ * finite x, NaN otherwise); a loop that vectorises, run on samples the
+ * per-pixel loops are reading anyway, so the check costs no pass of its
+ * own over the band. */
+static inline int nonfinite_line(const float *p, int n)
+{
+	int bad = 0;
+
+	for (int x = 0; x < n; x++)
+		bad |= p[x] - p[x] != 0.0f;
+	return bad;
+}
+
+static void mark_nonfinite(struct ctx *c)
+{
+	__atomic_store_n(&c->nonfinite, 1, __ATOMIC_RELAXED);
+}
+
 /* The min-RGB split of the samples p0, p1, p2 [0, n) into g, b0..b2. */
 static inline void split_minrgb_line(const float *p0, const float *p1,
                                      const float *p2, size_t n, double *g,
@@ -627,18 +646,21 @@ static inline void split_minrgb_line(const float *p0, const float *p1,
 }
 
 /* Every sample of the tile split into the cache: g, then b[0..2], each
- * N x TILE. */
-static void tile_split(const struct ctx *c, const struct band *b, int r, int x0,
+ * N x TILE; a NaN or infinite sample marks the band. */
+static void tile_split(struct ctx *c, const struct band *b, int r, int x0,
                        int nx, const struct tile *t, double *cache)
 {
-	size_t plane = (size_t)c->n * TILE;
+	size_t plane = (size_t)c->n * (size_t)c->tile;
+	int bad = 0;
 
 	for (int d = 0; d < c->n; d++) {
 		const float *p0 = line_of(c, b, d, 0, r) + x0,
 		            *p1 = line_of(c, b, d, 1, r) + x0,
 		            *p2 = line_of(c, b, d, 2, r) + x0;
-		double *g = cache + (size_t)d * TILE, *b0 = g + plane,
-		       *b1 = b0 + plane, *b2 = b1 + plane;
+		double *g = cache + (size_t)d * (size_t)c->tile,
+		       *b0 = g + plane, *b1 = b0 + plane, *b2 = b1 + plane;
+		bad |= nonfinite_line(p0, nx) | nonfinite_line(p1, nx) |
+		       nonfinite_line(p2, nx);
 		if (c->o->split == SEPARATE_DICHROMATIC) {
 			for (int x = 0; x < nx; x++) {
 				double w;
@@ -655,6 +677,8 @@ static void tile_split(const struct ctx *c, const struct band *b, int r, int x0,
 		}
 		split_minrgb_line(p0, p1, p2, (size_t)nx, g, b0, b1, b2);
 	}
+	if (bad)
+		mark_nonfinite(c);
 }
 
 /* Thresholds of the tile's pixels (center + k spread of both parts) by
@@ -663,12 +687,13 @@ static void tile_split(const struct ctx *c, const struct band *b, int r, int x0,
 static void tile_thresholds_mad(struct ctx *c, size_t o, int nx,
                                 const double *cache, double *work)
 {
-	size_t plane = (size_t)c->n * TILE;
+	size_t plane = (size_t)c->n * (size_t)c->tile;
 	double *sl = work, *sb = work + c->n, *tmp = work + 2 * c->n;
 
 	for (int x = 0; x < nx; x++) {
 		for (int d = 0; d < c->n; d++) {
-			const double *g = cache + (size_t)d * TILE + x;
+			const double *g =
+			        cache + (size_t)d * (size_t)c->tile + x;
 			sl[d] = 3.0 * g[0];
 			sb[d] = g[plane] + g[2 * plane] + g[3 * plane];
 		}
@@ -684,7 +709,7 @@ static void tile_thresholds_mad(struct ctx *c, size_t o, int nx,
 static void tile_thresholds(struct ctx *c, size_t o, int nx, struct tile *t,
                             const double *cache, double *work)
 {
-	size_t plane = (size_t)c->n * TILE;
+	size_t plane = (size_t)c->n * (size_t)c->tile;
 	double n = c->n;
 
 	if (c->o->threshold == SEPARATE_MEDIAN_MAD) {
@@ -694,8 +719,9 @@ static void tile_thresholds(struct ctx *c, size_t o, int nx, struct tile *t,
 	memset(t->mu, 0, sizeof(t->mu));
 	memset(t->ss, 0, sizeof(t->ss));
 	for (int d = 0; d < c->n; d++) {
-		const double *g = cache + (size_t)d * TILE, *b0 = g + plane,
-		             *b1 = b0 + plane, *b2 = b1 + plane;
+		const double *g = cache + (size_t)d * (size_t)c->tile,
+		             *b0 = g + plane, *b1 = b0 + plane,
+		             *b2 = b1 + plane;
 		for (int x = 0; x < nx; x++) {
 			t->mu[0][x] += 3.0 * g[x];
 			t->mu[1][x] += b0[x] + b1[x] + b2[x];
@@ -706,8 +732,9 @@ static void tile_thresholds(struct ctx *c, size_t o, int nx, struct tile *t,
 		t->mu[1][x] /= n;
 	}
 	for (int d = 0; d < c->n; d++) {
-		const double *g = cache + (size_t)d * TILE, *b0 = g + plane,
-		             *b1 = b0 + plane, *b2 = b1 + plane;
+		const double *g = cache + (size_t)d * (size_t)c->tile,
+		             *b0 = g + plane, *b1 = b0 + plane,
+		             *b2 = b1 + plane;
 		for (int x = 0; x < nx; x++) {
 			double e0 = 3.0 * g[x] - t->mu[0][x];
 			double e1 = (b0[x] + b1[x] + b2[x]) - t->mu[1][x];
@@ -726,7 +753,7 @@ static void tile_thresholds(struct ctx *c, size_t o, int nx, struct tile *t,
 static void tile_diffuse(struct ctx *c, size_t o, int nx, struct tile *t,
                          const double *cache)
 {
-	size_t plane = (size_t)c->n * TILE;
+	size_t plane = (size_t)c->n * (size_t)c->tile;
 	const double *thr0 = c->thr[0] + o, *thr1 = c->thr[1] + o;
 	double n = c->n;
 
@@ -734,8 +761,9 @@ static void tile_diffuse(struct ctx *c, size_t o, int nx, struct tile *t,
 	memset(t->sum, 0, sizeof(t->sum));
 	memset(t->nd, 0, sizeof(t->nd));
 	for (int d = 0; d < c->n; d++) {
-		const double *g = cache + (size_t)d * TILE, *b0 = g + plane,
-		             *b1 = b0 + plane, *b2 = b1 + plane;
+		const double *g = cache + (size_t)d * (size_t)c->tile,
+		             *b0 = g + plane, *b1 = b0 + plane,
+		             *b2 = b1 + plane;
 		for (int x = 0; x < nx; x++) {
 			int in0 = 3.0 * g[x] < thr0[x];
 			int in1 = b0[x] + b1[x] + b2[x] < thr1[x];
@@ -771,11 +799,11 @@ static void tile_diffuse(struct ctx *c, size_t o, int nx, struct tile *t,
 static void row_tiles(struct ctx *c, const struct band *b, int r,
                       double *scratch)
 {
-	double *work = scratch + 4 * (size_t)c->n * TILE;
+	double *work = scratch + 4 * (size_t)c->n * (size_t)c->tile;
 	struct tile t;
 
-	for (int x0 = 0; x0 < c->w; x0 += TILE) {
-		int nx = c->w - x0 < TILE ? c->w - x0 : TILE;
+	for (int x0 = 0; x0 < c->w; x0 += c->tile) {
+		int nx = c->w - x0 < c->tile ? c->w - x0 : c->tile;
 		size_t o = (size_t)r * (size_t)c->w + (size_t)x0;
 		if (c->o->split == SEPARATE_DICHROMATIC)
 			tile_chroma(c, b, r, o, x0, nx, &t, work);
@@ -801,6 +829,8 @@ static void row_envelope(struct ctx *c, const struct band *b, int r,
 		for (int d = 0; d < c->n; d++)
 			for (int k = 0; k < 3; k++)
 				rgb[3 * d + k] = line_of(c, b, d, k, r)[x];
+		if (nonfinite_line(rgb, 3 * c->n))
+			mark_nonfinite(c);
 		separate_pixel(c->o, rgb, c->n, work, &px);
 		for (int k = 0; k < 3; k++) {
 			c->kd[k][i] = px.chroma[k];
@@ -1054,8 +1084,8 @@ static void specular_row_envelope(const struct ctx *c, const struct band *b,
  * per-pixel state of a block (thresholds, counts, diffuse, constants:
  * 40-100 bytes per pixel) stays in the cache while all N directions read
  * it; a direction at a time over the whole band read the band's state
- * once per direction from memory (81 x 512^2: 1.3x the CPU time with
- * 256-row bands). A direction's blocks are appended to its files in
+ * once per direction from memory (81 x 512^2 in 256-row bands: 1.3x the
+ * user time of 32-row bands). A direction's blocks are appended to its files in
  * increasing y, and their sums taken in pixel order: an item waits for
  * its direction's previous block (handed out N items earlier, so it is
  * rarely still running). */
@@ -1164,9 +1194,10 @@ static int write_diffuse_rows(struct ctx *c)
  * (16 rows), so that each input chunk is decoded once up to there. */
 #define DEFAULT_BUDGET ((size_t)384 << 20)
 /* Pixels per block of the writing step: a block's per-pixel state and
- * one direction's samples and outputs (about 170 bytes per pixel) stay
- * in a 1 MiB L2 cache. */
-#define BLOCK_PIXELS 4096
+ * one direction's samples and outputs (about 70-130 bytes per pixel) stay
+ * in the L2/L3 caches; 4096 (8 rows of 512) took as much CPU at 648 x
+ * 512^2 and four times the write calls. */
+#define BLOCK_PIXELS 16384
 /* The library's state per open file (context, header, offset table) and
  * ours; what the first bands of a run showed, with margin. */
 #define FILE_STATE ((size_t)24 << 10)
@@ -1203,6 +1234,11 @@ static int plan_bands(struct ctx *c)
 
 	if (chunk > c->h)
 		chunk = c->h;
+	/* tiles whose split cache (N x tile x 4 doubles) stays in a 256 KiB
+	 * share of the L2 cache: 32 pixels up to 256 directions, 8 from
+	 * 1024 on */
+	c->tile = (int)(((size_t)256 << 10) / (32 * (size_t)c->n)) & ~3;
+	c->tile = c->tile > TILE ? TILE : c->tile < 8 ? 8 : c->tile;
 	/* blocks of whole output chunks, about BLOCK_PIXELS each */
 	c->brows = (BLOCK_PIXELS + c->w - 1) / c->w;
 	c->brows += chunk - 1 - (c->brows + chunk - 1) % chunk;
@@ -1486,6 +1522,10 @@ static int compute_band(struct ctx *c, const struct band *b)
 	memset(c->dir_block, 0, (size_t)c->n * sizeof(*c->dir_block));
 	err = work_run(pixel_row, c, rows, c->nth, pixel_scratch, c->msg,
 	               c->len);
+	/* a NaN or infinite sample refuses the run (the message names the
+	 * first input, channel and pixel), before this band is written */
+	for (int d = 0; !err && c->nonfinite && d < c->n; d++)
+		err = check_finite(c, b, d, c->msg, c->len);
 	if (!err)
 		err = work_run(direction_item, c, blocks * c->n, c->nth,
 		               4 * (size_t)c->brows * (size_t)c->w *
