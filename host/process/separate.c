@@ -12,12 +12,13 @@
  *
  * Memory is the two bands in flight (N x W x rows x 12 bytes each: the one
  * computed and the one read ahead) plus O(W x rows) state and the open
- * files; the band height follows from the budget (at most 32 rows, whole
- * input chunks where the budget allows), so memory is bounded by it
- * whatever N is.
+ * files; the band height is what the budget holds (whole input chunks
+ * where the budget allows, the whole image when that is less), so memory
+ * is about the budget whatever N is.
  *
  * Threads: while band k is computed (rows in parallel) and written
- * (directions in parallel), band k + 1 is decoded (inputs in parallel).
+ * (blocks of rows x directions in parallel), band k + 1 is decoded (inputs
+ * in parallel).
  * Every output value depends on one pixel's samples only and every sum
  * for summary.json is taken in pixel order, so the result does not depend
  * on the thread count.
