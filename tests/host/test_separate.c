@@ -706,10 +706,16 @@ static void exact_compare(const struct separate_opts *o, const struct set *s,
 
 /* Every method name, and the rule's options beyond the defaults, at
  * widths that leave a partial tile, one- and three-row bands, 1 and 2
- * threads. */
+ * threads; 280 directions (tiles narrower than 32 pixels, 37 = 28 + 9);
+ * 160 x 120 in one band of two blocks of the writing step (103 + 17 rows
+ * of 16384 pixels at most). */
 static void test_identity(void)
 {
-	static const int sizes[][3] = {{45, 4, 40}, {33, 3, 67}, {3, 5, 2}};
+	static const int sizes[][3] = {{45, 4, 40},
+	                               {33, 3, 67},
+	                               {3, 5, 2},
+	                               {37, 2, 280},
+	                               {160, 120, 3}};
 	char in[300], out[300];
 
 	for (size_t k = 0; k < sizeof(sizes) / sizeof(*sizes); k++) {
@@ -743,7 +749,9 @@ static void test_identity(void)
 			if (m == names + 2)
 				o.k = 2.0;
 			o.threads = 1 + (m + (int)k) % 2;
-			o.band_rows = 1 + 2 * (m % 2);
+			o.band_rows = sizes[k][0] * sizes[k][1] > 16384
+			                      ? 0
+			                      : 1 + 2 * (m % 2);
 			snprintf(out, sizeof(out), "%s/out-identity%zu-%d",
 			         root, k, m);
 			CHECK_EQ(run(&o, in, out), OGM_OK);
