@@ -12,12 +12,13 @@
  *
  * Memory is the two bands in flight (N x W x rows x 12 bytes each: the one
  * computed and the one read ahead) plus O(W x rows) state and the open
- * files; the band height follows from the budget (at most 32 rows, whole
- * input chunks where the budget allows), so memory is bounded by it
- * whatever N is.
+ * files; the band height is what the budget holds (whole input chunks
+ * where the budget allows, the whole image when that is less), so memory
+ * is about the budget whatever N is.
  *
  * Threads: while band k is computed (rows in parallel) and written
- * (directions in parallel), band k + 1 is decoded (inputs in parallel).
+ * (blocks of rows x directions in parallel), band k + 1 is decoded (inputs
+ * in parallel).
  * Every output value depends on one pixel's samples only and every sum
  * for summary.json is taken in pixel order, so the result does not depend
  * on the thread count.
@@ -30,6 +31,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/mman.h>
 #include <sys/resource.h>
 #include <time.h>
 #ifdef __SSE2__
@@ -321,10 +323,20 @@ struct ctx {
 	struct ogm_exr_writer *wdiff[3];    /* light, body diffuse, colour */
 	int n, w, h, nth;
 	size_t np;
-	int rows;               /* rows per band (the last may have fewer) */
-	size_t stride;          /* rows * w: floats per plane of a band */
+	int rows;      /* rows per band (the last may have fewer) */
+	size_t stride; /* rows * w: floats per plane of a band */
+	int brows;     /* rows per block of the writing step */
+	int tile;      /* pixels per tile (at most TILE) */
+	void *map;     /* one mapping holds bands and state */
+	size_t map_len;
+	/* the writing step's order: the next block of each direction (n) */
+	int *dir_block;
+	pthread_mutex_t order_lock;
+	pthread_cond_t order_cv;
 	struct band bands[2];   /* the band computed and the one read ahead */
 	const struct band *cur; /* the band being computed */
+	int nonfinite;          /* set (atomically) when a sample of the
+	                           band is NaN or infinite */
 	/* per pixel of the current band (stride each) */
 	double *thr[2];        /* thresholds: light, body */
 	int32_t *nd[2];        /* |D| per part (N when D was empty) */
@@ -477,15 +489,13 @@ static int read_item(void *arg, int d, void *scratch, char *msg, size_t len)
 	struct band_read *r = arg;
 	const struct ctx *c = r->c;
 	float *planes[3];
-	int err;
 
 	(void)scratch;
 	for (int k = 0; k < 3; k++)
 		planes[k] = (float *)line_of(c, r->b, d, k, 0);
-	err = ogm_exr_reader_rows(c->rd[d], r->b->y0, r->b->y1, rgb_names, 3,
-	                          planes, 3 * (size_t)c->n * (size_t)c->w, msg,
-	                          len);
-	return err ? err : check_finite(c, r->b, d, msg, len);
+	return ogm_exr_reader_rows(c->rd[d], r->b->y0, r->b->y1, rgb_names, 3,
+	                           planes, 3 * (size_t)c->n * (size_t)c->w, msg,
+	                           len);
 }
 
 static void *read_band_thread(void *arg)
@@ -604,6 +614,24 @@ static void tile_chroma(struct ctx *c, const struct band *b, int r, size_t o,
 	}
 }
 
+/* Nonzero when one of p[0, n) is NaN or infinite (x - x is 0 for every
+ * finite x, NaN otherwise); a loop that vectorises, run on samples the
+ * per-pixel loops are reading anyway, so the check costs no pass of its
+ * own over the band. */
+static inline int nonfinite_line(const float *p, int n)
+{
+	int bad = 0;
+
+	for (int x = 0; x < n; x++)
+		bad |= p[x] - p[x] != 0.0f;
+	return bad;
+}
+
+static void mark_nonfinite(struct ctx *c)
+{
+	__atomic_store_n(&c->nonfinite, 1, __ATOMIC_RELAXED);
+}
+
 /* The min-RGB split of the samples p0, p1, p2 [0, n) into g, b0..b2. */
 static inline void split_minrgb_line(const float *p0, const float *p1,
                                      const float *p2, size_t n, double *g,
@@ -619,18 +647,21 @@ static inline void split_minrgb_line(const float *p0, const float *p1,
 }
 
 /* Every sample of the tile split into the cache: g, then b[0..2], each
- * N x TILE. */
-static void tile_split(const struct ctx *c, const struct band *b, int r, int x0,
+ * N x TILE; a NaN or infinite sample marks the band. */
+static void tile_split(struct ctx *c, const struct band *b, int r, int x0,
                        int nx, const struct tile *t, double *cache)
 {
-	size_t plane = (size_t)c->n * TILE;
+	size_t plane = (size_t)c->n * (size_t)c->tile;
+	int bad = 0;
 
 	for (int d = 0; d < c->n; d++) {
 		const float *p0 = line_of(c, b, d, 0, r) + x0,
 		            *p1 = line_of(c, b, d, 1, r) + x0,
 		            *p2 = line_of(c, b, d, 2, r) + x0;
-		double *g = cache + (size_t)d * TILE, *b0 = g + plane,
-		       *b1 = b0 + plane, *b2 = b1 + plane;
+		double *g = cache + (size_t)d * (size_t)c->tile,
+		       *b0 = g + plane, *b1 = b0 + plane, *b2 = b1 + plane;
+		bad |= nonfinite_line(p0, nx) | nonfinite_line(p1, nx) |
+		       nonfinite_line(p2, nx);
 		if (c->o->split == SEPARATE_DICHROMATIC) {
 			for (int x = 0; x < nx; x++) {
 				double w;
@@ -647,6 +678,8 @@ static void tile_split(const struct ctx *c, const struct band *b, int r, int x0,
 		}
 		split_minrgb_line(p0, p1, p2, (size_t)nx, g, b0, b1, b2);
 	}
+	if (bad)
+		mark_nonfinite(c);
 }
 
 /* Thresholds of the tile's pixels (center + k spread of both parts) by
@@ -655,12 +688,13 @@ static void tile_split(const struct ctx *c, const struct band *b, int r, int x0,
 static void tile_thresholds_mad(struct ctx *c, size_t o, int nx,
                                 const double *cache, double *work)
 {
-	size_t plane = (size_t)c->n * TILE;
+	size_t plane = (size_t)c->n * (size_t)c->tile;
 	double *sl = work, *sb = work + c->n, *tmp = work + 2 * c->n;
 
 	for (int x = 0; x < nx; x++) {
 		for (int d = 0; d < c->n; d++) {
-			const double *g = cache + (size_t)d * TILE + x;
+			const double *g =
+			        cache + (size_t)d * (size_t)c->tile + x;
 			sl[d] = 3.0 * g[0];
 			sb[d] = g[plane] + g[2 * plane] + g[3 * plane];
 		}
@@ -676,7 +710,7 @@ static void tile_thresholds_mad(struct ctx *c, size_t o, int nx,
 static void tile_thresholds(struct ctx *c, size_t o, int nx, struct tile *t,
                             const double *cache, double *work)
 {
-	size_t plane = (size_t)c->n * TILE;
+	size_t plane = (size_t)c->n * (size_t)c->tile;
 	double n = c->n;
 
 	if (c->o->threshold == SEPARATE_MEDIAN_MAD) {
@@ -686,8 +720,9 @@ static void tile_thresholds(struct ctx *c, size_t o, int nx, struct tile *t,
 	memset(t->mu, 0, sizeof(t->mu));
 	memset(t->ss, 0, sizeof(t->ss));
 	for (int d = 0; d < c->n; d++) {
-		const double *g = cache + (size_t)d * TILE, *b0 = g + plane,
-		             *b1 = b0 + plane, *b2 = b1 + plane;
+		const double *g = cache + (size_t)d * (size_t)c->tile,
+		             *b0 = g + plane, *b1 = b0 + plane,
+		             *b2 = b1 + plane;
 		for (int x = 0; x < nx; x++) {
 			t->mu[0][x] += 3.0 * g[x];
 			t->mu[1][x] += b0[x] + b1[x] + b2[x];
@@ -698,8 +733,9 @@ static void tile_thresholds(struct ctx *c, size_t o, int nx, struct tile *t,
 		t->mu[1][x] /= n;
 	}
 	for (int d = 0; d < c->n; d++) {
-		const double *g = cache + (size_t)d * TILE, *b0 = g + plane,
-		             *b1 = b0 + plane, *b2 = b1 + plane;
+		const double *g = cache + (size_t)d * (size_t)c->tile,
+		             *b0 = g + plane, *b1 = b0 + plane,
+		             *b2 = b1 + plane;
 		for (int x = 0; x < nx; x++) {
 			double e0 = 3.0 * g[x] - t->mu[0][x];
 			double e1 = (b0[x] + b1[x] + b2[x]) - t->mu[1][x];
@@ -718,7 +754,7 @@ static void tile_thresholds(struct ctx *c, size_t o, int nx, struct tile *t,
 static void tile_diffuse(struct ctx *c, size_t o, int nx, struct tile *t,
                          const double *cache)
 {
-	size_t plane = (size_t)c->n * TILE;
+	size_t plane = (size_t)c->n * (size_t)c->tile;
 	const double *thr0 = c->thr[0] + o, *thr1 = c->thr[1] + o;
 	double n = c->n;
 
@@ -726,8 +762,9 @@ static void tile_diffuse(struct ctx *c, size_t o, int nx, struct tile *t,
 	memset(t->sum, 0, sizeof(t->sum));
 	memset(t->nd, 0, sizeof(t->nd));
 	for (int d = 0; d < c->n; d++) {
-		const double *g = cache + (size_t)d * TILE, *b0 = g + plane,
-		             *b1 = b0 + plane, *b2 = b1 + plane;
+		const double *g = cache + (size_t)d * (size_t)c->tile,
+		             *b0 = g + plane, *b1 = b0 + plane,
+		             *b2 = b1 + plane;
 		for (int x = 0; x < nx; x++) {
 			int in0 = 3.0 * g[x] < thr0[x];
 			int in1 = b0[x] + b1[x] + b2[x] < thr1[x];
@@ -763,11 +800,11 @@ static void tile_diffuse(struct ctx *c, size_t o, int nx, struct tile *t,
 static void row_tiles(struct ctx *c, const struct band *b, int r,
                       double *scratch)
 {
-	double *work = scratch + 4 * (size_t)c->n * TILE;
+	double *work = scratch + 4 * (size_t)c->n * (size_t)c->tile;
 	struct tile t;
 
-	for (int x0 = 0; x0 < c->w; x0 += TILE) {
-		int nx = c->w - x0 < TILE ? c->w - x0 : TILE;
+	for (int x0 = 0; x0 < c->w; x0 += c->tile) {
+		int nx = c->w - x0 < c->tile ? c->w - x0 : c->tile;
 		size_t o = (size_t)r * (size_t)c->w + (size_t)x0;
 		if (c->o->split == SEPARATE_DICHROMATIC)
 			tile_chroma(c, b, r, o, x0, nx, &t, work);
@@ -793,6 +830,8 @@ static void row_envelope(struct ctx *c, const struct band *b, int r,
 		for (int d = 0; d < c->n; d++)
 			for (int k = 0; k < 3; k++)
 				rgb[3 * d + k] = line_of(c, b, d, k, r)[x];
+		if (nonfinite_line(rgb, 3 * c->n))
+			mark_nonfinite(c);
 		separate_pixel(c->o, rgb, c->n, work, &px);
 		for (int k = 0; k < 3; k++) {
 			c->kd[k][i] = px.chroma[k];
@@ -1041,16 +1080,41 @@ static void specular_row_envelope(const struct ctx *c, const struct band *b,
 	}
 }
 
-/* Light and body specular of direction d over the band, appended to its
- * two files; scratch: 4 planes of the band, then 4 w doubles. */
-static int direction_item(void *arg, int d, void *scratch, char *msg,
-                          size_t len)
+/* The writing step runs block by block, every direction of a block before
+ * the next block (item i: block i / N, direction i % N), so that the
+ * per-pixel state of a block (thresholds, counts, diffuse, constants:
+ * 40-100 bytes per pixel) stays in the cache while all N directions read
+ * it; a direction at a time over the whole band read the band's state
+ * once per direction from memory (81 x 512^2 in 256-row bands: 1.3x the
+ * user time of 32-row bands). A direction's blocks are appended to its files in
+ * increasing y, and their sums taken in pixel order: an item waits for
+ * its direction's previous block (handed out N items earlier, so it is
+ * rarely still running). */
+static void block_wait(struct ctx *c, int d, int blk)
 {
-	struct ctx *c = arg;
+	pthread_mutex_lock(&c->order_lock);
+	while (c->dir_block[d] != blk)
+		pthread_cond_wait(&c->order_cv, &c->order_lock);
+	pthread_mutex_unlock(&c->order_lock);
+}
+
+static void block_done(struct ctx *c, int d)
+{
+	pthread_mutex_lock(&c->order_lock);
+	c->dir_block[d]++;
+	pthread_cond_broadcast(&c->order_cv);
+	pthread_mutex_unlock(&c->order_lock);
+}
+
+/* Light and body specular of one block of rows of direction d, appended
+ * to its two files; scratch: 4 planes of a block, then 4 w doubles. */
+static int block_item(struct ctx *c, int d, int r0, int r1, void *scratch,
+                      char *msg, size_t len)
+{
 	const struct band *b = c->cur;
-	size_t w = (size_t)c->w, np = (size_t)(b->y1 - b->y0) * w;
+	size_t w = (size_t)c->w, np = (size_t)(r1 - r0) * w;
 	float *ol = scratch, *ob[3];
-	double *sp = (double *)(ol + 4 * c->stride);
+	double *sp = (double *)(ol + 4 * (size_t)c->brows * w);
 	struct dir_stat *st = &c->dirs[d];
 	double acc[7];
 	long long nspec[2] = {st->nspec[0], st->nspec[1]};
@@ -1059,24 +1123,38 @@ static int direction_item(void *arg, int d, void *scratch, char *msg,
 	memcpy(acc, st->acc, sizeof(acc));
 	for (int k = 0; k < 3; k++)
 		ob[k] = ol + (size_t)(1 + k) * np;
-	for (int r = 0; r < b->y1 - b->y0; r++) {
-		float *obr[3] = {ob[0] + (size_t)r * w, ob[1] + (size_t)r * w,
-		                 ob[2] + (size_t)r * w};
+	for (int r = r0; r < r1; r++) {
+		size_t o = (size_t)(r - r0) * w;
+		float *obr[3] = {ob[0] + o, ob[1] + o, ob[2] + o};
 		if (c->o->method == SEPARATE_ENVELOPE)
-			specular_row_envelope(c, b, d, r, ol + (size_t)r * w,
-			                      obr, acc, nspec);
+			specular_row_envelope(c, b, d, r, ol + o, obr, acc,
+			                      nspec);
 		else
-			specular_row(c, b, d, r, ol + (size_t)r * w, obr, sp,
-			             acc, nspec);
+			specular_row(c, b, d, r, ol + o, obr, sp, acc, nspec);
 	}
 	memcpy(st->acc, acc, sizeof(acc));
 	st->nspec[0] = nspec[0];
 	st->nspec[1] = nspec[1];
-	err = ogm_exr_writer_rows(c->wls[d], b->y1 - b->y0,
-	                          (const float *const *)&ol, msg, len);
+	err = ogm_exr_writer_rows(c->wls[d], r1 - r0, (const float *const *)&ol,
+	                          msg, len);
 	if (!err)
-		err = ogm_exr_writer_rows(c->wbs[d], b->y1 - b->y0,
+		err = ogm_exr_writer_rows(c->wbs[d], r1 - r0,
 		                          (const float *const *)ob, msg, len);
+	return err;
+}
+
+static int direction_item(void *arg, int i, void *scratch, char *msg,
+                          size_t len)
+{
+	struct ctx *c = arg;
+	int blk = i / c->n, d = i % c->n, rows = c->cur->y1 - c->cur->y0;
+	int r0 = blk * c->brows,
+	    r1 = r0 + c->brows < rows ? r0 + c->brows : rows;
+	int err;
+
+	block_wait(c, d, blk);
+	err = block_item(c, d, r0, r1, scratch, msg, len);
+	block_done(c, d); /* also after a failure: no item waits forever */
 	return err;
 }
 
@@ -1116,13 +1194,17 @@ static int write_diffuse_rows(struct ctx *c)
 /* 1296 x 512^2 (twice the paper's grid) in bands of one ZIP input chunk
  * (16 rows), so that each input chunk is decoded once up to there. */
 #define DEFAULT_BUDGET ((size_t)384 << 20)
+/* Pixels per block of the writing step: a block's per-pixel state and
+ * one direction's samples and outputs (about 70-130 bytes per pixel) stay
+ * in the L2/L3 caches; 4096 (8 rows of 512) took as much CPU at 648 x
+ * 512^2 and four times the write calls. */
+#define BLOCK_PIXELS 16384
 /* The library's state per open file (context, header, offset table) and
  * ours; what the first bands of a run showed, with margin. */
 #define FILE_STATE ((size_t)24 << 10)
 
 /* Bytes per row of a band: two bands of N x 3 float planes (the one
- * computed and the one read ahead), the per-pixel state, and per thread
- * the 4 output planes and their encoded batch (at most as large). */
+ * computed and the one read ahead) and the per-pixel state. */
 static size_t row_bytes(const struct ctx *c)
 {
 	size_t w = (size_t)c->w, n = (size_t)c->n;
@@ -1130,27 +1212,39 @@ static size_t row_bytes(const struct ctx *c)
 	               sizeof(struct sepmath_dichro) + 4 * sizeof(float) +
 	               3 * sizeof(float);
 
-	return w * (2 * n * 3 * sizeof(float) + state) +
-	       (size_t)c->nth * w * 8 * sizeof(float);
+	return w * (2 * n * 3 * sizeof(float) + state);
 }
 
 /* Bytes that do not grow with the band: the open files, the per-thread
- * scratch of the per-pixel algorithm, the program itself. */
+ * scratch of the per-pixel algorithm and of the writing step (a block's 4
+ * output planes and their encoded batch, at most as large), the program
+ * itself. */
 static size_t fixed_bytes(const struct ctx *c)
 {
 	return ((size_t)16 << 20) + (size_t)(3 * c->n + 3) * FILE_STATE +
-	       (size_t)c->nth * (size_t)c->n * (4 * TILE + 3) * sizeof(double);
+	       (size_t)c->nth * (size_t)c->n * (4 * TILE + 3) * sizeof(double) +
+	       (size_t)c->nth * (size_t)c->brows * (size_t)c->w * 8 *
+	               sizeof(float);
 }
 
 static int plan_bands(struct ctx *c)
 {
 	size_t budget = c->o->mem_budget ? c->o->mem_budget : DEFAULT_BUDGET;
 	int chunk = ogm_exr_compression_lines(c->o->compression);
-	size_t per = row_bytes(c), fixed = fixed_bytes(c);
-	size_t rows;
+	size_t per, fixed, rows;
 
 	if (chunk > c->h)
 		chunk = c->h;
+	/* tiles whose split cache (N x tile x 4 doubles) stays in a 256 KiB
+	 * share of the L2 cache: 32 pixels up to 256 directions, 8 from
+	 * 1024 on */
+	c->tile = (int)(((size_t)256 << 10) / (32 * (size_t)c->n)) & ~3;
+	c->tile = c->tile > TILE ? TILE : c->tile < 8 ? 8 : c->tile;
+	/* blocks of whole output chunks, about BLOCK_PIXELS each */
+	c->brows = (BLOCK_PIXELS + c->w - 1) / c->w;
+	c->brows += chunk - 1 - (c->brows + chunk - 1) % chunk;
+	per = row_bytes(c);
+	fixed = fixed_bytes(c);
 	if (budget < fixed + (size_t)chunk * per)
 		return cfail(
 		        c, OGM_ERR_RANGE,
@@ -1165,24 +1259,26 @@ static int plan_bands(struct ctx *c)
 		rows = (size_t)c->o->band_rows;
 		rows += (size_t)chunk - 1 - (rows + (size_t)chunk - 1) % chunk;
 	} else {
-		/* Whole chunks of the first input (ZIP 16, PIZ 32 rows)
-		 * and of the outputs when the budget allows: no chunk
-		 * decoded twice. No more than 32 (or one input chunk): a
-		 * band that stays in the caches is faster than a taller one
-		 * (81 x 512^2: 32 rows took a quarter of the time of 192). */
+		/* As many rows as the budget holds (so memory is about the
+		 * budget whatever N is, or the whole image when that is
+		 * less), in whole chunks of the first input (ZIP 16, PIZ 32
+		 * rows) and of the outputs when the budget allows: no chunk
+		 * decoded twice. The per-pixel loops read the band row by
+		 * row and the writing step block by block, so a tall band
+		 * costs no more per pixel than a short one. */
 		size_t in = (size_t)ogm_exr_reader_lines_per_chunk(c->rd[0]);
-		size_t a = in, b = (size_t)chunk, align, cap;
+		size_t a = in, b = (size_t)chunk, align;
 		while (b) { /* align = lcm(in, chunk) */
 			size_t t = a % b;
 			a = b;
 			b = t;
 		}
 		align = in / a * (size_t)chunk;
-		cap = align > 32 ? align : 32 - 32 % align;
 		rows = (budget - fixed) / per;
-		if (rows > cap)
-			rows = cap;
-		rows -= rows % (rows >= align ? align : (size_t)chunk);
+		if (rows >= (size_t)c->h)
+			rows = (size_t)c->h;
+		else
+			rows -= rows % (rows >= align ? align : (size_t)chunk);
 		if (rows < in && rows < (size_t)c->h)
 			log_msg(LOG_WARN,
 			        "separate: bands of %zu rows, less than the "
@@ -1338,26 +1434,78 @@ static int close_outputs(struct ctx *c, int err)
 
 /* ---- the pass ---- */
 
+/* The next piece of BYTES from the mapping at *at (64-byte aligned). */
+static void *carve(char **at, size_t bytes)
+{
+	void *p = *at;
+	*at += (bytes + 63) & ~(size_t)63;
+	return p;
+}
+
+/* Bytes of the mapping (carve's rounding included). */
+static size_t map_bytes(const struct ctx *c)
+{
+	size_t s = c->stride, band = 3 * (size_t)c->n * s * sizeof(float);
+	size_t per[] = {band,
+	                band,
+	                s * sizeof(double),
+	                s * sizeof(double),
+	                s * sizeof(int32_t),
+	                s * sizeof(int32_t),
+	                4 * s * sizeof(float),
+	                s,
+	                7 * s * sizeof(double),
+	                3 * s * sizeof(float),
+	                (size_t)c->n * sizeof(int)};
+	size_t sum = 0;
+
+	for (size_t i = 0; i < sizeof(per) / sizeof(per[0]); i++)
+		sum += (per[i] + 63) & ~(size_t)63;
+	return sum;
+}
+
+/* The bands and the per-pixel state in one anonymous mapping, allocated
+ * once and reused by every band; in transparent huge pages where the
+ * kernel offers them: each first touch of a 4 KiB page costs about 9 us
+ * of system time in this VM (81 x 512^2 in 256-row bands: 0.55 s of
+ * the run's 3.3 s CPU), a 2 MiB page costs 512 times fewer faults.
+ * Pages a run never touches (the second band when one band is the whole
+ * image, the dichromatic planes of min-RGB) take no memory. */
 static int alloc_bands(struct ctx *c)
 {
-	size_t s = c->stride;
-	int ok = 1;
+	size_t s = c->stride, huge = (size_t)2 << 20;
+	size_t len = map_bytes(c) + huge;
+	char *at;
+	void *m = mmap(NULL, len, PROT_READ | PROT_WRITE,
+	               MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
 
+	if (m == MAP_FAILED)
+		return cfail(c, OGM_ERR_NOMEM, "out of memory (%.0f MiB)",
+		             (double)len / 1048576.0);
+	c->map = m;
+	c->map_len = len;
+	/* huge pages need 2 MiB-aligned addresses */
+	at = (char *)(((uintptr_t)m + huge - 1) & ~(uintptr_t)(huge - 1));
+#ifdef MADV_HUGEPAGE
+	madvise(at, len - (size_t)(at - (char *)m), MADV_HUGEPAGE);
+#endif
 	for (int k = 0; k < 2; k++)
-		ok &= !!(c->bands[k].px =
-		                 malloc(3 * (size_t)c->n * s * sizeof(float)));
-	for (int p = 0; p < 2; p++) {
-		ok &= !!(c->thr[p] = malloc(s * sizeof(double)));
-		ok &= !!(c->nd[p] = malloc(s * sizeof(int32_t)));
-	}
-	for (int k = 0; k < 4; k++)
-		ok &= !!(c->diff[k] = malloc(s * sizeof(float)));
-	ok &= !!(c->empty = malloc(s));
-	ok &= !!(c->kd[0] = malloc(7 * s * sizeof(double)));
-	for (int k = 1; ok && k < 7; k++)
+		c->bands[k].px =
+		        carve(&at, 3 * (size_t)c->n * s * sizeof(float));
+	for (int p = 0; p < 2; p++)
+		c->thr[p] = carve(&at, s * sizeof(double));
+	for (int p = 0; p < 2; p++)
+		c->nd[p] = carve(&at, s * sizeof(int32_t));
+	c->diff[0] = carve(&at, 4 * s * sizeof(float));
+	for (int k = 1; k < 4; k++)
+		c->diff[k] = c->diff[0] + (size_t)k * s;
+	c->empty = carve(&at, s);
+	c->kd[0] = carve(&at, 7 * s * sizeof(double));
+	for (int k = 1; k < 7; k++)
 		c->kd[k] = c->kd[0] + (size_t)k * s;
-	ok &= !!(c->colour = malloc(3 * s * sizeof(float)));
-	return ok ? OGM_OK : cfail(c, OGM_ERR_NOMEM, "out of memory");
+	c->colour = carve(&at, 3 * s * sizeof(float));
+	c->dir_block = carve(&at, (size_t)c->n * sizeof(int));
+	return OGM_OK;
 }
 
 /* Band k's rows of every output, from its decoded inputs. */
@@ -1369,15 +1517,23 @@ static int compute_band(struct ctx *c, const struct band *b)
 	size_t pixel_scratch = (4 * TILE + 3) * (size_t)c->n * sizeof(double);
 	int err;
 
+	int blocks = (rows + c->brows - 1) / c->brows;
+
 	c->cur = b;
+	memset(c->dir_block, 0, (size_t)c->n * sizeof(*c->dir_block));
 	err = work_run(pixel_row, c, rows, c->nth, pixel_scratch, c->msg,
 	               c->len);
+	/* a NaN or infinite sample refuses the run (the message names the
+	 * first input, channel and pixel), before this band is written */
+	for (int d = 0; !err && c->nonfinite && d < c->n; d++)
+		err = check_finite(c, b, d, c->msg, c->len);
 	/* the envelope's light-colour diffuse from the band's pixels */
 	if (!err && c->o->method == SEPARATE_ENVELOPE)
 		envelope_band(c->diff, (size_t)rows * (size_t)c->w);
 	if (!err)
-		err = work_run(direction_item, c, c->n, c->nth,
-		               4 * c->stride * sizeof(float) +
+		err = work_run(direction_item, c, blocks * c->n, c->nth,
+		               4 * (size_t)c->brows * (size_t)c->w *
+		                               sizeof(float) +
 		                       4 * (size_t)c->w * sizeof(double),
 		               c->msg, c->len);
 	if (!err)
@@ -1564,17 +1720,10 @@ static void free_ctx(struct ctx *c)
 	for (int d = 0; c->rd && d < c->n; d++)
 		ogm_exr_reader_close(c->rd[d]);
 	free(c->rd);
-	for (int k = 0; k < 2; k++)
-		free(c->bands[k].px);
-	for (int p = 0; p < 2; p++) {
-		free(c->thr[p]);
-		free(c->nd[p]);
-	}
-	for (int k = 0; k < 4; k++)
-		free(c->diff[k]);
-	free(c->empty);
-	free(c->kd[0]);
-	free(c->colour);
+	if (c->map)
+		munmap(c->map, c->map_len);
+	pthread_mutex_destroy(&c->order_lock);
+	pthread_cond_destroy(&c->order_cv);
 	free(c->dirs);
 	free(c->paths);
 	dataset_checks_free(c->ds, c->checks);
@@ -1634,6 +1783,8 @@ int separate_run(const char *in, const char *out, const struct separate_opts *o,
 	                                      NULL};
 	char dummy[8];
 	struct ctx c = {.o = o,
+	                .order_lock = PTHREAD_MUTEX_INITIALIZER,
+	                .order_cv = PTHREAD_COND_INITIALIZER,
 	                .msg = msg ? msg : dummy,
 	                .len = msg ? len : sizeof(dummy)};
 	double t0 = now_s(), t1;
