@@ -659,8 +659,9 @@ static void exact_specular(const struct separate_opts *o,
 }
 
 /* The envelope's band step (envelope_band) on the diffuse of each band,
- * as the engine runs it: bands of o->band_rows rows (> 0 here) rounded up
- * to whole chunks of the output codec, at most the image. */
+ * as the engine runs it: bands of o->band_rows rows rounded up to whole
+ * chunks of the output codec, at most the image; with band_rows 0 the
+ * budget's bands, the whole image for the small sets here. */
 static void exact_bands(const struct separate_opts *o, const struct set *s,
                         struct exact *e)
 {
@@ -670,7 +671,7 @@ static void exact_bands(const struct separate_opts *o, const struct set *s,
 
 	chunk = chunk > s->h ? s->h : chunk;
 	br = o->band_rows + chunk - 1 - (o->band_rows + chunk - 1) % chunk;
-	br = br > s->h ? s->h : br;
+	br = br > s->h || o->band_rows <= 0 ? s->h : br;
 	pl = malloc(4 * w * (size_t)br * sizeof(float));
 	for (int y0 = 0; y0 < s->h; y0 += br) {
 		int rows = s->h - y0 < br ? s->h - y0 : br;
