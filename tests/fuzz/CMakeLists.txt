@@ -61,6 +61,7 @@ add_library(ogm_formats_fuzz STATIC
 	    ${PROJECT_SOURCE_DIR}/common/digest.c
 	    ${PROJECT_SOURCE_DIR}/common/outdir.c
 	    ${PROJECT_SOURCE_DIR}/common/errmsg.c
+	    ${PROJECT_SOURCE_DIR}/common/number.c
 	    ${PROJECT_SOURCE_DIR}/common/text.c)
 target_include_directories(ogm_formats_fuzz PUBLIC ${PROJECT_SOURCE_DIR}/host
 			   ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}
@@ -72,7 +73,8 @@ ogm_add_fuzzer(fuzz_csv SOURCES fuzz_csv.c LIBS ogm_formats_fuzz)
 ogm_add_fuzzer(fuzz_manifest SOURCES fuzz_manifest.c LIBS ogm_formats_fuzz)
 
 # ogm-sim's endpoint decoders (header-only) and fault-script parser.
-add_library(ogm_simep_fuzz STATIC ${PROJECT_SOURCE_DIR}/hil/faultscript.c)
+add_library(ogm_simep_fuzz STATIC ${PROJECT_SOURCE_DIR}/hil/faultscript.c
+	    ${PROJECT_SOURCE_DIR}/common/number.c)
 target_include_directories(ogm_simep_fuzz PUBLIC ${PROJECT_SOURCE_DIR}/hil
 			   ${PROJECT_SOURCE_DIR})
 target_compile_options(ogm_simep_fuzz PRIVATE ${OGM_FUZZ_LIB_FLAGS})
@@ -86,6 +88,7 @@ add_library(ogm_plan_fuzz STATIC
 	    ${PROJECT_SOURCE_DIR}/host/rig/plan.c
 	    ${PROJECT_SOURCE_DIR}/host/rig/rig.c
 	    ${PROJECT_SOURCE_DIR}/host/util/log.c
+	    ${PROJECT_SOURCE_DIR}/common/number.c
 	    ${PROJECT_SOURCE_DIR}/common/text.c)
 target_include_directories(ogm_plan_fuzz PUBLIC ${PROJECT_SOURCE_DIR}/host
 			   ${PROJECT_SOURCE_DIR})
