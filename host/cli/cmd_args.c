@@ -9,7 +9,7 @@
 #include <string.h>
 
 #include "common/number.h" // ogm_number_parse
-#include "common/text.h"   // ogm_text_fprintf
+#include "common/text.h"   // ogm_text_put_terminal
 
 int cmd_args_list(const char *s, double *v, int max)
 {
@@ -145,5 +145,6 @@ void cmd_args_error(const char *fmt, ...)
 	va_start(ap, fmt);
 	vsnprintf(text, sizeof text, fmt, ap);
 	va_end(ap);
-	ogm_text_fprintf(stderr, "%s\n", text);
+	ogm_text_put_terminal(stderr, text);
+	fputc('\n', stderr);
 }
