@@ -1565,7 +1565,9 @@ struct ogm_exr_writer {
 	exr_context_t ctx;
 	struct ogm_exr *names; /* header-only: the channels, in LIKE's order */
 	int w, h, y, spc;
-	char path[PATH_MAX], tmp[PATH_MAX];
+	/* one allocation holds both (thousands of writers are open at a
+	 * time: two PATH_MAX arrays were 8 KiB of each one's 14) */
+	char *path, *tmp;
 };
 
 static void writer_free(struct ogm_exr_writer *wr, int unlink_tmp)
@@ -1578,6 +1580,7 @@ static void writer_free(struct ogm_exr_writer *wr, int unlink_tmp)
 		unlink(wr->tmp);
 	free(wr->s.buf);
 	ogm_exr_free(wr->names);
+	free(wr->path);
 	free(wr);
 }
 
@@ -1611,6 +1614,12 @@ static int writer_start(struct ogm_exr_writer *wr, const struct ogm_exr *like,
 	if (rv != EXR_ERR_SUCCESS || spc <= 0 || stream_pflush(&wr->s))
 		return lib_fail(wr->path, &wr->s, rv, "cannot write header",
 		                msg, len);
+	/* the header's batch buffer (64 KiB, a few hundred bytes used)
+	 * goes back now, not at the first rows: held by every open writer
+	 * it was most of their memory */
+	free(wr->s.buf);
+	wr->s.buf = NULL;
+	wr->s.cap = 0;
 	wr->spc = spc;
 	return OGM_OK;
 }
@@ -1621,6 +1630,7 @@ int ogm_exr_writer_open(const char *path, int width, int height,
 {
 	struct ogm_exr_writer *wr = calloc(1, sizeof(*wr));
 	int err = OGM_OK;
+	size_t plen;
 
 	*out = NULL;
 	if (!wr)
@@ -1629,14 +1639,21 @@ int ogm_exr_writer_open(const char *path, int width, int height,
 	wr->s.fd = -1;
 	wr->w = width;
 	wr->h = height;
-	if (snprintf(wr->path, sizeof(wr->path), "%s", path) >=
-	            (int)sizeof(wr->path) ||
-	    snprintf(wr->tmp, sizeof(wr->tmp), "%s.tmp.XXXXXX", path) >=
-	            (int)sizeof(wr->tmp)) {
+	plen = strlen(path);
+	if (plen + sizeof(".tmp.XXXXXX") > PATH_MAX) {
 		free(wr);
 		return ogm_errmsg_set(msg, len, OGM_ERR_INVAL,
 		                      "%s: path too long", path);
 	}
+	if (!(wr->path = malloc(2 * plen + sizeof(".tmp.XXXXXX") + 1))) {
+		free(wr);
+		return ogm_errmsg_set(msg, len, OGM_ERR_NOMEM,
+		                      "%s: out of memory", path);
+	}
+	wr->tmp = wr->path + plen + 1;
+	memcpy(wr->path, path, plen + 1);
+	memcpy(wr->tmp, path, plen);
+	memcpy(wr->tmp + plen, ".tmp.XXXXXX", sizeof(".tmp.XXXXXX"));
 	if (width <= 0 || height <= 0)
 		err = ogm_errmsg_set(msg, len, OGM_ERR_INVAL,
 		                     "%s: bad size %dx%d", path, width, height);
