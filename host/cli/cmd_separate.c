@@ -68,7 +68,7 @@ static void usage(FILE *f)
 	        "per CPU, max 8)\n"
 	        "  --mem-mb MB          memory bound: bands of rows in flight, "
 	        "open files\n"
-	        "                       (default 384; the band height follows "
+	        "                       (default 300; the band height follows "
 	        "from it and the\n"
 	        "                       number of directions)\n"
 	        "  --compression C      lossless codec of the output EXRs: "

@@ -11,10 +11,10 @@
  * decoded once.
  *
  * Memory is the two bands in flight (N x W x rows x 12 bytes each: the one
- * computed and the one read ahead) plus O(W x rows) state and the open
- * files; the band height is what the budget holds (whole input chunks
- * where the budget allows, the whole image when that is less), so memory
- * is about the budget whatever N is.
+ * computed and the one read ahead; one band when two do not fit) plus
+ * O(W x rows) state and the open files; the band height is what the
+ * budget holds (whole input chunks where the budget allows, the whole
+ * image when that is less), so memory is about the budget whatever N is.
  *
  * Threads: while band k is computed (rows in parallel) and written
  * (blocks of rows x directions in parallel), band k + 1 is decoded (inputs
@@ -324,6 +324,7 @@ struct ctx {
 	int n, w, h, nth;
 	size_t np;
 	int rows;      /* rows per band (the last may have fewer) */
+	int ahead;     /* 1: a second band is read ahead; 0: one band */
 	size_t stride; /* rows * w: floats per plane of a band */
 	int brows;     /* rows per block of the writing step */
 	int tile;      /* pixels per tile (at most TILE) */
@@ -1191,47 +1192,80 @@ static int write_diffuse_rows(struct ctx *c)
 
 /* ---- planning: band height and open files ---- */
 
-/* 1296 x 512^2 (twice the paper's grid) in bands of one ZIP input chunk
- * (16 rows), so that each input chunk is decoded once up to there. */
-#define DEFAULT_BUDGET ((size_t)384 << 20)
+/* Two one-chunk bands of 1296 x 512^2 (twice the paper's grid: 244 MiB)
+ * and their 3891 open files fit; 162 directions do not reach 144-row
+ * bands (309 MiB): over the series 81 x 2^k at 512^2 every N gets the
+ * same 243 MiB of bands (81: the whole image; docs/performance.md). */
+#define DEFAULT_BUDGET ((size_t)300 << 20)
 /* Pixels per block of the writing step: a block's per-pixel state and
  * one direction's samples and outputs (about 70-130 bytes per pixel) stay
  * in the L2/L3 caches; 4096 (8 rows of 512) took as much CPU at 648 x
  * 512^2 and four times the write calls. */
 #define BLOCK_PIXELS 16384
-/* The library's state per open file (context, header, offset table) and
- * ours; what the first bands of a run showed, with margin. */
-#define FILE_STATE ((size_t)24 << 10)
+/* What an open reader and an open writer hold besides their chunk offset
+ * tables (8 bytes per chunk), with margin: bench_filecost measured 3.0
+ * and 2.8 KiB at 512^2 (context, header, paths). */
+#define READER_BYTES ((size_t)3584)
+#define WRITER_BYTES ((size_t)3328)
+/* The program before its first band (ogm's resident libraries and heap:
+ * 20 MiB measured) and the codecs' buffers of the threads. */
+#define PROGRAM_BYTES ((size_t)24 << 20)
 
-/* Bytes per row of a band: two bands of N x 3 float planes (the one
- * computed and the one read ahead) and the per-pixel state. */
-static size_t row_bytes(const struct ctx *c)
+/* Bytes per row of a band: BANDS bands of N x 3 float planes (the one
+ * computed and, with 2, the one read ahead) and the per-pixel state. */
+static size_t row_bytes(const struct ctx *c, int bands)
 {
 	size_t w = (size_t)c->w, n = (size_t)c->n;
 	size_t state = 2 * sizeof(double) + 2 * sizeof(int32_t) + 1 +
 	               sizeof(struct sepmath_dichro) + 4 * sizeof(float) +
 	               3 * sizeof(float);
 
-	return w * (2 * n * 3 * sizeof(float) + state);
+	return w * ((size_t)bands * n * 3 * sizeof(float) + state);
 }
 
 /* Bytes that do not grow with the band: the open files, the per-thread
  * scratch of the per-pixel algorithm and of the writing step (a block's 4
  * output planes and their encoded batch, at most as large), the program
- * itself. */
-static size_t fixed_bytes(const struct ctx *c)
+ * itself. IN, OUT: rows per chunk of the inputs and outputs. */
+static size_t fixed_bytes(const struct ctx *c, int in, int out)
 {
-	return ((size_t)16 << 20) + (size_t)(3 * c->n + 3) * FILE_STATE +
-	       (size_t)c->nth * (size_t)c->n * (4 * TILE + 3) * sizeof(double) +
+	size_t n = (size_t)c->n, h = (size_t)c->h;
+	size_t rd = READER_BYTES + 8 * ((h + (size_t)in - 1) / (size_t)in);
+	size_t wr = WRITER_BYTES + 8 * ((h + (size_t)out - 1) / (size_t)out);
+
+	return PROGRAM_BYTES + n * rd + (2 * n + 3) * wr +
+	       (size_t)c->nth * n * (4 * TILE + 3) * sizeof(double) +
 	       (size_t)c->nth * (size_t)c->brows * (size_t)c->w * 8 *
 	               sizeof(float);
 }
 
+/* As many rows as SPACE holds at PER bytes a row (or the whole image), in
+ * whole multiples of ALIGN where that leaves any, else of CHUNK. */
+static size_t fit_rows(const struct ctx *c, size_t space, size_t per,
+                       size_t align, size_t chunk)
+{
+	size_t rows = space / per;
+
+	if (rows >= (size_t)c->h)
+		return (size_t)c->h;
+	return rows - rows % (rows >= align ? align : chunk);
+}
+
+/* The band height and whether a band is read ahead. As many rows as the
+ * budget holds (so memory is about the budget whatever N is, or the
+ * whole image when that is less), in whole chunks of the first input
+ * (ZIP 16, PIZ 32 rows) and of the outputs when the budget allows: no
+ * chunk decoded twice. The per-pixel loops read the band row by row and
+ * the writing step block by block, so a tall band costs no more per
+ * pixel than a short one. When two bands of one input chunk do not fit
+ * but one does, there is one band and no read-ahead: decoding and
+ * computing take turns (slower), which beats decoding chunks twice. */
 static int plan_bands(struct ctx *c)
 {
 	size_t budget = c->o->mem_budget ? c->o->mem_budget : DEFAULT_BUDGET;
 	int chunk = ogm_exr_compression_lines(c->o->compression);
-	size_t per, fixed, rows;
+	size_t in = (size_t)ogm_exr_reader_lines_per_chunk(c->rd[0]);
+	size_t fixed, rows, a, b, align;
 
 	if (chunk > c->h)
 		chunk = c->h;
@@ -1243,55 +1277,61 @@ static int plan_bands(struct ctx *c)
 	/* blocks of whole output chunks, about BLOCK_PIXELS each */
 	c->brows = (BLOCK_PIXELS + c->w - 1) / c->w;
 	c->brows += chunk - 1 - (c->brows + chunk - 1) % chunk;
-	per = row_bytes(c);
-	fixed = fixed_bytes(c);
-	if (budget < fixed + (size_t)chunk * per)
-		return cfail(
-		        c, OGM_ERR_RANGE,
-		        "--mem-mb %.0f is too little for %d directions of "
-		        "%dx%d: the smallest band (%d row%s of every input, "
-		        "read ahead, plus the open files) needs %.0f MiB",
-		        (double)budget / 1048576.0, c->n, c->w, c->h, chunk,
-		        chunk > 1 ? "s" : "",
-		        ceil((double)(fixed + (size_t)chunk * per) /
-		             1048576.0));
+	fixed = fixed_bytes(c, (int)in, chunk);
+	c->ahead = 1;
+	if (budget < fixed + (size_t)chunk * row_bytes(c, 1))
+		return cfail(c, OGM_ERR_RANGE,
+		             "--mem-mb %.0f is too little for %d directions of "
+		             "%dx%d: the smallest band (%d row%s of every "
+		             "input, plus the open files) needs %.0f MiB",
+		             (double)budget / 1048576.0, c->n, c->w, c->h,
+		             chunk, chunk > 1 ? "s" : "",
+		             ceil((double)(fixed + (size_t)chunk *
+		                                           row_bytes(c, 1)) /
+		                  1048576.0));
+	for (a = in, b = (size_t)chunk; b;) { /* align = lcm(in, chunk) */
+		size_t t = a % b;
+		a = b;
+		b = t;
+	}
+	align = in / a * (size_t)chunk;
 	if (c->o->band_rows > 0) {
 		rows = (size_t)c->o->band_rows;
 		rows += (size_t)chunk - 1 - (rows + (size_t)chunk - 1) % chunk;
 	} else {
-		/* As many rows as the budget holds (so memory is about the
-		 * budget whatever N is, or the whole image when that is
-		 * less), in whole chunks of the first input (ZIP 16, PIZ 32
-		 * rows) and of the outputs when the budget allows: no chunk
-		 * decoded twice. The per-pixel loops read the band row by
-		 * row and the writing step block by block, so a tall band
-		 * costs no more per pixel than a short one. */
-		size_t in = (size_t)ogm_exr_reader_lines_per_chunk(c->rd[0]);
-		size_t a = in, b = (size_t)chunk, align;
-		while (b) { /* align = lcm(in, chunk) */
-			size_t t = a % b;
-			a = b;
-			b = t;
+		rows = fixed + (size_t)chunk * row_bytes(c, 2) > budget
+		               ? 0
+		               : fit_rows(c, budget - fixed, row_bytes(c, 2),
+		                          align, (size_t)chunk);
+		if (rows < in && rows < (size_t)c->h) {
+			c->ahead = 0;
+			rows = fit_rows(c, budget - fixed, row_bytes(c, 1),
+			                align, (size_t)chunk);
+			log_msg(LOG_WARN,
+			        "separate: --mem-mb %.0f holds one band of %zu "
+			        "rows, not two: no band is read ahead, decoding "
+			        "and computing take turns (slower; --mem-mb "
+			        "%.0f reads ahead)",
+			        (double)budget / 1048576.0, rows,
+			        ceil((double)(fixed + in * row_bytes(c, 2)) /
+			             1048576.0));
 		}
-		align = in / a * (size_t)chunk;
-		rows = (budget - fixed) / per;
-		if (rows >= (size_t)c->h)
-			rows = (size_t)c->h;
-		else
-			rows -= rows % (rows >= align ? align : (size_t)chunk);
 		if (rows < in && rows < (size_t)c->h)
 			log_msg(LOG_WARN,
 			        "separate: bands of %zu rows, less than the "
 			        "inputs' chunks of %zu: those are decoded more "
 			        "than once (--mem-mb %.0f decodes each once)",
 			        rows, in,
-			        ceil((double)(fixed + align * per) /
+			        ceil((double)(fixed + in * row_bytes(c, 1)) /
 			             1048576.0));
 	}
 	c->rows = rows > (size_t)c->h ? c->h : (int)rows;
 	c->stride = (size_t)c->rows * (size_t)c->w;
-	log_info("separate: bands of %d rows (%.0f MiB of %.0f)", c->rows,
-	         (double)(fixed + (size_t)c->rows * per) / 1048576.0,
+	log_info("separate: bands of %d rows%s (%.0f MiB of %.0f)", c->rows,
+	         c->ahead ? "" : ", none read ahead",
+	         (double)(fixed + (size_t)c->rows *
+	                                  row_bytes(c, 1 + c->ahead)) /
+	                 1048576.0,
 	         (double)budget / 1048576.0);
 	return OGM_OK;
 }
@@ -1447,7 +1487,7 @@ static size_t map_bytes(const struct ctx *c)
 {
 	size_t s = c->stride, band = 3 * (size_t)c->n * s * sizeof(float);
 	size_t per[] = {band,
-	                band,
+	                c->ahead ? band : 0,
 	                s * sizeof(double),
 	                s * sizeof(double),
 	                s * sizeof(int32_t),
@@ -1489,9 +1529,10 @@ static int alloc_bands(struct ctx *c)
 #ifdef MADV_HUGEPAGE
 	madvise(at, len - (size_t)(at - (char *)m), MADV_HUGEPAGE);
 #endif
-	for (int k = 0; k < 2; k++)
-		c->bands[k].px =
-		        carve(&at, 3 * (size_t)c->n * s * sizeof(float));
+	c->bands[0].px = carve(&at, 3 * (size_t)c->n * s * sizeof(float));
+	c->bands[1].px = c->ahead ? carve(&at, 3 * (size_t)c->n * s *
+	                                               sizeof(float))
+	                          : c->bands[0].px;
 	for (int p = 0; p < 2; p++)
 		c->thr[p] = carve(&at, s * sizeof(double));
 	for (int p = 0; p < 2; p++)
@@ -1542,40 +1583,49 @@ static int compute_band(struct ctx *c, const struct band *b)
 }
 
 /* All bands in increasing y; band k + 1 is decoded (by its own threads)
- * while band k is computed and written. */
+ * while band k is computed and written, or after it when there is one
+ * band (c->ahead 0). */
 static int run_bands(struct ctx *c)
 {
-	struct band_read r = {.c = c, .b = &c->bands[0]};
-	int err, k = 0;
+	struct band *b = &c->bands[0];
+	struct band_read r = {.c = c, .b = b};
+	int err = OGM_OK;
 
 	log_info("separate: one pass over %d images in bands of %d rows", c->n,
 	         c->rows);
-	c->bands[0].y0 = 0;
-	c->bands[0].y1 = c->rows;
+	b->y0 = 0;
+	b->y1 = c->rows;
 	read_band_thread(&r);
 	if (r.err)
 		return cfail(c, r.err, "%s", r.msg);
-	for (err = OGM_OK; !err && c->bands[k].y0 < c->h; k ^= 1) {
-		struct band *b = &c->bands[k], *nb = &c->bands[k ^ 1];
+	while (!err) {
+		struct band *nb = &c->bands[c->ahead && b == &c->bands[0]];
 		struct band_read next = {.c = c, .b = nb};
+		int y1 = b->y1, more = y1 < c->h, threaded = 0;
 		pthread_t th;
-		int ahead = b->y1 < c->h, threaded = 0;
 
-		nb->y0 = b->y1;
-		nb->y1 = nb->y0 + c->rows < c->h ? nb->y0 + c->rows : c->h;
-		if (ahead)
+		if (more && c->ahead) {
+			nb->y0 = y1;
+			nb->y1 = y1 + c->rows < c->h ? y1 + c->rows : c->h;
 			threaded = !pthread_create(&th, NULL, read_band_thread,
 			                           &next);
+		}
 		err = compute_band(c, b);
 		if (!err && c->o->progress)
-			c->o->progress(c->o->progress_ctx, (unsigned)b->y1,
+			c->o->progress(c->o->progress_ctx, (unsigned)y1,
 			               (unsigned)c->h);
 		if (threaded)
 			pthread_join(th, NULL);
-		else if (ahead && !err)
+		if (!more)
+			break;
+		if (!threaded && !err) {
+			nb->y0 = y1;
+			nb->y1 = y1 + c->rows < c->h ? y1 + c->rows : c->h;
 			read_band_thread(&next);
-		if (!err && ahead && next.err)
+		}
+		if (!err && next.err)
 			err = cfail(c, next.err, "%s", next.msg);
+		b = nb;
 	}
 	if (err)
 		return err;

@@ -56,7 +56,7 @@ struct separate_opts {
 	                      (default 0: below the mean / median) */
 	const char *pass;  /* capture dataset pass (NULL: "sample") */
 	int threads;       /* decoder/writer threads (0: one per CPU) */
-	size_t mem_budget; /* bytes for the bands in flight (0: 384 MiB) */
+	size_t mem_budget; /* bytes for the bands in flight (0: 300 MiB) */
 	int band_rows;     /* rows per band (0: as many as the budget
 	                      allows); tests force small bands with it */
 	int overwrite;     /* allow a non-empty OUT (replaced at the end) */

@@ -8,7 +8,8 @@
  *   test_separate edge        N = 1, constant (sd = 0) and all-zero pixels;
  *                             the same bytes for any thread count and band
  *   test_separate bad [OGM]   every bad input: exact code, nothing written;
- *                             with the ogm binary: its exit statuses
+ *                             with the ogm binary: its exit statuses and
+ *                             a budget of one band (no read-ahead)
  *
  * The reference below is written from method.md / docs/separation.md
  * without the library's code: whole arrays per pixel, two-pass mean and
@@ -1166,6 +1167,64 @@ static void bad_limits(const char *ogm, const char *in, const char *out)
 	check_rmtree(out);
 }
 
+/* A budget that holds one band of one input chunk but not two: the run
+ * goes without read-ahead (saying so) and writes the same bytes as with
+ * the default budget. 40 inputs of 256 x 32 in ZIP chunks of 16 rows: a
+ * band is 1.97 MB, so the smallest budget the refusal names (rounded up
+ * to a MiB) holds one band and not two. */
+static void one_band(const char *ogm)
+{
+	static const char *const files[] = {"body_diffuse.exr",
+	                                    "light_diffuse.exr",
+	                                    "body_specular/t003_p000.exr",
+	                                    "light_specular/t017_p000.exr"};
+	struct set s;
+	char in[300], out[2][300], p[400], pa[400], pb[400], cmd[1400];
+	const char *need;
+	int mb = 0;
+	FILE *f;
+
+	set_init(&s, 256, 32, 40);
+	fill_random(&s);
+	snprintf(in, sizeof(in), "%s/in-oneband", root);
+	write_set(&s, in);
+	snprintf(p, sizeof(p), "%s/err-oneband.txt", root);
+	for (int k = 0; k < 2; k++)
+		snprintf(out[k], sizeof(out[k]), "%s/out-oneband%d", root, k);
+	snprintf(cmd, sizeof(cmd),
+	         "%s separate --compression zip --mem-mb 1 %s %s 2>%s", ogm, in,
+	         out[0], p);
+	CHECK_EQ(WEXITSTATUS(system(cmd)), 1);
+	CHECK(access(out[0], F_OK) != 0);
+	if ((f = fopen(p, "r"))) {
+		char text[1024] = "";
+		size_t n = fread(text, 1, sizeof(text) - 1, f);
+		text[n] = 0;
+		fclose(f);
+		need = strstr(text, "needs ");
+		if (!need || sscanf(need, "needs %d MiB", &mb) != 1)
+			mb = 0;
+	}
+	CHECK(mb > 1);
+	snprintf(cmd, sizeof(cmd),
+	         "%s separate --compression zip --mem-mb %d %s %s 2>%s", ogm,
+	         mb, in, out[0], p);
+	CHECK_EQ(WEXITSTATUS(system(cmd)), 0);
+	CHECK(file_has(p, "no band is read ahead"));
+	snprintf(cmd, sizeof(cmd), "%s -q separate --compression zip %s %s",
+	         ogm, in, out[1]);
+	CHECK_EQ(WEXITSTATUS(system(cmd)), 0);
+	for (size_t i = 0; i < sizeof(files) / sizeof(*files); i++) {
+		snprintf(pa, sizeof(pa), "%s/%s", out[0], files[i]);
+		snprintf(pb, sizeof(pb), "%s/%s", out[1], files[i]);
+		CHECK(same_bytes(pa, pb));
+	}
+	for (int k = 0; k < 2; k++)
+		check_rmtree(out[k]);
+	check_rmtree(in);
+	set_free(&s);
+}
+
 /* The command line: exit statuses and the message. */
 static void bad_cli(const char *ogm, const char *in, const char *out)
 {
@@ -1221,8 +1280,10 @@ static void test_bad(const char *ogm)
 	snprintf(out, sizeof(out), "%s/out-full", root);
 	bad_inputs(&s, in);
 	bad_out(&s, in, out);
-	if (ogm)
+	if (ogm) {
 		bad_cli(ogm, in, out);
+		one_band(ogm);
+	}
 	check_rmtree(in);
 	set_free(&s);
 }
