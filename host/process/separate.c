@@ -1280,15 +1280,15 @@ static int plan_bands(struct ctx *c)
 	fixed = fixed_bytes(c, (int)in, chunk);
 	c->ahead = 1;
 	if (budget < fixed + (size_t)chunk * row_bytes(c, 1))
-		return cfail(c, OGM_ERR_RANGE,
-		             "--mem-mb %.0f is too little for %d directions of "
-		             "%dx%d: the smallest band (%d row%s of every "
-		             "input, plus the open files) needs %.0f MiB",
-		             (double)budget / 1048576.0, c->n, c->w, c->h,
-		             chunk, chunk > 1 ? "s" : "",
-		             ceil((double)(fixed + (size_t)chunk *
-		                                           row_bytes(c, 1)) /
-		                  1048576.0));
+		return cfail(
+		        c, OGM_ERR_RANGE,
+		        "--mem-mb %.0f is too little for %d directions of "
+		        "%dx%d: the smallest band (%d row%s of every "
+		        "input, plus the open files) needs %.0f MiB",
+		        (double)budget / 1048576.0, c->n, c->w, c->h, chunk,
+		        chunk > 1 ? "s" : "",
+		        ceil((double)(fixed + (size_t)chunk * row_bytes(c, 1)) /
+		             1048576.0));
 	for (a = in, b = (size_t)chunk; b;) { /* align = lcm(in, chunk) */
 		size_t t = a % b;
 		a = b;
@@ -1309,9 +1309,9 @@ static int plan_bands(struct ctx *c)
 			                align, (size_t)chunk);
 			log_msg(LOG_WARN,
 			        "separate: --mem-mb %.0f holds one band of %zu "
-			        "rows, not two: no band is read ahead, decoding "
-			        "and computing take turns (slower; --mem-mb "
-			        "%.0f reads ahead)",
+			        "rows, not two: no band is read ahead, "
+			        "decoding and computing take turns (slower; "
+			        "--mem-mb %.0f reads ahead)",
 			        (double)budget / 1048576.0, rows,
 			        ceil((double)(fixed + in * row_bytes(c, 2)) /
 			             1048576.0));
@@ -1327,12 +1327,12 @@ static int plan_bands(struct ctx *c)
 	}
 	c->rows = rows > (size_t)c->h ? c->h : (int)rows;
 	c->stride = (size_t)c->rows * (size_t)c->w;
-	log_info("separate: bands of %d rows%s (%.0f MiB of %.0f)", c->rows,
-	         c->ahead ? "" : ", none read ahead",
-	         (double)(fixed + (size_t)c->rows *
-	                                  row_bytes(c, 1 + c->ahead)) /
-	                 1048576.0,
-	         (double)budget / 1048576.0);
+	log_info(
+	        "separate: bands of %d rows%s (%.0f MiB of %.0f)", c->rows,
+	        c->ahead ? "" : ", none read ahead",
+	        (double)(fixed + (size_t)c->rows * row_bytes(c, 1 + c->ahead)) /
+	                1048576.0,
+	        (double)budget / 1048576.0);
 	return OGM_OK;
 }
 
@@ -1530,9 +1530,9 @@ static int alloc_bands(struct ctx *c)
 	madvise(at, len - (size_t)(at - (char *)m), MADV_HUGEPAGE);
 #endif
 	c->bands[0].px = carve(&at, 3 * (size_t)c->n * s * sizeof(float));
-	c->bands[1].px = c->ahead ? carve(&at, 3 * (size_t)c->n * s *
-	                                               sizeof(float))
-	                          : c->bands[0].px;
+	c->bands[1].px =
+	        c->ahead ? carve(&at, 3 * (size_t)c->n * s * sizeof(float))
+	                 : c->bands[0].px;
 	for (int p = 0; p < 2; p++)
 		c->thr[p] = carve(&at, s * sizeof(double));
 	for (int p = 0; p < 2; p++)

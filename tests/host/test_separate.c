@@ -1174,10 +1174,9 @@ static void bad_limits(const char *ogm, const char *in, const char *out)
  * to a MiB) holds one band and not two. */
 static void one_band(const char *ogm)
 {
-	static const char *const files[] = {"body_diffuse.exr",
-	                                    "light_diffuse.exr",
-	                                    "body_specular/t003_p000.exr",
-	                                    "light_specular/t017_p000.exr"};
+	static const char *const files[] = {
+	        "body_diffuse.exr", "light_diffuse.exr",
+	        "body_specular/t003_p000.exr", "light_specular/t017_p000.exr"};
 	struct set s;
 	char in[300], out[2][300], p[400], pa[400], pb[400], cmd[1400];
 	const char *need;
