@@ -147,43 +147,45 @@ static double low_span_noise(const double *s, int n)
 	return (s[k] - s[0]) / 1.25;
 }
 
+/* One power-iteration step: x = c a, a = x / |x|; 0 (a kept) when x is
+ * zero, *l the length. */
+static int power_step(double c[3][3], double a[3], double *l)
+{
+	double x[3];
+
+	for (int i = 0; i < 3; i++)
+		x[i] = c[i][0] * a[0] + c[i][1] * a[1] + c[i][2] * a[2];
+	*l = sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]);
+	if (!(*l > 0))
+		return 0;
+	for (int i = 0; i < 3; i++)
+		a[i] = x[i] / *l;
+	return 1;
+}
+
 /* The unit vector u of the smallest spread of the 3 x 3 covariance c:
  * normal to the plane of the two largest (power iterations from fixed
  * starts, the second deflated). */
 static void least_axis(double c[3][3], double u[3])
 {
-	double a[3] = {0.8, 0.5, 0.3}, b[3] = {-0.3, 0.2, 0.9}, x[3], la = 0;
+	double a[3] = {0.8, 0.5, 0.3}, b[3] = {-0.3, 0.2, 0.9}, la = 0, l;
 
-	for (int it = 0; it < 32; it++) {
-		double l = 0;
-		for (int i = 0; i < 3; i++)
-			x[i] = c[i][0] * a[0] + c[i][1] * a[1] + c[i][2] * a[2];
-		l = sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]);
-		if (!(l > 0))
-			break;
-		for (int i = 0; i < 3; i++)
-			a[i] = x[i] / l;
+	for (int it = 0; it < 32 && power_step(c, a, &l); it++)
 		la = l;
-	}
 	for (int i = 0; i < 3; i++)
 		for (int j = 0; j < 3; j++)
 			c[i][j] -= la * a[i] * a[j];
 	for (int it = 0; it < 32; it++) {
-		double l = 0, p = b[0] * a[0] + b[1] * a[1] + b[2] * a[2];
+		double p = b[0] * a[0] + b[1] * a[1] + b[2] * a[2];
 		for (int i = 0; i < 3; i++)
 			b[i] -= p * a[i];
-		for (int i = 0; i < 3; i++)
-			x[i] = c[i][0] * b[0] + c[i][1] * b[1] + c[i][2] * b[2];
-		l = sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]);
-		if (!(l > 0))
+		if (!power_step(c, b, &l))
 			break;
-		for (int i = 0; i < 3; i++)
-			b[i] = x[i] / l;
 	}
 	u[0] = a[1] * b[2] - a[2] * b[1];
 	u[1] = a[2] * b[0] - a[0] * b[2];
 	u[2] = a[0] * b[1] - a[1] * b[0];
-	double l = sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+	l = sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
 	for (int i = 0; i < 3; i++)
 		u[i] = l > 0 ? u[i] / l : 1 / sqrt(3.0);
 }
