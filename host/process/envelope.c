@@ -581,10 +581,68 @@ static int grey_crossing(const struct line *l, double *g, double *gap)
 	return 1;
 }
 
-void envelope_band(float *const diff[4], size_t np)
+/* The band's body colour: the line's direction as a unit-sum colour (no
+ * negative channel); 0 when it has no positive sum. */
+static int line_colour(const struct line *l, double c[3])
+{
+	double sum = 0;
+
+	for (int k = 0; k < 3; k++)
+		sum += l->u[k];
+	for (int k = 0; k < 3; k++)
+		c[k] = sum < 0 ? -l->u[k] : l->u[k];
+	sum = 0;
+	for (int k = 0; k < 3; k++) {
+		c[k] = c[k] > 0 ? c[k] : 0;
+		sum += c[k];
+	}
+	if (!(sum > 0))
+		return 0;
+	for (int k = 0; k < 3; k++)
+		c[k] /= sum;
+	return 1;
+}
+
+/* The pixels whose own residuals measured a body colour (a plateau: no
+ * zero channel) that make the band's specular body-coloured: a plateau
+ * needs directions that see a body-coloured lobe alone, which neither
+ * noise nor a grey lobe forms (grey-specular models: at most 1 pixel in
+ * 1000; satins and twills with a body lobe: 10 % and more). */
+#define BAND_MEASURED 0.01
+
+static int measured_colour(double *const chroma[3], size_t i)
+{
+	return chroma[0][i] > 0 && chroma[1][i] > 0 && chroma[2][i] > 0;
+}
+
+/* Where the band's specular is body-coloured (BAND_MEASURED), the pixels
+ * whose residuals showed no hue (grey: too few above the noise) take the
+ * band's body colour bc; the others keep their own. */
+static void band_specular_colour(double *const chroma[3],
+                                 float *const colour[3], size_t np,
+                                 const double bc[3])
+{
+	size_t measured = 0;
+
+	for (size_t i = 0; i < np; i++)
+		measured += measured_colour(chroma, i);
+	if (measured < 2 || (double)measured < BAND_MEASURED * (double)np)
+		return;
+	for (size_t i = 0; i < np; i++) {
+		if (chroma[0][i] + chroma[1][i] + chroma[2][i] != 0)
+			continue;
+		for (int k = 0; k < 3; k++) {
+			chroma[k][i] = bc[k];
+			colour[k][i] = (float)bc[k];
+		}
+	}
+}
+
+void envelope_band(float *const diff[4], double *const chroma[3],
+                   float *const colour[3], size_t np)
 {
 	struct line l = {.u = {0.8, 0.5, 0.3}};
-	double g, gap, p[3];
+	double g, gap, p[3], bc[3];
 	size_t valid = 0;
 
 	for (size_t i = 0; i < np; i++)
@@ -614,4 +672,6 @@ void envelope_band(float *const diff[4], size_t np)
 		for (int k = 0; k < 3; k++)
 			diff[1 + k][i] = (float)(p[k] - ld);
 	}
+	if (line_colour(&l, bc))
+		band_specular_colour(chroma, colour, np, bc);
 }

@@ -72,6 +72,7 @@ int envelope_specular(const double chroma[3], double thr, double diffuse_l,
  * lie on one such line. The total of every pixel is kept. Must run
  * before the band's specular (envelope_specular reads the stored
  * diffuse, whose float rounding it changes). */
-void envelope_band(float *const diff[4], size_t np);
+void envelope_band(float *const diff[4], double *const chroma[3],
+                   float *const colour[3], size_t np);
 
 #endif /* OGM_ENVELOPE_H */

@@ -1528,8 +1528,12 @@ static int compute_band(struct ctx *c, const struct band *b)
 	for (int d = 0; !err && c->nonfinite && d < c->n; d++)
 		err = check_finite(c, b, d, c->msg, c->len);
 	/* the envelope's light-colour diffuse from the band's pixels */
-	if (!err && c->o->method == SEPARATE_ENVELOPE)
-		envelope_band(c->diff, (size_t)rows * (size_t)c->w);
+	if (!err && c->o->method == SEPARATE_ENVELOPE) {
+		float *colour[3] = {c->colour, c->colour + c->stride,
+		                    c->colour + 2 * c->stride};
+		envelope_band(c->diff, c->kd, colour,
+		              (size_t)rows * (size_t)c->w);
+	}
 	if (!err)
 		err = work_run(direction_item, c, blocks * c->n, c->nth,
 		               4 * (size_t)c->brows * (size_t)c->w *

@@ -661,35 +661,47 @@ static void exact_specular(const struct separate_opts *o,
 /* The envelope's band step (envelope_band) on the diffuse of each band,
  * as the engine runs it: bands of o->band_rows rows rounded up to whole
  * chunks of the output codec, at most the image; with band_rows 0 the
- * budget's bands, the whole image for the small sets here. */
+ * budget's bands, the whole image for the small sets here. The body
+ * colours it sets are px_all's (for the specular) and e->col. */
 static void exact_bands(const struct separate_opts *o, const struct set *s,
-                        struct exact *e)
+                        struct exact *e, struct separate_pixel *px_all)
 {
 	size_t w = (size_t)s->w;
 	int chunk = ogm_exr_compression_lines(o->compression), br;
 	float *pl;
+	double *ch;
 
 	chunk = chunk > s->h ? s->h : chunk;
 	br = o->band_rows + chunk - 1 - (o->band_rows + chunk - 1) % chunk;
 	br = br > s->h || o->band_rows <= 0 ? s->h : br;
-	pl = malloc(4 * w * (size_t)br * sizeof(float));
+	pl = malloc(7 * w * (size_t)br * sizeof(float));
+	ch = malloc(3 * w * (size_t)br * sizeof(double));
 	for (int y0 = 0; y0 < s->h; y0 += br) {
 		int rows = s->h - y0 < br ? s->h - y0 : br;
 		size_t np = (size_t)rows * w, at = (size_t)y0 * w;
 		float *diff[4] = {pl, pl + np, pl + 2 * np, pl + 3 * np};
+		float *col[3] = {pl + 4 * np, pl + 5 * np, pl + 6 * np};
+		double *chroma[3] = {ch, ch + np, ch + 2 * np};
 		for (size_t i = 0; i < np; i++) {
 			diff[0][i] = e->ld[at + i];
-			for (int k = 0; k < 3; k++)
+			for (int k = 0; k < 3; k++) {
 				diff[1 + k][i] = e->bd[3 * (at + i) + k];
+				col[k][i] = e->col[3 * (at + i) + k];
+				chroma[k][i] = px_all[at + i].chroma[k];
+			}
 		}
-		envelope_band(diff, np);
+		envelope_band(diff, chroma, col, np);
 		for (size_t i = 0; i < np; i++) {
 			e->ld[at + i] = diff[0][i];
-			for (int k = 0; k < 3; k++)
+			for (int k = 0; k < 3; k++) {
 				e->bd[3 * (at + i) + k] = diff[1 + k][i];
+				e->col[3 * (at + i) + k] = col[k][i];
+				px_all[at + i].chroma[k] = chroma[k][i];
+			}
 		}
 	}
 	free(pl);
+	free(ch);
 }
 
 static void exact_run(const struct separate_opts *o, struct set *s,
@@ -718,7 +730,7 @@ static void exact_run(const struct separate_opts *o, struct set *s,
 		px_all[i] = r;
 	}
 	if (o->method == SEPARATE_ENVELOPE)
-		exact_bands(o, s, e);
+		exact_bands(o, s, e, px_all);
 	for (size_t i = 0; i < np; i++) {
 		struct separate_pixel r = px_all[i];
 		for (int d = 0; d < s->n; d++) {
