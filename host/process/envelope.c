@@ -454,7 +454,7 @@ int envelope_specular(const double chroma[3], double thr, double diffuse_l,
 	return 1;
 }
 
-/* ---- the band's light-colour diffuse ----
+/* ---- the band's light-colour diffuse and specular body colour ----
  *
  * Over a material the body diffuse varies (dye density, texture) while
  * the light-colour diffuse (surface scattering, grey) does not: the
@@ -462,7 +462,10 @@ int envelope_specular(const double chroma[3], double thr, double diffuse_l,
  * direction c that crosses the grey axis at g. A body-coloured share of
  * the specular left in D moves points along the same line, so g is not
  * biased by it. Fit the line (principal axis, trimmed), take its grey
- * crossing as every pixel's light diffuse. */
+ * crossing as every pixel's light diffuse. Its direction c is also the
+ * colour of a body-coloured specular (the same dye, in the dichromatic
+ * model), for the pixels too few of whose residuals rose above the noise
+ * to show it. */
 
 /* Trimmed refits, at BAND_TRIM x the RMS distance from the line. */
 #define BAND_REFITS 3
@@ -603,11 +606,15 @@ static int line_colour(const struct line *l, double c[3])
 	return 1;
 }
 
-/* The pixels whose own residuals measured a body colour (a plateau: no
- * zero channel) that make the band's specular body-coloured: a plateau
- * needs directions that see a body-coloured lobe alone, which neither
- * noise nor a grey lobe forms (grey-specular models: at most 1 pixel in
- * 1000; satins and twills with a body lobe: 10 % and more). */
+/* The share of a band's pixels whose own residuals measured a body
+ * colour (a plateau of saturation: no zero channel) that makes the
+ * band's specular body-coloured. A plateau needs directions that see a
+ * body-coloured lobe alone, which neither noise nor a grey lobe forms;
+ * a hue alone does not do (the noise of the samples above the threshold
+ * is tinted like the diffuse: up to a third of a grey-specular plastic's
+ * pixels find a hue, none a plateau). Measured on 32 x 32: grey-specular
+ * models 0-1 pixels in 1024, the weakest body lobe (a satin, 72
+ * directions, SNR 100) 10 %, twills all. */
 #define BAND_MEASURED 0.01
 
 static int measured_colour(double *const chroma[3], size_t i)

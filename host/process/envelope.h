@@ -30,7 +30,11 @@
  *  6. Per band (envelope_band, after step 5 on all its pixels): where the
  *     pixels' diffuse totals lie on one line g (1,1,1) + a c (the body
  *     diffuse varies across a material, the light-colour diffuse does
- *     not), every pixel's light diffuse is that line's grey crossing g.
+ *     not), every pixel's light diffuse is that line's grey crossing g;
+ *     and where at least 1 % of the band's pixels measured a body colour
+ *     in step 3 (a body-coloured specular), the pixels whose residuals
+ *     showed no hue take the line's direction as theirs, so that step 4
+ *     splits their specular by it instead of calling it all grey.
  *
  * Runs inside separate.c's one-pass band loop (envelope_pixel per pixel
  * of the band, envelope_band once per band, envelope_specular per sample
@@ -69,9 +73,13 @@ int envelope_specular(const double chroma[3], double thr, double diffuse_l,
  * B planes of np pixels, as written) resplit so that the light diffuse
  * is the band's grey level g, the grey crossing of the line through the
  * pixels' diffuse totals (step 6); left as it is when the pixels do not
- * lie on one such line. The total of every pixel is kept. Must run
- * before the band's specular (envelope_specular reads the stored
- * diffuse, whose float rounding it changes). */
+ * lie on one such line. The total of every pixel is kept. With that
+ * line, the grey body colours (all 0) in chroma (R, G, B planes, as
+ * envelope_pixel set them) become the line's colour, in colour (the
+ * planes written as body_color) too, where enough pixels of the band
+ * measured one. Must run before the band's specular (envelope_specular
+ * reads the stored diffuse, whose float rounding it changes, and the
+ * chroma). */
 void envelope_band(float *const diff[4], double *const chroma[3],
                    float *const colour[3], size_t np);
 

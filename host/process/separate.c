@@ -1527,7 +1527,8 @@ static int compute_band(struct ctx *c, const struct band *b)
 	 * first input, channel and pixel), before this band is written */
 	for (int d = 0; !err && c->nonfinite && d < c->n; d++)
 		err = check_finite(c, b, d, c->msg, c->len);
-	/* the envelope's light-colour diffuse from the band's pixels */
+	/* the envelope's light-colour diffuse (and the specular's body
+	 * colour where a pixel's own showed none) from the band's pixels */
 	if (!err && c->o->method == SEPARATE_ENVELOPE) {
 		float *colour[3] = {c->colour, c->colour + c->stride,
 		                    c->colour + 2 * c->stride};

@@ -20,11 +20,12 @@ ward-red and fibre-blue at SNR 100 on the paper's 648-direction grid, SIZE x
 SIZE pixels (16; 8 under the sanitizers, to stay fast); asserts the paper
 rule's and the envelope's scores against fixed upper bounds (so a regression
 of either fails), that the envelope beats the paper rule on every component
-with at least 3x lower geometric mean where it does so today (TARGET_MET;
-not on every case, see docs/separation.md), that `--method paper` writes the
-same bytes as the default, and the `--list-methods` output. The models in
-HELD_OUT were added after the envelope's constants were chosen and are
-scored like the others (the table marks them).
+with at least 3x lower geometric mean where it does so today (TARGET_MET,
+and TARGET_MET_AT at one size; not on every case, see docs/separation.md),
+that `--method paper` writes the same bytes as the default, and the
+`--list-methods` output. The models in HELD_OUT were added after the
+envelope's constants were chosen and are scored like the others (the table
+marks them).
 """
 
 import filecmp
@@ -74,7 +75,7 @@ BOUNDS = {
     },
     "satin-teal": {
         "paper": {"light_diffuse": 2.582, "body_diffuse": 0.232, "light_specular": 0.084, "body_specular": 1.034},
-        "envelope": {"light_diffuse": 1.361, "body_diffuse": 0.14, "light_specular": 0.268, "body_specular": 1.234},
+        "envelope": {"light_diffuse": 1.361, "body_diffuse": 0.14, "light_specular": 0.264, "body_specular": 1.204},
     },
     "ward-olive": {
         "paper": {"light_diffuse": 10.976, "body_diffuse": 0.305, "light_specular": 0.246, "body_specular": 0.707},
@@ -113,6 +114,13 @@ TARGET_MET = {
     ("ward-olive", "sparse", 30),
     ("fibre-magenta", "sparse", 100),
     ("fibre-magenta", "sparse", 30),
+}
+
+# Cases met at one size only, asserted at that size: as-orange's sparse grid
+# at SNR 100 needs step 7 of the envelope (the band's body colour for the
+# specular), which needs step 6's line, not found in 8 x 8 pixels.
+TARGET_MET_AT = {
+    16: {("as-orange", "sparse", 100)},
 }
 
 
@@ -324,6 +332,13 @@ def bounds(binp, sizes):
     cases = [k for k in allres[0] if all(met(*r[k]) for r in allres)]
     print("TARGET_MET = {\n    " + ",\n    ".join(
         f'("{m}", "{g}", {n})' for m, g, n in cases) + ",\n}")
+    print("TARGET_MET_AT = {")
+    for size, res in zip(sizes, allres):
+        only = [k for k in res if met(*res[k]) and k not in cases]
+        if only:
+            print(f"    {size}: {{" + ", ".join(
+                f'("{m}", "{g}", {n})' for m, g, n in only) + "},")
+    print("}")
 
 
 def test(binp, size):
@@ -340,7 +355,9 @@ def test(binp, size):
     with tempfile.TemporaryDirectory(dir=TMP) as tmp:
         results = measure(binp, size, tmp, failures)
     for (model, grid, snr), (p, e) in results.items():
-        if (model, grid, snr) not in TARGET_MET or met(p, e):
+        if met(p, e) or ((model, grid, snr) not in TARGET_MET and
+                         (model, grid, snr) not in
+                         TARGET_MET_AT.get(size, ())):
             continue
         failures.append(f"{model} {grid} SNR {snr}: target no longer met "
                         f"(" + ", ".join(f"{c} {p[c][0]:.3f}->{e[c][0]:.3f}"
