@@ -1627,8 +1627,9 @@ static void summary_method(const struct separate_opts *o, json_t *par)
 		return;
 	json_object_set_new(par, "color_split",
 	                    json_string("dichromatic (body colour from the "
-	                                "specular residuals, light-colour "
-	                                "diffuse from the band's line)"));
+	                                "specular residuals, else the "
+	                                "band's; light-colour diffuse from "
+	                                "the band's line)"));
 	json_object_set_new(par, "threshold",
 	                    json_string("envelope (median + k lower-side "
 	                                "1.4826 MAD of R+G+B, iterated)"));
