@@ -147,43 +147,45 @@ static double low_span_noise(const double *s, int n)
 	return (s[k] - s[0]) / 1.25;
 }
 
+/* One power-iteration step: x = c a, a = x / |x|; 0 (a kept) when x is
+ * zero, *l the length. */
+static int power_step(double c[3][3], double a[3], double *l)
+{
+	double x[3];
+
+	for (int i = 0; i < 3; i++)
+		x[i] = c[i][0] * a[0] + c[i][1] * a[1] + c[i][2] * a[2];
+	*l = sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]);
+	if (!(*l > 0))
+		return 0;
+	for (int i = 0; i < 3; i++)
+		a[i] = x[i] / *l;
+	return 1;
+}
+
 /* The unit vector u of the smallest spread of the 3 x 3 covariance c:
  * normal to the plane of the two largest (power iterations from fixed
  * starts, the second deflated). */
 static void least_axis(double c[3][3], double u[3])
 {
-	double a[3] = {0.8, 0.5, 0.3}, b[3] = {-0.3, 0.2, 0.9}, x[3], la = 0;
+	double a[3] = {0.8, 0.5, 0.3}, b[3] = {-0.3, 0.2, 0.9}, la = 0, l;
 
-	for (int it = 0; it < 32; it++) {
-		double l = 0;
-		for (int i = 0; i < 3; i++)
-			x[i] = c[i][0] * a[0] + c[i][1] * a[1] + c[i][2] * a[2];
-		l = sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]);
-		if (!(l > 0))
-			break;
-		for (int i = 0; i < 3; i++)
-			a[i] = x[i] / l;
+	for (int it = 0; it < 32 && power_step(c, a, &l); it++)
 		la = l;
-	}
 	for (int i = 0; i < 3; i++)
 		for (int j = 0; j < 3; j++)
 			c[i][j] -= la * a[i] * a[j];
 	for (int it = 0; it < 32; it++) {
-		double l = 0, p = b[0] * a[0] + b[1] * a[1] + b[2] * a[2];
+		double p = b[0] * a[0] + b[1] * a[1] + b[2] * a[2];
 		for (int i = 0; i < 3; i++)
 			b[i] -= p * a[i];
-		for (int i = 0; i < 3; i++)
-			x[i] = c[i][0] * b[0] + c[i][1] * b[1] + c[i][2] * b[2];
-		l = sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]);
-		if (!(l > 0))
+		if (!power_step(c, b, &l))
 			break;
-		for (int i = 0; i < 3; i++)
-			b[i] = x[i] / l;
 	}
 	u[0] = a[1] * b[2] - a[2] * b[1];
 	u[1] = a[2] * b[0] - a[0] * b[2];
 	u[2] = a[0] * b[1] - a[1] * b[0];
-	double l = sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+	l = sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
 	for (int i = 0; i < 3; i++)
 		u[i] = l > 0 ? u[i] / l : 1 / sqrt(3.0);
 }
@@ -452,7 +454,7 @@ int envelope_specular(const double chroma[3], double thr, double diffuse_l,
 	return 1;
 }
 
-/* ---- the band's light-colour diffuse ----
+/* ---- the band's light-colour diffuse and specular body colour ----
  *
  * Over a material the body diffuse varies (dye density, texture) while
  * the light-colour diffuse (surface scattering, grey) does not: the
@@ -460,7 +462,10 @@ int envelope_specular(const double chroma[3], double thr, double diffuse_l,
  * direction c that crosses the grey axis at g. A body-coloured share of
  * the specular left in D moves points along the same line, so g is not
  * biased by it. Fit the line (principal axis, trimmed), take its grey
- * crossing as every pixel's light diffuse. */
+ * crossing as every pixel's light diffuse. Its direction c is also the
+ * colour of a body-coloured specular (the same dye, in the dichromatic
+ * model), for the pixels too few of whose residuals rose above the noise
+ * to show it. */
 
 /* Trimmed refits, at BAND_TRIM x the RMS distance from the line. */
 #define BAND_REFITS 3
@@ -579,10 +584,72 @@ static int grey_crossing(const struct line *l, double *g, double *gap)
 	return 1;
 }
 
-void envelope_band(float *const diff[4], size_t np)
+/* The band's body colour: the line's direction as a unit-sum colour (no
+ * negative channel); 0 when it has no positive sum. */
+static int line_colour(const struct line *l, double c[3])
+{
+	double sum = 0;
+
+	for (int k = 0; k < 3; k++)
+		sum += l->u[k];
+	for (int k = 0; k < 3; k++)
+		c[k] = sum < 0 ? -l->u[k] : l->u[k];
+	sum = 0;
+	for (int k = 0; k < 3; k++) {
+		c[k] = c[k] > 0 ? c[k] : 0;
+		sum += c[k];
+	}
+	if (!(sum > 0))
+		return 0;
+	for (int k = 0; k < 3; k++)
+		c[k] /= sum;
+	return 1;
+}
+
+/* The share of a band's pixels whose own residuals measured a body
+ * colour (a plateau of saturation: no zero channel) that makes the
+ * band's specular body-coloured. A plateau needs directions that see a
+ * body-coloured lobe alone, which neither noise nor a grey lobe forms;
+ * a hue alone does not do (the noise of the samples above the threshold
+ * is tinted like the diffuse: up to a third of a grey-specular plastic's
+ * pixels find a hue, none a plateau). Measured on 32 x 32: grey-specular
+ * models 0-1 pixels in 1024, the weakest body lobe (a satin, 72
+ * directions, SNR 100) 10 %, twills all. */
+#define BAND_MEASURED 0.01
+
+static int measured_colour(double *const chroma[3], size_t i)
+{
+	return chroma[0][i] > 0 && chroma[1][i] > 0 && chroma[2][i] > 0;
+}
+
+/* Where the band's specular is body-coloured (BAND_MEASURED), the pixels
+ * whose residuals showed no hue (grey: too few above the noise) take the
+ * band's body colour bc; the others keep their own. */
+static void band_specular_colour(double *const chroma[3],
+                                 float *const colour[3], size_t np,
+                                 const double bc[3])
+{
+	size_t measured = 0;
+
+	for (size_t i = 0; i < np; i++)
+		measured += measured_colour(chroma, i);
+	if (measured < 2 || (double)measured < BAND_MEASURED * (double)np)
+		return;
+	for (size_t i = 0; i < np; i++) {
+		if (chroma[0][i] + chroma[1][i] + chroma[2][i] != 0)
+			continue;
+		for (int k = 0; k < 3; k++) {
+			chroma[k][i] = bc[k];
+			colour[k][i] = (float)bc[k];
+		}
+	}
+}
+
+void envelope_band(float *const diff[4], double *const chroma[3],
+                   float *const colour[3], size_t np)
 {
 	struct line l = {.u = {0.8, 0.5, 0.3}};
-	double g, gap, p[3];
+	double g, gap, p[3], bc[3];
 	size_t valid = 0;
 
 	for (size_t i = 0; i < np; i++)
@@ -612,4 +679,6 @@ void envelope_band(float *const diff[4], size_t np)
 		for (int k = 0; k < 3; k++)
 			diff[1 + k][i] = (float)(p[k] - ld);
 	}
+	if (line_colour(&l, bc))
+		band_specular_colour(chroma, colour, np, bc);
 }

@@ -1568,9 +1568,14 @@ static int compute_band(struct ctx *c, const struct band *b)
 	 * first input, channel and pixel), before this band is written */
 	for (int d = 0; !err && c->nonfinite && d < c->n; d++)
 		err = check_finite(c, b, d, c->msg, c->len);
-	/* the envelope's light-colour diffuse from the band's pixels */
-	if (!err && c->o->method == SEPARATE_ENVELOPE)
-		envelope_band(c->diff, (size_t)rows * (size_t)c->w);
+	/* the envelope's light-colour diffuse (and the specular's body
+	 * colour where a pixel's own showed none) from the band's pixels */
+	if (!err && c->o->method == SEPARATE_ENVELOPE) {
+		float *colour[3] = {c->colour, c->colour + c->stride,
+		                    c->colour + 2 * c->stride};
+		envelope_band(c->diff, c->kd, colour,
+		              (size_t)rows * (size_t)c->w);
+	}
 	if (!err)
 		err = work_run(direction_item, c, blocks * c->n, c->nth,
 		               4 * (size_t)c->brows * (size_t)c->w *
@@ -1672,8 +1677,9 @@ static void summary_method(const struct separate_opts *o, json_t *par)
 		return;
 	json_object_set_new(par, "color_split",
 	                    json_string("dichromatic (body colour from the "
-	                                "specular residuals, light-colour "
-	                                "diffuse from the band's line)"));
+	                                "specular residuals, else the "
+	                                "band's; light-colour diffuse from "
+	                                "the band's line)"));
 	json_object_set_new(par, "threshold",
 	                    json_string("envelope (median + k lower-side "
 	                                "1.4826 MAD of R+G+B, iterated)"));
