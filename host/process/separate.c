@@ -34,9 +34,6 @@
 #include <sys/mman.h>
 #include <sys/resource.h>
 #include <time.h>
-#ifdef __SSE2__
-#include <emmintrin.h>
-#endif
 
 #include <jansson.h>
 
@@ -327,6 +324,7 @@ struct ctx {
 	size_t stride; /* rows * w: floats per plane of a band */
 	int brows;     /* rows per block of the writing step */
 	int tile;      /* pixels per tile (at most TILE) */
+	int avx2;      /* 1: the kernels compiled for AVX2 (see "kernels") */
 	void *map;     /* one mapping holds bands and state */
 	size_t map_len;
 	/* the writing step's order: the next block of each direction (n) */
@@ -632,6 +630,90 @@ static void mark_nonfinite(struct ctx *c)
 	__atomic_store_n(&c->nonfinite, 1, __ATOMIC_RELAXED);
 }
 
+/* sepmath_dichro_solve on four pixels at a time, for the pixels [0, w & ~3)
+ * of a row whose samples are in g, b0, b1 (as doubles; overwritten with g
+ * and b[0..2]): the same operations in the same order, lane by lane, so
+ * the same bits; the selections are masks. GCC's vector extensions: two
+ * SSE2 registers per vector in the baseline build, one AVX register in
+ * the AVX2 kernels (see "kernels" below). GCC 12 does not vectorise the
+ * scalar loop (its selections become branches). Returns the pixels
+ * done. */
+typedef double v4d __attribute__((vector_size(32)));
+typedef double v4du __attribute__((vector_size(32), aligned(8)));
+typedef long long v4l __attribute__((vector_size(32)));
+/* unaligned load and store; a lane of m set: a, else b (macros: a
+ * function returning a vector warns of the AVX ABI in the baseline) */
+#define LD4(p) (*(const v4du *)(p))
+#define ST4(p, v) (*(v4du *)(p) = (v))
+#define SEL4(m, a, b) ((v4d)(((m) & (v4l)(a)) | (~(m) & (v4l)(b))))
+
+static inline size_t dichro_solve_v4(const double *k0, const double *k1,
+                                     const double *k2, const double *k3,
+                                     const double *k4, const double *k5,
+                                     const double *k6, size_t w, double *g,
+                                     double *b0, double *b1, double *b2)
+{
+	const v4d zero = {0, 0, 0, 0}, three = {3.0, 3.0, 3.0, 3.0};
+	size_t x;
+
+	for (x = 0; x + 4 <= w; x += 4) {
+		v4d c0 = LD4(k0 + x), c1 = LD4(k1 + x), c2 = LD4(k2 + x),
+		    uc = LD4(k3 + x), cc = LD4(k4 + x), det = LD4(k5 + x);
+		v4l grey = LD4(k6 + x) != zero;
+		v4d v0 = LD4(g + x), v1 = LD4(b0 + x), v2 = LD4(b1 + x);
+		v4d uv = v0 + v1 + v2;
+		v4d cv = c0 * v0 + c1 * v1 + c2 * v2;
+		v4d a = (cc * uv - uc * cv) / det;
+		v4d b = (three * cv - uc * uv) / det;
+		v4d u3 = uv / three, q = cv / cc;
+		v4d a1 = SEL4(uv > zero, u3, zero);
+		v4d w2 = SEL4(cv > zero, q, zero);
+		v4d e0 = v0 - a1, e1 = v1 - a1, e2 = v2 - a1;
+		v4d f0 = v0 - w2 * c0, f1 = v1 - w2 * c1, f2 = v2 - w2 * c2;
+		v4d r1 = e0 * e0 + e1 * e1 + e2 * e2;
+		v4d r2 = f0 * f0 + f1 * f1 + f2 * f2;
+		v4l edge = (a < zero) | (b < zero), first = r1 <= r2;
+		v4d wv;
+		a = SEL4(edge, SEL4(first, a1, zero), a);
+		b = SEL4(edge, SEL4(first, zero, w2), b);
+		wv = SEL4(grey, zero, b);
+		ST4(g + x, SEL4(grey, u3, a));
+		ST4(b0 + x, wv * c0);
+		ST4(b1 + x, wv * c1);
+		ST4(b2 + x, wv * c2);
+	}
+	return x;
+}
+
+/* The dichromatic split of the samples p0, p1, p2 [0, n) with the
+ * pixels' constants k[0..6][0, n) into g, b0..b2. */
+static inline void dichro_split_line(const double *const k[7],
+                                     const float *restrict p0,
+                                     const float *restrict p1,
+                                     const float *restrict p2, size_t n,
+                                     double *restrict g, double *restrict b0,
+                                     double *restrict b1, double *restrict b2)
+{
+	size_t x;
+
+	for (x = 0; x < n; x++) {
+		g[x] = p0[x];
+		b0[x] = p1[x];
+		b1[x] = p2[x];
+	}
+	x = dichro_solve_v4(k[0], k[1], k[2], k[3], k[4], k[5], k[6], n, g,
+	                    b0, b1, b2);
+	for (; x < n; x++) {
+		double w;
+		sepmath_dichro_solve(k[0][x], k[1][x], k[2][x], k[3][x],
+		                     k[4][x], k[5][x], k[6][x], g[x], b0[x],
+		                     b1[x], &g[x], &w);
+		b0[x] = w * k[0][x];
+		b1[x] = w * k[1][x];
+		b2[x] = w * k[2][x];
+	}
+}
+
 /* The min-RGB split of the samples p0, p1, p2 [0, n) into g, b0..b2. */
 static inline void split_minrgb_line(const float *p0, const float *p1,
                                      const float *p2, size_t n, double *g,
@@ -663,17 +745,11 @@ static void tile_split(struct ctx *c, const struct band *b, int r, int x0,
 		bad |= nonfinite_line(p0, nx) | nonfinite_line(p1, nx) |
 		       nonfinite_line(p2, nx);
 		if (c->o->split == SEPARATE_DICHROMATIC) {
-			for (int x = 0; x < nx; x++) {
-				double w;
-				sepmath_dichro_solve(t->k[0][x], t->k[1][x],
-				                     t->k[2][x], t->k[3][x],
-				                     t->k[4][x], t->k[5][x],
-				                     t->k[6][x], p0[x], p1[x],
-				                     p2[x], &g[x], &w);
-				b0[x] = w * t->k[0][x];
-				b1[x] = w * t->k[1][x];
-				b2[x] = w * t->k[2][x];
-			}
+			const double *k[7] = {t->k[0], t->k[1], t->k[2],
+			                      t->k[3], t->k[4], t->k[5],
+			                      t->k[6]};
+			dichro_split_line(k, p0, p1, p2, (size_t)nx, g, b0, b1,
+			                  b2);
 			continue;
 		}
 		split_minrgb_line(p0, p1, p2, (size_t)nx, g, b0, b1, b2);
@@ -849,6 +925,37 @@ static void row_envelope(struct ctx *c, const struct band *b, int r,
 	}
 }
 
+/* ---- kernels ---- */
+
+/* The per-pixel loops (row_tiles and the writing step's rows) compiled a
+ * second time for AVX2, chosen at run time where the CPU has it: the
+ * loops over pixels and directions vectorise four doubles wide instead
+ * of two. Every operation is the same IEEE operation in the same order
+ * (no FMA: contraction is off in ISO C, and the target adds no FMA), so
+ * the outputs are the same bits on either path; host.separate_identity
+ * runs both (separate_opts.portable). */
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#define KERNEL_AVX2 __attribute__((target("avx2"), flatten))
+
+static int cpu_avx2(void)
+{
+	__builtin_cpu_init();
+	return __builtin_cpu_supports("avx2");
+}
+#else
+#define KERNEL_AVX2
+static int cpu_avx2(void)
+{
+	return 0;
+}
+#endif
+
+static void KERNEL_AVX2 row_tiles_avx2(struct ctx *c, const struct band *b,
+                                       int r, double *scratch)
+{
+	row_tiles(c, b, r, scratch);
+}
+
 static int pixel_row(void *arg, int r, void *scratch, char *msg, size_t len)
 {
 	struct ctx *c = arg;
@@ -857,91 +964,14 @@ static int pixel_row(void *arg, int r, void *scratch, char *msg, size_t len)
 	(void)len;
 	if (c->o->method == SEPARATE_ENVELOPE)
 		row_envelope(c, c->cur, r, scratch);
+	else if (c->avx2)
+		row_tiles_avx2(c, c->cur, r, scratch);
 	else
 		row_tiles(c, c->cur, r, scratch);
 	return OGM_OK;
 }
 
 /* ---- stage 3: the band's rows of every output ---- */
-
-#ifdef __SSE2__
-/* sepmath_dichro_solve on two pixels at a time, for the pixels [0, w & ~1) of a
- * row whose samples are in g, b0, b1 (as doubles; overwritten with g and
- * b[0..2]): the same operations in the same order, lane by lane, so the
- * same bits; the selections are masks. GCC 12 does not vectorise the
- * scalar loop (its selections become branches). Returns the pixels
- * done. */
-static inline __m128d sel_pd(__m128d m, __m128d a, __m128d b)
-{
-	return _mm_or_pd(_mm_and_pd(m, a), _mm_andnot_pd(m, b));
-}
-
-static size_t dichro_solve_sse2(const double *k0, const double *k1,
-                                const double *k2, const double *k3,
-                                const double *k4, const double *k5,
-                                const double *k6, size_t w, double *g,
-                                double *b0, double *b1, double *b2)
-{
-	const __m128d zero = _mm_setzero_pd(), three = _mm_set1_pd(3.0);
-	size_t x;
-
-	for (x = 0; x + 2 <= w; x += 2) {
-		__m128d c0 = _mm_loadu_pd(k0 + x), c1 = _mm_loadu_pd(k1 + x),
-		        c2 = _mm_loadu_pd(k2 + x), uc = _mm_loadu_pd(k3 + x),
-		        cc = _mm_loadu_pd(k4 + x), det = _mm_loadu_pd(k5 + x),
-		        grey = _mm_cmpneq_pd(_mm_loadu_pd(k6 + x), zero);
-		__m128d v0 = _mm_loadu_pd(g + x), v1 = _mm_loadu_pd(b0 + x),
-		        v2 = _mm_loadu_pd(b1 + x);
-		__m128d uv = _mm_add_pd(_mm_add_pd(v0, v1), v2);
-		__m128d cv = _mm_add_pd(
-		        _mm_add_pd(_mm_mul_pd(c0, v0), _mm_mul_pd(c1, v1)),
-		        _mm_mul_pd(c2, v2));
-		__m128d a = _mm_div_pd(
-		        _mm_sub_pd(_mm_mul_pd(cc, uv), _mm_mul_pd(uc, cv)),
-		        det);
-		__m128d b = _mm_div_pd(
-		        _mm_sub_pd(_mm_mul_pd(three, cv), _mm_mul_pd(uc, uv)),
-		        det);
-		__m128d u3 = _mm_div_pd(uv, three), q = _mm_div_pd(cv, cc);
-		__m128d a1 = sel_pd(_mm_cmpgt_pd(uv, zero), u3, zero);
-		__m128d w2 = sel_pd(_mm_cmpgt_pd(cv, zero), q, zero);
-		__m128d e0 = _mm_sub_pd(v0, a1), e1 = _mm_sub_pd(v1, a1),
-		        e2 = _mm_sub_pd(v2, a1);
-		__m128d f0 = _mm_sub_pd(v0, _mm_mul_pd(w2, c0)),
-		        f1 = _mm_sub_pd(v1, _mm_mul_pd(w2, c1)),
-		        f2 = _mm_sub_pd(v2, _mm_mul_pd(w2, c2));
-		__m128d r1 = _mm_add_pd(
-		        _mm_add_pd(_mm_mul_pd(e0, e0), _mm_mul_pd(e1, e1)),
-		        _mm_mul_pd(e2, e2));
-		__m128d r2 = _mm_add_pd(
-		        _mm_add_pd(_mm_mul_pd(f0, f0), _mm_mul_pd(f1, f1)),
-		        _mm_mul_pd(f2, f2));
-		__m128d edge =
-		        _mm_or_pd(_mm_cmplt_pd(a, zero), _mm_cmplt_pd(b, zero));
-		__m128d first = _mm_cmple_pd(r1, r2);
-		__m128d wv;
-		a = sel_pd(edge, sel_pd(first, a1, zero), a);
-		b = sel_pd(edge, sel_pd(first, zero, w2), b);
-		wv = sel_pd(grey, zero, b);
-		_mm_storeu_pd(g + x, sel_pd(grey, u3, a));
-		_mm_storeu_pd(b0 + x, _mm_mul_pd(wv, c0));
-		_mm_storeu_pd(b1 + x, _mm_mul_pd(wv, c1));
-		_mm_storeu_pd(b2 + x, _mm_mul_pd(wv, c2));
-	}
-	return x;
-}
-#else
-static size_t dichro_solve_sse2(const double *k0, const double *k1,
-                                const double *k2, const double *k3,
-                                const double *k4, const double *k5,
-                                const double *k6, size_t w, double *g,
-                                double *b0, double *b1, double *b2)
-{
-	(void)k0, (void)k1, (void)k2, (void)k3, (void)k4, (void)k5, (void)k6;
-	(void)w, (void)g, (void)b0, (void)b1, (void)b2;
-	return 0; /* the scalar loop does every pixel */
-}
-#endif
 
 /* Every sample of row r of direction d split: g, b[0..2] into sp (4 w
  * doubles), in a loop that vectorises. */
@@ -956,31 +986,10 @@ static void split_row(const struct ctx *c, const struct band *b, int d, int r,
 	                 *restrict b1 = sp + 2 * w, *restrict b2 = sp + 3 * w;
 
 	if (c->o->split == SEPARATE_DICHROMATIC) {
-		const double *restrict k0 = c->kd[0] + o,
-		                       *restrict k1 = c->kd[1] + o,
-		                       *restrict k2 = c->kd[2] + o,
-		                       *restrict k3 = c->kd[3] + o,
-		                       *restrict k4 = c->kd[4] + o,
-		                       *restrict k5 = c->kd[5] + o,
-		                       *restrict k6 = c->kd[6] + o;
-		size_t x = 0;
-		for (x = 0; x < w; x++) {
-			g[x] = p0[x];
-			b0[x] = p1[x];
-			b1[x] = p2[x];
-		}
-		x = dichro_solve_sse2(k0, k1, k2, k3, k4, k5, k6, w, g, b0, b1,
-		                      b2);
-		for (; x < w; x++) {
-			double gv, wv;
-			sepmath_dichro_solve(k0[x], k1[x], k2[x], k3[x], k4[x],
-			                     k5[x], k6[x], g[x], b0[x], b1[x],
-			                     &gv, &wv);
-			g[x] = gv;
-			b0[x] = wv * k0[x];
-			b1[x] = wv * k1[x];
-			b2[x] = wv * k2[x];
-		}
+		const double *k[7];
+		for (int i = 0; i < 7; i++)
+			k[i] = c->kd[i] + o;
+		dichro_split_line(k, p0, p1, p2, w, g, b0, b1, b2);
 		return;
 	}
 	split_minrgb_line(p0, p1, p2, w, g, b0, b1, b2);
@@ -1046,6 +1055,28 @@ static void specular_row(const struct ctx *c, const struct band *b, int d,
 	acc[6] = a6;
 	nspec[0] = n0;
 	nspec[1] = n1;
+}
+
+/* specular_row on rows [r0, r1) of direction d into the block's planes
+ * ol, ob[3]. */
+static void specular_rows(const struct ctx *c, const struct band *b, int d,
+                          int r0, int r1, float *ol, float *const ob[3],
+                          double *sp, double acc[7], long long nspec[2])
+{
+	for (int r = r0; r < r1; r++) {
+		size_t o = (size_t)(r - r0) * (size_t)c->w;
+		float *obr[3] = {ob[0] + o, ob[1] + o, ob[2] + o};
+		specular_row(c, b, d, r, ol + o, obr, sp, acc, nspec);
+	}
+}
+
+static void KERNEL_AVX2 specular_rows_avx2(const struct ctx *c,
+                                           const struct band *b, int d,
+                                           int r0, int r1, float *ol,
+                                           float *const ob[3], double *sp,
+                                           double acc[7], long long nspec[2])
+{
+	specular_rows(c, b, d, r0, r1, ol, ob, sp, acc, nspec);
 }
 
 /* The envelope method's specular of row r of direction d
@@ -1123,14 +1154,14 @@ static int block_item(struct ctx *c, int d, int r0, int r1, void *scratch,
 	memcpy(acc, st->acc, sizeof(acc));
 	for (int k = 0; k < 3; k++)
 		ob[k] = ol + (size_t)(1 + k) * np;
-	for (int r = r0; r < r1; r++) {
+	if (c->o->method != SEPARATE_ENVELOPE && c->avx2)
+		specular_rows_avx2(c, b, d, r0, r1, ol, ob, sp, acc, nspec);
+	else if (c->o->method != SEPARATE_ENVELOPE)
+		specular_rows(c, b, d, r0, r1, ol, ob, sp, acc, nspec);
+	for (int r = r0; r < r1 && c->o->method == SEPARATE_ENVELOPE; r++) {
 		size_t o = (size_t)(r - r0) * w;
 		float *obr[3] = {ob[0] + o, ob[1] + o, ob[2] + o};
-		if (c->o->method == SEPARATE_ENVELOPE)
-			specular_row_envelope(c, b, d, r, ol + o, obr, acc,
-			                      nspec);
-		else
-			specular_row(c, b, d, r, ol + o, obr, sp, acc, nspec);
+		specular_row_envelope(c, b, d, r, ol + o, obr, acc, nspec);
 	}
 	memcpy(st->acc, acc, sizeof(acc));
 	st->nspec[0] = nspec[0];
@@ -1793,6 +1824,7 @@ int separate_run(const char *in, const char *out, const struct separate_opts *o,
 	c.msg[0] = 0;
 	c.tmp = c.od.tmp;
 	c.nth = readpool_threads(o->threads);
+	c.avx2 = !o->portable && cpu_avx2();
 	if (!(o->k >= -10 && o->k <= 100) || !(o->grey_tol >= 0))
 		return cfail(&c, OGM_ERR_INVAL, "bad threshold parameters");
 	if ((err = ogm_outdir_check(&c.od, "separate", out, &in, 1,

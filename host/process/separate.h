@@ -60,6 +60,8 @@ struct separate_opts {
 	int band_rows;     /* rows per band (0: as many as the budget
 	                      allows); tests force small bands with it */
 	int overwrite;     /* allow a non-empty OUT (replaced at the end) */
+	int portable;      /* 1: the baseline kernels even where the CPU has
+	                      AVX2 (the same bits; tests run both) */
 	int no_verify;     /* skip checking the inputs against the capture
 	                      dataset's manifest (sizes, SHA-256) */
 	enum ogm_exr_compression compression; /* of the outputs (RLE) */
