@@ -750,7 +750,7 @@ static void exact_compare(const struct separate_opts *o, const struct set *s,
  * widths that leave a partial tile, one- and three-row bands, 1 and 2
  * threads; 280 directions (tiles narrower than 32 pixels, 37 = 28 + 9);
  * 160 x 120 in one band of two blocks of the writing step (103 + 17 rows
- * of 16384 pixels at most). */
+ * of 16384 pixels at most); the baseline and the AVX2 kernels. */
 static void test_identity(void)
 {
 	static const int sizes[][3] = {{45, 4, 40},
@@ -791,6 +791,9 @@ static void test_identity(void)
 			if (m == names + 2)
 				o.k = 2.0;
 			o.threads = 1 + (m + (int)k) % 2;
+			/* the baseline kernels in half the cases (the
+			 * others: AVX2 where the CPU has it) */
+			o.portable = (m / 2 + (int)k) % 2;
 			o.band_rows = sizes[k][0] * sizes[k][1] > 16384
 			                      ? 0
 			                      : 1 + 2 * (m % 2);
@@ -799,9 +802,10 @@ static void test_identity(void)
 			CHECK_EQ(run(&o, in, out), OGM_OK);
 			exact_run(&o, &s, &e);
 			exact_compare(&o, &s, &e, out);
-			printf("  %-24s %dx%d N=%d k=%g threads %d: compared\n",
+			printf("  %-24s %dx%d N=%d k=%g threads %d%s: "
+			       "compared\n",
 			       separate_method_name(&o), s.w, s.h, s.n, o.k,
-			       o.threads);
+			       o.threads, o.portable ? " baseline" : "");
 			free(e.ld);
 			free(e.bd);
 			free(e.col);
