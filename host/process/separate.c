@@ -170,19 +170,15 @@ static inline void split_with(const struct separate_opts *o,
 		split_minrgb(v, g, b);
 }
 
-/* Center and spread of s[0..n-1] for the chosen threshold; tmp: n doubles
- * of scratch (s is not modified). */
+/* Center and spread of s[0..n-1] for the chosen threshold; tmp: 2n
+ * doubles of scratch (s is not modified). */
 static void center_spread(const struct separate_opts *o, const double *s, int n,
                           double *tmp, double *center, double *spread)
 {
 	if (o->threshold == SEPARATE_MEDIAN_MAD) {
-		double m;
-		memcpy(tmp, s, (size_t)n * sizeof(*s));
-		m = sepmath_median(tmp, n);
-		for (int i = 0; i < n; i++)
-			tmp[i] = fabs(s[i] - m);
-		*center = m;
-		*spread = SEPMATH_MAD_SCALE * sepmath_median(tmp, n);
+		double mad;
+		sepmath_median_mad(s, n, tmp, center, &mad);
+		*spread = SEPMATH_MAD_SCALE * mad;
 	} else {
 		double sum = 0, ss = 0, mu;
 		for (int i = 0; i < n; i++)
@@ -701,8 +697,8 @@ static inline void dichro_split_line(const double *const k[7],
 		b0[x] = p1[x];
 		b1[x] = p2[x];
 	}
-	x = dichro_solve_v4(k[0], k[1], k[2], k[3], k[4], k[5], k[6], n, g,
-	                    b0, b1, b2);
+	x = dichro_solve_v4(k[0], k[1], k[2], k[3], k[4], k[5], k[6], n, g, b0,
+	                    b1, b2);
 	for (; x < n; x++) {
 		double w;
 		sepmath_dichro_solve(k[0][x], k[1][x], k[2][x], k[3][x],
@@ -759,7 +755,7 @@ static void tile_split(struct ctx *c, const struct band *b, int r, int x0,
 }
 
 /* Thresholds of the tile's pixels (center + k spread of both parts) by
- * median-mad: each pixel's samples gathered from the cache; work: 3N
+ * median-mad: each pixel's samples gathered from the cache; work: 4N
  * doubles. */
 static void tile_thresholds_mad(struct ctx *c, size_t o, int nx,
                                 const double *cache, double *work)
@@ -872,7 +868,7 @@ static void tile_diffuse(struct ctx *c, size_t o, int nx, struct tile *t,
 }
 
 /* Row r of the band, tile by tile; scratch: the cache (N x TILE x 4
- * doubles), then 3N doubles of work. */
+ * doubles), then 4N doubles of work. */
 static void row_tiles(struct ctx *c, const struct band *b, int r,
                       double *scratch)
 {
@@ -1071,8 +1067,8 @@ static void specular_rows(const struct ctx *c, const struct band *b, int d,
 }
 
 static void KERNEL_AVX2 specular_rows_avx2(const struct ctx *c,
-                                           const struct band *b, int d,
-                                           int r0, int r1, float *ol,
+                                           const struct band *b, int d, int r0,
+                                           int r1, float *ol,
                                            float *const ob[3], double *sp,
                                            double acc[7], long long nspec[2])
 {
@@ -1545,7 +1541,7 @@ static int compute_band(struct ctx *c, const struct band *b)
 	int rows = b->y1 - b->y0;
 	/* the tiles' (row_tiles); the envelope's 3N floats and 4N doubles
 	 * (row_envelope) are less */
-	size_t pixel_scratch = (4 * TILE + 3) * (size_t)c->n * sizeof(double);
+	size_t pixel_scratch = (4 * TILE + 4) * (size_t)c->n * sizeof(double);
 	int err;
 
 	int blocks = (rows + c->brows - 1) / c->brows;

@@ -1,5 +1,9 @@
-/* sepmath.c - quickselects and median for the separation methods
+/* sepmath.c - quickselects, median and MAD for the separation methods
  * (see sepmath.h) */
+#include <math.h>
+#include <stdint.h>
+#include <string.h>
+
 #include "process/sepmath.h"
 
 /* k-th smallest of a[0..n-1] (reorders a); Hoare's quickselect. */
@@ -116,4 +120,210 @@ double sepmath_median(double *a, int n)
 	for (int i = 1; i < n / 2; i++)
 		lo = a[i] > lo ? a[i] : lo;
 	return 0.5 * (lo + hi);
+}
+
+/* ---- median and MAD by a vectorised three-way partition ---- */
+
+/* Insertion sort of a[0..n-1] (n small). */
+static void sort_small(double *a, int n)
+{
+	for (int i = 1; i < n; i++) {
+		double x = a[i];
+		int j = i - 1;
+		for (; j >= 0 && a[j] > x; j--)
+			a[j + 1] = a[j];
+		a[j + 1] = x;
+	}
+}
+
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#include <immintrin.h>
+
+/* The 32-bit lanes that move the doubles of a 4-bit mask to the front. */
+static const int32_t pack4[16][8] = {
+        {0, 1, 0, 1, 0, 1, 0, 1}, {0, 1, 0, 1, 0, 1, 0, 1},
+        {2, 3, 0, 1, 0, 1, 0, 1}, {0, 1, 2, 3, 0, 1, 0, 1},
+        {4, 5, 0, 1, 0, 1, 0, 1}, {0, 1, 4, 5, 0, 1, 0, 1},
+        {2, 3, 4, 5, 0, 1, 0, 1}, {0, 1, 2, 3, 4, 5, 0, 1},
+        {6, 7, 0, 1, 0, 1, 0, 1}, {0, 1, 6, 7, 0, 1, 0, 1},
+        {2, 3, 6, 7, 0, 1, 0, 1}, {0, 1, 2, 3, 6, 7, 0, 1},
+        {4, 5, 6, 7, 0, 1, 0, 1}, {0, 1, 4, 5, 6, 7, 0, 1},
+        {2, 3, 4, 5, 6, 7, 0, 1}, {0, 1, 2, 3, 4, 5, 6, 7}};
+
+#define AVX2 __attribute__((target("avx2")))
+
+/* v(x): x, or |x - m| when dev (m broadcast in mv). */
+static inline AVX2 __m256d dev4(__m256d x, int dev, __m256d mv)
+{
+	const __m256d sign = _mm256_set1_pd(-0.0);
+	return dev ? _mm256_andnot_pd(sign, _mm256_sub_pd(x, mv)) : x;
+}
+
+/* One pass over a[0, n) (v applied when dev): the values below p packed
+ * into lo, those above into hi (lo may be a itself: it is written behind
+ * the reading); the counts into *nl, *nh; returns nonzero on a NaN. */
+static AVX2 int split3(const double *a, int n, int dev, double m, double p,
+                       double *lo, double *hi, int *nl, int *nh)
+{
+	__m256d pv = _mm256_set1_pd(p), mv = _mm256_set1_pd(m), nan;
+	int l = 0, h = 0, i = 0, bad = 0;
+
+	nan = _mm256_setzero_pd();
+	for (; i + 4 <= n; i += 4) {
+		__m256d v = dev4(_mm256_loadu_pd(a + i), dev, mv);
+		int ml = _mm256_movemask_pd(_mm256_cmp_pd(v, pv, _CMP_LT_OQ));
+		int mh = _mm256_movemask_pd(_mm256_cmp_pd(v, pv, _CMP_GT_OQ));
+		__m256i iv = _mm256_castpd_si256(v);
+		nan = _mm256_or_pd(nan, _mm256_cmp_pd(v, v, _CMP_UNORD_Q));
+		_mm256_storeu_si256(
+		        (__m256i *)(lo + l),
+		        _mm256_permutevar8x32_epi32(
+		                iv, _mm256_loadu_si256(
+		                            (const __m256i *)pack4[ml])));
+		_mm256_storeu_si256(
+		        (__m256i *)(hi + h),
+		        _mm256_permutevar8x32_epi32(
+		                iv, _mm256_loadu_si256(
+		                            (const __m256i *)pack4[mh])));
+		l += __builtin_popcount((unsigned)ml);
+		h += __builtin_popcount((unsigned)mh);
+	}
+	bad = _mm256_movemask_pd(nan);
+	for (; i < n; i++) {
+		double x = dev ? fabs(a[i] - m) : a[i];
+		lo[l] = x;
+		l += x < p;
+		hi[h] = x;
+		h += x > p;
+		bad |= x != x;
+	}
+	*nl = l;
+	*nh = h;
+	return bad;
+}
+
+/* The k-th smallest of v(s[0, n)) (s not modified; tmp: 2n doubles), or
+ * NaN with *bad set when the values hold a NaN. Three-way partitions
+ * around the median of three, out of place: each pass keeps the side
+ * holding rank k (lows compacted where they were read, highs into the
+ * other half of tmp) and ends when k falls among the values equal to the
+ * pivot; below 17 values an insertion sort. */
+static AVX2 double select_avx2(const double *s, int n, int k, int dev, double m,
+                               double *tmp, int *bad)
+{
+	double *buf[2] = {tmp, tmp + n};
+	const double *a = s;
+	int in = 0; /* a is buf[in] after the first pass */
+
+	for (int pass = 0;; pass++) {
+		double x0, x1, x2, p, t[16];
+		int nl, nh, lo;
+		if (n <= 16 || pass == 64) {
+			double *c = n <= 16 ? t : buf[in ^ 1];
+			for (int i = 0; i < n; i++)
+				c[i] = dev && !pass ? fabs(a[i] - m) : a[i];
+			if (n > 16)
+				return sepmath_select(c, n, k);
+			sort_small(c, n);
+			return c[k];
+		}
+		x0 = dev && !pass ? fabs(a[0] - m) : a[0];
+		x1 = dev && !pass ? fabs(a[n / 2] - m) : a[n / 2];
+		x2 = dev && !pass ? fabs(a[n - 1] - m) : a[n - 1];
+		p = x0 < x1 ? (x1 < x2   ? x1
+		               : x0 < x2 ? x2
+		                         : x0)
+		            : (x0 < x2   ? x0
+		               : x1 < x2 ? x2
+		                         : x1);
+		lo = pass ? in : 0;
+		if (split3(a, n, dev && !pass, m, p, buf[lo], buf[lo ^ 1], &nl,
+		           &nh)) {
+			*bad = 1;
+			return NAN;
+		}
+		if (k < nl) {
+			a = buf[lo];
+			in = lo;
+			n = nl;
+		} else if (k >= n - nh) {
+			k -= n - nh;
+			a = buf[lo ^ 1];
+			in = lo ^ 1;
+			n = nh;
+		} else {
+			return p;
+		}
+	}
+}
+
+/* The median of v(s[0, n)) as sepmath_median gives it: rank n/2, and for
+ * even n the mean with rank n/2 - 1 (the largest value below rank n/2,
+ * or that value itself when it repeats). */
+static AVX2 double median_avx2(const double *s, int n, int dev, double m,
+                               double *tmp, int *bad)
+{
+	double hi = select_avx2(s, n, n / 2, dev, m, tmp, bad), lo, l4[4];
+	__m256d hv = _mm256_set1_pd(hi), mv = _mm256_set1_pd(m);
+	__m256d ninf = _mm256_set1_pd(-INFINITY), lv = ninf;
+	int below = 0, i = 0;
+
+	if (*bad || n % 2)
+		return hi;
+	for (; i + 4 <= n; i += 4) {
+		__m256d v = dev4(_mm256_loadu_pd(s + i), dev, mv);
+		__m256d lt = _mm256_cmp_pd(v, hv, _CMP_LT_OQ);
+		lv = _mm256_max_pd(lv, _mm256_blendv_pd(ninf, v, lt));
+		below += __builtin_popcount((unsigned)_mm256_movemask_pd(lt));
+	}
+	_mm256_storeu_pd(l4, lv);
+	lo = l4[0];
+	for (int j = 1; j < 4; j++)
+		lo = l4[j] > lo ? l4[j] : lo;
+	for (; i < n; i++) {
+		double x = dev ? fabs(s[i] - m) : s[i];
+		below += x < hi;
+		lo = x < hi && x > lo ? x : lo;
+	}
+	return 0.5 * ((below >= n / 2 ? lo : hi) + hi);
+}
+
+static int cpu_avx2(void)
+{
+	__builtin_cpu_init();
+	return __builtin_cpu_supports("avx2");
+}
+#else
+static double median_avx2(const double *s, int n, int dev, double m,
+                          double *tmp, int *bad)
+{
+	(void)s, (void)n, (void)dev, (void)m, (void)tmp;
+	*bad = 1;
+	return 0;
+}
+
+static int cpu_avx2(void)
+{
+	return 0;
+}
+#endif
+
+void sepmath_median_mad(const double *s, int n, double *tmp, double *median,
+                        double *mad)
+{
+	/* below 32 values the scalar selections are as fast */
+	int bad = n < 32 || !cpu_avx2();
+
+	if (!bad)
+		*median = median_avx2(s, n, 0, 0.0, tmp, &bad);
+	if (!bad)
+		*mad = median_avx2(s, n, 1, *median, tmp, &bad);
+	if (!bad)
+		return;
+	/* the scalar selections (also for a NaN, whose result is theirs) */
+	memcpy(tmp, s, (size_t)n * sizeof(*s));
+	*median = sepmath_median(tmp, n);
+	for (int i = 0; i < n; i++)
+		tmp[i] = fabs(s[i] - *median);
+	*mad = sepmath_median(tmp, n);
 }

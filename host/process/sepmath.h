@@ -18,6 +18,15 @@ double sepmath_select(double *a, int n, int k);
  * predictor cannot guess): a[0..n/2-1] <= a[n/2] afterwards, but not in
  * sepmath_select's order. */
 double sepmath_median(double *a, int n);
+/* The median of s[0..n-1] into *median and the median of |s[i] - *median|
+ * (the unscaled MAD) into *mad: the values sepmath_median gives (an order
+ * statistic is one value whatever the algorithm); s is not modified,
+ * tmp: 2n doubles of scratch. Where the CPU has AVX2 (and n >= 32), by
+ * three-way partitions four values at a time, out of place, with no
+ * branch on a comparison: 2x faster at N = 648; else, or when a value
+ * is NaN, by sepmath_median. */
+void sepmath_median_mad(const double *s, int n, double *tmp, double *median,
+                        double *mad);
 
 /* The dichromatic split (docs/separation.md section 1): argmin over
  * a, b >= 0 of |v - a (1,1,1) - b c|^2 for a body colour c (unit sum, or

@@ -45,6 +45,7 @@ target_link_libraries(test_separate PRIVATE ogm_host)
 add_test(NAME host.separate_reference COMMAND test_separate reference)
 add_test(NAME host.separate_identity COMMAND test_separate identity)
 add_test(NAME host.separate_edge COMMAND test_separate edge)
+add_test(NAME host.separate_median COMMAND test_separate median)
 add_test(NAME host.separate_bad COMMAND test_separate bad $<TARGET_FILE:ogm>)
 
 # E: plan files, rig geometry and ordering (pure functions).

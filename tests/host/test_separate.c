@@ -5,6 +5,7 @@
  *   test_separate identity    every method: the engine's outputs bit for
  *                             bit those of separate_pixel() run pixel by
  *                             pixel on the whole data in memory
+ *   test_separate median      sepmath_median_mad against sorted arrays
  *   test_separate edge        N = 1, constant (sd = 0) and all-zero pixels;
  *                             the same bytes for any thread count and band
  *   test_separate bad [OGM]   every bad input: exact code, nothing written;
@@ -34,6 +35,7 @@
 #include "ogm_err.h"
 #include "process/envelope.h" // envelope_specular, envelope_band
 #include "process/separate.h"
+#include "process/sepmath.h" // sepmath_median_mad
 #include "../check.h"
 
 static char root[256];
@@ -1231,6 +1233,67 @@ static void test_bad(const char *ogm)
 	set_free(&s);
 }
 
+/* ---- median and MAD against qsort ---- */
+
+static double sorted_median(double *a, int n)
+{
+	qsort(a, (size_t)n, sizeof(*a), cmp_double);
+	return n % 2 ? a[n / 2] : 0.5 * (a[n / 2 - 1] + a[n / 2]);
+}
+
+/* sepmath_median_mad (the vectorised partitions where the CPU has AVX2)
+ * equals the median and MAD of the sorted values, for n = 1..1400 and
+ * data with many equal values, signed zeros and outliers; a NaN gives
+ * what the scalar selections give. */
+static void test_median(void)
+{
+	enum { MAXN = 1400 };
+	double *s = malloc(MAXN * sizeof(double)),
+	       *t = malloc(MAXN * sizeof(double));
+	double *tmp = malloc(2 * MAXN * sizeof(double));
+	int bad = 0;
+
+	for (int it = 0; it < 6000; it++) {
+		int n = 1 + (int)(urand() * (it % 3 ? MAXN : 80)),
+		    kind = it % 4;
+		double m, mad, m2, mad2;
+		for (int i = 0; i < n; i++) {
+			double x = 1 + 0.1 * (urand() + urand() - 1);
+			x += urand() < 0.1 ? 5 * urand() : 0;
+			if (kind == 1)
+				x = floor(x * 8) / 8;
+			if (kind == 2)
+				x = (double)(int)(urand() * 3);
+			if (kind == 3)
+				x = (urand() < 0.5 ? -1 : 1) *
+				    floor(urand() * 4) * 0.5;
+			s[i] = x;
+		}
+		sepmath_median_mad(s, n, tmp, &m, &mad);
+		memcpy(t, s, (size_t)n * sizeof(*s));
+		m2 = sorted_median(t, n);
+		for (int i = 0; i < n; i++)
+			t[i] = fabs(s[i] - m2);
+		mad2 = sorted_median(t, n);
+		bad += !(m == m2) || !(mad == mad2);
+	}
+	CHECK_EQ(bad, 0);
+	for (int i = 0; i < 300; i++)
+		s[i] = i % 7;
+	s[150] = NAN;
+	{
+		double m, mad, ms;
+		sepmath_median_mad(s, 300, tmp, &m, &mad);
+		memcpy(t, s, 300 * sizeof(*s));
+		ms = sepmath_median(t, 300);
+		CHECK(m == ms || (isnan(m) && isnan(ms)));
+	}
+	printf("  median and MAD: 6000 arrays compared\n");
+	free(s);
+	free(t);
+	free(tmp);
+}
+
 int main(int argc, char **argv)
 {
 	const char *mode = argc > 1 ? argv[1] : "reference";
@@ -1244,6 +1307,8 @@ int main(int argc, char **argv)
 		test_identity();
 	else if (!strcmp(mode, "edge"))
 		test_edge();
+	else if (!strcmp(mode, "median"))
+		test_median();
 	else if (!strcmp(mode, "bad"))
 		test_bad(argc > 2 ? argv[2] : NULL);
 	else
