@@ -23,8 +23,8 @@ double sepmath_median(double *a, int n);
  * statistic is one value whatever the algorithm); s is not modified,
  * tmp: 2n doubles of scratch. Where the CPU has AVX2 (and n >= 32), by
  * three-way partitions four values at a time, out of place, with no
- * branch on a comparison: 2x faster at N = 648; else, or when a value
- * is NaN, by sepmath_median. */
+ * branch on a comparison (docs/performance.md); else, or when a value is
+ * NaN, by sepmath_median. */
 void sepmath_median_mad(const double *s, int n, double *tmp, double *median,
                         double *mad);
 
