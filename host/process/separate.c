@@ -1250,6 +1250,14 @@ static size_t row_bytes(const struct ctx *c, int bands)
 	return w * ((size_t)bands * n * 3 * sizeof(float) + state);
 }
 
+/* A thread's scratch for the per-pixel algorithm: the tiles' split cache
+ * and median-mad's 2N doubles of selection (row_tiles); the envelope's 3N
+ * floats and 4N doubles (row_envelope) are less. */
+static size_t pixel_scratch_bytes(const struct ctx *c)
+{
+	return (4 * TILE + 4) * (size_t)c->n * sizeof(double);
+}
+
 /* Bytes that do not grow with the band: the open files, the per-thread
  * scratch of the per-pixel algorithm and of the writing step (a block's 4
  * output planes and their encoded batch, at most as large), the program
@@ -1261,7 +1269,7 @@ static size_t fixed_bytes(const struct ctx *c, int in, int out)
 	size_t wr = WRITER_BYTES + 8 * ((h + (size_t)out - 1) / (size_t)out);
 
 	return PROGRAM_BYTES + n * rd + (2 * n + 3) * wr +
-	       (size_t)c->nth * n * (4 * TILE + 3) * sizeof(double) +
+	       (size_t)c->nth * pixel_scratch_bytes(c) +
 	       (size_t)c->nth * (size_t)c->brows * (size_t)c->w * 8 *
 	               sizeof(float);
 }
@@ -1580,9 +1588,7 @@ static int alloc_bands(struct ctx *c)
 static int compute_band(struct ctx *c, const struct band *b)
 {
 	int rows = b->y1 - b->y0;
-	/* the tiles' (row_tiles); the envelope's 3N floats and 4N doubles
-	 * (row_envelope) are less */
-	size_t pixel_scratch = (4 * TILE + 4) * (size_t)c->n * sizeof(double);
+	size_t pixel_scratch = pixel_scratch_bytes(c);
 	int err;
 
 	int blocks = (rows + c->brows - 1) / c->brows;
