@@ -202,18 +202,32 @@ static AVX2 int split3(const double *a, int n, int dev, double m, double p,
 	return bad;
 }
 
+/* The largest of a[0, n) (n > 0). */
+static double max_of(const double *a, int n)
+{
+	double m = a[0];
+	for (int i = 1; i < n; i++)
+		m = a[i] > m ? a[i] : m;
+	return m;
+}
+
 /* The k-th smallest of v(s[0, n)) (s not modified; tmp: 2n doubles), or
- * NaN with *bad set when the values hold a NaN. Three-way partitions
- * around the median of three, out of place: each pass keeps the side
- * holding rank k (lows compacted where they were read, highs into the
- * other half of tmp) and ends when k falls among the values equal to the
- * pivot; below 17 values an insertion sort. */
+ * NaN with *bad set when the values hold a NaN; *prev: the (k-1)-th
+ * smallest (k > 0). Three-way partitions around the median of three, out
+ * of place: each pass keeps the side holding rank k (lows compacted
+ * where they were read, highs into the other half of tmp) and ends when
+ * k falls among the values equal to the pivot; below 17 values an
+ * insertion sort. Rank k-1 comes with it: the values a pass drops below
+ * the kept side are the lows and the pivot's equals, whose largest is
+ * the pivot (one of the values), so rank k-1 is the pivot when k is the
+ * kept side's first rank, else the kept side's own rank k-1. */
 static AVX2 double select_avx2(const double *s, int n, int k, int dev, double m,
-                               double *tmp, int *bad)
+                               double *tmp, int *bad, double *prev)
 {
 	double *buf[2] = {tmp, tmp + n};
 	const double *a = s;
 	int in = 0; /* a is buf[in] after the first pass */
+	double below = -INFINITY; /* the largest value dropped below a */
 
 	for (int pass = 0;; pass++) {
 		double x0, x1, x2, p, t[16];
@@ -222,9 +236,12 @@ static AVX2 double select_avx2(const double *s, int n, int k, int dev, double m,
 			double *c = n <= 16 ? t : buf[in ^ 1];
 			for (int i = 0; i < n; i++)
 				c[i] = dev && !pass ? fabs(a[i] - m) : a[i];
+			/* both leave every value before c[k] at most c[k] */
 			if (n > 16)
-				return sepmath_select(c, n, k);
-			sort_small(c, n);
+				sepmath_select(c, n, k);
+			else
+				sort_small(c, n);
+			*prev = k ? max_of(c, k) : below;
 			return c[k];
 		}
 		x0 = dev && !pass ? fabs(a[0] - m) : a[0];
@@ -251,41 +268,25 @@ static AVX2 double select_avx2(const double *s, int n, int k, int dev, double m,
 			a = buf[lo ^ 1];
 			in = lo ^ 1;
 			n = nh;
+			below = p;
 		} else {
+			*prev = k > nl ? p : nl ? max_of(buf[lo], nl) : below;
 			return p;
 		}
 	}
 }
 
 /* The median of v(s[0, n)) as sepmath_median gives it: rank n/2, and for
- * even n the mean with rank n/2 - 1 (the largest value below rank n/2,
- * or that value itself when it repeats). */
+ * even n the mean with rank n/2 - 1 (taken as rank n/2 itself when the
+ * two are equal, so that a zero's sign is the one rank n/2 has). */
 static AVX2 double median_avx2(const double *s, int n, int dev, double m,
                                double *tmp, int *bad)
 {
-	double hi = select_avx2(s, n, n / 2, dev, m, tmp, bad), lo, l4[4];
-	__m256d hv = _mm256_set1_pd(hi), mv = _mm256_set1_pd(m);
-	__m256d ninf = _mm256_set1_pd(-INFINITY), lv = ninf;
-	int below = 0, i = 0;
+	double prev, hi = select_avx2(s, n, n / 2, dev, m, tmp, bad, &prev);
 
 	if (*bad || n % 2)
 		return hi;
-	for (; i + 4 <= n; i += 4) {
-		__m256d v = dev4(_mm256_loadu_pd(s + i), dev, mv);
-		__m256d lt = _mm256_cmp_pd(v, hv, _CMP_LT_OQ);
-		lv = _mm256_max_pd(lv, _mm256_blendv_pd(ninf, v, lt));
-		below += __builtin_popcount((unsigned)_mm256_movemask_pd(lt));
-	}
-	_mm256_storeu_pd(l4, lv);
-	lo = l4[0];
-	for (int j = 1; j < 4; j++)
-		lo = l4[j] > lo ? l4[j] : lo;
-	for (; i < n; i++) {
-		double x = dev ? fabs(s[i] - m) : s[i];
-		below += x < hi;
-		lo = x < hi && x > lo ? x : lo;
-	}
-	return 0.5 * ((below >= n / 2 ? lo : hi) + hi);
+	return 0.5 * ((prev == hi ? hi : prev) + hi);
 }
 
 static int cpu_avx2(void)
