@@ -521,22 +521,29 @@ struct tile {
 };
 
 /* Center + chroma_k spread of the R+G+B of each pixel's samples (as
- * center_spread does) into cthr; work: 2N doubles. */
+ * center_spread does) into cthr; work: 2N doubles; cache: the tile's
+ * cache, free until tile_split fills it (median-mad gathers each pixel's
+ * sums there, N per pixel, direction by direction: one set of line
+ * pointers per direction instead of one per sample). */
 static void tile_chroma_center(const struct ctx *c, const struct band *b, int r,
                                int x0, int nx, double *mu, double *cthr,
-                               double *work)
+                               double *work, double *cache)
 {
 	double n = c->n;
 
 	if (c->o->threshold == SEPARATE_MEDIAN_MAD) {
+		for (int d = 0; d < c->n; d++) {
+			const float *p0 = line_of(c, b, d, 0, r) + x0,
+			            *p1 = line_of(c, b, d, 1, r) + x0,
+			            *p2 = line_of(c, b, d, 2, r) + x0;
+			for (int x = 0; x < nx; x++)
+				cache[(size_t)x * (size_t)c->n + (size_t)d] =
+				        (double)p0[x] + p1[x] + p2[x];
+		}
 		for (int x = 0; x < nx; x++) {
 			double cen, sp;
-			for (int d = 0; d < c->n; d++)
-				work[d] =
-				        (double)line_of(c, b, d, 0, r)[x0 + x] +
-				        line_of(c, b, d, 1, r)[x0 + x] +
-				        line_of(c, b, d, 2, r)[x0 + x];
-			center_spread(c->o, work, c->n, work + c->n, &cen, &sp);
+			center_spread(c->o, cache + (size_t)x * (size_t)c->n,
+			              c->n, work, &cen, &sp);
 			cthr[x] = cen + c->o->chroma_k * sp;
 		}
 		return;
@@ -564,16 +571,18 @@ static void tile_chroma_center(const struct ctx *c, const struct band *b, int r,
 }
 
 /* The body colour of each pixel: the mean of its samples with R+G+B below
- * center + chroma_k spread; sets t->k and the pixels' kd and colour. */
+ * center + chroma_k spread; sets t->k and the pixels' kd and colour
+ * (cache: as tile_chroma_center's). */
 static void tile_chroma(struct ctx *c, const struct band *b, int r, size_t o,
-                        int x0, int nx, struct tile *t, double *work)
+                        int x0, int nx, struct tile *t, double *work,
+                        double *cache)
 {
 	double *cthr = t->ss[0];
 	double(*ma)[TILE] = t->all, (*m)[TILE] = t->sum;
 	double n = c->n;
 
 	memset(t, 0, sizeof(*t));
-	tile_chroma_center(c, b, r, x0, nx, t->mu[0], cthr, work);
+	tile_chroma_center(c, b, r, x0, nx, t->mu[0], cthr, work, cache);
 	for (int d = 0; d < c->n; d++) {
 		const float *p[3] = {line_of(c, b, d, 0, r) + x0,
 		                     line_of(c, b, d, 1, r) + x0,
@@ -880,7 +889,7 @@ static void row_tiles(struct ctx *c, const struct band *b, int r,
 		int nx = c->w - x0 < c->tile ? c->w - x0 : c->tile;
 		size_t o = (size_t)r * (size_t)c->w + (size_t)x0;
 		if (c->o->split == SEPARATE_DICHROMATIC)
-			tile_chroma(c, b, r, o, x0, nx, &t, work);
+			tile_chroma(c, b, r, o, x0, nx, &t, work, scratch);
 		tile_split(c, b, r, x0, nx, &t, scratch);
 		tile_thresholds(c, o, nx, &t, scratch, work);
 		tile_diffuse(c, o, nx, &t, scratch);
