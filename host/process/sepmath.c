@@ -161,9 +161,13 @@ static inline AVX2 __m256d dev4(__m256d x, int dev, __m256d mv)
 
 /* One pass over a[0, n) (v applied when dev): the values below p packed
  * into lo, those above into hi (lo may be a itself: it is written behind
- * the reading); the counts into *nl, *nh; returns nonzero on a NaN. */
-static AVX2 int split3(const double *a, int n, int dev, double m, double p,
-                       double *lo, double *hi, int *nl, int *nh)
+ * the reading); the counts into *nl, *nh; returns nonzero on a NaN when
+ * chk (a pass after the first reads only values that compared below or
+ * above a pivot, never a NaN). Inlined with constant dev and chk: a loop
+ * for each. */
+static inline __attribute__((always_inline)) AVX2 int
+split3(const double *a, int n, int dev, int chk, double m, double p,
+       double *lo, double *hi, int *nl, int *nh)
 {
 	__m256d pv = _mm256_set1_pd(p), mv = _mm256_set1_pd(m), nan;
 	int l = 0, h = 0, i = 0, bad = 0;
@@ -174,7 +178,9 @@ static AVX2 int split3(const double *a, int n, int dev, double m, double p,
 		int ml = _mm256_movemask_pd(_mm256_cmp_pd(v, pv, _CMP_LT_OQ));
 		int mh = _mm256_movemask_pd(_mm256_cmp_pd(v, pv, _CMP_GT_OQ));
 		__m256i iv = _mm256_castpd_si256(v);
-		nan = _mm256_or_pd(nan, _mm256_cmp_pd(v, v, _CMP_UNORD_Q));
+		if (chk)
+			nan = _mm256_or_pd(nan,
+			                   _mm256_cmp_pd(v, v, _CMP_UNORD_Q));
 		_mm256_storeu_si256(
 		        (__m256i *)(lo + l),
 		        _mm256_permutevar8x32_epi32(
@@ -254,8 +260,11 @@ static AVX2 double select_avx2(const double *s, int n, int k, int dev, double m,
 		               : x1 < x2 ? x2
 		                         : x1);
 		lo = pass ? in : 0;
-		if (split3(a, n, dev && !pass, m, p, buf[lo], buf[lo ^ 1], &nl,
-		           &nh)) {
+		if (pass)
+			split3(a, n, 0, 0, m, p, buf[lo], buf[lo ^ 1], &nl, &nh);
+		else if (dev ? split3(a, n, 1, 1, m, p, buf[0], buf[1], &nl, &nh)
+		             : split3(a, n, 0, 1, m, p, buf[0], buf[1], &nl,
+		                      &nh)) {
 			*bad = 1;
 			return NAN;
 		}
