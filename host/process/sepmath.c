@@ -166,8 +166,8 @@ static inline AVX2 __m256d dev4(__m256d x, int dev, __m256d mv)
  * above a pivot, never a NaN). Inlined with constant dev and chk: a loop
  * for each. */
 static inline __attribute__((always_inline)) AVX2 int
-split3(const double *a, int n, int dev, int chk, double m, double p,
-       double *lo, double *hi, int *nl, int *nh)
+split3(const double *a, int n, int dev, int chk, double m, double p, double *lo,
+       double *hi, int *nl, int *nh)
 {
 	__m256d pv = _mm256_set1_pd(p), mv = _mm256_set1_pd(m), nan;
 	int l = 0, h = 0, i = 0, bad = 0;
@@ -232,7 +232,7 @@ static AVX2 double select_avx2(const double *s, int n, int k, int dev, double m,
 {
 	double *buf[2] = {tmp, tmp + n};
 	const double *a = s;
-	int in = 0; /* a is buf[in] after the first pass */
+	int in = 0;               /* a is buf[in] after the first pass */
 	double below = -INFINITY; /* the largest value dropped below a */
 
 	for (int pass = 0;; pass++) {
@@ -261,8 +261,10 @@ static AVX2 double select_avx2(const double *s, int n, int k, int dev, double m,
 		                         : x1);
 		lo = pass ? in : 0;
 		if (pass)
-			split3(a, n, 0, 0, m, p, buf[lo], buf[lo ^ 1], &nl, &nh);
-		else if (dev ? split3(a, n, 1, 1, m, p, buf[0], buf[1], &nl, &nh)
+			split3(a, n, 0, 0, m, p, buf[lo], buf[lo ^ 1], &nl,
+			       &nh);
+		else if (dev ? split3(a, n, 1, 1, m, p, buf[0], buf[1], &nl,
+		                      &nh)
 		             : split3(a, n, 0, 1, m, p, buf[0], buf[1], &nl,
 		                      &nh)) {
 			*bad = 1;
