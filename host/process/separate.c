@@ -171,13 +171,14 @@ static inline void split_with(const struct separate_opts *o,
 }
 
 /* Center and spread of s[0..n-1] for the chosen threshold; tmp: 2n
- * doubles of scratch (s is not modified). */
+ * doubles of scratch (s is not modified); avx2: sepmath_cpu_avx2()'s
+ * answer, asked once by the caller. */
 static void center_spread(const struct separate_opts *o, const double *s, int n,
-                          double *tmp, double *center, double *spread)
+                          double *tmp, int avx2, double *center, double *spread)
 {
 	if (o->threshold == SEPARATE_MEDIAN_MAD) {
 		double mad;
-		sepmath_median_mad(s, n, tmp, center, &mad);
+		sepmath_median_mad(s, n, tmp, avx2, center, &mad);
 		*spread = SEPMATH_MAD_SCALE * mad;
 	} else {
 		double sum = 0, ss = 0, mu;
@@ -217,19 +218,21 @@ void separate_pixel(const struct separate_opts *o, const float *rgb, int n,
 	double *sl = work, *sb = work + n, *tmp = work + 2 * n;
 	double sum[4] = {0}, all[4] = {0};
 	struct sepmath_dichro dk;
+	int avx2;
 
 	if (o->method == SEPARATE_ENVELOPE) {
 		pixel_envelope(o, rgb, n, work, r);
 		return;
 	}
 	memset(r, 0, sizeof(*r));
+	avx2 = o->threshold == SEPARATE_MEDIAN_MAD && sepmath_cpu_avx2();
 	if (o->split == SEPARATE_DICHROMATIC) {
 		double c, sp, m[3] = {0}, ma[3] = {0};
 		int nd = 0;
 		for (int d = 0; d < n; d++)
 			sl[d] = (double)rgb[3 * d] + rgb[3 * d + 1] +
 			        rgb[3 * d + 2];
-		center_spread(o, sl, n, tmp, &c, &sp);
+		center_spread(o, sl, n, tmp, avx2, &c, &sp);
 		for (int d = 0; d < n; d++) {
 			int in = sl[d] < c + o->chroma_k * sp;
 			for (int i = 0; i < 3; i++) {
@@ -251,7 +254,7 @@ void separate_pixel(const struct separate_opts *o, const float *rgb, int n,
 		sb[d] = b[0] + b[1] + b[2];
 	}
 	for (int p = 0; p < 2; p++) {
-		center_spread(o, p ? sb : sl, n, tmp, &r->center[p],
+		center_spread(o, p ? sb : sl, n, tmp, avx2, &r->center[p],
 		              &r->spread[p]);
 		r->thr[p] = r->center[p] + o->k * r->spread[p];
 	}
@@ -543,7 +546,7 @@ static void tile_chroma_center(const struct ctx *c, const struct band *b, int r,
 		for (int x = 0; x < nx; x++) {
 			double cen, sp;
 			center_spread(c->o, cache + (size_t)x * (size_t)c->n,
-			              c->n, work, &cen, &sp);
+			              c->n, work, c->avx2, &cen, &sp);
 			cthr[x] = cen + c->o->chroma_k * sp;
 		}
 		return;
@@ -782,7 +785,8 @@ static void tile_thresholds_mad(struct ctx *c, size_t o, int nx,
 		}
 		for (int p = 0; p < 2; p++) {
 			double cen, sp;
-			center_spread(c->o, p ? sb : sl, c->n, tmp, &cen, &sp);
+			center_spread(c->o, p ? sb : sl, c->n, tmp, c->avx2,
+			              &cen, &sp);
 			c->thr[p][o + (size_t)x] = cen + c->o->k * sp;
 		}
 	}
@@ -942,18 +946,8 @@ static void row_envelope(struct ctx *c, const struct band *b, int r,
  * runs both (separate_opts.portable). */
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
 #define KERNEL_AVX2 __attribute__((target("avx2"), flatten))
-
-static int cpu_avx2(void)
-{
-	__builtin_cpu_init();
-	return __builtin_cpu_supports("avx2");
-}
 #else
 #define KERNEL_AVX2
-static int cpu_avx2(void)
-{
-	return 0;
-}
 #endif
 
 static void KERNEL_AVX2 row_tiles_avx2(struct ctx *c, const struct band *b,
@@ -1891,7 +1885,7 @@ int separate_run(const char *in, const char *out, const struct separate_opts *o,
 	c.msg[0] = 0;
 	c.tmp = c.od.tmp;
 	c.nth = readpool_threads(o->threads);
-	c.avx2 = !o->portable && cpu_avx2();
+	c.avx2 = !o->portable && sepmath_cpu_avx2();
 	if (!(o->k >= -10 && o->k <= 100) || !(o->grey_tol >= 0))
 		return cfail(&c, OGM_ERR_INVAL, "bad threshold parameters");
 	if ((err = ogm_outdir_check(&c.od, "separate", out, &in, 1,

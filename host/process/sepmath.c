@@ -300,7 +300,7 @@ static AVX2 double median_avx2(const double *s, int n, int dev, double m,
 	return 0.5 * ((prev == hi ? hi : prev) + hi);
 }
 
-static int cpu_avx2(void)
+int sepmath_cpu_avx2(void)
 {
 	__builtin_cpu_init();
 	return __builtin_cpu_supports("avx2");
@@ -314,17 +314,17 @@ static double median_avx2(const double *s, int n, int dev, double m,
 	return 0;
 }
 
-static int cpu_avx2(void)
+int sepmath_cpu_avx2(void)
 {
 	return 0;
 }
 #endif
 
-void sepmath_median_mad(const double *s, int n, double *tmp, double *median,
-                        double *mad)
+void sepmath_median_mad(const double *s, int n, double *tmp, int avx2,
+                        double *median, double *mad)
 {
 	/* below 32 values the scalar selections are as fast */
-	int bad = n < 32 || !cpu_avx2();
+	int bad = n < 32 || !avx2;
 
 	if (!bad)
 		*median = median_avx2(s, n, 0, 0.0, tmp, &bad);

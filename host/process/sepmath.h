@@ -18,15 +18,20 @@ double sepmath_select(double *a, int n, int k);
  * predictor cannot guess): a[0..n/2-1] <= a[n/2] afterwards, but not in
  * sepmath_select's order. */
 double sepmath_median(double *a, int n);
+/* 1 where the CPU runs AVX2 code (sepmath_median_mad's partitions and
+ * separate.c's kernels): asked once by the caller, not per pixel. */
+int sepmath_cpu_avx2(void);
+
 /* The median of s[0..n-1] into *median and the median of |s[i] - *median|
  * (the unscaled MAD) into *mad: the values sepmath_median gives (an order
  * statistic is one value whatever the algorithm); s is not modified,
- * tmp: 2n doubles of scratch. Where the CPU has AVX2 (and n >= 32), by
- * three-way partitions four values at a time, out of place, with no
- * branch on a comparison (docs/performance.md); else, or when a value is
- * NaN, by sepmath_median. */
-void sepmath_median_mad(const double *s, int n, double *tmp, double *median,
-                        double *mad);
+ * tmp: 2n doubles of scratch. With avx2 (sepmath_cpu_avx2()'s answer:
+ * the caller asks once) and n >= 32, by three-way partitions four values
+ * at a time, out of place, with no branch on a comparison
+ * (docs/performance.md); else, or when a value is NaN, by
+ * sepmath_median. */
+void sepmath_median_mad(const double *s, int n, double *tmp, int avx2,
+                        double *median, double *mad);
 
 /* The dichromatic split (docs/separation.md section 1): argmin over
  * a, b >= 0 of |v - a (1,1,1) - b c|^2 for a body colour c (unit sum, or

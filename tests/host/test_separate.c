@@ -1313,17 +1313,18 @@ static double sorted_median(double *a, int n)
 	return n % 2 ? a[n / 2] : 0.5 * (a[n / 2 - 1] + a[n / 2]);
 }
 
-/* sepmath_median_mad (the vectorised partitions where the CPU has AVX2)
- * equals the median and MAD of the sorted values, for n = 1..1400 and
- * data with many equal values, signed zeros and outliers; a NaN gives
- * what the scalar selections give. */
+/* sepmath_median_mad (the vectorised partitions where the CPU has AVX2,
+ * and every fifth array the scalar selections, as without it) equals the
+ * median and MAD of the sorted values, for n = 1..1400 and data with many
+ * equal values, signed zeros and outliers; a NaN gives what the scalar
+ * selections give. */
 static void test_median(void)
 {
 	enum { MAXN = 1400 };
 	double *s = malloc(MAXN * sizeof(double)),
 	       *t = malloc(MAXN * sizeof(double));
 	double *tmp = malloc(2 * MAXN * sizeof(double));
-	int bad = 0;
+	int bad = 0, avx2 = sepmath_cpu_avx2();
 
 	for (int it = 0; it < 6000; it++) {
 		int n = 1 + (int)(urand() * (it % 3 ? MAXN : 80)),
@@ -1341,7 +1342,7 @@ static void test_median(void)
 				    floor(urand() * 4) * 0.5;
 			s[i] = x;
 		}
-		sepmath_median_mad(s, n, tmp, &m, &mad);
+		sepmath_median_mad(s, n, tmp, it % 5 ? avx2 : 0, &m, &mad);
 		memcpy(t, s, (size_t)n * sizeof(*s));
 		m2 = sorted_median(t, n);
 		for (int i = 0; i < n; i++)
@@ -1355,12 +1356,13 @@ static void test_median(void)
 	s[150] = NAN;
 	{
 		double m, mad, ms;
-		sepmath_median_mad(s, 300, tmp, &m, &mad);
+		sepmath_median_mad(s, 300, tmp, avx2, &m, &mad);
 		memcpy(t, s, 300 * sizeof(*s));
 		ms = sepmath_median(t, 300);
 		CHECK(m == ms || (isnan(m) && isnan(ms)));
 	}
-	printf("  median and MAD: 6000 arrays compared\n");
+	printf("  median and MAD: 6000 arrays compared (AVX2: %s)\n",
+	       avx2 ? "yes" : "no");
 	free(s);
 	free(t);
 	free(tmp);
