@@ -694,24 +694,16 @@ static inline size_t dichro_solve_v4(const double *k0, const double *k1,
 	return x;
 }
 
-/* The dichromatic split of the samples p0, p1, p2 [0, n) with the
- * pixels' constants k[0..6][0, n) into g, b0..b2. */
-static inline void dichro_split_line(const double *const k[7],
-                                     const float *restrict p0,
-                                     const float *restrict p1,
-                                     const float *restrict p2, size_t n,
+/* The dichromatic split of the samples already in g, b0, b1 [0, n) (as
+ * doubles) with the pixels' constants k[0..6][0, n), in place, into g,
+ * b0..b2. */
+static inline void dichro_solve_line(const double *const k[7], size_t n,
                                      double *restrict g, double *restrict b0,
                                      double *restrict b1, double *restrict b2)
 {
-	size_t x;
+	size_t x = dichro_solve_v4(k[0], k[1], k[2], k[3], k[4], k[5], k[6], n,
+	                           g, b0, b1, b2);
 
-	for (x = 0; x < n; x++) {
-		g[x] = p0[x];
-		b0[x] = p1[x];
-		b1[x] = p2[x];
-	}
-	x = dichro_solve_v4(k[0], k[1], k[2], k[3], k[4], k[5], k[6], n, g, b0,
-	                    b1, b2);
 	for (; x < n; x++) {
 		double w;
 		sepmath_dichro_solve(k[0][x], k[1][x], k[2][x], k[3][x],
@@ -721,6 +713,23 @@ static inline void dichro_split_line(const double *const k[7],
 		b1[x] = w * k[1][x];
 		b2[x] = w * k[2][x];
 	}
+}
+
+/* The dichromatic split of the samples p0, p1, p2 [0, n) with the
+ * pixels' constants k[0..6][0, n) into g, b0..b2. */
+static inline void dichro_split_line(const double *const k[7],
+                                     const float *restrict p0,
+                                     const float *restrict p1,
+                                     const float *restrict p2, size_t n,
+                                     double *restrict g, double *restrict b0,
+                                     double *restrict b1, double *restrict b2)
+{
+	for (size_t x = 0; x < n; x++) {
+		g[x] = p0[x];
+		b0[x] = p1[x];
+		b1[x] = p2[x];
+	}
+	dichro_solve_line(k, n, g, b0, b1, b2);
 }
 
 /* The min-RGB split of the samples p0, p1, p2 [0, n) into g, b0..b2. */
@@ -738,31 +747,51 @@ static inline void split_minrgb_line(const float *p0, const float *p1,
 }
 
 /* Every sample of the tile split into the cache: g, then b[0..2], each
- * N x TILE; a NaN or infinite sample marks the band. */
+ * N x TILE; a NaN or infinite sample marks the band. The check rides on
+ * the loop that reads the samples (the dichromatic split's conversion to
+ * doubles; a loop of its own before min-RGB's) and keeps one float per
+ * pixel, p - p summed over the samples: +0 while every sample is finite
+ * (x - x is +0 for every finite x), NaN for good after one that is not;
+ * three checks of a tile's line each (12-32 samples) took 0.14 of the
+ * tiles' instructions at 648 directions. */
 static void tile_split(struct ctx *c, const struct band *b, int r, int x0,
                        int nx, const struct tile *t, double *cache)
 {
 	size_t plane = (size_t)c->n * (size_t)c->tile;
+	float fin[TILE] = {0};
 	int bad = 0;
 
 	for (int d = 0; d < c->n; d++) {
-		const float *p0 = line_of(c, b, d, 0, r) + x0,
-		            *p1 = line_of(c, b, d, 1, r) + x0,
-		            *p2 = line_of(c, b, d, 2, r) + x0;
-		double *g = cache + (size_t)d * (size_t)c->tile,
-		       *b0 = g + plane, *b1 = b0 + plane, *b2 = b1 + plane;
-		bad |= nonfinite_line(p0, nx) | nonfinite_line(p1, nx) |
-		       nonfinite_line(p2, nx);
+		const float *restrict p0 = line_of(c, b, d, 0, r) + x0,
+		                      *restrict p1 =
+		                              line_of(c, b, d, 1, r) + x0,
+		                      *restrict p2 =
+		                              line_of(c, b, d, 2, r) + x0;
+		double *restrict g = cache + (size_t)d * (size_t)c->tile,
+		                 *restrict b0 = g + plane,
+		                 *restrict b1 = b0 + plane,
+		                 *restrict b2 = b1 + plane;
 		if (c->o->split == SEPARATE_DICHROMATIC) {
 			const double *k[7] = {t->k[0], t->k[1], t->k[2],
 			                      t->k[3], t->k[4], t->k[5],
 			                      t->k[6]};
-			dichro_split_line(k, p0, p1, p2, (size_t)nx, g, b0, b1,
-			                  b2);
+			for (int x = 0; x < nx; x++) {
+				g[x] = p0[x];
+				b0[x] = p1[x];
+				b1[x] = p2[x];
+				fin[x] += (p0[x] - p0[x]) + (p1[x] - p1[x]) +
+				          (p2[x] - p2[x]);
+			}
+			dichro_solve_line(k, (size_t)nx, g, b0, b1, b2);
 			continue;
 		}
+		for (int x = 0; x < nx; x++)
+			fin[x] += (p0[x] - p0[x]) + (p1[x] - p1[x]) +
+			          (p2[x] - p2[x]);
 		split_minrgb_line(p0, p1, p2, (size_t)nx, g, b0, b1, b2);
 	}
+	for (int x = 0; x < nx; x++)
+		bad |= fin[x] != 0.0f;
 	if (bad)
 		mark_nonfinite(c);
 }

@@ -1016,16 +1016,16 @@ static int count_entries(const char *dir)
 }
 
 /* Runs separate on IN, expecting ERR and no output at all. */
-static void expect_fail(const char *label, const char *in, int err,
-                        const char *needle)
+/* separate_run with options o fails with err and a message holding
+ * needle, and writes nothing. */
+static void expect_fail_opts(const char *label, const char *in, int err,
+                             const char *needle, const struct separate_opts *o)
 {
-	struct separate_opts o;
 	char out[300], msg[1024];
 	int before = count_entries(root), got;
 
-	separate_opts_default(&o);
 	snprintf(out, sizeof(out), "%s/out-bad", root);
-	got = separate_run(in, out, &o, msg, sizeof(msg));
+	got = separate_run(in, out, o, msg, sizeof(msg));
 	if (got != err || (needle && !strstr(msg, needle))) {
 		fprintf(stderr, "%s: got %s '%s', expected %s with '%s'\n",
 		        label, ogm_errname(got), msg, ogm_errname(err),
@@ -1036,6 +1036,29 @@ static void expect_fail(const char *label, const char *in, int err,
 	}
 	CHECK(access(out, F_OK) != 0);         /* nothing at OUT */
 	CHECK_EQ(count_entries(root), before); /* no temp dir left */
+}
+
+static void expect_fail(const char *label, const char *in, int err,
+                        const char *needle)
+{
+	struct separate_opts o;
+
+	separate_opts_default(&o);
+	expect_fail_opts(label, in, err, needle, &o);
+}
+
+/* expect_fail for both colour splits, each with the AVX2 and the baseline
+ * kernels (the tiles check the samples in the split's own loop). */
+static void expect_fail_splits(const char *label, const char *in, int err,
+                               const char *needle)
+{
+	for (int i = 0; i < 4; i++) {
+		struct separate_opts o;
+		separate_opts_default(&o);
+		o.split = i & 1 ? SEPARATE_DICHROMATIC : SEPARATE_MINRGB;
+		o.portable = i >> 1;
+		expect_fail_opts(label, in, err, needle, &o);
+	}
 }
 
 static void write_csv_text(const char *dir, const char *text)
@@ -1086,10 +1109,10 @@ static void bad_inputs(struct set *s, const char *in)
 	img = ogm_exr_new_rgb(6, 5, NULL, 0);
 	ogm_exr_plane(img, "G")[17] = NAN;
 	ogm_exr_write(img, p, NULL, 0);
-	expect_fail("NaN pixel", in, OGM_ERR_RANGE, "x=5 y=2");
+	expect_fail_splits("NaN pixel", in, OGM_ERR_RANGE, "x=5 y=2");
 	ogm_exr_plane(img, "G")[17] = INFINITY;
 	ogm_exr_write(img, p, NULL, 0);
-	expect_fail("Inf pixel", in, OGM_ERR_RANGE, "infinite");
+	expect_fail_splits("Inf pixel", in, OGM_ERR_RANGE, "infinite");
 	ogm_exr_free(img);
 	check_rmtree(in);
 
