@@ -171,13 +171,14 @@ static inline void split_with(const struct separate_opts *o,
 }
 
 /* Center and spread of s[0..n-1] for the chosen threshold; tmp: 2n
- * doubles of scratch (s is not modified). */
+ * doubles of scratch (s is not modified); avx2: sepmath_cpu_avx2()'s
+ * answer, asked once by the caller. */
 static void center_spread(const struct separate_opts *o, const double *s, int n,
-                          double *tmp, double *center, double *spread)
+                          double *tmp, int avx2, double *center, double *spread)
 {
 	if (o->threshold == SEPARATE_MEDIAN_MAD) {
 		double mad;
-		sepmath_median_mad(s, n, tmp, center, &mad);
+		sepmath_median_mad(s, n, tmp, avx2, center, &mad);
 		*spread = SEPMATH_MAD_SCALE * mad;
 	} else {
 		double sum = 0, ss = 0, mu;
@@ -217,19 +218,21 @@ void separate_pixel(const struct separate_opts *o, const float *rgb, int n,
 	double *sl = work, *sb = work + n, *tmp = work + 2 * n;
 	double sum[4] = {0}, all[4] = {0};
 	struct sepmath_dichro dk;
+	int avx2;
 
 	if (o->method == SEPARATE_ENVELOPE) {
 		pixel_envelope(o, rgb, n, work, r);
 		return;
 	}
 	memset(r, 0, sizeof(*r));
+	avx2 = o->threshold == SEPARATE_MEDIAN_MAD && sepmath_cpu_avx2();
 	if (o->split == SEPARATE_DICHROMATIC) {
 		double c, sp, m[3] = {0}, ma[3] = {0};
 		int nd = 0;
 		for (int d = 0; d < n; d++)
 			sl[d] = (double)rgb[3 * d] + rgb[3 * d + 1] +
 			        rgb[3 * d + 2];
-		center_spread(o, sl, n, tmp, &c, &sp);
+		center_spread(o, sl, n, tmp, avx2, &c, &sp);
 		for (int d = 0; d < n; d++) {
 			int in = sl[d] < c + o->chroma_k * sp;
 			for (int i = 0; i < 3; i++) {
@@ -251,7 +254,7 @@ void separate_pixel(const struct separate_opts *o, const float *rgb, int n,
 		sb[d] = b[0] + b[1] + b[2];
 	}
 	for (int p = 0; p < 2; p++) {
-		center_spread(o, p ? sb : sl, n, tmp, &r->center[p],
+		center_spread(o, p ? sb : sl, n, tmp, avx2, &r->center[p],
 		              &r->spread[p]);
 		r->thr[p] = r->center[p] + o->k * r->spread[p];
 	}
@@ -521,22 +524,29 @@ struct tile {
 };
 
 /* Center + chroma_k spread of the R+G+B of each pixel's samples (as
- * center_spread does) into cthr; work: 2N doubles. */
+ * center_spread does) into cthr; work: 2N doubles; cache: the tile's
+ * cache, free until tile_split fills it (median-mad gathers each pixel's
+ * sums there, N per pixel, direction by direction: one set of line
+ * pointers per direction instead of one per sample). */
 static void tile_chroma_center(const struct ctx *c, const struct band *b, int r,
                                int x0, int nx, double *mu, double *cthr,
-                               double *work)
+                               double *work, double *cache)
 {
 	double n = c->n;
 
 	if (c->o->threshold == SEPARATE_MEDIAN_MAD) {
+		for (int d = 0; d < c->n; d++) {
+			const float *p0 = line_of(c, b, d, 0, r) + x0,
+			            *p1 = line_of(c, b, d, 1, r) + x0,
+			            *p2 = line_of(c, b, d, 2, r) + x0;
+			for (int x = 0; x < nx; x++)
+				cache[(size_t)x * (size_t)c->n + (size_t)d] =
+				        (double)p0[x] + p1[x] + p2[x];
+		}
 		for (int x = 0; x < nx; x++) {
 			double cen, sp;
-			for (int d = 0; d < c->n; d++)
-				work[d] =
-				        (double)line_of(c, b, d, 0, r)[x0 + x] +
-				        line_of(c, b, d, 1, r)[x0 + x] +
-				        line_of(c, b, d, 2, r)[x0 + x];
-			center_spread(c->o, work, c->n, work + c->n, &cen, &sp);
+			center_spread(c->o, cache + (size_t)x * (size_t)c->n,
+			              c->n, work, c->avx2, &cen, &sp);
 			cthr[x] = cen + c->o->chroma_k * sp;
 		}
 		return;
@@ -564,16 +574,18 @@ static void tile_chroma_center(const struct ctx *c, const struct band *b, int r,
 }
 
 /* The body colour of each pixel: the mean of its samples with R+G+B below
- * center + chroma_k spread; sets t->k and the pixels' kd and colour. */
+ * center + chroma_k spread; sets t->k and the pixels' kd and colour
+ * (cache: as tile_chroma_center's). */
 static void tile_chroma(struct ctx *c, const struct band *b, int r, size_t o,
-                        int x0, int nx, struct tile *t, double *work)
+                        int x0, int nx, struct tile *t, double *work,
+                        double *cache)
 {
 	double *cthr = t->ss[0];
 	double(*ma)[TILE] = t->all, (*m)[TILE] = t->sum;
 	double n = c->n;
 
 	memset(t, 0, sizeof(*t));
-	tile_chroma_center(c, b, r, x0, nx, t->mu[0], cthr, work);
+	tile_chroma_center(c, b, r, x0, nx, t->mu[0], cthr, work, cache);
 	for (int d = 0; d < c->n; d++) {
 		const float *p[3] = {line_of(c, b, d, 0, r) + x0,
 		                     line_of(c, b, d, 1, r) + x0,
@@ -682,24 +694,16 @@ static inline size_t dichro_solve_v4(const double *k0, const double *k1,
 	return x;
 }
 
-/* The dichromatic split of the samples p0, p1, p2 [0, n) with the
- * pixels' constants k[0..6][0, n) into g, b0..b2. */
-static inline void dichro_split_line(const double *const k[7],
-                                     const float *restrict p0,
-                                     const float *restrict p1,
-                                     const float *restrict p2, size_t n,
+/* The dichromatic split of the samples already in g, b0, b1 [0, n) (as
+ * doubles) with the pixels' constants k[0..6][0, n), in place, into g,
+ * b0..b2. */
+static inline void dichro_solve_line(const double *const k[7], size_t n,
                                      double *restrict g, double *restrict b0,
                                      double *restrict b1, double *restrict b2)
 {
-	size_t x;
+	size_t x = dichro_solve_v4(k[0], k[1], k[2], k[3], k[4], k[5], k[6], n,
+	                           g, b0, b1, b2);
 
-	for (x = 0; x < n; x++) {
-		g[x] = p0[x];
-		b0[x] = p1[x];
-		b1[x] = p2[x];
-	}
-	x = dichro_solve_v4(k[0], k[1], k[2], k[3], k[4], k[5], k[6], n, g, b0,
-	                    b1, b2);
 	for (; x < n; x++) {
 		double w;
 		sepmath_dichro_solve(k[0][x], k[1][x], k[2][x], k[3][x],
@@ -709,6 +713,23 @@ static inline void dichro_split_line(const double *const k[7],
 		b1[x] = w * k[1][x];
 		b2[x] = w * k[2][x];
 	}
+}
+
+/* The dichromatic split of the samples p0, p1, p2 [0, n) with the
+ * pixels' constants k[0..6][0, n) into g, b0..b2. */
+static inline void dichro_split_line(const double *const k[7],
+                                     const float *restrict p0,
+                                     const float *restrict p1,
+                                     const float *restrict p2, size_t n,
+                                     double *restrict g, double *restrict b0,
+                                     double *restrict b1, double *restrict b2)
+{
+	for (size_t x = 0; x < n; x++) {
+		g[x] = p0[x];
+		b0[x] = p1[x];
+		b1[x] = p2[x];
+	}
+	dichro_solve_line(k, n, g, b0, b1, b2);
 }
 
 /* The min-RGB split of the samples p0, p1, p2 [0, n) into g, b0..b2. */
@@ -726,31 +747,51 @@ static inline void split_minrgb_line(const float *p0, const float *p1,
 }
 
 /* Every sample of the tile split into the cache: g, then b[0..2], each
- * N x TILE; a NaN or infinite sample marks the band. */
+ * N x TILE; a NaN or infinite sample marks the band. The check rides on
+ * the loop that reads the samples (the dichromatic split's conversion to
+ * doubles; a loop of its own before min-RGB's) and keeps one float per
+ * pixel, p - p summed over the samples: +0 while every sample is finite
+ * (x - x is +0 for every finite x), NaN for good after one that is not;
+ * three checks of a tile's line each (12-32 samples) took 0.14 of the
+ * tiles' instructions at 648 directions. */
 static void tile_split(struct ctx *c, const struct band *b, int r, int x0,
                        int nx, const struct tile *t, double *cache)
 {
 	size_t plane = (size_t)c->n * (size_t)c->tile;
+	float fin[TILE] = {0};
 	int bad = 0;
 
 	for (int d = 0; d < c->n; d++) {
-		const float *p0 = line_of(c, b, d, 0, r) + x0,
-		            *p1 = line_of(c, b, d, 1, r) + x0,
-		            *p2 = line_of(c, b, d, 2, r) + x0;
-		double *g = cache + (size_t)d * (size_t)c->tile,
-		       *b0 = g + plane, *b1 = b0 + plane, *b2 = b1 + plane;
-		bad |= nonfinite_line(p0, nx) | nonfinite_line(p1, nx) |
-		       nonfinite_line(p2, nx);
+		const float *restrict p0 = line_of(c, b, d, 0, r) + x0,
+		                      *restrict p1 =
+		                              line_of(c, b, d, 1, r) + x0,
+		                      *restrict p2 =
+		                              line_of(c, b, d, 2, r) + x0;
+		double *restrict g = cache + (size_t)d * (size_t)c->tile,
+		                 *restrict b0 = g + plane,
+		                 *restrict b1 = b0 + plane,
+		                 *restrict b2 = b1 + plane;
 		if (c->o->split == SEPARATE_DICHROMATIC) {
 			const double *k[7] = {t->k[0], t->k[1], t->k[2],
 			                      t->k[3], t->k[4], t->k[5],
 			                      t->k[6]};
-			dichro_split_line(k, p0, p1, p2, (size_t)nx, g, b0, b1,
-			                  b2);
+			for (int x = 0; x < nx; x++) {
+				g[x] = p0[x];
+				b0[x] = p1[x];
+				b1[x] = p2[x];
+				fin[x] += (p0[x] - p0[x]) + (p1[x] - p1[x]) +
+				          (p2[x] - p2[x]);
+			}
+			dichro_solve_line(k, (size_t)nx, g, b0, b1, b2);
 			continue;
 		}
+		for (int x = 0; x < nx; x++)
+			fin[x] += (p0[x] - p0[x]) + (p1[x] - p1[x]) +
+			          (p2[x] - p2[x]);
 		split_minrgb_line(p0, p1, p2, (size_t)nx, g, b0, b1, b2);
 	}
+	for (int x = 0; x < nx; x++)
+		bad |= fin[x] != 0.0f;
 	if (bad)
 		mark_nonfinite(c);
 }
@@ -773,7 +814,8 @@ static void tile_thresholds_mad(struct ctx *c, size_t o, int nx,
 		}
 		for (int p = 0; p < 2; p++) {
 			double cen, sp;
-			center_spread(c->o, p ? sb : sl, c->n, tmp, &cen, &sp);
+			center_spread(c->o, p ? sb : sl, c->n, tmp, c->avx2,
+			              &cen, &sp);
 			c->thr[p][o + (size_t)x] = cen + c->o->k * sp;
 		}
 	}
@@ -880,7 +922,7 @@ static void row_tiles(struct ctx *c, const struct band *b, int r,
 		int nx = c->w - x0 < c->tile ? c->w - x0 : c->tile;
 		size_t o = (size_t)r * (size_t)c->w + (size_t)x0;
 		if (c->o->split == SEPARATE_DICHROMATIC)
-			tile_chroma(c, b, r, o, x0, nx, &t, work);
+			tile_chroma(c, b, r, o, x0, nx, &t, work, scratch);
 		tile_split(c, b, r, x0, nx, &t, scratch);
 		tile_thresholds(c, o, nx, &t, scratch, work);
 		tile_diffuse(c, o, nx, &t, scratch);
@@ -933,18 +975,8 @@ static void row_envelope(struct ctx *c, const struct band *b, int r,
  * runs both (separate_opts.portable). */
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
 #define KERNEL_AVX2 __attribute__((target("avx2"), flatten))
-
-static int cpu_avx2(void)
-{
-	__builtin_cpu_init();
-	return __builtin_cpu_supports("avx2");
-}
 #else
 #define KERNEL_AVX2
-static int cpu_avx2(void)
-{
-	return 0;
-}
 #endif
 
 static void KERNEL_AVX2 row_tiles_avx2(struct ctx *c, const struct band *b,
@@ -1882,7 +1914,7 @@ int separate_run(const char *in, const char *out, const struct separate_opts *o,
 	c.msg[0] = 0;
 	c.tmp = c.od.tmp;
 	c.nth = readpool_threads(o->threads);
-	c.avx2 = !o->portable && cpu_avx2();
+	c.avx2 = !o->portable && sepmath_cpu_avx2();
 	if (!(o->k >= -10 && o->k <= 100) || !(o->grey_tol >= 0))
 		return cfail(&c, OGM_ERR_INVAL, "bad threshold parameters");
 	if ((err = ogm_outdir_check(&c.od, "separate", out, &in, 1,

@@ -161,9 +161,13 @@ static inline AVX2 __m256d dev4(__m256d x, int dev, __m256d mv)
 
 /* One pass over a[0, n) (v applied when dev): the values below p packed
  * into lo, those above into hi (lo may be a itself: it is written behind
- * the reading); the counts into *nl, *nh; returns nonzero on a NaN. */
-static AVX2 int split3(const double *a, int n, int dev, double m, double p,
-                       double *lo, double *hi, int *nl, int *nh)
+ * the reading); the counts into *nl, *nh; returns nonzero on a NaN when
+ * chk (a pass after the first reads only values that compared below or
+ * above a pivot, never a NaN). Inlined with constant dev and chk: a loop
+ * for each. */
+static inline __attribute__((always_inline)) AVX2 int
+split3(const double *a, int n, int dev, int chk, double m, double p, double *lo,
+       double *hi, int *nl, int *nh)
 {
 	__m256d pv = _mm256_set1_pd(p), mv = _mm256_set1_pd(m), nan;
 	int l = 0, h = 0, i = 0, bad = 0;
@@ -174,7 +178,9 @@ static AVX2 int split3(const double *a, int n, int dev, double m, double p,
 		int ml = _mm256_movemask_pd(_mm256_cmp_pd(v, pv, _CMP_LT_OQ));
 		int mh = _mm256_movemask_pd(_mm256_cmp_pd(v, pv, _CMP_GT_OQ));
 		__m256i iv = _mm256_castpd_si256(v);
-		nan = _mm256_or_pd(nan, _mm256_cmp_pd(v, v, _CMP_UNORD_Q));
+		if (chk)
+			nan = _mm256_or_pd(nan,
+			                   _mm256_cmp_pd(v, v, _CMP_UNORD_Q));
 		_mm256_storeu_si256(
 		        (__m256i *)(lo + l),
 		        _mm256_permutevar8x32_epi32(
@@ -202,18 +208,32 @@ static AVX2 int split3(const double *a, int n, int dev, double m, double p,
 	return bad;
 }
 
+/* The largest of a[0, n) (n > 0). */
+static double max_of(const double *a, int n)
+{
+	double m = a[0];
+	for (int i = 1; i < n; i++)
+		m = a[i] > m ? a[i] : m;
+	return m;
+}
+
 /* The k-th smallest of v(s[0, n)) (s not modified; tmp: 2n doubles), or
- * NaN with *bad set when the values hold a NaN. Three-way partitions
- * around the median of three, out of place: each pass keeps the side
- * holding rank k (lows compacted where they were read, highs into the
- * other half of tmp) and ends when k falls among the values equal to the
- * pivot; below 17 values an insertion sort. */
+ * NaN with *bad set when the values hold a NaN; *prev: the (k-1)-th
+ * smallest (k > 0). Three-way partitions around the median of three, out
+ * of place: each pass keeps the side holding rank k (lows compacted
+ * where they were read, highs into the other half of tmp) and ends when
+ * k falls among the values equal to the pivot; below 17 values an
+ * insertion sort. Rank k-1 comes with it: the values a pass drops below
+ * the kept side are the lows and the pivot's equals, whose largest is
+ * the pivot (one of the values), so rank k-1 is the pivot when k is the
+ * kept side's first rank, else the kept side's own rank k-1. */
 static AVX2 double select_avx2(const double *s, int n, int k, int dev, double m,
-                               double *tmp, int *bad)
+                               double *tmp, int *bad, double *prev)
 {
 	double *buf[2] = {tmp, tmp + n};
 	const double *a = s;
-	int in = 0; /* a is buf[in] after the first pass */
+	int in = 0;               /* a is buf[in] after the first pass */
+	double below = -INFINITY; /* the largest value dropped below a */
 
 	for (int pass = 0;; pass++) {
 		double x0, x1, x2, p, t[16];
@@ -222,9 +242,12 @@ static AVX2 double select_avx2(const double *s, int n, int k, int dev, double m,
 			double *c = n <= 16 ? t : buf[in ^ 1];
 			for (int i = 0; i < n; i++)
 				c[i] = dev && !pass ? fabs(a[i] - m) : a[i];
+			/* both leave every value before c[k] at most c[k] */
 			if (n > 16)
-				return sepmath_select(c, n, k);
-			sort_small(c, n);
+				sepmath_select(c, n, k);
+			else
+				sort_small(c, n);
+			*prev = k ? max_of(c, k) : below;
 			return c[k];
 		}
 		x0 = dev && !pass ? fabs(a[0] - m) : a[0];
@@ -237,8 +260,13 @@ static AVX2 double select_avx2(const double *s, int n, int k, int dev, double m,
 		               : x1 < x2 ? x2
 		                         : x1);
 		lo = pass ? in : 0;
-		if (split3(a, n, dev && !pass, m, p, buf[lo], buf[lo ^ 1], &nl,
-		           &nh)) {
+		if (pass)
+			split3(a, n, 0, 0, m, p, buf[lo], buf[lo ^ 1], &nl,
+			       &nh);
+		else if (dev ? split3(a, n, 1, 1, m, p, buf[0], buf[1], &nl,
+		                      &nh)
+		             : split3(a, n, 0, 1, m, p, buf[0], buf[1], &nl,
+		                      &nh)) {
 			*bad = 1;
 			return NAN;
 		}
@@ -251,44 +279,28 @@ static AVX2 double select_avx2(const double *s, int n, int k, int dev, double m,
 			a = buf[lo ^ 1];
 			in = lo ^ 1;
 			n = nh;
+			below = p;
 		} else {
+			*prev = k > nl ? p : nl ? max_of(buf[lo], nl) : below;
 			return p;
 		}
 	}
 }
 
 /* The median of v(s[0, n)) as sepmath_median gives it: rank n/2, and for
- * even n the mean with rank n/2 - 1 (the largest value below rank n/2,
- * or that value itself when it repeats). */
+ * even n the mean with rank n/2 - 1 (taken as rank n/2 itself when the
+ * two are equal, so that a zero's sign is the one rank n/2 has). */
 static AVX2 double median_avx2(const double *s, int n, int dev, double m,
                                double *tmp, int *bad)
 {
-	double hi = select_avx2(s, n, n / 2, dev, m, tmp, bad), lo, l4[4];
-	__m256d hv = _mm256_set1_pd(hi), mv = _mm256_set1_pd(m);
-	__m256d ninf = _mm256_set1_pd(-INFINITY), lv = ninf;
-	int below = 0, i = 0;
+	double prev, hi = select_avx2(s, n, n / 2, dev, m, tmp, bad, &prev);
 
 	if (*bad || n % 2)
 		return hi;
-	for (; i + 4 <= n; i += 4) {
-		__m256d v = dev4(_mm256_loadu_pd(s + i), dev, mv);
-		__m256d lt = _mm256_cmp_pd(v, hv, _CMP_LT_OQ);
-		lv = _mm256_max_pd(lv, _mm256_blendv_pd(ninf, v, lt));
-		below += __builtin_popcount((unsigned)_mm256_movemask_pd(lt));
-	}
-	_mm256_storeu_pd(l4, lv);
-	lo = l4[0];
-	for (int j = 1; j < 4; j++)
-		lo = l4[j] > lo ? l4[j] : lo;
-	for (; i < n; i++) {
-		double x = dev ? fabs(s[i] - m) : s[i];
-		below += x < hi;
-		lo = x < hi && x > lo ? x : lo;
-	}
-	return 0.5 * ((below >= n / 2 ? lo : hi) + hi);
+	return 0.5 * ((prev == hi ? hi : prev) + hi);
 }
 
-static int cpu_avx2(void)
+int sepmath_cpu_avx2(void)
 {
 	__builtin_cpu_init();
 	return __builtin_cpu_supports("avx2");
@@ -302,17 +314,17 @@ static double median_avx2(const double *s, int n, int dev, double m,
 	return 0;
 }
 
-static int cpu_avx2(void)
+int sepmath_cpu_avx2(void)
 {
 	return 0;
 }
 #endif
 
-void sepmath_median_mad(const double *s, int n, double *tmp, double *median,
-                        double *mad)
+void sepmath_median_mad(const double *s, int n, double *tmp, int avx2,
+                        double *median, double *mad)
 {
 	/* below 32 values the scalar selections are as fast */
-	int bad = n < 32 || !cpu_avx2();
+	int bad = n < 32 || !avx2;
 
 	if (!bad)
 		*median = median_avx2(s, n, 0, 0.0, tmp, &bad);

@@ -1016,16 +1016,16 @@ static int count_entries(const char *dir)
 }
 
 /* Runs separate on IN, expecting ERR and no output at all. */
-static void expect_fail(const char *label, const char *in, int err,
-                        const char *needle)
+/* separate_run with options o fails with err and a message holding
+ * needle, and writes nothing. */
+static void expect_fail_opts(const char *label, const char *in, int err,
+                             const char *needle, const struct separate_opts *o)
 {
-	struct separate_opts o;
 	char out[300], msg[1024];
 	int before = count_entries(root), got;
 
-	separate_opts_default(&o);
 	snprintf(out, sizeof(out), "%s/out-bad", root);
-	got = separate_run(in, out, &o, msg, sizeof(msg));
+	got = separate_run(in, out, o, msg, sizeof(msg));
 	if (got != err || (needle && !strstr(msg, needle))) {
 		fprintf(stderr, "%s: got %s '%s', expected %s with '%s'\n",
 		        label, ogm_errname(got), msg, ogm_errname(err),
@@ -1036,6 +1036,29 @@ static void expect_fail(const char *label, const char *in, int err,
 	}
 	CHECK(access(out, F_OK) != 0);         /* nothing at OUT */
 	CHECK_EQ(count_entries(root), before); /* no temp dir left */
+}
+
+static void expect_fail(const char *label, const char *in, int err,
+                        const char *needle)
+{
+	struct separate_opts o;
+
+	separate_opts_default(&o);
+	expect_fail_opts(label, in, err, needle, &o);
+}
+
+/* expect_fail for both colour splits, each with the AVX2 and the baseline
+ * kernels (the tiles check the samples in the split's own loop). */
+static void expect_fail_splits(const char *label, const char *in, int err,
+                               const char *needle)
+{
+	for (int i = 0; i < 4; i++) {
+		struct separate_opts o;
+		separate_opts_default(&o);
+		o.split = i & 1 ? SEPARATE_DICHROMATIC : SEPARATE_MINRGB;
+		o.portable = i >> 1;
+		expect_fail_opts(label, in, err, needle, &o);
+	}
 }
 
 static void write_csv_text(const char *dir, const char *text)
@@ -1086,10 +1109,10 @@ static void bad_inputs(struct set *s, const char *in)
 	img = ogm_exr_new_rgb(6, 5, NULL, 0);
 	ogm_exr_plane(img, "G")[17] = NAN;
 	ogm_exr_write(img, p, NULL, 0);
-	expect_fail("NaN pixel", in, OGM_ERR_RANGE, "x=5 y=2");
+	expect_fail_splits("NaN pixel", in, OGM_ERR_RANGE, "x=5 y=2");
 	ogm_exr_plane(img, "G")[17] = INFINITY;
 	ogm_exr_write(img, p, NULL, 0);
-	expect_fail("Inf pixel", in, OGM_ERR_RANGE, "infinite");
+	expect_fail_splits("Inf pixel", in, OGM_ERR_RANGE, "infinite");
 	ogm_exr_free(img);
 	check_rmtree(in);
 
@@ -1313,17 +1336,18 @@ static double sorted_median(double *a, int n)
 	return n % 2 ? a[n / 2] : 0.5 * (a[n / 2 - 1] + a[n / 2]);
 }
 
-/* sepmath_median_mad (the vectorised partitions where the CPU has AVX2)
- * equals the median and MAD of the sorted values, for n = 1..1400 and
- * data with many equal values, signed zeros and outliers; a NaN gives
- * what the scalar selections give. */
+/* sepmath_median_mad (the vectorised partitions where the CPU has AVX2,
+ * and every fifth array the scalar selections, as without it) equals the
+ * median and MAD of the sorted values, for n = 1..1400 and data with many
+ * equal values, signed zeros and outliers; a NaN gives what the scalar
+ * selections give. */
 static void test_median(void)
 {
 	enum { MAXN = 1400 };
 	double *s = malloc(MAXN * sizeof(double)),
 	       *t = malloc(MAXN * sizeof(double));
 	double *tmp = malloc(2 * MAXN * sizeof(double));
-	int bad = 0;
+	int bad = 0, avx2 = sepmath_cpu_avx2();
 
 	for (int it = 0; it < 6000; it++) {
 		int n = 1 + (int)(urand() * (it % 3 ? MAXN : 80)),
@@ -1341,7 +1365,7 @@ static void test_median(void)
 				    floor(urand() * 4) * 0.5;
 			s[i] = x;
 		}
-		sepmath_median_mad(s, n, tmp, &m, &mad);
+		sepmath_median_mad(s, n, tmp, it % 5 ? avx2 : 0, &m, &mad);
 		memcpy(t, s, (size_t)n * sizeof(*s));
 		m2 = sorted_median(t, n);
 		for (int i = 0; i < n; i++)
@@ -1355,12 +1379,13 @@ static void test_median(void)
 	s[150] = NAN;
 	{
 		double m, mad, ms;
-		sepmath_median_mad(s, 300, tmp, &m, &mad);
+		sepmath_median_mad(s, 300, tmp, avx2, &m, &mad);
 		memcpy(t, s, 300 * sizeof(*s));
 		ms = sepmath_median(t, 300);
 		CHECK(m == ms || (isnan(m) && isnan(ms)));
 	}
-	printf("  median and MAD: 6000 arrays compared\n");
+	printf("  median and MAD: 6000 arrays compared (AVX2: %s)\n",
+	       avx2 ? "yes" : "no");
 	free(s);
 	free(t);
 	free(tmp);
