@@ -392,6 +392,36 @@ static void split(const double c[3], const double v[3], double *g, double b[3])
 		*g = 0;
 }
 
+/* Step 4's weights of the channels for a grey residual: the inverse of
+ * each channel's noise variance, measured as the spread of the diffuse
+ * set's samples (in the window of envelope_pixel, between lo and thr)
+ * about their mean d; unit sum. A grey residual is the same in every
+ * channel up to the noise, so this weighted mean is its minimum-variance
+ * estimate; the plain mean carries the noisiest channel's noise (noise
+ * grows with level: the body colour's brightest channel). 1/3 each when
+ * a spread is not measured (fewer than 3 samples, or noise-free data). */
+static void channel_weights(const float *rgb, const double *t, int n,
+                            double lo, double thr, const double d[3],
+                            int nd, double w[3])
+{
+	double v[3] = {0}, sum = 0;
+
+	w[0] = w[1] = w[2] = 1.0 / 3.0;
+	if (nd < 3)
+		return;
+	for (int i = 0; i < n; i++)
+		if (t[i] < thr && t[i] > lo)
+			for (int j = 0; j < 3; j++)
+				v[j] += (rgb[3 * i + j] - d[j]) *
+				        (rgb[3 * i + j] - d[j]);
+	if (!(v[0] > 0 && v[1] > 0 && v[2] > 0))
+		return;
+	for (int j = 0; j < 3; j++)
+		sum += 1 / v[j];
+	for (int j = 0; j < 3; j++)
+		w[j] = 1 / v[j] / sum;
+}
+
 void envelope_pixel(const float *rgb, int n, double k, double *work,
                     struct envelope_pixel *r)
 {
@@ -413,6 +443,7 @@ void envelope_pixel(const float *rgb, int n, double k, double *work,
 		}
 	for (int j = 0; j < 3; j++)
 		d[j] /= r->ndiffuse ? r->ndiffuse : 1;
+	channel_weights(rgb, t, n, lo, r->thr, d, r->ndiffuse, r->weight);
 	/* tmp (3N doubles from work + N) holds the colours of step 2 */
 	/* the diffuse's grey share is identifiable only with a measured body
 	 * colour; otherwise it lies between 0 and min(D), and 0 is the
@@ -427,9 +458,9 @@ void envelope_pixel(const float *rgb, int n, double k, double *work,
 		r->diffuse_b[j] = d[j] - r->diffuse_l;
 }
 
-int envelope_specular(const double chroma[3], double thr, double diffuse_l,
-                      const double diffuse_b[3], const double v[3], double *ls,
-                      double bs[3])
+int envelope_specular(const double chroma[3], const double weight[3],
+                      double thr, double diffuse_l, const double diffuse_b[3],
+                      const double v[3], double *ls, double bs[3])
 {
 	double res[3];
 
@@ -448,6 +479,14 @@ int envelope_specular(const double chroma[3], double thr, double diffuse_l,
 		*ls = mn > 0 ? mn : 0;
 		for (int i = 0; i < 3; i++)
 			bs[i] = res[i] - *ls > 0 ? res[i] - *ls : 0;
+		return 1;
+	}
+	if (!(chroma[0] + chroma[1] + chroma[2] > 0)) {
+		/* grey: all light, the minimum-variance mean of the channels
+		 * (each weighted by the inverse of its noise variance) */
+		double m = weight[0] * res[0] + weight[1] * res[1] +
+		           weight[2] * res[2];
+		*ls = m > 0 ? m : 0;
 		return 1;
 	}
 	split(chroma, res, ls, bs);

@@ -23,7 +23,9 @@
  *     some directions), else the hue's boundary (one channel zero). No
  *     shared hue: grey (Shafer's case).
  *  4. Specular of a specular sample: r_d split by the dichromatic NNLS
- *     onto grey and c; with a zero channel in c, by min-RGB of r_d.
+ *     onto grey and c; with a zero channel in c, by min-RGB of r_d; grey
+ *     c: all light, the mean of r_d's channels weighted by the inverse of
+ *     their noise variances (measured on the diffuse set of step 2).
  *  5. Diffuse: with a measured c, D split the same way (the light part at
  *     most min(D), body = D - light, so the total is kept); otherwise
  *     all of D is body diffuse (the grey share is not identifiable).
@@ -54,6 +56,8 @@ struct envelope_pixel {
 	double diffuse_l;    /* light diffuse (grey, per channel) */
 	double diffuse_b[3]; /* body diffuse RGB */
 	double noise;        /* estimated sd of R+G+B of a diffuse sample */
+	double weight[3];    /* the channels' inverse noise variances, unit
+	                        sum: step 4's weights for a grey split */
 	int ndiffuse;        /* samples in the envelope's set */
 };
 
@@ -62,12 +66,13 @@ struct envelope_pixel {
 void envelope_pixel(const float *rgb, int n, double k, double *work,
                     struct envelope_pixel *r);
 
-/* Specular of sample v given the pixel's chroma, threshold and stored
- * diffuse (light, body RGB as written): 1 and *ls, bs[3] set when v is
- * specular; 0 (and zeros) when it is in the diffuse set. */
-int envelope_specular(const double chroma[3], double thr, double diffuse_l,
-                      const double diffuse_b[3], const double v[3], double *ls,
-                      double bs[3]);
+/* Specular of sample v given the pixel's chroma, channel weights,
+ * threshold and stored diffuse (light, body RGB as written): 1 and *ls,
+ * bs[3] set when v is specular; 0 (and zeros) when it is in the diffuse
+ * set. */
+int envelope_specular(const double chroma[3], const double weight[3],
+                      double thr, double diffuse_l, const double diffuse_b[3],
+                      const double v[3], double *ls, double bs[3]);
 
 /* After envelope_pixel on every pixel of a band: diff (light, body R, G,
  * B planes of np pixels, as written) resplit so that the light diffuse

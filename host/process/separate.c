@@ -204,6 +204,7 @@ static void pixel_envelope(const struct separate_opts *o, const float *rgb,
 	memcpy(px->chroma, e.chroma, sizeof(e.chroma));
 	px->diffuse_l = e.diffuse_l;
 	memcpy(px->diffuse_b, e.diffuse_b, sizeof(e.diffuse_b));
+	memcpy(px->weight, e.weight, sizeof(e.weight));
 	px->thr[0] = px->thr[1] = e.thr;
 	px->center[0] = px->center[1] = e.thr - o->k * e.noise;
 	px->spread[0] = px->spread[1] = e.noise;
@@ -340,7 +341,8 @@ struct ctx {
 	                          sepmath_dichro's c0 c1 c2 uc cc det grey,
 	                          one plane each: the loops over pixels
 	                          vectorise); the envelope's body colour in
-	                          kd[0..2] */
+	                          kd[0..2], its channel weights in
+	                          kd[3..5] */
 	float *diff[4];        /* diffuse: light, body R, G, B */
 	float *colour;         /* 3 * stride: body colour planes, as written */
 	struct dir_stat *dirs; /* n */
@@ -908,6 +910,7 @@ static void row_envelope(struct ctx *c, const struct band *b, int r,
 		separate_pixel(c->o, rgb, c->n, work, &px);
 		for (int k = 0; k < 3; k++) {
 			c->kd[k][i] = px.chroma[k];
+			c->kd[3 + k][i] = px.weight[k];
 			c->colour[(size_t)k * c->stride + i] =
 			        (float)px.chroma[k];
 		}
@@ -1090,12 +1093,13 @@ static void specular_row_envelope(const struct ctx *c, const struct band *b,
 		size_t i = o + x;
 		double v[3] = {p[0][x], p[1][x], p[2][x]}, ls, bs[3];
 		double ch[3] = {c->kd[0][i], c->kd[1][i], c->kd[2][i]};
+		double wt[3] = {c->kd[3][i], c->kd[4][i], c->kd[5][i]};
 		double db[3] = {c->diff[1][i], c->diff[2][i], c->diff[3][i]};
 		for (int k = 0; k < 3; k++)
 			acc[k] += v[k];
 		ol[x] = ob[0][x] = ob[1][x] = ob[2][x] = 0;
-		if (!envelope_specular(ch, c->thr[0][i], c->diff[0][i], db, v,
-		                       &ls, bs))
+		if (!envelope_specular(ch, wt, c->thr[0][i], c->diff[0][i], db,
+		                       v, &ls, bs))
 			continue;
 		ol[x] = (float)ls;
 		acc[3] += ol[x];

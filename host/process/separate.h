@@ -79,6 +79,7 @@ struct separate_pixel {
 	double thr[2];       /* classification threshold per part */
 	double diffuse_l;    /* light diffuse (grey, per channel) */
 	double diffuse_b[3]; /* body diffuse RGB */
+	double weight[3];    /* envelope: a grey specular's channel weights */
 	int ndiffuse[2];     /* |D| per part (N when D was empty) */
 	int empty[2];        /* D was empty (so D = all) */
 };

@@ -645,8 +645,8 @@ static void exact_specular(const struct separate_opts *o,
 
 	*ls = bs[0] = bs[1] = bs[2] = 0;
 	if (o->method == SEPARATE_ENVELOPE) {
-		if (envelope_specular(px->chroma, px->thr[0], ld, db, v, &sl,
-		                      sb)) {
+		if (envelope_specular(px->chroma, px->weight, px->thr[0], ld,
+		                      db, v, &sl, sb)) {
 			*ls = (float)sl;
 			for (int k = 0; k < 3; k++)
 				bs[k] = (float)sb[k];
