@@ -400,9 +400,8 @@ static void split(const double c[3], const double v[3], double *g, double b[3])
  * estimate; the plain mean carries the noisiest channel's noise (noise
  * grows with level: the body colour's brightest channel). 1/3 each when
  * a spread is not measured (fewer than 3 samples, or noise-free data). */
-static void channel_weights(const float *rgb, const double *t, int n,
-                            double lo, double thr, const double d[3],
-                            int nd, double w[3])
+static void channel_weights(const float *rgb, const double *t, int n, double lo,
+                            double thr, const double d[3], int nd, double w[3])
 {
 	double v[3] = {0}, sum = 0;
 
