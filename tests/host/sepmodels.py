@@ -55,7 +55,7 @@ BOUNDS = {
     },
     "ggx-green": {
         "paper": {"light_diffuse": 0.544, "body_diffuse": 0.427, "light_specular": 0.497, "body_specular": 0.109},
-        "envelope": {"light_diffuse": 0.056, "body_diffuse": 0.059, "light_specular": 0.175, "body_specular": 0.042},
+        "envelope": {"light_diffuse": 0.056, "body_diffuse": 0.059, "light_specular": 0.172, "body_specular": 0.042},
     },
     "fibre-blue": {
         "paper": {"light_diffuse": 8.834, "body_diffuse": 0.461, "light_specular": 0.848, "body_specular": 1.163},
@@ -63,7 +63,7 @@ BOUNDS = {
     },
     "as-orange": {
         "paper": {"light_diffuse": 3.883, "body_diffuse": 0.204, "light_specular": 0.119, "body_specular": 2.612},
-        "envelope": {"light_diffuse": 1.26, "body_diffuse": 0.084, "light_specular": 0.172, "body_specular": 1.289},
+        "envelope": {"light_diffuse": 1.26, "body_diffuse": 0.084, "light_specular": 0.112, "body_specular": 1.289},
     },
     "ward-purple": {
         "paper": {"light_diffuse": 4.813, "body_diffuse": 0.185, "light_specular": 0.124, "body_specular": 1.051},
@@ -71,11 +71,11 @@ BOUNDS = {
     },
     "ct-yellow": {
         "paper": {"light_diffuse": 8.844, "body_diffuse": 0.283, "light_specular": 0.634, "body_specular": 0.16},
-        "envelope": {"light_diffuse": 1.26, "body_diffuse": 0.07, "light_specular": 0.164, "body_specular": 0.085},
+        "envelope": {"light_diffuse": 1.26, "body_diffuse": 0.07, "light_specular": 0.142, "body_specular": 0.085},
     },
     "satin-teal": {
         "paper": {"light_diffuse": 2.582, "body_diffuse": 0.232, "light_specular": 0.084, "body_specular": 1.034},
-        "envelope": {"light_diffuse": 1.361, "body_diffuse": 0.14, "light_specular": 0.264, "body_specular": 1.204},
+        "envelope": {"light_diffuse": 1.361, "body_diffuse": 0.14, "light_specular": 0.112, "body_specular": 1.204},
     },
     "ward-olive": {
         "paper": {"light_diffuse": 10.976, "body_diffuse": 0.305, "light_specular": 0.246, "body_specular": 0.707},
@@ -117,10 +117,11 @@ TARGET_MET = {
 }
 
 # Cases met at one size only, asserted at that size: as-orange's sparse grid
-# at SNR 100 needs step 7 of the envelope (the band's body colour for the
-# specular), which needs step 6's line, not found in 8 x 8 pixels.
+# needs step 6 of the envelope (the band's light diffuse; at SNR 100 also
+# step 7, the band's body colour for the specular), whose line is not found
+# in 8 x 8 pixels; at SNR 30 it needs step 4's noise-weighted grey split.
 TARGET_MET_AT = {
-    16: {("as-orange", "sparse", 100)},
+    16: {("as-orange", "sparse", 100), ("as-orange", "sparse", 30)},
 }
 
 
