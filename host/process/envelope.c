@@ -25,7 +25,7 @@ static uint64_t key_of(double v)
 {
 	uint64_t u;
 	memcpy(&u, &v, sizeof(u));
-	return u >> 63 ? ~u : u | (uint64_t)1 << 63;
+	return u ^ (-(u >> 63) | (uint64_t)1 << 63);
 }
 
 static double value_of(uint64_t u)
@@ -36,31 +36,55 @@ static double value_of(uint64_t u)
 	return v;
 }
 
-/* The byte passes of sort_values, from bit RADIX_BIT0: the keys' top 40
- * bits (28 of the mantissa; R+G+B of floats rarely needs more). */
-#define RADIX_PASSES 5
-#define RADIX_BIT0 24
+/* The byte passes of sort_values: the 24 key bits from the highest one
+ * in which the keys differ down (the sign and exponent bits above it,
+ * alike in every key, order nothing). */
+#define RADIX_PASSES 3
 
 /* s = t[0..n-1] in ascending order; buf: n doubles of scratch. An LSD
- * radix sort on the keys' top bits (a pass skipped where every key has
- * the same byte), then an insertion sort that orders the few keys equal
- * in those bits: a few n operations, against the repeated selections
- * over the set that step 1 would otherwise need. */
+ * radix sort on the 24 key bits from the highest one that differs
+ * between the keys (a pass skipped where every key has the same byte),
+ * then an insertion sort that orders the few keys equal in those bits:
+ * a few n operations, against the repeated selections over the set that
+ * step 1 would otherwise need. The result is the keys' order whatever
+ * the bits sorted on: a zero's sign bit, the only difference of two
+ * equal values, is the highest differing bit where it occurs. */
 static void sort_values(const double *t, int n, double *s, double *buf)
 {
-	int cnt[RADIX_PASSES][256] = {{0}};
-	double *src = s, *dst = buf;
+	int cnt[RADIX_PASSES][256] = {{0}}, pass[RADIX_PASSES], np = 0, bit0;
+	uint64_t u0 = key_of(t[0]), diff = 0;
+	double *src, *dst;
 
+	/* the keys in both arrays, so that the last pass can write s */
 	for (int i = 0; i < n; i++) {
 		uint64_t u = key_of(t[i]);
 		memcpy(&s[i], &u, sizeof(u));
-		for (int b = 0; b < RADIX_PASSES; b++)
-			cnt[b][(u >> (RADIX_BIT0 + 8 * b)) & 255]++;
+		memcpy(&buf[i], &u, sizeof(u));
+		diff |= u ^ u0;
 	}
-	for (int b = 0; b < RADIX_PASSES; b++) {
-		int pos = 0, sh = RADIX_BIT0 + 8 * b;
-		if (cnt[b][(key_of(t[0]) >> sh) & 255] == n)
-			continue;
+	if (!diff) {
+		memcpy(s, t, (size_t)n * sizeof(*s));
+		return;
+	}
+	for (bit0 = 0; diff >> bit0 >> 1; bit0++)
+		;
+	bit0 -= 8 * RADIX_PASSES - 1;
+	bit0 = bit0 > 0 ? bit0 : 0;
+	for (int i = 0; i < n; i++) {
+		uint64_t u;
+		memcpy(&u, &s[i], sizeof(u));
+		u >>= bit0;
+		for (int b = 0; b < RADIX_PASSES; b++)
+			cnt[b][(u >> 8 * b) & 255]++;
+	}
+	/* the top byte holds the highest differing bit: one pass at least */
+	for (int b = 0; b < RADIX_PASSES; b++)
+		if (cnt[b][(u0 >> (bit0 + 8 * b)) & 255] != n)
+			pass[np++] = b;
+	src = np % 2 ? buf : s;
+	dst = np % 2 ? s : buf;
+	for (int p = 0; p < np; p++) {
+		int pos = 0, b = pass[p], sh = bit0 + 8 * b;
 		for (int v = 0; v < 256; v++) {
 			int c = cnt[b][v];
 			cnt[b][v] = pos;
@@ -69,16 +93,15 @@ static void sort_values(const double *t, int n, double *s, double *buf)
 		for (int i = 0; i < n; i++) {
 			uint64_t u;
 			memcpy(&u, &src[i], sizeof(u));
-			memcpy(&dst[cnt[b][(u >> sh) & 255]++], &u, sizeof(u));
+			if (p < np - 1)
+				memcpy(&dst[cnt[b][(u >> sh) & 255]++], &u,
+				       sizeof(u));
+			else
+				dst[cnt[b][(u >> sh) & 255]++] = value_of(u);
 		}
 		double *x = src;
 		src = dst;
 		dst = x;
-	}
-	for (int i = 0; i < n; i++) {
-		uint64_t u;
-		memcpy(&u, &src[i], sizeof(u));
-		s[i] = value_of(u);
 	}
 	for (int i = 1; i < n; i++) {
 		double v = s[i];
@@ -190,34 +213,25 @@ static void least_axis(double c[3][3], double u[3])
 		u[i] = l > 0 ? u[i] / l : 1 / sqrt(3.0);
 }
 
+/* The raw moments colour_noise takes. */
+#define MOMENTS 9
+
 /* The noise from the colour no reflection adds to: the samples are the
  * constant diffuse plus grey and one body-coloured lobe, so they lie in a
  * plane of RGB up to the noise; their sd normal to it (the covariance's
  * least axis) is noise alone, even where lobes reach every direction (a
  * lobe sample's larger noise and any colour off the plane only raise it:
- * the bound errs high, where it is harmless). As the sd of R+G+B. */
-static double colour_noise(const float *rgb, int n)
+ * the bound errs high, where it is harmless). As the sd of R+G+B, from
+ * the raw sums of R, G, B, RR, RG, RB, GG, GB, BB. */
+static double colour_noise(const double sum[MOMENTS], int n)
 {
 	double m[3], c[3][3], u[3], var = 0, ratio = 0;
-	double s0 = 0, s1 = 0, s2 = 0, s00 = 0, s01 = 0, s02 = 0, s11 = 0;
-	double s12 = 0, s22 = 0;
+	double s0 = sum[0], s1 = sum[1], s2 = sum[2], s00 = sum[3];
+	double s01 = sum[4], s02 = sum[5], s11 = sum[6], s12 = sum[7];
+	double s22 = sum[8];
 
 	if (n < 8)
 		return INFINITY;
-	/* raw sums in locals (one pass, kept in registers); the values are
-	 * of order 1 and their spread above 1e-6, far from cancellation */
-	for (int d = 0; d < n; d++) {
-		double r = rgb[3 * d], g = rgb[3 * d + 1], b = rgb[3 * d + 2];
-		s0 += r;
-		s1 += g;
-		s2 += b;
-		s00 += r * r;
-		s01 += r * g;
-		s02 += r * b;
-		s11 += g * g;
-		s12 += g * b;
-		s22 += b * b;
-	}
 	m[0] = s0 / n;
 	m[1] = s1 / n;
 	m[2] = s2 / n;
@@ -252,8 +266,8 @@ static double colour_noise(const float *rgb, int n)
 /* Step 1: the threshold of the diffuse set (INFINITY: all samples); tmp:
  * 2n doubles. Every median and count of the iteration comes from one
  * sorted copy of t. */
-static double lower_envelope(const float *rgb, const double *t, int n, double k,
-                             double *tmp, double *noise)
+static double lower_envelope(const double moments[MOMENTS], const double *t,
+                             int n, double k, double *tmp, double *noise)
 {
 	double *s = tmp, hi = INFINITY, centre, sd, cap;
 	int cnt, minset = n / 20 > 3 ? n / 20 : 3;
@@ -263,7 +277,7 @@ static double lower_envelope(const float *rgb, const double *t, int n, double k,
 		return hi;
 	sort_values(t, n, s, tmp + n);
 	cap = low_span_noise(s, n);
-	sd = colour_noise(rgb, n);
+	sd = colour_noise(moments, n);
 	cap = sd < cap ? sd : cap;
 	cnt = n;
 	for (int it = 0; it < 64; it++) {
@@ -396,11 +410,29 @@ void envelope_pixel(const float *rgb, int n, double k, double *work,
                     struct envelope_pixel *r)
 {
 	double *t = work, *tmp = work + n, d[3] = {0}, g, b[3], lo;
+	double s0 = 0, s1 = 0, s2 = 0, s00 = 0, s01 = 0, s02 = 0, s11 = 0;
+	double s12 = 0, s22 = 0;
 
 	memset(r, 0, sizeof(*r));
-	for (int i = 0; i < n; i++)
-		t[i] = (double)rgb[3 * i] + rgb[3 * i + 1] + rgb[3 * i + 2];
-	r->thr = lower_envelope(rgb, t, n, k, tmp, &r->noise);
+	/* the totals and colour_noise's raw moments in one pass (sums in
+	 * locals, kept in registers); the values are of order 1 and their
+	 * spread above 1e-6, far from cancellation */
+	for (int i = 0; i < n; i++) {
+		double cr = rgb[3 * i], cg = rgb[3 * i + 1];
+		double cb = rgb[3 * i + 2];
+		t[i] = cr + cg + cb;
+		s0 += cr;
+		s1 += cg;
+		s2 += cb;
+		s00 += cr * cr;
+		s01 += cr * cg;
+		s02 += cr * cb;
+		s11 += cg * cg;
+		s12 += cg * cb;
+		s22 += cb * cb;
+	}
+	double mom[MOMENTS] = {s0, s1, s2, s00, s01, s02, s11, s12, s22};
+	r->thr = lower_envelope(mom, t, n, k, tmp, &r->noise);
 	/* the mean over a window symmetric about the centre: a one-sided cut
 	 * would keep the samples whose noise is negative in R+G+B, most in
 	 * the brightest channel, and tint the diffuse */
