@@ -40,36 +40,37 @@ static double value_of(uint64_t u)
  * in which the keys differ down (the sign and exponent bits above it,
  * alike in every key, order nothing). */
 #define RADIX_PASSES 3
+/* Runs of keys alike in the sorted bits up to this long are ordered by
+ * insertion, longer ones by a radix sort on their own bits. */
+#define RUN_INSERT 16
 
-/* s = t[0..n-1] in ascending order; buf: n doubles of scratch. An LSD
- * radix sort on the 24 key bits from the highest one that differs
- * between the keys (a pass skipped where every key has the same byte),
- * then an insertion sort that orders the few keys equal in those bits:
- * a few n operations, against the repeated selections over the set that
- * step 1 would otherwise need. The result is the keys' order whatever
- * the bits sorted on: a zero's sign bit, the only difference of two
- * equal values, is the highest differing bit where it occurs. */
-static void sort_values(const double *t, int n, double *s, double *buf)
+/* Insertion sort of s[0..n-1] by value, giving up after `budget` moves:
+ * 1 when done. Stable, so the keys' order of equal values (-0 before +0)
+ * that the radix passes left stays. */
+static int insertion_sort(double *s, int n, long budget)
 {
-	int cnt[RADIX_PASSES][256] = {{0}}, pass[RADIX_PASSES], np = 0, bit0;
-	uint64_t u0 = key_of(t[0]), diff = 0;
+	for (int i = 1; i < n; i++) {
+		double v = s[i];
+		int j = i;
+		if (budget < 0)
+			return 0;
+		for (; j > 0 && s[j - 1] > v; j--)
+			s[j] = s[j - 1];
+		s[j] = v;
+		budget -= i - j;
+	}
+	return 1;
+}
+
+/* s[0..n-1] (keys) in ascending order on the RADIX_PASSES bytes from
+ * bit0, as values; buf: n doubles of scratch holding the keys too. A
+ * pass is skipped where every key has the same byte (the top one holds
+ * the highest differing bit: one pass at least). */
+static void radix_passes(double *s, int n, int bit0, uint64_t u0, double *buf)
+{
+	int cnt[RADIX_PASSES][256] = {{0}}, pass[RADIX_PASSES], np = 0;
 	double *src, *dst;
 
-	/* the keys in both arrays, so that the last pass can write s */
-	for (int i = 0; i < n; i++) {
-		uint64_t u = key_of(t[i]);
-		memcpy(&s[i], &u, sizeof(u));
-		memcpy(&buf[i], &u, sizeof(u));
-		diff |= u ^ u0;
-	}
-	if (!diff) {
-		memcpy(s, t, (size_t)n * sizeof(*s));
-		return;
-	}
-	for (bit0 = 0; diff >> bit0 >> 1; bit0++)
-		;
-	bit0 -= 8 * RADIX_PASSES - 1;
-	bit0 = bit0 > 0 ? bit0 : 0;
 	for (int i = 0; i < n; i++) {
 		uint64_t u;
 		memcpy(&u, &s[i], sizeof(u));
@@ -77,7 +78,6 @@ static void sort_values(const double *t, int n, double *s, double *buf)
 		for (int b = 0; b < RADIX_PASSES; b++)
 			cnt[b][(u >> 8 * b) & 255]++;
 	}
-	/* the top byte holds the highest differing bit: one pass at least */
 	for (int b = 0; b < RADIX_PASSES; b++)
 		if (cnt[b][(u0 >> (bit0 + 8 * b)) & 255] != n)
 			pass[np++] = b;
@@ -103,12 +103,58 @@ static void sort_values(const double *t, int n, double *s, double *buf)
 		src = dst;
 		dst = x;
 	}
-	for (int i = 1; i < n; i++) {
-		double v = s[i];
-		int j = i;
-		for (; j > 0 && s[j - 1] > v; j--)
-			s[j] = s[j - 1];
-		s[j] = v;
+}
+
+/* s = t[0..n-1] in ascending order (s may be t); buf: n doubles of
+ * scratch. An LSD radix sort on the 24 key bits from the highest one
+ * that differs between the keys, which orders the keys whenever their
+ * differing bits lie within those 24; otherwise an insertion sort orders
+ * the few keys alike in them, a few n operations against the repeated
+ * selections over the set that step 1 would otherwise need. Where keys
+ * alike in the sorted bits are many (near-ties a float ulp apart under a
+ * sign or binade spread that the 24 bits go to), the insertion sort gives
+ * up after n moves and each run of such keys is sorted again by this
+ * function on the bits below: every level orders 24 more bits, so at
+ * most three levels and a few n operations whatever the values. The
+ * result is the keys' order whatever the bits sorted on: a zero's sign
+ * bit, the only difference of two equal values, is the highest
+ * differing bit where it occurs. */
+static void sort_values(const double *t, int n, double *s, double *buf)
+{
+	uint64_t u0 = key_of(t[0]), diff = 0;
+	double v0 = t[0];
+	int bit0;
+
+	/* the keys in both arrays, so that the last pass can write s */
+	for (int i = 0; i < n; i++) {
+		uint64_t u = key_of(t[i]);
+		memcpy(&s[i], &u, sizeof(u));
+		memcpy(&buf[i], &u, sizeof(u));
+		diff |= u ^ u0;
+	}
+	if (!diff) {
+		/* the keys, so the values, all alike (t may be s) */
+		for (int i = 0; i < n; i++)
+			s[i] = v0;
+		return;
+	}
+	for (bit0 = 0; diff >> bit0 >> 1; bit0++)
+		;
+	bit0 -= 8 * RADIX_PASSES - 1;
+	bit0 = bit0 > 0 ? bit0 : 0;
+	radix_passes(s, n, bit0, u0, buf);
+	/* no key differs below the sorted bits: in order */
+	if (!(diff & (((uint64_t)1 << bit0) - 1)) ||
+	    insertion_sort(s, n, n))
+		return;
+	for (int a = 0, e; a < n; a = e) {
+		uint64_t p = key_of(s[a]) >> bit0;
+		for (e = a + 1; e < n && key_of(s[e]) >> bit0 == p; e++)
+			;
+		if (e - a > RUN_INSERT)
+			sort_values(s + a, e - a, s + a, buf + a);
+		else
+			insertion_sort(s + a, e - a, RUN_INSERT * RUN_INSERT);
 	}
 }
 

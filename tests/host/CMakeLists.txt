@@ -47,6 +47,11 @@ add_test(NAME host.separate_identity COMMAND test_separate identity)
 add_test(NAME host.separate_edge COMMAND test_separate edge)
 add_test(NAME host.separate_median COMMAND test_separate median)
 add_test(NAME host.separate_bad COMMAND test_separate bad $<TARGET_FILE:ogm>)
+# The envelope's sort of a pixel's totals on adversarial value sets (and
+# a generator of import data holding them, for timing).
+add_executable(test_envelope test_envelope.c)
+target_link_libraries(test_envelope PRIVATE ogm_host)
+add_test(NAME host.envelope_sort COMMAND test_envelope sort $<TARGET_FILE:ogm>)
 
 # E: plan files, rig geometry and ordering (pure functions).
 add_executable(test_plan test_plan.c)
