@@ -36,13 +36,16 @@ static double value_of(uint64_t u)
 	return v;
 }
 
-/* The byte passes of sort_values: the 24 key bits from the highest one
- * in which the keys differ down (the sign and exponent bits above it,
- * alike in every key, order nothing). */
+/* The byte passes of sort_values: 3 on the 24 key bits from the highest
+ * one in which the keys differ down (the sign and exponent bits above
+ * it, alike in every key, order nothing), up to 5 where keys alike in
+ * those bits would be many. */
 #define RADIX_PASSES 3
-/* Runs of keys alike in the sorted bits up to this long are ordered by
- * insertion, longer ones by a radix sort on their own bits. */
-#define RUN_INSERT 16
+#define RADIX_MAX 5
+/* Keys alike in the sorted bits are alike in their lowest byte: with at
+ * most this many keys per value of that byte, the insertion sort after
+ * the passes has runs this short (a few n moves at most). */
+#define RUN_MAX 32
 
 /* Insertion sort of s[0..n-1] by value, giving up after `budget` moves:
  * 1 when done. Stable, so the keys' order of equal values (-0 before +0)
@@ -62,23 +65,41 @@ static int insertion_sort(double *s, int n, long budget)
 	return 1;
 }
 
-/* s[0..n-1] (keys) in ascending order on the RADIX_PASSES bytes from
- * bit0, as values; buf: n doubles of scratch holding the keys too. A
- * pass is skipped where every key has the same byte (the top one holds
- * the highest differing bit: one pass at least). */
-static void radix_passes(double *s, int n, int bit0, uint64_t u0, double *buf)
+/* The histograms of the `nb` key bytes from bit0 (keys in s). */
+static void histograms(const double *s, int n, int bit0, int nb,
+                       int cnt[RADIX_MAX][256])
 {
-	int cnt[RADIX_PASSES][256] = {{0}}, pass[RADIX_PASSES], np = 0;
-	double *src, *dst;
-
+	memset(cnt, 0, (size_t)nb * sizeof(*cnt));
 	for (int i = 0; i < n; i++) {
 		uint64_t u;
 		memcpy(&u, &s[i], sizeof(u));
 		u >>= bit0;
-		for (int b = 0; b < RADIX_PASSES; b++)
+		for (int b = 0; b < nb; b++)
 			cnt[b][(u >> 8 * b) & 255]++;
 	}
-	for (int b = 0; b < RADIX_PASSES; b++)
+}
+
+/* The most keys that share one value of a byte. */
+static int most_alike(const int cnt[256])
+{
+	int most = 0;
+
+	for (int v = 0; v < 256; v++)
+		most = cnt[v] > most ? cnt[v] : most;
+	return most;
+}
+
+/* s[0..n-1] (keys) in ascending order on the key bytes b0 .. nb-1 from
+ * bit0, as values; buf: n doubles of scratch holding the keys too. A
+ * pass is skipped where every key has the same byte (the top one holds
+ * the highest differing bit: one pass at least). */
+static void radix_passes(double *s, int n, int bit0, int b0, int nb,
+                         int cnt[RADIX_MAX][256], uint64_t u0, double *buf)
+{
+	int pass[RADIX_MAX], np = 0;
+	double *src, *dst;
+
+	for (int b = b0; b < nb; b++)
 		if (cnt[b][(u0 >> (bit0 + 8 * b)) & 255] != n)
 			pass[np++] = b;
 	src = np % 2 ? buf : s;
@@ -107,23 +128,24 @@ static void radix_passes(double *s, int n, int bit0, uint64_t u0, double *buf)
 
 /* s = t[0..n-1] in ascending order (s may be t); buf: n doubles of
  * scratch. An LSD radix sort on the 24 key bits from the highest one
- * that differs between the keys, which orders the keys whenever their
- * differing bits lie within those 24; otherwise an insertion sort orders
- * the few keys alike in them, a few n operations against the repeated
- * selections over the set that step 1 would otherwise need. Where keys
- * alike in the sorted bits are many (near-ties a float ulp apart under a
- * sign or binade spread that the 24 bits go to), the insertion sort gives
- * up after n moves and each run of such keys is sorted again by this
- * function on the bits below: every level orders 24 more bits, so at
- * most three levels and a few n operations whatever the values. The
+ * that differs between the keys, then an insertion sort that orders the
+ * few keys alike in those bits: a few n operations, against the repeated
+ * selections over the set that step 1 would otherwise need. Where more
+ * than RUN_MAX keys share the lowest sorted byte (near-ties under a
+ * sign or binade spread that the 24 bits go to), the passes take the 40
+ * bits from the highest differing one, as many as a sort on the top 40
+ * bits does; where keys alike in those are still many, the insertion
+ * sort gives up after a few n moves and each run of them is sorted again
+ * by this function on the bits below (24 or 40 more bits a level: at
+ * most three levels). So a few n operations whatever the values. The
  * result is the keys' order whatever the bits sorted on: a zero's sign
  * bit, the only difference of two equal values, is the highest
  * differing bit where it occurs. */
 static void sort_values(const double *t, int n, double *s, double *buf)
 {
+	int cnt[RADIX_MAX][256], bit0, hb, b0 = 0, nb = RADIX_PASSES;
 	uint64_t u0 = key_of(t[0]), diff = 0;
 	double v0 = t[0];
-	int bit0;
 
 	/* the keys in both arrays, so that the last pass can write s */
 	for (int i = 0; i < n; i++) {
@@ -138,23 +160,32 @@ static void sort_values(const double *t, int n, double *s, double *buf)
 			s[i] = v0;
 		return;
 	}
-	for (bit0 = 0; diff >> bit0 >> 1; bit0++)
+	for (hb = 0; diff >> hb >> 1; hb++)
 		;
-	bit0 -= 8 * RADIX_PASSES - 1;
-	bit0 = bit0 > 0 ? bit0 : 0;
-	radix_passes(s, n, bit0, u0, buf);
+	bit0 = hb > 8 * RADIX_PASSES - 1 ? hb - (8 * RADIX_PASSES - 1) : 0;
+	histograms(s, n, bit0, nb, cnt);
+	if (bit0 > 0 && most_alike(cnt[0]) > RUN_MAX) {
+		/* the 40 bits from the highest differing one; 4 passes
+		 * where the byte above their lowest spreads the keys enough */
+		bit0 = hb > 8 * RADIX_MAX - 1 ? hb - (8 * RADIX_MAX - 1) : 0;
+		nb = (hb - bit0) / 8 + 1;
+		histograms(s, n, bit0, nb, cnt);
+		b0 = nb == RADIX_MAX && most_alike(cnt[1]) <= RUN_MAX;
+	}
+	radix_passes(s, n, bit0, b0, nb, cnt, u0, buf);
+	bit0 += 8 * b0;
 	/* no key differs below the sorted bits: in order */
 	if (!(diff & (((uint64_t)1 << bit0) - 1)) ||
-	    insertion_sort(s, n, n))
+	    insertion_sort(s, n, (long)n * RUN_MAX / 2))
 		return;
 	for (int a = 0, e; a < n; a = e) {
 		uint64_t p = key_of(s[a]) >> bit0;
 		for (e = a + 1; e < n && key_of(s[e]) >> bit0 == p; e++)
 			;
-		if (e - a > RUN_INSERT)
+		if (e - a > RUN_MAX)
 			sort_values(s + a, e - a, s + a, buf + a);
 		else
-			insertion_sort(s + a, e - a, RUN_INSERT * RUN_INSERT);
+			insertion_sort(s + a, e - a, RUN_MAX * RUN_MAX);
 	}
 }
 
