@@ -33,8 +33,8 @@
 #include <time.h>
 #include <unistd.h>
 
-#include "common/exr.h"     // ogm_exr_*
-#include "files/dataset.h"  // dataset_filename, dataset_write_csv
+#include "common/exr.h"    // ogm_exr_*
+#include "files/dataset.h" // dataset_filename, dataset_write_csv
 #include "ogm_err.h"
 #include "process/envelope.c" // sort_values, key_of, value_of
 #include "../check.h"
@@ -67,22 +67,22 @@ static void shuffle(double *v, int n)
 /* ---- value sets ---- */
 
 enum kind {
-	ORDINARY,  /* a noisy floor and lobes, sums of three floats */
-	TIES,      /* float ulps apart, random order, one negative */
-	DTIES,     /* double ulps apart, one negative: three levels */
+	ORDINARY,   /* a noisy floor and lobes, sums of three floats */
+	TIES,       /* float ulps apart, random order, one negative */
+	DTIES,      /* double ulps apart, one negative: three levels */
 	DESCENDING, /* TIES in descending order */
-	BINADES,   /* both signs, 2^-60 .. 2^60 */
-	EQUAL,     /* all alike */
-	ONE_OFF,   /* all alike but one */
-	ZEROS,     /* -0, +0 and subnormals of both signs */
-	FEW,       /* three values many times, one negative */
-	BITS,      /* random finite doubles */
+	BINADES,    /* both signs, 2^-60 .. 2^60 */
+	EQUAL,      /* all alike */
+	ONE_OFF,    /* all alike but one */
+	ZEROS,      /* -0, +0 and subnormals of both signs */
+	FEW,        /* three values many times, one negative */
+	BITS,       /* random finite doubles */
 	KINDS
 };
 
 static const char *const kind_names[KINDS] = {
-        "ordinary", "ties", "dties",  "descending", "binades",
-        "equal",    "one-off", "zeros", "few",      "bits"};
+        "ordinary", "ties",    "dties", "descending", "binades",
+        "equal",    "one-off", "zeros", "few",        "bits"};
 
 /* The sum of three floats as envelope_pixel forms a total. */
 static double total3(float r, float g, float b)
@@ -114,8 +114,8 @@ static double value(enum kind k, int i, int n)
 	case DTIES:
 		return i == n - 1 ? -1.0 : 1.0 + (double)i * DBL_EPSILON;
 	case BINADES:
-		return (rand64() & 1 ? -1 : 1) * ldexp(1 + urand(),
-		                                        (int)(rand64() % 121) - 60);
+		return (rand64() & 1 ? -1 : 1) *
+		       ldexp(1 + urand(), (int)(rand64() % 121) - 60);
 	case EQUAL:
 		return 0.7;
 	case ONE_OFF:
@@ -314,6 +314,8 @@ int main(int argc, char **argv)
 {
 	const char *mode = argc > 1 ? argv[1] : "";
 
+	setenv("OGM_NO_FSYNC", "1", 1); /* 2 x 648 small files a run */
+
 	if (!strcmp(mode, "sort")) {
 		test_sort();
 		if (argc > 2)
@@ -332,8 +334,9 @@ int main(int argc, char **argv)
 		return write_dataset(argv[2], atoi(argv[3]), (enum kind)k) ? 1
 		                                                           : 0;
 	} else {
-		fprintf(stderr, "usage: test_envelope sort [OGM] | time N [KIND] | "
-		                "gen DIR SIZE ties|binades\n");
+		fprintf(stderr,
+		        "usage: test_envelope sort [OGM] | time N [KIND] | "
+		        "gen DIR SIZE ties|binades\n");
 		return 2;
 	}
 	return check_report();
