@@ -38,44 +38,54 @@ static double value_of(uint64_t u)
 
 /* The byte passes of sort_values: 3 on the 24 key bits from the highest
  * one in which the keys differ down (the sign and exponent bits above
- * it, alike in every key, order nothing), up to 5 where keys alike in
- * those bits would be many. */
+ * it, alike in every key, order nothing), up to 5 on 40 where keys alike
+ * in those 24 bits could be many. */
 #define RADIX_PASSES 3
 #define RADIX_MAX 5
 /* Keys alike in the sorted bits are alike in their lowest byte: with at
  * most this many keys per value of that byte, the insertion sort after
- * the passes has runs this short (a few n moves at most). */
+ * the passes has runs this short (at most 16 n moves). */
 #define RUN_MAX 32
+/* More keys than this per value of the lowest sorted byte: the next byte
+ * down is sorted too (an insertion move costs a mispredicted branch,
+ * several times a radix pass's share per key). */
+#define RUN_WIDEN 4
 
-/* Insertion sort of s[0..n-1] by value, giving up after `budget` moves:
- * 1 when done. Stable, so the keys' order of equal values (-0 before +0)
- * that the radix passes left stays. */
-static int insertion_sort(double *s, int n, long budget)
+/* Insertion sort of s[0..n-1] by value. Stable, so the keys' order of
+ * equal values (-0 before +0) that the radix passes left stays. */
+static void insertion_sort(double *s, int n)
 {
 	for (int i = 1; i < n; i++) {
 		double v = s[i];
 		int j = i;
-		if (budget < 0)
-			return 0;
 		for (; j > 0 && s[j - 1] > v; j--)
 			s[j] = s[j - 1];
 		s[j] = v;
-		budget -= i - j;
 	}
-	return 1;
 }
 
-/* The histograms of the `nb` key bytes from bit0 (keys in s). */
-static void histograms(const double *s, int n, int bit0, int nb,
-                       int cnt[RADIX_MAX][256])
+#define COUNT_BYTE(b) cnt[b][(u >> 8 * (b)) & 255]++
+
+/* The histograms of the `nb` key bytes from bit sh (keys in s). */
+static void histograms(const double *s, int n, int sh, int nb, int cnt[][256])
 {
 	memset(cnt, 0, (size_t)nb * sizeof(*cnt));
 	for (int i = 0; i < n; i++) {
 		uint64_t u;
 		memcpy(&u, &s[i], sizeof(u));
-		u >>= bit0;
-		for (int b = 0; b < nb; b++)
-			cnt[b][(u >> 8 * b) & 255]++;
+		u >>= sh;
+		/* the usual byte counts unrolled */
+		if (nb == 3) {
+			COUNT_BYTE(0);
+			COUNT_BYTE(1);
+			COUNT_BYTE(2);
+		} else if (nb == 2) {
+			COUNT_BYTE(0);
+			COUNT_BYTE(1);
+		} else {
+			for (int b = 0; b < nb; b++)
+				COUNT_BYTE(b);
+		}
 	}
 }
 
@@ -90,22 +100,22 @@ static int most_alike(const int cnt[256])
 }
 
 /* s[0..n-1] (keys) in ascending order on the key bytes b0 .. nb-1 from
- * bit0, as values; buf: n doubles of scratch holding the keys too. A
- * pass is skipped where every key has the same byte (the top one holds
+ * bit `base`, as values; buf: n doubles of scratch holding the keys too.
+ * A pass is skipped where every key has the same byte (the top one holds
  * the highest differing bit: one pass at least). */
-static void radix_passes(double *s, int n, int bit0, int b0, int nb,
+static void radix_passes(double *s, int n, int base, int b0, int nb,
                          int cnt[RADIX_MAX][256], uint64_t u0, double *buf)
 {
 	int pass[RADIX_MAX], np = 0;
 	double *src, *dst;
 
 	for (int b = b0; b < nb; b++)
-		if (cnt[b][(u0 >> (bit0 + 8 * b)) & 255] != n)
+		if (cnt[b][(u0 >> (base + 8 * b)) & 255] != n)
 			pass[np++] = b;
 	src = np % 2 ? buf : s;
 	dst = np % 2 ? s : buf;
 	for (int p = 0; p < np; p++) {
-		int pos = 0, b = pass[p], sh = bit0 + 8 * b;
+		int pos = 0, b = pass[p], sh = base + 8 * b;
 		for (int v = 0; v < 256; v++) {
 			int c = cnt[b][v];
 			cnt[b][v] = pos;
@@ -131,19 +141,19 @@ static void radix_passes(double *s, int n, int bit0, int b0, int nb,
  * that differs between the keys, then an insertion sort that orders the
  * few keys alike in those bits: a few n operations, against the repeated
  * selections over the set that step 1 would otherwise need. Where more
- * than RUN_MAX keys share the lowest sorted byte (near-ties under a
- * sign or binade spread that the 24 bits go to), the passes take the 40
- * bits from the highest differing one, as many as a sort on the top 40
- * bits does; where keys alike in those are still many, the insertion
- * sort gives up after a few n moves and each run of them is sorted again
- * by this function on the bits below (24 or 40 more bits a level: at
- * most three levels). So a few n operations whatever the values. The
- * result is the keys' order whatever the bits sorted on: a zero's sign
- * bit, the only difference of two equal values, is the highest
- * differing bit where it occurs. */
+ * than RUN_WIDEN keys share the lowest sorted byte (near-ties under a
+ * sign or binade spread that the 24 bits go to), the passes take 32 or 40
+ * bits from the highest differing one (as many as a sort on the top 40
+ * bits does); where that still leaves more than RUN_MAX keys per value of
+ * the lowest byte, each run of keys alike in the sorted bits is sorted
+ * on its own, the long ones by this function on the bits below (at most
+ * three levels). So a few n operations whatever the values. The result
+ * is the keys' order whatever the bits sorted on: a zero's sign bit, the
+ * only difference of two equal values, is the highest differing bit
+ * where it occurs. */
 static void sort_values(const double *t, int n, double *s, double *buf)
 {
-	int cnt[RADIX_MAX][256], bit0, hb, b0 = 0, nb = RADIX_PASSES;
+	int cnt[RADIX_MAX][256], hb, lo, base, b0 = 2, nb = RADIX_MAX, few;
 	uint64_t u0 = key_of(t[0]), diff = 0;
 	double v0 = t[0];
 
@@ -162,30 +172,39 @@ static void sort_values(const double *t, int n, double *s, double *buf)
 	}
 	for (hb = 0; diff >> hb >> 1; hb++)
 		;
-	bit0 = hb > 8 * RADIX_PASSES - 1 ? hb - (8 * RADIX_PASSES - 1) : 0;
-	histograms(s, n, bit0, nb, cnt);
-	if (bit0 > 0 && most_alike(cnt[0]) > RUN_MAX) {
-		/* the 40 bits from the highest differing one; 4 passes
-		 * where the byte above their lowest spreads the keys enough */
-		bit0 = hb > 8 * RADIX_MAX - 1 ? hb - (8 * RADIX_MAX - 1) : 0;
-		nb = (hb - bit0) / 8 + 1;
-		histograms(s, n, bit0, nb, cnt);
-		b0 = nb == RADIX_MAX && most_alike(cnt[1]) <= RUN_MAX;
+	/* the 24 bits as the top 3 of 5 bytes from base */
+	lo = hb > 8 * RADIX_PASSES - 1 ? hb - (8 * RADIX_PASSES - 1) : 0;
+	base = lo - 16;
+	histograms(s, n, lo, RADIX_PASSES, cnt + 2);
+	few = !lo || most_alike(cnt[2]) <= RUN_WIDEN;
+	if (!few) {
+		if (base >= 0) {
+			histograms(s, n, base, 2, cnt);
+		} else {
+			base = 0;
+			nb = hb / 8 + 1;
+			histograms(s, n, 0, nb, cnt);
+		}
+		b0 = nb == RADIX_MAX && most_alike(cnt[1]) <= RUN_WIDEN;
+		few = b0 || most_alike(cnt[0]) <= RUN_MAX;
 	}
-	radix_passes(s, n, bit0, b0, nb, cnt, u0, buf);
-	bit0 += 8 * b0;
+	radix_passes(s, n, base, b0, nb, cnt, u0, buf);
+	lo = base + 8 * b0;
 	/* no key differs below the sorted bits: in order */
-	if (!(diff & (((uint64_t)1 << bit0) - 1)) ||
-	    insertion_sort(s, n, (long)n * RUN_MAX / 2))
+	if (!(diff & (((uint64_t)1 << lo) - 1)))
 		return;
+	if (few) {
+		insertion_sort(s, n);
+		return;
+	}
 	for (int a = 0, e; a < n; a = e) {
-		uint64_t p = key_of(s[a]) >> bit0;
-		for (e = a + 1; e < n && key_of(s[e]) >> bit0 == p; e++)
+		uint64_t p = key_of(s[a]) >> lo;
+		for (e = a + 1; e < n && key_of(s[e]) >> lo == p; e++)
 			;
 		if (e - a > RUN_MAX)
 			sort_values(s + a, e - a, s + a, buf + a);
 		else
-			insertion_sort(s + a, e - a, RUN_MAX * RUN_MAX);
+			insertion_sort(s + a, e - a);
 	}
 }
 
