@@ -146,11 +146,11 @@ static void radix_passes(double *s, int n, int base, int b0, int nb,
  * bits from the highest differing one (as many as a sort on the top 40
  * bits does); where that still leaves more than RUN_MAX keys per value of
  * the lowest byte, each run of keys alike in the sorted bits is sorted
- * on its own, the long ones by this function on the bits below (at most
- * three levels). So a few n operations whatever the values. The result
- * is the keys' order whatever the bits sorted on: a zero's sign bit, the
- * only difference of two equal values, is the highest differing bit
- * where it occurs. */
+ * on its own, the long ones by this function on the 24 or fewer bits
+ * below (which it sorts fully). So a few n operations whatever the
+ * values. The result is the keys' order whatever the bits sorted on: a
+ * zero's sign bit, the only difference of two equal values, is the
+ * highest differing bit where it occurs. */
 static void sort_values(const double *t, int n, double *s, double *buf)
 {
 	int cnt[RADIX_MAX][256], hb, lo, base, b0 = 2, nb = RADIX_MAX, few;
