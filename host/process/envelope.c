@@ -25,7 +25,7 @@ static uint64_t key_of(double v)
 {
 	uint64_t u;
 	memcpy(&u, &v, sizeof(u));
-	return u >> 63 ? ~u : u | (uint64_t)1 << 63;
+	return u ^ (-(u >> 63) | (uint64_t)1 << 63);
 }
 
 static double value_of(uint64_t u)
@@ -36,31 +36,86 @@ static double value_of(uint64_t u)
 	return v;
 }
 
-/* The byte passes of sort_values, from bit RADIX_BIT0: the keys' top 40
- * bits (28 of the mantissa; R+G+B of floats rarely needs more). */
-#define RADIX_PASSES 5
-#define RADIX_BIT0 24
+/* The byte passes of sort_values: 3 on the 24 key bits from the highest
+ * one in which the keys differ down (the sign and exponent bits above
+ * it, alike in every key, order nothing), up to 5 on 40 where keys alike
+ * in those 24 bits could be many. */
+#define RADIX_PASSES 3
+#define RADIX_MAX 5
+/* Keys alike in the sorted bits are alike in their lowest byte: with at
+ * most this many keys per value of that byte, the insertion sort after
+ * the passes has runs this short (at most 16 n moves). */
+#define RUN_MAX 32
+/* More keys than this per value of the lowest sorted byte: the next byte
+ * down is sorted too (an insertion move costs a mispredicted branch,
+ * several times a radix pass's share per key). */
+#define RUN_WIDEN 4
 
-/* s = t[0..n-1] in ascending order; buf: n doubles of scratch. An LSD
- * radix sort on the keys' top bits (a pass skipped where every key has
- * the same byte), then an insertion sort that orders the few keys equal
- * in those bits: a few n operations, against the repeated selections
- * over the set that step 1 would otherwise need. */
-static void sort_values(const double *t, int n, double *s, double *buf)
+/* Insertion sort of s[0..n-1] by value. Stable, so the keys' order of
+ * equal values (-0 before +0) that the radix passes left stays. */
+static void insertion_sort(double *s, int n)
 {
-	int cnt[RADIX_PASSES][256] = {{0}};
-	double *src = s, *dst = buf;
-
-	for (int i = 0; i < n; i++) {
-		uint64_t u = key_of(t[i]);
-		memcpy(&s[i], &u, sizeof(u));
-		for (int b = 0; b < RADIX_PASSES; b++)
-			cnt[b][(u >> (RADIX_BIT0 + 8 * b)) & 255]++;
+	for (int i = 1; i < n; i++) {
+		double v = s[i];
+		int j = i;
+		for (; j > 0 && s[j - 1] > v; j--)
+			s[j] = s[j - 1];
+		s[j] = v;
 	}
-	for (int b = 0; b < RADIX_PASSES; b++) {
-		int pos = 0, sh = RADIX_BIT0 + 8 * b;
-		if (cnt[b][(key_of(t[0]) >> sh) & 255] == n)
-			continue;
+}
+
+#define COUNT_BYTE(b) cnt[b][(u >> 8 * (b)) & 255]++
+
+/* The histograms of the `nb` key bytes from bit sh (keys in s). */
+static void histograms(const double *s, int n, int sh, int nb, int cnt[][256])
+{
+	memset(cnt, 0, (size_t)nb * sizeof(*cnt));
+	for (int i = 0; i < n; i++) {
+		uint64_t u;
+		memcpy(&u, &s[i], sizeof(u));
+		u >>= sh;
+		/* the usual byte counts unrolled */
+		if (nb == 3) {
+			COUNT_BYTE(0);
+			COUNT_BYTE(1);
+			COUNT_BYTE(2);
+		} else if (nb == 2) {
+			COUNT_BYTE(0);
+			COUNT_BYTE(1);
+		} else {
+			for (int b = 0; b < nb; b++)
+				COUNT_BYTE(b);
+		}
+	}
+}
+
+/* The most keys that share one value of a byte. */
+static int most_alike(const int cnt[256])
+{
+	int most = 0;
+
+	for (int v = 0; v < 256; v++)
+		most = cnt[v] > most ? cnt[v] : most;
+	return most;
+}
+
+/* s[0..n-1] (keys) in ascending order on the key bytes b0 .. nb-1 from
+ * bit `base`, as values; buf: n doubles of scratch holding the keys too.
+ * A pass is skipped where every key has the same byte (the top one holds
+ * the highest differing bit: one pass at least). */
+static void radix_passes(double *s, int n, int base, int b0, int nb,
+                         int cnt[RADIX_MAX][256], uint64_t u0, double *buf)
+{
+	int pass[RADIX_MAX], np = 0;
+	double *src, *dst;
+
+	for (int b = b0; b < nb; b++)
+		if (cnt[b][(u0 >> (base + 8 * b)) & 255] != n)
+			pass[np++] = b;
+	src = np % 2 ? buf : s;
+	dst = np % 2 ? s : buf;
+	for (int p = 0; p < np; p++) {
+		int pos = 0, b = pass[p], sh = base + 8 * b;
 		for (int v = 0; v < 256; v++) {
 			int c = cnt[b][v];
 			cnt[b][v] = pos;
@@ -69,23 +124,87 @@ static void sort_values(const double *t, int n, double *s, double *buf)
 		for (int i = 0; i < n; i++) {
 			uint64_t u;
 			memcpy(&u, &src[i], sizeof(u));
-			memcpy(&dst[cnt[b][(u >> sh) & 255]++], &u, sizeof(u));
+			if (p < np - 1)
+				memcpy(&dst[cnt[b][(u >> sh) & 255]++], &u,
+				       sizeof(u));
+			else
+				dst[cnt[b][(u >> sh) & 255]++] = value_of(u);
 		}
 		double *x = src;
 		src = dst;
 		dst = x;
 	}
+}
+
+/* s = t[0..n-1] in ascending order (s may be t); buf: n doubles of
+ * scratch. An LSD radix sort on the 24 key bits from the highest one
+ * that differs between the keys, then an insertion sort that orders the
+ * few keys alike in those bits: a few n operations, against the repeated
+ * selections over the set that step 1 would otherwise need. Where more
+ * than RUN_WIDEN keys share the lowest sorted byte (near-ties under a
+ * sign or binade spread that the 24 bits go to), the passes take 32 or 40
+ * bits from the highest differing one (as many as a sort on the top 40
+ * bits does); where that still leaves more than RUN_MAX keys per value of
+ * the lowest byte, each run of keys alike in the sorted bits is sorted
+ * on its own, the long ones by this function on the 24 or fewer bits
+ * below (which it sorts fully). So a few n operations whatever the
+ * values. The result is the keys' order whatever the bits sorted on: a
+ * zero's sign bit, the only difference of two equal values, is the
+ * highest differing bit where it occurs. */
+static void sort_values(const double *t, int n, double *s, double *buf)
+{
+	int cnt[RADIX_MAX][256], hb, lo, base, b0 = 2, nb = RADIX_MAX, few;
+	uint64_t u0 = key_of(t[0]), diff = 0;
+	double v0 = t[0];
+
+	/* the keys in both arrays, so that the last pass can write s */
 	for (int i = 0; i < n; i++) {
-		uint64_t u;
-		memcpy(&u, &src[i], sizeof(u));
-		s[i] = value_of(u);
+		uint64_t u = key_of(t[i]);
+		memcpy(&s[i], &u, sizeof(u));
+		memcpy(&buf[i], &u, sizeof(u));
+		diff |= u ^ u0;
 	}
-	for (int i = 1; i < n; i++) {
-		double v = s[i];
-		int j = i;
-		for (; j > 0 && s[j - 1] > v; j--)
-			s[j] = s[j - 1];
-		s[j] = v;
+	if (!diff) {
+		/* the keys, so the values, all alike (t may be s) */
+		for (int i = 0; i < n; i++)
+			s[i] = v0;
+		return;
+	}
+	for (hb = 0; diff >> hb >> 1; hb++)
+		;
+	/* the 24 bits as the top 3 of 5 bytes from base */
+	lo = hb > 8 * RADIX_PASSES - 1 ? hb - (8 * RADIX_PASSES - 1) : 0;
+	base = lo - 16;
+	histograms(s, n, lo, RADIX_PASSES, cnt + 2);
+	few = !lo || most_alike(cnt[2]) <= RUN_WIDEN;
+	if (!few) {
+		if (base >= 0) {
+			histograms(s, n, base, 2, cnt);
+		} else {
+			base = 0;
+			nb = hb / 8 + 1;
+			histograms(s, n, 0, nb, cnt);
+		}
+		b0 = nb == RADIX_MAX && most_alike(cnt[1]) <= RUN_WIDEN;
+		few = b0 || most_alike(cnt[0]) <= RUN_MAX;
+	}
+	radix_passes(s, n, base, b0, nb, cnt, u0, buf);
+	lo = base + 8 * b0;
+	/* no key differs below the sorted bits: in order */
+	if (!(diff & (((uint64_t)1 << lo) - 1)))
+		return;
+	if (few) {
+		insertion_sort(s, n);
+		return;
+	}
+	for (int a = 0, e; a < n; a = e) {
+		uint64_t p = key_of(s[a]) >> lo;
+		for (e = a + 1; e < n && key_of(s[e]) >> lo == p; e++)
+			;
+		if (e - a > RUN_MAX)
+			sort_values(s + a, e - a, s + a, buf + a);
+		else
+			insertion_sort(s + a, e - a);
 	}
 }
 
@@ -190,34 +309,25 @@ static void least_axis(double c[3][3], double u[3])
 		u[i] = l > 0 ? u[i] / l : 1 / sqrt(3.0);
 }
 
+/* The raw moments colour_noise takes. */
+#define MOMENTS 9
+
 /* The noise from the colour no reflection adds to: the samples are the
  * constant diffuse plus grey and one body-coloured lobe, so they lie in a
  * plane of RGB up to the noise; their sd normal to it (the covariance's
  * least axis) is noise alone, even where lobes reach every direction (a
  * lobe sample's larger noise and any colour off the plane only raise it:
- * the bound errs high, where it is harmless). As the sd of R+G+B. */
-static double colour_noise(const float *rgb, int n)
+ * the bound errs high, where it is harmless). As the sd of R+G+B, from
+ * the raw sums of R, G, B, RR, RG, RB, GG, GB, BB. */
+static double colour_noise(const double sum[MOMENTS], int n)
 {
 	double m[3], c[3][3], u[3], var = 0, ratio = 0;
-	double s0 = 0, s1 = 0, s2 = 0, s00 = 0, s01 = 0, s02 = 0, s11 = 0;
-	double s12 = 0, s22 = 0;
+	double s0 = sum[0], s1 = sum[1], s2 = sum[2], s00 = sum[3];
+	double s01 = sum[4], s02 = sum[5], s11 = sum[6], s12 = sum[7];
+	double s22 = sum[8];
 
 	if (n < 8)
 		return INFINITY;
-	/* raw sums in locals (one pass, kept in registers); the values are
-	 * of order 1 and their spread above 1e-6, far from cancellation */
-	for (int d = 0; d < n; d++) {
-		double r = rgb[3 * d], g = rgb[3 * d + 1], b = rgb[3 * d + 2];
-		s0 += r;
-		s1 += g;
-		s2 += b;
-		s00 += r * r;
-		s01 += r * g;
-		s02 += r * b;
-		s11 += g * g;
-		s12 += g * b;
-		s22 += b * b;
-	}
 	m[0] = s0 / n;
 	m[1] = s1 / n;
 	m[2] = s2 / n;
@@ -252,8 +362,8 @@ static double colour_noise(const float *rgb, int n)
 /* Step 1: the threshold of the diffuse set (INFINITY: all samples); tmp:
  * 2n doubles. Every median and count of the iteration comes from one
  * sorted copy of t. */
-static double lower_envelope(const float *rgb, const double *t, int n, double k,
-                             double *tmp, double *noise)
+static double lower_envelope(const double moments[MOMENTS], const double *t,
+                             int n, double k, double *tmp, double *noise)
 {
 	double *s = tmp, hi = INFINITY, centre, sd, cap;
 	int cnt, minset = n / 20 > 3 ? n / 20 : 3;
@@ -263,7 +373,7 @@ static double lower_envelope(const float *rgb, const double *t, int n, double k,
 		return hi;
 	sort_values(t, n, s, tmp + n);
 	cap = low_span_noise(s, n);
-	sd = colour_noise(rgb, n);
+	sd = colour_noise(moments, n);
 	cap = sd < cap ? sd : cap;
 	cnt = n;
 	for (int it = 0; it < 64; it++) {
@@ -425,11 +535,29 @@ void envelope_pixel(const float *rgb, int n, double k, double *work,
                     struct envelope_pixel *r)
 {
 	double *t = work, *tmp = work + n, d[3] = {0}, g, b[3], lo;
+	double s0 = 0, s1 = 0, s2 = 0, s00 = 0, s01 = 0, s02 = 0, s11 = 0;
+	double s12 = 0, s22 = 0;
 
 	memset(r, 0, sizeof(*r));
-	for (int i = 0; i < n; i++)
-		t[i] = (double)rgb[3 * i] + rgb[3 * i + 1] + rgb[3 * i + 2];
-	r->thr = lower_envelope(rgb, t, n, k, tmp, &r->noise);
+	/* the totals and colour_noise's raw moments in one pass (sums in
+	 * locals, kept in registers); the values are of order 1 and their
+	 * spread above 1e-6, far from cancellation */
+	for (int i = 0; i < n; i++) {
+		double cr = rgb[3 * i], cg = rgb[3 * i + 1];
+		double cb = rgb[3 * i + 2];
+		t[i] = cr + cg + cb;
+		s0 += cr;
+		s1 += cg;
+		s2 += cb;
+		s00 += cr * cr;
+		s01 += cr * cg;
+		s02 += cr * cb;
+		s11 += cg * cg;
+		s12 += cg * cb;
+		s22 += cb * cb;
+	}
+	double mom[MOMENTS] = {s0, s1, s2, s00, s01, s02, s11, s12, s22};
+	r->thr = lower_envelope(mom, t, n, k, tmp, &r->noise);
 	/* the mean over a window symmetric about the centre: a one-sided cut
 	 * would keep the samples whose noise is negative in R+G+B, most in
 	 * the brightest channel, and tint the diffuse */
