@@ -226,7 +226,8 @@ void separate_pixel(const struct separate_opts *o, const float *rgb, int n,
 		return;
 	}
 	memset(r, 0, sizeof(*r));
-	avx2 = o->threshold == SEPARATE_MEDIAN_MAD && sepmath_cpu_avx2();
+	avx2 = o->threshold == SEPARATE_MEDIAN_MAD && !o->portable &&
+	       sepmath_cpu_avx2();
 	if (o->split == SEPARATE_DICHROMATIC) {
 		double c, sp, m[3] = {0}, ma[3] = {0};
 		int nd = 0;
