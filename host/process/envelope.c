@@ -266,47 +266,133 @@ static double low_span_noise(const double *s, int n)
 	return (s[k] - s[0]) / 1.25;
 }
 
-/* One power-iteration step: x = c a, a = x / |x|; 0 (a kept) when x is
- * zero, *l the length. */
-static int power_step(double c[3][3], double a[3], double *l)
+/* The eigenvalues of the symmetric a (entries at most 1 in size) with
+ * the trigonometric formula for a symmetric 3 x 3: with q = tr a / 3 and
+ * p the rms size of a - q I, they are q + 2 p cos(phi + 2 pi j / 3),
+ * phi = acos(r) / 3, r = det((a - q I) / p) / 2; l[0] the least (j = 1),
+ * l[1] the largest (j = 0). Returns r, or 2 where p = 0 (a = q I). */
+static double eigenvalues(const double a[3][3], double l[2])
 {
-	double x[3];
+	double q = (a[0][0] + a[1][1] + a[2][2]) / 3, b[3][3], p, r, phi;
 
+	p = a[0][1] * a[0][1] + a[0][2] * a[0][2] + a[1][2] * a[1][2];
+	p = 2 * p + (a[0][0] - q) * (a[0][0] - q) +
+	    (a[1][1] - q) * (a[1][1] - q) + (a[2][2] - q) * (a[2][2] - q);
+	p = sqrt(p / 6);
+	l[0] = l[1] = q;
+	if (!(p > 0))
+		return 2;
 	for (int i = 0; i < 3; i++)
-		x[i] = c[i][0] * a[0] + c[i][1] * a[1] + c[i][2] * a[2];
-	*l = sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]);
-	if (!(*l > 0))
+		for (int j = 0; j < 3; j++)
+			b[i][j] = (a[i][j] - (i == j ? q : 0)) / p;
+	r = 0.5 * (b[0][0] * (b[1][1] * b[2][2] - b[1][2] * b[2][1]) -
+	           b[0][1] * (b[1][0] * b[2][2] - b[1][2] * b[2][0]) +
+	           b[0][2] * (b[1][0] * b[2][1] - b[1][1] * b[2][0]));
+	r = r < -1 ? -1 : r > 1 ? 1 : r;
+	phi = acos(r) / 3;
+	l[0] = q + 2 * p * cos(phi + 2 * M_PI / 3);
+	l[1] = q + 2 * p * cos(phi);
+	return r;
+}
+
+/* The unit eigenvector u of a for its simple eigenvalue l: the rows of
+ * a - l I are normal to it, so it is their largest cross product. 0
+ * where they have none (no simple eigenvalue to rounding). */
+static int eigenvector(const double a[3][3], double l, double u[3])
+{
+	double m[3][3], best = 0;
+
+	memcpy(m, a, sizeof(m));
+	for (int i = 0; i < 3; i++)
+		m[i][i] -= l;
+	for (int i = 0; i < 3; i++) {
+		const double *x = m[i], *y = m[(i + 1) % 3];
+		double v[3] = {x[1] * y[2] - x[2] * y[1],
+		               x[2] * y[0] - x[0] * y[2],
+		               x[0] * y[1] - x[1] * y[0]};
+		double n2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+		if (n2 > best) {
+			best = n2;
+			memcpy(u, v, sizeof(v));
+		}
+	}
+	if (!(best > 0))
 		return 0;
+	best = sqrt(best);
 	for (int i = 0; i < 3; i++)
-		a[i] = x[i] / *l;
+		u[i] /= best;
 	return 1;
 }
 
+/* The unit vector u of a's least spread normal to its unit eigenvector v:
+ * in an orthonormal basis e, f of the plane normal to v, a is the 2 x 2
+ * [[x, y], [y, z]], whose major axis is at angle atan2(2 y, x - z) / 2
+ * from e; u is normal to it. */
+static void least_in_plane(const double a[3][3], const double v[3],
+                           double u[3])
+{
+	double e[3], f[3], ae[3], af[3], x = 0, y = 0, z = 0, l, t;
+	int k = fabs(v[0]) <= fabs(v[1]) ? 0 : 1;
+
+	/* e: v crossed with the axis least along it */
+	k = fabs(v[2]) < fabs(v[k]) ? 2 : k;
+	e[0] = k == 0 ? 0 : k == 1 ? v[2] : -v[1];
+	e[1] = k == 0 ? -v[2] : k == 1 ? 0 : v[0];
+	e[2] = k == 0 ? v[1] : k == 1 ? -v[0] : 0;
+	l = sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]);
+	for (int i = 0; i < 3; i++)
+		e[i] /= l;
+	f[0] = v[1] * e[2] - v[2] * e[1];
+	f[1] = v[2] * e[0] - v[0] * e[2];
+	f[2] = v[0] * e[1] - v[1] * e[0];
+	for (int i = 0; i < 3; i++) {
+		ae[i] = a[i][0] * e[0] + a[i][1] * e[1] + a[i][2] * e[2];
+		af[i] = a[i][0] * f[0] + a[i][1] * f[1] + a[i][2] * f[2];
+	}
+	for (int i = 0; i < 3; i++) {
+		x += e[i] * ae[i];
+		y += e[i] * af[i];
+		z += f[i] * af[i];
+	}
+	t = 0.5 * atan2(2 * y, x - z);
+	for (int i = 0; i < 3; i++)
+		u[i] = cos(t) * f[i] - sin(t) * e[i];
+}
+
 /* The unit vector u of the smallest spread of the 3 x 3 covariance c:
- * normal to the plane of the two largest (power iterations from fixed
- * starts, the second deflated). */
+ * the eigenvector of its least eigenvalue, in closed form. Where that
+ * eigenvalue is the one apart from the other two (r < 0), the null
+ * vector of c - l0 I; otherwise the largest is (r >= 0: the least two
+ * may be close, where the formula's eigenvalues are accurate to only the
+ * root of the rounding), and u is the least axis in the plane normal to
+ * its eigenvector, which the 2 x 2 there gives to rounding. 1/sqrt(3)
+ * each where every direction is alike (c a multiple of I, or zero) or c
+ * is not finite: colour_noise then reads the same spread whatever u is
+ * (none where c is 0 or not finite). */
 static void least_axis(double c[3][3], double u[3])
 {
-	double a[3] = {0.8, 0.5, 0.3}, b[3] = {-0.3, 0.2, 0.9}, la = 0, l;
+	double a[3][3], s = 0, l[2], r, v[3];
 
-	for (int it = 0; it < 32 && power_step(c, a, &l); it++)
-		la = l;
+	u[0] = u[1] = u[2] = 1 / sqrt(3.0);
 	for (int i = 0; i < 3; i++)
 		for (int j = 0; j < 3; j++)
-			c[i][j] -= la * a[i] * a[j];
-	for (int it = 0; it < 32; it++) {
-		double p = b[0] * a[0] + b[1] * a[1] + b[2] * a[2];
-		for (int i = 0; i < 3; i++)
-			b[i] -= p * a[i];
-		if (!power_step(c, b, &l))
-			break;
-	}
-	u[0] = a[1] * b[2] - a[2] * b[1];
-	u[1] = a[2] * b[0] - a[0] * b[2];
-	u[2] = a[0] * b[1] - a[1] * b[0];
-	l = sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+			s = fabs(c[i][j]) > s ? fabs(c[i][j]) : s;
+	if (!(s > 0) || !isfinite(s))
+		return;
+	/* scaled to entries of at most 1: no square underflows */
 	for (int i = 0; i < 3; i++)
-		u[i] = l > 0 ? u[i] / l : 1 / sqrt(3.0);
+		for (int j = 0; j < 3; j++)
+			a[i][j] = c[i][j] / s;
+	r = eigenvalues(a, l);
+	if (r > 1)
+		return;
+	if (r < 0) {
+		if (!eigenvector(a, l[0], v))
+			return;
+		memcpy(u, v, sizeof(v));
+	} else if (eigenvector(a, l[1], v)) {
+		least_in_plane(a, v, u);
+	}
 }
 
 /* The raw moments colour_noise takes. */

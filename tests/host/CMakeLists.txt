@@ -52,6 +52,7 @@ add_test(NAME host.separate_bad COMMAND test_separate bad $<TARGET_FILE:ogm>)
 add_executable(test_envelope test_envelope.c)
 target_link_libraries(test_envelope PRIVATE ogm_host)
 add_test(NAME host.envelope_sort COMMAND test_envelope sort $<TARGET_FILE:ogm>)
+add_test(NAME host.envelope_axis COMMAND test_envelope axis)
 
 # E: plan files, rig geometry and ordering (pure functions).
 add_executable(test_plan test_plan.c)

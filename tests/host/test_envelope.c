@@ -1,5 +1,6 @@
-/* test_envelope.c - the envelope's sort of a pixel's totals on adversarial
- * inputs, and a generator of import data that holds them.
+/* test_envelope.c - the envelope's sort of a pixel's totals and its least
+ * axis of a 3 x 3 covariance on adversarial inputs, and a generator of
+ * import data that holds such totals.
  *
  *   test_envelope sort [OGM]     sort_values against qsort on the keys,
  *                                bit for bit, on ordinary and adversarial
@@ -7,6 +8,12 @@
  *                                adversarial ones against the ordinary
  *                                ones; with OGM, `ogm separate --method
  *                                envelope` on a small generated dataset
+ *   test_envelope axis           least_axis (closed form) against a
+ *                                cyclic Jacobi eigensolver in long double
+ *                                on diagonal, repeated-eigenvalue, rank 1
+ *                                and 2, near-singular, sample-covariance
+ *                                and non-finite matrices, each scaled by
+ *                                1e-12 .. 1e6
  *   test_envelope time N [KIND]  the sort's CPU time per kind at n = N
  *   test_envelope gen DIR SIZE KIND
  *                                an import dataset (648 directions, SIZE
@@ -19,7 +26,9 @@
  * The sort is static in process/envelope.c, so this file includes it
  * (the library's envelope.o is then not linked in). The reference is the
  * C library's qsort on the same order-preserving keys: a peer for the
- * order (our-code-only test otherwise). The CPU-time check compares two
+ * order (our-code-only test otherwise). The axis reference is ours too
+ * (our-code-only), but another algorithm (rotations to convergence, not
+ * a formula) in a wider type. The CPU-time check compares two
  * timings taken in this process, minima of several runs, at a bound far
  * from what a quadratic fix-up gives (about 20x at n = 4096), so that
  * the load of a shared machine does not decide it.
@@ -36,7 +45,7 @@
 #include "common/exr.h"    // ogm_exr_*
 #include "files/dataset.h" // dataset_filename, dataset_write_csv
 #include "ogm_err.h"
-#include "process/envelope.c" // sort_values, key_of, value_of
+#include "process/envelope.c" // sort_values, key_of, value_of, least_axis
 #include "../check.h"
 
 static unsigned long long rng = 0x243f6a8885a308d3ULL;
@@ -240,6 +249,220 @@ static void test_sort(void)
 	time_sorts(4096, 5, NULL);
 }
 
+/* ---- the least axis against Jacobi ---- */
+
+/* The eigenvalues w (ascending) and eigenvectors (columns of v) of the
+ * symmetric a by cyclic Jacobi rotations in long double, to convergence. */
+static void jacobi3(const double a[3][3], long double w[3],
+                    long double v[3][3])
+{
+	long double m[3][3];
+
+	for (int i = 0; i < 3; i++)
+		for (int j = 0; j < 3; j++) {
+			m[i][j] = a[i][j];
+			v[i][j] = i == j;
+		}
+	for (int sweep = 0; sweep < 60; sweep++) {
+		long double off = 0;
+		for (int p = 0; p < 3; p++)
+			for (int q = p + 1; q < 3; q++)
+				off += m[p][q] * m[p][q];
+		if (off == 0)
+			break;
+		for (int p = 0; p < 3; p++)
+			for (int q = p + 1; q < 3; q++) {
+				long double th, t, c, s;
+				if (m[p][q] == 0)
+					continue;
+				th = (m[q][q] - m[p][p]) / (2 * m[p][q]);
+				t = (th >= 0 ? 1 : -1) /
+				    (fabsl(th) + sqrtl(th * th + 1));
+				c = 1 / sqrtl(t * t + 1);
+				s = t * c;
+				for (int k = 0; k < 3; k++) {
+					long double x = m[k][p], y = m[k][q];
+					m[k][p] = c * x - s * y;
+					m[k][q] = s * x + c * y;
+				}
+				for (int k = 0; k < 3; k++) {
+					long double x = m[p][k], y = m[q][k];
+					m[p][k] = c * x - s * y;
+					m[q][k] = s * x + c * y;
+				}
+				for (int k = 0; k < 3; k++) {
+					long double x = v[k][p], y = v[k][q];
+					v[k][p] = c * x - s * y;
+					v[k][q] = s * x + c * y;
+				}
+			}
+	}
+	for (int i = 0; i < 3; i++)
+		w[i] = m[i][i];
+	/* ascending, with the vectors */
+	for (int i = 0; i < 3; i++)
+		for (int j = i + 1; j < 3; j++)
+			if (w[j] < w[i]) {
+				long double x = w[i];
+				w[i] = w[j];
+				w[j] = x;
+				for (int k = 0; k < 3; k++) {
+					x = v[k][i];
+					v[k][i] = v[k][j];
+					v[k][j] = x;
+				}
+			}
+}
+
+/* least_axis(c) is a unit vector whose Rayleigh quotient and residual
+ * are the least eigenvalue's to rounding (relative to the largest
+ * eigenvalue's size), and, where that eigenvalue is apart from the next
+ * by more than 1e-6 of the largest, the reference's vector up to sign. */
+static void check_axis(const char *name, const double c[3][3])
+{
+	double cc[3][3], u[3];
+	long double w[3], v[3][3], len = 0, ray = 0, res = 0, dot = 0, big;
+
+	memcpy(cc, c, sizeof(cc));
+	least_axis(cc, u);
+	CHECK(!memcmp(cc, c, sizeof(cc)), "%s: c kept", name);
+	jacobi3(c, w, v);
+	big = fmaxl(fabsl(w[0]), fabsl(w[2]));
+	for (int i = 0; i < 3; i++) {
+		long double cu = 0;
+		for (int j = 0; j < 3; j++)
+			cu += c[i][j] * (long double)u[j];
+		len += (long double)u[i] * u[i];
+		ray += u[i] * cu;
+		res += (cu - w[0] * u[i]) * (cu - w[0] * u[i]);
+		dot += u[i] * v[i][0];
+	}
+	CHECK(fabsl(len - 1) < 1e-14L, "%s: |u|^2 = %.17Lg", name, len);
+	CHECK(fabsl(ray - w[0]) <= 1e-13L * big, "%s: u'cu %.17Lg, least %.17Lg",
+	      name, ray, w[0]);
+	CHECK(sqrtl(res) <= 1e-12L * big, "%s: |cu - lu| = %Lg (max %Lg)",
+	      name, sqrtl(res), big);
+	if (w[1] - w[0] > 1e-6L * big)
+		CHECK(fabsl(fabsl(dot) - 1) < 1e-9L, "%s: u . ref = %.17Lg",
+		      name, dot);
+}
+
+/* The sample covariance (as colour_noise forms it, times n) of n RGB
+ * samples: a diffuse D, noise of sd `sd` per channel and, in a share of
+ * them, a grey and a coloured lobe. */
+static void sample_cov(int n, double sd, double lobe, double c[3][3])
+{
+	double sum[MOMENTS] = {0}, m[3];
+
+	for (int i = 0; i < n; i++) {
+		double g = urand() < 0.2 ? lobe * urand() : 0;
+		double b = urand() < 0.3 ? lobe * urand() : 0;
+		double x[3] = {0.30 + g + 0.60 * b, 0.20 + g + 0.10 * b,
+		               0.10 + g + 0.05 * b};
+		for (int k = 0; k < 3; k++)
+			x[k] += sd * (2 * urand() - 1);
+		sum[0] += x[0];
+		sum[1] += x[1];
+		sum[2] += x[2];
+		sum[3] += x[0] * x[0];
+		sum[4] += x[0] * x[1];
+		sum[5] += x[0] * x[2];
+		sum[6] += x[1] * x[1];
+		sum[7] += x[1] * x[2];
+		sum[8] += x[2] * x[2];
+	}
+	for (int k = 0; k < 3; k++)
+		m[k] = sum[k] / n;
+	c[0][0] = sum[3] - sum[0] * m[0];
+	c[0][1] = c[1][0] = sum[4] - sum[0] * m[1];
+	c[0][2] = c[2][0] = sum[5] - sum[0] * m[2];
+	c[1][1] = sum[6] - sum[1] * m[1];
+	c[1][2] = c[2][1] = sum[7] - sum[1] * m[2];
+	c[2][2] = sum[8] - sum[2] * m[2];
+}
+
+/* q diag(d) q' for the rotation q about the unit axis (1, 2, 3)/|.| by t. */
+static void rotated(const double d[3], double t, double c[3][3])
+{
+	double k[3] = {1 / sqrt(14.0), 2 / sqrt(14.0), 3 / sqrt(14.0)};
+	double q[3][3], ct = cos(t), st = sin(t);
+
+	for (int i = 0; i < 3; i++)
+		for (int j = 0; j < 3; j++)
+			q[i][j] = (i == j ? ct : 0) + (1 - ct) * k[i] * k[j];
+	q[0][1] -= st * k[2];
+	q[0][2] += st * k[1];
+	q[1][0] += st * k[2];
+	q[1][2] -= st * k[0];
+	q[2][0] -= st * k[1];
+	q[2][1] += st * k[0];
+	for (int i = 0; i < 3; i++)
+		for (int j = 0; j < 3; j++) {
+			c[i][j] = 0;
+			for (int l = 0; l < 3; l++)
+				c[i][j] += q[i][l] * d[l] * q[j][l];
+		}
+	/* symmetric to the bit, as a covariance is */
+	for (int i = 0; i < 3; i++)
+		for (int j = i + 1; j < 3; j++)
+			c[j][i] = c[i][j];
+}
+
+static void test_axis(void)
+{
+	static const double scales[] = {1e-12, 1e-6, 1e-3, 1, 1e3, 1e6};
+	static const double spectra[][3] = {
+	        {1, 2, 3},      {1, 1, 3},     {1, 3, 3},     {2, 2, 2},
+	        {0, 0, 1},      {0, 1, 2},     {1e-9, 1, 2},  {1e-14, 0.5, 1},
+	        {1, 1 + 1e-9, 2}, {1e-6, 2e-6, 1}, {0, 0, 0},  {5, 1e-3, 1e-3}};
+	char name[96];
+	double c[3][3], u[3];
+
+	for (size_t s = 0; s < sizeof(scales) / sizeof(*scales); s++) {
+		for (size_t k = 0; k < sizeof(spectra) / sizeof(*spectra);
+		     k++) {
+			double d[3];
+			for (int i = 0; i < 3; i++)
+				d[i] = scales[s] * spectra[k][i];
+			/* diagonal as given, and rotated off the axes */
+			memset(c, 0, sizeof(c));
+			for (int i = 0; i < 3; i++)
+				c[i][i] = d[(i + k) % 3];
+			snprintf(name, sizeof(name), "diag %zu x %g", k,
+			         scales[s]);
+			check_axis(name, c);
+			rotated(d, 0.3 + 0.1 * (double)k, c);
+			snprintf(name, sizeof(name), "rotated %zu x %g", k,
+			         scales[s]);
+			check_axis(name, c);
+		}
+		for (int r = 0; r < 40; r++) {
+			sample_cov(r % 2 ? 72 : 648, r % 4 < 2 ? 0.003 : 0.01,
+			           r % 5 ? 2.0 : 0.0, c);
+			for (int i = 0; i < 3; i++)
+				for (int j = 0; j < 3; j++)
+					c[i][j] *= scales[s];
+			snprintf(name, sizeof(name), "samples %d x %g", r,
+			         scales[s]);
+			check_axis(name, c);
+		}
+	}
+	/* rank 1: v v' */
+	for (int i = 0; i < 3; i++)
+		for (int j = 0; j < 3; j++)
+			c[i][j] = (0.6 - 0.2 * i) * (0.6 - 0.2 * j);
+	check_axis("rank 1", c);
+	/* not finite: the fallback, a unit vector */
+	memset(c, 0, sizeof(c));
+	c[1][1] = NAN;
+	least_axis(c, u);
+	CHECK(u[0] == u[1] && u[1] == u[2] && fabs(u[0] - 1 / sqrt(3.0)) < 1e-15,
+	      "NaN: %g %g %g", u[0], u[1], u[2]);
+	c[1][1] = INFINITY;
+	least_axis(c, u);
+	CHECK(u[0] == u[1] && u[1] == u[2], "Inf: %g %g %g", u[0], u[1], u[2]);
+}
+
 /* ---- import data ---- */
 
 /* The dataset of kind k (TIES or BINADES) in dir: 648 directions. */
@@ -320,6 +543,8 @@ int main(int argc, char **argv)
 		test_sort();
 		if (argc > 2)
 			test_ogm(argv[2]);
+	} else if (!strcmp(mode, "axis")) {
+		test_axis();
 	} else if (!strcmp(mode, "time") && argc >= 3 && atoi(argv[2]) > 0) {
 		time_sorts(atoi(argv[2]), 0, argc > 3 ? argv[3] : NULL);
 	} else if (!strcmp(mode, "gen") && argc == 5) {
@@ -335,7 +560,7 @@ int main(int argc, char **argv)
 		                                                           : 0;
 	} else {
 		fprintf(stderr,
-		        "usage: test_envelope sort [OGM] | time N [KIND] | "
+		        "usage: test_envelope sort [OGM] | axis | time N [KIND] | "
 		        "gen DIR SIZE ties|binades\n");
 		return 2;
 	}
