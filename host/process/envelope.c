@@ -225,6 +225,69 @@ static int count_below(const double *s, int n, double hi)
 	return lo;
 }
 
+/* Step 1 reads the sorted totals only up to the median of all of them:
+ * the medians of its shrinking sets are below it, the noise below them.
+ * Sorting the lowest half (and a margin) is enough, the others above it
+ * in no order, with its counts taken past the sorted part by a scan. */
+#define LOW_SAMPLES 64
+/* The partition's pivot: this rank of the LOW_SAMPLES (about the 60 %
+ * quantile, below half of the totals 5 % of the time: a full sort then). */
+#define LOW_RANK 38
+/* Fewer totals than this are sorted whole. */
+#define LOW_MIN 128
+
+/* s[0..m) = the m smallest of t[0..n-1] (m >= need) ascending, as
+ * sort_values orders them, s[m..n) the others, none below s[m - 1], in
+ * no order; returns m. The pivot is a quantile of an even sample of t;
+ * where fewer than `need` totals are below it, the whole of t is sorted
+ * (m = n). buf: n doubles of scratch. */
+static int sort_lowest(const double *t, int n, int need, double *s,
+                       double *buf)
+{
+	double smp[LOW_SAMPLES], p;
+	int lo = 0, hi = n;
+
+	if (n < LOW_MIN || need >= n) {
+		sort_values(t, n, s, buf);
+		return n;
+	}
+	for (int i = 0; i < LOW_SAMPLES; i++)
+		smp[i] = t[(int)((long)i * n / LOW_SAMPLES)];
+	p = sepmath_select(smp, LOW_SAMPLES, LOW_RANK);
+	/* below p to the front, the others to the back (both slots are free
+	 * until the last total: one of the two writes stays) */
+	for (int i = 0; i < n; i++) {
+		double v = t[i];
+		int below = v < p;
+		s[lo] = v;
+		s[hi - 1] = v;
+		lo += below;
+		hi -= !below;
+	}
+	if (lo < need) {
+		sort_values(t, n, s, buf);
+		return n;
+	}
+	/* every value below p is below every other (a smaller key too): the
+	 * sorted front is the front of the whole sorted t */
+	sort_values(s, lo, s, buf);
+	return lo;
+}
+
+/* The number of s[0..n-1] below hi, s as sort_lowest leaves it (the
+ * first m ascending, the rest not below s[m - 1]): what count_below gives
+ * on the fully sorted values. */
+static int count_lowest(const double *s, int n, int m, double hi)
+{
+	int c = m;
+
+	if (m == n || !(hi > s[m - 1]))
+		return count_below(s, m, hi);
+	for (int i = m; i < n; i++)
+		c += s[i] < hi;
+	return c;
+}
+
 /* The median of s[a..b-1] (ascending; b > a) as sepmath_median gives it. */
 static double sorted_median(const double *s, int a, int b)
 {
@@ -235,14 +298,16 @@ static double sorted_median(const double *s, int a, int b)
 /* One step of the envelope: the set { t < hi } (the first cnt of the
  * sorted s) gives the centre and the noise from the lower side, the
  * median of centre - s over the set's samples below the centre (those
- * differences are the first lo of s in descending order). */
-static void centre_noise(const double *s, int cnt, double *centre,
+ * differences are the first lo of s in descending order). s is sorted
+ * up to m > cnt / 2 (sort_lowest): the centre is not above s[m - 1], so
+ * the count below it is the first m's. */
+static void centre_noise(const double *s, int cnt, int m, double *centre,
                          double *noise)
 {
 	int lo, h;
 
 	*centre = sorted_median(s, 0, cnt);
-	lo = count_below(s, cnt, *centre);
+	lo = count_below(s, cnt < m ? cnt : m, *centre);
 	h = lo / 2;
 	if (!lo)
 		*noise = 0;
@@ -447,30 +512,30 @@ static double colour_noise(const double sum[MOMENTS], int n)
 
 /* Step 1: the threshold of the diffuse set (INFINITY: all samples); tmp:
  * 2n doubles. Every median and count of the iteration comes from one
- * sorted copy of t. */
+ * copy of t sorted up to its median (sort_lowest). */
 static double lower_envelope(const double moments[MOMENTS], const double *t,
                              int n, double k, double *tmp, double *noise)
 {
 	double *s = tmp, hi = INFINITY, centre, sd, cap;
-	int cnt, minset = n / 20 > 3 ? n / 20 : 3;
+	int cnt, m, minset = n / 20 > 3 ? n / 20 : 3;
 
 	*noise = 0;
 	if (n < 1)
 		return hi;
-	sort_values(t, n, s, tmp + n);
+	m = sort_lowest(t, n, n / 2 + 1, s, tmp + n);
 	cap = low_span_noise(s, n);
 	sd = colour_noise(moments, n);
 	cap = sd < cap ? sd : cap;
 	cnt = n;
 	for (int it = 0; it < 64; it++) {
 		double nhi;
-		int set = count_below(s, n, hi), c2;
+		int set = count_lowest(s, n, m, hi), c2;
 		if (!set)
 			break;
-		centre_noise(s, set, &centre, &sd);
+		centre_noise(s, set, m, &centre, &sd);
 		sd = sd < cap ? sd : cap;
 		nhi = centre + k * sd;
-		c2 = count_below(s, n, nhi);
+		c2 = count_lowest(s, n, m, nhi);
 		/* the set only shrinks; a set too small to hold the floor
 		 * (sd = 0: a constant pixel) keeps the previous one */
 		if (c2 < minset || !(nhi < hi))
@@ -590,25 +655,28 @@ static void split(const double c[3], const double v[3], double *g, double b[3])
 
 /* Step 4's weights of the channels for a grey residual: the inverse of
  * each channel's noise variance, measured as the spread of the diffuse
- * set's samples (in the window of envelope_pixel, between lo and thr)
- * about their mean d; unit sum. A grey residual is the same in every
- * channel up to the noise, so this weighted mean is its minimum-variance
- * estimate; the plain mean carries the noisiest channel's noise (noise
- * grows with level: the body colour's brightest channel). 1/3 each when
- * a spread is not measured (fewer than 3 samples, or noise-free data). */
-static void channel_weights(const float *rgb, const double *t, int n, double lo,
-                            double thr, const double d[3], int nd, double w[3])
+ * set's samples (win: the nd RGB samples in the window of
+ * envelope_pixel) about their mean d; unit sum. A grey residual is the
+ * same in every channel up to the noise, so this weighted mean is its
+ * minimum-variance estimate; the plain mean carries the noisiest
+ * channel's noise (noise grows with level: the body colour's brightest
+ * channel). 1/3 each when a spread is not measured (fewer than 3
+ * samples, or noise-free data). */
+static void channel_weights(const double *win, int nd, const double d[3],
+                            double w[3])
 {
 	double v[3] = {0}, sum = 0;
 
 	w[0] = w[1] = w[2] = 1.0 / 3.0;
 	if (nd < 3)
 		return;
-	for (int i = 0; i < n; i++)
-		if (t[i] < thr && t[i] > lo)
-			for (int j = 0; j < 3; j++)
-				v[j] += (rgb[3 * i + j] - d[j]) *
-				        (rgb[3 * i + j] - d[j]);
+	for (int i = 0; i < nd; i++) {
+		double e0 = win[3 * i] - d[0], e1 = win[3 * i + 1] - d[1];
+		double e2 = win[3 * i + 2] - d[2];
+		v[0] += e0 * e0;
+		v[1] += e1 * e1;
+		v[2] += e2 * e2;
+	}
 	if (!(v[0] > 0 && v[1] > 0 && v[2] > 0))
 		return;
 	for (int j = 0; j < 3; j++)
@@ -623,6 +691,7 @@ void envelope_pixel(const float *rgb, int n, double k, double *work,
 	double *t = work, *tmp = work + n, d[3] = {0}, g, b[3], lo;
 	double s0 = 0, s1 = 0, s2 = 0, s00 = 0, s01 = 0, s02 = 0, s11 = 0;
 	double s12 = 0, s22 = 0;
+	int nd = 0;
 
 	memset(r, 0, sizeof(*r));
 	/* the totals and colour_noise's raw moments in one pass (sums in
@@ -648,15 +717,25 @@ void envelope_pixel(const float *rgb, int n, double k, double *work,
 	 * would keep the samples whose noise is negative in R+G+B, most in
 	 * the brightest channel, and tint the diffuse */
 	lo = isfinite(r->thr) ? r->thr - 2 * k * r->noise : -INFINITY;
-	for (int i = 0; i < n; i++)
-		if (t[i] < r->thr && t[i] > lo) {
-			for (int j = 0; j < 3; j++)
-				d[j] += rgb[3 * i + j];
-			r->ndiffuse++;
-		}
+	/* the window's samples, packed into tmp without a branch (each one
+	 * written, the next kept where it is in): the mean and channel_weights
+	 * then pass over those only, in the same order */
+	for (int i = 0; i < n; i++) {
+		double *w = tmp + 3 * nd;
+		w[0] = rgb[3 * i];
+		w[1] = rgb[3 * i + 1];
+		w[2] = rgb[3 * i + 2];
+		nd += (t[i] < r->thr) & (t[i] > lo);
+	}
+	for (int i = 0; i < nd; i++) {
+		d[0] += tmp[3 * i];
+		d[1] += tmp[3 * i + 1];
+		d[2] += tmp[3 * i + 2];
+	}
+	r->ndiffuse = nd;
 	for (int j = 0; j < 3; j++)
-		d[j] /= r->ndiffuse ? r->ndiffuse : 1;
-	channel_weights(rgb, t, n, lo, r->thr, d, r->ndiffuse, r->weight);
+		d[j] /= nd ? nd : 1;
+	channel_weights(tmp, nd, d, r->weight);
 	/* tmp (3N doubles from work + N) holds the colours of step 2 */
 	/* the diffuse's grey share is identifiable only with a measured body
 	 * colour; otherwise it lies between 0 and min(D), and 0 is the

@@ -2,9 +2,10 @@
  * axis of a 3 x 3 covariance on adversarial inputs, and a generator of
  * import data that holds such totals.
  *
- *   test_envelope sort [OGM]     sort_values against qsort on the keys,
- *                                bit for bit, on ordinary and adversarial
- *                                value sets; its CPU time on the
+ *   test_envelope sort [OGM]     sort_values (and sort_lowest's sorted
+ *                                lowest half, and its counts) against
+ *                                qsort on the keys, bit for bit, on
+ *                                ordinary and adversarial value sets; its CPU time on the
  *                                adversarial ones against the ordinary
  *                                ones; with OGM, `ogm separate --method
  *                                envelope` on a small generated dataset
@@ -45,7 +46,7 @@
 #include "common/exr.h"    // ogm_exr_*
 #include "files/dataset.h" // dataset_filename, dataset_write_csv
 #include "ogm_err.h"
-#include "process/envelope.c" // sort_values, key_of, value_of, least_axis
+#include "process/envelope.c" // sort_values, sort_lowest, least_axis
 #include "../check.h"
 
 static unsigned long long rng = 0x243f6a8885a308d3ULL;
@@ -181,6 +182,20 @@ static void check_sort(enum kind k, int n)
 	sort_values(t, n, s, buf);
 	CHECK(!memcmp(s, ref, (size_t)n * sizeof(double)), "%s, n = %d",
 	      kind_names[k], n);
+	/* the lowest half: the sorted front, the rest above it, and every
+	 * count as on the whole sorted set */
+	int m = sort_lowest(t, n, n / 2 + 1, s, buf);
+	CHECK(m >= n / 2 + 1 && m <= n, "%s, n = %d: m = %d", kind_names[k],
+	      n, m);
+	CHECK(!memcmp(s, ref, (size_t)m * sizeof(double)), "%s, n = %d, lowest",
+	      kind_names[k], n);
+	for (int i = m; i < n; i++)
+		CHECK(cmp_key(&s[i], &s[m - 1]) >= 0, "%s, n = %d, tail %d",
+		      kind_names[k], n, i);
+	for (int i = 0; i < n; i += 1 + n / 16)
+		CHECK(count_lowest(s, n, m, ref[i]) == count_below(ref, n, ref[i]),
+		      "%s, n = %d, count below [%d]", kind_names[k], n, i);
+	CHECK(count_lowest(s, n, m, INFINITY) == count_below(ref, n, INFINITY));
 	/* in place, as the fix-up sorts a run */
 	sort_values(t, n, t, buf);
 	CHECK(!memcmp(t, ref, (size_t)n * sizeof(double)),
