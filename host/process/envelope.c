@@ -115,20 +115,26 @@ static void radix_passes(double *s, int n, int base, int b0, int nb,
 	src = np % 2 ? buf : s;
 	dst = np % 2 ? s : buf;
 	for (int p = 0; p < np; p++) {
-		int pos = 0, b = pass[p], sh = base + 8 * b;
+		int pos = 0, b = pass[p], sh = base + 8 * b, *at = cnt[b];
 		for (int v = 0; v < 256; v++) {
-			int c = cnt[b][v];
-			cnt[b][v] = pos;
+			int c = at[v];
+			at[v] = pos;
 			pos += c;
 		}
-		for (int i = 0; i < n; i++) {
-			uint64_t u;
-			memcpy(&u, &src[i], sizeof(u));
-			if (p < np - 1)
-				memcpy(&dst[cnt[b][(u >> sh) & 255]++], &u,
-				       sizeof(u));
-			else
-				dst[cnt[b][(u >> sh) & 255]++] = value_of(u);
+		/* keys, and the values in the last pass (two loops: no test
+		 * per key) */
+		if (p < np - 1) {
+			for (int i = 0; i < n; i++) {
+				uint64_t u;
+				memcpy(&u, &src[i], sizeof(u));
+				memcpy(&dst[at[(u >> sh) & 255]++], &u, sizeof(u));
+			}
+		} else {
+			for (int i = 0; i < n; i++) {
+				uint64_t u;
+				memcpy(&u, &src[i], sizeof(u));
+				dst[at[(u >> sh) & 255]++] = value_of(u);
+			}
 		}
 		double *x = src;
 		src = dst;
