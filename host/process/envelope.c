@@ -127,7 +127,8 @@ static void radix_passes(double *s, int n, int base, int b0, int nb,
 			for (int i = 0; i < n; i++) {
 				uint64_t u;
 				memcpy(&u, &src[i], sizeof(u));
-				memcpy(&dst[at[(u >> sh) & 255]++], &u, sizeof(u));
+				memcpy(&dst[at[(u >> sh) & 255]++], &u,
+				       sizeof(u));
 			}
 		} else {
 			for (int i = 0; i < n; i++) {
@@ -247,8 +248,7 @@ static int count_below(const double *s, int n, double hi)
  * no order; returns m. The pivot is a quantile of an even sample of t;
  * where fewer than `need` totals are below it, the whole of t is sorted
  * (m = n). buf: n doubles of scratch. */
-static int sort_lowest(const double *t, int n, int need, double *s,
-                       double *buf)
+static int sort_lowest(const double *t, int n, int need, double *s, double *buf)
 {
 	double smp[LOW_SAMPLES], p;
 	int lo = 0, hi = n;
@@ -399,8 +399,7 @@ static int eigenvector(const double a[3][3], double l, double u[3])
  * in an orthonormal basis e, f of the plane normal to v, a is the 2 x 2
  * [[x, y], [y, z]], whose major axis is at angle atan2(2 y, x - z) / 2
  * from e; u is normal to it. */
-static void least_in_plane(const double a[3][3], const double v[3],
-                           double u[3])
+static void least_in_plane(const double a[3][3], const double v[3], double u[3])
 {
 	double e[3], f[3], ae[3], af[3], x = 0, y = 0, z = 0, l, t;
 	int k = fabs(v[0]) <= fabs(v[1]) ? 0 : 1;

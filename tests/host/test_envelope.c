@@ -185,15 +185,16 @@ static void check_sort(enum kind k, int n)
 	/* the lowest half: the sorted front, the rest above it, and every
 	 * count as on the whole sorted set */
 	int m = sort_lowest(t, n, n / 2 + 1, s, buf);
-	CHECK(m >= n / 2 + 1 && m <= n, "%s, n = %d: m = %d", kind_names[k],
-	      n, m);
+	CHECK(m >= n / 2 + 1 && m <= n, "%s, n = %d: m = %d", kind_names[k], n,
+	      m);
 	CHECK(!memcmp(s, ref, (size_t)m * sizeof(double)), "%s, n = %d, lowest",
 	      kind_names[k], n);
 	for (int i = m; i < n; i++)
 		CHECK(cmp_key(&s[i], &s[m - 1]) >= 0, "%s, n = %d, tail %d",
 		      kind_names[k], n, i);
 	for (int i = 0; i < n; i += 1 + n / 16)
-		CHECK(count_lowest(s, n, m, ref[i]) == count_below(ref, n, ref[i]),
+		CHECK(count_lowest(s, n, m, ref[i]) ==
+		              count_below(ref, n, ref[i]),
 		      "%s, n = %d, count below [%d]", kind_names[k], n, i);
 	CHECK(count_lowest(s, n, m, INFINITY) == count_below(ref, n, INFINITY));
 	/* in place, as the fix-up sorts a run */
@@ -268,8 +269,7 @@ static void test_sort(void)
 
 /* The eigenvalues w (ascending) and eigenvectors (columns of v) of the
  * symmetric a by cyclic Jacobi rotations in long double, to convergence. */
-static void jacobi3(const double a[3][3], long double w[3],
-                    long double v[3][3])
+static void jacobi3(const double a[3][3], long double w[3], long double v[3][3])
 {
 	long double m[3][3];
 
@@ -353,10 +353,10 @@ static void check_axis(const char *name, const double c[3][3])
 		dot += u[i] * v[i][0];
 	}
 	CHECK(fabsl(len - 1) < 1e-14L, "%s: |u|^2 = %.17Lg", name, len);
-	CHECK(fabsl(ray - w[0]) <= 1e-13L * big, "%s: u'cu %.17Lg, least %.17Lg",
-	      name, ray, w[0]);
-	CHECK(sqrtl(res) <= 1e-12L * big, "%s: |cu - lu| = %Lg (max %Lg)",
-	      name, sqrtl(res), big);
+	CHECK(fabsl(ray - w[0]) <= 1e-13L * big,
+	      "%s: u'cu %.17Lg, least %.17Lg", name, ray, w[0]);
+	CHECK(sqrtl(res) <= 1e-12L * big, "%s: |cu - lu| = %Lg (max %Lg)", name,
+	      sqrtl(res), big);
 	if (w[1] - w[0] > 1e-6L * big)
 		CHECK(fabsl(fabsl(dot) - 1) < 1e-9L, "%s: u . ref = %.17Lg",
 		      name, dot);
@@ -427,9 +427,10 @@ static void test_axis(void)
 {
 	static const double scales[] = {1e-12, 1e-6, 1e-3, 1, 1e3, 1e6};
 	static const double spectra[][3] = {
-	        {1, 2, 3},      {1, 1, 3},     {1, 3, 3},     {2, 2, 2},
-	        {0, 0, 1},      {0, 1, 2},     {1e-9, 1, 2},  {1e-14, 0.5, 1},
-	        {1, 1 + 1e-9, 2}, {1e-6, 2e-6, 1}, {0, 0, 0},  {5, 1e-3, 1e-3}};
+	        {1, 2, 3},       {1, 1, 3},       {1, 3, 3},
+	        {2, 2, 2},       {0, 0, 1},       {0, 1, 2},
+	        {1e-9, 1, 2},    {1e-14, 0.5, 1}, {1, 1 + 1e-9, 2},
+	        {1e-6, 2e-6, 1}, {0, 0, 0},       {5, 1e-3, 1e-3}};
 	char name[96];
 	double c[3][3], u[3];
 
@@ -471,7 +472,8 @@ static void test_axis(void)
 	memset(c, 0, sizeof(c));
 	c[1][1] = NAN;
 	least_axis(c, u);
-	CHECK(u[0] == u[1] && u[1] == u[2] && fabs(u[0] - 1 / sqrt(3.0)) < 1e-15,
+	CHECK(u[0] == u[1] && u[1] == u[2] &&
+	              fabs(u[0] - 1 / sqrt(3.0)) < 1e-15,
 	      "NaN: %g %g %g", u[0], u[1], u[2]);
 	c[1][1] = INFINITY;
 	least_axis(c, u);
@@ -574,9 +576,9 @@ int main(int argc, char **argv)
 		return write_dataset(argv[2], atoi(argv[3]), (enum kind)k) ? 1
 		                                                           : 0;
 	} else {
-		fprintf(stderr,
-		        "usage: test_envelope sort [OGM] | axis | time N [KIND] | "
-		        "gen DIR SIZE ties|binades\n");
+		fprintf(stderr, "usage: test_envelope sort [OGM] | axis | time "
+		                "N [KIND] | "
+		                "gen DIR SIZE ties|binades\n");
 		return 2;
 	}
 	return check_report();
