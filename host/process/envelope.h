@@ -13,8 +13,9 @@
  *     the lowest eighth, and the samples' spread normal to their plane in
  *     RGB, where the diffuse, grey and one body colour leave only noise),
  *     set = { t_d < c + k s }, until the set stops shrinking. Every median
- *     and count comes from one sorted copy of t. Samples at or above the
- *     final threshold are specular.
+ *     and count comes from one copy of t sorted up to its median (the
+ *     sets' medians lie below it). Samples at or above the final
+ *     threshold are specular.
  *  2. Diffuse total D (RGB) = mean of the samples within c +- k s.
  *  3. Body colour from the specular residuals r_d = v_d - D: they lie in
  *     the cone of grey and the body colour; the hue is their size-
