@@ -237,8 +237,10 @@ static int count_below(const double *s, int n, double hi)
  * Sorting the lowest half (and a margin) is enough, the others above it
  * in no order, with its counts taken past the sorted part by a scan. */
 #define LOW_SAMPLES 64
-/* The partition's pivot: this rank of the LOW_SAMPLES (about the 60 %
- * quantile, below half of the totals 5 % of the time: a full sort then). */
+/* The partition's pivot: this rank of the LOW_SAMPLES, about the 60 %
+ * quantile of an even sample of the totals (where fewer than half of
+ * them are below it, all are sorted: 9 of 9216 pixels of a 96 x 96
+ * silk-red dataset). */
 #define LOW_RANK 38
 /* Fewer totals than this are sorted whole. */
 #define LOW_MIN 128
