@@ -624,19 +624,6 @@ static void tile_chroma(struct ctx *c, const struct band *b, int r, size_t o,
 	}
 }
 
-/* Nonzero when one of p[0, n) is NaN or infinite (x - x is 0 for every
- * finite x, NaN otherwise); a loop that vectorises, run on samples the
- * per-pixel loops are reading anyway, so the check costs no pass of its
- * own over the band. */
-static inline int nonfinite_line(const float *p, int n)
-{
-	int bad = 0;
-
-	for (int x = 0; x < n; x++)
-		bad |= p[x] - p[x] != 0.0f;
-	return bad;
-}
-
 static void mark_nonfinite(struct ctx *c)
 {
 	__atomic_store_n(&c->nonfinite, 1, __ATOMIC_RELAXED);
@@ -932,39 +919,75 @@ static void row_tiles(struct ctx *c, const struct band *b, int r,
 	}
 }
 
-/* The envelope method on row r of the band, pixel by pixel (its steps
- * are iterated selections on each pixel's N samples); scratch: 3N floats,
- * then envelope_pixel's work. */
+/* The envelope's estimate of pixel i from its samples rgb (3N floats)
+ * into the band's per-pixel state. */
+static void envelope_store(struct ctx *c, size_t i, const float *rgb,
+                           double *work)
+{
+	struct separate_pixel px;
+
+	separate_pixel(c->o, rgb, c->n, work, &px);
+	for (int k = 0; k < 3; k++) {
+		c->kd[k][i] = px.chroma[k];
+		c->kd[3 + k][i] = px.weight[k];
+		c->colour[(size_t)k * c->stride + i] = (float)px.chroma[k];
+	}
+	c->diff[0][i] = (float)px.diffuse_l;
+	for (int k = 0; k < 3; k++)
+		c->diff[1 + k][i] = (float)px.diffuse_b[k];
+	for (int p = 0; p < 2; p++) {
+		c->thr[p][i] = px.thr[p];
+		c->nd[p][i] = px.ndiffuse[p];
+	}
+	c->empty[i] = (unsigned char)(px.empty[0] | px.empty[1] << 1);
+}
+
+/* Pixels the envelope gathers at a time: each (direction, channel) line's
+ * ENV_GROUP floats are read once per group (two cache lines), not once
+ * per pixel; measured against 8 and 16 (docs/performance.md). */
+#define ENV_GROUP 32
+
+/* The envelope method on row r of the band (its steps are iterated
+ * selections on each pixel's N samples): ENV_GROUP pixels at a time, the
+ * samples gathered direction by direction into each pixel's 3N floats
+ * (interleaved, as envelope_pixel takes them), then separate_pixel on
+ * each. A band row's 3N lines are 3N cache lines apart for one pixel (648
+ * directions: 4 MiB, 1944 lines and as many TLB entries); read pixel by
+ * pixel each line was fetched once per pixel. The NaN/Inf check rides on
+ * the gather as tile_split's does (p - p summed per pixel). scratch:
+ * ENV_GROUP x 3N floats, then envelope_pixel's work (4N doubles). */
 static void row_envelope(struct ctx *c, const struct band *b, int r,
                          void *scratch)
 {
+	size_t n3 = 3 * (size_t)c->n;
 	float *rgb = scratch;
-	/* the doubles after 3N floats, 8-byte aligned */
-	double *work = (double *)(rgb + ((3 * (size_t)c->n + 1) & ~(size_t)1));
+	/* the doubles after the floats, 8-byte aligned */
+	double *work = (double *)(rgb + ((ENV_GROUP * n3 + 1) & ~(size_t)1));
 
-	for (int x = 0; x < c->w; x++) {
-		size_t i = (size_t)r * (size_t)c->w + (size_t)x;
-		struct separate_pixel px;
-		for (int d = 0; d < c->n; d++)
-			for (int k = 0; k < 3; k++)
-				rgb[3 * d + k] = line_of(c, b, d, k, r)[x];
-		if (nonfinite_line(rgb, 3 * c->n))
+	for (int x0 = 0; x0 < c->w; x0 += ENV_GROUP) {
+		int nx = c->w - x0 < ENV_GROUP ? c->w - x0 : ENV_GROUP, bad = 0;
+		float fin[ENV_GROUP] = {0};
+		for (int d = 0; d < c->n; d++) {
+			const float *p0 = line_of(c, b, d, 0, r) + x0,
+			            *p1 = line_of(c, b, d, 1, r) + x0,
+			            *p2 = line_of(c, b, d, 2, r) + x0;
+			float *q = rgb + 3 * (size_t)d;
+			for (int j = 0; j < nx; j++, q += n3) {
+				q[0] = p0[j];
+				q[1] = p1[j];
+				q[2] = p2[j];
+				fin[j] += (p0[j] - p0[j]) + (p1[j] - p1[j]) +
+				          (p2[j] - p2[j]);
+			}
+		}
+		for (int j = 0; j < nx; j++)
+			bad |= fin[j] != 0.0f;
+		if (bad)
 			mark_nonfinite(c);
-		separate_pixel(c->o, rgb, c->n, work, &px);
-		for (int k = 0; k < 3; k++) {
-			c->kd[k][i] = px.chroma[k];
-			c->kd[3 + k][i] = px.weight[k];
-			c->colour[(size_t)k * c->stride + i] =
-			        (float)px.chroma[k];
-		}
-		c->diff[0][i] = (float)px.diffuse_l;
-		for (int k = 0; k < 3; k++)
-			c->diff[1 + k][i] = (float)px.diffuse_b[k];
-		for (int p = 0; p < 2; p++) {
-			c->thr[p][i] = px.thr[p];
-			c->nd[p][i] = px.ndiffuse[p];
-		}
-		c->empty[i] = (unsigned char)(px.empty[0] | px.empty[1] << 1);
+		for (int j = 0; j < nx; j++)
+			envelope_store(c, (size_t)r * (size_t)c->w +
+			                          (size_t)(x0 + j),
+			               rgb + (size_t)j * n3, work);
 	}
 }
 
