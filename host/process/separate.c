@@ -646,40 +646,54 @@ typedef long long v4l __attribute__((vector_size(32)));
 #define ST4(p, v) (*(v4du *)(p) = (v))
 #define SEL4(m, a, b) ((v4d)(((m) & (v4l)(a)) | (~(m) & (v4l)(b))))
 
+/* The NNLS of sepmath_dichro_solve on four lanes: k[0..5] the pixels' c0
+ * c1 c2 uc cc det, v[0..2] the samples; into *g and *w as there (a lane
+ * of *grey set: g = the mean, w = 0). Pointers as arguments (see the
+ * macros) and always inlined: the vectors stay in registers. */
+static inline __attribute__((always_inline)) void
+dichro_v4(const v4d k[6], const v4l *grey, const v4d v[3], v4d *g, v4d *w)
+{
+	const v4d zero = {0, 0, 0, 0}, three = {3.0, 3.0, 3.0, 3.0};
+	v4d c0 = k[0], c1 = k[1], c2 = k[2], uc = k[3], cc = k[4], det = k[5];
+	v4d v0 = v[0], v1 = v[1], v2 = v[2];
+	v4d uv = v0 + v1 + v2;
+	v4d cv = c0 * v0 + c1 * v1 + c2 * v2;
+	v4d a = (cc * uv - uc * cv) / det;
+	v4d b = (three * cv - uc * uv) / det;
+	v4d u3 = uv / three, q = cv / cc;
+	v4d a1 = SEL4(uv > zero, u3, zero);
+	v4d w2 = SEL4(cv > zero, q, zero);
+	v4d e0 = v0 - a1, e1 = v1 - a1, e2 = v2 - a1;
+	v4d f0 = v0 - w2 * c0, f1 = v1 - w2 * c1, f2 = v2 - w2 * c2;
+	v4d r1 = e0 * e0 + e1 * e1 + e2 * e2;
+	v4d r2 = f0 * f0 + f1 * f1 + f2 * f2;
+	v4l edge = (a < zero) | (b < zero), first = r1 <= r2;
+
+	a = SEL4(edge, SEL4(first, a1, zero), a);
+	b = SEL4(edge, SEL4(first, zero, w2), b);
+	*w = SEL4(*grey, zero, b);
+	*g = SEL4(*grey, u3, a);
+}
+
 static inline size_t dichro_solve_v4(const double *k0, const double *k1,
                                      const double *k2, const double *k3,
                                      const double *k4, const double *k5,
                                      const double *k6, size_t w, double *g,
                                      double *b0, double *b1, double *b2)
 {
-	const v4d zero = {0, 0, 0, 0}, three = {3.0, 3.0, 3.0, 3.0};
+	const v4d zero = {0, 0, 0, 0};
 	size_t x;
 
 	for (x = 0; x + 4 <= w; x += 4) {
-		v4d c0 = LD4(k0 + x), c1 = LD4(k1 + x), c2 = LD4(k2 + x),
-		    uc = LD4(k3 + x), cc = LD4(k4 + x), det = LD4(k5 + x);
+		v4d k[6] = {LD4(k0 + x), LD4(k1 + x), LD4(k2 + x),
+		            LD4(k3 + x), LD4(k4 + x), LD4(k5 + x)};
 		v4l grey = LD4(k6 + x) != zero;
-		v4d v0 = LD4(g + x), v1 = LD4(b0 + x), v2 = LD4(b1 + x);
-		v4d uv = v0 + v1 + v2;
-		v4d cv = c0 * v0 + c1 * v1 + c2 * v2;
-		v4d a = (cc * uv - uc * cv) / det;
-		v4d b = (three * cv - uc * uv) / det;
-		v4d u3 = uv / three, q = cv / cc;
-		v4d a1 = SEL4(uv > zero, u3, zero);
-		v4d w2 = SEL4(cv > zero, q, zero);
-		v4d e0 = v0 - a1, e1 = v1 - a1, e2 = v2 - a1;
-		v4d f0 = v0 - w2 * c0, f1 = v1 - w2 * c1, f2 = v2 - w2 * c2;
-		v4d r1 = e0 * e0 + e1 * e1 + e2 * e2;
-		v4d r2 = f0 * f0 + f1 * f1 + f2 * f2;
-		v4l edge = (a < zero) | (b < zero), first = r1 <= r2;
-		v4d wv;
-		a = SEL4(edge, SEL4(first, a1, zero), a);
-		b = SEL4(edge, SEL4(first, zero, w2), b);
-		wv = SEL4(grey, zero, b);
-		ST4(g + x, SEL4(grey, u3, a));
-		ST4(b0 + x, wv * c0);
-		ST4(b1 + x, wv * c1);
-		ST4(b2 + x, wv * c2);
+		v4d v[3] = {LD4(g + x), LD4(b0 + x), LD4(b1 + x)}, a, wv;
+		dichro_v4(k, &grey, v, &a, &wv);
+		ST4(g + x, a);
+		ST4(b0 + x, wv * k[0]);
+		ST4(b1 + x, wv * k[1]);
+		ST4(b2 + x, wv * k[2]);
 	}
 	return x;
 }
@@ -1135,37 +1149,189 @@ static void KERNEL_AVX2 specular_rows_avx2(const struct ctx *c,
 	specular_rows(c, b, d, r0, r1, ol, ob, sp, acc, nspec);
 }
 
-/* The envelope method's specular of row r of direction d
- * (process/envelope.h), as specular_row's. */
+/* The envelope's specular (envelope_specular) in a loop that vectorises:
+ * the three cases of a pixel (process/envelope.h step 4) are all computed
+ * for four pixels at a time and selected by the class envelope_classes
+ * stored in kd[6], with the constants it stored in kd[3..5]; the same
+ * IEEE operations in the same order as envelope_specular's, lane by lane,
+ * so the same bits. */
+typedef float v4f __attribute__((vector_size(16)));
+typedef float v4fu __attribute__((vector_size(16), aligned(4)));
+/* four floats loaded as doubles; four doubles stored as floats */
+#define LDF4(p) __builtin_convertvector(*(const v4fu *)(p), v4d)
+#define STF4(p, v) (*(v4fu *)(p) = __builtin_convertvector((v), v4f))
+/* nonzero when a lane of the mask m is set */
+#define ANY4(m) (((m)[0] | (m)[1] | (m)[2] | (m)[3]) != 0)
+
+/* kd[6] of an envelope pixel (kd[3..5] beside it): */
+#define ENV_NNLS 0.0  /* body colour: uc cc det of sepmath_dichro */
+#define ENV_GREYC 1.0 /* body colour but no 2-D split (sepmath's grey) */
+#define ENV_ZERO 2.0  /* a body colour with a zero channel: min-RGB */
+#define ENV_GREY 3.0  /* grey: the channel weights (as row_envelope) */
+
+/* After envelope_band (which may give a grey pixel the band's colour):
+ * each pixel's case of envelope_specular and its constants into kd[3..6]
+ * (the conditions and sepmath_dichro_init, as envelope_specular
+ * evaluates them per sample). */
+static void envelope_classes(struct ctx *c, size_t np)
+{
+	for (size_t i = 0; i < np; i++) {
+		double ch[3] = {c->kd[0][i], c->kd[1][i], c->kd[2][i]};
+		struct sepmath_dichro k;
+		if (!(ch[0] + ch[1] + ch[2] > 0)) {
+			c->kd[6][i] = ENV_GREY;
+			continue;
+		}
+		if (ch[0] == 0 || ch[1] == 0 || ch[2] == 0) {
+			c->kd[6][i] = ENV_ZERO;
+			continue;
+		}
+		sepmath_dichro_init(ch, &k);
+		c->kd[3][i] = k.uc;
+		c->kd[4][i] = k.cc;
+		c->kd[5][i] = k.det;
+		c->kd[6][i] = k.grey != 0 ? ENV_GREYC : ENV_NNLS;
+	}
+}
+
+/* One row of one direction: the samples p, the pixels' threshold thr,
+ * diffuse dl, db, constants k (kd); the outputs ol, ob. */
+struct env_row {
+	const float *p[3], *dl, *db[3];
+	const double *thr, *k[7];
+	float *ol, *ob[3];
+};
+
+/* envelope_specular of the row's pixels [0, w & ~3) into ol, ob (zeros
+ * where not specular); returns the pixels done, their specular count
+ * added to *nspec. */
+static inline size_t envelope_specular_v4(const struct env_row *e, size_t w,
+                                          long long *nspec)
+{
+	const v4d zero = {0, 0, 0, 0},
+	          greyc = {ENV_GREYC, ENV_GREYC, ENV_GREYC, ENV_GREYC},
+	          zc = {ENV_ZERO, ENV_ZERO, ENV_ZERO, ENV_ZERO},
+	          gr = {ENV_GREY, ENV_GREY, ENV_GREY, ENV_GREY};
+	v4l count = {0, 0, 0, 0};
+	size_t x;
+
+	for (x = 0; x + 4 <= w; x += 4) {
+		v4d v0 = LDF4(e->p[0] + x), v1 = LDF4(e->p[1] + x),
+		    v2 = LDF4(e->p[2] + x), dl = LDF4(e->dl + x);
+		v4l spec = v0 + v1 + v2 >= LD4(e->thr + x);
+		if (!ANY4(spec)) {
+			/* the diffuse majority (of real data): zeros */
+			STF4(e->ol + x, zero);
+			for (int i = 0; i < 3; i++)
+				STF4(e->ob[i] + x, zero);
+			continue;
+		}
+		v4d r[3] = {v0 - dl - LDF4(e->db[0] + x),
+		            v1 - dl - LDF4(e->db[1] + x),
+		            v2 - dl - LDF4(e->db[2] + x)};
+		v4d k[6] = {LD4(e->k[0] + x), LD4(e->k[1] + x),
+		            LD4(e->k[2] + x), LD4(e->k[3] + x),
+		            LD4(e->k[4] + x), LD4(e->k[5] + x)};
+		v4d cls = LD4(e->k[6] + x), mn, ls0, m, ls1, g, wv;
+		v4l grey = cls == greyc, is0 = cls == zc, is1 = cls == gr;
+		/* a zero channel: the residuals' minimum is grey */
+		mn = SEL4(r[0] < r[1], r[0], r[1]);
+		mn = SEL4(mn < r[2], mn, r[2]);
+		ls0 = SEL4(mn > zero, mn, zero);
+		/* grey: the weighted mean (kd[3..5] are the weights) */
+		m = k[3] * r[0] + k[4] * r[1] + k[5] * r[2];
+		ls1 = SEL4(m > zero, m, zero);
+		/* a body colour: the dichromatic NNLS, grey share >= 0 (skipped
+		 * where no lane needs it: a material's pixels mostly share
+		 * their case, so the branch is well predicted) */
+		g = wv = zero;
+		if (ANY4(~(is0 | is1))) {
+			dichro_v4(k, &grey, r, &g, &wv);
+			g = SEL4(g < zero, zero, g);
+		}
+		g = SEL4(is0, ls0, SEL4(is1, ls1, g));
+		STF4(e->ol + x, SEL4(spec, g, zero));
+		for (int i = 0; i < 3; i++) {
+			v4d s = r[i] - ls0;
+			v4d bi = SEL4(is0, SEL4(s > zero, s, zero),
+			              SEL4(is1, zero, wv * k[i]));
+			STF4(e->ob[i] + x, SEL4(spec, bi, zero));
+		}
+		count -= spec;
+	}
+	*nspec += count[0] + count[1] + count[2] + count[3];
+	return x;
+}
+
+/* The envelope method's specular of row r of direction d, as
+ * specular_row's: envelope_specular_v4, envelope_specular itself on the
+ * last w % 4 pixels, then the sums in pixel order (a sample that is not
+ * specular adds its outputs' +0, which leaves a sum of non-negative
+ * terms as it is: the sums of skipping it). */
 static void specular_row_envelope(const struct ctx *c, const struct band *b,
                                   int d, int r, float *ol, float *const ob[3],
                                   double acc[7], long long nspec[2])
 {
-	size_t w = (size_t)c->w, o = (size_t)r * w;
-	const float *p[3] = {line_of(c, b, d, 0, r), line_of(c, b, d, 1, r),
-	                     line_of(c, b, d, 2, r)};
+	size_t w = (size_t)c->w, o = (size_t)r * w, x;
+	struct env_row e = {
+	        .p = {line_of(c, b, d, 0, r), line_of(c, b, d, 1, r),
+	              line_of(c, b, d, 2, r)},
+	        .dl = c->diff[0] + o,
+	        .db = {c->diff[1] + o, c->diff[2] + o, c->diff[3] + o},
+	        .thr = c->thr[0] + o,
+	        .ol = ol,
+	        .ob = {ob[0], ob[1], ob[2]}};
+	long long ns = 0;
+	double a[7];
 
-	for (size_t x = 0; x < w; x++) {
-		size_t i = o + x;
-		double v[3] = {p[0][x], p[1][x], p[2][x]}, ls, bs[3];
-		double ch[3] = {c->kd[0][i], c->kd[1][i], c->kd[2][i]};
-		double wt[3] = {c->kd[3][i], c->kd[4][i], c->kd[5][i]};
-		double db[3] = {c->diff[1][i], c->diff[2][i], c->diff[3][i]};
-		for (int k = 0; k < 3; k++)
-			acc[k] += v[k];
-		ol[x] = ob[0][x] = ob[1][x] = ob[2][x] = 0;
-		if (!envelope_specular(ch, wt, c->thr[0][i], c->diff[0][i], db,
-		                       v, &ls, bs))
-			continue;
+	for (int i = 0; i < 7; i++)
+		e.k[i] = c->kd[i] + o;
+	x = envelope_specular_v4(&e, w, &ns);
+	for (; x < w; x++) {
+		double v[3] = {e.p[0][x], e.p[1][x], e.p[2][x]}, ls, bs[3];
+		double ch[3] = {e.k[0][x], e.k[1][x], e.k[2][x]};
+		double wt[3] = {e.k[3][x], e.k[4][x], e.k[5][x]};
+		double db[3] = {e.db[0][x], e.db[1][x], e.db[2][x]};
+		ns += envelope_specular(ch, wt, e.thr[x], e.dl[x], db, v, &ls,
+		                        bs);
 		ol[x] = (float)ls;
-		acc[3] += ol[x];
-		nspec[0]++;
-		for (int k = 0; k < 3; k++) {
+		for (int k = 0; k < 3; k++)
 			ob[k][x] = (float)bs[k];
-			acc[4 + k] += ob[k][x];
-		}
-		nspec[1]++;
 	}
+	memcpy(a, acc, sizeof(a));
+	for (x = 0; x < w; x++) {
+		a[0] += e.p[0][x];
+		a[1] += e.p[1][x];
+		a[2] += e.p[2][x];
+		a[3] += ol[x];
+		a[4] += ob[0][x];
+		a[5] += ob[1][x];
+		a[6] += ob[2][x];
+	}
+	memcpy(acc, a, sizeof(a));
+	nspec[0] += ns;
+	nspec[1] += ns;
+}
+
+/* specular_row_envelope on rows [r0, r1) of direction d into the block's
+ * planes ol, ob[3]. */
+static void specular_rows_envelope(const struct ctx *c, const struct band *b,
+                                   int d, int r0, int r1, float *ol,
+                                   float *const ob[3], double acc[7],
+                                   long long nspec[2])
+{
+	for (int r = r0; r < r1; r++) {
+		size_t o = (size_t)(r - r0) * (size_t)c->w;
+		float *obr[3] = {ob[0] + o, ob[1] + o, ob[2] + o};
+		specular_row_envelope(c, b, d, r, ol + o, obr, acc, nspec);
+	}
+}
+
+static void KERNEL_AVX2 specular_rows_envelope_avx2(
+        const struct ctx *c, const struct band *b, int d, int r0, int r1,
+        float *ol, float *const ob[3], double acc[7], long long nspec[2])
+{
+	specular_rows_envelope(c, b, d, r0, r1, ol, ob, acc, nspec);
 }
 
 /* The writing step runs block by block, every direction of a block before
@@ -1211,15 +1377,15 @@ static int block_item(struct ctx *c, int d, int r0, int r1, void *scratch,
 	memcpy(acc, st->acc, sizeof(acc));
 	for (int k = 0; k < 3; k++)
 		ob[k] = ol + (size_t)(1 + k) * np;
-	if (c->o->method != SEPARATE_ENVELOPE && c->avx2)
+	if (c->o->method == SEPARATE_ENVELOPE && c->avx2)
+		specular_rows_envelope_avx2(c, b, d, r0, r1, ol, ob, acc,
+		                            nspec);
+	else if (c->o->method == SEPARATE_ENVELOPE)
+		specular_rows_envelope(c, b, d, r0, r1, ol, ob, acc, nspec);
+	else if (c->avx2)
 		specular_rows_avx2(c, b, d, r0, r1, ol, ob, sp, acc, nspec);
-	else if (c->o->method != SEPARATE_ENVELOPE)
+	else
 		specular_rows(c, b, d, r0, r1, ol, ob, sp, acc, nspec);
-	for (int r = r0; r < r1 && c->o->method == SEPARATE_ENVELOPE; r++) {
-		size_t o = (size_t)(r - r0) * w;
-		float *obr[3] = {ob[0] + o, ob[1] + o, ob[2] + o};
-		specular_row_envelope(c, b, d, r, ol + o, obr, acc, nspec);
-	}
 	memcpy(st->acc, acc, sizeof(acc));
 	st->nspec[0] = nspec[0];
 	st->nspec[1] = nspec[1];
@@ -1668,6 +1834,7 @@ static int compute_band(struct ctx *c, const struct band *b)
 		                    c->colour + 2 * c->stride};
 		envelope_band(c->diff, c->kd, colour,
 		              (size_t)rows * (size_t)c->w);
+		envelope_classes(c, (size_t)rows * (size_t)c->w);
 	}
 	if (!err)
 		err = work_run(direction_item, c, blocks * c->n, c->nth,
