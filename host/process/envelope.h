@@ -69,7 +69,8 @@ void envelope_pixel(const float *rgb, int n, double k, double *work,
 /* Specular of sample v given the pixel's chroma, channel weights,
  * threshold and stored diffuse (light, body RGB as written): 1 and *ls,
  * bs[3] set when v is specular; 0 (and zeros) when it is in the diffuse
- * set. */
+ * set. separate.c's writing step computes the same bits four pixels at a
+ * time (its envelope_specular_v4: keep the two in step). */
 int envelope_specular(const double chroma[3], const double weight[3],
                       double thr, double diffuse_l, const double diffuse_b[3],
                       const double v[3], double *ls, double bs[3]);

@@ -345,8 +345,10 @@ struct ctx {
 	                          sepmath_dichro's c0 c1 c2 uc cc det grey,
 	                          one plane each: the loops over pixels
 	                          vectorise); the envelope's body colour in
-	                          kd[0..2], its channel weights in
-	                          kd[3..5] */
+	                          kd[0..2], its channel weights in kd[3..5]
+	                          (after envelope_classes: its case of
+	                          envelope_specular in kd[6], its NNLS
+	                          constants in kd[3..5] where it has one) */
 	float *diff[4];        /* diffuse: light, body R, G, B */
 	float *colour;         /* 3 * stride: body colour planes, as written */
 	struct dir_stat *dirs; /* n */
@@ -957,9 +959,11 @@ static void envelope_store(struct ctx *c, size_t i, const float *rgb,
 }
 
 /* Pixels the envelope gathers at a time: each (direction, channel) line's
- * ENV_GROUP floats are read once per group (two cache lines), not once
- * per pixel; measured against 8 and 16 (docs/performance.md). */
-#define ENV_GROUP 32
+ * ENV_GROUP floats (one cache line) are read once per group, not once per
+ * pixel. At 648 x 512^2 (perf samples of the gather, docs/performance.md)
+ * 8, 16, 32 and 64 took 1.4, 1.0, 2.5 and 1.8 times 16's time; the
+ * group's 3N-float buffers (124 KiB at 16 x 648) stay in the L2 cache. */
+#define ENV_GROUP 16
 
 /* The envelope method on row r of the band (its steps are iterated
  * selections on each pixel's N samples): ENV_GROUP pixels at a time, the
@@ -999,9 +1003,9 @@ static void row_envelope(struct ctx *c, const struct band *b, int r,
 		if (bad)
 			mark_nonfinite(c);
 		for (int j = 0; j < nx; j++)
-			envelope_store(c, (size_t)r * (size_t)c->w +
-			                          (size_t)(x0 + j),
-			               rgb + (size_t)j * n3, work);
+			envelope_store(
+			        c, (size_t)r * (size_t)c->w + (size_t)(x0 + j),
+			        rgb + (size_t)j * n3, work);
 	}
 }
 
@@ -1477,11 +1481,17 @@ static size_t row_bytes(const struct ctx *c, int bands)
 }
 
 /* A thread's scratch for the per-pixel algorithm: the tiles' split cache
- * and median-mad's 2N doubles of selection (row_tiles); the envelope's 3N
- * floats and 4N doubles (row_envelope) are less. */
+ * and median-mad's 2N doubles of selection (row_tiles), or the envelope's
+ * ENV_GROUP x 3N floats and 4N doubles (row_envelope; less, so that every
+ * method plans the same bands: the envelope's band step depends on them). */
 static size_t pixel_scratch_bytes(const struct ctx *c)
 {
-	return (4 * TILE + 4) * (size_t)c->n * sizeof(double);
+	size_t n = (size_t)c->n;
+	size_t tiles = (4 * TILE + 4) * n * sizeof(double);
+	size_t env = ((ENV_GROUP * 3 * n + 1) & ~(size_t)1) * sizeof(float) +
+	             4 * n * sizeof(double);
+
+	return tiles > env ? tiles : env;
 }
 
 /* Bytes that do not grow with the band: the open files, the per-thread
