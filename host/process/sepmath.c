@@ -110,16 +110,22 @@ static double select_branchfree(double *a, int n, int k)
 	return a[k];
 }
 
+/* The largest of a[0, n) (n > 0). */
+static double max_of(const double *a, int n)
+{
+	double m = a[0];
+	for (int i = 1; i < n; i++)
+		m = a[i] > m ? a[i] : m;
+	return m;
+}
+
 double sepmath_median(double *a, int n)
 {
 	double hi = select_branchfree(a, n, n / 2);
 	if (n % 2)
 		return hi;
 	/* the lower middle is the largest of the lower half */
-	double lo = a[0];
-	for (int i = 1; i < n / 2; i++)
-		lo = a[i] > lo ? a[i] : lo;
-	return 0.5 * (lo + hi);
+	return 0.5 * (max_of(a, n / 2) + hi);
 }
 
 /* ---- median and MAD by a vectorised three-way partition ---- */
@@ -206,15 +212,6 @@ split3(const double *a, int n, int dev, int chk, double m, double p, double *lo,
 	*nl = l;
 	*nh = h;
 	return bad;
-}
-
-/* The largest of a[0, n) (n > 0). */
-static double max_of(const double *a, int n)
-{
-	double m = a[0];
-	for (int i = 1; i < n; i++)
-		m = a[i] > m ? a[i] : m;
-	return m;
 }
 
 /* The k-th smallest of v(s[0, n)) (s not modified; tmp: 2n doubles), or
