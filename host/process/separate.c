@@ -626,9 +626,25 @@ static void tile_chroma(struct ctx *c, const struct band *b, int r, size_t o,
 	}
 }
 
-static void mark_nonfinite(struct ctx *c)
+/* The NaN/Inf check that rides on the loops reading a band's samples
+ * (tile_split, row_envelope): one float per pixel summing p - p over its
+ * samples stays +0 while every sample is finite (x - x is +0 for every
+ * finite x) and is NaN for good after one that is not; a sum in the
+ * reading loop vectorises with it, where a test per sample would not. */
+static inline float nonfinite3(float a, float b, float c)
 {
-	__atomic_store_n(&c->nonfinite, 1, __ATOMIC_RELAXED);
+	return (a - a) + (b - b) + (c - c);
+}
+
+/* Marks the band when one of fin[0, nx) (nonfinite3's sums) is not +0. */
+static void mark_nonfinite(struct ctx *c, const float *fin, int nx)
+{
+	int bad = 0;
+
+	for (int x = 0; x < nx; x++)
+		bad |= fin[x] != 0.0f;
+	if (bad)
+		__atomic_store_n(&c->nonfinite, 1, __ATOMIC_RELAXED);
 }
 
 /* sepmath_dichro_solve on four pixels at a time, for the pixels [0, w & ~3)
@@ -753,11 +769,9 @@ static inline void split_minrgb_line(const float *p0, const float *p1,
 }
 
 /* Every sample of the tile split into the cache: g, then b[0..2], each
- * N x TILE; a NaN or infinite sample marks the band. The check rides on
- * the loop that reads the samples (the dichromatic split's conversion to
- * doubles; a loop of its own before min-RGB's) and keeps one float per
- * pixel, p - p summed over the samples: +0 while every sample is finite
- * (x - x is +0 for every finite x), NaN for good after one that is not;
+ * N x TILE; a NaN or infinite sample marks the band. The check
+ * (nonfinite3) rides on the loop that reads the samples (the dichromatic
+ * split's conversion to doubles; a loop of its own before min-RGB's):
  * three checks of a tile's line each (12-32 samples) took 0.14 of the
  * tiles' instructions at 648 directions. */
 static void tile_split(struct ctx *c, const struct band *b, int r, int x0,
@@ -765,7 +779,6 @@ static void tile_split(struct ctx *c, const struct band *b, int r, int x0,
 {
 	size_t plane = (size_t)c->n * (size_t)c->tile;
 	float fin[TILE] = {0};
-	int bad = 0;
 
 	for (int d = 0; d < c->n; d++) {
 		const float *restrict p0 = line_of(c, b, d, 0, r) + x0,
@@ -785,21 +798,16 @@ static void tile_split(struct ctx *c, const struct band *b, int r, int x0,
 				g[x] = p0[x];
 				b0[x] = p1[x];
 				b1[x] = p2[x];
-				fin[x] += (p0[x] - p0[x]) + (p1[x] - p1[x]) +
-				          (p2[x] - p2[x]);
+				fin[x] += nonfinite3(p0[x], p1[x], p2[x]);
 			}
 			dichro_solve_line(k, (size_t)nx, g, b0, b1, b2);
 			continue;
 		}
 		for (int x = 0; x < nx; x++)
-			fin[x] += (p0[x] - p0[x]) + (p1[x] - p1[x]) +
-			          (p2[x] - p2[x]);
+			fin[x] += nonfinite3(p0[x], p1[x], p2[x]);
 		split_minrgb_line(p0, p1, p2, (size_t)nx, g, b0, b1, b2);
 	}
-	for (int x = 0; x < nx; x++)
-		bad |= fin[x] != 0.0f;
-	if (bad)
-		mark_nonfinite(c);
+	mark_nonfinite(c, fin, nx);
 }
 
 /* Thresholds of the tile's pixels (center + k spread of both parts) by
@@ -971,8 +979,8 @@ static void envelope_store(struct ctx *c, size_t i, const float *rgb,
  * (interleaved, as envelope_pixel takes them), then separate_pixel on
  * each. A band row's 3N lines are 3N cache lines apart for one pixel (648
  * directions: 4 MiB, 1944 lines and as many TLB entries); read pixel by
- * pixel each line was fetched once per pixel. The NaN/Inf check rides on
- * the gather as tile_split's does (p - p summed per pixel). scratch:
+ * pixel each line was fetched once per pixel. The NaN/Inf check
+ * (nonfinite3) rides on the gather as tile_split's does. scratch:
  * ENV_GROUP x 3N floats, then envelope_pixel's work (4N doubles). */
 static void row_envelope(struct ctx *c, const struct band *b, int r,
                          void *scratch)
@@ -983,7 +991,7 @@ static void row_envelope(struct ctx *c, const struct band *b, int r,
 	double *work = (double *)(rgb + ((ENV_GROUP * n3 + 1) & ~(size_t)1));
 
 	for (int x0 = 0; x0 < c->w; x0 += ENV_GROUP) {
-		int nx = c->w - x0 < ENV_GROUP ? c->w - x0 : ENV_GROUP, bad = 0;
+		int nx = c->w - x0 < ENV_GROUP ? c->w - x0 : ENV_GROUP;
 		float fin[ENV_GROUP] = {0};
 		for (int d = 0; d < c->n; d++) {
 			const float *p0 = line_of(c, b, d, 0, r) + x0,
@@ -994,14 +1002,10 @@ static void row_envelope(struct ctx *c, const struct band *b, int r,
 				q[0] = p0[j];
 				q[1] = p1[j];
 				q[2] = p2[j];
-				fin[j] += (p0[j] - p0[j]) + (p1[j] - p1[j]) +
-				          (p2[j] - p2[j]);
+				fin[j] += nonfinite3(p0[j], p1[j], p2[j]);
 			}
 		}
-		for (int j = 0; j < nx; j++)
-			bad |= fin[j] != 0.0f;
-		if (bad)
-			mark_nonfinite(c);
+		mark_nonfinite(c, fin, nx);
 		for (int j = 0; j < nx; j++)
 			envelope_store(
 			        c, (size_t)r * (size_t)c->w + (size_t)(x0 + j),
