@@ -1047,16 +1047,20 @@ static void expect_fail(const char *label, const char *in, int err,
 	expect_fail_opts(label, in, err, needle, &o);
 }
 
-/* expect_fail for both colour splits, each with the AVX2 and the baseline
- * kernels (the tiles check the samples in the split's own loop). */
+/* expect_fail for both colour splits and the envelope method, each with
+ * the AVX2 and the baseline kernels (the tiles check the samples in the
+ * split's own loop, the envelope in its gather). */
 static void expect_fail_splits(const char *label, const char *in, int err,
                                const char *needle)
 {
-	for (int i = 0; i < 4; i++) {
+	static const char *const methods[] = {"paper", "dichromatic",
+	                                      "envelope"};
+
+	for (int i = 0; i < 6; i++) {
 		struct separate_opts o;
 		separate_opts_default(&o);
-		o.split = i & 1 ? SEPARATE_DICHROMATIC : SEPARATE_MINRGB;
-		o.portable = i >> 1;
+		CHECK_EQ(separate_method_set(&o, methods[i % 3]), OGM_OK);
+		o.portable = i / 3;
 		expect_fail_opts(label, in, err, needle, &o);
 	}
 }
